@@ -1,0 +1,35 @@
+# monopod — every target creates .venv on first use.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+FIGS   ?=
+
+.PHONY: demo test derive verify reproduce bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[derive,test,bench]"
+	touch $(STAMP)
+
+demo: $(STAMP)          ## the main job on built-in defaults
+	$(PY) -m monopod.cli demo
+
+test: $(STAMP)          ## the whole test suite
+	$(PY) -m pytest
+
+derive: $(STAMP)        ## regenerate generated/ from derive/ (SymPy)
+	$(PY) -m derive
+
+verify: $(STAMP)        ## re-derive in memory, print the verification table
+	$(PY) -m derive verify
+
+reproduce: $(STAMP)     ## figures, summary.json, REPORT.md in reproduction/ (FIGS="fig4 fig6" for a subset)
+	$(PY) -m monopod.cli reproduce $(FIGS)
+
+bench: $(STAMP)         ## speed ratios against baselines (not a test)
+	$(PY) -m benchmarks
+
+clean:
+	rm -rf $(VENV) .pytest_cache

@@ -1,0 +1,102 @@
+"""The controller interface: what the simulator gives a controller and what it gets back.
+
+Notation: q = [l, γ, x_ft, y_ft] (m, rad, m, m) for both models (the SM has y_ft = 0 and
+no leg dynamics in flight). A gait runs from one accepted liftoff to the next.
+
+The simulator calls a controller
+- once before the run (`initial_program`), and
+- at every foot-off, i.e. when the ground force reaches zero with the foot moving up
+  (`on_foot_off`). The controller sees only sensor quantities (`StanceMeasurement`:
+  ground-force integrals, leg angle and length, body-state estimate), never terrain
+  parameters. It returns the program for the next gait, or None to reject the foot-off as
+  a rebound (Table 2, step 1): the stance program then stays active and the measurement
+  of the next foot-off starts again from the same touchdown.
+
+The program is applied by the simulator: in flight the PD law (5) towards `gamma_td`; after
+touchdown `slip_torque` for `slip_duration` seconds (Table 2 (c)), then the constant
+`stance_torque`. Every torque is saturated at the robot's τ_max by the simulator.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+KP_FLIGHT = 150.0  # Nm/rad, Eq. (5)
+KD_FLIGHT = 2.4    # Nms/rad, Eq. (5)
+
+
+@dataclass(frozen=True)
+class TorqueProgram:
+    """The controller's command until its next call.
+
+    gamma_td: touchdown leg angle, flight PD target (rad); kp (Nm/rad), kd (Nms/rad): (5);
+    stance_torque: constant stance torque τ_s (Nm); slip_torque (Nm) applied during the
+    first slip_duration (s) after touchdown.
+    """
+
+    gamma_td: float
+    stance_torque: float = 0.0
+    slip_torque: float = 0.0
+    slip_duration: float = 0.0
+    kp: float = KP_FLIGHT
+    kd: float = KD_FLIGHT
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Set points active at the time of the call: apex height h_des (m), forward speed
+    xdot_des (m/s)."""
+
+    h_des: float
+    xdot_des: float
+
+
+@dataclass(frozen=True)
+class StanceMeasurement:
+    """Sensor data of the stance that just ended at foot-off (gait j−1 for the controller).
+
+    Times in s, states q = [l, γ, x_ft, y_ft], qdot their rates. Body = the hip mass M
+    (Eqs. (24)-(25)); body_* are [x, y] and [ẋ, ẏ] estimates. Energies in J, all ≥ 0 for
+    dissipation: ground_work_* are the signed integrals of (32) before the absolute value.
+    """
+
+    t_prev_lo: float             # start of the gait (previous accepted liftoff)
+    t_td: float                  # touchdown that started this stance
+    t_lo: float                  # this foot-off
+    q_td: np.ndarray
+    qdot_td: np.ndarray
+    q_lo: np.ndarray
+    qdot_lo: np.ndarray
+    body_pos_lo: np.ndarray
+    body_vel_lo: np.ndarray
+    y_body_min: float            # lowest body height during the stance, (29)
+    ground_work_normal: float    # ∫ F_g ẏ_ft dt over the stance, (32)
+    ground_work_tangential: float  # ∫ F_t ẋ_ft dt over the stance, (32)
+    leg_damping_stance: float    # ∫ b_l l̇² dt over the stance, (33)
+    hip_damping_stance: float    # ∫ b_h γ̇² dt over the stance, (33)
+    leg_damping_flight: float    # ∫ b_l l̇² dt over the flight before this stance, (49)
+    hip_damping_flight: float    # ∫ b_h γ̇² dt over that flight, (49)
+    actuator_work_flight: float  # ∫ τ γ̇ dt over that flight, (48)
+    actuator_work_stance: float  # ∫ τ γ̇ dt over the stance
+    slip_duration: float         # time after touchdown before the foot first sticks (Table 2 (c))
+
+    @property
+    def stance_time(self) -> float:
+        """Δt_s = t_lo − t_td, Eq. (28)."""
+        return self.t_lo - self.t_td
+
+
+class Controller(ABC):
+    """A single-actuator hopping controller (flight PD, Raibert, MP, x-MP-II)."""
+
+    name: str = "controller"
+
+    @abstractmethod
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        """The program before the first gait (the paper's "approximate initial values")."""
+
+    @abstractmethod
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """New program for the next gait, or None to treat this foot-off as a rebound."""

@@ -1,0 +1,179 @@
+"""Physical parameters as frozen dataclasses, with the paper's presets.
+
+Units are SI throughout: kg, m, s, N, N/m, Ns/m, Nm, rad. Every field is checked at
+construction; a non-physical value raises ValueError naming the field and its range.
+Presets carry their source (Table 3, Table 4, Fig. 2, Fig. 4, Fig. 6).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+G = 9.81  # m/s², gravitational acceleration used throughout the paper
+
+
+def _check(name: str, value: float, lo: float = 0.0, *, strict: bool = True,
+           hi: float = math.inf) -> None:
+    """Raise ValueError unless lo < value (or <= if not strict) and value <= hi."""
+    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    if ok:
+        ok = (value > lo if strict else value >= lo) and value <= hi
+    if not ok:
+        left = "(" if strict else "["
+        right = "]" if math.isfinite(hi) else ")"
+        raise ValueError(f"{name} = {value!r} is outside its valid range {left}{lo}, {hi}{right}")
+
+
+@dataclass(frozen=True)
+class DetailedModelParams:
+    """Detailed Model robot (Section 4, Fig. 8).
+
+    M: body mass (kg); m_l: leg mass (kg); I_l: leg inertia about its CoM (kg m²);
+    L: leg free length (m); k: leg spring (N/m); b_l: leg damping (Ns/m);
+    b_h: hip damping (Nms/rad); tau_max: hip torque limit (Nm); g: gravity (m/s²).
+    """
+
+    M: float
+    m_l: float
+    I_l: float
+    L: float
+    k: float
+    b_l: float
+    b_h: float
+    tau_max: float
+    g: float = G
+    source: str = field(default="user", compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("M", "m_l", "I_l", "L", "k", "tau_max", "g"):
+            _check(name, getattr(self, name))
+        for name in ("b_l", "b_h"):
+            _check(name, getattr(self, name), strict=False)
+
+    def vector(self) -> list[float]:
+        """Parameter vector in the order of the manifest's `param_names` for dm_terms."""
+        return [self.M, self.m_l, self.I_l, self.L, self.k, self.b_l, self.b_h, self.g]
+
+    def with_(self, **changes) -> "DetailedModelParams":
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class SimpleModelParams:
+    """Simple Model (Section 2): massless leg, body mass m_b (kg), leg free length L (m),
+    leg spring k (N/m), leg damping b (Ns/m), gravity g (m/s²)."""
+
+    m_b: float
+    L: float
+    k: float
+    b: float
+    g: float = G
+    source: str = field(default="user", compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("m_b", "L", "k", "g"):
+            _check(name, getattr(self, name))
+        _check("b", self.b, strict=False)
+
+    def vector(self) -> list[float]:
+        """Parameter vector in the order of the manifest's `param_names` for the SM."""
+        return [self.m_b, self.L, self.k, self.b, self.g]
+
+
+def constant(value: float) -> Callable[[int], float]:
+    """A(i) that does not depend on the impact instance i."""
+    return lambda i: value
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Ground model (Section 3).
+
+    model: 'rigid' (the SM's revolute foot), 'hunt_crossley' (16)-(17) or
+    'viscoplastic' (18)-(22).
+    k_g: ground stiffness (N/m^n); c_a: damping factor of (17), b_g = 1.5 c_a k_g (s/m);
+    n: force exponent (1.5, Hertzian); mu_s, mu_c: static and Coulomb friction (-).
+    a, beta: the functions a(i), β(i) of (20) of the impact instance i >= 1;
+    with a = 0 or β = 0 the model is plain Hunt–Crossley.
+    fixed_lambda: if set, every impact uses λ_c = 1 and λ_r = fixed_lambda (Fig. 4).
+    """
+
+    name: str
+    model: str = "viscoplastic"
+    k_g: float = 1.0
+    mu_s: float = 1.0
+    mu_c: float = 1.0
+    c_a: float = 0.2
+    n: float = 1.5
+    a: Callable[[int], float] = field(default=constant(0.0), compare=False)
+    beta: Callable[[int], float] = field(default=constant(1.0), compare=False)
+    fixed_lambda: float | None = None
+    source: str = field(default="user", compare=False)
+
+    MODELS = ("rigid", "hunt_crossley", "viscoplastic")
+
+    def __post_init__(self) -> None:
+        if self.model not in self.MODELS:
+            raise ValueError(f"model = {self.model!r} must be one of {self.MODELS}")
+        if self.model != "rigid":
+            _check("k_g", self.k_g)
+            _check("c_a", self.c_a, strict=False)
+            _check("n", self.n, lo=1.0, strict=False)
+        _check("mu_s", self.mu_s, strict=False)
+        _check("mu_c", self.mu_c, strict=False)
+        if self.mu_c > self.mu_s:
+            raise ValueError(f"mu_c = {self.mu_c} must not exceed mu_s = {self.mu_s}")
+        if self.fixed_lambda is not None:
+            _check("fixed_lambda", self.fixed_lambda, lo=1.0, strict=False)
+        for i in (1, 2, 3):
+            _check(f"a({i})", float(self.a(i)), strict=False)
+            _check(f"beta({i})", float(self.beta(i)), strict=False)
+
+    @property
+    def b_g(self) -> float:
+        """Ground damping of (17), b_g = 1.5 c_a k_g (Ns/m per m^n)."""
+        return 1.5 * self.c_a * self.k_g
+
+    def lambda_r(self, i: int) -> float:
+        """Eq. (20): λ_r^i = 1 + a(i) (1 − exp(−i β(i))), impact instance i >= 1."""
+        if self.fixed_lambda is not None:
+            return self.fixed_lambda
+        if i < 1:
+            raise ValueError(f"impact instance i = {i} must be >= 1")
+        return 1.0 + self.a(i) * (1.0 - math.exp(-i * self.beta(i)))
+
+    def with_(self, **changes) -> "Terrain":
+        return replace(self, **changes)
+
+
+def permanent_deformation(base: Terrain, max_lambda: float) -> Terrain:
+    """Fig. 12 terrain: (20) with a(i) = max_lambda − 1, β(i) = 1 on a Table-3 ground."""
+    _check("max_lambda", max_lambda, lo=1.0, strict=False)
+    return replace(base, name=f"{base.name}, max lambda {max_lambda:g}", model="viscoplastic",
+                   a=constant(max_lambda - 1.0), beta=constant(1.0),
+                   source="Fig. 12: a(i) = max lambda - 1, beta = 1")
+
+
+# --- presets ------------------------------------------------------------------------
+
+TABLE4_ROBOT = DetailedModelParams(M=4.0, m_l=0.5, I_l=0.00325, L=0.3, k=12000.0, b_l=3.0,
+                                   b_h=0.2, tau_max=4.0, source="Table 4")
+
+FIG2_ROBOT = SimpleModelParams(m_b=4.0, L=0.30, k=12000.0, b=3.0, source="Fig. 2 (Section 2)")
+
+SOFT = Terrain("soft", k_g=80_000.0, mu_s=0.5, mu_c=0.4, source="Table 3")
+MODERATE = Terrain("moderate", k_g=200_000.0, mu_s=0.6, mu_c=0.5, source="Table 3")
+STIFF = Terrain("stiff", k_g=400_000.0, mu_s=0.7, mu_c=0.6, source="Table 3")
+RIGID = Terrain("rigid", model="rigid", mu_s=1.0, mu_c=1.0,
+                source="Section 2: foot as a revolute joint, no slip")
+TABLE3_TERRAINS = {t.name: t for t in (SOFT, MODERATE, STIFF)}
+
+# Fig. 4: 1 kg ball from 0.5 m on k_g = 8e4 N/m with a fixed λ per run.
+FIG4_GROUND = Terrain("fig4", k_g=80_000.0, mu_s=1.0, mu_c=1.0, fixed_lambda=1.0,
+                      source="Fig. 4")
+FIG4_LAMBDAS = (1.0, 1.2, 1.5, 2.0, 3.0)
+
+# Figs. 5-6: two-body drop from 1 cm on k_g = 1e6 N/m, (20) with a = 0.5, β = 1.
+FIG6_GROUND = Terrain("fig6", k_g=1.0e6, mu_s=1.0, mu_c=1.0, a=constant(0.5),
+                      beta=constant(1.0), source="Figs. 5-6")
