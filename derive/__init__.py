@@ -1,0 +1,1 @@
+"""Symbolic derivations of the monopod models (the only package that imports SymPy)."""
