@@ -26,7 +26,7 @@ verify: $(STAMP)        ## re-derive in memory, print the verification table
 	$(PY) -m derive verify
 
 reproduce: $(STAMP)     ## figures, summary.json, REPORT.md in reproduction/ (FIGS="fig4 fig6" for a subset)
-	$(PY) -m monopod.cli reproduce $(FIGS)
+	$(PY) -m monopod.reproduce $(FIGS)
 
 bench: $(STAMP)         ## speed ratios against baselines (not a test)
 	$(PY) -m benchmarks
