@@ -1,0 +1,34 @@
+"""The generated closed forms of the controllers, called with floats.
+
+The x-MP-II and MP formulas are derived in derive/xmp2.py and derive/mp.py and emitted into
+generated/ (see docs/ARCHITECTURE.md); this module only loads them through
+monopod.functions and evaluates them numerically. Nothing is re-typed here.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+
+
+@lru_cache(maxsize=None)
+def generated(name: str) -> ca.Function:
+    """The generated CasADi Function `name` (loaded once)."""
+    from monopod import functions
+    return functions.load(name)
+
+
+def input_names(name: str) -> list[str]:
+    """Input names of a generated Function, in order."""
+    f = generated(name)
+    return [f.name_in(i) for i in range(f.n_in())]
+
+
+def call(name: str, **inputs: float) -> dict[str, float]:
+    """Evaluate a generated Function on named scalar inputs; returns its outputs as floats."""
+    f = generated(name)
+    missing = set(input_names(name)) - set(inputs)
+    if missing:
+        raise ValueError(f"{name}: missing inputs {sorted(missing)}")
+    out = f.call({key: inputs[key] for key in input_names(name)})
+    return {key: float(value) for key, value in out.items()}

@@ -1,0 +1,103 @@
+"""What the gait-feedback controllers (Raibert, MP, x-MP-II) share.
+
+`RobotConstants`: the nominal robot numbers a controller may know (masses, leg, limits),
+never terrain parameters. The helpers turn a `StanceMeasurement` of gait j−1 into the
+quantities of Section 4: estimated apex (37), rebound test (51), ground and damping losses
+(32), (33), (49), the approximate energies (45), (46) and the flight actuator work (48).
+
+Notation as in base.py: q = [l, γ, x_ft, y_ft] (m, rad, m, m), body = hip mass; energies J.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from monopod.controllers.base import StanceMeasurement
+from monopod.params import DetailedModelParams, SimpleModelParams
+
+
+@dataclass(frozen=True)
+class RobotConstants:
+    """Nominal robot data available to a controller.
+
+    mass: M of the DM (= M', Section 4) or m_b of the SM (kg); L: leg free length (m);
+    k: leg spring (N/m); b: leg damping (Ns/m); I_l: leg inertia (kg m², 0 for the SM);
+    tau_max: hip torque limit (Nm, inf for the SM, which has none); g (m/s²).
+    """
+
+    mass: float
+    L: float
+    k: float
+    b: float
+    I_l: float
+    tau_max: float
+    g: float
+
+    @classmethod
+    def of(cls, robot: DetailedModelParams | SimpleModelParams) -> "RobotConstants":
+        if isinstance(robot, DetailedModelParams):
+            return cls(robot.M, robot.L, robot.k, robot.b_l, robot.I_l, robot.tau_max, robot.g)
+        if isinstance(robot, SimpleModelParams):
+            return cls(robot.m_b, robot.L, robot.k, robot.b, 0.0, math.inf, robot.g)
+        raise ValueError(f"robot = {robot!r} must be DetailedModelParams or SimpleModelParams")
+
+    @property
+    def natural_period(self) -> float:
+        """T_n = 2π √(M/k), Eq. (51) (s)."""
+        return 2.0 * math.pi * math.sqrt(self.mass / self.k)
+
+    def saturate(self, tau: float) -> float:
+        """|τ| ≤ τ_max (Nm)."""
+        return max(-self.tau_max, min(self.tau_max, tau))
+
+
+def is_rebound(m: StanceMeasurement, robot: RobotConstants) -> bool:
+    """Table 2 step 1 / (d): a contact of Δt_s ≤ 0.5 T_n was a rebound, Eq. (51)."""
+    return m.stance_time <= 0.5 * robot.natural_period
+
+
+def apex_estimate(m: StanceMeasurement, g: float) -> float:
+    """y_apex,est^j = y_lo^{j−1} + (ẏ_lo^{j−1})² / (2g), Eq. (37) (m)."""
+    return float(m.body_pos_lo[1] + m.body_vel_lo[1] ** 2 / (2.0 * g))
+
+
+def ground_dissipation(m: StanceMeasurement) -> float:
+    """E_gdis^{j−1} = |∫ F_g ẏ_ft dt| + |∫ F_t ẋ_ft dt| over the stance, Eq. (32) (J)."""
+    return abs(m.ground_work_normal) + abs(m.ground_work_tangential)
+
+
+def stance_damping(m: StanceMeasurement) -> float:
+    """E_damp,s^{j−1} = ∫ b_l l̇² dt + ∫ b_h γ̇² dt over the stance, Eq. (33) (J)."""
+    return m.leg_damping_stance + m.hip_damping_stance
+
+
+def gait_damping(m: StanceMeasurement) -> float:
+    """E_damp^{j−1}: the viscous losses over the whole gait t_lo^{j−2} … t_lo^{j−1}, Eq. (49) (J)."""
+    return stance_damping(m) + m.leg_damping_flight + m.hip_damping_flight
+
+
+def flight_actuator_work(m: StanceMeasurement) -> float:
+    """E_m,f^{j−1} = ∫ τ γ̇ dt over the flight phase of gait j−1, Eq. (48) (J).
+
+    Open point 2: the printed limits t_lo^{j−2} … t_lo^{j−1} span the whole gait, the text
+    says "during the flight phase". We read it as the flight phase only: the stance work of
+    gait j−1 is already paid for in E_lo^{j−1}, and subtracting it again would break the
+    energy balance (47) (tests/monopod/test_controllers_energy.py shows the flight reading
+    closes the balance on simulated gaits and the whole-gait reading misses by the stance work).
+    """
+    return m.actuator_work_flight
+
+
+def desired_energy(h_des: float, xdot_des: float, robot: RobotConstants) -> float:
+    """E_des^j ≈ ½ M ẋ_des² + M g h_des, Eq. (45) (J)."""
+    return 0.5 * robot.mass * xdot_des ** 2 + robot.mass * robot.g * h_des
+
+
+def liftoff_energy(m: StanceMeasurement, robot: RobotConstants) -> float:
+    """E_lo^{j−1} ≈ M/2 (ẋ_lo² + ẏ_lo²) + I_l/2 γ̇_lo² + M g y_lo + k/2 (L − l_lo)², Eq. (46) (J)."""
+    vx, vy = float(m.body_vel_lo[0]), float(m.body_vel_lo[1])
+    gamma_dot = float(m.qdot_lo[1])
+    l_lo = float(m.q_lo[0])
+    return (0.5 * robot.mass * (vx ** 2 + vy ** 2) + 0.5 * robot.I_l * gamma_dot ** 2
+            + robot.mass * robot.g * float(m.body_pos_lo[1])
+            + 0.5 * robot.k * (robot.L - l_lo) ** 2)

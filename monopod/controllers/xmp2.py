@@ -1,0 +1,128 @@
+"""The Extended MultiPart controller II (x-MP-II), Section 4 and Table 2.
+
+Called at every foot-off with the measured stance of gait j−1; returns the program for
+gait j: touchdown angle γ_td^j (42), constant stance torque τ_s^j (47), (50) saturated at
+τ_max, and the slip compensation (c). It sees only sensor data (StanceMeasurement) and the
+nominal robot (RobotConstants), never the terrain.
+
+Initial values before the first gait (the paper: "approximate initial values are assumed"):
+the equivalent parameters are the nominal ones, k' = k, b' = b_l, Δt_s = 0.5 T_n, the robot
+is assumed at its target apex (y_apex,est = h_des) on undeformed ground (y_ft,lo = 0),
+γ_td from (42) with these values, τ_s = 0 (the passive gait of (50)), no slip compensation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from monopod.controllers import closed_forms
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.gait import (RobotConstants, apex_estimate, desired_energy,
+                                      flight_actuator_work, gait_damping, ground_dissipation,
+                                      is_rebound, liftoff_energy, stance_damping)
+from monopod.params import DetailedModelParams
+
+
+@dataclass(frozen=True)
+class XMP2Step:
+    """What x-MP-II computed at one accepted foot-off (for plots and tests)."""
+
+    t_lo: float
+    stance_time: float   # Δt_s^{j−1} (s), (28)
+    dl_max: float        # Δl_max^{j−1} (m), (29)
+    k_eq: float          # k' (N/m), (27)
+    b_eq: float          # b' (Ns/m), (31)
+    y_apex_est: float    # (37) (m)
+    gamma_td: float      # γ_td^j (rad), (42)
+    E_des: float         # (45) (J)
+    E_lo: float          # (46) (J)
+    E_gdis: float        # (32) (J)
+    E_damp: float        # (49) (J)
+    E_m_f: float         # (48) (J)
+    E_m_s: float         # (47) (J)
+    tau_unsaturated: float  # (50) (Nm)
+    tau_s: float         # saturated at τ_max (Nm)
+    slip_duration: float  # Δt_slip^{j−1} (s), Table 2 (c)
+
+
+class XMP2Controller(Controller):
+    """x-MP-II, Table 2. `steps` records every accepted foot-off, `rejected` counts rebounds."""
+
+    name = "xmp2"
+
+    def __init__(self, robot: DetailedModelParams):
+        if not isinstance(robot, DetailedModelParams):
+            raise ValueError(f"robot = {robot!r}: x-MP-II runs on the Detailed Model "
+                             "(DetailedModelParams)")
+        self.robot = RobotConstants.of(robot)
+        self.steps: list[XMP2Step] = []
+        self.rejected = 0
+        self._program: TorqueProgram | None = None
+
+    # --- the two closed forms (generated) -------------------------------------------
+    def equivalent_params(self, stance_time: float, dl_max: float,
+                          stance_loss: float) -> tuple[float, float]:
+        """k', b' (N/m, Ns/m) from Eqs. (27), (30), (31)."""
+        out = closed_forms.call("xmp2_equivalent_params", M_eq=self.robot.mass,
+                                dt_stance=stance_time, dl_max=dl_max, E_loss=stance_loss)
+        return out["k_eq"], out["b_eq"]
+
+    def touchdown_angle(self, k_eq: float, b_eq: float, targets: Targets, stance_time: float,
+                        y_apex_est: float, y_ft_lo: float) -> float:
+        """γ_td^j (rad), Eq. (42) with θ, r, R of Appendix B."""
+        r = self.robot
+        return closed_forms.call(
+            "xmp2_touchdown_angle", M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g,
+            xdot_des=targets.xdot_des, h_des=targets.h_des, dt_stance=stance_time,
+            y_apex_est=y_apex_est, y_ft_lo=y_ft_lo)["gamma_td"]
+
+    # --- the controller ----------------------------------------------------------------
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        r = self.robot
+        gamma = self.touchdown_angle(r.k, r.b, targets, 0.5 * r.natural_period,
+                                     y_apex_est=targets.h_des, y_ft_lo=0.0)
+        if not math.isfinite(gamma):
+            raise ValueError(f"targets = {targets}: no touchdown angle from (42) with the "
+                             "nominal parameters (h_des must exceed the leg length L)")
+        self._program = TorqueProgram(gamma_td=gamma, stance_torque=0.0)
+        return self._program
+
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        r = self.robot
+        # Table 2, step 1: Δt_s^{j−1} (28); a contact ≤ 0.5 T_n (51) was a rebound.
+        if is_rebound(m, r):
+            self.rejected += 1
+            return None
+        previous = self._program if self._program is not None else self.initial_program(targets)
+
+        # Step 2: Δl_max (29), E_gdis (32), E_damp,s (33), k' and b' (27), (31).
+        stance_time = m.stance_time
+        dl_max = r.L - m.y_body_min                               # Eq. (29)
+        E_gdis = ground_dissipation(m)                            # Eq. (32)
+        k_eq, b_eq = self.equivalent_params(stance_time, dl_max, E_gdis + stance_damping(m))
+
+        # Step 3: γ_td^j (42) from the apex estimate (37) and the liftoff foot height (39).
+        y_apex = apex_estimate(m, r.g)                            # Eq. (37)
+        gamma = self.touchdown_angle(k_eq, b_eq, targets, stance_time, y_apex,
+                                     y_ft_lo=float(m.q_lo[3]))
+        if not math.isfinite(gamma):
+            gamma = previous.gamma_td  # (42) has no real solution: keep the former angle
+
+        # Steps 3-4: energies (45), (46), (48), (49) and the stance torque (47), (50).
+        E_des = desired_energy(targets.h_des, targets.xdot_des, r)   # Eq. (45)
+        E_lo = liftoff_energy(m, r)                                  # Eq. (46)
+        E_damp = gait_damping(m)                                     # Eq. (49)
+        E_m_f = flight_actuator_work(m)                              # Eq. (48)
+        E_m_s = (E_des - E_lo) + E_gdis + E_damp - E_m_f             # Eq. (47)
+        sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}
+        tau = E_m_s / sweep if sweep != 0.0 else 0.0                 # Eq. (50)
+        tau_s = r.saturate(tau)
+
+        # Step 4: Δt_slip^{j−1}; Table 2 (c): maximum negative torque for that long.
+        slip = m.slip_duration
+        self.steps.append(XMP2Step(m.t_lo, stance_time, dl_max, k_eq, b_eq, y_apex, gamma,
+                                   E_des, E_lo, E_gdis, E_damp, E_m_f, E_m_s, tau, tau_s, slip))
+        self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
+                                      slip_torque=-r.tau_max if slip > 0.0 else 0.0,
+                                      slip_duration=slip)
+        return self._program

@@ -1,0 +1,91 @@
+"""Controller logic on synthetic measurements (no simulator): Raibert (6)-(9), the shared
+gait quantities of Section 4, rebound rejection (51)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from monopod.controllers.base import StanceMeasurement, Targets
+from monopod.controllers.gait import (RobotConstants, apex_estimate, desired_energy,
+                                      gait_damping, ground_dissipation, is_rebound,
+                                      liftoff_energy)
+from monopod.controllers.raibert import RaibertController
+from monopod.params import FIG2_ROBOT, TABLE4_ROBOT
+from tests.monopod.sm_reference import sm_stance
+
+
+def measurement(**overrides) -> StanceMeasurement:
+    """A plausible DM stance at 0.8 m/s; fields overridable."""
+    base = dict(t_prev_lo=0.0, t_td=0.16, t_lo=0.23,
+                q_td=np.array([0.3, 0.12, 0.0, 0.0]), qdot_td=np.zeros(4),
+                q_lo=np.array([0.299, -0.11, 0.0, -0.001]),
+                qdot_lo=np.array([0.2, -3.0, 0.0, 0.5]),
+                body_pos_lo=np.array([0.03, 0.29]), body_vel_lo=np.array([0.8, 0.6]),
+                y_body_min=0.283, ground_work_normal=-0.05, ground_work_tangential=-0.01,
+                leg_damping_stance=0.02, hip_damping_stance=0.03, leg_damping_flight=0.004,
+                hip_damping_flight=0.006, actuator_work_flight=0.02,
+                actuator_work_stance=0.1, slip_duration=0.004)
+    base.update(overrides)
+    return StanceMeasurement(**base)
+
+
+def test_robot_constants_and_natural_period():
+    r = RobotConstants.of(TABLE4_ROBOT)
+    assert r.mass == 4.0 and r.b == 3.0 and r.tau_max == 4.0
+    assert r.natural_period == pytest.approx(2 * math.pi * math.sqrt(4.0 / 12000.0))
+    assert RobotConstants.of(FIG2_ROBOT).tau_max == math.inf
+    with pytest.raises(ValueError, match="robot"):
+        RobotConstants.of("dm")
+
+
+def test_rebound_threshold_is_half_the_natural_period():
+    r = RobotConstants.of(TABLE4_ROBOT)
+    half = 0.5 * r.natural_period  # ≈ 0.0544 s
+    assert is_rebound(measurement(t_td=0.1, t_lo=0.1 + 0.99 * half), r)
+    assert not is_rebound(measurement(t_td=0.1, t_lo=0.1 + 1.01 * half), r)
+
+
+def test_gait_quantities():
+    m = measurement()
+    r = RobotConstants.of(TABLE4_ROBOT)
+    # (37): a ballistic rise of 0.6 m/s from 0.29 m peaks 0.36/19.62 m higher.
+    assert apex_estimate(m, 9.81) == pytest.approx(0.29 + 0.36 / 19.62)
+    assert ground_dissipation(m) == pytest.approx(0.06)          # (32) absolute values
+    assert gait_damping(m) == pytest.approx(0.06)                 # (49) stance + flight
+    # A robot at rest at its apex target with a relaxed spring has E_lo = E_des.
+    rest = measurement(q_lo=np.array([0.3, 0.0, 0, 0]), qdot_lo=np.zeros(4),
+                       body_pos_lo=np.array([0.0, 0.33]), body_vel_lo=np.array([0.8, 0.0]))
+    assert liftoff_energy(rest, r) == pytest.approx(desired_energy(0.33, 0.8, r))
+
+
+def test_raibert_neutral_point_gives_a_nearly_symmetric_sm_stance():
+    """(6)-(9) with k_x = 0 at ẋ = ẋ_des: the lossless SM leaves with about the speed it
+    landed with; a speed excess (k_x > 0) places the foot further forward and decelerates."""
+    p = FIG2_ROBOT
+    ctrl = RaibertController(p, k_x=0.0, stance_torque=0.0)
+    vx, vy = 0.8, -0.6
+    stance_time = 0.5 * ctrl.robot.natural_period
+    for _ in range(4):  # fixed point: the neutral point of this very stance
+        gamma = ctrl.touchdown_angle(vx, stance_time, vx)
+        s = sm_stance(p.m_b, p.L, p.k, 0.0, p.g, gamma, vx, vy)
+        stance_time = s["stance_time"]
+    assert s["xdot"][-1] == pytest.approx(vx, rel=0.03)
+    fast = RaibertController(p, k_x=0.03, stance_torque=0.0)
+    gamma_fast = fast.touchdown_angle(vx, stance_time, xdot_des=0.6)
+    assert gamma_fast > gamma
+    s_fast = sm_stance(p.m_b, p.L, p.k, 0.0, p.g, gamma_fast, vx, vy)
+    assert s_fast["xdot"][-1] < s["xdot"][-1] - 0.02
+
+
+def test_raibert_program_and_bad_input():
+    ctrl = RaibertController(TABLE4_ROBOT)
+    prog = ctrl.on_foot_off(measurement(), Targets(0.33, 0.8))
+    assert prog.stance_torque == ctrl.stance_torque
+    assert 0.0 < prog.gamma_td < 0.3
+    assert 0.0 < ctrl.initial_program(Targets(0.33, 0.8)).gamma_td < 0.3
+    with pytest.raises(ValueError, match="k_x"):
+        RaibertController(TABLE4_ROBOT, k_x=-1.0)
+    with pytest.raises(ValueError, match="stance_torque"):
+        RaibertController(TABLE4_ROBOT, stance_torque=-5.0)
