@@ -1,0 +1,428 @@
+"""x-MP-II (Section 4): stance prediction (34)–(38), touchdown angle (39)–(42), Appendix B,
+equivalent parameters (27), (30), (31) and the constant stance torque (45)–(50).
+
+Notation (SI units): M, k, b = the equivalent M', k', b' of the Simple Model (kg, N/m, Ns/m);
+L leg free length (m); g gravity (m/s²); v = ẋ_des desired forward speed (m/s); ω = v/L the
+leg sweep rate of (10) (rad/s); T = Δt_s^{j−1} the stance-time estimate (s); γ = γ_td^j the
+touchdown angle (rad, from the vertical, positive with the foot ahead); t time since
+touchdown (s). y is the body height (m); y_ft,lo the foot height at the previous liftoff
+(m, negative = penetration); y_apex the apex estimate (37) (m); h_des the apex target (m).
+
+The prediction (38) is solved by hand (homogeneous + particular solution) and checked by
+substitution; the touchdown angle (42) is the root of the Taylor-linearised (41), written as
+P cos γ + Q sin γ = r, i.e. R cos(γ − θ) = r with R = √(P² + Q²), θ = atan2(Q, P).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from derive import paper_appendix_b
+from derive.section import DERIVED, Check, FunctionSpec, Section, compare
+
+_pos = dict(positive=True)
+
+
+def _sym(name: str, **assumptions) -> sp.Symbol:
+    return sp.Symbol(name, **assumptions)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """The base symbols of the prediction (M, k, b are the equivalent or nominal parameters)."""
+
+    M: sp.Symbol
+    k: sp.Symbol
+    b: sp.Symbol
+    L: sp.Symbol
+    g: sp.Symbol
+    xdot_des: sp.Symbol
+    h_des: sp.Symbol
+    dt_stance: sp.Symbol
+    y_apex_est: sp.Symbol
+    y_ft_lo: sp.Symbol | sp.Expr
+
+    @classmethod
+    def xmp2(cls) -> "Inputs":
+        return cls(M=_sym("M_eq", **_pos), k=_sym("k_eq", **_pos), b=_sym("b_eq", **_pos),
+                   L=_sym("L", **_pos), g=_sym("g", **_pos), xdot_des=_sym("xdot_des", real=True),
+                   h_des=_sym("h_des", **_pos), dt_stance=_sym("dt_stance", **_pos),
+                   y_apex_est=_sym("y_apex_est", **_pos), y_ft_lo=_sym("y_ft_lo", real=True))
+
+
+# Named intermediate quantities (symbols); their definitions are kept in Prediction.defs.
+a1, a2, A, B, w = sp.symbols("a_1 a_2 A B omega", real=True)
+c1, c2 = sp.symbols("c_1 c_2", real=True)
+d1, d2, d3, d4 = sp.symbols("delta_1:5", real=True)
+e1, e2, e3, e4, e5, e6 = sp.symbols("epsilon_1:7", real=True)
+P_, Q_, r_ = sp.symbols("P Q r", real=True)
+gam = sp.Symbol("gamma_td", real=True)
+t = sp.Symbol("t", nonnegative=True)
+ydot_td = sp.Symbol("ydot_td", real=True)
+_Cs, _Sn = sp.symbols("C_gamma S_gamma", real=True)  # stand-ins for cos γ, sin γ
+
+
+class Prediction:
+    """The derivation of (34)–(42) and Appendix B for one set of base symbols."""
+
+    def __init__(self, inp: Inputs):
+        self.inp = inp
+        M, k, b, L, g = inp.M, inp.k, inp.b, inp.L, inp.g
+        T = inp.dt_stance
+        self.defs: dict[sp.Symbol, sp.Expr] = {}  # intermediate symbol -> definition
+
+        # Homogeneous part of (34): M s² + b s + k = 0, roots s = a1 ± i a2 (underdamped,
+        # 4 M k > b²). Vieta: s1 + s2 = 2 a1 = −b/M, s1 s2 = a1² + a2² = k/M.
+        self.defs[a1] = -b / (2 * M)                                      # (B.1)
+        self.defs[a2] = sp.sqrt(sp.factor(k / M - self.defs[a1] ** 2))    # (B.2)
+        self.defs[w] = inp.xdot_des / L                                   # (10): γ = γ_td − ω t
+
+        # Particular part: ansatz A cos φ + B sin φ − M g / k with φ = γ − ω t.
+        phi = gam - w * t
+        Ap, Bp = sp.symbols("A_p B_p")
+        y_p = Ap * sp.cos(phi) + Bp * sp.sin(phi) - M * g / k
+        lhs = M * y_p.diff(t, 2) + b * y_p.diff(t) + k * y_p - (k * L * sp.cos(phi) - M * g)
+        lhs = sp.expand(lhs).subs({sp.cos(phi): _Cs, sp.sin(phi): _Sn})
+        sol = sp.solve([lhs.coeff(_Cs), lhs.coeff(_Sn)], [Ap, Bp], dict=True)[0]
+        self.defs[A] = sp.factor(sol[Ap].subs(w, self.defs[w]))          # (B.3)
+        self.defs[B] = sp.factor(sol[Bp].subs(w, self.defs[w]))          # (B.4)
+
+        # General solution (38) with symbolic c1, c2, then the touchdown conditions (35), (36).
+        self.y_general = (c1 * sp.exp(a1 * t) * sp.cos(a2 * t) + c2 * sp.exp(a1 * t) * sp.sin(a2 * t)
+                          + A * sp.cos(phi) + B * sp.sin(phi) - M * g / k)   # (38)
+        yd_general = self.y_general.diff(t)
+        y_td = L * sp.cos(gam)                                           # (35)
+        ics = sp.solve([self.y_general.subs(t, 0) - y_td, yd_general.subs(t, 0) - ydot_td],
+                       [c1, c2], dict=True)[0]
+        self.c1_expr = sp.collect(sp.expand(ics[c1]), [sp.cos(gam), sp.sin(gam)])   # (B.5)
+        self.c2_expr = sp.collect(sp.expand(ics[c2].subs(c1, ics[c1])),
+                                  [ydot_td, sp.cos(gam), sp.sin(gam)])              # (B.6)
+
+        # Exact touchdown and desired liftoff speeds, (36), (37), (39), (40).
+        self.ydot_td_exact = -sp.sqrt(2 * g * (inp.y_apex_est - y_td))            # (36)
+        y_lo_est = inp.y_ft_lo + L * sp.cos(gam - w * T)                          # (39)
+        self.ydot_lo_des_exact = sp.sqrt(2 * g * (inp.h_des - y_lo_est))          # (40)
+
+        # ẏ(T) = δ1 c1 + δ2 c2 + δ3 cos γ + δ4 sin γ.
+        yd_T = sp.expand(sp.expand_trig(yd_general.subs(t, T)))
+        yd_T = yd_T.subs({sp.cos(gam): _Cs, sp.sin(gam): _Sn})
+        self.defs[d1] = sp.factor(yd_T.coeff(c1))                               # (B.12)
+        self.defs[d2] = sp.factor(yd_T.coeff(c2))                               # (B.13)
+        self.defs[d3] = sp.collect(yd_T.coeff(_Cs), [A, B]).subs(w, self.defs[w])  # (B.14)
+        self.defs[d4] = sp.collect(yd_T.coeff(_Sn), [A, B]).subs(w, self.defs[w])  # (B.15)
+        rest = yd_T - sum(yd_T.coeff(s) * s for s in (c1, c2, _Cs, _Sn))
+        assert sp.expand(rest) == 0, "ẏ(T) is not linear in c1, c2, cos γ, sin γ"
+
+        # First-order Taylor expansions in the cosines about cosine = 1 (the ε of App. B).
+        u = sp.Symbol("u", positive=True)
+        f_td = -sp.sqrt(2 * g * (inp.y_apex_est - L * u))           # (36) with u = cos γ
+        f_lo = sp.sqrt(2 * g * (inp.h_des - inp.y_ft_lo - L * u))  # (40) with u = cos(γ − ωT)
+        lin_td = sp.expand(f_td.subs(u, 1) + f_td.diff(u).subs(u, 1) * (u - 1))
+        lin_lo = sp.expand(f_lo.subs(u, 1) + f_lo.diff(u).subs(u, 1) * (u - 1))
+        self.defs[e1] = lin_lo.subs(u, 0)                                        # (B.16)
+        self.defs[e2] = lin_lo.coeff(u)                                          # (B.17)
+        self.defs[e3] = e2 * sp.cos(w * T)                                       # (B.18)
+        self.defs[e4] = e2 * sp.sin(w * T)                                       # (B.19)
+        self.defs[e5] = lin_td.subs(u, 0)                                        # (B.20)
+        self.defs[e6] = lin_td.coeff(u)                                          # (B.21)
+        # ε3, ε4 come from cos(γ − ωT) = cos γ cos ωT + sin γ sin ωT:
+        lo_lin_gamma = sp.expand(sp.expand_trig((e1 + e2 * sp.cos(gam - w * T))))
+        assert sp.expand(lo_lin_gamma - (e1 + e3 * sp.cos(gam) + e4 * sp.sin(gam))
+                         .subs({e3: e2 * sp.cos(w * T), e4: e2 * sp.sin(w * T)})) == 0
+        self.ydot_td_lin = e5 + e6 * sp.cos(gam)
+        self.ydot_lo_lin = e1 + e3 * sp.cos(gam) + e4 * sp.sin(gam)
+
+        # Linearised (41): δ1 c1 + δ2 c2 + δ3 cos γ + δ4 sin γ = ε1 + ε3 cos γ + ε4 sin γ,
+        # with c2 taken at the linearised touchdown speed ẏ_td ≈ ε5 + ε6 cos γ.
+        c1_g = self.c1_expr
+        c2_g = self.c2_expr.subs(ydot_td, self.ydot_td_lin)
+        lhs41 = d1 * c1_g + d2 * c2_g + d3 * sp.cos(gam) + d4 * sp.sin(gam)
+        D = sp.expand((lhs41 - self.ydot_lo_lin).subs({sp.cos(gam): _Cs, sp.sin(gam): _Sn}))
+        P = sp.collect(D.coeff(_Cs), [d1, d2])
+        Q = sp.collect(D.coeff(_Sn), [d1, d2])
+        r = sp.collect(-D.subs({_Cs: 0, _Sn: 0}), [d1, d2])
+        assert sp.expand(D - (P * _Cs + Q * _Sn - r)) == 0
+        self.defs[P_], self.defs[Q_], self.defs[r_] = P, Q, r                    # (B.7)–(B.11)
+        self.R = sp.sqrt(P_**2 + Q_**2)
+        self.theta = sp.atan2(Q_, P_)
+        self.ratio = r_ / self.R
+        # The physical root (small, positive for forward hopping): θ − acos(r/R). |r/R| > 1
+        # (no solution of the linearised (41)) is clipped: γ then minimises |R cos(γ−θ) − r|.
+        self.gamma_td = self.touchdown_angle(self.theta, self.ratio)
+        self.gamma_td_printed = paper_appendix_b.touchdown_angle_printed(self.theta, r_, self.R)
+
+    @staticmethod
+    def touchdown_angle(theta: sp.Expr, ratio: sp.Expr) -> sp.Expr:
+        """θ − acos(clip(r/R, −1, 1)), built unevaluated (Max/Min of big arguments is slow)."""
+        clipped = sp.Max(-1, sp.Min(1, ratio, evaluate=False), evaluate=False)
+        return theta - sp.acos(clipped)
+
+    def gamma_td_base(self) -> sp.Expr:
+        """The closed form (42) (physical root) in base symbols."""
+        return self.touchdown_angle(self.expand_all(self.theta), self.expand_all(self.ratio))
+
+    # --- substitution of the intermediate quantities ---------------------------------------
+    _order = (w, a1, a2, A, B, d1, d2, d3, d4, e1, e2, e3, e4, e5, e6, P_, Q_, r_)
+
+    def expand_all(self, expr: sp.Expr) -> sp.Expr:
+        """expr with every intermediate symbol replaced by its definition (in base symbols)."""
+        for s in reversed(self._order):
+            expr = expr.xreplace({s: self.defs[s]})
+        return expr
+
+    def base(self, s: sp.Symbol) -> sp.Expr:
+        return self.expand_all(self.defs[s])
+
+    def y(self, exact_td: bool = True) -> sp.Expr:
+        """(38) with c1, c2 from (35), (36) (exact or linearised ẏ_td), in base symbols."""
+        ytd = self.ydot_td_exact if exact_td else self.ydot_td_lin
+        expr = self.y_general.xreplace({c2: self.c2_expr.xreplace({ydot_td: ytd}), c1: self.c1_expr})
+        return self.expand_all(expr)
+
+
+def _printed_items(pred: Prediction) -> dict[str, sp.Expr]:
+    i = pred.inp
+    return paper_appendix_b.appendix_b(
+        M=i.M, k=i.k, b=i.b, L=i.L, g=i.g, xdot_des=i.xdot_des, dt_s=i.dt_stance,
+        h_des=i.h_des, y_ft_lo=i.y_ft_lo, y_apex=i.y_apex_est, a1=a1, a2=a2, A=A, B=B)
+
+
+def appendix_b_checks(pred: Prediction) -> list[Check]:
+    """Every legible Appendix B item against the derivation; the lost ones as derived."""
+    printed = _printed_items(pred)
+    D = pred.defs
+    # (B.13)–(B.15) are printed in terms of a1, a2, A, B (and the speed ω = v/L): compare as such.
+    legible = {
+        "(B.1) a1": pred.base(a1), "(B.2) a2": pred.base(a2), "(B.3) A": pred.base(A),
+        "(B.13) δ2": D[d2], "(B.14) δ3": D[d3], "(B.15) δ4": D[d4],
+        "(B.16) ε1": pred.base(e1), "(B.17) ε2": pred.base(e2), "(B.18) ε3": pred.base(e3),
+        "(B.19) ε4": pred.base(e4), "(B.20) ε5": pred.base(e5), "(B.21) ε6": pred.base(e6),
+    }
+    checks = [compare(item, printed[item], expr) for item, expr in legible.items()]
+    lost_note = "lost in the extraction; numbering inferred from the order a1, a2, A, B, c1, c2, …, δ1, δ2"
+    checks += [
+        compare("(B.4) B", None, pred.base(B), lost_note),
+        compare("(B.5) c1", None, pred.c1_expr, "from y(0) = L cos γ_td (35); " + lost_note),
+        compare("(B.6) c2", None, pred.c2_expr, "from ẏ(0) = ẏ_td,est (36); " + lost_note),
+        compare("(B.7–B.11) P (cos γ_td coefficient)", None, D[P_], lost_note),
+        compare("(B.7–B.11) Q (sin γ_td coefficient)", None, D[Q_], lost_note),
+        compare("(B.7–B.11) r", None, D[r_], "P cos γ + Q sin γ = r is (41) linearised; " + lost_note),
+        compare("(B.7–B.11) R", None, pred.R, lost_note),
+        compare("(B.7–B.11) θ", None, pred.theta, "quadrant-correct atan2; " + lost_note),
+        compare("(B.12) δ1", None, D[d1], lost_note),
+        Check("(42) γ_td", None, pred.gamma_td, DERIVED,
+              "printed θ + acos(r/R) (θ, r, R lost) picks the non-physical root with θ = atan2(Q, P);"
+              " the physical root is θ − acos(r/R), see notes"),
+    ]
+    return checks
+
+
+# --- numerical sweep: closed form (42) vs the root of the unlinearised (41) ------------------
+
+def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, float]:
+    """Worst |γ_closed − γ_root| (deg) over realistic inputs; the root of (41) with the square
+    roots of (36) and (40) kept exact, found by a grid scan + bisection (vectorised numpy)."""
+    i = pred.inp
+    args = (i.M, i.k, i.b, i.L, i.g, i.xdot_des, i.h_des, i.dt_stance, i.y_apex_est, i.y_ft_lo)
+    closed = sp.lambdify(args, pred.gamma_td_base(), "numpy")
+    printed = sp.lambdify(args, pred.expand_all(pred.gamma_td_printed), "numpy")
+    ratio = sp.lambdify(args, pred.expand_all(pred.ratio), "numpy")
+    yd_T = pred.y(exact_td=True).diff(t).subs(t, i.dt_stance)
+    F = sp.lambdify(args + (gam,), pred.expand_all(yd_T - pred.ydot_lo_des_exact), "numpy")
+
+    rng = np.random.default_rng(seed)
+    M = np.full(n, 4.0)                               # Table 4: M' = M = 4 kg
+    L, g = np.full(n, 0.3), np.full(n, 9.81)
+    v = rng.uniform(0.4, 1.2, n)
+    b = rng.uniform(5.0, 40.0, n)
+    T = rng.uniform(0.04, 0.09, n)
+    k = (np.pi / T) ** 2 * M                          # (27)
+    y_apex = rng.uniform(0.32, 0.35, n)
+    h = y_apex + rng.uniform(-0.02, 0.02, n)
+    h = np.maximum(h, 0.31)                           # at least 1 cm of flight clearance
+    y_ft = -rng.uniform(0.0, 0.005, n)                # up to 5 mm of penetration
+    X = (M, k, b, L, g, v, h, T, y_apex, y_ft)
+    gc = closed(*X)
+    # Grid scan of the exact residual on γ ∈ [−0.5, 1.0] rad, then bisection of the sign
+    # change nearest to the closed form.
+    grid = np.linspace(-0.5, 1.0, 151)
+    Fg = np.array([F(*X, gg) for gg in grid])       # (151, n)
+    s = np.sign(Fg)
+    change = (s[:-1] * s[1:] < 0) & np.isfinite(Fg[:-1]) & np.isfinite(Fg[1:])
+    mid = 0.5 * (grid[:-1] + grid[1:])
+    dist = np.where(change, np.abs(mid[:, None] - gc[None, :]), np.inf)
+    j = np.argmin(dist, axis=0)
+    found = np.isfinite(dist[j, np.arange(n)])
+    lo, hi = grid[j], grid[j + 1]
+    flo = F(*X, lo)
+    for _ in range(50):
+        m = 0.5 * (lo + hi)
+        fm = F(*X, m)
+        left = np.sign(fm) == np.sign(flo)
+        lo, flo = np.where(left, m, lo), np.where(left, fm, flo)
+        hi = np.where(left, hi, m)
+    root = 0.5 * (lo + hi)
+    err = np.degrees(np.abs(gc - root))[found]
+    small = found & (np.abs(root) <= np.radians(15.0))
+    return {
+        "n": n, "found": int(found.sum()), "clipped": int((np.abs(ratio(*X)) > 1).sum()),
+        "worst_deg": float(err.max()), "median_deg": float(np.median(err)),
+        "worst_deg_small": float(np.degrees(np.abs(gc - root))[small].max()),
+        "n_small": int(small.sum()),
+        "root_min_deg": float(np.degrees(root[found]).min()),
+        "root_max_deg": float(np.degrees(root[found]).max()),
+        "printed_min_deg": float(np.degrees(printed(*X)).min()),
+        "printed_max_deg": float(np.degrees(printed(*X)).max()),
+    }
+
+
+# --- equivalent parameters (27), (30), (31) --------------------------------------------------
+
+def equivalent_params() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
+    M, T = _sym("M_eq", **_pos), _sym("dt_stance", **_pos)
+    dl, E = _sym("dl_max", **_pos), _sym("E_loss", nonnegative=True)
+    k_eq, b_eq, tt = _sym("k_eq", **_pos), _sym("b_eq", nonnegative=True), _sym("t", nonnegative=True)
+    omega_s = sp.sqrt(k_eq / M)
+    k_sol = sp.solve(sp.Eq(T, sp.pi / omega_s), k_eq)[0]                  # (27)
+    w_s = sp.pi / T
+    l_nd = _sym("L", **_pos) - dl * sp.sin(w_s * tt)                      # (30)
+    work = sp.integrate(b_eq * l_nd.diff(tt) ** 2, (tt, 0, T))             # (31), left side
+    b_sol = sp.solve(sp.Eq(work, E), b_eq)[0]
+    spec = FunctionSpec(
+        "xmp2_equivalent_params",
+        inputs=[("M_eq", M), ("dt_stance", T), ("dl_max", dl), ("E_loss", E)],
+        outputs=[("k_eq", k_sol), ("b_eq", b_sol)],
+        doc="Eq. (27), (30), (31): equivalent SM stiffness k' (N/m) and damping b' (Ns/m) of the "
+            "last stance. M_eq: equivalent mass M' = M (kg); dt_stance: last stance duration "
+            "Δt_s^{j−1} (s); dl_max: maximum leg compression L − y_min (29) (m); E_loss: "
+            "E_gdis + E_damp,s of (32)–(33) (J), equated to ∫ b' l̇_nd² dt over the stance.")
+    formulas = [("k' \\; (27)", sp.Eq(k_eq, k_sol)), ("l_{nd}(t) \\; (30)", l_nd),
+                ("b' \\; (31)", sp.Eq(b_eq, b_sol))]
+    return spec, formulas
+
+
+# --- constant stance torque (45)–(50) --------------------------------------------------------
+
+def stance_torque() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
+    names = ("M", "I_l", "k", "L", "g", "xdot_des", "h_des", "xdot_lo", "ydot_lo", "y_lo",
+             "gammadot_lo", "l_lo", "gamma_lo", "gamma_td_prev", "E_gdis", "E_damp", "E_mf")
+    real = {"xdot_des", "h_des", "xdot_lo", "ydot_lo", "y_lo", "gammadot_lo", "gamma_lo",
+            "gamma_td_prev", "E_mf"}
+    s = {n: _sym(n, real=True) if n in real else _sym(n, **_pos) for n in names}
+    E_des = s["M"] * s["xdot_des"] ** 2 / 2 + s["M"] * s["g"] * s["h_des"]             # (45)
+    E_lo = (s["M"] / 2 * (s["xdot_lo"] ** 2 + s["ydot_lo"] ** 2)                        # (46)
+            + s["I_l"] / 2 * s["gammadot_lo"] ** 2 + s["M"] * s["g"] * s["y_lo"]
+            + s["k"] / 2 * (s["L"] - s["l_lo"]) ** 2)
+    E_ms = (E_des - E_lo) + s["E_gdis"] + s["E_damp"] - s["E_mf"]                        # (47)
+    tau_s = E_ms / (s["gamma_lo"] - s["gamma_td_prev"])                                  # (50)
+    spec = FunctionSpec(
+        "xmp2_stance_torque",
+        inputs=[(n, s[n]) for n in names],
+        outputs=[("tau_s", tau_s)],
+        doc="Eq. (45)–(50): constant stance torque τ_s^j (Nm, unsaturated; negative = positive "
+            "actuator work, γ decreases in stance) = E_m,s / (γ_lo^{j−1} − γ_td^{j−1}). "
+            "Robot: M body mass (kg), I_l leg inertia (kg m²), k leg spring (N/m), L leg free "
+            "length (m), g (m/s²). Targets: xdot_des (m/s), h_des (m). Liftoff state of gait "
+            "j−1: xdot_lo, ydot_lo (m/s), y_lo (m) body; gammadot_lo (rad/s); l_lo (m); "
+            "gamma_lo (rad) and gamma_td_prev = γ_td^{j−1} (rad). Energies of gait j−1 (J): "
+            "E_gdis (32) ground dissipation in stance, E_damp (49) leg + hip damping over the "
+            "whole gait, E_mf (48) the actuator work the caller integrates (the reading of "
+            "(48)'s limits is the caller's choice: EQUATIONS.md open point 2). "
+            "Domain: gamma_lo ≠ gamma_td_prev (the caller must reject a zero sweep).")
+    formulas = [("E_{des} \\; (45)", E_des), ("E_{lo} \\; (46)", E_lo),
+                ("E_{m,s} \\; (47)", E_ms), ("\\tau_s \\; (50)", tau_s)]
+    return spec, formulas
+
+
+def touchdown_spec(pred: Prediction, name: str, inputs: list[tuple[str, sp.Basic]],
+                   subs: dict | None = None, doc: str = "") -> FunctionSpec:
+    """A FunctionSpec of the closed form (42) (plus the unclipped r/R as a flag)."""
+    subs = subs or {}
+    gamma_td = pred.gamma_td_base().xreplace(subs)
+    ratio = pred.expand_all(pred.ratio).xreplace(subs)
+    return FunctionSpec(name, inputs=inputs, outputs=[("gamma_td", gamma_td), ("r_over_R", ratio)],
+                        doc=doc)
+
+
+_TD_DOC = (
+    "Eq. (42), App. B: touchdown angle γ_td^j (rad) = θ − acos(r/R), the physical root of the "
+    "Taylor-linearised (41) (the printed '+' root is not physical, see DERIVATION.md). "
+    "Inputs: M_eq, k_eq, b_eq equivalent mass (kg), stiffness (N/m), damping (Ns/m) from (27), "
+    "(31); L leg free length (m); g (m/s²); xdot_des (m/s); h_des apex target (m); dt_stance "
+    "stance-time estimate Δt_s^{j−1} (s); y_apex_est (37) (m); y_ft_lo foot height at the "
+    "previous liftoff (m, negative = penetration). Output r_over_R: the unclipped r/R; "
+    "|r_over_R| > 1 means the linearised (41) has no root and gamma_td is the clipped best "
+    "angle (flag it). Domain (the caller must check, NaN otherwise): y_apex_est > L, "
+    "h_des > L + y_ft_lo, b_eq² < 4 M_eq k_eq.")
+
+
+def derive() -> Section:
+    inp = Inputs.xmp2()
+    pred = Prediction(inp)
+    sec = Section("x-MP-II: stance prediction (34)–(38), touchdown angle (42), Appendix B, "
+                  "equivalent parameters (27)–(31), stance torque (45)–(50)")
+    y_sym = sp.Function("y")(t)
+    sec.formulas += [
+        ("(34)", sp.Eq(inp.M * y_sym.diff(t, 2) + inp.b * y_sym.diff(t) + inp.k * y_sym,
+                       inp.k * inp.L * sp.cos(gam - inp.xdot_des * t / inp.L) - inp.M * inp.g)),
+        ("(38)", sp.Eq(y_sym, pred.y_general)),
+        ("\\omega", sp.Eq(w, pred.defs[w])),
+    ]
+    for s, label in [(a1, "(B.1)"), (a2, "(B.2)"), (A, "(B.3)"), (B, "(B.4)")]:
+        sec.formulas.append((label, sp.Eq(s, pred.base(s))))
+    sec.formulas += [("(B.5)", sp.Eq(c1, pred.c1_expr)), ("(B.6)", sp.Eq(c2, pred.c2_expr))]
+    for s, label in [(d1, "(B.12)"), (d2, "(B.13)"), (d3, "(B.14)"), (d4, "(B.15)")]:
+        sec.formulas.append((label, sp.Eq(s, pred.defs[s])))
+    for s, label in [(e1, "(B.16)"), (e2, "(B.17)"), (e3, "(B.18)"), (e4, "(B.19)"),
+                     (e5, "(B.20)"), (e6, "(B.21)")]:
+        sec.formulas.append((label, sp.Eq(s, pred.defs[s])))
+    sec.formulas += [
+        ("(41) linearised", sp.Eq(P_ * sp.cos(gam) + Q_ * sp.sin(gam), r_)),
+        ("P", sp.Eq(P_, pred.defs[P_])), ("Q", sp.Eq(Q_, pred.defs[Q_])),
+        ("r", sp.Eq(r_, pred.defs[r_])),
+        ("R, \\theta", sp.Tuple(sp.Eq(sp.Symbol("R"), pred.R), sp.Eq(sp.Symbol("theta"), pred.theta))),
+        ("(42) physical root", sp.Eq(gam, pred.theta - sp.acos(r_ / pred.R))),
+    ]
+    sec.checks += appendix_b_checks(pred)
+
+    inputs = [(n, getattr(inp, f)) for n, f in [
+        ("M_eq", "M"), ("k_eq", "k"), ("b_eq", "b"), ("L", "L"), ("g", "g"),
+        ("xdot_des", "xdot_des"), ("h_des", "h_des"), ("dt_stance", "dt_stance"),
+        ("y_apex_est", "y_apex_est"), ("y_ft_lo", "y_ft_lo")]]
+    sec.functions.append(touchdown_spec(pred, "xmp2_touchdown_angle", inputs, doc=_TD_DOC))
+    eq_spec, eq_formulas = equivalent_params()
+    torque_spec, torque_formulas = stance_torque()
+    sec.functions += [eq_spec, torque_spec]
+    sec.formulas += eq_formulas + torque_formulas
+    y_exact = pred.y(exact_td=True)
+    sec.functions.append(FunctionSpec(
+        "xmp2_stance_prediction",
+        inputs=[(n, s) for n, s in inputs if n not in ("h_des", "y_ft_lo")]
+        + [("gamma_td", gam), ("t", t)],
+        outputs=[("y", y_exact), ("ydot", y_exact.diff(t))],
+        doc="Eq. (38) with (35), (36) exact: predicted body height y (m) and vertical speed ydot "
+            "(m/s) at time t (s) after touchdown, for touchdown angle gamma_td (rad); other inputs "
+            "as in xmp2_touchdown_angle (dt_stance is unused by y(t) but kept for symmetry)."))
+
+    res = sweep(pred)
+    sec.notes += [
+        "(42) as printed, γ_td = θ + acos(r/R), with θ = atan2(Q, P) the phase of "
+        "P cos γ + Q sin γ = R cos(γ − θ), gives angles of "
+        f"{res['printed_min_deg']:.0f}°…{res['printed_max_deg']:.0f}° over the sweep below: not a "
+        "touchdown angle. The physical root, small and positive for forward hopping, is "
+        "θ − acos(r/R); it is the one generated. (θ, r, R are lost in the extraction, so the "
+        "paper's '+' may belong to a different definition of θ.)",
+        f"Closed form (42) vs a numerical root of the unlinearised (41) (square roots of (36), (40) "
+        f"exact), {res['n']} seeded samples: Table 4 robot, M' = 4 kg, xdot_des 0.4–1.2 m/s, "
+        "b' 5–40 Ns/m, k' = (π/Δt_s)² M' with Δt_s 0.04–0.09 s, y_apex_est 0.32–0.35 m, "
+        "h_des = y_apex_est ± 2 cm (at least 0.31 m), y_ft_lo 0–5 mm of penetration. "
+        f"Root found in {res['found']}/{res['n']}; exact roots span {res['root_min_deg']:.1f}°…"
+        f"{res['root_max_deg']:.1f}°; worst error {res['worst_deg']:.2f}°, median "
+        f"{res['median_deg']:.3f}°; worst for roots within ±15° ({res['n_small']} samples) "
+        f"{res['worst_deg_small']:.2f}°. |r/R| > 1 (clipped) in {res['clipped']} samples. The "
+        "error is the Taylor remainder of the square roots about cos = 1 and grows with γ_td² "
+        "and with a small flight clearance h_des − L.",
+    ]
+    return sec
