@@ -3,7 +3,8 @@
 `RobotConstants`: the nominal robot numbers a controller may know (masses, leg, limits),
 never terrain parameters. The helpers turn a `StanceMeasurement` of gait j−1 into the
 quantities of Section 4: estimated apex (37), rebound test (51), ground and damping losses
-(32), (33), (49), the approximate energies (45), (46) and the flight actuator work (48).
+(32), (33), (49) and the flight actuator work (48). The closed forms themselves (42), (27),
+(31), (45)-(50) are generated (monopod/controllers/closed_forms.py).
 
 Notation as in base.py: q = [l, γ, x_ft, y_ft] (m, rad, m, m), body = hip mass; energies J.
 """
@@ -86,18 +87,3 @@ def flight_actuator_work(m: StanceMeasurement) -> float:
     closes the balance on simulated gaits and the whole-gait reading misses by the stance work).
     """
     return m.actuator_work_flight
-
-
-def desired_energy(h_des: float, xdot_des: float, robot: RobotConstants) -> float:
-    """E_des^j ≈ ½ M ẋ_des² + M g h_des, Eq. (45) (J)."""
-    return 0.5 * robot.mass * xdot_des ** 2 + robot.mass * robot.g * h_des
-
-
-def liftoff_energy(m: StanceMeasurement, robot: RobotConstants) -> float:
-    """E_lo^{j−1} ≈ M/2 (ẋ_lo² + ẏ_lo²) + I_l/2 γ̇_lo² + M g y_lo + k/2 (L − l_lo)², Eq. (46) (J)."""
-    vx, vy = float(m.body_vel_lo[0]), float(m.body_vel_lo[1])
-    gamma_dot = float(m.qdot_lo[1])
-    l_lo = float(m.q_lo[0])
-    return (0.5 * robot.mass * (vx ** 2 + vy ** 2) + 0.5 * robot.I_l * gamma_dot ** 2
-            + robot.mass * robot.g * float(m.body_pos_lo[1])
-            + 0.5 * robot.k * (robot.L - l_lo) ** 2)

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import (RobotConstants, apex_estimate, desired_energy,
-                                      flight_actuator_work, gait_damping, ground_dissipation,
-                                      is_rebound, liftoff_energy, stance_damping)
+from monopod.controllers.gait import (RobotConstants, apex_estimate, flight_actuator_work,
+                                      gait_damping, ground_dissipation, is_rebound,
+                                      stance_damping)
 from monopod.params import DetailedModelParams
 
 
@@ -34,12 +34,11 @@ class XMP2Step:
     b_eq: float          # b' (Ns/m), (31)
     y_apex_est: float    # (37) (m)
     gamma_td: float      # γ_td^j (rad), (42)
-    E_des: float         # (45) (J)
-    E_lo: float          # (46) (J)
+    clipped: bool        # |r/R| > 1: the linearised (41) has no root, γ_td is the clipped best
     E_gdis: float        # (32) (J)
     E_damp: float        # (49) (J)
     E_m_f: float         # (48) (J)
-    E_m_s: float         # (47) (J)
+    E_m_s: float         # (47) (J), = τ_unsaturated · (γ_lo^{j−1} − γ_td^{j−1}) by (50)
     tau_unsaturated: float  # (50) (Nm)
     tau_s: float         # saturated at τ_max (Nm)
     slip_duration: float  # Δt_slip^{j−1} (s), Table 2 (c)
@@ -70,11 +69,32 @@ class XMP2Controller(Controller):
     def touchdown_angle(self, k_eq: float, b_eq: float, targets: Targets, stance_time: float,
                         y_apex_est: float, y_ft_lo: float) -> float:
         """γ_td^j (rad), Eq. (42) with θ, r, R of Appendix B."""
+        return self._touchdown(k_eq, b_eq, targets, stance_time, y_apex_est, y_ft_lo)[0]
+
+    def _touchdown(self, k_eq, b_eq, targets, stance_time, y_apex_est, y_ft_lo):
+        """(γ_td (rad), clipped) from the generated (42); NaN outside its domain
+        (y_apex,est > L, h_des > L + y_ft,lo, an underdamped b'² < 4 M' k')."""
         r = self.robot
-        return closed_forms.call(
+        if not (y_apex_est > r.L and targets.h_des > r.L + y_ft_lo
+                and b_eq ** 2 < 4.0 * r.mass * k_eq):
+            return math.nan, False
+        out = closed_forms.call(
             "xmp2_touchdown_angle", M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g,
             xdot_des=targets.xdot_des, h_des=targets.h_des, dt_stance=stance_time,
-            y_apex_est=y_apex_est, y_ft_lo=y_ft_lo)["gamma_td"]
+            y_apex_est=y_apex_est, y_ft_lo=y_ft_lo)
+        return out["gamma_td"], abs(out["r_over_R"]) > 1.0
+
+    def stance_torque(self, m: StanceMeasurement, targets: Targets, E_gdis: float,
+                      E_damp: float, E_m_f: float) -> float:
+        """τ_s^j (Nm, unsaturated) from the energy balance (45)-(47), (50); generated."""
+        r = self.robot
+        return closed_forms.call(
+            "xmp2_stance_torque", M=r.mass, I_l=r.I_l, k=r.k, L=r.L, g=r.g,
+            xdot_des=targets.xdot_des, h_des=targets.h_des,
+            xdot_lo=float(m.body_vel_lo[0]), ydot_lo=float(m.body_vel_lo[1]),
+            y_lo=float(m.body_pos_lo[1]), gammadot_lo=float(m.qdot_lo[1]),
+            l_lo=float(m.q_lo[0]), gamma_lo=float(m.q_lo[1]),
+            gamma_td_prev=float(m.q_td[1]), E_gdis=E_gdis, E_damp=E_damp, E_mf=E_m_f)["tau_s"]
 
     # --- the controller ----------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
@@ -103,25 +123,26 @@ class XMP2Controller(Controller):
 
         # Step 3: γ_td^j (42) from the apex estimate (37) and the liftoff foot height (39).
         y_apex = apex_estimate(m, r.g)                            # Eq. (37)
-        gamma = self.touchdown_angle(k_eq, b_eq, targets, stance_time, y_apex,
-                                     y_ft_lo=float(m.q_lo[3]))
+        gamma, clipped = self._touchdown(k_eq, b_eq, targets, stance_time, y_apex,
+                                         y_ft_lo=float(m.q_lo[3]))   # Eq. (42)
         if not math.isfinite(gamma):
-            gamma = previous.gamma_td  # (42) has no real solution: keep the former angle
+            gamma = previous.gamma_td  # outside the domain of (42): keep the former angle
 
-        # Steps 3-4: energies (45), (46), (48), (49) and the stance torque (47), (50).
-        E_des = desired_energy(targets.h_des, targets.xdot_des, r)   # Eq. (45)
-        E_lo = liftoff_energy(m, r)                                  # Eq. (46)
+        # Steps 3-4: E_des, E_lo (45), (46), E_m,f (48), E_damp (49); τ_s (47), (50).
         E_damp = gait_damping(m)                                     # Eq. (49)
         E_m_f = flight_actuator_work(m)                              # Eq. (48)
-        E_m_s = (E_des - E_lo) + E_gdis + E_damp - E_m_f             # Eq. (47)
         sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}
-        tau = E_m_s / sweep if sweep != 0.0 else 0.0                 # Eq. (50)
+        if sweep != 0.0:
+            tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f)  # Eqs. (45)-(47), (50)
+        else:
+            tau = previous.stance_torque  # (50) undefined without a stance sweep
         tau_s = r.saturate(tau)
 
         # Step 4: Δt_slip^{j−1}; Table 2 (c): maximum negative torque for that long.
         slip = m.slip_duration
         self.steps.append(XMP2Step(m.t_lo, stance_time, dl_max, k_eq, b_eq, y_apex, gamma,
-                                   E_des, E_lo, E_gdis, E_damp, E_m_f, E_m_s, tau, tau_s, slip))
+                                   clipped, E_gdis, E_damp, E_m_f, tau * sweep, tau, tau_s,
+                                   slip))
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
                                       slip_torque=-r.tau_max if slip > 0.0 else 0.0,
                                       slip_duration=slip)

@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from monopod.controllers.base import StanceMeasurement, Targets
-from monopod.controllers.gait import (RobotConstants, apex_estimate, desired_energy,
-                                      gait_damping, ground_dissipation, is_rebound,
-                                      liftoff_energy)
+from monopod.controllers.gait import (RobotConstants, apex_estimate, gait_damping,
+                                      ground_dissipation, is_rebound)
 from monopod.controllers.raibert import RaibertController
 from monopod.params import FIG2_ROBOT, TABLE4_ROBOT
 from tests.monopod.sm_reference import sm_stance
@@ -49,15 +48,10 @@ def test_rebound_threshold_is_half_the_natural_period():
 
 def test_gait_quantities():
     m = measurement()
-    r = RobotConstants.of(TABLE4_ROBOT)
     # (37): a ballistic rise of 0.6 m/s from 0.29 m peaks 0.36/19.62 m higher.
     assert apex_estimate(m, 9.81) == pytest.approx(0.29 + 0.36 / 19.62)
     assert ground_dissipation(m) == pytest.approx(0.06)          # (32) absolute values
     assert gait_damping(m) == pytest.approx(0.06)                 # (49) stance + flight
-    # A robot at rest at its apex target with a relaxed spring has E_lo = E_des.
-    rest = measurement(q_lo=np.array([0.3, 0.0, 0, 0]), qdot_lo=np.zeros(4),
-                       body_pos_lo=np.array([0.0, 0.33]), body_vel_lo=np.array([0.8, 0.0]))
-    assert liftoff_energy(rest, r) == pytest.approx(desired_energy(0.33, 0.8, r))
 
 
 def test_raibert_neutral_point_gives_a_nearly_symmetric_sm_stance():
