@@ -1,0 +1,38 @@
+"""`python -m derive` rewrites generated/; `python -m derive verify` prints the verification table.
+
+Both run with PYTHONHASHSEED=0 (the process re-executes itself if needed) so that SymPy's
+few hash-ordered operations, and hence generated/, are the same on every run.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+
+def _ensure_fixed_hash_seed() -> None:
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        os.execve(sys.executable, [sys.executable, "-m", "derive", *sys.argv[1:]], env)
+
+
+def main(argv: list[str]) -> int:
+    from derive import emit, verify
+
+    if argv == ["verify"]:
+        return verify.main()
+    if argv:
+        print("usage: python -m derive [verify]", file=sys.stderr)
+        return 64
+    start = time.perf_counter()
+    sections = emit.derive_sections()
+    manifest = emit.write(sections)
+    print(verify.format_table(sections))
+    print(f"wrote {emit.GENERATED} ({len(manifest['functions'])} functions) "
+          f"in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    _ensure_fixed_hash_seed()
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,144 @@
+"""The verification table, DERIVATION.md, and `python -m derive verify`.
+
+Exit-code policy of `python -m derive verify` (bit flags, so both can be reported):
+  0  every legible printed item matches its derivation and generated/ is current;
+  1  at least one legible item differs from the paper (see its note);
+  2  generated/ is stale or missing (its manifest does not match the current derive/
+     sources, the SymPy/CasADi versions, or the current set of functions);
+  3  both.
+Items the paper does not print legibly have status "derived" and never fail.
+`python -m derive` (writing generated/) does not fail on "differs": a difference from the
+paper is a finding reported in the table, the model is always the derived one. It fails
+(and leaves generated/ untouched) when a derivation raises or a generated function does
+not reproduce its SymPy expression numerically.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import sympy as sp
+
+from derive import emit
+from derive.section import DERIVED, DIFFERS, MATCH, Section
+
+EXIT_DIFFERS, EXIT_STALE = 1, 2
+
+
+def _latex(expr) -> str:
+    return sp.latex(expr, symbol_names=_symbol_names(expr))
+
+
+def _symbol_names(expr) -> dict:
+    """Render x_dot as \\dot{x}, lambda_c as \\lambda_{c}, … in LaTeX."""
+    names = {}
+    free = expr.free_symbols if hasattr(expr, "free_symbols") else set()
+    for s in free:
+        name = s.name
+        for suffix, accent in (("_ddot", r"\ddot"), ("_dot", r"\dot")):
+            if name.endswith(suffix):
+                base = sp.latex(sp.Symbol(name[: -len(suffix)]))
+                names[s] = f"{accent}{{{base}}}"
+                break
+    return names
+
+
+def _plain(expr, width: int = 60) -> str:
+    text = "—" if expr is None else sp.sstr(expr)
+    return text if len(text) <= width else text[: width - 1] + "…"
+
+
+def table_rows(sections: list[Section]) -> list[tuple[str, str, str, str, str]]:
+    """(item, printed, derived, status, note) for every check of every section."""
+    return [(c.item, _plain(c.printed), _plain(c.derived), c.status, c.note)
+            for s in sections for c in s.checks]
+
+
+def format_table(sections: list[Section]) -> str:
+    rows = table_rows(sections)
+    header = ("item", "printed", "derived", "status")
+    widths = [max(len(header[i]), *(len(r[i]) for r in rows)) if rows else len(header[i]) for i in range(4)]
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    out = [line, "-" * len(line)]
+    for r in rows:
+        out.append("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)))
+    counts = {st: sum(r[3] == st for r in rows) for st in (MATCH, DIFFERS, DERIVED)}
+    out.append(f"{counts[MATCH]} match, {counts[DIFFERS]} differ, {counts[DERIVED]} derived (not legible in the paper)")
+    for r in rows:
+        if r[3] == DIFFERS:
+            out.append(f"differs: {r[0]}: {r[4]}")
+    return "\n".join(out)
+
+
+def derivation_markdown(sections: list[Section]) -> str:
+    """generated/DERIVATION.md: formulas in LaTeX, notes, verification table, functions."""
+    out = ["# Derivation", "",
+           "Written by `make derive` from derive/ (SymPy); do not edit. Every formula below is "
+           "derived; the paper's printed versions are used only in the verification tables.", ""]
+    for s in sections:
+        out += [f"## {s.title}", ""]
+        for label, expr in s.formulas:
+            out += [f"**{label}**", "", "$$", _latex(expr), "$$", ""]
+        for note in s.notes:
+            out += [f"- {note}"]
+        if s.notes:
+            out.append("")
+        if s.checks:
+            out += ["| item | printed | derived | status | note |", "|---|---|---|---|---|"]
+            for c in s.checks:
+                printed = "—" if c.printed is None else f"${_latex(c.printed)}$"
+                out.append(f"| {c.item} | {printed} | ${_latex(c.derived)}$ | {c.status} | {c.note} |")
+            out.append("")
+        if s.functions:
+            out += ["Generated functions:", ""]
+            for f in s.functions:
+                ins = ", ".join(n for n, _ in f.inputs)
+                outs = ", ".join(n for n, _ in f.outputs)
+                out.append(f"- `{f.name}({ins}) → ({outs})`: {f.doc}")
+            out.append("")
+    return "\n".join(out).replace("|", "|") + "\n"
+
+
+def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list[str]:
+    """Reasons why generated/ does not correspond to the current derive/ (empty if current)."""
+    path = Path(generated) / emit.MANIFEST
+    if not path.exists():
+        return [f"{path} is missing"]
+    try:
+        manifest = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        return [f"{path} is not valid JSON: {err}"]
+    reasons = []
+    files = list(manifest.get("sources", {}))
+    for name, digest in emit.file_hashes(files).items():
+        if manifest["sources"][name] != digest:
+            reasons.append(f"derive/{name} changed since generated/ was written")
+    for key, value in emit.provenance(files).items():
+        if manifest.get(key) != value:
+            reasons.append(f"{key}: manifest has {manifest.get(key)!r}, current is {value!r}")
+    names = sorted(f.name for s in sections for f in s.functions)
+    if sorted(manifest.get("functions", {})) != names:
+        reasons.append("the set of functions differs from the current derivation")
+    for name, entry in manifest.get("functions", {}).items():
+        if not (Path(generated) / entry["files"]["casadi"]).exists():
+            reasons.append(f"{entry['files']['casadi']} is missing")
+    return reasons
+
+
+def main(generated: Path = emit.GENERATED) -> int:
+    """Re-derive in memory, print the table, return the exit code (see the module docstring)."""
+    sections = emit.derive_sections()
+    emit.build(sections)  # every function converts and reproduces its SymPy expression
+    print(format_table(sections))
+    code = 0
+    if any(c.status == DIFFERS for s in sections for c in s.checks):
+        code |= EXIT_DIFFERS
+    reasons = staleness(sections, generated)
+    if reasons:
+        print("generated/ is stale (run `make derive`):")
+        for r in reasons:
+            print(f"  {r}")
+        code |= EXIT_STALE
+    else:
+        print("generated/ is current.")
+    return code

@@ -1,0 +1,189 @@
+"""Load the generated CasADi Functions: compiled C when a compiler exists, else serialized.
+
+generated/ (written by `make derive`) holds the C source of every function with its
+Jacobian and forward/reverse derivatives, the serialized `.casadi` Functions, and
+manifest.json. On first use the C source is compiled with the system C compiler ($CC, else
+`cc`) into a cache folder keyed by the manifest's sha256,
+``$MONOPOD_CACHE/<hash>/`` (default ``~/.cache/monopod/<hash>/``), and loaded with
+``casadi.external``; a stale or corrupt library is rebuilt. Without a working compiler the
+serialized Functions are used instead, with a one-line warning.
+
+Public API: ``load(name)``, ``load_serialized(name)``, ``manifest()``, ``param_names(name,
+input)``, ``backend()``, ``library_path()``, ``GENERATED``. Never imports SymPy.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shlex
+import subprocess
+import tempfile
+import threading
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+LIBRARY = "libmonopod_functions.so"
+_STAMP = "library.sha256"
+_lock = threading.RLock()
+_cache: dict[tuple[str, str], ca.Function] = {}
+_state: dict[str, object] = {}
+
+
+class CompilerFallbackWarning(RuntimeWarning):
+    """No working C compiler: the slower serialized Functions are used."""
+
+
+def _generated_dir() -> Path:
+    return Path(os.environ.get("MONOPOD_GENERATED", GENERATED))
+
+
+def manifest() -> dict:
+    """The parsed generated/manifest.json (functions, inputs/outputs, param_names, provenance)."""
+    path = _generated_dir() / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: run `make derive`")
+    return json.loads(path.read_text())
+
+
+def manifest_hash() -> str:
+    """sha256 of manifest.json (it contains the C source's sha256): the cache key."""
+    return hashlib.sha256((_generated_dir() / "manifest.json").read_bytes()).hexdigest()
+
+
+def _entry(name: str) -> dict:
+    functions = manifest()["functions"]
+    if name not in functions:
+        raise ValueError(f"name = {name!r} is not a generated function; valid: {sorted(functions)}")
+    return functions[name]
+
+
+def param_names(name: str, input: str) -> list[str]:
+    """Element names, in order, of the parameter-vector input `input` of function `name`."""
+    names = _entry(name)["param_names"]
+    if input not in names:
+        raise ValueError(f"input = {input!r} of {name} is not a parameter vector; valid: {sorted(names)}")
+    return list(names[input])
+
+
+def cache_dir() -> Path:
+    """Folder of the compiled library for the current generated/."""
+    root = Path(os.environ.get("MONOPOD_CACHE", Path.home() / ".cache" / "monopod"))
+    return root / manifest_hash()[:16]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _compile(source: Path, folder: Path) -> Path:
+    """Compile `source` into folder/LIBRARY atomically; raise OSError/CalledProcessError on failure."""
+    folder.mkdir(parents=True, exist_ok=True)
+    compiler = shlex.split(os.environ.get("CC", "cc"))
+    fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
+    os.close(fd)
+    try:
+        subprocess.run([*compiler, "-O2", "-fPIC", "-shared", str(source), "-o", tmp, "-lm"],
+                       check=True, capture_output=True, timeout=300)
+        library = folder / LIBRARY
+        stamp_tmp = Path(tmp + ".stamp")
+        stamp_tmp.write_text(_sha256(Path(tmp)) + "\n")
+        os.replace(tmp, library)
+        os.replace(stamp_tmp, folder / _STAMP)
+        return library
+    finally:
+        for leftover in (tmp, tmp + ".stamp"):
+            if os.path.exists(leftover):
+                os.remove(leftover)
+
+
+def _library_ok(folder: Path) -> bool:
+    library, stamp = folder / LIBRARY, folder / _STAMP
+    if not (library.exists() and stamp.exists()):
+        return False
+    return stamp.read_text().strip() == _sha256(library)
+
+
+def library_path() -> Path | None:
+    """The compiled library for the current generated/ (built if missing, stale or corrupt),
+    or None (after one warning) when no compiler works."""
+    with _lock:
+        key = manifest_hash()
+        if _state.get("key") == key:
+            return _state["library"]  # type: ignore[return-value]
+        folder = cache_dir()
+        library: Path | None
+        if _library_ok(folder):
+            library = folder / LIBRARY
+        else:
+            library = _try_compile(folder)
+        if library is not None:
+            library = _loadable_or_rebuilt(library, folder)
+        _state.update(key=key, library=library)
+        return library
+
+
+def _try_compile(folder: Path) -> Path | None:
+    source = _generated_dir() / manifest()["c_source"]
+    try:
+        return _compile(source, folder)
+    except (OSError, subprocess.SubprocessError) as err:
+        detail = getattr(err, "stderr", b"") or b""
+        reason = detail.decode(errors="replace").strip().splitlines()[:1] or [str(err)]
+        warnings.warn(f"monopod: cannot compile generated C (CC={os.environ.get('CC', 'cc')!r}: "
+                      f"{reason[0]}); using the slower serialized CasADi Functions",
+                      CompilerFallbackWarning, stacklevel=4)
+        return None
+
+
+def _loadable_or_rebuilt(library: Path, folder: Path) -> Path | None:
+    """Check that casadi can open the library; rebuild once if it cannot."""
+    probe = next(iter(manifest()["functions"]))
+    try:
+        ca.external(probe, str(library))
+        return library
+    except RuntimeError:
+        (folder / _STAMP).unlink(missing_ok=True)
+        rebuilt = _try_compile(folder)
+        if rebuilt is not None:
+            ca.external(probe, str(rebuilt))
+        return rebuilt
+
+
+def backend() -> str:
+    """'compiled' or 'serialized': what `load` returns for the current generated/."""
+    return "compiled" if library_path() is not None else "serialized"
+
+
+def load_serialized(name: str) -> ca.Function:
+    """The serialized (.casadi) Function `name`."""
+    entry = _entry(name)
+    with _lock:
+        key = ("serialized", manifest_hash() + name)
+        if key not in _cache:
+            _cache[key] = ca.Function.load(str(_generated_dir() / entry["files"]["casadi"]))
+        return _cache[key]
+
+
+def load(name: str) -> ca.Function:
+    """The generated Function `name` (named inputs/outputs as in the manifest): compiled C via
+    casadi.external, with exact Jacobians; the serialized Function if no compiler works."""
+    _entry(name)
+    library = library_path()
+    if library is None:
+        return load_serialized(name)
+    with _lock:
+        key = ("compiled", manifest_hash() + name)
+        if key not in _cache:
+            _cache[key] = ca.external(name, str(library))
+        return _cache[key]
+
+
+def reset() -> None:
+    """Forget loaded Functions and the chosen library (after generated/ or $CC changed)."""
+    with _lock:
+        _cache.clear()
+        _state.clear()
