@@ -1,0 +1,88 @@
+"""Figures of closed-loop runs (matplotlib, Agg backend; files only, never a window).
+
+plot_run: one run (apex height and speed per gait against the set points, torque, leg
+angle); plot_demo: the `make demo` runs side by side; apex_panels: the per-gait apex height
+and speed of several runs on shared axes (Figs. 2, 10, 12).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _save(fig, path: Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _set_point_steps(ax, run, key: str) -> None:
+    """The set point of each segment as a dashed step line (key: h_des or xdot_des)."""
+    starts = run.study.start_times()
+    for t0, seg in zip(starts, run.study.segments):
+        ax.hlines(getattr(seg, key), t0, t0 + seg.duration, colors="k", linestyles="--", lw=1)
+
+
+def _segment_bounds(ax, run) -> None:
+    for t0, seg in zip(run.study.start_times()[1:], run.study.segments[1:]):
+        ax.axvline(t0, color="0.6", lw=0.8)
+
+
+def apex_panels(runs, axes, labels=None) -> None:
+    """Apex height (axes[0]) and apex speed (axes[1]) per gait vs time for several runs."""
+    for k, run in enumerate(runs):
+        rows = run.gait_rows()
+        t = [r["t_apex_s"] for r in rows]
+        label = labels[k] if labels else run.controller_name
+        if run.fell:
+            label += f" (fell at {run.fell_at:.1f} s)"
+        axes[0].plot(t, [r["apex_height_m"] for r in rows], ".-", label=label, ms=4)
+        axes[1].plot(t, [r["apex_speed_mps"] for r in rows], ".-", label=label, ms=4)
+    _set_point_steps(axes[0], runs[0], "h_des")
+    _set_point_steps(axes[1], runs[0], "xdot_des")
+    for ax in axes:
+        _segment_bounds(ax, runs[0])
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("apex height (m)")
+    axes[1].set_ylabel("apex forward speed (m/s)")
+    axes[0].legend(fontsize=8)
+
+
+def plot_run(run, path: Path) -> None:
+    """One run: apex height and speed per gait, torque and leg angle over time."""
+    res = run.result
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
+    apex_panels([run], axes[0])
+    axes[1, 0].plot(res.t, res.tau, lw=0.8)
+    axes[1, 0].set_ylabel("hip torque τ (Nm)")
+    axes[1, 1].plot(res.t, np.degrees(res.q[:, 1]), lw=0.8)
+    axes[1, 1].set_ylabel("leg angle γ (deg)")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+    terrains = ", ".join(s.terrain.name for s in run.study.segments)
+    fig.suptitle(f"{run.controller_name} on {terrains}")
+    _save(fig, path)
+
+
+def plot_demo(runs, path: Path) -> None:
+    """x-MP-II on each terrain: apex height, apex speed and torque, one column per run."""
+    fig, axes = plt.subplots(3, len(runs), figsize=(4.2 * len(runs), 8), squeeze=False)
+    for k, run in enumerate(runs):
+        apex_panels([run], axes[:2, k])
+        res = run.result
+        axes[2, k].plot(res.t, res.tau, lw=0.7)
+        axes[2, k].set_xlabel("time (s)")
+        axes[2, k].set_ylabel("τ (Nm)")
+        axes[2, k].grid(alpha=0.3)
+        axes[0, k].set_title(run.study.segments[0].terrain.name)
+    fig.suptitle("x-MP-II on the Table-3 terrains")
+    _save(fig, path)

@@ -1,0 +1,232 @@
+"""Closed-loop studies: one controller on a schedule of terrains and set points.
+
+`run_study(controller, study)` simulates a `reproduce.schedules.Study` (the Detailed Model of
+Table 4 on compliant ground, the Simple Model of Fig. 2 on rigid ground) and returns a
+`ClosedLoopRun` with the per-gait apex table; `segment_errors` scores it as issue 4 asks
+(mean absolute apex and speed errors over the last gaits of each segment, gaits to settle,
+falls). `closed_loop` is the single-terrain run behind `monopod simulate`; `demo` is
+`make demo`. Units: m, m/s, s, rad, Nm.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
+from monopod.reproduce.schedules import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS,
+                                         TAIL_GAITS, Segment, Study)
+
+FALL_HEIGHT_FRACTION = 0.5
+"""Fell: the body below 0.5 L (issue 4) ..."""
+FALL_ANGLE_RAD = math.radians(60.0)
+"""... or the leg beyond |γ| = 60° (issue 4)."""
+
+
+def make_controller(name: str, robot) -> Controller:
+    """'pd' | 'raibert' | 'mp' | 'xmp2' for the given robot parameters."""
+    if name == "raibert":
+        from monopod.controllers.raibert import RaibertController
+        return RaibertController(robot)
+    if name == "mp":
+        from monopod.controllers.mp import MPController
+        return MPController(robot)
+    if name == "xmp2":
+        from monopod.controllers.xmp2 import XMP2Controller
+        return XMP2Controller(robot)
+    if name == "pd":
+        from monopod.controllers.pd import PDController
+        return PDController(robot)
+    raise ValueError(f"controller = {name!r} must be one of pd, raibert, mp, xmp2")
+
+
+class ScheduledTargets(Controller):
+    """Feeds a controller the set points of the study segment in force at each foot-off."""
+
+    def __init__(self, inner: Controller, study: Study):
+        self.inner, self.study = inner, study
+        self.name = inner.name
+        self._starts = study.start_times()
+
+    def targets_at(self, t: float) -> Targets:
+        k = max(i for i, t0 in enumerate(self._starts) if t >= t0 - 1e-12)
+        s = self.study.segments[k]
+        return Targets(s.h_des, s.xdot_des)
+
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        return self.inner.initial_program(self.targets_at(0.0))
+
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        return self.inner.on_foot_off(m, self.targets_at(m.t_lo))
+
+
+@dataclass
+class ClosedLoopRun:
+    """One closed-loop run: the controller, the study, the simulator's result, the fall
+    verdict (time of the fall or None) and any simulator error message (partial result kept)."""
+
+    controller_name: str
+    controller: Controller
+    study: Study
+    result: object            # monopod.results.SimResult
+    fell_at: float | None
+    error: str | None = None
+
+    @property
+    def fell(self) -> bool:
+        return self.fell_at is not None
+
+    def gait_rows(self) -> list[dict]:
+        """Per gait with an apex: time, apex height and speed, set points, segment key."""
+        starts = self.study.start_times()
+        rows = []
+        for g in self.result.gaits:
+            if not math.isfinite(g.apex_height):
+                continue
+            if self.fell_at is not None and g.t_apex > self.fell_at:
+                break
+            k = max(i for i, t0 in enumerate(starts) if g.t_apex >= t0 - 1e-12)
+            seg = self.study.segments[k]
+            rows.append({"gait": g.index, "t_apex_s": g.t_apex, "apex_height_m": g.apex_height,
+                         "apex_speed_mps": g.apex_speed, "h_des_m": seg.h_des,
+                         "xdot_des_mps": seg.xdot_des, "segment": seg.key,
+                         "terrain": seg.terrain.name, "stance_time_s": g.stance_time,
+                         "rebounds": g.rebounds, "slip_duration_s": g.slip_duration})
+        return rows
+
+
+def robot_for(terrain: Terrain):
+    """The Simple Model (Fig. 2) on rigid ground, the Detailed Model (Table 4) otherwise."""
+    return FIG2_ROBOT if terrain.model == "rigid" else TABLE4_ROBOT
+
+
+def fall_time(result, L: float) -> float | None:
+    """First time the body is below 0.5 L or |γ| > 60° (s), None if never."""
+    bad = (result.body_pos[:, 1] < FALL_HEIGHT_FRACTION * L) | (np.abs(result.q[:, 1]) > FALL_ANGLE_RAD)
+    idx = np.flatnonzero(bad)
+    return float(result.t[idx[0]]) if idx.size else None
+
+
+def run_study(controller_name: str, study: Study) -> ClosedLoopRun:
+    """Simulate `study` under the named controller. A simulator failure is kept as the
+    partial result with its message; a failure after a fall counts as the fall."""
+    from monopod import simulate as sim
+    from monopod.results import SimulationError
+    from monopod.terrain import TerrainSchedule
+
+    terrains = {s.terrain.model == "rigid" for s in study.segments}
+    if len(terrains) != 1:
+        raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
+    robot = robot_for(study.segments[0].terrain)
+    controller = ScheduledTargets(make_controller(controller_name, robot), study)
+    schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
+                                     zip(study.start_times(), study.segments)))
+    error = None
+    try:
+        result = sim.simulate(robot, schedule, controller, h0=study.h0, xdot0=study.xdot0,
+                              duration=study.duration)
+    except SimulationError as exc:
+        result, error = exc.result, str(exc)
+    return ClosedLoopRun(controller_name, controller.inner, study, result,
+                         fall_time(result, robot.L), error)
+
+
+def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
+                h0: float | None = None, xdot0: float | None = None,
+                duration: float = 5.0) -> ClosedLoopRun:
+    """One terrain, fixed set points; starts at apex h0 (default h_des), speed xdot0
+    (default xdot_des)."""
+    study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
+                  segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
+    return run_study(controller_name, study)
+
+
+def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
+    """Per segment key: apex_error_m, speed_error_mps (mean |error| over the last TAIL_GAITS
+    gaits of the segment), settle_gaits (gaits after the change until every later gait of
+    the segment is within 5 mm and 0.05 m/s; None if never), gaits, fell (during or before
+    the segment)."""
+    rows = run.gait_rows()
+    out = {}
+    for t0, seg in zip(run.study.start_times(), run.study.segments):
+        mine = [r for r in rows if r["segment"] == seg.key]
+        fell = run.fell_at is not None and run.fell_at < t0 + seg.duration
+        entry = {"gaits": len(mine), "fell": bool(fell)}
+        if len(mine) >= TAIL_GAITS:
+            tail = mine[-TAIL_GAITS:]
+            entry["apex_error_m"] = float(np.mean([abs(r["apex_height_m"] - seg.h_des) for r in tail]))
+            entry["speed_error_mps"] = float(np.mean([abs(r["apex_speed_mps"] - seg.xdot_des)
+                                                      for r in tail]))
+        else:
+            entry["apex_error_m"] = entry["speed_error_mps"] = None
+        ok = [abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
+              and abs(r["apex_speed_mps"] - seg.xdot_des) < SPEED_TOLERANCE_MPS for r in mine]
+        settle = None
+        for k in range(len(ok)):
+            if all(ok[k:]):
+                settle = k
+                break
+        entry["settle_gaits"] = settle if (mine and not fell) else None
+        entry["accepted"] = bool(settle is not None and settle <= SETTLE_GAITS and not fell)
+        out[seg.key] = entry
+    return out
+
+
+# --- output helpers (CLI) ----------------------------------------------------------------
+def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
+    rows = run.gait_rows()
+    print(f"{run.controller_name}: {len(rows)} gaits"
+          + (f", FELL at t = {run.fell_at:.3f} s" if run.fell else "")
+          + (f"; simulator stopped: {run.error}" if run.error else ""))
+    print(f"{'gait':>4} {'t_apex s':>9} {'apex m':>8} {'h_des':>6} {'speed m/s':>9} "
+          f"{'xdot_des':>8} {'terrain':>10}")
+    for r in rows[::every]:
+        print(f"{r['gait']:>4} {r['t_apex_s']:9.3f} {r['apex_height_m']:8.4f} {r['h_des_m']:6.3f} "
+              f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10}")
+
+
+def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
+    """The per-gait summary as a list of objects (apex_height_m, apex_speed_mps, ...)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(run.gait_rows(), indent=1) + "\n")
+
+
+def save_npz(run: ClosedLoopRun, path: Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    run.result.save(path)
+
+
+DEMO_SET_POINTS = (0.33, 0.8)  # h_des (m), ẋ_des (m/s), the paper's mid set point
+DEMO_DURATION = 4.0            # s per terrain
+
+
+def demo(plot_path: Path) -> list[ClosedLoopRun]:
+    """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
+    start) to (0.33 m, 0.8 m/s); prints a table and saves a figure."""
+    from monopod import plotting
+
+    h_des, xdot_des = DEMO_SET_POINTS
+    runs = [closed_loop("xmp2", TABLE3_TERRAINS[name], h_des=h_des, xdot_des=xdot_des,
+                        h0=0.32, xdot0=1.0, duration=DEMO_DURATION)
+            for name in ("stiff", "moderate", "soft")]
+    print(f"x-MP-II, Table 4 robot, h0 = 0.32 m, xdot0 = 1.0 m/s -> h_des = {h_des} m, "
+          f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain")
+    print(f"{'terrain':>9} {'gaits':>5} {'apex err mm':>11} {'speed err m/s':>13} "
+          f"{'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
+    for run in runs:
+        e = next(iter(segment_errors(run).values()))
+        apex = "-" if e["apex_error_m"] is None else f"{1e3 * e['apex_error_m']:.2f}"
+        speed = "-" if e["speed_error_mps"] is None else f"{e['speed_error_mps']:.4f}"
+        settle = "-" if e["settle_gaits"] is None else str(e["settle_gaits"])
+        tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
+        print(f"{run.study.segments[0].key:>9} {e['gaits']:>5} {apex:>11} {speed:>13} "
+              f"{settle:>6} {tau:11.2f} {str(run.fell):>5}")
+    plotting.plot_demo(runs, plot_path)
+    print(f"figure: {plot_path}")
+    return runs
