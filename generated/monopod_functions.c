@@ -59,12 +59,30 @@ extern "C" {
 #define casadi_f33 CASADI_PREFIX(f33)
 #define casadi_f34 CASADI_PREFIX(f34)
 #define casadi_f35 CASADI_PREFIX(f35)
+#define casadi_f36 CASADI_PREFIX(f36)
+#define casadi_f37 CASADI_PREFIX(f37)
+#define casadi_f38 CASADI_PREFIX(f38)
+#define casadi_f39 CASADI_PREFIX(f39)
 #define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f40 CASADI_PREFIX(f40)
+#define casadi_f41 CASADI_PREFIX(f41)
+#define casadi_f42 CASADI_PREFIX(f42)
+#define casadi_f43 CASADI_PREFIX(f43)
+#define casadi_f44 CASADI_PREFIX(f44)
+#define casadi_f45 CASADI_PREFIX(f45)
+#define casadi_f46 CASADI_PREFIX(f46)
+#define casadi_f47 CASADI_PREFIX(f47)
+#define casadi_f48 CASADI_PREFIX(f48)
+#define casadi_f49 CASADI_PREFIX(f49)
 #define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f50 CASADI_PREFIX(f50)
+#define casadi_f51 CASADI_PREFIX(f51)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
+#define casadi_fmax CASADI_PREFIX(fmax)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
@@ -124,6 +142,24 @@ extern "C" {
 #endif
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
+
+casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
 
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void monopod_functions_casadi_version(int* major, int* minor, int* patch) {
@@ -8824,6 +8860,7293 @@ CASADI_SYMBOL_EXPORT int adj1_residual_depth_work(casadi_int *sz_arg, casadi_int
 CASADI_SYMBOL_EXPORT int adj1_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo)->(gamma_td,r_over_R) */
+static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=5.0000000000000000e-01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00/a01);
+  a03=4.;
+  a03=(a03*a01);
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03*a04);
+  a05=arg[2]? arg[2][0] : 0;
+  a06=casadi_sq(a05);
+  a03=(a03-a06);
+  a07=sqrt(a03);
+  a02=(a02*a07);
+  a08=arg[7]? arg[7][0] : 0;
+  a00=(a00*a08);
+  a00=(a00/a01);
+  a00=(a00*a07);
+  a09=cos(a00);
+  a02=(a02*a09);
+  a10=-5.0000000000000000e-01;
+  a11=(a10*a05);
+  a11=(a11/a01);
+  a00=sin(a00);
+  a11=(a11*a00);
+  a02=(a02+a11);
+  a11=arg[5]? arg[5][0] : 0;
+  a12=(a11*a04);
+  a13=arg[3]? arg[3][0] : 0;
+  a14=casadi_sq(a13);
+  a14=casadi_sq(a14);
+  a12=(a12*a14);
+  a12=(a12*a06);
+  a03=sqrt(a03);
+  a12=(a12/a03);
+  a15=casadi_sq(a11);
+  a15=casadi_sq(a15);
+  a16=casadi_sq(a01);
+  a15=(a15*a16);
+  a16=casadi_sq(a04);
+  a16=(a14*a16);
+  a15=(a15+a16);
+  a16=casadi_sq(a11);
+  a17=casadi_sq(a13);
+  a18=(a16*a17);
+  a18=(a18*a06);
+  a15=(a15+a18);
+  a18=-2.;
+  a06=(a18*a01);
+  a06=(a06*a04);
+  a06=(a06*a16);
+  a06=(a06*a17);
+  a15=(a15+a06);
+  a12=(a12/a15);
+  a06=(a18*a11);
+  a06=(a06*a01);
+  a06=(a06*a04);
+  a06=(a06*a17);
+  a06=(a06/a03);
+  a06=(a06/a15);
+  a19=(a04*a17);
+  a20=(a01*a16);
+  a19=(a19-a20);
+  a06=(a06*a19);
+  a12=(a12+a06);
+  a12=(a02*a12);
+  a06=(a10*a05);
+  a06=(a06*a08);
+  a06=(a06/a01);
+  a06=exp(a06);
+  a12=(a12*a06);
+  a20=7.0710678118654757e-01;
+  a21=(a20*a13);
+  a22=arg[4]? arg[4][0] : 0;
+  a23=sqrt(a22);
+  a21=(a21*a23);
+  a24=arg[6]? arg[6][0] : 0;
+  a25=arg[9]? arg[9][0] : 0;
+  a24=(a24-a25);
+  a24=(a24-a13);
+  a25=sqrt(a24);
+  a21=(a21/a25);
+  a08=(a11*a08);
+  a08=(a08/a13);
+  a26=sin(a08);
+  a21=(a21*a26);
+  a12=(a12+a21);
+  a21=(a11*a04);
+  a21=(a21*a17);
+  a21=(a21/a15);
+  a21=(a21*a19);
+  a08=cos(a08);
+  a21=(a21*a08);
+  a12=(a12+a21);
+  a21=(a05*a04);
+  a21=(a21*a16);
+  a27=casadi_sq(a13);
+  a27=(a13*a27);
+  a21=(a21*a27);
+  a21=(a21/a15);
+  a21=(a21*a26);
+  a12=(a12+a21);
+  a21=(a11*a05);
+  a21=(a21*a04);
+  a21=(a21*a14);
+  a21=(a21/a15);
+  a14=(a10*a05);
+  a14=(a14/a01);
+  a14=(a14*a09);
+  a10=(a10/a01);
+  a10=(a10*a07);
+  a10=(a10*a00);
+  a14=(a14+a10);
+  a21=(a21*a14);
+  a21=(a21*a06);
+  a12=(a12+a21);
+  a21=(a04*a27);
+  a21=(a21/a15);
+  a21=(a21*a19);
+  a21=(a13-a21);
+  a21=(a21*a14);
+  a21=(a21*a06);
+  a10=(a13*a05);
+  a10=(a10/a03);
+  a00=1.4142135623730951e+00;
+  a07=(a13*a01);
+  a07=(a00*a07);
+  a07=(a07*a23);
+  a09=arg[8]? arg[8][0] : 0;
+  a09=(a09-a13);
+  a28=sqrt(a09);
+  a07=(a07/a28);
+  a07=(a07/a03);
+  a10=(a10+a07);
+  a07=(a05*a04);
+  a07=(a07*a27);
+  a07=(a07/a03);
+  a07=(a07/a15);
+  a07=(a07*a19);
+  a10=(a10-a07);
+  a07=(a18*a01);
+  a07=(a07*a05);
+  a07=(a07*a04);
+  a07=(a07*a16);
+  a07=(a07*a27);
+  a07=(a07/a03);
+  a07=(a07/a15);
+  a10=(a10+a07);
+  a10=(a02*a10);
+  a10=(a10*a06);
+  a21=(a21+a10);
+  a10=(a20*a13);
+  a10=(a10*a23);
+  a10=(a10/a25);
+  a10=(a10*a08);
+  a21=(a21+a10);
+  a10=(a05*a04);
+  a10=(a10*a16);
+  a10=(a10*a27);
+  a10=(a10/a15);
+  a10=(a10*a08);
+  a21=(a21+a10);
+  a11=(a11*a04);
+  a11=(a11*a17);
+  a11=(a11/a15);
+  a11=(a11*a19);
+  a11=(a11*a26);
+  a21=(a21-a11);
+  a11=atan2(a12,a21);
+  a26=-1.;
+  a19=1.;
+  a00=(a00*a23);
+  a24=sqrt(a24);
+  a00=(a00*a24);
+  a18=(a18*a01);
+  a18=(a18/a03);
+  a24=-1.4142135623730951e+00;
+  a24=(a24*a23);
+  a09=sqrt(a09);
+  a24=(a24*a09);
+  a09=-7.0710678118654757e-01;
+  a09=(a09*a13);
+  a09=(a09*a23);
+  a09=(a09/a28);
+  a24=(a24+a09);
+  a18=(a18*a24);
+  a05=(a01*a05);
+  a05=(a05*a22);
+  a05=(a05/a04);
+  a05=(a05/a03);
+  a18=(a18-a05);
+  a02=(a02*a18);
+  a02=(a02*a06);
+  a00=(a00+a02);
+  a20=(a20*a13);
+  a20=(a20*a23);
+  a20=(a20/a25);
+  a00=(a00+a20);
+  a01=(a01*a22);
+  a01=(a01/a04);
+  a01=(a01*a14);
+  a01=(a01*a06);
+  a00=(a00-a01);
+  a21=casadi_sq(a21);
+  a12=casadi_sq(a12);
+  a21=(a21+a12);
+  a21=sqrt(a21);
+  a00=(a00/a21);
+  a19=casadi_fmin(a19,a00);
+  a26=casadi_fmax(a26,a19);
+  a26=acos(a26);
+  a11=(a11-a26);
+  if (res[0]!=0) res[0][0]=a11;
+  if (res[1]!=0) res[1][0]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f36(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_touchdown_angle_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_touchdown_angle_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_touchdown_angle_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_touchdown_angle_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_touchdown_angle_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real xmp2_touchdown_angle_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_touchdown_angle_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "dt_stance";
+    case 8: return "y_apex_est";
+    case 9: return "y_ft_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_touchdown_angle_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma_td";
+    case 1: return "r_over_R";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_touchdown_angle_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_touchdown_angle_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_M_eq,jac_gamma_td_k_eq,jac_gamma_td_b_eq,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_apex_est,jac_gamma_td_y_ft_lo,jac_r_over_R_M_eq,jac_r_over_R_k_eq,jac_r_over_R_b_eq,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_apex_est,jac_r_over_R_y_ft_lo) */
+static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  casadi_real a144, a145, a146, a147, a148, a149, a150, a151, a152, a153, a154, a155;
+  casadi_real a156, a157, a158, a159, a160, a161, a162, a163, a164, a165, a166, a167;
+  casadi_real a168, a169, a170, a171, a172, a173, a174, a175, a176, a177, a178, a179;
+  casadi_real a180, a181, a182, a183, a184, a185, a186, a187, a188, a189, a190, a191;
+  a000=arg[4]? arg[4][0] : 0;
+  a001=-5.0000000000000000e-01;
+  a002=arg[2]? arg[2][0] : 0;
+  a003=(a001*a002);
+  a004=arg[0]? arg[0][0] : 0;
+  a003=(a003/a004);
+  a005=5.0000000000000000e-01;
+  a006=arg[7]? arg[7][0] : 0;
+  a007=(a005*a006);
+  a007=(a007/a004);
+  a008=4.;
+  a009=(a008*a004);
+  a010=arg[1]? arg[1][0] : 0;
+  a011=(a009*a010);
+  a012=casadi_sq(a002);
+  a011=(a011-a012);
+  a013=sqrt(a011);
+  a014=(a007*a013);
+  a015=cos(a014);
+  a016=(a003*a015);
+  a017=(a001/a004);
+  a018=(a017*a013);
+  a019=sin(a014);
+  a020=(a018*a019);
+  a016=(a016+a020);
+  a020=(a001*a002);
+  a021=(a020*a006);
+  a021=(a021/a004);
+  a022=exp(a021);
+  a023=1.4142135623730951e+00;
+  a024=sqrt(a000);
+  a025=(a023*a024);
+  a026=arg[6]? arg[6][0] : 0;
+  a027=arg[9]? arg[9][0] : 0;
+  a026=(a026-a027);
+  a027=arg[3]? arg[3][0] : 0;
+  a026=(a026-a027);
+  a028=sqrt(a026);
+  a029=(a025*a028);
+  a030=(a005/a004);
+  a031=(a030*a013);
+  a032=(a031*a015);
+  a033=(a001*a002);
+  a033=(a033/a004);
+  a034=(a033*a019);
+  a032=(a032+a034);
+  a034=-2.;
+  a035=(a034*a004);
+  a011=sqrt(a011);
+  a035=(a035/a011);
+  a036=-1.4142135623730951e+00;
+  a037=(a036*a024);
+  a038=arg[8]? arg[8][0] : 0;
+  a038=(a038-a027);
+  a039=sqrt(a038);
+  a040=(a037*a039);
+  a041=-7.0710678118654757e-01;
+  a042=(a041*a027);
+  a043=(a042*a024);
+  a038=sqrt(a038);
+  a043=(a043/a038);
+  a040=(a040+a043);
+  a044=(a035*a040);
+  a045=(a004*a002);
+  a046=(a045*a000);
+  a046=(a046/a010);
+  a047=(a046/a011);
+  a044=(a044-a047);
+  a048=(a032*a044);
+  a049=(a048*a022);
+  a029=(a029+a049);
+  a049=7.0710678118654757e-01;
+  a050=(a049*a027);
+  a051=(a050*a024);
+  a026=sqrt(a026);
+  a051=(a051/a026);
+  a029=(a029+a051);
+  a052=(a004*a000);
+  a052=(a052/a010);
+  a053=(a052*a016);
+  a054=(a053*a022);
+  a029=(a029-a054);
+  a054=casadi_sq(a027);
+  a055=(a027*a054);
+  a056=(a010*a055);
+  a057=arg[5]? arg[5][0] : 0;
+  a058=casadi_sq(a057);
+  a059=casadi_sq(a058);
+  a060=casadi_sq(a004);
+  a061=(a059*a060);
+  a062=casadi_sq(a027);
+  a063=casadi_sq(a062);
+  a064=casadi_sq(a010);
+  a065=(a063*a064);
+  a061=(a061+a065);
+  a065=casadi_sq(a057);
+  a066=casadi_sq(a027);
+  a067=(a065*a066);
+  a068=(a067*a012);
+  a061=(a061+a068);
+  a068=(a034*a004);
+  a069=(a068*a010);
+  a070=(a069*a065);
+  a071=(a070*a066);
+  a061=(a061+a071);
+  a056=(a056/a061);
+  a071=(a010*a066);
+  a072=(a004*a065);
+  a071=(a071-a072);
+  a072=(a056*a071);
+  a072=(a027-a072);
+  a073=(a072*a016);
+  a074=(a073*a022);
+  a075=(a027*a002);
+  a075=(a075/a011);
+  a076=(a027*a004);
+  a076=(a023*a076);
+  a077=(a076*a024);
+  a077=(a077/a038);
+  a078=(a077/a011);
+  a079=(a075+a078);
+  a080=(a002*a010);
+  a081=(a080*a055);
+  a081=(a081/a011);
+  a082=(a081/a061);
+  a083=(a082*a071);
+  a079=(a079-a083);
+  a083=(a034*a004);
+  a084=(a083*a002);
+  a085=(a084*a010);
+  a086=(a085*a065);
+  a087=(a086*a055);
+  a087=(a087/a011);
+  a088=(a087/a061);
+  a079=(a079+a088);
+  a089=(a032*a079);
+  a090=(a089*a022);
+  a074=(a074+a090);
+  a090=(a049*a027);
+  a091=(a090*a024);
+  a091=(a091/a026);
+  a092=(a057*a006);
+  a092=(a092/a027);
+  a093=cos(a092);
+  a094=(a091*a093);
+  a074=(a074+a094);
+  a094=(a002*a010);
+  a095=(a094*a065);
+  a096=(a095*a055);
+  a096=(a096/a061);
+  a097=(a096*a093);
+  a074=(a074+a097);
+  a097=(a057*a010);
+  a098=(a097*a066);
+  a098=(a098/a061);
+  a099=(a098*a071);
+  a100=sin(a092);
+  a101=(a099*a100);
+  a074=(a074-a101);
+  a101=casadi_sq(a074);
+  a102=(a057*a010);
+  a103=(a102*a063);
+  a104=(a103*a012);
+  a104=(a104/a011);
+  a105=(a104/a061);
+  a106=(a034*a057);
+  a107=(a106*a004);
+  a108=(a107*a010);
+  a109=(a108*a066);
+  a109=(a109/a011);
+  a110=(a109/a061);
+  a111=(a110*a071);
+  a111=(a105+a111);
+  a112=(a032*a111);
+  a113=(a112*a022);
+  a114=(a049*a027);
+  a115=(a114*a024);
+  a115=(a115/a026);
+  a116=(a115*a100);
+  a113=(a113+a116);
+  a116=(a057*a010);
+  a117=(a116*a066);
+  a117=(a117/a061);
+  a118=(a117*a071);
+  a119=(a118*a093);
+  a113=(a113+a119);
+  a119=(a002*a010);
+  a120=(a119*a065);
+  a121=(a120*a055);
+  a121=(a121/a061);
+  a122=(a121*a100);
+  a113=(a113+a122);
+  a122=(a057*a002);
+  a123=(a122*a010);
+  a124=(a123*a063);
+  a124=(a124/a061);
+  a125=(a124*a016);
+  a126=(a125*a022);
+  a113=(a113+a126);
+  a126=casadi_sq(a113);
+  a101=(a101+a126);
+  a101=sqrt(a101);
+  a029=(a029/a101);
+  a126=1.;
+  a127=(a029<=a126);
+  a128=(a126<=a029);
+  a128=(a128+a127);
+  a127=(a127/a128);
+  a128=-1.;
+  a129=casadi_fmin(a126,a029);
+  a130=(a128<=a129);
+  a131=(a129<=a128);
+  a131=(a131+a130);
+  a130=(a130/a131);
+  a129=casadi_fmax(a128,a129);
+  a129=casadi_sq(a129);
+  a126=(a126-a129);
+  a126=sqrt(a126);
+  a128=(a128/a126);
+  a130=(a130*a128);
+  a127=(a127*a130);
+  a130=(a127/a101);
+  a128=(a022*a130);
+  a126=(a016*a128);
+  a129=(a126/a010);
+  a131=(a000*a129);
+  a132=(a022*a130);
+  a133=(a032*a132);
+  a134=(a133/a011);
+  a135=(a134/a010);
+  a136=(a000*a135);
+  a137=(a002*a136);
+  a131=(a131+a137);
+  a137=(a040*a133);
+  a138=(a137/a011);
+  a138=(a034*a138);
+  a131=(a131-a138);
+  a138=(2.*a074);
+  a029=(a029/a101);
+  a127=(a029*a127);
+  a139=(2.*a101);
+  a127=(a127/a139);
+  a140=(a138*a127);
+  a141=casadi_sq(a113);
+  a142=casadi_sq(a074);
+  a141=(a141+a142);
+  a142=(a113/a141);
+  a140=(a140-a142);
+  a142=(a022*a140);
+  a143=(a032*a142);
+  a144=(a143/a061);
+  a145=(a144/a011);
+  a146=(a055*a145);
+  a147=(a065*a146);
+  a148=(a010*a147);
+  a149=(a002*a148);
+  a149=(a034*a149);
+  a131=(a131+a149);
+  a149=(a143/a011);
+  a150=(a149/a038);
+  a151=(a024*a150);
+  a151=(a023*a151);
+  a152=(a027*a151);
+  a131=(a131+a152);
+  a152=(a017/a004);
+  a128=(a052*a128);
+  a153=(a022*a140);
+  a154=(a072*a153);
+  a128=(a128+a154);
+  a113=(2.*a113);
+  a127=(a113*a127);
+  a074=(a074/a141);
+  a127=(a127+a074);
+  a074=(a022*a127);
+  a141=(a124*a074);
+  a128=(a128+a141);
+  a141=(a019*a128);
+  a154=(a013*a141);
+  a154=(a152*a154);
+  a131=(a131-a154);
+  a154=(a003/a004);
+  a155=(a015*a128);
+  a156=(a154*a155);
+  a131=(a131-a156);
+  a021=(a021/a004);
+  a156=(a053*a130);
+  a157=(a048*a130);
+  a156=(a156-a157);
+  a157=(a089*a140);
+  a156=(a156+a157);
+  a157=(a073*a140);
+  a156=(a156+a157);
+  a157=(a125*a127);
+  a156=(a156+a157);
+  a157=(a112*a127);
+  a156=(a156+a157);
+  a156=(a022*a156);
+  a157=(a021*a156);
+  a131=(a131-a157);
+  a157=(a093*a127);
+  a158=(a117*a157);
+  a159=(a100*a140);
+  a160=(a098*a159);
+  a161=(a082*a143);
+  a160=(a160+a161);
+  a153=(a016*a153);
+  a161=(a056*a153);
+  a160=(a160+a161);
+  a158=(a158-a160);
+  a160=(a022*a127);
+  a161=(a032*a160);
+  a162=(a110*a161);
+  a158=(a158+a162);
+  a162=(a065*a158);
+  a131=(a131-a162);
+  a162=(a071*a161);
+  a163=(a162/a061);
+  a164=(a163/a011);
+  a165=(a066*a164);
+  a166=(a010*a165);
+  a167=(a106*a166);
+  a131=(a131+a167);
+  a167=(a098/a061);
+  a159=(a071*a159);
+  a168=(a167*a159);
+  a169=(a096/a061);
+  a170=(a093*a140);
+  a171=(a169*a170);
+  a168=(a168-a171);
+  a088=(a088/a061);
+  a171=(a088*a143);
+  a168=(a168-a171);
+  a171=(a082/a061);
+  a172=(a071*a143);
+  a173=(a171*a172);
+  a168=(a168+a173);
+  a173=(a056/a061);
+  a174=(a071*a153);
+  a175=(a173*a174);
+  a168=(a168+a175);
+  a175=(a124/a061);
+  a074=(a016*a074);
+  a176=(a175*a074);
+  a168=(a168-a176);
+  a176=(a121/a061);
+  a177=(a100*a127);
+  a178=(a176*a177);
+  a168=(a168-a178);
+  a178=(a117/a061);
+  a157=(a071*a157);
+  a179=(a178*a157);
+  a168=(a168-a179);
+  a179=(a110/a061);
+  a162=(a179*a162);
+  a168=(a168-a162);
+  a105=(a105/a061);
+  a162=(a105*a161);
+  a168=(a168-a162);
+  a162=(a066*a168);
+  a180=(a065*a162);
+  a181=(a010*a180);
+  a181=(a034*a181);
+  a131=(a131+a181);
+  a181=(2.*a004);
+  a182=(a059*a168);
+  a182=(a181*a182);
+  a131=(a131+a182);
+  a182=(a033/a004);
+  a142=(a079*a142);
+  a132=(a044*a132);
+  a142=(a142-a132);
+  a160=(a111*a160);
+  a142=(a142+a160);
+  a160=(a019*a142);
+  a132=(a182*a160);
+  a131=(a131-a132);
+  a132=(a007/a004);
+  a183=cos(a014);
+  a184=(a018*a128);
+  a185=(a033*a142);
+  a184=(a184+a185);
+  a184=(a183*a184);
+  a014=sin(a014);
+  a128=(a003*a128);
+  a185=(a031*a142);
+  a128=(a128+a185);
+  a128=(a014*a128);
+  a184=(a184-a128);
+  a128=(a013*a184);
+  a185=(a132*a128);
+  a131=(a131-a185);
+  a185=(a035/a011);
+  a137=(a185*a137);
+  a047=(a047/a011);
+  a186=(a047*a133);
+  a137=(a137-a186);
+  a087=(a087/a011);
+  a144=(a087*a144);
+  a137=(a137-a144);
+  a081=(a081/a011);
+  a172=(a172/a061);
+  a144=(a081*a172);
+  a137=(a137+a144);
+  a078=(a078/a011);
+  a144=(a078*a143);
+  a137=(a137-a144);
+  a075=(a075/a011);
+  a144=(a075*a143);
+  a137=(a137-a144);
+  a109=(a109/a011);
+  a163=(a109*a163);
+  a137=(a137-a163);
+  a104=(a104/a011);
+  a161=(a161/a061);
+  a163=(a104*a161);
+  a137=(a137-a163);
+  a163=(2.*a011);
+  a137=(a137/a163);
+  a141=(a017*a141);
+  a184=(a007*a184);
+  a141=(a141+a184);
+  a142=(a015*a142);
+  a184=(a030*a142);
+  a141=(a141+a184);
+  a184=(2.*a013);
+  a141=(a141/a184);
+  a137=(a137+a141);
+  a141=(a010*a137);
+  a141=(a008*a141);
+  a131=(a131+a141);
+  a141=(a030/a004);
+  a142=(a013*a142);
+  a142=(a141*a142);
+  a131=(a131-a142);
+  if (res[0]!=0) res[0][0]=a131;
+  a170=(a170/a061);
+  a131=(a055*a170);
+  a142=(a065*a131);
+  a144=(a002*a142);
+  a186=(a052/a010);
+  a126=(a186*a126);
+  a046=(a046/a010);
+  a134=(a046*a134);
+  a126=(a126+a134);
+  a159=(a159/a061);
+  a134=(a066*a159);
+  a187=(a057*a134);
+  a126=(a126+a187);
+  a144=(a144-a126);
+  a147=(a084*a147);
+  a144=(a144+a147);
+  a172=(a172/a011);
+  a147=(a055*a172);
+  a126=(a002*a147);
+  a144=(a144-a126);
+  a174=(a174/a061);
+  a126=(a055*a174);
+  a144=(a144-a126);
+  a074=(a074/a061);
+  a126=(a063*a074);
+  a187=(a122*a126);
+  a144=(a144+a187);
+  a177=(a177/a061);
+  a187=(a055*a177);
+  a188=(a065*a187);
+  a189=(a002*a188);
+  a144=(a144+a189);
+  a157=(a157/a061);
+  a189=(a066*a157);
+  a190=(a057*a189);
+  a144=(a144+a190);
+  a190=(a066*a158);
+  a144=(a144+a190);
+  a165=(a107*a165);
+  a144=(a144+a165);
+  a180=(a068*a180);
+  a144=(a144+a180);
+  a180=(2.*a010);
+  a165=(a063*a168);
+  a165=(a180*a165);
+  a144=(a144+a165);
+  a161=(a161/a011);
+  a165=(a012*a161);
+  a190=(a063*a165);
+  a191=(a057*a190);
+  a144=(a144+a191);
+  a191=(a009*a137);
+  a144=(a144+a191);
+  if (res[1]!=0) res[1][0]=a144;
+  a136=(a004*a136);
+  a142=(a010*a142);
+  a136=(a136+a142);
+  a148=(a083*a148);
+  a136=(a136+a148);
+  a147=(a010*a147);
+  a136=(a136-a147);
+  a143=(a143/a011);
+  a147=(a027*a143);
+  a136=(a136+a147);
+  a155=(a155/a004);
+  a155=(a001*a155);
+  a136=(a136+a155);
+  a126=(a010*a126);
+  a155=(a057*a126);
+  a136=(a136+a155);
+  a188=(a010*a188);
+  a136=(a136+a188);
+  a156=(a156/a004);
+  a188=(a006*a156);
+  a188=(a001*a188);
+  a136=(a136+a188);
+  a160=(a160/a004);
+  a160=(a001*a160);
+  a136=(a136+a160);
+  a160=(2.*a002);
+  a188=(a067*a168);
+  a161=(a103*a161);
+  a188=(a188+a161);
+  a188=(a188-a137);
+  a188=(a160*a188);
+  a136=(a136+a188);
+  if (res[2]!=0) res[2][0]=a136;
+  a136=(a093*a140);
+  a188=(a136/a026);
+  a137=(a024*a188);
+  a137=(a049*a137);
+  a161=(a130/a026);
+  a155=(a024*a161);
+  a155=(a049*a155);
+  a133=(a035*a133);
+  a147=(a133/a038);
+  a148=(a024*a147);
+  a148=(a041*a148);
+  a155=(a155+a148);
+  a137=(a137-a155);
+  a043=(a043/a038);
+  a155=(a043*a133);
+  a077=(a077/a038);
+  a149=(a077*a149);
+  a155=(a155-a149);
+  a149=(2.*a038);
+  a155=(a155/a149);
+  a148=(a037*a133);
+  a142=(2.*a039);
+  a148=(a148/a142);
+  a155=(a155-a148);
+  a137=(a137-a155);
+  a151=(a004*a151);
+  a137=(a137+a151);
+  a143=(a002*a143);
+  a137=(a137+a143);
+  a137=(a137+a153);
+  a170=(a095*a170);
+  a145=(a086*a145);
+  a170=(a170+a145);
+  a172=(a080*a172);
+  a170=(a170-a172);
+  a174=(a010*a174);
+  a170=(a170-a174);
+  a177=(a120*a177);
+  a170=(a170+a177);
+  a177=(a054*a170);
+  a137=(a137+a177);
+  a177=(2.*a027);
+  a170=(a027*a170);
+  a170=(a177*a170);
+  a137=(a137+a170);
+  a170=(a092/a027);
+  a174=cos(a092);
+  a172=(a121*a127);
+  a145=(a099*a140);
+  a172=(a172-a145);
+  a145=(a115*a127);
+  a172=(a172+a145);
+  a172=(a174*a172);
+  a092=sin(a092);
+  a145=(a096*a140);
+  a140=(a091*a140);
+  a145=(a145+a140);
+  a140=(a118*a127);
+  a145=(a145+a140);
+  a145=(a092*a145);
+  a172=(a172-a145);
+  a145=(a170*a172);
+  a137=(a137-a145);
+  a051=(a051/a026);
+  a145=(a051*a130);
+  a140=(a091/a026);
+  a136=(a140*a136);
+  a145=(a145-a136);
+  a136=(a115/a026);
+  a127=(a100*a127);
+  a153=(a136*a127);
+  a145=(a145-a153);
+  a153=(2.*a026);
+  a145=(a145/a153);
+  a143=(a025*a130);
+  a151=(2.*a028);
+  a143=(a143/a151);
+  a145=(a145-a143);
+  a137=(a137-a145);
+  a127=(a127/a026);
+  a143=(a024*a127);
+  a143=(a049*a143);
+  a137=(a137+a143);
+  a143=(2.*a027);
+  a157=(a116*a157);
+  a159=(a097*a159);
+  a157=(a157-a159);
+  a159=(a010*a158);
+  a157=(a157+a159);
+  a164=(a108*a164);
+  a157=(a157+a164);
+  a164=(a070*a168);
+  a157=(a157+a164);
+  a164=(a012*a168);
+  a159=(a065*a164);
+  a157=(a157+a159);
+  a157=(a143*a157);
+  a137=(a137+a157);
+  a157=(2.*a027);
+  a062=(2.*a062);
+  a074=(a123*a074);
+  a159=(a064*a168);
+  a074=(a074+a159);
+  a165=(a102*a165);
+  a074=(a074+a165);
+  a074=(a062*a074);
+  a074=(a157*a074);
+  a137=(a137+a074);
+  if (res[3]!=0) res[3][0]=a137;
+  a129=(a004*a129);
+  a135=(a045*a135);
+  a129=(a129+a135);
+  a188=(a090*a188);
+  a161=(a050*a161);
+  a147=(a042*a147);
+  a161=(a161+a147);
+  a133=(a039*a133);
+  a133=(a036*a133);
+  a161=(a161+a133);
+  a130=(a028*a130);
+  a130=(a023*a130);
+  a161=(a161+a130);
+  a188=(a188-a161);
+  a150=(a076*a150);
+  a188=(a188+a150);
+  a127=(a114*a127);
+  a188=(a188+a127);
+  a127=(2.*a024);
+  a188=(a188/a127);
+  a129=(a129+a188);
+  if (res[4]!=0) res[4][0]=a129;
+  a126=(a002*a126);
+  a134=(a010*a134);
+  a126=(a126-a134);
+  a189=(a010*a189);
+  a126=(a126+a189);
+  a172=(a172/a027);
+  a189=(a006*a172);
+  a126=(a126+a189);
+  a166=(a004*a166);
+  a166=(a034*a166);
+  a126=(a126+a166);
+  a166=(2.*a057);
+  a131=(a094*a131);
+  a146=(a085*a146);
+  a131=(a131+a146);
+  a187=(a119*a187);
+  a131=(a131+a187);
+  a158=(a004*a158);
+  a131=(a131-a158);
+  a162=(a069*a162);
+  a131=(a131+a162);
+  a164=(a066*a164);
+  a131=(a131+a164);
+  a131=(a166*a131);
+  a126=(a126+a131);
+  a131=(2.*a057);
+  a058=(2.*a058);
+  a168=(a060*a168);
+  a168=(a058*a168);
+  a168=(a131*a168);
+  a126=(a126+a168);
+  a190=(a010*a190);
+  a126=(a126+a190);
+  if (res[5]!=0) res[5][0]=a126;
+  if (res[6]!=0) res[6][0]=a145;
+  a172=(a057*a172);
+  a156=(a020*a156);
+  a172=(a172+a156);
+  a128=(a128/a004);
+  a128=(a005*a128);
+  a172=(a172+a128);
+  if (res[7]!=0) res[7][0]=a172;
+  if (res[8]!=0) res[8][0]=a155;
+  a145=(-a145);
+  if (res[9]!=0) res[9][0]=a145;
+  a145=(a022/a101);
+  a155=(a032*a145);
+  a040=(a040*a155);
+  a172=(a040/a011);
+  a172=(a034*a172);
+  a128=(a022/a101);
+  a156=(a016*a128);
+  a126=(a156/a010);
+  a190=(a000*a126);
+  a168=(a155/a011);
+  a164=(a168/a010);
+  a000=(a000*a164);
+  a162=(a002*a000);
+  a190=(a190+a162);
+  a172=(a172-a190);
+  a029=(a029/a139);
+  a138=(a138*a029);
+  a139=(a022*a138);
+  a190=(a032*a139);
+  a162=(a190/a061);
+  a158=(a162/a011);
+  a187=(a055*a158);
+  a146=(a065*a187);
+  a189=(a010*a146);
+  a134=(a002*a189);
+  a134=(a034*a134);
+  a172=(a172-a134);
+  a134=(a190/a011);
+  a129=(a134/a038);
+  a188=(a024*a129);
+  a188=(a023*a188);
+  a150=(a027*a188);
+  a172=(a172-a150);
+  a052=(a052*a128);
+  a128=(a022*a138);
+  a072=(a072*a128);
+  a052=(a052+a072);
+  a113=(a113*a029);
+  a029=(a022*a113);
+  a124=(a124*a029);
+  a052=(a052+a124);
+  a124=(a019*a052);
+  a072=(a013*a124);
+  a152=(a152*a072);
+  a172=(a172+a152);
+  a152=(a015*a052);
+  a154=(a154*a152);
+  a172=(a172+a154);
+  a048=(a048/a101);
+  a053=(a053/a101);
+  a048=(a048-a053);
+  a089=(a089*a138);
+  a048=(a048-a089);
+  a073=(a073*a138);
+  a048=(a048-a073);
+  a125=(a125*a113);
+  a048=(a048-a125);
+  a112=(a112*a113);
+  a048=(a048-a112);
+  a048=(a022*a048);
+  a021=(a021*a048);
+  a172=(a172-a021);
+  a021=(a100*a138);
+  a098=(a098*a021);
+  a082=(a082*a190);
+  a098=(a098+a082);
+  a128=(a016*a128);
+  a056=(a056*a128);
+  a098=(a098+a056);
+  a056=(a093*a113);
+  a117=(a117*a056);
+  a098=(a098-a117);
+  a022=(a022*a113);
+  a032=(a032*a022);
+  a110=(a110*a032);
+  a098=(a098-a110);
+  a110=(a065*a098);
+  a172=(a172-a110);
+  a110=(a071*a032);
+  a117=(a110/a061);
+  a082=(a117/a011);
+  a112=(a066*a082);
+  a125=(a010*a112);
+  a106=(a106*a125);
+  a172=(a172-a106);
+  a106=(a093*a138);
+  a169=(a169*a106);
+  a021=(a071*a021);
+  a167=(a167*a021);
+  a169=(a169-a167);
+  a088=(a088*a190);
+  a169=(a169+a088);
+  a088=(a071*a190);
+  a171=(a171*a088);
+  a169=(a169-a171);
+  a171=(a071*a128);
+  a173=(a173*a171);
+  a169=(a169-a173);
+  a016=(a016*a029);
+  a175=(a175*a016);
+  a169=(a169+a175);
+  a175=(a100*a113);
+  a176=(a176*a175);
+  a169=(a169+a176);
+  a071=(a071*a056);
+  a178=(a178*a071);
+  a169=(a169+a178);
+  a179=(a179*a110);
+  a169=(a169+a179);
+  a105=(a105*a032);
+  a169=(a169+a105);
+  a105=(a066*a169);
+  a179=(a065*a105);
+  a110=(a010*a179);
+  a110=(a034*a110);
+  a172=(a172+a110);
+  a059=(a059*a169);
+  a181=(a181*a059);
+  a172=(a172+a181);
+  a044=(a044*a145);
+  a079=(a079*a139);
+  a044=(a044-a079);
+  a111=(a111*a022);
+  a044=(a044-a111);
+  a019=(a019*a044);
+  a182=(a182*a019);
+  a172=(a172-a182);
+  a033=(a033*a044);
+  a018=(a018*a052);
+  a033=(a033-a018);
+  a183=(a183*a033);
+  a031=(a031*a044);
+  a003=(a003*a052);
+  a031=(a031-a003);
+  a014=(a014*a031);
+  a183=(a183-a014);
+  a014=(a013*a183);
+  a132=(a132*a014);
+  a172=(a172-a132);
+  a047=(a047*a155);
+  a185=(a185*a040);
+  a047=(a047-a185);
+  a087=(a087*a162);
+  a047=(a047+a087);
+  a088=(a088/a061);
+  a081=(a081*a088);
+  a047=(a047-a081);
+  a078=(a078*a190);
+  a047=(a047+a078);
+  a075=(a075*a190);
+  a047=(a047+a075);
+  a109=(a109*a117);
+  a047=(a047+a109);
+  a032=(a032/a061);
+  a104=(a104*a032);
+  a047=(a047+a104);
+  a047=(a047/a163);
+  a007=(a007*a183);
+  a017=(a017*a124);
+  a007=(a007-a017);
+  a015=(a015*a044);
+  a030=(a030*a015);
+  a007=(a007+a030);
+  a007=(a007/a184);
+  a047=(a047+a007);
+  a007=(a010*a047);
+  a008=(a008*a007);
+  a172=(a172+a008);
+  a013=(a013*a015);
+  a141=(a141*a013);
+  a172=(a172-a141);
+  if (res[10]!=0) res[10][0]=a172;
+  a186=(a186*a156);
+  a046=(a046*a168);
+  a186=(a186+a046);
+  a021=(a021/a061);
+  a046=(a066*a021);
+  a168=(a057*a046);
+  a186=(a186+a168);
+  a106=(a106/a061);
+  a168=(a055*a106);
+  a156=(a065*a168);
+  a172=(a002*a156);
+  a186=(a186-a172);
+  a084=(a084*a146);
+  a186=(a186-a084);
+  a088=(a088/a011);
+  a084=(a055*a088);
+  a146=(a002*a084);
+  a186=(a186+a146);
+  a171=(a171/a061);
+  a146=(a055*a171);
+  a186=(a186+a146);
+  a016=(a016/a061);
+  a146=(a063*a016);
+  a122=(a122*a146);
+  a186=(a186-a122);
+  a175=(a175/a061);
+  a055=(a055*a175);
+  a122=(a065*a055);
+  a172=(a002*a122);
+  a186=(a186-a172);
+  a071=(a071/a061);
+  a061=(a066*a071);
+  a172=(a057*a061);
+  a186=(a186-a172);
+  a172=(a066*a098);
+  a186=(a186+a172);
+  a107=(a107*a112);
+  a186=(a186-a107);
+  a068=(a068*a179);
+  a186=(a186+a068);
+  a068=(a063*a169);
+  a180=(a180*a068);
+  a186=(a186+a180);
+  a032=(a032/a011);
+  a180=(a012*a032);
+  a063=(a063*a180);
+  a068=(a057*a063);
+  a186=(a186-a068);
+  a009=(a009*a047);
+  a186=(a186+a009);
+  if (res[11]!=0) res[11][0]=a186;
+  a084=(a010*a084);
+  a000=(a004*a000);
+  a156=(a010*a156);
+  a000=(a000+a156);
+  a083=(a083*a189);
+  a000=(a000+a083);
+  a084=(a084-a000);
+  a190=(a190/a011);
+  a011=(a027*a190);
+  a084=(a084-a011);
+  a152=(a152/a004);
+  a152=(a001*a152);
+  a084=(a084-a152);
+  a146=(a010*a146);
+  a152=(a057*a146);
+  a084=(a084-a152);
+  a122=(a010*a122);
+  a084=(a084-a122);
+  a048=(a048/a004);
+  a122=(a006*a048);
+  a122=(a001*a122);
+  a084=(a084+a122);
+  a019=(a019/a004);
+  a001=(a001*a019);
+  a084=(a084+a001);
+  a067=(a067*a169);
+  a103=(a103*a032);
+  a067=(a067-a103);
+  a067=(a067-a047);
+  a160=(a160*a067);
+  a084=(a084+a160);
+  if (res[12]!=0) res[12][0]=a084;
+  a084=(1./a026);
+  a084=(a084/a101);
+  a160=(a024*a084);
+  a160=(a049*a160);
+  a035=(a035*a155);
+  a038=(a035/a038);
+  a155=(a024*a038);
+  a041=(a041*a155);
+  a160=(a160+a041);
+  a093=(a093*a138);
+  a041=(a093/a026);
+  a155=(a024*a041);
+  a155=(a049*a155);
+  a160=(a160-a155);
+  a037=(a037*a035);
+  a037=(a037/a142);
+  a077=(a077*a134);
+  a043=(a043*a035);
+  a077=(a077-a043);
+  a077=(a077/a149);
+  a037=(a037+a077);
+  a160=(a160-a037);
+  a188=(a004*a188);
+  a160=(a160-a188);
+  a190=(a002*a190);
+  a160=(a160-a190);
+  a160=(a160-a128);
+  a080=(a080*a088);
+  a095=(a095*a106);
+  a086=(a086*a158);
+  a095=(a095+a086);
+  a080=(a080-a095);
+  a171=(a010*a171);
+  a080=(a080+a171);
+  a120=(a120*a175);
+  a080=(a080-a120);
+  a054=(a054*a080);
+  a160=(a160+a054);
+  a080=(a027*a080);
+  a177=(a177*a080);
+  a160=(a160+a177);
+  a096=(a096*a138);
+  a091=(a091*a138);
+  a096=(a096+a091);
+  a118=(a118*a113);
+  a096=(a096+a118);
+  a092=(a092*a096);
+  a099=(a099*a138);
+  a121=(a121*a113);
+  a099=(a099-a121);
+  a115=(a115*a113);
+  a099=(a099-a115);
+  a174=(a174*a099);
+  a092=(a092+a174);
+  a170=(a170*a092);
+  a160=(a160-a170);
+  a025=(a025/a101);
+  a025=(a025/a151);
+  a140=(a140*a093);
+  a051=(a051/a101);
+  a140=(a140-a051);
+  a100=(a100*a113);
+  a136=(a136*a100);
+  a140=(a140+a136);
+  a140=(a140/a153);
+  a025=(a025+a140);
+  a160=(a160-a025);
+  a100=(a100/a026);
+  a024=(a024*a100);
+  a049=(a049*a024);
+  a160=(a160-a049);
+  a097=(a097*a021);
+  a116=(a116*a071);
+  a097=(a097-a116);
+  a116=(a010*a098);
+  a097=(a097+a116);
+  a108=(a108*a082);
+  a097=(a097-a108);
+  a070=(a070*a169);
+  a097=(a097+a070);
+  a012=(a012*a169);
+  a065=(a065*a012);
+  a097=(a097+a065);
+  a143=(a143*a097);
+  a160=(a160+a143);
+  a064=(a064*a169);
+  a123=(a123*a016);
+  a064=(a064-a123);
+  a102=(a102*a180);
+  a064=(a064-a102);
+  a062=(a062*a064);
+  a157=(a157*a062);
+  a160=(a160+a157);
+  if (res[13]!=0) res[13][0]=a160;
+  a050=(a050*a084);
+  a042=(a042*a038);
+  a050=(a050+a042);
+  a039=(a039*a035);
+  a036=(a036*a039);
+  a050=(a050+a036);
+  a028=(a028/a101);
+  a023=(a023*a028);
+  a050=(a050+a023);
+  a090=(a090*a041);
+  a050=(a050-a090);
+  a076=(a076*a129);
+  a050=(a050-a076);
+  a114=(a114*a100);
+  a050=(a050-a114);
+  a050=(a050/a127);
+  a126=(a004*a126);
+  a045=(a045*a164);
+  a126=(a126+a045);
+  a050=(a050-a126);
+  if (res[14]!=0) res[14][0]=a050;
+  a046=(a010*a046);
+  a002=(a002*a146);
+  a046=(a046-a002);
+  a061=(a010*a061);
+  a046=(a046-a061);
+  a092=(a092/a027);
+  a006=(a006*a092);
+  a046=(a046+a006);
+  a125=(a004*a125);
+  a034=(a034*a125);
+  a046=(a046-a034);
+  a069=(a069*a105);
+  a094=(a094*a168);
+  a085=(a085*a187);
+  a094=(a094+a085);
+  a119=(a119*a055);
+  a094=(a094+a119);
+  a098=(a004*a098);
+  a094=(a094+a098);
+  a069=(a069-a094);
+  a066=(a066*a012);
+  a069=(a069+a066);
+  a166=(a166*a069);
+  a046=(a046+a166);
+  a060=(a060*a169);
+  a058=(a058*a060);
+  a131=(a131*a058);
+  a046=(a046+a131);
+  a010=(a010*a063);
+  a046=(a046-a010);
+  if (res[15]!=0) res[15][0]=a046;
+  if (res[16]!=0) res[16][0]=a025;
+  a057=(a057*a092);
+  a020=(a020*a048);
+  a057=(a057+a020);
+  a014=(a014/a004);
+  a005=(a005*a014);
+  a057=(a057+a005);
+  if (res[17]!=0) res[17][0]=a057;
+  if (res[18]!=0) res[18][0]=a037;
+  a025=(-a025);
+  if (res[19]!=0) res[19][0]=a025;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f37(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_touchdown_angle_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_touchdown_angle_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_touchdown_angle_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_touchdown_angle_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_touchdown_angle_n_out(void) { return 20;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_touchdown_angle_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_touchdown_angle_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "dt_stance";
+    case 8: return "y_apex_est";
+    case 9: return "y_ft_lo";
+    case 10: return "out_gamma_td";
+    case 11: return "out_r_over_R";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_touchdown_angle_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_gamma_td_M_eq";
+    case 1: return "jac_gamma_td_k_eq";
+    case 2: return "jac_gamma_td_b_eq";
+    case 3: return "jac_gamma_td_L";
+    case 4: return "jac_gamma_td_g";
+    case 5: return "jac_gamma_td_xdot_des";
+    case 6: return "jac_gamma_td_h_des";
+    case 7: return "jac_gamma_td_dt_stance";
+    case 8: return "jac_gamma_td_y_apex_est";
+    case 9: return "jac_gamma_td_y_ft_lo";
+    case 10: return "jac_r_over_R_M_eq";
+    case 11: return "jac_r_over_R_k_eq";
+    case 12: return "jac_r_over_R_b_eq";
+    case 13: return "jac_r_over_R_L";
+    case 14: return "jac_r_over_R_g";
+    case 15: return "jac_r_over_R_xdot_des";
+    case 16: return "jac_r_over_R_h_des";
+    case 17: return "jac_r_over_R_dt_stance";
+    case 18: return "jac_r_over_R_y_apex_est";
+    case 19: return "jac_r_over_R_y_ft_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 20;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_apex_est,fwd_y_ft_lo)->(fwd_gamma_td,fwd_r_over_R) */
+static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115;
+  a000=arg[3]? arg[3][0] : 0;
+  a001=arg[1]? arg[1][0] : 0;
+  a002=casadi_sq(a000);
+  a003=(a000*a002);
+  a004=(a001*a003);
+  a005=arg[5]? arg[5][0] : 0;
+  a006=casadi_sq(a005);
+  a007=casadi_sq(a006);
+  a008=arg[0]? arg[0][0] : 0;
+  a009=casadi_sq(a008);
+  a010=(a007*a009);
+  a011=casadi_sq(a000);
+  a012=casadi_sq(a011);
+  a013=casadi_sq(a001);
+  a014=(a012*a013);
+  a010=(a010+a014);
+  a014=casadi_sq(a005);
+  a015=casadi_sq(a000);
+  a016=(a014*a015);
+  a017=arg[2]? arg[2][0] : 0;
+  a018=casadi_sq(a017);
+  a019=(a016*a018);
+  a010=(a010+a019);
+  a019=-2.;
+  a020=(a019*a008);
+  a021=(a020*a001);
+  a022=(a021*a014);
+  a023=(a022*a015);
+  a010=(a010+a023);
+  a004=(a004/a010);
+  a023=(a001*a015);
+  a024=(a008*a014);
+  a023=(a023-a024);
+  a024=(a004*a023);
+  a024=(a000-a024);
+  a025=-5.0000000000000000e-01;
+  a026=(a025*a017);
+  a026=(a026/a008);
+  a027=5.0000000000000000e-01;
+  a028=arg[7]? arg[7][0] : 0;
+  a029=(a027*a028);
+  a029=(a029/a008);
+  a030=4.;
+  a031=(a030*a008);
+  a032=(a031*a001);
+  a032=(a032-a018);
+  a033=sqrt(a032);
+  a034=(a029*a033);
+  a035=cos(a034);
+  a036=(a026*a035);
+  a037=(a025/a008);
+  a038=(a037*a033);
+  a039=sin(a034);
+  a040=(a038*a039);
+  a036=(a036+a040);
+  a040=(a024*a036);
+  a041=(a025*a017);
+  a042=(a041*a028);
+  a042=(a042/a008);
+  a043=exp(a042);
+  a044=(a040*a043);
+  a045=(a027/a008);
+  a046=(a045*a033);
+  a047=(a046*a035);
+  a048=(a025*a017);
+  a048=(a048/a008);
+  a049=(a048*a039);
+  a047=(a047+a049);
+  a049=(a000*a017);
+  a032=sqrt(a032);
+  a049=(a049/a032);
+  a050=1.4142135623730951e+00;
+  a051=(a000*a008);
+  a051=(a050*a051);
+  a052=arg[4]? arg[4][0] : 0;
+  a053=sqrt(a052);
+  a054=(a051*a053);
+  a055=arg[8]? arg[8][0] : 0;
+  a055=(a055-a000);
+  a056=sqrt(a055);
+  a054=(a054/a056);
+  a057=(a054/a032);
+  a058=(a049+a057);
+  a059=(a017*a001);
+  a060=(a059*a003);
+  a060=(a060/a032);
+  a061=(a060/a010);
+  a062=(a061*a023);
+  a058=(a058-a062);
+  a062=(a019*a008);
+  a063=(a062*a017);
+  a064=(a063*a001);
+  a065=(a064*a014);
+  a066=(a065*a003);
+  a066=(a066/a032);
+  a067=(a066/a010);
+  a058=(a058+a067);
+  a068=(a047*a058);
+  a069=(a068*a043);
+  a044=(a044+a069);
+  a069=7.0710678118654757e-01;
+  a070=(a069*a000);
+  a071=(a070*a053);
+  a072=arg[6]? arg[6][0] : 0;
+  a073=arg[9]? arg[9][0] : 0;
+  a072=(a072-a073);
+  a072=(a072-a000);
+  a073=sqrt(a072);
+  a071=(a071/a073);
+  a074=(a005*a028);
+  a074=(a074/a000);
+  a075=cos(a074);
+  a076=(a071*a075);
+  a044=(a044+a076);
+  a076=(a017*a001);
+  a077=(a076*a014);
+  a078=(a077*a003);
+  a078=(a078/a010);
+  a079=(a078*a075);
+  a044=(a044+a079);
+  a079=(a005*a001);
+  a080=(a079*a015);
+  a080=(a080/a010);
+  a081=(a080*a023);
+  a082=sin(a074);
+  a083=(a081*a082);
+  a044=(a044-a083);
+  a083=(a005*a001);
+  a084=(a083*a012);
+  a085=(a084*a018);
+  a085=(a085/a032);
+  a086=(a085/a010);
+  a087=(a019*a005);
+  a088=(a087*a008);
+  a089=(a088*a001);
+  a090=(a089*a015);
+  a090=(a090/a032);
+  a091=(a090/a010);
+  a092=(a091*a023);
+  a092=(a086+a092);
+  a093=(a047*a092);
+  a094=(a093*a043);
+  a095=(a069*a000);
+  a096=(a095*a053);
+  a096=(a096/a073);
+  a097=(a096*a082);
+  a094=(a094+a097);
+  a097=(a005*a001);
+  a098=(a097*a015);
+  a098=(a098/a010);
+  a099=(a098*a023);
+  a100=(a099*a075);
+  a094=(a094+a100);
+  a100=(a017*a001);
+  a101=(a100*a014);
+  a102=(a101*a003);
+  a102=(a102/a010);
+  a103=(a102*a082);
+  a094=(a094+a103);
+  a103=(a005*a017);
+  a104=(a103*a001);
+  a105=(a104*a012);
+  a105=(a105/a010);
+  a106=(a105*a036);
+  a107=(a106*a043);
+  a094=(a094+a107);
+  a107=casadi_sq(a094);
+  a108=casadi_sq(a044);
+  a107=(a107+a108);
+  a108=(a044/a107);
+  a109=arg[12]? arg[12][0] : 0;
+  a030=(a030*a109);
+  a030=(a001*a030);
+  a110=arg[13]? arg[13][0] : 0;
+  a031=(a031*a110);
+  a030=(a030+a031);
+  a031=(2.*a017);
+  a111=arg[14]? arg[14][0] : 0;
+  a031=(a031*a111);
+  a030=(a030-a031);
+  a112=(2.*a033);
+  a112=(a030/a112);
+  a113=(a045*a112);
+  a045=(a045/a008);
+  a045=(a045*a109);
+  a045=(a033*a045);
+  a113=(a113-a045);
+  a113=(a035*a113);
+  a045=sin(a034);
+  a114=arg[19]? arg[19][0] : 0;
+  a027=(a027*a114);
+  a027=(a027/a008);
+  a115=(a029/a008);
+  a115=(a115*a109);
+  a027=(a027-a115);
+  a027=(a033*a027);
+  a029=(a029*a112);
+  a027=(a027+a029);
+  a045=(a045*a027);
+  a046=(a046*a045);
+  a113=(a113-a046);
+  a046=(a025*a111);
+  a046=(a046/a008);
+  a029=(a048/a008);
+  a029=(a029*a109);
+  a046=(a046-a029);
+  a046=(a039*a046);
+  a034=cos(a034);
+  a034=(a034*a027);
+  a048=(a048*a034);
+  a046=(a046+a048);
+  a113=(a113+a046);
+  a092=(a092*a113);
+  a046=arg[17]? arg[17][0] : 0;
+  a048=(a001*a046);
+  a027=(a005*a110);
+  a048=(a048+a027);
+  a048=(a012*a048);
+  a011=(2.*a011);
+  a027=(2.*a000);
+  a029=arg[15]? arg[15][0] : 0;
+  a027=(a027*a029);
+  a011=(a011*a027);
+  a083=(a083*a011);
+  a048=(a048+a083);
+  a048=(a018*a048);
+  a084=(a084*a031);
+  a048=(a048+a084);
+  a048=(a048/a032);
+  a085=(a085/a032);
+  a084=(2.*a032);
+  a030=(a030/a084);
+  a085=(a085*a030);
+  a048=(a048-a085);
+  a048=(a048/a010);
+  a086=(a086/a010);
+  a006=(2.*a006);
+  a085=(2.*a005);
+  a085=(a085*a046);
+  a006=(a006*a085);
+  a009=(a009*a006);
+  a006=(2.*a008);
+  a006=(a006*a109);
+  a007=(a007*a006);
+  a009=(a009+a007);
+  a013=(a013*a011);
+  a007=(2.*a001);
+  a007=(a007*a110);
+  a007=(a012*a007);
+  a013=(a013+a007);
+  a009=(a009+a013);
+  a013=(2.*a005);
+  a013=(a013*a046);
+  a007=(a015*a013);
+  a006=(2.*a000);
+  a006=(a006*a029);
+  a085=(a014*a006);
+  a007=(a007+a085);
+  a018=(a018*a007);
+  a016=(a016*a031);
+  a018=(a018+a016);
+  a009=(a009+a018);
+  a018=(a019*a109);
+  a018=(a001*a018);
+  a020=(a020*a110);
+  a018=(a018+a020);
+  a018=(a014*a018);
+  a021=(a021*a013);
+  a018=(a018+a021);
+  a018=(a015*a018);
+  a022=(a022*a006);
+  a018=(a018+a022);
+  a009=(a009+a018);
+  a086=(a086*a009);
+  a048=(a048-a086);
+  a086=(a019*a046);
+  a086=(a008*a086);
+  a087=(a087*a109);
+  a086=(a086+a087);
+  a086=(a001*a086);
+  a088=(a088*a110);
+  a086=(a086+a088);
+  a086=(a015*a086);
+  a089=(a089*a006);
+  a086=(a086+a089);
+  a086=(a086/a032);
+  a090=(a090/a032);
+  a090=(a090*a030);
+  a086=(a086-a090);
+  a086=(a086/a010);
+  a090=(a091/a010);
+  a090=(a090*a009);
+  a086=(a086-a090);
+  a086=(a023*a086);
+  a090=(a015*a110);
+  a089=(a001*a006);
+  a090=(a090+a089);
+  a089=(a014*a109);
+  a088=(a008*a013);
+  a089=(a089+a088);
+  a090=(a090-a089);
+  a091=(a091*a090);
+  a086=(a086+a091);
+  a048=(a048+a086);
+  a048=(a047*a048);
+  a092=(a092+a048);
+  a092=(a043*a092);
+  a048=(a025*a111);
+  a048=(a028*a048);
+  a041=(a041*a114);
+  a048=(a048+a041);
+  a048=(a048/a008);
+  a042=(a042/a008);
+  a042=(a042*a109);
+  a048=(a048-a042);
+  a048=(a043*a048);
+  a093=(a093*a048);
+  a092=(a092+a093);
+  a093=(a069*a029);
+  a093=(a053*a093);
+  a042=arg[16]? arg[16][0] : 0;
+  a041=(2.*a053);
+  a041=(a042/a041);
+  a095=(a095*a041);
+  a093=(a093+a095);
+  a093=(a093/a073);
+  a095=(a096/a073);
+  a086=arg[18]? arg[18][0] : 0;
+  a091=arg[21]? arg[21][0] : 0;
+  a086=(a086-a091);
+  a086=(a086-a029);
+  a091=(2.*a073);
+  a091=(a086/a091);
+  a095=(a095*a091);
+  a093=(a093-a095);
+  a093=(a082*a093);
+  a095=cos(a074);
+  a028=(a028*a046);
+  a114=(a005*a114);
+  a028=(a028+a114);
+  a028=(a028/a000);
+  a114=(a074/a000);
+  a114=(a114*a029);
+  a028=(a028-a114);
+  a095=(a095*a028);
+  a096=(a096*a095);
+  a093=(a093+a096);
+  a092=(a092+a093);
+  a093=(a001*a046);
+  a096=(a005*a110);
+  a093=(a093+a096);
+  a093=(a015*a093);
+  a097=(a097*a006);
+  a093=(a093+a097);
+  a093=(a093/a010);
+  a097=(a098/a010);
+  a097=(a097*a009);
+  a093=(a093-a097);
+  a093=(a023*a093);
+  a098=(a098*a090);
+  a093=(a093+a098);
+  a093=(a075*a093);
+  a074=sin(a074);
+  a074=(a074*a028);
+  a099=(a099*a074);
+  a093=(a093-a099);
+  a092=(a092+a093);
+  a093=(a001*a111);
+  a099=(a017*a110);
+  a093=(a093+a099);
+  a093=(a014*a093);
+  a100=(a100*a013);
+  a093=(a093+a100);
+  a093=(a003*a093);
+  a002=(a002*a029);
+  a100=(2.*a000);
+  a100=(a100*a029);
+  a100=(a000*a100);
+  a002=(a002+a100);
+  a101=(a101*a002);
+  a093=(a093+a101);
+  a093=(a093/a010);
+  a101=(a102/a010);
+  a101=(a101*a009);
+  a093=(a093-a101);
+  a093=(a082*a093);
+  a102=(a102*a095);
+  a093=(a093+a102);
+  a092=(a092+a093);
+  a093=(a017*a046);
+  a102=(a005*a111);
+  a093=(a093+a102);
+  a093=(a001*a093);
+  a103=(a103*a110);
+  a093=(a093+a103);
+  a012=(a012*a093);
+  a104=(a104*a011);
+  a012=(a012+a104);
+  a012=(a012/a010);
+  a104=(a105/a010);
+  a104=(a104*a009);
+  a012=(a012-a104);
+  a012=(a036*a012);
+  a025=(a025*a111);
+  a025=(a025/a008);
+  a104=(a026/a008);
+  a104=(a104*a109);
+  a025=(a025-a104);
+  a035=(a035*a025);
+  a026=(a026*a045);
+  a035=(a035-a026);
+  a112=(a037*a112);
+  a037=(a037/a008);
+  a037=(a037*a109);
+  a033=(a033*a037);
+  a112=(a112-a033);
+  a039=(a039*a112);
+  a038=(a038*a034);
+  a039=(a039+a038);
+  a035=(a035+a039);
+  a105=(a105*a035);
+  a012=(a012+a105);
+  a012=(a043*a012);
+  a106=(a106*a048);
+  a012=(a012+a106);
+  a092=(a092+a012);
+  a108=(a108*a092);
+  a107=(a094/a107);
+  a012=(a003*a110);
+  a106=(a001*a002);
+  a012=(a012+a106);
+  a012=(a012/a010);
+  a106=(a004/a010);
+  a106=(a106*a009);
+  a012=(a012-a106);
+  a012=(a023*a012);
+  a004=(a004*a090);
+  a012=(a012+a004);
+  a012=(a029-a012);
+  a012=(a036*a012);
+  a024=(a024*a035);
+  a012=(a012+a024);
+  a012=(a043*a012);
+  a040=(a040*a048);
+  a012=(a012+a040);
+  a058=(a058*a113);
+  a040=(a017*a029);
+  a024=(a000*a111);
+  a040=(a040+a024);
+  a040=(a040/a032);
+  a049=(a049/a032);
+  a049=(a049*a030);
+  a040=(a040-a049);
+  a049=(a008*a029);
+  a024=(a000*a109);
+  a049=(a049+a024);
+  a049=(a050*a049);
+  a049=(a053*a049);
+  a051=(a051*a041);
+  a049=(a049+a051);
+  a049=(a049/a056);
+  a054=(a054/a056);
+  a051=arg[20]? arg[20][0] : 0;
+  a051=(a051-a029);
+  a024=(2.*a056);
+  a024=(a051/a024);
+  a054=(a054*a024);
+  a049=(a049-a054);
+  a049=(a049/a032);
+  a057=(a057/a032);
+  a057=(a057*a030);
+  a049=(a049-a057);
+  a040=(a040+a049);
+  a049=(a001*a111);
+  a057=(a017*a110);
+  a049=(a049+a057);
+  a049=(a003*a049);
+  a059=(a059*a002);
+  a049=(a049+a059);
+  a049=(a049/a032);
+  a060=(a060/a032);
+  a060=(a060*a030);
+  a049=(a049-a060);
+  a049=(a049/a010);
+  a060=(a061/a010);
+  a060=(a060*a009);
+  a049=(a049-a060);
+  a049=(a023*a049);
+  a061=(a061*a090);
+  a049=(a049+a061);
+  a040=(a040-a049);
+  a049=(a019*a109);
+  a049=(a017*a049);
+  a062=(a062*a111);
+  a049=(a049+a062);
+  a049=(a001*a049);
+  a063=(a063*a110);
+  a049=(a049+a063);
+  a049=(a014*a049);
+  a064=(a064*a013);
+  a049=(a049+a064);
+  a049=(a003*a049);
+  a065=(a065*a002);
+  a049=(a049+a065);
+  a049=(a049/a032);
+  a066=(a066/a032);
+  a066=(a066*a030);
+  a049=(a049-a066);
+  a049=(a049/a010);
+  a067=(a067/a010);
+  a067=(a067*a009);
+  a049=(a049-a067);
+  a040=(a040+a049);
+  a040=(a047*a040);
+  a058=(a058+a040);
+  a058=(a043*a058);
+  a068=(a068*a048);
+  a058=(a058+a068);
+  a012=(a012+a058);
+  a058=(a069*a029);
+  a058=(a053*a058);
+  a070=(a070*a041);
+  a058=(a058+a070);
+  a058=(a058/a073);
+  a070=(a071/a073);
+  a070=(a070*a091);
+  a058=(a058-a070);
+  a058=(a075*a058);
+  a071=(a071*a074);
+  a058=(a058-a071);
+  a012=(a012+a058);
+  a058=(a001*a111);
+  a071=(a017*a110);
+  a058=(a058+a071);
+  a014=(a014*a058);
+  a076=(a076*a013);
+  a014=(a014+a076);
+  a003=(a003*a014);
+  a077=(a077*a002);
+  a003=(a003+a077);
+  a003=(a003/a010);
+  a077=(a078/a010);
+  a077=(a077*a009);
+  a003=(a003-a077);
+  a075=(a075*a003);
+  a078=(a078*a074);
+  a075=(a075-a078);
+  a012=(a012+a075);
+  a046=(a001*a046);
+  a005=(a005*a110);
+  a046=(a046+a005);
+  a015=(a015*a046);
+  a079=(a079*a006);
+  a015=(a015+a079);
+  a015=(a015/a010);
+  a010=(a080/a010);
+  a010=(a010*a009);
+  a015=(a015-a010);
+  a023=(a023*a015);
+  a080=(a080*a090);
+  a023=(a023+a080);
+  a082=(a082*a023);
+  a081=(a081*a095);
+  a082=(a082+a081);
+  a012=(a012-a082);
+  a107=(a107*a012);
+  a108=(a108-a107);
+  a107=-1.;
+  a082=1.;
+  a081=(a050*a053);
+  a072=sqrt(a072);
+  a095=(a081*a072);
+  a023=(a019*a008);
+  a023=(a023/a032);
+  a080=-1.4142135623730951e+00;
+  a090=(a080*a053);
+  a055=sqrt(a055);
+  a015=(a090*a055);
+  a010=-7.0710678118654757e-01;
+  a009=(a010*a000);
+  a079=(a009*a053);
+  a079=(a079/a056);
+  a015=(a015+a079);
+  a006=(a023*a015);
+  a046=(a008*a017);
+  a005=(a046*a052);
+  a005=(a005/a001);
+  a075=(a005/a032);
+  a006=(a006-a075);
+  a078=(a047*a006);
+  a074=(a078*a043);
+  a095=(a095+a074);
+  a000=(a069*a000);
+  a074=(a000*a053);
+  a074=(a074/a073);
+  a095=(a095+a074);
+  a003=(a008*a052);
+  a003=(a003/a001);
+  a077=(a003*a036);
+  a002=(a077*a043);
+  a095=(a095-a002);
+  a002=casadi_sq(a044);
+  a014=casadi_sq(a094);
+  a002=(a002+a014);
+  a002=sqrt(a002);
+  a095=(a095/a002);
+  a014=casadi_fmin(a082,a095);
+  a076=casadi_fmax(a107,a014);
+  a076=casadi_sq(a076);
+  a076=(a082-a076);
+  a076=sqrt(a076);
+  a076=(a107/a076);
+  a013=(a107<=a014);
+  a014=(a014<=a107);
+  a014=(a014+a013);
+  a013=(a013/a014);
+  a014=(a095<=a082);
+  a082=(a082<=a095);
+  a082=(a082+a014);
+  a014=(a014/a082);
+  a050=(a050*a041);
+  a050=(a072*a050);
+  a072=(2.*a072);
+  a086=(a086/a072);
+  a081=(a081*a086);
+  a050=(a050+a081);
+  a006=(a006*a113);
+  a019=(a019*a109);
+  a019=(a019/a032);
+  a113=(a023/a032);
+  a113=(a113*a030);
+  a019=(a019-a113);
+  a015=(a015*a019);
+  a080=(a080*a041);
+  a080=(a055*a080);
+  a055=(2.*a055);
+  a051=(a051/a055);
+  a090=(a090*a051);
+  a080=(a080+a090);
+  a010=(a010*a029);
+  a010=(a053*a010);
+  a009=(a009*a041);
+  a010=(a010+a009);
+  a010=(a010/a056);
+  a079=(a079/a056);
+  a079=(a079*a024);
+  a010=(a010-a079);
+  a080=(a080+a010);
+  a023=(a023*a080);
+  a015=(a015+a023);
+  a017=(a017*a109);
+  a111=(a008*a111);
+  a017=(a017+a111);
+  a017=(a052*a017);
+  a046=(a046*a042);
+  a017=(a017+a046);
+  a017=(a017/a001);
+  a005=(a005/a001);
+  a005=(a005*a110);
+  a017=(a017-a005);
+  a017=(a017/a032);
+  a075=(a075/a032);
+  a075=(a075*a030);
+  a017=(a017-a075);
+  a015=(a015-a017);
+  a047=(a047*a015);
+  a006=(a006+a047);
+  a006=(a043*a006);
+  a078=(a078*a048);
+  a006=(a006+a078);
+  a050=(a050+a006);
+  a069=(a069*a029);
+  a053=(a053*a069);
+  a000=(a000*a041);
+  a053=(a053+a000);
+  a053=(a053/a073);
+  a074=(a074/a073);
+  a074=(a074*a091);
+  a053=(a053-a074);
+  a050=(a050+a053);
+  a052=(a052*a109);
+  a008=(a008*a042);
+  a052=(a052+a008);
+  a052=(a052/a001);
+  a001=(a003/a001);
+  a001=(a001*a110);
+  a052=(a052-a001);
+  a036=(a036*a052);
+  a003=(a003*a035);
+  a036=(a036+a003);
+  a043=(a043*a036);
+  a077=(a077*a048);
+  a043=(a043+a077);
+  a050=(a050-a043);
+  a050=(a050/a002);
+  a095=(a095/a002);
+  a044=(2.*a044);
+  a044=(a044*a012);
+  a094=(2.*a094);
+  a094=(a094*a092);
+  a044=(a044+a094);
+  a002=(2.*a002);
+  a044=(a044/a002);
+  a095=(a095*a044);
+  a050=(a050-a095);
+  a014=(a014*a050);
+  a013=(a013*a014);
+  a076=(a076*a013);
+  a108=(a108-a076);
+  if (res[0]!=0) res[0][0]=a108;
+  if (res[1]!=0) res[1][0]=a050;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f38(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_touchdown_angle_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_touchdown_angle_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_touchdown_angle_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_touchdown_angle_n_in(void) { return 22;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_touchdown_angle_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_xmp2_touchdown_angle_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_touchdown_angle_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "dt_stance";
+    case 8: return "y_apex_est";
+    case 9: return "y_ft_lo";
+    case 10: return "out_gamma_td";
+    case 11: return "out_r_over_R";
+    case 12: return "fwd_M_eq";
+    case 13: return "fwd_k_eq";
+    case 14: return "fwd_b_eq";
+    case 15: return "fwd_L";
+    case 16: return "fwd_g";
+    case 17: return "fwd_xdot_des";
+    case 18: return "fwd_h_des";
+    case 19: return "fwd_dt_stance";
+    case 20: return "fwd_y_apex_est";
+    case 21: return "fwd_y_ft_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_touchdown_angle_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_gamma_td";
+    case 1: return "fwd_r_over_R";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s10;
+    case 21: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 22;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 22*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_apex_est,adj_y_ft_lo) */
+static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  casadi_real a144, a145, a146, a147, a148;
+  a000=-2.;
+  a001=-1.4142135623730951e+00;
+  a002=arg[4]? arg[4][0] : 0;
+  a003=sqrt(a002);
+  a004=(a001*a003);
+  a005=arg[8]? arg[8][0] : 0;
+  a006=arg[3]? arg[3][0] : 0;
+  a005=(a005-a006);
+  a007=sqrt(a005);
+  a008=(a004*a007);
+  a009=-7.0710678118654757e-01;
+  a010=(a009*a006);
+  a011=(a010*a003);
+  a005=sqrt(a005);
+  a011=(a011/a005);
+  a008=(a008+a011);
+  a012=5.0000000000000000e-01;
+  a013=arg[0]? arg[0][0] : 0;
+  a014=(a012/a013);
+  a015=4.;
+  a016=(a015*a013);
+  a017=arg[1]? arg[1][0] : 0;
+  a018=(a016*a017);
+  a019=arg[2]? arg[2][0] : 0;
+  a020=casadi_sq(a019);
+  a018=(a018-a020);
+  a021=sqrt(a018);
+  a022=(a014*a021);
+  a023=arg[7]? arg[7][0] : 0;
+  a024=(a012*a023);
+  a024=(a024/a013);
+  a025=(a024*a021);
+  a026=cos(a025);
+  a027=(a022*a026);
+  a028=-5.0000000000000000e-01;
+  a029=(a028*a019);
+  a029=(a029/a013);
+  a030=sin(a025);
+  a031=(a029*a030);
+  a027=(a027+a031);
+  a031=(a028*a019);
+  a032=(a031*a023);
+  a032=(a032/a013);
+  a033=exp(a032);
+  a034=arg[13]? arg[13][0] : 0;
+  a035=1.4142135623730951e+00;
+  a036=(a035*a003);
+  a037=arg[6]? arg[6][0] : 0;
+  a038=arg[9]? arg[9][0] : 0;
+  a037=(a037-a038);
+  a037=(a037-a006);
+  a038=sqrt(a037);
+  a039=(a036*a038);
+  a040=(a000*a013);
+  a018=sqrt(a018);
+  a040=(a040/a018);
+  a041=(a040*a008);
+  a042=(a013*a019);
+  a043=(a042*a002);
+  a043=(a043/a017);
+  a044=(a043/a018);
+  a041=(a041-a044);
+  a045=(a027*a041);
+  a046=(a045*a033);
+  a039=(a039+a046);
+  a046=7.0710678118654757e-01;
+  a047=(a046*a006);
+  a048=(a047*a003);
+  a037=sqrt(a037);
+  a048=(a048/a037);
+  a039=(a039+a048);
+  a049=(a013*a002);
+  a049=(a049/a017);
+  a050=(a028*a019);
+  a050=(a050/a013);
+  a051=(a050*a026);
+  a052=(a028/a013);
+  a053=(a052*a021);
+  a054=(a053*a030);
+  a051=(a051+a054);
+  a054=(a049*a051);
+  a055=(a054*a033);
+  a039=(a039-a055);
+  a055=casadi_sq(a006);
+  a056=(a006*a055);
+  a057=(a017*a056);
+  a058=arg[5]? arg[5][0] : 0;
+  a059=casadi_sq(a058);
+  a060=casadi_sq(a059);
+  a061=casadi_sq(a013);
+  a062=(a060*a061);
+  a063=casadi_sq(a006);
+  a064=casadi_sq(a063);
+  a065=casadi_sq(a017);
+  a066=(a064*a065);
+  a062=(a062+a066);
+  a066=casadi_sq(a058);
+  a067=casadi_sq(a006);
+  a068=(a066*a067);
+  a069=(a068*a020);
+  a062=(a062+a069);
+  a069=(a000*a013);
+  a070=(a069*a017);
+  a071=(a070*a066);
+  a072=(a071*a067);
+  a062=(a062+a072);
+  a057=(a057/a062);
+  a072=(a017*a067);
+  a073=(a013*a066);
+  a072=(a072-a073);
+  a073=(a057*a072);
+  a073=(a006-a073);
+  a074=(a073*a051);
+  a075=(a074*a033);
+  a076=(a006*a019);
+  a076=(a076/a018);
+  a077=(a006*a013);
+  a077=(a035*a077);
+  a078=(a077*a003);
+  a078=(a078/a005);
+  a079=(a078/a018);
+  a080=(a076+a079);
+  a081=(a019*a017);
+  a082=(a081*a056);
+  a082=(a082/a018);
+  a083=(a082/a062);
+  a084=(a083*a072);
+  a080=(a080-a084);
+  a084=(a000*a013);
+  a085=(a084*a019);
+  a086=(a085*a017);
+  a087=(a086*a066);
+  a088=(a087*a056);
+  a088=(a088/a018);
+  a089=(a088/a062);
+  a080=(a080+a089);
+  a090=(a027*a080);
+  a091=(a090*a033);
+  a075=(a075+a091);
+  a091=(a046*a006);
+  a092=(a091*a003);
+  a092=(a092/a037);
+  a093=(a058*a023);
+  a093=(a093/a006);
+  a094=cos(a093);
+  a095=(a092*a094);
+  a075=(a075+a095);
+  a095=(a019*a017);
+  a096=(a095*a066);
+  a097=(a096*a056);
+  a097=(a097/a062);
+  a098=(a097*a094);
+  a075=(a075+a098);
+  a098=(a058*a017);
+  a099=(a098*a067);
+  a099=(a099/a062);
+  a100=(a099*a072);
+  a101=sin(a093);
+  a102=(a100*a101);
+  a075=(a075-a102);
+  a102=casadi_sq(a075);
+  a103=(a058*a017);
+  a104=(a103*a064);
+  a105=(a104*a020);
+  a105=(a105/a018);
+  a106=(a105/a062);
+  a107=(a000*a058);
+  a108=(a107*a013);
+  a109=(a108*a017);
+  a110=(a109*a067);
+  a110=(a110/a018);
+  a111=(a110/a062);
+  a112=(a111*a072);
+  a112=(a106+a112);
+  a113=(a027*a112);
+  a114=(a113*a033);
+  a115=(a046*a006);
+  a116=(a115*a003);
+  a116=(a116/a037);
+  a117=(a116*a101);
+  a114=(a114+a117);
+  a117=(a058*a017);
+  a118=(a117*a067);
+  a118=(a118/a062);
+  a119=(a118*a072);
+  a120=(a119*a094);
+  a114=(a114+a120);
+  a120=(a019*a017);
+  a121=(a120*a066);
+  a122=(a121*a056);
+  a122=(a122/a062);
+  a123=(a122*a101);
+  a114=(a114+a123);
+  a123=(a058*a019);
+  a124=(a123*a017);
+  a125=(a124*a064);
+  a125=(a125/a062);
+  a126=(a125*a051);
+  a127=(a126*a033);
+  a114=(a114+a127);
+  a127=casadi_sq(a114);
+  a102=(a102+a127);
+  a102=sqrt(a102);
+  a039=(a039/a102);
+  a127=1.;
+  a128=(a039<=a127);
+  a129=(a127<=a039);
+  a129=(a129+a128);
+  a128=(a128/a129);
+  a129=-1.;
+  a130=casadi_fmin(a127,a039);
+  a131=(a129<=a130);
+  a132=(a130<=a129);
+  a132=(a132+a131);
+  a131=(a131/a132);
+  a130=casadi_fmax(a129,a130);
+  a130=casadi_sq(a130);
+  a127=(a127-a130);
+  a127=sqrt(a127);
+  a129=(a129/a127);
+  a127=arg[12]? arg[12][0] : 0;
+  a129=(a129*a127);
+  a131=(a131*a129);
+  a128=(a128*a131);
+  a034=(a034-a128);
+  a128=(a034/a102);
+  a131=(a033*a128);
+  a129=(a027*a131);
+  a008=(a008*a129);
+  a130=(a008/a018);
+  a130=(a000*a130);
+  a132=(a033*a128);
+  a133=(a051*a132);
+  a134=(a133/a017);
+  a135=(a002*a134);
+  a136=(a129/a018);
+  a137=(a136/a017);
+  a002=(a002*a137);
+  a138=(a019*a002);
+  a135=(a135+a138);
+  a130=(a130-a135);
+  a135=(2.*a075);
+  a039=(a039/a102);
+  a039=(a039*a034);
+  a102=(2.*a102);
+  a039=(a039/a102);
+  a135=(a135*a039);
+  a102=casadi_sq(a114);
+  a034=casadi_sq(a075);
+  a102=(a102+a034);
+  a034=(a114/a102);
+  a034=(a034*a127);
+  a135=(a135+a034);
+  a034=(a033*a135);
+  a138=(a027*a034);
+  a139=(a138/a062);
+  a140=(a139/a018);
+  a141=(a056*a140);
+  a142=(a066*a141);
+  a143=(a017*a142);
+  a144=(a019*a143);
+  a144=(a000*a144);
+  a130=(a130-a144);
+  a144=(a138/a018);
+  a145=(a144/a005);
+  a146=(a003*a145);
+  a146=(a035*a146);
+  a147=(a006*a146);
+  a130=(a130-a147);
+  a147=(a052/a013);
+  a075=(a075/a102);
+  a075=(a075*a127);
+  a114=(2.*a114);
+  a114=(a114*a039);
+  a075=(a075-a114);
+  a114=(a033*a075);
+  a039=(a125*a114);
+  a132=(a049*a132);
+  a127=(a033*a135);
+  a073=(a073*a127);
+  a132=(a132+a073);
+  a039=(a039-a132);
+  a132=(a030*a039);
+  a073=(a021*a132);
+  a147=(a147*a073);
+  a130=(a130-a147);
+  a147=(a050/a013);
+  a073=(a026*a039);
+  a147=(a147*a073);
+  a130=(a130-a147);
+  a032=(a032/a013);
+  a045=(a045*a128);
+  a054=(a054*a128);
+  a045=(a045-a054);
+  a090=(a090*a135);
+  a045=(a045-a090);
+  a074=(a074*a135);
+  a045=(a045-a074);
+  a126=(a126*a075);
+  a045=(a045+a126);
+  a113=(a113*a075);
+  a045=(a045+a113);
+  a045=(a033*a045);
+  a032=(a032*a045);
+  a130=(a130-a032);
+  a032=(a101*a135);
+  a113=(a099*a032);
+  a126=(a083*a138);
+  a113=(a113+a126);
+  a127=(a051*a127);
+  a126=(a057*a127);
+  a113=(a113+a126);
+  a126=(a094*a075);
+  a074=(a118*a126);
+  a113=(a113+a074);
+  a033=(a033*a075);
+  a027=(a027*a033);
+  a074=(a111*a027);
+  a113=(a113+a074);
+  a074=(a066*a113);
+  a130=(a130-a074);
+  a074=(a072*a027);
+  a090=(a074/a062);
+  a054=(a090/a018);
+  a147=(a067*a054);
+  a102=(a017*a147);
+  a107=(a107*a102);
+  a130=(a130+a107);
+  a107=(a097/a062);
+  a148=(a094*a135);
+  a107=(a107*a148);
+  a099=(a099/a062);
+  a032=(a072*a032);
+  a099=(a099*a032);
+  a107=(a107-a099);
+  a089=(a089/a062);
+  a089=(a089*a138);
+  a107=(a107+a089);
+  a083=(a083/a062);
+  a089=(a072*a138);
+  a083=(a083*a089);
+  a107=(a107-a083);
+  a057=(a057/a062);
+  a083=(a072*a127);
+  a057=(a057*a083);
+  a107=(a107-a057);
+  a125=(a125/a062);
+  a051=(a051*a114);
+  a125=(a125*a051);
+  a107=(a107-a125);
+  a125=(a122/a062);
+  a114=(a101*a075);
+  a125=(a125*a114);
+  a107=(a107-a125);
+  a118=(a118/a062);
+  a072=(a072*a126);
+  a118=(a118*a072);
+  a107=(a107-a118);
+  a111=(a111/a062);
+  a111=(a111*a074);
+  a107=(a107-a111);
+  a106=(a106/a062);
+  a106=(a106*a027);
+  a107=(a107-a106);
+  a106=(a067*a107);
+  a111=(a066*a106);
+  a074=(a017*a111);
+  a074=(a000*a074);
+  a130=(a130+a074);
+  a074=(2.*a013);
+  a060=(a060*a107);
+  a074=(a074*a060);
+  a130=(a130+a074);
+  a074=(a029/a013);
+  a041=(a041*a131);
+  a080=(a080*a034);
+  a041=(a041-a080);
+  a112=(a112*a033);
+  a041=(a041+a112);
+  a030=(a030*a041);
+  a074=(a074*a030);
+  a130=(a130-a074);
+  a074=(a024/a013);
+  a112=cos(a025);
+  a053=(a053*a039);
+  a029=(a029*a041);
+  a053=(a053+a029);
+  a112=(a112*a053);
+  a025=sin(a025);
+  a050=(a050*a039);
+  a022=(a022*a041);
+  a050=(a050+a022);
+  a025=(a025*a050);
+  a112=(a112-a025);
+  a025=(a021*a112);
+  a074=(a074*a025);
+  a130=(a130-a074);
+  a044=(a044/a018);
+  a044=(a044*a129);
+  a074=(a040/a018);
+  a074=(a074*a008);
+  a044=(a044-a074);
+  a088=(a088/a018);
+  a088=(a088*a139);
+  a044=(a044+a088);
+  a082=(a082/a018);
+  a089=(a089/a062);
+  a082=(a082*a089);
+  a044=(a044-a082);
+  a079=(a079/a018);
+  a079=(a079*a138);
+  a044=(a044+a079);
+  a076=(a076/a018);
+  a076=(a076*a138);
+  a044=(a044+a076);
+  a110=(a110/a018);
+  a110=(a110*a090);
+  a044=(a044-a110);
+  a105=(a105/a018);
+  a027=(a027/a062);
+  a105=(a105*a027);
+  a044=(a044-a105);
+  a105=(2.*a018);
+  a044=(a044/a105);
+  a052=(a052*a132);
+  a024=(a024*a112);
+  a052=(a052+a024);
+  a026=(a026*a041);
+  a041=(a014*a026);
+  a052=(a052+a041);
+  a041=(2.*a021);
+  a052=(a052/a041);
+  a044=(a044+a052);
+  a052=(a017*a044);
+  a015=(a015*a052);
+  a130=(a130+a015);
+  a014=(a014/a013);
+  a021=(a021*a026);
+  a014=(a014*a021);
+  a130=(a130-a014);
+  if (res[0]!=0) res[0][0]=a130;
+  a049=(a049/a017);
+  a049=(a049*a133);
+  a043=(a043/a017);
+  a043=(a043*a136);
+  a049=(a049+a043);
+  a032=(a032/a062);
+  a043=(a067*a032);
+  a136=(a058*a043);
+  a049=(a049+a136);
+  a148=(a148/a062);
+  a136=(a056*a148);
+  a133=(a066*a136);
+  a130=(a019*a133);
+  a049=(a049-a130);
+  a085=(a085*a142);
+  a049=(a049-a085);
+  a089=(a089/a018);
+  a085=(a056*a089);
+  a142=(a019*a085);
+  a049=(a049+a142);
+  a083=(a083/a062);
+  a142=(a056*a083);
+  a049=(a049+a142);
+  a051=(a051/a062);
+  a142=(a064*a051);
+  a123=(a123*a142);
+  a049=(a049+a123);
+  a114=(a114/a062);
+  a056=(a056*a114);
+  a123=(a066*a056);
+  a130=(a019*a123);
+  a049=(a049+a130);
+  a072=(a072/a062);
+  a062=(a067*a072);
+  a130=(a058*a062);
+  a049=(a049+a130);
+  a130=(a067*a113);
+  a049=(a049+a130);
+  a108=(a108*a147);
+  a049=(a049+a108);
+  a069=(a069*a111);
+  a049=(a049+a069);
+  a069=(2.*a017);
+  a111=(a064*a107);
+  a069=(a069*a111);
+  a049=(a049+a069);
+  a027=(a027/a018);
+  a069=(a020*a027);
+  a064=(a064*a069);
+  a111=(a058*a064);
+  a049=(a049+a111);
+  a016=(a016*a044);
+  a049=(a049+a016);
+  if (res[1]!=0) res[1][0]=a049;
+  a085=(a017*a085);
+  a002=(a013*a002);
+  a133=(a017*a133);
+  a002=(a002+a133);
+  a084=(a084*a143);
+  a002=(a002+a084);
+  a085=(a085-a002);
+  a138=(a138/a018);
+  a018=(a006*a138);
+  a085=(a085-a018);
+  a073=(a073/a013);
+  a073=(a028*a073);
+  a085=(a085+a073);
+  a142=(a017*a142);
+  a073=(a058*a142);
+  a085=(a085+a073);
+  a123=(a017*a123);
+  a085=(a085+a123);
+  a045=(a045/a013);
+  a123=(a023*a045);
+  a123=(a028*a123);
+  a085=(a085+a123);
+  a030=(a030/a013);
+  a028=(a028*a030);
+  a085=(a085+a028);
+  a028=(2.*a019);
+  a068=(a068*a107);
+  a104=(a104*a027);
+  a068=(a068+a104);
+  a068=(a068-a044);
+  a028=(a028*a068);
+  a085=(a085+a028);
+  if (res[2]!=0) res[2][0]=a085;
+  a085=(a128/a037);
+  a028=(a003*a085);
+  a028=(a046*a028);
+  a040=(a040*a129);
+  a129=(a040/a005);
+  a068=(a003*a129);
+  a009=(a009*a068);
+  a028=(a028+a009);
+  a094=(a094*a135);
+  a009=(a094/a037);
+  a068=(a003*a009);
+  a068=(a046*a068);
+  a028=(a028-a068);
+  a004=(a004*a040);
+  a068=(2.*a007);
+  a004=(a004/a068);
+  a078=(a078/a005);
+  a078=(a078*a144);
+  a011=(a011/a005);
+  a011=(a011*a040);
+  a078=(a078-a011);
+  a005=(2.*a005);
+  a078=(a078/a005);
+  a004=(a004+a078);
+  a028=(a028-a004);
+  a146=(a013*a146);
+  a028=(a028-a146);
+  a138=(a019*a138);
+  a028=(a028-a138);
+  a028=(a028-a127);
+  a081=(a081*a089);
+  a096=(a096*a148);
+  a087=(a087*a140);
+  a096=(a096+a087);
+  a081=(a081-a096);
+  a083=(a017*a083);
+  a081=(a081+a083);
+  a121=(a121*a114);
+  a081=(a081+a121);
+  a055=(a055*a081);
+  a028=(a028+a055);
+  a055=(2.*a006);
+  a081=(a006*a081);
+  a055=(a055*a081);
+  a028=(a028+a055);
+  a055=(a093/a006);
+  a081=cos(a093);
+  a100=(a100*a135);
+  a122=(a122*a075);
+  a100=(a100+a122);
+  a122=(a116*a075);
+  a100=(a100+a122);
+  a081=(a081*a100);
+  a093=sin(a093);
+  a119=(a119*a075);
+  a097=(a097*a135);
+  a135=(a092*a135);
+  a097=(a097+a135);
+  a119=(a119-a097);
+  a093=(a093*a119);
+  a081=(a081-a093);
+  a055=(a055*a081);
+  a028=(a028-a055);
+  a036=(a036*a128);
+  a055=(2.*a038);
+  a036=(a036/a055);
+  a092=(a092/a037);
+  a092=(a092*a094);
+  a048=(a048/a037);
+  a048=(a048*a128);
+  a092=(a092-a048);
+  a116=(a116/a037);
+  a101=(a101*a075);
+  a116=(a116*a101);
+  a092=(a092-a116);
+  a116=(2.*a037);
+  a092=(a092/a116);
+  a036=(a036+a092);
+  a028=(a028-a036);
+  a101=(a101/a037);
+  a037=(a003*a101);
+  a046=(a046*a037);
+  a028=(a028+a046);
+  a046=(2.*a006);
+  a098=(a098*a032);
+  a117=(a117*a072);
+  a098=(a098+a117);
+  a117=(a017*a113);
+  a098=(a098+a117);
+  a109=(a109*a054);
+  a098=(a098+a109);
+  a071=(a071*a107);
+  a098=(a098+a071);
+  a020=(a020*a107);
+  a066=(a066*a020);
+  a098=(a098+a066);
+  a046=(a046*a098);
+  a028=(a028+a046);
+  a046=(2.*a006);
+  a063=(2.*a063);
+  a124=(a124*a051);
+  a065=(a065*a107);
+  a124=(a124+a065);
+  a103=(a103*a069);
+  a124=(a124+a103);
+  a063=(a063*a124);
+  a046=(a046*a063);
+  a028=(a028+a046);
+  if (res[3]!=0) res[3][0]=a028;
+  a047=(a047*a085);
+  a010=(a010*a129);
+  a047=(a047+a010);
+  a007=(a007*a040);
+  a001=(a001*a007);
+  a047=(a047+a001);
+  a038=(a038*a128);
+  a035=(a035*a038);
+  a047=(a047+a035);
+  a091=(a091*a009);
+  a047=(a047-a091);
+  a077=(a077*a145);
+  a047=(a047-a077);
+  a115=(a115*a101);
+  a047=(a047+a115);
+  a003=(2.*a003);
+  a047=(a047/a003);
+  a134=(a013*a134);
+  a042=(a042*a137);
+  a134=(a134+a042);
+  a047=(a047-a134);
+  if (res[4]!=0) res[4][0]=a047;
+  a043=(a017*a043);
+  a019=(a019*a142);
+  a043=(a043+a019);
+  a062=(a017*a062);
+  a043=(a043+a062);
+  a081=(a081/a006);
+  a023=(a023*a081);
+  a043=(a043+a023);
+  a102=(a013*a102);
+  a000=(a000*a102);
+  a043=(a043+a000);
+  a000=(2.*a058);
+  a120=(a120*a056);
+  a095=(a095*a136);
+  a086=(a086*a141);
+  a095=(a095+a086);
+  a120=(a120-a095);
+  a113=(a013*a113);
+  a120=(a120-a113);
+  a070=(a070*a106);
+  a120=(a120+a070);
+  a067=(a067*a020);
+  a120=(a120+a067);
+  a000=(a000*a120);
+  a043=(a043+a000);
+  a000=(2.*a058);
+  a059=(2.*a059);
+  a061=(a061*a107);
+  a059=(a059*a061);
+  a000=(a000*a059);
+  a043=(a043+a000);
+  a017=(a017*a064);
+  a043=(a043+a017);
+  if (res[5]!=0) res[5][0]=a043;
+  if (res[6]!=0) res[6][0]=a036;
+  a058=(a058*a081);
+  a031=(a031*a045);
+  a058=(a058+a031);
+  a025=(a025/a013);
+  a012=(a012*a025);
+  a058=(a058+a012);
+  if (res[7]!=0) res[7][0]=a058;
+  if (res[8]!=0) res[8][0]=a004;
+  a036=(-a036);
+  if (res[9]!=0) res[9][0]=a036;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f39(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_touchdown_angle_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_touchdown_angle_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_touchdown_angle_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_touchdown_angle_n_in(void) { return 14;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_touchdown_angle_n_out(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_touchdown_angle_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_touchdown_angle_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "dt_stance";
+    case 8: return "y_apex_est";
+    case 9: return "y_ft_lo";
+    case 10: return "out_gamma_td";
+    case 11: return "out_r_over_R";
+    case 12: return "adj_gamma_td";
+    case 13: return "adj_r_over_R";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_touchdown_angle_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_M_eq";
+    case 1: return "adj_k_eq";
+    case 2: return "adj_b_eq";
+    case 3: return "adj_L";
+    case 4: return "adj_g";
+    case 5: return "adj_xdot_des";
+    case 6: return "adj_h_des";
+    case 7: return "adj_dt_stance";
+    case 8: return "adj_y_apex_est";
+    case 9: return "adj_y_ft_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss)->(k_eq,b_eq) */
+static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  a0=9.8696044010893580e+00;
+  a1=arg[0]? arg[0][0] : 0;
+  a0=(a0*a1);
+  a1=arg[1]? arg[1][0] : 0;
+  a2=casadi_sq(a1);
+  a0=(a0/a2);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=1.0132118364233778e-01;
+  a2=arg[3]? arg[3][0] : 0;
+  a2=(2.*a2);
+  a2=(a2*a1);
+  a0=(a0*a2);
+  a2=arg[2]? arg[2][0] : 0;
+  a2=casadi_sq(a2);
+  a0=(a0/a2);
+  if (res[1]!=0) res[1][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f40(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_equivalent_params_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_equivalent_params_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_equivalent_params_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_equivalent_params_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_equivalent_params_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real xmp2_equivalent_params_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_equivalent_params_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "dt_stance";
+    case 2: return "dl_max";
+    case 3: return "E_loss";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_equivalent_params_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "k_eq";
+    case 1: return "b_eq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_equivalent_params_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_equivalent_params_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz])->(jac_k_eq_M_eq,jac_k_eq_dt_stance,jac_k_eq_dl_max[1x1,0nz],jac_k_eq_E_loss[1x1,0nz],jac_b_eq_M_eq[1x1,0nz],jac_b_eq_dt_stance,jac_b_eq_dl_max,jac_b_eq_E_loss) */
+static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=9.8696044010893580e+00;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=casadi_sq(a1);
+  a3=(a0/a2);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=arg[0]? arg[0][0] : 0;
+  a0=(a0*a3);
+  a0=(a0/a2);
+  a0=(a0/a2);
+  a2=(2.*a1);
+  a0=(a0*a2);
+  a0=(-a0);
+  if (res[1]!=0) res[1][0]=a0;
+  a0=2.0264236728467555e-01;
+  a2=arg[3]? arg[3][0] : 0;
+  a3=(a0*a2);
+  a4=arg[2]? arg[2][0] : 0;
+  a5=casadi_sq(a4);
+  a3=(a3/a5);
+  if (res[5]!=0) res[5][0]=a3;
+  a3=1.0132118364233778e-01;
+  a2=(2.*a2);
+  a2=(a2*a1);
+  a3=(a3*a2);
+  a3=(a3/a5);
+  a3=(a3/a5);
+  a4=(2.*a4);
+  a3=(a3*a4);
+  a3=(-a3);
+  if (res[6]!=0) res[6][0]=a3;
+  a0=(a0*a1);
+  a0=(a0/a5);
+  if (res[7]!=0) res[7][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f41(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_equivalent_params_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_equivalent_params_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_equivalent_params_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_equivalent_params_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_equivalent_params_n_out(void) { return 8;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_equivalent_params_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_equivalent_params_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "dt_stance";
+    case 2: return "dl_max";
+    case 3: return "E_loss";
+    case 4: return "out_k_eq";
+    case 5: return "out_b_eq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_equivalent_params_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_k_eq_M_eq";
+    case 1: return "jac_k_eq_dt_stance";
+    case 2: return "jac_k_eq_dl_max";
+    case 3: return "jac_k_eq_E_loss";
+    case 4: return "jac_b_eq_M_eq";
+    case 5: return "jac_b_eq_dt_stance";
+    case 6: return "jac_b_eq_dl_max";
+    case 7: return "jac_b_eq_E_loss";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_equivalent_params_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s16;
+    case 5: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_equivalent_params_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s16;
+    case 3: return casadi_s16;
+    case 4: return casadi_s16;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 8;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 8*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],fwd_M_eq,fwd_dt_stance,fwd_dl_max,fwd_E_loss)->(fwd_k_eq,fwd_b_eq) */
+static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=9.8696044010893580e+00;
+  a1=arg[6]? arg[6][0] : 0;
+  a1=(a0*a1);
+  a2=arg[1]? arg[1][0] : 0;
+  a3=casadi_sq(a2);
+  a1=(a1/a3);
+  a4=arg[0]? arg[0][0] : 0;
+  a0=(a0*a4);
+  a0=(a0/a3);
+  a0=(a0/a3);
+  a3=(2.*a2);
+  a4=arg[7]? arg[7][0] : 0;
+  a3=(a3*a4);
+  a0=(a0*a3);
+  a1=(a1-a0);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=1.0132118364233778e-01;
+  a0=arg[9]? arg[9][0] : 0;
+  a0=(2.*a0);
+  a0=(a2*a0);
+  a3=arg[3]? arg[3][0] : 0;
+  a3=(2.*a3);
+  a4=(a3*a4);
+  a0=(a0+a4);
+  a0=(a1*a0);
+  a4=arg[2]? arg[2][0] : 0;
+  a5=casadi_sq(a4);
+  a0=(a0/a5);
+  a3=(a3*a2);
+  a1=(a1*a3);
+  a1=(a1/a5);
+  a1=(a1/a5);
+  a4=(2.*a4);
+  a5=arg[8]? arg[8][0] : 0;
+  a4=(a4*a5);
+  a1=(a1*a4);
+  a0=(a0-a1);
+  if (res[1]!=0) res[1][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f42(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_equivalent_params_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_equivalent_params_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_equivalent_params_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_equivalent_params_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_equivalent_params_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_xmp2_equivalent_params_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_equivalent_params_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "dt_stance";
+    case 2: return "dl_max";
+    case 3: return "E_loss";
+    case 4: return "out_k_eq";
+    case 5: return "out_b_eq";
+    case 6: return "fwd_M_eq";
+    case 7: return "fwd_dt_stance";
+    case 8: return "fwd_dl_max";
+    case 9: return "fwd_E_loss";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_equivalent_params_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_k_eq";
+    case 1: return "fwd_b_eq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_equivalent_params_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s16;
+    case 5: return casadi_s16;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_equivalent_params_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],adj_k_eq,adj_b_eq)->(adj_M_eq,adj_dt_stance,adj_dl_max,adj_E_loss) */
+static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=9.8696044010893580e+00;
+  a01=arg[6]? arg[6][0] : 0;
+  a02=arg[1]? arg[1][0] : 0;
+  a03=casadi_sq(a02);
+  a04=(a01/a03);
+  a04=(a00*a04);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[3]? arg[3][0] : 0;
+  a04=(2.*a04);
+  a05=1.0132118364233778e-01;
+  a06=arg[7]? arg[7][0] : 0;
+  a07=arg[2]? arg[2][0] : 0;
+  a08=casadi_sq(a07);
+  a09=(a06/a08);
+  a09=(a05*a09);
+  a10=(a04*a09);
+  a11=(2.*a02);
+  a12=arg[0]? arg[0][0] : 0;
+  a00=(a00*a12);
+  a00=(a00/a03);
+  a00=(a00/a03);
+  a00=(a00*a01);
+  a11=(a11*a00);
+  a10=(a10-a11);
+  if (res[1]!=0) res[1][0]=a10;
+  a07=(2.*a07);
+  a04=(a04*a02);
+  a05=(a05*a04);
+  a05=(a05/a08);
+  a05=(a05/a08);
+  a05=(a05*a06);
+  a07=(a07*a05);
+  a07=(-a07);
+  if (res[2]!=0) res[2][0]=a07;
+  a02=(a02*a09);
+  a02=(2.*a02);
+  if (res[3]!=0) res[3][0]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f43(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_equivalent_params_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_equivalent_params_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_equivalent_params_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_equivalent_params_n_in(void) { return 8;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_equivalent_params_n_out(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_equivalent_params_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_equivalent_params_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "dt_stance";
+    case 2: return "dl_max";
+    case 3: return "E_loss";
+    case 4: return "out_k_eq";
+    case 5: return "out_b_eq";
+    case 6: return "adj_k_eq";
+    case 7: return "adj_b_eq";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_equivalent_params_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_M_eq";
+    case 1: return "adj_dt_stance";
+    case 2: return "adj_dl_max";
+    case 3: return "adj_E_loss";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_equivalent_params_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s16;
+    case 5: return casadi_s16;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_equivalent_params_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s) */
+static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[15]? arg[15][0] : 0;
+  a1=arg[14]? arg[14][0] : 0;
+  a0=(a0+a1);
+  a1=arg[16]? arg[16][0] : 0;
+  a0=(a0-a1);
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=arg[5]? arg[5][0] : 0;
+  a3=casadi_sq(a3);
+  a1=(a1*a3);
+  a0=(a0+a1);
+  a1=-5.0000000000000000e-01;
+  a3=arg[1]? arg[1][0] : 0;
+  a3=(a1*a3);
+  a4=arg[10]? arg[10][0] : 0;
+  a4=casadi_sq(a4);
+  a3=(a3*a4);
+  a0=(a0+a3);
+  a3=(a1*a2);
+  a4=arg[7]? arg[7][0] : 0;
+  a4=casadi_sq(a4);
+  a5=arg[8]? arg[8][0] : 0;
+  a5=casadi_sq(a5);
+  a4=(a4+a5);
+  a3=(a3*a4);
+  a0=(a0+a3);
+  a3=arg[2]? arg[2][0] : 0;
+  a1=(a1*a3);
+  a3=arg[3]? arg[3][0] : 0;
+  a4=arg[11]? arg[11][0] : 0;
+  a3=(a3-a4);
+  a3=casadi_sq(a3);
+  a1=(a1*a3);
+  a0=(a0+a1);
+  a1=arg[6]? arg[6][0] : 0;
+  a1=(a1*a2);
+  a3=arg[4]? arg[4][0] : 0;
+  a1=(a1*a3);
+  a0=(a0+a1);
+  a1=arg[9]? arg[9][0] : 0;
+  a1=(a1*a2);
+  a1=(a1*a3);
+  a0=(a0-a1);
+  a1=arg[12]? arg[12][0] : 0;
+  a3=arg[13]? arg[13][0] : 0;
+  a1=(a1-a3);
+  a0=(a0/a1);
+  if (res[0]!=0) res[0][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f44(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_torque_n_in(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_torque_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real xmp2_stance_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "I_l";
+    case 2: return "k";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "xdot_lo";
+    case 8: return "ydot_lo";
+    case 9: return "y_lo";
+    case 10: return "gammadot_lo";
+    case 11: return "l_lo";
+    case 12: return "gamma_lo";
+    case 13: return "gamma_td_prev";
+    case 14: return "E_gdis";
+    case 15: return "E_damp";
+    case 16: return "E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau_s";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz])->(jac_tau_s_M,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_xdot_lo,jac_tau_s_ydot_lo,jac_tau_s_y_lo,jac_tau_s_gammadot_lo,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf) */
+static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  a00=arg[6]? arg[6][0] : 0;
+  a01=arg[4]? arg[4][0] : 0;
+  a02=arg[12]? arg[12][0] : 0;
+  a03=arg[13]? arg[13][0] : 0;
+  a02=(a02-a03);
+  a03=(a01/a02);
+  a04=(a00*a03);
+  a05=arg[9]? arg[9][0] : 0;
+  a06=(a01/a02);
+  a07=(a05*a06);
+  a04=(a04-a07);
+  a07=-5.0000000000000000e-01;
+  a08=arg[7]? arg[7][0] : 0;
+  a09=casadi_sq(a08);
+  a10=arg[8]? arg[8][0] : 0;
+  a11=casadi_sq(a10);
+  a09=(a09+a11);
+  a11=(a09/a02);
+  a11=(a07*a11);
+  a04=(a04+a11);
+  a11=5.0000000000000000e-01;
+  a12=arg[5]? arg[5][0] : 0;
+  a13=casadi_sq(a12);
+  a14=(a13/a02);
+  a14=(a11*a14);
+  a04=(a04+a14);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[10]? arg[10][0] : 0;
+  a14=casadi_sq(a04);
+  a15=(a14/a02);
+  a15=(a07*a15);
+  if (res[1]!=0) res[1][0]=a15;
+  a15=arg[3]? arg[3][0] : 0;
+  a16=arg[11]? arg[11][0] : 0;
+  a15=(a15-a16);
+  a16=casadi_sq(a15);
+  a17=(a16/a02);
+  a17=(a07*a17);
+  if (res[2]!=0) res[2][0]=a17;
+  a15=(2.*a15);
+  a17=arg[2]? arg[2][0] : 0;
+  a17=(a07*a17);
+  a18=(a17/a02);
+  a15=(a15*a18);
+  if (res[3]!=0) res[3][0]=a15;
+  a18=arg[0]? arg[0][0] : 0;
+  a00=(a00*a18);
+  a19=(a00/a02);
+  a05=(a05*a18);
+  a20=(a05/a02);
+  a19=(a19-a20);
+  if (res[4]!=0) res[4][0]=a19;
+  a12=(2.*a12);
+  a11=(a11*a18);
+  a19=(a11/a02);
+  a12=(a12*a19);
+  if (res[5]!=0) res[5][0]=a12;
+  a03=(a18*a03);
+  if (res[6]!=0) res[6][0]=a03;
+  a08=(2.*a08);
+  a03=(a07*a18);
+  a12=(a03/a02);
+  a08=(a08*a12);
+  if (res[7]!=0) res[7][0]=a08;
+  a10=(2.*a10);
+  a10=(a10*a12);
+  if (res[8]!=0) res[8][0]=a10;
+  a18=(a18*a06);
+  a18=(-a18);
+  if (res[9]!=0) res[9][0]=a18;
+  a04=(2.*a04);
+  a18=arg[1]? arg[1][0] : 0;
+  a07=(a07*a18);
+  a18=(a07/a02);
+  a04=(a04*a18);
+  if (res[10]!=0) res[10][0]=a04;
+  a15=(-a15);
+  if (res[11]!=0) res[11][0]=a15;
+  a15=arg[15]? arg[15][0] : 0;
+  a04=arg[14]? arg[14][0] : 0;
+  a15=(a15+a04);
+  a04=arg[16]? arg[16][0] : 0;
+  a15=(a15-a04);
+  a11=(a11*a13);
+  a15=(a15+a11);
+  a07=(a07*a14);
+  a15=(a15+a07);
+  a03=(a03*a09);
+  a15=(a15+a03);
+  a17=(a17*a16);
+  a15=(a15+a17);
+  a00=(a00*a01);
+  a15=(a15+a00);
+  a05=(a05*a01);
+  a15=(a15-a05);
+  a15=(a15/a02);
+  a15=(a15/a02);
+  a05=(-a15);
+  if (res[12]!=0) res[12][0]=a05;
+  if (res[13]!=0) res[13][0]=a15;
+  a02=(1./a02);
+  if (res[14]!=0) res[14][0]=a02;
+  if (res[15]!=0) res[15][0]=a02;
+  a02=(-a02);
+  if (res[16]!=0) res[16][0]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f45(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_torque_n_in(void) { return 18;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_torque_n_out(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_stance_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "I_l";
+    case 2: return "k";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "xdot_lo";
+    case 8: return "ydot_lo";
+    case 9: return "y_lo";
+    case 10: return "gammadot_lo";
+    case 11: return "l_lo";
+    case 12: return "gamma_lo";
+    case 13: return "gamma_td_prev";
+    case 14: return "E_gdis";
+    case 15: return "E_damp";
+    case 16: return "E_mf";
+    case 17: return "out_tau_s";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_tau_s_M";
+    case 1: return "jac_tau_s_I_l";
+    case 2: return "jac_tau_s_k";
+    case 3: return "jac_tau_s_L";
+    case 4: return "jac_tau_s_g";
+    case 5: return "jac_tau_s_xdot_des";
+    case 6: return "jac_tau_s_h_des";
+    case 7: return "jac_tau_s_xdot_lo";
+    case 8: return "jac_tau_s_ydot_lo";
+    case 9: return "jac_tau_s_y_lo";
+    case 10: return "jac_tau_s_gammadot_lo";
+    case 11: return "jac_tau_s_l_lo";
+    case 12: return "jac_tau_s_gamma_lo";
+    case 13: return "jac_tau_s_gamma_td_prev";
+    case 14: return "jac_tau_s_E_gdis";
+    case 15: return "jac_tau_s_E_damp";
+    case 16: return "jac_tau_s_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 17;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 17*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],fwd_M,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_xdot_lo,fwd_ydot_lo,fwd_y_lo,fwd_gammadot_lo,fwd_l_lo,fwd_gamma_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s) */
+static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15;
+  a00=arg[33]? arg[33][0] : 0;
+  a01=arg[32]? arg[32][0] : 0;
+  a00=(a00+a01);
+  a01=arg[34]? arg[34][0] : 0;
+  a00=(a00-a01);
+  a01=arg[5]? arg[5][0] : 0;
+  a02=casadi_sq(a01);
+  a03=5.0000000000000000e-01;
+  a04=arg[18]? arg[18][0] : 0;
+  a05=(a03*a04);
+  a05=(a02*a05);
+  a06=arg[0]? arg[0][0] : 0;
+  a03=(a03*a06);
+  a01=(2.*a01);
+  a07=arg[23]? arg[23][0] : 0;
+  a01=(a01*a07);
+  a01=(a03*a01);
+  a05=(a05+a01);
+  a00=(a00+a05);
+  a05=arg[10]? arg[10][0] : 0;
+  a01=casadi_sq(a05);
+  a07=-5.0000000000000000e-01;
+  a08=arg[19]? arg[19][0] : 0;
+  a08=(a07*a08);
+  a08=(a01*a08);
+  a09=arg[1]? arg[1][0] : 0;
+  a09=(a07*a09);
+  a05=(2.*a05);
+  a10=arg[28]? arg[28][0] : 0;
+  a05=(a05*a10);
+  a05=(a09*a05);
+  a08=(a08+a05);
+  a00=(a00+a08);
+  a08=arg[7]? arg[7][0] : 0;
+  a05=casadi_sq(a08);
+  a10=arg[8]? arg[8][0] : 0;
+  a11=casadi_sq(a10);
+  a05=(a05+a11);
+  a11=(a07*a04);
+  a11=(a05*a11);
+  a12=(a07*a06);
+  a08=(2.*a08);
+  a13=arg[25]? arg[25][0] : 0;
+  a08=(a08*a13);
+  a10=(2.*a10);
+  a13=arg[26]? arg[26][0] : 0;
+  a10=(a10*a13);
+  a08=(a08+a10);
+  a08=(a12*a08);
+  a11=(a11+a08);
+  a00=(a00+a11);
+  a11=arg[3]? arg[3][0] : 0;
+  a08=arg[11]? arg[11][0] : 0;
+  a11=(a11-a08);
+  a08=casadi_sq(a11);
+  a10=arg[20]? arg[20][0] : 0;
+  a10=(a07*a10);
+  a10=(a08*a10);
+  a13=arg[2]? arg[2][0] : 0;
+  a07=(a07*a13);
+  a11=(2.*a11);
+  a13=arg[21]? arg[21][0] : 0;
+  a14=arg[29]? arg[29][0] : 0;
+  a13=(a13-a14);
+  a11=(a11*a13);
+  a11=(a07*a11);
+  a10=(a10+a11);
+  a00=(a00+a10);
+  a10=arg[4]? arg[4][0] : 0;
+  a11=arg[24]? arg[24][0] : 0;
+  a11=(a06*a11);
+  a13=arg[6]? arg[6][0] : 0;
+  a14=(a13*a04);
+  a11=(a11+a14);
+  a11=(a10*a11);
+  a13=(a13*a06);
+  a14=arg[22]? arg[22][0] : 0;
+  a15=(a13*a14);
+  a11=(a11+a15);
+  a00=(a00+a11);
+  a11=arg[27]? arg[27][0] : 0;
+  a11=(a06*a11);
+  a15=arg[9]? arg[9][0] : 0;
+  a04=(a15*a04);
+  a11=(a11+a04);
+  a11=(a10*a11);
+  a15=(a15*a06);
+  a14=(a15*a14);
+  a11=(a11+a14);
+  a00=(a00-a11);
+  a11=arg[12]? arg[12][0] : 0;
+  a14=arg[13]? arg[13][0] : 0;
+  a11=(a11-a14);
+  a00=(a00/a11);
+  a14=arg[15]? arg[15][0] : 0;
+  a06=arg[14]? arg[14][0] : 0;
+  a14=(a14+a06);
+  a06=arg[16]? arg[16][0] : 0;
+  a14=(a14-a06);
+  a03=(a03*a02);
+  a14=(a14+a03);
+  a09=(a09*a01);
+  a14=(a14+a09);
+  a12=(a12*a05);
+  a14=(a14+a12);
+  a07=(a07*a08);
+  a14=(a14+a07);
+  a13=(a13*a10);
+  a14=(a14+a13);
+  a15=(a15*a10);
+  a14=(a14-a15);
+  a14=(a14/a11);
+  a14=(a14/a11);
+  a11=arg[30]? arg[30][0] : 0;
+  a15=arg[31]? arg[31][0] : 0;
+  a11=(a11-a15);
+  a14=(a14*a11);
+  a00=(a00-a14);
+  if (res[0]!=0) res[0][0]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f46(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_torque_n_in(void) { return 35;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_torque_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_xmp2_stance_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "I_l";
+    case 2: return "k";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "xdot_lo";
+    case 8: return "ydot_lo";
+    case 9: return "y_lo";
+    case 10: return "gammadot_lo";
+    case 11: return "l_lo";
+    case 12: return "gamma_lo";
+    case 13: return "gamma_td_prev";
+    case 14: return "E_gdis";
+    case 15: return "E_damp";
+    case 16: return "E_mf";
+    case 17: return "out_tau_s";
+    case 18: return "fwd_M";
+    case 19: return "fwd_I_l";
+    case 20: return "fwd_k";
+    case 21: return "fwd_L";
+    case 22: return "fwd_g";
+    case 23: return "fwd_xdot_des";
+    case 24: return "fwd_h_des";
+    case 25: return "fwd_xdot_lo";
+    case 26: return "fwd_ydot_lo";
+    case 27: return "fwd_y_lo";
+    case 28: return "fwd_gammadot_lo";
+    case 29: return "fwd_l_lo";
+    case 30: return "fwd_gamma_lo";
+    case 31: return "fwd_gamma_td_prev";
+    case 32: return "fwd_E_gdis";
+    case 33: return "fwd_E_damp";
+    case 34: return "fwd_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_tau_s";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s16;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s10;
+    case 21: return casadi_s10;
+    case 22: return casadi_s10;
+    case 23: return casadi_s10;
+    case 24: return casadi_s10;
+    case 25: return casadi_s10;
+    case 26: return casadi_s10;
+    case 27: return casadi_s10;
+    case 28: return casadi_s10;
+    case 29: return casadi_s10;
+    case 30: return casadi_s10;
+    case 31: return casadi_s10;
+    case 32: return casadi_s10;
+    case 33: return casadi_s10;
+    case 34: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 35;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 35*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],adj_tau_s)->(adj_M,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_xdot_lo,adj_ydot_lo,adj_y_lo,adj_gammadot_lo,adj_l_lo,adj_gamma_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
+static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=arg[6]? arg[6][0] : 0;
+  a01=arg[4]? arg[4][0] : 0;
+  a02=arg[18]? arg[18][0] : 0;
+  a03=arg[12]? arg[12][0] : 0;
+  a04=arg[13]? arg[13][0] : 0;
+  a03=(a03-a04);
+  a04=(a02/a03);
+  a05=(a01*a04);
+  a06=(a00*a05);
+  a07=arg[9]? arg[9][0] : 0;
+  a08=(a01*a04);
+  a09=(a07*a08);
+  a06=(a06-a09);
+  a09=-5.0000000000000000e-01;
+  a10=arg[7]? arg[7][0] : 0;
+  a11=casadi_sq(a10);
+  a12=arg[8]? arg[8][0] : 0;
+  a13=casadi_sq(a12);
+  a11=(a11+a13);
+  a13=(a11*a04);
+  a13=(a09*a13);
+  a06=(a06+a13);
+  a13=5.0000000000000000e-01;
+  a14=arg[5]? arg[5][0] : 0;
+  a15=casadi_sq(a14);
+  a16=(a15*a04);
+  a16=(a13*a16);
+  a06=(a06+a16);
+  if (res[0]!=0) res[0][0]=a06;
+  a06=arg[10]? arg[10][0] : 0;
+  a16=casadi_sq(a06);
+  a17=(a16*a04);
+  a17=(a09*a17);
+  if (res[1]!=0) res[1][0]=a17;
+  a17=arg[3]? arg[3][0] : 0;
+  a18=arg[11]? arg[11][0] : 0;
+  a17=(a17-a18);
+  a18=casadi_sq(a17);
+  a19=(a18*a04);
+  a19=(a09*a19);
+  if (res[2]!=0) res[2][0]=a19;
+  a17=(2.*a17);
+  a19=arg[2]? arg[2][0] : 0;
+  a19=(a09*a19);
+  a20=(a19*a04);
+  a17=(a17*a20);
+  if (res[3]!=0) res[3][0]=a17;
+  a20=arg[0]? arg[0][0] : 0;
+  a00=(a00*a20);
+  a21=(a00*a04);
+  a07=(a07*a20);
+  a22=(a07*a04);
+  a21=(a21-a22);
+  if (res[4]!=0) res[4][0]=a21;
+  a14=(2.*a14);
+  a13=(a13*a20);
+  a21=(a13*a04);
+  a14=(a14*a21);
+  if (res[5]!=0) res[5][0]=a14;
+  a05=(a20*a05);
+  if (res[6]!=0) res[6][0]=a05;
+  a10=(2.*a10);
+  a05=(a09*a20);
+  a14=(a05*a04);
+  a10=(a10*a14);
+  if (res[7]!=0) res[7][0]=a10;
+  a12=(2.*a12);
+  a12=(a12*a14);
+  if (res[8]!=0) res[8][0]=a12;
+  a20=(a20*a08);
+  a20=(-a20);
+  if (res[9]!=0) res[9][0]=a20;
+  a06=(2.*a06);
+  a20=arg[1]? arg[1][0] : 0;
+  a09=(a09*a20);
+  a20=(a09*a04);
+  a06=(a06*a20);
+  if (res[10]!=0) res[10][0]=a06;
+  a17=(-a17);
+  if (res[11]!=0) res[11][0]=a17;
+  a17=arg[15]? arg[15][0] : 0;
+  a06=arg[14]? arg[14][0] : 0;
+  a17=(a17+a06);
+  a06=arg[16]? arg[16][0] : 0;
+  a17=(a17-a06);
+  a13=(a13*a15);
+  a17=(a17+a13);
+  a09=(a09*a16);
+  a17=(a17+a09);
+  a05=(a05*a11);
+  a17=(a17+a05);
+  a19=(a19*a18);
+  a17=(a17+a19);
+  a00=(a00*a01);
+  a17=(a17+a00);
+  a07=(a07*a01);
+  a17=(a17-a07);
+  a17=(a17/a03);
+  a17=(a17/a03);
+  a17=(a17*a02);
+  a02=(-a17);
+  if (res[12]!=0) res[12][0]=a02;
+  if (res[13]!=0) res[13][0]=a17;
+  if (res[14]!=0) res[14][0]=a04;
+  if (res[15]!=0) res[15][0]=a04;
+  a04=(-a04);
+  if (res[16]!=0) res[16][0]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f47(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_torque_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_torque_n_out(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_stance_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "I_l";
+    case 2: return "k";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "h_des";
+    case 7: return "xdot_lo";
+    case 8: return "ydot_lo";
+    case 9: return "y_lo";
+    case 10: return "gammadot_lo";
+    case 11: return "l_lo";
+    case 12: return "gamma_lo";
+    case 13: return "gamma_td_prev";
+    case 14: return "E_gdis";
+    case 15: return "E_damp";
+    case 16: return "E_mf";
+    case 17: return "out_tau_s";
+    case 18: return "adj_tau_s";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_M";
+    case 1: return "adj_I_l";
+    case 2: return "adj_k";
+    case 3: return "adj_L";
+    case 4: return "adj_g";
+    case 5: return "adj_xdot_des";
+    case 6: return "adj_h_des";
+    case 7: return "adj_xdot_lo";
+    case 8: return "adj_ydot_lo";
+    case 9: return "adj_y_lo";
+    case 10: return "adj_gammadot_lo";
+    case 11: return "adj_l_lo";
+    case 12: return "adj_gamma_lo";
+    case 13: return "adj_gamma_td_prev";
+    case 14: return "adj_E_gdis";
+    case 15: return "adj_E_damp";
+    case 16: return "adj_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s16;
+    case 18: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 17;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 17*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t)->(y,ydot) */
+static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[1]? arg[1][0] : 0;
+  a02=casadi_sq(a00);
+  a02=(a00*a02);
+  a03=(a01*a02);
+  a04=arg[5]? arg[5][0] : 0;
+  a05=casadi_sq(a04);
+  a05=casadi_sq(a05);
+  a06=arg[0]? arg[0][0] : 0;
+  a07=casadi_sq(a06);
+  a05=(a05*a07);
+  a07=casadi_sq(a00);
+  a07=casadi_sq(a07);
+  a08=casadi_sq(a01);
+  a08=(a07*a08);
+  a05=(a05+a08);
+  a08=casadi_sq(a04);
+  a09=casadi_sq(a00);
+  a10=(a08*a09);
+  a11=arg[2]? arg[2][0] : 0;
+  a12=casadi_sq(a11);
+  a10=(a10*a12);
+  a05=(a05+a10);
+  a10=-2.;
+  a13=(a10*a06);
+  a13=(a13*a01);
+  a13=(a13*a08);
+  a13=(a13*a09);
+  a05=(a05+a13);
+  a03=(a03/a05);
+  a13=(a01*a09);
+  a14=(a06*a08);
+  a13=(a13-a14);
+  a03=(a03*a13);
+  a03=(a00-a03);
+  a14=arg[8]? arg[8][0] : 0;
+  a15=cos(a14);
+  a03=(a03*a15);
+  a16=arg[4]? arg[4][0] : 0;
+  a17=(a06*a16);
+  a17=(a17/a01);
+  a03=(a03+a17);
+  a17=(a04*a11);
+  a17=(a17*a01);
+  a17=(a17*a07);
+  a17=(a17/a05);
+  a18=sin(a14);
+  a17=(a17*a18);
+  a03=(a03+a17);
+  a17=5.0000000000000000e-01;
+  a19=arg[9]? arg[9][0] : 0;
+  a20=(a17*a19);
+  a20=(a20/a06);
+  a21=4.;
+  a21=(a21*a06);
+  a21=(a21*a01);
+  a21=(a21-a12);
+  a22=sqrt(a21);
+  a20=(a20*a22);
+  a23=cos(a20);
+  a24=(a03*a23);
+  a25=-5.0000000000000000e-01;
+  a26=(a25*a19);
+  a26=(a26*a11);
+  a26=(a26/a06);
+  a26=exp(a26);
+  a24=(a24*a26);
+  a27=(a04*a01);
+  a27=(a27*a07);
+  a27=(a27*a12);
+  a21=sqrt(a21);
+  a27=(a27/a21);
+  a27=(a27/a05);
+  a12=(a10*a04);
+  a12=(a12*a06);
+  a12=(a12*a01);
+  a12=(a12*a09);
+  a12=(a12/a21);
+  a12=(a12/a05);
+  a12=(a12*a13);
+  a27=(a27+a12);
+  a27=(a27*a18);
+  a18=(a00*a11);
+  a18=(a18/a21);
+  a12=(a11*a01);
+  a12=(a12*a02);
+  a12=(a12/a21);
+  a12=(a12/a05);
+  a12=(a12*a13);
+  a18=(a18-a12);
+  a10=(a10*a06);
+  a10=(a10*a11);
+  a10=(a10*a01);
+  a10=(a10*a08);
+  a10=(a10*a02);
+  a10=(a10/a21);
+  a10=(a10/a05);
+  a18=(a18+a10);
+  a18=(a18*a15);
+  a27=(a27+a18);
+  a18=(a06*a11);
+  a18=(a18*a16);
+  a18=(a18/a01);
+  a18=(a18/a21);
+  a27=(a27+a18);
+  a18=-2.8284271247461903e+00;
+  a18=(a18*a06);
+  a10=sqrt(a16);
+  a18=(a18*a10);
+  a10=arg[7]? arg[7][0] : 0;
+  a15=(a00*a15);
+  a10=(a10-a15);
+  a10=sqrt(a10);
+  a18=(a18*a10);
+  a18=(a18/a21);
+  a27=(a27+a18);
+  a18=(a27*a26);
+  a20=sin(a20);
+  a18=(a18*a20);
+  a24=(a24+a18);
+  a16=(a06*a16);
+  a16=(a16/a01);
+  a24=(a24-a16);
+  a16=(a01*a02);
+  a16=(a16/a05);
+  a16=(a16*a13);
+  a19=(a04*a19);
+  a19=(a19/a00);
+  a14=(a14-a19);
+  a19=cos(a14);
+  a16=(a16*a19);
+  a24=(a24+a16);
+  a16=(a04*a11);
+  a16=(a16*a01);
+  a16=(a16*a07);
+  a16=(a16/a05);
+  a14=sin(a14);
+  a16=(a16*a14);
+  a24=(a24-a16);
+  if (res[0]!=0) res[0][0]=a24;
+  a17=(a17/a06);
+  a17=(a17*a22);
+  a17=(a17*a27);
+  a17=(a17*a23);
+  a17=(a17*a26);
+  a24=(a25*a11);
+  a24=(a24/a06);
+  a24=(a24*a03);
+  a24=(a24*a23);
+  a24=(a24*a26);
+  a17=(a17+a24);
+  a24=(a25*a11);
+  a24=(a24/a06);
+  a24=(a24*a27);
+  a24=(a24*a26);
+  a24=(a24*a20);
+  a17=(a17+a24);
+  a25=(a25/a06);
+  a25=(a25*a22);
+  a25=(a25*a03);
+  a25=(a25*a26);
+  a25=(a25*a20);
+  a17=(a17+a25);
+  a04=(a04*a01);
+  a04=(a04*a09);
+  a04=(a04/a05);
+  a04=(a04*a13);
+  a04=(a04*a14);
+  a17=(a17+a04);
+  a11=(a11*a01);
+  a11=(a11*a08);
+  a11=(a11*a02);
+  a11=(a11/a05);
+  a11=(a11*a19);
+  a17=(a17+a11);
+  if (res[1]!=0) res[1][0]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f48(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_prediction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_prediction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_prediction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_prediction_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_prediction_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real xmp2_stance_prediction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_prediction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "dt_stance";
+    case 7: return "y_apex_est";
+    case 8: return "gamma_td";
+    case 9: return "t";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_prediction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "y";
+    case 1: return "ydot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_dt_stance[1x1,0nz],jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_dt_stance[1x1,0nz],jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
+static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  a000=-2.8284271247461903e+00;
+  a001=arg[4]? arg[4][0] : 0;
+  a002=sqrt(a001);
+  a003=arg[7]? arg[7][0] : 0;
+  a004=arg[3]? arg[3][0] : 0;
+  a005=arg[8]? arg[8][0] : 0;
+  a006=cos(a005);
+  a007=(a004*a006);
+  a003=(a003-a007);
+  a003=sqrt(a003);
+  a007=-5.0000000000000000e-01;
+  a008=arg[9]? arg[9][0] : 0;
+  a009=(a007*a008);
+  a010=arg[2]? arg[2][0] : 0;
+  a011=(a009*a010);
+  a012=arg[0]? arg[0][0] : 0;
+  a011=(a011/a012);
+  a013=exp(a011);
+  a014=5.0000000000000000e-01;
+  a015=(a014*a008);
+  a015=(a015/a012);
+  a016=4.;
+  a017=(a016*a012);
+  a018=arg[1]? arg[1][0] : 0;
+  a019=(a017*a018);
+  a020=casadi_sq(a010);
+  a019=(a019-a020);
+  a021=sqrt(a019);
+  a022=(a015*a021);
+  a023=sin(a022);
+  a024=(a013*a023);
+  a019=sqrt(a019);
+  a025=(a024/a019);
+  a026=(a003*a025);
+  a027=(a002*a026);
+  a027=(a000*a027);
+  a028=(a001/a018);
+  a027=(a027-a028);
+  a028=(a024/a019);
+  a029=(a028/a018);
+  a030=(a001*a029);
+  a031=(a010*a030);
+  a027=(a027+a031);
+  a031=-2.;
+  a032=arg[5]? arg[5][0] : 0;
+  a033=casadi_sq(a032);
+  a034=casadi_sq(a004);
+  a035=(a004*a034);
+  a036=(a006*a024);
+  a037=casadi_sq(a032);
+  a038=casadi_sq(a037);
+  a039=casadi_sq(a012);
+  a040=(a038*a039);
+  a041=casadi_sq(a004);
+  a042=casadi_sq(a041);
+  a043=casadi_sq(a018);
+  a044=(a042*a043);
+  a040=(a040+a044);
+  a044=casadi_sq(a004);
+  a045=(a033*a044);
+  a046=(a045*a020);
+  a040=(a040+a046);
+  a046=(a031*a012);
+  a047=(a046*a018);
+  a048=(a047*a033);
+  a049=(a048*a044);
+  a040=(a040+a049);
+  a049=(a036/a040);
+  a050=(a049/a019);
+  a051=(a035*a050);
+  a052=(a033*a051);
+  a053=(a018*a052);
+  a054=(a010*a053);
+  a054=(a031*a054);
+  a027=(a027+a054);
+  a054=(a031*a032);
+  a055=(a018*a044);
+  a056=(a012*a033);
+  a055=(a055-a056);
+  a056=sin(a005);
+  a057=(a056*a024);
+  a058=(a055*a057);
+  a059=(a058/a040);
+  a060=(a059/a019);
+  a061=(a044*a060);
+  a062=(a018*a061);
+  a063=(a054*a062);
+  a027=(a027+a063);
+  a011=(a011/a012);
+  a063=(a032*a018);
+  a064=(a063*a042);
+  a065=(a064*a020);
+  a065=(a065/a019);
+  a066=(a065/a040);
+  a067=(a054*a012);
+  a068=(a067*a018);
+  a069=(a068*a044);
+  a069=(a069/a019);
+  a070=(a069/a040);
+  a071=(a070*a055);
+  a071=(a066+a071);
+  a072=(a071*a056);
+  a073=(a004*a010);
+  a073=(a073/a019);
+  a074=(a010*a018);
+  a075=(a074*a035);
+  a075=(a075/a019);
+  a076=(a075/a040);
+  a077=(a076*a055);
+  a077=(a073-a077);
+  a078=(a031*a012);
+  a079=(a078*a010);
+  a080=(a079*a018);
+  a081=(a080*a033);
+  a082=(a081*a035);
+  a082=(a082/a019);
+  a083=(a082/a040);
+  a077=(a077+a083);
+  a084=(a077*a006);
+  a072=(a072+a084);
+  a084=(a012*a010);
+  a085=(a084*a001);
+  a085=(a085/a018);
+  a086=(a085/a019);
+  a072=(a072+a086);
+  a087=(a000*a012);
+  a088=(a087*a002);
+  a089=(a088*a003);
+  a089=(a089/a019);
+  a072=(a072+a089);
+  a090=(a072*a023);
+  a091=(a018*a035);
+  a091=(a091/a040);
+  a092=(a091*a055);
+  a092=(a004-a092);
+  a093=(a092*a006);
+  a094=(a012*a001);
+  a094=(a094/a018);
+  a093=(a093+a094);
+  a095=(a032*a010);
+  a096=(a095*a018);
+  a097=(a096*a042);
+  a097=(a097/a040);
+  a098=(a097*a056);
+  a093=(a093+a098);
+  a098=cos(a022);
+  a099=(a093*a098);
+  a090=(a090+a099);
+  a090=(a013*a090);
+  a099=(a011*a090);
+  a027=(a027-a099);
+  a075=(a075/a019);
+  a099=(a055*a036);
+  a100=(a099/a040);
+  a101=(a075*a100);
+  a089=(a089/a019);
+  a102=(a089*a024);
+  a086=(a086/a019);
+  a103=(a086*a024);
+  a102=(a102+a103);
+  a082=(a082/a019);
+  a049=(a082*a049);
+  a102=(a102+a049);
+  a101=(a101-a102);
+  a073=(a073/a019);
+  a102=(a073*a036);
+  a101=(a101-a102);
+  a069=(a069/a019);
+  a059=(a069*a059);
+  a101=(a101-a059);
+  a065=(a065/a019);
+  a059=(a057/a040);
+  a102=(a065*a059);
+  a101=(a101-a102);
+  a102=(2.*a019);
+  a101=(a101/a102);
+  a049=cos(a022);
+  a103=(a072*a013);
+  a103=(a049*a103);
+  a022=sin(a022);
+  a104=(a093*a013);
+  a104=(a022*a104);
+  a103=(a103-a104);
+  a104=(a015*a103);
+  a105=(2.*a021);
+  a104=(a104/a105);
+  a101=(a101+a104);
+  a104=(a018*a101);
+  a104=(a016*a104);
+  a027=(a027+a104);
+  a104=(a015/a012);
+  a103=(a021*a103);
+  a106=(a104*a103);
+  a027=(a027-a106);
+  a106=(a098*a013);
+  a107=(a106/a018);
+  a108=(a001*a107);
+  a027=(a027+a108);
+  a108=(a018*a035);
+  a108=(a108/a040);
+  a109=(a032*a008);
+  a109=(a109/a004);
+  a110=(a005-a109);
+  a111=cos(a110);
+  a112=(a108*a111);
+  a113=(a076*a036);
+  a112=(a112-a113);
+  a113=(a070*a057);
+  a112=(a112+a113);
+  a113=(a006*a106);
+  a114=(a091*a113);
+  a112=(a112-a114);
+  a114=(a033*a112);
+  a027=(a027-a114);
+  a114=(a032*a010);
+  a115=(a114*a018);
+  a116=(a115*a042);
+  a116=(a116/a040);
+  a117=(a116/a040);
+  a118=sin(a110);
+  a117=(a117*a118);
+  a119=(a108/a040);
+  a120=(a055*a111);
+  a119=(a119*a120);
+  a117=(a117-a119);
+  a083=(a083/a040);
+  a119=(a083*a036);
+  a117=(a117-a119);
+  a119=(a076/a040);
+  a099=(a119*a099);
+  a117=(a117+a099);
+  a099=(a070/a040);
+  a058=(a099*a058);
+  a117=(a117-a058);
+  a066=(a066/a040);
+  a057=(a066*a057);
+  a117=(a117-a057);
+  a057=(a097/a040);
+  a058=(a056*a106);
+  a121=(a057*a058);
+  a117=(a117-a121);
+  a121=(a091/a040);
+  a122=(a055*a113);
+  a123=(a121*a122);
+  a117=(a117+a123);
+  a123=(a044*a117);
+  a124=(a033*a123);
+  a125=(a018*a124);
+  a125=(a031*a125);
+  a027=(a027+a125);
+  a125=(2.*a012);
+  a126=(a038*a117);
+  a126=(a125*a126);
+  a027=(a027+a126);
+  if (res[0]!=0) res[0][0]=a027;
+  a120=(a120/a040);
+  a027=(a035*a120);
+  a126=(a118/a040);
+  a127=(a042*a126);
+  a114=(a114*a127);
+  a027=(a027-a114);
+  a114=(a012*a001);
+  a114=(a114/a018);
+  a114=(a114/a018);
+  a027=(a027+a114);
+  a085=(a085/a018);
+  a028=(a085*a028);
+  a027=(a027-a028);
+  a052=(a079*a052);
+  a027=(a027+a052);
+  a100=(a100/a019);
+  a052=(a035*a100);
+  a028=(a010*a052);
+  a027=(a027-a028);
+  a061=(a067*a061);
+  a027=(a027+a061);
+  a059=(a059/a019);
+  a061=(a020*a059);
+  a028=(a042*a061);
+  a114=(a032*a028);
+  a027=(a027+a114);
+  a114=(a017*a101);
+  a027=(a027+a114);
+  a058=(a058/a040);
+  a114=(a042*a058);
+  a128=(a095*a114);
+  a027=(a027+a128);
+  a094=(a094/a018);
+  a128=(a094*a106);
+  a027=(a027-a128);
+  a128=(a044*a112);
+  a027=(a027+a128);
+  a124=(a046*a124);
+  a027=(a027+a124);
+  a124=(2.*a018);
+  a128=(a042*a117);
+  a128=(a124*a128);
+  a027=(a027+a128);
+  a122=(a122/a040);
+  a128=(a035*a122);
+  a027=(a027-a128);
+  if (res[1]!=0) res[1][0]=a027;
+  a030=(a012*a030);
+  a127=(a018*a127);
+  a027=(a032*a127);
+  a030=(a030-a027);
+  a053=(a078*a053);
+  a030=(a030+a053);
+  a052=(a018*a052);
+  a030=(a030-a052);
+  a036=(a036/a019);
+  a052=(a004*a036);
+  a030=(a030+a052);
+  a090=(a090/a012);
+  a052=(a009*a090);
+  a030=(a030+a052);
+  a114=(a018*a114);
+  a052=(a032*a114);
+  a030=(a030+a052);
+  a052=(2.*a010);
+  a059=(a064*a059);
+  a059=(a059-a101);
+  a101=(a045*a117);
+  a059=(a059+a101);
+  a059=(a052*a059);
+  a030=(a030+a059);
+  if (res[2]!=0) res[2][0]=a030;
+  a036=(a010*a036);
+  a109=(a109/a004);
+  a030=cos(a110);
+  a116=(a030*a116);
+  a110=sin(a110);
+  a108=(a108*a055);
+  a108=(a110*a108);
+  a116=(a116+a108);
+  a108=(a109*a116);
+  a025=(a088*a025);
+  a059=(2.*a003);
+  a025=(a025/a059);
+  a101=(a006*a025);
+  a108=(a108+a101);
+  a036=(a036-a108);
+  a036=(a036+a113);
+  a113=(2.*a004);
+  a060=(a068*a060);
+  a108=(a018*a112);
+  a060=(a060+a108);
+  a108=(a048*a117);
+  a060=(a060+a108);
+  a108=(a020*a117);
+  a101=(a033*a108);
+  a060=(a060+a101);
+  a060=(a113*a060);
+  a036=(a036+a060);
+  a060=(2.*a004);
+  a041=(2.*a041);
+  a061=(a063*a061);
+  a115=(a115*a126);
+  a061=(a061-a115);
+  a058=(a096*a058);
+  a061=(a061+a058);
+  a058=(a043*a117);
+  a061=(a061+a058);
+  a061=(a041*a061);
+  a061=(a060*a061);
+  a036=(a036+a061);
+  a120=(a018*a120);
+  a050=(a081*a050);
+  a120=(a120+a050);
+  a100=(a074*a100);
+  a120=(a120-a100);
+  a122=(a018*a122);
+  a120=(a120-a122);
+  a122=(a034*a120);
+  a036=(a036+a122);
+  a122=(2.*a004);
+  a120=(a004*a120);
+  a120=(a122*a120);
+  a036=(a036+a120);
+  if (res[3]!=0) res[3][0]=a036;
+  a026=(a087*a026);
+  a036=(2.*a002);
+  a026=(a026/a036);
+  a120=(a012/a018);
+  a026=(a026-a120);
+  a029=(a084*a029);
+  a026=(a026+a029);
+  a107=(a012*a107);
+  a026=(a026+a107);
+  if (res[4]!=0) res[4][0]=a026;
+  a026=(a116/a004);
+  a107=(a008*a026);
+  a127=(a010*a127);
+  a107=(a107-a127);
+  a062=(a012*a062);
+  a062=(a031*a062);
+  a107=(a107+a062);
+  a028=(a018*a028);
+  a107=(a107+a028);
+  a114=(a010*a114);
+  a107=(a107+a114);
+  a114=(2.*a032);
+  a051=(a080*a051);
+  a112=(a012*a112);
+  a051=(a051-a112);
+  a123=(a047*a123);
+  a051=(a051+a123);
+  a108=(a044*a108);
+  a051=(a051+a108);
+  a051=(a114*a051);
+  a107=(a107+a051);
+  a051=(2.*a032);
+  a037=(2.*a037);
+  a117=(a039*a117);
+  a117=(a037*a117);
+  a117=(a051*a117);
+  a107=(a107+a117);
+  if (res[5]!=0) res[5][0]=a107;
+  if (res[7]!=0) res[7][0]=a025;
+  a107=cos(a005);
+  a117=(a071*a024);
+  a108=(a097*a106);
+  a117=(a117+a108);
+  a117=(a107*a117);
+  a117=(a117-a116);
+  a005=sin(a005);
+  a024=(a077*a024);
+  a025=(a004*a025);
+  a024=(a024-a025);
+  a106=(a092*a106);
+  a024=(a024+a106);
+  a024=(a005*a024);
+  a117=(a117-a024);
+  if (res[8]!=0) res[8][0]=a117;
+  a026=(a032*a026);
+  a090=(a010*a090);
+  a090=(a007*a090);
+  a026=(a026+a090);
+  a103=(a103/a012);
+  a103=(a014*a103);
+  a026=(a026+a103);
+  if (res[9]!=0) res[9][0]=a026;
+  a026=(a007*a010);
+  a026=(a026/a012);
+  a103=(a013*a023);
+  a090=(a026*a103);
+  a117=(a014/a012);
+  a024=(a117*a021);
+  a106=(a098*a013);
+  a025=(a024*a106);
+  a090=(a090+a025);
+  a025=(a090/a019);
+  a003=(a003*a025);
+  a002=(a002*a003);
+  a000=(a000*a002);
+  a002=(a007/a012);
+  a116=(a002/a012);
+  a108=(a013*a023);
+  a123=(a093*a108);
+  a112=(a021*a123);
+  a116=(a116*a112);
+  a112=(a026/a012);
+  a103=(a072*a103);
+  a112=(a112*a103);
+  a116=(a116+a112);
+  a112=(a007*a010);
+  a112=(a112/a012);
+  a028=(a112/a012);
+  a062=(a098*a013);
+  a127=(a093*a062);
+  a028=(a028*a127);
+  a116=(a116+a028);
+  a028=(a117/a012);
+  a106=(a072*a106);
+  a029=(a021*a106);
+  a028=(a028*a029);
+  a116=(a116+a028);
+  a000=(a000-a116);
+  a116=(a090/a019);
+  a028=(a116/a018);
+  a029=(a001*a028);
+  a120=(a010*a029);
+  a000=(a000+a120);
+  a120=(a006*a090);
+  a100=(a120/a040);
+  a050=(a100/a019);
+  a061=(a035*a050);
+  a058=(a033*a061);
+  a115=(a018*a058);
+  a126=(a010*a115);
+  a126=(a031*a126);
+  a000=(a000+a126);
+  a126=(a056*a090);
+  a101=(a055*a126);
+  a053=(a101/a040);
+  a027=(a053/a019);
+  a128=(a044*a027);
+  a129=(a018*a128);
+  a054=(a054*a129);
+  a000=(a000+a054);
+  a054=(a002*a021);
+  a130=(a054*a093);
+  a131=(a130*a023);
+  a026=(a026*a072);
+  a023=(a026*a023);
+  a131=(a131+a023);
+  a093=(a112*a093);
+  a023=(a093*a098);
+  a131=(a131+a023);
+  a024=(a024*a072);
+  a098=(a024*a098);
+  a131=(a131+a098);
+  a131=(a013*a131);
+  a011=(a011*a131);
+  a000=(a000-a011);
+  a011=(a055*a120);
+  a098=(a011/a040);
+  a075=(a075*a098);
+  a089=(a089*a090);
+  a086=(a086*a090);
+  a089=(a089+a086);
+  a082=(a082*a100);
+  a089=(a089+a082);
+  a075=(a075-a089);
+  a073=(a073*a120);
+  a075=(a075-a073);
+  a069=(a069*a053);
+  a075=(a075-a069);
+  a069=(a126/a040);
+  a065=(a065*a069);
+  a075=(a075-a065);
+  a075=(a075/a102);
+  a002=(a002*a123);
+  a117=(a117*a106);
+  a002=(a002+a117);
+  a130=(a130*a013);
+  a026=(a026*a013);
+  a130=(a130+a026);
+  a049=(a049*a130);
+  a093=(a093*a013);
+  a024=(a024*a013);
+  a093=(a093+a024);
+  a022=(a022*a093);
+  a049=(a049-a022);
+  a015=(a015*a049);
+  a002=(a002+a015);
+  a002=(a002/a105);
+  a075=(a075+a002);
+  a002=(a018*a075);
+  a016=(a016*a002);
+  a000=(a000+a016);
+  a021=(a021*a049);
+  a104=(a104*a021);
+  a000=(a000-a104);
+  a054=(a054*a108);
+  a112=(a112*a062);
+  a054=(a054+a112);
+  a112=(a054/a018);
+  a001=(a001*a112);
+  a000=(a000+a001);
+  a001=(a032*a018);
+  a062=(a001*a044);
+  a062=(a062/a040);
+  a108=(a062*a118);
+  a076=(a076*a120);
+  a108=(a108-a076);
+  a070=(a070*a126);
+  a108=(a108+a070);
+  a070=(a006*a054);
+  a091=(a091*a070);
+  a108=(a108-a091);
+  a091=(a033*a108);
+  a000=(a000-a091);
+  a119=(a119*a011);
+  a011=(a010*a018);
+  a091=(a011*a033);
+  a076=(a091*a035);
+  a076=(a076/a040);
+  a104=(a076/a040);
+  a104=(a104*a111);
+  a049=(a062/a040);
+  a118=(a055*a118);
+  a049=(a049*a118);
+  a104=(a104+a049);
+  a083=(a083*a120);
+  a104=(a104+a083);
+  a119=(a119-a104);
+  a099=(a099*a101);
+  a119=(a119-a099);
+  a066=(a066*a126);
+  a119=(a119-a066);
+  a056=(a056*a054);
+  a057=(a057*a056);
+  a119=(a119-a057);
+  a057=(a055*a070);
+  a121=(a121*a057);
+  a119=(a119+a121);
+  a121=(a044*a119);
+  a066=(a033*a121);
+  a126=(a018*a066);
+  a126=(a031*a126);
+  a000=(a000+a126);
+  a038=(a038*a119);
+  a125=(a125*a038);
+  a000=(a000+a125);
+  if (res[10]!=0) res[10][0]=a000;
+  a111=(a111/a040);
+  a000=(a035*a111);
+  a125=(a033*a000);
+  a038=(a010*a125);
+  a118=(a118/a040);
+  a126=(a044*a118);
+  a099=(a032*a126);
+  a038=(a038+a099);
+  a085=(a085*a116);
+  a038=(a038-a085);
+  a079=(a079*a058);
+  a038=(a038+a079);
+  a098=(a098/a019);
+  a079=(a035*a098);
+  a058=(a010*a079);
+  a038=(a038-a058);
+  a067=(a067*a128);
+  a038=(a038+a067);
+  a069=(a069/a019);
+  a067=(a020*a069);
+  a128=(a042*a067);
+  a058=(a032*a128);
+  a038=(a038+a058);
+  a017=(a017*a075);
+  a038=(a038+a017);
+  a056=(a056/a040);
+  a017=(a042*a056);
+  a095=(a095*a017);
+  a038=(a038+a095);
+  a094=(a094*a054);
+  a038=(a038-a094);
+  a094=(a044*a108);
+  a038=(a038+a094);
+  a046=(a046*a066);
+  a038=(a038+a046);
+  a042=(a042*a119);
+  a124=(a124*a042);
+  a038=(a038+a124);
+  a057=(a057/a040);
+  a035=(a035*a057);
+  a038=(a038-a035);
+  if (res[11]!=0) res[11][0]=a038;
+  a125=(a018*a125);
+  a103=(a103/a012);
+  a103=(a007*a103);
+  a125=(a125+a103);
+  a127=(a127/a012);
+  a127=(a007*a127);
+  a125=(a125+a127);
+  a029=(a012*a029);
+  a125=(a125+a029);
+  a078=(a078*a115);
+  a125=(a125+a078);
+  a079=(a018*a079);
+  a125=(a125-a079);
+  a120=(a120/a019);
+  a019=(a004*a120);
+  a125=(a125+a019);
+  a131=(a131/a012);
+  a009=(a009*a131);
+  a125=(a125+a009);
+  a017=(a018*a017);
+  a009=(a032*a017);
+  a125=(a125+a009);
+  a064=(a064*a069);
+  a064=(a064-a075);
+  a045=(a045*a119);
+  a064=(a064+a045);
+  a052=(a052*a064);
+  a125=(a125+a052);
+  if (res[12]!=0) res[12][0]=a125;
+  a062=(a062*a055);
+  a030=(a030*a062);
+  a110=(a110*a076);
+  a030=(a030-a110);
+  a109=(a109*a030);
+  a088=(a088*a025);
+  a088=(a088/a059);
+  a006=(a006*a088);
+  a109=(a109-a006);
+  a120=(a010*a120);
+  a109=(a109+a120);
+  a109=(a109+a070);
+  a001=(a001*a118);
+  a068=(a068*a027);
+  a001=(a001+a068);
+  a068=(a018*a108);
+  a001=(a001+a068);
+  a048=(a048*a119);
+  a001=(a001+a048);
+  a020=(a020*a119);
+  a033=(a033*a020);
+  a001=(a001+a033);
+  a113=(a113*a001);
+  a109=(a109+a113);
+  a063=(a063*a067);
+  a096=(a096*a056);
+  a063=(a063+a096);
+  a043=(a043*a119);
+  a063=(a063+a043);
+  a041=(a041*a063);
+  a060=(a060*a041);
+  a109=(a109+a060);
+  a091=(a091*a111);
+  a081=(a081*a050);
+  a091=(a091+a081);
+  a074=(a074*a098);
+  a091=(a091-a074);
+  a057=(a018*a057);
+  a091=(a091-a057);
+  a034=(a034*a091);
+  a109=(a109+a034);
+  a091=(a004*a091);
+  a122=(a122*a091);
+  a109=(a109+a122);
+  if (res[13]!=0) res[13][0]=a109;
+  a087=(a087*a003);
+  a087=(a087/a036);
+  a084=(a084*a028);
+  a087=(a087+a084);
+  a112=(a012*a112);
+  a087=(a087+a112);
+  if (res[14]!=0) res[14][0]=a087;
+  a126=(a018*a126);
+  a087=(a030/a004);
+  a008=(a008*a087);
+  a126=(a126-a008);
+  a129=(a012*a129);
+  a031=(a031*a129);
+  a126=(a126+a031);
+  a018=(a018*a128);
+  a126=(a126+a018);
+  a017=(a010*a017);
+  a126=(a126+a017);
+  a011=(a011*a000);
+  a080=(a080*a061);
+  a011=(a011+a080);
+  a108=(a012*a108);
+  a011=(a011-a108);
+  a047=(a047*a121);
+  a011=(a011+a047);
+  a044=(a044*a020);
+  a011=(a011+a044);
+  a114=(a114*a011);
+  a126=(a126+a114);
+  a039=(a039*a119);
+  a037=(a037*a039);
+  a051=(a051*a037);
+  a126=(a126+a051);
+  if (res[15]!=0) res[15][0]=a126;
+  if (res[17]!=0) res[17][0]=a088;
+  a071=(a071*a090);
+  a097=(a097*a054);
+  a071=(a071+a097);
+  a107=(a107*a071);
+  a030=(a030+a107);
+  a077=(a077*a090);
+  a004=(a004*a088);
+  a077=(a077-a004);
+  a092=(a092*a054);
+  a077=(a077+a092);
+  a005=(a005*a077);
+  a030=(a030-a005);
+  if (res[18]!=0) res[18][0]=a030;
+  a010=(a010*a131);
+  a007=(a007*a010);
+  a032=(a032*a087);
+  a007=(a007-a032);
+  a021=(a021/a012);
+  a014=(a014*a021);
+  a007=(a007+a014);
+  if (res[19]!=0) res[19][0]=a007;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f49(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_prediction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_prediction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_prediction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_out(void) { return 20;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_stance_prediction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_prediction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "dt_stance";
+    case 7: return "y_apex_est";
+    case 8: return "gamma_td";
+    case 9: return "t";
+    case 10: return "out_y";
+    case 11: return "out_ydot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_prediction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_y_M_eq";
+    case 1: return "jac_y_k_eq";
+    case 2: return "jac_y_b_eq";
+    case 3: return "jac_y_L";
+    case 4: return "jac_y_g";
+    case 5: return "jac_y_xdot_des";
+    case 6: return "jac_y_dt_stance";
+    case 7: return "jac_y_y_apex_est";
+    case 8: return "jac_y_gamma_td";
+    case 9: return "jac_y_t";
+    case 10: return "jac_ydot_M_eq";
+    case 11: return "jac_ydot_k_eq";
+    case 12: return "jac_ydot_b_eq";
+    case 13: return "jac_ydot_L";
+    case 14: return "jac_ydot_g";
+    case 15: return "jac_ydot_xdot_des";
+    case 16: return "jac_ydot_dt_stance";
+    case 17: return "jac_ydot_y_apex_est";
+    case 18: return "jac_ydot_gamma_td";
+    case 19: return "jac_ydot_t";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s16;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s16;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 20;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_dt_stance,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
+static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55;
+  a00=-5.0000000000000000e-01;
+  a01=arg[9]? arg[9][0] : 0;
+  a02=(a00*a01);
+  a03=arg[2]? arg[2][0] : 0;
+  a04=(a02*a03);
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04/a05);
+  a06=exp(a04);
+  a07=5.0000000000000000e-01;
+  a08=(a07*a01);
+  a08=(a08/a05);
+  a09=4.;
+  a10=(a09*a05);
+  a11=arg[1]? arg[1][0] : 0;
+  a12=(a10*a11);
+  a13=casadi_sq(a03);
+  a12=(a12-a13);
+  a14=sqrt(a12);
+  a15=(a08*a14);
+  a16=cos(a15);
+  a17=arg[8]? arg[8][0] : 0;
+  a18=cos(a17);
+  a19=arg[15]? arg[15][0] : 0;
+  a20=arg[3]? arg[3][0] : 0;
+  a21=casadi_sq(a20);
+  a22=(a11*a21);
+  a23=arg[5]? arg[5][0] : 0;
+  a24=casadi_sq(a23);
+  a25=(a05*a24);
+  a22=(a22-a25);
+  a25=casadi_sq(a20);
+  a26=(a20*a25);
+  a27=arg[13]? arg[13][0] : 0;
+  a28=(a26*a27);
+  a25=(a25*a19);
+  a29=(2.*a20);
+  a29=(a29*a19);
+  a29=(a20*a29);
+  a25=(a25+a29);
+  a29=(a11*a25);
+  a28=(a28+a29);
+  a29=casadi_sq(a23);
+  a30=casadi_sq(a29);
+  a31=casadi_sq(a05);
+  a32=(a30*a31);
+  a33=casadi_sq(a20);
+  a34=casadi_sq(a33);
+  a35=casadi_sq(a11);
+  a36=(a34*a35);
+  a32=(a32+a36);
+  a36=(a24*a21);
+  a37=(a36*a13);
+  a32=(a32+a37);
+  a37=-2.;
+  a38=(a37*a05);
+  a39=(a38*a11);
+  a40=(a39*a24);
+  a41=(a40*a21);
+  a32=(a32+a41);
+  a28=(a28/a32);
+  a41=(a11*a26);
+  a41=(a41/a32);
+  a42=(a41/a32);
+  a29=(2.*a29);
+  a43=(2.*a23);
+  a44=arg[17]? arg[17][0] : 0;
+  a43=(a43*a44);
+  a29=(a29*a43);
+  a31=(a31*a29);
+  a29=(2.*a05);
+  a43=arg[12]? arg[12][0] : 0;
+  a29=(a29*a43);
+  a30=(a30*a29);
+  a31=(a31+a30);
+  a33=(2.*a33);
+  a30=(2.*a20);
+  a30=(a30*a19);
+  a33=(a33*a30);
+  a35=(a35*a33);
+  a30=(2.*a11);
+  a30=(a30*a27);
+  a30=(a34*a30);
+  a35=(a35+a30);
+  a31=(a31+a35);
+  a35=(2.*a23);
+  a35=(a35*a44);
+  a30=(a21*a35);
+  a29=(2.*a20);
+  a29=(a29*a19);
+  a45=(a24*a29);
+  a30=(a30+a45);
+  a30=(a13*a30);
+  a45=(2.*a03);
+  a46=arg[14]? arg[14][0] : 0;
+  a45=(a45*a46);
+  a36=(a36*a45);
+  a30=(a30+a36);
+  a31=(a31+a30);
+  a30=(a37*a43);
+  a30=(a11*a30);
+  a38=(a38*a27);
+  a30=(a30+a38);
+  a30=(a24*a30);
+  a39=(a39*a35);
+  a30=(a30+a39);
+  a30=(a21*a30);
+  a40=(a40*a29);
+  a30=(a30+a40);
+  a31=(a31+a30);
+  a42=(a42*a31);
+  a28=(a28-a42);
+  a28=(a22*a28);
+  a42=(a21*a27);
+  a30=(a11*a29);
+  a42=(a42+a30);
+  a30=(a24*a43);
+  a40=(a05*a35);
+  a30=(a30+a40);
+  a42=(a42-a30);
+  a30=(a41*a42);
+  a28=(a28+a30);
+  a28=(a19-a28);
+  a28=(a18*a28);
+  a41=(a41*a22);
+  a41=(a20-a41);
+  a30=sin(a17);
+  a40=arg[20]? arg[20][0] : 0;
+  a30=(a30*a40);
+  a39=(a41*a30);
+  a28=(a28-a39);
+  a39=arg[4]? arg[4][0] : 0;
+  a38=(a39*a43);
+  a36=arg[16]? arg[16][0] : 0;
+  a47=(a05*a36);
+  a38=(a38+a47);
+  a38=(a38/a11);
+  a47=(a05*a39);
+  a47=(a47/a11);
+  a48=(a47/a11);
+  a48=(a48*a27);
+  a38=(a38-a48);
+  a28=(a28+a38);
+  a38=sin(a17);
+  a48=(a03*a44);
+  a49=(a23*a46);
+  a48=(a48+a49);
+  a48=(a11*a48);
+  a49=(a23*a03);
+  a50=(a49*a27);
+  a48=(a48+a50);
+  a48=(a34*a48);
+  a49=(a49*a11);
+  a50=(a49*a33);
+  a48=(a48+a50);
+  a48=(a48/a32);
+  a49=(a49*a34);
+  a49=(a49/a32);
+  a50=(a49/a32);
+  a50=(a50*a31);
+  a48=(a48-a50);
+  a48=(a38*a48);
+  a50=cos(a17);
+  a50=(a50*a40);
+  a51=(a49*a50);
+  a48=(a48+a51);
+  a28=(a28+a48);
+  a48=(a16*a28);
+  a41=(a41*a18);
+  a41=(a41+a47);
+  a49=(a49*a38);
+  a41=(a41+a49);
+  a49=sin(a15);
+  a47=arg[21]? arg[21][0] : 0;
+  a51=(a07*a47);
+  a51=(a51/a05);
+  a52=(a08/a05);
+  a52=(a52*a43);
+  a51=(a51-a52);
+  a51=(a14*a51);
+  a09=(a09*a43);
+  a09=(a11*a09);
+  a10=(a10*a27);
+  a09=(a09+a10);
+  a09=(a09-a45);
+  a10=(2.*a14);
+  a10=(a09/a10);
+  a08=(a08*a10);
+  a51=(a51+a08);
+  a49=(a49*a51);
+  a08=(a41*a49);
+  a48=(a48-a08);
+  a48=(a06*a48);
+  a08=(a41*a16);
+  a52=(a00*a47);
+  a52=(a03*a52);
+  a02=(a02*a46);
+  a52=(a52+a02);
+  a52=(a52/a05);
+  a04=(a04/a05);
+  a04=(a04*a43);
+  a52=(a52-a04);
+  a52=(a06*a52);
+  a08=(a08*a52);
+  a48=(a48+a08);
+  a08=sin(a15);
+  a04=(a11*a44);
+  a02=(a23*a27);
+  a04=(a04+a02);
+  a04=(a34*a04);
+  a02=(a23*a11);
+  a53=(a02*a33);
+  a04=(a04+a53);
+  a04=(a13*a04);
+  a02=(a02*a34);
+  a45=(a02*a45);
+  a04=(a04+a45);
+  a12=sqrt(a12);
+  a04=(a04/a12);
+  a02=(a02*a13);
+  a02=(a02/a12);
+  a13=(a02/a12);
+  a45=(2.*a12);
+  a09=(a09/a45);
+  a13=(a13*a09);
+  a04=(a04-a13);
+  a04=(a04/a32);
+  a02=(a02/a32);
+  a13=(a02/a32);
+  a13=(a13*a31);
+  a04=(a04-a13);
+  a13=(a37*a44);
+  a13=(a05*a13);
+  a45=(a37*a23);
+  a53=(a45*a43);
+  a13=(a13+a53);
+  a13=(a11*a13);
+  a45=(a45*a05);
+  a53=(a45*a27);
+  a13=(a13+a53);
+  a13=(a21*a13);
+  a45=(a45*a11);
+  a53=(a45*a29);
+  a13=(a13+a53);
+  a13=(a13/a12);
+  a45=(a45*a21);
+  a45=(a45/a12);
+  a53=(a45/a12);
+  a53=(a53*a09);
+  a13=(a13-a53);
+  a13=(a13/a32);
+  a45=(a45/a32);
+  a53=(a45/a32);
+  a53=(a53*a31);
+  a13=(a13-a53);
+  a13=(a22*a13);
+  a53=(a45*a42);
+  a13=(a13+a53);
+  a04=(a04+a13);
+  a04=(a38*a04);
+  a45=(a45*a22);
+  a02=(a02+a45);
+  a50=(a02*a50);
+  a04=(a04+a50);
+  a50=(a03*a19);
+  a45=(a20*a46);
+  a50=(a50+a45);
+  a50=(a50/a12);
+  a45=(a20*a03);
+  a45=(a45/a12);
+  a13=(a45/a12);
+  a13=(a13*a09);
+  a50=(a50-a13);
+  a13=(a11*a46);
+  a53=(a03*a27);
+  a13=(a13+a53);
+  a13=(a26*a13);
+  a53=(a03*a11);
+  a54=(a53*a25);
+  a13=(a13+a54);
+  a13=(a13/a12);
+  a53=(a53*a26);
+  a53=(a53/a12);
+  a54=(a53/a12);
+  a54=(a54*a09);
+  a13=(a13-a54);
+  a13=(a13/a32);
+  a53=(a53/a32);
+  a54=(a53/a32);
+  a54=(a54*a31);
+  a13=(a13-a54);
+  a13=(a22*a13);
+  a54=(a53*a42);
+  a13=(a13+a54);
+  a50=(a50-a13);
+  a13=(a37*a43);
+  a13=(a03*a13);
+  a37=(a37*a05);
+  a54=(a37*a46);
+  a13=(a13+a54);
+  a13=(a11*a13);
+  a37=(a37*a03);
+  a54=(a37*a27);
+  a13=(a13+a54);
+  a13=(a24*a13);
+  a37=(a37*a11);
+  a54=(a37*a35);
+  a13=(a13+a54);
+  a13=(a26*a13);
+  a37=(a37*a24);
+  a54=(a37*a25);
+  a13=(a13+a54);
+  a13=(a13/a12);
+  a37=(a37*a26);
+  a37=(a37/a12);
+  a54=(a37/a12);
+  a54=(a54*a09);
+  a13=(a13-a54);
+  a13=(a13/a32);
+  a37=(a37/a32);
+  a54=(a37/a32);
+  a54=(a54*a31);
+  a13=(a13-a54);
+  a50=(a50+a13);
+  a50=(a18*a50);
+  a53=(a53*a22);
+  a45=(a45-a53);
+  a45=(a45+a37);
+  a37=(a45*a30);
+  a50=(a50-a37);
+  a04=(a04+a50);
+  a50=(a03*a43);
+  a37=(a05*a46);
+  a50=(a50+a37);
+  a50=(a39*a50);
+  a37=(a05*a03);
+  a53=(a37*a36);
+  a50=(a50+a53);
+  a50=(a50/a11);
+  a37=(a37*a39);
+  a37=(a37/a11);
+  a53=(a37/a11);
+  a53=(a53*a27);
+  a50=(a50-a53);
+  a50=(a50/a12);
+  a37=(a37/a12);
+  a53=(a37/a12);
+  a53=(a53*a09);
+  a50=(a50-a53);
+  a04=(a04+a50);
+  a50=arg[7]? arg[7][0] : 0;
+  a53=(a20*a18);
+  a50=(a50-a53);
+  a50=sqrt(a50);
+  a53=sqrt(a39);
+  a13=-2.8284271247461903e+00;
+  a54=(a13*a43);
+  a54=(a53*a54);
+  a13=(a13*a05);
+  a55=(2.*a53);
+  a55=(a36/a55);
+  a55=(a13*a55);
+  a54=(a54+a55);
+  a54=(a50*a54);
+  a13=(a13*a53);
+  a53=arg[19]? arg[19][0] : 0;
+  a55=(a18*a19);
+  a30=(a20*a30);
+  a55=(a55-a30);
+  a53=(a53-a55);
+  a55=(2.*a50);
+  a53=(a53/a55);
+  a53=(a13*a53);
+  a54=(a54+a53);
+  a54=(a54/a12);
+  a13=(a13*a50);
+  a13=(a13/a12);
+  a12=(a13/a12);
+  a12=(a12*a09);
+  a54=(a54-a12);
+  a04=(a04+a54);
+  a54=(a06*a04);
+  a02=(a02*a38);
+  a45=(a45*a18);
+  a02=(a02+a45);
+  a02=(a02+a37);
+  a02=(a02+a13);
+  a13=(a02*a52);
+  a54=(a54+a13);
+  a54=(a08*a54);
+  a13=(a02*a06);
+  a15=cos(a15);
+  a15=(a15*a51);
+  a13=(a13*a15);
+  a54=(a54+a13);
+  a48=(a48+a54);
+  a54=(a39*a43);
+  a36=(a05*a36);
+  a54=(a54+a36);
+  a54=(a54/a11);
+  a39=(a05*a39);
+  a39=(a39/a11);
+  a39=(a39/a11);
+  a39=(a39*a27);
+  a54=(a54-a39);
+  a48=(a48-a54);
+  a54=(a23*a01);
+  a54=(a54/a20);
+  a17=(a17-a54);
+  a39=cos(a17);
+  a36=(a26*a27);
+  a13=(a11*a25);
+  a36=(a36+a13);
+  a36=(a36/a32);
+  a13=(a11*a26);
+  a13=(a13/a32);
+  a51=(a13/a32);
+  a51=(a51*a31);
+  a36=(a36-a51);
+  a36=(a22*a36);
+  a51=(a13*a42);
+  a36=(a36+a51);
+  a36=(a39*a36);
+  a13=(a13*a22);
+  a51=sin(a17);
+  a01=(a01*a44);
+  a47=(a23*a47);
+  a01=(a01+a47);
+  a01=(a01/a20);
+  a54=(a54/a20);
+  a54=(a54*a19);
+  a01=(a01-a54);
+  a40=(a40-a01);
+  a51=(a51*a40);
+  a13=(a13*a51);
+  a36=(a36-a13);
+  a48=(a48+a36);
+  a36=sin(a17);
+  a13=(a03*a44);
+  a01=(a23*a46);
+  a13=(a13+a01);
+  a13=(a11*a13);
+  a01=(a23*a03);
+  a54=(a01*a27);
+  a13=(a13+a54);
+  a13=(a34*a13);
+  a01=(a01*a11);
+  a33=(a01*a33);
+  a13=(a13+a33);
+  a13=(a13/a32);
+  a01=(a01*a34);
+  a01=(a01/a32);
+  a34=(a01/a32);
+  a34=(a34*a31);
+  a13=(a13-a34);
+  a13=(a36*a13);
+  a17=cos(a17);
+  a17=(a17*a40);
+  a01=(a01*a17);
+  a13=(a13+a01);
+  a48=(a48-a13);
+  if (res[0]!=0) res[0][0]=a48;
+  a07=(a07/a05);
+  a48=(a07*a10);
+  a13=(a07/a05);
+  a13=(a13*a43);
+  a13=(a14*a13);
+  a48=(a48-a13);
+  a48=(a02*a48);
+  a07=(a07*a14);
+  a13=(a07*a04);
+  a48=(a48+a13);
+  a48=(a16*a48);
+  a07=(a07*a02);
+  a13=(a07*a49);
+  a48=(a48-a13);
+  a48=(a06*a48);
+  a07=(a07*a16);
+  a07=(a07*a52);
+  a48=(a48+a07);
+  a07=(a00*a46);
+  a07=(a07/a05);
+  a13=(a00*a03);
+  a13=(a13/a05);
+  a01=(a13/a05);
+  a01=(a01*a43);
+  a07=(a07-a01);
+  a07=(a41*a07);
+  a01=(a13*a28);
+  a07=(a07+a01);
+  a07=(a16*a07);
+  a13=(a13*a41);
+  a49=(a13*a49);
+  a07=(a07-a49);
+  a07=(a06*a07);
+  a13=(a13*a16);
+  a13=(a13*a52);
+  a07=(a07+a13);
+  a48=(a48+a07);
+  a07=(a00*a46);
+  a07=(a07/a05);
+  a13=(a00*a03);
+  a13=(a13/a05);
+  a16=(a13/a05);
+  a16=(a16*a43);
+  a07=(a07-a16);
+  a07=(a02*a07);
+  a04=(a13*a04);
+  a07=(a07+a04);
+  a07=(a06*a07);
+  a13=(a13*a02);
+  a02=(a13*a52);
+  a07=(a07+a02);
+  a07=(a08*a07);
+  a13=(a13*a06);
+  a13=(a13*a15);
+  a07=(a07+a13);
+  a48=(a48+a07);
+  a00=(a00/a05);
+  a10=(a00*a10);
+  a05=(a00/a05);
+  a05=(a05*a43);
+  a05=(a14*a05);
+  a10=(a10-a05);
+  a10=(a41*a10);
+  a00=(a00*a14);
+  a28=(a00*a28);
+  a10=(a10+a28);
+  a10=(a06*a10);
+  a00=(a00*a41);
+  a52=(a00*a52);
+  a10=(a10+a52);
+  a08=(a08*a10);
+  a00=(a00*a06);
+  a00=(a00*a15);
+  a08=(a08+a00);
+  a48=(a48+a08);
+  a44=(a11*a44);
+  a08=(a23*a27);
+  a44=(a44+a08);
+  a44=(a21*a44);
+  a23=(a23*a11);
+  a29=(a23*a29);
+  a44=(a44+a29);
+  a44=(a44/a32);
+  a23=(a23*a21);
+  a23=(a23/a32);
+  a21=(a23/a32);
+  a21=(a21*a31);
+  a44=(a44-a21);
+  a44=(a22*a44);
+  a42=(a23*a42);
+  a44=(a44+a42);
+  a36=(a36*a44);
+  a23=(a23*a22);
+  a23=(a23*a17);
+  a36=(a36+a23);
+  a48=(a48+a36);
+  a46=(a11*a46);
+  a27=(a03*a27);
+  a46=(a46+a27);
+  a46=(a24*a46);
+  a03=(a03*a11);
+  a35=(a03*a35);
+  a46=(a46+a35);
+  a46=(a26*a46);
+  a03=(a03*a24);
+  a25=(a03*a25);
+  a46=(a46+a25);
+  a46=(a46/a32);
+  a03=(a03*a26);
+  a03=(a03/a32);
+  a32=(a03/a32);
+  a32=(a32*a31);
+  a46=(a46-a32);
+  a39=(a39*a46);
+  a03=(a03*a51);
+  a39=(a39-a03);
+  a48=(a48+a39);
+  if (res[1]!=0) res[1][0]=a48;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f50(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_prediction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_prediction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_prediction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_prediction_n_in(void) { return 22;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_prediction_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_xmp2_stance_prediction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_prediction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "dt_stance";
+    case 7: return "y_apex_est";
+    case 8: return "gamma_td";
+    case 9: return "t";
+    case 10: return "out_y";
+    case 11: return "out_ydot";
+    case 12: return "fwd_M_eq";
+    case 13: return "fwd_k_eq";
+    case 14: return "fwd_b_eq";
+    case 15: return "fwd_L";
+    case 16: return "fwd_g";
+    case 17: return "fwd_xdot_des";
+    case 18: return "fwd_dt_stance";
+    case 19: return "fwd_y_apex_est";
+    case 20: return "fwd_gamma_td";
+    case 21: return "fwd_t";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_prediction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_y";
+    case 1: return "fwd_ydot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s10;
+    case 21: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 22;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 22*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_dt_stance[1x1,0nz],adj_y_apex_est,adj_gamma_td,adj_t) */
+static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116;
+  a000=-2.8284271247461903e+00;
+  a001=arg[4]? arg[4][0] : 0;
+  a002=sqrt(a001);
+  a003=arg[7]? arg[7][0] : 0;
+  a004=arg[3]? arg[3][0] : 0;
+  a005=arg[8]? arg[8][0] : 0;
+  a006=cos(a005);
+  a007=(a004*a006);
+  a003=(a003-a007);
+  a003=sqrt(a003);
+  a007=-5.0000000000000000e-01;
+  a008=arg[2]? arg[2][0] : 0;
+  a009=(a007*a008);
+  a010=arg[0]? arg[0][0] : 0;
+  a009=(a009/a010);
+  a011=arg[9]? arg[9][0] : 0;
+  a012=(a007*a011);
+  a013=(a012*a008);
+  a013=(a013/a010);
+  a014=exp(a013);
+  a015=5.0000000000000000e-01;
+  a016=(a015*a011);
+  a016=(a016/a010);
+  a017=4.;
+  a018=(a017*a010);
+  a019=arg[1]? arg[1][0] : 0;
+  a020=(a018*a019);
+  a021=casadi_sq(a008);
+  a020=(a020-a021);
+  a022=sqrt(a020);
+  a023=(a016*a022);
+  a024=sin(a023);
+  a025=arg[13]? arg[13][0] : 0;
+  a026=(a024*a025);
+  a027=(a014*a026);
+  a028=(a009*a027);
+  a029=(a015/a010);
+  a030=(a029*a022);
+  a031=cos(a023);
+  a032=(a014*a025);
+  a033=(a031*a032);
+  a034=(a030*a033);
+  a028=(a028+a034);
+  a034=arg[12]? arg[12][0] : 0;
+  a035=(a024*a034);
+  a036=(a014*a035);
+  a028=(a028+a036);
+  a020=sqrt(a020);
+  a036=(a028/a020);
+  a037=(a003*a036);
+  a038=(a002*a037);
+  a038=(a000*a038);
+  a039=(a007/a010);
+  a040=(a039/a010);
+  a041=casadi_sq(a004);
+  a042=(a004*a041);
+  a043=(a019*a042);
+  a044=arg[5]? arg[5][0] : 0;
+  a045=casadi_sq(a044);
+  a046=casadi_sq(a045);
+  a047=casadi_sq(a010);
+  a048=(a046*a047);
+  a049=casadi_sq(a004);
+  a050=casadi_sq(a049);
+  a051=casadi_sq(a019);
+  a052=(a050*a051);
+  a048=(a048+a052);
+  a052=casadi_sq(a044);
+  a053=casadi_sq(a004);
+  a054=(a052*a053);
+  a055=(a054*a021);
+  a048=(a048+a055);
+  a055=-2.;
+  a056=(a055*a010);
+  a057=(a056*a019);
+  a058=(a057*a052);
+  a059=(a058*a053);
+  a048=(a048+a059);
+  a043=(a043/a048);
+  a059=(a019*a053);
+  a060=(a010*a052);
+  a059=(a059-a060);
+  a060=(a043*a059);
+  a060=(a004-a060);
+  a061=(a060*a006);
+  a062=(a010*a001);
+  a062=(a062/a019);
+  a061=(a061+a062);
+  a063=(a044*a008);
+  a064=(a063*a019);
+  a065=(a064*a050);
+  a065=(a065/a048);
+  a066=sin(a005);
+  a067=(a065*a066);
+  a061=(a061+a067);
+  a024=(a024*a025);
+  a067=(a014*a024);
+  a068=(a061*a067);
+  a069=(a022*a068);
+  a040=(a040*a069);
+  a069=(a009/a010);
+  a070=(a044*a019);
+  a071=(a070*a050);
+  a072=(a071*a021);
+  a072=(a072/a020);
+  a073=(a072/a048);
+  a074=(a055*a044);
+  a075=(a074*a010);
+  a076=(a075*a019);
+  a077=(a076*a053);
+  a077=(a077/a020);
+  a078=(a077/a048);
+  a079=(a078*a059);
+  a079=(a073+a079);
+  a080=(a079*a066);
+  a081=(a004*a008);
+  a081=(a081/a020);
+  a082=(a008*a019);
+  a083=(a082*a042);
+  a083=(a083/a020);
+  a084=(a083/a048);
+  a085=(a084*a059);
+  a085=(a081-a085);
+  a086=(a055*a010);
+  a087=(a086*a008);
+  a088=(a087*a019);
+  a089=(a088*a052);
+  a090=(a089*a042);
+  a090=(a090/a020);
+  a091=(a090/a048);
+  a085=(a085+a091);
+  a092=(a085*a006);
+  a080=(a080+a092);
+  a092=(a010*a008);
+  a093=(a092*a001);
+  a093=(a093/a019);
+  a094=(a093/a020);
+  a080=(a080+a094);
+  a000=(a000*a010);
+  a095=(a000*a002);
+  a096=(a095*a003);
+  a096=(a096/a020);
+  a080=(a080+a096);
+  a027=(a080*a027);
+  a069=(a069*a027);
+  a040=(a040+a069);
+  a069=(a007*a008);
+  a069=(a069/a010);
+  a097=(a069/a010);
+  a098=(a014*a025);
+  a099=(a031*a098);
+  a100=(a061*a099);
+  a097=(a097*a100);
+  a040=(a040+a097);
+  a097=(a029/a010);
+  a033=(a080*a033);
+  a101=(a022*a033);
+  a097=(a097*a101);
+  a040=(a040+a097);
+  a097=(a034/a019);
+  a101=(a001*a097);
+  a040=(a040+a101);
+  a038=(a038-a040);
+  a040=(a028/a020);
+  a101=(a040/a019);
+  a102=(a001*a101);
+  a103=(a008*a102);
+  a038=(a038+a103);
+  a103=(a006*a028);
+  a104=(a103/a048);
+  a105=(a104/a020);
+  a106=(a042*a105);
+  a107=(a052*a106);
+  a108=(a019*a107);
+  a109=(a008*a108);
+  a109=(a055*a109);
+  a038=(a038+a109);
+  a109=(a066*a028);
+  a110=(a059*a109);
+  a111=(a110/a048);
+  a112=(a111/a020);
+  a113=(a053*a112);
+  a114=(a019*a113);
+  a074=(a074*a114);
+  a038=(a038+a074);
+  a013=(a013/a010);
+  a074=(a039*a022);
+  a115=(a074*a061);
+  a024=(a115*a024);
+  a009=(a009*a080);
+  a026=(a009*a026);
+  a024=(a024+a026);
+  a026=(a069*a061);
+  a116=(a026*a031);
+  a116=(a116*a025);
+  a024=(a024+a116);
+  a030=(a030*a080);
+  a116=(a030*a031);
+  a116=(a116*a025);
+  a024=(a024+a116);
+  a035=(a080*a035);
+  a024=(a024+a035);
+  a035=(a061*a031);
+  a035=(a035*a034);
+  a024=(a024+a035);
+  a024=(a014*a024);
+  a013=(a013*a024);
+  a038=(a038-a013);
+  a083=(a083/a020);
+  a013=(a059*a103);
+  a035=(a013/a048);
+  a083=(a083*a035);
+  a096=(a096/a020);
+  a096=(a096*a028);
+  a094=(a094/a020);
+  a094=(a094*a028);
+  a096=(a096+a094);
+  a090=(a090/a020);
+  a090=(a090*a104);
+  a096=(a096+a090);
+  a083=(a083-a096);
+  a081=(a081/a020);
+  a081=(a081*a103);
+  a083=(a083-a081);
+  a077=(a077/a020);
+  a077=(a077*a111);
+  a083=(a083-a077);
+  a072=(a072/a020);
+  a077=(a109/a048);
+  a072=(a072*a077);
+  a083=(a083-a072);
+  a072=(2.*a020);
+  a083=(a083/a072);
+  a039=(a039*a068);
+  a029=(a029*a033);
+  a039=(a039+a029);
+  a029=cos(a023);
+  a115=(a115*a014);
+  a115=(a115*a025);
+  a009=(a009*a014);
+  a009=(a009*a025);
+  a115=(a115+a009);
+  a080=(a080*a014);
+  a080=(a080*a034);
+  a115=(a115+a080);
+  a029=(a029*a115);
+  a023=sin(a023);
+  a026=(a026*a098);
+  a030=(a030*a032);
+  a026=(a026+a030);
+  a014=(a014*a034);
+  a061=(a061*a014);
+  a026=(a026+a061);
+  a023=(a023*a026);
+  a029=(a029-a023);
+  a023=(a016*a029);
+  a039=(a039+a023);
+  a023=(2.*a022);
+  a039=(a039/a023);
+  a083=(a083+a039);
+  a039=(a019*a083);
+  a017=(a017*a039);
+  a038=(a038+a017);
+  a016=(a016/a010);
+  a022=(a022*a029);
+  a016=(a016*a022);
+  a038=(a038-a016);
+  a074=(a074*a067);
+  a069=(a069*a099);
+  a074=(a074+a069);
+  a031=(a031*a014);
+  a074=(a074+a031);
+  a031=(a074/a019);
+  a014=(a001*a031);
+  a038=(a038+a014);
+  a014=(a044*a019);
+  a069=(a014*a053);
+  a069=(a069/a048);
+  a099=(a044*a011);
+  a099=(a099/a004);
+  a067=(a005-a099);
+  a016=sin(a067);
+  a029=(a016*a025);
+  a017=(a069*a029);
+  a039=(a019*a042);
+  a039=(a039/a048);
+  a023=cos(a067);
+  a026=(a023*a034);
+  a061=(a039*a026);
+  a017=(a017+a061);
+  a061=(a084*a103);
+  a017=(a017-a061);
+  a061=(a078*a109);
+  a017=(a017+a061);
+  a061=(a006*a074);
+  a030=(a043*a061);
+  a017=(a017-a030);
+  a030=(a052*a017);
+  a038=(a038-a030);
+  a030=(a044*a008);
+  a032=(a030*a019);
+  a098=(a032*a050);
+  a098=(a098/a048);
+  a115=(a098/a048);
+  a016=(a016*a034);
+  a115=(a115*a016);
+  a080=(a008*a019);
+  a009=(a080*a052);
+  a033=(a009*a042);
+  a033=(a033/a048);
+  a068=(a033/a048);
+  a023=(a023*a025);
+  a068=(a068*a023);
+  a072=(a069/a048);
+  a029=(a059*a029);
+  a072=(a072*a029);
+  a068=(a068+a072);
+  a115=(a115-a068);
+  a068=(a039/a048);
+  a026=(a059*a026);
+  a068=(a068*a026);
+  a115=(a115-a068);
+  a091=(a091/a048);
+  a091=(a091*a103);
+  a115=(a115-a091);
+  a084=(a084/a048);
+  a084=(a084*a013);
+  a115=(a115+a084);
+  a078=(a078/a048);
+  a078=(a078*a110);
+  a115=(a115-a078);
+  a073=(a073/a048);
+  a073=(a073*a109);
+  a115=(a115-a073);
+  a073=(a065/a048);
+  a066=(a066*a074);
+  a073=(a073*a066);
+  a115=(a115-a073);
+  a043=(a043/a048);
+  a073=(a059*a061);
+  a043=(a043*a073);
+  a115=(a115+a043);
+  a043=(a053*a115);
+  a109=(a052*a043);
+  a078=(a019*a109);
+  a078=(a055*a078);
+  a038=(a038+a078);
+  a078=(2.*a010);
+  a046=(a046*a115);
+  a078=(a078*a046);
+  a038=(a038+a078);
+  if (res[0]!=0) res[0][0]=a038;
+  a023=(a023/a048);
+  a038=(a042*a023);
+  a078=(a052*a038);
+  a046=(a008*a078);
+  a029=(a029/a048);
+  a110=(a053*a029);
+  a084=(a044*a110);
+  a046=(a046+a084);
+  a016=(a016/a048);
+  a084=(a050*a016);
+  a030=(a030*a084);
+  a046=(a046-a030);
+  a026=(a026/a048);
+  a030=(a042*a026);
+  a046=(a046+a030);
+  a001=(a010*a001);
+  a001=(a001/a019);
+  a001=(a001/a019);
+  a001=(a001*a034);
+  a046=(a046+a001);
+  a093=(a093/a019);
+  a093=(a093*a040);
+  a046=(a046-a093);
+  a087=(a087*a107);
+  a046=(a046+a087);
+  a035=(a035/a020);
+  a087=(a042*a035);
+  a107=(a008*a087);
+  a046=(a046-a107);
+  a075=(a075*a113);
+  a046=(a046+a075);
+  a077=(a077/a020);
+  a075=(a021*a077);
+  a113=(a050*a075);
+  a107=(a044*a113);
+  a046=(a046+a107);
+  a018=(a018*a083);
+  a046=(a046+a018);
+  a066=(a066/a048);
+  a018=(a050*a066);
+  a063=(a063*a018);
+  a046=(a046+a063);
+  a062=(a062/a019);
+  a062=(a062*a074);
+  a046=(a046-a062);
+  a062=(a053*a017);
+  a046=(a046+a062);
+  a056=(a056*a109);
+  a046=(a046+a056);
+  a056=(2.*a019);
+  a050=(a050*a115);
+  a056=(a056*a050);
+  a046=(a046+a056);
+  a073=(a073/a048);
+  a042=(a042*a073);
+  a046=(a046-a042);
+  if (res[1]!=0) res[1][0]=a046;
+  a078=(a019*a078);
+  a027=(a027/a010);
+  a027=(a007*a027);
+  a078=(a078+a027);
+  a100=(a100/a010);
+  a100=(a007*a100);
+  a078=(a078+a100);
+  a084=(a019*a084);
+  a100=(a044*a084);
+  a078=(a078-a100);
+  a102=(a010*a102);
+  a078=(a078+a102);
+  a086=(a086*a108);
+  a078=(a078+a086);
+  a087=(a019*a087);
+  a078=(a078-a087);
+  a103=(a103/a020);
+  a020=(a004*a103);
+  a078=(a078+a020);
+  a024=(a024/a010);
+  a012=(a012*a024);
+  a078=(a078+a012);
+  a018=(a019*a018);
+  a012=(a044*a018);
+  a078=(a078+a012);
+  a012=(2.*a008);
+  a071=(a071*a077);
+  a071=(a071-a083);
+  a054=(a054*a115);
+  a071=(a071+a054);
+  a012=(a012*a071);
+  a078=(a078+a012);
+  if (res[2]!=0) res[2][0]=a078;
+  a099=(a099/a004);
+  a078=cos(a067);
+  a069=(a069*a059);
+  a069=(a069*a025);
+  a098=(a098*a034);
+  a069=(a069-a098);
+  a078=(a078*a069);
+  a067=sin(a067);
+  a033=(a033*a025);
+  a039=(a039*a059);
+  a039=(a039*a034);
+  a033=(a033+a039);
+  a067=(a067*a033);
+  a078=(a078-a067);
+  a099=(a099*a078);
+  a095=(a095*a036);
+  a003=(2.*a003);
+  a095=(a095/a003);
+  a006=(a006*a095);
+  a099=(a099-a006);
+  a103=(a008*a103);
+  a099=(a099+a103);
+  a099=(a099+a061);
+  a061=(2.*a004);
+  a014=(a014*a029);
+  a076=(a076*a112);
+  a014=(a014+a076);
+  a076=(a019*a017);
+  a014=(a014+a076);
+  a058=(a058*a115);
+  a014=(a014+a058);
+  a021=(a021*a115);
+  a052=(a052*a021);
+  a014=(a014+a052);
+  a061=(a061*a014);
+  a099=(a099+a061);
+  a061=(2.*a004);
+  a049=(2.*a049);
+  a070=(a070*a075);
+  a032=(a032*a016);
+  a070=(a070-a032);
+  a064=(a064*a066);
+  a070=(a070+a064);
+  a051=(a051*a115);
+  a070=(a070+a051);
+  a049=(a049*a070);
+  a061=(a061*a049);
+  a099=(a099+a061);
+  a009=(a009*a023);
+  a026=(a019*a026);
+  a009=(a009+a026);
+  a089=(a089*a105);
+  a009=(a009+a089);
+  a082=(a082*a035);
+  a009=(a009-a082);
+  a073=(a019*a073);
+  a009=(a009-a073);
+  a041=(a041*a009);
+  a099=(a099+a041);
+  a041=(2.*a004);
+  a009=(a004*a009);
+  a041=(a041*a009);
+  a099=(a099+a041);
+  if (res[3]!=0) res[3][0]=a099;
+  a000=(a000*a037);
+  a002=(2.*a002);
+  a000=(a000/a002);
+  a097=(a010*a097);
+  a000=(a000-a097);
+  a092=(a092*a101);
+  a000=(a000+a092);
+  a031=(a010*a031);
+  a000=(a000+a031);
+  if (res[4]!=0) res[4][0]=a000;
+  a110=(a019*a110);
+  a084=(a008*a084);
+  a110=(a110-a084);
+  a084=(a078/a004);
+  a011=(a011*a084);
+  a110=(a110-a011);
+  a114=(a010*a114);
+  a055=(a055*a114);
+  a110=(a110+a055);
+  a019=(a019*a113);
+  a110=(a110+a019);
+  a018=(a008*a018);
+  a110=(a110+a018);
+  a018=(2.*a044);
+  a080=(a080*a038);
+  a088=(a088*a106);
+  a080=(a080+a088);
+  a017=(a010*a017);
+  a080=(a080-a017);
+  a057=(a057*a043);
+  a080=(a080+a057);
+  a053=(a053*a021);
+  a080=(a080+a053);
+  a018=(a018*a080);
+  a110=(a110+a018);
+  a018=(2.*a044);
+  a045=(2.*a045);
+  a047=(a047*a115);
+  a045=(a045*a047);
+  a018=(a018*a045);
+  a110=(a110+a018);
+  if (res[5]!=0) res[5][0]=a110;
+  if (res[7]!=0) res[7][0]=a095;
+  a110=cos(a005);
+  a079=(a079*a028);
+  a065=(a065*a074);
+  a079=(a079+a065);
+  a110=(a110*a079);
+  a078=(a078+a110);
+  a005=sin(a005);
+  a085=(a085*a028);
+  a004=(a004*a095);
+  a085=(a085-a004);
+  a060=(a060*a074);
+  a085=(a085+a060);
+  a005=(a005*a085);
+  a078=(a078-a005);
+  if (res[8]!=0) res[8][0]=a078;
+  a008=(a008*a024);
+  a007=(a007*a008);
+  a044=(a044*a084);
+  a007=(a007-a044);
+  a022=(a022/a010);
+  a015=(a015*a022);
+  a007=(a007+a015);
+  if (res[9]!=0) res[9][0]=a007;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f51(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_prediction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_prediction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_prediction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_in(void) { return 14;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_out(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_stance_prediction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_prediction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M_eq";
+    case 1: return "k_eq";
+    case 2: return "b_eq";
+    case 3: return "L";
+    case 4: return "g";
+    case 5: return "xdot_des";
+    case 6: return "dt_stance";
+    case 7: return "y_apex_est";
+    case 8: return "gamma_td";
+    case 9: return "t";
+    case 10: return "out_y";
+    case 11: return "out_ydot";
+    case 12: return "adj_y";
+    case 13: return "adj_ydot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_prediction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_M_eq";
+    case 1: return "adj_k_eq";
+    case 2: return "adj_b_eq";
+    case 3: return "adj_L";
+    case 4: return "adj_g";
+    case 5: return "adj_xdot_des";
+    case 6: return "adj_dt_stance";
+    case 7: return "adj_y_apex_est";
+    case 8: return "adj_gamma_td";
+    case 9: return "adj_t";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s16;
+    case 11: return casadi_s16;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s16;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14;
+  if (sz_res) *sz_res = 10;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
