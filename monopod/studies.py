@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.base import Controller, Targets
 from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
 from monopod.reproduce.schedules import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS,
                                          TAIL_GAITS, Segment, Study)
@@ -44,24 +44,16 @@ def make_controller(name: str, robot) -> Controller:
     raise ValueError(f"controller = {name!r} must be one of pd, raibert, mp, xmp2")
 
 
-class ScheduledTargets(Controller):
-    """Feeds a controller the set points of the study segment in force at each foot-off."""
+def targets_schedule(study: Study):
+    """t (s) -> Targets of the study segment in force at t (the simulator asks at each
+    foot-off and at t = 0)."""
+    starts = study.start_times()
 
-    def __init__(self, inner: Controller, study: Study):
-        self.inner, self.study = inner, study
-        self.name = inner.name
-        self._starts = study.start_times()
-
-    def targets_at(self, t: float) -> Targets:
-        k = max(i for i, t0 in enumerate(self._starts) if t >= t0 - 1e-12)
-        s = self.study.segments[k]
-        return Targets(s.h_des, s.xdot_des)
-
-    def initial_program(self, targets: Targets) -> TorqueProgram:
-        return self.inner.initial_program(self.targets_at(0.0))
-
-    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
-        return self.inner.on_foot_off(m, self.targets_at(m.t_lo))
+    def at(t: float) -> Targets:
+        k = max(i for i, t0 in enumerate(starts) if t >= t0 - 1e-12)
+        seg = study.segments[k]
+        return Targets(seg.h_des, seg.xdot_des)
+    return at
 
 
 @dataclass
@@ -111,9 +103,10 @@ def fall_time(result, L: float) -> float | None:
     return float(result.t[idx[0]]) if idx.size else None
 
 
-def run_study(controller_name: str, study: Study) -> ClosedLoopRun:
+def run_study(controller_name: str, study: Study, options=None) -> ClosedLoopRun:
     """Simulate `study` under the named controller. A simulator failure is kept as the
-    partial result with its message; a failure after a fall counts as the fall."""
+    partial result with its message; a failure after a fall counts as the fall.
+    options: simulate.SimOptions (default settings when None)."""
     from monopod import simulate as sim
     from monopod.results import SimulationError
     from monopod.terrain import TerrainSchedule
@@ -122,16 +115,17 @@ def run_study(controller_name: str, study: Study) -> ClosedLoopRun:
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
     robot = robot_for(study.segments[0].terrain)
-    controller = ScheduledTargets(make_controller(controller_name, robot), study)
+    controller = make_controller(controller_name, robot)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments)))
+    initial = sim.flight_state(robot, study.h0, study.xdot0)
     error = None
     try:
-        result = sim.simulate(robot, schedule, controller, h0=study.h0, xdot0=study.xdot0,
-                              duration=study.duration)
+        result = sim.simulate(robot, schedule, controller, initial, study.duration,
+                              targets_schedule(study), options)
     except SimulationError as exc:
         result, error = exc.result, str(exc)
-    return ClosedLoopRun(controller_name, controller.inner, study, result,
+    return ClosedLoopRun(controller_name, controller, study, result,
                          fall_time(result, robot.L), error)
 
 

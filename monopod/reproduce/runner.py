@@ -17,6 +17,11 @@ REPRODUCTION_DIR = Path(__file__).resolve().parents[2] / "reproduction"
 
 # key -> module; each module adds its own line here.
 FIGURES: dict[str, str] = {
+    "fig2": "monopod.reproduce.fig2",
+    "fig10": "monopod.reproduce.fig10",
+    "fig11": "monopod.reproduce.fig11",
+    "fig12": "monopod.reproduce.fig12",
+    "fig13": "monopod.reproduce.fig13",
 }
 
 

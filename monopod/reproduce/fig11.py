@@ -1,0 +1,63 @@
+"""Fig. 11: friction force and leg angle through one gait of the MP controller on the DM
+(moderate ground, h_des = 0.33 m, ẋ_des = 0.8 m/s; a gait after 2 s of running)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from monopod import plotting, studies
+from monopod.params import MODERATE
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.results import MODE_CODE
+
+SLIP_MODES = (MODE_CODE["compression_slip"], MODE_CODE["restitution_slip"])
+
+
+def run(out_dir: Path) -> FigureResult:
+    r = studies.closed_loop("mp", MODERATE, h_des=0.33, xdot_des=0.8, duration=3.0)
+    res = r.result
+    gait = next(g for g in res.gaits if g.t_start >= 2.0 and np.isfinite(g.t_lo))
+    sel = (res.t >= gait.t_start) & (res.t <= gait.t_lo)
+    t, Ft, gamma, mode = res.t[sel], res.F_t[sel], res.q[sel, 1], res.mode[sel]
+    stance = (t >= gait.t_td) & (t <= gait.t_lo)
+    slip = np.isin(mode, SLIP_MODES) & stance
+    ts = t[stance]
+    dt = np.diff(ts)
+    slip_time = float(np.sum(dt[slip[stance][:-1]]))
+    first_third = ts[0] + (ts[-1] - ts[0]) / 3
+    last_third = ts[-1] - (ts[-1] - ts[0]) / 3
+    slip_t = t[slip]
+    early = float(np.sum(slip_t <= first_third)) > 0
+    late = float(np.sum(slip_t >= last_third)) > 0
+    middle = float(np.sum((slip_t > first_third) & (slip_t < last_third))) > 0
+    gdot = np.diff(gamma[stance])
+    monotonic = float(np.mean(gdot <= 0)) if gdot.size else float("nan")
+
+    fig, axes = plotting.plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    axes[0].plot(t - gait.t_start, Ft, lw=1)
+    axes[0].plot((t - gait.t_start)[slip], Ft[slip], "r.", ms=3, label="slipping")
+    axes[0].set_ylabel("friction force F_t (N)")
+    axes[0].legend()
+    axes[1].plot(t - gait.t_start, np.degrees(gamma), lw=1)
+    axes[1].set_ylabel("leg angle γ (deg)")
+    axes[1].set_xlabel("time in the gait (s)")
+    for ax in axes:
+        ax.axvline(gait.t_td - gait.t_start, color="0.6", lw=0.8)
+        ax.grid(alpha=0.3)
+    fig.suptitle("Fig. 11: one MP gait on moderate ground")
+    plotting._save(fig, out_dir / "fig11.png")
+
+    summary = {"gait_index": gait.index, "stance_time_s": gait.stance_time,
+               "slip_time_s": slip_time, "slip_after_touchdown": early,
+               "slip_before_liftoff": late, "slip_mid_stance": middle,
+               "stance_gamma_nonincreasing_fraction": monotonic,
+               "max_abs_friction_N": float(np.max(np.abs(Ft[stance]))) if stance.any() else None}
+    rows = [
+        ReportRow("short slips just after touchdown and just before liftoff",
+                  f"slip after touchdown: {early}, before liftoff: {late}, mid-stance: {middle}; "
+                  f"{1e3 * slip_time:.1f} ms of {1e3 * gait.stance_time:.1f} ms stance", ""),
+        ReportRow("leg angle nearly monotonic in stance",
+                  f"{100 * monotonic:.0f}% of stance samples with γ̇ ≤ 0", ""),
+    ]
+    return FigureResult("fig11", summary, rows, figures=["fig11.png"])

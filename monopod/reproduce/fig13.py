@@ -1,0 +1,64 @@
+"""Fig. 13: the hip torque of x-MP-II over the Fig. 10 run and through one gait (flight PD,
+slip compensation at −τ_max, then the constant stance torque)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from monopod import plotting, studies
+from monopod.params import TABLE4_ROBOT
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.reproduce.schedules import FIG10
+
+
+def run(out_dir: Path) -> FigureResult:
+    r = studies.run_study("xmp2", FIG10)
+    res = r.result
+    tau_max = TABLE4_ROBOT.tau_max
+    max_abs = float(np.max(np.abs(res.tau)))
+    # Mean |stance torque| per terrain segment, from the controller's accepted programs.
+    steps = r.controller.steps
+    per_segment = {}
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+        taus = [abs(s.tau_s) for s in steps if t0 <= s.t_lo < t0 + seg.duration]
+        late = taus[len(taus) // 2:]
+        per_segment[seg.key] = {"mean_abs_stance_torque_Nm": float(np.mean(late)) if late else None,
+                                "saturated_programs": int(sum(t >= tau_max - 1e-9 for t in taus))}
+    gait = next(g for g in res.gaits if g.t_start >= FIG10.segments[0].duration / 2
+                and np.isfinite(g.t_lo))
+    sel = (res.t >= gait.t_start) & (res.t <= gait.t_lo)
+
+    fig, axes = plotting.plt.subplots(1, 2, figsize=(12, 4))
+    axes[0].plot(res.t, res.tau, lw=0.6)
+    for t0 in FIG10.start_times()[1:]:
+        axes[0].axvline(t0, color="0.6", lw=0.8)
+    axes[1].plot(res.t[sel] - gait.t_start, res.tau[sel], lw=1)
+    axes[1].axvline(gait.t_td - gait.t_start, color="0.6", lw=0.8)
+    for ax in axes:
+        ax.axhline(tau_max, color="r", ls=":", lw=0.8)
+        ax.axhline(-tau_max, color="r", ls=":", lw=0.8)
+        ax.set_ylabel("hip torque τ (Nm)")
+        ax.grid(alpha=0.3)
+    axes[0].set_xlabel("time (s)")
+    axes[1].set_xlabel("time in one gait (s)")
+    fig.suptitle("Fig. 13: x-MP-II torque over the Fig. 10 run and in one gait")
+    plotting._save(fig, out_dir / "fig13.png")
+
+    means = [per_segment[k]["mean_abs_stance_torque_Nm"] for k in ("stiff", "moderate", "soft")]
+    grows = all(a is not None and b is not None and b > a for a, b in zip(means, means[1:]))
+    summary = {"max_abs_torque_Nm": max_abs, "tau_max_Nm": tau_max, "segments": per_segment}
+    rows = [
+        ReportRow("the torque never violates |τ| ≤ τ_max", f"max |τ| = {max_abs:.3f} Nm "
+                  f"(τ_max = {tau_max} Nm)", ""),
+        ReportRow("the stance torque grows as the ground softens",
+                  "mean |τ_s| over each segment's second half: "
+                  + ", ".join(f"{k} {v['mean_abs_stance_torque_Nm']:.3f} Nm"
+                              if v["mean_abs_stance_torque_Nm"] is not None else f"{k} -"
+                              for k, v in per_segment.items()),
+                  "grows" if grows else "does not grow monotonically"),
+        ReportRow("higher torque, possibly saturated, in the first transient gaits of a terrain",
+                  ", ".join(f"{k}: {v['saturated_programs']} saturated programs"
+                            for k, v in per_segment.items()), ""),
+    ]
+    return FigureResult("fig13", summary, rows, figures=["fig13.png"])
