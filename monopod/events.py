@@ -1,0 +1,167 @@
+"""Own event location on CasADi IDAS integrators (DESIGN.md, "Facts about the dependencies").
+
+CasADi's integrator events are experimental and unreliable with idas, so the simulator
+locates events itself:
+
+1. integrate a chunk on an output grid with a *time-scaled* DAE: the physical duration T
+   (s) of the call is the first parameter, the integrator runs over τ ∈ [0, 1] with
+   d(·)/dτ = T d(·)/dt, so one integrator per mode serves every chunk length;
+2. evaluate the guard functions on the grid and find the first interval where a guard
+   falls from > 0 to <= 0 (every guard is written so that its event is a fall through 0);
+3. refine by a bracketing secant (Illinois) on shots of the single-output integrator from
+   the interval's start, until the bracket is narrower than `tol` (1e-9 s by default).
+
+The located state is taken on the far side of the root (the guard already <= 0), so the
+next mode starts with its own guards on their proper sides.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+DEFAULT_IDAS_OPTIONS = {
+    "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (DESIGN.md)
+    "calc_ic": False,             # consistent z0 is supplied by the caller
+    "step0": 1e-5,                # in scaled time τ
+    "max_num_steps": 200_000,
+    "disable_internal_warnings": True,
+}
+
+
+class ScaledDAE:
+    """A semi-explicit DAE  ẋ = f(x, z, p), 0 = g(x, z, p), quadratures q̇ = h(x, z, p),
+    in scaled time, with an output function for guards and recorded signals.
+
+    x, z, p: CasADi MX symbols (p excludes the duration T, prepended internally);
+    outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point.
+    n_grid: number of output points per chunk (uniform in τ).
+    """
+
+    def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
+                 quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
+                 atol: float, extra_options: dict | None = None):
+        T = ca.MX.sym("T")
+        pT = ca.vertcat(T, p)
+        dae = {"x": x, "z": z, "p": pT, "ode": T * ode, "alg": alg, "quad": T * quad}
+        opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol, **(extra_options or {}))
+        self.name = name
+        self.nx, self.nz, self.nq = x.numel(), z.numel(), quad.numel()
+        self.n_grid = n_grid
+        self.tau_grid = np.linspace(0.0, 1.0, n_grid + 1)[1:]
+        self._grid = ca.integrator(f"{name}_grid", "idas", dae, 0.0, self.tau_grid, opts)
+        self._shot = ca.integrator(f"{name}_shot", "idas", dae, 0.0, [1.0], opts)
+        self.output_names = list(outputs)
+        out = ca.vertcat(*outputs.values())
+        self._out = ca.Function(f"{name}_out", [x, z, p], [out])
+        self._out_grid = self._out.map(n_grid)
+        self.n_calls = 0
+        self.n_steps = 0
+
+    def index(self, name: str) -> int:
+        return self.output_names.index(name)
+
+    def _call(self, integ: ca.Function, x0, z0, p, T: float):
+        res = integ(x0=x0, z0=z0, p=np.concatenate(([T], p)))
+        self.n_calls += 1
+        self.n_steps += int(integ.stats()["nsteps"])
+        return np.array(res["xf"]), np.array(res["zf"]), np.array(res["qf"])
+
+    def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
+        """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N), Y (no, N))
+        with quadratures Q counted from the chunk start and outputs Y on the grid."""
+        X, Z, Q = self._call(self._grid, x0, z0, p, T)
+        Y = np.array(self._out_grid(X, Z, np.tile(np.reshape(p, (-1, 1)), (1, self.n_grid))))
+        return self.tau_grid * T, X, Z, Q, Y
+
+    def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
+        """Integrate over T seconds: (x, z, q, y) at the end."""
+        if T <= 0.0:
+            return (np.array(x0, float).ravel(), np.array(z0, float).ravel(),
+                    np.zeros(self.nq), self.outputs(x0, z0, p))
+        X, Z, Q = self._call(self._shot, x0, z0, p, T)
+        x, z, q = X[:, -1], Z[:, -1], Q[:, -1]
+        return x, z, q, self.outputs(x, z, p)
+
+    def outputs(self, x, z, p) -> np.ndarray:
+        return np.array(self._out(x, z, p)).ravel()
+
+
+@dataclass
+class Located:
+    """An event found at time t (s, relative to the shot origin) with the state after it."""
+
+    guard: int
+    t: float
+    x: np.ndarray
+    z: np.ndarray
+    q: np.ndarray
+    y: np.ndarray
+    shots: int
+
+
+def first_crossing(values: np.ndarray, previous: np.ndarray, active: np.ndarray) -> int | None:
+    """Index of the first sample k where an active guard falls from > 0 to <= 0
+    (`values` (n_guard, N), `previous` the guard values before sample 0)."""
+    before = np.concatenate((previous[:, None], values[:, :-1]), axis=1)
+    hits = (before > 0.0) & (values <= 0.0) & active[:, None]
+    cols = np.flatnonzero(hits.any(axis=0))
+    return int(cols[0]) if cols.size else None
+
+
+def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
+           g_a: np.ndarray, g_b: np.ndarray, tol: float, max_shots: int = 60) -> Located:
+    """Earliest root among `guards` in (0, t_b], each falling from g_a > 0 to g_b <= 0.
+
+    shoot(t) -> (x, z, q, y): the state at t after the bracket start (y: all outputs, the
+    guards indexed by their output positions). Illinois-modified regula falsi per guard;
+    a guard found earlier than the current candidate replaces it.
+    """
+    best: Located | None = None
+    hi_t, hi_state = t_b, None
+    remaining = list(guards)
+    shots = 0
+    while remaining:
+        # the guard whose linear-interpolated root in (0, hi_t] comes first
+        est = {k: hi_t * g_a[k] / (g_a[k] - g_b[k]) if g_a[k] != g_b[k] else hi_t
+               for k in remaining}
+        k = min(est, key=est.get)
+        remaining.remove(k)
+        a, b, fa, fb = 0.0, hi_t, g_a[k], g_b[k]
+        state_b = hi_state
+        side = 0
+        while b - a > tol and shots < max_shots:
+            t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+            # keep strictly inside and make progress on both sides
+            t = min(max(t, a + 0.25 * tol), b - 0.25 * tol)
+            st = shoot(t)
+            shots += 1
+            f = st[3][k]
+            if f > 0.0:
+                a, fa = t, f
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+            else:
+                b, fb, state_b = t, f, st
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+        if b - a > tol:
+            raise RuntimeError(f"event location did not converge to {tol} s in {max_shots} "
+                               f"shots (bracket width {b - a:.3e} s)")
+        if state_b is None:
+            state_b = shoot(b)
+            shots += 1
+        best = Located(k, b, *state_b, shots=shots)
+        hi_t, hi_state = b, state_b
+        # any other guard already fallen at the candidate? then it came earlier
+        remaining = [j for j in remaining if best.y[j] <= 0.0]
+        for j in remaining:
+            g_b = g_b.copy()
+            g_b[j] = best.y[j]
+    assert best is not None
+    best.shots = shots
+    return best

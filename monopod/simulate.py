@@ -1,0 +1,773 @@
+"""Hybrid simulation of the monopod on generated CasADi functions and IDAS (issue 3).
+
+Public entry points
+-------------------
+simulate(robot, terrain, controller, initial, duration, targets, options=None) -> SimResult
+    robot: params.DetailedModelParams (the DM path) or params.SimpleModelParams (the SM
+    path); terrain: params.Terrain, terrain.TerrainSchedule or a list of (t_start, Terrain);
+    controller: controllers.base.Controller; initial: DMState (DM) or SMState (SM), e.g.
+    from `flight_state(robot, h0, xdot0)`; duration (s); targets: controllers.base.Targets,
+    a list of (t_start, Targets) or a callable t -> Targets (evaluated at each foot-off and
+    for the first program at t = 0); options: SimOptions.
+    Returns results.SimResult; raises results.SimulationError (carrying the partial
+    result) when the integrator fails or a contact chatters, ValueError on bad input.
+flight_state(robot, body_height, forward_speed, gamma=0.0, vertical_speed=0.0)
+    A flight state with the leg at free length L and the body at (0, body_height).
+
+The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
+    x = [q, q̇] (differential), z = q̈ (algebraic), 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g)
+    = H q̈ + V − T. In contact F_g = viscoplastic_force(y_g, ẏ_g, y_e, λ) with y_g = −y_ft
+    (Eqs. (16), (18)); in slip F_t = −μ_c F_g sgn(ẋ_ft) (23) with the sign fixed by the
+    mode; in stick F_t is an extra algebraic unknown with the constraint ẍ_ft = 0 (23).
+    Quadratures carry the energy books (results.BOOKS).
+
+Modes and their events (all located to SimOptions.event_tol, default 1e-9 s, by
+monopod.events):
+    flight            touchdown (y_ft reaches the crater surface −y_e of the point under
+                      the foot), apex (body ẏ = 0), crossing a crater's edge;
+    compression_*     maximum compression (ẏ_g = 0: λ_r by (20), y_e by (22)), end of
+                      contact;
+    restitution_*     recompression (ẏ_g back to 0 with the force on: instance i+1 with
+                      λ_c = λ_r^i, Table 1 step 6), end of contact (the foot leaves the
+                      crater surface: F_g = 0);
+    *_slip            slip→stick when |ẋ_ft| falls below SimOptions.stick_speed (a plastic
+                      tangential impulse then zeroes ẋ_ft; its energy goes to the
+                      ground_tangential book);
+    *_stick           stick→slip when |F_t| reaches μ_s F_g.
+    All modes: controller time events (end of slip compensation), terrain changes, end.
+At every foot-off the controller's `on_foot_off` is called. A foot-off with the system CoM
+moving up is a liftoff (the stance ends, Section 3); with the CoM moving down it is a
+rebound inside the stance, and the foot lands back in its own crater (terrain memory).
+Torque: the PD law (5) towards γ_td after an accepted foot-off; after touchdown the
+program's slip_torque for slip_duration, then stance_torque; saturated at robot.tau_max.
+A foot-off the controller rejects keeps the stance program (constant torque) in the short
+flight that follows.
+
+The Simple Model path (rigid ground, Section 2): body state [x, y, ẋ, ẏ]; stance with the
+foot a revolute joint at x_ft (sm_stance, Eqs. (1)-(2)), ballistic flight (sm_flight,
+(3)-(4)). Modelling choice for the massless leg in flight (open point 4): the PD (5) acts on
+zero inertia, so the leg angle follows its target instantly: γ = γ_td and l = L in flight;
+touchdown when the foot reaches the ground, y = L cos γ_td; liftoff when the leg is back at
+its free length, l = L. The SM uses τ = stance program in stance and does no actuator work in
+flight (massless leg).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from monopod import events as ev
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.params import DetailedModelParams, SimpleModelParams, Terrain
+from monopod.results import (BOOKS, MODE_CODE, Event, GaitSummary, SimResult,
+                             SimulationError)
+from monopod.terrain import ImpactInstance, TerrainMemory, TerrainPoint, TerrainSchedule
+
+_FAR = 1.0e9  # m, stands for "no crater edge on this side"
+
+
+# --- inputs -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Numerical settings.
+
+    rtol, atol: IDAS tolerances; event_tol (s): event location accuracy; dt_flight,
+    dt_contact (s): spacing of the output grid on which guards are checked (and samples
+    recorded) in flight and in contact; n_grid: grid points per integrator call;
+    stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
+    contact_radius (m): a touchdown this close to a crater lands in it;
+    max_events_per_stance: chattering bound (SimulationError beyond it);
+    max_gaits: stop after this many liftoffs (None: run for the whole duration).
+    """
+
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    event_tol: float = 1e-9
+    dt_flight: float = 2e-3
+    dt_contact: float = 1e-4
+    n_grid: int = 25
+    stick_speed: float = 1e-4
+    contact_radius: float = 5e-3
+    max_events_per_stance: int = 1000
+    max_gaits: int | None = None
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
+                             ("event_tol", 0.0, 1e-3), ("dt_flight", 0.0, 1.0),
+                             ("dt_contact", 0.0, 1.0), ("stick_speed", 0.0, 1.0),
+                             ("contact_radius", 0.0, 1.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo < v <= hi):
+                raise ValueError(f"SimOptions.{name} = {v!r} must be in ({lo}, {hi}]")
+        if not (isinstance(self.n_grid, int) and 2 <= self.n_grid <= 10_000):
+            raise ValueError(f"SimOptions.n_grid = {self.n_grid!r} must be an int in [2, 10000]")
+        if not (isinstance(self.max_events_per_stance, int) and self.max_events_per_stance >= 1):
+            raise ValueError("SimOptions.max_events_per_stance = "
+                             f"{self.max_events_per_stance!r} must be an int >= 1")
+        if self.max_gaits is not None and not (isinstance(self.max_gaits, int)
+                                               and self.max_gaits >= 1):
+            raise ValueError(f"SimOptions.max_gaits = {self.max_gaits!r} must be None or >= 1")
+
+
+@dataclass(frozen=True)
+class DMState:
+    """Detailed Model state: q = [l, γ, x_ft, y_ft] (m, rad, m, m) and q̇."""
+
+    q: tuple[float, float, float, float]
+    qdot: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class SMState:
+    """Simple Model body state [x, y, ẋ, ẏ] (m, m/s), in flight, leg angle gamma (rad)."""
+
+    state: tuple[float, float, float, float]
+    gamma: float = 0.0
+
+
+def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: float,
+                 forward_speed: float, gamma: float = 0.0,
+                 vertical_speed: float = 0.0) -> DMState | SMState:
+    """A flight state: body at (0, body_height) moving at (forward_speed, vertical_speed)
+    (m, m/s), leg at free length L and angle gamma (rad), no relative motion."""
+    for name, v in (("body_height", body_height), ("forward_speed", forward_speed),
+                    ("gamma", gamma), ("vertical_speed", vertical_speed)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise ValueError(f"{name} = {v!r} must be a finite number")
+    if not abs(gamma) < math.pi / 2:
+        raise ValueError(f"gamma = {gamma!r} must be in (-pi/2, pi/2) rad")
+    if isinstance(robot, SimpleModelParams):
+        return SMState((0.0, float(body_height), float(forward_speed), float(vertical_speed)),
+                       float(gamma))
+    L = robot.L
+    q = (L, float(gamma), L * math.sin(gamma), body_height - L * math.cos(gamma))  # (24)-(25)
+    return DMState(q, (0.0, 0.0, float(forward_speed), float(vertical_speed)))
+
+
+def _targets_fn(targets) -> Callable[[float], Targets]:
+    if isinstance(targets, Targets):
+        return lambda t: targets
+    if callable(targets):
+        return targets
+    items = sorted((float(t), tg) for t, tg in targets)
+    if not items or items[0][0] != 0.0 or not all(isinstance(tg, Targets) for _, tg in items):
+        raise ValueError("targets must be a Targets, a callable t -> Targets or a list of "
+                         "(t_start, Targets) starting at t = 0")
+
+    def at(t: float) -> Targets:
+        cur = items[0][1]
+        for t0, tg in items:
+            if t >= t0:
+                cur = tg
+        return cur
+    return at
+
+
+def _check_program(p: TorqueProgram) -> None:
+    for name in ("gamma_td", "stance_torque", "slip_torque", "slip_duration", "kp", "kd"):
+        v = getattr(p, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise ValueError(f"TorqueProgram.{name} = {v!r} must be a finite number")
+    if p.slip_duration < 0 or p.kp < 0 or p.kd < 0:
+        raise ValueError(f"TorqueProgram slip_duration, kp, kd = {p.slip_duration}, {p.kp}, "
+                         f"{p.kd} must be >= 0")
+
+
+# --- the generated functions -------------------------------------------------------------
+
+def _gen(name: str) -> ca.Function:
+    from monopod import functions
+    return functions.load(name)
+
+
+# Parameter vector of the DM integrators (after the duration T prepended by events.py).
+_P_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
+            "tau_c", "kp", "kd", "gamma_td", "tau_max",
+            "k_g", "b_g", "n", "lam", "y_e",
+            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b")
+_P = {n: k for k, n in enumerate(_P_NAMES)}
+
+# Outputs of every DM structure (same layout for all three), guards last.
+_DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "KE", "PE")
+_DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_sep", "g_tens", "g_maxc", "g_recomp",
+              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low")
+_DM_OUT = _DM_SIGNALS + _DM_GUARDS
+_O = {n: k for k, n in enumerate(_DM_OUT)}
+_GUARD_IDX = np.array([_O[g] for g in _DM_GUARDS])
+
+
+class _DMStructures:
+    """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE,
+    plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid)."""
+
+    def __init__(self, rtol: float, atol: float, n_grid: int):
+        res_fn, vp_fn = _gen("dm_residual"), _gen("viscoplastic_force")
+        energy_fn, points_fn = _gen("dm_energy"), _gen("dm_points")
+        x = ca.MX.sym("x", 8)
+        p = ca.MX.sym("p", len(_P_NAMES))
+        P = {n: p[k] for n, k in _P.items()}
+        q, qd = x[:4], x[4:]
+        par = p[:8]
+        l, gam = q[0], q[1]
+        ld, gd, xd_ft, yd_ft = qd[0], qd[1], qd[2], qd[3]
+        y_g, yd_g = -q[3], -qd[3]
+        tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
+                              -P["tau_max"]), P["tau_max"])
+        terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
+        # Eq. (18). The penetration beyond the crater surface is passed as y_g with y_e = 0
+        # (the force depends on y_g − y_e only) and floored at 1e-300 so that the
+        # derivative of max(·, 0)^n is finite at the contact boundary.
+        F_contact = vp_fn(ca.fmax(y_g - P["y_e"], 1e-300), yd_g, 0.0, P["lam"], terr)
+        body_pos, body_vel, _, com_vel = points_fn(q, qd, par)
+        KE, PE = energy_fn(q, qd, par)
+        self.structures: dict[str, ev.ScaledDAE] = {}
+        self.consistent: dict[str, ca.Function] = {}
+        for kind in ("free", "slip", "stick"):
+            qdd = ca.MX.sym("qddot", 4)
+            if kind == "free":
+                z, F_g, F_t = qdd, ca.MX(0), ca.MX(0)
+                alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+            elif kind == "slip":
+                z, F_g = qdd, F_contact
+                F_t = -P["s"] * P["mu_c"] * F_g  # Eq. (23), slip
+                alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+            else:
+                F_t = ca.MX.sym("F_t")
+                z, F_g = ca.vertcat(qdd, F_t), F_contact
+                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
+            ode = ca.vertcat(qd, qdd)
+            quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
+                              P["b_h"] * gd ** 2)
+            s, v = P["s"], P["v_stick"]
+            outs = {
+                "tau": tau, "F_g": F_g, "F_t": F_t, "x_b": body_pos[0], "y_b": body_pos[1],
+                "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
+                "KE": KE, "PE": PE,
+                "g_td": q[3] + P["y_e"],                       # foot above crater surface
+                "g_apex": body_vel[1],
+                "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
+                "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
+                "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,
+                "g_maxc": yd_g,
+                "g_recomp": -yd_g,
+                "g_stick": s * xd_ft - v,
+                "g_rev": s * xd_ft + v,
+                "g_cone_p": P["mu_s"] * F_g - F_t,
+                "g_cone_m": P["mu_s"] * F_g + F_t,
+                "g_low": -body_vel[1],
+            }
+            self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
+                                                 outs, n_grid, rtol, atol)
+            # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
+            J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
+            self.consistent[kind] = ca.Function(f"z_{kind}", [x, p], [-ca.solve(J, r0)])
+        self.terms = _gen("dm_terms")
+
+
+_CACHE: dict[tuple, _DMStructures] = {}
+
+
+def _dm_structures(opt: SimOptions) -> _DMStructures:
+    key = (opt.rtol, opt.atol, opt.n_grid)
+    if key not in _CACHE:
+        _CACHE[key] = _DMStructures(opt.rtol, opt.atol, opt.n_grid)
+    return _CACHE[key]
+
+
+# --- the DM mode machine ------------------------------------------------------------------
+
+@dataclass
+class _Contact:
+    """Hybrid state of one contact: the terrain point, its current impact instance, the
+    phase ('compression' | 'restitution') and friction ('slip' | 'stick', slip sign s).
+    The slip→stick guard s ẋ_ft − v_stick fires only on a fall from > 0, so a slip that
+    starts below the threshold (after stick→slip) must first speed up; a reversal of the
+    slip direction is caught by s ẋ_ft + v_stick."""
+
+    point: TerrainPoint
+    inst: ImpactInstance
+    phase: str = "compression"
+    friction: str = "slip"
+    s: float = 1.0
+
+    @property
+    def lam(self) -> float:
+        return self.inst.lambda_c if self.phase == "compression" else self.inst.lambda_r
+
+    @property
+    def y_e(self) -> float:
+        return self.inst.y_e_prev if self.phase == "compression" else self.inst.y_e
+
+
+@dataclass
+class _Recorder:
+    t: list = field(default_factory=list)
+    x: list = field(default_factory=list)
+    z: list = field(default_factory=list)
+    y: list = field(default_factory=list)
+    Q: list = field(default_factory=list)
+    mode: list = field(default_factory=list)
+
+    def add(self, t, x, z, y, Q, mode):
+        self.t.append(t)
+        self.x.append(np.asarray(x, float)[:8])
+        self.z.append(np.asarray(z, float)[:4])
+        self.y.append(np.asarray(y, float))
+        self.Q.append(np.asarray(Q, float))
+        self.mode.append(mode)
+
+    def add_grid(self, t, X, Z, Y, Q, mode, upto):
+        for k in range(upto):
+            self.add(t[k], X[:, k], Z[:, k], Y[:, k], Q[:, k], mode)
+
+
+class _DMRun:
+    """One DM simulation: the state of the mode machine and its bookkeeping."""
+
+    def __init__(self, robot, terrain, controller, initial, duration, targets, opt):
+        self.robot, self.controller, self.opt = robot, controller, opt
+        self.schedule = TerrainSchedule.of(terrain)
+        for _, tr in self.schedule.entries:
+            if tr.model == "rigid":
+                raise ValueError("terrain.model = 'rigid' is for the Simple Model; the "
+                                 "Detailed Model needs 'hunt_crossley' or 'viscoplastic'")
+        self.targets = _targets_fn(targets)
+        self.duration = duration
+        self.S = _dm_structures(opt)
+        self.residual_depth = _gen("residual_depth")
+        self.t = 0.0
+        self.x = np.array([*initial.q, *initial.qdot], float)
+        self.Q = np.zeros(len(BOOKS))
+        self.terrain_index = 0
+        self.memory = self._new_memory(0)
+        self.contact: _Contact | None = None
+        self.program = controller.initial_program(self.targets(0.0))
+        _check_program(self.program)
+        self.pd_active = True          # flight PD (after an accepted foot-off / at start)
+        self.ctrl_td: float | None = None   # first touchdown after the accepted foot-off
+        self.rec = _Recorder()
+        self.events: list[Event] = []
+        self.gaits: list[GaitSummary] = []
+        self.stance_events = 0
+        self.region = self.memory.region(self.x[2])
+        # bookkeeping marks: (t, Q, E, x) at the previous accepted foot-off and touchdown
+        self.mark_lo = None
+        self.mark_td = None
+        self.y_body_min = math.inf
+        self.first_stick: float | None = None       # since the controller's touchdown
+        self.first_stick_gait: float | None = None  # since the gait's touchdown
+        self.gait = GaitSummary(index=0, t_start=0.0)
+        self.gait_Q0 = self.Q.copy()
+        self.gait_td_Q = None
+        self.in_stance = False   # physical stance (Section 3) in progress
+        self.recompressions = 0
+        self.rebounds = 0
+        self.started = time.perf_counter()
+
+    # -- parameters and structures
+    def _new_memory(self, index: int) -> TerrainMemory:
+        terr = self.schedule.entries[index][1]
+        return TerrainMemory(terr, self.opt.contact_radius,
+                             lambda *a: float(self.residual_depth(*a)))
+
+    @property
+    def terrain(self) -> Terrain:
+        return self.memory.terrain
+
+    def structure(self) -> str:
+        if self.contact is None:
+            return "free"
+        return self.contact.friction
+
+    def mode_name(self) -> str:
+        if self.contact is None:
+            return "flight"
+        return f"{self.contact.phase}_{self.contact.friction}"
+
+    def torque_args(self, t: float) -> tuple[float, float, float, float]:
+        """(tau_c, kp, kd, gamma_td) of the torque law at time t."""
+        p = self.program
+        if self.pd_active:
+            return 0.0, p.kp, p.kd, p.gamma_td
+        if self.ctrl_td is not None and t < self.ctrl_td + p.slip_duration:
+            return p.slip_torque, 0.0, 0.0, 0.0
+        return p.stance_torque, 0.0, 0.0, 0.0
+
+    def params(self, t: float) -> np.ndarray:
+        r, tr, c = self.robot, self.terrain, self.contact
+        tau_c, kp, kd, g_td = self.torque_args(t)
+        lam, y_e, s = (c.lam, c.y_e, c.s) if c is not None else (1.0, self.region[2], 1.0)
+        return np.array([*r.vector(), tau_c, kp, kd, g_td, r.tau_max,
+                         tr.k_g, tr.b_g, tr.n, lam, y_e,
+                         s, tr.mu_c, tr.mu_s, self.opt.stick_speed,
+                         max(self.region[0], -_FAR), min(self.region[1], _FAR)])
+
+    def active_guards(self) -> np.ndarray:
+        c = self.contact
+        if c is None:
+            on = {"g_td", "g_apex", "g_edge"}
+        else:
+            on = {"g_sep", "g_tens", "g_low",
+                  "g_maxc" if c.phase == "compression" else "g_recomp"}
+            if c.friction == "slip":
+                on |= {"g_stick", "g_rev"}
+            else:
+                on |= {"g_cone_p", "g_cone_m"}
+        return np.array([g in on for g in _DM_GUARDS])
+
+    def time_events(self) -> list[tuple[float, str]]:
+        out = [(self.duration, "end")]
+        out += [(t, "terrain_change") for t in self.schedule.change_times() if t > self.t]
+        if not self.pd_active and self.ctrl_td is not None and self.program.slip_duration > 0:
+            ts = self.ctrl_td + self.program.slip_duration
+            if ts > self.t:
+                out.append((ts, "program_switch"))
+        return out
+
+    def z_consistent(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return np.array(self.S.consistent[self.structure()](x, p)).ravel()
+
+    # -- recording
+    def energy(self, y) -> float:
+        return float(y[_O["KE"]] + y[_O["PE"]])
+
+    def add_event(self, kind: str, y=None, **info) -> None:
+        self.events.append(Event(self.t, kind, self.x[:4].copy(), self.x[4:8].copy(), info))
+        if self.in_stance or self.contact is not None:
+            self.stance_events += 1
+            if self.stance_events > self.opt.max_events_per_stance:
+                raise _Chatter(f"chattering contact: more than {self.opt.max_events_per_stance}"
+                               f" events in one stance (SimOptions.max_events_per_stance)")
+
+    def snapshot(self) -> dict:
+        p = self.params(self.t)
+        z = self.z_consistent(self.x, p)
+        y = self.S.structures[self.structure()].outputs(self.x, z, p)
+        return {"t": self.t, "x": self.x.copy(), "Q": self.Q.copy(), "E": self.energy(y), "y": y}
+
+    # -- the main loop
+    def run(self) -> SimResult:
+        p = self.params(self.t)
+        if self.x[3] + self.region[2] < 0.0:
+            raise ValueError(f"initial y_ft = {self.x[3]} m is below the ground surface "
+                             f"(valid range: y_ft >= 0 in flight)")
+        z = self.z_consistent(self.x, p)
+        y = self.S.structures["free"].outputs(self.x, z, p)
+        self.mark_lo = {"t": 0.0, "x": self.x.copy(), "Q": self.Q.copy(), "E": self.energy(y)}
+        self.gait.energy_start = self.energy(y)
+        self.add_event("start")
+        self.rec.add(self.t, self.x, z, y, self.Q, MODE_CODE["flight"])
+        if self.x[3] + self.region[2] == 0.0 and self.x[7] <= 0.0:
+            self.touchdown()   # starting on the surface and moving down
+        while True:
+            if self.opt.max_gaits is not None and len(self.gaits) >= self.opt.max_gaits:
+                break
+            if self.t >= self.duration - 1e-15:
+                break
+            self.step()
+        self.add_event("end")
+        return self.result()
+
+    def step(self) -> None:
+        kind = self.structure()
+        dae = self.S.structures[kind]
+        p = self.params(self.t)
+        z0 = self.z_consistent(self.x, p)
+        y0 = dae.outputs(self.x, z0, p)
+        t_ev, ev_kind = min(self.time_events())
+        if t_ev - self.t <= 1e-12:
+            self.t = t_ev
+            self.time_event(ev_kind)
+            return
+        dt = self.opt.dt_flight if self.contact is None else self.opt.dt_contact
+        T = min(dt * dae.n_grid, t_ev - self.t)
+        tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
+        active = self.active_guards()
+        G, g_prev = Y[_GUARD_IDX], y0[_GUARD_IDX]
+        k = ev.first_crossing(G, g_prev, active)
+        mode = MODE_CODE[self.mode_name()]
+        if k is None:
+            self.rec.add_grid(self.t + tr, X, Z, Y, self.Q[:, None] + Qg, mode, dae.n_grid)
+            self.x, self.Q = X[:, -1].copy(), self.Q + Qg[:, -1]
+            at_event = T == t_ev - self.t
+            self.t = t_ev if at_event else self.t + T
+            for kk in range(dae.n_grid):
+                self.track(Y[:, kk])
+            if at_event:
+                self.time_event(ev_kind)
+            return
+        # an event inside (t_{k-1}, t_k]: shoot from the grid point before it
+        self.rec.add_grid(self.t + tr, X, Z, Y, self.Q[:, None] + Qg, mode, k)
+        if k == 0:
+            t_a, x_a, z_a, Q_a, ya = self.t, self.x, z0, self.Q.copy(), y0
+        else:
+            t_a, x_a, z_a, Q_a, ya = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
+                                      self.Q + Qg[:, k - 1], Y[:, k - 1])
+        for kk in range(k):
+            self.track(Y[:, kk])
+        guards = [int(j) for j in np.flatnonzero(active & (ya[_GUARD_IDX] > 0)
+                                                 & (Y[_GUARD_IDX, k] <= 0))]
+        found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
+                          [int(_GUARD_IDX[j]) for j in guards], self.t + tr[k] - t_a,
+                          ya, Y[:, k], self.opt.event_tol)
+        self.t = t_a + found.t
+        self.x = found.x.copy()
+        self.Q = Q_a + found.q
+        self.track(found.y)
+        self.rec.add(self.t, self.x, found.z, found.y, self.Q, mode)
+        self.guard_event(_DM_OUT[found.guard], found.y)
+
+    def track(self, y) -> None:
+        """Running quantities between events: the lowest body height in a stance."""
+        if self.ctrl_td is not None:
+            self.y_body_min = min(self.y_body_min, float(y[_O["y_b"]]))
+
+    # -- transitions
+    def guard_event(self, g: str, y) -> None:
+        c = self.contact
+        if g == "g_td":
+            self.touchdown()
+        elif g == "g_apex":
+            self.add_event("apex", height=float(y[_O["y_b"]]), speed=float(y[_O["xd_b"]]))
+            if math.isnan(self.gait.t_apex) and math.isnan(self.gait.t_td):
+                self.gait.t_apex = self.t
+                self.gait.apex_height = float(y[_O["y_b"]])
+                self.gait.apex_speed = float(y[_O["xd_b"]])
+        elif g == "g_edge":
+            self.region = self.memory.region(self.x[2] + 1e-12 * np.sign(self.x[6]))
+            self.add_event("crater_edge", y_e=self.region[2])
+            if self.x[3] + self.region[2] < 0.0:   # the foot is inside a crater's wall
+                self.touchdown()
+        elif g == "g_maxc":
+            y_cmax = float(-self.x[3])
+            self.memory.max_compression(c.point, c.inst, y_cmax)   # Eqs. (20), (22)
+            c.phase = "restitution"
+            self.add_event("max_compression", i=c.inst.i, y_cmax=y_cmax, y_e=c.inst.y_e,
+                           lambda_c=c.inst.lambda_c, lambda_r=c.inst.lambda_r,
+                           F_g=float(y[_O["F_g"]]))
+        elif g == "g_recomp":
+            c.inst = self.memory.start_instance(c.point)             # Table 1, step 6
+            c.phase = "compression"
+            self.recompressions += 1
+            self.add_event("recompression", i=c.inst.i, lambda_c=c.inst.lambda_c,
+                           y_e=c.inst.y_e_prev, F_g=float(y[_O["F_g"]]))
+        elif g in ("g_stick", "g_rev"):
+            self.stick(y)
+        elif g in ("g_cone_p", "g_cone_m"):
+            c.friction, c.s = "slip", (1.0 if g == "g_cone_m" else -1.0)
+            self.add_event("stick_to_slip", F_t=float(y[_O["F_t"]]), F_g=float(y[_O["F_g"]]))
+        elif g == "g_sep":
+            self.foot_off(y)
+        elif g == "g_tens":
+            raise _Fault("tensile release: λ k_g + b_g ẏ_g reached 0 with the foot below the "
+                         "crater surface (ẏ_g < −λ k_g / b_g); not modelled")
+        elif g == "g_low":
+            self.add_event("lowest_body", y_body=float(y[_O["y_b"]]))
+
+    def time_event(self, kind: str) -> None:
+        if kind == "terrain_change":
+            self.terrain_index = self.schedule.index_at(self.t)
+            self.add_event("terrain_change", terrain=self.schedule.entries[self.terrain_index][1].name)
+            if self.contact is None:
+                self.memory = self._new_memory(self.terrain_index)
+                self.region = self.memory.region(self.x[2])
+        elif kind == "program_switch":
+            self.add_event("program_switch", torque=self.program.stance_torque)
+
+    def touchdown(self) -> None:
+        if self.memory.terrain is not self.schedule.entries[self.terrain_index][1]:
+            self.memory = self._new_memory(self.terrain_index)
+        point = self.memory.point_at(float(self.x[2]))
+        inst = self.memory.start_instance(point)
+        v = float(self.x[6])
+        if abs(v) >= self.opt.stick_speed:
+            self.contact = _Contact(point, inst, friction="slip", s=float(np.sign(v)))
+        else:
+            self.contact = _Contact(point, inst, friction="stick")
+            self.x[6] = 0.0 if abs(v) < 1e-300 else self.x[6]
+        if self.ctrl_td is None:
+            self.ctrl_td = self.t
+            self.mark_td = self.snapshot()
+            self.y_body_min = float(self.mark_td["y"][_O["y_b"]])
+            self.first_stick = None
+            self.pd_active = False
+        if not self.in_stance:
+            self.in_stance = True
+            self.stance_events = 0
+            self.gait.t_td = self.t
+            self.gait_td_Q = self.Q.copy()
+            self.first_stick_gait = None
+        self.add_event("touchdown", i=inst.i, x=float(self.x[2]), y_e=inst.y_e_prev,
+                       v_ft=float(self.x[6]))
+        if self.contact.friction == "stick":
+            self.enter_stick_checked()
+
+    def enter_stick_checked(self) -> None:
+        """Stick if the cone holds at this instant; else slip in the pushed direction."""
+        c = self.contact
+        c.friction = "stick"
+        p = self.params(self.t)
+        z = self.z_consistent(self.x, p)
+        y = self.S.structures["stick"].outputs(self.x, z, p)
+        if y[_O["g_cone_p"]] < 0.0 or y[_O["g_cone_m"]] < 0.0:
+            c.friction, c.s = "slip", -float(np.sign(y[_O["F_t"]]) or 1.0)
+        else:
+            if self.first_stick is None:
+                self.first_stick = self.t
+            if self.first_stick_gait is None:
+                self.first_stick_gait = self.t
+
+    def stick(self, y) -> None:
+        """Slip → stick: a plastic tangential impulse zeroes ẋ_ft (work → ground_tangential)."""
+        H = np.array(self.S.terms(self.x[:4], self.x[4:], self.robot.vector())[0])
+        Hinv_e3 = np.linalg.solve(H, np.eye(4)[2])
+        impulse = -self.x[6] / Hinv_e3[2]
+        E_before = float(y[_O["KE"]])
+        self.x[4:] = self.x[4:] + Hinv_e3 * impulse
+        self.x[6] = 0.0
+        KE_after = float(_gen("dm_energy")(self.x[:4], self.x[4:], self.robot.vector())[0])
+        self.Q[BOOKS.index("ground_tangential")] += KE_after - E_before
+        self.add_event("slip_to_stick", impulse=float(impulse), energy=KE_after - E_before)
+        self.enter_stick_checked()
+
+    def foot_off(self, y) -> None:
+        """The ground force reached zero: a liftoff if the CoM moves up, else a rebound."""
+        c = self.contact
+        self.contact = None
+        self.region = self.memory.region(float(self.x[2]))
+        liftoff = float(y[_O["yd_com"]]) > 0.0
+        self.add_event("foot_off", i=c.inst.i, y_e=c.point.y_e, liftoff=liftoff)
+        now = self.snapshot()
+        m = self.measurement(now)
+        program = self.controller.on_foot_off(m, self.targets(self.t))
+        if program is not None:
+            _check_program(program)
+            self.program = program
+            self.pd_active = True
+            self.ctrl_td = None
+            self.mark_lo = now
+        if liftoff:
+            self.add_event("liftoff")
+            self.finish_gait(now)
+        else:
+            self.rebounds += 1
+            self.add_event("rebound")
+
+    def measurement(self, now) -> StanceMeasurement:
+        Q_lo, Q_td, Q_prev = now["Q"], self.mark_td["Q"], self.mark_lo["Q"]
+        B = {b: k for k, b in enumerate(BOOKS)}
+        stance = Q_lo - Q_td
+        flight = Q_td - Q_prev
+        first_stick = self.first_stick if self.first_stick is not None else self.t
+        y = now["y"]
+        return StanceMeasurement(
+            t_prev_lo=self.mark_lo["t"], t_td=self.ctrl_td, t_lo=self.t,
+            q_td=self.mark_td["x"][:4].copy(), qdot_td=self.mark_td["x"][4:8].copy(),
+            q_lo=self.x[:4].copy(), qdot_lo=self.x[4:8].copy(),
+            body_pos_lo=np.array([y[_O["x_b"]], y[_O["y_b"]]]),
+            body_vel_lo=np.array([y[_O["xd_b"]], y[_O["yd_b"]]]),
+            y_body_min=self.y_body_min,
+            ground_work_normal=float(stance[B["ground_normal"]]),
+            ground_work_tangential=float(stance[B["ground_tangential"]]),
+            leg_damping_stance=float(stance[B["leg_damping"]]),
+            hip_damping_stance=float(stance[B["hip_damping"]]),
+            leg_damping_flight=float(flight[B["leg_damping"]]),
+            hip_damping_flight=float(flight[B["hip_damping"]]),
+            actuator_work_flight=float(flight[B["actuator"]]),
+            actuator_work_stance=float(stance[B["actuator"]]),
+            slip_duration=first_stick - self.ctrl_td)
+
+    def finish_gait(self, now) -> None:
+        g = self.gait
+        g.t_lo = self.t
+        g.stance_time = g.t_lo - g.t_td
+        fs = self.first_stick_gait
+        g.slip_duration = (fs if fs is not None else self.t) - g.t_td
+        g.rebounds, g.recompressions = self.rebounds, self.recompressions
+        W0, Wtd, W1 = self.gait_Q0, self.gait_td_Q, now["Q"]
+        B = {b: k for k, b in enumerate(BOOKS)}
+        g.actuator_work_flight = float(Wtd[B["actuator"]] - W0[B["actuator"]])
+        g.actuator_work_stance = float(W1[B["actuator"]] - Wtd[B["actuator"]])
+        d = W1 - W0
+        g.ground_work_normal = float(d[B["ground_normal"]])
+        g.ground_work_tangential = float(d[B["ground_tangential"]])
+        g.leg_damping = float(d[B["leg_damping"]])
+        g.hip_damping = float(d[B["hip_damping"]])
+        g.energy_end = now["E"]
+        net = d[0] + d[1] + d[2] - d[3] - d[4]
+        g.balance_residual = float(g.energy_end - g.energy_start - net)
+        self.gaits.append(g)
+        self.gait = GaitSummary(index=len(self.gaits), t_start=self.t, energy_start=now["E"])
+        self.gait_Q0 = now["Q"].copy()
+        self.in_stance = False
+        self.rebounds = self.recompressions = 0
+
+    def result(self, status: str = "complete") -> SimResult:
+        r = self.rec
+        Y = np.array(r.y).reshape(len(r.t), -1) if r.t else np.zeros((0, len(_DM_OUT)))
+        X = np.array(r.x).reshape(-1, 8)
+        n_steps = sum(s.n_steps for s in self.S.structures.values())
+        n_calls = sum(s.n_calls for s in self.S.structures.values())
+        return SimResult(
+            model="DM", t=np.array(r.t), q=X[:, :4], qdot=X[:, 4:],
+            qddot=np.array(r.z).reshape(-1, 4),
+            body_pos=Y[:, [_O["x_b"], _O["y_b"]]], body_vel=Y[:, [_O["xd_b"], _O["yd_b"]]],
+            tau=Y[:, _O["tau"]], F_g=Y[:, _O["F_g"]], F_t=Y[:, _O["F_t"]],
+            mode=np.array(r.mode, dtype=int), energy=np.array(r.Q).reshape(-1, len(BOOKS)),
+            mechanical_energy=Y[:, _O["KE"]] + Y[:, _O["PE"]], events=self.events,
+            gaits=self.gaits, status=status,
+            stats={"wall_time_s": time.perf_counter() - self.started,
+                   "integrator_calls": n_calls, "integrator_steps": n_steps,
+                   "terrain_points": [vars(pt) for pt in self.memory.points]})
+
+
+class _Chatter(Exception):
+    pass
+
+
+class _Fault(Exception):
+    pass
+
+
+# --- the public entry ------------------------------------------------------------------------
+
+def simulate(robot: DetailedModelParams | SimpleModelParams,
+             terrain: "Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]]",
+             controller: Controller, initial: DMState | SMState, duration: float,
+             targets: "Targets | Sequence[tuple[float, Targets]] | Callable[[float], Targets]",
+             options: SimOptions | None = None) -> SimResult:
+    """Simulate `duration` seconds of closed-loop hopping; see the module docstring."""
+    opt = options or SimOptions()
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r} must be in (0, inf) s")
+    if not isinstance(controller, Controller):
+        raise ValueError(f"controller = {controller!r} must be a controllers.base.Controller")
+    if isinstance(robot, SimpleModelParams):
+        from monopod import simulate_sm
+        return simulate_sm.simulate_sm(robot, terrain, controller, initial, duration,
+                                       targets, opt)
+    if not isinstance(robot, DetailedModelParams):
+        raise ValueError(f"robot = {robot!r} must be DetailedModelParams or SimpleModelParams")
+    if not isinstance(initial, DMState):
+        raise ValueError(f"initial = {initial!r} must be a DMState for the Detailed Model")
+    vals = np.array([*initial.q, *initial.qdot], float)
+    if vals.shape != (8,) or not np.all(np.isfinite(vals)):
+        raise ValueError(f"initial state {vals} must be 8 finite numbers (q, qdot)")
+    if not 0.0 < initial.q[0]:
+        raise ValueError(f"initial l = {initial.q[0]} m must be in (0, inf)")
+    sim = _DMRun(robot, terrain, controller, initial, float(duration), targets, opt)
+    try:
+        return sim.run()
+    except (RuntimeError, _Chatter, _Fault) as exc:
+        if isinstance(exc, SimulationError):
+            raise
+        partial = sim.result(status=f"error: {exc}")
+        msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
+        raise SimulationError(msg, sim.t, sim.mode_name(), sim.x[:4].copy(), sim.x[4:8].copy(),
+                              partial) from exc

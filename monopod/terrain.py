@@ -1,0 +1,166 @@
+"""Terrain memory and terrain schedules for the hybrid simulator (Section 3).
+
+Every terrain point the foot has hit keeps its memory (y_e, i, λ_r) — the residual depth
+y_e^i (m, positive into the ground), the number of impact instances i so far and the
+restitution coefficient λ_r^i of the last one — so a rebound or a hop in place lands back in
+its own crater and continues the sequence of impact instances (Eq. (19)).
+
+Models (params.Terrain.model):
+- 'viscoplastic', Eqs. (18)-(22): compression with λ_c^i on top of y_e^{i-1}, restitution
+  with λ_r^i on top of y_e^i (Eq. (22), from the generated `residual_depth`).
+- 'hunt_crossley', Eqs. (16)-(17): λ_c = λ_r = 1 and y_e = 0 at every instance.
+- fixed λ (Terrain.fixed_lambda, Fig. 4): λ_c = 1, λ_r = fixed_lambda at every instance.
+- 'rigid': the Simple Model's revolute foot; no memory needed.
+
+A TerrainSchedule changes the ground by time (Fig. 10: stiff → moderate → soft): the
+terrain in force at a touchdown governs that whole contact; a new terrain starts fresh
+(no craters).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+from monopod.params import Terrain
+
+
+@dataclass
+class TerrainPoint:
+    """Memory of one terrain point: x (m) of the first impact, y_e (m) residual depth of
+    the last completed compression, i impact instances so far, lambda_r of instance i."""
+
+    x: float
+    y_e: float = 0.0
+    i: int = 0
+    lambda_r: float = 1.0
+
+
+@dataclass
+class ImpactInstance:
+    """Coefficients of one impact instance i at a point, Eqs. (18)-(19).
+
+    Compression uses lambda_c on top of y_e_prev; restitution (after max compression) uses
+    lambda_r on top of y_e (filled at maximum compression by `TerrainMemory.max_compression`).
+    """
+
+    i: int
+    lambda_c: float
+    y_e_prev: float
+    lambda_r: float | None = None
+    y_e: float | None = None
+
+
+class TerrainMemory:
+    """Craters of one terrain: the list of TerrainPoints, found by horizontal position.
+
+    radius (m): a touchdown within `radius` of a point's x lands in that crater.
+    residual_depth: the generated Eq. (22) function (y_cmax, y_e_prev, lambda_c, lambda_r,
+    n) -> y_e, as a Python callable returning a float.
+    """
+
+    def __init__(self, terrain: Terrain, radius: float,
+                 residual_depth: Callable[..., float]):
+        if terrain.model == "rigid":
+            raise ValueError("terrain.model = 'rigid' has no compliant-contact memory; "
+                             "use the Simple Model path for rigid ground")
+        if not (math.isfinite(radius) and radius > 0):
+            raise ValueError(f"contact_radius = {radius!r} must be in (0, inf) m")
+        self.terrain = terrain
+        self.radius = radius
+        self._residual_depth = residual_depth
+        self.points: list[TerrainPoint] = []
+
+    def point_at(self, x: float) -> TerrainPoint:
+        """The crater under horizontal position x (m), created fresh if there is none."""
+        best = None
+        for p in self.points:
+            if abs(p.x - x) <= self.radius and (best is None or abs(p.x - x) < abs(best.x - x)):
+                best = p
+        if best is None:
+            best = TerrainPoint(x=x)
+            self.points.append(best)
+        return best
+
+    def surface_depth(self, x: float) -> float:
+        """Depth y_e (m) of the surface under x: the crater's residual depth or 0."""
+        for p in self.points:
+            if abs(p.x - x) <= self.radius:
+                return p.y_e
+        return 0.0
+
+    def region(self, x: float) -> tuple[float, float, float]:
+        """(x_a, x_b, y_e): the interval around x with a constant surface depth y_e."""
+        inside = [p for p in self.points if abs(p.x - x) <= self.radius]
+        if inside:
+            p = min(inside, key=lambda p: abs(p.x - x))
+            return p.x - self.radius, p.x + self.radius, p.y_e
+        left = max((p.x + self.radius for p in self.points if p.x < x), default=-math.inf)
+        right = min((p.x - self.radius for p in self.points if p.x > x), default=math.inf)
+        return left, right, 0.0
+
+    def start_instance(self, point: TerrainPoint) -> ImpactInstance:
+        """A new impact instance i+1 at `point` (touchdown or recompression), Eq. (19)."""
+        i = point.i + 1
+        if self.terrain.fixed_lambda is not None or self.terrain.model == "hunt_crossley":
+            lambda_c = 1.0
+        else:
+            lambda_c = 1.0 if i == 1 else point.lambda_r  # Eq. (19)
+        return ImpactInstance(i=i, lambda_c=lambda_c, y_e_prev=point.y_e)
+
+    def max_compression(self, point: TerrainPoint, inst: ImpactInstance,
+                        y_cmax: float) -> ImpactInstance:
+        """At ẏ_g = 0 (Table 1, step 3): λ_r^i by (20), y_e^i by (22); updates the point."""
+        if self.terrain.model == "hunt_crossley":
+            lambda_r, y_e = 1.0, 0.0
+        else:
+            lambda_r = self.terrain.lambda_r(inst.i)  # Eq. (20) (or the fixed λ of Fig. 4)
+            if lambda_r < inst.lambda_c:
+                raise ValueError(f"lambda_r({inst.i}) = {lambda_r} < lambda_c = "
+                                 f"{inst.lambda_c}: (20) must give λ_r^i >= λ_c^i >= 1")
+            y_e = float(self._residual_depth(y_cmax, inst.y_e_prev, inst.lambda_c,
+                                             lambda_r, self.terrain.n))  # Eq. (22)
+        inst.lambda_r, inst.y_e = lambda_r, y_e
+        point.i, point.y_e, point.lambda_r = inst.i, y_e, lambda_r
+        return inst
+
+
+@dataclass(frozen=True)
+class TerrainSchedule:
+    """Terrains by time: entries (t_start (s), Terrain), the first starting at t = 0."""
+
+    entries: tuple[tuple[float, Terrain], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if not self.entries:
+            raise ValueError("TerrainSchedule.entries must hold at least one (t, Terrain)")
+        times = [t for t, _ in self.entries]
+        if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"TerrainSchedule times {times} must start at 0 and increase")
+        for _, terr in self.entries:
+            if not isinstance(terr, Terrain):
+                raise ValueError(f"TerrainSchedule entry {terr!r} is not a params.Terrain")
+
+    @staticmethod
+    def of(terrain: "Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]]"
+           ) -> "TerrainSchedule":
+        """Normalise a Terrain, a schedule or a list of (t, Terrain) to a schedule."""
+        if isinstance(terrain, TerrainSchedule):
+            return terrain
+        if isinstance(terrain, Terrain):
+            return TerrainSchedule(((0.0, terrain),))
+        return TerrainSchedule(tuple((float(t), tr) for t, tr in terrain))
+
+    def index_at(self, t: float) -> int:
+        """Index of the entry in force at time t (s)."""
+        k = 0
+        for j, (t0, _) in enumerate(self.entries):
+            if t >= t0:
+                k = j
+        return k
+
+    def at(self, t: float) -> Terrain:
+        return self.entries[self.index_at(t)][1]
+
+    def change_times(self) -> list[float]:
+        return [t for t, _ in self.entries[1:]]
