@@ -271,7 +271,7 @@ def provenance(files: list[str]) -> dict:
     return {"sources_sha256": sources_sha256(files), "sympy": sp.__version__, "casadi": ca.__version__}
 
 
-SECTION_MODULES = ("detailed_model", "simple_model", "terrain", "xmp2")  # mp: when H2 lands
+SECTION_MODULES = ("detailed_model", "simple_model", "terrain", "xmp2", "mp")
 
 
 def derive_sections() -> list[Section]:
