@@ -131,3 +131,20 @@ def test_symmetric_passive_stance_needs_no_torque(functions):
     (tau,) = _call(functions, "mp_stance_torque", **sm, gamma_td=gamma_td, dt_stance=T,
                    **{n: x[n] for n in ("xdot_des", "xdot_lo", "y_lo", "ydot_lo")})
     assert abs(tau) < 1e-6
+
+
+@pytest.mark.parametrize("loader", ["load", "load_serialized"])
+def test_generated_functions_match_sympy(loader, functions):
+    """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
+    from monopod import functions as gen
+    rng = np.random.default_rng(12)
+    for name in ("mp_touchdown_angle", "mp_stance_torque"):
+        f = getattr(gen, loader)(name)
+        names, refs = functions[name]
+        assert [f.name_in(i) for i in range(f.n_in())] == names
+        for x in _liftoff_states(rng, 5):
+            x = dict(SM, gamma_td=rng.uniform(0.0, 0.2), **x)
+            out = f.call({n: x[n] for n in names})
+            for i, r in enumerate(refs):
+                expected = r(*[x[n] for n in names])
+                assert float(out[f.name_out(i)]) == pytest.approx(expected, rel=1e-10, abs=1e-12)

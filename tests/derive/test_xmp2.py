@@ -186,3 +186,38 @@ def test_stance_torque_energy_balance():
     x.update(E_gdis=0.0, E_damp=0.0, E_mf=0.0, xdot_lo=0.8, gammadot_lo=0.0, l_lo=0.3,
              ydot_lo=math.sqrt(2 * G * 0.04), y_lo=0.29)
     assert abs(f(*[x[n] for n in names])) < 1e-12
+
+
+@pytest.mark.parametrize("loader", ["load", "load_serialized"])
+def test_generated_functions_match_sympy(loader):
+    """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
+    from monopod import functions
+    sec = xmp2.derive()
+    rng = np.random.default_rng(11)
+    points = {"xmp2_touchdown_angle": lambda p: dict(
+                  M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"], g=p["g"], xdot_des=p["v"],
+                  h_des=p["h"], dt_stance=p["T"], y_apex_est=p["ya"], y_ft_lo=p["yft"]),
+              "xmp2_equivalent_params": lambda p: dict(
+                  M_eq=p["M"], dt_stance=p["T"], dl_max=0.01 + 0.02 * rng.random(),
+                  E_loss=2.0 * rng.random()),
+              "xmp2_stance_prediction": lambda p: dict(
+                  M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"], g=p["g"], xdot_des=p["v"],
+                  dt_stance=p["T"], y_apex_est=p["ya"], gamma_td=0.2 * rng.random(),
+                  t=p["T"] * rng.random()),
+              "xmp2_stance_torque": lambda p: dict(
+                  M=p["M"], I_l=0.00325, k=12000.0, L=p["L"], g=p["g"], xdot_des=p["v"],
+                  h_des=p["h"], xdot_lo=rng.uniform(0.3, 1.3), ydot_lo=rng.uniform(0.3, 1.0),
+                  y_lo=rng.uniform(0.28, 0.3), gammadot_lo=rng.uniform(-3, 3),
+                  l_lo=rng.uniform(0.29, 0.3), gamma_lo=-0.1, gamma_td_prev=0.1,
+                  E_gdis=rng.random(), E_damp=rng.random(), E_mf=rng.random())}
+    for spec in sec.functions:
+        f = getattr(functions, loader)(spec.name)
+        assert [f.name_in(i) for i in range(f.n_in())] == [n for n, _ in spec.inputs]
+        assert [f.name_out(i) for i in range(f.n_out())] == [n for n, _ in spec.outputs]
+        ref = [sp.lambdify([s for _, s in spec.inputs], e, "math") for _, e in spec.outputs]
+        for _ in range(5):
+            x = points[spec.name](_sample(rng))
+            out = f.call({n: x[n] for n, _ in spec.inputs})
+            for (name, _), r in zip(spec.outputs, ref):
+                expected = r(*[x[n] for n, _ in spec.inputs])
+                assert float(out[name]) == pytest.approx(expected, rel=1e-10, abs=1e-12), spec.name
