@@ -1,0 +1,116 @@
+"""Controllers in the loop of the DM simulator: the energy balance (47) under our reading of
+(48), x-MP-II on each Table-3 terrain (issue 4 acceptance), torque limits, a tiny CLI run."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from monopod import cli, simulate as sim, studies
+from monopod.controllers.gait import flight_actuator_work, gait_damping, ground_dissipation
+from monopod.controllers.xmp2 import XMP2Controller
+from monopod.controllers.base import Targets
+from monopod.params import MODERATE, TABLE3_TERRAINS, TABLE4_ROBOT
+from monopod.reproduce.schedules import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS
+
+
+class Recording(XMP2Controller):
+    """x-MP-II that keeps every accepted StanceMeasurement."""
+
+    def __init__(self, robot):
+        super().__init__(robot)
+        self.measurements = []
+
+    def on_foot_off(self, m, targets):
+        prog = super().on_foot_off(m, targets)
+        if prog is not None:
+            self.measurements.append(m)
+        return prog
+
+
+@pytest.fixture(scope="module")
+def moderate_run():
+    ctrl = Recording(TABLE4_ROBOT)
+    res = sim.simulate(TABLE4_ROBOT, MODERATE, ctrl, sim.flight_state(TABLE4_ROBOT, 0.33, 0.8),
+                       2.0, Targets(0.33, 0.8))
+    return ctrl, res
+
+
+def test_energy_balance_47_closes_with_the_flight_reading_of_48(moderate_run):
+    """Per simulated gait, (47) with the gait's own losses and its realised end energy in
+    place of E_des must return the stance work the actuator actually did. The flight-only
+    reading of (48) does; the whole-gait reading misses by that stance work."""
+    ctrl, res = moderate_run
+    by_lo = {round(g.t_lo, 9): g for g in res.gaits if np.isfinite(g.t_lo)}
+    checked = 0
+    for m in ctrl.measurements:
+        g = by_lo.get(round(m.t_lo, 9))
+        if g is None or g.index == 0:
+            continue
+        dE = g.energy_end - g.energy_start                       # exact (dm_energy)
+        losses = ground_dissipation(m) + gait_damping(m)          # (32), (49)
+        flight = dE + losses - flight_actuator_work(m)            # (47), flight reading
+        whole = dE + losses - (m.actuator_work_flight + m.actuator_work_stance)
+        W_s = m.actuator_work_stance
+        assert abs(W_s) > 0.01
+        assert flight == pytest.approx(W_s, abs=0.02 * abs(W_s) + 1e-4)
+        assert abs(whole - W_s) > 0.9 * abs(W_s)
+        checked += 1
+    assert checked >= 4
+
+
+def test_torque_is_bounded_and_programs_saturate(moderate_run):
+    ctrl, res = moderate_run
+    assert np.max(np.abs(res.tau)) <= TABLE4_ROBOT.tau_max + 1e-9
+    assert all(abs(s.tau_s) <= TABLE4_ROBOT.tau_max for s in ctrl.steps)
+
+
+def _run_on(terrain):
+    return studies.closed_loop("xmp2", TABLE3_TERRAINS[terrain], h_des=0.33, xdot_des=0.8,
+                               h0=0.32, xdot0=1.0, duration=3.8)
+
+
+@pytest.fixture(scope="module")
+def table3_runs():
+    return {name: _run_on(name) for name in ("stiff", "moderate", "soft")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
+def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain, table3_runs):
+    """From Fig. 10's start (0.32 m, 1.0 m/s) to (0.33 m, 0.8 m/s): no fall, no simulator
+    failure, and within 8 gaits the apex error is below 5 mm."""
+    run = table3_runs[terrain]
+    assert run.error is None and not run.fell
+    rows = run.gait_rows()[SETTLE_GAITS:]
+    assert len(rows) >= 4
+    for r in rows:
+        assert abs(r["apex_height_m"] - 0.33) < APEX_TOLERANCE_M
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "x-MP-II as specified (energies (45), (46) without the leg mass) settles about 0.09 m/s "
+    "below xdot_des: in steady state E_lo(46) = E_des(45) to 0.01 J, but lifting and "
+    "accelerating the 0.5 kg leg between liftoff and apex costs the body ~0.18 J per gait "
+    "that (45)-(46) do not count. See the issue-4 report / REPORT.md fig10."))
+@pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
+def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_runs):
+    """Issue 4 acceptance: within 8 gaits the speed error is below 0.05 m/s."""
+    run = table3_runs[terrain]
+    assert run.error is None and not run.fell
+    rows = run.gait_rows()[SETTLE_GAITS:]
+    assert len(rows) >= 4
+    for r in rows:
+        assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
+
+
+def test_cli_simulate_writes_npz_and_gait_json(tmp_path, capsys):
+    out, js = tmp_path / "run.npz", tmp_path / "gaits.json"
+    code = cli.main(["simulate", "--controller", "xmp2", "--terrain", "stiff", "--duration",
+                     "0.8", "--out", str(out), "--json", str(js)])
+    assert code == 0
+    gaits = json.loads(js.read_text())
+    assert gaits and {"apex_height_m", "apex_speed_mps"} <= set(gaits[0])
+    assert out.exists() and "apex" in capsys.readouterr().out
