@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)          ## the main job on built-in defaults
-	$(PY) -m derive verify      # until the simulator lands: the verification table
+	$(PY) -m monopod.cli demo
 
 test: $(STAMP)          ## the whole test suite
 	$(PY) -m pytest
