@@ -86,8 +86,10 @@ class Prediction:
         lhs = M * y_p.diff(t, 2) + b * y_p.diff(t) + k * y_p - (k * L * sp.cos(phi) - M * g)
         lhs = sp.expand(lhs).subs({sp.cos(phi): _Cs, sp.sin(phi): _Sn})
         sol = sp.solve([lhs.coeff(_Cs), lhs.coeff(_Sn)], [Ap, Bp], dict=True)[0]
-        self.defs[A] = sp.factor(sol[Ap].subs(w, self.defs[w]))          # (B.3)
-        self.defs[B] = sp.factor(sol[Bp].subs(w, self.defs[w]))          # (B.4)
+        den = (k - M * w**2) ** 2 + (b * w) ** 2                           # written as in (B.3)
+        self.defs[A] = k * L * (k - M * w**2) / den                        # (B.3)
+        self.defs[B] = -k * L * b * w / den                                # (B.4)
+        assert sp.simplify(sol[Ap] - self.defs[A]) == 0 and sp.simplify(sol[Bp] - self.defs[B]) == 0
 
         # General solution (38) with symbolic c1, c2, then the touchdown conditions (35), (36).
         self.y_general = (c1 * sp.exp(a1 * t) * sp.cos(a2 * t) + c2 * sp.exp(a1 * t) * sp.sin(a2 * t)
@@ -265,12 +267,16 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
         hi = np.where(left, hi, m)
     root = 0.5 * (lo + hi)
     err = np.degrees(np.abs(gc - root))[found]
-    small = found & (np.abs(root) <= np.radians(15.0))
+    abs_err = np.degrees(np.abs(gc - root))
+    bands = {lim: float(abs_err[found & (np.abs(root) <= np.radians(lim))].max())
+             for lim in (10, 15, 20, 30)}
+    worst = int(np.argmax(np.where(found, abs_err, -1.0)))
     return {
+        "bands": bands,
+        "worst_case": f"ẋ_des = {v[worst]:.2f} m/s, b' = {b[worst]:.0f} Ns/m, Δt_s = "
+                      f"{T[worst]:.3f} s, y_apex,est = {y_apex[worst]:.3f} m, h_des = {h[worst]:.3f} m",
         "n": n, "found": int(found.sum()), "clipped": int((np.abs(ratio(*X)) > 1).sum()),
         "worst_deg": float(err.max()), "median_deg": float(np.median(err)),
-        "worst_deg_small": float(np.degrees(np.abs(gc - root))[small].max()),
-        "n_small": int(small.sum()),
         "root_min_deg": float(np.degrees(root[found]).min()),
         "root_max_deg": float(np.degrees(root[found]).max()),
         "printed_min_deg": float(np.degrees(printed(*X)).min()),
@@ -371,7 +377,7 @@ def derive() -> Section:
         ("\\omega", sp.Eq(w, pred.defs[w])),
     ]
     for s, label in [(a1, "(B.1)"), (a2, "(B.2)"), (A, "(B.3)"), (B, "(B.4)")]:
-        sec.formulas.append((label, sp.Eq(s, pred.base(s))))
+        sec.formulas.append((label, sp.Eq(s, pred.defs[s])))
     sec.formulas += [("(B.5)", sp.Eq(c1, pred.c1_expr)), ("(B.6)", sp.Eq(c2, pred.c2_expr))]
     for s, label in [(d1, "(B.12)"), (d2, "(B.13)"), (d3, "(B.14)"), (d4, "(B.15)")]:
         sec.formulas.append((label, sp.Eq(s, pred.defs[s])))
@@ -420,9 +426,11 @@ def derive() -> Section:
         "h_des = y_apex_est ± 2 cm (at least 0.31 m), y_ft_lo 0–5 mm of penetration. "
         f"Root found in {res['found']}/{res['n']}; exact roots span {res['root_min_deg']:.1f}°…"
         f"{res['root_max_deg']:.1f}°; worst error {res['worst_deg']:.2f}°, median "
-        f"{res['median_deg']:.3f}°; worst for roots within ±15° ({res['n_small']} samples) "
-        f"{res['worst_deg_small']:.2f}°. |r/R| > 1 (clipped) in {res['clipped']} samples. The "
-        "error is the Taylor remainder of the square roots about cos = 1 and grows with γ_td² "
-        "and with a small flight clearance h_des − L.",
+        f"{res['median_deg']:.3f}°. Worst error by size of the exact root: "
+        + ", ".join(f"|γ*| ≤ {lim}°: {e:.2f}°" for lim, e in res["bands"].items())
+        + f". |r/R| > 1 (clipped) in {res['clipped']} samples. The error is the Taylor "
+        "remainder of the square roots of (36), (40) about cos = 1, growing like (1 − cos γ_td)²; "
+        f"the worst case ({res['worst_case']}) is slow hopping that must gain apex height "
+        "against a large b', which only a large touchdown angle can deliver.",
     ]
     return sec
