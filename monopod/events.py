@@ -17,6 +17,7 @@ next mode starts with its own guards on their proper sides.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import Callable
 
 import casadi as ca
@@ -25,7 +26,8 @@ import numpy as np
 DEFAULT_IDAS_OPTIONS = {
     "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (DESIGN.md)
     "calc_ic": False,             # consistent z0 is supplied by the caller
-    "step0": 1e-5,                # in scaled time τ
+    "step0": 1e-8,                # in scaled time τ; small: the initial ẋ is not supplied
+    "quad_err_con": True,         # the energy books need error-controlled quadratures
     "max_num_steps": 200_000,
     "disable_internal_warnings": True,
 }
@@ -42,7 +44,8 @@ class ScaledDAE:
 
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
-                 atol: float, extra_options: dict | None = None):
+                 atol: float, rates: dict[str, ca.MX] | None = None,
+                 extra_options: dict | None = None, shot_step0: float = 1e-3):
         T = ca.MX.sym("T")
         pT = ca.vertcat(T, p)
         dae = {"x": x, "z": z, "p": pT, "ode": T * ode, "alg": alg, "quad": T * quad}
@@ -52,8 +55,17 @@ class ScaledDAE:
         self.n_grid = n_grid
         self.tau_grid = np.linspace(0.0, 1.0, n_grid + 1)[1:]
         self._grid = ca.integrator(f"{name}_grid", "idas", dae, 0.0, self.tau_grid, opts)
-        self._shot = ca.integrator(f"{name}_shot", "idas", dae, 0.0, [1.0], opts)
+        # a shot spans at most one grid interval: a larger first step is safe
+        self._shot = ca.integrator(f"{name}_shot", "idas", dae, 0.0, [1.0],
+                                   dict(opts, step0=shot_step0))
+        # time derivatives of guards that depend on x only: d g/dt = ∂g/∂x · ẋ
+        rates = rates or {}
+        outputs = dict(outputs)
+        for gname, g in rates.items():
+            outputs[f"rate_{gname}"] = ca.jtimes(g, x, ode)
         self.output_names = list(outputs)
+        self.rates = {self.output_names.index(g): self.output_names.index(f"rate_{g}")
+                      for g in rates}
         out = ca.vertcat(*outputs.values())
         self._out = ca.Function(f"{name}_out", [x, z, p], [out])
         self._out_grid = self._out.map(n_grid)
@@ -112,13 +124,18 @@ def first_crossing(values: np.ndarray, previous: np.ndarray, active: np.ndarray)
 
 
 def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
-           g_a: np.ndarray, g_b: np.ndarray, tol: float, max_shots: int = 60) -> Located:
+           g_a: np.ndarray, g_b: np.ndarray, tol: float,
+           rates: dict[int, int] | None = None, max_shots: int = 60) -> Located:
     """Earliest root among `guards` in (0, t_b], each falling from g_a > 0 to g_b <= 0.
 
-    shoot(t) -> (x, z, q, y): the state at t after the bracket start (y: all outputs, the
-    guards indexed by their output positions). Illinois-modified regula falsi per guard;
-    a guard found earlier than the current candidate replaces it.
+    shoot(t) -> (x, z, q, y): the state at t after the bracket start (y: all outputs; the
+    guards and their time derivatives indexed by output position). rates maps a guard to
+    the output holding its time derivative: those guards use safeguarded Newton, the
+    others an Illinois-modified regula falsi; both keep a bracket. A guard found to have
+    fallen before the current candidate replaces it. The state returned lies on the far
+    side of the root (guard <= 0), within tol (s) of it.
     """
+    rates = rates or {}
     best: Located | None = None
     hi_t, hi_state = t_b, None
     remaining = list(guards)
@@ -132,10 +149,9 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
         a, b, fa, fb = 0.0, hi_t, g_a[k], g_b[k]
         state_b = hi_state
         side = 0
+        t = est[k]
         while b - a > tol and shots < max_shots:
-            t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-            # keep strictly inside and make progress on both sides
-            t = min(max(t, a + 0.25 * tol), b - 0.25 * tol)
+            t = min(max(t, a + 0.25 * tol), b - 0.25 * tol)   # strictly inside
             st = shoot(t)
             shots += 1
             f = st[3][k]
@@ -149,6 +165,15 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
                 if side == 1:
                     fa *= 0.5
                 side = 1
+            rate = st[3][rates[k]] if k in rates else 0.0
+            t_newton = t - f / rate if rate != 0.0 else math.nan
+            if a < t_newton < b:
+                # aim just past the root so that the bracket closes from the far side
+                t = t_newton + (0.4 * tol if f > 0.0 else -0.4 * tol)
+                if f <= 0.0 and t <= a:
+                    t = 0.5 * (a + b)
+            else:
+                t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if b - a > tol:
             raise RuntimeError(f"event location did not converge to {tol} s in {max_shots} "
                                f"shots (bracket width {b - a:.3e} s)")
@@ -159,9 +184,10 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
         hi_t, hi_state = b, state_b
         # any other guard already fallen at the candidate? then it came earlier
         remaining = [j for j in remaining if best.y[j] <= 0.0]
-        for j in remaining:
+        if remaining:
             g_b = g_b.copy()
-            g_b[j] = best.y[j]
+            for j in remaining:
+                g_b[j] = best.y[j]
     assert best is not None
     best.shots = shots
     return best

@@ -89,9 +89,9 @@ class SimOptions:
     rtol: float = 1e-6
     atol: float = 1e-9
     event_tol: float = 1e-9
-    dt_flight: float = 2e-3
+    dt_flight: float = 1e-3
     dt_contact: float = 1e-4
-    n_grid: int = 25
+    n_grid: int = 100
     stick_speed: float = 1e-4
     contact_radius: float = 5e-3
     max_events_per_stance: int = 1000
@@ -262,8 +262,9 @@ class _DMStructures:
                 "g_cone_m": P["mu_s"] * F_g + F_t,
                 "g_low": -body_vel[1],
             }
+            rates = {g: outs[g] for g in _DM_GUARDS if g not in ("g_cone_p", "g_cone_m")}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
-                                                 outs, n_grid, rtol, atol)
+                                                 outs, n_grid, rtol, atol, rates=rates)
             # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
             J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
             self.consistent[kind] = ca.Function(f"z_{kind}", [x, p], [-ca.solve(J, r0)])
@@ -515,7 +516,7 @@ class _DMRun:
                                                  & (Y[_GUARD_IDX, k] <= 0))]
         found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
                           [int(_GUARD_IDX[j]) for j in guards], self.t + tr[k] - t_a,
-                          ya, Y[:, k], self.opt.event_tol)
+                          ya, Y[:, k], self.opt.event_tol, rates=dae.rates)
         self.t = t_a + found.t
         self.x = found.x.copy()
         self.Q = Q_a + found.q
