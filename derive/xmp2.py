@@ -405,12 +405,12 @@ def derive() -> Section:
     y_exact = pred.y(exact_td=True)
     sec.functions.append(FunctionSpec(
         "xmp2_stance_prediction",
-        inputs=[(n, s) for n, s in inputs if n not in ("h_des", "y_ft_lo")]
+        inputs=[(n, s) for n, s in inputs if n not in ("h_des", "y_ft_lo", "dt_stance")]
         + [("gamma_td", gam), ("t", t)],
         outputs=[("y", y_exact), ("ydot", y_exact.diff(t))],
         doc="Eq. (38) with (35), (36) exact: predicted body height y (m) and vertical speed ydot "
             "(m/s) at time t (s) after touchdown, for touchdown angle gamma_td (rad); other inputs "
-            "as in xmp2_touchdown_angle (dt_stance is unused by y(t) but kept for symmetry)."))
+            "as in xmp2_touchdown_angle."))
 
     res = sweep(pred)
     sec.notes += [

@@ -13300,7 +13300,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t)->(y,ydot) */
+/* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t)->(y,ydot) */
 static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -13324,7 +13324,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a02=(a02/a08);
   a02=(a02*a06);
   a02=(a00-a02);
-  a07=arg[8]? arg[8][0] : 0;
+  a07=arg[7]? arg[7][0] : 0;
   a11=cos(a07);
   a02=(a02*a11);
   a12=arg[4]? arg[4][0] : 0;
@@ -13338,7 +13338,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13*a14);
   a02=(a02+a13);
   a13=5.0000000000000000e-01;
-  a15=arg[9]? arg[9][0] : 0;
+  a15=arg[8]? arg[8][0] : 0;
   a16=(a13*a15);
   a16=(a16/a03);
   a17=4.;
@@ -13396,7 +13396,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14*a03);
   a10=sqrt(a12);
   a14=(a14*a10);
-  a10=arg[7]? arg[7][0] : 0;
+  a10=arg[6]? arg[6][0] : 0;
   a11=(a00*a11);
   a10=(a10-a11);
   a10=sqrt(a10);
@@ -13481,7 +13481,7 @@ CASADI_SYMBOL_EXPORT void xmp2_stance_prediction_incref(void) {
 CASADI_SYMBOL_EXPORT void xmp2_stance_prediction_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_prediction_n_in(void) { return 10;}
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_prediction_n_in(void) { return 9;}
 
 CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_prediction_n_out(void) { return 2;}
 
@@ -13499,10 +13499,9 @@ CASADI_SYMBOL_EXPORT const char* xmp2_stance_prediction_name_in(casadi_int i) {
     case 3: return "L";
     case 4: return "g";
     case 5: return "xdot_des";
-    case 6: return "dt_stance";
-    case 7: return "y_apex_est";
-    case 8: return "gamma_td";
-    case 9: return "t";
+    case 6: return "y_apex_est";
+    case 7: return "gamma_td";
+    case 8: return "t";
     default: return 0;
   }
 }
@@ -13526,7 +13525,6 @@ CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_in(casadi
     case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
-    case 9: return casadi_s10;
     default: return 0;
   }
 }
@@ -13540,7 +13538,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_out(casad
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 10;
+  if (sz_arg) *sz_arg = 9;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -13548,14 +13546,14 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_dt_stance[1x1,0nz],jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_dt_stance[1x1,0nz],jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
+/* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
 static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -13570,15 +13568,15 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a000=-2.8284271247461903e+00;
   a001=arg[4]? arg[4][0] : 0;
   a002=sqrt(a001);
-  a003=arg[7]? arg[7][0] : 0;
+  a003=arg[6]? arg[6][0] : 0;
   a004=arg[3]? arg[3][0] : 0;
-  a005=arg[8]? arg[8][0] : 0;
+  a005=arg[7]? arg[7][0] : 0;
   a006=cos(a005);
   a007=(a004*a006);
   a003=(a003-a007);
   a003=sqrt(a003);
   a007=-5.0000000000000000e-01;
-  a008=arg[9]? arg[9][0] : 0;
+  a008=arg[8]? arg[8][0] : 0;
   a009=(a007*a008);
   a010=arg[2]? arg[2][0] : 0;
   a011=(a009*a010);
@@ -13924,7 +13922,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a042=(a035*a042);
   a094=(a094+a042);
   if (res[5]!=0) res[5][0]=a094;
-  if (res[7]!=0) res[7][0]=a025;
+  if (res[6]!=0) res[6][0]=a025;
   a094=cos(a005);
   a042=(a058*a024);
   a109=(a083*a093);
@@ -13939,7 +13937,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a024=(a024+a093);
   a024=(a005*a024);
   a042=(a042-a024);
-  if (res[8]!=0) res[8][0]=a042;
+  if (res[7]!=0) res[7][0]=a042;
   a026=(a032*a026);
   a077=(a010*a077);
   a077=(a007*a077);
@@ -13947,7 +13945,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a090=(a090/a012);
   a090=(a014*a090);
   a026=(a026+a090);
-  if (res[9]!=0) res[9][0]=a026;
+  if (res[8]!=0) res[8][0]=a026;
   a026=(a007*a010);
   a026=(a026/a012);
   a090=(a013*a023);
@@ -14104,7 +14102,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a101=(a110/a037);
   a106=(a033*a101);
   a000=(a000-a106);
-  if (res[10]!=0) res[10][0]=a000;
+  if (res[9]!=0) res[9][0]=a000;
   a098=(a098/a039);
   a000=(a098/a004);
   a033=(a033*a000);
@@ -14136,7 +14134,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a049=(a049/a039);
   a039=(a004*a049);
   a106=(a106-a039);
-  if (res[11]!=0) res[11][0]=a106;
+  if (res[10]!=0) res[10][0]=a106;
   a033=(a018*a033);
   a090=(a090/a012);
   a090=(a007*a090);
@@ -14166,7 +14164,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a052=(a052+a040);
   a044=(a044*a052);
   a033=(a033+a044);
-  if (res[12]!=0) res[12][0]=a033;
+  if (res[11]!=0) res[11][0]=a033;
   a001=(a001*a038);
   a030=(a030*a001);
   a097=(a097*a109);
@@ -14194,14 +14192,14 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a096=(a096+a100);
   a049=(a018*a049);
   a096=(a096-a049);
-  if (res[13]!=0) res[13][0]=a096;
+  if (res[12]!=0) res[12][0]=a096;
   a074=(a074*a003);
   a074=(a074/a107);
   a071=(a071*a051);
   a074=(a074+a071);
   a050=(a012*a050);
   a074=(a074+a050);
-  if (res[14]!=0) res[14][0]=a074;
+  if (res[13]!=0) res[13][0]=a074;
   a105=(a018*a105);
   a074=(a030/a004);
   a008=(a008*a074);
@@ -14222,8 +14220,8 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a078=(a078-a101);
   a035=(a035*a078);
   a105=(a105+a035);
-  if (res[15]!=0) res[15][0]=a105;
-  if (res[17]!=0) res[17][0]=a075;
+  if (res[14]!=0) res[14][0]=a105;
+  if (res[15]!=0) res[15][0]=a075;
   a058=(a058*a077);
   a083=(a083*a045);
   a058=(a058+a083);
@@ -14236,7 +14234,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a064=(a064+a079);
   a005=(a005*a064);
   a030=(a030-a005);
-  if (res[18]!=0) res[18][0]=a030;
+  if (res[16]!=0) res[16][0]=a030;
   a010=(a010*a114);
   a007=(a007*a010);
   a032=(a032*a074);
@@ -14244,7 +14242,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a021=(a021/a012);
   a014=(a014*a021);
   a007=(a007+a014);
-  if (res[19]!=0) res[19][0]=a007;
+  if (res[17]!=0) res[17][0]=a007;
   return 0;
 }
 
@@ -14265,9 +14263,9 @@ CASADI_SYMBOL_EXPORT void jac_xmp2_stance_prediction_incref(void) {
 CASADI_SYMBOL_EXPORT void jac_xmp2_stance_prediction_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_in(void) { return 12;}
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_in(void) { return 11;}
 
-CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_out(void) { return 20;}
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_prediction_n_out(void) { return 18;}
 
 CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_stance_prediction_default_in(casadi_int i) {
   switch (i) {
@@ -14283,12 +14281,11 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_prediction_name_in(casadi_int i
     case 3: return "L";
     case 4: return "g";
     case 5: return "xdot_des";
-    case 6: return "dt_stance";
-    case 7: return "y_apex_est";
-    case 8: return "gamma_td";
-    case 9: return "t";
-    case 10: return "out_y";
-    case 11: return "out_ydot";
+    case 6: return "y_apex_est";
+    case 7: return "gamma_td";
+    case 8: return "t";
+    case 9: return "out_y";
+    case 10: return "out_ydot";
     default: return 0;
   }
 }
@@ -14301,20 +14298,18 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_prediction_name_out(casadi_int 
     case 3: return "jac_y_L";
     case 4: return "jac_y_g";
     case 5: return "jac_y_xdot_des";
-    case 6: return "jac_y_dt_stance";
-    case 7: return "jac_y_y_apex_est";
-    case 8: return "jac_y_gamma_td";
-    case 9: return "jac_y_t";
-    case 10: return "jac_ydot_M_eq";
-    case 11: return "jac_ydot_k_eq";
-    case 12: return "jac_ydot_b_eq";
-    case 13: return "jac_ydot_L";
-    case 14: return "jac_ydot_g";
-    case 15: return "jac_ydot_xdot_des";
-    case 16: return "jac_ydot_dt_stance";
-    case 17: return "jac_ydot_y_apex_est";
-    case 18: return "jac_ydot_gamma_td";
-    case 19: return "jac_ydot_t";
+    case 6: return "jac_y_y_apex_est";
+    case 7: return "jac_y_gamma_td";
+    case 8: return "jac_y_t";
+    case 9: return "jac_ydot_M_eq";
+    case 10: return "jac_ydot_k_eq";
+    case 11: return "jac_ydot_b_eq";
+    case 12: return "jac_ydot_L";
+    case 13: return "jac_ydot_g";
+    case 14: return "jac_ydot_xdot_des";
+    case 15: return "jac_ydot_y_apex_est";
+    case 16: return "jac_ydot_gamma_td";
+    case 17: return "jac_ydot_t";
     default: return 0;
   }
 }
@@ -14330,9 +14325,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_in(ca
     case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 9: return casadi_s16;
     case 10: return casadi_s16;
-    case 11: return casadi_s16;
     default: return 0;
   }
 }
@@ -14345,7 +14339,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_out(c
     case 3: return casadi_s10;
     case 4: return casadi_s10;
     case 5: return casadi_s10;
-    case 6: return casadi_s16;
+    case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
     case 9: return casadi_s10;
@@ -14355,31 +14349,29 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_out(c
     case 13: return casadi_s10;
     case 14: return casadi_s10;
     case 15: return casadi_s10;
-    case 16: return casadi_s16;
+    case 16: return casadi_s10;
     case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 12;
-  if (sz_res) *sz_res = 20;
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 18;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 18*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_dt_stance,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
+/* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
 static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -14387,7 +14379,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49;
   a00=-5.0000000000000000e-01;
-  a01=arg[9]? arg[9][0] : 0;
+  a01=arg[8]? arg[8][0] : 0;
   a02=(a00*a01);
   a03=arg[2]? arg[2][0] : 0;
   a04=(a02*a03);
@@ -14406,9 +14398,9 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=sqrt(a12);
   a15=(a08*a14);
   a16=cos(a15);
-  a17=arg[8]? arg[8][0] : 0;
+  a17=arg[7]? arg[7][0] : 0;
   a18=cos(a17);
-  a19=arg[15]? arg[15][0] : 0;
+  a19=arg[14]? arg[14][0] : 0;
   a20=arg[5]? arg[5][0] : 0;
   a21=casadi_sq(a20);
   a22=(a05*a21);
@@ -14417,7 +14409,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a22=(a22/a24);
   a25=(a11-a22);
   a26=(a11*a19);
-  a27=arg[13]? arg[13][0] : 0;
+  a27=arg[12]? arg[12][0] : 0;
   a28=(a23*a27);
   a26=(a26+a28);
   a28=casadi_sq(a25);
@@ -14429,10 +14421,10 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a30=(a30/a28);
   a31=(a30/a28);
   a32=(2.*a25);
-  a33=arg[12]? arg[12][0] : 0;
+  a33=arg[11]? arg[11][0] : 0;
   a34=(a21*a33);
   a35=(2.*a20);
-  a36=arg[17]? arg[17][0] : 0;
+  a36=arg[16]? arg[16][0] : 0;
   a35=(a35*a36);
   a37=(a05*a35);
   a34=(a34+a37);
@@ -14450,7 +14442,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a22=(a22-a24);
   a22=(a13*a22);
   a24=(2.*a03);
-  a37=arg[14]? arg[14][0] : 0;
+  a37=arg[13]? arg[13][0] : 0;
   a24=(a24*a37);
   a29=(a29*a24);
   a22=(a22+a29);
@@ -14465,13 +14457,13 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a30=(a30*a25);
   a30=(a23-a30);
   a31=sin(a17);
-  a22=arg[20]? arg[20][0] : 0;
+  a22=arg[18]? arg[18][0] : 0;
   a31=(a31*a22);
   a29=(a30*a31);
   a26=(a26-a29);
   a29=arg[4]? arg[4][0] : 0;
   a38=(a29*a33);
-  a39=arg[16]? arg[16][0] : 0;
+  a39=arg[15]? arg[15][0] : 0;
   a40=(a05*a39);
   a38=(a38+a40);
   a38=(a38/a11);
@@ -14507,7 +14499,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a42=(a42*a38);
   a30=(a30+a42);
   a42=sin(a15);
-  a40=arg[21]? arg[21][0] : 0;
+  a40=arg[19]? arg[19][0] : 0;
   a44=(a07*a40);
   a44=(a44/a05);
   a45=(a08/a05);
@@ -14678,7 +14670,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a47=(a47*a09);
   a43=(a43-a47);
   a04=(a04+a43);
-  a43=arg[7]? arg[7][0] : 0;
+  a43=arg[6]? arg[6][0] : 0;
   a47=(a23*a18);
   a43=(a43-a47);
   a43=sqrt(a43);
@@ -14693,7 +14685,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a48=(a48+a49);
   a48=(a43*a48);
   a24=(a24*a47);
-  a47=arg[19]? arg[19][0] : 0;
+  a47=arg[17]? arg[17][0] : 0;
   a49=(a18*a19);
   a31=(a23*a31);
   a49=(a49-a31);
@@ -14921,7 +14913,7 @@ CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_prediction_incref(void) {
 CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_prediction_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_prediction_n_in(void) { return 22;}
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_prediction_n_in(void) { return 20;}
 
 CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_prediction_n_out(void) { return 2;}
 
@@ -14939,22 +14931,20 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_prediction_name_in(casadi_int 
     case 3: return "L";
     case 4: return "g";
     case 5: return "xdot_des";
-    case 6: return "dt_stance";
-    case 7: return "y_apex_est";
-    case 8: return "gamma_td";
-    case 9: return "t";
-    case 10: return "out_y";
-    case 11: return "out_ydot";
-    case 12: return "fwd_M_eq";
-    case 13: return "fwd_k_eq";
-    case 14: return "fwd_b_eq";
-    case 15: return "fwd_L";
-    case 16: return "fwd_g";
-    case 17: return "fwd_xdot_des";
-    case 18: return "fwd_dt_stance";
-    case 19: return "fwd_y_apex_est";
-    case 20: return "fwd_gamma_td";
-    case 21: return "fwd_t";
+    case 6: return "y_apex_est";
+    case 7: return "gamma_td";
+    case 8: return "t";
+    case 9: return "out_y";
+    case 10: return "out_ydot";
+    case 11: return "fwd_M_eq";
+    case 12: return "fwd_k_eq";
+    case 13: return "fwd_b_eq";
+    case 14: return "fwd_L";
+    case 15: return "fwd_g";
+    case 16: return "fwd_xdot_des";
+    case 17: return "fwd_y_apex_est";
+    case 18: return "fwd_gamma_td";
+    case 19: return "fwd_t";
     default: return 0;
   }
 }
@@ -14978,9 +14968,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_in(c
     case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 9: return casadi_s16;
     case 10: return casadi_s16;
-    case 11: return casadi_s16;
+    case 11: return casadi_s10;
     case 12: return casadi_s10;
     case 13: return casadi_s10;
     case 14: return casadi_s10;
@@ -14989,8 +14979,6 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_in(c
     case 17: return casadi_s10;
     case 18: return casadi_s10;
     case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
     default: return 0;
   }
 }
@@ -15004,7 +14992,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_out(
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 22;
+  if (sz_arg) *sz_arg = 20;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -15012,14 +15000,14 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work(casadi_int *sz_arg, ca
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 22*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,dt_stance,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_dt_stance[1x1,0nz],adj_y_apex_est,adj_gamma_td,adj_t) */
+/* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_y_apex_est,adj_gamma_td,adj_t) */
 static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -15033,9 +15021,9 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a000=-2.8284271247461903e+00;
   a001=arg[4]? arg[4][0] : 0;
   a002=sqrt(a001);
-  a003=arg[7]? arg[7][0] : 0;
+  a003=arg[6]? arg[6][0] : 0;
   a004=arg[3]? arg[3][0] : 0;
-  a005=arg[8]? arg[8][0] : 0;
+  a005=arg[7]? arg[7][0] : 0;
   a006=cos(a005);
   a007=(a004*a006);
   a003=(a003-a007);
@@ -15045,7 +15033,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a009=(a007*a008);
   a010=arg[0]? arg[0][0] : 0;
   a009=(a009/a010);
-  a011=arg[9]? arg[9][0] : 0;
+  a011=arg[8]? arg[8][0] : 0;
   a012=(a007*a011);
   a013=(a012*a008);
   a013=(a013/a010);
@@ -15062,7 +15050,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a022=sqrt(a020);
   a023=(a016*a022);
   a024=sin(a023);
-  a025=arg[13]? arg[13][0] : 0;
+  a025=arg[12]? arg[12][0] : 0;
   a026=(a024*a025);
   a027=(a014*a026);
   a028=(a009*a027);
@@ -15073,7 +15061,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a033=(a031*a032);
   a034=(a030*a033);
   a028=(a028+a034);
-  a034=arg[12]? arg[12][0] : 0;
+  a034=arg[11]? arg[11][0] : 0;
   a035=(a024*a034);
   a036=(a014*a035);
   a028=(a028+a036);
@@ -15514,7 +15502,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a054=(a054*a032);
   a016=(a016+a054);
   if (res[5]!=0) res[5][0]=a016;
-  if (res[7]!=0) res[7][0]=a082;
+  if (res[6]!=0) res[6][0]=a082;
   a016=cos(a005);
   a066=(a066*a028);
   a053=(a053*a062);
@@ -15529,7 +15517,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a072=(a072+a049);
   a005=(a005*a072);
   a043=(a043-a005);
-  if (res[8]!=0) res[8][0]=a043;
+  if (res[7]!=0) res[7][0]=a043;
   a008=(a008*a024);
   a007=(a007*a008);
   a042=(a042*a055);
@@ -15537,7 +15525,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a022=(a022/a010);
   a015=(a015*a022);
   a007=(a007+a015);
-  if (res[9]!=0) res[9][0]=a007;
+  if (res[8]!=0) res[8][0]=a007;
   return 0;
 }
 
@@ -15558,9 +15546,9 @@ CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_prediction_incref(void) {
 CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_prediction_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_in(void) { return 14;}
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_in(void) { return 13;}
 
-CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_out(void) { return 10;}
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_prediction_n_out(void) { return 9;}
 
 CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_stance_prediction_default_in(casadi_int i) {
   switch (i) {
@@ -15576,14 +15564,13 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_prediction_name_in(casadi_int 
     case 3: return "L";
     case 4: return "g";
     case 5: return "xdot_des";
-    case 6: return "dt_stance";
-    case 7: return "y_apex_est";
-    case 8: return "gamma_td";
-    case 9: return "t";
-    case 10: return "out_y";
-    case 11: return "out_ydot";
-    case 12: return "adj_y";
-    case 13: return "adj_ydot";
+    case 6: return "y_apex_est";
+    case 7: return "gamma_td";
+    case 8: return "t";
+    case 9: return "out_y";
+    case 10: return "out_ydot";
+    case 11: return "adj_y";
+    case 12: return "adj_ydot";
     default: return 0;
   }
 }
@@ -15596,10 +15583,9 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_prediction_name_out(casadi_int
     case 3: return "adj_L";
     case 4: return "adj_g";
     case 5: return "adj_xdot_des";
-    case 6: return "adj_dt_stance";
-    case 7: return "adj_y_apex_est";
-    case 8: return "adj_gamma_td";
-    case 9: return "adj_t";
+    case 6: return "adj_y_apex_est";
+    case 7: return "adj_gamma_td";
+    case 8: return "adj_t";
     default: return 0;
   }
 }
@@ -15615,11 +15601,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_in(c
     case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 9: return casadi_s16;
     case 10: return casadi_s16;
-    case 11: return casadi_s16;
+    case 11: return casadi_s10;
     case 12: return casadi_s10;
-    case 13: return casadi_s10;
     default: return 0;
   }
 }
@@ -15632,25 +15617,24 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_out(
     case 3: return casadi_s10;
     case 4: return casadi_s10;
     case 5: return casadi_s10;
-    case 6: return casadi_s16;
+    case 6: return casadi_s10;
     case 7: return casadi_s10;
     case 8: return casadi_s10;
-    case 9: return casadi_s10;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 14;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 13;
+  if (sz_res) *sz_res = 9;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 14*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 9*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -202,7 +202,7 @@ def test_generated_functions_match_sympy(loader):
                   E_loss=2.0 * rng.random()),
               "xmp2_stance_prediction": lambda p: dict(
                   M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"], g=p["g"], xdot_des=p["v"],
-                  dt_stance=p["T"], y_apex_est=p["ya"], gamma_td=0.2 * rng.random(),
+                  y_apex_est=p["ya"], gamma_td=0.2 * rng.random(),
                   t=p["T"] * rng.random()),
               "xmp2_stance_torque": lambda p: dict(
                   M=p["M"], I_l=0.00325, k=12000.0, L=p["L"], g=p["g"], xdot_des=p["v"],
