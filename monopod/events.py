@@ -45,11 +45,12 @@ class ScaledDAE:
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
                  atol: float, rates: dict[str, ca.MX] | None = None,
-                 extra_options: dict | None = None, shot_step0: float = 1e-3):
+                 extra_options: dict | None = None, shot_step0: float = 1e-6):
         T = ca.MX.sym("T")
         pT = ca.vertcat(T, p)
         dae = {"x": x, "z": z, "p": pT, "ode": T * ode, "alg": alg, "quad": T * quad}
-        opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol, **(extra_options or {}))
+        opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
+        opts.update(extra_options or {})
         self.name = name
         self.nx, self.nz, self.nq = x.numel(), z.numel(), quad.numel()
         self.n_grid = n_grid

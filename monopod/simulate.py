@@ -83,7 +83,8 @@ class SimOptions:
     stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
     contact_radius (m): a touchdown this close to a crater lands in it;
     max_events_per_stance: chattering bound (SimulationError beyond it);
-    max_gaits: stop after this many liftoffs (None: run for the whole duration).
+    max_gaits: stop after this many liftoffs (None: run for the whole duration);
+    max_num_steps: IDAS step limit per integrator call (beyond it: SimulationError).
     """
 
     rtol: float = 1e-6
@@ -96,6 +97,7 @@ class SimOptions:
     contact_radius: float = 5e-3
     max_events_per_stance: int = 1000
     max_gaits: int | None = None
+    max_num_steps: int = 200_000
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
@@ -110,6 +112,8 @@ class SimOptions:
         if not (isinstance(self.max_events_per_stance, int) and self.max_events_per_stance >= 1):
             raise ValueError("SimOptions.max_events_per_stance = "
                              f"{self.max_events_per_stance!r} must be an int >= 1")
+        if not (isinstance(self.max_num_steps, int) and self.max_num_steps >= 1):
+            raise ValueError(f"SimOptions.max_num_steps = {self.max_num_steps!r} must be >= 1")
         if self.max_gaits is not None and not (isinstance(self.max_gaits, int)
                                                and self.max_gaits >= 1):
             raise ValueError(f"SimOptions.max_gaits = {self.max_gaits!r} must be None or >= 1")
@@ -204,9 +208,9 @@ _GUARD_IDX = np.array([_O[g] for g in _DM_GUARDS])
 
 class _DMStructures:
     """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE,
-    plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid)."""
+    plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid, max steps)."""
 
-    def __init__(self, rtol: float, atol: float, n_grid: int):
+    def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int):
         res_fn, vp_fn = _gen("dm_residual"), _gen("viscoplastic_force")
         energy_fn, points_fn = _gen("dm_energy"), _gen("dm_points")
         x = ca.MX.sym("x", 8)
@@ -264,7 +268,8 @@ class _DMStructures:
             }
             rates = {g: outs[g] for g in _DM_GUARDS if g not in ("g_cone_p", "g_cone_m")}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
-                                                 outs, n_grid, rtol, atol, rates=rates)
+                                                 outs, n_grid, rtol, atol, rates=rates,
+                                                 extra_options={"max_num_steps": max_num_steps})
             # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
             J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
             self.consistent[kind] = ca.Function(f"z_{kind}", [x, p], [-ca.solve(J, r0)])
@@ -275,9 +280,9 @@ _CACHE: dict[tuple, _DMStructures] = {}
 
 
 def _dm_structures(opt: SimOptions) -> _DMStructures:
-    key = (opt.rtol, opt.atol, opt.n_grid)
+    key = (opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
     if key not in _CACHE:
-        _CACHE[key] = _DMStructures(opt.rtol, opt.atol, opt.n_grid)
+        _CACHE[key] = _DMStructures(*key)
     return _CACHE[key]
 
 
@@ -772,3 +777,154 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
         msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
         raise SimulationError(msg, sim.t, sim.mode_name(), sim.x[:4].copy(), sim.x[4:8].copy(),
                               partial) from exc
+
+
+# --- a point mass dropped on compliant ground (Fig. 4) -------------------------------------
+
+@dataclass
+class DropResult:
+    """A point mass dropped vertically onto compliant ground (Section 3, Fig. 4).
+
+    t (N,) s; y (N,) height of the mass's lowest point (m; −y is the penetration y_g);
+    ydot (N,) m/s; F_g (N,) ground force (N); events (kinds as in results.EVENT_KINDS,
+    info: impact instance i, y_cmax, y_e, λ); point: the terrain point's final memory.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    ydot: np.ndarray
+    F_g: np.ndarray
+    events: list[Event]
+    point: TerrainPoint
+
+    def event_times(self, kind: str) -> np.ndarray:
+        return np.array([e.t for e in self.events if e.kind == kind])
+
+    def events_of(self, kind: str) -> list[Event]:
+        return [e for e in self.events if e.kind == kind]
+
+
+_DROP_P = ("m", "g", "k_g", "b_g", "n", "lam", "y_e")
+_DROP_OUT = ("F_g", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
+
+
+def _drop_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
+    key = ("drop", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+    if key not in _CACHE:
+        vp_fn = _gen("viscoplastic_force")
+        x, z, p = ca.MX.sym("x", 2), ca.MX.sym("z", 1), ca.MX.sym("p", len(_DROP_P))
+        P = {n: p[k] for k, n in enumerate(_DROP_P)}
+        y, yd = x[0], x[1]
+        F_contact = vp_fn(ca.fmax(-y - P["y_e"], 1e-300), -yd, 0.0, P["lam"],
+                          ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
+        out = {}
+        for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
+            alg = P["m"] * z[0] + P["m"] * P["g"] - F     # Newton's law for a point mass
+            guards = {"g_td": y + P["y_e"], "g_apex": yd, "g_sep": -y - P["y_e"],
+                      "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
+                      "g_recomp": yd}
+            outs = {"F_g": F, **guards}
+            out[kind] = ev.ScaledDAE(f"drop_{kind}", x, z, p, yd_z := ca.vertcat(yd, z[0]),
+                                     alg, ca.vertcat(F * yd), outs, opt.n_grid, opt.rtol,
+                                     opt.atol, rates=guards,
+                                     extra_options={"max_num_steps": opt.max_num_steps})
+            del yd_z
+        _CACHE[key] = out
+    return _CACHE[key]
+
+
+def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
+                  options: SimOptions | None = None, velocity: float = 0.0,
+                  max_contacts: int | None = 1, g: float = 9.81) -> DropResult:
+    """Drop a point mass `mass` (kg) from `height` (m, lowest point above the undeformed
+    ground) with vertical `velocity` (m/s) onto `terrain`; stop after `max_contacts`
+    completed contacts or `duration` (s). Events as in the DM: touchdown, max_compression
+    (λ_r by (20), y_e by (22)), recompression, foot_off (contact end), apex."""
+    opt = options or SimOptions(dt_contact=2e-5)
+    for name, v, lo in (("mass", mass, 0.0), ("duration", duration, 0.0), ("g", g, 0.0)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
+            raise ValueError(f"{name} = {v!r} must be in (0, inf)")
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+        raise ValueError(f"height = {height!r} must be in [0, inf) m (above the ground)")
+    if terrain.model == "rigid":
+        raise ValueError("terrain.model = 'rigid' cannot be used for a compliant drop")
+    S = _drop_structures(opt)
+    memory = TerrainMemory(terrain, opt.contact_radius,
+                           lambda *a: float(_gen("residual_depth")(*a)))
+    point = memory.point_at(0.0)
+    x = np.array([float(height), float(velocity)])
+    t, contact, phase, inst, contacts = 0.0, False, "compression", None, 0
+    T_, Y_, V_, F_ = [0.0], [x[0]], [x[1]], [0.0]
+    events = [Event(0.0, "start", np.array([x[0]]), np.array([x[1]]))]
+    O = {n: k for k, n in enumerate(_DROP_OUT)}
+    n_events = 0
+
+    def params():
+        lam, y_e = 1.0, point.y_e
+        if contact:
+            lam = inst.lambda_c if phase == "compression" else inst.lambda_r
+            y_e = inst.y_e_prev if phase == "compression" else inst.y_e
+        return np.array([mass, g, terrain.k_g, terrain.b_g, terrain.n, lam, y_e])
+
+    def add(kind, **info):
+        events.append(Event(t, kind, np.array([x[0]]), np.array([x[1]]), info))
+
+    while t < duration - 1e-15 and (max_contacts is None or contacts < max_contacts):
+        dae = S["contact" if contact else "free"]
+        p = params()
+        z0 = np.array([(float(dae.outputs(x, [0.0], p)[O["F_g"]]) - mass * g) / mass])
+        y0 = dae.outputs(x, z0, p)
+        dt = opt.dt_contact if contact else opt.dt_flight
+        T = min(dt * dae.n_grid, duration - t)
+        tr, X, Z, _, Y = dae.chunk(x, z0, p, T)
+        if contact:
+            active = {"g_sep", "g_tens", "g_maxc" if phase == "compression" else "g_recomp"}
+        else:
+            active = {"g_td", "g_apex"}
+        idx = np.array([O[gn] for gn in _DROP_OUT[1:]])
+        act = np.array([gn in active for gn in _DROP_OUT[1:]])
+        k = ev.first_crossing(Y[idx], y0[idx], act)
+        upto = dae.n_grid if k is None else k
+        T_ += list(t + tr[:upto]); Y_ += list(X[0, :upto]); V_ += list(X[1, :upto])
+        F_ += list(Y[O["F_g"], :upto])
+        if k is None:
+            t, x = t + T, X[:, -1].copy()
+            continue
+        if k == 0:
+            ta, xa, za, ya = t, x, z0, y0
+        else:
+            ta, xa, za, ya = t + tr[k - 1], X[:, k - 1], Z[:, k - 1], Y[:, k - 1]
+        guards = [int(idx[j]) for j in np.flatnonzero(act & (ya[idx] > 0) & (Y[idx, k] <= 0))]
+        found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, t + tr[k] - ta, ya,
+                          Y[:, k], opt.event_tol, rates=dae.rates)
+        t, x = ta + found.t, found.x.copy()
+        T_.append(t); Y_.append(x[0]); V_.append(x[1]); F_.append(found.y[O["F_g"]])
+        g_name = _DROP_OUT[found.guard]
+        n_events += 1
+        if n_events > 100 * opt.max_events_per_stance:
+            raise SimulationError("chattering drop: too many events", t, "contact",
+                                  x, x, None)
+        if g_name == "g_td":
+            contact, phase = True, "compression"
+            inst = memory.start_instance(point)
+            add("touchdown", i=inst.i, y_e=inst.y_e_prev, v=float(x[1]))
+        elif g_name == "g_apex":
+            add("apex", height=float(x[0]))
+        elif g_name == "g_maxc":
+            memory.max_compression(point, inst, float(-x[0]))     # Eqs. (20), (22)
+            phase = "restitution"
+            add("max_compression", i=inst.i, y_cmax=float(-x[0]), y_e=inst.y_e,
+                lambda_c=inst.lambda_c, lambda_r=inst.lambda_r, F_g=float(found.y[O["F_g"]]))
+        elif g_name == "g_recomp":
+            inst = memory.start_instance(point)
+            phase = "compression"
+            add("recompression", i=inst.i, lambda_c=inst.lambda_c, y_e=inst.y_e_prev)
+        elif g_name == "g_sep":
+            contact = False
+            contacts += 1
+            add("foot_off", i=inst.i, y_e=point.y_e, v=float(x[1]))
+        elif g_name == "g_tens":
+            raise SimulationError("tensile release (λ k_g + b_g ẏ_g reached 0 inside the "
+                                  "crater): not modelled", t, "contact", x, x, None)
+    add("end")
+    return DropResult(np.array(T_), np.array(Y_), np.array(V_), np.array(F_), events, point)
