@@ -26,7 +26,7 @@ import numpy as np
 DEFAULT_IDAS_OPTIONS = {
     "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (DESIGN.md)
     "calc_ic": False,             # consistent z0 is supplied by the caller
-    "step0": 1e-8,                # in scaled time τ; small: the initial ẋ is not supplied
+    "step0": 1e-6,                # in scaled time τ
     "quad_err_con": True,         # the energy books need error-controlled quadratures
     "max_num_steps": 200_000,
     "disable_internal_warnings": True,
@@ -45,10 +45,18 @@ class ScaledDAE:
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
                  atol: float, rates: dict[str, ca.MX] | None = None,
-                 extra_options: dict | None = None, shot_step0: float = 1e-6):
-        T = ca.MX.sym("T")
-        pT = ca.vertcat(T, p)
-        dae = {"x": x, "z": z, "p": pT, "ode": T * ode, "alg": alg, "quad": T * quad}
+                 extra_options: dict | None = None, shot_step0: float = 1e-2):
+        # Deviation variables make the initial state derivative exactly zero, which is what
+        # IDAS assumes when calc_ic is off (init_xdot cannot change per call):
+        #   x(τ) = x0 + τ T f0 + w(τ),  dw/dτ = T (f(x, z) − f0),  w(0) = 0,  f0 = f(x0, z0).
+        nx = x.numel()
+        T, tau = ca.MX.sym("T"), ca.MX.sym("tau")
+        x0s, f0s, w = ca.MX.sym("x0", nx), ca.MX.sym("f0", nx), ca.MX.sym("w", nx)
+        pT = ca.vertcat(T, p, x0s, f0s)
+        ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x], [x0s + tau * T * f0s + w])
+        dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s), "alg": alg_w,
+               "quad": T * quad_w}
+        self._f = ca.Function(f"{name}_f", [x, z, p], [ode])
         opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
         opts.update(extra_options or {})
         self.name = name
@@ -76,16 +84,19 @@ class ScaledDAE:
     def index(self, name: str) -> int:
         return self.output_names.index(name)
 
-    def _call(self, integ: ca.Function, x0, z0, p, T: float):
-        res = integ(x0=x0, z0=z0, p=np.concatenate(([T], p)))
+    def _call(self, integ: ca.Function, tau: np.ndarray, x0, z0, p, T: float):
+        x0 = np.asarray(x0, float).ravel()
+        f0 = np.array(self._f(x0, z0, p)).ravel()
+        res = integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
         self.n_calls += 1
         self.n_steps += int(integ.stats()["nsteps"])
-        return np.array(res["xf"]), np.array(res["zf"]), np.array(res["qf"])
+        X = np.array(res["xf"]) + x0[:, None] + np.outer(f0, tau * T)
+        return X, np.array(res["zf"]), np.array(res["qf"])
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
         """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N), Y (no, N))
         with quadratures Q counted from the chunk start and outputs Y on the grid."""
-        X, Z, Q = self._call(self._grid, x0, z0, p, T)
+        X, Z, Q = self._call(self._grid, self.tau_grid, x0, z0, p, T)
         Y = np.array(self._out_grid(X, Z, np.tile(np.reshape(p, (-1, 1)), (1, self.n_grid))))
         return self.tau_grid * T, X, Z, Q, Y
 
@@ -94,7 +105,7 @@ class ScaledDAE:
         if T <= 0.0:
             return (np.array(x0, float).ravel(), np.array(z0, float).ravel(),
                     np.zeros(self.nq), self.outputs(x0, z0, p))
-        X, Z, Q = self._call(self._shot, x0, z0, p, T)
+        X, Z, Q = self._call(self._shot, np.ones(1), x0, z0, p, T)
         x, z, q = X[:, -1], Z[:, -1], Q[:, -1]
         return x, z, q, self.outputs(x, z, p)
 
