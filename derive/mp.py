@@ -87,14 +87,16 @@ def derive() -> Section:
     tq_inputs = [(n, s[n]) for n in ("m_b", "k", "b", "L", "g", "xdot_des", "dt_stance",
                                       "gamma_td", "xdot_lo", "y_lo", "ydot_lo")]
     sec.functions.append(FunctionSpec(
-        "mp_stance_torque", inputs=tq_inputs, outputs=[("tau_s", tau_s)],
+        "mp_stance_torque", inputs=tq_inputs,
+        outputs=[("tau_s", xmp2.underdamped_only(tau_s, pred.inp))],
         doc="Eq. (15) g, derived: constant stance torque τ_s (Nm, unsaturated) such that the "
             "linearised (1), m_b ẍ = −m_b (ÿ + g) γ − τ_s/L with γ = γ_td − ẋ_des t/L (10) and "
             "y(t) from (11)/(38), takes the forward speed from xdot_lo (m/s, the last liftoff "
             "speed, kept in flight) to xdot_des (m/s) over dt_stance (s). gamma_td (rad): the "
             "touchdown angle of this gait (from mp_touchdown_angle); y_lo (m), ydot_lo (m/s): "
             "the last liftoff's body height and vertical speed (touchdown speed (36), (37)); "
-            "m_b (kg), k (N/m), b (Ns/m), L (m), g (m/s²) the nominal SM. h_des does not enter."))
+            "m_b (kg), k (N/m), b (Ns/m), L (m), g (m/s²) the nominal SM. h_des does not enter. "
+            "NaN unless b² < 4 m_b k (underdamped) and y_lo + ydot_lo²/(2g) > L cos γ_td."))
     sec.formulas += [
         ("(1) linearised", sp.Eq(sp.Symbol("m_b") * sp.Symbol("\\ddot{x}"),
                                  -s["m_b"] * (sp.Symbol("\\ddot{y}") + s["g"])

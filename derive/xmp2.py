@@ -184,6 +184,12 @@ class Prediction:
         return self.expand_all(expr)
 
 
+def underdamped_only(expr: sp.Expr, inp: Inputs) -> sp.Expr:
+    """expr where 4 M k > b² (the regime of (B.2)), NaN elsewhere — explicitly, because SymPy
+    would otherwise continue (38) analytically (sin(a2 t)/a2 → sinh) where CasADi gives NaN."""
+    return sp.Piecewise((expr, 4 * inp.M * inp.k - inp.b**2 > 0), (sp.nan, True))
+
+
 def _printed_items(pred: Prediction) -> dict[str, sp.Expr]:
     i = pred.inp
     return paper_appendix_b.appendix_b(
@@ -407,10 +413,11 @@ def derive() -> Section:
         "xmp2_stance_prediction",
         inputs=[(n, s) for n, s in inputs if n not in ("h_des", "y_ft_lo", "dt_stance")]
         + [("gamma_td", gam), ("t", t)],
-        outputs=[("y", y_exact), ("ydot", y_exact.diff(t))],
+        outputs=[("y", underdamped_only(y_exact, inp)),
+                 ("ydot", underdamped_only(y_exact.diff(t), inp))],
         doc="Eq. (38) with (35), (36) exact: predicted body height y (m) and vertical speed ydot "
             "(m/s) at time t (s) after touchdown, for touchdown angle gamma_td (rad); other inputs "
-            "as in xmp2_touchdown_angle."))
+            "as in xmp2_touchdown_angle. NaN unless b_eq² < 4 M_eq k_eq (underdamped)."))
 
     res = sweep(pred)
     sec.notes += [
