@@ -22,11 +22,16 @@ Transcription (direct collocation):
   to match ground speed).
 - Ground force from the generated `viscoplastic_force` (Eq. (18)): compression with λ_c and
   y_e^{i−1}, restitution with λ_r and y_e^i. Each stride lands on a fresh terrain point, so
-  i = 1: λ_c = 1, y_e^0 = 0 (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). One impact instance per
-  stance: no recompression and no rebound (they would need more phases).
+  i = 1: λ_c = 1, y_e^0 = 0 (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). No rebound (the foot stays
+  on the ground from touchdown to liftoff). On ground with permanent deformation
+  (λ_r > λ_c) one impact instance per stance is enforced (ẏ_g ≥ 0 in compression, ≤ 0 in
+  restitution; a recompression would need more phases). With λ_r = λ_c (the Table-3
+  grounds, a = 0 in (20)) both branches of (18) are the same Hunt–Crossley law, so those
+  sign constraints are dropped and recompressions are admitted: the leg-mass/ground
+  oscillation makes them unavoidable on stiff ground (x-MP-II's stride has one there).
 - Phase boundaries: touchdown y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0; maximum compression ẏ_g = 0
   (Eq. (21)) where y_e^1 = residual_depth(y_c,max, 0, λ_c, λ_r, n) (Eq. (22), generated);
-  liftoff y_g = y_e^1 (F_g = 0). In compression ẏ_g ≥ 0, in restitution ẏ_g ≤ 0.
+  liftoff y_g = y_e^1 (F_g = 0).
 - In stance the vertical state is the foot height above the current equilibrium surface,
   y_rel = y_ft + y_e (≤ −1e−7 m at collocation points, a simple bound IPOPT keeps strictly
   feasible), so the force law is never evaluated outside contact.
@@ -325,6 +330,10 @@ class StrideProblem:
         terrain_vec = ca.DM([t.k_g, t.b_g, t.n])
         lam_c, y_e_prev = 1.0, 0.0          # Eq. (19), fresh terrain point (i = 1)
         lam_r = float(t.lambda_r(1))        # Eq. (20)
+        # With λ_r = λ_c the two branches of (18) are one force law (Hunt–Crossley, y_e = 0):
+        # the sign of ẏ_g then needs no constraint and recompressions inside the stance are
+        # admitted. With λ_r > λ_c the branch matters: a single impact instance is enforced.
+        self.plastic = lam_r > lam_c
         weight = (r.M + r.m_l) * r.g        # N, residual scale
 
         bounds = {"flight_down": (0.01, 0.6), "compression": (0.003, 0.2),
@@ -389,9 +398,9 @@ class StrideProblem:
                 # Eq. (23), stick: |F_t| ≤ μ_s F_g
                 opti.subject_to(F_t - t.mu_s * F_g <= 0)
                 opti.subject_to(-F_t - t.mu_s * F_g <= 0)
-                if ph.name == "compression":
+                if self.plastic and ph.name == "compression":
                     opti.subject_to(ph.points[5, :] <= 0)  # ẏ_g ≥ 0
-                else:
+                elif self.plastic:
                     opti.subject_to(ph.points[5, :] >= 0)  # ẏ_g ≤ 0
             self.F_g_expr[ph.name] = F_g
             res = residual.map(n)(q, qdot, qddot, ph.tau, F_t, F_g, params)  # Eq. (26)
@@ -637,7 +646,8 @@ class SimulatedStride:
 
     guess: the stride as an OCP initial guess; effort (N²m²s) and positive_work (J) of its
     torque; peak_torque (Nm); stance_time (s); apex_height (m), apex_speed (m/s) at its
-    start; slip_duration (s) after touchdown; t, q, qdot, tau, body_pos for plots.
+    start; slip_duration (s) after touchdown; recompressions in its stance; t, q, qdot,
+    tau, body_pos for plots.
     """
 
     guess: StrideGuess
@@ -648,6 +658,7 @@ class SimulatedStride:
     apex_height: float
     apex_speed: float
     slip_duration: float
+    recompressions: int
     t: np.ndarray
     q: np.ndarray
     qdot: np.ndarray
@@ -657,17 +668,18 @@ class SimulatedStride:
 
 def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStride:
     """Cut the apex → apex stride number `which` (default the last complete one) out of a
-    SimResult; it must contain exactly one touchdown, one maximum compression and one
-    foot-off (no recompression, no rebound) so that it matches the OCP's phases."""
+    SimResult; it must contain exactly one touchdown and one foot-off (no rebound). With
+    recompressions (several maximum compressions) the last one bounds the guess's
+    compression phase."""
     apexes = result.event_times("apex")
     strides = []
     for a, b in zip(apexes[:-1], apexes[1:]):
         kinds = [e.kind for e in result.events if a < e.t < b]
-        if (kinds.count("touchdown") == 1 and kinds.count("max_compression") == 1
-                and kinds.count("foot_off") == 1 and "recompression" not in kinds):
+        if (kinds.count("touchdown") == 1 and kinds.count("max_compression") >= 1
+                and kinds.count("foot_off") == 1):
             strides.append((a, b))
     if not strides:
-        raise ValueError(f"result has no apex-to-apex stride with one plain stance "
+        raise ValueError(f"result has no apex-to-apex stride with a single stance "
                          f"(status {result.status!r}, {len(apexes)} apexes)")
     a, b = strides[which]
     inside = (result.t >= a) & (result.t <= b)
@@ -676,7 +688,8 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
     sel = lambda arr: arr[inside][keep]
     q, qdot, tau, F_t = sel(result.q), sel(result.qdot), sel(result.tau), sel(result.F_t)
     t_td = [e.t for e in result.events if a < e.t < b and e.kind == "touchdown"][0] - a
-    t_mc = [e.t for e in result.events if a < e.t < b and e.kind == "max_compression"][0] - a
+    t_mc = [e.t for e in result.events if a < e.t < b and e.kind == "max_compression"][-1] - a
+    recompressions = sum(1 for e in result.events if a < e.t < b and e.kind == "recompression")
     t_lo = [e.t for e in result.events if a < e.t < b and e.kind == "foot_off"][0] - a
     sticks = [e.t - a for e in result.events if a < e.t < b and e.kind == "slip_to_stick"]
     durations = np.array([t_td, t_mc - t_td, t_lo - t_mc, (b - a) - t_lo])
@@ -689,7 +702,7 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
         peak_torque=float(np.max(np.abs(tau))), stance_time=float(t_lo - t_td),
         apex_height=float(apex.info["height"]), apex_speed=float(apex.info["speed"]),
         slip_duration=float(sticks[0] - t_td) if sticks and sticks[0] > t_td else 0.0,
-        t=t, q=q, qdot=qdot, tau=tau, body_pos=sel(result.body_pos))
+        recompressions=recompressions, t=t, q=q, qdot=qdot, tau=tau, body_pos=sel(result.body_pos))
 
 
 def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
