@@ -98,14 +98,14 @@ def derive() -> Section:
                      "DM body (hip) position/velocity, Eqs. (24)–(25), and system CoM position/velocity, m, m/s", pn),
     ]
     formulas = [
-        ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body)),
-        ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com)),
-        ("Kinetic energy", sp.Eq(sp.Symbol("T_kin"), kinetic)),
-        ("Potential energy", sp.Eq(sp.Symbol("U"), gravity + spring)),
-        ("Rayleigh dissipation", sp.Eq(sp.Symbol("D"), dissipation)),
-        ("H(q), Eq. (A.1)", sp.Eq(sp.Symbol("H"), H)),
-        ("V(q, q̇), Eq. (A.2)", sp.Eq(sp.Symbol("V"), V)),
-        ("T, Eq. (A.3)", sp.Eq(sp.Symbol("T"), T)),
+        ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body, evaluate=False)),
+        ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com, evaluate=False)),
+        ("Kinetic energy", sp.Eq(sp.Symbol("T_kin"), kinetic, evaluate=False)),
+        ("Potential energy", sp.Eq(sp.Symbol("U"), gravity + spring, evaluate=False)),
+        ("Rayleigh dissipation", sp.Eq(sp.Symbol("D"), dissipation, evaluate=False)),
+        ("H(q), Eq. (A.1)", sp.Eq(sp.Symbol("H"), H, evaluate=False)),
+        ("V(q, q̇), Eq. (A.2)", sp.Eq(sp.Symbol("V"), V, evaluate=False)),
+        ("T, Eq. (A.3)", sp.Eq(sp.Symbol("T"), T, evaluate=False)),
     ]
     notes = [
         "The leg rod's CoM at the middle of the current leg length l gives exactly the paper's "

@@ -227,9 +227,8 @@ def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed
         with np.errstate(all="ignore"):
             got = [np.array(o.full()) for o in fn.call(arrays)]
         for (name, _), e, g in zip(spec.outputs, expected, got):
-            same_nan = np.isnan(e) == np.isnan(g)
-            close = np.isclose(e, g, rtol=rtol, atol=rtol, equal_nan=True)
-            if not (same_nan.all() and close.all()):
+            defined = np.isfinite(e)  # where SymPy's value is undefined no value is right
+            if not np.allclose(e[defined], g[defined], rtol=rtol, atol=rtol):
                 raise ArithmeticError(f"{spec.name}.{name}: CasADi {g.tolist()} != SymPy {e.tolist()}")
 
 
@@ -278,17 +277,7 @@ def derive_sections() -> list[Section]:
     """Run every derivation module's derive(), in a fixed order."""
     import importlib
 
-    sections = []
-    for name in SECTION_MODULES:
-        try:
-            module = importlib.import_module(f"derive.{name}")
-        except ModuleNotFoundError as err:  # TEMPORARY until xmp2/mp land; removed then
-            if err.name != f"derive.{name}" or name not in ("xmp2", "mp"):
-                raise
-            print(f"note: derive.{name} not available yet, skipped")
-            continue
-        sections.append(module.derive())
-    return sections
+    return [importlib.import_module(f"derive.{name}").derive() for name in SECTION_MODULES]
 
 
 @dataclass

@@ -89,12 +89,12 @@ def derive() -> Section:
                      "SM kinetic and potential energy (gravity, zero at y = 0, plus stance leg spring), J", pn),
     ]
     formulas = [
-        ("Leg length and angle in stance", sp.Eq(sp.Matrix([l_s, gamma_s]), sp.Matrix([leg_length, leg_angle]))),
-        ("Lagrangian, stance", sp.Eq(sp.Symbol("mathcal{L}"), kinetic - gravity - k * (L - l_s) ** 2 / 2)),
-        ("Rayleigh dissipation, stance", sp.Eq(sp.Symbol("D"), b * l_dot_s**2 / 2)),
-        ("Stance accelerations, Eqs. (1)–(2)", sp.Eq(sp.Matrix(coords.qddot), stance_acc)),
-        ("The same in the leg's polar coordinates", sp.Eq(sp.Matrix(coords.qddot), stance_acc_polar)),
-        ("Flight accelerations, Eqs. (3)–(4)", sp.Eq(sp.Matrix(coords.qddot), flight_acc)),
+        ("Leg length and angle in stance", sp.Eq(sp.Matrix([l_s, gamma_s]), sp.Matrix([leg_length, leg_angle]), evaluate=False)),
+        ("Lagrangian, stance", sp.Eq(sp.Symbol("mathcal{L}"), kinetic - gravity - k * (L - l_s) ** 2 / 2, evaluate=False)),
+        ("Rayleigh dissipation, stance", sp.Eq(sp.Symbol("D"), b * l_dot_s**2 / 2, evaluate=False)),
+        ("Stance accelerations, Eqs. (1)–(2)", sp.Eq(sp.Matrix(coords.qddot), stance_acc, evaluate=False)),
+        ("The same in the leg's polar coordinates", sp.Eq(sp.Matrix(coords.qddot), stance_acc_polar, evaluate=False)),
+        ("Flight accelerations, Eqs. (3)–(4)", sp.Eq(sp.Matrix(coords.qddot), flight_acc, evaluate=False)),
     ]
     notes = [
         "The hip torque enters through its power τ γ̇ with γ = atan2(x_ft − x, y); its generalised "

@@ -31,7 +31,7 @@ def derive() -> Section:
     F_c, F_r = paper.viscoplastic_forces(y_g=y_cmax, ydot_g=0, y_e_prev=y_cmax - depth_prev,
                                          y_e=y_cmax - u, lambda_c=lambda_c, lambda_r=lambda_r,
                                          k_g=k_g, b_g=b_g, n=n)
-    continuity = sp.Eq(F_c, F_r)  # Eq. (21)
+    continuity = sp.Eq(F_c, F_r, evaluate=False)  # Eq. (21)
     roots = sp.solve(continuity, u)
     if len(roots) != 1:
         raise ArithmeticError(f"(21) should have one positive root, got {roots}")
@@ -68,8 +68,8 @@ def derive() -> Section:
     ]
     formulas = [
         ("Force continuity at maximum compression, Eq. (21)", continuity),
-        ("Residual depth, Eq. (22)", sp.Eq(sp.Symbol("y_e^i"), y_e_derived)),
-        ("Viscoplastic force, Eq. (18)", sp.Eq(sp.Symbol("F_g"), force)),
+        ("Residual depth, Eq. (22)", sp.Eq(sp.Symbol("y_e^i"), y_e_derived, evaluate=False)),
+        ("Viscoplastic force, Eq. (18)", sp.Eq(sp.Symbol("F_g"), force, evaluate=False)),
     ]
     notes = ["(22) follows from (21) because both sides of λ_c (y_c,max − y_e^{i−1})^n = "
              "λ_r (y_c,max − y_e^i)^n are positive, so the n-th root is unique."]

@@ -125,20 +125,25 @@ def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list
     return reasons
 
 
-def main(generated: Path = emit.GENERATED) -> int:
-    """Re-derive in memory, print the table, return the exit code (see the module docstring)."""
-    sections = emit.derive_sections()
-    emit.build(sections)  # every function converts and reproduces its SymPy expression
-    print(format_table(sections))
+def exit_code(sections: list[Section], generated: Path = emit.GENERATED, out=print) -> int:
+    """Print the table and the staleness verdict; return the exit code (module docstring)."""
+    out(format_table(sections))
     code = 0
     if any(c.status == DIFFERS for s in sections for c in s.checks):
         code |= EXIT_DIFFERS
     reasons = staleness(sections, generated)
     if reasons:
-        print("generated/ is stale (run `make derive`):")
+        out("generated/ is stale (run `make derive`):")
         for r in reasons:
-            print(f"  {r}")
+            out(f"  {r}")
         code |= EXIT_STALE
     else:
-        print("generated/ is current.")
+        out("generated/ is current.")
     return code
+
+
+def main(generated: Path = emit.GENERATED) -> int:
+    """Re-derive in memory, check every function converts, print the table, return the code."""
+    sections = emit.derive_sections()
+    emit.build(sections)  # every function converts and reproduces its SymPy expression
+    return exit_code(sections, generated)
