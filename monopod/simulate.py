@@ -741,6 +741,279 @@ class _Fault(Exception):
     pass
 
 
+# --- the Simple Model path ---------------------------------------------------------------
+
+_SM_P = ("m_b", "L", "k", "b", "g", "tau_c", "x_ft", "gamma_td")
+_SM_OUT = ("tau", "F_g", "F_t", "l", "gamma", "ldot", "gammadot", "KE", "PE",
+           "g_td", "g_apex", "g_lo", "g_low")
+
+
+def _sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
+    """Flight (sm_flight, (3)-(4)) and stance (sm_stance, (1)-(2)) as DAEs with the body
+    accelerations algebraic; leg geometry from q = [l, γ, x_ft, 0] and Eqs. (24)-(25)."""
+    key = ("sm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+    if key not in _CACHE:
+        stance_fn, flight_fn, energy_fn = _gen("sm_stance"), _gen("sm_flight"), _gen("sm_energy")
+        x, z, p = ca.MX.sym("x", 4), ca.MX.sym("z", 2), ca.MX.sym("p", len(_SM_P))
+        P = {n: p[k] for k, n in enumerate(_SM_P)}
+        par = p[:5]
+        bx, by = x[0], x[1]
+        out = {}
+        for kind in ("flight", "stance"):
+            if kind == "stance":
+                tau = P["tau_c"]
+                f = stance_fn(x, P["x_ft"], tau, par)
+                dx, dy = P["x_ft"] - bx, by
+                l = ca.sqrt(dx ** 2 + dy ** 2)
+                gam = ca.atan2(dx, dy)          # x = x_ft − l sin γ, y = l cos γ (24)-(25)
+                KE, PE = energy_fn(x, P["x_ft"], par)
+            else:
+                tau = ca.MX(0)
+                f = flight_fn(x, par)
+                l, gam = P["L"] * ca.MX(1), P["gamma_td"] * ca.MX(1)
+                KE = energy_fn(x, bx, par)[0]
+                PE = P["m_b"] * P["g"] * by     # massless leg at rest length: gravity only
+            ode = ca.vertcat(x[2], x[3], z)
+            alg = z - f[2:4]
+            ld, gd = ca.jtimes(l, x, ode), ca.jtimes(gam, x, ode)
+            quad = ca.vertcat(tau * gd, 0, 0, P["b"] * ld ** 2, 0)
+            guards = {"g_td": by - P["L"] * ca.cos(P["gamma_td"]), "g_apex": x[3],
+                      "g_lo": P["L"] - l, "g_low": -x[3]}
+            outs = {"tau": tau, "F_g": P["m_b"] * (z[1] + P["g"]), "F_t": P["m_b"] * z[0],
+                    "l": l, "gamma": gam, "ldot": ld, "gammadot": gd, "KE": KE, "PE": PE,
+                    **guards}
+            out[kind] = ev.ScaledDAE(f"sm_{kind}", x, z, p, ode, alg, quad, outs, opt.n_grid,
+                                     opt.rtol, opt.atol, rates=guards,
+                                     extra_options={"max_num_steps": opt.max_num_steps})
+        _CACHE[key] = out
+    return _CACHE[key]
+
+
+class _SMRun:
+    """One Simple Model run: ballistic flight with the massless leg at (L, γ_td), stance on
+    a revolute foot at x_ft (rigid ground, no slip)."""
+
+    def __init__(self, robot, terrain, controller, initial, duration, targets, opt):
+        for _, tr in TerrainSchedule.of(terrain).entries:
+            if tr.model != "rigid":
+                raise ValueError("the Simple Model runs on terrain.model = 'rigid' only")
+        self.robot, self.controller, self.opt = robot, controller, opt
+        self.duration, self.targets = duration, _targets_fn(targets)
+        self.S = _sm_structures(opt)
+        self.t = 0.0
+        self.x = np.array(initial.state, float)
+        if self.x.shape != (4,) or not np.all(np.isfinite(self.x)):
+            raise ValueError(f"initial state {self.x} must be 4 finite numbers [x, y, ẋ, ẏ]")
+        self.Q = np.zeros(len(BOOKS))
+        self.stance = False
+        self.x_ft = 0.0
+        self.program = controller.initial_program(self.targets(0.0))
+        _check_program(self.program)
+        self.pd_active = True
+        self.ctrl_td: float | None = None
+        self.rec = _Recorder()
+        self.rec_q: list = []
+        self.events: list[Event] = []
+        self.gaits: list[GaitSummary] = []
+        self.gait = GaitSummary(index=0, t_start=0.0)
+        self.gait_Q0 = self.Q.copy()
+        self.gait_td_Q = None
+        self.mark_lo = self.mark_td = None
+        self.y_body_min = math.inf
+        self.started = time.perf_counter()
+        if self.x[1] < robot.L * math.cos(self.program.gamma_td):
+            raise ValueError(f"initial y = {self.x[1]} m puts the foot below the ground "
+                             f"(valid: y >= L cos(gamma_td) = "
+                             f"{robot.L * math.cos(self.program.gamma_td):.4f} m)")
+
+    def params(self, t: float) -> np.ndarray:
+        p = self.program
+        tau = 0.0
+        if self.stance:
+            tau = (p.slip_torque if self.ctrl_td is not None and t < self.ctrl_td + p.slip_duration
+                   else p.stance_torque)
+        return np.array([*self.robot.vector(), tau, self.x_ft, p.gamma_td])
+
+    def dae(self) -> ev.ScaledDAE:
+        return self.S["stance" if self.stance else "flight"]
+
+    def _z(self, x, p) -> np.ndarray:
+        """Consistent body accelerations [ẍ, ÿ] of the current phase."""
+        if self.stance:
+            f = np.array(_gen("sm_stance")(x, self.x_ft, p[5], p[:5])).ravel()
+        else:
+            f = np.array(_gen("sm_flight")(x, p[:5])).ravel()
+        return f[2:4]
+
+    def q_qdot(self, x, y=None) -> tuple[np.ndarray, np.ndarray]:
+        """q = [l, γ, x_ft, y_ft] and q̇ of the SM (flight: leg at (L, γ_td), foot moving
+        with the body)."""
+        if y is None:
+            p = self.params(self.t)
+            y = self.dae().outputs(x, self._z(x, p), p)
+        O = {n: k for k, n in enumerate(self.dae().output_names)}
+        l, gam = float(y[O["l"]]), float(y[O["gamma"]])
+        if self.stance:
+            return (np.array([l, gam, self.x_ft, 0.0]),
+                    np.array([y[O["ldot"]], y[O["gammadot"]], 0.0, 0.0], float))
+        return (np.array([l, gam, x[0] + l * math.sin(gam), x[1] - l * math.cos(gam)]),
+                np.array([0.0, 0.0, x[2], x[3]]))
+
+    def time_events(self):
+        out = [(self.duration, "end")]
+        if self.stance and self.ctrl_td is not None and self.program.slip_duration > 0:
+            ts = self.ctrl_td + self.program.slip_duration
+            if ts > self.t:
+                out.append((ts, "program_switch"))
+        return out
+
+    def add_event(self, kind, **info):
+        q, qd = self.q_qdot(self.x)
+        self.events.append(Event(self.t, kind, q, qd, info))
+
+    def snapshot(self, y) -> dict:
+        return {"t": self.t, "x": self.x.copy(), "Q": self.Q.copy(),
+                "E": float(y[self.dae().index("KE")] + y[self.dae().index("PE")])}
+
+    def record(self, t, x, z, y, Q):
+        self.rec.add(t, np.r_[x, 0, 0, 0, 0], np.r_[z, 0, 0], y, Q,
+                     MODE_CODE["sm_stance" if self.stance else "flight"])
+        self.rec_q.append(np.r_[self.q_qdot(x, y)])
+
+    def run(self) -> SimResult:
+        p = self.params(0.0)
+        z = self._z(self.x, p)
+        y = self.dae().outputs(self.x, z, p)
+        self.mark_lo = self.snapshot(y)
+        self.gait.energy_start = self.mark_lo["E"]
+        self.add_event("start")
+        self.record(0.0, self.x, z, y, self.Q)
+        while self.t < self.duration - 1e-15:
+            if self.opt.max_gaits is not None and len(self.gaits) >= self.opt.max_gaits:
+                break
+            self.step()
+        self.add_event("end")
+        return self.result()
+
+    def step(self) -> None:
+        dae = self.dae()
+        p = self.params(self.t)
+        z0 = self._z(self.x, p)
+        y0 = dae.outputs(self.x, z0, p)
+        t_ev, ev_kind = min(self.time_events())
+        if t_ev - self.t <= 1e-12:
+            self.t = t_ev
+            if ev_kind == "program_switch":
+                self.add_event("program_switch", torque=self.program.stance_torque)
+            return
+        dt = self.opt.dt_contact * 10 if self.stance else self.opt.dt_flight
+        T = min(dt * dae.n_grid, t_ev - self.t)
+        tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
+        names = ("g_lo", "g_low") if self.stance else ("g_td", "g_apex")
+        gidx = np.array([dae.index(n) for n in ("g_td", "g_apex", "g_lo", "g_low")])
+        active = np.array([n in names for n in ("g_td", "g_apex", "g_lo", "g_low")])
+        k = ev.first_crossing(Y[gidx], y0[gidx], active)
+        upto = dae.n_grid if k is None else k
+        for j in range(upto):
+            self.record(self.t + tr[j], X[:, j], Z[:, j], Y[:, j], self.Q + Qg[:, j])
+            if self.stance:
+                self.y_body_min = min(self.y_body_min, float(X[1, j]))
+        if k is None:
+            self.x, self.Q = X[:, -1].copy(), self.Q + Qg[:, -1]
+            self.t = t_ev if T == t_ev - self.t else self.t + T
+            if self.t == t_ev and ev_kind == "program_switch":
+                self.add_event("program_switch", torque=self.program.stance_torque)
+            return
+        if k == 0:
+            ta, xa, za, Qa, ya = self.t, self.x, z0, self.Q.copy(), y0
+        else:
+            ta, xa, za, Qa, ya = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
+                                  self.Q + Qg[:, k - 1], Y[:, k - 1])
+        guards = [int(gidx[j]) for j in np.flatnonzero(active & (ya[gidx] > 0)
+                                                       & (Y[gidx, k] <= 0))]
+        found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, self.t + tr[k] - ta, ya,
+                          Y[:, k], self.opt.event_tol, rates=dae.rates)
+        self.t, self.x, self.Q = ta + found.t, found.x.copy(), Qa + found.q
+        self.record(self.t, self.x, found.z, found.y, self.Q)
+        name = dae.output_names[found.guard]
+        if name == "g_td":
+            self.touchdown()
+        elif name == "g_apex":
+            self.add_event("apex", height=float(self.x[1]), speed=float(self.x[2]))
+            if math.isnan(self.gait.t_apex):
+                self.gait.t_apex, self.gait.apex_height = self.t, float(self.x[1])
+                self.gait.apex_speed = float(self.x[2])
+        elif name == "g_low":
+            self.y_body_min = min(self.y_body_min, float(self.x[1]))
+            self.add_event("lowest_body", y_body=float(self.x[1]))
+        elif name == "g_lo":
+            self.liftoff(found.y)
+
+    def touchdown(self) -> None:
+        self.x_ft = float(self.x[0] + self.robot.L * math.sin(self.program.gamma_td))
+        self.stance = True
+        self.pd_active = False
+        if self.ctrl_td is None:
+            self.ctrl_td = self.t
+            p = self.params(self.t)
+            self.mark_td = self.snapshot(self.dae().outputs(self.x, self._z(self.x, p), p))
+            self.mark_td["q"] = self.q_qdot(self.x)
+            self.y_body_min = float(self.x[1])
+        self.gait.t_td = self.t
+        self.gait_td_Q = self.Q.copy()
+        self.add_event("touchdown", x=self.x_ft)
+
+    def liftoff(self, y) -> None:
+        q_lo, qd_lo = self.q_qdot(self.x, y)
+        now = self.snapshot(y)
+        self.add_event("foot_off", liftoff=True)
+        self.add_event("liftoff")
+        st, fl = now["Q"] - self.mark_td["Q"], self.mark_td["Q"] - self.mark_lo["Q"]
+        B = {b: k for k, b in enumerate(BOOKS)}
+        m = StanceMeasurement(
+            t_prev_lo=self.mark_lo["t"], t_td=self.ctrl_td, t_lo=self.t,
+            q_td=self.mark_td["q"][0], qdot_td=self.mark_td["q"][1], q_lo=q_lo, qdot_lo=qd_lo,
+            body_pos_lo=self.x[:2].copy(), body_vel_lo=self.x[2:].copy(),
+            y_body_min=self.y_body_min, ground_work_normal=0.0, ground_work_tangential=0.0,
+            leg_damping_stance=float(st[B["leg_damping"]]), hip_damping_stance=0.0,
+            leg_damping_flight=float(fl[B["leg_damping"]]), hip_damping_flight=0.0,
+            actuator_work_flight=float(fl[B["actuator"]]),
+            actuator_work_stance=float(st[B["actuator"]]), slip_duration=0.0)
+        self.stance = False
+        program = self.controller.on_foot_off(m, self.targets(self.t))
+        if program is not None:
+            _check_program(program)
+            self.program, self.pd_active, self.ctrl_td, self.mark_lo = program, True, None, now
+        g = self.gait
+        g.t_lo, g.stance_time, g.slip_duration = self.t, self.t - g.t_td, 0.0
+        W0, Wtd, W1 = self.gait_Q0, self.gait_td_Q, now["Q"]
+        g.actuator_work_flight = float(Wtd[0] - W0[0])
+        g.actuator_work_stance = float(W1[0] - Wtd[0])
+        g.leg_damping = float(W1[3] - W0[3])
+        g.energy_end = now["E"]
+        g.balance_residual = float(g.energy_end - g.energy_start
+                                   - (W1[0] - W0[0]) + (W1[3] - W0[3]))
+        self.gaits.append(g)
+        self.gait = GaitSummary(index=len(self.gaits), t_start=self.t, energy_start=now["E"])
+        self.gait_Q0 = now["Q"].copy()
+
+    def result(self, status: str = "complete") -> SimResult:
+        r = self.rec
+        n = len(r.t)
+        O = {nm: k for k, nm in enumerate(_SM_OUT)}
+        Y = np.array(r.y).reshape(n, -1)
+        QQ = np.array(self.rec_q).reshape(n, 8)
+        X = np.array(r.x).reshape(n, 8)
+        return SimResult(
+            model="SM", t=np.array(r.t), q=QQ[:, :4], qdot=QQ[:, 4:], qddot=np.zeros((n, 4)),
+            body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
+            F_t=Y[:, O["F_t"]], mode=np.array(r.mode, dtype=int),
+            energy=np.array(r.Q).reshape(n, len(BOOKS)),
+            mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.events,
+            gaits=self.gaits, status=status,
+            stats={"wall_time_s": time.perf_counter() - self.started})
+
+
 # --- the public entry ------------------------------------------------------------------------
 
 def simulate(robot: DetailedModelParams | SimpleModelParams,
@@ -755,9 +1028,18 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
     if not isinstance(controller, Controller):
         raise ValueError(f"controller = {controller!r} must be a controllers.base.Controller")
     if isinstance(robot, SimpleModelParams):
-        from monopod import simulate_sm
-        return simulate_sm.simulate_sm(robot, terrain, controller, initial, duration,
-                                       targets, opt)
+        if not isinstance(initial, SMState):
+            raise ValueError(f"initial = {initial!r} must be an SMState for the Simple Model")
+        sm = _SMRun(robot, terrain, controller, initial, float(duration), targets, opt)
+        try:
+            return sm.run()
+        except (RuntimeError, _Chatter) as exc:
+            if isinstance(exc, SimulationError):
+                raise
+            msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
+            q, qd = sm.q_qdot(sm.x)
+            raise SimulationError(msg, sm.t, "sm_stance" if sm.stance else "flight", q, qd,
+                                  sm.result(status=f"error: {msg}")) from exc
     if not isinstance(robot, DetailedModelParams):
         raise ValueError(f"robot = {robot!r} must be DetailedModelParams or SimpleModelParams")
     if not isinstance(initial, DMState):

@@ -1,0 +1,82 @@
+"""Terrain memory (Eqs. (19), (20), (22)) and terrain schedules."""
+import math
+
+import pytest
+
+from monopod import functions
+from monopod.params import FIG6_GROUND, MODERATE, SOFT, STIFF, FIG4_GROUND, RIGID
+from monopod.terrain import TerrainMemory, TerrainSchedule
+
+_RD = functions.load("residual_depth")
+
+
+def _memory(terrain, radius=0.005):
+    return TerrainMemory(terrain, radius, lambda *a: float(_RD(*a)))
+
+
+def test_fixed_lambda_residual_depth_closed_form():
+    """λ_c = 1, λ_r = λ: (22) gives y_e = y_cmax (1 − λ^(−1/n))."""
+    lam, n, y_c = 2.0, FIG4_GROUND.n, 0.02
+    mem = _memory(FIG4_GROUND.with_(fixed_lambda=lam))
+    pt = mem.point_at(0.0)
+    inst = mem.max_compression(pt, mem.start_instance(pt), y_c)
+    assert (inst.lambda_c, inst.lambda_r) == (1.0, lam)
+    assert inst.y_e == pytest.approx(y_c * (1 - lam ** (-1 / n)), rel=1e-12)
+
+
+def test_instances_chain_lambda_and_depth():
+    """Recompression: λ_c^{i+1} = λ_r^i, y_e^{i} carried; λ_r^i = 1 + a(1 − e^{−iβ}) (a=0.5, β=1)."""
+    mem = _memory(FIG6_GROUND)
+    pt = mem.point_at(0.0)
+    i1 = mem.max_compression(pt, mem.start_instance(pt), 1e-4)
+    assert i1.lambda_r == pytest.approx(1 + 0.5 * (1 - math.exp(-1)))
+    i2 = mem.start_instance(pt)
+    assert (i2.i, i2.lambda_c, i2.y_e_prev) == (2, i1.lambda_r, i1.y_e)
+    i2 = mem.max_compression(pt, i2, 2e-4)
+    assert i2.lambda_r == pytest.approx(1 + 0.5 * (1 - math.exp(-2)))
+    r = (i2.lambda_c / i2.lambda_r) ** (1 / FIG6_GROUND.n)
+    assert i2.y_e == pytest.approx(2e-4 * (1 - r) + i1.y_e * r, rel=1e-12)
+    assert i2.y_e > i1.y_e > 0
+
+
+def test_hunt_crossley_has_no_memory():
+    mem = _memory(SOFT.with_(model="hunt_crossley"))
+    pt = mem.point_at(0.0)
+    inst = mem.max_compression(pt, mem.start_instance(pt), 0.01)
+    assert (inst.lambda_c, inst.lambda_r, inst.y_e) == (1.0, 1.0, 0.0)
+
+
+def test_points_found_by_position():
+    mem = _memory(SOFT.with_(a=lambda i: 1.0), radius=0.005)
+    p = mem.point_at(0.10)
+    mem.max_compression(p, mem.start_instance(p), 0.01)
+    assert mem.point_at(0.103) is p                  # lands back in its crater
+    assert mem.point_at(0.2) is not p                # a fresh point further on
+    assert mem.surface_depth(0.101) == p.y_e > 0
+    assert mem.surface_depth(0.15) == 0.0
+    a, b, ye = mem.region(0.15)
+    assert (a, b, ye) == (pytest.approx(0.105), pytest.approx(0.195), 0.0)
+
+
+def test_bad_terrain_input():
+    with pytest.raises(ValueError, match="rigid"):
+        _memory(RIGID)
+    with pytest.raises(ValueError, match="contact_radius"):
+        _memory(SOFT, radius=0.0)
+    with pytest.raises(ValueError, match="mu_c"):
+        SOFT.with_(mu_c=0.9)
+    with pytest.raises(ValueError, match="fixed_lambda"):
+        FIG4_GROUND.with_(fixed_lambda=0.5)
+    with pytest.raises(ValueError, match="k_g"):
+        SOFT.with_(k_g=float("nan"))
+
+
+def test_schedule_by_time():
+    sch = TerrainSchedule.of([(0.0, STIFF), (2.0, MODERATE), (4.0, SOFT)])
+    assert sch.at(0.0) is STIFF and sch.at(2.0) is MODERATE and sch.at(9.0) is SOFT
+    assert sch.change_times() == [2.0, 4.0]
+    assert TerrainSchedule.of(SOFT).at(5.0) is SOFT
+    with pytest.raises(ValueError, match="start at 0"):
+        TerrainSchedule.of([(1.0, SOFT)])
+    with pytest.raises(ValueError, match="increase"):
+        TerrainSchedule.of([(0.0, SOFT), (0.0, STIFF)])
