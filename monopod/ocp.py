@@ -789,3 +789,112 @@ def _open_loop_simulation(robot, terrain, torque_t, torque, initial, duration, o
         raise sim.SimulationError(str(exc).splitlines()[-1], run.t, run.mode_name(),
                                   run.x[:4].copy(), run.x[4:8].copy(),
                                   run.result(status=f"error: {exc}")) from exc
+
+
+# --- the study entry points ----------------------------------------------------------------
+
+def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des: float,
+                 objective: str = "effort", guess: "str | StrideGuess" = "xmp2",
+                 settings: OcpSettings | None = None, resimulate_check: bool = True,
+                 functions: dict[str, ca.Function] | None = None) -> StrideSolution:
+    """Solve the periodic-stride OCP and re-simulate the result open-loop.
+
+    guess: 'xmp2' (x-MP-II's simulated steady stride), 'crude' (crude_guess) or a
+    StrideGuess. Raises OcpFailed when IPOPT does not succeed, ValueError on bad input.
+    The returned solution carries resimulation_defect (see resimulate).
+    """
+    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, functions)
+    if isinstance(guess, str):
+        if guess == "xmp2":
+            guess = xmp2_stride(robot, terrain, h_des, xdot_des).guess
+        elif guess == "crude":
+            guess = crude_guess(robot, h_des, xdot_des)
+        else:
+            raise ValueError(f"guess = {guess!r} must be 'xmp2', 'crude' or a StrideGuess")
+    elif not isinstance(guess, StrideGuess):
+        raise ValueError(f"guess = {guess!r} must be 'xmp2', 'crude' or a StrideGuess")
+    solution = problem.solve(guess)
+    if resimulate_check:
+        defect, detail = resimulate(solution, robot, terrain)
+        solution.resimulation_defect = defect
+        solution.resimulation_detail = {k: v for k, v in detail.items() if k != "result"}
+    return solution
+
+
+def body_height(q: np.ndarray, qdot: np.ndarray, robot: DetailedModelParams) -> np.ndarray:
+    """Body (hip) height y (m) of each row of q, from the generated dm_points (Eq. (25))."""
+    from monopod import functions
+    points = functions.load("dm_points").map(len(q))
+    return np.asarray(points(q.T, qdot.T, robot.vector())[0])[1]
+
+
+def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
+                    robot: DetailedModelParams, path: str | Path,
+                    reference_label: str = "x-MP-II") -> None:
+    """Torque, leg angle and body height over one stride (apex to apex): the optimum and,
+    if given, a simulated reference stride."""
+    from monopod.plotting import _save, plt
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
+    t_step = np.append(solution.torque_t, solution.period)
+    axes[0].step(t_step, np.append(solution.torque, solution.torque[-1]), where="post",
+                 label=f"optimal ({solution.objective})")
+    axes[1].plot(solution.t, np.degrees(solution.q[:, 1]), label="optimal")
+    axes[2].plot(solution.t, body_height(solution.q, solution.qdot, robot), label="optimal")
+    if reference is not None:
+        axes[0].plot(reference.t, reference.tau, label=reference_label)
+        axes[1].plot(reference.t, np.degrees(reference.q[:, 1]), label=reference_label)
+        axes[2].plot(reference.t, reference.body_pos[:, 1], label=reference_label)
+    edges = np.cumsum(solution.durations)[:-1]
+    for ax in axes:
+        for e in edges:
+            ax.axvline(e, color="0.7", lw=0.8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("hip torque τ (Nm)")
+    axes[1].set_ylabel("leg angle γ (deg)")
+    axes[2].set_ylabel("body height y (m)")
+    axes[2].set_xlabel("time from apex (s)")
+    axes[0].set_title(f"{solution.terrain}: h_des = {solution.h_des} m, "
+                      f"ẋ_des = {solution.xdot_des} m/s (grey: touchdown, max. "
+                      "compression, liftoff of the optimum)", fontsize=9)
+    _save(fig, Path(path))
+
+
+def cli_optimize(args) -> int:
+    """`monopod optimize`: args with terrain (Terrain or name), h_des, xdot_des, objective,
+    out (.npz or None), plot (.png or None). Prints the result; returns 0, or 1 on failure."""
+    from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+    terrain = args.terrain
+    if isinstance(terrain, str):
+        if terrain not in TABLE3_TERRAINS:
+            raise ValueError(f"terrain = {terrain!r} must be one of {sorted(TABLE3_TERRAINS)}")
+        terrain = TABLE3_TERRAINS[terrain]
+    robot = TABLE4_ROBOT
+    _validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
+    reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
+    try:
+        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
+                                reference.guess)
+    except OcpFailed as exc:
+        print(f"optimize: FAILED: {exc}")
+        return 1
+    xmp2_cost = reference.effort if args.objective == "effort" else reference.positive_work
+    unit = "N^2 m^2 s" if args.objective == "effort" else "J"
+    print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
+          f"objective {args.objective}")
+    print(f"  optimal cost {solution.cost:.4g} {unit}; x-MP-II {xmp2_cost:.4g} {unit} "
+          f"(ratio {xmp2_cost / solution.cost:.3g}; x-MP-II's stride: apex "
+          f"{reference.apex_height:.4f} m, speed {reference.apex_speed:.3f} m/s)")
+    print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
+          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
+    print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
+          f"{solution.solve_time_s:.2f} s; re-simulation defect "
+          f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        solution.save(args.out)
+        print(f"  wrote {args.out}")
+    if args.plot:
+        plot_comparison(solution, reference, robot, args.plot)
+        print(f"  wrote {args.plot}")
+    return 0
