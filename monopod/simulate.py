@@ -84,7 +84,9 @@ class SimOptions:
     contact_radius (m): a touchdown this close to a crater lands in it;
     max_events_per_stance: chattering bound (SimulationError beyond it);
     max_gaits: stop after this many liftoffs (None: run for the whole duration);
-    max_num_steps: IDAS step limit per integrator call (beyond it: SimulationError).
+    max_num_steps: IDAS step limit per integrator call (beyond it: SimulationError);
+    fall_height_fraction: the DM run stops (status 'fell at …', event 'fall') when the body
+    drops below this fraction of L (None: never).
     """
 
     rtol: float = 1e-6
@@ -98,6 +100,7 @@ class SimOptions:
     max_events_per_stance: int = 1000
     max_gaits: int | None = None
     max_num_steps: int = 200_000
+    fall_height_fraction: float | None = 0.5
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
@@ -194,13 +197,13 @@ def _gen(name: str) -> ca.Function:
 _P_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
             "tau_c", "kp", "kd", "gamma_td", "tau_max",
             "k_g", "b_g", "n", "lam", "y_e",
-            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b")
+            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall")
 _P = {n: k for k, n in enumerate(_P_NAMES)}
 
 # Outputs of every DM structure (same layout for all three), guards last.
 _DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "KE", "PE")
 _DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_sep", "g_tens", "g_maxc", "g_recomp",
-              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low")
+              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
 _DM_OUT = _DM_SIGNALS + _DM_GUARDS
 _O = {n: k for k, n in enumerate(_DM_OUT)}
 _GUARD_IDX = np.array([_O[g] for g in _DM_GUARDS])
@@ -265,6 +268,7 @@ class _DMStructures:
                 "g_cone_p": P["mu_s"] * F_g - F_t,
                 "g_cone_m": P["mu_s"] * F_g + F_t,
                 "g_low": -body_vel[1],
+                "g_fall": body_pos[1] - P["y_fall"],
             }
             rates = {g: outs[g] for g in _DM_GUARDS if g not in ("g_cone_p", "g_cone_m")}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
@@ -375,6 +379,9 @@ class _DMRun:
         self.recompressions = 0
         self.rebounds = 0
         self.started = time.perf_counter()
+        frac = opt.fall_height_fraction
+        self.y_fall = -_FAR if frac is None else frac * robot.L
+        self.fell = False
 
     # -- parameters and structures
     def _new_memory(self, index: int) -> TerrainMemory:
@@ -412,7 +419,8 @@ class _DMRun:
         return np.array([*r.vector(), tau_c, kp, kd, g_td, r.tau_max,
                          tr.k_g, tr.b_g, tr.n, lam, y_e,
                          s, tr.mu_c, tr.mu_s, self.opt.stick_speed,
-                         max(self.region[0], -_FAR), min(self.region[1], _FAR)])
+                         max(self.region[0], -_FAR), min(self.region[1], _FAR),
+                         self.y_fall])
 
     def active_guards(self) -> np.ndarray:
         c = self.contact
@@ -425,6 +433,7 @@ class _DMRun:
                 on |= {"g_stick", "g_rev"}
             else:
                 on |= {"g_cone_p", "g_cone_m"}
+        on.add("g_fall")
         return np.array([g in on for g in _DM_GUARDS])
 
     def time_events(self) -> list[tuple[float, str]]:
@@ -474,11 +483,11 @@ class _DMRun:
         while True:
             if self.opt.max_gaits is not None and len(self.gaits) >= self.opt.max_gaits:
                 break
-            if self.t >= self.duration - 1e-15:
+            if self.t >= self.duration - 1e-15 or self.fell:
                 break
             self.step()
         self.add_event("end")
-        return self.result()
+        return self.result(status=f"fell at t = {self.t:.6f} s" if self.fell else "complete")
 
     def step(self) -> None:
         kind = self.structure()
@@ -575,6 +584,9 @@ class _DMRun:
                          "crater surface (ẏ_g < −λ k_g / b_g); not modelled")
         elif g == "g_low":
             self.add_event("lowest_body", y_body=float(y[_O["y_b"]]))
+        elif g == "g_fall":
+            self.add_event("fall", y_body=float(y[_O["y_b"]]))
+            self.fell = True
 
     def time_event(self, kind: str) -> None:
         if kind == "terrain_change":
