@@ -1,0 +1,165 @@
+"""The Detailed Model hybrid simulation: modes, friction, terrain memory, controller calls,
+bad input and faults."""
+import math
+
+import numpy as np
+import pytest
+
+from monopod import simulate as S
+from monopod.controllers.base import Controller, Targets, TorqueProgram
+from monopod.controllers.pd import FixedPDController
+from monopod.params import FIG6_GROUND, RIGID, SOFT, STIFF, TABLE4_ROBOT
+from monopod.results import MODE_CODE, SimulationError
+
+TARGETS = Targets(0.33, 0.8)
+
+
+def _hop(terrain=STIFF, duration=0.8, **opt):
+    ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
+    ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8)
+    return S.simulate(TABLE4_ROBOT, terrain, ctrl, ini, duration, TARGETS,
+                      S.SimOptions(**opt)), ctrl
+
+
+@pytest.fixture(scope="module")
+def stiff_run():
+    return _hop()
+
+
+def test_friction_law_in_every_sample(stiff_run):
+    r, _ = stiff_run
+    mode = r.mode
+    stick = np.isin(mode, [MODE_CODE["compression_stick"], MODE_CODE["restitution_stick"]])
+    slip = np.isin(mode, [MODE_CODE["compression_slip"], MODE_CODE["restitution_slip"]])
+    assert stick.any() and slip.any()
+    # stick: the foot does not move and the force stays inside the cone (23)
+    assert np.abs(r.qdot[stick, 2]).max() < 1e-15
+    # (the stick→slip event sample itself lies past the cone boundary by <= event_tol)
+    inside = stick & ~np.isin(r.t, r.event_times("stick_to_slip"))
+    assert (np.abs(r.F_t[inside]) <= STIFF.mu_s * r.F_g[inside]).all()
+    # slip: Coulomb force against the foot's motion (23)
+    assert np.allclose(np.abs(r.F_t[slip]), STIFF.mu_c * r.F_g[slip], rtol=1e-12, atol=1e-12)
+    moving = slip & (np.abs(r.qdot[:, 2]) > 1e-3)
+    assert (np.sign(r.F_t[moving]) == -np.sign(r.qdot[moving, 2])).all()
+    # flight: no ground force; contact: the foot is inside the ground
+    assert (r.F_g[mode == MODE_CODE["flight"]] == 0).all()
+    assert (r.F_g >= 0).all()
+
+
+def test_gait_summary_and_events(stiff_run):
+    r, _ = stiff_run
+    kinds = [e.kind for e in r.events]
+    assert kinds[0] == "start" and kinds[-1] == "end"
+    assert np.all(np.diff([e.t for e in r.events]) >= 0)
+    g = r.gaits[1]
+    assert g.t_start < g.t_apex < g.t_td < g.t_lo
+    assert g.stance_time == pytest.approx(g.t_lo - g.t_td)
+    assert 0 <= g.slip_duration <= g.stance_time
+    k = np.argmin(np.abs(r.t - g.t_apex))
+    assert g.apex_height == pytest.approx(r.body_pos[k, 1], abs=1e-12)
+    assert abs(r.body_vel[k, 1]) <= 9.81 * 1e-9        # ẏ = 0 to g × event_tol
+    lo = r.events_of("liftoff")[1]
+    assert lo.t == g.t_lo
+
+
+def test_controller_measurement(stiff_run):
+    r, ctrl = stiff_run
+    assert len(ctrl.calls) == len(r.events_of("foot_off"))
+    m = ctrl.calls[1]
+    assert m.t_prev_lo == ctrl.calls[0].t_lo
+    assert m.t_td == pytest.approx(r.gaits[1].t_td) and m.t_lo == r.gaits[1].t_lo
+    assert m.q_td[3] == pytest.approx(0.0, abs=1e-9)     # the foot at the surface
+    assert m.body_vel_lo[1] > 0
+    inside = (r.t >= m.t_td) & (r.t <= m.t_lo)
+    assert m.y_body_min == pytest.approx(r.body_pos[inside, 1].min(), abs=1e-7)
+    assert m.y_body_min <= r.body_pos[inside, 1].min()
+    assert m.ground_work_normal < 0 and m.leg_damping_stance > 0
+    assert m.actuator_work_flight != 0 and m.leg_damping_flight > 0
+    assert 0 <= m.slip_duration <= m.stance_time
+
+
+def test_slip_torque_then_stance_torque():
+    ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
+    ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8, slip_torque=-3.0,
+                             slip_duration=0.02)
+    r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 0.4, TARGETS, S.SimOptions(max_gaits=1))
+    t_td = r.event_times("touchdown")[0]
+    sw = r.event_times("program_switch")[0]
+    assert sw == pytest.approx(t_td + 0.02, abs=1e-12)
+    contact = r.mode != MODE_CODE["flight"]
+    early = contact & (r.t < sw - 1e-9)
+    late = contact & (r.t > sw + 1e-9)
+    assert np.allclose(r.tau[early], -3.0) and np.allclose(r.tau[late], -0.8)
+    assert np.abs(r.tau).max() <= TABLE4_ROBOT.tau_max + 1e-12   # saturation at τ_max
+
+
+def test_recompressions_rebounds_and_crater_memory():
+    """Two-body-like vertical drop on the Fig. 6 ground: recompressions raise the impact
+    instance i at one point, y_e grows at every maximum compression (λ_r^i increasing)."""
+    robot = TABLE4_ROBOT.with_(m_l=0.1, I_l=0.1 * 0.3 ** 2 / 12)
+    ini = S.flight_state(robot, robot.L + 0.01, 0.0)
+    r = S.simulate(robot, FIG6_GROUND, FixedPDController(0.0, kp=0.0, kd=0.0), ini, 0.4,
+                   Targets(0.3, 0.0), S.SimOptions(dt_contact=1e-5, max_gaits=1))
+    mc = r.events_of("max_compression")
+    assert len(r.events_of("recompression")) >= 2
+    assert [e.info["i"] for e in mc] == list(range(1, len(mc) + 1))
+    y_e = [e.info["y_e"] for e in mc]
+    assert all(b > a for a, b in zip(y_e, y_e[1:]))
+    lam_r = [e.info["lambda_r"] for e in mc]
+    assert lam_r == pytest.approx([1 + 0.5 * (1 - math.exp(-i)) for i in range(1, len(mc) + 1)])
+    assert len(r.stats["terrain_points"]) == 1
+
+
+def test_bad_input():
+    ctrl = FixedPDController(0.05)
+    with pytest.raises(ValueError, match="below the ground"):
+        S.simulate(TABLE4_ROBOT, SOFT, ctrl, S.DMState((0.3, 0.0, 0.0, -0.01), (0, 0, 0, 0)),
+                   1.0, TARGETS)
+    with pytest.raises(ValueError, match="duration"):
+        S.simulate(TABLE4_ROBOT, SOFT, ctrl, S.flight_state(TABLE4_ROBOT, 0.35, 0.0), -1.0,
+                   TARGETS)
+    with pytest.raises(ValueError, match="rigid"):
+        S.simulate(TABLE4_ROBOT, RIGID, ctrl, S.flight_state(TABLE4_ROBOT, 0.35, 0.0), 1.0,
+                   TARGETS)
+    with pytest.raises(ValueError, match="finite"):
+        S.simulate(TABLE4_ROBOT, SOFT, ctrl,
+                   S.DMState((0.3, 0.0, 0.0, math.nan), (0, 0, 0, 0)), 1.0, TARGETS)
+    with pytest.raises(ValueError, match="rtol"):
+        S.SimOptions(rtol=0.0)
+    with pytest.raises(ValueError, match="M"):
+        TABLE4_ROBOT.with_(M=-1.0)
+    with pytest.raises(ValueError, match="gamma"):
+        S.flight_state(TABLE4_ROBOT, 0.35, 0.0, gamma=2.0)
+
+    class Bad(Controller):
+        def initial_program(self, targets):
+            return TorqueProgram(gamma_td=math.nan)
+
+        def on_foot_off(self, m, targets):
+            return None
+    with pytest.raises(ValueError, match="gamma_td"):
+        S.simulate(TABLE4_ROBOT, SOFT, Bad(), S.flight_state(TABLE4_ROBOT, 0.35, 0.0), 1.0,
+                   TARGETS)
+
+
+def test_integrator_failure_keeps_partial_result():
+    with pytest.raises(SimulationError) as info:
+        _hop(max_num_steps=30)
+    err = info.value
+    assert err.t > 0 and err.mode != "flight"   # failed in contact, after the flight
+    assert err.result is not None and err.result.status.startswith("error")
+    assert err.result.t[-1] == pytest.approx(err.t)
+    assert len(err.q) == 4 and np.isfinite(err.qdot).all()
+
+
+def test_chattering_bound_stops_with_clear_error():
+    with pytest.raises(SimulationError, match="chattering"):
+        _hop(max_events_per_stance=2)
+
+
+def test_fall_stops_the_run():
+    ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.0)
+    ctrl = FixedPDController(gamma_td=0.6, stance_torque=0.0)    # a touchdown angle too wide
+    r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 3.0, TARGETS)
+    assert r.status.startswith("fell")
+    assert r.events_of("fall")[0].info["y_body"] == pytest.approx(0.5 * TABLE4_ROBOT.L)
