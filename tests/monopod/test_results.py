@@ -1,5 +1,6 @@
 """SimResult persistence (.npz round trip, CSV export) and the typed error."""
 import csv
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -25,7 +26,7 @@ def test_npz_round_trip(run, tmp_path):
     for name in SimResult.ARRAYS:
         np.testing.assert_array_equal(getattr(back, name), getattr(run, name))
     assert [(e.t, e.kind) for e in back.events] == [(e.t, e.kind) for e in run.events]
-    assert back.gaits == run.gaits
+    np.testing.assert_equal([asdict(g) for g in back.gaits], [asdict(g) for g in run.gaits])
     assert back.status == run.status and back.model == "DM"
 
 
