@@ -132,17 +132,18 @@ class DMState:
 
 @dataclass(frozen=True)
 class SMState:
-    """Simple Model body state [x, y, ẋ, ẏ] (m, m/s), in flight, leg angle gamma (rad)."""
+    """Simple Model body state [x, y, ẋ, ẏ] (m, m/s) in flight; the massless leg is at
+    its PD target γ_td of the controller's initial program."""
 
     state: tuple[float, float, float, float]
-    gamma: float = 0.0
 
 
 def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: float,
                  forward_speed: float, gamma: float = 0.0,
                  vertical_speed: float = 0.0) -> DMState | SMState:
     """A flight state: body at (0, body_height) moving at (forward_speed, vertical_speed)
-    (m, m/s), leg at free length L and angle gamma (rad), no relative motion."""
+    (m, m/s), leg at free length L and angle gamma (rad), no relative motion. For the
+    Simple Model gamma is not used (its massless leg sits at the program's γ_td)."""
     for name, v in (("body_height", body_height), ("forward_speed", forward_speed),
                     ("gamma", gamma), ("vertical_speed", vertical_speed)):
         if not (isinstance(v, (int, float)) and math.isfinite(v)):
@@ -150,8 +151,7 @@ def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: fl
     if not abs(gamma) < math.pi / 2:
         raise ValueError(f"gamma = {gamma!r} must be in (-pi/2, pi/2) rad")
     if isinstance(robot, SimpleModelParams):
-        return SMState((0.0, float(body_height), float(forward_speed), float(vertical_speed)),
-                       float(gamma))
+        return SMState((0.0, float(body_height), float(forward_speed), float(vertical_speed)))
     L = robot.L
     q = (L, float(gamma), L * math.sin(gamma), body_height - L * math.cos(gamma))  # (24)-(25)
     return DMState(q, (0.0, 0.0, float(forward_speed), float(vertical_speed)))

@@ -31,7 +31,7 @@ def test_books_close_on_every_terrain(name):
 
 
 def test_books_close_on_rigid_ground_sm():
-    ini = S.flight_state(FIG2_ROBOT, 0.32, 1.0, gamma=0.08)
+    ini = S.flight_state(FIG2_ROBOT, 0.32, 1.0)
     ctrl = FixedPDController(gamma_td=0.08, stance_torque=-1.0)
     r = S.simulate(FIG2_ROBOT, RIGID, ctrl, ini, 1.0, Targets(0.33, 0.8),
                    S.SimOptions(rtol=1e-8, atol=1e-10, max_gaits=3))
