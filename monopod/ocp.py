@@ -102,7 +102,7 @@ class OcpSettings:
     collocation points (m).
     """
 
-    elements: tuple[int, int, int, int] = (14, 8, 8, 14)
+    elements: tuple[int, int, int, int] = (20, 12, 12, 20)
     degree: int = 3
     max_iter: int = 1000
     tol: float = 1e-8

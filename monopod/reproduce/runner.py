@@ -22,6 +22,7 @@ FIGURES: dict[str, str] = {
     "fig11": "monopod.reproduce.fig11",
     "fig12": "monopod.reproduce.fig12",
     "fig13": "monopod.reproduce.fig13",
+    "ocp": "monopod.reproduce.ocp",
 }
 
 

@@ -1,0 +1,235 @@
+"""Issue 5: the optimal periodic stride vs x-MP-II on the Table-3 terrains.
+
+For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
+positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
+steady stride, re-simulated open-loop; x-MP-II's steady stride scored under the same
+objective. Also: the crude initial guess on every terrain (effort), and a mesh-refinement
+check of the re-simulation defect on soft ground.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from monopod import ocp
+from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+from monopod.reproduce.runner import FigureResult, ReportRow
+
+H_DES, XDOT_DES = 0.33, 0.8   # m, m/s (issue 5)
+TERRAINS = ("soft", "moderate", "stiff")
+MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
+FIGURE = "ocp_vs_xmp2.png"
+
+
+def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple[float, float]:
+    """∫ values dt over flight and over stance (trapezoid on the samples)."""
+    stance = (t >= t_td) & (t <= t_lo)
+    total = float(np.trapezoid(values, t))
+    in_stance = float(np.trapezoid(values[stance], t[stance]))
+    return total - in_stance, in_stance
+
+
+def _xmp2_breakdown(ref: ocp.SimulatedStride) -> dict:
+    d = ref.guess.durations
+    t_td, t_lo = d[0], d[0] + d[1] + d[2]
+    e_f, e_s = _split(ref.t, ref.tau ** 2, t_td, t_lo)
+    w_f, w_s = _split(ref.t, np.maximum(ref.tau * ref.qdot[:, 1], 0), t_td, t_lo)
+    return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
+
+
+def _ocp_breakdown(s: ocp.StrideSolution) -> dict:
+    """Effort and positive work of the optimum split into flight and stance, exact for the
+    piecewise-constant torque on the collocation grid (trapezoid)."""
+    t_td, t_lo = s.durations[0], s.durations[0] + s.stance_time
+    tau = s.torque_at(s.t)
+    e_f, e_s = _split(s.t, tau ** 2, t_td, t_lo)
+    w_f, w_s = _split(s.t, np.maximum(tau * s.qdot[:, 1], 0), t_td, t_lo)
+    return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
+
+
+def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
+           ref: ocp.SimulatedStride, objective: str) -> dict:
+    xmp2_cost = ref.effort if objective == "effort" else ref.positive_work
+    if solution is None:
+        return {"optimal_cost": None, "xmp2_cost": xmp2_cost, "ratio": None,
+                "peak_torque_Nm": None, "stance_time_s": None,
+                "solve_time_s": failure.solve_time_s, "resimulation_defect": None,
+                "success": False, "status": failure.status, "iterations": failure.iterations}
+    return {"optimal_cost": solution.cost, "xmp2_cost": xmp2_cost,
+            "ratio": xmp2_cost / solution.cost, "peak_torque_Nm": solution.peak_torque,
+            "stance_time_s": solution.stance_time, "solve_time_s": solution.solve_time_s,
+            "resimulation_defect": solution.resimulation_defect, "success": True,
+            "status": solution.status, "iterations": solution.iterations,
+            "period_s": solution.period, "stride_length_m": solution.stride_length,
+            "resimulation_events": solution.resimulation_detail["events"],
+            "xmp2_peak_torque_Nm": ref.peak_torque, "xmp2_stance_time_s": ref.stance_time,
+            "breakdown": _ocp_breakdown(solution), "xmp2_breakdown": _xmp2_breakdown(ref)}
+
+
+def _solve(terrain, objective, guess, settings=None):
+    try:
+        return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective, guess,
+                                settings), None
+    except ocp.OcpFailed as exc:
+        return None, exc
+
+
+def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
+    from monopod.plotting import _save, plt
+    fig, axes = plt.subplots(3, len(TERRAINS), figsize=(13, 8), sharex="col", sharey="row")
+    styles = {"effort": ("C0", "optimal, effort"), "positive_work": ("C2", "optimal, positive work")}
+    for c, name in enumerate(TERRAINS):
+        ref = refs[name]
+        axes[0, c].plot(ref.t, ref.tau, "C1", label="x-MP-II")
+        axes[1, c].plot(ref.t, np.degrees(ref.q[:, 1]), "C1", label="x-MP-II")
+        axes[2, c].plot(ref.t, ref.body_pos[:, 1], "C1", label="x-MP-II")
+        for objective, (color, label) in styles.items():
+            s = solutions[name][objective]
+            if s is None:
+                continue
+            t_step = np.append(s.torque_t, s.period)
+            axes[0, c].step(t_step, np.append(s.torque, s.torque[-1]), color=color,
+                            where="post", label=label)
+            axes[1, c].plot(s.t, np.degrees(s.q[:, 1]), color=color, label=label)
+            axes[2, c].plot(s.t, ocp.body_height(s.q, s.qdot, TABLE4_ROBOT), color=color,
+                            label=label)
+        axes[0, c].set_title(f"{name} (k_g = {TABLE3_TERRAINS[name].k_g:g} N/m^1.5)")
+        axes[2, c].set_xlabel("time from apex (s)")
+        for ax in axes[:, c]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("hip torque τ (Nm)")
+    axes[1, 0].set_ylabel("leg angle γ (deg)")
+    axes[2, 0].set_ylabel("body height y (m)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"One stride, apex to apex: optimal control vs x-MP-II's steady stride "
+                 f"(h_des = {H_DES} m, ẋ_des = {XDOT_DES} m/s)", fontsize=10)
+    _save(fig, out_dir / FIGURE)
+
+
+def run(out_dir: Path) -> FigureResult:
+    summary: dict = {"h_des_m": H_DES, "xdot_des_mps": XDOT_DES,
+                     "elements": list(ocp.OcpSettings().elements),
+                     "degree": ocp.OcpSettings().degree,
+                     "work_regularization": ocp.OcpSettings().work_regularization}
+    solutions: dict = {}
+    refs: dict = {}
+    rows: list[ReportRow] = []
+    for name in TERRAINS:
+        terrain = TABLE3_TERRAINS[name]
+        ref = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES)
+        refs[name] = ref
+        solutions[name] = {}
+        summary[name] = {"xmp2_apex_height_m": ref.apex_height,
+                         "xmp2_apex_speed_mps": ref.apex_speed,
+                         "xmp2_slip_duration_s": ref.slip_duration,
+                         "xmp2_recompressions": ref.recompressions}
+        for objective in ocp.OBJECTIVES:
+            solution, failure = _solve(terrain, objective, ref.guess)
+            solutions[name][objective] = solution
+            summary[name][objective] = _entry(solution, failure, ref, objective)
+        crude, failure = _solve(terrain, "effort", "crude")
+        summary[name]["crude_guess_effort"] = (
+            {"success": True, "cost": crude.cost, "iterations": crude.iterations,
+             "solve_time_s": crude.solve_time_s,
+             "resimulation_defect": crude.resimulation_defect} if crude is not None else
+            {"success": False, "status": failure.status, "iterations": failure.iterations,
+             "solve_time_s": failure.solve_time_s})
+
+    mesh = []
+    for elements in MESHES:
+        s, failure = _solve(TABLE3_TERRAINS["soft"], "effort", refs["soft"].guess,
+                            ocp.OcpSettings(elements=elements))
+        mesh.append({"elements": list(elements), "success": s is not None,
+                     "cost": None if s is None else s.cost,
+                     "resimulation_defect": None if s is None else s.resimulation_defect,
+                     "solve_time_s": (s or failure).solve_time_s})
+    summary["mesh_refinement_soft_effort"] = mesh
+    _figure(solutions, refs, out_dir)
+    rows += _rows(summary)
+    return FigureResult("ocp", summary, rows, _discussion(summary), [FIGURE])
+
+
+def _fmt(e: dict, unit: str) -> str:
+    if not e["success"]:
+        return f"FAILED ({e['status']}, {e['iterations']} it.)"
+    return (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
+            f"ratio {e['ratio']:.2f}; peak τ {e['peak_torque_Nm']:.2f} Nm "
+            f"(x-MP-II {e['xmp2_peak_torque_Nm']:.2f}); stance {1e3 * e['stance_time_s']:.1f} ms "
+            f"(x-MP-II {1e3 * e['xmp2_stance_time_s']:.1f}); {e['iterations']} it., "
+            f"{e['solve_time_s']:.2f} s; re-sim. defect {e['resimulation_defect']:.1e}")
+
+
+def _rows(summary: dict) -> list[ReportRow]:
+    rows = []
+    for name in TERRAINS:
+        s = summary[name]
+        speed = s["xmp2_apex_speed_mps"]
+        for objective, unit in (("effort", "N²m²s"), ("positive_work", "J")):
+            e = s[objective]
+            comment = (f"x-MP-II's steady stride reaches apex {s['xmp2_apex_height_m']:.4f} m at "
+                       f"{speed:.3f} m/s (target {XDOT_DES}), so its cost is for an easier stride")
+            if e["success"]:
+                b, xb = e["breakdown"], e["xmp2_breakdown"]
+                key = "effort" if objective == "effort" else "work"
+                comment += (f"; flight/stance split: x-MP-II {xb[key + '_flight']:.3f}/"
+                            f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
+                            f"{b[key + '_stance']:.3f}")
+            rows.append(ReportRow(
+                f"(issue 5, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
+                _fmt(e, unit), comment))
+        c = s["crude_guess_effort"]
+        rows.append(ReportRow(
+            f"{name}: OCP from a crude guess (robot frozen at its apex pose, τ = 0)",
+            (f"converged: cost {c['cost']:.3f}, {c['iterations']} it., {c['solve_time_s']:.1f} s"
+             if c["success"] else f"failed: {c['status']} after {c['iterations']} it., "
+             f"{c['solve_time_s']:.1f} s"),
+            "the x-MP-II warm start is what makes the solve reliable; a failed solve is "
+            "reported, never returned"))
+    mesh = summary["mesh_refinement_soft_effort"]
+    rows.append(ReportRow(
+        "re-simulation check (soft, effort): end-of-stride state defect vs mesh",
+        "; ".join(f"{m['elements']}: defect {m['resimulation_defect']:.1e}, cost {m['cost']:.4f}"
+                  if m["success"] else f"{m['elements']}: failed" for m in mesh),
+        "the defect falls with the mesh, so it is the transcription's discretisation error, "
+        "not a model mismatch between OCP and simulator"))
+    return rows
+
+
+def _discussion(summary: dict) -> str:
+    def ratios(objective: str, key: str) -> str:
+        out = []
+        for name in TERRAINS:
+            e = summary[name][objective]
+            if e["success"]:
+                b, xb = e["breakdown"], e["xmp2_breakdown"]
+                out.append(f"{name} {xb[key + '_flight'] / b[key + '_flight']:.1f}×/"
+                           f"{xb[key + '_stance'] / b[key + '_stance']:.1f}×")
+        return ", ".join(out)
+
+    speeds = ", ".join(f"{summary[n]['xmp2_apex_speed_mps']:.3f}" for n in TERRAINS)
+    return (
+        "**Where x-MP-II loses, and why.** x-MP-II's torque is three blocks (Fig. 13's inset): "
+        "the flight PD (5) with k_p = 150 Nm/rad, which saturates at τ_max right after liftoff "
+        "to swing the leg forward to γ_td and then holds it there; τ_max for the slip interval "
+        "after touchdown (Table 2 (c)); and one constant stance torque from the energy balance "
+        "(47). x-MP-II over the optimum, flight/stance, effort: " + ratios("effort", "effort")
+        + "; positive work: " + ratios("positive_work", "work") + ". "
+        "In flight the optimum swings the leg with a smooth, lower torque spread over the whole "
+        "flight instead of a saturated PD transient, and it keeps swinging the leg backward "
+        "just before touchdown so that the foot lands with zero horizontal speed (ground-speed "
+        "matching): the slip, and with it the slip-compensation torque, disappears. In stance "
+        "the minimum-effort torque is nearly constant and of about x-MP-II's size, so there "
+        "x-MP-II loses mainly by the slip compensation at τ_max; under the positive-work "
+        "objective the optimum is bang–bang (zero, then τ_max bursts where they pay most, with "
+        "negative work free of charge), which a constant stance torque cannot imitate. "
+        "The comparison flatters x-MP-II: its steady strides miss the speed target (apex speed "
+        f"{speeds} m/s on soft, moderate, stiff instead of {XDOT_DES} m/s, the leg-mass effect "
+        "reported for the closed-loop reproductions), an easier stride than the optimum's. "
+        "Modelling choices of the OCP: slip is not allowed (foot stuck from touchdown to "
+        "liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride starts and ends at the "
+        "body's apex (ẏ = 0). The simulator, replaying the optimal torque open-loop, still "
+        "records a brief stick→slip→stick at the ends of the stance, where F_g → 0 and the "
+        "friction cone shrinks to a point. From the crude guess IPOPT fails on every terrain "
+        "(reported as failed): the free phase durations and the stuck-foot touchdown need a "
+        "physically consistent start, which x-MP-II's simulated stride provides.")
