@@ -48,6 +48,11 @@ def _plain(expr, width: int = 60) -> str:
     return text if len(text) <= width else text[: width - 1] + "…"
 
 
+def _cell(expr) -> str:
+    """Inline LaTeX for a Markdown table cell (a bare | would end the cell)."""
+    return "$" + _latex(expr).replace("|", r"\vert ") + "$"
+
+
 def table_rows(sections: list[Section]) -> list[tuple[str, str, str, str, str]]:
     """(item, printed, derived, status, note) for every check of every section."""
     return [(c.item, _plain(c.printed), _plain(c.derived), c.status, c.note)
@@ -86,8 +91,8 @@ def derivation_markdown(sections: list[Section]) -> str:
         if s.checks:
             out += ["| item | printed | derived | status | note |", "|---|---|---|---|---|"]
             for c in s.checks:
-                printed = "—" if c.printed is None else f"${_latex(c.printed)}$"
-                out.append(f"| {c.item} | {printed} | ${_latex(c.derived)}$ | {c.status} | {c.note} |")
+                printed = "—" if c.printed is None else _cell(c.printed)
+                out.append(f"| {c.item} | {printed} | {_cell(c.derived)} | {c.status} | {c.note} |")
             out.append("")
         if s.functions:
             out += ["Generated functions:", ""]
@@ -96,7 +101,7 @@ def derivation_markdown(sections: list[Section]) -> str:
                 outs = ", ".join(n for n, _ in f.outputs)
                 out.append(f"- `{f.name}({ins}) → ({outs})`: {f.doc}")
             out.append("")
-    return "\n".join(out).replace("|", "|") + "\n"
+    return "\n".join(out) + "\n"
 
 
 def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list[str]:

@@ -86,6 +86,10 @@ extern "C" {
 #define casadi_f58 CASADI_PREFIX(f58)
 #define casadi_f59 CASADI_PREFIX(f59)
 #define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f60 CASADI_PREFIX(f60)
+#define casadi_f61 CASADI_PREFIX(f61)
+#define casadi_f62 CASADI_PREFIX(f62)
+#define casadi_f63 CASADI_PREFIX(f63)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
@@ -13304,8 +13308,2953 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t)->(y,ydot) */
+/* xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s,E_des,E_lo) */
 static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29;
+  a00=arg[18]? arg[18][0] : 0;
+  a01=arg[17]? arg[17][0] : 0;
+  a00=(a00+a01);
+  a01=arg[19]? arg[19][0] : 0;
+  a00=(a00-a01);
+  a01=5.0000000000000000e-01;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=(a01*a02);
+  a04=arg[6]? arg[6][0] : 0;
+  a04=casadi_sq(a04);
+  a03=(a03*a04);
+  a00=(a00+a03);
+  a05=arg[1]? arg[1][0] : 0;
+  a06=(a01*a05);
+  a06=(a06*a04);
+  a00=(a00+a06);
+  a04=-5.0000000000000000e-01;
+  a07=arg[2]? arg[2][0] : 0;
+  a08=(a04*a07);
+  a09=arg[13]? arg[13][0] : 0;
+  a10=casadi_sq(a09);
+  a08=(a08*a10);
+  a00=(a00+a08);
+  a08=(a04*a02);
+  a11=arg[12]? arg[12][0] : 0;
+  a12=casadi_sq(a11);
+  a08=(a08*a12);
+  a00=(a00+a08);
+  a08=(a04*a02);
+  a13=arg[14]? arg[14][0] : 0;
+  a14=casadi_sq(a13);
+  a08=(a08*a14);
+  a00=(a00+a08);
+  a08=(a04*a02);
+  a15=arg[15]? arg[15][0] : 0;
+  a16=casadi_sq(a15);
+  a08=(a08*a16);
+  a00=(a00+a08);
+  a08=arg[3]? arg[3][0] : 0;
+  a17=(a04*a08);
+  a18=arg[4]? arg[4][0] : 0;
+  a19=casadi_sq(a18);
+  a17=(a17*a19);
+  a00=(a00+a17);
+  a17=(a04*a08);
+  a20=arg[9]? arg[9][0] : 0;
+  a21=casadi_sq(a20);
+  a17=(a17*a21);
+  a00=(a00+a17);
+  a17=(a04*a05);
+  a17=(a17*a14);
+  a00=(a00+a17);
+  a17=(a04*a05);
+  a17=(a17*a16);
+  a00=(a00+a17);
+  a17=-1.2500000000000000e-01;
+  a22=(a17*a05);
+  a22=(a22*a12);
+  a00=(a00+a22);
+  a22=arg[7]? arg[7][0] : 0;
+  a23=(a22*a02);
+  a24=arg[5]? arg[5][0] : 0;
+  a23=(a23*a24);
+  a00=(a00+a23);
+  a22=(a22*a24);
+  a22=(a22*a05);
+  a00=(a00+a22);
+  a25=(a18*a08);
+  a25=(a25*a20);
+  a00=(a00+a25);
+  a25=arg[11]? arg[11][0] : 0;
+  a26=(a25*a02);
+  a26=(a26*a24);
+  a00=(a00-a26);
+  a26=(a25*a24);
+  a26=(a26*a05);
+  a00=(a00-a26);
+  a26=(a04*a02);
+  a26=(a26*a10);
+  a26=(a26*a21);
+  a00=(a00+a26);
+  a17=(a17*a05);
+  a17=(a17*a10);
+  a17=(a17*a21);
+  a00=(a00+a17);
+  a17=(a11*a13);
+  a17=(a17*a02);
+  a26=arg[10]? arg[10][0] : 0;
+  a27=sin(a26);
+  a17=(a17*a27);
+  a00=(a00+a17);
+  a17=(a01*a11);
+  a17=(a17*a13);
+  a17=(a17*a05);
+  a17=(a17*a27);
+  a00=(a00+a17);
+  a17=(a11*a15);
+  a17=(a17*a02);
+  a28=cos(a26);
+  a17=(a17*a28);
+  a00=(a00-a17);
+  a17=(a02*a24);
+  a17=(a17*a20);
+  a17=(a17*a28);
+  a00=(a00-a17);
+  a17=(a04*a11);
+  a17=(a17*a15);
+  a17=(a17*a05);
+  a17=(a17*a28);
+  a00=(a00+a17);
+  a17=(a04*a18);
+  a17=(a17*a24);
+  a17=(a17*a05);
+  a29=arg[8]? arg[8][0] : 0;
+  a29=cos(a29);
+  a17=(a17*a29);
+  a00=(a00+a17);
+  a29=(a04*a24);
+  a29=(a29*a20);
+  a29=(a29*a05);
+  a29=(a29*a28);
+  a00=(a00+a29);
+  a29=(a09*a13);
+  a29=(a29*a02);
+  a29=(a29*a20);
+  a29=(a29*a28);
+  a00=(a00+a29);
+  a29=(a09*a15);
+  a29=(a29*a02);
+  a29=(a29*a20);
+  a29=(a29*a27);
+  a00=(a00+a29);
+  a29=(a01*a09);
+  a29=(a29*a13);
+  a29=(a29*a20);
+  a29=(a29*a05);
+  a29=(a29*a28);
+  a00=(a00+a29);
+  a29=(a01*a09);
+  a29=(a29*a15);
+  a29=(a29*a20);
+  a29=(a29*a05);
+  a29=(a29*a27);
+  a00=(a00+a29);
+  a29=arg[16]? arg[16][0] : 0;
+  a26=(a26-a29);
+  a00=(a00/a26);
+  if (res[0]!=0) res[0][0]=a00;
+  a03=(a03+a06);
+  a03=(a03+a23);
+  a03=(a03+a22);
+  a03=(a03+a17);
+  if (res[1]!=0) res[1][0]=a03;
+  a07=(a01*a07);
+  a07=(a07*a10);
+  a03=(a01*a02);
+  a03=(a03*a12);
+  a07=(a07+a03);
+  a03=(a01*a02);
+  a03=(a03*a14);
+  a07=(a07+a03);
+  a03=(a01*a02);
+  a03=(a03*a16);
+  a07=(a07+a03);
+  a03=(a01*a08);
+  a03=(a03*a19);
+  a07=(a07+a03);
+  a03=(a01*a08);
+  a03=(a03*a21);
+  a07=(a07+a03);
+  a03=(a01*a05);
+  a03=(a03*a14);
+  a07=(a07+a03);
+  a03=(a01*a05);
+  a03=(a03*a16);
+  a07=(a07+a03);
+  a03=1.2500000000000000e-01;
+  a16=(a03*a05);
+  a16=(a16*a12);
+  a07=(a07+a16);
+  a16=(a25*a02);
+  a16=(a16*a24);
+  a07=(a07+a16);
+  a25=(a25*a24);
+  a25=(a25*a05);
+  a07=(a07+a25);
+  a25=(a01*a02);
+  a25=(a25*a10);
+  a25=(a25*a21);
+  a07=(a07+a25);
+  a18=(a18*a08);
+  a18=(a18*a20);
+  a07=(a07-a18);
+  a03=(a03*a05);
+  a03=(a03*a10);
+  a03=(a03*a21);
+  a07=(a07+a03);
+  a03=(a11*a15);
+  a03=(a03*a02);
+  a03=(a03*a28);
+  a07=(a07+a03);
+  a03=(a02*a24);
+  a03=(a03*a20);
+  a03=(a03*a28);
+  a07=(a07+a03);
+  a03=(a01*a11);
+  a03=(a03*a15);
+  a03=(a03*a05);
+  a03=(a03*a28);
+  a07=(a07+a03);
+  a01=(a01*a24);
+  a01=(a01*a20);
+  a01=(a01*a05);
+  a01=(a01*a28);
+  a07=(a07+a01);
+  a01=(a11*a13);
+  a01=(a01*a02);
+  a01=(a01*a27);
+  a07=(a07-a01);
+  a11=(a04*a11);
+  a11=(a11*a13);
+  a11=(a11*a05);
+  a11=(a11*a27);
+  a07=(a07+a11);
+  a11=(a09*a13);
+  a11=(a11*a02);
+  a11=(a11*a20);
+  a11=(a11*a28);
+  a07=(a07-a11);
+  a11=(a09*a15);
+  a11=(a11*a02);
+  a11=(a11*a20);
+  a11=(a11*a27);
+  a07=(a07-a11);
+  a11=(a04*a09);
+  a11=(a11*a13);
+  a11=(a11*a20);
+  a11=(a11*a05);
+  a11=(a11*a28);
+  a07=(a07+a11);
+  a04=(a04*a09);
+  a04=(a04*a15);
+  a04=(a04*a20);
+  a04=(a04*a05);
+  a04=(a04*a27);
+  a07=(a07+a04);
+  if (res[2]!=0) res[2][0]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f48(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_full_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_full_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void xmp2_stance_torque_full_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_torque_full_n_in(void) { return 20;}
+
+CASADI_SYMBOL_EXPORT casadi_int xmp2_stance_torque_full_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real xmp2_stance_torque_full_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_full_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "m_l";
+    case 2: return "I_l";
+    case 3: return "k";
+    case 4: return "L";
+    case 5: return "g";
+    case 6: return "xdot_des";
+    case 7: return "h_des";
+    case 8: return "gamma_td";
+    case 9: return "l_lo";
+    case 10: return "gamma_lo";
+    case 11: return "y_ft_lo";
+    case 12: return "ldot_lo";
+    case 13: return "gammadot_lo";
+    case 14: return "xdot_ft_lo";
+    case 15: return "ydot_ft_lo";
+    case 16: return "gamma_td_prev";
+    case 17: return "E_gdis";
+    case 18: return "E_damp";
+    case 19: return "E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_full_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau_s";
+    case 1: return "E_des";
+    case 2: return "E_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_full_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_full_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 20;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz])->(jac_tau_s_M,jac_tau_s_m_l,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_gamma_td,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_y_ft_lo,jac_tau_s_ldot_lo,jac_tau_s_gammadot_lo,jac_tau_s_xdot_ft_lo,jac_tau_s_ydot_ft_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf,jac_E_des_M,jac_E_des_m_l,jac_E_des_I_l[1x1,0nz],jac_E_des_k[1x1,0nz],jac_E_des_L,jac_E_des_g,jac_E_des_xdot_des,jac_E_des_h_des,jac_E_des_gamma_td,jac_E_des_l_lo[1x1,0nz],jac_E_des_gamma_lo[1x1,0nz],jac_E_des_y_ft_lo[1x1,0nz],jac_E_des_ldot_lo[1x1,0nz],jac_E_des_gammadot_lo[1x1,0nz],jac_E_des_xdot_ft_lo[1x1,0nz],jac_E_des_ydot_ft_lo[1x1,0nz],jac_E_des_gamma_td_prev[1x1,0nz],jac_E_des_E_gdis[1x1,0nz],jac_E_des_E_damp[1x1,0nz],jac_E_des_E_mf[1x1,0nz],jac_E_lo_M,jac_E_lo_m_l,jac_E_lo_I_l,jac_E_lo_k,jac_E_lo_L,jac_E_lo_g,jac_E_lo_xdot_des[1x1,0nz],jac_E_lo_h_des[1x1,0nz],jac_E_lo_gamma_td[1x1,0nz],jac_E_lo_l_lo,jac_E_lo_gamma_lo,jac_E_lo_y_ft_lo,jac_E_lo_ldot_lo,jac_E_lo_gammadot_lo,jac_E_lo_xdot_ft_lo,jac_E_lo_ydot_ft_lo,jac_E_lo_gamma_td_prev[1x1,0nz],jac_E_lo_E_gdis[1x1,0nz],jac_E_lo_E_damp[1x1,0nz],jac_E_lo_E_mf[1x1,0nz]) */
+static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81;
+  a00=arg[13]? arg[13][0] : 0;
+  a01=arg[15]? arg[15][0] : 0;
+  a02=(a00*a01);
+  a03=arg[9]? arg[9][0] : 0;
+  a04=arg[10]? arg[10][0] : 0;
+  a05=sin(a04);
+  a06=arg[16]? arg[16][0] : 0;
+  a06=(a04-a06);
+  a07=(a05/a06);
+  a08=(a03*a07);
+  a09=(a02*a08);
+  a10=arg[14]? arg[14][0] : 0;
+  a11=(a00*a10);
+  a12=cos(a04);
+  a13=(a12/a06);
+  a14=(a03*a13);
+  a15=(a11*a14);
+  a09=(a09+a15);
+  a15=arg[5]? arg[5][0] : 0;
+  a16=(a12/a06);
+  a17=(a03*a16);
+  a18=(a15*a17);
+  a09=(a09-a18);
+  a18=arg[12]? arg[12][0] : 0;
+  a19=(a18*a01);
+  a20=(a12/a06);
+  a21=(a19*a20);
+  a09=(a09-a21);
+  a21=(a18*a10);
+  a22=(a05/a06);
+  a23=(a21*a22);
+  a09=(a09+a23);
+  a23=-5.0000000000000000e-01;
+  a24=casadi_sq(a00);
+  a25=casadi_sq(a03);
+  a26=(a25/a06);
+  a27=(a24*a26);
+  a27=(a23*a27);
+  a09=(a09+a27);
+  a27=arg[11]? arg[11][0] : 0;
+  a28=(a15/a06);
+  a29=(a27*a28);
+  a09=(a09-a29);
+  a29=arg[7]? arg[7][0] : 0;
+  a30=(a15/a06);
+  a31=(a29*a30);
+  a09=(a09+a31);
+  a31=casadi_sq(a01);
+  a32=(a31/a06);
+  a32=(a23*a32);
+  a09=(a09+a32);
+  a32=casadi_sq(a10);
+  a33=(a32/a06);
+  a33=(a23*a33);
+  a09=(a09+a33);
+  a33=casadi_sq(a18);
+  a34=(a33/a06);
+  a34=(a23*a34);
+  a09=(a09+a34);
+  a34=5.0000000000000000e-01;
+  a35=arg[6]? arg[6][0] : 0;
+  a36=casadi_sq(a35);
+  a37=(a36/a06);
+  a37=(a34*a37);
+  a09=(a09+a37);
+  if (res[0]!=0) res[0][0]=a09;
+  a09=(a34*a00);
+  a37=(a09*a01);
+  a38=(a37*a03);
+  a39=(a05/a06);
+  a40=(a38*a39);
+  a41=(a34*a00);
+  a42=(a41*a10);
+  a43=(a42*a03);
+  a44=(a12/a06);
+  a45=(a43*a44);
+  a40=(a40+a45);
+  a45=(a23*a15);
+  a46=(a45*a03);
+  a47=(a12/a06);
+  a48=(a46*a47);
+  a40=(a40+a48);
+  a48=arg[4]? arg[4][0] : 0;
+  a49=(a23*a48);
+  a50=(a49*a15);
+  a51=arg[8]? arg[8][0] : 0;
+  a52=cos(a51);
+  a53=(a52/a06);
+  a54=(a50*a53);
+  a40=(a40+a54);
+  a54=(a23*a18);
+  a55=(a54*a01);
+  a56=(a12/a06);
+  a57=(a55*a56);
+  a40=(a40+a57);
+  a57=(a34*a18);
+  a58=(a57*a10);
+  a59=(a05/a06);
+  a60=(a58*a59);
+  a40=(a40+a60);
+  a60=-1.2500000000000000e-01;
+  a61=(a25/a06);
+  a62=(a24*a61);
+  a62=(a60*a62);
+  a40=(a40+a62);
+  a62=(a27*a15);
+  a63=(a62/a06);
+  a40=(a40-a63);
+  a63=(a29*a15);
+  a64=(a63/a06);
+  a40=(a40+a64);
+  a64=(a33/a06);
+  a64=(a60*a64);
+  a40=(a40+a64);
+  a64=(a31/a06);
+  a64=(a23*a64);
+  a40=(a40+a64);
+  a64=(a32/a06);
+  a64=(a23*a64);
+  a40=(a40+a64);
+  a64=(a36/a06);
+  a64=(a34*a64);
+  a40=(a40+a64);
+  if (res[1]!=0) res[1][0]=a40;
+  a40=(a24/a06);
+  a40=(a23*a40);
+  if (res[2]!=0) res[2][0]=a40;
+  a40=(a03/a06);
+  a64=(a48*a40);
+  a65=(a25/a06);
+  a65=(a23*a65);
+  a64=(a64+a65);
+  a65=casadi_sq(a48);
+  a66=(a65/a06);
+  a66=(a23*a66);
+  a64=(a64+a66);
+  if (res[3]!=0) res[3][0]=a64;
+  a64=arg[1]? arg[1][0] : 0;
+  a53=(a64*a53);
+  a66=(a15*a53);
+  a66=(a23*a66);
+  a67=arg[3]? arg[3][0] : 0;
+  a40=(a67*a40);
+  a66=(a66+a40);
+  a40=(2.*a48);
+  a68=(a23*a67);
+  a69=(a68/a06);
+  a69=(a40*a69);
+  a66=(a66+a69);
+  if (res[4]!=0) res[4][0]=a66;
+  a47=(a64*a47);
+  a66=(a03*a47);
+  a66=(a23*a66);
+  a53=(a49*a53);
+  a66=(a66+a53);
+  a53=arg[0]? arg[0][0] : 0;
+  a17=(a53*a17);
+  a66=(a66-a17);
+  a17=(a64/a06);
+  a69=(a27*a17);
+  a66=(a66-a69);
+  a69=(a27*a53);
+  a70=(a69/a06);
+  a66=(a66-a70);
+  a70=(a64/a06);
+  a71=(a29*a70);
+  a66=(a66+a71);
+  a71=(a29*a53);
+  a72=(a71/a06);
+  a66=(a66+a72);
+  if (res[5]!=0) res[5][0]=a66;
+  a35=(2.*a35);
+  a66=(a34*a64);
+  a72=(a66/a06);
+  a73=(a34*a53);
+  a74=(a73/a06);
+  a72=(a72+a74);
+  a72=(a35*a72);
+  if (res[6]!=0) res[6][0]=a72;
+  a70=(a15*a70);
+  a30=(a53*a30);
+  a70=(a70+a30);
+  if (res[7]!=0) res[7][0]=a70;
+  a51=sin(a51);
+  a70=(a50*a64);
+  a30=(a70/a06);
+  a30=(a51*a30);
+  a30=(-a30);
+  if (res[8]!=0) res[8][0]=a30;
+  a39=(a64*a39);
+  a37=(a37*a39);
+  a44=(a64*a44);
+  a42=(a42*a44);
+  a37=(a37+a42);
+  a02=(a02*a53);
+  a07=(a02*a07);
+  a37=(a37+a07);
+  a11=(a11*a53);
+  a13=(a11*a13);
+  a37=(a37+a13);
+  a45=(a45*a47);
+  a37=(a37+a45);
+  a45=(a53*a15);
+  a16=(a45*a16);
+  a37=(a37-a16);
+  a16=(a48*a67);
+  a47=(a16/a06);
+  a37=(a37+a47);
+  a47=(2.*a03);
+  a13=(a60*a64);
+  a07=(a13*a24);
+  a42=(a07/a06);
+  a30=(a23*a53);
+  a72=(a30*a24);
+  a74=(a72/a06);
+  a42=(a42+a74);
+  a74=(a23*a67);
+  a75=(a74/a06);
+  a42=(a42+a75);
+  a42=(a47*a42);
+  a37=(a37+a42);
+  if (res[9]!=0) res[9][0]=a37;
+  a37=cos(a04);
+  a38=(a38*a64);
+  a42=(a38/a06);
+  a02=(a02*a03);
+  a75=(a02/a06);
+  a42=(a42+a75);
+  a58=(a58*a64);
+  a75=(a58/a06);
+  a42=(a42+a75);
+  a21=(a21*a53);
+  a75=(a21/a06);
+  a42=(a42+a75);
+  a42=(a37*a42);
+  a75=arg[18]? arg[18][0] : 0;
+  a76=arg[17]? arg[17][0] : 0;
+  a75=(a75+a76);
+  a76=arg[19]? arg[19][0] : 0;
+  a75=(a75-a76);
+  a76=(a73*a36);
+  a75=(a75+a76);
+  a76=(a66*a36);
+  a75=(a75+a76);
+  a76=arg[2]? arg[2][0] : 0;
+  a77=(a23*a76);
+  a78=(a77*a24);
+  a75=(a75+a78);
+  a78=(a23*a53);
+  a79=(a78*a33);
+  a75=(a75+a79);
+  a79=(a23*a53);
+  a80=(a79*a32);
+  a75=(a75+a80);
+  a80=(a23*a53);
+  a81=(a80*a31);
+  a75=(a75+a81);
+  a68=(a68*a65);
+  a75=(a75+a68);
+  a74=(a74*a25);
+  a75=(a75+a74);
+  a74=(a23*a64);
+  a68=(a74*a32);
+  a75=(a75+a68);
+  a68=(a23*a64);
+  a81=(a68*a31);
+  a75=(a75+a81);
+  a60=(a60*a64);
+  a81=(a60*a33);
+  a75=(a75+a81);
+  a81=(a71*a15);
+  a75=(a75+a81);
+  a81=(a63*a64);
+  a75=(a75+a81);
+  a16=(a16*a03);
+  a75=(a75+a16);
+  a69=(a69*a15);
+  a75=(a75-a69);
+  a62=(a62*a64);
+  a75=(a75-a62);
+  a72=(a72*a25);
+  a75=(a75+a72);
+  a07=(a07*a25);
+  a75=(a75+a07);
+  a21=(a21*a05);
+  a75=(a75+a21);
+  a58=(a58*a05);
+  a75=(a75+a58);
+  a19=(a19*a53);
+  a58=(a19*a12);
+  a75=(a75-a58);
+  a45=(a45*a03);
+  a58=(a45*a12);
+  a75=(a75-a58);
+  a55=(a55*a64);
+  a58=(a55*a12);
+  a75=(a75+a58);
+  a58=(a70*a52);
+  a75=(a75+a58);
+  a46=(a46*a64);
+  a58=(a46*a12);
+  a75=(a75+a58);
+  a11=(a11*a03);
+  a58=(a11*a12);
+  a75=(a75+a58);
+  a02=(a02*a05);
+  a75=(a75+a02);
+  a43=(a43*a64);
+  a02=(a43*a12);
+  a75=(a75+a02);
+  a38=(a38*a05);
+  a75=(a75+a38);
+  a75=(a75/a06);
+  a75=(a75/a06);
+  a04=sin(a04);
+  a43=(a43/a06);
+  a11=(a11/a06);
+  a43=(a43+a11);
+  a46=(a46/a06);
+  a43=(a43+a46);
+  a55=(a55/a06);
+  a43=(a43+a55);
+  a45=(a45/a06);
+  a43=(a43-a45);
+  a19=(a19/a06);
+  a43=(a43-a19);
+  a43=(a04*a43);
+  a43=(a75+a43);
+  a42=(a42-a43);
+  if (res[10]!=0) res[10][0]=a42;
+  a17=(a15*a17);
+  a28=(a53*a28);
+  a17=(a17+a28);
+  a17=(-a17);
+  if (res[11]!=0) res[11][0]=a17;
+  a56=(a64*a56);
+  a17=(a01*a56);
+  a17=(a23*a17);
+  a20=(a53*a20);
+  a28=(a01*a20);
+  a17=(a17-a28);
+  a59=(a64*a59);
+  a28=(a10*a59);
+  a28=(a34*a28);
+  a17=(a17+a28);
+  a22=(a53*a22);
+  a28=(a10*a22);
+  a17=(a17+a28);
+  a28=(2.*a18);
+  a60=(a60/a06);
+  a78=(a78/a06);
+  a60=(a60+a78);
+  a60=(a28*a60);
+  a17=(a17+a60);
+  if (res[12]!=0) res[12][0]=a17;
+  a39=(a03*a39);
+  a17=(a01*a39);
+  a17=(a34*a17);
+  a44=(a03*a44);
+  a60=(a10*a44);
+  a60=(a34*a60);
+  a17=(a17+a60);
+  a08=(a53*a08);
+  a60=(a01*a08);
+  a17=(a17+a60);
+  a14=(a53*a14);
+  a60=(a10*a14);
+  a17=(a17+a60);
+  a60=(2.*a00);
+  a13=(a13*a61);
+  a30=(a30*a26);
+  a13=(a13+a30);
+  a77=(a77/a06);
+  a13=(a13+a77);
+  a13=(a60*a13);
+  a17=(a17+a13);
+  if (res[13]!=0) res[13][0]=a17;
+  a41=(a41*a44);
+  a14=(a00*a14);
+  a41=(a41+a14);
+  a57=(a57*a59);
+  a41=(a41+a57);
+  a22=(a18*a22);
+  a41=(a41+a22);
+  a22=(2.*a10);
+  a74=(a74/a06);
+  a79=(a79/a06);
+  a74=(a74+a79);
+  a74=(a22*a74);
+  a41=(a41+a74);
+  if (res[14]!=0) res[14][0]=a41;
+  a09=(a09*a39);
+  a08=(a00*a08);
+  a09=(a09+a08);
+  a54=(a54*a56);
+  a09=(a09+a54);
+  a20=(a18*a20);
+  a09=(a09-a20);
+  a20=(2.*a01);
+  a68=(a68/a06);
+  a80=(a80/a06);
+  a68=(a68+a80);
+  a68=(a20*a68);
+  a09=(a09+a68);
+  if (res[15]!=0) res[15][0]=a09;
+  if (res[16]!=0) res[16][0]=a75;
+  a06=(1./a06);
+  if (res[17]!=0) res[17][0]=a06;
+  if (res[18]!=0) res[18][0]=a06;
+  a06=(-a06);
+  if (res[19]!=0) res[19][0]=a06;
+  a06=(a29*a15);
+  a75=(a34*a36);
+  a06=(a06+a75);
+  if (res[20]!=0) res[20][0]=a06;
+  a50=(a50*a52);
+  a50=(a50+a63);
+  a36=(a34*a36);
+  a50=(a50+a36);
+  if (res[21]!=0) res[21][0]=a50;
+  a52=(a64*a52);
+  a50=(a15*a52);
+  a50=(a23*a50);
+  if (res[24]!=0) res[24][0]=a50;
+  a49=(a49*a52);
+  a29=(a29*a64);
+  a49=(a49+a29);
+  a49=(a49+a71);
+  if (res[25]!=0) res[25][0]=a49;
+  a66=(a66+a73);
+  a35=(a35*a66);
+  if (res[26]!=0) res[26][0]=a35;
+  a35=(a15*a64);
+  a66=(a53*a15);
+  a35=(a35+a66);
+  if (res[27]!=0) res[27][0]=a35;
+  a51=(a51*a70);
+  a51=(-a51);
+  if (res[28]!=0) res[28][0]=a51;
+  a51=(a03*a12);
+  a70=(a15*a51);
+  a35=(a00*a01);
+  a66=(a03*a05);
+  a73=(a35*a66);
+  a49=(a00*a10);
+  a71=(a03*a12);
+  a29=(a49*a71);
+  a73=(a73+a29);
+  a29=(a18*a10);
+  a52=(a29*a05);
+  a73=(a73+a52);
+  a70=(a70-a73);
+  a73=(a18*a01);
+  a52=(a73*a12);
+  a70=(a70+a52);
+  a52=(a24*a25);
+  a52=(a34*a52);
+  a70=(a70+a52);
+  a52=(a27*a15);
+  a70=(a70+a52);
+  a52=(a34*a31);
+  a70=(a70+a52);
+  a52=(a34*a32);
+  a70=(a70+a52);
+  a52=(a34*a33);
+  a70=(a70+a52);
+  if (res[40]!=0) res[40][0]=a70;
+  a70=(a23*a00);
+  a52=(a70*a01);
+  a50=(a52*a03);
+  a36=(a50*a05);
+  a63=(a23*a00);
+  a06=(a63*a10);
+  a75=(a06*a03);
+  a09=(a75*a12);
+  a36=(a36+a09);
+  a09=(a23*a18);
+  a68=(a09*a10);
+  a80=(a68*a05);
+  a36=(a36+a80);
+  a80=(a34*a15);
+  a54=(a80*a03);
+  a56=(a54*a12);
+  a36=(a36+a56);
+  a56=(a34*a18);
+  a08=(a56*a01);
+  a39=(a08*a12);
+  a36=(a36+a39);
+  a39=1.2500000000000000e-01;
+  a41=(a24*a25);
+  a41=(a39*a41);
+  a36=(a36+a41);
+  a41=(a27*a15);
+  a36=(a36+a41);
+  a33=(a39*a33);
+  a36=(a36+a33);
+  a31=(a34*a31);
+  a36=(a36+a31);
+  a32=(a34*a32);
+  a36=(a36+a32);
+  if (res[41]!=0) res[41][0]=a36;
+  a36=(a34*a24);
+  if (res[42]!=0) res[42][0]=a36;
+  a36=(a34*a25);
+  a32=(a48*a03);
+  a36=(a36-a32);
+  a65=(a34*a65);
+  a36=(a36+a65);
+  if (res[43]!=0) res[43][0]=a36;
+  a36=(a34*a67);
+  a40=(a40*a36);
+  a36=(a67*a03);
+  a40=(a40-a36);
+  if (res[44]!=0) res[44][0]=a40;
+  a40=(a64*a12);
+  a36=(a03*a40);
+  a36=(a34*a36);
+  a51=(a53*a51);
+  a36=(a36+a51);
+  a51=(a27*a64);
+  a36=(a36+a51);
+  a27=(a27*a53);
+  a36=(a36+a27);
+  if (res[45]!=0) res[45][0]=a36;
+  a36=(a64*a05);
+  a52=(a52*a36);
+  a27=(a64*a12);
+  a06=(a06*a27);
+  a52=(a52+a06);
+  a35=(a35*a53);
+  a06=(a35*a05);
+  a52=(a52-a06);
+  a49=(a49*a53);
+  a06=(a49*a12);
+  a52=(a52-a06);
+  a80=(a80*a40);
+  a52=(a52+a80);
+  a80=(a53*a15);
+  a40=(a80*a12);
+  a52=(a52+a40);
+  a48=(a48*a67);
+  a52=(a52-a48);
+  a48=(a39*a64);
+  a40=(a48*a24);
+  a06=(a34*a53);
+  a24=(a06*a24);
+  a40=(a40+a24);
+  a67=(a34*a67);
+  a40=(a40+a67);
+  a47=(a47*a40);
+  a52=(a52+a47);
+  if (res[49]!=0) res[49][0]=a52;
+  a50=(a50*a64);
+  a35=(a35*a03);
+  a50=(a50-a35);
+  a68=(a68*a64);
+  a50=(a50+a68);
+  a29=(a29*a53);
+  a50=(a50-a29);
+  a37=(a37*a50);
+  a75=(a75*a64);
+  a49=(a49*a03);
+  a75=(a75-a49);
+  a54=(a54*a64);
+  a75=(a75+a54);
+  a08=(a08*a64);
+  a75=(a75+a08);
+  a80=(a80*a03);
+  a75=(a75+a80);
+  a73=(a73*a53);
+  a75=(a75+a73);
+  a04=(a04*a75);
+  a37=(a37-a04);
+  if (res[50]!=0) res[50][0]=a37;
+  a37=(a15*a64);
+  a15=(a53*a15);
+  a37=(a37+a15);
+  if (res[51]!=0) res[51][0]=a37;
+  a37=(a64*a05);
+  a15=(a10*a37);
+  a15=(a23*a15);
+  a05=(a53*a05);
+  a04=(a10*a05);
+  a15=(a15-a04);
+  a04=(a64*a12);
+  a75=(a01*a04);
+  a75=(a34*a75);
+  a15=(a15+a75);
+  a12=(a53*a12);
+  a75=(a01*a12);
+  a15=(a15+a75);
+  a39=(a39*a64);
+  a75=(a34*a53);
+  a39=(a39+a75);
+  a28=(a28*a39);
+  a15=(a15+a28);
+  if (res[52]!=0) res[52][0]=a15;
+  a36=(a03*a36);
+  a15=(a01*a36);
+  a15=(a23*a15);
+  a03=(a03*a27);
+  a27=(a10*a03);
+  a23=(a23*a27);
+  a15=(a15+a23);
+  a66=(a53*a66);
+  a01=(a01*a66);
+  a15=(a15-a01);
+  a71=(a53*a71);
+  a10=(a10*a71);
+  a15=(a15-a10);
+  a48=(a48*a25);
+  a06=(a06*a25);
+  a48=(a48+a06);
+  a76=(a34*a76);
+  a48=(a48+a76);
+  a60=(a60*a48);
+  a15=(a15+a60);
+  if (res[53]!=0) res[53][0]=a15;
+  a63=(a63*a03);
+  a71=(a00*a71);
+  a63=(a63-a71);
+  a09=(a09*a37);
+  a63=(a63+a09);
+  a05=(a18*a05);
+  a63=(a63-a05);
+  a05=(a34*a64);
+  a09=(a34*a53);
+  a05=(a05+a09);
+  a22=(a22*a05);
+  a63=(a63+a22);
+  if (res[54]!=0) res[54][0]=a63;
+  a70=(a70*a36);
+  a00=(a00*a66);
+  a70=(a70-a00);
+  a56=(a56*a04);
+  a70=(a70+a56);
+  a18=(a18*a12);
+  a70=(a70+a18);
+  a64=(a34*a64);
+  a34=(a34*a53);
+  a64=(a64+a34);
+  a20=(a20*a64);
+  a70=(a70+a20);
+  if (res[55]!=0) res[55][0]=a70;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f49(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_full_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_full_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_xmp2_stance_torque_full_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_torque_full_n_in(void) { return 23;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_xmp2_stance_torque_full_n_out(void) { return 60;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_xmp2_stance_torque_full_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_full_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "m_l";
+    case 2: return "I_l";
+    case 3: return "k";
+    case 4: return "L";
+    case 5: return "g";
+    case 6: return "xdot_des";
+    case 7: return "h_des";
+    case 8: return "gamma_td";
+    case 9: return "l_lo";
+    case 10: return "gamma_lo";
+    case 11: return "y_ft_lo";
+    case 12: return "ldot_lo";
+    case 13: return "gammadot_lo";
+    case 14: return "xdot_ft_lo";
+    case 15: return "ydot_ft_lo";
+    case 16: return "gamma_td_prev";
+    case 17: return "E_gdis";
+    case 18: return "E_damp";
+    case 19: return "E_mf";
+    case 20: return "out_tau_s";
+    case 21: return "out_E_des";
+    case 22: return "out_E_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_full_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_tau_s_M";
+    case 1: return "jac_tau_s_m_l";
+    case 2: return "jac_tau_s_I_l";
+    case 3: return "jac_tau_s_k";
+    case 4: return "jac_tau_s_L";
+    case 5: return "jac_tau_s_g";
+    case 6: return "jac_tau_s_xdot_des";
+    case 7: return "jac_tau_s_h_des";
+    case 8: return "jac_tau_s_gamma_td";
+    case 9: return "jac_tau_s_l_lo";
+    case 10: return "jac_tau_s_gamma_lo";
+    case 11: return "jac_tau_s_y_ft_lo";
+    case 12: return "jac_tau_s_ldot_lo";
+    case 13: return "jac_tau_s_gammadot_lo";
+    case 14: return "jac_tau_s_xdot_ft_lo";
+    case 15: return "jac_tau_s_ydot_ft_lo";
+    case 16: return "jac_tau_s_gamma_td_prev";
+    case 17: return "jac_tau_s_E_gdis";
+    case 18: return "jac_tau_s_E_damp";
+    case 19: return "jac_tau_s_E_mf";
+    case 20: return "jac_E_des_M";
+    case 21: return "jac_E_des_m_l";
+    case 22: return "jac_E_des_I_l";
+    case 23: return "jac_E_des_k";
+    case 24: return "jac_E_des_L";
+    case 25: return "jac_E_des_g";
+    case 26: return "jac_E_des_xdot_des";
+    case 27: return "jac_E_des_h_des";
+    case 28: return "jac_E_des_gamma_td";
+    case 29: return "jac_E_des_l_lo";
+    case 30: return "jac_E_des_gamma_lo";
+    case 31: return "jac_E_des_y_ft_lo";
+    case 32: return "jac_E_des_ldot_lo";
+    case 33: return "jac_E_des_gammadot_lo";
+    case 34: return "jac_E_des_xdot_ft_lo";
+    case 35: return "jac_E_des_ydot_ft_lo";
+    case 36: return "jac_E_des_gamma_td_prev";
+    case 37: return "jac_E_des_E_gdis";
+    case 38: return "jac_E_des_E_damp";
+    case 39: return "jac_E_des_E_mf";
+    case 40: return "jac_E_lo_M";
+    case 41: return "jac_E_lo_m_l";
+    case 42: return "jac_E_lo_I_l";
+    case 43: return "jac_E_lo_k";
+    case 44: return "jac_E_lo_L";
+    case 45: return "jac_E_lo_g";
+    case 46: return "jac_E_lo_xdot_des";
+    case 47: return "jac_E_lo_h_des";
+    case 48: return "jac_E_lo_gamma_td";
+    case 49: return "jac_E_lo_l_lo";
+    case 50: return "jac_E_lo_gamma_lo";
+    case 51: return "jac_E_lo_y_ft_lo";
+    case 52: return "jac_E_lo_ldot_lo";
+    case 53: return "jac_E_lo_gammadot_lo";
+    case 54: return "jac_E_lo_xdot_ft_lo";
+    case 55: return "jac_E_lo_ydot_ft_lo";
+    case 56: return "jac_E_lo_gamma_td_prev";
+    case 57: return "jac_E_lo_E_gdis";
+    case 58: return "jac_E_lo_E_damp";
+    case 59: return "jac_E_lo_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s16;
+    case 21: return casadi_s16;
+    case 22: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s10;
+    case 21: return casadi_s10;
+    case 22: return casadi_s16;
+    case 23: return casadi_s16;
+    case 24: return casadi_s10;
+    case 25: return casadi_s10;
+    case 26: return casadi_s10;
+    case 27: return casadi_s10;
+    case 28: return casadi_s10;
+    case 29: return casadi_s16;
+    case 30: return casadi_s16;
+    case 31: return casadi_s16;
+    case 32: return casadi_s16;
+    case 33: return casadi_s16;
+    case 34: return casadi_s16;
+    case 35: return casadi_s16;
+    case 36: return casadi_s16;
+    case 37: return casadi_s16;
+    case 38: return casadi_s16;
+    case 39: return casadi_s16;
+    case 40: return casadi_s10;
+    case 41: return casadi_s10;
+    case 42: return casadi_s10;
+    case 43: return casadi_s10;
+    case 44: return casadi_s10;
+    case 45: return casadi_s10;
+    case 46: return casadi_s16;
+    case 47: return casadi_s16;
+    case 48: return casadi_s16;
+    case 49: return casadi_s10;
+    case 50: return casadi_s10;
+    case 51: return casadi_s10;
+    case 52: return casadi_s10;
+    case 53: return casadi_s10;
+    case 54: return casadi_s10;
+    case 55: return casadi_s10;
+    case 56: return casadi_s16;
+    case 57: return casadi_s16;
+    case 58: return casadi_s16;
+    case 59: return casadi_s16;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23;
+  if (sz_res) *sz_res = 60;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 60*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],fwd_M,fwd_m_l,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_gamma_td,fwd_l_lo,fwd_gamma_lo,fwd_y_ft_lo,fwd_ldot_lo,fwd_gammadot_lo,fwd_xdot_ft_lo,fwd_ydot_ft_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s,fwd_E_des,fwd_E_lo) */
+static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82;
+  a00=arg[41]? arg[41][0] : 0;
+  a01=arg[40]? arg[40][0] : 0;
+  a00=(a00+a01);
+  a01=arg[42]? arg[42][0] : 0;
+  a00=(a00-a01);
+  a01=arg[6]? arg[6][0] : 0;
+  a02=casadi_sq(a01);
+  a03=5.0000000000000000e-01;
+  a04=arg[23]? arg[23][0] : 0;
+  a05=(a03*a04);
+  a05=(a02*a05);
+  a06=arg[0]? arg[0][0] : 0;
+  a07=(a03*a06);
+  a01=(2.*a01);
+  a08=arg[29]? arg[29][0] : 0;
+  a01=(a01*a08);
+  a08=(a07*a01);
+  a05=(a05+a08);
+  a00=(a00+a05);
+  a08=arg[24]? arg[24][0] : 0;
+  a09=(a03*a08);
+  a09=(a02*a09);
+  a10=arg[1]? arg[1][0] : 0;
+  a11=(a03*a10);
+  a01=(a11*a01);
+  a09=(a09+a01);
+  a00=(a00+a09);
+  a01=arg[13]? arg[13][0] : 0;
+  a12=casadi_sq(a01);
+  a13=-5.0000000000000000e-01;
+  a14=arg[25]? arg[25][0] : 0;
+  a15=(a13*a14);
+  a15=(a12*a15);
+  a16=arg[2]? arg[2][0] : 0;
+  a17=(a13*a16);
+  a18=(2.*a01);
+  a19=arg[36]? arg[36][0] : 0;
+  a18=(a18*a19);
+  a20=(a17*a18);
+  a15=(a15+a20);
+  a00=(a00+a15);
+  a15=arg[12]? arg[12][0] : 0;
+  a20=casadi_sq(a15);
+  a21=(a13*a04);
+  a21=(a20*a21);
+  a22=(a13*a06);
+  a23=(2.*a15);
+  a24=arg[35]? arg[35][0] : 0;
+  a23=(a23*a24);
+  a25=(a22*a23);
+  a21=(a21+a25);
+  a00=(a00+a21);
+  a21=arg[14]? arg[14][0] : 0;
+  a25=casadi_sq(a21);
+  a26=(a13*a04);
+  a26=(a25*a26);
+  a27=(a13*a06);
+  a28=(2.*a21);
+  a29=arg[37]? arg[37][0] : 0;
+  a28=(a28*a29);
+  a30=(a27*a28);
+  a26=(a26+a30);
+  a00=(a00+a26);
+  a26=arg[15]? arg[15][0] : 0;
+  a30=casadi_sq(a26);
+  a31=(a13*a04);
+  a31=(a30*a31);
+  a32=(a13*a06);
+  a33=(2.*a26);
+  a34=arg[38]? arg[38][0] : 0;
+  a33=(a33*a34);
+  a35=(a32*a33);
+  a31=(a31+a35);
+  a00=(a00+a31);
+  a31=arg[4]? arg[4][0] : 0;
+  a35=casadi_sq(a31);
+  a36=arg[26]? arg[26][0] : 0;
+  a37=(a13*a36);
+  a37=(a35*a37);
+  a38=arg[3]? arg[3][0] : 0;
+  a39=(a13*a38);
+  a40=(2.*a31);
+  a41=arg[27]? arg[27][0] : 0;
+  a40=(a40*a41);
+  a42=(a39*a40);
+  a37=(a37+a42);
+  a00=(a00+a37);
+  a37=arg[9]? arg[9][0] : 0;
+  a42=casadi_sq(a37);
+  a43=(a13*a36);
+  a43=(a42*a43);
+  a44=(a13*a38);
+  a45=(2.*a37);
+  a46=arg[32]? arg[32][0] : 0;
+  a45=(a45*a46);
+  a47=(a44*a45);
+  a43=(a43+a47);
+  a00=(a00+a43);
+  a43=(a13*a08);
+  a43=(a25*a43);
+  a47=(a13*a10);
+  a48=(a47*a28);
+  a43=(a43+a48);
+  a00=(a00+a43);
+  a43=(a13*a08);
+  a43=(a30*a43);
+  a48=(a13*a10);
+  a49=(a48*a33);
+  a43=(a43+a49);
+  a00=(a00+a43);
+  a43=-1.2500000000000000e-01;
+  a49=(a43*a08);
+  a49=(a20*a49);
+  a50=(a43*a10);
+  a51=(a50*a23);
+  a49=(a49+a51);
+  a00=(a00+a49);
+  a49=arg[5]? arg[5][0] : 0;
+  a51=arg[30]? arg[30][0] : 0;
+  a52=(a06*a51);
+  a53=arg[7]? arg[7][0] : 0;
+  a54=(a53*a04);
+  a52=(a52+a54);
+  a52=(a49*a52);
+  a54=(a53*a06);
+  a55=arg[28]? arg[28][0] : 0;
+  a56=(a54*a55);
+  a52=(a52+a56);
+  a00=(a00+a52);
+  a51=(a49*a51);
+  a56=(a53*a55);
+  a51=(a51+a56);
+  a51=(a10*a51);
+  a53=(a53*a49);
+  a56=(a53*a08);
+  a51=(a51+a56);
+  a00=(a00+a51);
+  a56=(a38*a41);
+  a57=(a31*a36);
+  a56=(a56+a57);
+  a56=(a37*a56);
+  a57=(a31*a38);
+  a58=(a57*a46);
+  a56=(a56+a58);
+  a00=(a00+a56);
+  a56=arg[34]? arg[34][0] : 0;
+  a58=(a06*a56);
+  a59=arg[11]? arg[11][0] : 0;
+  a60=(a59*a04);
+  a58=(a58+a60);
+  a58=(a49*a58);
+  a60=(a59*a06);
+  a61=(a60*a55);
+  a58=(a58+a61);
+  a00=(a00-a58);
+  a58=(a49*a56);
+  a61=(a59*a55);
+  a58=(a58+a61);
+  a58=(a10*a58);
+  a61=(a59*a49);
+  a62=(a61*a08);
+  a58=(a58+a62);
+  a00=(a00-a58);
+  a58=(a13*a04);
+  a58=(a12*a58);
+  a62=(a13*a06);
+  a63=(a62*a18);
+  a58=(a58+a63);
+  a58=(a42*a58);
+  a62=(a62*a12);
+  a63=(a62*a45);
+  a58=(a58+a63);
+  a00=(a00+a58);
+  a58=(a43*a08);
+  a58=(a12*a58);
+  a43=(a43*a10);
+  a63=(a43*a18);
+  a58=(a58+a63);
+  a58=(a42*a58);
+  a43=(a43*a12);
+  a63=(a43*a45);
+  a58=(a58+a63);
+  a00=(a00+a58);
+  a58=arg[10]? arg[10][0] : 0;
+  a63=sin(a58);
+  a64=(a21*a24);
+  a65=(a15*a29);
+  a64=(a64+a65);
+  a64=(a06*a64);
+  a65=(a15*a21);
+  a66=(a65*a04);
+  a64=(a64+a66);
+  a64=(a63*a64);
+  a65=(a65*a06);
+  a66=cos(a58);
+  a67=arg[33]? arg[33][0] : 0;
+  a66=(a66*a67);
+  a68=(a65*a66);
+  a64=(a64+a68);
+  a00=(a00+a64);
+  a64=(a03*a24);
+  a64=(a21*a64);
+  a68=(a03*a15);
+  a69=(a68*a29);
+  a64=(a64+a69);
+  a64=(a10*a64);
+  a68=(a68*a21);
+  a69=(a68*a08);
+  a64=(a64+a69);
+  a64=(a63*a64);
+  a68=(a68*a10);
+  a69=(a68*a66);
+  a64=(a64+a69);
+  a00=(a00+a64);
+  a64=cos(a58);
+  a69=(a26*a24);
+  a70=(a15*a34);
+  a69=(a69+a70);
+  a69=(a06*a69);
+  a70=(a15*a26);
+  a71=(a70*a04);
+  a69=(a69+a71);
+  a69=(a64*a69);
+  a70=(a70*a06);
+  a71=sin(a58);
+  a71=(a71*a67);
+  a72=(a70*a71);
+  a69=(a69-a72);
+  a00=(a00-a69);
+  a69=(a49*a04);
+  a72=(a06*a55);
+  a69=(a69+a72);
+  a69=(a37*a69);
+  a72=(a06*a49);
+  a73=(a72*a46);
+  a69=(a69+a73);
+  a69=(a64*a69);
+  a72=(a72*a37);
+  a73=(a72*a71);
+  a69=(a69-a73);
+  a00=(a00-a69);
+  a69=(a13*a24);
+  a69=(a26*a69);
+  a73=(a13*a15);
+  a74=(a73*a34);
+  a69=(a69+a74);
+  a69=(a10*a69);
+  a73=(a73*a26);
+  a74=(a73*a08);
+  a69=(a69+a74);
+  a69=(a64*a69);
+  a73=(a73*a10);
+  a74=(a73*a71);
+  a69=(a69-a74);
+  a00=(a00+a69);
+  a69=arg[8]? arg[8][0] : 0;
+  a74=cos(a69);
+  a75=(a13*a41);
+  a75=(a49*a75);
+  a76=(a13*a31);
+  a77=(a76*a55);
+  a75=(a75+a77);
+  a75=(a10*a75);
+  a76=(a76*a49);
+  a77=(a76*a08);
+  a75=(a75+a77);
+  a75=(a74*a75);
+  a76=(a76*a10);
+  a69=sin(a69);
+  a77=arg[31]? arg[31][0] : 0;
+  a69=(a69*a77);
+  a69=(a76*a69);
+  a75=(a75-a69);
+  a00=(a00+a75);
+  a69=(a13*a55);
+  a69=(a37*a69);
+  a77=(a13*a49);
+  a78=(a77*a46);
+  a69=(a69+a78);
+  a69=(a10*a69);
+  a77=(a77*a37);
+  a78=(a77*a08);
+  a69=(a69+a78);
+  a69=(a64*a69);
+  a77=(a77*a10);
+  a78=(a77*a71);
+  a69=(a69-a78);
+  a00=(a00+a69);
+  a69=(a21*a19);
+  a78=(a01*a29);
+  a69=(a69+a78);
+  a69=(a06*a69);
+  a78=(a01*a21);
+  a79=(a78*a04);
+  a69=(a69+a79);
+  a69=(a37*a69);
+  a78=(a78*a06);
+  a79=(a78*a46);
+  a69=(a69+a79);
+  a69=(a64*a69);
+  a78=(a78*a37);
+  a79=(a78*a71);
+  a69=(a69-a79);
+  a00=(a00+a69);
+  a69=(a26*a19);
+  a79=(a01*a34);
+  a69=(a69+a79);
+  a69=(a06*a69);
+  a79=(a01*a26);
+  a80=(a79*a04);
+  a69=(a69+a80);
+  a69=(a37*a69);
+  a79=(a79*a06);
+  a80=(a79*a46);
+  a69=(a69+a80);
+  a69=(a63*a69);
+  a79=(a79*a37);
+  a80=(a79*a66);
+  a69=(a69+a80);
+  a00=(a00+a69);
+  a69=(a03*a19);
+  a69=(a21*a69);
+  a80=(a03*a01);
+  a81=(a80*a29);
+  a69=(a69+a81);
+  a69=(a37*a69);
+  a80=(a80*a21);
+  a81=(a80*a46);
+  a69=(a69+a81);
+  a69=(a10*a69);
+  a80=(a80*a37);
+  a81=(a80*a08);
+  a69=(a69+a81);
+  a69=(a64*a69);
+  a80=(a80*a10);
+  a81=(a80*a71);
+  a69=(a69-a81);
+  a00=(a00+a69);
+  a69=(a03*a19);
+  a69=(a26*a69);
+  a81=(a03*a01);
+  a82=(a81*a34);
+  a69=(a69+a82);
+  a69=(a37*a69);
+  a81=(a81*a26);
+  a82=(a81*a46);
+  a69=(a69+a82);
+  a69=(a10*a69);
+  a81=(a81*a37);
+  a82=(a81*a08);
+  a69=(a69+a82);
+  a69=(a63*a69);
+  a81=(a81*a10);
+  a82=(a81*a66);
+  a69=(a69+a82);
+  a00=(a00+a69);
+  a69=arg[16]? arg[16][0] : 0;
+  a58=(a58-a69);
+  a00=(a00/a58);
+  a69=arg[18]? arg[18][0] : 0;
+  a82=arg[17]? arg[17][0] : 0;
+  a69=(a69+a82);
+  a82=arg[19]? arg[19][0] : 0;
+  a69=(a69-a82);
+  a07=(a07*a02);
+  a69=(a69+a07);
+  a11=(a11*a02);
+  a69=(a69+a11);
+  a17=(a17*a12);
+  a69=(a69+a17);
+  a22=(a22*a20);
+  a69=(a69+a22);
+  a27=(a27*a25);
+  a69=(a69+a27);
+  a32=(a32*a30);
+  a69=(a69+a32);
+  a39=(a39*a35);
+  a69=(a69+a39);
+  a44=(a44*a42);
+  a69=(a69+a44);
+  a47=(a47*a25);
+  a69=(a69+a47);
+  a48=(a48*a30);
+  a69=(a69+a48);
+  a50=(a50*a20);
+  a69=(a69+a50);
+  a54=(a54*a49);
+  a69=(a69+a54);
+  a53=(a53*a10);
+  a69=(a69+a53);
+  a57=(a57*a37);
+  a69=(a69+a57);
+  a60=(a60*a49);
+  a69=(a69-a60);
+  a61=(a61*a10);
+  a69=(a69-a61);
+  a62=(a62*a42);
+  a69=(a69+a62);
+  a43=(a43*a42);
+  a69=(a69+a43);
+  a65=(a65*a63);
+  a69=(a69+a65);
+  a68=(a68*a63);
+  a69=(a69+a68);
+  a70=(a70*a64);
+  a69=(a69-a70);
+  a72=(a72*a64);
+  a69=(a69-a72);
+  a73=(a73*a64);
+  a69=(a69+a73);
+  a76=(a76*a74);
+  a69=(a69+a76);
+  a77=(a77*a64);
+  a69=(a69+a77);
+  a78=(a78*a64);
+  a69=(a69+a78);
+  a79=(a79*a63);
+  a69=(a69+a79);
+  a80=(a80*a64);
+  a69=(a69+a80);
+  a81=(a81*a63);
+  a69=(a69+a81);
+  a69=(a69/a58);
+  a69=(a69/a58);
+  a58=arg[39]? arg[39][0] : 0;
+  a67=(a67-a58);
+  a69=(a69*a67);
+  a00=(a00-a69);
+  if (res[0]!=0) res[0][0]=a00;
+  a05=(a05+a09);
+  a05=(a05+a52);
+  a05=(a05+a51);
+  a05=(a05+a75);
+  if (res[1]!=0) res[1][0]=a05;
+  a14=(a03*a14);
+  a14=(a12*a14);
+  a16=(a03*a16);
+  a16=(a16*a18);
+  a14=(a14+a16);
+  a16=(a03*a04);
+  a16=(a20*a16);
+  a05=(a03*a06);
+  a05=(a05*a23);
+  a16=(a16+a05);
+  a14=(a14+a16);
+  a16=(a03*a04);
+  a16=(a25*a16);
+  a05=(a03*a06);
+  a05=(a05*a28);
+  a16=(a16+a05);
+  a14=(a14+a16);
+  a16=(a03*a04);
+  a16=(a30*a16);
+  a05=(a03*a06);
+  a05=(a05*a33);
+  a16=(a16+a05);
+  a14=(a14+a16);
+  a16=(a03*a36);
+  a35=(a35*a16);
+  a16=(a03*a38);
+  a16=(a16*a40);
+  a35=(a35+a16);
+  a14=(a14+a35);
+  a35=(a03*a36);
+  a35=(a42*a35);
+  a16=(a03*a38);
+  a16=(a16*a45);
+  a35=(a35+a16);
+  a14=(a14+a35);
+  a35=(a03*a08);
+  a25=(a25*a35);
+  a35=(a03*a10);
+  a35=(a35*a28);
+  a25=(a25+a35);
+  a14=(a14+a25);
+  a25=(a03*a08);
+  a30=(a30*a25);
+  a25=(a03*a10);
+  a25=(a25*a33);
+  a30=(a30+a25);
+  a14=(a14+a30);
+  a30=1.2500000000000000e-01;
+  a25=(a30*a08);
+  a20=(a20*a25);
+  a25=(a30*a10);
+  a25=(a25*a23);
+  a20=(a20+a25);
+  a14=(a14+a20);
+  a20=(a06*a56);
+  a25=(a59*a04);
+  a20=(a20+a25);
+  a20=(a49*a20);
+  a25=(a59*a06);
+  a25=(a25*a55);
+  a20=(a20+a25);
+  a14=(a14+a20);
+  a56=(a49*a56);
+  a20=(a59*a55);
+  a56=(a56+a20);
+  a56=(a10*a56);
+  a59=(a59*a49);
+  a59=(a59*a08);
+  a56=(a56+a59);
+  a14=(a14+a56);
+  a56=(a03*a04);
+  a56=(a12*a56);
+  a59=(a03*a06);
+  a20=(a59*a18);
+  a56=(a56+a20);
+  a56=(a42*a56);
+  a59=(a59*a12);
+  a59=(a59*a45);
+  a56=(a56+a59);
+  a14=(a14+a56);
+  a41=(a38*a41);
+  a36=(a31*a36);
+  a41=(a41+a36);
+  a41=(a37*a41);
+  a31=(a31*a38);
+  a31=(a31*a46);
+  a41=(a41+a31);
+  a14=(a14-a41);
+  a41=(a30*a08);
+  a41=(a12*a41);
+  a30=(a30*a10);
+  a18=(a30*a18);
+  a41=(a41+a18);
+  a42=(a42*a41);
+  a30=(a30*a12);
+  a30=(a30*a45);
+  a42=(a42+a30);
+  a14=(a14+a42);
+  a42=(a26*a24);
+  a30=(a15*a34);
+  a42=(a42+a30);
+  a42=(a06*a42);
+  a30=(a15*a26);
+  a45=(a30*a04);
+  a42=(a42+a45);
+  a42=(a64*a42);
+  a30=(a30*a06);
+  a30=(a30*a71);
+  a42=(a42-a30);
+  a14=(a14+a42);
+  a42=(a49*a04);
+  a30=(a06*a55);
+  a42=(a42+a30);
+  a42=(a37*a42);
+  a30=(a06*a49);
+  a45=(a30*a46);
+  a42=(a42+a45);
+  a42=(a64*a42);
+  a30=(a30*a37);
+  a30=(a30*a71);
+  a42=(a42-a30);
+  a14=(a14+a42);
+  a42=(a03*a24);
+  a42=(a26*a42);
+  a30=(a03*a15);
+  a45=(a30*a34);
+  a42=(a42+a45);
+  a42=(a10*a42);
+  a30=(a30*a26);
+  a45=(a30*a08);
+  a42=(a42+a45);
+  a42=(a64*a42);
+  a30=(a30*a10);
+  a30=(a30*a71);
+  a42=(a42-a30);
+  a14=(a14+a42);
+  a55=(a03*a55);
+  a55=(a37*a55);
+  a03=(a03*a49);
+  a49=(a03*a46);
+  a55=(a55+a49);
+  a55=(a10*a55);
+  a03=(a03*a37);
+  a49=(a03*a08);
+  a55=(a55+a49);
+  a55=(a64*a55);
+  a03=(a03*a10);
+  a03=(a03*a71);
+  a55=(a55-a03);
+  a14=(a14+a55);
+  a55=(a21*a24);
+  a03=(a15*a29);
+  a55=(a55+a03);
+  a55=(a06*a55);
+  a03=(a15*a21);
+  a49=(a03*a04);
+  a55=(a55+a49);
+  a55=(a63*a55);
+  a03=(a03*a06);
+  a03=(a03*a66);
+  a55=(a55+a03);
+  a14=(a14-a55);
+  a24=(a13*a24);
+  a24=(a21*a24);
+  a15=(a13*a15);
+  a55=(a15*a29);
+  a24=(a24+a55);
+  a24=(a10*a24);
+  a15=(a15*a21);
+  a55=(a15*a08);
+  a24=(a24+a55);
+  a24=(a63*a24);
+  a15=(a15*a10);
+  a15=(a15*a66);
+  a24=(a24+a15);
+  a14=(a14+a24);
+  a24=(a21*a19);
+  a15=(a01*a29);
+  a24=(a24+a15);
+  a24=(a06*a24);
+  a15=(a01*a21);
+  a55=(a15*a04);
+  a24=(a24+a55);
+  a24=(a37*a24);
+  a15=(a15*a06);
+  a55=(a15*a46);
+  a24=(a24+a55);
+  a24=(a64*a24);
+  a15=(a15*a37);
+  a15=(a15*a71);
+  a24=(a24-a15);
+  a14=(a14-a24);
+  a24=(a26*a19);
+  a15=(a01*a34);
+  a24=(a24+a15);
+  a24=(a06*a24);
+  a15=(a01*a26);
+  a04=(a15*a04);
+  a24=(a24+a04);
+  a24=(a37*a24);
+  a15=(a15*a06);
+  a06=(a15*a46);
+  a24=(a24+a06);
+  a24=(a63*a24);
+  a15=(a15*a37);
+  a15=(a15*a66);
+  a24=(a24+a15);
+  a14=(a14-a24);
+  a24=(a13*a19);
+  a24=(a21*a24);
+  a15=(a13*a01);
+  a29=(a15*a29);
+  a24=(a24+a29);
+  a24=(a37*a24);
+  a15=(a15*a21);
+  a21=(a15*a46);
+  a24=(a24+a21);
+  a24=(a10*a24);
+  a15=(a15*a37);
+  a21=(a15*a08);
+  a24=(a24+a21);
+  a64=(a64*a24);
+  a15=(a15*a10);
+  a15=(a15*a71);
+  a64=(a64-a15);
+  a14=(a14+a64);
+  a19=(a13*a19);
+  a19=(a26*a19);
+  a13=(a13*a01);
+  a34=(a13*a34);
+  a19=(a19+a34);
+  a19=(a37*a19);
+  a13=(a13*a26);
+  a46=(a13*a46);
+  a19=(a19+a46);
+  a19=(a10*a19);
+  a13=(a13*a37);
+  a08=(a13*a08);
+  a19=(a19+a08);
+  a63=(a63*a19);
+  a13=(a13*a10);
+  a13=(a13*a66);
+  a63=(a63+a13);
+  a14=(a14+a63);
+  if (res[2]!=0) res[2][0]=a14;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f50(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_full_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_full_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_xmp2_stance_torque_full_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_torque_full_n_in(void) { return 43;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_xmp2_stance_torque_full_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_xmp2_stance_torque_full_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_full_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "m_l";
+    case 2: return "I_l";
+    case 3: return "k";
+    case 4: return "L";
+    case 5: return "g";
+    case 6: return "xdot_des";
+    case 7: return "h_des";
+    case 8: return "gamma_td";
+    case 9: return "l_lo";
+    case 10: return "gamma_lo";
+    case 11: return "y_ft_lo";
+    case 12: return "ldot_lo";
+    case 13: return "gammadot_lo";
+    case 14: return "xdot_ft_lo";
+    case 15: return "ydot_ft_lo";
+    case 16: return "gamma_td_prev";
+    case 17: return "E_gdis";
+    case 18: return "E_damp";
+    case 19: return "E_mf";
+    case 20: return "out_tau_s";
+    case 21: return "out_E_des";
+    case 22: return "out_E_lo";
+    case 23: return "fwd_M";
+    case 24: return "fwd_m_l";
+    case 25: return "fwd_I_l";
+    case 26: return "fwd_k";
+    case 27: return "fwd_L";
+    case 28: return "fwd_g";
+    case 29: return "fwd_xdot_des";
+    case 30: return "fwd_h_des";
+    case 31: return "fwd_gamma_td";
+    case 32: return "fwd_l_lo";
+    case 33: return "fwd_gamma_lo";
+    case 34: return "fwd_y_ft_lo";
+    case 35: return "fwd_ldot_lo";
+    case 36: return "fwd_gammadot_lo";
+    case 37: return "fwd_xdot_ft_lo";
+    case 38: return "fwd_ydot_ft_lo";
+    case 39: return "fwd_gamma_td_prev";
+    case 40: return "fwd_E_gdis";
+    case 41: return "fwd_E_damp";
+    case 42: return "fwd_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_full_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_tau_s";
+    case 1: return "fwd_E_des";
+    case 2: return "fwd_E_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s16;
+    case 21: return casadi_s16;
+    case 22: return casadi_s16;
+    case 23: return casadi_s10;
+    case 24: return casadi_s10;
+    case 25: return casadi_s10;
+    case 26: return casadi_s10;
+    case 27: return casadi_s10;
+    case 28: return casadi_s10;
+    case 29: return casadi_s10;
+    case 30: return casadi_s10;
+    case 31: return casadi_s10;
+    case 32: return casadi_s10;
+    case 33: return casadi_s10;
+    case 34: return casadi_s10;
+    case 35: return casadi_s10;
+    case 36: return casadi_s10;
+    case 37: return casadi_s10;
+    case 38: return casadi_s10;
+    case 39: return casadi_s10;
+    case 40: return casadi_s10;
+    case 41: return casadi_s10;
+    case 42: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],adj_tau_s,adj_E_des,adj_E_lo)->(adj_M,adj_m_l,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_gamma_td,adj_l_lo,adj_gamma_lo,adj_y_ft_lo,adj_ldot_lo,adj_gammadot_lo,adj_xdot_ft_lo,adj_ydot_ft_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
+static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111;
+  a000=arg[5]? arg[5][0] : 0;
+  a001=arg[9]? arg[9][0] : 0;
+  a002=arg[10]? arg[10][0] : 0;
+  a003=cos(a002);
+  a004=arg[25]? arg[25][0] : 0;
+  a005=(a003*a004);
+  a006=(a001*a005);
+  a007=(a000*a006);
+  a008=arg[13]? arg[13][0] : 0;
+  a009=arg[15]? arg[15][0] : 0;
+  a010=(a008*a009);
+  a011=sin(a002);
+  a012=(a011*a004);
+  a013=(a001*a012);
+  a014=(a010*a013);
+  a015=arg[14]? arg[14][0] : 0;
+  a016=(a008*a015);
+  a017=(a003*a004);
+  a018=(a001*a017);
+  a019=(a016*a018);
+  a014=(a014+a019);
+  a019=arg[12]? arg[12][0] : 0;
+  a020=(a019*a015);
+  a021=(a011*a004);
+  a022=(a020*a021);
+  a014=(a014+a022);
+  a007=(a007-a014);
+  a014=(a019*a009);
+  a022=(a003*a004);
+  a023=(a014*a022);
+  a007=(a007+a023);
+  a023=5.0000000000000000e-01;
+  a024=casadi_sq(a008);
+  a025=casadi_sq(a001);
+  a026=(a025*a004);
+  a027=(a024*a026);
+  a027=(a023*a027);
+  a007=(a007+a027);
+  a027=arg[11]? arg[11][0] : 0;
+  a028=(a000*a004);
+  a029=(a027*a028);
+  a007=(a007+a029);
+  a029=casadi_sq(a009);
+  a030=(a029*a004);
+  a030=(a023*a030);
+  a007=(a007+a030);
+  a030=casadi_sq(a015);
+  a031=(a030*a004);
+  a031=(a023*a031);
+  a007=(a007+a031);
+  a031=casadi_sq(a019);
+  a032=(a031*a004);
+  a032=(a023*a032);
+  a007=(a007+a032);
+  a032=(a008*a009);
+  a033=arg[23]? arg[23][0] : 0;
+  a034=arg[16]? arg[16][0] : 0;
+  a034=(a002-a034);
+  a035=(a033/a034);
+  a036=(a011*a035);
+  a037=(a001*a036);
+  a038=(a032*a037);
+  a007=(a007+a038);
+  a038=(a008*a015);
+  a039=(a003*a035);
+  a040=(a001*a039);
+  a041=(a038*a040);
+  a007=(a007+a041);
+  a041=(a003*a035);
+  a042=(a001*a041);
+  a043=(a000*a042);
+  a007=(a007-a043);
+  a043=(a019*a009);
+  a044=(a003*a035);
+  a045=(a043*a044);
+  a007=(a007-a045);
+  a045=(a019*a015);
+  a046=(a011*a035);
+  a047=(a045*a046);
+  a007=(a007+a047);
+  a047=-5.0000000000000000e-01;
+  a048=(a025*a035);
+  a049=(a024*a048);
+  a049=(a047*a049);
+  a007=(a007+a049);
+  a049=(a000*a035);
+  a050=(a027*a049);
+  a007=(a007-a050);
+  a050=arg[7]? arg[7][0] : 0;
+  a051=arg[24]? arg[24][0] : 0;
+  a052=(a051+a035);
+  a053=(a000*a052);
+  a054=(a050*a053);
+  a007=(a007+a054);
+  a054=(a029*a035);
+  a054=(a047*a054);
+  a007=(a007+a054);
+  a054=(a030*a035);
+  a054=(a047*a054);
+  a007=(a007+a054);
+  a054=(a031*a035);
+  a054=(a047*a054);
+  a007=(a007+a054);
+  a054=arg[6]? arg[6][0] : 0;
+  a055=casadi_sq(a054);
+  a056=(a051+a035);
+  a057=(a055*a056);
+  a057=(a023*a057);
+  a007=(a007+a057);
+  if (res[0]!=0) res[0][0]=a007;
+  a007=(a047*a008);
+  a057=(a007*a009);
+  a058=(a057*a001);
+  a059=(a011*a004);
+  a060=(a058*a059);
+  a061=(a047*a008);
+  a062=(a061*a015);
+  a063=(a062*a001);
+  a064=(a003*a004);
+  a065=(a063*a064);
+  a060=(a060+a065);
+  a065=(a047*a019);
+  a066=(a065*a015);
+  a067=(a011*a004);
+  a068=(a066*a067);
+  a060=(a060+a068);
+  a068=(a023*a000);
+  a069=(a068*a001);
+  a070=(a003*a004);
+  a071=(a069*a070);
+  a060=(a060+a071);
+  a071=(a023*a019);
+  a072=(a071*a009);
+  a073=(a003*a004);
+  a074=(a072*a073);
+  a060=(a060+a074);
+  a074=1.2500000000000000e-01;
+  a075=(a025*a004);
+  a076=(a024*a075);
+  a076=(a074*a076);
+  a060=(a060+a076);
+  a076=(a027*a000);
+  a076=(a076*a004);
+  a060=(a060+a076);
+  a076=(a031*a004);
+  a076=(a074*a076);
+  a060=(a060+a076);
+  a076=(a029*a004);
+  a076=(a023*a076);
+  a060=(a060+a076);
+  a076=(a030*a004);
+  a076=(a023*a076);
+  a060=(a060+a076);
+  a076=(a023*a008);
+  a077=(a076*a009);
+  a078=(a077*a001);
+  a079=(a011*a035);
+  a080=(a078*a079);
+  a060=(a060+a080);
+  a080=(a023*a008);
+  a081=(a080*a015);
+  a082=(a081*a001);
+  a083=(a003*a035);
+  a084=(a082*a083);
+  a060=(a060+a084);
+  a084=(a047*a000);
+  a085=(a084*a001);
+  a086=(a003*a035);
+  a087=(a085*a086);
+  a060=(a060+a087);
+  a087=arg[4]? arg[4][0] : 0;
+  a088=(a047*a087);
+  a089=(a088*a000);
+  a090=arg[8]? arg[8][0] : 0;
+  a091=cos(a090);
+  a092=(a051+a035);
+  a093=(a091*a092);
+  a094=(a089*a093);
+  a060=(a060+a094);
+  a094=(a047*a019);
+  a095=(a094*a009);
+  a096=(a003*a035);
+  a097=(a095*a096);
+  a060=(a060+a097);
+  a097=(a023*a019);
+  a098=(a097*a015);
+  a099=(a011*a035);
+  a100=(a098*a099);
+  a060=(a060+a100);
+  a100=-1.2500000000000000e-01;
+  a101=(a025*a035);
+  a102=(a024*a101);
+  a102=(a100*a102);
+  a060=(a060+a102);
+  a102=(a027*a000);
+  a103=(a102*a035);
+  a060=(a060-a103);
+  a103=(a050*a000);
+  a104=(a051+a035);
+  a105=(a103*a104);
+  a060=(a060+a105);
+  a105=(a031*a035);
+  a105=(a100*a105);
+  a060=(a060+a105);
+  a105=(a029*a035);
+  a105=(a047*a105);
+  a060=(a060+a105);
+  a105=(a030*a035);
+  a105=(a047*a105);
+  a060=(a060+a105);
+  a051=(a051+a035);
+  a105=(a055*a051);
+  a105=(a023*a105);
+  a060=(a060+a105);
+  if (res[1]!=0) res[1][0]=a060;
+  a060=(a024*a004);
+  a060=(a023*a060);
+  a105=(a024*a035);
+  a105=(a047*a105);
+  a060=(a060+a105);
+  if (res[2]!=0) res[2][0]=a060;
+  a060=(a025*a004);
+  a060=(a023*a060);
+  a105=(a001*a004);
+  a106=(a087*a105);
+  a060=(a060-a106);
+  a106=casadi_sq(a087);
+  a107=(a106*a004);
+  a107=(a023*a107);
+  a060=(a060+a107);
+  a107=(a001*a035);
+  a108=(a087*a107);
+  a060=(a060+a108);
+  a108=(a025*a035);
+  a108=(a047*a108);
+  a060=(a060+a108);
+  a108=(a106*a035);
+  a108=(a047*a108);
+  a060=(a060+a108);
+  if (res[3]!=0) res[3][0]=a060;
+  a060=arg[1]? arg[1][0] : 0;
+  a093=(a060*a093);
+  a108=(a000*a093);
+  a108=(a047*a108);
+  a109=arg[3]? arg[3][0] : 0;
+  a105=(a109*a105);
+  a108=(a108-a105);
+  a107=(a109*a107);
+  a108=(a108+a107);
+  a107=(2.*a087);
+  a105=(a023*a109);
+  a105=(a105*a004);
+  a110=(a047*a109);
+  a111=(a110*a035);
+  a105=(a105+a111);
+  a107=(a107*a105);
+  a108=(a108+a107);
+  if (res[4]!=0) res[4][0]=a108;
+  a070=(a060*a070);
+  a108=(a001*a070);
+  a108=(a023*a108);
+  a107=arg[0]? arg[0][0] : 0;
+  a006=(a107*a006);
+  a108=(a108+a006);
+  a006=(a060*a004);
+  a105=(a027*a006);
+  a108=(a108+a105);
+  a105=(a027*a107);
+  a105=(a105*a004);
+  a108=(a108+a105);
+  a086=(a060*a086);
+  a105=(a001*a086);
+  a105=(a047*a105);
+  a108=(a108+a105);
+  a088=(a088*a093);
+  a108=(a108+a088);
+  a042=(a107*a042);
+  a108=(a108-a042);
+  a042=(a060*a035);
+  a088=(a027*a042);
+  a108=(a108-a088);
+  a027=(a027*a107);
+  a088=(a027*a035);
+  a108=(a108-a088);
+  a104=(a060*a104);
+  a088=(a050*a104);
+  a108=(a108+a088);
+  a050=(a050*a107);
+  a052=(a050*a052);
+  a108=(a108+a052);
+  if (res[5]!=0) res[5][0]=a108;
+  a054=(2.*a054);
+  a108=(a023*a060);
+  a051=(a108*a051);
+  a052=(a023*a107);
+  a056=(a052*a056);
+  a051=(a051+a056);
+  a054=(a054*a051);
+  if (res[6]!=0) res[6][0]=a054;
+  a104=(a000*a104);
+  a053=(a107*a053);
+  a104=(a104+a053);
+  if (res[7]!=0) res[7][0]=a104;
+  a090=sin(a090);
+  a089=(a089*a060);
+  a092=(a089*a092);
+  a090=(a090*a092);
+  a090=(-a090);
+  if (res[8]!=0) res[8][0]=a090;
+  a059=(a060*a059);
+  a057=(a057*a059);
+  a064=(a060*a064);
+  a062=(a062*a064);
+  a057=(a057+a062);
+  a010=(a010*a107);
+  a012=(a010*a012);
+  a057=(a057-a012);
+  a016=(a016*a107);
+  a017=(a016*a017);
+  a057=(a057-a017);
+  a068=(a068*a070);
+  a057=(a057+a068);
+  a068=(a107*a000);
+  a005=(a068*a005);
+  a057=(a057+a005);
+  a005=(a087*a109);
+  a005=(a005*a004);
+  a057=(a057-a005);
+  a079=(a060*a079);
+  a077=(a077*a079);
+  a057=(a057+a077);
+  a083=(a060*a083);
+  a081=(a081*a083);
+  a057=(a057+a081);
+  a032=(a032*a107);
+  a036=(a032*a036);
+  a057=(a057+a036);
+  a038=(a038*a107);
+  a039=(a038*a039);
+  a057=(a057+a039);
+  a084=(a084*a086);
+  a057=(a057+a084);
+  a084=(a107*a000);
+  a041=(a084*a041);
+  a057=(a057-a041);
+  a087=(a087*a109);
+  a041=(a087*a035);
+  a057=(a057+a041);
+  a041=(2.*a001);
+  a086=(a074*a060);
+  a039=(a086*a024);
+  a039=(a039*a004);
+  a036=(a023*a107);
+  a081=(a036*a024);
+  a081=(a081*a004);
+  a039=(a039+a081);
+  a081=(a023*a109);
+  a081=(a081*a004);
+  a039=(a039+a081);
+  a081=(a100*a060);
+  a077=(a081*a024);
+  a005=(a077*a035);
+  a039=(a039+a005);
+  a005=(a047*a107);
+  a070=(a005*a024);
+  a017=(a070*a035);
+  a039=(a039+a017);
+  a109=(a047*a109);
+  a017=(a109*a035);
+  a039=(a039+a017);
+  a041=(a041*a039);
+  a057=(a057+a041);
+  if (res[9]!=0) res[9][0]=a057;
+  a057=cos(a002);
+  a058=(a058*a060);
+  a058=(a058*a004);
+  a010=(a010*a001);
+  a010=(a010*a004);
+  a058=(a058-a010);
+  a066=(a066*a060);
+  a066=(a066*a004);
+  a058=(a058+a066);
+  a020=(a020*a107);
+  a020=(a020*a004);
+  a058=(a058-a020);
+  a078=(a078*a060);
+  a020=(a078*a035);
+  a058=(a058+a020);
+  a032=(a032*a001);
+  a020=(a032*a035);
+  a058=(a058+a020);
+  a098=(a098*a060);
+  a020=(a098*a035);
+  a058=(a058+a020);
+  a045=(a045*a107);
+  a020=(a045*a035);
+  a058=(a058+a020);
+  a057=(a057*a058);
+  a058=arg[18]? arg[18][0] : 0;
+  a020=arg[17]? arg[17][0] : 0;
+  a058=(a058+a020);
+  a020=arg[19]? arg[19][0] : 0;
+  a058=(a058-a020);
+  a052=(a052*a055);
+  a058=(a058+a052);
+  a108=(a108*a055);
+  a058=(a058+a108);
+  a108=arg[2]? arg[2][0] : 0;
+  a055=(a047*a108);
+  a024=(a055*a024);
+  a058=(a058+a024);
+  a024=(a047*a107);
+  a052=(a024*a031);
+  a058=(a058+a052);
+  a052=(a047*a107);
+  a020=(a052*a030);
+  a058=(a058+a020);
+  a020=(a047*a107);
+  a066=(a020*a029);
+  a058=(a058+a066);
+  a110=(a110*a106);
+  a058=(a058+a110);
+  a109=(a109*a025);
+  a058=(a058+a109);
+  a109=(a047*a060);
+  a030=(a109*a030);
+  a058=(a058+a030);
+  a030=(a047*a060);
+  a029=(a030*a029);
+  a058=(a058+a029);
+  a100=(a100*a060);
+  a031=(a100*a031);
+  a058=(a058+a031);
+  a050=(a050*a000);
+  a058=(a058+a050);
+  a103=(a103*a060);
+  a058=(a058+a103);
+  a087=(a087*a001);
+  a058=(a058+a087);
+  a027=(a027*a000);
+  a058=(a058-a027);
+  a102=(a102*a060);
+  a058=(a058-a102);
+  a070=(a070*a025);
+  a058=(a058+a070);
+  a077=(a077*a025);
+  a058=(a058+a077);
+  a045=(a045*a011);
+  a058=(a058+a045);
+  a098=(a098*a011);
+  a058=(a058+a098);
+  a043=(a043*a107);
+  a098=(a043*a003);
+  a058=(a058-a098);
+  a084=(a084*a001);
+  a098=(a084*a003);
+  a058=(a058-a098);
+  a095=(a095*a060);
+  a098=(a095*a003);
+  a058=(a058+a098);
+  a089=(a089*a091);
+  a058=(a058+a089);
+  a085=(a085*a060);
+  a089=(a085*a003);
+  a058=(a058+a089);
+  a038=(a038*a001);
+  a089=(a038*a003);
+  a058=(a058+a089);
+  a032=(a032*a011);
+  a058=(a058+a032);
+  a082=(a082*a060);
+  a003=(a082*a003);
+  a058=(a058+a003);
+  a078=(a078*a011);
+  a058=(a058+a078);
+  a058=(a058/a034);
+  a058=(a058/a034);
+  a058=(a058*a033);
+  a002=sin(a002);
+  a063=(a063*a060);
+  a063=(a063*a004);
+  a016=(a016*a001);
+  a016=(a016*a004);
+  a063=(a063-a016);
+  a069=(a069*a060);
+  a069=(a069*a004);
+  a063=(a063+a069);
+  a072=(a072*a060);
+  a072=(a072*a004);
+  a063=(a063+a072);
+  a068=(a068*a001);
+  a068=(a068*a004);
+  a063=(a063+a068);
+  a014=(a014*a107);
+  a014=(a014*a004);
+  a063=(a063+a014);
+  a082=(a082*a035);
+  a063=(a063+a082);
+  a038=(a038*a035);
+  a063=(a063+a038);
+  a085=(a085*a035);
+  a063=(a063+a085);
+  a095=(a095*a035);
+  a063=(a063+a095);
+  a084=(a084*a035);
+  a063=(a063-a084);
+  a043=(a043*a035);
+  a063=(a063-a043);
+  a002=(a002*a063);
+  a002=(a058+a002);
+  a057=(a057-a002);
+  if (res[10]!=0) res[10][0]=a057;
+  a006=(a000*a006);
+  a028=(a107*a028);
+  a006=(a006+a028);
+  a000=(a000*a042);
+  a006=(a006-a000);
+  a049=(a107*a049);
+  a006=(a006-a049);
+  if (res[11]!=0) res[11][0]=a006;
+  a067=(a060*a067);
+  a006=(a015*a067);
+  a006=(a047*a006);
+  a021=(a107*a021);
+  a049=(a015*a021);
+  a006=(a006-a049);
+  a073=(a060*a073);
+  a049=(a009*a073);
+  a049=(a023*a049);
+  a006=(a006+a049);
+  a022=(a107*a022);
+  a049=(a009*a022);
+  a006=(a006+a049);
+  a096=(a060*a096);
+  a049=(a009*a096);
+  a049=(a047*a049);
+  a006=(a006+a049);
+  a044=(a107*a044);
+  a049=(a009*a044);
+  a006=(a006-a049);
+  a099=(a060*a099);
+  a049=(a015*a099);
+  a049=(a023*a049);
+  a006=(a006+a049);
+  a046=(a107*a046);
+  a049=(a015*a046);
+  a006=(a006+a049);
+  a049=(2.*a019);
+  a074=(a074*a060);
+  a074=(a074*a004);
+  a000=(a023*a107);
+  a000=(a000*a004);
+  a074=(a074+a000);
+  a100=(a100*a035);
+  a074=(a074+a100);
+  a024=(a024*a035);
+  a074=(a074+a024);
+  a049=(a049*a074);
+  a006=(a006+a049);
+  if (res[12]!=0) res[12][0]=a006;
+  a059=(a001*a059);
+  a006=(a009*a059);
+  a006=(a047*a006);
+  a064=(a001*a064);
+  a049=(a015*a064);
+  a047=(a047*a049);
+  a006=(a006+a047);
+  a013=(a107*a013);
+  a047=(a009*a013);
+  a006=(a006-a047);
+  a018=(a107*a018);
+  a047=(a015*a018);
+  a006=(a006-a047);
+  a079=(a001*a079);
+  a047=(a009*a079);
+  a047=(a023*a047);
+  a006=(a006+a047);
+  a001=(a001*a083);
+  a083=(a015*a001);
+  a083=(a023*a083);
+  a006=(a006+a083);
+  a037=(a107*a037);
+  a083=(a009*a037);
+  a006=(a006+a083);
+  a040=(a107*a040);
+  a083=(a015*a040);
+  a006=(a006+a083);
+  a083=(2.*a008);
+  a086=(a086*a075);
+  a036=(a036*a026);
+  a086=(a086+a036);
+  a108=(a023*a108);
+  a108=(a108*a004);
+  a086=(a086+a108);
+  a081=(a081*a101);
+  a086=(a086+a081);
+  a005=(a005*a048);
+  a086=(a086+a005);
+  a055=(a055*a035);
+  a086=(a086+a055);
+  a083=(a083*a086);
+  a006=(a006+a083);
+  if (res[13]!=0) res[13][0]=a006;
+  a061=(a061*a064);
+  a018=(a008*a018);
+  a061=(a061-a018);
+  a065=(a065*a067);
+  a061=(a061+a065);
+  a021=(a019*a021);
+  a061=(a061-a021);
+  a080=(a080*a001);
+  a061=(a061+a080);
+  a040=(a008*a040);
+  a061=(a061+a040);
+  a097=(a097*a099);
+  a061=(a061+a097);
+  a046=(a019*a046);
+  a061=(a061+a046);
+  a015=(2.*a015);
+  a046=(a023*a060);
+  a046=(a046*a004);
+  a097=(a023*a107);
+  a097=(a097*a004);
+  a046=(a046+a097);
+  a109=(a109*a035);
+  a046=(a046+a109);
+  a052=(a052*a035);
+  a046=(a046+a052);
+  a015=(a015*a046);
+  a061=(a061+a015);
+  if (res[14]!=0) res[14][0]=a061;
+  a007=(a007*a059);
+  a013=(a008*a013);
+  a007=(a007-a013);
+  a071=(a071*a073);
+  a007=(a007+a071);
+  a022=(a019*a022);
+  a007=(a007+a022);
+  a076=(a076*a079);
+  a007=(a007+a076);
+  a008=(a008*a037);
+  a007=(a007+a008);
+  a094=(a094*a096);
+  a007=(a007+a094);
+  a019=(a019*a044);
+  a007=(a007-a019);
+  a009=(2.*a009);
+  a060=(a023*a060);
+  a060=(a060*a004);
+  a023=(a023*a107);
+  a023=(a023*a004);
+  a060=(a060+a023);
+  a030=(a030*a035);
+  a060=(a060+a030);
+  a020=(a020*a035);
+  a060=(a060+a020);
+  a009=(a009*a060);
+  a007=(a007+a009);
+  if (res[15]!=0) res[15][0]=a007;
+  if (res[16]!=0) res[16][0]=a058;
+  if (res[17]!=0) res[17][0]=a035;
+  if (res[18]!=0) res[18][0]=a035;
+  a035=(-a035);
+  if (res[19]!=0) res[19][0]=a035;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f51(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_full_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_full_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_xmp2_stance_torque_full_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_torque_full_n_in(void) { return 26;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_xmp2_stance_torque_full_n_out(void) { return 20;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_xmp2_stance_torque_full_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_full_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "m_l";
+    case 2: return "I_l";
+    case 3: return "k";
+    case 4: return "L";
+    case 5: return "g";
+    case 6: return "xdot_des";
+    case 7: return "h_des";
+    case 8: return "gamma_td";
+    case 9: return "l_lo";
+    case 10: return "gamma_lo";
+    case 11: return "y_ft_lo";
+    case 12: return "ldot_lo";
+    case 13: return "gammadot_lo";
+    case 14: return "xdot_ft_lo";
+    case 15: return "ydot_ft_lo";
+    case 16: return "gamma_td_prev";
+    case 17: return "E_gdis";
+    case 18: return "E_damp";
+    case 19: return "E_mf";
+    case 20: return "out_tau_s";
+    case 21: return "out_E_des";
+    case 22: return "out_E_lo";
+    case 23: return "adj_tau_s";
+    case 24: return "adj_E_des";
+    case 25: return "adj_E_lo";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_full_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_M";
+    case 1: return "adj_m_l";
+    case 2: return "adj_I_l";
+    case 3: return "adj_k";
+    case 4: return "adj_L";
+    case 5: return "adj_g";
+    case 6: return "adj_xdot_des";
+    case 7: return "adj_h_des";
+    case 8: return "adj_gamma_td";
+    case 9: return "adj_l_lo";
+    case 10: return "adj_gamma_lo";
+    case 11: return "adj_y_ft_lo";
+    case 12: return "adj_ldot_lo";
+    case 13: return "adj_gammadot_lo";
+    case 14: return "adj_xdot_ft_lo";
+    case 15: return "adj_ydot_ft_lo";
+    case 16: return "adj_gamma_td_prev";
+    case 17: return "adj_E_gdis";
+    case 18: return "adj_E_damp";
+    case 19: return "adj_E_mf";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    case 20: return casadi_s16;
+    case 21: return casadi_s16;
+    case 22: return casadi_s16;
+    case 23: return casadi_s10;
+    case 24: return casadi_s10;
+    case 25: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s10;
+    case 1: return casadi_s10;
+    case 2: return casadi_s10;
+    case 3: return casadi_s10;
+    case 4: return casadi_s10;
+    case 5: return casadi_s10;
+    case 6: return casadi_s10;
+    case 7: return casadi_s10;
+    case 8: return casadi_s10;
+    case 9: return casadi_s10;
+    case 10: return casadi_s10;
+    case 11: return casadi_s10;
+    case 12: return casadi_s10;
+    case 13: return casadi_s10;
+    case 14: return casadi_s10;
+    case 15: return casadi_s10;
+    case 16: return casadi_s10;
+    case 17: return casadi_s10;
+    case 18: return casadi_s10;
+    case 19: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 26;
+  if (sz_res) *sz_res = 20;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 26*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t)->(y,ydot) */
+static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -13480,7 +16429,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f48(arg, res, iw, w, mem);
+  return casadi_f52(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_checkout(void) {
@@ -13569,7 +16518,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, c
 }
 
 /* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
-static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -14282,7 +17231,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f49(arg, res, iw, w, mem);
+  return casadi_f53(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_checkout(void) {
@@ -14407,7 +17356,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work_bytes(casadi_int *sz_ar
 }
 
 /* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
-static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -14936,7 +17885,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f50(arg, res, iw, w, mem);
+  return casadi_f54(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_checkout(void) {
@@ -15047,7 +17996,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_y_apex_est,adj_gamma_td,adj_t) */
-static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -15581,7 +18530,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f51(arg, res, iw, w, mem);
+  return casadi_f55(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_checkout(void) {
@@ -15692,7 +18641,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo)->(gamma_td,r_over_R) */
-static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -15895,7 +18844,7 @@ static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f52(arg, res, iw, w, mem);
+  return casadi_f56(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle_checkout(void) {
@@ -15986,7 +18935,7 @@ CASADI_SYMBOL_EXPORT int mp_touchdown_angle_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_m_b,jac_gamma_td_k,jac_gamma_td_b,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_lo,jac_gamma_td_ydot_lo,jac_r_over_R_m_b,jac_r_over_R_k,jac_r_over_R_b,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_lo,jac_r_over_R_ydot_lo) */
-static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -17024,7 +19973,7 @@ static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f53(arg, res, iw, w, mem);
+  return casadi_f57(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_checkout(void) {
@@ -17155,7 +20104,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_lo,fwd_ydot_lo)->(fwd_gamma_td,fwd_r_over_R) */
-static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -17827,7 +20776,7 @@ static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f54(arg, res, iw, w, mem);
+  return casadi_f58(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_checkout(void) {
@@ -17942,7 +20891,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_lo,adj_ydot_lo) */
-static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -18608,7 +21557,7 @@ static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f55(arg, res, iw, w, mem);
+  return casadi_f59(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_checkout(void) {
@@ -18723,7 +21672,7 @@ CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo)->(tau_s) */
-static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29;
@@ -18955,7 +21904,7 @@ static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f56(arg, res, iw, w, mem);
+  return casadi_f60(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque_checkout(void) {
@@ -19046,7 +21995,7 @@ CASADI_SYMBOL_EXPORT int mp_stance_torque_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* jac_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz])->(jac_tau_s_m_b,jac_tau_s_k,jac_tau_s_b,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_dt_stance,jac_tau_s_gamma_td,jac_tau_s_xdot_lo,jac_tau_s_y_lo,jac_tau_s_ydot_lo) */
-static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -19783,7 +22732,7 @@ static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f57(arg, res, iw, w, mem);
+  return casadi_f61(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_checkout(void) {
@@ -19896,7 +22845,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* fwd1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_dt_stance,fwd_gamma_td,fwd_xdot_lo,fwd_y_lo,fwd_ydot_lo)->(fwd_tau_s) */
-static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -20638,7 +23587,7 @@ static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f58(arg, res, iw, w, mem);
+  return casadi_f62(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_checkout(void) {
@@ -20753,7 +23702,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* adj1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],adj_tau_s)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_dt_stance,adj_gamma_td,adj_xdot_lo,adj_y_lo,adj_ydot_lo) */
-static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -21494,7 +24443,7 @@ static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f59(arg, res, iw, w, mem);
+  return casadi_f63(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque_checkout(void) {

@@ -41,17 +41,30 @@ def _generated_dir() -> Path:
     return Path(os.environ.get("MONOPOD_GENERATED", GENERATED))
 
 
+def _read_manifest() -> tuple[dict, str]:
+    """(parsed manifest, sha256 of its bytes), re-read only when the file changed."""
+    path = _generated_dir() / "manifest.json"
+    try:
+        stat = path.stat()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path} is missing: run `make derive`") from None
+    key = (str(path), stat.st_mtime_ns, stat.st_size)
+    with _lock:
+        if _state.get("manifest_key") != key:
+            data = path.read_bytes()
+            _state.update(manifest_key=key, manifest=json.loads(data),
+                          manifest_hash=hashlib.sha256(data).hexdigest())
+        return _state["manifest"], _state["manifest_hash"]  # type: ignore[return-value]
+
+
 def manifest() -> dict:
     """The parsed generated/manifest.json (functions, inputs/outputs, param_names, provenance)."""
-    path = _generated_dir() / "manifest.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: run `make derive`")
-    return json.loads(path.read_text())
+    return _read_manifest()[0]
 
 
 def manifest_hash() -> str:
     """sha256 of manifest.json (it contains the C source's sha256): the cache key."""
-    return hashlib.sha256((_generated_dir() / "manifest.json").read_bytes()).hexdigest()
+    return _read_manifest()[1]
 
 
 def _entry(name: str) -> dict:
@@ -111,7 +124,7 @@ def library_path() -> Path | None:
     """The compiled library for the current generated/ (built if missing, stale or corrupt),
     or None (after one warning) when no compiler works."""
     with _lock:
-        key = manifest_hash()
+        key = (manifest_hash(), str(cache_dir()), os.environ.get("CC", "cc"))
         if _state.get("key") == key:
             return _state["library"]  # type: ignore[return-value]
         folder = cache_dir()

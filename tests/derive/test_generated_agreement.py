@@ -69,7 +69,7 @@ def test_compiled_jacobian_and_directional_derivatives_equal_serialized(name):
     """casadi.external finds jac_/fwd1_/adj1_ in the library; inside an MX graph (as in an
     IDAS DAE) their Jacobians equal those of the serialized Function."""
     compiled, serialized = functions.load(name), functions.load_serialized(name)
-    assert compiled.is_a("External") if hasattr(compiled, "is_a") else True
+    assert compiled.class_name() == "External"
     rng = np.random.default_rng(8)
     args = [ca.MX.sym(compiled.name_in(i), compiled.sparsity_in(i)) for i in range(compiled.n_in())]
     x = ca.vertcat(*[ca.vec(a) for a in args])
@@ -84,9 +84,10 @@ def test_compiled_jacobian_and_directional_derivatives_equal_serialized(name):
         jc, js = jac_c.call(point)[0].full(), jac_s.call(point)[0].full()
         assert np.isfinite(js).all() and np.abs(js).max() > 0
         assert np.allclose(jc, js, rtol=1e-12, atol=1e-12)
-    # the derivative functions are the generated ones, not finite differences
+    # the derivative functions come from the library (generated code, not finite differences)
     for prefix in ("jac_", "fwd1_", "adj1_"):
-        ca.external(prefix + name, str(functions.library_path()))
+        assert ca.external(prefix + name, str(functions.library_path())).class_name() == "External"
+    assert compiled.jacobian().class_name() == "External"
 
 
 def test_an_idas_dae_on_the_compiled_residual_runs():

@@ -17,10 +17,33 @@ P = [4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81]
 
 @pytest.fixture
 def fresh_cache(tmp_path, monkeypatch):
+    """An empty cache folder of its own."""
     monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
     functions.reset()
     yield tmp_path / "cache"
     functions.reset()
+
+
+@pytest.fixture(scope="module")
+def built_cache(tmp_path_factory):
+    """A cache with the library compiled once for this module."""
+    cache = tmp_path_factory.mktemp("built") / "cache"
+    mp = pytest.MonkeyPatch()
+    mp.setenv("MONOPOD_CACHE", str(cache))
+    functions.reset()
+    functions.library_path()
+    mp.undo()
+    functions.reset()
+    return cache
+
+
+@pytest.fixture
+def copied_cache(built_cache, fresh_cache):
+    """A private copy of the compiled cache (to corrupt)."""
+    import shutil
+
+    shutil.copytree(built_cache, fresh_cache)
+    return fresh_cache
 
 
 def test_compiles_into_cache_keyed_by_manifest_hash(fresh_cache):
@@ -70,32 +93,32 @@ def _replace_library(library, data: bytes) -> None:
     tmp.replace(library)
 
 
-def test_corrupt_cached_library_is_rebuilt(fresh_cache):
+def test_corrupt_cached_library_is_rebuilt(copied_cache):
     library = functions.library_path()
     good_size = library.stat().st_size
     _replace_library(library, b"not a shared library")
-    backend, energy, size = _in_fresh_process(_REPORT, fresh_cache).split()
+    backend, energy, size = _in_fresh_process(_REPORT, copied_cache).split()
     assert backend == "compiled" and float(energy) == pytest.approx(2.0) and int(size) == good_size
 
 
-def test_truncated_library_is_rebuilt_without_loading_it(fresh_cache):
+def test_truncated_library_is_rebuilt_without_loading_it(copied_cache):
     """The stamp (sha256 of the built library) catches a truncated file before dlopen,
     which could otherwise crash the process."""
     library = functions.library_path()
     good_size = library.stat().st_size
     _replace_library(library, library.read_bytes()[:1000])
-    backend, energy, size = _in_fresh_process(_REPORT, fresh_cache).split()
+    backend, energy, size = _in_fresh_process(_REPORT, copied_cache).split()
     assert backend == "compiled" and float(energy) == pytest.approx(2.0) and int(size) == good_size
 
 
-def test_missing_stamp_triggers_rebuild(fresh_cache):
+def test_missing_stamp_triggers_rebuild(copied_cache):
     library = functions.library_path()
     (library.parent / "library.sha256").unlink()
-    backend, _, _ = _in_fresh_process(_REPORT, fresh_cache).split()
+    backend, _, _ = _in_fresh_process(_REPORT, copied_cache).split()
     assert backend == "compiled" and (library.parent / "library.sha256").exists()
 
 
-def test_compiled_jacobian_is_exact_and_named(fresh_cache):
+def test_compiled_jacobian_is_exact_and_named(copied_cache):
     f, s = functions.load("dm_residual"), functions.load_serialized("dm_residual")
     jc, js = f.jacobian(), s.jacobian()
     assert "External" in str(jc)  # jac_dm_residual from the library, not finite differences
