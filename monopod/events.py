@@ -57,6 +57,7 @@ class ScaledDAE:
         dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s), "alg": alg_w,
                "quad": T * quad_w}
         self._f = ca.Function(f"{name}_f", [x, z, p], [ode])
+        self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
         opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
         opts.update(extra_options or {})
         self.name = name

@@ -1073,21 +1073,45 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
                               partial) from exc
 
 
-# --- a point mass dropped on compliant ground (Fig. 4) -------------------------------------
+# --- vertical drops on compliant ground: a point mass (Fig. 4), two bodies (Figs. 5-7) -----
+
+@dataclass(frozen=True)
+class UpperBody:
+    """The upper body of the two-body system of Fig. 5: mass (kg) on a spring k (N/m) with
+    damping b (Ns/m) of free length L (m) above the lower (contact) mass."""
+
+    mass: float
+    k: float
+    b: float
+    L: float
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "k", "L"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"UpperBody.{name} = {v!r} must be in (0, inf)")
+        if not (math.isfinite(self.b) and self.b >= 0):
+            raise ValueError(f"UpperBody.b = {self.b!r} must be in [0, inf)")
+
 
 @dataclass
 class DropResult:
-    """A point mass dropped vertically onto compliant ground (Section 3, Fig. 4).
+    """A vertical drop onto compliant ground (Section 3).
 
-    t (N,) s; y (N,) height of the mass's lowest point (m; −y is the penetration y_g);
-    ydot (N,) m/s; F_g (N,) ground force (N); events (kinds as in results.EVENT_KINDS,
-    info: impact instance i, y_cmax, y_e, λ); point: the terrain point's final memory.
+    t (N,) s; y (N,) height of the lower mass's contact point (m; −y is the penetration
+    y_g); ydot (N,) m/s; F_g (N,) ground force; y_upper, ydot_upper (N,) the upper body
+    (NaN for a single mass); ydot_com (N,) the system CoM velocity; events (touchdown,
+    max_compression with i, y_cmax, y_e, λ; recompression; foot_off with liftoff True when
+    the CoM moves up, else rebound; apex of the CoM; end); point: the crater's memory.
     """
 
     t: np.ndarray
     y: np.ndarray
     ydot: np.ndarray
     F_g: np.ndarray
+    y_upper: np.ndarray
+    ydot_upper: np.ndarray
+    ydot_com: np.ndarray
     events: list[Event]
     point: TerrainPoint
 
@@ -1098,75 +1122,112 @@ class DropResult:
         return [e for e in self.events if e.kind == kind]
 
 
-_DROP_P = ("m", "g", "k_g", "b_g", "n", "lam", "y_e")
-_DROP_OUT = ("F_g", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
+_DROP_P = ("m", "g", "k_g", "b_g", "n", "lam", "y_e", "m_u", "k", "b", "L")
+_DROP_OUT = ("F_g", "ydot_com", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
 
 
-def _drop_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
-    key = ("drop", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+def _drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
+    """Free and contact DAEs of the drop; x = [y, (y_u,) ẏ, (ẏ_u)], z = accelerations."""
+    key = ("drop", two_body, opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
     if key not in _CACHE:
         vp_fn = _gen("viscoplastic_force")
-        x, z, p = ca.MX.sym("x", 2), ca.MX.sym("z", 1), ca.MX.sym("p", len(_DROP_P))
+        nb = 2 if two_body else 1
+        x, z, p = ca.MX.sym("x", 2 * nb), ca.MX.sym("z", nb), ca.MX.sym("p", len(_DROP_P))
         P = {n: p[k] for k, n in enumerate(_DROP_P)}
-        y, yd = x[0], x[1]
+        y, yd = x[0], x[nb]
         F_contact = vp_fn(ca.fmax(-y - P["y_e"], 1e-300), -yd, 0.0, P["lam"],
                           ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
         out = {}
         for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
-            alg = P["m"] * z[0] + P["m"] * P["g"] - F     # Newton's law for a point mass
-            guards = {"g_td": y + P["y_e"], "g_apex": yd, "g_sep": -y - P["y_e"],
+            # Newton's law for each point mass; the spring-damper pushes the bodies apart
+            if two_body:
+                y_u, yd_u = x[1], x[3]
+                F_s = P["k"] * (P["L"] - (y_u - y)) - P["b"] * (yd_u - yd)
+                alg = ca.vertcat(P["m"] * z[0] + P["m"] * P["g"] + F_s - F,
+                                 P["m_u"] * z[1] + P["m_u"] * P["g"] - F_s)
+                yd_com = (P["m"] * yd + P["m_u"] * yd_u) / (P["m"] + P["m_u"])
+                quad = ca.vertcat(F * yd, P["b"] * (yd_u - yd) ** 2)
+            else:
+                alg = P["m"] * z[0] + P["m"] * P["g"] - F
+                yd_com = yd
+                quad = ca.vertcat(F * yd, 0)
+            guards = {"g_td": y + P["y_e"], "g_apex": yd_com, "g_sep": -y - P["y_e"],
                       "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
                       "g_recomp": yd}
-            outs = {"F_g": F, **guards}
-            out[kind] = ev.ScaledDAE(f"drop_{kind}", x, z, p, yd_z := ca.vertcat(yd, z[0]),
-                                     alg, ca.vertcat(F * yd), outs, opt.n_grid, opt.rtol,
-                                     opt.atol, rates=guards,
+            outs = {"F_g": F, "ydot_com": yd_com, **guards}
+            out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
+                                     quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
                                      extra_options={"max_num_steps": opt.max_num_steps})
-            del yd_z
         _CACHE[key] = out
     return _CACHE[key]
 
 
 def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
                   options: SimOptions | None = None, velocity: float = 0.0,
-                  max_contacts: int | None = 1, g: float = 9.81) -> DropResult:
-    """Drop a point mass `mass` (kg) from `height` (m, lowest point above the undeformed
-    ground) with vertical `velocity` (m/s) onto `terrain`; stop after `max_contacts`
-    completed contacts or `duration` (s). Events as in the DM: touchdown, max_compression
-    (λ_r by (20), y_e by (22)), recompression, foot_off (contact end), apex."""
+                  max_liftoffs: int | None = 1, g: float = 9.81,
+                  upper: UpperBody | None = None) -> DropResult:
+    """Drop a point mass `mass` (kg) — with `upper` on a spring above it, the two-body
+    system of Fig. 5 — from `height` (m, contact point above the undeformed ground, the
+    spring at rest) with vertical `velocity` (m/s) onto `terrain`. Stops after
+    `max_liftoffs` foot-offs with the CoM moving up, or after `duration` (s).
+    Mode machine and events as in the DM (Table 1): touchdown, max_compression (λ_r by
+    (20), y_e by (22)), recompression, foot_off (liftoff or rebound), apex of the CoM."""
     opt = options or SimOptions(dt_contact=2e-5)
-    for name, v, lo in (("mass", mass, 0.0), ("duration", duration, 0.0), ("g", g, 0.0)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
+    for name, v in (("mass", mass), ("duration", duration), ("g", g)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be in (0, inf)")
     if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
         raise ValueError(f"height = {height!r} must be in [0, inf) m (above the ground)")
     if terrain.model == "rigid":
         raise ValueError("terrain.model = 'rigid' cannot be used for a compliant drop")
-    S = _drop_structures(opt)
+    two = upper is not None
+    nb = 2 if two else 1
+    S = _drop_structures(opt, two)
     memory = TerrainMemory(terrain, opt.contact_radius,
                            lambda *a: float(_gen("residual_depth")(*a)))
     point = memory.point_at(0.0)
-    x = np.array([float(height), float(velocity)])
-    t, contact, phase, inst, contacts = 0.0, False, "compression", None, 0
-    T_, Y_, V_, F_ = [0.0], [x[0]], [x[1]], [0.0]
-    events = [Event(0.0, "start", np.array([x[0]]), np.array([x[1]]))]
+    up = upper or UpperBody(1.0, 1.0, 0.0, 1.0)    # unused for a single mass
+    x = (np.array([height, height + up.L, velocity, velocity]) if two
+         else np.array([float(height), float(velocity)]))
+    t, contact, phase, inst, liftoffs = 0.0, False, "compression", None, 0
+    rows = []          # (t, x, F_g, ydot_com)
+    events = []
     O = {n: k for k, n in enumerate(_DROP_OUT)}
-    n_events = 0
+    idx = np.array([O[gn] for gn in _DROP_OUT[2:]])
 
     def params():
         lam, y_e = 1.0, point.y_e
         if contact:
             lam = inst.lambda_c if phase == "compression" else inst.lambda_r
             y_e = inst.y_e_prev if phase == "compression" else inst.y_e
-        return np.array([mass, g, terrain.k_g, terrain.b_g, terrain.n, lam, y_e])
+        return np.array([mass, g, terrain.k_g, terrain.b_g, terrain.n, lam, y_e,
+                         up.mass, up.k, up.b, up.L])
 
     def add(kind, **info):
-        events.append(Event(t, kind, np.array([x[0]]), np.array([x[1]]), info))
+        events.append(Event(t, kind, x[:nb].copy(), x[nb:].copy(), info))
 
-    while t < duration - 1e-15 and (max_contacts is None or contacts < max_contacts):
+    def consistent_z(dae, p):
+        J, r0 = dae_lin[id(dae)](x, p)
+        return -np.linalg.solve(np.array(J), np.array(r0).ravel())
+
+    zs = ca.MX.sym("z", nb)
+    dae_lin = {}
+    for d in S.values():
+        xs, ps = ca.MX.sym("x", 2 * nb), ca.MX.sym("p", len(_DROP_P))
+        alg = d._alg(xs, zs, ps)
+        J, r0 = ca.substitute([ca.jacobian(alg, zs), alg], [zs], [ca.DM.zeros(nb)])
+        dae_lin[id(d)] = ca.Function("lin", [xs, ps], [J, r0])
+
+    p0 = params()
+    d0 = S["free"]
+    z0 = consistent_z(d0, p0)
+    rows.append((0.0, x.copy(), 0.0, float(d0.outputs(x, z0, p0)[O["ydot_com"]])))
+    add("start")
+    n_events = 0
+    while t < duration - 1e-15 and (max_liftoffs is None or liftoffs < max_liftoffs):
         dae = S["contact" if contact else "free"]
         p = params()
-        z0 = np.array([(float(dae.outputs(x, [0.0], p)[O["F_g"]]) - mass * g) / mass])
+        z0 = consistent_z(dae, p)
         y0 = dae.outputs(x, z0, p)
         dt = opt.dt_contact if contact else opt.dt_flight
         T = min(dt * dae.n_grid, duration - t)
@@ -1175,12 +1236,10 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
             active = {"g_sep", "g_tens", "g_maxc" if phase == "compression" else "g_recomp"}
         else:
             active = {"g_td", "g_apex"}
-        idx = np.array([O[gn] for gn in _DROP_OUT[1:]])
-        act = np.array([gn in active for gn in _DROP_OUT[1:]])
+        act = np.array([gn in active for gn in _DROP_OUT[2:]])
         k = ev.first_crossing(Y[idx], y0[idx], act)
         upto = dae.n_grid if k is None else k
-        T_ += list(t + tr[:upto]); Y_ += list(X[0, :upto]); V_ += list(X[1, :upto])
-        F_ += list(Y[O["F_g"], :upto])
+        rows += [(t + tr[j], X[:, j], Y[O["F_g"], j], Y[O["ydot_com"], j]) for j in range(upto)]
         if k is None:
             t, x = t + T, X[:, -1].copy()
             continue
@@ -1192,16 +1251,17 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
         found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, t + tr[k] - ta, ya,
                           Y[:, k], opt.event_tol, rates=dae.rates)
         t, x = ta + found.t, found.x.copy()
-        T_.append(t); Y_.append(x[0]); V_.append(x[1]); F_.append(found.y[O["F_g"]])
+        rows.append((t, x.copy(), found.y[O["F_g"]], found.y[O["ydot_com"]]))
         g_name = _DROP_OUT[found.guard]
         n_events += 1
-        if n_events > 100 * opt.max_events_per_stance:
-            raise SimulationError("chattering drop: too many events", t, "contact",
-                                  x, x, None)
+        if n_events > opt.max_events_per_stance:
+            raise SimulationError(f"chattering drop: more than {opt.max_events_per_stance} "
+                                  "events (SimOptions.max_events_per_stance)", t, "contact",
+                                  x[:nb], x[nb:], None)
         if g_name == "g_td":
             contact, phase = True, "compression"
             inst = memory.start_instance(point)
-            add("touchdown", i=inst.i, y_e=inst.y_e_prev, v=float(x[1]))
+            add("touchdown", i=inst.i, y_e=inst.y_e_prev, v=float(x[nb]))
         elif g_name == "g_apex":
             add("apex", height=float(x[0]))
         elif g_name == "g_maxc":
@@ -1210,15 +1270,23 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
             add("max_compression", i=inst.i, y_cmax=float(-x[0]), y_e=inst.y_e,
                 lambda_c=inst.lambda_c, lambda_r=inst.lambda_r, F_g=float(found.y[O["F_g"]]))
         elif g_name == "g_recomp":
-            inst = memory.start_instance(point)
+            inst = memory.start_instance(point)                    # Table 1, step 6
             phase = "compression"
-            add("recompression", i=inst.i, lambda_c=inst.lambda_c, y_e=inst.y_e_prev)
+            add("recompression", i=inst.i, lambda_c=inst.lambda_c, y_e=inst.y_e_prev,
+                F_g=float(found.y[O["F_g"]]))
         elif g_name == "g_sep":
             contact = False
-            contacts += 1
-            add("foot_off", i=inst.i, y_e=point.y_e, v=float(x[1]))
+            up_com = float(found.y[O["ydot_com"]]) > 0.0
+            liftoffs += up_com
+            add("foot_off", i=inst.i, y_e=point.y_e, v=float(x[nb]), liftoff=up_com)
+            add("liftoff" if up_com else "rebound")
         elif g_name == "g_tens":
             raise SimulationError("tensile release (λ k_g + b_g ẏ_g reached 0 inside the "
-                                  "crater): not modelled", t, "contact", x, x, None)
+                                  "crater): not modelled", t, "contact", x[:nb], x[nb:], None)
     add("end")
-    return DropResult(np.array(T_), np.array(Y_), np.array(V_), np.array(F_), events, point)
+    tt = np.array([r[0] for r in rows])
+    XX = np.array([r[1] for r in rows]).reshape(len(rows), -1)
+    nan = np.full(len(rows), np.nan)
+    return DropResult(tt, XX[:, 0], XX[:, nb], np.array([r[2] for r in rows]),
+                      XX[:, 1] if two else nan, XX[:, 3] if two else nan,
+                      np.array([r[3] for r in rows]), events, point)

@@ -66,7 +66,7 @@ def test_linear_spring_contact_closed_form():
     compression and contact end against u(t) = A (1 − cos ωt) + B sin ωt."""
     m, k, h, g = 1.0, 1.0e4, 0.1, 9.81
     ground = Terrain("linear", k_g=k, c_a=0.0, n=1.0)
-    r = S.simulate_drop(m, h, ground, 1.0, S.SimOptions(rtol=1e-10, atol=1e-12,
+    r = S.simulate_drop(m, h, ground, 1.0, S.SimOptions(rtol=1e-10, atol=1e-10,
                                                         dt_contact=2e-5), g=g)
     v0, w = math.sqrt(2 * g * h), math.sqrt(k / m)
     A, B = m * g / k, v0 / w
