@@ -1,5 +1,6 @@
 """x-MP-II (Section 4): stance prediction (34)–(38), touchdown angle (39)–(42), Appendix B,
-equivalent parameters (27), (30), (31) and the constant stance torque (45)–(50).
+equivalent parameters (27), (30), (31) and the constant stance torque (45)–(50), plus its
+full-energy variant (43), (44) that counts the leg mass (xmp2_stance_torque_full).
 
 Notation (SI units): M, k, b = the equivalent M', k', b' of the Simple Model (kg, N/m, Ns/m);
 L leg free length (m); g gravity (m/s²); v = ẋ_des desired forward speed (m/s); ω = v/L the
@@ -348,6 +349,69 @@ def stance_torque() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
     return spec, formulas
 
 
+# --- full-energy variant of the stance torque, (43), (44), (47), (50) -------------------------
+
+def dm_mechanical_energy(q: sp.Matrix, qdot: sp.Matrix, M, m_l, I_l, L, k, g) -> sp.Expr:
+    """Kinetic + potential energy of the Detailed Model (J) at the state (q, q̇), from its
+    kinematics: body (point mass M) at the hip, Eqs. (24)–(25); leg rod of mass m_l, inertia
+    I_l, CoM half-way between foot and hip; leg spring k on L − l; gravity zero at y = 0 (as
+    the generated dm_energy)."""
+    from derive.lagrangian import Coordinates, kinetic_energy_point
+    coords = Coordinates.named(["l", "gamma", "x_ft", "y_ft"], real=True)
+    l, gam_, x_ft, y_ft = coords.q
+    body = sp.Matrix([x_ft - l * sp.sin(gam_), y_ft + l * sp.cos(gam_)])          # (24), (25)
+    leg = sp.Matrix([x_ft - l / 2 * sp.sin(gam_), y_ft + l / 2 * sp.cos(gam_)])
+    energy = (kinetic_energy_point(M, coords.velocity(body))
+              + kinetic_energy_point(m_l, coords.velocity(leg)) + I_l * coords.qdot[1] ** 2 / 2
+              + M * g * body[1] + m_l * g * leg[1] + k * (L - l) ** 2 / 2)
+    state = dict(zip(list(coords.q) + list(coords.qdot), list(q) + list(qdot)))
+    return energy.xreplace(state)
+
+
+def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
+    """τ_s^j from (47), (50) with the full energies (43), (44) in place of (45), (46).
+
+    E_lo^{j−1} (44) is the DM's mechanical energy at the measured liftoff state; E_des^j (43)
+    is its energy in the desired apex state: body at height h_des moving at ẋ_des, leg at free
+    length L held at the new touchdown angle γ_td^j, no leg rotation or extension, the foot
+    moving with the body. Both count the leg (m_l), which (45), (46) drop."""
+    names = ("M", "m_l", "I_l", "k", "L", "g", "xdot_des", "h_des", "gamma_td",
+             "l_lo", "gamma_lo", "y_ft_lo", "ldot_lo", "gammadot_lo", "xdot_ft_lo",
+             "ydot_ft_lo", "gamma_td_prev", "E_gdis", "E_damp", "E_mf")
+    real = {"xdot_des", "h_des", "gamma_td", "gamma_lo", "y_ft_lo", "ldot_lo", "gammadot_lo",
+            "xdot_ft_lo", "ydot_ft_lo", "gamma_td_prev", "E_mf"}
+    s = {n: _sym(n, real=True) if n in real else _sym(n, **_pos) for n in names}
+    robot = [s[n] for n in ("M", "m_l", "I_l", "L", "k", "g")]
+    x_ft = _sym("x_ft", real=True)  # the energy does not depend on it (translation)
+    E_lo = dm_mechanical_energy(                                                      # (44)
+        sp.Matrix([s["l_lo"], s["gamma_lo"], x_ft, s["y_ft_lo"]]),
+        sp.Matrix([s["ldot_lo"], s["gammadot_lo"], s["xdot_ft_lo"], s["ydot_ft_lo"]]), *robot)
+    E_des = dm_mechanical_energy(                                                     # (43)
+        sp.Matrix([s["L"], s["gamma_td"], x_ft, s["h_des"] - s["L"] * sp.cos(s["gamma_td"])]),
+        sp.Matrix([0, 0, s["xdot_des"], 0]), *robot)
+    E_lo, E_des = sp.simplify(sp.expand(E_lo)), sp.simplify(sp.expand(E_des))
+    if E_lo.has(x_ft) or E_des.has(x_ft):
+        raise ArithmeticError("x-MP-II full energy depends on the foot's x position")
+    E_ms = (E_des - E_lo) + s["E_gdis"] + s["E_damp"] - s["E_mf"]                        # (47)
+    tau_s = E_ms / (s["gamma_lo"] - s["gamma_td_prev"])                                  # (50)
+    spec = FunctionSpec(
+        "xmp2_stance_torque_full",
+        inputs=[(n, s[n]) for n in names],
+        outputs=[("tau_s", tau_s), ("E_des", E_des), ("E_lo", E_lo)],
+        doc="Eq. (43), (44), (47), (50): constant stance torque τ_s^j (Nm, unsaturated) with the "
+            "full energies, leg mass included: E_des (43) the DM energy in the desired apex "
+            "state (J), E_lo (44) the DM energy at the liftoff of gait j−1 (J), both with gravity "
+            "zero at y = 0. Robot: M body mass, m_l leg mass (kg), I_l leg inertia (kg m²), k leg "
+            "spring (N/m), L leg free length (m), g (m/s²). Targets: xdot_des (m/s), h_des (m), "
+            "gamma_td = the new γ_td^j (rad). Liftoff state of gait j−1: l_lo (m), gamma_lo "
+            "(rad), y_ft_lo (m), their rates ldot_lo (m/s), gammadot_lo (rad/s), xdot_ft_lo, "
+            "ydot_ft_lo (m/s); gamma_td_prev = γ_td^{j−1} (rad). Energies of gait j−1 (J) as in "
+            "xmp2_stance_torque. Domain: gamma_lo ≠ gamma_td_prev.")
+    formulas = [("E_{des} \\; (43)", E_des), ("E_{lo} \\; (44)", E_lo),
+                ("\\tau_s \\; (47), (50) \\text{ full}", tau_s)]
+    return spec, formulas
+
+
 def touchdown_spec(pred: Prediction, name: str, inputs: list[tuple[str, sp.Basic]],
                    subs: dict | None = None, doc: str = "") -> FunctionSpec:
     """A FunctionSpec of the closed form (42) (plus the unclipped r/R as a flag)."""
@@ -374,7 +438,7 @@ def derive() -> Section:
     inp = Inputs.xmp2()
     pred = Prediction(inp)
     sec = Section("x-MP-II: stance prediction (34)–(38), touchdown angle (42), Appendix B, "
-                  "equivalent parameters (27)–(31), stance torque (45)–(50)")
+                  "equivalent parameters (27)–(31), stance torque (43)–(50)")
     y_sym = sp.Function("y")(t)
     sec.formulas += [
         ("(34)", sp.Eq(inp.M * y_sym.diff(t, 2) + inp.b * y_sym.diff(t) + inp.k * y_sym,
@@ -406,8 +470,9 @@ def derive() -> Section:
     sec.functions.append(touchdown_spec(pred, "xmp2_touchdown_angle", inputs, doc=_TD_DOC))
     eq_spec, eq_formulas = equivalent_params()
     torque_spec, torque_formulas = stance_torque()
-    sec.functions += [eq_spec, torque_spec]
-    sec.formulas += eq_formulas + torque_formulas
+    full_spec, full_formulas = stance_torque_full()
+    sec.functions += [eq_spec, torque_spec, full_spec]
+    sec.formulas += eq_formulas + torque_formulas + full_formulas
     y_exact = pred.y(exact_td=True)
     sec.functions.append(FunctionSpec(
         "xmp2_stance_prediction",

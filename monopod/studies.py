@@ -27,8 +27,12 @@ FALL_ANGLE_RAD = math.radians(60.0)
 """... or the leg beyond |γ| = 60° (issue 4)."""
 
 
+CONTROLLER_NAMES = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
+"""xmp2: x-MP-II per Table 2 (energies (45), (46)); xmp2_full: the same with (43), (44)."""
+
+
 def make_controller(name: str, robot) -> Controller:
-    """'pd' | 'raibert' | 'mp' | 'xmp2' for the given robot parameters."""
+    """One of CONTROLLER_NAMES for the given robot parameters."""
     if name == "raibert":
         from monopod.controllers.raibert import RaibertController
         return RaibertController(robot)
@@ -38,10 +42,13 @@ def make_controller(name: str, robot) -> Controller:
     if name == "xmp2":
         from monopod.controllers.xmp2 import XMP2Controller
         return XMP2Controller(robot)
+    if name == "xmp2_full":
+        from monopod.controllers.xmp2 import XMP2Controller
+        return XMP2Controller(robot, energy_model="full")
     if name == "pd":
         from monopod.controllers.pd import PDController
         return PDController(robot)
-    raise ValueError(f"controller = {name!r} must be one of pd, raibert, mp, xmp2")
+    raise ValueError(f"controller = {name!r} must be one of {', '.join(CONTROLLER_NAMES)}")
 
 
 def targets_schedule(study: Study):

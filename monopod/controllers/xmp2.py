@@ -9,6 +9,15 @@ Initial values before the first gait (the paper: "approximate initial values are
 the equivalent parameters are the nominal ones, k' = k, b' = b_l, Δt_s = 0.5 T_n, the robot
 is assumed at its target apex (y_apex,est = h_des) on undeformed ground (y_ft,lo = 0),
 γ_td from (42) with these values, τ_s = 0 (the passive gait of (50)), no slip compensation.
+
+Energy model of the stance torque (`energy_model`):
+- "approximate" (default, the paper's algorithm, Table 2 step 3): E_des, E_lo from (45), (46),
+  which drop the leg mass m_l;
+- "full": E_des, E_lo from (43), (44) (generated xmp2_stance_torque_full), which count it.
+  On the Table 4 robot the leg leaves the ground at about half the body's speed and low,
+  and in flight it is carried up to the body's speed and height: the body pays ≈ 0.2 J per
+  gait to the leg that (45), (46) do not see, and the approximate variant settles ≈ 0.09 m/s
+  below ẋ_des (reproduction/REPORT.md, Fig. 10).
 """
 from __future__ import annotations
 
@@ -49,10 +58,18 @@ class XMP2Controller(Controller):
 
     name = "xmp2"
 
-    def __init__(self, robot: DetailedModelParams):
+    ENERGY_MODELS = ("approximate", "full")
+
+    def __init__(self, robot: DetailedModelParams, *, energy_model: str = "approximate"):
         if not isinstance(robot, DetailedModelParams):
             raise ValueError(f"robot = {robot!r}: x-MP-II runs on the Detailed Model "
                              "(DetailedModelParams)")
+        if energy_model not in self.ENERGY_MODELS:
+            raise ValueError(f"energy_model = {energy_model!r} must be one of "
+                             f"{', '.join(self.ENERGY_MODELS)}")
+        self.energy_model = energy_model
+        self.name = "xmp2" if energy_model == "approximate" else "xmp2_full"
+        self.leg_mass = robot.m_l  # kg, used by the "full" energies (43), (44) only
         self.robot = RobotConstants.of(robot)
         self.steps: list[XMP2Step] = []
         self.rejected = 0
@@ -85,9 +102,20 @@ class XMP2Controller(Controller):
         return out["gamma_td"], abs(out["r_over_R"]) > 1.0
 
     def stance_torque(self, m: StanceMeasurement, targets: Targets, E_gdis: float,
-                      E_damp: float, E_m_f: float) -> float:
-        """τ_s^j (Nm, unsaturated) from the energy balance (45)-(47), (50); generated."""
+                      E_damp: float, E_m_f: float, gamma_td: float) -> float:
+        """τ_s^j (Nm, unsaturated) from the energy balance (47), (50) with E_des, E_lo of
+        (45), (46) ("approximate") or (43), (44) ("full"); generated. gamma_td: the new
+        γ_td^j (rad), which (43) needs."""
         r = self.robot
+        if self.energy_model == "full":
+            return closed_forms.call(
+                "xmp2_stance_torque_full", M=r.mass, m_l=self.leg_mass, I_l=r.I_l, k=r.k,
+                L=r.L, g=r.g, xdot_des=targets.xdot_des, h_des=targets.h_des,
+                gamma_td=gamma_td, l_lo=float(m.q_lo[0]), gamma_lo=float(m.q_lo[1]),
+                y_ft_lo=float(m.q_lo[3]), ldot_lo=float(m.qdot_lo[0]),
+                gammadot_lo=float(m.qdot_lo[1]), xdot_ft_lo=float(m.qdot_lo[2]),
+                ydot_ft_lo=float(m.qdot_lo[3]), gamma_td_prev=float(m.q_td[1]),
+                E_gdis=E_gdis, E_damp=E_damp, E_mf=E_m_f)["tau_s"]
         return closed_forms.call(
             "xmp2_stance_torque", M=r.mass, I_l=r.I_l, k=r.k, L=r.L, g=r.g,
             xdot_des=targets.xdot_des, h_des=targets.h_des,
@@ -128,12 +156,12 @@ class XMP2Controller(Controller):
         if not math.isfinite(gamma):
             gamma = previous.gamma_td  # outside the domain of (42): keep the former angle
 
-        # Steps 3-4: E_des, E_lo (45), (46), E_m,f (48), E_damp (49); τ_s (47), (50).
+        # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49); τ_s (47), (50).
         E_damp = gait_damping(m)                                     # Eq. (49)
         E_m_f = flight_actuator_work(m)                              # Eq. (48)
         sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}
         if sweep != 0.0:
-            tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f)  # Eqs. (45)-(47), (50)
+            tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f, gamma)  # Eqs. (45)-(50)
         else:
             tau = previous.stance_torque  # (50) undefined without a stance sweep
         tau_s = r.saturate(tau)

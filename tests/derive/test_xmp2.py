@@ -188,6 +188,44 @@ def test_stance_torque_energy_balance():
     assert abs(f(*[x[n] for n in names])) < 1e-12
 
 
+def test_full_stance_torque_counts_the_leg_as_the_dm_energy_does():
+    """xmp2_stance_torque_full: E_lo (44) is the DM's energy at the liftoff state and E_des
+    (43) its energy in the desired apex state, both against the independently derived
+    generated dm_energy (derive/detailed_model.py); τ_s closes (47), (50) with them."""
+    from monopod import functions
+    dm_energy = functions.load("dm_energy")
+    spec, _ = xmp2.stance_torque_full()
+    f = {name: sp.lambdify([s for _, s in spec.inputs], e, "math") for name, e in spec.outputs}
+    names = [n for n, _ in spec.inputs]
+    params = [4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, G]  # M, m_l, I_l, L, k, b_l, b_h, g
+    x = dict(M=4.0, m_l=0.5, I_l=0.00325, k=12000.0, L=0.3, g=G, xdot_des=0.8, h_des=0.33,
+             gamma_td=0.12, l_lo=0.297, gamma_lo=-0.1, y_ft_lo=-0.0004, ldot_lo=0.4,
+             gammadot_lo=-2.5, xdot_ft_lo=0.01, ydot_ft_lo=0.02, gamma_td_prev=0.11,
+             E_gdis=0.1, E_damp=0.3, E_mf=0.12)
+    args = [x[n] for n in names]
+    q_lo = [x["l_lo"], x["gamma_lo"], 1.7, x["y_ft_lo"]]
+    qdot_lo = [x["ldot_lo"], x["gammadot_lo"], x["xdot_ft_lo"], x["ydot_ft_lo"]]
+    E_lo = sum(float(v) for v in dm_energy(q_lo, qdot_lo, params))
+    assert f["E_lo"](*args) == pytest.approx(E_lo, rel=1e-12)
+    q_apex = [0.3, x["gamma_td"], 0.0, x["h_des"] - 0.3 * math.cos(x["gamma_td"])]
+    E_des = sum(float(v) for v in dm_energy(q_apex, [0.0, 0.0, x["xdot_des"], 0.0], params))
+    assert f["E_des"](*args) == pytest.approx(E_des, rel=1e-12)
+    E_ms = E_des - E_lo + 0.1 + 0.3 - 0.12                                       # (47)
+    assert f["tau_s"](*args) == pytest.approx(E_ms / (-0.1 - 0.11), rel=1e-12)   # (50)
+    # a massless leg: the full forms reduce to the approximate (45), (46)
+    approx, _ = xmp2.stance_torque()
+    fa = sp.lambdify([s for _, s in approx.inputs], approx.outputs[0][1], "math")
+    body_v = [x["xdot_ft_lo"] - x["ldot_lo"] * math.sin(-0.1) - 0.297 * math.cos(-0.1) * -2.5,
+              x["ydot_ft_lo"] + x["ldot_lo"] * math.cos(-0.1) - 0.297 * math.sin(-0.1) * -2.5]
+    xa = dict(M=4.0, I_l=0.00325, k=12000.0, L=0.3, g=G, xdot_des=0.8, h_des=0.33,
+              xdot_lo=body_v[0], ydot_lo=body_v[1], y_lo=-0.0004 + 0.297 * math.cos(-0.1),
+              gammadot_lo=-2.5, l_lo=0.297, gamma_lo=-0.1, gamma_td_prev=0.11, E_gdis=0.1,
+              E_damp=0.3, E_mf=0.12)
+    x0 = dict(x, m_l=0.0)
+    assert f["tau_s"](*[x0[n] for n in names]) == pytest.approx(
+        fa(*[xa[n] for n, _ in approx.inputs]), rel=1e-12)
+
+
 @pytest.mark.parametrize("loader", ["load", "load_serialized"])
 def test_generated_functions_match_sympy(loader):
     """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
@@ -209,7 +247,15 @@ def test_generated_functions_match_sympy(loader):
                   h_des=p["h"], xdot_lo=rng.uniform(0.3, 1.3), ydot_lo=rng.uniform(0.3, 1.0),
                   y_lo=rng.uniform(0.28, 0.3), gammadot_lo=rng.uniform(-3, 3),
                   l_lo=rng.uniform(0.29, 0.3), gamma_lo=-0.1, gamma_td_prev=0.1,
-                  E_gdis=rng.random(), E_damp=rng.random(), E_mf=rng.random())}
+                  E_gdis=rng.random(), E_damp=rng.random(), E_mf=rng.random()),
+              "xmp2_stance_torque_full": lambda p: dict(
+                  M=p["M"], m_l=0.5, I_l=0.00325, k=12000.0, L=p["L"], g=p["g"],
+                  xdot_des=p["v"], h_des=p["h"], gamma_td=rng.uniform(0.05, 0.2),
+                  l_lo=rng.uniform(0.29, 0.3), gamma_lo=rng.uniform(-0.15, -0.05),
+                  y_ft_lo=p["yft"], ldot_lo=rng.uniform(0.0, 0.5),
+                  gammadot_lo=rng.uniform(-3, 3), xdot_ft_lo=rng.uniform(-0.1, 0.1),
+                  ydot_ft_lo=rng.uniform(0.0, 0.1), gamma_td_prev=0.1, E_gdis=rng.random(),
+                  E_damp=rng.random(), E_mf=rng.random())}
     for spec in sec.functions:
         f = getattr(functions, loader)(spec.name)
         assert [f.name_in(i) for i in range(f.n_in())] == [n for n, _ in spec.inputs]

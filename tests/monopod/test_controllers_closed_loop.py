@@ -66,14 +66,19 @@ def test_torque_is_bounded_and_programs_saturate(moderate_run):
     assert all(abs(s.tau_s) <= TABLE4_ROBOT.tau_max for s in ctrl.steps)
 
 
-def _run_on(terrain):
-    return studies.closed_loop("xmp2", TABLE3_TERRAINS[terrain], h_des=0.33, xdot_des=0.8,
+def _run_on(terrain, controller="xmp2"):
+    return studies.closed_loop(controller, TABLE3_TERRAINS[terrain], h_des=0.33, xdot_des=0.8,
                                h0=0.32, xdot0=1.0, duration=3.8)
 
 
 @pytest.fixture(scope="module")
 def table3_runs():
     return {name: _run_on(name) for name in ("stiff", "moderate", "soft")}
+
+
+@pytest.fixture(scope="module")
+def table3_full_runs():
+    return {name: _run_on(name, "xmp2_full") for name in ("stiff", "moderate", "soft")}
 
 
 @pytest.mark.slow
@@ -92,9 +97,11 @@ def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "x-MP-II as specified (energies (45), (46) without the leg mass) settles about 0.09 m/s "
-    "below xdot_des: in steady state E_lo(46) = E_des(45) to 0.01 J, but lifting and "
-    "accelerating the 0.5 kg leg between liftoff and apex costs the body ~0.18 J per gait "
-    "that (45)-(46) do not count. See the issue-4 report / REPORT.md fig10."))
+    "below xdot_des: in steady state E_lo(46) = E_des(45) to 0.01 J, but between liftoff "
+    "and apex the body gives the 0.5 kg leg ~0.2 J per gait (the leg leaves the ground at "
+    "half the body's speed and 4 cm lower relative to it) that (45)-(46) do not count. The "
+    "full-energy variant (43), (44) meets the acceptance (next test); near-massless legs "
+    "(m_l = 0.05, 0.01 kg) bring the Table-2 variant within 0.017 m/s. REPORT.md fig10."))
 @pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
 def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_runs):
     """Issue 4 acceptance: within 8 gaits the speed error is below 0.05 m/s."""
@@ -104,6 +111,22 @@ def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_
     assert len(rows) >= 4
     for r in rows:
         assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
+def test_xmp2_with_full_energies_43_44_meets_the_acceptance_on_each_table3_terrain(
+        terrain, table3_full_runs):
+    """energy_model="full": the leg's energy counted, speed and apex within the issue-4
+    bounds within 8 gaits after the start, no fall."""
+    run = table3_full_runs[terrain]
+    assert run.error is None and not run.fell
+    assert run.controller.energy_model == "full"
+    rows = run.gait_rows()[SETTLE_GAITS:]
+    assert len(rows) >= 4
+    for r in rows:
+        assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
+        assert abs(r["apex_height_m"] - 0.33) < APEX_TOLERANCE_M
 
 
 def test_cli_simulate_writes_npz_and_gait_json(tmp_path, capsys):

@@ -98,3 +98,9 @@ def test_rebound_keeps_the_former_program():
 def test_xmp2_needs_the_detailed_model():
     with pytest.raises(ValueError, match="robot"):
         XMP2Controller(FIG2_ROBOT)
+
+
+def test_energy_model_must_be_approximate_or_full():
+    assert XMP2Controller(TABLE4_ROBOT).energy_model == "approximate"   # Table 2 default
+    with pytest.raises(ValueError, match="energy_model"):
+        XMP2Controller(TABLE4_ROBOT, energy_model="exact")
