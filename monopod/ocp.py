@@ -404,8 +404,11 @@ class StrideProblem:
                     opti.subject_to(ph.points[5, :] >= 0)  # ẏ_g ≤ 0
             self.F_g_expr[ph.name] = F_g
             res = residual.map(n)(q, qdot, qddot, ph.tau, F_t, F_g, params)  # Eq. (26)
-            opti.subject_to(ca.vec(_rows(1 / res_scale, res)) == 0)
-            opti.subject_to(ca.vec(kin) == 0)
+            # scaled collocation defects: dynamics (per weight / τ_max), kinematics (per scale)
+            ph.dynamics_defect = ca.vec(_rows(1 / res_scale, res))
+            ph.kinematic_defect = ca.vec(kin)
+            opti.subject_to(ph.dynamics_defect == 0)
+            opti.subject_to(ph.kinematic_defect == 0)
             ph.q, ph.qdot = q, qdot
             ph.power = ph.tau * qdot[1, :]   # τ γ̇ (W)
 
@@ -552,8 +555,9 @@ class StrideProblem:
                 partial = None
             raise OcpFailed(f"IPOPT failed ({status}) after {iterations} iterations, "
                             f"{elapsed:.2f} s, objective {self.objective} on "
-                            f"{self.terrain.name}: {err}", status, iterations, elapsed,
-                            partial) from None
+                            f"{self.terrain.name} (h_des {self.h_des} m, xdot_des "
+                            f"{self.xdot_des} m/s, guess {self.guess_source})", status,
+                            iterations, elapsed, partial) from err
         elapsed = time.perf_counter() - started
         status = str(stats["return_status"])
         iterations = int(stats["iter_count"])
@@ -562,6 +566,15 @@ class StrideProblem:
             raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations",
                             status, iterations, elapsed, result)
         return result
+
+    def defects_at_guess(self, guess: StrideGuess) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per phase, the scaled (dynamics, kinematics) collocation defects of `guess`
+        interpolated onto the mesh (a consistency check of the transcription)."""
+        self.set_guess(guess)
+        initial = self.opti.initial()
+        return {ph.name: (np.asarray(self.opti.value(ph.dynamics_defect, initial)).ravel(),
+                          np.asarray(self.opti.value(ph.kinematic_defect, initial)).ravel())
+                for ph in self.phases}
 
     def _extract(self, value, status: str, iterations: int, elapsed: float) -> StrideSolution:
         """Physical trajectories on the collocation grid from a (possibly partial) iterate."""
