@@ -230,6 +230,14 @@ def _discussion(summary: dict) -> str:
         "liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride starts and ends at the "
         "body's apex (ẏ = 0). The simulator, replaying the optimal torque open-loop, still "
         "records a brief stick→slip→stick at the ends of the stance, where F_g → 0 and the "
-        "friction cone shrinks to a point. From the crude guess IPOPT fails on every terrain "
-        "(reported as failed): the free phase durations and the stuck-foot touchdown need a "
-        "physically consistent start, which x-MP-II's simulated stride provides.")
+        "friction cone shrinks to a point. " + _crude_sentence(summary))
+
+
+def _crude_sentence(summary: dict) -> str:
+    failed = [n for n in TERRAINS if not summary[n]["crude_guess_effort"]["success"]]
+    if not failed:
+        return "From the crude guess IPOPT converged on every terrain as well."
+    return (f"From the crude guess IPOPT fails on {', '.join(failed)} (reported as failed, "
+            f"status {summary[failed[0]]['crude_guess_effort']['status']}): the free phase "
+            "durations and the stuck-foot touchdown need a physically consistent start, which "
+            "x-MP-II's simulated stride provides.")
