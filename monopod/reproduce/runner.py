@@ -18,6 +18,9 @@ REPRODUCTION_DIR = Path(__file__).resolve().parents[2] / "reproduction"
 # key -> module; each module adds its own line here.
 FIGURES: dict[str, str] = {
     "fig2": "monopod.reproduce.fig2",
+    "fig4": "monopod.reproduce.fig4",
+    "fig6": "monopod.reproduce.fig6",
+    "fig7": "monopod.reproduce.fig7",
     "fig10": "monopod.reproduce.fig10",
     "fig11": "monopod.reproduce.fig11",
     "fig12": "monopod.reproduce.fig12",
