@@ -77,6 +77,11 @@ _POWER_SCALE = 10.0  # W
 _Y_E_SCALE = 0.01    # m
 
 
+class WarmStartError(RuntimeError):
+    """The simulated stride meant as a warm start does not exist (the controller fell, or
+    its strides contain rebounds); carries the simulation's status."""
+
+
 class OcpFailed(RuntimeError):
     """IPOPT did not return a solution. Carries status, iterations, wall time (s), the
     objective at the last iterate, and that iterate (`partial`, a StrideSolution without a
@@ -728,7 +733,11 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     result = simulate(robot, terrain, XMP2Controller(robot),
                       flight_state(robot, h_des, xdot_des), duration_s,
                       Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
-    return stride_from_simulation(result, "xmp2")
+    try:
+        return stride_from_simulation(result, "xmp2")
+    except ValueError as exc:
+        raise WarmStartError(f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, "
+                             f"xdot_des {xdot_des} m/s: {exc}") from None
 
 
 def resimulate(solution: StrideSolution, robot: DetailedModelParams,
