@@ -132,7 +132,8 @@ class OcpSettings:
 @dataclass
 class StrideGuess:
     """Initial guess: phase durations (s, 4 values in PHASES order) and samples of the
-    stride on times t (s, from 0 at the apex): q, qdot (n×4), tau (n), F_t (n, N), y_e (m)."""
+    stride on times t (s, from its apex; stretched to span sum(durations)): q, qdot (n×4),
+    tau (n, Nm), F_t (n, N), residual depth y_e (m); source names its origin."""
 
     durations: np.ndarray
     t: np.ndarray
@@ -149,7 +150,8 @@ class StrideSolution:
     """An optimal stride.
 
     durations (s) per phase; t (s), phase (index into PHASES), q, qdot, tau (Nm), F_t, F_g (N)
-    on the collocation grid (element boundaries and collocation points); torque_t,
+    on the collocation grid (element boundaries and collocation points; the stance forces
+    are NaN at element boundaries, where the algebraic F_t has no value); torque_t,
     torque: the piecewise-constant torque profile (element start times (s), values (Nm));
     y_e: residual depth (m);
     cost: the objective's unregularised value (N²m²s for effort, J for positive work);
@@ -257,20 +259,33 @@ def _rows(scale: np.ndarray, matrix: ca.MX) -> ca.MX:
 
 @dataclass
 class _Phase:
-    """Decision variables and collocation expressions of one phase (scaled)."""
+    """Decision variables and collocation expressions of one phase.
+
+    nodes (nx × N+1) and points (nx × N d) are the scaled states at the element boundaries
+    and at the collocation points; z (physical) and zdot_h (h · dz/dt, in scaled units)
+    are the states and their polynomial derivatives at the collocation points; tau the
+    torque there (Nm); q, qdot the DM coordinates built from z; power τγ̇ (W); start, end
+    the physical boundary states; knot_range the phase's slice of the torque values;
+    dynamics_defect, kinematic_defect the scaled collocation equations (= 0).
+    """
 
     name: str
     n_elements: int
     scale: np.ndarray
-    duration: ca.MX          # s (physical)
-    nodes: ca.MX             # nx × (N+1), scaled element-boundary states
-    points: ca.MX            # nx × N d, scaled collocation-point states
-    # physical expressions at the collocation points:
-    z: ca.MX = None          # nx × N d
-    zdot_h: ca.MX = None     # nx × N d, h·dz/dt in scaled units (P @ C)
-    tau: ca.MX = None        # 1 × N d torque (Nm)
-    start: ca.MX = None      # nx physical
-    end: ca.MX = None        # nx physical
+    duration: ca.MX
+    nodes: ca.MX
+    points: ca.MX
+    z: ca.MX | None = None
+    zdot_h: ca.MX | None = None
+    start: ca.MX | None = None
+    end: ca.MX | None = None
+    tau: ca.MX | None = None
+    knot_range: tuple[int, int] = (0, 0)
+    q: ca.MX | None = None
+    qdot: ca.MX | None = None
+    power: ca.MX | None = None
+    dynamics_defect: ca.MX | None = None
+    kinematic_defect: ca.MX | None = None
 
 
 def _validate(robot, terrain, h_des, xdot_des, objective) -> None:
@@ -368,7 +383,7 @@ class StrideProblem:
         residual = self.fn["dm_residual"]
         force = self.fn["viscoplastic_force"]
         res_scale = np.array([weight, r.tau_max, weight, weight])
-        self.F_t_vars, self.F_g_expr, self.power = {}, {}, {}
+        self.F_t_vars, self.F_g_expr = {}, {}
 
         for ph in phases:
             n = ph.n_elements * d
@@ -435,7 +450,7 @@ class StrideProblem:
         cs = comp.start
         opti.subject_to(ca.vertcat(cs[0], cs[1], cs[3], cs[4], cs[5])
                         == ca.vertcat(xe[0], xe[1], xe[4], xe[5], xe[7]))
-        opti.subject_to(cs[2] == 0 + y_e_prev)   # y_rel = y_ft + y_e^0, y_ft = 0
+        opti.subject_to(cs[2] == y_e_prev)   # y_rel = y_ft + y_e^0 with y_ft = 0
 
         # Maximum compression: ẏ_g = 0 (Eq. (21)); y_e^1 from Eq. (22) (generated).
         ce, rs = comp.end, rest.start
@@ -467,15 +482,13 @@ class StrideProblem:
             h = ph.duration / ph.n_elements
             w = ca.repmat(B, ph.n_elements, 1)   # (N d) column of weights
             effort += h * ca.mtimes(ph.tau ** 2, w)
-            slack = opti.variable(1, ph.n_elements * d)
-            self.slacks[ph.name] = slack
-            if self.objective == "positive_work":
+            if self.objective == "positive_work":   # epigraph: s ≥ 0, s ≥ τγ̇
+                slack = opti.variable(1, ph.n_elements * d)
+                self.slacks[ph.name] = slack
                 opti.subject_to(slack >= 0)
                 opti.subject_to(_POWER_SCALE * slack - ph.power >= 0)
                 slack_cost += h * ca.mtimes(_POWER_SCALE * slack, w)
-            else:
-                opti.subject_to(slack == 0)
-            work += h * ca.mtimes(ca.fmax(ph.power, 0), w)
+            work += h * ca.mtimes(ca.fmax(ph.power, 0), w)   # evaluated, not optimised
         self.effort_expr, self.work_expr = effort, work
         if self.objective == "effort":
             opti.minimize(effort)
@@ -484,11 +497,13 @@ class StrideProblem:
 
         expand = all(self.fn[name].class_name() in ("SXFunction", "MXFunction")
                      for name in _FUNCTION_NAMES)
+        # MUMPS' own (permuting) scaling made each factorisation ~20x slower on this KKT
+        # system; the variables and constraints are scaled by hand instead.
         opti.solver("ipopt", {"expand": expand, "print_time": False,
-                                      "detect_simple_bounds": True},
+                              "detect_simple_bounds": True},
                     {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
-                     "max_wall_time": s.max_wall_time_s, "print_timing_statistics": "yes" if s.print_level >= 5 else "no",
-                     "sb": "yes", "mumps_permuting_scaling": 0, "mumps_scaling": 0})
+                     "max_wall_time": s.max_wall_time_s, "sb": "yes",
+                     "mumps_permuting_scaling": 0, "mumps_scaling": 0})
 
     # --- initial guess -----------------------------------------------------------------------
 
@@ -529,9 +544,10 @@ class StrideProblem:
                 opti.set_initial(self.F_t_vars[ph.name], sample(guess.F_t, t_pts).T / _FT_SCALE)
                 if ph.name == "compression":
                     opti.set_initial(self.x_foot, float(sample(guess.q, [edges[1]])[0, 2]))
-            power = sample(guess.tau, t_pts)[:, 0] * sample(guess.qdot, t_pts)[:, 1]
-            slack = np.maximum(power, 0) / _POWER_SCALE if self.objective == "positive_work" else 0 * power
-            opti.set_initial(self.slacks[ph.name], slack[None, :])
+            if ph.name in self.slacks:
+                power = sample(guess.tau, t_pts)[:, 0] * sample(guess.qdot, t_pts)[:, 1]
+                opti.set_initial(self.slacks[ph.name],
+                                 np.maximum(power, 0.0)[None, :] / _POWER_SCALE)
             knot_times.append(t_nodes[:-1] + 0.5 * h)   # element mid-points
         knots = sample(guess.tau, np.concatenate(knot_times))[:, 0]
         opti.set_initial(self.U, np.clip(knots / self.robot.tau_max, -1, 1)[None, :])
