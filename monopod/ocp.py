@@ -909,11 +909,11 @@ def cli_optimize(args) -> int:
         terrain = TABLE3_TERRAINS[terrain]
     robot = TABLE4_ROBOT
     _validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
-    reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
     try:
+        reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
         solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
                                 reference.guess)
-    except OcpFailed as exc:
+    except (OcpFailed, WarmStartError) as exc:
         print(f"optimize: FAILED: {exc}")
         return 1
     xmp2_cost = reference.effort if args.objective == "effort" else reference.positive_work
