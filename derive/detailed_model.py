@@ -97,6 +97,8 @@ def derive() -> Section:
                       ("com_pos", com), ("com_vel", com_vel)],
                      "DM body (hip) position/velocity, Eqs. (24)–(25), and system CoM position/velocity, m, m/s", pn),
     ]
+    for spec in functions:  # all may sit inside an integrator whose sensitivities are needed
+        spec.derivative_order = 2
     formulas = [
         ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body, evaluate=False)),
         ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com, evaluate=False)),

@@ -7,7 +7,9 @@ it succeeded, so a failed derivation leaves the old generated/ intact.
 
 The C source holds, for every function `f`, also `jac_f`, `fwd1_f` and `adj1_f` — the names
 under which `casadi.external` looks up the Jacobian and the forward/reverse derivatives,
-so integrators (IDAS, CVODES) calling the compiled functions get exact derivatives.
+so integrators (IDAS, CVODES) calling the compiled functions get exact derivatives; for
+specs with derivative_order 2 (the model functions used inside integrators) also the
+derivatives of those, which forward sensitivities (e.g. d x(T)/d T) need.
 """
 from __future__ import annotations
 
@@ -32,7 +34,6 @@ C_SOURCE = "monopod_functions.c"
 MANIFEST = "manifest.json"
 DERIVATION = "DERIVATION.md"
 FORMAT_VERSION = 1
-DERIVATIVE_PREFIXES = {"jacobian": "jac_", "forward": "fwd1_", "reverse": "adj1_"}
 
 
 # --------------------------------------------------------------------------- SymPy → CasADi
@@ -324,23 +325,31 @@ def manifest_dict(built: list[Built]) -> dict:
                 "outputs": [_io(fn, i, "out") for i in range(fn.n_out())],
                 "param_names": {k: list(v) for k, v in spec.param_names.items()},
                 "files": {"casadi": f"{spec.name}.casadi", "c": C_SOURCE},
-                "c_symbols": {"function": spec.name,
-                              **{k: p + spec.name for k, p in DERIVATIVE_PREFIXES.items()}},
+                "c_symbols": [f.name() for f in _derivatives(fn, spec.derivative_order)],
             }
     files = source_files()
     return {"format": FORMAT_VERSION, **provenance(files), "sources": file_hashes(files),
             "c_source": C_SOURCE, "functions": functions}
 
 
+def _derivatives(fn: ca.Function, order: int) -> list[ca.Function]:
+    """fn with the derivatives casadi.external looks up by name: jac_, fwd1_, adj1_; for
+    order 2 also the second-order ones that forward sensitivities through an integrator
+    need (the integrator differentiates the forward-mode function again: fwd1_fwd1_, …)."""
+    if order not in (1, 2):
+        raise ValueError(f"derivative_order = {order} of {fn.name()} must be 1 or 2")
+    first = [fn.jacobian(), fn.forward(1), fn.reverse(1)]
+    second = [d for f in first[1:] for d in (f.jacobian(), f.forward(1))] + [first[0].jacobian()]
+    return [fn, *first, *(second if order == 2 else [])]
+
+
 def c_source(built: list[Built], folder: Path) -> Path:
     """Write the C source of every function and its derivatives into `folder`."""
     cg = ca.CodeGenerator(C_SOURCE, {"with_header": False, "casadi_int": "long long int"})
     for b in built:
-        for _, fn in b.functions:
-            cg.add(fn)
-            cg.add(fn.jacobian())
-            cg.add(fn.forward(1))
-            cg.add(fn.reverse(1))
+        for spec, fn in b.functions:
+            for derivative in _derivatives(fn, spec.derivative_order):
+                cg.add(derivative)
     cwd = os.getcwd()
     try:
         os.chdir(folder)

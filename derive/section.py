@@ -34,7 +34,9 @@ class FunctionSpec:
     """A CasADi Function to generate: named symbolic inputs and outputs.
 
     inputs/outputs: (name, sympy Symbol or Matrix) in order; param_names: for inputs that
-    are parameter vectors, the element names in order (written to the manifest).
+    are parameter vectors, the element names in order (written to the manifest);
+    derivative_order: derivatives emitted in C — 1: jac_, fwd1_, adj1_; 2: also their
+    derivatives, which forward sensitivities through an integrator (IDAS, CVODES) need.
     """
 
     name: str
@@ -42,6 +44,7 @@ class FunctionSpec:
     outputs: list[tuple[str, sp.Basic]]
     doc: str
     param_names: dict[str, list[str]] = field(default_factory=dict)
+    derivative_order: int = 1
 
 
 @dataclass

@@ -32,6 +32,15 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f100 CASADI_PREFIX(f100)
+#define casadi_f101 CASADI_PREFIX(f101)
+#define casadi_f102 CASADI_PREFIX(f102)
+#define casadi_f103 CASADI_PREFIX(f103)
+#define casadi_f104 CASADI_PREFIX(f104)
+#define casadi_f105 CASADI_PREFIX(f105)
+#define casadi_f106 CASADI_PREFIX(f106)
+#define casadi_f107 CASADI_PREFIX(f107)
+#define casadi_f108 CASADI_PREFIX(f108)
 #define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f13 CASADI_PREFIX(f13)
@@ -90,20 +99,124 @@ extern "C" {
 #define casadi_f61 CASADI_PREFIX(f61)
 #define casadi_f62 CASADI_PREFIX(f62)
 #define casadi_f63 CASADI_PREFIX(f63)
+#define casadi_f64 CASADI_PREFIX(f64)
+#define casadi_f65 CASADI_PREFIX(f65)
+#define casadi_f66 CASADI_PREFIX(f66)
+#define casadi_f67 CASADI_PREFIX(f67)
+#define casadi_f68 CASADI_PREFIX(f68)
+#define casadi_f69 CASADI_PREFIX(f69)
 #define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f70 CASADI_PREFIX(f70)
+#define casadi_f71 CASADI_PREFIX(f71)
+#define casadi_f72 CASADI_PREFIX(f72)
+#define casadi_f73 CASADI_PREFIX(f73)
+#define casadi_f74 CASADI_PREFIX(f74)
+#define casadi_f75 CASADI_PREFIX(f75)
+#define casadi_f76 CASADI_PREFIX(f76)
+#define casadi_f77 CASADI_PREFIX(f77)
+#define casadi_f78 CASADI_PREFIX(f78)
+#define casadi_f79 CASADI_PREFIX(f79)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f80 CASADI_PREFIX(f80)
+#define casadi_f81 CASADI_PREFIX(f81)
+#define casadi_f82 CASADI_PREFIX(f82)
+#define casadi_f83 CASADI_PREFIX(f83)
+#define casadi_f84 CASADI_PREFIX(f84)
+#define casadi_f85 CASADI_PREFIX(f85)
+#define casadi_f86 CASADI_PREFIX(f86)
+#define casadi_f87 CASADI_PREFIX(f87)
+#define casadi_f88 CASADI_PREFIX(f88)
+#define casadi_f89 CASADI_PREFIX(f89)
 #define casadi_f9 CASADI_PREFIX(f9)
+#define casadi_f90 CASADI_PREFIX(f90)
+#define casadi_f91 CASADI_PREFIX(f91)
+#define casadi_f92 CASADI_PREFIX(f92)
+#define casadi_f93 CASADI_PREFIX(f93)
+#define casadi_f94 CASADI_PREFIX(f94)
+#define casadi_f95 CASADI_PREFIX(f95)
+#define casadi_f96 CASADI_PREFIX(f96)
+#define casadi_f97 CASADI_PREFIX(f97)
+#define casadi_f98 CASADI_PREFIX(f98)
+#define casadi_f99 CASADI_PREFIX(f99)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s100 CASADI_PREFIX(s100)
+#define casadi_s101 CASADI_PREFIX(s101)
+#define casadi_s102 CASADI_PREFIX(s102)
+#define casadi_s103 CASADI_PREFIX(s103)
+#define casadi_s104 CASADI_PREFIX(s104)
+#define casadi_s105 CASADI_PREFIX(s105)
+#define casadi_s106 CASADI_PREFIX(s106)
+#define casadi_s107 CASADI_PREFIX(s107)
+#define casadi_s108 CASADI_PREFIX(s108)
+#define casadi_s109 CASADI_PREFIX(s109)
 #define casadi_s11 CASADI_PREFIX(s11)
+#define casadi_s110 CASADI_PREFIX(s110)
+#define casadi_s111 CASADI_PREFIX(s111)
+#define casadi_s112 CASADI_PREFIX(s112)
+#define casadi_s113 CASADI_PREFIX(s113)
+#define casadi_s114 CASADI_PREFIX(s114)
+#define casadi_s115 CASADI_PREFIX(s115)
+#define casadi_s116 CASADI_PREFIX(s116)
+#define casadi_s117 CASADI_PREFIX(s117)
+#define casadi_s118 CASADI_PREFIX(s118)
+#define casadi_s119 CASADI_PREFIX(s119)
 #define casadi_s12 CASADI_PREFIX(s12)
+#define casadi_s120 CASADI_PREFIX(s120)
+#define casadi_s121 CASADI_PREFIX(s121)
+#define casadi_s122 CASADI_PREFIX(s122)
+#define casadi_s123 CASADI_PREFIX(s123)
+#define casadi_s124 CASADI_PREFIX(s124)
+#define casadi_s125 CASADI_PREFIX(s125)
+#define casadi_s126 CASADI_PREFIX(s126)
+#define casadi_s127 CASADI_PREFIX(s127)
+#define casadi_s128 CASADI_PREFIX(s128)
+#define casadi_s129 CASADI_PREFIX(s129)
 #define casadi_s13 CASADI_PREFIX(s13)
+#define casadi_s130 CASADI_PREFIX(s130)
+#define casadi_s131 CASADI_PREFIX(s131)
+#define casadi_s132 CASADI_PREFIX(s132)
+#define casadi_s133 CASADI_PREFIX(s133)
+#define casadi_s134 CASADI_PREFIX(s134)
+#define casadi_s135 CASADI_PREFIX(s135)
+#define casadi_s136 CASADI_PREFIX(s136)
+#define casadi_s137 CASADI_PREFIX(s137)
+#define casadi_s138 CASADI_PREFIX(s138)
+#define casadi_s139 CASADI_PREFIX(s139)
 #define casadi_s14 CASADI_PREFIX(s14)
+#define casadi_s140 CASADI_PREFIX(s140)
+#define casadi_s141 CASADI_PREFIX(s141)
+#define casadi_s142 CASADI_PREFIX(s142)
+#define casadi_s143 CASADI_PREFIX(s143)
+#define casadi_s144 CASADI_PREFIX(s144)
+#define casadi_s145 CASADI_PREFIX(s145)
+#define casadi_s146 CASADI_PREFIX(s146)
+#define casadi_s147 CASADI_PREFIX(s147)
+#define casadi_s148 CASADI_PREFIX(s148)
+#define casadi_s149 CASADI_PREFIX(s149)
 #define casadi_s15 CASADI_PREFIX(s15)
+#define casadi_s150 CASADI_PREFIX(s150)
+#define casadi_s151 CASADI_PREFIX(s151)
+#define casadi_s152 CASADI_PREFIX(s152)
+#define casadi_s153 CASADI_PREFIX(s153)
+#define casadi_s154 CASADI_PREFIX(s154)
+#define casadi_s155 CASADI_PREFIX(s155)
+#define casadi_s156 CASADI_PREFIX(s156)
+#define casadi_s157 CASADI_PREFIX(s157)
+#define casadi_s158 CASADI_PREFIX(s158)
+#define casadi_s159 CASADI_PREFIX(s159)
 #define casadi_s16 CASADI_PREFIX(s16)
+#define casadi_s160 CASADI_PREFIX(s160)
+#define casadi_s161 CASADI_PREFIX(s161)
+#define casadi_s162 CASADI_PREFIX(s162)
+#define casadi_s163 CASADI_PREFIX(s163)
+#define casadi_s164 CASADI_PREFIX(s164)
+#define casadi_s165 CASADI_PREFIX(s165)
+#define casadi_s166 CASADI_PREFIX(s166)
+#define casadi_s167 CASADI_PREFIX(s167)
 #define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s18 CASADI_PREFIX(s18)
 #define casadi_s19 CASADI_PREFIX(s19)
@@ -131,11 +244,70 @@ extern "C" {
 #define casadi_s39 CASADI_PREFIX(s39)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s40 CASADI_PREFIX(s40)
+#define casadi_s41 CASADI_PREFIX(s41)
+#define casadi_s42 CASADI_PREFIX(s42)
+#define casadi_s43 CASADI_PREFIX(s43)
+#define casadi_s44 CASADI_PREFIX(s44)
+#define casadi_s45 CASADI_PREFIX(s45)
+#define casadi_s46 CASADI_PREFIX(s46)
+#define casadi_s47 CASADI_PREFIX(s47)
+#define casadi_s48 CASADI_PREFIX(s48)
+#define casadi_s49 CASADI_PREFIX(s49)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s50 CASADI_PREFIX(s50)
+#define casadi_s51 CASADI_PREFIX(s51)
+#define casadi_s52 CASADI_PREFIX(s52)
+#define casadi_s53 CASADI_PREFIX(s53)
+#define casadi_s54 CASADI_PREFIX(s54)
+#define casadi_s55 CASADI_PREFIX(s55)
+#define casadi_s56 CASADI_PREFIX(s56)
+#define casadi_s57 CASADI_PREFIX(s57)
+#define casadi_s58 CASADI_PREFIX(s58)
+#define casadi_s59 CASADI_PREFIX(s59)
 #define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s60 CASADI_PREFIX(s60)
+#define casadi_s61 CASADI_PREFIX(s61)
+#define casadi_s62 CASADI_PREFIX(s62)
+#define casadi_s63 CASADI_PREFIX(s63)
+#define casadi_s64 CASADI_PREFIX(s64)
+#define casadi_s65 CASADI_PREFIX(s65)
+#define casadi_s66 CASADI_PREFIX(s66)
+#define casadi_s67 CASADI_PREFIX(s67)
+#define casadi_s68 CASADI_PREFIX(s68)
+#define casadi_s69 CASADI_PREFIX(s69)
 #define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s70 CASADI_PREFIX(s70)
+#define casadi_s71 CASADI_PREFIX(s71)
+#define casadi_s72 CASADI_PREFIX(s72)
+#define casadi_s73 CASADI_PREFIX(s73)
+#define casadi_s74 CASADI_PREFIX(s74)
+#define casadi_s75 CASADI_PREFIX(s75)
+#define casadi_s76 CASADI_PREFIX(s76)
+#define casadi_s77 CASADI_PREFIX(s77)
+#define casadi_s78 CASADI_PREFIX(s78)
+#define casadi_s79 CASADI_PREFIX(s79)
 #define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s80 CASADI_PREFIX(s80)
+#define casadi_s81 CASADI_PREFIX(s81)
+#define casadi_s82 CASADI_PREFIX(s82)
+#define casadi_s83 CASADI_PREFIX(s83)
+#define casadi_s84 CASADI_PREFIX(s84)
+#define casadi_s85 CASADI_PREFIX(s85)
+#define casadi_s86 CASADI_PREFIX(s86)
+#define casadi_s87 CASADI_PREFIX(s87)
+#define casadi_s88 CASADI_PREFIX(s88)
+#define casadi_s89 CASADI_PREFIX(s89)
 #define casadi_s9 CASADI_PREFIX(s9)
+#define casadi_s90 CASADI_PREFIX(s90)
+#define casadi_s91 CASADI_PREFIX(s91)
+#define casadi_s92 CASADI_PREFIX(s92)
+#define casadi_s93 CASADI_PREFIX(s93)
+#define casadi_s94 CASADI_PREFIX(s94)
+#define casadi_s95 CASADI_PREFIX(s95)
+#define casadi_s96 CASADI_PREFIX(s96)
+#define casadi_s97 CASADI_PREFIX(s97)
+#define casadi_s98 CASADI_PREFIX(s98)
+#define casadi_s99 CASADI_PREFIX(s99)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -210,76 +382,442 @@ static const casadi_int casadi_s9[26] =
   11, 12, 15, 0, 1, 2, 3, 0,
   1, 2, 3, 0, 0, 0, 1, 0,
   1, 3};
-static const casadi_int casadi_s10[3] = {1, 1, 1};
+static const casadi_int casadi_s10[29] = 
+  {16, 8, 0, 9, 18, 18, 18, 18,
+  18, 18, 18, 2, 3, 5, 6, 7,
+  8, 9, 12, 13, 2, 3, 5, 6,
+  7, 8, 9, 12, 13};
 static const casadi_int casadi_s11[19] = 
+  {16, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s12[19] = 
+  {4, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s13[4] = {8, 1, 0, 0};
+static const casadi_int casadi_s14[11] = 
+  {4, 4, 0, 2, 4, 4, 4, 0,
+  1, 0, 1};
+static const casadi_int casadi_s15[18] = 
+  {4, 8, 0, 2, 4, 4, 4, 5,
+  5, 5, 7, 0, 1, 0, 1, 0,
+  0, 1};
+static const casadi_int casadi_s16[32] = 
+  {4, 16, 0, 0, 0, 1, 2, 2,
+  3, 5, 7, 8, 10, 10, 10, 11,
+  13, 13, 13, 1, 1, 0, 0, 1,
+  0, 1, 1, 0, 1, 1, 0, 1};
+static const casadi_int casadi_s17[15] = 
+  {4, 4, 0, 2, 4, 6, 8, 0,
+  1, 0, 1, 0, 1, 0, 1};
+static const casadi_int casadi_s18[10] = 
+  {4, 4, 0, 1, 3, 3, 3, 1,
+  0, 1};
+static const casadi_int casadi_s19[17] = 
+  {4, 8, 0, 2, 4, 4, 4, 4,
+  5, 6, 6, 0, 1, 0, 1, 0,
+  1};
+static const casadi_int casadi_s20[14] = 
+  {8, 4, 0, 4, 7, 7, 7, 0,
+  1, 4, 7, 0, 1, 7};
+static const casadi_int casadi_s21[13] = 
+  {8, 4, 0, 3, 6, 6, 6, 0,
+  1, 5, 0, 1, 6};
+static const casadi_int casadi_s22[17] = 
+  {8, 8, 0, 1, 2, 2, 3, 4,
+  4, 4, 6, 7, 7, 4, 3, 0,
+  1};
+static const casadi_int casadi_s23[19] = 
+  {8, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s24[7] = {8, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s25[44] = 
+  {8, 16, 0, 2, 2, 4, 6, 6,
+  9, 11, 13, 15, 17, 19, 19, 21,
+  23, 23, 25, 0, 1, 0, 1, 0,
+  1, 0, 1, 2, 0, 1, 0, 1,
+  0, 1, 0, 1, 0, 1, 0, 1,
+  0, 1, 0, 1};
+static const casadi_int casadi_s26[22] = 
+  {8, 4, 0, 6, 10, 12, 15, 0,
+  1, 3, 4, 5, 7, 0, 1, 6,
+  7, 0, 1, 0, 1, 7};
+static const casadi_int casadi_s27[11] = 
+  {16, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s28[11] = 
+  {4, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s29[24] = 
+  {64, 4, 0, 5, 17, 17, 17, 5,
+  22, 23, 25, 29, 6, 7, 9, 13,
+  18, 19, 22, 23, 24, 25, 28, 29};
+static const casadi_int casadi_s30[7] = {64, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s31[37] = 
+  {64, 8, 0, 13, 26, 26, 26, 26,
+  26, 26, 26, 5, 6, 7, 9, 13,
+  18, 19, 22, 23, 24, 25, 28, 29,
+  5, 6, 7, 9, 13, 18, 19, 22,
+  23, 24, 25, 28, 29};
+static const casadi_int casadi_s32[19] = 
+  {64, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s33[11] = 
+  {64, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s34[33] = 
+  {128, 4, 0, 10, 26, 26, 26, 5,
+  6, 7, 9, 13, 21, 22, 23, 25,
+  29, 2, 3, 6, 7, 8, 9, 12,
+  13, 18, 19, 22, 23, 24, 25, 28,
+  29};
+static const casadi_int casadi_s35[7] = {128, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s36[11] = 
+  {128, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s37[19] = 
+  {128, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s38[17] = 
+  {16, 4, 0, 3, 10, 10, 10, 5,
+  6, 7, 1, 2, 3, 4, 5, 6,
+  7};
+static const casadi_int casadi_s39[16] = 
+  {16, 4, 0, 3, 9, 9, 9, 1,
+  6, 7, 0, 1, 2, 3, 6, 7};
+static const casadi_int casadi_s40[31] = 
+  {16, 8, 0, 8, 16, 16, 16, 17,
+  17, 17, 20, 0, 1, 2, 3, 4,
+  5, 6, 7, 0, 1, 2, 3, 4,
+  5, 6, 7, 0, 1, 4, 5};
+static const casadi_int casadi_s41[16] = 
+  {16, 4, 0, 5, 9, 9, 9, 1,
+  4, 5, 6, 7, 2, 3, 6, 7};
+static const casadi_int casadi_s42[16] = 
+  {16, 4, 0, 3, 9, 9, 9, 5,
+  6, 7, 1, 2, 3, 4, 6, 7};
+static const casadi_int casadi_s43[27] = 
+  {16, 8, 0, 7, 14, 14, 14, 14,
+  15, 16, 16, 1, 2, 3, 4, 5,
+  6, 7, 1, 2, 3, 4, 5, 6,
+  7, 0, 5};
+static const casadi_int casadi_s44[27] = 
+  {32, 4, 0, 10, 20, 20, 20, 0,
+  1, 2, 3, 4, 5, 6, 7, 16,
+  29, 0, 1, 2, 3, 4, 5, 6,
+  7, 28, 29};
+static const casadi_int casadi_s45[23] = 
+  {32, 4, 0, 7, 16, 16, 16, 1,
+  2, 3, 5, 6, 7, 20, 0, 1,
+  2, 3, 4, 5, 6, 7, 25};
+static const casadi_int casadi_s46[25] = 
+  {32, 8, 0, 3, 6, 6, 7, 8,
+  8, 8, 14, 28, 29, 31, 28, 29,
+  31, 16, 12, 0, 1, 3, 4, 5,
+  7};
+static const casadi_int casadi_s47[19] = 
+  {32, 16, 0, 0, 0, 0, 0, 0,
+  0, 0, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s48[7] = {32, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s49[3] = {1, 1, 1};
+static const casadi_int casadi_s50[19] = 
   {4, 4, 0, 3, 6, 9, 12, 0,
   2, 3, 1, 2, 3, 0, 1, 2,
   0, 1, 3};
-static const casadi_int casadi_s12[5] = {4, 1, 0, 1, 1};
-static const casadi_int casadi_s13[5] = {4, 1, 0, 1, 2};
-static const casadi_int casadi_s14[5] = {4, 1, 0, 1, 3};
-static const casadi_int casadi_s15[27] = 
+static const casadi_int casadi_s51[5] = {4, 1, 0, 1, 1};
+static const casadi_int casadi_s52[5] = {4, 1, 0, 1, 2};
+static const casadi_int casadi_s53[5] = {4, 1, 0, 1, 3};
+static const casadi_int casadi_s54[27] = 
   {4, 8, 0, 4, 8, 9, 10, 11,
   12, 13, 16, 0, 1, 2, 3, 0,
   1, 2, 3, 1, 0, 0, 0, 1,
   0, 1, 3};
-static const casadi_int casadi_s16[4] = {1, 1, 0, 0};
-static const casadi_int casadi_s17[9] = 
+static const casadi_int casadi_s55[4] = {1, 1, 0, 0};
+static const casadi_int casadi_s56[14] = 
+  {4, 4, 0, 1, 3, 5, 7, 1,
+  0, 1, 0, 1, 0, 1};
+static const casadi_int casadi_s57[14] = 
+  {4, 4, 0, 3, 7, 7, 7, 1,
+  2, 3, 0, 1, 2, 3};
+static const casadi_int casadi_s58[20] = 
+  {4, 8, 0, 4, 8, 9, 9, 9,
+  9, 9, 9, 0, 1, 2, 3, 0,
+  1, 2, 3, 1};
+static const casadi_int casadi_s59[7] = {1, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s60[11] = 
+  {1, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s61[8] = {1, 4, 0, 0, 1, 1, 1, 0};
+static const casadi_int casadi_s62[8] = {1, 4, 0, 0, 0, 1, 1, 0};
+static const casadi_int casadi_s63[8] = {1, 4, 0, 0, 0, 0, 1, 0};
+static const casadi_int casadi_s64[16] = 
+  {8, 4, 0, 2, 5, 7, 9, 0,
+  1, 0, 1, 2, 0, 1, 0, 1};
+static const casadi_int casadi_s65[23] = 
+  {8, 4, 0, 6, 11, 13, 16, 0,
+  1, 3, 4, 5, 7, 0, 1, 2,
+  6, 7, 0, 1, 0, 1, 7};
+static const casadi_int casadi_s66[18] = 
+  {16, 4, 0, 4, 11, 11, 11, 1,
+  5, 6, 7, 1, 2, 3, 4, 5,
+  6, 7};
+static const casadi_int casadi_s67[20] = 
+  {16, 4, 0, 2, 7, 10, 13, 6,
+  7, 1, 2, 3, 6, 7, 1, 4,
+  5, 1, 4, 5};
+static const casadi_int casadi_s68[4] = {16, 1, 0, 0};
+static const casadi_int casadi_s69[32] = 
+  {32, 4, 0, 6, 13, 19, 25, 0,
+  2, 3, 4, 6, 7, 1, 2, 3,
+  5, 6, 7, 9, 0, 1, 2, 4,
+  5, 6, 0, 1, 3, 4, 5, 7};
+static const casadi_int casadi_s70[4] = {32, 1, 0, 0};
+static const casadi_int casadi_s71[9] = 
   {1, 4, 0, 1, 2, 2, 2, 0,
   0};
-static const casadi_int casadi_s18[3] = {1, 4, 1};
-static const casadi_int casadi_s19[14] = 
+static const casadi_int casadi_s72[3] = {1, 4, 1};
+static const casadi_int casadi_s73[14] = 
   {1, 8, 0, 1, 2, 3, 3, 3,
   3, 3, 3, 0, 0, 0};
-static const casadi_int casadi_s20[10] = 
+static const casadi_int casadi_s74[10] = 
   {1, 4, 0, 1, 2, 2, 3, 0,
   0, 0};
-static const casadi_int casadi_s21[7] = {1, 4, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s22[16] = 
+static const casadi_int casadi_s75[16] = 
   {1, 8, 0, 1, 2, 2, 3, 4,
   4, 4, 5, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s23[3] = {2, 1, 1};
-static const casadi_int casadi_s24[4] = {2, 1, 0, 0};
-static const casadi_int casadi_s25[13] = 
+static const casadi_int casadi_s76[22] = 
+  {4, 8, 0, 3, 6, 6, 7, 8,
+  8, 8, 11, 0, 1, 3, 0, 1,
+  3, 0, 0, 0, 1, 3};
+static const casadi_int casadi_s77[6] = {4, 1, 0, 2, 0, 1};
+static const casadi_int casadi_s78[7] = {4, 1, 0, 3, 0, 1, 3};
+static const casadi_int casadi_s79[18] = 
+  {8, 4, 0, 5, 8, 8, 11, 0,
+  1, 3, 4, 7, 0, 1, 7, 0,
+  1, 7};
+static const casadi_int casadi_s80[18] = 
+  {8, 8, 0, 1, 2, 2, 4, 5,
+  5, 5, 7, 7, 7, 3, 4, 3,
+  0, 1};
+static const casadi_int casadi_s81[7] = {8, 1, 0, 3, 0, 1, 2};
+static const casadi_int casadi_s82[9] = 
+  {8, 1, 0, 5, 0, 1, 3, 4,
+  7};
+static const casadi_int casadi_s83[15] = 
+  {4, 8, 0, 2, 4, 4, 4, 4,
+  4, 4, 4, 0, 1, 0, 1};
+static const casadi_int casadi_s84[11] = 
+  {8, 4, 0, 2, 4, 4, 4, 0,
+  1, 0, 1};
+static const casadi_int casadi_s85[11] = 
+  {8, 8, 0, 0, 0, 0, 0, 0,
+  0, 0, 0};
+static const casadi_int casadi_s86[3] = {2, 1, 1};
+static const casadi_int casadi_s87[4] = {2, 1, 0, 0};
+static const casadi_int casadi_s88[13] = 
   {2, 4, 0, 2, 4, 5, 6, 0,
   1, 0, 1, 0, 1};
-static const casadi_int casadi_s26[7] = {2, 4, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s27[11] = 
+static const casadi_int casadi_s89[7] = {2, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s90[11] = 
   {2, 8, 0, 0, 0, 0, 0, 0,
   0, 0, 0};
-static const casadi_int casadi_s28[11] = 
+static const casadi_int casadi_s91[11] = 
   {2, 4, 0, 2, 4, 4, 4, 0,
   1, 0, 1};
-static const casadi_int casadi_s29[15] = 
+static const casadi_int casadi_s92[15] = 
   {2, 8, 0, 2, 4, 4, 4, 4,
   4, 4, 4, 0, 1, 0, 1};
-static const casadi_int casadi_s30[3] = {5, 1, 1};
-static const casadi_int casadi_s31[17] = 
+static const casadi_int casadi_s93[5] = {2, 2, 0, 0, 0};
+static const casadi_int casadi_s94[19] = 
+  {4, 8, 0, 4, 8, 8, 8, 8,
+  8, 8, 8, 0, 1, 2, 3, 0,
+  1, 2, 3};
+static const casadi_int casadi_s95[5] = {4, 2, 0, 0, 0};
+static const casadi_int casadi_s96[11] = 
+  {4, 2, 0, 3, 6, 0, 1, 2,
+  0, 1, 3};
+static const casadi_int casadi_s97[9] = 
+  {4, 2, 0, 2, 4, 0, 1, 0,
+  1};
+static const casadi_int casadi_s98[15] = 
+  {8, 4, 0, 2, 4, 6, 8, 0,
+  1, 0, 1, 0, 1, 0, 1};
+static const casadi_int casadi_s99[15] = 
+  {8, 8, 0, 2, 4, 4, 4, 4,
+  4, 4, 4, 0, 1, 0, 1};
+static const casadi_int casadi_s100[5] = {8, 2, 0, 0, 0};
+static const casadi_int casadi_s101[9] = 
+  {8, 2, 0, 2, 4, 0, 1, 0,
+  1};
+static const casadi_int casadi_s102[13] = 
+  {8, 4, 0, 2, 6, 6, 6, 2,
+  3, 0, 1, 2, 3};
+static const casadi_int casadi_s103[5] = {16, 2, 0, 0, 0};
+static const casadi_int casadi_s104[19] = 
+  {8, 8, 0, 4, 8, 8, 8, 8,
+  8, 8, 8, 0, 1, 2, 3, 0,
+  1, 2, 3};
+static const casadi_int casadi_s105[19] = 
+  {16, 4, 0, 4, 8, 10, 12, 0,
+  1, 2, 3, 0, 1, 2, 3, 0,
+  2, 1, 3};
+static const casadi_int casadi_s106[19] = 
+  {16, 8, 0, 4, 8, 8, 8, 8,
+  8, 8, 8, 0, 1, 2, 3, 0,
+  1, 2, 3};
+static const casadi_int casadi_s107[15] = 
+  {16, 4, 0, 4, 8, 8, 8, 0,
+  1, 2, 3, 0, 1, 2, 3};
+static const casadi_int casadi_s108[3] = {5, 1, 1};
+static const casadi_int casadi_s109[17] = 
   {4, 4, 0, 2, 4, 7, 10, 2,
   3, 2, 3, 0, 2, 3, 1, 2,
   3};
-static const casadi_int casadi_s32[6] = {4, 1, 0, 2, 2, 3};
-static const casadi_int casadi_s33[17] = 
+static const casadi_int casadi_s110[6] = {4, 1, 0, 2, 2, 3};
+static const casadi_int casadi_s111[17] = 
   {4, 5, 0, 2, 4, 6, 8, 9,
   2, 3, 2, 3, 2, 3, 2, 3,
   3};
-static const casadi_int casadi_s34[9] = 
-  {4, 4, 0, 0, 0, 1, 2, 0,
-  1};
-static const casadi_int casadi_s35[9] = 
-  {4, 5, 0, 0, 0, 0, 0, 1,
+static const casadi_int casadi_s112[15] = 
+  {4, 4, 0, 2, 4, 6, 8, 2,
+  3, 2, 3, 2, 3, 2, 3};
+static const casadi_int casadi_s113[16] = 
+  {4, 5, 0, 2, 4, 6, 8, 8,
+  2, 3, 2, 3, 2, 3, 2, 3};
+static const casadi_int casadi_s114[4] = {5, 1, 0, 0};
+static const casadi_int casadi_s115[19] = 
+  {4, 4, 0, 4, 8, 10, 12, 0,
+  1, 2, 3, 0, 1, 2, 3, 0,
+  1, 0, 1};
+static const casadi_int casadi_s116[20] = 
+  {4, 5, 0, 4, 6, 8, 12, 12,
+  0, 1, 2, 3, 0, 1, 0, 1,
+  0, 1, 2, 3};
+static const casadi_int casadi_s117[17] = 
+  {4, 4, 0, 1, 2, 6, 10, 2,
+  3, 0, 1, 2, 3, 0, 1, 2,
   3};
-static const casadi_int casadi_s36[9] = 
+static const casadi_int casadi_s118[12] = 
+  {1, 5, 0, 1, 2, 3, 4, 4,
+  0, 0, 0, 0};
+static const casadi_int casadi_s119[9] = 
   {1, 4, 0, 0, 0, 1, 2, 0,
   0};
-static const casadi_int casadi_s37[9] = 
+static const casadi_int casadi_s120[9] = 
   {1, 5, 0, 1, 1, 1, 1, 1,
   0};
-static const casadi_int casadi_s38[12] = 
+static const casadi_int casadi_s121[19] = 
+  {5, 4, 0, 4, 8, 10, 12, 0,
+  1, 2, 3, 0, 1, 2, 3, 0,
+  3, 0, 3};
+static const casadi_int casadi_s122[8] = {5, 1, 0, 4, 0, 1, 2, 3};
+static const casadi_int casadi_s123[5] = {5, 1, 0, 1, 0};
+static const casadi_int casadi_s124[17] = 
+  {5, 5, 0, 4, 6, 8, 9, 9,
+  0, 1, 2, 3, 0, 2, 0, 1,
+  0};
+static const casadi_int casadi_s125[7] = {5, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s126[16] = 
+  {5, 4, 0, 0, 0, 4, 9, 0,
+  1, 2, 3, 0, 1, 2, 3, 4};
+static const casadi_int casadi_s127[8] = {4, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s128[31] = 
+  {16, 4, 0, 8, 16, 20, 24, 2,
+  3, 6, 7, 10, 11, 14, 15, 2,
+  3, 6, 7, 10, 11, 14, 15, 2,
+  3, 6, 7, 2, 3, 6, 7};
+static const casadi_int casadi_s129[12] = 
+  {16, 1, 0, 8, 2, 3, 6, 7,
+  10, 11, 14, 15};
+static const casadi_int casadi_s130[8] = {16, 1, 0, 4, 2, 3, 6, 7};
+static const casadi_int casadi_s131[32] = 
+  {16, 5, 0, 8, 12, 16, 24, 24,
+  2, 3, 6, 7, 10, 11, 14, 15,
+  2, 3, 6, 7, 2, 3, 6, 7,
+  2, 3, 6, 7, 10, 11, 14, 15};
+static const casadi_int casadi_s132[11] = 
+  {4, 4, 0, 2, 4, 4, 4, 2,
+  3, 2, 3};
+static const casadi_int casadi_s133[10] = 
+  {4, 5, 0, 2, 2, 2, 2, 2,
+  2, 3};
+static const casadi_int casadi_s134[31] = 
+  {20, 4, 0, 8, 16, 20, 24, 2,
+  3, 6, 7, 10, 11, 14, 15, 2,
+  3, 6, 7, 10, 11, 14, 15, 2,
+  3, 14, 15, 2, 3, 14, 15};
+static const casadi_int casadi_s135[12] = 
+  {20, 1, 0, 8, 2, 3, 6, 7,
+  10, 11, 14, 15};
+static const casadi_int casadi_s136[6] = {20, 1, 0, 2, 2, 3};
+static const casadi_int casadi_s137[26] = 
+  {20, 5, 0, 8, 12, 16, 18, 18,
+  2, 3, 6, 7, 10, 11, 14, 15,
+  2, 3, 10, 11, 2, 3, 6, 7,
+  2, 3};
+static const casadi_int casadi_s138[7] = {20, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s139[9] = 
+  {4, 4, 0, 0, 0, 1, 2, 0,
+  1};
+static const casadi_int casadi_s140[9] = 
+  {4, 5, 0, 0, 0, 0, 0, 1,
+  3};
+static const casadi_int casadi_s141[9] = 
+  {4, 4, 0, 1, 2, 2, 2, 2,
+  3};
+static const casadi_int casadi_s142[8] = {5, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s143[8] = {5, 4, 0, 0, 0, 0, 1, 4};
+static const casadi_int casadi_s144[8] = {16, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s145[8] = {20, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s146[12] = 
   {1, 5, 0, 1, 2, 3, 3, 4,
   0, 0, 0, 0};
-static const casadi_int casadi_s39[3] = {3, 1, 1};
-static const casadi_int casadi_s40[3] = {1, 3, 1};
+static const casadi_int casadi_s147[13] = 
+  {4, 4, 0, 2, 4, 5, 6, 0,
+  1, 0, 1, 2, 3};
+static const casadi_int casadi_s148[16] = 
+  {4, 5, 0, 3, 5, 7, 7, 8,
+  1, 2, 3, 0, 1, 0, 1, 1};
+static const casadi_int casadi_s149[10] = 
+  {1, 5, 0, 0, 1, 2, 2, 2,
+  0, 0};
+static const casadi_int casadi_s150[15] = 
+  {5, 4, 0, 2, 6, 7, 8, 1,
+  2, 0, 1, 2, 4, 0, 0};
+static const casadi_int casadi_s151[6] = {5, 1, 0, 2, 1, 2};
+static const casadi_int casadi_s152[13] = 
+  {5, 5, 0, 1, 3, 4, 4, 5,
+  4, 1, 2, 1, 0};
+static const casadi_int casadi_s153[8] = {5, 1, 0, 4, 0, 1, 2, 4};
+static const casadi_int casadi_s154[8] = {1, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s155[9] = 
+  {4, 4, 0, 0, 0, 1, 2, 2,
+  3};
+static const casadi_int casadi_s156[9] = 
+  {5, 4, 0, 0, 0, 1, 2, 0,
+  0};
+static const casadi_int casadi_s157[14] = 
+  {4, 5, 0, 1, 3, 5, 5, 6,
+  1, 0, 1, 0, 1, 1};
+static const casadi_int casadi_s158[13] = 
+  {5, 4, 0, 2, 6, 6, 6, 1,
+  2, 0, 1, 2, 4};
+static const casadi_int casadi_s159[3] = {3, 1, 1};
+static const casadi_int casadi_s160[3] = {1, 3, 1};
+static const casadi_int casadi_s161[4] = {3, 1, 0, 0};
+static const casadi_int casadi_s162[8] = {1, 3, 0, 0, 1, 2, 0, 0};
+static const casadi_int casadi_s163[8] = {1, 3, 0, 1, 1, 2, 0, 0};
+static const casadi_int casadi_s164[6] = {3, 1, 0, 2, 1, 2};
+static const casadi_int casadi_s165[6] = {3, 1, 0, 2, 0, 2};
+static const casadi_int casadi_s166[11] = 
+  {3, 3, 0, 1, 2, 5, 2, 2,
+  0, 1, 2};
+static const casadi_int casadi_s167[6] = {1, 3, 0, 0, 0, 0};
 
 /* dm_terms:(q[4],qdot[4],params[8])->(H[4x4],V[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1778,8 +2316,4900 @@ CASADI_SYMBOL_EXPORT int adj1_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-/* dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8])->(res[4]) */
+/* jac_fwd1_dm_terms:(q[4],qdot[4],params[8],out_H[4x4,0nz],out_V[4x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_H[4x4,0nz],out_fwd_V[4x1,0nz])->(jac_fwd_H_q[16x4,13nz],jac_fwd_H_qdot[16x4,0nz],jac_fwd_H_params[16x8,18nz],jac_fwd_H_out_H[16x16,0nz],jac_fwd_H_out_V[16x4,0nz],jac_fwd_H_fwd_q[16x4,13nz],jac_fwd_H_fwd_qdot[16x4,0nz],jac_fwd_H_fwd_params[16x8,25nz],jac_fwd_V_q[4x4,8nz],jac_fwd_V_qdot[4x4,8nz],jac_fwd_V_params[4x8,15nz],jac_fwd_V_out_H[4x16,0nz],jac_fwd_V_out_V[4x4,0nz],jac_fwd_V_fwd_q[4x4,8nz],jac_fwd_V_fwd_qdot[4x4,8nz],jac_fwd_V_fwd_params[4x8,15nz]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87;
+  a00=arg[7]? arg[7][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(2.*a01);
+  a03=(a00*a02);
+  a04=arg[2]? arg[2][0] : 0;
+  a05=arg[5]? arg[5][0] : 0;
+  a06=(2.*a05);
+  a07=(a04*a06);
+  a03=(a03+a07);
+  a07=2.5000000000000000e-01;
+  a08=arg[7]? arg[7][1] : 0;
+  a09=(a07*a08);
+  a09=(a09*a02);
+  a02=arg[2]? arg[2][1] : 0;
+  a10=(a07*a02);
+  a06=(a10*a06);
+  a09=(a09+a06);
+  a03=(a03+a09);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=arg[0]? arg[0][1] : 0;
+  a09=cos(a03);
+  a06=5.0000000000000000e-01;
+  a11=-2.;
+  a12=(a11*a00);
+  a12=(a12-a08);
+  a13=(a06*a12);
+  a13=(a09*a13);
+  a14=sin(a03);
+  a15=arg[5]? arg[5][1] : 0;
+  a16=(a14*a15);
+  a17=(a11*a04);
+  a17=(a17-a02);
+  a18=(a06*a17);
+  a18=(a16*a18);
+  a13=(a13-a18);
+  if (res[0]!=0) res[0][1]=a13;
+  a18=sin(a03);
+  a19=(a06*a12);
+  a19=(a18*a19);
+  a20=cos(a03);
+  a21=(a20*a15);
+  a22=(a06*a17);
+  a22=(a21*a22);
+  a19=(a19+a22);
+  if (res[0]!=0) res[0][2]=a19;
+  if (res[0]!=0) res[0][3]=a13;
+  if (res[0]!=0) res[0][4]=a19;
+  a19=-5.0000000000000000e-01;
+  a13=(a19*a08);
+  a13=(a13-a00);
+  a22=cos(a03);
+  a13=(a13*a22);
+  a23=(a19*a02);
+  a23=(a23-a04);
+  a24=sin(a03);
+  a24=(a15*a24);
+  a25=(a23*a24);
+  a13=(a13-a25);
+  if (res[0]!=0) res[0][5]=a13;
+  a25=(a06*a08);
+  a25=(a00+a25);
+  a26=sin(a03);
+  a25=(a25*a26);
+  a27=(a06*a02);
+  a27=(a04+a27);
+  a03=cos(a03);
+  a15=(a15*a03);
+  a03=(a27*a15);
+  a25=(a25+a03);
+  a25=(-a25);
+  if (res[0]!=0) res[0][6]=a25;
+  a03=(a06*a05);
+  a28=(a17*a03);
+  a29=(a06*a01);
+  a30=(a29*a12);
+  a28=(a28+a30);
+  a28=(a28*a26);
+  a30=(a29*a17);
+  a31=(a30*a15);
+  a28=(a28+a31);
+  a28=(-a28);
+  if (res[0]!=0) res[0][7]=a28;
+  a31=(a06*a05);
+  a32=(a17*a31);
+  a33=(a06*a01);
+  a12=(a33*a12);
+  a32=(a32+a12);
+  a32=(a32*a22);
+  a12=(a33*a17);
+  a34=(a12*a24);
+  a32=(a32-a34);
+  if (res[0]!=0) res[0][8]=a32;
+  if (res[0]!=0) res[0][9]=a13;
+  if (res[0]!=0) res[0][10]=a28;
+  if (res[0]!=0) res[0][11]=a25;
+  if (res[0]!=0) res[0][12]=a32;
+  a32=(-a21);
+  if (res[2]!=0) res[2][0]=a32;
+  a25=(-a16);
+  if (res[2]!=0) res[2][1]=a25;
+  a28=(2.*a01);
+  a13=(a28*a05);
+  if (res[2]!=0) res[2][2]=a13;
+  a34=(a16*a01);
+  a35=(a09*a05);
+  a34=(a34-a35);
+  if (res[2]!=0) res[2][3]=a34;
+  a35=(a18*a05);
+  a36=(a21*a01);
+  a35=(a35+a36);
+  a35=(-a35);
+  if (res[2]!=0) res[2][4]=a35;
+  if (res[2]!=0) res[2][5]=a32;
+  if (res[2]!=0) res[2][6]=a34;
+  if (res[2]!=0) res[2][7]=a25;
+  if (res[2]!=0) res[2][8]=a35;
+  a35=(a19*a21);
+  if (res[2]!=0) res[2][9]=a35;
+  a25=(a06*a16);
+  a25=(-a25);
+  if (res[2]!=0) res[2][10]=a25;
+  a13=(a07*a13);
+  if (res[2]!=0) res[2][11]=a13;
+  a13=(a16*a29);
+  a03=(a09*a03);
+  a13=(a13-a03);
+  if (res[2]!=0) res[2][12]=a13;
+  a31=(a18*a31);
+  a03=(a21*a33);
+  a31=(a31+a03);
+  a31=(-a31);
+  if (res[2]!=0) res[2][13]=a31;
+  if (res[2]!=0) res[2][14]=a35;
+  if (res[2]!=0) res[2][15]=a13;
+  if (res[2]!=0) res[2][16]=a25;
+  if (res[2]!=0) res[2][17]=a31;
+  a31=(a04*a28);
+  a10=(a10*a28);
+  a31=(a31+a10);
+  if (res[5]!=0) res[5][0]=a31;
+  a31=(a06*a17);
+  a31=(a09*a31);
+  if (res[5]!=0) res[5][1]=a31;
+  a17=(a06*a17);
+  a17=(a18*a17);
+  if (res[5]!=0) res[5][2]=a17;
+  if (res[5]!=0) res[5][3]=a31;
+  if (res[5]!=0) res[5][4]=a17;
+  a23=(a23*a20);
+  if (res[5]!=0) res[5][5]=a23;
+  a27=(a27*a14);
+  a27=(-a27);
+  if (res[5]!=0) res[5][6]=a27;
+  a30=(a30*a14);
+  a30=(-a30);
+  if (res[5]!=0) res[5][7]=a30;
+  a12=(a12*a20);
+  if (res[5]!=0) res[5][8]=a12;
+  if (res[5]!=0) res[5][9]=a23;
+  if (res[5]!=0) res[5][10]=a30;
+  if (res[5]!=0) res[5][11]=a27;
+  if (res[5]!=0) res[5][12]=a12;
+  a12=1.;
+  if (res[7]!=0) res[7][0]=a12;
+  a27=(-a18);
+  if (res[7]!=0) res[7][1]=a27;
+  if (res[7]!=0) res[7][2]=a09;
+  a30=casadi_sq(a01);
+  if (res[7]!=0) res[7][3]=a30;
+  a23=(a09*a01);
+  a23=(-a23);
+  if (res[7]!=0) res[7][4]=a23;
+  a17=(a18*a01);
+  a17=(-a17);
+  if (res[7]!=0) res[7][5]=a17;
+  if (res[7]!=0) res[7][6]=a27;
+  if (res[7]!=0) res[7][7]=a23;
+  if (res[7]!=0) res[7][8]=a12;
+  if (res[7]!=0) res[7][9]=a09;
+  if (res[7]!=0) res[7][10]=a17;
+  if (res[7]!=0) res[7][11]=a12;
+  if (res[7]!=0) res[7][12]=a07;
+  a17=(a19*a18);
+  if (res[7]!=0) res[7][13]=a17;
+  a23=(a06*a09);
+  if (res[7]!=0) res[7][14]=a23;
+  a07=(a07*a30);
+  if (res[7]!=0) res[7][15]=a07;
+  a29=(a09*a29);
+  a29=(-a29);
+  if (res[7]!=0) res[7][16]=a29;
+  a33=(a18*a33);
+  a33=(-a33);
+  if (res[7]!=0) res[7][17]=a33;
+  if (res[7]!=0) res[7][18]=a17;
+  if (res[7]!=0) res[7][19]=a29;
+  if (res[7]!=0) res[7][20]=a12;
+  if (res[7]!=0) res[7][21]=a23;
+  if (res[7]!=0) res[7][22]=a33;
+  if (res[7]!=0) res[7][23]=a12;
+  if (res[7]!=0) res[7][24]=a12;
+  a12=arg[7]? arg[7][4] : 0;
+  a33=arg[1]? arg[1][1] : 0;
+  a23=casadi_sq(a33);
+  a29=(a23*a00);
+  a17=(2.*a33);
+  a07=arg[6]? arg[6][1] : 0;
+  a30=(a17*a07);
+  a27=(a30*a04);
+  a29=(a29+a27);
+  a29=(a12-a29);
+  a27=-2.5000000000000000e-01;
+  a31=(a27*a08);
+  a31=(a23*a31);
+  a10=(a27*a02);
+  a10=(a30*a10);
+  a31=(a31+a10);
+  a29=(a29+a31);
+  if (res[8]!=0) res[8][0]=a29;
+  a29=arg[1]? arg[1][0] : 0;
+  a31=(a06*a07);
+  a10=(a29*a31);
+  a28=(a06*a33);
+  a25=arg[6]? arg[6][0] : 0;
+  a13=(a28*a25);
+  a10=(a10+a13);
+  a13=(a02*a10);
+  a35=(a28*a29);
+  a03=(a08*a35);
+  a13=(a13+a03);
+  a03=arg[2]? arg[2][7] : 0;
+  a34=(a03*a00);
+  a32=arg[7]? arg[7][7] : 0;
+  a36=(a04*a32);
+  a34=(a34+a36);
+  a36=(a18*a34);
+  a37=(a04*a03);
+  a38=(a21*a37);
+  a36=(a36+a38);
+  a13=(a13-a36);
+  a36=(2.*a07);
+  a38=(a29*a36);
+  a39=(2.*a33);
+  a40=(a39*a25);
+  a38=(a38+a40);
+  a40=(a04*a38);
+  a41=(a39*a29);
+  a42=(a41*a00);
+  a40=(a40+a42);
+  a13=(a13+a40);
+  a40=(a19*a32);
+  a42=(a02*a40);
+  a43=(a19*a03);
+  a44=(a08*a43);
+  a42=(a42+a44);
+  a42=(a18*a42);
+  a44=(a02*a43);
+  a44=(a21*a44);
+  a42=(a42+a44);
+  a13=(a13+a42);
+  if (res[8]!=0) res[8][1]=a13;
+  a13=(a06*a07);
+  a42=(a02*a33);
+  a44=(a18*a42);
+  a45=(2.*a33);
+  a46=(a45*a04);
+  a47=(a18*a46);
+  a44=(a44+a47);
+  a44=(a13*a44);
+  a47=(a06*a33);
+  a48=(a02*a07);
+  a49=(a08*a33);
+  a48=(a48+a49);
+  a48=(a18*a48);
+  a42=(a21*a42);
+  a48=(a48+a42);
+  a42=(2.*a07);
+  a49=(a04*a42);
+  a50=(a45*a00);
+  a49=(a49+a50);
+  a50=(a18*a49);
+  a51=(a21*a46);
+  a50=(a50+a51);
+  a48=(a48+a50);
+  a48=(a47*a48);
+  a44=(a44+a48);
+  if (res[8]!=0) res[8][2]=a44;
+  a44=(a19*a08);
+  a44=(a23*a44);
+  a48=(a19*a02);
+  a50=(a30*a48);
+  a44=(a44+a50);
+  a44=(a09*a44);
+  a48=(a23*a48);
+  a48=(a16*a48);
+  a44=(a44-a48);
+  a48=(a23*a00);
+  a50=(a30*a04);
+  a48=(a48+a50);
+  a48=(a09*a48);
+  a50=(a23*a04);
+  a50=(a16*a50);
+  a48=(a48-a50);
+  a44=(a44-a48);
+  if (res[8]!=0) res[8][3]=a44;
+  a44=(a03*a00);
+  a48=(a04*a32);
+  a44=(a44+a48);
+  a44=(a44*a26);
+  a48=(a04*a03);
+  a50=(a48*a15);
+  a44=(a44+a50);
+  a50=(a06*a32);
+  a51=(a02*a50);
+  a52=(a06*a03);
+  a53=(a52*a08);
+  a51=(a51+a53);
+  a51=(a51*a26);
+  a53=(a52*a02);
+  a54=(a53*a15);
+  a51=(a51+a54);
+  a44=(a44+a51);
+  a44=(-a44);
+  if (res[8]!=0) res[8][4]=a44;
+  a40=(a01*a40);
+  a44=(a43*a05);
+  a40=(a40+a44);
+  a44=(a02*a40);
+  a51=(a43*a01);
+  a54=(a51*a08);
+  a44=(a44+a54);
+  a44=(a44*a22);
+  a54=(a51*a02);
+  a55=(a54*a24);
+  a44=(a44-a55);
+  a34=(a01*a34);
+  a55=(a37*a05);
+  a34=(a34+a55);
+  a34=(a34*a22);
+  a55=(a37*a01);
+  a56=(a55*a24);
+  a34=(a34-a56);
+  a44=(a44-a34);
+  if (res[8]!=0) res[8][5]=a44;
+  a44=(a33*a01);
+  a34=(a44*a02);
+  a56=(a34*a22);
+  a57=-4.;
+  a58=(a57*a29);
+  a59=(a58*a04);
+  a60=(a59*a26);
+  a61=(a11*a29);
+  a62=(a61*a02);
+  a63=(a62*a26);
+  a60=(a60+a63);
+  a56=(a56-a60);
+  a60=(a46*a01);
+  a63=(a60*a22);
+  a56=(a56+a63);
+  a56=(a13*a56);
+  a63=(a01*a07);
+  a64=(a33*a05);
+  a63=(a63+a64);
+  a64=(a02*a63);
+  a65=(a44*a08);
+  a64=(a64+a65);
+  a65=(a64*a22);
+  a66=(a34*a24);
+  a65=(a65-a66);
+  a66=(a57*a25);
+  a67=(a04*a66);
+  a68=(a58*a00);
+  a67=(a67+a68);
+  a68=(a67*a26);
+  a69=(a59*a15);
+  a68=(a68+a69);
+  a69=(a11*a25);
+  a70=(a02*a69);
+  a71=(a61*a08);
+  a70=(a70+a71);
+  a71=(a70*a26);
+  a72=(a62*a15);
+  a71=(a71+a72);
+  a68=(a68+a71);
+  a65=(a65-a68);
+  a49=(a01*a49);
+  a68=(a46*a05);
+  a49=(a49+a68);
+  a68=(a49*a22);
+  a71=(a60*a24);
+  a68=(a68-a71);
+  a65=(a65+a68);
+  a65=(a47*a65);
+  a56=(a56+a65);
+  if (res[8]!=0) res[8][6]=a56;
+  a56=(a01*a00);
+  a65=(a04*a05);
+  a56=(a56+a65);
+  a65=(a23*a56);
+  a68=(a04*a01);
+  a71=(a68*a30);
+  a65=(a65+a71);
+  a65=(a65*a26);
+  a71=(a68*a23);
+  a72=(a71*a15);
+  a65=(a65+a72);
+  a72=(a29*a07);
+  a73=(a33*a25);
+  a72=(a72+a73);
+  a73=(a02*a72);
+  a74=(a33*a29);
+  a75=(a74*a08);
+  a73=(a73+a75);
+  a73=(a73*a22);
+  a75=(a74*a02);
+  a76=(a75*a24);
+  a73=(a73-a76);
+  a65=(a65-a73);
+  a73=(a11*a07);
+  a76=(a29*a73);
+  a77=(a11*a33);
+  a78=(a77*a25);
+  a76=(a76+a78);
+  a78=(a04*a76);
+  a79=(a77*a29);
+  a80=(a79*a00);
+  a78=(a78+a80);
+  a78=(a78*a22);
+  a22=(a79*a04);
+  a24=(a22*a24);
+  a78=(a78-a24);
+  a65=(a65+a78);
+  a78=(a19*a05);
+  a24=(a02*a78);
+  a80=(a19*a01);
+  a81=(a80*a08);
+  a24=(a24+a81);
+  a81=(a23*a24);
+  a82=(a80*a02);
+  a83=(a82*a30);
+  a81=(a81+a83);
+  a81=(a81*a26);
+  a26=(a82*a23);
+  a15=(a26*a15);
+  a81=(a81+a15);
+  a65=(a65-a81);
+  if (res[8]!=0) res[8][7]=a65;
+  a65=arg[7]? arg[7][5] : 0;
+  if (res[9]!=0) res[9][0]=a65;
+  a31=(a01*a31);
+  a65=(a05*a28);
+  a31=(a31+a65);
+  a31=(a02*a31);
+  a65=(a01*a28);
+  a65=(a08*a65);
+  a31=(a31+a65);
+  a36=(a04*a36);
+  a65=(a00*a39);
+  a36=(a36+a65);
+  a36=(a01*a36);
+  a65=(a04*a39);
+  a65=(a05*a65);
+  a36=(a36+a65);
+  a31=(a31+a36);
+  if (res[9]!=0) res[9][1]=a31;
+  a31=(a57*a04);
+  a36=(a09*a31);
+  a65=(a11*a02);
+  a81=(a09*a65);
+  a36=(a36+a81);
+  a36=(a13*a36);
+  a81=(a57*a00);
+  a81=(a09*a81);
+  a31=(a16*a31);
+  a81=(a81-a31);
+  a31=(a11*a08);
+  a31=(a09*a31);
+  a65=(a16*a65);
+  a31=(a31-a65);
+  a81=(a81+a31);
+  a81=(a47*a81);
+  a36=(a36+a81);
+  if (res[9]!=0) res[9][2]=a36;
+  a73=(a04*a73);
+  a36=(a00*a77);
+  a73=(a73+a36);
+  a73=(a18*a73);
+  a36=(a04*a77);
+  a36=(a21*a36);
+  a73=(a73+a36);
+  a36=(a02*a07);
+  a81=(a08*a33);
+  a36=(a36+a81);
+  a36=(a18*a36);
+  a81=(a02*a33);
+  a81=(a21*a81);
+  a36=(a36+a81);
+  a73=(a73-a36);
+  if (res[9]!=0) res[9][3]=a73;
+  a73=(a27*a05);
+  a36=(a02*a73);
+  a81=(a27*a01);
+  a31=(a81*a08);
+  a36=(a36+a31);
+  a31=(2.*a33);
+  a36=(a36*a31);
+  a65=(a81*a02);
+  a15=(2.*a07);
+  a83=(a65*a15);
+  a36=(a36+a83);
+  a83=(a01*a00);
+  a84=(a04*a05);
+  a83=(a83+a84);
+  a83=(a83*a31);
+  a84=(a04*a01);
+  a85=(a84*a15);
+  a83=(a83+a85);
+  a36=(a36-a83);
+  if (res[9]!=0) res[9][4]=a36;
+  a36=arg[7]? arg[7][6] : 0;
+  a83=(a06*a25);
+  a83=(a01*a83);
+  a85=(a06*a29);
+  a86=(a05*a85);
+  a83=(a83+a86);
+  a83=(a02*a83);
+  a85=(a01*a85);
+  a85=(a08*a85);
+  a83=(a83+a85);
+  a36=(a36+a83);
+  a83=(2.*a25);
+  a83=(a04*a83);
+  a85=(2.*a29);
+  a86=(a00*a85);
+  a83=(a83+a86);
+  a83=(a01*a83);
+  a85=(a04*a85);
+  a85=(a05*a85);
+  a83=(a83+a85);
+  a36=(a36+a83);
+  if (res[9]!=0) res[9][5]=a36;
+  a36=(a02*a01);
+  a83=(a18*a36);
+  a85=(2.*a04);
+  a86=(a01*a85);
+  a87=(a18*a86);
+  a83=(a83+a87);
+  a83=(a13*a83);
+  a67=(a09*a67);
+  a87=(a59*a16);
+  a67=(a67-a87);
+  a70=(a09*a70);
+  a87=(a62*a16);
+  a70=(a70-a87);
+  a67=(a67+a70);
+  a64=(a18*a64);
+  a70=(a34*a21);
+  a64=(a64+a70);
+  a67=(a67+a64);
+  a49=(a18*a49);
+  a64=(a60*a21);
+  a49=(a49+a64);
+  a67=(a67+a49);
+  a67=(a06*a67);
+  a49=(a02*a05);
+  a64=(a08*a01);
+  a49=(a49+a64);
+  a49=(a18*a49);
+  a36=(a21*a36);
+  a49=(a49+a36);
+  a36=(2.*a00);
+  a36=(a01*a36);
+  a85=(a05*a85);
+  a36=(a36+a85);
+  a36=(a18*a36);
+  a86=(a21*a86);
+  a36=(a36+a86);
+  a49=(a49+a36);
+  a49=(a47*a49);
+  a67=(a67+a49);
+  a83=(a83+a67);
+  if (res[9]!=0) res[9][6]=a83;
+  a83=(a11*a25);
+  a83=(a04*a83);
+  a67=(a11*a29);
+  a49=(a00*a67);
+  a83=(a83+a49);
+  a83=(a18*a83);
+  a67=(a04*a67);
+  a67=(a21*a67);
+  a83=(a83+a67);
+  a67=(a02*a25);
+  a49=(a08*a29);
+  a67=(a67+a49);
+  a67=(a18*a67);
+  a49=(a02*a29);
+  a49=(a21*a49);
+  a67=(a67+a49);
+  a56=(a56*a31);
+  a49=(a68*a15);
+  a56=(a56+a49);
+  a56=(a09*a56);
+  a49=(a68*a31);
+  a49=(a16*a49);
+  a56=(a56-a49);
+  a67=(a67+a56);
+  a83=(a83-a67);
+  a24=(a24*a31);
+  a15=(a82*a15);
+  a24=(a24+a15);
+  a24=(a09*a24);
+  a31=(a82*a31);
+  a31=(a16*a31);
+  a24=(a24-a31);
+  a83=(a83+a24);
+  if (res[9]!=0) res[9][7]=a83;
+  a83=(a09*a32);
+  a24=(a16*a03);
+  a83=(a83-a24);
+  a24=(a23*a05);
+  a31=(a30*a01);
+  a24=(a24+a31);
+  a83=(a83-a24);
+  if (res[10]!=0) res[10][0]=a83;
+  a38=(a01*a38);
+  a83=(a05*a41);
+  a38=(a38+a83);
+  a83=(a01*a32);
+  a24=(a05*a03);
+  a83=(a83+a24);
+  a83=(a18*a83);
+  a24=(a01*a03);
+  a24=(a21*a24);
+  a83=(a83+a24);
+  a38=(a38-a83);
+  if (res[10]!=0) res[10][1]=a38;
+  a38=(a09*a58);
+  a83=(a01*a45);
+  a24=(a18*a83);
+  a38=(a38+a24);
+  a38=(a13*a38);
+  a66=(a09*a66);
+  a24=(a16*a58);
+  a66=(a66-a24);
+  a42=(a01*a42);
+  a24=(a05*a45);
+  a42=(a42+a24);
+  a42=(a18*a42);
+  a83=(a21*a83);
+  a42=(a42+a83);
+  a66=(a66+a42);
+  a66=(a47*a66);
+  a38=(a38+a66);
+  if (res[10]!=0) res[10][2]=a38;
+  a38=(a23*a05);
+  a66=(a30*a01);
+  a38=(a38+a66);
+  a38=(a09*a38);
+  a66=(a23*a01);
+  a66=(a16*a66);
+  a38=(a38-a66);
+  a38=(a32-a38);
+  a76=(a18*a76);
+  a66=(a21*a79);
+  a76=(a76+a66);
+  a38=(a38+a76);
+  if (res[10]!=0) res[10][3]=a38;
+  a50=(a09*a50);
+  a38=(a16*a52);
+  a50=(a50-a38);
+  a73=(a23*a73);
+  a38=(a30*a81);
+  a73=(a73+a38);
+  a50=(a50+a73);
+  if (res[10]!=0) res[10][4]=a50;
+  a10=(a01*a10);
+  a50=(a35*a05);
+  a10=(a10+a50);
+  a40=(a18*a40);
+  a50=(a21*a51);
+  a40=(a40+a50);
+  a10=(a10+a40);
+  if (res[10]!=0) res[10][5]=a10;
+  a10=(a09*a61);
+  a40=(a18*a44);
+  a10=(a10+a40);
+  a13=(a13*a10);
+  a69=(a09*a69);
+  a10=(a16*a61);
+  a69=(a69-a10);
+  a63=(a18*a63);
+  a10=(a21*a44);
+  a63=(a63+a10);
+  a69=(a69+a63);
+  a69=(a47*a69);
+  a13=(a13+a69);
+  if (res[10]!=0) res[10][6]=a13;
+  a72=(a18*a72);
+  a13=(a21*a74);
+  a72=(a72+a13);
+  a32=(a32-a72);
+  a78=(a23*a78);
+  a30=(a30*a80);
+  a78=(a78+a30);
+  a78=(a09*a78);
+  a30=(a23*a80);
+  a30=(a16*a30);
+  a78=(a78-a30);
+  a32=(a32+a78);
+  if (res[10]!=0) res[10][7]=a32;
+  a12=(-a12);
+  if (res[10]!=0) res[10][8]=a12;
+  a12=arg[7]? arg[7][3] : 0;
+  a12=(a05-a12);
+  if (res[10]!=0) res[10][9]=a12;
+  if (res[10]!=0) res[10][10]=a25;
+  if (res[10]!=0) res[10][11]=a07;
+  a07=(a09*a00);
+  a25=(a16*a04);
+  a07=(a07-a25);
+  a25=(a06*a08);
+  a25=(a09*a25);
+  a12=(a06*a02);
+  a16=(a16*a12);
+  a25=(a25-a16);
+  a07=(a07+a25);
+  if (res[10]!=0) res[10][12]=a07;
+  a07=(a19*a05);
+  a07=(a02*a07);
+  a25=(a19*a01);
+  a16=(a08*a25);
+  a07=(a07+a16);
+  a07=(a18*a07);
+  a25=(a02*a25);
+  a25=(a21*a25);
+  a07=(a07+a25);
+  a25=(a01*a00);
+  a05=(a05*a04);
+  a25=(a25+a05);
+  a25=(a18*a25);
+  a05=(a01*a04);
+  a21=(a21*a05);
+  a25=(a25+a21);
+  a07=(a07-a25);
+  if (res[10]!=0) res[10][13]=a07;
+  a00=(a00+a08);
+  if (res[10]!=0) res[10][14]=a00;
+  a00=arg[2]? arg[2][4] : 0;
+  a08=(a23*a04);
+  a08=(a00-a08);
+  a27=(a27*a02);
+  a27=(a23*a27);
+  a08=(a08+a27);
+  if (res[13]!=0) res[13][0]=a08;
+  a08=(a02*a35);
+  a37=(a18*a37);
+  a08=(a08-a37);
+  a37=(a41*a04);
+  a08=(a08+a37);
+  a43=(a02*a43);
+  a43=(a18*a43);
+  a08=(a08+a43);
+  if (res[13]!=0) res[13][1]=a08;
+  a08=(a02*a33);
+  a08=(a18*a08);
+  a46=(a18*a46);
+  a08=(a08+a46);
+  a08=(a47*a08);
+  if (res[13]!=0) res[13][2]=a08;
+  a08=(a19*a02);
+  a08=(a23*a08);
+  a08=(a09*a08);
+  a46=(a23*a04);
+  a46=(a09*a46);
+  a08=(a08-a46);
+  if (res[13]!=0) res[13][3]=a08;
+  a48=(a48*a14);
+  a53=(a53*a14);
+  a48=(a48+a53);
+  a48=(-a48);
+  if (res[13]!=0) res[13][4]=a48;
+  a54=(a54*a20);
+  a55=(a55*a20);
+  a54=(a54-a55);
+  if (res[13]!=0) res[13][5]=a54;
+  a54=(a34*a20);
+  a55=(a59*a14);
+  a48=(a62*a14);
+  a55=(a55+a48);
+  a54=(a54-a55);
+  a55=(a60*a20);
+  a54=(a54+a55);
+  a54=(a47*a54);
+  if (res[13]!=0) res[13][6]=a54;
+  a71=(a71*a14);
+  a75=(a75*a20);
+  a71=(a71-a75);
+  a22=(a22*a20);
+  a71=(a71+a22);
+  a26=(a26*a14);
+  a71=(a71-a26);
+  if (res[13]!=0) res[13][7]=a71;
+  a71=arg[2]? arg[2][5] : 0;
+  if (res[14]!=0) res[14][0]=a71;
+  a28=(a01*a28);
+  a28=(a02*a28);
+  a39=(a04*a39);
+  a39=(a01*a39);
+  a28=(a28+a39);
+  if (res[14]!=0) res[14][1]=a28;
+  a57=(a57*a04);
+  a57=(a09*a57);
+  a28=(a11*a02);
+  a28=(a09*a28);
+  a57=(a57+a28);
+  a57=(a47*a57);
+  if (res[14]!=0) res[14][2]=a57;
+  a77=(a04*a77);
+  a77=(a18*a77);
+  a57=(a02*a33);
+  a57=(a18*a57);
+  a77=(a77-a57);
+  if (res[14]!=0) res[14][3]=a77;
+  a65=(a65*a17);
+  a84=(a84*a17);
+  a65=(a65-a84);
+  if (res[14]!=0) res[14][4]=a65;
+  a65=arg[2]? arg[2][6] : 0;
+  a84=(a06*a29);
+  a84=(a01*a84);
+  a84=(a02*a84);
+  a65=(a65+a84);
+  a84=(2.*a29);
+  a84=(a04*a84);
+  a84=(a01*a84);
+  a65=(a65+a84);
+  if (res[14]!=0) res[14][5]=a65;
+  a59=(a59*a09);
+  a62=(a62*a09);
+  a59=(a59+a62);
+  a34=(a34*a18);
+  a59=(a59+a34);
+  a60=(a60*a18);
+  a59=(a59+a60);
+  a59=(a06*a59);
+  a60=(a02*a01);
+  a60=(a18*a60);
+  a34=(2.*a04);
+  a34=(a01*a34);
+  a34=(a18*a34);
+  a60=(a60+a34);
+  a60=(a47*a60);
+  a59=(a59+a60);
+  if (res[14]!=0) res[14][6]=a59;
+  a11=(a11*a29);
+  a11=(a04*a11);
+  a11=(a18*a11);
+  a59=(a02*a29);
+  a59=(a18*a59);
+  a68=(a68*a17);
+  a68=(a09*a68);
+  a59=(a59+a68);
+  a11=(a11-a59);
+  a82=(a82*a17);
+  a82=(a09*a82);
+  a11=(a11+a82);
+  if (res[14]!=0) res[14][7]=a11;
+  a11=(a09*a03);
+  a82=(a23*a01);
+  a11=(a11-a82);
+  if (res[15]!=0) res[15][0]=a11;
+  a41=(a01*a41);
+  a11=(a01*a03);
+  a11=(a18*a11);
+  a41=(a41-a11);
+  if (res[15]!=0) res[15][1]=a41;
+  a58=(a09*a58);
+  a45=(a01*a45);
+  a45=(a18*a45);
+  a58=(a58+a45);
+  a58=(a47*a58);
+  if (res[15]!=0) res[15][2]=a58;
+  a58=(a23*a01);
+  a58=(a09*a58);
+  a58=(a03-a58);
+  a79=(a18*a79);
+  a58=(a58+a79);
+  if (res[15]!=0) res[15][3]=a58;
+  a52=(a09*a52);
+  a81=(a23*a81);
+  a52=(a52+a81);
+  if (res[15]!=0) res[15][4]=a52;
+  a35=(a35*a01);
+  a51=(a18*a51);
+  a35=(a35+a51);
+  if (res[15]!=0) res[15][5]=a35;
+  a61=(a09*a61);
+  a44=(a18*a44);
+  a61=(a61+a44);
+  a47=(a47*a61);
+  if (res[15]!=0) res[15][6]=a47;
+  a74=(a18*a74);
+  a03=(a03-a74);
+  a23=(a23*a80);
+  a23=(a09*a23);
+  a03=(a03+a23);
+  if (res[15]!=0) res[15][7]=a03;
+  a00=(-a00);
+  if (res[15]!=0) res[15][8]=a00;
+  a00=arg[2]? arg[2][3] : 0;
+  a00=(a01-a00);
+  if (res[15]!=0) res[15][9]=a00;
+  if (res[15]!=0) res[15][10]=a29;
+  if (res[15]!=0) res[15][11]=a33;
+  a33=(a09*a04);
+  a06=(a06*a02);
+  a09=(a09*a06);
+  a33=(a33+a09);
+  if (res[15]!=0) res[15][12]=a33;
+  a19=(a19*a01);
+  a19=(a02*a19);
+  a19=(a18*a19);
+  a01=(a01*a04);
+  a18=(a18*a01);
+  a19=(a19-a18);
+  if (res[15]!=0) res[15][13]=a19;
+  a04=(a04+a02);
+  if (res[15]!=0) res[15][14]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_terms_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_terms_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_terms_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_terms_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_terms_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_terms_n_out(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_dm_terms_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_terms_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_H";
+    case 4: return "out_V";
+    case 5: return "fwd_q";
+    case 6: return "fwd_qdot";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_H";
+    case 9: return "out_fwd_V";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_terms_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_H_q";
+    case 1: return "jac_fwd_H_qdot";
+    case 2: return "jac_fwd_H_params";
+    case 3: return "jac_fwd_H_out_H";
+    case 4: return "jac_fwd_H_out_V";
+    case 5: return "jac_fwd_H_fwd_q";
+    case 6: return "jac_fwd_H_fwd_qdot";
+    case 7: return "jac_fwd_H_fwd_params";
+    case 8: return "jac_fwd_V_q";
+    case 9: return "jac_fwd_V_qdot";
+    case 10: return "jac_fwd_V_params";
+    case 11: return "jac_fwd_V_out_H";
+    case 12: return "jac_fwd_V_out_V";
+    case 13: return "jac_fwd_V_fwd_q";
+    case 14: return "jac_fwd_V_fwd_qdot";
+    case 15: return "jac_fwd_V_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_terms_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s1;
+    case 8: return casadi_s3;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_terms_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    case 1: return casadi_s6;
+    case 2: return casadi_s10;
+    case 3: return casadi_s11;
+    case 4: return casadi_s6;
+    case 5: return casadi_s5;
+    case 6: return casadi_s6;
+    case 7: return casadi_s7;
+    case 8: return casadi_s8;
+    case 9: return casadi_s8;
+    case 10: return casadi_s9;
+    case 11: return casadi_s12;
+    case 12: return casadi_s3;
+    case 13: return casadi_s8;
+    case 14: return casadi_s8;
+    case 15: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 16;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 16*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_dm_terms:(q[4],qdot[4],params[8],out_H[4x4,0nz],out_V[4x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_H[4x4,0nz],out_fwd_V[4x1,0nz],fwd2_q[4],fwd2_qdot[4],fwd2_params[8],fwd2_out_H[4x4,0nz],fwd2_out_V[4x1,0nz],fwd2_fwd_q[4],fwd2_fwd_qdot[4],fwd2_fwd_params[8])->(fwd2_fwd_H[4x4],fwd2_fwd_V[4]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70;
+  a00=arg[17]? arg[17][0] : 0;
+  a01=2.5000000000000000e-01;
+  a02=arg[17]? arg[17][1] : 0;
+  a03=(a01*a02);
+  a03=(a00+a03);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=0.;
+  if (res[0]!=0) res[0][1]=a03;
+  a04=-5.0000000000000000e-01;
+  a05=arg[7]? arg[7][1] : 0;
+  a06=(a04*a05);
+  a07=arg[7]? arg[7][0] : 0;
+  a06=(a06-a07);
+  a08=arg[0]? arg[0][1] : 0;
+  a09=cos(a08);
+  a10=arg[10]? arg[10][1] : 0;
+  a09=(a09*a10);
+  a06=(a06*a09);
+  a11=sin(a08);
+  a12=(a04*a02);
+  a12=(a12-a00);
+  a12=(a11*a12);
+  a06=(a06+a12);
+  a12=cos(a08);
+  a13=arg[5]? arg[5][1] : 0;
+  a14=(a12*a13);
+  a15=arg[12]? arg[12][1] : 0;
+  a16=(a04*a15);
+  a17=arg[12]? arg[12][0] : 0;
+  a16=(a16-a17);
+  a16=(a14*a16);
+  a18=arg[2]? arg[2][1] : 0;
+  a19=(a04*a18);
+  a20=arg[2]? arg[2][0] : 0;
+  a19=(a19-a20);
+  a21=arg[15]? arg[15][1] : 0;
+  a12=(a12*a21);
+  a22=sin(a08);
+  a22=(a22*a10);
+  a22=(a13*a22);
+  a12=(a12-a22);
+  a19=(a19*a12);
+  a16=(a16+a19);
+  a06=(a06+a16);
+  if (res[0]!=0) res[0][2]=a06;
+  a16=cos(a08);
+  a19=5.0000000000000000e-01;
+  a22=(a19*a02);
+  a22=(a00+a22);
+  a22=(a16*a22);
+  a23=(a19*a05);
+  a23=(a07+a23);
+  a24=sin(a08);
+  a24=(a24*a10);
+  a23=(a23*a24);
+  a22=(a22-a23);
+  a23=sin(a08);
+  a25=(a23*a13);
+  a26=(a19*a15);
+  a26=(a17+a26);
+  a26=(a25*a26);
+  a27=(a19*a18);
+  a27=(a20+a27);
+  a08=cos(a08);
+  a08=(a08*a10);
+  a13=(a13*a08);
+  a23=(a23*a21);
+  a13=(a13+a23);
+  a27=(a27*a13);
+  a26=(a26+a27);
+  a22=(a22-a26);
+  if (res[0]!=0) res[0][3]=a22;
+  if (res[0]!=0) res[0][4]=a03;
+  a26=arg[17]? arg[17][2] : 0;
+  a27=arg[0]? arg[0][0] : 0;
+  a23=(2.*a27);
+  a21=arg[10]? arg[10][0] : 0;
+  a23=(a23*a21);
+  a08=(a07*a23);
+  a10=casadi_sq(a27);
+  a28=(a10*a00);
+  a08=(a08+a28);
+  a28=(2.*a27);
+  a29=arg[5]? arg[5][0] : 0;
+  a30=(a28*a29);
+  a31=(a30*a17);
+  a32=(2.*a21);
+  a32=(a29*a32);
+  a33=arg[15]? arg[15][0] : 0;
+  a28=(a28*a33);
+  a32=(a32+a28);
+  a28=(a20*a32);
+  a31=(a31+a28);
+  a08=(a08+a31);
+  a26=(a26+a08);
+  a08=(a01*a05);
+  a08=(a08*a23);
+  a23=(a01*a02);
+  a10=(a10*a23);
+  a08=(a08+a10);
+  a10=(a01*a15);
+  a30=(a30*a10);
+  a01=(a01*a18);
+  a01=(a01*a32);
+  a30=(a30+a01);
+  a08=(a08+a30);
+  a26=(a26+a08);
+  if (res[0]!=0) res[0][5]=a26;
+  a26=(a19*a29);
+  a08=-2.;
+  a30=(a08*a17);
+  a30=(a30-a15);
+  a01=(a26*a30);
+  a32=(a08*a20);
+  a32=(a32-a18);
+  a10=(a19*a33);
+  a10=(a32*a10);
+  a01=(a01+a10);
+  a10=(a08*a07);
+  a10=(a10-a05);
+  a23=(a19*a21);
+  a31=(a10*a23);
+  a28=(a19*a27);
+  a34=(a08*a00);
+  a34=(a34-a02);
+  a35=(a28*a34);
+  a31=(a31+a35);
+  a01=(a01+a31);
+  a01=(a16*a01);
+  a26=(a32*a26);
+  a31=(a28*a10);
+  a26=(a26+a31);
+  a26=(a26*a24);
+  a01=(a01-a26);
+  a23=(a32*a23);
+  a26=(a28*a30);
+  a23=(a23+a26);
+  a23=(a25*a23);
+  a28=(a28*a32);
+  a28=(a28*a13);
+  a23=(a23+a28);
+  a01=(a01-a23);
+  if (res[0]!=0) res[0][6]=a01;
+  a23=(a19*a29);
+  a28=(a32*a23);
+  a26=(a19*a27);
+  a31=(a26*a10);
+  a28=(a28+a31);
+  a28=(a28*a09);
+  a23=(a23*a30);
+  a31=(a19*a33);
+  a31=(a32*a31);
+  a23=(a23+a31);
+  a31=(a19*a21);
+  a10=(a10*a31);
+  a34=(a26*a34);
+  a10=(a10+a34);
+  a23=(a23+a10);
+  a23=(a11*a23);
+  a28=(a28+a23);
+  a31=(a32*a31);
+  a30=(a26*a30);
+  a31=(a31+a30);
+  a31=(a14*a31);
+  a26=(a26*a32);
+  a26=(a26*a12);
+  a31=(a31+a26);
+  a28=(a28+a31);
+  if (res[0]!=0) res[0][7]=a28;
+  if (res[0]!=0) res[0][8]=a06;
+  if (res[0]!=0) res[0][9]=a01;
+  a01=(a00+a02);
+  if (res[0]!=0) res[0][10]=a01;
+  if (res[0]!=0) res[0][11]=a03;
+  if (res[0]!=0) res[0][12]=a22;
+  if (res[0]!=0) res[0][13]=a28;
+  if (res[0]!=0) res[0][14]=a03;
+  if (res[0]!=0) res[0][15]=a01;
+  a01=arg[6]? arg[6][0] : 0;
+  a03=arg[12]? arg[12][5] : 0;
+  a03=(a01*a03);
+  a28=arg[2]? arg[2][5] : 0;
+  a22=arg[16]? arg[16][0] : 0;
+  a28=(a28*a22);
+  a03=(a03+a28);
+  a28=arg[7]? arg[7][5] : 0;
+  a06=arg[11]? arg[11][0] : 0;
+  a28=(a28*a06);
+  a31=arg[1]? arg[1][0] : 0;
+  a26=arg[17]? arg[17][5] : 0;
+  a26=(a31*a26);
+  a28=(a28+a26);
+  a03=(a03+a28);
+  a28=arg[7]? arg[7][4] : 0;
+  a26=(a28*a21);
+  a32=arg[17]? arg[17][4] : 0;
+  a30=(a27*a32);
+  a26=(a26+a30);
+  a30=arg[12]? arg[12][4] : 0;
+  a23=(a29*a30);
+  a10=arg[2]? arg[2][4] : 0;
+  a34=(a10*a33);
+  a23=(a23+a34);
+  a26=(a26+a23);
+  a03=(a03+a26);
+  a26=arg[7]? arg[7][3] : 0;
+  a26=(a26*a30);
+  a30=arg[17]? arg[17][3] : 0;
+  a10=(a10*a30);
+  a26=(a26+a10);
+  a10=arg[12]? arg[12][3] : 0;
+  a28=(a28*a10);
+  a10=arg[2]? arg[2][3] : 0;
+  a10=(a10*a32);
+  a28=(a28+a10);
+  a26=(a26+a28);
+  a03=(a03-a26);
+  a26=arg[12]? arg[12][7] : 0;
+  a28=(a07*a26);
+  a10=arg[2]? arg[2][7] : 0;
+  a32=(a10*a00);
+  a28=(a28+a32);
+  a32=arg[7]? arg[7][7] : 0;
+  a30=(a32*a17);
+  a23=arg[17]? arg[17][7] : 0;
+  a34=(a20*a23);
+  a30=(a30+a34);
+  a28=(a28+a30);
+  a28=(a16*a28);
+  a30=(a10*a07);
+  a34=(a20*a32);
+  a30=(a30+a34);
+  a30=(a30*a24);
+  a28=(a28-a30);
+  a30=(a10*a17);
+  a34=(a20*a26);
+  a30=(a30+a34);
+  a30=(a25*a30);
+  a34=(a20*a10);
+  a34=(a34*a13);
+  a30=(a30+a34);
+  a28=(a28-a30);
+  a03=(a03+a28);
+  a28=(a19*a32);
+  a30=(a28*a15);
+  a34=(a19*a23);
+  a34=(a18*a34);
+  a30=(a30+a34);
+  a34=(a19*a26);
+  a35=(a05*a34);
+  a36=(a19*a10);
+  a37=(a36*a02);
+  a35=(a35+a37);
+  a30=(a30+a35);
+  a30=(a16*a30);
+  a28=(a18*a28);
+  a35=(a36*a05);
+  a28=(a28+a35);
+  a28=(a28*a24);
+  a30=(a30-a28);
+  a34=(a18*a34);
+  a28=(a36*a15);
+  a34=(a34+a28);
+  a34=(a25*a34);
+  a36=(a36*a18);
+  a36=(a36*a13);
+  a34=(a34+a36);
+  a30=(a30-a34);
+  a03=(a03+a30);
+  a30=(a27*a07);
+  a34=(a20*a29);
+  a30=(a30+a34);
+  a34=arg[1]? arg[1][1] : 0;
+  a36=(2.*a34);
+  a28=arg[11]? arg[11][1] : 0;
+  a36=(a36*a28);
+  a30=(a30*a36);
+  a35=casadi_sq(a34);
+  a37=(a07*a21);
+  a38=(a27*a00);
+  a37=(a37+a38);
+  a38=(a29*a17);
+  a39=(a20*a33);
+  a38=(a38+a39);
+  a37=(a37+a38);
+  a37=(a35*a37);
+  a30=(a30+a37);
+  a37=(2.*a34);
+  a38=arg[6]? arg[6][1] : 0;
+  a39=(a37*a38);
+  a40=(a27*a17);
+  a41=(a20*a21);
+  a40=(a40+a41);
+  a40=(a39*a40);
+  a41=(a20*a27);
+  a42=(2.*a28);
+  a42=(a38*a42);
+  a43=arg[16]? arg[16][1] : 0;
+  a37=(a37*a43);
+  a42=(a42+a37);
+  a41=(a41*a42);
+  a40=(a40+a41);
+  a30=(a30+a40);
+  a03=(a03-a30);
+  a30=-2.5000000000000000e-01;
+  a40=(a30*a29);
+  a41=(a18*a40);
+  a37=(a30*a27);
+  a44=(a37*a05);
+  a41=(a41+a44);
+  a41=(a41*a36);
+  a40=(a40*a15);
+  a44=(a30*a33);
+  a44=(a18*a44);
+  a40=(a40+a44);
+  a30=(a30*a21);
+  a44=(a05*a30);
+  a45=(a37*a02);
+  a44=(a44+a45);
+  a40=(a40+a44);
+  a40=(a35*a40);
+  a41=(a41+a40);
+  a30=(a18*a30);
+  a40=(a37*a15);
+  a30=(a30+a40);
+  a30=(a39*a30);
+  a37=(a37*a18);
+  a37=(a37*a42);
+  a30=(a30+a37);
+  a41=(a41+a30);
+  a03=(a03+a41);
+  if (res[1]!=0) res[1][0]=a03;
+  a03=arg[12]? arg[12][6] : 0;
+  a03=(a38*a03);
+  a41=arg[2]? arg[2][6] : 0;
+  a41=(a41*a43);
+  a03=(a03+a41);
+  a41=arg[7]? arg[7][6] : 0;
+  a41=(a41*a28);
+  a30=arg[17]? arg[17][6] : 0;
+  a30=(a34*a30);
+  a41=(a41+a30);
+  a03=(a03+a41);
+  a41=(a19*a38);
+  a30=(a31*a41);
+  a37=(a19*a34);
+  a40=(a37*a01);
+  a30=(a30+a40);
+  a40=(a27*a30);
+  a44=(a37*a31);
+  a45=(a44*a29);
+  a40=(a40+a45);
+  a40=(a40*a15);
+  a30=(a30*a21);
+  a41=(a41*a06);
+  a45=(a19*a43);
+  a45=(a31*a45);
+  a41=(a41+a45);
+  a45=(a19*a28);
+  a46=(a01*a45);
+  a47=(a37*a22);
+  a46=(a46+a47);
+  a41=(a41+a46);
+  a41=(a27*a41);
+  a30=(a30+a41);
+  a45=(a31*a45);
+  a37=(a37*a06);
+  a45=(a45+a37);
+  a37=(a29*a45);
+  a41=(a44*a33);
+  a37=(a37+a41);
+  a30=(a30+a37);
+  a30=(a18*a30);
+  a40=(a40+a30);
+  a45=(a27*a45);
+  a30=(a44*a21);
+  a45=(a45+a30);
+  a45=(a05*a45);
+  a44=(a44*a27);
+  a44=(a44*a02);
+  a45=(a45+a44);
+  a40=(a40+a45);
+  a03=(a03+a40);
+  a40=(a10*a07);
+  a45=(a20*a32);
+  a40=(a40+a45);
+  a45=(a27*a40);
+  a44=(a20*a10);
+  a30=(a44*a29);
+  a45=(a45+a30);
+  a45=(a45*a09);
+  a40=(a40*a21);
+  a30=(a07*a26);
+  a37=(a10*a00);
+  a30=(a30+a37);
+  a37=(a32*a17);
+  a41=(a20*a23);
+  a37=(a37+a41);
+  a30=(a30+a37);
+  a30=(a27*a30);
+  a40=(a40+a30);
+  a30=(a10*a17);
+  a37=(a20*a26);
+  a30=(a30+a37);
+  a37=(a29*a30);
+  a41=(a44*a33);
+  a37=(a37+a41);
+  a40=(a40+a37);
+  a40=(a11*a40);
+  a45=(a45+a40);
+  a30=(a27*a30);
+  a40=(a44*a21);
+  a30=(a30+a40);
+  a30=(a14*a30);
+  a44=(a44*a27);
+  a44=(a44*a12);
+  a30=(a30+a44);
+  a45=(a45+a30);
+  a03=(a03-a45);
+  a45=(2.*a38);
+  a30=(a31*a45);
+  a44=(2.*a34);
+  a40=(a44*a01);
+  a30=(a30+a40);
+  a40=(a20*a30);
+  a37=(a44*a31);
+  a41=(a37*a07);
+  a40=(a40+a41);
+  a40=(a40*a21);
+  a30=(a30*a17);
+  a45=(a45*a06);
+  a41=(2.*a43);
+  a41=(a31*a41);
+  a45=(a45+a41);
+  a41=(2.*a28);
+  a46=(a01*a41);
+  a47=(a44*a22);
+  a46=(a46+a47);
+  a45=(a45+a46);
+  a45=(a20*a45);
+  a30=(a30+a45);
+  a41=(a31*a41);
+  a44=(a44*a06);
+  a41=(a41+a44);
+  a44=(a07*a41);
+  a45=(a37*a00);
+  a44=(a44+a45);
+  a30=(a30+a44);
+  a30=(a27*a30);
+  a40=(a40+a30);
+  a41=(a20*a41);
+  a30=(a37*a17);
+  a41=(a41+a30);
+  a41=(a29*a41);
+  a37=(a37*a20);
+  a37=(a37*a33);
+  a41=(a41+a37);
+  a40=(a40+a41);
+  a03=(a03+a40);
+  a40=(a04*a32);
+  a41=(a27*a40);
+  a37=(a04*a10);
+  a30=(a37*a29);
+  a41=(a41+a30);
+  a30=(a18*a41);
+  a44=(a37*a27);
+  a45=(a44*a05);
+  a30=(a30+a45);
+  a30=(a30*a09);
+  a41=(a41*a15);
+  a40=(a40*a21);
+  a45=(a04*a23);
+  a45=(a27*a45);
+  a40=(a40+a45);
+  a45=(a04*a26);
+  a46=(a29*a45);
+  a47=(a37*a33);
+  a46=(a46+a47);
+  a40=(a40+a46);
+  a40=(a18*a40);
+  a41=(a41+a40);
+  a45=(a27*a45);
+  a37=(a37*a21);
+  a45=(a45+a37);
+  a37=(a05*a45);
+  a40=(a44*a02);
+  a37=(a37+a40);
+  a41=(a41+a37);
+  a41=(a11*a41);
+  a30=(a30+a41);
+  a45=(a18*a45);
+  a41=(a44*a15);
+  a45=(a45+a41);
+  a45=(a14*a45);
+  a44=(a44*a18);
+  a44=(a44*a12);
+  a45=(a45+a44);
+  a30=(a30+a45);
+  a03=(a03+a30);
+  if (res[1]!=0) res[1][1]=a03;
+  a03=(a19*a38);
+  a30=-4.;
+  a45=(a30*a06);
+  a44=(a20*a45);
+  a41=(a30*a31);
+  a37=(a41*a17);
+  a44=(a44+a37);
+  a37=(a16*a44);
+  a40=(a41*a20);
+  a46=(a40*a24);
+  a37=(a37-a46);
+  a46=(a08*a06);
+  a47=(a18*a46);
+  a48=(a08*a31);
+  a49=(a48*a15);
+  a47=(a47+a49);
+  a49=(a16*a47);
+  a50=(a48*a18);
+  a51=(a50*a24);
+  a49=(a49-a51);
+  a37=(a37+a49);
+  a49=(a27*a28);
+  a51=(a34*a21);
+  a49=(a49+a51);
+  a51=(a18*a49);
+  a52=(a34*a27);
+  a53=(a52*a15);
+  a51=(a51+a53);
+  a53=(a11*a51);
+  a54=(a52*a18);
+  a55=(a54*a09);
+  a53=(a53+a55);
+  a37=(a37+a53);
+  a53=(2.*a28);
+  a55=(a20*a53);
+  a56=(2.*a34);
+  a57=(a56*a17);
+  a55=(a55+a57);
+  a57=(a27*a55);
+  a58=(a56*a20);
+  a59=(a58*a21);
+  a57=(a57+a59);
+  a59=(a11*a57);
+  a60=(a58*a27);
+  a61=(a60*a09);
+  a59=(a59+a61);
+  a37=(a37+a59);
+  a03=(a03*a37);
+  a37=(a40*a16);
+  a59=(a50*a16);
+  a37=(a37+a59);
+  a59=(a54*a11);
+  a37=(a37+a59);
+  a59=(a60*a11);
+  a37=(a37+a59);
+  a59=(a19*a43);
+  a37=(a37*a59);
+  a03=(a03+a37);
+  a37=(a30*a01);
+  a59=(a20*a37);
+  a61=(a41*a07);
+  a59=(a59+a61);
+  a61=(a16*a59);
+  a62=(a40*a25);
+  a61=(a61-a62);
+  a62=(a08*a01);
+  a63=(a18*a62);
+  a64=(a48*a05);
+  a63=(a63+a64);
+  a64=(a16*a63);
+  a65=(a50*a25);
+  a64=(a64-a65);
+  a61=(a61+a64);
+  a64=(a27*a38);
+  a65=(a34*a29);
+  a64=(a64+a65);
+  a65=(a18*a64);
+  a66=(a52*a05);
+  a65=(a65+a66);
+  a66=(a11*a65);
+  a67=(a54*a14);
+  a66=(a66+a67);
+  a61=(a61+a66);
+  a66=(2.*a38);
+  a67=(a20*a66);
+  a68=(a56*a07);
+  a67=(a67+a68);
+  a68=(a27*a67);
+  a69=(a58*a29);
+  a68=(a68+a69);
+  a69=(a11*a68);
+  a70=(a60*a14);
+  a69=(a69+a70);
+  a61=(a61+a69);
+  a69=(a19*a28);
+  a61=(a61*a69);
+  a19=(a19*a34);
+  a37=(a37*a17);
+  a30=(a30*a22);
+  a30=(a20*a30);
+  a37=(a37+a30);
+  a45=(a07*a45);
+  a41=(a41*a00);
+  a45=(a45+a41);
+  a37=(a37+a45);
+  a37=(a16*a37);
+  a59=(a59*a24);
+  a37=(a37-a59);
+  a44=(a25*a44);
+  a40=(a40*a13);
+  a44=(a44+a40);
+  a37=(a37-a44);
+  a62=(a62*a15);
+  a44=(a08*a22);
+  a44=(a18*a44);
+  a62=(a62+a44);
+  a46=(a05*a46);
+  a48=(a48*a02);
+  a46=(a46+a48);
+  a62=(a62+a46);
+  a62=(a16*a62);
+  a63=(a63*a24);
+  a62=(a62-a63);
+  a47=(a25*a47);
+  a50=(a50*a13);
+  a47=(a47+a50);
+  a62=(a62-a47);
+  a37=(a37+a62);
+  a65=(a65*a09);
+  a64=(a64*a15);
+  a62=(a38*a21);
+  a47=(a27*a43);
+  a62=(a62+a47);
+  a47=(a29*a28);
+  a50=(a34*a33);
+  a47=(a47+a50);
+  a62=(a62+a47);
+  a62=(a18*a62);
+  a64=(a64+a62);
+  a49=(a05*a49);
+  a52=(a52*a02);
+  a49=(a49+a52);
+  a64=(a64+a49);
+  a64=(a11*a64);
+  a65=(a65+a64);
+  a51=(a14*a51);
+  a54=(a54*a12);
+  a51=(a51+a54);
+  a65=(a65+a51);
+  a37=(a37+a65);
+  a68=(a68*a09);
+  a67=(a67*a21);
+  a66=(a66*a17);
+  a65=(2.*a43);
+  a65=(a20*a65);
+  a66=(a66+a65);
+  a53=(a07*a53);
+  a56=(a56*a00);
+  a53=(a53+a56);
+  a66=(a66+a53);
+  a66=(a27*a66);
+  a67=(a67+a66);
+  a55=(a29*a55);
+  a58=(a58*a33);
+  a55=(a55+a58);
+  a67=(a67+a55);
+  a67=(a11*a67);
+  a68=(a68+a67);
+  a57=(a14*a57);
+  a60=(a60*a12);
+  a57=(a57+a60);
+  a68=(a68+a57);
+  a37=(a37+a68);
+  a19=(a19*a37);
+  a61=(a61+a19);
+  a03=(a03+a61);
+  if (res[1]!=0) res[1][2]=a03;
+  a03=(a07*a26);
+  a61=(a10*a00);
+  a03=(a03+a61);
+  a61=(a32*a17);
+  a19=(a20*a23);
+  a61=(a61+a19);
+  a03=(a03+a61);
+  a32=(a32*a15);
+  a23=(a18*a23);
+  a32=(a32+a23);
+  a26=(a05*a26);
+  a10=(a10*a02);
+  a26=(a26+a10);
+  a32=(a32+a26);
+  a03=(a03+a32);
+  a32=(a31*a38);
+  a26=(a34*a01);
+  a32=(a32+a26);
+  a26=(a18*a32);
+  a10=(a34*a31);
+  a23=(a10*a05);
+  a26=(a26+a23);
+  a26=(a26*a09);
+  a32=(a32*a15);
+  a23=(a38*a06);
+  a61=(a31*a43);
+  a23=(a23+a61);
+  a61=(a01*a28);
+  a19=(a34*a22);
+  a61=(a61+a19);
+  a23=(a23+a61);
+  a23=(a18*a23);
+  a32=(a32+a23);
+  a23=(a31*a28);
+  a61=(a34*a06);
+  a23=(a23+a61);
+  a61=(a05*a23);
+  a19=(a10*a02);
+  a61=(a61+a19);
+  a32=(a32+a61);
+  a32=(a11*a32);
+  a26=(a26+a32);
+  a23=(a18*a23);
+  a32=(a10*a15);
+  a23=(a23+a32);
+  a23=(a14*a23);
+  a10=(a10*a18);
+  a10=(a10*a12);
+  a23=(a23+a10);
+  a26=(a26+a23);
+  a03=(a03-a26);
+  a26=(a27*a07);
+  a23=(a20*a29);
+  a26=(a26+a23);
+  a23=(a26*a36);
+  a10=(a07*a21);
+  a32=(a27*a00);
+  a10=(a10+a32);
+  a32=(a29*a17);
+  a61=(a20*a33);
+  a32=(a32+a61);
+  a10=(a10+a32);
+  a10=(a35*a10);
+  a23=(a23+a10);
+  a10=(a27*a17);
+  a32=(a20*a21);
+  a10=(a10+a32);
+  a32=(a39*a10);
+  a61=(a20*a27);
+  a19=(a61*a42);
+  a32=(a32+a19);
+  a23=(a23+a32);
+  a23=(a16*a23);
+  a26=(a35*a26);
+  a32=(a61*a39);
+  a26=(a26+a32);
+  a26=(a26*a24);
+  a23=(a23-a26);
+  a10=(a35*a10);
+  a26=(a61*a36);
+  a10=(a10+a26);
+  a10=(a25*a10);
+  a61=(a61*a35);
+  a61=(a61*a13);
+  a10=(a10+a61);
+  a23=(a23-a10);
+  a03=(a03-a23);
+  a38=(a08*a38);
+  a23=(a31*a38);
+  a34=(a08*a34);
+  a10=(a34*a01);
+  a23=(a23+a10);
+  a10=(a20*a23);
+  a61=(a34*a31);
+  a26=(a61*a07);
+  a10=(a10+a26);
+  a10=(a10*a09);
+  a23=(a23*a17);
+  a38=(a38*a06);
+  a43=(a08*a43);
+  a43=(a31*a43);
+  a38=(a38+a43);
+  a08=(a08*a28);
+  a01=(a01*a08);
+  a22=(a34*a22);
+  a01=(a01+a22);
+  a38=(a38+a01);
+  a38=(a20*a38);
+  a23=(a23+a38);
+  a31=(a31*a08);
+  a34=(a34*a06);
+  a31=(a31+a34);
+  a07=(a07*a31);
+  a00=(a61*a00);
+  a07=(a07+a00);
+  a23=(a23+a07);
+  a11=(a11*a23);
+  a10=(a10+a11);
+  a31=(a20*a31);
+  a17=(a61*a17);
+  a31=(a31+a17);
+  a14=(a14*a31);
+  a61=(a61*a20);
+  a61=(a61*a12);
+  a14=(a14+a61);
+  a10=(a10+a14);
+  a03=(a03+a10);
+  a29=(a04*a29);
+  a10=(a18*a29);
+  a27=(a04*a27);
+  a14=(a27*a05);
+  a10=(a10+a14);
+  a14=(a10*a36);
+  a29=(a29*a15);
+  a33=(a04*a33);
+  a33=(a18*a33);
+  a29=(a29+a33);
+  a04=(a04*a21);
+  a05=(a05*a04);
+  a02=(a27*a02);
+  a05=(a05+a02);
+  a29=(a29+a05);
+  a29=(a35*a29);
+  a14=(a14+a29);
+  a04=(a18*a04);
+  a15=(a27*a15);
+  a04=(a04+a15);
+  a15=(a39*a04);
+  a27=(a27*a18);
+  a42=(a27*a42);
+  a15=(a15+a42);
+  a14=(a14+a15);
+  a16=(a16*a14);
+  a10=(a35*a10);
+  a39=(a27*a39);
+  a10=(a10+a39);
+  a10=(a10*a24);
+  a16=(a16-a10);
+  a04=(a35*a04);
+  a36=(a27*a36);
+  a04=(a04+a36);
+  a25=(a25*a04);
+  a27=(a27*a35);
+  a27=(a27*a13);
+  a25=(a25+a27);
+  a16=(a16-a25);
+  a03=(a03+a16);
+  if (res[1]!=0) res[1][3]=a03;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_terms_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_terms_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_terms_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_terms_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_terms_n_in(void) { return 18;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_terms_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_dm_terms_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_terms_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_H";
+    case 4: return "out_V";
+    case 5: return "fwd_q";
+    case 6: return "fwd_qdot";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_H";
+    case 9: return "out_fwd_V";
+    case 10: return "fwd2_q";
+    case 11: return "fwd2_qdot";
+    case 12: return "fwd2_params";
+    case 13: return "fwd2_out_H";
+    case 14: return "fwd2_out_V";
+    case 15: return "fwd2_fwd_q";
+    case 16: return "fwd2_fwd_qdot";
+    case 17: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_terms_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_H";
+    case 1: return "fwd2_fwd_V";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_terms_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s1;
+    case 8: return casadi_s3;
+    case 9: return casadi_s4;
+    case 10: return casadi_s0;
+    case 11: return casadi_s0;
+    case 12: return casadi_s1;
+    case 13: return casadi_s3;
+    case 14: return casadi_s4;
+    case 15: return casadi_s0;
+    case 16: return casadi_s0;
+    case 17: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_terms_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_dm_terms:(q[4],qdot[4],params[8],out_H[4x4,0nz],out_V[4x1,0nz],adj_H[4x4],adj_V[4],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz])->(jac_adj_q_q[4x4,4nz],jac_adj_q_qdot[4x4,4nz],jac_adj_q_params[4x8,7nz],jac_adj_q_out_H[4x16,0nz],jac_adj_q_out_V[4x4,0nz],jac_adj_q_adj_H[4x16,13nz],jac_adj_q_adj_V[4x4,8nz],jac_adj_qdot_q[4x4,4nz],jac_adj_qdot_qdot[4x4,3nz],jac_adj_qdot_params[4x8,6nz],jac_adj_qdot_out_H[4x16,0nz],jac_adj_qdot_out_V[4x4,0nz],jac_adj_qdot_adj_H[4x16,0nz],jac_adj_qdot_adj_V[4x4,8nz],jac_adj_params_q[8x4,7nz],jac_adj_params_qdot[8x4,6nz],jac_adj_params_params[8x8,6nz],jac_adj_params_out_H[8x16,0nz],jac_adj_params_out_V[8x4,0nz],jac_adj_params_adj_H[8x16,25nz],jac_adj_params_adj_V[8x4,15nz]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104;
+  a000=2.5000000000000000e-01;
+  a001=arg[2]? arg[2][1] : 0;
+  a002=(a000*a001);
+  a003=arg[5]? arg[5][5] : 0;
+  a004=(a002*a003);
+  a005=arg[2]? arg[2][0] : 0;
+  a006=(a005*a003);
+  a004=(a004+a006);
+  a004=(2.*a004);
+  if (res[0]!=0) res[0][0]=a004;
+  a004=arg[1]? arg[1][1] : 0;
+  a006=casadi_sq(a004);
+  a007=arg[6]? arg[6][3] : 0;
+  a008=arg[0]? arg[0][1] : 0;
+  a009=sin(a008);
+  a010=(a007*a009);
+  a011=(a006*a010);
+  a012=(a005*a011);
+  a013=5.0000000000000000e-01;
+  a014=-2.;
+  a015=(a014*a005);
+  a015=(a015-a001);
+  a016=arg[5]? arg[5][9] : 0;
+  a017=arg[5]? arg[5][6] : 0;
+  a016=(a016+a017);
+  a017=(a016*a009);
+  a018=(a015*a017);
+  a018=(a013*a018);
+  a012=(a012-a018);
+  a018=-5.0000000000000000e-01;
+  a019=(a007*a009);
+  a020=(a006*a019);
+  a021=(a001*a020);
+  a021=(a018*a021);
+  a012=(a012-a021);
+  a021=arg[5]? arg[5][13] : 0;
+  a022=arg[5]? arg[5][7] : 0;
+  a021=(a021+a022);
+  a022=cos(a008);
+  a023=(a021*a022);
+  a024=(a015*a023);
+  a024=(a013*a024);
+  a012=(a012+a024);
+  a024=arg[2]? arg[2][7] : 0;
+  a025=(a005*a024);
+  a026=arg[6]? arg[6][1] : 0;
+  a027=(a026*a022);
+  a028=(a025*a027);
+  a012=(a012-a028);
+  a028=(a018*a024);
+  a029=(a026*a022);
+  a030=(a001*a029);
+  a031=(a028*a030);
+  a012=(a012+a031);
+  a031=(a013*a004);
+  a032=arg[6]? arg[6][2] : 0;
+  a033=(a031*a032);
+  a034=(a033*a022);
+  a035=(a001*a034);
+  a036=(a004*a035);
+  a012=(a012+a036);
+  a036=(2.*a004);
+  a037=(a036*a005);
+  a038=(a033*a022);
+  a039=(a037*a038);
+  a012=(a012+a039);
+  if (res[0]!=0) res[0][1]=a012;
+  a012=cos(a008);
+  a039=(a013*a015);
+  a040=(a021*a039);
+  a041=(a026*a025);
+  a040=(a040-a041);
+  a041=(a001*a028);
+  a042=(a026*a041);
+  a040=(a040+a042);
+  a042=(a001*a004);
+  a043=(a033*a042);
+  a040=(a040+a043);
+  a043=(a033*a037);
+  a040=(a040+a043);
+  a040=(a012*a040);
+  a043=sin(a008);
+  a044=(a013*a015);
+  a045=(a016*a044);
+  a046=(a006*a005);
+  a047=(a007*a046);
+  a045=(a045-a047);
+  a047=(a018*a001);
+  a048=(a006*a047);
+  a049=(a007*a048);
+  a045=(a045+a049);
+  a045=(a043*a045);
+  a040=(a040-a045);
+  if (res[0]!=0) res[0][2]=a040;
+  a040=cos(a008);
+  a045=arg[0]? arg[0][0] : 0;
+  a049=(a018*a045);
+  a050=(a049*a001);
+  a051=(a050*a006);
+  a052=(a051*a007);
+  a053=(a005*a045);
+  a054=(a053*a006);
+  a055=(a054*a007);
+  a052=(a052-a055);
+  a055=arg[1]? arg[1][0] : 0;
+  a056=(a014*a055);
+  a057=(a056*a001);
+  a058=(a057*a033);
+  a052=(a052+a058);
+  a058=-4.;
+  a059=(a058*a055);
+  a060=(a059*a005);
+  a061=(a060*a033);
+  a052=(a052+a061);
+  a061=(a013*a024);
+  a062=(a061*a001);
+  a063=arg[6]? arg[6][0] : 0;
+  a064=(a062*a063);
+  a052=(a052+a064);
+  a064=(a005*a024);
+  a065=(a064*a063);
+  a052=(a052+a065);
+  a065=(a013*a045);
+  a066=(a065*a015);
+  a067=(a066*a016);
+  a052=(a052+a067);
+  a067=(a013*a001);
+  a067=(a005+a067);
+  a068=arg[5]? arg[5][12] : 0;
+  a069=arg[5]? arg[5][3] : 0;
+  a068=(a068+a069);
+  a069=(a067*a068);
+  a052=(a052+a069);
+  a040=(a040*a052);
+  a052=sin(a008);
+  a069=(a014*a004);
+  a070=(a069*a055);
+  a071=(a070*a005);
+  a072=(a071*a007);
+  a073=(a004*a055);
+  a074=(a073*a001);
+  a075=(a074*a007);
+  a072=(a072-a075);
+  a075=(a037*a045);
+  a076=(a075*a033);
+  a072=(a072+a076);
+  a076=(a004*a045);
+  a077=(a076*a001);
+  a078=(a077*a033);
+  a072=(a072+a078);
+  a078=(a028*a045);
+  a079=(a078*a001);
+  a080=(a079*a026);
+  a072=(a072+a080);
+  a080=(a025*a045);
+  a081=(a080*a026);
+  a072=(a072-a081);
+  a081=(a013*a045);
+  a015=(a081*a015);
+  a082=(a015*a021);
+  a072=(a072+a082);
+  a082=(a018*a001);
+  a082=(a082-a005);
+  a083=arg[5]? arg[5][8] : 0;
+  a084=arg[5]? arg[5][2] : 0;
+  a083=(a083+a084);
+  a084=(a082*a083);
+  a072=(a072+a084);
+  a052=(a052*a072);
+  a040=(a040+a052);
+  a040=(-a040);
+  if (res[0]!=0) res[0][3]=a040;
+  a040=(a013*a004);
+  a052=(a001*a026);
+  a072=(a040*a052);
+  a084=(2.*a004);
+  a085=(a005*a026);
+  a086=(a084*a085);
+  a072=(a072+a086);
+  if (res[1]!=0) res[1][0]=a072;
+  a072=(a007*a022);
+  a086=(a005*a072);
+  a087=(a069*a086);
+  a088=(a033*a009);
+  a089=(a005*a088);
+  a089=(a058*a089);
+  a090=(a033*a009);
+  a091=(a001*a090);
+  a091=(a014*a091);
+  a089=(a089+a091);
+  a091=(a007*a022);
+  a092=(a001*a091);
+  a093=(a004*a092);
+  a089=(a089+a093);
+  a087=(a087-a089);
+  if (res[1]!=0) res[1][1]=a087;
+  a087=(a055*a052);
+  a087=(a013*a087);
+  a085=(a055*a085);
+  a085=(2.*a085);
+  a087=(a087+a085);
+  a085=sin(a008);
+  a089=(a085*a033);
+  a093=(a001*a089);
+  a087=(a087+a093);
+  a042=(a085*a042);
+  a094=(a085*a037);
+  a042=(a042+a094);
+  a094=(a032*a042);
+  a094=(a013*a094);
+  a087=(a087+a094);
+  a094=(a085*a033);
+  a095=(a005*a094);
+  a095=(2.*a095);
+  a087=(a087+a095);
+  a095=(2.*a004);
+  a096=-2.5000000000000000e-01;
+  a097=(a096*a001);
+  a098=(a063*a097);
+  a099=(a063*a005);
+  a098=(a098-a099);
+  a008=cos(a008);
+  a099=(a008*a007);
+  a100=(a099*a005);
+  a098=(a098-a100);
+  a100=(a008*a007);
+  a047=(a100*a047);
+  a098=(a098+a047);
+  a098=(a095*a098);
+  a087=(a087+a098);
+  if (res[1]!=0) res[1][2]=a087;
+  a035=(a045*a035);
+  a092=(a055*a092);
+  a035=(a035-a092);
+  a086=(a055*a086);
+  a086=(a014*a086);
+  a035=(a035+a086);
+  a086=(a077*a022);
+  a092=(a060*a009);
+  a087=(a057*a009);
+  a092=(a092+a087);
+  a086=(a086-a092);
+  a092=(a075*a022);
+  a086=(a086+a092);
+  a092=(a032*a086);
+  a092=(a013*a092);
+  a035=(a035+a092);
+  a038=(a045*a038);
+  a092=(a005*a038);
+  a092=(2.*a092);
+  a035=(a035+a092);
+  a010=(a053*a010);
+  a019=(a050*a019);
+  a010=(a010-a019);
+  a010=(a095*a010);
+  a035=(a035+a010);
+  if (res[1]!=0) res[1][3]=a035;
+  a035=(2.*a045);
+  a010=(a003*a035);
+  a019=(a008*a016);
+  a092=(a013*a019);
+  a087=(a085*a021);
+  a098=(a013*a087);
+  a092=(a092+a098);
+  a098=(a014*a092);
+  a010=(a010+a098);
+  a098=(a006*a063);
+  a010=(a010-a098);
+  a047=(a085*a026);
+  a101=(a024*a047);
+  a010=(a010-a101);
+  a101=(a084*a055);
+  a102=(a101*a026);
+  a010=(a010+a102);
+  a102=(a036*a094);
+  a010=(a010+a102);
+  a102=(a006*a099);
+  a010=(a010-a102);
+  if (res[2]!=0) res[2][0]=a010;
+  a011=(a045*a011);
+  a010=(a068*a009);
+  a103=(a063*a009);
+  a104=(a024*a103);
+  a104=(a010+a104);
+  a088=(a059*a088);
+  a104=(a104+a088);
+  a011=(a011-a104);
+  a104=(a083*a022);
+  a011=(a011-a104);
+  a072=(a070*a072);
+  a011=(a011+a072);
+  a023=(a081*a023);
+  a017=(a065*a017);
+  a023=(a023-a017);
+  a017=(a014*a023);
+  a011=(a011+a017);
+  a027=(a045*a027);
+  a017=(a024*a027);
+  a011=(a011-a017);
+  a038=(a036*a038);
+  a011=(a011+a038);
+  if (res[2]!=0) res[2][1]=a011;
+  a011=(a003*a035);
+  a011=(a000*a011);
+  a011=(a011-a092);
+  a092=(a006*a063);
+  a038=(a096*a092);
+  a011=(a011+a038);
+  a038=(a040*a055);
+  a017=(a026*a038);
+  a011=(a011+a017);
+  a017=(a085*a026);
+  a072=(a017*a028);
+  a011=(a011+a072);
+  a072=(a089*a004);
+  a011=(a011+a072);
+  a072=(a006*a100);
+  a088=(a018*a072);
+  a011=(a011+a088);
+  if (res[2]!=0) res[2][2]=a011;
+  a104=(a018*a104);
+  a010=(a013*a010);
+  a011=(a063*a009);
+  a088=(a061*a011);
+  a010=(a010+a088);
+  a090=(a056*a090);
+  a010=(a010+a090);
+  a020=(a049*a020);
+  a010=(a010+a020);
+  a104=(a104-a010);
+  a029=(a078*a029);
+  a104=(a104+a029);
+  a034=(a076*a034);
+  a104=(a104+a034);
+  a091=(a073*a091);
+  a104=(a104-a091);
+  a104=(a104-a023);
+  if (res[2]!=0) res[2][3]=a104;
+  if (res[2]!=0) res[2][4]=a063;
+  a104=(a001*a017);
+  a023=(a018*a104);
+  a091=(a005*a047);
+  a023=(a023-a091);
+  if (res[2]!=0) res[2][5]=a023;
+  a030=(a045*a030);
+  a030=(a018*a030);
+  a103=(a005*a103);
+  a011=(a001*a011);
+  a011=(a013*a011);
+  a103=(a103+a011);
+  a027=(a005*a027);
+  a103=(a103+a027);
+  a030=(a030-a103);
+  if (res[2]!=0) res[2][6]=a030;
+  a082=(a082*a022);
+  if (res[5]!=0) res[5][0]=a082;
+  a067=(a067*a009);
+  a067=(-a067);
+  if (res[5]!=0) res[5][1]=a067;
+  a030=(a005*a035);
+  a002=(a002*a035);
+  a030=(a030+a002);
+  if (res[5]!=0) res[5][2]=a030;
+  a044=(a008*a044);
+  if (res[5]!=0) res[5][3]=a044;
+  a066=(a066*a009);
+  a066=(-a066);
+  if (res[5]!=0) res[5][4]=a066;
+  a039=(a085*a039);
+  if (res[5]!=0) res[5][5]=a039;
+  a015=(a015*a022);
+  if (res[5]!=0) res[5][6]=a015;
+  if (res[5]!=0) res[5][7]=a082;
+  if (res[5]!=0) res[5][8]=a044;
+  if (res[5]!=0) res[5][9]=a066;
+  if (res[5]!=0) res[5][10]=a067;
+  if (res[5]!=0) res[5][11]=a039;
+  if (res[5]!=0) res[5][12]=a015;
+  a015=arg[2]? arg[2][4] : 0;
+  a039=(a006*a005);
+  a039=(a015-a039);
+  a097=(a006*a097);
+  a039=(a039+a097);
+  if (res[6]!=0) res[6][0]=a039;
+  a064=(a064*a009);
+  a062=(a062*a009);
+  a064=(a064+a062);
+  a064=(-a064);
+  if (res[6]!=0) res[6][1]=a064;
+  a064=(a001*a038);
+  a025=(a085*a025);
+  a064=(a064-a025);
+  a025=(a101*a005);
+  a064=(a064+a025);
+  a041=(a085*a041);
+  a064=(a064+a041);
+  if (res[6]!=0) res[6][2]=a064;
+  a079=(a079*a022);
+  a080=(a080*a022);
+  a079=(a079-a080);
+  if (res[6]!=0) res[6][3]=a079;
+  a042=(a031*a042);
+  if (res[6]!=0) res[6][4]=a042;
+  a086=(a031*a086);
+  if (res[6]!=0) res[6][5]=a086;
+  a048=(a008*a048);
+  a046=(a008*a046);
+  a048=(a048-a046);
+  if (res[6]!=0) res[6][6]=a048;
+  a054=(a054*a009);
+  a051=(a051*a009);
+  a054=(a054-a051);
+  a074=(a074*a022);
+  a054=(a054-a074);
+  a071=(a071*a022);
+  a054=(a054+a071);
+  if (res[6]!=0) res[6][7]=a054;
+  a054=(a052*a040);
+  a071=(a005*a084);
+  a022=(a026*a071);
+  a054=(a054+a022);
+  if (res[7]!=0) res[7][0]=a054;
+  a054=(2.*a004);
+  a022=(a063*a054);
+  a074=(a001*a022);
+  a074=(a096*a074);
+  a051=(a063*a054);
+  a009=(a005*a051);
+  a074=(a074-a009);
+  a074=(a074+a093);
+  a093=(2.*a005);
+  a009=(a094*a093);
+  a074=(a074+a009);
+  a009=(a013*a055);
+  a048=(a052*a009);
+  a074=(a074+a048);
+  a048=(2.*a055);
+  a046=(a005*a048);
+  a086=(a026*a046);
+  a074=(a074+a086);
+  a086=(a099*a054);
+  a042=(a005*a086);
+  a074=(a074-a042);
+  a042=(a100*a054);
+  a079=(a001*a042);
+  a079=(a018*a079);
+  a074=(a074+a079);
+  a079=(a013*a032);
+  a080=(a085*a079);
+  a064=(a001*a080);
+  a041=(a004*a064);
+  a074=(a074+a041);
+  a041=(a085*a079);
+  a037=(a037*a041);
+  a074=(a074+a037);
+  if (res[7]!=0) res[7][1]=a074;
+  a074=(a005*a069);
+  a037=(a007*a074);
+  a025=(a001*a004);
+  a062=(a007*a025);
+  a037=(a037-a062);
+  a037=(a012*a037);
+  a062=(a058*a005);
+  a039=(a033*a062);
+  a097=(a014*a001);
+  a067=(a033*a097);
+  a039=(a039+a067);
+  a039=(a043*a039);
+  a037=(a037-a039);
+  if (res[7]!=0) res[7][2]=a037;
+  a037=(a075*a079);
+  a039=(a077*a079);
+  a037=(a037+a039);
+  a039=(a001*a055);
+  a067=(a007*a039);
+  a037=(a037-a067);
+  a067=(a014*a055);
+  a066=(a005*a067);
+  a044=(a007*a066);
+  a037=(a037+a044);
+  a044=(a001*a045);
+  a082=(a033*a044);
+  a037=(a037+a082);
+  a093=(a045*a093);
+  a082=(a033*a093);
+  a037=(a037+a082);
+  a037=(a012*a037);
+  a082=(a057*a079);
+  a030=(a060*a079);
+  a082=(a082+a030);
+  a030=(a053*a054);
+  a002=(a007*a030);
+  a082=(a082-a002);
+  a002=(a050*a054);
+  a035=(a007*a002);
+  a082=(a082+a035);
+  a082=(a043*a082);
+  a037=(a037-a082);
+  if (res[7]!=0) res[7][3]=a037;
+  a052=(a045*a052);
+  a037=(a013*a052);
+  a082=(a045*a026);
+  a035=(a005*a082);
+  a103=(2.*a035);
+  a037=(a037+a103);
+  a103=(a085*a007);
+  a027=(a001*a103);
+  a037=(a037-a027);
+  a011=(a085*a007);
+  a023=(a005*a011);
+  a091=(a014*a023);
+  a037=(a037+a091);
+  a091=(a008*a079);
+  a034=(a005*a091);
+  a034=(a058*a034);
+  a037=(a037+a034);
+  a079=(a008*a079);
+  a034=(a001*a079);
+  a034=(a014*a034);
+  a037=(a037+a034);
+  if (res[8]!=0) res[8][0]=a037;
+  a023=(a014*a023);
+  a023=(a023-a027);
+  a052=(a013*a052);
+  a023=(a023+a052);
+  a035=(2.*a035);
+  a023=(a023+a035);
+  a062=(a008*a062);
+  a097=(a008*a097);
+  a062=(a062+a097);
+  a097=(a032*a062);
+  a097=(a013*a097);
+  a023=(a023+a097);
+  if (res[8]!=0) res[8][1]=a023;
+  a050=(a050*a100);
+  a053=(a053*a099);
+  a050=(a050-a053);
+  a053=(a096*a045);
+  a023=(a053*a001);
+  a097=(a023*a063);
+  a050=(a050+a097);
+  a097=(a005*a045);
+  a035=(a097*a063);
+  a050=(a050-a035);
+  a050=(2.*a050);
+  a064=(a045*a064);
+  a050=(a050+a064);
+  a044=(a085*a044);
+  a093=(a085*a093);
+  a044=(a044+a093);
+  a093=(a032*a044);
+  a093=(a013*a093);
+  a050=(a050+a093);
+  a041=(a045*a041);
+  a093=(a005*a041);
+  a093=(2.*a093);
+  a050=(a050+a093);
+  if (res[8]!=0) res[8][2]=a050;
+  a050=(a082*a084);
+  a093=(a008*a033);
+  a064=(a058*a093);
+  a050=(a050+a064);
+  a064=(a011*a069);
+  a050=(a050+a064);
+  if (res[9]!=0) res[9][0]=a050;
+  a050=(a045*a094);
+  a064=(2.*a050);
+  a051=(a045*a051);
+  a064=(a064-a051);
+  a048=(a082*a048);
+  a064=(a064+a048);
+  a067=(a011*a067);
+  a064=(a064+a067);
+  a091=(a059*a091);
+  a064=(a064+a091);
+  a086=(a045*a086);
+  a064=(a064-a086);
+  a041=(a036*a041);
+  a064=(a064+a041);
+  if (res[9]!=0) res[9][1]=a064;
+  a064=(a008*a033);
+  a041=(a014*a064);
+  a086=(a103*a004);
+  a041=(a041-a086);
+  a086=(a045*a040);
+  a091=(a026*a086);
+  a041=(a041+a091);
+  if (res[9]!=0) res[9][2]=a041;
+  a022=(a053*a022);
+  a041=(a103*a055);
+  a022=(a022-a041);
+  a079=(a056*a079);
+  a022=(a022+a079);
+  a042=(a049*a042);
+  a022=(a022+a042);
+  a080=(a076*a080);
+  a022=(a022+a080);
+  a009=(a045*a009);
+  a080=(a026*a009);
+  a022=(a022+a080);
+  a080=(a089*a045);
+  a022=(a022+a080);
+  if (res[9]!=0) res[9][3]=a022;
+  if (res[9]!=0) res[9][4]=a063;
+  if (res[9]!=0) res[9][5]=a026;
+  a022=arg[2]? arg[2][5] : 0;
+  if (res[13]!=0) res[13][0]=a022;
+  a023=(a023*a054);
+  a097=(a097*a054);
+  a023=(a023-a097);
+  if (res[13]!=0) res[13][1]=a023;
+  a071=(a045*a071);
+  a086=(a001*a086);
+  a071=(a071+a086);
+  if (res[13]!=0) res[13][2]=a071;
+  a071=arg[2]? arg[2][6] : 0;
+  a046=(a045*a046);
+  a071=(a071+a046);
+  a009=(a001*a009);
+  a071=(a071+a009);
+  if (res[13]!=0) res[13][3]=a071;
+  a062=(a031*a062);
+  if (res[13]!=0) res[13][4]=a062;
+  a060=(a060*a008);
+  a057=(a057*a008);
+  a060=(a060+a057);
+  a077=(a077*a085);
+  a060=(a060+a077);
+  a075=(a075*a085);
+  a060=(a060+a075);
+  a060=(a013*a060);
+  a044=(a031*a044);
+  a060=(a060+a044);
+  if (res[13]!=0) res[13][5]=a060;
+  a074=(a085*a074);
+  a025=(a085*a025);
+  a074=(a074-a025);
+  if (res[13]!=0) res[13][6]=a074;
+  a066=(a085*a066);
+  a039=(a085*a039);
+  a066=(a066-a039);
+  a030=(a008*a030);
+  a066=(a066-a030);
+  a002=(a008*a002);
+  a066=(a066+a002);
+  if (res[13]!=0) res[13][7]=a066;
+  a066=(2.*a045);
+  a002=(a066*a003);
+  a002=(a002-a098);
+  a098=(a047*a024);
+  a002=(a002-a098);
+  a002=(a002-a102);
+  a094=(a094*a036);
+  a002=(a002+a094);
+  a094=(a026*a101);
+  a002=(a002+a094);
+  a002=(a002-a019);
+  a002=(a002-a087);
+  if (res[14]!=0) res[14][0]=a002;
+  a002=(a038*a026);
+  a003=(a000*a003);
+  a066=(a066*a003);
+  a002=(a002+a066);
+  a096=(a096*a092);
+  a002=(a002+a096);
+  a019=(a013*a019);
+  a002=(a002-a019);
+  a072=(a018*a072);
+  a002=(a002+a072);
+  a087=(a013*a087);
+  a002=(a002-a087);
+  a028=(a028*a017);
+  a002=(a002+a028);
+  a028=(a004*a089);
+  a002=(a002+a028);
+  if (res[14]!=0) res[14][1]=a002;
+  if (res[14]!=0) res[14][2]=a063;
+  a104=(a018*a104);
+  a002=(a047*a005);
+  a104=(a104-a002);
+  if (res[14]!=0) res[14][3]=a104;
+  a104=(a007*a070);
+  a104=(a104-a083);
+  a002=(a021*a045);
+  a104=(a104-a002);
+  a002=(a045*a024);
+  a028=(a026*a002);
+  a104=(a104-a028);
+  a036=(a045*a036);
+  a028=(a033*a036);
+  a104=(a104+a028);
+  a104=(a012*a104);
+  a028=(a063*a024);
+  a028=(a068+a028);
+  a087=(a033*a059);
+  a028=(a028+a087);
+  a087=(a016*a045);
+  a028=(a028-a087);
+  a087=(a006*a045);
+  a072=(a007*a087);
+  a028=(a028-a072);
+  a028=(a043*a028);
+  a104=(a104-a028);
+  if (res[14]!=0) res[14][4]=a104;
+  a083=(a018*a083);
+  a104=(a007*a073);
+  a083=(a083-a104);
+  a021=(a021*a081);
+  a083=(a083-a021);
+  a021=(a026*a078);
+  a083=(a083+a021);
+  a021=(a033*a076);
+  a083=(a083+a021);
+  a083=(a012*a083);
+  a021=(a063*a061);
+  a068=(a013*a068);
+  a021=(a021+a068);
+  a033=(a033*a056);
+  a021=(a021+a033);
+  a016=(a016*a065);
+  a021=(a021-a016);
+  a016=(a006*a049);
+  a033=(a007*a016);
+  a021=(a021+a033);
+  a021=(a043*a021);
+  a083=(a083-a021);
+  if (res[14]!=0) res[14][5]=a083;
+  a083=(a018*a045);
+  a021=(a001*a083);
+  a033=(a026*a021);
+  a068=(a045*a005);
+  a104=(a026*a068);
+  a033=(a033-a104);
+  a012=(a012*a033);
+  a033=(a013*a001);
+  a104=(a063*a033);
+  a028=(a063*a005);
+  a104=(a104+a028);
+  a043=(a043*a104);
+  a012=(a012-a043);
+  if (res[14]!=0) res[14][6]=a012;
+  a058=(a058*a093);
+  a069=(a069*a011);
+  a058=(a058+a069);
+  a084=(a084*a082);
+  a058=(a058+a084);
+  if (res[15]!=0) res[15][0]=a058;
+  a064=(a014*a064);
+  a058=(a004*a103);
+  a064=(a064-a058);
+  a058=(a045*a026);
+  a040=(a040*a058);
+  a064=(a064+a040);
+  if (res[15]!=0) res[15][1]=a064;
+  if (res[15]!=0) res[15][2]=a063;
+  a011=(a055*a011);
+  a014=(a014*a011);
+  a082=(a055*a082);
+  a082=(2.*a082);
+  a014=(a014+a082);
+  a059=(a008*a059);
+  a036=(a085*a036);
+  a059=(a059+a036);
+  a036=(a032*a059);
+  a036=(a013*a036);
+  a014=(a014+a036);
+  a050=(2.*a050);
+  a014=(a014+a050);
+  a050=(a063*a045);
+  a099=(a099*a045);
+  a050=(a050+a099);
+  a050=(a095*a050);
+  a014=(a014-a050);
+  if (res[15]!=0) res[15][3]=a014;
+  a089=(a045*a089);
+  a103=(a055*a103);
+  a089=(a089-a103);
+  a058=(a055*a058);
+  a058=(a013*a058);
+  a089=(a089+a058);
+  a056=(a008*a056);
+  a076=(a085*a076);
+  a056=(a056+a076);
+  a032=(a032*a056);
+  a032=(a013*a032);
+  a089=(a089+a032);
+  a032=(a063*a053);
+  a100=(a100*a049);
+  a032=(a032+a100);
+  a095=(a095*a032);
+  a089=(a089+a095);
+  if (res[15]!=0) res[15][4]=a089;
+  if (res[15]!=0) res[15][5]=a026;
+  a026=(a008*a063);
+  a047=(a045*a047);
+  a089=(a026-a047);
+  a089=(a089+a007);
+  if (res[16]!=0) res[16][0]=a089;
+  a089=(a008*a063);
+  a095=(a013*a089);
+  a095=(a095+a007);
+  a083=(a017*a083);
+  a095=(a095+a083);
+  if (res[16]!=0) res[16][1]=a095;
+  a095=(-a063);
+  if (res[16]!=0) res[16][2]=a095;
+  a063=(-a063);
+  if (res[16]!=0) res[16][3]=a063;
+  a026=(a026-a047);
+  a026=(a026+a007);
+  if (res[16]!=0) res[16][4]=a026;
+  a089=(a013*a089);
+  a007=(a007+a089);
+  a017=(a045*a017);
+  a017=(a018*a017);
+  a007=(a007+a017);
+  if (res[16]!=0) res[16][5]=a007;
+  a007=1.;
+  if (res[19]!=0) res[19][0]=a007;
+  if (res[19]!=0) res[19][1]=a000;
+  a017=(-a085);
+  if (res[19]!=0) res[19][2]=a017;
+  a018=(a018*a085);
+  if (res[19]!=0) res[19][3]=a018;
+  if (res[19]!=0) res[19][4]=a008;
+  a013=(a013*a008);
+  if (res[19]!=0) res[19][5]=a013;
+  a089=casadi_sq(a045);
+  if (res[19]!=0) res[19][6]=a089;
+  a000=(a000*a089);
+  if (res[19]!=0) res[19][7]=a000;
+  if (res[19]!=0) res[19][8]=a007;
+  a000=(a008*a045);
+  a000=(-a000);
+  if (res[19]!=0) res[19][9]=a000;
+  a065=(a008*a065);
+  a065=(-a065);
+  if (res[19]!=0) res[19][10]=a065;
+  a089=(a085*a045);
+  a089=(-a089);
+  if (res[19]!=0) res[19][11]=a089;
+  a081=(a085*a081);
+  a081=(-a081);
+  if (res[19]!=0) res[19][12]=a081;
+  if (res[19]!=0) res[19][13]=a017;
+  if (res[19]!=0) res[19][14]=a018;
+  if (res[19]!=0) res[19][15]=a000;
+  if (res[19]!=0) res[19][16]=a065;
+  if (res[19]!=0) res[19][17]=a007;
+  if (res[19]!=0) res[19][18]=a007;
+  if (res[19]!=0) res[19][19]=a008;
+  if (res[19]!=0) res[19][20]=a013;
+  if (res[19]!=0) res[19][21]=a089;
+  if (res[19]!=0) res[19][22]=a081;
+  if (res[19]!=0) res[19][23]=a007;
+  if (res[19]!=0) res[19][24]=a007;
+  a007=(a008*a024);
+  a081=(a006*a045);
+  a007=(a007-a081);
+  if (res[20]!=0) res[20][0]=a007;
+  a061=(a008*a061);
+  a006=(a006*a053);
+  a061=(a061+a006);
+  if (res[20]!=0) res[20][1]=a061;
+  a015=(-a015);
+  if (res[20]!=0) res[20][2]=a015;
+  a015=arg[2]? arg[2][3] : 0;
+  a015=(a045-a015);
+  if (res[20]!=0) res[20][3]=a015;
+  if (res[20]!=0) res[20][4]=a055;
+  a033=(a008*a033);
+  a055=(a008*a005);
+  a033=(a033+a055);
+  if (res[20]!=0) res[20][5]=a033;
+  a101=(a045*a101);
+  a002=(a085*a002);
+  a101=(a101-a002);
+  if (res[20]!=0) res[20][6]=a101;
+  a038=(a038*a045);
+  a078=(a085*a078);
+  a038=(a038+a078);
+  if (res[20]!=0) res[20][7]=a038;
+  if (res[20]!=0) res[20][8]=a004;
+  a021=(a085*a021);
+  a068=(a085*a068);
+  a021=(a021-a068);
+  if (res[20]!=0) res[20][9]=a021;
+  a059=(a031*a059);
+  if (res[20]!=0) res[20][10]=a059;
+  a031=(a031*a056);
+  if (res[20]!=0) res[20][11]=a031;
+  a070=(a085*a070);
+  a070=(a024+a070);
+  a087=(a008*a087);
+  a070=(a070-a087);
+  if (res[20]!=0) res[20][12]=a070;
+  a085=(a085*a073);
+  a024=(a024-a085);
+  a008=(a008*a016);
+  a024=(a024+a008);
+  if (res[20]!=0) res[20][13]=a024;
+  a005=(a005+a001);
+  if (res[20]!=0) res[20][14]=a005;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_terms_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_terms_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_terms_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_terms_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_terms_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_terms_n_out(void) { return 21;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_dm_terms_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_terms_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_H";
+    case 4: return "out_V";
+    case 5: return "adj_H";
+    case 6: return "adj_V";
+    case 7: return "out_adj_q";
+    case 8: return "out_adj_qdot";
+    case 9: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_terms_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_q_q";
+    case 1: return "jac_adj_q_qdot";
+    case 2: return "jac_adj_q_params";
+    case 3: return "jac_adj_q_out_H";
+    case 4: return "jac_adj_q_out_V";
+    case 5: return "jac_adj_q_adj_H";
+    case 6: return "jac_adj_q_adj_V";
+    case 7: return "jac_adj_qdot_q";
+    case 8: return "jac_adj_qdot_qdot";
+    case 9: return "jac_adj_qdot_params";
+    case 10: return "jac_adj_qdot_out_H";
+    case 11: return "jac_adj_qdot_out_V";
+    case 12: return "jac_adj_qdot_adj_H";
+    case 13: return "jac_adj_qdot_adj_V";
+    case 14: return "jac_adj_params_q";
+    case 15: return "jac_adj_params_qdot";
+    case 16: return "jac_adj_params_params";
+    case 17: return "jac_adj_params_out_H";
+    case 18: return "jac_adj_params_out_V";
+    case 19: return "jac_adj_params_adj_H";
+    case 20: return "jac_adj_params_adj_V";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_terms_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
+    case 5: return casadi_s2;
+    case 6: return casadi_s0;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s13;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_terms_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s14;
+    case 1: return casadi_s14;
+    case 2: return casadi_s15;
+    case 3: return casadi_s12;
+    case 4: return casadi_s3;
+    case 5: return casadi_s16;
+    case 6: return casadi_s17;
+    case 7: return casadi_s14;
+    case 8: return casadi_s18;
+    case 9: return casadi_s19;
+    case 10: return casadi_s12;
+    case 11: return casadi_s3;
+    case 12: return casadi_s12;
+    case 13: return casadi_s17;
+    case 14: return casadi_s20;
+    case 15: return casadi_s21;
+    case 16: return casadi_s22;
+    case 17: return casadi_s23;
+    case 18: return casadi_s24;
+    case 19: return casadi_s25;
+    case 20: return casadi_s26;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 21;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 21*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_dm_terms:(q[4],qdot[4],params[8],out_H[4x4,0nz],out_V[4x1,0nz],adj_H[4x4],adj_V[4],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],fwd_out_H[4x4,0nz],fwd_out_V[4x1,0nz],fwd_adj_H[4x4],fwd_adj_V[4])->(fwd_adj_q[4],fwd_adj_qdot[4],fwd_adj_params[8]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127;
+  a000=-5.0000000000000000e-01;
+  a001=arg[1]? arg[1][1] : 0;
+  a002=casadi_sq(a001);
+  a003=arg[0]? arg[0][1] : 0;
+  a004=cos(a003);
+  a005=arg[6]? arg[6][3] : 0;
+  a006=(a004*a005);
+  a007=(a002*a006);
+  a008=arg[12]? arg[12][1] : 0;
+  a009=(a007*a008);
+  a010=arg[2]? arg[2][1] : 0;
+  a011=(2.*a001);
+  a012=arg[11]? arg[11][1] : 0;
+  a011=(a011*a012);
+  a013=(a006*a011);
+  a014=arg[16]? arg[16][3] : 0;
+  a015=(a004*a014);
+  a016=sin(a003);
+  a017=arg[10]? arg[10][1] : 0;
+  a016=(a016*a017);
+  a018=(a005*a016);
+  a015=(a015-a018);
+  a018=(a002*a015);
+  a013=(a013+a018);
+  a018=(a010*a013);
+  a009=(a009+a018);
+  a009=(a000*a009);
+  a018=(a004*a005);
+  a019=(a002*a018);
+  a020=arg[12]? arg[12][0] : 0;
+  a021=(a019*a020);
+  a022=arg[2]? arg[2][0] : 0;
+  a023=(a018*a011);
+  a024=(a004*a014);
+  a025=(a005*a016);
+  a024=(a024-a025);
+  a025=(a002*a024);
+  a023=(a023+a025);
+  a025=(a022*a023);
+  a021=(a021+a025);
+  a009=(a009-a021);
+  a021=sin(a003);
+  a025=5.0000000000000000e-01;
+  a026=(a025*a001);
+  a027=arg[6]? arg[6][2] : 0;
+  a028=(a026*a027);
+  a029=(a021*a028);
+  a030=(2.*a012);
+  a031=(a022*a030);
+  a032=(2.*a001);
+  a033=(a032*a020);
+  a031=(a031+a033);
+  a033=(a029*a031);
+  a034=(a032*a022);
+  a035=cos(a003);
+  a035=(a035*a017);
+  a036=(a028*a035);
+  a037=(a025*a012);
+  a037=(a027*a037);
+  a038=arg[16]? arg[16][2] : 0;
+  a026=(a026*a038);
+  a037=(a037+a026);
+  a026=(a021*a037);
+  a036=(a036+a026);
+  a026=(a034*a036);
+  a033=(a033+a026);
+  a009=(a009+a033);
+  a033=(a021*a028);
+  a026=(a010*a033);
+  a039=(a026*a012);
+  a040=(a033*a008);
+  a041=(a028*a035);
+  a042=(a021*a037);
+  a041=(a041+a042);
+  a042=(a010*a041);
+  a040=(a040+a042);
+  a042=(a001*a040);
+  a039=(a039+a042);
+  a009=(a009+a039);
+  a039=arg[6]? arg[6][1] : 0;
+  a042=(a021*a039);
+  a043=(a010*a042);
+  a044=arg[12]? arg[12][7] : 0;
+  a045=(a000*a044);
+  a046=(a043*a045);
+  a047=arg[2]? arg[2][7] : 0;
+  a048=(a000*a047);
+  a049=(a042*a008);
+  a050=(a039*a035);
+  a051=arg[16]? arg[16][1] : 0;
+  a052=(a021*a051);
+  a050=(a050+a052);
+  a052=(a010*a050);
+  a049=(a049+a052);
+  a052=(a048*a049);
+  a046=(a046+a052);
+  a009=(a009+a046);
+  a046=arg[1]? arg[1][0] : 0;
+  a052=(2.*a012);
+  a053=(a046*a052);
+  a054=(2.*a001);
+  a055=arg[11]? arg[11][0] : 0;
+  a056=(a054*a055);
+  a053=(a053+a056);
+  a056=(a022*a053);
+  a057=(a054*a046);
+  a058=(a057*a020);
+  a056=(a056+a058);
+  a056=(a039*a056);
+  a058=(a057*a022);
+  a058=(a058*a051);
+  a056=(a056+a058);
+  a009=(a009+a056);
+  a056=(a021*a039);
+  a058=(a047*a020);
+  a059=(a022*a044);
+  a058=(a058+a059);
+  a059=(a056*a058);
+  a060=(a022*a047);
+  a061=(a039*a035);
+  a062=(a021*a051);
+  a061=(a061+a062);
+  a062=(a060*a061);
+  a059=(a059+a062);
+  a009=(a009-a059);
+  a059=(a010*a039);
+  a062=(a025*a012);
+  a063=(a046*a062);
+  a064=(a025*a001);
+  a065=(a064*a055);
+  a063=(a063+a065);
+  a065=(a059*a063);
+  a066=(a064*a046);
+  a067=(a039*a008);
+  a068=(a010*a051);
+  a067=(a067+a068);
+  a068=(a066*a067);
+  a065=(a065+a068);
+  a009=(a009+a065);
+  a065=-2.5000000000000000e-01;
+  a068=arg[6]? arg[6][0] : 0;
+  a069=(a002*a068);
+  a070=(a069*a008);
+  a071=(a068*a011);
+  a072=arg[16]? arg[16][0] : 0;
+  a073=(a002*a072);
+  a071=(a071+a073);
+  a073=(a010*a071);
+  a070=(a070+a073);
+  a070=(a065*a070);
+  a009=(a009+a070);
+  a070=(a002*a068);
+  a073=(a070*a020);
+  a074=(a068*a011);
+  a075=(a002*a072);
+  a074=(a074+a075);
+  a075=(a022*a074);
+  a073=(a073+a075);
+  a009=(a009-a073);
+  a073=arg[12]? arg[12][4] : 0;
+  a075=(a068*a073);
+  a076=arg[2]? arg[2][4] : 0;
+  a077=(a076*a072);
+  a075=(a075+a077);
+  a009=(a009+a075);
+  a075=arg[5]? arg[5][13] : 0;
+  a077=arg[5]? arg[5][7] : 0;
+  a075=(a075+a077);
+  a077=(a021*a075);
+  a078=-2.;
+  a079=(a078*a020);
+  a079=(a079-a008);
+  a080=(a077*a079);
+  a081=(a078*a022);
+  a081=(a081-a010);
+  a082=(a075*a035);
+  a083=arg[15]? arg[15][13] : 0;
+  a084=arg[15]? arg[15][7] : 0;
+  a083=(a083+a084);
+  a084=(a021*a083);
+  a082=(a082+a084);
+  a084=(a081*a082);
+  a080=(a080+a084);
+  a080=(a025*a080);
+  a009=(a009+a080);
+  a080=arg[5]? arg[5][9] : 0;
+  a084=arg[5]? arg[5][6] : 0;
+  a080=(a080+a084);
+  a084=(a004*a080);
+  a085=(a084*a079);
+  a086=arg[15]? arg[15][9] : 0;
+  a087=arg[15]? arg[15][6] : 0;
+  a086=(a086+a087);
+  a087=(a004*a086);
+  a088=(a080*a016);
+  a087=(a087-a088);
+  a088=(a081*a087);
+  a085=(a085+a088);
+  a085=(a025*a085);
+  a009=(a009+a085);
+  a085=2.5000000000000000e-01;
+  a088=(a085*a010);
+  a089=arg[5]? arg[5][5] : 0;
+  a090=(a088*a089);
+  a091=(a022*a089);
+  a090=(a090+a091);
+  a091=arg[10]? arg[10][0] : 0;
+  a092=(2.*a091);
+  a090=(a090*a092);
+  a092=arg[0]? arg[0][0] : 0;
+  a093=(2.*a092);
+  a094=(a085*a008);
+  a094=(a089*a094);
+  a095=arg[15]? arg[15][5] : 0;
+  a088=(a088*a095);
+  a094=(a094+a088);
+  a088=(a089*a020);
+  a096=(a022*a095);
+  a088=(a088+a096);
+  a094=(a094+a088);
+  a093=(a093*a094);
+  a090=(a090+a093);
+  a009=(a009+a090);
+  if (res[0]!=0) res[0][0]=a009;
+  a009=cos(a003);
+  a090=(a078*a012);
+  a093=(a046*a090);
+  a094=(a078*a001);
+  a088=(a094*a055);
+  a093=(a093+a088);
+  a088=(a022*a093);
+  a096=(a094*a046);
+  a097=(a096*a020);
+  a088=(a088+a097);
+  a088=(a005*a088);
+  a097=(a096*a022);
+  a098=(a097*a014);
+  a088=(a088+a098);
+  a098=(a046*a012);
+  a099=(a001*a055);
+  a098=(a098+a099);
+  a099=(a010*a098);
+  a100=(a001*a046);
+  a101=(a100*a008);
+  a099=(a099+a101);
+  a099=(a005*a099);
+  a101=(a100*a010);
+  a102=(a101*a014);
+  a099=(a099+a102);
+  a088=(a088-a099);
+  a031=(a092*a031);
+  a099=(a034*a091);
+  a031=(a031+a099);
+  a099=(a028*a031);
+  a034=(a034*a092);
+  a102=(a034*a037);
+  a099=(a099+a102);
+  a088=(a088+a099);
+  a099=(a092*a012);
+  a102=(a001*a091);
+  a099=(a099+a102);
+  a102=(a010*a099);
+  a103=(a001*a092);
+  a104=(a103*a008);
+  a102=(a102+a104);
+  a104=(a028*a102);
+  a105=(a103*a010);
+  a106=(a105*a037);
+  a104=(a104+a106);
+  a088=(a088+a104);
+  a045=(a092*a045);
+  a104=(a048*a091);
+  a045=(a045+a104);
+  a104=(a010*a045);
+  a048=(a048*a092);
+  a106=(a048*a008);
+  a104=(a104+a106);
+  a104=(a039*a104);
+  a106=(a048*a010);
+  a107=(a106*a051);
+  a104=(a104+a107);
+  a088=(a088+a104);
+  a058=(a092*a058);
+  a104=(a060*a091);
+  a058=(a058+a104);
+  a058=(a039*a058);
+  a060=(a060*a092);
+  a104=(a060*a051);
+  a058=(a058+a104);
+  a088=(a088-a058);
+  a058=(a025*a091);
+  a104=(a081*a058);
+  a107=(a025*a092);
+  a108=(a107*a079);
+  a104=(a104+a108);
+  a104=(a075*a104);
+  a108=(a107*a081);
+  a083=(a108*a083);
+  a104=(a104+a083);
+  a088=(a088+a104);
+  a104=arg[5]? arg[5][8] : 0;
+  a083=arg[5]? arg[5][2] : 0;
+  a104=(a104+a083);
+  a083=(a000*a008);
+  a083=(a083-a020);
+  a083=(a104*a083);
+  a109=(a000*a010);
+  a109=(a109-a022);
+  a110=arg[15]? arg[15][8] : 0;
+  a111=arg[15]? arg[15][2] : 0;
+  a110=(a110+a111);
+  a111=(a109*a110);
+  a083=(a083+a111);
+  a088=(a088+a083);
+  a009=(a009*a088);
+  a097=(a097*a005);
+  a101=(a101*a005);
+  a097=(a097-a101);
+  a101=(a034*a028);
+  a097=(a097+a101);
+  a101=(a105*a028);
+  a097=(a097+a101);
+  a106=(a106*a039);
+  a097=(a097+a106);
+  a060=(a060*a039);
+  a097=(a097-a060);
+  a108=(a108*a075);
+  a097=(a097+a108);
+  a109=(a109*a104);
+  a097=(a097+a109);
+  a109=sin(a003);
+  a109=(a109*a017);
+  a097=(a097*a109);
+  a009=(a009-a097);
+  a097=(a000*a092);
+  a109=(a097*a010);
+  a108=(a109*a002);
+  a075=(a108*a005);
+  a060=(a022*a092);
+  a106=(a060*a002);
+  a101=(a106*a005);
+  a075=(a075-a101);
+  a101=(a078*a046);
+  a088=(a101*a010);
+  a083=(a088*a028);
+  a075=(a075+a083);
+  a083=-4.;
+  a111=(a083*a046);
+  a112=(a111*a022);
+  a113=(a112*a028);
+  a075=(a075+a113);
+  a113=(a025*a047);
+  a114=(a113*a010);
+  a115=(a114*a068);
+  a075=(a075+a115);
+  a115=(a022*a047);
+  a116=(a115*a068);
+  a075=(a075+a116);
+  a116=(a025*a092);
+  a117=(a116*a081);
+  a118=(a117*a080);
+  a075=(a075+a118);
+  a118=(a025*a010);
+  a118=(a022+a118);
+  a119=arg[5]? arg[5][12] : 0;
+  a120=arg[5]? arg[5][3] : 0;
+  a119=(a119+a120);
+  a120=(a118*a119);
+  a075=(a075+a120);
+  a120=cos(a003);
+  a120=(a120*a017);
+  a075=(a075*a120);
+  a003=sin(a003);
+  a120=(a000*a091);
+  a017=(a010*a120);
+  a121=(a097*a008);
+  a017=(a017+a121);
+  a121=(a002*a017);
+  a122=(a109*a011);
+  a121=(a121+a122);
+  a121=(a005*a121);
+  a108=(a108*a014);
+  a121=(a121+a108);
+  a108=(a092*a020);
+  a122=(a022*a091);
+  a108=(a108+a122);
+  a002=(a002*a108);
+  a011=(a060*a011);
+  a002=(a002+a011);
+  a002=(a005*a002);
+  a106=(a106*a014);
+  a002=(a002+a106);
+  a121=(a121-a002);
+  a002=(a078*a055);
+  a106=(a010*a002);
+  a011=(a101*a008);
+  a106=(a106+a011);
+  a011=(a028*a106);
+  a122=(a088*a037);
+  a011=(a011+a122);
+  a121=(a121+a011);
+  a011=(a083*a055);
+  a122=(a022*a011);
+  a123=(a111*a020);
+  a122=(a122+a123);
+  a123=(a028*a122);
+  a124=(a112*a037);
+  a123=(a123+a124);
+  a121=(a121+a123);
+  a123=(a025*a044);
+  a124=(a010*a123);
+  a125=(a113*a008);
+  a124=(a124+a125);
+  a124=(a068*a124);
+  a114=(a114*a072);
+  a124=(a124+a114);
+  a121=(a121+a124);
+  a124=(a047*a020);
+  a114=(a022*a044);
+  a124=(a124+a114);
+  a124=(a068*a124);
+  a115=(a115*a072);
+  a124=(a124+a115);
+  a121=(a121+a124);
+  a124=(a025*a091);
+  a081=(a081*a124);
+  a079=(a116*a079);
+  a081=(a081+a079);
+  a080=(a080*a081);
+  a117=(a117*a086);
+  a080=(a080+a117);
+  a121=(a121+a080);
+  a080=(a025*a008);
+  a080=(a020+a080);
+  a080=(a119*a080);
+  a117=arg[15]? arg[15][12] : 0;
+  a086=arg[15]? arg[15][3] : 0;
+  a117=(a117+a086);
+  a118=(a118*a117);
+  a080=(a080+a118);
+  a121=(a121+a080);
+  a003=(a003*a121);
+  a075=(a075+a003);
+  a009=(a009-a075);
+  if (res[0]!=0) res[0][1]=a009;
+  a009=0.;
+  if (res[0]!=0) res[0][2]=a009;
+  if (res[0]!=0) res[0][3]=a009;
+  a075=(a021*a005);
+  a003=(a022*a075);
+  a090=(a003*a090);
+  a121=(a075*a020);
+  a080=(a005*a035);
+  a118=(a021*a014);
+  a080=(a080+a118);
+  a118=(a022*a080);
+  a121=(a121+a118);
+  a094=(a094*a121);
+  a090=(a090+a094);
+  a094=(a021*a005);
+  a118=(a010*a094);
+  a086=(a118*a012);
+  a081=(a094*a008);
+  a079=(a005*a035);
+  a115=(a021*a014);
+  a079=(a079+a115);
+  a115=(a010*a079);
+  a081=(a081+a115);
+  a115=(a001*a081);
+  a086=(a086+a115);
+  a090=(a090-a086);
+  a086=(a004*a028);
+  a115=(a086*a008);
+  a114=(a004*a037);
+  a125=(a028*a016);
+  a114=(a114-a125);
+  a125=(a010*a114);
+  a115=(a115+a125);
+  a115=(a078*a115);
+  a090=(a090+a115);
+  a115=(a004*a028);
+  a125=(a115*a020);
+  a037=(a004*a037);
+  a028=(a028*a016);
+  a037=(a037-a028);
+  a028=(a022*a037);
+  a125=(a125+a028);
+  a083=(a083*a125);
+  a090=(a090+a083);
+  a083=(a092*a039);
+  a125=(a022*a083);
+  a052=(a125*a052);
+  a028=(a083*a020);
+  a126=(a039*a091);
+  a127=(a092*a051);
+  a126=(a126+a127);
+  a127=(a022*a126);
+  a028=(a028+a127);
+  a054=(a054*a028);
+  a052=(a052+a054);
+  a090=(a090+a052);
+  a052=(a092*a059);
+  a062=(a052*a062);
+  a059=(a059*a091);
+  a067=(a092*a067);
+  a059=(a059+a067);
+  a064=(a064*a059);
+  a062=(a062+a064);
+  a090=(a090+a062);
+  a062=arg[12]? arg[12][5] : 0;
+  a062=(a068*a062);
+  a064=arg[2]? arg[2][5] : 0;
+  a064=(a064*a072);
+  a062=(a062+a064);
+  a090=(a090+a062);
+  if (res[1]!=0) res[1][0]=a090;
+  a003=(a003*a055);
+  a121=(a046*a121);
+  a003=(a003+a121);
+  a003=(a078*a003);
+  a118=(a118*a055);
+  a081=(a046*a081);
+  a118=(a118+a081);
+  a003=(a003-a118);
+  a118=(a092*a029);
+  a081=(a118*a020);
+  a029=(a029*a091);
+  a036=(a092*a036);
+  a029=(a029+a036);
+  a036=(a022*a029);
+  a081=(a081+a036);
+  a081=(2.*a081);
+  a003=(a003+a081);
+  a026=(a026*a091);
+  a040=(a092*a040);
+  a026=(a026+a040);
+  a003=(a003+a026);
+  a122=(a004*a122);
+  a026=(a112*a016);
+  a122=(a122-a026);
+  a106=(a004*a106);
+  a026=(a088*a016);
+  a106=(a106-a026);
+  a122=(a122+a106);
+  a102=(a021*a102);
+  a106=(a105*a035);
+  a102=(a102+a106);
+  a122=(a122+a102);
+  a031=(a021*a031);
+  a102=(a034*a035);
+  a031=(a031+a102);
+  a122=(a122+a031);
+  a027=(a027*a122);
+  a112=(a112*a004);
+  a088=(a088*a004);
+  a112=(a112+a088);
+  a105=(a105*a021);
+  a112=(a112+a105);
+  a034=(a034*a021);
+  a112=(a112+a034);
+  a112=(a112*a038);
+  a027=(a027+a112);
+  a027=(a025*a027);
+  a003=(a003+a027);
+  a125=(a125*a055);
+  a028=(a046*a028);
+  a125=(a125+a028);
+  a125=(2.*a125);
+  a003=(a003+a125);
+  a052=(a052*a055);
+  a059=(a046*a059);
+  a052=(a052+a059);
+  a052=(a025*a052);
+  a003=(a003+a052);
+  a052=arg[12]? arg[12][6] : 0;
+  a052=(a039*a052);
+  a059=arg[2]? arg[2][6] : 0;
+  a059=(a059*a051);
+  a052=(a052+a059);
+  a003=(a003+a052);
+  a052=(a109*a006);
+  a059=(a060*a018);
+  a052=(a052-a059);
+  a059=(a065*a092);
+  a125=(a059*a010);
+  a028=(a125*a068);
+  a052=(a052+a028);
+  a028=(a022*a092);
+  a027=(a028*a068);
+  a052=(a052-a027);
+  a027=(2.*a012);
+  a052=(a052*a027);
+  a027=(2.*a001);
+  a006=(a006*a017);
+  a109=(a109*a015);
+  a006=(a006+a109);
+  a018=(a018*a108);
+  a060=(a060*a024);
+  a018=(a018+a060);
+  a006=(a006-a018);
+  a065=(a065*a091);
+  a018=(a010*a065);
+  a060=(a059*a008);
+  a018=(a018+a060);
+  a018=(a068*a018);
+  a125=(a125*a072);
+  a018=(a018+a125);
+  a006=(a006+a018);
+  a018=(a092*a020);
+  a125=(a022*a091);
+  a018=(a018+a125);
+  a018=(a068*a018);
+  a028=(a028*a072);
+  a018=(a018+a028);
+  a006=(a006-a018);
+  a027=(a027*a006);
+  a052=(a052+a027);
+  a003=(a003+a052);
+  if (res[1]!=0) res[1][1]=a003;
+  if (res[1]!=0) res[1][2]=a009;
+  if (res[1]!=0) res[1][3]=a009;
+  a075=(a075*a093);
+  a096=(a096*a080);
+  a075=(a075+a096);
+  a019=(a019*a091);
+  a023=(a092*a023);
+  a019=(a019+a023);
+  a075=(a075-a019);
+  a019=(a005*a044);
+  a023=(a047*a014);
+  a019=(a019+a023);
+  a075=(a075+a019);
+  a118=(a118*a030);
+  a032=(a032*a029);
+  a118=(a118+a032);
+  a075=(a075+a118);
+  a115=(a115*a011);
+  a111=(a111*a037);
+  a115=(a115+a111);
+  a075=(a075+a115);
+  a083=(a083*a053);
+  a057=(a057*a126);
+  a083=(a083+a057);
+  a075=(a075+a083);
+  a083=(a092*a056);
+  a057=(a083*a044);
+  a056=(a056*a091);
+  a061=(a092*a061);
+  a056=(a056+a061);
+  a061=(a047*a056);
+  a057=(a057+a061);
+  a075=(a075-a057);
+  a070=(a070*a091);
+  a074=(a092*a074);
+  a070=(a070+a074);
+  a075=(a075-a070);
+  a070=(a004*a068);
+  a074=(a070*a044);
+  a057=(a004*a072);
+  a061=(a068*a016);
+  a057=(a057-a061);
+  a061=(a047*a057);
+  a074=(a074+a061);
+  a075=(a075+a074);
+  a074=arg[15]? arg[15][15] : 0;
+  a061=arg[15]? arg[15][10] : 0;
+  a074=(a074+a061);
+  a075=(a075+a074);
+  a077=(a077*a058);
+  a107=(a107*a082);
+  a077=(a077+a107);
+  a084=(a084*a124);
+  a116=(a116*a087);
+  a084=(a084+a116);
+  a077=(a077+a084);
+  a078=(a078*a077);
+  a075=(a075+a078);
+  a078=(2.*a092);
+  a078=(a078*a091);
+  a084=(a089*a078);
+  a116=casadi_sq(a092);
+  a087=(a116*a095);
+  a084=(a084+a087);
+  a075=(a075+a084);
+  a117=(a004*a117);
+  a119=(a119*a016);
+  a117=(a117-a119);
+  a075=(a075+a117);
+  a104=(a104*a035);
+  a021=(a021*a110);
+  a104=(a104+a021);
+  a075=(a075-a104);
+  a021=arg[15]? arg[15][0] : 0;
+  a075=(a075+a021);
+  if (res[2]!=0) res[2][0]=a075;
+  a007=(a007*a120);
+  a097=(a097*a013);
+  a007=(a007+a097);
+  a094=(a094*a098);
+  a100=(a100*a079);
+  a094=(a094+a100);
+  a007=(a007-a094);
+  a044=(a005*a044);
+  a047=(a047*a014);
+  a044=(a044+a047);
+  a007=(a007+a044);
+  a033=(a033*a099);
+  a103=(a103*a041);
+  a033=(a033+a103);
+  a007=(a007+a033);
+  a086=(a086*a002);
+  a101=(a101*a114);
+  a086=(a086+a101);
+  a007=(a007+a086);
+  a042=(a042*a045);
+  a048=(a048*a050);
+  a042=(a042+a048);
+  a007=(a007+a042);
+  a063=(a092*a063);
+  a042=(a066*a091);
+  a063=(a063+a042);
+  a063=(a039*a063);
+  a066=(a066*a092);
+  a066=(a066*a051);
+  a063=(a063+a066);
+  a007=(a007+a063);
+  a069=(a069*a065);
+  a059=(a059*a071);
+  a069=(a069+a059);
+  a007=(a007+a069);
+  a069=(a004*a068);
+  a123=(a069*a123);
+  a004=(a004*a072);
+  a016=(a068*a016);
+  a004=(a004-a016);
+  a113=(a113*a004);
+  a123=(a123+a113);
+  a007=(a007+a123);
+  a007=(a007+a074);
+  a007=(a007-a077);
+  a089=(a089*a078);
+  a116=(a116*a095);
+  a089=(a089+a116);
+  a089=(a085*a089);
+  a007=(a007+a089);
+  a117=(a025*a117);
+  a007=(a007+a117);
+  a104=(a000*a104);
+  a007=(a007+a104);
+  a085=(a085*a021);
+  a007=(a007+a085);
+  if (res[2]!=0) res[2][1]=a007;
+  if (res[2]!=0) res[2][2]=a095;
+  a073=(a068*a073);
+  a076=(a076*a072);
+  a073=(a073+a076);
+  a073=(-a073);
+  if (res[2]!=0) res[2][3]=a073;
+  a073=(a068*a091);
+  a076=(a092*a072);
+  a073=(a073+a076);
+  a076=arg[12]? arg[12][3] : 0;
+  a076=(a068*a076);
+  a095=arg[2]? arg[2][3] : 0;
+  a095=(a095*a072);
+  a076=(a076+a095);
+  a073=(a073-a076);
+  if (res[2]!=0) res[2][4]=a073;
+  a068=(a068*a055);
+  a046=(a046*a072);
+  a068=(a068+a046);
+  if (res[2]!=0) res[2][5]=a068;
+  a039=(a039*a012);
+  a001=(a001*a051);
+  a039=(a039+a001);
+  if (res[2]!=0) res[2][6]=a039;
+  a039=(a005*a008);
+  a001=(a010*a014);
+  a039=(a039+a001);
+  a005=(a005*a020);
+  a014=(a022*a014);
+  a005=(a005+a014);
+  a039=(a039+a005);
+  a043=(a043*a091);
+  a092=(a092*a049);
+  a043=(a043+a092);
+  a000=(a000*a043);
+  a039=(a039+a000);
+  a083=(a083*a020);
+  a056=(a022*a056);
+  a083=(a083+a056);
+  a039=(a039-a083);
+  a069=(a069*a008);
+  a010=(a010*a004);
+  a069=(a069+a010);
+  a025=(a025*a069);
+  a039=(a039+a025);
+  a070=(a070*a020);
+  a022=(a022*a057);
+  a070=(a070+a022);
+  a039=(a039+a070);
+  if (res[2]!=0) res[2][7]=a039;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_terms_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_terms_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_terms_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_terms_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_terms_n_in(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_terms_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_dm_terms_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_terms_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_H";
+    case 4: return "out_V";
+    case 5: return "adj_H";
+    case 6: return "adj_V";
+    case 7: return "out_adj_q";
+    case 8: return "out_adj_qdot";
+    case 9: return "out_adj_params";
+    case 10: return "fwd_q";
+    case 11: return "fwd_qdot";
+    case 12: return "fwd_params";
+    case 13: return "fwd_out_H";
+    case 14: return "fwd_out_V";
+    case 15: return "fwd_adj_H";
+    case 16: return "fwd_adj_V";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_terms_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_q";
+    case 1: return "fwd_adj_qdot";
+    case 2: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_terms_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
+    case 5: return casadi_s2;
+    case 6: return casadi_s0;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s13;
+    case 10: return casadi_s0;
+    case 11: return casadi_s0;
+    case 12: return casadi_s1;
+    case 13: return casadi_s3;
+    case 14: return casadi_s4;
+    case 15: return casadi_s2;
+    case 16: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_terms_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_dm_terms:(q[4],qdot[4],params[8],out_H[4x4,0nz],out_V[4x1,0nz],out_jac_H_q[16x4,0nz],out_jac_H_qdot[16x4,0nz],out_jac_H_params[16x8,0nz],out_jac_V_q[4x4,0nz],out_jac_V_qdot[4x4,0nz],out_jac_V_params[4x8,0nz])->(jac_jac_H_q_q[64x4,17nz],jac_jac_H_q_qdot[64x4,0nz],jac_jac_H_q_params[64x8,26nz],jac_jac_H_q_out_H[64x16,0nz],jac_jac_H_q_out_V[64x4,0nz],jac_jac_H_qdot_q[64x4,0nz],jac_jac_H_qdot_qdot[64x4,0nz],jac_jac_H_qdot_params[64x8,0nz],jac_jac_H_qdot_out_H[64x16,0nz],jac_jac_H_qdot_out_V[64x4,0nz],jac_jac_H_params_q[128x4,26nz],jac_jac_H_params_qdot[128x4,0nz],jac_jac_H_params_params[128x8,0nz],jac_jac_H_params_out_H[128x16,0nz],jac_jac_H_params_out_V[128x4,0nz],jac_jac_V_q_q[16x4,10nz],jac_jac_V_q_qdot[16x4,9nz],jac_jac_V_q_params[16x8,20nz],jac_jac_V_q_out_H[16x16,0nz],jac_jac_V_q_out_V[16x4,0nz],jac_jac_V_qdot_q[16x4,9nz],jac_jac_V_qdot_qdot[16x4,9nz],jac_jac_V_qdot_params[16x8,16nz],jac_jac_V_qdot_out_H[16x16,0nz],jac_jac_V_qdot_out_V[16x4,0nz],jac_jac_V_params_q[32x4,20nz],jac_jac_V_params_qdot[32x4,16nz],jac_jac_V_params_params[32x8,14nz],jac_jac_V_params_out_H[32x16,0nz],jac_jac_V_params_out_V[32x4,0nz]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=(2.*a00);
+  a02=5.0000000000000000e-01;
+  a03=arg[2]? arg[2][1] : 0;
+  a04=(a02*a03);
+  a01=(a01+a04);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=arg[0]? arg[0][1] : 0;
+  a04=sin(a01);
+  a05=-2.;
+  a06=(a05*a00);
+  a06=(a06-a03);
+  a07=(a02*a06);
+  a07=(a04*a07);
+  a07=(-a07);
+  if (res[0]!=0) res[0][1]=a07;
+  a08=cos(a01);
+  a09=(a02*a06);
+  a09=(a08*a09);
+  if (res[0]!=0) res[0][2]=a09;
+  if (res[0]!=0) res[0][3]=a07;
+  if (res[0]!=0) res[0][4]=a09;
+  a09=(a02*a06);
+  a07=sin(a01);
+  a09=(a09*a07);
+  a09=(-a09);
+  if (res[0]!=0) res[0][5]=a09;
+  a10=(a02*a06);
+  a11=cos(a01);
+  a10=(a10*a11);
+  if (res[0]!=0) res[0][6]=a10;
+  if (res[0]!=0) res[0][7]=a09;
+  if (res[0]!=0) res[0][8]=a10;
+  a10=-5.0000000000000000e-01;
+  a09=(a10*a03);
+  a09=(a09-a00);
+  a12=sin(a01);
+  a09=(a09*a12);
+  a09=(-a09);
+  if (res[0]!=0) res[0][9]=a09;
+  a13=(a02*a03);
+  a13=(a00+a13);
+  a14=cos(a01);
+  a13=(a13*a14);
+  a13=(-a13);
+  if (res[0]!=0) res[0][10]=a13;
+  a15=arg[0]? arg[0][0] : 0;
+  a16=(a02*a15);
+  a17=(a16*a06);
+  a17=(a17*a14);
+  a17=(-a17);
+  if (res[0]!=0) res[0][11]=a17;
+  a18=(a02*a15);
+  a06=(a18*a06);
+  a06=(a06*a12);
+  a06=(-a06);
+  if (res[0]!=0) res[0][12]=a06;
+  if (res[0]!=0) res[0][13]=a09;
+  if (res[0]!=0) res[0][14]=a17;
+  if (res[0]!=0) res[0][15]=a13;
+  if (res[0]!=0) res[0][16]=a06;
+  a06=(2.*a15);
+  if (res[2]!=0) res[2][0]=a06;
+  a06=cos(a01);
+  a13=(-a06);
+  if (res[2]!=0) res[2][1]=a13;
+  a01=sin(a01);
+  a17=(-a01);
+  if (res[2]!=0) res[2][2]=a17;
+  if (res[2]!=0) res[2][3]=a13;
+  if (res[2]!=0) res[2][4]=a17;
+  a17=(-a08);
+  if (res[2]!=0) res[2][5]=a17;
+  a13=(-a04);
+  if (res[2]!=0) res[2][6]=a13;
+  a09=(a04*a15);
+  if (res[2]!=0) res[2][7]=a09;
+  a19=(a08*a15);
+  a19=(-a19);
+  if (res[2]!=0) res[2][8]=a19;
+  if (res[2]!=0) res[2][9]=a17;
+  if (res[2]!=0) res[2][10]=a09;
+  if (res[2]!=0) res[2][11]=a13;
+  if (res[2]!=0) res[2][12]=a19;
+  a19=(a02*a15);
+  if (res[2]!=0) res[2][13]=a19;
+  a19=(a10*a06);
+  if (res[2]!=0) res[2][14]=a19;
+  a13=(a10*a01);
+  if (res[2]!=0) res[2][15]=a13;
+  if (res[2]!=0) res[2][16]=a19;
+  if (res[2]!=0) res[2][17]=a13;
+  a13=(a10*a08);
+  if (res[2]!=0) res[2][18]=a13;
+  a19=(a02*a04);
+  a19=(-a19);
+  if (res[2]!=0) res[2][19]=a19;
+  a09=(a04*a16);
+  if (res[2]!=0) res[2][20]=a09;
+  a17=(a08*a18);
+  a17=(-a17);
+  if (res[2]!=0) res[2][21]=a17;
+  if (res[2]!=0) res[2][22]=a13;
+  if (res[2]!=0) res[2][23]=a09;
+  if (res[2]!=0) res[2][24]=a19;
+  if (res[2]!=0) res[2][25]=a17;
+  a17=(2.*a15);
+  if (res[10]!=0) res[10][0]=a17;
+  a17=(-a06);
+  if (res[10]!=0) res[10][1]=a17;
+  a19=(-a01);
+  if (res[10]!=0) res[10][2]=a19;
+  if (res[10]!=0) res[10][3]=a17;
+  if (res[10]!=0) res[10][4]=a19;
+  a19=(a02*a15);
+  if (res[10]!=0) res[10][5]=a19;
+  a19=(a02*a06);
+  a19=(-a19);
+  if (res[10]!=0) res[10][6]=a19;
+  a17=(a02*a01);
+  a17=(-a17);
+  if (res[10]!=0) res[10][7]=a17;
+  if (res[10]!=0) res[10][8]=a19;
+  if (res[10]!=0) res[10][9]=a17;
+  a17=(-a11);
+  if (res[10]!=0) res[10][10]=a17;
+  a19=(-a07);
+  if (res[10]!=0) res[10][11]=a19;
+  a09=(a15*a07);
+  if (res[10]!=0) res[10][12]=a09;
+  a13=(a15*a11);
+  a13=(-a13);
+  if (res[10]!=0) res[10][13]=a13;
+  if (res[10]!=0) res[10][14]=a17;
+  if (res[10]!=0) res[10][15]=a09;
+  if (res[10]!=0) res[10][16]=a19;
+  if (res[10]!=0) res[10][17]=a13;
+  a13=(a10*a11);
+  if (res[10]!=0) res[10][18]=a13;
+  a19=(a02*a07);
+  a19=(-a19);
+  if (res[10]!=0) res[10][19]=a19;
+  a16=(a16*a07);
+  if (res[10]!=0) res[10][20]=a16;
+  a18=(a18*a11);
+  a18=(-a18);
+  if (res[10]!=0) res[10][21]=a18;
+  if (res[10]!=0) res[10][22]=a13;
+  if (res[10]!=0) res[10][23]=a16;
+  if (res[10]!=0) res[10][24]=a19;
+  if (res[10]!=0) res[10][25]=a18;
+  a18=arg[2]? arg[2][7] : 0;
+  a19=(a10*a18);
+  a16=(a03*a19);
+  a16=(a08*a16);
+  a13=(a00*a18);
+  a09=(a08*a13);
+  a16=(a16-a09);
+  if (res[15]!=0) res[15][0]=a16;
+  a16=arg[1]? arg[1][1] : 0;
+  a09=(a02*a16);
+  a17=(a03*a16);
+  a20=(a08*a17);
+  a21=(2.*a16);
+  a22=(a21*a00);
+  a23=(a08*a22);
+  a20=(a20+a23);
+  a20=(a09*a20);
+  if (res[15]!=0) res[15][1]=a20;
+  a20=casadi_sq(a16);
+  a23=(a20*a00);
+  a23=(a04*a23);
+  a24=(a10*a03);
+  a25=(a20*a24);
+  a25=(a04*a25);
+  a23=(a23-a25);
+  if (res[15]!=0) res[15][2]=a23;
+  a23=(a03*a19);
+  a23=(a23*a11);
+  a25=(a13*a11);
+  a23=(a23-a25);
+  if (res[15]!=0) res[15][3]=a23;
+  a23=(a03*a16);
+  a25=(a23*a11);
+  a26=(a22*a11);
+  a25=(a25+a26);
+  a25=(a09*a25);
+  if (res[15]!=0) res[15][4]=a25;
+  a25=(a20*a00);
+  a25=(a25*a07);
+  a26=(a10*a03);
+  a27=(a20*a26);
+  a27=(a27*a07);
+  a25=(a25-a27);
+  if (res[15]!=0) res[15][5]=a25;
+  a25=(a00*a18);
+  a25=(a25*a14);
+  a27=(a02*a18);
+  a28=(a27*a03);
+  a28=(a28*a14);
+  a25=(a25+a28);
+  a25=(-a25);
+  if (res[15]!=0) res[15][6]=a25;
+  a13=(a13*a15);
+  a13=(a13*a12);
+  a25=(a19*a15);
+  a28=(a25*a03);
+  a28=(a28*a12);
+  a13=(a13-a28);
+  if (res[15]!=0) res[15][7]=a13;
+  a13=(a16*a15);
+  a28=(a13*a03);
+  a29=(a28*a12);
+  a30=-4.;
+  a31=arg[1]? arg[1][0] : 0;
+  a32=(a30*a31);
+  a33=(a32*a00);
+  a34=(a33*a14);
+  a35=(a05*a31);
+  a36=(a35*a03);
+  a37=(a36*a14);
+  a34=(a34+a37);
+  a29=(a29+a34);
+  a34=(a22*a15);
+  a37=(a34*a12);
+  a29=(a29+a37);
+  a29=(a09*a29);
+  a29=(-a29);
+  if (res[15]!=0) res[15][8]=a29;
+  a29=(a00*a15);
+  a37=(a29*a20);
+  a37=(a37*a14);
+  a38=(a16*a31);
+  a39=(a38*a03);
+  a39=(a39*a12);
+  a37=(a37+a39);
+  a39=(a05*a16);
+  a40=(a39*a31);
+  a41=(a40*a00);
+  a41=(a41*a12);
+  a37=(a37-a41);
+  a41=(a10*a15);
+  a12=(a41*a03);
+  a42=(a12*a20);
+  a42=(a42*a14);
+  a37=(a37-a42);
+  if (res[15]!=0) res[15][9]=a37;
+  a37=(a02*a16);
+  a42=(a03*a37);
+  a14=(2.*a16);
+  a43=(a00*a14);
+  a42=(a42+a43);
+  if (res[16]!=0) res[16][0]=a42;
+  a42=(a30*a00);
+  a43=(a04*a42);
+  a44=(a05*a03);
+  a45=(a04*a44);
+  a43=(a43+a45);
+  a43=(a09*a43);
+  a43=(-a43);
+  if (res[16]!=0) res[16][1]=a43;
+  a43=(a00*a39);
+  a43=(a08*a43);
+  a45=(a03*a16);
+  a45=(a08*a45);
+  a43=(a43-a45);
+  if (res[16]!=0) res[16][2]=a43;
+  a43=-2.5000000000000000e-01;
+  a45=(a43*a03);
+  a46=(2.*a16);
+  a45=(a45*a46);
+  a47=(a00*a46);
+  a45=(a45-a47);
+  if (res[16]!=0) res[16][3]=a45;
+  a45=(a02*a31);
+  a47=(a03*a45);
+  a48=(2.*a31);
+  a49=(a00*a48);
+  a47=(a47+a49);
+  if (res[16]!=0) res[16][4]=a47;
+  a23=(a01*a23);
+  a47=(a01*a22);
+  a23=(a23+a47);
+  a23=(a02*a23);
+  a47=(a01*a03);
+  a49=(2.*a00);
+  a50=(a01*a49);
+  a47=(a47+a50);
+  a47=(a09*a47);
+  a23=(a23+a47);
+  if (res[16]!=0) res[16][5]=a23;
+  a26=(a26*a46);
+  a26=(a06*a26);
+  a23=(a00*a46);
+  a23=(a06*a23);
+  a26=(a26-a23);
+  if (res[16]!=0) res[16][6]=a26;
+  a26=(a28*a08);
+  a23=(a33*a04);
+  a47=(a36*a04);
+  a23=(a23+a47);
+  a26=(a26-a23);
+  a23=(a34*a08);
+  a26=(a26+a23);
+  a26=(a02*a26);
+  a23=(a03*a15);
+  a47=(a08*a23);
+  a49=(a15*a49);
+  a50=(a08*a49);
+  a47=(a47+a50);
+  a47=(a09*a47);
+  a26=(a26+a47);
+  if (res[16]!=0) res[16][7]=a26;
+  a26=(a29*a46);
+  a26=(a04*a26);
+  a47=(a03*a31);
+  a47=(a08*a47);
+  a26=(a26-a47);
+  a47=(a05*a31);
+  a50=(a00*a47);
+  a50=(a08*a50);
+  a26=(a26+a50);
+  a50=(a12*a46);
+  a50=(a04*a50);
+  a26=(a26-a50);
+  if (res[16]!=0) res[16][8]=a26;
+  a26=(-a20);
+  if (res[17]!=0) res[17][0]=a26;
+  a26=(a14*a31);
+  a50=(a01*a18);
+  a50=(a26-a50);
+  if (res[17]!=0) res[17][1]=a50;
+  a50=(a01*a21);
+  a50=(a09*a50);
+  if (res[17]!=0) res[17][2]=a50;
+  a50=(a06*a20);
+  a50=(-a50);
+  if (res[17]!=0) res[17][3]=a50;
+  a50=(a04*a18);
+  a50=(-a50);
+  if (res[17]!=0) res[17][4]=a50;
+  a50=(a15*a18);
+  a50=(a08*a50);
+  a50=(-a50);
+  if (res[17]!=0) res[17][5]=a50;
+  a50=(a15*a21);
+  a51=(a08*a50);
+  a52=(a04*a32);
+  a51=(a51-a52);
+  a51=(a09*a51);
+  if (res[17]!=0) res[17][6]=a51;
+  a51=(a20*a15);
+  a51=(a04*a51);
+  a52=(a08*a40);
+  a51=(a51+a52);
+  if (res[17]!=0) res[17][7]=a51;
+  a51=(a43*a20);
+  if (res[17]!=0) res[17][8]=a51;
+  a51=(a37*a31);
+  a52=(a01*a19);
+  a52=(a51+a52);
+  if (res[17]!=0) res[17][9]=a52;
+  a52=(a01*a16);
+  a52=(a09*a52);
+  if (res[17]!=0) res[17][10]=a52;
+  a52=(a10*a20);
+  a52=(a06*a52);
+  if (res[17]!=0) res[17][11]=a52;
+  a52=(a04*a27);
+  a52=(-a52);
+  if (res[17]!=0) res[17][12]=a52;
+  a52=(a08*a25);
+  if (res[17]!=0) res[17][13]=a52;
+  a52=(a08*a13);
+  a53=(a04*a35);
+  a52=(a52-a53);
+  a52=(a09*a52);
+  if (res[17]!=0) res[17][14]=a52;
+  a52=(a08*a38);
+  a53=(a20*a41);
+  a53=(a04*a53);
+  a52=(a52+a53);
+  a52=(-a52);
+  if (res[17]!=0) res[17][15]=a52;
+  a52=1.;
+  if (res[17]!=0) res[17][16]=a52;
+  a53=(a10*a03);
+  a53=(a01*a53);
+  a54=(a01*a00);
+  a53=(a53-a54);
+  if (res[17]!=0) res[17][17]=a53;
+  a53=(a04*a00);
+  a54=(a02*a03);
+  a04=(a04*a54);
+  a53=(a53+a04);
+  a53=(-a53);
+  if (res[17]!=0) res[17][18]=a53;
+  a53=(a10*a15);
+  a04=(a03*a53);
+  a04=(a08*a04);
+  a54=(a15*a00);
+  a08=(a08*a54);
+  a04=(a04-a08);
+  if (res[17]!=0) res[17][19]=a04;
+  a04=(a03*a37);
+  a08=(a00*a14);
+  a04=(a04+a08);
+  if (res[20]!=0) res[20][0]=a04;
+  a04=(2.*a16);
+  a08=(a43*a03);
+  a08=(a04*a08);
+  a54=(a04*a00);
+  a08=(a08-a54);
+  if (res[20]!=0) res[20][1]=a08;
+  a08=(a02*a31);
+  a54=(a03*a08);
+  a55=(2.*a31);
+  a56=(a00*a55);
+  a54=(a54+a56);
+  if (res[20]!=0) res[20][2]=a54;
+  a17=(a01*a17);
+  a22=(a01*a22);
+  a17=(a17+a22);
+  a17=(a02*a17);
+  a22=(a01*a03);
+  a54=(2.*a00);
+  a56=(a01*a54);
+  a22=(a22+a56);
+  a22=(a09*a22);
+  a17=(a17+a22);
+  if (res[20]!=0) res[20][3]=a17;
+  a24=(a04*a24);
+  a24=(a06*a24);
+  a17=(a04*a00);
+  a17=(a06*a17);
+  a24=(a24-a17);
+  if (res[20]!=0) res[20][4]=a24;
+  a24=(a30*a00);
+  a17=(a24*a07);
+  a22=(a05*a03);
+  a56=(a22*a07);
+  a17=(a17+a56);
+  a17=(a09*a17);
+  a17=(-a17);
+  if (res[20]!=0) res[20][5]=a17;
+  a17=(a00*a39);
+  a17=(a17*a11);
+  a56=(a03*a16);
+  a56=(a56*a11);
+  a17=(a17-a56);
+  if (res[20]!=0) res[20][6]=a17;
+  a28=(a28*a11);
+  a33=(a33*a07);
+  a36=(a36*a07);
+  a33=(a33+a36);
+  a28=(a28-a33);
+  a34=(a34*a11);
+  a28=(a28+a34);
+  a28=(a02*a28);
+  a34=(a03*a15);
+  a33=(a34*a11);
+  a54=(a15*a54);
+  a36=(a54*a11);
+  a33=(a33+a36);
+  a33=(a09*a33);
+  a28=(a28+a33);
+  if (res[20]!=0) res[20][7]=a28;
+  a28=(a05*a31);
+  a33=(a00*a28);
+  a33=(a33*a11);
+  a36=(a03*a31);
+  a36=(a36*a11);
+  a17=(a29*a04);
+  a17=(a17*a07);
+  a36=(a36-a17);
+  a33=(a33-a36);
+  a36=(a12*a04);
+  a36=(a36*a07);
+  a33=(a33-a36);
+  if (res[20]!=0) res[20][8]=a33;
+  a33=(a02*a15);
+  a33=(a03*a33);
+  a36=(2.*a00);
+  a36=(a15*a36);
+  a33=(a33+a36);
+  if (res[21]!=0) res[21][0]=a33;
+  a42=(a06*a42);
+  a44=(a06*a44);
+  a42=(a42+a44);
+  a42=(a02*a42);
+  if (res[21]!=0) res[21][1]=a42;
+  a42=(a05*a00);
+  a42=(a01*a42);
+  a44=(a01*a03);
+  a42=(a42-a44);
+  if (res[21]!=0) res[21][2]=a42;
+  a42=(a02*a15);
+  a42=(a03*a42);
+  a44=(2.*a00);
+  a44=(a15*a44);
+  a42=(a42+a44);
+  if (res[21]!=0) res[21][3]=a42;
+  a24=(a06*a24);
+  a22=(a06*a22);
+  a24=(a24+a22);
+  a24=(a02*a24);
+  if (res[21]!=0) res[21][4]=a24;
+  a24=(a05*a00);
+  a24=(a01*a24);
+  a22=(a01*a03);
+  a24=(a24-a22);
+  if (res[21]!=0) res[21][5]=a24;
+  a24=(a43*a15);
+  a22=(a24*a03);
+  a22=(2.*a22);
+  a42=(a00*a15);
+  a42=(2.*a42);
+  a22=(a22-a42);
+  if (res[21]!=0) res[21][6]=a22;
+  a23=(a01*a23);
+  a49=(a01*a49);
+  a23=(a23+a49);
+  a23=(a02*a23);
+  a34=(a01*a34);
+  a54=(a01*a54);
+  a34=(a34+a54);
+  a34=(a02*a34);
+  a23=(a23+a34);
+  if (res[21]!=0) res[21][7]=a23;
+  a12=(2.*a12);
+  a12=(a06*a12);
+  a29=(2.*a29);
+  a29=(a06*a29);
+  a12=(a12-a29);
+  if (res[21]!=0) res[21][8]=a12;
+  a12=(a15*a14);
+  if (res[22]!=0) res[22][0]=a12;
+  a12=(a30*a06);
+  a12=(a09*a12);
+  if (res[22]!=0) res[22][1]=a12;
+  a12=(a01*a39);
+  if (res[22]!=0) res[22][2]=a12;
+  a12=(a04*a15);
+  a12=(-a12);
+  if (res[22]!=0) res[22][3]=a12;
+  a55=(a15*a55);
+  if (res[22]!=0) res[22][4]=a55;
+  a55=(a06*a32);
+  a50=(a01*a50);
+  a55=(a55+a50);
+  a55=(a02*a55);
+  a50=(2.*a15);
+  a50=(a01*a50);
+  a50=(a09*a50);
+  a55=(a55+a50);
+  if (res[22]!=0) res[22][5]=a55;
+  a28=(a01*a28);
+  a55=(a04*a15);
+  a55=(a06*a55);
+  a28=(a28-a55);
+  if (res[22]!=0) res[22][6]=a28;
+  a28=(a15*a37);
+  if (res[22]!=0) res[22][7]=a28;
+  a28=(a05*a06);
+  a28=(a09*a28);
+  if (res[22]!=0) res[22][8]=a28;
+  a28=(a01*a16);
+  a28=(-a28);
+  if (res[22]!=0) res[22][9]=a28;
+  a28=(a04*a24);
+  if (res[22]!=0) res[22][10]=a28;
+  a08=(a15*a08);
+  if (res[22]!=0) res[22][11]=a08;
+  a08=(a06*a35);
+  a28=(a01*a13);
+  a08=(a08+a28);
+  a08=(a02*a08);
+  a28=(a01*a15);
+  a28=(a09*a28);
+  a08=(a08+a28);
+  if (res[22]!=0) res[22][12]=a08;
+  a04=(a04*a41);
+  a04=(a06*a04);
+  a08=(a01*a31);
+  a04=(a04-a08);
+  if (res[22]!=0) res[22][13]=a04;
+  if (res[22]!=0) res[22][14]=a52;
+  if (res[22]!=0) res[22][15]=a52;
+  a04=(-a20);
+  if (res[25]!=0) res[25][0]=a04;
+  a04=(a01*a18);
+  a26=(a26-a04);
+  if (res[25]!=0) res[25][1]=a26;
+  a26=(a01*a21);
+  a26=(a09*a26);
+  if (res[25]!=0) res[25][2]=a26;
+  a26=(a06*a20);
+  a26=(-a26);
+  if (res[25]!=0) res[25][3]=a26;
+  a43=(a43*a20);
+  if (res[25]!=0) res[25][4]=a43;
+  a19=(a01*a19);
+  a51=(a51+a19);
+  if (res[25]!=0) res[25][5]=a51;
+  a51=(a01*a16);
+  a51=(a09*a51);
+  if (res[25]!=0) res[25][6]=a51;
+  a51=(a10*a20);
+  a51=(a06*a51);
+  if (res[25]!=0) res[25][7]=a51;
+  if (res[25]!=0) res[25][8]=a52;
+  a51=(a10*a03);
+  a51=(a01*a51);
+  a19=(a01*a00);
+  a51=(a51-a19);
+  if (res[25]!=0) res[25][9]=a51;
+  a51=(a18*a07);
+  a51=(-a51);
+  if (res[25]!=0) res[25][10]=a51;
+  a18=(a15*a18);
+  a18=(a18*a11);
+  a18=(-a18);
+  if (res[25]!=0) res[25][11]=a18;
+  a21=(a15*a21);
+  a18=(a21*a11);
+  a51=(a32*a07);
+  a18=(a18-a51);
+  a18=(a09*a18);
+  if (res[25]!=0) res[25][12]=a18;
+  a18=(a20*a15);
+  a18=(a18*a07);
+  a40=(a40*a11);
+  a18=(a18+a40);
+  if (res[25]!=0) res[25][13]=a18;
+  a27=(a27*a07);
+  a27=(-a27);
+  if (res[25]!=0) res[25][14]=a27;
+  a25=(a25*a11);
+  if (res[25]!=0) res[25][15]=a25;
+  a25=(a13*a11);
+  a27=(a35*a07);
+  a25=(a25-a27);
+  a25=(a09*a25);
+  if (res[25]!=0) res[25][16]=a25;
+  a38=(a38*a11);
+  a20=(a20*a41);
+  a20=(a20*a07);
+  a38=(a38+a20);
+  a38=(-a38);
+  if (res[25]!=0) res[25][17]=a38;
+  a38=(a00*a07);
+  a20=(a02*a03);
+  a20=(a20*a07);
+  a38=(a38+a20);
+  a38=(-a38);
+  if (res[25]!=0) res[25][18]=a38;
+  a10=(a10*a15);
+  a03=(a03*a10);
+  a03=(a03*a11);
+  a00=(a15*a00);
+  a00=(a00*a11);
+  a03=(a03-a00);
+  if (res[25]!=0) res[25][19]=a03;
+  a14=(a15*a14);
+  if (res[26]!=0) res[26][0]=a14;
+  a30=(a30*a06);
+  a30=(a09*a30);
+  if (res[26]!=0) res[26][1]=a30;
+  a39=(a01*a39);
+  if (res[26]!=0) res[26][2]=a39;
+  a37=(a15*a37);
+  if (res[26]!=0) res[26][3]=a37;
+  a05=(a05*a06);
+  a05=(a09*a05);
+  if (res[26]!=0) res[26][4]=a05;
+  a16=(a01*a16);
+  a16=(-a16);
+  if (res[26]!=0) res[26][5]=a16;
+  if (res[26]!=0) res[26][6]=a52;
+  a16=(a15*a46);
+  a16=(-a16);
+  if (res[26]!=0) res[26][7]=a16;
+  a48=(a15*a48);
+  if (res[26]!=0) res[26][8]=a48;
+  a32=(a06*a32);
+  a21=(a01*a21);
+  a32=(a32+a21);
+  a32=(a02*a32);
+  a21=(2.*a15);
+  a21=(a01*a21);
+  a21=(a09*a21);
+  a32=(a32+a21);
+  if (res[26]!=0) res[26][9]=a32;
+  a47=(a01*a47);
+  a32=(a15*a46);
+  a32=(a06*a32);
+  a47=(a47-a32);
+  if (res[26]!=0) res[26][10]=a47;
+  a24=(a24*a46);
+  if (res[26]!=0) res[26][11]=a24;
+  a45=(a15*a45);
+  if (res[26]!=0) res[26][12]=a45;
+  a35=(a06*a35);
+  a13=(a01*a13);
+  a35=(a35+a13);
+  a35=(a02*a35);
+  a13=(a01*a15);
+  a09=(a09*a13);
+  a35=(a35+a09);
+  if (res[26]!=0) res[26][13]=a35;
+  a41=(a41*a46);
+  a41=(a06*a41);
+  a31=(a01*a31);
+  a41=(a41-a31);
+  if (res[26]!=0) res[26][14]=a41;
+  if (res[26]!=0) res[26][15]=a52;
+  if (res[27]!=0) res[27][0]=a06;
+  a41=(a01*a15);
+  a41=(-a41);
+  if (res[27]!=0) res[27][1]=a41;
+  if (res[27]!=0) res[27][2]=a52;
+  a41=(a02*a06);
+  if (res[27]!=0) res[27][3]=a41;
+  a10=(a01*a10);
+  if (res[27]!=0) res[27][4]=a10;
+  if (res[27]!=0) res[27][5]=a52;
+  a10=-1.;
+  if (res[27]!=0) res[27][6]=a10;
+  if (res[27]!=0) res[27][7]=a10;
+  if (res[27]!=0) res[27][8]=a06;
+  a15=(a01*a15);
+  a15=(-a15);
+  if (res[27]!=0) res[27][9]=a15;
+  if (res[27]!=0) res[27][10]=a52;
+  a02=(a02*a06);
+  if (res[27]!=0) res[27][11]=a02;
+  a01=(a01*a53);
+  if (res[27]!=0) res[27][12]=a01;
+  if (res[27]!=0) res[27][13]=a52;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_terms(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_terms_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_terms_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_terms_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_terms_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_terms_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_terms_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_dm_terms_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_terms_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_H";
+    case 4: return "out_V";
+    case 5: return "out_jac_H_q";
+    case 6: return "out_jac_H_qdot";
+    case 7: return "out_jac_H_params";
+    case 8: return "out_jac_V_q";
+    case 9: return "out_jac_V_qdot";
+    case 10: return "out_jac_V_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_terms_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_H_q_q";
+    case 1: return "jac_jac_H_q_qdot";
+    case 2: return "jac_jac_H_q_params";
+    case 3: return "jac_jac_H_q_out_H";
+    case 4: return "jac_jac_H_q_out_V";
+    case 5: return "jac_jac_H_qdot_q";
+    case 6: return "jac_jac_H_qdot_qdot";
+    case 7: return "jac_jac_H_qdot_params";
+    case 8: return "jac_jac_H_qdot_out_H";
+    case 9: return "jac_jac_H_qdot_out_V";
+    case 10: return "jac_jac_H_params_q";
+    case 11: return "jac_jac_H_params_qdot";
+    case 12: return "jac_jac_H_params_params";
+    case 13: return "jac_jac_H_params_out_H";
+    case 14: return "jac_jac_H_params_out_V";
+    case 15: return "jac_jac_V_q_q";
+    case 16: return "jac_jac_V_q_qdot";
+    case 17: return "jac_jac_V_q_params";
+    case 18: return "jac_jac_V_q_out_H";
+    case 19: return "jac_jac_V_q_out_V";
+    case 20: return "jac_jac_V_qdot_q";
+    case 21: return "jac_jac_V_qdot_qdot";
+    case 22: return "jac_jac_V_qdot_params";
+    case 23: return "jac_jac_V_qdot_out_H";
+    case 24: return "jac_jac_V_qdot_out_V";
+    case 25: return "jac_jac_V_params_q";
+    case 26: return "jac_jac_V_params_qdot";
+    case 27: return "jac_jac_V_params_params";
+    case 28: return "jac_jac_V_params_out_H";
+    case 29: return "jac_jac_V_params_out_V";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_terms_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
+    case 5: return casadi_s6;
+    case 6: return casadi_s6;
+    case 7: return casadi_s27;
+    case 8: return casadi_s3;
+    case 9: return casadi_s3;
+    case 10: return casadi_s28;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_terms_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s29;
+    case 1: return casadi_s30;
+    case 2: return casadi_s31;
+    case 3: return casadi_s32;
+    case 4: return casadi_s30;
+    case 5: return casadi_s30;
+    case 6: return casadi_s30;
+    case 7: return casadi_s33;
+    case 8: return casadi_s32;
+    case 9: return casadi_s30;
+    case 10: return casadi_s34;
+    case 11: return casadi_s35;
+    case 12: return casadi_s36;
+    case 13: return casadi_s37;
+    case 14: return casadi_s35;
+    case 15: return casadi_s38;
+    case 16: return casadi_s39;
+    case 17: return casadi_s40;
+    case 18: return casadi_s11;
+    case 19: return casadi_s6;
+    case 20: return casadi_s41;
+    case 21: return casadi_s42;
+    case 22: return casadi_s43;
+    case 23: return casadi_s11;
+    case 24: return casadi_s6;
+    case 25: return casadi_s44;
+    case 26: return casadi_s45;
+    case 27: return casadi_s46;
+    case 28: return casadi_s47;
+    case 29: return casadi_s48;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8])->(res[4]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[2]? arg[2][0] : 0;
@@ -1954,7 +7384,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int dm_residual_checkout(void) {
@@ -2005,9 +7435,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* dm_residual_sparsity_in(casadi_int i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
     case 6: return casadi_s1;
     default: return 0;
   }
@@ -2037,7 +7467,7 @@ CASADI_SYMBOL_EXPORT int dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* jac_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz])->(jac_res_q[4x4,8nz],jac_res_qdot[4x4,8nz],jac_res_qddot[4x4,12nz],jac_res_tau[4x1,1nz],jac_res_F_t[4x1,1nz],jac_res_F_g[4x1,1nz],jac_res_params[4x8,16nz]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2401,7 +7831,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_residual_checkout(void) {
@@ -2459,9 +7889,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_residual_sparsity_in(casadi_int i)
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
     case 6: return casadi_s1;
     case 7: return casadi_s4;
     default: return 0;
@@ -2472,11 +7902,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_residual_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s8;
-    case 2: return casadi_s11;
-    case 3: return casadi_s12;
-    case 4: return casadi_s13;
-    case 5: return casadi_s14;
-    case 6: return casadi_s15;
+    case 2: return casadi_s50;
+    case 3: return casadi_s51;
+    case 4: return casadi_s52;
+    case 5: return casadi_s53;
+    case 6: return casadi_s54;
     default: return 0;
   }
 }
@@ -2498,7 +7928,7 @@ CASADI_SYMBOL_EXPORT int jac_dm_residual_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* fwd1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],fwd_q[4],fwd_qdot[4],fwd_qddot[4],fwd_tau,fwd_F_t,fwd_F_g,fwd_params[8])->(fwd_res[4]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2923,7 +8353,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_residual_checkout(void) {
@@ -2982,17 +8412,17 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_residual_sparsity_in(casadi_int i
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
     case 6: return casadi_s1;
     case 7: return casadi_s4;
     case 8: return casadi_s0;
     case 9: return casadi_s0;
     case 10: return casadi_s0;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
     case 14: return casadi_s1;
     default: return 0;
   }
@@ -3022,7 +8452,7 @@ CASADI_SYMBOL_EXPORT int fwd1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* adj1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],adj_res[4])->(adj_q[4],adj_qdot[4],adj_qddot[4],adj_tau,adj_F_t,adj_F_g,adj_params[8]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3444,7 +8874,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_residual_checkout(void) {
@@ -3503,9 +8933,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_dm_residual_sparsity_in(casadi_int i
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
     case 6: return casadi_s1;
     case 7: return casadi_s4;
     case 8: return casadi_s0;
@@ -3518,9 +8948,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_dm_residual_sparsity_out(casadi_int 
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s0;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
     case 6: return casadi_s1;
     default: return 0;
   }
@@ -3542,8 +8972,6162 @@ CASADI_SYMBOL_EXPORT int adj1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
+/* jac_fwd1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],fwd_q[4],fwd_qdot[4],fwd_qddot[4],fwd_tau,fwd_F_t,fwd_F_g,fwd_params[8],out_fwd_res[4x1,0nz])->(jac_fwd_res_q[4x4,8nz],jac_fwd_res_qdot[4x4,8nz],jac_fwd_res_qddot[4x4,12nz],jac_fwd_res_tau[4x1,0nz],jac_fwd_res_F_t[4x1,0nz],jac_fwd_res_F_g[4x1,0nz],jac_fwd_res_params[4x8,16nz],jac_fwd_res_out_res[4x4,0nz],jac_fwd_res_fwd_q[4x4,8nz],jac_fwd_res_fwd_qdot[4x4,8nz],jac_fwd_res_fwd_qddot[4x4,12nz],jac_fwd_res_fwd_tau[4x1,1nz],jac_fwd_res_fwd_F_t[4x1,1nz],jac_fwd_res_fwd_F_g[4x1,1nz],jac_fwd_res_fwd_params[4x8,16nz]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142;
+  a000=-2.5000000000000000e-01;
+  a001=arg[6]? arg[6][1] : 0;
+  a002=arg[1]? arg[1][1] : 0;
+  a003=(2.*a002);
+  a004=arg[9]? arg[9][1] : 0;
+  a005=(a003*a004);
+  a006=(a001*a005);
+  a007=arg[14]? arg[14][1] : 0;
+  a008=casadi_sq(a002);
+  a009=(a007*a008);
+  a006=(a006+a009);
+  a006=(a000*a006);
+  a009=arg[6]? arg[6][0] : 0;
+  a010=(a009*a005);
+  a006=(a006-a010);
+  a010=arg[14]? arg[14][0] : 0;
+  a011=(a010*a008);
+  a006=(a006-a011);
+  a011=arg[14]? arg[14][4] : 0;
+  a006=(a006+a011);
+  if (res[0]!=0) res[0][0]=a006;
+  a006=-5.0000000000000000e-01;
+  a012=arg[6]? arg[6][7] : 0;
+  a013=(a006*a012);
+  a014=arg[0]? arg[0][1] : 0;
+  a015=cos(a014);
+  a016=arg[8]? arg[8][1] : 0;
+  a017=(a015*a016);
+  a018=(a001*a017);
+  a019=sin(a014);
+  a020=(a007*a019);
+  a018=(a018+a020);
+  a020=(a013*a018);
+  a021=arg[14]? arg[14][7] : 0;
+  a022=(a006*a021);
+  a023=(a001*a019);
+  a024=(a022*a023);
+  a020=(a020+a024);
+  a024=arg[1]? arg[1][0] : 0;
+  a025=(2.*a004);
+  a026=(a024*a025);
+  a027=(2.*a002);
+  a028=arg[9]? arg[9][0] : 0;
+  a029=(a027*a028);
+  a026=(a026+a029);
+  a029=(a009*a026);
+  a030=(a027*a024);
+  a031=(a030*a010);
+  a029=(a029+a031);
+  a020=(a020+a029);
+  a029=(a009*a012);
+  a031=(a029*a017);
+  a020=(a020-a031);
+  a031=(a012*a010);
+  a032=(a009*a021);
+  a031=(a031+a032);
+  a032=(a031*a019);
+  a020=(a020-a032);
+  a032=5.0000000000000000e-01;
+  a033=arg[2]? arg[2][3] : 0;
+  a034=(a032*a033);
+  a035=-2.;
+  a036=(a035*a009);
+  a036=(a036-a001);
+  a037=(a036*a017);
+  a038=(a035*a010);
+  a038=(a038-a007);
+  a039=(a038*a019);
+  a037=(a037+a039);
+  a039=(a034*a037);
+  a020=(a020+a039);
+  a039=arg[10]? arg[10][3] : 0;
+  a040=(a032*a039);
+  a041=(a036*a019);
+  a042=(a040*a041);
+  a020=(a020+a042);
+  a042=arg[2]? arg[2][2] : 0;
+  a043=(a032*a042);
+  a044=cos(a014);
+  a045=(a038*a044);
+  a046=sin(a014);
+  a047=(a046*a016);
+  a048=(a036*a047);
+  a045=(a045-a048);
+  a048=(a043*a045);
+  a020=(a020+a048);
+  a048=arg[10]? arg[10][2] : 0;
+  a049=(a032*a048);
+  a050=(a036*a044);
+  a051=(a049*a050);
+  a020=(a020+a051);
+  a051=(a032*a002);
+  a052=(a051*a024);
+  a053=(a052*a007);
+  a020=(a020+a053);
+  a053=(a032*a004);
+  a054=(a024*a053);
+  a055=(a051*a028);
+  a054=(a054+a055);
+  a055=(a054*a001);
+  a020=(a020+a055);
+  a055=arg[8]? arg[8][0] : 0;
+  a056=2.5000000000000000e-01;
+  a057=(a056*a001);
+  a058=arg[2]? arg[2][1] : 0;
+  a059=(a057*a058);
+  a060=(a009*a058);
+  a059=(a059+a060);
+  a060=(a055*a059);
+  a060=(2.*a060);
+  a020=(a020+a060);
+  a060=arg[0]? arg[0][0] : 0;
+  a061=(2.*a060);
+  a062=(a056*a007);
+  a063=(a062*a058);
+  a064=(a010*a058);
+  a063=(a063+a064);
+  a064=arg[10]? arg[10][1] : 0;
+  a065=(a057*a064);
+  a063=(a063+a065);
+  a065=(a009*a064);
+  a063=(a063+a065);
+  a061=(a061*a063);
+  a020=(a020+a061);
+  if (res[0]!=0) res[0][1]=a020;
+  a020=(a032*a058);
+  a061=(a038*a044);
+  a063=(a036*a047);
+  a061=(a061-a063);
+  a063=(a020*a061);
+  a065=(a032*a064);
+  a066=(a036*a044);
+  a067=(a065*a066);
+  a063=(a063+a067);
+  a067=(2.*a004);
+  a068=(a009*a067);
+  a069=(2.*a002);
+  a070=(a069*a010);
+  a068=(a068+a070);
+  a070=(a032*a002);
+  a071=(a019*a070);
+  a072=(a068*a071);
+  a063=(a063+a072);
+  a072=(a019*a070);
+  a073=(a001*a072);
+  a074=(a004*a073);
+  a063=(a063+a074);
+  a074=(a069*a009);
+  a075=(a017*a070);
+  a076=(a032*a004);
+  a077=(a019*a076);
+  a075=(a075+a077);
+  a077=(a074*a075);
+  a063=(a063+a077);
+  a077=(a007*a072);
+  a078=(a017*a070);
+  a079=(a019*a076);
+  a078=(a078+a079);
+  a079=(a001*a078);
+  a077=(a077+a079);
+  a079=(a002*a077);
+  a063=(a063+a079);
+  if (res[0]!=0) res[0][2]=a063;
+  a063=(a005*a044);
+  a079=(a008*a047);
+  a063=(a063-a079);
+  a079=(a001*a063);
+  a080=(a008*a044);
+  a081=(a007*a080);
+  a079=(a079+a081);
+  a079=(a006*a079);
+  a081=(a008*a047);
+  a082=(a005*a044);
+  a081=(a081-a082);
+  a082=(a009*a081);
+  a079=(a079+a082);
+  a082=(a008*a044);
+  a083=(a010*a082);
+  a079=(a079-a083);
+  a083=(a032*a058);
+  a084=(a036*a017);
+  a085=(a038*a019);
+  a084=(a084+a085);
+  a085=(a083*a084);
+  a079=(a079+a085);
+  a085=(a032*a064);
+  a086=(a036*a019);
+  a087=(a085*a086);
+  a079=(a079+a087);
+  if (res[0]!=0) res[0][3]=a079;
+  a079=cos(a014);
+  a087=(a006*a001);
+  a087=(a087-a009);
+  a088=(a087*a048);
+  a089=(a006*a007);
+  a089=(a089-a010);
+  a090=(a042*a089);
+  a088=(a088+a090);
+  a088=(a079*a088);
+  a090=cos(a014);
+  a091=(a032*a012);
+  a092=(a091*a001);
+  a093=(a009*a012);
+  a092=(a092+a093);
+  a093=(a032*a001);
+  a093=(a009+a093);
+  a094=(a033*a093);
+  a092=(a092+a094);
+  a094=(a016*a092);
+  a094=(a090*a094);
+  a095=sin(a014);
+  a096=(a032*a021);
+  a097=(a001*a096);
+  a098=(a091*a007);
+  a097=(a097+a098);
+  a098=(a012*a010);
+  a099=(a009*a021);
+  a098=(a098+a099);
+  a097=(a097+a098);
+  a098=(a093*a039);
+  a099=(a032*a007);
+  a099=(a010+a099);
+  a100=(a033*a099);
+  a098=(a098+a100);
+  a097=(a097+a098);
+  a097=(a095*a097);
+  a094=(a094+a097);
+  a014=sin(a014);
+  a097=(a042*a087);
+  a098=(a016*a097);
+  a098=(a014*a098);
+  a094=(a094+a098);
+  a088=(a088-a094);
+  if (res[0]!=0) res[0][4]=a088;
+  a022=(a060*a022);
+  a088=(a013*a055);
+  a022=(a022+a088);
+  a088=(a001*a022);
+  a094=(a013*a060);
+  a098=(a094*a007);
+  a088=(a088+a098);
+  a031=(a060*a031);
+  a098=(a029*a055);
+  a031=(a031+a098);
+  a088=(a088-a031);
+  a040=(a060*a040);
+  a031=(a034*a055);
+  a040=(a040+a031);
+  a031=(a036*a040);
+  a098=(a034*a060);
+  a100=(a098*a038);
+  a031=(a031+a100);
+  a088=(a088+a031);
+  a088=(a079*a088);
+  a031=(a043*a060);
+  a100=(a031*a036);
+  a101=(a016*a100);
+  a101=(a090*a101);
+  a049=(a060*a049);
+  a102=(a043*a055);
+  a049=(a049+a102);
+  a102=(a036*a049);
+  a103=(a031*a038);
+  a102=(a102+a103);
+  a102=(a095*a102);
+  a101=(a101+a102);
+  a102=(a094*a001);
+  a103=(a029*a060);
+  a102=(a102-a103);
+  a103=(a098*a036);
+  a102=(a102+a103);
+  a103=(a016*a102);
+  a103=(a014*a103);
+  a101=(a101+a103);
+  a088=(a088-a101);
+  if (res[0]!=0) res[0][5]=a088;
+  a088=arg[10]? arg[10][0] : 0;
+  a101=(a087*a088);
+  a103=arg[2]? arg[2][0] : 0;
+  a104=(a103*a089);
+  a101=(a101+a104);
+  a068=(a060*a068);
+  a104=(a074*a055);
+  a068=(a068+a104);
+  a104=(a068*a070);
+  a101=(a101+a104);
+  a104=(a060*a004);
+  a105=(a002*a055);
+  a104=(a104+a105);
+  a105=(a001*a104);
+  a106=(a002*a060);
+  a107=(a106*a007);
+  a105=(a105+a107);
+  a107=(a105*a070);
+  a101=(a101+a107);
+  a107=(a074*a060);
+  a108=(a107*a076);
+  a101=(a101+a108);
+  a108=(a106*a001);
+  a109=(a108*a076);
+  a101=(a101+a109);
+  a101=(a079*a101);
+  a109=(a020*a060);
+  a110=(a109*a036);
+  a111=(a035*a024);
+  a112=(a111*a001);
+  a113=(a112*a070);
+  a110=(a110+a113);
+  a113=-4.;
+  a114=(a113*a024);
+  a115=(a114*a009);
+  a116=(a115*a070);
+  a110=(a110+a116);
+  a116=(a016*a110);
+  a116=(a090*a116);
+  a065=(a060*a065);
+  a117=(a020*a055);
+  a065=(a065+a117);
+  a117=(a036*a065);
+  a118=(a109*a038);
+  a117=(a117+a118);
+  a118=(a035*a028);
+  a119=(a001*a118);
+  a120=(a111*a007);
+  a119=(a119+a120);
+  a120=(a119*a070);
+  a117=(a117+a120);
+  a120=(a113*a028);
+  a121=(a009*a120);
+  a122=(a114*a010);
+  a121=(a121+a122);
+  a122=(a121*a070);
+  a117=(a117+a122);
+  a122=(a112*a076);
+  a117=(a117+a122);
+  a122=(a115*a076);
+  a117=(a117+a122);
+  a117=(a095*a117);
+  a116=(a116+a117);
+  a117=(a103*a087);
+  a122=(a107*a070);
+  a117=(a117+a122);
+  a122=(a108*a070);
+  a117=(a117+a122);
+  a122=(a016*a117);
+  a122=(a014*a122);
+  a116=(a116+a122);
+  a101=(a101-a116);
+  if (res[0]!=0) res[0][6]=a101;
+  a101=(a009*a060);
+  a116=(a101*a008);
+  a122=(a006*a060);
+  a123=(a122*a001);
+  a124=(a123*a008);
+  a116=(a116-a124);
+  a124=(a103*a093);
+  a116=(a116-a124);
+  a124=(a016*a116);
+  a090=(a090*a124);
+  a124=(a006*a055);
+  a125=(a001*a124);
+  a126=(a122*a007);
+  a125=(a125+a126);
+  a126=(a008*a125);
+  a127=(a123*a005);
+  a126=(a126+a127);
+  a127=(a060*a010);
+  a128=(a009*a055);
+  a127=(a127+a128);
+  a128=(a008*a127);
+  a129=(a101*a005);
+  a128=(a128+a129);
+  a126=(a126-a128);
+  a128=(a093*a088);
+  a129=(a103*a099);
+  a128=(a128+a129);
+  a126=(a126+a128);
+  a095=(a095*a126);
+  a090=(a090-a095);
+  a095=(a035*a002);
+  a126=(a095*a024);
+  a128=(a126*a009);
+  a129=(a002*a024);
+  a130=(a129*a001);
+  a128=(a128-a130);
+  a130=(a083*a060);
+  a131=(a130*a036);
+  a128=(a128+a131);
+  a016=(a016*a128);
+  a014=(a014*a016);
+  a090=(a090-a014);
+  a014=(a035*a004);
+  a016=(a024*a014);
+  a131=(a095*a028);
+  a016=(a016+a131);
+  a131=(a009*a016);
+  a132=(a126*a010);
+  a131=(a131+a132);
+  a132=(a024*a004);
+  a133=(a002*a028);
+  a132=(a132+a133);
+  a133=(a001*a132);
+  a134=(a129*a007);
+  a133=(a133+a134);
+  a131=(a131-a133);
+  a085=(a060*a085);
+  a133=(a083*a055);
+  a085=(a085+a133);
+  a036=(a036*a085);
+  a038=(a130*a038);
+  a036=(a036+a038);
+  a131=(a131+a036);
+  a079=(a079*a131);
+  a090=(a090+a079);
+  if (res[0]!=0) res[0][7]=a090;
+  a090=arg[14]? arg[14][5] : 0;
+  if (res[1]!=0) res[1][0]=a090;
+  a090=(a009*a055);
+  a079=(a010*a060);
+  a090=(a090+a079);
+  a079=(a027*a090);
+  a131=(a009*a060);
+  a025=(a025*a131);
+  a079=(a079+a025);
+  a025=(a060*a007);
+  a036=(a055*a001);
+  a025=(a025+a036);
+  a036=(a051*a025);
+  a079=(a079+a036);
+  a036=(a060*a001);
+  a053=(a053*a036);
+  a079=(a079+a053);
+  if (res[1]!=0) res[1][1]=a079;
+  a079=(a044*a070);
+  a053=(a007*a079);
+  a038=(a044*a076);
+  a133=(a047*a070);
+  a038=(a038-a133);
+  a133=(a001*a038);
+  a053=(a053+a133);
+  a053=(a035*a053);
+  a133=(a044*a070);
+  a134=(a010*a133);
+  a076=(a044*a076);
+  a070=(a047*a070);
+  a076=(a076-a070);
+  a070=(a009*a076);
+  a134=(a134+a070);
+  a134=(a113*a134);
+  a053=(a053+a134);
+  if (res[1]!=0) res[1][2]=a053;
+  a053=(a009*a017);
+  a134=(a010*a019);
+  a053=(a053+a134);
+  a134=(a095*a053);
+  a070=(a009*a019);
+  a014=(a014*a070);
+  a134=(a134+a014);
+  a014=(a001*a017);
+  a135=(a007*a019);
+  a014=(a014+a135);
+  a135=(a002*a014);
+  a134=(a134-a135);
+  a135=(a001*a019);
+  a136=(a004*a135);
+  a134=(a134-a136);
+  if (res[1]!=0) res[1][3]=a134;
+  a134=(a000*a060);
+  a136=(a134*a001);
+  a137=(a009*a060);
+  a136=(a136-a137);
+  a137=(a004*a136);
+  a137=(2.*a137);
+  a138=(2.*a002);
+  a139=(a000*a055);
+  a140=(a001*a139);
+  a141=(a134*a007);
+  a140=(a140+a141);
+  a141=(a060*a010);
+  a142=(a009*a055);
+  a141=(a141+a142);
+  a140=(a140-a141);
+  a140=(a138*a140);
+  a137=(a137+a140);
+  if (res[1]!=0) res[1][4]=a137;
+  a090=(a024*a090);
+  a137=(a028*a131);
+  a090=(a090+a137);
+  a090=(2.*a090);
+  a025=(a024*a025);
+  a137=(a028*a036);
+  a025=(a025+a137);
+  a025=(a032*a025);
+  a090=(a090+a025);
+  a025=arg[14]? arg[14][6] : 0;
+  a090=(a090+a025);
+  if (res[1]!=0) res[1][5]=a090;
+  a090=(a055*a073);
+  a121=(a044*a121);
+  a025=(a115*a047);
+  a121=(a121-a025);
+  a119=(a044*a119);
+  a025=(a112*a047);
+  a119=(a119-a025);
+  a121=(a121+a119);
+  a105=(a019*a105);
+  a119=(a108*a017);
+  a105=(a105+a119);
+  a121=(a121+a105);
+  a068=(a019*a068);
+  a105=(a107*a017);
+  a068=(a068+a105);
+  a121=(a121+a068);
+  a121=(a032*a121);
+  a090=(a090+a121);
+  a121=(a060*a071);
+  a068=(a010*a121);
+  a105=(a055*a071);
+  a075=(a060*a075);
+  a105=(a105+a075);
+  a075=(a009*a105);
+  a068=(a068+a075);
+  a068=(2.*a068);
+  a090=(a090+a068);
+  a077=(a060*a077);
+  a090=(a090+a077);
+  if (res[1]!=0) res[1][6]=a090;
+  a053=(a024*a053);
+  a090=(a028*a070);
+  a053=(a053+a090);
+  a053=(a035*a053);
+  a014=(a024*a014);
+  a053=(a053-a014);
+  a014=(a028*a135);
+  a053=(a053-a014);
+  a014=(a123*a044);
+  a090=(a101*a044);
+  a014=(a014-a090);
+  a090=(a004*a014);
+  a090=(2.*a090);
+  a053=(a053+a090);
+  a125=(a125*a044);
+  a123=(a123*a047);
+  a125=(a125-a123);
+  a101=(a101*a047);
+  a125=(a125+a101);
+  a127=(a127*a044);
+  a125=(a125-a127);
+  a138=(a138*a125);
+  a053=(a053+a138);
+  if (res[1]!=0) res[1][7]=a053;
+  a053=(a056*a007);
+  a053=(a010+a053);
+  if (res[2]!=0) res[2][0]=a053;
+  a053=(a087*a017);
+  a138=(a089*a019);
+  a053=(a053+a138);
+  if (res[2]!=0) res[2][1]=a053;
+  a053=(a099*a044);
+  a138=(a093*a047);
+  a053=(a053-a138);
+  if (res[2]!=0) res[2][2]=a053;
+  a053=arg[14]? arg[14][2] : 0;
+  a138=casadi_sq(a060);
+  a125=(a138*a010);
+  a127=(2.*a060);
+  a101=(a127*a055);
+  a123=(a009*a101);
+  a125=(a125+a123);
+  a053=(a053+a125);
+  a062=(a138*a062);
+  a125=(a057*a101);
+  a062=(a062+a125);
+  a053=(a053+a062);
+  if (res[2]!=0) res[2][3]=a053;
+  a061=(a060*a061);
+  a053=(a055*a066);
+  a061=(a061+a053);
+  a061=(a032*a061);
+  if (res[2]!=0) res[2][4]=a061;
+  a084=(a060*a084);
+  a061=(a055*a086);
+  a084=(a084+a061);
+  a084=(a032*a084);
+  if (res[2]!=0) res[2][5]=a084;
+  a084=(a087*a017);
+  a089=(a089*a019);
+  a084=(a084+a089);
+  if (res[2]!=0) res[2][6]=a084;
+  a045=(a060*a045);
+  a084=(a055*a050);
+  a045=(a045+a084);
+  a045=(a032*a045);
+  if (res[2]!=0) res[2][7]=a045;
+  a045=(a010+a007);
+  if (res[2]!=0) res[2][8]=a045;
+  a099=(a099*a044);
+  a084=(a093*a047);
+  a099=(a099-a084);
+  if (res[2]!=0) res[2][9]=a099;
+  a037=(a060*a037);
+  a099=(a055*a041);
+  a037=(a037+a099);
+  a037=(a032*a037);
+  if (res[2]!=0) res[2][10]=a037;
+  if (res[2]!=0) res[2][11]=a045;
+  a045=(a021*a044);
+  a037=(a060*a005);
+  a099=(a055*a008);
+  a037=(a037+a099);
+  a099=(a012*a047);
+  a037=(a037+a099);
+  a045=(a045-a037);
+  a037=(a039*a044);
+  a099=(a033*a047);
+  a037=(a037-a099);
+  a045=(a045+a037);
+  a099=(a042*a017);
+  a084=(a048*a019);
+  a099=(a099+a084);
+  a045=(a045-a099);
+  a045=(a045+a088);
+  if (res[6]!=0) res[6][0]=a045;
+  a045=(a030*a055);
+  a026=(a026*a060);
+  a045=(a045+a026);
+  a026=(a060*a017);
+  a084=(a055*a019);
+  a026=(a026+a084);
+  a084=(a012*a026);
+  a045=(a045-a084);
+  a084=(a060*a019);
+  a089=(a021*a084);
+  a045=(a045-a089);
+  a089=(a098*a017);
+  a040=(a040*a019);
+  a089=(a089+a040);
+  a040=(a031*a047);
+  a089=(a089-a040);
+  a049=(a049*a044);
+  a089=(a089+a049);
+  a049=(a035*a089);
+  a045=(a045+a049);
+  a049=(a101*a058);
+  a045=(a045+a049);
+  a049=(a138*a064);
+  a045=(a045+a049);
+  if (res[6]!=0) res[6][1]=a045;
+  a067=(a067*a121);
+  a120=(a120*a133);
+  a067=(a067+a120);
+  a105=(a069*a105);
+  a067=(a067+a105);
+  a076=(a114*a076);
+  a067=(a067+a076);
+  a067=(a067+a048);
+  a065=(a065*a044);
+  a076=(a109*a047);
+  a065=(a065-a076);
+  a076=(a035*a065);
+  a067=(a067+a076);
+  a076=(a103*a017);
+  a105=(a088*a019);
+  a076=(a076+a105);
+  a067=(a067-a076);
+  if (res[6]!=0) res[6][2]=a067;
+  a067=(a126*a017);
+  a016=(a016*a019);
+  a067=(a067+a016);
+  a081=(a060*a081);
+  a067=(a067+a081);
+  a081=(a055*a082);
+  a067=(a067-a081);
+  a067=(a067+a021);
+  a067=(a067+a039);
+  a081=(a130*a017);
+  a085=(a085*a019);
+  a081=(a081+a085);
+  a085=(a035*a081);
+  a067=(a067+a085);
+  a085=(a088*a044);
+  a016=(a103*a047);
+  a085=(a085-a016);
+  a067=(a067+a085);
+  if (res[6]!=0) res[6][3]=a067;
+  a005=(a134*a005);
+  a139=(a139*a008);
+  a005=(a005+a139);
+  a139=(a091*a047);
+  a005=(a005-a139);
+  a096=(a096*a044);
+  a005=(a005+a096);
+  a037=(a032*a037);
+  a005=(a005+a037);
+  a099=(a006*a099);
+  a005=(a005+a099);
+  a088=(a056*a088);
+  a005=(a005+a088);
+  if (res[6]!=0) res[6][4]=a005;
+  a005=(a094*a017);
+  a022=(a022*a019);
+  a005=(a005+a022);
+  a005=(a005-a089);
+  a054=(a060*a054);
+  a089=(a052*a055);
+  a054=(a054+a089);
+  a005=(a005+a054);
+  a101=(a101*a058);
+  a054=(a138*a064);
+  a101=(a101+a054);
+  a101=(a056*a101);
+  a005=(a005+a101);
+  if (res[6]!=0) res[6][5]=a005;
+  a104=(a104*a072);
+  a118=(a118*a079);
+  a104=(a104+a118);
+  a078=(a106*a078);
+  a104=(a104+a078);
+  a038=(a111*a038);
+  a104=(a104+a038);
+  a104=(a104+a048);
+  a104=(a104-a065);
+  a076=(a006*a076);
+  a104=(a104+a076);
+  if (res[6]!=0) res[6][6]=a104;
+  a063=(a122*a063);
+  a124=(a124*a080);
+  a063=(a063+a124);
+  a017=(a129*a017);
+  a063=(a063-a017);
+  a132=(a132*a019);
+  a063=(a063-a132);
+  a063=(a063+a021);
+  a063=(a063+a039);
+  a063=(a063-a081);
+  a085=(a032*a085);
+  a063=(a063+a085);
+  if (res[6]!=0) res[6][7]=a063;
+  if (res[6]!=0) res[6][8]=a064;
+  a011=(-a011);
+  if (res[6]!=0) res[6][9]=a011;
+  a011=arg[14]? arg[14][3] : 0;
+  a011=(a055-a011);
+  if (res[6]!=0) res[6][10]=a011;
+  if (res[6]!=0) res[6][11]=a028;
+  if (res[6]!=0) res[6][12]=a004;
+  a004=(a007*a044);
+  a028=(a001*a047);
+  a004=(a004-a028);
+  a004=(a032*a004);
+  a047=(a009*a047);
+  a004=(a004-a047);
+  a047=(a010*a044);
+  a004=(a004+a047);
+  if (res[6]!=0) res[6][13]=a004;
+  a018=(a060*a018);
+  a055=(a055*a023);
+  a018=(a018+a055);
+  a018=(a006*a018);
+  a026=(a009*a026);
+  a018=(a018-a026);
+  a026=(a010*a084);
+  a018=(a018-a026);
+  if (res[6]!=0) res[6][14]=a018;
+  a007=(a007+a010);
+  if (res[6]!=0) res[6][15]=a007;
+  a007=(a001*a008);
+  a000=(a000*a007);
+  a007=(a009*a008);
+  a000=(a000-a007);
+  a007=arg[6]? arg[6][4] : 0;
+  a000=(a000+a007);
+  if (res[8]!=0) res[8][0]=a000;
+  a013=(a013*a023);
+  a000=(a030*a009);
+  a013=(a013+a000);
+  a029=(a029*a019);
+  a013=(a013-a029);
+  a034=(a034*a041);
+  a013=(a013+a034);
+  a043=(a043*a050);
+  a013=(a013+a043);
+  a043=(a052*a001);
+  a013=(a013+a043);
+  a127=(a127*a059);
+  a013=(a013+a127);
+  if (res[8]!=0) res[8][1]=a013;
+  a020=(a020*a066);
+  a074=(a074*a071);
+  a020=(a020+a074);
+  a074=(a002*a073);
+  a020=(a020+a074);
+  if (res[8]!=0) res[8][2]=a020;
+  a020=(a001*a080);
+  a020=(a006*a020);
+  a074=(a009*a082);
+  a020=(a020-a074);
+  a083=(a083*a086);
+  a020=(a020+a083);
+  if (res[8]!=0) res[8][3]=a020;
+  a097=(a015*a097);
+  a092=(a046*a092);
+  a097=(a097-a092);
+  if (res[8]!=0) res[8][4]=a097;
+  a102=(a015*a102);
+  a100=(a046*a100);
+  a102=(a102-a100);
+  if (res[8]!=0) res[8][5]=a102;
+  a117=(a015*a117);
+  a110=(a046*a110);
+  a117=(a117-a110);
+  if (res[8]!=0) res[8][6]=a117;
+  a046=(a046*a116);
+  a015=(a015*a128);
+  a046=(a046+a015);
+  if (res[8]!=0) res[8][7]=a046;
+  a046=arg[6]? arg[6][5] : 0;
+  if (res[9]!=0) res[9][0]=a046;
+  a027=(a027*a131);
+  a051=(a051*a036);
+  a027=(a027+a051);
+  if (res[9]!=0) res[9][1]=a027;
+  a027=(a001*a079);
+  a027=(a035*a027);
+  a051=(a009*a133);
+  a113=(a113*a051);
+  a027=(a027+a113);
+  if (res[9]!=0) res[9][2]=a027;
+  a095=(a095*a070);
+  a027=(a002*a135);
+  a095=(a095-a027);
+  if (res[9]!=0) res[9][3]=a095;
+  a136=(a003*a136);
+  if (res[9]!=0) res[9][4]=a136;
+  a131=(a024*a131);
+  a131=(2.*a131);
+  a036=(a024*a036);
+  a036=(a032*a036);
+  a131=(a131+a036);
+  a036=arg[6]? arg[6][6] : 0;
+  a131=(a131+a036);
+  if (res[9]!=0) res[9][5]=a131;
+  a131=(a009*a121);
+  a131=(2.*a131);
+  a073=(a060*a073);
+  a131=(a131+a073);
+  a115=(a115*a044);
+  a112=(a112*a044);
+  a115=(a115+a112);
+  a108=(a108*a019);
+  a115=(a115+a108);
+  a107=(a107*a019);
+  a115=(a115+a107);
+  a115=(a032*a115);
+  a131=(a131+a115);
+  if (res[9]!=0) res[9][6]=a131;
+  a070=(a024*a070);
+  a070=(a035*a070);
+  a135=(a024*a135);
+  a070=(a070-a135);
+  a003=(a003*a014);
+  a070=(a070+a003);
+  if (res[9]!=0) res[9][7]=a070;
+  a070=(a056*a001);
+  a070=(a009+a070);
+  if (res[10]!=0) res[10][0]=a070;
+  a070=(a087*a019);
+  if (res[10]!=0) res[10][1]=a070;
+  a070=(a093*a044);
+  if (res[10]!=0) res[10][2]=a070;
+  a070=arg[6]? arg[6][2] : 0;
+  a003=(a009*a138);
+  a070=(a070+a003);
+  a057=(a057*a138);
+  a070=(a070+a057);
+  if (res[10]!=0) res[10][3]=a070;
+  a066=(a060*a066);
+  a066=(a032*a066);
+  if (res[10]!=0) res[10][4]=a066;
+  a086=(a060*a086);
+  a086=(a032*a086);
+  if (res[10]!=0) res[10][5]=a086;
+  a087=(a087*a019);
+  if (res[10]!=0) res[10][6]=a087;
+  a050=(a060*a050);
+  a050=(a032*a050);
+  if (res[10]!=0) res[10][7]=a050;
+  a050=(a009+a001);
+  if (res[10]!=0) res[10][8]=a050;
+  a093=(a093*a044);
+  if (res[10]!=0) res[10][9]=a093;
+  a041=(a060*a041);
+  a041=(a032*a041);
+  if (res[10]!=0) res[10][10]=a041;
+  if (res[10]!=0) res[10][11]=a050;
+  a050=-1.;
+  if (res[11]!=0) res[11][0]=a050;
+  if (res[12]!=0) res[12][0]=a050;
+  if (res[13]!=0) res[13][0]=a050;
+  a050=(a012*a044);
+  a041=(a060*a008);
+  a050=(a050-a041);
+  a041=(a033*a044);
+  a050=(a050+a041);
+  a093=(a042*a019);
+  a050=(a050-a093);
+  a050=(a050+a103);
+  if (res[14]!=0) res[14][0]=a050;
+  a030=(a030*a060);
+  a050=(a012*a084);
+  a030=(a030-a050);
+  a098=(a098*a019);
+  a031=(a031*a044);
+  a098=(a098+a031);
+  a031=(a035*a098);
+  a030=(a030+a031);
+  a031=(a138*a058);
+  a030=(a030+a031);
+  if (res[14]!=0) res[14][1]=a030;
+  a069=(a069*a121);
+  a114=(a114*a133);
+  a069=(a069+a114);
+  a069=(a069+a042);
+  a109=(a109*a044);
+  a114=(a035*a109);
+  a069=(a069+a114);
+  a114=(a103*a019);
+  a069=(a069-a114);
+  if (res[14]!=0) res[14][2]=a069;
+  a126=(a126*a019);
+  a082=(a060*a082);
+  a126=(a126-a082);
+  a126=(a126+a012);
+  a126=(a126+a033);
+  a130=(a130*a019);
+  a035=(a035*a130);
+  a126=(a126+a035);
+  a035=(a103*a044);
+  a126=(a126+a035);
+  if (res[14]!=0) res[14][3]=a126;
+  a134=(a134*a008);
+  a091=(a091*a044);
+  a134=(a134+a091);
+  a041=(a032*a041);
+  a134=(a134+a041);
+  a093=(a006*a093);
+  a134=(a134+a093);
+  a103=(a056*a103);
+  a134=(a134+a103);
+  if (res[14]!=0) res[14][4]=a134;
+  a094=(a094*a019);
+  a094=(a094-a098);
+  a052=(a052*a060);
+  a094=(a094+a052);
+  a138=(a138*a058);
+  a056=(a056*a138);
+  a094=(a094+a056);
+  if (res[14]!=0) res[14][5]=a094;
+  a106=(a106*a072);
+  a111=(a111*a079);
+  a106=(a106+a111);
+  a106=(a106+a042);
+  a106=(a106-a109);
+  a114=(a006*a114);
+  a106=(a106+a114);
+  if (res[14]!=0) res[14][6]=a106;
+  a122=(a122*a080);
+  a129=(a129*a019);
+  a122=(a122-a129);
+  a122=(a122+a012);
+  a122=(a122+a033);
+  a122=(a122-a130);
+  a035=(a032*a035);
+  a122=(a122+a035);
+  if (res[14]!=0) res[14][7]=a122;
+  if (res[14]!=0) res[14][8]=a058;
+  a007=(-a007);
+  if (res[14]!=0) res[14][9]=a007;
+  a007=arg[6]? arg[6][3] : 0;
+  a007=(a060-a007);
+  if (res[14]!=0) res[14][10]=a007;
+  if (res[14]!=0) res[14][11]=a024;
+  if (res[14]!=0) res[14][12]=a002;
+  a002=(a001*a044);
+  a032=(a032*a002);
+  a044=(a009*a044);
+  a032=(a032+a044);
+  if (res[14]!=0) res[14][13]=a032;
+  a060=(a060*a023);
+  a006=(a006*a060);
+  a084=(a009*a084);
+  a006=(a006-a084);
+  if (res[14]!=0) res[14][14]=a006;
+  a001=(a001+a009);
+  if (res[14]!=0) res[14][15]=a001;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_residual_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_residual_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_residual_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_residual_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_residual_n_in(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_residual_n_out(void) { return 15;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_dm_residual_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_residual_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "qddot";
+    case 3: return "tau";
+    case 4: return "F_t";
+    case 5: return "F_g";
+    case 6: return "params";
+    case 7: return "out_res";
+    case 8: return "fwd_q";
+    case 9: return "fwd_qdot";
+    case 10: return "fwd_qddot";
+    case 11: return "fwd_tau";
+    case 12: return "fwd_F_t";
+    case 13: return "fwd_F_g";
+    case 14: return "fwd_params";
+    case 15: return "out_fwd_res";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_residual_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_res_q";
+    case 1: return "jac_fwd_res_qdot";
+    case 2: return "jac_fwd_res_qddot";
+    case 3: return "jac_fwd_res_tau";
+    case 4: return "jac_fwd_res_F_t";
+    case 5: return "jac_fwd_res_F_g";
+    case 6: return "jac_fwd_res_params";
+    case 7: return "jac_fwd_res_out_res";
+    case 8: return "jac_fwd_res_fwd_q";
+    case 9: return "jac_fwd_res_fwd_qdot";
+    case 10: return "jac_fwd_res_fwd_qddot";
+    case 11: return "jac_fwd_res_fwd_tau";
+    case 12: return "jac_fwd_res_fwd_F_t";
+    case 13: return "jac_fwd_res_fwd_F_g";
+    case 14: return "jac_fwd_res_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_residual_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    case 7: return casadi_s4;
+    case 8: return casadi_s0;
+    case 9: return casadi_s0;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s1;
+    case 15: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_residual_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s8;
+    case 1: return casadi_s8;
+    case 2: return casadi_s50;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s4;
+    case 6: return casadi_s54;
+    case 7: return casadi_s3;
+    case 8: return casadi_s8;
+    case 9: return casadi_s8;
+    case 10: return casadi_s50;
+    case 11: return casadi_s51;
+    case 12: return casadi_s52;
+    case 13: return casadi_s53;
+    case 14: return casadi_s54;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_residual_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16;
+  if (sz_res) *sz_res = 15;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 15*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],fwd_q[4],fwd_qdot[4],fwd_qddot[4],fwd_tau,fwd_F_t,fwd_F_g,fwd_params[8],out_fwd_res[4x1,0nz],fwd2_q[4],fwd2_qdot[4],fwd2_qddot[4],fwd2_tau,fwd2_F_t,fwd2_F_g,fwd2_params[8],fwd2_out_res[4x1,0nz],fwd2_fwd_q[4],fwd2_fwd_qdot[4],fwd2_fwd_qddot[4],fwd2_fwd_tau,fwd2_fwd_F_t,fwd2_fwd_F_g,fwd2_fwd_params[8])->(fwd2_fwd_res[4]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
+  casadi_real a96, a97, a98, a99;
+  a00=arg[10]? arg[10][0] : 0;
+  a01=arg[22]? arg[22][0] : 0;
+  a02=2.5000000000000000e-01;
+  a03=arg[22]? arg[22][1] : 0;
+  a04=(a02*a03);
+  a04=(a01+a04);
+  a04=(a00*a04);
+  a05=arg[6]? arg[6][0] : 0;
+  a06=arg[6]? arg[6][1] : 0;
+  a07=(a02*a06);
+  a07=(a05+a07);
+  a08=arg[26]? arg[26][0] : 0;
+  a07=(a07*a08);
+  a04=(a04+a07);
+  a07=arg[14]? arg[14][0] : 0;
+  a09=arg[14]? arg[14][1] : 0;
+  a10=(a02*a09);
+  a10=(a07+a10);
+  a11=arg[18]? arg[18][0] : 0;
+  a10=(a10*a11);
+  a12=arg[2]? arg[2][0] : 0;
+  a13=arg[30]? arg[30][0] : 0;
+  a14=arg[30]? arg[30][1] : 0;
+  a15=(a02*a14);
+  a15=(a13+a15);
+  a15=(a12*a15);
+  a10=(a10+a15);
+  a04=(a04+a10);
+  a10=arg[9]? arg[9][0] : 0;
+  a15=arg[22]? arg[22][5] : 0;
+  a15=(a10*a15);
+  a16=arg[6]? arg[6][5] : 0;
+  a17=arg[25]? arg[25][0] : 0;
+  a16=(a16*a17);
+  a15=(a15+a16);
+  a16=arg[14]? arg[14][5] : 0;
+  a18=arg[17]? arg[17][0] : 0;
+  a16=(a16*a18);
+  a19=arg[1]? arg[1][0] : 0;
+  a20=arg[30]? arg[30][5] : 0;
+  a20=(a19*a20);
+  a16=(a16+a20);
+  a15=(a15+a16);
+  a04=(a04+a15);
+  a15=arg[14]? arg[14][4] : 0;
+  a16=arg[16]? arg[16][0] : 0;
+  a20=(a15*a16);
+  a21=arg[0]? arg[0][0] : 0;
+  a22=arg[30]? arg[30][4] : 0;
+  a23=(a21*a22);
+  a20=(a20+a23);
+  a23=arg[8]? arg[8][0] : 0;
+  a24=arg[22]? arg[22][4] : 0;
+  a25=(a23*a24);
+  a26=arg[6]? arg[6][4] : 0;
+  a27=arg[24]? arg[24][0] : 0;
+  a28=(a26*a27);
+  a25=(a25+a28);
+  a20=(a20+a25);
+  a04=(a04+a20);
+  a20=arg[14]? arg[14][3] : 0;
+  a20=(a20*a24);
+  a24=arg[30]? arg[30][3] : 0;
+  a26=(a26*a24);
+  a20=(a20+a26);
+  a26=arg[22]? arg[22][3] : 0;
+  a15=(a15*a26);
+  a26=arg[6]? arg[6][3] : 0;
+  a26=(a26*a22);
+  a15=(a15+a26);
+  a20=(a20+a15);
+  a04=(a04-a20);
+  a20=-5.0000000000000000e-01;
+  a15=(a20*a06);
+  a15=(a15-a05);
+  a26=arg[10]? arg[10][2] : 0;
+  a22=(a15*a26);
+  a24=arg[2]? arg[2][2] : 0;
+  a25=(a20*a09);
+  a25=(a25-a07);
+  a28=(a24*a25);
+  a22=(a22+a28);
+  a28=arg[0]? arg[0][1] : 0;
+  a29=cos(a28);
+  a30=arg[16]? arg[16][1] : 0;
+  a29=(a29*a30);
+  a22=(a22*a29);
+  a31=sin(a28);
+  a32=(a20*a03);
+  a32=(a32-a01);
+  a33=(a26*a32);
+  a34=arg[26]? arg[26][2] : 0;
+  a35=(a15*a34);
+  a33=(a33+a35);
+  a35=arg[18]? arg[18][2] : 0;
+  a36=(a25*a35);
+  a37=(a20*a14);
+  a37=(a37-a13);
+  a38=(a24*a37);
+  a36=(a36+a38);
+  a33=(a33+a36);
+  a33=(a31*a33);
+  a22=(a22+a33);
+  a33=cos(a28);
+  a36=arg[8]? arg[8][1] : 0;
+  a38=(a33*a36);
+  a39=(a15*a35);
+  a40=(a24*a32);
+  a39=(a39+a40);
+  a39=(a38*a39);
+  a40=(a24*a15);
+  a41=arg[24]? arg[24][1] : 0;
+  a33=(a33*a41);
+  a42=sin(a28);
+  a42=(a42*a30);
+  a42=(a36*a42);
+  a33=(a33-a42);
+  a40=(a40*a33);
+  a39=(a39+a40);
+  a22=(a22+a39);
+  a04=(a04+a22);
+  a22=cos(a28);
+  a39=arg[10]? arg[10][3] : 0;
+  a40=5.0000000000000000e-01;
+  a42=(a40*a03);
+  a42=(a01+a42);
+  a43=(a39*a42);
+  a44=(a40*a06);
+  a44=(a05+a44);
+  a45=arg[26]? arg[26][3] : 0;
+  a46=(a44*a45);
+  a43=(a43+a46);
+  a46=(a40*a09);
+  a46=(a07+a46);
+  a47=arg[18]? arg[18][3] : 0;
+  a48=(a46*a47);
+  a49=arg[2]? arg[2][3] : 0;
+  a50=(a40*a14);
+  a50=(a13+a50);
+  a51=(a49*a50);
+  a48=(a48+a51);
+  a43=(a43+a48);
+  a43=(a22*a43);
+  a48=(a44*a39);
+  a51=(a49*a46);
+  a48=(a48+a51);
+  a51=sin(a28);
+  a51=(a51*a30);
+  a48=(a48*a51);
+  a43=(a43-a48);
+  a48=sin(a28);
+  a52=(a48*a36);
+  a53=(a44*a47);
+  a54=(a49*a42);
+  a53=(a53+a54);
+  a53=(a52*a53);
+  a54=(a49*a44);
+  a28=cos(a28);
+  a28=(a28*a30);
+  a36=(a36*a28);
+  a48=(a48*a41);
+  a36=(a36+a48);
+  a54=(a54*a36);
+  a53=(a53+a54);
+  a43=(a43-a53);
+  a04=(a04+a43);
+  a43=arg[22]? arg[22][7] : 0;
+  a53=(a07*a43);
+  a54=arg[6]? arg[6][7] : 0;
+  a48=(a54*a13);
+  a53=(a53+a48);
+  a48=arg[14]? arg[14][7] : 0;
+  a41=(a48*a01);
+  a28=arg[30]? arg[30][7] : 0;
+  a30=(a05*a28);
+  a41=(a41+a30);
+  a53=(a53+a41);
+  a53=(a22*a53);
+  a41=(a54*a07);
+  a30=(a05*a48);
+  a41=(a41+a30);
+  a41=(a41*a51);
+  a53=(a53-a41);
+  a41=(a54*a01);
+  a30=(a05*a43);
+  a41=(a41+a30);
+  a41=(a52*a41);
+  a30=(a05*a54);
+  a30=(a30*a36);
+  a41=(a41+a30);
+  a53=(a53-a41);
+  a04=(a04+a53);
+  a53=(a40*a48);
+  a41=(a53*a03);
+  a30=(a40*a28);
+  a30=(a06*a30);
+  a41=(a41+a30);
+  a30=(a40*a43);
+  a55=(a09*a30);
+  a56=(a40*a54);
+  a57=(a56*a14);
+  a55=(a55+a57);
+  a41=(a41+a55);
+  a41=(a22*a41);
+  a53=(a06*a53);
+  a55=(a56*a09);
+  a53=(a53+a55);
+  a53=(a53*a51);
+  a41=(a41-a53);
+  a30=(a06*a30);
+  a53=(a56*a03);
+  a30=(a30+a53);
+  a30=(a52*a30);
+  a56=(a56*a06);
+  a56=(a56*a36);
+  a30=(a30+a56);
+  a41=(a41-a30);
+  a04=(a04+a41);
+  a41=(a21*a07);
+  a30=(a05*a23);
+  a41=(a41+a30);
+  a30=arg[1]? arg[1][1] : 0;
+  a56=(2.*a30);
+  a53=arg[17]? arg[17][1] : 0;
+  a56=(a56*a53);
+  a41=(a41*a56);
+  a55=casadi_sq(a30);
+  a57=(a07*a16);
+  a58=(a21*a13);
+  a57=(a57+a58);
+  a58=(a23*a01);
+  a59=(a05*a27);
+  a58=(a58+a59);
+  a57=(a57+a58);
+  a57=(a55*a57);
+  a41=(a41+a57);
+  a57=(2.*a30);
+  a58=arg[9]? arg[9][1] : 0;
+  a59=(a57*a58);
+  a60=(a21*a01);
+  a61=(a05*a16);
+  a60=(a60+a61);
+  a60=(a59*a60);
+  a61=(a05*a21);
+  a62=(2.*a53);
+  a62=(a58*a62);
+  a63=arg[25]? arg[25][1] : 0;
+  a57=(a57*a63);
+  a62=(a62+a57);
+  a61=(a61*a62);
+  a60=(a60+a61);
+  a41=(a41+a60);
+  a04=(a04-a41);
+  a41=-2.5000000000000000e-01;
+  a60=(a41*a23);
+  a61=(a06*a60);
+  a57=(a41*a21);
+  a64=(a57*a09);
+  a61=(a61+a64);
+  a61=(a61*a56);
+  a60=(a60*a03);
+  a64=(a41*a27);
+  a64=(a06*a64);
+  a60=(a60+a64);
+  a41=(a41*a16);
+  a64=(a09*a41);
+  a65=(a57*a14);
+  a64=(a64+a65);
+  a60=(a60+a64);
+  a60=(a55*a60);
+  a61=(a61+a60);
+  a41=(a06*a41);
+  a60=(a57*a03);
+  a41=(a41+a60);
+  a41=(a59*a41);
+  a57=(a57*a06);
+  a57=(a57*a62);
+  a41=(a41+a57);
+  a61=(a61+a41);
+  a04=(a04+a61);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[10]? arg[10][1] : 0;
+  a61=arg[22]? arg[22][2] : 0;
+  a41=casadi_sq(a21);
+  a57=(a41*a01);
+  a60=(2.*a21);
+  a60=(a60*a16);
+  a64=(a05*a60);
+  a57=(a57+a64);
+  a61=(a61+a57);
+  a57=(a02*a03);
+  a64=(a41*a57);
+  a65=(a02*a06);
+  a66=(a65*a60);
+  a64=(a64+a66);
+  a61=(a61+a64);
+  a61=(a04*a61);
+  a64=arg[6]? arg[6][2] : 0;
+  a66=(a05*a41);
+  a64=(a64+a66);
+  a66=(a65*a41);
+  a64=(a64+a66);
+  a66=arg[26]? arg[26][1] : 0;
+  a64=(a64*a66);
+  a61=(a61+a64);
+  a64=arg[14]? arg[14][2] : 0;
+  a67=(a41*a07);
+  a68=(2.*a21);
+  a69=(a68*a23);
+  a70=(a05*a69);
+  a67=(a67+a70);
+  a64=(a64+a67);
+  a67=(a02*a09);
+  a70=(a41*a67);
+  a71=(a65*a69);
+  a70=(a70+a71);
+  a64=(a64+a70);
+  a70=arg[18]? arg[18][1] : 0;
+  a64=(a64*a70);
+  a71=arg[2]? arg[2][1] : 0;
+  a72=arg[30]? arg[30][2] : 0;
+  a73=(a07*a60);
+  a74=(a41*a13);
+  a73=(a73+a74);
+  a74=(a69*a01);
+  a75=(2.*a16);
+  a75=(a23*a75);
+  a68=(a68*a27);
+  a75=(a75+a68);
+  a68=(a05*a75);
+  a74=(a74+a68);
+  a73=(a73+a74);
+  a72=(a72+a73);
+  a67=(a67*a60);
+  a02=(a02*a14);
+  a41=(a41*a02);
+  a67=(a67+a41);
+  a69=(a69*a57);
+  a65=(a65*a75);
+  a69=(a69+a65);
+  a67=(a67+a69);
+  a72=(a72+a67);
+  a72=(a71*a72);
+  a64=(a64+a72);
+  a61=(a61+a64);
+  a64=arg[27]? arg[27][0] : 0;
+  a61=(a61-a64);
+  a64=arg[22]? arg[22][6] : 0;
+  a64=(a58*a64);
+  a72=arg[6]? arg[6][6] : 0;
+  a72=(a72*a63);
+  a64=(a64+a72);
+  a72=arg[14]? arg[14][6] : 0;
+  a72=(a72*a53);
+  a67=arg[30]? arg[30][6] : 0;
+  a67=(a30*a67);
+  a72=(a72+a67);
+  a64=(a64+a72);
+  a61=(a61+a64);
+  a64=(a40*a58);
+  a72=(a19*a64);
+  a67=(a40*a30);
+  a69=(a67*a10);
+  a72=(a72+a69);
+  a69=(a21*a72);
+  a65=(a67*a19);
+  a75=(a65*a23);
+  a69=(a69+a75);
+  a69=(a69*a03);
+  a72=(a72*a16);
+  a64=(a64*a18);
+  a75=(a40*a63);
+  a75=(a19*a75);
+  a64=(a64+a75);
+  a75=(a40*a53);
+  a57=(a10*a75);
+  a41=(a67*a17);
+  a57=(a57+a41);
+  a64=(a64+a57);
+  a64=(a21*a64);
+  a72=(a72+a64);
+  a75=(a19*a75);
+  a67=(a67*a18);
+  a75=(a75+a67);
+  a67=(a23*a75);
+  a64=(a65*a27);
+  a67=(a67+a64);
+  a72=(a72+a67);
+  a72=(a06*a72);
+  a69=(a69+a72);
+  a75=(a21*a75);
+  a72=(a65*a16);
+  a75=(a75+a72);
+  a75=(a09*a75);
+  a65=(a65*a21);
+  a65=(a65*a14);
+  a75=(a75+a65);
+  a69=(a69+a75);
+  a61=(a61+a69);
+  a69=(a40*a26);
+  a75=(a21*a69);
+  a65=(a40*a24);
+  a72=(a65*a23);
+  a75=(a75+a72);
+  a72=-2.;
+  a67=(a72*a01);
+  a67=(a67-a03);
+  a64=(a75*a67);
+  a57=(a72*a05);
+  a57=(a57-a06);
+  a69=(a69*a16);
+  a41=(a40*a34);
+  a41=(a21*a41);
+  a69=(a69+a41);
+  a41=(a40*a35);
+  a02=(a23*a41);
+  a60=(a65*a27);
+  a02=(a02+a60);
+  a69=(a69+a02);
+  a69=(a57*a69);
+  a64=(a64+a69);
+  a69=(a72*a07);
+  a69=(a69-a09);
+  a41=(a21*a41);
+  a02=(a65*a16);
+  a41=(a41+a02);
+  a02=(a69*a41);
+  a65=(a65*a21);
+  a60=(a72*a13);
+  a60=(a60-a14);
+  a73=(a65*a60);
+  a02=(a02+a73);
+  a64=(a64+a02);
+  a64=(a22*a64);
+  a75=(a57*a75);
+  a02=(a65*a69);
+  a75=(a75+a02);
+  a75=(a75*a51);
+  a64=(a64-a75);
+  a41=(a57*a41);
+  a75=(a65*a67);
+  a41=(a41+a75);
+  a41=(a52*a41);
+  a65=(a65*a57);
+  a65=(a65*a36);
+  a41=(a41+a65);
+  a64=(a64-a41);
+  a61=(a61+a64);
+  a64=(a40*a39);
+  a41=(a21*a64);
+  a65=(a40*a49);
+  a75=(a65*a23);
+  a41=(a41+a75);
+  a75=(a57*a41);
+  a02=(a65*a21);
+  a73=(a02*a69);
+  a75=(a75+a73);
+  a75=(a75*a29);
+  a41=(a41*a67);
+  a64=(a64*a16);
+  a73=(a40*a45);
+  a73=(a21*a73);
+  a64=(a64+a73);
+  a73=(a40*a47);
+  a74=(a23*a73);
+  a68=(a65*a27);
+  a74=(a74+a68);
+  a64=(a64+a74);
+  a64=(a57*a64);
+  a41=(a41+a64);
+  a73=(a21*a73);
+  a65=(a65*a16);
+  a73=(a73+a65);
+  a65=(a69*a73);
+  a64=(a02*a60);
+  a65=(a65+a64);
+  a41=(a41+a65);
+  a41=(a31*a41);
+  a75=(a75+a41);
+  a73=(a57*a73);
+  a41=(a02*a67);
+  a73=(a73+a41);
+  a73=(a38*a73);
+  a02=(a02*a57);
+  a02=(a02*a33);
+  a73=(a73+a02);
+  a75=(a75+a73);
+  a61=(a61+a75);
+  a75=(a54*a07);
+  a73=(a05*a48);
+  a75=(a75+a73);
+  a73=(a21*a75);
+  a02=(a05*a54);
+  a41=(a02*a23);
+  a73=(a73+a41);
+  a73=(a73*a29);
+  a75=(a75*a16);
+  a41=(a07*a43);
+  a65=(a54*a13);
+  a41=(a41+a65);
+  a65=(a48*a01);
+  a64=(a05*a28);
+  a65=(a65+a64);
+  a41=(a41+a65);
+  a41=(a21*a41);
+  a75=(a75+a41);
+  a41=(a54*a01);
+  a65=(a05*a43);
+  a41=(a41+a65);
+  a65=(a23*a41);
+  a64=(a02*a27);
+  a65=(a65+a64);
+  a75=(a75+a65);
+  a75=(a31*a75);
+  a73=(a73+a75);
+  a41=(a21*a41);
+  a75=(a02*a16);
+  a41=(a41+a75);
+  a41=(a38*a41);
+  a02=(a02*a21);
+  a02=(a02*a33);
+  a41=(a41+a02);
+  a73=(a73+a41);
+  a61=(a61-a73);
+  a73=(2.*a58);
+  a41=(a19*a73);
+  a02=(2.*a30);
+  a75=(a02*a10);
+  a41=(a41+a75);
+  a75=(a05*a41);
+  a65=(a02*a19);
+  a64=(a65*a07);
+  a75=(a75+a64);
+  a75=(a75*a16);
+  a41=(a41*a01);
+  a73=(a73*a18);
+  a64=(2.*a63);
+  a64=(a19*a64);
+  a73=(a73+a64);
+  a64=(2.*a53);
+  a74=(a10*a64);
+  a68=(a02*a17);
+  a74=(a74+a68);
+  a73=(a73+a74);
+  a73=(a05*a73);
+  a41=(a41+a73);
+  a64=(a19*a64);
+  a02=(a02*a18);
+  a64=(a64+a02);
+  a02=(a07*a64);
+  a73=(a65*a13);
+  a02=(a02+a73);
+  a41=(a41+a02);
+  a41=(a21*a41);
+  a75=(a75+a41);
+  a64=(a05*a64);
+  a41=(a65*a01);
+  a64=(a64+a41);
+  a64=(a23*a64);
+  a65=(a65*a05);
+  a65=(a65*a27);
+  a64=(a64+a65);
+  a75=(a75+a64);
+  a61=(a61+a75);
+  a75=(a20*a48);
+  a64=(a21*a75);
+  a65=(a20*a54);
+  a41=(a65*a23);
+  a64=(a64+a41);
+  a41=(a06*a64);
+  a02=(a65*a21);
+  a73=(a02*a09);
+  a41=(a41+a73);
+  a41=(a41*a29);
+  a64=(a64*a03);
+  a75=(a75*a16);
+  a73=(a20*a28);
+  a73=(a21*a73);
+  a75=(a75+a73);
+  a73=(a20*a43);
+  a74=(a23*a73);
+  a68=(a65*a27);
+  a74=(a74+a68);
+  a75=(a75+a74);
+  a75=(a06*a75);
+  a64=(a64+a75);
+  a73=(a21*a73);
+  a65=(a65*a16);
+  a73=(a73+a65);
+  a65=(a09*a73);
+  a75=(a02*a14);
+  a65=(a65+a75);
+  a64=(a64+a65);
+  a64=(a31*a64);
+  a41=(a41+a64);
+  a73=(a06*a73);
+  a64=(a02*a03);
+  a73=(a73+a64);
+  a73=(a38*a73);
+  a02=(a02*a06);
+  a02=(a02*a33);
+  a73=(a73+a02);
+  a41=(a41+a73);
+  a61=(a61+a41);
+  if (res[0]!=0) res[0][1]=a61;
+  a61=(a01+a03);
+  a26=(a26*a61);
+  a41=(a05+a06);
+  a34=(a41*a34);
+  a26=(a26+a34);
+  a34=(a07+a09);
+  a35=(a34*a35);
+  a73=(a13+a14);
+  a24=(a24*a73);
+  a35=(a35+a24);
+  a26=(a26+a35);
+  a35=arg[28]? arg[28][0] : 0;
+  a26=(a26-a35);
+  a35=(a40*a58);
+  a24=-4.;
+  a02=(a24*a18);
+  a64=(a05*a02);
+  a65=(a24*a19);
+  a75=(a65*a01);
+  a64=(a64+a75);
+  a75=(a22*a64);
+  a74=(a65*a05);
+  a68=(a74*a51);
+  a75=(a75-a68);
+  a68=(a72*a18);
+  a76=(a06*a68);
+  a77=(a72*a19);
+  a78=(a77*a03);
+  a76=(a76+a78);
+  a78=(a22*a76);
+  a79=(a77*a06);
+  a80=(a79*a51);
+  a78=(a78-a80);
+  a75=(a75+a78);
+  a78=(a21*a53);
+  a80=(a30*a16);
+  a78=(a78+a80);
+  a80=(a06*a78);
+  a81=(a30*a21);
+  a82=(a81*a03);
+  a80=(a80+a82);
+  a82=(a31*a80);
+  a83=(a81*a06);
+  a84=(a83*a29);
+  a82=(a82+a84);
+  a75=(a75+a82);
+  a82=(2.*a53);
+  a84=(a05*a82);
+  a85=(2.*a30);
+  a86=(a85*a01);
+  a84=(a84+a86);
+  a86=(a21*a84);
+  a87=(a85*a05);
+  a88=(a87*a16);
+  a86=(a86+a88);
+  a88=(a31*a86);
+  a89=(a87*a21);
+  a90=(a89*a29);
+  a88=(a88+a90);
+  a75=(a75+a88);
+  a35=(a35*a75);
+  a75=(a74*a22);
+  a88=(a79*a22);
+  a75=(a75+a88);
+  a88=(a83*a31);
+  a75=(a75+a88);
+  a88=(a89*a31);
+  a75=(a75+a88);
+  a88=(a40*a63);
+  a75=(a75*a88);
+  a35=(a35+a75);
+  a75=(a24*a10);
+  a88=(a05*a75);
+  a90=(a65*a07);
+  a88=(a88+a90);
+  a90=(a22*a88);
+  a91=(a74*a52);
+  a90=(a90-a91);
+  a91=(a72*a10);
+  a92=(a06*a91);
+  a93=(a77*a09);
+  a92=(a92+a93);
+  a93=(a22*a92);
+  a94=(a79*a52);
+  a93=(a93-a94);
+  a90=(a90+a93);
+  a93=(a21*a58);
+  a94=(a30*a23);
+  a93=(a93+a94);
+  a94=(a06*a93);
+  a95=(a81*a09);
+  a94=(a94+a95);
+  a95=(a31*a94);
+  a96=(a83*a38);
+  a95=(a95+a96);
+  a90=(a90+a95);
+  a95=(2.*a58);
+  a96=(a05*a95);
+  a97=(a85*a07);
+  a96=(a96+a97);
+  a97=(a21*a96);
+  a98=(a87*a23);
+  a97=(a97+a98);
+  a98=(a31*a97);
+  a99=(a89*a38);
+  a98=(a98+a99);
+  a90=(a90+a98);
+  a98=(a40*a53);
+  a90=(a90*a98);
+  a98=(a40*a30);
+  a75=(a75*a01);
+  a24=(a24*a17);
+  a24=(a05*a24);
+  a75=(a75+a24);
+  a02=(a07*a02);
+  a65=(a65*a13);
+  a02=(a02+a65);
+  a75=(a75+a02);
+  a75=(a22*a75);
+  a88=(a88*a51);
+  a75=(a75-a88);
+  a64=(a52*a64);
+  a74=(a74*a36);
+  a64=(a64+a74);
+  a75=(a75-a64);
+  a91=(a91*a03);
+  a64=(a72*a17);
+  a64=(a06*a64);
+  a91=(a91+a64);
+  a68=(a09*a68);
+  a77=(a77*a14);
+  a68=(a68+a77);
+  a91=(a91+a68);
+  a91=(a22*a91);
+  a92=(a92*a51);
+  a91=(a91-a92);
+  a76=(a52*a76);
+  a79=(a79*a36);
+  a76=(a76+a79);
+  a91=(a91-a76);
+  a75=(a75+a91);
+  a94=(a94*a29);
+  a93=(a93*a03);
+  a91=(a58*a16);
+  a76=(a21*a63);
+  a91=(a91+a76);
+  a76=(a23*a53);
+  a79=(a30*a27);
+  a76=(a76+a79);
+  a91=(a91+a76);
+  a91=(a06*a91);
+  a93=(a93+a91);
+  a78=(a09*a78);
+  a81=(a81*a14);
+  a78=(a78+a81);
+  a93=(a93+a78);
+  a93=(a31*a93);
+  a94=(a94+a93);
+  a80=(a38*a80);
+  a83=(a83*a33);
+  a80=(a80+a83);
+  a94=(a94+a80);
+  a75=(a75+a94);
+  a97=(a97*a29);
+  a96=(a96*a16);
+  a95=(a95*a01);
+  a94=(2.*a63);
+  a94=(a05*a94);
+  a95=(a95+a94);
+  a82=(a07*a82);
+  a85=(a85*a13);
+  a82=(a82+a85);
+  a95=(a95+a82);
+  a95=(a21*a95);
+  a96=(a96+a95);
+  a84=(a23*a84);
+  a87=(a87*a27);
+  a84=(a84+a87);
+  a96=(a96+a84);
+  a96=(a31*a96);
+  a97=(a97+a96);
+  a86=(a38*a86);
+  a89=(a89*a33);
+  a86=(a86+a89);
+  a97=(a97+a86);
+  a75=(a75+a97);
+  a98=(a98*a75);
+  a90=(a90+a98);
+  a35=(a35+a90);
+  a26=(a26+a35);
+  a35=(a15*a00);
+  a90=(a12*a25);
+  a35=(a35+a90);
+  a35=(a35*a29);
+  a90=(a00*a32);
+  a98=(a15*a08);
+  a90=(a90+a98);
+  a25=(a25*a11);
+  a37=(a12*a37);
+  a25=(a25+a37);
+  a90=(a90+a25);
+  a90=(a31*a90);
+  a35=(a35+a90);
+  a90=(a15*a11);
+  a32=(a12*a32);
+  a90=(a90+a32);
+  a90=(a38*a90);
+  a15=(a12*a15);
+  a15=(a15*a33);
+  a90=(a90+a15);
+  a35=(a35+a90);
+  a26=(a26+a35);
+  a35=(a40*a04);
+  a90=(a21*a35);
+  a15=(a40*a71);
+  a32=(a15*a23);
+  a90=(a90+a32);
+  a32=(a90*a67);
+  a35=(a35*a16);
+  a25=(a40*a66);
+  a25=(a21*a25);
+  a35=(a35+a25);
+  a25=(a40*a70);
+  a37=(a23*a25);
+  a98=(a15*a27);
+  a37=(a37+a98);
+  a35=(a35+a37);
+  a35=(a57*a35);
+  a32=(a32+a35);
+  a25=(a21*a25);
+  a35=(a15*a16);
+  a25=(a25+a35);
+  a35=(a69*a25);
+  a15=(a15*a21);
+  a37=(a15*a60);
+  a35=(a35+a37);
+  a32=(a32+a35);
+  a32=(a22*a32);
+  a90=(a57*a90);
+  a35=(a15*a69);
+  a90=(a90+a35);
+  a90=(a90*a51);
+  a32=(a32-a90);
+  a25=(a57*a25);
+  a90=(a15*a67);
+  a25=(a25+a90);
+  a25=(a52*a25);
+  a15=(a15*a57);
+  a15=(a15*a36);
+  a25=(a25+a15);
+  a32=(a32-a25);
+  a26=(a26+a32);
+  if (res[0]!=0) res[0][2]=a26;
+  a39=(a39*a61);
+  a41=(a41*a45);
+  a39=(a39+a41);
+  a34=(a34*a47);
+  a49=(a49*a73);
+  a34=(a34+a49);
+  a39=(a39+a34);
+  a34=arg[29]? arg[29][0] : 0;
+  a39=(a39-a34);
+  a34=(a07*a43);
+  a49=(a54*a13);
+  a34=(a34+a49);
+  a49=(a48*a01);
+  a73=(a05*a28);
+  a49=(a49+a73);
+  a34=(a34+a49);
+  a39=(a39+a34);
+  a48=(a48*a03);
+  a28=(a06*a28);
+  a48=(a48+a28);
+  a43=(a09*a43);
+  a54=(a54*a14);
+  a43=(a43+a54);
+  a48=(a48+a43);
+  a39=(a39+a48);
+  a48=(a00*a42);
+  a08=(a44*a08);
+  a48=(a48+a08);
+  a08=(a46*a11);
+  a50=(a12*a50);
+  a08=(a08+a50);
+  a48=(a48+a08);
+  a48=(a22*a48);
+  a00=(a44*a00);
+  a46=(a12*a46);
+  a00=(a00+a46);
+  a00=(a00*a51);
+  a48=(a48-a00);
+  a11=(a44*a11);
+  a42=(a12*a42);
+  a11=(a11+a42);
+  a11=(a52*a11);
+  a12=(a12*a44);
+  a12=(a12*a36);
+  a11=(a11+a12);
+  a48=(a48-a11);
+  a39=(a39+a48);
+  a04=(a40*a04);
+  a48=(a21*a04);
+  a71=(a40*a71);
+  a11=(a71*a23);
+  a48=(a48+a11);
+  a11=(a57*a48);
+  a12=(a71*a21);
+  a44=(a12*a69);
+  a11=(a11+a44);
+  a11=(a11*a29);
+  a48=(a48*a67);
+  a04=(a04*a16);
+  a66=(a40*a66);
+  a66=(a21*a66);
+  a04=(a04+a66);
+  a40=(a40*a70);
+  a70=(a23*a40);
+  a66=(a71*a27);
+  a70=(a70+a66);
+  a04=(a04+a70);
+  a04=(a57*a04);
+  a48=(a48+a04);
+  a40=(a21*a40);
+  a71=(a71*a16);
+  a40=(a40+a71);
+  a69=(a69*a40);
+  a60=(a12*a60);
+  a69=(a69+a60);
+  a48=(a48+a69);
+  a48=(a31*a48);
+  a11=(a11+a48);
+  a40=(a57*a40);
+  a67=(a12*a67);
+  a40=(a40+a67);
+  a40=(a38*a40);
+  a12=(a12*a57);
+  a12=(a12*a33);
+  a40=(a40+a12);
+  a11=(a11+a40);
+  a39=(a39+a11);
+  a11=(a19*a58);
+  a40=(a30*a10);
+  a11=(a11+a40);
+  a40=(a06*a11);
+  a12=(a30*a19);
+  a57=(a12*a09);
+  a40=(a40+a57);
+  a40=(a40*a29);
+  a11=(a11*a03);
+  a57=(a58*a18);
+  a67=(a19*a63);
+  a57=(a57+a67);
+  a67=(a10*a53);
+  a48=(a30*a17);
+  a67=(a67+a48);
+  a57=(a57+a67);
+  a57=(a06*a57);
+  a11=(a11+a57);
+  a57=(a19*a53);
+  a67=(a30*a18);
+  a57=(a57+a67);
+  a67=(a09*a57);
+  a48=(a12*a14);
+  a67=(a67+a48);
+  a11=(a11+a67);
+  a11=(a31*a11);
+  a40=(a40+a11);
+  a57=(a06*a57);
+  a11=(a12*a03);
+  a57=(a57+a11);
+  a57=(a38*a57);
+  a12=(a12*a06);
+  a12=(a12*a33);
+  a57=(a57+a12);
+  a40=(a40+a57);
+  a39=(a39-a40);
+  a40=(a21*a07);
+  a57=(a05*a23);
+  a40=(a40+a57);
+  a57=(a40*a56);
+  a12=(a07*a16);
+  a11=(a21*a13);
+  a12=(a12+a11);
+  a11=(a23*a01);
+  a67=(a05*a27);
+  a11=(a11+a67);
+  a12=(a12+a11);
+  a12=(a55*a12);
+  a57=(a57+a12);
+  a12=(a21*a01);
+  a11=(a05*a16);
+  a12=(a12+a11);
+  a11=(a59*a12);
+  a67=(a05*a21);
+  a48=(a67*a62);
+  a11=(a11+a48);
+  a57=(a57+a11);
+  a57=(a22*a57);
+  a40=(a55*a40);
+  a11=(a67*a59);
+  a40=(a40+a11);
+  a40=(a40*a51);
+  a57=(a57-a40);
+  a12=(a55*a12);
+  a40=(a67*a56);
+  a12=(a12+a40);
+  a12=(a52*a12);
+  a67=(a67*a55);
+  a67=(a67*a36);
+  a12=(a12+a67);
+  a57=(a57-a12);
+  a39=(a39-a57);
+  a58=(a72*a58);
+  a57=(a19*a58);
+  a30=(a72*a30);
+  a12=(a30*a10);
+  a57=(a57+a12);
+  a12=(a05*a57);
+  a67=(a30*a19);
+  a40=(a67*a07);
+  a12=(a12+a40);
+  a12=(a12*a29);
+  a57=(a57*a01);
+  a58=(a58*a18);
+  a63=(a72*a63);
+  a63=(a19*a63);
+  a58=(a58+a63);
+  a72=(a72*a53);
+  a10=(a10*a72);
+  a17=(a30*a17);
+  a10=(a10+a17);
+  a58=(a58+a10);
+  a58=(a05*a58);
+  a57=(a57+a58);
+  a19=(a19*a72);
+  a30=(a30*a18);
+  a19=(a19+a30);
+  a07=(a07*a19);
+  a13=(a67*a13);
+  a07=(a07+a13);
+  a57=(a57+a07);
+  a31=(a31*a57);
+  a12=(a12+a31);
+  a19=(a05*a19);
+  a01=(a67*a01);
+  a19=(a19+a01);
+  a38=(a38*a19);
+  a67=(a67*a05);
+  a67=(a67*a33);
+  a38=(a38+a67);
+  a12=(a12+a38);
+  a39=(a39+a12);
+  a23=(a20*a23);
+  a12=(a06*a23);
+  a21=(a20*a21);
+  a38=(a21*a09);
+  a12=(a12+a38);
+  a38=(a12*a56);
+  a23=(a23*a03);
+  a27=(a20*a27);
+  a27=(a06*a27);
+  a23=(a23+a27);
+  a20=(a20*a16);
+  a09=(a09*a20);
+  a14=(a21*a14);
+  a09=(a09+a14);
+  a23=(a23+a09);
+  a23=(a55*a23);
+  a38=(a38+a23);
+  a20=(a06*a20);
+  a03=(a21*a03);
+  a20=(a20+a03);
+  a03=(a59*a20);
+  a21=(a21*a06);
+  a62=(a21*a62);
+  a03=(a03+a62);
+  a38=(a38+a03);
+  a22=(a22*a38);
+  a12=(a55*a12);
+  a59=(a21*a59);
+  a12=(a12+a59);
+  a12=(a12*a51);
+  a22=(a22-a12);
+  a20=(a55*a20);
+  a56=(a21*a56);
+  a20=(a20+a56);
+  a52=(a52*a20);
+  a21=(a21*a55);
+  a21=(a21*a36);
+  a52=(a52+a21);
+  a22=(a22-a52);
+  a39=(a39+a22);
+  if (res[0]!=0) res[0][3]=a39;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_residual_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_residual_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_residual_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_residual_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_residual_n_in(void) { return 31;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_residual_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_dm_residual_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_residual_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "qddot";
+    case 3: return "tau";
+    case 4: return "F_t";
+    case 5: return "F_g";
+    case 6: return "params";
+    case 7: return "out_res";
+    case 8: return "fwd_q";
+    case 9: return "fwd_qdot";
+    case 10: return "fwd_qddot";
+    case 11: return "fwd_tau";
+    case 12: return "fwd_F_t";
+    case 13: return "fwd_F_g";
+    case 14: return "fwd_params";
+    case 15: return "out_fwd_res";
+    case 16: return "fwd2_q";
+    case 17: return "fwd2_qdot";
+    case 18: return "fwd2_qddot";
+    case 19: return "fwd2_tau";
+    case 20: return "fwd2_F_t";
+    case 21: return "fwd2_F_g";
+    case 22: return "fwd2_params";
+    case 23: return "fwd2_out_res";
+    case 24: return "fwd2_fwd_q";
+    case 25: return "fwd2_fwd_qdot";
+    case 26: return "fwd2_fwd_qddot";
+    case 27: return "fwd2_fwd_tau";
+    case 28: return "fwd2_fwd_F_t";
+    case 29: return "fwd2_fwd_F_g";
+    case 30: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_residual_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_res";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_residual_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    case 7: return casadi_s4;
+    case 8: return casadi_s0;
+    case 9: return casadi_s0;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s1;
+    case 15: return casadi_s4;
+    case 16: return casadi_s0;
+    case 17: return casadi_s0;
+    case 18: return casadi_s0;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s1;
+    case 23: return casadi_s4;
+    case 24: return casadi_s0;
+    case 25: return casadi_s0;
+    case 26: return casadi_s0;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s49;
+    case 30: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_residual_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_residual_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 31;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 31*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],adj_res[4],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_qddot[4x1,0nz],out_adj_tau[1x1,0nz],out_adj_F_t[1x1,0nz],out_adj_F_g[1x1,0nz],out_adj_params[8x1,0nz])->(jac_adj_q_q[4x4,4nz],jac_adj_q_qdot[4x4,4nz],jac_adj_q_qddot[4x4,7nz],jac_adj_q_tau[4x1,0nz],jac_adj_q_F_t[4x1,0nz],jac_adj_q_F_g[4x1,0nz],jac_adj_q_params[4x8,7nz],jac_adj_q_out_res[4x4,0nz],jac_adj_q_adj_res[4x4,8nz],jac_adj_qdot_q[4x4,4nz],jac_adj_qdot_qdot[4x4,3nz],jac_adj_qdot_qddot[4x4,0nz],jac_adj_qdot_tau[4x1,0nz],jac_adj_qdot_F_t[4x1,0nz],jac_adj_qdot_F_g[4x1,0nz],jac_adj_qdot_params[4x8,6nz],jac_adj_qdot_out_res[4x4,0nz],jac_adj_qdot_adj_res[4x4,8nz],jac_adj_qddot_q[4x4,7nz],jac_adj_qddot_qdot[4x4,0nz],jac_adj_qddot_qddot[4x4,0nz],jac_adj_qddot_tau[4x1,0nz],jac_adj_qddot_F_t[4x1,0nz],jac_adj_qddot_F_g[4x1,0nz],jac_adj_qddot_params[4x8,9nz],jac_adj_qddot_out_res[4x4,0nz],jac_adj_qddot_adj_res[4x4,12nz],jac_adj_tau_q[1x4,0nz],jac_adj_tau_qdot[1x4,0nz],jac_adj_tau_qddot[1x4,0nz],jac_adj_tau_tau[1x1,0nz],jac_adj_tau_F_t[1x1,0nz],jac_adj_tau_F_g[1x1,0nz],jac_adj_tau_params[1x8,0nz],jac_adj_tau_out_res[1x4,0nz],jac_adj_tau_adj_res[1x4,1nz],jac_adj_F_t_q[1x4,0nz],jac_adj_F_t_qdot[1x4,0nz],jac_adj_F_t_qddot[1x4,0nz],jac_adj_F_t_tau[1x1,0nz],jac_adj_F_t_F_t[1x1,0nz],jac_adj_F_t_F_g[1x1,0nz],jac_adj_F_t_params[1x8,0nz],jac_adj_F_t_out_res[1x4,0nz],jac_adj_F_t_adj_res[1x4,1nz],jac_adj_F_g_q[1x4,0nz],jac_adj_F_g_qdot[1x4,0nz],jac_adj_F_g_qddot[1x4,0nz],jac_adj_F_g_tau[1x1,0nz],jac_adj_F_g_F_t[1x1,0nz],jac_adj_F_g_F_g[1x1,0nz],jac_adj_F_g_params[1x8,0nz],jac_adj_F_g_out_res[1x4,0nz],jac_adj_F_g_adj_res[1x4,1nz],jac_adj_params_q[8x4,7nz],jac_adj_params_qdot[8x4,6nz],jac_adj_params_qddot[8x4,9nz],jac_adj_params_tau[8x1,0nz],jac_adj_params_F_t[8x1,0nz],jac_adj_params_F_g[8x1,0nz],jac_adj_params_params[8x8,6nz],jac_adj_params_out_res[8x4,0nz],jac_adj_params_adj_res[8x4,16nz]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  casadi_real a144, a145, a146, a147, a148, a149, a150;
+  a000=2.5000000000000000e-01;
+  a001=arg[6]? arg[6][1] : 0;
+  a002=(a000*a001);
+  a003=arg[2]? arg[2][1] : 0;
+  a004=arg[8]? arg[8][1] : 0;
+  a005=(a003*a004);
+  a006=(a002*a005);
+  a007=arg[6]? arg[6][0] : 0;
+  a008=(a007*a005);
+  a006=(a006+a008);
+  a006=(2.*a006);
+  if (res[0]!=0) res[0][0]=a006;
+  a006=arg[0]? arg[0][1] : 0;
+  a008=cos(a006);
+  a009=arg[8]? arg[8][3] : 0;
+  a010=-2.;
+  a011=(a010*a007);
+  a011=(a011-a001);
+  a012=5.0000000000000000e-01;
+  a013=(a012*a003);
+  a014=(a011*a013);
+  a014=(a009*a014);
+  a015=arg[1]? arg[1][1] : 0;
+  a016=(a012*a015);
+  a017=arg[8]? arg[8][2] : 0;
+  a018=(a016*a017);
+  a019=(2.*a015);
+  a020=(a019*a007);
+  a021=(a018*a020);
+  a014=(a014+a021);
+  a021=(a001*a015);
+  a022=(a018*a021);
+  a014=(a014+a022);
+  a022=-5.0000000000000000e-01;
+  a023=arg[6]? arg[6][7] : 0;
+  a024=(a022*a023);
+  a025=(a001*a024);
+  a025=(a004*a025);
+  a014=(a014+a025);
+  a025=(a007*a023);
+  a026=(a004*a025);
+  a014=(a014-a026);
+  a026=arg[2]? arg[2][3] : 0;
+  a027=(a012*a026);
+  a028=(a011*a027);
+  a028=(a004*a028);
+  a014=(a014+a028);
+  a014=(a008*a014);
+  a028=sin(a006);
+  a029=casadi_sq(a015);
+  a030=(a022*a001);
+  a031=(a029*a030);
+  a031=(a009*a031);
+  a032=(a029*a007);
+  a032=(a009*a032);
+  a031=(a031-a032);
+  a032=(a012*a003);
+  a033=(a011*a032);
+  a033=(a017*a033);
+  a031=(a031+a033);
+  a033=arg[2]? arg[2][2] : 0;
+  a034=(a012*a033);
+  a035=(a011*a034);
+  a035=(a004*a035);
+  a031=(a031+a035);
+  a031=(a028*a031);
+  a014=(a014-a031);
+  if (res[0]!=0) res[0][1]=a014;
+  a014=sin(a006);
+  a031=(a009*a014);
+  a035=(a029*a031);
+  a036=(a007*a035);
+  a037=(a009*a014);
+  a038=(a029*a037);
+  a039=(a001*a038);
+  a039=(a022*a039);
+  a036=(a036-a039);
+  a039=cos(a006);
+  a040=(a009*a039);
+  a041=(a011*a040);
+  a042=(a013*a041);
+  a036=(a036+a042);
+  a042=(a017*a014);
+  a043=(a011*a042);
+  a044=(a032*a043);
+  a036=(a036-a044);
+  a044=(a018*a039);
+  a045=(a020*a044);
+  a036=(a036+a045);
+  a045=(a018*a039);
+  a046=(a001*a045);
+  a047=(a015*a046);
+  a036=(a036+a047);
+  a047=(a004*a039);
+  a048=(a001*a047);
+  a049=(a024*a048);
+  a036=(a036+a049);
+  a049=(a004*a039);
+  a050=(a025*a049);
+  a036=(a036-a050);
+  a050=(a004*a039);
+  a051=(a011*a050);
+  a052=(a027*a051);
+  a036=(a036+a052);
+  a052=(a004*a014);
+  a053=(a011*a052);
+  a054=(a034*a053);
+  a036=(a036-a054);
+  if (res[0]!=0) res[0][2]=a036;
+  a036=(a010*a015);
+  a054=arg[1]? arg[1][0] : 0;
+  a055=(a036*a054);
+  a056=(a055*a007);
+  a057=(a056*a009);
+  a058=(a015*a054);
+  a059=(a058*a001);
+  a060=(a059*a009);
+  a057=(a057-a060);
+  a060=arg[0]? arg[0][0] : 0;
+  a061=(a013*a060);
+  a062=(a061*a011);
+  a063=(a062*a009);
+  a057=(a057+a063);
+  a063=arg[2]? arg[2][0] : 0;
+  a064=(a022*a001);
+  a064=(a064-a007);
+  a065=(a063*a064);
+  a066=(a065*a017);
+  a057=(a057+a066);
+  a066=(a020*a060);
+  a067=(a066*a018);
+  a057=(a057+a067);
+  a067=(a015*a060);
+  a068=(a067*a001);
+  a069=(a068*a018);
+  a057=(a057+a069);
+  a069=(a024*a060);
+  a070=(a069*a001);
+  a071=(a070*a004);
+  a057=(a057+a071);
+  a071=(a025*a060);
+  a072=(a071*a004);
+  a057=(a057-a072);
+  a072=(a027*a060);
+  a073=(a072*a011);
+  a074=(a073*a004);
+  a057=(a057+a074);
+  a074=(a033*a064);
+  a075=arg[8]? arg[8][0] : 0;
+  a076=(a074*a075);
+  a057=(a057+a076);
+  a076=sin(a006);
+  a057=(a057*a076);
+  a076=(a022*a060);
+  a077=(a076*a001);
+  a078=(a077*a029);
+  a079=(a078*a009);
+  a080=(a007*a060);
+  a081=(a080*a029);
+  a082=(a081*a009);
+  a079=(a079-a082);
+  a082=(a012*a001);
+  a082=(a007+a082);
+  a083=(a063*a082);
+  a084=(a083*a009);
+  a079=(a079+a084);
+  a084=(a032*a060);
+  a085=(a084*a011);
+  a086=(a085*a017);
+  a079=(a079+a086);
+  a086=(a010*a054);
+  a087=(a086*a001);
+  a088=(a087*a018);
+  a079=(a079+a088);
+  a088=-4.;
+  a089=(a088*a054);
+  a090=(a089*a007);
+  a091=(a090*a018);
+  a079=(a079+a091);
+  a091=(a034*a060);
+  a092=(a091*a011);
+  a093=(a092*a004);
+  a079=(a079+a093);
+  a093=(a012*a023);
+  a094=(a093*a001);
+  a095=(a094*a075);
+  a079=(a079+a095);
+  a095=(a007*a023);
+  a096=(a095*a075);
+  a079=(a079+a096);
+  a096=(a026*a082);
+  a097=(a096*a075);
+  a079=(a079+a097);
+  a097=cos(a006);
+  a079=(a079*a097);
+  a057=(a057+a079);
+  a057=(-a057);
+  if (res[0]!=0) res[0][3]=a057;
+  a057=(2.*a015);
+  a079=(a007*a057);
+  a079=(a004*a079);
+  a097=(a001*a004);
+  a098=(a012*a015);
+  a099=(a097*a098);
+  a079=(a079+a099);
+  if (res[1]!=0) res[1][0]=a079;
+  a079=(a007*a036);
+  a079=(a009*a079);
+  a099=(a001*a015);
+  a099=(a009*a099);
+  a079=(a079-a099);
+  a079=(a008*a079);
+  a099=(a010*a001);
+  a100=(a018*a099);
+  a101=(a088*a007);
+  a102=(a018*a101);
+  a100=(a100+a102);
+  a100=(a028*a100);
+  a079=(a079-a100);
+  if (res[1]!=0) res[1][1]=a079;
+  a079=cos(a006);
+  a100=(a079*a009);
+  a102=(2.*a015);
+  a103=(a100*a102);
+  a104=(a001*a103);
+  a104=(a022*a104);
+  a105=(a079*a009);
+  a106=(a105*a102);
+  a107=(a007*a106);
+  a104=(a104-a107);
+  a006=sin(a006);
+  a107=(a006*a018);
+  a108=(2.*a007);
+  a109=(a107*a108);
+  a110=(a012*a017);
+  a111=(a006*a110);
+  a112=(a020*a111);
+  a109=(a109+a112);
+  a104=(a104+a109);
+  a109=(a006*a018);
+  a112=(a001*a109);
+  a113=(a006*a110);
+  a114=(a001*a113);
+  a115=(a015*a114);
+  a115=(a112+a115);
+  a104=(a104+a115);
+  a115=(2.*a054);
+  a116=(a007*a115);
+  a116=(a004*a116);
+  a104=(a104+a116);
+  a116=(a012*a054);
+  a117=(a097*a116);
+  a104=(a104+a117);
+  a117=-2.5000000000000000e-01;
+  a118=(a075*a102);
+  a119=(a001*a118);
+  a119=(a117*a119);
+  a104=(a104+a119);
+  a119=(a075*a102);
+  a120=(a007*a119);
+  a104=(a104-a120);
+  if (res[1]!=0) res[1][2]=a104;
+  a104=(a010*a054);
+  a120=(a007*a104);
+  a120=(a009*a120);
+  a121=(a001*a054);
+  a121=(a009*a121);
+  a120=(a120-a121);
+  a108=(a060*a108);
+  a121=(a018*a108);
+  a122=(a066*a110);
+  a121=(a121+a122);
+  a120=(a120+a121);
+  a121=(a001*a060);
+  a122=(a018*a121);
+  a123=(a068*a110);
+  a122=(a122+a123);
+  a120=(a120+a122);
+  a120=(a008*a120);
+  a122=(a077*a102);
+  a122=(a009*a122);
+  a102=(a080*a102);
+  a102=(a009*a102);
+  a122=(a122-a102);
+  a102=(a087*a110);
+  a122=(a122+a102);
+  a102=(a090*a110);
+  a122=(a122+a102);
+  a122=(a028*a122);
+  a120=(a120-a122);
+  if (res[1]!=0) res[1][3]=a120;
+  a120=(a017*a064);
+  a120=(a008*a120);
+  a122=(a009*a082);
+  a122=(a028*a122);
+  a120=(a120-a122);
+  if (res[2]!=0) res[2][0]=a120;
+  a120=(a006*a009);
+  a122=(a011*a120);
+  a102=(a012*a122);
+  a123=(a079*a017);
+  a124=(a011*a123);
+  a125=(a012*a124);
+  a102=(a102+a125);
+  a125=(2.*a060);
+  a126=(a002*a004);
+  a127=(a007*a004);
+  a126=(a126+a127);
+  a126=(a125*a126);
+  a102=(a102+a126);
+  if (res[2]!=0) res[2][1]=a102;
+  a102=(a012*a060);
+  a126=(a011*a102);
+  a126=(a009*a126);
+  a126=(a008*a126);
+  a127=(a012*a060);
+  a128=(a011*a127);
+  a128=(a017*a128);
+  a128=(a028*a128);
+  a126=(a126-a128);
+  if (res[2]!=0) res[2][2]=a126;
+  a126=(a079*a004);
+  a128=(a011*a126);
+  a129=(a012*a128);
+  if (res[2]!=0) res[2][3]=a129;
+  a129=(a075*a064);
+  a129=(a008*a129);
+  a130=(a012*a060);
+  a131=(a011*a130);
+  a131=(a004*a131);
+  a131=(a028*a131);
+  a129=(a129-a131);
+  if (res[2]!=0) res[2][4]=a129;
+  a129=(a006*a004);
+  a131=(a011*a129);
+  a132=(a012*a131);
+  if (res[2]!=0) res[2][5]=a132;
+  a132=(a012*a060);
+  a133=(a011*a132);
+  a133=(a004*a133);
+  a133=(a008*a133);
+  a134=(a075*a082);
+  a134=(a028*a134);
+  a133=(a133-a134);
+  if (res[2]!=0) res[2][6]=a133;
+  a133=(a010*a120);
+  a134=(a013*a133);
+  a135=(a029*a105);
+  a134=(a134-a135);
+  a136=(a010*a123);
+  a137=(a032*a136);
+  a134=(a134+a137);
+  a137=(a107*a019);
+  a134=(a134+a137);
+  a137=(a057*a054);
+  a138=(a004*a137);
+  a134=(a134+a138);
+  a138=(a006*a004);
+  a139=(a138*a023);
+  a134=(a134-a139);
+  a139=(a010*a129);
+  a140=(a027*a139);
+  a134=(a134+a140);
+  a140=(a010*a126);
+  a141=(a034*a140);
+  a134=(a134+a141);
+  a141=(a125*a005);
+  a134=(a134+a141);
+  a141=(a029*a075);
+  a134=(a134-a141);
+  if (res[6]!=0) res[6][0]=a134;
+  a134=(a009*a055);
+  a142=(a010*a061);
+  a142=(a009*a142);
+  a134=(a134+a142);
+  a142=(a017*a063);
+  a134=(a134-a142);
+  a142=(a060*a019);
+  a143=(a018*a142);
+  a134=(a134+a143);
+  a143=(a060*a023);
+  a143=(a004*a143);
+  a134=(a134-a143);
+  a143=(a010*a072);
+  a143=(a004*a143);
+  a134=(a134+a143);
+  a143=(a075*a033);
+  a134=(a134-a143);
+  a134=(a008*a134);
+  a143=(a009*a063);
+  a144=(a029*a060);
+  a144=(a009*a144);
+  a143=(a143-a144);
+  a144=(a010*a084);
+  a144=(a017*a144);
+  a143=(a143+a144);
+  a144=(a018*a089);
+  a143=(a143+a144);
+  a144=(a010*a091);
+  a144=(a004*a144);
+  a143=(a143+a144);
+  a144=(a075*a023);
+  a143=(a143+a144);
+  a144=(a075*a026);
+  a143=(a143+a144);
+  a143=(a028*a143);
+  a134=(a134-a143);
+  if (res[6]!=0) res[6][1]=a134;
+  a134=(a029*a100);
+  a143=(a022*a134);
+  a144=(a013*a120);
+  a143=(a143-a144);
+  a144=(a032*a123);
+  a143=(a143-a144);
+  a144=(a015*a109);
+  a143=(a143+a144);
+  a144=(a006*a004);
+  a145=(a024*a144);
+  a143=(a143+a145);
+  a145=(a027*a129);
+  a143=(a143-a145);
+  a145=(a034*a126);
+  a143=(a143-a145);
+  a145=(a098*a054);
+  a146=(a145*a004);
+  a143=(a143+a146);
+  a146=(a000*a005);
+  a146=(a125*a146);
+  a143=(a143+a146);
+  a146=(a029*a075);
+  a147=(a117*a146);
+  a143=(a143+a147);
+  if (res[6]!=0) res[6][2]=a143;
+  a143=(a022*a063);
+  a143=(a017*a143);
+  a147=(a009*a058);
+  a148=(a009*a061);
+  a147=(a147+a148);
+  a143=(a143-a147);
+  a147=(a018*a067);
+  a143=(a143+a147);
+  a147=(a004*a069);
+  a143=(a143+a147);
+  a147=(a004*a072);
+  a143=(a143-a147);
+  a147=(a022*a033);
+  a147=(a075*a147);
+  a143=(a143+a147);
+  a143=(a008*a143);
+  a147=(a029*a076);
+  a147=(a009*a147);
+  a148=(a012*a063);
+  a148=(a009*a148);
+  a147=(a147+a148);
+  a148=(a017*a084);
+  a147=(a147-a148);
+  a148=(a018*a086);
+  a147=(a147+a148);
+  a148=(a004*a091);
+  a147=(a147-a148);
+  a148=(a075*a093);
+  a147=(a147+a148);
+  a148=(a012*a026);
+  a148=(a075*a148);
+  a147=(a147+a148);
+  a147=(a028*a147);
+  a143=(a143-a147);
+  if (res[6]!=0) res[6][3]=a143;
+  if (res[6]!=0) res[6][4]=a075;
+  a143=(a001*a144);
+  a147=(a022*a143);
+  a148=(a138*a007);
+  a147=(a147-a148);
+  if (res[6]!=0) res[6][5]=a147;
+  a147=(a022*a060);
+  a148=(a001*a147);
+  a148=(a004*a148);
+  a149=(a060*a007);
+  a149=(a004*a149);
+  a148=(a148-a149);
+  a148=(a008*a148);
+  a149=(a012*a001);
+  a149=(a075*a149);
+  a150=(a075*a007);
+  a149=(a149+a150);
+  a149=(a028*a149);
+  a148=(a148-a149);
+  if (res[6]!=0) res[6][6]=a148;
+  a148=(a001*a029);
+  a148=(a117*a148);
+  a149=(a007*a029);
+  a148=(a148-a149);
+  a149=arg[6]? arg[6][4] : 0;
+  a148=(a148+a149);
+  if (res[8]!=0) res[8][0]=a148;
+  a074=(a008*a074);
+  a094=(a094+a095);
+  a094=(a094+a096);
+  a094=(a028*a094);
+  a074=(a074-a094);
+  if (res[8]!=0) res[8][1]=a074;
+  a074=(a001*a006);
+  a094=(a024*a074);
+  a096=(a137*a007);
+  a094=(a094+a096);
+  a025=(a025*a006);
+  a094=(a094-a025);
+  a025=(a011*a006);
+  a096=(a027*a025);
+  a094=(a094+a096);
+  a096=(a011*a079);
+  a095=(a034*a096);
+  a094=(a094+a095);
+  a095=(a145*a001);
+  a094=(a094+a095);
+  a095=(a002*a003);
+  a148=(a007*a003);
+  a095=(a095+a148);
+  a125=(a125*a095);
+  a094=(a094+a125);
+  if (res[8]!=0) res[8][2]=a094;
+  a070=(a070-a071);
+  a070=(a070+a073);
+  a070=(a008*a070);
+  a092=(a028*a092);
+  a070=(a070-a092);
+  if (res[8]!=0) res[8][3]=a070;
+  a070=(a011*a079);
+  a092=(a032*a070);
+  a073=(a006*a016);
+  a071=(a020*a073);
+  a092=(a092+a071);
+  a071=(a006*a016);
+  a094=(a001*a071);
+  a125=(a015*a094);
+  a092=(a092+a125);
+  if (res[8]!=0) res[8][4]=a092;
+  a092=(a066*a016);
+  a065=(a065+a092);
+  a092=(a068*a016);
+  a065=(a065+a092);
+  a065=(a008*a065);
+  a092=(a087*a016);
+  a085=(a085+a092);
+  a092=(a090*a016);
+  a085=(a085+a092);
+  a085=(a028*a085);
+  a065=(a065-a085);
+  if (res[8]!=0) res[8][5]=a065;
+  a065=(a029*a079);
+  a085=(a001*a065);
+  a085=(a022*a085);
+  a092=(a029*a079);
+  a125=(a007*a092);
+  a085=(a085-a125);
+  a011=(a011*a006);
+  a125=(a013*a011);
+  a085=(a085+a125);
+  if (res[8]!=0) res[8][6]=a085;
+  a056=(a056-a059);
+  a056=(a056+a062);
+  a008=(a008*a056);
+  a078=(a078-a081);
+  a078=(a078+a083);
+  a028=(a028*a078);
+  a008=(a008-a028);
+  if (res[8]!=0) res[8][7]=a008;
+  a008=(a007*a004);
+  a028=(a057*a008);
+  a078=(a098*a097);
+  a028=(a028+a078);
+  if (res[9]!=0) res[9][0]=a028;
+  a028=(a007*a107);
+  a028=(2.*a028);
+  a028=(a028+a112);
+  a021=(a006*a021);
+  a020=(a006*a020);
+  a021=(a021+a020);
+  a021=(a017*a021);
+  a021=(a012*a021);
+  a028=(a028+a021);
+  a008=(a054*a008);
+  a008=(2.*a008);
+  a028=(a028+a008);
+  a008=(a054*a097);
+  a008=(a012*a008);
+  a028=(a028+a008);
+  a008=(2.*a015);
+  a030=(a100*a030);
+  a021=(a105*a007);
+  a030=(a030-a021);
+  a021=(a117*a001);
+  a021=(a075*a021);
+  a030=(a030+a021);
+  a021=(a075*a007);
+  a030=(a030-a021);
+  a030=(a008*a030);
+  a028=(a028+a030);
+  if (res[9]!=0) res[9][1]=a028;
+  a028=(a009*a039);
+  a030=(a007*a028);
+  a021=(a036*a030);
+  a020=(a009*a039);
+  a112=(a001*a020);
+  a078=(a015*a112);
+  a021=(a021-a078);
+  a078=(a018*a014);
+  a083=(a001*a078);
+  a083=(a010*a083);
+  a021=(a021-a083);
+  a083=(a018*a014);
+  a081=(a007*a083);
+  a081=(a088*a081);
+  a021=(a021-a081);
+  if (res[9]!=0) res[9][2]=a021;
+  a030=(a054*a030);
+  a030=(a010*a030);
+  a112=(a054*a112);
+  a030=(a030-a112);
+  a044=(a060*a044);
+  a112=(a007*a044);
+  a112=(2.*a112);
+  a030=(a030+a112);
+  a046=(a060*a046);
+  a030=(a030+a046);
+  a046=(a068*a039);
+  a112=(a090*a014);
+  a021=(a087*a014);
+  a112=(a112+a021);
+  a046=(a046-a112);
+  a112=(a066*a039);
+  a046=(a046+a112);
+  a046=(a017*a046);
+  a046=(a012*a046);
+  a030=(a030+a046);
+  a031=(a080*a031);
+  a037=(a077*a037);
+  a031=(a031-a037);
+  a031=(a008*a031);
+  a030=(a030+a031);
+  if (res[9]!=0) res[9][3]=a030;
+  a030=(a006*a009);
+  a031=(a007*a030);
+  a037=(a010*a031);
+  a046=(a006*a009);
+  a112=(a001*a046);
+  a037=(a037-a112);
+  a101=(a079*a101);
+  a099=(a079*a099);
+  a101=(a101+a099);
+  a101=(a017*a101);
+  a101=(a012*a101);
+  a037=(a037+a101);
+  a101=(a060*a004);
+  a099=(a007*a101);
+  a021=(2.*a099);
+  a037=(a037+a021);
+  a097=(a060*a097);
+  a021=(a012*a097);
+  a037=(a037+a021);
+  if (res[10]!=0) res[10][0]=a037;
+  a031=(a010*a031);
+  a031=(a031-a112);
+  a112=(a079*a110);
+  a037=(a001*a112);
+  a037=(a010*a037);
+  a031=(a031+a037);
+  a110=(a079*a110);
+  a037=(a007*a110);
+  a037=(a088*a037);
+  a031=(a031+a037);
+  a099=(2.*a099);
+  a031=(a031+a099);
+  a097=(a012*a097);
+  a031=(a031+a097);
+  if (res[10]!=0) res[10][1]=a031;
+  a111=(a060*a111);
+  a031=(a007*a111);
+  a031=(2.*a031);
+  a114=(a060*a114);
+  a031=(a031+a114);
+  a121=(a006*a121);
+  a108=(a006*a108);
+  a121=(a121+a108);
+  a121=(a017*a121);
+  a121=(a012*a121);
+  a031=(a031+a121);
+  a121=(a077*a100);
+  a108=(a080*a105);
+  a121=(a121-a108);
+  a108=(a117*a060);
+  a114=(a108*a001);
+  a097=(a114*a075);
+  a121=(a121+a097);
+  a097=(a007*a060);
+  a099=(a097*a075);
+  a121=(a121-a099);
+  a121=(2.*a121);
+  a031=(a031+a121);
+  if (res[10]!=0) res[10][2]=a031;
+  a031=(a036*a030);
+  a121=(a079*a018);
+  a099=(a088*a121);
+  a031=(a031+a099);
+  a099=(a057*a101);
+  a031=(a031+a099);
+  if (res[15]!=0) res[15][0]=a031;
+  a031=(a054*a030);
+  a031=(a010*a031);
+  a099=(a060*a107);
+  a037=(2.*a099);
+  a031=(a031+a037);
+  a037=(a079*a089);
+  a142=(a006*a142);
+  a037=(a037+a142);
+  a037=(a017*a037);
+  a037=(a012*a037);
+  a031=(a031+a037);
+  a037=(a054*a101);
+  a037=(2.*a037);
+  a031=(a031+a037);
+  a105=(a105*a060);
+  a037=(a075*a060);
+  a105=(a105+a037);
+  a105=(a008*a105);
+  a031=(a031-a105);
+  if (res[15]!=0) res[15][1]=a031;
+  a018=(a079*a018);
+  a031=(a010*a018);
+  a105=(a015*a046);
+  a031=(a031-a105);
+  a105=(a060*a004);
+  a037=(a098*a105);
+  a031=(a031+a037);
+  if (res[15]!=0) res[15][2]=a031;
+  a031=(a060*a109);
+  a037=(a054*a046);
+  a031=(a031-a037);
+  a037=(a079*a086);
+  a142=(a006*a067);
+  a037=(a037+a142);
+  a037=(a017*a037);
+  a037=(a012*a037);
+  a031=(a031+a037);
+  a105=(a054*a105);
+  a105=(a012*a105);
+  a031=(a031+a105);
+  a100=(a100*a076);
+  a105=(a075*a108);
+  a100=(a100+a105);
+  a100=(a008*a100);
+  a031=(a031+a100);
+  if (res[15]!=0) res[15][3]=a031;
+  if (res[15]!=0) res[15][4]=a075;
+  if (res[15]!=0) res[15][5]=a004;
+  a031=arg[6]? arg[6][5] : 0;
+  if (res[17]!=0) res[17][0]=a031;
+  a114=(a114-a097);
+  a114=(a008*a114);
+  if (res[17]!=0) res[17][1]=a114;
+  a114=(a007*a060);
+  a097=(a057*a114);
+  a031=(a060*a001);
+  a100=(a098*a031);
+  a097=(a097+a100);
+  if (res[17]!=0) res[17][2]=a097;
+  a114=(a054*a114);
+  a114=(2.*a114);
+  a031=(a054*a031);
+  a031=(a012*a031);
+  a114=(a114+a031);
+  a031=arg[6]? arg[6][6] : 0;
+  a114=(a114+a031);
+  if (res[17]!=0) res[17][3]=a114;
+  a114=(a079*a016);
+  a031=(a001*a114);
+  a031=(a010*a031);
+  a016=(a079*a016);
+  a097=(a007*a016);
+  a097=(a088*a097);
+  a031=(a031+a097);
+  if (res[17]!=0) res[17][4]=a031;
+  a073=(a060*a073);
+  a031=(a007*a073);
+  a031=(2.*a031);
+  a094=(a060*a094);
+  a031=(a031+a094);
+  a090=(a090*a079);
+  a087=(a087*a079);
+  a090=(a090+a087);
+  a068=(a068*a006);
+  a090=(a090+a068);
+  a066=(a066*a006);
+  a090=(a090+a066);
+  a090=(a012*a090);
+  a031=(a031+a090);
+  if (res[17]!=0) res[17][5]=a031;
+  a031=(a007*a006);
+  a090=(a036*a031);
+  a066=(a001*a006);
+  a068=(a015*a066);
+  a090=(a090-a068);
+  if (res[17]!=0) res[17][6]=a090;
+  a031=(a054*a031);
+  a031=(a010*a031);
+  a066=(a054*a066);
+  a031=(a031-a066);
+  a077=(a077*a079);
+  a080=(a080*a079);
+  a077=(a077-a080);
+  a008=(a008*a077);
+  a031=(a031+a008);
+  if (res[17]!=0) res[17][7]=a031;
+  a122=(a012*a122);
+  a124=(a012*a124);
+  a122=(a122+a124);
+  a124=(2.*a060);
+  a031=(a007*a124);
+  a008=(a002*a124);
+  a031=(a031+a008);
+  a031=(a004*a031);
+  a122=(a122+a031);
+  if (res[18]!=0) res[18][0]=a122;
+  a128=(a012*a128);
+  if (res[18]!=0) res[18][1]=a128;
+  a131=(a012*a131);
+  if (res[18]!=0) res[18][2]=a131;
+  a131=(a017*a039);
+  a128=(a064*a131);
+  a122=(a009*a014);
+  a031=(a082*a122);
+  a128=(a128-a031);
+  if (res[18]!=0) res[18][3]=a128;
+  a041=(a060*a041);
+  a041=(a012*a041);
+  a043=(a060*a043);
+  a043=(a012*a043);
+  a041=(a041-a043);
+  if (res[18]!=0) res[18][4]=a041;
+  a039=(a075*a039);
+  a041=(a064*a039);
+  a053=(a060*a053);
+  a053=(a012*a053);
+  a041=(a041-a053);
+  if (res[18]!=0) res[18][5]=a041;
+  a051=(a060*a051);
+  a051=(a012*a051);
+  a041=(a075*a014);
+  a053=(a082*a041);
+  a051=(a051-a053);
+  if (res[18]!=0) res[18][6]=a051;
+  a051=(a079*a009);
+  a053=(a006*a017);
+  a043=(a051-a053);
+  a043=(a043+a075);
+  if (res[24]!=0) res[24][0]=a043;
+  a133=(a060*a133);
+  a133=(a012*a133);
+  a136=(a060*a136);
+  a136=(a012*a136);
+  a133=(a133+a136);
+  a136=casadi_sq(a060);
+  a043=(a004*a136);
+  a133=(a133+a043);
+  if (res[24]!=0) res[24][1]=a133;
+  a140=(a060*a140);
+  a140=(a012*a140);
+  a140=(a017+a140);
+  a133=(a006*a075);
+  a140=(a140-a133);
+  if (res[24]!=0) res[24][2]=a140;
+  a139=(a060*a139);
+  a139=(a012*a139);
+  a139=(a009+a139);
+  a140=(a079*a075);
+  a139=(a139+a140);
+  if (res[24]!=0) res[24][3]=a139;
+  a139=(a012*a051);
+  a043=(a022*a053);
+  a139=(a139+a043);
+  a043=(a000*a075);
+  a139=(a139+a043);
+  if (res[24]!=0) res[24][4]=a139;
+  a139=(a000*a136);
+  a139=(a004*a139);
+  a043=(a060*a120);
+  a043=(a012*a043);
+  a128=(a060*a123);
+  a128=(a012*a128);
+  a043=(a043+a128);
+  a139=(a139-a043);
+  if (res[24]!=0) res[24][5]=a139;
+  a139=(a060*a126);
+  a139=(a012*a139);
+  a139=(a017-a139);
+  a043=(a022*a133);
+  a139=(a139+a043);
+  if (res[24]!=0) res[24][6]=a139;
+  a139=(a060*a129);
+  a139=(a012*a139);
+  a139=(a009-a139);
+  a043=(a012*a140);
+  a139=(a139+a043);
+  if (res[24]!=0) res[24][7]=a139;
+  if (res[24]!=0) res[24][8]=a004;
+  a139=(a000*a001);
+  a139=(a007+a139);
+  if (res[26]!=0) res[26][0]=a139;
+  a139=(a064*a006);
+  if (res[26]!=0) res[26][1]=a139;
+  a139=(a082*a079);
+  if (res[26]!=0) res[26][2]=a139;
+  a139=arg[6]? arg[6][2] : 0;
+  a043=(a007*a136);
+  a139=(a139+a043);
+  a002=(a002*a136);
+  a139=(a139+a002);
+  if (res[26]!=0) res[26][3]=a139;
+  a096=(a060*a096);
+  a096=(a012*a096);
+  if (res[26]!=0) res[26][4]=a096;
+  a025=(a060*a025);
+  a025=(a012*a025);
+  if (res[26]!=0) res[26][5]=a025;
+  a064=(a064*a006);
+  if (res[26]!=0) res[26][6]=a064;
+  a070=(a060*a070);
+  a070=(a012*a070);
+  if (res[26]!=0) res[26][7]=a070;
+  a070=(a007+a001);
+  if (res[26]!=0) res[26][8]=a070;
+  a082=(a082*a079);
+  if (res[26]!=0) res[26][9]=a082;
+  a011=(a060*a011);
+  a011=(a012*a011);
+  if (res[26]!=0) res[26][10]=a011;
+  if (res[26]!=0) res[26][11]=a070;
+  a070=-1.;
+  if (res[35]!=0) res[35][0]=a070;
+  if (res[44]!=0) res[44][0]=a070;
+  if (res[53]!=0) res[53][0]=a070;
+  a107=(a019*a107);
+  a107=(a107-a135);
+  a135=(a137*a004);
+  a107=(a107+a135);
+  a135=(a023*a138);
+  a107=(a107-a135);
+  a013=(a120*a013);
+  a032=(a123*a032);
+  a013=(a013+a032);
+  a027=(a129*a027);
+  a013=(a013+a027);
+  a034=(a126*a034);
+  a013=(a013+a034);
+  a034=(a010*a013);
+  a107=(a107+a034);
+  a034=(a005*a124);
+  a107=(a107+a034);
+  a107=(a107-a141);
+  if (res[54]!=0) res[54][0]=a107;
+  a134=(a022*a134);
+  a107=(a109*a015);
+  a134=(a134+a107);
+  a024=(a144*a024);
+  a134=(a134+a024);
+  a134=(a134-a013);
+  a013=(a004*a145);
+  a134=(a134+a013);
+  a005=(a005*a124);
+  a005=(a000*a005);
+  a134=(a134+a005);
+  a117=(a117*a146);
+  a134=(a134+a117);
+  if (res[54]!=0) res[54][1]=a134;
+  if (res[54]!=0) res[54][2]=a075;
+  a143=(a022*a143);
+  a134=(a007*a138);
+  a143=(a143-a134);
+  if (res[54]!=0) res[54][3]=a143;
+  a028=(a055*a028);
+  a035=(a060*a035);
+  a028=(a028+a035);
+  a044=(a019*a044);
+  a028=(a028+a044);
+  a083=(a089*a083);
+  a028=(a028-a083);
+  a049=(a060*a049);
+  a083=(a023*a049);
+  a028=(a028-a083);
+  a040=(a061*a040);
+  a042=(a084*a042);
+  a040=(a040-a042);
+  a050=(a072*a050);
+  a040=(a040+a050);
+  a052=(a091*a052);
+  a040=(a040-a052);
+  a052=(a010*a040);
+  a028=(a028+a052);
+  a052=(a075*a014);
+  a050=(a023*a052);
+  a028=(a028-a050);
+  a122=(a063*a122);
+  a041=(a026*a041);
+  a122=(a122+a041);
+  a028=(a028-a122);
+  a131=(a063*a131);
+  a039=(a033*a039);
+  a131=(a131+a039);
+  a028=(a028-a131);
+  if (res[54]!=0) res[54][4]=a028;
+  a045=(a067*a045);
+  a038=(a076*a038);
+  a020=(a058*a020);
+  a038=(a038+a020);
+  a045=(a045-a038);
+  a078=(a086*a078);
+  a045=(a045-a078);
+  a047=(a069*a047);
+  a045=(a045+a047);
+  a045=(a045-a040);
+  a014=(a075*a014);
+  a040=(a093*a014);
+  a045=(a045-a040);
+  a122=(a012*a122);
+  a045=(a045-a122);
+  a131=(a022*a131);
+  a045=(a045+a131);
+  if (res[54]!=0) res[54][5]=a045;
+  a048=(a060*a048);
+  a048=(a022*a048);
+  a049=(a007*a049);
+  a048=(a048-a049);
+  a014=(a001*a014);
+  a014=(a012*a014);
+  a048=(a048-a014);
+  a052=(a007*a052);
+  a048=(a048-a052);
+  if (res[54]!=0) res[54][6]=a048;
+  a036=(a030*a036);
+  a088=(a088*a121);
+  a036=(a036+a088);
+  a057=(a101*a057);
+  a036=(a036+a057);
+  if (res[55]!=0) res[55][0]=a036;
+  a018=(a010*a018);
+  a036=(a046*a015);
+  a018=(a018-a036);
+  a098=(a060*a098);
+  a098=(a004*a098);
+  a018=(a018+a098);
+  if (res[55]!=0) res[55][1]=a018;
+  if (res[55]!=0) res[55][2]=a075;
+  a030=(a030*a104);
+  a106=(a060*a106);
+  a030=(a030-a106);
+  a099=(2.*a099);
+  a111=(a019*a111);
+  a099=(a099+a111);
+  a030=(a030+a099);
+  a110=(a089*a110);
+  a030=(a030+a110);
+  a101=(a101*a115);
+  a030=(a030+a101);
+  a119=(a060*a119);
+  a030=(a030-a119);
+  if (res[55]!=0) res[55][3]=a030;
+  a103=(a076*a103);
+  a046=(a046*a054);
+  a103=(a103-a046);
+  a109=(a109*a060);
+  a113=(a067*a113);
+  a109=(a109+a113);
+  a103=(a103+a109);
+  a112=(a086*a112);
+  a103=(a103+a112);
+  a116=(a060*a116);
+  a116=(a004*a116);
+  a103=(a103+a116);
+  a118=(a108*a118);
+  a103=(a103+a118);
+  if (res[55]!=0) res[55][4]=a103;
+  if (res[55]!=0) res[55][5]=a004;
+  a103=(a051-a053);
+  a103=(a103+a075);
+  if (res[56]!=0) res[56][0]=a103;
+  a051=(a012*a051);
+  a053=(a022*a053);
+  a051=(a051+a053);
+  a053=(a000*a075);
+  a051=(a051+a053);
+  if (res[56]!=0) res[56][1]=a051;
+  a120=(a120*a102);
+  a123=(a123*a127);
+  a120=(a120+a123);
+  a123=(a010*a120);
+  a127=(a136*a004);
+  a123=(a123+a127);
+  if (res[56]!=0) res[56][2]=a123;
+  a123=(a136*a004);
+  a123=(a000*a123);
+  a123=(a123-a120);
+  if (res[56]!=0) res[56][3]=a123;
+  if (res[56]!=0) res[56][4]=a004;
+  a126=(a126*a130);
+  a130=(a010*a126);
+  a130=(a017+a130);
+  a130=(a130-a133);
+  if (res[56]!=0) res[56][5]=a130;
+  a017=(a017-a126);
+  a133=(a022*a133);
+  a017=(a017+a133);
+  if (res[56]!=0) res[56][6]=a017;
+  a129=(a129*a132);
+  a132=(a010*a129);
+  a132=(a009+a132);
+  a132=(a132+a140);
+  if (res[56]!=0) res[56][7]=a132;
+  a129=(a009-a129);
+  a140=(a012*a140);
+  a129=(a129+a140);
+  if (res[56]!=0) res[56][8]=a129;
+  a138=(a060*a138);
+  a129=(a009-a138);
+  a140=(a079*a075);
+  a129=(a129+a140);
+  if (res[60]!=0) res[60][0]=a129;
+  a129=(a060*a144);
+  a129=(a022*a129);
+  a129=(a009+a129);
+  a132=(a079*a075);
+  a017=(a012*a132);
+  a129=(a129+a017);
+  if (res[60]!=0) res[60][1]=a129;
+  a129=(-a075);
+  if (res[60]!=0) res[60][2]=a129;
+  a075=(-a075);
+  if (res[60]!=0) res[60][3]=a075;
+  a138=(a009-a138);
+  a138=(a138+a140);
+  if (res[60]!=0) res[60][4]=a138;
+  a144=(a144*a147);
+  a009=(a009+a144);
+  a132=(a012*a132);
+  a009=(a009+a132);
+  if (res[60]!=0) res[60][5]=a009;
+  a009=(a023*a079);
+  a132=(a060*a029);
+  a009=(a009-a132);
+  a132=(a026*a079);
+  a009=(a009+a132);
+  a144=(a033*a006);
+  a009=(a009-a144);
+  a009=(a009+a063);
+  if (res[62]!=0) res[62][0]=a009;
+  a108=(a108*a029);
+  a093=(a093*a079);
+  a108=(a108+a093);
+  a132=(a012*a132);
+  a108=(a108+a132);
+  a144=(a022*a144);
+  a108=(a108+a144);
+  a144=(a000*a063);
+  a108=(a108+a144);
+  if (res[62]!=0) res[62][1]=a108;
+  a149=(-a149);
+  if (res[62]!=0) res[62][2]=a149;
+  a149=arg[6]? arg[6][3] : 0;
+  a149=(a060-a149);
+  if (res[62]!=0) res[62][3]=a149;
+  if (res[62]!=0) res[62][4]=a054;
+  a054=(a001*a079);
+  a054=(a012*a054);
+  a149=(a007*a079);
+  a054=(a054+a149);
+  if (res[62]!=0) res[62][5]=a054;
+  a137=(a137*a060);
+  a054=(a060*a006);
+  a149=(a023*a054);
+  a137=(a137-a149);
+  a072=(a072*a006);
+  a091=(a091*a079);
+  a072=(a072+a091);
+  a091=(a010*a072);
+  a137=(a137+a091);
+  a091=(a136*a003);
+  a137=(a137+a091);
+  if (res[62]!=0) res[62][6]=a137;
+  a069=(a069*a006);
+  a069=(a069-a072);
+  a145=(a145*a060);
+  a069=(a069+a145);
+  a136=(a136*a003);
+  a000=(a000*a136);
+  a069=(a069+a000);
+  if (res[62]!=0) res[62][7]=a069;
+  if (res[62]!=0) res[62][8]=a003;
+  if (res[62]!=0) res[62][9]=a015;
+  a074=(a060*a074);
+  a074=(a022*a074);
+  a054=(a007*a054);
+  a074=(a074-a054);
+  if (res[62]!=0) res[62][10]=a074;
+  a019=(a019*a073);
+  a089=(a089*a016);
+  a019=(a019+a089);
+  a019=(a019+a033);
+  a084=(a084*a079);
+  a089=(a010*a084);
+  a019=(a019+a089);
+  a089=(a063*a006);
+  a019=(a019-a089);
+  if (res[62]!=0) res[62][11]=a019;
+  a067=(a067*a071);
+  a086=(a086*a114);
+  a067=(a067+a086);
+  a067=(a067+a033);
+  a067=(a067-a084);
+  a022=(a022*a089);
+  a067=(a067+a022);
+  if (res[62]!=0) res[62][12]=a067;
+  a055=(a055*a006);
+  a060=(a060*a092);
+  a055=(a055-a060);
+  a055=(a055+a023);
+  a055=(a055+a026);
+  a061=(a061*a006);
+  a010=(a010*a061);
+  a055=(a055+a010);
+  a063=(a063*a079);
+  a055=(a055+a063);
+  if (res[62]!=0) res[62][13]=a055;
+  a076=(a076*a065);
+  a058=(a058*a006);
+  a076=(a076-a058);
+  a076=(a076+a023);
+  a076=(a076+a026);
+  a076=(a076-a061);
+  a012=(a012*a063);
+  a076=(a076+a012);
+  if (res[62]!=0) res[62][14]=a076;
+  a001=(a001+a007);
+  if (res[62]!=0) res[62][15]=a001;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_residual_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_residual_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_residual_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_residual_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_residual_n_in(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_residual_n_out(void) { return 63;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_dm_residual_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_residual_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "qddot";
+    case 3: return "tau";
+    case 4: return "F_t";
+    case 5: return "F_g";
+    case 6: return "params";
+    case 7: return "out_res";
+    case 8: return "adj_res";
+    case 9: return "out_adj_q";
+    case 10: return "out_adj_qdot";
+    case 11: return "out_adj_qddot";
+    case 12: return "out_adj_tau";
+    case 13: return "out_adj_F_t";
+    case 14: return "out_adj_F_g";
+    case 15: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_residual_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_q_q";
+    case 1: return "jac_adj_q_qdot";
+    case 2: return "jac_adj_q_qddot";
+    case 3: return "jac_adj_q_tau";
+    case 4: return "jac_adj_q_F_t";
+    case 5: return "jac_adj_q_F_g";
+    case 6: return "jac_adj_q_params";
+    case 7: return "jac_adj_q_out_res";
+    case 8: return "jac_adj_q_adj_res";
+    case 9: return "jac_adj_qdot_q";
+    case 10: return "jac_adj_qdot_qdot";
+    case 11: return "jac_adj_qdot_qddot";
+    case 12: return "jac_adj_qdot_tau";
+    case 13: return "jac_adj_qdot_F_t";
+    case 14: return "jac_adj_qdot_F_g";
+    case 15: return "jac_adj_qdot_params";
+    case 16: return "jac_adj_qdot_out_res";
+    case 17: return "jac_adj_qdot_adj_res";
+    case 18: return "jac_adj_qddot_q";
+    case 19: return "jac_adj_qddot_qdot";
+    case 20: return "jac_adj_qddot_qddot";
+    case 21: return "jac_adj_qddot_tau";
+    case 22: return "jac_adj_qddot_F_t";
+    case 23: return "jac_adj_qddot_F_g";
+    case 24: return "jac_adj_qddot_params";
+    case 25: return "jac_adj_qddot_out_res";
+    case 26: return "jac_adj_qddot_adj_res";
+    case 27: return "jac_adj_tau_q";
+    case 28: return "jac_adj_tau_qdot";
+    case 29: return "jac_adj_tau_qddot";
+    case 30: return "jac_adj_tau_tau";
+    case 31: return "jac_adj_tau_F_t";
+    case 32: return "jac_adj_tau_F_g";
+    case 33: return "jac_adj_tau_params";
+    case 34: return "jac_adj_tau_out_res";
+    case 35: return "jac_adj_tau_adj_res";
+    case 36: return "jac_adj_F_t_q";
+    case 37: return "jac_adj_F_t_qdot";
+    case 38: return "jac_adj_F_t_qddot";
+    case 39: return "jac_adj_F_t_tau";
+    case 40: return "jac_adj_F_t_F_t";
+    case 41: return "jac_adj_F_t_F_g";
+    case 42: return "jac_adj_F_t_params";
+    case 43: return "jac_adj_F_t_out_res";
+    case 44: return "jac_adj_F_t_adj_res";
+    case 45: return "jac_adj_F_g_q";
+    case 46: return "jac_adj_F_g_qdot";
+    case 47: return "jac_adj_F_g_qddot";
+    case 48: return "jac_adj_F_g_tau";
+    case 49: return "jac_adj_F_g_F_t";
+    case 50: return "jac_adj_F_g_F_g";
+    case 51: return "jac_adj_F_g_params";
+    case 52: return "jac_adj_F_g_out_res";
+    case 53: return "jac_adj_F_g_adj_res";
+    case 54: return "jac_adj_params_q";
+    case 55: return "jac_adj_params_qdot";
+    case 56: return "jac_adj_params_qddot";
+    case 57: return "jac_adj_params_tau";
+    case 58: return "jac_adj_params_F_t";
+    case 59: return "jac_adj_params_F_g";
+    case 60: return "jac_adj_params_params";
+    case 61: return "jac_adj_params_out_res";
+    case 62: return "jac_adj_params_adj_res";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_residual_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    case 7: return casadi_s4;
+    case 8: return casadi_s0;
+    case 9: return casadi_s4;
+    case 10: return casadi_s4;
+    case 11: return casadi_s4;
+    case 12: return casadi_s55;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s13;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_residual_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s14;
+    case 1: return casadi_s14;
+    case 2: return casadi_s56;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s4;
+    case 6: return casadi_s15;
+    case 7: return casadi_s3;
+    case 8: return casadi_s17;
+    case 9: return casadi_s14;
+    case 10: return casadi_s18;
+    case 11: return casadi_s3;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s4;
+    case 15: return casadi_s19;
+    case 16: return casadi_s3;
+    case 17: return casadi_s17;
+    case 18: return casadi_s57;
+    case 19: return casadi_s3;
+    case 20: return casadi_s3;
+    case 21: return casadi_s4;
+    case 22: return casadi_s4;
+    case 23: return casadi_s4;
+    case 24: return casadi_s58;
+    case 25: return casadi_s3;
+    case 26: return casadi_s50;
+    case 27: return casadi_s59;
+    case 28: return casadi_s59;
+    case 29: return casadi_s59;
+    case 30: return casadi_s55;
+    case 31: return casadi_s55;
+    case 32: return casadi_s55;
+    case 33: return casadi_s60;
+    case 34: return casadi_s59;
+    case 35: return casadi_s61;
+    case 36: return casadi_s59;
+    case 37: return casadi_s59;
+    case 38: return casadi_s59;
+    case 39: return casadi_s55;
+    case 40: return casadi_s55;
+    case 41: return casadi_s55;
+    case 42: return casadi_s60;
+    case 43: return casadi_s59;
+    case 44: return casadi_s62;
+    case 45: return casadi_s59;
+    case 46: return casadi_s59;
+    case 47: return casadi_s59;
+    case 48: return casadi_s55;
+    case 49: return casadi_s55;
+    case 50: return casadi_s55;
+    case 51: return casadi_s60;
+    case 52: return casadi_s59;
+    case 53: return casadi_s63;
+    case 54: return casadi_s20;
+    case 55: return casadi_s21;
+    case 56: return casadi_s64;
+    case 57: return casadi_s13;
+    case 58: return casadi_s13;
+    case 59: return casadi_s13;
+    case 60: return casadi_s22;
+    case 61: return casadi_s24;
+    case 62: return casadi_s65;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_residual_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16;
+  if (sz_res) *sz_res = 63;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 63*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],adj_res[4],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_qddot[4x1,0nz],out_adj_tau[1x1,0nz],out_adj_F_t[1x1,0nz],out_adj_F_g[1x1,0nz],out_adj_params[8x1,0nz],fwd_q[4],fwd_qdot[4],fwd_qddot[4],fwd_tau,fwd_F_t,fwd_F_g,fwd_params[8],fwd_out_res[4x1,0nz],fwd_adj_res[4])->(fwd_adj_q[4],fwd_adj_qdot[4],fwd_adj_qddot[4],fwd_adj_tau,fwd_adj_F_t,fwd_adj_F_g,fwd_adj_params[8]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122, a123, a124, a125, a126, a127, a128, a129, a130, a131;
+  casadi_real a132, a133, a134, a135, a136, a137, a138, a139, a140, a141, a142, a143;
+  casadi_real a144, a145, a146, a147, a148, a149, a150, a151;
+  a000=-5.0000000000000000e-01;
+  a001=arg[1]? arg[1][1] : 0;
+  a002=casadi_sq(a001);
+  a003=arg[0]? arg[0][1] : 0;
+  a004=cos(a003);
+  a005=arg[8]? arg[8][3] : 0;
+  a006=(a004*a005);
+  a007=(a002*a006);
+  a008=arg[22]? arg[22][1] : 0;
+  a009=(a007*a008);
+  a010=arg[6]? arg[6][1] : 0;
+  a011=(2.*a001);
+  a012=arg[17]? arg[17][1] : 0;
+  a011=(a011*a012);
+  a013=(a006*a011);
+  a014=arg[24]? arg[24][3] : 0;
+  a015=(a004*a014);
+  a016=sin(a003);
+  a017=arg[16]? arg[16][1] : 0;
+  a016=(a016*a017);
+  a018=(a005*a016);
+  a015=(a015-a018);
+  a018=(a002*a015);
+  a013=(a013+a018);
+  a018=(a010*a013);
+  a009=(a009+a018);
+  a009=(a000*a009);
+  a018=(a004*a005);
+  a019=(a002*a018);
+  a020=arg[22]? arg[22][0] : 0;
+  a021=(a019*a020);
+  a022=arg[6]? arg[6][0] : 0;
+  a023=(a018*a011);
+  a024=(a004*a014);
+  a025=(a005*a016);
+  a024=(a024-a025);
+  a025=(a002*a024);
+  a023=(a023+a025);
+  a025=(a022*a023);
+  a021=(a021+a025);
+  a009=(a009-a021);
+  a021=-2.;
+  a025=(a021*a022);
+  a025=(a025-a010);
+  a026=sin(a003);
+  a027=(a026*a005);
+  a028=(a025*a027);
+  a029=5.0000000000000000e-01;
+  a030=arg[18]? arg[18][1] : 0;
+  a031=(a029*a030);
+  a032=(a028*a031);
+  a033=arg[2]? arg[2][1] : 0;
+  a034=(a029*a033);
+  a035=(a021*a020);
+  a035=(a035-a008);
+  a036=(a027*a035);
+  a037=cos(a003);
+  a037=(a037*a017);
+  a038=(a005*a037);
+  a039=(a026*a014);
+  a038=(a038+a039);
+  a039=(a025*a038);
+  a036=(a036+a039);
+  a039=(a034*a036);
+  a032=(a032+a039);
+  a009=(a009+a032);
+  a032=arg[8]? arg[8][2] : 0;
+  a039=(a004*a032);
+  a040=(a025*a039);
+  a041=(a029*a030);
+  a042=(a040*a041);
+  a043=(a029*a033);
+  a044=(a039*a035);
+  a045=arg[24]? arg[24][2] : 0;
+  a046=(a004*a045);
+  a047=(a032*a016);
+  a046=(a046-a047);
+  a047=(a025*a046);
+  a044=(a044+a047);
+  a047=(a043*a044);
+  a042=(a042+a047);
+  a009=(a009+a042);
+  a042=(a029*a001);
+  a047=(a042*a032);
+  a048=(a026*a047);
+  a049=(2.*a012);
+  a050=(a022*a049);
+  a051=(2.*a001);
+  a052=(a051*a020);
+  a050=(a050+a052);
+  a052=(a048*a050);
+  a053=(a051*a022);
+  a054=(a047*a037);
+  a055=(a029*a012);
+  a055=(a032*a055);
+  a042=(a042*a045);
+  a055=(a055+a042);
+  a042=(a026*a055);
+  a054=(a054+a042);
+  a042=(a053*a054);
+  a052=(a052+a042);
+  a009=(a009+a052);
+  a052=(a026*a047);
+  a042=(a010*a052);
+  a056=(a042*a012);
+  a057=(a052*a008);
+  a058=(a047*a037);
+  a059=(a026*a055);
+  a058=(a058+a059);
+  a059=(a010*a058);
+  a057=(a057+a059);
+  a059=(a001*a057);
+  a056=(a056+a059);
+  a009=(a009+a056);
+  a056=arg[8]? arg[8][1] : 0;
+  a059=(a026*a056);
+  a060=(a010*a059);
+  a061=arg[22]? arg[22][7] : 0;
+  a062=(a000*a061);
+  a063=(a060*a062);
+  a064=arg[6]? arg[6][7] : 0;
+  a065=(a000*a064);
+  a066=(a059*a008);
+  a067=(a056*a037);
+  a068=arg[24]? arg[24][1] : 0;
+  a069=(a026*a068);
+  a067=(a067+a069);
+  a069=(a010*a067);
+  a066=(a066+a069);
+  a069=(a065*a066);
+  a063=(a063+a069);
+  a009=(a009+a063);
+  a063=arg[1]? arg[1][0] : 0;
+  a069=(2.*a012);
+  a070=(a063*a069);
+  a071=(2.*a001);
+  a072=arg[17]? arg[17][0] : 0;
+  a073=(a071*a072);
+  a070=(a070+a073);
+  a073=(a022*a070);
+  a074=(a071*a063);
+  a075=(a074*a020);
+  a073=(a073+a075);
+  a073=(a056*a073);
+  a075=(a074*a022);
+  a075=(a075*a068);
+  a073=(a073+a075);
+  a009=(a009+a073);
+  a073=(a026*a056);
+  a075=(a064*a020);
+  a076=(a022*a061);
+  a075=(a075+a076);
+  a076=(a073*a075);
+  a077=(a022*a064);
+  a078=(a056*a037);
+  a079=(a026*a068);
+  a078=(a078+a079);
+  a079=(a077*a078);
+  a076=(a076+a079);
+  a009=(a009-a076);
+  a076=(a026*a056);
+  a079=(a025*a076);
+  a080=arg[18]? arg[18][3] : 0;
+  a081=(a029*a080);
+  a082=(a079*a081);
+  a083=arg[2]? arg[2][3] : 0;
+  a084=(a029*a083);
+  a085=(a076*a035);
+  a086=(a056*a037);
+  a087=(a026*a068);
+  a086=(a086+a087);
+  a087=(a025*a086);
+  a085=(a085+a087);
+  a087=(a084*a085);
+  a082=(a082+a087);
+  a009=(a009+a082);
+  a082=(a004*a056);
+  a087=(a025*a082);
+  a088=arg[18]? arg[18][2] : 0;
+  a089=(a029*a088);
+  a090=(a087*a089);
+  a091=arg[2]? arg[2][2] : 0;
+  a092=(a029*a091);
+  a093=(a082*a035);
+  a094=(a004*a068);
+  a095=(a056*a016);
+  a094=(a094-a095);
+  a095=(a025*a094);
+  a093=(a093+a095);
+  a095=(a092*a093);
+  a090=(a090+a095);
+  a009=(a009+a090);
+  a090=(a010*a056);
+  a095=(a029*a012);
+  a096=(a063*a095);
+  a097=(a029*a001);
+  a098=(a097*a072);
+  a096=(a096+a098);
+  a098=(a090*a096);
+  a099=(a097*a063);
+  a100=(a056*a008);
+  a101=(a010*a068);
+  a100=(a100+a101);
+  a101=(a099*a100);
+  a098=(a098+a101);
+  a009=(a009+a098);
+  a098=2.5000000000000000e-01;
+  a101=(a098*a010);
+  a102=(a033*a056);
+  a103=(a101*a102);
+  a104=(a022*a102);
+  a103=(a103+a104);
+  a104=arg[16]? arg[16][0] : 0;
+  a105=(2.*a104);
+  a103=(a103*a105);
+  a105=arg[0]? arg[0][0] : 0;
+  a106=(2.*a105);
+  a107=(a098*a008);
+  a108=(a102*a107);
+  a030=(a056*a030);
+  a033=(a033*a068);
+  a030=(a030+a033);
+  a033=(a101*a030);
+  a108=(a108+a033);
+  a033=(a102*a020);
+  a109=(a022*a030);
+  a033=(a033+a109);
+  a108=(a108+a033);
+  a106=(a106*a108);
+  a103=(a103+a106);
+  a009=(a009+a103);
+  a103=-2.5000000000000000e-01;
+  a106=arg[8]? arg[8][0] : 0;
+  a108=(a002*a106);
+  a033=(a108*a008);
+  a109=(a106*a011);
+  a110=arg[24]? arg[24][0] : 0;
+  a111=(a002*a110);
+  a109=(a109+a111);
+  a111=(a010*a109);
+  a033=(a033+a111);
+  a033=(a103*a033);
+  a009=(a009+a033);
+  a033=(a002*a106);
+  a111=(a033*a020);
+  a112=(a106*a011);
+  a113=(a002*a110);
+  a112=(a112+a113);
+  a113=(a022*a112);
+  a111=(a111+a113);
+  a009=(a009-a111);
+  a111=arg[22]? arg[22][4] : 0;
+  a113=(a106*a111);
+  a114=arg[6]? arg[6][4] : 0;
+  a115=(a114*a110);
+  a113=(a113+a115);
+  a009=(a009+a113);
+  if (res[0]!=0) res[0][0]=a009;
+  a009=cos(a003);
+  a113=(a021*a012);
+  a115=(a063*a113);
+  a116=(a021*a001);
+  a117=(a116*a072);
+  a115=(a115+a117);
+  a117=(a022*a115);
+  a118=(a116*a063);
+  a119=(a118*a020);
+  a117=(a117+a119);
+  a117=(a005*a117);
+  a119=(a118*a022);
+  a120=(a119*a014);
+  a117=(a117+a120);
+  a120=(a063*a012);
+  a121=(a001*a072);
+  a120=(a120+a121);
+  a121=(a010*a120);
+  a122=(a001*a063);
+  a123=(a122*a008);
+  a121=(a121+a123);
+  a121=(a005*a121);
+  a123=(a122*a010);
+  a124=(a123*a014);
+  a121=(a121+a124);
+  a117=(a117-a121);
+  a031=(a105*a031);
+  a121=(a034*a104);
+  a031=(a031+a121);
+  a121=(a025*a031);
+  a034=(a034*a105);
+  a124=(a034*a035);
+  a121=(a121+a124);
+  a121=(a005*a121);
+  a124=(a034*a025);
+  a125=(a124*a014);
+  a121=(a121+a125);
+  a117=(a117+a121);
+  a121=(a000*a010);
+  a121=(a121-a022);
+  a125=arg[18]? arg[18][0] : 0;
+  a126=(a121*a125);
+  a127=arg[2]? arg[2][0] : 0;
+  a128=(a000*a008);
+  a128=(a128-a020);
+  a129=(a127*a128);
+  a126=(a126+a129);
+  a126=(a032*a126);
+  a129=(a127*a121);
+  a130=(a129*a045);
+  a126=(a126+a130);
+  a117=(a117+a126);
+  a050=(a105*a050);
+  a126=(a053*a104);
+  a050=(a050+a126);
+  a126=(a047*a050);
+  a053=(a053*a105);
+  a130=(a053*a055);
+  a126=(a126+a130);
+  a117=(a117+a126);
+  a126=(a105*a012);
+  a130=(a001*a104);
+  a126=(a126+a130);
+  a130=(a010*a126);
+  a131=(a001*a105);
+  a132=(a131*a008);
+  a130=(a130+a132);
+  a132=(a047*a130);
+  a133=(a131*a010);
+  a134=(a133*a055);
+  a132=(a132+a134);
+  a117=(a117+a132);
+  a062=(a105*a062);
+  a132=(a065*a104);
+  a062=(a062+a132);
+  a132=(a010*a062);
+  a065=(a065*a105);
+  a134=(a065*a008);
+  a132=(a132+a134);
+  a132=(a056*a132);
+  a134=(a065*a010);
+  a135=(a134*a068);
+  a132=(a132+a135);
+  a117=(a117+a132);
+  a075=(a105*a075);
+  a132=(a077*a104);
+  a075=(a075+a132);
+  a075=(a056*a075);
+  a077=(a077*a105);
+  a132=(a077*a068);
+  a075=(a075+a132);
+  a117=(a117-a075);
+  a081=(a105*a081);
+  a075=(a084*a104);
+  a081=(a081+a075);
+  a075=(a025*a081);
+  a084=(a084*a105);
+  a132=(a084*a035);
+  a075=(a075+a132);
+  a075=(a056*a075);
+  a132=(a084*a025);
+  a135=(a132*a068);
+  a075=(a075+a135);
+  a117=(a117+a075);
+  a075=(a121*a088);
+  a135=(a091*a128);
+  a075=(a075+a135);
+  a075=(a106*a075);
+  a135=(a091*a121);
+  a136=(a135*a110);
+  a075=(a075+a136);
+  a117=(a117+a075);
+  a009=(a009*a117);
+  a119=(a119*a005);
+  a123=(a123*a005);
+  a119=(a119-a123);
+  a124=(a124*a005);
+  a119=(a119+a124);
+  a129=(a129*a032);
+  a119=(a119+a129);
+  a129=(a053*a047);
+  a119=(a119+a129);
+  a129=(a133*a047);
+  a119=(a119+a129);
+  a134=(a134*a056);
+  a119=(a119+a134);
+  a077=(a077*a056);
+  a119=(a119-a077);
+  a132=(a132*a056);
+  a119=(a119+a132);
+  a135=(a135*a106);
+  a119=(a119+a135);
+  a135=sin(a003);
+  a135=(a135*a017);
+  a119=(a119*a135);
+  a009=(a009-a119);
+  a119=(a000*a105);
+  a135=(a119*a010);
+  a132=(a135*a002);
+  a077=(a132*a005);
+  a134=(a022*a105);
+  a129=(a134*a002);
+  a124=(a129*a005);
+  a077=(a077-a124);
+  a124=(a029*a010);
+  a124=(a022+a124);
+  a123=(a127*a124);
+  a117=(a123*a005);
+  a077=(a077+a117);
+  a117=(a043*a105);
+  a075=(a117*a025);
+  a136=(a075*a032);
+  a077=(a077+a136);
+  a136=(a021*a063);
+  a137=(a136*a010);
+  a138=(a137*a047);
+  a077=(a077+a138);
+  a138=-4.;
+  a139=(a138*a063);
+  a140=(a139*a022);
+  a141=(a140*a047);
+  a077=(a077+a141);
+  a141=(a092*a105);
+  a142=(a141*a025);
+  a143=(a142*a056);
+  a077=(a077+a143);
+  a143=(a029*a064);
+  a144=(a143*a010);
+  a145=(a144*a106);
+  a077=(a077+a145);
+  a145=(a022*a064);
+  a146=(a145*a106);
+  a077=(a077+a146);
+  a146=(a083*a124);
+  a147=(a146*a106);
+  a077=(a077+a147);
+  a147=cos(a003);
+  a147=(a147*a017);
+  a077=(a077*a147);
+  a003=sin(a003);
+  a147=(a000*a104);
+  a017=(a010*a147);
+  a148=(a119*a008);
+  a017=(a017+a148);
+  a148=(a002*a017);
+  a149=(a135*a011);
+  a148=(a148+a149);
+  a148=(a005*a148);
+  a132=(a132*a014);
+  a148=(a148+a132);
+  a132=(a105*a020);
+  a149=(a022*a104);
+  a132=(a132+a149);
+  a002=(a002*a132);
+  a011=(a134*a011);
+  a002=(a002+a011);
+  a002=(a005*a002);
+  a129=(a129*a014);
+  a002=(a002+a129);
+  a148=(a148-a002);
+  a002=(a124*a125);
+  a129=(a029*a008);
+  a129=(a020+a129);
+  a011=(a127*a129);
+  a002=(a002+a011);
+  a002=(a005*a002);
+  a123=(a123*a014);
+  a002=(a002+a123);
+  a148=(a148+a002);
+  a041=(a105*a041);
+  a043=(a043*a104);
+  a041=(a041+a043);
+  a043=(a025*a041);
+  a002=(a117*a035);
+  a043=(a043+a002);
+  a043=(a032*a043);
+  a075=(a075*a045);
+  a043=(a043+a075);
+  a148=(a148+a043);
+  a043=(a021*a072);
+  a075=(a010*a043);
+  a002=(a136*a008);
+  a075=(a075+a002);
+  a002=(a047*a075);
+  a123=(a137*a055);
+  a002=(a002+a123);
+  a148=(a148+a002);
+  a002=(a138*a072);
+  a123=(a022*a002);
+  a011=(a139*a020);
+  a123=(a123+a011);
+  a011=(a047*a123);
+  a149=(a140*a055);
+  a011=(a011+a149);
+  a148=(a148+a011);
+  a089=(a105*a089);
+  a092=(a092*a104);
+  a089=(a089+a092);
+  a025=(a025*a089);
+  a035=(a141*a035);
+  a025=(a025+a035);
+  a025=(a056*a025);
+  a142=(a142*a068);
+  a025=(a025+a142);
+  a148=(a148+a025);
+  a025=(a029*a061);
+  a142=(a010*a025);
+  a035=(a143*a008);
+  a142=(a142+a035);
+  a142=(a106*a142);
+  a144=(a144*a110);
+  a142=(a142+a144);
+  a148=(a148+a142);
+  a142=(a064*a020);
+  a144=(a022*a061);
+  a142=(a142+a144);
+  a142=(a106*a142);
+  a145=(a145*a110);
+  a142=(a142+a145);
+  a148=(a148+a142);
+  a142=(a124*a080);
+  a145=(a083*a129);
+  a142=(a142+a145);
+  a142=(a106*a142);
+  a146=(a146*a110);
+  a142=(a142+a146);
+  a148=(a148+a142);
+  a003=(a003*a148);
+  a077=(a077+a003);
+  a009=(a009-a077);
+  if (res[0]!=0) res[0][1]=a009;
+  a009=0.;
+  if (res[0]!=0) res[0][2]=a009;
+  if (res[0]!=0) res[0][3]=a009;
+  a077=(a026*a005);
+  a003=(a022*a077);
+  a113=(a003*a113);
+  a148=(a077*a020);
+  a142=(a005*a037);
+  a146=(a026*a014);
+  a142=(a142+a146);
+  a146=(a022*a142);
+  a148=(a148+a146);
+  a116=(a116*a148);
+  a113=(a113+a116);
+  a116=(a026*a005);
+  a146=(a010*a116);
+  a145=(a146*a012);
+  a144=(a116*a008);
+  a035=(a005*a037);
+  a092=(a026*a014);
+  a035=(a035+a092);
+  a092=(a010*a035);
+  a144=(a144+a092);
+  a092=(a001*a144);
+  a145=(a145+a092);
+  a113=(a113-a145);
+  a145=(a004*a047);
+  a092=(a145*a008);
+  a011=(a004*a055);
+  a149=(a047*a016);
+  a011=(a011-a149);
+  a149=(a010*a011);
+  a092=(a092+a149);
+  a092=(a021*a092);
+  a113=(a113+a092);
+  a092=(a004*a047);
+  a149=(a092*a020);
+  a055=(a004*a055);
+  a047=(a047*a016);
+  a055=(a055-a047);
+  a047=(a022*a055);
+  a149=(a149+a047);
+  a138=(a138*a149);
+  a113=(a113+a138);
+  a138=(a105*a056);
+  a149=(a022*a138);
+  a069=(a149*a069);
+  a047=(a138*a020);
+  a150=(a056*a104);
+  a151=(a105*a068);
+  a150=(a150+a151);
+  a151=(a022*a150);
+  a047=(a047+a151);
+  a071=(a071*a047);
+  a069=(a069+a071);
+  a113=(a113+a069);
+  a069=(a105*a090);
+  a095=(a069*a095);
+  a090=(a090*a104);
+  a100=(a105*a100);
+  a090=(a090+a100);
+  a097=(a097*a090);
+  a095=(a095+a097);
+  a113=(a113+a095);
+  a095=arg[22]? arg[22][5] : 0;
+  a095=(a106*a095);
+  a097=arg[6]? arg[6][5] : 0;
+  a097=(a097*a110);
+  a095=(a095+a097);
+  a113=(a113+a095);
+  if (res[1]!=0) res[1][0]=a113;
+  a003=(a003*a072);
+  a148=(a063*a148);
+  a003=(a003+a148);
+  a003=(a021*a003);
+  a146=(a146*a072);
+  a144=(a063*a144);
+  a146=(a146+a144);
+  a003=(a003-a146);
+  a146=(a105*a048);
+  a144=(a146*a020);
+  a048=(a048*a104);
+  a054=(a105*a054);
+  a048=(a048+a054);
+  a054=(a022*a048);
+  a144=(a144+a054);
+  a144=(2.*a144);
+  a003=(a003+a144);
+  a042=(a042*a104);
+  a057=(a105*a057);
+  a042=(a042+a057);
+  a003=(a003+a042);
+  a123=(a004*a123);
+  a042=(a140*a016);
+  a123=(a123-a042);
+  a075=(a004*a075);
+  a042=(a137*a016);
+  a075=(a075-a042);
+  a123=(a123+a075);
+  a130=(a026*a130);
+  a075=(a133*a037);
+  a130=(a130+a075);
+  a123=(a123+a130);
+  a050=(a026*a050);
+  a130=(a053*a037);
+  a050=(a050+a130);
+  a123=(a123+a050);
+  a123=(a032*a123);
+  a140=(a140*a004);
+  a137=(a137*a004);
+  a140=(a140+a137);
+  a133=(a133*a026);
+  a140=(a140+a133);
+  a053=(a053*a026);
+  a140=(a140+a053);
+  a140=(a140*a045);
+  a123=(a123+a140);
+  a123=(a029*a123);
+  a003=(a003+a123);
+  a149=(a149*a072);
+  a047=(a063*a047);
+  a149=(a149+a047);
+  a149=(2.*a149);
+  a003=(a003+a149);
+  a069=(a069*a072);
+  a090=(a063*a090);
+  a069=(a069+a090);
+  a069=(a029*a069);
+  a003=(a003+a069);
+  a069=arg[22]? arg[22][6] : 0;
+  a069=(a056*a069);
+  a090=arg[6]? arg[6][6] : 0;
+  a090=(a090*a068);
+  a069=(a069+a090);
+  a003=(a003+a069);
+  a069=(a135*a006);
+  a090=(a134*a018);
+  a069=(a069-a090);
+  a090=(a103*a105);
+  a149=(a090*a010);
+  a047=(a149*a106);
+  a069=(a069+a047);
+  a047=(a022*a105);
+  a123=(a047*a106);
+  a069=(a069-a123);
+  a123=(2.*a012);
+  a069=(a069*a123);
+  a123=(2.*a001);
+  a006=(a006*a017);
+  a135=(a135*a015);
+  a006=(a006+a135);
+  a018=(a018*a132);
+  a134=(a134*a024);
+  a018=(a018+a134);
+  a006=(a006-a018);
+  a103=(a103*a104);
+  a018=(a010*a103);
+  a134=(a090*a008);
+  a018=(a018+a134);
+  a018=(a106*a018);
+  a149=(a149*a110);
+  a018=(a018+a149);
+  a006=(a006+a018);
+  a018=(a105*a020);
+  a149=(a022*a104);
+  a018=(a018+a149);
+  a018=(a106*a018);
+  a047=(a047*a110);
+  a018=(a018+a047);
+  a006=(a006-a018);
+  a123=(a123*a006);
+  a069=(a069+a123);
+  a003=(a003+a069);
+  if (res[1]!=0) res[1][1]=a003;
+  if (res[1]!=0) res[1][2]=a009;
+  if (res[1]!=0) res[1][3]=a009;
+  a009=(a004*a005);
+  a003=(a009*a129);
+  a069=(a004*a014);
+  a123=(a005*a016);
+  a069=(a069-a123);
+  a123=(a124*a069);
+  a003=(a003+a123);
+  a123=(a026*a032);
+  a006=(a123*a128);
+  a018=(a032*a037);
+  a047=(a026*a045);
+  a018=(a018+a047);
+  a047=(a121*a018);
+  a006=(a006+a047);
+  a003=(a003+a006);
+  a006=(a098*a008);
+  a006=(a020+a006);
+  a006=(a106*a006);
+  a047=(a098*a010);
+  a047=(a022+a047);
+  a047=(a047*a110);
+  a006=(a006+a047);
+  a003=(a003+a006);
+  if (res[2]!=0) res[2][0]=a003;
+  a028=(a028*a104);
+  a036=(a105*a036);
+  a028=(a028+a036);
+  a028=(a029*a028);
+  a040=(a040*a104);
+  a044=(a105*a044);
+  a040=(a040+a044);
+  a040=(a029*a040);
+  a028=(a028+a040);
+  a040=arg[22]? arg[22][2] : 0;
+  a044=casadi_sq(a105);
+  a036=(a044*a020);
+  a003=(2.*a105);
+  a003=(a003*a104);
+  a006=(a022*a003);
+  a036=(a036+a006);
+  a040=(a040+a036);
+  a107=(a044*a107);
+  a036=(a101*a003);
+  a107=(a107+a036);
+  a040=(a040+a107);
+  a040=(a056*a040);
+  a107=arg[6]? arg[6][2] : 0;
+  a036=(a022*a044);
+  a107=(a107+a036);
+  a101=(a101*a044);
+  a107=(a107+a101);
+  a107=(a107*a068);
+  a040=(a040+a107);
+  a028=(a028+a040);
+  if (res[2]!=0) res[2][1]=a028;
+  a028=(a020+a008);
+  a040=(a032*a028);
+  a107=(a022+a010);
+  a101=(a107*a045);
+  a040=(a040+a101);
+  a087=(a087*a104);
+  a093=(a105*a093);
+  a087=(a087+a093);
+  a087=(a029*a087);
+  a040=(a040+a087);
+  a087=(a026*a106);
+  a128=(a087*a128);
+  a037=(a106*a037);
+  a026=(a026*a110);
+  a037=(a037+a026);
+  a121=(a121*a037);
+  a128=(a128+a121);
+  a040=(a040+a128);
+  if (res[2]!=0) res[2][2]=a040;
+  a028=(a005*a028);
+  a107=(a107*a014);
+  a028=(a028+a107);
+  a079=(a079*a104);
+  a085=(a105*a085);
+  a079=(a079+a085);
+  a079=(a029*a079);
+  a028=(a028+a079);
+  a079=(a004*a106);
+  a129=(a079*a129);
+  a085=(a004*a110);
+  a107=(a106*a016);
+  a085=(a085-a107);
+  a124=(a124*a085);
+  a129=(a129+a124);
+  a028=(a028+a129);
+  if (res[2]!=0) res[2][3]=a028;
+  a028=(-a068);
+  if (res[3]!=0) res[3][0]=a028;
+  a028=(-a045);
+  if (res[4]!=0) res[4][0]=a028;
+  a028=(-a014);
+  if (res[5]!=0) res[5][0]=a028;
+  a077=(a077*a115);
+  a118=(a118*a142);
+  a077=(a077+a118);
+  a019=(a019*a104);
+  a023=(a105*a023);
+  a019=(a019+a023);
+  a077=(a077-a019);
+  a019=(a005*a061);
+  a023=(a064*a014);
+  a019=(a019+a023);
+  a077=(a077+a019);
+  a146=(a146*a049);
+  a051=(a051*a048);
+  a146=(a146+a051);
+  a077=(a077+a146);
+  a092=(a092*a002);
+  a139=(a139*a055);
+  a092=(a092+a139);
+  a077=(a077+a092);
+  a092=(a005*a080);
+  a139=(a083*a014);
+  a092=(a092+a139);
+  a032=(a032*a088);
+  a045=(a091*a045);
+  a032=(a032+a045);
+  a092=(a092+a032);
+  a077=(a077+a092);
+  a138=(a138*a070);
+  a074=(a074*a150);
+  a138=(a138+a074);
+  a077=(a077+a138);
+  a138=(a105*a073);
+  a074=(a138*a061);
+  a073=(a073*a104);
+  a078=(a105*a078);
+  a073=(a073+a078);
+  a078=(a064*a073);
+  a074=(a074+a078);
+  a077=(a077-a074);
+  a027=(a027*a031);
+  a034=(a034*a038);
+  a027=(a027+a034);
+  a039=(a039*a041);
+  a117=(a117*a046);
+  a039=(a039+a117);
+  a027=(a027+a039);
+  a076=(a076*a081);
+  a084=(a084*a086);
+  a076=(a076+a084);
+  a027=(a027+a076);
+  a082=(a082*a089);
+  a141=(a141*a094);
+  a082=(a082+a141);
+  a027=(a027+a082);
+  a021=(a021*a027);
+  a077=(a077+a021);
+  a021=(a102*a003);
+  a082=(a044*a030);
+  a021=(a021+a082);
+  a077=(a077+a021);
+  a033=(a033*a104);
+  a112=(a105*a112);
+  a033=(a033+a112);
+  a077=(a077-a033);
+  a033=(a004*a106);
+  a112=(a033*a061);
+  a021=(a004*a110);
+  a082=(a106*a016);
+  a021=(a021-a082);
+  a082=(a064*a021);
+  a112=(a112+a082);
+  a077=(a077+a112);
+  a009=(a009*a125);
+  a069=(a127*a069);
+  a009=(a009+a069);
+  a079=(a079*a080);
+  a083=(a083*a085);
+  a079=(a079+a083);
+  a009=(a009+a079);
+  a077=(a077+a009);
+  a123=(a123*a125);
+  a018=(a127*a018);
+  a123=(a123+a018);
+  a087=(a087*a088);
+  a091=(a091*a037);
+  a087=(a087+a091);
+  a123=(a123+a087);
+  a077=(a077-a123);
+  a125=(a106*a125);
+  a127=(a127*a110);
+  a125=(a125+a127);
+  a077=(a077+a125);
+  if (res[6]!=0) res[6][0]=a077;
+  a007=(a007*a147);
+  a119=(a119*a013);
+  a007=(a007+a119);
+  a116=(a116*a120);
+  a122=(a122*a035);
+  a116=(a116+a122);
+  a007=(a007-a116);
+  a061=(a005*a061);
+  a064=(a064*a014);
+  a061=(a061+a064);
+  a007=(a007+a061);
+  a052=(a052*a126);
+  a131=(a131*a058);
+  a052=(a052+a131);
+  a007=(a007+a052);
+  a145=(a145*a043);
+  a136=(a136*a011);
+  a145=(a145+a136);
+  a007=(a007+a145);
+  a007=(a007+a092);
+  a059=(a059*a062);
+  a065=(a065*a067);
+  a059=(a059+a065);
+  a007=(a007+a059);
+  a007=(a007-a027);
+  a096=(a105*a096);
+  a027=(a099*a104);
+  a096=(a096+a027);
+  a096=(a056*a096);
+  a099=(a099*a105);
+  a099=(a099*a068);
+  a096=(a096+a099);
+  a007=(a007+a096);
+  a102=(a102*a003);
+  a044=(a044*a030);
+  a102=(a102+a044);
+  a102=(a098*a102);
+  a007=(a007+a102);
+  a108=(a108*a103);
+  a090=(a090*a109);
+  a108=(a108+a090);
+  a007=(a007+a108);
+  a108=(a004*a106);
+  a025=(a108*a025);
+  a004=(a004*a110);
+  a016=(a106*a016);
+  a004=(a004-a016);
+  a143=(a143*a004);
+  a025=(a025+a143);
+  a007=(a007+a025);
+  a009=(a029*a009);
+  a007=(a007+a009);
+  a123=(a000*a123);
+  a007=(a007+a123);
+  a098=(a098*a125);
+  a007=(a007+a098);
+  if (res[6]!=0) res[6][1]=a007;
+  if (res[6]!=0) res[6][2]=a030;
+  a111=(a106*a111);
+  a114=(a114*a110);
+  a111=(a111+a114);
+  a111=(-a111);
+  if (res[6]!=0) res[6][3]=a111;
+  a111=(a106*a104);
+  a114=(a105*a110);
+  a111=(a111+a114);
+  a114=arg[22]? arg[22][3] : 0;
+  a114=(a106*a114);
+  a030=arg[6]? arg[6][3] : 0;
+  a030=(a030*a110);
+  a114=(a114+a030);
+  a111=(a111-a114);
+  if (res[6]!=0) res[6][4]=a111;
+  a106=(a106*a072);
+  a063=(a063*a110);
+  a106=(a106+a063);
+  if (res[6]!=0) res[6][5]=a106;
+  a056=(a056*a012);
+  a001=(a001*a068);
+  a056=(a056+a001);
+  if (res[6]!=0) res[6][6]=a056;
+  a056=(a005*a008);
+  a001=(a010*a014);
+  a056=(a056+a001);
+  a005=(a005*a020);
+  a014=(a022*a014);
+  a005=(a005+a014);
+  a056=(a056+a005);
+  a060=(a060*a104);
+  a105=(a105*a066);
+  a060=(a060+a105);
+  a000=(a000*a060);
+  a056=(a056+a000);
+  a138=(a138*a020);
+  a073=(a022*a073);
+  a138=(a138+a073);
+  a056=(a056-a138);
+  a108=(a108*a008);
+  a010=(a010*a004);
+  a108=(a108+a010);
+  a029=(a029*a108);
+  a056=(a056+a029);
+  a033=(a033*a020);
+  a022=(a022*a021);
+  a033=(a033+a022);
+  a056=(a056+a033);
+  if (res[6]!=0) res[6][7]=a056;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f16(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_residual_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_residual_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_residual_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_residual_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_residual_n_in(void) { return 25;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_residual_n_out(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_dm_residual_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_residual_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "qddot";
+    case 3: return "tau";
+    case 4: return "F_t";
+    case 5: return "F_g";
+    case 6: return "params";
+    case 7: return "out_res";
+    case 8: return "adj_res";
+    case 9: return "out_adj_q";
+    case 10: return "out_adj_qdot";
+    case 11: return "out_adj_qddot";
+    case 12: return "out_adj_tau";
+    case 13: return "out_adj_F_t";
+    case 14: return "out_adj_F_g";
+    case 15: return "out_adj_params";
+    case 16: return "fwd_q";
+    case 17: return "fwd_qdot";
+    case 18: return "fwd_qddot";
+    case 19: return "fwd_tau";
+    case 20: return "fwd_F_t";
+    case 21: return "fwd_F_g";
+    case 22: return "fwd_params";
+    case 23: return "fwd_out_res";
+    case 24: return "fwd_adj_res";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_residual_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_q";
+    case 1: return "fwd_adj_qdot";
+    case 2: return "fwd_adj_qddot";
+    case 3: return "fwd_adj_tau";
+    case 4: return "fwd_adj_F_t";
+    case 5: return "fwd_adj_F_g";
+    case 6: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_residual_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    case 7: return casadi_s4;
+    case 8: return casadi_s0;
+    case 9: return casadi_s4;
+    case 10: return casadi_s4;
+    case 11: return casadi_s4;
+    case 12: return casadi_s55;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s13;
+    case 16: return casadi_s0;
+    case 17: return casadi_s0;
+    case 18: return casadi_s0;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s1;
+    case 23: return casadi_s4;
+    case 24: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_residual_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_residual_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 25;
+  if (sz_res) *sz_res = 7;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 25*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_dm_residual:(q[4],qdot[4],qddot[4],tau,F_t,F_g,params[8],out_res[4x1,0nz],out_jac_res_q[4x4,0nz],out_jac_res_qdot[4x4,0nz],out_jac_res_qddot[4x4,0nz],out_jac_res_tau[4x1,0nz],out_jac_res_F_t[4x1,0nz],out_jac_res_F_g[4x1,0nz],out_jac_res_params[4x8,0nz])->(jac_jac_res_q_q[16x4,11nz],jac_jac_res_q_qdot[16x4,9nz],jac_jac_res_q_qddot[16x4,13nz],jac_jac_res_q_tau[16x1,0nz],jac_jac_res_q_F_t[16x1,0nz],jac_jac_res_q_F_g[16x1,0nz],jac_jac_res_q_params[16x8,20nz],jac_jac_res_q_out_res[16x4,0nz],jac_jac_res_qdot_q[16x4,9nz],jac_jac_res_qdot_qdot[16x4,9nz],jac_jac_res_qdot_qddot[16x4,0nz],jac_jac_res_qdot_tau[16x1,0nz],jac_jac_res_qdot_F_t[16x1,0nz],jac_jac_res_qdot_F_g[16x1,0nz],jac_jac_res_qdot_params[16x8,16nz],jac_jac_res_qdot_out_res[16x4,0nz],jac_jac_res_qddot_q[16x4,13nz],jac_jac_res_qddot_qdot[16x4,0nz],jac_jac_res_qddot_qddot[16x4,0nz],jac_jac_res_qddot_tau[16x1,0nz],jac_jac_res_qddot_F_t[16x1,0nz],jac_jac_res_qddot_F_g[16x1,0nz],jac_jac_res_qddot_params[16x8,25nz],jac_jac_res_qddot_out_res[16x4,0nz],jac_jac_res_tau_q[4x4,0nz],jac_jac_res_tau_qdot[4x4,0nz],jac_jac_res_tau_qddot[4x4,0nz],jac_jac_res_tau_tau[4x1,0nz],jac_jac_res_tau_F_t[4x1,0nz],jac_jac_res_tau_F_g[4x1,0nz],jac_jac_res_tau_params[4x8,0nz],jac_jac_res_tau_out_res[4x4,0nz],jac_jac_res_F_t_q[4x4,0nz],jac_jac_res_F_t_qdot[4x4,0nz],jac_jac_res_F_t_qddot[4x4,0nz],jac_jac_res_F_t_tau[4x1,0nz],jac_jac_res_F_t_F_t[4x1,0nz],jac_jac_res_F_t_F_g[4x1,0nz],jac_jac_res_F_t_params[4x8,0nz],jac_jac_res_F_t_out_res[4x4,0nz],jac_jac_res_F_g_q[4x4,0nz],jac_jac_res_F_g_qdot[4x4,0nz],jac_jac_res_F_g_qddot[4x4,0nz],jac_jac_res_F_g_tau[4x1,0nz],jac_jac_res_F_g_F_t[4x1,0nz],jac_jac_res_F_g_F_g[4x1,0nz],jac_jac_res_F_g_params[4x8,0nz],jac_jac_res_F_g_out_res[4x4,0nz],jac_jac_res_params_q[32x4,20nz],jac_jac_res_params_qdot[32x4,16nz],jac_jac_res_params_qddot[32x4,25nz],jac_jac_res_params_tau[32x1,0nz],jac_jac_res_params_F_t[32x1,0nz],jac_jac_res_params_F_g[32x1,0nz],jac_jac_res_params_params[32x8,14nz],jac_jac_res_params_out_res[32x4,0nz]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103;
+  a000=2.5000000000000000e-01;
+  a001=arg[6]? arg[6][1] : 0;
+  a002=(a000*a001);
+  a003=arg[2]? arg[2][1] : 0;
+  a004=(a002*a003);
+  a005=arg[6]? arg[6][0] : 0;
+  a006=(a005*a003);
+  a004=(a004+a006);
+  a004=(2.*a004);
+  if (res[0]!=0) res[0][0]=a004;
+  a004=arg[0]? arg[0][1] : 0;
+  a006=cos(a004);
+  a007=-5.0000000000000000e-01;
+  a008=arg[6]? arg[6][7] : 0;
+  a009=(a007*a008);
+  a010=(a001*a009);
+  a011=(a005*a008);
+  a010=(a010-a011);
+  a012=-2.;
+  a013=(a012*a005);
+  a013=(a013-a001);
+  a014=5.0000000000000000e-01;
+  a015=arg[2]? arg[2][3] : 0;
+  a016=(a014*a015);
+  a017=(a013*a016);
+  a010=(a010+a017);
+  a010=(a006*a010);
+  a017=sin(a004);
+  a018=arg[2]? arg[2][2] : 0;
+  a019=(a014*a018);
+  a020=(a013*a019);
+  a020=(a017*a020);
+  a010=(a010-a020);
+  if (res[0]!=0) res[0][1]=a010;
+  a010=arg[1]? arg[1][1] : 0;
+  a020=(a014*a010);
+  a021=(2.*a010);
+  a022=(a021*a005);
+  a023=(a020*a022);
+  a024=(a001*a010);
+  a025=(a020*a024);
+  a023=(a023+a025);
+  a023=(a006*a023);
+  a025=(a014*a003);
+  a026=(a013*a025);
+  a026=(a017*a026);
+  a023=(a023-a026);
+  if (res[0]!=0) res[0][2]=a023;
+  a023=(a014*a003);
+  a026=(a013*a023);
+  a026=(a006*a026);
+  a027=casadi_sq(a010);
+  a028=(a007*a001);
+  a029=(a027*a028);
+  a030=(a027*a005);
+  a029=(a029-a030);
+  a029=(a017*a029);
+  a026=(a026-a029);
+  if (res[0]!=0) res[0][3]=a026;
+  a026=cos(a004);
+  a029=(a001*a026);
+  a030=(a009*a029);
+  a031=(a011*a026);
+  a030=(a030-a031);
+  a031=(a013*a026);
+  a032=(a016*a031);
+  a030=(a030+a032);
+  a032=sin(a004);
+  a033=(a013*a032);
+  a034=(a019*a033);
+  a030=(a030-a034);
+  if (res[0]!=0) res[0][4]=a030;
+  a030=(a020*a026);
+  a034=(a022*a030);
+  a035=(a013*a032);
+  a036=(a025*a035);
+  a034=(a034-a036);
+  a036=(a020*a026);
+  a037=(a001*a036);
+  a038=(a010*a037);
+  a034=(a034+a038);
+  if (res[0]!=0) res[0][5]=a034;
+  a034=(a027*a032);
+  a038=(a005*a034);
+  a039=(a027*a032);
+  a040=(a001*a039);
+  a040=(a007*a040);
+  a038=(a038-a040);
+  a040=(a013*a026);
+  a041=(a023*a040);
+  a038=(a038+a041);
+  if (res[0]!=0) res[0][6]=a038;
+  a038=(a007*a001);
+  a038=(a038-a005);
+  a041=(a018*a038);
+  a042=sin(a004);
+  a041=(a041*a042);
+  a043=(a014*a008);
+  a044=(a043*a001);
+  a045=(a005*a008);
+  a044=(a044+a045);
+  a045=(a014*a001);
+  a045=(a005+a045);
+  a046=(a015*a045);
+  a044=(a044+a046);
+  a046=cos(a004);
+  a044=(a044*a046);
+  a041=(a041+a044);
+  a041=(-a041);
+  if (res[0]!=0) res[0][7]=a041;
+  a041=arg[0]? arg[0][0] : 0;
+  a044=(a009*a041);
+  a047=(a044*a001);
+  a011=(a011*a041);
+  a047=(a047-a011);
+  a011=(a016*a041);
+  a048=(a011*a013);
+  a047=(a047+a048);
+  a047=(a047*a042);
+  a048=(a019*a041);
+  a049=(a048*a013);
+  a049=(a049*a046);
+  a047=(a047+a049);
+  a047=(-a047);
+  if (res[0]!=0) res[0][8]=a047;
+  a047=arg[2]? arg[2][0] : 0;
+  a049=(a047*a038);
+  a050=(a022*a041);
+  a051=(a050*a020);
+  a049=(a049+a051);
+  a051=(a010*a041);
+  a052=(a051*a001);
+  a053=(a052*a020);
+  a049=(a049+a053);
+  a049=(a049*a042);
+  a053=(a025*a041);
+  a054=(a053*a013);
+  a055=arg[1]? arg[1][0] : 0;
+  a056=(a012*a055);
+  a057=(a056*a001);
+  a058=(a057*a020);
+  a054=(a054+a058);
+  a058=-4.;
+  a059=(a058*a055);
+  a060=(a059*a005);
+  a061=(a060*a020);
+  a054=(a054+a061);
+  a054=(a054*a046);
+  a049=(a049+a054);
+  a049=(-a049);
+  if (res[0]!=0) res[0][9]=a049;
+  a049=(a012*a010);
+  a054=(a049*a055);
+  a061=(a054*a005);
+  a062=(a010*a055);
+  a063=(a062*a001);
+  a061=(a061-a063);
+  a063=(a023*a041);
+  a064=(a063*a013);
+  a061=(a061+a064);
+  a061=(a061*a042);
+  a042=(a007*a041);
+  a064=(a042*a001);
+  a065=(a064*a027);
+  a066=(a005*a041);
+  a067=(a066*a027);
+  a065=(a065-a067);
+  a067=(a047*a045);
+  a065=(a065+a067);
+  a065=(a065*a046);
+  a061=(a061+a065);
+  a061=(-a061);
+  if (res[0]!=0) res[0][10]=a061;
+  a061=(2.*a010);
+  a065=(a005*a061);
+  a046=(a014*a010);
+  a067=(a001*a046);
+  a065=(a065+a067);
+  if (res[1]!=0) res[1][0]=a065;
+  a065=(a012*a001);
+  a067=(a020*a065);
+  a068=(a058*a005);
+  a069=(a020*a068);
+  a067=(a067+a069);
+  a067=(a017*a067);
+  a067=(-a067);
+  if (res[1]!=0) res[1][1]=a067;
+  a067=(a005*a049);
+  a069=(a001*a010);
+  a067=(a067-a069);
+  a067=(a006*a067);
+  if (res[1]!=0) res[1][2]=a067;
+  a067=-2.5000000000000000e-01;
+  a069=(2.*a010);
+  a070=(a001*a069);
+  a070=(a067*a070);
+  a071=(a005*a069);
+  a070=(a070-a071);
+  if (res[1]!=0) res[1][3]=a070;
+  a070=(2.*a055);
+  a071=(a005*a070);
+  a072=(a014*a055);
+  a073=(a001*a072);
+  a071=(a071+a073);
+  if (res[1]!=0) res[1][4]=a071;
+  a071=sin(a004);
+  a073=(a071*a020);
+  a074=(2.*a005);
+  a075=(a073*a074);
+  a076=(a014*a071);
+  a077=(a022*a076);
+  a075=(a075+a077);
+  a077=(a071*a020);
+  a078=(a001*a077);
+  a079=(a014*a071);
+  a080=(a001*a079);
+  a081=(a010*a080);
+  a081=(a078+a081);
+  a075=(a075+a081);
+  if (res[1]!=0) res[1][5]=a075;
+  a004=cos(a004);
+  a075=(a004*a069);
+  a081=(a001*a075);
+  a081=(a007*a081);
+  a082=(a004*a069);
+  a083=(a005*a082);
+  a081=(a081-a083);
+  if (res[1]!=0) res[1][6]=a081;
+  a074=(a041*a074);
+  a081=(a020*a074);
+  a083=(a014*a050);
+  a081=(a081+a083);
+  a083=(a001*a041);
+  a084=(a020*a083);
+  a085=(a014*a052);
+  a084=(a084+a085);
+  a081=(a081+a084);
+  a081=(a006*a081);
+  a084=(a014*a057);
+  a085=(a014*a060);
+  a084=(a084+a085);
+  a084=(a017*a084);
+  a081=(a081-a084);
+  if (res[1]!=0) res[1][7]=a081;
+  a081=(a012*a055);
+  a084=(a005*a081);
+  a085=(a001*a055);
+  a084=(a084-a085);
+  a084=(a006*a084);
+  a085=(a064*a069);
+  a086=(a066*a069);
+  a085=(a085-a086);
+  a085=(a017*a085);
+  a084=(a084-a085);
+  if (res[1]!=0) res[1][8]=a084;
+  a084=(a006*a038);
+  if (res[2]!=0) res[2][0]=a084;
+  a084=(a017*a045);
+  a084=(-a084);
+  if (res[2]!=0) res[2][1]=a084;
+  a084=(2.*a041);
+  a085=(a002+a005);
+  a085=(a084*a085);
+  if (res[2]!=0) res[2][2]=a085;
+  a085=(a013*a004);
+  a086=(a014*a085);
+  if (res[2]!=0) res[2][3]=a086;
+  a086=(a013*a071);
+  a087=(a014*a086);
+  if (res[2]!=0) res[2][4]=a087;
+  a087=(a014*a041);
+  a088=(a013*a087);
+  a088=(a017*a088);
+  a088=(-a088);
+  if (res[2]!=0) res[2][5]=a088;
+  a088=(a014*a041);
+  a089=(a013*a088);
+  a089=(a006*a089);
+  if (res[2]!=0) res[2][6]=a089;
+  a089=(a013*a004);
+  a090=(a014*a089);
+  if (res[2]!=0) res[2][7]=a090;
+  a090=(a006*a038);
+  if (res[2]!=0) res[2][8]=a090;
+  a090=(a014*a041);
+  a091=(a013*a090);
+  a091=(a017*a091);
+  a091=(-a091);
+  if (res[2]!=0) res[2][9]=a091;
+  a091=(a013*a071);
+  a092=(a014*a091);
+  if (res[2]!=0) res[2][10]=a092;
+  a092=(a017*a045);
+  a092=(-a092);
+  if (res[2]!=0) res[2][11]=a092;
+  a092=(a014*a041);
+  a013=(a013*a092);
+  a013=(a006*a013);
+  if (res[2]!=0) res[2][12]=a013;
+  a013=(-a027);
+  if (res[6]!=0) res[6][0]=a013;
+  a013=(a061*a055);
+  a093=(a071*a008);
+  a093=(a013-a093);
+  a094=(a012*a071);
+  a095=(a016*a094);
+  a093=(a093+a095);
+  a095=(a012*a004);
+  a096=(a019*a095);
+  a093=(a093+a096);
+  a096=(a084*a003);
+  a093=(a093+a096);
+  if (res[6]!=0) res[6][1]=a093;
+  a093=(a012*a004);
+  a096=(a025*a093);
+  a097=(a073*a021);
+  a096=(a096+a097);
+  if (res[6]!=0) res[6][2]=a096;
+  a096=(a012*a071);
+  a097=(a023*a096);
+  a098=(a027*a004);
+  a097=(a097-a098);
+  if (res[6]!=0) res[6][3]=a097;
+  a097=(a006*a018);
+  a099=(a008+a015);
+  a099=(a017*a099);
+  a097=(a097+a099);
+  a097=(-a097);
+  if (res[6]!=0) res[6][4]=a097;
+  a097=(a012*a011);
+  a099=(a041*a008);
+  a097=(a097-a099);
+  a097=(a006*a097);
+  a099=(a012*a048);
+  a099=(a017*a099);
+  a097=(a097-a099);
+  if (res[6]!=0) res[6][5]=a097;
+  a097=(a041*a021);
+  a099=(a020*a097);
+  a099=(a099-a047);
+  a099=(a006*a099);
+  a100=(a012*a053);
+  a101=(a020*a059);
+  a100=(a100+a101);
+  a100=(a017*a100);
+  a099=(a099-a100);
+  if (res[6]!=0) res[6][6]=a099;
+  a099=(a012*a063);
+  a099=(a054+a099);
+  a099=(a006*a099);
+  a100=(a027*a041);
+  a100=(a047-a100);
+  a100=(a017*a100);
+  a099=(a099-a100);
+  if (res[6]!=0) res[6][7]=a099;
+  a099=(a067*a027);
+  if (res[6]!=0) res[6][8]=a099;
+  a099=(a009*a071);
+  a100=(a016*a071);
+  a099=(a099-a100);
+  a100=(a019*a004);
+  a099=(a099-a100);
+  a100=(a046*a055);
+  a099=(a099+a100);
+  a101=(a000*a003);
+  a084=(a084*a101);
+  a099=(a099+a084);
+  if (res[6]!=0) res[6][9]=a099;
+  a099=(a010*a077);
+  a084=(a025*a004);
+  a099=(a099-a084);
+  if (res[6]!=0) res[6][10]=a099;
+  a099=(a027*a004);
+  a084=(a007*a099);
+  a101=(a023*a071);
+  a084=(a084-a101);
+  if (res[6]!=0) res[6][11]=a084;
+  a084=(a007*a018);
+  a084=(a006*a084);
+  a101=(a014*a015);
+  a101=(a043+a101);
+  a101=(a017*a101);
+  a084=(a084-a101);
+  if (res[6]!=0) res[6][12]=a084;
+  a084=(a044-a011);
+  a084=(a006*a084);
+  a101=(a017*a048);
+  a084=(a084+a101);
+  if (res[6]!=0) res[6][13]=a084;
+  a084=(a007*a047);
+  a101=(a020*a051);
+  a084=(a084+a101);
+  a084=(a006*a084);
+  a101=(a020*a056);
+  a101=(a101-a053);
+  a101=(a017*a101);
+  a084=(a084-a101);
+  if (res[6]!=0) res[6][14]=a084;
+  a084=(a062+a063);
+  a084=(a006*a084);
+  a101=(a027*a042);
+  a102=(a014*a047);
+  a101=(a101+a102);
+  a101=(a017*a101);
+  a084=(a084+a101);
+  a084=(-a084);
+  if (res[6]!=0) res[6][15]=a084;
+  a084=1.;
+  if (res[6]!=0) res[6][16]=a084;
+  a101=(a001*a071);
+  a102=(a007*a101);
+  a103=(a071*a005);
+  a102=(a102-a103);
+  if (res[6]!=0) res[6][17]=a102;
+  a102=(a014*a001);
+  a102=(a102+a005);
+  a017=(a017*a102);
+  a017=(-a017);
+  if (res[6]!=0) res[6][18]=a017;
+  a017=(a007*a041);
+  a102=(a001*a017);
+  a103=(a041*a005);
+  a102=(a102-a103);
+  a006=(a006*a102);
+  if (res[6]!=0) res[6][19]=a006;
+  a006=(a061*a005);
+  a102=(a046*a001);
+  a006=(a006+a102);
+  if (res[8]!=0) res[8][0]=a006;
+  a006=(2.*a010);
+  a102=(a067*a001);
+  a102=(a102-a005);
+  a102=(a006*a102);
+  if (res[8]!=0) res[8][1]=a102;
+  a102=(a055*a005);
+  a102=(2.*a102);
+  a103=(a055*a001);
+  a103=(a014*a103);
+  a102=(a102+a103);
+  if (res[8]!=0) res[8][2]=a102;
+  a102=(a005*a073);
+  a102=(2.*a102);
+  a102=(a102+a078);
+  a024=(a071*a024);
+  a022=(a071*a022);
+  a024=(a024+a022);
+  a024=(a014*a024);
+  a102=(a102+a024);
+  if (res[8]!=0) res[8][3]=a102;
+  a028=(a004*a028);
+  a102=(a004*a005);
+  a028=(a028-a102);
+  a028=(a006*a028);
+  if (res[8]!=0) res[8][4]=a028;
+  a028=(a020*a032);
+  a102=(a001*a028);
+  a102=(a012*a102);
+  a024=(a020*a032);
+  a022=(a005*a024);
+  a022=(a058*a022);
+  a102=(a102+a022);
+  a102=(-a102);
+  if (res[8]!=0) res[8][5]=a102;
+  a102=(a005*a026);
+  a022=(a049*a102);
+  a078=(a001*a026);
+  a103=(a010*a078);
+  a022=(a022-a103);
+  if (res[8]!=0) res[8][6]=a022;
+  a030=(a041*a030);
+  a022=(a005*a030);
+  a022=(2.*a022);
+  a037=(a041*a037);
+  a022=(a022+a037);
+  a052=(a052*a026);
+  a060=(a060*a032);
+  a057=(a057*a032);
+  a060=(a060+a057);
+  a052=(a052-a060);
+  a050=(a050*a026);
+  a052=(a052+a050);
+  a052=(a014*a052);
+  a022=(a022+a052);
+  if (res[8]!=0) res[8][7]=a022;
+  a102=(a055*a102);
+  a102=(a012*a102);
+  a078=(a055*a078);
+  a102=(a102-a078);
+  a078=(a066*a032);
+  a022=(a064*a032);
+  a078=(a078-a022);
+  a078=(a006*a078);
+  a102=(a102+a078);
+  if (res[8]!=0) res[8][8]=a102;
+  a102=(a005*a041);
+  a078=(2.*a102);
+  a022=(a041*a001);
+  a052=(a014*a022);
+  a078=(a078+a052);
+  if (res[9]!=0) res[9][0]=a078;
+  a068=(a004*a068);
+  a065=(a004*a065);
+  a068=(a068+a065);
+  a068=(a014*a068);
+  if (res[9]!=0) res[9][1]=a068;
+  a068=(a005*a071);
+  a065=(a012*a068);
+  a078=(a001*a071);
+  a065=(a065-a078);
+  if (res[9]!=0) res[9][2]=a065;
+  a102=(2.*a102);
+  a022=(a014*a022);
+  a102=(a102+a022);
+  if (res[9]!=0) res[9][3]=a102;
+  a102=(a014*a004);
+  a022=(a001*a102);
+  a022=(a012*a022);
+  a065=(a014*a004);
+  a052=(a005*a065);
+  a052=(a058*a052);
+  a022=(a022+a052);
+  if (res[9]!=0) res[9][4]=a022;
+  a068=(a012*a068);
+  a068=(a068-a078);
+  if (res[9]!=0) res[9][5]=a068;
+  a068=(a067*a041);
+  a078=(a068*a001);
+  a022=(a005*a041);
+  a078=(a078-a022);
+  a078=(2.*a078);
+  if (res[9]!=0) res[9][6]=a078;
+  a076=(a041*a076);
+  a078=(a005*a076);
+  a078=(2.*a078);
+  a080=(a041*a080);
+  a078=(a078+a080);
+  a083=(a071*a083);
+  a074=(a071*a074);
+  a083=(a083+a074);
+  a083=(a014*a083);
+  a078=(a078+a083);
+  if (res[9]!=0) res[9][7]=a078;
+  a064=(a064*a004);
+  a066=(a066*a004);
+  a064=(a064-a066);
+  a064=(2.*a064);
+  if (res[9]!=0) res[9][8]=a064;
+  a064=(a061*a041);
+  if (res[14]!=0) res[14][0]=a064;
+  a064=(a004*a020);
+  a066=(a058*a064);
+  if (res[14]!=0) res[14][1]=a066;
+  a066=(a049*a071);
+  if (res[14]!=0) res[14][2]=a066;
+  a066=(a006*a041);
+  a066=(-a066);
+  if (res[14]!=0) res[14][3]=a066;
+  a066=(a055*a041);
+  a066=(2.*a066);
+  if (res[14]!=0) res[14][4]=a066;
+  a066=(a041*a073);
+  a078=(2.*a066);
+  a083=(a004*a059);
+  a097=(a071*a097);
+  a083=(a083+a097);
+  a083=(a014*a083);
+  a078=(a078+a083);
+  if (res[14]!=0) res[14][5]=a078;
+  a078=(a055*a071);
+  a078=(a012*a078);
+  a083=(a004*a041);
+  a083=(a006*a083);
+  a078=(a078-a083);
+  if (res[14]!=0) res[14][6]=a078;
+  a078=(a046*a041);
+  if (res[14]!=0) res[14][7]=a078;
+  a020=(a004*a020);
+  a078=(a012*a020);
+  if (res[14]!=0) res[14][8]=a078;
+  a078=(a010*a071);
+  a078=(-a078);
+  if (res[14]!=0) res[14][9]=a078;
+  a078=(a006*a068);
+  if (res[14]!=0) res[14][10]=a078;
+  a078=(a055*a041);
+  a078=(a014*a078);
+  if (res[14]!=0) res[14][11]=a078;
+  a078=(a041*a077);
+  a083=(a004*a056);
+  a097=(a071*a051);
+  a083=(a083+a097);
+  a083=(a014*a083);
+  a078=(a078+a083);
+  if (res[14]!=0) res[14][12]=a078;
+  a078=(a004*a042);
+  a006=(a006*a078);
+  a078=(a055*a071);
+  a006=(a006-a078);
+  if (res[14]!=0) res[14][13]=a006;
+  if (res[14]!=0) res[14][14]=a084;
+  if (res[14]!=0) res[14][15]=a084;
+  a006=(2.*a041);
+  a078=(a005*a006);
+  a002=(a002*a006);
+  a078=(a078+a002);
+  if (res[16]!=0) res[16][0]=a078;
+  a085=(a014*a085);
+  if (res[16]!=0) res[16][1]=a085;
+  a086=(a014*a086);
+  if (res[16]!=0) res[16][2]=a086;
+  a089=(a014*a089);
+  if (res[16]!=0) res[16][3]=a089;
+  a091=(a014*a091);
+  if (res[16]!=0) res[16][4]=a091;
+  a091=(a038*a026);
+  if (res[16]!=0) res[16][5]=a091;
+  a091=(a045*a032);
+  a091=(-a091);
+  if (res[16]!=0) res[16][6]=a091;
+  a035=(a041*a035);
+  a035=(a014*a035);
+  a035=(-a035);
+  if (res[16]!=0) res[16][7]=a035;
+  a040=(a041*a040);
+  a040=(a014*a040);
+  if (res[16]!=0) res[16][8]=a040;
+  a038=(a038*a026);
+  if (res[16]!=0) res[16][9]=a038;
+  a033=(a041*a033);
+  a033=(a014*a033);
+  a033=(-a033);
+  if (res[16]!=0) res[16][10]=a033;
+  a045=(a045*a032);
+  a045=(-a045);
+  if (res[16]!=0) res[16][11]=a045;
+  a031=(a041*a031);
+  a031=(a014*a031);
+  if (res[16]!=0) res[16][12]=a031;
+  if (res[22]!=0) res[22][0]=a084;
+  a031=(-a071);
+  if (res[22]!=0) res[22][1]=a031;
+  if (res[22]!=0) res[22][2]=a004;
+  a031=casadi_sq(a041);
+  if (res[22]!=0) res[22][3]=a031;
+  a093=(a041*a093);
+  a093=(a014*a093);
+  if (res[22]!=0) res[22][4]=a093;
+  a096=(a041*a096);
+  a096=(a014*a096);
+  if (res[22]!=0) res[22][5]=a096;
+  a096=(-a071);
+  if (res[22]!=0) res[22][6]=a096;
+  a095=(a041*a095);
+  a095=(a014*a095);
+  if (res[22]!=0) res[22][7]=a095;
+  if (res[22]!=0) res[22][8]=a084;
+  if (res[22]!=0) res[22][9]=a004;
+  a094=(a041*a094);
+  a094=(a014*a094);
+  if (res[22]!=0) res[22][10]=a094;
+  if (res[22]!=0) res[22][11]=a084;
+  if (res[22]!=0) res[22][12]=a000;
+  a094=(a007*a071);
+  if (res[22]!=0) res[22][13]=a094;
+  a094=(a014*a004);
+  if (res[22]!=0) res[22][14]=a094;
+  a094=(a000*a031);
+  if (res[22]!=0) res[22][15]=a094;
+  a094=(a041*a004);
+  a094=(a014*a094);
+  a094=(-a094);
+  if (res[22]!=0) res[22][16]=a094;
+  a094=(a041*a071);
+  a094=(a014*a094);
+  a094=(-a094);
+  if (res[22]!=0) res[22][17]=a094;
+  a094=(a007*a071);
+  if (res[22]!=0) res[22][18]=a094;
+  a094=(a041*a004);
+  a094=(a014*a094);
+  a094=(-a094);
+  if (res[22]!=0) res[22][19]=a094;
+  if (res[22]!=0) res[22][20]=a084;
+  a094=(a014*a004);
+  if (res[22]!=0) res[22][21]=a094;
+  a094=(a041*a071);
+  a094=(a014*a094);
+  a094=(-a094);
+  if (res[22]!=0) res[22][22]=a094;
+  if (res[22]!=0) res[22][23]=a084;
+  if (res[22]!=0) res[22][24]=a084;
+  a094=(-a027);
+  if (res[48]!=0) res[48][0]=a094;
+  a094=(a008*a071);
+  a013=(a013-a094);
+  a016=(a071*a016);
+  a019=(a004*a019);
+  a016=(a016+a019);
+  a019=(a012*a016);
+  a013=(a013+a019);
+  a019=(a003*a006);
+  a013=(a013+a019);
+  if (res[48]!=0) res[48][1]=a013;
+  a073=(a021*a073);
+  a025=(a004*a025);
+  a013=(a012*a025);
+  a073=(a073+a013);
+  if (res[48]!=0) res[48][2]=a073;
+  a023=(a071*a023);
+  a073=(a012*a023);
+  a073=(a073-a098);
+  if (res[48]!=0) res[48][3]=a073;
+  a067=(a067*a027);
+  if (res[48]!=0) res[48][4]=a067;
+  a009=(a071*a009);
+  a009=(a009-a016);
+  a009=(a009+a100);
+  a003=(a003*a006);
+  a003=(a000*a003);
+  a009=(a009+a003);
+  if (res[48]!=0) res[48][5]=a009;
+  a009=(a077*a010);
+  a009=(a009-a025);
+  if (res[48]!=0) res[48][6]=a009;
+  a099=(a007*a099);
+  a099=(a099-a023);
+  if (res[48]!=0) res[48][7]=a099;
+  if (res[48]!=0) res[48][8]=a084;
+  a101=(a007*a101);
+  a099=(a005*a071);
+  a101=(a101-a099);
+  if (res[48]!=0) res[48][9]=a101;
+  a101=(a008*a032);
+  a015=(a015*a032);
+  a101=(a101+a015);
+  a018=(a018*a026);
+  a101=(a101+a018);
+  a101=(-a101);
+  if (res[48]!=0) res[48][10]=a101;
+  a011=(a011*a026);
+  a048=(a048*a032);
+  a011=(a011-a048);
+  a048=(a012*a011);
+  a101=(a041*a026);
+  a008=(a008*a101);
+  a048=(a048-a008);
+  if (res[48]!=0) res[48][11]=a048;
+  a030=(a021*a030);
+  a024=(a059*a024);
+  a030=(a030-a024);
+  a053=(a053*a032);
+  a024=(a012*a053);
+  a030=(a030-a024);
+  a024=(a047*a026);
+  a030=(a030-a024);
+  if (res[48]!=0) res[48][12]=a030;
+  a054=(a054*a026);
+  a034=(a041*a034);
+  a054=(a054+a034);
+  a063=(a063*a026);
+  a034=(a012*a063);
+  a054=(a054+a034);
+  a047=(a047*a032);
+  a054=(a054-a047);
+  if (res[48]!=0) res[48][13]=a054;
+  a018=(a007*a018);
+  a043=(a043*a032);
+  a015=(a014*a015);
+  a043=(a043+a015);
+  a018=(a018-a043);
+  if (res[48]!=0) res[48][14]=a018;
+  a044=(a044*a026);
+  a044=(a044-a011);
+  if (res[48]!=0) res[48][15]=a044;
+  a036=(a051*a036);
+  a028=(a056*a028);
+  a036=(a036-a028);
+  a036=(a036+a053);
+  a024=(a007*a024);
+  a036=(a036+a024);
+  if (res[48]!=0) res[48][16]=a036;
+  a039=(a042*a039);
+  a062=(a062*a026);
+  a039=(a039+a062);
+  a039=(a039+a063);
+  a047=(a014*a047);
+  a039=(a039+a047);
+  a039=(-a039);
+  if (res[48]!=0) res[48][17]=a039;
+  a001=(a001*a032);
+  a001=(a014*a001);
+  a032=(a005*a032);
+  a001=(a001+a032);
+  a001=(-a001);
+  if (res[48]!=0) res[48][18]=a001;
+  a029=(a041*a029);
+  a029=(a007*a029);
+  a005=(a005*a101);
+  a029=(a029-a005);
+  if (res[48]!=0) res[48][19]=a029;
+  a061=(a041*a061);
+  if (res[49]!=0) res[49][0]=a061;
+  a058=(a058*a064);
+  if (res[49]!=0) res[49][1]=a058;
+  a049=(a071*a049);
+  if (res[49]!=0) res[49][2]=a049;
+  a046=(a041*a046);
+  if (res[49]!=0) res[49][3]=a046;
+  a020=(a012*a020);
+  if (res[49]!=0) res[49][4]=a020;
+  a010=(a071*a010);
+  a010=(-a010);
+  if (res[49]!=0) res[49][5]=a010;
+  if (res[49]!=0) res[49][6]=a084;
+  a010=(a041*a069);
+  a010=(-a010);
+  if (res[49]!=0) res[49][7]=a010;
+  a070=(a041*a070);
+  if (res[49]!=0) res[49][8]=a070;
+  a066=(2.*a066);
+  a021=(a021*a076);
+  a066=(a066+a021);
+  a059=(a059*a065);
+  a066=(a066+a059);
+  if (res[49]!=0) res[49][9]=a066;
+  a081=(a071*a081);
+  a082=(a041*a082);
+  a081=(a081-a082);
+  if (res[49]!=0) res[49][10]=a081;
+  a068=(a068*a069);
+  if (res[49]!=0) res[49][11]=a068;
+  a072=(a041*a072);
+  if (res[49]!=0) res[49][12]=a072;
+  a077=(a077*a041);
+  a051=(a051*a079);
+  a077=(a077+a051);
+  a056=(a056*a102);
+  a077=(a077+a056);
+  if (res[49]!=0) res[49][13]=a077;
+  a042=(a042*a075);
+  a055=(a071*a055);
+  a042=(a042-a055);
+  if (res[49]!=0) res[49][14]=a042;
+  if (res[49]!=0) res[49][15]=a084;
+  if (res[50]!=0) res[50][0]=a084;
+  a042=(-a071);
+  if (res[50]!=0) res[50][1]=a042;
+  if (res[50]!=0) res[50][2]=a004;
+  if (res[50]!=0) res[50][3]=a000;
+  a042=(a007*a071);
+  if (res[50]!=0) res[50][4]=a042;
+  a042=(a014*a004);
+  if (res[50]!=0) res[50][5]=a042;
+  if (res[50]!=0) res[50][6]=a031;
+  a087=(a004*a087);
+  a042=(a012*a087);
+  if (res[50]!=0) res[50][7]=a042;
+  a088=(a071*a088);
+  a042=(a012*a088);
+  if (res[50]!=0) res[50][8]=a042;
+  a000=(a000*a031);
+  if (res[50]!=0) res[50][9]=a000;
+  a087=(-a087);
+  if (res[50]!=0) res[50][10]=a087;
+  a088=(-a088);
+  if (res[50]!=0) res[50][11]=a088;
+  if (res[50]!=0) res[50][12]=a084;
+  a088=(-a071);
+  if (res[50]!=0) res[50][13]=a088;
+  a090=(a004*a090);
+  a088=(a012*a090);
+  if (res[50]!=0) res[50][14]=a088;
+  if (res[50]!=0) res[50][15]=a084;
+  a088=(a007*a071);
+  if (res[50]!=0) res[50][16]=a088;
+  a090=(-a090);
+  if (res[50]!=0) res[50][17]=a090;
+  if (res[50]!=0) res[50][18]=a084;
+  if (res[50]!=0) res[50][19]=a004;
+  a092=(a071*a092);
+  a012=(a012*a092);
+  if (res[50]!=0) res[50][20]=a012;
+  if (res[50]!=0) res[50][21]=a084;
+  a012=(a014*a004);
+  if (res[50]!=0) res[50][22]=a012;
+  a092=(-a092);
+  if (res[50]!=0) res[50][23]=a092;
+  if (res[50]!=0) res[50][24]=a084;
+  if (res[54]!=0) res[54][0]=a004;
+  a092=(a041*a071);
+  a012=(-a092);
+  if (res[54]!=0) res[54][1]=a012;
+  if (res[54]!=0) res[54][2]=a084;
+  a012=(a014*a004);
+  if (res[54]!=0) res[54][3]=a012;
+  a041=(a041*a071);
+  a007=(a007*a041);
+  if (res[54]!=0) res[54][4]=a007;
+  if (res[54]!=0) res[54][5]=a084;
+  a007=-1.;
+  if (res[54]!=0) res[54][6]=a007;
+  if (res[54]!=0) res[54][7]=a007;
+  if (res[54]!=0) res[54][8]=a004;
+  a092=(-a092);
+  if (res[54]!=0) res[54][9]=a092;
+  if (res[54]!=0) res[54][10]=a084;
+  a014=(a014*a004);
+  if (res[54]!=0) res[54][11]=a014;
+  a071=(a071*a017);
+  if (res[54]!=0) res[54][12]=a071;
+  if (res[54]!=0) res[54][13]=a084;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_residual_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_residual_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_residual_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_residual_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_residual_n_in(void) { return 15;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_residual_n_out(void) { return 56;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_dm_residual_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_residual_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "qddot";
+    case 3: return "tau";
+    case 4: return "F_t";
+    case 5: return "F_g";
+    case 6: return "params";
+    case 7: return "out_res";
+    case 8: return "out_jac_res_q";
+    case 9: return "out_jac_res_qdot";
+    case 10: return "out_jac_res_qddot";
+    case 11: return "out_jac_res_tau";
+    case 12: return "out_jac_res_F_t";
+    case 13: return "out_jac_res_F_g";
+    case 14: return "out_jac_res_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_residual_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_res_q_q";
+    case 1: return "jac_jac_res_q_qdot";
+    case 2: return "jac_jac_res_q_qddot";
+    case 3: return "jac_jac_res_q_tau";
+    case 4: return "jac_jac_res_q_F_t";
+    case 5: return "jac_jac_res_q_F_g";
+    case 6: return "jac_jac_res_q_params";
+    case 7: return "jac_jac_res_q_out_res";
+    case 8: return "jac_jac_res_qdot_q";
+    case 9: return "jac_jac_res_qdot_qdot";
+    case 10: return "jac_jac_res_qdot_qddot";
+    case 11: return "jac_jac_res_qdot_tau";
+    case 12: return "jac_jac_res_qdot_F_t";
+    case 13: return "jac_jac_res_qdot_F_g";
+    case 14: return "jac_jac_res_qdot_params";
+    case 15: return "jac_jac_res_qdot_out_res";
+    case 16: return "jac_jac_res_qddot_q";
+    case 17: return "jac_jac_res_qddot_qdot";
+    case 18: return "jac_jac_res_qddot_qddot";
+    case 19: return "jac_jac_res_qddot_tau";
+    case 20: return "jac_jac_res_qddot_F_t";
+    case 21: return "jac_jac_res_qddot_F_g";
+    case 22: return "jac_jac_res_qddot_params";
+    case 23: return "jac_jac_res_qddot_out_res";
+    case 24: return "jac_jac_res_tau_q";
+    case 25: return "jac_jac_res_tau_qdot";
+    case 26: return "jac_jac_res_tau_qddot";
+    case 27: return "jac_jac_res_tau_tau";
+    case 28: return "jac_jac_res_tau_F_t";
+    case 29: return "jac_jac_res_tau_F_g";
+    case 30: return "jac_jac_res_tau_params";
+    case 31: return "jac_jac_res_tau_out_res";
+    case 32: return "jac_jac_res_F_t_q";
+    case 33: return "jac_jac_res_F_t_qdot";
+    case 34: return "jac_jac_res_F_t_qddot";
+    case 35: return "jac_jac_res_F_t_tau";
+    case 36: return "jac_jac_res_F_t_F_t";
+    case 37: return "jac_jac_res_F_t_F_g";
+    case 38: return "jac_jac_res_F_t_params";
+    case 39: return "jac_jac_res_F_t_out_res";
+    case 40: return "jac_jac_res_F_g_q";
+    case 41: return "jac_jac_res_F_g_qdot";
+    case 42: return "jac_jac_res_F_g_qddot";
+    case 43: return "jac_jac_res_F_g_tau";
+    case 44: return "jac_jac_res_F_g_F_t";
+    case 45: return "jac_jac_res_F_g_F_g";
+    case 46: return "jac_jac_res_F_g_params";
+    case 47: return "jac_jac_res_F_g_out_res";
+    case 48: return "jac_jac_res_params_q";
+    case 49: return "jac_jac_res_params_qdot";
+    case 50: return "jac_jac_res_params_qddot";
+    case 51: return "jac_jac_res_params_tau";
+    case 52: return "jac_jac_res_params_F_t";
+    case 53: return "jac_jac_res_params_F_g";
+    case 54: return "jac_jac_res_params_params";
+    case 55: return "jac_jac_res_params_out_res";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_residual_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s1;
+    case 7: return casadi_s4;
+    case 8: return casadi_s3;
+    case 9: return casadi_s3;
+    case 10: return casadi_s3;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s4;
+    case 14: return casadi_s28;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_residual_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s66;
+    case 1: return casadi_s39;
+    case 2: return casadi_s67;
+    case 3: return casadi_s68;
+    case 4: return casadi_s68;
+    case 5: return casadi_s68;
+    case 6: return casadi_s40;
+    case 7: return casadi_s6;
+    case 8: return casadi_s41;
+    case 9: return casadi_s42;
+    case 10: return casadi_s6;
+    case 11: return casadi_s68;
+    case 12: return casadi_s68;
+    case 13: return casadi_s68;
+    case 14: return casadi_s43;
+    case 15: return casadi_s6;
+    case 16: return casadi_s5;
+    case 17: return casadi_s6;
+    case 18: return casadi_s6;
+    case 19: return casadi_s68;
+    case 20: return casadi_s68;
+    case 21: return casadi_s68;
+    case 22: return casadi_s7;
+    case 23: return casadi_s6;
+    case 24: return casadi_s3;
+    case 25: return casadi_s3;
+    case 26: return casadi_s3;
+    case 27: return casadi_s4;
+    case 28: return casadi_s4;
+    case 29: return casadi_s4;
+    case 30: return casadi_s28;
+    case 31: return casadi_s3;
+    case 32: return casadi_s3;
+    case 33: return casadi_s3;
+    case 34: return casadi_s3;
+    case 35: return casadi_s4;
+    case 36: return casadi_s4;
+    case 37: return casadi_s4;
+    case 38: return casadi_s28;
+    case 39: return casadi_s3;
+    case 40: return casadi_s3;
+    case 41: return casadi_s3;
+    case 42: return casadi_s3;
+    case 43: return casadi_s4;
+    case 44: return casadi_s4;
+    case 45: return casadi_s4;
+    case 46: return casadi_s28;
+    case 47: return casadi_s3;
+    case 48: return casadi_s44;
+    case 49: return casadi_s45;
+    case 50: return casadi_s69;
+    case 51: return casadi_s70;
+    case 52: return casadi_s70;
+    case 53: return casadi_s70;
+    case 54: return casadi_s46;
+    case 55: return casadi_s48;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_residual_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 15;
+  if (sz_res) *sz_res = 56;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_residual_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 15*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 56*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* dm_energy:(q[4],qdot[4],params[8])->(kinetic,potential) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=5.0000000000000000e-01;
@@ -3667,7 +15251,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int dm_energy_checkout(void) {
@@ -3721,8 +15305,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* dm_energy_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* dm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -3744,7 +15328,7 @@ CASADI_SYMBOL_EXPORT int dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz])->(jac_kinetic_q[1x4,2nz],jac_kinetic_qdot[1x4],jac_kinetic_params[1x8,3nz],jac_potential_q[1x4,3nz],jac_potential_qdot[1x4,0nz],jac_potential_params[1x8,5nz]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3992,7 +15576,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_energy_checkout(void) {
@@ -4046,20 +15630,20 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_energy_sparsity_in(casadi_int i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s17;
-    case 1: return casadi_s18;
-    case 2: return casadi_s19;
-    case 3: return casadi_s20;
-    case 4: return casadi_s21;
-    case 5: return casadi_s22;
+    case 0: return casadi_s71;
+    case 1: return casadi_s72;
+    case 2: return casadi_s73;
+    case 3: return casadi_s74;
+    case 4: return casadi_s59;
+    case 5: return casadi_s75;
     default: return 0;
   }
 }
@@ -4081,7 +15665,7 @@ CASADI_SYMBOL_EXPORT int jac_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8])->(fwd_kinetic,fwd_potential) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -4386,7 +15970,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_energy_checkout(void) {
@@ -4439,8 +16023,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_energy_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
     case 5: return casadi_s0;
     case 6: return casadi_s0;
     case 7: return casadi_s1;
@@ -4450,8 +16034,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_energy_sparsity_in(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -4473,7 +16057,7 @@ CASADI_SYMBOL_EXPORT int fwd1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential)->(adj_q[4],adj_qdot[4],adj_params[8]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4773,7 +16357,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_energy_checkout(void) {
@@ -4826,10 +16410,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_dm_energy_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
     default: return 0;
   }
 }
@@ -4859,8 +16443,4280 @@ CASADI_SYMBOL_EXPORT int adj1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
+/* jac_fwd1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz])->(jac_fwd_kinetic_q[1x4,2nz],jac_fwd_kinetic_qdot[1x4],jac_fwd_kinetic_params[1x8,3nz],jac_fwd_kinetic_out_kinetic[1x1,0nz],jac_fwd_kinetic_out_potential[1x1,0nz],jac_fwd_kinetic_fwd_q[1x4,2nz],jac_fwd_kinetic_fwd_qdot[1x4],jac_fwd_kinetic_fwd_params[1x8,3nz],jac_fwd_potential_q[1x4,3nz],jac_fwd_potential_qdot[1x4,0nz],jac_fwd_potential_params[1x8,5nz],jac_fwd_potential_out_kinetic[1x1,0nz],jac_fwd_potential_out_potential[1x1,0nz],jac_fwd_potential_fwd_q[1x4,3nz],jac_fwd_potential_fwd_qdot[1x4,0nz],jac_fwd_potential_fwd_params[1x8,5nz]) */
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93;
+  a00=-5.0000000000000000e-01;
+  a01=arg[1]? arg[1][1] : 0;
+  a02=(a00*a01);
+  a03=arg[1]? arg[1][3] : 0;
+  a04=(a02*a03);
+  a05=arg[2]? arg[2][1] : 0;
+  a06=arg[0]? arg[0][1] : 0;
+  a07=cos(a06);
+  a08=arg[5]? arg[5][1] : 0;
+  a09=(a07*a08);
+  a10=(a05*a09);
+  a11=arg[7]? arg[7][1] : 0;
+  a12=sin(a06);
+  a13=(a11*a12);
+  a10=(a10+a13);
+  a13=(a04*a10);
+  a14=arg[6]? arg[6][1] : 0;
+  a15=(a00*a14);
+  a16=(a03*a15);
+  a17=arg[6]? arg[6][3] : 0;
+  a18=(a02*a17);
+  a16=(a16+a18);
+  a18=(a05*a12);
+  a19=(a16*a18);
+  a13=(a13+a19);
+  a19=(a00*a01);
+  a20=arg[1]? arg[1][2] : 0;
+  a21=(a19*a20);
+  a22=cos(a06);
+  a23=(a11*a22);
+  a24=sin(a06);
+  a25=(a24*a08);
+  a26=(a05*a25);
+  a23=(a23-a26);
+  a26=(a21*a23);
+  a13=(a13+a26);
+  a26=(a00*a14);
+  a27=(a20*a26);
+  a28=arg[6]? arg[6][2] : 0;
+  a29=(a19*a28);
+  a27=(a27+a29);
+  a29=(a05*a22);
+  a30=(a27*a29);
+  a13=(a13+a30);
+  a30=(a01*a03);
+  a31=arg[2]? arg[2][0] : 0;
+  a32=(a30*a31);
+  a33=(a32*a09);
+  a13=(a13-a33);
+  a33=(a03*a14);
+  a34=(a01*a17);
+  a33=(a33+a34);
+  a34=(a31*a33);
+  a35=arg[7]? arg[7][0] : 0;
+  a36=(a30*a35);
+  a34=(a34+a36);
+  a36=(a34*a12);
+  a13=(a13-a36);
+  a36=(a01*a20);
+  a37=(a36*a31);
+  a38=(a37*a25);
+  a13=(a13+a38);
+  a38=(a20*a14);
+  a39=(a01*a28);
+  a38=(a38+a39);
+  a39=(a31*a38);
+  a40=(a36*a35);
+  a39=(a39+a40);
+  a40=(a39*a22);
+  a13=(a13-a40);
+  a40=arg[5]? arg[5][0] : 0;
+  a41=1.2500000000000000e-01;
+  a42=(a41*a05);
+  a43=casadi_sq(a01);
+  a44=(a42*a43);
+  a45=5.0000000000000000e-01;
+  a46=(a45*a31);
+  a47=(a46*a43);
+  a44=(a44+a47);
+  a47=(a40*a44);
+  a47=(2.*a47);
+  a13=(a13+a47);
+  a47=arg[0]? arg[0][0] : 0;
+  a48=(2.*a47);
+  a49=(a41*a11);
+  a50=(a43*a49);
+  a51=(2.*a01);
+  a52=(a51*a14);
+  a53=(a42*a52);
+  a50=(a50+a53);
+  a53=(a45*a35);
+  a54=(a43*a53);
+  a55=(a46*a52);
+  a54=(a54+a55);
+  a50=(a50+a54);
+  a50=(a48*a50);
+  a13=(a13+a50);
+  if (res[0]!=0) res[0][0]=a13;
+  a13=cos(a06);
+  a16=(a47*a16);
+  a50=(a04*a40);
+  a16=(a16+a50);
+  a50=(a05*a16);
+  a54=(a04*a47);
+  a55=(a54*a11);
+  a50=(a50+a55);
+  a34=(a47*a34);
+  a55=(a32*a40);
+  a34=(a34+a55);
+  a50=(a50-a34);
+  a34=arg[6]? arg[6][0] : 0;
+  a55=(a00*a34);
+  a56=(a20*a55);
+  a57=arg[1]? arg[1][0] : 0;
+  a58=(a00*a57);
+  a59=(a58*a28);
+  a56=(a56+a59);
+  a59=(a05*a56);
+  a60=(a58*a20);
+  a61=(a60*a11);
+  a59=(a59+a61);
+  a50=(a50+a59);
+  a59=(a20*a34);
+  a61=(a57*a28);
+  a59=(a59+a61);
+  a61=(a31*a59);
+  a62=(a57*a20);
+  a63=(a62*a35);
+  a61=(a61+a63);
+  a50=(a50-a61);
+  a13=(a13*a50);
+  a50=sin(a06);
+  a61=(a54*a05);
+  a63=(a32*a47);
+  a61=(a61-a63);
+  a63=(a60*a05);
+  a61=(a61+a63);
+  a63=(a62*a31);
+  a61=(a61-a63);
+  a63=(a08*a61);
+  a50=(a50*a63);
+  a13=(a13-a50);
+  a50=cos(a06);
+  a63=(a37*a47);
+  a64=(a21*a47);
+  a65=(a64*a05);
+  a63=(a63-a65);
+  a65=(a45*a57);
+  a66=(a65*a03);
+  a67=(a66*a05);
+  a63=(a63-a67);
+  a67=(a57*a03);
+  a68=(a67*a31);
+  a63=(a63-a68);
+  a68=(a08*a63);
+  a68=(a50*a68);
+  a13=(a13+a68);
+  a06=sin(a06);
+  a27=(a47*a27);
+  a68=(a21*a40);
+  a27=(a27+a68);
+  a68=(a05*a27);
+  a69=(a64*a11);
+  a68=(a68+a69);
+  a39=(a47*a39);
+  a69=(a37*a40);
+  a39=(a39+a69);
+  a68=(a68-a39);
+  a39=(a45*a34);
+  a69=(a03*a39);
+  a70=(a65*a17);
+  a69=(a69+a70);
+  a70=(a05*a69);
+  a71=(a66*a11);
+  a70=(a70+a71);
+  a68=(a68+a70);
+  a70=(a03*a34);
+  a71=(a57*a17);
+  a70=(a70+a71);
+  a71=(a31*a70);
+  a72=(a67*a35);
+  a71=(a71+a72);
+  a68=(a68+a71);
+  a68=(a06*a68);
+  a13=(a13-a68);
+  if (res[0]!=0) res[0][1]=a13;
+  a13=(a05*a09);
+  a68=(a11*a12);
+  a13=(a13+a68);
+  a68=(a20*a13);
+  a71=(a05*a12);
+  a72=(a28*a71);
+  a68=(a68+a72);
+  a68=(a00*a68);
+  a72=(a31*a09);
+  a73=(a35*a12);
+  a72=(a72+a73);
+  a73=(a20*a72);
+  a68=(a68-a73);
+  a73=(a31*a12);
+  a74=(a28*a73);
+  a68=(a68-a74);
+  a74=(a11*a22);
+  a75=(a05*a25);
+  a74=(a74-a75);
+  a75=(a03*a74);
+  a76=(a05*a22);
+  a77=(a17*a76);
+  a75=(a75+a77);
+  a75=(a45*a75);
+  a68=(a68+a75);
+  a75=(a35*a22);
+  a77=(a31*a25);
+  a75=(a75-a77);
+  a77=(a03*a75);
+  a68=(a68+a77);
+  a77=(a31*a22);
+  a78=(a17*a77);
+  a68=(a68+a78);
+  a78=(a41*a05);
+  a79=(a45*a31);
+  a78=(a78+a79);
+  a79=(a34*a78);
+  a79=(2.*a79);
+  a68=(a68+a79);
+  a79=(2.*a57);
+  a80=(a41*a11);
+  a81=(a45*a35);
+  a80=(a80+a81);
+  a79=(a79*a80);
+  a68=(a68+a79);
+  if (res[1]!=0) res[1][0]=a68;
+  a10=(a47*a10);
+  a68=(a40*a18);
+  a10=(a10+a68);
+  a68=(a03*a10);
+  a79=(a47*a18);
+  a80=(a17*a79);
+  a68=(a68+a80);
+  a68=(a00*a68);
+  a23=(a47*a23);
+  a80=(a40*a29);
+  a23=(a23+a80);
+  a80=(a20*a23);
+  a81=(a47*a29);
+  a82=(a28*a81);
+  a80=(a80+a82);
+  a80=(a00*a80);
+  a68=(a68+a80);
+  a80=(a47*a09);
+  a82=(a40*a12);
+  a80=(a80+a82);
+  a82=(a31*a80);
+  a83=(a47*a12);
+  a84=(a35*a83);
+  a82=(a82+a84);
+  a84=(a03*a82);
+  a68=(a68-a84);
+  a84=(a31*a83);
+  a85=(a17*a84);
+  a68=(a68-a85);
+  a85=(a47*a25);
+  a86=(a40*a22);
+  a85=(a85-a86);
+  a86=(a31*a85);
+  a87=(a47*a22);
+  a88=(a35*a87);
+  a86=(a86-a88);
+  a88=(a20*a86);
+  a68=(a68+a88);
+  a88=(a31*a87);
+  a89=(a28*a88);
+  a68=(a68-a89);
+  a89=casadi_sq(a47);
+  a90=(a42*a89);
+  a91=(a46*a89);
+  a90=(a90+a91);
+  a91=arg[2]? arg[2][2] : 0;
+  a91=(a45*a91);
+  a90=(a90+a91);
+  a91=(a14*a90);
+  a91=(2.*a91);
+  a68=(a68+a91);
+  a91=(2.*a01);
+  a92=(2.*a47);
+  a93=(a92*a40);
+  a42=(a42*a93);
+  a49=(a49*a89);
+  a42=(a42+a49);
+  a46=(a46*a93);
+  a42=(a42+a46);
+  a53=(a53*a89);
+  a42=(a42+a53);
+  a53=arg[7]? arg[7][2] : 0;
+  a53=(a45*a53);
+  a42=(a42+a53);
+  a91=(a91*a42);
+  a68=(a68+a91);
+  if (res[1]!=0) res[1][1]=a68;
+  a23=(a19*a23);
+  a26=(a26*a81);
+  a23=(a23+a26);
+  a86=(a01*a86);
+  a23=(a23+a86);
+  a86=(a14*a88);
+  a23=(a23-a86);
+  a13=(a58*a13);
+  a23=(a23+a13);
+  a55=(a55*a71);
+  a23=(a23+a55);
+  a72=(a57*a72);
+  a23=(a23-a72);
+  a72=(a34*a73);
+  a23=(a23-a72);
+  a72=(a45*a05);
+  a55=(a45*a31);
+  a72=(a72+a55);
+  a55=(a28*a72);
+  a55=(2.*a55);
+  a23=(a23+a55);
+  a55=(2.*a20);
+  a13=(a45*a11);
+  a86=(a45*a35);
+  a13=(a13+a86);
+  a55=(a55*a13);
+  a23=(a23+a55);
+  if (res[1]!=0) res[1][2]=a23;
+  a10=(a02*a10);
+  a15=(a15*a79);
+  a10=(a10+a15);
+  a82=(a01*a82);
+  a10=(a10-a82);
+  a14=(a14*a84);
+  a10=(a10-a14);
+  a74=(a65*a74);
+  a10=(a10+a74);
+  a39=(a39*a76);
+  a10=(a10+a39);
+  a75=(a57*a75);
+  a10=(a10+a75);
+  a75=(a34*a77);
+  a10=(a10+a75);
+  a75=(a45*a05);
+  a39=(a45*a31);
+  a75=(a75+a39);
+  a39=(a17*a75);
+  a39=(2.*a39);
+  a10=(a10+a39);
+  a39=(2.*a03);
+  a74=(a45*a11);
+  a14=(a45*a35);
+  a74=(a74+a14);
+  a39=(a39*a74);
+  a10=(a10+a39);
+  if (res[1]!=0) res[1][3]=a10;
+  a85=(a36*a85);
+  a80=(a30*a80);
+  a33=(a33*a83);
+  a80=(a80+a33);
+  a85=(a85-a80);
+  a38=(a38*a87);
+  a85=(a85-a38);
+  a38=(a62*a09);
+  a85=(a85-a38);
+  a59=(a59*a12);
+  a85=(a85-a59);
+  a59=(a67*a25);
+  a85=(a85-a59);
+  a70=(a70*a22);
+  a85=(a85+a70);
+  a70=(a43*a93);
+  a59=(a52*a89);
+  a70=(a70+a59);
+  a70=(a45*a70);
+  a85=(a85+a70);
+  a70=(2.*a03);
+  a17=(a70*a17);
+  a59=(a45*a17);
+  a85=(a85+a59);
+  a59=(2.*a20);
+  a28=(a59*a28);
+  a38=(a45*a28);
+  a85=(a85+a38);
+  a38=(2.*a57);
+  a34=(a38*a34);
+  a80=(a45*a34);
+  a85=(a85+a80);
+  if (res[2]!=0) res[2][0]=a85;
+  a85=(a54*a09);
+  a16=(a16*a12);
+  a85=(a85+a16);
+  a16=(a64*a25);
+  a85=(a85-a16);
+  a27=(a27*a22);
+  a85=(a85+a27);
+  a09=(a60*a09);
+  a85=(a85+a09);
+  a56=(a56*a12);
+  a85=(a85+a56);
+  a56=(a66*a25);
+  a85=(a85-a56);
+  a69=(a69*a22);
+  a85=(a85+a69);
+  a69=(a43*a93);
+  a56=(a52*a89);
+  a69=(a69+a56);
+  a69=(a41*a69);
+  a85=(a85+a69);
+  a34=(a41*a34);
+  a85=(a85+a34);
+  a17=(a45*a17);
+  a85=(a85+a17);
+  a28=(a45*a28);
+  a85=(a85+a28);
+  if (res[2]!=0) res[2][1]=a85;
+  a52=(a45*a52);
+  if (res[2]!=0) res[2][2]=a52;
+  a04=(a04*a18);
+  a21=(a21*a29);
+  a04=(a04+a21);
+  a32=(a32*a12);
+  a04=(a04-a32);
+  a37=(a37*a22);
+  a04=(a04-a37);
+  a44=(a92*a44);
+  a04=(a04+a44);
+  if (res[5]!=0) res[5][0]=a04;
+  a07=(a07*a61);
+  a63=(a24*a63);
+  a07=(a07+a63);
+  if (res[5]!=0) res[5][1]=a07;
+  a07=(a20*a71);
+  a07=(a00*a07);
+  a63=(a20*a73);
+  a07=(a07-a63);
+  a63=(a03*a76);
+  a63=(a45*a63);
+  a07=(a07+a63);
+  a63=(a03*a77);
+  a07=(a07+a63);
+  a38=(a38*a78);
+  a07=(a07+a38);
+  if (res[6]!=0) res[6][0]=a07;
+  a07=(a03*a79);
+  a07=(a00*a07);
+  a38=(a20*a81);
+  a00=(a00*a38);
+  a07=(a07+a00);
+  a00=(a03*a84);
+  a07=(a07-a00);
+  a00=(a20*a88);
+  a07=(a07-a00);
+  a51=(a51*a90);
+  a07=(a07+a51);
+  if (res[6]!=0) res[6][1]=a07;
+  a19=(a19*a81);
+  a88=(a01*a88);
+  a19=(a19-a88);
+  a58=(a58*a71);
+  a19=(a19+a58);
+  a73=(a57*a73);
+  a19=(a19-a73);
+  a59=(a59*a72);
+  a19=(a19+a59);
+  if (res[6]!=0) res[6][2]=a19;
+  a02=(a02*a79);
+  a01=(a01*a84);
+  a02=(a02-a01);
+  a65=(a65*a76);
+  a02=(a02+a65);
+  a77=(a57*a77);
+  a02=(a02+a77);
+  a70=(a70*a75);
+  a02=(a02+a70);
+  if (res[6]!=0) res[6][3]=a02;
+  a67=(a67*a22);
+  a30=(a30*a83);
+  a36=(a36*a87);
+  a30=(a30+a36);
+  a62=(a62*a12);
+  a30=(a30+a62);
+  a67=(a67-a30);
+  a30=(a43*a89);
+  a30=(a45*a30);
+  a67=(a67+a30);
+  a03=casadi_sq(a03);
+  a30=(a45*a03);
+  a67=(a67+a30);
+  a20=casadi_sq(a20);
+  a30=(a45*a20);
+  a67=(a67+a30);
+  a57=casadi_sq(a57);
+  a30=(a45*a57);
+  a67=(a67+a30);
+  if (res[7]!=0) res[7][0]=a67;
+  a54=(a54*a12);
+  a64=(a64*a22);
+  a54=(a54+a64);
+  a60=(a60*a12);
+  a54=(a54+a60);
+  a66=(a66*a22);
+  a54=(a54+a66);
+  a66=(a43*a89);
+  a66=(a41*a66);
+  a54=(a54+a66);
+  a41=(a41*a57);
+  a54=(a54+a41);
+  a03=(a45*a03);
+  a54=(a54+a03);
+  a20=(a45*a20);
+  a54=(a54+a20);
+  if (res[7]!=0) res[7][1]=a54;
+  a43=(a45*a43);
+  if (res[7]!=0) res[7][2]=a43;
+  a43=arg[2]? arg[2][7] : 0;
+  a54=(a45*a43);
+  a20=(a11*a22);
+  a03=(a05*a25);
+  a20=(a20-a03);
+  a03=(a54*a20);
+  a41=arg[7]? arg[7][7] : 0;
+  a57=(a45*a41);
+  a66=(a05*a22);
+  a60=(a57*a66);
+  a03=(a03+a60);
+  a60=(a31*a43);
+  a12=(a60*a25);
+  a03=(a03-a12);
+  a12=(a43*a35);
+  a64=(a31*a41);
+  a12=(a12+a64);
+  a64=(a12*a22);
+  a03=(a03+a64);
+  a64=arg[2]? arg[2][4] : 0;
+  a67=arg[7]? arg[7][3] : 0;
+  a30=(a64*a67);
+  a62=arg[2]? arg[2][3] : 0;
+  a36=arg[7]? arg[7][4] : 0;
+  a87=(a62*a36);
+  a30=(a30+a87);
+  a03=(a03-a30);
+  a30=(a45*a64);
+  a87=(a40*a30);
+  a87=(2.*a87);
+  a03=(a03+a87);
+  a87=(a45*a36);
+  a48=(a48*a87);
+  a03=(a03+a48);
+  if (res[8]!=0) res[8][0]=a03;
+  a03=(a54*a47);
+  a48=(a03*a05);
+  a87=(a60*a47);
+  a48=(a48+a87);
+  a08=(a08*a48);
+  a50=(a50*a08);
+  a57=(a47*a57);
+  a08=(a54*a40);
+  a57=(a57+a08);
+  a08=(a05*a57);
+  a87=(a03*a11);
+  a08=(a08+a87);
+  a12=(a47*a12);
+  a87=(a60*a40);
+  a12=(a12+a87);
+  a08=(a08+a12);
+  a06=(a06*a08);
+  a50=(a50+a06);
+  a50=(-a50);
+  if (res[8]!=0) res[8][1]=a50;
+  a50=(a43*a11);
+  a06=(a41*a05);
+  a50=(a50+a06);
+  a06=(a31*a41);
+  a50=(a50+a06);
+  a06=(a35*a43);
+  a50=(a50+a06);
+  if (res[8]!=0) res[8][2]=a50;
+  a50=(a40*a22);
+  a06=(a47*a25);
+  a50=(a50-a06);
+  a06=(a43*a50);
+  a08=(a47*a22);
+  a12=(a41*a08);
+  a06=(a06+a12);
+  a12=arg[0]? arg[0][3] : 0;
+  a87=(a12*a41);
+  a06=(a06+a87);
+  a87=arg[5]? arg[5][3] : 0;
+  a83=(a87*a43);
+  a06=(a06+a83);
+  if (res[10]!=0) res[10][0]=a06;
+  a57=(a57*a22);
+  a25=(a03*a25);
+  a57=(a57-a25);
+  a25=(a43*a87);
+  a41=(a12*a41);
+  a25=(a25+a41);
+  a57=(a57+a25);
+  if (res[10]!=0) res[10][1]=a57;
+  a57=(a45*a64);
+  a25=(a67*a57);
+  a25=(2.*a25);
+  a41=(a64*a40);
+  a06=(a36*a47);
+  a41=(a41+a06);
+  a25=(a25-a41);
+  a41=(2.*a62);
+  a36=(a45*a36);
+  a41=(a41*a36);
+  a25=(a25+a41);
+  if (res[10]!=0) res[10][2]=a25;
+  a93=(a45*a93);
+  a25=(a62*a40);
+  a41=(a67*a47);
+  a25=(a25+a41);
+  a93=(a93-a25);
+  a25=(2.*a62);
+  a67=(a25*a67);
+  a67=(a45*a67);
+  a93=(a93+a67);
+  if (res[10]!=0) res[10][3]=a93;
+  a20=(a47*a20);
+  a40=(a40*a66);
+  a20=(a20+a40);
+  a20=(a45*a20);
+  a50=(a31*a50);
+  a20=(a20+a50);
+  a50=(a35*a08);
+  a20=(a20+a50);
+  a11=(a12*a11);
+  a20=(a20+a11);
+  a11=(a87*a05);
+  a20=(a20+a11);
+  a87=(a31*a87);
+  a35=(a12*a35);
+  a87=(a87+a35);
+  a20=(a20+a87);
+  if (res[10]!=0) res[10][4]=a20;
+  a54=(a54*a66);
+  a60=(a60*a22);
+  a54=(a54+a60);
+  a60=(a62*a64);
+  a54=(a54-a60);
+  a92=(a92*a30);
+  a54=(a54+a92);
+  if (res[13]!=0) res[13][0]=a54;
+  a24=(a24*a48);
+  a24=(-a24);
+  if (res[13]!=0) res[13][1]=a24;
+  a24=(a43*a05);
+  a48=(a31*a43);
+  a24=(a24+a48);
+  if (res[13]!=0) res[13][2]=a24;
+  a24=(a43*a08);
+  a48=(a12*a43);
+  a24=(a24+a48);
+  if (res[15]!=0) res[15][0]=a24;
+  a03=(a03*a22);
+  a43=(a12*a43);
+  a03=(a03+a43);
+  if (res[15]!=0) res[15][1]=a03;
+  a25=(a25*a57);
+  a64=(a64*a47);
+  a25=(a25-a64);
+  if (res[15]!=0) res[15][2]=a25;
+  a89=(a45*a89);
+  a25=(a62*a47);
+  a89=(a89-a25);
+  a62=casadi_sq(a62);
+  a62=(a45*a62);
+  a89=(a89+a62);
+  if (res[15]!=0) res[15][3]=a89;
+  a47=(a47*a66);
+  a45=(a45*a47);
+  a08=(a31*a08);
+  a45=(a45+a08);
+  a05=(a12*a05);
+  a45=(a45+a05);
+  a12=(a12*a31);
+  a45=(a45+a12);
+  if (res[15]!=0) res[15][4]=a45;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f22(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_energy_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_energy_n_out(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_dm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "fwd_q";
+    case 6: return "fwd_qdot";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_kinetic";
+    case 9: return "out_fwd_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_kinetic_q";
+    case 1: return "jac_fwd_kinetic_qdot";
+    case 2: return "jac_fwd_kinetic_params";
+    case 3: return "jac_fwd_kinetic_out_kinetic";
+    case 4: return "jac_fwd_kinetic_out_potential";
+    case 5: return "jac_fwd_kinetic_fwd_q";
+    case 6: return "jac_fwd_kinetic_fwd_qdot";
+    case 7: return "jac_fwd_kinetic_fwd_params";
+    case 8: return "jac_fwd_potential_q";
+    case 9: return "jac_fwd_potential_qdot";
+    case 10: return "jac_fwd_potential_params";
+    case 11: return "jac_fwd_potential_out_kinetic";
+    case 12: return "jac_fwd_potential_out_potential";
+    case 13: return "jac_fwd_potential_fwd_q";
+    case 14: return "jac_fwd_potential_fwd_qdot";
+    case 15: return "jac_fwd_potential_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s1;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s71;
+    case 1: return casadi_s72;
+    case 2: return casadi_s73;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s71;
+    case 6: return casadi_s72;
+    case 7: return casadi_s73;
+    case 8: return casadi_s74;
+    case 9: return casadi_s59;
+    case 10: return casadi_s75;
+    case 11: return casadi_s55;
+    case 12: return casadi_s55;
+    case 13: return casadi_s74;
+    case 14: return casadi_s59;
+    case 15: return casadi_s75;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 16;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 16*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz],fwd2_q[4],fwd2_qdot[4],fwd2_params[8],fwd2_out_kinetic[1x1,0nz],fwd2_out_potential[1x1,0nz],fwd2_fwd_q[4],fwd2_fwd_qdot[4],fwd2_fwd_params[8])->(fwd2_fwd_kinetic,fwd2_fwd_potential) */
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49;
+  a00=5.0000000000000000e-01;
+  a01=arg[7]? arg[7][2] : 0;
+  a01=(a00*a01);
+  a02=arg[1]? arg[1][1] : 0;
+  a03=(2.*a02);
+  a04=arg[11]? arg[11][1] : 0;
+  a03=(a03*a04);
+  a01=(a01*a03);
+  a05=casadi_sq(a02);
+  a06=arg[17]? arg[17][2] : 0;
+  a06=(a00*a06);
+  a06=(a05*a06);
+  a01=(a01+a06);
+  a06=(2.*a02);
+  a07=arg[6]? arg[6][1] : 0;
+  a08=(a06*a07);
+  a09=arg[12]? arg[12][2] : 0;
+  a09=(a00*a09);
+  a09=(a08*a09);
+  a10=arg[2]? arg[2][2] : 0;
+  a10=(a00*a10);
+  a11=(2.*a04);
+  a11=(a07*a11);
+  a12=arg[16]? arg[16][1] : 0;
+  a06=(a06*a12);
+  a11=(a11+a06);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  a01=(a01+a09);
+  a09=arg[7]? arg[7][0] : 0;
+  a10=(a00*a09);
+  a06=arg[1]? arg[1][0] : 0;
+  a13=(2.*a06);
+  a14=arg[11]? arg[11][0] : 0;
+  a13=(a13*a14);
+  a10=(a10*a13);
+  a15=casadi_sq(a06);
+  a16=arg[17]? arg[17][0] : 0;
+  a17=(a00*a16);
+  a17=(a15*a17);
+  a10=(a10+a17);
+  a17=(2.*a06);
+  a18=arg[6]? arg[6][0] : 0;
+  a19=(a17*a18);
+  a20=arg[12]? arg[12][0] : 0;
+  a21=(a00*a20);
+  a21=(a19*a21);
+  a22=arg[2]? arg[2][0] : 0;
+  a23=(a00*a22);
+  a24=(2.*a14);
+  a24=(a18*a24);
+  a25=arg[16]? arg[16][0] : 0;
+  a17=(a17*a25);
+  a24=(a24+a17);
+  a23=(a23*a24);
+  a21=(a21+a23);
+  a10=(a10+a21);
+  a01=(a01+a10);
+  a10=(a00*a09);
+  a21=arg[1]? arg[1][2] : 0;
+  a23=(2.*a21);
+  a17=arg[11]? arg[11][2] : 0;
+  a23=(a23*a17);
+  a10=(a10*a23);
+  a26=casadi_sq(a21);
+  a27=(a00*a16);
+  a27=(a26*a27);
+  a10=(a10+a27);
+  a27=(2.*a21);
+  a28=arg[6]? arg[6][2] : 0;
+  a29=(a27*a28);
+  a30=(a00*a20);
+  a30=(a29*a30);
+  a31=(a00*a22);
+  a32=(2.*a17);
+  a32=(a28*a32);
+  a33=arg[16]? arg[16][2] : 0;
+  a27=(a27*a33);
+  a32=(a32+a27);
+  a31=(a31*a32);
+  a30=(a30+a31);
+  a10=(a10+a30);
+  a01=(a01+a10);
+  a10=(a00*a09);
+  a30=arg[1]? arg[1][3] : 0;
+  a31=(2.*a30);
+  a27=arg[11]? arg[11][3] : 0;
+  a31=(a31*a27);
+  a10=(a10*a31);
+  a34=casadi_sq(a30);
+  a35=(a00*a16);
+  a35=(a34*a35);
+  a10=(a10+a35);
+  a35=(2.*a30);
+  a36=arg[6]? arg[6][3] : 0;
+  a37=(a35*a36);
+  a38=(a00*a20);
+  a38=(a37*a38);
+  a39=(a00*a22);
+  a40=(2.*a27);
+  a40=(a36*a40);
+  a41=arg[16]? arg[16][3] : 0;
+  a35=(a35*a41);
+  a40=(a40+a35);
+  a39=(a39*a40);
+  a38=(a38+a39);
+  a10=(a10+a38);
+  a01=(a01+a10);
+  a10=arg[7]? arg[7][1] : 0;
+  a38=(a00*a10);
+  a38=(a38*a23);
+  a23=arg[17]? arg[17][1] : 0;
+  a39=(a00*a23);
+  a26=(a26*a39);
+  a38=(a38+a26);
+  a26=arg[12]? arg[12][1] : 0;
+  a39=(a00*a26);
+  a29=(a29*a39);
+  a39=arg[2]? arg[2][1] : 0;
+  a35=(a00*a39);
+  a35=(a35*a32);
+  a29=(a29+a35);
+  a38=(a38+a29);
+  a01=(a01+a38);
+  a38=(a00*a10);
+  a38=(a38*a31);
+  a31=(a00*a23);
+  a34=(a34*a31);
+  a38=(a38+a34);
+  a34=(a00*a26);
+  a37=(a37*a34);
+  a34=(a00*a39);
+  a34=(a34*a40);
+  a37=(a37+a34);
+  a38=(a38+a37);
+  a01=(a01+a38);
+  a38=1.2500000000000000e-01;
+  a37=(a38*a10);
+  a37=(a37*a13);
+  a13=(a38*a23);
+  a15=(a15*a13);
+  a37=(a37+a15);
+  a15=(a38*a26);
+  a19=(a19*a15);
+  a15=(a38*a39);
+  a15=(a15*a24);
+  a19=(a19+a15);
+  a37=(a37+a19);
+  a01=(a01+a37);
+  a37=(a00*a09);
+  a19=(a05*a37);
+  a15=(a00*a22);
+  a24=(a15*a08);
+  a19=(a19+a24);
+  a24=arg[0]? arg[0][0] : 0;
+  a13=(2.*a24);
+  a34=arg[10]? arg[10][0] : 0;
+  a13=(a13*a34);
+  a19=(a19*a13);
+  a40=casadi_sq(a24);
+  a37=(a37*a03);
+  a31=(a00*a16);
+  a31=(a05*a31);
+  a37=(a37+a31);
+  a31=(a00*a20);
+  a29=(a08*a31);
+  a35=(a15*a11);
+  a29=(a29+a35);
+  a37=(a37+a29);
+  a37=(a40*a37);
+  a19=(a19+a37);
+  a37=(2.*a24);
+  a29=arg[5]? arg[5][0] : 0;
+  a35=(a37*a29);
+  a31=(a05*a31);
+  a32=(a15*a03);
+  a31=(a31+a32);
+  a31=(a35*a31);
+  a15=(a15*a05);
+  a32=(2.*a34);
+  a32=(a29*a32);
+  a42=arg[15]? arg[15][0] : 0;
+  a37=(a37*a42);
+  a32=(a32+a37);
+  a15=(a15*a32);
+  a31=(a31+a15);
+  a19=(a19+a31);
+  a01=(a01+a19);
+  a19=(a38*a10);
+  a31=(a05*a19);
+  a15=(a38*a39);
+  a37=(a15*a08);
+  a31=(a31+a37);
+  a31=(a31*a13);
+  a19=(a19*a03);
+  a37=(a38*a23);
+  a37=(a05*a37);
+  a19=(a19+a37);
+  a38=(a38*a26);
+  a08=(a08*a38);
+  a11=(a15*a11);
+  a08=(a08+a11);
+  a19=(a19+a08);
+  a19=(a40*a19);
+  a31=(a31+a19);
+  a38=(a05*a38);
+  a03=(a15*a03);
+  a38=(a38+a03);
+  a38=(a35*a38);
+  a15=(a15*a05);
+  a15=(a15*a32);
+  a38=(a38+a15);
+  a31=(a31+a38);
+  a01=(a01+a31);
+  a31=arg[0]? arg[0][1] : 0;
+  a38=cos(a31);
+  a15=(a30*a18);
+  a05=(a06*a36);
+  a15=(a15+a05);
+  a05=(a15*a20);
+  a03=(a18*a27);
+  a19=(a30*a25);
+  a03=(a03+a19);
+  a19=(a36*a14);
+  a08=(a06*a41);
+  a19=(a19+a08);
+  a03=(a03+a19);
+  a03=(a22*a03);
+  a05=(a05+a03);
+  a03=(a30*a14);
+  a19=(a06*a27);
+  a03=(a03+a19);
+  a19=(a09*a03);
+  a08=(a06*a30);
+  a11=(a08*a16);
+  a19=(a19+a11);
+  a05=(a05+a19);
+  a05=(a38*a05);
+  a15=(a22*a15);
+  a19=(a08*a09);
+  a15=(a15+a19);
+  a19=sin(a31);
+  a11=arg[10]? arg[10][1] : 0;
+  a19=(a19*a11);
+  a15=(a15*a19);
+  a05=(a05-a15);
+  a15=sin(a31);
+  a37=arg[5]? arg[5][1] : 0;
+  a43=(a15*a37);
+  a03=(a22*a03);
+  a44=(a08*a20);
+  a03=(a03+a44);
+  a03=(a43*a03);
+  a08=(a08*a22);
+  a44=cos(a31);
+  a44=(a44*a11);
+  a44=(a37*a44);
+  a45=arg[15]? arg[15][1] : 0;
+  a15=(a15*a45);
+  a44=(a44+a15);
+  a08=(a08*a44);
+  a03=(a03+a08);
+  a05=(a05-a03);
+  a01=(a01+a05);
+  a05=(a00*a18);
+  a03=(a30*a05);
+  a08=(a00*a06);
+  a15=(a08*a36);
+  a03=(a03+a15);
+  a15=(a03*a26);
+  a05=(a05*a27);
+  a46=(a00*a25);
+  a46=(a30*a46);
+  a05=(a05+a46);
+  a46=(a00*a14);
+  a47=(a36*a46);
+  a48=(a08*a41);
+  a47=(a47+a48);
+  a05=(a05+a47);
+  a05=(a39*a05);
+  a15=(a15+a05);
+  a46=(a30*a46);
+  a05=(a08*a27);
+  a46=(a46+a05);
+  a05=(a10*a46);
+  a08=(a08*a30);
+  a47=(a08*a23);
+  a05=(a05+a47);
+  a15=(a15+a05);
+  a15=(a38*a15);
+  a03=(a39*a03);
+  a05=(a08*a10);
+  a03=(a03+a05);
+  a03=(a03*a19);
+  a15=(a15-a03);
+  a46=(a39*a46);
+  a03=(a08*a26);
+  a46=(a46+a03);
+  a46=(a43*a46);
+  a08=(a08*a39);
+  a08=(a08*a44);
+  a46=(a46+a08);
+  a15=(a15-a46);
+  a01=(a01+a15);
+  a15=(a21*a18);
+  a46=(a06*a28);
+  a15=(a15+a46);
+  a46=(a22*a15);
+  a08=(a06*a21);
+  a03=(a08*a09);
+  a46=(a46+a03);
+  a03=cos(a31);
+  a03=(a03*a11);
+  a46=(a46*a03);
+  a05=sin(a31);
+  a15=(a15*a20);
+  a47=(a18*a17);
+  a48=(a21*a25);
+  a47=(a47+a48);
+  a48=(a28*a14);
+  a49=(a06*a33);
+  a48=(a48+a49);
+  a47=(a47+a48);
+  a47=(a22*a47);
+  a15=(a15+a47);
+  a47=(a21*a14);
+  a48=(a06*a17);
+  a47=(a47+a48);
+  a48=(a09*a47);
+  a49=(a08*a16);
+  a48=(a48+a49);
+  a15=(a15+a48);
+  a15=(a05*a15);
+  a46=(a46+a15);
+  a15=cos(a31);
+  a48=(a15*a37);
+  a47=(a22*a47);
+  a49=(a08*a20);
+  a47=(a47+a49);
+  a47=(a48*a47);
+  a08=(a08*a22);
+  a15=(a15*a45);
+  a31=sin(a31);
+  a31=(a31*a11);
+  a37=(a37*a31);
+  a15=(a15-a37);
+  a08=(a08*a15);
+  a47=(a47+a08);
+  a46=(a46+a47);
+  a01=(a01-a46);
+  a46=-5.0000000000000000e-01;
+  a18=(a46*a18);
+  a47=(a21*a18);
+  a06=(a46*a06);
+  a08=(a06*a28);
+  a47=(a47+a08);
+  a08=(a39*a47);
+  a37=(a06*a21);
+  a31=(a37*a10);
+  a08=(a08+a31);
+  a08=(a08*a03);
+  a47=(a47*a26);
+  a18=(a18*a17);
+  a25=(a46*a25);
+  a25=(a21*a25);
+  a18=(a18+a25);
+  a14=(a46*a14);
+  a25=(a28*a14);
+  a31=(a06*a33);
+  a25=(a25+a31);
+  a18=(a18+a25);
+  a18=(a39*a18);
+  a47=(a47+a18);
+  a14=(a21*a14);
+  a06=(a06*a17);
+  a14=(a14+a06);
+  a06=(a10*a14);
+  a18=(a37*a23);
+  a06=(a06+a18);
+  a47=(a47+a06);
+  a47=(a05*a47);
+  a08=(a08+a47);
+  a14=(a39*a14);
+  a47=(a37*a26);
+  a14=(a14+a47);
+  a14=(a48*a14);
+  a37=(a37*a39);
+  a37=(a37*a15);
+  a14=(a14+a37);
+  a08=(a08+a14);
+  a01=(a01+a08);
+  a08=(a21*a07);
+  a14=(a02*a28);
+  a08=(a08+a14);
+  a14=(a22*a08);
+  a37=(a02*a21);
+  a47=(a37*a09);
+  a14=(a14+a47);
+  a47=(a14*a34);
+  a08=(a08*a20);
+  a06=(a07*a17);
+  a18=(a21*a12);
+  a06=(a06+a18);
+  a18=(a28*a04);
+  a25=(a02*a33);
+  a18=(a18+a25);
+  a06=(a06+a18);
+  a06=(a22*a06);
+  a08=(a08+a06);
+  a06=(a21*a04);
+  a18=(a02*a17);
+  a06=(a06+a18);
+  a18=(a09*a06);
+  a25=(a37*a16);
+  a18=(a18+a25);
+  a08=(a08+a18);
+  a08=(a24*a08);
+  a47=(a47+a08);
+  a06=(a22*a06);
+  a08=(a37*a20);
+  a06=(a06+a08);
+  a08=(a29*a06);
+  a37=(a37*a22);
+  a18=(a37*a42);
+  a08=(a08+a18);
+  a47=(a47+a08);
+  a47=(a38*a47);
+  a14=(a24*a14);
+  a08=(a37*a29);
+  a14=(a14+a08);
+  a14=(a14*a19);
+  a47=(a47-a14);
+  a06=(a24*a06);
+  a14=(a37*a34);
+  a06=(a06+a14);
+  a06=(a43*a06);
+  a37=(a37*a24);
+  a37=(a37*a44);
+  a06=(a06+a37);
+  a47=(a47-a06);
+  a01=(a01-a47);
+  a47=(a30*a07);
+  a06=(a02*a36);
+  a47=(a47+a06);
+  a06=(a22*a47);
+  a37=(a02*a30);
+  a14=(a37*a09);
+  a06=(a06+a14);
+  a14=(a24*a06);
+  a08=(a37*a22);
+  a18=(a08*a29);
+  a14=(a14+a18);
+  a14=(a14*a03);
+  a06=(a06*a34);
+  a47=(a47*a20);
+  a18=(a07*a27);
+  a25=(a30*a12);
+  a18=(a18+a25);
+  a25=(a36*a04);
+  a31=(a02*a41);
+  a25=(a25+a31);
+  a18=(a18+a25);
+  a18=(a22*a18);
+  a47=(a47+a18);
+  a18=(a30*a04);
+  a25=(a02*a27);
+  a18=(a18+a25);
+  a25=(a09*a18);
+  a31=(a37*a16);
+  a25=(a25+a31);
+  a47=(a47+a25);
+  a47=(a24*a47);
+  a06=(a06+a47);
+  a18=(a22*a18);
+  a37=(a37*a20);
+  a18=(a18+a37);
+  a37=(a29*a18);
+  a47=(a08*a42);
+  a37=(a37+a47);
+  a06=(a06+a37);
+  a06=(a05*a06);
+  a14=(a14+a06);
+  a18=(a24*a18);
+  a06=(a08*a34);
+  a18=(a18+a06);
+  a18=(a48*a18);
+  a08=(a08*a24);
+  a08=(a08*a15);
+  a18=(a18+a08);
+  a14=(a14+a18);
+  a01=(a01-a14);
+  a14=(a46*a07);
+  a18=(a21*a14);
+  a08=(a46*a02);
+  a06=(a08*a28);
+  a18=(a18+a06);
+  a06=(a24*a18);
+  a37=(a08*a21);
+  a47=(a37*a29);
+  a06=(a06+a47);
+  a47=(a06*a26);
+  a18=(a18*a34);
+  a14=(a14*a17);
+  a25=(a46*a12);
+  a25=(a21*a25);
+  a14=(a14+a25);
+  a25=(a46*a04);
+  a28=(a28*a25);
+  a33=(a08*a33);
+  a28=(a28+a33);
+  a14=(a14+a28);
+  a14=(a24*a14);
+  a18=(a18+a14);
+  a21=(a21*a25);
+  a08=(a08*a17);
+  a21=(a21+a08);
+  a08=(a29*a21);
+  a17=(a37*a42);
+  a08=(a08+a17);
+  a18=(a18+a08);
+  a18=(a39*a18);
+  a47=(a47+a18);
+  a21=(a24*a21);
+  a18=(a37*a34);
+  a21=(a21+a18);
+  a18=(a10*a21);
+  a37=(a37*a24);
+  a08=(a37*a23);
+  a18=(a18+a08);
+  a47=(a47+a18);
+  a47=(a38*a47);
+  a06=(a39*a06);
+  a18=(a37*a10);
+  a06=(a06+a18);
+  a06=(a06*a19);
+  a47=(a47-a06);
+  a21=(a39*a21);
+  a06=(a37*a26);
+  a21=(a21+a06);
+  a21=(a43*a21);
+  a37=(a37*a39);
+  a37=(a37*a44);
+  a21=(a21+a37);
+  a47=(a47-a21);
+  a01=(a01+a47);
+  a07=(a46*a07);
+  a47=(a30*a07);
+  a02=(a46*a02);
+  a21=(a02*a36);
+  a47=(a47+a21);
+  a21=(a24*a47);
+  a37=(a02*a30);
+  a06=(a37*a29);
+  a21=(a21+a06);
+  a06=(a39*a21);
+  a18=(a37*a24);
+  a08=(a18*a10);
+  a06=(a06+a08);
+  a06=(a06*a03);
+  a21=(a21*a26);
+  a47=(a47*a34);
+  a07=(a07*a27);
+  a12=(a46*a12);
+  a12=(a30*a12);
+  a07=(a07+a12);
+  a46=(a46*a04);
+  a36=(a36*a46);
+  a41=(a02*a41);
+  a36=(a36+a41);
+  a07=(a07+a36);
+  a07=(a24*a07);
+  a47=(a47+a07);
+  a30=(a30*a46);
+  a02=(a02*a27);
+  a30=(a30+a02);
+  a02=(a29*a30);
+  a27=(a37*a42);
+  a02=(a02+a27);
+  a47=(a47+a02);
+  a47=(a39*a47);
+  a21=(a21+a47);
+  a30=(a24*a30);
+  a37=(a37*a34);
+  a30=(a30+a37);
+  a37=(a10*a30);
+  a47=(a18*a23);
+  a37=(a37+a47);
+  a21=(a21+a37);
+  a05=(a05*a21);
+  a06=(a06+a05);
+  a30=(a39*a30);
+  a05=(a18*a26);
+  a30=(a30+a05);
+  a48=(a48*a30);
+  a18=(a18*a39);
+  a18=(a18*a15);
+  a48=(a48+a18);
+  a06=(a06+a48);
+  a01=(a01+a06);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=arg[7]? arg[7][4] : 0;
+  a06=(a00*a01);
+  a48=arg[2]? arg[2][3] : 0;
+  a18=(2.*a48);
+  a15=arg[12]? arg[12][3] : 0;
+  a18=(a18*a15);
+  a06=(a06*a18);
+  a18=casadi_sq(a48);
+  a30=arg[17]? arg[17][4] : 0;
+  a05=(a00*a30);
+  a18=(a18*a05);
+  a06=(a06+a18);
+  a18=(2.*a48);
+  a05=arg[7]? arg[7][3] : 0;
+  a21=(a18*a05);
+  a37=arg[12]? arg[12][4] : 0;
+  a47=(a00*a37);
+  a21=(a21*a47);
+  a47=arg[2]? arg[2][4] : 0;
+  a02=(a00*a47);
+  a27=(2.*a15);
+  a27=(a05*a27);
+  a46=arg[17]? arg[17][3] : 0;
+  a18=(a18*a46);
+  a27=(a27+a18);
+  a02=(a02*a27);
+  a21=(a21+a02);
+  a06=(a06+a21);
+  a21=(a00*a01);
+  a21=(a21*a13);
+  a13=(a00*a30);
+  a40=(a40*a13);
+  a21=(a21+a40);
+  a40=(a00*a37);
+  a35=(a35*a40);
+  a40=(a00*a47);
+  a40=(a40*a32);
+  a35=(a35+a40);
+  a21=(a21+a35);
+  a06=(a06+a21);
+  a21=arg[5]? arg[5][3] : 0;
+  a35=(a22*a21);
+  a40=arg[0]? arg[0][3] : 0;
+  a32=(a40*a09);
+  a35=(a35+a32);
+  a32=arg[12]? arg[12][7] : 0;
+  a35=(a35*a32);
+  a13=arg[2]? arg[2][7] : 0;
+  a02=(a21*a20);
+  a27=arg[15]? arg[15][3] : 0;
+  a18=(a22*a27);
+  a02=(a02+a18);
+  a18=arg[10]? arg[10][3] : 0;
+  a07=(a09*a18);
+  a36=(a40*a16);
+  a07=(a07+a36);
+  a02=(a02+a07);
+  a02=(a13*a02);
+  a35=(a35+a02);
+  a02=arg[7]? arg[7][7] : 0;
+  a07=(a22*a18);
+  a36=(a40*a20);
+  a07=(a07+a36);
+  a07=(a02*a07);
+  a36=(a40*a22);
+  a41=arg[17]? arg[17][7] : 0;
+  a36=(a36*a41);
+  a07=(a07+a36);
+  a35=(a35+a07);
+  a06=(a06+a35);
+  a35=(a13*a21);
+  a07=(a40*a02);
+  a35=(a35+a07);
+  a35=(a35*a26);
+  a21=(a21*a32);
+  a27=(a13*a27);
+  a21=(a21+a27);
+  a27=(a02*a18);
+  a07=(a40*a41);
+  a27=(a27+a07);
+  a21=(a21+a27);
+  a21=(a39*a21);
+  a35=(a35+a21);
+  a18=(a13*a18);
+  a21=(a40*a32);
+  a18=(a18+a21);
+  a18=(a10*a18);
+  a40=(a40*a13);
+  a40=(a40*a23);
+  a18=(a18+a40);
+  a35=(a35+a18);
+  a06=(a06+a35);
+  a35=(a47*a05);
+  a18=(a48*a01);
+  a35=(a35+a18);
+  a35=(a35*a34);
+  a05=(a05*a37);
+  a46=(a47*a46);
+  a05=(a05+a46);
+  a01=(a01*a15);
+  a30=(a48*a30);
+  a01=(a01+a30);
+  a05=(a05+a01);
+  a05=(a24*a05);
+  a35=(a35+a05);
+  a15=(a47*a15);
+  a37=(a48*a37);
+  a15=(a15+a37);
+  a15=(a29*a15);
+  a48=(a48*a47);
+  a48=(a48*a42);
+  a15=(a15+a48);
+  a35=(a35+a15);
+  a06=(a06-a35);
+  a35=(a13*a09);
+  a15=(a22*a02);
+  a35=(a35+a15);
+  a15=(a35*a34);
+  a09=(a09*a32);
+  a16=(a13*a16);
+  a09=(a09+a16);
+  a16=(a02*a20);
+  a48=(a22*a41);
+  a16=(a16+a48);
+  a09=(a09+a16);
+  a09=(a24*a09);
+  a15=(a15+a09);
+  a20=(a13*a20);
+  a09=(a22*a32);
+  a20=(a20+a09);
+  a09=(a29*a20);
+  a22=(a22*a13);
+  a16=(a22*a42);
+  a09=(a09+a16);
+  a15=(a15+a09);
+  a15=(a38*a15);
+  a35=(a24*a35);
+  a09=(a22*a29);
+  a35=(a35+a09);
+  a35=(a35*a19);
+  a15=(a15-a35);
+  a20=(a24*a20);
+  a35=(a22*a34);
+  a20=(a20+a35);
+  a20=(a43*a20);
+  a22=(a22*a24);
+  a22=(a22*a44);
+  a20=(a20+a22);
+  a15=(a15-a20);
+  a06=(a06+a15);
+  a02=(a00*a02);
+  a15=(a24*a02);
+  a13=(a00*a13);
+  a20=(a13*a29);
+  a15=(a15+a20);
+  a20=(a15*a26);
+  a02=(a02*a34);
+  a41=(a00*a41);
+  a41=(a24*a41);
+  a02=(a02+a41);
+  a00=(a00*a32);
+  a29=(a29*a00);
+  a42=(a13*a42);
+  a29=(a29+a42);
+  a02=(a02+a29);
+  a02=(a39*a02);
+  a20=(a20+a02);
+  a00=(a24*a00);
+  a34=(a13*a34);
+  a00=(a00+a34);
+  a34=(a10*a00);
+  a13=(a13*a24);
+  a23=(a13*a23);
+  a34=(a34+a23);
+  a20=(a20+a34);
+  a38=(a38*a20);
+  a15=(a39*a15);
+  a10=(a13*a10);
+  a15=(a15+a10);
+  a15=(a15*a19);
+  a38=(a38-a15);
+  a00=(a39*a00);
+  a26=(a13*a26);
+  a00=(a00+a26);
+  a43=(a43*a00);
+  a13=(a13*a39);
+  a13=(a13*a44);
+  a43=(a43+a13);
+  a38=(a38-a43);
+  a06=(a06+a38);
+  if (res[1]!=0) res[1][0]=a06;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f23(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_energy_n_in(void) { return 18;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_energy_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_dm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "fwd_q";
+    case 6: return "fwd_qdot";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_kinetic";
+    case 9: return "out_fwd_potential";
+    case 10: return "fwd2_q";
+    case 11: return "fwd2_qdot";
+    case 12: return "fwd2_params";
+    case 13: return "fwd2_out_kinetic";
+    case 14: return "fwd2_out_potential";
+    case 15: return "fwd2_fwd_q";
+    case 16: return "fwd2_fwd_qdot";
+    case 17: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_kinetic";
+    case 1: return "fwd2_fwd_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s0;
+    case 6: return casadi_s0;
+    case 7: return casadi_s1;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s0;
+    case 11: return casadi_s0;
+    case 12: return casadi_s1;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s0;
+    case 16: return casadi_s0;
+    case 17: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz])->(jac_adj_q_q[4x4,4nz],jac_adj_q_qdot[4x4,7nz],jac_adj_q_params[4x8,11nz],jac_adj_q_out_kinetic[4x1,0nz],jac_adj_q_out_potential[4x1,0nz],jac_adj_q_adj_kinetic[4x1,2nz],jac_adj_q_adj_potential[4x1,3nz],jac_adj_qdot_q[4x4,7nz],jac_adj_qdot_qdot[4x4,12nz],jac_adj_qdot_params[4x8,9nz],jac_adj_qdot_out_kinetic[4x1,0nz],jac_adj_qdot_out_potential[4x1,0nz],jac_adj_qdot_adj_kinetic[4],jac_adj_qdot_adj_potential[4x1,0nz],jac_adj_params_q[8x4,11nz],jac_adj_params_qdot[8x4,9nz],jac_adj_params_params[8x8,7nz],jac_adj_params_out_kinetic[8x1,0nz],jac_adj_params_out_potential[8x1,0nz],jac_adj_params_adj_kinetic[8x1,3nz],jac_adj_params_adj_potential[8x1,5nz]) */
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
+  a00=5.0000000000000000e-01;
+  a01=arg[2]? arg[2][4] : 0;
+  a02=(a00*a01);
+  a03=arg[6]? arg[6][0] : 0;
+  a04=(a02*a03);
+  a05=1.2500000000000000e-01;
+  a06=arg[2]? arg[2][1] : 0;
+  a07=(a05*a06);
+  a08=arg[1]? arg[1][1] : 0;
+  a09=casadi_sq(a08);
+  a10=(a07*a09);
+  a11=arg[5]? arg[5][0] : 0;
+  a12=(a10*a11);
+  a04=(a04+a12);
+  a12=arg[2]? arg[2][0] : 0;
+  a13=(a00*a12);
+  a14=(a13*a09);
+  a15=(a14*a11);
+  a04=(a04+a15);
+  a04=(2.*a04);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[0]? arg[0][1] : 0;
+  a15=cos(a04);
+  a16=-5.0000000000000000e-01;
+  a17=(a16*a08);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a17*a18);
+  a20=(a06*a19);
+  a20=(a11*a20);
+  a21=(a08*a18);
+  a22=(a21*a12);
+  a23=(a11*a22);
+  a20=(a20-a23);
+  a20=(a15*a20);
+  a23=sin(a04);
+  a24=arg[2]? arg[2][7] : 0;
+  a25=(a00*a24);
+  a26=(a06*a25);
+  a26=(a03*a26);
+  a27=(a12*a24);
+  a28=(a03*a27);
+  a26=(a26+a28);
+  a28=(a16*a08);
+  a29=arg[1]? arg[1][2] : 0;
+  a30=(a28*a29);
+  a31=(a06*a30);
+  a31=(a11*a31);
+  a26=(a26+a31);
+  a31=(a08*a29);
+  a32=(a31*a12);
+  a33=(a11*a32);
+  a26=(a26-a33);
+  a26=(a23*a26);
+  a20=(a20-a26);
+  if (res[0]!=0) res[0][1]=a20;
+  a20=cos(a04);
+  a26=(a11*a20);
+  a33=(a06*a26);
+  a34=(a19*a33);
+  a35=sin(a04);
+  a36=(a03*a35);
+  a37=(a06*a36);
+  a38=(a25*a37);
+  a39=(a03*a35);
+  a40=(a27*a39);
+  a38=(a38+a40);
+  a34=(a34-a38);
+  a38=(a11*a35);
+  a40=(a06*a38);
+  a41=(a30*a40);
+  a34=(a34-a41);
+  a41=(a11*a20);
+  a42=(a22*a41);
+  a34=(a34-a42);
+  a42=(a11*a35);
+  a43=(a32*a42);
+  a34=(a34+a43);
+  if (res[0]!=0) res[0][2]=a34;
+  a34=arg[0]? arg[0][0] : 0;
+  a43=(a19*a34);
+  a44=(a43*a06);
+  a45=(a44*a11);
+  a46=(a22*a34);
+  a47=(a46*a11);
+  a45=(a45-a47);
+  a47=arg[1]? arg[1][0] : 0;
+  a48=(a16*a47);
+  a49=(a48*a29);
+  a50=(a49*a06);
+  a51=(a50*a11);
+  a45=(a45+a51);
+  a51=(a47*a29);
+  a52=(a51*a12);
+  a53=(a52*a11);
+  a45=(a45-a53);
+  a53=sin(a04);
+  a45=(a45*a53);
+  a53=(a25*a34);
+  a54=(a53*a06);
+  a55=(a54*a03);
+  a56=(a27*a34);
+  a57=(a56*a03);
+  a55=(a55+a57);
+  a57=(a30*a34);
+  a58=(a57*a06);
+  a59=(a58*a11);
+  a55=(a55+a59);
+  a59=(a32*a34);
+  a60=(a59*a11);
+  a55=(a55-a60);
+  a60=(a00*a47);
+  a61=(a60*a18);
+  a62=(a61*a06);
+  a63=(a62*a11);
+  a55=(a55+a63);
+  a63=(a47*a18);
+  a64=(a63*a12);
+  a65=(a64*a11);
+  a55=(a55+a65);
+  a65=cos(a04);
+  a55=(a55*a65);
+  a45=(a45+a55);
+  a45=(-a45);
+  if (res[0]!=0) res[0][3]=a45;
+  a45=(a16*a29);
+  a55=(a06*a45);
+  a55=(a11*a55);
+  a65=(a12*a29);
+  a65=(a11*a65);
+  a55=(a55-a65);
+  a55=(a15*a55);
+  a65=(a00*a18);
+  a66=(a06*a65);
+  a66=(a11*a66);
+  a67=(a12*a18);
+  a67=(a11*a67);
+  a66=(a66+a67);
+  a66=(a23*a66);
+  a55=(a55-a66);
+  if (res[1]!=0) res[1][0]=a55;
+  a55=sin(a04);
+  a66=(a55*a11);
+  a67=(a06*a66);
+  a68=(a16*a18);
+  a69=(a67*a68);
+  a04=cos(a04);
+  a70=(a04*a11);
+  a71=(a06*a70);
+  a72=(a16*a29);
+  a73=(a71*a72);
+  a69=(a69+a73);
+  a73=(a55*a11);
+  a74=(a12*a18);
+  a75=(a73*a74);
+  a69=(a69-a75);
+  a75=(a04*a11);
+  a76=(a12*a29);
+  a77=(a75*a76);
+  a69=(a69-a77);
+  a77=(2.*a34);
+  a78=(2.*a08);
+  a79=(a07*a78);
+  a79=(a11*a79);
+  a80=(a13*a78);
+  a80=(a11*a80);
+  a79=(a79+a80);
+  a79=(a77*a79);
+  a69=(a69+a79);
+  if (res[1]!=0) res[1][1]=a69;
+  a68=(a34*a68);
+  a69=(a06*a68);
+  a69=(a11*a69);
+  a74=(a34*a74);
+  a74=(a11*a74);
+  a69=(a69-a74);
+  a69=(a15*a69);
+  a72=(a34*a72);
+  a74=(a06*a72);
+  a74=(a11*a74);
+  a76=(a34*a76);
+  a76=(a11*a76);
+  a74=(a74-a76);
+  a74=(a23*a74);
+  a69=(a69-a74);
+  if (res[1]!=0) res[1][2]=a69;
+  a69=(a71*a28);
+  a74=(a12*a08);
+  a76=(a75*a74);
+  a69=(a69-a76);
+  if (res[1]!=0) res[1][3]=a69;
+  a69=(a06*a48);
+  a69=(a11*a69);
+  a76=(a12*a47);
+  a76=(a11*a76);
+  a69=(a69-a76);
+  a69=(a15*a69);
+  a76=(a34*a28);
+  a79=(a06*a76);
+  a79=(a11*a79);
+  a74=(a34*a74);
+  a74=(a11*a74);
+  a79=(a79-a74);
+  a79=(a23*a79);
+  a69=(a69-a79);
+  if (res[1]!=0) res[1][4]=a69;
+  a69=(a67*a17);
+  a79=(a12*a08);
+  a74=(a73*a79);
+  a69=(a69-a74);
+  if (res[1]!=0) res[1][5]=a69;
+  a69=(a34*a17);
+  a74=(a06*a69);
+  a74=(a11*a74);
+  a79=(a34*a79);
+  a79=(a11*a79);
+  a74=(a74-a79);
+  a74=(a15*a74);
+  a79=(a06*a60);
+  a79=(a11*a79);
+  a80=(a12*a47);
+  a80=(a11*a80);
+  a79=(a79+a80);
+  a79=(a23*a79);
+  a74=(a74-a79);
+  if (res[1]!=0) res[1][6]=a74;
+  a74=(a04*a03);
+  a79=(a74*a24);
+  a80=(a73*a21);
+  a79=(a79-a80);
+  a80=(a75*a31);
+  a79=(a79-a80);
+  a80=(a00*a09);
+  a80=(a11*a80);
+  a80=(a77*a80);
+  a79=(a79+a80);
+  if (res[2]!=0) res[2][0]=a79;
+  a79=(a34*a21);
+  a79=(a11*a79);
+  a80=(a11*a51);
+  a79=(a79+a80);
+  a79=(a15*a79);
+  a80=(a34*a24);
+  a80=(a03*a80);
+  a81=(a34*a31);
+  a81=(a11*a81);
+  a80=(a80-a81);
+  a81=(a11*a63);
+  a80=(a80+a81);
+  a80=(a23*a80);
+  a79=(a79+a80);
+  a79=(-a79);
+  if (res[2]!=0) res[2][1]=a79;
+  a79=(a24*a03);
+  if (res[2]!=0) res[2][2]=a79;
+  a80=(a04*a03);
+  a81=(a25*a80);
+  a82=(a19*a66);
+  a81=(a81+a82);
+  a82=(a30*a70);
+  a81=(a81+a82);
+  a82=(a05*a09);
+  a82=(a11*a82);
+  a82=(a77*a82);
+  a81=(a81+a82);
+  if (res[2]!=0) res[2][3]=a81;
+  a81=(a11*a43);
+  a82=(a11*a49);
+  a81=(a81+a82);
+  a81=(a15*a81);
+  a82=(a03*a53);
+  a83=(a11*a57);
+  a82=(a82+a83);
+  a83=(a11*a61);
+  a82=(a82+a83);
+  a82=(a23*a82);
+  a81=(a81-a82);
+  if (res[2]!=0) res[2][4]=a81;
+  a81=(a24*a03);
+  if (res[2]!=0) res[2][5]=a81;
+  a81=(a03*a01);
+  a81=(-a81);
+  if (res[2]!=0) res[2][6]=a81;
+  a81=(a00*a03);
+  a81=(a77*a81);
+  a82=arg[2]? arg[2][3] : 0;
+  a83=(a03*a82);
+  a81=(a81-a83);
+  if (res[2]!=0) res[2][7]=a81;
+  a81=(a06*a80);
+  a83=(a00*a81);
+  a84=(a74*a12);
+  a83=(a83+a84);
+  if (res[2]!=0) res[2][8]=a83;
+  a83=(a00*a34);
+  a84=(a06*a83);
+  a84=(a03*a84);
+  a85=(a34*a12);
+  a85=(a03*a85);
+  a84=(a84+a85);
+  a84=(a23*a84);
+  a84=(-a84);
+  if (res[2]!=0) res[2][9]=a84;
+  a84=(a06*a03);
+  a85=(a12*a03);
+  a85=(a84+a85);
+  if (res[2]!=0) res[2][10]=a85;
+  a85=(a06*a55);
+  a86=(a19*a85);
+  a87=(a06*a04);
+  a88=(a30*a87);
+  a86=(a86+a88);
+  a22=(a22*a55);
+  a86=(a86-a22);
+  a32=(a32*a04);
+  a86=(a86-a32);
+  a10=(a10+a14);
+  a10=(a77*a10);
+  a86=(a86+a10);
+  if (res[5]!=0) res[5][0]=a86;
+  a44=(a44-a46);
+  a44=(a44+a50);
+  a44=(a44-a52);
+  a15=(a15*a44);
+  a58=(a58-a59);
+  a58=(a58+a62);
+  a58=(a58+a64);
+  a58=(a23*a58);
+  a15=(a15-a58);
+  if (res[5]!=0) res[5][1]=a15;
+  a15=(a06*a04);
+  a58=(a25*a15);
+  a27=(a27*a04);
+  a58=(a58+a27);
+  a27=(a82*a01);
+  a58=(a58-a27);
+  a77=(a77*a02);
+  a58=(a58+a77);
+  if (res[6]!=0) res[6][0]=a58;
+  a54=(a54+a56);
+  a23=(a23*a54);
+  a23=(-a23);
+  if (res[6]!=0) res[6][1]=a23;
+  a23=(a24*a06);
+  a54=(a12*a24);
+  a23=(a23+a54);
+  if (res[6]!=0) res[6][2]=a23;
+  a23=(a18*a67);
+  a23=(a16*a23);
+  a54=(a29*a71);
+  a54=(a16*a54);
+  a23=(a23+a54);
+  a54=(a12*a73);
+  a56=(a18*a54);
+  a23=(a23-a56);
+  a56=(a12*a75);
+  a58=(a29*a56);
+  a23=(a23-a58);
+  a58=(2.*a08);
+  a77=(2.*a34);
+  a02=(a11*a77);
+  a27=(a07*a02);
+  a64=(a11*a77);
+  a62=(a13*a64);
+  a27=(a27+a62);
+  a27=(a58*a27);
+  a23=(a23+a27);
+  if (res[7]!=0) res[7][0]=a23;
+  a23=(a28*a71);
+  a56=(a08*a56);
+  a23=(a23-a56);
+  if (res[7]!=0) res[7][1]=a23;
+  a23=(a17*a67);
+  a54=(a08*a54);
+  a23=(a23-a54);
+  if (res[7]!=0) res[7][2]=a23;
+  a23=(a11*a20);
+  a54=(a06*a23);
+  a56=(a29*a54);
+  a56=(a16*a56);
+  a20=(a11*a20);
+  a27=(a12*a20);
+  a62=(a29*a27);
+  a56=(a56-a62);
+  a62=(a11*a35);
+  a59=(a06*a62);
+  a44=(a18*a59);
+  a44=(a00*a44);
+  a56=(a56-a44);
+  a35=(a11*a35);
+  a44=(a12*a35);
+  a52=(a18*a44);
+  a56=(a56-a52);
+  if (res[7]!=0) res[7][3]=a56;
+  a33=(a34*a33);
+  a56=(a18*a33);
+  a56=(a16*a56);
+  a40=(a34*a40);
+  a52=(a29*a40);
+  a52=(a16*a52);
+  a56=(a56-a52);
+  a41=(a34*a41);
+  a52=(a12*a41);
+  a50=(a18*a52);
+  a56=(a56-a50);
+  a42=(a34*a42);
+  a50=(a12*a42);
+  a46=(a29*a50);
+  a56=(a56+a46);
+  if (res[7]!=0) res[7][4]=a56;
+  a50=(a08*a50);
+  a40=(a28*a40);
+  a50=(a50-a40);
+  a54=(a48*a54);
+  a50=(a50+a54);
+  a27=(a47*a27);
+  a50=(a50-a27);
+  if (res[7]!=0) res[7][5]=a50;
+  a33=(a17*a33);
+  a52=(a08*a52);
+  a33=(a33-a52);
+  a59=(a60*a59);
+  a33=(a33-a59);
+  a44=(a47*a44);
+  a33=(a33-a44);
+  if (res[7]!=0) res[7][6]=a33;
+  a33=(a05*a06);
+  a44=(a33*a11);
+  a59=(a00*a12);
+  a52=(a59*a11);
+  a44=(a44+a52);
+  a44=(2.*a44);
+  if (res[8]!=0) res[8][0]=a44;
+  a44=(a55*a11);
+  a52=(a06*a44);
+  a50=(a16*a52);
+  a27=(a55*a11);
+  a54=(a12*a27);
+  a50=(a50-a54);
+  if (res[8]!=0) res[8][1]=a50;
+  a50=(a04*a11);
+  a40=(a06*a50);
+  a56=(a00*a40);
+  a46=(a04*a11);
+  a86=(a12*a46);
+  a56=(a56+a86);
+  if (res[8]!=0) res[8][2]=a56;
+  a56=casadi_sq(a34);
+  a10=(a56*a11);
+  a14=(a07*a10);
+  a32=(a56*a11);
+  a22=(a13*a32);
+  a14=(a14+a22);
+  a22=arg[2]? arg[2][2] : 0;
+  a22=(a00*a22);
+  a88=(a22*a11);
+  a14=(a14+a88);
+  a14=(2.*a14);
+  if (res[8]!=0) res[8][3]=a14;
+  a71=(a34*a71);
+  a14=(a16*a71);
+  a88=(a34*a75);
+  a89=(a12*a88);
+  a14=(a14-a89);
+  if (res[8]!=0) res[8][4]=a14;
+  a67=(a34*a67);
+  a14=(a16*a67);
+  a90=(a34*a73);
+  a91=(a12*a90);
+  a14=(a14-a91);
+  if (res[8]!=0) res[8][5]=a14;
+  a52=(a16*a52);
+  a52=(a52-a54);
+  if (res[8]!=0) res[8][6]=a52;
+  a71=(a16*a71);
+  a71=(a71-a89);
+  if (res[8]!=0) res[8][7]=a71;
+  a71=(a00*a06);
+  a89=(a71*a11);
+  a52=(a00*a12);
+  a54=(a52*a11);
+  a89=(a89+a54);
+  a89=(2.*a89);
+  if (res[8]!=0) res[8][8]=a89;
+  a40=(a00*a40);
+  a40=(a40+a86);
+  if (res[8]!=0) res[8][9]=a40;
+  a67=(a16*a67);
+  a67=(a67-a91);
+  if (res[8]!=0) res[8][10]=a67;
+  a67=(a00*a06);
+  a91=(a67*a11);
+  a40=(a00*a12);
+  a86=(a40*a11);
+  a91=(a91+a86);
+  a91=(2.*a91);
+  if (res[8]!=0) res[8][11]=a91;
+  a91=(a18*a46);
+  a86=(a29*a27);
+  a91=(a91-a86);
+  a86=(2.*a47);
+  a89=(a00*a11);
+  a89=(a86*a89);
+  a91=(a91+a89);
+  if (res[9]!=0) res[9][0]=a91;
+  a91=(a00*a32);
+  a91=(a58*a91);
+  a89=(a18*a90);
+  a54=(a29*a88);
+  a89=(a89+a54);
+  a91=(a91-a89);
+  if (res[9]!=0) res[9][1]=a91;
+  a91=(2.*a29);
+  a89=(a00*a11);
+  a89=(a91*a89);
+  a54=(a08*a88);
+  a14=(a47*a27);
+  a54=(a54+a14);
+  a89=(a89-a54);
+  if (res[9]!=0) res[9][2]=a89;
+  a89=(a47*a46);
+  a54=(a08*a90);
+  a89=(a89-a54);
+  a54=(2.*a18);
+  a14=(a00*a11);
+  a14=(a54*a14);
+  a89=(a89+a14);
+  if (res[9]!=0) res[9][3]=a89;
+  a89=(a29*a44);
+  a89=(a16*a89);
+  a14=(a18*a50);
+  a14=(a00*a14);
+  a89=(a89+a14);
+  a14=(a05*a11);
+  a14=(a86*a14);
+  a89=(a89+a14);
+  if (res[9]!=0) res[9][4]=a89;
+  a89=(a34*a66);
+  a14=(a18*a89);
+  a14=(a16*a14);
+  a92=(a34*a70);
+  a93=(a29*a92);
+  a93=(a16*a93);
+  a14=(a14+a93);
+  a93=(a05*a10);
+  a93=(a58*a93);
+  a14=(a14+a93);
+  if (res[9]!=0) res[9][5]=a14;
+  a92=(a28*a92);
+  a14=(a48*a44);
+  a92=(a92+a14);
+  a14=(a00*a11);
+  a14=(a91*a14);
+  a92=(a92+a14);
+  if (res[9]!=0) res[9][6]=a92;
+  a89=(a17*a89);
+  a92=(a60*a50);
+  a89=(a89+a92);
+  a92=(a00*a11);
+  a92=(a54*a92);
+  a89=(a89+a92);
+  if (res[9]!=0) res[9][7]=a89;
+  a89=(a00*a11);
+  a89=(a58*a89);
+  if (res[9]!=0) res[9][8]=a89;
+  a89=(a06*a55);
+  a92=(a29*a89);
+  a92=(a16*a92);
+  a14=(a12*a55);
+  a93=(a29*a14);
+  a92=(a92-a93);
+  a93=(a06*a04);
+  a94=(a18*a93);
+  a94=(a00*a94);
+  a92=(a92+a94);
+  a94=(a12*a04);
+  a95=(a18*a94);
+  a92=(a92+a95);
+  a33=(a33+a59);
+  a86=(a86*a33);
+  a92=(a92+a86);
+  if (res[12]!=0) res[12][0]=a92;
+  a85=(a34*a85);
+  a92=(a18*a85);
+  a92=(a16*a92);
+  a87=(a34*a87);
+  a86=(a29*a87);
+  a16=(a16*a86);
+  a92=(a92+a16);
+  a16=(a34*a55);
+  a86=(a12*a16);
+  a33=(a18*a86);
+  a92=(a92-a33);
+  a33=(a34*a04);
+  a59=(a12*a33);
+  a95=(a29*a59);
+  a92=(a92-a95);
+  a07=(a07*a56);
+  a13=(a13*a56);
+  a07=(a07+a13);
+  a07=(a07+a22);
+  a58=(a58*a07);
+  a92=(a92+a58);
+  if (res[12]!=0) res[12][1]=a92;
+  a28=(a28*a87);
+  a59=(a08*a59);
+  a28=(a28-a59);
+  a89=(a48*a89);
+  a28=(a28+a89);
+  a14=(a47*a14);
+  a28=(a28-a14);
+  a71=(a71+a52);
+  a91=(a91*a71);
+  a28=(a28+a91);
+  if (res[12]!=0) res[12][2]=a28;
+  a17=(a17*a85);
+  a86=(a08*a86);
+  a17=(a17-a86);
+  a93=(a60*a93);
+  a17=(a17+a93);
+  a94=(a47*a94);
+  a17=(a17+a94);
+  a67=(a67+a40);
+  a54=(a54*a67);
+  a17=(a17+a54);
+  if (res[12]!=0) res[12][3]=a17;
+  a17=(a24*a74);
+  a73=(a21*a73);
+  a17=(a17-a73);
+  a75=(a31*a75);
+  a17=(a17-a75);
+  a64=(a09*a64);
+  a64=(a00*a64);
+  a17=(a17+a64);
+  if (res[14]!=0) res[14][0]=a17;
+  a25=(a80*a25);
+  a19=(a66*a19);
+  a25=(a25+a19);
+  a30=(a70*a30);
+  a25=(a25+a30);
+  a02=(a09*a02);
+  a02=(a05*a02);
+  a25=(a25+a02);
+  if (res[14]!=0) res[14][1]=a25;
+  a25=(a01*a03);
+  a25=(-a25);
+  if (res[14]!=0) res[14][2]=a25;
+  a77=(a03*a77);
+  a77=(a00*a77);
+  a25=(a82*a03);
+  a77=(a77-a25);
+  if (res[14]!=0) res[14][3]=a77;
+  a81=(a00*a81);
+  a77=(a12*a74);
+  a81=(a81+a77);
+  if (res[14]!=0) res[14][4]=a81;
+  a42=(a31*a42);
+  a39=(a34*a39);
+  a81=(a24*a39);
+  a41=(a21*a41);
+  a81=(a81+a41);
+  a42=(a42-a81);
+  a20=(a51*a20);
+  a42=(a42-a20);
+  a35=(a63*a35);
+  a42=(a42-a35);
+  if (res[14]!=0) res[14][5]=a42;
+  a26=(a43*a26);
+  a36=(a53*a36);
+  a26=(a26-a36);
+  a38=(a57*a38);
+  a26=(a26-a38);
+  a23=(a49*a23);
+  a26=(a26+a23);
+  a62=(a61*a62);
+  a26=(a26-a62);
+  if (res[14]!=0) res[14][6]=a26;
+  a37=(a34*a37);
+  a37=(a00*a37);
+  a39=(a12*a39);
+  a37=(a37+a39);
+  a37=(-a37);
+  if (res[14]!=0) res[14][7]=a37;
+  if (res[14]!=0) res[14][8]=a79;
+  a79=(a03*a24);
+  if (res[14]!=0) res[14][9]=a79;
+  a79=(a03*a12);
+  a84=(a84+a79);
+  if (res[14]!=0) res[14][10]=a84;
+  a84=(a46*a18);
+  a79=(a27*a29);
+  a84=(a84-a79);
+  a79=(2.*a47);
+  a37=(a11*a79);
+  a37=(a00*a37);
+  a84=(a84+a37);
+  if (res[15]!=0) res[15][0]=a84;
+  a45=(a44*a45);
+  a65=(a50*a65);
+  a45=(a45+a65);
+  a79=(a11*a79);
+  a79=(a05*a79);
+  a45=(a45+a79);
+  if (res[15]!=0) res[15][1]=a45;
+  a32=(a32*a78);
+  a32=(a00*a32);
+  a45=(a90*a18);
+  a79=(a88*a29);
+  a45=(a45+a79);
+  a32=(a32-a45);
+  if (res[15]!=0) res[15][2]=a32;
+  a68=(a66*a68);
+  a72=(a70*a72);
+  a68=(a68+a72);
+  a10=(a10*a78);
+  a10=(a05*a10);
+  a68=(a68+a10);
+  if (res[15]!=0) res[15][3]=a68;
+  a78=(a11*a78);
+  a78=(a00*a78);
+  if (res[15]!=0) res[15][4]=a78;
+  a78=(2.*a29);
+  a68=(a11*a78);
+  a68=(a00*a68);
+  a88=(a88*a08);
+  a27=(a27*a47);
+  a88=(a88+a27);
+  a68=(a68-a88);
+  if (res[15]!=0) res[15][5]=a68;
+  a70=(a70*a76);
+  a44=(a44*a48);
+  a70=(a70+a44);
+  a78=(a11*a78);
+  a78=(a00*a78);
+  a70=(a70+a78);
+  if (res[15]!=0) res[15][6]=a70;
+  a46=(a46*a47);
+  a90=(a90*a08);
+  a46=(a46-a90);
+  a90=(2.*a18);
+  a08=(a11*a90);
+  a08=(a00*a08);
+  a46=(a46+a08);
+  if (res[15]!=0) res[15][7]=a46;
+  a66=(a66*a69);
+  a50=(a50*a60);
+  a66=(a66+a50);
+  a11=(a11*a90);
+  a11=(a00*a11);
+  a66=(a66+a11);
+  if (res[15]!=0) res[15][8]=a66;
+  a74=(a34*a74);
+  a66=arg[0]? arg[0][3] : 0;
+  a11=(a03*a66);
+  a11=(a74+a11);
+  if (res[16]!=0) res[16][0]=a11;
+  a11=(a34*a80);
+  a11=(a00*a11);
+  a90=(a66*a03);
+  a11=(a11+a90);
+  if (res[16]!=0) res[16][1]=a11;
+  a11=(a00*a01);
+  a90=(a11*a03);
+  a90=(2.*a90);
+  if (res[16]!=0) res[16][2]=a90;
+  a90=(2.*a82);
+  a90=(a03*a90);
+  a90=(a00*a90);
+  a50=(a34*a03);
+  a90=(a90-a50);
+  if (res[16]!=0) res[16][3]=a90;
+  a90=(2.*a82);
+  a60=(a00*a03);
+  a60=(a90*a60);
+  a60=(a60-a50);
+  if (res[16]!=0) res[16][4]=a60;
+  a60=(a66*a03);
+  a74=(a74+a60);
+  if (res[16]!=0) res[16][5]=a74;
+  a80=(a80*a83);
+  a03=(a03*a66);
+  a80=(a80+a03);
+  if (res[16]!=0) res[16][6]=a80;
+  a63=(a63*a04);
+  a21=(a21*a16);
+  a31=(a31*a33);
+  a21=(a21+a31);
+  a51=(a51*a55);
+  a21=(a21+a51);
+  a63=(a63-a21);
+  a21=(a09*a56);
+  a21=(a00*a21);
+  a63=(a63+a21);
+  a18=casadi_sq(a18);
+  a21=(a00*a18);
+  a63=(a63+a21);
+  a29=casadi_sq(a29);
+  a21=(a00*a29);
+  a63=(a63+a21);
+  a47=casadi_sq(a47);
+  a21=(a00*a47);
+  a63=(a63+a21);
+  if (res[19]!=0) res[19][0]=a63;
+  a43=(a43*a55);
+  a57=(a57*a04);
+  a43=(a43+a57);
+  a49=(a49*a55);
+  a43=(a43+a49);
+  a61=(a61*a04);
+  a43=(a43+a61);
+  a61=(a09*a56);
+  a61=(a05*a61);
+  a43=(a43+a61);
+  a05=(a05*a47);
+  a43=(a43+a05);
+  a18=(a00*a18);
+  a43=(a43+a18);
+  a29=(a00*a29);
+  a43=(a43+a29);
+  if (res[19]!=0) res[19][1]=a43;
+  a09=(a00*a09);
+  if (res[19]!=0) res[19][2]=a09;
+  a09=(a34*a04);
+  a43=(a24*a09);
+  a29=(a66*a24);
+  a43=(a43+a29);
+  if (res[20]!=0) res[20][0]=a43;
+  a53=(a53*a04);
+  a24=(a66*a24);
+  a53=(a53+a24);
+  if (res[20]!=0) res[20][1]=a53;
+  a90=(a90*a11);
+  a01=(a01*a34);
+  a90=(a90-a01);
+  if (res[20]!=0) res[20][2]=a90;
+  a56=(a00*a56);
+  a90=(a82*a34);
+  a56=(a56-a90);
+  a82=casadi_sq(a82);
+  a82=(a00*a82);
+  a56=(a56+a82);
+  if (res[20]!=0) res[20][3]=a56;
+  a34=(a34*a15);
+  a00=(a00*a34);
+  a09=(a12*a09);
+  a00=(a00+a09);
+  a06=(a66*a06);
+  a00=(a00+a06);
+  a66=(a66*a12);
+  a00=(a00+a66);
+  if (res[20]!=0) res[20][4]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f24(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_energy_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_energy_n_out(void) { return 21;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_dm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "adj_kinetic";
+    case 6: return "adj_potential";
+    case 7: return "out_adj_q";
+    case 8: return "out_adj_qdot";
+    case 9: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_q_q";
+    case 1: return "jac_adj_q_qdot";
+    case 2: return "jac_adj_q_params";
+    case 3: return "jac_adj_q_out_kinetic";
+    case 4: return "jac_adj_q_out_potential";
+    case 5: return "jac_adj_q_adj_kinetic";
+    case 6: return "jac_adj_q_adj_potential";
+    case 7: return "jac_adj_qdot_q";
+    case 8: return "jac_adj_qdot_qdot";
+    case 9: return "jac_adj_qdot_params";
+    case 10: return "jac_adj_qdot_out_kinetic";
+    case 11: return "jac_adj_qdot_out_potential";
+    case 12: return "jac_adj_qdot_adj_kinetic";
+    case 13: return "jac_adj_qdot_adj_potential";
+    case 14: return "jac_adj_params_q";
+    case 15: return "jac_adj_params_qdot";
+    case 16: return "jac_adj_params_params";
+    case 17: return "jac_adj_params_out_kinetic";
+    case 18: return "jac_adj_params_out_potential";
+    case 19: return "jac_adj_params_adj_kinetic";
+    case 20: return "jac_adj_params_adj_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s13;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s14;
+    case 1: return casadi_s56;
+    case 2: return casadi_s76;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s77;
+    case 6: return casadi_s78;
+    case 7: return casadi_s57;
+    case 8: return casadi_s50;
+    case 9: return casadi_s58;
+    case 10: return casadi_s4;
+    case 11: return casadi_s4;
+    case 12: return casadi_s0;
+    case 13: return casadi_s4;
+    case 14: return casadi_s79;
+    case 15: return casadi_s64;
+    case 16: return casadi_s80;
+    case 17: return casadi_s13;
+    case 18: return casadi_s13;
+    case 19: return casadi_s81;
+    case 20: return casadi_s82;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 21;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 21*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],fwd_out_kinetic[1x1,0nz],fwd_out_potential[1x1,0nz],fwd_adj_kinetic,fwd_adj_potential)->(fwd_adj_q[4],fwd_adj_qdot[4],fwd_adj_params[8]) */
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110;
+  a000=arg[2]? arg[2][1] : 0;
+  a001=arg[0]? arg[0][1] : 0;
+  a002=cos(a001);
+  a003=arg[6]? arg[6][0] : 0;
+  a004=(a002*a003);
+  a005=(a000*a004);
+  a006=5.0000000000000000e-01;
+  a007=arg[12]? arg[12][7] : 0;
+  a008=(a006*a007);
+  a009=(a005*a008);
+  a010=arg[2]? arg[2][7] : 0;
+  a011=(a006*a010);
+  a012=arg[12]? arg[12][1] : 0;
+  a013=(a004*a012);
+  a014=arg[16]? arg[16][0] : 0;
+  a015=(a002*a014);
+  a016=sin(a001);
+  a017=arg[10]? arg[10][1] : 0;
+  a016=(a016*a017);
+  a018=(a003*a016);
+  a015=(a015-a018);
+  a018=(a000*a015);
+  a013=(a013+a018);
+  a018=(a011*a013);
+  a009=(a009+a018);
+  a018=(a002*a003);
+  a019=arg[12]? arg[12][0] : 0;
+  a020=(a010*a019);
+  a021=arg[2]? arg[2][0] : 0;
+  a022=(a021*a007);
+  a020=(a020+a022);
+  a022=(a018*a020);
+  a023=(a021*a010);
+  a024=(a002*a014);
+  a025=(a003*a016);
+  a024=(a024-a025);
+  a025=(a023*a024);
+  a022=(a022+a025);
+  a009=(a009+a022);
+  a022=arg[2]? arg[2][4] : 0;
+  a025=arg[12]? arg[12][3] : 0;
+  a026=(a022*a025);
+  a027=arg[2]? arg[2][3] : 0;
+  a028=arg[12]? arg[12][4] : 0;
+  a029=(a027*a028);
+  a026=(a026+a029);
+  a026=(a003*a026);
+  a029=(a027*a022);
+  a029=(a029*a014);
+  a026=(a026+a029);
+  a009=(a009-a026);
+  a026=sin(a001);
+  a029=arg[5]? arg[5][0] : 0;
+  a030=(a026*a029);
+  a031=(a000*a030);
+  a032=arg[1]? arg[1][3] : 0;
+  a033=-5.0000000000000000e-01;
+  a034=arg[11]? arg[11][1] : 0;
+  a035=(a033*a034);
+  a036=(a032*a035);
+  a037=arg[1]? arg[1][1] : 0;
+  a038=(a033*a037);
+  a039=arg[11]? arg[11][3] : 0;
+  a040=(a038*a039);
+  a036=(a036+a040);
+  a040=(a031*a036);
+  a041=(a038*a032);
+  a042=(a030*a012);
+  a043=cos(a001);
+  a043=(a043*a017);
+  a044=(a029*a043);
+  a045=arg[15]? arg[15][0] : 0;
+  a046=(a026*a045);
+  a044=(a044+a046);
+  a046=(a000*a044);
+  a042=(a042+a046);
+  a046=(a041*a042);
+  a040=(a040+a046);
+  a009=(a009+a040);
+  a040=(a002*a029);
+  a046=(a000*a040);
+  a047=arg[1]? arg[1][2] : 0;
+  a048=(a033*a034);
+  a049=(a047*a048);
+  a050=(a033*a037);
+  a051=arg[11]? arg[11][2] : 0;
+  a052=(a050*a051);
+  a049=(a049+a052);
+  a052=(a046*a049);
+  a053=(a050*a047);
+  a054=(a040*a012);
+  a055=(a002*a045);
+  a056=(a029*a016);
+  a055=(a055-a056);
+  a056=(a000*a055);
+  a054=(a054+a056);
+  a056=(a053*a054);
+  a052=(a052+a056);
+  a009=(a009+a052);
+  a052=(a026*a029);
+  a056=(a032*a034);
+  a057=(a037*a039);
+  a056=(a056+a057);
+  a057=(a021*a056);
+  a058=(a037*a032);
+  a059=(a058*a019);
+  a057=(a057+a059);
+  a059=(a052*a057);
+  a060=(a058*a021);
+  a061=(a029*a043);
+  a062=(a026*a045);
+  a061=(a061+a062);
+  a062=(a060*a061);
+  a059=(a059+a062);
+  a009=(a009-a059);
+  a059=(a002*a029);
+  a062=(a047*a034);
+  a063=(a037*a051);
+  a062=(a062+a063);
+  a063=(a021*a062);
+  a064=(a037*a047);
+  a065=(a064*a019);
+  a063=(a063+a065);
+  a065=(a059*a063);
+  a066=(a064*a021);
+  a067=(a002*a045);
+  a068=(a029*a016);
+  a067=(a067-a068);
+  a068=(a066*a067);
+  a065=(a065+a068);
+  a009=(a009-a065);
+  a065=(a006*a022);
+  a068=(a065*a003);
+  a069=1.2500000000000000e-01;
+  a070=(a069*a000);
+  a071=casadi_sq(a037);
+  a072=(a070*a071);
+  a073=(a072*a029);
+  a068=(a068+a073);
+  a073=(a006*a021);
+  a074=(a073*a071);
+  a075=(a074*a029);
+  a068=(a068+a075);
+  a075=arg[10]? arg[10][0] : 0;
+  a076=(2.*a075);
+  a068=(a068*a076);
+  a076=arg[0]? arg[0][0] : 0;
+  a077=(2.*a076);
+  a078=(a006*a028);
+  a078=(a003*a078);
+  a065=(a065*a014);
+  a078=(a078+a065);
+  a065=(a069*a012);
+  a079=(a071*a065);
+  a080=(2.*a037);
+  a080=(a080*a034);
+  a081=(a070*a080);
+  a079=(a079+a081);
+  a079=(a029*a079);
+  a072=(a072*a045);
+  a079=(a079+a072);
+  a078=(a078+a079);
+  a079=(a006*a019);
+  a072=(a071*a079);
+  a081=(a073*a080);
+  a072=(a072+a081);
+  a072=(a029*a072);
+  a074=(a074*a045);
+  a072=(a072+a074);
+  a078=(a078+a072);
+  a077=(a077*a078);
+  a068=(a068+a077);
+  a009=(a009+a068);
+  if (res[0]!=0) res[0][0]=a009;
+  a009=cos(a001);
+  a036=(a076*a036);
+  a068=(a041*a075);
+  a036=(a036+a068);
+  a068=(a000*a036);
+  a041=(a041*a076);
+  a077=(a041*a012);
+  a068=(a068+a077);
+  a068=(a029*a068);
+  a077=(a041*a000);
+  a078=(a077*a045);
+  a068=(a068+a078);
+  a057=(a076*a057);
+  a078=(a060*a075);
+  a057=(a057+a078);
+  a057=(a029*a057);
+  a060=(a060*a076);
+  a078=(a060*a045);
+  a057=(a057+a078);
+  a068=(a068-a057);
+  a057=arg[11]? arg[11][0] : 0;
+  a078=(a033*a057);
+  a072=(a047*a078);
+  a074=arg[1]? arg[1][0] : 0;
+  a081=(a033*a074);
+  a082=(a081*a051);
+  a072=(a072+a082);
+  a082=(a000*a072);
+  a083=(a081*a047);
+  a084=(a083*a012);
+  a082=(a082+a084);
+  a082=(a029*a082);
+  a084=(a083*a000);
+  a085=(a084*a045);
+  a082=(a082+a085);
+  a068=(a068+a082);
+  a082=(a047*a057);
+  a085=(a074*a051);
+  a082=(a082+a085);
+  a085=(a021*a082);
+  a086=(a074*a047);
+  a087=(a086*a019);
+  a085=(a085+a087);
+  a085=(a029*a085);
+  a087=(a086*a021);
+  a088=(a087*a045);
+  a085=(a085+a088);
+  a068=(a068-a085);
+  a009=(a009*a068);
+  a077=(a077*a029);
+  a060=(a060*a029);
+  a077=(a077-a060);
+  a084=(a084*a029);
+  a077=(a077+a084);
+  a087=(a087*a029);
+  a077=(a077-a087);
+  a087=sin(a001);
+  a087=(a087*a017);
+  a077=(a077*a087);
+  a009=(a009-a077);
+  a077=(a011*a076);
+  a087=(a077*a000);
+  a084=(a087*a003);
+  a060=(a023*a076);
+  a068=(a060*a003);
+  a084=(a084+a068);
+  a068=(a053*a076);
+  a085=(a068*a000);
+  a088=(a085*a029);
+  a084=(a084+a088);
+  a088=(a066*a076);
+  a089=(a088*a029);
+  a084=(a084-a089);
+  a089=(a006*a074);
+  a090=(a089*a032);
+  a091=(a090*a000);
+  a092=(a091*a029);
+  a084=(a084+a092);
+  a092=(a074*a032);
+  a093=(a092*a021);
+  a094=(a093*a029);
+  a084=(a084+a094);
+  a094=cos(a001);
+  a094=(a094*a017);
+  a084=(a084*a094);
+  a001=sin(a001);
+  a008=(a076*a008);
+  a011=(a011*a075);
+  a008=(a008+a011);
+  a011=(a000*a008);
+  a094=(a077*a012);
+  a011=(a011+a094);
+  a011=(a003*a011);
+  a087=(a087*a014);
+  a011=(a011+a087);
+  a020=(a076*a020);
+  a023=(a023*a075);
+  a020=(a020+a023);
+  a020=(a003*a020);
+  a060=(a060*a014);
+  a020=(a020+a060);
+  a011=(a011+a020);
+  a049=(a076*a049);
+  a053=(a053*a075);
+  a049=(a049+a053);
+  a053=(a000*a049);
+  a020=(a068*a012);
+  a053=(a053+a020);
+  a053=(a029*a053);
+  a085=(a085*a045);
+  a053=(a053+a085);
+  a011=(a011+a053);
+  a063=(a076*a063);
+  a066=(a066*a075);
+  a063=(a063+a066);
+  a063=(a029*a063);
+  a088=(a088*a045);
+  a063=(a063+a088);
+  a011=(a011-a063);
+  a063=(a006*a057);
+  a088=(a032*a063);
+  a066=(a089*a039);
+  a088=(a088+a066);
+  a066=(a000*a088);
+  a053=(a090*a012);
+  a066=(a066+a053);
+  a066=(a029*a066);
+  a091=(a091*a045);
+  a066=(a066+a091);
+  a011=(a011+a066);
+  a066=(a032*a057);
+  a091=(a074*a039);
+  a066=(a066+a091);
+  a091=(a021*a066);
+  a053=(a092*a019);
+  a091=(a091+a053);
+  a091=(a029*a091);
+  a093=(a093*a045);
+  a091=(a091+a093);
+  a011=(a011+a091);
+  a001=(a001*a011);
+  a084=(a084+a001);
+  a009=(a009-a084);
+  if (res[0]!=0) res[0][1]=a009;
+  a009=0.;
+  if (res[0]!=0) res[0][2]=a009;
+  a084=(a000*a003);
+  a001=(a084*a007);
+  a011=(a003*a012);
+  a091=(a000*a014);
+  a011=(a011+a091);
+  a091=(a010*a011);
+  a001=(a001+a091);
+  a091=(a010*a003);
+  a093=(a091*a019);
+  a053=(a003*a007);
+  a085=(a010*a014);
+  a053=(a053+a085);
+  a085=(a021*a053);
+  a093=(a093+a085);
+  a001=(a001+a093);
+  if (res[0]!=0) res[0][3]=a001;
+  a001=(a026*a029);
+  a093=(a000*a001);
+  a085=(a093*a051);
+  a020=(a001*a012);
+  a060=(a029*a043);
+  a023=(a026*a045);
+  a060=(a060+a023);
+  a023=(a000*a060);
+  a020=(a020+a023);
+  a023=(a047*a020);
+  a085=(a085+a023);
+  a085=(a033*a085);
+  a023=(a026*a029);
+  a087=(a021*a023);
+  a094=(a087*a051);
+  a017=(a023*a019);
+  a043=(a029*a043);
+  a026=(a026*a045);
+  a043=(a043+a026);
+  a026=(a021*a043);
+  a017=(a017+a026);
+  a026=(a047*a017);
+  a094=(a094+a026);
+  a085=(a085-a094);
+  a094=(a002*a029);
+  a026=(a000*a094);
+  a095=(a026*a039);
+  a096=(a094*a012);
+  a097=(a002*a045);
+  a098=(a029*a016);
+  a097=(a097-a098);
+  a098=(a000*a097);
+  a096=(a096+a098);
+  a098=(a032*a096);
+  a095=(a095+a098);
+  a095=(a006*a095);
+  a085=(a085+a095);
+  a095=(a002*a029);
+  a098=(a021*a095);
+  a099=(a098*a039);
+  a100=(a095*a019);
+  a002=(a002*a045);
+  a016=(a029*a016);
+  a002=(a002-a016);
+  a016=(a021*a002);
+  a100=(a100+a016);
+  a016=(a032*a100);
+  a099=(a099+a016);
+  a085=(a085+a099);
+  a099=(a069*a000);
+  a016=(a099*a029);
+  a101=(a006*a021);
+  a102=(a101*a029);
+  a016=(a016+a102);
+  a102=(2.*a057);
+  a016=(a016*a102);
+  a102=(2.*a074);
+  a103=(a069*a012);
+  a103=(a029*a103);
+  a099=(a099*a045);
+  a103=(a103+a099);
+  a099=(a006*a019);
+  a099=(a029*a099);
+  a101=(a101*a045);
+  a099=(a099+a101);
+  a103=(a103+a099);
+  a102=(a102*a103);
+  a016=(a016+a102);
+  a085=(a085+a016);
+  if (res[1]!=0) res[1][0]=a085;
+  a085=(a076*a031);
+  a016=(a085*a039);
+  a031=(a031*a075);
+  a042=(a076*a042);
+  a031=(a031+a042);
+  a042=(a032*a031);
+  a016=(a016+a042);
+  a016=(a033*a016);
+  a042=(a076*a046);
+  a102=(a042*a051);
+  a046=(a046*a075);
+  a054=(a076*a054);
+  a046=(a046+a054);
+  a054=(a047*a046);
+  a102=(a102+a054);
+  a033=(a033*a102);
+  a016=(a016+a033);
+  a033=(a076*a052);
+  a102=(a021*a033);
+  a054=(a102*a039);
+  a103=(a033*a019);
+  a052=(a052*a075);
+  a061=(a076*a061);
+  a052=(a052+a061);
+  a061=(a021*a052);
+  a103=(a103+a061);
+  a061=(a032*a103);
+  a054=(a054+a061);
+  a016=(a016-a054);
+  a054=(a076*a059);
+  a061=(a021*a054);
+  a099=(a061*a051);
+  a101=(a054*a019);
+  a059=(a059*a075);
+  a067=(a076*a067);
+  a059=(a059+a067);
+  a067=(a021*a059);
+  a101=(a101+a067);
+  a067=(a047*a101);
+  a099=(a099+a067);
+  a016=(a016-a099);
+  a099=casadi_sq(a076);
+  a067=(a099*a029);
+  a104=(a070*a067);
+  a105=(a099*a029);
+  a106=(a073*a105);
+  a104=(a104+a106);
+  a106=arg[2]? arg[2][2] : 0;
+  a106=(a006*a106);
+  a107=(a106*a029);
+  a104=(a104+a107);
+  a107=(2.*a034);
+  a104=(a104*a107);
+  a107=(2.*a037);
+  a065=(a067*a065);
+  a108=(2.*a076);
+  a108=(a108*a075);
+  a109=(a029*a108);
+  a110=(a099*a045);
+  a109=(a109+a110);
+  a070=(a070*a109);
+  a065=(a065+a070);
+  a079=(a105*a079);
+  a070=(a029*a108);
+  a110=(a099*a045);
+  a070=(a070+a110);
+  a073=(a073*a070);
+  a079=(a079+a073);
+  a065=(a065+a079);
+  a079=arg[12]? arg[12][2] : 0;
+  a079=(a006*a079);
+  a079=(a029*a079);
+  a106=(a106*a045);
+  a079=(a079+a106);
+  a065=(a065+a079);
+  a107=(a107*a065);
+  a104=(a104+a107);
+  a016=(a016+a104);
+  if (res[1]!=0) res[1][1]=a016;
+  a042=(a042*a048);
+  a050=(a050*a046);
+  a042=(a042+a050);
+  a061=(a061*a034);
+  a101=(a037*a101);
+  a061=(a061+a101);
+  a042=(a042-a061);
+  a093=(a093*a078);
+  a081=(a081*a020);
+  a093=(a093+a081);
+  a042=(a042+a093);
+  a087=(a087*a057);
+  a017=(a074*a017);
+  a087=(a087+a017);
+  a042=(a042-a087);
+  a087=(a006*a000);
+  a017=(a087*a029);
+  a093=(a006*a021);
+  a081=(a093*a029);
+  a017=(a017+a081);
+  a081=(2.*a051);
+  a017=(a017*a081);
+  a081=(2.*a047);
+  a020=(a006*a012);
+  a020=(a029*a020);
+  a087=(a087*a045);
+  a020=(a020+a087);
+  a087=(a006*a019);
+  a087=(a029*a087);
+  a093=(a093*a045);
+  a087=(a087+a093);
+  a020=(a020+a087);
+  a081=(a081*a020);
+  a017=(a017+a081);
+  a042=(a042+a017);
+  if (res[1]!=0) res[1][2]=a042;
+  a085=(a085*a035);
+  a038=(a038*a031);
+  a085=(a085+a038);
+  a102=(a102*a034);
+  a037=(a037*a103);
+  a102=(a102+a037);
+  a085=(a085-a102);
+  a026=(a026*a063);
+  a089=(a089*a096);
+  a026=(a026+a089);
+  a085=(a085+a026);
+  a098=(a098*a057);
+  a100=(a074*a100);
+  a098=(a098+a100);
+  a085=(a085+a098);
+  a000=(a006*a000);
+  a098=(a000*a029);
+  a100=(a006*a021);
+  a026=(a100*a029);
+  a098=(a098+a026);
+  a026=(2.*a039);
+  a098=(a098*a026);
+  a026=(2.*a032);
+  a012=(a006*a012);
+  a012=(a029*a012);
+  a000=(a000*a045);
+  a012=(a012+a000);
+  a000=(a006*a019);
+  a000=(a029*a000);
+  a100=(a100*a045);
+  a000=(a000+a100);
+  a012=(a012+a000);
+  a026=(a026*a012);
+  a098=(a098+a026);
+  a085=(a085+a098);
+  if (res[1]!=0) res[1][3]=a085;
+  a085=(a076*a018);
+  a098=(a085*a007);
+  a018=(a018*a075);
+  a024=(a076*a024);
+  a018=(a018+a024);
+  a024=(a010*a018);
+  a098=(a098+a024);
+  a024=arg[10]? arg[10][3] : 0;
+  a091=(a091*a024);
+  a026=arg[0]? arg[0][3] : 0;
+  a053=(a026*a053);
+  a091=(a091+a053);
+  a098=(a098+a091);
+  a033=(a033*a056);
+  a058=(a058*a052);
+  a033=(a033+a058);
+  a098=(a098-a033);
+  a054=(a054*a062);
+  a064=(a064*a059);
+  a054=(a054+a064);
+  a098=(a098-a054);
+  a023=(a023*a082);
+  a086=(a086*a043);
+  a023=(a023+a086);
+  a098=(a098-a023);
+  a095=(a095*a066);
+  a092=(a092*a002);
+  a095=(a095+a092);
+  a098=(a098+a095);
+  a105=(a105*a080);
+  a070=(a071*a070);
+  a105=(a105+a070);
+  a105=(a006*a105);
+  a098=(a098+a105);
+  a105=(2.*a032);
+  a105=(a105*a039);
+  a039=(a029*a105);
+  a032=casadi_sq(a032);
+  a070=(a032*a045);
+  a039=(a039+a070);
+  a039=(a006*a039);
+  a098=(a098+a039);
+  a039=(2.*a047);
+  a039=(a039*a051);
+  a051=(a029*a039);
+  a047=casadi_sq(a047);
+  a070=(a047*a045);
+  a051=(a051+a070);
+  a051=(a006*a051);
+  a098=(a098+a051);
+  a051=(2.*a074);
+  a051=(a051*a057);
+  a057=(a029*a051);
+  a074=casadi_sq(a074);
+  a070=(a074*a045);
+  a057=(a057+a070);
+  a057=(a006*a057);
+  a098=(a098+a057);
+  if (res[2]!=0) res[2][0]=a098;
+  a004=(a004*a008);
+  a077=(a077*a015);
+  a004=(a004+a077);
+  a077=(a010*a024);
+  a007=(a026*a007);
+  a077=(a077+a007);
+  a077=(a003*a077);
+  a010=(a026*a010);
+  a010=(a010*a014);
+  a077=(a077+a010);
+  a004=(a004+a077);
+  a030=(a030*a036);
+  a041=(a041*a044);
+  a030=(a030+a041);
+  a004=(a004+a030);
+  a040=(a040*a049);
+  a068=(a068*a055);
+  a040=(a040+a068);
+  a004=(a004+a040);
+  a001=(a001*a072);
+  a083=(a083*a060);
+  a001=(a001+a083);
+  a004=(a004+a001);
+  a094=(a094*a088);
+  a090=(a090*a097);
+  a094=(a094+a090);
+  a004=(a004+a094);
+  a067=(a067*a080);
+  a109=(a071*a109);
+  a067=(a067+a109);
+  a067=(a069*a067);
+  a004=(a004+a067);
+  a051=(a029*a051);
+  a074=(a074*a045);
+  a051=(a051+a074);
+  a069=(a069*a051);
+  a004=(a004+a069);
+  a105=(a029*a105);
+  a032=(a032*a045);
+  a105=(a105+a032);
+  a105=(a006*a105);
+  a004=(a004+a105);
+  a039=(a029*a039);
+  a047=(a047*a045);
+  a039=(a039+a047);
+  a039=(a006*a039);
+  a004=(a004+a039);
+  if (res[2]!=0) res[2][1]=a004;
+  a029=(a029*a080);
+  a071=(a071*a045);
+  a029=(a029+a071);
+  a029=(a006*a029);
+  if (res[2]!=0) res[2][2]=a029;
+  a029=(a006*a022);
+  a071=(a029*a003);
+  a045=(2.*a025);
+  a071=(a071*a045);
+  a045=(2.*a027);
+  a080=(a006*a028);
+  a080=(a003*a080);
+  a029=(a029*a014);
+  a080=(a080+a029);
+  a045=(a045*a080);
+  a071=(a071+a045);
+  a045=(a076*a003);
+  a028=(a045*a028);
+  a080=(a003*a075);
+  a029=(a076*a014);
+  a080=(a080+a029);
+  a022=(a022*a080);
+  a028=(a028+a022);
+  a071=(a071-a028);
+  if (res[2]!=0) res[2][3]=a071;
+  a108=(a003*a108);
+  a099=(a099*a014);
+  a108=(a108+a099);
+  a108=(a006*a108);
+  a045=(a045*a025);
+  a080=(a027*a080);
+  a045=(a045+a080);
+  a108=(a108-a045);
+  a045=(2.*a027);
+  a045=(a045*a025);
+  a045=(a003*a045);
+  a027=casadi_sq(a027);
+  a027=(a027*a014);
+  a045=(a045+a027);
+  a045=(a006*a045);
+  a108=(a108+a045);
+  if (res[2]!=0) res[2][4]=a108;
+  if (res[2]!=0) res[2][5]=a009;
+  if (res[2]!=0) res[2][6]=a009;
+  a005=(a005*a075);
+  a076=(a076*a013);
+  a005=(a005+a076);
+  a006=(a006*a005);
+  a085=(a085*a019);
+  a018=(a021*a018);
+  a085=(a085+a018);
+  a006=(a006+a085);
+  a084=(a084*a024);
+  a011=(a026*a011);
+  a084=(a084+a011);
+  a006=(a006+a084);
+  a024=(a021*a024);
+  a019=(a026*a019);
+  a024=(a024+a019);
+  a003=(a003*a024);
+  a026=(a026*a021);
+  a026=(a026*a014);
+  a003=(a003+a026);
+  a006=(a006+a003);
+  if (res[2]!=0) res[2][7]=a006;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f25(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_energy_n_in(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_energy_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_dm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "adj_kinetic";
+    case 6: return "adj_potential";
+    case 7: return "out_adj_q";
+    case 8: return "out_adj_qdot";
+    case 9: return "out_adj_params";
+    case 10: return "fwd_q";
+    case 11: return "fwd_qdot";
+    case 12: return "fwd_params";
+    case 13: return "fwd_out_kinetic";
+    case 14: return "fwd_out_potential";
+    case 15: return "fwd_adj_kinetic";
+    case 16: return "fwd_adj_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_q";
+    case 1: return "fwd_adj_qdot";
+    case 2: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s13;
+    case 10: return casadi_s0;
+    case 11: return casadi_s0;
+    case 12: return casadi_s1;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_dm_energy:(q[4],qdot[4],params[8],out_kinetic[1x1,0nz],out_potential[1x1,0nz],out_jac_kinetic_q[1x4,0nz],out_jac_kinetic_qdot[1x4,0nz],out_jac_kinetic_params[1x8,0nz],out_jac_potential_q[1x4,0nz],out_jac_potential_qdot[1x4,0nz],out_jac_potential_params[1x8,0nz])->(jac_jac_kinetic_q_q[4x4,4nz],jac_jac_kinetic_q_qdot[4x4,7nz],jac_jac_kinetic_q_params[4x8,4nz],jac_jac_kinetic_q_out_kinetic[4x1,0nz],jac_jac_kinetic_q_out_potential[4x1,0nz],jac_jac_kinetic_qdot_q[4x4,7nz],jac_jac_kinetic_qdot_qdot[4x4,12nz],jac_jac_kinetic_qdot_params[4x8,9nz],jac_jac_kinetic_qdot_out_kinetic[4x1,0nz],jac_jac_kinetic_qdot_out_potential[4x1,0nz],jac_jac_kinetic_params_q[8x4,4nz],jac_jac_kinetic_params_qdot[8x4,9nz],jac_jac_kinetic_params_params[8x8,0nz],jac_jac_kinetic_params_out_kinetic[8x1,0nz],jac_jac_kinetic_params_out_potential[8x1,0nz],jac_jac_potential_q_q[4x4,4nz],jac_jac_potential_q_qdot[4x4,0nz],jac_jac_potential_q_params[4x8,11nz],jac_jac_potential_q_out_kinetic[4x1,0nz],jac_jac_potential_q_out_potential[4x1,0nz],jac_jac_potential_qdot_q[4x4,0nz],jac_jac_potential_qdot_qdot[4x4,0nz],jac_jac_potential_qdot_params[4x8,0nz],jac_jac_potential_qdot_out_kinetic[4x1,0nz],jac_jac_potential_qdot_out_potential[4x1,0nz],jac_jac_potential_params_q[8x4,11nz],jac_jac_potential_params_qdot[8x4,0nz],jac_jac_potential_params_params[8x8,7nz],jac_jac_potential_params_out_kinetic[8x1,0nz],jac_jac_potential_params_out_potential[8x1,0nz]) */
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55;
+  a00=1.2500000000000000e-01;
+  a01=arg[2]? arg[2][1] : 0;
+  a02=(a00*a01);
+  a03=arg[1]? arg[1][1] : 0;
+  a04=casadi_sq(a03);
+  a05=(a02*a04);
+  a06=5.0000000000000000e-01;
+  a07=arg[2]? arg[2][0] : 0;
+  a08=(a06*a07);
+  a09=(a08*a04);
+  a05=(a05+a09);
+  a05=(2.*a05);
+  if (res[0]!=0) res[0][0]=a05;
+  a05=arg[0]? arg[0][1] : 0;
+  a09=cos(a05);
+  a10=-5.0000000000000000e-01;
+  a11=(a10*a03);
+  a12=arg[1]? arg[1][3] : 0;
+  a13=(a11*a12);
+  a14=(a01*a13);
+  a15=(a03*a12);
+  a16=(a15*a07);
+  a14=(a14-a16);
+  a14=(a09*a14);
+  a17=sin(a05);
+  a18=(a10*a03);
+  a19=arg[1]? arg[1][2] : 0;
+  a20=(a18*a19);
+  a21=(a01*a20);
+  a22=(a03*a19);
+  a23=(a22*a07);
+  a21=(a21-a23);
+  a21=(a17*a21);
+  a14=(a14-a21);
+  if (res[0]!=0) res[0][1]=a14;
+  a14=cos(a05);
+  a21=(a01*a14);
+  a24=(a13*a21);
+  a25=sin(a05);
+  a26=(a01*a25);
+  a27=(a20*a26);
+  a24=(a24-a27);
+  a27=(a16*a14);
+  a24=(a24-a27);
+  a27=(a23*a25);
+  a24=(a24+a27);
+  if (res[0]!=0) res[0][2]=a24;
+  a24=arg[0]? arg[0][0] : 0;
+  a27=(a13*a24);
+  a28=(a27*a01);
+  a16=(a16*a24);
+  a28=(a28-a16);
+  a16=arg[1]? arg[1][0] : 0;
+  a29=(a10*a16);
+  a30=(a29*a19);
+  a31=(a30*a01);
+  a28=(a28+a31);
+  a31=(a16*a19);
+  a32=(a31*a07);
+  a28=(a28-a32);
+  a32=sin(a05);
+  a28=(a28*a32);
+  a32=(a20*a24);
+  a33=(a32*a01);
+  a23=(a23*a24);
+  a33=(a33-a23);
+  a23=(a06*a16);
+  a34=(a23*a12);
+  a35=(a34*a01);
+  a33=(a33+a35);
+  a35=(a16*a12);
+  a36=(a35*a07);
+  a33=(a33+a36);
+  a36=cos(a05);
+  a33=(a33*a36);
+  a28=(a28+a33);
+  a28=(-a28);
+  if (res[0]!=0) res[0][3]=a28;
+  a28=(a10*a19);
+  a33=(a01*a28);
+  a37=(a07*a19);
+  a33=(a33-a37);
+  a33=(a09*a33);
+  a37=(a06*a12);
+  a38=(a01*a37);
+  a39=(a07*a12);
+  a38=(a38+a39);
+  a38=(a17*a38);
+  a33=(a33-a38);
+  if (res[1]!=0) res[1][0]=a33;
+  a33=sin(a05);
+  a38=(a01*a33);
+  a39=(a10*a12);
+  a40=(a38*a39);
+  a05=cos(a05);
+  a41=(a01*a05);
+  a42=(a10*a19);
+  a43=(a41*a42);
+  a40=(a40+a43);
+  a43=(a07*a12);
+  a44=(a33*a43);
+  a40=(a40-a44);
+  a44=(a07*a19);
+  a45=(a05*a44);
+  a40=(a40-a45);
+  a45=(2.*a24);
+  a46=(2.*a03);
+  a47=(a02*a46);
+  a48=(a08*a46);
+  a47=(a47+a48);
+  a47=(a45*a47);
+  a40=(a40+a47);
+  if (res[1]!=0) res[1][1]=a40;
+  a39=(a24*a39);
+  a40=(a01*a39);
+  a43=(a24*a43);
+  a40=(a40-a43);
+  a40=(a09*a40);
+  a42=(a24*a42);
+  a43=(a01*a42);
+  a44=(a24*a44);
+  a43=(a43-a44);
+  a43=(a17*a43);
+  a40=(a40-a43);
+  if (res[1]!=0) res[1][2]=a40;
+  a40=(a41*a18);
+  a43=(a07*a03);
+  a44=(a05*a43);
+  a40=(a40-a44);
+  if (res[1]!=0) res[1][3]=a40;
+  a40=(a01*a29);
+  a44=(a07*a16);
+  a40=(a40-a44);
+  a40=(a09*a40);
+  a44=(a24*a18);
+  a47=(a01*a44);
+  a43=(a24*a43);
+  a47=(a47-a43);
+  a47=(a17*a47);
+  a40=(a40-a47);
+  if (res[1]!=0) res[1][4]=a40;
+  a40=(a38*a11);
+  a47=(a07*a03);
+  a43=(a33*a47);
+  a40=(a40-a43);
+  if (res[1]!=0) res[1][5]=a40;
+  a40=(a24*a11);
+  a43=(a01*a40);
+  a47=(a24*a47);
+  a43=(a43-a47);
+  a43=(a09*a43);
+  a47=(a01*a23);
+  a48=(a07*a16);
+  a47=(a47+a48);
+  a47=(a17*a47);
+  a43=(a43-a47);
+  if (res[1]!=0) res[1][6]=a43;
+  a43=(a06*a04);
+  a43=(a45*a43);
+  a47=(a33*a15);
+  a48=(a05*a22);
+  a47=(a47+a48);
+  a43=(a43-a47);
+  if (res[2]!=0) res[2][0]=a43;
+  a43=(a24*a15);
+  a43=(a43+a31);
+  a43=(a09*a43);
+  a47=(a24*a22);
+  a47=(a35-a47);
+  a47=(a17*a47);
+  a43=(a43+a47);
+  a43=(-a43);
+  if (res[2]!=0) res[2][1]=a43;
+  a43=(a13*a33);
+  a47=(a20*a05);
+  a43=(a43+a47);
+  a47=(a00*a04);
+  a45=(a45*a47);
+  a43=(a43+a45);
+  if (res[2]!=0) res[2][2]=a43;
+  a43=(a27+a30);
+  a09=(a09*a43);
+  a43=(a32+a34);
+  a43=(a17*a43);
+  a09=(a09-a43);
+  if (res[2]!=0) res[2][3]=a09;
+  a09=(a12*a38);
+  a09=(a10*a09);
+  a43=(a19*a41);
+  a43=(a10*a43);
+  a09=(a09+a43);
+  a43=(a07*a33);
+  a45=(a12*a43);
+  a09=(a09-a45);
+  a45=(a07*a05);
+  a47=(a19*a45);
+  a09=(a09-a47);
+  a47=(2.*a03);
+  a48=(2.*a24);
+  a49=(a02*a48);
+  a50=(a08*a48);
+  a49=(a49+a50);
+  a49=(a47*a49);
+  a09=(a09+a49);
+  if (res[5]!=0) res[5][0]=a09;
+  a09=(a18*a41);
+  a45=(a03*a45);
+  a09=(a09-a45);
+  if (res[5]!=0) res[5][1]=a09;
+  a09=(a11*a38);
+  a43=(a03*a43);
+  a09=(a09-a43);
+  if (res[5]!=0) res[5][2]=a09;
+  a09=(a01*a14);
+  a43=(a19*a09);
+  a43=(a10*a43);
+  a45=(a07*a14);
+  a49=(a19*a45);
+  a43=(a43-a49);
+  a49=(a01*a25);
+  a50=(a12*a49);
+  a50=(a06*a50);
+  a43=(a43-a50);
+  a50=(a07*a25);
+  a51=(a12*a50);
+  a43=(a43-a51);
+  if (res[5]!=0) res[5][3]=a43;
+  a21=(a24*a21);
+  a43=(a12*a21);
+  a43=(a10*a43);
+  a26=(a24*a26);
+  a51=(a19*a26);
+  a51=(a10*a51);
+  a43=(a43-a51);
+  a51=(a24*a14);
+  a52=(a07*a51);
+  a53=(a12*a52);
+  a43=(a43-a53);
+  a53=(a24*a25);
+  a54=(a07*a53);
+  a55=(a19*a54);
+  a43=(a43+a55);
+  if (res[5]!=0) res[5][4]=a43;
+  a54=(a03*a54);
+  a26=(a18*a26);
+  a54=(a54-a26);
+  a09=(a29*a09);
+  a54=(a54+a09);
+  a45=(a16*a45);
+  a54=(a54-a45);
+  if (res[5]!=0) res[5][5]=a54;
+  a21=(a11*a21);
+  a52=(a03*a52);
+  a21=(a21-a52);
+  a49=(a23*a49);
+  a21=(a21-a49);
+  a50=(a16*a50);
+  a21=(a21-a50);
+  if (res[5]!=0) res[5][6]=a21;
+  a21=(a00*a01);
+  a50=(a06*a07);
+  a21=(a21+a50);
+  a21=(2.*a21);
+  if (res[6]!=0) res[6][0]=a21;
+  a21=(a01*a33);
+  a50=(a10*a21);
+  a49=(a07*a33);
+  a50=(a50-a49);
+  if (res[6]!=0) res[6][1]=a50;
+  a50=(a01*a05);
+  a52=(a06*a50);
+  a54=(a07*a05);
+  a52=(a52+a54);
+  if (res[6]!=0) res[6][2]=a52;
+  a52=casadi_sq(a24);
+  a02=(a02*a52);
+  a08=(a08*a52);
+  a02=(a02+a08);
+  a08=arg[2]? arg[2][2] : 0;
+  a08=(a06*a08);
+  a02=(a02+a08);
+  a02=(2.*a02);
+  if (res[6]!=0) res[6][3]=a02;
+  a41=(a24*a41);
+  a02=(a10*a41);
+  a08=(a24*a05);
+  a45=(a07*a08);
+  a02=(a02-a45);
+  if (res[6]!=0) res[6][4]=a02;
+  a38=(a24*a38);
+  a02=(a10*a38);
+  a09=(a24*a33);
+  a26=(a07*a09);
+  a02=(a02-a26);
+  if (res[6]!=0) res[6][5]=a02;
+  a21=(a10*a21);
+  a21=(a21-a49);
+  if (res[6]!=0) res[6][6]=a21;
+  a41=(a10*a41);
+  a41=(a41-a45);
+  if (res[6]!=0) res[6][7]=a41;
+  a41=(a06*a01);
+  a45=(a06*a07);
+  a41=(a41+a45);
+  a41=(2.*a41);
+  if (res[6]!=0) res[6][8]=a41;
+  a50=(a06*a50);
+  a50=(a50+a54);
+  if (res[6]!=0) res[6][9]=a50;
+  a38=(a10*a38);
+  a38=(a38-a26);
+  if (res[6]!=0) res[6][10]=a38;
+  a38=(a06*a01);
+  a26=(a06*a07);
+  a38=(a38+a26);
+  a38=(2.*a38);
+  if (res[6]!=0) res[6][11]=a38;
+  a38=(a12*a05);
+  a26=(a19*a33);
+  a38=(a38-a26);
+  a38=(a38+a16);
+  if (res[7]!=0) res[7][0]=a38;
+  a38=(a06*a52);
+  a38=(a47*a38);
+  a26=(a12*a09);
+  a50=(a19*a08);
+  a26=(a26+a50);
+  a38=(a38-a26);
+  if (res[7]!=0) res[7][1]=a38;
+  a38=(a03*a08);
+  a26=(a16*a33);
+  a38=(a38+a26);
+  a38=(a19-a38);
+  if (res[7]!=0) res[7][2]=a38;
+  a38=(a16*a05);
+  a26=(a03*a09);
+  a38=(a38-a26);
+  a38=(a38+a12);
+  if (res[7]!=0) res[7][3]=a38;
+  a38=(a19*a33);
+  a38=(a10*a38);
+  a26=(a12*a05);
+  a26=(a06*a26);
+  a38=(a38+a26);
+  a26=2.5000000000000000e-01;
+  a50=(a26*a16);
+  a38=(a38+a50);
+  if (res[7]!=0) res[7][4]=a38;
+  a38=(a24*a33);
+  a50=(a12*a38);
+  a50=(a10*a50);
+  a54=(a24*a05);
+  a41=(a19*a54);
+  a10=(a10*a41);
+  a50=(a50+a10);
+  a10=(a00*a52);
+  a47=(a47*a10);
+  a50=(a50+a47);
+  if (res[7]!=0) res[7][5]=a50;
+  a18=(a18*a54);
+  a54=(a29*a33);
+  a18=(a18+a54);
+  a18=(a18+a19);
+  if (res[7]!=0) res[7][6]=a18;
+  a11=(a11*a38);
+  a38=(a23*a05);
+  a11=(a11+a38);
+  a11=(a11+a12);
+  if (res[7]!=0) res[7][7]=a11;
+  if (res[7]!=0) res[7][8]=a03;
+  a11=(a04*a48);
+  a11=(a06*a11);
+  a38=(a15*a33);
+  a18=(a22*a05);
+  a38=(a38+a18);
+  a11=(a11-a38);
+  if (res[10]!=0) res[10][0]=a11;
+  a13=(a33*a13);
+  a20=(a05*a20);
+  a13=(a13+a20);
+  a04=(a04*a48);
+  a04=(a00*a04);
+  a13=(a13+a04);
+  if (res[10]!=0) res[10][1]=a13;
+  a35=(a35*a25);
+  a15=(a15*a51);
+  a22=(a22*a53);
+  a15=(a15-a22);
+  a31=(a31*a14);
+  a15=(a15+a31);
+  a35=(a35+a15);
+  a35=(-a35);
+  if (res[10]!=0) res[10][2]=a35;
+  a27=(a27*a14);
+  a32=(a32*a25);
+  a27=(a27-a32);
+  a30=(a30*a14);
+  a27=(a27+a30);
+  a34=(a34*a25);
+  a27=(a27-a34);
+  if (res[10]!=0) res[10][3]=a27;
+  a27=(a05*a12);
+  a34=(a33*a19);
+  a27=(a27-a34);
+  a27=(a27+a16);
+  if (res[11]!=0) res[11][0]=a27;
+  a28=(a33*a28);
+  a37=(a05*a37);
+  a28=(a28+a37);
+  a26=(a26*a16);
+  a28=(a28+a26);
+  if (res[11]!=0) res[11][1]=a28;
+  a28=(a52*a46);
+  a28=(a06*a28);
+  a26=(a09*a12);
+  a37=(a08*a19);
+  a26=(a26+a37);
+  a28=(a28-a26);
+  if (res[11]!=0) res[11][2]=a28;
+  a39=(a33*a39);
+  a42=(a05*a42);
+  a39=(a39+a42);
+  a52=(a52*a46);
+  a00=(a00*a52);
+  a39=(a39+a00);
+  if (res[11]!=0) res[11][3]=a39;
+  if (res[11]!=0) res[11][4]=a03;
+  a08=(a08*a03);
+  a39=(a33*a16);
+  a08=(a08+a39);
+  a08=(a19-a08);
+  if (res[11]!=0) res[11][5]=a08;
+  a44=(a05*a44);
+  a29=(a33*a29);
+  a44=(a44+a29);
+  a44=(a44+a19);
+  if (res[11]!=0) res[11][6]=a44;
+  a16=(a05*a16);
+  a09=(a09*a03);
+  a16=(a16-a09);
+  a16=(a16+a12);
+  if (res[11]!=0) res[11][7]=a16;
+  a33=(a33*a40);
+  a23=(a05*a23);
+  a33=(a33+a23);
+  a33=(a33+a12);
+  if (res[11]!=0) res[11][8]=a33;
+  a33=arg[2]? arg[2][4] : 0;
+  if (res[15]!=0) res[15][0]=a33;
+  a12=arg[2]? arg[2][7] : 0;
+  a23=(a06*a12);
+  a40=(a01*a23);
+  a16=(a07*a12);
+  a40=(a40+a16);
+  a40=(a17*a40);
+  a40=(-a40);
+  if (res[15]!=0) res[15][1]=a40;
+  a40=(a01*a25);
+  a09=(a23*a40);
+  a03=(a16*a25);
+  a09=(a09+a03);
+  a09=(-a09);
+  if (res[15]!=0) res[15][2]=a09;
+  a09=(a23*a24);
+  a03=(a09*a01);
+  a16=(a16*a24);
+  a03=(a03+a16);
+  a03=(a03*a36);
+  a03=(-a03);
+  if (res[15]!=0) res[15][3]=a03;
+  a03=(a05*a12);
+  if (res[17]!=0) res[17][0]=a03;
+  a03=(a24*a12);
+  a03=(a17*a03);
+  a03=(-a03);
+  if (res[17]!=0) res[17][1]=a03;
+  if (res[17]!=0) res[17][2]=a12;
+  a03=(a23*a05);
+  if (res[17]!=0) res[17][3]=a03;
+  a03=(a17*a09);
+  a03=(-a03);
+  if (res[17]!=0) res[17][4]=a03;
+  if (res[17]!=0) res[17][5]=a12;
+  a03=(-a33);
+  if (res[17]!=0) res[17][6]=a03;
+  a03=arg[2]? arg[2][3] : 0;
+  a36=(a24-a03);
+  if (res[17]!=0) res[17][7]=a36;
+  a36=(a01*a05);
+  a16=(a06*a36);
+  a44=(a05*a07);
+  a16=(a16+a44);
+  if (res[17]!=0) res[17][8]=a16;
+  a16=(a06*a24);
+  a44=(a01*a16);
+  a19=(a24*a07);
+  a44=(a44+a19);
+  a17=(a17*a44);
+  a17=(-a17);
+  if (res[17]!=0) res[17][9]=a17;
+  a17=(a01+a07);
+  if (res[17]!=0) res[17][10]=a17;
+  a17=(a12*a05);
+  if (res[25]!=0) res[25][0]=a17;
+  a23=(a05*a23);
+  if (res[25]!=0) res[25][1]=a23;
+  a23=(-a33);
+  if (res[25]!=0) res[25][2]=a23;
+  a23=(a24-a03);
+  if (res[25]!=0) res[25][3]=a23;
+  a36=(a06*a36);
+  a23=(a07*a05);
+  a36=(a36+a23);
+  if (res[25]!=0) res[25][4]=a36;
+  a36=(a24*a25);
+  a23=(a12*a36);
+  a23=(-a23);
+  if (res[25]!=0) res[25][5]=a23;
+  a09=(a09*a25);
+  a09=(-a09);
+  if (res[25]!=0) res[25][6]=a09;
+  a40=(a24*a40);
+  a40=(a06*a40);
+  a36=(a07*a36);
+  a40=(a40+a36);
+  a40=(-a40);
+  if (res[25]!=0) res[25][7]=a40;
+  if (res[25]!=0) res[25][8]=a12;
+  if (res[25]!=0) res[25][9]=a12;
+  a01=(a01+a07);
+  if (res[25]!=0) res[25][10]=a01;
+  a01=(a24*a05);
+  a07=arg[0]? arg[0][3] : 0;
+  a12=(a01+a07);
+  if (res[27]!=0) res[27][0]=a12;
+  a12=(a24*a05);
+  a06=(a06*a12);
+  a06=(a06+a07);
+  if (res[27]!=0) res[27][1]=a06;
+  if (res[27]!=0) res[27][2]=a33;
+  a33=(a03-a24);
+  if (res[27]!=0) res[27][3]=a33;
+  a03=(a03-a24);
+  if (res[27]!=0) res[27][4]=a03;
+  a01=(a01+a07);
+  if (res[27]!=0) res[27][5]=a01;
+  a05=(a05*a16);
+  a05=(a05+a07);
+  if (res[27]!=0) res[27][6]=a05;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f26(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_energy_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_energy_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_dm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "out_jac_kinetic_q";
+    case 6: return "out_jac_kinetic_qdot";
+    case 7: return "out_jac_kinetic_params";
+    case 8: return "out_jac_potential_q";
+    case 9: return "out_jac_potential_qdot";
+    case 10: return "out_jac_potential_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_kinetic_q_q";
+    case 1: return "jac_jac_kinetic_q_qdot";
+    case 2: return "jac_jac_kinetic_q_params";
+    case 3: return "jac_jac_kinetic_q_out_kinetic";
+    case 4: return "jac_jac_kinetic_q_out_potential";
+    case 5: return "jac_jac_kinetic_qdot_q";
+    case 6: return "jac_jac_kinetic_qdot_qdot";
+    case 7: return "jac_jac_kinetic_qdot_params";
+    case 8: return "jac_jac_kinetic_qdot_out_kinetic";
+    case 9: return "jac_jac_kinetic_qdot_out_potential";
+    case 10: return "jac_jac_kinetic_params_q";
+    case 11: return "jac_jac_kinetic_params_qdot";
+    case 12: return "jac_jac_kinetic_params_params";
+    case 13: return "jac_jac_kinetic_params_out_kinetic";
+    case 14: return "jac_jac_kinetic_params_out_potential";
+    case 15: return "jac_jac_potential_q_q";
+    case 16: return "jac_jac_potential_q_qdot";
+    case 17: return "jac_jac_potential_q_params";
+    case 18: return "jac_jac_potential_q_out_kinetic";
+    case 19: return "jac_jac_potential_q_out_potential";
+    case 20: return "jac_jac_potential_qdot_q";
+    case 21: return "jac_jac_potential_qdot_qdot";
+    case 22: return "jac_jac_potential_qdot_params";
+    case 23: return "jac_jac_potential_qdot_out_kinetic";
+    case 24: return "jac_jac_potential_qdot_out_potential";
+    case 25: return "jac_jac_potential_params_q";
+    case 26: return "jac_jac_potential_params_qdot";
+    case 27: return "jac_jac_potential_params_params";
+    case 28: return "jac_jac_potential_params_out_kinetic";
+    case 29: return "jac_jac_potential_params_out_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s59;
+    case 6: return casadi_s59;
+    case 7: return casadi_s60;
+    case 8: return casadi_s59;
+    case 9: return casadi_s59;
+    case 10: return casadi_s60;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s14;
+    case 1: return casadi_s56;
+    case 2: return casadi_s83;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s57;
+    case 6: return casadi_s50;
+    case 7: return casadi_s58;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    case 10: return casadi_s84;
+    case 11: return casadi_s64;
+    case 12: return casadi_s85;
+    case 13: return casadi_s13;
+    case 14: return casadi_s13;
+    case 15: return casadi_s14;
+    case 16: return casadi_s3;
+    case 17: return casadi_s76;
+    case 18: return casadi_s4;
+    case 19: return casadi_s4;
+    case 20: return casadi_s3;
+    case 21: return casadi_s3;
+    case 22: return casadi_s28;
+    case 23: return casadi_s4;
+    case 24: return casadi_s4;
+    case 25: return casadi_s79;
+    case 26: return casadi_s24;
+    case 27: return casadi_s80;
+    case 28: return casadi_s13;
+    case 29: return casadi_s13;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* dm_points:(q[4],qdot[4],params[8])->(body_pos[2],body_vel[2],com_pos[2],com_vel[2]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15;
   a00=arg[0]? arg[0][2] : 0;
@@ -4945,7 +20801,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f27(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int dm_points_checkout(void) {
@@ -5001,10 +20857,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* dm_points_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* dm_points_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s23;
-    case 1: return casadi_s23;
-    case 2: return casadi_s23;
-    case 3: return casadi_s23;
+    case 0: return casadi_s86;
+    case 1: return casadi_s86;
+    case 2: return casadi_s86;
+    case 3: return casadi_s86;
     default: return 0;
   }
 }
@@ -5026,7 +20882,7 @@ CASADI_SYMBOL_EXPORT int dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz])->(jac_body_pos_q[2x4,6nz],jac_body_pos_qdot[2x4,0nz],jac_body_pos_params[2x8,0nz],jac_body_vel_q[2x4,4nz],jac_body_vel_qdot[2x4,6nz],jac_body_vel_params[2x8,0nz],jac_com_pos_q[2x4,6nz],jac_com_pos_qdot[2x4,0nz],jac_com_pos_params[2x8,4nz],jac_com_vel_q[2x4,4nz],jac_com_vel_qdot[2x4,6nz],jac_com_vel_params[2x8,4nz]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
   a00=arg[0]? arg[0][1] : 0;
@@ -5244,7 +21100,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f28(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_dm_points_checkout(void) {
@@ -5306,28 +21162,28 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_points_sparsity_in(casadi_int i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s24;
-    case 4: return casadi_s24;
-    case 5: return casadi_s24;
-    case 6: return casadi_s24;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_dm_points_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s25;
-    case 1: return casadi_s26;
-    case 2: return casadi_s27;
-    case 3: return casadi_s28;
-    case 4: return casadi_s25;
-    case 5: return casadi_s27;
-    case 6: return casadi_s25;
-    case 7: return casadi_s26;
-    case 8: return casadi_s29;
-    case 9: return casadi_s28;
-    case 10: return casadi_s25;
-    case 11: return casadi_s29;
+    case 0: return casadi_s88;
+    case 1: return casadi_s89;
+    case 2: return casadi_s90;
+    case 3: return casadi_s91;
+    case 4: return casadi_s88;
+    case 5: return casadi_s90;
+    case 6: return casadi_s88;
+    case 7: return casadi_s89;
+    case 8: return casadi_s92;
+    case 9: return casadi_s91;
+    case 10: return casadi_s88;
+    case 11: return casadi_s92;
     default: return 0;
   }
 }
@@ -5349,7 +21205,7 @@ CASADI_SYMBOL_EXPORT int jac_dm_points_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8])->(fwd_body_pos[2],fwd_body_vel[2],fwd_com_pos[2],fwd_com_vel[2]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26;
@@ -5556,7 +21412,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f29(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_dm_points_checkout(void) {
@@ -5613,10 +21469,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_points_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s24;
-    case 4: return casadi_s24;
-    case 5: return casadi_s24;
-    case 6: return casadi_s24;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
     case 7: return casadi_s0;
     case 8: return casadi_s0;
     case 9: return casadi_s1;
@@ -5626,10 +21482,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_points_sparsity_in(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_dm_points_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s23;
-    case 1: return casadi_s23;
-    case 2: return casadi_s23;
-    case 3: return casadi_s23;
+    case 0: return casadi_s86;
+    case 1: return casadi_s86;
+    case 2: return casadi_s86;
+    case 3: return casadi_s86;
     default: return 0;
   }
 }
@@ -5651,7 +21507,7 @@ CASADI_SYMBOL_EXPORT int fwd1_dm_points_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],adj_body_pos[2],adj_body_vel[2],adj_com_pos[2],adj_com_vel[2])->(adj_q[4],adj_qdot[4],adj_params[8]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -5862,7 +21718,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f30(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_dm_points_checkout(void) {
@@ -5919,14 +21775,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_dm_points_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
-    case 3: return casadi_s24;
-    case 4: return casadi_s24;
-    case 5: return casadi_s24;
-    case 6: return casadi_s24;
-    case 7: return casadi_s23;
-    case 8: return casadi_s23;
-    case 9: return casadi_s23;
-    case 10: return casadi_s23;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s86;
+    case 8: return casadi_s86;
+    case 9: return casadi_s86;
+    case 10: return casadi_s86;
     default: return 0;
   }
 }
@@ -5956,8 +21812,4139 @@ CASADI_SYMBOL_EXPORT int adj1_dm_points_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
+/* jac_fwd1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_body_pos[2x1,0nz],out_fwd_body_vel[2x1,0nz],out_fwd_com_pos[2x1,0nz],out_fwd_com_vel[2x1,0nz])->(jac_fwd_body_pos_q[2x4,4nz],jac_fwd_body_pos_qdot[2x4,0nz],jac_fwd_body_pos_params[2x8,0nz],jac_fwd_body_pos_out_body_pos[2x2,0nz],jac_fwd_body_pos_out_body_vel[2x2,0nz],jac_fwd_body_pos_out_com_pos[2x2,0nz],jac_fwd_body_pos_out_com_vel[2x2,0nz],jac_fwd_body_pos_fwd_q[2x4,6nz],jac_fwd_body_pos_fwd_qdot[2x4,0nz],jac_fwd_body_pos_fwd_params[2x8,0nz],jac_fwd_body_vel_q[2x4,4nz],jac_fwd_body_vel_qdot[2x4,4nz],jac_fwd_body_vel_params[2x8,0nz],jac_fwd_body_vel_out_body_pos[2x2,0nz],jac_fwd_body_vel_out_body_vel[2x2,0nz],jac_fwd_body_vel_out_com_pos[2x2,0nz],jac_fwd_body_vel_out_com_vel[2x2,0nz],jac_fwd_body_vel_fwd_q[2x4,4nz],jac_fwd_body_vel_fwd_qdot[2x4,6nz],jac_fwd_body_vel_fwd_params[2x8,0nz],jac_fwd_com_pos_q[2x4,6nz],jac_fwd_com_pos_qdot[2x4,0nz],jac_fwd_com_pos_params[2x8,4nz],jac_fwd_com_pos_out_body_pos[2x2,0nz],jac_fwd_com_pos_out_body_vel[2x2,0nz],jac_fwd_com_pos_out_com_pos[2x2,0nz],jac_fwd_com_pos_out_com_vel[2x2,0nz],jac_fwd_com_pos_fwd_q[2x4,6nz],jac_fwd_com_pos_fwd_qdot[2x4,0nz],jac_fwd_com_pos_fwd_params[2x8,4nz],jac_fwd_com_vel_q[2x4,4nz],jac_fwd_com_vel_qdot[2x4,6nz],jac_fwd_com_vel_params[2x8,4nz],jac_fwd_com_vel_out_body_pos[2x2,0nz],jac_fwd_com_vel_out_body_vel[2x2,0nz],jac_fwd_com_vel_out_com_pos[2x2,0nz],jac_fwd_com_vel_out_com_vel[2x2,0nz],jac_fwd_com_vel_fwd_q[2x4,4nz],jac_fwd_com_vel_fwd_qdot[2x4,6nz],jac_fwd_com_vel_fwd_params[2x8,4nz]) */
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=cos(a00);
+  a02=arg[7]? arg[7][1] : 0;
+  a03=(a01*a02);
+  a04=(-a03);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=sin(a00);
+  a05=(a04*a02);
+  a06=(-a05);
+  if (res[0]!=0) res[0][1]=a06;
+  a06=arg[7]? arg[7][0] : 0;
+  a07=cos(a00);
+  a08=(a06*a07);
+  a09=arg[0]? arg[0][0] : 0;
+  a10=sin(a00);
+  a10=(a02*a10);
+  a11=(a09*a10);
+  a08=(a08-a11);
+  a08=(-a08);
+  if (res[0]!=0) res[0][2]=a08;
+  a08=sin(a00);
+  a11=(a06*a08);
+  a12=cos(a00);
+  a02=(a02*a12);
+  a12=(a09*a02);
+  a11=(a11+a12);
+  a12=(-a11);
+  if (res[0]!=0) res[0][3]=a12;
+  a12=sin(a00);
+  a13=(-a12);
+  if (res[7]!=0) res[7][0]=a13;
+  a00=cos(a00);
+  if (res[7]!=0) res[7][1]=a00;
+  a13=(a09*a01);
+  a13=(-a13);
+  if (res[7]!=0) res[7][2]=a13;
+  a13=(a09*a04);
+  a14=(-a13);
+  if (res[7]!=0) res[7][3]=a14;
+  a14=1.;
+  if (res[7]!=0) res[7][4]=a14;
+  if (res[7]!=0) res[7][5]=a14;
+  a15=arg[8]? arg[8][1] : 0;
+  a16=(a00*a15);
+  a17=arg[1]? arg[1][1] : 0;
+  a18=(a05*a17);
+  a16=(a16-a18);
+  a16=(-a16);
+  if (res[10]!=0) res[10][0]=a16;
+  a16=(a12*a15);
+  a18=(a03*a17);
+  a16=(a16+a18);
+  a16=(-a16);
+  if (res[10]!=0) res[10][1]=a16;
+  a16=(a09*a15);
+  a18=(a17*a06);
+  a16=(a16+a18);
+  a16=(a16*a08);
+  a18=(a17*a09);
+  a19=(a18*a02);
+  a16=(a16+a19);
+  a19=arg[8]? arg[8][0] : 0;
+  a20=(a19*a07);
+  a21=arg[1]? arg[1][0] : 0;
+  a22=(a21*a10);
+  a20=(a20-a22);
+  a16=(a16-a20);
+  if (res[10]!=0) res[10][2]=a16;
+  a16=(a19*a08);
+  a20=(a21*a02);
+  a16=(a16+a20);
+  a20=(a09*a15);
+  a22=(a17*a06);
+  a20=(a20+a22);
+  a20=(a20*a07);
+  a22=(a17*a09);
+  a23=(a22*a10);
+  a20=(a20-a23);
+  a16=(a16+a20);
+  a16=(-a16);
+  if (res[10]!=0) res[10][3]=a16;
+  a16=(-a03);
+  if (res[11]!=0) res[11][0]=a16;
+  a16=(-a05);
+  if (res[11]!=0) res[11][1]=a16;
+  a16=(a00*a06);
+  a20=(a05*a09);
+  a16=(a16-a20);
+  a16=(-a16);
+  if (res[11]!=0) res[11][2]=a16;
+  a16=(a12*a06);
+  a20=(a03*a09);
+  a16=(a16+a20);
+  a16=(-a16);
+  if (res[11]!=0) res[11][3]=a16;
+  a16=(a00*a17);
+  a16=(-a16);
+  if (res[17]!=0) res[17][0]=a16;
+  a16=(a12*a17);
+  a16=(-a16);
+  if (res[17]!=0) res[17][1]=a16;
+  a18=(a18*a04);
+  a16=(a21*a01);
+  a18=(a18-a16);
+  if (res[17]!=0) res[17][2]=a18;
+  a18=(a21*a04);
+  a22=(a22*a01);
+  a18=(a18+a22);
+  a18=(-a18);
+  if (res[17]!=0) res[17][3]=a18;
+  a18=(-a12);
+  if (res[18]!=0) res[18][0]=a18;
+  if (res[18]!=0) res[18][1]=a00;
+  a18=(a00*a09);
+  a18=(-a18);
+  if (res[18]!=0) res[18][2]=a18;
+  a18=(a12*a09);
+  a18=(-a18);
+  if (res[18]!=0) res[18][3]=a18;
+  if (res[18]!=0) res[18][4]=a14;
+  if (res[18]!=0) res[18][5]=a14;
+  a18=-5.0000000000000000e-01;
+  a22=arg[9]? arg[9][1] : 0;
+  a16=(a18*a22);
+  a20=(a16*a12);
+  a23=arg[2]? arg[2][1] : 0;
+  a24=(a18*a23);
+  a25=(a24*a03);
+  a20=(a20+a25);
+  a25=arg[9]? arg[9][0] : 0;
+  a26=(a25*a12);
+  a27=arg[2]? arg[2][0] : 0;
+  a28=(a27*a03);
+  a26=(a26+a28);
+  a20=(a20-a26);
+  a26=(a27+a23);
+  a20=(a20/a26);
+  a28=(a25+a22);
+  a29=(a24*a12);
+  a30=(a27*a12);
+  a29=(a29-a30);
+  a29=(a29/a26);
+  a29=(a29/a26);
+  a29=(a28*a29);
+  a20=(a20-a29);
+  if (res[20]!=0) res[20][0]=a20;
+  a20=(a25*a00);
+  a29=(a27*a05);
+  a20=(a20-a29);
+  a29=5.0000000000000000e-01;
+  a30=(a29*a22);
+  a31=(a30*a00);
+  a32=(a29*a23);
+  a33=(a32*a05);
+  a31=(a31-a33);
+  a20=(a20+a31);
+  a20=(a20/a26);
+  a31=(a27*a00);
+  a33=(a32*a00);
+  a31=(a31+a33);
+  a31=(a31/a26);
+  a31=(a31/a26);
+  a31=(a28*a31);
+  a20=(a20-a31);
+  if (res[20]!=0) res[20][1]=a20;
+  a20=(a09*a07);
+  a31=(a16*a20);
+  a33=(a06*a07);
+  a34=(a09*a10);
+  a33=(a33-a34);
+  a34=(a24*a33);
+  a31=(a31+a34);
+  a34=(a25*a20);
+  a33=(a27*a33);
+  a34=(a34+a33);
+  a31=(a31-a34);
+  a31=(a31/a26);
+  a34=(a24*a20);
+  a20=(a27*a20);
+  a34=(a34-a20);
+  a34=(a34/a26);
+  a34=(a34/a26);
+  a34=(a28*a34);
+  a31=(a31-a34);
+  if (res[20]!=0) res[20][2]=a31;
+  a31=(a09*a08);
+  a34=(a27*a31);
+  a20=(a32*a31);
+  a34=(a34+a20);
+  a34=(a34/a26);
+  a34=(a34/a26);
+  a34=(a28*a34);
+  a20=(a25*a31);
+  a33=(a27*a11);
+  a20=(a20+a33);
+  a31=(a30*a31);
+  a11=(a32*a11);
+  a31=(a31+a11);
+  a20=(a20+a31);
+  a20=(a20/a26);
+  a34=(a34-a20);
+  if (res[20]!=0) res[20][3]=a34;
+  a34=(a22+a25);
+  a34=(a34/a26);
+  a20=(a28/a26);
+  a34=(a34-a20);
+  if (res[20]!=0) res[20][4]=a34;
+  a34=(a25+a22);
+  a34=(a34/a26);
+  a20=(a28/a26);
+  a34=(a34-a20);
+  if (res[20]!=0) res[20][5]=a34;
+  a34=(a09*a12);
+  a20=arg[0]? arg[0][2] : 0;
+  a31=(a34-a20);
+  a11=(a31/a26);
+  a33=-2.;
+  a20=(a33*a20);
+  a20=(a20+a34);
+  a34=(a24*a20);
+  a35=(a27*a31);
+  a34=(a34-a35);
+  a34=(a34/a26);
+  a35=(a34/a26);
+  a11=(a11+a35);
+  a11=(a11/a26);
+  a34=(a34/a26);
+  a36=(a34/a26);
+  a11=(a11+a36);
+  a11=(a28*a11);
+  a37=(a12*a06);
+  a38=(a09*a03);
+  a37=(a37+a38);
+  a38=arg[7]? arg[7][2] : 0;
+  a39=(a37-a38);
+  a40=(a39/a26);
+  a16=(a20*a16);
+  a33=(a33*a38);
+  a33=(a33+a37);
+  a37=(a24*a33);
+  a16=(a16+a37);
+  a37=(a31*a25);
+  a39=(a27*a39);
+  a37=(a37+a39);
+  a16=(a16-a37);
+  a16=(a16/a26);
+  a16=(a16/a26);
+  a40=(a40+a16);
+  a11=(a11-a40);
+  if (res[22]!=0) res[22][0]=a11;
+  a11=arg[7]? arg[7][3] : 0;
+  a40=(a00*a06);
+  a37=(a09*a05);
+  a40=(a40-a37);
+  a37=(a11+a40);
+  a39=(a37/a26);
+  a38=arg[0]? arg[0][3] : 0;
+  a41=(a09*a00);
+  a42=(a38+a41);
+  a43=(a42*a25);
+  a37=(a27*a37);
+  a43=(a43+a37);
+  a38=(2.*a38);
+  a38=(a38+a41);
+  a30=(a38*a30);
+  a11=(2.*a11);
+  a11=(a11+a40);
+  a40=(a32*a11);
+  a30=(a30+a40);
+  a43=(a43+a30);
+  a43=(a43/a26);
+  a43=(a43/a26);
+  a39=(a39-a43);
+  a30=(a42/a26);
+  a40=(a27*a42);
+  a41=(a32*a38);
+  a40=(a40+a41);
+  a40=(a40/a26);
+  a41=(a40/a26);
+  a30=(a30-a41);
+  a30=(a30/a26);
+  a40=(a40/a26);
+  a37=(a40/a26);
+  a30=(a30-a37);
+  a30=(a28*a30);
+  a39=(a39-a30);
+  if (res[22]!=0) res[22][1]=a39;
+  a33=(a18*a33);
+  a33=(a33/a26);
+  a33=(a33-a16);
+  a16=(a18*a20);
+  a16=(a16/a26);
+  a16=(a16-a35);
+  a16=(a16/a26);
+  a16=(a16-a36);
+  a16=(a28*a16);
+  a33=(a33-a16);
+  if (res[22]!=0) res[22][2]=a33;
+  a11=(a29*a11);
+  a11=(a11/a26);
+  a11=(a11-a43);
+  a43=(a29*a38);
+  a43=(a43/a26);
+  a43=(a43-a41);
+  a43=(a43/a26);
+  a43=(a43-a37);
+  a43=(a28*a43);
+  a11=(a11-a43);
+  if (res[22]!=0) res[22][3]=a11;
+  a11=(a24*a12);
+  a43=(a27*a12);
+  a11=(a11-a43);
+  a11=(a11/a26);
+  if (res[27]!=0) res[27][0]=a11;
+  a11=(a27*a00);
+  a43=(a32*a00);
+  a11=(a11+a43);
+  a11=(a11/a26);
+  if (res[27]!=0) res[27][1]=a11;
+  a11=(a09*a01);
+  a24=(a24*a11);
+  a11=(a27*a11);
+  a24=(a24-a11);
+  a24=(a24/a26);
+  if (res[27]!=0) res[27][2]=a24;
+  a24=(a27*a13);
+  a32=(a32*a13);
+  a24=(a24+a32);
+  a24=(a24/a26);
+  a24=(-a24);
+  if (res[27]!=0) res[27][3]=a24;
+  if (res[27]!=0) res[27][4]=a14;
+  if (res[27]!=0) res[27][5]=a14;
+  a31=(a31/a26);
+  a31=(a31+a34);
+  a31=(-a31);
+  if (res[29]!=0) res[29][0]=a31;
+  a42=(a42/a26);
+  a42=(a42-a40);
+  if (res[29]!=0) res[29][1]=a42;
+  a20=(a18*a20);
+  a20=(a20/a26);
+  a20=(a20-a34);
+  if (res[29]!=0) res[29][2]=a20;
+  a38=(a29*a38);
+  a38=(a38/a26);
+  a38=(a38-a40);
+  if (res[29]!=0) res[29][3]=a38;
+  a27=(2.*a27);
+  a23=(a23+a27);
+  a27=(a18*a15);
+  a38=(a23*a27);
+  a25=(2.*a25);
+  a22=(a22+a25);
+  a25=(a18*a17);
+  a40=(a22*a25);
+  a38=(a38+a40);
+  a38=(a00*a38);
+  a40=(a23*a25);
+  a20=(a05*a40);
+  a38=(a38-a20);
+  a38=(a38/a26);
+  a40=(a00*a40);
+  a40=(a40/a26);
+  a40=(a40/a26);
+  a40=(a28*a40);
+  a38=(a38-a40);
+  if (res[30]!=0) res[30][0]=a38;
+  a15=(a18*a15);
+  a38=(a23*a15);
+  a17=(a18*a17);
+  a40=(a22*a17);
+  a38=(a38+a40);
+  a38=(a12*a38);
+  a40=(a23*a17);
+  a20=(a03*a40);
+  a38=(a38+a20);
+  a38=(a38/a26);
+  a40=(a12*a40);
+  a40=(a40/a26);
+  a40=(a40/a26);
+  a40=(a28*a40);
+  a38=(a38-a40);
+  if (res[30]!=0) res[30][1]=a38;
+  a38=(a18*a19);
+  a40=(a23*a38);
+  a20=(a18*a21);
+  a34=(a20*a22);
+  a40=(a40+a34);
+  a34=(a40*a07);
+  a42=(a20*a23);
+  a31=(a42*a10);
+  a34=(a34-a31);
+  a27=(a09*a27);
+  a31=(a25*a06);
+  a27=(a27+a31);
+  a31=(a23*a27);
+  a24=(a25*a09);
+  a32=(a24*a22);
+  a31=(a31+a32);
+  a32=(a31*a08);
+  a13=(a24*a23);
+  a11=(a13*a02);
+  a32=(a32+a11);
+  a34=(a34-a32);
+  a34=(a34/a26);
+  a32=(a42*a07);
+  a11=(a13*a08);
+  a32=(a32-a11);
+  a32=(a32/a26);
+  a32=(a32/a26);
+  a32=(a28*a32);
+  a34=(a34-a32);
+  if (res[30]!=0) res[30][2]=a34;
+  a15=(a09*a15);
+  a34=(a17*a06);
+  a15=(a15+a34);
+  a34=(a23*a15);
+  a32=(a17*a09);
+  a11=(a32*a22);
+  a34=(a34+a11);
+  a11=(a34*a07);
+  a43=(a32*a23);
+  a10=(a43*a10);
+  a11=(a11-a10);
+  a10=(a29*a19);
+  a37=(a23*a10);
+  a41=(a29*a21);
+  a33=(a41*a22);
+  a37=(a37+a33);
+  a33=(a37*a08);
+  a16=(a41*a23);
+  a02=(a16*a02);
+  a33=(a33+a02);
+  a11=(a11-a33);
+  a11=(a11/a26);
+  a07=(a43*a07);
+  a08=(a16*a08);
+  a07=(a07-a08);
+  a07=(a07/a26);
+  a07=(a07/a26);
+  a07=(a28*a07);
+  a11=(a11-a07);
+  if (res[30]!=0) res[30][3]=a11;
+  a11=(a18*a22);
+  a11=(a12*a11);
+  a07=(a18*a23);
+  a08=(a03*a07);
+  a11=(a11+a08);
+  a11=(a11/a26);
+  a07=(a12*a07);
+  a07=(a07/a26);
+  a07=(a07/a26);
+  a07=(a28*a07);
+  a11=(a11-a07);
+  if (res[31]!=0) res[31][0]=a11;
+  a11=(a29*a22);
+  a11=(a00*a11);
+  a07=(a29*a23);
+  a08=(a05*a07);
+  a11=(a11-a08);
+  a11=(a11/a26);
+  a07=(a00*a07);
+  a07=(a07/a26);
+  a07=(a07/a26);
+  a07=(a28*a07);
+  a11=(a11-a07);
+  if (res[31]!=0) res[31][1]=a11;
+  a11=(a18*a06);
+  a11=(a23*a11);
+  a07=(a18*a09);
+  a08=(a22*a07);
+  a11=(a11+a08);
+  a11=(a00*a11);
+  a07=(a23*a07);
+  a08=(a05*a07);
+  a11=(a11-a08);
+  a11=(a11/a26);
+  a07=(a00*a07);
+  a07=(a07/a26);
+  a07=(a07/a26);
+  a07=(a28*a07);
+  a11=(a11-a07);
+  if (res[31]!=0) res[31][2]=a11;
+  a06=(a18*a06);
+  a06=(a23*a06);
+  a11=(a18*a09);
+  a22=(a22*a11);
+  a06=(a06+a22);
+  a06=(a12*a06);
+  a11=(a23*a11);
+  a22=(a03*a11);
+  a06=(a06+a22);
+  a06=(a06/a26);
+  a11=(a12*a11);
+  a11=(a11/a26);
+  a11=(a11/a26);
+  a11=(a28*a11);
+  a06=(a06-a11);
+  if (res[31]!=0) res[31][3]=a06;
+  a06=0.;
+  if (res[31]!=0) res[31][4]=a06;
+  if (res[31]!=0) res[31][5]=a06;
+  a06=arg[8]? arg[8][2] : 0;
+  a11=(a12*a19);
+  a22=(a03*a21);
+  a11=(a11+a22);
+  a11=(a06-a11);
+  a22=(2.*a27);
+  a22=(a00*a22);
+  a07=(2.*a24);
+  a08=(a05*a07);
+  a22=(a22-a08);
+  a11=(a11+a22);
+  a11=(a11/a26);
+  a22=(a26*a06);
+  a08=arg[1]? arg[1][2] : 0;
+  a33=(a08*a28);
+  a22=(a22+a33);
+  a40=(a12*a40);
+  a33=(a42*a03);
+  a40=(a40+a33);
+  a22=(a22+a40);
+  a31=(a00*a31);
+  a40=(a13*a05);
+  a31=(a31-a40);
+  a22=(a22+a31);
+  a22=(a22/a26);
+  a22=(a22/a26);
+  a11=(a11-a22);
+  a31=(a12*a21);
+  a31=(a08-a31);
+  a07=(a00*a07);
+  a31=(a31+a07);
+  a31=(a31/a26);
+  a07=(a08*a26);
+  a40=(a42*a12);
+  a07=(a07+a40);
+  a40=(a13*a00);
+  a07=(a07+a40);
+  a07=(a07/a26);
+  a40=(a07/a26);
+  a31=(a31-a40);
+  a31=(a31/a26);
+  a07=(a07/a26);
+  a33=(a07/a26);
+  a31=(a31-a33);
+  a31=(a28*a31);
+  a11=(a11-a31);
+  if (res[32]!=0) res[32][0]=a11;
+  a11=arg[8]? arg[8][3] : 0;
+  a19=(a00*a19);
+  a31=(a05*a21);
+  a19=(a19-a31);
+  a19=(a11+a19);
+  a31=(2.*a15);
+  a31=(a12*a31);
+  a02=(2.*a32);
+  a36=(a03*a02);
+  a31=(a31+a36);
+  a19=(a19+a31);
+  a19=(a19/a26);
+  a31=(a26*a11);
+  a36=arg[1]? arg[1][3] : 0;
+  a35=(a36*a28);
+  a31=(a31+a35);
+  a37=(a00*a37);
+  a35=(a16*a05);
+  a37=(a37-a35);
+  a31=(a31+a37);
+  a34=(a12*a34);
+  a37=(a43*a03);
+  a34=(a34+a37);
+  a31=(a31+a34);
+  a31=(a31/a26);
+  a31=(a31/a26);
+  a19=(a19-a31);
+  a34=(a00*a21);
+  a34=(a36+a34);
+  a02=(a12*a02);
+  a34=(a34+a02);
+  a34=(a34/a26);
+  a02=(a36*a26);
+  a37=(a16*a00);
+  a02=(a02+a37);
+  a37=(a43*a12);
+  a02=(a02+a37);
+  a02=(a02/a26);
+  a37=(a02/a26);
+  a34=(a34-a37);
+  a34=(a34/a26);
+  a02=(a02/a26);
+  a35=(a02/a26);
+  a34=(a34-a35);
+  a34=(a28*a34);
+  a19=(a19-a34);
+  if (res[32]!=0) res[32][1]=a19;
+  a38=(a12*a38);
+  a19=(a03*a20);
+  a38=(a38+a19);
+  a06=(a06+a38);
+  a27=(a00*a27);
+  a38=(a05*a24);
+  a27=(a27-a38);
+  a06=(a06+a27);
+  a06=(a06/a26);
+  a06=(a06-a22);
+  a22=(a12*a20);
+  a22=(a08+a22);
+  a27=(a00*a24);
+  a22=(a22+a27);
+  a22=(a22/a26);
+  a22=(a22-a40);
+  a22=(a22/a26);
+  a22=(a22-a33);
+  a22=(a28*a22);
+  a06=(a06-a22);
+  if (res[32]!=0) res[32][2]=a06;
+  a10=(a00*a10);
+  a05=(a05*a41);
+  a10=(a10-a05);
+  a11=(a11+a10);
+  a15=(a12*a15);
+  a03=(a03*a32);
+  a15=(a15+a03);
+  a11=(a11+a15);
+  a11=(a11/a26);
+  a11=(a11-a31);
+  a31=(a00*a41);
+  a31=(a36+a31);
+  a15=(a12*a32);
+  a31=(a31+a15);
+  a31=(a31/a26);
+  a31=(a31-a37);
+  a31=(a31/a26);
+  a31=(a31-a35);
+  a28=(a28*a31);
+  a11=(a11-a28);
+  if (res[32]!=0) res[32][3]=a11;
+  a25=(a23*a25);
+  a25=(a00*a25);
+  a25=(a25/a26);
+  if (res[37]!=0) res[37][0]=a25;
+  a17=(a23*a17);
+  a17=(a12*a17);
+  a17=(a17/a26);
+  if (res[37]!=0) res[37][1]=a17;
+  a42=(a42*a01);
+  a13=(a13*a04);
+  a42=(a42-a13);
+  a42=(a42/a26);
+  if (res[37]!=0) res[37][2]=a42;
+  a43=(a43*a01);
+  a16=(a16*a04);
+  a43=(a43-a16);
+  a43=(a43/a26);
+  if (res[37]!=0) res[37][3]=a43;
+  a43=(a18*a23);
+  a43=(a12*a43);
+  a43=(a43/a26);
+  if (res[38]!=0) res[38][0]=a43;
+  a29=(a29*a23);
+  a29=(a00*a29);
+  a29=(a29/a26);
+  if (res[38]!=0) res[38][1]=a29;
+  a29=(a18*a09);
+  a29=(a23*a29);
+  a29=(a00*a29);
+  a29=(a29/a26);
+  if (res[38]!=0) res[38][2]=a29;
+  a18=(a18*a09);
+  a23=(a23*a18);
+  a23=(a12*a23);
+  a23=(a23/a26);
+  if (res[38]!=0) res[38][3]=a23;
+  if (res[38]!=0) res[38][4]=a14;
+  if (res[38]!=0) res[38][5]=a14;
+  a14=(a12*a21);
+  a14=(a08-a14);
+  a23=(2.*a24);
+  a23=(a00*a23);
+  a14=(a14+a23);
+  a14=(a14/a26);
+  a14=(a14-a07);
+  if (res[39]!=0) res[39][0]=a14;
+  a21=(a00*a21);
+  a21=(a36+a21);
+  a14=(2.*a32);
+  a14=(a12*a14);
+  a21=(a21+a14);
+  a21=(a21/a26);
+  a21=(a21-a02);
+  if (res[39]!=0) res[39][1]=a21;
+  a20=(a12*a20);
+  a08=(a08+a20);
+  a24=(a00*a24);
+  a08=(a08+a24);
+  a08=(a08/a26);
+  a08=(a08-a07);
+  if (res[39]!=0) res[39][2]=a08;
+  a00=(a00*a41);
+  a36=(a36+a00);
+  a12=(a12*a32);
+  a36=(a36+a12);
+  a36=(a36/a26);
+  a36=(a36-a02);
+  if (res[39]!=0) res[39][3]=a36;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f31(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_dm_points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_points_n_in(void) { return 14;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_dm_points_n_out(void) { return 40;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_dm_points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_body_pos";
+    case 4: return "out_body_vel";
+    case 5: return "out_com_pos";
+    case 6: return "out_com_vel";
+    case 7: return "fwd_q";
+    case 8: return "fwd_qdot";
+    case 9: return "fwd_params";
+    case 10: return "out_fwd_body_pos";
+    case 11: return "out_fwd_body_vel";
+    case 12: return "out_fwd_com_pos";
+    case 13: return "out_fwd_com_vel";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_dm_points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_body_pos_q";
+    case 1: return "jac_fwd_body_pos_qdot";
+    case 2: return "jac_fwd_body_pos_params";
+    case 3: return "jac_fwd_body_pos_out_body_pos";
+    case 4: return "jac_fwd_body_pos_out_body_vel";
+    case 5: return "jac_fwd_body_pos_out_com_pos";
+    case 6: return "jac_fwd_body_pos_out_com_vel";
+    case 7: return "jac_fwd_body_pos_fwd_q";
+    case 8: return "jac_fwd_body_pos_fwd_qdot";
+    case 9: return "jac_fwd_body_pos_fwd_params";
+    case 10: return "jac_fwd_body_vel_q";
+    case 11: return "jac_fwd_body_vel_qdot";
+    case 12: return "jac_fwd_body_vel_params";
+    case 13: return "jac_fwd_body_vel_out_body_pos";
+    case 14: return "jac_fwd_body_vel_out_body_vel";
+    case 15: return "jac_fwd_body_vel_out_com_pos";
+    case 16: return "jac_fwd_body_vel_out_com_vel";
+    case 17: return "jac_fwd_body_vel_fwd_q";
+    case 18: return "jac_fwd_body_vel_fwd_qdot";
+    case 19: return "jac_fwd_body_vel_fwd_params";
+    case 20: return "jac_fwd_com_pos_q";
+    case 21: return "jac_fwd_com_pos_qdot";
+    case 22: return "jac_fwd_com_pos_params";
+    case 23: return "jac_fwd_com_pos_out_body_pos";
+    case 24: return "jac_fwd_com_pos_out_body_vel";
+    case 25: return "jac_fwd_com_pos_out_com_pos";
+    case 26: return "jac_fwd_com_pos_out_com_vel";
+    case 27: return "jac_fwd_com_pos_fwd_q";
+    case 28: return "jac_fwd_com_pos_fwd_qdot";
+    case 29: return "jac_fwd_com_pos_fwd_params";
+    case 30: return "jac_fwd_com_vel_q";
+    case 31: return "jac_fwd_com_vel_qdot";
+    case 32: return "jac_fwd_com_vel_params";
+    case 33: return "jac_fwd_com_vel_out_body_pos";
+    case 34: return "jac_fwd_com_vel_out_body_vel";
+    case 35: return "jac_fwd_com_vel_out_com_pos";
+    case 36: return "jac_fwd_com_vel_out_com_vel";
+    case 37: return "jac_fwd_com_vel_fwd_q";
+    case 38: return "jac_fwd_com_vel_fwd_qdot";
+    case 39: return "jac_fwd_com_vel_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s0;
+    case 8: return casadi_s0;
+    case 9: return casadi_s1;
+    case 10: return casadi_s87;
+    case 11: return casadi_s87;
+    case 12: return casadi_s87;
+    case 13: return casadi_s87;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_dm_points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s91;
+    case 1: return casadi_s89;
+    case 2: return casadi_s90;
+    case 3: return casadi_s93;
+    case 4: return casadi_s93;
+    case 5: return casadi_s93;
+    case 6: return casadi_s93;
+    case 7: return casadi_s88;
+    case 8: return casadi_s89;
+    case 9: return casadi_s90;
+    case 10: return casadi_s91;
+    case 11: return casadi_s91;
+    case 12: return casadi_s90;
+    case 13: return casadi_s93;
+    case 14: return casadi_s93;
+    case 15: return casadi_s93;
+    case 16: return casadi_s93;
+    case 17: return casadi_s91;
+    case 18: return casadi_s88;
+    case 19: return casadi_s90;
+    case 20: return casadi_s88;
+    case 21: return casadi_s89;
+    case 22: return casadi_s92;
+    case 23: return casadi_s93;
+    case 24: return casadi_s93;
+    case 25: return casadi_s93;
+    case 26: return casadi_s93;
+    case 27: return casadi_s88;
+    case 28: return casadi_s89;
+    case 29: return casadi_s92;
+    case 30: return casadi_s91;
+    case 31: return casadi_s88;
+    case 32: return casadi_s92;
+    case 33: return casadi_s93;
+    case 34: return casadi_s93;
+    case 35: return casadi_s93;
+    case 36: return casadi_s93;
+    case 37: return casadi_s91;
+    case 38: return casadi_s88;
+    case 39: return casadi_s92;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14;
+  if (sz_res) *sz_res = 40;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 40*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],out_fwd_body_pos[2x1,0nz],out_fwd_body_vel[2x1,0nz],out_fwd_com_pos[2x1,0nz],out_fwd_com_vel[2x1,0nz],fwd2_q[4],fwd2_qdot[4],fwd2_params[8],fwd2_out_body_pos[2x1,0nz],fwd2_out_body_vel[2x1,0nz],fwd2_out_com_pos[2x1,0nz],fwd2_out_com_vel[2x1,0nz],fwd2_fwd_q[4],fwd2_fwd_qdot[4],fwd2_fwd_params[8])->(fwd2_fwd_body_pos[2],fwd2_fwd_body_vel[2],fwd2_fwd_com_pos[2],fwd2_fwd_com_vel[2]) */
+static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49;
+  a00=arg[21]? arg[21][2] : 0;
+  a01=arg[7]? arg[7][0] : 0;
+  a02=arg[0]? arg[0][1] : 0;
+  a03=cos(a02);
+  a04=arg[14]? arg[14][1] : 0;
+  a03=(a03*a04);
+  a05=(a01*a03);
+  a06=sin(a02);
+  a07=arg[21]? arg[21][0] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=cos(a02);
+  a09=arg[7]? arg[7][1] : 0;
+  a10=(a08*a09);
+  a11=arg[14]? arg[14][0] : 0;
+  a12=(a10*a11);
+  a13=arg[0]? arg[0][0] : 0;
+  a14=arg[21]? arg[21][1] : 0;
+  a08=(a08*a14);
+  a15=sin(a02);
+  a15=(a15*a04);
+  a15=(a09*a15);
+  a08=(a08-a15);
+  a15=(a13*a08);
+  a12=(a12+a15);
+  a05=(a05+a12);
+  a05=(a00-a05);
+  if (res[0]!=0) res[0][0]=a05;
+  a05=arg[21]? arg[21][3] : 0;
+  a12=cos(a02);
+  a15=(a12*a07);
+  a16=sin(a02);
+  a16=(a16*a04);
+  a17=(a01*a16);
+  a15=(a15-a17);
+  a17=sin(a02);
+  a18=(a17*a09);
+  a19=(a18*a11);
+  a02=cos(a02);
+  a02=(a02*a04);
+  a09=(a09*a02);
+  a17=(a17*a14);
+  a09=(a09+a17);
+  a17=(a13*a09);
+  a19=(a19+a17);
+  a15=(a15-a19);
+  a19=(a05+a15);
+  if (res[0]!=0) res[0][1]=a19;
+  a17=arg[22]? arg[22][2] : 0;
+  a14=arg[8]? arg[8][0] : 0;
+  a02=(a14*a03);
+  a04=arg[22]? arg[22][0] : 0;
+  a20=(a06*a04);
+  a02=(a02+a20);
+  a20=arg[15]? arg[15][0] : 0;
+  a21=(a10*a20);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a22*a08);
+  a21=(a21+a23);
+  a02=(a02+a21);
+  a02=(a17-a02);
+  a21=arg[8]? arg[8][1] : 0;
+  a23=(a21*a11);
+  a24=arg[22]? arg[22][1] : 0;
+  a25=(a13*a24);
+  a23=(a23+a25);
+  a25=arg[15]? arg[15][1] : 0;
+  a26=(a01*a25);
+  a27=arg[1]? arg[1][1] : 0;
+  a28=(a27*a07);
+  a26=(a26+a28);
+  a23=(a23+a26);
+  a23=(a12*a23);
+  a26=(a13*a21);
+  a28=(a27*a01);
+  a26=(a26+a28);
+  a26=(a26*a16);
+  a23=(a23-a26);
+  a26=(a13*a25);
+  a28=(a27*a11);
+  a26=(a26+a28);
+  a26=(a18*a26);
+  a28=(a27*a13);
+  a28=(a28*a09);
+  a26=(a26+a28);
+  a23=(a23-a26);
+  a02=(a02-a23);
+  if (res[1]!=0) res[1][0]=a02;
+  a02=arg[22]? arg[22][3] : 0;
+  a23=(a12*a04);
+  a26=(a14*a16);
+  a23=(a23-a26);
+  a26=(a18*a20);
+  a28=(a22*a09);
+  a26=(a26+a28);
+  a23=(a23-a26);
+  a23=(a02+a23);
+  a26=(a13*a21);
+  a28=(a27*a01);
+  a26=(a26+a28);
+  a26=(a26*a03);
+  a28=(a21*a11);
+  a29=(a13*a24);
+  a28=(a28+a29);
+  a29=(a01*a25);
+  a30=(a27*a07);
+  a29=(a29+a30);
+  a28=(a28+a29);
+  a28=(a06*a28);
+  a26=(a26+a28);
+  a28=(a13*a25);
+  a29=(a27*a11);
+  a28=(a28+a29);
+  a28=(a10*a28);
+  a29=(a27*a13);
+  a29=(a29*a08);
+  a28=(a28+a29);
+  a26=(a26+a28);
+  a23=(a23-a26);
+  if (res[1]!=0) res[1][1]=a23;
+  a23=-5.0000000000000000e-01;
+  a26=arg[9]? arg[9][1] : 0;
+  a28=(a23*a26);
+  a29=-2.;
+  a30=arg[14]? arg[14][2] : 0;
+  a31=(a29*a30);
+  a32=(a06*a11);
+  a33=(a13*a03);
+  a32=(a32+a33);
+  a31=(a31+a32);
+  a33=(a28*a31);
+  a34=arg[0]? arg[0][2] : 0;
+  a35=(a29*a34);
+  a36=(a13*a06);
+  a35=(a35+a36);
+  a37=arg[23]? arg[23][1] : 0;
+  a38=(a23*a37);
+  a38=(a35*a38);
+  a33=(a33+a38);
+  a38=arg[7]? arg[7][2] : 0;
+  a39=(a29*a38);
+  a40=(a06*a01);
+  a41=(a13*a10);
+  a40=(a40+a41);
+  a39=(a39+a40);
+  a41=arg[16]? arg[16][1] : 0;
+  a42=(a23*a41);
+  a43=(a39*a42);
+  a44=arg[2]? arg[2][1] : 0;
+  a45=(a23*a44);
+  a29=(a29*a00);
+  a46=(a01*a03);
+  a47=(a06*a07);
+  a46=(a46+a47);
+  a47=(a10*a11);
+  a48=(a13*a08);
+  a47=(a47+a48);
+  a46=(a46+a47);
+  a29=(a29+a46);
+  a29=(a45*a29);
+  a43=(a43+a29);
+  a33=(a33+a43);
+  a43=arg[9]? arg[9][0] : 0;
+  a32=(a32-a30);
+  a30=(a43*a32);
+  a36=(a36-a34);
+  a34=arg[23]? arg[23][0] : 0;
+  a29=(a36*a34);
+  a30=(a30+a29);
+  a40=(a40-a38);
+  a38=arg[16]? arg[16][0] : 0;
+  a29=(a40*a38);
+  a47=arg[2]? arg[2][0] : 0;
+  a46=(a46-a00);
+  a46=(a47*a46);
+  a29=(a29+a46);
+  a30=(a30+a29);
+  a33=(a33-a30);
+  a30=(a47+a44);
+  a33=(a33/a30);
+  a28=(a35*a28);
+  a39=(a45*a39);
+  a28=(a28+a39);
+  a39=(a36*a43);
+  a40=(a47*a40);
+  a39=(a39+a40);
+  a28=(a28-a39);
+  a28=(a28/a30);
+  a28=(a28/a30);
+  a39=(a38+a41);
+  a28=(a28*a39);
+  a33=(a33-a28);
+  a28=(a43+a26);
+  a42=(a35*a42);
+  a31=(a45*a31);
+  a42=(a42+a31);
+  a31=(a36*a38);
+  a32=(a47*a32);
+  a31=(a31+a32);
+  a42=(a42-a31);
+  a42=(a42/a30);
+  a45=(a45*a35);
+  a36=(a47*a36);
+  a45=(a45-a36);
+  a45=(a45/a30);
+  a36=(a45/a30);
+  a36=(a36*a39);
+  a42=(a42-a36);
+  a42=(a42/a30);
+  a45=(a45/a30);
+  a36=(a45/a30);
+  a36=(a36*a39);
+  a42=(a42-a36);
+  a42=(a28*a42);
+  a36=(a34+a37);
+  a45=(a45*a36);
+  a42=(a42+a45);
+  a33=(a33-a42);
+  if (res[2]!=0) res[2][0]=a33;
+  a33=arg[14]? arg[14][3] : 0;
+  a42=(a12*a11);
+  a45=(a13*a16);
+  a42=(a42-a45);
+  a45=(a33+a42);
+  a35=(a43*a45);
+  a31=arg[0]? arg[0][3] : 0;
+  a32=(a13*a12);
+  a40=(a31+a32);
+  a29=(a40*a34);
+  a35=(a35+a29);
+  a29=arg[7]? arg[7][3] : 0;
+  a46=(a12*a01);
+  a00=(a13*a18);
+  a46=(a46-a00);
+  a00=(a29+a46);
+  a48=(a00*a38);
+  a19=(a47*a19);
+  a48=(a48+a19);
+  a35=(a35+a48);
+  a48=5.0000000000000000e-01;
+  a19=(a48*a26);
+  a33=(2.*a33);
+  a33=(a33+a42);
+  a42=(a19*a33);
+  a31=(2.*a31);
+  a31=(a31+a32);
+  a32=(a48*a37);
+  a32=(a31*a32);
+  a42=(a42+a32);
+  a29=(2.*a29);
+  a29=(a29+a46);
+  a46=(a48*a41);
+  a32=(a29*a46);
+  a49=(a48*a44);
+  a05=(2.*a05);
+  a05=(a05+a15);
+  a05=(a49*a05);
+  a32=(a32+a05);
+  a42=(a42+a32);
+  a35=(a35+a42);
+  a35=(a35/a30);
+  a42=(a40*a43);
+  a00=(a47*a00);
+  a42=(a42+a00);
+  a19=(a31*a19);
+  a29=(a49*a29);
+  a19=(a19+a29);
+  a42=(a42+a19);
+  a42=(a42/a30);
+  a42=(a42/a30);
+  a42=(a42*a39);
+  a35=(a35-a42);
+  a42=(a40*a38);
+  a45=(a47*a45);
+  a42=(a42+a45);
+  a46=(a31*a46);
+  a33=(a49*a33);
+  a46=(a46+a33);
+  a42=(a42+a46);
+  a42=(a42/a30);
+  a40=(a47*a40);
+  a49=(a49*a31);
+  a40=(a40+a49);
+  a40=(a40/a30);
+  a49=(a40/a30);
+  a49=(a49*a39);
+  a42=(a42-a49);
+  a42=(a42/a30);
+  a40=(a40/a30);
+  a49=(a40/a30);
+  a49=(a49*a39);
+  a42=(a42-a49);
+  a42=(a28*a42);
+  a40=(a40*a36);
+  a42=(a42+a40);
+  a35=(a35-a42);
+  if (res[2]!=0) res[2][1]=a35;
+  a35=arg[8]? arg[8][2] : 0;
+  a42=(a35*a39);
+  a17=(a30*a17);
+  a42=(a42+a17);
+  a17=arg[15]? arg[15][2] : 0;
+  a40=(a28*a17);
+  a49=arg[1]? arg[1][2] : 0;
+  a31=(a49*a36);
+  a40=(a40+a31);
+  a42=(a42+a40);
+  a47=(2.*a47);
+  a44=(a44+a47);
+  a47=(a23*a14);
+  a40=(a44*a47);
+  a31=(a23*a22);
+  a43=(2.*a43);
+  a26=(a26+a43);
+  a43=(a31*a26);
+  a40=(a40+a43);
+  a43=(a40*a03);
+  a38=(2.*a38);
+  a41=(a41+a38);
+  a47=(a47*a41);
+  a38=(a23*a04);
+  a38=(a44*a38);
+  a47=(a47+a38);
+  a38=(a23*a20);
+  a46=(a26*a38);
+  a34=(2.*a34);
+  a37=(a37+a34);
+  a34=(a31*a37);
+  a46=(a46+a34);
+  a47=(a47+a46);
+  a47=(a06*a47);
+  a43=(a43+a47);
+  a38=(a44*a38);
+  a47=(a31*a41);
+  a38=(a38+a47);
+  a47=(a10*a38);
+  a31=(a31*a44);
+  a46=(a31*a08);
+  a47=(a47+a46);
+  a43=(a43+a47);
+  a42=(a42+a43);
+  a43=(a23*a21);
+  a47=(a13*a43);
+  a46=(a23*a27);
+  a34=(a46*a01);
+  a47=(a47+a34);
+  a34=(a47*a41);
+  a43=(a43*a11);
+  a33=(a23*a24);
+  a33=(a13*a33);
+  a43=(a43+a33);
+  a33=(a23*a25);
+  a45=(a01*a33);
+  a19=(a46*a07);
+  a45=(a45+a19);
+  a43=(a43+a45);
+  a43=(a44*a43);
+  a34=(a34+a43);
+  a33=(a13*a33);
+  a43=(a46*a11);
+  a33=(a33+a43);
+  a43=(a26*a33);
+  a46=(a46*a13);
+  a45=(a46*a37);
+  a43=(a43+a45);
+  a34=(a34+a43);
+  a34=(a12*a34);
+  a47=(a44*a47);
+  a43=(a46*a26);
+  a47=(a47+a43);
+  a43=(a47*a16);
+  a34=(a34-a43);
+  a33=(a44*a33);
+  a43=(a46*a41);
+  a33=(a33+a43);
+  a43=(a18*a33);
+  a46=(a46*a44);
+  a45=(a46*a09);
+  a43=(a43+a45);
+  a34=(a34-a43);
+  a42=(a42+a34);
+  a42=(a42/a30);
+  a35=(a30*a35);
+  a34=(a49*a28);
+  a35=(a35+a34);
+  a40=(a06*a40);
+  a34=(a31*a10);
+  a40=(a40+a34);
+  a35=(a35+a40);
+  a47=(a12*a47);
+  a40=(a46*a18);
+  a47=(a47-a40);
+  a35=(a35+a47);
+  a35=(a35/a30);
+  a35=(a35/a30);
+  a35=(a35*a39);
+  a42=(a42-a35);
+  a17=(a30*a17);
+  a35=(a49*a39);
+  a17=(a17+a35);
+  a38=(a06*a38);
+  a35=(a31*a03);
+  a38=(a38+a35);
+  a17=(a17+a38);
+  a33=(a12*a33);
+  a38=(a46*a16);
+  a33=(a33-a38);
+  a17=(a17+a33);
+  a17=(a17/a30);
+  a49=(a49*a30);
+  a31=(a31*a06);
+  a49=(a49+a31);
+  a46=(a46*a12);
+  a49=(a49+a46);
+  a49=(a49/a30);
+  a46=(a49/a30);
+  a46=(a46*a39);
+  a17=(a17-a46);
+  a17=(a17/a30);
+  a49=(a49/a30);
+  a46=(a49/a30);
+  a46=(a46*a39);
+  a17=(a17-a46);
+  a17=(a28*a17);
+  a49=(a49*a36);
+  a17=(a17+a49);
+  a42=(a42-a17);
+  if (res[3]!=0) res[3][0]=a42;
+  a42=arg[8]? arg[8][3] : 0;
+  a17=(a42*a39);
+  a02=(a30*a02);
+  a17=(a17+a02);
+  a02=arg[15]? arg[15][3] : 0;
+  a49=(a28*a02);
+  a46=arg[1]? arg[1][3] : 0;
+  a31=(a46*a36);
+  a49=(a49+a31);
+  a17=(a17+a49);
+  a14=(a48*a14);
+  a49=(a14*a41);
+  a04=(a48*a04);
+  a04=(a44*a04);
+  a49=(a49+a04);
+  a20=(a48*a20);
+  a04=(a26*a20);
+  a48=(a48*a22);
+  a22=(a48*a37);
+  a04=(a04+a22);
+  a49=(a49+a04);
+  a49=(a12*a49);
+  a14=(a44*a14);
+  a04=(a48*a26);
+  a14=(a14+a04);
+  a04=(a14*a16);
+  a49=(a49-a04);
+  a20=(a44*a20);
+  a04=(a48*a41);
+  a20=(a20+a04);
+  a04=(a18*a20);
+  a48=(a48*a44);
+  a09=(a48*a09);
+  a04=(a04+a09);
+  a49=(a49-a04);
+  a17=(a17+a49);
+  a21=(a23*a21);
+  a49=(a13*a21);
+  a27=(a23*a27);
+  a04=(a27*a01);
+  a49=(a49+a04);
+  a04=(a44*a49);
+  a09=(a27*a13);
+  a22=(a09*a26);
+  a04=(a04+a22);
+  a22=(a04*a03);
+  a49=(a49*a41);
+  a21=(a21*a11);
+  a24=(a23*a24);
+  a24=(a13*a24);
+  a21=(a21+a24);
+  a23=(a23*a25);
+  a01=(a01*a23);
+  a07=(a27*a07);
+  a01=(a01+a07);
+  a21=(a21+a01);
+  a21=(a44*a21);
+  a49=(a49+a21);
+  a13=(a13*a23);
+  a27=(a27*a11);
+  a13=(a13+a27);
+  a26=(a26*a13);
+  a37=(a09*a37);
+  a26=(a26+a37);
+  a49=(a49+a26);
+  a49=(a06*a49);
+  a22=(a22+a49);
+  a13=(a44*a13);
+  a41=(a09*a41);
+  a13=(a13+a41);
+  a41=(a10*a13);
+  a09=(a09*a44);
+  a08=(a09*a08);
+  a41=(a41+a08);
+  a22=(a22+a41);
+  a17=(a17+a22);
+  a17=(a17/a30);
+  a42=(a30*a42);
+  a22=(a46*a28);
+  a42=(a42+a22);
+  a14=(a12*a14);
+  a18=(a48*a18);
+  a14=(a14-a18);
+  a42=(a42+a14);
+  a04=(a06*a04);
+  a10=(a09*a10);
+  a04=(a04+a10);
+  a42=(a42+a04);
+  a42=(a42/a30);
+  a42=(a42/a30);
+  a42=(a42*a39);
+  a17=(a17-a42);
+  a02=(a30*a02);
+  a42=(a46*a39);
+  a02=(a02+a42);
+  a20=(a12*a20);
+  a16=(a48*a16);
+  a20=(a20-a16);
+  a02=(a02+a20);
+  a13=(a06*a13);
+  a03=(a09*a03);
+  a13=(a13+a03);
+  a02=(a02+a13);
+  a02=(a02/a30);
+  a46=(a46*a30);
+  a48=(a48*a12);
+  a46=(a46+a48);
+  a09=(a09*a06);
+  a46=(a46+a09);
+  a46=(a46/a30);
+  a09=(a46/a30);
+  a09=(a09*a39);
+  a02=(a02-a09);
+  a02=(a02/a30);
+  a46=(a46/a30);
+  a30=(a46/a30);
+  a30=(a30*a39);
+  a02=(a02-a30);
+  a28=(a28*a02);
+  a46=(a46*a36);
+  a28=(a28+a46);
+  a17=(a17-a28);
+  if (res[3]!=0) res[3][1]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f32(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_dm_points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_points_n_in(void) { return 24;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_dm_points_n_out(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_dm_points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_body_pos";
+    case 4: return "out_body_vel";
+    case 5: return "out_com_pos";
+    case 6: return "out_com_vel";
+    case 7: return "fwd_q";
+    case 8: return "fwd_qdot";
+    case 9: return "fwd_params";
+    case 10: return "out_fwd_body_pos";
+    case 11: return "out_fwd_body_vel";
+    case 12: return "out_fwd_com_pos";
+    case 13: return "out_fwd_com_vel";
+    case 14: return "fwd2_q";
+    case 15: return "fwd2_qdot";
+    case 16: return "fwd2_params";
+    case 17: return "fwd2_out_body_pos";
+    case 18: return "fwd2_out_body_vel";
+    case 19: return "fwd2_out_com_pos";
+    case 20: return "fwd2_out_com_vel";
+    case 21: return "fwd2_fwd_q";
+    case 22: return "fwd2_fwd_qdot";
+    case 23: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_dm_points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_body_pos";
+    case 1: return "fwd2_fwd_body_vel";
+    case 2: return "fwd2_fwd_com_pos";
+    case 3: return "fwd2_fwd_com_vel";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s0;
+    case 8: return casadi_s0;
+    case 9: return casadi_s1;
+    case 10: return casadi_s87;
+    case 11: return casadi_s87;
+    case 12: return casadi_s87;
+    case 13: return casadi_s87;
+    case 14: return casadi_s0;
+    case 15: return casadi_s0;
+    case 16: return casadi_s1;
+    case 17: return casadi_s87;
+    case 18: return casadi_s87;
+    case 19: return casadi_s87;
+    case 20: return casadi_s87;
+    case 21: return casadi_s0;
+    case 22: return casadi_s0;
+    case 23: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_dm_points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s86;
+    case 1: return casadi_s86;
+    case 2: return casadi_s86;
+    case 3: return casadi_s86;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 24;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 24*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],adj_body_pos[2],adj_body_vel[2],adj_com_pos[2],adj_com_vel[2],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz])->(jac_adj_q_q[4x4,3nz],jac_adj_q_qdot[4x4,3nz],jac_adj_q_params[4x8,8nz],jac_adj_q_out_body_pos[4x2,0nz],jac_adj_q_out_body_vel[4x2,0nz],jac_adj_q_out_com_pos[4x2,0nz],jac_adj_q_out_com_vel[4x2,0nz],jac_adj_q_adj_body_pos[4x2,6nz],jac_adj_q_adj_body_vel[4x2,4nz],jac_adj_q_adj_com_pos[4x2,6nz],jac_adj_q_adj_com_vel[4x2,4nz],jac_adj_qdot_q[4x4,3nz],jac_adj_qdot_qdot[4x4,0nz],jac_adj_qdot_params[4x8,4nz],jac_adj_qdot_out_body_pos[4x2,0nz],jac_adj_qdot_out_body_vel[4x2,0nz],jac_adj_qdot_out_com_pos[4x2,0nz],jac_adj_qdot_out_com_vel[4x2,0nz],jac_adj_qdot_adj_body_pos[4x2,0nz],jac_adj_qdot_adj_body_vel[4x2,6nz],jac_adj_qdot_adj_com_pos[4x2,0nz],jac_adj_qdot_adj_com_vel[4x2,6nz],jac_adj_params_q[8x4,8nz],jac_adj_params_qdot[8x4,8nz],jac_adj_params_params[8x8,4nz],jac_adj_params_out_body_pos[8x2,0nz],jac_adj_params_out_body_vel[8x2,0nz],jac_adj_params_out_com_pos[8x2,0nz],jac_adj_params_out_com_vel[8x2,0nz],jac_adj_params_adj_body_pos[8x2,0nz],jac_adj_params_adj_body_vel[8x2,0nz],jac_adj_params_adj_com_pos[8x2,4nz],jac_adj_params_adj_com_vel[8x2,4nz]) */
+static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=cos(a00);
+  a02=arg[10]? arg[10][1] : 0;
+  a03=arg[2]? arg[2][0] : 0;
+  a04=arg[2]? arg[2][1] : 0;
+  a05=(a03+a04);
+  a06=(a02/a05);
+  a07=(2.*a03);
+  a07=(a04+a07);
+  a08=-5.0000000000000000e-01;
+  a09=arg[1]? arg[1][1] : 0;
+  a10=(a08*a09);
+  a11=(a07*a10);
+  a12=(a06*a11);
+  a13=(a08*a04);
+  a14=arg[9]? arg[9][0] : 0;
+  a15=(a14/a05);
+  a16=(a13*a15);
+  a17=(a03*a15);
+  a16=(a16-a17);
+  a12=(a12+a16);
+  a17=arg[8]? arg[8][1] : 0;
+  a18=(a17*a09);
+  a12=(a12-a18);
+  a18=arg[7]? arg[7][0] : 0;
+  a12=(a12-a18);
+  a12=(a01*a12);
+  a19=sin(a00);
+  a20=arg[10]? arg[10][0] : 0;
+  a21=(a20/a05);
+  a22=(a08*a09);
+  a23=(a07*a22);
+  a24=(a21*a23);
+  a25=arg[8]? arg[8][0] : 0;
+  a26=(a25*a09);
+  a24=(a24-a26);
+  a26=5.0000000000000000e-01;
+  a04=(a26*a04);
+  a27=arg[9]? arg[9][1] : 0;
+  a28=(a27/a05);
+  a29=(a04*a28);
+  a30=(a03*a28);
+  a31=arg[7]? arg[7][1] : 0;
+  a30=(a30+a31);
+  a29=(a29+a30);
+  a24=(a24+a29);
+  a24=(a19*a24);
+  a12=(a12-a24);
+  if (res[0]!=0) res[0][0]=a12;
+  a12=cos(a00);
+  a24=(a06*a12);
+  a30=(a07*a24);
+  a31=(a10*a30);
+  a32=sin(a00);
+  a33=(a21*a32);
+  a34=(a07*a33);
+  a35=(a22*a34);
+  a31=(a31-a35);
+  a35=(a16*a12);
+  a31=(a31+a35);
+  a35=(a17*a12);
+  a36=(a09*a35);
+  a31=(a31-a36);
+  a36=(a25*a32);
+  a37=(a09*a36);
+  a31=(a31+a37);
+  a37=(a29*a32);
+  a31=(a31-a37);
+  a37=(a18*a12);
+  a31=(a31-a37);
+  if (res[0]!=0) res[0][1]=a31;
+  a31=arg[0]? arg[0][0] : 0;
+  a37=(a10*a31);
+  a38=(a37*a07);
+  a39=(a38*a06);
+  a40=arg[1]? arg[1][0] : 0;
+  a41=(a08*a40);
+  a42=(a41*a07);
+  a43=(a42*a21);
+  a39=(a39+a43);
+  a16=(a31*a16);
+  a39=(a39+a16);
+  a16=(a09*a31);
+  a43=(a16*a17);
+  a39=(a39-a43);
+  a43=(a40*a25);
+  a39=(a39-a43);
+  a18=(a31*a18);
+  a39=(a39-a18);
+  a18=sin(a00);
+  a39=(a39*a18);
+  a18=(a26*a40);
+  a43=(a18*a07);
+  a44=(a43*a06);
+  a45=(a22*a31);
+  a46=(a45*a07);
+  a47=(a46*a21);
+  a44=(a44+a47);
+  a47=(a40*a17);
+  a44=(a44+a47);
+  a47=(a09*a31);
+  a48=(a47*a25);
+  a44=(a44-a48);
+  a29=(a31*a29);
+  a44=(a44+a29);
+  a29=cos(a00);
+  a44=(a44*a29);
+  a39=(a39+a44);
+  a39=(-a39);
+  if (res[0]!=0) res[0][2]=a39;
+  a39=(a08*a07);
+  a44=(a21*a39);
+  a44=(a44-a25);
+  a44=(a01*a44);
+  a29=(a26*a07);
+  a48=(a06*a29);
+  a48=(a48+a17);
+  a48=(a19*a48);
+  a44=(a44-a48);
+  if (res[1]!=0) res[1][0]=a44;
+  a44=sin(a00);
+  a48=(a44*a06);
+  a49=(a07*a48);
+  a50=(a08*a49);
+  a00=cos(a00);
+  a51=(a00*a21);
+  a52=(a07*a51);
+  a53=(a08*a52);
+  a50=(a50+a53);
+  a53=(a44*a17);
+  a50=(a50-a53);
+  a54=(a00*a25);
+  a50=(a50-a54);
+  if (res[1]!=0) res[1][1]=a50;
+  a50=(a08*a31);
+  a55=(a07*a50);
+  a56=(a06*a55);
+  a57=(a17*a31);
+  a56=(a56-a57);
+  a56=(a01*a56);
+  a57=(a08*a31);
+  a58=(a07*a57);
+  a59=(a21*a58);
+  a60=(a25*a31);
+  a59=(a59-a60);
+  a59=(a19*a59);
+  a56=(a56-a59);
+  if (res[1]!=0) res[1][2]=a56;
+  a56=(2.*a48);
+  a59=(a06/a05);
+  a60=(a44*a59);
+  a61=(a07*a60);
+  a56=(a56-a61);
+  a61=(a10*a56);
+  a62=(2.*a51);
+  a63=(a21/a05);
+  a64=(a00*a63);
+  a65=(a07*a64);
+  a62=(a62-a65);
+  a65=(a22*a62);
+  a61=(a61+a65);
+  a65=(a15/a05);
+  a66=(a13*a65);
+  a67=(a03*a65);
+  a67=(a15-a67);
+  a68=(a66+a67);
+  a69=(a44*a68);
+  a61=(a61-a69);
+  a69=(a28/a05);
+  a70=(a03*a69);
+  a70=(a28-a70);
+  a71=(a04*a69);
+  a72=(a70-a71);
+  a73=(a00*a72);
+  a61=(a61+a73);
+  if (res[2]!=0) res[2][0]=a61;
+  a61=(2.*a37);
+  a73=(a06*a61);
+  a74=(a38*a59);
+  a73=(a73-a74);
+  a74=(a21*a40);
+  a75=(a42*a63);
+  a74=(a74+a75);
+  a73=(a73-a74);
+  a68=(a31*a68);
+  a73=(a73-a68);
+  a73=(a01*a73);
+  a68=(a06*a40);
+  a74=(a43*a59);
+  a68=(a68-a74);
+  a74=(2.*a45);
+  a75=(a21*a74);
+  a76=(a46*a63);
+  a75=(a75-a76);
+  a68=(a68+a75);
+  a72=(a31*a72);
+  a68=(a68+a72);
+  a68=(a19*a68);
+  a73=(a73-a68);
+  if (res[2]!=0) res[2][1]=a73;
+  a73=-2.;
+  a66=(a73*a66);
+  a67=(a67-a66);
+  if (res[2]!=0) res[2][2]=a67;
+  a71=(-a71);
+  a71=(2.*a71);
+  a71=(a71+a70);
+  if (res[2]!=0) res[2][3]=a71;
+  a71=(a44*a59);
+  a70=(a07*a71);
+  a70=(a48-a70);
+  a67=(a10*a70);
+  a66=(a00*a63);
+  a68=(a07*a66);
+  a68=(a51-a68);
+  a72=(a22*a68);
+  a67=(a67+a72);
+  a72=(a08*a15);
+  a75=(a13*a65);
+  a72=(a72-a75);
+  a75=(a03*a65);
+  a76=(a72+a75);
+  a77=(a44*a76);
+  a67=(a67+a77);
+  a77=(a26*a28);
+  a78=(a04*a69);
+  a77=(a77-a78);
+  a78=(a03*a69);
+  a79=(a77-a78);
+  a80=(a00*a79);
+  a67=(a67+a80);
+  if (res[2]!=0) res[2][4]=a67;
+  a67=(a06*a37);
+  a80=(a38*a59);
+  a67=(a67-a80);
+  a80=(a21*a41);
+  a81=(a42*a63);
+  a80=(a80-a81);
+  a67=(a67+a80);
+  a76=(a31*a76);
+  a67=(a67+a76);
+  a67=(a01*a67);
+  a76=(a06*a18);
+  a80=(a43*a59);
+  a76=(a76-a80);
+  a80=(a21*a45);
+  a81=(a46*a63);
+  a80=(a80-a81);
+  a76=(a76+a80);
+  a79=(a31*a79);
+  a76=(a76+a79);
+  a76=(a19*a76);
+  a67=(a67-a76);
+  if (res[2]!=0) res[2][5]=a67;
+  a72=(a73*a72);
+  a72=(a72-a75);
+  if (res[2]!=0) res[2][6]=a72;
+  a77=(2.*a77);
+  a77=(a77-a78);
+  if (res[2]!=0) res[2][7]=a77;
+  a77=(-a44);
+  if (res[7]!=0) res[7][0]=a77;
+  a77=(a01*a31);
+  a77=(-a77);
+  if (res[7]!=0) res[7][1]=a77;
+  a77=1.;
+  if (res[7]!=0) res[7][2]=a77;
+  if (res[7]!=0) res[7][3]=a00;
+  a78=(a19*a31);
+  a78=(-a78);
+  if (res[7]!=0) res[7][4]=a78;
+  if (res[7]!=0) res[7][5]=a77;
+  a78=(a09*a00);
+  a78=(-a78);
+  if (res[8]!=0) res[8][0]=a78;
+  a47=(a19*a47);
+  a78=(a01*a40);
+  a47=(a47-a78);
+  if (res[8]!=0) res[8][1]=a47;
+  a09=(a09*a44);
+  a09=(-a09);
+  if (res[8]!=0) res[8][2]=a09;
+  a16=(a01*a16);
+  a09=(a19*a40);
+  a16=(a16+a09);
+  a16=(-a16);
+  if (res[8]!=0) res[8][3]=a16;
+  a16=(a13/a05);
+  a09=(a03/a05);
+  a47=(a16-a09);
+  a78=(a44*a47);
+  if (res[9]!=0) res[9][0]=a78;
+  a47=(a31*a47);
+  a47=(a01*a47);
+  if (res[9]!=0) res[9][1]=a47;
+  a16=(a73*a16);
+  a09=(a09+a16);
+  if (res[9]!=0) res[9][2]=a09;
+  a09=(a04/a05);
+  a16=(a03/a05);
+  a47=(a09+a16);
+  a78=(a00*a47);
+  if (res[9]!=0) res[9][3]=a78;
+  a47=(a31*a47);
+  a47=(a19*a47);
+  a47=(-a47);
+  if (res[9]!=0) res[9][4]=a47;
+  a09=(2.*a09);
+  a09=(a09+a16);
+  if (res[9]!=0) res[9][5]=a09;
+  a09=(a00/a05);
+  a16=(a07*a09);
+  a47=(a22*a16);
+  if (res[10]!=0) res[10][0]=a47;
+  a47=(a42/a05);
+  a47=(a01*a47);
+  a78=(a46/a05);
+  a78=(a19*a78);
+  a47=(a47-a78);
+  if (res[10]!=0) res[10][1]=a47;
+  a47=(a44/a05);
+  a78=(a07*a47);
+  a72=(a10*a78);
+  if (res[10]!=0) res[10][2]=a72;
+  a72=(a38/a05);
+  a01=(a01*a72);
+  a72=(a43/a05);
+  a19=(a19*a72);
+  a01=(a01-a19);
+  if (res[10]!=0) res[10][3]=a01;
+  a49=(a08*a49);
+  a52=(a08*a52);
+  a49=(a49+a52);
+  a49=(a49-a53);
+  a49=(a49-a54);
+  if (res[11]!=0) res[11][0]=a49;
+  a49=(a21*a12);
+  a54=(a07*a49);
+  a54=(a08*a54);
+  a53=(a06*a32);
+  a52=(a07*a53);
+  a52=(a26*a52);
+  a54=(a54-a52);
+  a17=(a17*a32);
+  a54=(a54-a17);
+  a25=(a25*a12);
+  a54=(a54-a25);
+  if (res[11]!=0) res[11][1]=a54;
+  a30=(a31*a30);
+  a30=(a08*a30);
+  a34=(a31*a34);
+  a34=(a08*a34);
+  a30=(a30-a34);
+  a35=(a31*a35);
+  a30=(a30-a35);
+  a36=(a31*a36);
+  a30=(a30+a36);
+  if (res[11]!=0) res[11][2]=a30;
+  a06=(a00*a06);
+  a30=(2.*a06);
+  a36=(a00*a59);
+  a35=(a07*a36);
+  a30=(a30-a35);
+  a30=(a26*a30);
+  a21=(a44*a21);
+  a35=(2.*a21);
+  a34=(a44*a63);
+  a54=(a07*a34);
+  a35=(a35-a54);
+  a35=(a08*a35);
+  a30=(a30+a35);
+  if (res[13]!=0) res[13][0]=a30;
+  a56=(a31*a56);
+  a56=(a08*a56);
+  a62=(a31*a62);
+  a62=(a08*a62);
+  a56=(a56+a62);
+  if (res[13]!=0) res[13][1]=a56;
+  a56=(a00*a59);
+  a62=(a07*a56);
+  a62=(a06-a62);
+  a62=(a26*a62);
+  a30=(a44*a63);
+  a35=(a07*a30);
+  a35=(a21-a35);
+  a35=(a08*a35);
+  a62=(a62+a35);
+  if (res[13]!=0) res[13][2]=a62;
+  a70=(a31*a70);
+  a70=(a08*a70);
+  a68=(a31*a68);
+  a68=(a08*a68);
+  a70=(a70+a68);
+  if (res[13]!=0) res[13][3]=a70;
+  a70=(-a44);
+  if (res[19]!=0) res[19][0]=a70;
+  a70=(a31*a00);
+  a70=(-a70);
+  if (res[19]!=0) res[19][1]=a70;
+  if (res[19]!=0) res[19][2]=a77;
+  if (res[19]!=0) res[19][3]=a00;
+  a70=(a31*a44);
+  a70=(-a70);
+  if (res[19]!=0) res[19][4]=a70;
+  if (res[19]!=0) res[19][5]=a77;
+  a70=(a44/a05);
+  a68=(a07*a70);
+  a68=(a08*a68);
+  if (res[21]!=0) res[21][0]=a68;
+  a16=(a31*a16);
+  a16=(a08*a16);
+  if (res[21]!=0) res[21][1]=a16;
+  if (res[21]!=0) res[21][2]=a77;
+  a16=(a00/a05);
+  a07=(a07*a16);
+  a07=(a26*a07);
+  if (res[21]!=0) res[21][3]=a07;
+  a78=(a31*a78);
+  a78=(a08*a78);
+  if (res[21]!=0) res[21][4]=a78;
+  if (res[21]!=0) res[21][5]=a77;
+  a10=(a48*a10);
+  a22=(a51*a22);
+  a10=(a10+a22);
+  a22=(2.*a10);
+  a77=(a28*a00);
+  a22=(a22+a77);
+  a11=(a44*a11);
+  a11=(a11/a05);
+  a11=(a11/a05);
+  a11=(a02*a11);
+  a23=(a00*a23);
+  a23=(a23/a05);
+  a23=(a23/a05);
+  a23=(a20*a23);
+  a11=(a11+a23);
+  a23=(a03*a00);
+  a77=(a04*a00);
+  a23=(a23+a77);
+  a23=(a23/a05);
+  a23=(a23/a05);
+  a23=(a27*a23);
+  a11=(a11+a23);
+  a23=(a13*a44);
+  a77=(a03*a44);
+  a23=(a23-a77);
+  a23=(a23/a05);
+  a23=(a23/a05);
+  a23=(a14*a23);
+  a11=(a11+a23);
+  a22=(a22-a11);
+  a23=(a15*a44);
+  a22=(a22-a23);
+  if (res[22]!=0) res[22][0]=a22;
+  a22=(a28*a00);
+  a22=(a26*a22);
+  a10=(a10+a22);
+  a10=(a10-a11);
+  a11=(a15*a44);
+  a11=(a08*a11);
+  a10=(a10+a11);
+  if (res[22]!=0) res[22][1]=a10;
+  a24=(a37*a24);
+  a53=(a18*a53);
+  a24=(a24-a53);
+  a33=(a45*a33);
+  a24=(a24-a33);
+  a49=(a41*a49);
+  a24=(a24+a49);
+  a49=(2.*a24);
+  a33=(a31*a32);
+  a53=(a28*a33);
+  a49=(a49-a53);
+  a53=(a03*a33);
+  a10=(a04*a33);
+  a53=(a53+a10);
+  a53=(a53/a05);
+  a53=(a53/a05);
+  a53=(a27*a53);
+  a10=(a38*a12);
+  a11=(a43*a32);
+  a10=(a10-a11);
+  a10=(a10/a05);
+  a10=(a10/a05);
+  a10=(a02*a10);
+  a11=(a42*a12);
+  a32=(a46*a32);
+  a11=(a11-a32);
+  a11=(a11/a05);
+  a11=(a11/a05);
+  a11=(a20*a11);
+  a10=(a10+a11);
+  a53=(a53-a10);
+  a12=(a31*a12);
+  a10=(a13*a12);
+  a11=(a03*a12);
+  a10=(a10-a11);
+  a10=(a10/a05);
+  a10=(a10/a05);
+  a10=(a14*a10);
+  a53=(a53-a10);
+  a49=(a49+a53);
+  a10=(a15*a12);
+  a49=(a49-a10);
+  if (res[22]!=0) res[22][2]=a49;
+  a28=(a28*a33);
+  a28=(a26*a28);
+  a24=(a24-a28);
+  a24=(a24+a53);
+  a15=(a15*a12);
+  a15=(a08*a15);
+  a24=(a24+a15);
+  if (res[22]!=0) res[22][3]=a24;
+  a24=0.;
+  if (res[22]!=0) res[22][4]=a24;
+  if (res[22]!=0) res[22][5]=a24;
+  if (res[22]!=0) res[22][6]=a24;
+  if (res[22]!=0) res[22][7]=a24;
+  a06=(a26*a06);
+  a21=(a08*a21);
+  a06=(a06+a21);
+  a21=(2.*a06);
+  a29=(a00*a29);
+  a29=(a29/a05);
+  a29=(a29/a05);
+  a29=(a02*a29);
+  a39=(a44*a39);
+  a39=(a39/a05);
+  a39=(a39/a05);
+  a39=(a20*a39);
+  a29=(a29+a39);
+  a21=(a21-a29);
+  if (res[23]!=0) res[23][0]=a21;
+  a06=(a06-a29);
+  if (res[23]!=0) res[23][1]=a06;
+  a48=(a48*a50);
+  a51=(a51*a57);
+  a48=(a48+a51);
+  a51=(2.*a48);
+  a55=(a44*a55);
+  a55=(a55/a05);
+  a55=(a55/a05);
+  a55=(a02*a55);
+  a58=(a00*a58);
+  a58=(a58/a05);
+  a58=(a58/a05);
+  a58=(a20*a58);
+  a55=(a55+a58);
+  a51=(a51-a55);
+  if (res[23]!=0) res[23][2]=a51;
+  a48=(a48-a55);
+  if (res[23]!=0) res[23][3]=a48;
+  if (res[23]!=0) res[23][4]=a24;
+  if (res[23]!=0) res[23][5]=a24;
+  if (res[23]!=0) res[23][6]=a24;
+  if (res[23]!=0) res[23][7]=a24;
+  a60=(a37*a60);
+  a36=(a18*a36);
+  a60=(a60+a36);
+  a64=(a45*a64);
+  a60=(a60+a64);
+  a34=(a41*a34);
+  a60=(a60+a34);
+  a34=(-a60);
+  a34=(2.*a34);
+  a64=arg[0]? arg[0][3] : 0;
+  a36=(a31*a00);
+  a24=(a64+a36);
+  a48=(a24*a69);
+  a34=(a34-a48);
+  a31=(a31*a44);
+  a48=arg[0]? arg[0][2] : 0;
+  a55=(a31-a48);
+  a51=(a55/a05);
+  a73=(a73*a48);
+  a73=(a73+a31);
+  a13=(a13*a73);
+  a31=(a03*a55);
+  a13=(a13-a31);
+  a13=(a13/a05);
+  a31=(a13/a05);
+  a51=(a51+a31);
+  a51=(a51/a05);
+  a13=(a13/a05);
+  a48=(a13/a05);
+  a51=(a51+a48);
+  a51=(a14*a51);
+  a58=arg[1]? arg[1][3] : 0;
+  a57=(a58*a59);
+  a50=(a00*a40);
+  a50=(a58+a50);
+  a61=(a44*a61);
+  a50=(a50+a61);
+  a50=(a50/a05);
+  a61=(a58*a05);
+  a43=(a43*a00);
+  a61=(a61+a43);
+  a38=(a38*a44);
+  a61=(a61+a38);
+  a61=(a61/a05);
+  a38=(a61/a05);
+  a50=(a50-a38);
+  a50=(a50/a05);
+  a61=(a61/a05);
+  a43=(a61/a05);
+  a50=(a50-a43);
+  a50=(a02*a50);
+  a57=(a57+a50);
+  a50=arg[1]? arg[1][2] : 0;
+  a40=(a44*a40);
+  a40=(a50-a40);
+  a74=(a00*a74);
+  a40=(a40+a74);
+  a40=(a40/a05);
+  a74=(a50*a05);
+  a42=(a42*a44);
+  a74=(a74+a42);
+  a46=(a46*a00);
+  a74=(a74+a46);
+  a74=(a74/a05);
+  a46=(a74/a05);
+  a40=(a40-a46);
+  a40=(a40/a05);
+  a74=(a74/a05);
+  a42=(a74/a05);
+  a40=(a40-a42);
+  a40=(a20*a40);
+  a57=(a57+a40);
+  a40=(a50*a63);
+  a57=(a57+a40);
+  a40=(a24/a05);
+  a03=(a03*a24);
+  a64=(2.*a64);
+  a64=(a64+a36);
+  a04=(a04*a64);
+  a03=(a03+a04);
+  a03=(a03/a05);
+  a04=(a03/a05);
+  a40=(a40-a04);
+  a40=(a40/a05);
+  a03=(a03/a05);
+  a36=(a03/a05);
+  a40=(a40-a36);
+  a40=(a27*a40);
+  a57=(a57+a40);
+  a51=(a51-a57);
+  a34=(a34+a51);
+  a57=(a55*a65);
+  a34=(a34+a57);
+  if (res[24]!=0) res[24][0]=a34;
+  a34=(a64*a69);
+  a34=(a26*a34);
+  a60=(a60+a34);
+  a51=(a51-a60);
+  a60=(a73*a65);
+  a60=(a08*a60);
+  a51=(a51-a60);
+  if (res[24]!=0) res[24][1]=a51;
+  a71=(a37*a71);
+  a56=(a18*a56);
+  a71=(a71+a56);
+  a66=(a45*a66);
+  a71=(a71+a66);
+  a30=(a41*a30);
+  a71=(a71+a30);
+  a30=(-a71);
+  a30=(2.*a30);
+  a66=(a24*a69);
+  a30=(a30-a66);
+  a59=(a58*a59);
+  a66=(a00*a18);
+  a66=(a58+a66);
+  a56=(a44*a37);
+  a66=(a66+a56);
+  a66=(a66/a05);
+  a66=(a66-a38);
+  a66=(a66/a05);
+  a66=(a66-a43);
+  a02=(a02*a66);
+  a59=(a59+a02);
+  a44=(a44*a41);
+  a44=(a50+a44);
+  a00=(a00*a45);
+  a44=(a44+a00);
+  a44=(a44/a05);
+  a44=(a44-a46);
+  a44=(a44/a05);
+  a44=(a44-a42);
+  a20=(a20*a44);
+  a59=(a59+a20);
+  a63=(a50*a63);
+  a59=(a59+a63);
+  a63=(a26*a64);
+  a63=(a63/a05);
+  a63=(a63-a04);
+  a63=(a63/a05);
+  a63=(a63-a36);
+  a27=(a27*a63);
+  a59=(a59+a27);
+  a27=(a08*a73);
+  a27=(a27/a05);
+  a27=(a27-a31);
+  a27=(a27/a05);
+  a27=(a27-a48);
+  a14=(a14*a27);
+  a59=(a59+a14);
+  a30=(a30-a59);
+  a14=(a55*a65);
+  a30=(a30+a14);
+  if (res[24]!=0) res[24][2]=a30;
+  a69=(a64*a69);
+  a69=(a26*a69);
+  a71=(a71+a69);
+  a71=(a71+a59);
+  a65=(a73*a65);
+  a65=(a08*a65);
+  a71=(a71+a65);
+  a71=(-a71);
+  if (res[24]!=0) res[24][3]=a71;
+  a55=(a55/a05);
+  a55=(a13+a55);
+  a55=(-a55);
+  if (res[31]!=0) res[31][0]=a55;
+  a73=(a73/a05);
+  a08=(a08*a73);
+  a08=(a08-a13);
+  if (res[31]!=0) res[31][1]=a08;
+  a24=(a24/a05);
+  a24=(a24-a03);
+  if (res[31]!=0) res[31][2]=a24;
+  a64=(a64/a05);
+  a26=(a26*a64);
+  a26=(a26-a03);
+  if (res[31]!=0) res[31][3]=a26;
+  a45=(a45*a09);
+  a41=(a41*a70);
+  a45=(a45+a41);
+  a41=(2.*a45);
+  a50=(a50/a05);
+  a50=(a50-a74);
+  a41=(a41+a50);
+  if (res[32]!=0) res[32][0]=a41;
+  a45=(a45+a50);
+  if (res[32]!=0) res[32][1]=a45;
+  a37=(a37*a47);
+  a18=(a18*a16);
+  a37=(a37+a18);
+  a18=(2.*a37);
+  a58=(a58/a05);
+  a58=(a58-a61);
+  a18=(a18+a58);
+  if (res[32]!=0) res[32][2]=a18;
+  a37=(a37+a58);
+  if (res[32]!=0) res[32][3]=a37;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f33(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_dm_points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_points_n_in(void) { return 14;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_dm_points_n_out(void) { return 33;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_dm_points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_body_pos";
+    case 4: return "out_body_vel";
+    case 5: return "out_com_pos";
+    case 6: return "out_com_vel";
+    case 7: return "adj_body_pos";
+    case 8: return "adj_body_vel";
+    case 9: return "adj_com_pos";
+    case 10: return "adj_com_vel";
+    case 11: return "out_adj_q";
+    case 12: return "out_adj_qdot";
+    case 13: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_dm_points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_q_q";
+    case 1: return "jac_adj_q_qdot";
+    case 2: return "jac_adj_q_params";
+    case 3: return "jac_adj_q_out_body_pos";
+    case 4: return "jac_adj_q_out_body_vel";
+    case 5: return "jac_adj_q_out_com_pos";
+    case 6: return "jac_adj_q_out_com_vel";
+    case 7: return "jac_adj_q_adj_body_pos";
+    case 8: return "jac_adj_q_adj_body_vel";
+    case 9: return "jac_adj_q_adj_com_pos";
+    case 10: return "jac_adj_q_adj_com_vel";
+    case 11: return "jac_adj_qdot_q";
+    case 12: return "jac_adj_qdot_qdot";
+    case 13: return "jac_adj_qdot_params";
+    case 14: return "jac_adj_qdot_out_body_pos";
+    case 15: return "jac_adj_qdot_out_body_vel";
+    case 16: return "jac_adj_qdot_out_com_pos";
+    case 17: return "jac_adj_qdot_out_com_vel";
+    case 18: return "jac_adj_qdot_adj_body_pos";
+    case 19: return "jac_adj_qdot_adj_body_vel";
+    case 20: return "jac_adj_qdot_adj_com_pos";
+    case 21: return "jac_adj_qdot_adj_com_vel";
+    case 22: return "jac_adj_params_q";
+    case 23: return "jac_adj_params_qdot";
+    case 24: return "jac_adj_params_params";
+    case 25: return "jac_adj_params_out_body_pos";
+    case 26: return "jac_adj_params_out_body_vel";
+    case 27: return "jac_adj_params_out_com_pos";
+    case 28: return "jac_adj_params_out_com_vel";
+    case 29: return "jac_adj_params_adj_body_pos";
+    case 30: return "jac_adj_params_adj_body_vel";
+    case 31: return "jac_adj_params_adj_com_pos";
+    case 32: return "jac_adj_params_adj_com_vel";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s86;
+    case 8: return casadi_s86;
+    case 9: return casadi_s86;
+    case 10: return casadi_s86;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s13;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_dm_points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s18;
+    case 1: return casadi_s18;
+    case 2: return casadi_s94;
+    case 3: return casadi_s95;
+    case 4: return casadi_s95;
+    case 5: return casadi_s95;
+    case 6: return casadi_s95;
+    case 7: return casadi_s96;
+    case 8: return casadi_s97;
+    case 9: return casadi_s96;
+    case 10: return casadi_s97;
+    case 11: return casadi_s18;
+    case 12: return casadi_s3;
+    case 13: return casadi_s83;
+    case 14: return casadi_s95;
+    case 15: return casadi_s95;
+    case 16: return casadi_s95;
+    case 17: return casadi_s95;
+    case 18: return casadi_s95;
+    case 19: return casadi_s96;
+    case 20: return casadi_s95;
+    case 21: return casadi_s96;
+    case 22: return casadi_s98;
+    case 23: return casadi_s98;
+    case 24: return casadi_s99;
+    case 25: return casadi_s100;
+    case 26: return casadi_s100;
+    case 27: return casadi_s100;
+    case 28: return casadi_s100;
+    case 29: return casadi_s100;
+    case 30: return casadi_s100;
+    case 31: return casadi_s101;
+    case 32: return casadi_s101;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14;
+  if (sz_res) *sz_res = 33;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 14*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 33*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],adj_body_pos[2],adj_body_vel[2],adj_com_pos[2],adj_com_vel[2],out_adj_q[4x1,0nz],out_adj_qdot[4x1,0nz],out_adj_params[8x1,0nz],fwd_q[4],fwd_qdot[4],fwd_params[8],fwd_out_body_pos[2x1,0nz],fwd_out_body_vel[2x1,0nz],fwd_out_com_pos[2x1,0nz],fwd_out_com_vel[2x1,0nz],fwd_adj_body_pos[2],fwd_adj_body_vel[2],fwd_adj_com_pos[2],fwd_adj_com_vel[2])->(fwd_adj_q[4],fwd_adj_qdot[4],fwd_adj_params[8]) */
+static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  a00=arg[2]? arg[2][1] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=(2.*a01);
+  a02=(a00+a02);
+  a03=arg[0]? arg[0][1] : 0;
+  a04=sin(a03);
+  a05=arg[10]? arg[10][1] : 0;
+  a06=(a01+a00);
+  a07=(a05/a06);
+  a08=(a04*a07);
+  a09=(a02*a08);
+  a10=-5.0000000000000000e-01;
+  a11=arg[15]? arg[15][1] : 0;
+  a12=(a10*a11);
+  a13=(a09*a12);
+  a14=arg[1]? arg[1][1] : 0;
+  a15=(a10*a14);
+  a16=arg[16]? arg[16][1] : 0;
+  a17=arg[16]? arg[16][0] : 0;
+  a18=(2.*a17);
+  a18=(a16+a18);
+  a19=(a08*a18);
+  a20=cos(a03);
+  a21=arg[14]? arg[14][1] : 0;
+  a20=(a20*a21);
+  a22=(a07*a20);
+  a23=arg[24]? arg[24][1] : 0;
+  a24=(a23/a06);
+  a25=(a07/a06);
+  a26=(a17+a16);
+  a25=(a25*a26);
+  a24=(a24-a25);
+  a25=(a04*a24);
+  a22=(a22+a25);
+  a25=(a02*a22);
+  a19=(a19+a25);
+  a25=(a15*a19);
+  a13=(a13+a25);
+  a25=cos(a03);
+  a27=arg[10]? arg[10][0] : 0;
+  a28=(a27/a06);
+  a29=(a25*a28);
+  a30=(a02*a29);
+  a31=(a10*a11);
+  a32=(a30*a31);
+  a33=(a10*a14);
+  a34=(a29*a18);
+  a35=arg[24]? arg[24][0] : 0;
+  a36=(a35/a06);
+  a37=(a28/a06);
+  a37=(a37*a26);
+  a36=(a36-a37);
+  a37=(a25*a36);
+  a38=sin(a03);
+  a38=(a38*a21);
+  a39=(a28*a38);
+  a37=(a37-a39);
+  a39=(a02*a37);
+  a34=(a34+a39);
+  a39=(a33*a34);
+  a32=(a32+a39);
+  a13=(a13+a32);
+  a32=(a10*a00);
+  a39=arg[9]? arg[9][0] : 0;
+  a40=(a39/a06);
+  a41=(a32*a40);
+  a42=(a01*a40);
+  a41=(a41-a42);
+  a42=(a41*a20);
+  a43=(a10*a16);
+  a44=(a40*a43);
+  a45=arg[23]? arg[23][0] : 0;
+  a46=(a45/a06);
+  a47=(a40/a06);
+  a47=(a47*a26);
+  a46=(a46-a47);
+  a47=(a32*a46);
+  a44=(a44+a47);
+  a47=(a40*a17);
+  a48=(a01*a46);
+  a47=(a47+a48);
+  a48=(a44-a47);
+  a49=(a04*a48);
+  a42=(a42+a49);
+  a13=(a13+a42);
+  a42=arg[8]? arg[8][1] : 0;
+  a49=(a04*a42);
+  a50=(a49*a11);
+  a51=(a42*a20);
+  a52=arg[22]? arg[22][1] : 0;
+  a53=(a04*a52);
+  a51=(a51+a53);
+  a53=(a14*a51);
+  a50=(a50+a53);
+  a13=(a13-a50);
+  a50=arg[8]? arg[8][0] : 0;
+  a53=(a25*a50);
+  a54=(a53*a11);
+  a55=arg[22]? arg[22][0] : 0;
+  a56=(a25*a55);
+  a57=(a50*a38);
+  a56=(a56-a57);
+  a57=(a14*a56);
+  a54=(a54+a57);
+  a13=(a13-a54);
+  a54=arg[9]? arg[9][1] : 0;
+  a57=(a54/a06);
+  a58=5.0000000000000000e-01;
+  a16=(a58*a16);
+  a59=(a57*a16);
+  a00=(a58*a00);
+  a60=arg[23]? arg[23][1] : 0;
+  a61=(a60/a06);
+  a62=(a57/a06);
+  a62=(a62*a26);
+  a61=(a61-a62);
+  a62=(a00*a61);
+  a59=(a59+a62);
+  a62=(a57*a17);
+  a63=(a01*a61);
+  a62=(a62+a63);
+  a63=arg[21]? arg[21][1] : 0;
+  a62=(a62+a63);
+  a63=(a59+a62);
+  a64=(a25*a63);
+  a65=(a00*a57);
+  a66=(a01*a57);
+  a67=arg[7]? arg[7][1] : 0;
+  a66=(a66+a67);
+  a65=(a65+a66);
+  a66=(a65*a38);
+  a64=(a64-a66);
+  a13=(a13+a64);
+  a64=arg[7]? arg[7][0] : 0;
+  a66=(a64*a20);
+  a67=arg[21]? arg[21][0] : 0;
+  a68=(a04*a67);
+  a66=(a66+a68);
+  a13=(a13-a66);
+  if (res[0]!=0) res[0][0]=a13;
+  a13=cos(a03);
+  a66=arg[0]? arg[0][0] : 0;
+  a12=(a66*a12);
+  a68=arg[14]? arg[14][0] : 0;
+  a69=(a15*a68);
+  a12=(a12+a69);
+  a69=(a02*a12);
+  a15=(a15*a66);
+  a70=(a15*a18);
+  a69=(a69+a70);
+  a70=(a07*a69);
+  a71=(a15*a02);
+  a72=(a71*a24);
+  a70=(a70+a72);
+  a72=arg[15]? arg[15][0] : 0;
+  a73=(a10*a72);
+  a74=(a02*a73);
+  a75=arg[1]? arg[1][0] : 0;
+  a76=(a10*a75);
+  a77=(a76*a18);
+  a74=(a74+a77);
+  a77=(a28*a74);
+  a78=(a76*a02);
+  a79=(a78*a36);
+  a77=(a77+a79);
+  a70=(a70+a77);
+  a77=(a41*a68);
+  a48=(a66*a48);
+  a77=(a77+a48);
+  a70=(a70+a77);
+  a77=(a66*a11);
+  a48=(a14*a68);
+  a77=(a77+a48);
+  a77=(a42*a77);
+  a48=(a14*a66);
+  a79=(a48*a52);
+  a77=(a77+a79);
+  a70=(a70-a77);
+  a77=(a50*a72);
+  a79=(a75*a55);
+  a77=(a77+a79);
+  a70=(a70-a77);
+  a77=(a64*a68);
+  a79=(a66*a67);
+  a77=(a77+a79);
+  a70=(a70-a77);
+  a13=(a13*a70);
+  a70=(a71*a07);
+  a77=(a78*a28);
+  a70=(a70+a77);
+  a41=(a66*a41);
+  a70=(a70+a41);
+  a48=(a48*a42);
+  a70=(a70-a48);
+  a48=(a75*a50);
+  a70=(a70-a48);
+  a64=(a66*a64);
+  a70=(a70-a64);
+  a64=sin(a03);
+  a64=(a64*a21);
+  a70=(a70*a64);
+  a13=(a13-a70);
+  a70=(a58*a75);
+  a64=(a70*a02);
+  a48=(a64*a07);
+  a41=(a33*a66);
+  a77=(a41*a02);
+  a79=(a77*a28);
+  a48=(a48+a79);
+  a79=(a75*a42);
+  a48=(a48+a79);
+  a79=(a14*a66);
+  a80=(a79*a50);
+  a48=(a48-a80);
+  a80=(a66*a65);
+  a48=(a48+a80);
+  a80=cos(a03);
+  a80=(a80*a21);
+  a48=(a48*a80);
+  a03=sin(a03);
+  a80=(a58*a72);
+  a21=(a02*a80);
+  a81=(a70*a18);
+  a21=(a21+a81);
+  a81=(a07*a21);
+  a82=(a64*a24);
+  a81=(a81+a82);
+  a31=(a66*a31);
+  a33=(a33*a68);
+  a31=(a31+a33);
+  a33=(a02*a31);
+  a82=(a41*a18);
+  a33=(a33+a82);
+  a82=(a28*a33);
+  a83=(a77*a36);
+  a82=(a82+a83);
+  a81=(a81+a82);
+  a72=(a42*a72);
+  a75=(a75*a52);
+  a72=(a72+a75);
+  a81=(a81+a72);
+  a11=(a66*a11);
+  a14=(a14*a68);
+  a11=(a11+a14);
+  a11=(a50*a11);
+  a79=(a79*a55);
+  a11=(a11+a79);
+  a81=(a81-a11);
+  a65=(a65*a68);
+  a63=(a66*a63);
+  a65=(a65+a63);
+  a81=(a81+a65);
+  a03=(a03*a81);
+  a48=(a48+a03);
+  a13=(a13-a48);
+  if (res[0]!=0) res[0][1]=a13;
+  a13=-2.;
+  a44=(a13*a44);
+  a47=(a47+a44);
+  a47=(a47+a67);
+  if (res[0]!=0) res[0][2]=a47;
+  a59=(2.*a59);
+  a59=(a59+a62);
+  if (res[0]!=0) res[0][3]=a59;
+  a59=(a25*a07);
+  a62=(a59*a18);
+  a47=(a25*a24);
+  a67=(a07*a38);
+  a47=(a47-a67);
+  a67=(a02*a47);
+  a62=(a62+a67);
+  a62=(a58*a62);
+  a67=(a04*a28);
+  a18=(a67*a18);
+  a44=(a28*a20);
+  a48=(a04*a36);
+  a44=(a44+a48);
+  a02=(a02*a44);
+  a18=(a18+a02);
+  a18=(a10*a18);
+  a62=(a62+a18);
+  a18=(a25*a52);
+  a42=(a42*a38);
+  a18=(a18-a42);
+  a62=(a62+a18);
+  a50=(a50*a20);
+  a18=(a04*a55);
+  a50=(a50+a18);
+  a62=(a62-a50);
+  if (res[1]!=0) res[1][0]=a62;
+  a09=(a09*a68);
+  a19=(a66*a19);
+  a09=(a09+a19);
+  a09=(a10*a09);
+  a30=(a30*a68);
+  a34=(a66*a34);
+  a30=(a30+a34);
+  a30=(a10*a30);
+  a09=(a09+a30);
+  a49=(a49*a68);
+  a51=(a66*a51);
+  a49=(a49+a51);
+  a09=(a09-a49);
+  a53=(a53*a68);
+  a56=(a66*a56);
+  a53=(a53+a56);
+  a09=(a09-a53);
+  if (res[1]!=0) res[1][1]=a09;
+  a55=(a35+a55);
+  if (res[1]!=0) res[1][2]=a55;
+  a52=(a23+a52);
+  if (res[1]!=0) res[1][3]=a52;
+  a08=(a08*a12);
+  a15=(a15*a22);
+  a08=(a08+a15);
+  a59=(a59*a80);
+  a70=(a70*a47);
+  a59=(a59+a70);
+  a08=(a08+a59);
+  a29=(a29*a31);
+  a41=(a41*a37);
+  a29=(a29+a41);
+  a08=(a08+a29);
+  a67=(a67*a73);
+  a76=(a76*a44);
+  a67=(a67+a76);
+  a08=(a08+a67);
+  a67=(2.*a08);
+  a76=arg[14]? arg[14][3] : 0;
+  a44=(a25*a68);
+  a73=(a66*a38);
+  a44=(a44-a73);
+  a73=(a76+a44);
+  a29=(a57*a73);
+  a41=arg[0]? arg[0][3] : 0;
+  a37=(a66*a25);
+  a31=(a41+a37);
+  a59=(a31*a61);
+  a29=(a29+a59);
+  a67=(a67+a29);
+  a29=arg[15]? arg[15][3] : 0;
+  a07=(a07*a29);
+  a59=arg[1]? arg[1][3] : 0;
+  a24=(a59*a24);
+  a07=(a07+a24);
+  a29=(a06*a29);
+  a24=(a59*a26);
+  a29=(a29+a24);
+  a21=(a25*a21);
+  a24=(a64*a38);
+  a21=(a21-a24);
+  a29=(a29+a21);
+  a69=(a04*a69);
+  a21=(a71*a20);
+  a69=(a69+a21);
+  a29=(a29+a69);
+  a29=(a29/a06);
+  a59=(a59*a06);
+  a64=(a64*a25);
+  a59=(a59+a64);
+  a71=(a71*a04);
+  a59=(a59+a71);
+  a59=(a59/a06);
+  a71=(a59/a06);
+  a71=(a71*a26);
+  a29=(a29-a71);
+  a29=(a29/a06);
+  a59=(a59/a06);
+  a71=(a59/a06);
+  a71=(a71*a26);
+  a29=(a29-a71);
+  a05=(a05*a29);
+  a59=(a59*a23);
+  a05=(a05+a59);
+  a07=(a07-a05);
+  a05=arg[15]? arg[15][2] : 0;
+  a59=(a06*a05);
+  a23=arg[1]? arg[1][2] : 0;
+  a29=(a23*a26);
+  a59=(a59+a29);
+  a74=(a04*a74);
+  a29=(a78*a20);
+  a74=(a74+a29);
+  a59=(a59+a74);
+  a33=(a25*a33);
+  a38=(a77*a38);
+  a33=(a33-a38);
+  a59=(a59+a33);
+  a59=(a59/a06);
+  a33=(a23*a06);
+  a78=(a78*a04);
+  a33=(a33+a78);
+  a77=(a77*a25);
+  a33=(a33+a77);
+  a33=(a33/a06);
+  a77=(a33/a06);
+  a77=(a77*a26);
+  a59=(a59-a77);
+  a59=(a59/a06);
+  a33=(a33/a06);
+  a77=(a33/a06);
+  a77=(a77*a26);
+  a59=(a59-a77);
+  a27=(a27*a59);
+  a33=(a33*a35);
+  a27=(a27+a33);
+  a07=(a07-a27);
+  a28=(a28*a05);
+  a23=(a23*a36);
+  a28=(a28+a23);
+  a07=(a07+a28);
+  a28=(a31*a17);
+  a73=(a01*a73);
+  a28=(a28+a73);
+  a41=(2.*a41);
+  a41=(a41+a37);
+  a16=(a41*a16);
+  a76=(2.*a76);
+  a76=(a76+a44);
+  a44=(a00*a76);
+  a16=(a16+a44);
+  a28=(a28+a16);
+  a28=(a28/a06);
+  a31=(a01*a31);
+  a00=(a00*a41);
+  a31=(a31+a00);
+  a31=(a31/a06);
+  a00=(a31/a06);
+  a00=(a00*a26);
+  a28=(a28-a00);
+  a28=(a28/a06);
+  a31=(a31/a06);
+  a00=(a31/a06);
+  a00=(a00*a26);
+  a28=(a28-a00);
+  a54=(a54*a28);
+  a31=(a31*a60);
+  a54=(a54+a31);
+  a07=(a07-a54);
+  a54=arg[0]? arg[0][2] : 0;
+  a31=(a13*a54);
+  a60=(a66*a04);
+  a31=(a31+a60);
+  a43=(a31*a43);
+  a28=arg[14]? arg[14][2] : 0;
+  a13=(a13*a28);
+  a04=(a04*a68);
+  a66=(a66*a20);
+  a04=(a04+a66);
+  a13=(a13+a04);
+  a66=(a32*a13);
+  a43=(a43+a66);
+  a60=(a60-a54);
+  a17=(a60*a17);
+  a04=(a04-a28);
+  a28=(a01*a04);
+  a17=(a17+a28);
+  a43=(a43-a17);
+  a43=(a43/a06);
+  a32=(a32*a31);
+  a01=(a01*a60);
+  a32=(a32-a01);
+  a32=(a32/a06);
+  a01=(a32/a06);
+  a01=(a01*a26);
+  a43=(a43-a01);
+  a43=(a43/a06);
+  a32=(a32/a06);
+  a06=(a32/a06);
+  a06=(a06*a26);
+  a43=(a43-a06);
+  a39=(a39*a43);
+  a32=(a32*a45);
+  a39=(a39+a32);
+  a07=(a07-a39);
+  a67=(a67+a07);
+  a04=(a40*a04);
+  a60=(a60*a46);
+  a04=(a04+a60);
+  a67=(a67-a04);
+  if (res[2]!=0) res[2][0]=a67;
+  a57=(a57*a76);
+  a41=(a41*a61);
+  a57=(a57+a41);
+  a58=(a58*a57);
+  a08=(a08+a58);
+  a08=(a08+a07);
+  a40=(a40*a13);
+  a31=(a31*a46);
+  a40=(a40+a31);
+  a10=(a10*a40);
+  a08=(a08+a10);
+  if (res[2]!=0) res[2][1]=a08;
+  a08=0.;
+  if (res[2]!=0) res[2][2]=a08;
+  if (res[2]!=0) res[2][3]=a08;
+  if (res[2]!=0) res[2][4]=a08;
+  if (res[2]!=0) res[2][5]=a08;
+  if (res[2]!=0) res[2][6]=a08;
+  if (res[2]!=0) res[2][7]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f34(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_dm_points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_points_n_in(void) { return 25;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_dm_points_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_dm_points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_body_pos";
+    case 4: return "out_body_vel";
+    case 5: return "out_com_pos";
+    case 6: return "out_com_vel";
+    case 7: return "adj_body_pos";
+    case 8: return "adj_body_vel";
+    case 9: return "adj_com_pos";
+    case 10: return "adj_com_vel";
+    case 11: return "out_adj_q";
+    case 12: return "out_adj_qdot";
+    case 13: return "out_adj_params";
+    case 14: return "fwd_q";
+    case 15: return "fwd_qdot";
+    case 16: return "fwd_params";
+    case 17: return "fwd_out_body_pos";
+    case 18: return "fwd_out_body_vel";
+    case 19: return "fwd_out_com_pos";
+    case 20: return "fwd_out_com_vel";
+    case 21: return "fwd_adj_body_pos";
+    case 22: return "fwd_adj_body_vel";
+    case 23: return "fwd_adj_com_pos";
+    case 24: return "fwd_adj_com_vel";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_dm_points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_q";
+    case 1: return "fwd_adj_qdot";
+    case 2: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s86;
+    case 8: return casadi_s86;
+    case 9: return casadi_s86;
+    case 10: return casadi_s86;
+    case 11: return casadi_s4;
+    case 12: return casadi_s4;
+    case 13: return casadi_s13;
+    case 14: return casadi_s0;
+    case 15: return casadi_s0;
+    case 16: return casadi_s1;
+    case 17: return casadi_s87;
+    case 18: return casadi_s87;
+    case 19: return casadi_s87;
+    case 20: return casadi_s87;
+    case 21: return casadi_s86;
+    case 22: return casadi_s86;
+    case 23: return casadi_s86;
+    case 24: return casadi_s86;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_dm_points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 25;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 25*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_dm_points:(q[4],qdot[4],params[8],out_body_pos[2x1,0nz],out_body_vel[2x1,0nz],out_com_pos[2x1,0nz],out_com_vel[2x1,0nz],out_jac_body_pos_q[2x4,0nz],out_jac_body_pos_qdot[2x4,0nz],out_jac_body_pos_params[2x8,0nz],out_jac_body_vel_q[2x4,0nz],out_jac_body_vel_qdot[2x4,0nz],out_jac_body_vel_params[2x8,0nz],out_jac_com_pos_q[2x4,0nz],out_jac_com_pos_qdot[2x4,0nz],out_jac_com_pos_params[2x8,0nz],out_jac_com_vel_q[2x4,0nz],out_jac_com_vel_qdot[2x4,0nz],out_jac_com_vel_params[2x8,0nz])->(jac_jac_body_pos_q_q[8x4,6nz],jac_jac_body_pos_q_qdot[8x4,0nz],jac_jac_body_pos_q_params[8x8,0nz],jac_jac_body_pos_q_out_body_pos[8x2,0nz],jac_jac_body_pos_q_out_body_vel[8x2,0nz],jac_jac_body_pos_q_out_com_pos[8x2,0nz],jac_jac_body_pos_q_out_com_vel[8x2,0nz],jac_jac_body_pos_qdot_q[8x4,0nz],jac_jac_body_pos_qdot_qdot[8x4,0nz],jac_jac_body_pos_qdot_params[8x8,0nz],jac_jac_body_pos_qdot_out_body_pos[8x2,0nz],jac_jac_body_pos_qdot_out_body_vel[8x2,0nz],jac_jac_body_pos_qdot_out_com_pos[8x2,0nz],jac_jac_body_pos_qdot_out_com_vel[8x2,0nz],jac_jac_body_pos_params_q[16x4,0nz],jac_jac_body_pos_params_qdot[16x4,0nz],jac_jac_body_pos_params_params[16x8,0nz],jac_jac_body_pos_params_out_body_pos[16x2,0nz],jac_jac_body_pos_params_out_body_vel[16x2,0nz],jac_jac_body_pos_params_out_com_pos[16x2,0nz],jac_jac_body_pos_params_out_com_vel[16x2,0nz],jac_jac_body_vel_q_q[8x4,6nz],jac_jac_body_vel_q_qdot[8x4,6nz],jac_jac_body_vel_q_params[8x8,0nz],jac_jac_body_vel_q_out_body_pos[8x2,0nz],jac_jac_body_vel_q_out_body_vel[8x2,0nz],jac_jac_body_vel_q_out_com_pos[8x2,0nz],jac_jac_body_vel_q_out_com_vel[8x2,0nz],jac_jac_body_vel_qdot_q[8x4,6nz],jac_jac_body_vel_qdot_qdot[8x4,0nz],jac_jac_body_vel_qdot_params[8x8,0nz],jac_jac_body_vel_qdot_out_body_pos[8x2,0nz],jac_jac_body_vel_qdot_out_body_vel[8x2,0nz],jac_jac_body_vel_qdot_out_com_pos[8x2,0nz],jac_jac_body_vel_qdot_out_com_vel[8x2,0nz],jac_jac_body_vel_params_q[16x4,0nz],jac_jac_body_vel_params_qdot[16x4,0nz],jac_jac_body_vel_params_params[16x8,0nz],jac_jac_body_vel_params_out_body_pos[16x2,0nz],jac_jac_body_vel_params_out_body_vel[16x2,0nz],jac_jac_body_vel_params_out_com_pos[16x2,0nz],jac_jac_body_vel_params_out_com_vel[16x2,0nz],jac_jac_com_pos_q_q[8x4,6nz],jac_jac_com_pos_q_qdot[8x4,0nz],jac_jac_com_pos_q_params[8x8,8nz],jac_jac_com_pos_q_out_body_pos[8x2,0nz],jac_jac_com_pos_q_out_body_vel[8x2,0nz],jac_jac_com_pos_q_out_com_pos[8x2,0nz],jac_jac_com_pos_q_out_com_vel[8x2,0nz],jac_jac_com_pos_qdot_q[8x4,0nz],jac_jac_com_pos_qdot_qdot[8x4,0nz],jac_jac_com_pos_qdot_params[8x8,0nz],jac_jac_com_pos_qdot_out_body_pos[8x2,0nz],jac_jac_com_pos_qdot_out_body_vel[8x2,0nz],jac_jac_com_pos_qdot_out_com_pos[8x2,0nz],jac_jac_com_pos_qdot_out_com_vel[8x2,0nz],jac_jac_com_pos_params_q[16x4,12nz],jac_jac_com_pos_params_qdot[16x4,0nz],jac_jac_com_pos_params_params[16x8,8nz],jac_jac_com_pos_params_out_body_pos[16x2,0nz],jac_jac_com_pos_params_out_body_vel[16x2,0nz],jac_jac_com_pos_params_out_com_pos[16x2,0nz],jac_jac_com_pos_params_out_com_vel[16x2,0nz],jac_jac_com_vel_q_q[8x4,6nz],jac_jac_com_vel_q_qdot[8x4,6nz],jac_jac_com_vel_q_params[8x8,8nz],jac_jac_com_vel_q_out_body_pos[8x2,0nz],jac_jac_com_vel_q_out_body_vel[8x2,0nz],jac_jac_com_vel_q_out_com_pos[8x2,0nz],jac_jac_com_vel_q_out_com_vel[8x2,0nz],jac_jac_com_vel_qdot_q[8x4,6nz],jac_jac_com_vel_qdot_qdot[8x4,0nz],jac_jac_com_vel_qdot_params[8x8,8nz],jac_jac_com_vel_qdot_out_body_pos[8x2,0nz],jac_jac_com_vel_qdot_out_body_vel[8x2,0nz],jac_jac_com_vel_qdot_out_com_pos[8x2,0nz],jac_jac_com_vel_qdot_out_com_vel[8x2,0nz],jac_jac_com_vel_params_q[16x4,8nz],jac_jac_com_vel_params_qdot[16x4,12nz],jac_jac_com_vel_params_params[16x8,8nz],jac_jac_com_vel_params_out_body_pos[16x2,0nz],jac_jac_com_vel_params_out_body_vel[16x2,0nz],jac_jac_com_vel_params_out_com_pos[16x2,0nz],jac_jac_com_vel_params_out_com_vel[16x2,0nz]) */
+static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39;
+  a00=arg[0]? arg[0][1] : 0;
+  a01=cos(a00);
+  a02=(-a01);
+  if (res[0]!=0) res[0][0]=a02;
+  a02=sin(a00);
+  a03=(-a02);
+  if (res[0]!=0) res[0][1]=a03;
+  a03=cos(a00);
+  a04=(-a03);
+  if (res[0]!=0) res[0][2]=a04;
+  a04=sin(a00);
+  a05=(-a04);
+  if (res[0]!=0) res[0][3]=a05;
+  a06=arg[0]? arg[0][0] : 0;
+  a07=sin(a00);
+  a08=(a06*a07);
+  if (res[0]!=0) res[0][4]=a08;
+  a08=cos(a00);
+  a09=(a06*a08);
+  a10=(-a09);
+  if (res[0]!=0) res[0][5]=a10;
+  a10=arg[1]? arg[1][1] : 0;
+  a11=(a02*a10);
+  if (res[21]!=0) res[21][0]=a11;
+  a11=(a01*a10);
+  a11=(-a11);
+  if (res[21]!=0) res[21][1]=a11;
+  a11=(a10*a04);
+  if (res[21]!=0) res[21][2]=a11;
+  a11=(a10*a03);
+  a11=(-a11);
+  if (res[21]!=0) res[21][3]=a11;
+  a11=(a10*a06);
+  a11=(a11*a08);
+  a12=arg[1]? arg[1][0] : 0;
+  a13=(a12*a07);
+  a11=(a11+a13);
+  if (res[21]!=0) res[21][4]=a11;
+  a11=(a12*a08);
+  a13=(a10*a06);
+  a13=(a13*a07);
+  a11=(a11-a13);
+  a11=(-a11);
+  if (res[21]!=0) res[21][5]=a11;
+  a11=(-a01);
+  if (res[22]!=0) res[22][0]=a11;
+  a11=(-a02);
+  if (res[22]!=0) res[22][1]=a11;
+  a11=cos(a00);
+  a13=(-a11);
+  if (res[22]!=0) res[22][2]=a13;
+  a00=sin(a00);
+  a13=(-a00);
+  if (res[22]!=0) res[22][3]=a13;
+  a13=(a02*a06);
+  if (res[22]!=0) res[22][4]=a13;
+  a13=(a01*a06);
+  a13=(-a13);
+  if (res[22]!=0) res[22][5]=a13;
+  a13=(-a11);
+  if (res[28]!=0) res[28][0]=a13;
+  a13=(-a00);
+  if (res[28]!=0) res[28][1]=a13;
+  a13=(-a03);
+  if (res[28]!=0) res[28][2]=a13;
+  if (res[28]!=0) res[28][3]=a05;
+  a05=(a06*a04);
+  if (res[28]!=0) res[28][4]=a05;
+  a05=(a06*a03);
+  a05=(-a05);
+  if (res[28]!=0) res[28][5]=a05;
+  a05=-5.0000000000000000e-01;
+  a13=arg[2]? arg[2][1] : 0;
+  a14=(a05*a13);
+  a15=(a14*a01);
+  a16=arg[2]? arg[2][0] : 0;
+  a17=(a16*a01);
+  a15=(a15-a17);
+  a17=(a16+a13);
+  a15=(a15/a17);
+  if (res[42]!=0) res[42][0]=a15;
+  a15=(a16*a02);
+  a18=5.0000000000000000e-01;
+  a19=(a18*a13);
+  a20=(a19*a02);
+  a15=(a15+a20);
+  a15=(a15/a17);
+  a15=(-a15);
+  if (res[42]!=0) res[42][1]=a15;
+  a15=(a14*a03);
+  a20=(a16*a03);
+  a15=(a15-a20);
+  a15=(a15/a17);
+  if (res[42]!=0) res[42][2]=a15;
+  a15=(a16*a04);
+  a20=(a19*a04);
+  a15=(a15+a20);
+  a15=(a15/a17);
+  a15=(-a15);
+  if (res[42]!=0) res[42][3]=a15;
+  a15=(a06*a07);
+  a20=(a16*a15);
+  a15=(a14*a15);
+  a20=(a20-a15);
+  a20=(a20/a17);
+  if (res[42]!=0) res[42][4]=a20;
+  a20=(a16*a09);
+  a09=(a19*a09);
+  a20=(a20+a09);
+  a20=(a20/a17);
+  a20=(-a20);
+  if (res[42]!=0) res[42][5]=a20;
+  a20=(a00/a17);
+  a09=(a14*a00);
+  a15=(a16*a00);
+  a09=(a09-a15);
+  a09=(a09/a17);
+  a09=(a09/a17);
+  a20=(a20+a09);
+  a20=(-a20);
+  if (res[44]!=0) res[44][0]=a20;
+  a20=(a11/a17);
+  a15=(a16*a11);
+  a21=(a19*a11);
+  a15=(a15+a21);
+  a15=(a15/a17);
+  a15=(a15/a17);
+  a20=(a20-a15);
+  if (res[44]!=0) res[44][1]=a20;
+  a20=(a06*a01);
+  a21=(a20/a17);
+  a22=(a14*a20);
+  a23=(a16*a20);
+  a22=(a22-a23);
+  a22=(a22/a17);
+  a22=(a22/a17);
+  a21=(a21+a22);
+  a21=(-a21);
+  if (res[44]!=0) res[44][2]=a21;
+  a21=(a06*a02);
+  a23=(a21/a17);
+  a24=(a16*a21);
+  a25=(a19*a21);
+  a24=(a24+a25);
+  a24=(a24/a17);
+  a24=(a24/a17);
+  a23=(a23-a24);
+  a23=(-a23);
+  if (res[44]!=0) res[44][3]=a23;
+  a23=(a05*a00);
+  a23=(a23/a17);
+  a23=(a23-a09);
+  if (res[44]!=0) res[44][4]=a23;
+  a23=(a18*a11);
+  a23=(a23/a17);
+  a23=(a23-a15);
+  if (res[44]!=0) res[44][5]=a23;
+  a20=(a05*a20);
+  a20=(a20/a17);
+  a20=(a20-a22);
+  if (res[44]!=0) res[44][6]=a20;
+  a21=(a18*a21);
+  a21=(a21/a17);
+  a21=(a21-a24);
+  a21=(-a21);
+  if (res[44]!=0) res[44][7]=a21;
+  a21=(a00/a17);
+  a24=(a14*a00);
+  a20=(a16*a00);
+  a24=(a24-a20);
+  a24=(a24/a17);
+  a24=(a24/a17);
+  a21=(a21+a24);
+  a21=(-a21);
+  if (res[56]!=0) res[56][0]=a21;
+  a21=(a11/a17);
+  a20=(a16*a11);
+  a22=(a19*a11);
+  a20=(a20+a22);
+  a20=(a20/a17);
+  a20=(a20/a17);
+  a21=(a21-a20);
+  if (res[56]!=0) res[56][1]=a21;
+  a21=(a05*a00);
+  a21=(a21/a17);
+  a21=(a21-a24);
+  if (res[56]!=0) res[56][2]=a21;
+  a21=(a18*a11);
+  a21=(a21/a17);
+  a21=(a21-a20);
+  if (res[56]!=0) res[56][3]=a21;
+  a21=(a06*a03);
+  a20=(a21/a17);
+  a24=(a14*a21);
+  a22=(a16*a21);
+  a24=(a24-a22);
+  a24=(a24/a17);
+  a24=(a24/a17);
+  a20=(a20+a24);
+  a20=(-a20);
+  if (res[56]!=0) res[56][4]=a20;
+  a20=(a06*a04);
+  a22=(a16*a20);
+  a23=(a19*a20);
+  a22=(a22+a23);
+  a22=(a22/a17);
+  a22=(a22/a17);
+  a23=(a20/a17);
+  a23=(a22-a23);
+  if (res[56]!=0) res[56][5]=a23;
+  a21=(a05*a21);
+  a21=(a21/a17);
+  a21=(a21-a24);
+  if (res[56]!=0) res[56][6]=a21;
+  a20=(a18*a20);
+  a20=(a20/a17);
+  a22=(a22-a20);
+  if (res[56]!=0) res[56][7]=a22;
+  a22=0.;
+  if (res[56]!=0) res[56][8]=a22;
+  if (res[56]!=0) res[56][9]=a22;
+  if (res[56]!=0) res[56][10]=a22;
+  if (res[56]!=0) res[56][11]=a22;
+  a20=(a06*a00);
+  a21=arg[0]? arg[0][2] : 0;
+  a24=(a20-a21);
+  a23=(a24/a17);
+  a23=(a23/a17);
+  a15=(a24/a17);
+  a09=-2.;
+  a09=(a09*a21);
+  a09=(a09+a20);
+  a14=(a14*a09);
+  a24=(a16*a24);
+  a14=(a14-a24);
+  a14=(a14/a17);
+  a24=(a14/a17);
+  a15=(a15+a24);
+  a15=(a15/a17);
+  a14=(a14/a17);
+  a14=(a14/a17);
+  a15=(a15+a14);
+  a20=(a23+a15);
+  if (res[58]!=0) res[58][0]=a20;
+  a20=arg[0]? arg[0][3] : 0;
+  a21=(a06*a11);
+  a25=(a20+a21);
+  a26=(a25/a17);
+  a26=(a26/a17);
+  a27=(a25/a17);
+  a25=(a16*a25);
+  a20=(2.*a20);
+  a20=(a20+a21);
+  a19=(a19*a20);
+  a25=(a25+a19);
+  a25=(a25/a17);
+  a19=(a25/a17);
+  a27=(a27-a19);
+  a27=(a27/a17);
+  a25=(a25/a17);
+  a25=(a25/a17);
+  a27=(a27-a25);
+  a21=(a26+a27);
+  a21=(-a21);
+  if (res[58]!=0) res[58][1]=a21;
+  a21=(a05*a09);
+  a21=(a21/a17);
+  a21=(a21/a17);
+  a15=(a15-a21);
+  if (res[58]!=0) res[58][2]=a15;
+  a15=(a18*a20);
+  a15=(a15/a17);
+  a15=(a15/a17);
+  a27=(a15+a27);
+  a27=(-a27);
+  if (res[58]!=0) res[58][3]=a27;
+  a09=(a05*a09);
+  a09=(a09/a17);
+  a09=(a09-a24);
+  a09=(a09/a17);
+  a09=(a09-a14);
+  a23=(a09-a23);
+  a23=(-a23);
+  if (res[58]!=0) res[58][4]=a23;
+  a20=(a18*a20);
+  a20=(a20/a17);
+  a20=(a20-a19);
+  a20=(a20/a17);
+  a20=(a20-a25);
+  a26=(a26+a20);
+  a26=(-a26);
+  if (res[58]!=0) res[58][5]=a26;
+  a21=(a21+a09);
+  a21=(-a21);
+  if (res[58]!=0) res[58][6]=a21;
+  a15=(a15+a20);
+  a15=(-a15);
+  if (res[58]!=0) res[58][7]=a15;
+  a16=(2.*a16);
+  a13=(a13+a16);
+  a16=(a05*a10);
+  a15=(a13*a16);
+  a20=(a02*a15);
+  a20=(a20/a17);
+  a20=(-a20);
+  if (res[63]!=0) res[63][0]=a20;
+  a20=(a05*a10);
+  a21=(a13*a20);
+  a09=(a01*a21);
+  a09=(a09/a17);
+  if (res[63]!=0) res[63][1]=a09;
+  a09=(a13*a16);
+  a26=(a09*a04);
+  a26=(a26/a17);
+  a26=(-a26);
+  if (res[63]!=0) res[63][2]=a26;
+  a26=(a13*a20);
+  a25=(a26*a03);
+  a25=(a25/a17);
+  if (res[63]!=0) res[63][3]=a25;
+  a25=(a05*a12);
+  a19=(a25*a13);
+  a23=(a19*a07);
+  a14=(a16*a06);
+  a24=(a14*a13);
+  a27=(a24*a08);
+  a23=(a23+a27);
+  a23=(a23/a17);
+  a23=(-a23);
+  if (res[63]!=0) res[63][4]=a23;
+  a23=(a20*a06);
+  a27=(a23*a13);
+  a07=(a27*a07);
+  a28=(a18*a12);
+  a29=(a28*a13);
+  a08=(a29*a08);
+  a07=(a07+a08);
+  a07=(a07/a17);
+  a07=(-a07);
+  if (res[63]!=0) res[63][5]=a07;
+  a07=(a05*a13);
+  a08=(a01*a07);
+  a08=(a08/a17);
+  if (res[64]!=0) res[64][0]=a08;
+  a08=(a18*a13);
+  a30=(a02*a08);
+  a30=(a30/a17);
+  a30=(-a30);
+  if (res[64]!=0) res[64][1]=a30;
+  a30=(a05*a13);
+  a30=(a11*a30);
+  a30=(a30/a17);
+  if (res[64]!=0) res[64][2]=a30;
+  a30=(a05*a13);
+  a30=(a00*a30);
+  a30=(a30/a17);
+  if (res[64]!=0) res[64][3]=a30;
+  a30=(a05*a06);
+  a31=(a13*a30);
+  a32=(a02*a31);
+  a32=(a32/a17);
+  a32=(-a32);
+  if (res[64]!=0) res[64][4]=a32;
+  a32=(a05*a06);
+  a33=(a13*a32);
+  a34=(a01*a33);
+  a34=(a34/a17);
+  if (res[64]!=0) res[64][5]=a34;
+  a34=(a11*a10);
+  a34=(a34/a17);
+  a09=(a11*a09);
+  a09=(a09/a17);
+  a09=(a09/a17);
+  a34=(a34+a09);
+  a34=(-a34);
+  if (res[65]!=0) res[65][0]=a34;
+  a34=(a00*a10);
+  a34=(a34/a17);
+  a26=(a00*a26);
+  a26=(a26/a17);
+  a26=(a26/a17);
+  a34=(a34+a26);
+  a34=(-a34);
+  if (res[65]!=0) res[65][1]=a34;
+  a34=(a01*a12);
+  a35=(2.*a14);
+  a36=(a02*a35);
+  a34=(a34+a36);
+  a34=(a34/a17);
+  a36=(a19*a01);
+  a37=(a24*a02);
+  a36=(a36-a37);
+  a36=(a36/a17);
+  a36=(a36/a17);
+  a34=(a34+a36);
+  a34=(-a34);
+  if (res[65]!=0) res[65][2]=a34;
+  a34=(2.*a23);
+  a37=(a01*a34);
+  a38=(a02*a12);
+  a37=(a37-a38);
+  a37=(a37/a17);
+  a38=(a27*a01);
+  a39=(a29*a02);
+  a38=(a38-a39);
+  a38=(a38/a17);
+  a38=(a38/a17);
+  a37=(a37-a38);
+  if (res[65]!=0) res[65][3]=a37;
+  a37=(a11*a16);
+  a37=(a37/a17);
+  a37=(a37-a09);
+  if (res[65]!=0) res[65][4]=a37;
+  a37=(a00*a20);
+  a37=(a37/a17);
+  a37=(a37-a26);
+  if (res[65]!=0) res[65][5]=a37;
+  a37=(a01*a25);
+  a26=(a02*a14);
+  a37=(a37-a26);
+  a37=(a37/a17);
+  a37=(a37-a36);
+  if (res[65]!=0) res[65][6]=a37;
+  a01=(a01*a23);
+  a02=(a02*a28);
+  a01=(a01-a02);
+  a01=(a01/a17);
+  a01=(a01-a38);
+  if (res[65]!=0) res[65][7]=a01;
+  a01=(a05*a13);
+  a01=(a11*a01);
+  a01=(a01/a17);
+  if (res[70]!=0) res[70][0]=a01;
+  a01=(a05*a13);
+  a01=(a00*a01);
+  a01=(a01/a17);
+  if (res[70]!=0) res[70][1]=a01;
+  a01=(a05*a13);
+  a38=(a01*a03);
+  a38=(a38/a17);
+  if (res[70]!=0) res[70][2]=a38;
+  a38=(a18*a13);
+  a02=(a38*a04);
+  a02=(a02/a17);
+  a02=(-a02);
+  if (res[70]!=0) res[70][3]=a02;
+  a02=(a05*a06);
+  a37=(a13*a02);
+  a36=(a37*a04);
+  a36=(a36/a17);
+  a36=(-a36);
+  if (res[70]!=0) res[70][4]=a36;
+  a36=(a05*a06);
+  a13=(a13*a36);
+  a26=(a13*a03);
+  a26=(a26/a17);
+  if (res[70]!=0) res[70][5]=a26;
+  a26=(a00/a17);
+  a01=(a00*a01);
+  a01=(a01/a17);
+  a01=(a01/a17);
+  a26=(a26+a01);
+  a26=(-a26);
+  if (res[72]!=0) res[72][0]=a26;
+  a26=(a11/a17);
+  a38=(a11*a38);
+  a38=(a38/a17);
+  a38=(a38/a17);
+  a26=(a26-a38);
+  if (res[72]!=0) res[72][1]=a26;
+  a26=(a11*a06);
+  a26=(a26/a17);
+  a37=(a11*a37);
+  a37=(a37/a17);
+  a37=(a37/a17);
+  a26=(a26+a37);
+  a26=(-a26);
+  if (res[72]!=0) res[72][2]=a26;
+  a26=(a00*a06);
+  a26=(a26/a17);
+  a13=(a00*a13);
+  a13=(a13/a17);
+  a13=(a13/a17);
+  a26=(a26+a13);
+  a26=(-a26);
+  if (res[72]!=0) res[72][3]=a26;
+  a26=(a05*a00);
+  a26=(a26/a17);
+  a26=(a26-a01);
+  if (res[72]!=0) res[72][4]=a26;
+  a26=(a18*a11);
+  a26=(a26/a17);
+  a26=(a26-a38);
+  if (res[72]!=0) res[72][5]=a26;
+  a02=(a11*a02);
+  a02=(a02/a17);
+  a02=(a02-a37);
+  if (res[72]!=0) res[72][6]=a02;
+  a36=(a00*a36);
+  a36=(a36/a17);
+  a36=(a36-a13);
+  if (res[72]!=0) res[72][7]=a36;
+  a36=(a11*a10);
+  a36=(a36/a17);
+  a15=(a11*a15);
+  a15=(a15/a17);
+  a15=(a15/a17);
+  a36=(a36+a15);
+  a36=(-a36);
+  if (res[77]!=0) res[77][0]=a36;
+  a10=(a00*a10);
+  a10=(a10/a17);
+  a21=(a00*a21);
+  a21=(a21/a17);
+  a21=(a21/a17);
+  a10=(a10+a21);
+  a10=(-a10);
+  if (res[77]!=0) res[77][1]=a10;
+  a16=(a11*a16);
+  a16=(a16/a17);
+  a16=(a16-a15);
+  if (res[77]!=0) res[77][2]=a16;
+  a20=(a00*a20);
+  a20=(a20/a17);
+  a20=(a20-a21);
+  if (res[77]!=0) res[77][3]=a20;
+  a20=(a12*a03);
+  a21=(2.*a14);
+  a16=(a21*a04);
+  a20=(a20+a16);
+  a20=(a20/a17);
+  a16=(a19*a03);
+  a15=(a24*a04);
+  a16=(a16-a15);
+  a16=(a16/a17);
+  a16=(a16/a17);
+  a20=(a20+a16);
+  a20=(-a20);
+  if (res[77]!=0) res[77][4]=a20;
+  a20=(2.*a23);
+  a15=(a20*a03);
+  a10=(a12*a04);
+  a15=(a15-a10);
+  a15=(a15/a17);
+  a10=(a27*a03);
+  a36=(a29*a04);
+  a10=(a10-a36);
+  a10=(a10/a17);
+  a10=(a10/a17);
+  a15=(a15-a10);
+  if (res[77]!=0) res[77][5]=a15;
+  a15=(a25*a03);
+  a36=(a14*a04);
+  a15=(a15-a36);
+  a15=(a15/a17);
+  a15=(a15-a16);
+  if (res[77]!=0) res[77][6]=a15;
+  a03=(a23*a03);
+  a04=(a28*a04);
+  a03=(a03-a04);
+  a03=(a03/a17);
+  a03=(a03-a10);
+  if (res[77]!=0) res[77][7]=a03;
+  a03=(a00/a17);
+  a07=(a00*a07);
+  a07=(a07/a17);
+  a07=(a07/a17);
+  a03=(a03+a07);
+  a03=(-a03);
+  if (res[78]!=0) res[78][0]=a03;
+  a03=(a11/a17);
+  a08=(a11*a08);
+  a08=(a08/a17);
+  a08=(a08/a17);
+  a03=(a03-a08);
+  if (res[78]!=0) res[78][1]=a03;
+  a05=(a05*a00);
+  a05=(a05/a17);
+  a05=(a05-a07);
+  if (res[78]!=0) res[78][2]=a05;
+  a18=(a18*a11);
+  a18=(a18/a17);
+  a18=(a18-a08);
+  if (res[78]!=0) res[78][3]=a18;
+  a18=(a11*a06);
+  a18=(a18/a17);
+  a31=(a11*a31);
+  a31=(a31/a17);
+  a31=(a31/a17);
+  a18=(a18+a31);
+  a18=(-a18);
+  if (res[78]!=0) res[78][4]=a18;
+  a06=(a00*a06);
+  a06=(a06/a17);
+  a33=(a00*a33);
+  a33=(a33/a17);
+  a33=(a33/a17);
+  a06=(a06+a33);
+  a06=(-a06);
+  if (res[78]!=0) res[78][5]=a06;
+  a30=(a11*a30);
+  a30=(a30/a17);
+  a30=(a30-a31);
+  if (res[78]!=0) res[78][6]=a30;
+  a32=(a00*a32);
+  a32=(a32/a17);
+  a32=(a32-a33);
+  if (res[78]!=0) res[78][7]=a32;
+  if (res[78]!=0) res[78][8]=a22;
+  if (res[78]!=0) res[78][9]=a22;
+  if (res[78]!=0) res[78][10]=a22;
+  if (res[78]!=0) res[78][11]=a22;
+  a22=arg[1]? arg[1][2] : 0;
+  a32=(a00*a12);
+  a32=(a22-a32);
+  a21=(a11*a21);
+  a32=(a32+a21);
+  a32=(a32/a17);
+  a32=(a32/a17);
+  a21=(a00*a12);
+  a21=(a22-a21);
+  a35=(a11*a35);
+  a21=(a21+a35);
+  a21=(a21/a17);
+  a35=(a22*a17);
+  a19=(a19*a00);
+  a35=(a35+a19);
+  a24=(a24*a11);
+  a35=(a35+a24);
+  a35=(a35/a17);
+  a24=(a35/a17);
+  a21=(a21-a24);
+  a21=(a21/a17);
+  a35=(a35/a17);
+  a35=(a35/a17);
+  a21=(a21-a35);
+  a19=(a32+a21);
+  a19=(-a19);
+  if (res[79]!=0) res[79][0]=a19;
+  a19=arg[1]? arg[1][3] : 0;
+  a33=(a11*a12);
+  a33=(a19+a33);
+  a20=(a00*a20);
+  a33=(a33+a20);
+  a33=(a33/a17);
+  a33=(a33/a17);
+  a12=(a11*a12);
+  a12=(a19+a12);
+  a34=(a00*a34);
+  a12=(a12+a34);
+  a12=(a12/a17);
+  a34=(a19*a17);
+  a29=(a29*a11);
+  a34=(a34+a29);
+  a27=(a27*a00);
+  a34=(a34+a27);
+  a34=(a34/a17);
+  a27=(a34/a17);
+  a12=(a12-a27);
+  a12=(a12/a17);
+  a34=(a34/a17);
+  a34=(a34/a17);
+  a12=(a12-a34);
+  a29=(a33+a12);
+  a29=(-a29);
+  if (res[79]!=0) res[79][1]=a29;
+  a29=(a00*a25);
+  a29=(a22+a29);
+  a20=(a11*a14);
+  a29=(a29+a20);
+  a29=(a29/a17);
+  a29=(a29/a17);
+  a21=(a29+a21);
+  a21=(-a21);
+  if (res[79]!=0) res[79][2]=a21;
+  a21=(a11*a28);
+  a21=(a19+a21);
+  a20=(a00*a23);
+  a21=(a21+a20);
+  a21=(a21/a17);
+  a21=(a21/a17);
+  a12=(a21+a12);
+  a12=(-a12);
+  if (res[79]!=0) res[79][3]=a12;
+  a25=(a00*a25);
+  a22=(a22+a25);
+  a14=(a11*a14);
+  a22=(a22+a14);
+  a22=(a22/a17);
+  a22=(a22-a24);
+  a22=(a22/a17);
+  a22=(a22-a35);
+  a32=(a32+a22);
+  a32=(-a32);
+  if (res[79]!=0) res[79][4]=a32;
+  a11=(a11*a28);
+  a19=(a19+a11);
+  a00=(a00*a23);
+  a19=(a19+a00);
+  a19=(a19/a17);
+  a19=(a19-a27);
+  a19=(a19/a17);
+  a19=(a19-a34);
+  a33=(a33+a19);
+  a33=(-a33);
+  if (res[79]!=0) res[79][5]=a33;
+  a29=(a29+a22);
+  a29=(-a29);
+  if (res[79]!=0) res[79][6]=a29;
+  a21=(a21+a19);
+  a21=(-a21);
+  if (res[79]!=0) res[79][7]=a21;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_points(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f35(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_points_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_points_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_points_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_dm_points_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_points_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_dm_points_n_out(void) { return 84;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_dm_points_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_points_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qdot";
+    case 2: return "params";
+    case 3: return "out_body_pos";
+    case 4: return "out_body_vel";
+    case 5: return "out_com_pos";
+    case 6: return "out_com_vel";
+    case 7: return "out_jac_body_pos_q";
+    case 8: return "out_jac_body_pos_qdot";
+    case 9: return "out_jac_body_pos_params";
+    case 10: return "out_jac_body_vel_q";
+    case 11: return "out_jac_body_vel_qdot";
+    case 12: return "out_jac_body_vel_params";
+    case 13: return "out_jac_com_pos_q";
+    case 14: return "out_jac_com_pos_qdot";
+    case 15: return "out_jac_com_pos_params";
+    case 16: return "out_jac_com_vel_q";
+    case 17: return "out_jac_com_vel_qdot";
+    case 18: return "out_jac_com_vel_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_dm_points_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_body_pos_q_q";
+    case 1: return "jac_jac_body_pos_q_qdot";
+    case 2: return "jac_jac_body_pos_q_params";
+    case 3: return "jac_jac_body_pos_q_out_body_pos";
+    case 4: return "jac_jac_body_pos_q_out_body_vel";
+    case 5: return "jac_jac_body_pos_q_out_com_pos";
+    case 6: return "jac_jac_body_pos_q_out_com_vel";
+    case 7: return "jac_jac_body_pos_qdot_q";
+    case 8: return "jac_jac_body_pos_qdot_qdot";
+    case 9: return "jac_jac_body_pos_qdot_params";
+    case 10: return "jac_jac_body_pos_qdot_out_body_pos";
+    case 11: return "jac_jac_body_pos_qdot_out_body_vel";
+    case 12: return "jac_jac_body_pos_qdot_out_com_pos";
+    case 13: return "jac_jac_body_pos_qdot_out_com_vel";
+    case 14: return "jac_jac_body_pos_params_q";
+    case 15: return "jac_jac_body_pos_params_qdot";
+    case 16: return "jac_jac_body_pos_params_params";
+    case 17: return "jac_jac_body_pos_params_out_body_pos";
+    case 18: return "jac_jac_body_pos_params_out_body_vel";
+    case 19: return "jac_jac_body_pos_params_out_com_pos";
+    case 20: return "jac_jac_body_pos_params_out_com_vel";
+    case 21: return "jac_jac_body_vel_q_q";
+    case 22: return "jac_jac_body_vel_q_qdot";
+    case 23: return "jac_jac_body_vel_q_params";
+    case 24: return "jac_jac_body_vel_q_out_body_pos";
+    case 25: return "jac_jac_body_vel_q_out_body_vel";
+    case 26: return "jac_jac_body_vel_q_out_com_pos";
+    case 27: return "jac_jac_body_vel_q_out_com_vel";
+    case 28: return "jac_jac_body_vel_qdot_q";
+    case 29: return "jac_jac_body_vel_qdot_qdot";
+    case 30: return "jac_jac_body_vel_qdot_params";
+    case 31: return "jac_jac_body_vel_qdot_out_body_pos";
+    case 32: return "jac_jac_body_vel_qdot_out_body_vel";
+    case 33: return "jac_jac_body_vel_qdot_out_com_pos";
+    case 34: return "jac_jac_body_vel_qdot_out_com_vel";
+    case 35: return "jac_jac_body_vel_params_q";
+    case 36: return "jac_jac_body_vel_params_qdot";
+    case 37: return "jac_jac_body_vel_params_params";
+    case 38: return "jac_jac_body_vel_params_out_body_pos";
+    case 39: return "jac_jac_body_vel_params_out_body_vel";
+    case 40: return "jac_jac_body_vel_params_out_com_pos";
+    case 41: return "jac_jac_body_vel_params_out_com_vel";
+    case 42: return "jac_jac_com_pos_q_q";
+    case 43: return "jac_jac_com_pos_q_qdot";
+    case 44: return "jac_jac_com_pos_q_params";
+    case 45: return "jac_jac_com_pos_q_out_body_pos";
+    case 46: return "jac_jac_com_pos_q_out_body_vel";
+    case 47: return "jac_jac_com_pos_q_out_com_pos";
+    case 48: return "jac_jac_com_pos_q_out_com_vel";
+    case 49: return "jac_jac_com_pos_qdot_q";
+    case 50: return "jac_jac_com_pos_qdot_qdot";
+    case 51: return "jac_jac_com_pos_qdot_params";
+    case 52: return "jac_jac_com_pos_qdot_out_body_pos";
+    case 53: return "jac_jac_com_pos_qdot_out_body_vel";
+    case 54: return "jac_jac_com_pos_qdot_out_com_pos";
+    case 55: return "jac_jac_com_pos_qdot_out_com_vel";
+    case 56: return "jac_jac_com_pos_params_q";
+    case 57: return "jac_jac_com_pos_params_qdot";
+    case 58: return "jac_jac_com_pos_params_params";
+    case 59: return "jac_jac_com_pos_params_out_body_pos";
+    case 60: return "jac_jac_com_pos_params_out_body_vel";
+    case 61: return "jac_jac_com_pos_params_out_com_pos";
+    case 62: return "jac_jac_com_pos_params_out_com_vel";
+    case 63: return "jac_jac_com_vel_q_q";
+    case 64: return "jac_jac_com_vel_q_qdot";
+    case 65: return "jac_jac_com_vel_q_params";
+    case 66: return "jac_jac_com_vel_q_out_body_pos";
+    case 67: return "jac_jac_com_vel_q_out_body_vel";
+    case 68: return "jac_jac_com_vel_q_out_com_pos";
+    case 69: return "jac_jac_com_vel_q_out_com_vel";
+    case 70: return "jac_jac_com_vel_qdot_q";
+    case 71: return "jac_jac_com_vel_qdot_qdot";
+    case 72: return "jac_jac_com_vel_qdot_params";
+    case 73: return "jac_jac_com_vel_qdot_out_body_pos";
+    case 74: return "jac_jac_com_vel_qdot_out_body_vel";
+    case 75: return "jac_jac_com_vel_qdot_out_com_pos";
+    case 76: return "jac_jac_com_vel_qdot_out_com_vel";
+    case 77: return "jac_jac_com_vel_params_q";
+    case 78: return "jac_jac_com_vel_params_qdot";
+    case 79: return "jac_jac_com_vel_params_params";
+    case 80: return "jac_jac_com_vel_params_out_body_pos";
+    case 81: return "jac_jac_com_vel_params_out_body_vel";
+    case 82: return "jac_jac_com_vel_params_out_com_pos";
+    case 83: return "jac_jac_com_vel_params_out_com_vel";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_points_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s87;
+    case 4: return casadi_s87;
+    case 5: return casadi_s87;
+    case 6: return casadi_s87;
+    case 7: return casadi_s89;
+    case 8: return casadi_s89;
+    case 9: return casadi_s90;
+    case 10: return casadi_s89;
+    case 11: return casadi_s89;
+    case 12: return casadi_s90;
+    case 13: return casadi_s89;
+    case 14: return casadi_s89;
+    case 15: return casadi_s90;
+    case 16: return casadi_s89;
+    case 17: return casadi_s89;
+    case 18: return casadi_s90;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_dm_points_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s102;
+    case 1: return casadi_s24;
+    case 2: return casadi_s85;
+    case 3: return casadi_s100;
+    case 4: return casadi_s100;
+    case 5: return casadi_s100;
+    case 6: return casadi_s100;
+    case 7: return casadi_s24;
+    case 8: return casadi_s24;
+    case 9: return casadi_s85;
+    case 10: return casadi_s100;
+    case 11: return casadi_s100;
+    case 12: return casadi_s100;
+    case 13: return casadi_s100;
+    case 14: return casadi_s6;
+    case 15: return casadi_s6;
+    case 16: return casadi_s27;
+    case 17: return casadi_s103;
+    case 18: return casadi_s103;
+    case 19: return casadi_s103;
+    case 20: return casadi_s103;
+    case 21: return casadi_s102;
+    case 22: return casadi_s102;
+    case 23: return casadi_s85;
+    case 24: return casadi_s100;
+    case 25: return casadi_s100;
+    case 26: return casadi_s100;
+    case 27: return casadi_s100;
+    case 28: return casadi_s102;
+    case 29: return casadi_s24;
+    case 30: return casadi_s85;
+    case 31: return casadi_s100;
+    case 32: return casadi_s100;
+    case 33: return casadi_s100;
+    case 34: return casadi_s100;
+    case 35: return casadi_s6;
+    case 36: return casadi_s6;
+    case 37: return casadi_s27;
+    case 38: return casadi_s103;
+    case 39: return casadi_s103;
+    case 40: return casadi_s103;
+    case 41: return casadi_s103;
+    case 42: return casadi_s102;
+    case 43: return casadi_s24;
+    case 44: return casadi_s104;
+    case 45: return casadi_s100;
+    case 46: return casadi_s100;
+    case 47: return casadi_s100;
+    case 48: return casadi_s100;
+    case 49: return casadi_s24;
+    case 50: return casadi_s24;
+    case 51: return casadi_s85;
+    case 52: return casadi_s100;
+    case 53: return casadi_s100;
+    case 54: return casadi_s100;
+    case 55: return casadi_s100;
+    case 56: return casadi_s105;
+    case 57: return casadi_s6;
+    case 58: return casadi_s106;
+    case 59: return casadi_s103;
+    case 60: return casadi_s103;
+    case 61: return casadi_s103;
+    case 62: return casadi_s103;
+    case 63: return casadi_s102;
+    case 64: return casadi_s102;
+    case 65: return casadi_s104;
+    case 66: return casadi_s100;
+    case 67: return casadi_s100;
+    case 68: return casadi_s100;
+    case 69: return casadi_s100;
+    case 70: return casadi_s102;
+    case 71: return casadi_s24;
+    case 72: return casadi_s104;
+    case 73: return casadi_s100;
+    case 74: return casadi_s100;
+    case 75: return casadi_s100;
+    case 76: return casadi_s100;
+    case 77: return casadi_s107;
+    case 78: return casadi_s105;
+    case 79: return casadi_s106;
+    case 80: return casadi_s103;
+    case 81: return casadi_s103;
+    case 82: return casadi_s103;
+    case 83: return casadi_s103;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_points_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 84;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_dm_points_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 84*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* sm_stance:(state[4],x_ft,tau,params[5])->(state_dot[4]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=arg[0]? arg[0][2] : 0;
   if (res[0]!=0) res[0][0]=a00;
@@ -6020,7 +26007,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f36(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_stance_checkout(void) {
@@ -6066,9 +26053,9 @@ CASADI_SYMBOL_EXPORT const char* sm_stance_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* sm_stance_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
     default: return 0;
   }
 }
@@ -6097,7 +26084,7 @@ CASADI_SYMBOL_EXPORT int sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz])->(jac_state_dot_state[4x4,10nz],jac_state_dot_x_ft[4x1,2nz],jac_state_dot_tau[4x1,2nz],jac_state_dot_params[4x5,9nz]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
@@ -6272,7 +26259,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f37(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_stance_checkout(void) {
@@ -6322,9 +26309,9 @@ CASADI_SYMBOL_EXPORT const char* jac_sm_stance_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
     case 4: return casadi_s4;
     default: return 0;
   }
@@ -6332,10 +26319,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s31;
-    case 1: return casadi_s32;
-    case 2: return casadi_s32;
-    case 3: return casadi_s33;
+    case 0: return casadi_s109;
+    case 1: return casadi_s110;
+    case 2: return casadi_s110;
+    case 3: return casadi_s111;
     default: return 0;
   }
 }
@@ -6357,7 +26344,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5])->(fwd_state_dot[4]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24;
@@ -6535,7 +26522,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f38(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_stance_checkout(void) {
@@ -6586,14 +26573,14 @@ CASADI_SYMBOL_EXPORT const char* fwd1_sm_stance_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_stance_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s30;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
     default: return 0;
   }
 }
@@ -6622,7 +26609,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4])->(adj_state[4],adj_x_ft,adj_tau,adj_params[5]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
@@ -6795,7 +26782,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f39(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_stance_checkout(void) {
@@ -6846,9 +26833,9 @@ CASADI_SYMBOL_EXPORT const char* adj1_sm_stance_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_stance_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     default: return 0;
@@ -6858,9 +26845,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_stance_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
     default: return 0;
   }
 }
@@ -6881,8 +26868,4174 @@ CASADI_SYMBOL_EXPORT int adj1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
+/* jac_fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],out_fwd_state_dot[4x1,0nz])->(jac_fwd_state_dot_state[4x4,8nz],jac_fwd_state_dot_x_ft[4x1,2nz],jac_fwd_state_dot_tau[4x1,2nz],jac_fwd_state_dot_params[4x5,8nz],jac_fwd_state_dot_out_state_dot[4x4,0nz],jac_fwd_state_dot_fwd_state[4x4,10nz],jac_fwd_state_dot_fwd_x_ft[4x1,2nz],jac_fwd_state_dot_fwd_tau[4x1,2nz],jac_fwd_state_dot_fwd_params[4x5,9nz]) */
+static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79;
+  a00=arg[5]? arg[5][2] : 0;
+  a01=arg[3]? arg[3][3] : 0;
+  a02=arg[3]? arg[3][0] : 0;
+  a03=(a01/a02);
+  a04=arg[0]? arg[0][1] : 0;
+  a05=casadi_sq(a04);
+  a06=arg[0]? arg[0][0] : 0;
+  a07=arg[1]? arg[1][0] : 0;
+  a08=(a06-a07);
+  a09=casadi_sq(a08);
+  a05=(a05+a09);
+  a09=(a03/a05);
+  a07=(a07-a06);
+  a06=(a09*a07);
+  a10=(a00*a06);
+  a11=arg[0]? arg[0][2] : 0;
+  a12=arg[8]? arg[8][3] : 0;
+  a13=(a12/a02);
+  a14=(a03/a02);
+  a15=arg[8]? arg[8][0] : 0;
+  a16=(a14*a15);
+  a16=(a13-a16);
+  a16=(a16/a05);
+  a17=(a09/a05);
+  a18=(2.*a04);
+  a19=arg[5]? arg[5][1] : 0;
+  a20=(a18*a19);
+  a21=(2.*a08);
+  a22=arg[5]? arg[5][0] : 0;
+  a23=arg[6]? arg[6][0] : 0;
+  a24=(a22-a23);
+  a25=(a21*a24);
+  a20=(a20+a25);
+  a25=(a17*a20);
+  a25=(a16-a25);
+  a26=(a07*a25);
+  a23=(a23-a22);
+  a22=(a09*a23);
+  a26=(a26+a22);
+  a22=(a11*a26);
+  a10=(a10+a22);
+  a22=arg[3]? arg[3][1] : 0;
+  a27=arg[3]? arg[3][2] : 0;
+  a28=(a22*a27);
+  a28=(a28/a02);
+  a29=sqrt(a05);
+  a30=(a28/a29);
+  a31=(a30/a29);
+  a32=(a31*a07);
+  a33=(2.*a29);
+  a34=(a32/a33);
+  a35=(a11*a08);
+  a36=arg[0]? arg[0][3] : 0;
+  a37=(a36*a04);
+  a35=(a35+a37);
+  a37=(a07*a35);
+  a38=(a17*a37);
+  a34=(a34-a38);
+  a38=arg[2]? arg[2][0] : 0;
+  a39=(a38*a04);
+  a39=(a39/a02);
+  a40=(a39/a05);
+  a41=(a40/a05);
+  a34=(a34+a41);
+  a42=(a24*a34);
+  a42=(2.*a42);
+  a10=(a10+a42);
+  a42=(2.*a08);
+  a43=(a20/a33);
+  a44=(a43/a33);
+  a32=(a44*a32);
+  a32=(-a32);
+  a32=(2.*a32);
+  a45=(a31/a29);
+  a46=(a43*a07);
+  a45=(a45*a46);
+  a32=(a32-a45);
+  a45=(a30/a29);
+  a46=(a46/a29);
+  a46=(a46-a23);
+  a45=(a45*a46);
+  a32=(a32-a45);
+  a45=arg[8]? arg[8][1] : 0;
+  a47=(a27*a45);
+  a48=arg[8]? arg[8][2] : 0;
+  a49=(a22*a48);
+  a47=(a47+a49);
+  a47=(a47/a02);
+  a49=(a28/a02);
+  a50=(a49*a15);
+  a50=(a47-a50);
+  a50=(a50/a29);
+  a51=(a50/a29);
+  a51=(a51*a07);
+  a32=(a32+a51);
+  a51=(2.*a29);
+  a32=(a32/a51);
+  a17=(a17/a05);
+  a52=(a20*a37);
+  a17=(a17*a52);
+  a32=(a32+a17);
+  a17=(a09/a05);
+  a53=(a08*a00);
+  a54=(a11*a24);
+  a53=(a53+a54);
+  a54=arg[5]? arg[5][3] : 0;
+  a55=(a04*a54);
+  a56=(a36*a19);
+  a55=(a55+a56);
+  a53=(a53+a55);
+  a55=(a07*a53);
+  a56=(a23*a35);
+  a55=(a55+a56);
+  a52=(a52/a05);
+  a55=(a55-a52);
+  a17=(a17*a55);
+  a32=(a32-a17);
+  a16=(a16/a05);
+  a16=(a16*a37);
+  a32=(a32-a16);
+  a41=(a41/a05);
+  a41=(a41*a20);
+  a32=(a32-a41);
+  a40=(a40/a05);
+  a41=(a20/a05);
+  a40=(a40*a41);
+  a32=(a32-a40);
+  a40=arg[7]? arg[7][0] : 0;
+  a16=(a04*a40);
+  a17=(a38*a19);
+  a16=(a16+a17);
+  a16=(a16/a02);
+  a17=(a39/a02);
+  a52=(a17*a15);
+  a52=(a16-a52);
+  a52=(a52/a05);
+  a52=(a52/a05);
+  a32=(a32+a52);
+  a52=(a42*a32);
+  a10=(a10+a52);
+  a52=(a09*a53);
+  a31=(a31*a43);
+  a50=(a50-a31);
+  a52=(a52-a50);
+  a25=(a25*a35);
+  a52=(a52+a25);
+  a25=(a48/a02);
+  a50=(a27/a02);
+  a31=(a50/a02);
+  a56=(a31*a15);
+  a56=(a25-a56);
+  a52=(a52+a56);
+  a56=(a10-a52);
+  if (res[0]!=0) res[0][0]=a56;
+  a56=(a01*a04);
+  a56=(a56/a02);
+  a57=(a56/a05);
+  a58=(a57/a05);
+  a59=(a58*a35);
+  a60=(a38/a02);
+  a61=(a60/a05);
+  a62=(a61/a05);
+  a63=(a62*a07);
+  a59=(a59+a63);
+  a63=(a22*a27);
+  a64=(a63*a04);
+  a64=(a64/a02);
+  a65=(a64/a29);
+  a66=(a65/a29);
+  a33=(a66/a33);
+  a59=(a59-a33);
+  a33=(a24*a59);
+  a33=(2.*a33);
+  a00=(a00*a57);
+  a67=(a04*a12);
+  a68=(a01*a19);
+  a67=(a67+a68);
+  a67=(a67/a02);
+  a68=(a56/a02);
+  a69=(a68*a15);
+  a69=(a67-a69);
+  a69=(a69/a05);
+  a70=(a58*a20);
+  a70=(a69-a70);
+  a71=(a11*a70);
+  a00=(a00+a71);
+  a33=(a33-a00);
+  a69=(a69/a05);
+  a69=(a69*a35);
+  a58=(a58/a05);
+  a00=(a20*a35);
+  a58=(a58*a00);
+  a71=(a57/a05);
+  a00=(a00/a05);
+  a00=(a00-a53);
+  a71=(a71*a00);
+  a58=(a58+a71);
+  a69=(a69-a58);
+  a58=(a62/a05);
+  a71=(a20*a07);
+  a58=(a58*a71);
+  a69=(a69-a58);
+  a58=(a61/a05);
+  a71=(a71/a05);
+  a71=(a71-a23);
+  a58=(a58*a71);
+  a69=(a69-a58);
+  a58=(a40/a02);
+  a53=(a60/a02);
+  a72=(a53*a15);
+  a72=(a58-a72);
+  a72=(a72/a05);
+  a73=(a72/a05);
+  a73=(a73*a07);
+  a69=(a69+a73);
+  a73=(a66/a29);
+  a73=(a73*a43);
+  a65=(a65/a29);
+  a43=(a43/a29);
+  a65=(a65*a43);
+  a73=(a73+a65);
+  a65=(a27*a45);
+  a74=(a22*a48);
+  a65=(a65+a74);
+  a74=(a04*a65);
+  a75=(a63*a19);
+  a74=(a74+a75);
+  a74=(a74/a02);
+  a75=(a64/a02);
+  a76=(a75*a15);
+  a76=(a74-a76);
+  a76=(a76/a29);
+  a76=(a76/a29);
+  a73=(a73-a76);
+  a44=(a44*a66);
+  a44=(2.*a44);
+  a73=(a73+a44);
+  a73=(a73/a51);
+  a69=(a69+a73);
+  a42=(a42*a69);
+  a33=(a33+a42);
+  a62=(a62*a20);
+  a72=(a72-a62);
+  a62=(a33+a72);
+  if (res[0]!=0) res[0][1]=a62;
+  a62=(a54*a06);
+  a20=(a36*a26);
+  a62=(a62+a20);
+  a20=(a19*a34);
+  a20=(2.*a20);
+  a62=(a62+a20);
+  a20=(2.*a04);
+  a32=(a20*a32);
+  a62=(a62+a32);
+  a41=(a41/a05);
+  a32=(a15/a05);
+  a42=(a32/a02);
+  a41=(a41+a42);
+  a42=(a41/a02);
+  a73=(a38*a42);
+  a62=(a62+a73);
+  a73=(1./a05);
+  a73=(a73/a02);
+  a40=(a40*a73);
+  a62=(a62-a40);
+  if (res[0]!=0) res[0][2]=a62;
+  a00=(a00/a05);
+  a62=(a35/a05);
+  a40=(a15*a62);
+  a51=(a40/a02);
+  a00=(a00+a51);
+  a51=(a00/a02);
+  a44=(a01*a51);
+  a66=(a62/a02);
+  a12=(a12*a66);
+  a44=(a44-a12);
+  a12=(a15/a02);
+  a76=(a12/a02);
+  a77=(a27*a76);
+  a44=(a44+a77);
+  a77=(a48/a02);
+  a44=(a44-a77);
+  a43=(a43/a29);
+  a77=(a15/a29);
+  a78=(a77/a02);
+  a43=(a43+a78);
+  a78=(a43/a02);
+  a79=(a63*a78);
+  a44=(a44-a79);
+  a79=(1./a02);
+  a79=(a79/a29);
+  a65=(a65*a79);
+  a44=(a44+a65);
+  a54=(a54*a57);
+  a44=(a44-a54);
+  a54=(a36*a70);
+  a44=(a44-a54);
+  a54=(a19*a59);
+  a54=(2.*a54);
+  a44=(a44+a54);
+  a20=(a20*a69);
+  a44=(a44+a20);
+  if (res[0]!=0) res[0][3]=a44;
+  a44=(a24*a06);
+  a20=(a08*a26);
+  a44=(a44+a20);
+  if (res[0]!=0) res[0][4]=a44;
+  a24=(a24*a57);
+  a44=(a08*a70);
+  a24=(a24+a44);
+  a24=(-a24);
+  if (res[0]!=0) res[0][5]=a24;
+  a24=(a19*a06);
+  a26=(a04*a26);
+  a24=(a24+a26);
+  if (res[0]!=0) res[0][6]=a24;
+  a24=(a19*a57);
+  a70=(a04*a70);
+  a24=(a24+a70);
+  a24=(-a24);
+  if (res[0]!=0) res[0][7]=a24;
+  a52=(a52-a10);
+  if (res[1]!=0) res[1][0]=a52;
+  a33=(a33+a72);
+  a33=(-a33);
+  if (res[1]!=0) res[1][1]=a33;
+  a42=(a04*a42);
+  a33=(a19*a73);
+  a42=(a42-a33);
+  if (res[2]!=0) res[2][0]=a42;
+  a71=(a71/a05);
+  a42=(a07/a05);
+  a33=(a15*a42);
+  a72=(a33/a02);
+  a71=(a71+a72);
+  a72=(a71/a02);
+  if (res[2]!=0) res[2][1]=a72;
+  a47=(a47/a02);
+  a72=(a07/a29);
+  a47=(a47*a72);
+  a52=(a49/a02);
+  a10=(a15*a72);
+  a52=(a52*a10);
+  a28=(a28/a02);
+  a46=(a46/a29);
+  a10=(a10/a02);
+  a46=(a46+a10);
+  a28=(a28*a46);
+  a52=(a52+a28);
+  a47=(a47-a52);
+  a52=(a14/a02);
+  a37=(a37/a05);
+  a28=(a15*a37);
+  a52=(a52*a28);
+  a47=(a47+a52);
+  a03=(a03/a02);
+  a55=(a55/a05);
+  a28=(a28/a02);
+  a55=(a55-a28);
+  a03=(a03*a55);
+  a47=(a47-a03);
+  a13=(a13/a02);
+  a13=(a13*a37);
+  a47=(a47-a13);
+  a13=(a17/a02);
+  a13=(a13*a32);
+  a47=(a47-a13);
+  a39=(a39/a02);
+  a39=(a39*a41);
+  a47=(a47-a39);
+  a16=(a16/a02);
+  a16=(a16/a05);
+  a47=(a47+a16);
+  a16=(a31/a02);
+  a39=(a15*a07);
+  a16=(a16*a39);
+  a47=(a47+a16);
+  a16=(a50/a02);
+  a39=(a39/a02);
+  a23=(a23-a39);
+  a16=(a16*a23);
+  a47=(a47-a16);
+  a25=(a25/a02);
+  a25=(a25*a07);
+  a47=(a47-a25);
+  if (res[3]!=0) res[3][0]=a47;
+  a67=(a67/a02);
+  a67=(a67*a62);
+  a47=(a68/a02);
+  a47=(a47*a40);
+  a56=(a56/a02);
+  a56=(a56*a00);
+  a47=(a47+a56);
+  a67=(a67-a47);
+  a47=(a53/a02);
+  a47=(a47*a33);
+  a67=(a67-a47);
+  a60=(a60/a02);
+  a60=(a60*a71);
+  a67=(a67-a60);
+  a58=(a58/a02);
+  a58=(a58*a42);
+  a67=(a67+a58);
+  a58=(a27*a04);
+  a58=(a58/a02);
+  a60=(a58/a02);
+  a71=(a60/a02);
+  a71=(a71*a15);
+  a67=(a67-a71);
+  a58=(a58/a02);
+  a58=(a58*a12);
+  a67=(a67-a58);
+  a58=(a04*a48);
+  a12=(a27*a19);
+  a58=(a58+a12);
+  a58=(a58/a02);
+  a58=(a58/a02);
+  a67=(a67+a58);
+  a58=(a75/a02);
+  a58=(a58*a77);
+  a67=(a67+a58);
+  a64=(a64/a02);
+  a64=(a64*a43);
+  a67=(a67+a64);
+  a74=(a74/a02);
+  a74=(a74/a29);
+  a67=(a67-a74);
+  if (res[3]!=0) res[3][1]=a67;
+  a46=(a46/a02);
+  a67=(a27*a46);
+  a74=(a72/a02);
+  a64=(a48*a74);
+  a67=(a67-a64);
+  if (res[3]!=0) res[3][2]=a67;
+  a67=(a19*a79);
+  a78=(a04*a78);
+  a67=(a67-a78);
+  a78=(a27*a67);
+  a64=(a04*a79);
+  a48=(a48*a64);
+  a78=(a78+a48);
+  if (res[3]!=0) res[3][3]=a78;
+  a46=(a22*a46);
+  a78=(a45*a74);
+  a46=(a46-a78);
+  a23=(a23/a02);
+  a46=(a46+a23);
+  if (res[3]!=0) res[3][4]=a46;
+  a76=(a04*a76);
+  a46=(a19/a02);
+  a76=(a76-a46);
+  a67=(a22*a67);
+  a76=(a76+a67);
+  a45=(a45*a64);
+  a76=(a76+a45);
+  if (res[3]!=0) res[3][5]=a76;
+  a55=(a55/a02);
+  if (res[3]!=0) res[3][6]=a55;
+  a51=(a04*a51);
+  a19=(a19*a66);
+  a51=(a51-a19);
+  if (res[3]!=0) res[3][7]=a51;
+  a51=(a11*a06);
+  a19=(a21*a34);
+  a51=(a51+a19);
+  a09=(a09*a35);
+  a09=(a09-a30);
+  a09=(a09+a50);
+  a50=(a51-a09);
+  if (res[5]!=0) res[5][0]=a50;
+  a21=(a21*a59);
+  a11=(a11*a57);
+  a21=(a21-a11);
+  a11=(a21+a61);
+  if (res[5]!=0) res[5][1]=a11;
+  a11=(a36*a06);
+  a34=(a18*a34);
+  a11=(a11+a34);
+  a38=(a38*a73);
+  a11=(a11-a38);
+  if (res[5]!=0) res[5][2]=a11;
+  a63=(a63*a79);
+  a01=(a01*a66);
+  a79=(a27/a02);
+  a01=(a01+a79);
+  a63=(a63-a01);
+  a36=(a36*a57);
+  a63=(a63-a36);
+  a18=(a18*a59);
+  a63=(a63+a18);
+  if (res[5]!=0) res[5][3]=a63;
+  a63=1.;
+  if (res[5]!=0) res[5][4]=a63;
+  a18=(a08*a06);
+  if (res[5]!=0) res[5][5]=a18;
+  a08=(a08*a57);
+  a08=(-a08);
+  if (res[5]!=0) res[5][6]=a08;
+  if (res[5]!=0) res[5][7]=a63;
+  a06=(a04*a06);
+  if (res[5]!=0) res[5][8]=a06;
+  a57=(a04*a57);
+  a57=(-a57);
+  if (res[5]!=0) res[5][9]=a57;
+  a09=(a09-a51);
+  if (res[6]!=0) res[6][0]=a09;
+  a21=(a21+a61);
+  a21=(-a21);
+  if (res[6]!=0) res[6][1]=a21;
+  a73=(a04*a73);
+  a73=(-a73);
+  if (res[7]!=0) res[7][0]=a73;
+  a73=(a42/a02);
+  a73=(-a73);
+  if (res[7]!=0) res[7][1]=a73;
+  a49=(a49*a72);
+  a14=(a14*a37);
+  a49=(a49-a14);
+  a17=(a17/a05);
+  a49=(a49+a17);
+  a31=(a31*a07);
+  a49=(a49-a31);
+  if (res[8]!=0) res[8][0]=a49;
+  a68=(a68*a62);
+  a53=(a53*a42);
+  a68=(a68+a53);
+  a68=(a68+a60);
+  a75=(a75/a29);
+  a68=(a68-a75);
+  if (res[8]!=0) res[8][1]=a68;
+  a68=(a27*a74);
+  a68=(-a68);
+  if (res[8]!=0) res[8][2]=a68;
+  a27=(a27*a64);
+  if (res[8]!=0) res[8][3]=a27;
+  a07=(a07/a02);
+  a74=(a22*a74);
+  a07=(a07-a74);
+  if (res[8]!=0) res[8][4]=a07;
+  a22=(a22*a64);
+  a64=(a04/a02);
+  a22=(a22-a64);
+  if (res[8]!=0) res[8][5]=a22;
+  a37=(a37/a02);
+  if (res[8]!=0) res[8][6]=a37;
+  a04=(a04*a66);
+  a04=(-a04);
+  if (res[8]!=0) res[8][7]=a04;
+  a04=-1.;
+  if (res[8]!=0) res[8][8]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f40(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_stance_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_stance_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_stance_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_stance_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_stance_n_out(void) { return 9;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_sm_stance_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_stance_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "tau";
+    case 3: return "params";
+    case 4: return "out_state_dot";
+    case 5: return "fwd_state";
+    case 6: return "fwd_x_ft";
+    case 7: return "fwd_tau";
+    case 8: return "fwd_params";
+    case 9: return "out_fwd_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_stance_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_state_dot_state";
+    case 1: return "jac_fwd_state_dot_x_ft";
+    case 2: return "jac_fwd_state_dot_tau";
+    case 3: return "jac_fwd_state_dot_params";
+    case 4: return "jac_fwd_state_dot_out_state_dot";
+    case 5: return "jac_fwd_state_dot_fwd_state";
+    case 6: return "jac_fwd_state_dot_fwd_x_ft";
+    case 7: return "jac_fwd_state_dot_fwd_tau";
+    case 8: return "jac_fwd_state_dot_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_stance_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
+    case 9: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_stance_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s112;
+    case 1: return casadi_s110;
+    case 2: return casadi_s110;
+    case 3: return casadi_s113;
+    case 4: return casadi_s3;
+    case 5: return casadi_s109;
+    case 6: return casadi_s110;
+    case 7: return casadi_s110;
+    case 8: return casadi_s111;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 9;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 9*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],out_fwd_state_dot[4x1,0nz],fwd2_state[4],fwd2_x_ft,fwd2_tau,fwd2_params[5],fwd2_out_state_dot[4x1,0nz],fwd2_fwd_state[4],fwd2_fwd_x_ft,fwd2_fwd_tau,fwd2_fwd_params[5])->(fwd2_fwd_state_dot[4]) */
+static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50;
+  a00=arg[15]? arg[15][2] : 0;
+  if (res[0]!=0) res[0][0]=a00;
+  a01=arg[15]? arg[15][3] : 0;
+  if (res[0]!=0) res[0][1]=a01;
+  a02=arg[8]? arg[8][2] : 0;
+  a03=arg[3]? arg[3][0] : 0;
+  a04=(a02/a03);
+  a05=arg[3]? arg[3][2] : 0;
+  a06=(a05/a03);
+  a07=(a06/a03);
+  a08=arg[8]? arg[8][0] : 0;
+  a09=(a07*a08);
+  a09=(a04-a09);
+  a10=arg[11]? arg[11][0] : 0;
+  a11=arg[10]? arg[10][0] : 0;
+  a12=(a10-a11);
+  a09=(a09*a12);
+  a13=arg[1]? arg[1][0] : 0;
+  a14=arg[0]? arg[0][0] : 0;
+  a15=(a13-a14);
+  a16=arg[18]? arg[18][2] : 0;
+  a17=(a16/a03);
+  a04=(a04/a03);
+  a18=arg[13]? arg[13][0] : 0;
+  a04=(a04*a18);
+  a17=(a17-a04);
+  a04=arg[13]? arg[13][2] : 0;
+  a19=(a04/a03);
+  a20=(a06/a03);
+  a20=(a20*a18);
+  a19=(a19-a20);
+  a20=(a19/a03);
+  a21=(a07/a03);
+  a21=(a21*a18);
+  a20=(a20-a21);
+  a20=(a08*a20);
+  a21=arg[18]? arg[18][0] : 0;
+  a07=(a07*a21);
+  a20=(a20+a07);
+  a17=(a17-a20);
+  a17=(a15*a17);
+  a09=(a09+a17);
+  a17=arg[6]? arg[6][0] : 0;
+  a20=arg[5]? arg[5][0] : 0;
+  a07=(a17-a20);
+  a19=(a07*a19);
+  a22=arg[16]? arg[16][0] : 0;
+  a23=arg[15]? arg[15][0] : 0;
+  a24=(a22-a23);
+  a06=(a06*a24);
+  a19=(a19+a06);
+  a09=(a09+a19);
+  a19=arg[7]? arg[7][0] : 0;
+  a06=arg[10]? arg[10][1] : 0;
+  a25=(a19*a06);
+  a26=arg[0]? arg[0][1] : 0;
+  a27=arg[17]? arg[17][0] : 0;
+  a28=(a26*a27);
+  a25=(a25+a28);
+  a28=arg[5]? arg[5][1] : 0;
+  a29=arg[12]? arg[12][0] : 0;
+  a30=(a28*a29);
+  a31=arg[2]? arg[2][0] : 0;
+  a32=arg[15]? arg[15][1] : 0;
+  a33=(a31*a32);
+  a30=(a30+a33);
+  a25=(a25+a30);
+  a25=(a25/a03);
+  a30=(a26*a19);
+  a33=(a31*a28);
+  a30=(a30+a33);
+  a30=(a30/a03);
+  a33=(a30/a03);
+  a33=(a33*a18);
+  a25=(a25-a33);
+  a33=(a26*a29);
+  a34=(a31*a06);
+  a33=(a33+a34);
+  a33=(a33/a03);
+  a34=(a31*a26);
+  a34=(a34/a03);
+  a35=(a34/a03);
+  a35=(a35*a18);
+  a33=(a33-a35);
+  a35=(a33/a03);
+  a36=(a34/a03);
+  a37=(a36/a03);
+  a37=(a37*a18);
+  a35=(a35-a37);
+  a35=(a08*a35);
+  a37=(a36*a21);
+  a35=(a35+a37);
+  a25=(a25-a35);
+  a35=casadi_sq(a26);
+  a14=(a14-a13);
+  a13=casadi_sq(a14);
+  a35=(a35+a13);
+  a25=(a25/a35);
+  a36=(a36*a08);
+  a30=(a30-a36);
+  a30=(a30/a35);
+  a30=(a30/a35);
+  a36=(2.*a26);
+  a36=(a36*a06);
+  a13=(2.*a14);
+  a11=(a11-a10);
+  a13=(a13*a11);
+  a36=(a36+a13);
+  a30=(a30*a36);
+  a25=(a25-a30);
+  a30=(2.*a26);
+  a13=(a30*a28);
+  a10=(2.*a14);
+  a20=(a20-a17);
+  a17=(a10*a20);
+  a13=(a13+a17);
+  a33=(a33/a35);
+  a34=(a34/a35);
+  a17=(a34/a35);
+  a17=(a17*a36);
+  a33=(a33-a17);
+  a33=(a33/a35);
+  a34=(a34/a35);
+  a17=(a34/a35);
+  a17=(a17*a36);
+  a33=(a33-a17);
+  a33=(a13*a33);
+  a17=(2.*a06);
+  a17=(a28*a17);
+  a30=(a30*a32);
+  a17=(a17+a30);
+  a30=(2.*a11);
+  a30=(a20*a30);
+  a23=(a23-a22);
+  a10=(a10*a23);
+  a30=(a30+a10);
+  a17=(a17+a30);
+  a34=(a34*a17);
+  a33=(a33+a34);
+  a25=(a25-a33);
+  a09=(a09-a25);
+  a25=arg[8]? arg[8][3] : 0;
+  a33=(a25/a03);
+  a34=arg[3]? arg[3][3] : 0;
+  a30=(a34/a03);
+  a10=(a30/a03);
+  a22=(a10*a08);
+  a22=(a33-a22);
+  a22=(a22/a35);
+  a37=(a30/a35);
+  a38=(a37/a35);
+  a39=(a38*a13);
+  a39=(a22-a39);
+  a40=(a15*a39);
+  a41=(a37*a07);
+  a40=(a40+a41);
+  a41=arg[10]? arg[10][2] : 0;
+  a42=(a14*a41);
+  a43=arg[0]? arg[0][2] : 0;
+  a44=(a43*a11);
+  a42=(a42+a44);
+  a44=arg[10]? arg[10][3] : 0;
+  a45=(a26*a44);
+  a46=arg[0]? arg[0][3] : 0;
+  a47=(a46*a06);
+  a45=(a45+a47);
+  a42=(a42+a45);
+  a40=(a40*a42);
+  a45=(a43*a14);
+  a47=(a46*a26);
+  a45=(a45+a47);
+  a39=(a39*a12);
+  a47=arg[18]? arg[18][3] : 0;
+  a48=(a47/a03);
+  a33=(a33/a03);
+  a33=(a33*a18);
+  a48=(a48-a33);
+  a33=arg[13]? arg[13][3] : 0;
+  a49=(a33/a03);
+  a30=(a30/a03);
+  a30=(a30*a18);
+  a49=(a49-a30);
+  a30=(a49/a03);
+  a50=(a10/a03);
+  a50=(a50*a18);
+  a30=(a30-a50);
+  a30=(a08*a30);
+  a10=(a10*a21);
+  a30=(a30+a10);
+  a48=(a48-a30);
+  a48=(a48/a35);
+  a22=(a22/a35);
+  a22=(a22*a36);
+  a48=(a48-a22);
+  a49=(a49/a35);
+  a22=(a37/a35);
+  a22=(a22*a36);
+  a49=(a49-a22);
+  a22=(a49/a35);
+  a30=(a38/a35);
+  a30=(a30*a36);
+  a22=(a22-a30);
+  a22=(a13*a22);
+  a38=(a38*a17);
+  a22=(a22+a38);
+  a48=(a48-a22);
+  a48=(a15*a48);
+  a39=(a39+a48);
+  a48=(a07*a49);
+  a22=(a37*a24);
+  a48=(a48+a22);
+  a39=(a39+a48);
+  a39=(a45*a39);
+  a40=(a40+a39);
+  a39=arg[5]? arg[5][2] : 0;
+  a48=(a14*a39);
+  a22=(a43*a20);
+  a48=(a48+a22);
+  a22=arg[5]? arg[5][3] : 0;
+  a38=(a26*a22);
+  a30=(a46*a28);
+  a38=(a38+a30);
+  a48=(a48+a38);
+  a49=(a15*a49);
+  a38=(a37*a12);
+  a49=(a49+a38);
+  a49=(a48*a49);
+  a37=(a37*a15);
+  a39=(a39*a11);
+  a14=(a14*a00);
+  a39=(a39+a14);
+  a20=(a20*a41);
+  a43=(a43*a23);
+  a20=(a20+a43);
+  a39=(a39+a20);
+  a22=(a22*a06);
+  a01=(a26*a01);
+  a22=(a22+a01);
+  a44=(a28*a44);
+  a46=(a46*a32);
+  a44=(a44+a46);
+  a22=(a22+a44);
+  a39=(a39+a22);
+  a37=(a37*a39);
+  a49=(a49+a37);
+  a40=(a40+a49);
+  a09=(a09+a40);
+  a40=arg[8]? arg[8][1] : 0;
+  a49=(a05*a40);
+  a37=arg[3]? arg[3][1] : 0;
+  a22=(a37*a02);
+  a49=(a49+a22);
+  a49=(a49/a03);
+  a22=(a37*a05);
+  a22=(a22/a03);
+  a44=(a22/a03);
+  a46=(a44*a08);
+  a46=(a49-a46);
+  a01=sqrt(a35);
+  a46=(a46/a01);
+  a20=(a22/a01);
+  a43=(a20/a01);
+  a23=(2.*a01);
+  a41=(a13/a23);
+  a14=(a43*a41);
+  a14=(a46-a14);
+  a14=(a14*a12);
+  a00=(a40*a04);
+  a11=arg[18]? arg[18][1] : 0;
+  a38=(a05*a11);
+  a00=(a00+a38);
+  a38=arg[13]? arg[13][1] : 0;
+  a30=(a02*a38);
+  a10=(a37*a16);
+  a30=(a30+a10);
+  a00=(a00+a30);
+  a00=(a00/a03);
+  a49=(a49/a03);
+  a49=(a49*a18);
+  a00=(a00-a49);
+  a49=(a05*a38);
+  a30=(a37*a04);
+  a49=(a49+a30);
+  a49=(a49/a03);
+  a22=(a22/a03);
+  a22=(a22*a18);
+  a49=(a49-a22);
+  a22=(a49/a03);
+  a30=(a44/a03);
+  a30=(a30*a18);
+  a22=(a22-a30);
+  a22=(a08*a22);
+  a44=(a44*a21);
+  a22=(a22+a44);
+  a00=(a00-a22);
+  a00=(a00/a01);
+  a46=(a46/a01);
+  a22=(2.*a01);
+  a22=(a36/a22);
+  a46=(a46*a22);
+  a00=(a00-a46);
+  a49=(a49/a01);
+  a46=(a20/a01);
+  a46=(a46*a22);
+  a49=(a49-a46);
+  a46=(a49/a01);
+  a44=(a43/a01);
+  a44=(a44*a22);
+  a46=(a46-a44);
+  a46=(a41*a46);
+  a44=(a17/a23);
+  a23=(a41/a23);
+  a30=(2.*a22);
+  a23=(a23*a30);
+  a44=(a44-a23);
+  a43=(a43*a44);
+  a46=(a46+a43);
+  a00=(a00-a46);
+  a00=(a15*a00);
+  a14=(a14+a00);
+  a49=(a07*a49);
+  a20=(a20*a24);
+  a49=(a49+a20);
+  a14=(a14+a49);
+  a09=(a09-a14);
+  if (res[0]!=0) res[0][2]=a09;
+  a09=(a05*a40);
+  a14=(a37*a02);
+  a09=(a09+a14);
+  a14=(a09*a06);
+  a40=(a40*a04);
+  a11=(a05*a11);
+  a40=(a40+a11);
+  a11=(a02*a38);
+  a49=(a37*a16);
+  a11=(a11+a49);
+  a40=(a40+a11);
+  a40=(a26*a40);
+  a14=(a14+a40);
+  a38=(a05*a38);
+  a40=(a37*a04);
+  a38=(a38+a40);
+  a40=(a28*a38);
+  a37=(a37*a05);
+  a11=(a37*a32);
+  a40=(a40+a11);
+  a14=(a14+a40);
+  a14=(a14/a03);
+  a09=(a26*a09);
+  a40=(a37*a28);
+  a09=(a09+a40);
+  a09=(a09/a03);
+  a40=(a09/a03);
+  a40=(a40*a18);
+  a14=(a14-a40);
+  a38=(a26*a38);
+  a40=(a37*a06);
+  a38=(a38+a40);
+  a38=(a38/a03);
+  a37=(a37*a26);
+  a37=(a37/a03);
+  a40=(a37/a03);
+  a40=(a40*a18);
+  a38=(a38-a40);
+  a40=(a38/a03);
+  a11=(a37/a03);
+  a49=(a11/a03);
+  a49=(a49*a18);
+  a40=(a40-a49);
+  a40=(a08*a40);
+  a49=(a11*a21);
+  a40=(a40+a49);
+  a14=(a14-a40);
+  a14=(a14/a01);
+  a11=(a11*a08);
+  a09=(a09-a11);
+  a09=(a09/a01);
+  a09=(a09/a01);
+  a09=(a09*a22);
+  a14=(a14-a09);
+  a38=(a38/a01);
+  a37=(a37/a01);
+  a09=(a37/a01);
+  a09=(a09*a22);
+  a38=(a38-a09);
+  a38=(a38/a01);
+  a37=(a37/a01);
+  a01=(a37/a01);
+  a01=(a01*a22);
+  a38=(a38-a01);
+  a41=(a41*a38);
+  a37=(a37*a44);
+  a41=(a41+a37);
+  a14=(a14-a41);
+  a41=arg[18]? arg[18][4] : 0;
+  a37=(a02*a06);
+  a16=(a26*a16);
+  a37=(a37+a16);
+  a16=(a28*a04);
+  a44=(a05*a32);
+  a16=(a16+a44);
+  a37=(a37+a16);
+  a37=(a37/a03);
+  a02=(a26*a02);
+  a16=(a05*a28);
+  a02=(a02+a16);
+  a02=(a02/a03);
+  a02=(a02/a03);
+  a02=(a02*a18);
+  a37=(a37-a02);
+  a04=(a26*a04);
+  a02=(a05*a06);
+  a04=(a04+a02);
+  a04=(a04/a03);
+  a05=(a05*a26);
+  a05=(a05/a03);
+  a02=(a05/a03);
+  a02=(a02*a18);
+  a04=(a04-a02);
+  a04=(a04/a03);
+  a05=(a05/a03);
+  a02=(a05/a03);
+  a02=(a02*a18);
+  a04=(a04-a02);
+  a04=(a08*a04);
+  a05=(a05*a21);
+  a04=(a04+a05);
+  a37=(a37-a04);
+  a41=(a41+a37);
+  a19=(a19/a03);
+  a31=(a31/a03);
+  a37=(a31/a03);
+  a04=(a37*a08);
+  a04=(a19-a04);
+  a04=(a04/a35);
+  a05=(a31/a35);
+  a02=(a05/a35);
+  a16=(a02*a13);
+  a16=(a04-a16);
+  a16=(a16*a12);
+  a27=(a27/a03);
+  a19=(a19/a03);
+  a19=(a19*a18);
+  a27=(a27-a19);
+  a29=(a29/a03);
+  a31=(a31/a03);
+  a31=(a31*a18);
+  a29=(a29-a31);
+  a31=(a29/a03);
+  a19=(a37/a03);
+  a19=(a19*a18);
+  a31=(a31-a19);
+  a31=(a08*a31);
+  a37=(a37*a21);
+  a31=(a31+a37);
+  a27=(a27-a31);
+  a27=(a27/a35);
+  a04=(a04/a35);
+  a04=(a04*a36);
+  a27=(a27-a04);
+  a29=(a29/a35);
+  a04=(a05/a35);
+  a04=(a04*a36);
+  a29=(a29-a04);
+  a04=(a29/a35);
+  a31=(a02/a35);
+  a31=(a31*a36);
+  a04=(a04-a31);
+  a04=(a13*a04);
+  a02=(a02*a17);
+  a04=(a04+a02);
+  a27=(a27-a04);
+  a15=(a15*a27);
+  a16=(a16+a15);
+  a07=(a07*a29);
+  a05=(a05*a24);
+  a07=(a07+a05);
+  a16=(a16+a07);
+  a41=(a41+a16);
+  a14=(a14-a41);
+  a41=(a26*a25);
+  a16=(a34*a28);
+  a41=(a41+a16);
+  a41=(a41/a03);
+  a16=(a34*a26);
+  a16=(a16/a03);
+  a07=(a16/a03);
+  a05=(a07*a08);
+  a05=(a41-a05);
+  a05=(a05/a35);
+  a24=(a16/a35);
+  a29=(a24/a35);
+  a15=(a29*a13);
+  a15=(a05-a15);
+  a15=(a15*a42);
+  a25=(a25*a06);
+  a47=(a26*a47);
+  a25=(a25+a47);
+  a28=(a28*a33);
+  a32=(a34*a32);
+  a28=(a28+a32);
+  a25=(a25+a28);
+  a25=(a25/a03);
+  a41=(a41/a03);
+  a41=(a41*a18);
+  a25=(a25-a41);
+  a26=(a26*a33);
+  a34=(a34*a06);
+  a26=(a26+a34);
+  a26=(a26/a03);
+  a16=(a16/a03);
+  a16=(a16*a18);
+  a26=(a26-a16);
+  a16=(a26/a03);
+  a03=(a07/a03);
+  a03=(a03*a18);
+  a16=(a16-a03);
+  a08=(a08*a16);
+  a07=(a07*a21);
+  a08=(a08+a07);
+  a25=(a25-a08);
+  a25=(a25/a35);
+  a05=(a05/a35);
+  a05=(a05*a36);
+  a25=(a25-a05);
+  a26=(a26/a35);
+  a05=(a24/a35);
+  a05=(a05*a36);
+  a26=(a26-a05);
+  a05=(a26/a35);
+  a35=(a29/a35);
+  a35=(a35*a36);
+  a05=(a05-a35);
+  a13=(a13*a05);
+  a29=(a29*a17);
+  a13=(a13+a29);
+  a25=(a25-a13);
+  a45=(a45*a25);
+  a15=(a15+a45);
+  a48=(a48*a26);
+  a24=(a24*a39);
+  a48=(a48+a24);
+  a15=(a15+a48);
+  a14=(a14-a15);
+  if (res[0]!=0) res[0][3]=a14;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f41(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_stance_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_stance_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_stance_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_stance_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_stance_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_sm_stance_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_stance_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "tau";
+    case 3: return "params";
+    case 4: return "out_state_dot";
+    case 5: return "fwd_state";
+    case 6: return "fwd_x_ft";
+    case 7: return "fwd_tau";
+    case 8: return "fwd_params";
+    case 9: return "out_fwd_state_dot";
+    case 10: return "fwd2_state";
+    case 11: return "fwd2_x_ft";
+    case 12: return "fwd2_tau";
+    case 13: return "fwd2_params";
+    case 14: return "fwd2_out_state_dot";
+    case 15: return "fwd2_fwd_state";
+    case 16: return "fwd2_fwd_x_ft";
+    case 17: return "fwd2_fwd_tau";
+    case 18: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_stance_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_stance_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
+    case 9: return casadi_s4;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s108;
+    case 14: return casadi_s4;
+    case 15: return casadi_s0;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_stance_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_tau[1x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,12nz],jac_adj_state_x_ft[4],jac_adj_state_tau[4x1,2nz],jac_adj_state_params[4x5,12nz],jac_adj_state_out_state_dot[4x4,0nz],jac_adj_state_adj_state_dot[4x4,10nz],jac_adj_x_ft_state[1x4],jac_adj_x_ft_x_ft,jac_adj_x_ft_tau,jac_adj_x_ft_params[1x5,4nz],jac_adj_x_ft_out_state_dot[1x4,0nz],jac_adj_x_ft_adj_state_dot[1x4,2nz],jac_adj_tau_state[1x4,2nz],jac_adj_tau_x_ft,jac_adj_tau_tau[1x1,0nz],jac_adj_tau_params[1x5,1nz],jac_adj_tau_out_state_dot[1x4,0nz],jac_adj_tau_adj_state_dot[1x4,2nz],jac_adj_params_state[5x4,12nz],jac_adj_params_x_ft[5x1,4nz],jac_adj_params_tau[5x1,1nz],jac_adj_params_params[5x5,9nz],jac_adj_params_out_state_dot[5x4,0nz],jac_adj_params_adj_state_dot[5x4,9nz]) */
+static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106, a107;
+  casadi_real a108, a109, a110, a111, a112, a113, a114, a115, a116, a117, a118, a119;
+  casadi_real a120, a121, a122;
+  a000=arg[0]? arg[0][2] : 0;
+  a001=arg[5]? arg[5][3] : 0;
+  a002=arg[3]? arg[3][3] : 0;
+  a003=arg[0]? arg[0][1] : 0;
+  a004=(a002*a003);
+  a005=arg[3]? arg[3][0] : 0;
+  a004=(a004/a005);
+  a006=casadi_sq(a003);
+  a007=arg[0]? arg[0][0] : 0;
+  a008=arg[1]? arg[1][0] : 0;
+  a009=(a007-a008);
+  a010=casadi_sq(a009);
+  a006=(a006+a010);
+  a010=(a004/a006);
+  a011=(a010/a006);
+  a012=(2.*a009);
+  a013=(a011*a012);
+  a014=(a001*a013);
+  a015=arg[5]? arg[5][2] : 0;
+  a008=(a008-a007);
+  a007=(a002/a005);
+  a016=(a007/a006);
+  a017=(a016/a006);
+  a018=(a017*a012);
+  a019=(a008*a018);
+  a019=(a019+a016);
+  a019=(a015*a019);
+  a014=(a014-a019);
+  a019=(a000*a014);
+  a020=(a010/a006);
+  a021=(a000*a009);
+  a022=arg[0]? arg[0][3] : 0;
+  a023=(a022*a003);
+  a021=(a021+a023);
+  a023=(a021*a001);
+  a024=(a020*a023);
+  a025=arg[2]? arg[2][0] : 0;
+  a026=(a025/a005);
+  a027=(a026/a006);
+  a028=(a027/a006);
+  a029=(a008*a001);
+  a030=(a028*a029);
+  a024=(a024+a030);
+  a030=arg[3]? arg[3][1] : 0;
+  a031=arg[3]? arg[3][2] : 0;
+  a032=(a030*a031);
+  a032=(a032/a005);
+  a033=sqrt(a006);
+  a034=(a032/a033);
+  a035=(a034/a033);
+  a036=(a008*a015);
+  a037=(a035*a036);
+  a038=(a030*a031);
+  a039=(a038*a003);
+  a039=(a039/a005);
+  a040=(a039/a033);
+  a041=(a040/a033);
+  a042=(a041*a001);
+  a037=(a037-a042);
+  a042=(2.*a033);
+  a037=(a037/a042);
+  a024=(a024+a037);
+  a043=(a016/a006);
+  a044=(a021*a015);
+  a045=(a008*a044);
+  a046=(a043*a045);
+  a024=(a024-a046);
+  a046=(a025*a003);
+  a046=(a046/a005);
+  a047=(a046/a006);
+  a048=(a047/a006);
+  a049=(a048*a015);
+  a024=(a024+a049);
+  a049=(2.*a024);
+  a050=(2.*a009);
+  a051=(a001*a000);
+  a052=(a020*a051);
+  a013=(a013/a006);
+  a053=(a020/a006);
+  a054=(a053*a012);
+  a013=(a013+a054);
+  a013=(a023*a013);
+  a052=(a052-a013);
+  a013=(a027/a006);
+  a054=(a013*a012);
+  a055=(a054/a006);
+  a056=(a028/a006);
+  a057=(a056*a012);
+  a055=(a055+a057);
+  a055=(a029*a055);
+  a057=(a028*a001);
+  a055=(a055+a057);
+  a052=(a052-a055);
+  a040=(a040/a033);
+  a055=(a009/a033);
+  a057=(a040*a055);
+  a057=(a057/a033);
+  a058=(a041/a033);
+  a059=(a058*a055);
+  a057=(a057+a059);
+  a057=(a001*a057);
+  a059=(a034/a033);
+  a060=(a059*a055);
+  a061=(a060/a033);
+  a062=(a035/a033);
+  a063=(a062*a055);
+  a061=(a061+a063);
+  a061=(a036*a061);
+  a063=(a035*a015);
+  a061=(a061+a063);
+  a057=(a057-a061);
+  a057=(a057/a042);
+  a037=(a037/a042);
+  a061=(2.*a055);
+  a061=(a037*a061);
+  a057=(a057-a061);
+  a052=(a052+a057);
+  a057=(a015*a000);
+  a061=(a008*a057);
+  a061=(a061-a044);
+  a063=(a043*a061);
+  a064=(a018/a006);
+  a065=(a043/a006);
+  a066=(a065*a012);
+  a064=(a064+a066);
+  a064=(a045*a064);
+  a063=(a063-a064);
+  a052=(a052-a063);
+  a047=(a047/a006);
+  a063=(a047*a012);
+  a063=(a063/a006);
+  a064=(a048/a006);
+  a066=(a064*a012);
+  a063=(a063+a066);
+  a063=(a015*a063);
+  a052=(a052-a063);
+  a063=(a050*a052);
+  a049=(a049+a063);
+  a019=(a019+a049);
+  a057=(a016*a057);
+  a018=(a044*a018);
+  a057=(a057-a018);
+  a054=(a001*a054);
+  a060=(a015*a060);
+  a054=(a054+a060);
+  a057=(a057+a054);
+  a054=(a019-a057);
+  if (res[0]!=0) res[0][0]=a054;
+  a054=(a022*a014);
+  a060=(a001/a033);
+  a018=(a060/a033);
+  a049=(a018*a055);
+  a063=(a049/a005);
+  a066=(a038*a063);
+  a051=(a051/a006);
+  a067=(a023/a006);
+  a068=(a067/a006);
+  a069=(a068*a012);
+  a051=(a051-a069);
+  a069=(a051/a005);
+  a070=(a002*a069);
+  a066=(a066+a070);
+  a054=(a054-a066);
+  a066=(2.*a003);
+  a052=(a066*a052);
+  a054=(a054+a052);
+  a052=(a015/a006);
+  a070=(a052/a006);
+  a071=(a070*a012);
+  a072=(a071/a005);
+  a073=(a025*a072);
+  a054=(a054+a073);
+  if (res[0]!=0) res[0][1]=a054;
+  a054=(a016*a008);
+  a073=(a054*a015);
+  a074=(a010*a001);
+  a073=(a073-a074);
+  a074=(a009*a014);
+  a074=(a073+a074);
+  if (res[0]!=0) res[0][2]=a074;
+  a014=(a003*a014);
+  if (res[0]!=0) res[0][3]=a014;
+  a014=(a002/a005);
+  a074=(a014/a006);
+  a075=(2.*a003);
+  a076=(a011*a075);
+  a074=(a074-a076);
+  a076=(a074/a006);
+  a077=(a053*a075);
+  a076=(a076-a077);
+  a076=(a023*a076);
+  a077=(a001*a022);
+  a078=(a020*a077);
+  a076=(a076+a078);
+  a078=(a013*a075);
+  a079=(a078/a006);
+  a080=(a056*a075);
+  a079=(a079+a080);
+  a079=(a029*a079);
+  a076=(a076-a079);
+  a079=(a003/a033);
+  a080=(a059*a079);
+  a081=(a080/a033);
+  a082=(a062*a079);
+  a081=(a081+a082);
+  a081=(a036*a081);
+  a082=(a038/a005);
+  a083=(a082/a033);
+  a084=(a040*a079);
+  a083=(a083-a084);
+  a083=(a083/a033);
+  a084=(a058*a079);
+  a083=(a083-a084);
+  a083=(a001*a083);
+  a081=(a081+a083);
+  a081=(a081/a042);
+  a083=(2.*a079);
+  a083=(a037*a083);
+  a081=(a081+a083);
+  a076=(a076-a081);
+  a081=(a015*a022);
+  a083=(a008*a081);
+  a084=(a043*a083);
+  a085=(a017*a075);
+  a086=(a085/a006);
+  a087=(a065*a075);
+  a086=(a086+a087);
+  a086=(a045*a086);
+  a084=(a084-a086);
+  a076=(a076-a084);
+  a084=(a025/a005);
+  a086=(a084/a006);
+  a087=(a047*a075);
+  a086=(a086-a087);
+  a086=(a086/a006);
+  a087=(a064*a075);
+  a086=(a086-a087);
+  a086=(a015*a086);
+  a076=(a076+a086);
+  a086=(a050*a076);
+  a087=(a008*a085);
+  a087=(a015*a087);
+  a074=(a001*a074);
+  a087=(a087+a074);
+  a074=(a000*a087);
+  a086=(a086-a074);
+  a081=(a016*a081);
+  a085=(a044*a085);
+  a081=(a081-a085);
+  a078=(a001*a078);
+  a080=(a015*a080);
+  a078=(a078+a080);
+  a081=(a081+a078);
+  a078=(a086-a081);
+  if (res[0]!=0) res[0][4]=a078;
+  a078=(2.*a024);
+  a076=(a066*a076);
+  a078=(a078+a076);
+  a076=(a018*a079);
+  a080=(a076/a005);
+  a085=(a038*a080);
+  a077=(a077/a006);
+  a074=(a068*a075);
+  a077=(a077-a074);
+  a074=(a077/a005);
+  a088=(a002*a074);
+  a085=(a085+a088);
+  a088=(a022*a087);
+  a085=(a085+a088);
+  a078=(a078-a085);
+  a085=(a070*a075);
+  a088=(a085/a005);
+  a089=(a025*a088);
+  a078=(a078+a089);
+  if (res[0]!=0) res[0][5]=a078;
+  a078=(a009*a087);
+  a078=(-a078);
+  if (res[0]!=0) res[0][6]=a078;
+  a087=(a003*a087);
+  a087=(a073-a087);
+  if (res[0]!=0) res[0][7]=a087;
+  a087=(a001*a009);
+  a078=(a020*a087);
+  a089=(a015*a009);
+  a090=(a008*a089);
+  a091=(a043*a090);
+  a078=(a078-a091);
+  a091=(a050*a078);
+  a091=(a073+a091);
+  a089=(a016*a089);
+  a092=(a091-a089);
+  if (res[0]!=0) res[0][8]=a092;
+  a078=(a066*a078);
+  a087=(a087/a006);
+  a092=(a087/a005);
+  a093=(a002*a092);
+  a078=(a078-a093);
+  if (res[0]!=0) res[0][9]=a078;
+  a078=(a001*a003);
+  a093=(a020*a078);
+  a094=(a015*a003);
+  a095=(a008*a094);
+  a096=(a043*a095);
+  a093=(a093-a096);
+  a096=(a050*a093);
+  a094=(a016*a094);
+  a097=(a096-a094);
+  if (res[0]!=0) res[0][10]=a097;
+  a078=(a078/a006);
+  a097=(a078/a005);
+  a098=(a002*a097);
+  a098=(a073-a098);
+  a093=(a066*a093);
+  a098=(a098+a093);
+  if (res[0]!=0) res[0][11]=a098;
+  a017=(a017*a012);
+  a098=(a008*a017);
+  a098=(a098+a016);
+  a098=(a015*a098);
+  a011=(a011*a012);
+  a093=(a001*a011);
+  a098=(a098-a093);
+  a093=(a000*a098);
+  a099=-2.;
+  a099=(a099*a024);
+  a011=(a011/a006);
+  a053=(a053*a012);
+  a011=(a011+a053);
+  a011=(a023*a011);
+  a053=(a001*a000);
+  a024=(a020*a053);
+  a011=(a011-a024);
+  a013=(a013*a012);
+  a024=(a013/a006);
+  a056=(a056*a012);
+  a024=(a024+a056);
+  a024=(a029*a024);
+  a056=(a028*a001);
+  a024=(a024+a056);
+  a011=(a011+a024);
+  a024=(a009/a033);
+  a059=(a059*a024);
+  a056=(a059/a033);
+  a062=(a062*a024);
+  a056=(a056+a062);
+  a056=(a036*a056);
+  a062=(a035*a015);
+  a056=(a056+a062);
+  a040=(a040*a024);
+  a040=(a040/a033);
+  a058=(a058*a024);
+  a040=(a040+a058);
+  a040=(a001*a040);
+  a056=(a056-a040);
+  a056=(a056/a042);
+  a040=(-a024);
+  a040=(2.*a040);
+  a037=(a037*a040);
+  a056=(a056-a037);
+  a011=(a011+a056);
+  a056=(a017/a006);
+  a065=(a065*a012);
+  a056=(a056+a065);
+  a056=(a045*a056);
+  a065=(a015*a000);
+  a037=(a008*a065);
+  a037=(a044-a037);
+  a040=(a043*a037);
+  a056=(a056+a040);
+  a011=(a011-a056);
+  a047=(a047*a012);
+  a047=(a047/a006);
+  a064=(a064*a012);
+  a047=(a047+a064);
+  a047=(a015*a047);
+  a011=(a011+a047);
+  a047=(a050*a011);
+  a099=(a099+a047);
+  a093=(a093+a099);
+  a017=(a044*a017);
+  a065=(a016*a065);
+  a017=(a017-a065);
+  a013=(a001*a013);
+  a059=(a015*a059);
+  a013=(a013+a059);
+  a017=(a017-a013);
+  a013=(a093-a017);
+  if (res[1]!=0) res[1][0]=a013;
+  a018=(a018*a024);
+  a013=(a018/a005);
+  a059=(a038*a013);
+  a068=(a068*a012);
+  a053=(a053/a006);
+  a068=(a068-a053);
+  a053=(a068/a005);
+  a065=(a002*a053);
+  a059=(a059-a065);
+  a065=(a022*a098);
+  a059=(a059+a065);
+  a011=(a066*a011);
+  a059=(a059+a011);
+  a070=(a070*a012);
+  a011=(a070/a005);
+  a065=(a025*a011);
+  a059=(a059-a065);
+  if (res[1]!=0) res[1][1]=a059;
+  a059=(a009*a098);
+  a059=(a059-a073);
+  if (res[1]!=0) res[1][2]=a059;
+  a098=(a003*a098);
+  if (res[1]!=0) res[1][3]=a098;
+  a098=(1./a006);
+  a098=(a098/a005);
+  a059=(a098/a006);
+  a059=(a029*a059);
+  a073=(a003/a005);
+  a065=(a073/a006);
+  a065=(a065/a006);
+  a065=(a015*a065);
+  a059=(a059+a065);
+  a065=(a050*a059);
+  a098=(a001*a098);
+  a099=(a065+a098);
+  if (res[2]!=0) res[2][0]=a099;
+  a059=(a066*a059);
+  a099=(a052/a005);
+  a059=(a059-a099);
+  if (res[2]!=0) res[2][1]=a059;
+  a059=(a004/a005);
+  a047=(a059/a006);
+  a064=(a001*a047);
+  a056=(a007/a005);
+  a040=(a056/a006);
+  a058=(a008*a040);
+  a058=(a015*a058);
+  a064=(a064-a058);
+  a058=(a000*a064);
+  a062=(a039/a005);
+  a100=(a062/a033);
+  a100=(a100/a033);
+  a100=(a001*a100);
+  a101=(a032/a005);
+  a102=(a101/a033);
+  a103=(a102/a033);
+  a103=(a036*a103);
+  a100=(a100-a103);
+  a100=(a100/a042);
+  a047=(a047/a006);
+  a047=(a023*a047);
+  a103=(a026/a005);
+  a104=(a103/a006);
+  a105=(a104/a006);
+  a105=(a029*a105);
+  a047=(a047+a105);
+  a100=(a100-a047);
+  a047=(a040/a006);
+  a047=(a045*a047);
+  a100=(a100+a047);
+  a047=(a046/a005);
+  a105=(a047/a006);
+  a105=(a105/a006);
+  a105=(a015*a105);
+  a100=(a100-a105);
+  a105=(a050*a100);
+  a058=(a058+a105);
+  a104=(a001*a104);
+  a102=(a015*a102);
+  a104=(a104+a102);
+  a040=(a044*a040);
+  a104=(a104-a040);
+  a040=(a031/a005);
+  a102=(a040/a005);
+  a105=(a015*a102);
+  a104=(a104-a105);
+  a105=(a058-a104);
+  if (res[3]!=0) res[3][0]=a105;
+  a105=(a067/a005);
+  a106=(a105/a005);
+  a107=(a002*a106);
+  a108=(a001/a005);
+  a109=(a108/a005);
+  a110=(a031*a109);
+  a107=(a107+a110);
+  a110=(a060/a005);
+  a111=(a110/a005);
+  a112=(a038*a111);
+  a107=(a107-a112);
+  a112=(a022*a064);
+  a107=(a107+a112);
+  a100=(a066*a100);
+  a107=(a107+a100);
+  a100=(a099/a005);
+  a112=(a025*a100);
+  a107=(a107+a112);
+  if (res[3]!=0) res[3][1]=a107;
+  a107=(a009*a064);
+  if (res[3]!=0) res[3][2]=a107;
+  a064=(a003*a064);
+  if (res[3]!=0) res[3][3]=a064;
+  a064=(a031/a005);
+  a107=(a064/a033);
+  a112=(a107/a033);
+  a112=(a036*a112);
+  a113=(a003*a031);
+  a113=(a113/a005);
+  a114=(a113/a033);
+  a114=(a114/a033);
+  a114=(a001*a114);
+  a112=(a112-a114);
+  a112=(a112/a042);
+  a114=(a050*a112);
+  a107=(a015*a107);
+  a115=(a114+a107);
+  if (res[3]!=0) res[3][4]=a115;
+  a115=(a110*a031);
+  a112=(a066*a112);
+  a115=(a115+a112);
+  if (res[3]!=0) res[3][5]=a115;
+  a115=(a030/a005);
+  a112=(a115/a033);
+  a116=(a112/a033);
+  a116=(a036*a116);
+  a117=(a003*a030);
+  a117=(a117/a005);
+  a118=(a117/a033);
+  a118=(a118/a033);
+  a118=(a001*a118);
+  a116=(a116-a118);
+  a116=(a116/a042);
+  a118=(a050*a116);
+  a119=(a015/a005);
+  a112=(a015*a112);
+  a119=(a119-a112);
+  a112=(a118-a119);
+  if (res[3]!=0) res[3][6]=a112;
+  a112=(a110*a030);
+  a112=(a112-a108);
+  a116=(a066*a116);
+  a112=(a112+a116);
+  if (res[3]!=0) res[3][7]=a112;
+  a112=(1./a006);
+  a112=(a112/a005);
+  a116=(a008*a112);
+  a116=(a015*a116);
+  a120=(a003/a005);
+  a121=(a120/a006);
+  a122=(a001*a121);
+  a116=(a116-a122);
+  a122=(a000*a116);
+  a121=(a121/a006);
+  a023=(a023*a121);
+  a121=(a112/a006);
+  a121=(a045*a121);
+  a023=(a023-a121);
+  a121=(a050*a023);
+  a122=(a122+a121);
+  a044=(a044*a112);
+  a112=(a122-a044);
+  if (res[3]!=0) res[3][8]=a112;
+  a112=(a022*a116);
+  a112=(a112-a105);
+  a023=(a066*a023);
+  a112=(a112+a023);
+  if (res[3]!=0) res[3][9]=a112;
+  a112=(a009*a116);
+  if (res[3]!=0) res[3][10]=a112;
+  a116=(a003*a116);
+  if (res[3]!=0) res[3][11]=a116;
+  a116=1.;
+  if (res[5]!=0) res[5][0]=a116;
+  if (res[5]!=0) res[5][1]=a116;
+  a116=(a000*a054);
+  a035=(a035*a008);
+  a035=(a035/a042);
+  a112=(a008*a021);
+  a043=(a043*a112);
+  a035=(a035-a043);
+  a035=(a035+a048);
+  a048=(a050*a035);
+  a116=(a116+a048);
+  a016=(a016*a021);
+  a016=(a016-a034);
+  a016=(a016+a040);
+  a034=(a116-a016);
+  if (res[5]!=0) res[5][2]=a034;
+  a034=(a022*a054);
+  a035=(a066*a035);
+  a034=(a034+a035);
+  a035=(1./a005);
+  a035=(a035/a006);
+  a025=(a025*a035);
+  a034=(a034-a025);
+  if (res[5]!=0) res[5][3]=a034;
+  a034=(a009*a054);
+  if (res[5]!=0) res[5][4]=a034;
+  a054=(a003*a054);
+  if (res[5]!=0) res[5][5]=a054;
+  a020=(a020*a021);
+  a028=(a028*a008);
+  a020=(a020+a028);
+  a041=(a041/a042);
+  a020=(a020-a041);
+  a050=(a050*a020);
+  a000=(a000*a010);
+  a050=(a050-a000);
+  a000=(a050+a027);
+  if (res[5]!=0) res[5][6]=a000;
+  a000=(1./a005);
+  a000=(a000/a033);
+  a038=(a038*a000);
+  a021=(a021/a006);
+  a041=(a021/a005);
+  a002=(a002*a041);
+  a042=(a031/a005);
+  a002=(a002+a042);
+  a038=(a038-a002);
+  a022=(a022*a010);
+  a038=(a038-a022);
+  a066=(a066*a020);
+  a038=(a038+a066);
+  if (res[5]!=0) res[5][7]=a038;
+  a009=(a009*a010);
+  a009=(-a009);
+  if (res[5]!=0) res[5][8]=a009;
+  a010=(a003*a010);
+  a010=(-a010);
+  if (res[5]!=0) res[5][9]=a010;
+  a057=(a057-a019);
+  if (res[6]!=0) res[6][0]=a057;
+  a081=(a081-a086);
+  if (res[6]!=0) res[6][1]=a081;
+  a089=(a089-a091);
+  if (res[6]!=0) res[6][2]=a089;
+  a094=(a094-a096);
+  if (res[6]!=0) res[6][3]=a094;
+  a017=(a017-a093);
+  if (res[7]!=0) res[7][0]=a017;
+  a098=(a098+a065);
+  a098=(-a098);
+  if (res[8]!=0) res[8][0]=a098;
+  a104=(a104-a058);
+  if (res[9]!=0) res[9][0]=a104;
+  a107=(a107+a114);
+  a107=(-a107);
+  if (res[9]!=0) res[9][1]=a107;
+  a119=(a119-a118);
+  if (res[9]!=0) res[9][2]=a119;
+  a044=(a044-a122);
+  if (res[9]!=0) res[9][3]=a044;
+  a016=(a016-a116);
+  if (res[11]!=0) res[11][0]=a016;
+  a027=(a027+a050);
+  a027=(-a027);
+  if (res[11]!=0) res[11][1]=a027;
+  a027=(a001/a006);
+  a029=(a029/a006);
+  a050=(a029/a006);
+  a016=(a050*a012);
+  a027=(a027+a016);
+  a016=(a027/a005);
+  a072=(a003*a072);
+  a016=(a016+a072);
+  if (res[12]!=0) res[12][0]=a016;
+  a088=(a003*a088);
+  a099=(a099-a088);
+  a088=(a050*a075);
+  a016=(a088/a005);
+  a099=(a099-a016);
+  a099=(-a099);
+  if (res[12]!=0) res[12][1]=a099;
+  a099=(a001/a006);
+  a050=(a050*a012);
+  a099=(a099+a050);
+  a050=(a099/a005);
+  a011=(a003*a011);
+  a050=(a050+a011);
+  a050=(-a050);
+  if (res[13]!=0) res[13][0]=a050;
+  a050=(a029/a005);
+  a050=(a050/a005);
+  a100=(a003*a100);
+  a050=(a050+a100);
+  if (res[15]!=0) res[15][0]=a050;
+  a035=(a003*a035);
+  a035=(-a035);
+  if (res[17]!=0) res[17][0]=a035;
+  a035=(a008/a006);
+  a050=(a035/a005);
+  a050=(-a050);
+  if (res[17]!=0) res[17][1]=a050;
+  a004=(a004/a005);
+  a051=(a004*a051);
+  a026=(a026/a005);
+  a027=(a026*a027);
+  a051=(a051-a027);
+  a039=(a039/a005);
+  a049=(a039*a049);
+  a051=(a051+a049);
+  a032=(a032/a005);
+  a049=(a015/a033);
+  a036=(a036/a033);
+  a027=(a036/a033);
+  a055=(a027*a055);
+  a049=(a049+a055);
+  a055=(a032*a049);
+  a051=(a051-a055);
+  a007=(a007/a005);
+  a061=(a061/a006);
+  a045=(a045/a006);
+  a055=(a045/a006);
+  a050=(a055*a012);
+  a061=(a061-a050);
+  a050=(a007*a061);
+  a051=(a051-a050);
+  a046=(a046/a005);
+  a071=(a046*a071);
+  a051=(a051-a071);
+  a040=(a040/a005);
+  a071=(a040*a015);
+  a051=(a051+a071);
+  if (res[18]!=0) res[18][0]=a051;
+  a049=(a049/a005);
+  a051=(a031*a049);
+  a063=(a003*a063);
+  a071=(a031*a063);
+  a051=(a051-a071);
+  if (res[18]!=0) res[18][1]=a051;
+  a049=(a030*a049);
+  a063=(a030*a063);
+  a049=(a049-a063);
+  a063=(a015/a005);
+  a049=(a049-a063);
+  if (res[18]!=0) res[18][2]=a049;
+  a061=(a061/a005);
+  a069=(a003*a069);
+  a061=(a061-a069);
+  if (res[18]!=0) res[18][3]=a061;
+  a014=(a014/a005);
+  a014=(a067*a014);
+  a077=(a004*a077);
+  a014=(a014+a077);
+  a088=(a026*a088);
+  a014=(a014-a088);
+  a088=(a031/a005);
+  a088=(a088/a005);
+  a088=(a001*a088);
+  a014=(a014+a088);
+  a082=(a082/a005);
+  a082=(a060*a082);
+  a076=(a039*a076);
+  a082=(a082-a076);
+  a014=(a014-a082);
+  a079=(a027*a079);
+  a082=(a032*a079);
+  a014=(a014-a082);
+  a083=(a083/a006);
+  a075=(a055*a075);
+  a083=(a083-a075);
+  a075=(a007*a083);
+  a014=(a014-a075);
+  a084=(a084/a005);
+  a084=(a052*a084);
+  a085=(a046*a085);
+  a084=(a084-a085);
+  a014=(a014+a084);
+  if (res[18]!=0) res[18][4]=a014;
+  a080=(a003*a080);
+  a080=(a110-a080);
+  a014=(a031*a080);
+  a079=(a079/a005);
+  a084=(a031*a079);
+  a014=(a014+a084);
+  if (res[18]!=0) res[18][5]=a014;
+  a080=(a030*a080);
+  a080=(a080-a108);
+  a079=(a030*a079);
+  a080=(a080+a079);
+  if (res[18]!=0) res[18][6]=a080;
+  a083=(a083/a005);
+  a074=(a003*a074);
+  a105=(a105+a074);
+  a083=(a083-a105);
+  if (res[18]!=0) res[18][7]=a083;
+  a087=(a004*a087);
+  a090=(a090/a006);
+  a083=(a007*a090);
+  a087=(a087-a083);
+  if (res[18]!=0) res[18][8]=a087;
+  a090=(a090/a005);
+  a092=(a003*a092);
+  a090=(a090-a092);
+  if (res[18]!=0) res[18][9]=a090;
+  a078=(a004*a078);
+  a095=(a095/a006);
+  a090=(a007*a095);
+  a078=(a078-a090);
+  if (res[18]!=0) res[18][10]=a078;
+  a095=(a095/a005);
+  a097=(a003*a097);
+  a095=(a095-a097);
+  if (res[18]!=0) res[18][11]=a095;
+  a068=(a004*a068);
+  a099=(a026*a099);
+  a068=(a068+a099);
+  a018=(a039*a018);
+  a068=(a068-a018);
+  a018=(a015/a033);
+  a027=(a027*a024);
+  a018=(a018+a027);
+  a027=(a032*a018);
+  a068=(a068+a027);
+  a037=(a037/a006);
+  a055=(a055*a012);
+  a037=(a037+a055);
+  a055=(a007*a037);
+  a068=(a068-a055);
+  a070=(a046*a070);
+  a068=(a068+a070);
+  a070=(a040*a015);
+  a068=(a068-a070);
+  if (res[19]!=0) res[19][0]=a068;
+  a013=(a003*a013);
+  a068=(a031*a013);
+  a018=(a018/a005);
+  a070=(a031*a018);
+  a068=(a068-a070);
+  if (res[19]!=0) res[19][1]=a068;
+  a013=(a030*a013);
+  a018=(a030*a018);
+  a013=(a013-a018);
+  a018=(a015/a005);
+  a013=(a013+a018);
+  if (res[19]!=0) res[19][2]=a013;
+  a037=(a037/a005);
+  a053=(a003*a053);
+  a037=(a037-a053);
+  if (res[19]!=0) res[19][3]=a037;
+  a037=(1./a005);
+  a037=casadi_sq(a037);
+  a037=(a029*a037);
+  a073=(a073/a005);
+  a073=(a052*a073);
+  a037=(a037+a073);
+  if (res[20]!=0) res[20][0]=a037;
+  a062=(a062/a005);
+  a037=(a039/a005);
+  a062=(a062+a037);
+  a062=(a060*a062);
+  a059=(a059/a005);
+  a037=(a004/a005);
+  a059=(a059+a037);
+  a059=(a067*a059);
+  a103=(a103/a005);
+  a037=(a026/a005);
+  a103=(a103+a037);
+  a029=(a029*a103);
+  a059=(a059+a029);
+  a029=(a031*a003);
+  a029=(a029/a005);
+  a103=(a029/a005);
+  a103=(a103/a005);
+  a029=(a029/a005);
+  a037=(a029/a005);
+  a103=(a103+a037);
+  a103=(a001*a103);
+  a059=(a059+a103);
+  a062=(a062-a059);
+  a101=(a101/a005);
+  a059=(a032/a005);
+  a101=(a101+a059);
+  a101=(a036*a101);
+  a062=(a062-a101);
+  a056=(a056/a005);
+  a101=(a007/a005);
+  a056=(a056+a101);
+  a056=(a045*a056);
+  a062=(a062+a056);
+  a047=(a047/a005);
+  a056=(a046/a005);
+  a047=(a047+a056);
+  a052=(a052*a047);
+  a062=(a062-a052);
+  a015=(a008*a015);
+  a102=(a102/a005);
+  a052=(a040/a005);
+  a102=(a102+a052);
+  a102=(a015*a102);
+  a062=(a062+a102);
+  if (res[21]!=0) res[21][0]=a062;
+  a062=(a036/a005);
+  a102=(a062/a005);
+  a052=(a031*a102);
+  a111=(a003*a111);
+  a047=(a031*a111);
+  a052=(a052-a047);
+  if (res[21]!=0) res[21][1]=a052;
+  a109=(a003*a109);
+  a111=(a030*a111);
+  a109=(a109-a111);
+  a102=(a030*a102);
+  a109=(a109+a102);
+  a102=(a015/a005);
+  a102=(a102/a005);
+  a109=(a109-a102);
+  if (res[21]!=0) res[21][2]=a109;
+  a106=(a003*a106);
+  a109=(a045/a005);
+  a109=(a109/a005);
+  a106=(a106-a109);
+  if (res[21]!=0) res[21][3]=a106;
+  a064=(a064/a005);
+  a064=(a036*a064);
+  a113=(a113/a005);
+  a113=(a060*a113);
+  a064=(a064-a113);
+  if (res[21]!=0) res[21][4]=a064;
+  a110=(a003*a110);
+  a064=(a110-a062);
+  if (res[21]!=0) res[21][5]=a064;
+  a064=(a003/a005);
+  a064=(a064/a005);
+  a001=(a001*a064);
+  a117=(a117/a005);
+  a060=(a060*a117);
+  a001=(a001-a060);
+  a115=(a115/a005);
+  a036=(a036*a115);
+  a001=(a001+a036);
+  a036=(1./a005);
+  a036=casadi_sq(a036);
+  a015=(a015*a036);
+  a001=(a001-a015);
+  if (res[21]!=0) res[21][6]=a001;
+  a110=(a110-a062);
+  if (res[21]!=0) res[21][7]=a110;
+  a120=(a120/a005);
+  a067=(a067*a120);
+  a120=(1./a005);
+  a120=casadi_sq(a120);
+  a045=(a045*a120);
+  a067=(a067-a045);
+  if (res[21]!=0) res[21][8]=a067;
+  a067=(a008/a033);
+  a032=(a032*a067);
+  a112=(a112/a006);
+  a007=(a007*a112);
+  a032=(a032-a007);
+  a046=(a046/a006);
+  a032=(a032+a046);
+  a040=(a040*a008);
+  a032=(a032-a040);
+  if (res[23]!=0) res[23][0]=a032;
+  a067=(a067/a005);
+  a032=(a031*a067);
+  a032=(-a032);
+  if (res[23]!=0) res[23][1]=a032;
+  a008=(a008/a005);
+  a067=(a030*a067);
+  a008=(a008-a067);
+  if (res[23]!=0) res[23][2]=a008;
+  a112=(a112/a005);
+  if (res[23]!=0) res[23][3]=a112;
+  a004=(a004*a021);
+  a026=(a026*a035);
+  a004=(a004+a026);
+  a004=(a004+a029);
+  a039=(a039/a033);
+  a004=(a004-a039);
+  if (res[23]!=0) res[23][4]=a004;
+  a000=(a003*a000);
+  a031=(a031*a000);
+  if (res[23]!=0) res[23][5]=a031;
+  a030=(a030*a000);
+  a005=(a003/a005);
+  a030=(a030-a005);
+  if (res[23]!=0) res[23][6]=a030;
+  a003=(a003*a041);
+  a003=(-a003);
+  if (res[23]!=0) res[23][7]=a003;
+  a003=-1.;
+  if (res[23]!=0) res[23][8]=a003;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f42(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_stance_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_stance_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_stance_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_stance_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_stance_n_out(void) { return 24;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_sm_stance_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_stance_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "tau";
+    case 3: return "params";
+    case 4: return "out_state_dot";
+    case 5: return "adj_state_dot";
+    case 6: return "out_adj_state";
+    case 7: return "out_adj_x_ft";
+    case 8: return "out_adj_tau";
+    case 9: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_stance_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_state_state";
+    case 1: return "jac_adj_state_x_ft";
+    case 2: return "jac_adj_state_tau";
+    case 3: return "jac_adj_state_params";
+    case 4: return "jac_adj_state_out_state_dot";
+    case 5: return "jac_adj_state_adj_state_dot";
+    case 6: return "jac_adj_x_ft_state";
+    case 7: return "jac_adj_x_ft_x_ft";
+    case 8: return "jac_adj_x_ft_tau";
+    case 9: return "jac_adj_x_ft_params";
+    case 10: return "jac_adj_x_ft_out_state_dot";
+    case 11: return "jac_adj_x_ft_adj_state_dot";
+    case 12: return "jac_adj_tau_state";
+    case 13: return "jac_adj_tau_x_ft";
+    case 14: return "jac_adj_tau_tau";
+    case 15: return "jac_adj_tau_params";
+    case 16: return "jac_adj_tau_out_state_dot";
+    case 17: return "jac_adj_tau_adj_state_dot";
+    case 18: return "jac_adj_params_state";
+    case 19: return "jac_adj_params_x_ft";
+    case 20: return "jac_adj_params_tau";
+    case 21: return "jac_adj_params_params";
+    case 22: return "jac_adj_params_out_state_dot";
+    case 23: return "jac_adj_params_adj_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_stance_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s4;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_stance_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s115;
+    case 1: return casadi_s0;
+    case 2: return casadi_s77;
+    case 3: return casadi_s116;
+    case 4: return casadi_s3;
+    case 5: return casadi_s117;
+    case 6: return casadi_s72;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s118;
+    case 10: return casadi_s59;
+    case 11: return casadi_s119;
+    case 12: return casadi_s71;
+    case 13: return casadi_s49;
+    case 14: return casadi_s55;
+    case 15: return casadi_s120;
+    case 16: return casadi_s59;
+    case 17: return casadi_s119;
+    case 18: return casadi_s121;
+    case 19: return casadi_s122;
+    case 20: return casadi_s123;
+    case 21: return casadi_s124;
+    case 22: return casadi_s125;
+    case 23: return casadi_s126;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 24;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 24*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_tau[1x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],fwd_out_state_dot[4x1,0nz],fwd_adj_state_dot[4])->(fwd_adj_state[4],fwd_adj_x_ft,fwd_adj_tau,fwd_adj_params[5]) */
+static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70;
+  a00=arg[3]? arg[3][3] : 0;
+  a01=arg[3]? arg[3][0] : 0;
+  a02=(a00/a01);
+  a03=arg[0]? arg[0][1] : 0;
+  a04=casadi_sq(a03);
+  a05=arg[0]? arg[0][0] : 0;
+  a06=arg[1]? arg[1][0] : 0;
+  a07=(a05-a06);
+  a08=casadi_sq(a07);
+  a04=(a04+a08);
+  a08=(a02/a04);
+  a06=(a06-a05);
+  a05=(a08*a06);
+  a09=arg[5]? arg[5][2] : 0;
+  a10=(a05*a09);
+  a11=(a00*a03);
+  a11=(a11/a01);
+  a12=(a11/a04);
+  a13=arg[5]? arg[5][3] : 0;
+  a14=(a12*a13);
+  a10=(a10-a14);
+  a14=arg[10]? arg[10][2] : 0;
+  a15=(a10*a14);
+  a16=arg[0]? arg[0][2] : 0;
+  a17=arg[13]? arg[13][3] : 0;
+  a18=(a17/a01);
+  a19=(a02/a01);
+  a20=arg[13]? arg[13][0] : 0;
+  a19=(a19*a20);
+  a18=(a18-a19);
+  a19=(a18/a04);
+  a21=(a08/a04);
+  a22=(2.*a03);
+  a23=arg[10]? arg[10][1] : 0;
+  a22=(a22*a23);
+  a24=(2.*a07);
+  a25=arg[10]? arg[10][0] : 0;
+  a26=arg[11]? arg[11][0] : 0;
+  a27=(a25-a26);
+  a24=(a24*a27);
+  a22=(a22+a24);
+  a21=(a21*a22);
+  a19=(a19-a21);
+  a21=(a06*a19);
+  a26=(a26-a25);
+  a25=(a08*a26);
+  a21=(a21+a25);
+  a21=(a09*a21);
+  a25=arg[15]? arg[15][2] : 0;
+  a05=(a05*a25);
+  a21=(a21+a05);
+  a05=(a03*a17);
+  a24=(a00*a23);
+  a05=(a05+a24);
+  a05=(a05/a01);
+  a24=(a11/a01);
+  a24=(a24*a20);
+  a05=(a05-a24);
+  a24=(a05/a04);
+  a28=(a12/a04);
+  a28=(a28*a22);
+  a24=(a24-a28);
+  a28=(a13*a24);
+  a29=arg[15]? arg[15][3] : 0;
+  a30=(a12*a29);
+  a28=(a28+a30);
+  a21=(a21-a28);
+  a28=(a16*a21);
+  a15=(a15+a28);
+  a12=(a12/a04);
+  a28=(a16*a07);
+  a30=arg[0]? arg[0][3] : 0;
+  a31=(a30*a03);
+  a28=(a28+a31);
+  a31=(a28*a13);
+  a32=(a12*a31);
+  a33=arg[2]? arg[2][0] : 0;
+  a34=(a33/a01);
+  a35=(a34/a04);
+  a36=(a35/a04);
+  a37=(a06*a13);
+  a38=(a36*a37);
+  a32=(a32+a38);
+  a38=arg[3]? arg[3][1] : 0;
+  a39=arg[3]? arg[3][2] : 0;
+  a40=(a38*a39);
+  a40=(a40/a01);
+  a41=sqrt(a04);
+  a42=(a40/a41);
+  a43=(a42/a41);
+  a44=(a06*a09);
+  a45=(a43*a44);
+  a46=(a38*a39);
+  a47=(a46*a03);
+  a47=(a47/a01);
+  a48=(a47/a41);
+  a49=(a48/a41);
+  a50=(a49*a13);
+  a45=(a45-a50);
+  a50=(2.*a41);
+  a45=(a45/a50);
+  a32=(a32+a45);
+  a51=(a08/a04);
+  a52=(a28*a09);
+  a53=(a06*a52);
+  a54=(a51*a53);
+  a32=(a32-a54);
+  a54=(a33*a03);
+  a54=(a54/a01);
+  a55=(a54/a04);
+  a56=(a55/a04);
+  a57=(a56*a09);
+  a32=(a32+a57);
+  a57=(2.*a27);
+  a57=(a32*a57);
+  a58=(2.*a07);
+  a24=(a24/a04);
+  a59=(a12/a04);
+  a59=(a59*a22);
+  a24=(a24-a59);
+  a24=(a31*a24);
+  a14=(a07*a14);
+  a16=(a16*a27);
+  a14=(a14+a16);
+  a16=arg[10]? arg[10][3] : 0;
+  a59=(a03*a16);
+  a60=(a30*a23);
+  a59=(a59+a60);
+  a14=(a14+a59);
+  a59=(a13*a14);
+  a60=(a28*a29);
+  a59=(a59+a60);
+  a12=(a12*a59);
+  a24=(a24+a12);
+  a12=arg[12]? arg[12][0] : 0;
+  a60=(a12/a01);
+  a61=(a34/a01);
+  a61=(a61*a20);
+  a60=(a60-a61);
+  a61=(a60/a04);
+  a62=(a35/a04);
+  a62=(a62*a22);
+  a61=(a61-a62);
+  a62=(a61/a04);
+  a63=(a36/a04);
+  a63=(a63*a22);
+  a62=(a62-a63);
+  a62=(a37*a62);
+  a63=(a13*a26);
+  a64=(a06*a29);
+  a63=(a63+a64);
+  a36=(a36*a63);
+  a62=(a62+a36);
+  a24=(a24+a62);
+  a62=arg[13]? arg[13][1] : 0;
+  a36=(a39*a62);
+  a64=arg[13]? arg[13][2] : 0;
+  a65=(a38*a64);
+  a36=(a36+a65);
+  a36=(a36/a01);
+  a65=(a40/a01);
+  a65=(a65*a20);
+  a36=(a36-a65);
+  a65=(a36/a41);
+  a66=(a42/a41);
+  a67=(2.*a41);
+  a67=(a22/a67);
+  a66=(a66*a67);
+  a65=(a65-a66);
+  a66=(a65/a41);
+  a68=(a43/a41);
+  a68=(a68*a67);
+  a66=(a66-a68);
+  a66=(a44*a66);
+  a68=(a09*a26);
+  a69=(a06*a25);
+  a68=(a68+a69);
+  a43=(a43*a68);
+  a66=(a66+a43);
+  a43=(a39*a62);
+  a69=(a38*a64);
+  a43=(a43+a69);
+  a69=(a03*a43);
+  a70=(a46*a23);
+  a69=(a69+a70);
+  a69=(a69/a01);
+  a70=(a47/a01);
+  a70=(a70*a20);
+  a69=(a69-a70);
+  a70=(a69/a41);
+  a48=(a48/a41);
+  a48=(a48*a67);
+  a70=(a70-a48);
+  a70=(a70/a41);
+  a48=(a49/a41);
+  a48=(a48*a67);
+  a70=(a70-a48);
+  a70=(a13*a70);
+  a49=(a49*a29);
+  a70=(a70+a49);
+  a66=(a66-a70);
+  a66=(a66/a50);
+  a45=(a45/a50);
+  a50=(2.*a67);
+  a45=(a45*a50);
+  a66=(a66-a45);
+  a24=(a24+a66);
+  a66=(a19/a04);
+  a45=(a51/a04);
+  a45=(a45*a22);
+  a66=(a66-a45);
+  a66=(a53*a66);
+  a45=(a52*a26);
+  a14=(a09*a14);
+  a28=(a28*a25);
+  a14=(a14+a28);
+  a28=(a06*a14);
+  a45=(a45+a28);
+  a51=(a51*a45);
+  a66=(a66+a51);
+  a24=(a24-a66);
+  a66=(a03*a12);
+  a51=(a33*a23);
+  a66=(a66+a51);
+  a66=(a66/a01);
+  a51=(a54/a01);
+  a51=(a51*a20);
+  a66=(a66-a51);
+  a51=(a66/a04);
+  a55=(a55/a04);
+  a55=(a55*a22);
+  a51=(a51-a55);
+  a51=(a51/a04);
+  a55=(a56/a04);
+  a55=(a55*a22);
+  a51=(a51-a55);
+  a51=(a09*a51);
+  a56=(a56*a25);
+  a51=(a51+a56);
+  a24=(a24+a51);
+  a58=(a58*a24);
+  a57=(a57+a58);
+  a15=(a15+a57);
+  a52=(a52*a19);
+  a08=(a08*a14);
+  a52=(a52+a08);
+  a61=(a13*a61);
+  a35=(a35*a29);
+  a61=(a61+a35);
+  a65=(a09*a65);
+  a42=(a42*a25);
+  a65=(a65+a42);
+  a61=(a61+a65);
+  a52=(a52-a61);
+  a61=(a64/a01);
+  a65=(a39/a01);
+  a42=(a65/a01);
+  a42=(a42*a20);
+  a61=(a61-a42);
+  a42=(a09*a61);
+  a35=(a65*a25);
+  a42=(a42+a35);
+  a52=(a52+a42);
+  a42=(a15-a52);
+  if (res[0]!=0) res[0][0]=a42;
+  a42=(a13/a41);
+  a35=(a42/a01);
+  a43=(a35*a43);
+  a08=(a29/a41);
+  a14=(a42/a41);
+  a14=(a14*a67);
+  a08=(a08-a14);
+  a14=(a08/a01);
+  a19=(a35/a01);
+  a19=(a19*a20);
+  a14=(a14-a19);
+  a46=(a46*a14);
+  a43=(a43+a46);
+  a31=(a31/a04);
+  a46=(a31/a01);
+  a17=(a46*a17);
+  a59=(a59/a04);
+  a19=(a31/a04);
+  a19=(a19*a22);
+  a59=(a59-a19);
+  a19=(a59/a01);
+  a57=(a46/a01);
+  a57=(a57*a20);
+  a19=(a19-a57);
+  a00=(a00*a19);
+  a17=(a17+a00);
+  a00=(a13/a01);
+  a57=(a00*a64);
+  a58=(a29/a01);
+  a51=(a00/a01);
+  a51=(a51*a20);
+  a58=(a58-a51);
+  a51=(a39*a58);
+  a57=(a57+a51);
+  a17=(a17+a57);
+  a43=(a43-a17);
+  a16=(a10*a16);
+  a30=(a30*a21);
+  a16=(a16+a30);
+  a43=(a43+a16);
+  a16=(2.*a23);
+  a32=(a32*a16);
+  a16=(2.*a03);
+  a16=(a16*a24);
+  a32=(a32+a16);
+  a43=(a43+a32);
+  a32=(a09/a04);
+  a16=(a32/a01);
+  a12=(a16*a12);
+  a24=(a25/a04);
+  a30=(a32/a04);
+  a30=(a30*a22);
+  a24=(a24-a30);
+  a30=(a24/a01);
+  a17=(a16/a01);
+  a17=(a17*a20);
+  a30=(a30-a17);
+  a33=(a33*a30);
+  a12=(a12+a33);
+  a43=(a43-a12);
+  if (res[0]!=0) res[0][1]=a43;
+  a27=(a10*a27);
+  a07=(a07*a21);
+  a27=(a27+a07);
+  a07=arg[15]? arg[15][0] : 0;
+  a27=(a27+a07);
+  if (res[0]!=0) res[0][2]=a27;
+  a10=(a10*a23);
+  a21=(a03*a21);
+  a10=(a10+a21);
+  a21=arg[15]? arg[15][1] : 0;
+  a10=(a10+a21);
+  if (res[0]!=0) res[0][3]=a10;
+  a52=(a52-a15);
+  if (res[1]!=0) res[1][0]=a52;
+  a63=(a63/a04);
+  a37=(a37/a04);
+  a52=(a37/a04);
+  a52=(a52*a22);
+  a63=(a63-a52);
+  a52=(a63/a01);
+  a15=(a37/a01);
+  a15=(a15/a01);
+  a15=(a15*a20);
+  a52=(a52-a15);
+  a16=(a16*a23);
+  a30=(a03*a30);
+  a16=(a16+a30);
+  a52=(a52+a16);
+  a52=(-a52);
+  if (res[2]!=0) res[2][0]=a52;
+  a05=(a05/a01);
+  a11=(a11/a01);
+  a52=(a11/a01);
+  a52=(a52*a20);
+  a05=(a05-a52);
+  a31=(a31*a05);
+  a11=(a11*a59);
+  a31=(a31+a11);
+  a60=(a60/a01);
+  a34=(a34/a01);
+  a11=(a34/a01);
+  a11=(a11*a20);
+  a60=(a60-a11);
+  a37=(a37*a60);
+  a34=(a34*a63);
+  a37=(a37+a34);
+  a31=(a31+a37);
+  a37=(a03*a64);
+  a34=(a39*a23);
+  a37=(a37+a34);
+  a37=(a37/a01);
+  a34=(a39*a03);
+  a34=(a34/a01);
+  a63=(a34/a01);
+  a63=(a63*a20);
+  a37=(a37-a63);
+  a37=(a37/a01);
+  a34=(a34/a01);
+  a63=(a34/a01);
+  a63=(a63*a20);
+  a37=(a37-a63);
+  a13=(a13*a37);
+  a34=(a34*a29);
+  a13=(a13+a34);
+  a31=(a31+a13);
+  a69=(a69/a01);
+  a47=(a47/a01);
+  a13=(a47/a01);
+  a13=(a13*a20);
+  a69=(a69-a13);
+  a42=(a42*a69);
+  a47=(a47*a08);
+  a42=(a42+a47);
+  a31=(a31-a42);
+  a44=(a44/a41);
+  a36=(a36/a01);
+  a40=(a40/a01);
+  a42=(a40/a01);
+  a42=(a42*a20);
+  a36=(a36-a42);
+  a36=(a44*a36);
+  a68=(a68/a41);
+  a41=(a44/a41);
+  a41=(a41*a67);
+  a68=(a68-a41);
+  a40=(a40*a68);
+  a36=(a36+a40);
+  a31=(a31+a36);
+  a53=(a53/a04);
+  a18=(a18/a01);
+  a02=(a02/a01);
+  a36=(a02/a01);
+  a36=(a36*a20);
+  a18=(a18-a36);
+  a18=(a53*a18);
+  a45=(a45/a04);
+  a04=(a53/a04);
+  a04=(a04*a22);
+  a45=(a45-a04);
+  a02=(a02*a45);
+  a18=(a18+a02);
+  a31=(a31-a18);
+  a66=(a66/a01);
+  a54=(a54/a01);
+  a18=(a54/a01);
+  a18=(a18*a20);
+  a66=(a66-a18);
+  a32=(a32*a66);
+  a54=(a54*a24);
+  a32=(a32+a54);
+  a31=(a31+a32);
+  a32=(a06*a09);
+  a61=(a61/a01);
+  a65=(a65/a01);
+  a54=(a65/a01);
+  a54=(a54*a20);
+  a61=(a61-a54);
+  a61=(a32*a61);
+  a09=(a09*a26);
+  a06=(a06*a25);
+  a09=(a09+a06);
+  a65=(a65*a09);
+  a61=(a61+a65);
+  a31=(a31-a61);
+  if (res[3]!=0) res[3][0]=a31;
+  a31=(a03*a35);
+  a61=(a31*a64);
+  a35=(a35*a23);
+  a14=(a03*a14);
+  a35=(a35+a14);
+  a14=(a39*a35);
+  a61=(a61+a14);
+  a44=(a44/a01);
+  a64=(a44*a64);
+  a68=(a68/a01);
+  a14=(a44/a01);
+  a14=(a14*a20);
+  a68=(a68-a14);
+  a39=(a39*a68);
+  a64=(a64+a39);
+  a61=(a61-a64);
+  if (res[3]!=0) res[3][1]=a61;
+  a31=(a31*a62);
+  a35=(a38*a35);
+  a31=(a31+a35);
+  a00=(a00*a23);
+  a58=(a03*a58);
+  a00=(a00+a58);
+  a31=(a31-a00);
+  a44=(a44*a62);
+  a38=(a38*a68);
+  a44=(a44+a38);
+  a31=(a31-a44);
+  a09=(a09/a01);
+  a32=(a32/a01);
+  a32=(a32/a01);
+  a32=(a32*a20);
+  a09=(a09-a32);
+  a31=(a31+a09);
+  if (res[3]!=0) res[3][2]=a31;
+  a45=(a45/a01);
+  a53=(a53/a01);
+  a53=(a53/a01);
+  a53=(a53*a20);
+  a45=(a45-a53);
+  a46=(a46*a23);
+  a03=(a03*a19);
+  a46=(a46+a03);
+  a45=(a45-a46);
+  if (res[3]!=0) res[3][3]=a45;
+  a29=(-a29);
+  if (res[3]!=0) res[3][4]=a29;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f43(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_stance_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_stance_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_stance_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_stance_n_in(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_stance_n_out(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_sm_stance_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_stance_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "tau";
+    case 3: return "params";
+    case 4: return "out_state_dot";
+    case 5: return "adj_state_dot";
+    case 6: return "out_adj_state";
+    case 7: return "out_adj_x_ft";
+    case 8: return "out_adj_tau";
+    case 9: return "out_adj_params";
+    case 10: return "fwd_state";
+    case 11: return "fwd_x_ft";
+    case 12: return "fwd_tau";
+    case 13: return "fwd_params";
+    case 14: return "fwd_out_state_dot";
+    case 15: return "fwd_adj_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_stance_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_state";
+    case 1: return "fwd_adj_x_ft";
+    case 2: return "fwd_adj_tau";
+    case 3: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_stance_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    case 4: return casadi_s4;
+    case 5: return casadi_s0;
+    case 6: return casadi_s4;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s108;
+    case 14: return casadi_s4;
+    case 15: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_stance_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 16*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],out_jac_state_dot_state[4x4,0nz],out_jac_state_dot_x_ft[4x1,0nz],out_jac_state_dot_tau[4x1,0nz],out_jac_state_dot_params[4x5,0nz])->(jac_jac_state_dot_state_state[16x4,24nz],jac_jac_state_dot_state_x_ft[16x1,8nz],jac_jac_state_dot_state_tau[16x1,4nz],jac_jac_state_dot_state_params[16x5,24nz],jac_jac_state_dot_state_out_state_dot[16x4,0nz],jac_jac_state_dot_x_ft_state[4x4,8nz],jac_jac_state_dot_x_ft_x_ft[4x1,2nz],jac_jac_state_dot_x_ft_tau[4x1,2nz],jac_jac_state_dot_x_ft_params[4x5,8nz],jac_jac_state_dot_x_ft_out_state_dot[4x4,0nz],jac_jac_state_dot_tau_state[4x4,4nz],jac_jac_state_dot_tau_x_ft[4x1,2nz],jac_jac_state_dot_tau_tau[4x1,0nz],jac_jac_state_dot_tau_params[4x5,2nz],jac_jac_state_dot_tau_out_state_dot[4x4,0nz],jac_jac_state_dot_params_state[20x4,24nz],jac_jac_state_dot_params_x_ft[20x1,8nz],jac_jac_state_dot_params_tau[20x1,2nz],jac_jac_state_dot_params_params[20x5,18nz],jac_jac_state_dot_params_out_state_dot[20x4,0nz]) */
+static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
+  casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
+  casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
+  casadi_real a036, a037, a038, a039, a040, a041, a042, a043, a044, a045, a046, a047;
+  casadi_real a048, a049, a050, a051, a052, a053, a054, a055, a056, a057, a058, a059;
+  casadi_real a060, a061, a062, a063, a064, a065, a066, a067, a068, a069, a070, a071;
+  casadi_real a072, a073, a074, a075, a076, a077, a078, a079, a080, a081, a082, a083;
+  casadi_real a084, a085, a086, a087, a088, a089, a090, a091, a092, a093, a094, a095;
+  casadi_real a096, a097, a098, a099, a100, a101, a102, a103, a104, a105, a106;
+  a000=arg[3]? arg[3][1] : 0;
+  a001=arg[3]? arg[3][2] : 0;
+  a002=(a000*a001);
+  a003=arg[3]? arg[3][0] : 0;
+  a002=(a002/a003);
+  a004=arg[0]? arg[0][1] : 0;
+  a005=casadi_sq(a004);
+  a006=arg[0]? arg[0][0] : 0;
+  a007=arg[1]? arg[1][0] : 0;
+  a008=(a006-a007);
+  a009=casadi_sq(a008);
+  a005=(a005+a009);
+  a009=sqrt(a005);
+  a010=(a002/a009);
+  a011=(a010/a009);
+  a007=(a007-a006);
+  a006=(a011*a007);
+  a012=(2.*a009);
+  a006=(a006/a012);
+  a013=arg[3]? arg[3][3] : 0;
+  a014=(a013/a003);
+  a015=(a014/a005);
+  a016=(a015/a005);
+  a017=arg[0]? arg[0][2] : 0;
+  a018=(a017*a008);
+  a019=arg[0]? arg[0][3] : 0;
+  a020=(a019*a004);
+  a018=(a018+a020);
+  a020=(a007*a018);
+  a021=(a016*a020);
+  a021=(a006-a021);
+  a022=arg[2]? arg[2][0] : 0;
+  a023=(a022*a004);
+  a023=(a023/a003);
+  a024=(a023/a005);
+  a025=(a024/a005);
+  a021=(a021+a025);
+  a026=(2.*a021);
+  a027=(2.*a008);
+  a010=(a010/a009);
+  a028=(a008/a009);
+  a029=(a010*a028);
+  a030=(a029/a009);
+  a031=(a011/a009);
+  a032=(a031*a028);
+  a030=(a030+a032);
+  a030=(a007*a030);
+  a030=(a030+a011);
+  a030=(a030/a012);
+  a006=(a006/a012);
+  a032=(2.*a028);
+  a033=(a006*a032);
+  a030=(a030+a033);
+  a033=(a007*a017);
+  a033=(a033-a018);
+  a034=(a016*a033);
+  a035=(a015/a005);
+  a036=(2.*a008);
+  a037=(a035*a036);
+  a038=(a037/a005);
+  a039=(a016/a005);
+  a040=(a039*a036);
+  a038=(a038+a040);
+  a038=(a020*a038);
+  a034=(a034-a038);
+  a030=(a030+a034);
+  a024=(a024/a005);
+  a034=(a024*a036);
+  a034=(a034/a005);
+  a025=(a025/a005);
+  a038=(a025*a036);
+  a034=(a034+a038);
+  a030=(a030+a034);
+  a034=(a027*a030);
+  a026=(a026-a034);
+  a034=(a007*a037);
+  a034=(a034+a015);
+  a038=(a017*a034);
+  a026=(a026-a038);
+  a038=(a015*a017);
+  a037=(a018*a037);
+  a038=(a038-a037);
+  a038=(a038+a029);
+  a029=(a026-a038);
+  if (res[0]!=0) res[0][0]=a029;
+  a029=(a013*a004);
+  a029=(a029/a003);
+  a037=(a029/a005);
+  a040=(a037/a005);
+  a041=(a040*a018);
+  a042=(a022/a003);
+  a043=(a042/a005);
+  a044=(a043/a005);
+  a045=(a044*a007);
+  a041=(a041+a045);
+  a045=(a000*a001);
+  a046=(a045*a004);
+  a046=(a046/a003);
+  a047=(a046/a009);
+  a048=(a047/a009);
+  a049=(a048/a012);
+  a041=(a041-a049);
+  a050=(2.*a041);
+  a051=(a040*a017);
+  a052=(a037/a005);
+  a053=(a052*a036);
+  a054=(a053/a005);
+  a055=(a040/a005);
+  a056=(a055*a036);
+  a054=(a054+a056);
+  a054=(a018*a054);
+  a051=(a051-a054);
+  a043=(a043/a005);
+  a054=(a043*a036);
+  a056=(a054/a005);
+  a057=(a044/a005);
+  a058=(a057*a036);
+  a056=(a056+a058);
+  a056=(a007*a056);
+  a056=(a056+a044);
+  a051=(a051-a056);
+  a047=(a047/a009);
+  a056=(a047*a028);
+  a056=(a056/a009);
+  a048=(a048/a009);
+  a058=(a048*a028);
+  a056=(a056+a058);
+  a056=(a056/a012);
+  a049=(a049/a012);
+  a032=(a049*a032);
+  a056=(a056+a032);
+  a051=(a051+a056);
+  a056=(a027*a051);
+  a050=(a050+a056);
+  a056=(a017*a053);
+  a050=(a050+a056);
+  a056=(a050-a054);
+  if (res[0]!=0) res[0][1]=a056;
+  a056=(1./a005);
+  a032=(a056/a005);
+  a058=(a032*a036);
+  a058=(a058/a003);
+  a059=(a022*a058);
+  a060=(a019*a034);
+  a061=(2.*a004);
+  a030=(a061*a030);
+  a060=(a060+a030);
+  a059=(a059-a060);
+  if (res[0]!=0) res[0][2]=a059;
+  a059=(a019*a053);
+  a060=(1./a003);
+  a030=(a060/a009);
+  a062=(a030/a009);
+  a063=(a062*a028);
+  a064=(a045*a063);
+  a065=(a017/a005);
+  a066=(a018/a005);
+  a067=(a066/a005);
+  a068=(a067*a036);
+  a065=(a065-a068);
+  a068=(a065/a003);
+  a069=(a013*a068);
+  a064=(a064+a069);
+  a059=(a059-a064);
+  a051=(a061*a051);
+  a059=(a059+a051);
+  if (res[0]!=0) res[0][3]=a059;
+  a059=(a015*a007);
+  a051=(a008*a034);
+  a051=(a059-a051);
+  if (res[0]!=0) res[0][4]=a051;
+  a051=(a008*a053);
+  a051=(a037-a051);
+  a051=(-a051);
+  if (res[0]!=0) res[0][5]=a051;
+  a034=(a004*a034);
+  a034=(-a034);
+  if (res[0]!=0) res[0][6]=a034;
+  a053=(a004*a053);
+  if (res[0]!=0) res[0][7]=a053;
+  a053=(a022/a003);
+  a034=(a053/a005);
+  a051=(2.*a004);
+  a064=(a024*a051);
+  a034=(a034-a064);
+  a034=(a034/a005);
+  a064=(a025*a051);
+  a034=(a034-a064);
+  a064=(a004/a009);
+  a069=(a010*a064);
+  a070=(a069/a009);
+  a071=(a031*a064);
+  a070=(a070+a071);
+  a070=(a007*a070);
+  a070=(a070/a012);
+  a071=(2.*a064);
+  a072=(a006*a071);
+  a070=(a070+a072);
+  a072=(a007*a019);
+  a073=(a016*a072);
+  a074=(a035*a051);
+  a075=(a074/a005);
+  a076=(a039*a051);
+  a075=(a075+a076);
+  a075=(a020*a075);
+  a073=(a073-a075);
+  a070=(a070+a073);
+  a034=(a034-a070);
+  a070=(a027*a034);
+  a073=(a007*a074);
+  a075=(a017*a073);
+  a070=(a070-a075);
+  a075=(a015*a019);
+  a074=(a018*a074);
+  a075=(a075-a074);
+  a075=(a075+a069);
+  a069=(a070-a075);
+  if (res[0]!=0) res[0][8]=a069;
+  a069=(a013/a003);
+  a074=(a069/a005);
+  a076=(a052*a051);
+  a074=(a074-a076);
+  a076=(a074/a005);
+  a077=(a055*a051);
+  a076=(a076-a077);
+  a076=(a018*a076);
+  a077=(a040*a019);
+  a076=(a076+a077);
+  a077=(a043*a051);
+  a078=(a077/a005);
+  a079=(a057*a051);
+  a078=(a078+a079);
+  a078=(a007*a078);
+  a076=(a076-a078);
+  a078=(a045/a003);
+  a079=(a078/a009);
+  a080=(a047*a064);
+  a079=(a079-a080);
+  a079=(a079/a009);
+  a080=(a048*a064);
+  a079=(a079-a080);
+  a079=(a079/a012);
+  a071=(a049*a071);
+  a079=(a079-a071);
+  a076=(a076-a079);
+  a079=(a027*a076);
+  a071=(a017*a074);
+  a079=(a079-a071);
+  a071=(a079-a077);
+  if (res[0]!=0) res[0][9]=a071;
+  a071=(2.*a021);
+  a034=(a061*a034);
+  a071=(a071+a034);
+  a034=(a019*a073);
+  a071=(a071-a034);
+  a034=(a032*a051);
+  a034=(a034/a003);
+  a080=(a022*a034);
+  a071=(a071+a080);
+  if (res[0]!=0) res[0][10]=a071;
+  a071=(2.*a041);
+  a076=(a061*a076);
+  a071=(a071+a076);
+  a076=(a062*a064);
+  a080=(a045*a076);
+  a081=(a019/a005);
+  a082=(a067*a051);
+  a081=(a081-a082);
+  a082=(a081/a003);
+  a083=(a013*a082);
+  a080=(a080+a083);
+  a083=(a019*a074);
+  a080=(a080+a083);
+  a071=(a071-a080);
+  if (res[0]!=0) res[0][11]=a071;
+  a071=(a008*a073);
+  a071=(-a071);
+  if (res[0]!=0) res[0][12]=a071;
+  a071=(a008*a074);
+  a071=(-a071);
+  if (res[0]!=0) res[0][13]=a071;
+  a073=(a004*a073);
+  a073=(a059-a073);
+  if (res[0]!=0) res[0][14]=a073;
+  a074=(a004*a074);
+  a074=(a037+a074);
+  a074=(-a074);
+  if (res[0]!=0) res[0][15]=a074;
+  a074=(a007*a008);
+  a073=(a016*a074);
+  a071=(a027*a073);
+  a071=(a059-a071);
+  a080=(a015*a008);
+  a083=(a071-a080);
+  if (res[0]!=0) res[0][16]=a083;
+  a083=(a040*a008);
+  a084=(a027*a083);
+  a084=(a084-a037);
+  if (res[0]!=0) res[0][17]=a084;
+  a073=(a061*a073);
+  a073=(-a073);
+  if (res[0]!=0) res[0][18]=a073;
+  a083=(a061*a083);
+  a073=(a008/a005);
+  a085=(a073/a003);
+  a086=(a013*a085);
+  a083=(a083-a086);
+  if (res[0]!=0) res[0][19]=a083;
+  a083=(a007*a004);
+  a086=(a016*a083);
+  a087=(a027*a086);
+  a088=(a015*a004);
+  a089=(a087+a088);
+  a089=(-a089);
+  if (res[0]!=0) res[0][20]=a089;
+  a089=(a040*a004);
+  a090=(a027*a089);
+  if (res[0]!=0) res[0][21]=a090;
+  a086=(a061*a086);
+  a086=(a059-a086);
+  if (res[0]!=0) res[0][22]=a086;
+  a089=(a061*a089);
+  a086=(a004/a005);
+  a091=(a086/a003);
+  a092=(a013*a091);
+  a092=(a092+a037);
+  a089=(a089-a092);
+  if (res[0]!=0) res[0][23]=a089;
+  a035=(a035*a036);
+  a089=(a007*a035);
+  a089=(a089+a015);
+  a092=(a017*a089);
+  a093=-2.;
+  a021=(a093*a021);
+  a094=(a008/a009);
+  a010=(a010*a094);
+  a095=(a010/a009);
+  a031=(a031*a094);
+  a095=(a095+a031);
+  a095=(a007*a095);
+  a095=(a095+a011);
+  a095=(a095/a012);
+  a011=(-a094);
+  a011=(2.*a011);
+  a006=(a006*a011);
+  a095=(a095-a006);
+  a006=(a035/a005);
+  a039=(a039*a036);
+  a006=(a006+a039);
+  a006=(a020*a006);
+  a039=(a007*a017);
+  a039=(a018-a039);
+  a016=(a016*a039);
+  a006=(a006+a016);
+  a095=(a095-a006);
+  a024=(a024*a036);
+  a024=(a024/a005);
+  a025=(a025*a036);
+  a024=(a024+a025);
+  a095=(a095+a024);
+  a024=(a027*a095);
+  a021=(a021+a024);
+  a092=(a092+a021);
+  a035=(a018*a035);
+  a015=(a015*a017);
+  a035=(a035-a015);
+  a035=(a035-a010);
+  a010=(a092-a035);
+  if (res[1]!=0) res[1][0]=a010;
+  a093=(a093*a041);
+  a052=(a052*a036);
+  a041=(a052/a005);
+  a055=(a055*a036);
+  a041=(a041+a055);
+  a041=(a018*a041);
+  a040=(a040*a017);
+  a041=(a041-a040);
+  a043=(a043*a036);
+  a040=(a043/a005);
+  a057=(a057*a036);
+  a040=(a040+a057);
+  a040=(a007*a040);
+  a040=(a040+a044);
+  a041=(a041+a040);
+  a047=(a047*a094);
+  a047=(a047/a009);
+  a048=(a048*a094);
+  a047=(a047+a048);
+  a047=(a047/a012);
+  a049=(a049*a011);
+  a047=(a047-a049);
+  a041=(a041-a047);
+  a047=(a027*a041);
+  a093=(a093+a047);
+  a047=(a017*a052);
+  a093=(a093-a047);
+  a047=(a093+a043);
+  if (res[1]!=0) res[1][1]=a047;
+  a047=(a019*a089);
+  a095=(a061*a095);
+  a047=(a047+a095);
+  a032=(a032*a036);
+  a032=(a032/a003);
+  a095=(a022*a032);
+  a047=(a047-a095);
+  if (res[1]!=0) res[1][2]=a047;
+  a062=(a062*a094);
+  a047=(a045*a062);
+  a067=(a067*a036);
+  a095=(a017/a005);
+  a067=(a067-a095);
+  a095=(a067/a003);
+  a049=(a013*a095);
+  a047=(a047-a049);
+  a049=(a019*a052);
+  a047=(a047-a049);
+  a041=(a061*a041);
+  a047=(a047+a041);
+  if (res[1]!=0) res[1][3]=a047;
+  a047=(a008*a089);
+  a047=(a047-a059);
+  if (res[1]!=0) res[1][4]=a047;
+  a047=(a008*a052);
+  a047=(a047-a037);
+  a047=(-a047);
+  if (res[1]!=0) res[1][5]=a047;
+  a089=(a004*a089);
+  if (res[1]!=0) res[1][6]=a089;
+  a052=(a004*a052);
+  a052=(-a052);
+  if (res[1]!=0) res[1][7]=a052;
+  a052=(a004/a003);
+  a089=(a052/a005);
+  a089=(a089/a005);
+  a047=(a027*a089);
+  if (res[2]!=0) res[2][0]=a047;
+  a037=(1./a005);
+  a037=(a037/a003);
+  a059=(a037/a005);
+  a059=(a007*a059);
+  a041=(a027*a059);
+  a049=(a041+a037);
+  if (res[2]!=0) res[2][1]=a049;
+  a089=(a061*a089);
+  a056=(a056/a003);
+  a089=(a089-a056);
+  if (res[2]!=0) res[2][2]=a089;
+  a059=(a061*a059);
+  if (res[2]!=0) res[2][3]=a059;
+  a059=(a014/a003);
+  a089=(a059/a005);
+  a049=(a089/a005);
+  a049=(a020*a049);
+  a011=(a002/a003);
+  a048=(a011/a009);
+  a040=(a048/a009);
+  a040=(a007*a040);
+  a040=(a040/a012);
+  a049=(a049-a040);
+  a040=(a023/a003);
+  a044=(a040/a005);
+  a044=(a044/a005);
+  a049=(a049-a044);
+  a044=(a027*a049);
+  a057=(a007*a089);
+  a055=(a017*a057);
+  a044=(a044-a055);
+  a089=(a018*a089);
+  a048=(a048-a089);
+  a089=(a001/a003);
+  a055=(a089/a003);
+  a048=(a048-a055);
+  a010=(a044-a048);
+  if (res[3]!=0) res[3][0]=a010;
+  a010=(a046/a003);
+  a015=(a010/a009);
+  a015=(a015/a009);
+  a015=(a015/a012);
+  a021=(a029/a003);
+  a024=(a021/a005);
+  a025=(a024/a005);
+  a025=(a018*a025);
+  a006=(a042/a003);
+  a016=(a006/a005);
+  a031=(a016/a005);
+  a031=(a007*a031);
+  a025=(a025+a031);
+  a015=(a015-a025);
+  a025=(a027*a015);
+  a031=(a017*a024);
+  a025=(a025+a031);
+  a031=(a025-a016);
+  if (res[3]!=0) res[3][1]=a031;
+  a049=(a061*a049);
+  a031=(a019*a057);
+  a049=(a049-a031);
+  a031=(a056/a003);
+  a022=(a022*a031);
+  a049=(a049+a022);
+  if (res[3]!=0) res[3][2]=a049;
+  a049=(a066/a003);
+  a022=(a049/a003);
+  a013=(a013*a022);
+  a096=(a001/a003);
+  a096=(a096/a003);
+  a013=(a013+a096);
+  a060=(a060/a003);
+  a060=(a060/a009);
+  a045=(a045*a060);
+  a013=(a013-a045);
+  a045=(a019*a024);
+  a013=(a013+a045);
+  a015=(a061*a015);
+  a013=(a013+a015);
+  if (res[3]!=0) res[3][3]=a013;
+  a013=(a008*a057);
+  a013=(-a013);
+  if (res[3]!=0) res[3][4]=a013;
+  a013=(a008*a024);
+  if (res[3]!=0) res[3][5]=a013;
+  a057=(a004*a057);
+  a057=(-a057);
+  if (res[3]!=0) res[3][6]=a057;
+  a024=(a004*a024);
+  if (res[3]!=0) res[3][7]=a024;
+  a024=(a001/a003);
+  a057=(a024/a009);
+  a013=(a057/a009);
+  a013=(a007*a013);
+  a013=(a013/a012);
+  a015=(a027*a013);
+  a045=(a015+a057);
+  if (res[3]!=0) res[3][8]=a045;
+  a045=(a004*a001);
+  a045=(a045/a003);
+  a096=(a045/a009);
+  a096=(a096/a009);
+  a096=(a096/a012);
+  a097=(a027*a096);
+  a098=(-a097);
+  if (res[3]!=0) res[3][9]=a098;
+  a013=(a061*a013);
+  if (res[3]!=0) res[3][10]=a013;
+  a013=(a030*a001);
+  a096=(a061*a096);
+  a013=(a013-a096);
+  if (res[3]!=0) res[3][11]=a013;
+  a013=(a000/a003);
+  a096=(a013/a009);
+  a098=(a096/a009);
+  a098=(a007*a098);
+  a098=(a098/a012);
+  a099=(a027*a098);
+  a100=(1./a003);
+  a100=(a100-a096);
+  a096=(a099-a100);
+  if (res[3]!=0) res[3][12]=a096;
+  a096=(a004*a000);
+  a096=(a096/a003);
+  a101=(a096/a009);
+  a101=(a101/a009);
+  a101=(a101/a012);
+  a012=(a027*a101);
+  a102=(-a012);
+  if (res[3]!=0) res[3][13]=a102;
+  a098=(a061*a098);
+  if (res[3]!=0) res[3][14]=a098;
+  a098=(a030*a000);
+  a102=(1./a003);
+  a098=(a098-a102);
+  a101=(a061*a101);
+  a098=(a098-a101);
+  if (res[3]!=0) res[3][15]=a098;
+  a098=(1./a005);
+  a098=(a098/a003);
+  a101=(a007*a098);
+  a102=(a017*a101);
+  a103=(a098/a005);
+  a103=(a020*a103);
+  a104=(a027*a103);
+  a102=(a102-a104);
+  a098=(a018*a098);
+  a104=(a102-a098);
+  if (res[3]!=0) res[3][16]=a104;
+  a104=(a004/a003);
+  a105=(a104/a005);
+  a106=(a105/a005);
+  a018=(a018*a106);
+  a027=(a027*a018);
+  a017=(a017*a105);
+  a027=(a027-a017);
+  if (res[3]!=0) res[3][17]=a027;
+  a017=(a019*a101);
+  a103=(a061*a103);
+  a017=(a017-a103);
+  if (res[3]!=0) res[3][18]=a017;
+  a061=(a061*a018);
+  a019=(a019*a105);
+  a019=(a049+a019);
+  a061=(a061-a019);
+  if (res[3]!=0) res[3][19]=a061;
+  a061=(a008*a101);
+  if (res[3]!=0) res[3][20]=a061;
+  a008=(a008*a105);
+  a008=(-a008);
+  if (res[3]!=0) res[3][21]=a008;
+  a101=(a004*a101);
+  if (res[3]!=0) res[3][22]=a101;
+  a105=(a004*a105);
+  a105=(-a105);
+  if (res[3]!=0) res[3][23]=a105;
+  a038=(a038-a026);
+  if (res[5]!=0) res[5][0]=a038;
+  a050=(a050-a054);
+  a050=(-a050);
+  if (res[5]!=0) res[5][1]=a050;
+  a075=(a075-a070);
+  if (res[5]!=0) res[5][2]=a075;
+  a079=(a079-a077);
+  a079=(-a079);
+  if (res[5]!=0) res[5][3]=a079;
+  a080=(a080-a071);
+  if (res[5]!=0) res[5][4]=a080;
+  a084=(-a084);
+  if (res[5]!=0) res[5][5]=a084;
+  a088=(a088+a087);
+  if (res[5]!=0) res[5][6]=a088;
+  a090=(-a090);
+  if (res[5]!=0) res[5][7]=a090;
+  a035=(a035-a092);
+  if (res[6]!=0) res[6][0]=a035;
+  a093=(a093+a043);
+  a093=(-a093);
+  if (res[6]!=0) res[6][1]=a093;
+  a047=(-a047);
+  if (res[7]!=0) res[7][0]=a047;
+  a041=(a041+a037);
+  a041=(-a041);
+  if (res[7]!=0) res[7][1]=a041;
+  a048=(a048-a044);
+  if (res[8]!=0) res[8][0]=a048;
+  a025=(a025-a016);
+  a025=(-a025);
+  if (res[8]!=0) res[8][1]=a025;
+  a057=(a057+a015);
+  a057=(-a057);
+  if (res[8]!=0) res[8][2]=a057;
+  if (res[8]!=0) res[8][3]=a097;
+  a100=(a100-a099);
+  if (res[8]!=0) res[8][4]=a100;
+  if (res[8]!=0) res[8][5]=a012;
+  a098=(a098-a102);
+  if (res[8]!=0) res[8][6]=a098;
+  a027=(-a027);
+  if (res[8]!=0) res[8][7]=a027;
+  a058=(a004*a058);
+  if (res[10]!=0) res[10][0]=a058;
+  a058=(1./a005);
+  a027=(a007/a005);
+  a098=(a027/a005);
+  a102=(a098*a036);
+  a102=(a058+a102);
+  a012=(a102/a003);
+  if (res[10]!=0) res[10][1]=a012;
+  a034=(a004*a034);
+  a056=(a056-a034);
+  a056=(-a056);
+  if (res[10]!=0) res[10][2]=a056;
+  a056=(a098*a051);
+  a034=(a056/a003);
+  if (res[10]!=0) res[10][3]=a034;
+  a032=(a004*a032);
+  a032=(-a032);
+  if (res[11]!=0) res[11][0]=a032;
+  a098=(a098*a036);
+  a058=(a058+a098);
+  a098=(a058/a003);
+  a098=(-a098);
+  if (res[11]!=0) res[11][1]=a098;
+  a031=(a004*a031);
+  if (res[13]!=0) res[13][0]=a031;
+  a031=(a027/a003);
+  a031=(a031/a003);
+  if (res[13]!=0) res[13][1]=a031;
+  a089=(a089/a003);
+  a002=(a002/a003);
+  a031=(1./a009);
+  a098=(a007/a009);
+  a032=(a098/a009);
+  a034=(a032*a028);
+  a034=(a031+a034);
+  a012=(a002*a034);
+  a014=(a014/a003);
+  a033=(a033/a005);
+  a020=(a020/a005);
+  a100=(a020/a005);
+  a099=(a100*a036);
+  a033=(a033-a099);
+  a099=(a014*a033);
+  a012=(a012+a099);
+  a023=(a023/a003);
+  a099=(a023/a005);
+  a099=(a099/a005);
+  a097=(a099*a036);
+  a012=(a012+a097);
+  a012=(a089-a012);
+  if (res[15]!=0) res[15][0]=a012;
+  a029=(a029/a003);
+  a065=(a029*a065);
+  a042=(a042/a003);
+  a102=(a042*a102);
+  a065=(a065-a102);
+  a046=(a046/a003);
+  a102=(a046/a009);
+  a102=(a102/a009);
+  a028=(a102*a028);
+  a065=(a065+a028);
+  if (res[15]!=0) res[15][1]=a065;
+  a034=(a034/a003);
+  a065=(a001*a034);
+  if (res[15]!=0) res[15][2]=a065;
+  a063=(a004*a063);
+  a065=(a001*a063);
+  a065=(-a065);
+  if (res[15]!=0) res[15][3]=a065;
+  a034=(a000*a034);
+  a065=(1./a003);
+  a034=(a034-a065);
+  if (res[15]!=0) res[15][4]=a034;
+  a063=(a000*a063);
+  a063=(-a063);
+  if (res[15]!=0) res[15][5]=a063;
+  a033=(a033/a003);
+  if (res[15]!=0) res[15][6]=a033;
+  a068=(a004*a068);
+  a068=(-a068);
+  if (res[15]!=0) res[15][7]=a068;
+  a053=(a053/a003);
+  a053=(a053/a005);
+  a068=(a099*a051);
+  a053=(a053-a068);
+  a068=(a032*a064);
+  a033=(a002*a068);
+  a072=(a072/a005);
+  a051=(a100*a051);
+  a072=(a072-a051);
+  a051=(a014*a072);
+  a033=(a033+a051);
+  a053=(a053-a033);
+  if (res[15]!=0) res[15][8]=a053;
+  a069=(a069/a003);
+  a069=(a066*a069);
+  a081=(a029*a081);
+  a069=(a069+a081);
+  a056=(a042*a056);
+  a069=(a069-a056);
+  a056=(a001/a003);
+  a056=(a056/a003);
+  a069=(a069+a056);
+  a078=(a078/a003);
+  a078=(a078/a009);
+  a064=(a102*a064);
+  a078=(a078-a064);
+  a069=(a069-a078);
+  if (res[15]!=0) res[15][9]=a069;
+  a068=(a068/a003);
+  a069=(a001*a068);
+  if (res[15]!=0) res[15][10]=a069;
+  a076=(a004*a076);
+  a076=(a030-a076);
+  a069=(a001*a076);
+  if (res[15]!=0) res[15][11]=a069;
+  a068=(a000*a068);
+  if (res[15]!=0) res[15][12]=a068;
+  a076=(a000*a076);
+  a068=(1./a003);
+  a076=(a076-a068);
+  if (res[15]!=0) res[15][13]=a076;
+  a072=(a072/a003);
+  if (res[15]!=0) res[15][14]=a072;
+  a082=(a004*a082);
+  a049=(a049+a082);
+  a049=(-a049);
+  if (res[15]!=0) res[15][15]=a049;
+  a074=(a074/a005);
+  a049=(a014*a074);
+  a049=(-a049);
+  if (res[15]!=0) res[15][16]=a049;
+  a073=(a029*a073);
+  if (res[15]!=0) res[15][17]=a073;
+  a074=(a074/a003);
+  if (res[15]!=0) res[15][18]=a074;
+  a085=(a004*a085);
+  a085=(-a085);
+  if (res[15]!=0) res[15][19]=a085;
+  a083=(a083/a005);
+  a085=(a014*a083);
+  a085=(-a085);
+  if (res[15]!=0) res[15][20]=a085;
+  a086=(a029*a086);
+  if (res[15]!=0) res[15][21]=a086;
+  a083=(a083/a003);
+  if (res[15]!=0) res[15][22]=a083;
+  a091=(a004*a091);
+  a091=(-a091);
+  if (res[15]!=0) res[15][23]=a091;
+  a032=(a032*a094);
+  a031=(a031+a032);
+  a032=(a002*a031);
+  a039=(a039/a005);
+  a100=(a100*a036);
+  a039=(a039+a100);
+  a100=(a014*a039);
+  a032=(a032-a100);
+  a099=(a099*a036);
+  a032=(a032+a099);
+  a032=(a032-a089);
+  if (res[16]!=0) res[16][0]=a032;
+  a067=(a029*a067);
+  a058=(a042*a058);
+  a067=(a067+a058);
+  a102=(a102*a094);
+  a067=(a067-a102);
+  if (res[16]!=0) res[16][1]=a067;
+  a031=(a031/a003);
+  a067=(a001*a031);
+  a067=(-a067);
+  if (res[16]!=0) res[16][2]=a067;
+  a062=(a004*a062);
+  a067=(a001*a062);
+  if (res[16]!=0) res[16][3]=a067;
+  a031=(a000*a031);
+  a065=(a065-a031);
+  if (res[16]!=0) res[16][4]=a065;
+  a062=(a000*a062);
+  if (res[16]!=0) res[16][5]=a062;
+  a039=(a039/a003);
+  if (res[16]!=0) res[16][6]=a039;
+  a095=(a004*a095);
+  a095=(-a095);
+  if (res[16]!=0) res[16][7]=a095;
+  a052=(a052/a003);
+  a052=(a052/a005);
+  if (res[17]!=0) res[17][0]=a052;
+  a052=(1./a003);
+  a052=casadi_sq(a052);
+  a052=(a027*a052);
+  if (res[17]!=0) res[17][1]=a052;
+  a059=(a059/a003);
+  a014=(a014/a003);
+  a059=(a059+a014);
+  a059=(a020*a059);
+  a011=(a011/a003);
+  a002=(a002/a003);
+  a011=(a011+a002);
+  a011=(a098*a011);
+  a059=(a059-a011);
+  a040=(a040/a003);
+  a023=(a023/a003);
+  a040=(a040+a023);
+  a040=(a040/a005);
+  a059=(a059-a040);
+  a055=(a055/a003);
+  a089=(a089/a003);
+  a055=(a055+a089);
+  a055=(a007*a055);
+  a059=(a059+a055);
+  if (res[18]!=0) res[18][0]=a059;
+  a010=(a010/a003);
+  a046=(a046/a003);
+  a010=(a010+a046);
+  a010=(a010/a009);
+  a021=(a021/a003);
+  a029=(a029/a003);
+  a021=(a021+a029);
+  a021=(a066*a021);
+  a006=(a006/a003);
+  a042=(a042/a003);
+  a006=(a006+a042);
+  a027=(a027*a006);
+  a021=(a021+a027);
+  a027=(a001*a004);
+  a027=(a027/a003);
+  a006=(a027/a003);
+  a006=(a006/a003);
+  a027=(a027/a003);
+  a027=(a027/a003);
+  a006=(a006+a027);
+  a021=(a021+a006);
+  a010=(a010-a021);
+  if (res[18]!=0) res[18][1]=a010;
+  a010=(a098/a003);
+  a021=(a010/a003);
+  a006=(a001*a021);
+  if (res[18]!=0) res[18][2]=a006;
+  a060=(a004*a060);
+  a001=(a001*a060);
+  a001=(-a001);
+  if (res[18]!=0) res[18][3]=a001;
+  a021=(a000*a021);
+  a001=(a007/a003);
+  a001=(a001/a003);
+  a021=(a021-a001);
+  if (res[18]!=0) res[18][4]=a021;
+  a021=(a004/a003);
+  a021=(a021/a003);
+  a000=(a000*a060);
+  a021=(a021-a000);
+  if (res[18]!=0) res[18][5]=a021;
+  a021=(a020/a003);
+  a021=(a021/a003);
+  a021=(-a021);
+  if (res[18]!=0) res[18][6]=a021;
+  a022=(a004*a022);
+  if (res[18]!=0) res[18][7]=a022;
+  a024=(a024/a003);
+  a024=(a098*a024);
+  if (res[18]!=0) res[18][8]=a024;
+  a045=(a045/a003);
+  a045=(a045/a009);
+  a045=(-a045);
+  if (res[18]!=0) res[18][9]=a045;
+  a045=(-a010);
+  if (res[18]!=0) res[18][10]=a045;
+  a030=(a004*a030);
+  if (res[18]!=0) res[18][11]=a030;
+  a013=(a013/a003);
+  a098=(a098*a013);
+  a013=(1./a003);
+  a013=casadi_sq(a013);
+  a007=(a007*a013);
+  a098=(a098-a007);
+  if (res[18]!=0) res[18][12]=a098;
+  a004=(a004/a003);
+  a004=(a004/a003);
+  a096=(a096/a003);
+  a096=(a096/a009);
+  a004=(a004-a096);
+  if (res[18]!=0) res[18][13]=a004;
+  a010=(-a010);
+  if (res[18]!=0) res[18][14]=a010;
+  if (res[18]!=0) res[18][15]=a030;
+  a030=(1./a003);
+  a030=casadi_sq(a030);
+  a020=(a020*a030);
+  a020=(-a020);
+  if (res[18]!=0) res[18][16]=a020;
+  a104=(a104/a003);
+  a066=(a066*a104);
+  if (res[18]!=0) res[18][17]=a066;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f44(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_stance_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_stance_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_stance_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_stance_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_stance_n_in(void) { return 9;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_stance_n_out(void) { return 20;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_sm_stance_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_stance_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "tau";
+    case 3: return "params";
+    case 4: return "out_state_dot";
+    case 5: return "out_jac_state_dot_state";
+    case 6: return "out_jac_state_dot_x_ft";
+    case 7: return "out_jac_state_dot_tau";
+    case 8: return "out_jac_state_dot_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_stance_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_state_dot_state_state";
+    case 1: return "jac_jac_state_dot_state_x_ft";
+    case 2: return "jac_jac_state_dot_state_tau";
+    case 3: return "jac_jac_state_dot_state_params";
+    case 4: return "jac_jac_state_dot_state_out_state_dot";
+    case 5: return "jac_jac_state_dot_x_ft_state";
+    case 6: return "jac_jac_state_dot_x_ft_x_ft";
+    case 7: return "jac_jac_state_dot_x_ft_tau";
+    case 8: return "jac_jac_state_dot_x_ft_params";
+    case 9: return "jac_jac_state_dot_x_ft_out_state_dot";
+    case 10: return "jac_jac_state_dot_tau_state";
+    case 11: return "jac_jac_state_dot_tau_x_ft";
+    case 12: return "jac_jac_state_dot_tau_tau";
+    case 13: return "jac_jac_state_dot_tau_params";
+    case 14: return "jac_jac_state_dot_tau_out_state_dot";
+    case 15: return "jac_jac_state_dot_params_state";
+    case 16: return "jac_jac_state_dot_params_x_ft";
+    case 17: return "jac_jac_state_dot_params_tau";
+    case 18: return "jac_jac_state_dot_params_params";
+    case 19: return "jac_jac_state_dot_params_out_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_stance_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s108;
+    case 4: return casadi_s4;
+    case 5: return casadi_s3;
+    case 6: return casadi_s4;
+    case 7: return casadi_s4;
+    case 8: return casadi_s127;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_stance_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s128;
+    case 1: return casadi_s129;
+    case 2: return casadi_s130;
+    case 3: return casadi_s131;
+    case 4: return casadi_s6;
+    case 5: return casadi_s112;
+    case 6: return casadi_s110;
+    case 7: return casadi_s110;
+    case 8: return casadi_s113;
+    case 9: return casadi_s3;
+    case 10: return casadi_s132;
+    case 11: return casadi_s110;
+    case 12: return casadi_s4;
+    case 13: return casadi_s133;
+    case 14: return casadi_s3;
+    case 15: return casadi_s134;
+    case 16: return casadi_s135;
+    case 17: return casadi_s136;
+    case 18: return casadi_s137;
+    case 19: return casadi_s138;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_stance_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 20;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 20*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* sm_flight:(state[4],params[5])->(state_dot[4]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=arg[0]? arg[0][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -6897,7 +31050,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f45(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_flight_checkout(void) {
@@ -6941,7 +31094,7 @@ CASADI_SYMBOL_EXPORT const char* sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s30;
+    case 1: return casadi_s108;
     default: return 0;
   }
 }
@@ -6970,7 +31123,7 @@ CASADI_SYMBOL_EXPORT int sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz])->(jac_state_dot_state[4x4,2nz],jac_state_dot_params[4x5,1nz]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=1.;
   if (res[0]!=0) res[0][0]=a0;
@@ -6981,7 +31134,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f46(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_flight_checkout(void) {
@@ -7027,7 +31180,7 @@ CASADI_SYMBOL_EXPORT const char* jac_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s30;
+    case 1: return casadi_s108;
     case 2: return casadi_s4;
     default: return 0;
   }
@@ -7035,8 +31188,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s34;
-    case 1: return casadi_s35;
+    case 0: return casadi_s139;
+    case 1: return casadi_s140;
     default: return 0;
   }
 }
@@ -7058,7 +31211,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5])->(fwd_state_dot[4]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=arg[3]? arg[3][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -7073,7 +31226,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f47(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_flight_checkout(void) {
@@ -7120,10 +31273,10 @@ CASADI_SYMBOL_EXPORT const char* fwd1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s30;
+    case 1: return casadi_s108;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
-    case 4: return casadi_s30;
+    case 4: return casadi_s108;
     default: return 0;
   }
 }
@@ -7152,7 +31305,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4])->(adj_state[4],adj_params[5]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -7172,7 +31325,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f48(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_flight_checkout(void) {
@@ -7219,7 +31372,7 @@ CASADI_SYMBOL_EXPORT const char* adj1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s30;
+    case 1: return casadi_s108;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
     default: return 0;
@@ -7229,7 +31382,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s30;
+    case 1: return casadi_s108;
     default: return 0;
   }
 }
@@ -7250,8 +31403,525 @@ CASADI_SYMBOL_EXPORT int adj1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
+/* jac_fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5],out_fwd_state_dot[4x1,0nz])->(jac_fwd_state_dot_state[4x4,0nz],jac_fwd_state_dot_params[4x5,0nz],jac_fwd_state_dot_out_state_dot[4x4,0nz],jac_fwd_state_dot_fwd_state[4x4,2nz],jac_fwd_state_dot_fwd_params[4x5,1nz]) */
+static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0;
+  a0=1.;
+  if (res[3]!=0) res[3][0]=a0;
+  if (res[3]!=0) res[3][1]=a0;
+  a0=-1.;
+  if (res[4]!=0) res[4][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f49(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_flight_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_flight_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_flight_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_flight_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_flight_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_sm_flight_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_flight_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "params";
+    case 2: return "out_state_dot";
+    case 3: return "fwd_state";
+    case 4: return "fwd_params";
+    case 5: return "out_fwd_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_flight_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_state_dot_state";
+    case 1: return "jac_fwd_state_dot_params";
+    case 2: return "jac_fwd_state_dot_out_state_dot";
+    case 3: return "jac_fwd_state_dot_fwd_state";
+    case 4: return "jac_fwd_state_dot_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_flight_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    case 2: return casadi_s4;
+    case 3: return casadi_s0;
+    case 4: return casadi_s108;
+    case 5: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_flight_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s127;
+    case 2: return casadi_s3;
+    case 3: return casadi_s139;
+    case 4: return casadi_s140;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5],out_fwd_state_dot[4x1,0nz],fwd2_state[4],fwd2_params[5],fwd2_out_state_dot[4x1,0nz],fwd2_fwd_state[4],fwd2_fwd_params[5])->(fwd2_fwd_state_dot[4]) */
+static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0;
+  a0=arg[9]? arg[9][2] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[9]? arg[9][3] : 0;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=0.;
+  if (res[0]!=0) res[0][2]=a0;
+  a0=arg[10]? arg[10][4] : 0;
+  a0=(-a0);
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f50(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_flight_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_flight_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_flight_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_flight_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_flight_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_sm_flight_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_flight_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "params";
+    case 2: return "out_state_dot";
+    case 3: return "fwd_state";
+    case 4: return "fwd_params";
+    case 5: return "out_fwd_state_dot";
+    case 6: return "fwd2_state";
+    case 7: return "fwd2_params";
+    case 8: return "fwd2_out_state_dot";
+    case 9: return "fwd2_fwd_state";
+    case 10: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_flight_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_flight_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    case 2: return casadi_s4;
+    case 3: return casadi_s0;
+    case 4: return casadi_s108;
+    case 5: return casadi_s4;
+    case 6: return casadi_s0;
+    case 7: return casadi_s108;
+    case 8: return casadi_s4;
+    case 9: return casadi_s0;
+    case 10: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_flight_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,0nz],jac_adj_state_params[4x5,0nz],jac_adj_state_out_state_dot[4x4,0nz],jac_adj_state_adj_state_dot[4x4,2nz],jac_adj_params_state[5x4,0nz],jac_adj_params_params[5x5,0nz],jac_adj_params_out_state_dot[5x4,0nz],jac_adj_params_adj_state_dot[5x4,1nz]) */
+static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0;
+  a0=1.;
+  if (res[3]!=0) res[3][0]=a0;
+  if (res[3]!=0) res[3][1]=a0;
+  a0=-1.;
+  if (res[7]!=0) res[7][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f51(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_flight_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_flight_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_flight_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_flight_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_flight_n_out(void) { return 8;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_sm_flight_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_flight_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "params";
+    case 2: return "out_state_dot";
+    case 3: return "adj_state_dot";
+    case 4: return "out_adj_state";
+    case 5: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_flight_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_state_state";
+    case 1: return "jac_adj_state_params";
+    case 2: return "jac_adj_state_out_state_dot";
+    case 3: return "jac_adj_state_adj_state_dot";
+    case 4: return "jac_adj_params_state";
+    case 5: return "jac_adj_params_params";
+    case 6: return "jac_adj_params_out_state_dot";
+    case 7: return "jac_adj_params_adj_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_flight_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    case 2: return casadi_s4;
+    case 3: return casadi_s0;
+    case 4: return casadi_s4;
+    case 5: return casadi_s114;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_flight_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s127;
+    case 2: return casadi_s3;
+    case 3: return casadi_s141;
+    case 4: return casadi_s125;
+    case 5: return casadi_s142;
+    case 6: return casadi_s125;
+    case 7: return casadi_s143;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 8;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 8*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_params[5],fwd_out_state_dot[4x1,0nz],fwd_adj_state_dot[4])->(fwd_adj_state[4],fwd_adj_params[5]) */
+static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  a1=arg[9]? arg[9][0] : 0;
+  if (res[0]!=0) res[0][2]=a1;
+  a1=arg[9]? arg[9][1] : 0;
+  if (res[0]!=0) res[0][3]=a1;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a0;
+  if (res[1]!=0) res[1][2]=a0;
+  if (res[1]!=0) res[1][3]=a0;
+  a0=arg[9]? arg[9][3] : 0;
+  a0=(-a0);
+  if (res[1]!=0) res[1][4]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f52(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_flight_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_flight_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_flight_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_flight_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_flight_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_sm_flight_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_flight_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "params";
+    case 2: return "out_state_dot";
+    case 3: return "adj_state_dot";
+    case 4: return "out_adj_state";
+    case 5: return "out_adj_params";
+    case 6: return "fwd_state";
+    case 7: return "fwd_params";
+    case 8: return "fwd_out_state_dot";
+    case 9: return "fwd_adj_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_flight_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_state";
+    case 1: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_flight_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    case 2: return casadi_s4;
+    case 3: return casadi_s0;
+    case 4: return casadi_s4;
+    case 5: return casadi_s114;
+    case 6: return casadi_s0;
+    case 7: return casadi_s108;
+    case 8: return casadi_s4;
+    case 9: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_flight_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],out_jac_state_dot_state[4x4,0nz],out_jac_state_dot_params[4x5,0nz])->(jac_jac_state_dot_state_state[16x4,0nz],jac_jac_state_dot_state_params[16x5,0nz],jac_jac_state_dot_state_out_state_dot[16x4,0nz],jac_jac_state_dot_params_state[20x4,0nz],jac_jac_state_dot_params_params[20x5,0nz],jac_jac_state_dot_params_out_state_dot[20x4,0nz]) */
+static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f53(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_flight_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_flight_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_flight_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_flight_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_flight_n_in(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_flight_n_out(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_sm_flight_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_flight_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "params";
+    case 2: return "out_state_dot";
+    case 3: return "out_jac_state_dot_state";
+    case 4: return "out_jac_state_dot_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_flight_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_state_dot_state_state";
+    case 1: return "jac_jac_state_dot_state_params";
+    case 2: return "jac_jac_state_dot_state_out_state_dot";
+    case 3: return "jac_jac_state_dot_params_state";
+    case 4: return "jac_jac_state_dot_params_params";
+    case 5: return "jac_jac_state_dot_params_out_state_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_flight_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s108;
+    case 2: return casadi_s4;
+    case 3: return casadi_s3;
+    case 4: return casadi_s127;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_flight_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s144;
+    case 2: return casadi_s6;
+    case 3: return casadi_s138;
+    case 4: return casadi_s145;
+    case 5: return casadi_s138;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_flight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 6;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 6*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* sm_energy:(state[4],x_ft,params[5])->(kinetic,potential) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=5.0000000000000000e-01;
   a1=arg[2]? arg[2][0] : 0;
@@ -7286,7 +31956,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f54(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_energy_checkout(void) {
@@ -7332,16 +32002,16 @@ CASADI_SYMBOL_EXPORT const char* sm_energy_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -7363,7 +32033,7 @@ CASADI_SYMBOL_EXPORT int sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz])->(jac_kinetic_state[1x4,2nz],jac_kinetic_x_ft[1x1,0nz],jac_kinetic_params[1x5,1nz],jac_potential_state[1x4,2nz],jac_potential_x_ft,jac_potential_params[1x5,4nz]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[0]? arg[0][2] : 0;
   a1=(2.*a0);
@@ -7420,7 +32090,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f25(arg, res, iw, w, mem);
+  return casadi_f55(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_energy_checkout(void) {
@@ -7472,22 +32142,22 @@ CASADI_SYMBOL_EXPORT const char* jac_sm_energy_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s30;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s36;
-    case 1: return casadi_s16;
-    case 2: return casadi_s37;
-    case 3: return casadi_s17;
-    case 4: return casadi_s10;
-    case 5: return casadi_s38;
+    case 0: return casadi_s119;
+    case 1: return casadi_s55;
+    case 2: return casadi_s120;
+    case 3: return casadi_s71;
+    case 4: return casadi_s49;
+    case 5: return casadi_s146;
     default: return 0;
   }
 }
@@ -7509,7 +32179,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5])->(fwd_kinetic,fwd_potential) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][2] : 0;
@@ -7581,7 +32251,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f26(arg, res, iw, w, mem);
+  return casadi_f56(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_energy_checkout(void) {
@@ -7632,21 +32302,21 @@ CASADI_SYMBOL_EXPORT const char* fwd1_sm_energy_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s30;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
     case 5: return casadi_s0;
-    case 6: return casadi_s10;
-    case 7: return casadi_s30;
+    case 6: return casadi_s49;
+    case 7: return casadi_s108;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -7668,7 +32338,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential)->(adj_state[4],adj_x_ft,adj_params[5]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -7736,7 +32406,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f27(arg, res, iw, w, mem);
+  return casadi_f57(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_energy_checkout(void) {
@@ -7787,12 +32457,12 @@ CASADI_SYMBOL_EXPORT const char* adj1_sm_energy_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s30;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
     default: return 0;
   }
 }
@@ -7800,8 +32470,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_energy_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s10;
-    case 2: return casadi_s30;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
     default: return 0;
   }
 }
@@ -7822,8 +32492,1372 @@ CASADI_SYMBOL_EXPORT int adj1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
+/* jac_fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz])->(jac_fwd_kinetic_state[1x4,2nz],jac_fwd_kinetic_x_ft[1x1,0nz],jac_fwd_kinetic_params[1x5,1nz],jac_fwd_kinetic_out_kinetic[1x1,0nz],jac_fwd_kinetic_out_potential[1x1,0nz],jac_fwd_kinetic_fwd_state[1x4,2nz],jac_fwd_kinetic_fwd_x_ft[1x1,0nz],jac_fwd_kinetic_fwd_params[1x5,1nz],jac_fwd_potential_state[1x4,2nz],jac_fwd_potential_x_ft,jac_fwd_potential_params[1x5,4nz],jac_fwd_potential_out_kinetic[1x1,0nz],jac_fwd_potential_out_potential[1x1,0nz],jac_fwd_potential_fwd_state[1x4,2nz],jac_fwd_potential_fwd_x_ft,jac_fwd_potential_fwd_params[1x5,4nz]) */
+static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18;
+  a00=arg[5]? arg[5][2] : 0;
+  a01=5.0000000000000000e-01;
+  a02=arg[2]? arg[2][0] : 0;
+  a03=(a01*a02);
+  a04=(a00*a03);
+  a04=(2.*a04);
+  a05=arg[0]? arg[0][2] : 0;
+  a06=(2.*a05);
+  a07=arg[7]? arg[7][0] : 0;
+  a08=(a01*a07);
+  a06=(a06*a08);
+  a04=(a04+a06);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[5]? arg[5][3] : 0;
+  a06=(a04*a03);
+  a06=(2.*a06);
+  a09=arg[0]? arg[0][3] : 0;
+  a10=(2.*a09);
+  a10=(a10*a08);
+  a06=(a06+a10);
+  if (res[0]!=0) res[0][1]=a06;
+  a06=(2.*a05);
+  a00=(a06*a00);
+  a10=(2.*a09);
+  a04=(a10*a04);
+  a00=(a00+a04);
+  a00=(a01*a00);
+  if (res[2]!=0) res[2][0]=a00;
+  a06=(a06*a03);
+  if (res[5]!=0) res[5][0]=a06;
+  a10=(a10*a03);
+  if (res[5]!=0) res[5][1]=a10;
+  a05=casadi_sq(a05);
+  a09=casadi_sq(a09);
+  a05=(a05+a09);
+  a05=(a01*a05);
+  if (res[7]!=0) res[7][0]=a05;
+  a05=arg[5]? arg[5][0] : 0;
+  a09=arg[6]? arg[6][0] : 0;
+  a05=(a05-a09);
+  a09=arg[2]? arg[2][1] : 0;
+  a10=arg[0]? arg[0][1] : 0;
+  a03=casadi_sq(a10);
+  a06=arg[0]? arg[0][0] : 0;
+  a00=arg[1]? arg[1][0] : 0;
+  a06=(a06-a00);
+  a00=casadi_sq(a06);
+  a03=(a03+a00);
+  a03=sqrt(a03);
+  a09=(a09-a03);
+  a00=(2.*a09);
+  a04=arg[2]? arg[2][2] : 0;
+  a04=(a01*a04);
+  a08=(a00*a04);
+  a11=(2.*a03);
+  a12=(a08/a11);
+  a13=(a05*a12);
+  a13=(-a13);
+  a13=(2.*a13);
+  a14=(2.*a06);
+  a15=(2.*a10);
+  a16=arg[5]? arg[5][1] : 0;
+  a17=(a15*a16);
+  a06=(2.*a06);
+  a05=(a06*a05);
+  a17=(a17+a05);
+  a17=(a17/a11);
+  a11=(a17/a11);
+  a11=(a11*a08);
+  a11=(2.*a11);
+  a05=arg[7]? arg[7][1] : 0;
+  a05=(a05-a17);
+  a04=(a05*a04);
+  a04=(2.*a04);
+  a17=(2.*a09);
+  a18=arg[7]? arg[7][2] : 0;
+  a18=(a01*a18);
+  a17=(a17*a18);
+  a04=(a04+a17);
+  a11=(a11-a04);
+  a03=(2.*a03);
+  a11=(a11/a03);
+  a14=(a14*a11);
+  a13=(a13+a14);
+  if (res[8]!=0) res[8][0]=a13;
+  a14=arg[7]? arg[7][4] : 0;
+  a03=(a02*a14);
+  a17=arg[2]? arg[2][4] : 0;
+  a18=(a17*a07);
+  a03=(a03+a18);
+  a18=(a16*a12);
+  a18=(-a18);
+  a18=(2.*a18);
+  a03=(a03+a18);
+  a18=(2.*a10);
+  a18=(a18*a11);
+  a03=(a03+a18);
+  if (res[8]!=0) res[8][1]=a03;
+  a13=(-a13);
+  if (res[9]!=0) res[9][0]=a13;
+  a13=(a17*a16);
+  a14=(a14*a10);
+  a13=(a13+a14);
+  if (res[10]!=0) res[10][0]=a13;
+  if (res[10]!=0) res[10][1]=a04;
+  a00=(a00*a05);
+  a00=(a01*a00);
+  if (res[10]!=0) res[10][2]=a00;
+  a16=(a02*a16);
+  a07=(a07*a10);
+  a16=(a16+a07);
+  if (res[10]!=0) res[10][3]=a16;
+  a06=(a06*a12);
+  a16=(-a06);
+  if (res[13]!=0) res[13][0]=a16;
+  a16=(a17*a02);
+  a15=(a15*a12);
+  a16=(a16-a15);
+  if (res[13]!=0) res[13][1]=a16;
+  if (res[14]!=0) res[14][0]=a06;
+  a17=(a17*a10);
+  if (res[15]!=0) res[15][0]=a17;
+  if (res[15]!=0) res[15][1]=a08;
+  a09=casadi_sq(a09);
+  a01=(a01*a09);
+  if (res[15]!=0) res[15][2]=a01;
+  a02=(a02*a10);
+  if (res[15]!=0) res[15][3]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f58(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_sm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_energy_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_sm_energy_n_out(void) { return 16;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_sm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "fwd_state";
+    case 6: return "fwd_x_ft";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_kinetic";
+    case 9: return "out_fwd_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_kinetic_state";
+    case 1: return "jac_fwd_kinetic_x_ft";
+    case 2: return "jac_fwd_kinetic_params";
+    case 3: return "jac_fwd_kinetic_out_kinetic";
+    case 4: return "jac_fwd_kinetic_out_potential";
+    case 5: return "jac_fwd_kinetic_fwd_state";
+    case 6: return "jac_fwd_kinetic_fwd_x_ft";
+    case 7: return "jac_fwd_kinetic_fwd_params";
+    case 8: return "jac_fwd_potential_state";
+    case 9: return "jac_fwd_potential_x_ft";
+    case 10: return "jac_fwd_potential_params";
+    case 11: return "jac_fwd_potential_out_kinetic";
+    case 12: return "jac_fwd_potential_out_potential";
+    case 13: return "jac_fwd_potential_fwd_state";
+    case 14: return "jac_fwd_potential_fwd_x_ft";
+    case 15: return "jac_fwd_potential_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s0;
+    case 6: return casadi_s49;
+    case 7: return casadi_s108;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s119;
+    case 1: return casadi_s55;
+    case 2: return casadi_s120;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s119;
+    case 6: return casadi_s55;
+    case 7: return casadi_s120;
+    case 8: return casadi_s71;
+    case 9: return casadi_s49;
+    case 10: return casadi_s146;
+    case 11: return casadi_s55;
+    case 12: return casadi_s55;
+    case 13: return casadi_s71;
+    case 14: return casadi_s49;
+    case 15: return casadi_s146;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 16;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 16*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz],fwd2_state[4],fwd2_x_ft,fwd2_params[5],fwd2_out_kinetic[1x1,0nz],fwd2_out_potential[1x1,0nz],fwd2_fwd_state[4],fwd2_fwd_x_ft,fwd2_fwd_params[5])->(fwd2_fwd_kinetic,fwd2_fwd_potential) */
+static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=5.0000000000000000e-01;
+  a01=arg[7]? arg[7][0] : 0;
+  a02=(a00*a01);
+  a03=arg[0]? arg[0][2] : 0;
+  a04=(2.*a03);
+  a05=arg[10]? arg[10][2] : 0;
+  a04=(a04*a05);
+  a06=arg[0]? arg[0][3] : 0;
+  a07=(2.*a06);
+  a08=arg[10]? arg[10][3] : 0;
+  a07=(a07*a08);
+  a04=(a04+a07);
+  a02=(a02*a04);
+  a04=casadi_sq(a03);
+  a07=casadi_sq(a06);
+  a04=(a04+a07);
+  a07=arg[17]? arg[17][0] : 0;
+  a09=(a00*a07);
+  a04=(a04*a09);
+  a02=(a02+a04);
+  a03=(2.*a03);
+  a04=arg[5]? arg[5][2] : 0;
+  a09=(a03*a04);
+  a06=(2.*a06);
+  a10=arg[5]? arg[5][3] : 0;
+  a11=(a06*a10);
+  a09=(a09+a11);
+  a11=arg[12]? arg[12][0] : 0;
+  a12=(a00*a11);
+  a09=(a09*a12);
+  a12=arg[2]? arg[2][0] : 0;
+  a13=(a00*a12);
+  a05=(2.*a05);
+  a04=(a04*a05);
+  a05=arg[15]? arg[15][2] : 0;
+  a03=(a03*a05);
+  a04=(a04+a03);
+  a08=(2.*a08);
+  a10=(a10*a08);
+  a08=arg[15]? arg[15][3] : 0;
+  a06=(a06*a08);
+  a10=(a10+a06);
+  a04=(a04+a10);
+  a13=(a13*a04);
+  a09=(a09+a13);
+  a02=(a02+a09);
+  if (res[0]!=0) res[0][0]=a02;
+  a02=arg[7]? arg[7][2] : 0;
+  a02=(a00*a02);
+  a09=arg[2]? arg[2][1] : 0;
+  a13=arg[0]? arg[0][1] : 0;
+  a04=casadi_sq(a13);
+  a10=arg[0]? arg[0][0] : 0;
+  a06=arg[1]? arg[1][0] : 0;
+  a10=(a10-a06);
+  a06=casadi_sq(a10);
+  a04=(a04+a06);
+  a04=sqrt(a04);
+  a09=(a09-a04);
+  a06=(2.*a09);
+  a08=arg[12]? arg[12][1] : 0;
+  a03=(2.*a13);
+  a05=arg[10]? arg[10][1] : 0;
+  a03=(a03*a05);
+  a14=(2.*a10);
+  a15=arg[10]? arg[10][0] : 0;
+  a16=arg[11]? arg[11][0] : 0;
+  a15=(a15-a16);
+  a14=(a14*a15);
+  a03=(a03+a14);
+  a14=(2.*a04);
+  a03=(a03/a14);
+  a08=(a08-a03);
+  a06=(a06*a08);
+  a02=(a02*a06);
+  a06=casadi_sq(a09);
+  a14=arg[17]? arg[17][2] : 0;
+  a14=(a00*a14);
+  a06=(a06*a14);
+  a02=(a02+a06);
+  a09=(2.*a09);
+  a06=arg[7]? arg[7][1] : 0;
+  a14=(2.*a13);
+  a16=arg[5]? arg[5][1] : 0;
+  a17=(a14*a16);
+  a10=(2.*a10);
+  a18=arg[5]? arg[5][0] : 0;
+  a19=arg[6]? arg[6][0] : 0;
+  a18=(a18-a19);
+  a19=(a10*a18);
+  a17=(a17+a19);
+  a04=(2.*a04);
+  a17=(a17/a04);
+  a06=(a06-a17);
+  a19=(a09*a06);
+  a20=arg[12]? arg[12][2] : 0;
+  a20=(a00*a20);
+  a19=(a19*a20);
+  a20=arg[2]? arg[2][2] : 0;
+  a00=(a00*a20);
+  a08=(2.*a08);
+  a06=(a06*a08);
+  a08=arg[17]? arg[17][1] : 0;
+  a20=(2.*a05);
+  a20=(a16*a20);
+  a21=arg[15]? arg[15][1] : 0;
+  a14=(a14*a21);
+  a20=(a20+a14);
+  a15=(2.*a15);
+  a18=(a18*a15);
+  a15=arg[15]? arg[15][0] : 0;
+  a14=arg[16]? arg[16][0] : 0;
+  a15=(a15-a14);
+  a10=(a10*a15);
+  a18=(a18+a10);
+  a20=(a20+a18);
+  a20=(a20/a04);
+  a17=(a17/a04);
+  a03=(2.*a03);
+  a17=(a17*a03);
+  a20=(a20-a17);
+  a08=(a08-a20);
+  a09=(a09*a08);
+  a06=(a06+a09);
+  a00=(a00*a06);
+  a19=(a19+a00);
+  a02=(a02+a19);
+  a19=arg[7]? arg[7][4] : 0;
+  a00=(a12*a19);
+  a06=arg[2]? arg[2][4] : 0;
+  a09=(a06*a01);
+  a00=(a00+a09);
+  a00=(a00*a05);
+  a19=(a19*a11);
+  a05=arg[17]? arg[17][4] : 0;
+  a05=(a12*a05);
+  a19=(a19+a05);
+  a05=arg[12]? arg[12][4] : 0;
+  a01=(a01*a05);
+  a07=(a06*a07);
+  a01=(a01+a07);
+  a19=(a19+a01);
+  a13=(a13*a19);
+  a00=(a00+a13);
+  a05=(a12*a05);
+  a11=(a06*a11);
+  a05=(a05+a11);
+  a16=(a16*a05);
+  a06=(a06*a12);
+  a06=(a06*a21);
+  a16=(a16+a06);
+  a00=(a00+a16);
+  a02=(a02+a00);
+  if (res[1]!=0) res[1][0]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f59(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_sm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_energy_n_in(void) { return 18;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_sm_energy_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_sm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "fwd_state";
+    case 6: return "fwd_x_ft";
+    case 7: return "fwd_params";
+    case 8: return "out_fwd_kinetic";
+    case 9: return "out_fwd_potential";
+    case 10: return "fwd2_state";
+    case 11: return "fwd2_x_ft";
+    case 12: return "fwd2_params";
+    case 13: return "fwd2_out_kinetic";
+    case 14: return "fwd2_out_potential";
+    case 15: return "fwd2_fwd_state";
+    case 16: return "fwd2_fwd_x_ft";
+    case 17: return "fwd2_fwd_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_kinetic";
+    case 1: return "fwd2_fwd_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s0;
+    case 6: return casadi_s49;
+    case 7: return casadi_s108;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s108;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s0;
+    case 16: return casadi_s49;
+    case 17: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,6nz],jac_adj_state_x_ft[4x1,2nz],jac_adj_state_params[4x5,8nz],jac_adj_state_out_kinetic[4x1,0nz],jac_adj_state_out_potential[4x1,0nz],jac_adj_state_adj_kinetic[4x1,2nz],jac_adj_state_adj_potential[4x1,2nz],jac_adj_x_ft_state[1x4,2nz],jac_adj_x_ft_x_ft,jac_adj_x_ft_params[1x5,2nz],jac_adj_x_ft_out_kinetic[1x1,0nz],jac_adj_x_ft_out_potential[1x1,0nz],jac_adj_x_ft_adj_kinetic[1x1,0nz],jac_adj_x_ft_adj_potential,jac_adj_params_state[5x4,8nz],jac_adj_params_x_ft[5x1,2nz],jac_adj_params_params[5x5,5nz],jac_adj_params_out_kinetic[5x1,0nz],jac_adj_params_out_potential[5x1,0nz],jac_adj_params_adj_kinetic[5x1,1nz],jac_adj_params_adj_potential[5x1,4nz]) */
+static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
+  a00=arg[2]? arg[2][1] : 0;
+  a01=arg[0]? arg[0][1] : 0;
+  a02=casadi_sq(a01);
+  a03=arg[0]? arg[0][0] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=casadi_sq(a03);
+  a02=(a02+a04);
+  a02=sqrt(a02);
+  a00=(a00-a02);
+  a04=(2.*a00);
+  a05=5.0000000000000000e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a06=(a05*a06);
+  a07=arg[6]? arg[6][0] : 0;
+  a08=(a06*a07);
+  a09=(a04*a08);
+  a10=(2.*a02);
+  a09=(a09/a10);
+  a11=(2.*a09);
+  a12=(2.*a03);
+  a13=(a03/a02);
+  a14=(-a13);
+  a14=(2.*a14);
+  a14=(a08*a14);
+  a15=(a14/a10);
+  a16=(a09/a10);
+  a17=(2.*a13);
+  a17=(a16*a17);
+  a15=(a15-a17);
+  a17=(a12*a15);
+  a11=(a11+a17);
+  a17=(-a11);
+  if (res[0]!=0) res[0][0]=a17;
+  a17=(2.*a01);
+  a15=(a17*a15);
+  a15=(-a15);
+  if (res[0]!=0) res[0][1]=a15;
+  a15=(a01/a02);
+  a18=(-a15);
+  a18=(2.*a18);
+  a18=(a08*a18);
+  a19=(a18/a10);
+  a20=(2.*a15);
+  a20=(a16*a20);
+  a19=(a19-a20);
+  a20=(a12*a19);
+  a21=(-a20);
+  if (res[0]!=0) res[0][2]=a21;
+  a21=(2.*a09);
+  a19=(a17*a19);
+  a21=(a21+a19);
+  a21=(-a21);
+  if (res[0]!=0) res[0][3]=a21;
+  a21=arg[2]? arg[2][0] : 0;
+  a19=(a05*a21);
+  a22=arg[5]? arg[5][0] : 0;
+  a23=(a19*a22);
+  a24=(2.*a23);
+  if (res[0]!=0) res[0][4]=a24;
+  a23=(2.*a23);
+  if (res[0]!=0) res[0][5]=a23;
+  a23=-2.;
+  a23=(a23*a09);
+  a03=(a03/a02);
+  a09=(2.*a03);
+  a09=(a08*a09);
+  a24=(a09/a10);
+  a25=(-a03);
+  a25=(2.*a25);
+  a16=(a16*a25);
+  a24=(a24-a16);
+  a16=(a12*a24);
+  a23=(a23+a16);
+  a16=(-a23);
+  if (res[1]!=0) res[1][0]=a16;
+  a24=(a17*a24);
+  a24=(-a24);
+  if (res[1]!=0) res[1][1]=a24;
+  a24=arg[2]? arg[2][4] : 0;
+  a16=(a07*a24);
+  if (res[2]!=0) res[2][0]=a16;
+  a16=arg[0]? arg[0][2] : 0;
+  a25=(2.*a16);
+  a26=(a05*a22);
+  a27=(a25*a26);
+  if (res[2]!=0) res[2][1]=a27;
+  a27=arg[0]? arg[0][3] : 0;
+  a28=(2.*a27);
+  a26=(a28*a26);
+  if (res[2]!=0) res[2][2]=a26;
+  a02=(a08/a02);
+  a26=(a12*a02);
+  a29=(-a26);
+  if (res[2]!=0) res[2][3]=a29;
+  a02=(a17*a02);
+  a02=(-a02);
+  if (res[2]!=0) res[2][4]=a02;
+  a02=(a05*a07);
+  a02=(a04*a02);
+  a29=(a02/a10);
+  a30=(a12*a29);
+  a31=(-a30);
+  if (res[2]!=0) res[2][5]=a31;
+  a29=(a17*a29);
+  a29=(-a29);
+  if (res[2]!=0) res[2][6]=a29;
+  a29=(a07*a21);
+  if (res[2]!=0) res[2][7]=a29;
+  a25=(a25*a19);
+  if (res[5]!=0) res[5][0]=a25;
+  a28=(a28*a19);
+  if (res[5]!=0) res[5][1]=a28;
+  a04=(a04*a06);
+  a10=(a04/a10);
+  a12=(a12*a10);
+  a06=(-a12);
+  if (res[6]!=0) res[6][0]=a06;
+  a06=(a24*a21);
+  a17=(a17*a10);
+  a06=(a06-a17);
+  if (res[6]!=0) res[6][1]=a06;
+  if (res[7]!=0) res[7][0]=a11;
+  if (res[7]!=0) res[7][1]=a20;
+  if (res[8]!=0) res[8][0]=a23;
+  if (res[9]!=0) res[9][0]=a26;
+  if (res[9]!=0) res[9][1]=a30;
+  if (res[13]!=0) res[13][0]=a12;
+  if (res[14]!=0) res[14][0]=a14;
+  a14=(2.*a00);
+  a13=(a14*a13);
+  a13=(a07*a13);
+  a13=(a05*a13);
+  a13=(-a13);
+  if (res[14]!=0) res[14][1]=a13;
+  a13=(a24*a07);
+  if (res[14]!=0) res[14][2]=a13;
+  if (res[14]!=0) res[14][3]=a18;
+  a15=(a14*a15);
+  a15=(a07*a15);
+  a15=(a05*a15);
+  a15=(-a15);
+  if (res[14]!=0) res[14][4]=a15;
+  a15=(a21*a07);
+  if (res[14]!=0) res[14][5]=a15;
+  a15=(2.*a16);
+  a15=(a22*a15);
+  a15=(a05*a15);
+  if (res[14]!=0) res[14][6]=a15;
+  a15=(2.*a27);
+  a22=(a22*a15);
+  a22=(a05*a22);
+  if (res[14]!=0) res[14][7]=a22;
+  if (res[15]!=0) res[15][0]=a09;
+  a03=(a14*a03);
+  a03=(a07*a03);
+  a03=(a05*a03);
+  if (res[15]!=0) res[15][1]=a03;
+  a03=(a01*a07);
+  if (res[16]!=0) res[16][0]=a03;
+  a08=(2.*a08);
+  if (res[16]!=0) res[16][1]=a08;
+  a07=(a07*a14);
+  a07=(a05*a07);
+  if (res[16]!=0) res[16][2]=a07;
+  if (res[16]!=0) res[16][3]=a02;
+  if (res[16]!=0) res[16][4]=a03;
+  a16=casadi_sq(a16);
+  a27=casadi_sq(a27);
+  a16=(a16+a27);
+  a16=(a05*a16);
+  if (res[19]!=0) res[19][0]=a16;
+  a24=(a24*a01);
+  if (res[20]!=0) res[20][0]=a24;
+  if (res[20]!=0) res[20][1]=a04;
+  a00=casadi_sq(a00);
+  a05=(a05*a00);
+  if (res[20]!=0) res[20][2]=a05;
+  a21=(a21*a01);
+  if (res[20]!=0) res[20][3]=a21;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f60(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_sm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_energy_n_in(void) { return 10;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_sm_energy_n_out(void) { return 21;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_sm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "adj_kinetic";
+    case 6: return "adj_potential";
+    case 7: return "out_adj_state";
+    case 8: return "out_adj_x_ft";
+    case 9: return "out_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_state_state";
+    case 1: return "jac_adj_state_x_ft";
+    case 2: return "jac_adj_state_params";
+    case 3: return "jac_adj_state_out_kinetic";
+    case 4: return "jac_adj_state_out_potential";
+    case 5: return "jac_adj_state_adj_kinetic";
+    case 6: return "jac_adj_state_adj_potential";
+    case 7: return "jac_adj_x_ft_state";
+    case 8: return "jac_adj_x_ft_x_ft";
+    case 9: return "jac_adj_x_ft_params";
+    case 10: return "jac_adj_x_ft_out_kinetic";
+    case 11: return "jac_adj_x_ft_out_potential";
+    case 12: return "jac_adj_x_ft_adj_kinetic";
+    case 13: return "jac_adj_x_ft_adj_potential";
+    case 14: return "jac_adj_params_state";
+    case 15: return "jac_adj_params_x_ft";
+    case 16: return "jac_adj_params_params";
+    case 17: return "jac_adj_params_out_kinetic";
+    case 18: return "jac_adj_params_out_potential";
+    case 19: return "jac_adj_params_adj_kinetic";
+    case 20: return "jac_adj_params_adj_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s4;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s147;
+    case 1: return casadi_s77;
+    case 2: return casadi_s148;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s110;
+    case 6: return casadi_s77;
+    case 7: return casadi_s71;
+    case 8: return casadi_s49;
+    case 9: return casadi_s149;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s55;
+    case 13: return casadi_s49;
+    case 14: return casadi_s150;
+    case 15: return casadi_s151;
+    case 16: return casadi_s152;
+    case 17: return casadi_s114;
+    case 18: return casadi_s114;
+    case 19: return casadi_s123;
+    case 20: return casadi_s153;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 21;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 21*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],fwd_out_kinetic[1x1,0nz],fwd_out_potential[1x1,0nz],fwd_adj_kinetic,fwd_adj_potential)->(fwd_adj_state[4],fwd_adj_x_ft,fwd_adj_params[5]) */
+static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=arg[2]? arg[2][1] : 0;
+  a01=arg[0]? arg[0][1] : 0;
+  a02=casadi_sq(a01);
+  a03=arg[0]? arg[0][0] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=casadi_sq(a03);
+  a02=(a02+a04);
+  a02=sqrt(a02);
+  a00=(a00-a02);
+  a04=(2.*a00);
+  a05=5.0000000000000000e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a06=(a05*a06);
+  a07=arg[6]? arg[6][0] : 0;
+  a08=(a06*a07);
+  a09=(a04*a08);
+  a10=(2.*a02);
+  a09=(a09/a10);
+  a11=arg[10]? arg[10][0] : 0;
+  a12=arg[11]? arg[11][0] : 0;
+  a11=(a11-a12);
+  a12=(2.*a11);
+  a12=(a09*a12);
+  a13=(2.*a03);
+  a14=arg[12]? arg[12][1] : 0;
+  a15=(2.*a01);
+  a16=arg[10]? arg[10][1] : 0;
+  a15=(a15*a16);
+  a03=(2.*a03);
+  a03=(a03*a11);
+  a15=(a15+a03);
+  a02=(2.*a02);
+  a15=(a15/a02);
+  a14=(a14-a15);
+  a02=(2.*a14);
+  a08=(a08*a02);
+  a02=arg[12]? arg[12][2] : 0;
+  a02=(a05*a02);
+  a02=(a07*a02);
+  a03=arg[16]? arg[16][0] : 0;
+  a06=(a06*a03);
+  a02=(a02+a06);
+  a04=(a04*a02);
+  a08=(a08+a04);
+  a04=(a08/a10);
+  a10=(a09/a10);
+  a15=(2.*a15);
+  a10=(a10*a15);
+  a04=(a04-a10);
+  a13=(a13*a04);
+  a12=(a12+a13);
+  a13=(-a12);
+  if (res[0]!=0) res[0][0]=a13;
+  a13=arg[2]? arg[2][0] : 0;
+  a10=arg[12]? arg[12][4] : 0;
+  a15=(a13*a10);
+  a02=arg[2]? arg[2][4] : 0;
+  a06=arg[12]? arg[12][0] : 0;
+  a11=(a02*a06);
+  a15=(a15+a11);
+  a15=(a07*a15);
+  a11=(a02*a13);
+  a11=(a11*a03);
+  a15=(a15+a11);
+  a11=(2.*a16);
+  a09=(a09*a11);
+  a11=(2.*a01);
+  a11=(a11*a04);
+  a09=(a09+a11);
+  a15=(a15-a09);
+  if (res[0]!=0) res[0][1]=a15;
+  a15=(a05*a13);
+  a09=arg[5]? arg[5][0] : 0;
+  a11=(a15*a09);
+  a04=arg[10]? arg[10][2] : 0;
+  a17=(2.*a04);
+  a17=(a11*a17);
+  a18=arg[0]? arg[0][2] : 0;
+  a19=(2.*a18);
+  a20=(a05*a06);
+  a20=(a09*a20);
+  a21=arg[15]? arg[15][0] : 0;
+  a15=(a15*a21);
+  a20=(a20+a15);
+  a19=(a19*a20);
+  a17=(a17+a19);
+  if (res[0]!=0) res[0][2]=a17;
+  a17=arg[10]? arg[10][3] : 0;
+  a19=(2.*a17);
+  a11=(a11*a19);
+  a19=arg[0]? arg[0][3] : 0;
+  a15=(2.*a19);
+  a15=(a15*a20);
+  a11=(a11+a15);
+  if (res[0]!=0) res[0][3]=a11;
+  if (res[1]!=0) res[1][0]=a12;
+  a12=(a01*a07);
+  a10=(a12*a10);
+  a16=(a07*a16);
+  a01=(a01*a03);
+  a16=(a16+a01);
+  a02=(a02*a16);
+  a10=(a10+a02);
+  a02=(2.*a18);
+  a02=(a02*a04);
+  a04=(2.*a19);
+  a04=(a04*a17);
+  a02=(a02+a04);
+  a09=(a09*a02);
+  a18=casadi_sq(a18);
+  a19=casadi_sq(a19);
+  a18=(a18+a19);
+  a18=(a18*a21);
+  a09=(a09+a18);
+  a09=(a05*a09);
+  a10=(a10+a09);
+  if (res[2]!=0) res[2][0]=a10;
+  if (res[2]!=0) res[2][1]=a08;
+  a08=(2.*a00);
+  a08=(a08*a14);
+  a07=(a07*a08);
+  a00=casadi_sq(a00);
+  a00=(a00*a03);
+  a07=(a07+a00);
+  a05=(a05*a07);
+  if (res[2]!=0) res[2][2]=a05;
+  a05=0.;
+  if (res[2]!=0) res[2][3]=a05;
+  a12=(a12*a06);
+  a13=(a13*a16);
+  a12=(a12+a13);
+  if (res[2]!=0) res[2][4]=a12;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f61(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_sm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_energy_n_in(void) { return 17;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_sm_energy_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_sm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "adj_kinetic";
+    case 6: return "adj_potential";
+    case 7: return "out_adj_state";
+    case 8: return "out_adj_x_ft";
+    case 9: return "out_adj_params";
+    case 10: return "fwd_state";
+    case 11: return "fwd_x_ft";
+    case 12: return "fwd_params";
+    case 13: return "fwd_out_kinetic";
+    case 14: return "fwd_out_potential";
+    case 15: return "fwd_adj_kinetic";
+    case 16: return "fwd_adj_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_state";
+    case 1: return "fwd_adj_x_ft";
+    case 2: return "fwd_adj_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s4;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    case 10: return casadi_s0;
+    case 11: return casadi_s49;
+    case 12: return casadi_s108;
+    case 13: return casadi_s55;
+    case 14: return casadi_s55;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 17*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],out_jac_kinetic_state[1x4,0nz],out_jac_kinetic_x_ft[1x1,0nz],out_jac_kinetic_params[1x5,0nz],out_jac_potential_state[1x4,0nz],out_jac_potential_x_ft[1x1,0nz],out_jac_potential_params[1x5,0nz])->(jac_jac_kinetic_state_state[4x4,2nz],jac_jac_kinetic_state_x_ft[4x1,0nz],jac_jac_kinetic_state_params[4x5,2nz],jac_jac_kinetic_state_out_kinetic[4x1,0nz],jac_jac_kinetic_state_out_potential[4x1,0nz],jac_jac_kinetic_x_ft_state[1x4,0nz],jac_jac_kinetic_x_ft_x_ft[1x1,0nz],jac_jac_kinetic_x_ft_params[1x5,0nz],jac_jac_kinetic_x_ft_out_kinetic[1x1,0nz],jac_jac_kinetic_x_ft_out_potential[1x1,0nz],jac_jac_kinetic_params_state[5x4,2nz],jac_jac_kinetic_params_x_ft[5x1,0nz],jac_jac_kinetic_params_params[5x5,0nz],jac_jac_kinetic_params_out_kinetic[5x1,0nz],jac_jac_kinetic_params_out_potential[5x1,0nz],jac_jac_potential_state_state[4x4,4nz],jac_jac_potential_state_x_ft[4x1,2nz],jac_jac_potential_state_params[4x5,6nz],jac_jac_potential_state_out_kinetic[4x1,0nz],jac_jac_potential_state_out_potential[4x1,0nz],jac_jac_potential_x_ft_state[1x4,2nz],jac_jac_potential_x_ft_x_ft,jac_jac_potential_x_ft_params[1x5,2nz],jac_jac_potential_x_ft_out_kinetic[1x1,0nz],jac_jac_potential_x_ft_out_potential[1x1,0nz],jac_jac_potential_params_state[5x4,6nz],jac_jac_potential_params_x_ft[5x1,2nz],jac_jac_potential_params_params[5x5,5nz],jac_jac_potential_params_out_kinetic[5x1,0nz],jac_jac_potential_params_out_potential[5x1,0nz]) */
+static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  a00=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a00;
+  a01=arg[0]? arg[0][2] : 0;
+  if (res[2]!=0) res[2][0]=a01;
+  a02=arg[0]? arg[0][3] : 0;
+  if (res[2]!=0) res[2][1]=a02;
+  if (res[10]!=0) res[10][0]=a01;
+  if (res[10]!=0) res[10][1]=a02;
+  a02=arg[2]? arg[2][1] : 0;
+  a01=arg[0]? arg[0][1] : 0;
+  a03=casadi_sq(a01);
+  a04=arg[0]? arg[0][0] : 0;
+  a05=arg[1]? arg[1][0] : 0;
+  a04=(a04-a05);
+  a05=casadi_sq(a04);
+  a03=(a03+a05);
+  a03=sqrt(a03);
+  a02=(a02-a03);
+  a05=(2.*a02);
+  a06=5.0000000000000000e-01;
+  a07=arg[2]? arg[2][2] : 0;
+  a08=(a06*a07);
+  a05=(a05*a08);
+  a09=(2.*a03);
+  a05=(a05/a09);
+  a10=(2.*a05);
+  a11=(2.*a04);
+  a12=(a04/a03);
+  a13=(-a12);
+  a13=(2.*a13);
+  a13=(a08*a13);
+  a14=(a13/a09);
+  a15=(a05/a09);
+  a16=(2.*a12);
+  a16=(a15*a16);
+  a14=(a14-a16);
+  a16=(a11*a14);
+  a10=(a10+a16);
+  a16=(-a10);
+  if (res[15]!=0) res[15][0]=a16;
+  a16=(2.*a01);
+  a14=(a16*a14);
+  a14=(-a14);
+  if (res[15]!=0) res[15][1]=a14;
+  a14=(a01/a03);
+  a17=(-a14);
+  a17=(2.*a17);
+  a17=(a08*a17);
+  a18=(a17/a09);
+  a19=(2.*a14);
+  a19=(a15*a19);
+  a18=(a18-a19);
+  a19=(a11*a18);
+  a20=(-a19);
+  if (res[15]!=0) res[15][2]=a20;
+  a20=(2.*a05);
+  a18=(a16*a18);
+  a20=(a20+a18);
+  a20=(-a20);
+  if (res[15]!=0) res[15][3]=a20;
+  a20=-2.;
+  a20=(a20*a05);
+  a04=(a04/a03);
+  a03=(2.*a04);
+  a08=(a08*a03);
+  a03=(a08/a09);
+  a05=(-a04);
+  a05=(2.*a05);
+  a15=(a15*a05);
+  a03=(a03-a15);
+  a15=(a11*a03);
+  a20=(a20+a15);
+  a15=(-a20);
+  if (res[16]!=0) res[16][0]=a15;
+  a03=(a16*a03);
+  a03=(-a03);
+  if (res[16]!=0) res[16][1]=a03;
+  a03=arg[2]? arg[2][4] : 0;
+  if (res[17]!=0) res[17][0]=a03;
+  a15=(a07/a09);
+  a05=(a11*a15);
+  a18=(-a05);
+  if (res[17]!=0) res[17][1]=a18;
+  a15=(a16*a15);
+  a15=(-a15);
+  if (res[17]!=0) res[17][2]=a15;
+  a09=(a02/a09);
+  a11=(a11*a09);
+  a15=(-a11);
+  if (res[17]!=0) res[17][3]=a15;
+  a16=(a16*a09);
+  a16=(-a16);
+  if (res[17]!=0) res[17][4]=a16;
+  if (res[17]!=0) res[17][5]=a00;
+  if (res[20]!=0) res[20][0]=a10;
+  if (res[20]!=0) res[20][1]=a19;
+  if (res[21]!=0) res[21][0]=a20;
+  if (res[22]!=0) res[22][0]=a05;
+  if (res[22]!=0) res[22][1]=a11;
+  if (res[25]!=0) res[25][0]=a13;
+  a13=(2.*a02);
+  a12=(a13*a12);
+  a12=(a06*a12);
+  a12=(-a12);
+  if (res[25]!=0) res[25][1]=a12;
+  if (res[25]!=0) res[25][2]=a03;
+  if (res[25]!=0) res[25][3]=a17;
+  a14=(a13*a14);
+  a14=(a06*a14);
+  a14=(-a14);
+  if (res[25]!=0) res[25][4]=a14;
+  if (res[25]!=0) res[25][5]=a00;
+  if (res[26]!=0) res[26][0]=a08;
+  a13=(a13*a04);
+  a06=(a06*a13);
+  if (res[26]!=0) res[26][1]=a06;
+  if (res[27]!=0) res[27][0]=a01;
+  if (res[27]!=0) res[27][1]=a07;
+  if (res[27]!=0) res[27][2]=a02;
+  if (res[27]!=0) res[27][3]=a02;
+  if (res[27]!=0) res[27][4]=a01;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f62(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_energy_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_energy_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_energy_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_sm_energy_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_energy_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_sm_energy_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_sm_energy_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_energy_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "state";
+    case 1: return "x_ft";
+    case 2: return "params";
+    case 3: return "out_kinetic";
+    case 4: return "out_potential";
+    case 5: return "out_jac_kinetic_state";
+    case 6: return "out_jac_kinetic_x_ft";
+    case 7: return "out_jac_kinetic_params";
+    case 8: return "out_jac_potential_state";
+    case 9: return "out_jac_potential_x_ft";
+    case 10: return "out_jac_potential_params";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_sm_energy_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_kinetic_state_state";
+    case 1: return "jac_jac_kinetic_state_x_ft";
+    case 2: return "jac_jac_kinetic_state_params";
+    case 3: return "jac_jac_kinetic_state_out_kinetic";
+    case 4: return "jac_jac_kinetic_state_out_potential";
+    case 5: return "jac_jac_kinetic_x_ft_state";
+    case 6: return "jac_jac_kinetic_x_ft_x_ft";
+    case 7: return "jac_jac_kinetic_x_ft_params";
+    case 8: return "jac_jac_kinetic_x_ft_out_kinetic";
+    case 9: return "jac_jac_kinetic_x_ft_out_potential";
+    case 10: return "jac_jac_kinetic_params_state";
+    case 11: return "jac_jac_kinetic_params_x_ft";
+    case 12: return "jac_jac_kinetic_params_params";
+    case 13: return "jac_jac_kinetic_params_out_kinetic";
+    case 14: return "jac_jac_kinetic_params_out_potential";
+    case 15: return "jac_jac_potential_state_state";
+    case 16: return "jac_jac_potential_state_x_ft";
+    case 17: return "jac_jac_potential_state_params";
+    case 18: return "jac_jac_potential_state_out_kinetic";
+    case 19: return "jac_jac_potential_state_out_potential";
+    case 20: return "jac_jac_potential_x_ft_state";
+    case 21: return "jac_jac_potential_x_ft_x_ft";
+    case 22: return "jac_jac_potential_x_ft_params";
+    case 23: return "jac_jac_potential_x_ft_out_kinetic";
+    case 24: return "jac_jac_potential_x_ft_out_potential";
+    case 25: return "jac_jac_potential_params_state";
+    case 26: return "jac_jac_potential_params_x_ft";
+    case 27: return "jac_jac_potential_params_params";
+    case 28: return "jac_jac_potential_params_out_kinetic";
+    case 29: return "jac_jac_potential_params_out_potential";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_energy_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s59;
+    case 6: return casadi_s55;
+    case 7: return casadi_s154;
+    case 8: return casadi_s59;
+    case 9: return casadi_s55;
+    case 10: return casadi_s154;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_energy_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s155;
+    case 1: return casadi_s4;
+    case 2: return casadi_s133;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
+    case 5: return casadi_s59;
+    case 6: return casadi_s55;
+    case 7: return casadi_s154;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s156;
+    case 11: return casadi_s114;
+    case 12: return casadi_s142;
+    case 13: return casadi_s114;
+    case 14: return casadi_s114;
+    case 15: return casadi_s14;
+    case 16: return casadi_s77;
+    case 17: return casadi_s157;
+    case 18: return casadi_s4;
+    case 19: return casadi_s4;
+    case 20: return casadi_s71;
+    case 21: return casadi_s49;
+    case 22: return casadi_s149;
+    case 23: return casadi_s55;
+    case 24: return casadi_s55;
+    case 25: return casadi_s158;
+    case 26: return casadi_s151;
+    case 27: return casadi_s152;
+    case 28: return casadi_s114;
+    case 29: return casadi_s114;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3])->(F_g) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
@@ -7847,7 +33881,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f28(arg, res, iw, w, mem);
+  return casadi_f63(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int viscoplastic_force_checkout(void) {
@@ -7893,18 +33927,18 @@ CASADI_SYMBOL_EXPORT const char* viscoplastic_force_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* viscoplastic_force_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s39;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* viscoplastic_force_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -7926,7 +33960,7 @@ CASADI_SYMBOL_EXPORT int viscoplastic_force_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz])->(jac_F_g_y_g,jac_F_g_ydot_g,jac_F_g_y_e,jac_F_g_lam,jac_F_g_terrain[1x3]) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f64(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
@@ -7974,7 +34008,7 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f29(arg, res, iw, w, mem);
+  return casadi_f64(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_viscoplastic_force_checkout(void) {
@@ -8025,23 +34059,23 @@ CASADI_SYMBOL_EXPORT const char* jac_viscoplastic_force_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_viscoplastic_force_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s39;
-    case 5: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_viscoplastic_force_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s40;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s160;
     default: return 0;
   }
 }
@@ -8063,7 +34097,7 @@ CASADI_SYMBOL_EXPORT int jac_viscoplastic_force_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3])->(fwd_F_g) */
-static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f65(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][0] : 0;
@@ -8113,7 +34147,7 @@ static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f30(arg, res, iw, w, mem);
+  return casadi_f65(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force_checkout(void) {
@@ -8165,24 +34199,24 @@ CASADI_SYMBOL_EXPORT const char* fwd1_viscoplastic_force_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_viscoplastic_force_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s39;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s39;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s159;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_viscoplastic_force_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -8204,7 +34238,7 @@ CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g)->(adj_y_g,adj_ydot_g,adj_y_e,adj_lam,adj_terrain[3]) */
-static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f66(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][0] : 0;
@@ -8255,7 +34289,7 @@ static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f31(arg, res, iw, w, mem);
+  return casadi_f66(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force_checkout(void) {
@@ -8307,24 +34341,24 @@ CASADI_SYMBOL_EXPORT const char* adj1_viscoplastic_force_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_viscoplastic_force_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s39;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_viscoplastic_force_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s39;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
     default: return 0;
   }
 }
@@ -8345,8 +34379,1368 @@ CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
+/* jac_fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],out_fwd_F_g[1x1,0nz])->(jac_fwd_F_g_y_g,jac_fwd_F_g_ydot_g,jac_fwd_F_g_y_e,jac_fwd_F_g_lam,jac_fwd_F_g_terrain[1x3],jac_fwd_F_g_out_F_g[1x1,0nz],jac_fwd_F_g_fwd_y_g,jac_fwd_F_g_fwd_ydot_g,jac_fwd_F_g_fwd_y_e,jac_fwd_F_g_fwd_lam,jac_fwd_F_g_fwd_terrain[1x3]) */
+static int casadi_f67(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00-a01);
+  a03=0.;
+  a02=(a02<a03);
+  a03=arg[4]? arg[4][2] : 0;
+  a01=(a01-a00);
+  a00=1.;
+  a04=(a03-a00);
+  a04=pow(a01,a04);
+  a04=(a03*a04);
+  a05=arg[4]? arg[4][0] : 0;
+  a06=arg[9]? arg[9][0] : 0;
+  a07=(a05*a06);
+  a08=arg[3]? arg[3][0] : 0;
+  a09=arg[10]? arg[10][0] : 0;
+  a10=(a08*a09);
+  a07=(a07+a10);
+  a10=arg[4]? arg[4][1] : 0;
+  a11=arg[7]? arg[7][0] : 0;
+  a12=(a10*a11);
+  a13=arg[1]? arg[1][0] : 0;
+  a14=arg[10]? arg[10][1] : 0;
+  a15=(a13*a14);
+  a12=(a12+a15);
+  a07=(a07+a12);
+  a12=log(a01);
+  a15=arg[10]? arg[10][2] : 0;
+  a16=(a08*a05);
+  a17=(a13*a10);
+  a16=(a16+a17);
+  a17=(a15*a16);
+  a18=(a12*a17);
+  a07=(a07+a18);
+  a04=(a04*a07);
+  a18=pow(a01,a03);
+  a17=(a18*a17);
+  a17=(a17/a01);
+  a04=(a04+a17);
+  a17=(a03-a00);
+  a00=(a17-a00);
+  a00=pow(a01,a00);
+  a00=(a17*a00);
+  a19=arg[6]? arg[6][0] : 0;
+  a20=arg[8]? arg[8][0] : 0;
+  a19=(a19-a20);
+  a20=(a19*a16);
+  a21=(a03*a20);
+  a00=(a00*a21);
+  a04=(a04+a00);
+  a00=(a02?a04:0);
+  if (res[0]!=0) res[0][0]=a00;
+  a14=(a14*a18);
+  a17=pow(a01,a17);
+  a03=(a03*a17);
+  a19=(a03*a19);
+  a12=(a12*a18);
+  a15=(a12*a15);
+  a19=(a19+a15);
+  a15=(a10*a19);
+  a14=(a14+a15);
+  a14=(a02?a14:0);
+  if (res[1]!=0) res[1][0]=a14;
+  a04=(-a04);
+  a04=(a02?a04:0);
+  if (res[2]!=0) res[2][0]=a04;
+  a09=(a09*a18);
+  a04=(a05*a19);
+  a09=(a09+a04);
+  a09=(a02?a09:0);
+  if (res[3]!=0) res[3][0]=a09;
+  a06=(a06*a18);
+  a09=(a08*a19);
+  a06=(a06+a09);
+  a06=(a02?a06:0);
+  if (res[4]!=0) res[4][0]=a06;
+  a11=(a11*a18);
+  a19=(a13*a19);
+  a11=(a11+a19);
+  a11=(a02?a11:0);
+  if (res[4]!=0) res[4][1]=a11;
+  a11=log(a01);
+  a11=(a11*a18);
+  a11=(a11*a07);
+  a20=(a17*a20);
+  a11=(a11+a20);
+  a01=log(a01);
+  a01=(a01*a17);
+  a01=(a01*a21);
+  a11=(a11+a01);
+  a11=(a02?a11:0);
+  if (res[4]!=0) res[4][2]=a11;
+  a03=(a03*a16);
+  a11=(a02?a03:0);
+  if (res[6]!=0) res[6][0]=a11;
+  a10=(a10*a18);
+  a10=(a02?a10:0);
+  if (res[7]!=0) res[7][0]=a10;
+  a03=(-a03);
+  a03=(a02?a03:0);
+  if (res[8]!=0) res[8][0]=a03;
+  a05=(a05*a18);
+  a05=(a02?a05:0);
+  if (res[9]!=0) res[9][0]=a05;
+  a08=(a08*a18);
+  a08=(a02?a08:0);
+  if (res[10]!=0) res[10][0]=a08;
+  a13=(a13*a18);
+  a13=(a02?a13:0);
+  if (res[10]!=0) res[10][1]=a13;
+  a12=(a12*a16);
+  a02=(a02?a12:0);
+  if (res[10]!=0) res[10][2]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f67(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_viscoplastic_force_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_viscoplastic_force_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_viscoplastic_force_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_viscoplastic_force_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_viscoplastic_force_n_out(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_viscoplastic_force_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_viscoplastic_force_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_g";
+    case 1: return "ydot_g";
+    case 2: return "y_e";
+    case 3: return "lam";
+    case 4: return "terrain";
+    case 5: return "out_F_g";
+    case 6: return "fwd_y_g";
+    case 7: return "fwd_ydot_g";
+    case 8: return "fwd_y_e";
+    case 9: return "fwd_lam";
+    case 10: return "fwd_terrain";
+    case 11: return "out_fwd_F_g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_viscoplastic_force_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_F_g_y_g";
+    case 1: return "jac_fwd_F_g_ydot_g";
+    case 2: return "jac_fwd_F_g_y_e";
+    case 3: return "jac_fwd_F_g_lam";
+    case 4: return "jac_fwd_F_g_terrain";
+    case 5: return "jac_fwd_F_g_out_F_g";
+    case 6: return "jac_fwd_F_g_fwd_y_g";
+    case 7: return "jac_fwd_F_g_fwd_ydot_g";
+    case 8: return "jac_fwd_F_g_fwd_y_e";
+    case 9: return "jac_fwd_F_g_fwd_lam";
+    case 10: return "jac_fwd_F_g_fwd_terrain";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_viscoplastic_force_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s159;
+    case 11: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_viscoplastic_force_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s160;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s160;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],out_fwd_F_g[1x1,0nz],fwd2_y_g,fwd2_ydot_g,fwd2_y_e,fwd2_lam,fwd2_terrain[3],fwd2_out_F_g[1x1,0nz],fwd2_fwd_y_g,fwd2_fwd_ydot_g,fwd2_fwd_y_e,fwd2_fwd_lam,fwd2_fwd_terrain[3])->(fwd2_fwd_F_g) */
+static int casadi_f68(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00-a01);
+  a03=0.;
+  a02=(a02<a03);
+  a03=arg[4]? arg[4][2] : 0;
+  a01=(a01-a00);
+  a00=1.;
+  a04=(a03-a00);
+  a05=pow(a01,a04);
+  a06=(a03*a05);
+  a07=arg[6]? arg[6][0] : 0;
+  a08=arg[8]? arg[8][0] : 0;
+  a07=(a07-a08);
+  a08=(a06*a07);
+  a09=log(a01);
+  a10=pow(a01,a03);
+  a11=(a09*a10);
+  a12=arg[10]? arg[10][2] : 0;
+  a13=(a11*a12);
+  a08=(a08+a13);
+  a13=arg[4]? arg[4][0] : 0;
+  a14=arg[15]? arg[15][0] : 0;
+  a15=(a13*a14);
+  a16=arg[3]? arg[3][0] : 0;
+  a17=arg[16]? arg[16][0] : 0;
+  a18=(a16*a17);
+  a15=(a15+a18);
+  a18=arg[4]? arg[4][1] : 0;
+  a19=arg[13]? arg[13][0] : 0;
+  a20=(a18*a19);
+  a21=arg[1]? arg[1][0] : 0;
+  a22=arg[16]? arg[16][1] : 0;
+  a23=(a21*a22);
+  a20=(a20+a23);
+  a15=(a15+a20);
+  a08=(a08*a15);
+  a15=(a16*a13);
+  a20=(a21*a18);
+  a15=(a15+a20);
+  a20=arg[16]? arg[16][2] : 0;
+  a23=(a05*a20);
+  a24=(a04-a00);
+  a24=pow(a01,a24);
+  a04=(a04*a24);
+  a24=arg[12]? arg[12][0] : 0;
+  a25=arg[14]? arg[14][0] : 0;
+  a24=(a24-a25);
+  a04=(a04*a24);
+  a25=log(a01);
+  a25=(a25*a05);
+  a25=(a25*a20);
+  a04=(a04+a25);
+  a04=(a03*a04);
+  a23=(a23+a04);
+  a07=(a07*a23);
+  a23=arg[18]? arg[18][0] : 0;
+  a04=arg[20]? arg[20][0] : 0;
+  a23=(a23-a04);
+  a06=(a06*a23);
+  a07=(a07+a06);
+  a06=(a24/a01);
+  a06=(a10*a06);
+  a00=(a03-a00);
+  a00=pow(a01,a00);
+  a03=(a03*a00);
+  a03=(a03*a24);
+  a01=log(a01);
+  a01=(a01*a10);
+  a01=(a01*a20);
+  a03=(a03+a01);
+  a09=(a09*a03);
+  a06=(a06+a09);
+  a12=(a12*a06);
+  a06=arg[22]? arg[22][2] : 0;
+  a11=(a11*a06);
+  a12=(a12+a11);
+  a07=(a07+a12);
+  a15=(a15*a07);
+  a08=(a08+a15);
+  a15=arg[9]? arg[9][0] : 0;
+  a07=(a13*a15);
+  a12=arg[10]? arg[10][0] : 0;
+  a11=(a16*a12);
+  a07=(a07+a11);
+  a11=arg[7]? arg[7][0] : 0;
+  a06=(a18*a11);
+  a09=arg[10]? arg[10][1] : 0;
+  a01=(a21*a09);
+  a06=(a06+a01);
+  a07=(a07+a06);
+  a07=(a07*a03);
+  a15=(a15*a17);
+  a17=arg[21]? arg[21][0] : 0;
+  a13=(a13*a17);
+  a15=(a15+a13);
+  a12=(a12*a14);
+  a14=arg[22]? arg[22][0] : 0;
+  a16=(a16*a14);
+  a12=(a12+a16);
+  a15=(a15+a12);
+  a11=(a11*a22);
+  a22=arg[19]? arg[19][0] : 0;
+  a18=(a18*a22);
+  a11=(a11+a18);
+  a09=(a09*a19);
+  a19=arg[22]? arg[22][1] : 0;
+  a21=(a21*a19);
+  a09=(a09+a21);
+  a11=(a11+a09);
+  a15=(a15+a11);
+  a10=(a10*a15);
+  a07=(a07+a10);
+  a08=(a08+a07);
+  a02=(a02?a08:0);
+  if (res[0]!=0) res[0][0]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f68(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_viscoplastic_force_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_viscoplastic_force_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_viscoplastic_force_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_viscoplastic_force_n_in(void) { return 23;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_viscoplastic_force_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_viscoplastic_force_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_viscoplastic_force_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_g";
+    case 1: return "ydot_g";
+    case 2: return "y_e";
+    case 3: return "lam";
+    case 4: return "terrain";
+    case 5: return "out_F_g";
+    case 6: return "fwd_y_g";
+    case 7: return "fwd_ydot_g";
+    case 8: return "fwd_y_e";
+    case 9: return "fwd_lam";
+    case 10: return "fwd_terrain";
+    case 11: return "out_fwd_F_g";
+    case 12: return "fwd2_y_g";
+    case 13: return "fwd2_ydot_g";
+    case 14: return "fwd2_y_e";
+    case 15: return "fwd2_lam";
+    case 16: return "fwd2_terrain";
+    case 17: return "fwd2_out_F_g";
+    case 18: return "fwd2_fwd_y_g";
+    case 19: return "fwd2_fwd_ydot_g";
+    case 20: return "fwd2_fwd_y_e";
+    case 21: return "fwd2_fwd_lam";
+    case 22: return "fwd2_fwd_terrain";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_viscoplastic_force_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_F_g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_viscoplastic_force_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s159;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s159;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s159;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_viscoplastic_force_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g,out_adj_y_g[1x1,0nz],out_adj_ydot_g[1x1,0nz],out_adj_y_e[1x1,0nz],out_adj_lam[1x1,0nz],out_adj_terrain[3x1,0nz])->(jac_adj_y_g_y_g,jac_adj_y_g_ydot_g,jac_adj_y_g_y_e,jac_adj_y_g_lam,jac_adj_y_g_terrain[1x3],jac_adj_y_g_out_F_g[1x1,0nz],jac_adj_y_g_adj_F_g,jac_adj_ydot_g_y_g,jac_adj_ydot_g_ydot_g[1x1,0nz],jac_adj_ydot_g_y_e,jac_adj_ydot_g_lam[1x1,0nz],jac_adj_ydot_g_terrain[1x3,2nz],jac_adj_ydot_g_out_F_g[1x1,0nz],jac_adj_ydot_g_adj_F_g,jac_adj_y_e_y_g,jac_adj_y_e_ydot_g,jac_adj_y_e_y_e,jac_adj_y_e_lam,jac_adj_y_e_terrain[1x3],jac_adj_y_e_out_F_g[1x1,0nz],jac_adj_y_e_adj_F_g,jac_adj_lam_y_g,jac_adj_lam_ydot_g[1x1,0nz],jac_adj_lam_y_e,jac_adj_lam_lam[1x1,0nz],jac_adj_lam_terrain[1x3,2nz],jac_adj_lam_out_F_g[1x1,0nz],jac_adj_lam_adj_F_g,jac_adj_terrain_y_g[3],jac_adj_terrain_ydot_g[3x1,2nz],jac_adj_terrain_y_e[3],jac_adj_terrain_lam[3x1,2nz],jac_adj_terrain_terrain[3x3,5nz],jac_adj_terrain_out_F_g[3x1,0nz],jac_adj_terrain_adj_F_g[3]) */
+static int casadi_f69(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00-a01);
+  a03=0.;
+  a02=(a02<a03);
+  a03=arg[3]? arg[3][0] : 0;
+  a04=arg[4]? arg[4][0] : 0;
+  a05=(a03*a04);
+  a06=arg[1]? arg[1][0] : 0;
+  a07=arg[4]? arg[4][1] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=arg[6]? arg[6][0] : 0;
+  a09=(a05*a08);
+  a10=arg[4]? arg[4][2] : 0;
+  a11=1.;
+  a12=(a10-a11);
+  a01=(a01-a00);
+  a00=(a12-a11);
+  a00=pow(a01,a00);
+  a00=(a12*a00);
+  a13=(a10*a00);
+  a13=(a09*a13);
+  a14=(a02?a13:0);
+  if (res[0]!=0) res[0][0]=a14;
+  a12=pow(a01,a12);
+  a14=(a10*a12);
+  a15=(a08*a07);
+  a16=(a14*a15);
+  a17=(a02?a16:0);
+  if (res[1]!=0) res[1][0]=a17;
+  a00=(a10*a00);
+  a00=(a09*a00);
+  a17=(-a00);
+  a17=(a02?a17:0);
+  if (res[2]!=0) res[2][0]=a17;
+  a17=(a08*a04);
+  a18=(a14*a17);
+  a19=(a02?a18:0);
+  if (res[3]!=0) res[3][0]=a19;
+  a19=(a08*a03);
+  a20=(a14*a19);
+  a21=(a02?a20:0);
+  if (res[4]!=0) res[4][0]=a21;
+  a21=(a08*a06);
+  a22=(a14*a21);
+  a23=(a02?a22:0);
+  if (res[4]!=0) res[4][1]=a23;
+  a23=log(a01);
+  a23=(a23*a12);
+  a23=(a10*a23);
+  a12=(a12+a23);
+  a12=(a09*a12);
+  a23=(a02?a12:0);
+  if (res[4]!=0) res[4][2]=a23;
+  a14=(a14*a05);
+  a23=(a02?a14:0);
+  if (res[6]!=0) res[6][0]=a23;
+  a11=(a10-a11);
+  a11=pow(a01,a11);
+  a11=(a10*a11);
+  a23=(a08*a11);
+  a24=(a07*a23);
+  a24=(a02?a24:0);
+  if (res[7]!=0) res[7][0]=a24;
+  a24=(a08*a11);
+  a25=(a07*a24);
+  a25=(-a25);
+  a25=(a02?a25:0);
+  if (res[9]!=0) res[9][0]=a25;
+  a10=pow(a01,a10);
+  a25=(a10*a08);
+  a26=(a02?a25:0);
+  if (res[11]!=0) res[11][0]=a26;
+  a26=log(a01);
+  a26=(a26*a10);
+  a08=(a08*a26);
+  a27=(a07*a08);
+  a27=(a02?a27:0);
+  if (res[11]!=0) res[11][1]=a27;
+  a07=(a07*a10);
+  a07=(a02?a07:0);
+  if (res[13]!=0) res[13][0]=a07;
+  a13=(-a13);
+  a13=(a02?a13:0);
+  if (res[14]!=0) res[14][0]=a13;
+  a16=(-a16);
+  a16=(a02?a16:0);
+  if (res[15]!=0) res[15][0]=a16;
+  a00=(a02?a00:0);
+  if (res[16]!=0) res[16][0]=a00;
+  a18=(-a18);
+  a18=(a02?a18:0);
+  if (res[17]!=0) res[17][0]=a18;
+  a20=(-a20);
+  a20=(a02?a20:0);
+  if (res[18]!=0) res[18][0]=a20;
+  a22=(-a22);
+  a22=(a02?a22:0);
+  if (res[18]!=0) res[18][1]=a22;
+  a12=(-a12);
+  a12=(a02?a12:0);
+  if (res[18]!=0) res[18][2]=a12;
+  a14=(-a14);
+  a14=(a02?a14:0);
+  if (res[20]!=0) res[20][0]=a14;
+  a14=(a04*a23);
+  a14=(a02?a14:0);
+  if (res[21]!=0) res[21][0]=a14;
+  a14=(a04*a24);
+  a14=(-a14);
+  a14=(a02?a14:0);
+  if (res[23]!=0) res[23][0]=a14;
+  a14=(a02?a25:0);
+  if (res[25]!=0) res[25][0]=a14;
+  a14=(a04*a08);
+  a14=(a02?a14:0);
+  if (res[25]!=0) res[25][1]=a14;
+  a04=(a04*a10);
+  a04=(a02?a04:0);
+  if (res[27]!=0) res[27][0]=a04;
+  a04=(a03*a23);
+  a04=(a02?a04:0);
+  if (res[28]!=0) res[28][0]=a04;
+  a23=(a06*a23);
+  a23=(a02?a23:0);
+  if (res[28]!=0) res[28][1]=a23;
+  a23=(a10/a01);
+  a04=log(a01);
+  a14=(a04*a11);
+  a23=(a23+a14);
+  a23=(a09*a23);
+  a23=(a02?a23:0);
+  if (res[28]!=0) res[28][2]=a23;
+  a23=(a02?a25:0);
+  if (res[29]!=0) res[29][0]=a23;
+  a23=(a04*a10);
+  a15=(a23*a15);
+  a15=(a02?a15:0);
+  if (res[29]!=0) res[29][1]=a15;
+  a15=(a03*a24);
+  a15=(-a15);
+  a15=(a02?a15:0);
+  if (res[30]!=0) res[30][0]=a15;
+  a24=(a06*a24);
+  a24=(-a24);
+  a24=(a02?a24:0);
+  if (res[30]!=0) res[30][1]=a24;
+  a01=(a10/a01);
+  a11=(a04*a11);
+  a01=(a01+a11);
+  a01=(a09*a01);
+  a01=(-a01);
+  a01=(a02?a01:0);
+  if (res[30]!=0) res[30][2]=a01;
+  a25=(a02?a25:0);
+  if (res[31]!=0) res[31][0]=a25;
+  a17=(a23*a17);
+  a17=(a02?a17:0);
+  if (res[31]!=0) res[31][1]=a17;
+  a19=(a23*a19);
+  a19=(a02?a19:0);
+  if (res[32]!=0) res[32][0]=a19;
+  a21=(a23*a21);
+  a21=(a02?a21:0);
+  if (res[32]!=0) res[32][1]=a21;
+  a21=(a03*a08);
+  a21=(a02?a21:0);
+  if (res[32]!=0) res[32][2]=a21;
+  a08=(a06*a08);
+  a08=(a02?a08:0);
+  if (res[32]!=0) res[32][3]=a08;
+  a04=(a04*a26);
+  a09=(a09*a04);
+  a09=(a02?a09:0);
+  if (res[32]!=0) res[32][4]=a09;
+  a03=(a03*a10);
+  a03=(a02?a03:0);
+  if (res[34]!=0) res[34][0]=a03;
+  a06=(a06*a10);
+  a06=(a02?a06:0);
+  if (res[34]!=0) res[34][1]=a06;
+  a23=(a23*a05);
+  a02=(a02?a23:0);
+  if (res[34]!=0) res[34][2]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f69(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_viscoplastic_force_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_viscoplastic_force_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_viscoplastic_force_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_viscoplastic_force_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_viscoplastic_force_n_out(void) { return 35;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_viscoplastic_force_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_viscoplastic_force_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_g";
+    case 1: return "ydot_g";
+    case 2: return "y_e";
+    case 3: return "lam";
+    case 4: return "terrain";
+    case 5: return "out_F_g";
+    case 6: return "adj_F_g";
+    case 7: return "out_adj_y_g";
+    case 8: return "out_adj_ydot_g";
+    case 9: return "out_adj_y_e";
+    case 10: return "out_adj_lam";
+    case 11: return "out_adj_terrain";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_viscoplastic_force_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_y_g_y_g";
+    case 1: return "jac_adj_y_g_ydot_g";
+    case 2: return "jac_adj_y_g_y_e";
+    case 3: return "jac_adj_y_g_lam";
+    case 4: return "jac_adj_y_g_terrain";
+    case 5: return "jac_adj_y_g_out_F_g";
+    case 6: return "jac_adj_y_g_adj_F_g";
+    case 7: return "jac_adj_ydot_g_y_g";
+    case 8: return "jac_adj_ydot_g_ydot_g";
+    case 9: return "jac_adj_ydot_g_y_e";
+    case 10: return "jac_adj_ydot_g_lam";
+    case 11: return "jac_adj_ydot_g_terrain";
+    case 12: return "jac_adj_ydot_g_out_F_g";
+    case 13: return "jac_adj_ydot_g_adj_F_g";
+    case 14: return "jac_adj_y_e_y_g";
+    case 15: return "jac_adj_y_e_ydot_g";
+    case 16: return "jac_adj_y_e_y_e";
+    case 17: return "jac_adj_y_e_lam";
+    case 18: return "jac_adj_y_e_terrain";
+    case 19: return "jac_adj_y_e_out_F_g";
+    case 20: return "jac_adj_y_e_adj_F_g";
+    case 21: return "jac_adj_lam_y_g";
+    case 22: return "jac_adj_lam_ydot_g";
+    case 23: return "jac_adj_lam_y_e";
+    case 24: return "jac_adj_lam_lam";
+    case 25: return "jac_adj_lam_terrain";
+    case 26: return "jac_adj_lam_out_F_g";
+    case 27: return "jac_adj_lam_adj_F_g";
+    case 28: return "jac_adj_terrain_y_g";
+    case 29: return "jac_adj_terrain_ydot_g";
+    case 30: return "jac_adj_terrain_y_e";
+    case 31: return "jac_adj_terrain_lam";
+    case 32: return "jac_adj_terrain_terrain";
+    case 33: return "jac_adj_terrain_out_F_g";
+    case 34: return "jac_adj_terrain_adj_F_g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_viscoplastic_force_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s161;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_viscoplastic_force_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s160;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s55;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s162;
+    case 12: return casadi_s55;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s160;
+    case 19: return casadi_s55;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s55;
+    case 23: return casadi_s49;
+    case 24: return casadi_s55;
+    case 25: return casadi_s163;
+    case 26: return casadi_s55;
+    case 27: return casadi_s49;
+    case 28: return casadi_s159;
+    case 29: return casadi_s164;
+    case 30: return casadi_s159;
+    case 31: return casadi_s165;
+    case 32: return casadi_s166;
+    case 33: return casadi_s161;
+    case 34: return casadi_s159;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 35;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 35*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g,out_adj_y_g[1x1,0nz],out_adj_ydot_g[1x1,0nz],out_adj_y_e[1x1,0nz],out_adj_lam[1x1,0nz],out_adj_terrain[3x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],fwd_out_F_g[1x1,0nz],fwd_adj_F_g)->(fwd_adj_y_g,fwd_adj_ydot_g,fwd_adj_y_e,fwd_adj_lam,fwd_adj_terrain[3]) */
+static int casadi_f70(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00-a01);
+  a03=0.;
+  a02=(a02<a03);
+  a03=arg[3]? arg[3][0] : 0;
+  a04=arg[4]? arg[4][0] : 0;
+  a05=(a03*a04);
+  a06=arg[1]? arg[1][0] : 0;
+  a07=arg[4]? arg[4][1] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=arg[6]? arg[6][0] : 0;
+  a09=(a05*a08);
+  a01=(a01-a00);
+  a00=arg[4]? arg[4][2] : 0;
+  a10=1.;
+  a11=(a00-a10);
+  a12=pow(a01,a11);
+  a13=arg[16]? arg[16][2] : 0;
+  a14=(a12*a13);
+  a15=(a11-a10);
+  a15=pow(a01,a15);
+  a11=(a11*a15);
+  a15=arg[12]? arg[12][0] : 0;
+  a16=arg[14]? arg[14][0] : 0;
+  a15=(a15-a16);
+  a11=(a11*a15);
+  a16=log(a01);
+  a16=(a16*a12);
+  a16=(a16*a13);
+  a11=(a11+a16);
+  a11=(a00*a11);
+  a14=(a14+a11);
+  a14=(a09*a14);
+  a12=(a00*a12);
+  a11=arg[15]? arg[15][0] : 0;
+  a16=(a04*a11);
+  a17=arg[16]? arg[16][0] : 0;
+  a18=(a03*a17);
+  a16=(a16+a18);
+  a18=arg[13]? arg[13][0] : 0;
+  a19=(a07*a18);
+  a20=arg[16]? arg[16][1] : 0;
+  a21=(a06*a20);
+  a19=(a19+a21);
+  a16=(a16+a19);
+  a16=(a08*a16);
+  a19=arg[18]? arg[18][0] : 0;
+  a05=(a05*a19);
+  a16=(a16+a05);
+  a12=(a12*a16);
+  a14=(a14+a12);
+  a12=(a02?a14:0);
+  if (res[0]!=0) res[0][0]=a12;
+  a12=pow(a01,a00);
+  a05=(a12*a08);
+  a20=(a05*a20);
+  a10=(a00-a10);
+  a10=pow(a01,a10);
+  a00=(a00*a10);
+  a00=(a00*a15);
+  a10=log(a01);
+  a10=(a10*a12);
+  a10=(a10*a13);
+  a00=(a00+a10);
+  a08=(a08*a00);
+  a19=(a12*a19);
+  a08=(a08+a19);
+  a07=(a07*a08);
+  a20=(a20+a07);
+  a20=(a02?a20:0);
+  if (res[1]!=0) res[1][0]=a20;
+  a14=(-a14);
+  a14=(a02?a14:0);
+  if (res[2]!=0) res[2][0]=a14;
+  a17=(a05*a17);
+  a04=(a04*a08);
+  a17=(a17+a04);
+  a17=(a02?a17:0);
+  if (res[3]!=0) res[3][0]=a17;
+  a11=(a05*a11);
+  a03=(a03*a08);
+  a11=(a11+a03);
+  a11=(a02?a11:0);
+  if (res[4]!=0) res[4][0]=a11;
+  a05=(a05*a18);
+  a06=(a06*a08);
+  a05=(a05+a06);
+  a05=(a02?a05:0);
+  if (res[4]!=0) res[4][1]=a05;
+  a15=(a15/a01);
+  a15=(a12*a15);
+  a01=log(a01);
+  a00=(a01*a00);
+  a15=(a15+a00);
+  a09=(a09*a15);
+  a01=(a01*a12);
+  a01=(a01*a16);
+  a09=(a09+a01);
+  a02=(a02?a09:0);
+  if (res[4]!=0) res[4][2]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f70(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_viscoplastic_force_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_viscoplastic_force_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_viscoplastic_force_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_viscoplastic_force_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_viscoplastic_force_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_viscoplastic_force_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_viscoplastic_force_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_g";
+    case 1: return "ydot_g";
+    case 2: return "y_e";
+    case 3: return "lam";
+    case 4: return "terrain";
+    case 5: return "out_F_g";
+    case 6: return "adj_F_g";
+    case 7: return "out_adj_y_g";
+    case 8: return "out_adj_ydot_g";
+    case 9: return "out_adj_y_e";
+    case 10: return "out_adj_lam";
+    case 11: return "out_adj_terrain";
+    case 12: return "fwd_y_g";
+    case 13: return "fwd_ydot_g";
+    case 14: return "fwd_y_e";
+    case 15: return "fwd_lam";
+    case 16: return "fwd_terrain";
+    case 17: return "fwd_out_F_g";
+    case 18: return "fwd_adj_F_g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_viscoplastic_force_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_y_g";
+    case 1: return "fwd_adj_ydot_g";
+    case 2: return "fwd_adj_y_e";
+    case 3: return "fwd_adj_lam";
+    case 4: return "fwd_adj_terrain";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_viscoplastic_force_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s161;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s159;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_viscoplastic_force_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],out_jac_F_g_y_g[1x1,0nz],out_jac_F_g_ydot_g[1x1,0nz],out_jac_F_g_y_e[1x1,0nz],out_jac_F_g_lam[1x1,0nz],out_jac_F_g_terrain[1x3,0nz])->(jac_jac_F_g_y_g_y_g,jac_jac_F_g_y_g_ydot_g,jac_jac_F_g_y_g_y_e,jac_jac_F_g_y_g_lam,jac_jac_F_g_y_g_terrain[1x3],jac_jac_F_g_y_g_out_F_g[1x1,0nz],jac_jac_F_g_ydot_g_y_g,jac_jac_F_g_ydot_g_ydot_g[1x1,0nz],jac_jac_F_g_ydot_g_y_e,jac_jac_F_g_ydot_g_lam[1x1,0nz],jac_jac_F_g_ydot_g_terrain[1x3,2nz],jac_jac_F_g_ydot_g_out_F_g[1x1,0nz],jac_jac_F_g_y_e_y_g,jac_jac_F_g_y_e_ydot_g,jac_jac_F_g_y_e_y_e,jac_jac_F_g_y_e_lam,jac_jac_F_g_y_e_terrain[1x3],jac_jac_F_g_y_e_out_F_g[1x1,0nz],jac_jac_F_g_lam_y_g,jac_jac_F_g_lam_ydot_g[1x1,0nz],jac_jac_F_g_lam_y_e,jac_jac_F_g_lam_lam[1x1,0nz],jac_jac_F_g_lam_terrain[1x3,2nz],jac_jac_F_g_lam_out_F_g[1x1,0nz],jac_jac_F_g_terrain_y_g[3],jac_jac_F_g_terrain_ydot_g[3x1,2nz],jac_jac_F_g_terrain_y_e[3],jac_jac_F_g_terrain_lam[3x1,2nz],jac_jac_F_g_terrain_terrain[3x3,5nz],jac_jac_F_g_terrain_out_F_g[3x1,0nz]) */
+static int casadi_f71(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=(a00-a01);
+  a03=0.;
+  a02=(a02<a03);
+  a03=arg[3]? arg[3][0] : 0;
+  a04=arg[4]? arg[4][0] : 0;
+  a05=(a03*a04);
+  a06=arg[1]? arg[1][0] : 0;
+  a07=arg[4]? arg[4][1] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=arg[4]? arg[4][2] : 0;
+  a09=1.;
+  a10=(a08-a09);
+  a01=(a01-a00);
+  a00=(a10-a09);
+  a00=pow(a01,a00);
+  a00=(a10*a00);
+  a11=(a08*a00);
+  a11=(a05*a11);
+  a12=(a02?a11:0);
+  if (res[0]!=0) res[0][0]=a12;
+  a10=pow(a01,a10);
+  a12=(a08*a10);
+  a13=(a12*a07);
+  a14=(a02?a13:0);
+  if (res[1]!=0) res[1][0]=a14;
+  a00=(a08*a00);
+  a00=(a05*a00);
+  a14=(-a00);
+  a14=(a02?a14:0);
+  if (res[2]!=0) res[2][0]=a14;
+  a14=(a12*a04);
+  a15=(a02?a14:0);
+  if (res[3]!=0) res[3][0]=a15;
+  a15=(a12*a03);
+  a16=(a02?a15:0);
+  if (res[4]!=0) res[4][0]=a16;
+  a12=(a12*a06);
+  a16=(a02?a12:0);
+  if (res[4]!=0) res[4][1]=a16;
+  a16=log(a01);
+  a16=(a16*a10);
+  a16=(a08*a16);
+  a10=(a10+a16);
+  a10=(a05*a10);
+  a16=(a02?a10:0);
+  if (res[4]!=0) res[4][2]=a16;
+  a09=(a08-a09);
+  a09=pow(a01,a09);
+  a09=(a08*a09);
+  a16=(a07*a09);
+  a16=(a02?a16:0);
+  if (res[6]!=0) res[6][0]=a16;
+  a16=(a07*a09);
+  a16=(-a16);
+  a16=(a02?a16:0);
+  if (res[8]!=0) res[8][0]=a16;
+  a08=pow(a01,a08);
+  a16=(a02?a08:0);
+  if (res[10]!=0) res[10][0]=a16;
+  a16=log(a01);
+  a16=(a16*a08);
+  a17=(a07*a16);
+  a17=(a02?a17:0);
+  if (res[10]!=0) res[10][1]=a17;
+  a11=(-a11);
+  a11=(a02?a11:0);
+  if (res[12]!=0) res[12][0]=a11;
+  a13=(-a13);
+  a13=(a02?a13:0);
+  if (res[13]!=0) res[13][0]=a13;
+  a00=(a02?a00:0);
+  if (res[14]!=0) res[14][0]=a00;
+  a14=(-a14);
+  a14=(a02?a14:0);
+  if (res[15]!=0) res[15][0]=a14;
+  a15=(-a15);
+  a15=(a02?a15:0);
+  if (res[16]!=0) res[16][0]=a15;
+  a12=(-a12);
+  a12=(a02?a12:0);
+  if (res[16]!=0) res[16][1]=a12;
+  a10=(-a10);
+  a10=(a02?a10:0);
+  if (res[16]!=0) res[16][2]=a10;
+  a10=(a04*a09);
+  a10=(a02?a10:0);
+  if (res[18]!=0) res[18][0]=a10;
+  a10=(a04*a09);
+  a10=(-a10);
+  a10=(a02?a10:0);
+  if (res[20]!=0) res[20][0]=a10;
+  a10=(a02?a08:0);
+  if (res[22]!=0) res[22][0]=a10;
+  a10=(a04*a16);
+  a10=(a02?a10:0);
+  if (res[22]!=0) res[22][1]=a10;
+  a10=(a03*a09);
+  a10=(a02?a10:0);
+  if (res[24]!=0) res[24][0]=a10;
+  a10=(a06*a09);
+  a10=(a02?a10:0);
+  if (res[24]!=0) res[24][1]=a10;
+  a10=(a08/a01);
+  a12=log(a01);
+  a15=(a12*a09);
+  a10=(a10+a15);
+  a10=(a05*a10);
+  a10=(a02?a10:0);
+  if (res[24]!=0) res[24][2]=a10;
+  a10=(a02?a08:0);
+  if (res[25]!=0) res[25][0]=a10;
+  a10=(a12*a08);
+  a07=(a10*a07);
+  a07=(a02?a07:0);
+  if (res[25]!=0) res[25][1]=a07;
+  a07=(a03*a09);
+  a07=(-a07);
+  a07=(a02?a07:0);
+  if (res[26]!=0) res[26][0]=a07;
+  a07=(a06*a09);
+  a07=(-a07);
+  a07=(a02?a07:0);
+  if (res[26]!=0) res[26][1]=a07;
+  a01=(a08/a01);
+  a09=(a12*a09);
+  a01=(a01+a09);
+  a01=(a05*a01);
+  a01=(-a01);
+  a01=(a02?a01:0);
+  if (res[26]!=0) res[26][2]=a01;
+  a08=(a02?a08:0);
+  if (res[27]!=0) res[27][0]=a08;
+  a04=(a10*a04);
+  a04=(a02?a04:0);
+  if (res[27]!=0) res[27][1]=a04;
+  a04=(a10*a03);
+  a04=(a02?a04:0);
+  if (res[28]!=0) res[28][0]=a04;
+  a10=(a10*a06);
+  a10=(a02?a10:0);
+  if (res[28]!=0) res[28][1]=a10;
+  a03=(a03*a16);
+  a03=(a02?a03:0);
+  if (res[28]!=0) res[28][2]=a03;
+  a06=(a06*a16);
+  a06=(a02?a06:0);
+  if (res[28]!=0) res[28][3]=a06;
+  a12=(a12*a16);
+  a05=(a05*a12);
+  a02=(a02?a05:0);
+  if (res[28]!=0) res[28][4]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f71(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_viscoplastic_force_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_viscoplastic_force_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_viscoplastic_force_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_viscoplastic_force_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_viscoplastic_force_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_viscoplastic_force_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_viscoplastic_force_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_g";
+    case 1: return "ydot_g";
+    case 2: return "y_e";
+    case 3: return "lam";
+    case 4: return "terrain";
+    case 5: return "out_F_g";
+    case 6: return "out_jac_F_g_y_g";
+    case 7: return "out_jac_F_g_ydot_g";
+    case 8: return "out_jac_F_g_y_e";
+    case 9: return "out_jac_F_g_lam";
+    case 10: return "out_jac_F_g_terrain";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_viscoplastic_force_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_F_g_y_g_y_g";
+    case 1: return "jac_jac_F_g_y_g_ydot_g";
+    case 2: return "jac_jac_F_g_y_g_y_e";
+    case 3: return "jac_jac_F_g_y_g_lam";
+    case 4: return "jac_jac_F_g_y_g_terrain";
+    case 5: return "jac_jac_F_g_y_g_out_F_g";
+    case 6: return "jac_jac_F_g_ydot_g_y_g";
+    case 7: return "jac_jac_F_g_ydot_g_ydot_g";
+    case 8: return "jac_jac_F_g_ydot_g_y_e";
+    case 9: return "jac_jac_F_g_ydot_g_lam";
+    case 10: return "jac_jac_F_g_ydot_g_terrain";
+    case 11: return "jac_jac_F_g_ydot_g_out_F_g";
+    case 12: return "jac_jac_F_g_y_e_y_g";
+    case 13: return "jac_jac_F_g_y_e_ydot_g";
+    case 14: return "jac_jac_F_g_y_e_y_e";
+    case 15: return "jac_jac_F_g_y_e_lam";
+    case 16: return "jac_jac_F_g_y_e_terrain";
+    case 17: return "jac_jac_F_g_y_e_out_F_g";
+    case 18: return "jac_jac_F_g_lam_y_g";
+    case 19: return "jac_jac_F_g_lam_ydot_g";
+    case 20: return "jac_jac_F_g_lam_y_e";
+    case 21: return "jac_jac_F_g_lam_lam";
+    case 22: return "jac_jac_F_g_lam_terrain";
+    case 23: return "jac_jac_F_g_lam_out_F_g";
+    case 24: return "jac_jac_F_g_terrain_y_g";
+    case 25: return "jac_jac_F_g_terrain_ydot_g";
+    case 26: return "jac_jac_F_g_terrain_y_e";
+    case 27: return "jac_jac_F_g_terrain_lam";
+    case 28: return "jac_jac_F_g_terrain_terrain";
+    case 29: return "jac_jac_F_g_terrain_out_F_g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_viscoplastic_force_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s159;
+    case 5: return casadi_s55;
+    case 6: return casadi_s55;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s167;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_viscoplastic_force_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s160;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s49;
+    case 9: return casadi_s55;
+    case 10: return casadi_s162;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s160;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s55;
+    case 20: return casadi_s49;
+    case 21: return casadi_s55;
+    case 22: return casadi_s163;
+    case 23: return casadi_s55;
+    case 24: return casadi_s159;
+    case 25: return casadi_s164;
+    case 26: return casadi_s159;
+    case 27: return casadi_s165;
+    case 28: return casadi_s166;
+    case 29: return casadi_s161;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n)->(y_e) */
-static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f72(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[0]? arg[0][0] : 0;
   a1=1.;
@@ -8369,7 +35763,7 @@ static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f32(arg, res, iw, w, mem);
+  return casadi_f72(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int residual_depth_checkout(void) {
@@ -8415,18 +35809,18 @@ CASADI_SYMBOL_EXPORT const char* residual_depth_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* residual_depth_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* residual_depth_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -8448,7 +35842,7 @@ CASADI_SYMBOL_EXPORT int residual_depth_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* jac_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz])->(jac_y_e_y_cmax,jac_y_e_y_e_prev,jac_y_e_lambda_c,jac_y_e_lambda_r,jac_y_e_n) */
-static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f73(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.;
   a01=arg[2]? arg[2][0] : 0;
@@ -8498,7 +35892,7 @@ static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f33(arg, res, iw, w, mem);
+  return casadi_f73(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_residual_depth_checkout(void) {
@@ -8549,23 +35943,23 @@ CASADI_SYMBOL_EXPORT const char* jac_residual_depth_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_residual_depth_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_residual_depth_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
     default: return 0;
   }
 }
@@ -8587,7 +35981,7 @@ CASADI_SYMBOL_EXPORT int jac_residual_depth_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n)->(fwd_y_e) */
-static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f74(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.;
   a01=arg[2]? arg[2][0] : 0;
@@ -8644,7 +36038,7 @@ static int casadi_f34(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f34(arg, res, iw, w, mem);
+  return casadi_f74(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_residual_depth_checkout(void) {
@@ -8696,24 +36090,24 @@ CASADI_SYMBOL_EXPORT const char* fwd1_residual_depth_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_residual_depth_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_residual_depth_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -8735,7 +36129,7 @@ CASADI_SYMBOL_EXPORT int fwd1_residual_depth_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e)->(adj_y_cmax,adj_y_e_prev,adj_lambda_c,adj_lambda_r,adj_n) */
-static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f75(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=1.;
@@ -8791,7 +36185,7 @@ static int casadi_f35(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f35(arg, res, iw, w, mem);
+  return casadi_f75(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_residual_depth_checkout(void) {
@@ -8843,24 +36237,24 @@ CASADI_SYMBOL_EXPORT const char* adj1_residual_depth_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_residual_depth_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_residual_depth_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
     default: return 0;
   }
 }
@@ -8881,8 +36275,1541 @@ CASADI_SYMBOL_EXPORT int adj1_residual_depth_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
+/* jac_fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,out_fwd_y_e[1x1,0nz])->(jac_fwd_y_e_y_cmax,jac_fwd_y_e_y_e_prev,jac_fwd_y_e_lambda_c,jac_fwd_y_e_lambda_r,jac_fwd_y_e_n,jac_fwd_y_e_out_y_e[1x1,0nz],jac_fwd_y_e_fwd_y_cmax,jac_fwd_y_e_fwd_y_e_prev,jac_fwd_y_e_fwd_lambda_c,jac_fwd_y_e_fwd_lambda_r,jac_fwd_y_e_fwd_n) */
+static int casadi_f76(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[4]? arg[4][0] : 0;
+  a02=(1./a01);
+  a03=(-a02);
+  a03=pow(a00,a03);
+  a04=arg[2]? arg[2][0] : 0;
+  a05=1.;
+  a06=(a02-a05);
+  a07=pow(a04,a06);
+  a08=(a07/a01);
+  a09=arg[8]? arg[8][0] : 0;
+  a10=(a08*a09);
+  a11=log(a04);
+  a12=pow(a04,a02);
+  a13=(a11*a12);
+  a14=(a02/a01);
+  a15=arg[10]? arg[10][0] : 0;
+  a16=(a14*a15);
+  a17=(a13*a16);
+  a10=(a10-a17);
+  a17=(a03*a10);
+  a18=log(a00);
+  a19=(a18*a03);
+  a20=(a19*a16);
+  a21=(a02+a05);
+  a22=(-a21);
+  a22=pow(a00,a22);
+  a23=(a22/a01);
+  a24=arg[9]? arg[9][0] : 0;
+  a25=(a23*a24);
+  a20=(a20-a25);
+  a25=(a12*a20);
+  a17=(a17+a25);
+  a17=(-a17);
+  if (res[0]!=0) res[0][0]=a17;
+  a17=(a12*a20);
+  a25=(a10*a03);
+  a17=(a17+a25);
+  if (res[1]!=0) res[1][0]=a17;
+  a17=(a06-a05);
+  a17=pow(a04,a17);
+  a06=(a06*a17);
+  a17=arg[1]? arg[1][0] : 0;
+  a25=(a17*a03);
+  a26=arg[0]? arg[0][0] : 0;
+  a27=(a03*a26);
+  a25=(a25-a27);
+  a09=(a09*a25);
+  a27=(a09/a01);
+  a06=(a06*a27);
+  a28=(a16*a25);
+  a29=(a12*a28);
+  a29=(a29/a04);
+  a06=(a06-a29);
+  a29=(a02-a05);
+  a29=pow(a04,a29);
+  a29=(a29/a01);
+  a30=(a17*a20);
+  a31=arg[7]? arg[7][0] : 0;
+  a32=(a31*a03);
+  a30=(a30+a32);
+  a20=(a20*a26);
+  a30=(a30-a20);
+  a11=(a11*a28);
+  a30=(a30-a11);
+  a11=arg[6]? arg[6][0] : 0;
+  a28=(a03*a11);
+  a30=(a30-a28);
+  a29=(a29*a30);
+  a06=(a06+a29);
+  if (res[2]!=0) res[2][0]=a06;
+  a06=(a21+a05);
+  a06=(-a06);
+  a06=pow(a00,a06);
+  a21=(a21*a06);
+  a06=(a17*a12);
+  a29=(a12*a26);
+  a06=(a06-a29);
+  a24=(a24*a06);
+  a29=(a24/a01);
+  a21=(a21*a29);
+  a16=(a16*a06);
+  a28=(a03*a16);
+  a28=(a28/a00);
+  a21=(a21+a28);
+  a28=(a02+a05);
+  a28=(-a28);
+  a28=pow(a00,a28);
+  a28=(a28/a01);
+  a31=(a12*a31);
+  a17=(a17*a10);
+  a31=(a31+a17);
+  a18=(a18*a16);
+  a31=(a31+a18);
+  a10=(a10*a26);
+  a31=(a31-a10);
+  a11=(a12*a11);
+  a31=(a31-a11);
+  a28=(a28*a31);
+  a21=(a21-a28);
+  if (res[3]!=0) res[3][0]=a21;
+  a21=(a23/a01);
+  a21=(a21*a24);
+  a24=(a14/a01);
+  a19=(a19*a06);
+  a13=(a13*a25);
+  a19=(a19-a13);
+  a15=(a15*a19);
+  a24=(a24*a15);
+  a21=(a21-a24);
+  a24=(a08/a01);
+  a24=(a24*a09);
+  a21=(a21-a24);
+  a02=(a02/a01);
+  a24=log(a00);
+  a24=(a24*a22);
+  a24=(a24*a29);
+  a15=(a15/a01);
+  a24=(a24+a15);
+  a15=log(a04);
+  a15=(a15*a07);
+  a15=(a15*a27);
+  a24=(a24+a15);
+  a00=log(a00);
+  a00=(a00*a03);
+  a00=(a00*a31);
+  a24=(a24-a00);
+  a04=log(a04);
+  a04=(a04*a12);
+  a04=(a04*a30);
+  a24=(a24+a04);
+  a02=(a02*a24);
+  a21=(a21-a02);
+  if (res[4]!=0) res[4][0]=a21;
+  a21=(a12*a03);
+  a05=(a05-a21);
+  if (res[6]!=0) res[6][0]=a05;
+  a12=(a12*a03);
+  if (res[7]!=0) res[7][0]=a12;
+  a08=(a08*a25);
+  if (res[8]!=0) res[8][0]=a08;
+  a23=(a23*a06);
+  a23=(-a23);
+  if (res[9]!=0) res[9][0]=a23;
+  a14=(a14*a19);
+  if (res[10]!=0) res[10][0]=a14;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f76(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_residual_depth_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_residual_depth_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_residual_depth_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_residual_depth_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_residual_depth_n_out(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_residual_depth_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_residual_depth_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_cmax";
+    case 1: return "y_e_prev";
+    case 2: return "lambda_c";
+    case 3: return "lambda_r";
+    case 4: return "n";
+    case 5: return "out_y_e";
+    case 6: return "fwd_y_cmax";
+    case 7: return "fwd_y_e_prev";
+    case 8: return "fwd_lambda_c";
+    case 9: return "fwd_lambda_r";
+    case 10: return "fwd_n";
+    case 11: return "out_fwd_y_e";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_residual_depth_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_y_e_y_cmax";
+    case 1: return "jac_fwd_y_e_y_e_prev";
+    case 2: return "jac_fwd_y_e_lambda_c";
+    case 3: return "jac_fwd_y_e_lambda_r";
+    case 4: return "jac_fwd_y_e_n";
+    case 5: return "jac_fwd_y_e_out_y_e";
+    case 6: return "jac_fwd_y_e_fwd_y_cmax";
+    case 7: return "jac_fwd_y_e_fwd_y_e_prev";
+    case 8: return "jac_fwd_y_e_fwd_lambda_c";
+    case 9: return "jac_fwd_y_e_fwd_lambda_r";
+    case 10: return "jac_fwd_y_e_fwd_n";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_residual_depth_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_residual_depth_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,out_fwd_y_e[1x1,0nz],fwd2_y_cmax,fwd2_y_e_prev,fwd2_lambda_c,fwd2_lambda_r,fwd2_n,fwd2_out_y_e[1x1,0nz],fwd2_fwd_y_cmax,fwd2_fwd_y_e_prev,fwd2_fwd_lambda_c,fwd2_fwd_lambda_r,fwd2_fwd_n)->(fwd2_fwd_y_e) */
+static int casadi_f77(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
+  a00=1.;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[4]? arg[4][0] : 0;
+  a03=(1./a02);
+  a04=pow(a01,a03);
+  a05=arg[3]? arg[3][0] : 0;
+  a06=(-a03);
+  a06=pow(a05,a06);
+  a07=(a04*a06);
+  a07=(a00-a07);
+  a08=arg[18]? arg[18][0] : 0;
+  a07=(a07*a08);
+  a08=arg[6]? arg[6][0] : 0;
+  a09=(a03-a00);
+  a09=pow(a01,a09);
+  a09=(a09/a02);
+  a10=arg[14]? arg[14][0] : 0;
+  a09=(a09*a10);
+  a11=log(a01);
+  a11=(a11*a04);
+  a12=(a03/a02);
+  a13=arg[16]? arg[16][0] : 0;
+  a12=(a12*a13);
+  a11=(a11*a12);
+  a09=(a09-a11);
+  a11=(a06*a09);
+  a14=log(a05);
+  a14=(a14*a06);
+  a14=(a14*a12);
+  a15=(a03+a00);
+  a15=(-a15);
+  a15=pow(a05,a15);
+  a15=(a15/a02);
+  a16=arg[15]? arg[15][0] : 0;
+  a15=(a15*a16);
+  a14=(a14-a15);
+  a15=(a04*a14);
+  a11=(a11+a15);
+  a08=(a08*a11);
+  a07=(a07-a08);
+  a08=(a03-a00);
+  a11=pow(a01,a08);
+  a15=(a11/a02);
+  a17=arg[8]? arg[8][0] : 0;
+  a18=(a15*a17);
+  a19=log(a01);
+  a20=(a19*a04);
+  a21=(a03/a02);
+  a22=arg[10]? arg[10][0] : 0;
+  a23=(a21*a22);
+  a24=(a20*a23);
+  a18=(a18-a24);
+  a24=(a06*a18);
+  a25=log(a05);
+  a26=(a25*a06);
+  a27=(a26*a23);
+  a03=(a03+a00);
+  a28=(-a03);
+  a28=pow(a05,a28);
+  a29=(a28/a02);
+  a30=arg[9]? arg[9][0] : 0;
+  a31=(a29*a30);
+  a27=(a27-a31);
+  a31=(a04*a27);
+  a24=(a24+a31);
+  a31=arg[12]? arg[12][0] : 0;
+  a24=(a24*a31);
+  a31=arg[0]? arg[0][0] : 0;
+  a32=(a18*a14);
+  a33=(a08-a00);
+  a33=pow(a01,a33);
+  a08=(a08*a33);
+  a08=(a08*a10);
+  a33=log(a01);
+  a33=(a33*a11);
+  a33=(a33*a12);
+  a08=(a08-a33);
+  a08=(a08/a02);
+  a33=(a15/a02);
+  a33=(a33*a13);
+  a08=(a08-a33);
+  a17=(a17*a08);
+  a08=arg[20]? arg[20][0] : 0;
+  a15=(a15*a08);
+  a17=(a17+a15);
+  a10=(a10/a01);
+  a10=(a04*a10);
+  a19=(a19*a09);
+  a10=(a10+a19);
+  a10=(a23*a10);
+  a19=arg[22]? arg[22][0] : 0;
+  a19=(a21*a19);
+  a01=(a12/a02);
+  a21=(a21/a02);
+  a21=(a21*a13);
+  a01=(a01+a21);
+  a22=(a22*a01);
+  a19=(a19-a22);
+  a20=(a20*a19);
+  a10=(a10+a20);
+  a17=(a17-a10);
+  a10=(a06*a17);
+  a32=(a32+a10);
+  a10=(a27*a09);
+  a20=(a16/a05);
+  a20=(a06*a20);
+  a25=(a25*a14);
+  a20=(a20+a25);
+  a23=(a23*a20);
+  a26=(a26*a19);
+  a23=(a23+a26);
+  a26=log(a05);
+  a26=(a26*a28);
+  a26=(a26*a12);
+  a00=(a03+a00);
+  a00=(-a00);
+  a05=pow(a05,a00);
+  a03=(a03*a05);
+  a03=(a03*a16);
+  a26=(a26-a03);
+  a26=(a26/a02);
+  a02=(a29/a02);
+  a02=(a02*a13);
+  a26=(a26-a02);
+  a30=(a30*a26);
+  a26=arg[21]? arg[21][0] : 0;
+  a29=(a29*a26);
+  a30=(a30+a29);
+  a23=(a23-a30);
+  a30=(a04*a23);
+  a10=(a10+a30);
+  a32=(a32+a10);
+  a31=(a31*a32);
+  a24=(a24+a31);
+  a07=(a07-a24);
+  a24=arg[7]? arg[7][0] : 0;
+  a31=(a04*a24);
+  a32=arg[1]? arg[1][0] : 0;
+  a10=(a32*a18);
+  a31=(a31+a10);
+  a31=(a31*a14);
+  a24=(a24*a09);
+  a14=arg[19]? arg[19][0] : 0;
+  a14=(a04*a14);
+  a24=(a24+a14);
+  a14=arg[13]? arg[13][0] : 0;
+  a18=(a18*a14);
+  a17=(a32*a17);
+  a18=(a18+a17);
+  a24=(a24+a18);
+  a06=(a06*a24);
+  a31=(a31+a06);
+  a14=(a04*a14);
+  a09=(a32*a09);
+  a14=(a14+a09);
+  a27=(a27*a14);
+  a32=(a32*a04);
+  a32=(a32*a23);
+  a27=(a27+a32);
+  a31=(a31+a27);
+  a07=(a07+a31);
+  if (res[0]!=0) res[0][0]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f77(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_residual_depth_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_residual_depth_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_residual_depth_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_residual_depth_n_in(void) { return 23;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_residual_depth_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_residual_depth_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_residual_depth_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_cmax";
+    case 1: return "y_e_prev";
+    case 2: return "lambda_c";
+    case 3: return "lambda_r";
+    case 4: return "n";
+    case 5: return "out_y_e";
+    case 6: return "fwd_y_cmax";
+    case 7: return "fwd_y_e_prev";
+    case 8: return "fwd_lambda_c";
+    case 9: return "fwd_lambda_r";
+    case 10: return "fwd_n";
+    case 11: return "out_fwd_y_e";
+    case 12: return "fwd2_y_cmax";
+    case 13: return "fwd2_y_e_prev";
+    case 14: return "fwd2_lambda_c";
+    case 15: return "fwd2_lambda_r";
+    case 16: return "fwd2_n";
+    case 17: return "fwd2_out_y_e";
+    case 18: return "fwd2_fwd_y_cmax";
+    case 19: return "fwd2_fwd_y_e_prev";
+    case 20: return "fwd2_fwd_lambda_c";
+    case 21: return "fwd2_fwd_lambda_r";
+    case 22: return "fwd2_fwd_n";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_residual_depth_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_y_e";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_residual_depth_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_residual_depth_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e,out_adj_y_cmax[1x1,0nz],out_adj_y_e_prev[1x1,0nz],out_adj_lambda_c[1x1,0nz],out_adj_lambda_r[1x1,0nz],out_adj_n[1x1,0nz])->(jac_adj_y_cmax_y_cmax[1x1,0nz],jac_adj_y_cmax_y_e_prev[1x1,0nz],jac_adj_y_cmax_lambda_c,jac_adj_y_cmax_lambda_r,jac_adj_y_cmax_n,jac_adj_y_cmax_out_y_e[1x1,0nz],jac_adj_y_cmax_adj_y_e,jac_adj_y_e_prev_y_cmax[1x1,0nz],jac_adj_y_e_prev_y_e_prev[1x1,0nz],jac_adj_y_e_prev_lambda_c,jac_adj_y_e_prev_lambda_r,jac_adj_y_e_prev_n,jac_adj_y_e_prev_out_y_e[1x1,0nz],jac_adj_y_e_prev_adj_y_e,jac_adj_lambda_c_y_cmax,jac_adj_lambda_c_y_e_prev,jac_adj_lambda_c_lambda_c,jac_adj_lambda_c_lambda_r,jac_adj_lambda_c_n,jac_adj_lambda_c_out_y_e[1x1,0nz],jac_adj_lambda_c_adj_y_e,jac_adj_lambda_r_y_cmax,jac_adj_lambda_r_y_e_prev,jac_adj_lambda_r_lambda_c,jac_adj_lambda_r_lambda_r,jac_adj_lambda_r_n,jac_adj_lambda_r_out_y_e[1x1,0nz],jac_adj_lambda_r_adj_y_e,jac_adj_n_y_cmax,jac_adj_n_y_e_prev,jac_adj_n_lambda_c,jac_adj_n_lambda_r,jac_adj_n_n,jac_adj_n_out_y_e[1x1,0nz],jac_adj_n_adj_y_e) */
+static int casadi_f78(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[6]? arg[6][0] : 0;
+  a01=arg[3]? arg[3][0] : 0;
+  a02=arg[4]? arg[4][0] : 0;
+  a03=(1./a02);
+  a04=(-a03);
+  a04=pow(a01,a04);
+  a05=arg[2]? arg[2][0] : 0;
+  a06=1.;
+  a07=(a03-a06);
+  a07=pow(a05,a07);
+  a07=(a07/a02);
+  a08=(a04*a07);
+  a08=(a00*a08);
+  a08=(-a08);
+  if (res[2]!=0) res[2][0]=a08;
+  a08=pow(a05,a03);
+  a09=(a03+a06);
+  a09=(-a09);
+  a09=pow(a01,a09);
+  a09=(a09/a02);
+  a10=(a08*a09);
+  a10=(a00*a10);
+  if (res[3]!=0) res[3][0]=a10;
+  a10=log(a01);
+  a10=(a10*a04);
+  a11=(a03/a02);
+  a10=(a10*a11);
+  a12=(a08*a10);
+  a13=log(a05);
+  a13=(a13*a08);
+  a13=(a13*a11);
+  a14=(a04*a13);
+  a12=(a12-a14);
+  a12=(a00*a12);
+  a12=(-a12);
+  if (res[4]!=0) res[4][0]=a12;
+  a12=(a08*a04);
+  a12=(a06-a12);
+  if (res[6]!=0) res[6][0]=a12;
+  a12=(a04*a00);
+  a14=(a12*a07);
+  if (res[9]!=0) res[9][0]=a14;
+  a14=(a00*a09);
+  a15=(a08*a14);
+  a15=(-a15);
+  if (res[10]!=0) res[10][0]=a15;
+  a15=(a00*a10);
+  a16=(a08*a15);
+  a17=(a12*a13);
+  a16=(a16-a17);
+  if (res[11]!=0) res[11][0]=a16;
+  a16=(a08*a04);
+  if (res[13]!=0) res[13][0]=a16;
+  a16=(a03-a06);
+  a17=pow(a05,a16);
+  a18=(a17/a02);
+  a19=(a04*a00);
+  a20=(a18*a19);
+  a20=(-a20);
+  if (res[14]!=0) res[14][0]=a20;
+  a20=(a18*a12);
+  if (res[15]!=0) res[15][0]=a20;
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a20*a12);
+  a22=arg[0]? arg[0][0] : 0;
+  a23=(a22*a00);
+  a24=(a04*a23);
+  a21=(a21-a24);
+  a24=(a16-a06);
+  a24=pow(a05,a24);
+  a16=(a16*a24);
+  a16=(a16/a02);
+  a16=(a21*a16);
+  if (res[16]!=0) res[16][0]=a16;
+  a16=(a23*a09);
+  a14=(a20*a14);
+  a16=(a16-a14);
+  a14=(a18*a16);
+  if (res[17]!=0) res[17][0]=a14;
+  a15=(a20*a15);
+  a14=(a23*a10);
+  a15=(a15-a14);
+  a14=(a18*a15);
+  a24=log(a05);
+  a24=(a24*a17);
+  a24=(a24*a11);
+  a24=(a24/a02);
+  a17=(a18/a02);
+  a24=(a24+a17);
+  a24=(a21*a24);
+  a14=(a14-a24);
+  if (res[18]!=0) res[18][0]=a14;
+  a14=(a20*a04);
+  a24=(a04*a22);
+  a14=(a14-a24);
+  a18=(a18*a14);
+  if (res[20]!=0) res[20][0]=a18;
+  a18=(a03+a06);
+  a24=(-a18);
+  a24=pow(a01,a24);
+  a17=(a24/a02);
+  a25=(a08*a00);
+  a26=(a17*a25);
+  if (res[21]!=0) res[21][0]=a26;
+  a26=(a00*a08);
+  a27=(a17*a26);
+  a27=(-a27);
+  if (res[22]!=0) res[22][0]=a27;
+  a27=(a20*a07);
+  a27=(a00*a27);
+  a28=(a23*a07);
+  a27=(a27-a28);
+  a28=(a17*a27);
+  a28=(-a28);
+  if (res[23]!=0) res[23][0]=a28;
+  a28=(a20*a08);
+  a29=(a28*a00);
+  a30=(a08*a23);
+  a29=(a29-a30);
+  a06=(a18+a06);
+  a06=(-a06);
+  a06=pow(a01,a06);
+  a18=(a18*a06);
+  a18=(a18/a02);
+  a18=(a29*a18);
+  if (res[24]!=0) res[24][0]=a18;
+  a18=log(a01);
+  a18=(a18*a24);
+  a18=(a18*a11);
+  a18=(a18/a02);
+  a24=(a17/a02);
+  a18=(a18-a24);
+  a18=(a29*a18);
+  a23=(a23*a13);
+  a20=(a20*a13);
+  a00=(a00*a20);
+  a23=(a23-a00);
+  a00=(a17*a23);
+  a18=(a18+a00);
+  a18=(-a18);
+  if (res[25]!=0) res[25][0]=a18;
+  a22=(a08*a22);
+  a28=(a28-a22);
+  a17=(a17*a28);
+  a17=(-a17);
+  if (res[27]!=0) res[27][0]=a17;
+  a03=(a03/a02);
+  a17=log(a01);
+  a22=(a17*a04);
+  a25=(a22*a25);
+  a18=log(a05);
+  a00=(a18*a08);
+  a19=(a00*a19);
+  a25=(a25-a19);
+  a25=(a03*a25);
+  a25=(-a25);
+  if (res[28]!=0) res[28][0]=a25;
+  a12=(a00*a12);
+  a26=(a22*a26);
+  a12=(a12-a26);
+  a12=(a03*a12);
+  a12=(-a12);
+  if (res[29]!=0) res[29][0]=a12;
+  a08=(a08/a05);
+  a07=(a18*a07);
+  a08=(a08+a07);
+  a08=(a21*a08);
+  a27=(a22*a27);
+  a08=(a08-a27);
+  a08=(a03*a08);
+  a08=(-a08);
+  if (res[30]!=0) res[30][0]=a08;
+  a16=(a00*a16);
+  a04=(a04/a01);
+  a09=(a17*a09);
+  a04=(a04-a09);
+  a04=(a29*a04);
+  a16=(a16-a04);
+  a16=(a03*a16);
+  a16=(-a16);
+  if (res[31]!=0) res[31][0]=a16;
+  a15=(a00*a15);
+  a18=(a18*a13);
+  a18=(a21*a18);
+  a15=(a15-a18);
+  a17=(a17*a10);
+  a17=(a29*a17);
+  a23=(a22*a23);
+  a17=(a17+a23);
+  a15=(a15-a17);
+  a15=(a03*a15);
+  a21=(a00*a21);
+  a29=(a22*a29);
+  a21=(a21-a29);
+  a11=(a11/a02);
+  a02=(a03/a02);
+  a11=(a11+a02);
+  a21=(a21*a11);
+  a15=(a15-a21);
+  a15=(-a15);
+  if (res[32]!=0) res[32][0]=a15;
+  a00=(a00*a14);
+  a22=(a22*a28);
+  a00=(a00-a22);
+  a03=(a03*a00);
+  a03=(-a03);
+  if (res[34]!=0) res[34][0]=a03;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f78(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_residual_depth_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_residual_depth_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_residual_depth_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_residual_depth_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_residual_depth_n_out(void) { return 35;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_residual_depth_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_residual_depth_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_cmax";
+    case 1: return "y_e_prev";
+    case 2: return "lambda_c";
+    case 3: return "lambda_r";
+    case 4: return "n";
+    case 5: return "out_y_e";
+    case 6: return "adj_y_e";
+    case 7: return "out_adj_y_cmax";
+    case 8: return "out_adj_y_e_prev";
+    case 9: return "out_adj_lambda_c";
+    case 10: return "out_adj_lambda_r";
+    case 11: return "out_adj_n";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_residual_depth_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_y_cmax_y_cmax";
+    case 1: return "jac_adj_y_cmax_y_e_prev";
+    case 2: return "jac_adj_y_cmax_lambda_c";
+    case 3: return "jac_adj_y_cmax_lambda_r";
+    case 4: return "jac_adj_y_cmax_n";
+    case 5: return "jac_adj_y_cmax_out_y_e";
+    case 6: return "jac_adj_y_cmax_adj_y_e";
+    case 7: return "jac_adj_y_e_prev_y_cmax";
+    case 8: return "jac_adj_y_e_prev_y_e_prev";
+    case 9: return "jac_adj_y_e_prev_lambda_c";
+    case 10: return "jac_adj_y_e_prev_lambda_r";
+    case 11: return "jac_adj_y_e_prev_n";
+    case 12: return "jac_adj_y_e_prev_out_y_e";
+    case 13: return "jac_adj_y_e_prev_adj_y_e";
+    case 14: return "jac_adj_lambda_c_y_cmax";
+    case 15: return "jac_adj_lambda_c_y_e_prev";
+    case 16: return "jac_adj_lambda_c_lambda_c";
+    case 17: return "jac_adj_lambda_c_lambda_r";
+    case 18: return "jac_adj_lambda_c_n";
+    case 19: return "jac_adj_lambda_c_out_y_e";
+    case 20: return "jac_adj_lambda_c_adj_y_e";
+    case 21: return "jac_adj_lambda_r_y_cmax";
+    case 22: return "jac_adj_lambda_r_y_e_prev";
+    case 23: return "jac_adj_lambda_r_lambda_c";
+    case 24: return "jac_adj_lambda_r_lambda_r";
+    case 25: return "jac_adj_lambda_r_n";
+    case 26: return "jac_adj_lambda_r_out_y_e";
+    case 27: return "jac_adj_lambda_r_adj_y_e";
+    case 28: return "jac_adj_n_y_cmax";
+    case 29: return "jac_adj_n_y_e_prev";
+    case 30: return "jac_adj_n_lambda_c";
+    case 31: return "jac_adj_n_lambda_r";
+    case 32: return "jac_adj_n_n";
+    case 33: return "jac_adj_n_out_y_e";
+    case 34: return "jac_adj_n_adj_y_e";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_residual_depth_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_residual_depth_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s55;
+    case 1: return casadi_s55;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s55;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s55;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s49;
+    case 23: return casadi_s49;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s55;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s49;
+    case 30: return casadi_s49;
+    case 31: return casadi_s49;
+    case 32: return casadi_s49;
+    case 33: return casadi_s55;
+    case 34: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 35;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 35*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e,out_adj_y_cmax[1x1,0nz],out_adj_y_e_prev[1x1,0nz],out_adj_lambda_c[1x1,0nz],out_adj_lambda_r[1x1,0nz],out_adj_n[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,fwd_out_y_e[1x1,0nz],fwd_adj_y_e)->(fwd_adj_y_cmax,fwd_adj_y_e_prev,fwd_adj_lambda_c,fwd_adj_lambda_r,fwd_adj_n) */
+static int casadi_f79(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25;
+  a00=1.;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[4]? arg[4][0] : 0;
+  a03=(1./a02);
+  a04=pow(a01,a03);
+  a05=arg[3]? arg[3][0] : 0;
+  a06=(-a03);
+  a06=pow(a05,a06);
+  a07=(a04*a06);
+  a07=(a00-a07);
+  a08=arg[18]? arg[18][0] : 0;
+  a07=(a07*a08);
+  a09=arg[6]? arg[6][0] : 0;
+  a10=(a03-a00);
+  a10=pow(a01,a10);
+  a10=(a10/a02);
+  a11=arg[14]? arg[14][0] : 0;
+  a10=(a10*a11);
+  a12=log(a01);
+  a12=(a12*a04);
+  a13=(a03/a02);
+  a14=arg[16]? arg[16][0] : 0;
+  a13=(a13*a14);
+  a12=(a12*a13);
+  a10=(a10-a12);
+  a12=(a06*a10);
+  a15=log(a05);
+  a15=(a15*a06);
+  a15=(a15*a13);
+  a16=(a03+a00);
+  a16=(-a16);
+  a16=pow(a05,a16);
+  a16=(a16/a02);
+  a17=arg[15]? arg[15][0] : 0;
+  a16=(a16*a17);
+  a15=(a15-a16);
+  a16=(a04*a15);
+  a12=(a12+a16);
+  a12=(a09*a12);
+  a07=(a07-a12);
+  if (res[0]!=0) res[0][0]=a07;
+  a07=(a06*a09);
+  a12=(a07*a10);
+  a16=(a09*a15);
+  a18=(a06*a08);
+  a16=(a16+a18);
+  a18=(a04*a16);
+  a12=(a12+a18);
+  if (res[1]!=0) res[1][0]=a12;
+  a12=arg[1]? arg[1][0] : 0;
+  a18=(a12*a07);
+  a19=arg[0]? arg[0][0] : 0;
+  a20=(a19*a09);
+  a21=(a06*a20);
+  a18=(a18-a21);
+  a21=(a03-a00);
+  a22=(a21-a00);
+  a22=pow(a01,a22);
+  a22=(a21*a22);
+  a22=(a22*a11);
+  a23=log(a01);
+  a21=pow(a01,a21);
+  a23=(a23*a21);
+  a23=(a23*a13);
+  a22=(a22-a23);
+  a22=(a22/a02);
+  a21=(a21/a02);
+  a23=(a21/a02);
+  a23=(a23*a14);
+  a22=(a22-a23);
+  a22=(a18*a22);
+  a23=arg[13]? arg[13][0] : 0;
+  a07=(a07*a23);
+  a16=(a12*a16);
+  a07=(a07+a16);
+  a16=(a20*a15);
+  a24=arg[12]? arg[12][0] : 0;
+  a24=(a09*a24);
+  a19=(a19*a08);
+  a24=(a24+a19);
+  a19=(a06*a24);
+  a16=(a16+a19);
+  a07=(a07-a16);
+  a21=(a21*a07);
+  a22=(a22+a21);
+  if (res[2]!=0) res[2][0]=a22;
+  a22=(a12*a04);
+  a21=(a22*a09);
+  a16=(a04*a20);
+  a21=(a21-a16);
+  a16=log(a05);
+  a19=(a03+a00);
+  a25=(-a19);
+  a25=pow(a05,a25);
+  a16=(a16*a25);
+  a16=(a16*a13);
+  a00=(a19+a00);
+  a00=(-a00);
+  a00=pow(a05,a00);
+  a19=(a19*a00);
+  a19=(a19*a17);
+  a16=(a16-a19);
+  a16=(a16/a02);
+  a25=(a25/a02);
+  a19=(a25/a02);
+  a19=(a19*a14);
+  a16=(a16-a19);
+  a16=(a21*a16);
+  a23=(a04*a23);
+  a12=(a12*a10);
+  a23=(a23+a12);
+  a09=(a09*a23);
+  a22=(a22*a08);
+  a09=(a09+a22);
+  a20=(a20*a10);
+  a24=(a04*a24);
+  a20=(a20+a24);
+  a09=(a09-a20);
+  a25=(a25*a09);
+  a16=(a16+a25);
+  a16=(-a16);
+  if (res[3]!=0) res[3][0]=a16;
+  a03=(a03/a02);
+  a11=(a11/a01);
+  a11=(a04*a11);
+  a01=log(a01);
+  a10=(a01*a10);
+  a11=(a11+a10);
+  a11=(a18*a11);
+  a01=(a01*a04);
+  a07=(a01*a07);
+  a11=(a11+a07);
+  a17=(a17/a05);
+  a17=(a06*a17);
+  a05=log(a05);
+  a15=(a05*a15);
+  a17=(a17+a15);
+  a17=(a21*a17);
+  a05=(a05*a06);
+  a09=(a05*a09);
+  a17=(a17+a09);
+  a11=(a11-a17);
+  a11=(a03*a11);
+  a01=(a01*a18);
+  a05=(a05*a21);
+  a01=(a01-a05);
+  a13=(a13/a02);
+  a03=(a03/a02);
+  a03=(a03*a14);
+  a13=(a13+a03);
+  a01=(a01*a13);
+  a11=(a11-a01);
+  a11=(-a11);
+  if (res[4]!=0) res[4][0]=a11;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f79(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_residual_depth_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_residual_depth_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_residual_depth_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_residual_depth_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_residual_depth_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_residual_depth_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_residual_depth_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_cmax";
+    case 1: return "y_e_prev";
+    case 2: return "lambda_c";
+    case 3: return "lambda_r";
+    case 4: return "n";
+    case 5: return "out_y_e";
+    case 6: return "adj_y_e";
+    case 7: return "out_adj_y_cmax";
+    case 8: return "out_adj_y_e_prev";
+    case 9: return "out_adj_lambda_c";
+    case 10: return "out_adj_lambda_r";
+    case 11: return "out_adj_n";
+    case 12: return "fwd_y_cmax";
+    case 13: return "fwd_y_e_prev";
+    case 14: return "fwd_lambda_c";
+    case 15: return "fwd_lambda_r";
+    case 16: return "fwd_n";
+    case 17: return "fwd_out_y_e";
+    case 18: return "fwd_adj_y_e";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_residual_depth_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_y_cmax";
+    case 1: return "fwd_adj_y_e_prev";
+    case 2: return "fwd_adj_lambda_c";
+    case 3: return "fwd_adj_lambda_r";
+    case 4: return "fwd_adj_n";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_residual_depth_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_residual_depth_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],out_jac_y_e_y_cmax[1x1,0nz],out_jac_y_e_y_e_prev[1x1,0nz],out_jac_y_e_lambda_c[1x1,0nz],out_jac_y_e_lambda_r[1x1,0nz],out_jac_y_e_n[1x1,0nz])->(jac_jac_y_e_y_cmax_y_cmax[1x1,0nz],jac_jac_y_e_y_cmax_y_e_prev[1x1,0nz],jac_jac_y_e_y_cmax_lambda_c,jac_jac_y_e_y_cmax_lambda_r,jac_jac_y_e_y_cmax_n,jac_jac_y_e_y_cmax_out_y_e[1x1,0nz],jac_jac_y_e_y_e_prev_y_cmax[1x1,0nz],jac_jac_y_e_y_e_prev_y_e_prev[1x1,0nz],jac_jac_y_e_y_e_prev_lambda_c,jac_jac_y_e_y_e_prev_lambda_r,jac_jac_y_e_y_e_prev_n,jac_jac_y_e_y_e_prev_out_y_e[1x1,0nz],jac_jac_y_e_lambda_c_y_cmax,jac_jac_y_e_lambda_c_y_e_prev,jac_jac_y_e_lambda_c_lambda_c,jac_jac_y_e_lambda_c_lambda_r,jac_jac_y_e_lambda_c_n,jac_jac_y_e_lambda_c_out_y_e[1x1,0nz],jac_jac_y_e_lambda_r_y_cmax,jac_jac_y_e_lambda_r_y_e_prev,jac_jac_y_e_lambda_r_lambda_c,jac_jac_y_e_lambda_r_lambda_r,jac_jac_y_e_lambda_r_n,jac_jac_y_e_lambda_r_out_y_e[1x1,0nz],jac_jac_y_e_n_y_cmax,jac_jac_y_e_n_y_e_prev,jac_jac_y_e_n_lambda_c,jac_jac_y_e_n_lambda_r,jac_jac_y_e_n_n,jac_jac_y_e_n_out_y_e[1x1,0nz]) */
+static int casadi_f80(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[4]? arg[4][0] : 0;
+  a02=(1./a01);
+  a03=(-a02);
+  a03=pow(a00,a03);
+  a04=arg[2]? arg[2][0] : 0;
+  a05=1.;
+  a06=(a02-a05);
+  a06=pow(a04,a06);
+  a06=(a06/a01);
+  a07=(a03*a06);
+  a07=(-a07);
+  if (res[2]!=0) res[2][0]=a07;
+  a07=pow(a04,a02);
+  a08=(a02+a05);
+  a08=(-a08);
+  a08=pow(a00,a08);
+  a08=(a08/a01);
+  a09=(a07*a08);
+  if (res[3]!=0) res[3][0]=a09;
+  a09=log(a00);
+  a09=(a09*a03);
+  a10=(a02/a01);
+  a09=(a09*a10);
+  a11=(a07*a09);
+  a12=log(a04);
+  a12=(a12*a07);
+  a12=(a12*a10);
+  a13=(a03*a12);
+  a11=(a11-a13);
+  a11=(-a11);
+  if (res[4]!=0) res[4][0]=a11;
+  a11=(a03*a06);
+  if (res[8]!=0) res[8][0]=a11;
+  a11=(a07*a08);
+  a11=(-a11);
+  if (res[9]!=0) res[9][0]=a11;
+  a11=(a07*a09);
+  a13=(a03*a12);
+  a11=(a11-a13);
+  if (res[10]!=0) res[10][0]=a11;
+  a11=(a02-a05);
+  a13=pow(a04,a11);
+  a14=(a13/a01);
+  a15=(a14*a03);
+  a15=(-a15);
+  if (res[12]!=0) res[12][0]=a15;
+  a15=(a14*a03);
+  if (res[13]!=0) res[13][0]=a15;
+  a15=arg[1]? arg[1][0] : 0;
+  a16=(a15*a03);
+  a17=arg[0]? arg[0][0] : 0;
+  a18=(a03*a17);
+  a16=(a16-a18);
+  a18=(a11-a05);
+  a18=pow(a04,a18);
+  a11=(a11*a18);
+  a11=(a11/a01);
+  a11=(a16*a11);
+  if (res[14]!=0) res[14][0]=a11;
+  a11=(a17*a08);
+  a18=(a15*a08);
+  a11=(a11-a18);
+  a18=(a14*a11);
+  if (res[15]!=0) res[15][0]=a18;
+  a18=(a15*a09);
+  a19=(a17*a09);
+  a18=(a18-a19);
+  a19=(a14*a18);
+  a20=log(a04);
+  a20=(a20*a13);
+  a20=(a20*a10);
+  a20=(a20/a01);
+  a14=(a14/a01);
+  a20=(a20+a14);
+  a20=(a16*a20);
+  a19=(a19-a20);
+  if (res[16]!=0) res[16][0]=a19;
+  a19=(a02+a05);
+  a20=(-a19);
+  a20=pow(a00,a20);
+  a14=(a20/a01);
+  a13=(a14*a07);
+  if (res[18]!=0) res[18][0]=a13;
+  a13=(a14*a07);
+  a13=(-a13);
+  if (res[19]!=0) res[19][0]=a13;
+  a13=(a15*a06);
+  a21=(a17*a06);
+  a13=(a13-a21);
+  a21=(a14*a13);
+  a21=(-a21);
+  if (res[20]!=0) res[20][0]=a21;
+  a21=(a15*a07);
+  a22=(a07*a17);
+  a21=(a21-a22);
+  a05=(a19+a05);
+  a05=(-a05);
+  a05=pow(a00,a05);
+  a19=(a19*a05);
+  a19=(a19/a01);
+  a19=(a21*a19);
+  if (res[21]!=0) res[21][0]=a19;
+  a19=log(a00);
+  a19=(a19*a20);
+  a19=(a19*a10);
+  a19=(a19/a01);
+  a20=(a14/a01);
+  a19=(a19-a20);
+  a19=(a21*a19);
+  a17=(a17*a12);
+  a15=(a15*a12);
+  a17=(a17-a15);
+  a14=(a14*a17);
+  a19=(a19+a14);
+  a19=(-a19);
+  if (res[22]!=0) res[22][0]=a19;
+  a02=(a02/a01);
+  a19=log(a00);
+  a14=(a19*a03);
+  a15=(a14*a07);
+  a20=log(a04);
+  a05=(a20*a07);
+  a22=(a05*a03);
+  a15=(a15-a22);
+  a15=(a02*a15);
+  a15=(-a15);
+  if (res[24]!=0) res[24][0]=a15;
+  a15=(a05*a03);
+  a22=(a14*a07);
+  a15=(a15-a22);
+  a15=(a02*a15);
+  a15=(-a15);
+  if (res[25]!=0) res[25][0]=a15;
+  a07=(a07/a04);
+  a06=(a20*a06);
+  a07=(a07+a06);
+  a07=(a16*a07);
+  a13=(a14*a13);
+  a07=(a07-a13);
+  a07=(a02*a07);
+  a07=(-a07);
+  if (res[26]!=0) res[26][0]=a07;
+  a11=(a05*a11);
+  a03=(a03/a00);
+  a08=(a19*a08);
+  a03=(a03-a08);
+  a03=(a21*a03);
+  a11=(a11-a03);
+  a11=(a02*a11);
+  a11=(-a11);
+  if (res[27]!=0) res[27][0]=a11;
+  a18=(a05*a18);
+  a20=(a20*a12);
+  a20=(a16*a20);
+  a18=(a18-a20);
+  a19=(a19*a09);
+  a19=(a21*a19);
+  a17=(a14*a17);
+  a19=(a19+a17);
+  a18=(a18-a19);
+  a18=(a02*a18);
+  a05=(a05*a16);
+  a14=(a14*a21);
+  a05=(a05-a14);
+  a10=(a10/a01);
+  a02=(a02/a01);
+  a10=(a10+a02);
+  a05=(a05*a10);
+  a18=(a18-a05);
+  a18=(-a18);
+  if (res[28]!=0) res[28][0]=a18;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f80(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_residual_depth_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_residual_depth_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_residual_depth_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_residual_depth_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_residual_depth_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_residual_depth_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_residual_depth_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_residual_depth_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "y_cmax";
+    case 1: return "y_e_prev";
+    case 2: return "lambda_c";
+    case 3: return "lambda_r";
+    case 4: return "n";
+    case 5: return "out_y_e";
+    case 6: return "out_jac_y_e_y_cmax";
+    case 7: return "out_jac_y_e_y_e_prev";
+    case 8: return "out_jac_y_e_lambda_c";
+    case 9: return "out_jac_y_e_lambda_r";
+    case 10: return "out_jac_y_e_n";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_residual_depth_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_y_e_y_cmax_y_cmax";
+    case 1: return "jac_jac_y_e_y_cmax_y_e_prev";
+    case 2: return "jac_jac_y_e_y_cmax_lambda_c";
+    case 3: return "jac_jac_y_e_y_cmax_lambda_r";
+    case 4: return "jac_jac_y_e_y_cmax_n";
+    case 5: return "jac_jac_y_e_y_cmax_out_y_e";
+    case 6: return "jac_jac_y_e_y_e_prev_y_cmax";
+    case 7: return "jac_jac_y_e_y_e_prev_y_e_prev";
+    case 8: return "jac_jac_y_e_y_e_prev_lambda_c";
+    case 9: return "jac_jac_y_e_y_e_prev_lambda_r";
+    case 10: return "jac_jac_y_e_y_e_prev_n";
+    case 11: return "jac_jac_y_e_y_e_prev_out_y_e";
+    case 12: return "jac_jac_y_e_lambda_c_y_cmax";
+    case 13: return "jac_jac_y_e_lambda_c_y_e_prev";
+    case 14: return "jac_jac_y_e_lambda_c_lambda_c";
+    case 15: return "jac_jac_y_e_lambda_c_lambda_r";
+    case 16: return "jac_jac_y_e_lambda_c_n";
+    case 17: return "jac_jac_y_e_lambda_c_out_y_e";
+    case 18: return "jac_jac_y_e_lambda_r_y_cmax";
+    case 19: return "jac_jac_y_e_lambda_r_y_e_prev";
+    case 20: return "jac_jac_y_e_lambda_r_lambda_c";
+    case 21: return "jac_jac_y_e_lambda_r_lambda_r";
+    case 22: return "jac_jac_y_e_lambda_r_n";
+    case 23: return "jac_jac_y_e_lambda_r_out_y_e";
+    case 24: return "jac_jac_y_e_n_y_cmax";
+    case 25: return "jac_jac_y_e_n_y_e_prev";
+    case 26: return "jac_jac_y_e_n_lambda_c";
+    case 27: return "jac_jac_y_e_n_lambda_r";
+    case 28: return "jac_jac_y_e_n_n";
+    case 29: return "jac_jac_y_e_n_out_y_e";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_residual_depth_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s55;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_residual_depth_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s55;
+    case 1: return casadi_s55;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s55;
+    case 7: return casadi_s55;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s49;
+    case 23: return casadi_s55;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s49;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_residual_depth_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_residual_depth_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo)->(gamma_td,r_over_R) */
-static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f81(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26;
@@ -9082,7 +38009,7 @@ static int casadi_f36(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f36(arg, res, iw, w, mem);
+  return casadi_f81(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_checkout(void) {
@@ -9134,24 +38061,24 @@ CASADI_SYMBOL_EXPORT const char* xmp2_touchdown_angle_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -9173,7 +38100,7 @@ CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* jac_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_M_eq,jac_gamma_td_k_eq,jac_gamma_td_b_eq,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_apex_est,jac_gamma_td_y_ft_lo,jac_r_over_R_M_eq,jac_r_over_R_k_eq,jac_r_over_R_b_eq,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_apex_est,jac_r_over_R_y_ft_lo) */
-static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f82(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -10198,7 +39125,7 @@ static int casadi_f37(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f37(arg, res, iw, w, mem);
+  return casadi_f82(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_checkout(void) {
@@ -10270,44 +39197,44 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_touchdown_angle_name_out(casadi_int i)
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
     default: return 0;
   }
 }
@@ -10329,7 +39256,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg,
 }
 
 /* fwd1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_apex_est,fwd_y_ft_lo)->(fwd_gamma_td,fwd_r_over_R) */
-static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f83(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -10991,7 +39918,7 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f38(arg, res, iw, w, mem);
+  return casadi_f83(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_checkout(void) {
@@ -11055,36 +39982,36 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_touchdown_angle_name_out(casadi_int i
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -11106,7 +40033,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg
 }
 
 /* adj1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_apex_est,adj_y_ft_lo) */
-static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f84(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -11764,7 +40691,7 @@ static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f39(arg, res, iw, w, mem);
+  return casadi_f84(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_checkout(void) {
@@ -11828,36 +40755,36 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_touchdown_angle_name_out(casadi_int i
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
     default: return 0;
   }
 }
@@ -11879,7 +40806,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg
 }
 
 /* xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss)->(k_eq,b_eq) */
-static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f85(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   a0=9.8696044010893580e+00;
   a1=arg[0]? arg[0][0] : 0;
@@ -11901,7 +40828,7 @@ static int casadi_f40(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f40(arg, res, iw, w, mem);
+  return casadi_f85(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_checkout(void) {
@@ -11947,18 +40874,18 @@ CASADI_SYMBOL_EXPORT const char* xmp2_equivalent_params_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_equivalent_params_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_equivalent_params_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -11980,7 +40907,7 @@ CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, c
 }
 
 /* jac_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz])->(jac_k_eq_M_eq,jac_k_eq_dt_stance,jac_k_eq_dl_max[1x1,0nz],jac_k_eq_E_loss[1x1,0nz],jac_b_eq_M_eq[1x1,0nz],jac_b_eq_dt_stance,jac_b_eq_dl_max,jac_b_eq_E_loss) */
-static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f86(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=9.8696044010893580e+00;
   a1=arg[1]? arg[1][0] : 0;
@@ -12019,7 +40946,7 @@ static int casadi_f41(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f41(arg, res, iw, w, mem);
+  return casadi_f86(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_checkout(void) {
@@ -12073,26 +41000,26 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_equivalent_params_name_out(casadi_int 
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_equivalent_params_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s16;
-    case 5: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s55;
+    case 5: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_equivalent_params_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s16;
-    case 3: return casadi_s16;
-    case 4: return casadi_s16;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s55;
+    case 3: return casadi_s55;
+    case 4: return casadi_s55;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
     default: return 0;
   }
 }
@@ -12114,7 +41041,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_work_bytes(casadi_int *sz_ar
 }
 
 /* fwd1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],fwd_M_eq,fwd_dt_stance,fwd_dl_max,fwd_E_loss)->(fwd_k_eq,fwd_b_eq) */
-static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f87(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=9.8696044010893580e+00;
   a1=arg[6]? arg[6][0] : 0;
@@ -12158,7 +41085,7 @@ static int casadi_f42(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f42(arg, res, iw, w, mem);
+  return casadi_f87(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_checkout(void) {
@@ -12210,24 +41137,24 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_equivalent_params_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_equivalent_params_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s16;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s55;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_equivalent_params_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -12249,7 +41176,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_work_bytes(casadi_int *sz_a
 }
 
 /* adj1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],adj_k_eq,adj_b_eq)->(adj_M_eq,adj_dt_stance,adj_dl_max,adj_E_loss) */
-static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f88(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=9.8696044010893580e+00;
@@ -12293,7 +41220,7 @@ static int casadi_f43(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f43(arg, res, iw, w, mem);
+  return casadi_f88(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_checkout(void) {
@@ -12345,24 +41272,24 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_equivalent_params_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_equivalent_params_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s16;
-    case 5: return casadi_s16;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s55;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_equivalent_params_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
     default: return 0;
   }
 }
@@ -12384,7 +41311,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_work_bytes(casadi_int *sz_a
 }
 
 /* xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s) */
-static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f89(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=arg[15]? arg[15][0] : 0;
   a1=arg[14]? arg[14][0] : 0;
@@ -12439,7 +41366,7 @@ static int casadi_f44(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f44(arg, res, iw, w, mem);
+  return casadi_f89(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_checkout(void) {
@@ -12497,30 +41424,30 @@ CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -12542,7 +41469,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz])->(jac_tau_s_M,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_xdot_lo,jac_tau_s_ydot_lo,jac_tau_s_y_lo,jac_tau_s_gammadot_lo,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf) */
-static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f90(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
   a00=arg[6]? arg[6][0] : 0;
@@ -12654,7 +41581,7 @@ static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f45(arg, res, iw, w, mem);
+  return casadi_f90(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_checkout(void) {
@@ -12729,47 +41656,47 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
     default: return 0;
   }
 }
@@ -12791,7 +41718,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],fwd_M,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_xdot_lo,fwd_ydot_lo,fwd_y_lo,fwd_gammadot_lo,fwd_l_lo,fwd_gamma_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s) */
-static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f91(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15;
   a00=arg[33]? arg[33][0] : 0;
@@ -12917,7 +41844,7 @@ static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f46(arg, res, iw, w, mem);
+  return casadi_f91(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_checkout(void) {
@@ -12993,48 +41920,48 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s16;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
-    case 22: return casadi_s10;
-    case 23: return casadi_s10;
-    case 24: return casadi_s10;
-    case 25: return casadi_s10;
-    case 26: return casadi_s10;
-    case 27: return casadi_s10;
-    case 28: return casadi_s10;
-    case 29: return casadi_s10;
-    case 30: return casadi_s10;
-    case 31: return casadi_s10;
-    case 32: return casadi_s10;
-    case 33: return casadi_s10;
-    case 34: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s49;
+    case 23: return casadi_s49;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s49;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s49;
+    case 30: return casadi_s49;
+    case 31: return casadi_s49;
+    case 32: return casadi_s49;
+    case 33: return casadi_s49;
+    case 34: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -13056,7 +41983,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],adj_tau_s)->(adj_M,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_xdot_lo,adj_ydot_lo,adj_y_lo,adj_gammadot_lo,adj_l_lo,adj_gamma_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
-static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f92(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[6]? arg[6][0] : 0;
@@ -13170,7 +42097,7 @@ static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f47(arg, res, iw, w, mem);
+  return casadi_f92(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_checkout(void) {
@@ -13246,48 +42173,48 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s16;
-    case 18: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
     default: return 0;
   }
 }
@@ -13309,7 +42236,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
 }
 
 /* xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s,E_des,E_lo) */
-static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f93(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29;
@@ -13564,7 +42491,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f48(arg, res, iw, w, mem);
+  return casadi_f93(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_checkout(void) {
@@ -13627,35 +42554,35 @@ CASADI_SYMBOL_EXPORT const char* xmp2_stance_torque_full_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_full_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_torque_full_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
     default: return 0;
   }
 }
@@ -13677,7 +42604,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, 
 }
 
 /* jac_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz])->(jac_tau_s_M,jac_tau_s_m_l,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_gamma_td,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_y_ft_lo,jac_tau_s_ldot_lo,jac_tau_s_gammadot_lo,jac_tau_s_xdot_ft_lo,jac_tau_s_ydot_ft_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf,jac_E_des_M,jac_E_des_m_l,jac_E_des_I_l[1x1,0nz],jac_E_des_k[1x1,0nz],jac_E_des_L,jac_E_des_g,jac_E_des_xdot_des,jac_E_des_h_des,jac_E_des_gamma_td,jac_E_des_l_lo[1x1,0nz],jac_E_des_gamma_lo[1x1,0nz],jac_E_des_y_ft_lo[1x1,0nz],jac_E_des_ldot_lo[1x1,0nz],jac_E_des_gammadot_lo[1x1,0nz],jac_E_des_xdot_ft_lo[1x1,0nz],jac_E_des_ydot_ft_lo[1x1,0nz],jac_E_des_gamma_td_prev[1x1,0nz],jac_E_des_E_gdis[1x1,0nz],jac_E_des_E_damp[1x1,0nz],jac_E_des_E_mf[1x1,0nz],jac_E_lo_M,jac_E_lo_m_l,jac_E_lo_I_l,jac_E_lo_k,jac_E_lo_L,jac_E_lo_g,jac_E_lo_xdot_des[1x1,0nz],jac_E_lo_h_des[1x1,0nz],jac_E_lo_gamma_td[1x1,0nz],jac_E_lo_l_lo,jac_E_lo_gamma_lo,jac_E_lo_y_ft_lo,jac_E_lo_ldot_lo,jac_E_lo_gammadot_lo,jac_E_lo_xdot_ft_lo,jac_E_lo_ydot_ft_lo,jac_E_lo_gamma_td_prev[1x1,0nz],jac_E_lo_E_gdis[1x1,0nz],jac_E_lo_E_damp[1x1,0nz],jac_E_lo_E_mf[1x1,0nz]) */
-static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f94(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -14333,7 +43260,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f49(arg, res, iw, w, mem);
+  return casadi_f94(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_checkout(void) {
@@ -14456,95 +43383,95 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_torque_full_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s16;
-    case 21: return casadi_s16;
-    case 22: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s55;
+    case 21: return casadi_s55;
+    case 22: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
-    case 22: return casadi_s16;
-    case 23: return casadi_s16;
-    case 24: return casadi_s10;
-    case 25: return casadi_s10;
-    case 26: return casadi_s10;
-    case 27: return casadi_s10;
-    case 28: return casadi_s10;
-    case 29: return casadi_s16;
-    case 30: return casadi_s16;
-    case 31: return casadi_s16;
-    case 32: return casadi_s16;
-    case 33: return casadi_s16;
-    case 34: return casadi_s16;
-    case 35: return casadi_s16;
-    case 36: return casadi_s16;
-    case 37: return casadi_s16;
-    case 38: return casadi_s16;
-    case 39: return casadi_s16;
-    case 40: return casadi_s10;
-    case 41: return casadi_s10;
-    case 42: return casadi_s10;
-    case 43: return casadi_s10;
-    case 44: return casadi_s10;
-    case 45: return casadi_s10;
-    case 46: return casadi_s16;
-    case 47: return casadi_s16;
-    case 48: return casadi_s16;
-    case 49: return casadi_s10;
-    case 50: return casadi_s10;
-    case 51: return casadi_s10;
-    case 52: return casadi_s10;
-    case 53: return casadi_s10;
-    case 54: return casadi_s10;
-    case 55: return casadi_s10;
-    case 56: return casadi_s16;
-    case 57: return casadi_s16;
-    case 58: return casadi_s16;
-    case 59: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s55;
+    case 23: return casadi_s55;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s49;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s55;
+    case 30: return casadi_s55;
+    case 31: return casadi_s55;
+    case 32: return casadi_s55;
+    case 33: return casadi_s55;
+    case 34: return casadi_s55;
+    case 35: return casadi_s55;
+    case 36: return casadi_s55;
+    case 37: return casadi_s55;
+    case 38: return casadi_s55;
+    case 39: return casadi_s55;
+    case 40: return casadi_s49;
+    case 41: return casadi_s49;
+    case 42: return casadi_s49;
+    case 43: return casadi_s49;
+    case 44: return casadi_s49;
+    case 45: return casadi_s49;
+    case 46: return casadi_s55;
+    case 47: return casadi_s55;
+    case 48: return casadi_s55;
+    case 49: return casadi_s49;
+    case 50: return casadi_s49;
+    case 51: return casadi_s49;
+    case 52: return casadi_s49;
+    case 53: return casadi_s49;
+    case 54: return casadi_s49;
+    case 55: return casadi_s49;
+    case 56: return casadi_s55;
+    case 57: return casadi_s55;
+    case 58: return casadi_s55;
+    case 59: return casadi_s55;
     default: return 0;
   }
 }
@@ -14566,7 +43493,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_work_bytes(casadi_int *sz_a
 }
 
 /* fwd1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],fwd_M,fwd_m_l,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_gamma_td,fwd_l_lo,fwd_gamma_lo,fwd_y_ft_lo,fwd_ldot_lo,fwd_gammadot_lo,fwd_xdot_ft_lo,fwd_ydot_ft_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s,fwd_E_des,fwd_E_lo) */
-static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f95(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -15257,7 +44184,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f50(arg, res, iw, w, mem);
+  return casadi_f95(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_checkout(void) {
@@ -15343,58 +44270,58 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_torque_full_name_out(casadi_in
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s16;
-    case 21: return casadi_s16;
-    case 22: return casadi_s16;
-    case 23: return casadi_s10;
-    case 24: return casadi_s10;
-    case 25: return casadi_s10;
-    case 26: return casadi_s10;
-    case 27: return casadi_s10;
-    case 28: return casadi_s10;
-    case 29: return casadi_s10;
-    case 30: return casadi_s10;
-    case 31: return casadi_s10;
-    case 32: return casadi_s10;
-    case 33: return casadi_s10;
-    case 34: return casadi_s10;
-    case 35: return casadi_s10;
-    case 36: return casadi_s10;
-    case 37: return casadi_s10;
-    case 38: return casadi_s10;
-    case 39: return casadi_s10;
-    case 40: return casadi_s10;
-    case 41: return casadi_s10;
-    case 42: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s55;
+    case 21: return casadi_s55;
+    case 22: return casadi_s55;
+    case 23: return casadi_s49;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s49;
+    case 27: return casadi_s49;
+    case 28: return casadi_s49;
+    case 29: return casadi_s49;
+    case 30: return casadi_s49;
+    case 31: return casadi_s49;
+    case 32: return casadi_s49;
+    case 33: return casadi_s49;
+    case 34: return casadi_s49;
+    case 35: return casadi_s49;
+    case 36: return casadi_s49;
+    case 37: return casadi_s49;
+    case 38: return casadi_s49;
+    case 39: return casadi_s49;
+    case 40: return casadi_s49;
+    case 41: return casadi_s49;
+    case 42: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
     default: return 0;
   }
 }
@@ -15416,7 +44343,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_
 }
 
 /* adj1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],adj_tau_s,adj_E_des,adj_E_lo)->(adj_M,adj_m_l,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_gamma_td,adj_l_lo,adj_gamma_lo,adj_y_ft_lo,adj_ldot_lo,adj_gammadot_lo,adj_xdot_ft_lo,adj_ydot_ft_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
-static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f96(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -16095,7 +45022,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f51(arg, res, iw, w, mem);
+  return casadi_f96(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_checkout(void) {
@@ -16181,58 +45108,58 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_torque_full_name_out(casadi_in
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_full_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s16;
-    case 21: return casadi_s16;
-    case 22: return casadi_s16;
-    case 23: return casadi_s10;
-    case 24: return casadi_s10;
-    case 25: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s55;
+    case 21: return casadi_s55;
+    case 22: return casadi_s55;
+    case 23: return casadi_s49;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_torque_full_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
     default: return 0;
   }
 }
@@ -16254,7 +45181,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_
 }
 
 /* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t)->(y,ydot) */
-static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f97(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -16429,7 +45356,7 @@ static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f52(arg, res, iw, w, mem);
+  return casadi_f97(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_checkout(void) {
@@ -16480,23 +45407,23 @@ CASADI_SYMBOL_EXPORT const char* xmp2_stance_prediction_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* xmp2_stance_prediction_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -16518,7 +45445,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, c
 }
 
 /* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
-static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f98(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -17231,7 +46158,7 @@ static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f53(arg, res, iw, w, mem);
+  return casadi_f98(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_checkout(void) {
@@ -17300,41 +46227,41 @@ CASADI_SYMBOL_EXPORT const char* jac_xmp2_stance_prediction_name_out(casadi_int 
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s16;
-    case 10: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_xmp2_stance_prediction_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
     default: return 0;
   }
 }
@@ -17356,7 +46283,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work_bytes(casadi_int *sz_ar
 }
 
 /* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
-static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f99(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -17885,7 +46812,7 @@ static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f54(arg, res, iw, w, mem);
+  return casadi_f99(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_checkout(void) {
@@ -17947,34 +46874,34 @@ CASADI_SYMBOL_EXPORT const char* fwd1_xmp2_stance_prediction_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s16;
-    case 10: return casadi_s16;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_xmp2_stance_prediction_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -17996,7 +46923,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_y_apex_est,adj_gamma_td,adj_t) */
-static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f100(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -18530,7 +47457,7 @@ static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f55(arg, res, iw, w, mem);
+  return casadi_f100(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_checkout(void) {
@@ -18592,34 +47519,34 @@ CASADI_SYMBOL_EXPORT const char* adj1_xmp2_stance_prediction_name_out(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s16;
-    case 10: return casadi_s16;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s55;
+    case 10: return casadi_s55;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_xmp2_stance_prediction_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
     default: return 0;
   }
 }
@@ -18641,7 +47568,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo)->(gamma_td,r_over_R) */
-static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f101(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -18844,7 +47771,7 @@ static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f56(arg, res, iw, w, mem);
+  return casadi_f101(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle_checkout(void) {
@@ -18896,24 +47823,24 @@ CASADI_SYMBOL_EXPORT const char* mp_touchdown_angle_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* mp_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* mp_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -18935,7 +47862,7 @@ CASADI_SYMBOL_EXPORT int mp_touchdown_angle_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_m_b,jac_gamma_td_k,jac_gamma_td_b,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_lo,jac_gamma_td_ydot_lo,jac_r_over_R_m_b,jac_r_over_R_k,jac_r_over_R_b,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_lo,jac_r_over_R_ydot_lo) */
-static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f102(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -19973,7 +48900,7 @@ static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f57(arg, res, iw, w, mem);
+  return casadi_f102(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_checkout(void) {
@@ -20045,44 +48972,44 @@ CASADI_SYMBOL_EXPORT const char* jac_mp_touchdown_angle_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_mp_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_mp_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s10;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s49;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
     default: return 0;
   }
 }
@@ -20104,7 +49031,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_lo,fwd_ydot_lo)->(fwd_gamma_td,fwd_r_over_R) */
-static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f103(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -20776,7 +49703,7 @@ static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f58(arg, res, iw, w, mem);
+  return casadi_f103(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_checkout(void) {
@@ -20840,36 +49767,36 @@ CASADI_SYMBOL_EXPORT const char* fwd1_mp_touchdown_angle_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_mp_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_mp_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
     default: return 0;
   }
 }
@@ -20891,7 +49818,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_lo,adj_ydot_lo) */
-static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f104(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -21557,7 +50484,7 @@ static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f59(arg, res, iw, w, mem);
+  return casadi_f104(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_checkout(void) {
@@ -21621,36 +50548,36 @@ CASADI_SYMBOL_EXPORT const char* adj1_mp_touchdown_angle_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_mp_touchdown_angle_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s16;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s55;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_mp_touchdown_angle_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
     default: return 0;
   }
 }
@@ -21672,7 +50599,7 @@ CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo)->(tau_s) */
-static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f105(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29;
@@ -21904,7 +50831,7 @@ static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f60(arg, res, iw, w, mem);
+  return casadi_f105(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque_checkout(void) {
@@ -21956,24 +50883,24 @@ CASADI_SYMBOL_EXPORT const char* mp_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* mp_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* mp_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -21995,7 +50922,7 @@ CASADI_SYMBOL_EXPORT int mp_stance_torque_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* jac_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz])->(jac_tau_s_m_b,jac_tau_s_k,jac_tau_s_b,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_dt_stance,jac_tau_s_gamma_td,jac_tau_s_xdot_lo,jac_tau_s_y_lo,jac_tau_s_ydot_lo) */
-static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f106(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -22732,7 +51659,7 @@ static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f61(arg, res, iw, w, mem);
+  return casadi_f106(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_checkout(void) {
@@ -22795,35 +51722,35 @@ CASADI_SYMBOL_EXPORT const char* jac_mp_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_mp_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s16;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_mp_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
     default: return 0;
   }
 }
@@ -22845,7 +51772,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* fwd1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_dt_stance,fwd_gamma_td,fwd_xdot_lo,fwd_y_lo,fwd_ydot_lo)->(fwd_tau_s) */
-static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f107(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -23587,7 +52514,7 @@ static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f62(arg, res, iw, w, mem);
+  return casadi_f107(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_checkout(void) {
@@ -23651,36 +52578,36 @@ CASADI_SYMBOL_EXPORT const char* fwd1_mp_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_mp_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
-    case 13: return casadi_s10;
-    case 14: return casadi_s10;
-    case 15: return casadi_s10;
-    case 16: return casadi_s10;
-    case 17: return casadi_s10;
-    case 18: return casadi_s10;
-    case 19: return casadi_s10;
-    case 20: return casadi_s10;
-    case 21: return casadi_s10;
-    case 22: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s49;
+    case 15: return casadi_s49;
+    case 16: return casadi_s49;
+    case 17: return casadi_s49;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s49;
+    case 21: return casadi_s49;
+    case 22: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_mp_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s49;
     default: return 0;
   }
 }
@@ -23702,7 +52629,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* adj1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],adj_tau_s)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_dt_stance,adj_gamma_td,adj_xdot_lo,adj_y_lo,adj_ydot_lo) */
-static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f108(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -24443,7 +53370,7 @@ static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f63(arg, res, iw, w, mem);
+  return casadi_f108(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque_checkout(void) {
@@ -24507,36 +53434,36 @@ CASADI_SYMBOL_EXPORT const char* adj1_mp_stance_torque_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_mp_stance_torque_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
-    case 11: return casadi_s16;
-    case 12: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_mp_stance_torque_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s10;
-    case 3: return casadi_s10;
-    case 4: return casadi_s10;
-    case 5: return casadi_s10;
-    case 6: return casadi_s10;
-    case 7: return casadi_s10;
-    case 8: return casadi_s10;
-    case 9: return casadi_s10;
-    case 10: return casadi_s10;
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s49;
+    case 3: return casadi_s49;
+    case 4: return casadi_s49;
+    case 5: return casadi_s49;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s49;
+    case 10: return casadi_s49;
     default: return 0;
   }
 }

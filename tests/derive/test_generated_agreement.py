@@ -111,3 +111,32 @@ def test_an_idas_dae_on_the_compiled_residual_runs():
     com = functions.load("dm_points")(xf[:4], xf[4:], p)[2].full().ravel()
     assert np.ptp([x0[0], xf[0]]) > 1e-3  # the leg length did change
     assert com == pytest.approx([com0[0], com0[1] - 0.5 * 9.81 * 0.05**2], abs=1e-8)
+
+
+def test_every_manifest_symbol_is_in_the_library():
+    library = str(functions.library_path())
+    for name, entry in functions.manifest()["functions"].items():
+        assert entry["c_symbols"][0] == name
+        for symbol in entry["c_symbols"]:
+            assert ca.external(symbol, library).class_name() == "External", symbol
+
+
+def test_forward_sensitivity_through_an_integrator_uses_compiled_second_derivatives():
+    """d x(T)/d T of a time-scaled CVODES integrator on the compiled dm_terms (this needs
+    fwd1_fwd1_/jac_fwd1_ from the library) equals the serialized result and a central
+    finite difference."""
+    p = ca.DM([4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81])
+    x, T = ca.MX.sym("x", 8), ca.MX.sym("T")
+    x0 = np.array([0.28, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0])
+    results = []
+    for load in (functions.load, functions.load_serialized):
+        H, V = load("dm_terms")(x[:4], x[4:], p)
+        F = ca.integrator("F", "cvodes", {"x": x, "p": T, "ode": T * ca.vertcat(x[4:], ca.solve(H, -V))},
+                          0.0, 1.0, {"abstol": 1e-12, "reltol": 1e-12})
+        xf = F(x0=x0, p=T)["xf"]
+        results.append((ca.Function("xf", [T], [xf]), ca.Function("J", [T], [ca.jacobian(xf, T)])(0.05).full()))
+    (xf, jac_compiled), (_, jac_serialized) = results
+    assert np.allclose(jac_compiled, jac_serialized, rtol=1e-9, atol=1e-9)
+    h = 1e-6
+    fd = (xf(0.05 + h).full() - xf(0.05 - h).full()) / (2 * h)
+    assert np.allclose(jac_compiled, fd, rtol=1e-4, atol=1e-4 * np.abs(fd).max())
