@@ -31,11 +31,14 @@ CONTROLLER_NAMES = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
 """xmp2: x-MP-II per Table 2 (energies (45), (46)); xmp2_full: the same with (43), (44)."""
 
 
-def make_controller(name: str, robot) -> Controller:
-    """One of CONTROLLER_NAMES for the given robot parameters."""
+def make_controller(name: str, robot, **options) -> Controller:
+    """One of CONTROLLER_NAMES for the given robot parameters; options go to the
+    controller's constructor (e.g. raibert's k_x, stance_torque)."""
+    if options and name != "raibert":
+        raise ValueError(f"controller options {sorted(options)} are only for raibert")
     if name == "raibert":
         from monopod.controllers.raibert import RaibertController
-        return RaibertController(robot)
+        return RaibertController(robot, **options)
     if name == "mp":
         from monopod.controllers.mp import MPController
         return MPController(robot)
@@ -110,10 +113,12 @@ def fall_time(result, L: float) -> float | None:
     return float(result.t[idx[0]]) if idx.size else None
 
 
-def run_study(controller_name: str, study: Study, options=None) -> ClosedLoopRun:
+def run_study(controller_name: str, study: Study, options=None,
+              **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller. A simulator failure is kept as the
     partial result with its message; a failure after a fall counts as the fall.
-    options: simulate.SimOptions (default settings when None)."""
+    options: simulate.SimOptions (default settings when None); controller_options: see
+    make_controller."""
     from monopod import simulate as sim
     from monopod.results import SimulationError
     from monopod.terrain import TerrainSchedule
@@ -122,7 +127,7 @@ def run_study(controller_name: str, study: Study, options=None) -> ClosedLoopRun
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
     robot = robot_for(study.segments[0].terrain)
-    controller = make_controller(controller_name, robot)
+    controller = make_controller(controller_name, robot, **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments)))
     initial = sim.flight_state(robot, study.h0, study.xdot0)

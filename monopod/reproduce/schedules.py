@@ -5,8 +5,8 @@ terrain changes, Fig. 12's max λ values and Fig. 2's set points are our choices
 list of `Segment`s, each a stretch of time on one terrain with one pair of set points; a
 change (of terrain, set point or both) happens at the segment's start time. At the paper's
 set points a gait lasts about 0.23 s, so a 5 s segment holds about 20 gaits.
-Raibert's gain and torque are in monopod/controllers/raibert.py (RAIBERT_KX,
-RAIBERT_STANCE_TORQUE).
+Raibert's gain and torques, with the criterion that chose them, are in
+monopod/controllers/raibert.py (RAIBERT_KX, RAIBERT_STANCE_TORQUE_SM, RAIBERT_STANCE_TORQUE_DM).
 """
 from __future__ import annotations
 

@@ -137,3 +137,18 @@ def test_cli_simulate_writes_npz_and_gait_json(tmp_path, capsys):
     gaits = json.loads(js.read_text())
     assert gaits and {"apex_height_m", "apex_speed_mps"} <= set(gaits[0])
     assert out.exists() and "apex" in capsys.readouterr().out
+
+
+def test_raibert_on_the_sm_fig2_case_settles_its_speed_with_the_chosen_gain():
+    """The criterion behind RAIBERT_KX and RAIBERT_STANCE_TORQUE_SM (controllers/raibert.py):
+    on the Fig. 2 case the speed settles within 0.05 m/s in at most 8 gaits, and the apex
+    of the energy-neutral torque ends near h_des; a tenth of the gain leaves a large
+    steady speed error (the constant torque pushes the body forward)."""
+    from monopod.reproduce.schedules import FIG2
+    run = studies.run_study("raibert", FIG2)
+    e = studies.segment_errors(run)["rigid"]
+    assert run.error is None and not run.fell
+    assert e["settle_gaits"] is not None and e["settle_gaits"] <= SETTLE_GAITS
+    assert e["apex_error_m"] < APEX_TOLERANCE_M
+    weak = studies.segment_errors(studies.run_study("raibert", FIG2, k_x=0.015))["rigid"]
+    assert weak["speed_error_mps"] > 3 * e["speed_error_mps"]
