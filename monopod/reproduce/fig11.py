@@ -34,18 +34,28 @@ def run(out_dir: Path) -> FigureResult:
     gdot = np.diff(gamma[stance])
     monotonic = float(np.mean(gdot <= 0)) if gdot.size else float("nan")
 
-    fig, axes = plotting.plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    axes[0].plot(t - gait.t_start, Ft, lw=1)
-    axes[0].plot((t - gait.t_start)[slip], Ft[slip], "r.", ms=3, label="slipping")
+    tt = t - gait.t_start
+    Fg = res.F_g[sel]
+    fig, axes = plotting.plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    axes[0].plot(tt, Ft, lw=1.2, label="friction force F_t")
+    axes[0].plot(tt[slip], Ft[slip], "r.", ms=3, label="slipping (|F_t| = μ_c F_g)")
+    axes[0].plot(tt, MODERATE.mu_s * Fg, "k:", lw=0.8, label="± μ_s F_g (stick limit)")
+    axes[0].plot(tt, -MODERATE.mu_s * Fg, "k:", lw=0.8)
+    f_max = float(np.max(np.abs(Ft))) if Ft.size else 1.0
+    axes[0].set_ylim(-1.8 * f_max, 1.8 * f_max)  # the stick limit leaves the axes mid-stance
     axes[0].set_ylabel("friction force F_t (N)")
-    axes[0].legend()
-    axes[1].plot(t - gait.t_start, np.degrees(gamma), lw=1)
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[1].plot(tt, np.degrees(gamma), lw=1.2)
     axes[1].set_ylabel("leg angle γ (deg)")
-    axes[1].set_xlabel("time in the gait (s)")
+    axes[1].set_xlabel("time since the previous liftoff (s)")
     for ax in axes:
-        ax.axvline(gait.t_td - gait.t_start, color="0.6", lw=0.8)
+        for t_ev, name in ((gait.t_td, "touchdown"), (gait.t_lo, "liftoff")):
+            ax.axvline(t_ev - gait.t_start, color="0.5", lw=0.8)
+            ax.text(t_ev - gait.t_start, 0.98, f" {name}", transform=ax.get_xaxis_transform(),
+                    fontsize=8, va="top", ha="right" if name == "liftoff" else "left")
         ax.grid(alpha=0.3)
-    fig.suptitle("Fig. 11: one MP gait on moderate ground")
+    fig.suptitle(f"Fig. 11: one MP gait (gait {gait.index}) on moderate ground, "
+                 "h_des 0.33 m, ẋ_des 0.8 m/s")
     plotting._save(fig, out_dir / "fig11.png")
 
     summary = {"gait_index": gait.index, "stance_time_s": gait.stance_time,

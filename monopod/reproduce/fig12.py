@@ -1,6 +1,9 @@
 """Fig. 12: x-MP-II on terrains with permanent deformation, (20) with a(i) = max λ − 1,
 β = 1, for max λ in schedules.FIG12_MAX_LAMBDAS, with set-point and terrain changes
-(schedules.fig12_study)."""
+(schedules.fig12_study).
+
+Summary: per case `max_lambda_<λ>` the segment errors of x-MP-II per Table 2 (energies (45),
+(46)); under `xmp2_full_energy` the same for the full energies (43), (44)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,24 +13,49 @@ from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
 
+VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)"}
+
 
 def run(out_dir: Path) -> FigureResult:
-    runs = {lam: studies.run_study("xmp2", fig12_study(lam)) for lam in FIG12_MAX_LAMBDAS}
-    errors = {lam: studies.segment_errors(r) for lam, r in runs.items()}
-    fig, axes = plotting.plt.subplots(1, 2, figsize=(12, 4.5))
-    plotting.apex_panels(list(runs.values()), axes,
-                         labels=[f"max λ = {lam:g}" for lam in runs])
-    fig.suptitle("Fig. 12: x-MP-II on deforming terrains")
+    runs = {(name, lam): studies.run_study(name, fig12_study(lam))
+            for name in VARIANTS for lam in FIG12_MAX_LAMBDAS}
+    errors = {key: studies.segment_errors(r) for key, r in runs.items()}
+    fig, axes = plotting.plt.subplots(2, 2, figsize=(13, 8.5), sharex=True)
+    for row, name in zip(axes, VARIANTS):
+        mine = [runs[(name, lam)] for lam in FIG12_MAX_LAMBDAS]
+        plotting.apex_panels(mine, row, labels=[f"max λ = {lam:g}" for lam in FIG12_MAX_LAMBDAS])
+        for ax in row:
+            ax.set_title(f"x-MP-II, {VARIANTS[name]}", fontsize=10)
+            for t0, seg in zip(mine[0].study.start_times(), mine[0].study.segments):
+                ax.text(t0 + 0.1, 0.99, seg.key.replace("_", " "), fontsize=7, va="top",
+                        transform=ax.get_xaxis_transform())
+        row[0].set_ylim(0.27, 0.37)
+        row[1].set_ylim(0.3, 1.3)
+    fig.suptitle("Fig. 12: x-MP-II on deforming terrains, a(i) = max λ − 1, β = 1 "
+                 "(set points dashed, terrain/set-point changes at the grey lines)")
     plotting._save(fig, out_dir / "fig12.png")
-    summary = {f"max_lambda_{lam:g}": {seg: summary_entry(e) for seg, e in errs.items()}
-               for lam, errs in errors.items()}
+
+    def case(name, lam):
+        r = runs[(name, lam)]
+        out = {seg: summary_entry(e) for seg, e in errors[(name, lam)].items()}
+        out["simulator_error"], out["fell_at_s"] = r.error, r.fell_at
+        return out
+
+    summary = {f"max_lambda_{lam:g}": case("xmp2", lam) for lam in FIG12_MAX_LAMBDAS}
+    summary["xmp2_full_energy"] = {f"max_lambda_{lam:g}": case("xmp2_full", lam)
+                                   for lam in FIG12_MAX_LAMBDAS}
     rows = []
-    for lam, errs in errors.items():
-        ok = all(e["accepted"] for e in errs.values())
-        rows.append(ReportRow(
-            f"max λ = {lam:g}: x-MP-II follows the set points and adapts to terrain changes",
-            "; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items()),
-            f"acceptance ({ACCEPTANCE}): {'met' if ok else 'NOT met'}"))
+    for name in VARIANTS:
+        for lam in FIG12_MAX_LAMBDAS:
+            errs = errors[(name, lam)]
+            ok = all(e["accepted"] for e in errs.values())
+            err = runs[(name, lam)].error
+            rows.append(ReportRow(
+                f"max λ = {lam:g}: x-MP-II follows the set points and adapts to terrain changes"
+                + ("" if name == "xmp2" else " (full energies (43), (44))"),
+                "; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items())
+                + (f"; simulator stopped: {err}" if err else ""),
+                f"acceptance ({ACCEPTANCE}): {'met' if ok else 'NOT met'}"))
     return FigureResult("fig12", summary, rows, figures=["fig12.png"],
                         discussion="Schedule (open point 5): schedules.fig12_study; segments "
                                    "alternate set-point and terrain changes, 4 s each.")
