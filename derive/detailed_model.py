@@ -110,8 +110,12 @@ def derive() -> Section:
         ("T, Eq. (A.3)", sp.Eq(sp.Symbol("T"), T, evaluate=False)),
     ]
     notes = [
-        "The leg rod's CoM at the middle of the current leg length l gives exactly the paper's "
-        "M_a = M + m_l/4 (the rod's translational share along the leg) and M_b = M + m_l/2.",
+        "The leg rod's CoM at the middle of the current leg length l (half-way between foot and "
+        "hip) gives exactly the paper's M_a = M + m_l/4 and M_b = M + m_l/2, entry by entry. "
+        "Other readings of 'CoM at the middle of the leg' do not: a CoM at a fixed distance d "
+        "from the foot would give H[1,1] = M and H[2,2] = M l² + m_l d² + I_l, one at a fixed "
+        "distance from the hip H[1,1] = M + m_l. Appendix A therefore implies a leg mass that "
+        "is distributed over the current length (it stretches with l); we adopt it.",
         "I_l is the inertia about the rod's CoM; the hip damping b_h acts on γ̇ because the body "
         "does not rotate.",
     ]

@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from derive.section import DIFFERS, FunctionSpec, Section
+from derive.section import FunctionSpec, Section
 
 DERIVE_DIR = Path(__file__).resolve().parent
 REPO = DERIVE_DIR.parent

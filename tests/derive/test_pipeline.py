@@ -76,7 +76,6 @@ def test_numerical_self_check_catches_a_wrong_function():
 
 
 def test_converter_handles_piecewise_max_atan2_and_powers():
-    import casadi as ca
 
     x, y, n = sp.Symbol("x", real=True), sp.Symbol("y", real=True), sp.Symbol("n", positive=True)
     exprs = [sp.Piecewise((x**2, x > 0), (-x, True)), sp.Max(x, y, 0), sp.atan2(y, x),

@@ -2,7 +2,6 @@
 vanishes out of contact with finite derivatives, HC is the λ = 1, y_e = 0 case."""
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 
