@@ -740,13 +740,15 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
 
 
 def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                xdot_des: float, duration_s: float = 4.0) -> SimulatedStride:
+                xdot_des: float, duration_s: float = 4.0,
+                energy_model: str = "approximate") -> SimulatedStride:
     """x-MP-II's steady stride: simulate from an apex at the targets for duration_s and cut
-    the last complete stride (fine output grid, 0.2 ms in flight, for the cost quadrature)."""
+    the last complete stride (fine output grid, 0.2 ms in flight, for the cost quadrature).
+    energy_model: XMP2Controller's ('approximate' = Table 2's (45)-(46), or 'full')."""
     from monopod.controllers.base import Targets
     from monopod.controllers.xmp2 import XMP2Controller
     from monopod.simulate import SimOptions, flight_state, simulate
-    result = simulate(robot, terrain, XMP2Controller(robot),
+    result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
                       flight_state(robot, h_des, xdot_des), duration_s,
                       Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
     try:

@@ -67,6 +67,10 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
             "breakdown": _ocp_breakdown(solution), "xmp2_breakdown": _xmp2_breakdown(ref)}
 
 
+def _ratio(cost: float, entry: dict) -> float | None:
+    return cost / entry["optimal_cost"] if entry["success"] else None
+
+
 def _solve(terrain, objective, guess, settings=None):
     try:
         return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective, guess,
@@ -128,6 +132,12 @@ def run(out_dir: Path) -> FigureResult:
             solution, failure = _solve(terrain, objective, ref.guess)
             solutions[name][objective] = solution
             summary[name][objective] = _entry(solution, failure, ref, objective)
+        full = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, energy_model="full")
+        summary[name]["xmp2_full_energy"] = {
+            "apex_height_m": full.apex_height, "apex_speed_mps": full.apex_speed,
+            "effort": full.effort, "positive_work": full.positive_work,
+            "ratio_effort": _ratio(full.effort, summary[name]["effort"]),
+            "ratio_positive_work": _ratio(full.positive_work, summary[name]["positive_work"])}
         crude, failure = _solve(terrain, "effort", "crude")
         summary[name]["crude_guess_effort"] = (
             {"success": True, "cost": crude.cost, "iterations": crude.iterations,
@@ -160,6 +170,10 @@ def _fmt(e: dict, unit: str) -> str:
             f"{e['solve_time_s']:.2f} s; re-sim. defect {e['resimulation_defect']:.1e}")
 
 
+def _fmt_ratio(r: float | None) -> str:
+    return "n/a (OCP failed)" if r is None else f"{r:.2f}"
+
+
 def _rows(summary: dict) -> list[ReportRow]:
     rows = []
     for name in TERRAINS:
@@ -178,6 +192,14 @@ def _rows(summary: dict) -> list[ReportRow]:
             rows.append(ReportRow(
                 f"(issue 5, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
                 _fmt(e, unit), comment))
+        f = s["xmp2_full_energy"]
+        rows.append(ReportRow(
+            f"{name}: x-MP-II with the full energies (43)-(44) instead of (45)-(46)",
+            f"apex {f['apex_height_m']:.4f} m at {f['apex_speed_mps']:.3f} m/s; effort "
+            f"{f['effort']:.3f} N²m²s (ratio {_fmt_ratio(f['ratio_effort'])}), positive work "
+            f"{f['positive_work']:.3f} J (ratio {_fmt_ratio(f['ratio_positive_work'])})",
+            "closer to the speed target (still short of it) at a slightly higher cost ratio: "
+            "most of the gap to the optimum is the torque's shape, not the speed shortfall"))
         c = s["crude_guess_effort"]
         rows.append(ReportRow(
             f"{name}: OCP from a crude guess (robot frozen at its apex pose, τ = 0)",
