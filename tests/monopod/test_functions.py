@@ -1,88 +1,66 @@
 """monopod.functions: compiled cache keyed by the manifest, fallback without a compiler,
-rebuild of a corrupt cache, parameter names, errors."""
+rebuild of a corrupt cache, parameter names, errors.
+
+The cache mechanics are exercised on a tiny generated/ folder written by derive.emit (one
+small function) so that each rebuild costs a fraction of a second; the real generated/ is
+used for the contract (names, Jacobians, fallback).
+"""
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 import warnings
 
 import numpy as np
 import pytest
+import sympy as sp
 
+from derive import emit
+from derive.section import FunctionSpec, Section
 from monopod import functions
 
 Q, QD = [0.28, 0.1, 0.0, 0.01], [0.1, -0.3, 0.5, 0.2]
 P = [4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81]
 
 
-@pytest.fixture
-def fresh_cache(tmp_path, monkeypatch):
-    """An empty cache folder of its own."""
-    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+@pytest.fixture(autouse=True)
+def _forget_loaded_functions():
     functions.reset()
-    yield tmp_path / "cache"
+    yield
     functions.reset()
 
 
 @pytest.fixture(scope="module")
-def built_cache(tmp_path_factory):
-    """A cache with the library compiled once for this module."""
-    cache = tmp_path_factory.mktemp("built") / "cache"
-    mp = pytest.MonkeyPatch()
-    mp.setenv("MONOPOD_CACHE", str(cache))
-    functions.reset()
-    functions.library_path()
-    mp.undo()
-    functions.reset()
-    return cache
+def tiny_generated(tmp_path_factory):
+    """A generated/ folder with one function spring(x, p) = p[0] x² / 2."""
+    x = sp.Symbol("x", real=True)
+    p = sp.Matrix([sp.Symbol("k", positive=True)])
+    spec = FunctionSpec("spring", [("x", x), ("p", p)], [("energy", p[0] * x**2 / 2)], "test",
+                        {"p": ["k"]})
+    target = tmp_path_factory.mktemp("tiny") / "generated"
+    emit.write([Section("tiny", functions=[spec])], target)
+    return target
 
 
 @pytest.fixture
-def copied_cache(built_cache, fresh_cache):
-    """A private copy of the compiled cache (to corrupt)."""
-    import shutil
-
-    shutil.copytree(built_cache, fresh_cache)
-    return fresh_cache
-
-
-def test_compiles_into_cache_keyed_by_manifest_hash(fresh_cache):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", functions.CompilerFallbackWarning)
-        f = functions.load("dm_terms")
-    assert functions.backend() == "compiled"
-    assert functions.library_path().parent == fresh_cache / functions.manifest_hash()[:16]
-    assert f.name_in() == ["q", "qdot", "params"] and f.name_out() == ["H", "V"]
-    H, V = functions.load_serialized("dm_terms")(Q, QD, P)
-    assert np.allclose(f(Q, QD, P)[0].full(), H.full(), rtol=1e-14, atol=0)
-    assert np.allclose(f(Q, QD, P)[1].full(), V.full(), rtol=1e-14, atol=0)
+def tiny(tiny_generated, tmp_path, monkeypatch):
+    """Use the tiny generated/ with an empty cache of its own; returns the cache folder."""
+    monkeypatch.setenv("MONOPOD_GENERATED", str(tiny_generated))
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
 
 
-def test_falls_back_to_serialized_with_a_warning_without_compiler(fresh_cache, monkeypatch):
-    monkeypatch.setenv("CC", "/nonexistent/cc")
-    with pytest.warns(functions.CompilerFallbackWarning, match="serialized") as record:
-        f = functions.load("dm_terms")
-        functions.load("sm_stance")
-    assert len(record) == 1  # one warning, not one per function
-    assert "\n" not in str(record[0].message)
-    assert functions.backend() == "serialized"
-    assert "External" not in str(f)
-    assert np.allclose(f(Q, QD, P)[0].full(), functions.load_serialized("dm_terms")(Q, QD, P)[0].full())
-
-
-def _in_fresh_process(code: str, cache) -> str:
-    """Run `code` in a new interpreter (a library already dlopen-ed here would be reused)."""
-    import os
-    import subprocess
-
-    env = dict(os.environ, MONOPOD_CACHE=str(cache))
-    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+def _in_fresh_process(cache, generated) -> tuple[str, float, int]:
+    """(backend, spring(3, [2]), library size) from a new interpreter: a library that is
+    already dlopen-ed in this process would be reused by the loader, hiding corruption."""
+    code = ("import monopod.functions as f; e = float(f.load('spring')(3.0, [2.0])); "
+            "print(f.backend(), e, f.library_path().stat().st_size)")
+    env = dict(os.environ, MONOPOD_CACHE=str(cache), MONOPOD_GENERATED=str(generated))
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
-    return run.stdout
-
-
-_REPORT = ("import monopod.functions as f; "
-           "e = float(f.load('sm_energy')([0, 0.3, 1, 0], 0.0, [4, 0.3, 12000, 3, 9.81])[0]); "
-           "print(f.backend(), e, f.library_path().stat().st_size)")
+    backend, energy, size = run.stdout.split()
+    return backend, float(energy), int(size)
 
 
 def _replace_library(library, data: bytes) -> None:
@@ -92,38 +70,74 @@ def _replace_library(library, data: bytes) -> None:
     tmp.replace(library)
 
 
-def test_corrupt_cached_library_is_rebuilt(copied_cache):
+def test_compiles_into_cache_keyed_by_manifest_hash(tiny):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", functions.CompilerFallbackWarning)
+        f = functions.load("spring")
+    assert functions.backend() == "compiled" and f.class_name() == "External"
+    assert functions.library_path().parent == tiny / functions.manifest_hash()[:16]
+    assert float(f(3.0, [2.0])) == 9.0
+
+
+def test_corrupt_cached_library_is_rebuilt(tiny, tiny_generated):
     library = functions.library_path()
     good_size = library.stat().st_size
     _replace_library(library, b"not a shared library")
-    backend, energy, size = _in_fresh_process(_REPORT, copied_cache).split()
-    assert backend == "compiled" and float(energy) == pytest.approx(2.0) and int(size) == good_size
+    assert _in_fresh_process(tiny, tiny_generated) == ("compiled", 9.0, good_size)
 
 
-def test_truncated_library_is_rebuilt_without_loading_it(copied_cache):
+def test_truncated_library_is_rebuilt_without_loading_it(tiny, tiny_generated):
     """The stamp (sha256 of the built library) catches a truncated file before dlopen,
     which could otherwise crash the process."""
     library = functions.library_path()
     good_size = library.stat().st_size
-    _replace_library(library, library.read_bytes()[:1000])
-    backend, energy, size = _in_fresh_process(_REPORT, copied_cache).split()
-    assert backend == "compiled" and float(energy) == pytest.approx(2.0) and int(size) == good_size
+    _replace_library(library, library.read_bytes()[: good_size // 3])
+    assert _in_fresh_process(tiny, tiny_generated) == ("compiled", 9.0, good_size)
 
 
-def test_missing_stamp_triggers_rebuild(copied_cache):
+def test_missing_stamp_triggers_rebuild(tiny, tiny_generated):
     library = functions.library_path()
     (library.parent / "library.sha256").unlink()
-    backend, _, _ = _in_fresh_process(_REPORT, copied_cache).split()
-    assert backend == "compiled" and (library.parent / "library.sha256").exists()
+    assert _in_fresh_process(tiny, tiny_generated)[0] == "compiled"
+    assert (library.parent / "library.sha256").exists()
 
 
-def test_compiled_jacobian_is_exact_and_named(copied_cache):
+def test_new_generated_gets_a_new_cache_folder(tiny, tiny_generated, tmp_path, monkeypatch):
+    first = functions.library_path().parent
+    other = tmp_path / "other"
+    x = sp.Symbol("x", real=True)
+    emit.write([Section("t", functions=[FunctionSpec("spring", [("x", x), ("p", sp.Matrix([sp.Symbol("k")]))],
+                                                     [("energy", x**2)], "changed")])], other)
+    monkeypatch.setenv("MONOPOD_GENERATED", str(other))
+    assert functions.library_path().parent != first
+    assert float(functions.load("spring")(3.0, [2.0])) == 9.0  # the new function, x²
+
+
+def test_falls_back_to_serialized_with_a_warning_without_compiler(tmp_path, monkeypatch):
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    with pytest.warns(functions.CompilerFallbackWarning, match="serialized") as record:
+        f = functions.load("dm_terms")
+        functions.load("sm_stance")
+    assert len(record) == 1  # one warning, not one per function
+    assert "\n" not in str(record[0].message)
+    assert functions.backend() == "serialized"
+    assert f.class_name() != "External"
+    assert np.allclose(f(Q, QD, P)[0].full(), functions.load_serialized("dm_terms")(Q, QD, P)[0].full())
+
+
+def test_compiled_dm_functions_and_jacobian_equal_serialized():
     f, s = functions.load("dm_residual"), functions.load_serialized("dm_residual")
+    assert f.name_in() == ["q", "qdot", "qddot", "tau", "F_t", "F_g", "params"] and f.name_out() == ["res"]
     jc, js = f.jacobian(), s.jacobian()
-    assert "External" in str(jc)  # jac_dm_residual from the library, not finite differences
+    assert jc.class_name() == "External"  # jac_dm_residual from the library, not finite differences
     args = [Q, QD, [1, 2, 3, 4], 0.5, -2.0, 30.0, P, 0]
     for a, b in zip(jc.call(args), js.call(args)):
         assert np.allclose(a.full(), b.full(), rtol=1e-13, atol=1e-13)
+    terms = functions.load("dm_terms")
+    assert terms.name_in() == ["q", "qdot", "params"] and terms.name_out() == ["H", "V"]
+    for a, b in zip(terms(Q, QD, P), functions.load_serialized("dm_terms")(Q, QD, P)):
+        assert np.allclose(a.full(), b.full(), rtol=1e-14, atol=0)
 
 
 def test_param_names_and_errors():
@@ -136,9 +150,13 @@ def test_param_names_and_errors():
         functions.param_names("dm_terms", "q")
 
 
-def test_runtime_does_not_import_sympy():
-    import subprocess
+def test_missing_manifest_is_reported(tmp_path, monkeypatch):
+    monkeypatch.setenv("MONOPOD_GENERATED", str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="make derive"):
+        functions.load("dm_terms")
 
+
+def test_runtime_does_not_import_sympy():
     code = ("import sys, monopod.functions as f; f.load('dm_terms'); "
             "sys.exit(1 if 'sympy' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code], timeout=120).returncode == 0
