@@ -54,7 +54,8 @@ class XMP2Step:
 
 
 class XMP2Controller(Controller):
-    """x-MP-II, Table 2. `steps` records every accepted foot-off, `rejected` counts rebounds."""
+    """x-MP-II, Table 2. `steps` records every accepted foot-off, `rejected` counts rebounds,
+    `grazes` short contacts in flight."""
 
     name = "xmp2"
 
@@ -72,7 +73,8 @@ class XMP2Controller(Controller):
         self.leg_mass = robot.m_l  # kg, used by the "full" energies (43), (44) only
         self.robot = RobotConstants.of(robot)
         self.steps: list[XMP2Step] = []
-        self.rejected = 0
+        self.rejected = 0   # rebounds inside a stance (foot-off rejected)
+        self.grazes = 0     # short contacts in flight, body rising (former program kept)
         self._program: TorqueProgram | None = None
 
     # --- the two closed forms (generated) -------------------------------------------
@@ -137,8 +139,16 @@ class XMP2Controller(Controller):
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
         r = self.robot
-        # Table 2, step 1: Δt_s^{j−1} (28); a contact ≤ 0.5 T_n (51) was a rebound.
+        # Table 2, step 1: Δt_s^{j−1} (28); a contact ≤ 0.5 T_n (51) was not a stance: keep
+        # the former γ_td and τ_s. If the body is still coming down it is a rebound inside the
+        # stance (d): reject the foot-off, the stance goes on. If the body is rising, the foot
+        # only grazed the ground in flight (e.g. a foot swinging back low out of its crater
+        # touches the crater's rim): hand back the former program, so that the flight PD
+        # (5) keeps servoing the leg, rather than holding the stance torque through a flight.
         if is_rebound(m, r):
+            if float(m.body_vel_lo[1]) > 0.0 and self._program is not None:
+                self.grazes += 1
+                return self._program
             self.rejected += 1
             return None
         previous = self._program if self._program is not None else self.initial_program(targets)

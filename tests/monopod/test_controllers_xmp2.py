@@ -86,13 +86,23 @@ def test_program_saturates_at_tau_max_and_compensates_slip():
     assert prog.slip_duration == 0.0 and prog.slip_torque == 0.0
 
 
-def test_rebound_keeps_the_former_program():
+def test_short_contacts_keep_the_former_program():
+    """(d), (51): a contact shorter than 0.5 T_n is not a stance. With the body still coming
+    down it is a rebound: the foot-off is rejected (None), the stance goes on. With the body
+    rising it was a graze in flight: the former program comes back unchanged, so the flight
+    PD keeps working. Neither is a gait step."""
     ctrl = XMP2Controller(TABLE4_ROBOT)
     targets = Targets(0.33, 0.8)
     first = ctrl.initial_program(targets)
     assert first.stance_torque == 0.0 and 0.0 < first.gamma_td < 0.4
-    assert ctrl.on_foot_off(measurement(t_td=0.2, t_lo=0.21), targets) is None
+    falling = np.array([0.8, -0.3])
+    assert ctrl.on_foot_off(measurement(t_td=0.2, t_lo=0.21, body_vel_lo=falling),
+                            targets) is None
     assert ctrl.rejected == 1 and not ctrl.steps
+    rising = np.array([0.8, 0.6])
+    assert ctrl.on_foot_off(measurement(t_td=0.2, t_lo=0.2002, body_vel_lo=rising),
+                            targets) is first
+    assert ctrl.grazes == 1 and ctrl.rejected == 1 and not ctrl.steps
 
 
 def test_xmp2_needs_the_detailed_model():
