@@ -16,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
-CONTROLLERS = ("pd", "raibert", "mp", "xmp2")
+CONTROLLERS = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
@@ -85,7 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     sim.add_argument("--controller", choices=CONTROLLERS, default="xmp2",
                      help="pd: fixed flight PD (5) + constant stance torque; raibert: (6)-(9); "
-                          "mp: MultiPart (10)-(15); xmp2: x-MP-II, Table 2")
+                          "mp: MultiPart (10)-(15); xmp2: x-MP-II, Table 2 (energies (45), "
+                          "(46)); xmp2_full: x-MP-II with the full energies (43), (44) that "
+                          "count the leg mass")
     sim.add_argument("--terrain", type=_terrain_arg, default="moderate",
                      help="soft | moderate | stiff (Table 3) | rigid (Simple Model) | custom "
                           "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2' (also c_a, n)")
