@@ -377,8 +377,10 @@ def write(sections: list[Section], target: Path = GENERATED) -> dict:
         c_source(built, tmp)
         manifest = manifest_dict(built)
         manifest["c_source_sha256"] = hashlib.sha256((tmp / C_SOURCE).read_bytes()).hexdigest()
-        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         (tmp / DERIVATION).write_text(derivation_markdown(sections))
+        manifest["file_sha256"] = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+                                   for p in sorted(tmp.iterdir())}  # every file but the manifest
+        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _swap(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

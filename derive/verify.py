@@ -14,6 +14,7 @@ not reproduce its SymPy expression numerically.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -124,9 +125,14 @@ def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list
     names = sorted(f.name for s in sections for f in s.functions)
     if sorted(manifest.get("functions", {})) != names:
         reasons.append("the set of functions differs from the current derivation")
-    for name, entry in manifest.get("functions", {}).items():
-        if not (Path(generated) / entry["files"]["casadi"]).exists():
-            reasons.append(f"{entry['files']['casadi']} is missing")
+    for name, digest in manifest.get("file_sha256", {}).items():
+        path = Path(generated) / name
+        if not path.exists():
+            reasons.append(f"{name} is missing")
+        elif hashlib.sha256(path.read_bytes()).hexdigest() != digest:
+            reasons.append(f"{name} was modified after `make derive` wrote it")
+    if "file_sha256" not in manifest:
+        reasons.append("the manifest lists no file checksums")
     return reasons
 
 

@@ -32,6 +32,17 @@ def test_changed_source_is_detected(all_sections, tmp_path):
     assert verify.exit_code(all_sections, gen, out=lambda *_: None) == verify.EXIT_STALE
 
 
+def test_hand_edited_generated_file_is_detected(all_sections, tmp_path):
+    gen = tmp_path / "generated"
+    shutil.copytree(emit.GENERATED, gen)
+    with open(gen / emit.C_SOURCE, "a") as f:
+        f.write("/* edited */\n")
+    (gen / "dm_terms.casadi").unlink()
+    reasons = verify.staleness(all_sections, gen)
+    assert f"{emit.C_SOURCE} was modified after `make derive` wrote it" in reasons
+    assert "dm_terms.casadi is missing" in reasons
+
+
 def test_missing_manifest_is_stale(all_sections, tmp_path):
     assert verify.staleness(all_sections, tmp_path) != []
 
