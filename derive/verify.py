@@ -78,9 +78,14 @@ def format_table(sections: list[Section]) -> str:
 
 def derivation_markdown(sections: list[Section]) -> str:
     """generated/DERIVATION.md: formulas in LaTeX, notes, verification table, functions."""
+    statuses = [c.status for s in sections for c in s.checks]
     out = ["# Derivation", "",
-           "Written by `make derive` from derive/ (SymPy); do not edit. Every formula below is "
-           "derived; the paper's printed versions are used only in the verification tables.", ""]
+           f"Written by `make derive` from derive/ (SymPy {sp.__version__}); do not edit. Every "
+           "formula below is derived; the paper's printed versions are used only in the "
+           "verification tables.", "",
+           f"Verification: {statuses.count(MATCH)} items match the paper, "
+           f"{statuses.count(DIFFERS)} differ, {statuses.count(DERIVED)} are derived where the "
+           "paper's copy is not legible.", ""]
     for s in sections:
         out += [f"## {s.title}", ""]
         for label, expr in s.formulas:
@@ -150,6 +155,7 @@ def exit_code(sections: list[Section], generated: Path = emit.GENERATED, out=pri
         code |= EXIT_STALE
     else:
         out("generated/ is current.")
+    out(f"exit code {code} (0 ok, 1 an item differs from the paper, 2 generated/ stale, 3 both)")
     return code
 
 
