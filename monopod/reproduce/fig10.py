@@ -70,7 +70,7 @@ def run(out_dir: Path) -> FigureResult:
                   f"k_x = {RAIBERT_KX} s chosen on the SM (Fig. 2), τ_s = "
                   f"{RAIBERT_STANCE_TORQUE_DM} Nm energy-neutral for the DM on stiff ground at "
                   "(0.33 m, 0.8 m/s) (controllers/raibert.py). Fall = body below 0.5 L or "
-                  "|γ| > 60°."),
+                  "leg angle beyond ±60°."),
         ReportRow("(same claim, Raibert with the SM's torque)", line("raibert_sm_torque"),
                   f"τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm compensates the SM's losses only; the "
                   "DM (hip damping, leg mass, ground losses) runs out of energy."),

@@ -27,10 +27,11 @@ def run(out_dir: Path) -> FigureResult:
         for ax in row:
             ax.set_title(f"x-MP-II, {VARIANTS[name]}", fontsize=10)
             for t0, seg in zip(mine[0].study.start_times(), mine[0].study.segments):
-                ax.text(t0 + 0.1, 0.99, seg.key.replace("_", " "), fontsize=7, va="top",
+                ax.text(t0 + 0.1, 0.99, f"{seg.terrain.name.split(',')[0]}\n{seg.h_des} m\n"
+                        f"{seg.xdot_des} m/s", fontsize=7, va="top",
                         transform=ax.get_xaxis_transform())
-        row[0].set_ylim(0.27, 0.37)
-        row[1].set_ylim(0.3, 1.3)
+        row[0].set_ylim(0.27, 0.38)
+        row[1].set_ylim(0.3, 1.35)
     fig.suptitle("Fig. 12: x-MP-II on deforming terrains, a(i) = max λ − 1, β = 1 "
                  "(set points dashed, terrain/set-point changes at the grey lines)")
     plotting._save(fig, out_dir / "fig12.png")
@@ -39,6 +40,7 @@ def run(out_dir: Path) -> FigureResult:
         r = runs[(name, lam)]
         out = {seg: summary_entry(e) for seg, e in errors[(name, lam)].items()}
         out["simulator_error"], out["fell_at_s"] = r.error, r.fell_at
+        out["saturated_programs"], out["programs"] = _saturated(r), len(r.controller.steps)
         return out
 
     summary = {f"max_lambda_{lam:g}": case("xmp2", lam) for lam in FIG12_MAX_LAMBDAS}
@@ -49,13 +51,28 @@ def run(out_dir: Path) -> FigureResult:
         for lam in FIG12_MAX_LAMBDAS:
             errs = errors[(name, lam)]
             ok = all(e["accepted"] for e in errs.values())
-            err = runs[(name, lam)].error
+            r = runs[(name, lam)]
+            err = r.error
             rows.append(ReportRow(
                 f"max λ = {lam:g}: x-MP-II follows the set points and adapts to terrain changes"
                 + ("" if name == "xmp2" else " (full energies (43), (44))"),
                 "; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items())
                 + (f"; simulator stopped: {err}" if err else ""),
-                f"acceptance ({ACCEPTANCE}): {'met' if ok else 'NOT met'}"))
+                f"acceptance ({ACCEPTANCE}): {'met' if ok else 'NOT met'}; the energy "
+                f"balance asked for more than τ_max in {_saturated(r)} of "
+                f"{len(r.controller.steps)} programs"))
     return FigureResult("fig12", summary, rows, figures=["fig12.png"],
                         discussion="Schedule (open point 5): schedules.fig12_study; segments "
-                                   "alternate set-point and terrain changes, 4 s each.")
+                                   "alternate set-point and terrain changes, 4 s each. Where "
+                                   "x-MP-II falls at max λ = 3, its stance torque is saturated "
+                                   "at τ_max gait after gait: the deforming ground takes ≈ 0.6 J "
+                                   "per stance (0.13 J on stiff ground), (47) asks for 1.3–2.4 J, "
+                                   "τ_max over the stance sweep gives ≈ 0.8 J, so the speed "
+                                   "decays; the 1.0 m/s, 0.34 m set point is our choice and is "
+                                   "beyond the actuator on that ground.")
+
+
+def _saturated(run) -> int:
+    """Programs whose unsaturated stance torque (50) exceeded τ_max."""
+    tau_max = run.controller.robot.tau_max
+    return sum(abs(s.tau_unsaturated) > tau_max for s in run.controller.steps)

@@ -49,10 +49,10 @@ def run(out_dir: Path) -> FigureResult:
     grows = all(a is not None and b is not None and b > a for a, b in zip(means, means[1:]))
     summary = {"max_abs_torque_Nm": max_abs, "tau_max_Nm": tau_max, "segments": per_segment}
     rows = [
-        ReportRow("the torque never violates |τ| ≤ τ_max", f"max |τ| = {max_abs:.3f} Nm "
+        ReportRow("the torque never violates −τ_max ≤ τ ≤ τ_max", f"max abs(τ) = {max_abs:.3f} Nm "
                   f"(τ_max = {tau_max} Nm)", ""),
         ReportRow("the stance torque grows as the ground softens",
-                  "mean |τ_s| over each segment's second half: "
+                  "mean abs(τ_s) over each segment's second half: "
                   + ", ".join(f"{k} {v['mean_abs_stance_torque_Nm']:.3f} Nm"
                               if v["mean_abs_stance_torque_Nm"] is not None else f"{k} -"
                               for k, v in per_segment.items()),
