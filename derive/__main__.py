@@ -17,13 +17,20 @@ def _ensure_fixed_hash_seed() -> None:
 
 
 def main(argv: list[str]) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m derive",
+        description="Derive the monopod models with SymPy and write generated/ (only if every "
+                    "check passes); `verify` re-derives in memory and prints the verification table.")
+    parser.add_argument("command", nargs="?", choices=["verify"],
+                        help="verify: exit 0 ok, 1 an item differs from the paper, 2 generated/ stale, 3 both")
+    args = parser.parse_args(argv)
+
     from derive import emit, verify
 
-    if argv == ["verify"]:
+    if args.command == "verify":
         return verify.main()
-    if argv:
-        print("usage: python -m derive [verify]", file=sys.stderr)
-        return 64
     start = time.perf_counter()
     sections = emit.derive_sections()
     manifest = emit.write(sections)
