@@ -29,20 +29,37 @@ def run(out_dir: Path) -> FigureResult:
                 and np.isfinite(g.t_lo))
     sel = (res.t >= gait.t_start) & (res.t <= gait.t_lo)
 
-    fig, axes = plotting.plt.subplots(1, 2, figsize=(12, 4))
-    axes[0].plot(res.t, res.tau, lw=0.6)
-    for t0 in FIG10.start_times()[1:]:
-        axes[0].axvline(t0, color="0.6", lw=0.8)
-    axes[1].plot(res.t[sel] - gait.t_start, res.tau[sel], lw=1)
-    axes[1].axvline(gait.t_td - gait.t_start, color="0.6", lw=0.8)
+    fig, axes = plotting.plt.subplots(1, 2, figsize=(13, 4.5))
+    axes[0].plot(res.t, res.tau, lw=0.5)
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+        if t0 > 0:
+            axes[0].axvline(t0, color="0.4", lw=1)
+        axes[0].text(t0 + 0.1, 0.99, f"{seg.key}, h_des {seg.h_des} m", fontsize=8, va="top",
+                     transform=axes[0].get_xaxis_transform(),
+                     bbox=dict(fc="white", ec="none", alpha=0.8))
+    tt = res.t[sel] - gait.t_start
+    axes[1].plot(tt, res.tau[sel], lw=1.2)
+    t_td, t_lo = gait.t_td - gait.t_start, gait.t_lo - gait.t_start
+    axes[1].axvline(t_td, color="0.4", lw=1)
+    axes[1].text(t_td, 0.5, " touchdown", fontsize=8, transform=axes[1].get_xaxis_transform())
+    axes[1].text(0.01, 0.5, "flight: PD (5)\ntowards γ_td", fontsize=8,
+                 transform=axes[1].get_xaxis_transform())
+    axes[1].annotate("slip compensation −τ_max", (t_td + 0.002, -tau_max), (t_td - 0.08, -3.3),
+                     fontsize=8, arrowprops=dict(arrowstyle="->", lw=0.8))
+    tau_s = float(res.tau[sel][-2])
+    axes[1].text(t_lo, tau_s + 0.3, f"stance τ_s = {tau_s:.2f} Nm ", fontsize=8, ha="right")
     for ax in axes:
-        ax.axhline(tau_max, color="r", ls=":", lw=0.8)
+        ax.axhline(tau_max, color="r", ls=":", lw=0.8, label="±τ_max")
         ax.axhline(-tau_max, color="r", ls=":", lw=0.8)
         ax.set_ylabel("hip torque τ (Nm)")
+        ax.set_ylim(-1.25 * tau_max, 1.25 * tau_max)
         ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="lower right")
     axes[0].set_xlabel("time (s)")
-    axes[1].set_xlabel("time in one gait (s)")
-    fig.suptitle("Fig. 13: x-MP-II torque over the Fig. 10 run and in one gait")
+    axes[1].set_xlabel(f"time since the liftoff that starts gait {gait.index} (s)")
+    axes[0].set_title("over the Fig. 10 run (stiff → moderate → soft)", fontsize=10)
+    axes[1].set_title("one gait on stiff ground", fontsize=10)
+    fig.suptitle("Fig. 13: x-MP-II (Table 2) hip torque")
     plotting._save(fig, out_dir / "fig13.png")
 
     means = [per_segment[k]["mean_abs_stance_torque_Nm"] for k in ("stiff", "moderate", "soft")]
