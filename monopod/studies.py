@@ -214,25 +214,27 @@ DEMO_DURATION = 4.0            # s per terrain
 
 def demo(plot_path: Path) -> list[ClosedLoopRun]:
     """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
-    start) to (0.33 m, 0.8 m/s); prints a table and saves a figure."""
+    start) to (0.33 m, 0.8 m/s), per Table 2 (energies (45), (46)) and with the full
+    energies (43), (44); prints a table and saves a figure of the Table-2 runs."""
     from monopod import plotting
 
     h_des, xdot_des = DEMO_SET_POINTS
-    runs = [closed_loop("xmp2", TABLE3_TERRAINS[name], h_des=h_des, xdot_des=xdot_des,
+    runs = [closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,
                         h0=0.32, xdot0=1.0, duration=DEMO_DURATION)
-            for name in ("stiff", "moderate", "soft")]
+            for name in ("xmp2", "xmp2_full") for terrain in ("stiff", "moderate", "soft")]
     print(f"x-MP-II, Table 4 robot, h0 = 0.32 m, xdot0 = 1.0 m/s -> h_des = {h_des} m, "
-          f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain")
-    print(f"{'terrain':>9} {'gaits':>5} {'apex err mm':>11} {'speed err m/s':>13} "
-          f"{'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
+          f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain "
+          "(xmp2: Table 2; xmp2_full: full energies (43), (44))")
+    print(f"{'controller':>10} {'terrain':>9} {'gaits':>5} {'apex err mm':>11} "
+          f"{'speed err m/s':>13} {'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
     for run in runs:
         e = next(iter(segment_errors(run).values()))
         apex = "-" if e["apex_error_m"] is None else f"{1e3 * e['apex_error_m']:.2f}"
         speed = "-" if e["speed_error_mps"] is None else f"{e['speed_error_mps']:.4f}"
         settle = "-" if e["settle_gaits"] is None else str(e["settle_gaits"])
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
-        print(f"{run.study.segments[0].key:>9} {e['gaits']:>5} {apex:>11} {speed:>13} "
-              f"{settle:>6} {tau:11.2f} {str(run.fell):>5}")
-    plotting.plot_demo(runs, plot_path)
+        print(f"{run.controller_name:>10} {run.study.segments[0].key:>9} {e['gaits']:>5} "
+              f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {str(run.fell):>5}")
+    plotting.plot_demo(runs[:3], plot_path)
     print(f"figure: {plot_path}")
     return runs
