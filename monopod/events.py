@@ -37,7 +37,7 @@ class ScaledDAE:
     """A semi-explicit DAE  ẋ = f(x, z, p), 0 = g(x, z, p), quadratures q̇ = h(x, z, p),
     in scaled time, with an output function for guards and recorded signals.
 
-    x, z, p: CasADi MX symbols (p excludes the duration T, prepended internally);
+    x, z, p: CasADi SX or MX symbols (p excludes the duration T, prepended internally);
     outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point.
     n_grid: number of output points per chunk (uniform in τ).
     """
@@ -50,8 +50,9 @@ class ScaledDAE:
         # IDAS assumes when calc_ic is off (init_xdot cannot change per call):
         #   x(τ) = x0 + τ T f0 + w(τ),  dw/dτ = T (f(x, z) − f0),  w(0) = 0,  f0 = f(x0, z0).
         nx = x.numel()
-        T, tau = ca.MX.sym("T"), ca.MX.sym("tau")
-        x0s, f0s, w = ca.MX.sym("x0", nx), ca.MX.sym("f0", nx), ca.MX.sym("w", nx)
+        sym = type(x).sym            # SX or MX, as the caller built the expressions
+        T, tau = sym("T"), sym("tau")
+        x0s, f0s, w = sym("x0", nx), sym("f0", nx), sym("w", nx)
         pT = ca.vertcat(T, p, x0s, f0s)
         ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x], [x0s + tau * T * f0s + w])
         dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s), "alg": alg_w,

@@ -189,8 +189,17 @@ def _check_program(p: TorqueProgram) -> None:
 # --- the generated functions -------------------------------------------------------------
 
 def _gen(name: str) -> ca.Function:
+    """A generated Function, compiled (casadi.external) when a compiler works."""
     from monopod import functions
     return functions.load(name)
+
+
+def _gen_sx(name: str) -> ca.Function:
+    """The serialized generated Function (an SXFunction): called on SX symbols, it inlines
+    into the integrators' expression graphs, which the SX virtual machine evaluates several
+    times faster than MX graphs calling external code."""
+    from monopod import functions
+    return functions.load_serialized(name)
 
 
 # Parameter vector of the DM integrators (after the duration T prepended by events.py).
@@ -214,10 +223,10 @@ class _DMStructures:
     plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid, max steps)."""
 
     def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int):
-        res_fn, vp_fn = _gen("dm_residual"), _gen("viscoplastic_force")
-        energy_fn, points_fn = _gen("dm_energy"), _gen("dm_points")
-        x = ca.MX.sym("x", 8)
-        p = ca.MX.sym("p", len(_P_NAMES))
+        res_fn, vp_fn = _gen_sx("dm_residual"), _gen_sx("viscoplastic_force")
+        energy_fn, points_fn = _gen_sx("dm_energy"), _gen_sx("dm_points")
+        x = ca.SX.sym("x", 8)
+        p = ca.SX.sym("p", len(_P_NAMES))
         P = {n: p[k] for n, k in _P.items()}
         q, qd = x[:4], x[4:]
         par = p[:8]
@@ -236,16 +245,16 @@ class _DMStructures:
         self.structures: dict[str, ev.ScaledDAE] = {}
         self.consistent: dict[str, ca.Function] = {}
         for kind in ("free", "slip", "stick"):
-            qdd = ca.MX.sym("qddot", 4)
+            qdd = ca.SX.sym("qddot", 4)
             if kind == "free":
-                z, F_g, F_t = qdd, ca.MX(0), ca.MX(0)
+                z, F_g, F_t = qdd, ca.SX(0), ca.SX(0)
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
             elif kind == "slip":
                 z, F_g = qdd, F_contact
                 F_t = -P["s"] * P["mu_c"] * F_g  # Eq. (23), slip
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
             else:
-                F_t = ca.MX.sym("F_t")
+                F_t = ca.SX.sym("F_t")
                 z, F_g = ca.vertcat(qdd, F_t), F_contact
                 alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
             ode = ca.vertcat(qd, qdd)

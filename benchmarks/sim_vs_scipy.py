@@ -1,0 +1,234 @@
+"""Benchmark (issue 3, item 8): 3 s of DM hopping, our IDAS simulator vs scipy Radau.
+
+Same model, controller and tolerances on both sides: the Detailed Model on the soft and
+the stiff Table-3 grounds (Hunt–Crossley there: a = 0), the fixed flight PD (5) to a
+constant γ_td and a constant stance torque (PROGRAMS), static + Coulomb friction with
+the stick constraint ẍ_ft = 0, rtol 1e-6. The baseline is what one writes first:
+`scipy.integrate.solve_ivp(method="Radau")` on a numpy right-hand side (H, V of (A.1)-(A.2)
+in numpy, checked against the generated dm_terms below), terminal events, one restart per
+phase. Prints wall times, steps, the worst event-time disagreement and, on the last line,
+the speed-up ratio (baseline time / ours). Run: `python -m benchmarks.sim_vs_scipy`.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+DURATION = 3.0
+# fixed programs that keep hopping for 3 s without falling (a fixed controller is not stable
+# for long; these were picked by trying a few values)
+PROGRAMS = {"soft": (0.09, -1.0), "stiff": (0.07, -1.0)}  # γ_td (rad), τ_s (Nm)
+H0, XDOT0 = 0.35, 0.5
+RTOL, ATOL = 1e-6, 1e-9
+V_STICK = 1e-4
+KINDS = ("touchdown", "foot_off", "apex", "slip_to_stick", "stick_to_slip")
+
+
+# --- the baseline model in numpy (Appendix A) ------------------------------------------------
+
+def terms(q, qd, p):
+    """H(q), V(q, q̇) of (A.1)-(A.2); p = [M, m_l, I_l, L, k, b_l, b_h, g]."""
+    M, m_l, I_l, L, k, b_l, b_h, g = p
+    l, gam = q[0], q[1]
+    ld, gd = qd[0], qd[1]
+    Ma, Mb = M + m_l / 4, M + m_l / 2
+    s, c = math.sin(gam), math.cos(gam)
+    H = np.array([[Ma, 0.0, -Mb * s, Mb * c],
+                  [0.0, Ma * l * l + I_l, -Mb * l * c, -Mb * l * s],
+                  [-Mb * s, -Mb * l * c, M + m_l, 0.0],
+                  [Mb * c, -Mb * l * s, 0.0, M + m_l]])
+    V = np.array([b_l * ld - k * (L - l) + Mb * g * c - Ma * l * gd * gd,
+                  b_h * gd - Mb * g * l * s + 2 * Ma * l * ld * gd,
+                  Mb * l * gd * gd * s - 2 * Mb * ld * gd * c,
+                  (M + m_l) * g - Mb * l * gd * gd * c - 2 * Mb * ld * gd * s])
+    return H, V
+
+
+class Baseline:
+    """Hybrid DM with solve_ivp Radau, one integration per phase, terminal events."""
+
+    def __init__(self, robot, terrain):
+        self.gamma_td, self.stance_torque = PROGRAMS[terrain.name]
+        self.p = robot.vector()
+        self.tau_max = robot.tau_max
+        self.kg, self.bg, self.n = terrain.k_g, terrain.b_g, terrain.n
+        self.mu_s, self.mu_c = terrain.mu_s, terrain.mu_c
+        self.steps = 0
+        self.events: dict[str, list[float]] = {k: [] for k in KINDS}
+
+    def torque(self, x, pd):
+        if pd:
+            tau = 150.0 * (self.gamma_td - x[1]) - 2.4 * x[5]    # (5)
+        else:
+            tau = self.stance_torque
+        return min(max(tau, -self.tau_max), self.tau_max)
+
+    def force(self, x):
+        pen = -x[3]
+        return (self.kg + self.bg * -x[7]) * max(pen, 0.0) ** self.n if pen > 0 else 0.0
+
+    def accel(self, x, mode, pd, s):
+        """(q̈, F_g, F_t) in mode 'flight' | 'slip' | 'stick'."""
+        q, qd = x[:4], x[4:]
+        H, V = terms(q, qd, self.p)
+        tau = self.torque(x, pd)
+        if mode == "flight":
+            return np.linalg.solve(H, np.array([0, tau, 0, 0]) - V), 0.0, 0.0
+        Fg = self.force(x)
+        if mode == "slip":
+            Ft = -s * self.mu_c * Fg
+            return np.linalg.solve(H, np.array([0, tau, Ft, Fg]) - V), Fg, Ft
+        A = np.zeros((5, 5))
+        A[:4, :4] = H
+        A[2, 4] = -1.0
+        A[4, 2] = 1.0
+        sol = np.linalg.solve(A, np.r_[np.array([0, tau, 0, Fg]) - V, 0.0])
+        return sol[:4], Fg, sol[4]
+
+    def run(self, x0):
+        t, x = 0.0, np.array(x0, float)
+        mode, pd, s = "flight", True, 1.0
+        while t < DURATION - 1e-12:
+            m, p_, s_ = mode, pd, s
+
+            def rhs(_t, y):
+                return np.r_[y[4:], self.accel(y, m, p_, s_)[0]]
+
+            evs = self.guards(m, s_, p_)
+            sol = solve_ivp(rhs, (t, DURATION), x, method="Radau", rtol=RTOL, atol=ATOL,
+                            events=[e for _, e in evs])
+            self.steps += len(sol.t) - 1
+            if sol.status == -1:
+                raise RuntimeError(sol.message)
+            # apex does not change the mode: recorded, not terminal (and not at the start)
+            self.events["apex"] += [te for te in sol.t_events[-1] if te > t] if m == "flight" else []
+            hit = [(te[0], k, ye[0]) for (k, _), te, ye in zip(evs, sol.t_events, sol.y_events)
+                   if len(te) and k != "apex"]
+            if not hit:
+                break
+            t, kind, x = min(hit, key=lambda h: h[0])
+            x = np.array(x)
+            if kind == "touchdown":
+                self.events["touchdown"].append(t)
+                pd = False
+                v = x[6]
+                mode, s = ("slip", math.copysign(1.0, v)) if abs(v) >= V_STICK else ("stick", 1.0)
+                if mode == "stick":
+                    mode, s = self.check_stick(x, pd, s)
+            elif kind in ("stick", "rev"):
+                self.events["slip_to_stick"].append(t)
+                H, _ = terms(x[:4], x[4:], self.p)
+                w = np.linalg.solve(H, np.eye(4)[2])
+                x[4:] = x[4:] + w * (-x[6] / w[2])
+                x[6] = 0.0
+                mode, s = self.check_stick(x, pd, s)
+            elif kind in ("cone_p", "cone_m"):
+                self.events["stick_to_slip"].append(t)
+                mode, s = "slip", (1.0 if kind == "cone_m" else -1.0)
+            elif kind == "foot_off":
+                self.events["foot_off"].append(t)
+                body_vy = x[7] + x[4] * math.cos(x[1]) - x[0] * x[5] * math.sin(x[1])  # (25)
+                mode = "flight"
+                pd = body_vy > 0.0 or pd
+        return self.events
+
+    def check_stick(self, x, pd, s):
+        _, Fg, Ft = self.accel(x, "stick", pd, s)
+        if abs(Ft) > self.mu_s * Fg:
+            return "slip", -math.copysign(1.0, Ft)
+        return "stick", s
+
+    def guards(self, mode, s, pd):
+        """(kind, terminal event function) pairs; each event is a fall through zero."""
+        def ev(f, terminal=True):
+            f.terminal, f.direction = terminal, -1
+            return f
+        body_vy = lambda y: y[7] + y[4] * math.cos(y[1]) - y[0] * y[5] * math.sin(y[1])
+        if mode == "flight":
+            return [("touchdown", ev(lambda t, y: y[3])),
+                    ("apex", ev(lambda t, y: body_vy(y), terminal=False))]
+        out = [("foot_off", ev(lambda t, y: -y[3]))]
+        if mode == "slip":
+            out += [("stick", ev(lambda t, y: s * y[6] - V_STICK)),
+                    ("rev", ev(lambda t, y: s * y[6] + V_STICK))]
+        else:
+            def cone(sign):
+                def f(t, y):
+                    _, Fg, Ft = self.accel(y, "stick", pd, s)
+                    return self.mu_s * Fg - sign * Ft
+                return f
+            out += [("cone_p", ev(cone(1.0))), ("cone_m", ev(cone(-1.0)))]
+        return out + [("apex", ev(lambda t, y: 1.0, terminal=False))]
+
+
+# --- the benchmark ------------------------------------------------------------------------
+
+def _check_terms(robot) -> float:
+    """Largest difference between the numpy H, V and the generated dm_terms."""
+    from monopod import functions
+    fn = functions.load("dm_terms")
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(20):
+        q = np.r_[rng.uniform(0.2, 0.3), rng.uniform(-0.5, 0.5), rng.normal(size=2)]
+        qd = rng.normal(size=4)
+        H, V = fn(q, qd, robot.vector())
+        Hn, Vn = terms(q, qd, robot.vector())
+        worst = max(worst, np.abs(np.array(H) - Hn).max(), np.abs(np.array(V).ravel() - Vn).max())
+    return worst
+
+
+def ours(robot, terrain):
+    from monopod import simulate as S
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import FixedPDController
+    opt = S.SimOptions(rtol=RTOL, atol=ATOL)
+    ini = S.flight_state(robot, H0, XDOT0)
+    gamma_td, stance_torque = PROGRAMS[terrain.name]
+    ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
+    started = time.perf_counter()
+    S._dm_structures(opt)           # integrators are built once per session, then reused
+    build = time.perf_counter() - started
+    started = time.perf_counter()
+    r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
+    wall = time.perf_counter() - started
+    return r, wall, build
+
+
+def main() -> None:
+    from monopod import simulate as S
+    from monopod.params import SOFT, STIFF, TABLE4_ROBOT
+    robot = TABLE4_ROBOT
+    print(f"numpy H, V vs generated dm_terms: max difference {_check_terms(robot):.1e}")
+    total_ours = total_base = 0.0
+    worst_all = 0.0
+    for terrain in (SOFT, STIFF):
+        r, wall, build = ours(robot, terrain)
+        ini = S.flight_state(robot, H0, XDOT0)
+        base = Baseline(robot, terrain)
+        started = time.perf_counter()
+        ev_base = base.run(np.r_[ini.q, ini.qdot])
+        wall_base = time.perf_counter() - started
+        worst, counts = 0.0, []
+        for kind in KINDS:
+            a, b = r.event_times(kind), np.array(ev_base[kind])
+            n = min(len(a), len(b))
+            counts.append(f"{kind} {len(a)}/{len(b)}")
+            if n:
+                worst = max(worst, float(np.abs(a[:n] - b[:n]).max()))
+        worst_all = max(worst_all, worst)
+        total_ours += wall
+        total_base += wall_base
+        print(f"{terrain.name:6s} ours: {wall:.3f} s ({r.stats['integrator_steps']} IDAS steps, "
+              f"{r.stats['integrator_calls']} integrator calls; build {build:.3f} s once) | "
+              f"scipy Radau: {wall_base:.3f} s ({base.steps} steps) | worst event-time "
+              f"difference {worst:.2e} s | events ours/scipy: {', '.join(counts)}")
+    print(f"worst event-time disagreement: {worst_all:.2e} s (target 1e-5 s)")
+    print(f"speed-up (scipy Radau / ours, soft + stiff): {total_base / total_ours:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
