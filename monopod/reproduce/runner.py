@@ -74,6 +74,11 @@ def run(keys: list[str] | None = None, out_dir: Path = REPRODUCTION_DIR) -> list
     return results
 
 
+def _cell(text: str) -> str:
+    """A Markdown table cell: pipes escaped, line breaks as <br>."""
+    return str(text).replace("|", "\\|").replace("\n", "<br>")
+
+
 def write_report(out_dir: Path) -> None:
     """Render REPORT.md from every rows/<key>.json present, in FIGURES order."""
     lines = ["# Reproduction report", "",
@@ -87,7 +92,8 @@ def write_report(out_dir: Path) -> None:
         lines += [f"## {key}", ""]
         lines += [f"![{key}]({name})" for name in data.get("figures", [])]
         lines += ["", "| paper's claim | ours | comment |", "|---|---|---|"]
-        lines += [f"| {r['claim']} | {r['ours']} | {r['comment']} |" for r in data["rows"]]
+        lines += ["| " + " | ".join(_cell(r[c]) for c in ("claim", "ours", "comment")) + " |"
+                  for r in data["rows"]]
         if data.get("discussion"):
             lines += ["", data["discussion"]]
         lines.append("")
