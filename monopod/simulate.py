@@ -1,7 +1,7 @@
 """Hybrid simulation of the monopod on generated CasADi functions and IDAS (issue 3).
 
-Public entry points
--------------------
+Public entry points (all SI units)
+----------------------------------
 simulate(robot, terrain, controller, initial, duration, targets, options=None) -> SimResult
     robot: params.DetailedModelParams (the DM path) or params.SimpleModelParams (the SM
     path); terrain: params.Terrain, terrain.TerrainSchedule or a list of (t_start, Terrain);
@@ -13,6 +13,23 @@ simulate(robot, terrain, controller, initial, duration, targets, options=None) -
     result) when the integrator fails or a contact chatters, ValueError on bad input.
 flight_state(robot, body_height, forward_speed, gamma=0.0, vertical_speed=0.0)
     A flight state with the leg at free length L and the body at (0, body_height).
+simulate_drop(mass, height, terrain, duration, options=None, velocity=0.0,
+              max_liftoffs=1, g=9.81, upper=None) -> DropResult
+    A point mass (Fig. 4) or, with upper=UpperBody(mass, k, b, L), the two-body system of
+    Fig. 5 dropped vertically onto compliant ground (Figs. 4, 6, 7).
+
+SimResult (monopod.results): t, q, qdot, qddot (N, 4), body_pos, body_vel (N, 2), tau,
+F_g, F_t (N,), mode (codes of results.MODES), energy (N, 5) cumulative books
+(results.BOOKS), mechanical_energy, events (Event: t, kind, q, qdot, info), gaits
+(GaitSummary per completed gait), status ('complete', 'fell at …', 'error: …'), stats;
+save/load .npz, to_csv. The controller sees StanceMeasurement (controllers/base.py) at
+every foot-off, filled exactly as documented there.
+
+Implementation: the DM integrators are built once per (rtol, atol, n_grid, max_num_steps)
+and cached for the session; their expressions inline the serialized generated SX
+Functions (monopod.functions.load_serialized), ~1.4× faster under IDAS than MX graphs
+calling the compiled library; the other paths and all numeric helpers use
+monopod.functions.load (compiled C via casadi.external).
 
 The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     x = [q, q̇] (differential), z = q̈ (algebraic), 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g)
@@ -463,6 +480,9 @@ class _DMRun:
 
     def add_event(self, kind: str, y=None, **info) -> None:
         self.events.append(Event(self.t, kind, self.x[:4].copy(), self.x[4:8].copy(), info))
+        if len(self.events) > 100 * self.opt.max_events_per_stance:
+            raise _Chatter(f"more than {100 * self.opt.max_events_per_stance} events in the "
+                           "run (100 × SimOptions.max_events_per_stance)")
         if self.in_stance or self.contact is not None:
             self.stance_events += 1
             if self.stance_events > self.opt.max_events_per_stance:
