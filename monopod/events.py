@@ -33,6 +33,32 @@ DEFAULT_IDAS_OPTIONS = {
 }
 
 
+class FastCall:
+    """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
+    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs not given are zero; outputs
+    are the first `n_out` (dense) results, shaped as CasADi reports them."""
+
+    def __init__(self, fn: ca.Function, n_out: int):
+        self.buf, self.trigger = fn.buffer()
+        self.n_in = fn.n_in()
+        shapes = [fn.size_out(j) for j in range(n_out)]
+        if not all(fn.sparsity_out(j).is_dense() for j in range(n_out)):
+            raise ValueError(f"{fn.name()}: FastCall needs dense outputs")
+        # CasADi is column-major: an (r, c) output is a C-ordered (c, r) array, transposed
+        self.out = [np.zeros((c, r)) for r, c in shapes]
+        for j, o in enumerate(self.out):
+            self.buf.set_res(j, memoryview(o))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        keep = [np.ascontiguousarray(a, dtype=float) for a in args]
+        for i, a in enumerate(keep):
+            self.buf.set_arg(i, memoryview(a))
+        self.trigger()
+        if self.buf.ret() != 0:
+            raise RuntimeError("evaluation failed")
+        return [o.T.copy() for o in self.out]
+
+
 class ScaledDAE:
     """A semi-explicit DAE  ẋ = f(x, z, p), 0 = g(x, z, p), quadratures q̇ = h(x, z, p),
     in scaled time, with an output function for guards and recorded signals.
@@ -57,7 +83,7 @@ class ScaledDAE:
         ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x], [x0s + tau * T * f0s + w])
         dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s), "alg": alg_w,
                "quad": T * quad_w}
-        self._f = ca.Function(f"{name}_f", [x, z, p], [ode])
+        self._f = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
         self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
         opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
         opts.update(extra_options or {})
@@ -77,29 +103,38 @@ class ScaledDAE:
         self.output_names = list(outputs)
         self.rates = {self.output_names.index(g): self.output_names.index(f"rate_{g}")
                       for g in rates}
-        out = ca.vertcat(*outputs.values())
+        out = ca.densify(ca.vertcat(*outputs.values()))
         self._out = ca.Function(f"{name}_out", [x, z, p], [out])
         self._out_grid = self._out.map(n_grid)
+        self._fast = {"grid": FastCall(self._grid, 3), "shot": FastCall(self._shot, 3),
+                      "f": FastCall(self._f, 1), "out": FastCall(self._out, 1),
+                      "out_grid": FastCall(self._out_grid, 1)}
         self.n_calls = 0
         self.n_steps = 0
 
     def index(self, name: str) -> int:
         return self.output_names.index(name)
 
-    def _call(self, integ: ca.Function, tau: np.ndarray, x0, z0, p, T: float):
+    def _call(self, which: str, tau: np.ndarray, x0, z0, p, T: float):
         x0 = np.asarray(x0, float).ravel()
-        f0 = np.array(self._f(x0, z0, p)).ravel()
-        res = integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
+        f0 = self._fast["f"](x0, z0, p)[0].ravel()
+        integ = self._grid if which == "grid" else self._shot
+        try:
+            W, Z, Q = self._fast[which](np.zeros(self.nx), z0,
+                                        np.concatenate(([T], p, x0, f0)))
+        except RuntimeError:
+            # repeat through the ordinary call, which raises CasADi's full IDAS message
+            integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
+            raise
         self.n_calls += 1
-        self.n_steps += int(integ.stats()["nsteps"])
-        X = np.array(res["xf"]) + x0[:, None] + np.outer(f0, tau * T)
-        return X, np.array(res["zf"]), np.array(res["qf"])
+        self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
+        return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
         """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N), Y (no, N))
         with quadratures Q counted from the chunk start and outputs Y on the grid."""
-        X, Z, Q = self._call(self._grid, self.tau_grid, x0, z0, p, T)
-        Y = np.array(self._out_grid(X, Z, np.tile(np.reshape(p, (-1, 1)), (1, self.n_grid))))
+        X, Z, Q = self._call("grid", self.tau_grid, x0, z0, p, T)
+        Y = self._fast["out_grid"](X.T, Z.T, np.tile(p, self.n_grid))[0]
         return self.tau_grid * T, X, Z, Q, Y
 
     def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
@@ -107,12 +142,12 @@ class ScaledDAE:
         if T <= 0.0:
             return (np.array(x0, float).ravel(), np.array(z0, float).ravel(),
                     np.zeros(self.nq), self.outputs(x0, z0, p))
-        X, Z, Q = self._call(self._shot, np.ones(1), x0, z0, p, T)
+        X, Z, Q = self._call("shot", np.ones(1), x0, z0, p, T)
         x, z, q = X[:, -1], Z[:, -1], Q[:, -1]
         return x, z, q, self.outputs(x, z, p)
 
     def outputs(self, x, z, p) -> np.ndarray:
-        return np.array(self._out(x, z, p)).ravel()
+        return self._fast["out"](x, z, p)[0].ravel()
 
 
 @dataclass
