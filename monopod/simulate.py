@@ -302,7 +302,8 @@ class _DMStructures:
                                                  extra_options={"max_num_steps": max_num_steps})
             # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
             J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
-            self.consistent[kind] = ca.Function(f"z_{kind}", [x, p], [-ca.solve(J, r0)])
+            self.consistent[kind] = ev.FastCall(
+                ca.Function(f"z_{kind}", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
         self.terms = _gen("dm_terms")
 
 
@@ -343,24 +344,26 @@ class _Contact:
 
 @dataclass
 class _Recorder:
-    t: list = field(default_factory=list)
-    x: list = field(default_factory=list)
-    z: list = field(default_factory=list)
-    y: list = field(default_factory=list)
-    Q: list = field(default_factory=list)
-    mode: list = field(default_factory=list)
+    """Samples, stored as blocks (one per integrator call or event) and joined at the end."""
+
+    blocks: list = field(default_factory=list)
 
     def add(self, t, x, z, y, Q, mode):
-        self.t.append(t)
-        self.x.append(np.asarray(x, float)[:8])
-        self.z.append(np.asarray(z, float)[:4])
-        self.y.append(np.asarray(y, float))
-        self.Q.append(np.asarray(Q, float))
-        self.mode.append(mode)
+        self.blocks.append((np.array([t]), np.asarray(x, float)[None, :8],
+                            np.asarray(z, float)[None, :4], np.asarray(y, float)[None, :],
+                            np.asarray(Q, float)[None, :], np.array([mode])))
 
     def add_grid(self, t, X, Z, Y, Q, mode, upto):
-        for k in range(upto):
-            self.add(t[k], X[:, k], Z[:, k], Y[:, k], Q[:, k], mode)
+        if upto > 0:
+            self.blocks.append((t[:upto], X[:8, :upto].T, Z[:4, :upto].T, Y[:, :upto].T,
+                                Q[:, :upto].T, np.full(upto, mode)))
+
+    def arrays(self, n_y: int) -> tuple:
+        """(t (N,), x (N, 8), z (N, 4), y (N, n_y), Q (N, 5), mode (N,))."""
+        if not self.blocks:
+            return (np.zeros(0), np.zeros((0, 8)), np.zeros((0, 4)), np.zeros((0, n_y)),
+                    np.zeros((0, len(BOOKS))), np.zeros(0, int))
+        return tuple(np.concatenate([blk[i] for blk in self.blocks]) for i in range(6))
 
 
 class _DMRun:
@@ -376,6 +379,7 @@ class _DMRun:
         self.targets = _targets_fn(targets)
         self.duration = duration
         self.S = _dm_structures(opt)
+        self.counters0 = {k: (d.n_calls, d.n_steps) for k, d in self.S.structures.items()}
         self.residual_depth = _gen("residual_depth")
         self.t = 0.0
         self.x = np.array([*initial.q, *initial.qdot], float)
@@ -472,7 +476,7 @@ class _DMRun:
         return out
 
     def z_consistent(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        return np.array(self.S.consistent[self.structure()](x, p)).ravel()
+        return self.S.consistent[self.structure()](x, p)[0].ravel()
 
     # -- recording
     def energy(self, y) -> float:
@@ -541,8 +545,7 @@ class _DMRun:
             self.x, self.Q = X[:, -1].copy(), self.Q + Qg[:, -1]
             at_event = T == t_ev - self.t
             self.t = t_ev if at_event else self.t + T
-            for kk in range(dae.n_grid):
-                self.track(Y[:, kk])
+            self.track(Y)
             if at_event:
                 self.time_event(ev_kind)
             return
@@ -553,8 +556,7 @@ class _DMRun:
         else:
             t_a, x_a, z_a, Q_a, ya = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
                                       self.Q + Qg[:, k - 1], Y[:, k - 1])
-        for kk in range(k):
-            self.track(Y[:, kk])
+        self.track(Y[:, :k])
         guards = [int(j) for j in np.flatnonzero(active & (ya[_GUARD_IDX] > 0)
                                                  & (Y[_GUARD_IDX, k] <= 0))]
         found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
@@ -568,9 +570,10 @@ class _DMRun:
         self.guard_event(_DM_OUT[found.guard], found.y)
 
     def track(self, y) -> None:
-        """Running quantities between events: the lowest body height in a stance."""
-        if self.ctrl_td is not None:
-            self.y_body_min = min(self.y_body_min, float(y[_O["y_b"]]))
+        """Running quantities between events: the lowest body height in a stance.
+        y: outputs of one sample (n_out,) or of several (n_out, k)."""
+        if self.ctrl_td is not None and np.size(y[_O["y_b"]]):
+            self.y_body_min = min(self.y_body_min, float(np.min(y[_O["y_b"]])))
 
     # -- transitions
     def guard_event(self, g: str, y) -> None:
@@ -756,17 +759,15 @@ class _DMRun:
         self.rebounds = self.recompressions = 0
 
     def result(self, status: str = "complete") -> SimResult:
-        r = self.rec
-        Y = np.array(r.y).reshape(len(r.t), -1) if r.t else np.zeros((0, len(_DM_OUT)))
-        X = np.array(r.x).reshape(-1, 8)
-        n_steps = sum(s.n_steps for s in self.S.structures.values())
-        n_calls = sum(s.n_calls for s in self.S.structures.values())
+        n_out = len(self.S.structures["free"].output_names)
+        t, X, Zr, Y, Qr, mode = self.rec.arrays(n_out)
+        n_calls = sum(d.n_calls - self.counters0[k][0] for k, d in self.S.structures.items())
+        n_steps = sum(d.n_steps - self.counters0[k][1] for k, d in self.S.structures.items())
         return SimResult(
-            model="DM", t=np.array(r.t), q=X[:, :4], qdot=X[:, 4:],
-            qddot=np.array(r.z).reshape(-1, 4),
+            model="DM", t=t, q=X[:, :4], qdot=X[:, 4:], qddot=Zr,
             body_pos=Y[:, [_O["x_b"], _O["y_b"]]], body_vel=Y[:, [_O["xd_b"], _O["yd_b"]]],
             tau=Y[:, _O["tau"]], F_g=Y[:, _O["F_g"]], F_t=Y[:, _O["F_t"]],
-            mode=np.array(r.mode, dtype=int), energy=np.array(r.Q).reshape(-1, len(BOOKS)),
+            mode=mode.astype(int), energy=Qr,
             mechanical_energy=Y[:, _O["KE"]] + Y[:, _O["PE"]], events=self.events,
             gaits=self.gaits, status=status,
             stats={"wall_time_s": time.perf_counter() - self.started,
@@ -1039,17 +1040,14 @@ class _SMRun:
         self.gait_Q0 = now["Q"].copy()
 
     def result(self, status: str = "complete") -> SimResult:
-        r = self.rec
-        n = len(r.t)
-        O = {nm: k for k, nm in enumerate(_SM_OUT)}
-        Y = np.array(r.y).reshape(n, -1)
+        O = {nm: k for k, nm in enumerate(self.S["flight"].output_names)}
+        t, X, _, Y, Qr, mode = self.rec.arrays(len(O))
+        n = len(t)
         QQ = np.array(self.rec_q).reshape(n, 8)
-        X = np.array(r.x).reshape(n, 8)
         return SimResult(
-            model="SM", t=np.array(r.t), q=QQ[:, :4], qdot=QQ[:, 4:], qddot=np.zeros((n, 4)),
+            model="SM", t=t, q=QQ[:, :4], qdot=QQ[:, 4:], qddot=np.zeros((n, 4)),
             body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
-            F_t=Y[:, O["F_t"]], mode=np.array(r.mode, dtype=int),
-            energy=np.array(r.Q).reshape(n, len(BOOKS)),
+            F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Qr,
             mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.events,
             gaits=self.gaits, status=status,
             stats={"wall_time_s": time.perf_counter() - self.started})
