@@ -95,11 +95,18 @@ class ScaledDAE:
         # a shot spans at most one grid interval: a larger first step is safe
         self._shot = ca.integrator(f"{name}_shot", "idas", dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
-        # time derivatives of guards that depend on x only: d g/dt = ∂g/∂x · ẋ
+        # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż, with ż from the
+        # differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (index 1)
         rates = rates or {}
         outputs = dict(outputs)
+        zdot = None
         for gname, g in rates.items():
-            outputs[f"rate_{gname}"] = ca.jtimes(g, x, ode)
+            rate = ca.jtimes(g, x, ode)
+            if ca.depends_on(g, z):
+                if zdot is None:
+                    zdot = -ca.solve(ca.jacobian(alg, z), ca.jtimes(alg, x, ode))
+                rate = rate + ca.jtimes(g, z, zdot)
+            outputs[f"rate_{gname}"] = rate
         self.output_names = list(outputs)
         self.rates = {self.output_names.index(g): self.output_names.index(f"rate_{g}")
                       for g in rates}
@@ -172,6 +179,34 @@ def first_crossing(values: np.ndarray, previous: np.ndarray, active: np.ndarray)
     return int(cols[0]) if cols.size else None
 
 
+def _first_estimate(k: int, h: float, g_a: np.ndarray, g_b: np.ndarray,
+                    rates: dict[int, int]) -> float:
+    """Root of guard k in (0, h]: the cubic Hermite interpolant of its values and rates at
+    both ends when the rates are known (error ~h⁴), else the linear interpolant."""
+    fa, fb = g_a[k], g_b[k]
+    s = fa / (fa - fb) if fa != fb else 1.0
+    if k not in rates:
+        return h * s
+    da, db = h * g_a[rates[k]], h * g_b[rates[k]]
+    # p(s) = fa h00 + da h10 + fb h01 + db h11 on s ∈ [0, 1]
+    for _ in range(8):
+        s2, s3 = s * s, s * s * s
+        p = (fa * (2 * s3 - 3 * s2 + 1) + da * (s3 - 2 * s2 + s) + fb * (-2 * s3 + 3 * s2)
+             + db * (s3 - s2))
+        dp = (fa * (6 * s2 - 6 * s) + da * (3 * s2 - 4 * s + 1) + fb * (-6 * s2 + 6 * s)
+              + db * (3 * s2 - 2 * s))
+        if dp == 0.0:
+            break
+        s_new = s - p / dp
+        if not 0.0 <= s_new <= 1.0:
+            return h * (fa / (fa - fb) if fa != fb else 1.0)
+        if abs(s_new - s) < 1e-15:
+            s = s_new
+            break
+        s = s_new
+    return h * s
+
+
 def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
            g_a: np.ndarray, g_b: np.ndarray, tol: float,
            rates: dict[int, int] | None = None, max_shots: int = 60) -> Located:
@@ -191,8 +226,7 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
     shots = 0
     while remaining:
         # the guard whose linear-interpolated root in (0, hi_t] comes first
-        est = {k: hi_t * g_a[k] / (g_a[k] - g_b[k]) if g_a[k] != g_b[k] else hi_t
-               for k in remaining}
+        est = {k: _first_estimate(k, hi_t, g_a, g_b, rates) for k in remaining}
         k = min(est, key=est.get)
         remaining.remove(k)
         a, b, fa, fb = 0.0, hi_t, g_a[k], g_b[k]

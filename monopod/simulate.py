@@ -296,7 +296,7 @@ class _DMStructures:
                 "g_low": -body_vel[1],
                 "g_fall": body_pos[1] - P["y_fall"],
             }
-            rates = {g: outs[g] for g in _DM_GUARDS if g not in ("g_cone_p", "g_cone_m")}
+            rates = {g: outs[g] for g in _DM_GUARDS}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps})

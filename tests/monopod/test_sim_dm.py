@@ -163,3 +163,21 @@ def test_fall_stops_the_run():
     r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 3.0, TARGETS)
     assert r.status.startswith("fell")
     assert r.events_of("fall")[0].info["y_body"] == pytest.approx(0.5 * TABLE4_ROBOT.L)
+
+
+def test_two_body_rebounds_land_back_in_the_crater():
+    """Fig. 7's rebound case: the lower body leaves with the CoM moving down (a rebound),
+    lands back in its crater (instance i continues, y_e kept), and the stance ends only
+    when the CoM moves up."""
+    r = S.simulate_drop(0.1, 0.02, FIG6_GROUND.with_(k_g=1.0e7), 1.0,
+                        S.SimOptions(dt_contact=5e-6),
+                        upper=S.UpperBody(4.0, 12_000.0, 3.0, 0.3))
+    offs = r.events_of("foot_off")
+    assert [e.info["liftoff"] for e in offs][-1] is True
+    assert any(not e.info["liftoff"] for e in offs)
+    for off in offs[:-1]:
+        k = np.searchsorted(r.t, off.t)
+        assert r.ydot_com[k] <= 0.0                      # CoM still moving down
+        nxt = next(e for e in r.events if e.kind == "touchdown" and e.t > off.t)
+        assert nxt.info["i"] == off.info["i"] + 1       # the same point's next instance
+        assert nxt.info["y_e"] == pytest.approx(off.info["y_e"])
