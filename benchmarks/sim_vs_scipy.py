@@ -181,11 +181,11 @@ def _check_terms(robot) -> float:
     return worst
 
 
-def ours(robot, terrain):
+def ours(robot, terrain, rtol=RTOL, atol=ATOL):
     from monopod import simulate as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
-    opt = S.SimOptions(rtol=RTOL, atol=ATOL)
+    opt = S.SimOptions(rtol=rtol, atol=atol)
     ini = S.flight_state(robot, H0, XDOT0)
     gamma_td, stance_torque = PROGRAMS[terrain.name]
     ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
@@ -197,6 +197,18 @@ def ours(robot, terrain):
     r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
     wall = time.perf_counter() - started
     return r, wall, build
+
+
+def _worst(r, other: dict, until: float = math.inf) -> float:
+    """Largest |t_ours − t_other| over events of KINDS (matched by order) before `until`."""
+    worst = 0.0
+    for kind in KINDS:
+        a, b = r.event_times(kind), np.array(other[kind])
+        n = min(len(a), len(b))
+        if n:
+            d = np.abs(a[:n] - b[:n])[a[:n] < until]
+            worst = max(worst, float(d.max()) if d.size else 0.0)
+    return worst
 
 
 def main() -> None:
@@ -213,13 +225,12 @@ def main() -> None:
         started = time.perf_counter()
         ev_base = base.run(np.r_[ini.q, ini.qdot])
         wall_base = time.perf_counter() - started
-        worst, counts = 0.0, []
+        ref = ours(robot, terrain, rtol=1e-10, atol=1e-10)[0]   # accuracy reference
+        worst, counts = _worst(r, ev_base), []
         for kind in KINDS:
-            a, b = r.event_times(kind), np.array(ev_base[kind])
-            n = min(len(a), len(b))
-            counts.append(f"{kind} {len(a)}/{len(b)}")
-            if n:
-                worst = max(worst, float(np.abs(a[:n] - b[:n]).max()))
+            counts.append(f"{kind} {len(r.event_times(kind))}/{len(ev_base[kind])}")
+        err_ours = _worst(r, {k: list(ref.event_times(k)) for k in KINDS})
+        err_base = _worst(ref, ev_base)
         worst_all = max(worst_all, worst)
         total_ours += wall
         total_base += wall_base
@@ -227,6 +238,10 @@ def main() -> None:
               f"{r.stats['integrator_calls']} integrator calls; build {build:.3f} s once) | "
               f"scipy Radau: {wall_base:.3f} s ({base.steps} steps) | worst event-time "
               f"difference {worst:.2e} s | events ours/scipy: {', '.join(counts)}")
+        print(f"       against a reference run (ours, rtol 1e-10): event-time error ours "
+              f"{err_ours:.2e} s, scipy {err_base:.2e} s; ours vs scipy in the first second "
+              f"{_worst(r, ev_base, 1.0):.2e} s (a fixed controller's gait is unstable: "
+              f"differences grow from gait to gait)")
     print(f"worst event-time disagreement: {worst_all:.2e} s (target 1e-5 s)")
     print(f"speed-up (scipy Radau / ours, soft + stiff): {total_base / total_ours:.1f}x")
 
