@@ -690,6 +690,8 @@ class _DMRun:
         """The ground force reached zero: a liftoff if the CoM moves up, else a rebound."""
         c = self.contact
         self.contact = None
+        if self.memory.terrain is not self.schedule.entries[self.terrain_index][1]:
+            self.memory = self._new_memory(self.terrain_index)   # changed during the contact
         self.region = self.memory.region(float(self.x[2]))
         liftoff = float(y[_O["yd_com"]]) > 0.0
         self.add_event("foot_off", i=c.inst.i, y_e=c.point.y_e, liftoff=liftoff)

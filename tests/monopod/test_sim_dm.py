@@ -181,3 +181,20 @@ def test_two_body_rebounds_land_back_in_the_crater():
         nxt = next(e for e in r.events if e.kind == "touchdown" and e.t > off.t)
         assert nxt.info["i"] == off.info["i"] + 1       # the same point's next instance
         assert nxt.info["y_e"] == pytest.approx(off.info["y_e"])
+
+
+def test_terrain_schedule_switches_ground_at_touchdown():
+    """Soft until 0.3 s, then stiff: contacts after the change use the new ground and fresh
+    terrain points."""
+    ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
+    ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8)
+    r = S.simulate(TABLE4_ROBOT, [(0.0, SOFT), (0.3, STIFF)], ctrl, ini, 0.7, TARGETS)
+    change = r.events_of("terrain_change")[0]
+    assert change.t == pytest.approx(0.3) and change.info["terrain"] == "stiff"
+    after = [e.t for e in r.events_of("touchdown") if e.t > 0.3]
+    assert after
+    k = np.flatnonzero((r.t > after[0]) & (r.F_g > 0))[0:50]
+    # the force law in contact after the change is the stiff one: F = k_g y^n (1 + 1.5 c_a ẏ_g)
+    pen, vel = -r.q[k, 3], -r.qdot[k, 3]
+    expected = (STIFF.k_g + STIFF.b_g * vel) * pen ** STIFF.n
+    assert np.allclose(r.F_g[k], expected, rtol=1e-9)
