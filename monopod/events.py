@@ -8,8 +8,15 @@ locates events itself:
    d(·)/dτ = T d(·)/dt, so one integrator per mode serves every chunk length;
 2. evaluate the guard functions on the grid and find the first interval where a guard
    falls from > 0 to <= 0 (every guard is written so that its event is a fall through 0);
-3. refine by a bracketing secant (Illinois) on shots of the single-output integrator from
-   the interval's start, until the bracket is narrower than `tol` (1e-9 s by default).
+3. estimate the root by the cubic Hermite interpolant of the guard and its rate (rates come
+   from the DAE: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż), then refine by safeguarded Newton (Illinois
+   regula falsi as the fallback) on shots of the single-output integrator from the
+   interval's start, until the bracket is narrower than `tol` (1e-9 s by default); about
+   2-3 shots per event.
+
+IDAS gets no consistent initial ẋ from CasADi per call (init_xdot is a construction
+option), so each call integrates deviation variables whose initial derivative is exactly 0
+(see ScaledDAE). All calls go through Function.buffer() (FastCall).
 
 The located state is taken on the far side of the root (the guard already <= 0), so the
 next mode starts with its own guards on their proper sides.
