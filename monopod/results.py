@@ -88,6 +88,8 @@ class SimResult:
     tau, F_g, F_t (N,); mode (N,) codes into MODES; energy (N, 5) cumulative books
     (BOOKS); mechanical_energy (N,) kinetic + potential; events; gaits; status 'complete'
     or the error message; stats (wall time, integrator calls, steps).
+    For the SM: q = [l, γ, x_ft, y_ft] from the geometry (flight: l = L, γ = γ_td), qddot
+    zeros (not tracked), tau 0 in flight (massless leg), F_g, F_t the leg force on the body.
     """
 
     model: str
