@@ -253,10 +253,7 @@ class _DMStructures:
         tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
                               -P["tau_max"]), P["tau_max"])
         terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
-        # Eq. (18). The penetration beyond the crater surface is passed as y_g with y_e = 0
-        # (the force depends on y_g − y_e only) and floored at 1e-300 so that the
-        # derivative of max(·, 0)^n is finite at the contact boundary.
-        F_contact = vp_fn(ca.fmax(y_g - P["y_e"], 1e-300), yd_g, 0.0, P["lam"], terr)
+        F_contact = vp_fn(y_g, yd_g, P["y_e"], P["lam"], terr)       # Eq. (18)
         body_pos, body_vel, _, com_vel = points_fn(q, qd, par)
         KE, PE = energy_fn(q, qd, par)
         self.structures: dict[str, ev.ScaledDAE] = {}
@@ -1164,7 +1161,7 @@ def _drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]
         x, z, p = ca.MX.sym("x", 2 * nb), ca.MX.sym("z", nb), ca.MX.sym("p", len(_DROP_P))
         P = {n: p[k] for k, n in enumerate(_DROP_P)}
         y, yd = x[0], x[nb]
-        F_contact = vp_fn(ca.fmax(-y - P["y_e"], 1e-300), -yd, 0.0, P["lam"],
+        F_contact = vp_fn(-y, -yd, P["y_e"], P["lam"],
                           ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
         out = {}
         for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
