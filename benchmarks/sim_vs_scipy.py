@@ -234,7 +234,7 @@ def main() -> None:
         worst_all = max(worst_all, worst)
         total_ours += wall
         total_base += wall_base
-        print(f"{terrain.name:6s} ours: {wall:.3f} s ({r.stats['integrator_steps']} IDAS steps, "
+        print(f"{terrain.name:6s} ours: {wall:.3f} s ({r.stats['integrator_steps']} steps, "
               f"{r.stats['integrator_calls']} integrator calls; build {build:.3f} s once) | "
               f"scipy Radau: {wall_base:.3f} s ({base.steps} steps) | worst event-time "
               f"difference {worst:.2e} s | events ours/scipy: {', '.join(counts)}")

@@ -40,6 +40,20 @@ DEFAULT_IDAS_OPTIONS = {
 }
 
 
+# CVODES on the explicit ODE form: Adams (non-stiff, up to order 12) with functional
+# iteration (no Jacobian) took half the steps of IDAS's BDF on the DM's lightly damped leg
+# and ground oscillations, at a lower cost per step (benchmarks/sim_vs_scipy)
+DEFAULT_CVODES_OPTIONS = {
+    "linear_multistep_method": "adams",
+    "nonlinear_solver_iteration": "functional",
+    "step0": 1e-6,
+    "quad_err_con": True,
+    "max_num_steps": 200_000,
+    "disable_internal_warnings": True,
+}
+SOLVERS = ("idas", "cvodes")
+
+
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
     ~70 µs DM conversion of a plain call (DESIGN.md). Inputs not given are zero; outputs
@@ -71,41 +85,65 @@ class ScaledDAE:
     in scaled time, with an output function for guards and recorded signals.
 
     x, z, p: CasADi SX or MX symbols (p excludes the duration T, prepended internally);
-    outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point.
+    outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point;
+    rates: dict guard name -> guard expression whose time derivative becomes the output
+    'rate_<name>' (appended after the outputs; evaluated by `outputs` only, not on the grid).
     n_grid: number of output points per chunk (uniform in τ).
+    solver: 'idas' integrates the DAE as given (z algebraic); 'cvodes' the explicit ODE
+    with z = z(x, p) eliminated by a linear solve (alg must be affine in z).
     """
 
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
                  atol: float, rates: dict[str, ca.MX] | None = None,
-                 extra_options: dict | None = None, shot_step0: float = 1e-2):
-        # Deviation variables make the initial state derivative exactly zero, which is what
-        # IDAS assumes when calc_ic is off (init_xdot cannot change per call):
-        #   x(τ) = x0 + τ T f0 + w(τ),  dw/dτ = T (f(x, z) − f0),  w(0) = 0,  f0 = f(x0, z0).
+                 extra_options: dict | None = None, shot_step0: float = 1e-2,
+                 solver: str = "idas"):
+        if solver not in SOLVERS:
+            raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
         nx = x.numel()
         sym = type(x).sym            # SX or MX, as the caller built the expressions
         T, tau = sym("T"), sym("tau")
-        x0s, f0s, w = sym("x0", nx), sym("f0", nx), sym("w", nx)
-        pT = ca.vertcat(T, p, x0s, f0s)
-        ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x], [x0s + tau * T * f0s + w])
-        dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s), "alg": alg_w,
-               "quad": T * quad_w}
         self._f = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
         self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
-        opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
+        if solver == "idas":
+            # Deviation variables make the initial state derivative exactly zero, which is
+            # what IDAS assumes when calc_ic is off (init_xdot cannot change per call):
+            #   x(τ) = x0 + τ T f0 + w(τ),  dw/dτ = T (f(x, z) − f0),  w(0) = 0,  f0 = f(x0, z0)
+            x0s, f0s, w = sym("x0", nx), sym("f0", nx), sym("w", nx)
+            pT = ca.vertcat(T, p, x0s, f0s)
+            ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x],
+                                                 [x0s + tau * T * f0s + w])
+            dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s),
+                   "alg": alg_w, "quad": T * quad_w}
+            opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
+            z_of = None
+        else:
+            # the explicit ODE: alg is affine in z, so z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
+            # (for the DM: q̈ = H⁻¹(T − V) and, in stick, F_t from ẍ_ft = 0) by a linear
+            # solve inside the expression graph
+            if not ca.is_linear(alg, z):
+                raise ValueError(f"{name}: solver 'cvodes' needs alg affine in z")
+            J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
+            z_of = ca.solve(J, -r0)
+            ode_z, quad = ca.substitute([ode, quad], [z], [z_of])
+            dae = {"t": tau, "x": x, "p": ca.vertcat(T, p), "ode": T * ode_z, "quad": T * quad}
+            opts = dict(DEFAULT_CVODES_OPTIONS, reltol=rtol, abstol=atol)
         opts.update(extra_options or {})
-        self.name = name
+        self.name, self.solver = name, solver
         self.nx, self.nz, self.nq = x.numel(), z.numel(), quad.numel()
         self.n_grid = n_grid
         self.tau_grid = np.linspace(0.0, 1.0, n_grid + 1)[1:]
-        self._grid = ca.integrator(f"{name}_grid", "idas", dae, 0.0, self.tau_grid, opts)
+        self._grid = ca.integrator(f"{name}_grid", solver, dae, 0.0, self.tau_grid, opts)
         # a shot spans at most one grid interval: a larger first step is safe
-        self._shot = ca.integrator(f"{name}_shot", "idas", dae, 0.0, [1.0],
+        self._shot = ca.integrator(f"{name}_shot", solver, dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
         # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż, with ż from the
         # differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (index 1)
+        # outputs and rates stay functions of (x, z, p); the cvodes path evaluates z(x, p)
         rates = rates or {}
         outputs = dict(outputs)
+        self.n_signals = len(outputs)   # on the grid: these; rates only where asked
+        signals = ca.densify(ca.vertcat(*outputs.values()))
         zdot = None
         for gname, g in rates.items():
             rate = ca.jtimes(g, x, ode)
@@ -119,10 +157,14 @@ class ScaledDAE:
                       for g in rates}
         out = ca.densify(ca.vertcat(*outputs.values()))
         self._out = ca.Function(f"{name}_out", [x, z, p], [out])
-        self._out_grid = self._out.map(n_grid)
+        self._out_grid = ca.Function(f"{name}_signals", [x, z, p], [signals]).map(n_grid)
         self._fast = {"grid": FastCall(self._grid, 3), "shot": FastCall(self._shot, 3),
                       "f": FastCall(self._f, 1), "out": FastCall(self._out, 1),
                       "out_grid": FastCall(self._out_grid, 1)}
+        if z_of is not None:
+            z_fn = ca.Function(f"{name}_z", [x, p], [ca.densify(z_of)])
+            self._fast["z"] = FastCall(z_fn, 1)
+            self._fast["z_grid"] = FastCall(z_fn.map(n_grid), 1)
         self.n_calls = 0
         self.n_steps = 0
 
@@ -131,8 +173,19 @@ class ScaledDAE:
 
     def _call(self, which: str, tau: np.ndarray, x0, z0, p, T: float):
         x0 = np.asarray(x0, float).ravel()
-        f0 = self._fast["f"](x0, z0, p)[0].ravel()
         integ = self._grid if which == "grid" else self._shot
+        if self.solver == "cvodes":
+            pT = np.concatenate(([T], p))
+            try:
+                X, _, Q = self._fast[which](x0, np.zeros(0), pT)
+            except RuntimeError:
+                integ(x0=x0, p=pT)     # raises CasADi's full CVODES message
+                raise
+            self.n_calls += 1
+            self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
+            Z = self._fast["z_grid" if which == "grid" else "z"](X.T, np.tile(p, X.shape[1]))[0]
+            return X, Z, Q
+        f0 = self._fast["f"](x0, z0, p)[0].ravel()
         try:
             W, Z, Q = self._fast[which](np.zeros(self.nx), z0,
                                         np.concatenate(([T], p, x0, f0)))
@@ -145,11 +198,16 @@ class ScaledDAE:
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
-        """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N), Y (no, N))
-        with quadratures Q counted from the chunk start and outputs Y on the grid."""
+        """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N),
+        Y (n_signals, N)) with quadratures Q counted from the chunk start and the outputs
+        without the guard rates on the grid (`outputs` gives all of them at one point)."""
         X, Z, Q = self._call("grid", self.tau_grid, x0, z0, p, T)
-        Y = self._fast["out_grid"](X.T, Z.T, np.tile(p, self.n_grid))[0]
-        return self.tau_grid * T, X, Z, Q, Y
+        return self.tau_grid * T, X, Z, Q, self.outputs_grid(X, Z, p)
+
+    def outputs_grid(self, X: np.ndarray, Z: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The first n_signals outputs (no rates) (n_signals, N) on the N = n_grid samples
+        X (nx, N), Z (nz, N) of a chunk."""
+        return self._fast["out_grid"](X.T, Z.T, np.tile(p, self.n_grid))[0]
 
     def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
         """Integrate over T seconds: (x, z, q, y) at the end."""

@@ -1,4 +1,4 @@
-"""Hybrid simulation of the monopod on generated CasADi functions and IDAS (issue 3).
+"""Hybrid simulation of the monopod on generated CasADi functions and SUNDIALS (issue 3).
 
 Public entry points (all SI units)
 ----------------------------------
@@ -25,11 +25,11 @@ F_g, F_t (N,), mode (codes of results.MODES), energy (N, 5) cumulative books
 save/load .npz, to_csv. The controller sees StanceMeasurement (controllers/base.py) at
 every foot-off, filled exactly as documented there.
 
-Implementation: the DM integrators are built once per (rtol, atol, n_grid, max_num_steps)
-and cached for the session; their expressions inline the serialized generated SX
-Functions (monopod.functions.load_serialized), ~1.4× faster under IDAS than MX graphs
-calling the compiled library; the other paths and all numeric helpers use
-monopod.functions.load (compiled C via casadi.external).
+Implementation: the DM integrators are built once per (rtol, atol, n_grid, max_num_steps,
+solver) and cached for the session; their expressions inline the serialized generated SX
+Functions (monopod.functions.load_serialized), ~1.4× faster than MX graphs calling the
+compiled library; the other paths and all numeric helpers use monopod.functions.load
+(compiled C via casadi.external).
 
 The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     x = [q, q̇] (differential), z = q̈ (algebraic), 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g)
@@ -37,6 +37,11 @@ The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     (Eqs. (16), (18)); in slip F_t = −μ_c F_g sgn(ẋ_ft) (23) with the sign fixed by the
     mode; in stick F_t is an extra algebraic unknown with the constraint ẍ_ft = 0 (23).
     Quadratures carry the energy books (results.BOOKS).
+    SimOptions.solver = 'idas' integrates this DAE as it stands (BDF, q̈ algebraic);
+    'cvodes' (the default) integrates the same system as the explicit ODE q̈ = H⁻¹(T − V)
+    (in stick: F_t from ẍ_ft = 0), eliminated by a linear solve inside the expression
+    graph, with Adams–Moulton and functional iteration: half the steps and ~1.3× less
+    wall time on 3 s of hopping (benchmarks/sim_vs_scipy; the phases are non-stiff).
 
 Modes and their events (all located to SimOptions.event_tol, default 1e-9 s, by
 monopod.events):
@@ -94,16 +99,17 @@ _FAR = 1.0e9  # m, stands for "no crater edge on this side"
 class SimOptions:
     """Numerical settings.
 
-    rtol, atol: IDAS tolerances; event_tol (s): event location accuracy; dt_flight,
+    rtol, atol: integrator tolerances; event_tol (s): event location accuracy; dt_flight,
     dt_contact (s): spacing of the output grid on which guards are checked (and samples
     recorded) in flight and in contact; n_grid: grid points per integrator call;
     stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
     contact_radius (m): a touchdown this close to a crater lands in it;
     max_events_per_stance: chattering bound (SimulationError beyond it);
     max_gaits: stop after this many liftoffs (None: run for the whole duration);
-    max_num_steps: IDAS step limit per integrator call (beyond it: SimulationError);
+    max_num_steps: integrator step limit per output interval (beyond: SimulationError);
     fall_height_fraction: the DM run stops (status 'fell at …', event 'fall') when the body
-    drops below this fraction of L (None: never).
+    drops below this fraction of L (None: never);
+    solver: 'cvodes' (explicit ODE form, Adams) or 'idas' (the implicit DAE, BDF).
     """
 
     rtol: float = 1e-6
@@ -118,8 +124,11 @@ class SimOptions:
     max_gaits: int | None = None
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
+    solver: str = "cvodes"
 
     def __post_init__(self) -> None:
+        if self.solver not in ev.SOLVERS:
+            raise ValueError(f"SimOptions.solver = {self.solver!r} must be one of {ev.SOLVERS}")
         for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
                              ("event_tol", 0.0, 1e-3), ("dt_flight", 0.0, 1.0),
                              ("dt_contact", 0.0, 1.0), ("stick_speed", 0.0, 1.0),
@@ -233,13 +242,18 @@ _DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_sep", "g_tens", "g_maxc", "g_recomp
 _DM_OUT = _DM_SIGNALS + _DM_GUARDS
 _O = {n: k for k, n in enumerate(_DM_OUT)}
 _GUARD_IDX = np.array([_O[g] for g in _DM_GUARDS])
+# Events that change neither the structure nor the dynamics (the integrator goes on), and
+# the parameters a flight may change at such an event (the guard levels of a crater edge).
+_PASSIVE_GUARDS = ("g_apex", "g_low", "g_edge")
+_FLIGHT_GUARD_P = {_P["y_e"], _P["x_a"], _P["x_b"]}
 
 
 class _DMStructures:
     """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE,
     plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid, max steps)."""
 
-    def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int):
+    def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int,
+                 solver: str):
         res_fn, vp_fn = _gen_sx("dm_residual"), _gen_sx("viscoplastic_force")
         energy_fn, points_fn = _gen_sx("dm_energy"), _gen_sx("dm_points")
         x = ca.SX.sym("x", 8)
@@ -296,7 +310,8 @@ class _DMStructures:
             rates = {g: outs[g] for g in _DM_GUARDS}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,
-                                                 extra_options={"max_num_steps": max_num_steps})
+                                                 extra_options={"max_num_steps": max_num_steps},
+                                                 solver=solver)
             # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
             J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
             self.consistent[kind] = ev.FastCall(
@@ -308,7 +323,7 @@ _CACHE: dict[tuple, _DMStructures] = {}
 
 
 def _dm_structures(opt: SimOptions) -> _DMStructures:
-    key = (opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+    key = (opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
     if key not in _CACHE:
         _CACHE[key] = _DMStructures(*key)
     return _CACHE[key]
@@ -341,13 +356,16 @@ class _Contact:
 
 @dataclass
 class _Recorder:
-    """Samples, stored as blocks (one per integrator call or event) and joined at the end."""
+    """Samples, stored as blocks (one per integrator call or event) and joined at the end;
+    outputs y are kept up to n_y (the signals, without the guard rates)."""
 
+    n_y: int
     blocks: list = field(default_factory=list)
 
     def add(self, t, x, z, y, Q, mode):
         self.blocks.append((np.array([t]), np.asarray(x, float)[None, :8],
-                            np.asarray(z, float)[None, :4], np.asarray(y, float)[None, :],
+                            np.asarray(z, float)[None, :4],
+                            np.asarray(y, float)[None, :self.n_y],
                             np.asarray(Q, float)[None, :], np.array([mode])))
 
     def add_grid(self, t, X, Z, Y, Q, mode, upto):
@@ -355,10 +373,10 @@ class _Recorder:
             self.blocks.append((t[:upto], X[:8, :upto].T, Z[:4, :upto].T, Y[:, :upto].T,
                                 Q[:, :upto].T, np.full(upto, mode)))
 
-    def arrays(self, n_y: int) -> tuple:
+    def arrays(self) -> tuple:
         """(t (N,), x (N, 8), z (N, 4), y (N, n_y), Q (N, 5), mode (N,))."""
         if not self.blocks:
-            return (np.zeros(0), np.zeros((0, 8)), np.zeros((0, 4)), np.zeros((0, n_y)),
+            return (np.zeros(0), np.zeros((0, 8)), np.zeros((0, 4)), np.zeros((0, self.n_y)),
                     np.zeros((0, len(BOOKS))), np.zeros(0, int))
         return tuple(np.concatenate([blk[i] for blk in self.blocks]) for i in range(6))
 
@@ -388,7 +406,7 @@ class _DMRun:
         _check_program(self.program)
         self.pd_active = True          # flight PD (after an accepted foot-off / at start)
         self.ctrl_td: float | None = None   # first touchdown after the accepted foot-off
-        self.rec = _Recorder()
+        self.rec = _Recorder(self.S.structures["free"].n_signals)
         self.events: list[Event] = []
         self.gaits: list[GaitSummary] = []
         self.stance_events = 0
@@ -520,6 +538,9 @@ class _DMRun:
         return self.result(status=f"fell at t = {self.t:.6f} s" if self.fell else "complete")
 
     def step(self) -> None:
+        """One integrator chunk on the output grid, then every event in it in time order.
+        Events that leave the dynamics unchanged (apex, lowest body, a crater edge in flight)
+        do not restart the integrator: the scan goes on along the same chunk."""
         kind = self.structure()
         dae = self.S.structures[kind]
         p = self.params(self.t)
@@ -532,39 +553,62 @@ class _DMRun:
             return
         dt = self.opt.dt_flight if self.contact is None else self.opt.dt_contact
         T = min(dt * dae.n_grid, t_ev - self.t)
+        at_event = T == t_ev - self.t
+        t0 = self.t
         tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
-        active = self.active_guards()
-        G, g_prev = Y[_GUARD_IDX], y0[_GUARD_IDX]
-        k = ev.first_crossing(G, g_prev, active)
+        t_grid, Q_grid = t0 + tr, self.Q[:, None] + Qg
         mode = MODE_CODE[self.mode_name()]
-        if k is None:
-            self.rec.add_grid(self.t + tr, X, Z, Y, self.Q[:, None] + Qg, mode, dae.n_grid)
-            self.x, self.Q = X[:, -1].copy(), self.Q + Qg[:, -1]
-            at_event = T == t_ev - self.t
-            self.t = t_ev if at_event else self.t + T
-            self.track(Y)
-            if at_event:
-                self.time_event(ev_kind)
-            return
-        # an event inside (t_{k-1}, t_k]: shoot from the grid point before it
-        self.rec.add_grid(self.t + tr, X, Z, Y, self.Q[:, None] + Qg, mode, k)
-        if k == 0:
-            t_a, x_a, z_a, Q_a, ya = self.t, self.x, z0, self.Q.copy(), y0
-        else:
-            t_a, x_a, z_a, Q_a, ya = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
-                                      self.Q + Qg[:, k - 1], Y[:, k - 1])
-        self.track(Y[:, :k])
-        guards = [int(j) for j in np.flatnonzero(active & (ya[_GUARD_IDX] > 0)
-                                                 & (Y[_GUARD_IDX, k] <= 0))]
-        found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
-                          [int(_GUARD_IDX[j]) for j in guards], self.t + tr[k] - t_a,
-                          ya, Y[:, k], self.opt.event_tol, rates=dae.rates)
-        self.t = t_a + found.t
-        self.x = found.x.copy()
-        self.Q = Q_a + found.q
-        self.track(found.y)
-        self.rec.add(self.t, self.x, found.z, found.y, self.Q, mode)
-        self.guard_event(_DM_OUT[found.guard], found.y)
+        anchor = (self.t, self.x, z0, self.Q.copy(), y0)   # the last point before the scan
+        start = 0
+        while True:
+            active = self.active_guards()
+            k = ev.first_crossing(Y[_GUARD_IDX, start:], anchor[4][_GUARD_IDX], active)
+            if k is None:
+                self.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
+                                  Q_grid[:, start:], mode, dae.n_grid - start)
+                self.track(Y[:, start:])
+                self.x, self.Q = X[:, -1].copy(), Q_grid[:, -1].copy()
+                self.t = t_ev if at_event else t0 + T
+                if at_event:
+                    self.time_event(ev_kind)
+                return
+            k += start
+            # an event inside (t_{k-1}, t_k]: shoot from the point before it
+            self.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
+                              Q_grid[:, start:], mode, k - start)
+            self.track(Y[:, start:k])
+            if k == start:
+                t_a, x_a, z_a, Q_a, ya = anchor
+            else:
+                t_a, x_a, z_a, Q_a = (t_grid[k - 1], X[:, k - 1], Z[:, k - 1],
+                                      Q_grid[:, k - 1])
+                ya = dae.outputs(x_a, z_a, p)          # with the guard rates
+            yb = dae.outputs(X[:, k], Z[:, k], p)
+            guards = [int(j) for j in np.flatnonzero(active & (ya[_GUARD_IDX] > 0)
+                                                     & (yb[_GUARD_IDX] <= 0))]
+            found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
+                              [int(_GUARD_IDX[j]) for j in guards], t_grid[k] - t_a,
+                              ya, yb, self.opt.event_tol, rates=dae.rates)
+            self.t = t_a + found.t
+            self.x = found.x.copy()
+            self.Q = Q_a + found.q
+            self.track(found.y)
+            self.rec.add(self.t, self.x, found.z, found.y, self.Q, mode)
+            guard = _DM_OUT[found.guard]
+            self.guard_event(guard, found.y)
+            if guard not in _PASSIVE_GUARDS or self.structure() != kind or self.fell:
+                return
+            p_new = self.params(self.t)
+            changed = np.flatnonzero(p_new != p)
+            if changed.size and (kind != "free" or not set(changed) <= _FLIGHT_GUARD_P):
+                return
+            y = found.y
+            if changed.size:   # a crater edge: the same flight, other guard levels
+                p = p_new
+                Y = dae.outputs_grid(X, Z, p)
+                y = dae.outputs(self.x, found.z, p)
+            anchor = (self.t, self.x, found.z, self.Q.copy(), y)
+            start = k
 
     def track(self, y) -> None:
         """Running quantities between events: the lowest body height in a stance.
@@ -758,8 +802,7 @@ class _DMRun:
         self.rebounds = self.recompressions = 0
 
     def result(self, status: str = "complete") -> SimResult:
-        n_out = len(self.S.structures["free"].output_names)
-        t, X, Zr, Y, Qr, mode = self.rec.arrays(n_out)
+        t, X, Zr, Y, Qr, mode = self.rec.arrays()
         n_calls = sum(d.n_calls - self.counters0[k][0] for k, d in self.S.structures.items())
         n_steps = sum(d.n_steps - self.counters0[k][1] for k, d in self.S.structures.items())
         return SimResult(
@@ -792,7 +835,7 @@ _SM_OUT = ("tau", "F_g", "F_t", "l", "gamma", "ldot", "gammadot", "KE", "PE",
 def _sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
     """Flight (sm_flight, (3)-(4)) and stance (sm_stance, (1)-(2)) as DAEs with the body
     accelerations algebraic; leg geometry from q = [l, γ, x_ft, 0] and Eqs. (24)-(25)."""
-    key = ("sm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+    key = ("sm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
     if key not in _CACHE:
         stance_fn, flight_fn, energy_fn = _gen("sm_stance"), _gen("sm_flight"), _gen("sm_energy")
         x, z, p = ca.MX.sym("x", 4), ca.MX.sym("z", 2), ca.MX.sym("p", len(_SM_P))
@@ -825,7 +868,8 @@ def _sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
                     **guards}
             out[kind] = ev.ScaledDAE(f"sm_{kind}", x, z, p, ode, alg, quad, outs, opt.n_grid,
                                      opt.rtol, opt.atol, rates=guards,
-                                     extra_options={"max_num_steps": opt.max_num_steps})
+                                     extra_options={"max_num_steps": opt.max_num_steps},
+                                     solver=opt.solver)
         _CACHE[key] = out
     return _CACHE[key]
 
@@ -852,7 +896,7 @@ class _SMRun:
         _check_program(self.program)
         self.pd_active = True
         self.ctrl_td: float | None = None
-        self.rec = _Recorder()
+        self.rec = _Recorder(self.S["flight"].n_signals)
         self.rec_q: list = []
         self.events: list[Event] = []
         self.gaits: list[GaitSummary] = []
@@ -968,12 +1012,14 @@ class _SMRun:
         if k == 0:
             ta, xa, za, Qa, ya = self.t, self.x, z0, self.Q.copy(), y0
         else:
-            ta, xa, za, Qa, ya = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
-                                  self.Q + Qg[:, k - 1], Y[:, k - 1])
+            ta, xa, za, Qa = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
+                              self.Q + Qg[:, k - 1])
+            ya = dae.outputs(xa, za, p)             # with the guard rates
+        yb = dae.outputs(X[:, k], Z[:, k], p)
         guards = [int(gidx[j]) for j in np.flatnonzero(active & (ya[gidx] > 0)
-                                                       & (Y[gidx, k] <= 0))]
+                                                       & (yb[gidx] <= 0))]
         found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, self.t + tr[k] - ta, ya,
-                          Y[:, k], self.opt.event_tol, rates=dae.rates)
+                          yb, self.opt.event_tol, rates=dae.rates)
         self.t, self.x, self.Q = ta + found.t, found.x.copy(), Qa + found.q
         self.record(self.t, self.x, found.z, found.y, self.Q)
         name = dae.output_names[found.guard]
@@ -1040,7 +1086,7 @@ class _SMRun:
 
     def result(self, status: str = "complete") -> SimResult:
         O = {nm: k for k, nm in enumerate(self.S["flight"].output_names)}
-        t, X, _, Y, Qr, mode = self.rec.arrays(len(O))
+        t, X, _, Y, Qr, mode = self.rec.arrays()
         n = len(t)
         QQ = np.array(self.rec_q).reshape(n, 8)
         return SimResult(
@@ -1154,7 +1200,7 @@ _DROP_OUT = ("F_g", "ydot_com", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "
 
 def _drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
     """Free and contact DAEs of the drop; x = [y, (y_u,) ẏ, (ẏ_u)], z = accelerations."""
-    key = ("drop", two_body, opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps)
+    key = ("drop", two_body, opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
     if key not in _CACHE:
         vp_fn = _gen("viscoplastic_force")
         nb = 2 if two_body else 1
@@ -1183,7 +1229,8 @@ def _drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]
             outs = {"F_g": F, "ydot_com": yd_com, **guards}
             out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
                                      quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
-                                     extra_options={"max_num_steps": opt.max_num_steps})
+                                     extra_options={"max_num_steps": opt.max_num_steps},
+                                     solver=opt.solver)
         _CACHE[key] = out
     return _CACHE[key]
 
@@ -1272,10 +1319,12 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
         if k == 0:
             ta, xa, za, ya = t, x, z0, y0
         else:
-            ta, xa, za, ya = t + tr[k - 1], X[:, k - 1], Z[:, k - 1], Y[:, k - 1]
-        guards = [int(idx[j]) for j in np.flatnonzero(act & (ya[idx] > 0) & (Y[idx, k] <= 0))]
+            ta, xa, za = t + tr[k - 1], X[:, k - 1], Z[:, k - 1]
+            ya = dae.outputs(xa, za, p)             # with the guard rates
+        yb = dae.outputs(X[:, k], Z[:, k], p)
+        guards = [int(idx[j]) for j in np.flatnonzero(act & (ya[idx] > 0) & (yb[idx] <= 0))]
         found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, t + tr[k] - ta, ya,
-                          Y[:, k], opt.event_tol, rates=dae.rates)
+                          yb, opt.event_tol, rates=dae.rates)
         t, x = ta + found.t, found.x.copy()
         rows.append((t, x.copy(), found.y[O["F_g"]], found.y[O["ydot_com"]]))
         g_name = _DROP_OUT[found.guard]

@@ -12,27 +12,29 @@ from monopod.controllers.pd import FixedPDController
 from monopod.params import TABLE4_ROBOT, SOFT, Terrain
 
 
-def _oscillator(omega):
+def _oscillator(omega, solver="idas"):
     """ẍ = −ω² x as a DAE with the acceleration algebraic; guard x (root at π/(2ω))."""
     x, z, p = ca.MX.sym("x", 2), ca.MX.sym("z", 1), ca.MX.sym("p", 1)
     alg = z[0] + p[0] ** 2 * x[0]
     outs = {"g": x[0], "v": x[1]}
     return ev.ScaledDAE("osc", x, z, p, ca.vertcat(x[1], z[0]), alg, ca.vertcat(x[1] ** 2),
-                        outs, 20, 1e-11, 1e-11, rates={"g": x[0]})
+                        outs, 20, 1e-11, 1e-11, rates={"g": x[0]}, solver=solver)
 
 
+@pytest.mark.parametrize("solver", ev.SOLVERS)
 @pytest.mark.parametrize("use_rate", [True, False])
-def test_locate_matches_harmonic_root(use_rate):
+def test_locate_matches_harmonic_root(use_rate, solver):
     omega = 7.0
-    dae = _oscillator(omega)
+    dae = _oscillator(omega, solver)
     x0, z0, p = np.array([1.0, 0.0]), np.array([-omega ** 2]), np.array([omega])
     t, X, Z, Q, Y = dae.chunk(x0, z0, p, 0.5)
     g = Y[[0]]
     k = ev.first_crossing(g, np.array([1.0]), np.array([True]))
     assert k is not None and t[k] >= math.pi / (2 * omega) > (t[k - 1] if k else 0.0)
     ta = t[k - 1]
+    ya, yb = (dae.outputs(X[:, j], Z[:, j], p) for j in (k - 1, k))   # with the rates
     found = ev.locate(lambda s: dae.shot(X[:, k - 1], Z[:, k - 1], p, s), [0], t[k] - ta,
-                      Y[:, k - 1], Y[:, k], 1e-9, rates=dae.rates if use_rate else None)
+                      ya, yb, 1e-9, rates=dae.rates if use_rate else None)
     assert abs(ta + found.t - math.pi / (2 * omega)) < 1e-9
     assert found.y[0] <= 0.0                       # the state lies past the root
     assert found.x[1] == pytest.approx(-omega, rel=1e-7)  # ẋ = −ω at the root
@@ -65,7 +67,7 @@ def test_linear_spring_contact_closed_form():
     """Point mass on a linear spring ground (n = 1, no damping): touchdown, maximum
     compression and contact end against u(t) = A (1 − cos ωt) + B sin ωt."""
     m, k, h, g = 1.0, 1.0e4, 0.1, 9.81
-    ground = Terrain("linear", k_g=k, c_a=0.0, n=1.0)
+    ground = Terrain("linear", k_g=k, c_a=0.0, n=1.0, mu_s=1.0, mu_c=1.0)
     r = S.simulate_drop(m, h, ground, 1.0, S.SimOptions(rtol=1e-10, atol=1e-10,
                                                         dt_contact=2e-5), g=g)
     v0, w = math.sqrt(2 * g * h), math.sqrt(k / m)

@@ -144,7 +144,7 @@ def test_bad_input():
 
 def test_integrator_failure_keeps_partial_result():
     with pytest.raises(SimulationError) as info:
-        _hop(max_num_steps=30)
+        _hop(max_num_steps=15)     # IDAS/CVODES steps per output interval: too few in contact
     err = info.value
     assert err.t > 0 and err.mode != "flight"   # failed in contact, after the flight
     assert err.result is not None and err.result.status.startswith("error")
