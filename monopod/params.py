@@ -7,7 +7,7 @@ Presets carry their source (Table 3, Table 4, Fig. 2, Fig. 4, Fig. 6).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import KW_ONLY, dataclass, field, replace
 from typing import Callable
 
 G = 9.81  # m/s², gravitational acceleration used throughout the paper
@@ -92,18 +92,21 @@ class Terrain:
 
     model: 'rigid' (the SM's revolute foot), 'hunt_crossley' (16)-(17) or
     'viscoplastic' (18)-(22).
-    k_g: ground stiffness (N/m^n); c_a: damping factor of (17), b_g = 1.5 c_a k_g (s/m);
+    k_g: ground stiffness (N/m^n), required unless rigid; c_a: damping factor of (17), b_g = 1.5 c_a k_g (s/m);
     n: force exponent (1.5, Hertzian); mu_s, mu_c: static and Coulomb friction (-).
     a, beta: the functions a(i), β(i) of (20) of the impact instance i >= 1;
     with a = 0 or β = 0 the model is plain Hunt–Crossley.
     fixed_lambda: if set, every impact uses λ_c = 1 and λ_r = fixed_lambda (Fig. 4).
+    Friction and (unless rigid) stiffness have no defaults; every field after `name` is a
+    keyword argument.
     """
 
     name: str
+    _: KW_ONLY
+    mu_s: float
+    mu_c: float
     model: str = "viscoplastic"
-    k_g: float = 1.0
-    mu_s: float = 1.0
-    mu_c: float = 1.0
+    k_g: float | None = None
     c_a: float = 0.2
     n: float = 1.5
     a: Callable[[int], float] = field(default=constant(0.0), compare=False)
@@ -117,6 +120,8 @@ class Terrain:
         if self.model not in self.MODELS:
             raise ValueError(f"model = {self.model!r} must be one of {self.MODELS}")
         if self.model != "rigid":
+            if self.k_g is None:
+                raise ValueError(f"k_g is required for a {self.model} terrain (N/m^n, > 0)")
             _check("k_g", self.k_g)
             _check("c_a", self.c_a, strict=False)
             _check("n", self.n, lo=1.0, strict=False)
@@ -126,9 +131,8 @@ class Terrain:
             raise ValueError(f"mu_c = {self.mu_c} must not exceed mu_s = {self.mu_s}")
         if self.fixed_lambda is not None:
             _check("fixed_lambda", self.fixed_lambda, lo=1.0, strict=False)
-        for i in (1, 2, 3):
-            _check(f"a({i})", float(self.a(i)), strict=False)
-            _check(f"beta({i})", float(self.beta(i)), strict=False)
+        for i in (1, 2, 3):  # early errors; lambda_r checks every instance it is asked for
+            self.lambda_r(i)
 
     @property
     def b_g(self) -> float:
@@ -136,12 +140,25 @@ class Terrain:
         return 1.5 * self.c_a * self.k_g
 
     def lambda_r(self, i: int) -> float:
-        """Eq. (20): λ_r^i = 1 + a(i) (1 − exp(−i β(i))), impact instance i >= 1."""
+        """Eq. (20): λ_r^i = 1 + a(i) (1 − exp(−i β(i))), impact instance i >= 1.
+
+        Raises ValueError when a(i) or β(i) is negative or λ_r^i < λ_r^{i−1} = λ_c^i,
+        which (19) forbids (the terrain cannot soften by being compressed again)."""
         if self.fixed_lambda is not None:
             return self.fixed_lambda
         if i < 1:
             raise ValueError(f"impact instance i = {i} must be >= 1")
-        return 1.0 + self.a(i) * (1.0 - math.exp(-i * self.beta(i)))
+        _check(f"a({i})", float(self.a(i)), strict=False)
+        _check(f"beta({i})", float(self.beta(i)), strict=False)
+        lam, lam_c = self._eq20(i), (1.0 if i == 1 else self._eq20(i - 1))
+        if lam < lam_c:
+            raise ValueError(f"lambda_r({i}) = {lam:g} from a({i}), beta({i}) is below "
+                             f"lambda_c({i}) = lambda_r({i - 1}) = {lam_c:g}; Eq. (19) needs "
+                             "lambda_r >= lambda_c")
+        return lam
+
+    def _eq20(self, i: int) -> float:
+        return 1.0 + self.a(i) * (1.0 - math.exp(-i * self.beta(i)))  # Eq. (20)
 
     def with_(self, **changes) -> "Terrain":
         return replace(self, **changes)
