@@ -90,14 +90,15 @@ class ScaledDAE:
     'rate_<name>' (appended after the outputs; evaluated by `outputs` only, not on the grid).
     n_grid: number of output points per chunk (uniform in τ).
     solver: 'idas' integrates the DAE as given (z algebraic); 'cvodes' the explicit ODE
-    with z = z(x, p) eliminated by a linear solve (alg must be affine in z).
+    with z = z(x, p) eliminated: z_explicit when given (the caller's solution of alg = 0),
+    else by a linear solve (alg must be affine in z).
     """
 
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
                  atol: float, rates: dict[str, ca.MX] | None = None,
                  extra_options: dict | None = None, shot_step0: float = 1e-2,
-                 solver: str = "idas"):
+                 solver: str = "idas", z_explicit: ca.MX | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
         nx = x.numel()
@@ -121,10 +122,14 @@ class ScaledDAE:
             # the explicit ODE: alg is affine in z, so z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
             # (for the DM: q̈ = H⁻¹(T − V) and, in stick, F_t from ẍ_ft = 0) by a linear
             # solve inside the expression graph
-            if not ca.is_linear(alg, z):
-                raise ValueError(f"{name}: solver 'cvodes' needs alg affine in z")
-            J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
-            z_of = ca.solve(J, -r0)
+            if z_explicit is not None:
+                z_of = z_explicit
+            else:
+                if not ca.is_linear(alg, z):
+                    raise ValueError(f"{name}: solver 'cvodes' needs alg affine in z")
+                J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z],
+                                      [ca.DM.zeros(z.numel())])
+                z_of = ca.solve(J, -r0)
             ode_z, quad = ca.substitute([ode, quad], [z], [z_of])
             dae = {"t": tau, "x": x, "p": ca.vertcat(T, p), "ode": T * ode_z, "quad": T * quad}
             opts = dict(DEFAULT_CVODES_OPTIONS, reltol=rtol, abstol=atol)

@@ -236,7 +236,8 @@ _P_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
 _P = {n: k for k, n in enumerate(_P_NAMES)}
 
 # Outputs of every DM structure (same layout for all three), guards last.
-_DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "KE", "PE")
+_DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
+               "PE")
 _DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_sep", "g_tens", "g_maxc", "g_recomp",
               "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
 _DM_OUT = _DM_SIGNALS + _DM_GUARDS
@@ -268,23 +269,33 @@ class _DMStructures:
                               -P["tau_max"]), P["tau_max"])
         terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
         F_contact = vp_fn(y_g, yd_g, P["y_e"], P["lam"], terr)       # Eq. (18)
-        body_pos, body_vel, _, com_vel = points_fn(q, qd, par)
+        body_pos, body_vel, com_pos, com_vel = points_fn(q, qd, par)
         KE, PE = energy_fn(q, qd, par)
+        H, V = _gen_sx("dm_terms")(q, qd, par)                       # (A.1)-(A.2)
         self.structures: dict[str, ev.ScaledDAE] = {}
         self.consistent: dict[str, ca.Function] = {}
         for kind in ("free", "slip", "stick"):
             qdd = ca.SX.sym("qddot", 4)
+            # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
             if kind == "free":
                 z, F_g, F_t = qdd, ca.SX(0), ca.SX(0)
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+                z_explicit = _spd_solve(H, ca.vertcat(0, tau, 0, 0) - V)
             elif kind == "slip":
                 z, F_g = qdd, F_contact
                 F_t = -P["s"] * P["mu_c"] * F_g  # Eq. (23), slip
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+                z_explicit = _spd_solve(H, ca.vertcat(0, tau, F_t, F_g) - V)
             else:
                 F_t = ca.SX.sym("F_t")
                 z, F_g = ca.vertcat(qdd, F_t), F_contact
                 alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
+                # ẍ_ft = 0: rows l, γ, y_ft of H q̈ = T − V for the other three, F_t from
+                # row x_ft
+                r = [0, 1, 3]
+                q_r = _spd_solve(H[r, r], ca.vertcat(0, tau, F_g) - V[r])
+                z_explicit = ca.vertcat(q_r[0], q_r[1], 0, q_r[2],
+                                        ca.mtimes(H[2, r], q_r) + V[2])
             ode = ca.vertcat(qd, qdd)
             quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
                               P["b_h"] * gd ** 2)
@@ -292,7 +303,7 @@ class _DMStructures:
             outs = {
                 "tau": tau, "F_g": F_g, "F_t": F_t, "x_b": body_pos[0], "y_b": body_pos[1],
                 "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
-                "KE": KE, "PE": PE,
+                "y_com": com_pos[1], "KE": KE, "PE": PE,
                 "g_td": q[3] + P["y_e"],                       # foot above crater surface
                 "g_apex": body_vel[1],
                 "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
@@ -311,12 +322,30 @@ class _DMStructures:
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
-                                                 solver=solver)
+                                                 solver=solver, z_explicit=z_explicit)
             # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
             J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
             self.consistent[kind] = ev.FastCall(
                 ca.Function(f"z_{kind}", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
         self.terms = _gen("dm_terms")
+
+
+def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹ b for a small symmetric positive definite SX matrix (a mass matrix) by Cholesky:
+    about half the operations of casadi.solve's symbolic QR, and so of its Jacobian."""
+    n = A.shape[0]
+    C = [[None] * n for _ in range(n)]
+    for j in range(n):
+        C[j][j] = ca.sqrt(A[j, j] - sum(C[j][k] ** 2 for k in range(j)))
+        for i in range(j + 1, n):
+            C[i][j] = (A[i, j] - sum(C[i][k] * C[j][k] for k in range(j))) / C[j][j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = (b[i] - sum(C[i][k] * y[k] for k in range(i))) / C[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum(C[k][i] * x[k] for k in range(i + 1, n))) / C[i][i]
+    return ca.vertcat(*x)
 
 
 _CACHE: dict[tuple, _DMStructures] = {}
@@ -553,6 +582,8 @@ class _DMRun:
             return
         dt = self.opt.dt_flight if self.contact is None else self.opt.dt_contact
         T = min(dt * dae.n_grid, t_ev - self.t)
+        if self.contact is None:
+            T = min(T, self.flight_horizon(y0))
         at_event = T == t_ev - self.t
         t0 = self.t
         tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
@@ -609,6 +640,15 @@ class _DMRun:
                 y = dae.outputs(self.x, found.z, p)
             anchor = (self.t, self.x, found.z, self.Q.copy(), y)
             start = k
+
+    def flight_horizon(self, y) -> float:
+        """Chunk length (s) in flight: just past the touchdown predicted by the ballistic
+        CoM with the foot at a fixed height below it, so that little is integrated beyond
+        the touchdown (the leg's own motion shifts it by ~1 ms; a chunk that ends short is
+        followed by a short one)."""
+        h, v = max(float(y[_O["g_td"]]), 0.0), float(y[_O["yd_com"]])
+        g = self.robot.g
+        return (v + math.sqrt(v * v + 2.0 * g * h)) / g * 1.05 + 2e-3
 
     def track(self, y) -> None:
         """Running quantities between events: the lowest body height in a stance.

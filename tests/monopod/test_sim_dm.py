@@ -198,3 +198,24 @@ def test_terrain_schedule_switches_ground_at_touchdown():
     pen, vel = -r.q[k, 3], -r.qdot[k, 3]
     expected = (STIFF.k_g + STIFF.b_g * vel) * pen ** STIFF.n
     assert np.allclose(r.F_g[k], expected, rtol=1e-9)
+
+
+def test_explicit_ode_form_solves_the_dae():
+    """The 'cvodes' form's z = (q̈, F_t in stick), from Cholesky solves of H q̈ = T − V,
+    zeroes the DAE residual H q̈ + V − T (and ẍ_ft in stick) at random states."""
+    structures = S._dm_structures(S.SimOptions(solver="cvodes")).structures
+    rng = np.random.default_rng(3)
+    values = dict(zip(S._P_NAMES[:8], TABLE4_ROBOT.vector()))
+    values.update(tau_c=0.5, kp=150.0, kd=2.4, gamma_td=0.1, tau_max=4.0, k_g=STIFF.k_g,
+                  b_g=STIFF.b_g, n=STIFF.n, lam=1.3, y_e=1e-4, s=1.0, mu_c=0.6, mu_s=0.7,
+                  v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0)
+    p = np.array([values[n] for n in S._P_NAMES])
+    for kind, dae in structures.items():
+        for _ in range(5):
+            x = np.r_[rng.uniform(0.25, 0.3), rng.uniform(-0.3, 0.3), rng.normal(),
+                      -rng.uniform(0.0, 2e-3), rng.normal(size=4)]
+            z = dae._fast["z"](x, p)[0].ravel()
+            res = np.array(dae._alg(x, z, p)).ravel()
+            assert np.abs(res).max() < 1e-9 * (1 + np.abs(z).max())
+            if kind == "stick":
+                assert z[2] == 0.0
