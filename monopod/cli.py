@@ -16,18 +16,56 @@ import argparse
 import sys
 from pathlib import Path
 
-CONTROLLERS = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
+CONTROLLERS = {
+    "pd": "fixed flight PD (5) to a constant touchdown angle --gamma-td and a constant "
+          "stance torque --stance-torque; no feedback from gait to gait, so its speed drifts",
+    "raibert": "Raibert (6)-(9): foot placement for speed (k_x = {kx} s) and a constant "
+               "stance torque (default {tau_dm} Nm on the DM, {tau_sm} Nm on the SM; "
+               "--stance-torque sets it); no apex-height feedback",
+    "mp": "MultiPart (10)-(15): touchdown angle for the apex height and constant stance "
+          "torque for the speed from the nominal rigid-ground model",
+    "xmp2": "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle "
+            "(42), energy-based stance torque (43)-(50) with the energies (45), (46), slip "
+            "compensation, rebound rejection (51)",
+    "xmp2_full": "x-MP-II with the full energies (43), (44) that count the leg mass",
+}
+"""--controller choices and their one-line descriptions (the --help text; {…} filled in by
+_raibert_numbers)."""
+
+
+def _raibert_numbers() -> dict[str, float]:
+    """Raibert's gain and default stance torques, for the help texts."""
+    from monopod.controllers import raibert
+    return {"kx": raibert.RAIBERT_KX, "tau_dm": raibert.RAIBERT_STANCE_TORQUE_DM,
+            "tau_sm": raibert.RAIBERT_STANCE_TORQUE_SM}
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
 
 
+def custom_terrain_help() -> str:
+    """The custom-terrain keys with units and defaults (from params.MODERATE)."""
+    from monopod import params
+
+    m = params.MODERATE
+    return ("A custom terrain is comma-separated key=value pairs, e.g. "
+            "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'. Keys: "
+            "kg (or k_g): ground stiffness k_g of (18) in N/m^n, required; "
+            f"mu_s: static friction coefficient (-), default {m.mu_s:g}; "
+            f"mu_c: Coulomb friction coefficient (-, <= mu_s), default {m.mu_c:g}; "
+            f"c_a: damping factor of (17) in s/m (b_g = 1.5 c_a k_g), default {m.c_a:g}; "
+            f"n: force exponent of (18) (-, >= 1), default {m.n:g}; "
+            "max_lambda: largest ratio λ_r of (19)-(20) (-, >= 1): permanent deformation as in "
+            "Fig. 12, a(i) = max_lambda − 1 and β(i) = 1 in (20), so λ_r rises towards "
+            "max_lambda with every impact on the same spot and the ground keeps a crater; "
+            "default 1 (no permanent deformation, plain Hunt-Crossley). The friction and "
+            "damping defaults are those of Table 3's moderate ground.")
+
+
 def parse_terrain(text: str):
     """A Table-3 name, 'rigid', or a custom 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'.
 
-    Custom keys: kg (N/m^n, required), mu_s, mu_c (-, default those of Table 3's moderate
-    ground), c_a (s/m, default 0.2), n (default 1.5), max_lambda (>= 1: permanent
-    deformation by (20) with a = max_lambda − 1, β = 1; default 1, no deformation).
+    Custom keys, units and defaults: see custom_terrain_help().
     """
     from monopod import params
 
@@ -49,7 +87,7 @@ def parse_terrain(text: str):
         except ValueError:
             raise ValueError(f"terrain {key} = {value!r} is not a number") from None
     if "k_g" not in values:
-        raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m>")
+        raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m^n>")
     max_lambda = values.pop("max_lambda", 1.0)
     base = params.MODERATE.with_(name="custom", source="command line", **values)
     return params.permanent_deformation(base, max_lambda) if max_lambda != 1.0 else base
@@ -69,7 +107,28 @@ def _positive(text: str) -> float:
     return value
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Option defaults shown (unless None: the help says what happens then), description
+    and epilog kept as written."""
+
+    def _get_help_string(self, action):
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _wrap(text: str, width: int = 88) -> str:
+    import textwrap
+    return "\n".join(textwrap.wrap(text, width))
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from monopod.reproduce.runner import FIGURES  # a plain dict of module names: light
+
+    from monopod.studies import GAIT_ROW_FIELDS
+
+    numbers = _raibert_numbers()
+
     parser = argparse.ArgumentParser(
         prog="monopod",
         description="Monopod hopping on compliant terrains (Vasilopoulos et al., RAS 2018): "
@@ -79,35 +138,59 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser(
         "simulate", help="simulate one closed-loop run",
-        description="Simulate the monopod under one controller on one terrain. The Detailed "
-                    "Model (Table 4) on compliant terrain; the Simple Model (Fig. 2) on "
-                    "'rigid' ground. Starts at apex height --h0 with speed --xdot0.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    sim.add_argument("--controller", choices=CONTROLLERS, default="xmp2",
-                     help="pd: fixed flight PD (5) + constant stance torque; raibert: (6)-(9); "
-                          "mp: MultiPart (10)-(15); xmp2: x-MP-II, Table 2 (energies (45), "
-                          "(46)); xmp2_full: x-MP-II with the full energies (43), (44) that "
-                          "count the leg mass")
+        description=_wrap("Simulate the monopod under one controller on one terrain: the "
+                          "Detailed Model (Table 4) on compliant terrain, the Simple Model "
+                          "(Fig. 2) on 'rigid' ground. Starts at apex height --h0 with "
+                          "forward speed --xdot0 and prints the per-gait apex table."),
+        formatter_class=_HelpFormatter,
+        epilog="controllers:\n" + "\n".join(
+            f"  {name:<10} " + _wrap(text, 76).replace("\n", "\n" + " " * 13)
+            for name, text in ((n, t.format(**numbers)) for n, t in CONTROLLERS.items()))
+        + "\n\nterrains:\n  soft, moderate, stiff: Table 3 (Hunt-Crossley/viscoplastic "
+          "ground, no permanent\n  deformation); rigid: the Simple Model's revolute foot.\n"
+        + _wrap(custom_terrain_help())
+        + "\n\ngait summary (the printed table and --json), one row per gait with an apex:\n"
+        + "\n".join(f"  {key:<16} {text}" for key, text in GAIT_ROW_FIELDS.items())
+        + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
+          "Exit status 1 if the robot fell (body below 0.5 L or |γ| > 60°), 2 on bad input.")
+    sim.add_argument("--controller", choices=tuple(CONTROLLERS), default="xmp2",
+                     help="the controller (see 'controllers' below)")
     sim.add_argument("--terrain", type=_terrain_arg, default="moderate",
                      help="soft | moderate | stiff (Table 3) | rigid (Simple Model) | custom "
-                          "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2' (also c_a, n)")
+                          "key=value pairs: kg, mu_s, mu_c, c_a, n, max_lambda (see "
+                          "'terrains' below)")
     sim.add_argument("--h-des", type=_positive, default=0.33, help="apex-height set point (m)")
     sim.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
     sim.add_argument("--h0", type=_positive, default=None,
-                     help="initial apex height (m); default --h-des")
+                     help="initial apex height (m); default: --h-des")
     sim.add_argument("--xdot0", type=float, default=None,
-                     help="initial forward speed (m/s); default --xdot-des")
+                     help="initial forward speed (m/s); default: --xdot-des")
     sim.add_argument("--duration", type=_positive, default=5.0, help="simulated time (s)")
-    sim.add_argument("--out", type=Path, default=None, help="save the full result (.npz)")
-    sim.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+    sim.add_argument("--gamma-td", type=float, default=None, metavar="RAD",
+                     help="pd only: the touchdown leg angle (rad, from the vertical, positive "
+                          "with the foot ahead of the hip); default: the neutral point of (6), "
+                          "asin(xdot_des · π√(m/k) / (2 L)), with the nominal stance time")
+    sim.add_argument("--stance-torque", type=float, default=None, metavar="NM",
+                     help="pd and raibert: the constant stance torque (Nm, negative pushes "
+                          "the body forward: positive work as γ decreases in stance); default: "
+                          "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
+                          "{tau_dm} Nm on the Detailed Model, {tau_sm} Nm on the Simple Model "
+                          "(controllers/raibert.py)".format(**numbers))
+    sim.add_argument("--out", type=Path, default=None,
+                     help="save the full result (.npz; monopod.results.SimResult.load reads it)")
+    sim.add_argument("--plot", type=Path, default=None,
+                     help="save a figure (.png): apex height and speed per gait, torque, leg angle")
     sim.add_argument("--json", type=Path, default=None,
-                     help="save the per-gait summary: a list of objects with apex_height_m, "
-                          "apex_speed_mps, ...")
+                     help="save the per-gait summary (.json): a list of objects, one per "
+                          "gait with an apex, with keys " + ", ".join(GAIT_ROW_FIELDS)
+                          + " (see 'gait summary' below)")
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's figures into reproduction/",
                          description="Run the named reproductions (all when none is named) "
-                                     "and update reproduction/summary.json and REPORT.md.")
-    rep.add_argument("figs", nargs="*", metavar="FIG", help="e.g. fig2 fig10 (default: all)")
+                                     "and update reproduction/summary.json and REPORT.md. "
+                                     f"Figures: {', '.join(FIGURES)}.")
+    rep.add_argument("figs", nargs="*", metavar="FIG",
+                     help=f"one or more of {', '.join(FIGURES)} (default: all)")
 
     demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table)",
                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -118,9 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
         "optimize", help="minimum-effort periodic stride by optimal control (issue 5)",
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     opt.add_argument("--terrain", type=_terrain_arg, default="soft",
-                     help="Table-3 name or custom key=value terrain, as for simulate")
+                     help="Table-3 name or custom key=value terrain, as for simulate "
+                          "(see 'monopod simulate --help')")
     opt.add_argument("--h-des", type=_positive, default=0.33, help="apex height (m)")
     opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
     opt.add_argument("--objective", choices=("effort", "positive_work"), default="effort",
@@ -130,12 +214,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def controller_options(args: argparse.Namespace) -> dict[str, float]:
+    """--gamma-td (pd) and --stance-torque (pd, raibert) as controller options."""
+    options = {}
+    if args.gamma_td is not None:
+        if args.controller != "pd":
+            raise ValueError(f"--gamma-td is for --controller pd, not {args.controller}")
+        options["gamma_td"] = args.gamma_td
+    if args.stance_torque is not None:
+        if args.controller not in ("pd", "raibert"):
+            raise ValueError(f"--stance-torque is for --controller pd or raibert, not "
+                             f"{args.controller}")
+        options["stance_torque"] = args.stance_torque
+    return options
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from monopod import studies
 
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
-                              duration=args.duration)
+                              duration=args.duration, **controller_options(args))
     studies.print_gait_table(run)
     if args.out:
         studies.save_npz(run, args.out)

@@ -28,30 +28,65 @@ FALL_ANGLE_RAD = math.radians(60.0)
 
 
 CONTROLLER_NAMES = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
-"""xmp2: x-MP-II per Table 2 (energies (45), (46)); xmp2_full: the same with (43), (44)."""
+"""pd: fixed flight PD (5) + constant stance torque; raibert: (6)-(9); mp: (10)-(15);
+xmp2: x-MP-II per Table 2 (energies (45), (46)); xmp2_full: the same with (43), (44)."""
+
+CONTROLLER_OPTIONS = {"raibert": ("k_x", "stance_torque"), "pd": ("gamma_td", "stance_torque")}
+"""Constructor options each controller accepts (the others take none)."""
 
 
-def make_controller(name: str, robot, **options) -> Controller:
-    """One of CONTROLLER_NAMES for the given robot parameters; options go to the
-    controller's constructor (e.g. raibert's k_x, stance_torque)."""
-    if options and name != "raibert":
-        raise ValueError(f"controller options {sorted(options)} are only for raibert")
+def pd_steady_gait(robot, targets: Targets) -> dict[str, float]:
+    """The fixed PD controller's defaults at the set points `targets` (rad, Nm).
+
+    gamma_td: the neutral point of Eq. (6) for ẋ_des with the nominal stance time
+    0.5 T_n = π √(m/k), γ_td = asin(ẋ_des · 0.5 T_n / (2 L)) (Eq. (9)): the foot lands where a
+    steady gait at ẋ_des would put it, so the speed neither grows nor shrinks to first order;
+    stance_torque: the robot's energy-neutral constant stance torque at (0.33 m, 0.8 m/s)
+    (controllers/raibert.default_stance_torque: −1.65 Nm on the DM, −0.39 Nm on the SM).
+    Neither adapts: the pd controller has no feedback from gait to gait.
+    """
+    from monopod.controllers.gait import RobotConstants
+    from monopod.controllers.raibert import default_stance_torque
+
+    r = RobotConstants.of(robot)
+    dx_neutral = targets.xdot_des * 0.5 * r.natural_period / 2.0   # Eq. (6)
+    if not abs(dx_neutral) < r.L:
+        raise ValueError(f"xdot_des = {targets.xdot_des} m/s: the neutral point "
+                         f"{dx_neutral:.3f} m is beyond the leg's reach L = {r.L} m")
+    return {"gamma_td": math.asin(dx_neutral / r.L),                # Eq. (9)
+            "stance_torque": default_stance_torque(robot)}
+
+
+def make_controller(name: str, robot, set_points: Targets | None = None,
+                    **options) -> Controller:
+    """One of CONTROLLER_NAMES for the given robot parameters. options go to the
+    controller's constructor (CONTROLLER_OPTIONS: raibert's k_x (s) and stance_torque (Nm);
+    pd's gamma_td (rad) and stance_torque (Nm)). The pd controller's unset options default to
+    pd_steady_gait(robot, set_points), so it needs set_points unless both are given."""
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"controller = {name!r} must be one of {', '.join(CONTROLLER_NAMES)}")
+    allowed = CONTROLLER_OPTIONS.get(name, ())
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise ValueError(f"controller options {unknown} are not accepted by {name}; "
+                         + (f"it takes {', '.join(allowed)}" if allowed else "it takes none"))
     if name == "raibert":
         from monopod.controllers.raibert import RaibertController
         return RaibertController(robot, **options)
     if name == "mp":
         from monopod.controllers.mp import MPController
         return MPController(robot)
-    if name == "xmp2":
+    if name in ("xmp2", "xmp2_full"):
         from monopod.controllers.xmp2 import XMP2Controller
-        return XMP2Controller(robot)
-    if name == "xmp2_full":
-        from monopod.controllers.xmp2 import XMP2Controller
-        return XMP2Controller(robot, energy_model="full")
-    if name == "pd":
-        from monopod.controllers.pd import PDController
-        return PDController(robot)
-    raise ValueError(f"controller = {name!r} must be one of {', '.join(CONTROLLER_NAMES)}")
+        return XMP2Controller(robot, energy_model="full" if name == "xmp2_full" else "approximate")
+    from monopod.controllers.pd import FixedPDController
+    missing = [k for k in allowed if options.get(k) is None]
+    if missing:
+        if set_points is None:
+            raise ValueError(f"pd controller: set_points are needed for the defaults of {missing}")
+        defaults = pd_steady_gait(robot, set_points)
+        options = {**options, **{k: defaults[k] for k in missing}}
+    return FixedPDController(gamma_td=options["gamma_td"], stance_torque=options["stance_torque"])
 
 
 def targets_schedule(study: Study):
@@ -64,6 +99,23 @@ def targets_schedule(study: Study):
         seg = study.segments[k]
         return Targets(seg.h_des, seg.xdot_des)
     return at
+
+
+GAIT_ROW_FIELDS = {
+    "gait": ("index j of the SimResult's gait: the flight after liftoff j-1 with its apex, then "
+             "the stance up to liftoff j (gait 0 starts at t = 0)"),
+    "t_apex_s": "time of the apex in the gait's flight (s)",
+    "apex_height_m": "body height at that apex (m)",
+    "apex_speed_mps": "body forward speed at that apex (m/s)",
+    "h_des_m": "apex-height set point in force (m)",
+    "xdot_des_mps": "forward-speed set point in force (m/s)",
+    "segment": "segment key of the study",
+    "terrain": "terrain name",
+    "stance_time_s": "duration of the gait's stance (s)",
+    "rebounds": "foot-offs inside the stance treated as rebounds",
+    "slip_duration_s": "time after touchdown before the foot first sticks (s)",
+}
+"""The keys of ClosedLoopRun.gait_rows() (and of `monopod simulate --json`)."""
 
 
 @dataclass
@@ -83,7 +135,7 @@ class ClosedLoopRun:
         return self.fell_at is not None
 
     def gait_rows(self) -> list[dict]:
-        """Per gait with an apex: time, apex height and speed, set points, segment key."""
+        """Per gait with an apex in its flight (up to a fall): GAIT_ROW_FIELDS."""
         starts = self.study.start_times()
         rows = []
         for g in self.result.gaits:
@@ -127,7 +179,9 @@ def run_study(controller_name: str, study: Study, options=None,
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
     robot = robot_for(study.segments[0].terrain)
-    controller = make_controller(controller_name, robot, **controller_options)
+    first = study.segments[0]
+    controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
+                                 **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments)))
     initial = sim.flight_state(robot, study.h0, study.xdot0)
@@ -143,12 +197,12 @@ def run_study(controller_name: str, study: Study, options=None,
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
-                duration: float = 5.0) -> ClosedLoopRun:
+                duration: float = 5.0, **controller_options) -> ClosedLoopRun:
     """One terrain, fixed set points; starts at apex h0 (default h_des), speed xdot0
-    (default xdot_des)."""
+    (default xdot_des). controller_options: see make_controller."""
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
-    return run_study(controller_name, study)
+    return run_study(controller_name, study, **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
@@ -184,9 +238,14 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
 
 # --- output helpers (CLI) ----------------------------------------------------------------
 def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
+    """The apex table, gaits numbered as in the SimResult (run.result.gaits[j].index)."""
     rows = run.gait_rows()
-    print(f"{run.controller_name}: {len(rows)} gaits"
-          + (f", FELL at t = {run.fell_at:.3f} s" if run.fell else "")
+    gaits = run.result.gaits
+    span = f"gaits 0-{gaits[-1].index}" if gaits else "no gait"
+    print(f"{run.controller_name}: {len(gaits)} {_plural(len(gaits), 'gait')} simulated ({span}; "
+          "gait j: the flight after liftoff j-1, its apex, the stance to liftoff j), "
+          f"{len(rows)} with an apex in flight listed"
+          + (f" up to the fall at t = {run.fell_at:.3f} s (FELL)" if run.fell else "")
           + (f"; simulator stopped: {run.error}" if run.error else ""))
     print(f"{'gait':>4} {'t_apex s':>9} {'apex m':>8} {'h_des':>6} {'speed m/s':>9} "
           f"{'xdot_des':>8} {'terrain':>10}")
@@ -195,8 +254,12 @@ def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
               f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10}")
 
 
+def _plural(n: int, word: str) -> str:
+    return word if n == 1 else word + "s"
+
+
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
-    """The per-gait summary as a list of objects (apex_height_m, apex_speed_mps, ...)."""
+    """The per-gait summary as a list of objects with the keys of GAIT_ROW_FIELDS."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(run.gait_rows(), indent=1) + "\n")
