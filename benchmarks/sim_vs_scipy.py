@@ -1,13 +1,31 @@
-"""Benchmark (issue 3, item 8): 3 s of DM hopping, our IDAS simulator vs scipy Radau.
+"""Benchmark (issue 3, item 8): 3 s of DM hopping, our simulator vs scipy Radau.
 
 Same model, controller and tolerances on both sides: the Detailed Model on the soft and
 the stiff Table-3 grounds (Hunt–Crossley there: a = 0), the fixed flight PD (5) to a
 constant γ_td and a constant stance torque (PROGRAMS), static + Coulomb friction with
-the stick constraint ẍ_ft = 0, rtol 1e-6. The baseline is what one writes first:
-`scipy.integrate.solve_ivp(method="Radau")` on a numpy right-hand side (H, V of (A.1)-(A.2)
-in numpy, checked against the generated dm_terms below), terminal events, one restart per
-phase. Prints wall times, steps, the worst event-time disagreement and, on the last line,
-the speed-up ratio (baseline time / ours). Run: `python -m benchmarks.sim_vs_scipy`.
+the stick constraint ẍ_ft = 0, rtol 1e-6, atol 1e-9.
+
+Ours: monopod.simulate with its defaults (SimOptions(rtol, atol): CVODES Adams on the
+explicit ODE form, own event location to 1e-9 s); its integrators are built once per
+session, outside the timing.
+
+The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
+numpy right-hand side (H, V of (A.1)-(A.2) in numpy, checked against the generated
+dm_terms below; q̈ by numpy.linalg.solve, F_t in stick from a 5×5 solve), no Jacobian
+supplied (Radau builds it by finite differences), terminal events located by solve_ivp's
+own root finder, one solve_ivp call (a restart) per phase.
+
+The gait: a fixed controller is not stable (forward speed deviations grow ~1.4× per gait),
+so both runs start on a periodic orbit of the model, found by `periodic_orbit`: (γ_td, τ_s)
+by fsolve so that the first apex-to-apex gait from (0.35 m, 0.5 m/s) returns to it, then
+the full apex state (q, q̇) by fsolve on the apex-to-apex map, both with ours at rtol 1e-10
+(PROGRAMS, APEX_STATES). On that orbit the difference between two integrations still grows
+by the orbit's multiplier, but not by drifting into another gait.
+
+Prints wall times, steps, the worst event-time disagreement (ours vs scipy), each method's
+event-time error against a reference (ours at rtol 1e-10, itself checked against scipy
+Radau at rtol 1e-10) and, on the last line, the speed-up ratio (baseline time / ours).
+Run: `python -m benchmarks.sim_vs_scipy`.
 """
 from __future__ import annotations
 
@@ -18,13 +36,56 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 DURATION = 3.0
-# fixed programs that keep hopping for 3 s without falling (a fixed controller is not stable
-# for long; these were picked by trying a few values)
-PROGRAMS = {"soft": (0.09, -1.0), "stiff": (0.07, -1.0)}  # γ_td (rad), τ_s (Nm)
+# (γ_td (rad), τ_s (Nm)) and the apex state [l, γ, y_ft, l̇, γ̇, ẋ_ft, ẏ_ft] (x_ft = 0) of a
+# periodic gait per terrain, from periodic_orbit() (apex ≈ 0.35 m, 0.51 m/s)
+PROGRAMS = {"soft": (0.15930333, -3.8558253), "stiff": (0.09785397, -2.33413286)}
+APEX_STATES = {
+    "soft": (0.30009759428844013, 0.15938322339284086, 0.05519202558642328,
+             -0.060438483164252745, -0.0010996722146931824, 0.5035726285352834,
+             0.0596200670253658),
+    "stiff": (0.3004021461861731, 0.09790342464782652, 0.0515763964500296,
+              -0.06787430481034556, -0.002619430545528607, 0.49903732924033306,
+              0.0674723538853825)}
 H0, XDOT0 = 0.35, 0.5
 RTOL, ATOL = 1e-6, 1e-9
 V_STICK = 1e-4
 KINDS = ("touchdown", "foot_off", "apex", "slip_to_stick", "stick_to_slip")
+
+
+def initial_state(terrain_name: str) -> np.ndarray:
+    """[q, q̇] at the periodic gait's apex."""
+    l, gam, y_ft, *qd = APEX_STATES[terrain_name]
+    return np.array([l, gam, 0.0, y_ft, *qd])
+
+
+def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
+    """How PROGRAMS and APEX_STATES were found (not run by the benchmark; ~2 s)."""
+    from scipy.optimize import fsolve
+    from monopod import simulate as S
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import FixedPDController
+    opt = S.SimOptions(rtol=1e-10, atol=1e-12)
+
+    def next_apex(program, x0, duration):
+        ctrl = FixedPDController(gamma_td=program[0], stance_torque=program[1])
+        r = S.simulate(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])),
+                       duration, Targets(0.33, 0.8), opt)
+        t_lo = r.event_times("liftoff")[0]
+        return [e for e in r.events_of("apex") if e.t > t_lo][0]
+
+    x_start = np.r_[np.array(S.flight_state(robot, H0, XDOT0).q),
+                    S.flight_state(robot, H0, XDOT0).qdot]
+    program = fsolve(lambda v: [next_apex(v, x_start, 0.9).info["height"] - H0,
+                                next_apex(v, x_start, 0.9).info["speed"] - XDOT0],
+                     [0.08, -1.0], epsfcn=1e-6)
+
+    def apex_map(u):
+        e = next_apex(program, np.r_[u[0], u[1], 0.0, u[2], u[3:]], 0.6)
+        return np.r_[e.q[0], e.q[1], e.q[3], e.qdot] - u
+
+    e = next_apex(program, x_start, 0.9)
+    u = fsolve(apex_map, np.r_[e.q[0], e.q[1], e.q[3], e.qdot], epsfcn=1e-8)
+    return (float(program[0]), float(program[1])), u
 
 
 # --- the baseline model in numpy (Appendix A) ------------------------------------------------
@@ -50,7 +111,8 @@ def terms(q, qd, p):
 class Baseline:
     """Hybrid DM with solve_ivp Radau, one integration per phase, terminal events."""
 
-    def __init__(self, robot, terrain):
+    def __init__(self, robot, terrain, rtol=RTOL, atol=ATOL):
+        self.rtol, self.atol = rtol, atol
         self.gamma_td, self.stance_torque = PROGRAMS[terrain.name]
         self.p = robot.vector()
         self.tau_max = robot.tau_max
@@ -98,7 +160,7 @@ class Baseline:
                 return np.r_[y[4:], self.accel(y, m, p_, s_)[0]]
 
             evs = self.guards(m, s_, p_)
-            sol = solve_ivp(rhs, (t, DURATION), x, method="Radau", rtol=RTOL, atol=ATOL,
+            sol = solve_ivp(rhs, (t, DURATION), x, method="Radau", rtol=self.rtol, atol=self.atol,
                             events=[e for _, e in evs])
             self.steps += len(sol.t) - 1
             if sol.status == -1:
@@ -186,7 +248,8 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL):
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=rtol, atol=atol)
-    ini = S.flight_state(robot, H0, XDOT0)
+    x0 = initial_state(terrain.name)
+    ini = S.DMState(tuple(x0[:4]), tuple(x0[4:]))
     gamma_td, stance_torque = PROGRAMS[terrain.name]
     ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
     started = time.perf_counter()
@@ -212,7 +275,6 @@ def _worst(r, other: dict, until: float = math.inf) -> float:
 
 
 def main() -> None:
-    from monopod import simulate as S
     from monopod.params import SOFT, STIFF, TABLE4_ROBOT
     robot = TABLE4_ROBOT
     print(f"numpy H, V vs generated dm_terms: max difference {_check_terms(robot):.1e}")
@@ -220,17 +282,17 @@ def main() -> None:
     worst_all = 0.0
     for terrain in (SOFT, STIFF):
         r, wall, build = ours(robot, terrain)
-        ini = S.flight_state(robot, H0, XDOT0)
         base = Baseline(robot, terrain)
         started = time.perf_counter()
-        ev_base = base.run(np.r_[ini.q, ini.qdot])
+        ev_base = base.run(initial_state(terrain.name))
         wall_base = time.perf_counter() - started
-        ref = ours(robot, terrain, rtol=1e-10, atol=1e-10)[0]   # accuracy reference
+        ref = ours(robot, terrain, rtol=1e-10, atol=1e-12)[0]      # accuracy reference
+        ev_ref = {k: list(ref.event_times(k)) for k in KINDS}
+        ev_tight = Baseline(robot, terrain, rtol=1e-10, atol=1e-12).run(
+            initial_state(terrain.name))
         worst, counts = _worst(r, ev_base), []
         for kind in KINDS:
             counts.append(f"{kind} {len(r.event_times(kind))}/{len(ev_base[kind])}")
-        err_ours = _worst(r, {k: list(ref.event_times(k)) for k in KINDS})
-        err_base = _worst(ref, ev_base)
         worst_all = max(worst_all, worst)
         total_ours += wall
         total_base += wall_base
@@ -238,10 +300,10 @@ def main() -> None:
               f"{r.stats['integrator_calls']} integrator calls; build {build:.3f} s once) | "
               f"scipy Radau: {wall_base:.3f} s ({base.steps} steps) | worst event-time "
               f"difference {worst:.2e} s | events ours/scipy: {', '.join(counts)}")
-        print(f"       against a reference run (ours, rtol 1e-10): event-time error ours "
-              f"{err_ours:.2e} s, scipy {err_base:.2e} s; ours vs scipy in the first second "
-              f"{_worst(r, ev_base, 1.0):.2e} s (a fixed controller's gait is unstable: "
-              f"differences grow from gait to gait)")
+        print(f"       event-time error against the reference (ours at rtol 1e-10): ours "
+              f"{_worst(r, ev_ref):.2e} s, scipy {_worst(ref, ev_base):.2e} s; reference vs "
+              f"scipy Radau at rtol 1e-10: {_worst(ref, ev_tight):.2e} s; ours vs scipy in "
+              f"the first second {_worst(r, ev_base, 1.0):.2e} s")
     print(f"worst event-time disagreement: {worst_all:.2e} s (target 1e-5 s)")
     print(f"speed-up (scipy Radau / ours, soft + stiff): {total_base / total_ours:.1f}x")
 
