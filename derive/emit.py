@@ -33,7 +33,7 @@ GENERATED = REPO / "generated"
 C_SOURCE = "monopod_functions.c"
 MANIFEST = "manifest.json"
 DERIVATION = "DERIVATION.md"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: param_names is the plain list of the one parameter vector, param_input its name
 
 
 # --------------------------------------------------------------------------- SymPy → CasADi
@@ -323,13 +323,26 @@ def manifest_dict(built: list[Built]) -> dict:
                 "section": b.section.title,
                 "inputs": [_io(fn, i, "in") for i in range(fn.n_in())],
                 "outputs": [_io(fn, i, "out") for i in range(fn.n_out())],
-                "param_names": {k: list(v) for k, v in spec.param_names.items()},
+                **_param_vector(spec),
                 "files": {"casadi": f"{spec.name}.casadi", "c": C_SOURCE},
                 "c_symbols": [f.name() for f in _derivatives(fn, spec.derivative_order)],
             }
     files = source_files()
     return {"format": FORMAT_VERSION, **provenance(files), "sources": file_hashes(files),
             "c_source": C_SOURCE, "functions": functions}
+
+
+def _param_vector(spec: FunctionSpec) -> dict:
+    """Manifest keys of a function's parameter-vector input (issue 2): `param_input`, its
+    name, and `param_names`, the element names in order; none when it takes no such vector.
+    A function takes at most one."""
+    if not spec.param_names:
+        return {}
+    if len(spec.param_names) > 1:
+        raise ValueError(f"{spec.name} has parameter vectors {sorted(spec.param_names)}; "
+                         "the manifest format allows one")
+    (name, elements), = spec.param_names.items()
+    return {"param_input": name, "param_names": list(elements)}
 
 
 def _derivatives(fn: ca.Function, order: int) -> list[ca.Function]:

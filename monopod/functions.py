@@ -8,8 +8,8 @@ manifest.json. On first use the C source is compiled with the system C compiler 
 ``casadi.external``; a stale or corrupt library is rebuilt. Without a working compiler the
 serialized Functions are used instead, with a one-line warning.
 
-Public API: ``load(name)``, ``load_serialized(name)``, ``manifest()``, ``param_names(name,
-input)``, ``backend()``, ``library_path()``, ``GENERATED``. Never imports SymPy.
+Public API: ``load(name)``, ``load_serialized(name)``, ``manifest()``, ``param_input(name)``,
+``param_names(name)``, ``backend()``, ``library_path()``, ``GENERATED``. Never imports SymPy.
 """
 from __future__ import annotations
 
@@ -74,12 +74,21 @@ def _entry(name: str) -> dict:
     return functions[name]
 
 
-def param_names(name: str, input: str) -> list[str]:
-    """Element names, in order, of the parameter-vector input `input` of function `name`."""
-    names = _entry(name)["param_names"]
-    if input not in names:
-        raise ValueError(f"input = {input!r} of {name} is not a parameter vector; valid: {sorted(names)}")
-    return list(names[input])
+def param_input(name: str) -> str:
+    """Name of the parameter-vector input of function `name` (manifest `param_input`, e.g.
+    "params" or "terrain"); ValueError if it takes none."""
+    entry = _entry(name)
+    if "param_input" not in entry:
+        with_vector = sorted(k for k, v in manifest()["functions"].items() if "param_input" in v)
+        raise ValueError(f"name = {name!r} takes no parameter vector; functions that do: {with_vector}")
+    return entry["param_input"]
+
+
+def param_names(name: str) -> list[str]:
+    """Element names, in order, of the parameter vector of function `name` (manifest
+    `param_names`); ValueError if it takes none."""
+    param_input(name)
+    return list(_entry(name)["param_names"])
 
 
 def cache_dir() -> Path:

@@ -141,13 +141,24 @@ def test_compiled_dm_functions_and_jacobian_equal_serialized():
 
 
 def test_param_names_and_errors():
-    assert functions.param_names("dm_terms", "params") == ["M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g"]
-    assert functions.param_names("sm_stance", "params") == ["m_b", "L", "k", "b", "g"]
-    assert functions.param_names("viscoplastic_force", "terrain") == ["k_g", "b_g", "n"]
+    """Issue 2: the manifest's param_names is the ordered list of the one parameter vector,
+    param_input names that input, and it is an input of the function with that many rows."""
+    assert functions.param_names("dm_terms") == ["M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g"]
+    assert functions.param_names("sm_stance") == ["m_b", "L", "k", "b", "g"]
+    assert functions.param_names("viscoplastic_force") == ["k_g", "b_g", "n"]
+    assert functions.param_input("dm_terms") == "params"
+    assert functions.param_input("viscoplastic_force") == "terrain"
+    for name, entry in functions.manifest()["functions"].items():
+        if "param_names" not in entry:
+            assert "param_input" not in entry
+            continue
+        assert isinstance(entry["param_names"], list)
+        shapes = {io["name"]: io["shape"] for io in entry["inputs"]}
+        assert shapes[entry["param_input"]] == [len(entry["param_names"]), 1], name
     with pytest.raises(ValueError, match="not a generated function"):
         functions.load("no_such_function")
-    with pytest.raises(ValueError, match="not a parameter vector"):
-        functions.param_names("dm_terms", "q")
+    with pytest.raises(ValueError, match="takes no parameter vector"):
+        functions.param_names("xmp2_touchdown_angle")
 
 
 def test_missing_manifest_is_reported(tmp_path, monkeypatch):
