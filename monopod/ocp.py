@@ -764,10 +764,12 @@ def resimulate(solution: StrideSolution, robot: DetailedModelParams,
     the stride's apex state for one period; return the end-state defect
     ‖(q, q̇)_sim − (q, q̇)_ocp‖_∞ (SI: m, rad, m/s, rad/s) and details (per-component
     defect, event counts, the simulation result)."""
-    from monopod.simulate import DMState, SimOptions
-    result = _open_loop_simulation(robot, terrain, solution.torque_t, solution.torque,
-                                   DMState(tuple(solution.q[0]), tuple(solution.qdot[0])),
-                                   solution.period, SimOptions())
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import OpenLoopController
+    from monopod.simulate import DMState, simulate
+    result = simulate(robot, terrain, OpenLoopController(solution.torque_t, solution.torque),
+                      DMState(tuple(solution.q[0]), tuple(solution.qdot[0])),
+                      solution.period, Targets(robot.L, 0.0))   # targets: unused open loop
     x_sim = np.concatenate([result.q[-1], result.qdot[-1]])
     x_ocp = np.concatenate([solution.q[-1], solution.qdot[-1]])
     defect = x_sim - x_ocp
@@ -779,56 +781,6 @@ def resimulate(solution: StrideSolution, robot: DetailedModelParams,
                                                        "stick_to_slip", "slip_to_stick")},
               "result": result}
     return float(np.max(np.abs(defect))), detail
-
-
-def _open_loop_simulation(robot, terrain, torque_t, torque, initial, duration, options):
-    """monopod.simulate's DM mode machine with an open-loop piecewise-constant torque.
-
-    simulate() takes only TorqueProgram controllers (PD + constant pieces), so this
-    subclasses its run object: the torque between knots is the profile's value, and every
-    knot is a time event so that no integrator call straddles a torque step.
-    (Requested from the simulator's owner: a public open-loop torque input.)
-    """
-    from monopod import simulate as sim
-    from monopod.controllers.base import Controller, Targets, TorqueProgram
-
-    class _Passive(Controller):
-        name = "open_loop"
-
-        def initial_program(self, targets):
-            return TorqueProgram(gamma_td=0.0, kp=0.0, kd=0.0)
-
-        def on_foot_off(self, m, targets):
-            return TorqueProgram(gamma_td=0.0, kp=0.0, kd=0.0)
-
-    knots = np.asarray(torque_t, float)
-    values = np.asarray(torque, float)
-
-    class _OpenLoopRun(sim._DMRun):
-        def torque_args(self, t):
-            k = int(np.clip(np.searchsorted(knots, t + 1e-12, side="right") - 1,
-                            0, len(values) - 1))
-            return float(values[k]), 0.0, 0.0, 0.0
-
-        def time_events(self):
-            out = super().time_events()
-            ahead = knots[knots > self.t + 1e-12]
-            if len(ahead):
-                out.append((float(ahead[0]), "torque_knot"))
-            return out
-
-        def time_event(self, kind):
-            if kind != "torque_knot":
-                super().time_event(kind)
-
-    run = _OpenLoopRun(robot, terrain, _Passive(), initial, float(duration),
-                       Targets(robot.L + 0.01, 0.0), options)
-    try:
-        return run.run()
-    except (RuntimeError, sim._Chatter, sim._Fault) as exc:
-        raise sim.SimulationError(str(exc).splitlines()[-1], run.t, run.mode_name(),
-                                  run.x[:4].copy(), run.x[4:8].copy(),
-                                  run.result(status=f"error: {exc}")) from exc
 
 
 # --- the study entry points ----------------------------------------------------------------

@@ -63,7 +63,9 @@ rebound inside the stance, and the foot lands back in its own crater (terrain me
 Torque: the PD law (5) towards γ_td after an accepted foot-off; after touchdown the
 program's slip_torque for slip_duration, then stance_torque; saturated at robot.tau_max.
 A foot-off the controller rejects keeps the stance program (constant torque) in the short
-flight that follows.
+flight that follows. Open loop: with controllers.pd.OpenLoopController(t_knots, values) the
+torque is its piecewise-constant τ(t) in every mode (saturated at τ_max), and every knot is
+a time event.
 
 The Simple Model path (rigid ground, Section 2): body state [x, y, ẋ, ẏ]; stance with the
 foot a revolute joint at x_ft (sm_stance, Eqs. (1)-(2)), ballistic flight (sm_flight,
@@ -85,6 +87,7 @@ import numpy as np
 
 from monopod import events as ev
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.pd import OpenLoopController
 from monopod.params import DetailedModelParams, SimpleModelParams, Terrain
 from monopod.results import (BOOKS, MODE_CODE, Event, GaitSummary, SimResult,
                              SimulationError)
@@ -479,6 +482,8 @@ class _DMRun:
 
     def torque_args(self, t: float) -> tuple[float, float, float, float]:
         """(tau_c, kp, kd, gamma_td) of the torque law at time t."""
+        if isinstance(self.controller, OpenLoopController):
+            return self.controller.torque_at(t), 0.0, 0.0, 0.0
         p = self.program
         if self.pd_active:
             return 0.0, p.kp, p.kd, p.gamma_td
@@ -513,6 +518,10 @@ class _DMRun:
     def time_events(self) -> list[tuple[float, str]]:
         out = [(self.duration, "end")]
         out += [(t, "terrain_change") for t in self.schedule.change_times() if t > self.t]
+        if isinstance(self.controller, OpenLoopController):
+            knot = self.controller.next_knot(self.t)
+            if knot is not None:
+                out.append((knot, "torque_knot"))
         if not self.pd_active and self.ctrl_td is not None and self.program.slip_duration > 0:
             ts = self.ctrl_td + self.program.slip_duration
             if ts > self.t:
@@ -1152,6 +1161,9 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
     if not isinstance(controller, Controller):
         raise ValueError(f"controller = {controller!r} must be a controllers.base.Controller")
     if isinstance(robot, SimpleModelParams):
+        if isinstance(controller, OpenLoopController):
+            raise ValueError("controller = OpenLoopController is for the Detailed Model "
+                             "(the Simple Model's massless leg has no torque input in flight)")
         if not isinstance(initial, SMState):
             raise ValueError(f"initial = {initial!r} must be an SMState for the Simple Model")
         sm = _SMRun(robot, terrain, controller, initial, float(duration), targets, opt)

@@ -1,12 +1,15 @@
-"""The fixed controller of tests and benchmarks: flight PD (5) to a constant touchdown angle
-and a constant stance torque, no adaptation.
+"""The fixed controllers: FixedPDController (tests and benchmarks: flight PD (5) to a
+constant touchdown angle and a constant stance torque, no adaptation) and
+OpenLoopController (a piecewise-constant torque τ(t), e.g. an optimal control solution).
 
-A foot-off is accepted as a liftoff when the measured body moves up (body_vel_lo[1] > 0);
+FixedPDController: a foot-off is accepted as a liftoff when the measured body moves up (body_vel_lo[1] > 0);
 otherwise it is rejected as a rebound and the stance torque stays on.
 """
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from monopod.controllers.base import (KD_FLIGHT, KP_FLIGHT, Controller, StanceMeasurement,
                                       Targets, TorqueProgram)
@@ -41,3 +44,48 @@ class FixedPDController(Controller):
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
         self.calls.append(m)
         return self.program if m.body_vel_lo[1] > 0.0 else None
+
+
+class OpenLoopController(Controller):
+    """An open-loop hip torque τ(t) (Nm), piecewise constant, for replaying a computed
+    torque (e.g. an optimal control solution) in the hybrid simulator (Detailed Model).
+
+    t_knots (s, from the start of the run), strictly increasing; values (Nm), one per knot:
+    τ = values[k] on [t_knots[k], t_knots[k+1]), values[-1] after the last knot and
+    values[0] before the first. No flight PD. The simulator applies the profile in every
+    mode (saturated at τ_max like every torque) and makes each knot a time event, so no
+    integrator call straddles a torque step. Foot-offs are all accepted (the simulator still
+    tells liftoffs from rebounds by the CoM velocity).
+    """
+
+    name = "open_loop"
+
+    def __init__(self, t_knots, values):
+        t = np.asarray(t_knots, dtype=float)
+        v = np.asarray(values, dtype=float)
+        if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)):
+            raise ValueError(f"t_knots must be a non-empty 1-D array of finite times (s), "
+                             f"got shape {t.shape}")
+        if np.any(np.diff(t) <= 0.0):
+            raise ValueError("t_knots must be strictly increasing (s)")
+        if v.shape != t.shape or not np.all(np.isfinite(v)):
+            raise ValueError(f"values must be finite torques (Nm), one per knot: shape "
+                             f"{v.shape}, t_knots {t.shape}")
+        self.t_knots, self.values = t, v
+        self.program = TorqueProgram(gamma_td=0.0, kp=0.0, kd=0.0)
+
+    def torque_at(self, t: float) -> float:
+        """τ (Nm) at time t (s); at a knot the new value."""
+        k = int(np.searchsorted(self.t_knots, t, side="right")) - 1
+        return float(self.values[min(max(k, 0), len(self.values) - 1)])
+
+    def next_knot(self, t: float) -> float | None:
+        """The first knot after t (s), or None."""
+        k = int(np.searchsorted(self.t_knots, t, side="right"))
+        return float(self.t_knots[k]) if k < len(self.t_knots) else None
+
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        return self.program
+
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        return self.program

@@ -7,7 +7,9 @@ import pytest
 
 from monopod import ocp
 from monopod.params import RIGID, SOFT, TABLE4_ROBOT
-from monopod.simulate import DMState, SimOptions
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import OpenLoopController
+from monopod.simulate import DMState, SimOptions, simulate
 
 ROBOT = TABLE4_ROBOT
 FLIGHT_T = 0.06  # s, stays in flight from the initial state below
@@ -21,14 +23,14 @@ def soft_reference():
 
 def _flight_defects(n_elements: int, ocp_robot=ROBOT) -> tuple[float, float]:
     """Max scaled (dynamics, kinematics) collocation defects of the flight_down phase on a
-    trajectory integrated by the simulator (IDAS) under a piecewise-constant torque whose
+    trajectory integrated by the simulator under a piecewise-constant torque whose
     steps coincide with the mesh's elements."""
     q0 = (0.295, 0.1, 0.295 * math.sin(0.1), 0.36 - 0.295 * math.cos(0.1))
     initial = DMState(q0, (0.3, -1.0, 0.8, 0.2))  # leg oscillating and swinging
     knots = np.arange(n_elements) * FLIGHT_T / n_elements
     torque = 2.0 * np.sin(0.7 * np.arange(n_elements))
-    sim = ocp._open_loop_simulation(ROBOT, SOFT, knots, torque, initial, FLIGHT_T,
-                                    SimOptions(dt_flight=1e-5))
+    sim = simulate(ROBOT, SOFT, OpenLoopController(knots, torque), initial, FLIGHT_T,
+                   Targets(0.33, 0.8), SimOptions(dt_flight=1e-5))
     assert [e.kind for e in sim.events].count("touchdown") == 0
     # the other phases are irrelevant here: hold the last state for them
     t = np.append(sim.t, FLIGHT_T + 0.14)

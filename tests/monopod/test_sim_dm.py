@@ -219,3 +219,35 @@ def test_explicit_ode_form_solves_the_dae():
             assert np.abs(res).max() < 1e-9 * (1 + np.abs(z).max())
             if kind == "stick":
                 assert z[2] == 0.0
+
+
+def test_open_loop_torque_profile_is_applied_piecewise():
+    """OpenLoopController: τ = values[k] between knots k and k+1 (saturated at τ_max), each
+    knot a sample time (no integrator call straddles a step), no flight PD."""
+    from monopod.controllers.pd import OpenLoopController
+    knots, values = [0.0, 0.01, 0.025, 0.04], [1.0, -0.5, 10.0, 0.0]
+    ini = S.flight_state(TABLE4_ROBOT, 0.40, 0.2)
+    r = S.simulate(TABLE4_ROBOT, SOFT, OpenLoopController(knots, values), ini, 0.06, TARGETS)
+    assert r.event_times("touchdown").size == 0
+    ends = knots[1:] + [0.06]
+    for t0, t1, v in zip(knots, ends, values):
+        inside = (r.t > t0 + 1e-9) & (r.t < t1 - 1e-9)
+        assert inside.sum() > 5
+        assert np.all(r.tau[inside] == min(v, TABLE4_ROBOT.tau_max))
+    for t in knots[1:]:
+        assert np.min(np.abs(r.t - t)) < 1e-12
+    # the actuator book: with τ constant on each piece, ∫ τ γ̇ dt = Σ τ_k (γ(t_k+1) − γ(t_k))
+    gamma_at = [r.q[np.argmin(np.abs(r.t - t)), 1] for t in knots + [0.06]]
+    W = sum(min(v, TABLE4_ROBOT.tau_max) * (g1 - g0)
+            for v, g0, g1 in zip(values, gamma_at[:-1], gamma_at[1:]))
+    assert r.energy[-1, 0] == pytest.approx(W, rel=1e-6, abs=1e-9)
+
+
+def test_open_loop_bad_input():
+    from monopod.controllers.pd import OpenLoopController
+    with pytest.raises(ValueError, match="increasing"):
+        OpenLoopController([0.0, 0.02, 0.01], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="one per knot"):
+        OpenLoopController([0.0, 0.01], [1.0])
+    with pytest.raises(ValueError, match="finite"):
+        OpenLoopController([0.0, math.nan], [1.0, 2.0])
