@@ -39,12 +39,39 @@ def _symbols() -> dict[str, sp.Symbol]:
     return s
 
 
+def substitution(s: dict[str, sp.Symbol]) -> dict[sp.Symbol, sp.Expr]:
+    """The x-MP-II inputs of (42) -> MP's: M' -> m_b, k' -> k, b' -> b, y_ft,lo -> 0 (rigid
+    ground), y_apex,est -> y_lo + ẏ_lo²/(2g) (37); L, g, ẋ_des, h_des, Δt_s unchanged."""
+    x = xmp2.Inputs.xmp2()
+    return {x.M: s["m_b"], x.k: s["k"], x.b: s["b"], x.y_ft_lo: sp.S.Zero,
+            x.y_apex_est: s["y_lo"] + s["ydot_lo"] ** 2 / (2 * s["g"]),          # (37)
+            x.L: s["L"], x.g: s["g"], x.xdot_des: s["xdot_des"], x.h_des: s["h_des"],
+            x.dt_stance: s["dt_stance"]}
+
+
 def prediction(s: dict[str, sp.Symbol]) -> xmp2.Prediction:
     """(11) solved as (34) with the nominal parameters, rigid ground, apex from (37)."""
-    y_apex = s["y_lo"] + s["ydot_lo"] ** 2 / (2 * s["g"])                     # (37)
-    return xmp2.Prediction(xmp2.Inputs(
-        M=s["m_b"], k=s["k"], b=s["b"], L=s["L"], g=s["g"], xdot_des=s["xdot_des"],
-        h_des=s["h_des"], dt_stance=s["dt_stance"], y_apex_est=y_apex, y_ft_lo=sp.S.Zero))
+    x, sub = xmp2.Inputs.xmp2(), substitution(s)
+    return xmp2.Prediction(xmp2.Inputs(**{f: sub[getattr(x, f)] for f in (
+        "M", "k", "b", "L", "g", "xdot_des", "h_des", "dt_stance", "y_apex_est", "y_ft_lo")}))
+
+
+P_MP, Q_MP, r_MP, R_MP, theta_MP = sp.symbols("P_MP Q_MP r_MP R_MP theta_MP", real=True)
+"""θ, r, R, P, Q of (42) (x-MP-II section) under `substitution`: MP's (14) in their terms."""
+
+
+def touchdown_formulas(s: dict[str, sp.Symbol]) -> list[tuple[str, sp.Basic]]:
+    """(14) f as the x-MP-II closed form (42) with the nominal parameters substituted."""
+    sub = {k: v for k, v in substitution(s).items() if k != v}
+    keys, values = tuple(sub), tuple(sub.values())
+    return [
+        ("(14) f", sp.Eq(s["gamma_td"], theta_MP - sp.acos(r_MP / R_MP))),
+        *((f"{name}_MP", sp.Eq(mp_sym, sp.Subs(x_sym, keys, values)))
+          for name, mp_sym, x_sym in (("P", P_MP, xmp2.P_), ("Q", Q_MP, xmp2.Q_),
+                                      ("r", r_MP, xmp2.r_))),
+        ("R_MP, θ_MP", sp.Tuple(sp.Eq(R_MP, sp.sqrt(P_MP**2 + Q_MP**2)),
+                                      sp.Eq(theta_MP, sp.atan2(Q_MP, P_MP)))),
+    ]
 
 
 def stance_torque(s: dict[str, sp.Symbol], pred: xmp2.Prediction) -> tuple[sp.Expr, dict]:
@@ -97,7 +124,7 @@ def derive() -> Section:
             "the last liftoff's body height and vertical speed (touchdown speed (36), (37)); "
             "m_b (kg), k (N/m), b (Ns/m), L (m), g (m/s²) the nominal SM. h_des does not enter. "
             "NaN unless b² < 4 m_b k (underdamped) and y_lo + ydot_lo²/(2g) > L cos γ_td."))
-    sec.formulas += [
+    sec.formulas += touchdown_formulas(s) + [
         ("(1) linearised", sp.Eq(sp.Symbol("m_b") * sp.Symbol("\\ddot{x}"),
                                  -s["m_b"] * (sp.Symbol("\\ddot{y}") + s["g"])
                                  * (s["gamma_td"] - s["xdot_des"] * xmp2.t / s["L"])
@@ -105,8 +132,10 @@ def derive() -> Section:
         ("(15) g", sp.Eq(sp.Symbol("tau_s"), list(parts.values())[0])),
     ]
     sec.checks += [
-        Check("(14) f (not printed)", None, sp.Symbol("gamma_td"), DERIVED,
-              "= x-MP-II (42) with m_b, k, b and y_ft,lo = 0; see the x-MP-II section"),
+        Check("(14) f (not printed)", None, xmp2.Prediction.touchdown_angle(theta_MP, r_MP / R_MP),
+              DERIVED, "x-MP-II (42) with P, Q, r (B.7)–(B.11) evaluated at M' = m_b, k' = k, "
+              "b' = b, y_ft,lo = 0, y_apex,est = y_lo + ẏ_lo²/(2g) (37): P_MP, Q_MP, r_MP, "
+              "R_MP = √(P_MP² + Q_MP²), θ_MP = atan2(Q_MP, P_MP) (MP section of DERIVATION.md)"),
         Check("(15) g (not printed)", None, list(parts.values())[0], DERIVED,
               "y_0 = L cos γ_td (35); ẏ_0, y_T, ẏ_T from (38) with the exact (36)"),
     ]

@@ -148,3 +148,40 @@ def test_generated_functions_match_sympy(loader, functions):
             for i, r in enumerate(refs):
                 expected = r(*[x[n] for n in names])
                 assert float(out[f.name_out(i)]) == pytest.approx(expected, rel=1e-10, abs=1e-12)
+
+
+def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle():
+    """The verification row (14) shows θ_MP − acos(r_MP/R_MP) with P_MP, Q_MP, r_MP the x-MP-II
+    P, Q, r under the stated substitution (M' → m_b, k' → k, b' → b, y_ft,lo → 0, (37)):
+    evaluated that way at seeded points it equals the generated mp_touchdown_angle."""
+    from derive import xmp2
+    s = mp._symbols()
+    x_pred = xmp2.Prediction(xmp2.Inputs.xmp2())
+    formulas = dict(mp.touchdown_formulas(s))
+    # Each Subs acts on P, Q or r of the x-MP-II section, expanded into its base symbols.
+    expanded = {eq.lhs: x_pred.expand_all(eq.rhs.expr).xreplace(dict(zip(eq.rhs.variables,
+                                                                         eq.rhs.point)))
+                for key, eq in formulas.items() if key in ("P_MP", "Q_MP", "r_MP")}
+    assert set(expanded) == {mp.P_MP, mp.Q_MP, mp.r_MP}
+    check = next(c for c in mp.derive().checks if c.item.startswith("(14)"))
+    gamma = check.derived.xreplace({mp.R_MP: sp.sqrt(mp.P_MP**2 + mp.Q_MP**2),
+                                    mp.theta_MP: sp.atan2(mp.Q_MP, mp.P_MP)}).xreplace(expanded)
+    names = ("m_b", "k", "b", "L", "g", "xdot_des", "h_des", "dt_stance", "y_lo", "ydot_lo")
+    f = sp.lambdify([s[n] for n in names], gamma, "math")
+    spec = next(sp_ for sp_ in mp.derive().functions if sp_.name == "mp_touchdown_angle")
+    out = dict(spec.outputs)["gamma_td"]
+    g = sp.lambdify([sym for _, sym in spec.inputs], out, "math")
+    rng = np.random.default_rng(14)
+    for x in _liftoff_states(rng, 20):
+        args = dict(SM, **x)
+        assert f(*[args[n] for n in names]) == pytest.approx(g(*[args[n] for n, _ in spec.inputs]),
+                                                              abs=1e-12)
+
+
+def test_every_derived_verification_row_shows_a_formula(all_sections):
+    """A 'derived' row must show an expression, not a bare symbol."""
+    from derive.section import DERIVED
+    rows = [c for s in all_sections for c in s.checks if c.status == DERIVED]
+    assert rows
+    for c in rows:
+        assert not c.derived.is_Atom and c.derived.free_symbols, c.item
