@@ -32,7 +32,8 @@ MODE_CODE = {name: k for k, name in enumerate(MODES)}
 # Kinds in the events table.
 EVENT_KINDS = ("start", "touchdown", "max_compression", "recompression", "foot_off",
                "liftoff", "rebound", "slip_to_stick", "stick_to_slip", "apex",
-               "lowest_body", "program_switch", "terrain_change", "crater_edge", "fall", "end")
+               "lowest_body", "program_switch", "terrain_change", "crater_edge", "hole_cleared",
+               "fall", "end")
 
 
 @dataclass

@@ -46,7 +46,8 @@ The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
 Modes and their events (all located to SimOptions.event_tol, default 1e-9 s, by
 monopod.events):
     flight            touchdown (y_ft reaches the crater surface −y_e of the point under
-                      the foot), apex (body ẏ = 0), crossing a crater's edge;
+                      the foot), apex (body ẏ = 0), crossing a crater's edge, the foot
+                      rising above y = 0 out of a crater's hole (terrain.py);
     compression_*     maximum compression (ẏ_g = 0: λ_r by (20), y_e by (22)), end of
                       contact;
     restitution_*     recompression (ẏ_g back to 0 with the force on: instance i+1 with
@@ -241,14 +242,14 @@ _P = {n: k for k, n in enumerate(_P_NAMES)}
 # Outputs of every DM structure (same layout for all three), guards last.
 _DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
                "PE")
-_DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_sep", "g_tens", "g_maxc", "g_recomp",
+_DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_tens", "g_maxc", "g_recomp",
               "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
 _DM_OUT = _DM_SIGNALS + _DM_GUARDS
 _O = {n: k for k, n in enumerate(_DM_OUT)}
 _GUARD_IDX = np.array([_O[g] for g in _DM_GUARDS])
 # Events that change neither the structure nor the dynamics (the integrator goes on), and
 # the parameters a flight may change at such an event (the guard levels of a crater edge).
-_PASSIVE_GUARDS = ("g_apex", "g_low", "g_edge")
+_PASSIVE_GUARDS = ("g_apex", "g_low", "g_edge", "g_clear")
 _FLIGHT_GUARD_P = {_P["y_e"], _P["x_a"], _P["x_b"]}
 
 
@@ -310,6 +311,7 @@ class _DMStructures:
                 "g_td": q[3] + P["y_e"],                       # foot above crater surface
                 "g_apex": body_vel[1],
                 "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
+                "g_clear": -q[3],                               # foot rises above y = 0
                 "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
                 "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,
                 "g_maxc": yd_g,
@@ -443,6 +445,8 @@ class _DMRun:
         self.gaits: list[GaitSummary] = []
         self.stance_events = 0
         self.region = self.memory.region(self.x[2])
+        # the crater whose hole the foot is in while below y = 0 in flight (terrain.py)
+        self.hole: TerrainPoint | None = None
         # bookkeeping marks: (t, Q, E, x) at the previous accepted foot-off and touchdown
         self.mark_lo = None
         self.mark_td = None
@@ -504,7 +508,7 @@ class _DMRun:
     def active_guards(self) -> np.ndarray:
         c = self.contact
         if c is None:
-            on = {"g_td", "g_apex", "g_edge"}
+            on = {"g_td", "g_apex", "g_clear" if self.hole is not None else "g_edge"}
         else:
             on = {"g_sep", "g_tens", "g_low",
                   "g_maxc" if c.phase == "compression" else "g_recomp"}
@@ -677,10 +681,17 @@ class _DMRun:
                 self.gait.apex_height = float(y[_O["y_b"]])
                 self.gait.apex_speed = float(y[_O["xd_b"]])
         elif g == "g_edge":
-            self.region = self.memory.region(self.x[2] + 1e-12 * np.sign(self.x[6]))
-            self.add_event("crater_edge", y_e=self.region[2])
-            if self.x[3] + self.region[2] < 0.0:   # the foot is inside a crater's wall
-                self.touchdown()
+            nudge = 1e-12 * np.sign(self.x[6])
+            left = self.memory.crater_at(float(self.x[2] - nudge))
+            if self.x[3] < 0.0 and left is not None:
+                self.enter_hole(left)      # below y = 0: still in that crater's hole
+            else:
+                self.region = self.memory.region(float(self.x[2] + nudge))
+            self.add_event("crater_edge", y_e=self.region[2], in_hole=self.hole is not None)
+        elif g == "g_clear":
+            self.hole = None
+            self.region = self.memory.region(float(self.x[2]))
+            self.add_event("hole_cleared", y_e=self.region[2])
         elif g == "g_maxc":
             y_cmax = float(-self.x[3])
             self.memory.max_compression(c.point, c.inst, y_cmax)   # Eqs. (20), (22)
@@ -714,7 +725,7 @@ class _DMRun:
         if kind == "terrain_change":
             self.terrain_index = self.schedule.index_at(self.t)
             self.add_event("terrain_change", terrain=self.schedule.entries[self.terrain_index][1].name)
-            if self.contact is None:
+            if self.contact is None and self.hole is None:
                 self.memory = self._new_memory(self.terrain_index)
                 self.region = self.memory.region(self.x[2])
         elif kind == "program_switch":
@@ -723,7 +734,8 @@ class _DMRun:
     def touchdown(self) -> None:
         if self.memory.terrain is not self.schedule.entries[self.terrain_index][1]:
             self.memory = self._new_memory(self.terrain_index)
-        point = self.memory.point_at(float(self.x[2]))
+        point = self.hole if self.hole is not None else self.memory.point_at(float(self.x[2]))
+        self.hole = None
         inst = self.memory.start_instance(point)
         v = float(self.x[6])
         if abs(v) >= self.opt.stick_speed:
@@ -776,6 +788,13 @@ class _DMRun:
         self.add_event("slip_to_stick", impulse=float(impulse), energy=KE_after - E_before)
         self.enter_stick_checked()
 
+    def enter_hole(self, point: TerrainPoint) -> None:
+        """The foot is in flight below y = 0 in the hole of crater `point`: until it rises
+        above y = 0 (g_clear) it can land only on that crater's surface, wherever it moves
+        sideways (no crater edges; terrain.py, "Crater holes")."""
+        self.hole = point
+        self.region = (-math.inf, math.inf, point.y_e)
+
     def foot_off(self, y) -> None:
         """The ground force reached zero: a liftoff if the CoM moves up, else a rebound."""
         c = self.contact
@@ -783,6 +802,8 @@ class _DMRun:
         if self.memory.terrain is not self.schedule.entries[self.terrain_index][1]:
             self.memory = self._new_memory(self.terrain_index)   # changed during the contact
         self.region = self.memory.region(float(self.x[2]))
+        if self.x[3] < 0.0:
+            self.enter_hole(c.point)       # left its crater below y = 0
         liftoff = float(y[_O["yd_com"]]) > 0.0
         self.add_event("foot_off", i=c.inst.i, y_e=c.point.y_e, liftoff=liftoff)
         now = self.snapshot()

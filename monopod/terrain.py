@@ -12,6 +12,16 @@ Models (params.Terrain.model):
 - fixed λ (Terrain.fixed_lambda, Fig. 4): λ_c = 1, λ_r = fixed_lambda at every instance.
 - 'rigid': the Simple Model's revolute foot; no memory needed.
 
+Crater holes (the rule at a crater's rim). The foot is a point and a crater's radius
+(SimOptions.contact_radius) only says which touchdowns land in it, so its rim is not a
+wall: a foot in flight below the undeformed surface y = 0 is in the hole of the crater it
+left (or entered), and until it rises above y = 0 again it can land only on that crater's
+surface y = −y_e, wherever it moves sideways; the crater's impact sequence then continues
+(Eq. (19)). The penetration at every touchdown is therefore zero relative to the surface it
+lands on, and the ground force starts from 0 (no force jump). Without this rule a foot
+leaving its crater sideways below y = 0 met the undeformed ground "inside" it at once: a
+touchdown with millimetres of initial penetration, a force step and contacts of ~0.2 ms.
+
 A TerrainSchedule changes the ground by time (Fig. 10: stiff → moderate → soft): the
 terrain in force at a touchdown governs that whole contact; a new terrain starts fresh
 (no craters).
@@ -81,6 +91,11 @@ class TerrainMemory:
             best = TerrainPoint(x=x)
             self.points.append(best)
         return best
+
+    def crater_at(self, x: float) -> TerrainPoint | None:
+        """The crater whose radius covers x (the nearest), or None."""
+        inside = [p for p in self.points if abs(p.x - x) <= self.radius]
+        return min(inside, key=lambda p: abs(p.x - x)) if inside else None
 
     def surface_depth(self, x: float) -> float:
         """Depth y_e (m) of the surface under x: the crater's residual depth or 0."""

@@ -1,6 +1,7 @@
 """Terrain memory (Eqs. (19), (20), (22)) and terrain schedules."""
 import math
 
+import numpy as np
 import pytest
 
 from monopod import functions
@@ -80,3 +81,32 @@ def test_schedule_by_time():
         TerrainSchedule.of([(1.0, SOFT)])
     with pytest.raises(ValueError, match="increase"):
         TerrainSchedule.of([(0.0, SOFT), (0.0, STIFF)])
+
+
+def test_a_foot_leaving_its_crater_below_ground_stays_in_its_hole():
+    """Fixed PD (γ_td 0.1 rad, τ_s −2 Nm) on soft ground with permanent deformation (max λ
+    2): the foot leaves its ~5 mm crater below y = 0 and moving sideways. It stays in the
+    crater's hole until it rises above y = 0 (hole_cleared), so it does not touch down on the
+    rim (before this rule: a touchdown at 2.3 mm initial penetration, a 2.7 ms contact).
+    Every touchdown starts at zero penetration from the surface it lands on, the force
+    rises continuously from 0, and no contact is shorter than 1 ms."""
+    from monopod import simulate as S
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import FixedPDController
+    from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
+    r = S.simulate(TABLE4_ROBOT, permanent_deformation(SOFT, 2.0),
+                   FixedPDController(gamma_td=0.1, stance_torque=-2.0),
+                   S.flight_state(TABLE4_ROBOT, 0.33, 0.8), 0.6, Targets(0.33, 0.8))
+    off, cleared = r.events_of("foot_off")[0], r.events_of("hole_cleared")[0]
+    assert off.q[3] < -1e-3 and off.qdot[2] != 0.0           # below ground, moving sideways
+    assert cleared.t > off.t and cleared.q[3] == pytest.approx(0.0, abs=1e-9)
+    tds = r.events_of("touchdown")
+    assert not [e for e in tds if off.t < e.t < cleared.t]
+    assert len(tds) >= 3
+    ends = r.event_times("foot_off")
+    for e in tds:
+        assert -e.q[3] - e.info["y_e"] == pytest.approx(0.0, abs=1e-8)   # y_g = y_e^{i-1}
+        k = np.searchsorted(r.t, e.t, side="right")                   # first contact sample
+        assert 0.0 <= r.F_g[k] < 1.0                                    # N, from 0
+        later = ends[ends > e.t]
+        assert later.size == 0 or later[0] - e.t > 1e-3
