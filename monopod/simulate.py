@@ -113,7 +113,11 @@ class SimOptions:
     max_num_steps: integrator step limit per output interval (beyond: SimulationError);
     fall_height_fraction: the DM run stops (status 'fell at …', event 'fall') when the body
     drops below this fraction of L (None: never);
-    solver: 'cvodes' (explicit ODE form, Adams) or 'idas' (the implicit DAE, BDF).
+    solver: 'cvodes' (explicit ODE form, Adams) or 'idas' (the implicit DAE, BDF);
+    contact_end_force (N, >= 0): 0 ends a DM contact where the paper's model does (the
+    force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
+    to this force, the paper's Matlab criterion (5 N, EQUATIONS.md open point 6), for the
+    robustness check (the foot then leaves from slightly below the crater surface).
     """
 
     rtol: float = 1e-6
@@ -129,8 +133,13 @@ class SimOptions:
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
     solver: str = "cvodes"
+    contact_end_force: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.contact_end_force, (int, float))
+                and math.isfinite(self.contact_end_force) and self.contact_end_force >= 0):
+            raise ValueError(f"SimOptions.contact_end_force = {self.contact_end_force!r} "
+                             "must be in [0, inf) N")
         if self.solver not in ev.SOLVERS:
             raise ValueError(f"SimOptions.solver = {self.solver!r} must be one of {ev.SOLVERS}")
         for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
@@ -236,13 +245,13 @@ def _gen_sx(name: str) -> ca.Function:
 _P_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
             "tau_c", "kp", "kd", "gamma_td", "tau_max",
             "k_g", "b_g", "n", "lam", "y_e",
-            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall")
+            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
 _P = {n: k for k, n in enumerate(_P_NAMES)}
 
 # Outputs of every DM structure (same layout for all three), guards last.
 _DM_SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
                "PE")
-_DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_tens", "g_maxc", "g_recomp",
+_DM_GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_fend", "g_tens", "g_maxc", "g_recomp",
               "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
 _DM_OUT = _DM_SIGNALS + _DM_GUARDS
 _O = {n: k for k, n in enumerate(_DM_OUT)}
@@ -313,6 +322,7 @@ class _DMStructures:
                 "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
                 "g_clear": -q[3],                               # foot rises above y = 0
                 "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
+                "g_fend": F_g - P["F_end"],                     # optional end force
                 "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,
                 "g_maxc": yd_g,
                 "g_recomp": -yd_g,
@@ -503,7 +513,7 @@ class _DMRun:
                          tr.k_g, tr.b_g, tr.n, lam, y_e,
                          s, tr.mu_c, tr.mu_s, self.opt.stick_speed,
                          max(self.region[0], -_FAR), min(self.region[1], _FAR),
-                         self.y_fall])
+                         self.y_fall, self.opt.contact_end_force])
 
     def active_guards(self) -> np.ndarray:
         c = self.contact
@@ -512,6 +522,8 @@ class _DMRun:
         else:
             on = {"g_sep", "g_tens", "g_low",
                   "g_maxc" if c.phase == "compression" else "g_recomp"}
+            if self.opt.contact_end_force > 0.0:
+                on.add("g_fend")
             if c.friction == "slip":
                 on |= {"g_stick", "g_rev"}
             else:
@@ -710,7 +722,7 @@ class _DMRun:
         elif g in ("g_cone_p", "g_cone_m"):
             c.friction, c.s = "slip", (1.0 if g == "g_cone_m" else -1.0)
             self.add_event("stick_to_slip", F_t=float(y[_O["F_t"]]), F_g=float(y[_O["F_g"]]))
-        elif g == "g_sep":
+        elif g in ("g_sep", "g_fend"):
             self.foot_off(y)
         elif g == "g_tens":
             raise _Fault("tensile release: λ k_g + b_g ẏ_g reached 0 with the foot below the "

@@ -208,7 +208,7 @@ def test_explicit_ode_form_solves_the_dae():
     values = dict(zip(S._P_NAMES[:8], TABLE4_ROBOT.vector()))
     values.update(tau_c=0.5, kp=150.0, kd=2.4, gamma_td=0.1, tau_max=4.0, k_g=STIFF.k_g,
                   b_g=STIFF.b_g, n=STIFF.n, lam=1.3, y_e=1e-4, s=1.0, mu_c=0.6, mu_s=0.7,
-                  v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0)
+                  v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0, F_end=0.0)
     p = np.array([values[n] for n in S._P_NAMES])
     for kind, dae in structures.items():
         for _ in range(5):
@@ -251,3 +251,49 @@ def test_open_loop_bad_input():
         OpenLoopController([0.0, 0.01], [1.0])
     with pytest.raises(ValueError, match="finite"):
         OpenLoopController([0.0, math.nan], [1.0, 2.0])
+
+
+@pytest.mark.parametrize("terrain", ["soft", "moderate", "stiff"])
+def test_robust_to_the_5N_contact_end_threshold(terrain):
+    """EQUATIONS.md open point 6: the paper's Matlab run ended a contact when F_g fell below
+    5 N. With that criterion (SimOptions.contact_end_force = 5 N) x-MP-II still hops the
+    same gaits: contacts end at 5 N, stances ~1-3 ms shorter, apex heights within 1 mm, apex
+    speeds within x-MP-II's own gait-to-gait swing (±0.02 m/s) and their steady mean within
+    0.005 m/s, the books still close, nothing chatters."""
+    from monopod.controllers.xmp2 import XMP2Controller
+    from monopod.params import TABLE3_TERRAINS
+    runs = {}
+    for force in (0.0, 5.0):
+        runs[force] = S.simulate(TABLE4_ROBOT, TABLE3_TERRAINS[terrain],
+                                 XMP2Controller(TABLE4_ROBOT),
+                                 S.flight_state(TABLE4_ROBOT, 0.33, 0.8), 2.0,
+                                 Targets(0.33, 0.8), S.SimOptions(contact_end_force=force))
+    ref, cut = runs[0.0], runs[5.0]
+    assert cut.status == ref.status == "complete"
+    assert len(cut.gaits) == len(ref.gaits) >= 7
+    assert not cut.events_of("rebound")
+    for e in cut.events_of("foot_off"):
+        k = np.flatnonzero(cut.t == e.t)[0]
+        assert cut.F_g[k] == pytest.approx(5.0, abs=1e-3)
+    for a, b in zip(ref.gaits, cut.gaits):
+        assert 0.0 < a.stance_time - b.stance_time < 5e-3
+        assert abs(b.balance_residual) < 1e-5
+    for a, b in zip(ref.gaits[1:], cut.gaits[1:]):      # gait 0 starts at its apex
+        assert b.apex_height == pytest.approx(a.apex_height, abs=1e-3)
+        assert b.apex_speed == pytest.approx(a.apex_speed, abs=3e-2)   # x-MP-II's own
+    speeds = [[g.apex_speed for g in r.gaits[-4:]] for r in (ref, cut)]  # ±0.02 m/s swing
+    assert np.mean(speeds[1]) == pytest.approx(np.mean(speeds[0]), abs=5e-3)
+    with pytest.raises(ValueError, match="contact_end_force"):
+        S.SimOptions(contact_end_force=-1.0)
+
+
+def test_idas_and_cvodes_agree():
+    """The implicit DAE on IDAS and the explicit ODE form on CVODES are the same model: at
+    rtol 1e-9 their event times agree to 1e-7 s over four gaits."""
+    runs = [_hop(rtol=1e-9, atol=1e-11, solver=solver)[0] for solver in ("idas", "cvodes")]
+    kinds = ("touchdown", "max_compression", "slip_to_stick", "stick_to_slip", "foot_off",
+             "apex")
+    for kind in kinds:
+        a, b = (r.event_times(kind) for r in runs)
+        assert len(a) == len(b) >= 2
+        assert np.max(np.abs(a - b)) < 1e-7
