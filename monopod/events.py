@@ -1,4 +1,5 @@
-"""Own event location on CasADi IDAS integrators (DESIGN.md, "Facts about the dependencies").
+"""Own event location on CasADi SUNDIALS integrators (IDAS on the DAE or CVODES on its
+explicit ODE form; DESIGN.md, "Facts about the dependencies").
 
 CasADi's integrator events are experimental and unreliable with idas, so the simulator
 locates events itself:
@@ -15,8 +16,10 @@ locates events itself:
    2-3 shots per event.
 
 IDAS gets no consistent initial ẋ from CasADi per call (init_xdot is a construction
-option), so each call integrates deviation variables whose initial derivative is exactly 0
-(see ScaledDAE). All calls go through Function.buffer() (FastCall).
+option), so each IDAS call integrates deviation variables whose initial derivative is
+exactly 0 (see ScaledDAE); CVODES needs none. All calls go through Function.buffer()
+(FastCall). The guard rates are evaluated only at the two grid points that bracket an event
+(`outputs`), not on the whole grid.
 
 The located state is taken on the far side of the root (the guard already <= 0), so the
 next mode starts with its own guards on their proper sides.
