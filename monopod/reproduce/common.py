@@ -10,9 +10,37 @@ def fmt_errors(e: dict) -> str:
         return "fell"
     if e["apex_error_m"] is None:
         return f"only {e['gaits']} gaits"
-    settle = "never settled" if e["settle_gaits"] is None else f"settled in {e['settle_gaits']} gaits"
+    settle = ("never settled" if e["settle_gaits"] is None
+              else f"settled in {gaits(e['settle_gaits'])}")
     return (f"apex {1e3 * e['apex_error_m']:.1f} mm, speed {e['speed_error_mps']:.3f} m/s, "
             f"{settle}")
+
+
+def plural(n: int, word: str) -> str:
+    """'1 gait', '3 gaits'."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def gaits(n: int) -> str:
+    """'1 gait', '3 gaits'."""
+    return plural(n, "gait")
+
+
+def trend(values: list[float]) -> str:
+    """'grows' / 'falls' (strictly, in order) or 'is not monotonic'."""
+    pairs = list(zip(values, values[1:]))
+    if all(b > a for a, b in pairs):
+        return "grows"
+    if all(b < a for a, b in pairs):
+        return "falls"
+    return "is not monotonic"
+
+
+def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS) -> int | None:
+    """Gaits (apex rows) before every later apex speed is within tolerance of its set point
+    (m/s); None if never."""
+    ok = [abs(r["apex_speed_mps"] - r["xdot_des_mps"]) < tolerance for r in rows]
+    return next((k for k in range(len(ok)) if all(ok[k:])), None)
 
 
 ACCEPTANCE = (f"within {SETTLE_GAITS} gaits after each change: apex error < "

@@ -9,12 +9,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from monopod import plotting, studies
 from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
                                          RAIBERT_STANCE_TORQUE_SM)
-from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
+from monopod.params import TABLE4_ROBOT
+from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import FIG10
+from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG10, SPEED_TOLERANCE_MPS,
+                                         TAIL_GAITS)
 
 # summary key -> (controller name, controller options, plot label)
 RUNS = {
@@ -51,31 +55,221 @@ def run(out_dir: Path) -> FigureResult:
     def verdict(key):
         return "met" if all(e["accepted"] for e in errors[key].values()) else "NOT met"
 
+    signed = {key: _signed_errors(r) for key, r in runs.items()}
+    audits = {key: _breakdown_means(runs[key]) for key in ("xmp2", "xmp2_full_energy")}
+    summary["xmp2"]["apex_energy_breakdown_J"] = audits["xmp2"]
+    summary["xmp2_full_energy"]["apex_energy_breakdown_J"] = audits["xmp2_full_energy"]
+    summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
     rows = [
         ReportRow("x-MP-II follows the commands on all three terrains", line("xmp2"),
-                  f"Table 2 as printed. Acceptance ({ACCEPTANCE}): {verdict('xmp2')}. The "
-                  "apex holds; the speed settles ≈ 0.09 m/s low because (45), (46) drop the "
-                  "0.5 kg leg: the leg leaves the ground at about half the body's speed and "
-                  "≈ 4 cm lower relative to the hip, and between liftoff and apex the body "
-                  "gives it ≈ 0.2 J per gait that the balance does not see (energy audit in "
-                  "the issue-4 report; with m_l = 0.05 kg the same controller settles within "
-                  "0.017 m/s)."),
+                  f"Table 2 as printed. Acceptance ({ACCEPTANCE}): {verdict('xmp2')}. "
+                  + _xmp2_comment(errors["xmp2"], signed["xmp2"], audits["xmp2"])),
         ReportRow("(same claim, x-MP-II with the full energies (43), (44))",
                   line("xmp2_full_energy"),
-                  f"Acceptance: {verdict('xmp2_full_energy')}. The residual speed shortfall "
-                  "(≈ 0.03 m/s) is the energy that (47) aims at liftoff, not at apex: the hip "
-                  "damping and the PD's work between liftoff and apex are not in E_des."),
+                  f"Acceptance: {verdict('xmp2_full_energy')}. "
+                  + _full_energy_comment(signed["xmp2_full_energy"], audits["xmp2_full_energy"])),
         ReportRow("Raibert fails to reach the speed on stiff ground and loses stability on "
                   "moderate ground", line("raibert"),
-                  f"k_x = {RAIBERT_KX} s chosen on the SM (Fig. 2), τ_s = "
-                  f"{RAIBERT_STANCE_TORQUE_DM} Nm energy-neutral for the DM on stiff ground at "
-                  "(0.33 m, 0.8 m/s) (controllers/raibert.py). Fall = body below 0.5 L or "
-                  "leg angle beyond ±60°."),
+                  _raibert_comment(errors["raibert"], runs["raibert"],
+                                   runs["raibert_sm_torque"])),
         ReportRow("(same claim, Raibert with the SM's torque)", line("raibert_sm_torque"),
-                  f"τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm compensates the SM's losses only; the "
-                  "DM (hip damping, leg mass, ground losses) runs out of energy."),
-        ReportRow("MP misses the goals on moderate and soft ground, increasingly", line("mp"), ""),
+                  f"τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm compensates the SM's losses only; "
+                  + (f"the DM (hip damping, leg mass, ground losses) runs out of energy and falls "
+                     f"at t = {runs['raibert_sm_torque'].fell_at:.2f} s, on "
+                     f"{_segment_at(runs['raibert_sm_torque'].fell_at)} ground."
+                     if runs["raibert_sm_torque"].fell else "it does not fall.")),
+        ReportRow("MP misses the goals on moderate and soft ground, increasingly", line("mp"),
+                  _mp_comment(errors["mp"], signed["mp"], summary["mp"]["diagnostics"])),
     ]
     return FigureResult("fig10", summary, rows, figures=["fig10.png"],
                         discussion="Schedule (open point 5): 5 s per terrain (≈ 20 gaits), "
                                    "h_des steps at the terrain changes.")
+
+
+SEGMENTS = tuple(seg.key for seg in FIG10.segments)
+ALTERNATION_FRACTION = 0.05
+"""MP's τ_s 'alternates' when successive programs change sign of change by more than this
+fraction of their mean."""
+
+
+def _segment_at(t: float) -> str:
+    return next(seg.key for t0, seg in zip(FIG10.start_times()[::-1], FIG10.segments[::-1])
+                if t >= t0)
+
+
+def _tail(rows: list[dict], key: str) -> list[dict]:
+    return [r for r in rows if r["segment"] == key][-TAIL_GAITS:]
+
+
+def _signed_errors(run) -> dict[str, dict]:
+    """Per segment: mean signed apex (m) and speed (m/s) errors over its last TAIL_GAITS gaits."""
+    rows, out = run.gait_rows(), {}
+    for key in SEGMENTS:
+        tail = _tail(rows, key)
+        out[key] = ({"apex_m": float(np.mean([r["apex_height_m"] - r["h_des_m"] for r in tail])),
+                     "speed_mps": float(np.mean([r["apex_speed_mps"] - r["xdot_des_mps"]
+                                                 for r in tail]))}
+                    if len(tail) == TAIL_GAITS else None)
+    return out
+
+
+def _breakdown_means(run) -> dict[str, dict]:
+    """studies.apex_energy_breakdown averaged over each segment's last TAIL_GAITS gaits (J),
+    plus the speed shortfall the body_speed term implies (m/s)."""
+    rows, out = studies.apex_energy_breakdown(run), {}
+    for key in SEGMENTS:
+        tail = _tail(rows, key)
+        if len(tail) < TAIL_GAITS:
+            out[key] = None
+            continue
+        mean = {k: float(np.mean([r[k] for r in tail])) for k in studies.BREAKDOWN_TERMS}
+        seg = FIG10.segments[SEGMENTS.index(key)]
+        M = TABLE4_ROBOT.M
+        mean["implied_speed_error_mps"] = float(
+            np.sqrt(max(seg.xdot_des ** 2 + 2.0 * mean["body_speed"] / M, 0.0)) - seg.xdot_des)
+        mean["implied_apex_error_m"] = mean["body_height"] / (M * TABLE4_ROBOT.g)
+        out[key] = mean
+    return out
+
+
+def _per_segment(audit: dict, fmt: str, term: str) -> str:
+    return "/".join(format(audit[k][term], fmt) if audit[k] else "-" for k in SEGMENTS)
+
+
+def _xmp2_comment(errs: dict, signed: dict, audit: dict) -> str:
+    apex_ok = all(e["apex_error_m"] is not None and e["apex_error_m"] < APEX_TOLERANCE_M
+                  for e in errs.values())
+    speeds = [signed[k]["speed_mps"] for k in SEGMENTS if signed[k]]
+    return ((f"The apex holds (within {1e3 * APEX_TOLERANCE_M:.0f} mm); " if apex_ok else
+             "The apex misses on some ground; ")
+            + f"the speed settles {min(speeds):+.3f} to {max(speeds):+.3f} m/s off ẋ_des. Why: "
+            "(45), (46) drop the leg mass m_l. Measured against (43)'s E_des (which counts "
+            "the leg), the DM's energy at each liftoff is "
+            f"{_per_segment(audit, '+.3f', 'lo_miss')} J off (stiff/moderate/soft, mean of "
+            f"the last {TAIL_GAITS} gaits): the leg leaves the ground slower and lower than it "
+            "flies at the apex, the body pays the difference in flight, and (45), (46) do not "
+            "see it. Between liftoff and apex the flight PD adds "
+            f"{_per_segment(audit, '.3f', 'actuator')} J and hip damping takes "
+            f"{_per_segment(audit, '.3f', 'hip_damping')} J (energy books). The full-energy "
+            "variant (next row) removes the first term.")
+
+
+def _full_energy_comment(signed: dict, audit: dict) -> str:
+    speeds = [signed[k]["speed_mps"] for k in SEGMENTS if signed[k]]
+    return (f"The speed still settles {min(speeds):+.3f} to {max(speeds):+.3f} m/s off ẋ_des. "
+            "(47) as printed aims the energy at E_des at liftoff, and there it lands: "
+            f"{_per_segment(audit, '+.3f', 'lo_miss')} J off (43)'s E_des (stiff/moderate/soft, "
+            f"mean of the last {TAIL_GAITS} gaits). From liftoff to apex the energy books "
+            f"give: flight PD work {_per_segment(audit, '.3f', 'actuator')} J in, losses "
+            f"hip damping {_per_segment(audit, '.3f', 'hip_damping')} J and leg damping "
+            f"{_per_segment(audit, '.3f', 'leg_damping')} J out. At the apex the body stands "
+            f"{_per_segment(audit, '+.4f', 'body_height')} J above h_des "
+            "(" + "/".join(f"{1e3 * audit[k]['implied_apex_error_m']:+.1f}" if audit[k] else "-"
+                           for k in SEGMENTS) + " mm) and the leg (swing, extension, its own "
+            f"speed) holds {_per_segment(audit, '+.3f', 'leg_state')} J more than in (43)'s "
+            "state; what is left, "
+            f"{_per_segment(audit, '+.3f', 'body_speed')} J of the body's kinetic energy, is "
+            "the speed shortfall: "
+            + "/".join(f"{audit[k]['implied_speed_error_mps']:+.3f}" if audit[k] else "-"
+                       for k in SEGMENTS)
+            + " m/s (measured: " + "/".join(f"{signed[k]['speed_mps']:+.3f}" if signed[k] else "-"
+                                           for k in SEGMENTS)
+            + " m/s; book-balance residual ≤ "
+            + f"{max(abs(audit[k]['residual']) for k in SEGMENTS if audit[k]):.1e} J). With the apex "
+            "held by the touchdown angle (42), the speed takes every loss after liftoff that "
+            "(47), balanced at liftoff, does not book: the hip damping net of the flight PD's "
+            "work, and whatever the apex's overshoot and the leg keep.")
+
+
+def _raibert_comment(errs: dict, run, sm_run) -> str:
+    stiff, moderate = errs[SEGMENTS[0]], errs["moderate"]
+    stiff_reached = (not stiff["fell"] and stiff["speed_error_mps"] is not None
+                     and stiff["speed_error_mps"] < SPEED_TOLERANCE_MPS)
+    parts = []
+    if stiff_reached:
+        parts.append(f"Differs on stiff ground: ours reaches the speed (mean error "
+                     f"{stiff['speed_error_mps']:.3f} m/s < {SPEED_TOLERANCE_MPS} m/s), though "
+                     f"its apex misses by {1e3 * stiff['apex_error_m']:.1f} mm (no height "
+                     "control).")
+    else:
+        parts.append("Agrees on stiff ground: ours does not reach the speed.")
+    if moderate["fell"]:
+        parts.append("Agrees on moderate ground: ours falls.")
+    else:
+        parts.append(
+            "Differs on moderate ground: ours does not fall"
+            + ("" if run.fell else " (nor anywhere in the run)") + ". Why: its foot placement "
+            "(6) uses the measured stance time, so the neutral point follows the longer "
+            "stance of compliant ground, and its τ_s = "
+            f"{RAIBERT_STANCE_TORQUE_DM} Nm was chosen energy-neutral for the DM (on stiff "
+            "ground at 0.33 m, 0.8 m/s), which still nearly covers the losses on moderate "
+            "ground. Whether Raibert falls is decided by the torque the paper does not state: "
+            f"with the SM's energy-neutral {RAIBERT_STANCE_TORQUE_SM} Nm it "
+            + (f"falls at t = {sm_run.fell_at:.2f} s, already on {_segment_at(sm_run.fell_at)} "
+               "ground (next row)." if sm_run.fell else "does not fall either (next row)."))
+    parts.append(f"k_x = {RAIBERT_KX} s chosen on the SM (Fig. 2); fall = body below 0.5 L or "
+                 "leg angle beyond ±60° (controllers/raibert.py, open point 5).")
+    return " ".join(parts)
+
+
+def _mp_diagnostics(run) -> dict[str, dict]:
+    """Per segment, over its last TAIL_GAITS complete gaits: measured stance time (s) against
+    MP's nominal π √(m/k), ground dissipation (32) per stance (J), stance torques (Nm)."""
+    ctrl, out = run.controller, {}
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+        gaits = [g for g in run.result.gaits
+                 if t0 <= g.t_start < t0 + seg.duration and np.isfinite(g.t_lo)][-TAIL_GAITS:]
+        taus = [e["tau_unsaturated"] for e in ctrl.log
+                if not e.get("kept") and t0 <= e["t_lo"] < t0 + seg.duration][-TAIL_GAITS:]
+        steps = np.diff(taus)
+        big = np.abs(steps) > ALTERNATION_FRACTION * abs(float(np.mean(taus)))
+        out[seg.key] = {
+            "stance_time_s": float(np.mean([g.stance_time for g in gaits])),
+            "nominal_stance_time_s": ctrl.stance_time,
+            "ground_dissipation_J": float(np.mean([-(g.ground_work_normal
+                                                     + g.ground_work_tangential) for g in gaits])),
+            "mean_stance_torque_Nm": float(np.mean(taus)),
+            "torque_alternates": bool(steps.size >= 2 and np.all(big)
+                                      and np.all(steps[1:] * steps[:-1] < 0)),
+        }
+    return out
+
+
+def _mp_comment(errs: dict, signed: dict, diag: dict) -> str:
+    apex = [errs[k]["apex_error_m"] for k in SEGMENTS]
+    speed = [errs[k]["speed_error_mps"] for k in SEGMENTS]
+    if None in apex or None in speed:
+        return "MP fell or kept too few gaits on some ground; see the numbers."
+    apex_trend, speed_trend = trend(apex), trend(speed)
+    agree_apex, agree_speed = apex_trend == "grows", speed_trend == "grows"
+    if agree_apex and agree_speed:
+        head = "Agrees: both errors grow as the ground softens."
+    else:
+        head = (f"Partly differs: the apex error {apex_trend} from stiff to soft ("
+                + " → ".join(f"{1e3 * a:.1f}" for a in apex) + " mm"
+                + (", as claimed" if agree_apex else "") + f"), but the speed error {speed_trend} ("
+                + " → ".join(f"{v:.3f}" for v in speed) + " m/s"
+                + (", as claimed)." if agree_speed else ", not as claimed)."))
+    ratio = "/".join(f"{diag[k]['stance_time_s'] / diag[k]['nominal_stance_time_s']:.2f}"
+                     for k in SEGMENTS)
+    alternates = [k for k in SEGMENTS if diag[k]["torque_alternates"]]
+    return (head + " Why: MP's model is the nominal Simple Model on rigid ground. (15) sets "
+            "τ_s to take the speed to ẋ_des over its stance time π√(m/k) = "
+            f"{1e3 * diag[SEGMENTS[0]]['nominal_stance_time_s']:.1f} ms, but the torque acts "
+            "over the whole real stance, "
+            + "/".join(f"{1e3 * diag[k]['stance_time_s']:.1f}" for k in SEGMENTS)
+            + f" ms (stiff/moderate/soft): {ratio} times the model's. Our reading (consistent "
+            "with these numbers, not isolated by an experiment): that ratio is the effective "
+            "gain of MP's one-gait speed law (gain 1 in its own model), it grows as the ground "
+            "softens, and a larger gain leaves a smaller steady error for the losses the "
+            "model does not know (leg mass, hip damping): "
+            + "/".join(f"{signed[k]['speed_mps']:+.3f}" for k in SEGMENTS) + " m/s signed"
+            + (f"; on {', '.join(alternates)} ground the gain overshoots and τ_s alternates "
+               "from gait to gait." if alternates else ".")
+            + " The apex has no such help: (14) predicts the stance with the nominal leg on "
+            "rigid ground, nothing in MP restores what the ground takes ("
+            + "/".join(f"{diag[k]['ground_dissipation_J']:.3f}" for k in SEGMENTS)
+            + " J per stance, (32)), and the torque (15) spends the energy on speed, so the "
+            "apex sinks ("
+            + "/".join(f"{1e3 * signed[k]['apex_m']:+.1f}" for k in SEGMENTS)
+            + " mm signed).")

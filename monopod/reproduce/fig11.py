@@ -11,6 +11,8 @@ from monopod.params import MODERATE
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.results import MODE_CODE
 
+NEARLY_MONOTONIC = 0.95
+"""'Nearly monotonic': at least this fraction of the stance samples with γ̇ ≤ 0 (ours)."""
 SLIP_MODES = (MODE_CODE["compression_slip"], MODE_CODE["restitution_slip"])
 
 
@@ -66,8 +68,17 @@ def run(out_dir: Path) -> FigureResult:
     rows = [
         ReportRow("short slips just after touchdown and just before liftoff",
                   f"slip after touchdown: {early}, before liftoff: {late}, mid-stance: {middle}; "
-                  f"{1e3 * slip_time:.1f} ms of {1e3 * gait.stance_time:.1f} ms stance", ""),
+                  f"{1e3 * slip_time:.1f} ms of {1e3 * gait.stance_time:.1f} ms stance",
+                  "matches" if (early and late and not middle) else
+                  "differs: " + ", ".join(w for w, bad in (
+                      ("no slip just after touchdown", not early),
+                      ("no slip just before liftoff", not late),
+                      ("the foot also slips mid-stance", middle)) if bad)
+                  + " (slip = the simulator's slip modes; early/late = first/last third of the "
+                    "stance)"),
         ReportRow("leg angle nearly monotonic in stance",
-                  f"{100 * monotonic:.0f}% of stance samples with γ̇ ≤ 0", ""),
+                  f"{100 * monotonic:.0f}% of stance samples with γ̇ ≤ 0",
+                  "matches" if monotonic >= NEARLY_MONOTONIC else
+                  f"differs: fewer than {100 * NEARLY_MONOTONIC:.0f}% of the samples decrease"),
     ]
     return FigureResult("fig11", summary, rows, figures=["fig11.png"])

@@ -11,7 +11,8 @@ from pathlib import Path
 from monopod import plotting, studies
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
+from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG12_MAX_LAMBDAS,
+                                         SPEED_TOLERANCE_MPS, fig12_study)
 
 VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)"}
 
@@ -58,8 +59,14 @@ def run(out_dir: Path) -> FigureResult:
                 + ("" if name == "xmp2" else " (full energies (43), (44))"),
                 "; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items())
                 + (f"; simulator stopped: {err}" if err else ""),
-                f"acceptance ({ACCEPTANCE}): {'met' if ok else 'NOT met'}; the energy "
-                f"balance asked for more than τ_max in {_saturated(r)} of "
+                f"acceptance ({ACCEPTANCE}): "
+                + ("met" if ok else "NOT met, so ours differs: " + _failures(errs)
+                   + (" — the speed shortfall of the Table-2 energies (45), (46) that drop the "
+                      "leg mass (fig10's x-MP-II rows give the energy audit)"
+                      if name == "xmp2" else "")
+                   + (" — it falls where (47) asks for more than τ_max gait after gait "
+                      "(see below)" if any(e["fell"] for e in errs.values()) else ""))
+                + f"; the energy balance asked for more than τ_max in {_saturated(r)} of "
                 f"{len(r.controller.steps)} programs"))
     return FigureResult("fig12", summary, rows, figures=["fig12.png"],
                         discussion="Schedule (open point 5): schedules.fig12_study; segments "
@@ -70,6 +77,26 @@ def run(out_dir: Path) -> FigureResult:
                                    "τ_max over the stance sweep gives ≈ 0.8 J, so the speed "
                                    "decays; the 1.0 m/s, 0.34 m set point is our choice and is "
                                    "beyond the actuator on that ground.")
+
+
+def _failures(errs: dict) -> str:
+    """Which segments fail the acceptance, and on what: 'seg: fell', 'seg: speed 0.09 m/s'."""
+    out = []
+    for seg, e in errs.items():
+        if e["accepted"]:
+            continue
+        if e["fell"]:
+            out.append(f"{seg}: fell")
+        elif e["apex_error_m"] is None:
+            out.append(f"{seg}: too few gaits")
+        else:
+            what = [f"apex {1e3 * e['apex_error_m']:.1f} mm" if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
+                    f"speed {e['speed_error_mps']:.3f} m/s"
+                    if e["speed_error_mps"] >= SPEED_TOLERANCE_MPS else ""]
+            what = [w for w in what if w] or [f"settled only after {e['settle_gaits']} gaits"
+                                              if e["settle_gaits"] is not None else "never settled"]
+            out.append(f"{seg}: {', '.join(what)}")
+    return "; ".join(out)
 
 
 def _saturated(run) -> int:

@@ -8,8 +8,13 @@ import numpy as np
 
 from monopod import plotting, studies
 from monopod.params import TABLE4_ROBOT
+from monopod.reproduce.common import plural
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
+
+
+TRANSIENT_PROGRAMS = 3
+"""'The first transient gaits' of a terrain: its first programs (ours)."""
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -23,8 +28,13 @@ def run(out_dir: Path) -> FigureResult:
     for t0, seg in zip(FIG10.start_times(), FIG10.segments):
         taus = [abs(s.tau_s) for s in steps if t0 <= s.t_lo < t0 + seg.duration]
         late = taus[len(taus) // 2:]
-        per_segment[seg.key] = {"mean_abs_stance_torque_Nm": float(np.mean(late)) if late else None,
-                                "saturated_programs": int(sum(t >= tau_max - 1e-9 for t in taus))}
+        early = taus[:TRANSIENT_PROGRAMS]
+        per_segment[seg.key] = {
+            "mean_abs_stance_torque_Nm": float(np.mean(late)) if late else None,
+            "first_programs_mean_abs_torque_Nm": float(np.mean(early)) if early else None,
+            "saturated_programs": int(sum(t >= tau_max - 1e-9 for t in taus)),
+            "saturated_program_positions": [k + 1 for k, t in enumerate(taus)
+                                            if t >= tau_max - 1e-9]}
     gait = next(g for g in res.gaits if g.t_start >= FIG10.segments[0].duration / 2
                 and np.isfinite(g.t_lo))
     sel = (res.t >= gait.t_start) & (res.t <= gait.t_lo)
@@ -65,17 +75,39 @@ def run(out_dir: Path) -> FigureResult:
     means = [per_segment[k]["mean_abs_stance_torque_Nm"] for k in ("stiff", "moderate", "soft")]
     grows = all(a is not None and b is not None and b > a for a, b in zip(means, means[1:]))
     summary = {"max_abs_torque_Nm": max_abs, "tau_max_Nm": tau_max, "segments": per_segment}
+    higher_first = [k for k, v in per_segment.items()
+                    if v["first_programs_mean_abs_torque_Nm"] is not None
+                    and v["mean_abs_stance_torque_Nm"] is not None
+                    and v["first_programs_mean_abs_torque_Nm"] > v["mean_abs_stance_torque_Nm"]]
+    saturated_where = {k: v["saturated_program_positions"] for k, v in per_segment.items()
+                       if v["saturated_programs"]}
     rows = [
         ReportRow("the torque never violates −τ_max ≤ τ ≤ τ_max", f"max abs(τ) = {max_abs:.3f} Nm "
-                  f"(τ_max = {tau_max} Nm)", ""),
+                  f"(τ_max = {tau_max} Nm)",
+                  "matches (the simulator saturates every torque at τ_max)"
+                  if max_abs <= tau_max + 1e-9 else "differs: the limit is exceeded"),
         ReportRow("the stance torque grows as the ground softens",
                   "mean abs(τ_s) over each segment's second half: "
                   + ", ".join(f"{k} {v['mean_abs_stance_torque_Nm']:.3f} Nm"
                               if v["mean_abs_stance_torque_Nm"] is not None else f"{k} -"
                               for k, v in per_segment.items()),
-                  "grows" if grows else "does not grow monotonically"),
+                  "matches (grows)" if grows else "differs: does not grow monotonically"),
         ReportRow("higher torque, possibly saturated, in the first transient gaits of a terrain",
-                  ", ".join(f"{k}: {v['saturated_programs']} saturated programs"
-                            for k, v in per_segment.items()), ""),
+                  ", ".join(f"{k}: {plural(v['saturated_programs'], 'saturated program')}"
+                            for k, v in per_segment.items())
+                  + f"; mean abs(τ_s) of the first {TRANSIENT_PROGRAMS} programs vs the "
+                    "second half: " + ", ".join(
+                        f"{k} {v['first_programs_mean_abs_torque_Nm']:.3f} vs "
+                        f"{v['mean_abs_stance_torque_Nm']:.3f} Nm"
+                        for k, v in per_segment.items()
+                        if v["first_programs_mean_abs_torque_Nm"] is not None
+                        and v["mean_abs_stance_torque_Nm"] is not None),
+                  ("matches" if len(higher_first) == len(per_segment) else
+                   f"partly: higher in the first programs on {', '.join(higher_first) or 'no'} "
+                   "ground")
+                  + ("; saturated programs at positions " + "; ".join(
+                      f"{k}: {', '.join(map(str, p))}" for k, p in saturated_where.items())
+                     + " of the segment's programs" if saturated_where else
+                     "; none saturated")),
     ]
     return FigureResult("fig13", summary, rows, figures=["fig13.png"])

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from monopod import plotting, studies
 from monopod.controllers.raibert import RAIBERT_KX, RAIBERT_STANCE_TORQUE_SM
-from monopod.reproduce.common import fmt_errors, summary_entry
+from monopod.reproduce.common import fmt_errors, gaits, speed_settle_gaits, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import FIG2
+from monopod.reproduce.schedules import FIG2, SPEED_TOLERANCE_MPS, TAIL_GAITS
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -22,22 +24,67 @@ def run(out_dir: Path) -> FigureResult:
                  "(set points dashed)")
     plotting._save(fig, out_dir / "fig2.png")
     seg = FIG2.segments[0]
+    speed = {name: _speed_history(r) for name, r in runs.items()}
+    summary = {name: {**summary_entry(e), "speed_settle_gaits": speed[name]["settle"],
+                      "steady_speed_error_mps": speed[name]["steady"]}
+               for name, e in errors.items()}
     rows = [
         ReportRow("Raibert converges faster to the desired speed",
-                  f"Raibert: {fmt_errors(errors['raibert'])}; MP: {fmt_errors(errors['mp'])}",
-                  f"Raibert k_x = {RAIBERT_KX} s (the grid value with the smallest mean speed "
-                  f"error over this run), τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm (energy-neutral "
-                  f"at the set points), both chosen on this very case (open point 5, "
-                  f"controllers/raibert.py); set points {seg.h_des} m, {seg.xdot_des} m/s from "
-                  f"h0 = {FIG2.h0} m, ẋ0 = {FIG2.xdot0} m/s (ours)."),
+                  f"Raibert: {fmt_errors(errors['raibert'])}; MP: {fmt_errors(errors['mp'])}. "
+                  f"Speed alone within {SPEED_TOLERANCE_MPS} m/s: Raibert after "
+                  f"{_n(speed['raibert']['settle'])}, MP after {_n(speed['mp']['settle'])}; "
+                  f"steady speed error (mean of the last {TAIL_GAITS} gaits): Raibert "
+                  f"{speed['raibert']['steady']:+.3f} m/s, MP {speed['mp']['steady']:+.3f} m/s",
+                  _fig2_speed_comment(speed, seg)),
         ReportRow("MP regulates both speed and apex height; Raibert controls speed only",
-                  f"apex error over the last 5 gaits: Raibert "
+                  f"apex error over the last {TAIL_GAITS} gaits: Raibert "
                   f"{_mm(errors['raibert'])}, MP {_mm(errors['mp'])}",
                   "Raibert's apex is on target only because its constant τ_s was chosen "
                   "energy-neutral at these set points; it has no apex feedback."),
     ]
-    return FigureResult("fig2", {name: summary_entry(e) for name, e in errors.items()}, rows,
-                        figures=["fig2.png"])
+    return FigureResult("fig2", summary, rows, figures=["fig2.png"])
+
+
+def _speed_history(run) -> dict:
+    """Signed apex-speed errors per gait (m/s), gaits to settle the speed alone, the steady
+    error (mean of the last TAIL_GAITS) and the largest overshoot past the set point."""
+    rows = run.gait_rows()
+    e = np.array([r["apex_speed_mps"] - r["xdot_des_mps"] for r in rows])
+    first_sign = np.sign(e[0]) if e.size else 0.0
+    past = e[np.sign(e) == -first_sign]
+    return {"errors": e, "settle": speed_settle_gaits(rows),
+            "steady": float(np.mean(e[-TAIL_GAITS:])) if e.size >= TAIL_GAITS else float("nan"),
+            "overshoot": float(past[np.argmax(np.abs(past))]) if past.size else 0.0}
+
+
+def _fig2_speed_comment(speed: dict, seg) -> str:
+    r, m = speed["raibert"], speed["mp"]
+    if r["settle"] is None or m["settle"] is None:
+        verdict = "Not comparable: one of the two never settles its speed."
+    elif r["settle"] < m["settle"]:
+        verdict = "Agrees: Raibert settles its speed in fewer gaits."
+    elif r["settle"] > m["settle"]:
+        verdict = (f"Ours is the opposite: MP settles its speed in {_n(m['settle'])}, Raibert in "
+                   f"{_n(r['settle'])}, and Raibert keeps a steady error "
+                   f"{abs(r['steady']) / max(abs(m['steady']), 1e-12):.0f}× MP's.")
+    else:
+        verdict = "No difference in gaits to settle at this tolerance."
+    return (f"{verdict} Why: MP's (15) is solved for the stance torque that takes the speed "
+            "from the measured liftoff value to ẋ_des within one stance of the model, so one "
+            "gait suffices up to the linearisation's error; Raibert's foot placement (7) "
+            f"corrects k_x (ẋ − ẋ_des) per gait, proportionally: ours overshoots to "
+            f"{r['overshoot']:+.3f} m/s and settles at {r['steady']:+.3f} m/s, where the "
+            "constant torque's forward push balances the correction. Raibert's rate depends "
+            "on k_x, which the paper does not give. "
+            f"Ours: k_x = {RAIBERT_KX} s (the grid value with the smallest mean speed error over "
+            f"this run), τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm (energy-neutral at the set points), "
+            "both chosen on this very case (open point 5, controllers/raibert.py); set points "
+            f"{seg.h_des} m, {seg.xdot_des} m/s from h0 = {FIG2.h0} m, ẋ0 = {FIG2.xdot0} m/s "
+            "(ours).")
+
+
+def _n(settle: int | None) -> str:
+    return "never" if settle is None else gaits(settle)
 
 
 def _mm(e: dict) -> str:

@@ -152,3 +152,34 @@ def test_raibert_on_the_sm_fig2_case_settles_its_speed_with_the_chosen_gain():
     assert e["apex_error_m"] < APEX_TOLERANCE_M
     weak = studies.segment_errors(studies.run_study("raibert", FIG2, k_x=0.015))["rigid"]
     assert weak["speed_error_mps"] > 3 * e["speed_error_mps"]
+
+
+def test_apex_energy_breakdown_closes_and_its_split_is_the_apex_state(table3_full_runs):
+    """studies.apex_energy_breakdown: the books from liftoff to apex close against the
+    generated dm_energy to integration accuracy, the losses are losses, and the body's terms
+    are the apex's own: ½ M (ẋ_apex² − ẋ_des²) and M g (y_apex − h_des)."""
+    run = table3_full_runs["moderate"]
+    rows = studies.apex_energy_breakdown(run)
+    assert len(rows) >= 10
+    apex = {g.index: g for g in run.result.gaits}
+    M, g = TABLE4_ROBOT.M, TABLE4_ROBOT.g
+    for r in rows:
+        assert abs(r["residual"]) < 1e-4
+        assert r["hip_damping"] > 0.0 and r["leg_damping"] >= 0.0
+        a = apex[r["gait"]]
+        assert r["body_speed"] == pytest.approx(0.5 * M * (a.apex_speed ** 2 - 0.8 ** 2), abs=1e-6)
+        assert r["body_height"] == pytest.approx(M * g * (a.apex_height - 0.33), abs=1e-6)
+    with pytest.raises(ValueError, match="x-MP-II"):
+        studies.apex_energy_breakdown(_run_on("stiff", "raibert"))
+
+
+def test_report_words_are_decided_by_the_numbers():
+    """fig2/fig10 comments: 'opposite', 'grows', 'falls' come from the data."""
+    from monopod.reproduce import common, fig2
+    assert common.trend([1.0, 2.0, 3.0]) == "grows"
+    assert common.trend([3.0, 2.0, 1.0]) == "falls"
+    assert common.trend([1.0, 3.0, 2.0]) == "is not monotonic"
+    seg = type("Seg", (), {"h_des": 0.33, "xdot_des": 0.8})
+    hist = lambda settle: {"settle": settle, "steady": 0.01, "overshoot": -0.05}  # noqa: E731
+    assert "opposite" in fig2._fig2_speed_comment({"raibert": hist(6), "mp": hist(1)}, seg)
+    assert fig2._fig2_speed_comment({"raibert": hist(1), "mp": hist(6)}, seg).startswith("Agrees")
