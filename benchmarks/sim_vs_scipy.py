@@ -7,7 +7,8 @@ the stick constraint ẍ_ft = 0, rtol 1e-6, atol 1e-9.
 
 Ours: monopod.simulate with its defaults (SimOptions(rtol, atol): CVODES Adams on the
 explicit ODE form, own event location to 1e-9 s); its integrators are built once per
-session, outside the timing.
+session, outside the timing; the timed run does not read step counts (count_steps=False),
+the steps printed come from the same run repeated untimed.
 
 The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
 numpy right-hand side (H, V of (A.1)-(A.2) in numpy, checked against the generated
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -247,7 +249,7 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL):
     from monopod import simulate as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
-    opt = S.SimOptions(rtol=rtol, atol=atol)
+    opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False)
     x0 = initial_state(terrain.name)
     ini = S.DMState(tuple(x0[:4]), tuple(x0[4:]))
     gamma_td, stance_torque = PROGRAMS[terrain.name]
@@ -259,6 +261,10 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL):
     started = time.perf_counter()
     r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
     wall = time.perf_counter() - started
+    # the step count, from the same run repeated untimed (counting costs ~10 % of the run)
+    counted = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8),
+                         replace(opt, count_steps=True))
+    r.stats["integrator_steps"] = counted.stats["integrator_steps"]
     return r, wall, build
 
 

@@ -175,6 +175,7 @@ class ScaledDAE:
             self._fast["z_grid"] = FastCall(z_fn.map(n_grid), 1)
         self.n_calls = 0
         self.n_steps = 0
+        self.count_steps = True   # reading the step count costs ~30 µs per call
 
     def index(self, name: str) -> int:
         return self.output_names.index(name)
@@ -190,7 +191,8 @@ class ScaledDAE:
                 integ(x0=x0, p=pT)     # raises CasADi's full CVODES message
                 raise
             self.n_calls += 1
-            self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
+            if self.count_steps:
+                self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
             Z = self._fast["z_grid" if which == "grid" else "z"](X.T, np.tile(p, X.shape[1]))[0]
             return X, Z, Q
         f0 = self._fast["f"](x0, z0, p)[0].ravel()
@@ -202,7 +204,8 @@ class ScaledDAE:
             integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
             raise
         self.n_calls += 1
-        self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
+        if self.count_steps:
+            self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):

@@ -117,7 +117,9 @@ class SimOptions:
     contact_end_force (N, >= 0): 0 ends a DM contact where the paper's model does (the
     force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
     to this force, the paper's Matlab criterion (5 N, EQUATIONS.md open point 6), for the
-    robustness check (the foot then leaves from slightly below the crater surface).
+    robustness check (the foot then leaves from slightly below the crater surface);
+    count_steps: report the DM's integrator steps in SimResult.stats (reading them costs
+    ~30 µs per integrator call, ~10 % of a hopping run; the benchmark times runs without).
     """
 
     rtol: float = 1e-6
@@ -134,6 +136,7 @@ class SimOptions:
     fall_height_fraction: float | None = 0.5
     solver: str = "cvodes"
     contact_end_force: float = 0.0
+    count_steps: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.contact_end_force, (int, float))
@@ -439,6 +442,8 @@ class _DMRun:
         self.duration = duration
         self.S = _dm_structures(opt)
         self.counters0 = {k: (d.n_calls, d.n_steps) for k, d in self.S.structures.items()}
+        for d in self.S.structures.values():
+            d.count_steps = opt.count_steps
         self.residual_depth = _gen("residual_depth")
         self.t = 0.0
         self.x = np.array([*initial.q, *initial.qdot], float)
@@ -895,7 +900,8 @@ class _DMRun:
             mechanical_energy=Y[:, _O["KE"]] + Y[:, _O["PE"]], events=self.events,
             gaits=self.gaits, status=status,
             stats={"wall_time_s": time.perf_counter() - self.started,
-                   "integrator_calls": n_calls, "integrator_steps": n_steps,
+                   "integrator_calls": n_calls,
+                   "integrator_steps": n_steps if self.opt.count_steps else None,
                    "terrain_points": [vars(pt) for pt in self.memory.points]})
 
 
