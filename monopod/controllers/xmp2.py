@@ -14,10 +14,11 @@ Energy model of the stance torque (`energy_model`):
 - "approximate" (default, the paper's algorithm, Table 2 step 3): E_des, E_lo from (45), (46),
   which drop the leg mass m_l;
 - "full": E_des, E_lo from (43), (44) (generated xmp2_stance_torque_full), which count it.
-  On the Table 4 robot the leg leaves the ground at about half the body's speed and low,
-  and in flight it is carried up to the body's speed and height: the body pays ≈ 0.2 J per
-  gait to the leg that (45), (46) do not see, and the approximate variant settles ≈ 0.09 m/s
-  below ẋ_des (reproduction/REPORT.md, Fig. 10).
+  On the Table 4 robot the leg leaves the ground slower and lower than the body and in
+  flight is carried up to the body's speed and height: the body pays the leg energy that
+  (45), (46) do not see, and the approximate variant settles below ẋ_des. Both variants
+  balance the energy at liftoff, not at the apex; studies.apex_energy_breakdown measures
+  what happens in between (numbers: reproduction/REPORT.md, fig10).
 """
 from __future__ import annotations
 
