@@ -55,7 +55,9 @@ class GaitSummary:
     A stance ends as Section 3 defines it: the foot leaves the ground with the system CoM
     moving up; foot-offs with the CoM moving down are rebounds inside the stance.
     Energies are the books over the gait (J); balance_residual = E_end − E_start − (sum of
-    works − losses) (J). Apex: the body's highest point in the gait's flight (m, m/s).
+    works − losses) (J). The books close relative to `stride_energy` (J), the sum of the
+    absolute values of the gait's works and losses: a scale of the energy that flows in the
+    gait, independent of the potential-energy datum (unlike energy_start). Apex: the body's highest point in the gait's flight (m, m/s).
     slip_duration: time after touchdown before the foot first sticks (s).
     """
 
@@ -79,6 +81,14 @@ class GaitSummary:
     leg_damping: float = 0.0
     hip_damping: float = 0.0
     balance_residual: float = float("nan")
+
+    @property
+    def stride_energy(self) -> float:
+        """|actuator work (flight)| + |actuator work (stance)| + |ground works| + damping
+        losses over the gait (J): the datum-free scale the balance residual is judged by."""
+        return (abs(self.actuator_work_flight) + abs(self.actuator_work_stance)
+                + abs(self.ground_work_normal) + abs(self.ground_work_tangential)
+                + abs(self.leg_damping) + abs(self.hip_damping))
 
 
 @dataclass

@@ -37,11 +37,12 @@ The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     (Eqs. (16), (18)); in slip F_t = −μ_c F_g sgn(ẋ_ft) (23) with the sign fixed by the
     mode; in stick F_t is an extra algebraic unknown with the constraint ẍ_ft = 0 (23).
     Quadratures carry the energy books (results.BOOKS).
-    SimOptions.solver = 'idas' integrates this DAE as it stands (BDF, q̈ algebraic);
-    'cvodes' (the default) integrates the same system as the explicit ODE q̈ = H⁻¹(T − V)
-    (in stick: F_t from ẍ_ft = 0), eliminated by a linear solve inside the expression
-    graph, with Adams–Moulton and functional iteration: half the steps and ~1.3× less
-    wall time on 3 s of hopping (benchmarks/sim_vs_scipy; the phases are non-stiff).
+    SimOptions.solver = 'idas' (the default, issue 3 item 2) integrates this DAE as it
+    stands on IDAS (BDF, q̈ and in stick F_t algebraic unknowns). 'cvodes' is an option:
+    the same system as the explicit ODE q̈ = H⁻¹(T − V) (in stick: F_t from ẍ_ft = 0),
+    eliminated by Cholesky solves inside the expression graph, on CVODES with
+    Adams–Moulton and functional iteration (the phases are non-stiff); the two agree to
+    1e-7 s in event times at rtol 1e-9 (tests), and benchmarks/sim_vs_scipy times both.
 
 Modes and their events (all located to SimOptions.event_tol, default 1e-9 s, by
 monopod.events):
@@ -113,7 +114,8 @@ class SimOptions:
     max_num_steps: integrator step limit per output interval (beyond: SimulationError);
     fall_height_fraction: the DM run stops (status 'fell at …', event 'fall') when the body
     drops below this fraction of L (None: never);
-    solver: 'cvodes' (explicit ODE form, Adams) or 'idas' (the implicit DAE, BDF);
+    solver: 'idas' (default: the implicit DAE, BDF) or 'cvodes' (its explicit ODE form,
+    Adams);
     contact_end_force (N, >= 0): 0 ends a DM contact where the paper's model does (the
     force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
     to this force, the paper's Matlab criterion (5 N, EQUATIONS.md open point 6), for the
@@ -134,7 +136,7 @@ class SimOptions:
     max_gaits: int | None = None
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
-    solver: str = "cvodes"
+    solver: str = "idas"
     contact_end_force: float = 0.0
     count_steps: bool = True
 

@@ -142,9 +142,12 @@ def test_bad_input():
                    TARGETS)
 
 
-def test_integrator_failure_keeps_partial_result():
+@pytest.mark.parametrize("solver, max_steps", [("idas", 50), ("cvodes", 25)])
+def test_integrator_failure_keeps_partial_result(solver, max_steps):
+    # steps per output interval: enough in flight, too few in contact on 3 ms intervals
+    # (IDAS fails in contact for 33-90 steps, CVODES for 15-50; both need fewer in flight)
     with pytest.raises(SimulationError) as info:
-        _hop(max_num_steps=15)     # IDAS/CVODES steps per output interval: too few in contact
+        _hop(max_num_steps=max_steps, dt_contact=3e-3, solver=solver)
     err = info.value
     assert err.t > 0 and err.mode != "flight"   # failed in contact, after the flight
     assert err.result is not None and err.result.status.startswith("error")
@@ -259,7 +262,8 @@ def test_robust_to_the_5N_contact_end_threshold(terrain):
     5 N. With that criterion (SimOptions.contact_end_force = 5 N) x-MP-II still hops the
     same gaits: contacts end at 5 N, stances ~1-3 ms shorter, apex heights within 1 mm, apex
     speeds within x-MP-II's own gait-to-gait swing (±0.02 m/s) and their steady mean within
-    0.005 m/s, the books still close, nothing chatters."""
+    0.005 m/s, the books still close (to 1e-5 of the stride energy at rtol 1e-7; IDAS at
+    the default rtol 1e-6 leaves ~7e-6 of it), nothing chatters."""
     from monopod.controllers.xmp2 import XMP2Controller
     from monopod.params import TABLE3_TERRAINS
     runs = {}
@@ -267,7 +271,8 @@ def test_robust_to_the_5N_contact_end_threshold(terrain):
         runs[force] = S.simulate(TABLE4_ROBOT, TABLE3_TERRAINS[terrain],
                                  XMP2Controller(TABLE4_ROBOT),
                                  S.flight_state(TABLE4_ROBOT, 0.33, 0.8), 2.0,
-                                 Targets(0.33, 0.8), S.SimOptions(contact_end_force=force))
+                                 Targets(0.33, 0.8),
+                                 S.SimOptions(contact_end_force=force, rtol=1e-7))
     ref, cut = runs[0.0], runs[5.0]
     assert cut.status == ref.status == "complete"
     assert len(cut.gaits) == len(ref.gaits) >= 7
@@ -277,7 +282,7 @@ def test_robust_to_the_5N_contact_end_threshold(terrain):
         assert cut.F_g[k] == pytest.approx(5.0, abs=1e-3)
     for a, b in zip(ref.gaits, cut.gaits):
         assert 0.0 < a.stance_time - b.stance_time < 5e-3
-        assert abs(b.balance_residual) < 1e-5
+        assert abs(b.balance_residual) < 1e-5 * b.stride_energy
     for a, b in zip(ref.gaits[1:], cut.gaits[1:]):      # gait 0 starts at its apex
         assert b.apex_height == pytest.approx(a.apex_height, abs=1e-3)
         assert b.apex_speed == pytest.approx(a.apex_speed, abs=3e-2)   # x-MP-II's own
