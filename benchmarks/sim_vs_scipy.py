@@ -5,16 +5,19 @@ the stiff Table-3 grounds (Hunt–Crossley there: a = 0), the fixed flight PD (5
 constant γ_td and a constant stance torque (PROGRAMS), static + Coulomb friction with
 the stick constraint ẍ_ft = 0, rtol 1e-6, atol 1e-9.
 
-Ours: monopod.simulate with its defaults (SimOptions(rtol, atol): CVODES Adams on the
-explicit ODE form, own event location to 1e-9 s); its integrators are built once per
+Ours: monopod.simulate with its defaults (SimOptions(rtol, atol): IDAS on the implicit
+DAE, own event location to 1e-9 s) and with solver="cvodes" (CVODES Adams on the explicit
+ODE form), side by side against the same baseline; its integrators are built once per
 session, outside the timing; the timed run does not read step counts (count_steps=False),
 the steps printed come from the same run repeated untimed.
 
 The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
-numpy right-hand side (H, V of (A.1)-(A.2) in numpy, checked against the generated
-dm_terms below; q̈ by numpy.linalg.solve, F_t in stick from a 5×5 solve), no Jacobian
+numpy right-hand side (H, V lambdified by SymPy from derive.detailed_model, the
+derivation generated/ comes from, checked against the generated dm_terms below; q̈ by numpy.linalg.solve, F_t in stick from a 5×5 solve), no Jacobian
 supplied (Radau builds it by finite differences), terminal events located by solve_ivp's
-own root finder, one solve_ivp call (a restart) per phase.
+own root finder, one solve_ivp call (a restart) per phase. (lambdify's code takes ~6 µs per
+H, V evaluation where a hand-typed numpy version took ~3.6 µs: the baseline runs ~9 %
+slower than with the transcription of (A.1)-(A.2) it replaced.)
 
 The gait: a fixed controller is not stable (forward speed deviations grow ~1.4× per gait),
 so both runs start on a periodic orbit of the model, found by `periodic_orbit`: (γ_td, τ_s)
@@ -23,13 +26,15 @@ the full apex state (q, q̇) by fsolve on the apex-to-apex map, both with ours a
 (PROGRAMS, APEX_STATES). On that orbit the difference between two integrations still grows
 by the orbit's multiplier, but not by drifting into another gait.
 
-Prints wall times, steps, the worst event-time disagreement (ours vs scipy), each method's
-event-time error against a reference (ours at rtol 1e-10, itself checked against scipy
-Radau at rtol 1e-10) and, on the last line, the speed-up ratio (baseline time / ours).
+Prints a table per terrain: wall times, steps, the worst event-time disagreement (ours vs
+scipy), each method's event-time error against a reference (ours at rtol 1e-10, itself
+checked against scipy Radau at rtol 1e-10); then the speed-up ratios (baseline time /
+ours): CVODES on the line before last, the default solver IDAS on the last line.
 Run: `python -m benchmarks.sim_vs_scipy`.
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import replace
@@ -90,24 +95,29 @@ def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
     return (float(program[0]), float(program[1])), u
 
 
-# --- the baseline model in numpy (Appendix A) ------------------------------------------------
+# --- the baseline model in numpy, lambdified from the derivation ---------------------------
 
-def terms(q, qd, p):
-    """H(q), V(q, q̇) of (A.1)-(A.2); p = [M, m_l, I_l, L, k, b_l, b_h, g]."""
-    M, m_l, I_l, L, k, b_l, b_h, g = p
-    l, gam = q[0], q[1]
-    ld, gd = qd[0], qd[1]
-    Ma, Mb = M + m_l / 4, M + m_l / 2
-    s, c = math.sin(gam), math.cos(gam)
-    H = np.array([[Ma, 0.0, -Mb * s, Mb * c],
-                  [0.0, Ma * l * l + I_l, -Mb * l * c, -Mb * l * s],
-                  [-Mb * s, -Mb * l * c, M + m_l, 0.0],
-                  [Mb * c, -Mb * l * s, 0.0, M + m_l]])
-    V = np.array([b_l * ld - k * (L - l) + Mb * g * c - Ma * l * gd * gd,
-                  b_h * gd - Mb * g * l * s + 2 * Ma * l * ld * gd,
-                  Mb * l * gd * gd * s - 2 * Mb * ld * gd * c,
-                  (M + m_l) * g - Mb * l * gd * gd * c - 2 * Mb * ld * gd * s])
-    return H, V
+@functools.lru_cache(maxsize=None)
+def numpy_model():
+    """(terms, body_vy): numpy functions built by sympy.lambdify from derive.detailed_model
+    (the same Lagrangian derivation that generated/ comes from, not a transcription of the
+    printed (A.1)-(A.2)): terms(q, q̇, p) -> (H (4, 4), V (4,)) of H q̈ + V = T (dm_terms);
+    body_vy(q, q̇, p) -> the body's vertical speed (dm_points, Eq. (25));
+    p = [M, m_l, I_l, L, k, b_l, b_h, g]."""
+    import sympy as sp
+    from derive import detailed_model
+    specs = {f.name: f for f in detailed_model.derive().functions}
+    args = [list(sym) for _, sym in specs["dm_terms"].inputs]        # q, qdot, params
+    (_, H), (_, V) = specs["dm_terms"].outputs
+    # scalar math functions (math.sin, ...) and numpy arrays; cse: common subexpressions
+    hv = sp.lambdify(args, [H, list(V)], ["math", "numpy"], cse=True)
+    points = dict(specs["dm_points"].outputs)
+    vy = sp.lambdify(args, points["body_vel"][1], ["math", "numpy"], cse=True)
+
+    def terms(q, qd, p):
+        Hn, Vn = hv(q, qd, p)
+        return Hn, np.array(Vn)
+    return terms, vy
 
 
 class Baseline:
@@ -120,6 +130,7 @@ class Baseline:
         self.tau_max = robot.tau_max
         self.kg, self.bg, self.n = terrain.k_g, terrain.b_g, terrain.n
         self.mu_s, self.mu_c = terrain.mu_s, terrain.mu_c
+        self.terms, self.vy = numpy_model()     # built once, outside the timing
         self.steps = 0
         self.events: dict[str, list[float]] = {k: [] for k in KINDS}
 
@@ -137,7 +148,7 @@ class Baseline:
     def accel(self, x, mode, pd, s):
         """(q̈, F_g, F_t) in mode 'flight' | 'slip' | 'stick'."""
         q, qd = x[:4], x[4:]
-        H, V = terms(q, qd, self.p)
+        H, V = self.terms(q, qd, self.p)
         tau = self.torque(x, pd)
         if mode == "flight":
             return np.linalg.solve(H, np.array([0, tau, 0, 0]) - V), 0.0, 0.0
@@ -184,7 +195,7 @@ class Baseline:
                     mode, s = self.check_stick(x, pd, s)
             elif kind in ("stick", "rev"):
                 self.events["slip_to_stick"].append(t)
-                H, _ = terms(x[:4], x[4:], self.p)
+                H, _ = self.terms(x[:4], x[4:], self.p)
                 w = np.linalg.solve(H, np.eye(4)[2])
                 x[4:] = x[4:] + w * (-x[6] / w[2])
                 x[6] = 0.0
@@ -194,9 +205,8 @@ class Baseline:
                 mode, s = "slip", (1.0 if kind == "cone_m" else -1.0)
             elif kind == "foot_off":
                 self.events["foot_off"].append(t)
-                body_vy = x[7] + x[4] * math.cos(x[1]) - x[0] * x[5] * math.sin(x[1])  # (25)
                 mode = "flight"
-                pd = body_vy > 0.0 or pd
+                pd = self.vy(x[:4], x[4:], self.p) > 0.0 or pd    # body moving up, (25)
         return self.events
 
     def check_stick(self, x, pd, s):
@@ -210,7 +220,7 @@ class Baseline:
         def ev(f, terminal=True):
             f.terminal, f.direction = terminal, -1
             return f
-        body_vy = lambda y: y[7] + y[4] * math.cos(y[1]) - y[0] * y[5] * math.sin(y[1])
+        body_vy = lambda y: self.vy(y[:4], y[4:], self.p)
         if mode == "flight":
             return [("touchdown", ev(lambda t, y: y[3])),
                     ("apex", ev(lambda t, y: body_vy(y), terminal=False))]
@@ -240,16 +250,18 @@ def _check_terms(robot) -> float:
         q = np.r_[rng.uniform(0.2, 0.3), rng.uniform(-0.5, 0.5), rng.normal(size=2)]
         qd = rng.normal(size=4)
         H, V = fn(q, qd, robot.vector())
-        Hn, Vn = terms(q, qd, robot.vector())
+        Hn, Vn = numpy_model()[0](q, qd, robot.vector())
         worst = max(worst, np.abs(np.array(H) - Hn).max(), np.abs(np.array(V).ravel() - Vn).max())
     return worst
 
 
-def ours(robot, terrain, rtol=RTOL, atol=ATOL):
+def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
+    """(result, wall time (s), one-off build time (s)) of our run; options: SimOptions
+    fields (solver, ...)."""
     from monopod import simulate as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
-    opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False)
+    opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False, **options)
     x0 = initial_state(terrain.name)
     ini = S.DMState(tuple(x0[:4]), tuple(x0[4:]))
     gamma_td, stance_torque = PROGRAMS[terrain.name]
@@ -280,38 +292,54 @@ def _worst(r, other: dict, until: float = math.inf) -> float:
     return worst
 
 
+VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"}}   # IDAS: default
+DEFAULT = "IDAS"
+
+
 def main() -> None:
     from monopod.params import SOFT, STIFF, TABLE4_ROBOT
     robot = TABLE4_ROBOT
-    print(f"numpy H, V vs generated dm_terms: max difference {_check_terms(robot):.1e}")
-    total_ours = total_base = 0.0
-    worst_all = 0.0
+    print(f"numpy H, V (lambdified from derive.detailed_model) vs generated dm_terms: "
+          f"max difference {_check_terms(robot):.1e}")
+    total_base = 0.0
+    total = {v: 0.0 for v in VARIANTS}
+    worst_all = {v: 0.0 for v in VARIANTS}
+    head = (f"{'terrain':7s} {'method':13s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
+            f"{'worst |dt| vs scipy (s)':>24s} {'event error vs reference (s)':>29s}")
+    print(f"3 s of DM hopping, rtol {RTOL:g}, atol {ATOL:g}; reference: ours (IDAS) at rtol "
+          "1e-10")
+    print(head)
     for terrain in (SOFT, STIFF):
-        r, wall, build = ours(robot, terrain)
         base = Baseline(robot, terrain)
         started = time.perf_counter()
         ev_base = base.run(initial_state(terrain.name))
         wall_base = time.perf_counter() - started
+        total_base += wall_base
         ref = ours(robot, terrain, rtol=1e-10, atol=1e-12)[0]      # accuracy reference
         ev_ref = {k: list(ref.event_times(k)) for k in KINDS}
         ev_tight = Baseline(robot, terrain, rtol=1e-10, atol=1e-12).run(
             initial_state(terrain.name))
-        worst, counts = _worst(r, ev_base), []
-        for kind in KINDS:
-            counts.append(f"{kind} {len(r.event_times(kind))}/{len(ev_base[kind])}")
-        worst_all = max(worst_all, worst)
-        total_ours += wall
-        total_base += wall_base
-        print(f"{terrain.name:6s} ours: {wall:.3f} s ({r.stats['integrator_steps']} steps, "
-              f"{r.stats['integrator_calls']} integrator calls; build {build:.3f} s once) | "
-              f"scipy Radau: {wall_base:.3f} s ({base.steps} steps) | worst event-time "
-              f"difference {worst:.2e} s | events ours/scipy: {', '.join(counts)}")
-        print(f"       event-time error against the reference (ours at rtol 1e-10): ours "
-              f"{_worst(r, ev_ref):.2e} s, scipy {_worst(ref, ev_base):.2e} s; reference vs "
-              f"scipy Radau at rtol 1e-10: {_worst(ref, ev_tight):.2e} s; ours vs scipy in "
-              f"the first second {_worst(r, ev_base, 1.0):.2e} s")
-    print(f"worst event-time disagreement: {worst_all:.2e} s (target 1e-5 s)")
-    print(f"speed-up (scipy Radau / ours, soft + stiff): {total_base / total_ours:.1f}x")
+        print(f"{terrain.name:7s} {'scipy Radau':13s} {wall_base:9.3f} {base.steps:7d} "
+              f"{'':>6s} {'':>24s} {_worst(ref, ev_base):29.2e}")
+        for name, options in VARIANTS.items():
+            r, wall, build = ours(robot, terrain, **options)
+            worst = _worst(r, ev_base)
+            worst_all[name] = max(worst_all[name], worst)
+            total[name] += wall
+            print(f"{terrain.name:7s} {'ours ' + name:13s} {wall:9.3f} "
+                  f"{r.stats['integrator_steps']:7d} {r.stats['integrator_calls']:6d} "
+                  f"{worst:24.2e} {_worst(r, ev_ref):29.2e}   (build {build:.2f} s once; "
+                  f"first second vs scipy {_worst(r, ev_base, 1.0):.1e} s)")
+        counts = [f"{k} {len(r.event_times(k))}/{len(ev_base[k])}" for k in KINDS]
+        print(f"        events ours/scipy: {', '.join(counts)}; reference vs scipy Radau at "
+              f"rtol 1e-10: {_worst(ref, ev_tight):.2e} s")
+    for name in VARIANTS:
+        print(f"worst event-time disagreement, ours {name} vs scipy: {worst_all[name]:.2e} s "
+              "(target 1e-5 s)")
+    for name in [v for v in VARIANTS if v != DEFAULT] + [DEFAULT]:
+        label = "the default solver" if name == DEFAULT else "option"
+        print(f"speed-up (scipy Radau / ours, soft + stiff), {name} ({label}): "
+              f"{total_base / total[name]:.1f}x")
 
 
 if __name__ == "__main__":
