@@ -96,6 +96,20 @@ class OcpFailed(RuntimeError):
         self.partial = partial
 
 
+class ResimulationFailed(OcpFailed):
+    """IPOPT succeeded but the optimal torque, replayed open-loop in the simulator, does not
+    reproduce the stride: the end-of-stride defect exceeds OcpSettings.max_resimulation_defect
+    (or the replay failed or ended early). Carries defect (SI, max |Δ(q, q̇)|; inf when the
+    replay did not finish), tolerance, the replay's event counts and, as `partial`, the
+    rejected solution. Never returned as a result."""
+
+    def __init__(self, message: str, solution: "StrideSolution", defect: float,
+                 tolerance: float, events: dict | None = None):
+        super().__init__(message, "Resimulation_Defect_Too_Large", solution.iterations,
+                         solution.solve_time_s, solution)
+        self.defect, self.tolerance, self.events = defect, tolerance, events or {}
+
+
 @dataclass(frozen=True)
 class OcpSettings:
     """Mesh and solver settings.
@@ -104,7 +118,14 @@ class OcpSettings:
     flight_up); degree: Legendre collocation degree; max_iter, tol, max_wall_time_s: IPOPT
     limits; work_regularization: weight w of ∫τ² in the positive-work objective
     (J per N² m² s); min_penetration: strict lower bound of y_g − y_e at stance
-    collocation points (m).
+    collocation points (m); max_resimulation_defect: largest end-of-stride defect
+    max |Δ(q, q̇)| (SI: m, rad, m/s, rad/s) of the open-loop re-simulation for which a
+    solution is returned (beyond it: ResimulationFailed). 1e-2 is about twice the defect of
+    the coarsest mesh of the refinement study, (10, 6, 6, 10) elements: 4.7e-3 on soft
+    ground (the default mesh: 1.6e-4 to 4.5e-4 on the Table-3 grounds, (40, 24, 24, 40):
+    1.2e-5; reproduction/REPORT.md), so a transcription error of that size passes and a
+    model mismatch between OCP and simulator (a 10 % stiffer leg spring leaves far more,
+    tests/monopod/test_ocp.py) does not.
     """
 
     elements: tuple[int, int, int, int] = (20, 12, 12, 20)
@@ -115,6 +136,7 @@ class OcpSettings:
     work_regularization: float = 1e-3
     min_penetration: float = 1e-7
     print_level: int = 0
+    max_resimulation_defect: float = 1e-2
 
     def __post_init__(self) -> None:
         if len(self.elements) != 4 or any(int(n) < 1 for n in self.elements):
@@ -127,6 +149,10 @@ class OcpSettings:
             raise ValueError("tol and max_wall_time_s must be > 0")
         if not self.work_regularization >= 0:
             raise ValueError(f"work_regularization = {self.work_regularization!r} must be >= 0")
+        if not (math.isfinite(self.max_resimulation_defect)
+                and self.max_resimulation_defect > 0):
+            raise ValueError(f"max_resimulation_defect = {self.max_resimulation_defect!r} "
+                             "must be in (0, inf) (SI)")
 
 
 @dataclass
@@ -792,8 +818,10 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     """Solve the periodic-stride OCP and re-simulate the result open-loop.
 
     guess: 'xmp2' (x-MP-II's simulated steady stride), 'crude' (crude_guess) or a
-    StrideGuess. Raises OcpFailed when IPOPT does not succeed, ValueError on bad input.
-    The returned solution carries resimulation_defect (see resimulate).
+    StrideGuess. Raises OcpFailed when IPOPT does not succeed, ResimulationFailed (an
+    OcpFailed) when resimulate_check and the open-loop replay misses the stride by more
+    than settings.max_resimulation_defect, ValueError on bad input. The returned solution
+    carries resimulation_defect (see resimulate).
     """
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, functions)
     if isinstance(guess, str):
@@ -807,10 +835,32 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         raise ValueError(f"guess = {guess!r} must be 'xmp2', 'crude' or a StrideGuess")
     solution = problem.solve(guess)
     if resimulate_check:
-        defect, detail = resimulate(solution, robot, terrain)
-        solution.resimulation_defect = defect
-        solution.resimulation_detail = {k: v for k, v in detail.items() if k != "result"}
+        check_resimulation(solution, robot, terrain, problem.settings.max_resimulation_defect)
     return solution
+
+
+def check_resimulation(solution: StrideSolution, robot: DetailedModelParams,
+                       terrain: Terrain, tolerance: float) -> None:
+    """Re-simulate `solution` (resimulate) and store its defect and details on it; raise
+    ResimulationFailed when the replay fails, ends early, or leaves a defect > tolerance
+    (SI, max |Δ(q, q̇)|)."""
+    from monopod.results import SimulationError
+    try:
+        defect, detail = resimulate(solution, robot, terrain)
+    except SimulationError as exc:
+        raise ResimulationFailed(f"the open-loop re-simulation failed: {exc}", solution,
+                                 math.inf, tolerance) from exc
+    solution.resimulation_defect = defect
+    solution.resimulation_detail = {k: v for k, v in detail.items() if k != "result"}
+    status = detail["result"].status
+    if status != "complete":
+        raise ResimulationFailed(f"the open-loop re-simulation ended early ({status})",
+                                 solution, math.inf, tolerance, detail["events"])
+    if not defect <= tolerance:
+        raise ResimulationFailed(
+            f"re-simulation defect {defect:.2e} exceeds max_resimulation_defect "
+            f"{tolerance:.1e} (IPOPT {solution.status}, objective {solution.objective} on "
+            f"{solution.terrain})", solution, defect, tolerance, detail["events"])
 
 
 def body_height(q: np.ndarray, qdot: np.ndarray, robot: DetailedModelParams) -> np.ndarray:

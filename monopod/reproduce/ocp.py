@@ -3,8 +3,11 @@
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
 steady stride, re-simulated open-loop; x-MP-II's steady stride scored under the same
-objective. Also: the crude initial guess on every terrain (effort), and a mesh-refinement
-check of the re-simulation defect on soft ground.
+objective (and, as xmp2_full_cost / ratio_full, x-MP-II with the full energies). A solve
+whose open-loop replay misses the stride by more than OcpSettings.max_resimulation_defect
+is a failure (ocp.ResimulationFailed), reported with its defect, never used as a result.
+Also: the crude initial guess on every terrain (effort), and a mesh-refinement check of the
+re-simulation defect on soft ground.
 """
 from __future__ import annotations
 
@@ -48,16 +51,30 @@ def _ocp_breakdown(s: ocp.StrideSolution) -> dict:
     return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
 
 
+def _cost(stride: ocp.SimulatedStride, objective: str) -> float:
+    return stride.effort if objective == "effort" else stride.positive_work
+
+
+def _failure_defect(failure: ocp.OcpFailed) -> float | None:
+    """The re-simulation defect of a solution rejected by it (None: IPOPT failed)."""
+    return failure.defect if isinstance(failure, ocp.ResimulationFailed) else None
+
+
 def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
-           ref: ocp.SimulatedStride, objective: str) -> dict:
-    xmp2_cost = ref.effort if objective == "effort" else ref.positive_work
+           ref: ocp.SimulatedStride, full: ocp.SimulatedStride, objective: str) -> dict:
+    """The required keys, plus xmp2_full_cost / ratio_full: the same for x-MP-II with the
+    full energies (43)-(44), whose stride is closer to the speed target."""
+    xmp2_cost, full_cost = _cost(ref, objective), _cost(full, objective)
     if solution is None:
         return {"optimal_cost": None, "xmp2_cost": xmp2_cost, "ratio": None,
                 "peak_torque_Nm": None, "stance_time_s": None,
-                "solve_time_s": failure.solve_time_s, "resimulation_defect": None,
-                "success": False, "status": failure.status, "iterations": failure.iterations}
+                "solve_time_s": failure.solve_time_s,
+                "resimulation_defect": _failure_defect(failure),
+                "success": False, "status": failure.status, "iterations": failure.iterations,
+                "xmp2_full_cost": full_cost, "ratio_full": None}
     return {"optimal_cost": solution.cost, "xmp2_cost": xmp2_cost,
-            "ratio": xmp2_cost / solution.cost, "peak_torque_Nm": solution.peak_torque,
+            "ratio": xmp2_cost / solution.cost, "xmp2_full_cost": full_cost,
+            "ratio_full": full_cost / solution.cost, "peak_torque_Nm": solution.peak_torque,
             "stance_time_s": solution.stance_time, "solve_time_s": solution.solve_time_s,
             "resimulation_defect": solution.resimulation_defect, "success": True,
             "status": solution.status, "iterations": solution.iterations,
@@ -128,11 +145,11 @@ def run(out_dir: Path) -> FigureResult:
                          "xmp2_apex_speed_mps": ref.apex_speed,
                          "xmp2_slip_duration_s": ref.slip_duration,
                          "xmp2_recompressions": ref.recompressions}
+        full = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, energy_model="full")
         for objective in ocp.OBJECTIVES:
             solution, failure = _solve(terrain, objective, ref.guess)
             solutions[name][objective] = solution
-            summary[name][objective] = _entry(solution, failure, ref, objective)
-        full = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, energy_model="full")
+            summary[name][objective] = _entry(solution, failure, ref, full, objective)
         summary[name]["xmp2_full_energy"] = {
             "apex_height_m": full.apex_height, "apex_speed_mps": full.apex_speed,
             "effort": full.effort, "positive_work": full.positive_work,
@@ -144,7 +161,8 @@ def run(out_dir: Path) -> FigureResult:
              "solve_time_s": crude.solve_time_s,
              "resimulation_defect": crude.resimulation_defect} if crude is not None else
             {"success": False, "status": failure.status, "iterations": failure.iterations,
-             "solve_time_s": failure.solve_time_s})
+             "solve_time_s": failure.solve_time_s,
+             "resimulation_defect": _failure_defect(failure)})
 
     mesh = []
     for elements in MESHES:
@@ -152,7 +170,8 @@ def run(out_dir: Path) -> FigureResult:
                             ocp.OcpSettings(elements=elements))
         mesh.append({"elements": list(elements), "success": s is not None,
                      "cost": None if s is None else s.cost,
-                     "resimulation_defect": None if s is None else s.resimulation_defect,
+                     "resimulation_defect": (_failure_defect(failure) if s is None
+                                             else s.resimulation_defect),
                      "solve_time_s": (s or failure).solve_time_s})
     summary["mesh_refinement_soft_effort"] = mesh
     _figure(solutions, refs, out_dir)
@@ -162,7 +181,9 @@ def run(out_dir: Path) -> FigureResult:
 
 def _fmt(e: dict, unit: str) -> str:
     if not e["success"]:
-        return f"FAILED ({e['status']}, {e['iterations']} it.)"
+        defect = ("" if e["resimulation_defect"] is None
+                  else f", re-sim. defect {e['resimulation_defect']:.1e}")
+        return f"FAILED ({e['status']}, {e['iterations']} it.{defect})"
     return (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
             f"ratio {e['ratio']:.2f}; peak τ {e['peak_torque_Nm']:.2f} Nm "
             f"(x-MP-II {e['xmp2_peak_torque_Nm']:.2f}); stance {1e3 * e['stance_time_s']:.1f} ms "

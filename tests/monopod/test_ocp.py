@@ -54,8 +54,14 @@ def test_transcription_defects_vanish_on_a_simulated_trajectory():
     assert _flight_defects(40, ROBOT.with_(m_l=0.45))[0] > 10 * fine[0]
 
 
-def test_solve_on_soft_ground_and_resimulate(soft_reference):
-    s = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", soft_reference.guess)
+@pytest.fixture(scope="module")
+def soft_effort(soft_reference):
+    """The minimum-effort stride on soft ground from the x-MP-II warm start."""
+    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", soft_reference.guess)
+
+
+def test_solve_on_soft_ground_and_resimulate(soft_reference, soft_effort):
+    s = soft_effort
     assert s.status == "Solve_Succeeded"
     # re-simulating the optimal torque open-loop lands on the optimiser's end state
     assert s.resimulation_defect < 1e-3
@@ -75,6 +81,32 @@ def test_solve_on_soft_ground_and_resimulate(soft_reference):
     assert s.effort == pytest.approx(float(np.sum(widths * s.torque ** 2)), rel=1e-9)
     # the optimum does better than x-MP-II under its own objective
     assert s.cost < soft_reference.effort
+
+
+def test_model_mismatch_fails_the_resimulation_check(soft_effort):
+    """The default tolerance (1e-2) passes the transcription's error (1.6e-4 on this mesh)
+    but not a simulator whose leg spring is 10 % stiffer than the OCP's (defect ~4e-2)."""
+    tol = ocp.OcpSettings().max_resimulation_defect
+    ocp.check_resimulation(soft_effort, ROBOT, SOFT, tol)          # the same model: passes
+    assert soft_effort.resimulation_defect < tol / 10
+    with pytest.raises(ocp.ResimulationFailed) as info:
+        ocp.check_resimulation(soft_effort, ROBOT.with_(k=1.1 * ROBOT.k), SOFT, tol)
+    err = info.value
+    assert err.defect > 2 * tol and err.tolerance == tol
+    assert err.events["touchdown"] == 1
+
+
+def test_defect_above_tolerance_is_reported_as_failed(soft_reference):
+    """IPOPT succeeds on the coarse mesh, whose replay misses by ~5e-3: with the tolerance
+    at 1e-3 the solve raises (an OcpFailed), and returns nothing."""
+    with pytest.raises(ocp.ResimulationFailed) as info:
+        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", soft_reference.guess,
+                         ocp.OcpSettings(elements=(10, 6, 6, 10), max_resimulation_defect=1e-3))
+    err = info.value
+    assert isinstance(err, ocp.OcpFailed) and err.status not in ocp.SUCCESS_STATUSES
+    assert err.partial.status in ocp.SUCCESS_STATUSES            # IPOPT itself succeeded
+    assert err.defect == err.partial.resimulation_defect > 1e-3
+    assert err.iterations > 0 and err.solve_time_s > 0
 
 
 def test_positive_work_slack_is_tight(soft_reference):
@@ -123,3 +155,5 @@ def test_bad_settings_name_the_parameter():
         ocp.OcpSettings(elements=(10, 0, 6, 10))
     with pytest.raises(ValueError, match="degree"):
         ocp.OcpSettings(degree=0)
+    with pytest.raises(ValueError, match="max_resimulation_defect"):
+        ocp.OcpSettings(max_resimulation_defect=0.0)
