@@ -29,7 +29,9 @@ by the orbit's multiplier, but not by drifting into another gait.
 Prints a table per terrain: wall times, steps, the worst event-time disagreement (ours vs
 scipy), each method's event-time error against a reference (ours at rtol 1e-10, itself
 checked against scipy Radau at rtol 1e-10); then the speed-up ratios (baseline time /
-ours): CVODES on the line before last, the default solver IDAS on the last line.
+ours): the two solvers also on the compiled generated C (SimOptions(functions="compiled"):
+MX graphs calling casadi.external instead of SX graphs inlining the serialized Functions),
+CVODES on the line before last, the default solver IDAS on the last line.
 Run: `python -m benchmarks.sim_vs_scipy`.
 """
 from __future__ import annotations
@@ -292,8 +294,12 @@ def _worst(r, other: dict, until: float = math.inf) -> float:
     return worst
 
 
-VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"}}   # IDAS: default
+# SimOptions per variant; IDAS on the serialized SX Functions is the default
+VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"},
+            "IDAS compiled": {"solver": "idas", "functions": "compiled"},
+            "CVODES compiled": {"solver": "cvodes", "functions": "compiled"}}
 DEFAULT = "IDAS"
+RATIOS_SHOWN = ("IDAS compiled", "CVODES compiled", "CVODES", DEFAULT)   # default last
 
 
 def main() -> None:
@@ -304,7 +310,7 @@ def main() -> None:
     total_base = 0.0
     total = {v: 0.0 for v in VARIANTS}
     worst_all = {v: 0.0 for v in VARIANTS}
-    head = (f"{'terrain':7s} {'method':13s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
+    head = (f"{'terrain':7s} {'method':20s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
             f"{'worst |dt| vs scipy (s)':>24s} {'event error vs reference (s)':>29s}")
     print(f"3 s of DM hopping, rtol {RTOL:g}, atol {ATOL:g}; reference: ours (IDAS) at rtol "
           "1e-10")
@@ -319,14 +325,14 @@ def main() -> None:
         ev_ref = {k: list(ref.event_times(k)) for k in KINDS}
         ev_tight = Baseline(robot, terrain, rtol=1e-10, atol=1e-12).run(
             initial_state(terrain.name))
-        print(f"{terrain.name:7s} {'scipy Radau':13s} {wall_base:9.3f} {base.steps:7d} "
+        print(f"{terrain.name:7s} {'scipy Radau':20s} {wall_base:9.3f} {base.steps:7d} "
               f"{'':>6s} {'':>24s} {_worst(ref, ev_base):29.2e}")
         for name, options in VARIANTS.items():
             r, wall, build = ours(robot, terrain, **options)
             worst = _worst(r, ev_base)
             worst_all[name] = max(worst_all[name], worst)
             total[name] += wall
-            print(f"{terrain.name:7s} {'ours ' + name:13s} {wall:9.3f} "
+            print(f"{terrain.name:7s} {'ours ' + name:20s} {wall:9.3f} "
                   f"{r.stats['integrator_steps']:7d} {r.stats['integrator_calls']:6d} "
                   f"{worst:24.2e} {_worst(r, ev_ref):29.2e}   (build {build:.2f} s once; "
                   f"first second vs scipy {_worst(r, ev_base, 1.0):.1e} s)")
@@ -336,7 +342,7 @@ def main() -> None:
     for name in VARIANTS:
         print(f"worst event-time disagreement, ours {name} vs scipy: {worst_all[name]:.2e} s "
               "(target 1e-5 s)")
-    for name in [v for v in VARIANTS if v != DEFAULT] + [DEFAULT]:
+    for name in RATIOS_SHOWN:
         label = "the default solver" if name == DEFAULT else "option"
         print(f"speed-up (scipy Radau / ours, soft + stiff), {name} ({label}): "
               f"{total_base / total[name]:.1f}x")

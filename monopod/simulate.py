@@ -26,10 +26,11 @@ save/load .npz, to_csv. The controller sees StanceMeasurement (controllers/base.
 every foot-off, filled exactly as documented there.
 
 Implementation: the DM integrators are built once per (rtol, atol, n_grid, max_num_steps,
-solver) and cached for the session; their expressions inline the serialized generated SX
-Functions (monopod.functions.load_serialized), ~1.4× faster than MX graphs calling the
-compiled library; the other paths and all numeric helpers use monopod.functions.load
-(compiled C via casadi.external).
+solver, functions) and cached for the session; by default (SimOptions.functions =
+'serialized') their expressions inline the serialized generated SX Functions
+(monopod.functions.load_serialized); functions='compiled' builds them as MX graphs calling
+the compiled library (casadi.external, monopod.functions.load; benchmarks/sim_vs_scipy
+times both). The other paths and all numeric helpers use monopod.functions.load.
 
 The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     x = [q, q̇] (differential), z = q̈ (algebraic), 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g)
@@ -96,6 +97,7 @@ from monopod.results import (BOOKS, MODE_CODE, Event, GaitSummary, SimResult,
 from monopod.terrain import ImpactInstance, TerrainMemory, TerrainPoint, TerrainSchedule
 
 _FAR = 1.0e9  # m, stands for "no crater edge on this side"
+FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
 
 
 # --- inputs -------------------------------------------------------------------------------
@@ -120,6 +122,11 @@ class SimOptions:
     force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
     to this force, the paper's Matlab criterion (5 N, EQUATIONS.md open point 6), for the
     robustness check (the foot then leaves from slightly below the crater surface);
+    functions: what the DM integrators evaluate: 'serialized' (default: the serialized
+    generated SX Functions inlined into SX expression graphs) or 'compiled' (MX graphs
+    calling the compiled generated C through casadi.external, monopod.functions.load;
+    where no compiler works, load falls back to the serialized Functions, called from MX);
+    both give the same events to 1e-9 s (tests), benchmarks/sim_vs_scipy times both;
     count_steps: report the DM's integrator steps in SimResult.stats (reading them costs
     ~30 µs per integrator call, ~10 % of a hopping run; the benchmark times runs without).
     """
@@ -137,6 +144,7 @@ class SimOptions:
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
     solver: str = "idas"
+    functions: str = "serialized"
     contact_end_force: float = 0.0
     count_steps: bool = True
 
@@ -145,6 +153,9 @@ class SimOptions:
                 and math.isfinite(self.contact_end_force) and self.contact_end_force >= 0):
             raise ValueError(f"SimOptions.contact_end_force = {self.contact_end_force!r} "
                              "must be in [0, inf) N")
+        if self.functions not in FUNCTION_SOURCES:
+            raise ValueError(f"SimOptions.functions = {self.functions!r} must be one of "
+                             f"{FUNCTION_SOURCES}")
         if self.solver not in ev.SOLVERS:
             raise ValueError(f"SimOptions.solver = {self.solver!r} must be one of {ev.SOLVERS}")
         for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
@@ -272,11 +283,14 @@ class _DMStructures:
     plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid, max steps)."""
 
     def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int,
-                 solver: str):
-        res_fn, vp_fn = _gen_sx("dm_residual"), _gen_sx("viscoplastic_force")
-        energy_fn, points_fn = _gen_sx("dm_energy"), _gen_sx("dm_points")
-        x = ca.SX.sym("x", 8)
-        p = ca.SX.sym("p", len(_P_NAMES))
+                 solver: str, functions: str = "serialized"):
+        # 'serialized': SX graphs inlining the serialized Functions; 'compiled': MX graphs
+        # calling the compiled externals (functions.load)
+        Sym, gen = (ca.SX, _gen_sx) if functions == "serialized" else (ca.MX, _gen)
+        res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
+        energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
+        x = Sym.sym("x", 8)
+        p = Sym.sym("p", len(_P_NAMES))
         P = {n: p[k] for n, k in _P.items()}
         q, qd = x[:4], x[4:]
         par = p[:8]
@@ -289,14 +303,14 @@ class _DMStructures:
         F_contact = vp_fn(y_g, yd_g, P["y_e"], P["lam"], terr)       # Eq. (18)
         body_pos, body_vel, com_pos, com_vel = points_fn(q, qd, par)
         KE, PE = energy_fn(q, qd, par)
-        H, V = _gen_sx("dm_terms")(q, qd, par)                       # (A.1)-(A.2)
+        H, V = gen("dm_terms")(q, qd, par)                           # (A.1)-(A.2)
         self.structures: dict[str, ev.ScaledDAE] = {}
         self.consistent: dict[str, ca.Function] = {}
         for kind in ("free", "slip", "stick"):
-            qdd = ca.SX.sym("qddot", 4)
+            qdd = Sym.sym("qddot", 4)
             # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
             if kind == "free":
-                z, F_g, F_t = qdd, ca.SX(0), ca.SX(0)
+                z, F_g, F_t = qdd, Sym(0), Sym(0)
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
                 z_explicit = _spd_solve(H, ca.vertcat(0, tau, 0, 0) - V)
             elif kind == "slip":
@@ -305,7 +319,7 @@ class _DMStructures:
                 alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
                 z_explicit = _spd_solve(H, ca.vertcat(0, tau, F_t, F_g) - V)
             else:
-                F_t = ca.SX.sym("F_t")
+                F_t = Sym.sym("F_t")
                 z, F_g = ca.vertcat(qdd, F_t), F_contact
                 alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
                 # ẍ_ft = 0: rows l, γ, y_ft of H q̈ = T − V for the other three, F_t from
@@ -372,7 +386,7 @@ _CACHE: dict[tuple, _DMStructures] = {}
 
 
 def _dm_structures(opt: SimOptions) -> _DMStructures:
-    key = (opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
+    key = (opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver, opt.functions)
     if key not in _CACHE:
         _CACHE[key] = _DMStructures(*key)
     return _CACHE[key]
