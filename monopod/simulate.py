@@ -126,7 +126,10 @@ class SimOptions:
     generated SX Functions inlined into SX expression graphs) or 'compiled' (MX graphs
     calling the compiled generated C through casadi.external, monopod.functions.load;
     where no compiler works, load falls back to the serialized Functions, called from MX);
-    both give the same events to 1e-9 s (tests), benchmarks/sim_vs_scipy times both;
+    both give the same events to 1e-9 s at rtol 1e-10 (tests), benchmarks/sim_vs_scipy
+    times both. Known limit: IDAS on the MX form stops with IDA_CONV_FAIL in the first
+    flight step at atol 1e-12 (rtol 1e-9 or 1e-10) where the SX form runs; it does so with
+    the serialized Functions called from MX too, so it is the MX graph, not the C code;
     count_steps: report the DM's integrator steps in SimResult.stats (reading them costs
     ~30 µs per integrator call, ~10 % of a hopping run; the benchmark times runs without).
     """
