@@ -98,10 +98,11 @@ def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain
 @pytest.mark.xfail(strict=True, reason=(
     "x-MP-II as specified (energies (45), (46) without the leg mass) settles about 0.09 m/s "
     "below xdot_des: in steady state E_lo(46) = E_des(45) to 0.01 J, but between liftoff "
-    "and apex the body gives the 0.5 kg leg ~0.2 J per gait (the leg leaves the ground at "
+    "and apex the body gives the 0.5 kg leg ~0.15 J per gait (the leg leaves the ground at "
     "half the body's speed and 4 cm lower relative to it) that (45)-(46) do not count. The "
-    "full-energy variant (43), (44) meets the acceptance (next test); near-massless legs "
-    "(m_l = 0.05, 0.01 kg) bring the Table-2 variant within 0.017 m/s. REPORT.md fig10."))
+    "full-energy variant (43), (44) meets the acceptance (next test); the extra shortfall "
+    "scales with m_l (test_the_table2_extra_speed_shortfall_scales_with_the_leg_mass). "
+    "REPORT.md fig10."))
 @pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
 def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_runs):
     """Issue 4 acceptance: within 8 gaits the speed error is below 0.05 m/s."""
@@ -183,3 +184,26 @@ def test_report_words_are_decided_by_the_numbers():
     hist = lambda settle: {"settle": settle, "steady": 0.01, "overshoot": -0.05}  # noqa: E731
     assert "opposite" in fig2._fig2_speed_comment({"raibert": hist(6), "mp": hist(1)}, seg)
     assert fig2._fig2_speed_comment({"raibert": hist(1), "mp": hist(6)}, seg).startswith("Agrees")
+
+
+@pytest.mark.slow
+def test_the_table2_extra_speed_shortfall_scales_with_the_leg_mass():
+    """The explanation of the xfail above as a physics check. The Table-2 variant's speed
+    shortfall = the full-energy variant's (the liftoff-to-apex flight terms (47) does not aim
+    at, independent of m_l) + the leg-mass term (45), (46) drop, which is proportional to m_l:
+    a ten times lighter leg must leave about a tenth of the extra shortfall (stiff ground,
+    steady start, mean over the last 5 gaits)."""
+    def tail_speed_error(robot, energy_model):
+        res = sim.simulate(robot, TABLE3_TERRAINS["stiff"],
+                           XMP2Controller(robot, energy_model=energy_model),
+                           sim.flight_state(robot, 0.33, 0.8), 3.0, Targets(0.33, 0.8))
+        speeds = [g.apex_speed for g in res.gaits if np.isfinite(g.apex_speed)][-5:]
+        assert len(speeds) == 5
+        return abs(float(np.mean(speeds)) - 0.8)
+
+    light_leg = TABLE4_ROBOT.with_(m_l=TABLE4_ROBOT.m_l / 10)
+    full = tail_speed_error(TABLE4_ROBOT, "full")
+    extra_heavy = tail_speed_error(TABLE4_ROBOT, "approximate") - full
+    extra_light = tail_speed_error(light_leg, "approximate") - full
+    assert extra_heavy > SPEED_TOLERANCE_MPS      # most of the xfail's shortfall
+    assert abs(extra_light) < 0.2 * extra_heavy   # ~1/10 expected (measured ~0.11)
