@@ -58,6 +58,22 @@ def dm_drop() -> dict:
             "rebounds": len(r.events_of("rebound"))}
 
 
+def penetration_at_force(r, force_N: float) -> float:
+    """Penetration y_g (m) when the restitution force of the first contact last falls to
+    force_N: where a run that ends contacts below force_N (the paper's Matlab criterion,
+    Section 5: 5 N) would declare the impact over."""
+    first_zero = r.event_times("foot_off")[0]
+    above = np.where((r.t <= first_zero) & (r.F_g >= force_N))[0][-1]
+    return float(-r.y[above])
+
+
+def force_at_penetration(r, y_g: float) -> float:
+    """The contact-end force (N) at which the last restitution passes the penetration y_g."""
+    first_zero = r.event_times("foot_off")[0]
+    last = np.where((r.t <= first_zero) & (-r.y >= y_g))[0][-1]
+    return float(r.F_g[last])
+
+
 def run(out_dir: Path) -> FigureResult:
     base, nums = drop()
     sens_ca = {c: drop(c_a=c)[1] for c in (0.05, 0.1, 0.2, 0.4)}
@@ -81,7 +97,11 @@ def run(out_dir: Path) -> FigureResult:
     fig.tight_layout()
     fig.savefig(out_dir / "fig6.png", dpi=120)
     plt.close(fig)
-    summary = {**nums, "paper_recompressions": PAPER_RECOMPRESSIONS,
+    at_5N = penetration_at_force(base, 5.0)
+    force_for_paper = force_at_penetration(base, PAPER_RESIDUAL_M)
+    summary = {**nums, "penetration_at_5N_contact_end_m": at_5N,
+               "contact_end_force_for_paper_residual_N": force_for_paper,
+               "paper_recompressions": PAPER_RECOMPRESSIONS,
                "paper_residual_depth_m": PAPER_RESIDUAL_M, "c_a": FIG6_GROUND.c_a, "b_l": B_LEG,
                "sensitivity_c_a": {str(k): v for k, v in sens_ca.items()},
                "sensitivity_b_l": {str(k): v for k, v in sens_b.items()},
@@ -107,6 +127,11 @@ def run(out_dir: Path) -> FigureResult:
                   "between the two readings. The Detailed Model dropped upright gives "
                   f"{dm['recompressions']} recompressions and y_e = "
                   f"{1e3 * dm['residual_depth_m']:.3f} mm (its lower body is a rod, not a "
-                  "point mass)"),
+                  "point mass). Likely cause: the paper's Matlab run declared contact over "
+                  "below 5 N (Section 5); the penetration when our restitution force falls to "
+                  f"5 N is {1e3 * at_5N:.3f} mm, and the paper's 0.45 mm is where it falls to "
+                  f"{force_for_paper:.1f} N, so 'remaining compression' read at a few-newton "
+                  "contact-end threshold reproduces the paper's value, while our event-driven "
+                  "contact ends at zero force, on y_e"),
     ]
     return FigureResult("fig6", summary, rows, figures=["fig6.png"])
