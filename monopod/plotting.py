@@ -1,7 +1,7 @@
 """Figures of closed-loop runs (matplotlib, Agg backend; files only, never a window).
 
 plot_run: one run (apex height and speed per gait against the set points, torque, leg
-angle); plot_demo: the `make demo` runs side by side; apex_panels: the per-gait apex height
+angle); plot_demo: the `make demo` runs, a column per terrain; apex_panels: the per-gait apex height
 and speed of several runs on shared axes (Figs. 2, 10, 12).
 """
 from __future__ import annotations
@@ -74,15 +74,18 @@ def plot_run(run, path: Path) -> None:
 
 
 def plot_demo(runs, path: Path) -> None:
-    """x-MP-II on each terrain: apex height, apex speed and torque, one column per run."""
-    fig, axes = plt.subplots(3, len(runs), figsize=(4.2 * len(runs), 8), squeeze=False)
-    for k, run in enumerate(runs):
-        apex_panels([run], axes[:2, k])
-        res = run.result
-        axes[2, k].plot(res.t, res.tau, lw=0.7)
+    """The `make demo` runs: one column per terrain, the controllers overlaid (apex height,
+    apex speed per gait; torque)."""
+    terrains = list(dict.fromkeys(run.study.segments[0].terrain.name for run in runs))
+    fig, axes = plt.subplots(3, len(terrains), figsize=(4.2 * len(terrains), 8), squeeze=False)
+    for k, name in enumerate(terrains):
+        mine = [run for run in runs if run.study.segments[0].terrain.name == name]
+        apex_panels(mine, axes[:2, k])
+        for run in mine:
+            axes[2, k].plot(run.result.t, run.result.tau, lw=0.7, label=run.controller_name)
         axes[2, k].set_xlabel("time (s)")
         axes[2, k].set_ylabel("τ (Nm)")
         axes[2, k].grid(alpha=0.3)
-        axes[0, k].set_title(run.study.segments[0].terrain.name)
-    fig.suptitle("x-MP-II on the Table-3 terrains")
+        axes[0, k].set_title(name)
+    fig.suptitle("x-MP-II on the Table-3 terrains (xmp2: Table 2; xmp2_full: energies (43), (44))")
     _save(fig, path)

@@ -278,7 +278,7 @@ DEMO_DURATION = 4.0            # s per terrain
 def demo(plot_path: Path) -> list[ClosedLoopRun]:
     """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
     start) to (0.33 m, 0.8 m/s), per Table 2 (energies (45), (46)) and with the full
-    energies (43), (44); prints a table and saves a figure of the Table-2 runs."""
+    energies (43), (44); prints a table and saves a figure of all runs."""
     from monopod import plotting
 
     h_des, xdot_des = DEMO_SET_POINTS
@@ -298,7 +298,7 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
         print(f"{run.controller_name:>10} {run.study.segments[0].key:>9} {e['gaits']:>5} "
               f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {str(run.fell):>5}")
-    plotting.plot_demo(runs[:3], plot_path)
+    plotting.plot_demo(runs, plot_path)
     print(f"figure: {plot_path}")
     return runs
 
