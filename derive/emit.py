@@ -14,6 +14,7 @@ derivatives of those, which forward sensitivities (e.g. d x(T)/d T) need.
 from __future__ import annotations
 
 import hashlib
+import operator
 import json
 import os
 import shutil
@@ -75,17 +76,9 @@ class _Converter:
             value = float(e)
             return ca.SX(value)
         if isinstance(e, sp.Add):
-            terms = [self(a) for a in e.args]
-            total = terms[0]
-            for t in terms[1:]:
-                total = total + t
-            return total
+            return _fold(operator.add, [self(a) for a in e.args])
         if isinstance(e, sp.Mul):
-            factors = [self(a) for a in e.args]
-            prod = factors[0]
-            for f in factors[1:]:
-                prod = prod * f
-            return prod
+            return _fold(operator.mul, [self(a) for a in e.args])
         if isinstance(e, sp.Pow):
             base, expo = e.args
             b = self(base)
@@ -104,11 +97,7 @@ class _Converter:
             return ca.atan2(self(e.args[0]), self(e.args[1]))
         if isinstance(e, (sp.Max, sp.Min)):
             op = ca.fmax if isinstance(e, sp.Max) else ca.fmin
-            args = [self(a) for a in e.args]
-            out = args[0]
-            for a in args[1:]:
-                out = op(out, a)
-            return out
+            return _fold(op, [self(a) for a in e.args])
         if isinstance(e, sp.Piecewise):
             out = None
             for value, cond in reversed(e.args):
@@ -251,24 +240,20 @@ def source_files() -> list[str]:
     return sorted(files)
 
 
-def file_hashes(files: list[str]) -> dict[str, str]:
-    return {f: hashlib.sha256((DERIVE_DIR / f).read_bytes()).hexdigest()
-            if (DERIVE_DIR / f).exists() else "missing" for f in files}
-
-
-def sources_sha256(files: list[str]) -> str:
-    """sha256 over the given derive/ sources (relative path and bytes, in the given order)."""
-    h = hashlib.sha256()
-    for name in files:
-        h.update(name.encode() + b"\0")
-        path = DERIVE_DIR / name
-        h.update(path.read_bytes() if path.exists() else b"missing")
-        h.update(b"\0")
-    return h.hexdigest()
-
-
 def provenance(files: list[str]) -> dict:
-    return {"sources_sha256": sources_sha256(files), "sympy": sp.__version__, "casadi": ca.__version__}
+    """What generated/ was made from: sources_sha256 over the given derive/ sources (relative
+    path and bytes, in the given order), the SymPy and CasADi versions, and `sources`, each
+    file's own sha256 ("missing" if absent). Every file is read once."""
+    combined, per_file = hashlib.sha256(), {}
+    for name in files:
+        path = DERIVE_DIR / name
+        data = path.read_bytes() if path.exists() else None
+        per_file[name] = hashlib.sha256(data).hexdigest() if data is not None else "missing"
+        combined.update(name.encode() + b"\0")
+        combined.update(data if data is not None else b"missing")
+        combined.update(b"\0")
+    return {"sources_sha256": combined.hexdigest(), "sympy": sp.__version__,
+            "casadi": ca.__version__, "sources": per_file}
 
 
 SECTION_MODULES = ("detailed_model", "simple_model", "terrain", "xmp2", "mp")
@@ -328,8 +313,8 @@ def manifest_dict(built: list[Built]) -> dict:
                 "c_symbols": [f.name() for f in _derivatives(fn, spec.derivative_order)],
             }
     files = source_files()
-    return {"format": FORMAT_VERSION, **provenance(files), "sources": file_hashes(files),
-            "c_source": C_SOURCE, "functions": functions}
+    return {"format": FORMAT_VERSION, **provenance(files), "c_source": C_SOURCE,
+            "functions": functions}
 
 
 def _param_vector(spec: FunctionSpec) -> dict:
@@ -389,10 +374,11 @@ def write(sections: list[Section], target: Path = GENERATED) -> dict:
                 check_numerically(spec, again)
         c_source(built, tmp)
         manifest = manifest_dict(built)
-        manifest["c_source_sha256"] = hashlib.sha256((tmp / C_SOURCE).read_bytes()).hexdigest()
         (tmp / DERIVATION).write_text(derivation_markdown(sections))
-        manifest["file_sha256"] = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
-                                   for p in sorted(tmp.iterdir())}  # every file but the manifest
+        file_sha256 = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+                       for p in sorted(tmp.iterdir())}  # every file but the manifest
+        manifest["c_source_sha256"] = file_sha256[C_SOURCE]
+        manifest["file_sha256"] = file_sha256
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _swap(tmp, target)
     except BaseException:

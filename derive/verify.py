@@ -121,10 +121,11 @@ def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list
         return [f"{path} is not valid JSON: {err}"]
     reasons = []
     files = list(manifest.get("sources", {}))
-    for name, digest in emit.file_hashes(files).items():
+    current = emit.provenance(files)
+    for name, digest in current.pop("sources").items():
         if manifest["sources"][name] != digest:
             reasons.append(f"derive/{name} changed since generated/ was written")
-    for key, value in emit.provenance(files).items():
+    for key, value in current.items():
         if manifest.get(key) != value:
             reasons.append(f"{key}: manifest has {manifest.get(key)!r}, current is {value!r}")
     names = sorted(f.name for s in sections for f in s.functions)

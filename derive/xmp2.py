@@ -273,11 +273,12 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
         lo, flo = np.where(left, m, lo), np.where(left, fm, flo)
         hi = np.where(left, hi, m)
     root = 0.5 * (lo + hi)
-    err = np.degrees(np.abs(gc - root))[found]
     abs_err = np.degrees(np.abs(gc - root))
+    err = abs_err[found]
     bands = {lim: float(abs_err[found & (np.abs(root) <= np.radians(lim))].max())
              for lim in (10, 15, 20, 30)}
     worst = int(np.argmax(np.where(found, abs_err, -1.0)))
+    printed_deg = np.degrees(printed(*X))
     return {
         "bands": bands,
         "worst_case": f"ẋ_des = {v[worst]:.2f} m/s, b' = {b[worst]:.0f} Ns/m, Δt_s = "
@@ -286,8 +287,8 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
         "worst_deg": float(err.max()), "median_deg": float(np.median(err)),
         "root_min_deg": float(np.degrees(root[found]).min()),
         "root_max_deg": float(np.degrees(root[found]).max()),
-        "printed_min_deg": float(np.degrees(printed(*X)).min()),
-        "printed_max_deg": float(np.degrees(printed(*X)).max()),
+        "printed_min_deg": float(printed_deg.min()),
+        "printed_max_deg": float(printed_deg.max()),
     }
 
 
@@ -413,11 +414,10 @@ def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
 
 
 def touchdown_spec(pred: Prediction, name: str, inputs: list[tuple[str, sp.Basic]],
-                   subs: dict | None = None, doc: str = "") -> FunctionSpec:
+                   doc: str = "") -> FunctionSpec:
     """A FunctionSpec of the closed form (42) (plus the unclipped r/R as a flag)."""
-    subs = subs or {}
-    gamma_td = pred.gamma_td_base().xreplace(subs)
-    ratio = pred.expand_all(pred.ratio).xreplace(subs)
+    gamma_td = pred.gamma_td_base()
+    ratio = pred.expand_all(pred.ratio)
     return FunctionSpec(name, inputs=inputs, outputs=[("gamma_td", gamma_td), ("r_over_R", ratio)],
                         doc=doc)
 

@@ -29,3 +29,13 @@ def sm_section(all_sections):
 @pytest.fixture(scope="session")
 def terrain_section(all_sections):
     return _section(all_sections, "terrain")
+
+
+@pytest.fixture(scope="session")
+def xmp2_section(all_sections):
+    return _section(all_sections, "xmp2")
+
+
+@pytest.fixture(scope="session")
+def mp_section(all_sections):
+    return _section(all_sections, "mp")

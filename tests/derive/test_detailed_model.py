@@ -7,10 +7,7 @@ import numpy as np
 import pytest
 
 from monopod import functions
-from monopod.params import DetailedModelParams
-
-TABLE4 = DetailedModelParams(M=4.0, m_l=0.5, I_l=0.00325, L=0.3, k=12000.0, b_l=3.0, b_h=0.2,
-                             tau_max=4.0, source="Table 4")
+from monopod.params import TABLE4_ROBOT as TABLE4
 
 
 def test_mass_matrix_symmetric_positive_definite_and_kinetic_metric():

@@ -10,6 +10,7 @@ import sympy as sp
 
 from derive import emit
 from monopod import functions
+from monopod.params import TABLE4_ROBOT
 
 
 def _reference(value, values):
@@ -93,7 +94,7 @@ def test_compiled_jacobian_and_directional_derivatives_equal_serialized(name):
 def test_an_idas_dae_on_the_compiled_residual_runs():
     """IDAS integrates H q̈ + V − T = 0 (q̈ algebraic) built from the compiled dm_residual."""
     res = functions.load("dm_residual")
-    p = ca.DM([4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81])
+    p = ca.DM(TABLE4_ROBOT.vector())
     x, z = ca.MX.sym("x", 8), ca.MX.sym("z", 4)
     dae = {"x": x, "z": z, "ode": ca.vertcat(x[4:], z), "alg": res(x[:4], x[4:], z, 0, 0, 0, p)}
     x0 = np.array([0.28, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0])
@@ -125,7 +126,7 @@ def test_forward_sensitivity_through_an_integrator_uses_compiled_second_derivati
     """d x(T)/d T of a time-scaled CVODES integrator on the compiled dm_terms (this needs
     fwd1_fwd1_/jac_fwd1_ from the library) equals the serialized result and a central
     finite difference."""
-    p = ca.DM([4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81])
+    p = ca.DM(TABLE4_ROBOT.vector())
     x, T = ca.MX.sym("x", 8), ca.MX.sym("T")
     x0 = np.array([0.28, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0])
     results = []

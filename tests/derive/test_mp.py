@@ -18,10 +18,9 @@ SM = dict(m_b=4.0, L=0.3, k=12000.0, b=3.0, g=G)
 
 
 @pytest.fixture(scope="module")
-def functions():
-    sec = mp.derive()
+def functions(mp_section):
     out = {}
-    for spec in sec.functions:
+    for spec in mp_section.functions:
         args = [s for _, s in spec.inputs]
         out[spec.name] = ([n for n, _ in spec.inputs],
                           [sp.lambdify(args, e, "math") for _, e in spec.outputs])
@@ -150,7 +149,7 @@ def test_generated_functions_match_sympy(loader, functions):
                 assert float(out[f.name_out(i)]) == pytest.approx(expected, rel=1e-10, abs=1e-12)
 
 
-def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle():
+def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle(mp_section):
     """The verification row (14) shows θ_MP − acos(r_MP/R_MP) with P_MP, Q_MP, r_MP the x-MP-II
     P, Q, r under the stated substitution (M' → m_b, k' → k, b' → b, y_ft,lo → 0, (37)):
     evaluated that way at seeded points it equals the generated mp_touchdown_angle."""
@@ -163,12 +162,12 @@ def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle():
                                                                          eq.rhs.point)))
                 for key, eq in formulas.items() if key in ("P_MP", "Q_MP", "r_MP")}
     assert set(expanded) == {mp.P_MP, mp.Q_MP, mp.r_MP}
-    check = next(c for c in mp.derive().checks if c.item.startswith("(14)"))
+    check = next(c for c in mp_section.checks if c.item.startswith("(14)"))
     gamma = check.derived.xreplace({mp.R_MP: sp.sqrt(mp.P_MP**2 + mp.Q_MP**2),
                                     mp.theta_MP: sp.atan2(mp.Q_MP, mp.P_MP)}).xreplace(expanded)
     names = ("m_b", "k", "b", "L", "g", "xdot_des", "h_des", "dt_stance", "y_lo", "ydot_lo")
     f = sp.lambdify([s[n] for n in names], gamma, "math")
-    spec = next(sp_ for sp_ in mp.derive().functions if sp_.name == "mp_touchdown_angle")
+    spec = next(sp_ for sp_ in mp_section.functions if sp_.name == "mp_touchdown_angle")
     out = dict(spec.outputs)["gamma_td"]
     g = sp.lambdify([sym for _, sym in spec.inputs], out, "math")
     rng = np.random.default_rng(14)

@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 
 from monopod import functions
-from monopod.params import SimpleModelParams
-
-FIG2 = SimpleModelParams(m_b=4.0, L=0.3, k=12000.0, b=3.0, source="Fig. 2")
+from monopod.params import FIG2_ROBOT as FIG2
 
 
 def _stance_point(rng):

@@ -17,6 +17,7 @@ from scipy.optimize import brentq
 
 from derive import xmp2
 from derive.section import DERIVED, MATCH
+from monopod.params import TABLE4_ROBOT
 
 G = 9.81
 
@@ -197,7 +198,7 @@ def test_full_stance_torque_counts_the_leg_as_the_dm_energy_does():
     spec, _ = xmp2.stance_torque_full()
     f = {name: sp.lambdify([s for _, s in spec.inputs], e, "math") for name, e in spec.outputs}
     names = [n for n, _ in spec.inputs]
-    params = [4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, G]  # M, m_l, I_l, L, k, b_l, b_h, g
+    params = TABLE4_ROBOT.vector()  # M, m_l, I_l, L, k, b_l, b_h, g
     x = dict(M=4.0, m_l=0.5, I_l=0.00325, k=12000.0, L=0.3, g=G, xdot_des=0.8, h_des=0.33,
              gamma_td=0.12, l_lo=0.297, gamma_lo=-0.1, y_ft_lo=-0.0004, ldot_lo=0.4,
              gammadot_lo=-2.5, xdot_ft_lo=0.01, ydot_ft_lo=0.02, gamma_td_prev=0.11,
@@ -227,10 +228,10 @@ def test_full_stance_torque_counts_the_leg_as_the_dm_energy_does():
 
 
 @pytest.mark.parametrize("loader", ["load", "load_serialized"])
-def test_generated_functions_match_sympy(loader):
+def test_generated_functions_match_sympy(loader, xmp2_section):
     """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
     from monopod import functions
-    sec = xmp2.derive()
+    sec = xmp2_section
     rng = np.random.default_rng(11)
     points = {"xmp2_touchdown_angle": lambda p: dict(
                   M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"], g=p["g"], xdot_des=p["v"],
