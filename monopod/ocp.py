@@ -290,7 +290,7 @@ class _Phase:
     nodes (nx × N+1) and points (nx × N d) are the scaled states at the element boundaries
     and at the collocation points; z (physical) and zdot_h (h · dz/dt, in scaled units)
     are the states and their polynomial derivatives at the collocation points; tau the
-    torque there (Nm); q, qdot the DM coordinates built from z; power τγ̇ (W); start, end
+    torque there (Nm); power τγ̇ (W); start, end
     the physical boundary states; knot_range the phase's slice of the torque values;
     dynamics_defect, kinematic_defect the scaled collocation equations (= 0).
     """
@@ -307,8 +307,6 @@ class _Phase:
     end: ca.MX | None = None
     tau: ca.MX | None = None
     knot_range: tuple[int, int] = (0, 0)
-    q: ca.MX | None = None
-    qdot: ca.MX | None = None
     power: ca.MX | None = None
     dynamics_defect: ca.MX | None = None
     kinematic_defect: ca.MX | None = None
@@ -455,7 +453,6 @@ class StrideProblem:
             ph.kinematic_defect = ca.vec(kin)
             opti.subject_to(ph.dynamics_defect == 0)
             opti.subject_to(ph.kinematic_defect == 0)
-            ph.q, ph.qdot = q, qdot
             ph.power = ph.tau * qdot[1, :]   # τ γ̇ (W)
 
         points = self.fn["dm_points"]

@@ -135,6 +135,7 @@ def run(out_dir: Path) -> FigureResult:
                      "work_regularization": ocp.OcpSettings().work_regularization}
     solutions: dict = {}
     refs: dict = {}
+    failures: dict = {}
     rows: list[ReportRow] = []
     for name in TERRAINS:
         terrain = TABLE3_TERRAINS[name]
@@ -149,6 +150,7 @@ def run(out_dir: Path) -> FigureResult:
         for objective in ocp.OBJECTIVES:
             solution, failure = _solve(terrain, objective, ref.guess)
             solutions[name][objective] = solution
+            failures[(name, objective)] = failure
             summary[name][objective] = _entry(solution, failure, ref, full, objective)
         summary[name]["xmp2_full_energy"] = {
             "apex_height_m": full.apex_height, "apex_speed_mps": full.apex_speed,
@@ -166,8 +168,11 @@ def run(out_dir: Path) -> FigureResult:
 
     mesh = []
     for elements in MESHES:
-        s, failure = _solve(TABLE3_TERRAINS["soft"], "effort", refs["soft"].guess,
-                            ocp.OcpSettings(elements=elements))
+        if elements == ocp.OcpSettings().elements:   # the study's own soft/effort solve
+            s, failure = solutions["soft"]["effort"], failures[("soft", "effort")]
+        else:
+            s, failure = _solve(TABLE3_TERRAINS["soft"], "effort", refs["soft"].guess,
+                                ocp.OcpSettings(elements=elements))
         mesh.append({"elements": list(elements), "success": s is not None,
                      "cost": None if s is None else s.cost,
                      "resimulation_defect": (_failure_defect(failure) if s is None

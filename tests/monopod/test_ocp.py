@@ -1,5 +1,6 @@
 """The periodic-stride OCP (issue 5): transcription vs simulator, a solve and its open-loop
 re-simulation, failures reported as failures, bad input."""
+import copy
 import math
 
 import numpy as np
@@ -90,7 +91,7 @@ def test_model_mismatch_fails_the_resimulation_check(soft_effort):
     ocp.check_resimulation(soft_effort, ROBOT, SOFT, tol)          # the same model: passes
     assert soft_effort.resimulation_defect < tol / 10
     with pytest.raises(ocp.ResimulationFailed) as info:
-        ocp.check_resimulation(soft_effort, ROBOT.with_(k=1.1 * ROBOT.k), SOFT, tol)
+        ocp.check_resimulation(copy.copy(soft_effort), ROBOT.with_(k=1.1 * ROBOT.k), SOFT, tol)
     err = info.value
     assert err.defect > 2 * tol and err.tolerance == tol
     assert err.events["touchdown"] == 1
