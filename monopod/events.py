@@ -283,6 +283,25 @@ def _first_estimate(k: int, h: float, g_a: np.ndarray, g_b: np.ndarray,
     return h * s
 
 
+def locate_in_chunk(dae: ScaledDAE, p: np.ndarray, t: np.ndarray, X: np.ndarray,
+                    Z: np.ndarray, k: int, before: tuple, guard_idx: np.ndarray,
+                    active: np.ndarray, tol: float) -> tuple[float, Located]:
+    """Locate the event that first_crossing found at sample k of a chunk (times t, states
+    X, Z on the output grid): shoot from the sample before it, or from `before` =
+    (t, x, z, y), the point preceding sample 0, when k == 0. Returns (t_a, Located) with
+    Located's time and quadratures relative to the shot's start t_a."""
+    if k == 0:
+        t_a, x_a, z_a, y_a = before
+    else:
+        t_a, x_a, z_a = t[k - 1], X[:, k - 1], Z[:, k - 1]
+        y_a = dae.outputs(x_a, z_a, p)          # with the guard rates
+    y_b = dae.outputs(X[:, k], Z[:, k], p)
+    guards = [int(guard_idx[j]) for j in np.flatnonzero(active & (y_a[guard_idx] > 0)
+                                                        & (y_b[guard_idx] <= 0))]
+    return t_a, locate(lambda s: dae.shot(x_a, z_a, p, s), guards, t[k] - t_a, y_a, y_b, tol,
+                       rates=dae.rates)
+
+
 def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
            g_a: np.ndarray, g_b: np.ndarray, tol: float,
            rates: dict[int, int] | None = None, max_shots: int = 60) -> Located:

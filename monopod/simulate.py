@@ -413,11 +413,11 @@ class _Contact:
 
     @property
     def lam(self) -> float:
-        return self.inst.lambda_c if self.phase == "compression" else self.inst.lambda_r
+        return self.inst.coefficients(self.phase)[0]
 
     @property
     def y_e(self) -> float:
-        return self.inst.y_e_prev if self.phase == "compression" else self.inst.y_e
+        return self.inst.coefficients(self.phase)[1]
 
 
 @dataclass
@@ -657,18 +657,11 @@ class _DMRun:
             self.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
                               Q_grid[:, start:], mode, k - start)
             self.track(Y[:, start:k])
-            if k == start:
-                t_a, x_a, z_a, Q_a, ya = anchor
-            else:
-                t_a, x_a, z_a, Q_a = (t_grid[k - 1], X[:, k - 1], Z[:, k - 1],
-                                      Q_grid[:, k - 1])
-                ya = dae.outputs(x_a, z_a, p)          # with the guard rates
-            yb = dae.outputs(X[:, k], Z[:, k], p)
-            guards = [int(j) for j in np.flatnonzero(active & (ya[_GUARD_IDX] > 0)
-                                                     & (yb[_GUARD_IDX] <= 0))]
-            found = ev.locate(lambda t: dae.shot(x_a, z_a, p, t),
-                              [int(_GUARD_IDX[j]) for j in guards], t_grid[k] - t_a,
-                              ya, yb, self.opt.event_tol, rates=dae.rates)
+            t_a, found = ev.locate_in_chunk(
+                dae, p, t_grid[start:], X[:, start:], Z[:, start:], k - start,
+                (anchor[0], anchor[1], anchor[2], anchor[4]), _GUARD_IDX, active,
+                self.opt.event_tol)
+            Q_a = anchor[3] if k == start else Q_grid[:, k - 1]
             self.t = t_a + found.t
             self.x = found.x.copy()
             self.Q = Q_a + found.q
@@ -992,6 +985,7 @@ class _SMRun:
         self.robot, self.controller, self.opt = robot, controller, opt
         self.duration, self.targets = duration, _targets_fn(targets)
         self.S = _sm_structures(opt)
+        self.stance_fn, self.flight_fn = _gen("sm_stance"), _gen("sm_flight")  # (1)-(4)
         self.t = 0.0
         self.x = np.array(initial.state, float)
         if self.x.shape != (4,) or not np.all(np.isfinite(self.x)):
@@ -1032,9 +1026,9 @@ class _SMRun:
     def _z(self, x, p) -> np.ndarray:
         """Consistent body accelerations [ẍ, ÿ] of the current phase."""
         if self.stance:
-            f = np.array(_gen("sm_stance")(x, self.x_ft, p[5], p[:5])).ravel()
+            f = np.array(self.stance_fn(x, self.x_ft, p[5], p[:5])).ravel()
         else:
-            f = np.array(_gen("sm_flight")(x, p[:5])).ravel()
+            f = np.array(self.flight_fn(x, p[:5])).ravel()
         return f[2:4]
 
     def q_qdot(self, x, y=None) -> tuple[np.ndarray, np.ndarray]:
@@ -1116,17 +1110,9 @@ class _SMRun:
             if self.t == t_ev and ev_kind == "program_switch":
                 self.add_event("program_switch", torque=self.program.stance_torque)
             return
-        if k == 0:
-            ta, xa, za, Qa, ya = self.t, self.x, z0, self.Q.copy(), y0
-        else:
-            ta, xa, za, Qa = (self.t + tr[k - 1], X[:, k - 1], Z[:, k - 1],
-                              self.Q + Qg[:, k - 1])
-            ya = dae.outputs(xa, za, p)             # with the guard rates
-        yb = dae.outputs(X[:, k], Z[:, k], p)
-        guards = [int(gidx[j]) for j in np.flatnonzero(active & (ya[gidx] > 0)
-                                                       & (yb[gidx] <= 0))]
-        found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, self.t + tr[k] - ta, ya,
-                          yb, self.opt.event_tol, rates=dae.rates)
+        ta, found = ev.locate_in_chunk(dae, p, self.t + tr, X, Z, k, (self.t, self.x, z0, y0),
+                                       gidx, active, self.opt.event_tol)
+        Qa = self.Q.copy() if k == 0 else self.Q + Qg[:, k - 1]
         self.t, self.x, self.Q = ta + found.t, found.x.copy(), Qa + found.q
         self.record(self.t, self.x, found.z, found.y, self.Q)
         name = dae.output_names[found.guard]
@@ -1381,8 +1367,7 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
     def params():
         lam, y_e = 1.0, point.y_e
         if contact:
-            lam = inst.lambda_c if phase == "compression" else inst.lambda_r
-            y_e = inst.y_e_prev if phase == "compression" else inst.y_e
+            lam, y_e = inst.coefficients(phase)
         return np.array([mass, g, terrain.k_g, terrain.b_g, terrain.n, lam, y_e,
                          up.mass, up.k, up.b, up.L])
 
@@ -1426,15 +1411,8 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
         if k is None:
             t, x = t + T, X[:, -1].copy()
             continue
-        if k == 0:
-            ta, xa, za, ya = t, x, z0, y0
-        else:
-            ta, xa, za = t + tr[k - 1], X[:, k - 1], Z[:, k - 1]
-            ya = dae.outputs(xa, za, p)             # with the guard rates
-        yb = dae.outputs(X[:, k], Z[:, k], p)
-        guards = [int(idx[j]) for j in np.flatnonzero(act & (ya[idx] > 0) & (yb[idx] <= 0))]
-        found = ev.locate(lambda s: dae.shot(xa, za, p, s), guards, t + tr[k] - ta, ya,
-                          yb, opt.event_tol, rates=dae.rates)
+        ta, found = ev.locate_in_chunk(dae, p, t + tr, X, Z, k, (t, x, z0, y0), idx, act,
+                                       opt.event_tol)
         t, x = ta + found.t, found.x.copy()
         rows.append((t, x.copy(), found.y[O["F_g"]], found.y[O["ydot_com"]]))
         g_name = _DROP_OUT[found.guard]

@@ -60,6 +60,13 @@ class ImpactInstance:
     lambda_r: float | None = None
     y_e: float | None = None
 
+    def coefficients(self, phase: str) -> tuple[float, float]:
+        """(λ, y_e) of (18) for phase 'compression' (λ_c on y_e^{i−1}) or restitution
+        (λ_r on y_e^i)."""
+        if phase == "compression":
+            return self.lambda_c, self.y_e_prev
+        return self.lambda_r, self.y_e
+
 
 class TerrainMemory:
     """Craters of one terrain: the list of TerrainPoints, found by horizontal position.
@@ -83,14 +90,11 @@ class TerrainMemory:
 
     def point_at(self, x: float) -> TerrainPoint:
         """The crater under horizontal position x (m), created fresh if there is none."""
-        best = None
-        for p in self.points:
-            if abs(p.x - x) <= self.radius and (best is None or abs(p.x - x) < abs(best.x - x)):
-                best = p
-        if best is None:
-            best = TerrainPoint(x=x)
-            self.points.append(best)
-        return best
+        point = self.crater_at(x)
+        if point is None:
+            point = TerrainPoint(x=x)
+            self.points.append(point)
+        return point
 
     def crater_at(self, x: float) -> TerrainPoint | None:
         """The crater whose radius covers x (the nearest), or None."""
@@ -98,17 +102,14 @@ class TerrainMemory:
         return min(inside, key=lambda p: abs(p.x - x)) if inside else None
 
     def surface_depth(self, x: float) -> float:
-        """Depth y_e (m) of the surface under x: the crater's residual depth or 0."""
-        for p in self.points:
-            if abs(p.x - x) <= self.radius:
-                return p.y_e
-        return 0.0
+        """Depth y_e (m) of the surface under x: the nearest covering crater's residual depth
+        (as in region) or 0."""
+        return self.region(x)[2]
 
     def region(self, x: float) -> tuple[float, float, float]:
         """(x_a, x_b, y_e): the interval around x with a constant surface depth y_e."""
-        inside = [p for p in self.points if abs(p.x - x) <= self.radius]
-        if inside:
-            p = min(inside, key=lambda p: abs(p.x - x))
+        p = self.crater_at(x)
+        if p is not None:
             return p.x - self.radius, p.x + self.radius, p.y_e
         left = max((p.x + self.radius for p in self.points if p.x < x), default=-math.inf)
         right = min((p.x - self.radius for p in self.points if p.x > x), default=math.inf)
