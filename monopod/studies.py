@@ -18,6 +18,7 @@ import numpy as np
 
 from monopod.controllers.base import Controller, Targets
 from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
+from monopod.reproduce.common import first_settled, plural
 from monopod.reproduce.schedules import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS,
                                          TAIL_GAITS, Segment, Study)
 
@@ -92,11 +93,8 @@ def make_controller(name: str, robot, set_points: Targets | None = None,
 def targets_schedule(study: Study):
     """t (s) -> Targets of the study segment in force at t (the simulator asks at each
     foot-off and at t = 0)."""
-    starts = study.start_times()
-
     def at(t: float) -> Targets:
-        k = max(i for i, t0 in enumerate(starts) if t >= t0 - 1e-12)
-        seg = study.segments[k]
+        seg = study.segment_at(t)
         return Targets(seg.h_des, seg.xdot_des)
     return at
 
@@ -136,15 +134,13 @@ class ClosedLoopRun:
 
     def gait_rows(self) -> list[dict]:
         """Per gait with an apex in its flight (up to a fall): GAIT_ROW_FIELDS."""
-        starts = self.study.start_times()
         rows = []
         for g in self.result.gaits:
             if not math.isfinite(g.apex_height):
                 continue
             if self.fell_at is not None and g.t_apex > self.fell_at:
                 break
-            k = max(i for i, t0 in enumerate(starts) if g.t_apex >= t0 - 1e-12)
-            seg = self.study.segments[k]
+            seg = self.study.segment_at(g.t_apex)
             rows.append({"gait": g.index, "t_apex_s": g.t_apex, "apex_height_m": g.apex_height,
                          "apex_speed_mps": g.apex_speed, "h_des_m": seg.h_des,
                          "xdot_des_mps": seg.xdot_des, "segment": seg.key,
@@ -225,11 +221,7 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
             entry["apex_error_m"] = entry["speed_error_mps"] = None
         ok = [abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
               and abs(r["apex_speed_mps"] - seg.xdot_des) < SPEED_TOLERANCE_MPS for r in mine]
-        settle = None
-        for k in range(len(ok)):
-            if all(ok[k:]):
-                settle = k
-                break
+        settle = first_settled(ok)
         entry["settle_gaits"] = settle if (mine and not fell) else None
         entry["accepted"] = bool(settle is not None and settle <= SETTLE_GAITS and not fell)
         out[seg.key] = entry
@@ -242,7 +234,7 @@ def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
     rows = run.gait_rows()
     gaits = run.result.gaits
     span = f"gaits 0-{gaits[-1].index}" if gaits else "no gait"
-    print(f"{run.controller_name}: {len(gaits)} {_plural(len(gaits), 'gait')} simulated ({span}; "
+    print(f"{run.controller_name}: {plural(len(gaits), 'gait')} simulated ({span}; "
           "gait j: the flight after liftoff j-1, its apex, the stance to liftoff j), "
           f"{len(rows)} with an apex in flight listed"
           + (f" up to the fall at t = {run.fell_at:.3f} s (FELL)" if run.fell else "")
@@ -252,10 +244,6 @@ def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
     for r in rows[::every]:
         print(f"{r['gait']:>4} {r['t_apex_s']:9.3f} {r['apex_height_m']:8.4f} {r['h_des_m']:6.3f} "
               f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10}")
-
-
-def _plural(n: int, word: str) -> str:
-    return word if n == 1 else word + "s"
 
 
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
@@ -357,9 +345,7 @@ def apex_energy_breakdown(run: ClosedLoopRun) -> list[dict]:
         E_lo = split(res.q[i_lo], res.qdot[i_lo])[2]
         kb, pb, E_ap = split(res.q[i_ap], res.qdot[i_ap])
         row = {"gait": g.index, "t_lo": g.t_start, "t_apex": g.t_apex,
-               "segment": next(s.key for t0, s in zip(run.study.start_times()[::-1],
-                                                        run.study.segments[::-1])
-                               if g.t_apex >= t0 - 1e-12),
+               "segment": run.study.segment_at(g.t_apex).key,
                "lo_miss": E_lo - E_des,
                **{name: float(b[i_ap] - b[i_lo]) for name, b in books.items()},
                "body_height": pb - pd_, "body_speed": kb - kd,

@@ -57,9 +57,15 @@ def is_rebound(m: StanceMeasurement, robot: RobotConstants) -> bool:
     return m.stance_time <= 0.5 * robot.natural_period
 
 
+def ballistic_apex(y_lo: float, ydot_lo: float, g: float) -> float:
+    """y_apex,est = y_lo + ẏ_lo² / (2g), Eq. (37) (m), from the body's liftoff height (m) and
+    vertical speed (m/s)."""
+    return float(y_lo + ydot_lo ** 2 / (2.0 * g))
+
+
 def apex_estimate(m: StanceMeasurement, g: float) -> float:
-    """y_apex,est^j = y_lo^{j−1} + (ẏ_lo^{j−1})² / (2g), Eq. (37) (m)."""
-    return float(m.body_pos_lo[1] + m.body_vel_lo[1] ** 2 / (2.0 * g))
+    """y_apex,est^j of Eq. (37) (m) from the measured liftoff of gait j−1."""
+    return ballistic_apex(m.body_pos_lo[1], m.body_vel_lo[1], g)
 
 
 def ground_dissipation(m: StanceMeasurement) -> float:

@@ -13,7 +13,7 @@ import math
 
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import RobotConstants
+from monopod.controllers.gait import RobotConstants, ballistic_apex
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 
@@ -34,7 +34,7 @@ class MPController(Controller):
         r = self.robot
         common = dict(m_b=r.mass, k=r.k, b=r.b, L=r.L, g=r.g, xdot_des=targets.xdot_des,
                       dt_stance=self.stance_time, y_lo=y_lo, ydot_lo=ydot_lo)
-        apex = y_lo + ydot_lo ** 2 / (2.0 * r.g)                      # (37), the domain of (14)
+        apex = ballistic_apex(y_lo, ydot_lo, r.g)                     # (37), the domain of (14)
         if not (apex > r.L and targets.h_des > r.L):
             if self._program is None:
                 raise ValueError(f"targets.h_des = {targets.h_des} m and the apex estimate "

@@ -39,7 +39,13 @@ def trend(values: list[float]) -> str:
 def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS) -> int | None:
     """Gaits (apex rows) before every later apex speed is within tolerance of its set point
     (m/s); None if never."""
-    ok = [abs(r["apex_speed_mps"] - r["xdot_des_mps"]) < tolerance for r in rows]
+    return first_settled([abs(r["apex_speed_mps"] - r["xdot_des_mps"]) < tolerance
+                          for r in rows])
+
+
+def first_settled(ok: list[bool]) -> int | None:
+    """The first index k from which every ok[k:] holds (gaits to settle); None if never
+    (also for an empty list)."""
     return next((k for k in range(len(ok)) if all(ok[k:])), None)
 
 

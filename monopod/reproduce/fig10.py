@@ -93,8 +93,7 @@ fraction of their mean."""
 
 
 def _segment_at(t: float) -> str:
-    return next(seg.key for t0, seg in zip(FIG10.start_times()[::-1], FIG10.segments[::-1])
-                if t >= t0)
+    return FIG10.segment_at(t).key
 
 
 def _tail(rows: list[dict], key: str) -> list[dict]:

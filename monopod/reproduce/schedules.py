@@ -48,6 +48,12 @@ class Study:
             t += s.duration
         return starts
 
+    def segment_at(self, t: float) -> Segment:
+        """The segment in force at time t (s); a time within 1e-12 s of a start belongs to the
+        segment starting there."""
+        k = max(i for i, t0 in enumerate(self.start_times()) if t >= t0 - 1e-12)
+        return self.segments[k]
+
 
 SETTLE_GAITS = 8
 """Acceptance: errors must be within bounds within this many gaits after a change (issue 4)."""
