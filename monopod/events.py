@@ -109,6 +109,8 @@ class ScaledDAE:
         T, tau = sym("T"), sym("tau")
         self._f = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
         self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
+        # for alg affine in z the consistent z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
+        J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
         if solver == "idas":
             # Deviation variables make the initial state derivative exactly zero, which is
             # what IDAS assumes when calc_ic is off (init_xdot cannot change per call):
@@ -130,8 +132,6 @@ class ScaledDAE:
             else:
                 if not ca.is_linear(alg, z):
                     raise ValueError(f"{name}: solver 'cvodes' needs alg affine in z")
-                J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z],
-                                      [ca.DM.zeros(z.numel())])
                 z_of = ca.solve(J, -r0)
             ode_z, quad = ca.substitute([ode, quad], [z], [z_of])
             dae = {"t": tau, "x": x, "p": ca.vertcat(T, p), "ode": T * ode_z, "quad": T * quad}
@@ -173,12 +173,19 @@ class ScaledDAE:
             z_fn = ca.Function(f"{name}_z", [x, p], [ca.densify(z_of)])
             self._fast["z"] = FastCall(z_fn, 1)
             self._fast["z_grid"] = FastCall(z_fn.map(n_grid), 1)
+        self._fast["z_consistent"] = FastCall(
+            ca.Function(f"{name}_z0", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
         self.n_calls = 0
         self.n_steps = 0
         self.count_steps = True   # reading the step count costs ~30 µs per call
 
     def index(self, name: str) -> int:
         return self.output_names.index(name)
+
+    def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The algebraic variables consistent with x (exact when alg is affine in z, as the
+        callers' DAEs are: accelerations and contact forces)."""
+        return self._fast["z_consistent"](x, p)[0].ravel()
 
     def _call(self, which: str, tau: np.ndarray, x0, z0, p, T: float):
         x0 = np.asarray(x0, float).ravel()

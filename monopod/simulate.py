@@ -282,8 +282,8 @@ _FLIGHT_GUARD_P = {_P["y_e"], _P["x_a"], _P["x_b"]}
 
 
 class _DMStructures:
-    """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE,
-    plus a consistent-z solver per structure. Built once per (rtol, atol, n_grid, max steps)."""
+    """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE
+    (with its consistent z(x, p)). Built once per (rtol, atol, n_grid, max steps)."""
 
     def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int,
                  solver: str, functions: str = "serialized"):
@@ -308,7 +308,6 @@ class _DMStructures:
         KE, PE = energy_fn(q, qd, par)
         H, V = gen("dm_terms")(q, qd, par)                           # (A.1)-(A.2)
         self.structures: dict[str, ev.ScaledDAE] = {}
-        self.consistent: dict[str, ca.Function] = {}
         for kind in ("free", "slip", "stick"):
             qdd = Sym.sym("qddot", 4)
             # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
@@ -360,10 +359,6 @@ class _DMStructures:
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
                                                  solver=solver, z_explicit=z_explicit)
-            # alg is affine in z: z = −J⁻¹ alg(x, 0, p)
-            J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
-            self.consistent[kind] = ev.FastCall(
-                ca.Function(f"z_{kind}", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
         self.terms = _gen("dm_terms")
 
 
@@ -569,7 +564,7 @@ class _DMRun:
         return out
 
     def z_consistent(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        return self.S.consistent[self.structure()](x, p)[0].ravel()
+        return self.S.structures[self.structure()].consistent_z(x, p)
 
     # -- recording
     def energy(self, y) -> float:
@@ -1374,28 +1369,16 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
     def add(kind, **info):
         events.append(Event(t, kind, x[:nb].copy(), x[nb:].copy(), info))
 
-    def consistent_z(dae, p):
-        J, r0 = dae_lin[id(dae)](x, p)
-        return -np.linalg.solve(np.array(J), np.array(r0).ravel())
-
-    zs = ca.MX.sym("z", nb)
-    dae_lin = {}
-    for d in S.values():
-        xs, ps = ca.MX.sym("x", 2 * nb), ca.MX.sym("p", len(_DROP_P))
-        alg = d._alg(xs, zs, ps)
-        J, r0 = ca.substitute([ca.jacobian(alg, zs), alg], [zs], [ca.DM.zeros(nb)])
-        dae_lin[id(d)] = ca.Function("lin", [xs, ps], [J, r0])
-
     p0 = params()
     d0 = S["free"]
-    z0 = consistent_z(d0, p0)
+    z0 = d0.consistent_z(x, p0)
     rows.append((0.0, x.copy(), 0.0, float(d0.outputs(x, z0, p0)[O["ydot_com"]])))
     add("start")
     n_events = 0
     while t < duration - 1e-15 and (max_liftoffs is None or liftoffs < max_liftoffs):
         dae = S["contact" if contact else "free"]
         p = params()
-        z0 = consistent_z(dae, p)
+        z0 = dae.consistent_z(x, p)
         y0 = dae.outputs(x, z0, p)
         dt = opt.dt_contact if contact else opt.dt_flight
         T = min(dt * dae.n_grid, duration - t)
