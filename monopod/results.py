@@ -24,6 +24,12 @@ import numpy as np
 
 BOOKS = ("actuator", "ground_normal", "ground_tangential", "leg_damping", "hip_damping")
 
+
+def net_work(Q: np.ndarray) -> np.ndarray:
+    """Actuator and ground works minus the damping losses (J) of book values Q (..., BOOKS)."""
+    Q = np.asarray(Q)
+    return Q[..., 0] + Q[..., 1] + Q[..., 2] - Q[..., 3] - Q[..., 4]
+
 # Mode codes of SimResult.mode.
 MODES = ("flight", "compression_slip", "compression_stick", "restitution_slip",
          "restitution_stick", "sm_stance")
@@ -137,9 +143,7 @@ class SimResult:
 
     def balance_residual(self) -> np.ndarray:
         """E(t) − E(0) − (actuator + ground works − damping losses), J, per sample."""
-        w = self.energy
-        net = w[:, 0] + w[:, 1] + w[:, 2] - w[:, 3] - w[:, 4]
-        return self.mechanical_energy - self.mechanical_energy[0] - net
+        return self.mechanical_energy - self.mechanical_energy[0] - net_work(self.energy)
 
     def mode_names(self) -> list[str]:
         return [MODES[int(k)] for k in self.mode]

@@ -92,7 +92,7 @@ from monopod import events as ev
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.pd import OpenLoopController
 from monopod.params import DetailedModelParams, SimpleModelParams, Terrain
-from monopod.results import (BOOKS, MODE_CODE, Event, GaitSummary, SimResult,
+from monopod.results import (BOOKS, MODE_CODE, Event, GaitSummary, SimResult, net_work,
                              SimulationError)
 from monopod.terrain import ImpactInstance, TerrainMemory, TerrainPoint, TerrainSchedule
 
@@ -887,8 +887,7 @@ class _DMRun:
         g.leg_damping = float(d[B["leg_damping"]])
         g.hip_damping = float(d[B["hip_damping"]])
         g.energy_end = now["E"]
-        net = d[0] + d[1] + d[2] - d[3] - d[4]
-        g.balance_residual = float(g.energy_end - g.energy_start - net)
+        g.balance_residual = float(g.energy_end - g.energy_start - net_work(d))
         self.gaits.append(g)
         self.gait = GaitSummary(index=len(self.gaits), t_start=self.t, energy_start=now["E"])
         self.gait_Q0 = now["Q"].copy()
