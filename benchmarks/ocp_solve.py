@@ -16,12 +16,13 @@ def run() -> list[dict]:
     """One row per (terrain, objective): build_s, solve_s, iterations, status, ratio."""
     from monopod import ocp
     from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+    from monopod.reproduce.ocp import H_DES, XDOT_DES
     rows = []
     for name, terrain in TABLE3_TERRAINS.items():
-        guess = ocp.xmp2_stride(TABLE4_ROBOT, terrain, 0.33, 0.8).guess
+        guess = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES).guess
         for objective in ocp.OBJECTIVES:
             started = time.perf_counter()
-            problem = ocp.StrideProblem(TABLE4_ROBOT, terrain, 0.33, 0.8, objective)
+            problem = ocp.StrideProblem(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective)
             build = time.perf_counter() - started
             try:
                 s = problem.solve(guess)

@@ -33,26 +33,27 @@ def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple
     return total - in_stance, in_stance
 
 
+def _breakdown(t: np.ndarray, tau: np.ndarray, gamma_dot: np.ndarray, t_td: float,
+               t_lo: float) -> dict:
+    """Effort ∫τ² and positive work ∫max(τγ̇, 0) split into flight and stance (trapezoid)."""
+    e_f, e_s = _split(t, tau ** 2, t_td, t_lo)
+    w_f, w_s = _split(t, np.maximum(tau * gamma_dot, 0), t_td, t_lo)
+    return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
+
+
 def _xmp2_breakdown(ref: ocp.SimulatedStride) -> dict:
     d = ref.guess.durations
-    t_td, t_lo = d[0], d[0] + d[1] + d[2]
-    e_f, e_s = _split(ref.t, ref.tau ** 2, t_td, t_lo)
-    w_f, w_s = _split(ref.t, np.maximum(ref.tau * ref.qdot[:, 1], 0), t_td, t_lo)
-    return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
+    return _breakdown(ref.t, ref.tau, ref.qdot[:, 1], d[0], d[0] + d[1] + d[2])
 
 
 def _ocp_breakdown(s: ocp.StrideSolution) -> dict:
-    """Effort and positive work of the optimum split into flight and stance, exact for the
-    piecewise-constant torque on the collocation grid (trapezoid)."""
-    t_td, t_lo = s.durations[0], s.durations[0] + s.stance_time
-    tau = s.torque_at(s.t)
-    e_f, e_s = _split(s.t, tau ** 2, t_td, t_lo)
-    w_f, w_s = _split(s.t, np.maximum(tau * s.qdot[:, 1], 0), t_td, t_lo)
-    return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
+    """The optimum's split, exact for its piecewise-constant torque on the collocation grid."""
+    return _breakdown(s.t, s.torque_at(s.t), s.qdot[:, 1], s.durations[0],
+                      s.durations[0] + s.stance_time)
 
 
 def _cost(stride: ocp.SimulatedStride, objective: str) -> float:
-    return stride.effort if objective == "effort" else stride.positive_work
+    return getattr(stride, objective)   # OBJECTIVES name the attributes
 
 
 def _failure_defect(failure: ocp.OcpFailed) -> float | None:
