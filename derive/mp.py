@@ -28,15 +28,12 @@ import sympy as sp
 from derive import xmp2
 from derive.section import Check, DERIVED, FunctionSpec, Section
 
-_pos = dict(positive=True)
 
 
 def _symbols() -> dict[str, sp.Symbol]:
-    pos = ("m_b", "k", "b", "L", "g", "h_des", "dt_stance", "y_lo")
     real = ("xdot_des", "ydot_lo", "xdot_lo", "gamma_td")
-    s = {n: sp.Symbol(n, **_pos) for n in pos}
-    s.update({n: sp.Symbol(n, real=True) for n in real})
-    return s
+    return xmp2.symbol_table(("m_b", "k", "b", "L", "g", "h_des", "dt_stance", "y_lo") + real,
+                             set(real))
 
 
 def substitution(s: dict[str, sp.Symbol]) -> dict[sp.Symbol, sp.Expr]:

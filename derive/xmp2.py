@@ -26,8 +26,16 @@ from derive.section import DERIVED, Check, FunctionSpec, Section, compare
 _pos = dict(positive=True)
 
 
-def _sym(name: str, **assumptions) -> sp.Symbol:
-    return sp.Symbol(name, **assumptions)
+def symbol_table(names: tuple[str, ...], real: set[str]) -> dict[str, sp.Symbol]:
+    """Symbols by name, in order: real for the names in `real`, positive for the others."""
+    return {n: sp.Symbol(n, real=True) if n in real else sp.Symbol(n, **_pos) for n in names}
+
+
+def _energy_balance_torque(E_des: sp.Expr, E_lo: sp.Expr,
+                           s: dict[str, sp.Symbol]) -> tuple[sp.Expr, sp.Expr]:
+    """E_m,s^j of (47) and τ_s^j = E_m,s / (γ_lo^{j−1} − γ_td^{j−1}) of (50)."""
+    E_ms = (E_des - E_lo) + s["E_gdis"] + s["E_damp"] - s["E_mf"]                        # (47)
+    return E_ms, E_ms / (s["gamma_lo"] - s["gamma_td_prev"])                             # (50)
 
 
 @dataclass(frozen=True)
@@ -47,10 +55,11 @@ class Inputs:
 
     @classmethod
     def xmp2(cls) -> "Inputs":
-        return cls(M=_sym("M_eq", **_pos), k=_sym("k_eq", **_pos), b=_sym("b_eq", **_pos),
-                   L=_sym("L", **_pos), g=_sym("g", **_pos), xdot_des=_sym("xdot_des", real=True),
-                   h_des=_sym("h_des", **_pos), dt_stance=_sym("dt_stance", **_pos),
-                   y_apex_est=_sym("y_apex_est", **_pos), y_ft_lo=_sym("y_ft_lo", real=True))
+        s = symbol_table(("M_eq", "k_eq", "b_eq", "L", "g", "xdot_des", "h_des", "dt_stance",
+                          "y_apex_est", "y_ft_lo"), {"xdot_des", "y_ft_lo"})
+        return cls(M=s["M_eq"], k=s["k_eq"], b=s["b_eq"], L=s["L"], g=s["g"],
+                   xdot_des=s["xdot_des"], h_des=s["h_des"], dt_stance=s["dt_stance"],
+                   y_apex_est=s["y_apex_est"], y_ft_lo=s["y_ft_lo"])
 
 
 # Named intermediate quantities (symbols); their definitions are kept in Prediction.defs.
@@ -295,13 +304,14 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
 # --- equivalent parameters (27), (30), (31) --------------------------------------------------
 
 def equivalent_params() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
-    M, T = _sym("M_eq", **_pos), _sym("dt_stance", **_pos)
-    dl, E = _sym("dl_max", **_pos), _sym("E_loss", nonnegative=True)
-    k_eq, b_eq, tt = _sym("k_eq", **_pos), _sym("b_eq", nonnegative=True), _sym("t", nonnegative=True)
+    M, T = sp.Symbol("M_eq", **_pos), sp.Symbol("dt_stance", **_pos)
+    dl, E = sp.Symbol("dl_max", **_pos), sp.Symbol("E_loss", nonnegative=True)
+    k_eq = sp.Symbol("k_eq", **_pos)
+    b_eq, tt = sp.Symbol("b_eq", nonnegative=True), sp.Symbol("t", nonnegative=True)
     omega_s = sp.sqrt(k_eq / M)
     k_sol = sp.solve(sp.Eq(T, sp.pi / omega_s), k_eq)[0]                  # (27)
     w_s = sp.pi / T
-    l_nd = _sym("L", **_pos) - dl * sp.sin(w_s * tt)                      # (30)
+    l_nd = sp.Symbol("L", **_pos) - dl * sp.sin(w_s * tt)                      # (30)
     work = sp.integrate(b_eq * l_nd.diff(tt) ** 2, (tt, 0, T))             # (31), left side
     b_sol = sp.solve(sp.Eq(work, E), b_eq)[0]
     spec = FunctionSpec(
@@ -324,13 +334,12 @@ def stance_torque() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
              "gammadot_lo", "l_lo", "gamma_lo", "gamma_td_prev", "E_gdis", "E_damp", "E_mf")
     real = {"xdot_des", "h_des", "xdot_lo", "ydot_lo", "y_lo", "gammadot_lo", "gamma_lo",
             "gamma_td_prev", "E_mf"}
-    s = {n: _sym(n, real=True) if n in real else _sym(n, **_pos) for n in names}
+    s = symbol_table(names, real)
     E_des = s["M"] * s["xdot_des"] ** 2 / 2 + s["M"] * s["g"] * s["h_des"]             # (45)
     E_lo = (s["M"] / 2 * (s["xdot_lo"] ** 2 + s["ydot_lo"] ** 2)                        # (46)
             + s["I_l"] / 2 * s["gammadot_lo"] ** 2 + s["M"] * s["g"] * s["y_lo"]
             + s["k"] / 2 * (s["L"] - s["l_lo"]) ** 2)
-    E_ms = (E_des - E_lo) + s["E_gdis"] + s["E_damp"] - s["E_mf"]                        # (47)
-    tau_s = E_ms / (s["gamma_lo"] - s["gamma_td_prev"])                                  # (50)
+    E_ms, tau_s = _energy_balance_torque(E_des, E_lo, s)                         # (47), (50)
     spec = FunctionSpec(
         "xmp2_stance_torque",
         inputs=[(n, s[n]) for n in names],
@@ -381,9 +390,9 @@ def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
              "ydot_ft_lo", "gamma_td_prev", "E_gdis", "E_damp", "E_mf")
     real = {"xdot_des", "h_des", "gamma_td", "gamma_lo", "y_ft_lo", "ldot_lo", "gammadot_lo",
             "xdot_ft_lo", "ydot_ft_lo", "gamma_td_prev", "E_mf"}
-    s = {n: _sym(n, real=True) if n in real else _sym(n, **_pos) for n in names}
+    s = symbol_table(names, real)
     robot = [s[n] for n in ("M", "m_l", "I_l", "L", "k", "g")]
-    x_ft = _sym("x_ft", real=True)  # the energy does not depend on it (translation)
+    x_ft = sp.Symbol("x_ft", real=True)  # the energy does not depend on it (translation)
     E_lo = dm_mechanical_energy(                                                      # (44)
         sp.Matrix([s["l_lo"], s["gamma_lo"], x_ft, s["y_ft_lo"]]),
         sp.Matrix([s["ldot_lo"], s["gammadot_lo"], s["xdot_ft_lo"], s["ydot_ft_lo"]]), *robot)
@@ -393,8 +402,7 @@ def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
     E_lo, E_des = sp.simplify(sp.expand(E_lo)), sp.simplify(sp.expand(E_des))
     if E_lo.has(x_ft) or E_des.has(x_ft):
         raise ArithmeticError("x-MP-II full energy depends on the foot's x position")
-    E_ms = (E_des - E_lo) + s["E_gdis"] + s["E_damp"] - s["E_mf"]                        # (47)
-    tau_s = E_ms / (s["gamma_lo"] - s["gamma_td_prev"])                                  # (50)
+    E_ms, tau_s = _energy_balance_torque(E_des, E_lo, s)                         # (47), (50)
     spec = FunctionSpec(
         "xmp2_stance_torque_full",
         inputs=[(n, s[n]) for n in names],
