@@ -1,7 +1,18 @@
 """Helpers shared by the closed-loop reproductions (Figs. 2, 10-13)."""
 from __future__ import annotations
 
-from monopod.reproduce.schedules import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS
+from monopod.reproduce.schedules import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, Study
+
+_STUDY_RUNS: dict = {}
+
+
+def study_run(controller_name: str, study: Study, **controller_options):
+    """studies.run_study, kept for the process: Figs. 10 and 13 share the Fig. 10 runs."""
+    from monopod import studies  # studies imports this module
+    key = (controller_name, study, tuple(sorted(controller_options.items())))
+    if key not in _STUDY_RUNS:
+        _STUDY_RUNS[key] = studies.run_study(controller_name, study, **controller_options)
+    return _STUDY_RUNS[key]
 
 
 def fmt_errors(e: dict) -> str:

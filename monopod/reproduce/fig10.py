@@ -15,7 +15,7 @@ from monopod import plotting, studies
 from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
                                          RAIBERT_STANCE_TORQUE_SM)
 from monopod.params import TABLE4_ROBOT
-from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry, trend
+from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG10, SPEED_TOLERANCE_MPS,
                                          TAIL_GAITS)
@@ -32,7 +32,7 @@ RUNS = {
 
 
 def run(out_dir: Path) -> FigureResult:
-    runs = {key: studies.run_study(name, FIG10, **opts) for key, (name, opts, _) in RUNS.items()}
+    runs = {key: study_run(name, FIG10, **opts) for key, (name, opts, _) in RUNS.items()}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
     fig, axes = plotting.plt.subplots(1, 2, figsize=(13, 5))
     plotting.apex_panels(list(runs.values()), axes, labels=[RUNS[k][2] for k in runs])

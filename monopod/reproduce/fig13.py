@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod import plotting, studies
+from monopod import plotting
 from monopod.params import TABLE4_ROBOT
-from monopod.reproduce.common import plural
+from monopod.reproduce.common import plural, study_run
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
 
@@ -18,7 +18,7 @@ TRANSIENT_PROGRAMS = 3
 
 
 def run(out_dir: Path) -> FigureResult:
-    r = studies.run_study("xmp2", FIG10)
+    r = study_run("xmp2", FIG10)
     res = r.result
     tau_max = TABLE4_ROBOT.tau_max
     max_abs = float(np.max(np.abs(res.tau)))
