@@ -71,6 +71,15 @@ def _run_on(terrain, controller="xmp2"):
                                h0=0.32, xdot0=1.0, duration=3.8)
 
 
+def _settled_rows(run):
+    """The gait rows after the SETTLE_GAITS allowed to settle, of a run that neither failed
+    nor fell (at least 4 of them)."""
+    assert run.error is None and not run.fell
+    rows = run.gait_rows()[SETTLE_GAITS:]
+    assert len(rows) >= 4
+    return rows
+
+
 @pytest.fixture(scope="module")
 def table3_runs():
     return {name: _run_on(name) for name in ("stiff", "moderate", "soft")}
@@ -86,11 +95,7 @@ def table3_full_runs():
 def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain, table3_runs):
     """From Fig. 10's start (0.32 m, 1.0 m/s) to (0.33 m, 0.8 m/s): no fall, no simulator
     failure, and within 8 gaits the apex error is below 5 mm."""
-    run = table3_runs[terrain]
-    assert run.error is None and not run.fell
-    rows = run.gait_rows()[SETTLE_GAITS:]
-    assert len(rows) >= 4
-    for r in rows:
+    for r in _settled_rows(table3_runs[terrain]):
         assert abs(r["apex_height_m"] - 0.33) < APEX_TOLERANCE_M
 
 
@@ -106,11 +111,7 @@ def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain
 @pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
 def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_runs):
     """Issue 4 acceptance: within 8 gaits the speed error is below 0.05 m/s."""
-    run = table3_runs[terrain]
-    assert run.error is None and not run.fell
-    rows = run.gait_rows()[SETTLE_GAITS:]
-    assert len(rows) >= 4
-    for r in rows:
+    for r in _settled_rows(table3_runs[terrain]):
         assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
 
 
@@ -121,11 +122,8 @@ def test_xmp2_with_full_energies_43_44_meets_the_acceptance_on_each_table3_terra
     """energy_model="full": the leg's energy counted, speed and apex within the issue-4
     bounds within 8 gaits after the start, no fall."""
     run = table3_full_runs[terrain]
-    assert run.error is None and not run.fell
     assert run.controller.energy_model == "full"
-    rows = run.gait_rows()[SETTLE_GAITS:]
-    assert len(rows) >= 4
-    for r in rows:
+    for r in _settled_rows(run):
         assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
         assert abs(r["apex_height_m"] - 0.33) < APEX_TOLERANCE_M
 
