@@ -728,29 +728,29 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
     SimResult; it must contain exactly one touchdown and one foot-off (no rebound). With
     recompressions (several maximum compressions) the last one bounds the guess's
     compression phase."""
-    apexes = result.event_times("apex")
+    apexes = result.events_of("apex")
     strides = []
-    for a, b in zip(apexes[:-1], apexes[1:]):
-        kinds = [e.kind for e in result.events if a < e.t < b]
+    for start, end in zip(apexes[:-1], apexes[1:]):
+        inner = [e for e in result.events if start.t < e.t < end.t]
+        kinds = [e.kind for e in inner]
         if (kinds.count("touchdown") == 1 and kinds.count("max_compression") >= 1
                 and kinds.count("foot_off") == 1):
-            strides.append((a, b))
+            strides.append((start, end, inner))
     if not strides:
         raise ValueError(f"result has no apex-to-apex stride with a single stance "
                          f"(status {result.status!r}, {len(apexes)} apexes)")
-    a, b = strides[which]
+    apex, end, inner = strides[which]
+    a, b = apex.t, end.t
+    times = lambda kind: [e.t - a for e in inner if e.kind == kind]
     inside = (result.t >= a) & (result.t <= b)
     t = result.t[inside] - a
     t, keep = np.unique(t, return_index=True)  # events duplicate sample times
     sel = lambda arr: arr[inside][keep]
     q, qdot, tau, F_t = sel(result.q), sel(result.qdot), sel(result.tau), sel(result.F_t)
-    t_td = [e.t for e in result.events if a < e.t < b and e.kind == "touchdown"][0] - a
-    t_mc = [e.t for e in result.events if a < e.t < b and e.kind == "max_compression"][-1] - a
-    recompressions = sum(1 for e in result.events if a < e.t < b and e.kind == "recompression")
-    t_lo = [e.t for e in result.events if a < e.t < b and e.kind == "foot_off"][0] - a
-    sticks = [e.t - a for e in result.events if a < e.t < b and e.kind == "slip_to_stick"]
+    t_td, t_mc, t_lo = times("touchdown")[0], times("max_compression")[-1], times("foot_off")[0]
+    recompressions = len(times("recompression"))
+    sticks = times("slip_to_stick")
     durations = np.array([t_td, t_mc - t_td, t_lo - t_mc, (b - a) - t_lo])
-    apex = [e for e in result.events if e.kind == "apex" and e.t == a][0]
     guess = StrideGuess(durations, t, q, qdot, tau, F_t, 0.0, source)
     guess.y_e = float(max(-q[np.searchsorted(t, t_lo) - 1, 3], 0.0))
     return SimulatedStride(
