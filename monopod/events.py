@@ -59,12 +59,16 @@ SOLVERS = ("idas", "cvodes")
 
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
-    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs not given are zero; outputs
+    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs beyond those passed stay zero; outputs
     are the first `n_out` (dense) results, shaped as CasADi reports them."""
 
     def __init__(self, fn: ca.Function, n_out: int):
         self.buf, self.trigger = fn.buffer()
         self.n_in = fn.n_in()
+        # inputs are copied into buffers bound once (a set_arg per call costs ~1 µs)
+        self.inp = [np.zeros(fn.nnz_in(i)) for i in range(self.n_in)]
+        for i, a in enumerate(self.inp):
+            self.buf.set_arg(i, memoryview(a))
         shapes = [fn.size_out(j) for j in range(n_out)]
         if not all(fn.sparsity_out(j).is_dense() for j in range(n_out)):
             raise ValueError(f"{fn.name()}: FastCall needs dense outputs")
@@ -74,9 +78,8 @@ class FastCall:
             self.buf.set_res(j, memoryview(o))
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        keep = [np.ascontiguousarray(a, dtype=float) for a in args]
-        for i, a in enumerate(keep):
-            self.buf.set_arg(i, memoryview(a))
+        for buf, a in zip(self.inp, args):
+            buf[:] = np.reshape(a, -1)     # C order: a (N, n) array is n × N column-major
         self.trigger()
         if self.buf.ret() != 0:
             raise RuntimeError("evaluation failed")
@@ -317,7 +320,9 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
     shoot(t) -> (x, z, q, y): the state at t after the bracket start (y: all outputs; the
     guards and their time derivatives indexed by output position). rates maps a guard to
     the output holding its time derivative: those guards use safeguarded Newton, the
-    others an Illinois-modified regula falsi; both keep a bracket. A guard found to have
+    others an Illinois-modified regula falsi; both keep a bracket, and a guard with a rate
+    stops early at a point past its root whose Newton step back is below tol / 2 (often
+    the first shot, aimed just past the interpolated root). A guard found to have
     fallen before the current candidate replaces it. The state returned lies on the far
     side of the root (guard <= 0), within tol (s) of it.
     """
@@ -334,7 +339,7 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
         a, b, fa, fb = 0.0, hi_t, g_a[k], g_b[k]
         state_b = hi_state
         side = 0
-        t = est[k]
+        t = est[k] + 0.4 * tol     # just past the estimate: one shot when it is exact
         while b - a > tol and shots < max_shots:
             t = min(max(t, a + 0.25 * tol), b - 0.25 * tol)   # strictly inside
             st = shoot(t)
@@ -351,6 +356,11 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
                     fa *= 0.5
                 side = 1
             rate = st[3][rates[k]] if k in rates else 0.0
+            if f <= 0.0 and rate < 0.0 and f / rate <= 0.5 * tol:
+                # past the root, and the Newton step back to it is below tol / 2: the root
+                # lies in [t − tol/2, t] (the step's own error is ~(f/rate)² |g''/g'|)
+                a = max(a, b - 0.5 * tol)
+                break
             t_newton = t - f / rate if rate != 0.0 else math.nan
             if a < t_newton < b:
                 # aim just past the root so that the bracket closes from the far side
