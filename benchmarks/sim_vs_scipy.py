@@ -294,6 +294,31 @@ def _worst(r, other: dict, until: float = math.inf) -> float:
     return worst
 
 
+def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> float:
+    """Wall time (s) per step of the default IDAS integrator in one long call: `flight`
+    seconds of flight from the periodic orbit's apex, no restart, no event, no Python in
+    between. Times a run's step count, it is the floor of that run's cost."""
+    from monopod import simulate as S
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import FixedPDController
+    opt = S.SimOptions(rtol=RTOL, atol=ATOL)
+    x0 = initial_state(terrain.name)
+    gamma_td, stance_torque = PROGRAMS[terrain.name]
+    ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
+    run = S._DMRun(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])), flight,
+                   Targets(0.33, 0.8), opt)
+    p = run.params(0.0)
+    free = S._dm_structures(opt).structures["free"]
+    z0 = free.consistent_z(x0, p)
+    free.chunk(x0, z0, p, flight)
+    steps0 = free.n_steps
+    started = time.perf_counter()
+    for _ in range(repeats):
+        free.chunk(x0, z0, p, flight)
+    wall = time.perf_counter() - started
+    return wall / (free.n_steps - steps0)
+
+
 # SimOptions per variant; IDAS on the serialized SX Functions is the default
 VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"},
             "IDAS compiled": {"solver": "idas", "functions": "compiled"},
@@ -309,6 +334,7 @@ def main() -> None:
           f"max difference {_check_terms(robot):.1e}")
     total_base = 0.0
     total = {v: 0.0 for v in VARIANTS}
+    floor = 0.0        # the default runs' steps times IDAS's cost per step
     worst_all = {v: 0.0 for v in VARIANTS}
     head = (f"{'terrain':7s} {'method':20s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
             f"{'worst |dt| vs scipy (s)':>24s} {'event error vs reference (s)':>29s}")
@@ -329,6 +355,9 @@ def main() -> None:
               f"{'':>6s} {'':>24s} {_worst(ref, ev_base):29.2e}")
         for name, options in VARIANTS.items():
             r, wall, build = ours(robot, terrain, **options)
+            if name == DEFAULT:
+                step_cost = idas_step_cost(robot, terrain)
+                floor += r.stats["integrator_steps"] * step_cost
             worst = _worst(r, ev_base)
             worst_all[name] = max(worst_all[name], worst)
             total[name] += wall
@@ -342,6 +371,9 @@ def main() -> None:
     for name in VARIANTS:
         print(f"worst event-time disagreement, ours {name} vs scipy: {worst_all[name]:.2e} s "
               "(target 1e-5 s)")
+    print(f"floor of the default (IDAS) runs: their steps x {step_cost * 1e6:.2f} us per "
+          f"IDAS step (one {0.2:g} s flight call, no restart) = {floor:.3f} s, a speed-up of "
+          f"at most {total_base / floor:.1f}x with no restart, event location or Python")
     for name in RATIOS_SHOWN:
         label = "the default solver" if name == DEFAULT else "option"
         print(f"speed-up (scipy Radau / ours, soft + stiff), {name} ({label}): "

@@ -12,8 +12,8 @@ locates events itself:
 3. estimate the root by the cubic Hermite interpolant of the guard and its rate (rates come
    from the DAE: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż), then refine by safeguarded Newton (Illinois
    regula falsi as the fallback) on shots of the single-output integrator from the
-   interval's start, until the bracket is narrower than `tol` (1e-9 s by default); about
-   2-3 shots per event.
+   interval's start, until the bracket is narrower than `tol` (1e-9 s by default) or a
+   point past the root is within tol / 2 of it by a Newton step: 1-3 shots per event.
 
 IDAS gets no consistent initial ẋ from CasADi per call (init_xdot is a construction
 option), so each IDAS call integrates deviation variables whose initial derivative is
