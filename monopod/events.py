@@ -13,7 +13,7 @@ locates events itself:
    from the DAE: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż), then refine by safeguarded Newton (Illinois
    regula falsi as the fallback) on shots of the single-output integrator from the
    interval's start, until the bracket is narrower than `tol` (1e-9 s by default) or a
-   point past the root is within tol / 2 of it by a Newton step: 1-3 shots per event.
+   point past the root is within 0.8 tol of it by a Newton step: 1-2 shots per event.
 
 IDAS gets no consistent initial ẋ from CasADi per call (init_xdot is a construction
 option), so each IDAS call integrates deviation variables whose initial derivative is
@@ -55,6 +55,9 @@ DEFAULT_CVODES_OPTIONS = {
     "disable_internal_warnings": True,
 }
 SOLVERS = ("idas", "cvodes")
+# output grids per DAE: n_grid times these many points, so that a chunk of any length up to
+# the largest keeps its spacing within a factor 2 of the one asked for
+GRID_MULTIPLES = (1, 2, 4, 8)
 
 
 class FastCall:
@@ -94,7 +97,8 @@ class ScaledDAE:
     outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point;
     rates: dict guard name -> guard expression whose time derivative becomes the output
     'rate_<name>' (appended after the outputs; evaluated by `outputs` only, not on the grid).
-    n_grid: number of output points per chunk (uniform in τ).
+    n_grid: number of output points of the shortest chunk grid (uniform in τ); grids of
+    GRID_MULTIPLES times as many points serve longer chunks at the same spacing.
     solver: 'idas' integrates the DAE as given (z algebraic); 'cvodes' the explicit ODE
     with z = z(x, p) eliminated: z_explicit when given (the caller's solution of alg = 0),
     else by a linear solve (alg must be affine in z).
@@ -143,8 +147,13 @@ class ScaledDAE:
         self.name, self.solver = name, solver
         self.nx, self.nz, self.nq = x.numel(), z.numel(), quad.numel()
         self.n_grid = n_grid
-        self.tau_grid = np.linspace(0.0, 1.0, n_grid + 1)[1:]
-        self._grid = ca.integrator(f"{name}_grid", solver, dae, 0.0, self.tau_grid, opts)
+        self.max_points = n_grid * GRID_MULTIPLES[-1]
+        # per number of points N: the integrator, the grid in τ (N,) and its FastCall
+        self._grids = {}
+        for n in (m * n_grid for m in GRID_MULTIPLES):
+            tau_grid = np.linspace(0.0, 1.0, n + 1)[1:]
+            integ = ca.integrator(f"{name}_grid{n}", solver, dae, 0.0, tau_grid, opts)
+            self._grids[n] = (integ, tau_grid, FastCall(integ, 3))
         # a shot spans at most one grid interval: a larger first step is safe
         self._shot = ca.integrator(f"{name}_shot", solver, dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
@@ -168,14 +177,14 @@ class ScaledDAE:
                       for g in rates}
         out = ca.densify(ca.vertcat(*outputs.values()))
         self._out = ca.Function(f"{name}_out", [x, z, p], [out])
-        self._out_grid = ca.Function(f"{name}_signals", [x, z, p], [signals]).map(n_grid)
-        self._fast = {"grid": FastCall(self._grid, 3), "shot": FastCall(self._shot, 3),
-                      "f": FastCall(self._f, 1), "out": FastCall(self._out, 1),
-                      "out_grid": FastCall(self._out_grid, 1)}
+        signals_fn = ca.Function(f"{name}_signals", [x, z, p], [signals])
+        self._fast = {"shot": FastCall(self._shot, 3), "f": FastCall(self._f, 1),
+                      "out": FastCall(self._out, 1)}
+        self._out_grid = {n: FastCall(signals_fn.map(n), 1) for n in self._grids}
         if z_of is not None:
             z_fn = ca.Function(f"{name}_z", [x, p], [ca.densify(z_of)])
             self._fast["z"] = FastCall(z_fn, 1)
-            self._fast["z_grid"] = FastCall(z_fn.map(n_grid), 1)
+            self._z_grid = {n: FastCall(z_fn.map(n), 1) for n in self._grids}
         self._fast["z_consistent"] = FastCall(
             ca.Function(f"{name}_z0", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
         self.n_calls = 0
@@ -190,52 +199,61 @@ class ScaledDAE:
         callers' DAEs are: accelerations and contact forces)."""
         return self._fast["z_consistent"](x, p)[0].ravel()
 
-    def _call(self, which: str, tau: np.ndarray, x0, z0, p, T: float):
+    def _call(self, integ: ca.Function, call: FastCall, tau: np.ndarray, x0, z0, p,
+              T: float):
         x0 = np.asarray(x0, float).ravel()
-        integ = self._grid if which == "grid" else self._shot
         if self.solver == "cvodes":
             pT = np.concatenate(([T], p))
             try:
-                X, _, Q = self._fast[which](x0, np.zeros(0), pT)
+                X, _, Q = call(x0, np.zeros(0), pT)
             except RuntimeError:
                 integ(x0=x0, p=pT)     # raises CasADi's full CVODES message
                 raise
             self.n_calls += 1
             if self.count_steps:
-                self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
-            Z = self._fast["z_grid" if which == "grid" else "z"](X.T, np.tile(p, X.shape[1]))[0]
-            return X, Z, Q
+                self.n_steps += int(call.buf.stats()["nsteps"])
+            z_of = self._z_grid[X.shape[1]] if X.shape[1] in self._z_grid else self._fast["z"]
+            return X, z_of(X.T, np.tile(p, X.shape[1]))[0], Q
         f0 = self._fast["f"](x0, z0, p)[0].ravel()
         try:
-            W, Z, Q = self._fast[which](np.zeros(self.nx), z0,
-                                        np.concatenate(([T], p, x0, f0)))
+            W, Z, Q = call(np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0)))
         except RuntimeError:
             # repeat through the ordinary call, which raises CasADi's full IDAS message
             integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
             raise
         self.n_calls += 1
         if self.count_steps:
-            self.n_steps += int(self._fast[which].buf.stats()["nsteps"])
+            self.n_steps += int(call.buf.stats()["nsteps"])
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
 
-    def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
-        """Integrate over T seconds: (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N),
-        Y (n_signals, N)) with quadratures Q counted from the chunk start and the outputs
-        without the guard rates on the grid (`outputs` gives all of them at one point)."""
-        X, Z, Q = self._call("grid", self.tau_grid, x0, z0, p, T)
-        return self.tau_grid * T, X, Z, Q, self.outputs_grid(X, Z, p)
+    def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
+              dt: float | None = None):
+        """Integrate over T seconds on the smallest grid whose spacing is at most dt (s;
+        None: the n_grid grid; T may not exceed max_points dt): (t_rel (N,), X (nx, N),
+        Z (nz, N), Q (nq, N), Y (n_signals, N)) with quadratures Q counted from the chunk
+        start and the outputs without the guard rates on the grid (`outputs` gives all of
+        them at one point)."""
+        n = self.n_grid if dt is None else next(
+            (n for n in self._grids if T <= n * dt * (1 + 1e-12)), None)
+        if n is None:
+            raise ValueError(f"chunk of T = {T} s exceeds max_points x dt = "
+                             f"{self.max_points * dt} s")
+        integ, tau, call = self._grids[n]
+        X, Z, Q = self._call(integ, call, tau, x0, z0, p, T)
+        return tau * T, X, Z, Q, self.outputs_grid(X, Z, p)
 
     def outputs_grid(self, X: np.ndarray, Z: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """The first n_signals outputs (no rates) (n_signals, N) on the N = n_grid samples
+        """The first n_signals outputs (no rates) (n_signals, N) on the N samples
         X (nx, N), Z (nz, N) of a chunk."""
-        return self._fast["out_grid"](X.T, Z.T, np.tile(p, self.n_grid))[0]
+        n = X.shape[1]
+        return self._out_grid[n](X.T, Z.T, np.tile(p, n))[0]
 
     def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
         """Integrate over T seconds: (x, z, q, y) at the end."""
         if T <= 0.0:
             return (np.array(x0, float).ravel(), np.array(z0, float).ravel(),
                     np.zeros(self.nq), self.outputs(x0, z0, p))
-        X, Z, Q = self._call("shot", np.ones(1), x0, z0, p, T)
+        X, Z, Q = self._call(self._shot, self._fast["shot"], np.ones(1), x0, z0, p, T)
         x, z, q = X[:, -1], Z[:, -1], Q[:, -1]
         return x, z, q, self.outputs(x, z, p)
 
@@ -321,7 +339,7 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
     guards and their time derivatives indexed by output position). rates maps a guard to
     the output holding its time derivative: those guards use safeguarded Newton, the
     others an Illinois-modified regula falsi; both keep a bracket, and a guard with a rate
-    stops early at a point past its root whose Newton step back is below tol / 2 (often
+    stops early at a point past its root whose Newton step back is below 0.8 tol (often
     the first shot, aimed just past the interpolated root). A guard found to have
     fallen before the current candidate replaces it. The state returned lies on the far
     side of the root (guard <= 0), within tol (s) of it.
@@ -356,17 +374,14 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
                     fa *= 0.5
                 side = 1
             rate = st[3][rates[k]] if k in rates else 0.0
-            if f <= 0.0 and rate < 0.0 and f / rate <= 0.5 * tol:
-                # past the root, and the Newton step back to it is below tol / 2: the root
-                # lies in [t − tol/2, t] (the step's own error is ~(f/rate)² |g''/g'|)
-                a = max(a, b - 0.5 * tol)
+            if f <= 0.0 and rate < 0.0 and f / rate <= 0.8 * tol:
+                # past the root, and the Newton step back to it is below 0.8 tol: the root
+                # lies in [t − 0.8 tol, t] (the step's own error is ~(f/rate)² |g''/g'|)
+                a = max(a, b - 0.9 * tol)
                 break
             t_newton = t - f / rate if rate != 0.0 else math.nan
             if a < t_newton < b:
-                # aim just past the root so that the bracket closes from the far side
-                t = t_newton + (0.4 * tol if f > 0.0 else -0.4 * tol)
-                if f <= 0.0 and t <= a:
-                    t = 0.5 * (a + b)
+                t = t_newton + 0.4 * tol     # just past the root: the next shot ends it
             else:
                 t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if b - a > tol:

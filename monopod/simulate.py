@@ -107,8 +107,10 @@ class SimOptions:
     """Numerical settings.
 
     rtol, atol: integrator tolerances; event_tol (s): event location accuracy; dt_flight,
-    dt_contact (s): spacing of the output grid on which guards are checked (and samples
-    recorded) in flight and in contact; n_grid: grid points per integrator call;
+    dt_contact (s): largest spacing of the output grid on which guards are checked (and
+    samples recorded) in flight and in contact; n_grid: grid points of the shortest
+    integrator chunk (longer chunks, up to events.GRID_MULTIPLES[-1] times as long, take
+    grids of proportionally more points; the DM sizes its chunks by _DMRun.chunk_length);
     stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
     contact_radius (m): a touchdown this close to a crater lands in it;
     max_events_per_stance: chattering bound (SimulationError beyond it);
@@ -359,7 +361,9 @@ class _DMStructures:
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
                                                  solver=solver, z_explicit=z_explicit)
-        self.terms = _gen("dm_terms")
+        # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
+        self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
+        self.kinetic_energy = ev.FastCall(ca.Function("dm_KE", [x, p], [KE]), 1)
 
 
 def _spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
@@ -458,7 +462,7 @@ class _DMRun:
         self.counters0 = {k: (d.n_calls, d.n_steps) for k, d in self.S.structures.items()}
         for d in self.S.structures.values():
             d.count_steps = opt.count_steps
-        self.residual_depth = _gen("residual_depth")
+        self.residual_depth = ev.FastCall(_gen("residual_depth"), 1)   # Eq. (22)
         self.t = 0.0
         self.x = np.array([*initial.q, *initial.qdot], float)
         self.Q = np.zeros(len(BOOKS))
@@ -488,6 +492,10 @@ class _DMRun:
         self.in_stance = False   # physical stance (Section 3) in progress
         self.recompressions = 0
         self.rebounds = 0
+        # chunk lengths (chunk_length): the current segment (key, start time (s), ordinal,
+        # contact) and the durations (s) of the last contact's segments by (key, ordinal)
+        self.segment: tuple = (None, 0.0, 0, None)
+        self.segment_durations: dict[tuple, float] = {}
         self.started = time.perf_counter()
         frac = opt.fall_height_fraction
         self.y_fall = -_FAR if frac is None else frac * robot.L
@@ -497,7 +505,7 @@ class _DMRun:
     def _new_memory(self, index: int) -> TerrainMemory:
         terr = self.schedule.entries[index][1]
         return TerrainMemory(terr, self.opt.contact_radius,
-                             lambda *a: float(self.residual_depth(*a)))
+                             lambda *a: float(self.residual_depth(*a)[0].item()))
 
     @property
     def terrain(self) -> Terrain:
@@ -625,12 +633,11 @@ class _DMRun:
             self.time_event(ev_kind)
             return
         dt = self.opt.dt_flight if self.contact is None else self.opt.dt_contact
-        T = min(dt * dae.n_grid, t_ev - self.t)
-        if self.contact is None:
-            T = min(T, self.flight_horizon(y0))
+        T = min(dt * dae.max_points, t_ev - self.t, self.chunk_length(kind, dt, y0))
         at_event = T == t_ev - self.t
         t0 = self.t
-        tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
+        tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T, dt)
+        n_samples = X.shape[1]
         t_grid, Q_grid = t0 + tr, self.Q[:, None] + Qg
         mode = MODE_CODE[self.mode_name()]
         anchor = (self.t, self.x, z0, self.Q.copy(), y0)   # the last point before the scan
@@ -640,7 +647,7 @@ class _DMRun:
             k = ev.first_crossing(Y[_GUARD_IDX, start:], anchor[4][_GUARD_IDX], active)
             if k is None:
                 self.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
-                                  Q_grid[:, start:], mode, dae.n_grid - start)
+                                  Q_grid[:, start:], mode, n_samples - start)
                 self.track(Y[:, start:])
                 self.x, self.Q = X[:, -1].copy(), Q_grid[:, -1].copy()
                 self.t = t_ev if at_event else t0 + T
@@ -677,6 +684,28 @@ class _DMRun:
                 y = dae.outputs(self.x, found.z, p)
             anchor = (self.t, self.x, found.z, self.Q.copy(), y)
             start = k
+
+    def chunk_length(self, kind: str, dt: float, y0) -> float:
+        """Length (s) of the next chunk. In flight: just past the predicted touchdown
+        (flight_horizon). In contact: just past where the same segment (structure, phase,
+        ordinal since touchdown) ended in the previous contact, since hopping is nearly
+        periodic; n_grid samples where there is no such record. A chunk that ends short is
+        followed by another; one that runs long costs the integration past the event, which
+        is cheaper than a restart of IDAS (~40 steps while its order builds up)."""
+        seg = None if self.contact is None else (kind, self.contact.phase)
+        old, t0, n, c = self.segment
+        if seg != old or self.contact is not c:
+            if old is not None:
+                self.segment_durations[(*old, n)] = self.t - t0
+            n = n + 1 if self.contact is c else 0
+            self.segment = (seg, self.t, n, self.contact)
+        if self.contact is None:
+            return self.flight_horizon(y0)
+        last = self.segment_durations.get((*seg, n))
+        left = None if last is None else last - (self.t - self.segment[1])
+        if left is None or left <= 0.0:
+            return dt * self.S.structures[kind].n_grid
+        return 1.1 * left + 5.0 * dt
 
     def flight_horizon(self, y) -> float:
         """Chunk length (s) in flight: just past the touchdown predicted by the ballistic
@@ -801,13 +830,13 @@ class _DMRun:
 
     def stick(self, y) -> None:
         """Slip → stick: a plastic tangential impulse zeroes ẋ_ft (work → ground_tangential)."""
-        H = np.array(self.S.terms(self.x[:4], self.x[4:], self.robot.vector())[0])
-        Hinv_e3 = np.linalg.solve(H, np.eye(4)[2])
+        p = self.params(self.t)
+        Hinv_e3 = np.linalg.solve(self.S.mass_matrix(self.x, p)[0], np.eye(4)[2])
         impulse = -self.x[6] / Hinv_e3[2]
         E_before = float(y[_O["KE"]])
         self.x[4:] = self.x[4:] + Hinv_e3 * impulse
         self.x[6] = 0.0
-        KE_after = float(_gen("dm_energy")(self.x[:4], self.x[4:], self.robot.vector())[0])
+        KE_after = float(self.S.kinetic_energy(self.x, p)[0].item())
         self.Q[BOOKS.index("ground_tangential")] += KE_after - E_before
         self.add_event("slip_to_stick", impulse=float(impulse), energy=KE_after - E_before)
         self.enter_stick_checked()
