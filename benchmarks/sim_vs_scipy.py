@@ -31,7 +31,9 @@ scipy), each method's event-time error against a reference (ours at rtol 1e-10, 
 checked against scipy Radau at rtol 1e-10); then the speed-up ratios (baseline time /
 ours): the two solvers also on the compiled generated C (SimOptions(functions="compiled"):
 MX graphs calling casadi.external instead of SX graphs inlining the serialized Functions),
-CVODES on the line before last, the default solver IDAS on the last line.
+CVODES on the line before last, the default solver IDAS on the last line. Before them, the
+floor of the default runs: their IDAS steps times the cost of one step in an uninterrupted
+call (idas_step_cost), the time they would take with no restart, event location or Python.
 Run: `python -m benchmarks.sim_vs_scipy`.
 """
 from __future__ import annotations
