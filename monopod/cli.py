@@ -191,6 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
                                      f"Figures: {', '.join(FIGURES)}.")
     rep.add_argument("figs", nargs="*", metavar="FIG",
                      help=f"one or more of {', '.join(FIGURES)} (default: all)")
+    rep.add_argument("--out", type=Path, default=None,
+                     help="output folder (default: the source tree's reproduction/, or "
+                          "./reproduction for an installed wheel)")
 
     demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table)",
                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -248,7 +251,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from monopod.reproduce import runner
-    runner.run(args.figs)
+    runner.run(args.figs, args.out or runner.REPRODUCTION_DIR)
     return 0
 
 

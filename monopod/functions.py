@@ -8,6 +8,9 @@ manifest.json. On first use the C source is compiled with the system C compiler 
 ``casadi.external``; a stale or corrupt library is rebuilt. Without a working compiler the
 serialized Functions are used instead, with a one-line warning.
 
+generated/ is the source tree's (an editable install, `make`), or monopod/generated inside
+an installed wheel (pyproject ships it as package data); $MONOPOD_GENERATED overrides both.
+
 Public API: ``load(name)``, ``load_serialized(name)``, ``manifest()``, ``param_input(name)``,
 ``param_names(name)``, ``backend()``, ``library_path()``, ``GENERATED``. Never imports SymPy.
 """
@@ -25,7 +28,14 @@ from pathlib import Path
 
 import casadi as ca
 
-GENERATED = Path(__file__).resolve().parent.parent / "generated"
+def _installed_or_source_tree() -> Path:
+    """generated/ as a wheel installs it (monopod/generated), else the source tree's."""
+    here = Path(__file__).resolve().parent
+    installed = here / "generated"
+    return installed if (installed / "manifest.json").exists() else here.parent / "generated"
+
+
+GENERATED = _installed_or_source_tree()
 LIBRARY = "libmonopod_functions.so"
 _STAMP = "library.sha256"
 _lock = threading.RLock()

@@ -13,7 +13,13 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-REPRODUCTION_DIR = Path(__file__).resolve().parents[2] / "reproduction"
+def _default_out_dir() -> Path:
+    """The source tree's reproduction/ in a checkout, else ./reproduction (installed wheel)."""
+    root = Path(__file__).resolve().parents[2]
+    return (root if (root / "pyproject.toml").exists() else Path.cwd()) / "reproduction"
+
+
+REPRODUCTION_DIR = _default_out_dir()
 
 # key -> module; each module adds its own line here.
 FIGURES: dict[str, str] = {
