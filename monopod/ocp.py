@@ -867,6 +867,22 @@ def body_height(q: np.ndarray, qdot: np.ndarray, robot: DetailedModelParams) -> 
     return np.asarray(points(q.T, qdot.T, robot.vector())[0])[1]
 
 
+def draw_optimal(axes, solution: StrideSolution, robot: DetailedModelParams, **style) -> None:
+    """An optimal stride on three axes: hip torque (Nm, piecewise constant), leg angle (deg),
+    body height (m) against time from the apex (s); style: matplotlib keywords."""
+    t_step = np.append(solution.torque_t, solution.period)
+    axes[0].step(t_step, np.append(solution.torque, solution.torque[-1]), where="post", **style)
+    axes[1].plot(solution.t, np.degrees(solution.q[:, 1]), **style)
+    axes[2].plot(solution.t, body_height(solution.q, solution.qdot, robot), **style)
+
+
+def draw_simulated(axes, stride: SimulatedStride, **style) -> None:
+    """A simulated stride on the three axes of draw_optimal."""
+    axes[0].plot(stride.t, stride.tau, **style)
+    axes[1].plot(stride.t, np.degrees(stride.q[:, 1]), **style)
+    axes[2].plot(stride.t, stride.body_pos[:, 1], **style)
+
+
 def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
                     robot: DetailedModelParams, path: str | Path,
                     reference_label: str = "x-MP-II") -> None:
@@ -874,15 +890,9 @@ def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
     if given, a simulated reference stride."""
     from monopod.plotting import _save, plt
     fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
-    t_step = np.append(solution.torque_t, solution.period)
-    axes[0].step(t_step, np.append(solution.torque, solution.torque[-1]), where="post",
-                 label=f"optimal ({solution.objective})")
-    axes[1].plot(solution.t, np.degrees(solution.q[:, 1]), label="optimal")
-    axes[2].plot(solution.t, body_height(solution.q, solution.qdot, robot), label="optimal")
+    draw_optimal(axes, solution, robot, label=f"optimal ({solution.objective})")
     if reference is not None:
-        axes[0].plot(reference.t, reference.tau, label=reference_label)
-        axes[1].plot(reference.t, np.degrees(reference.q[:, 1]), label=reference_label)
-        axes[2].plot(reference.t, reference.body_pos[:, 1], label=reference_label)
+        draw_simulated(axes, reference, label=reference_label)
     edges = np.cumsum(solution.durations)[:-1]
     for ax in axes:
         for e in edges:

@@ -102,20 +102,11 @@ def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
     fig, axes = plt.subplots(3, len(TERRAINS), figsize=(13, 8), sharex="col", sharey="row")
     styles = {"effort": ("C0", "optimal, effort"), "positive_work": ("C2", "optimal, positive work")}
     for c, name in enumerate(TERRAINS):
-        ref = refs[name]
-        axes[0, c].plot(ref.t, ref.tau, "C1", label="x-MP-II")
-        axes[1, c].plot(ref.t, np.degrees(ref.q[:, 1]), "C1", label="x-MP-II")
-        axes[2, c].plot(ref.t, ref.body_pos[:, 1], "C1", label="x-MP-II")
+        ocp.draw_simulated(axes[:, c], refs[name], color="C1", label="x-MP-II")
         for objective, (color, label) in styles.items():
-            s = solutions[name][objective]
-            if s is None:
-                continue
-            t_step = np.append(s.torque_t, s.period)
-            axes[0, c].step(t_step, np.append(s.torque, s.torque[-1]), color=color,
-                            where="post", label=label)
-            axes[1, c].plot(s.t, np.degrees(s.q[:, 1]), color=color, label=label)
-            axes[2, c].plot(s.t, ocp.body_height(s.q, s.qdot, TABLE4_ROBOT), color=color,
-                            label=label)
+            if solutions[name][objective] is not None:
+                ocp.draw_optimal(axes[:, c], solutions[name][objective], TABLE4_ROBOT,
+                                 color=color, label=label)
         axes[0, c].set_title(f"{name} (k_g = {TABLE3_TERRAINS[name].k_g:g} N/m^1.5)")
         axes[2, c].set_xlabel("time from apex (s)")
         for ax in axes[:, c]:
