@@ -320,3 +320,21 @@ def test_compiled_and_serialized_functions_give_the_same_events(solver, terrain)
     assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b)) < 1e-9
     with pytest.raises(ValueError, match="functions"):
         S.SimOptions(functions="jit")
+
+
+@pytest.mark.parametrize("terrain", [SOFT, STIFF], ids=["soft", "stiff"])
+def test_events_do_not_depend_on_how_the_run_is_chunked(terrain):
+    """The chunks are a numerical device (_DMRun.chunk_length sizes them to the phases of
+    the previous contact): with other grids, and so other chunks, IDAS restarts and step
+    sequences, the same events come out at rtol 1e-10, at the level of the integration
+    error: below 1e-8 s (our IDAS and scipy's Radau, both at rtol 1e-10, agree to ~5e-9 s
+    in make bench; the largest differences here, ~5e-9 s, are in stick_to_slip and
+    max_compression, whose guards fall slowly). With n_grid = 13 a chunk spans at most
+    8 x 13 grid intervals (10.4 ms in contact), so the run takes over twice the calls."""
+    runs = [_hop(terrain, duration=1.2, rtol=1e-10, atol=1e-11, n_grid=n)[0]
+            for n in (100, 13)]
+    a, b = ([(e.kind, e.t) for e in r.events] for r in runs)
+    assert [k for k, _ in a] == [k for k, _ in b]
+    assert sum(k == "touchdown" for k, _ in a) >= 3
+    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b)) < 1e-8
+    assert runs[1].stats["integrator_calls"] > 2 * runs[0].stats["integrator_calls"]
