@@ -62,8 +62,8 @@ GRID_MULTIPLES = (1, 2, 4, 8)
 
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
-    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs beyond those passed stay zero; outputs
-    are the first `n_out` (dense) results, shaped as CasADi reports them."""
+    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs beyond those passed stay zero;
+    outputs are the first `n_out` (dense) results, shaped as CasADi reports them."""
 
     def __init__(self, fn: ca.Function, n_out: int):
         self.buf, self.trigger = fn.buffer()
@@ -212,8 +212,8 @@ class ScaledDAE:
             self.n_calls += 1
             if self.count_steps:
                 self.n_steps += int(call.buf.stats()["nsteps"])
-            z_of = self._z_grid[X.shape[1]] if X.shape[1] in self._z_grid else self._fast["z"]
-            return X, z_of(X.T, np.tile(p, X.shape[1]))[0], Q
+            z_fn = self._z_grid[X.shape[1]] if X.shape[1] in self._z_grid else self._fast["z"]
+            return X, z_fn(X.T, np.tile(p, X.shape[1]))[0], Q
         f0 = self._fast["f"](x0, z0, p)[0].ravel()
         try:
             W, Z, Q = call(np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0)))

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import casadi as ca
 
+
 def _installed_or_source_tree() -> Path:
     """generated/ as a wheel installs it (monopod/generated), else the source tree's."""
     here = Path(__file__).resolve().parent

@@ -13,6 +13,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+
 def _default_out_dir() -> Path:
     """The source tree's reproduction/ in a checkout, else ./reproduction (installed wheel)."""
     root = Path(__file__).resolve().parents[2]

@@ -6,6 +6,7 @@ extra) from a copy of the project's packaged files, so the checkout stays clean.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -53,7 +54,8 @@ def test_an_installed_wheel_simulates_outside_the_source_tree(wheel, tmp_path):
         "from monopod.params import FIG4_GROUND\n"
         "r = S.simulate_drop(1.0, 0.5, FIG4_GROUND, 0.5, S.SimOptions())\n"
         "print(monopod.__file__); print(f.GENERATED); print(len(r.event_times('touchdown')))\n")
-    env = {"PYTHONPATH": str(site), "MONOPOD_CACHE": str(tmp_path / "cache"), "PATH": "/usr/bin:/bin"}
+    env = {k: v for k, v in os.environ.items() if k != "MONOPOD_GENERATED"}
+    env.update(PYTHONPATH=str(site), MONOPOD_CACHE=str(tmp_path / "cache"))
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,
                           capture_output=True, text=True, timeout=300)
     module, generated, touchdowns = done.stdout.split()
