@@ -102,19 +102,23 @@ class ScaledDAE:
     solver: 'idas' integrates the DAE as given (z algebraic); 'cvodes' the explicit ODE
     with z = z(x, p) eliminated: z_explicit when given (the caller's solution of alg = 0),
     else by a linear solve (alg must be affine in z).
+    compile_outputs: optional (Functions, name) -> Functions that compiles the functions
+    evaluated outside the integrators (outputs, guard rates, consistent z) to C, e.g.
+    monopod.functions.compiled; it must return Functions of the same signatures.
     """
 
     def __init__(self, name: str, x: ca.MX, z: ca.MX, p: ca.MX, ode: ca.MX, alg: ca.MX,
                  quad: ca.MX, outputs: dict[str, ca.MX], n_grid: int, rtol: float,
                  atol: float, rates: dict[str, ca.MX] | None = None,
                  extra_options: dict | None = None, shot_step0: float = 1e-2,
-                 solver: str = "idas", z_explicit: ca.MX | None = None):
+                 solver: str = "idas", z_explicit: ca.MX | None = None,
+                 compile_outputs: Callable[[list, str], list] | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
         nx = x.numel()
         sym = type(x).sym            # SX or MX, as the caller built the expressions
         T, tau = sym("T"), sym("tau")
-        self._f = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
+        f_fn = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
         self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
         # for alg affine in z the consistent z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
         J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
@@ -176,20 +180,28 @@ class ScaledDAE:
         self.rates = {self.output_names.index(g): self.output_names.index(f"rate_{g}")
                       for g in rates}
         out = ca.densify(ca.vertcat(*outputs.values()))
-        self._out = ca.Function(f"{name}_out", [x, z, p], [out])
         signals_fn = ca.Function(f"{name}_signals", [x, z, p], [signals])
-        self._fast = {"shot": FastCall(self._shot, 3), "f": FastCall(self._f, 1),
-                      "out": FastCall(self._out, 1)}
-        self._out_grid = {n: FastCall(signals_fn.map(n), 1) for n in self._grids}
+        # the functions evaluated outside the integrators, by key: ("out_grid", N) and
+        # ("z_grid", N) evaluate on the N points of a chunk
+        fns = {"f": f_fn, "out": ca.Function(f"{name}_out", [x, z, p], [out]),
+               "z_consistent": ca.Function(f"{name}_z0", [x, p],
+                                           [ca.densify(-ca.solve(J, r0))])}
+        fns.update({("out_grid", n): signals_fn.map(n) for n in self._grids})
         if z_of is not None:
             z_fn = ca.Function(f"{name}_z", [x, p], [ca.densify(z_of)])
-            self._fast["z"] = FastCall(z_fn, 1)
-            self._z_grid = {n: FastCall(z_fn.map(n), 1) for n in self._grids}
-        self._fast["z_consistent"] = FastCall(
-            ca.Function(f"{name}_z0", [x, p], [ca.densify(-ca.solve(J, r0))]), 1)
+            fns["z"] = z_fn
+            fns.update({("z_grid", n): z_fn.map(n) for n in self._grids})
+        if compile_outputs is not None:
+            fns = dict(zip(fns, compile_outputs(list(fns.values()), name)))
+        self._fast = {key: FastCall(fn, 1) for key, fn in fns.items()}
+        self._fast["shot"] = FastCall(self._shot, 3)
         self.n_calls = 0
         self.n_steps = 0
         self.count_steps = True   # reading the step count costs ~30 µs per call
+
+    def algebraic_residual(self, x, z, p) -> np.ndarray:
+        """g(x, z, p), which z solves (for checks)."""
+        return np.array(self._alg(x, z, p)).ravel()
 
     def index(self, name: str) -> int:
         return self.output_names.index(name)
@@ -212,7 +224,7 @@ class ScaledDAE:
             self.n_calls += 1
             if self.count_steps:
                 self.n_steps += int(call.buf.stats()["nsteps"])
-            z_fn = self._z_grid[X.shape[1]] if X.shape[1] in self._z_grid else self._fast["z"]
+            z_fn = self._fast.get(("z_grid", X.shape[1]), self._fast["z"])
             return X, z_fn(X.T, np.tile(p, X.shape[1]))[0], Q
         f0 = self._fast["f"](x0, z0, p)[0].ravel()
         try:
@@ -246,7 +258,7 @@ class ScaledDAE:
         """The first n_signals outputs (no rates) (n_signals, N) on the N samples
         X (nx, N), Z (nz, N) of a chunk."""
         n = X.shape[1]
-        return self._out_grid[n](X.T, Z.T, np.tile(p, n))[0]
+        return self._fast[("out_grid", n)](X.T, Z.T, np.tile(p, n))[0]
 
     def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
         """Integrate over T seconds: (x, z, q, y) at the end."""

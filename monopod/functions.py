@@ -11,8 +11,12 @@ serialized Functions are used instead, with a one-line warning.
 generated/ is the source tree's (an editable install, `make`), or monopod/generated inside
 an installed wheel (pyproject ships it as package data); $MONOPOD_GENERATED overrides both.
 
-Public API: ``load(name)``, ``load_serialized(name)``, ``manifest()``, ``param_input(name)``,
-``param_names(name)``, ``backend()``, ``library_path()``, ``GENERATED``. Never imports SymPy.
+The simulator's own guard and signal functions, built at run time, are compiled the same
+way by ``compiled(fns, name)``, into ``$MONOPOD_CACHE/runtime/<sha256 of their C>/``.
+
+Public API: ``load(name)``, ``load_serialized(name)``, ``compiled(fns, name)``,
+``manifest()``, ``param_input(name)``, ``param_names(name)``, ``backend()``,
+``library_path()``, ``GENERATED``. Never imports SymPy.
 """
 from __future__ import annotations
 
@@ -102,18 +106,23 @@ def param_names(name: str) -> list[str]:
     return list(_entry(name)["param_names"])
 
 
+def _cache_root() -> Path:
+    return Path(os.environ.get("MONOPOD_CACHE", Path.home() / ".cache" / "monopod"))
+
+
 def cache_dir() -> Path:
     """Folder of the compiled library for the current generated/."""
-    root = Path(os.environ.get("MONOPOD_CACHE", Path.home() / ".cache" / "monopod"))
-    return root / manifest_hash()[:16]
+    return _cache_root() / manifest_hash()[:16]
 
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _compile(source: Path, folder: Path) -> Path:
-    """Compile `source` into folder/LIBRARY atomically; raise OSError/CalledProcessError on failure."""
+def _compile(source: Path, folder: Path, library_name: str = LIBRARY,
+             stamp_name: str = _STAMP) -> Path:
+    """Compile `source` into folder/library_name atomically, with the library's sha256 in
+    folder/stamp_name; raise OSError/CalledProcessError on failure."""
     folder.mkdir(parents=True, exist_ok=True)
     compiler = shlex.split(os.environ.get("CC", "cc"))
     fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
@@ -121,11 +130,11 @@ def _compile(source: Path, folder: Path) -> Path:
     try:
         subprocess.run([*compiler, "-O2", "-fPIC", "-shared", str(source), "-o", tmp, "-lm"],
                        check=True, capture_output=True, timeout=300)
-        library = folder / LIBRARY
+        library = folder / library_name
         stamp_tmp = Path(tmp + ".stamp")
         stamp_tmp.write_text(_sha256(Path(tmp)) + "\n")
         os.replace(tmp, library)
-        os.replace(stamp_tmp, folder / _STAMP)
+        os.replace(stamp_tmp, folder / stamp_name)
         return library
     finally:
         for leftover in (tmp, tmp + ".stamp"):
@@ -133,11 +142,52 @@ def _compile(source: Path, folder: Path) -> Path:
                 os.remove(leftover)
 
 
-def _library_ok(folder: Path) -> bool:
-    library, stamp = folder / LIBRARY, folder / _STAMP
+def _library_ok(folder: Path, library_name: str = LIBRARY, stamp_name: str = _STAMP) -> bool:
+    library, stamp = folder / library_name, folder / stamp_name
     if not (library.exists() and stamp.exists()):
         return False
     return stamp.read_text().strip() == _sha256(library)
+
+
+def compiled(fns: list[ca.Function], name: str) -> list[ca.Function]:
+    """Runtime-built SX Functions (the simulator's guards and signals) as compiled C: CasADi
+    generates their C code, which is compiled once into the cache under its own sha256
+    (``$MONOPOD_CACHE/runtime/<hash>/``) and loaded with casadi.external; evaluating them
+    is then ~7× faster than on the SX virtual machine. Without a working compiler, the
+    Functions themselves (after one warning per session)."""
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for fn in fns:
+        gen.add(fn)
+    code = gen.dump()
+    folder = _cache_root() / "runtime" / hashlib.sha256(code.encode()).hexdigest()[:16]
+    key = ("runtime", str(folder), name)
+    with _lock:
+        if key not in _state:
+            _state[key] = _runtime_library(code, folder, name)
+        library = _state[key]
+    if library is None:
+        return list(fns)
+    return [ca.external(fn.name(), str(library)) for fn in fns]
+
+
+def _runtime_library(code: str, folder: Path, name: str) -> Path | None:
+    """folder/lib<name>.so built from `code` (reused when its stamp matches), or None."""
+    lib_name, stamp_name = f"lib{name}.so", f"lib{name}.sha256"
+    if _library_ok(folder, lib_name, stamp_name):
+        return folder / lib_name
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        source = folder / f"{name}.c"
+        source.write_text(code)
+        return _compile(source, folder, lib_name, stamp_name)
+    except (OSError, subprocess.SubprocessError) as err:
+        if not _state.get("compiler_warned"):   # one warning per session, for both
+            warnings.warn(f"monopod: cannot compile the runtime functions "
+                          f"(CC={os.environ.get('CC', 'cc')!r}: {_reason(err)}); "
+                          "evaluating them on CasADi's SX virtual machine",
+                          CompilerFallbackWarning, stacklevel=3)
+            _state["compiler_warned"] = True
+        return None
 
 
 def library_path() -> Path | None:
@@ -164,12 +214,20 @@ def _try_compile(folder: Path) -> Path | None:
     try:
         return _compile(source, folder)
     except (OSError, subprocess.SubprocessError) as err:
-        detail = getattr(err, "stderr", b"") or b""
-        reason = detail.decode(errors="replace").strip().splitlines()[:1] or [str(err)]
-        warnings.warn(f"monopod: cannot compile generated C (CC={os.environ.get('CC', 'cc')!r}: "
-                      f"{reason[0]}); using the slower serialized CasADi Functions",
-                      CompilerFallbackWarning, stacklevel=4)
+        if not _state.get("compiler_warned"):
+            warnings.warn(f"monopod: cannot compile generated C (CC="
+                          f"{os.environ.get('CC', 'cc')!r}: {_reason(err)}); using the "
+                          "slower serialized CasADi Functions", CompilerFallbackWarning,
+                          stacklevel=4)
+            _state["compiler_warned"] = True
         return None
+
+
+def _reason(err: Exception) -> str:
+    """The first line of a failed compile's error output (or of the error itself)."""
+    detail = getattr(err, "stderr", b"") or b""
+    lines = detail.decode(errors="replace").strip().splitlines() or str(err).splitlines()
+    return lines[0] if lines else type(err).__name__
 
 
 def _loadable_or_rebuilt(library: Path, folder: Path) -> Path | None:

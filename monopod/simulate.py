@@ -292,6 +292,10 @@ class _DMStructures:
         # 'serialized': SX graphs inlining the serialized Functions; 'compiled': MX graphs
         # calling the compiled externals (functions.load)
         Sym, gen = (ca.SX, _gen_sx) if functions == "serialized" else (ca.MX, _gen)
+        # the guards and signals outside the integrators: compiled C on SX graphs (MX graphs
+        # call the generated library, which their C code would need to link)
+        from monopod.functions import compiled
+        compile_outputs = compiled if Sym is ca.SX else None
         res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
         energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
         x = Sym.sym("x", 8)
@@ -360,7 +364,8 @@ class _DMStructures:
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
-                                                 solver=solver, z_explicit=z_explicit)
+                                                 solver=solver, z_explicit=z_explicit,
+                                                 compile_outputs=compile_outputs)
         # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
         self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
         self.kinetic_energy = ev.FastCall(ca.Function("dm_KE", [x, p], [KE]), 1)

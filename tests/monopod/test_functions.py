@@ -171,3 +171,69 @@ def test_runtime_does_not_import_sympy():
     code = ("import sys, monopod.functions as f; f.load('dm_terms'); "
             "sys.exit(1 if 'sympy' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code], timeout=120).returncode == 0
+
+
+def _probe_functions():
+    import casadi as ca
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("probe_f", [x], [ca.vertcat(ca.sin(x[0]) * x[1], x[0] ** 3)])
+    return [f, f.map(3)]
+
+
+def test_runtime_functions_compile_once_into_the_cache_and_equal_the_sx_ones(tmp_path,
+                                                                           monkeypatch):
+    """functions.compiled: the simulator's guards and signals as compiled C, the library in
+    $MONOPOD_CACHE/runtime/<sha256 of the C source>/, built once, values as on the SX VM."""
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    sx = _probe_functions()
+    ext = functions.compiled(sx, "probe")
+    assert [e.class_name() for e in ext] == ["External", "External"]
+    (library,) = (tmp_path / "cache" / "runtime").glob("*/libprobe.so")
+    built = library.stat().st_mtime_ns
+    x = np.array([0.3, -1.7])
+    assert np.allclose(ext[0](x).full(), sx[0](x).full(), rtol=1e-15, atol=0)
+    X = np.random.default_rng(0).normal(size=(2, 3))
+    assert np.allclose(ext[1](X).full(), sx[1](X).full(), rtol=1e-15, atol=0)
+    functions.reset()
+    functions.compiled(_probe_functions(), "probe")
+    assert library.stat().st_mtime_ns == built          # loaded, not rebuilt
+
+
+def test_runtime_functions_fall_back_to_sx_with_a_warning_without_compiler(tmp_path,
+                                                                         monkeypatch):
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    sx = _probe_functions()
+    with pytest.warns(functions.CompilerFallbackWarning, match="SX virtual machine") as record:
+        got = functions.compiled(sx, "probe")
+        again = functions.compiled(sx, "probe")
+        other = functions.compiled(sx[:1], "probe_other")
+    assert got == sx and again == sx and other == sx[:1]
+    assert len(record) == 1 and "\n" not in str(record[0].message)
+
+
+def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch):
+    """No compiler: the generated library and the simulator's runtime functions both fall
+    back (serialized Functions, SX virtual machine) under a single one-line warning, and the
+    run gives the same touchdown as with the compiler."""
+    from monopod import simulate as S
+    from monopod.controllers.base import Targets
+    from monopod.controllers.pd import FixedPDController
+    from monopod.params import FIG4_GROUND, TABLE4_ROBOT
+
+    def run():
+        S._CACHE.clear()
+        ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
+        return S.simulate(TABLE4_ROBOT, FIG4_GROUND.with_(fixed_lambda=None),
+                          FixedPDController(gamma_td=0.06), ini, 0.15, Targets(0.33, 0.8))
+
+    with_cc = run().event_times("touchdown")
+    functions.reset()
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    with pytest.warns(functions.CompilerFallbackWarning) as record:
+        without = run().event_times("touchdown")
+    S._CACHE.clear()
+    assert len(record) == 1 and "\n" not in str(record[0].message)
+    assert len(with_cc) == len(without) == 1
+    assert abs(with_cc[0] - without[0]) < 1e-9

@@ -218,7 +218,7 @@ def test_explicit_ode_form_solves_the_dae():
             x = np.r_[rng.uniform(0.25, 0.3), rng.uniform(-0.3, 0.3), rng.normal(),
                       -rng.uniform(0.0, 2e-3), rng.normal(size=4)]
             z = dae._fast["z"](x, p)[0].ravel()
-            res = np.array(dae._alg(x, z, p)).ravel()
+            res = dae.algebraic_residual(x, z, p)
             assert np.abs(res).max() < 1e-9 * (1 + np.abs(z).max())
             if kind == "stick":
                 assert z[2] == 0.0
