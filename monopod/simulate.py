@@ -696,7 +696,8 @@ class _DMRun:
         ordinal since touchdown) ended in the previous contact, since hopping is nearly
         periodic; n_grid samples where there is no such record. A chunk that ends short is
         followed by another; one that runs long costs the integration past the event, which
-        is cheaper than a restart of IDAS (~40 steps while its order builds up)."""
+        is cheaper than a restart of IDAS (~40 steps while its order builds up). Called once
+        per step, it also files the duration of a contact segment that has just ended."""
         seg = None if self.contact is None else (kind, self.contact.phase)
         old, t0, n, c = self.segment
         if seg != old or self.contact is not c:
