@@ -55,8 +55,9 @@ DEFAULT_CVODES_OPTIONS = {
     "disable_internal_warnings": True,
 }
 SOLVERS = ("idas", "cvodes")
-# output grids per DAE: n_grid times these many points, so that a chunk of any length up to
-# the largest keeps its spacing within a factor 2 of the one asked for
+# output grids of a DAE whose chunks vary in length: n_grid times these many points, so that
+# a chunk of any length up to the largest keeps its spacing within a factor 2 of the one
+# asked for
 GRID_MULTIPLES = (1, 2, 4, 8)
 
 
@@ -97,8 +98,9 @@ class ScaledDAE:
     outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point;
     rates: dict guard name -> guard expression whose time derivative becomes the output
     'rate_<name>' (appended after the outputs; evaluated by `outputs` only, not on the grid).
-    n_grid: number of output points of the shortest chunk grid (uniform in τ); grids of
-    GRID_MULTIPLES times as many points serve longer chunks at the same spacing.
+    n_grid: number of output points of the shortest chunk grid (uniform in τ);
+    grid_multiples: grids of these many times n_grid points, for chunks of other lengths
+    at the same spacing (chunk's dt; GRID_MULTIPLES for the DM).
     solver: 'idas' integrates the DAE as given (z algebraic); 'cvodes' the explicit ODE
     with z = z(x, p) eliminated: z_explicit when given (the caller's solution of alg = 0),
     else by a linear solve (alg must be affine in z).
@@ -112,7 +114,8 @@ class ScaledDAE:
                  atol: float, rates: dict[str, ca.MX] | None = None,
                  extra_options: dict | None = None, shot_step0: float = 1e-2,
                  solver: str = "idas", z_explicit: ca.MX | None = None,
-                 compile_outputs: Callable[[list, str], list] | None = None):
+                 compile_outputs: Callable[[list, str], list] | None = None,
+                 grid_multiples: tuple[int, ...] = (1,)):
         if solver not in SOLVERS:
             raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
         nx = x.numel()
@@ -151,10 +154,10 @@ class ScaledDAE:
         self.name, self.solver = name, solver
         self.nx, self.nz, self.nq = x.numel(), z.numel(), quad.numel()
         self.n_grid = n_grid
-        self.max_points = n_grid * GRID_MULTIPLES[-1]
+        self.max_points = n_grid * max(grid_multiples)
         # per number of points N: the integrator, the grid in τ (N,) and its FastCall
         self._grids = {}
-        for n in (m * n_grid for m in GRID_MULTIPLES):
+        for n in sorted(m * n_grid for m in grid_multiples):
             tau_grid = np.linspace(0.0, 1.0, n + 1)[1:]
             integ = ca.integrator(f"{name}_grid{n}", solver, dae, 0.0, tau_grid, opts)
             self._grids[n] = (integ, tau_grid, FastCall(integ, 3))

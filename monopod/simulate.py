@@ -109,8 +109,8 @@ class SimOptions:
     rtol, atol: integrator tolerances; event_tol (s): event location accuracy; dt_flight,
     dt_contact (s): largest spacing of the output grid on which guards are checked (and
     samples recorded) in flight and in contact; n_grid: grid points of the shortest
-    integrator chunk (longer chunks, up to events.GRID_MULTIPLES[-1] times as long, take
-    grids of proportionally more points; the DM sizes its chunks by _DMRun.chunk_length);
+    integrator chunk (the DM's longer chunks, up to events.GRID_MULTIPLES[-1] times as long,
+    take grids of proportionally more points; it sizes them by _DMRun.chunk_length);
     stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
     contact_radius (m): a touchdown this close to a crater lands in it;
     max_events_per_stance: chattering bound (SimulationError beyond it);
@@ -365,7 +365,8 @@ class _DMStructures:
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
                                                  solver=solver, z_explicit=z_explicit,
-                                                 compile_outputs=compile_outputs)
+                                                 compile_outputs=compile_outputs,
+                                                 grid_multiples=ev.GRID_MULTIPLES)
         # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
         self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
         self.kinetic_energy = ev.FastCall(ca.Function("dm_KE", [x, p], [KE]), 1)
