@@ -165,9 +165,15 @@ def compiled(fns: list[ca.Function], name: str) -> list[ca.Function]:
         if key not in _state:
             _state[key] = _runtime_library(code, folder, name)
         library = _state[key]
-    if library is None:
-        return list(fns)
-    return [ca.external(fn.name(), str(library)) for fn in fns]
+        if library is not None:
+            try:
+                return [ca.external(fn.name(), str(library)) for fn in fns]
+            except RuntimeError:   # stamped but not loadable: rebuild once
+                (folder / f"lib{name}.sha256").unlink(missing_ok=True)
+                _state[key] = library = _runtime_library(code, folder, name)
+                if library is not None:
+                    return [ca.external(fn.name(), str(library)) for fn in fns]
+    return list(fns)
 
 
 def _runtime_library(code: str, folder: Path, name: str) -> Path | None:

@@ -237,3 +237,17 @@ def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch
     assert len(record) == 1 and "\n" not in str(record[0].message)
     assert len(with_cc) == len(without) == 1
     assert abs(with_cc[0] - without[0]) < 1e-9
+
+
+def test_a_stamped_runtime_library_that_does_not_load_is_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.setenv("MONOPOD_CACHE", str(tmp_path / "cache"))
+    functions.compiled(_probe_functions(), "probe")
+    (library,) = (tmp_path / "cache" / "runtime").glob("*/libprobe.so")
+    library.write_bytes(b"not a shared library")
+    stamp = library.with_suffix(".sha256")
+    stamp.write_text(functions._sha256(library) + "\n")      # the stamp matches the garbage
+    functions.reset()
+    ext = functions.compiled(_probe_functions(), "probe")
+    assert ext[0].class_name() == "External"
+    assert np.allclose(ext[0]([0.3, -1.7]).full(), _probe_functions()[0]([0.3, -1.7]).full())
+    assert library.read_bytes()[:4] == b"\x7fELF"
