@@ -68,9 +68,8 @@ class FastCall:
 
     def __init__(self, fn: ca.Function, n_out: int):
         self.buf, self.trigger = fn.buffer()
-        self.n_in = fn.n_in()
         # inputs are copied into buffers bound once (a set_arg per call costs ~1 µs)
-        self.inp = [np.zeros(fn.nnz_in(i)) for i in range(self.n_in)]
+        self.inp = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         for i, a in enumerate(self.inp):
             self.buf.set_arg(i, memoryview(a))
         shapes = [fn.size_out(j) for j in range(n_out)]

@@ -29,6 +29,7 @@ import tempfile
 import threading
 import warnings
 from pathlib import Path
+from typing import Callable
 
 import casadi as ca
 
@@ -160,40 +161,23 @@ def compiled(fns: list[ca.Function], name: str) -> list[ca.Function]:
         gen.add(fn)
     code = gen.dump()
     folder = _cache_root() / "runtime" / hashlib.sha256(code.encode()).hexdigest()[:16]
+
+    def source() -> Path:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{name}.c"
+        path.write_text(code)
+        return path
+
     key = ("runtime", str(folder), name)
     with _lock:
         if key not in _state:
-            _state[key] = _runtime_library(code, folder, name)
+            _state[key] = _built_library(folder, f"lib{name}.so", f"lib{name}.sha256", source,
+                                         fns[0].name(), "the runtime functions",
+                                         "evaluating them on CasADi's SX virtual machine")
         library = _state[key]
-        if library is not None:
-            try:
-                return [ca.external(fn.name(), str(library)) for fn in fns]
-            except RuntimeError:   # stamped but not loadable: rebuild once
-                (folder / f"lib{name}.sha256").unlink(missing_ok=True)
-                _state[key] = library = _runtime_library(code, folder, name)
-                if library is not None:
-                    return [ca.external(fn.name(), str(library)) for fn in fns]
-    return list(fns)
-
-
-def _runtime_library(code: str, folder: Path, name: str) -> Path | None:
-    """folder/lib<name>.so built from `code` (reused when its stamp matches), or None."""
-    lib_name, stamp_name = f"lib{name}.so", f"lib{name}.sha256"
-    if _library_ok(folder, lib_name, stamp_name):
-        return folder / lib_name
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        source = folder / f"{name}.c"
-        source.write_text(code)
-        return _compile(source, folder, lib_name, stamp_name)
-    except (OSError, subprocess.SubprocessError) as err:
-        if not _state.get("compiler_warned"):   # one warning per session, for both
-            warnings.warn(f"monopod: cannot compile the runtime functions "
-                          f"(CC={os.environ.get('CC', 'cc')!r}: {_reason(err)}); "
-                          "evaluating them on CasADi's SX virtual machine",
-                          CompilerFallbackWarning, stacklevel=3)
-            _state["compiler_warned"] = True
-        return None
+    if library is None:
+        return list(fns)
+    return [ca.external(fn.name(), str(library)) for fn in fns]
 
 
 def library_path() -> Path | None:
@@ -201,30 +185,42 @@ def library_path() -> Path | None:
     or None (after one warning) when no compiler works."""
     with _lock:
         key = (manifest_hash(), str(cache_dir()), os.environ.get("CC", "cc"))
-        if _state.get("key") == key:
-            return _state["library"]  # type: ignore[return-value]
-        folder = cache_dir()
-        library: Path | None
-        if _library_ok(folder):
-            library = folder / LIBRARY
-        else:
-            library = _try_compile(folder)
-        if library is not None:
-            library = _loadable_or_rebuilt(library, folder)
-        _state.update(key=key, library=library)
-        return library
+        if _state.get("key") != key:
+            library = _built_library(
+                cache_dir(), LIBRARY, _STAMP, lambda: _generated_dir() / manifest()["c_source"],
+                next(iter(manifest()["functions"])), "generated C",
+                "using the slower serialized CasADi Functions")
+            _state.update(key=key, library=library)
+        return _state["library"]  # type: ignore[return-value]
 
 
-def _try_compile(folder: Path) -> Path | None:
-    source = _generated_dir() / manifest()["c_source"]
+def _built_library(folder: Path, lib_name: str, stamp_name: str, source: Callable[[], Path],
+                   probe: str, what: str, fallback: str) -> Path | None:
+    """folder/lib_name, reused when its stamp matches, else compiled from source(); rebuilt
+    once if casadi cannot open it (probe: a function it exports). None when the compiler
+    fails (one warning per session: `what` could not be compiled, `fallback` is used)."""
+    library: Path | None = folder / lib_name
+    if not _library_ok(folder, lib_name, stamp_name):
+        library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback)
+    if library is None:
+        return None
     try:
-        return _compile(source, folder)
+        ca.external(probe, str(library))
+    except RuntimeError:   # stamped but not loadable
+        library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback)
+        if library is not None:
+            ca.external(probe, str(library))
+    return library
+
+
+def _compile_or_warn(source: Callable[[], Path], folder: Path, lib_name: str,
+                     stamp_name: str, what: str, fallback: str) -> Path | None:
+    try:
+        return _compile(source(), folder, lib_name, stamp_name)
     except (OSError, subprocess.SubprocessError) as err:
-        if not _state.get("compiler_warned"):
-            warnings.warn(f"monopod: cannot compile generated C (CC="
-                          f"{os.environ.get('CC', 'cc')!r}: {_reason(err)}); using the "
-                          "slower serialized CasADi Functions", CompilerFallbackWarning,
-                          stacklevel=4)
+        if not _state.get("compiler_warned"):   # one warning per session, for every library
+            warnings.warn(f"monopod: cannot compile {what} (CC={os.environ.get('CC', 'cc')!r}: "
+                          f"{_reason(err)}); {fallback}", CompilerFallbackWarning, stacklevel=5)
             _state["compiler_warned"] = True
         return None
 
@@ -234,20 +230,6 @@ def _reason(err: Exception) -> str:
     detail = getattr(err, "stderr", b"") or b""
     lines = detail.decode(errors="replace").strip().splitlines() or str(err).splitlines()
     return lines[0] if lines else type(err).__name__
-
-
-def _loadable_or_rebuilt(library: Path, folder: Path) -> Path | None:
-    """Check that casadi can open the library; rebuild once if it cannot."""
-    probe = next(iter(manifest()["functions"]))
-    try:
-        ca.external(probe, str(library))
-        return library
-    except RuntimeError:
-        (folder / _STAMP).unlink(missing_ok=True)
-        rebuilt = _try_compile(folder)
-        if rebuilt is not None:
-            ca.external(probe, str(rebuilt))
-        return rebuilt
 
 
 def backend() -> str:
