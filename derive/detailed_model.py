@@ -15,7 +15,7 @@ import sympy as sp
 
 from derive import paper
 from derive.lagrangian import Coordinates, euler_lagrange, generalized_forces, kinetic_energy_point
-from derive.section import FunctionSpec, Section, compare
+from derive.section import FunctionSpec, Section, compare, inside_integrators
 
 PARAM_NAMES = ["M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g"]
 
@@ -97,8 +97,7 @@ def derive() -> Section:
                       ("com_pos", com), ("com_vel", com_vel)],
                      "DM body (hip) position/velocity, Eqs. (24)–(25), and system CoM position/velocity, m, m/s", pn),
     ]
-    for spec in functions:  # all may sit inside an integrator whose sensitivities are needed
-        spec.derivative_order = 2
+    inside_integrators(functions)
     formulas = [
         ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body, evaluate=False)),
         ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com, evaluate=False)),

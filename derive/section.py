@@ -47,6 +47,13 @@ class FunctionSpec:
     derivative_order: int = 1
 
 
+def inside_integrators(specs: list[FunctionSpec]) -> None:
+    """Mark model functions, which may sit inside an integrator whose sensitivities are
+    needed: derivative_order 2 for each."""
+    for spec in specs:
+        spec.derivative_order = 2
+
+
 @dataclass
 class Section:
     """A derivation's result: LaTeX formulas for DERIVATION.md, checks, functions, notes."""

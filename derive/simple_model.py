@@ -12,7 +12,7 @@ import sympy as sp
 
 from derive import paper
 from derive.lagrangian import Coordinates, euler_lagrange, generalized_forces, kinetic_energy_point
-from derive.section import FunctionSpec, Section, compare
+from derive.section import FunctionSpec, Section, compare, inside_integrators
 
 PARAM_NAMES = ["m_b", "L", "k", "b", "g"]
 
@@ -88,8 +88,7 @@ def derive() -> Section:
                       ("potential", gravity + sp.Rational(1, 2) * k * (L - leg_length) ** 2)],
                      "SM kinetic and potential energy (gravity, zero at y = 0, plus stance leg spring), J", pn),
     ]
-    for spec in functions:  # all may sit inside an integrator whose sensitivities are needed
-        spec.derivative_order = 2
+    inside_integrators(functions)
     formulas = [
         ("Leg length and angle in stance", sp.Eq(sp.Matrix([l_s, gamma_s]), sp.Matrix([leg_length, leg_angle]), evaluate=False)),
         ("Lagrangian, stance", sp.Eq(sp.Symbol("mathcal{L}"), kinetic - gravity - k * (L - l_s) ** 2 / 2, evaluate=False)),

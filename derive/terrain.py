@@ -10,7 +10,7 @@ from __future__ import annotations
 import sympy as sp
 
 from derive import paper
-from derive.section import FunctionSpec, Section, compare
+from derive.section import FunctionSpec, Section, compare, inside_integrators
 
 TERRAIN_NAMES = ["k_g", "b_g", "n"]
 
@@ -66,8 +66,7 @@ def derive() -> Section:
                      [("y_e", y_e_derived)],
                      "Residual depth y_e^i after maximum compression y_c,max^i, m, Eq. (22)"),
     ]
-    for spec in functions:  # all may sit inside an integrator whose sensitivities are needed
-        spec.derivative_order = 2
+    inside_integrators(functions)
     formulas = [
         ("Force continuity at maximum compression, Eq. (21)", continuity),
         ("Residual depth, Eq. (22)", sp.Eq(sp.Symbol("y_e^i"), y_e_derived, evaluate=False)),
