@@ -958,8 +958,11 @@ class _Fault(Exception):
 # --- the Simple Model path ---------------------------------------------------------------
 
 _SM_P = ("m_b", "L", "k", "b", "g", "tau_c", "x_ft", "gamma_td")
-_SM_OUT = ("tau", "F_g", "F_t", "l", "gamma", "ldot", "gammadot", "KE", "PE",
-           "g_td", "g_apex", "g_lo", "g_low")
+_SM_GUARDS = ("g_td", "g_apex", "g_lo", "g_low")
+# the guards each phase watches: touchdown and apex in flight, liftoff and the lowest body
+# in stance
+_SM_ACTIVE = {False: np.array([g in ("g_td", "g_apex") for g in _SM_GUARDS]),
+              True: np.array([g in ("g_lo", "g_low") for g in _SM_GUARDS])}
 
 
 def _sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
@@ -1015,6 +1018,8 @@ class _SMRun:
         self.robot, self.controller, self.opt = robot, controller, opt
         self.duration, self.targets = duration, _targets_fn(targets)
         self.S = _sm_structures(opt)
+        # both structures have the same output layout
+        self.guard_idx = np.array([self.S["flight"].index(g) for g in _SM_GUARDS])
         self.stance_fn, self.flight_fn = _gen("sm_stance"), _gen("sm_flight")  # (1)-(4)
         self.t = 0.0
         self.x = np.array(initial.state, float)
@@ -1083,6 +1088,10 @@ class _SMRun:
                 out.append((ts, "program_switch"))
         return out
 
+    def time_event(self, kind: str) -> None:
+        if kind == "program_switch":
+            self.add_event("program_switch", torque=self.program.stance_torque)
+
     def add_event(self, kind, **info):
         q, qd = self.q_qdot(self.x)
         self.events.append(Event(self.t, kind, q, qd, info))
@@ -1119,15 +1128,12 @@ class _SMRun:
         t_ev, ev_kind = min(self.time_events())
         if t_ev - self.t <= 1e-12:
             self.t = t_ev
-            if ev_kind == "program_switch":
-                self.add_event("program_switch", torque=self.program.stance_torque)
+            self.time_event(ev_kind)
             return
         dt = self.opt.dt_contact * 10 if self.stance else self.opt.dt_flight
         T = min(dt * dae.n_grid, t_ev - self.t)
         tr, X, Z, Qg, Y = dae.chunk(self.x, z0, p, T)
-        names = ("g_lo", "g_low") if self.stance else ("g_td", "g_apex")
-        gidx = np.array([dae.index(n) for n in ("g_td", "g_apex", "g_lo", "g_low")])
-        active = np.array([n in names for n in ("g_td", "g_apex", "g_lo", "g_low")])
+        gidx, active = self.guard_idx, _SM_ACTIVE[self.stance]
         k = ev.first_crossing(Y[gidx], y0[gidx], active)
         upto = dae.n_grid if k is None else k
         for j in range(upto):
@@ -1137,8 +1143,8 @@ class _SMRun:
         if k is None:
             self.x, self.Q = X[:, -1].copy(), self.Q + Qg[:, -1]
             self.t = t_ev if T == t_ev - self.t else self.t + T
-            if self.t == t_ev and ev_kind == "program_switch":
-                self.add_event("program_switch", torque=self.program.stance_torque)
+            if self.t == t_ev:
+                self.time_event(ev_kind)
             return
         ta, found = ev.locate_in_chunk(dae, p, self.t + tr, X, Z, k, (self.t, self.x, z0, y0),
                                        gidx, active, self.opt.event_tol)
