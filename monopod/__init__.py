@@ -1,2 +1,47 @@
-# MultiPart / x-MP-II monopod toolkit runtime (never imports SymPy).
+"""monopod: monopod hopping on compliant terrains (Vasilopoulos, Paraskevas, Papadopoulos,
+Robotics and Autonomous Systems 102, 2018), as a simulation and optimal-control toolkit.
+
+Everything a user needs comes from this one import::
+
+    from monopod import (simulate, flight_state, Targets, XMP2Controller,
+                         TABLE4_ROBOT, SOFT)
+
+    result = simulate(TABLE4_ROBOT, SOFT, XMP2Controller(TABLE4_ROBOT),
+                      flight_state(TABLE4_ROBOT, 0.32, 1.0), duration=3.0,
+                      targets=Targets(h_des=0.33, xdot_des=0.8))
+
+The runtime never imports SymPy: the models come from the generated CasADi functions
+(``make derive`` rewrites them from ``derive/``). All units are SI.
+"""
+from monopod.controllers.base import (Controller, StanceMeasurement, Targets,
+                                      TorqueProgram)
+from monopod.controllers.mp import MPController
+from monopod.controllers.pd import FixedPDController, OpenLoopController
+from monopod.controllers.raibert import RaibertController
+from monopod.controllers.xmp2 import XMP2Controller
+from monopod.ocp import StrideSolution, solve_stride
+from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TERRAINS,
+                            TABLE4_ROBOT, DetailedModelParams, SimpleModelParams, Terrain,
+                            permanent_deformation)
+from monopod.results import Event, GaitSummary, SimResult, SimulationError
+from monopod.simulate import (DMState, DropResult, SimOptions, SMState, UpperBody,
+                              flight_state, simulate, simulate_drop)
+from monopod.terrain import TerrainSchedule
+
 __version__ = "0.1.0"
+
+__all__ = [
+    # simulation
+    "simulate", "simulate_drop", "flight_state", "SimOptions", "SimResult", "SimulationError",
+    "DMState", "SMState", "UpperBody", "DropResult", "Event", "GaitSummary",
+    # controllers
+    "Controller", "Targets", "TorqueProgram", "StanceMeasurement", "XMP2Controller",
+    "MPController", "RaibertController", "FixedPDController", "OpenLoopController",
+    # robot and terrain
+    "DetailedModelParams", "SimpleModelParams", "Terrain", "TerrainSchedule", "TABLE4_ROBOT",
+    "FIG2_ROBOT", "SOFT", "MODERATE", "STIFF", "RIGID", "TABLE3_TERRAINS",
+    "permanent_deformation",
+    # optimal control
+    "solve_stride", "StrideSolution",
+    "__version__",
+]
