@@ -5,7 +5,7 @@ the stiff Table-3 grounds (Hunt–Crossley there: a = 0), the fixed flight PD (5
 constant γ_td and a constant stance torque (PROGRAMS), static + Coulomb friction with
 the stick constraint ẍ_ft = 0, rtol 1e-6, atol 1e-9.
 
-Ours: monopod.simulate with its defaults (SimOptions(rtol, atol): IDAS on the implicit
+Ours: monopod.sim with its defaults (SimOptions(rtol, atol): IDAS on the implicit
 DAE, own event location to 1e-9 s) and with solver="cvodes" (CVODES Adams on the explicit
 ODE form), side by side against the same baseline; its integrators are built once per
 session, outside the timing; the timed run does not read step counts (count_steps=False),
@@ -72,7 +72,7 @@ def initial_state(terrain_name: str) -> np.ndarray:
 def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
     """How PROGRAMS and APEX_STATES were found (not run by the benchmark; ~2 s)."""
     from scipy.optimize import fsolve
-    from monopod import simulate as S
+    from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=1e-10, atol=1e-12)
@@ -262,7 +262,7 @@ def _check_terms(robot) -> float:
 def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     """(result, wall time (s), one-off build time (s)) of our run; options: SimOptions
     fields (solver, ...)."""
-    from monopod import simulate as S
+    from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False, **options)
@@ -300,7 +300,7 @@ def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> fl
     """Wall time (s) per step of the default IDAS integrator in one long call: `flight`
     seconds of flight from the periodic orbit's apex, no restart, no event, no Python in
     between. Times a run's step count, it is the floor of that run's cost."""
-    from monopod import simulate as S
+    from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=RTOL, atol=ATOL)

@@ -24,7 +24,7 @@ from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TER
                             TABLE4_ROBOT, DetailedModelParams, SimpleModelParams, Terrain,
                             permanent_deformation)
 from monopod.results import Event, GaitSummary, SimResult, SimulationError
-from monopod.simulate import (DMState, DropResult, SimOptions, SMState, UpperBody,
+from monopod.sim import (DMState, DropResult, SimOptions, SMState, UpperBody,
                               flight_state, simulate, simulate_drop)
 from monopod.terrain import TerrainSchedule
 

@@ -770,7 +770,7 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     energy_model: XMP2Controller's ('approximate' = Table 2's (45)-(46), or 'full')."""
     from monopod.controllers.base import Targets
     from monopod.controllers.xmp2 import XMP2Controller
-    from monopod.simulate import SimOptions, flight_state, simulate
+    from monopod.sim import SimOptions, flight_state, simulate
     result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
                       flight_state(robot, h_des, xdot_des), duration_s,
                       Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
@@ -783,13 +783,13 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
 
 def resimulate(solution: StrideSolution, robot: DetailedModelParams,
                terrain: Terrain) -> tuple[float, dict]:
-    """Apply the optimal torque open-loop in the hybrid simulator (monopod.simulate) from
+    """Apply the optimal torque open-loop in the hybrid simulator (monopod.sim) from
     the stride's apex state for one period; return the end-state defect
     ‖(q, q̇)_sim − (q, q̇)_ocp‖_∞ (SI: m, rad, m/s, rad/s) and details (per-component
     defect, event counts, the simulation result)."""
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import OpenLoopController
-    from monopod.simulate import DMState, simulate
+    from monopod.sim import DMState, simulate
     result = simulate(robot, terrain, OpenLoopController(solution.torque_t, solution.torque),
                       DMState(tuple(solution.q[0]), tuple(solution.qdot[0])),
                       solution.period, Targets(robot.L, 0.0))   # targets: unused open loop

@@ -167,7 +167,7 @@ def run_study(controller_name: str, study: Study, options=None,
     partial result with its message; a failure after a fall counts as the fall.
     options: simulate.SimOptions (default settings when None); controller_options: see
     make_controller."""
-    from monopod import simulate as sim
+    from monopod import sim
     from monopod.results import SimulationError
     from monopod.terrain import TerrainSchedule
 

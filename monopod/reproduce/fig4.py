@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from monopod.params import FIG4_GROUND, FIG4_LAMBDAS  # noqa: E402
 from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.simulate import SimOptions, simulate_drop  # noqa: E402
+from monopod.sim import SimOptions, simulate_drop  # noqa: E402
 
 MASS, HEIGHT = 1.0, 0.5  # kg, m (Fig. 4)
 OPTIONS = SimOptions(rtol=1e-9, atol=1e-10, dt_contact=1e-5)

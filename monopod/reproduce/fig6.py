@@ -21,7 +21,7 @@ from monopod.controllers.base import Targets  # noqa: E402
 from monopod.controllers.pd import FixedPDController  # noqa: E402
 from monopod.params import FIG6_GROUND, TABLE4_ROBOT  # noqa: E402
 from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.simulate import (SimOptions, UpperBody, flight_state, simulate,  # noqa: E402
+from monopod.sim import (SimOptions, UpperBody, flight_state, simulate,  # noqa: E402
                               simulate_drop)
 
 UPPER_MASS, LOWER_MASS, LEG, K_LEG, HEIGHT = 4.0, 0.1, 0.30, 12_000.0, 0.01

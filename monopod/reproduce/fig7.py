@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from monopod.params import FIG6_GROUND  # noqa: E402
 from monopod.reproduce.fig6 import B_LEG, K_LEG, LEG, LOWER_MASS, OPTIONS, UPPER_MASS  # noqa: E402
 from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.simulate import UpperBody, simulate_drop  # noqa: E402
+from monopod.sim import UpperBody, simulate_drop  # noqa: E402
 
 CASES = {"recompressions": (0.01, FIG6_GROUND),
          "rebounds": (0.02, FIG6_GROUND.with_(k_g=1.0e7, name="fig7 stiff"))}

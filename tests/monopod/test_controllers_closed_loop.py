@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from monopod import cli, simulate as sim, studies
+from monopod import cli, sim, studies
 from monopod.controllers.gait import flight_actuator_work, gait_damping, ground_dissipation
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.controllers.base import Targets

@@ -5,7 +5,7 @@ absolute values of the gait's works and losses), which does not depend on where 
 potential energy's zero lies; issue 3 asks them to close to 1e-6 of it."""
 import pytest
 
-from monopod import simulate as S
+from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE4_ROBOT,

@@ -1,12 +1,12 @@
-"""Own event location (monopod.events) against closed forms."""
+"""Own event location (monopod.sim.events) against closed forms."""
 import math
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from monopod import events as ev
-from monopod import simulate as S
+from monopod.sim import events as ev
+from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import TABLE4_ROBOT, SOFT, Terrain

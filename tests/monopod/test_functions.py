@@ -216,7 +216,7 @@ def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch
     """No compiler: the generated library and the simulator's runtime functions both fall
     back (serialized Functions, SX virtual machine) under a single one-line warning, and the
     run gives the same touchdown as with the compiler."""
-    from monopod import simulate as S
+    from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     from monopod.params import FIG4_GROUND, TABLE4_ROBOT

@@ -10,7 +10,7 @@ from monopod import ocp
 from monopod.params import RIGID, SOFT, TABLE4_ROBOT
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
-from monopod.simulate import DMState, SimOptions, simulate
+from monopod.sim import DMState, SimOptions, simulate
 
 ROBOT = TABLE4_ROBOT
 FLIGHT_T = 0.06  # s, stays in flight from the initial state below

@@ -50,7 +50,7 @@ def test_an_installed_wheel_simulates_outside_the_source_tree(wheel, tmp_path):
                    timeout=300)
     script = (
         "import monopod, monopod.functions as f\n"
-        "from monopod import simulate as S\n"
+        "from monopod import sim as S\n"
         "from monopod.params import FIG4_GROUND\n"
         "r = S.simulate_drop(1.0, 0.5, FIG4_GROUND, 0.5, S.SimOptions())\n"
         "print(monopod.__file__); print(f.GENERATED); print(len(r.event_times('touchdown')))\n")

@@ -5,7 +5,7 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
-from monopod import simulate as S
+from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT

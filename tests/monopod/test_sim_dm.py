@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from monopod import simulate as S
+from monopod import sim as S
 from monopod.controllers.base import Controller, Targets, TorqueProgram
 from monopod.controllers.pd import FixedPDController
 from monopod.params import FIG6_GROUND, RIGID, SOFT, STIFF, TABLE4_ROBOT

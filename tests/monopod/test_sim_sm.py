@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from monopod import simulate as S
+from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import FIG2_ROBOT, RIGID, SOFT

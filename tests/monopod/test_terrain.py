@@ -90,7 +90,7 @@ def test_a_foot_leaving_its_crater_below_ground_stays_in_its_hole():
     rim (before this rule: a touchdown at 2.3 mm initial penetration, a 2.7 ms contact).
     Every touchdown starts at zero penetration from the surface it lands on, the force
     rises continuously from 0, and no contact is shorter than 1 ms."""
-    from monopod import simulate as S
+    from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation

@@ -46,7 +46,7 @@ The Detailed Model as an implicit DAE (Eq. (26)), q = [l, γ, x_ft, y_ft]:
     1e-7 s in event times at rtol 1e-9 (tests), and benchmarks/sim_vs_scipy times both.
 
 Modes and their events (all located to SimOptions.event_tol, default 1e-9 s, by
-monopod.events):
+monopod.sim.events):
     flight            touchdown (y_ft reaches the crater surface −y_e of the point under
                       the foot), apex (body ẏ = 0), crossing a crater's edge, the foot
                       rising above y = 0 out of a crater's hole (terrain.py);
@@ -88,7 +88,7 @@ from typing import Callable, Sequence
 import casadi as ca
 import numpy as np
 
-from monopod import events as ev
+from monopod.sim import events as ev
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.pd import OpenLoopController
 from monopod.params import DetailedModelParams, SimpleModelParams, Terrain
