@@ -73,6 +73,8 @@ def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
     """How PROGRAMS and APEX_STATES were found (not run by the benchmark; ~2 s)."""
     from scipy.optimize import fsolve
     from monopod import sim as S
+    from monopod.sim.dm import DetailedModel
+    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=1e-10, atol=1e-12)
@@ -263,6 +265,8 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     """(result, wall time (s), one-off build time (s)) of our run; options: SimOptions
     fields (solver, ...)."""
     from monopod import sim as S
+    from monopod.sim.dm import DetailedModel
+    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False, **options)
@@ -271,7 +275,7 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     gamma_td, stance_torque = PROGRAMS[terrain.name]
     ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
     started = time.perf_counter()
-    S._dm_structures(opt)           # integrators are built once per session, then reused;
+    dm_structures(opt)              # integrators are built once per session, then reused;
     S.simulate(robot, terrain, ctrl, ini, 0.05, Targets(0.33, 0.8), opt)   # first-call setup
     build = time.perf_counter() - started
     started = time.perf_counter()
@@ -301,16 +305,18 @@ def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> fl
     seconds of flight from the periodic orbit's apex, no restart, no event, no Python in
     between. Times a run's step count, it is the floor of that run's cost."""
     from monopod import sim as S
+    from monopod.sim.dm import DetailedModel
+    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=RTOL, atol=ATOL)
     x0 = initial_state(terrain.name)
     gamma_td, stance_torque = PROGRAMS[terrain.name]
     ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
-    run = S._DMRun(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])), flight,
-                   Targets(0.33, 0.8), opt)
+    run = DetailedModel(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])),
+                        flight, Targets(0.33, 0.8), opt)
     p = run.params(0.0)
-    free = S._dm_structures(opt).structures["free"]
+    free = dm_structures(opt).structures["free"]
     z0 = free.consistent_z(x0, p)
     free.chunk(x0, z0, p, flight)
     steps0 = free.n_steps

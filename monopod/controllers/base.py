@@ -100,3 +100,26 @@ class Controller(ABC):
     @abstractmethod
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
         """New program for the next gait, or None to treat this foot-off as a rebound."""
+
+    def commanded_torque(self, t: float) -> float | None:
+        """A torque τ(t) (Nm) that replaces the program's laws in every mode, or None.
+
+        Parameters
+        ----------
+        t : float
+            Time since the start of the run (s).
+
+        Returns
+        -------
+        float or None
+            The hip torque (Nm, saturated at τ_max by the simulator), or None (the default:
+            the program's flight PD and stance torques apply).
+        """
+        return None
+
+    def next_command_change(self, t: float) -> float | None:
+        """The first time (s) after t at which `commanded_torque` changes, or None.
+
+        The simulator makes it a time event, so no integrator call straddles a torque step.
+        """
+        return None

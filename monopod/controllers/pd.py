@@ -74,12 +74,12 @@ class OpenLoopController(Controller):
         self.t_knots, self.values = t, v
         self.program = TorqueProgram(gamma_td=0.0, kp=0.0, kd=0.0)
 
-    def torque_at(self, t: float) -> float:
+    def commanded_torque(self, t: float) -> float:
         """τ (Nm) at time t (s); at a knot the new value."""
         k = int(np.searchsorted(self.t_knots, t, side="right")) - 1
         return float(self.values[min(max(k, 0), len(self.values) - 1)])
 
-    def next_knot(self, t: float) -> float | None:
+    def next_command_change(self, t: float) -> float | None:
         """The first knot after t (s), or None."""
         k = int(np.searchsorted(self.t_knots, t, side="right"))
         return float(self.t_knots[k]) if k < len(self.t_knots) else None

@@ -61,6 +61,23 @@ SOLVERS = ("idas", "cvodes")
 GRID_MULTIPLES = (1, 2, 4, 8)
 
 
+# DAE structures (integrators and their functions) by the options that shape them: built
+# once per process, since building costs ~0.1-1 s and calling ~40-270 µs
+_STRUCTURES: dict[tuple, object] = {}
+
+
+def cached_structures(key: tuple, build: Callable[[], object]) -> object:
+    """The structures stored under `key`, built by `build()` on first use."""
+    if key not in _STRUCTURES:
+        _STRUCTURES[key] = build()
+    return _STRUCTURES[key]
+
+
+def clear_structure_cache() -> None:
+    """Forget every built structure (e.g. after the compiler or the cache folder changed)."""
+    _STRUCTURES.clear()
+
+
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
     ~70 µs DM conversion of a plain call (DESIGN.md). Inputs beyond those passed stay zero;

@@ -222,7 +222,7 @@ def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch
     from monopod.params import FIG4_GROUND, TABLE4_ROBOT
 
     def run():
-        S._CACHE.clear()
+        S.clear_structure_cache()
         ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
         return S.simulate(TABLE4_ROBOT, FIG4_GROUND.with_(fixed_lambda=None),
                           FixedPDController(gamma_td=0.06), ini, 0.15, Targets(0.33, 0.8))
@@ -233,7 +233,7 @@ def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch
     monkeypatch.setenv("CC", "/nonexistent/cc")
     with pytest.warns(functions.CompilerFallbackWarning) as record:
         without = run().event_times("touchdown")
-    S._CACHE.clear()
+    S.clear_structure_cache()
     assert len(record) == 1 and "\n" not in str(record[0].message)
     assert len(with_cc) == len(without) == 1
     assert abs(with_cc[0] - without[0]) < 1e-9

@@ -10,6 +10,7 @@ from monopod.controllers.base import Controller, Targets, TorqueProgram
 from monopod.controllers.pd import FixedPDController
 from monopod.params import FIG6_GROUND, RIGID, SOFT, STIFF, TABLE4_ROBOT
 from monopod.results import MODE_CODE, SimulationError
+from monopod.sim.dm_dae import PARAM_NAMES, dm_structures
 
 TARGETS = Targets(0.33, 0.8)
 
@@ -206,13 +207,13 @@ def test_terrain_schedule_switches_ground_at_touchdown():
 def test_explicit_ode_form_solves_the_dae():
     """The 'cvodes' form's z = (q̈, F_t in stick), from Cholesky solves of H q̈ = T − V,
     zeroes the DAE residual H q̈ + V − T (and ẍ_ft in stick) at random states."""
-    structures = S._dm_structures(S.SimOptions(solver="cvodes")).structures
+    structures = dm_structures(S.SimOptions(solver="cvodes")).structures
     rng = np.random.default_rng(3)
-    values = dict(zip(S._P_NAMES[:8], TABLE4_ROBOT.vector()))
+    values = dict(zip(PARAM_NAMES[:8], TABLE4_ROBOT.vector()))
     values.update(tau_c=0.5, kp=150.0, kd=2.4, gamma_td=0.1, tau_max=4.0, k_g=STIFF.k_g,
                   b_g=STIFF.b_g, n=STIFF.n, lam=1.3, y_e=1e-4, s=1.0, mu_c=0.6, mu_s=0.7,
                   v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0, F_end=0.0)
-    p = np.array([values[n] for n in S._P_NAMES])
+    p = np.array([values[n] for n in PARAM_NAMES])
     for kind, dae in structures.items():
         for _ in range(5):
             x = np.r_[rng.uniform(0.25, 0.3), rng.uniform(-0.3, 0.3), rng.normal(),
@@ -324,7 +325,7 @@ def test_compiled_and_serialized_functions_give_the_same_events(solver, terrain)
 
 @pytest.mark.parametrize("terrain", [SOFT, STIFF], ids=["soft", "stiff"])
 def test_events_do_not_depend_on_how_the_run_is_chunked(terrain):
-    """The chunks are a numerical device (_DMRun.chunk_length sizes them to the phases of
+    """The chunks are a numerical device (DetailedModel.chunk_plan sizes them to the phases of
     the previous contact): with other grids, and so other chunks, IDAS restarts and step
     sequences, the same events come out at rtol 1e-10, at the level of the integration
     error: below 1e-8 s (our IDAS and scipy's Radau, both at rtol 1e-10, agree to ~5e-9 s

@@ -1,0 +1,167 @@
+"""The Detailed Model's DAE structures (Eq. (26)), built once per numerical setting.
+
+q = [l, γ, x_ft, y_ft]; x = [q, q̇] (differential), z = q̈ (algebraic) and, in stick, F_t:
+0 = dm_residual(q, q̇, q̈, τ, F_t, F_g) = H q̈ + V − T. In contact F_g =
+viscoplastic_force(y_g, ẏ_g, y_e, λ) with y_g = −y_ft (Eqs. (16), (18)); in slip
+F_t = −μ_c F_g sgn(ẋ_ft) (23) with the sign fixed by the mode; in stick the constraint
+ẍ_ft = 0 (23). Quadratures carry the energy books (results.BOOKS).
+
+SimOptions.solver 'idas' integrates this DAE as it stands (BDF); 'cvodes' the same system
+as the explicit ODE q̈ = H⁻¹(T − V) (in stick: F_t from ẍ_ft = 0), eliminated by Cholesky
+solves inside the expression graph, with Adams–Moulton and functional iteration.
+SimOptions.functions 'serialized' (default) inlines the serialized generated SX Functions;
+'compiled' builds MX graphs calling the compiled generated library (casadi.external).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from monopod.functions import compiled, load, load_serialized
+from monopod.sim import events as ev
+from monopod.sim.options import SimOptions
+
+def generated(name: str) -> ca.Function:
+    """A generated Function, compiled (casadi.external) when a compiler works."""
+    return load(name)
+
+
+def generated_sx(name: str) -> ca.Function:
+    """The serialized generated Function (an SXFunction): called on SX symbols, it inlines
+    into the integrators' expression graphs, which the SX virtual machine evaluates several
+    times faster than MX graphs calling external code."""
+    return load_serialized(name)
+
+
+# Parameter vector of the DM integrators (after the duration T prepended by events.py).
+PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
+            "tau_c", "kp", "kd", "gamma_td", "tau_max",
+            "k_g", "b_g", "n", "lam", "y_e",
+            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
+PARAM = {n: k for k, n in enumerate(PARAM_NAMES)}
+
+# Outputs of every DM structure (same layout for all three), guards last.
+SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
+               "PE")
+GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_fend", "g_tens", "g_maxc", "g_recomp",
+              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
+OUTPUTS = SIGNALS + GUARDS
+OUT = {n: k for k, n in enumerate(OUTPUTS)}
+GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
+# Events that change neither the structure nor the dynamics (the integrator goes on), and
+# the parameters a flight may change at such an event (the guard levels of a crater edge).
+PASSIVE_GUARDS = frozenset(("g_apex", "g_low", "g_edge", "g_clear"))
+FLIGHT_GUARD_PARAMS = {PARAM["y_e"], PARAM["x_a"], PARAM["x_b"]}
+
+
+class DMStructures:
+    """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE
+    (with its consistent z(x, p)). Built once per (rtol, atol, n_grid, max steps)."""
+
+    def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int,
+                 solver: str, functions: str = "serialized"):
+        # 'serialized': SX graphs inlining the serialized Functions; 'compiled': MX graphs
+        # calling the compiled externals (functions.load)
+        Sym, gen = (ca.SX, generated_sx) if functions == "serialized" else (ca.MX, generated)
+        # the guards and signals outside the integrators: compiled C on SX graphs (MX graphs
+        # call the generated library, which their C code would need to link)
+        compile_outputs = compiled if Sym is ca.SX else None
+        res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
+        energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
+        x = Sym.sym("x", 8)
+        p = Sym.sym("p", len(PARAM_NAMES))
+        P = {n: p[k] for n, k in PARAM.items()}
+        q, qd = x[:4], x[4:]
+        par = p[:8]
+        l, gam = q[0], q[1]
+        ld, gd, xd_ft, yd_ft = qd[0], qd[1], qd[2], qd[3]
+        y_g, yd_g = -q[3], -qd[3]
+        tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
+                              -P["tau_max"]), P["tau_max"])
+        terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
+        F_contact = vp_fn(y_g, yd_g, P["y_e"], P["lam"], terr)       # Eq. (18)
+        body_pos, body_vel, com_pos, com_vel = points_fn(q, qd, par)
+        KE, PE = energy_fn(q, qd, par)
+        H, V = gen("dm_terms")(q, qd, par)                           # (A.1)-(A.2)
+        self.structures: dict[str, ev.ScaledDAE] = {}
+        for kind in ("free", "slip", "stick"):
+            qdd = Sym.sym("qddot", 4)
+            # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
+            if kind == "free":
+                z, F_g, F_t = qdd, Sym(0), Sym(0)
+                alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+                z_explicit = spd_solve(H, ca.vertcat(0, tau, 0, 0) - V)
+            elif kind == "slip":
+                z, F_g = qdd, F_contact
+                F_t = -P["s"] * P["mu_c"] * F_g  # Eq. (23), slip
+                alg = res_fn(q, qd, qdd, tau, F_t, F_g, par)
+                z_explicit = spd_solve(H, ca.vertcat(0, tau, F_t, F_g) - V)
+            else:
+                F_t = Sym.sym("F_t")
+                z, F_g = ca.vertcat(qdd, F_t), F_contact
+                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
+                # ẍ_ft = 0: rows l, γ, y_ft of H q̈ = T − V for the other three, F_t from
+                # row x_ft
+                r = [0, 1, 3]
+                q_r = spd_solve(H[r, r], ca.vertcat(0, tau, F_g) - V[r])
+                z_explicit = ca.vertcat(q_r[0], q_r[1], 0, q_r[2],
+                                        ca.mtimes(H[2, r], q_r) + V[2])
+            ode = ca.vertcat(qd, qdd)
+            quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
+                              P["b_h"] * gd ** 2)
+            s, v = P["s"], P["v_stick"]
+            outs = {
+                "tau": tau, "F_g": F_g, "F_t": F_t, "x_b": body_pos[0], "y_b": body_pos[1],
+                "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
+                "y_com": com_pos[1], "KE": KE, "PE": PE,
+                "g_td": q[3] + P["y_e"],                       # foot above crater surface
+                "g_apex": body_vel[1],
+                "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
+                "g_clear": -q[3],                               # foot rises above y = 0
+                "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
+                "g_fend": F_g - P["F_end"],                     # optional end force
+                "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,
+                "g_maxc": yd_g,
+                "g_recomp": -yd_g,
+                "g_stick": s * xd_ft - v,
+                "g_rev": s * xd_ft + v,
+                "g_cone_p": P["mu_s"] * F_g - F_t,
+                "g_cone_m": P["mu_s"] * F_g + F_t,
+                "g_low": -body_vel[1],
+                "g_fall": body_pos[1] - P["y_fall"],
+            }
+            rates = {name: outs[name] for name in GUARDS}
+            self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
+                                                 outs, n_grid, rtol, atol, rates=rates,
+                                                 extra_options={"max_num_steps": max_num_steps},
+                                                 solver=solver, z_explicit=z_explicit,
+                                                 compile_outputs=compile_outputs,
+                                                 grid_multiples=ev.GRID_MULTIPLES)
+        # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
+        self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
+        self.kinetic_energy = ev.FastCall(ca.Function("dm_KE", [x, p], [KE]), 1)
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹ b for a small symmetric positive definite SX matrix (a mass matrix) by Cholesky:
+    about half the operations of casadi.solve's symbolic QR, and so of its Jacobian."""
+    n = A.shape[0]
+    C = [[None] * n for _ in range(n)]
+    for j in range(n):
+        C[j][j] = ca.sqrt(A[j, j] - sum(C[j][k] ** 2 for k in range(j)))
+        for i in range(j + 1, n):
+            C[i][j] = (A[i, j] - sum(C[i][k] * C[j][k] for k in range(j))) / C[j][j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = (b[i] - sum(C[i][k] * y[k] for k in range(i))) / C[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum(C[k][i] * x[k] for k in range(i + 1, n))) / C[i][i]
+    return ca.vertcat(*x)
+
+
+def dm_structures(opt: SimOptions) -> DMStructures:
+    """The DM's structures for these options, built on first use and kept for the session."""
+    key = ("dm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver,
+           opt.functions)
+    return ev.cached_structures(key, lambda: DMStructures(*key[1:]))

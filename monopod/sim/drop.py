@@ -1,0 +1,225 @@
+"""Vertical drops on compliant ground: a point mass (Fig. 4) or the two-body system of
+Fig. 5 (Figs. 6, 7), as a hybrid automaton driven by monopod.sim.hybrid.
+
+State x = [y, (y_u,) ẏ, (ẏ_u)] (m, m/s): the height of the lower (contact) mass, −y being
+the penetration y_g, and of the upper body; z = their accelerations. Modes: free flight
+and contact, with the impact instances of Table 1 (touchdown, maximum compression with λ_r
+by (20) and y_e by (22), recompression, foot-off: a liftoff when the CoM moves up, else a
+rebound), the apex of the CoM.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from monopod import functions
+from monopod.params import Terrain
+from monopod.results import Event
+from monopod.sim import events as ev
+from monopod.sim.contact import ContactPhase
+from monopod.sim.hybrid import HybridModel, Recorder, UnmodelledPhysicsError
+from monopod.sim.options import SimOptions
+from monopod.terrain import TerrainMemory, TerrainPoint
+
+PARAM_NAMES = ("m", "g", "k_g", "b_g", "n", "lam", "y_e", "m_u", "k", "b", "L")
+OUTPUTS = ("F_g", "ydot_com", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
+GUARDS = OUTPUTS[2:]
+OUT = {n: k for k, n in enumerate(OUTPUTS)}
+GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
+
+
+@dataclass(frozen=True)
+class UpperBody:
+    """The upper body of the two-body system of Fig. 5: mass (kg) on a spring k (N/m) with
+    damping b (Ns/m) of free length L (m) above the lower (contact) mass."""
+
+    mass: float
+    k: float
+    b: float
+    L: float
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "k", "L"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"UpperBody.{name} = {v!r} must be in (0, inf)")
+        if not (math.isfinite(self.b) and self.b >= 0):
+            raise ValueError(f"UpperBody.b = {self.b!r} must be in [0, inf)")
+
+
+@dataclass
+class DropResult:
+    """A vertical drop onto compliant ground (Section 3).
+
+    t (N,) s; y (N,) height of the lower mass's contact point (m; −y is the penetration
+    y_g); ydot (N,) m/s; F_g (N,) ground force; y_upper, ydot_upper (N,) the upper body
+    (NaN for a single mass); ydot_com (N,) the system CoM velocity; events (touchdown,
+    max_compression with i, y_cmax, y_e, λ; recompression; foot_off with liftoff True when
+    the CoM moves up, else rebound; apex of the CoM; end); point: the crater's memory.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    ydot: np.ndarray
+    F_g: np.ndarray
+    y_upper: np.ndarray
+    ydot_upper: np.ndarray
+    ydot_com: np.ndarray
+    events: list[Event]
+    point: TerrainPoint
+
+    def event_times(self, kind: str) -> np.ndarray:
+        """Times (s) of the events of this kind."""
+        return np.array([e.t for e in self.events if e.kind == kind])
+
+    def events_of(self, kind: str) -> list[Event]:
+        """The events of this kind, in time order."""
+        return [e for e in self.events if e.kind == kind]
+
+
+def drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
+    """Free and contact DAEs of the drop; x = [y, (y_u,) ẏ, (ẏ_u)], z = accelerations."""
+    key = ("drop", two_body, opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
+    return ev.cached_structures(key, lambda: _build(opt, two_body))
+
+
+def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
+    force_fn = functions.load("viscoplastic_force")
+    nb = 2 if two_body else 1
+    x, z, p = ca.MX.sym("x", 2 * nb), ca.MX.sym("z", nb), ca.MX.sym("p", len(PARAM_NAMES))
+    P = {n: p[k] for k, n in enumerate(PARAM_NAMES)}
+    y, yd = x[0], x[nb]
+    F_contact = force_fn(-y, -yd, P["y_e"], P["lam"],
+                         ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
+    out = {}
+    for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
+        # Newton's law for each point mass; the spring-damper pushes the bodies apart
+        if two_body:
+            y_u, yd_u = x[1], x[3]
+            F_s = P["k"] * (P["L"] - (y_u - y)) - P["b"] * (yd_u - yd)
+            alg = ca.vertcat(P["m"] * z[0] + P["m"] * P["g"] + F_s - F,
+                             P["m_u"] * z[1] + P["m_u"] * P["g"] - F_s)
+            yd_com = (P["m"] * yd + P["m_u"] * yd_u) / (P["m"] + P["m_u"])
+            quad = ca.vertcat(F * yd, P["b"] * (yd_u - yd) ** 2)
+        else:
+            alg = P["m"] * z[0] + P["m"] * P["g"] - F
+            yd_com = yd
+            quad = ca.vertcat(F * yd, 0)
+        guards = {"g_td": y + P["y_e"], "g_apex": yd_com, "g_sep": -y - P["y_e"],
+                  "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
+                  "g_recomp": yd}
+        outs = {"F_g": F, "ydot_com": yd_com, **guards}
+        out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
+                                 quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
+                                 extra_options={"max_num_steps": opt.max_num_steps},
+                                 solver=opt.solver)
+    return out
+
+
+class Drop(HybridModel):
+    """One drop (see `simulate_drop` for the parameters)."""
+
+    def __init__(self, mass: float, height: float, terrain: Terrain, duration: float,
+                 options: SimOptions, velocity: float, max_liftoffs: int | None, g: float,
+                 upper: UpperBody | None):
+        self.n_bodies = 2 if upper is not None else 1
+        self.upper = upper or UpperBody(1.0, 1.0, 0.0, 1.0)    # unused for a single mass
+        x0 = (np.array([height, height + self.upper.L, velocity, velocity])
+              if upper is not None else np.array([float(height), float(velocity)]))
+        super().__init__(options, duration, x0, 2)
+        self.mass, self.terrain, self.gravity = mass, terrain, g
+        self.max_liftoffs = max_liftoffs
+        self.S = drop_structures(options, upper is not None)
+        residual_depth = functions.load("residual_depth")
+        self.memory = TerrainMemory(terrain, options.contact_radius,
+                                    lambda *a: float(residual_depth(*a)))
+        self.point = self.memory.point_at(0.0)
+        self.contact: ContactPhase | None = None
+        self.liftoffs = 0
+        self.rec = Recorder(len(x0), self.n_bodies, self.S["free"].n_signals, 2)
+
+    def dae(self) -> ev.ScaledDAE:
+        return self.S["free" if self.contact is None else "contact"]
+
+    def guard_rows(self) -> np.ndarray:
+        return GUARD_ROWS
+
+    def params(self, t: float) -> np.ndarray:
+        lam, y_e = 1.0, self.point.y_e
+        if self.contact is not None:
+            lam, y_e = self.contact.lam, self.contact.y_e
+        terrain, up = self.terrain, self.upper
+        return np.array([self.mass, self.gravity, terrain.k_g, terrain.b_g, terrain.n, lam,
+                         y_e, up.mass, up.k, up.b, up.L])
+
+    def active_guards(self) -> np.ndarray:
+        if self.contact is not None:
+            phase_guard = "g_maxc" if self.contact.phase == "compression" else "g_recomp"
+            on = {"g_sep", "g_tens", phase_guard}
+        else:
+            on = {"g_td", "g_apex"}
+        return np.array([name in on for name in GUARDS])
+
+    def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
+        dt = self.opt.dt_contact if self.contact is not None else self.opt.dt_flight
+        return dt * self.dae().n_grid, dt
+
+    def mode_name(self) -> str:
+        return "flight" if self.contact is None else "contact"
+
+    def mode_code(self) -> int:
+        return 0 if self.contact is None else 1
+
+    def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        nb = self.n_bodies
+        return self.x[:nb].copy(), self.x[nb:].copy()
+
+    def in_stance(self) -> bool:
+        return self.contact is not None
+
+    def finished(self) -> bool:
+        return self.max_liftoffs is not None and self.liftoffs >= self.max_liftoffs
+
+    def start(self) -> None:
+        _, z, y = self.outputs_now()
+        self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
+        self.add_event("start")
+
+    def on_guard(self, guard: str, y: np.ndarray) -> None:
+        nb = self.n_bodies
+        if guard == "g_td":
+            self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
+            self.begin_stance()
+            self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
+                           v=float(self.x[nb]))
+        elif guard == "g_apex":
+            self.add_event("apex", height=float(self.x[0]))
+        elif guard == "g_maxc":
+            info = self.contact.max_compression(self.memory, float(-self.x[0]))  # (20), (22)
+            self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
+        elif guard == "g_recomp":
+            info = self.contact.recompression(self.memory)           # Table 1, step 6
+            self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
+        elif guard == "g_sep":
+            inst = self.contact.inst
+            self.contact = None
+            com_up = float(y[OUT["ydot_com"]]) > 0.0
+            self.liftoffs += com_up
+            self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[nb]),
+                           liftoff=com_up)
+            self.add_event("liftoff" if com_up else "rebound")
+        elif guard == "g_tens":
+            raise UnmodelledPhysicsError("tensile release (λ k_g + b_g ẏ_g reached 0 inside "
+                                         "the crater): not modelled")
+
+    def result(self, status: str) -> DropResult:
+        t, X, _, Y, _, _ = self.rec.arrays()
+        nb = self.n_bodies
+        nan = np.full(len(t), np.nan)
+        two = nb == 2
+        return DropResult(t, X[:, 0], X[:, nb], Y[:, OUT["F_g"]],
+                          X[:, 1] if two else nan, X[:, 3] if two else nan,
+                          Y[:, OUT["ydot_com"]], self.events, self.point)

@@ -1,0 +1,323 @@
+"""The hybrid loop, written once for every model (Detailed Model, Simple Model, drops).
+
+A model is a hybrid automaton: in each mode a DAE (an `events.ScaledDAE`) whose outputs
+include guard functions, each written so that its event is a fall through 0. The loop
+
+1. fires a due time event (the end of the run, or one the model schedules);
+2. integrates a chunk on an output grid (`ScaledDAE.chunk`);
+3. finds the first active guard that crosses zero on the grid (`events.first_crossing`);
+4. locates it to `SimOptions.event_tol` (`events.locate_in_chunk`) and hands it to the
+   model (`on_guard`), which resets the state and switches the mode;
+5. goes on along the same chunk after a *passive* event (one that changes neither the
+   structure nor the dynamics: an apex, a crater edge in flight), else starts a new chunk.
+
+It records every grid sample and event point (`Recorder`), keeps the events table with
+the chatter limit, and turns a solver failure or an unmodelled situation into a
+`results.SimulationError` that carries the partial result.
+
+`HybridModel` is the mode protocol: a model subclasses it and implements the methods
+marked "model" below; it has no loop of its own.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from monopod.results import Event, SimulationError
+from monopod.sim import events as ev
+from monopod.sim.options import SimOptions
+
+# a time event this close (s) to the current time fires before any integration
+TIME_EVENT_TOLERANCE_S = 1e-12
+
+
+class ChatteringError(RuntimeError):
+    """More events than SimOptions.max_events_per_stance in one stance (or 100 times as
+    many in the run)."""
+
+
+class UnmodelledPhysicsError(RuntimeError):
+    """The state left what the model describes (e.g. a tensile release of the ground)."""
+
+
+@dataclass
+class Recorder:
+    """Samples, stored as blocks (one per integrator call or event) and joined at the end.
+
+    Parameters
+    ----------
+    n_x, n_z, n_y : int
+        How many differential states, algebraic variables and outputs (the signals, not
+        the guard rates) each sample keeps.
+    """
+
+    n_x: int
+    n_z: int
+    n_y: int
+    n_q: int
+    blocks: list = field(default_factory=list)
+
+    def add(self, t: float, x, z, y, Q, mode: int) -> None:
+        """One sample at time t (s)."""
+        self.blocks.append((np.array([t]), np.asarray(x, float)[None, :self.n_x],
+                            np.asarray(z, float)[None, :self.n_z],
+                            np.asarray(y, float)[None, :self.n_y],
+                            np.asarray(Q, float)[None, :], np.array([mode])))
+
+    def add_grid(self, t, X, Z, Y, Q, mode: int, upto: int) -> None:
+        """The first `upto` samples of a chunk (arrays by column)."""
+        if upto > 0:
+            self.blocks.append((t[:upto], X[:self.n_x, :upto].T, Z[:self.n_z, :upto].T,
+                                Y[:self.n_y, :upto].T, Q[:, :upto].T, np.full(upto, mode)))
+
+    def arrays(self) -> tuple:
+        """(t (N,), x (N, n_x), z (N, n_z), y (N, n_y), Q (N, n_q), mode (N,))."""
+        if not self.blocks:
+            return (np.zeros(0), np.zeros((0, self.n_x)), np.zeros((0, self.n_z)),
+                    np.zeros((0, self.n_y)), np.zeros((0, self.n_q)), np.zeros(0, int))
+        return tuple(np.concatenate([blk[i] for blk in self.blocks]) for i in range(6))
+
+
+@dataclass
+class ScanPoint:
+    """The last point before the part of a chunk still to be scanned for guard crossings:
+    time t (s), states x, z, cumulative books Q (J) and outputs y (with guard rates)."""
+
+    t: float
+    x: np.ndarray
+    z: np.ndarray
+    Q: np.ndarray
+    y: np.ndarray
+
+
+class HybridModel:
+    """The mode protocol, and the state and services the loop shares with a model.
+
+    The loop reads and writes `t` (s), `x` (differential state) and `Q` (cumulative
+    quadratures: the energy books, J); the model changes them only in its resets.
+
+    Parameters
+    ----------
+    options : SimOptions
+        Numerical settings (tolerances, grid spacing, event accuracy, chatter limit).
+    duration : float
+        Simulated time (s).
+    x0 : numpy.ndarray
+        Initial differential state.
+    n_books : int
+        Number of quadratures of the model's DAEs.
+    """
+
+    #: guard names after whose events the dynamics are unchanged: the scan goes on
+    passive_guards: frozenset[str] = frozenset()
+
+    def __init__(self, options: SimOptions, duration: float, x0: np.ndarray, n_books: int):
+        self.opt = options
+        self.duration = duration
+        self.t = 0.0
+        self.x = np.array(x0, float)
+        self.Q = np.zeros(n_books)
+        self.events: list[Event] = []
+        self.stance_events = 0
+        self.rec: Recorder | None = None
+
+    # -- services
+    def add_event(self, kind: str, **info) -> None:
+        """Log an event at the current time and state; enforce the chatter limit."""
+        q, qdot = self.event_state()
+        self.events.append(Event(self.t, kind, q, qdot, info))
+        limit = self.opt.max_events_per_stance
+        if len(self.events) > 100 * limit:
+            raise ChatteringError(f"more than {100 * limit} events in the run (100 × "
+                                  "SimOptions.max_events_per_stance)")
+        if self.in_stance():
+            self.stance_events += 1
+            if self.stance_events > limit:
+                raise ChatteringError(f"chattering contact: more than {limit} events in one "
+                                      "stance (SimOptions.max_events_per_stance)")
+
+    def begin_stance(self) -> None:
+        """Start counting the events of a new stance against the chatter limit."""
+        self.stance_events = 0
+
+    def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Algebraic variables consistent with x in the current structure."""
+        return self.dae().consistent_z(x, p)
+
+    def outputs_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, z, y) at the current time and state."""
+        p = self.params(self.t)
+        z = self.consistent_z(self.x, p)
+        return p, z, self.dae().outputs(self.x, z, p)
+
+    # -- the protocol (model)
+    def dae(self) -> ev.ScaledDAE:
+        """The DAE of the current structure."""
+        raise NotImplementedError
+
+    def guard_rows(self) -> np.ndarray:
+        """Output indices of the guards (the same in every structure of the model)."""
+        raise NotImplementedError
+
+    def params(self, t: float) -> np.ndarray:
+        """The DAE parameter vector at time t (s)."""
+        raise NotImplementedError
+
+    def active_guards(self) -> np.ndarray:
+        """Boolean mask over guard_rows(): the guards the current mode watches."""
+        raise NotImplementedError
+
+    def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
+        """(longest next chunk (s), output-grid spacing (s)); called once per chunk."""
+        raise NotImplementedError
+
+    def time_events(self) -> list[tuple[float, str]]:
+        """Scheduled events after t as (time (s), kind); the loop adds the run's end."""
+        return []
+
+    def on_time_event(self, kind: str) -> None:
+        """Fire the scheduled event `kind` at the current time."""
+
+    def on_guard(self, guard: str, y: np.ndarray) -> None:
+        """Reset and switch after the guard `guard` fell through 0 (outputs y there)."""
+        raise NotImplementedError
+
+    def continues_after(self, changed: np.ndarray) -> bool:
+        """After a passive event that changed the parameters at indices `changed`: whether
+        the same chunk, re-evaluated with the new parameters, stays valid."""
+        return False
+
+    def track(self, X: np.ndarray, Y: np.ndarray) -> None:
+        """Running quantities between events from samples X, Y (by column)."""
+
+    def mode_code(self) -> int:
+        """Code of the current mode (results.MODE_CODE) for the recorder."""
+        raise NotImplementedError
+
+    def mode_name(self) -> str:
+        """Name of the current mode, for error messages."""
+        raise NotImplementedError
+
+    def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qdot) logged with an event."""
+        raise NotImplementedError
+
+    def in_stance(self) -> bool:
+        """Whether an event now counts against the stance's chatter limit."""
+        return False
+
+    def start(self) -> None:
+        """Check the initial state, record it and log the 'start' event."""
+        raise NotImplementedError
+
+    def finished(self) -> bool:
+        """Whether the run stops before `duration` (the loop also stops at the end)."""
+        return False
+
+    def status(self) -> str:
+        """The result's status at a regular end."""
+        return "complete"
+
+    def result(self, status: str):
+        """The result object from what was recorded so far."""
+        raise NotImplementedError
+
+
+def run(model: HybridModel):
+    """Run a hybrid model to its end.
+
+    Parameters
+    ----------
+    model : HybridModel
+        The model, with its initial state and options.
+
+    Returns
+    -------
+    object
+        `model.result(status)`: a SimResult or DropResult.
+
+    Raises
+    ------
+    results.SimulationError
+        The integrator failed, a contact chattered or the state left the model; carries
+        the time, mode, state and the partial result.
+    """
+    try:
+        model.start()
+        while model.t < model.duration - 1e-15 and not model.finished():
+            _advance(model)
+        model.add_event("end")
+        return model.result(model.status())
+    except SimulationError:
+        raise
+    except RuntimeError as exc:   # CasADi's solver errors, chattering, unmodelled physics
+        msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
+        q, qdot = model.event_state()
+        raise SimulationError(msg, model.t, model.mode_name(), q, qdot,
+                              model.result(f"error: {msg}")) from exc
+
+
+def _advance(model: HybridModel) -> None:
+    """One integrator chunk on the output grid, then every event in it in time order.
+    Passive events do not restart the integrator: the scan goes on along the same chunk."""
+    dae = model.dae()
+    p = model.params(model.t)
+    z0 = model.consistent_z(model.x, p)
+    y0 = dae.outputs(model.x, z0, p)
+    t_event, kind = min(model.time_events() + [(model.duration, "end")])
+    if t_event - model.t <= TIME_EVENT_TOLERANCE_S:
+        model.t = t_event
+        if kind != "end":
+            model.on_time_event(kind)
+        return
+    longest, dt = model.chunk_plan(y0)
+    T = min(longest, t_event - model.t)
+    at_event = T == t_event - model.t
+    t0 = model.t
+    t_rel, X, Z, Q_chunk, Y = dae.chunk(model.x, z0, p, T, dt)
+    n_samples = X.shape[1]
+    t_grid, Q_grid = t0 + t_rel, model.Q[:, None] + Q_chunk
+    mode = model.mode_code()
+    rows = model.guard_rows()
+    anchor = ScanPoint(model.t, model.x, z0, model.Q.copy(), y0)
+    start = 0
+    while True:
+        active = model.active_guards()
+        k = ev.first_crossing(Y[rows, start:], anchor.y[rows], active)
+        k = None if k is None else k + start
+        upto = n_samples if k is None else k
+        model.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
+                           Q_grid[:, start:], mode, upto - start)
+        model.track(X[:, start:upto], Y[:, start:upto])
+        if k is None:
+            model.x, model.Q = X[:, -1].copy(), Q_grid[:, -1].copy()
+            model.t = t_event if at_event else t0 + T
+            if at_event and kind != "end":
+                model.on_time_event(kind)
+            return
+        # an event inside (t_{k-1}, t_k]: shoot from the point before it
+        t_a, found = ev.locate_in_chunk(
+            dae, p, t_grid[start:], X[:, start:], Z[:, start:], k - start,
+            (anchor.t, anchor.x, anchor.z, anchor.y), rows, active, model.opt.event_tol)
+        Q_a = anchor.Q if k == start else Q_grid[:, k - 1]
+        model.t = t_a + found.t
+        model.x = found.x.copy()
+        model.Q = Q_a + found.q
+        model.track(found.x[:, None], found.y[:, None])
+        model.rec.add(model.t, model.x, found.z, found.y, model.Q, mode)
+        guard = dae.output_names[found.guard]
+        model.on_guard(guard, found.y)
+        if guard not in model.passive_guards or model.dae() is not dae or model.finished():
+            return
+        p_new = model.params(model.t)
+        changed = np.flatnonzero(p_new != p)
+        if changed.size and not model.continues_after(changed):
+            return
+        y = found.y
+        if changed.size:   # the same dynamics, other guard levels (a crater edge)
+            p = p_new
+            Y = dae.outputs_grid(X, Z, p)
+            y = dae.outputs(model.x, found.z, p)
+        anchor = ScanPoint(model.t, model.x, found.z, model.Q.copy(), y)
+        start = k

@@ -1,0 +1,273 @@
+"""The Simple Model (rigid ground, Section 2) as a hybrid automaton; the loop that drives
+it is monopod.sim.hybrid.
+
+Body state [x, y, ẋ, ẏ] (m, m/s); stance with the foot a revolute joint at x_ft
+(sm_stance, Eqs. (1)-(2)), ballistic flight (sm_flight, (3)-(4)). Modelling choice for the
+massless leg in flight (docs/OPEN_POINTS.md, point 4): the PD (5) acts on zero inertia, so
+the leg angle follows its target instantly: γ = γ_td and l = L in flight; touchdown when
+the foot reaches the ground, y = L cos γ_td; liftoff when the leg is back at its free
+length, l = L. The SM uses τ = the stance program in stance and does no actuator work in
+flight (massless leg).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from monopod import functions
+from monopod.controllers.base import Controller
+from monopod.params import SimpleModelParams
+from monopod.results import BOOKS, MODE_CODE, SimResult
+from monopod.sim import events as ev
+from monopod.sim.books import GaitBook, Mark
+from monopod.sim.hybrid import HybridModel, Recorder
+from monopod.sim.options import SimOptions, SMState, check_program, targets_schedule
+from monopod.terrain import TerrainSchedule
+
+PARAM_NAMES = ("m_b", "L", "k", "b", "g", "tau_c", "x_ft", "gamma_td")
+GUARDS = ("g_td", "g_apex", "g_lo", "g_low")
+# the guards each phase watches: touchdown and apex in flight, liftoff and the lowest body
+# in stance
+ACTIVE = {False: np.array([name in ("g_td", "g_apex") for name in GUARDS]),
+          True: np.array([name in ("g_lo", "g_low") for name in GUARDS])}
+
+
+def sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
+    """Flight (sm_flight, (3)-(4)) and stance (sm_stance, (1)-(2)) as DAEs with the body
+    accelerations algebraic; leg geometry from q = [l, γ, x_ft, 0] and Eqs. (24)-(25)."""
+    key = ("sm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
+    return ev.cached_structures(key, lambda: _build(opt))
+
+
+def _build(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
+    stance_fn, flight_fn = functions.load("sm_stance"), functions.load("sm_flight")
+    energy_fn = functions.load("sm_energy")
+    x, z, p = ca.MX.sym("x", 4), ca.MX.sym("z", 2), ca.MX.sym("p", len(PARAM_NAMES))
+    P = {n: p[k] for k, n in enumerate(PARAM_NAMES)}
+    par = p[:5]
+    bx, by = x[0], x[1]
+    out = {}
+    for kind in ("flight", "stance"):
+        if kind == "stance":
+            tau = P["tau_c"]
+            f = stance_fn(x, P["x_ft"], tau, par)
+            dx, dy = P["x_ft"] - bx, by
+            l = ca.sqrt(dx ** 2 + dy ** 2)
+            gam = ca.atan2(dx, dy)          # x = x_ft − l sin γ, y = l cos γ (24)-(25)
+            KE, PE = energy_fn(x, P["x_ft"], par)
+        else:
+            tau = ca.MX(0)
+            f = flight_fn(x, par)
+            l, gam = P["L"] * ca.MX(1), P["gamma_td"] * ca.MX(1)
+            KE = energy_fn(x, bx, par)[0]
+            PE = P["m_b"] * P["g"] * by     # massless leg at rest length: gravity only
+        ode = ca.vertcat(x[2], x[3], z)
+        alg = z - f[2:4]
+        ld, gd = ca.jtimes(l, x, ode), ca.jtimes(gam, x, ode)
+        quad = ca.vertcat(tau * gd, 0, 0, P["b"] * ld ** 2, 0)
+        guards = {"g_td": by - P["L"] * ca.cos(P["gamma_td"]), "g_apex": x[3],
+                  "g_lo": P["L"] - l, "g_low": -x[3]}
+        outs = {"tau": tau, "F_g": P["m_b"] * (z[1] + P["g"]), "F_t": P["m_b"] * z[0],
+                "l": l, "gamma": gam, "ldot": ld, "gammadot": gd, "KE": KE, "PE": PE,
+                "x_ft": P["x_ft"] * ca.MX(1), **guards}
+        out[kind] = ev.ScaledDAE(f"sm_{kind}", x, z, p, ode, alg, quad, outs, opt.n_grid,
+                                 opt.rtol, opt.atol, rates=guards,
+                                 extra_options={"max_num_steps": opt.max_num_steps},
+                                 solver=opt.solver)
+    return out
+
+
+class SimpleModel(HybridModel):
+    """One Simple Model run: ballistic flight with the massless leg at (L, γ_td), stance on
+    a revolute foot at x_ft (rigid ground, no slip).
+
+    Parameters
+    ----------
+    robot : SimpleModelParams
+        Fig. 2's robot or another.
+    terrain : Terrain, TerrainSchedule or sequence of (float, Terrain)
+        Rigid ground only.
+    controller : Controller
+        Its programs set γ_td and the stance torques.
+    initial : SMState
+        Body state in flight.
+    duration : float
+        Simulated time (s).
+    targets : Targets, callable or sequence of (float, Targets)
+        Set points.
+    options : SimOptions
+        Numerical settings.
+    """
+
+    def __init__(self, robot: SimpleModelParams, terrain, controller: Controller,
+                 initial: SMState, duration: float, targets, options: SimOptions):
+        x0 = np.array(initial.state, float)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"initial state {x0} must be 4 finite numbers [x, y, ẋ, ẏ]")
+        for _, entry in TerrainSchedule.of(terrain).entries:
+            if entry.model != "rigid":
+                raise ValueError("the Simple Model runs on terrain.model = 'rigid' only")
+        if controller.commanded_torque(0.0) is not None:
+            raise ValueError(f"controller = {type(controller).__name__} commands the torque "
+                             "directly, which is for the Detailed Model (the Simple Model's "
+                             "massless leg has no torque input in flight)")
+        super().__init__(options, duration, x0, len(BOOKS))
+        self.robot, self.controller = robot, controller
+        self.targets = targets_schedule(targets)
+        self.S = sm_structures(options)
+        flight = self.S["flight"]
+        self.out = {name: k for k, name in enumerate(flight.output_names)}
+        self.rows = np.array([self.out[name] for name in GUARDS])
+        self.stance = False
+        self.x_ft = 0.0
+        self.program = controller.initial_program(self.targets(0.0))
+        check_program(self.program)
+        self.ctrl_td: float | None = None
+        self.rec = Recorder(4, 2, flight.n_signals, len(BOOKS))
+        self.books: GaitBook | None = None
+        self.started = time.perf_counter()
+        foot_height = robot.L * math.cos(self.program.gamma_td)
+        if self.x[1] < foot_height:
+            raise ValueError(f"initial y = {self.x[1]} m puts the foot below the ground "
+                             f"(valid: y >= L cos(gamma_td) = {foot_height:.4f} m)")
+
+    # -- the protocol
+    def dae(self) -> ev.ScaledDAE:
+        return self.S["stance" if self.stance else "flight"]
+
+    def guard_rows(self) -> np.ndarray:
+        return self.rows
+
+    def params(self, t: float) -> np.ndarray:
+        p = self.program
+        tau = 0.0
+        if self.stance:
+            in_slip = self.ctrl_td is not None and t < self.ctrl_td + p.slip_duration
+            tau = p.slip_torque if in_slip else p.stance_torque
+        return np.array([*self.robot.vector(), tau, self.x_ft, p.gamma_td])
+
+    def active_guards(self) -> np.ndarray:
+        return ACTIVE[self.stance]
+
+    def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
+        dt = self.opt.dt_contact * 10 if self.stance else self.opt.dt_flight
+        return dt * self.dae().n_grid, dt
+
+    def mode_name(self) -> str:
+        return "sm_stance" if self.stance else "flight"
+
+    def mode_code(self) -> int:
+        return MODE_CODE[self.mode_name()]
+
+    def in_stance(self) -> bool:
+        return self.stance
+
+    def finished(self) -> bool:
+        return self.opt.max_gaits is not None and len(self.books.gaits) >= self.opt.max_gaits
+
+    def time_events(self) -> list[tuple[float, str]]:
+        if self.stance and self.ctrl_td is not None and self.program.slip_duration > 0:
+            t_switch = self.ctrl_td + self.program.slip_duration
+            if t_switch > self.t:
+                return [(t_switch, "program_switch")]
+        return []
+
+    def on_time_event(self, kind: str) -> None:
+        if kind == "program_switch":
+            self.add_event("program_switch", torque=self.program.stance_torque)
+
+    def track(self, X: np.ndarray, Y: np.ndarray) -> None:
+        """The lowest body height (m) in stance, Eq. (29)."""
+        if self.stance and X.shape[1]:
+            self.books.y_body_min = min(self.books.y_body_min, float(np.min(X[1])))
+
+    # -- geometry
+    def q_qdot(self, y: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """q = [l, γ, x_ft, y_ft] and q̇ now (flight: leg at (L, γ_td), foot moving with
+        the body), from outputs y (default: evaluated now)."""
+        if y is None:
+            _, _, y = self.outputs_now()
+        x, O = self.x, self.out
+        l, gam = float(y[O["l"]]), float(y[O["gamma"]])
+        if self.stance:
+            return (np.array([l, gam, self.x_ft, 0.0]),
+                    np.array([y[O["ldot"]], y[O["gammadot"]], 0.0, 0.0], float))
+        return (np.array([l, gam, x[0] + l * math.sin(gam), x[1] - l * math.cos(gam)]),
+                np.array([0.0, 0.0, x[2], x[3]]))
+
+    def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.q_qdot()
+
+    def mark(self, y: np.ndarray) -> Mark:
+        q, qdot = self.q_qdot(y)
+        return Mark(self.t, q, qdot, self.Q.copy(),
+                    float(y[self.out["KE"]] + y[self.out["PE"]]))
+
+    def start(self) -> None:
+        _, z, y = self.outputs_now()
+        self.books = GaitBook(self.mark(y))
+        self.add_event("start")
+        self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
+
+    # -- resets
+    def on_guard(self, guard: str, y: np.ndarray) -> None:
+        if guard == "g_td":
+            self.touchdown()
+        elif guard == "g_apex":
+            height, speed = float(self.x[1]), float(self.x[2])
+            self.add_event("apex", height=height, speed=speed)
+            if math.isnan(self.books.gait.t_apex):
+                gait = self.books.gait
+                gait.t_apex, gait.apex_height, gait.apex_speed = self.t, height, speed
+        elif guard == "g_low":
+            self.books.y_body_min = min(self.books.y_body_min, float(self.x[1]))
+            self.add_event("lowest_body", y_body=float(self.x[1]))
+        elif guard == "g_lo":
+            self.liftoff(y)
+
+    def touchdown(self) -> None:
+        self.x_ft = float(self.x[0] + self.robot.L * math.sin(self.program.gamma_td))
+        self.stance = True
+        if self.ctrl_td is None:
+            self.ctrl_td = self.t
+            _, _, y = self.outputs_now()
+            self.books.touchdown = self.mark(y)
+            self.books.y_body_min = float(self.x[1])
+        self.books.begin_stance(self.t, self.Q)
+        self.begin_stance()
+        self.add_event("touchdown", x=self.x_ft)
+
+    def liftoff(self, y: np.ndarray) -> None:
+        now = self.mark(y)
+        self.add_event("foot_off", liftoff=True)
+        self.add_event("liftoff")
+        measurement = self.books.measurement(now, self.x[:2].copy(), self.x[2:].copy(), 0.0)
+        self.stance = False
+        program = self.controller.on_foot_off(measurement, self.targets(self.t))
+        if program is not None:
+            check_program(program)
+            self.program, self.ctrl_td = program, None
+            self.books.last_liftoff = now
+        self.books.finish_gait(now, 0.0)
+
+    def result(self, status: str) -> SimResult:
+        O = self.out
+        t, X, _, Y, Q, mode = self.rec.arrays()
+        n = len(t)
+        stance = mode == MODE_CODE["sm_stance"]
+        l, gam = Y[:, O["l"]], Y[:, O["gamma"]]
+        q = np.column_stack([l, gam, np.where(stance, Y[:, O["x_ft"]], X[:, 0] + l * np.sin(gam)),
+                             np.where(stance, 0.0, X[:, 1] - l * np.cos(gam))])
+        qdot = np.column_stack([np.where(stance, Y[:, O["ldot"]], 0.0),
+                                np.where(stance, Y[:, O["gammadot"]], 0.0),
+                                np.where(stance, 0.0, X[:, 2]), np.where(stance, 0.0, X[:, 3])])
+        gaits = self.books.gaits if self.books is not None else []
+        return SimResult(
+            model="SM", t=t, q=q, qdot=qdot, qddot=np.zeros((n, 4)),
+            body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
+            F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Q,
+            mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.events,
+            gaits=gaits, status=status, stats={"wall_time_s": time.perf_counter() - self.started})
