@@ -94,6 +94,12 @@ class DetailedModel(HybridModel):
     """
 
     passive_guards = PASSIVE_GUARDS
+    # the slip→stick guard is armed only once |ẋ_ft| exceeded v_stick (see Contact)
+    crossing_only_guards = PASSIVE_GUARDS | {"g_stick"}
+    # the foot leaving the ground settles a tie with anything else at that instant (at zero
+    # force the friction cone's guards μ_s F_g ∓ F_t reach zero too)
+    guard_priority = ("g_sep", "g_fend", "g_tens", "g_td", "g_maxc", "g_recomp", "g_stick",
+                      "g_rev", "g_cone_p", "g_cone_m", "g_fall")
 
     def __init__(self, robot: DetailedModelParams, terrain, controller: Controller,
                  initial: DMState, duration: float, targets, options: SimOptions):

@@ -122,6 +122,9 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
 class Drop(HybridModel):
     """One drop (see `simulate_drop` for the parameters)."""
 
+    crossing_only_guards = frozenset({"g_apex"})
+    guard_priority = ("g_sep", "g_tens", "g_td", "g_maxc", "g_recomp")
+
     def __init__(self, mass: float, height: float, terrain: Terrain, duration: float,
                  options: SimOptions, velocity: float, max_liftoffs: int | None, g: float,
                  upper: UpperBody | None):

@@ -111,6 +111,15 @@ class HybridModel:
 
     #: guard names after whose events the dynamics are unchanged: the scan goes on
     passive_guards: frozenset[str] = frozenset()
+    #: guards whose event is a crossing, never a state (extrema, and thresholds armed only
+    #: once crossed upwards): not fired for being below zero at a reset state
+    crossing_only_guards: frozenset[str] = frozenset()
+    #: guard names in the order that settles simultaneous events (the physics first, e.g.
+    #: the foot leaving the ground before a friction-cone exit at zero force); guards not
+    #: listed come after, in their output order
+    guard_priority: tuple[str, ...] = ()
+    #: resets in a row at one instant beyond which the contact is taken to chatter
+    MAX_RESETS_AT_ONE_INSTANT = 20
 
     def __init__(self, options: SimOptions, duration: float, x0: np.ndarray, n_books: int):
         self.opt = options
@@ -306,9 +315,10 @@ def _advance(model: HybridModel) -> None:
         model.Q = Q_a + found.q
         model.track(found.x[:, None], found.y[:, None])
         model.rec.add(model.t, model.x, found.z, found.y, model.Q, mode)
-        guard = dae.output_names[found.guard]
+        guard = _most_urgent(model, dae, found.y, active, dae.output_names[found.guard])
         model.on_guard(guard, found.y)
         if guard not in model.passive_guards or model.dae() is not dae or model.finished():
+            _fire_due_guards(model)
             return
         p_new = model.params(model.t)
         changed = np.flatnonzero(p_new != p)
@@ -321,3 +331,49 @@ def _advance(model: HybridModel) -> None:
             y = dae.outputs(model.x, found.z, p)
         anchor = ScanPoint(model.t, model.x, found.z, model.Q.copy(), y)
         start = k
+
+
+def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,
+         active: np.ndarray) -> list[str]:
+    """Active guards at or past zero in outputs y: below zero, or at zero and falling (a
+    guard at zero moving up is leaving its event, not reaching it)."""
+    names = dae.output_names
+    due = []
+    for row in model.guard_rows()[active]:
+        value = y[row]
+        rate_row = dae.rates.get(int(row))
+        if value < 0.0 or (value == 0.0 and (rate_row is None or y[rate_row] < 0.0)):
+            due.append(names[row])
+    return due
+
+
+def _rank(model: HybridModel, names: list[str]) -> str:
+    order = {name: k for k, name in enumerate(model.guard_priority)}
+    return min(names, key=lambda name: order.get(name, len(order)))
+
+
+def _most_urgent(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray, active: np.ndarray,
+                 located: str) -> str:
+    """The located guard, or a guard of higher priority that fell through zero at the
+    same instant (within the event tolerance: it is at or past zero there too)."""
+    due = [name for name in _due(model, dae, y, active)
+           if name not in model.crossing_only_guards]
+    return _rank(model, due + [located])
+
+
+def _fire_due_guards(model: HybridModel) -> None:
+    """After a reset, re-evaluate every guard of the new mode at the reset state, and fire
+    at once, most urgent first, those already at or past zero (which no later sign change
+    would reveal)."""
+    for _ in range(model.MAX_RESETS_AT_ONE_INSTANT):
+        if model.finished():
+            return
+        dae = model.dae()
+        _, _, y = model.outputs_now()
+        due = [name for name in _due(model, dae, y, model.active_guards())
+               if name not in model.crossing_only_guards]
+        if not due:
+            return
+        model.on_guard(_rank(model, due), y)
+    raise ChatteringError(f"more than {model.MAX_RESETS_AT_ONE_INSTANT} resets at "
+                          f"t = {model.t} s without time advancing")

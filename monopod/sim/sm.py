@@ -102,6 +102,9 @@ class SimpleModel(HybridModel):
         Numerical settings.
     """
 
+    crossing_only_guards = frozenset({"g_apex", "g_low"})
+    guard_priority = ("g_lo", "g_td")
+
     def __init__(self, robot: SimpleModelParams, terrain, controller: Controller,
                  initial: SMState, duration: float, targets, options: SimOptions):
         x0 = np.array(initial.state, float)
