@@ -7,37 +7,22 @@
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
 
-Heavy modules (the simulator, matplotlib, the optimal-control engine) are imported inside
-the handlers, so `--help` is instant.
+The controller choices and their descriptions come from the registry
+`monopod.controllers.CONTROLLERS`. matplotlib is imported only by the handlers that draw,
+so `--help` does not pay for it.
 """
 from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 from pathlib import Path
 
-CONTROLLERS = {
-    "pd": "fixed flight PD (5) to a constant touchdown angle --gamma-td and a constant "
-          "stance torque --stance-torque; no feedback from gait to gait, so its speed drifts",
-    "raibert": "Raibert (6)-(9): foot placement for speed (k_x = {kx} s) and a constant "
-               "stance torque (default {tau_dm} Nm on the DM, {tau_sm} Nm on the SM; "
-               "--stance-torque sets it); no apex-height feedback",
-    "mp": "MultiPart (10)-(15): touchdown angle for the apex height and constant stance "
-          "torque for the speed from the nominal rigid-ground model",
-    "xmp2": "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle "
-            "(42), energy-based stance torque (43)-(50) with the energies (45), (46), slip "
-            "compensation, rebound rejection (51)",
-    "xmp2_full": "x-MP-II with the full energies (43), (44) that count the leg mass",
-}
-"""--controller choices and their one-line descriptions (the --help text; {…} filled in by
-_raibert_numbers)."""
+from monopod import params, studies
+from monopod.controllers import CONTROLLERS
+from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
+from monopod.reproduce import runner
 
-
-def _raibert_numbers() -> dict[str, float]:
-    """Raibert's gain and default stance torques, for the help texts."""
-    from monopod.controllers import raibert
-    return {"kx": raibert.RAIBERT_KX, "tau_dm": raibert.RAIBERT_STANCE_TORQUE_DM,
-            "tau_sm": raibert.RAIBERT_STANCE_TORQUE_SM}
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
@@ -45,8 +30,6 @@ CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a":
 
 def custom_terrain_help() -> str:
     """The custom-terrain keys with units and defaults (from params.MODERATE)."""
-    from monopod import params
-
     m = params.MODERATE
     return ("A custom terrain is comma-separated key=value pairs, e.g. "
             "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'. Keys: "
@@ -67,8 +50,6 @@ def parse_terrain(text: str):
 
     Custom keys, units and defaults: see custom_terrain_help().
     """
-    from monopod import params
-
     if text in params.TABLE3_TERRAINS:
         return params.TABLE3_TERRAINS[text]
     if text == "rigid":
@@ -118,17 +99,12 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescrip
 
 
 def _wrap(text: str, width: int = 88) -> str:
-    import textwrap
     return "\n".join(textwrap.wrap(text, width))
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from monopod.reproduce.runner import FIGURES  # a plain dict of module names: light
-
-    from monopod.studies import GAIT_ROW_FIELDS
-
-    numbers = _raibert_numbers()
-
+    """The parser of every command (the help texts are the user's documentation)."""
+    FIGURES, GAIT_ROW_FIELDS = runner.FIGURES, studies.GAIT_ROW_FIELDS
     parser = argparse.ArgumentParser(
         prog="monopod",
         description="Monopod hopping on compliant terrains (Vasilopoulos et al., RAS 2018): "
@@ -145,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_HelpFormatter,
         epilog="controllers:\n" + "\n".join(
             f"  {name:<10} " + _wrap(text, 76).replace("\n", "\n" + " " * 13)
-            for name, text in ((n, t.format(**numbers)) for n, t in CONTROLLERS.items()))
+            for name, text in ((n, entry.description) for n, entry in CONTROLLERS.items()))
         + "\n\nterrains:\n  soft, moderate, stiff: Table 3 (Hunt-Crossley/viscoplastic "
           "ground, no permanent\n  deformation); rigid: the Simple Model's revolute foot.\n"
         + _wrap(custom_terrain_help())
@@ -175,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "the body forward: positive work as γ decreases in stance); default: "
                           "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
                           "{tau_dm} Nm on the Detailed Model, {tau_sm} Nm on the Simple Model "
-                          "(controllers/raibert.py)".format(**numbers))
+                          "(controllers/raibert.py)".format(tau_dm=RAIBERT_STANCE_TORQUE_DM,
+                                                            tau_sm=RAIBERT_STANCE_TORQUE_SM))
     sim.add_argument("--out", type=Path, default=None,
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
     sim.add_argument("--plot", type=Path, default=None,
@@ -218,23 +195,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def controller_options(args: argparse.Namespace) -> dict[str, float]:
-    """--gamma-td (pd) and --stance-torque (pd, raibert) as controller options."""
+    """--gamma-td and --stance-torque as controller options, for the controllers whose
+    registry entry accepts them (pd: both; raibert: --stance-torque)."""
     options = {}
-    if args.gamma_td is not None:
-        if args.controller != "pd":
-            raise ValueError(f"--gamma-td is for --controller pd, not {args.controller}")
-        options["gamma_td"] = args.gamma_td
-    if args.stance_torque is not None:
-        if args.controller not in ("pd", "raibert"):
-            raise ValueError(f"--stance-torque is for --controller pd or raibert, not "
-                             f"{args.controller}")
-        options["stance_torque"] = args.stance_torque
+    for option, value in (("gamma_td", args.gamma_td), ("stance_torque", args.stance_torque)):
+        if value is None:
+            continue
+        if option not in CONTROLLERS[args.controller].options:
+            takers = " or ".join(n for n, e in CONTROLLERS.items() if option in e.options)
+            raise ValueError(f"--{option.replace('_', '-')} is for --controller {takers}, "
+                             f"not {args.controller}")
+        options[option] = value
     return options
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from monopod import studies
-
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration, **controller_options(args))
@@ -244,19 +219,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         studies.save_gaits_json(run, args.json)
     if args.plot:
-        from monopod import plotting
+        from monopod import plotting  # matplotlib: only when a figure is asked for
         plotting.plot_run(run, args.plot)
     return 0 if not run.fell else 1
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from monopod.reproduce import runner
     runner.run(args.figs, args.out or runner.REPRODUCTION_DIR)
     return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from monopod import studies
     studies.demo(args.plot)
     return 0
 

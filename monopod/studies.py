@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, Targets
 from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
 from monopod.reproduce.common import first_settled, plural
@@ -26,68 +27,6 @@ FALL_HEIGHT_FRACTION = 0.5
 """Fell: the body below 0.5 L (issue 4) ..."""
 FALL_ANGLE_RAD = math.radians(60.0)
 """... or the leg beyond |γ| = 60° (issue 4)."""
-
-
-CONTROLLER_NAMES = ("pd", "raibert", "mp", "xmp2", "xmp2_full")
-"""pd: fixed flight PD (5) + constant stance torque; raibert: (6)-(9); mp: (10)-(15);
-xmp2: x-MP-II per Table 2 (energies (45), (46)); xmp2_full: the same with (43), (44)."""
-
-CONTROLLER_OPTIONS = {"raibert": ("k_x", "stance_torque"), "pd": ("gamma_td", "stance_torque")}
-"""Constructor options each controller accepts (the others take none)."""
-
-
-def pd_steady_gait(robot, targets: Targets) -> dict[str, float]:
-    """The fixed PD controller's defaults at the set points `targets` (rad, Nm).
-
-    gamma_td: the neutral point of Eq. (6) for ẋ_des with the nominal stance time
-    0.5 T_n = π √(m/k), γ_td = asin(ẋ_des · 0.5 T_n / (2 L)) (Eq. (9)): the foot lands where a
-    steady gait at ẋ_des would put it, so the speed neither grows nor shrinks to first order;
-    stance_torque: the robot's energy-neutral constant stance torque at (0.33 m, 0.8 m/s)
-    (controllers/raibert.default_stance_torque: −1.65 Nm on the DM, −0.39 Nm on the SM).
-    Neither adapts: the pd controller has no feedback from gait to gait.
-    """
-    from monopod.controllers.gait import RobotConstants
-    from monopod.controllers.raibert import default_stance_torque
-
-    r = RobotConstants.of(robot)
-    dx_neutral = targets.xdot_des * 0.5 * r.natural_period / 2.0   # Eq. (6)
-    if not abs(dx_neutral) < r.L:
-        raise ValueError(f"xdot_des = {targets.xdot_des} m/s: the neutral point "
-                         f"{dx_neutral:.3f} m is beyond the leg's reach L = {r.L} m")
-    return {"gamma_td": math.asin(dx_neutral / r.L),                # Eq. (9)
-            "stance_torque": default_stance_torque(robot)}
-
-
-def make_controller(name: str, robot, set_points: Targets | None = None,
-                    **options) -> Controller:
-    """One of CONTROLLER_NAMES for the given robot parameters. options go to the
-    controller's constructor (CONTROLLER_OPTIONS: raibert's k_x (s) and stance_torque (Nm);
-    pd's gamma_td (rad) and stance_torque (Nm)). The pd controller's unset options default to
-    pd_steady_gait(robot, set_points), so it needs set_points unless both are given."""
-    if name not in CONTROLLER_NAMES:
-        raise ValueError(f"controller = {name!r} must be one of {', '.join(CONTROLLER_NAMES)}")
-    allowed = CONTROLLER_OPTIONS.get(name, ())
-    unknown = sorted(set(options) - set(allowed))
-    if unknown:
-        raise ValueError(f"controller options {unknown} are not accepted by {name}; "
-                         + (f"it takes {', '.join(allowed)}" if allowed else "it takes none"))
-    if name == "raibert":
-        from monopod.controllers.raibert import RaibertController
-        return RaibertController(robot, **options)
-    if name == "mp":
-        from monopod.controllers.mp import MPController
-        return MPController(robot)
-    if name in ("xmp2", "xmp2_full"):
-        from monopod.controllers.xmp2 import XMP2Controller
-        return XMP2Controller(robot, energy_model="full" if name == "xmp2_full" else "approximate")
-    from monopod.controllers.pd import FixedPDController
-    missing = [k for k in allowed if options.get(k) is None]
-    if missing:
-        if set_points is None:
-            raise ValueError(f"pd controller: set_points are needed for the defaults of {missing}")
-        defaults = pd_steady_gait(robot, set_points)
-        options = {**options, **{k: defaults[k] for k in missing}}
-    return FixedPDController(gamma_td=options["gamma_td"], stance_torque=options["stance_torque"])
 
 
 def targets_schedule(study: Study):
@@ -166,7 +105,7 @@ def run_study(controller_name: str, study: Study, options=None,
     """Simulate `study` under the named controller. A simulator failure is kept as the
     partial result with its message; a failure after a fall counts as the fall.
     options: simulate.SimOptions (default settings when None); controller_options: see
-    make_controller."""
+    monopod.controllers.make_controller."""
     from monopod import sim
     from monopod.results import SimulationError
     from monopod.terrain import TerrainSchedule
@@ -195,7 +134,7 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
                 h0: float | None = None, xdot0: float | None = None,
                 duration: float = 5.0, **controller_options) -> ClosedLoopRun:
     """One terrain, fixed set points; starts at apex h0 (default h_des), speed xdot0
-    (default xdot_des). controller_options: see make_controller."""
+    (default xdot_des). controller_options: see monopod.controllers.make_controller."""
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
     return run_study(controller_name, study, **controller_options)

@@ -1,0 +1,152 @@
+"""The paper's controllers and the one registry that names them.
+
+`CONTROLLERS` maps each controller name (the CLI's ``--controller`` choices, the names the
+studies and reproductions use) to a `RegisteredController`: the class, a one-line
+description, the constructor options a user may set, and how to build it for a robot and
+its first set points. `make_controller(name, robot, set_points, **options)` builds one.
+
+A new controller is one entry::
+
+    "xmp2_robust": RegisteredController(XMP2RobustController, "x-MP-II with ..."),
+
+(with its import above). This package never imports the simulator: the simulator imports
+the controllers.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from monopod.controllers.base import Controller, Targets
+from monopod.controllers.mp import MPController
+from monopod.controllers.pd import FixedPDController, steady_gait_defaults
+from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
+                                         RAIBERT_STANCE_TORQUE_SM, RaibertController)
+from monopod.controllers.xmp2 import XMP2Controller
+from monopod.params import DetailedModelParams, SimpleModelParams
+
+Robot = DetailedModelParams | SimpleModelParams
+
+
+@dataclass(frozen=True)
+class RegisteredController:
+    """One entry of the registry.
+
+    Parameters
+    ----------
+    cls : type
+        The `Controller` subclass.
+    description : str
+        One line for the CLI's help (cites the paper's equations).
+    options : tuple of str
+        Constructor keywords a user may set (``monopod simulate --gamma-td`` etc.);
+        `make_controller` refuses any other keyword with a ValueError.
+    fixed : mapping
+        Constructor keywords this entry always passes (e.g. ``energy_model="full"``).
+    factory : callable, optional
+        ``factory(robot, set_points, **options) -> Controller`` for a controller that is not
+        built as ``cls(robot, **fixed, **options)``.
+    """
+
+    cls: type[Controller]
+    description: str
+    options: tuple[str, ...] = ()
+    fixed: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
+    factory: Callable[..., Controller] | None = None
+
+    def build(self, robot: Robot, set_points: Targets | None = None,
+              **options) -> Controller:
+        """The controller for `robot`.
+
+        Parameters
+        ----------
+        robot : DetailedModelParams or SimpleModelParams
+            The nominal robot the controller is designed for.
+        set_points : Targets, optional
+            The first set points (h_des in m, xdot_des in m/s); used only by entries whose
+            defaults depend on them (pd).
+        **options
+            Constructor options, a subset of `options` (`make_controller` checks that).
+
+        Returns
+        -------
+        Controller
+        """
+        if self.factory is not None:
+            return self.factory(robot, set_points, **options)
+        return self.cls(robot, **self.fixed, **options)
+
+
+def _build_pd(robot: Robot, set_points: Targets | None, **options) -> FixedPDController:
+    """The fixed PD controller; unset gamma_td, stance_torque default to
+    steady_gait_defaults(robot, set_points)."""
+    missing = [k for k in ("gamma_td", "stance_torque") if options.get(k) is None]
+    if missing:
+        if set_points is None:
+            raise ValueError(f"pd controller: set_points are needed for the defaults of {missing}")
+        defaults = steady_gait_defaults(robot, set_points)
+        options = {**options, **{k: defaults[k] for k in missing}}
+    return FixedPDController(gamma_td=options["gamma_td"], stance_torque=options["stance_torque"])
+
+
+CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
+    "pd": RegisteredController(
+        FixedPDController,
+        "fixed flight PD (5) to a constant touchdown angle --gamma-td and a constant stance "
+        "torque --stance-torque; no feedback from gait to gait, so its speed drifts",
+        options=("gamma_td", "stance_torque"), factory=_build_pd),
+    "raibert": RegisteredController(
+        RaibertController,
+        f"Raibert (6)-(9): foot placement for speed (k_x = {RAIBERT_KX} s) and a constant "
+        f"stance torque (default {RAIBERT_STANCE_TORQUE_DM} Nm on the DM, "
+        f"{RAIBERT_STANCE_TORQUE_SM} Nm on the SM; --stance-torque sets it); no apex-height "
+        "feedback",
+        options=("k_x", "stance_torque")),
+    "mp": RegisteredController(
+        MPController,
+        "MultiPart (10)-(15): touchdown angle for the apex height and constant stance torque "
+        "for the speed from the nominal rigid-ground model"),
+    "xmp2": RegisteredController(
+        XMP2Controller,
+        "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle (42), "
+        "energy-based stance torque (43)-(50) with the energies (45), (46), slip "
+        "compensation, rebound rejection (51)",
+        fixed=MappingProxyType({"energy_model": "approximate"})),
+    "xmp2_full": RegisteredController(
+        XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass",
+        fixed=MappingProxyType({"energy_model": "full"})),
+})
+"""Every controller by name, in the order the CLI lists them."""
+
+
+def make_controller(name: str, robot: Robot, set_points: Targets | None = None,
+                    **options) -> Controller:
+    """The registered controller `name` for `robot`.
+
+    Parameters
+    ----------
+    name : str
+        A key of CONTROLLERS.
+    robot : DetailedModelParams or SimpleModelParams
+        The nominal robot.
+    set_points : Targets, optional
+        The first set points (m, m/s); the pd controller's unset options default to the
+        steady gait at them (`monopod.controllers.pd.steady_gait_defaults`).
+    **options
+        Constructor options the entry accepts: raibert's k_x (s) and stance_torque (Nm),
+        pd's gamma_td (rad) and stance_torque (Nm).
+
+    Returns
+    -------
+    Controller
+    """
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller = {name!r} must be one of {', '.join(CONTROLLERS)}")
+    entry = CONTROLLERS[name]
+    unknown = sorted(set(options) - set(entry.options))
+    if unknown:
+        raise ValueError(f"controller options {unknown} are not accepted by {name}; "
+                         + (f"it takes {', '.join(entry.options)}" if entry.options
+                            else "it takes none"))
+    return entry.build(robot, set_points, **options)

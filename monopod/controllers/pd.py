@@ -13,6 +13,41 @@ import numpy as np
 
 from monopod.controllers.base import (KD_FLIGHT, KP_FLIGHT, Controller, StanceMeasurement,
                                       Targets, TorqueProgram)
+from monopod.controllers.gait import RobotConstants
+from monopod.controllers.raibert import default_stance_torque
+from monopod.params import DetailedModelParams, SimpleModelParams
+
+
+def steady_gait_defaults(robot: DetailedModelParams | SimpleModelParams,
+                         targets: Targets) -> dict[str, float]:
+    """The fixed PD controller's defaults at the set points `targets`.
+
+    gamma_td is the neutral point of Eq. (6) for ẋ_des with the nominal stance time
+    0.5 T_n = π √(m/k), γ_td = asin(ẋ_des · 0.5 T_n / (2 L)) (Eq. (9)): the foot lands where
+    a steady gait at ẋ_des would put it, so the speed neither grows nor shrinks to first
+    order. stance_torque is the robot's energy-neutral constant stance torque at
+    (0.33 m, 0.8 m/s) (`raibert.default_stance_torque`: −1.65 Nm on the DM, −0.39 Nm on the
+    SM). Neither adapts: the pd controller has no feedback from gait to gait.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams or SimpleModelParams
+        The nominal robot.
+    targets : Targets
+        The set points (h_des in m, xdot_des in m/s).
+
+    Returns
+    -------
+    dict
+        ``gamma_td`` (rad) and ``stance_torque`` (Nm).
+    """
+    r = RobotConstants.of(robot)
+    dx_neutral = targets.xdot_des * 0.5 * r.natural_period / 2.0   # Eq. (6)
+    if not abs(dx_neutral) < r.L:
+        raise ValueError(f"xdot_des = {targets.xdot_des} m/s: the neutral point "
+                         f"{dx_neutral:.3f} m is beyond the leg's reach L = {r.L} m")
+    return {"gamma_td": math.asin(dx_neutral / r.L),                # Eq. (9)
+            "stance_torque": default_stance_torque(robot)}
 
 
 class FixedPDController(Controller):

@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from monopod import cli, params
+from monopod.controllers import CONTROLLERS
 
 
 @pytest.mark.parametrize("command", [[], ["simulate"], ["reproduce"], ["demo"], ["optimize"]])
@@ -63,7 +64,7 @@ def _simulate(tmp_path, *options):
     return code, (json.loads(js.read_text()) if js.exists() else None)
 
 
-@pytest.mark.parametrize("controller", cli.CONTROLLERS)
+@pytest.mark.parametrize("controller", CONTROLLERS)
 def test_every_controller_hops_a_short_run_on_moderate_ground(controller, tmp_path, capsys):
     """0.75 s from the set points (0.33 m, 0.8 m/s): at least two gaits with an apex, none
     below the leg length, every apex within 3 cm and 0.2 m/s of the set points."""
@@ -106,10 +107,10 @@ def test_pd_defaults_are_the_neutral_point_and_the_energy_neutral_torque():
     """γ_td = asin(ẋ_des · 0.5 T_n / (2 L)), T_n = 2π √(M/k) of Table 4 (Eqs. (6), (9)); τ_s the
     DM's energy-neutral Raibert torque."""
     import math
-    from monopod import studies
     from monopod.controllers.base import Targets
+    from monopod.controllers.pd import steady_gait_defaults
     from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM
-    d = studies.pd_steady_gait(params.TABLE4_ROBOT, Targets(0.33, 0.8))
+    d = steady_gait_defaults(params.TABLE4_ROBOT, Targets(0.33, 0.8))
     half_period = math.pi * math.sqrt(4.0 / 12000.0)
     assert d["gamma_td"] == pytest.approx(math.asin(0.8 * half_period / (2 * 0.3)), rel=1e-12)
     assert d["stance_torque"] == RAIBERT_STANCE_TORQUE_DM
@@ -132,7 +133,7 @@ def test_help_lists_custom_terrain_keys_figures_and_controllers(capsys):
         cli.main(["simulate", "--help"])
     text = capsys.readouterr().out
     for word in ("N/m^n", "mu_s", "mu_c", "c_a", "s/m", "a(i) = max_lambda − 1", "β(i) = 1",
-                 "--gamma-td", "--stance-torque", *cli.CONTROLLERS):
+                 "--gamma-td", "--stance-torque", *CONTROLLERS):
         assert word in text
     with pytest.raises(SystemExit):
         cli.main(["reproduce", "--help"])
