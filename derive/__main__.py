@@ -5,6 +5,7 @@ few hash-ordered operations, and hence generated/, are the same on every run.
 """
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -17,8 +18,7 @@ def _ensure_fixed_hash_seed() -> None:
 
 
 def main(argv: list[str]) -> int:
-    import argparse
-
+    """Parse `argv` and run the command; returns the exit code (derive.verify's policy)."""
     parser = argparse.ArgumentParser(
         prog="python -m derive",
         description="Derive the monopod models with SymPy and write generated/ (only if every "
@@ -27,6 +27,8 @@ def main(argv: list[str]) -> int:
                         help="verify: exit 0 ok, 1 an item differs from the paper, 2 generated/ stale, 3 both")
     args = parser.parse_args(argv)
 
+    # Imported here, not at the top: SymPy (≈1 s) is loaded only after the process has
+    # re-executed itself with PYTHONHASHSEED=0 (and not at all for --help).
     from derive import emit, verify
 
     if args.command == "verify":

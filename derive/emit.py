@@ -14,10 +14,12 @@ derivatives of those, which forward sensitivities (e.g. d x(T)/d T) need.
 from __future__ import annotations
 
 import hashlib
-import operator
+import importlib
 import json
+import operator
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +28,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from derive.document import derivation_markdown
 from derive.section import FunctionSpec, Section
 
 DERIVE_DIR = Path(__file__).resolve().parent
@@ -224,14 +227,13 @@ def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed
 
 # --------------------------------------------------------------------------- files
 
-ALWAYS_HASHED = ("__init__.py", "__main__.py", "emit.py", "verify.py", "section.py")
+ALWAYS_HASHED = ("__init__.py", "__main__.py", "document.py", "emit.py", "verify.py",
+                 "section.py")
 
 
 def source_files() -> list[str]:
     """derive/ files (relative paths, sorted) that produced the derivation: the pipeline
     itself plus every derive module imported so far (call after derive_sections())."""
-    import sys
-
     files = set(ALWAYS_HASHED)
     for module in list(sys.modules.values()):
         path = getattr(module, "__file__", None)
@@ -261,8 +263,6 @@ SECTION_MODULES = ("detailed_model", "simple_model", "terrain", "xmp2", "mp")
 
 def derive_sections() -> list[Section]:
     """Run every derivation module's derive(), in a fixed order."""
-    import importlib
-
     return [importlib.import_module(f"derive.{name}").derive() for name in SECTION_MODULES]
 
 
@@ -359,8 +359,6 @@ def c_source(built: list[Built], folder: Path) -> Path:
 
 def write(sections: list[Section], target: Path = GENERATED) -> dict:
     """Write generated/ for `sections` via a temporary folder; return the manifest."""
-    from derive.verify import derivation_markdown  # verify imports emit
-
     built = build(sections)
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)

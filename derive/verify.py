@@ -1,4 +1,4 @@
-"""The verification table, DERIVATION.md, and `python -m derive verify`.
+"""The verification table, the staleness check of generated/, and `python -m derive verify`.
 
 Exit-code policy of `python -m derive verify` (bit flags, so both can be reported):
   0  every legible printed item matches its derivation and generated/ is current;
@@ -26,32 +26,9 @@ from derive.section import DERIVED, DIFFERS, MATCH, Section
 EXIT_DIFFERS, EXIT_STALE = 1, 2
 
 
-def _latex(expr) -> str:
-    return sp.latex(expr, symbol_names=_symbol_names(expr))
-
-
-def _symbol_names(expr) -> dict:
-    """Render x_dot as \\dot{x}, lambda_c as \\lambda_{c}, … in LaTeX."""
-    names = {}
-    free = expr.free_symbols if hasattr(expr, "free_symbols") else set()
-    for s in free:
-        name = s.name
-        for suffix, accent in (("_ddot", r"\ddot"), ("_dot", r"\dot")):
-            if name.endswith(suffix):
-                base = sp.latex(sp.Symbol(name[: -len(suffix)]))
-                names[s] = f"{accent}{{{base}}}"
-                break
-    return names
-
-
 def _plain(expr, width: int = 60) -> str:
     text = "—" if expr is None else sp.sstr(expr)
     return text if len(text) <= width else text[: width - 1] + "…"
-
-
-def _cell(expr) -> str:
-    """Inline LaTeX for a Markdown table cell (a bare | would end the cell)."""
-    return "$" + _latex(expr).replace("|", r"\vert ") + "$"
 
 
 def table_rows(sections: list[Section]) -> list[tuple[str, str, str, str, str]]:
@@ -74,40 +51,6 @@ def format_table(sections: list[Section]) -> str:
         if r[3] == DIFFERS:
             out.append(f"differs: {r[0]}: {r[4]}")
     return "\n".join(out)
-
-
-def derivation_markdown(sections: list[Section]) -> str:
-    """generated/DERIVATION.md: formulas in LaTeX, notes, verification table, functions."""
-    statuses = [c.status for s in sections for c in s.checks]
-    out = ["# Derivation", "",
-           f"Written by `make derive` from derive/ (SymPy {sp.__version__}); do not edit. Every "
-           "formula below is derived; the paper's printed versions are used only in the "
-           "verification tables.", "",
-           f"Verification: {statuses.count(MATCH)} items match the paper, "
-           f"{statuses.count(DIFFERS)} differ, {statuses.count(DERIVED)} are derived where the "
-           "paper's copy is not legible.", ""]
-    for s in sections:
-        out += [f"## {s.title}", ""]
-        for label, expr in s.formulas:
-            out += [f"**{label}**", "", "$$", _latex(expr), "$$", ""]
-        for note in s.notes:
-            out += [f"- {note}"]
-        if s.notes:
-            out.append("")
-        if s.checks:
-            out += ["| item | printed | derived | status | note |", "|---|---|---|---|---|"]
-            for c in s.checks:
-                printed = "—" if c.printed is None else _cell(c.printed)
-                out.append(f"| {c.item} | {printed} | {_cell(c.derived)} | {c.status} | {c.note} |")
-            out.append("")
-        if s.functions:
-            out += ["Generated functions:", ""]
-            for f in s.functions:
-                ins = ", ".join(n for n, _ in f.inputs)
-                outs = ", ".join(n for n, _ in f.outputs)
-                out.append(f"- `{f.name}({ins}) → ({outs})`: {f.doc}")
-            out.append("")
-    return "\n".join(out) + "\n"
 
 
 def staleness(sections: list[Section], generated: Path = emit.GENERATED) -> list[str]:
@@ -160,8 +103,25 @@ def exit_code(sections: list[Section], generated: Path = emit.GENERATED, out=pri
     return code
 
 
-def main(generated: Path = emit.GENERATED) -> int:
-    """Re-derive in memory, check every function converts, print the table, return the code."""
-    sections = emit.derive_sections()
+def main(generated: Path = emit.GENERATED, sections: list[Section] | None = None,
+         out=print) -> int:
+    """Check every function converts, print the table, return the exit code.
+
+    Parameters
+    ----------
+    generated : Path
+        The generated/ folder whose staleness is checked.
+    sections : list of Section, optional
+        The derivation to check; None re-derives it in memory (`emit.derive_sections`).
+    out : callable
+        Receives each line of the table and the verdict (default print).
+
+    Returns
+    -------
+    int
+        The exit code of the module docstring.
+    """
+    if sections is None:
+        sections = emit.derive_sections()
     emit.build(sections)  # every function converts and reproduces its SymPy expression
-    return exit_code(sections, generated)
+    return exit_code(sections, generated, out)

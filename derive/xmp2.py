@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from derive import paper_appendix_b
+from derive.lagrangian import Coordinates, kinetic_energy_point
 from derive.section import DERIVED, Check, FunctionSpec, Section, compare
 
 _pos = dict(positive=True)
@@ -366,7 +367,6 @@ def dm_mechanical_energy(q: sp.Matrix, qdot: sp.Matrix, M, m_l, I_l, L, k, g) ->
     kinematics: body (point mass M) at the hip, Eqs. (24)–(25); leg rod of mass m_l, inertia
     I_l, CoM half-way between foot and hip; leg spring k on L − l; gravity zero at y = 0 (as
     the generated dm_energy)."""
-    from derive.lagrangian import Coordinates, kinetic_energy_point
     coords = Coordinates.named(["l", "gamma", "x_ft", "y_ft"], real=True)
     l, gam_, x_ft, y_ft = coords.q
     body = sp.Matrix([x_ft - l * sp.sin(gam_), y_ft + l * sp.cos(gam_)])          # (24), (25)

@@ -1,26 +1,63 @@
-"""Figures of closed-loop runs (matplotlib, Agg backend; files only, never a window).
+"""Figures of closed-loop runs, written to files only (never a window).
 
-plot_run: one run (apex height and speed per gait against the set points, torque, leg
-angle); plot_demo: the `make demo` runs, a column per terrain; apex_panels: the per-gait apex height
-and speed of several runs on shared axes (Figs. 2, 10, 12).
+The figures are `matplotlib.figure.Figure` objects, not pyplot's: they need no backend and
+no global state, so importing this module selects no backend for the caller.
+new_figure and save_figure make and write one; plot_run: one run (apex height and speed
+per gait against the set points, torque, leg angle); plot_demo: the `make demo` runs, a
+column per terrain; apex_panels: the per-gait apex height and speed of several runs on
+shared axes (Figs. 2, 10, 12).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+DPI = 120
+"""Resolution of every saved figure (dots per inch)."""
 
 
-def _save(fig, path: Path) -> None:
+def new_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float],
+               **subplots_options):
+    """A figure with a grid of axes, as `matplotlib.pyplot.subplots` makes it.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of axes.
+    figsize : (float, float)
+        Width and height (inches).
+    **subplots_options
+        Passed to `Figure.subplots` (sharex, sharey, squeeze, ...).
+
+    Returns
+    -------
+    (Figure, Axes or array of Axes)
+    """
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **subplots_options)
+
+
+def save_figure(fig: Figure, path: Path | str) -> Path:
+    """Lay out `fig` and write it to `path` (PNG at DPI), creating the folder.
+
+    Parameters
+    ----------
+    fig : Figure
+    path : Path or str
+        The file; its suffix selects the format.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.savefig(path, dpi=DPI)
+    return path
 
 
 def _set_point_steps(ax, run, key: str) -> None:
@@ -59,7 +96,7 @@ def apex_panels(runs, axes, labels=None) -> None:
 def plot_run(run, path: Path) -> None:
     """One run: apex height and speed per gait, torque and leg angle over time."""
     res = run.result
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
+    fig, axes = new_figure(2, 2, figsize=(11, 6.5))
     apex_panels([run], axes[0])
     axes[1, 0].plot(res.t, res.tau, lw=0.8)
     axes[1, 0].set_ylabel("hip torque τ (Nm)")
@@ -70,14 +107,14 @@ def plot_run(run, path: Path) -> None:
         ax.grid(alpha=0.3)
     terrains = ", ".join(s.terrain.name for s in run.study.segments)
     fig.suptitle(f"{run.controller_name} on {terrains}")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_demo(runs, path: Path) -> None:
     """The `make demo` runs: one column per terrain, the controllers overlaid (apex height,
     apex speed per gait; torque)."""
     terrains = list(dict.fromkeys(run.study.segments[0].terrain.name for run in runs))
-    fig, axes = plt.subplots(3, len(terrains), figsize=(4.2 * len(terrains), 8), squeeze=False)
+    fig, axes = new_figure(3, len(terrains), figsize=(4.2 * len(terrains), 8), squeeze=False)
     for k, name in enumerate(terrains):
         mine = [run for run in runs if run.study.segments[0].terrain.name == name]
         apex_panels(mine, axes[:2, k])
@@ -88,4 +125,4 @@ def plot_demo(runs, path: Path) -> None:
         axes[2, k].grid(alpha=0.3)
         axes[0, k].set_title(name)
     fig.suptitle("x-MP-II on the Table-3 terrains (xmp2: Table 2; xmp2_full: energies (43), (44))")
-    _save(fig, path)
+    save_figure(fig, path)

@@ -1,11 +1,18 @@
 """Closed-loop studies: one controller on a schedule of terrains and set points.
 
-`run_study(controller, study)` simulates a `reproduce.schedules.Study` (the Detailed Model of
-Table 4 on compliant ground, the Simple Model of Fig. 2 on rigid ground) and returns a
-`ClosedLoopRun` with the per-gait apex table; `segment_errors` scores it as issue 4 asks
-(mean absolute apex and speed errors over the last gaits of each segment, gaits to settle,
-falls). `closed_loop` is the single-terrain run behind `monopod simulate`; `demo` is
-`make demo`. Units: m, m/s, s, rad, Nm.
+A `Study` is an initial apex state and a tuple of `Segment`s (a stretch of time on one
+terrain with one pair of set points). `run_study(controller, study)` simulates it (the
+Detailed Model of Table 4 on compliant ground, the Simple Model of Fig. 2 on rigid ground)
+and returns a `ClosedLoopRun` with the per-gait apex table; `segment_errors` scores it
+against the acceptance below (mean absolute apex and speed errors over the last gaits of
+each segment, gaits to settle, falls). `closed_loop` is the single-terrain run behind
+`monopod simulate`; `demo` is `make demo`. The paper's schedules (Figs. 2, 10, 12) are in
+`monopod.reproduce.schedules`. Units: m, m/s, s, rad, Nm.
+
+The paper states no acceptance criterion; ours (the README's "What we found" uses it) is:
+within SETTLE_GAITS gaits after each change of terrain or set point, every later apex of the
+segment is within APEX_TOLERANCE_M of h_des and SPEED_TOLERANCE_MPS of ẋ_des, and the robot
+does not fall (body below FALL_HEIGHT_FRACTION · L or |γ| beyond FALL_ANGLE_RAD).
 """
 from __future__ import annotations
 
@@ -16,17 +23,77 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod import functions, sim
 from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, Targets
 from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
-from monopod.reproduce.common import first_settled, plural
-from monopod.reproduce.schedules import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS,
-                                         TAIL_GAITS, Segment, Study)
+from monopod.results import SimulationError
+from monopod.terrain import TerrainSchedule
 
+
+@dataclass(frozen=True)
+class Segment:
+    """`duration` (s) on `terrain` with set points h_des (m), xdot_des (m/s); `key` names the
+    segment in summary.json."""
+
+    key: str
+    terrain: Terrain
+    duration: float
+    h_des: float
+    xdot_des: float
+
+
+@dataclass(frozen=True)
+class Study:
+    """A closed-loop run: initial apex height h0 (m) and speed xdot0 (m/s), then segments."""
+
+    h0: float
+    xdot0: float
+    segments: tuple[Segment, ...]
+
+    @property
+    def duration(self) -> float:
+        """Total simulated time (s)."""
+        return sum(s.duration for s in self.segments)
+
+    def start_times(self) -> list[float]:
+        """Start time (s) of every segment."""
+        starts, t = [], 0.0
+        for s in self.segments:
+            starts.append(t)
+            t += s.duration
+        return starts
+
+    def segment_at(self, t: float) -> Segment:
+        """The segment in force at time t (s); a time within 1e-12 s of a start belongs to the
+        segment starting there."""
+        k = max(i for i, t0 in enumerate(self.start_times()) if t >= t0 - 1e-12)
+        return self.segments[k]
+
+
+SETTLE_GAITS = 8
+"""Acceptance: errors must be within bounds within this many gaits after a change."""
+TAIL_GAITS = 5
+"""Errors are the mean absolute error over the last TAIL_GAITS gaits of a segment."""
+APEX_TOLERANCE_M = 0.005
+"""Acceptance bound on |apex height − h_des| (m)."""
+SPEED_TOLERANCE_MPS = 0.05
+"""Acceptance bound on |apex forward speed − ẋ_des| (m/s)."""
 FALL_HEIGHT_FRACTION = 0.5
-"""Fell: the body below 0.5 L (issue 4) ..."""
+"""Fell: the body below 0.5 L ..."""
 FALL_ANGLE_RAD = math.radians(60.0)
-"""... or the leg beyond |γ| = 60° (issue 4)."""
+"""... or the leg beyond |γ| = 60° (rad)."""
+
+
+def first_settled(ok: list[bool]) -> int | None:
+    """The first index k from which every ok[k:] holds (gaits to settle); None if never
+    (also for an empty list)."""
+    return next((k for k in range(len(ok)) if all(ok[k:])), None)
+
+
+def plural(n: int, word: str) -> str:
+    """'1 gait', '3 gaits'."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def targets_schedule(study: Study):
@@ -106,10 +173,6 @@ def run_study(controller_name: str, study: Study, options=None,
     partial result with its message; a failure after a fall counts as the fall.
     options: simulate.SimOptions (default settings when None); controller_options: see
     monopod.controllers.make_controller."""
-    from monopod import sim
-    from monopod.results import SimulationError
-    from monopod.terrain import TerrainSchedule
-
     terrains = {s.terrain.model == "rigid" for s in study.segments}
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
@@ -206,7 +269,7 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
     """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
     start) to (0.33 m, 0.8 m/s), per Table 2 (energies (45), (46)) and with the full
     energies (43), (44); prints a table and saves a figure of all runs."""
-    from monopod import plotting
+    from monopod import plotting  # matplotlib only for the demo: `monopod --help` imports studies
 
     h_des, xdot_des = DEMO_SET_POINTS
     runs = [closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,
@@ -250,8 +313,6 @@ def apex_energy_breakdown(run: ClosedLoopRun) -> list[dict]:
     hip_damping − leg_damping − (body_height + body_speed + leg_state), the integration error
     (the flight has no ground work). Rows: gait, t_lo, t_apex, segment, the terms.
     """
-    from monopod import functions
-
     if not hasattr(run.controller, "steps"):
         raise ValueError(f"run.controller = {run.controller_name}: the breakdown needs x-MP-II steps")
     res, robot = run.result, robot_for(run.study.segments[0].terrain)

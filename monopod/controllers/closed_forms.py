@@ -10,11 +10,11 @@ from functools import lru_cache
 
 import casadi as ca
 
+from monopod import functions
 
 @lru_cache(maxsize=None)
 def generated(name: str) -> ca.Function:
     """The generated CasADi Function `name` (loaded once)."""
-    from monopod import functions
     return functions.load(name)
 
 

@@ -1,14 +1,15 @@
 """Helpers shared by the closed-loop reproductions (Figs. 2, 10-13)."""
 from __future__ import annotations
 
-from monopod.reproduce.schedules import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, Study
+from monopod import studies
+from monopod.studies import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, Study,
+                             first_settled, plural)
 
 _STUDY_RUNS: dict = {}
 
 
 def study_run(controller_name: str, study: Study, **controller_options):
     """studies.run_study, kept for the process: Figs. 10 and 13 share the Fig. 10 runs."""
-    from monopod import studies  # studies imports this module
     key = (controller_name, study, tuple(sorted(controller_options.items())))
     if key not in _STUDY_RUNS:
         _STUDY_RUNS[key] = studies.run_study(controller_name, study, **controller_options)
@@ -25,11 +26,6 @@ def fmt_errors(e: dict) -> str:
               else f"settled in {gaits(e['settle_gaits'])}")
     return (f"apex {1e3 * e['apex_error_m']:.1f} mm, speed {e['speed_error_mps']:.3f} m/s, "
             f"{settle}")
-
-
-def plural(n: int, word: str) -> str:
-    """'1 gait', '3 gaits'."""
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def gaits(n: int) -> str:
@@ -54,17 +50,11 @@ def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS)
                           for r in rows])
 
 
-def first_settled(ok: list[bool]) -> int | None:
-    """The first index k from which every ok[k:] holds (gaits to settle); None if never
-    (also for an empty list)."""
-    return next((k for k in range(len(ok)) if all(ok[k:])), None)
-
-
 ACCEPTANCE = (f"within {SETTLE_GAITS} gaits after each change: apex error < "
               f"{1e3 * APEX_TOLERANCE_M:.0f} mm and speed error < {SPEED_TOLERANCE_MPS} m/s, no fall")
 
 
 def summary_entry(e: dict) -> dict:
-    """The summary.json keys of one segment (issue 4) plus gaits-to-settle."""
+    """The summary.json keys of one segment (studies.segment_errors) plus gaits-to-settle."""
     return {"apex_error_m": e["apex_error_m"], "speed_error_mps": e["speed_error_mps"],
             "fell": e["fell"], "settle_gaits": e["settle_gaits"], "accepted": e["accepted"]}

@@ -17,8 +17,8 @@ from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG10, SPEED_TOLERANCE_MPS,
-                                         TAIL_GAITS)
+from monopod.reproduce.schedules import FIG10
+from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS
 
 # summary key -> (controller name, controller options, plot label)
 RUNS = {
@@ -34,7 +34,7 @@ RUNS = {
 def run(out_dir: Path) -> FigureResult:
     runs = {key: study_run(name, FIG10, **opts) for key, (name, opts, _) in RUNS.items()}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
-    fig, axes = plotting.plt.subplots(1, 2, figsize=(13, 5))
+    fig, axes = plotting.new_figure(1, 2, figsize=(13, 5))
     plotting.apex_panels(list(runs.values()), axes, labels=[RUNS[k][2] for k in runs])
     for ax, (t0, seg) in ((ax, s) for ax in axes for s in zip(FIG10.start_times(), FIG10.segments)):
         ax.text(t0 + 0.1, 1.0, seg.key, transform=ax.get_xaxis_transform(), va="top", fontsize=8)
@@ -42,7 +42,7 @@ def run(out_dir: Path) -> FigureResult:
     axes[1].set_ylim(0.3, 1.2)
     fig.suptitle("Fig. 10 (DM): stiff → moderate → soft; h_des 0.32 → 0.33 → 0.34 m (dashed), "
                  "ẋ_des 0.8 m/s")
-    plotting._save(fig, out_dir / "fig10.png")
+    plotting.save_figure(fig, out_dir / "fig10.png")
     summary = {key: {seg: summary_entry(e) for seg, e in errs.items()}
                for key, errs in errors.items()}
     for key, r in runs.items():

@@ -38,7 +38,7 @@ def run(out_dir: Path) -> FigureResult:
 
     tt = t - gait.t_start
     Fg = res.F_g[sel]
-    fig, axes = plotting.plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig, axes = plotting.new_figure(2, 1, figsize=(8, 6.5), sharex=True)
     axes[0].plot(tt, Ft, lw=1.2, label="friction force F_t")
     axes[0].plot(tt[slip], Ft[slip], "r.", ms=3, label="slipping (|F_t| = μ_c F_g)")
     axes[0].plot(tt, MODERATE.mu_s * Fg, "k:", lw=0.8, label="± μ_s F_g (stick limit)")
@@ -58,7 +58,7 @@ def run(out_dir: Path) -> FigureResult:
         ax.grid(alpha=0.3)
     fig.suptitle(f"Fig. 11: one MP gait (gait {gait.index}) on moderate ground, "
                  "h_des 0.33 m, ẋ_des 0.8 m/s")
-    plotting._save(fig, out_dir / "fig11.png")
+    plotting.save_figure(fig, out_dir / "fig11.png")
 
     summary = {"gait_index": gait.index, "stance_time_s": gait.stance_time,
                "slip_time_s": slip_time, "slip_after_touchdown": early,

@@ -11,8 +11,8 @@ from pathlib import Path
 from monopod import plotting, studies
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG12_MAX_LAMBDAS,
-                                         SPEED_TOLERANCE_MPS, fig12_study)
+from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
+from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS
 
 VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)"}
 
@@ -21,7 +21,7 @@ def run(out_dir: Path) -> FigureResult:
     runs = {(name, lam): studies.run_study(name, fig12_study(lam))
             for name in VARIANTS for lam in FIG12_MAX_LAMBDAS}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
-    fig, axes = plotting.plt.subplots(2, 2, figsize=(13, 8.5), sharex=True)
+    fig, axes = plotting.new_figure(2, 2, figsize=(13, 8.5), sharex=True)
     for row, name in zip(axes, VARIANTS):
         mine = [runs[(name, lam)] for lam in FIG12_MAX_LAMBDAS]
         plotting.apex_panels(mine, row, labels=[f"max λ = {lam:g}" for lam in FIG12_MAX_LAMBDAS])
@@ -35,7 +35,7 @@ def run(out_dir: Path) -> FigureResult:
         row[1].set_ylim(0.3, 1.35)
     fig.suptitle("Fig. 12: x-MP-II on deforming terrains, a(i) = max λ − 1, β = 1 "
                  "(set points dashed, terrain/set-point changes at the grey lines)")
-    plotting._save(fig, out_dir / "fig12.png")
+    plotting.save_figure(fig, out_dir / "fig12.png")
 
     def case(name, lam):
         r = runs[(name, lam)]

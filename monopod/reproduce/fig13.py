@@ -8,9 +8,10 @@ import numpy as np
 
 from monopod import plotting
 from monopod.params import TABLE4_ROBOT
-from monopod.reproduce.common import plural, study_run
+from monopod.reproduce.common import study_run
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
+from monopod.studies import plural
 
 
 TRANSIENT_PROGRAMS = 3
@@ -39,7 +40,7 @@ def run(out_dir: Path) -> FigureResult:
                 and np.isfinite(g.t_lo))
     sel = (res.t >= gait.t_start) & (res.t <= gait.t_lo)
 
-    fig, axes = plotting.plt.subplots(1, 2, figsize=(13, 4.5))
+    fig, axes = plotting.new_figure(1, 2, figsize=(13, 4.5))
     axes[0].plot(res.t, res.tau, lw=0.5)
     for t0, seg in zip(FIG10.start_times(), FIG10.segments):
         if t0 > 0:
@@ -70,7 +71,7 @@ def run(out_dir: Path) -> FigureResult:
     axes[0].set_title("over the Fig. 10 run (stiff → moderate → soft)", fontsize=10)
     axes[1].set_title("one gait on stiff ground", fontsize=10)
     fig.suptitle("Fig. 13: x-MP-II (Table 2) hip torque")
-    plotting._save(fig, out_dir / "fig13.png")
+    plotting.save_figure(fig, out_dir / "fig13.png")
 
     means = [per_segment[k]["mean_abs_stance_torque_Nm"] for k in ("stiff", "moderate", "soft")]
     grows = all(a is not None and b is not None and b > a for a, b in zip(means, means[1:]))

@@ -10,19 +10,20 @@ from monopod import plotting, studies
 from monopod.controllers.raibert import RAIBERT_KX, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce.common import fmt_errors, gaits, speed_settle_gaits, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import FIG2, SPEED_TOLERANCE_MPS, TAIL_GAITS
+from monopod.reproduce.schedules import FIG2
+from monopod.studies import SPEED_TOLERANCE_MPS, TAIL_GAITS
 
 
 def run(out_dir: Path) -> FigureResult:
     runs = {name: studies.run_study(name, FIG2) for name in ("raibert", "mp")}
     errors = {name: studies.segment_errors(r)["rigid"] for name, r in runs.items()}
-    fig, axes = plotting.plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plotting.new_figure(1, 2, figsize=(11, 4))
     plotting.apex_panels(list(runs.values()), axes,
                          labels=[f"Raibert (k_x {RAIBERT_KX} s, τ_s {RAIBERT_STANCE_TORQUE_SM} Nm)",
                                  "MP"])
     fig.suptitle("Fig. 2: Simple Model on rigid ground, Raibert vs MP "
                  "(set points dashed)")
-    plotting._save(fig, out_dir / "fig2.png")
+    plotting.save_figure(fig, out_dir / "fig2.png")
     seg = FIG2.segments[0]
     speed = {name: _speed_history(r) for name, r in runs.items()}
     summary = {name: {**summary_entry(e), "speed_settle_gaits": speed[name]["settle"],
@@ -35,7 +36,7 @@ def run(out_dir: Path) -> FigureResult:
                   f"{_n(speed['raibert']['settle'])}, MP after {_n(speed['mp']['settle'])}; "
                   f"steady speed error (mean of the last {TAIL_GAITS} gaits): Raibert "
                   f"{speed['raibert']['steady']:+.3f} m/s, MP {speed['mp']['steady']:+.3f} m/s",
-                  _fig2_speed_comment(speed, seg)),
+                  speed_comment(speed, seg)),
         ReportRow("MP regulates both speed and apex height; Raibert controls speed only",
                   f"apex error over the last {TAIL_GAITS} gaits: Raibert "
                   f"{_mm(errors['raibert'])}, MP {_mm(errors['mp'])}",
@@ -57,7 +58,10 @@ def _speed_history(run) -> dict:
             "overshoot": float(past[np.argmax(np.abs(past))]) if past.size else 0.0}
 
 
-def _fig2_speed_comment(speed: dict, seg) -> str:
+def speed_comment(speed: dict, seg) -> str:
+    """The report's comment on "Raibert converges faster": which of the two settles its
+    speed first, from `speed` (per controller, the dict of _speed_history) and the
+    segment `seg` (its set points)."""
     r, m = speed["raibert"], speed["mp"]
     if r["settle"] is None or m["settle"] is None:
         verdict = "Not comparable: one of the two never settles its speed."

@@ -11,14 +11,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from monopod.params import FIG4_GROUND, FIG4_LAMBDAS  # noqa: E402
-from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.sim import SimOptions, simulate_drop  # noqa: E402
+from monopod import plotting
+from monopod.params import FIG4_GROUND, FIG4_LAMBDAS
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.sim import SimOptions, simulate_drop
 
 MASS, HEIGHT = 1.0, 0.5  # kg, m (Fig. 4)
 OPTIONS = SimOptions(rtol=1e-9, atol=1e-10, dt_contact=1e-5)
@@ -37,16 +33,14 @@ def run(out_dir: Path) -> FigureResult:
     n = FIG4_GROUND.n
     damped = {lam: _impact(lam, FIG4_GROUND.c_a) for lam in FIG4_LAMBDAS}
     undamped = {lam: _impact(lam, 0.0) for lam in FIG4_LAMBDAS}
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plotting.new_figure(figsize=(6, 4))
     for lam, d in damped.items():
         ax.plot(1e3 * d["pen"], d["F"], label=f"λ = {lam:g}")
     ax.set_xlabel("penetration y_g (mm)")
     ax.set_ylabel("ground force F_g (N)")
     ax.set_title(f"Fig. 4: 1 kg ball from 0.5 m, k_g = 8e4 N/m, c_a = {FIG4_GROUND.c_a}")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out_dir / "fig4.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out_dir / "fig4.png")
 
     lams = list(FIG4_LAMBDAS)
     y_c = [damped[l]["y_cmax"] for l in lams]

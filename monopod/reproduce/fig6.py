@@ -11,17 +11,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from monopod.controllers.base import Targets  # noqa: E402
-from monopod.controllers.pd import FixedPDController  # noqa: E402
-from monopod.params import FIG6_GROUND, TABLE4_ROBOT  # noqa: E402
-from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.sim import (SimOptions, UpperBody, flight_state, simulate,  # noqa: E402
+from monopod import plotting
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import FixedPDController
+from monopod.params import FIG6_GROUND, TABLE4_ROBOT
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.sim import (SimOptions, UpperBody, flight_state, simulate,
                               simulate_drop)
 
 UPPER_MASS, LOWER_MASS, LEG, K_LEG, HEIGHT = 4.0, 0.1, 0.30, 12_000.0, 0.01
@@ -82,7 +79,7 @@ def run(out_dir: Path) -> FigureResult:
     td = base.event_times("touchdown")[0]
     t_end = nums["liftoff_s"]
     contact = (base.t >= td) & (base.t <= t_end)
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    fig, ax = plotting.new_figure(1, 2, figsize=(11, 4))
     ax[0].plot(1e3 * -base.y[contact], base.F_g[contact])
     for e in base.events_of("max_compression"):
         ax[0].plot(1e3 * e.info["y_cmax"], e.info["F_g"], "k.")
@@ -94,9 +91,7 @@ def run(out_dir: Path) -> FigureResult:
     ax[1].set_xlabel("t (s)")
     ax[1].set_ylabel("F_g (N)")
     fig.suptitle("Fig. 6: two-body drop from 1 cm on k_g = 1e6 N/m, a = 0.5, β = 1")
-    fig.tight_layout()
-    fig.savefig(out_dir / "fig6.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out_dir / "fig6.png")
     at_5N = penetration_at_force(base, 5.0)
     force_for_paper = force_at_penetration(base, PAPER_RESIDUAL_M)
     summary = {**nums, "penetration_at_5N_contact_end_m": at_5N,

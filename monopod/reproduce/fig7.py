@@ -9,15 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from monopod.params import FIG6_GROUND  # noqa: E402
-from monopod.reproduce.fig6 import B_LEG, K_LEG, LEG, LOWER_MASS, OPTIONS, UPPER_MASS  # noqa: E402
-from monopod.reproduce.runner import FigureResult, ReportRow  # noqa: E402
-from monopod.sim import UpperBody, simulate_drop  # noqa: E402
+from monopod import plotting
+from monopod.params import FIG6_GROUND
+from monopod.reproduce.fig6 import B_LEG, K_LEG, LEG, LOWER_MASS, OPTIONS, UPPER_MASS
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.sim import UpperBody, simulate_drop
 
 CASES = {"recompressions": (0.01, FIG6_GROUND),
          "rebounds": (0.02, FIG6_GROUND.with_(k_g=1.0e7, name="fig7 stiff"))}
@@ -38,7 +34,7 @@ def _case(height, ground) -> tuple:
 
 def run(out_dir: Path) -> FigureResult:
     runs = {k: _case(*v) for k, v in CASES.items()}
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex="col")
+    fig, axes = plotting.new_figure(2, 2, figsize=(11, 6), sharex="col")
     for col, (name, (r, s)) in enumerate(runs.items()):
         window = (r.t >= s["touchdown_s"] - 0.005) & (r.t <= s["liftoff_s"] + 0.01)
         axes[0, col].plot(r.t[window], r.F_g[window])
@@ -52,9 +48,7 @@ def run(out_dir: Path) -> FigureResult:
         axes[1, col].set_ylabel("mm | cm/s")
         axes[1, col].legend(fontsize=8)
     fig.suptitle("Fig. 7: stances with recompressions and with rebounds")
-    fig.tight_layout()
-    fig.savefig(out_dir / "fig7.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out_dir / "fig7.png")
     a, b = runs["recompressions"][1], runs["rebounds"][1]
     summary = {"recompression_case": a, "rebound_case": b}
     rows = [

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod import ocp
+from monopod import ocp, plotting
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
 
@@ -98,8 +98,8 @@ def _solve(terrain, objective, guess, settings=None):
 
 
 def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
-    from monopod.plotting import _save, plt
-    fig, axes = plt.subplots(3, len(TERRAINS), figsize=(13, 8), sharex="col", sharey="row")
+    fig, axes = plotting.new_figure(3, len(TERRAINS), figsize=(13, 8), sharex="col",
+                                    sharey="row")
     styles = {"effort": ("C0", "optimal, effort"), "positive_work": ("C2", "optimal, positive work")}
     for c, name in enumerate(TERRAINS):
         ocp.draw_simulated(axes[:, c], refs[name], color="C1", label="x-MP-II")
@@ -117,7 +117,7 @@ def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"One stride, apex to apex: optimal control vs x-MP-II's steady stride "
                  f"(h_des = {H_DES} m, ẋ_des = {XDOT_DES} m/s)", fontsize=10)
-    _save(fig, out_dir / FIGURE)
+    plotting.save_figure(fig, out_dir / FIGURE)
 
 
 def run(out_dir: Path) -> FigureResult:

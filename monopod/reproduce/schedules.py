@@ -1,66 +1,18 @@
-"""Open point 5: every number of the closed-loop studies the paper does not print, in one place.
+"""Every number of the paper's closed-loop studies that the paper does not print, in one place.
 
-The paper shows Figs. 2, 10, 12 and 13 as plots only; the timing of the set-point and
-terrain changes, Fig. 12's max λ values and Fig. 2's set points are our choices. A run is a
-list of `Segment`s, each a stretch of time on one terrain with one pair of set points; a
-change (of terrain, set point or both) happens at the segment's start time. At the paper's
+Open point 5 of docs/OPEN_POINTS.md: the paper shows Figs. 2, 10, 12 and 13 as plots only;
+the timing of the set-point and terrain changes, Fig. 12's max λ values and Fig. 2's set
+points are our choices. Each schedule is a `monopod.studies.Study`, a list of `Segment`s,
+each a stretch of time on one terrain with one pair of set points; a change (of terrain, set
+point or both) happens at the segment's start time. At the paper's
 set points a gait lasts about 0.23 s, so a 5 s segment holds about 20 gaits.
 Raibert's gain and torques, with the criterion that chose them, are in
 monopod/controllers/raibert.py (RAIBERT_KX, RAIBERT_STANCE_TORQUE_SM, RAIBERT_STANCE_TORQUE_DM).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from monopod.params import MODERATE, RIGID, SOFT, STIFF, Terrain, permanent_deformation
-
-
-@dataclass(frozen=True)
-class Segment:
-    """`duration` (s) on `terrain` with set points h_des (m), xdot_des (m/s); `key` names the
-    segment in summary.json."""
-
-    key: str
-    terrain: Terrain
-    duration: float
-    h_des: float
-    xdot_des: float
-
-
-@dataclass(frozen=True)
-class Study:
-    """A closed-loop run: initial apex height h0 (m) and speed xdot0 (m/s), then segments."""
-
-    h0: float
-    xdot0: float
-    segments: tuple[Segment, ...]
-
-    @property
-    def duration(self) -> float:
-        """Total simulated time (s)."""
-        return sum(s.duration for s in self.segments)
-
-    def start_times(self) -> list[float]:
-        """Start time (s) of every segment."""
-        starts, t = [], 0.0
-        for s in self.segments:
-            starts.append(t)
-            t += s.duration
-        return starts
-
-    def segment_at(self, t: float) -> Segment:
-        """The segment in force at time t (s); a time within 1e-12 s of a start belongs to the
-        segment starting there."""
-        k = max(i for i, t0 in enumerate(self.start_times()) if t >= t0 - 1e-12)
-        return self.segments[k]
-
-
-SETTLE_GAITS = 8
-"""Acceptance: errors must be within bounds within this many gaits after a change (issue 4)."""
-TAIL_GAITS = 5
-"""Errors are the mean absolute error over the last TAIL_GAITS gaits of a segment (issue 4)."""
-APEX_TOLERANCE_M = 0.005
-SPEED_TOLERANCE_MPS = 0.05
+from monopod.params import MODERATE, RIGID, SOFT, STIFF, permanent_deformation
+from monopod.studies import Segment, Study
 
 # Fig. 2 (SM on rigid ground, Raibert vs MP): the paper's set points are not printed. The
 # SM starts as Fig. 10's DM does and is asked for the Fig. 10 speed and a 1 cm higher apex.

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 from monopod import cli, sim, studies
+from monopod.controllers.base import Targets
 from monopod.controllers.gait import flight_actuator_work, gait_damping, ground_dissipation
 from monopod.controllers.xmp2 import XMP2Controller
-from monopod.controllers.base import Targets
 from monopod.params import MODERATE, TABLE3_TERRAINS, TABLE4_ROBOT
-from monopod.reproduce.schedules import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS
+from monopod.reproduce import common, fig2
+from monopod.reproduce.schedules import FIG2
+from monopod.studies import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS
 
 
 class Recording(XMP2Controller):
@@ -143,7 +145,6 @@ def test_raibert_on_the_sm_fig2_case_settles_its_speed_with_the_chosen_gain():
     on the Fig. 2 case the speed settles within 0.05 m/s in at most 8 gaits, and the apex
     of the energy-neutral torque ends near h_des; a tenth of the gain leaves a large
     steady speed error (the constant torque pushes the body forward)."""
-    from monopod.reproduce.schedules import FIG2
     run = studies.run_study("raibert", FIG2)
     e = studies.segment_errors(run)["rigid"]
     assert run.error is None and not run.fell
@@ -174,14 +175,13 @@ def test_apex_energy_breakdown_closes_and_its_split_is_the_apex_state(table3_ful
 
 def test_report_words_are_decided_by_the_numbers():
     """fig2/fig10 comments: 'opposite', 'grows', 'falls' come from the data."""
-    from monopod.reproduce import common, fig2
     assert common.trend([1.0, 2.0, 3.0]) == "grows"
     assert common.trend([3.0, 2.0, 1.0]) == "falls"
     assert common.trend([1.0, 3.0, 2.0]) == "is not monotonic"
     seg = type("Seg", (), {"h_des": 0.33, "xdot_des": 0.8})
     hist = lambda settle: {"settle": settle, "steady": 0.01, "overshoot": -0.05}  # noqa: E731
-    assert "opposite" in fig2._fig2_speed_comment({"raibert": hist(6), "mp": hist(1)}, seg)
-    assert fig2._fig2_speed_comment({"raibert": hist(1), "mp": hist(6)}, seg).startswith("Agrees")
+    assert "opposite" in fig2.speed_comment({"raibert": hist(6), "mp": hist(1)}, seg)
+    assert fig2.speed_comment({"raibert": hist(1), "mp": hist(6)}, seg).startswith("Agrees")
 
 
 @pytest.mark.slow
