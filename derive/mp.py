@@ -26,11 +26,12 @@ from __future__ import annotations
 import sympy as sp
 
 from derive import xmp2
-from derive.section import Check, DERIVED, FunctionSpec, Section
+from derive.section import DERIVED, Check, FunctionSpec, Section
 
 
-
-def _symbols() -> dict[str, sp.Symbol]:
+def symbols() -> dict[str, sp.Symbol]:
+    """MP's symbols by name: the nominal robot (m_b, k, b, L, g), the set points, the
+    nominal stance time and the liftoff state."""
     real = ("xdot_des", "ydot_lo", "xdot_lo", "gamma_td")
     return xmp2.symbol_table(("m_b", "k", "b", "L", "g", "h_des", "dt_stance", "y_lo") + real,
                              set(real))
@@ -93,7 +94,7 @@ def stance_torque(s: dict[str, sp.Symbol], pred: xmp2.Prediction) -> tuple[sp.Ex
 
 
 def derive() -> Section:
-    s = _symbols()
+    s = symbols()
     pred = prediction(s)
     sec = Section("MP: touchdown angle f (14) and stance torque g (15), derived from (10)–(13), (1)")
     td_inputs = [(n, s[n]) for n in ("m_b", "k", "b", "L", "g", "xdot_des", "h_des",

@@ -103,25 +103,19 @@ def exit_code(sections: list[Section], generated: Path = emit.GENERATED, out=pri
     return code
 
 
-def main(generated: Path = emit.GENERATED, sections: list[Section] | None = None,
-         out=print) -> int:
-    """Check every function converts, print the table, return the exit code.
+def main(generated: Path = emit.GENERATED) -> int:
+    """Re-derive in memory, check every function converts, print the table.
 
     Parameters
     ----------
     generated : Path
         The generated/ folder whose staleness is checked.
-    sections : list of Section, optional
-        The derivation to check; None re-derives it in memory (`emit.derive_sections`).
-    out : callable
-        Receives each line of the table and the verdict (default print).
 
     Returns
     -------
     int
         The exit code of the module docstring.
     """
-    if sections is None:
-        sections = emit.derive_sections()
+    sections = emit.derive_sections()
     emit.build(sections)  # every function converts and reproduces its SymPy expression
-    return exit_code(sections, generated, out)
+    return exit_code(sections, generated)

@@ -101,11 +101,6 @@ class TerrainMemory:
         inside = [p for p in self.points if abs(p.x - x) <= self.radius]
         return min(inside, key=lambda p: abs(p.x - x)) if inside else None
 
-    def surface_depth(self, x: float) -> float:
-        """Depth y_e (m) of the surface under x: the nearest covering crater's residual depth
-        (as in region) or 0."""
-        return self.region(x)[2]
-
     def region(self, x: float) -> tuple[float, float, float]:
         """(x_a, x_b, y_e): the interval around x with a constant surface depth y_e."""
         p = self.crater_at(x)

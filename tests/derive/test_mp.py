@@ -10,8 +10,11 @@ import numpy as np
 import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
-from derive import mp
+from derive import mp, xmp2
+from derive.section import DERIVED
+from monopod import functions as gen
 
 G = 9.81
 SM = dict(m_b=4.0, L=0.3, k=12000.0, b=3.0, g=G)
@@ -117,7 +120,6 @@ def test_stance_torque_gives_the_desired_speed(functions):
 def test_symmetric_passive_stance_needs_no_torque(functions):
     """At the neutral angle γ_td = ω T / 2 with b = 0 and ẋ_lo = ẋ_des, a stance whose
     vertical motion of (11) is mirror-symmetric about T/2 (ẏ(T/2) = 0) needs τ_s = 0."""
-    from scipy.optimize import brentq
     sm = dict(SM, b=0.0)
     x = dict(xdot_des=0.8, xdot_lo=0.8, y_lo=0.29, ydot_lo=0.8, h_des=0.33)
 
@@ -135,7 +137,6 @@ def test_symmetric_passive_stance_needs_no_torque(functions):
 @pytest.mark.parametrize("loader", ["load", "load_serialized"])
 def test_generated_functions_match_sympy(loader, functions):
     """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
-    from monopod import functions as gen
     rng = np.random.default_rng(12)
     for name in ("mp_touchdown_angle", "mp_stance_torque"):
         f = getattr(gen, loader)(name)
@@ -153,8 +154,7 @@ def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle(mp_se
     """The verification row (14) shows θ_MP − acos(r_MP/R_MP) with P_MP, Q_MP, r_MP the x-MP-II
     P, Q, r under the stated substitution (M' → m_b, k' → k, b' → b, y_ft,lo → 0, (37)):
     evaluated that way at seeded points it equals the generated mp_touchdown_angle."""
-    from derive import xmp2
-    s = mp._symbols()
+    s = mp.symbols()
     x_pred = xmp2.Prediction(xmp2.Inputs.xmp2())
     formulas = dict(mp.touchdown_formulas(s))
     # Each Subs acts on P, Q or r of the x-MP-II section, expanded into its base symbols.
@@ -179,7 +179,6 @@ def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle(mp_se
 
 def test_every_derived_verification_row_shows_a_formula(all_sections):
     """A 'derived' row must show an expression, not a bare symbol."""
-    from derive.section import DERIVED
     rows = [c for s in all_sections for c in s.checks if c.status == DERIVED]
     assert rows
     for c in rows:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from derive.section import MATCH
+from derive.section import DIFFERS, MATCH, compare
 
 
 def _assert_all_match(section, prefix):
@@ -38,7 +38,6 @@ def test_residual_depth_22_follows_from_21(terrain_section):
 
 def test_a_wrong_printed_entry_is_reported_as_differs():
     """compare() flags a difference (guards against a check that always says match)."""
-    from derive.section import DIFFERS, compare
 
     a, b = sp.symbols("a b", positive=True)
     assert compare("x", a + b, a + 2 * b).status == DIFFERS

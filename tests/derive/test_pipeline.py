@@ -3,18 +3,13 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 import sympy as sp
 
+from derive import __main__ as derive_command
 from derive import emit, verify
 from derive.section import DIFFERS, MATCH, Check, FunctionSpec, Section
-
-REPO = Path(__file__).resolve().parents[2]
-
 
 def test_generated_is_current(all_sections):
     """The committed manifest matches the current derive/ sources and tool versions."""
@@ -97,8 +92,15 @@ def test_converter_handles_piecewise_max_atan2_and_powers():
     assert float(f(-0.5, 0.2, 1.5)[0]) == 0.5
 
 
-def test_verify_command_exits_zero_on_current_tree():
-    run = subprocess.run([sys.executable, "-m", "derive", "verify"], cwd=REPO, capture_output=True,
-                         text=True, timeout=120)
-    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
-    assert "(A.1) H[1,1]" in run.stdout and "generated/ is current." in run.stdout
+def test_verify_command_exits_zero_on_current_tree(all_sections, monkeypatch, capsys):
+    """`python -m derive verify` through its main(), on the session's derivation instead of
+    a second one (derive_sections is the only step replaced: the conversion checks, the
+    table, the staleness verdict and the exit code are the command's own)."""
+    monkeypatch.setattr(emit, "derive_sections", lambda: all_sections)
+    assert derive_command.main(["verify"]) == 0
+    out = capsys.readouterr().out
+    assert "(A.1) H[1,1]" in out and "generated/ is current." in out
+    assert "43 match, 0 differ" in out and out.rstrip().endswith("exit code 0 (0 ok, 1 an item "
+                                                                "differs from the paper, 2 "
+                                                                "generated/ stale, 3 both)")
+

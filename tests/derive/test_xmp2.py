@@ -17,6 +17,7 @@ from scipy.optimize import brentq
 
 from derive import xmp2
 from derive.section import DERIVED, MATCH
+from monopod import functions
 from monopod.params import TABLE4_ROBOT
 
 G = 9.81
@@ -193,7 +194,6 @@ def test_full_stance_torque_counts_the_leg_as_the_dm_energy_does():
     """xmp2_stance_torque_full: E_lo (44) is the DM's energy at the liftoff state and E_des
     (43) its energy in the desired apex state, both against the independently derived
     generated dm_energy (derive/detailed_model.py); τ_s closes (47), (50) with them."""
-    from monopod import functions
     dm_energy = functions.load("dm_energy")
     spec, _ = xmp2.stance_torque_full()
     f = {name: sp.lambdify([s for _, s in spec.inputs], e, "math") for name, e in spec.outputs}
@@ -230,7 +230,6 @@ def test_full_stance_torque_counts_the_leg_as_the_dm_energy_does():
 @pytest.mark.parametrize("loader", ["load", "load_serialized"])
 def test_generated_functions_match_sympy(loader, xmp2_section):
     """generated/ (compiled C and .casadi) against the SymPy expressions at seeded points."""
-    from monopod import functions
     sec = xmp2_section
     rng = np.random.default_rng(11)
     points = {"xmp2_touchdown_angle": lambda p: dict(

@@ -2,13 +2,18 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
 import pytest
 
-from monopod import cli, params
+from monopod import cli, params, studies
 from monopod.controllers import CONTROLLERS
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import steady_gait_defaults
+from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM
+from monopod.reproduce.runner import FIGURES
 
 
 @pytest.mark.parametrize("command", [[], ["simulate"], ["reproduce"], ["demo"], ["optimize"]])
@@ -93,7 +98,6 @@ def test_xmp2_on_rigid_ground_is_refused_with_a_reason(controller, tmp_path, cap
 
 
 def test_pd_options_set_the_program_and_are_refused_elsewhere(tmp_path, capsys):
-    from monopod import studies
     run = studies.closed_loop("pd", params.MODERATE, h_des=0.33, xdot_des=0.8, duration=0.3,
                               gamma_td=0.12, stance_torque=-1.0)
     assert (run.controller.program.gamma_td, run.controller.program.stance_torque) == (0.12, -1.0)
@@ -106,10 +110,6 @@ def test_pd_options_set_the_program_and_are_refused_elsewhere(tmp_path, capsys):
 def test_pd_defaults_are_the_neutral_point_and_the_energy_neutral_torque():
     """γ_td = asin(ẋ_des · 0.5 T_n / (2 L)), T_n = 2π √(M/k) of Table 4 (Eqs. (6), (9)); τ_s the
     DM's energy-neutral Raibert torque."""
-    import math
-    from monopod.controllers.base import Targets
-    from monopod.controllers.pd import steady_gait_defaults
-    from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM
     d = steady_gait_defaults(params.TABLE4_ROBOT, Targets(0.33, 0.8))
     half_period = math.pi * math.sqrt(4.0 / 12000.0)
     assert d["gamma_td"] == pytest.approx(math.asin(0.8 * half_period / (2 * 0.3)), rel=1e-12)
@@ -117,7 +117,6 @@ def test_pd_defaults_are_the_neutral_point_and_the_energy_neutral_torque():
 
 
 def test_gait_table_numbers_gaits_as_the_result_does(capsys):
-    from monopod import studies
     run = studies.closed_loop("raibert", params.STIFF, h_des=0.33, xdot_des=0.8, duration=0.75)
     studies.print_gait_table(run)
     lines = capsys.readouterr().out.splitlines()
@@ -128,7 +127,6 @@ def test_gait_table_numbers_gaits_as_the_result_does(capsys):
 
 
 def test_help_lists_custom_terrain_keys_figures_and_controllers(capsys):
-    from monopod.reproduce.runner import FIGURES
     with pytest.raises(SystemExit):
         cli.main(["simulate", "--help"])
     text = capsys.readouterr().out

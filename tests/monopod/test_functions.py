@@ -7,11 +7,13 @@ used for the contract (names, Jacobians, fallback).
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
 import warnings
 
+import casadi as ca
 import numpy as np
 import pytest
 import sympy as sp
@@ -19,6 +21,10 @@ import sympy as sp
 from derive import emit
 from derive.section import FunctionSpec, Section
 from monopod import functions
+from monopod import sim as S
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import FixedPDController
+from monopod.params import FIG4_GROUND, TABLE4_ROBOT
 
 Q, QD = [0.28, 0.1, 0.0, 0.01], [0.1, -0.3, 0.5, 0.2]
 P = [4.0, 0.5, 0.00325, 0.3, 12000.0, 3.0, 0.2, 9.81]
@@ -174,7 +180,6 @@ def test_runtime_does_not_import_sympy():
 
 
 def _probe_functions():
-    import casadi as ca
     x = ca.SX.sym("x", 2)
     f = ca.Function("probe_f", [x], [ca.vertcat(ca.sin(x[0]) * x[1], x[0] ** 3)])
     return [f, f.map(3)]
@@ -216,10 +221,6 @@ def test_a_simulation_without_compiler_warns_once_and_runs(tmp_path, monkeypatch
     """No compiler: the generated library and the simulator's runtime functions both fall
     back (serialized Functions, SX virtual machine) under a single one-line warning, and the
     run gives the same touchdown as with the compiler."""
-    from monopod import sim as S
-    from monopod.controllers.base import Targets
-    from monopod.controllers.pd import FixedPDController
-    from monopod.params import FIG4_GROUND, TABLE4_ROBOT
 
     def run():
         S._CACHE.clear()
@@ -245,7 +246,7 @@ def test_a_stamped_runtime_library_that_does_not_load_is_rebuilt(tmp_path, monke
     (library,) = (tmp_path / "cache" / "runtime").glob("*/libprobe.so")
     library.write_bytes(b"not a shared library")
     stamp = library.with_suffix(".sha256")
-    stamp.write_text(functions._sha256(library) + "\n")      # the stamp matches the garbage
+    stamp.write_text(hashlib.sha256(library.read_bytes()).hexdigest() + "\n")      # the stamp matches the garbage
     functions.reset()
     ext = functions.compiled(_probe_functions(), "probe")
     assert ext[0].class_name() == "External"

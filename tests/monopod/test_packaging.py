@@ -54,10 +54,16 @@ def test_an_installed_wheel_simulates_outside_the_source_tree(wheel, tmp_path):
         "from monopod.params import FIG4_GROUND\n"
         "r = S.simulate_drop(1.0, 0.5, FIG4_GROUND, 0.5, S.SimOptions())\n"
         "print(monopod.__file__); print(f.GENERATED); print(len(r.event_times('touchdown')))\n")
+    # The session's compile cache is kept: the compiled library is keyed by the manifest's
+    # hash, the same in the wheel (its generated files are the tree's, byte for byte,
+    # checked below), so compiling it again (~7 s) would test only the compiler; compiling
+    # into an empty cache is tests/monopod/test_functions.py's.
     env = {k: v for k, v in os.environ.items() if k != "MONOPOD_GENERATED"}
-    env.update(PYTHONPATH=str(site), MONOPOD_CACHE=str(tmp_path / "cache"))
+    env.update(PYTHONPATH=str(site))
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,
                           capture_output=True, text=True, timeout=300)
     module, generated, touchdowns = done.stdout.split()
     assert Path(module).is_relative_to(site) and Path(generated) == site / "monopod" / "generated"
     assert int(touchdowns) >= 1
+    for path in (ROOT / "generated").iterdir():
+        assert (Path(generated) / path.name).read_bytes() == path.read_bytes(), path.name

@@ -3,6 +3,7 @@ import math
 
 import pytest
 
+from monopod import functions
 from monopod.params import FIG6_GROUND, SOFT, TABLE4_ROBOT, Terrain, permanent_deformation
 
 
@@ -43,7 +44,6 @@ def test_permanent_deformation_preset_of_fig12():
 
 def test_dm_parameter_vector_order_matches_the_manifest():
     """vector() feeds the generated functions: its order must be the manifest's."""
-    from monopod import functions
     names = functions.param_names("dm_terms")
     assert dict(zip(names, TABLE4_ROBOT.vector())) == {
         name: getattr(TABLE4_ROBOT, name) for name in names}

@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 
 from monopod import functions
-from monopod.params import FIG6_GROUND, MODERATE, SOFT, STIFF, FIG4_GROUND, RIGID
+from monopod import sim as S
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import FixedPDController
+from monopod.params import (FIG4_GROUND, FIG6_GROUND, MODERATE, RIGID, SOFT, STIFF,
+                            TABLE4_ROBOT, permanent_deformation)
 from monopod.terrain import TerrainMemory, TerrainSchedule
 
 _RD = functions.load("residual_depth")
@@ -53,8 +57,7 @@ def test_points_found_by_position():
     mem.max_compression(p, mem.start_instance(p), 0.01)
     assert mem.point_at(0.103) is p                  # lands back in its crater
     assert mem.point_at(0.2) is not p                # a fresh point further on
-    assert mem.surface_depth(0.101) == p.y_e > 0
-    assert mem.surface_depth(0.15) == 0.0
+    assert mem.region(0.101)[2] == p.y_e > 0        # the crater's depth under x
     a, b, ye = mem.region(0.15)
     assert (a, b, ye) == (pytest.approx(0.105), pytest.approx(0.195), 0.0)
 
@@ -90,10 +93,6 @@ def test_a_foot_leaving_its_crater_below_ground_stays_in_its_hole():
     rim (before this rule: a touchdown at 2.3 mm initial penetration, a 2.7 ms contact).
     Every touchdown starts at zero penetration from the surface it lands on, the force
     rises continuously from 0, and no contact is shorter than 1 ms."""
-    from monopod import sim as S
-    from monopod.controllers.base import Targets
-    from monopod.controllers.pd import FixedPDController
-    from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
     r = S.simulate(TABLE4_ROBOT, permanent_deformation(SOFT, 2.0),
                    FixedPDController(gamma_td=0.1, stance_torque=-2.0),
                    S.flight_state(TABLE4_ROBOT, 0.33, 0.8), 0.6, Targets(0.33, 0.8))
