@@ -1,8 +1,8 @@
 """`python -m benchmarks` (= `make bench`): run every benchmark module in this folder.
 
 Each module exposes `main()` and prints its own table; sim_vs_scipy runs last so that the
-final line of the output is its speed-up ratio (issue 3, item 8). Benchmarks are not tests:
-they measure, they do not assert.
+final line of the output is its speed-up ratio (README, "Simulator and speed"). Benchmarks
+are not tests: they measure, they do not assert.
 """
 from __future__ import annotations
 

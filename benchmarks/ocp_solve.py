@@ -1,4 +1,4 @@
-"""Benchmark: solve time of the periodic-stride OCP from the x-MP-II warm start (issue 5).
+"""Benchmark: solve time of the periodic-stride OCP from the x-MP-II warm start.
 
 Per Table-3 terrain and objective at (h_des, ẋ_des) = (0.33 m, 0.8 m/s): transcription
 build time, IPOPT wall time and iterations from x-MP-II's simulated steady stride, and the

@@ -1,4 +1,4 @@
-"""Benchmark (issue 3, item 8): 3 s of DM hopping, our simulator vs scipy Radau.
+"""Benchmark: 3 s of DM hopping, our simulator vs scipy Radau.
 
 Same model, controller and tolerances on both sides: the Detailed Model on the soft and
 the stiff Table-3 grounds (Hunt–Crossley there: a = 0), the fixed flight PD (5) to a

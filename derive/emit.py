@@ -318,7 +318,7 @@ def manifest_dict(built: list[Built]) -> dict:
 
 
 def _param_vector(spec: FunctionSpec) -> dict:
-    """Manifest keys of a function's parameter-vector input (issue 2): `param_input`, its
+    """Manifest keys of a function's parameter-vector input: `param_input`, its
     name, and `param_names`, the element names in order; none when it takes no such vector.
     A function takes at most one."""
     if not spec.param_names:

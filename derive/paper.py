@@ -1,7 +1,7 @@
 """The paper's printed formulas, typed in once, used ONLY for comparison with the derivations.
 
 Source: Vasilopoulos, Paraskevas, Papadopoulos, "Monopod hopping on compliant terrains",
-RAS 102 (2018); transcribed from ../shared/paper/EQUATIONS.md. Nothing in generated/ is
+RAS 102 (2018); transcribed from its printed equations. Nothing in generated/ is
 built from this module: every model is derived (detailed_model, simple_model, terrain) and
 then compared with these expressions entry by entry.
 """

@@ -1,9 +1,9 @@
 """Appendix B of the paper as printed, typed in once, used ONLY for comparison with derive/xmp2.py.
 
 Source: Vasilopoulos, Paraskevas, Papadopoulos, "Monopod hopping on compliant terrains",
-RAS 102 (2018), Appendix B, transcribed from ../shared/paper/EQUATIONS.md (checked against
-the raw extraction). Items (B.4)–(B.12) (B, c1, c2, δ1, θ, r, R, …) are lost in the
-extraction and are therefore absent here; derive/xmp2.py derives them.
+RAS 102 (2018), Appendix B, transcribed from the printed equations. Items (B.4)–(B.12)
+(B, c1, c2, δ1, θ, r, R, …) are not legible in our copy of the paper and are therefore
+absent here; derive/xmp2.py derives them (open point 1 of docs/OPEN_POINTS.md).
 
 Notation (all SI): M, k, b = the equivalent M', k', b'; L leg free length; g gravity;
 xdot_des desired forward speed; dt_s = Δt_s^{j−1} the stance-time estimate; h_des desired

@@ -353,7 +353,7 @@ def stance_torque() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
             "gamma_lo (rad) and gamma_td_prev = γ_td^{j−1} (rad). Energies of gait j−1 (J): "
             "E_gdis (32) ground dissipation in stance, E_damp (49) leg + hip damping over the "
             "whole gait, E_mf (48) the actuator work the caller integrates (the reading of "
-            "(48)'s limits is the caller's choice: EQUATIONS.md open point 2). "
+            "(48)'s limits is the caller's choice: open point 2 of docs/OPEN_POINTS.md). "
             "Domain: gamma_lo ≠ gamma_td_prev (the caller must reject a zero sweep).")
     formulas = [("E_{des} \\; (45)", E_des), ("E_{lo} \\; (46)", E_lo),
                 ("E_{m,s} \\; (47)", E_ms), ("\\tau_s \\; (50)", tau_s)]

@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where to save the figure")
 
     opt = sub.add_parser(
-        "optimize", help="minimum-effort periodic stride by optimal control (issue 5)",
+        "optimize", help="minimum-effort periodic stride by optimal control",
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II.",
         formatter_class=_HelpFormatter)
@@ -235,7 +235,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from monopod import ocp  # provided by the optimal-control study (issue 5)
+    from monopod import ocp
     return int(ocp.cli_optimize(args) or 0)
 
 

@@ -1,4 +1,4 @@
-"""Issue 5: the optimal periodic stride vs x-MP-II on the Table-3 terrains.
+"""Our study (the paper has none): the optimal periodic stride vs x-MP-II on the Table-3 terrains.
 
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
@@ -19,7 +19,7 @@ from monopod import ocp, plotting
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
 
-H_DES, XDOT_DES = 0.33, 0.8   # m, m/s (issue 5)
+H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the paper's mid set point (Fig. 10's moderate segment)
 TERRAINS = ("soft", "moderate", "stiff")
 MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
 FIGURE = "ocp_vs_xmp2.png"
@@ -208,7 +208,7 @@ def _rows(summary: dict) -> list[ReportRow]:
                             f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
                             f"{b[key + '_stance']:.3f}")
             rows.append(ReportRow(
-                f"(issue 5, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
+                f"(our study, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
                 _fmt(e, unit), comment))
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(

@@ -2,7 +2,7 @@
 
 The books are judged against the stride energy (GaitSummary.stride_energy: the sum of the
 absolute values of the gait's works and losses), which does not depend on where the
-potential energy's zero lies; issue 3 asks them to close to 1e-6 of it."""
+potential energy's zero lies; they must close to 1e-6 of it."""
 import pytest
 
 from monopod import sim as S

@@ -147,7 +147,7 @@ def test_compiled_dm_functions_and_jacobian_equal_serialized():
 
 
 def test_param_names_and_errors():
-    """Issue 2: the manifest's param_names is the ordered list of the one parameter vector,
+    """The manifest's param_names is the ordered list of the one parameter vector,
     param_input names that input, and it is an input of the function with that many rows."""
     assert functions.param_names("dm_terms") == ["M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g"]
     assert functions.param_names("sm_stance") == ["m_b", "L", "k", "b", "g"]
