@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,15 +27,29 @@ import numpy as np
 from monopod import functions, sim
 from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, Targets
-from monopod.params import FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, Terrain
-from monopod.results import SimulationError
+from monopod.params import (FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, DetailedModelParams,
+                            SimpleModelParams, Terrain)
+from monopod.results import SimResult, SimulationError
 from monopod.terrain import TerrainSchedule
 
 
 @dataclass(frozen=True)
 class Segment:
-    """`duration` (s) on `terrain` with set points h_des (m), xdot_des (m/s); `key` names the
-    segment in summary.json."""
+    """A stretch of a study on one terrain with one pair of set points.
+
+    Parameters
+    ----------
+    key : str
+        Names the segment (gait rows, summary.json).
+    terrain : Terrain
+        The ground of the whole segment.
+    duration : float
+        Length of the segment (s).
+    h_des : float
+        Apex-height set point (m).
+    xdot_des : float
+        Forward-speed set point (m/s).
+    """
 
     key: str
     terrain: Terrain
@@ -45,7 +60,17 @@ class Segment:
 
 @dataclass(frozen=True)
 class Study:
-    """A closed-loop run: initial apex height h0 (m) and speed xdot0 (m/s), then segments."""
+    """A closed-loop run: an initial apex state, then segments back to back.
+
+    Parameters
+    ----------
+    h0 : float
+        Initial apex height of the body (m).
+    xdot0 : float
+        Initial forward speed (m/s).
+    segments : tuple of Segment
+        In time order; the first starts at t = 0, each next one where the previous ends.
+    """
 
     h0: float
     xdot0: float
@@ -57,7 +82,7 @@ class Study:
         return sum(s.duration for s in self.segments)
 
     def start_times(self) -> list[float]:
-        """Start time (s) of every segment."""
+        """Start time of every segment (s), in order."""
         starts, t = [], 0.0
         for s in self.segments:
             starts.append(t)
@@ -65,8 +90,18 @@ class Study:
         return starts
 
     def segment_at(self, t: float) -> Segment:
-        """The segment in force at time t (s); a time within 1e-12 s of a start belongs to the
-        segment starting there."""
+        """The segment in force at time `t`.
+
+        Parameters
+        ----------
+        t : float
+            Time from the start of the run (s); a time within 1e-12 s of a segment's start
+            belongs to the segment starting there.
+
+        Returns
+        -------
+        Segment
+        """
         k = max(i for i, t0 in enumerate(self.start_times()) if t >= t0 - 1e-12)
         return self.segments[k]
 
@@ -86,19 +121,39 @@ FALL_ANGLE_RAD = math.radians(60.0)
 
 
 def first_settled(ok: list[bool]) -> int | None:
-    """The first index k from which every ok[k:] holds (gaits to settle); None if never
-    (also for an empty list)."""
+    """Gaits to settle: the first index k from which every ok[k:] holds.
+
+    Parameters
+    ----------
+    ok : list of bool
+        Per gait, in order, whether the gait is within bounds.
+
+    Returns
+    -------
+    int or None
+        k, or None if never (also for an empty list).
+    """
     return next((k for k in range(len(ok)) if all(ok[k:])), None)
 
 
 def plural(n: int, word: str) -> str:
-    """'1 gait', '3 gaits'."""
+    """`n` and `word` with an English plural s: '1 gait', '3 gaits'."""
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def targets_schedule(study: Study):
-    """t (s) -> Targets of the study segment in force at t (the simulator asks at each
-    foot-off and at t = 0)."""
+def targets_schedule(study: Study) -> Callable[[float], Targets]:
+    """The set points of `study` as the simulator asks for them.
+
+    Parameters
+    ----------
+    study : Study
+
+    Returns
+    -------
+    callable
+        t (s) -> Targets of the segment in force at t (the simulator asks at t = 0 and at
+        every foot-off).
+    """
     def at(t: float) -> Targets:
         seg = study.segment_at(t)
         return Targets(seg.h_des, seg.xdot_des)
@@ -124,22 +179,43 @@ GAIT_ROW_FIELDS = {
 
 @dataclass
 class ClosedLoopRun:
-    """One closed-loop run: the controller, the study, the simulator's result, the fall
-    verdict (time of the fall or None) and any simulator error message (partial result kept)."""
+    """One closed-loop run of a study.
+
+    Parameters
+    ----------
+    controller_name : str
+        Its name in the registry `monopod.controllers.CONTROLLERS`.
+    controller : Controller
+        The controller object after the run (its logs, e.g. x-MP-II's steps).
+    study : Study
+    result : SimResult
+        The simulator's result; the partial result when the simulator stopped.
+    fell_at : float or None
+        Time of the fall (s, `fall_time`), None if the robot did not fall.
+    error : str or None
+        The simulator's error message when it stopped early, else None.
+    """
 
     controller_name: str
     controller: Controller
     study: Study
-    result: object            # monopod.results.SimResult
+    result: SimResult
     fell_at: float | None
     error: str | None = None
 
     @property
     def fell(self) -> bool:
+        """Whether the robot fell during the run."""
         return self.fell_at is not None
 
     def gait_rows(self) -> list[dict]:
-        """Per gait with an apex in its flight (up to a fall): GAIT_ROW_FIELDS."""
+        """One row per gait with an apex in its flight, up to a fall.
+
+        Returns
+        -------
+        list of dict
+            The keys and units of GAIT_ROW_FIELDS.
+        """
         rows = []
         for g in self.result.gaits:
             if not math.isfinite(g.apex_height):
@@ -155,24 +231,54 @@ class ClosedLoopRun:
         return rows
 
 
-def robot_for(terrain: Terrain):
-    """The Simple Model (Fig. 2) on rigid ground, the Detailed Model (Table 4) otherwise."""
+def robot_for(terrain: Terrain) -> DetailedModelParams | SimpleModelParams:
+    """The robot a study runs on `terrain`: the Simple Model of Fig. 2 (FIG2_ROBOT) on rigid
+    ground, the Detailed Model of Table 4 (TABLE4_ROBOT) otherwise."""
     return FIG2_ROBOT if terrain.model == "rigid" else TABLE4_ROBOT
 
 
-def fall_time(result, L: float) -> float | None:
-    """First time the body is below 0.5 L or |γ| > 60° (s), None if never."""
-    bad = (result.body_pos[:, 1] < FALL_HEIGHT_FRACTION * L) | (np.abs(result.q[:, 1]) > FALL_ANGLE_RAD)
+def fall_time(result: SimResult, L: float) -> float | None:
+    """When the robot fell: the body below FALL_HEIGHT_FRACTION · L or |γ| > FALL_ANGLE_RAD.
+
+    Parameters
+    ----------
+    result : SimResult
+    L : float
+        The leg's free length (m).
+
+    Returns
+    -------
+    float or None
+        The first recorded time of a fall (s), None if never.
+    """
+    bad = ((result.body_pos[:, 1] < FALL_HEIGHT_FRACTION * L)
+           | (np.abs(result.q[:, 1]) > FALL_ANGLE_RAD))
     idx = np.flatnonzero(bad)
     return float(result.t[idx[0]]) if idx.size else None
 
 
 def run_study(controller_name: str, study: Study, options=None,
               **controller_options) -> ClosedLoopRun:
-    """Simulate `study` under the named controller. A simulator failure is kept as the
-    partial result with its message; a failure after a fall counts as the fall.
-    options: simulate.SimOptions (default settings when None); controller_options: see
-    monopod.controllers.make_controller."""
+    """Simulate `study` under the named controller.
+
+    The robot is `robot_for` the study's terrain (all segments rigid, or all compliant). A
+    simulator failure is kept as the partial result with its message; a failure after a
+    fall counts as the fall.
+
+    Parameters
+    ----------
+    controller_name : str
+        A key of `monopod.controllers.CONTROLLERS`.
+    study : Study
+    options : SimOptions, optional
+        Simulator settings (defaults when None).
+    **controller_options
+        Constructor options of the controller (`monopod.controllers.make_controller`).
+
+    Returns
+    -------
+    ClosedLoopRun
+    """
     terrains = {s.terrain.model == "rigid" for s in study.segments}
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
@@ -196,18 +302,53 @@ def run_study(controller_name: str, study: Study, options=None,
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
                 duration: float = 5.0, **controller_options) -> ClosedLoopRun:
-    """One terrain, fixed set points; starts at apex h0 (default h_des), speed xdot0
-    (default xdot_des). controller_options: see monopod.controllers.make_controller."""
+    """One terrain with fixed set points (the run behind `monopod simulate`).
+
+    Parameters
+    ----------
+    controller_name : str
+        A key of `monopod.controllers.CONTROLLERS`.
+    terrain : Terrain
+    h_des : float
+        Apex-height set point (m).
+    xdot_des : float
+        Forward-speed set point (m/s).
+    h0 : float, optional
+        Initial apex height (m); default h_des.
+    xdot0 : float, optional
+        Initial forward speed (m/s); default xdot_des.
+    duration : float
+        Simulated time (s).
+    **controller_options
+        Constructor options of the controller (`monopod.controllers.make_controller`).
+
+    Returns
+    -------
+    ClosedLoopRun
+        With a one-segment study whose key is the terrain's name.
+    """
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
     return run_study(controller_name, study, **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
-    """Per segment key: apex_error_m, speed_error_mps (mean |error| over the last TAIL_GAITS
-    gaits of the segment), settle_gaits (gaits after the change until every later gait of
-    the segment is within 5 mm and 0.05 m/s; None if never), gaits, fell (during or before
-    the segment)."""
+    """Score every segment of a run against the acceptance (module docstring).
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+
+    Returns
+    -------
+    dict
+        Per segment key a dict: ``apex_error_m`` (m) and ``speed_error_mps`` (m/s), the mean
+        absolute errors over the segment's last TAIL_GAITS gaits (None with fewer gaits);
+        ``settle_gaits``, the gaits after the change until every later gait of the segment is
+        within APEX_TOLERANCE_M and SPEED_TOLERANCE_MPS (None if never, or after a fall);
+        ``gaits``, the segment's gait rows; ``fell``, during or before the segment;
+        ``accepted``, settled within SETTLE_GAITS gaits and no fall.
+    """
     rows = run.gait_rows()
     out = {}
     for t0, seg in zip(run.study.start_times(), run.study.segments):
@@ -216,7 +357,8 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
         entry = {"gaits": len(mine), "fell": bool(fell)}
         if len(mine) >= TAIL_GAITS:
             tail = mine[-TAIL_GAITS:]
-            entry["apex_error_m"] = float(np.mean([abs(r["apex_height_m"] - seg.h_des) for r in tail]))
+            entry["apex_error_m"] = float(np.mean([abs(r["apex_height_m"] - seg.h_des)
+                                                   for r in tail]))
             entry["speed_error_mps"] = float(np.mean([abs(r["apex_speed_mps"] - seg.xdot_des)
                                                       for r in tail]))
         else:
@@ -232,7 +374,14 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
 
 # --- output helpers (CLI) ----------------------------------------------------------------
 def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
-    """The apex table, gaits numbered as in the SimResult (run.result.gaits[j].index)."""
+    """Print the apex table of a run, gaits numbered as in its SimResult.
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+    every : int
+        Print every `every`-th row.
+    """
     rows = run.gait_rows()
     gaits = run.result.gaits
     span = f"gaits 0-{gaits[-1].index}" if gaits else "no gait"
@@ -249,13 +398,29 @@ def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
 
 
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
-    """The per-gait summary as a list of objects with the keys of GAIT_ROW_FIELDS."""
+    """Write the per-gait summary of a run as JSON, creating the folder.
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+    path : Path
+        The .json file: a list of objects with the keys of GAIT_ROW_FIELDS.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(run.gait_rows(), indent=1) + "\n")
 
 
 def save_npz(run: ClosedLoopRun, path: Path) -> None:
+    """Write the run's SimResult (`SimResult.save`, read back by `SimResult.load`), creating
+    the folder.
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+    path : Path
+        The .npz file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     run.result.save(path)
@@ -266,9 +431,21 @@ DEMO_DURATION = 4.0            # s per terrain
 
 
 def demo(plot_path: Path) -> list[ClosedLoopRun]:
-    """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
-    start) to (0.33 m, 0.8 m/s), per Table 2 (energies (45), (46)) and with the full
-    energies (43), (44); prints a table and saves a figure of all runs."""
+    """`make demo`: x-MP-II on each Table-3 terrain, printed as a table and drawn.
+
+    From h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's start) to DEMO_SET_POINTS, per Table 2
+    (energies (45), (46)) and with the full energies (43), (44), DEMO_DURATION each.
+
+    Parameters
+    ----------
+    plot_path : Path
+        The figure of all runs (.png).
+
+    Returns
+    -------
+    list of ClosedLoopRun
+        xmp2 on stiff, moderate, soft, then xmp2_full on the same.
+    """
     from monopod import plotting  # matplotlib only for the demo: `monopod --help` imports studies
 
     h_des, xdot_des = DEMO_SET_POINTS
@@ -311,7 +488,18 @@ def apex_energy_breakdown(run: ClosedLoopRun) -> list[dict]:
     its own speed). E_des^j is (43) (the DM in the desired apex state with the new γ_td^j)
     for both energy models, so the terms are comparable. residual = lo_miss + actuator −
     hip_damping − leg_damping − (body_height + body_speed + leg_state), the integration error
-    (the flight has no ground work). Rows: gait, t_lo, t_apex, segment, the terms.
+    (the flight has no ground work).
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+        A run of x-MP-II (either energy model) on compliant ground.
+
+    Returns
+    -------
+    list of dict
+        Per accepted liftoff with an apex before any fall: ``gait``, ``t_lo`` (s),
+        ``t_apex`` (s), ``segment`` and the BREAKDOWN_TERMS (J).
     """
     if not hasattr(run.controller, "steps"):
         raise ValueError(f"run.controller = {run.controller_name}: the breakdown needs x-MP-II steps")

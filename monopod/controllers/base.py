@@ -31,9 +31,18 @@ KD_FLIGHT = 2.4    # Nms/rad, Eq. (5)
 class TorqueProgram:
     """The controller's command until its next call.
 
-    gamma_td: touchdown leg angle, flight PD target (rad); kp (Nm/rad), kd (Nms/rad): (5);
-    stance_torque: constant stance torque τ_s (Nm); slip_torque (Nm) applied during the
-    first slip_duration (s) after touchdown.
+    Parameters
+    ----------
+    gamma_td : float
+        Touchdown leg angle, the flight PD's target (rad, from the vertical).
+    stance_torque : float
+        Constant stance torque τ_s (Nm).
+    slip_torque : float
+        Torque applied during the first `slip_duration` after touchdown (Nm).
+    slip_duration : float
+        Duration of the slip compensation (s), Table 2 (c).
+    kp, kd : float
+        Gains of the flight PD (5) (Nm/rad, Nms/rad).
     """
 
     gamma_td: float
@@ -46,8 +55,15 @@ class TorqueProgram:
 
 @dataclass(frozen=True)
 class Targets:
-    """Set points active at the time of the call: apex height h_des (m), forward speed
-    xdot_des (m/s)."""
+    """Set points active at the time of the call.
+
+    Parameters
+    ----------
+    h_des : float
+        Apex height of the body (m).
+    xdot_des : float
+        Forward speed at the apex (m/s).
+    """
 
     h_des: float
     xdot_des: float
@@ -89,14 +105,41 @@ class StanceMeasurement:
 
 
 class Controller(ABC):
-    """A single-actuator hopping controller (flight PD, Raibert, MP, x-MP-II)."""
+    """A single-actuator hopping controller (flight PD, Raibert, MP, x-MP-II).
+
+    A subclass implements the two methods below; the registry
+    `monopod.controllers.CONTROLLERS` names it for the CLI and the studies.
+    """
 
     name: str = "controller"
 
     @abstractmethod
     def initial_program(self, targets: Targets) -> TorqueProgram:
-        """The program before the first gait (the paper's "approximate initial values")."""
+        """The program before the first gait (the paper's "approximate initial values").
+
+        Parameters
+        ----------
+        targets : Targets
+            The set points at t = 0 (m, m/s).
+
+        Returns
+        -------
+        TorqueProgram
+        """
 
     @abstractmethod
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
-        """New program for the next gait, or None to treat this foot-off as a rebound."""
+        """The program for the next gait, at a foot-off.
+
+        Parameters
+        ----------
+        m : StanceMeasurement
+            Sensor data of the stance that just ended.
+        targets : Targets
+            The set points in force (m, m/s).
+
+        Returns
+        -------
+        TorqueProgram or None
+            None treats this foot-off as a rebound: the stance program stays on.
+        """

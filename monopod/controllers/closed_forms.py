@@ -25,7 +25,20 @@ def input_names(name: str) -> list[str]:
 
 
 def call(name: str, **inputs: float) -> dict[str, float]:
-    """Evaluate a generated Function on named scalar inputs; returns its outputs as floats."""
+    """Evaluate a generated Function on named scalar inputs.
+
+    Parameters
+    ----------
+    name : str
+        The generated function (generated/manifest.json).
+    **inputs : float
+        Every input by its name (units in the function's doc in the manifest).
+
+    Returns
+    -------
+    dict
+        Its outputs by name, as floats.
+    """
     f = generated(name)
     missing = set(input_names(name)) - set(inputs)
     if missing:

@@ -21,9 +21,22 @@ from monopod.params import DetailedModelParams, SimpleModelParams
 class RobotConstants:
     """Nominal robot data available to a controller.
 
-    mass: M of the DM (= M', Section 4) or m_b of the SM (kg); L: leg free length (m);
-    k: leg spring (N/m); b: leg damping (Ns/m); I_l: leg inertia (kg m², 0 for the SM);
-    tau_max: hip torque limit (Nm, inf for the SM, which has none); g (m/s²).
+    Parameters
+    ----------
+    mass : float
+        M of the DM (= M', Section 4) or m_b of the SM (kg).
+    L : float
+        Leg free length (m).
+    k : float
+        Leg spring (N/m).
+    b : float
+        Leg damping (Ns/m).
+    I_l : float
+        Leg inertia (kg m², 0 for the SM).
+    tau_max : float
+        Hip torque limit (Nm, inf for the SM, which has none).
+    g : float
+        Gravity (m/s²).
     """
 
     mass: float
@@ -36,6 +49,16 @@ class RobotConstants:
 
     @classmethod
     def of(cls, robot: DetailedModelParams | SimpleModelParams) -> "RobotConstants":
+        """The nominal data of a Detailed Model (Table 4) or Simple Model robot.
+
+        Parameters
+        ----------
+        robot : DetailedModelParams or SimpleModelParams
+
+        Returns
+        -------
+        RobotConstants
+        """
         if isinstance(robot, DetailedModelParams):
             return cls(robot.M, robot.L, robot.k, robot.b_l, robot.I_l, robot.tau_max, robot.g)
         if isinstance(robot, SimpleModelParams):
@@ -48,7 +71,7 @@ class RobotConstants:
         return 2.0 * math.pi * math.sqrt(self.mass / self.k)
 
     def saturate(self, tau: float) -> float:
-        """|τ| ≤ τ_max (Nm)."""
+        """The torque `tau` (Nm) clipped to |τ| ≤ τ_max (Nm)."""
         return max(-self.tau_max, min(self.tau_max, tau))
 
 
@@ -79,7 +102,8 @@ def stance_damping(m: StanceMeasurement) -> float:
 
 
 def gait_damping(m: StanceMeasurement) -> float:
-    """E_damp^{j−1}: the viscous losses over the whole gait t_lo^{j−2} … t_lo^{j−1}, Eq. (49) (J)."""
+    """E_damp^{j−1}: the viscous losses over the whole gait t_lo^{j−2} … t_lo^{j−1},
+    Eq. (49) (J)."""
     return stance_damping(m) + m.leg_damping_flight + m.hip_damping_flight
 
 

@@ -18,7 +18,19 @@ from monopod.params import DetailedModelParams, SimpleModelParams
 
 
 class MPController(Controller):
-    """Eqs. (14), (15) from the generated mp_touchdown_angle and mp_stance_torque."""
+    """MultiPart, Eqs. (10)-(15), from the generated mp_touchdown_angle and mp_stance_torque.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams or SimpleModelParams
+        The nominal robot; MP uses its mass, spring, damping and the nominal stance time
+        π √(m/k).
+
+    Attributes
+    ----------
+    log : list of dict
+        Per foot-off: t_lo (s), gamma_td (rad), clipped, tau_unsaturated (Nm), kept.
+    """
 
     name = "mp"
 
@@ -30,7 +42,22 @@ class MPController(Controller):
 
     def program(self, targets: Targets, xdot_lo: float, y_lo: float,
                 ydot_lo: float) -> tuple[TorqueProgram, dict]:
-        """γ_td (14) and τ_s (15) from the body's liftoff state (m/s, m, m/s)."""
+        """γ_td (14) and τ_s (15) from the body's liftoff state.
+
+        Parameters
+        ----------
+        targets : Targets
+            The set points (m, m/s).
+        xdot_lo, y_lo, ydot_lo : float
+            The body's forward speed (m/s), height (m) and vertical speed (m/s) at liftoff.
+
+        Returns
+        -------
+        (TorqueProgram, dict)
+            The program (τ_s saturated at τ_max) and what was computed (gamma_td in rad,
+            clipped, tau_unsaturated in Nm, kept: True when the apex estimate is outside the
+            domain of (14) and the former program is kept).
+        """
         r = self.robot
         common = dict(m_b=r.mass, k=r.k, b=r.b, L=r.L, g=r.g, xdot_des=targets.xdot_des,
                       dt_stance=self.stance_time, y_lo=y_lo, ydot_lo=ydot_lo)
@@ -59,6 +86,8 @@ class MPController(Controller):
         return self._program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram:
+        """(14), (15) from the measured liftoff; MP rejects no foot-off (see
+        Controller.on_foot_off)."""
         prog, info = self.program(targets, float(m.body_vel_lo[0]), float(m.body_pos_lo[1]),
                                   float(m.body_vel_lo[1]))
         self.log.append({"t_lo": m.t_lo, **info})

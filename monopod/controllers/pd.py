@@ -1,9 +1,10 @@
-"""The fixed controllers: FixedPDController (tests and benchmarks: flight PD (5) to a
-constant touchdown angle and a constant stance torque, no adaptation) and
+"""The fixed controllers: FixedPDController (the `pd` controller of the CLI, the benchmarks
+and tests: flight PD (5) to a constant touchdown angle and a constant stance torque, no
+adaptation; `steady_gait_defaults` gives its defaults for a set point) and
 OpenLoopController (a piecewise-constant torque τ(t), e.g. an optimal control solution).
 
-FixedPDController: a foot-off is accepted as a liftoff when the measured body moves up (body_vel_lo[1] > 0);
-otherwise it is rejected as a rebound and the stance torque stays on.
+FixedPDController: a foot-off is accepted as a liftoff when the measured body moves up
+(body_vel_lo[1] > 0); otherwise it is rejected as a rebound and the stance torque stays on.
 """
 from __future__ import annotations
 
@@ -51,8 +52,27 @@ def steady_gait_defaults(robot: DetailedModelParams | SimpleModelParams,
 
 
 class FixedPDController(Controller):
-    """gamma_td (rad): flight PD target; stance_torque (Nm); optional slip_torque (Nm) for
-    slip_duration (s) after touchdown; kp (Nm/rad), kd (Nms/rad) of (5)."""
+    """A fixed program: the flight PD (5) to a constant touchdown angle, a constant stance
+    torque; no feedback from gait to gait.
+
+    Parameters
+    ----------
+    gamma_td : float
+        Flight PD target (rad, in (−π/2, π/2)).
+    stance_torque : float
+        Constant stance torque (Nm).
+    slip_torque : float
+        Torque for `slip_duration` after touchdown (Nm).
+    slip_duration : float
+        (s).
+    kp, kd : float
+        Gains of (5) (Nm/rad, Nms/rad).
+
+    Attributes
+    ----------
+    calls : list of StanceMeasurement
+        Every foot-off the simulator reported.
+    """
 
     name = "pd"
 
@@ -74,9 +94,12 @@ class FixedPDController(Controller):
         self.calls: list[StanceMeasurement] = []
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
+        """The fixed program (see Controller.initial_program)."""
         return self.program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """The fixed program if the body moves up, else None (a rebound); see
+        Controller.on_foot_off."""
         self.calls.append(m)
         return self.program if m.body_vel_lo[1] > 0.0 else None
 
@@ -85,9 +108,15 @@ class OpenLoopController(Controller):
     """An open-loop hip torque τ(t) (Nm), piecewise constant, for replaying a computed
     torque (e.g. an optimal control solution) in the hybrid simulator (Detailed Model).
 
-    t_knots (s, from the start of the run), strictly increasing; values (Nm), one per knot:
-    τ = values[k] on [t_knots[k], t_knots[k+1]), values[-1] after the last knot and
-    values[0] before the first. No flight PD. The simulator applies the profile in every
+    Parameters
+    ----------
+    t_knots : array_like
+        Knot times (s, from the start of the run), strictly increasing.
+    values : array_like
+        Torques (Nm), one per knot: τ = values[k] on [t_knots[k], t_knots[k+1]),
+        values[-1] after the last knot and values[0] before the first.
+
+    No flight PD. The simulator applies the profile in every
     mode (saturated at τ_max like every torque) and makes each knot a time event, so no
     integrator call straddles a torque step. Foot-offs are all accepted (the simulator still
     tells liftoffs from rebounds by the CoM velocity).
@@ -110,17 +139,19 @@ class OpenLoopController(Controller):
         self.program = TorqueProgram(gamma_td=0.0, kp=0.0, kd=0.0)
 
     def torque_at(self, t: float) -> float:
-        """τ (Nm) at time t (s); at a knot the new value."""
+        """The torque τ (Nm) at time `t` (s); at a knot the new value."""
         k = int(np.searchsorted(self.t_knots, t, side="right")) - 1
         return float(self.values[min(max(k, 0), len(self.values) - 1)])
 
     def next_knot(self, t: float) -> float | None:
-        """The first knot after t (s), or None."""
+        """The first knot after time `t` (s), or None."""
         k = int(np.searchsorted(self.t_knots, t, side="right"))
         return float(self.t_knots[k]) if k < len(self.t_knots) else None
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
+        """A program with no PD (the torque is τ(t)); see Controller.initial_program."""
         return self.program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """Every foot-off accepted; see Controller.on_foot_off."""
         return self.program

@@ -38,20 +38,36 @@ SM's −0.39 Nm starves it: it falls on all three terrains (reproduction/REPORT.
 
 
 def default_stance_torque(robot: DetailedModelParams | SimpleModelParams) -> float:
-    """RAIBERT_STANCE_TORQUE_DM for the Detailed Model, RAIBERT_STANCE_TORQUE_SM for the SM (Nm)."""
+    """The energy-neutral constant stance torque of `robot` (Nm): RAIBERT_STANCE_TORQUE_DM for
+    the Detailed Model, RAIBERT_STANCE_TORQUE_SM for the Simple Model."""
     if isinstance(robot, DetailedModelParams):
         return RAIBERT_STANCE_TORQUE_DM
     return RAIBERT_STANCE_TORQUE_SM
 
 
 class RaibertController(Controller):
-    """Eqs. (6)-(9): foot placement from the previous gait's liftoff speed and stance time."""
+    """Raibert, Eqs. (6)-(9): foot placement from the previous gait's liftoff speed and
+    stance time, and a constant stance torque.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams or SimpleModelParams
+        The nominal robot.
+    k_x : float
+        Speed gain of Eq. (7) (s).
+    stance_torque : float, optional
+        Constant stance torque (Nm, |τ| ≤ τ_max); None for default_stance_torque(robot).
+
+    Attributes
+    ----------
+    log : list of dict
+        Per foot-off: t_lo (s), gamma_td (rad), tau_s (Nm).
+    """
 
     name = "raibert"
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
                  k_x: float = RAIBERT_KX, stance_torque: float | None = None):
-        """stance_torque (Nm): None for default_stance_torque(robot)."""
         if stance_torque is None:
             stance_torque = default_stance_torque(robot)
         if not (math.isfinite(k_x) and k_x >= 0.0):
@@ -65,7 +81,22 @@ class RaibertController(Controller):
         self.log: list[dict] = []
 
     def touchdown_angle(self, xdot_lo: float, stance_time: float, xdot_des: float) -> float:
-        """γ_td^j (rad) from the liftoff speed ẋ_lo^{j−1} (m/s) and stance time Δt_s^{j−1} (s)."""
+        """γ_td^j of Eqs. (6)-(9), the foot's offset clipped to the leg's reach.
+
+        Parameters
+        ----------
+        xdot_lo : float
+            The liftoff speed ẋ_lo^{j−1} (m/s).
+        stance_time : float
+            The stance time Δt_s^{j−1} (s).
+        xdot_des : float
+            The speed set point (m/s).
+
+        Returns
+        -------
+        float
+            γ_td^j (rad).
+        """
         dx_neutral = xdot_lo * stance_time / 2.0        # Eq. (6)
         dx_delta = self.k_x * (xdot_lo - xdot_des)      # Eq. (7)
         dx_foot = dx_neutral + dx_delta                 # Eq. (8)
@@ -80,6 +111,8 @@ class RaibertController(Controller):
         return TorqueProgram(gamma_td=gamma, stance_torque=self.stance_torque)
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram:
+        """Foot placement (6)-(9) from the measured liftoff; like the paper's baseline,
+        Raibert rejects no foot-off (see Controller.on_foot_off)."""
         xdot_lo = float(m.body_vel_lo[0])
         gamma = self.touchdown_angle(xdot_lo, m.stance_time, targets.xdot_des)
         self.log.append({"t_lo": m.t_lo, "gamma_td": gamma, "tau_s": self.stance_torque})

@@ -35,7 +35,8 @@ from monopod.params import DetailedModelParams
 
 @dataclass(frozen=True)
 class XMP2Step:
-    """What x-MP-II computed at one accepted foot-off (for plots and tests)."""
+    """What x-MP-II computed at one accepted foot-off (for plots, the reproductions and
+    tests); units and equations beside each field."""
 
     t_lo: float
     stance_time: float   # Δt_s^{j−1} (s), (28)
@@ -55,8 +56,25 @@ class XMP2Step:
 
 
 class XMP2Controller(Controller):
-    """x-MP-II, Table 2. `steps` records every accepted foot-off, `rejected` counts rebounds,
-    `grazes` short contacts in flight."""
+    """x-MP-II, Table 2.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The nominal robot (x-MP-II runs on the Detailed Model only).
+    energy_model : {"approximate", "full"}
+        The energies of the stance torque: (45), (46) per Table 2, or (43), (44) with the
+        leg's mass (module docstring).
+
+    Attributes
+    ----------
+    steps : list of XMP2Step
+        Every accepted foot-off.
+    rejected : int
+        Rebounds inside a stance (foot-off rejected).
+    grazes : int
+        Short contacts in flight with the body rising (former program kept).
+    """
 
     name = "xmp2"
 
@@ -81,14 +99,49 @@ class XMP2Controller(Controller):
     # --- the two closed forms (generated) -------------------------------------------
     def equivalent_params(self, stance_time: float, dl_max: float,
                           stance_loss: float) -> tuple[float, float]:
-        """k', b' (N/m, Ns/m) from Eqs. (27), (30), (31)."""
+        """The equivalent SM parameters of the last stance, Eqs. (27), (30), (31).
+
+        Parameters
+        ----------
+        stance_time : float
+            Δt_s^{j−1} (s), (28).
+        dl_max : float
+            Δl_max^{j−1} (m), (29).
+        stance_loss : float
+            E_gdis + E_damp,s of (32), (33) (J).
+
+        Returns
+        -------
+        (float, float)
+            k' (N/m) and b' (Ns/m).
+        """
         out = closed_forms.call("xmp2_equivalent_params", M_eq=self.robot.mass,
                                 dt_stance=stance_time, dl_max=dl_max, E_loss=stance_loss)
         return out["k_eq"], out["b_eq"]
 
     def touchdown_angle(self, k_eq: float, b_eq: float, targets: Targets, stance_time: float,
                         y_apex_est: float, y_ft_lo: float) -> float:
-        """γ_td^j (rad), Eq. (42) with θ, r, R of Appendix B."""
+        """γ_td^j, Eq. (42) with θ, r, R of Appendix B.
+
+        Parameters
+        ----------
+        k_eq, b_eq : float
+            k' (N/m) and b' (Ns/m) of the last stance.
+        targets : Targets
+            The set points (m, m/s).
+        stance_time : float
+            Δt_s^{j−1} (s).
+        y_apex_est : float
+            The apex estimate (37) (m).
+        y_ft_lo : float
+            Foot height at the last liftoff (m, negative = penetration).
+
+        Returns
+        -------
+        float
+            γ_td^j (rad); NaN outside the domain of (42) (y_apex,est > L,
+            h_des > L + y_ft,lo, b'² < 4 M' k').
+        """
         return self._touchdown(k_eq, b_eq, targets, stance_time, y_apex_est, y_ft_lo)[0]
 
     def _touchdown(self, k_eq, b_eq, targets, stance_time, y_apex_est, y_ft_lo):
@@ -106,9 +159,25 @@ class XMP2Controller(Controller):
 
     def stance_torque(self, m: StanceMeasurement, targets: Targets, E_gdis: float,
                       E_damp: float, E_m_f: float, gamma_td: float) -> float:
-        """τ_s^j (Nm, unsaturated) from the energy balance (47), (50) with E_des, E_lo of
-        (45), (46) ("approximate") or (43), (44) ("full"); generated. gamma_td: the new
-        γ_td^j (rad), which (43) needs."""
+        """τ_s^j from the energy balance (47), (50) (generated).
+
+        Parameters
+        ----------
+        m : StanceMeasurement
+            The stance of gait j−1.
+        targets : Targets
+            The set points (m, m/s).
+        E_gdis, E_damp, E_m_f : float
+            (32), (49), (48) of gait j−1 (J).
+        gamma_td : float
+            The new γ_td^j (rad), which (43) needs.
+
+        Returns
+        -------
+        float
+            τ_s^j (Nm, unsaturated), with E_des, E_lo of (45), (46) ("approximate") or
+            (43), (44) ("full").
+        """
         r = self.robot
         if self.energy_model == "full":
             return closed_forms.call(
@@ -129,6 +198,8 @@ class XMP2Controller(Controller):
 
     # --- the controller ----------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
+        """(42) with the nominal k, b, stance time 0.5 T_n, apex at h_des on undeformed
+        ground, and τ_s = 0 (module docstring; see Controller.initial_program)."""
         r = self.robot
         gamma = self.touchdown_angle(r.k, r.b, targets, 0.5 * r.natural_period,
                                      y_apex_est=targets.h_des, y_ft_lo=0.0)
@@ -139,6 +210,7 @@ class XMP2Controller(Controller):
         return self._program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """Table 2, steps 1-4 (see Controller.on_foot_off); None for a rebound (51)."""
         r = self.robot
         # Table 2, step 1: Δt_s^{j−1} (28); a contact ≤ 0.5 T_n (51) was not a stance: keep
         # the former γ_td and τ_s. If the body is still coming down it is a rebound inside the
