@@ -91,8 +91,23 @@ def _entry(name: str) -> dict:
 
 
 def param_input(name: str) -> str:
-    """Name of the parameter-vector input of function `name` (manifest `param_input`, e.g.
-    "params" or "terrain"); ValueError if it takes none."""
+    """The parameter-vector input of a generated function (manifest `param_input`).
+
+    Parameters
+    ----------
+    name : str
+        A generated function.
+
+    Returns
+    -------
+    str
+        The input's name, e.g. "params" or "terrain".
+
+    Raises
+    ------
+    ValueError
+        If the function takes no parameter vector (or does not exist).
+    """
     entry = _entry(name)
     if "param_input" not in entry:
         with_vector = sorted(k for k, v in manifest()["functions"].items() if "param_input" in v)
@@ -101,8 +116,23 @@ def param_input(name: str) -> str:
 
 
 def param_names(name: str) -> list[str]:
-    """Element names, in order, of the parameter vector of function `name` (manifest
-    `param_names`); ValueError if it takes none."""
+    """The elements of a generated function's parameter vector (manifest `param_names`).
+
+    Parameters
+    ----------
+    name : str
+        A generated function.
+
+    Returns
+    -------
+    list of str
+        The element names, in order (e.g. M, m_l, I_l, L, k, b_l, b_h, g for dm_terms).
+
+    Raises
+    ------
+    ValueError
+        If the function takes no parameter vector (or does not exist).
+    """
     param_input(name)
     return list(_entry(name)["param_names"])
 
@@ -151,11 +181,25 @@ def _library_ok(folder: Path, library_name: str = LIBRARY, stamp_name: str = _ST
 
 
 def compiled(fns: list[ca.Function], name: str) -> list[ca.Function]:
-    """Runtime-built SX Functions (the simulator's guards and signals) as compiled C: CasADi
-    generates their C code, which is compiled once into the cache under its own sha256
-    (``$MONOPOD_CACHE/runtime/<hash>/``) and loaded with casadi.external; evaluating them
-    is then ~7× faster than on the SX virtual machine. Without a working compiler, the
-    Functions themselves (after one warning per session)."""
+    """Runtime-built SX Functions (the simulator's guards and signals) as compiled C.
+
+    CasADi generates their C code, which is compiled once into the cache under its own
+    sha256 (``$MONOPOD_CACHE/runtime/<hash>/``) and loaded with casadi.external; evaluating
+    them is then ~7× faster than on the SX virtual machine.
+
+    Parameters
+    ----------
+    fns : list of casadi.Function
+        SX Functions with distinct names.
+    name : str
+        The library's name (file names in the cache).
+
+    Returns
+    -------
+    list of casadi.Function
+        The compiled Functions, in the order of `fns`; without a working compiler the
+        Functions themselves (after one warning per session).
+    """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     for fn in fns:
         gen.add(fn)
@@ -248,8 +292,19 @@ def load_serialized(name: str) -> ca.Function:
 
 
 def load(name: str) -> ca.Function:
-    """The generated Function `name` (named inputs/outputs as in the manifest): compiled C via
-    casadi.external, with exact Jacobians; the serialized Function if no compiler works."""
+    """A generated Function, loaded once.
+
+    Parameters
+    ----------
+    name : str
+        A function of generated/manifest.json.
+
+    Returns
+    -------
+    casadi.Function
+        Named inputs and outputs as in the manifest: the compiled C via casadi.external, with
+        exact Jacobians; the serialized Function if no compiler works.
+    """
     _entry(name)
     library = library_path()
     if library is None:

@@ -29,9 +29,28 @@ def _check(name: str, value: float, lo: float = 0.0, *, strict: bool = True,
 class DetailedModelParams:
     """Detailed Model robot (Section 4, Fig. 8).
 
-    M: body mass (kg); m_l: leg mass (kg); I_l: leg inertia about its CoM (kg m²);
-    L: leg free length (m); k: leg spring (N/m); b_l: leg damping (Ns/m);
-    b_h: hip damping (Nms/rad); tau_max: hip torque limit (Nm); g: gravity (m/s²).
+    Parameters
+    ----------
+    M : float
+        Body mass (kg).
+    m_l : float
+        Leg mass (kg).
+    I_l : float
+        Leg inertia about its CoM (kg m²).
+    L : float
+        Leg free length (m).
+    k : float
+        Leg spring (N/m).
+    b_l : float
+        Leg damping (Ns/m, ≥ 0).
+    b_h : float
+        Hip damping (Nms/rad, ≥ 0).
+    tau_max : float
+        Hip torque limit (Nm).
+    g : float
+        Gravity (m/s²).
+    source : str
+        Where the numbers come from (not compared).
     """
 
     M: float
@@ -56,13 +75,29 @@ class DetailedModelParams:
         return [self.M, self.m_l, self.I_l, self.L, self.k, self.b_l, self.b_h, self.g]
 
     def with_(self, **changes) -> "DetailedModelParams":
+        """A copy with the given fields changed (checked again)."""
         return replace(self, **changes)
 
 
 @dataclass(frozen=True)
 class SimpleModelParams:
-    """Simple Model (Section 2): massless leg, body mass m_b (kg), leg free length L (m),
-    leg spring k (N/m), leg damping b (Ns/m), gravity g (m/s²)."""
+    """Simple Model robot (Section 2): a body on a massless leg.
+
+    Parameters
+    ----------
+    m_b : float
+        Body mass (kg).
+    L : float
+        Leg free length (m).
+    k : float
+        Leg spring (N/m).
+    b : float
+        Leg damping (Ns/m, ≥ 0).
+    g : float
+        Gravity (m/s²).
+    source : str
+        Where the numbers come from (not compared).
+    """
 
     m_b: float
     L: float
@@ -82,7 +117,17 @@ class SimpleModelParams:
 
 
 def constant(value: float) -> Callable[[int], float]:
-    """A(i) that does not depend on the impact instance i."""
+    """A function a(i) or β(i) of (20) that does not depend on the impact instance i.
+
+    Parameters
+    ----------
+    value : float
+
+    Returns
+    -------
+    callable
+        i -> value.
+    """
     return lambda i: value
 
 
@@ -90,15 +135,29 @@ def constant(value: float) -> Callable[[int], float]:
 class Terrain:
     """Ground model (Section 3).
 
-    model: 'rigid' (the SM's revolute foot), 'hunt_crossley' (16)-(17) or
-    'viscoplastic' (18)-(22).
-    k_g: ground stiffness (N/m^n), required unless rigid; c_a: damping factor of (17), b_g = 1.5 c_a k_g (s/m);
-    n: force exponent (1.5, Hertzian); mu_s, mu_c: static and Coulomb friction (-).
-    a, beta: the functions a(i), β(i) of (20) of the impact instance i >= 1;
-    with a = 0 or β = 0 the model is plain Hunt–Crossley.
-    fixed_lambda: if set, every impact uses λ_c = 1 and λ_r = fixed_lambda (Fig. 4).
     Friction and (unless rigid) stiffness have no defaults; every field after `name` is a
     keyword argument.
+
+    Parameters
+    ----------
+    name : str
+    mu_s, mu_c : float
+        Static and Coulomb friction coefficients (-, mu_c ≤ mu_s).
+    model : {"rigid", "hunt_crossley", "viscoplastic"}
+        The SM's revolute foot, (16)-(17), or (18)-(22).
+    k_g : float, optional
+        Ground stiffness (N/m^n), required unless rigid.
+    c_a : float
+        Damping factor of (17) (s/m): b_g = 1.5 c_a k_g.
+    n : float
+        Force exponent (-, ≥ 1; 1.5 Hertzian).
+    a, beta : callable
+        The functions a(i), β(i) of (20) of the impact instance i ≥ 1 (-); with a = 0 or
+        β = 0 the model is plain Hunt–Crossley.
+    fixed_lambda : float, optional
+        If set, every impact uses λ_c = 1 and λ_r = fixed_lambda (-, ≥ 1; Fig. 4).
+    source : str
+        Where the numbers come from (not compared).
     """
 
     name: str
@@ -140,10 +199,24 @@ class Terrain:
         return 1.5 * self.c_a * self.k_g
 
     def lambda_r(self, i: int) -> float:
-        """Eq. (20): λ_r^i = 1 + a(i) (1 − exp(−i β(i))), impact instance i >= 1.
+        """Eq. (20): λ_r^i = 1 + a(i) (1 − exp(−i β(i))).
 
-        Raises ValueError when a(i) or β(i) is negative or λ_r^i < λ_r^{i−1} = λ_c^i,
-        which (19) forbids (the terrain cannot soften by being compressed again)."""
+        Parameters
+        ----------
+        i : int
+            The impact instance, ≥ 1.
+
+        Returns
+        -------
+        float
+            λ_r^i (-); fixed_lambda when set.
+
+        Raises
+        ------
+        ValueError
+            When a(i) or β(i) is negative or λ_r^i < λ_r^{i−1} = λ_c^i, which (19) forbids
+            (the terrain cannot soften by being compressed again).
+        """
         if self.fixed_lambda is not None:
             return self.fixed_lambda
         if i < 1:
@@ -161,11 +234,25 @@ class Terrain:
         return 1.0 + self.a(i) * (1.0 - math.exp(-i * self.beta(i)))  # Eq. (20)
 
     def with_(self, **changes) -> "Terrain":
+        """A copy with the given fields changed (checked again)."""
         return replace(self, **changes)
 
 
 def permanent_deformation(base: Terrain, max_lambda: float) -> Terrain:
-    """Fig. 12 terrain: (20) with a(i) = max_lambda − 1, β(i) = 1 on a Table-3 ground."""
+    """A ground that keeps a crater, as in Fig. 12: (20) with a(i) = max_lambda − 1, β(i) = 1.
+
+    Parameters
+    ----------
+    base : Terrain
+        The ground (e.g. a Table-3 terrain) whose stiffness, damping and friction are kept.
+    max_lambda : float
+        The ratio λ_r approaches with every impact on the same spot (-, ≥ 1).
+
+    Returns
+    -------
+    Terrain
+        A viscoplastic terrain named "<base>, max lambda <max_lambda>".
+    """
     _check("max_lambda", max_lambda, lo=1.0, strict=False)
     return replace(base, name=f"{base.name}, max lambda {max_lambda:g}", model="viscoplastic",
                    a=constant(max_lambda - 1.0), beta=constant(1.0),

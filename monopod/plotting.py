@@ -73,7 +73,17 @@ def _segment_bounds(ax, run) -> None:
 
 
 def apex_panels(runs, axes, labels=None) -> None:
-    """Apex height (axes[0]) and apex speed (axes[1]) per gait vs time for several runs."""
+    """Apex height and apex speed per gait against time for several runs, with the first
+    run's set points (dashed) and segment changes.
+
+    Parameters
+    ----------
+    runs : list of ClosedLoopRun
+    axes : pair of Axes
+        Apex height (m) on axes[0], apex forward speed (m/s) on axes[1].
+    labels : list of str, optional
+        One per run; default the controller names. A run that fell says when.
+    """
     for k, run in enumerate(runs):
         rows = run.gait_rows()
         t = [r["t_apex_s"] for r in rows]
@@ -94,7 +104,14 @@ def apex_panels(runs, axes, labels=None) -> None:
 
 
 def plot_run(run, path: Path) -> None:
-    """One run: apex height and speed per gait, torque and leg angle over time."""
+    """One run: apex height and speed per gait, torque and leg angle over time.
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+    path : Path
+        The figure (.png).
+    """
     res = run.result
     fig, axes = new_figure(2, 2, figsize=(11, 6.5))
     apex_panels([run], axes[0])
@@ -112,7 +129,15 @@ def plot_run(run, path: Path) -> None:
 
 def plot_demo(runs, path: Path) -> None:
     """The `make demo` runs: one column per terrain, the controllers overlaid (apex height,
-    apex speed per gait; torque)."""
+    apex speed per gait; torque).
+
+    Parameters
+    ----------
+    runs : list of ClosedLoopRun
+        One-terrain runs (`studies.closed_loop`).
+    path : Path
+        The figure (.png).
+    """
     terrains = list(dict.fromkeys(run.study.segments[0].terrain.name for run in runs))
     fig, axes = new_figure(3, len(terrains), figsize=(4.2 * len(terrains), 8), squeeze=False)
     for k, name in enumerate(terrains):

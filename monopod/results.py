@@ -26,7 +26,18 @@ BOOKS = ("actuator", "ground_normal", "ground_tangential", "leg_damping", "hip_d
 
 
 def net_work(Q: np.ndarray) -> np.ndarray:
-    """Actuator and ground works minus the damping losses (J) of book values Q (..., BOOKS)."""
+    """Actuator and ground works minus the damping losses.
+
+    Parameters
+    ----------
+    Q : array_like, shape (..., len(BOOKS))
+        Book values (J) in the order of BOOKS.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The net work (J).
+    """
     Q = np.asarray(Q)
     return Q[..., 0] + Q[..., 1] + Q[..., 2] - Q[..., 3] - Q[..., 4]
 
@@ -44,8 +55,20 @@ EVENT_KINDS = ("start", "touchdown", "max_compression", "recompression", "foot_o
 
 @dataclass
 class Event:
-    """One located event: time t (s), kind (EVENT_KINDS), state q, qdot right before the
-    event's reset, and info (kind-specific numbers: impact instance i, y_e, λ, F_g …)."""
+    """One located event.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    kind : str
+        One of EVENT_KINDS.
+    q, qdot : ndarray, shape (4,)
+        The state [l, γ, x_ft, y_ft] (m, rad, m, m) and its rates right before the event's
+        reset.
+    info : dict
+        Kind-specific numbers (impact instance i, y_e in m, λ, F_g in N, ...).
+    """
 
     t: float
     kind: str
@@ -63,8 +86,31 @@ class GaitSummary:
     Energies are the books over the gait (J); balance_residual = E_end − E_start − (sum of
     works − losses) (J). The books close relative to `stride_energy` (J), the sum of the
     absolute values of the gait's works and losses: a scale of the energy that flows in the
-    gait, independent of the potential-energy datum (unlike energy_start). Apex: the body's highest point in the gait's flight (m, m/s).
-    slip_duration: time after touchdown before the foot first sticks (s).
+    gait, independent of the potential-energy datum (unlike energy_start).
+
+    Parameters
+    ----------
+    index : int
+        The gait's number j (gait 0 starts at t = 0).
+    t_start, t_td, t_lo : float
+        Its start (the previous liftoff), touchdown and liftoff (s).
+    stance_time : float
+        t_lo − t_td (s).
+    t_apex, apex_height, apex_speed : float
+        The body's highest point in the gait's flight: time (s), height (m), forward speed
+        (m/s); NaN if the flight has none.
+    slip_duration : float
+        Time after touchdown before the foot first sticks (s).
+    rebounds, recompressions : int
+        Foot-offs inside the stance treated as rebounds; recompressions in the stance.
+    energy_start, energy_end : float
+        Mechanical energy at the gait's ends (J).
+    actuator_work_flight, actuator_work_stance, ground_work_normal, ground_work_tangential
+        Works over the gait (J, signed).
+    leg_damping, hip_damping : float
+        Losses over the gait (J, ≥ 0).
+    balance_residual : float
+        energy_end − energy_start − (works − losses) (J).
     """
 
     index: int
@@ -101,12 +147,32 @@ class GaitSummary:
 class SimResult:
     """Everything one run produced. Arrays are sampled on the output grid plus every event.
 
-    model: 'DM' or 'SM'; t (N,); q, qdot, qddot (N, 4); body_pos, body_vel (N, 2);
-    tau, F_g, F_t (N,); mode (N,) codes into MODES; energy (N, 5) cumulative books
-    (BOOKS); mechanical_energy (N,) kinetic + potential; events; gaits; status 'complete'
-    or the error message; stats (wall time, integrator calls, steps).
     For the SM: q = [l, γ, x_ft, y_ft] from the geometry (flight: l = L, γ = γ_td), qddot
     zeros (not tracked), tau 0 in flight (massless leg), F_g, F_t the leg force on the body.
+
+    Parameters
+    ----------
+    model : {"DM", "SM"}
+    t : ndarray, shape (N,)
+        Sample times (s).
+    q, qdot, qddot : ndarray, shape (N, 4)
+        [l, γ, x_ft, y_ft] (m, rad, m, m) and their first and second rates.
+    body_pos, body_vel : ndarray, shape (N, 2)
+        The body's [x, y] (m) and [ẋ, ẏ] (m/s).
+    tau, F_g, F_t : ndarray, shape (N,)
+        Hip torque (Nm), normal and tangential ground force (N).
+    mode : ndarray, shape (N,)
+        Codes into MODES.
+    energy : ndarray, shape (N, len(BOOKS))
+        Cumulative energy books (J), in the order of BOOKS.
+    mechanical_energy : ndarray, shape (N,)
+        Kinetic + potential energy (J).
+    events : list of Event
+    gaits : list of GaitSummary
+    status : str
+        "complete" or the error message.
+    stats : dict
+        Wall time, integrator calls, steps.
     """
 
     model: str
@@ -132,9 +198,11 @@ class SimResult:
 
     # --- queries ----------------------------------------------------------------------
     def events_of(self, kind: str) -> list[Event]:
+        """The events of one kind (EVENT_KINDS), in time order."""
         return [e for e in self.events if e.kind == kind]
 
     def event_times(self, kind: str) -> np.ndarray:
+        """The times (s) of the events of one kind (EVENT_KINDS)."""
         return np.array([e.t for e in self.events if e.kind == kind])
 
     def book(self, name: str) -> np.ndarray:
@@ -146,6 +214,7 @@ class SimResult:
         return self.mechanical_energy - self.mechanical_energy[0] - net_work(self.energy)
 
     def mode_names(self) -> list[str]:
+        """The mode of every sample by name (MODES)."""
         return [MODES[int(k)] for k in self.mode]
 
     # --- persistence ------------------------------------------------------------------
@@ -160,6 +229,7 @@ class SimResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
+        """A result written by `save` (.npz)."""
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in cls.ARRAYS}
             meta = json.loads(str(data["meta"]))
@@ -199,8 +269,20 @@ class SimResult:
 
 
 class SimulationError(RuntimeError):
-    """The integrator failed or a contact chattered: carries time t (s), mode (MODES name),
-    the last good state q, qdot and the partial SimResult up to that state."""
+    """The integrator failed or a contact chattered.
+
+    Parameters
+    ----------
+    message : str
+    t : float
+        Time of the failure (s).
+    mode : str
+        The mode then (MODES name).
+    q, qdot : ndarray
+        The last good state and its rates.
+    result : SimResult or None
+        The partial result up to that state.
+    """
 
     def __init__(self, message: str, t: float, mode: str, q: np.ndarray, qdot: np.ndarray,
                  result: SimResult | None):

@@ -37,8 +37,19 @@ from monopod.params import Terrain
 
 @dataclass
 class TerrainPoint:
-    """Memory of one terrain point: x (m) of the first impact, y_e (m) residual depth of
-    the last completed compression, i impact instances so far, lambda_r of instance i."""
+    """Memory of one terrain point (a crater).
+
+    Parameters
+    ----------
+    x : float
+        Horizontal position of the first impact (m).
+    y_e : float
+        Residual depth of the last completed compression (m, positive into the ground).
+    i : int
+        Impact instances so far.
+    lambda_r : float
+        λ_r of instance i (-).
+    """
 
     x: float
     y_e: float = 0.0
@@ -52,6 +63,19 @@ class ImpactInstance:
 
     Compression uses lambda_c on top of y_e_prev; restitution (after max compression) uses
     lambda_r on top of y_e (filled at maximum compression by `TerrainMemory.max_compression`).
+
+    Parameters
+    ----------
+    i : int
+        The impact instance (≥ 1).
+    lambda_c : float
+        λ_c^i of (19) (-).
+    y_e_prev : float
+        y_e^{i−1} (m).
+    lambda_r : float, optional
+        λ_r^i of (20) (-), known from maximum compression on.
+    y_e : float, optional
+        y_e^i of (22) (m), known from maximum compression on.
     """
 
     i: int
@@ -61,19 +85,36 @@ class ImpactInstance:
     y_e: float | None = None
 
     def coefficients(self, phase: str) -> tuple[float, float]:
-        """(λ, y_e) of (18) for phase 'compression' (λ_c on y_e^{i−1}) or restitution
-        (λ_r on y_e^i)."""
+        """The coefficients of (18) in a phase.
+
+        Parameters
+        ----------
+        phase : str
+            "compression" (λ_c on y_e^{i−1}) or anything else for restitution (λ_r on y_e^i).
+
+        Returns
+        -------
+        (float, float)
+            λ (-) and y_e (m).
+        """
         if phase == "compression":
             return self.lambda_c, self.y_e_prev
         return self.lambda_r, self.y_e
 
 
 class TerrainMemory:
-    """Craters of one terrain: the list of TerrainPoints, found by horizontal position.
+    """Craters of one compliant terrain: the list of TerrainPoints, found by horizontal
+    position.
 
-    radius (m): a touchdown within `radius` of a point's x lands in that crater.
-    residual_depth: the generated Eq. (22) function (y_cmax, y_e_prev, lambda_c, lambda_r,
-    n) -> y_e, as a Python callable returning a float.
+    Parameters
+    ----------
+    terrain : Terrain
+        Not rigid.
+    radius : float
+        A touchdown within `radius` (m) of a point's x lands in that crater.
+    residual_depth : callable
+        The generated Eq. (22) function (y_cmax, y_e_prev, lambda_c, lambda_r, n) -> y_e
+        (m), returning a float.
     """
 
     def __init__(self, terrain: Terrain, radius: float,
@@ -89,7 +130,12 @@ class TerrainMemory:
         self.points: list[TerrainPoint] = []
 
     def point_at(self, x: float) -> TerrainPoint:
-        """The crater under horizontal position x (m), created fresh if there is none."""
+        """The crater under horizontal position `x` (m), created fresh if there is none.
+
+        Returns
+        -------
+        TerrainPoint
+        """
         point = self.crater_at(x)
         if point is None:
             point = TerrainPoint(x=x)
@@ -97,12 +143,24 @@ class TerrainMemory:
         return point
 
     def crater_at(self, x: float) -> TerrainPoint | None:
-        """The crater whose radius covers x (the nearest), or None."""
+        """The crater whose radius covers `x` (m), the nearest; None if there is none.
+
+        Returns
+        -------
+        TerrainPoint or None
+        """
         inside = [p for p in self.points if abs(p.x - x) <= self.radius]
         return min(inside, key=lambda p: abs(p.x - x)) if inside else None
 
     def region(self, x: float) -> tuple[float, float, float]:
-        """(x_a, x_b, y_e): the interval around x with a constant surface depth y_e."""
+        """The stretch of ground around `x` (m) with one surface depth.
+
+        Returns
+        -------
+        (float, float, float)
+            x_a, x_b (m): the interval around x with a constant surface depth; y_e (m): that
+            depth (the covering crater's residual depth, or 0).
+        """
         p = self.crater_at(x)
         if p is not None:
             return p.x - self.radius, p.x + self.radius, p.y_e
@@ -111,7 +169,17 @@ class TerrainMemory:
         return left, right, 0.0
 
     def start_instance(self, point: TerrainPoint) -> ImpactInstance:
-        """A new impact instance i+1 at `point` (touchdown or recompression), Eq. (19)."""
+        """A new impact instance i+1 at `point` (touchdown or recompression), Eq. (19).
+
+        Parameters
+        ----------
+        point : TerrainPoint
+
+        Returns
+        -------
+        ImpactInstance
+            With λ_c and y_e^{i} of the point; λ_r, y_e unknown until maximum compression.
+        """
         i = point.i + 1
         if self.terrain.fixed_lambda is not None or self.terrain.model == "hunt_crossley":
             lambda_c = 1.0
@@ -121,7 +189,22 @@ class TerrainMemory:
 
     def max_compression(self, point: TerrainPoint, inst: ImpactInstance,
                         y_cmax: float) -> ImpactInstance:
-        """At ẏ_g = 0 (Table 1, step 3): λ_r^i by (20), y_e^i by (22); updates the point."""
+        """At maximum compression ẏ_g = 0 (Table 1, step 3): λ_r^i by (20), y_e^i by (22).
+
+        Parameters
+        ----------
+        point : TerrainPoint
+            Updated in place (i, y_e, lambda_r).
+        inst : ImpactInstance
+            The instance in progress, completed in place.
+        y_cmax : float
+            The maximum penetration of this instance (m).
+
+        Returns
+        -------
+        ImpactInstance
+            `inst`, completed.
+        """
         if self.terrain.model == "hunt_crossley":
             lambda_r, y_e = 1.0, 0.0
         else:
@@ -138,7 +221,13 @@ class TerrainMemory:
 
 @dataclass(frozen=True)
 class TerrainSchedule:
-    """Terrains by time: entries (t_start (s), Terrain), the first starting at t = 0."""
+    """Terrains by time (Fig. 10: stiff → moderate → soft).
+
+    Parameters
+    ----------
+    entries : tuple of (float, Terrain)
+        (t_start (s), terrain), strictly increasing times, the first at t = 0.
+    """
 
     entries: tuple[tuple[float, Terrain], ...] = field(default=())
 
@@ -155,7 +244,13 @@ class TerrainSchedule:
     @staticmethod
     def of(terrain: "Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]]"
            ) -> "TerrainSchedule":
-        """Normalise a Terrain, a schedule or a list of (t, Terrain) to a schedule."""
+        """A schedule from a Terrain (in force from t = 0), a schedule (returned as is) or a
+        list of (t_start (s), Terrain).
+
+        Returns
+        -------
+        TerrainSchedule
+        """
         if isinstance(terrain, TerrainSchedule):
             return terrain
         if isinstance(terrain, Terrain):
@@ -171,7 +266,9 @@ class TerrainSchedule:
         return k
 
     def at(self, t: float) -> Terrain:
+        """The terrain in force at time `t` (s)."""
         return self.entries[self.index_at(t)][1]
 
     def change_times(self) -> list[float]:
+        """The times (s) at which the terrain changes."""
         return [t for t, _ in self.entries[1:]]
