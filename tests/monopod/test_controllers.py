@@ -1,5 +1,5 @@
 """Controller logic on synthetic measurements (no simulator): Raibert (6)-(9), the shared
-gait quantities of Section 4, rebound rejection (51)."""
+gait quantities of Section 4, rebound rejection (51); the controller registry."""
 from __future__ import annotations
 
 import math
@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import StanceMeasurement, Targets
 from monopod.controllers.gait import (RobotConstants, apex_estimate, gait_damping,
                                       ground_dissipation, is_rebound)
@@ -83,3 +84,23 @@ def test_raibert_program_and_bad_input():
         RaibertController(TABLE4_ROBOT, k_x=-1.0)
     with pytest.raises(ValueError, match="stance_torque"):
         RaibertController(TABLE4_ROBOT, stance_torque=-5.0)
+
+
+def test_the_registry_builds_each_controller_with_its_options_and_refuses_others():
+    """Every entry builds an instance of its class for the Table-4 robot; pd's defaults are
+    the steady gait at the set points, given options win; a name or an option the registry
+    does not know is refused naming it."""
+    for name, entry in CONTROLLERS.items():
+        controller = make_controller(name, TABLE4_ROBOT, Targets(0.33, 0.8))
+        assert isinstance(controller, entry.cls) and entry.description
+    assert make_controller("xmp2", TABLE4_ROBOT).energy_model == "approximate"
+    assert make_controller("xmp2_full", TABLE4_ROBOT).energy_model == "full"
+    pd = make_controller("pd", TABLE4_ROBOT, Targets(0.33, 0.8), gamma_td=0.1)
+    assert pd.program.gamma_td == 0.1 and pd.program.stance_torque == -1.65
+    assert make_controller("raibert", FIG2_ROBOT, k_x=0.1).k_x == 0.1
+    with pytest.raises(ValueError, match="lqr"):
+        make_controller("lqr", TABLE4_ROBOT)
+    with pytest.raises(ValueError, match="k_x"):
+        make_controller("mp", TABLE4_ROBOT, k_x=0.1)
+    with pytest.raises(ValueError, match="set_points"):
+        make_controller("pd", TABLE4_ROBOT)
