@@ -18,7 +18,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from monopod import params, studies
+from monopod import ocp, params, studies
 from monopod.controllers import CONTROLLERS
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce import runner
@@ -235,7 +235,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from monopod import ocp
     return int(ocp.cli_optimize(args) or 0)
 
 

@@ -446,7 +446,8 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
     list of ClosedLoopRun
         xmp2 on stiff, moderate, soft, then xmp2_full on the same.
     """
-    from monopod import plotting  # matplotlib only for the demo: `monopod --help` imports studies
+    # matplotlib is needed only here, and `monopod --help` imports this module
+    from monopod import plotting
 
     h_des, xdot_des = DEMO_SET_POINTS
     runs = [closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,

@@ -208,7 +208,8 @@ def _rows(summary: dict) -> list[ReportRow]:
                             f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
                             f"{b[key + '_stance']:.3f}")
             rows.append(ReportRow(
-                f"(our study, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
+                f"(our study, no paper claim) {name}, {objective}: "
+                "how far is x-MP-II from optimal?",
                 _fmt(e, unit), comment))
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(

@@ -246,7 +246,8 @@ def test_a_stamped_runtime_library_that_does_not_load_is_rebuilt(tmp_path, monke
     (library,) = (tmp_path / "cache" / "runtime").glob("*/libprobe.so")
     library.write_bytes(b"not a shared library")
     stamp = library.with_suffix(".sha256")
-    stamp.write_text(hashlib.sha256(library.read_bytes()).hexdigest() + "\n")      # the stamp matches the garbage
+    # the stamp matches the garbage
+    stamp.write_text(hashlib.sha256(library.read_bytes()).hexdigest() + "\n")
     functions.reset()
     ext = functions.compiled(_probe_functions(), "probe")
     assert ext[0].class_name() == "External"
