@@ -82,8 +82,8 @@ def run(out_dir: Path) -> FigureResult:
                   _mp_comment(errors["mp"], signed["mp"], summary["mp"]["diagnostics"])),
     ]
     return FigureResult("fig10", summary, rows, figures=["fig10.png"],
-                        discussion="Schedule (open point 5): 5 s per terrain (≈ 20 gaits), "
-                                   "h_des steps at the terrain changes.")
+                        discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): 5 s per "
+                                   "terrain (≈ 20 gaits), h_des steps at the terrain changes.")
 
 
 SEGMENTS = tuple(seg.key for seg in FIG10.segments)
@@ -207,7 +207,8 @@ def _raibert_comment(errs: dict, run, sm_run) -> str:
             + (f"falls at t = {sm_run.fell_at:.2f} s, already on {_segment_at(sm_run.fell_at)} "
                "ground (next row)." if sm_run.fell else "does not fall either (next row)."))
     parts.append(f"k_x = {RAIBERT_KX} s chosen on the SM (Fig. 2); fall = body below 0.5 L or "
-                 "leg angle beyond ±60° (controllers/raibert.py, open point 5).")
+                 "leg angle beyond ±60° (controllers/raibert.py, open point 5 of "
+                 "docs/OPEN_POINTS.md).")
     return " ".join(parts)
 
 

@@ -69,8 +69,9 @@ def run(out_dir: Path) -> FigureResult:
                 + f"; the energy balance asked for more than τ_max in {_saturated(r)} of "
                 f"{len(r.controller.steps)} programs"))
     return FigureResult("fig12", summary, rows, figures=["fig12.png"],
-                        discussion="Schedule (open point 5): schedules.fig12_study; segments "
-                                   "alternate set-point and terrain changes, 4 s each. Where "
+                        discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): "
+                                   "schedules.fig12_study; segments alternate set-point and "
+                                   "terrain changes, 4 s each. Where "
                                    "x-MP-II falls at max λ = 3, its stance torque is saturated "
                                    "at τ_max gait after gait: the deforming ground takes ≈ 0.6 J "
                                    "per stance (0.13 J on stiff ground), (47) asks for 1.3–2.4 J, "

@@ -82,7 +82,8 @@ def speed_comment(speed: dict, seg) -> str:
             "on k_x, which the paper does not give. "
             f"Ours: k_x = {RAIBERT_KX} s (the grid value with the smallest mean speed error over "
             f"this run), τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm (energy-neutral at the set points), "
-            "both chosen on this very case (open point 5, controllers/raibert.py); set points "
+            "both chosen on this very case (open point 5 of docs/OPEN_POINTS.md, "
+            "controllers/raibert.py); set points "
             f"{seg.h_des} m, {seg.xdot_des} m/s from h0 = {FIG2.h0} m, ẋ0 = {FIG2.xdot0} m/s "
             "(ours).")
 
