@@ -1,5 +1,5 @@
 """Own event location on CasADi SUNDIALS integrators (IDAS on the DAE or CVODES on its
-explicit ODE form; DESIGN.md, "Facts about the dependencies").
+explicit ODE form; docs/CASADI_NOTES.md).
 
 CasADi's integrator events are experimental and unreliable with idas, so the simulator
 locates events itself:
@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 DEFAULT_IDAS_OPTIONS = {
-    "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (DESIGN.md)
+    "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (docs/CASADI_NOTES.md)
     "calc_ic": False,             # consistent z0 is supplied by the caller
     "step0": 1e-6,                # in scaled time τ
     "quad_err_con": True,         # the energy books need error-controlled quadratures
@@ -80,7 +80,7 @@ def clear_structure_cache() -> None:
 
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
-    ~70 µs DM conversion of a plain call (DESIGN.md). Inputs beyond those passed stay zero;
+    ~70 µs DM conversion of a plain call (docs/CASADI_NOTES.md). Inputs beyond those passed stay zero;
     outputs are the first `n_out` (dense) results, shaped as CasADi reports them."""
 
     def __init__(self, fn: ca.Function, n_out: int):

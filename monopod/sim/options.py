@@ -38,7 +38,7 @@ class SimOptions:
     Adams);
     contact_end_force (N, >= 0): 0 ends a DM contact where the paper's model does (the
     force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
-    to this force, the paper's Matlab criterion (5 N, EQUATIONS.md open point 6), for the
+    to this force, the paper's Matlab criterion (5 N, docs/OPEN_POINTS.md, point 6), for the
     robustness check (the foot then leaves from slightly below the crater surface);
     functions: what the DM integrators evaluate: 'serialized' (default: the serialized
     generated SX Functions inlined into SX expression graphs) or 'compiled' (MX graphs

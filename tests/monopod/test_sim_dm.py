@@ -259,7 +259,7 @@ def test_open_loop_bad_input():
 
 @pytest.mark.parametrize("terrain", ["soft", "moderate", "stiff"])
 def test_robust_to_the_5N_contact_end_threshold(terrain):
-    """EQUATIONS.md open point 6: the paper's Matlab run ended a contact when F_g fell below
+    """docs/OPEN_POINTS.md, point 6: the paper's Matlab run ended a contact when F_g fell below
     5 N. With that criterion (SimOptions.contact_end_force = 5 N) x-MP-II still hops the
     same gaits: contacts end at 5 N, stances ~1-3 ms shorter, apex heights within 1 mm, apex
     speeds within x-MP-II's own gait-to-gait swing (±0.02 m/s) and their steady mean within
