@@ -475,10 +475,27 @@ def _canvas_image(fig: Figure) -> Image.Image:
 
 class _BlittedPillowWriter(animation.PillowWriter):
     """PillowWriter that grabs the canvas as the caller blitted it (no redraw) and keeps
-    each frame quantised to 256 colours (a quarter of the memory of RGB frames)."""
+    each frame in 256 colours of one palette: made once from the first frame and swatches
+    of the colours that appear later (the friction modes), so that mapping a frame onto it
+    costs ~1.5 ms instead of ~23 ms for an adaptive palette per frame, in a quarter of an
+    RGB frame's memory."""
+
+    _palette: Image.Image | None = None
 
     def grab_frame(self, **savefig_kwargs):
-        self._frames.append(_canvas_image(self.fig).convert("RGB").quantize(256))
+        frame = _canvas_image(self.fig).convert("RGB")
+        if self._palette is None:
+            swatches = [tuple(int(255 * c) for c in matplotlib.colors.to_rgb(colour))
+                        for colour in (*FRICTION_COLOURS.values(), FOOT_COLOUR, GROUND_COLOUR,
+                                       SKY_COLOUR, BODY_COLOUR, CURSOR_COLOUR, "tab:blue",
+                                       "tab:orange")]
+            source = Image.new("RGB", (frame.width, frame.height + 8 * len(swatches)))
+            source.paste(frame, (0, 0))
+            for j, rgb in enumerate(swatches):
+                source.paste(rgb, (0, frame.height + 8 * j, frame.width,
+                                   frame.height + 8 * (j + 1)))
+            self._palette = source.quantize(256, method=Image.Quantize.MEDIANCUT)
+        self._frames.append(frame.quantize(palette=self._palette, dither=Image.Dither.NONE))
 
 
 class _BlittedFFMpegWriter(animation.FFMpegWriter):

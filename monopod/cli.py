@@ -1,7 +1,8 @@
-"""The `monopod` command line: simulate, reproduce, demo, optimize.
+"""The `monopod` command line: simulate, animate, reproduce, demo, optimize.
 
     monopod simulate --controller xmp2 --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
+    monopod animate run.npz --out run.gif --from 1 --to 2 --follow
     monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
     monopod reproduce fig10 fig12
     monopod demo
@@ -180,10 +181,38 @@ def build_parser() -> argparse.ArgumentParser:
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
     sim.add_argument("--plot", type=Path, default=None,
                      help="save a figure (.png): apex height and speed per gait, torque, leg angle")
+    sim.add_argument("--animate", type=Path, default=None, metavar="FILE",
+                     help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
+                          "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
                      help="save the per-gait summary (.json): a list of objects, one per "
                           "gait with an apex, with keys " + ", ".join(GAIT_ROW_FIELDS)
                           + " (see 'gait summary' below)")
+
+    ani = sub.add_parser(
+        "animate", help="animate a saved run (.npz) into a GIF, MP4 or HTML file",
+        description=_wrap("Animate a run saved by 'monopod simulate --out RUN.npz': the robot "
+                          "to scale, the ground with its craters (depth y_e as the terrain "
+                          "memory holds it), the ground force at the foot coloured by "
+                          "friction mode (flight, stick, slip), a close-up of the ground at "
+                          "the foot, time, gait and controller phase, and strip charts with "
+                          "a cursor. The extension of --out picks the format: .gif "
+                          "(pillow), .mp4 (ffmpeg from imageio-ffmpeg), .html (one file "
+                          "that plays offline).") + "\n\nExit status 2 on a missing or "
+                    "unreadable RUN or an --out of another extension.",
+        formatter_class=_HelpFormatter)
+    ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
+    ani.add_argument("--out", type=Path, required=True, metavar="FILE",
+                     help="the animation: FILE.gif, FILE.mp4 or FILE.html")
+    ani.add_argument("--speed", type=_positive, default=0.1,
+                     help="slow motion: simulated seconds per second of video")
+    ani.add_argument("--fps", type=_positive, default=30.0, help="frames per second of video")
+    ani.add_argument("--from", dest="t_from", type=float, default=None, metavar="T",
+                     help="start of the window (s of simulated time); default: the start")
+    ani.add_argument("--to", dest="t_to", type=float, default=None, metavar="T",
+                     help="end of the window (s); default: the end of the run")
+    ani.add_argument("--follow", action="store_true",
+                     help="the camera follows the body (default: the whole window's ground)")
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's figures into reproduction/",
                          description="Run the named reproductions (all when none is named) "
@@ -232,21 +261,53 @@ def controller_options(args: argparse.Namespace) -> dict[str, float]:
     return options
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    from monopod import studies
+def _animation_path(path: Path) -> Path:
+    """path if its extension is an animation format, else ValueError (never replaced)."""
+    formats = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
+    if path.suffix.lower() not in formats:
+        raise ValueError(f"{path}: an animation must end in {', '.join(formats)}")
+    return path
 
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from monopod import plotting, studies
+
+    if args.animate is not None:
+        _animation_path(args.animate)
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration, **controller_options(args))
+    run.result.stats["study"] = plotting.study_record(run)
     studies.print_gait_table(run)
     if args.out:
         studies.save_npz(run, args.out)
     if args.json:
         studies.save_gaits_json(run, args.json)
     if args.plot:
-        from monopod import plotting
-        plotting.plot_run(run, args.plot)
+        plotting._save(run.result.plot(), args.plot)
+    if args.animate:
+        info = run.result.animate(args.animate)
+        print(f"animation: {info.path} ({info.frames} frames)")
     return 0 if not run.fell else 1
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    import time
+    import zipfile
+
+    from monopod.results import SimResult
+
+    _animation_path(args.out)
+    try:
+        result = SimResult.load(args.run)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"cannot read the run {args.run}: {exc}") from None
+    started = time.perf_counter()
+    info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
+                          t_to=args.t_to, follow=args.follow)
+    print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
+          f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
+    return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -266,8 +327,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return int(ocp.cli_optimize(args) or 0)
 
 
-HANDLERS = {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "demo": cmd_demo,
-            "optimize": cmd_optimize}
+HANDLERS = {"simulate": cmd_simulate, "animate": cmd_animate, "reproduce": cmd_reproduce,
+            "demo": cmd_demo, "optimize": cmd_optimize}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,9 @@
 """Figures of closed-loop runs (matplotlib, Agg backend; files only, never a window).
 
-plot_run: one run (apex height and speed per gait against the set points, torque, leg
-angle); plot_demo: the `make demo` runs, a column per terrain; apex_panels: the per-gait apex height
-and speed of several runs on shared axes (Figs. 2, 10, 12).
+run_figure: one run, from its SimResult (apex height and speed per gait against the set
+points, torque, leg angle; study_record gives the set points to record with it);
+plot_demo: the `make demo` runs, a column per terrain; apex_panels: the per-gait apex
+height and speed of several runs on shared axes (Figs. 2, 10, 12).
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 
 def _save(fig, path: Path) -> None:
@@ -56,21 +58,54 @@ def apex_panels(runs, axes, labels=None) -> None:
     axes[0].legend(fontsize=8)
 
 
-def plot_run(run, path: Path) -> None:
-    """One run: apex height and speed per gait, torque and leg angle over time."""
-    res = run.result
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
-    apex_panels([run], axes[0])
-    axes[1, 0].plot(res.t, res.tau, lw=0.8)
+def study_record(run) -> dict:
+    """What a closed-loop run was asked to do, for its SimResult's stats["study"] (saved
+    with it; run_figure and the animations read it): {"title", "controller", "segments":
+    [{"key", "t_start_s", "duration_s", "h_des_m", "xdot_des_mps", "terrain"}]}."""
+    segments = [{"key": seg.key, "t_start_s": float(t0), "duration_s": float(seg.duration),
+                 "h_des_m": float(seg.h_des), "xdot_des_mps": float(seg.xdot_des),
+                 "terrain": seg.terrain.name}
+                for t0, seg in zip(run.study.start_times(), run.study.segments)]
+    terrains = ", ".join(dict.fromkeys(s["terrain"] for s in segments))
+    return {"title": f"{run.controller_name} on {terrains}", "controller": run.controller_name,
+            "segments": segments}
+
+
+def run_figure(result) -> Figure:
+    """One run (a SimResult): apex height and speed per gait against the set points
+    (stats["study"], when recorded), hip torque τ (Nm) and leg angle γ (deg) over time.
+    `SimResult.plot()` returns it and `monopod simulate --plot` saves it."""
+    study = result.stats.get("study", {})
+    fig = Figure(figsize=(11, 6.5), layout="tight")
+    axes = fig.subplots(2, 2)
+    gaits = [g for g in result.gaits if np.isfinite(g.apex_height)]
+    falls = result.event_times("fall")
+    label = study.get("controller", result.model)
+    if len(falls):
+        label += f" (fell at {falls[0]:.1f} s)"
+    axes[0, 0].plot([g.t_apex for g in gaits], [g.apex_height for g in gaits], ".-", ms=4,
+                    label=label)
+    axes[0, 1].plot([g.t_apex for g in gaits], [g.apex_speed for g in gaits], ".-", ms=4,
+                    label=label)
+    for seg in study.get("segments", []):
+        t0, t1 = seg["t_start_s"], seg["t_start_s"] + seg["duration_s"]
+        axes[0, 0].hlines(seg["h_des_m"], t0, t1, colors="k", linestyles="--", lw=1)
+        axes[0, 1].hlines(seg["xdot_des_mps"], t0, t1, colors="k", linestyles="--", lw=1)
+        if t0 > 0:
+            for ax in axes.flat:
+                ax.axvline(t0, color="0.6", lw=0.8)
+    axes[0, 0].set_ylabel("apex height (m)")
+    axes[0, 1].set_ylabel("apex forward speed (m/s)")
+    axes[0, 0].legend(fontsize=8)
+    axes[1, 0].plot(result.t, result.tau, lw=0.8)
     axes[1, 0].set_ylabel("hip torque τ (Nm)")
-    axes[1, 1].plot(res.t, np.degrees(res.q[:, 1]), lw=0.8)
+    axes[1, 1].plot(result.t, np.degrees(result.q[:, 1]), lw=0.8)
     axes[1, 1].set_ylabel("leg angle γ (deg)")
-    for ax in axes[1]:
+    for ax in axes.flat:
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
-    terrains = ", ".join(s.terrain.name for s in run.study.segments)
-    fig.suptitle(f"{run.controller_name} on {terrains}")
-    _save(fig, path)
+    fig.suptitle(study.get("title", f"{result.model} run"))
+    return fig
 
 
 def plot_demo(runs, path: Path) -> None:

@@ -148,6 +148,21 @@ class SimResult:
     def mode_names(self) -> list[str]:
         return [MODES[int(k)] for k in self.mode]
 
+    # --- figures ----------------------------------------------------------------------
+    def plot(self):
+        """The run's figure (matplotlib Figure): apex height and speed per gait against
+        the set points recorded in stats["study"], hip torque and leg angle over time; the
+        same figure `monopod simulate --plot` saves (monopod.plotting.run_figure)."""
+        from monopod.plotting import run_figure  # matplotlib only when a figure is asked for
+        return run_figure(self)
+
+    def animate(self, path: str | Path, **options):
+        """Animate the run into path (.gif, .mp4 or .html); options as for
+        monopod.animate.animate_run (speed = 0.1, fps = 30, t_from, t_to (s), follow).
+        Returns its AnimationInfo (path, frames, fps, window)."""
+        from monopod.animate import animate_run  # matplotlib and ffmpeg only when asked for
+        return animate_run(self, path, **options)
+
     # --- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
         """Save to a .npz file (arrays, events, gaits, status, stats)."""
