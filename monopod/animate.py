@@ -37,7 +37,6 @@ from matplotlib.patches import Circle, Polygon
 from PIL import Image
 
 from monopod.params import TABLE4_ROBOT, DetailedModelParams
-from monopod.results import MODES, SimResult
 from monopod.sim import SimOptions
 
 FORMATS = (".gif", ".mp4", ".html")
@@ -65,10 +64,9 @@ _SPRING_WIDTH = 0.012  # m, half the zig-zag's width
 _ROD_FRACTION = 0.45   # the rigid upper leg drawn as this fraction of the free length L
 
 
-def friction_mode(mode_code: int) -> str:
-    """'flight', 'stick' or 'slip' of a SimResult mode code (the Simple Model's revolute
-    foot, 'sm_stance', does not slip: 'stick')."""
-    name = MODES[int(mode_code)]
+def friction_mode(name: str) -> str:
+    """'flight', 'stick' or 'slip' of a SimResult mode name (monopod.results.MODES; the
+    Simple Model's revolute foot, 'sm_stance', does not slip: 'stick')."""
     if name == "flight":
         return "flight"
     return "slip" if name.endswith("_slip") else "stick"
@@ -139,7 +137,7 @@ class Crater:
         return self.t_start <= t < self.t_end
 
 
-def crater_history(result: SimResult) -> list[Crater]:
+def crater_history(result) -> list[Crater]:
     """Every crater of a Detailed-Model run with its depth over time, from the events.
 
     It replays the simulator's memory rules (monopod/terrain.py): a touchdown with impact
@@ -151,7 +149,7 @@ def crater_history(result: SimResult) -> list[Crater]:
 
     Parameters
     ----------
-    result : SimResult
+    result : monopod.results.SimResult
 
     Returns
     -------
@@ -213,7 +211,7 @@ PHASE_LABELS = {
 }
 
 
-def controller_phases(result: SimResult) -> tuple[np.ndarray, list[str]]:
+def controller_phases(result) -> tuple[np.ndarray, list[str]]:
     """The controller's phase over time, from the events: (start times (s), PHASE_LABELS
     keys). Flight PD from t = 0 and from every liftoff to the next touchdown; the
     slip-compensation torque from that touchdown to the program switch (if the program
@@ -565,7 +563,7 @@ def _set_point_steps(ax, segments: list[dict], key: str, t_from: float, t_to: fl
             ax.hlines(seg[key], a, b, colors="k", linestyles="--", lw=1)
 
 
-def run_scene(result: SimResult, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
+def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
               t_from: float | None = None, t_to: float | None = None, follow: bool = False,
               crater_radius: float | None = None, dpi: float = DEFAULT_DPI) -> _Scene:
     """The figure and moving parts of animate_run (see there), for rendering or tests."""
@@ -584,7 +582,8 @@ def run_scene(result: SimResult, *, speed: float = DEFAULT_SPEED, fps: float = D
     idx = np.clip(np.searchsorted(result.t, times, side="right") - 1, 0, len(result.t) - 1)
     body = _interp(times, result.t, result.body_pos)
     q = _interp(times, result.t, result.q)
-    friction = [friction_mode(m) for m in result.mode[idx]]
+    names = result.mode_names()
+    friction = [friction_mode(names[j]) for j in idx]
     force = np.column_stack([_interp(times, result.t, result.F_t),
                              _interp(times, result.t, result.F_g)])
     force[[f == "flight" for f in friction]] = 0.0
@@ -658,7 +657,7 @@ def run_scene(result: SimResult, *, speed: float = DEFAULT_SPEED, fps: float = D
     return _Scene(fig, [robot, ground, status, _Cursor(strips, times)], len(times))
 
 
-def animate_run(result: SimResult, path: str | Path, *, speed: float = DEFAULT_SPEED,
+def animate_run(result, path: str | Path, *, speed: float = DEFAULT_SPEED,
                 fps: float = DEFAULT_FPS, t_from: float | None = None,
                 t_to: float | None = None, follow: bool = False,
                 crater_radius: float | None = None, dpi: float = DEFAULT_DPI) -> AnimationInfo:
@@ -666,7 +665,7 @@ def animate_run(result: SimResult, path: str | Path, *, speed: float = DEFAULT_S
 
     Parameters
     ----------
-    result : SimResult
+    result : monopod.results.SimResult
         The run (Detailed or Simple Model). Its stats["study"], when present (the CLI and
         the reproductions record it), gives the title and the set points of the strip
         charts: {"title": str, "segments": [{"t_start_s", "duration_s", "h_des_m",
