@@ -19,7 +19,7 @@ from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, OpenLoopController
 from monopod.controllers.raibert import RaibertController
 from monopod.controllers.xmp2 import XMP2Controller
-from monopod.ocp import StrideSolution, solve_stride
+from monopod.ocp import StrideSolution, solve_stride, xmp2_stride
 from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TERRAINS,
                             TABLE4_ROBOT, DetailedModelParams, SimpleModelParams, Terrain,
                             permanent_deformation)
@@ -29,6 +29,18 @@ from monopod.sim import (DMState, DropResult, SimOptions, SMState, UpperBody,
 from monopod.terrain import TerrainSchedule
 
 __version__ = "0.1.0"
+
+_LAZY = {"animate_run": "monopod.animate", "animate_stride": "monopod.animate"}
+"""Names loaded on first use: monopod.animate imports matplotlib, pillow and imageio-ffmpeg,
+which would more than double the time of `import monopod` (and of every CLI command)."""
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'monopod' has no attribute {name!r}")
+
 
 __all__ = [
     # simulation
@@ -42,6 +54,8 @@ __all__ = [
     "FIG2_ROBOT", "SOFT", "MODERATE", "STIFF", "RIGID", "TABLE3_TERRAINS",
     "permanent_deformation",
     # optimal control
-    "solve_stride", "StrideSolution",
+    "solve_stride", "StrideSolution", "xmp2_stride",
+    # animations (GIF, MP4, HTML)
+    "animate_run", "animate_stride",
     "__version__",
 ]

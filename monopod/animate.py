@@ -328,14 +328,14 @@ class _RobotView:
         self.ground = Polygon(np.zeros((3, 2)), closed=True, facecolor=GROUND_COLOUR,
                               edgecolor="#6b4a2b", lw=0.8)
         ax.add_patch(self.ground)
-        self.markers = LineCollection([], colors="#6b4a2b", lw=0.8)
+        self.markers = LineCollection([], colors="#6b4a2b", lw=1.2)   # every 0.1 m (follow)
         ax.add_collection(self.markers)
         self.rod, = ax.plot([], [], color=BODY_COLOUR, lw=4, solid_capstyle="round")
         self.spring, = ax.plot([], [], color="0.25", lw=1.2)
         self.body = Circle((0.0, 0.0), _BODY_RADIUS, facecolor=BODY_COLOUR, edgecolor="k")
         ax.add_patch(self.body)
         self.arrow = ax.quiver([0.0], [0.0], [0.0], [0.0], angles="xy", scale_units="xy",
-                               scale=1.0, width=0.008, color=FRICTION_COLOURS["flight"])
+                               scale=1.0, width=0.012, color=FRICTION_COLOURS["flight"])
         self.foot, = ax.plot([], [], "o", color=FOOT_COLOUR, ms=6, mec="k", mew=0.6)
         self.artists = [self.ground, self.markers, self.rod, self.spring, self.body,
                         self.arrow, self.foot]
@@ -355,7 +355,7 @@ class _RobotView:
         self.ground.set_xy(_surface(xa - 1.0, xb + 1.0, craters, self.y_bottom))
         if self.camera is not None:
             ticks = np.arange(math.floor((xa + dx) / 0.1), math.ceil((xb + dx) / 0.1) + 1) * 0.1
-            self.markers.set_segments([[(x - dx, 0.0), (x - dx, -0.015)] for x in ticks])
+            self.markers.set_segments([[(x - dx, 0.0), (x - dx, -0.03)] for x in ticks])
         u = (foot - body) / max(float(np.hypot(*(foot - body))), 1e-9)
         rod_end = body + _ROD_FRACTION * self.L * u
         self.rod.set_data([body[0], rod_end[0]], [body[1], rod_end[1]])
@@ -601,7 +601,7 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
 
     fig = Figure(figsize=(8.0, 8.0), dpi=dpi)
     grid = fig.add_gridspec(4, 3, height_ratios=[3.0, 1.0, 1.0, 1.0], hspace=0.45, wspace=0.35,
-                            left=0.09, right=0.97, top=0.95, bottom=0.07)
+                            left=0.09, right=0.97, top=0.91, bottom=0.07)
     main = fig.add_subplot(grid[0, :2])
     zoom = fig.add_subplot(grid[0, 2])
     strips = [fig.add_subplot(grid[1 + j, :]) for j in range(3)]
@@ -653,7 +653,8 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
         ax.tick_params(labelbottom=False)
     strips[2].set_xlabel("time (s)")
     title = result.stats.get("study", {}).get("title", f"{result.model} run")
-    fig.suptitle(f"{title}   (×{speed:g} speed; set points dashed)", fontsize=10)
+    fig.suptitle(f"{title}\n×{speed:g} speed; strip charts: apex dots, set points dashed",
+                 fontsize=9)
     return _Scene(fig, [robot, ground, status, _Cursor(strips, times)], len(times))
 
 

@@ -9,12 +9,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from monopod import plotting, studies
+from monopod.animate import animate_run
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import (APEX_TOLERANCE_M, FIG12_MAX_LAMBDAS,
                                          SPEED_TOLERANCE_MPS, fig12_study)
 
 VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)"}
+GIF_CASE = ("xmp2", 3.0)
+GIF_WINDOW_S = (3.0, 6.0)
+"""fig12.gif: x-MP-II (Table 2) at max λ = 3 from 3 s to 6 s: stances with recompressions
+that deepen their craters on deforming stiff ground, and the set-point step at 4 s."""
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -36,6 +41,10 @@ def run(out_dir: Path) -> FigureResult:
     fig.suptitle("Fig. 12: x-MP-II on deforming terrains, a(i) = max λ − 1, β = 1 "
                  "(set points dashed, terrain/set-point changes at the grey lines)")
     plotting._save(fig, out_dir / "fig12.png")
+    gif_run = runs[GIF_CASE]
+    gif_run.result.stats["study"] = plotting.study_record(gif_run)
+    animate_run(gif_run.result, out_dir / "fig12.gif", t_from=GIF_WINDOW_S[0],
+                t_to=GIF_WINDOW_S[1], follow=True)
 
     def case(name, lam):
         r = runs[(name, lam)]
@@ -68,7 +77,7 @@ def run(out_dir: Path) -> FigureResult:
                       "(see below)" if any(e["fell"] for e in errs.values()) else ""))
                 + f"; the energy balance asked for more than τ_max in {_saturated(r)} of "
                 f"{len(r.controller.steps)} programs"))
-    return FigureResult("fig12", summary, rows, figures=["fig12.png"],
+    return FigureResult("fig12", summary, rows, figures=["fig12.png", "fig12.gif"],
                         discussion="Schedule (open point 5): schedules.fig12_study; segments "
                                    "alternate set-point and terrain changes, 4 s each. Where "
                                    "x-MP-II falls at max λ = 3, its stance torque is saturated "
