@@ -726,7 +726,7 @@ def _stride_track(t: np.ndarray, q: np.ndarray, durations: np.ndarray, y_e: floa
     def craters_at(when: float) -> np.ndarray:
         if min(when, t[-1]) < edges[1]:
             return np.zeros((0, 4))
-        return np.array([[x_hold, radius, y_e, 1.0]])
+        return np.array([[x_hold, radius, max(y_e, 0.0), 1.0]])
 
     return Track(times, body, qq[:, 2:4], qq[:, 0], friction, f, craters_at)
 
@@ -788,6 +788,9 @@ def animate_stride(solution, reference, path: str | Path, *,
                    fps: float = DEFAULT_FPS, dpi: float = DEFAULT_DPI,
                    reference_label: str = "x-MP-II") -> AnimationInfo:
     """Animate an optimal stride beside a simulated one (x-MP-II's), apex to apex.
+
+    Both to scale with the ground at their feet, the torque and body height below with a
+    cursor. Only the optimum shows its ground force (a SimulatedStride does not carry one).
 
     Parameters
     ----------
