@@ -274,14 +274,13 @@ def _zigzag(start: np.ndarray, end: np.ndarray, coils: int, width: float) -> np.
 @dataclass
 class Track:
     """What the robot views draw, per frame: t (s), body (n, 2) and foot (n, 2) positions
-    (m), leg length l (m), friction mode names, ground force (n, 2) = (F_t, F_g) (N, NaN
+    (m), friction mode names, ground force (n, 2) = (F_t, F_g) (N, NaN
     where unknown), craters: t (s) -> array (k, 4) of (x (m), radius (m), y_e (m), impact
     instances i) of the craters the terrain memory holds at t."""
 
     t: np.ndarray
     body: np.ndarray
     foot: np.ndarray
-    leg: np.ndarray
     friction: list
     force: np.ndarray
     craters: object
@@ -593,9 +592,11 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
         rows = [(c.x, radius, c.depth_at(t), c.impacts_at(t)) for c in history if c.held_at(t)]
         return np.array(rows, float).reshape(-1, 4)
 
-    track = Track(times, body, q[:, 2:4], q[:, 0], friction, force, craters_at)
+    track = Track(times, body, q[:, 2:4], friction, force, craters_at)
     L = float(np.max(result.q[:, 0]))
-    inside = (result.t >= t_from) & (result.t <= t_to)
+    # the samples of the window, with one on either side (a short window may fall between two)
+    inside = slice(max(int(np.searchsorted(result.t, t_from)) - 1, 0),
+                   int(np.searchsorted(result.t, t_to, side="right")) + 1)
     f_max = float(np.max(np.hypot(result.F_t[inside], result.F_g[inside]), initial=0.0))
     force_scale = FORCE_ARROW_MAX / f_max if f_max > 0 else 0.0
 
@@ -728,7 +729,7 @@ def _stride_track(t: np.ndarray, q: np.ndarray, durations: np.ndarray, y_e: floa
             return np.zeros((0, 4))
         return np.array([[x_hold, radius, max(y_e, 0.0), 1.0]])
 
-    return Track(times, body, qq[:, 2:4], qq[:, 0], friction, f, craters_at)
+    return Track(times, body, qq[:, 2:4], friction, f, craters_at)
 
 
 def stride_scene(solution, reference, *, robot: DetailedModelParams = TABLE4_ROBOT,

@@ -199,7 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "a cursor. The extension of --out picks the format: .gif "
                           "(pillow), .mp4 (ffmpeg from imageio-ffmpeg), .html (one file "
                           "that plays offline).") + "\n\nExit status 2 on a missing or "
-                    "unreadable RUN or an --out of another extension.",
+                    "unreadable RUN, an --out of another extension or one that cannot be "
+                    "written, or a window outside the run.",
         formatter_class=_HelpFormatter)
     ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
     ani.add_argument("--out", type=Path, required=True, metavar="FILE",
@@ -286,7 +287,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.plot:
         plotting._save(run.result.plot(), args.plot)
     if args.animate:
-        info = run.result.animate(args.animate)
+        try:
+            info = run.result.animate(args.animate)
+        except OSError as exc:
+            raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
         print(f"animation: {info.path} ({info.frames} frames)")
     return 0 if not run.fell else 1
 
@@ -303,8 +307,11 @@ def cmd_animate(args: argparse.Namespace) -> int:
     except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
         raise ValueError(f"cannot read the run {args.run}: {exc}") from None
     started = time.perf_counter()
-    info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
-                          t_to=args.t_to, follow=args.follow)
+    try:
+        info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
+                              t_to=args.t_to, follow=args.follow)
+    except OSError as exc:
+        raise ValueError(f"cannot write the animation {args.out}: {exc}") from None
     print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
           f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
     return 0

@@ -156,12 +156,17 @@ class SimResult:
         from monopod.plotting import run_figure  # matplotlib only when a figure is asked for
         return run_figure(self)
 
-    def animate(self, path: str | Path, **options):
-        """Animate the run into path (.gif, .mp4 or .html); options as for
-        monopod.animate.animate_run (speed = 0.1, fps = 30, t_from, t_to (s), follow).
+    def animate(self, path: str | Path, *, speed: float = 0.1, fps: float = 30.0,
+                t_from: float | None = None, t_to: float | None = None,
+                follow: bool = False):
+        """Animate the run into path (.gif, .mp4 or .html; another extension is refused
+        with ValueError): speed = simulated s per video s, fps = frames per video s,
+        t_from, t_to = the simulated window (s, default the whole run), follow = the
+        camera follows the body. See monopod.animate.animate_run.
         Returns its AnimationInfo (path, frames, fps, window)."""
         from monopod.animate import animate_run  # matplotlib and ffmpeg only when asked for
-        return animate_run(self, path, **options)
+        return animate_run(self, path, speed=speed, fps=fps, t_from=t_from, t_to=t_to,
+                           follow=follow)
 
     # --- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:

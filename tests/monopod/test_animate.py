@@ -156,7 +156,7 @@ def test_html_holds_every_frame(run, tmp_path):
     text = (tmp_path / "run.html").read_text()
     assert info.frames == 3
     assert text.count("data:image/png;base64,") == 3
-    assert "<script" in text and "http" not in text.split("<script", 1)[1].split(">", 1)[0]
+    assert "<script" in text and 'src="http' not in text   # plays offline
 
 
 def test_another_extension_is_refused(run, tmp_path):
@@ -198,6 +198,9 @@ def test_cli_animate_exit_codes(run, tmp_path, capsys):
     assert main(["animate", str(saved), "--out", str(tmp_path / "run.avi")]) == 2
     assert not (tmp_path / "run.avi").exists()
     assert main(["animate", str(saved), "--out", str(out), "--from", "0.5", "--to", "0.2"]) == 2
+    (tmp_path / "taken.gif").mkdir()
+    assert main(["animate", str(saved), "--out", str(tmp_path / "taken.gif"), "--from", "0.3",
+                 "--to", "0.31", "--fps", "10"]) == 2
     with pytest.raises(SystemExit) as exc:
         main(["animate", str(saved), "--out", str(out), "--speed", "-1"])
     assert exc.value.code == 2
