@@ -30,6 +30,7 @@ import imageio_ffmpeg
 import matplotlib
 import numpy as np
 from matplotlib import animation
+from matplotlib.transforms import offset_copy
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
@@ -391,7 +392,8 @@ class _GroundView:
         self.leg, = ax.plot([], [], color="0.25", lw=1.5)
         self.foot, = ax.plot([], [], "o", color=FOOT_COLOUR, ms=7, mec="k", mew=0.6)
         self.label = ax.text(0.03, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
-        self.artists = [self.ground, self.leg, self.foot, self.label]
+        self.artists = [self.ground, self.leg, self.foot]
+        self.slow_artists = [self.label]
 
     def update(self, k: int) -> None:
         tr = self.track
@@ -419,18 +421,24 @@ class _GroundView:
 
 
 class _StatusText:
-    """Time, gait number, controller phase and friction mode (one text per frame); with the
-    camera following, also the body's x."""
+    """The controller phase and friction mode (slow: they change at events) above the time,
+    gait number and ground force (fast: every frame); with the camera following, also the
+    body's x."""
 
-    def __init__(self, ax, labels: list[str], body_x: np.ndarray | None):
-        self.labels, self.body_x = labels, body_x
-        self.text = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9,
-                            family="monospace")
-        self.artists = [self.text]
+    def __init__(self, ax, slow: list[str], fast: list[str], body_x: np.ndarray | None):
+        self.slow_labels, self.fast_labels, self.body_x = slow, fast, body_x
+        style = {"va": "top", "fontsize": 9, "family": "monospace"}
+        self.slow = ax.text(0.01, 0.97, "", transform=ax.transAxes, **style)
+        below = offset_copy(ax.transAxes, fig=ax.figure, y=-2.4 * 9 * 1.2,
+                                    units="points")   # two lines of 9 pt text lower
+        self.fast = ax.text(0.01, 0.97, "", transform=below, **style)
+        self.artists = [self.fast]
+        self.slow_artists = [self.slow]
 
     def update(self, k: int) -> None:
+        self.slow.set_text(self.slow_labels[k])
         where = "" if self.body_x is None else f"\nx_body = {self.body_x[k]:.2f} m"
-        self.text.set_text(self.labels[k] + where)
+        self.fast.set_text(self.fast_labels[k] + where)
 
 
 class _Cursor:
@@ -455,12 +463,20 @@ class _Scene:
 
     @property
     def artists(self) -> list:
+        """The artists every frame redraws."""
         return [a for part in self.parts for a in part.artists]
+
+    @property
+    def slow_artists(self) -> list:
+        """Texts that change only at events (phase, friction mode, crater): redrawn into
+        the blitting background when one of them changes (text is the costly part of a
+        frame: ~75 µs per glyph)."""
+        return [a for part in self.parts for a in getattr(part, "slow_artists", [])]
 
     def update(self, k: int) -> list:
         for part in self.parts:
             part.update(k)
-        return self.artists
+        return self.artists + self.slow_artists
 
 
 # --- writers that take the blitted canvas as it is --------------------------------------------
@@ -516,17 +532,18 @@ def _render(scene: _Scene, path: Path, fps: float) -> None:
     fig, canvas = scene.fig, scene.canvas
     suffix = path.suffix.lower()
     if suffix == ".html":
-        for a in scene.artists:
+        for a in scene.artists + scene.slow_artists:
             a.set_animated(False)
         anim = animation.FuncAnimation(fig, scene.update, frames=scene.n_frames,
                                        interval=1000.0 / fps, blit=False, repeat=True)
         with matplotlib.rc_context({"animation.embed_limit": 1e4}):   # MB: keep every frame
             path.write_text(anim.to_jshtml(fps=fps, default_mode="loop"))
         return
-    for a in scene.artists:
+    for a in scene.artists + scene.slow_artists:
         a.set_animated(True)
     canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
+    static = canvas.copy_from_bbox(fig.bbox)
+    background, shown = static, None
     if suffix == ".gif":
         writer = _BlittedPillowWriter(fps=fps)
         context = {}
@@ -536,6 +553,12 @@ def _render(scene: _Scene, path: Path, fps: float) -> None:
     with matplotlib.rc_context(context), writer.saving(fig, str(path), dpi=fig.dpi):
         for k in range(scene.n_frames):
             scene.update(k)
+            texts = [a.get_text() for a in scene.slow_artists]
+            if texts != shown:
+                canvas.restore_region(static)
+                for a in scene.slow_artists:
+                    fig.draw_artist(a)
+                background, shown = canvas.copy_from_bbox(fig.bbox), texts
             canvas.restore_region(background)
             for a in scene.artists:
                 fig.draw_artist(a)
@@ -624,14 +647,15 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
 
     phase_t, phase_keys = controller_phases(result)
     liftoffs = result.event_times("liftoff")
-    labels = []
+    slow, fast = [], []
     for k, t in enumerate(times):
         phase = PHASE_LABELS[phase_keys[int(np.searchsorted(phase_t, t, side="right")) - 1]]
         gait = int(np.searchsorted(liftoffs, t, side="right"))
         f = friction[k]
-        extra = "" if f == "flight" else f" (F_t {force[k, 0]:+.0f} N, F_g {force[k, 1]:.0f} N)"
-        labels.append(f"t = {t:.3f} s   gait {gait}\n{phase}\nfriction: {f}{extra}")
-    status = _StatusText(main, labels, body[:, 0] if follow else None)
+        slow.append(f"{phase}\nfriction: {f}")
+        forces = "" if f == "flight" else f"\nF_t {force[k, 0]:+.0f} N, F_g {force[k, 1]:.0f} N"
+        fast.append(f"t = {t:.3f} s   gait {gait}{forces}")
+    status = _StatusText(main, slow, fast, body[:, 0] if follow else None)
 
     segments = result.stats.get("study", {}).get("segments", [])
     sel = lambda a: a[inside]
