@@ -85,7 +85,11 @@ def run(out_dir: Path) -> FigureResult:
                                    "per stance (0.13 J on stiff ground), (47) asks for 1.3–2.4 J, "
                                    "τ_max over the stance sweep gives ≈ 0.8 J, so the speed "
                                    "decays; the 1.0 m/s, 0.34 m set point is our choice and is "
-                                   "beyond the actuator on that ground.")
+                                   "beyond the actuator on that ground. fig12.gif: x-MP-II "
+                                   "(Table 2) at max λ = 3, 3-6 s at 0.1× speed; in every "
+                                   "stance the foot lands in its crater 6 times (impact "
+                                   "instances i = 1-6, Eq. (19)), each deepening it, y_e "
+                                   "≈ 1.0 → 1.5-1.7 mm (Eq. (22)).")
 
 
 def _failures(errs: dict) -> str:
