@@ -541,16 +541,17 @@ def _render(scene: _Scene, path: Path, fps: float) -> None:
         return
     for a in scene.artists + scene.slow_artists:
         a.set_animated(True)
-    canvas.draw()
-    static = canvas.copy_from_bbox(fig.bbox)
-    background, shown = static, None
     if suffix == ".gif":
         writer = _BlittedPillowWriter(fps=fps)
         context = {}
     else:
         writer = _BlittedFFMpegWriter(fps=fps, codec="h264", bitrate=-1)
         context = {"animation.ffmpeg_path": imageio_ffmpeg.get_ffmpeg_exe()}
+    # an interrupted render still finishes the file with the frames so far (saving's finally)
     with matplotlib.rc_context(context), writer.saving(fig, str(path), dpi=fig.dpi):
+        canvas.draw()   # after the writer's setup, which may round the figure to even pixels
+        static = canvas.copy_from_bbox(fig.bbox)
+        background, shown = static, None
         for k in range(scene.n_frames):
             scene.update(k)
             texts = [a.get_text() for a in scene.slow_artists]

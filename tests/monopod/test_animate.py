@@ -14,9 +14,10 @@ from monopod.cli import main
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.ocp import StrideSolution, xmp2_stride
-from monopod.params import SOFT, STIFF, TABLE4_ROBOT, permanent_deformation
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, permanent_deformation
 from monopod.results import SimResult
 from monopod.sim import SimOptions, flight_state, simulate
+from monopod.terrain import TerrainSchedule
 
 CLAY = permanent_deformation(STIFF, max_lambda=3.0)
 
@@ -84,6 +85,24 @@ def test_replayed_craters_match_the_simulators_memory(run):
     assert np.all(np.diff(first.depths) >= 0.0)
     deepening = sorted(set(first.depths) - {0.0})
     assert len(deepening) >= 3 and deepening[-1] > 1.2 * deepening[0]
+
+
+def test_a_terrain_change_replaces_the_craters_as_the_simulator_does():
+    """Stiff then moderate deforming ground from 0.45 s: the craters made on the stiff part
+    end at the change; the replay ends with the moderate ground's memory."""
+    robot = TABLE4_ROBOT
+    schedule = TerrainSchedule(((0.0, CLAY), (0.45, permanent_deformation(MODERATE, 3.0))))
+    result = simulate(robot, schedule, XMP2Controller(robot), flight_state(robot, 0.33, 0.8),
+                      0.9, Targets(0.33, 0.8))
+    change = result.event_times("terrain_change")[0]
+    history = animate.crater_history(result)
+    before = [c for c in history if c.t_start < change]
+    after = [c for c in history if c.t_start > change]
+    assert before and after
+    assert all(c.t_end == pytest.approx(change) for c in before)   # the change was in flight
+    memory = result.stats["terrain_points"]
+    assert [(c.x, c.depths[-1], c.impacts[-1]) for c in after] == [
+        (p["x"], p["y_e"], p["i"]) for p in memory]
 
 
 def test_the_foot_is_drawn_where_the_state_puts_it(run):
