@@ -13,8 +13,9 @@ Frames are sampled every `speed / fps` seconds of simulated time (0.1× slow mot
 default: a stance lasts ~0.1 s). Every frame is blitted: the static parts of the figure
 (axes, ticks, the strip-chart traces) are drawn once, each frame restores them and draws
 only the moving artists. GIF goes through pillow (PillowWriter), MP4 through matplotlib's
-FFMpegWriter with the ffmpeg binary the imageio-ffmpeg package ships, HTML through
-`FuncAnimation.to_jshtml` (a full redraw per frame: matplotlib's HTML writer has no blitting).
+FFMpegWriter with the ffmpeg binary the imageio-ffmpeg package ships, HTML through the
+HTMLWriter of `FuncAnimation.to_jshtml` (one file with the frames embedded and the
+JavaScript player, plays offline). Each writer is given the blitted canvas as it is.
 
 Notation: q = [l, γ, x_ft, y_ft] (m, rad, m, m); the body (hip) is at
 (x_ft − l sin γ, y_ft + l cos γ), Eq. (24); the ground surface is y = 0 and a crater's
@@ -22,8 +23,10 @@ floor y = −y_e. Times in s, forces in N, torque in Nm.
 """
 from __future__ import annotations
 
+import base64
 import math
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -486,29 +489,38 @@ def _canvas_image(fig: Figure) -> Image.Image:
     return Image.frombuffer("RGBA", (w, h), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
 
 
-class _BlittedPillowWriter(animation.PillowWriter):
-    """PillowWriter that grabs the canvas as the caller blitted it (no redraw) and keeps
-    each frame in 256 colours of one palette: made once from the first frame and swatches
-    of the colours that appear later (the friction modes), so that mapping a frame onto it
-    costs ~1.5 ms instead of ~23 ms for an adaptive palette per frame, in a quarter of an
-    RGB frame's memory."""
+def _palette_for(frame: Image.Image) -> Image.Image:
+    """A 256-colour palette image for every frame of an animation: made from its first frame
+    and swatches of the colours that appear later (the friction modes), so that mapping a
+    frame onto it costs ~1.5 ms where an adaptive palette per frame costs ~23 ms."""
+    swatches = [tuple(int(255 * c) for c in matplotlib.colors.to_rgb(colour))
+                for colour in (*FRICTION_COLOURS.values(), FOOT_COLOUR, GROUND_COLOUR,
+                               SKY_COLOUR, BODY_COLOUR, CURSOR_COLOUR, "tab:blue", "tab:orange")]
+    source = Image.new("RGB", (frame.width, frame.height + 8 * len(swatches)))
+    source.paste(frame, (0, 0))
+    for j, rgb in enumerate(swatches):
+        source.paste(rgb, (0, frame.height + 8 * j, frame.width, frame.height + 8 * (j + 1)))
+    return source.quantize(256, method=Image.Quantize.MEDIANCUT)
+
+
+class _PalettedFrames:
+    """Grabs the canvas as the caller blitted it, in the colours of one palette."""
 
     _palette: Image.Image | None = None
 
-    def grab_frame(self, **savefig_kwargs):
+    def paletted_frame(self) -> Image.Image:
         frame = _canvas_image(self.fig).convert("RGB")
         if self._palette is None:
-            swatches = [tuple(int(255 * c) for c in matplotlib.colors.to_rgb(colour))
-                        for colour in (*FRICTION_COLOURS.values(), FOOT_COLOUR, GROUND_COLOUR,
-                                       SKY_COLOUR, BODY_COLOUR, CURSOR_COLOUR, "tab:blue",
-                                       "tab:orange")]
-            source = Image.new("RGB", (frame.width, frame.height + 8 * len(swatches)))
-            source.paste(frame, (0, 0))
-            for j, rgb in enumerate(swatches):
-                source.paste(rgb, (0, frame.height + 8 * j, frame.width,
-                                   frame.height + 8 * (j + 1)))
-            self._palette = source.quantize(256, method=Image.Quantize.MEDIANCUT)
-        self._frames.append(frame.quantize(palette=self._palette, dither=Image.Dither.NONE))
+            self._palette = _palette_for(frame)
+        return frame.quantize(palette=self._palette, dither=Image.Dither.NONE)
+
+
+class _BlittedPillowWriter(_PalettedFrames, animation.PillowWriter):
+    """PillowWriter that takes the blitted canvas (no redraw), each frame kept paletted (a
+    quarter of an RGB frame's memory)."""
+
+    def grab_frame(self, **savefig_kwargs):
+        self._frames.append(self.paletted_frame())
 
 
 class _BlittedFFMpegWriter(animation.FFMpegWriter):
@@ -516,6 +528,23 @@ class _BlittedFFMpegWriter(animation.FFMpegWriter):
 
     def grab_frame(self, **savefig_kwargs):
         self._proc.stdin.write(self.fig.canvas.buffer_rgba())
+
+
+class _BlittedHTMLWriter(_PalettedFrames, animation.HTMLWriter):
+    """The HTMLWriter behind FuncAnimation.to_jshtml (embedded PNG frames and matplotlib's
+    JavaScript player, one file that plays offline), fed the canvas as the caller blitted
+    it (to_jshtml itself redraws the whole figure for every frame, ~10x slower); paletted
+    PNGs are ~40 % of RGB ones."""
+
+    def __init__(self, fps: float):
+        super().__init__(fps=fps, embed_frames=True, default_mode="loop",
+                         embed_limit=1e4)   # MB: keep every frame of a long window
+        self.frame_format = "png"           # what grab_frame encodes, whatever the rcParams
+
+    def grab_frame(self, **savefig_kwargs):
+        png = BytesIO()
+        self.paletted_frame().save(png, format="png")
+        self._saved_frames.append(base64.encodebytes(png.getvalue()).decode("ascii"))
 
 
 def _check_path(path: str | Path) -> Path:
@@ -531,19 +560,13 @@ def _render(scene: _Scene, path: Path, fps: float) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, canvas = scene.fig, scene.canvas
     suffix = path.suffix.lower()
-    if suffix == ".html":
-        for a in scene.artists + scene.slow_artists:
-            a.set_animated(False)
-        anim = animation.FuncAnimation(fig, scene.update, frames=scene.n_frames,
-                                       interval=1000.0 / fps, blit=False, repeat=True)
-        with matplotlib.rc_context({"animation.embed_limit": 1e4}):   # MB: keep every frame
-            path.write_text(anim.to_jshtml(fps=fps, default_mode="loop"))
-        return
     for a in scene.artists + scene.slow_artists:
         a.set_animated(True)
+    context = {}
     if suffix == ".gif":
         writer = _BlittedPillowWriter(fps=fps)
-        context = {}
+    elif suffix == ".html":
+        writer = _BlittedHTMLWriter(fps=fps)
     else:
         writer = _BlittedFFMpegWriter(fps=fps, codec="h264", bitrate=-1)
         context = {"animation.ffmpeg_path": imageio_ffmpeg.get_ffmpeg_exe()}
