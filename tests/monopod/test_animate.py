@@ -24,8 +24,8 @@ CLAY = permanent_deformation(STIFF, max_lambda=3.0)
 
 @pytest.fixture(scope="module")
 def run() -> SimResult:
-    """0.7 s of x-MP-II on stiff ground with permanent deformation (max λ 3, Fig. 12): three stances, each with
-    recompressions that deepen its crater."""
+    """0.7 s of x-MP-II on stiff ground with permanent deformation (max λ 3, Fig. 12): three
+    stances, each with recompressions that deepen its crater."""
     robot = TABLE4_ROBOT
     return simulate(robot, CLAY, XMP2Controller(robot), flight_state(robot, 0.33, 0.8), 0.7,
                     Targets(0.33, 0.8))
