@@ -91,6 +91,10 @@ def frame_times(t_from: float, t_to: float, speed: float = DEFAULT_SPEED,
         Slow-motion factor (simulated seconds per video second), > 0.
     fps : float
         Frames per video second, > 0.
+
+    Returns
+    -------
+    numpy.ndarray of the frame times (s).
     """
     for name, value in (("speed", speed), ("fps", fps)):
         if not (math.isfinite(value) and value > 0):

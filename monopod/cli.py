@@ -198,9 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "the foot, time, gait and controller phase, and strip charts with "
                           "a cursor. The extension of --out picks the format: .gif "
                           "(pillow), .mp4 (ffmpeg from imageio-ffmpeg), .html (one file "
-                          "that plays offline).") + "\n\nExit status 2 on a missing or "
-                    "unreadable RUN, an --out of another extension or one that cannot be "
-                    "written, or a window outside the run.",
+                          "that plays offline).") + "\n\n" + _wrap(
+                    "Exit status 2 on a missing or unreadable RUN, an --out of another "
+                    "extension or one that cannot be written, or a window outside the run."),
         formatter_class=_HelpFormatter)
     ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
     ani.add_argument("--out", type=Path, required=True, metavar="FILE",
@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="start of the window (s of simulated time); default: the start")
     ani.add_argument("--to", dest="t_to", type=float, default=None, metavar="T",
                      help="end of the window (s); default: the end of the run")
-    ani.add_argument("--follow", action="store_true",
+    ani.add_argument("--follow", action="store_true", default=None,
                      help="the camera follows the body (default: the whole window's ground)")
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's figures into reproduction/",
@@ -309,7 +309,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     try:
         info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
-                              t_to=args.t_to, follow=args.follow)
+                              t_to=args.t_to, follow=bool(args.follow))
     except OSError as exc:
         raise ValueError(f"cannot write the animation {args.out}: {exc}") from None
     print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
