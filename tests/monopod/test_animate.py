@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from monopod import animate
+from monopod import StrideSolution, animate, xmp2_stride  # facade: stable across the ocp split
 from monopod.cli import main
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
-from monopod.ocp import StrideSolution, xmp2_stride
 from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, permanent_deformation
 from monopod.results import SimResult
 from monopod.sim import SimOptions, flight_state, simulate
