@@ -248,6 +248,8 @@ def _animation_path(path: Path) -> Path:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from monopod import plotting  # matplotlib: not needed for --help
+
     if args.animate is not None:
         _animation_path(args.animate)
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
@@ -260,7 +262,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         studies.save_gaits_json(run, args.json)
     if args.plot:
-        from monopod import plotting  # matplotlib: only when a figure is asked for
         plotting.save_figure(run.result.plot(), args.plot)
     if args.animate:
         try:

@@ -335,14 +335,16 @@ def _advance(model: HybridModel) -> None:
 
 def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,
          active: np.ndarray) -> list[str]:
-    """Active guards at or past zero in outputs y: below zero, or at zero and falling (a
-    guard at zero moving up is leaving its event, not reaching it)."""
+    """Active guards at or past zero in outputs y and still falling. A guard that starts a
+    mode at zero by construction (the SM's leg length at touchdown) sits there within
+    rounding, moving up: it is leaving its event, not reaching it."""
     names = dae.output_names
     due = []
     for row in model.guard_rows()[active]:
         value = y[row]
         rate_row = dae.rates.get(int(row))
-        if value < 0.0 or (value == 0.0 and (rate_row is None or y[rate_row] < 0.0)):
+        falling = value < 0.0 if rate_row is None else y[rate_row] < 0.0
+        if value <= 0.0 and falling:
             due.append(names[row])
     return due
 
