@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where to save the figure")
 
     opt = sub.add_parser(
-        "optimize", help="minimum-effort periodic stride by optimal control (issue 5)",
+        "optimize", help="minimum-effort periodic stride by optimal control",
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II.",
         formatter_class=_HelpFormatter)
@@ -262,8 +262,43 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from monopod import ocp  # provided by the optimal-control study (issue 5)
-    return int(ocp.cli_optimize(args) or 0)
+    """`monopod optimize`: solve the stride OCP, compare it with x-MP-II, print the result.
+
+    Returns 0, or 1 when the optimisation failed.
+    """
+    from monopod.ocp import (OcpFailed, WarmStartError, plot_comparison, solve_stride,
+                             xmp2_stride)  # heavy: see the module docstring
+    from monopod.ocp.problem import validate
+    from monopod.params import TABLE4_ROBOT
+    robot, terrain = TABLE4_ROBOT, args.terrain
+    validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
+    try:
+        reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
+        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
+                                reference.guess)
+    except (OcpFailed, WarmStartError) as exc:
+        print(f"optimize: FAILED: {exc}")
+        return 1
+    xmp2_cost = reference.effort if args.objective == "effort" else reference.positive_work
+    unit = "N^2 m^2 s" if args.objective == "effort" else "J"
+    print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
+          f"objective {args.objective}")
+    print(f"  optimal cost {solution.cost:.4g} {unit}; x-MP-II {xmp2_cost:.4g} {unit} "
+          f"(ratio {xmp2_cost / solution.cost:.3g}; x-MP-II's stride: apex "
+          f"{reference.apex_height:.4f} m, speed {reference.apex_speed:.3f} m/s)")
+    print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
+          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
+    print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
+          f"{solution.solve_time_s:.2f} s; re-simulation defect "
+          f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        solution.save(args.out)
+        print(f"  wrote {args.out}")
+    if args.plot:
+        plot_comparison(solution, reference, robot, args.plot)
+        print(f"  wrote {args.plot}")
+    return 0
 
 
 HANDLERS = {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "demo": cmd_demo,

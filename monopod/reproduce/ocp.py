@@ -1,4 +1,4 @@
-"""Issue 5: the optimal periodic stride vs x-MP-II on the Table-3 terrains.
+"""The optimal periodic stride vs x-MP-II on the Table-3 terrains.
 
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from monopod import ocp
+from monopod.ocp.plots import new_figure, save_figure
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
 
-H_DES, XDOT_DES = 0.33, 0.8   # m, m/s (issue 5)
+H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the closed-loop reproductions' set point
 TERRAINS = ("soft", "moderate", "stiff")
 MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
 FIGURE = "ocp_vs_xmp2.png"
@@ -35,7 +36,7 @@ def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple
 
 def _breakdown(t: np.ndarray, tau: np.ndarray, gamma_dot: np.ndarray, t_td: float,
                t_lo: float) -> dict:
-    """Effort ∫τ² and positive work ∫max(τγ̇, 0) split into flight and stance (trapezoid)."""
+    """Effort ∫τ² and positive work ∫max(τγ̇, 0), split into flight and stance (trapezoid)."""
     e_f, e_s = _split(t, tau ** 2, t_td, t_lo)
     w_f, w_s = _split(t, np.maximum(tau * gamma_dot, 0), t_td, t_lo)
     return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
@@ -98,9 +99,9 @@ def _solve(terrain, objective, guess, settings=None):
 
 
 def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
-    from monopod.plotting import _save, plt
-    fig, axes = plt.subplots(3, len(TERRAINS), figsize=(13, 8), sharex="col", sharey="row")
-    styles = {"effort": ("C0", "optimal, effort"), "positive_work": ("C2", "optimal, positive work")}
+    fig, axes = new_figure(3, len(TERRAINS), (13, 8), sharex="col", sharey="row")
+    styles = {"effort": ("C0", "optimal, effort"),
+              "positive_work": ("C2", "optimal, positive work")}
     for c, name in enumerate(TERRAINS):
         ocp.draw_simulated(axes[:, c], refs[name], color="C1", label="x-MP-II")
         for objective, (color, label) in styles.items():
@@ -117,7 +118,7 @@ def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"One stride, apex to apex: optimal control vs x-MP-II's steady stride "
                  f"(h_des = {H_DES} m, ẋ_des = {XDOT_DES} m/s)", fontsize=10)
-    _save(fig, out_dir / FIGURE)
+    save_figure(fig, out_dir / FIGURE)
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -208,7 +209,7 @@ def _rows(summary: dict) -> list[ReportRow]:
                             f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
                             f"{b[key + '_stance']:.3f}")
             rows.append(ReportRow(
-                f"(issue 5, no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
+                f"(no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
                 _fmt(e, unit), comment))
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(

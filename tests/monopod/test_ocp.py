@@ -1,4 +1,4 @@
-"""The periodic-stride OCP (issue 5): transcription vs simulator, a solve and its open-loop
+"""The periodic-stride OCP: transcription vs simulator, a solve and its open-loop
 re-simulation, failures reported as failures, bad input."""
 import copy
 import math
@@ -38,9 +38,9 @@ def _flight_defects(n_elements: int, ocp_robot=ROBOT) -> tuple[float, float]:
     guess = ocp.StrideGuess(np.array([FLIGHT_T, 0.02, 0.02, 0.1]), t,
                             np.vstack([sim.q, sim.q[-1]]), np.vstack([sim.qdot, sim.qdot[-1]]),
                             np.append(sim.tau, 0.0), np.append(sim.F_t, 0.0), 0.0, "simulated")
-    problem = ocp.StrideProblem(ocp_robot, SOFT, 0.33, 0.8, "effort",
-                                ocp.OcpSettings(elements=(n_elements, 2, 2, 2)))
-    dynamics, kinematics = problem.defects_at_guess(guess)["flight_down"]
+    nlp = ocp.DirectCollocation(ocp.StrideProblem(ocp_robot, SOFT, 0.33, 0.8, "effort",
+                                                  ocp.OcpSettings(elements=(n_elements, 2, 2, 2))))
+    dynamics, kinematics = nlp.defects_at_guess(guess)["flight_down"]
     return float(np.max(np.abs(dynamics))), float(np.max(np.abs(kinematics)))
 
 
@@ -111,13 +111,10 @@ def test_defect_above_tolerance_is_reported_as_failed(soft_reference):
 
 
 def test_positive_work_slack_is_tight(soft_reference):
-    problem = ocp.StrideProblem(ROBOT, SOFT, 0.33, 0.8, "positive_work",
-                                ocp.OcpSettings(elements=(10, 6, 6, 10)))
-    s = problem.solve(soft_reference.guess)
-    slack_integral = float(problem.opti.value(
-        sum((ph.duration / ph.n_elements) * ocp._POWER_SCALE
-            * (problem.slacks[ph.name] @ np.tile(problem._B[1:], ph.n_elements))
-            for ph in problem.phases)))
+    nlp = ocp.DirectCollocation(ocp.StrideProblem(ROBOT, SOFT, 0.33, 0.8, "positive_work",
+                                                  ocp.OcpSettings(elements=(10, 6, 6, 10))))
+    s = nlp.solve(soft_reference.guess)
+    slack_integral = float(nlp.opti.value(nlp.slack_cost_expr))
     # the epigraph slack equals max(τγ̇, 0) at the optimum (no complementarity needed)
     assert slack_integral == pytest.approx(s.positive_work, rel=1e-4, abs=1e-6)
 

@@ -1,0 +1,33 @@
+"""Optimal periodic stride of the Detailed Model: CasADi Opti + IPOPT.
+
+The problem's description (monopod.ocp.problem: phases, bounds, objectives, settings) is
+apart from its transcription (monopod.ocp.transcription: direct collocation); the named
+state layout of each phase is in monopod.ocp.layout; initial guesses in
+monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
+figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together::
+
+    from monopod.ocp import solve_stride
+    from monopod.params import SOFT, TABLE4_ROBOT
+
+    stride = solve_stride(TABLE4_ROBOT, SOFT, h_des=0.33, xdot_des=0.8, objective="effort")
+    print(stride.cost, stride.peak_torque, stride.resimulation_defect)
+"""
+from monopod.ocp.guesses import SimulatedStride, crude_guess, stride_from_simulation, xmp2_stride
+from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE, StateLayout
+from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison
+from monopod.ocp.problem import (OBJECTIVES, PHASES, SUCCESS_STATUSES, OcpSettings,
+                                 StrideProblem)
+from monopod.ocp.resimulation import check_resimulation, resimulate
+from monopod.ocp.solution import (OcpFailed, ResimulationFailed, StrideGuess, StrideSolution,
+                                  WarmStartError)
+from monopod.ocp.stride import solve_stride
+from monopod.ocp.transcription import DirectCollocation, load_functions
+
+__all__ = [
+    "solve_stride", "StrideProblem", "OcpSettings", "DirectCollocation", "StrideSolution",
+    "StrideGuess", "SimulatedStride", "OcpFailed", "ResimulationFailed", "WarmStartError",
+    "crude_guess", "xmp2_stride", "stride_from_simulation", "resimulate",
+    "check_resimulation", "plot_comparison", "draw_optimal", "draw_simulated",
+    "load_functions", "StateLayout", "FLIGHT", "STANCE", "LAYOUTS", "PHASES", "OBJECTIVES",
+    "SUCCESS_STATUSES",
+]

@@ -1,0 +1,139 @@
+"""Named state layouts of the stride's phases and their map to the Detailed Model's (q, q̇).
+
+A flight phase's state is the DM's own, z = (l, γ, x_ft, y_ft, l̇, γ̇, ẋ_ft, ẏ_ft). A stance
+phase's foot sticks at the foothold (x_ft constant, ẋ_ft = 0), so its state drops x_ft and
+measures the foot height from the current equilibrium surface,
+z = (l, γ, y_rel, l̇, γ̇, ẏ_rel) with y_rel = y_ft + surface (m; ≤ 0 in contact) and
+ẏ_rel = ẏ_ft. Each layout also carries the nominal scale of every state (SI units): the
+transcription's decision variables are z / scale.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from monopod.ocp.problem import FLIGHT_PHASES, PHASES
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """The state vector of one phase: its coordinates, then their rates (name + '_dot').
+
+    Parameters
+    ----------
+    coordinates : tuple of str
+        Names of the generalised coordinates, in order (m or rad).
+    scales : tuple of float
+        Nominal scale of each state, coordinates then rates (m, rad, m/s, rad/s).
+    """
+
+    coordinates: tuple[str, ...]
+    scales: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.scales) != 2 * len(self.coordinates):
+            raise ValueError(f"scales = {self.scales!r} needs one value per state "
+                             f"({2 * len(self.coordinates)})")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every state's name: the coordinates, then their rates."""
+        return self.coordinates + tuple(f"{name}_dot" for name in self.coordinates)
+
+    @property
+    def size(self) -> int:
+        """Number of states."""
+        return 2 * len(self.coordinates)
+
+    @property
+    def scale(self) -> np.ndarray:
+        """The nominal scales as an array (SI units)."""
+        return np.array(self.scales, dtype=float)
+
+    @property
+    def positions(self) -> slice:
+        """Index range of the coordinates."""
+        return slice(0, len(self.coordinates))
+
+    @property
+    def rates(self) -> slice:
+        """Index range of the rates."""
+        return slice(len(self.coordinates), self.size)
+
+    def index(self, name: str) -> int:
+        """Index of the state called `name`."""
+        return self.names.index(name)
+
+    def indices(self, *names: str) -> list[int]:
+        """Indices of the named states, in the order given."""
+        return [self.names.index(name) for name in names]
+
+    def named(self, vector) -> dict:
+        """The elements of a state vector (CasADi or numpy) by name."""
+        return {name: vector[i] for i, name in enumerate(self.names)}
+
+    def select(self, matrix, *names: str):
+        """The rows of `matrix` (states × samples) for the named states, in that order."""
+        return matrix[self.indices(*names), :]
+
+
+FLIGHT = StateLayout(("l", "gamma", "x_ft", "y_ft"), (0.1, 0.5, 0.5, 0.05, 1.0, 5.0, 1.0, 1.0))
+"""Flight: the DM's (q, q̇)."""
+STANCE = StateLayout(("l", "gamma", "y_rel"), (0.1, 0.5, 0.01, 1.0, 5.0, 1.0))
+"""Stance: the foot stuck at the foothold, its height y_rel from the equilibrium surface."""
+LAYOUTS = {name: FLIGHT if name in FLIGHT_PHASES else STANCE for name in PHASES}
+"""The layout of each phase."""
+
+
+def dm_state(phase: str, z: np.ndarray, x_foot: float,
+             surface: float) -> tuple[np.ndarray, np.ndarray]:
+    """(q, q̇) of the DM from one state vector of a phase.
+
+    Parameters
+    ----------
+    phase : str
+        One of PHASES.
+    z : numpy.ndarray
+        The phase's state (its layout, physical units).
+    x_foot : float
+        The stance's foothold x_ft (m); unused in flight.
+    surface : float
+        Depth of the equilibrium surface (m) under the stance foot; unused in flight.
+
+    Returns
+    -------
+    q, qdot : numpy.ndarray
+        (l, γ, x_ft, y_ft) in m, rad, m, m and their rates.
+    """
+    if phase in FLIGHT_PHASES:
+        s = FLIGHT.named(z)
+        return (np.array([s["l"], s["gamma"], s["x_ft"], s["y_ft"]]),
+                np.array([s["l_dot"], s["gamma_dot"], s["x_ft_dot"], s["y_ft_dot"]]))
+    s = STANCE.named(z)
+    return (np.array([s["l"], s["gamma"], x_foot, s["y_rel"] - surface]),
+            np.array([s["l_dot"], s["gamma_dot"], 0.0, s["y_rel_dot"]]))
+
+
+def phase_state(phase: str, q: np.ndarray, qdot: np.ndarray, surface: float) -> np.ndarray:
+    """A phase's states from samples of the DM's (q, q̇).
+
+    Parameters
+    ----------
+    phase : str
+        One of PHASES.
+    q, qdot : numpy.ndarray
+        Samples (n × 4) of (l, γ, x_ft, y_ft) (m, rad, m, m) and their rates.
+    surface : float
+        Depth of the equilibrium surface (m) in stance; unused in flight.
+
+    Returns
+    -------
+    numpy.ndarray
+        n × layout.size, the phase's states in physical units (stance: x_ft dropped,
+        y_rel = y_ft + surface).
+    """
+    if phase in FLIGHT_PHASES:
+        return np.hstack([q, qdot])
+    return np.column_stack([q[:, 0], q[:, 1], q[:, 3] + surface, qdot[:, 0], qdot[:, 1],
+                            qdot[:, 3]])

@@ -1,0 +1,214 @@
+"""The periodic-stride optimal control problem, described apart from its transcription.
+
+One stride runs apex → apex through four phases with free durations:
+
+    flight_down → compression → restitution → flight_up
+         touchdown      max. compression      liftoff        apex (periodic)
+
+Notation: q = [l, γ, x_ft, y_ft] (m, rad, m, m) as in Eqs. (24)–(26); body (hip) position
+x = x_ft − l sin γ, y = y_ft + l cos γ; ground penetration y_g = −y_ft (m, positive down).
+Torque τ (Nm) on γ, ground forces F_t (N, horizontal) and F_g (N, vertical, positive up).
+
+The problem (what monopod.ocp.transcription turns into an NLP):
+
+- Dynamics: the implicit Detailed Model H q̈ + V − T = 0 (Eqs. (26), (A.1)–(A.3)).
+- Stance, both branches: the foot sticks (ẋ_ft = 0 from touchdown to liftoff, one foothold
+  x_ft); F_t is bounded by the static friction cone |F_t| ≤ μ_s F_g (Eq. (23), stick
+  branch). **Slip is not allowed**: the foot touches down with ẋ_ft = 0 (the flight torque
+  swings the leg back to match ground speed).
+- Ground force (Eq. (18)): compression with λ_c and y_e^{i−1}, restitution with λ_r and
+  y_e^i. Each stride lands on a fresh terrain point, so i = 1: λ_c = 1, y_e^0 = 0
+  (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). No rebound. On ground with permanent deformation
+  (λ_r > λ_c) one impact instance per stance is enforced (ẏ_g ≥ 0 in compression, ≤ 0 in
+  restitution; a recompression would need more phases). With λ_r = λ_c (the Table-3
+  grounds, a = 0 in (20)) both branches of (18) are the same Hunt–Crossley law, so those
+  sign constraints are dropped and recompressions are admitted: the leg-mass/ground
+  oscillation makes them unavoidable on stiff ground (x-MP-II's stride has one there).
+- Phase boundaries: touchdown y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0; maximum compression ẏ_g = 0
+  (Eq. (21)) where y_e^1 = residual_depth(y_c,max, 0, λ_c, λ_r, n) (Eq. (22)); liftoff
+  y_g = y_e^1 (F_g = 0).
+- Apex (start of the stride): body ẏ = 0, body y = h_des, body ẋ = ẋ_des (Section 4:
+  apex height and forward speed targets); x_ft(0) = 0. Periodicity: the end state equals
+  the start state except x_ft, which shifts by the stride length.
+- Torque: piecewise constant in time, |τ| ≤ τ_max.
+
+Objectives:
+- `effort`: ∫ τ² dt (N² m² s).
+- `positive_work`: ∫ max(τ γ̇, 0) dt (J), plus a small regulariser w ∫τ² dt
+  (w = OcpSettings.work_regularization) against the singular arcs of a cost linear in τ;
+  the reported cost is the unregularised integral.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from monopod.params import DetailedModelParams, Terrain
+
+PHASES = ("flight_down", "compression", "restitution", "flight_up")
+"""The stride's phases, in order, apex to apex."""
+FLIGHT_PHASES = ("flight_down", "flight_up")
+STANCE_PHASES = ("compression", "restitution")
+OBJECTIVES = ("effort", "positive_work")
+SUCCESS_STATUSES = ("Solve_Succeeded",)
+"""IPOPT return statuses that count as a solution."""
+
+PHASE_DURATION_BOUNDS = {"flight_down": (0.01, 0.6), "compression": (0.003, 0.2),
+                         "restitution": (0.003, 0.2), "flight_up": (0.01, 0.6)}
+"""Lower and upper bound of each phase's free duration (s)."""
+
+
+@dataclass(frozen=True)
+class OcpSettings:
+    """Mesh and solver settings.
+
+    Parameters
+    ----------
+    elements : tuple of 4 int
+        Collocation elements per phase (flight_down, compression, restitution, flight_up).
+    degree : int
+        Legendre collocation degree (1 to 9).
+    max_iter, tol, max_wall_time_s : int, float, float
+        IPOPT's iteration limit, tolerance and wall-time limit (s).
+    work_regularization : float
+        Weight w of ∫τ² dt in the positive-work objective (J per N² m² s).
+    min_penetration : float
+        Strict lower bound of y_g − y_e at stance collocation points (m).
+    print_level : int
+        IPOPT's print level (0: silent).
+    max_resimulation_defect : float
+        Largest end-of-stride defect max |Δ(q, q̇)| (SI: m, rad, m/s, rad/s) of the
+        open-loop re-simulation for which a solution is returned (beyond it:
+        ResimulationFailed). 1e-2 is about twice the defect of the coarsest mesh of the
+        refinement study, (10, 6, 6, 10) elements: 4.7e-3 on soft ground (the default mesh:
+        1.6e-4 to 4.5e-4 on the Table-3 grounds, (40, 24, 24, 40): 1.2e-5;
+        reproduction/REPORT.md), so a transcription error of that size passes and a model
+        mismatch between OCP and simulator (a 10 % stiffer leg spring leaves far more,
+        tests/monopod/test_ocp.py) does not.
+    """
+
+    elements: tuple[int, int, int, int] = (20, 12, 12, 20)
+    degree: int = 3
+    max_iter: int = 1000
+    tol: float = 1e-8
+    max_wall_time_s: float = 120.0
+    work_regularization: float = 1e-3
+    min_penetration: float = 1e-7
+    print_level: int = 0
+    max_resimulation_defect: float = 1e-2
+
+    def __post_init__(self) -> None:
+        if len(self.elements) != 4 or any(int(n) < 1 for n in self.elements):
+            raise ValueError(f"elements = {self.elements!r} must be 4 integers >= 1")
+        if not 1 <= self.degree <= 9:
+            raise ValueError(f"degree = {self.degree!r} is outside its valid range [1, 9]")
+        if self.max_iter < 1:
+            raise ValueError(f"max_iter = {self.max_iter!r} must be >= 1")
+        if not (self.tol > 0 and self.max_wall_time_s > 0):
+            raise ValueError("tol and max_wall_time_s must be > 0")
+        if not self.work_regularization >= 0:
+            raise ValueError(f"work_regularization = {self.work_regularization!r} must be >= 0")
+        if not (math.isfinite(self.max_resimulation_defect)
+                and self.max_resimulation_defect > 0):
+            raise ValueError(f"max_resimulation_defect = {self.max_resimulation_defect!r} "
+                             "must be in (0, inf) (SI)")
+
+
+def validate(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des: float,
+             objective: str) -> None:
+    """Raise ValueError naming the first parameter of the problem that is out of range.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The Detailed Model's parameters (Table 4).
+    terrain : Terrain
+        A compliant terrain (model 'hunt_crossley' or 'viscoplastic').
+    h_des : float
+        Apex height target (m), in (L, L + 0.5].
+    xdot_des : float
+        Forward speed target at the apex (m/s), in [0, 3].
+    objective : str
+        One of OBJECTIVES.
+    """
+    if not isinstance(robot, DetailedModelParams):
+        raise ValueError(f"robot = {robot!r} must be a DetailedModelParams (the DM)")
+    if not isinstance(terrain, Terrain) or terrain.model not in ("hunt_crossley", "viscoplastic"):
+        raise ValueError(f"terrain = {terrain!r} must be a compliant Terrain "
+                         "(model 'hunt_crossley' or 'viscoplastic')")
+    if not (isinstance(h_des, (int, float)) and math.isfinite(h_des)
+            and robot.L < h_des <= robot.L + 0.5):
+        raise ValueError(f"h_des = {h_des!r} m is outside its valid range "
+                         f"({robot.L}, {robot.L + 0.5}] (apex above the leg length L)")
+    if not (isinstance(xdot_des, (int, float)) and math.isfinite(xdot_des)
+            and 0.0 <= xdot_des <= 3.0):
+        raise ValueError(f"xdot_des = {xdot_des!r} m/s is outside its valid range [0, 3]")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective = {objective!r} must be one of {OBJECTIVES}")
+
+
+class StrideProblem:
+    """One periodic-stride OCP: robot, terrain, targets, objective and mesh settings.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The Detailed Model's parameters (Table 4).
+    terrain : Terrain
+        A compliant terrain (Hunt–Crossley or viscoplastic, Eqs. (16)–(22)).
+    h_des : float
+        Apex height target (m).
+    xdot_des : float
+        Forward speed target at the apex (m/s).
+    objective : str
+        'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
+    settings : OcpSettings, optional
+        Mesh and solver settings (default OcpSettings()).
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of range (the message names it).
+    """
+
+    lambda_c = 1.0
+    """λ_c of the stance's compression (Eq. (19), first impact on a fresh point)."""
+    y_e_previous = 0.0
+    """Residual depth y_e^0 before the stance (m): fresh ground."""
+
+    def __init__(self, robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                 xdot_des: float, objective: str = "effort",
+                 settings: OcpSettings | None = None):
+        validate(robot, terrain, h_des, xdot_des, objective)
+        self.robot, self.terrain = robot, terrain
+        self.h_des, self.xdot_des, self.objective = float(h_des), float(xdot_des), objective
+        self.settings = settings or OcpSettings()
+
+    @property
+    def lambda_r(self) -> float:
+        """λ_r^1 of the restitution (Eq. (20), first impact)."""
+        return float(self.terrain.lambda_r(1))
+
+    @property
+    def plastic(self) -> bool:
+        """True when the ground deforms permanently (λ_r > λ_c): the branch of (18) then
+        matters and a single impact instance per stance is enforced. With λ_r = λ_c both
+        branches are one force law (Hunt–Crossley, y_e = 0): the sign of ẏ_g needs no
+        constraint and recompressions inside the stance are admitted."""
+        return self.lambda_r > self.lambda_c
+
+    @property
+    def weight(self) -> float:
+        """The robot's weight (M + m_l) g (N), the scale of the force residuals."""
+        r = self.robot
+        return (r.M + r.m_l) * r.g
+
+    def lambda_of(self, phase: str) -> float:
+        """λ of the force law (18) in a stance phase: λ_c in compression, λ_r in restitution."""
+        return self.lambda_c if phase == "compression" else self.lambda_r
+
+    def surface(self, phase: str, y_e):
+        """Depth (m) of the equilibrium surface a stance phase's foot height is measured
+        from: y_e^0 in compression, y_e (the residual depth, a number or an expression)
+        in restitution."""
+        return self.y_e_previous if phase == "compression" else y_e

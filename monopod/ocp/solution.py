@@ -1,0 +1,202 @@
+"""What the stride OCP takes and returns: initial guesses, solutions, typed failures."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class StrideGuess:
+    """An initial guess of the stride.
+
+    Parameters
+    ----------
+    durations : numpy.ndarray
+        Phase durations (s), 4 values in PHASES order.
+    t : numpy.ndarray
+        Sample times (s) from the stride's apex; stretched to span sum(durations).
+    q, qdot : numpy.ndarray
+        Samples (n × 4) of (l, γ, x_ft, y_ft) (m, rad, m, m) and their rates.
+    tau : numpy.ndarray
+        Hip torque samples (Nm).
+    F_t : numpy.ndarray
+        Horizontal ground force samples (N).
+    y_e : float
+        Residual depth after the stance (m).
+    source : str
+        Where the guess comes from ('xmp2', 'crude', 'user', ...).
+    """
+
+    durations: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    F_t: np.ndarray
+    y_e: float = 0.0
+    source: str = "user"
+
+
+@dataclass
+class StrideSolution:
+    """An optimal stride.
+
+    Attributes
+    ----------
+    objective, terrain : str
+        The objective minimised and the terrain's name.
+    h_des, xdot_des : float
+        The targets (m, m/s).
+    durations : numpy.ndarray
+        Phase durations (s) in PHASES order.
+    t, phase, q, qdot, tau, F_t, F_g : numpy.ndarray
+        On the collocation grid (element boundaries and collocation points): time (s) from
+        the apex, phase index into PHASES, (l, γ, x_ft, y_ft) (m, rad, m, m) and rates,
+        torque (Nm), ground forces (N). The stance forces are NaN at element boundaries,
+        where the algebraic F_t has no value.
+    torque_t, torque : numpy.ndarray
+        The piecewise-constant torque profile: element start times (s) and values (Nm).
+    y_e : float
+        Residual depth (m).
+    cost : float
+        The objective's unregularised value (N² m² s for effort, J for positive work).
+    effort, positive_work : float
+        ∫τ² dt (N² m² s) and ∫max(τγ̇, 0) dt (J) of the stride.
+    status, iterations, solve_time_s, build_time_s, guess_source :
+        IPOPT's return status and iterations, its wall time and the transcription's
+        build time (s), the initial guess's source.
+    resimulation_defect, resimulation_detail :
+        End-of-stride defect max |Δ(q, q̇)| (SI) of the open-loop replay, and its details.
+    """
+
+    objective: str
+    h_des: float
+    xdot_des: float
+    terrain: str
+    durations: np.ndarray
+    t: np.ndarray
+    phase: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    F_t: np.ndarray
+    F_g: np.ndarray
+    torque_t: np.ndarray
+    torque: np.ndarray
+    y_e: float
+    cost: float
+    effort: float
+    positive_work: float
+    status: str
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    guess_source: str
+    resimulation_defect: float = math.nan
+    resimulation_detail: dict = field(default_factory=dict)
+
+    @property
+    def period(self) -> float:
+        """Stride duration, apex to apex (s)."""
+        return float(np.sum(self.durations))
+
+    @property
+    def stance_time(self) -> float:
+        """Δt_s = compression + restitution (s)."""
+        return float(self.durations[1] + self.durations[2])
+
+    @property
+    def peak_torque(self) -> float:
+        """max |τ| over the stride (Nm)."""
+        return float(np.max(np.abs(self.torque)))
+
+    @property
+    def stride_length(self) -> float:
+        """Forward displacement of the foothold per stride (m)."""
+        return float(self.q[-1, 2] - self.q[0, 2])
+
+    def torque_at(self, t: float | np.ndarray) -> float | np.ndarray:
+        """The optimal open-loop torque τ(t) (Nm), piecewise constant.
+
+        Parameters
+        ----------
+        t : float or numpy.ndarray
+            Time (s) from the apex.
+        """
+        k = np.clip(np.searchsorted(self.torque_t, t, side="right") - 1, 0, len(self.torque) - 1)
+        return self.torque[k]
+
+    def save(self, path: str | Path) -> None:
+        """Write the stride to a .npz file (arrays plus scalar fields).
+
+        Parameters
+        ----------
+        path : str or Path
+            The .npz file to write.
+        """
+        np.savez(path, objective=self.objective, terrain=self.terrain, h_des=self.h_des,
+                 xdot_des=self.xdot_des, durations=self.durations, t=self.t,
+                 phase=self.phase, q=self.q, qdot=self.qdot, tau=self.tau, F_t=self.F_t,
+                 F_g=self.F_g, torque_t=self.torque_t, torque=self.torque, y_e=self.y_e,
+                 cost=self.cost, effort=self.effort, positive_work=self.positive_work,
+                 status=self.status, iterations=self.iterations,
+                 solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect)
+
+
+class WarmStartError(RuntimeError):
+    """The simulated stride meant as a warm start does not exist (the controller fell, or
+    its strides contain rebounds); the message carries the simulation's status."""
+
+
+class OcpFailed(RuntimeError):
+    """IPOPT did not return a solution.
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    status : str
+        IPOPT's return status (or the check that failed).
+    iterations : int
+        IPOPT iterations.
+    solve_time_s : float
+        IPOPT's wall time (s).
+    partial : StrideSolution, optional
+        The last iterate (without a re-simulation), for inspection.
+    """
+
+    def __init__(self, message: str, status: str, iterations: int, solve_time_s: float,
+                 partial: StrideSolution | None = None):
+        super().__init__(message)
+        self.status = status
+        self.iterations = iterations
+        self.solve_time_s = solve_time_s
+        self.partial = partial
+
+
+class ResimulationFailed(OcpFailed):
+    """IPOPT succeeded but the optimal torque, replayed open-loop in the simulator, does not
+    reproduce the stride. Never returned as a result.
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    solution : StrideSolution
+        The rejected solution (kept as `partial`).
+    defect : float
+        End-of-stride defect max |Δ(q, q̇)| (SI); inf when the replay did not finish.
+    tolerance : float
+        OcpSettings.max_resimulation_defect (SI).
+    events : dict, optional
+        The replay's event counts by kind.
+    """
+
+    def __init__(self, message: str, solution: StrideSolution, defect: float,
+                 tolerance: float, events: dict | None = None):
+        super().__init__(message, "Resimulation_Defect_Too_Large", solution.iterations,
+                         solution.solve_time_s, solution)
+        self.defect, self.tolerance, self.events = defect, tolerance, events or {}
