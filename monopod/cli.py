@@ -100,6 +100,16 @@ def _terrain_arg(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _guess_arg(text: str) -> str:
+    """--guess: auto, crude, xmp2 or an existing .npz file."""
+    if text in ("auto", "crude", "xmp2"):
+        return text
+    if not (text.endswith(".npz") and Path(text).is_file()):
+        raise argparse.ArgumentTypeError(f"{text!r} is neither auto, crude, xmp2 nor an "
+                                         "existing .npz file (saved with --out)")
+    return text
+
+
 def _positive(text: str) -> float:
     value = float(text)
     if not value > 0:
@@ -203,7 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
     opt = sub.add_parser(
         "optimize", help="minimum-effort periodic stride by optimal control",
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
-                    "with CasADi Opti + IPOPT and compare it with x-MP-II.",
+                    "with CasADi Opti + IPOPT and compare it with x-MP-II's steady stride "
+                    "(no ratio where x-MP-II fell, did not settle, or settles away from the "
+                    "set point). Exit status 4 if the optimisation failed, 2 on bad input.",
         formatter_class=_HelpFormatter)
     opt.add_argument("--terrain", type=_terrain_arg, default="soft",
                      help="Table-3 name or custom key=value terrain, as for simulate "
@@ -212,6 +224,14 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
     opt.add_argument("--objective", choices=("effort", "positive_work"), default="effort",
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (smoothed)")
+    opt.add_argument("--guess", type=_guess_arg, default="auto",
+                     metavar="{auto,crude,xmp2,FILE.npz}",
+                     help="initial guess: crude = the spring-mass stride from the set point "
+                          "alone (then, if IPOPT fails, a continuation from stiffer ground "
+                          "with more friction and no permanent deformation); xmp2 = x-MP-II's "
+                          "simulated steady stride; FILE.npz = a stride saved with --out; "
+                          "auto = the cheapest that succeeds (crude direct, xmp2, then the "
+                          "continuation). A failed solve prints IPOPT's status, exit status 4")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
     return parser
@@ -264,7 +284,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_optimize(args: argparse.Namespace) -> int:
     """`monopod optimize`: solve the stride OCP, compare it with x-MP-II, print the result.
 
-    Returns 0, or 1 when the optimisation failed.
+    Returns 0, or 4 when the optimisation failed (IPOPT's status is printed).
     """
     from monopod.ocp import (OcpFailed, WarmStartError, plot_comparison, solve_stride,
                              xmp2_stride)  # heavy: see the module docstring
@@ -274,18 +294,28 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
     try:
         reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
+    except WarmStartError as exc:
+        reference, no_reference = None, f"x-MP-II has no steady stride here ({exc})"
+    if args.guess == "xmp2" and reference is None:
+        print(f"optimize: FAILED: guess xmp2: {no_reference}")
+        return 4
+    guess = reference.guess if args.guess == "xmp2" else args.guess
+    try:
         solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
-                                reference.guess)
-    except (OcpFailed, WarmStartError) as exc:
-        print(f"optimize: FAILED: {exc}")
-        return 1
-    xmp2_cost = reference.effort if args.objective == "effort" else reference.positive_work
+                                guess)
+    except OcpFailed as exc:
+        print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
+        return 4
     unit = "N^2 m^2 s" if args.objective == "effort" else "J"
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
-          f"objective {args.objective}")
-    print(f"  optimal cost {solution.cost:.4g} {unit}; x-MP-II {xmp2_cost:.4g} {unit} "
-          f"(ratio {xmp2_cost / solution.cost:.3g}; x-MP-II's stride: apex "
-          f"{reference.apex_height:.4f} m, speed {reference.apex_speed:.3f} m/s)")
+          f"objective {args.objective}, guess {solution.guess_source}")
+    comparison = no_reference if reference is None else reference.describe(args.h_des,
+                                                                          args.xdot_des)
+    if reference is not None and reference.verdict(args.h_des, args.xdot_des) == "comparable":
+        xmp2_cost = getattr(reference, args.objective)
+        comparison = (f"x-MP-II {xmp2_cost:.4g} {unit} (ratio {xmp2_cost / solution.cost:.3g}; "
+                      f"{comparison})")
+    print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
     print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
           f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "

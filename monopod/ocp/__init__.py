@@ -12,7 +12,8 @@ figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them toge
     stride = solve_stride(TABLE4_ROBOT, SOFT, h_des=0.33, xdot_des=0.8, objective="effort")
     print(stride.cost, stride.peak_torque, stride.resimulation_defect)
 """
-from monopod.ocp.guesses import SimulatedStride, crude_guess, stride_from_simulation, xmp2_stride
+from monopod.ocp.guesses import (SimulatedStride, guess_from_solution, load_guess, slip_guess,
+                                 stride_from_simulation, xmp2_stride)
 from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE, StateLayout
 from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison
 from monopod.ocp.problem import (OBJECTIVES, PHASES, SUCCESS_STATUSES, OcpSettings,
@@ -20,13 +21,16 @@ from monopod.ocp.problem import (OBJECTIVES, PHASES, SUCCESS_STATUSES, OcpSettin
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (OcpFailed, ResimulationFailed, StrideGuess, StrideSolution,
                                   WarmStartError)
-from monopod.ocp.stride import solve_stride
-from monopod.ocp.transcription import DirectCollocation, load_functions
+from monopod.ocp.stride import (GUESSES, continuation_terrains, solve_by_continuation,
+                                solve_stride)
+from monopod.ocp.solver import DirectCollocation
+from monopod.ocp.transcription import load_functions
 
 __all__ = [
     "solve_stride", "StrideProblem", "OcpSettings", "DirectCollocation", "StrideSolution",
     "StrideGuess", "SimulatedStride", "OcpFailed", "ResimulationFailed", "WarmStartError",
-    "crude_guess", "xmp2_stride", "stride_from_simulation", "resimulate",
+    "slip_guess", "xmp2_stride", "guess_from_solution", "load_guess", "GUESSES",
+    "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
     "check_resimulation", "plot_comparison", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "LAYOUTS", "PHASES", "OBJECTIVES",
     "SUCCESS_STATUSES",

@@ -1,45 +1,160 @@
-"""Initial guesses of the stride OCP: a crude one, and strides cut from simulations."""
+"""Initial guesses of the stride OCP: the spring-mass stride from the set point alone, strides
+cut from simulations, saved or earlier solutions."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
+from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
+from monopod.functions import load_serialized
+from monopod.ocp.problem import PHASES
 from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import SimOptions, flight_state, simulate
 
 
-def crude_guess(robot: DetailedModelParams, h_des: float, xdot_des: float) -> StrideGuess:
-    """A deliberately crude guess: the robot frozen at its apex pose.
+SLIP_SAMPLES = 400
+"""Samples of the spring-mass stance's integration grid."""
 
-    l = L, γ = 0, the foot below the hip, moving forward at ẋ_des; zero torque; nominal
-    phase durations (flights 0.1 s, stance halves π/2 √(M/k) each).
+
+def _slip_stance_integrator(mass: float, k: float, L: float, g: float, horizon: float):
+    """CVODES over [0, horizon] on SLIP_SAMPLES points of the conservative spring-mass
+    stance with the foot pinned at the origin: state (x, y, ẋ, ẏ) of the body (m, m/s);
+    mass m (kg), leg stiffness k (N/m), rest length L (m), gravity g (m/s²)."""
+    state = ca.SX.sym("state", 4)
+    x, y = state[0], state[1]
+    length = ca.sqrt(x ** 2 + y ** 2)
+    push = k * (L - length) / (mass * length)     # spring force along the leg, per mass
+    rates = ca.vertcat(state[2], state[3], push * x, push * y - g)
+    grid = np.linspace(0.0, horizon, SLIP_SAMPLES)
+    return ca.integrator("slip_stance", "cvodes", {"x": state, "ode": rates}, 0.0, grid,
+                         {"abstol": 1e-10, "reltol": 1e-10}), grid
+
+
+def _slip_stance(integrator, grid, L: float, gamma_td: float, xdot: float, ydot: float):
+    """The stance from touchdown at leg angle gamma_td (rad) with body velocity (xdot, ydot)
+    (m/s) until the leg is back at L: times (s) and states (n × 4), foot at the origin;
+    None if the leg never extends back to L within the horizon."""
+    start = [-L * math.sin(gamma_td), L * math.cos(gamma_td), xdot, ydot]
+    states = np.asarray(integrator(x0=start)["xf"]).T
+    lengths = np.hypot(states[:, 0], states[:, 1])
+    extended = np.flatnonzero((lengths[1:] >= L) & (lengths[:-1] < L))
+    if extended.size == 0:
+        return None
+    end = extended[0] + 1
+    return grid[:end + 1], states[:end + 1]
+
+
+def slip_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+               xdot_des: float) -> StrideGuess:
+    """A stride from the set point alone: the spring-mass (SLIP) model's symmetric stride.
+
+    The whole mass M + m_l rides the leg spring k (no damping, no torque) from an apex at
+    (h_des, ẋ_des); the touchdown angle is found by bisection such that the stance is
+    symmetric (liftoff speed = touchdown speed), so the stride is periodic. The foot sinks
+    into the ground by the static penetration (F/k_g)^(1/n) of the leg force F (Eq. (18)),
+    the leg swings back to the touchdown angle during the second flight, the torque is
+    zero.
 
     Parameters
     ----------
     robot : DetailedModelParams
         The robot (Table 4).
+    terrain : Terrain
+        The compliant terrain (k_g, n).
     h_des : float
-        Apex height (m).
+        Apex height (m), above the leg length L.
     xdot_des : float
         Forward speed (m/s).
 
     Returns
     -------
     StrideGuess
+        source 'slip'.
     """
-    half_stance = 0.5 * math.pi * math.sqrt(robot.M / robot.k)
-    durations = np.array([0.1, half_stance, half_stance, 0.1])
-    t = np.linspace(0.0, durations.sum(), 50)
-    q = np.column_stack([np.full_like(t, robot.L), np.zeros_like(t), xdot_des * t,
-                         np.full_like(t, h_des - robot.L)])
-    qdot = np.column_stack([np.zeros_like(t), np.zeros_like(t), np.full_like(t, xdot_des),
-                            np.zeros_like(t)])
-    return StrideGuess(durations, t, q, qdot, np.zeros_like(t), np.zeros_like(t), 0.0, "crude")
+    mass, L, g, k = robot.M + robot.m_l, robot.L, robot.g, robot.k
+    horizon = 4.0 * math.pi * math.sqrt(mass / k)   # twice a spring-mass stance
+    integrator, grid = _slip_stance_integrator(mass, k, L, g, horizon)
+
+    def touchdown(gamma_td: float) -> tuple[float, float]:
+        """Time of flight (s) and vertical speed (m/s) at touchdown from the apex."""
+        drop = h_des - L * math.cos(gamma_td)
+        return math.sqrt(2.0 * drop / g), -math.sqrt(2.0 * g * drop)
+
+    def speed_gain(gamma_td: float) -> float:
+        stance = _slip_stance(integrator, grid, L, gamma_td, xdot_des, touchdown(gamma_td)[1])
+        return -math.inf if stance is None else float(stance[1][-1, 2] - xdot_des)
+
+    low, high = 0.0, math.acos(min(1.0, (L - 1e-3) / h_des))  # the foot must reach the ground
+    if xdot_des > 0:
+        for _ in range(40):    # speed_gain falls with the touchdown angle
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if speed_gain(middle) > 0 else (low, middle)
+    gamma_td = 0.5 * (low + high) if xdot_des > 0 else 0.0
+    t_fd, ydot_td = touchdown(gamma_td)
+    t_st, body = _slip_stance(integrator, grid, L, gamma_td, xdot_des, ydot_td)
+    x_foot = xdot_des * t_fd + L * math.sin(gamma_td)
+    t_mc = float(t_st[np.argmin(np.hypot(body[:, 0], body[:, 1]))])
+    xdot_lo, ydot_lo = body[-1, 2], body[-1, 3]
+    t_fu = max(ydot_lo / g, 0.01)
+    durations = np.array([t_fd, t_mc, t_st[-1] - t_mc, t_fu])
+
+    # flight down: ballistic from the apex, leg at gamma_td, l = L
+    t1 = np.linspace(0.0, t_fd, 30)
+    x1, y1 = xdot_des * t1, h_des - 0.5 * g * t1 ** 2
+    gamma1 = np.full_like(t1, gamma_td)
+    # stance: the spring-mass body, the foot at x_foot below the surface by its penetration
+    x2, y2 = body[:, 0] + x_foot, body[:, 1]
+    length = np.hypot(body[:, 0], body[:, 1])
+    force = np.maximum(k * (L - length), 0.0)
+    penetration = (force / terrain.k_g) ** (1.0 / terrain.n)
+    gamma2 = np.arctan2(-body[:, 0], body[:, 1])
+    # flight up: ballistic to the apex, the leg swinging back to gamma_td
+    t3 = np.linspace(0.0, t_fu, 30)
+    x3 = x2[-1] + xdot_lo * t3
+    y3 = y2[-1] + ydot_lo * t3 - 0.5 * g * t3 ** 2
+    gamma3 = gamma2[-1] + (gamma_td - gamma2[-1]) * 0.5 * (1 - np.cos(math.pi * t3 / t_fu))
+
+    t = np.concatenate([t1, t_fd + t_st[1:], t_fd + t_st[-1] + t3[1:]])
+    x = np.concatenate([x1, x2[1:], x3[1:]])
+    y = np.concatenate([y1, y2[1:] - penetration[1:], y3[1:]])
+    gamma = np.concatenate([gamma1, gamma2[1:], gamma3[1:]])
+    leg = np.concatenate([np.full_like(t1, L), np.hypot(body[1:, 0], body[1:, 1] + penetration[1:]),
+                          np.full(len(t3) - 1, L)])
+    y_ft = np.concatenate([y1 - L * np.cos(gamma1), -penetration[1:],
+                           y3[1:] - L * np.cos(gamma3[1:])])
+    x_ft = x + leg * np.sin(gamma)
+    x_ft[len(t1) - 1:len(t1) + len(t_st) - 1] = x_foot
+    q = np.column_stack([leg, gamma, x_ft, y_ft])
+    qdot = np.column_stack([np.gradient(q[:, i], t) for i in range(4)])
+    stance = slice(len(t1) - 1, len(t1) + len(t_st) - 1)
+    qdot[stance, 2] = 0.0
+    F_t = np.zeros_like(t)
+    F_t[len(t1):len(t1) + len(t_st) - 1] = force[1:] * np.sin(-gamma2[1:])
+    residual = load_serialized("residual_depth")
+    y_e = float(residual(float(np.max(penetration)), 0.0, 1.0, terrain.lambda_r(1), terrain.n))
+    return StrideGuess(durations, t, q, qdot, np.zeros_like(t), F_t, y_e, "slip")
+
+
+STEADY_APEX_M = 0.005
+"""A settled gait's apex heights agree within this (m): the closed-loop acceptance tolerance
+of the closed-loop reproductions (README, 'What we found')."""
+STEADY_SPEED_MPS = 0.05
+"""A settled gait's apex speeds agree within this (m/s), as STEADY_APEX_M."""
+SETTLED_STRIDES = 3
+"""Apexes at the end of a simulation that must agree for the gait to count as settled."""
+NEAR_APEX_M = 2 * STEADY_APEX_M
+"""A reference stride's apex within this of h_des (m) is near enough to compare costs."""
+NEAR_SPEED_MPS = 2 * STEADY_SPEED_MPS
+"""A reference stride's speed within this of ẋ_des (m/s) is near enough to compare costs."""
+REFERENCE_LAST_APEX_PERIODS = 2.0
+"""Hopping counts as stopped when the last apex is older than this many stride periods."""
 
 
 @dataclass
@@ -64,6 +179,14 @@ class SimulatedStride:
         Recompressions in its stance.
     t, q, qdot, tau, body_pos : numpy.ndarray
         Samples for plots (s; m, rad; m/s, rad/s; Nm; m).
+    apexes : numpy.ndarray
+        Every apex of the simulation: rows (t (s), height (m), speed (m/s)).
+    duration_s : float
+        The simulated time (s).
+    status : str
+        The simulation's status ('complete' or the simulator's message).
+    simulation_time_s : float
+        Wall time of the simulation (s), when known.
     """
 
     guess: StrideGuess
@@ -80,6 +203,56 @@ class SimulatedStride:
     qdot: np.ndarray
     tau: np.ndarray
     body_pos: np.ndarray
+    apexes: np.ndarray
+    duration_s: float
+    status: str = "complete"
+    simulation_time_s: float = math.nan
+
+    @property
+    def period(self) -> float:
+        """The stride's duration, apex to apex (s)."""
+        return float(self.t[-1] - self.t[0])
+
+    def verdict(self, h_des: float, xdot_des: float) -> str:
+        """Whether this stride is a fair reference for an optimum at (h_des, ẋ_des).
+
+        Parameters
+        ----------
+        h_des, xdot_des : float
+            The optimum's apex height (m) and forward speed (m/s).
+
+        Returns
+        -------
+        str
+            'fell': the hopping stopped before the end of the simulation (no apex in its
+            last REFERENCE_LAST_APEX_PERIODS periods, or the simulator stopped);
+            'not_settled': the last SETTLED_STRIDES apexes differ from this stride's by
+            more than STEADY_APEX_M or STEADY_SPEED_MPS; 'beyond': settled, but its apex
+            misses (h_des, ẋ_des) by more than NEAR_APEX_M or NEAR_SPEED_MPS (the set
+            point is beyond the controller); 'comparable' otherwise.
+        """
+        last_apex = self.apexes[-1, 0] if len(self.apexes) else -math.inf
+        if (self.status != "complete"
+                or last_apex < self.duration_s - REFERENCE_LAST_APEX_PERIODS * self.period):
+            return "fell"
+        recent = self.apexes[-SETTLED_STRIDES:]
+        if (len(recent) < SETTLED_STRIDES
+                or np.any(np.abs(recent[:, 1] - self.apex_height) > STEADY_APEX_M)
+                or np.any(np.abs(recent[:, 2] - self.apex_speed) > STEADY_SPEED_MPS)):
+            return "not_settled"
+        if (abs(self.apex_height - h_des) > NEAR_APEX_M
+                or abs(self.apex_speed - xdot_des) > NEAR_SPEED_MPS):
+            return "beyond"
+        return "comparable"
+
+    def describe(self, h_des: float, xdot_des: float) -> str:
+        """One sentence on the verdict (see verdict), with the stride's apex."""
+        apex = f"apex {self.apex_height:.4f} m at {self.apex_speed:.3f} m/s"
+        return {"fell": "x-MP-II fell (its hopping stopped): no comparison",
+                "not_settled": f"x-MP-II did not settle (last stride {apex}): no comparison",
+                "beyond": (f"the set point ({h_des} m, {xdot_des} m/s) is beyond x-MP-II: its "
+                           f"steady stride reaches {apex}; no comparison"),
+                "comparable": f"x-MP-II's steady stride: {apex}"}[self.verdict(h_des, xdot_des)]
 
 
 def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStride:
@@ -142,7 +315,9 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
         apex_height=float(apex.info["height"]), apex_speed=float(apex.info["speed"]),
         slip_duration=float(sticks[0] - t_td) if sticks and sticks[0] > t_td else 0.0,
         recompressions=len(times("recompression")), t=t, q=q, qdot=qdot, tau=tau,
-        body_pos=sel(result.body_pos))
+        body_pos=sel(result.body_pos),
+        apexes=np.array([[e.t, e.info["height"], e.info["speed"]] for e in apexes]),
+        duration_s=float(result.t[-1]), status=result.status)
 
 
 def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
@@ -174,11 +349,87 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     WarmStartError
         The simulation has no single-stance stride (x-MP-II fell or rebounded).
     """
+    started = time.perf_counter()
     result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
                       flight_state(robot, h_des, xdot_des), duration_s,
                       Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
     try:
-        return stride_from_simulation(result, "xmp2")
+        stride = stride_from_simulation(result, "xmp2")
     except ValueError as exc:
         raise WarmStartError(f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, "
                              f"xdot_des {xdot_des} m/s: {exc}") from None
+    stride.duration_s = float(duration_s)
+    stride.simulation_time_s = time.perf_counter() - started
+    return stride
+
+
+def _fill_gaps(values: np.ndarray) -> np.ndarray:
+    """NaN samples (the stance forces at element boundaries) linearly interpolated."""
+    values = np.asarray(values, dtype=float).copy()
+    bad = ~np.isfinite(values)
+    if bad.all():
+        return np.zeros_like(values)
+    index = np.arange(len(values))
+    values[bad] = np.interp(index[bad], index[~bad], values[~bad])
+    return values
+
+
+def guess_from_solution(solution, source: str | None = None) -> StrideGuess:
+    """An optimal stride (StrideSolution) as the initial guess of another solve.
+
+    Parameters
+    ----------
+    solution : StrideSolution
+        The stride.
+    source : str, optional
+        The guess's source name (default 'solution').
+
+    Returns
+    -------
+    StrideGuess
+    """
+    return StrideGuess(np.asarray(solution.durations, dtype=float), np.asarray(solution.t),
+                       np.asarray(solution.q), np.asarray(solution.qdot),
+                       np.asarray(solution.torque_at(solution.t)), _fill_gaps(solution.F_t),
+                       float(solution.y_e), source or "solution", tuple(solution.phases))
+
+
+GUESS_FILE_KEYS = ("durations", "t", "q", "qdot", "F_t", "y_e")
+
+
+def load_guess(path) -> StrideGuess:
+    """An initial guess from a stride saved by StrideSolution.save (.npz).
+
+    Parameters
+    ----------
+    path : str or Path
+        The .npz file.
+
+    Returns
+    -------
+    StrideGuess
+        source 'file:<path>'.
+
+    Raises
+    ------
+    ValueError
+        The file does not exist, is not a .npz, or lacks a stride's arrays.
+    """
+    path = Path(path)
+    if path.suffix != ".npz" or not path.is_file():
+        raise ValueError(f"guess = {str(path)!r} must be an existing .npz file written by "
+                         "StrideSolution.save (monopod optimize --out)")
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"guess = {str(path)!r} is not a readable .npz file: {exc}") from None
+    missing = [k for k in GUESS_FILE_KEYS + ("torque_t", "torque") if k not in data]
+    if missing:
+        raise ValueError(f"guess = {str(path)!r} lacks the arrays {missing} of a saved stride")
+    t = np.asarray(data["t"], dtype=float)
+    knots, torque = np.asarray(data["torque_t"]), np.asarray(data["torque"])
+    tau = torque[np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(torque) - 1)]
+    phases = tuple(str(p) for p in data["phases"]) if "phases" in data else PHASES
+    return StrideGuess(np.asarray(data["durations"], dtype=float), t, np.asarray(data["q"]),
+                       np.asarray(data["qdot"]), tau, _fill_gaps(data["F_t"]),
+                       float(data["y_e"]), f"file:{path}", phases)

@@ -1,10 +1,10 @@
 """Named state layouts of the stride's phases and their map to the Detailed Model's (q, q̇).
 
 A flight phase's state is the DM's own, z = (l, γ, x_ft, y_ft, l̇, γ̇, ẋ_ft, ẏ_ft). A stance
-phase's foot sticks at the foothold (x_ft constant, ẋ_ft = 0), so its state drops x_ft and
-measures the foot height from the current equilibrium surface,
-z = (l, γ, y_rel, l̇, γ̇, ẏ_rel) with y_rel = y_ft + surface (m; ≤ 0 in contact) and
-ẏ_rel = ẏ_ft. Each layout also carries the nominal scale of every state (SI units): the
+phase measures the foot height from the current equilibrium surface, y_rel = y_ft + surface
+(m; ≤ 0 in contact), ẏ_rel = ẏ_ft. When the foot sticks at the foothold (x_ft constant,
+ẋ_ft = 0) the state drops x_ft: z = (l, γ, y_rel, l̇, γ̇, ẏ_rel); while it slides it keeps
+it: z = (l, γ, x_ft, y_rel, l̇, γ̇, ẋ_ft, ẏ_rel). Each layout also carries the nominal scale of every state (SI units): the
 transcription's decision variables are z / scale.
 """
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from monopod.ocp.problem import FLIGHT_PHASES, PHASES
+from monopod.ocp.problem import FLIGHT_PHASES, SLIP_PHASES
 
 
 @dataclass(frozen=True)
@@ -81,9 +81,13 @@ class StateLayout:
 FLIGHT = StateLayout(("l", "gamma", "x_ft", "y_ft"), (0.1, 0.5, 0.5, 0.05, 1.0, 5.0, 1.0, 1.0))
 """Flight: the DM's (q, q̇)."""
 STANCE = StateLayout(("l", "gamma", "y_rel"), (0.1, 0.5, 0.01, 1.0, 5.0, 1.0))
-"""Stance: the foot stuck at the foothold, its height y_rel from the equilibrium surface."""
-LAYOUTS = {name: FLIGHT if name in FLIGHT_PHASES else STANCE for name in PHASES}
+"""Stance, foot stuck at the foothold: its height y_rel from the equilibrium surface."""
+SLIDING = StateLayout(("l", "gamma", "x_ft", "y_rel"), (0.1, 0.5, 0.5, 0.01, 1.0, 5.0, 1.0, 1.0))
+"""Stance, foot sliding: x_ft kept, the height y_rel from the equilibrium surface."""
+LAYOUTS = {name: FLIGHT if name in FLIGHT_PHASES else SLIDING if name == "slip" else STANCE
+           for name in SLIP_PHASES}
 """The layout of each phase."""
+DM_COORDINATES = ("l", "gamma", "x_ft", "y_ft")
 
 
 def dm_state(phase: str, z: np.ndarray, x_foot: float,
@@ -93,26 +97,26 @@ def dm_state(phase: str, z: np.ndarray, x_foot: float,
     Parameters
     ----------
     phase : str
-        One of PHASES.
+        One of SLIP_PHASES.
     z : numpy.ndarray
         The phase's state (its layout, physical units).
     x_foot : float
-        The stance's foothold x_ft (m); unused in flight.
+        The foothold x_ft (m) where the layout has no x_ft (the foot sticks).
     surface : float
-        Depth of the equilibrium surface (m) under the stance foot; unused in flight.
+        Depth of the equilibrium surface (m) where the layout has y_rel.
 
     Returns
     -------
     q, qdot : numpy.ndarray
         (l, γ, x_ft, y_ft) in m, rad, m, m and their rates.
     """
-    if phase in FLIGHT_PHASES:
-        s = FLIGHT.named(z)
-        return (np.array([s["l"], s["gamma"], s["x_ft"], s["y_ft"]]),
-                np.array([s["l_dot"], s["gamma_dot"], s["x_ft_dot"], s["y_ft_dot"]]))
-    s = STANCE.named(z)
-    return (np.array([s["l"], s["gamma"], x_foot, s["y_rel"] - surface]),
-            np.array([s["l_dot"], s["gamma_dot"], 0.0, s["y_rel_dot"]]))
+    s = LAYOUTS[phase].named(z)
+    s.setdefault("x_ft", x_foot)
+    s.setdefault("x_ft_dot", 0.0)
+    if "y_rel" in s:
+        s["y_ft"], s["y_ft_dot"] = s["y_rel"] - surface, s["y_rel_dot"]
+    return (np.array([s[k] for k in DM_COORDINATES]),
+            np.array([s[f"{k}_dot"] for k in DM_COORDINATES]))
 
 
 def phase_state(phase: str, q: np.ndarray, qdot: np.ndarray, surface: float) -> np.ndarray:
@@ -121,19 +125,18 @@ def phase_state(phase: str, q: np.ndarray, qdot: np.ndarray, surface: float) -> 
     Parameters
     ----------
     phase : str
-        One of PHASES.
+        One of SLIP_PHASES.
     q, qdot : numpy.ndarray
         Samples (n × 4) of (l, γ, x_ft, y_ft) (m, rad, m, m) and their rates.
     surface : float
-        Depth of the equilibrium surface (m) in stance; unused in flight.
+        Depth of the equilibrium surface (m) where the layout has y_rel.
 
     Returns
     -------
     numpy.ndarray
-        n × layout.size, the phase's states in physical units (stance: x_ft dropped,
-        y_rel = y_ft + surface).
+        n × layout.size, the phase's states in physical units.
     """
-    if phase in FLIGHT_PHASES:
-        return np.hstack([q, qdot])
-    return np.column_stack([q[:, 0], q[:, 1], q[:, 3] + surface, qdot[:, 0], qdot[:, 1],
-                            qdot[:, 3]])
+    columns = {k: q[:, i] for i, k in enumerate(DM_COORDINATES)}
+    columns.update({f"{k}_dot": qdot[:, i] for i, k in enumerate(DM_COORDINATES)})
+    columns["y_rel"], columns["y_rel_dot"] = columns["y_ft"] + surface, columns["y_ft_dot"]
+    return np.column_stack([columns[name] for name in LAYOUTS[phase].names])

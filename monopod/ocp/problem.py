@@ -46,15 +46,21 @@ from dataclasses import dataclass
 from monopod.params import DetailedModelParams, Terrain
 
 PHASES = ("flight_down", "compression", "restitution", "flight_up")
-"""The stride's phases, in order, apex to apex."""
+"""The stride's phases, in order, apex to apex (the foot sticks through the stance)."""
+SLIP_PHASES = ("flight_down", "slip", "compression", "restitution", "flight_up")
+"""The phases when slip is allowed: the foot slides after touchdown until it sticks."""
 FLIGHT_PHASES = ("flight_down", "flight_up")
-STANCE_PHASES = ("compression", "restitution")
+STANCE_PHASES = ("slip", "compression", "restitution")
+STICK_PHASES = ("compression", "restitution")
+COMPRESSION_PHASES = ("slip", "compression")
+"""Phases on the compression branch of (18) (λ_c, y_e^{i−1})."""
 OBJECTIVES = ("effort", "positive_work")
 SUCCESS_STATUSES = ("Solve_Succeeded",)
 """IPOPT return statuses that count as a solution."""
 
-PHASE_DURATION_BOUNDS = {"flight_down": (0.01, 0.6), "compression": (0.003, 0.2),
-                         "restitution": (0.003, 0.2), "flight_up": (0.01, 0.6)}
+PHASE_DURATION_BOUNDS = {"flight_down": (0.01, 0.6), "slip": (1e-4, 0.05),
+                         "compression": (0.003, 0.2), "restitution": (0.003, 0.2),
+                         "flight_up": (0.01, 0.6)}
 """Lower and upper bound of each phase's free duration (s)."""
 
 
@@ -66,6 +72,8 @@ class OcpSettings:
     ----------
     elements : tuple of 4 int
         Collocation elements per phase (flight_down, compression, restitution, flight_up).
+    slip_elements : int
+        Collocation elements of the slip phase (when slip is allowed).
     degree : int
         Legendre collocation degree (1 to 9).
     max_iter, tol, max_wall_time_s : int, float, float
@@ -88,6 +96,7 @@ class OcpSettings:
     """
 
     elements: tuple[int, int, int, int] = (20, 12, 12, 20)
+    slip_elements: int = 6
     degree: int = 3
     max_iter: int = 1000
     tol: float = 1e-8
@@ -100,6 +109,8 @@ class OcpSettings:
     def __post_init__(self) -> None:
         if len(self.elements) != 4 or any(int(n) < 1 for n in self.elements):
             raise ValueError(f"elements = {self.elements!r} must be 4 integers >= 1")
+        if int(self.slip_elements) < 1:
+            raise ValueError(f"slip_elements = {self.slip_elements!r} must be >= 1")
         if not 1 <= self.degree <= 9:
             raise ValueError(f"degree = {self.degree!r} is outside its valid range [1, 9]")
         if self.max_iter < 1:
@@ -164,6 +175,10 @@ class StrideProblem:
         'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
     settings : OcpSettings, optional
         Mesh and solver settings (default OcpSettings()).
+    allow_slip : bool
+        Let the foot slide after touchdown (Coulomb μ_c, one sliding direction, a free
+        duration) until it sticks for the rest of the stance (|F_t| ≤ μ_s F_g); phases
+        SLIP_PHASES instead of PHASES.
 
     Raises
     ------
@@ -178,11 +193,23 @@ class StrideProblem:
 
     def __init__(self, robot: DetailedModelParams, terrain: Terrain, h_des: float,
                  xdot_des: float, objective: str = "effort",
-                 settings: OcpSettings | None = None):
+                 settings: OcpSettings | None = None, allow_slip: bool = False):
         validate(robot, terrain, h_des, xdot_des, objective)
         self.robot, self.terrain = robot, terrain
         self.h_des, self.xdot_des, self.objective = float(h_des), float(xdot_des), objective
         self.settings = settings or OcpSettings()
+        self.allow_slip = bool(allow_slip)
+
+    @property
+    def phases(self) -> tuple[str, ...]:
+        """The stride's phases in order (PHASES, or SLIP_PHASES with slip allowed)."""
+        return SLIP_PHASES if self.allow_slip else PHASES
+
+    def elements_of(self, phase: str) -> int:
+        """Collocation elements of a phase (OcpSettings.elements, slip_elements)."""
+        if phase == "slip":
+            return int(self.settings.slip_elements)
+        return int(self.settings.elements[PHASES.index(phase)])
 
     @property
     def lambda_r(self) -> float:
@@ -203,12 +230,8 @@ class StrideProblem:
         r = self.robot
         return (r.M + r.m_l) * r.g
 
-    def lambda_of(self, phase: str) -> float:
-        """λ of the force law (18) in a stance phase: λ_c in compression, λ_r in restitution."""
-        return self.lambda_c if phase == "compression" else self.lambda_r
-
     def surface(self, phase: str, y_e):
         """Depth (m) of the equilibrium surface a stance phase's foot height is measured
-        from: y_e^0 in compression, y_e (the residual depth, a number or an expression)
-        in restitution."""
-        return self.y_e_previous if phase == "compression" else y_e
+        from: y_e^0 on the compression branch (slip, compression), y_e (the residual depth,
+        a number or an expression) in restitution."""
+        return self.y_e_previous if phase in COMPRESSION_PHASES else y_e

@@ -7,6 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod.ocp.problem import PHASES, STANCE_PHASES
+
+SLIP_GUESS_FRACTION = 0.1
+"""Share of a guess's compression given to the slip phase when the guess has none."""
+
 
 @dataclass
 class StrideGuess:
@@ -27,7 +32,9 @@ class StrideGuess:
     y_e : float
         Residual depth after the stance (m).
     source : str
-        Where the guess comes from ('xmp2', 'crude', 'user', ...).
+        Where the guess comes from ('xmp2', 'slip', 'user', ...).
+    phases : tuple of str
+        The phases the durations belong to (PHASES, or SLIP_PHASES: 5 durations).
     """
 
     durations: np.ndarray
@@ -38,6 +45,24 @@ class StrideGuess:
     F_t: np.ndarray
     y_e: float = 0.0
     source: str = "user"
+    phases: tuple[str, ...] = PHASES
+
+    def durations_for(self, phases: tuple[str, ...]) -> np.ndarray:
+        """The durations (s) mapped onto another phase sequence: a slip phase is merged
+        into the compression, or split off its start (SLIP_GUESS_FRACTION of it).
+
+        Parameters
+        ----------
+        phases : tuple of str
+            PHASES or SLIP_PHASES.
+        """
+        durations = dict(zip(self.phases, np.asarray(self.durations, dtype=float)))
+        if "slip" in phases and "slip" not in durations:
+            durations["slip"] = SLIP_GUESS_FRACTION * durations["compression"]
+            durations["compression"] -= durations["slip"]
+        elif "slip" not in phases and "slip" in durations:
+            durations["compression"] += durations.pop("slip")
+        return np.array([durations[p] for p in phases])
 
 
 @dataclass
@@ -48,13 +73,15 @@ class StrideSolution:
     ----------
     objective, terrain : str
         The objective minimised and the terrain's name.
+    phases : tuple of str
+        The phases (PHASES, or SLIP_PHASES with slip allowed).
     h_des, xdot_des : float
         The targets (m, m/s).
     durations : numpy.ndarray
-        Phase durations (s) in PHASES order.
+        Phase durations (s) in the order of `phases`.
     t, phase, q, qdot, tau, F_t, F_g : numpy.ndarray
         On the collocation grid (element boundaries and collocation points): time (s) from
-        the apex, phase index into PHASES, (l, γ, x_ft, y_ft) (m, rad, m, m) and rates,
+        the apex, phase index into `phases`, (l, γ, x_ft, y_ft) (m, rad, m, m) and rates,
         torque (Nm), ground forces (N). The stance forces are NaN at element boundaries,
         where the algebraic F_t has no value.
     torque_t, torque : numpy.ndarray
@@ -97,6 +124,7 @@ class StrideSolution:
     guess_source: str
     resimulation_defect: float = math.nan
     resimulation_detail: dict = field(default_factory=dict)
+    phases: tuple[str, ...] = PHASES
 
     @property
     def period(self) -> float:
@@ -105,8 +133,16 @@ class StrideSolution:
 
     @property
     def stance_time(self) -> float:
-        """Δt_s = compression + restitution (s)."""
-        return float(self.durations[1] + self.durations[2])
+        """Δt_s, touchdown to liftoff (s): slip (if any), compression and restitution."""
+        return float(sum(d for p, d in zip(self.phases, self.durations) if p in STANCE_PHASES))
+
+    @property
+    def slip_interval(self) -> tuple[float, float]:
+        """Start and end (s from the apex) of the foot's slide after touchdown; (t_td, t_td)
+        when slip is not allowed."""
+        t_td = float(self.durations[0])
+        slide = dict(zip(self.phases, self.durations)).get("slip", 0.0)
+        return t_td, t_td + float(slide)
 
     @property
     def peak_torque(self) -> float:
@@ -143,7 +179,8 @@ class StrideSolution:
                  F_g=self.F_g, torque_t=self.torque_t, torque=self.torque, y_e=self.y_e,
                  cost=self.cost, effort=self.effort, positive_work=self.positive_work,
                  status=self.status, iterations=self.iterations,
-                 solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect)
+                 solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect,
+                 phases=np.array(self.phases))
 
 
 class WarmStartError(RuntimeError):

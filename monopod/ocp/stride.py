@@ -1,20 +1,145 @@
-"""The study entry point: solve the periodic-stride OCP and check it in the simulator."""
+"""The study entry point: solve the periodic-stride OCP from any guess, check it in the
+simulator.
+
+Routes to an initial guess (solve_stride's `guess`):
+
+- 'crude': from the set point alone, the spring-mass (SLIP) stride of guesses.slip_guess,
+  solved directly; if IPOPT fails, by continuation: the same problem first on easier
+  ground (stiffer, with more friction, no permanent deformation) and then, warm-started
+  from each solution, in CONTINUATION_STEPS steps to the target terrain.
+- 'xmp2': x-MP-II's simulated steady stride (guesses.xmp2_stride).
+- 'auto': the cheapest route that succeeds: the SLIP stride solved directly, then x-MP-II's
+  stride, then the continuation.
+- a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
+
+A solve that fails raises OcpFailed (IPOPT's status attached); it never returns a stride.
+"""
 from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from pathlib import Path
 
 import casadi as ca
 
-from monopod.ocp.guesses import crude_guess, xmp2_stride
+from monopod.ocp.guesses import guess_from_solution, load_guess, slip_guess, xmp2_stride
 from monopod.ocp.problem import OcpSettings, StrideProblem
 from monopod.ocp.resimulation import check_resimulation
-from monopod.ocp.solution import StrideGuess, StrideSolution
-from monopod.ocp.transcription import DirectCollocation
+from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution, WarmStartError
+from monopod.ocp.solver import DirectCollocation
+from monopod.ocp.transcription import load_functions
 from monopod.params import DetailedModelParams, Terrain
+
+GUESSES = ("auto", "crude", "xmp2")
+"""The named guess routes (besides a .npz path, a StrideGuess or a StrideSolution)."""
+CONTINUATION_STEPS = 3
+"""Solves from the easy terrain to the target, the target included."""
+EASY_K_G = 400_000.0
+"""Ground stiffness (N/m^n) where the continuation starts when the target is softer
+(Table 3's stiff ground)."""
+EASY_MU_S = 1.0
+"""Static friction where the continuation starts when the target has less (-)."""
+
+
+def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> list[Terrain]:
+    """Terrains from easy to `terrain`: k_g geometrically from max(k_g, EASY_K_G), μ_s
+    linearly from max(μ_s, EASY_MU_S), λ_r^1 linearly from 1 (no permanent deformation).
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The target.
+    steps : int
+        Number of terrains (>= 1); the last is `terrain` itself.
+
+    Returns
+    -------
+    list of Terrain
+    """
+    if steps < 1:
+        raise ValueError(f"steps = {steps!r} must be >= 1")
+    k_start, mu_start = max(terrain.k_g, EASY_K_G), max(terrain.mu_s, EASY_MU_S)
+    lambda_end = float(terrain.lambda_r(1))
+    out = []
+    for i in range(1, steps):
+        s = (i - 1) / (steps - 1)     # 0 at the easiest step
+        mu_s = mu_start + s * (terrain.mu_s - mu_start)
+        out.append(replace(terrain, name=f"{terrain.name} (continuation {i}/{steps})",
+                           k_g=k_start * (terrain.k_g / k_start) ** s, mu_s=mu_s,
+                           mu_c=min(terrain.mu_c, mu_s),
+                           fixed_lambda=1.0 + s * (lambda_end - 1.0)))
+    return out + [terrain]
+
+
+def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, resimulate_check,
+                functions, allow_slip=False) -> StrideSolution:
+    """One transcription, one IPOPT solve from `guess`, the re-simulation check."""
+    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip)
+    solution = DirectCollocation(problem, functions).solve(guess)
+    if resimulate_check:
+        check_resimulation(solution, robot, terrain, problem.settings.max_resimulation_defect)
+    return solution
+
+
+def solve_by_continuation(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                          xdot_des: float, objective: str = "effort",
+                          guess: StrideGuess | None = None,
+                          settings: OcpSettings | None = None, resimulate_check: bool = True,
+                          functions: dict[str, ca.Function] | None = None,
+                          steps: int = CONTINUATION_STEPS,
+                          allow_slip: bool = False) -> StrideSolution:
+    """Solve on continuation_terrains(terrain), each solve warm-started from the last.
+
+    Parameters
+    ----------
+    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions,
+    allow_slip :
+        As for solve_stride (h_des in m, xdot_des in m/s).
+    guess : StrideGuess, optional
+        The first step's guess (default the SLIP stride on the easiest terrain).
+    steps : int
+        Number of terrains, the target included.
+
+    Returns
+    -------
+    StrideSolution
+        The target's stride (guess_source ends in '+continuation'); only the last step is
+        re-simulated.
+
+    Raises
+    ------
+    OcpFailed
+        A step failed (its message names the step).
+    """
+    functions = functions or load_functions()
+    terrains = continuation_terrains(terrain, steps)
+    guess = guess or slip_guess(robot, terrains[0], h_des, xdot_des)
+    source, spent = guess.source, 0.0
+    for i, step in enumerate(terrains):
+        last = i == len(terrains) - 1
+        try:
+            solution = _solve_once(robot, step, h_des, xdot_des, objective, guess, settings,
+                                   resimulate_check and last, functions, allow_slip)
+        except OcpFailed as exc:
+            exc.args = (f"continuation step {i + 1}/{len(terrains)} ({step.name}): {exc}",)
+            raise
+        spent += solution.solve_time_s
+        guess = guess_from_solution(solution, f"{source}+continuation")
+    solution.guess_source, solution.solve_time_s = f"{source}+continuation", spent
+    return solution
+
+
+def _xmp2_guess(robot, terrain, h_des, xdot_des) -> StrideGuess:
+    return xmp2_stride(robot, terrain, h_des, xdot_des).guess
 
 
 def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des: float,
-                 objective: str = "effort", guess: str | StrideGuess = "xmp2",
+                 objective: str = "effort",
+                 guess: str | Path | StrideGuess | StrideSolution = "auto",
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
-                 functions: dict[str, ca.Function] | None = None) -> StrideSolution:
+                 functions: dict[str, ca.Function] | None = None,
+                 allow_slip: bool = False) -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -29,8 +154,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         Forward speed target at the apex (m/s).
     objective : str
         'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
-    guess : str or StrideGuess
-        'xmp2' (x-MP-II's simulated steady stride), 'crude' (crude_guess) or a StrideGuess.
+    guess : str, Path, StrideGuess or StrideSolution
+        'auto', 'crude', 'xmp2' (see the module docstring), a .npz file saved by
+        StrideSolution.save, a StrideGuess, or a StrideSolution to warm-start from.
     settings : OcpSettings, optional
         Mesh and solver settings.
     resimulate_check : bool
@@ -38,16 +164,21 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         reproduce within settings.max_resimulation_defect.
     functions : dict, optional
         The generated Functions (transcription.load_functions()), to reuse across solves.
+    allow_slip : bool
+        Let the foot slide after touchdown (StrideProblem's allow_slip); the slip interval
+        is StrideSolution.slip_interval.
 
     Returns
     -------
     StrideSolution
-        The optimum, with resimulation_defect (SI) when checked.
+        The optimum, with resimulation_defect (SI) when checked; guess_source names the
+        route that succeeded.
 
     Raises
     ------
     OcpFailed
-        IPOPT did not succeed (its status is attached).
+        IPOPT did not succeed (its status attached; with 'auto', the last route's, and the
+        message lists every route tried).
     ResimulationFailed
         An OcpFailed: the replay misses the stride by more than the tolerance.
     WarmStartError
@@ -55,18 +186,55 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     ValueError
         A parameter is out of range (the message names it).
     """
-    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings)
-    nlp = DirectCollocation(problem, functions)
-    if isinstance(guess, str):
-        if guess == "xmp2":
-            guess = xmp2_stride(robot, terrain, h_des, xdot_des).guess
-        elif guess == "crude":
-            guess = crude_guess(robot, h_des, xdot_des)
-        else:
-            raise ValueError(f"guess = {guess!r} must be 'xmp2', 'crude' or a StrideGuess")
-    elif not isinstance(guess, StrideGuess):
-        raise ValueError(f"guess = {guess!r} must be 'xmp2', 'crude' or a StrideGuess")
-    solution = nlp.solve(guess)
-    if resimulate_check:
-        check_resimulation(solution, robot, terrain, problem.settings.max_resimulation_defect)
-    return solution
+    StrideProblem(robot, terrain, h_des, xdot_des, objective, settings)   # validates
+    functions = functions or load_functions()
+    args = (robot, terrain, h_des, xdot_des, objective)
+
+    def direct(make_guess) -> StrideSolution:
+        return _solve_once(*args, make_guess(), settings, resimulate_check, functions,
+                           allow_slip)
+
+    def continuation() -> StrideSolution:
+        return solve_by_continuation(*args, None, settings, resimulate_check, functions,
+                                     allow_slip=allow_slip)
+
+    if isinstance(guess, StrideSolution):
+        guess = guess_from_solution(guess)
+    if isinstance(guess, (str, Path)) and str(guess).endswith(".npz"):
+        guess = load_guess(guess)
+    if isinstance(guess, StrideGuess):
+        return direct(lambda: guess)
+    if not isinstance(guess, str) or guess not in GUESSES:
+        raise ValueError(f"guess = {guess!r} must be one of {GUESSES}, a .npz file, a "
+                         "StrideGuess or a StrideSolution")
+    if guess == "xmp2":
+        return direct(lambda: _xmp2_guess(*args[:4]))
+    slip = (lambda: slip_guess(*args[:4]))
+    routes = ([("slip", lambda: direct(slip)), ("continuation", continuation)]
+              if guess == "crude" else
+              [("slip", lambda: direct(slip)),
+               ("xmp2", lambda: direct(lambda: _xmp2_guess(*args[:4]))),
+               ("continuation", continuation)])
+    return _first_success(routes)
+
+
+def _first_success(routes) -> StrideSolution:
+    """The first route's solution that succeeds; else OcpFailed with every route's outcome
+    and the total IPOPT time."""
+    outcomes, spent, last = [], 0.0, None
+    started = time.perf_counter()
+    for name, route in routes:
+        try:
+            return route()
+        except OcpFailed as exc:
+            outcomes.append(f"{name}: {exc.status}")
+            spent += exc.solve_time_s
+            last = exc
+        except WarmStartError as exc:
+            outcomes.append(f"{name}: {exc}")
+    elapsed = time.perf_counter() - started
+    status = last.status if last is not None else "no_guess"
+    iterations = last.iterations if last is not None else 0
+    raise OcpFailed(f"every route failed in {elapsed:.1f} s ({'; '.join(outcomes)})", status,
+                    iterations, spent if math.isfinite(spent) else elapsed,
+                    last.partial if last is not None else None) from last

@@ -1,4 +1,4 @@
-"""Direct collocation of a StrideProblem with CasADi Opti, solved by IPOPT.
+"""Direct collocation of the stride OCP with CasADi Opti (solved by IPOPT in monopod.ocp.solver).
 
 - Each phase has N elements of Legendre–Gauss collocation of degree d on the implicit
   dynamics of the generated `dm_residual` (H q̈ + V − T = 0, Eqs. (26), (A.1)–(A.3)):
@@ -8,10 +8,16 @@
   quadrature weights) are casadi.collocation_coeff's. Legendre points are interior, so the
   ground force y_g^n (Hessian ~ y_g^{n−2}) is never evaluated at the contact boundaries
   where y_g = 0.
-- Stance: F_t is an algebraic unknown at each collocation point; the vertical state is
-  y_rel (monopod.ocp.layout), kept ≤ −min_penetration at collocation points by a simple
-  bound IPOPT keeps strictly feasible, so the force law (18) is never evaluated outside
-  contact.
+- Stance: while the foot sticks, F_t is an algebraic unknown at each collocation point
+  inside the static cone |F_t| ≤ μ_s F_g (Eq. (23)); while it slides (slip allowed),
+  F_t = −σ μ_c F_g with the sliding direction σ = ±1 fixed for the phase and σ ẋ_ft ≥ 0.
+  The vertical state is y_rel (monopod.ocp.layout), kept ≤ −min_penetration at
+  collocation points by a simple bound IPOPT keeps strictly feasible, so the force law (18)
+  is never evaluated outside contact.
+- Problem data (targets, terrain k_g, b_g, n, μ_s, μ_c, λ_r, σ) are Opti parameters: the
+  NLP of one structure (robot, mesh, objective, phases, plastic or not) is built once per
+  process (NLP_CACHE) and re-solved for any data, so CasADi's solver construction (about
+  1 s: the SX expansion and the Lagrangian's Hessian) is paid once, not per solve.
 - Torque: one value per collocation element (|τ| ≤ τ_max as simple bounds). The simulator
   reproduces such a profile exactly (its torque is constant between events), so the
   re-simulation tests the transcription, not an interpolation.
@@ -25,7 +31,7 @@
 """
 from __future__ import annotations
 
-import math
+import functools
 import time
 from dataclasses import dataclass
 
@@ -33,10 +39,9 @@ import casadi as ca
 import numpy as np
 
 from monopod.functions import load_serialized
-from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE, dm_state, phase_state
-from monopod.ocp.problem import (FLIGHT_PHASES, PHASE_DURATION_BOUNDS, PHASES,
-                                 STANCE_PHASES, SUCCESS_STATUSES, StrideProblem)
-from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
+from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE
+from monopod.ocp.problem import (COMPRESSION_PHASES, PHASE_DURATION_BOUNDS, STANCE_PHASES,
+                                 StrideProblem)
 
 FT_SCALE = 50.0
 """Nominal scale of the stance's horizontal ground force F_t (N)."""
@@ -45,10 +50,26 @@ POWER_SCALE = 10.0
 Y_E_SCALE = 0.01
 """Nominal scale of the residual depth y_e (m)."""
 
+IPOPT_OPTIONS = {"linear_solver": "mumps", "sb": "yes",
+                 # MUMPS' own (permuting) scaling made each factorisation ~20x slower on this
+                 # KKT system; the variables and constraints are scaled by hand instead.
+                 "mumps_permuting_scaling": 0, "mumps_scaling": 0}
+"""IPOPT options of every solve (besides OcpSettings' limits): exact Hessian (IPOPT's
+default), the MUMPS linear solver."""
+
 FUNCTION_NAMES = ("dm_residual", "dm_points", "viscoplastic_force", "residual_depth")
 """The generated functions the transcription evaluates."""
 
 
+def solver_description() -> str:
+    """How the NLP is solved: the linear solver and how IPOPT's callbacks are evaluated."""
+    return ("IPOPT (exact Hessian) with the MUMPS linear solver; callbacks (objective, "
+            "constraints, their Jacobian and the Lagrangian's Hessian, all by CasADi's AD) "
+            "evaluated on CasADi's SX virtual machine (the NLP expanded to SX), not compiled "
+            "(no jit, no generated C)")
+
+
+@functools.cache
 def load_functions() -> dict[str, ca.Function]:
     """The generated CasADi Functions of FUNCTION_NAMES in their serialized (SX) form.
 
@@ -66,6 +87,11 @@ def load_functions() -> dict[str, ca.Function]:
 @dataclass(frozen=True)
 class CollocationScheme:
     """Legendre collocation of one degree (casadi.collocation_coeff).
+
+    Parameters
+    ----------
+    points, derivative, end, weights :
+        As the attributes.
 
     Attributes
     ----------
@@ -126,7 +152,7 @@ class PhaseMesh:
     force_t, force_g : casadi.MX
         Ground forces at the collocation points (N); zero in flight.
     force_t_var : casadi.MX or None
-        The stance's scaled F_t decision variables.
+        The stick phases' scaled F_t decision variables.
     slack : casadi.MX or None
         The positive-work epigraph slack (scaled by POWER_SCALE).
     dynamics_defect, kinematic_defect : casadi.MX
@@ -164,30 +190,50 @@ class PhaseMesh:
 
     @property
     def is_stance(self) -> bool:
-        """True for compression and restitution."""
+        """True for slip, compression and restitution."""
         return self.name in STANCE_PHASES
 
+    @property
+    def sticks(self) -> bool:
+        """True when the foot sticks at the foothold (compression, restitution)."""
+        return self.is_stance and self.name != "slip"
 
-class DirectCollocation:
-    """The NLP of a StrideProblem by direct collocation; `solve(guess)`.
+
+PARAMETERS = ("h_des", "xdot_des", "k_g", "b_g", "n", "mu_s", "mu_c", "lambda_r",
+              "slip_direction")
+"""The Opti parameters of a CollocationNLP: targets (m, m/s), terrain (N/m^n, Ns/m^{n+1},
+-, -, -, -) and the slip direction σ (±1)."""
+NLP_CACHE_SIZE = 16
+"""Structures whose NLP (and IPOPT solver) is kept for re-use."""
+
+
+class CollocationNLP:
+    """The parametric NLP of one structure: robot, mesh, objective, phases, plastic or not.
 
     Parameters
     ----------
-    problem : StrideProblem
-        The problem to transcribe.
-    functions : dict, optional
-        The generated Functions of FUNCTION_NAMES (default load_functions()); pass them to
-        avoid reloading when many problems are built.
+    robot : DetailedModelParams
+        The robot (its parameters are constants of the NLP).
+    settings : OcpSettings
+        Mesh and solver settings.
+    objective : str
+        'effort' or 'positive_work'.
+    phases : tuple of str
+        The phase sequence (PHASES or SLIP_PHASES).
+    plastic : bool
+        One impact instance per stance (sign constraints on ẏ_g), for λ_r > λ_c.
+    functions : dict
+        The generated Functions of FUNCTION_NAMES.
     """
 
-    def __init__(self, problem: StrideProblem, functions: dict[str, ca.Function] | None = None):
-        self.problem = problem
-        self.settings = problem.settings
-        self.fn = functions or load_functions()
-        self.guess_source = "unknown"
+    def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
+                 plastic: bool, functions: dict[str, ca.Function]):
+        self.robot, self.settings, self.objective = robot, settings, objective
+        self.phase_names, self.plastic, self.fn = phases, plastic, functions
         started = time.perf_counter()
         self.opti = ca.Opti()
-        self.scheme = CollocationScheme.legendre(self.settings.degree)
+        self.scheme = CollocationScheme.legendre(settings.degree)
+        self.param = {name: self.opti.parameter() for name in PARAMETERS}
         self._add_variables()
         self._add_dynamics()
         self._add_boundary_conditions()
@@ -195,16 +241,31 @@ class DirectCollocation:
         self._add_objective()
         self._configure_solver()
         self.build_time_s = time.perf_counter() - started
+        self.solves = 0   # IPOPT runs so far; the first one also constructs the solver
+
+    def phase(self, name: str) -> PhaseMesh:
+        """The PhaseMesh called `name`."""
+        return self.phases[self.phase_names.index(name)]
+
+    def elements_of(self, name: str) -> int:
+        """Collocation elements of a phase."""
+        return (int(self.settings.slip_elements) if name == "slip"
+                else int(self.settings.elements[("flight_down", "compression", "restitution",
+                                                 "flight_up").index(name)]))
+
+    def surface(self, name: str):
+        """The equilibrium surface's depth (m) a stance phase measures y_rel from."""
+        return 0.0 if name in COMPRESSION_PHASES else self.y_e
 
     # --- variables ---------------------------------------------------------------------
 
     def _add_variables(self) -> None:
         """Durations, states at nodes and collocation points, torque knots, foothold,
-        residual depth, stance forces and epigraph slacks, with their simple bounds."""
-        opti, s, d = self.opti, self.settings, self.settings.degree
+        residual depth, stick forces and epigraph slacks, with their simple bounds."""
+        opti, d = self.opti, self.settings.degree
         self.phases = []
-        for name, n_elements in zip(PHASES, s.elements):
-            n_elements, nx = int(n_elements), LAYOUTS[name].size
+        for name in self.phase_names:
+            n_elements, nx = self.elements_of(name), LAYOUTS[name].size
             shortest, longest = PHASE_DURATION_BOUNDS[name]
             duration = opti.variable()
             opti.subject_to(opti.bounded(shortest, duration, longest))
@@ -219,9 +280,9 @@ class DirectCollocation:
         self.y_e = Y_E_SCALE * self.y_e_var
         opti.subject_to(self.y_e_var >= 0)
         for ph in self.phases:
-            if ph.is_stance:
+            if ph.sticks:
                 ph.force_t_var = opti.variable(1, ph.n_elements * d)
-        if self.problem.objective == "positive_work":
+        if self.objective == "positive_work":
             for ph in self.phases:
                 ph.slack = opti.variable(1, ph.n_elements * d)
 
@@ -229,16 +290,16 @@ class DirectCollocation:
 
     def _add_dynamics(self) -> None:
         """Continuity between elements, the collocation equations of (26) and the path
-        constraints of each phase (foot above ground, contact, friction cone)."""
+        constraints of each phase (foot above ground, contact, friction)."""
+        d = self.settings.degree
         for ph in self.phases:
             self._add_continuity(ph)
         first = 0
         for ph in self.phases:
             ph.knot_range = (first, first + ph.n_elements)
             first += ph.n_elements
-            ph.tau = self.problem.robot.tau_max * ca.repmat(
-                self.U[ph.knot_range[0]:ph.knot_range[1]], self.settings.degree, 1).reshape(
-                (1, ph.n_elements * self.settings.degree))
+            ph.tau = self.robot.tau_max * ca.repmat(
+                self.U[ph.knot_range[0]:ph.knot_range[1]], d, 1).reshape((1, ph.n_elements * d))
         for ph in self.phases:
             self._add_phase_dynamics(ph)
 
@@ -253,56 +314,67 @@ class DirectCollocation:
             z.append(element[:, 1:])
         ph.z = _scale_rows(ph.scale, ca.horzcat(*z))
         ph.zdot_h = ca.horzcat(*zdot_h)
-        ph.start, ph.end = _scale_rows(ph.scale, ph.nodes[:, 0]), _scale_rows(ph.scale,
-                                                                              ph.nodes[:, -1])
+        ph.start = _scale_rows(ph.scale, ph.nodes[:, 0])
+        ph.end = _scale_rows(ph.scale, ph.nodes[:, -1])
+
+    def _dm_rows(self, ph: PhaseMesh, n: int):
+        """q, q̇, q̈ (4 × n each) of the DM at a phase's collocation points."""
+        layout, z, h = ph.layout, ph.z, ph.duration / ph.n_elements
+        acc = _scale_rows(ph.scale[layout.rates], ph.zdot_h[layout.rates, :]) / h
+        row = {name: z[i, :] for i, name in enumerate(layout.names)}
+        row.update({f"{name}_ddot": acc[i, :] for i, name in enumerate(layout.coordinates)})
+        zeros = ca.MX.zeros(1, n)
+        if "x_ft" not in row:                       # the foot sticks at the foothold
+            row.update(x_ft=ca.repmat(self.x_foot, 1, n), x_ft_dot=zeros, x_ft_ddot=zeros)
+        if "y_rel" in row:                          # height from the equilibrium surface
+            row.update(y_ft=row["y_rel"] - self.surface(ph.name), y_ft_dot=row["y_rel_dot"],
+                       y_ft_ddot=row["y_rel_ddot"])
+        names = ("l", "gamma", "x_ft", "y_ft")
+        return tuple(ca.vertcat(*(row[f"{k}{suffix}"] for k in names))
+                     for suffix in ("", "_dot", "_ddot"))
 
     def _add_phase_dynamics(self, ph: PhaseMesh) -> None:
         """The implicit DM (26) at the collocation points, kinematics, path constraints."""
-        opti, p, r, s = self.opti, self.problem, self.problem.robot, self.settings
+        opti, r, s, p = self.opti, self.robot, self.settings, self.param
         n = ph.n_elements * s.degree
         h = ph.duration / ph.n_elements
-        z, layout = ph.z, ph.layout
+        layout = ph.layout
+        q, qdot, qddot = self._dm_rows(ph, n)
         if not ph.is_stance:
-            q, qdot = z[layout.positions, :], z[layout.rates, :]
-            qddot = _scale_rows(ph.scale[layout.rates], ph.zdot_h[layout.rates, :]) / h
             ph.force_t = ca.MX.zeros(1, n)
             ph.force_g = ca.MX.zeros(1, n)
-            rates = qdot
             # foot above the ground (fresh ground ahead; the own crater after liftoff)
             if ph.name == "flight_down":
                 opti.subject_to(ph.points[FLIGHT.index("y_ft"), :] >= 0)
             else:
-                opti.subject_to(z[FLIGHT.index("y_ft"), :] + self.y_e >= 0)
+                opti.subject_to(ph.z[FLIGHT.index("y_ft"), :] + self.y_e >= 0)
         else:
-            surface = p.surface(ph.name, self.y_e)
-            y_ft = z[STANCE.index("y_rel"), :] - surface
-            q = ca.vertcat(STANCE.select(z, "l", "gamma"), ca.repmat(self.x_foot, 1, n), y_ft)
-            qdot = ca.vertcat(STANCE.select(z, "l_dot", "gamma_dot"), ca.MX.zeros(1, n),
-                              z[STANCE.index("y_rel_dot"), :])
-            acc = _scale_rows(ph.scale[layout.rates], ph.zdot_h[layout.rates, :]) / h
-            qddot = ca.vertcat(acc[0:2, :], ca.MX.zeros(1, n), acc[2, :])  # l̈ γ̈, 0, ÿ_ft
-            ph.force_t = FT_SCALE * ph.force_t_var
+            lam = 1.0 if ph.name in COMPRESSION_PHASES else p["lambda_r"]  # Eqs. (19)-(20)
             ph.force_g = self.fn["viscoplastic_force"].map(n)(       # Eq. (18)
-                -y_ft, -z[STANCE.index("y_rel_dot"), :], surface, p.lambda_of(ph.name),
-                ca.DM([p.terrain.k_g, p.terrain.b_g, p.terrain.n]))
-            rates = z[layout.rates, :]
-            y_rel_points = ph.points[STANCE.index("y_rel"), :]
+                -q[3, :], -qdot[3, :], self.surface(ph.name), lam,
+                ca.vertcat(p["k_g"], p["b_g"], p["n"]))
+            iy = layout.index("y_rel")
             # strictly inside the contact: y_g − y_e ≥ min_penetration (a simple bound)
-            opti.subject_to(y_rel_points <= -s.min_penetration / ph.scale[STANCE.index("y_rel")])
-            # Eq. (23), stick: |F_t| ≤ μ_s F_g
-            opti.subject_to(ph.force_t - p.terrain.mu_s * ph.force_g <= 0)
-            opti.subject_to(-ph.force_t - p.terrain.mu_s * ph.force_g <= 0)
-            y_rel_dot_points = ph.points[STANCE.index("y_rel_dot"), :]
-            if p.plastic and ph.name == "compression":
-                opti.subject_to(y_rel_dot_points <= 0)  # ẏ_g ≥ 0
-            elif p.plastic:
-                opti.subject_to(y_rel_dot_points >= 0)  # ẏ_g ≤ 0
+            opti.subject_to(ph.points[iy, :] <= -s.min_penetration / ph.scale[iy])
+            if ph.sticks:   # Eq. (23), stick: |F_t| ≤ μ_s F_g
+                ph.force_t = FT_SCALE * ph.force_t_var
+                opti.subject_to(ph.force_t - p["mu_s"] * ph.force_g <= 0)
+                opti.subject_to(-ph.force_t - p["mu_s"] * ph.force_g <= 0)
+            else:           # Eq. (23), slip: Coulomb friction against the sliding direction σ
+                ph.force_t = -p["slip_direction"] * p["mu_c"] * ph.force_g
+                opti.subject_to(p["slip_direction"] * qdot[2, :] >= 0)
+            rate = ph.points[layout.index("y_rel_dot"), :]
+            if self.plastic and ph.name in COMPRESSION_PHASES:
+                opti.subject_to(rate <= 0)  # ẏ_g ≥ 0
+            elif self.plastic:
+                opti.subject_to(rate >= 0)  # ẏ_g ≤ 0
         kin = ph.zdot_h[layout.positions, :] - h * _scale_rows(1 / ph.scale[layout.positions],
-                                                               rates)
+                                                               ph.z[layout.rates, :])
         res = self.fn["dm_residual"].map(n)(q, qdot, qddot, ph.tau, ph.force_t, ph.force_g,
                                             ca.DM(r.vector()))  # Eq. (26)
         # scaled collocation defects: dynamics (per weight / τ_max), kinematics (per scale)
-        res_scale = np.array([p.weight, r.tau_max, p.weight, p.weight])
+        weight = (r.M + r.m_l) * r.g
+        res_scale = np.array([weight, r.tau_max, weight, weight])
         ph.dynamics_defect = ca.vec(_scale_rows(1 / res_scale, res))
         ph.kinematic_defect = ca.vec(kin)
         opti.subject_to(ph.dynamics_defect == 0)
@@ -312,40 +384,56 @@ class DirectCollocation:
     # --- boundary conditions and periodicity -------------------------------------------
 
     def _add_boundary_conditions(self) -> None:
-        """Apex targets, touchdown, maximum compression (21)–(22), liftoff."""
-        opti, p = self.opti, self.problem
-        fd, comp, rest, fu = self.phases
-        y_e, y_e_prev = self.y_e, p.y_e_previous
+        """Apex targets, touchdown, the end of the slide, maximum compression (21)–(22),
+        liftoff."""
+        opti, p = self.opti, self.param
+        fd, fu = self.phases[0], self.phases[-1]
+        first_stance = self.phases[1]
+        comp, rest = self.phase("compression"), self.phase("restitution")
+        y_e = self.y_e
         legs = ("l", "gamma", "l_dot", "gamma_dot")
 
         # Apex at the start: body ẏ = 0, body y = h_des, body ẋ = ẋ_des; x_ft(0) = 0.
         apex = FLIGHT.named(fd.start)
         body_pos, body_vel = self.fn["dm_points"](
-            fd.start[FLIGHT.positions], fd.start[FLIGHT.rates], ca.DM(p.robot.vector()))[0:2]
+            fd.start[FLIGHT.positions], fd.start[FLIGHT.rates], ca.DM(self.robot.vector()))[0:2]
         opti.subject_to(body_vel[1] == 0)
-        opti.subject_to(body_pos[1] == p.h_des)
-        opti.subject_to(body_vel[0] == p.xdot_des)
+        opti.subject_to(body_pos[1] == p["h_des"])
+        opti.subject_to(body_vel[0] == p["xdot_des"])
         opti.subject_to(apex["x_ft"] == 0)
 
-        # Touchdown: y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0 (no slip), foothold = x_ft.
-        td, cs = FLIGHT.named(fd.end), STANCE.named(comp.start)
+        # Touchdown: y_ft = 0, ẏ_ft ≤ 0; without slip ẋ_ft = 0 and the foothold is x_ft.
+        td, cs = FLIGHT.named(fd.end), first_stance.layout.named(first_stance.start)
         opti.subject_to(td["y_ft"] == 0)
         opti.subject_to(td["y_ft_dot"] <= 0)
-        opti.subject_to(td["x_ft_dot"] == 0)
-        opti.subject_to(self.x_foot == td["x_ft"])
-        opti.subject_to(ca.vertcat(*(cs[k] for k in legs), cs["y_rel_dot"])
-                        == ca.vertcat(*(td[k] for k in legs), td["y_ft_dot"]))
-        opti.subject_to(cs["y_rel"] == y_e_prev)   # y_rel = y_ft + y_e^0 with y_ft = 0
+        if first_stance.sticks:
+            opti.subject_to(td["x_ft_dot"] == 0)
+            opti.subject_to(self.x_foot == td["x_ft"])
+            same = legs
+        else:
+            opti.subject_to(p["slip_direction"] * td["x_ft_dot"] >= 0)
+            same = legs + ("x_ft", "x_ft_dot")
+        opti.subject_to(ca.vertcat(*(cs[k] for k in same), cs["y_rel_dot"])
+                        == ca.vertcat(*(td[k] for k in same), td["y_ft_dot"]))
+        opti.subject_to(cs["y_rel"] == 0.0)   # y_rel = y_ft + y_e^0 with y_ft = 0
+
+        if not first_stance.sticks:
+            # End of the slide: ẋ_ft = 0, the foot sticks where it stopped.
+            se, ss = first_stance.layout.named(first_stance.end), STANCE.named(comp.start)
+            opti.subject_to(se["x_ft_dot"] == 0)
+            opti.subject_to(self.x_foot == se["x_ft"])
+            kept = legs + ("y_rel", "y_rel_dot")
+            opti.subject_to(ca.vertcat(*(ss[k] for k in kept))
+                            == ca.vertcat(*(se[k] for k in kept)))
 
         # Maximum compression: ẏ_g = 0 (Eq. (21)); y_e^1 from Eq. (22) (generated).
         ce, rs = STANCE.named(comp.end), STANCE.named(rest.start)
         opti.subject_to(ce["y_rel_dot"] == 0)
-        y_cmax = -(ce["y_rel"] - y_e_prev)
-        opti.subject_to(y_e == self.fn["residual_depth"](y_cmax, y_e_prev, p.lambda_c,
-                                                         p.lambda_r, p.terrain.n))
+        y_cmax = -ce["y_rel"]
+        opti.subject_to(y_e == self.fn["residual_depth"](y_cmax, 0.0, 1.0, p["lambda_r"], p["n"]))
         same = legs + ("y_rel_dot",)
         opti.subject_to(ca.vertcat(*(rs[k] for k in same)) == ca.vertcat(*(ce[k] for k in same)))
-        opti.subject_to(rs["y_rel"] - y_e == ce["y_rel"] - y_e_prev)   # y_ft continuous
+        opti.subject_to(rs["y_rel"] - y_e == ce["y_rel"])   # y_ft continuous
 
         # Liftoff: y_g = y_e^1 (F_g = 0), ẏ_ft ≥ 0; foot still at the foothold.
         lo, us = STANCE.named(rest.end), FLIGHT.named(fu.start)
@@ -367,7 +455,7 @@ class DirectCollocation:
 
     def _add_objective(self) -> None:
         """Effort or positive work (epigraph) by quadrature with the collocation weights."""
-        opti, p = self.opti, self.problem
+        opti = self.opti
         effort, work, slack_cost = 0, 0, 0
         for ph in self.phases:
             h = ph.duration / ph.n_elements
@@ -379,7 +467,7 @@ class DirectCollocation:
                 slack_cost += h * ca.mtimes(POWER_SCALE * ph.slack, w)
             work += h * ca.mtimes(ca.fmax(ph.power, 0), w)   # evaluated, not optimised
         self.effort_expr, self.work_expr, self.slack_cost_expr = effort, work, slack_cost
-        if p.objective == "effort":
+        if self.objective == "effort":
             opti.minimize(effort)
         else:
             opti.minimize(slack_cost + self.settings.work_regularization * effort)
@@ -389,201 +477,36 @@ class DirectCollocation:
         s = self.settings
         expand = all(self.fn[name].class_name() in ("SXFunction", "MXFunction")
                      for name in FUNCTION_NAMES)
-        # MUMPS' own (permuting) scaling made each factorisation ~20x slower on this KKT
-        # system; the variables and constraints are scaled by hand instead.
         self.opti.solver("ipopt", {"expand": expand, "print_time": False,
                                    "detect_simple_bounds": True},
-                         {"max_iter": s.max_iter, "tol": s.tol, "print_level": s.print_level,
-                          "max_wall_time": s.max_wall_time_s, "sb": "yes",
-                          "mumps_permuting_scaling": 0, "mumps_scaling": 0})
+                         {**IPOPT_OPTIONS, "max_iter": s.max_iter, "tol": s.tol,
+                          "print_level": s.print_level, "max_wall_time": s.max_wall_time_s})
 
-    # --- initial guess -----------------------------------------------------------------
 
-    def set_guess(self, guess: StrideGuess) -> None:
-        """Interpolate a guess onto the mesh (states, torque knots, forces, durations).
+_NLP_CACHE: dict[tuple, CollocationNLP] = {}
 
-        Parameters
-        ----------
-        guess : StrideGuess
-            The guess; its samples are stretched to span sum(guess.durations) (s).
-        """
-        durations = np.asarray(guess.durations, dtype=float)
-        if durations.shape != (4,) or np.any(durations <= 0):
-            raise ValueError(f"guess.durations = {durations!r} must be 4 positive values (s)")
-        opti, p = self.opti, self.problem
-        edges = np.concatenate([[0.0], np.cumsum(durations)])
-        span = guess.t[-1] - guess.t[0]
-        t_guess = (guess.t - guess.t[0]) * edges[-1] / span  # stretch to the guess' period
 
-        def sample(arr, times):
-            arr = np.atleast_2d(np.asarray(arr, dtype=float).T).T
-            return np.column_stack([np.interp(times, t_guess, arr[:, i])
-                                    for i in range(arr.shape[1])])
+def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -> CollocationNLP:
+    """The (cached) parametric NLP of a problem's structure.
 
-        y_e = float(guess.y_e)
-        opti.set_initial(self.y_e_var, y_e / Y_E_SCALE)
-        knot_times = []
-        y_rel = STANCE.index("y_rel")
-        for i, ph in enumerate(self.phases):
-            n = ph.n_elements
-            h = durations[i] / n
-            t_nodes = edges[i] + h * np.arange(n + 1)
-            t_pts = np.concatenate([edges[i] + h * (k + self.scheme.points) for k in range(n)])
-            opti.set_initial(ph.duration, durations[i])
-            for var, times in ((ph.nodes, t_nodes), (ph.points, t_pts)):
-                z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times),
-                                p.surface(ph.name, y_e))
-                if ph.is_stance:
-                    z[:, y_rel] = np.minimum(z[:, y_rel], -2 * self.settings.min_penetration)
-                opti.set_initial(var, (z / ph.scale).T)
-            if ph.is_stance:
-                opti.set_initial(ph.force_t_var, sample(guess.F_t, t_pts).T / FT_SCALE)
-                if ph.name == "compression":
-                    opti.set_initial(self.x_foot, float(sample(guess.q, [edges[1]])[0, 2]))
-            if ph.slack is not None:
-                power = sample(guess.tau, t_pts)[:, 0] * sample(guess.qdot, t_pts)[:, 1]
-                opti.set_initial(ph.slack, np.maximum(power, 0.0)[None, :] / POWER_SCALE)
-            knot_times.append(t_nodes[:-1] + 0.5 * h)   # element mid-points
-        knots = sample(guess.tau, np.concatenate(knot_times))[:, 0]
-        opti.set_initial(self.U, np.clip(knots / p.robot.tau_max, -1, 1)[None, :])
-        self.guess_source = guess.source
+    Parameters
+    ----------
+    problem : StrideProblem
+        The problem; its robot, settings, objective, phases and plasticity select the NLP.
+    functions : dict
+        The generated Functions of FUNCTION_NAMES.
 
-    # --- solve -------------------------------------------------------------------------
-
-    def solve(self, guess: StrideGuess) -> StrideSolution:
-        """Solve from `guess`.
-
-        Parameters
-        ----------
-        guess : StrideGuess
-            The initial guess.
-
-        Returns
-        -------
-        StrideSolution
-            The optimum (not yet re-simulated).
-
-        Raises
-        ------
-        OcpFailed
-            IPOPT did not report success (status, iterations, the last iterate attached).
-        """
-        self.set_guess(guess)
-        p = self.problem
-        started = time.perf_counter()
-        try:
-            sol = self.opti.solve()
-            values, stats = sol.value, sol.stats()
-        except RuntimeError as err:
-            elapsed = time.perf_counter() - started
-            try:
-                stats = self.opti.stats()
-            except RuntimeError:   # the solver never started (e.g. evaluation error)
-                stats = {}
-            status = str(stats.get("return_status", "error"))
-            iterations = int(stats.get("iter_count", 0))
-            try:
-                partial = self.extract(self.opti.debug.value, status, iterations, elapsed)
-            except RuntimeError:
-                partial = None
-            raise OcpFailed(f"IPOPT failed ({status}) after {iterations} iterations, "
-                            f"{elapsed:.2f} s, objective {p.objective} on "
-                            f"{p.terrain.name} (h_des {p.h_des} m, xdot_des "
-                            f"{p.xdot_des} m/s, guess {self.guess_source})", status,
-                            iterations, elapsed, partial) from err
-        elapsed = time.perf_counter() - started
-        status = str(stats["return_status"])
-        iterations = int(stats["iter_count"])
-        result = self.extract(values, status, iterations, elapsed)
-        if status not in SUCCESS_STATUSES:
-            raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations",
-                            status, iterations, elapsed, result)
-        return result
-
-    def defects_at_guess(self, guess: StrideGuess) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Scaled collocation defects of a guess interpolated onto the mesh.
-
-        Parameters
-        ----------
-        guess : StrideGuess
-            A trajectory (e.g. a simulated one, to check the transcription).
-
-        Returns
-        -------
-        dict
-            Phase name → (dynamics defects in units of the weight / τ_max, kinematic
-            defects in units of the state scales).
-        """
-        self.set_guess(guess)
-        initial = self.opti.initial()
-        return {ph.name: (np.asarray(self.opti.value(ph.dynamics_defect, initial)).ravel(),
-                          np.asarray(self.opti.value(ph.kinematic_defect, initial)).ravel())
-                for ph in self.phases}
-
-    def extract(self, value, status: str, iterations: int, elapsed: float) -> StrideSolution:
-        """Physical trajectories on the collocation grid from a (possibly partial) iterate.
-
-        Parameters
-        ----------
-        value : callable
-            Evaluates an expression at the iterate (OptiSol.value or opti.debug.value).
-        status : str
-            IPOPT's return status.
-        iterations : int
-            IPOPT iterations.
-        elapsed : float
-            IPOPT's wall time (s).
-
-        Returns
-        -------
-        StrideSolution
-        """
-        p, d = self.problem, self.settings.degree
-        durations = np.array([float(value(ph.duration)) for ph in self.phases])
-        edges = np.concatenate([[0.0], np.cumsum(durations)])
-        y_e = float(value(self.y_e))
-        x_foot = float(value(self.x_foot))
-        tau_knots = p.robot.tau_max * np.asarray(value(self.U)).ravel()
-        ts, phs, qs, qds, taus, fts, fgs, knot_t = [], [], [], [], [], [], [], []
-        for i, ph in enumerate(self.phases):
-            n, nx = ph.n_elements, ph.layout.size
-            h = durations[i] / n
-            surface = p.surface(ph.name, y_e)
-            nodes = np.asarray(value(ph.nodes)).reshape(nx, n + 1) * ph.scale[:, None]
-            pts = np.asarray(value(ph.points)).reshape(nx, n * d) * ph.scale[:, None]
-            tau_pts = np.atleast_1d(np.asarray(value(ph.tau)).ravel())
-            knot_t.append(edges[i] + h * np.arange(n))
-            i0 = ph.knot_range[0]
-            if ph.is_stance:
-                ft = FT_SCALE * np.asarray(value(ph.force_t_var)).ravel()
-                fg = np.asarray(value(ph.force_g)).ravel()
-            else:
-                ft = fg = np.zeros(n * d)
-            for k in range(n):
-                for j in range(d + 1):
-                    if j == 0:
-                        zz, tt = nodes[:, k], edges[i] + k * h
-                        tq = tau_knots[i0 + k]
-                        ftv = fgv = math.nan if ph.is_stance else 0.0
-                    else:
-                        c = k * d + j - 1
-                        zz, tt = pts[:, c], edges[i] + (k + self.scheme.points[j - 1]) * h
-                        tq, ftv, fgv = tau_pts[c], ft[c], fg[c]
-                    q, qd = dm_state(ph.name, zz, x_foot, surface)
-                    ts.append(tt), phs.append(i), qs.append(q), qds.append(qd)
-                    taus.append(tq), fts.append(ftv), fgs.append(fgv)
-        # the stride's final apex state
-        q, qd = dm_state(FLIGHT_PHASES[-1], nodes[:, -1], x_foot, y_e)
-        ts.append(edges[-1]), phs.append(len(PHASES) - 1), qs.append(q), qds.append(qd)
-        taus.append(tau_knots[-1]), fts.append(0.0), fgs.append(0.0)
-        effort = float(value(self.effort_expr))
-        work = float(value(self.work_expr))
-        return StrideSolution(
-            objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des,
-            terrain=p.terrain.name, durations=durations, t=np.array(ts),
-            phase=np.array(phs), q=np.array(qs), qdot=np.array(qds), tau=np.array(taus),
-            F_t=np.array(fts), F_g=np.array(fgs), torque_t=np.concatenate(knot_t),
-            torque=tau_knots, y_e=y_e, cost=effort if p.objective == "effort" else work,
-            effort=effort, positive_work=work, status=status, iterations=iterations,
-            solve_time_s=elapsed, build_time_s=self.build_time_s,
-            guess_source=self.guess_source)
+    Returns
+    -------
+    CollocationNLP
+    """
+    key = (problem.robot, problem.settings, problem.objective, problem.phases, problem.plastic,
+           tuple(id(functions[name]) for name in FUNCTION_NAMES))
+    nlp = _NLP_CACHE.pop(key, None)
+    if nlp is None:
+        nlp = CollocationNLP(problem.robot, problem.settings, problem.objective, problem.phases,
+                             problem.plastic, functions)
+        if len(_NLP_CACHE) >= NLP_CACHE_SIZE:
+            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))   # the least recently used
+    _NLP_CACHE[key] = nlp
+    return nlp
