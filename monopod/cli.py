@@ -232,6 +232,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "simulated steady stride; FILE.npz = a stride saved with --out; "
                           "auto = the cheapest that succeeds (crude direct, xmp2, then the "
                           "continuation). A failed solve prints IPOPT's status, exit status 4")
+    opt.add_argument("--allow-slip", action="store_true",
+                     help="let the foot slide after touchdown (Coulomb friction mu_c, one "
+                          "sliding direction, free duration) until it sticks for the rest of "
+                          "the stance, as x-MP-II's stances do; prints the slip interval")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
     return parser
@@ -302,7 +306,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
         solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
-                                guess)
+                                guess, allow_slip=args.allow_slip)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         return 4
@@ -318,6 +322,12 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
     print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
           f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
+    if args.allow_slip:
+        start, end = solution.slip_interval
+        xmp2_slip = ("" if reference is None else
+                     f" (x-MP-II's stride: {1e3 * reference.slip_duration:.2f} ms)")
+        print(f"  slip from {start:.4f} s to {end:.4f} s after the apex: "
+              f"{1e3 * (end - start):.2f} ms after touchdown{xmp2_slip}")
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")

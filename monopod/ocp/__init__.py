@@ -14,16 +14,16 @@ figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them toge
 """
 from monopod.ocp.guesses import (SimulatedStride, guess_from_solution, load_guess, slip_guess,
                                  stride_from_simulation, xmp2_stride)
-from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE, StateLayout
+from monopod.ocp.layout import FLIGHT, LAYOUTS, SLIDING, STANCE, StateLayout
 from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison
-from monopod.ocp.problem import (OBJECTIVES, PHASES, SUCCESS_STATUSES, OcpSettings,
-                                 StrideProblem)
+from monopod.ocp.problem import (OBJECTIVES, PHASES, SLIP_PHASES, SUCCESS_STATUSES,
+                                 OcpSettings, StrideProblem)
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (OcpFailed, ResimulationFailed, StrideGuess, StrideSolution,
                                   WarmStartError)
+from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.stride import (GUESSES, continuation_terrains, solve_by_continuation,
                                 solve_stride)
-from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.transcription import load_functions
 
 __all__ = [
@@ -32,6 +32,6 @@ __all__ = [
     "slip_guess", "xmp2_stride", "guess_from_solution", "load_guess", "GUESSES",
     "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
     "check_resimulation", "plot_comparison", "draw_optimal", "draw_simulated",
-    "load_functions", "StateLayout", "FLIGHT", "STANCE", "LAYOUTS", "PHASES", "OBJECTIVES",
-    "SUCCESS_STATUSES",
+    "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
+    "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES",
 ]

@@ -28,8 +28,9 @@ FIGURE = "ocp_vs_xmp2.png"
 
 
 def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple[float, float]:
-    """∫ values dt over flight and over stance (trapezoid on the samples)."""
-    stance = (t >= t_td) & (t <= t_lo)
+    """∫ values dt over flight and over stance (trapezoid on the samples; the samples at
+    touchdown and liftoff, within 1 ns of t_td, t_lo, belong to both)."""
+    stance = (t >= t_td - 1e-9) & (t <= t_lo + 1e-9)
     total = float(np.trapezoid(values, t))
     in_stance = float(np.trapezoid(values[stance], t[stance]))
     return total - in_stance, in_stance
@@ -90,16 +91,38 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
             "breakdown": _ocp_breakdown(solution), "xmp2_breakdown": _xmp2_breakdown(ref)}
 
 
+def _slip_entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
+                ref: ocp.SimulatedStride, objective: str) -> dict:
+    """The slip-allowed optimum beside x-MP-II's (slipping) stride under one objective."""
+    xmp2_cost = _cost(ref, objective)
+    if solution is None:
+        return {"success": False, "status": failure.status, "iterations": failure.iterations,
+                "solve_time_s": failure.solve_time_s,
+                "resimulation_defect": _failure_defect(failure), "xmp2_cost": xmp2_cost,
+                "ratio": None}
+    start, end = solution.slip_interval
+    comparable = ref.verdict(H_DES, XDOT_DES) == "comparable"
+    return {"success": True, "status": solution.status, "iterations": solution.iterations,
+            "solve_time_s": solution.solve_time_s, "optimal_cost": solution.cost,
+            "xmp2_cost": xmp2_cost,
+            "ratio": xmp2_cost / solution.cost if comparable else None,
+            "slip_interval_s": [start, end], "slip_duration_s": end - start,
+            "xmp2_slip_duration_s": ref.slip_duration,
+            "peak_torque_Nm": solution.peak_torque, "stance_time_s": solution.stance_time,
+            "resimulation_defect": solution.resimulation_defect,
+            "resimulation_events": solution.resimulation_detail["events"]}
+
+
 def _ratio(cost: float, entry: dict, comparable: bool) -> float | None:
     """x-MP-II's cost over the optimum's; None when the OCP failed or x-MP-II's stride is
     not a fair reference (SimulatedStride.verdict)."""
     return cost / entry["optimal_cost"] if entry["success"] and comparable else None
 
 
-def _solve(terrain, objective, guess, settings=None):
+def _solve(terrain, objective, guess, settings=None, allow_slip=False):
     try:
         return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective, guess,
-                                settings), None
+                                settings, allow_slip=allow_slip), None
     except ocp.OcpFailed as exc:
         return None, exc
 
@@ -160,6 +183,11 @@ def run(out_dir: Path) -> FigureResult:
             "ratio_effort": _ratio(full.effort, summary[name]["effort"], full_ok),
             "ratio_positive_work": _ratio(full.positive_work, summary[name]["positive_work"],
                                           full_ok)}
+        summary[name]["slip_allowed"] = {}
+        for objective in ocp.OBJECTIVES:
+            solution, failure = _solve(terrain, objective, ref.guess, allow_slip=True)
+            summary[name]["slip_allowed"][objective] = _slip_entry(solution, failure, ref,
+                                                                   objective)
         crude, failure = _solve(terrain, "effort", "crude")
         summary[name]["crude_guess_effort"] = (
             {"success": True, "cost": crude.cost, "iterations": crude.iterations,
@@ -230,6 +258,20 @@ def _rows(summary: dict) -> list[ReportRow]:
             f"{f['positive_work']:.3f} J (ratio {_fmt_ratio(f['ratio_positive_work'])})",
             "closer to the speed target (still short of it) at a slightly higher cost ratio: "
             "most of the gap to the optimum is the torque's shape, not the speed shortfall"))
+        for objective, unit in (("effort", "N²m²s"), ("positive_work", "J")):
+            e = s["slip_allowed"][objective]
+            rows.append(ReportRow(
+                f"(no paper claim) {name}, {objective}, slip allowed as in x-MP-II's stances",
+                (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
+                 f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; slip "
+                 f"{1e3 * e['slip_duration_s']:.2f} ms after touchdown (x-MP-II "
+                 f"{1e3 * e['xmp2_slip_duration_s']:.2f} ms); re-sim. defect "
+                 f"{e['resimulation_defect']:.1e}" if e["success"] else
+                 f"FAILED ({e['status']}, {e['iterations']} it.)"),
+                "like for like with x-MP-II, whose foot slides after touchdown: a slip phase "
+                "with Coulomb friction μ_c against one sliding direction and a free duration, "
+                "then stick (|F_t| ≤ μ_s F_g); the replay's own slip-to-stick guard fires at "
+                "the optimum's end of slide"))
         c = s["crude_guess_effort"]
         rows.append(ReportRow(
             f"{name}: OCP from a crude guess (the spring-mass stride from the set point alone)",
@@ -281,11 +323,26 @@ def _discussion(summary: dict) -> str:
         "The comparison flatters x-MP-II: its steady strides miss the speed target (apex speed "
         f"{speeds} m/s on soft, moderate, stiff instead of {XDOT_DES} m/s, the leg-mass effect "
         "reported for the closed-loop reproductions), an easier stride than the optimum's. "
-        "Modelling choices of the OCP: slip is not allowed (foot stuck from touchdown to "
-        "liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride starts and ends at the "
-        "body's apex (ẏ = 0). The simulator, replaying the optimal torque open-loop, still "
-        "records a brief stick→slip→stick at the ends of the stance, where F_g → 0 and the "
-        "friction cone shrinks to a point. " + _crude_sentence(summary))
+        "Modelling choices of the OCP: in the main comparison slip is not allowed (foot stuck "
+        "from touchdown to liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride "
+        "starts and ends at the body's apex (ẏ = 0). The simulator, replaying the optimal "
+        "torque open-loop, still records a brief stick→slip→stick at the ends of the stance, "
+        "where F_g → 0 and the friction cone shrinks to a point. " + _slip_sentence(summary)
+        + " " + _crude_sentence(summary))
+
+
+def _slip_sentence(summary: dict) -> str:
+    parts = []
+    for name in TERRAINS:
+        e, stuck = summary[name]["slip_allowed"]["effort"], summary[name]["effort"]
+        if e["success"] and stuck["success"]:
+            parts.append(f"{name} {e['optimal_cost']:.3f} vs {stuck['optimal_cost']:.3f} "
+                         f"N²m²s, sliding {1e3 * e['slip_duration_s']:.1f} ms")
+    if not parts:
+        return "With slip allowed the OCP failed on every terrain."
+    return ("With slip allowed (like for like with x-MP-II) the optimum lets the foot slide "
+            "for a few milliseconds after touchdown instead of matching ground speed, at a "
+            "lower effort than the stuck foot's: " + "; ".join(parts) + ".")
 
 
 def _crude_sentence(summary: dict) -> str:
