@@ -1,5 +1,6 @@
 """A StrideProblem bound to its (cached) direct-collocation NLP: the guess interpolated onto
-the mesh, the IPOPT solve, the solution extracted on the collocation grid."""
+the mesh, the IPOPT solve, the solution extracted on the collocation grid. The per-stride
+pieces (set_mesh_guess, extract_mesh, run_ipopt) serve the multi-stride NLP as well."""
 from __future__ import annotations
 
 import math
@@ -9,10 +10,188 @@ import casadi as ca
 import numpy as np
 
 from monopod.ocp.layout import dm_state, phase_state
-from monopod.ocp.problem import SUCCESS_STATUSES, StrideProblem
+from monopod.ocp.problem import COMPRESSION_PHASES, SUCCESS_STATUSES, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
-from monopod.ocp.transcription import (FT_SCALE, POWER_SCALE, Y_E_SCALE, collocation_nlp,
-                                       load_functions)
+from monopod.ocp.transcription import (FT_SCALE, POWER_SCALE, Y_E_SCALE, StrideMesh,
+                                       collocation_nlp, load_functions)
+
+
+def _surface(phase: str, y_e: float) -> float:
+    """Depth (m) of the equilibrium surface of a stance phase (0 on the compression branch)."""
+    return 0.0 if phase in COMPRESSION_PHASES else y_e
+
+
+def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float:
+    """Interpolate a guess onto one stride's mesh (states, torque knots, forces, durations).
+
+    Parameters
+    ----------
+    opti : casadi.Opti
+        The NLP the mesh belongs to.
+    mesh : StrideMesh
+        The stride.
+    guess : StrideGuess
+        Its samples are stretched to span its durations' sum (s); its phases need not be
+        the mesh's (StrideGuess.durations_for). Foot positions are shifted so that the
+        guess is used as it is (its x_ft included).
+
+    Returns
+    -------
+    float
+        The sliding direction σ (±1) the guess suggests: the sign of its foot speed just
+        before touchdown (+1 when zero).
+    """
+    durations = np.asarray(guess.durations, dtype=float)
+    if durations.shape != (len(guess.phases),) or np.any(durations <= 0):
+        raise ValueError(f"guess.durations = {durations!r} must be {len(guess.phases)} "
+                         "positive values (s)")
+    durations = guess.durations_for(mesh.phase_names)
+    edges = np.concatenate([[0.0], np.cumsum(durations)])
+    span = guess.t[-1] - guess.t[0]
+    t_guess = (guess.t - guess.t[0]) * edges[-1] / span  # stretch to the guess' period
+
+    def sample(arr, times):
+        arr = np.atleast_2d(np.asarray(arr, dtype=float).T).T
+        return np.column_stack([np.interp(times, t_guess, arr[:, i])
+                                for i in range(arr.shape[1])])
+
+    y_e = float(guess.y_e)
+    opti.set_initial(mesh.y_e_var, y_e / Y_E_SCALE)
+    knot_times = []
+    for i, ph in enumerate(mesh.phases):
+        n = ph.n_elements
+        h = durations[i] / n
+        t_nodes = edges[i] + h * np.arange(n + 1)
+        t_pts = np.concatenate([edges[i] + h * (k + mesh.scheme.points) for k in range(n)])
+        opti.set_initial(ph.duration, durations[i])
+        for var, times in ((ph.nodes, t_nodes), (ph.points, t_pts)):
+            z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times),
+                            _surface(ph.name, y_e))
+            if ph.is_stance:
+                iy = ph.layout.index("y_rel")
+                z[:, iy] = np.minimum(z[:, iy], -2 * mesh.settings.min_penetration)
+            opti.set_initial(var, (z / ph.scale).T)
+        if ph.force_t_var is not None:
+            opti.set_initial(ph.force_t_var, sample(guess.F_t, t_pts).T / FT_SCALE)
+        if ph.name == "compression":
+            opti.set_initial(mesh.x_foot, float(sample(guess.q, [edges[i]])[0, 2]))
+        if ph.slack is not None:
+            power = sample(guess.tau, t_pts)[:, 0] * sample(guess.qdot, t_pts)[:, 1]
+            opti.set_initial(ph.slack, np.maximum(power, 0.0)[None, :] / POWER_SCALE)
+        knot_times.append(t_nodes[:-1] + 0.5 * h)   # element mid-points
+    knots = sample(guess.tau, np.concatenate(knot_times))[:, 0]
+    opti.set_initial(mesh.U, np.clip(knots / mesh.robot.tau_max, -1, 1)[None, :])
+    foot_speed = float(sample(guess.qdot, [max(edges[1] - 1e-4, 0.0)])[0, 2])
+    return -1.0 if foot_speed < 0 else 1.0
+
+
+def extract_mesh(value, mesh: StrideMesh) -> dict:
+    """One stride's trajectories on its collocation grid from a (possibly partial) iterate.
+
+    Parameters
+    ----------
+    value : callable
+        Evaluates an expression at the iterate (OptiSol.value or opti.debug.value).
+    mesh : StrideMesh
+        The stride.
+
+    Returns
+    -------
+    dict
+        durations, t (s from the stride's start), phase, q, qdot, tau, F_t, F_g,
+        torque_t, torque, y_e, effort, positive_work, slack_cost (StrideSolution's units).
+    """
+    d = mesh.settings.degree
+    durations = np.array([float(value(ph.duration)) for ph in mesh.phases])
+    edges = np.concatenate([[0.0], np.cumsum(durations)])
+    y_e, x_foot = float(value(mesh.y_e)), float(value(mesh.x_foot))
+    tau_knots = mesh.robot.tau_max * np.asarray(value(mesh.U)).ravel()
+    ts, phs, qs, qds, taus, fts, fgs, knot_t = [], [], [], [], [], [], [], []
+    for i, ph in enumerate(mesh.phases):
+        n, nx = ph.n_elements, ph.layout.size
+        h = durations[i] / n
+        surface = _surface(ph.name, y_e)
+        nodes = np.asarray(value(ph.nodes)).reshape(nx, n + 1) * ph.scale[:, None]
+        pts = np.asarray(value(ph.points)).reshape(nx, n * d) * ph.scale[:, None]
+        tau_pts = np.atleast_1d(np.asarray(value(ph.tau)).ravel())
+        knot_t.append(edges[i] + h * np.arange(n))
+        i0 = ph.knot_range[0]
+        ft = np.asarray(value(ph.force_t)).ravel() * np.ones(n * d)
+        fg = np.asarray(value(ph.force_g)).ravel() * np.ones(n * d)
+        for k in range(n):
+            for j in range(d + 1):
+                if j == 0:
+                    zz, tt = nodes[:, k], edges[i] + k * h
+                    tq = tau_knots[i0 + k]
+                    ftv = fgv = math.nan if ph.is_stance else 0.0
+                else:
+                    c = k * d + j - 1
+                    zz, tt = pts[:, c], edges[i] + (k + mesh.scheme.points[j - 1]) * h
+                    tq, ftv, fgv = tau_pts[c], ft[c], fg[c]
+                q, qd = dm_state(ph.name, zz, x_foot, surface)
+                ts.append(tt), phs.append(i), qs.append(q), qds.append(qd)
+                taus.append(tq), fts.append(ftv), fgs.append(fgv)
+    # the stride's final apex state
+    q, qd = dm_state(mesh.phases[-1].name, nodes[:, -1], x_foot, y_e)
+    ts.append(edges[-1]), phs.append(len(mesh.phases) - 1), qs.append(q), qds.append(qd)
+    taus.append(tau_knots[-1]), fts.append(0.0), fgs.append(0.0)
+    return {"durations": durations, "t": np.array(ts), "phase": np.array(phs),
+            "q": np.array(qs), "qdot": np.array(qds), "tau": np.array(taus),
+            "F_t": np.array(fts), "F_g": np.array(fgs), "torque_t": np.concatenate(knot_t),
+            "torque": tau_knots, "y_e": y_e, "effort": float(value(mesh.effort_expr)),
+            "positive_work": float(value(mesh.work_expr)),
+            "slack_cost": float(value(mesh.slack_cost_expr))}
+
+
+def run_ipopt(opti: ca.Opti, describe: str, extract):
+    """Solve, and turn a failure into OcpFailed.
+
+    Parameters
+    ----------
+    opti : casadi.Opti
+        The NLP, its initial values and parameters set.
+    describe : str
+        The problem, for the failure message.
+    extract : callable
+        (value, status, iterations, elapsed) → the result object.
+
+    Returns
+    -------
+    The result of extract at the solution.
+
+    Raises
+    ------
+    OcpFailed
+        IPOPT did not report success (status, iterations, the last iterate extracted).
+    """
+    opti.set_initial(opti.lam_g, 0.0)
+    started = time.perf_counter()
+    try:
+        sol = opti.solve()
+        values, stats = sol.value, sol.stats()
+    except RuntimeError as err:
+        elapsed = time.perf_counter() - started
+        try:
+            stats = opti.stats()
+        except RuntimeError:   # the solver never started (e.g. evaluation error)
+            stats = {}
+        status = str(stats.get("return_status", "error"))
+        iterations = int(stats.get("iter_count", 0))
+        try:
+            partial = extract(opti.debug.value, status, iterations, elapsed)
+        except RuntimeError:
+            partial = None
+        raise OcpFailed(f"IPOPT failed ({status}) after {iterations} iterations, "
+                        f"{elapsed:.2f} s, {describe}", status, iterations, elapsed,
+                        partial) from err
+    elapsed = time.perf_counter() - started
+    status = str(stats["return_status"])
+    iterations = int(stats["iter_count"])
+    result = extract(values, status, iterations, elapsed)
+    if status not in SUCCESS_STATUSES:
+        raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations, {describe}",
+                        status, iterations, elapsed, result)
+    return result
 
 
 class DirectCollocation:
@@ -31,83 +210,33 @@ class DirectCollocation:
         self.problem = problem
         self.settings = problem.settings
         self.nlp = collocation_nlp(problem, functions or load_functions())
-        self.opti, self.phases = self.nlp.opti, self.nlp.phases
+        self.opti, self.mesh = self.nlp.opti, self.nlp.mesh
+        self.phases = self.mesh.phases
         self.guess_source = "unknown"
         self.build_time_s = time.perf_counter() - started
 
     @property
     def slack_cost_expr(self) -> ca.MX:
         """∫ s dt of the positive-work epigraph slack (J); 0 for the effort objective."""
-        return self.nlp.slack_cost_expr
+        return self.mesh.slack_cost_expr
 
-    def _set_parameters(self, slip_direction: float) -> None:
-        """The problem's data into the NLP's parameters."""
+    def set_guess(self, guess: StrideGuess) -> None:
+        """Interpolate a guess onto the mesh and set the problem's data as the NLP's
+        parameters (set_mesh_guess).
+
+        Parameters
+        ----------
+        guess : StrideGuess
+            The guess.
+        """
+        slip_direction = set_mesh_guess(self.opti, self.mesh, guess)
         p, t = self.problem, self.problem.terrain
         values = {"h_des": p.h_des, "xdot_des": p.xdot_des, "k_g": t.k_g, "b_g": t.b_g,
                   "n": t.n, "mu_s": t.mu_s, "mu_c": t.mu_c, "lambda_r": p.lambda_r,
                   "slip_direction": slip_direction}
         for name, parameter in self.nlp.param.items():
             self.opti.set_value(parameter, values[name])
-
-    # --- initial guess -----------------------------------------------------------------
-
-    def set_guess(self, guess: StrideGuess) -> None:
-        """Interpolate a guess onto the mesh (states, torque knots, forces, durations) and
-        set the problem's data; the multipliers start at zero.
-
-        Parameters
-        ----------
-        guess : StrideGuess
-            The guess; its samples are stretched to span its durations' sum (s). Its
-            phases need not be the problem's (StrideGuess.durations_for).
-        """
-        durations = np.asarray(guess.durations, dtype=float)
-        if durations.shape != (len(guess.phases),) or np.any(durations <= 0):
-            raise ValueError(f"guess.durations = {durations!r} must be {len(guess.phases)} "
-                             "positive values (s)")
-        durations = guess.durations_for(self.problem.phases)
-        nlp, opti = self.nlp, self.opti
-        edges = np.concatenate([[0.0], np.cumsum(durations)])
-        span = guess.t[-1] - guess.t[0]
-        t_guess = (guess.t - guess.t[0]) * edges[-1] / span  # stretch to the guess' period
-
-        def sample(arr, times):
-            arr = np.atleast_2d(np.asarray(arr, dtype=float).T).T
-            return np.column_stack([np.interp(times, t_guess, arr[:, i])
-                                    for i in range(arr.shape[1])])
-
-        y_e = float(guess.y_e)
-        opti.set_initial(nlp.y_e_var, y_e / Y_E_SCALE)
-        knot_times = []
-        for i, ph in enumerate(self.phases):
-            n = ph.n_elements
-            h = durations[i] / n
-            t_nodes = edges[i] + h * np.arange(n + 1)
-            t_pts = np.concatenate([edges[i] + h * (k + nlp.scheme.points) for k in range(n)])
-            opti.set_initial(ph.duration, durations[i])
-            for var, times in ((ph.nodes, t_nodes), (ph.points, t_pts)):
-                z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times),
-                                self.problem.surface(ph.name, y_e))
-                if ph.is_stance:
-                    iy = ph.layout.index("y_rel")
-                    z[:, iy] = np.minimum(z[:, iy], -2 * self.settings.min_penetration)
-                opti.set_initial(var, (z / ph.scale).T)
-            if ph.force_t_var is not None:
-                opti.set_initial(ph.force_t_var, sample(guess.F_t, t_pts).T / FT_SCALE)
-            if ph.name == "compression":
-                opti.set_initial(nlp.x_foot, float(sample(guess.q, [edges[i]])[0, 2]))
-            if ph.slack is not None:
-                power = sample(guess.tau, t_pts)[:, 0] * sample(guess.qdot, t_pts)[:, 1]
-                opti.set_initial(ph.slack, np.maximum(power, 0.0)[None, :] / POWER_SCALE)
-            knot_times.append(t_nodes[:-1] + 0.5 * h)   # element mid-points
-        knots = sample(guess.tau, np.concatenate(knot_times))[:, 0]
-        opti.set_initial(nlp.U, np.clip(knots / self.problem.robot.tau_max, -1, 1)[None, :])
-        opti.set_initial(opti.lam_g, 0.0)
-        foot_speed = float(sample(guess.qdot, [max(edges[1] - 1e-4, 0.0)])[0, 2])
-        self._set_parameters(-1.0 if foot_speed < 0 else 1.0)
         self.guess_source = guess.source
-
-    # --- solve -------------------------------------------------------------------------
 
     def solve(self, guess: StrideGuess) -> StrideSolution:
         """Solve from `guess`.
@@ -129,36 +258,10 @@ class DirectCollocation:
         """
         self.set_guess(guess)
         p = self.problem
-        started = time.perf_counter()
         self.nlp.solves += 1
-        try:
-            sol = self.opti.solve()
-            values, stats = sol.value, sol.stats()
-        except RuntimeError as err:
-            elapsed = time.perf_counter() - started
-            try:
-                stats = self.opti.stats()
-            except RuntimeError:   # the solver never started (e.g. evaluation error)
-                stats = {}
-            status = str(stats.get("return_status", "error"))
-            iterations = int(stats.get("iter_count", 0))
-            try:
-                partial = self.extract(self.opti.debug.value, status, iterations, elapsed)
-            except RuntimeError:
-                partial = None
-            raise OcpFailed(f"IPOPT failed ({status}) after {iterations} iterations, "
-                            f"{elapsed:.2f} s, objective {p.objective} on "
-                            f"{p.terrain.name} (h_des {p.h_des} m, xdot_des "
-                            f"{p.xdot_des} m/s, guess {self.guess_source})", status,
-                            iterations, elapsed, partial) from err
-        elapsed = time.perf_counter() - started
-        status = str(stats["return_status"])
-        iterations = int(stats["iter_count"])
-        result = self.extract(values, status, iterations, elapsed)
-        if status not in SUCCESS_STATUSES:
-            raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations",
-                            status, iterations, elapsed, result)
-        return result
+        return run_ipopt(self.opti, f"objective {p.objective} on {p.terrain.name} (h_des "
+                                    f"{p.h_des} m, xdot_des {p.xdot_des} m/s, guess "
+                                    f"{self.guess_source})", self.extract)
 
     def defects_at_guess(self, guess: StrideGuess) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Scaled collocation defects of a guess interpolated onto the mesh.
@@ -181,7 +284,7 @@ class DirectCollocation:
                 for ph in self.phases}
 
     def extract(self, value, status: str, iterations: int, elapsed: float) -> StrideSolution:
-        """Physical trajectories on the collocation grid from a (possibly partial) iterate.
+        """The StrideSolution of a (possibly partial) iterate.
 
         Parameters
         ----------
@@ -198,49 +301,12 @@ class DirectCollocation:
         -------
         StrideSolution
         """
-        p, d, nlp = self.problem, self.settings.degree, self.nlp
-        durations = np.array([float(value(ph.duration)) for ph in self.phases])
-        edges = np.concatenate([[0.0], np.cumsum(durations)])
-        y_e = float(value(nlp.y_e))
-        x_foot = float(value(nlp.x_foot))
-        tau_knots = p.robot.tau_max * np.asarray(value(nlp.U)).ravel()
-        ts, phs, qs, qds, taus, fts, fgs, knot_t = [], [], [], [], [], [], [], []
-        for i, ph in enumerate(self.phases):
-            n, nx = ph.n_elements, ph.layout.size
-            h = durations[i] / n
-            surface = p.surface(ph.name, y_e)
-            nodes = np.asarray(value(ph.nodes)).reshape(nx, n + 1) * ph.scale[:, None]
-            pts = np.asarray(value(ph.points)).reshape(nx, n * d) * ph.scale[:, None]
-            tau_pts = np.atleast_1d(np.asarray(value(ph.tau)).ravel())
-            knot_t.append(edges[i] + h * np.arange(n))
-            i0 = ph.knot_range[0]
-            ft = np.asarray(value(ph.force_t)).ravel() * np.ones(n * d)
-            fg = np.asarray(value(ph.force_g)).ravel() * np.ones(n * d)
-            for k in range(n):
-                for j in range(d + 1):
-                    if j == 0:
-                        zz, tt = nodes[:, k], edges[i] + k * h
-                        tq = tau_knots[i0 + k]
-                        ftv = fgv = math.nan if ph.is_stance else 0.0
-                    else:
-                        c = k * d + j - 1
-                        zz, tt = pts[:, c], edges[i] + (k + nlp.scheme.points[j - 1]) * h
-                        tq, ftv, fgv = tau_pts[c], ft[c], fg[c]
-                    q, qd = dm_state(ph.name, zz, x_foot, surface)
-                    ts.append(tt), phs.append(i), qs.append(q), qds.append(qd)
-                    taus.append(tq), fts.append(ftv), fgs.append(fgv)
-        # the stride's final apex state
-        q, qd = dm_state(self.phases[-1].name, nodes[:, -1], x_foot, y_e)
-        ts.append(edges[-1]), phs.append(len(self.phases) - 1), qs.append(q), qds.append(qd)
-        taus.append(tau_knots[-1]), fts.append(0.0), fgs.append(0.0)
-        effort = float(value(nlp.effort_expr))
-        work = float(value(nlp.work_expr))
+        p = self.problem
+        arrays = extract_mesh(value, self.mesh)
+        arrays.pop("slack_cost")
+        cost = arrays["effort"] if p.objective == "effort" else arrays["positive_work"]
         return StrideSolution(
-            objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des,
-            terrain=p.terrain.name, durations=durations, t=np.array(ts),
-            phase=np.array(phs), q=np.array(qs), qdot=np.array(qds), tau=np.array(taus),
-            F_t=np.array(fts), F_g=np.array(fgs), torque_t=np.concatenate(knot_t),
-            torque=tau_knots, y_e=y_e, cost=effort if p.objective == "effort" else work,
-            effort=effort, positive_work=work, status=status, iterations=iterations,
-            solve_time_s=elapsed, build_time_s=self.build_time_s + nlp.build_time_s,
+            objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des, terrain=p.terrain.name,
+            **arrays, cost=cost, status=status, iterations=iterations, solve_time_s=elapsed,
+            build_time_s=self.build_time_s + self.nlp.build_time_s,
             guess_source=self.guess_source, phases=p.phases)

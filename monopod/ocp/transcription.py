@@ -203,45 +203,55 @@ PARAMETERS = ("h_des", "xdot_des", "k_g", "b_g", "n", "mu_s", "mu_c", "lambda_r"
               "slip_direction")
 """The Opti parameters of a CollocationNLP: targets (m, m/s), terrain (N/m^n, Ns/m^{n+1},
 -, -, -, -) and the slip direction σ (±1)."""
+TERRAIN_PARAMETERS = PARAMETERS[2:]
+"""The parameters one stride's mesh reads (terrain and slip direction)."""
 NLP_CACHE_SIZE = 16
 """Structures whose NLP (and IPOPT solver) is kept for re-use."""
 
 
-class CollocationNLP:
-    """The parametric NLP of one structure: robot, mesh, objective, phases, plastic or not.
+class StrideMesh:
+    """One stride's decision variables and collocation constraints inside an Opti: phases,
+    torque, foothold, residual depth; the dynamics (26), the contact events; its costs.
 
     Parameters
     ----------
+    opti : casadi.Opti
+        The NLP it belongs to.
     robot : DetailedModelParams
         The robot (its parameters are constants of the NLP).
     settings : OcpSettings
-        Mesh and solver settings.
+        Mesh settings.
     objective : str
-        'effort' or 'positive_work'.
+        'effort' or 'positive_work' (the latter adds the epigraph slacks).
     phases : tuple of str
         The phase sequence (PHASES or SLIP_PHASES).
     plastic : bool
         One impact instance per stance (sign constraints on ẏ_g), for λ_r > λ_c.
     functions : dict
         The generated Functions of FUNCTION_NAMES.
+    param : dict
+        Expressions of TERRAIN_PARAMETERS (the stride's terrain and slip direction).
+    scheme : CollocationScheme
+        The collocation coefficients.
+
+    Attributes
+    ----------
+    start, end : casadi.MX
+        The physical flight state (FLIGHT layout) at the stride's first and last apex.
+    effort_expr, work_expr, slack_cost_expr : casadi.MX
+        ∫τ² dt (N² m² s), ∫max(τγ̇, 0) dt (J), ∫ s dt of the epigraph slack (J).
     """
 
-    def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
-                 plastic: bool, functions: dict[str, ca.Function]):
-        self.robot, self.settings, self.objective = robot, settings, objective
+    def __init__(self, opti, robot, settings, objective: str, phases: tuple[str, ...],
+                 plastic: bool, functions: dict[str, ca.Function], param: dict, scheme):
+        self.opti, self.robot, self.settings, self.objective = opti, robot, settings, objective
         self.phase_names, self.plastic, self.fn = phases, plastic, functions
-        started = time.perf_counter()
-        self.opti = ca.Opti()
-        self.scheme = CollocationScheme.legendre(settings.degree)
-        self.param = {name: self.opti.parameter() for name in PARAMETERS}
+        self.param, self.scheme = param, scheme
         self._add_variables()
         self._add_dynamics()
-        self._add_boundary_conditions()
-        self._add_periodicity()
-        self._add_objective()
-        self._configure_solver()
-        self.build_time_s = time.perf_counter() - started
-        self.solves = 0   # IPOPT runs so far; the first one also constructs the solver
+        self._add_contact_events()
+        self._add_costs()
+        self.start, self.end = self.phases[0].start, self.phases[-1].end
 
     def phase(self, name: str) -> PhaseMesh:
         """The PhaseMesh called `name`."""
@@ -383,24 +393,14 @@ class CollocationNLP:
 
     # --- boundary conditions and periodicity -------------------------------------------
 
-    def _add_boundary_conditions(self) -> None:
-        """Apex targets, touchdown, the end of the slide, maximum compression (21)–(22),
-        liftoff."""
+    def _add_contact_events(self) -> None:
+        """Touchdown, the end of the slide, maximum compression (21)–(22), liftoff."""
         opti, p = self.opti, self.param
         fd, fu = self.phases[0], self.phases[-1]
         first_stance = self.phases[1]
         comp, rest = self.phase("compression"), self.phase("restitution")
         y_e = self.y_e
         legs = ("l", "gamma", "l_dot", "gamma_dot")
-
-        # Apex at the start: body ẏ = 0, body y = h_des, body ẋ = ẋ_des; x_ft(0) = 0.
-        apex = FLIGHT.named(fd.start)
-        body_pos, body_vel = self.fn["dm_points"](
-            fd.start[FLIGHT.positions], fd.start[FLIGHT.rates], ca.DM(self.robot.vector()))[0:2]
-        opti.subject_to(body_vel[1] == 0)
-        opti.subject_to(body_pos[1] == p["h_des"])
-        opti.subject_to(body_vel[0] == p["xdot_des"])
-        opti.subject_to(apex["x_ft"] == 0)
 
         # Touchdown: y_ft = 0, ẏ_ft ≤ 0; without slip ẋ_ft = 0 and the foothold is x_ft.
         td, cs = FLIGHT.named(fd.end), first_stance.layout.named(first_stance.start)
@@ -445,16 +445,9 @@ class CollocationNLP:
         opti.subject_to(ca.vertcat(*(us[k] for k in FLIGHT.names))
                         == ca.vertcat(*(after[k] for k in FLIGHT.names)))
 
-    def _add_periodicity(self) -> None:
-        """Every state but x_ft returns to its apex value (scaled by the state scales)."""
-        start, end = self.phases[0].start, self.phases[-1].end
-        keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
-        self.opti.subject_to(_scale_rows(1 / FLIGHT.scale[keep], end[keep] - start[keep]) == 0)
-
-    # --- objective and solver ----------------------------------------------------------
-
-    def _add_objective(self) -> None:
-        """Effort or positive work (epigraph) by quadrature with the collocation weights."""
+    def _add_costs(self) -> None:
+        """Effort, positive work and (positive_work) the epigraph slack's integral, by
+        quadrature with the collocation weights; the slack's constraints."""
         opti = self.opti
         effort, work, slack_cost = 0, 0, 0
         for ph in self.phases:
@@ -467,20 +460,70 @@ class CollocationNLP:
                 slack_cost += h * ca.mtimes(POWER_SCALE * ph.slack, w)
             work += h * ca.mtimes(ca.fmax(ph.power, 0), w)   # evaluated, not optimised
         self.effort_expr, self.work_expr, self.slack_cost_expr = effort, work, slack_cost
-        if self.objective == "effort":
-            opti.minimize(effort)
-        else:
-            opti.minimize(slack_cost + self.settings.work_regularization * effort)
 
-    def _configure_solver(self) -> None:
-        """IPOPT with MUMPS; the NLP expanded to SX when every Function is SX or MX."""
-        s = self.settings
-        expand = all(self.fn[name].class_name() in ("SXFunction", "MXFunction")
-                     for name in FUNCTION_NAMES)
-        self.opti.solver("ipopt", {"expand": expand, "print_time": False,
-                                   "detect_simple_bounds": True},
-                         {**IPOPT_OPTIONS, "max_iter": s.max_iter, "tol": s.tol,
-                          "print_level": s.print_level, "max_wall_time": s.max_wall_time_s})
+    def objective_expr(self, work_regularization: float) -> ca.MX:
+        """The stride's cost to minimise: effort, or the slack's integral plus
+        work_regularization (J per N² m² s) times the effort."""
+        if self.objective == "effort":
+            return self.effort_expr
+        return self.slack_cost_expr + work_regularization * self.effort_expr
+
+
+def apex_body_state(fn: dict, robot, state: ca.MX):
+    """Body position and velocity (m, m/s) of a FLIGHT state, from dm_points (Eq. (25))."""
+    return fn["dm_points"](state[FLIGHT.positions], state[FLIGHT.rates],
+                           ca.DM(robot.vector()))[0:2]
+
+
+def configure_ipopt(opti, settings, functions: dict) -> None:
+    """IPOPT with MUMPS (IPOPT_OPTIONS, settings' limits); the NLP expanded to SX when
+    every Function is SX or MX."""
+    expand = all(functions[name].class_name() in ("SXFunction", "MXFunction")
+                 for name in FUNCTION_NAMES)
+    opti.solver("ipopt", {"expand": expand, "print_time": False, "detect_simple_bounds": True},
+                {**IPOPT_OPTIONS, "max_iter": settings.max_iter, "tol": settings.tol,
+                 "print_level": settings.print_level, "max_wall_time": settings.max_wall_time_s})
+
+
+class CollocationNLP:
+    """The parametric NLP of one periodic stride: robot, mesh, objective, phases, plastic.
+
+    Parameters
+    ----------
+    robot, settings, objective, phases, plastic, functions :
+        As for StrideMesh.
+
+    Attributes
+    ----------
+    opti : casadi.Opti
+        The NLP; its parameters are `param` (PARAMETERS).
+    mesh : StrideMesh
+        The stride.
+    """
+
+    def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
+                 plastic: bool, functions: dict[str, ca.Function]):
+        started = time.perf_counter()
+        self.opti = opti = ca.Opti()
+        self.robot, self.settings = robot, settings
+        self.param = {name: opti.parameter() for name in PARAMETERS}
+        self.mesh = mesh = StrideMesh(opti, robot, settings, objective, phases, plastic,
+                                      functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
+                                      CollocationScheme.legendre(settings.degree))
+        # Apex at the start: body ẏ = 0, body y = h_des, body ẋ = ẋ_des; x_ft(0) = 0.
+        body_pos, body_vel = apex_body_state(functions, robot, mesh.start)
+        opti.subject_to(body_vel[1] == 0)
+        opti.subject_to(body_pos[1] == self.param["h_des"])
+        opti.subject_to(body_vel[0] == self.param["xdot_des"])
+        opti.subject_to(FLIGHT.named(mesh.start)["x_ft"] == 0)
+        # Periodicity: every state but x_ft returns to its apex value (scaled).
+        keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
+        opti.subject_to(_scale_rows(1 / FLIGHT.scale[keep],
+                                    mesh.end[keep] - mesh.start[keep]) == 0)
+        opti.minimize(mesh.objective_expr(settings.work_regularization))
+        configure_ipopt(opti, settings, functions)
+        self.build_time_s = time.perf_counter() - started
+        self.solves = 0   # IPOPT runs so far; the first one also constructs the solver
 
 
 _NLP_CACHE: dict[tuple, CollocationNLP] = {}
