@@ -32,8 +32,7 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
         The stride.
     guess : StrideGuess
         Its samples are stretched to span its durations' sum (s); its phases need not be
-        the mesh's (StrideGuess.durations_for). Foot positions are shifted so that the
-        guess is used as it is (its x_ft included).
+        the mesh's (StrideGuess.durations_for); its x_ft is used as it is.
 
     Returns
     -------

@@ -119,8 +119,8 @@ class CollocationScheme:
         return cls(np.array(points, dtype=float), derivative, end, weights)
 
 
-def _scale_rows(scale: np.ndarray, matrix: ca.MX) -> ca.MX:
-    """Multiply row i of matrix by scale[i]."""
+def scale_rows(scale: np.ndarray, matrix: ca.MX) -> ca.MX:
+    """Row i of matrix (CasADi) times scale[i]."""
     return ca.mtimes(ca.diag(ca.DM(np.asarray(scale, dtype=float))), matrix)
 
 
@@ -322,15 +322,15 @@ class StrideMesh:
             self.opti.subject_to(ph.nodes[:, k + 1] == ca.mtimes(element, scheme.end))
             zdot_h.append(ca.mtimes(element, scheme.derivative))
             z.append(element[:, 1:])
-        ph.z = _scale_rows(ph.scale, ca.horzcat(*z))
+        ph.z = scale_rows(ph.scale, ca.horzcat(*z))
         ph.zdot_h = ca.horzcat(*zdot_h)
-        ph.start = _scale_rows(ph.scale, ph.nodes[:, 0])
-        ph.end = _scale_rows(ph.scale, ph.nodes[:, -1])
+        ph.start = scale_rows(ph.scale, ph.nodes[:, 0])
+        ph.end = scale_rows(ph.scale, ph.nodes[:, -1])
 
     def _dm_rows(self, ph: PhaseMesh, n: int):
         """q, q̇, q̈ (4 × n each) of the DM at a phase's collocation points."""
         layout, z, h = ph.layout, ph.z, ph.duration / ph.n_elements
-        acc = _scale_rows(ph.scale[layout.rates], ph.zdot_h[layout.rates, :]) / h
+        acc = scale_rows(ph.scale[layout.rates], ph.zdot_h[layout.rates, :]) / h
         row = {name: z[i, :] for i, name in enumerate(layout.names)}
         row.update({f"{name}_ddot": acc[i, :] for i, name in enumerate(layout.coordinates)})
         zeros = ca.MX.zeros(1, n)
@@ -378,14 +378,14 @@ class StrideMesh:
                 opti.subject_to(rate <= 0)  # ẏ_g ≥ 0
             elif self.plastic:
                 opti.subject_to(rate >= 0)  # ẏ_g ≤ 0
-        kin = ph.zdot_h[layout.positions, :] - h * _scale_rows(1 / ph.scale[layout.positions],
+        kin = ph.zdot_h[layout.positions, :] - h * scale_rows(1 / ph.scale[layout.positions],
                                                                ph.z[layout.rates, :])
         res = self.fn["dm_residual"].map(n)(q, qdot, qddot, ph.tau, ph.force_t, ph.force_g,
                                             ca.DM(r.vector()))  # Eq. (26)
         # scaled collocation defects: dynamics (per weight / τ_max), kinematics (per scale)
         weight = (r.M + r.m_l) * r.g
         res_scale = np.array([weight, r.tau_max, weight, weight])
-        ph.dynamics_defect = ca.vec(_scale_rows(1 / res_scale, res))
+        ph.dynamics_defect = ca.vec(scale_rows(1 / res_scale, res))
         ph.kinematic_defect = ca.vec(kin)
         opti.subject_to(ph.dynamics_defect == 0)
         opti.subject_to(ph.kinematic_defect == 0)
@@ -518,7 +518,7 @@ class CollocationNLP:
         opti.subject_to(FLIGHT.named(mesh.start)["x_ft"] == 0)
         # Periodicity: every state but x_ft returns to its apex value (scaled).
         keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
-        opti.subject_to(_scale_rows(1 / FLIGHT.scale[keep],
+        opti.subject_to(scale_rows(1 / FLIGHT.scale[keep],
                                     mesh.end[keep] - mesh.start[keep]) == 0)
         opti.minimize(mesh.objective_expr(settings.work_regularization))
         configure_ipopt(opti, settings, functions)

@@ -1,0 +1,270 @@
+"""Multi-stride transitions: the minimum-effort N strides from one steady stride to another.
+
+The strides are StrideMesh copies in one NLP, each on its own terrain (fresh ground at every
+touchdown: the strides move forward), joined apex to apex: stride k's final state is stride
+k+1's initial state, and each joint is an apex (body ẏ = 0). The first stride starts at the
+initial steady stride's apex state; the last ends at the final steady stride's apex state
+(every state but x_ft). The cost is the effort ∫τ² dt over all strides (N² m² s). The
+optimal torque, replayed open loop in the simulator across the strides (and the terrain
+change, at the apex before the first stride on the new ground), must land on the final
+state within OcpSettings.max_resimulation_defect.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from monopod.controllers.base import Targets
+from monopod.controllers.pd import OpenLoopController
+from monopod.ocp.guesses import guess_from_solution
+from monopod.ocp.layout import FLIGHT
+from monopod.ocp.problem import PHASES, OcpSettings, validate
+from monopod.ocp.solution import OcpFailed, StrideSolution
+from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
+from monopod.ocp.transcription import (TERRAIN_PARAMETERS, CollocationScheme, StrideMesh,
+                                       apex_body_state, configure_ipopt, load_functions,
+                                       scale_rows)
+from monopod.params import DetailedModelParams, Terrain
+from monopod.sim import DMState, SimulationError, simulate
+from monopod.terrain import TerrainSchedule
+
+DEFAULT_STRIDES = 4
+"""Strides of a transition unless the caller says otherwise."""
+
+
+class TransitionNLP:
+    """The NLP of an N-stride transition (one structure: robot, mesh, per-stride plasticity).
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    settings : OcpSettings
+        Mesh and solver settings (every stride has the same mesh).
+    plastic : tuple of bool
+        Per stride: the terrain deforms permanently (one impact instance per stance).
+    functions : dict
+        The generated Functions (transcription.load_functions()).
+    """
+
+    def __init__(self, robot, settings: OcpSettings, plastic: tuple[bool, ...], functions):
+        started = time.perf_counter()
+        self.opti = opti = ca.Opti()
+        self.robot, self.settings = robot, settings
+        scheme = CollocationScheme.legendre(settings.degree)
+        self.param = [{k: opti.parameter() for k in TERRAIN_PARAMETERS} for _ in plastic]
+        self.x_start, self.x_end = opti.parameter(FLIGHT.size), opti.parameter(FLIGHT.size)
+        self.meshes = [StrideMesh(opti, robot, settings, "effort", PHASES, deforms, functions,
+                                  param, scheme) for deforms, param in zip(plastic, self.param)]
+        scale = 1 / FLIGHT.scale
+        opti.subject_to(scale_rows(scale, self.meshes[0].start - self.x_start) == 0)
+        for before, after in zip(self.meshes[:-1], self.meshes[1:]):
+            opti.subject_to(scale_rows(scale, after.start - before.end) == 0)
+        for mesh in self.meshes:   # every joint, and the end, is an apex
+            opti.subject_to(apex_body_state(functions, robot, mesh.end)[1][1] == 0)
+        keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
+        opti.subject_to(scale_rows(scale[keep], self.meshes[-1].end[keep]
+                                    - self.x_end[keep]) == 0)
+        self.effort_expr = sum(mesh.effort_expr for mesh in self.meshes)
+        opti.minimize(self.effort_expr)
+        configure_ipopt(opti, settings, functions)
+        self.build_time_s = time.perf_counter() - started
+
+
+_TRANSITION_CACHE: dict[tuple, TransitionNLP] = {}
+
+
+@dataclass
+class TransitionSolution:
+    """An optimal N-stride transition.
+
+    Attributes
+    ----------
+    terrains : list of str
+        Each stride's terrain.
+    strides : list of dict
+        Each stride's trajectories (solver.extract_mesh; times from the stride's start).
+    effort : float
+        ∫τ² dt over all strides (N² m² s).
+    status, iterations, solve_time_s :
+        IPOPT's status and iterations, its wall time (s).
+    resimulation_defect : float
+        End-state defect max |Δ(q, q̇)| (SI) of the open-loop replay (nan until checked).
+    resimulation_events : dict
+        The replay's event counts.
+    """
+
+    terrains: list[str]
+    strides: list[dict]
+    effort: float
+    status: str
+    iterations: int
+    solve_time_s: float
+    resimulation_defect: float = math.nan
+    resimulation_events: dict = field(default_factory=dict)
+
+    @property
+    def durations(self) -> np.ndarray:
+        """Each stride's duration, apex to apex (s)."""
+        return np.array([float(np.sum(s["durations"])) for s in self.strides])
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Each stride's start time (s) from the first apex."""
+        return np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+
+    @property
+    def peak_torque(self) -> float:
+        """max |τ| over the transition (Nm)."""
+        return float(max(np.max(np.abs(s["torque"])) for s in self.strides))
+
+    @property
+    def torque_profile(self) -> tuple[np.ndarray, np.ndarray]:
+        """The piecewise-constant torque: element start times (s) and values (Nm)."""
+        return (np.concatenate([t0 + s["torque_t"] for t0, s in zip(self.starts, self.strides)]),
+                np.concatenate([s["torque"] for s in self.strides]))
+
+    @property
+    def stride_efforts(self) -> list[float]:
+        """∫τ² dt of each stride (N² m² s)."""
+        return [s["effort"] for s in self.strides]
+
+
+def _shifted(guess, dx: float, source: str):
+    """A stride guess moved forward by dx (m)."""
+    q = np.array(guess.q, dtype=float)
+    q[:, 2] += dx
+    return replace(guess, q=q, source=source)
+
+
+def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: StrideSolution,
+                     terrains: list[Terrain], settings: OcpSettings | None = None,
+                     resimulate_check: bool = True,
+                     functions: dict[str, ca.Function] | None = None) -> TransitionSolution:
+    """The minimum-effort strides from `start`'s steady stride to `end`'s.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    start, end : StrideSolution
+        Periodic strides (solve_stride) at the initial and final set points; the
+        transition starts at start's apex state and ends at end's (x_ft aside).
+    terrains : list of Terrain
+        The terrain of each stride (N = len(terrains) >= 1).
+    settings : OcpSettings, optional
+        Mesh and solver settings.
+    resimulate_check : bool
+        Replay the torque open loop and reject a transition missing the final state by
+        more than settings.max_resimulation_defect.
+    functions : dict, optional
+        The generated Functions.
+
+    Returns
+    -------
+    TransitionSolution
+
+    Raises
+    ------
+    OcpFailed
+        IPOPT did not succeed (status attached), or the replay missed the final state
+        (status 'Resimulation_Defect_Too_Large').
+    ValueError
+        No terrain, or a terrain or stride that is not valid.
+    """
+    if not terrains:
+        raise ValueError("terrains must name at least one stride's terrain")
+    for terrain in terrains:
+        validate(robot, terrain, end.h_des, end.xdot_des, "effort")
+    for name, stride in (("start", start), ("end", end)):
+        if not isinstance(stride, StrideSolution) or tuple(stride.phases) != PHASES:
+            raise ValueError(f"{name} must be a StrideSolution without slip")
+    settings = settings or OcpSettings()
+    functions = functions or load_functions()
+    plastic = tuple(t.lambda_r(1) > 1.0 for t in terrains)
+    key = (robot, settings, plastic, tuple(id(functions[k]) for k in sorted(functions)))
+    nlp = _TRANSITION_CACHE.get(key)
+    if nlp is None:
+        nlp = _TRANSITION_CACHE.setdefault(key, TransitionNLP(robot, settings, plastic,
+                                                              functions))
+    opti = nlp.opti
+    half, offset = len(terrains) / 2, 0.0
+    for k, (mesh, terrain, param) in enumerate(zip(nlp.meshes, terrains, nlp.param)):
+        reference = start if k < half else end
+        guess = _shifted(guess_from_solution(reference), offset, "transition")
+        direction = set_mesh_guess(opti, mesh, guess)
+        offset += reference.stride_length
+        values = {"k_g": terrain.k_g, "b_g": terrain.b_g, "n": terrain.n, "mu_s": terrain.mu_s,
+                  "mu_c": terrain.mu_c, "lambda_r": float(terrain.lambda_r(1)),
+                  "slip_direction": direction}
+        for name, parameter in param.items():
+            opti.set_value(parameter, values[name])
+    opti.set_value(nlp.x_start, np.concatenate([start.q[0], start.qdot[0]]))
+    opti.set_value(nlp.x_end, np.concatenate([end.q[0], end.qdot[0]]))
+
+    def extract(value, status, iterations, elapsed) -> TransitionSolution:
+        return TransitionSolution([t.name for t in terrains],
+                                  [extract_mesh(value, mesh) for mesh in nlp.meshes],
+                                  float(value(nlp.effort_expr)), status, iterations, elapsed)
+
+    solution = run_ipopt(opti, f"{len(terrains)}-stride transition from ({start.h_des} m, "
+                               f"{start.xdot_des} m/s) to ({end.h_des} m, {end.xdot_des} m/s)",
+                         extract)
+    if resimulate_check:
+        check_transition(solution, robot, terrains, settings.max_resimulation_defect)
+    return solution
+
+
+def check_transition(solution: TransitionSolution, robot: DetailedModelParams,
+                     terrains: list[Terrain], tolerance: float) -> None:
+    """Replay the transition's torque open loop and store the end-state defect on it.
+
+    Parameters
+    ----------
+    solution : TransitionSolution
+        The transition; resimulation_defect and resimulation_events are set.
+    robot : DetailedModelParams
+        The simulated robot.
+    terrains : list of Terrain
+        Each stride's terrain (a TerrainSchedule switching at the strides' apexes).
+    tolerance : float
+        Largest accepted defect max |Δ(q, q̇)| (SI).
+
+    Raises
+    ------
+    OcpFailed
+        Status 'Resimulation_Defect_Too_Large': the replay failed, ended early or
+        missed the final state by more than `tolerance`.
+    """
+    entries, last = [], None
+    for t0, terrain in zip(solution.starts, terrains):
+        if terrain != last:
+            entries.append((float(t0), terrain))
+            last = terrain
+    first = solution.strides[0]
+    knots, torque = solution.torque_profile
+    try:
+        result = simulate(robot, TerrainSchedule(tuple(entries)),
+                          OpenLoopController(knots, torque),
+                          DMState(tuple(first["q"][0]), tuple(first["qdot"][0])),
+                          float(np.sum(solution.durations)), Targets(robot.L, 0.0))
+    except SimulationError as exc:
+        raise OcpFailed(f"the transition's re-simulation failed: {exc}",
+                        "Resimulation_Defect_Too_Large", solution.iterations,
+                        solution.solve_time_s, None) from exc
+    last_stride = solution.strides[-1]
+    defect = np.concatenate([result.q[-1] - last_stride["q"][-1],
+                             result.qdot[-1] - last_stride["qdot"][-1]])
+    kinds = [e.kind for e in result.events]
+    solution.resimulation_defect = float(np.max(np.abs(defect)))
+    solution.resimulation_events = {k: kinds.count(k) for k in ("touchdown", "foot_off",
+                                                                 "recompression")}
+    if result.status != "complete" or not solution.resimulation_defect <= tolerance:
+        raise OcpFailed(f"the transition's re-simulation ({result.status}) misses the final "
+                        f"state by {solution.resimulation_defect:.2e} (tolerance "
+                        f"{tolerance:.1e})", "Resimulation_Defect_Too_Large",
+                        solution.iterations, solution.solve_time_s, None)

@@ -1,0 +1,56 @@
+"""Multi-stride transitions: two strides from one steady stride to another, replayed."""
+import numpy as np
+import pytest
+
+from monopod import ocp
+from monopod.ocp.transition import solve_transition
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT
+
+ROBOT = TABLE4_ROBOT
+SETTINGS = ocp.OcpSettings(elements=(12, 8, 8, 12))
+
+
+@pytest.fixture(scope="module")
+def steady():
+    def at(terrain, xdot):
+        return ocp.solve_stride(ROBOT, terrain, 0.33, xdot, "effort", "crude", SETTINGS)
+    return {"moderate_0.7": at(MODERATE, 0.7), "moderate_0.8": at(MODERATE, 0.8),
+            "stiff_0.8": at(STIFF, 0.8), "soft_0.8": at(SOFT, 0.8)}
+
+
+def test_two_stride_set_point_change(steady):
+    a, b = steady["moderate_0.7"], steady["moderate_0.8"]
+    tr = solve_transition(ROBOT, a, b, [MODERATE, MODERATE], SETTINGS)
+    assert tr.status == "Solve_Succeeded" and len(tr.strides) == 2
+    # starts on the first steady stride, ends on the second, joined apex to apex
+    first, last = tr.strides[0], tr.strides[-1]
+    assert np.allclose(first["q"][0], a.q[0], atol=1e-8)
+    assert np.allclose(last["qdot"][-1], b.qdot[0], atol=1e-7)
+    assert np.allclose(first["q"][-1], last["q"][0], atol=1e-8)
+    assert tr.effort == pytest.approx(sum(tr.stride_efforts), rel=1e-9)
+    # the simulator, replaying both strides open loop, lands on the final state
+    assert tr.resimulation_defect < SETTINGS.max_resimulation_defect
+    assert tr.resimulation_events["touchdown"] == 2
+    assert tr.peak_torque <= ROBOT.tau_max + 1e-6
+
+
+def test_transition_between_identical_strides_beats_the_periodic_stride_twice(steady):
+    """From a steady stride to itself: that stride twice is feasible, so the optimum costs
+    no more; it costs less, because the middle apex is free (only ẏ = 0 there), not held at
+    (h_des, ẋ_des)."""
+    b = steady["moderate_0.8"]
+    tr = solve_transition(ROBOT, b, b, [MODERATE, MODERATE], SETTINGS)
+    assert tr.effort <= 2 * b.effort * (1 + 1e-9)
+    assert tr.effort > 0.9 * 2 * b.effort
+
+
+def test_terrain_change_lands_on_fresh_soft_ground(steady):
+    tr = solve_transition(ROBOT, steady["stiff_0.8"], steady["soft_0.8"], [SOFT, SOFT],
+                          SETTINGS)
+    assert tr.terrains == ["soft", "soft"]
+    assert tr.resimulation_defect < SETTINGS.max_resimulation_defect
+
+
+def test_no_terrain_is_bad_input(steady):
+    with pytest.raises(ValueError, match="terrains"):
+        solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [], SETTINGS)
