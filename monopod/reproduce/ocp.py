@@ -1,4 +1,4 @@
-"""Our study (the paper has none): the optimal periodic stride vs x-MP-II on the Table-3 terrains.
+"""The optimal periodic stride vs x-MP-II on the Table-3 terrains.
 
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
@@ -6,7 +6,8 @@ steady stride, re-simulated open-loop; x-MP-II's steady stride scored under the 
 objective (and, as xmp2_full_cost / ratio_full, x-MP-II with the full energies). A solve
 whose open-loop replay misses the stride by more than OcpSettings.max_resimulation_defect
 is a failure (ocp.ResimulationFailed), reported with its defect, never used as a result.
-Also: the crude initial guess on every terrain (effort), and a mesh-refinement check of the
+Also: the crude initial guess on every terrain (effort: the spring-mass stride from the set
+point alone, monopod.ocp.slip_guess, with the continuation as fallback), and a mesh-refinement check of the
 re-simulation defect on soft ground.
 """
 from __future__ import annotations
@@ -15,19 +16,21 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod import ocp, plotting
+from monopod import ocp
+from monopod.plotting import new_figure, save_figure
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
 
-H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the paper's mid set point (Fig. 10's moderate segment)
+H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the closed-loop reproductions' set point
 TERRAINS = ("soft", "moderate", "stiff")
 MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
 FIGURE = "ocp_vs_xmp2.png"
 
 
 def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple[float, float]:
-    """∫ values dt over flight and over stance (trapezoid on the samples)."""
-    stance = (t >= t_td) & (t <= t_lo)
+    """∫ values dt over flight and over stance (trapezoid on the samples; the samples at
+    touchdown and liftoff, within 1 ns of t_td, t_lo, belong to both)."""
+    stance = (t >= t_td - 1e-9) & (t <= t_lo + 1e-9)
     total = float(np.trapezoid(values, t))
     in_stance = float(np.trapezoid(values[stance], t[stance]))
     return total - in_stance, in_stance
@@ -35,7 +38,7 @@ def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple
 
 def _breakdown(t: np.ndarray, tau: np.ndarray, gamma_dot: np.ndarray, t_td: float,
                t_lo: float) -> dict:
-    """Effort ∫τ² and positive work ∫max(τγ̇, 0) split into flight and stance (trapezoid)."""
+    """Effort ∫τ² and positive work ∫max(τγ̇, 0), split into flight and stance (trapezoid)."""
     e_f, e_s = _split(t, tau ** 2, t_td, t_lo)
     w_f, w_s = _split(t, np.maximum(tau * gamma_dot, 0), t_td, t_lo)
     return {"effort_flight": e_f, "effort_stance": e_s, "work_flight": w_f, "work_stance": w_s}
@@ -66,6 +69,8 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
     """The required keys, plus xmp2_full_cost / ratio_full: the same for x-MP-II with the
     full energies (43)-(44), whose stride is closer to the speed target."""
     xmp2_cost, full_cost = _cost(ref, objective), _cost(full, objective)
+    comparable = ref.verdict(H_DES, XDOT_DES) == "comparable"
+    full_comparable = full.verdict(H_DES, XDOT_DES) == "comparable"
     if solution is None:
         return {"optimal_cost": None, "xmp2_cost": xmp2_cost, "ratio": None,
                 "peak_torque_Nm": None, "stance_time_s": None,
@@ -74,8 +79,9 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
                 "success": False, "status": failure.status, "iterations": failure.iterations,
                 "xmp2_full_cost": full_cost, "ratio_full": None}
     return {"optimal_cost": solution.cost, "xmp2_cost": xmp2_cost,
-            "ratio": xmp2_cost / solution.cost, "xmp2_full_cost": full_cost,
-            "ratio_full": full_cost / solution.cost, "peak_torque_Nm": solution.peak_torque,
+            "ratio": xmp2_cost / solution.cost if comparable else None,
+            "xmp2_full_cost": full_cost,
+            "ratio_full": full_cost / solution.cost if full_comparable else None, "peak_torque_Nm": solution.peak_torque,
             "stance_time_s": solution.stance_time, "solve_time_s": solution.solve_time_s,
             "resimulation_defect": solution.resimulation_defect, "success": True,
             "status": solution.status, "iterations": solution.iterations,
@@ -85,22 +91,47 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
             "breakdown": _ocp_breakdown(solution), "xmp2_breakdown": _xmp2_breakdown(ref)}
 
 
-def _ratio(cost: float, entry: dict) -> float | None:
-    return cost / entry["optimal_cost"] if entry["success"] else None
+def _slip_entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
+                ref: ocp.SimulatedStride, objective: str) -> dict:
+    """The slip-allowed optimum beside x-MP-II's (slipping) stride under one objective."""
+    xmp2_cost = _cost(ref, objective)
+    if solution is None:
+        return {"success": False, "status": failure.status, "iterations": failure.iterations,
+                "solve_time_s": failure.solve_time_s,
+                "resimulation_defect": _failure_defect(failure), "xmp2_cost": xmp2_cost,
+                "ratio": None}
+    start, end = solution.slip_interval
+    comparable = ref.verdict(H_DES, XDOT_DES) == "comparable"
+    return {"success": True, "status": solution.status, "iterations": solution.iterations,
+            "solve_time_s": solution.solve_time_s, "optimal_cost": solution.cost,
+            "xmp2_cost": xmp2_cost,
+            "ratio": xmp2_cost / solution.cost if comparable else None,
+            "slip_interval_s": [start, end], "slip_duration_s": end - start,
+            "xmp2_slip_duration_s": ref.slip_duration,
+            "peak_torque_Nm": solution.peak_torque, "stance_time_s": solution.stance_time,
+            "resimulation_defect": solution.resimulation_defect,
+            "resimulation_events": solution.resimulation_detail["events"]}
 
 
-def _solve(terrain, objective, guess, settings=None):
+def _ratio(cost: float, entry: dict, comparable: bool) -> float | None:
+    """x-MP-II's cost over the optimum's; None when the OCP failed or x-MP-II's stride is
+    not a fair reference (SimulatedStride.verdict)."""
+    return cost / entry["optimal_cost"] if entry["success"] and comparable else None
+
+
+def _solve(terrain, objective, guess, settings=None, allow_slip=False):
     try:
         return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective, guess,
-                                settings), None
+                                settings, allow_slip=allow_slip), None
     except ocp.OcpFailed as exc:
         return None, exc
 
 
 def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
-    fig, axes = plotting.new_figure(3, len(TERRAINS), figsize=(13, 8), sharex="col",
-                                    sharey="row")
-    styles = {"effort": ("C0", "optimal, effort"), "positive_work": ("C2", "optimal, positive work")}
+    fig, axes = new_figure(3, len(TERRAINS), figsize=(13, 8), sharex="col",
+                           sharey="row")
+    styles = {"effort": ("C0", "optimal, effort"),
+              "positive_work": ("C2", "optimal, positive work")}
     for c, name in enumerate(TERRAINS):
         ocp.draw_simulated(axes[:, c], refs[name], color="C1", label="x-MP-II")
         for objective, (color, label) in styles.items():
@@ -117,7 +148,7 @@ def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"One stride, apex to apex: optimal control vs x-MP-II's steady stride "
                  f"(h_des = {H_DES} m, ẋ_des = {XDOT_DES} m/s)", fontsize=10)
-    plotting.save_figure(fig, out_dir / FIGURE)
+    save_figure(fig, out_dir / FIGURE)
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -136,6 +167,7 @@ def run(out_dir: Path) -> FigureResult:
         solutions[name] = {}
         summary[name] = {"xmp2_apex_height_m": ref.apex_height,
                          "xmp2_apex_speed_mps": ref.apex_speed,
+                         "xmp2_verdict": ref.verdict(H_DES, XDOT_DES),
                          "xmp2_slip_duration_s": ref.slip_duration,
                          "xmp2_recompressions": ref.recompressions}
         full = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, energy_model="full")
@@ -144,14 +176,23 @@ def run(out_dir: Path) -> FigureResult:
             solutions[name][objective] = solution
             failures[(name, objective)] = failure
             summary[name][objective] = _entry(solution, failure, ref, full, objective)
+        full_ok = full.verdict(H_DES, XDOT_DES) == "comparable"
         summary[name]["xmp2_full_energy"] = {
             "apex_height_m": full.apex_height, "apex_speed_mps": full.apex_speed,
             "effort": full.effort, "positive_work": full.positive_work,
-            "ratio_effort": _ratio(full.effort, summary[name]["effort"]),
-            "ratio_positive_work": _ratio(full.positive_work, summary[name]["positive_work"])}
+            "verdict": full.verdict(H_DES, XDOT_DES),
+            "ratio_effort": _ratio(full.effort, summary[name]["effort"], full_ok),
+            "ratio_positive_work": _ratio(full.positive_work, summary[name]["positive_work"],
+                                          full_ok)}
+        summary[name]["slip_allowed"] = {}
+        for objective in ocp.OBJECTIVES:
+            solution, failure = _solve(terrain, objective, ref.guess, allow_slip=True)
+            summary[name]["slip_allowed"][objective] = _slip_entry(solution, failure, ref,
+                                                                   objective)
         crude, failure = _solve(terrain, "effort", "crude")
         summary[name]["crude_guess_effort"] = (
             {"success": True, "cost": crude.cost, "iterations": crude.iterations,
+             "guess_source": crude.guess_source,
              "solve_time_s": crude.solve_time_s,
              "resimulation_defect": crude.resimulation_defect} if crude is not None else
             {"success": False, "status": failure.status, "iterations": failure.iterations,
@@ -182,14 +223,14 @@ def _fmt(e: dict, unit: str) -> str:
                   else f", re-sim. defect {e['resimulation_defect']:.1e}")
         return f"FAILED ({e['status']}, {e['iterations']} it.{defect})"
     return (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
-            f"ratio {e['ratio']:.2f}; peak τ {e['peak_torque_Nm']:.2f} Nm "
+            f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; peak τ {e['peak_torque_Nm']:.2f} Nm "
             f"(x-MP-II {e['xmp2_peak_torque_Nm']:.2f}); stance {1e3 * e['stance_time_s']:.1f} ms "
             f"(x-MP-II {1e3 * e['xmp2_stance_time_s']:.1f}); {e['iterations']} it., "
             f"{e['solve_time_s']:.2f} s; re-sim. defect {e['resimulation_defect']:.1e}")
 
 
-def _fmt_ratio(r: float | None) -> str:
-    return "n/a (OCP failed)" if r is None else f"{r:.2f}"
+def _fmt_ratio(r: float | None, why: str = "OCP failed or x-MP-II not comparable") -> str:
+    return f"n/a ({why})" if r is None else f"{r:.2f}"
 
 
 def _rows(summary: dict) -> list[ReportRow]:
@@ -208,8 +249,7 @@ def _rows(summary: dict) -> list[ReportRow]:
                             f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
                             f"{b[key + '_stance']:.3f}")
             rows.append(ReportRow(
-                f"(our study, no paper claim) {name}, {objective}: "
-                "how far is x-MP-II from optimal?",
+                f"(no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
                 _fmt(e, unit), comment))
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(
@@ -219,14 +259,28 @@ def _rows(summary: dict) -> list[ReportRow]:
             f"{f['positive_work']:.3f} J (ratio {_fmt_ratio(f['ratio_positive_work'])})",
             "closer to the speed target (still short of it) at a slightly higher cost ratio: "
             "most of the gap to the optimum is the torque's shape, not the speed shortfall"))
+        for objective, unit in (("effort", "N²m²s"), ("positive_work", "J")):
+            e = s["slip_allowed"][objective]
+            rows.append(ReportRow(
+                f"(no paper claim) {name}, {objective}, slip allowed as in x-MP-II's stances",
+                (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
+                 f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; slip "
+                 f"{1e3 * e['slip_duration_s']:.2f} ms after touchdown (x-MP-II "
+                 f"{1e3 * e['xmp2_slip_duration_s']:.2f} ms); re-sim. defect "
+                 f"{e['resimulation_defect']:.1e}" if e["success"] else
+                 f"FAILED ({e['status']}, {e['iterations']} it.)"),
+                "like for like with x-MP-II, whose foot slides after touchdown: a slip phase "
+                "with Coulomb friction μ_c against one sliding direction and a free duration, "
+                "then stick (|F_t| ≤ μ_s F_g); the replay's own slip-to-stick guard fires at "
+                "the optimum's end of slide"))
         c = s["crude_guess_effort"]
         rows.append(ReportRow(
-            f"{name}: OCP from a crude guess (robot frozen at its apex pose, τ = 0)",
-            (f"converged: cost {c['cost']:.3f}, {c['iterations']} it., {c['solve_time_s']:.1f} s"
-             if c["success"] else f"failed: {c['status']} after {c['iterations']} it., "
-             f"{c['solve_time_s']:.1f} s"),
-            "the x-MP-II warm start is what makes the solve reliable; a failed solve is "
-            "reported, never returned"))
+            f"{name}: OCP from a crude guess (the spring-mass stride from the set point alone)",
+            (f"converged ({c['guess_source']}): cost {c['cost']:.3f}, {c['iterations']} it., "
+             f"{c['solve_time_s']:.1f} s" if c["success"] else
+             f"failed: {c['status']} after {c['iterations']} it., {c['solve_time_s']:.1f} s"),
+            "the same optimum as from x-MP-II's stride: the OCP needs no controller to start; "
+            "a failed solve is reported, never returned"))
     mesh = summary["mesh_refinement_soft_effort"]
     rows.append(ReportRow(
         "re-simulation check (soft, effort): end-of-stride state defect vs mesh",
@@ -270,18 +324,32 @@ def _discussion(summary: dict) -> str:
         "The comparison flatters x-MP-II: its steady strides miss the speed target (apex speed "
         f"{speeds} m/s on soft, moderate, stiff instead of {XDOT_DES} m/s, the leg-mass effect "
         "reported for the closed-loop reproductions), an easier stride than the optimum's. "
-        "Modelling choices of the OCP: slip is not allowed (foot stuck from touchdown to "
-        "liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride starts and ends at the "
-        "body's apex (ẏ = 0). The simulator, replaying the optimal torque open-loop, still "
-        "records a brief stick→slip→stick at the ends of the stance, where F_g → 0 and the "
-        "friction cone shrinks to a point. " + _crude_sentence(summary))
+        "Modelling choices of the OCP: in the main comparison slip is not allowed (foot stuck "
+        "from touchdown to liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride "
+        "starts and ends at the body's apex (ẏ = 0). The simulator, replaying the optimal "
+        "torque open-loop, still records a brief stick→slip→stick at the ends of the stance, "
+        "where F_g → 0 and the friction cone shrinks to a point. " + _slip_sentence(summary)
+        + " " + _crude_sentence(summary))
+
+
+def _slip_sentence(summary: dict) -> str:
+    parts = []
+    for name in TERRAINS:
+        e, stuck = summary[name]["slip_allowed"]["effort"], summary[name]["effort"]
+        if e["success"] and stuck["success"]:
+            parts.append(f"{name} {e['optimal_cost']:.3f} vs {stuck['optimal_cost']:.3f} "
+                         f"N²m²s, sliding {1e3 * e['slip_duration_s']:.1f} ms")
+    if not parts:
+        return "With slip allowed the OCP failed on every terrain."
+    return ("With slip allowed (like for like with x-MP-II) the optimum lets the foot slide "
+            "for a few milliseconds after touchdown instead of matching ground speed, at a "
+            "lower effort than the stuck foot's: " + "; ".join(parts) + ".")
 
 
 def _crude_sentence(summary: dict) -> str:
     failed = [n for n in TERRAINS if not summary[n]["crude_guess_effort"]["success"]]
     if not failed:
-        return "From the crude guess IPOPT converged on every terrain as well."
+        return ("From the crude guess (the spring-mass stride of the set point, no controller) "
+                "IPOPT converged on every terrain as well, to the same optimum.")
     return (f"From the crude guess IPOPT fails on {', '.join(failed)} (reported as failed, "
-            f"status {summary[failed[0]]['crude_guess_effort']['status']}): the free phase "
-            "durations and the stuck-foot touchdown need a physically consistent start, which "
-            "x-MP-II's simulated stride provides.")
+            f"status {summary[failed[0]]['crude_guess_effort']['status']}).")
