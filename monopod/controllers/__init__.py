@@ -24,6 +24,7 @@ from monopod.controllers.pd import FixedPDController, steady_gait_defaults
 from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
                                          RAIBERT_STANCE_TORQUE_SM, RaibertController)
 from monopod.controllers.xmp2 import XMP2Controller
+from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 Robot = DetailedModelParams | SimpleModelParams
@@ -116,6 +117,12 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
     "xmp2_full": RegisteredController(
         XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass",
         fixed=MappingProxyType({"energy_model": "full"})),
+    "xmp2_robust": RegisteredController(
+        XMP2RobustController,
+        "robust x-MP-II (the default): full energies (43), (44) aimed at the apex, the exact "
+        "root of (41) with the stance torque's work, gait-to-gait correction, guards where "
+        "(50)'s sweep vanishes or (41) has no root, targets shaped and flagged unreachable "
+        "when τ_max saturates; DM and SM"),
 })
 """Every controller by name, in the order the CLI lists them."""
 

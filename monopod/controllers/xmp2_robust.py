@@ -1,0 +1,483 @@
+"""Robust x-MP-II: the paper's controller (Section 4, Table 2) with what it needs to keep
+its promise on the Detailed Model: full energies, an energy aimed at the apex, the exact
+touchdown root, a gait-to-gait correction, physical guards and target shaping.
+
+It keeps x-MP-II's structure and sensor-only contract: at every foot-off it sees the
+measured stance of gait j−1 (StanceMeasurement) and the nominal robot, never the terrain,
+and returns a touchdown angle for the height, one constant stance torque from an energy
+balance, the slip compensation (c) and the false-liftoff rejection (51). What it adds
+(each part measured in reproduction/REPORT.md, section "robust x-MP-II"):
+
+1. The full energies (43), (44) (generated xmp2_stance_torque_full), which count the leg.
+2. The energy is aimed at the apex, not at liftoff: (47) brings the energy at liftoff to
+   E_des, and the flight after it loses the hip damping net of the flight PD's work before
+   the apex. The flight losses measured in the previous gait are booked once more.
+3. The touchdown angle is the exact root of (41) by Newton, started from the closed form
+   (42), on the generated stance prediction (38) with (35), (36) exact; the prediction of
+   the liftoff speed includes the vertical work of the stance torque (the −τ l⁻¹ s_γ term of
+   (2), along the predicted stance), so that the angle does not fight the torque for height.
+4. A gait-to-gait integral correction of what the models miss: the apex of the flight
+   before each stance is measured at its touchdown (ballistic body from the touchdown state,
+   kinematics (24), (25)); its height error trims the height the angle aims at, its energy
+   error trims the energy target of (47).
+5. Guards: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low speed) the
+   torque divides by a floor sweep; where Newton finds no root of (41) the closed form (or
+   the former angle) is used; every angle is kept within a band about the neutral point of
+   (6), (9), so that a large angle asked for at low speed cannot brake the robot into a fall.
+6. Target shaping: when (47) asks for more than τ_max gait after gait, the apex target is
+   lowered (then the speed target) to the nearest gait the actuator can hold; the gait is
+   flagged `unreachable` in `gait_log` until the set point is back within reach.
+
+On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
+with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
+
+Notation as in base.py: q = [l, γ, x_ft, y_ft] (m, rad, m, m); energies J; torques Nm.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from monopod import functions
+from monopod.controllers import closed_forms
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.gait import (RobotConstants, apex_estimate, ballistic_apex,
+                                      ground_dissipation, is_rebound, stance_damping)
+from monopod.params import DetailedModelParams, SimpleModelParams
+
+HEIGHT_GAIN = 0.5
+"""Integral gain of the apex-height correction (−, per gait): the height aim moves by this
+fraction of the measured apex error at every gait."""
+ENERGY_GAIN = 0.5
+"""Integral gain of the apex-energy correction (−, per gait)."""
+CORRECTION_LIMIT_M = 0.02
+"""Bound on the height correction (m)."""
+CORRECTION_LIMIT_J = 1.0
+"""Bound on the energy correction (J)."""
+SWEEP_FLOOR_RAD = 0.05
+"""Smallest |γ_lo − γ_td| (rad) the energy balance divides by, (50)'s guard: below it a
+constant torque cannot put the energy into the stance (hopping in place)."""
+ANGLE_BAND_RAD = math.radians(8.0)
+"""The touchdown angle stays within this band about the neutral point of (6), (9) (rad)."""
+NEWTON_TOL_RAD = 1e-10
+NEWTON_MAX_ITER = 30
+PREDICTION_NODES = 24
+"""Midpoint-rule nodes of the stance torque's vertical work along the predicted stance."""
+SHAPE_AFTER = 2
+"""Consecutive saturated programs before the targets are shaped."""
+RELAX_FRACTION = 0.85
+"""The shaped targets move back towards the set point while |τ_s| < this fraction of τ_max."""
+RELAX_HEIGHT_M = 0.002
+"""Largest step of the shaped apex target back towards h_des per gait (m)."""
+RELAX_SPEED_MPS = 0.02
+"""Largest step of the shaped speed target back towards ẋ_des per gait (m/s)."""
+HEIGHT_CLEARANCE_M = 0.01
+"""The shaped apex target stays this far above the leg length plus the last foot height (m)."""
+
+
+@dataclass(frozen=True)
+class RobustStep:
+    """What the robust controller computed at one accepted foot-off (the program of the gait
+    that starts there): its public per-gait log, `XMP2RobustController.gait_log`.
+
+    Times s, angles rad, energies J, torques Nm, heights m, speeds m/s.
+    """
+
+    t_lo: float
+    stance_time: float       # Δt_s^{j−1}, (28)
+    k_eq: float              # k', (27)
+    b_eq: float              # b', (31)
+    h_aim: float             # apex target the angle aims at: shaped h + height correction
+    xdot_target: float       # shaped speed target
+    h_target: float          # shaped apex target
+    gamma_closed_form: float  # (42), NaN outside its domain
+    gamma_root: float        # exact root of (41) with the torque's work, NaN if none
+    gamma_td: float          # the angle commanded (after the guards)
+    angle_guarded: bool      # no root, or the root was outside the band about the neutral point
+    E_des: float             # (43) at the shaped targets
+    E_lo: float              # (44)
+    flight_booked: float     # hip + leg damping − PD work over the last flight, booked again
+    energy_correction: float  # integral correction of the energy target
+    height_correction: float  # integral correction of the height aim
+    E_m_s: float             # stance work asked for, (47) aimed at the apex
+    sweep: float             # the sweep (50) divides by (after the floor guard)
+    tau_unsaturated: float
+    tau_s: float             # saturated at τ_max
+    saturated: bool
+    unreachable: bool        # the targets are shaped below the set point
+    slip_duration: float     # Table 2 (c)
+
+
+@lru_cache(maxsize=None)
+def touchdown_residual() -> ca.Function:
+    """(41) as a residual of γ_td with its derivative, built once from the generated (38).
+
+    Inputs: gamma_td (rad) and M_eq, k_eq, b_eq, L, g, xdot_des, y_apex_est, dt_stance,
+    h_des, y_ft_lo, tau_s, slip_torque, slip_duration (as in xmp2_touchdown_angle; torques
+    Nm, slip_duration s). Outputs: residual (m/s) = predicted liftoff vertical speed −
+    desired (40), and d_residual (m/s/rad). The predicted liftoff speed is ẏ(Δt_s) of (38)
+    with the exact touchdown conditions (35), (36), corrected by the vertical work of the
+    stance torque: the −τ l⁻¹ s_γ force of (2) integrated against ẏ(t) of (38) along the
+    predicted stance, with γ(t) of (10) and l = y / cos γ (12); τ is slip_torque for the first
+    slip_duration, then tau_s (Table 2 (c)).
+    """
+    prediction = closed_forms.generated("xmp2_stance_prediction")
+    names = ("M_eq", "k_eq", "b_eq", "L", "g", "xdot_des", "y_apex_est", "dt_stance", "h_des",
+             "y_ft_lo", "tau_s", "slip_torque", "slip_duration")
+    p = {n: ca.MX.sym(n) for n in names}
+    gamma = ca.MX.sym("gamma_td")
+
+    def predicted(t):
+        out = prediction.call({"M_eq": p["M_eq"], "k_eq": p["k_eq"], "b_eq": p["b_eq"],
+                               "L": p["L"], "g": p["g"], "xdot_des": p["xdot_des"],
+                               "y_apex_est": p["y_apex_est"], "gamma_td": gamma, "t": t})
+        return out["y"], out["ydot"]
+
+    T, omega = p["dt_stance"], p["xdot_des"] / p["L"]
+    work = 0
+    for i in range(PREDICTION_NODES):
+        t_i = T * (i + 0.5) / PREDICTION_NODES
+        y_i, ydot_i = predicted(t_i)
+        phi = gamma - omega * t_i                                      # (10)
+        tau_i = ca.if_else(t_i < p["slip_duration"], p["slip_torque"], p["tau_s"])
+        work += -tau_i * ca.sin(phi) * ca.cos(phi) / y_i * ydot_i * T / PREDICTION_NODES  # (2), (12)
+    _, ydot_T = predicted(T)
+    ydot_lo = ca.sign(ydot_T) * ca.sqrt(ca.fmax(ydot_T ** 2 + 2.0 * work / p["M_eq"], 0.0))
+    y_lo_est = p["y_ft_lo"] + p["L"] * ca.cos(gamma - omega * T)            # (39)
+    ydot_lo_des = ca.sqrt(2.0 * p["g"] * (p["h_des"] - y_lo_est))           # (40)
+    residual = ydot_lo - ydot_lo_des                                        # (41)
+    return ca.Function("xmp2_robust_touchdown_residual", [gamma] + [p[n] for n in names],
+                       [residual, ca.jacobian(residual, gamma)],
+                       ["gamma_td", *names], ["residual", "d_residual"])
+
+
+FLIGHT_STEP_S = 5e-4
+"""Step of the flight prediction (s, fixed-step RK4; the leg's ~330 rad/s extension mode
+needs ω h ≪ 1)."""
+FLIGHT_STEPS = 600
+"""Steps of the flight prediction (0.3 s: beyond any apex of these gaits)."""
+
+
+@lru_cache(maxsize=None)
+def flight_predictor(robot: DetailedModelParams) -> ca.Function:
+    """The DM's flight from a liftoff state under the flight PD (5), saturated at τ_max:
+    (x0[8] = [q, q̇] at liftoff, program[3] = [γ_td (rad), k_p (Nm/rad), k_d (Nms/rad)]) ->
+    (states [8 x FLIGHT_STEPS], body_y (m), body_ydot, body_xdot (m/s) [1 x FLIGHT_STEPS]),
+    on the generated dm_terms (26) and dm_points (24), (25) with F_g = F_t = 0, fixed-step RK4
+    of FLIGHT_STEP_S. The nominal robot is the controller's model of itself."""
+    terms, points = functions.load_serialized("dm_terms"), functions.load_serialized("dm_points")
+    params = robot.vector()
+    x, prog = ca.SX.sym("x", 8), ca.SX.sym("program", 3)
+
+    def rate(state):
+        q, qdot = state[:4], state[4:]
+        H, V = terms(q, qdot, params)
+        tau = prog[1] * (prog[0] - q[1]) - prog[2] * qdot[1]                  # (5)
+        tau = ca.fmin(ca.fmax(tau, -robot.tau_max), robot.tau_max)
+        return ca.vertcat(qdot, ca.solve(H, ca.vertcat(0, tau, 0, 0) - V))  # (26)
+
+    h = FLIGHT_STEP_S
+    k1 = rate(x)
+    k2 = rate(x + h / 2 * k1)
+    k3 = rate(x + h / 2 * k2)
+    k4 = rate(x + h * k3)
+    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    body_pos, body_vel = points(x_next[:4], x_next[4:], params)[:2]
+    step = ca.Function("flight_step", [x, prog],
+                       [x_next, body_pos[1], body_vel[1], body_vel[0]])
+    return step.mapaccum("flight", FLIGHT_STEPS)
+
+
+def newton_touchdown_angle(start: float, **inputs: float) -> tuple[float, int]:
+    """The root of touchdown_residual() nearest `start` (rad) by Newton's method.
+
+    Parameters
+    ----------
+    start : float
+        First guess (rad), e.g. the closed form (42).
+    **inputs : float
+        The residual's inputs but gamma_td (see touchdown_residual).
+
+    Returns
+    -------
+    gamma_td : float
+        The root (rad), NaN if Newton leaves the residual's domain (NaN residual), stalls
+        or does not converge in NEWTON_MAX_ITER iterations, or ends beyond ±60°.
+    iterations : int
+    """
+    f = touchdown_residual()
+    args = [inputs[f.name_in(i)] for i in range(1, f.n_in())]
+    gamma = float(start)
+    for it in range(1, NEWTON_MAX_ITER + 1):
+        res, dres = (float(v) for v in f(gamma, *args))
+        if not (math.isfinite(res) and math.isfinite(dres)) or dres == 0.0:
+            return math.nan, it
+        step = max(-0.1, min(0.1, res / dres))
+        gamma -= step
+        if abs(step) < NEWTON_TOL_RAD:
+            return (gamma if abs(gamma) < math.radians(60.0) else math.nan), it
+    return math.nan, NEWTON_MAX_ITER
+
+
+class XMP2RobustController(Controller):
+    """Robust x-MP-II (module docstring). `gait_log` records every accepted foot-off
+    (RobustStep), `rejected` counts rebounds, `grazes` short contacts in flight.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams or SimpleModelParams
+        The nominal robot (masses kg, leg m, spring N/m, τ_max Nm).
+    height_gain, energy_gain : float
+        Integral gains of the gait-to-gait corrections (−, per gait, in [0, 1]).
+    """
+
+    name = "xmp2_robust"
+
+    def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
+                 height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN):
+        for label, value in (("height_gain", height_gain), ("energy_gain", energy_gain)):
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise ValueError(f"{label} = {value!r} must be in [0, 1]")
+        self.robot = RobotConstants.of(robot)
+        dm = isinstance(robot, DetailedModelParams)
+        self.leg_mass = robot.m_l if dm else 0.0          # the SM's leg is massless
+        self._robot_params = robot if dm else None
+        self.height_gain, self.energy_gain = float(height_gain), float(energy_gain)
+        self.gait_log: list[RobustStep] = []
+        self.rejected = 0
+        self.grazes = 0
+        self._program: TorqueProgram | None = None
+        self._aimed: Targets | None = None       # shaped targets of the current gait
+        self._set_point: Targets | None = None   # the set point they were shaped from
+        self._height_correction = 0.0            # m
+        self._energy_correction = 0.0            # J
+        self._saturated_run = 0
+        self._last_saturated = False
+
+    # --- measurements -------------------------------------------------------------------
+    def predicted_apex(self, m: StanceMeasurement, program: TorqueProgram) -> tuple[float, float]:
+        """Body apex height (m) and forward speed (m/s) of the flight that starts at this
+        foot-off under `program`'s flight PD: predicted from the measured liftoff state by
+        flight_predictor (DM) or ballistically, (37) (SM, whose massless leg does not act in
+        flight). NaN if the body does not reach an apex within the prediction."""
+        if self._robot_params is None:
+            return ballistic_apex(m.body_pos_lo[1], m.body_vel_lo[1], self.robot.g), \
+                float(m.body_vel_lo[0])
+        x0 = np.concatenate([m.q_lo, m.qdot_lo])
+        _, y, ydot, xdot = (np.asarray(v).ravel() for v in flight_predictor(self._robot_params)(
+            x0, [program.gamma_td, program.kp, program.kd]))
+        y0, ydot0 = float(m.body_pos_lo[1]), float(m.body_vel_lo[1])
+        y, ydot = np.concatenate([[y0], y]), np.concatenate([[ydot0], ydot])
+        xdot = np.concatenate([[float(m.body_vel_lo[0])], xdot])
+        down = np.flatnonzero(ydot <= 0.0)
+        if down.size == 0:
+            return math.nan, math.nan
+        k = int(down[0])
+        if k == 0:
+            return y0, xdot[0]
+        w = ydot[k - 1] / (ydot[k - 1] - ydot[k])   # linear interpolation of ẏ = 0
+        return (float(y[k - 1] + w * (y[k] - y[k - 1])),
+                float(xdot[k - 1] + w * (xdot[k] - xdot[k - 1])))
+
+    # --- pieces ---------------------------------------------------------------------------
+    def equivalent_params(self, stance_time: float, dl_max: float,
+                          stance_loss: float) -> tuple[float, float]:
+        """k', b' (N/m, Ns/m) from Eqs. (27), (30), (31) (generated)."""
+        out = closed_forms.call("xmp2_equivalent_params", M_eq=self.robot.mass,
+                                dt_stance=stance_time, dl_max=dl_max, E_loss=stance_loss)
+        return out["k_eq"], out["b_eq"]
+
+    def closed_form_angle(self, k_eq: float, b_eq: float, xdot: float, h_aim: float,
+                          stance_time: float, y_apex_est: float, y_ft_lo: float) -> float:
+        """(42) (rad, generated); NaN outside its domain or where |r/R| > 1 (no root)."""
+        r = self.robot
+        if not (y_apex_est > r.L and h_aim > r.L + y_ft_lo and b_eq ** 2 < 4.0 * r.mass * k_eq):
+            return math.nan
+        out = closed_forms.call(
+            "xmp2_touchdown_angle", M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g,
+            xdot_des=xdot, h_des=h_aim, dt_stance=stance_time, y_apex_est=y_apex_est,
+            y_ft_lo=y_ft_lo)
+        return out["gamma_td"] if abs(out["r_over_R"]) <= 1.0 else math.nan
+
+    def energies(self, m: StanceMeasurement, targets: Targets, gamma_td: float) -> tuple[float, float]:
+        """E_des^j (43) at `targets` with the new γ_td (rad) and E_lo^{j−1} (44) (J), generated."""
+        r = self.robot
+        out = closed_forms.call(
+            "xmp2_stance_torque_full", M=r.mass, m_l=self.leg_mass, I_l=r.I_l, k=r.k, L=r.L,
+            g=r.g, xdot_des=targets.xdot_des, h_des=targets.h_des, gamma_td=gamma_td,
+            l_lo=float(m.q_lo[0]), gamma_lo=float(m.q_lo[1]), y_ft_lo=float(m.q_lo[3]),
+            ldot_lo=float(m.qdot_lo[0]), gammadot_lo=float(m.qdot_lo[1]),
+            xdot_ft_lo=float(m.qdot_lo[2]), ydot_ft_lo=float(m.qdot_lo[3]),
+            gamma_td_prev=float(m.q_td[1]), E_gdis=0.0, E_damp=0.0, E_mf=0.0)
+        return out["E_des"], out["E_lo"]  # its tau_s output is not used
+
+    def guarded_sweep(self, m: StanceMeasurement, xdot: float) -> float:
+        """The sweep γ_lo^{j−1} − γ_td^{j−1} of (50) (rad), at least SWEEP_FLOOR_RAD in size;
+        a vanishing sweep takes the sign of forward hopping at ẋ (γ decreases in stance)."""
+        sweep = float(m.q_lo[1] - m.q_td[1])
+        if abs(sweep) >= SWEEP_FLOOR_RAD:
+            return sweep
+        direction = -1.0 if (xdot > 0.0 or (xdot == 0.0 and sweep <= 0.0)) else 1.0
+        return direction * SWEEP_FLOOR_RAD
+
+    def neutral_angle(self, xdot: float, stance_time: float) -> float:
+        """The neutral touchdown angle (rad) of (6), (9): the foot placed half the stance's
+        travel ahead of the hip, at the forward speed xdot (m/s) and stance time (s)."""
+        return math.asin(max(-0.9, min(0.9, xdot * stance_time / (2.0 * self.robot.L))))
+
+    # --- the controller ---------------------------------------------------------------------
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        """(42) with the nominal k, b, Δt_s = 0.5 T_n, apex at h_des, undeformed ground;
+        τ_s = 0 (the passive gait of (50))."""
+        r = self.robot
+        _check_targets(targets, r.L)
+        stance_time = 0.5 * r.natural_period
+        gamma = self.closed_form_angle(r.k, r.b, targets.xdot_des, targets.h_des, stance_time,
+                                       targets.h_des, 0.0)
+        if not math.isfinite(gamma):
+            gamma = self.neutral_angle(targets.xdot_des, stance_time)
+        self._aimed = self._set_point = targets
+        self._program = TorqueProgram(gamma_td=gamma, stance_torque=0.0)
+        return self._program
+
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        r = self.robot
+        _check_targets(targets, r.L)
+        # Table 2, step 1 and (d), (51): as x-MP-II (rebound rejected, graze keeps the program).
+        if is_rebound(m, r):
+            if float(m.body_vel_lo[1]) > 0.0 and self._program is not None:
+                self.grazes += 1
+                return self._program
+            self.rejected += 1
+            return None
+        if self._program is None:
+            self.initial_program(targets)
+        previous = self._program
+
+        # Gait-to-gait correction: the apex of the flight starting now, predicted from the
+        # measured liftoff, against the targets the stance that just ended aimed at.
+        h_apex, v_apex = self.predicted_apex(m, previous)
+        if math.isfinite(h_apex):
+            self._correct(h_apex, v_apex)
+        aim = self._shaped(targets, float(m.q_lo[3]))
+
+        # Step 2: Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33); k', b' (27), (31).
+        stance_time = m.stance_time
+        E_gdis, E_damp_s = ground_dissipation(m), stance_damping(m)
+        k_eq, b_eq = self.equivalent_params(stance_time, r.L - m.y_body_min, E_gdis + E_damp_s)
+
+        # The energy of (47), aimed at the apex: the flight of gait j (losses of j−1's flight)
+        # and the flight after the coming liftoff up to its apex (booked once more).
+        flight_booked = m.hip_damping_flight + m.leg_damping_flight - m.actuator_work_flight
+        sweep = self.guarded_sweep(m, aim.xdot_des)
+        slip = m.slip_duration
+        slip_torque = -r.tau_max if slip > 0.0 and math.isfinite(r.tau_max) else 0.0
+        y_apex = apex_estimate(m, r.g)                                      # (37)
+        h_aim = aim.h_des + self._height_correction
+        y_ft_lo = float(m.q_lo[3])
+        closed = self.closed_form_angle(k_eq, b_eq, aim.xdot_des, h_aim, stance_time, y_apex,
+                                        y_ft_lo)                            # (42)
+
+        def torque_for(gamma):
+            E_des, E_lo = self.energies(m, aim, gamma)                       # (43), (44)
+            E_m_s = ((E_des - E_lo) + E_gdis + E_damp_s + 2.0 * flight_booked
+                     + self._energy_correction)                             # (47), apex-aimed
+            return E_des, E_lo, E_m_s, E_m_s / sweep                        # (50)
+
+        # Touchdown angle: Newton on (41) with the torque's work, from (42); torque and angle
+        # depend on each other weakly ((43) through γ_td): two rounds.
+        start = closed if math.isfinite(closed) else previous.gamma_td
+        tau = previous.stance_torque
+        root = math.nan
+        for _ in range(2):
+            root, _ = newton_touchdown_angle(
+                start, M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g, xdot_des=aim.xdot_des,
+                y_apex_est=y_apex, dt_stance=stance_time, h_des=h_aim, y_ft_lo=y_ft_lo,
+                tau_s=r.saturate(tau), slip_torque=slip_torque, slip_duration=slip)
+            gamma = root if math.isfinite(root) else start
+            E_des, E_lo, E_m_s, tau = torque_for(gamma)
+        neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance_time)
+        lo, hi = neutral - ANGLE_BAND_RAD, neutral + ANGLE_BAND_RAD
+        guarded = not math.isfinite(root) or not lo <= root <= hi
+        gamma = min(hi, max(lo, gamma))
+        if guarded:
+            E_des, E_lo, E_m_s, tau = torque_for(gamma)
+        tau_s = r.saturate(tau)
+        saturated = abs(tau) > r.tau_max
+        self._last_saturated = saturated
+        self._saturated_run = self._saturated_run + 1 if saturated else 0
+        if saturated and self._saturated_run >= SHAPE_AFTER:
+            self._lower_targets(abs(E_m_s) - r.tau_max * abs(sweep), y_ft_lo)
+        elif not saturated and abs(tau) < RELAX_FRACTION * r.tau_max:
+            self._relax_targets()
+
+        unreachable = self._aimed != self._set_point
+        self.gait_log.append(RobustStep(
+            m.t_lo, stance_time, k_eq, b_eq, h_aim, aim.xdot_des, aim.h_des, closed, root, gamma,
+            guarded, E_des, E_lo, flight_booked, self._energy_correction,
+            self._height_correction, E_m_s, sweep, tau, tau_s, saturated, unreachable, slip))
+        self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
+                                      slip_torque=slip_torque, slip_duration=slip)
+        return self._program
+
+    # --- corrections and shaping ----------------------------------------------------------
+    def _correct(self, h_apex: float, v_apex: float) -> None:
+        """Integral corrections from the measured apex against the targets it was aimed at:
+        the height error trims the angle's aim, the apex-energy error the energy target; the
+        energy correction does not wind up while the torque is saturated."""
+        aimed = self._aimed
+        m_total = self.robot.mass + self.leg_mass
+        e_h = h_apex - aimed.h_des
+        e_E = m_total * (0.5 * (v_apex ** 2 - aimed.xdot_des ** 2) + self.robot.g * e_h)
+        self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
+                                        CORRECTION_LIMIT_M)
+        step = -self.energy_gain * e_E
+        if not (self._last_saturated and step > 0.0):
+            self._energy_correction = _clip(self._energy_correction + step, CORRECTION_LIMIT_J)
+
+    def _shaped(self, targets: Targets, y_ft_lo: float) -> Targets:
+        """The targets of this gait: the set point, or its shaped version while it is out of
+        reach (a new set point starts from itself)."""
+        if targets != self._set_point:
+            self._set_point, self._aimed, self._saturated_run = targets, targets, 0
+        floor = self.robot.L + max(y_ft_lo, 0.0) + HEIGHT_CLEARANCE_M
+        if self._aimed.h_des < floor < targets.h_des:
+            self._aimed = replace(self._aimed, h_des=floor)
+        return self._aimed
+
+    def _lower_targets(self, shortfall: float, y_ft_lo: float) -> None:
+        """Take the energy the actuator cannot give (J) from the apex target, down to the
+        clearance floor, then from the speed target."""
+        aim, m_total, g = self._aimed, self.robot.mass + self.leg_mass, self.robot.g
+        floor = min(aim.h_des, self.robot.L + max(y_ft_lo, 0.0) + HEIGHT_CLEARANCE_M)
+        h = max(floor, aim.h_des - shortfall / (m_total * g))
+        rest = shortfall - m_total * g * (aim.h_des - h)
+        v = aim.xdot_des
+        if rest > 0.0:
+            v = math.copysign(math.sqrt(max(v * v - 2.0 * rest / m_total, 0.0)), v)
+        self._aimed = Targets(h, v)
+
+    def _relax_targets(self) -> None:
+        """Move the shaped targets back towards the set point by one step."""
+        aim, sp = self._aimed, self._set_point
+        if aim == sp:
+            return
+        h = aim.h_des + max(-RELAX_HEIGHT_M, min(RELAX_HEIGHT_M, sp.h_des - aim.h_des))
+        v = aim.xdot_des + max(-RELAX_SPEED_MPS, min(RELAX_SPEED_MPS, sp.xdot_des - aim.xdot_des))
+        self._aimed = sp if (h, v) == (sp.h_des, sp.xdot_des) else Targets(h, v)
+
+
+def _clip(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+def _check_targets(targets: Targets, L: float) -> None:
+    if not (math.isfinite(targets.h_des) and targets.h_des > L):
+        raise ValueError(f"targets.h_des = {targets.h_des!r} m must exceed the leg length "
+                         f"L = {L} m")
+    if not math.isfinite(targets.xdot_des):
+        raise ValueError(f"targets.xdot_des = {targets.xdot_des!r} m/s must be finite")
