@@ -45,6 +45,7 @@ import numpy as np
 from monopod import functions
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.raibert import RAIBERT_KX
 from monopod.controllers.gait import (RobotConstants, apex_estimate, ballistic_apex,
                                       ground_dissipation, is_rebound, stance_damping)
 from monopod.params import DetailedModelParams, SimpleModelParams
@@ -75,6 +76,14 @@ RELAX_HEIGHT_M = 0.002
 """Largest step of the shaped apex target back towards h_des per gait (m)."""
 RELAX_SPEED_MPS = 0.02
 """Largest step of the shaped speed target back towards ẋ_des per gait (m/s)."""
+LOW_SPEED_MPS = 0.4
+"""Below this |ẋ_des| (m/s) the touchdown angle blends into foot placement for speed, (6)-(9)
+with an integral term: the energy ½ m ẋ² the balance (47) steers by has no slope at ẋ = 0,
+so it cannot hold a low speed, let alone its sign (hopping in place)."""
+PLACEMENT_GAIN_S = RAIBERT_KX
+"""Proportional foot-placement gain of (7) (s), Raibert's."""
+PLACEMENT_INTEGRAL_S = 0.5 * RAIBERT_KX
+"""Integral foot-placement gain (s per gait): the offset the constant stance torque needs."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
@@ -255,6 +264,7 @@ class XMP2RobustController(Controller):
         self._set_point: Targets | None = None   # the set point they were shaped from
         self._height_correction = 0.0            # m
         self._energy_correction = 0.0            # J
+        self._placement_correction = 0.0         # m, foot placement at low speed
         self._saturated_run = 0
         self._last_saturated = False
 
@@ -329,6 +339,14 @@ class XMP2RobustController(Controller):
         travel ahead of the hip, at the forward speed xdot (m/s) and stance time (s)."""
         return math.asin(max(-0.9, min(0.9, xdot * stance_time / (2.0 * self.robot.L))))
 
+    def placement_angle(self, xdot_lo: float, xdot_apex: float, xdot_des: float,
+                        stance_time: float) -> float:
+        """Foot placement for speed (rad): the neutral point (6) at the liftoff speed plus
+        the proportional (7) and integral offsets on the apex speed error, through (8), (9)."""
+        offset = (xdot_lo * stance_time / 2.0 + PLACEMENT_GAIN_S * (xdot_apex - xdot_des)
+                  + self._placement_correction)
+        return math.asin(max(-0.9, min(0.9, offset / self.robot.L)))
+
     # --- the controller ---------------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
         """(42) with the nominal k, b, Δt_s = 0.5 T_n, apex at h_des, undeformed ground;
@@ -401,6 +419,12 @@ class XMP2RobustController(Controller):
             gamma = root if math.isfinite(root) else start
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
         neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance_time)
+        blend = min(1.0, abs(aim.xdot_des) / LOW_SPEED_MPS)
+        if blend < 1.0 and math.isfinite(v_apex):
+            gamma = blend * gamma + (1.0 - blend) * self.placement_angle(
+                float(m.body_vel_lo[0]), v_apex, aim.xdot_des, stance_time)
+            root = gamma
+            E_des, E_lo, E_m_s, tau = torque_for(gamma)
         lo, hi = neutral - ANGLE_BAND_RAD, neutral + ANGLE_BAND_RAD
         guarded = not math.isfinite(root) or not lo <= root <= hi
         gamma = min(hi, max(lo, gamma))
@@ -435,6 +459,9 @@ class XMP2RobustController(Controller):
         e_E = m_total * (0.5 * (v_apex ** 2 - aimed.xdot_des ** 2) + self.robot.g * e_h)
         self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
                                         CORRECTION_LIMIT_M)
+        self._placement_correction = _clip(
+            self._placement_correction + PLACEMENT_INTEGRAL_S * (v_apex - aimed.xdot_des),
+            0.5 * self.robot.L)
         step = -self.energy_gain * e_E
         if not (self._last_saturated and step > 0.0):
             self._energy_correction = _clip(self._energy_correction + step, CORRECTION_LIMIT_J)
