@@ -124,5 +124,7 @@ def plot_demo(runs, path: Path) -> None:
         axes[2, k].set_ylabel("τ (Nm)")
         axes[2, k].grid(alpha=0.3)
         axes[0, k].set_title(name)
-    fig.suptitle("x-MP-II on the Table-3 terrains (xmp2: Table 2; xmp2_full: energies (43), (44))")
+    names = ", ".join(dict.fromkeys(run.controller_name for run in runs))
+    fig.suptitle(f"x-MP-II on the Table-3 terrains ({names}; xmp2: Table 2, xmp2_full: "
+                 "energies (43), (44), xmp2_robust: the default)")
     save_figure(fig, path)

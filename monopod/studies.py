@@ -118,6 +118,10 @@ GAIT_ROW_FIELDS = {
     "stance_time_s": "duration of the gait's stance (s)",
     "rebounds": "foot-offs inside the stance treated as rebounds",
     "slip_duration_s": "time after touchdown before the foot first sticks (s)",
+    "unreachable": ("the controller's flag on the program of this gait: true when the set "
+                    "point was beyond τ_max gait after gait and the controller aims at the "
+                    "nearest gait it can hold (xmp2_robust's gait_log); null for controllers "
+                    "that do not flag"),
 }
 """The keys of ClosedLoopRun.gait_rows() (and of `monopod simulate --json`)."""
 
@@ -141,6 +145,8 @@ class ClosedLoopRun:
     def gait_rows(self) -> list[dict]:
         """Per gait with an apex in its flight (up to a fall): GAIT_ROW_FIELDS."""
         rows = []
+        flags = {round(step.t_lo, 9): bool(step.unreachable)
+                 for step in getattr(self.controller, "gait_log", ())}
         for g in self.result.gaits:
             if not math.isfinite(g.apex_height):
                 continue
@@ -151,7 +157,8 @@ class ClosedLoopRun:
                          "apex_speed_mps": g.apex_speed, "h_des_m": seg.h_des,
                          "xdot_des_mps": seg.xdot_des, "segment": seg.key,
                          "terrain": seg.terrain.name, "stance_time_s": g.stance_time,
-                         "rebounds": g.rebounds, "slip_duration_s": g.slip_duration})
+                         "rebounds": g.rebounds, "slip_duration_s": g.slip_duration,
+                         "unreachable": flags.get(round(g.t_start, 9))})
         return rows
 
 
@@ -242,10 +249,12 @@ def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
           + (f" up to the fall at t = {run.fell_at:.3f} s (FELL)" if run.fell else "")
           + (f"; simulator stopped: {run.error}" if run.error else ""))
     print(f"{'gait':>4} {'t_apex s':>9} {'apex m':>8} {'h_des':>6} {'speed m/s':>9} "
-          f"{'xdot_des':>8} {'terrain':>10}")
+          f"{'xdot_des':>8} {'terrain':>10} {'unreachable':>11}")
     for r in rows[::every]:
+        flag = {None: "-", True: "yes", False: "no"}[r["unreachable"]]
         print(f"{r['gait']:>4} {r['t_apex_s']:9.3f} {r['apex_height_m']:8.4f} {r['h_des_m']:6.3f} "
-              f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10}")
+              f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10} "
+              f"{flag:>11}")
 
 
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
@@ -263,22 +272,25 @@ def save_npz(run: ClosedLoopRun, path: Path) -> None:
 
 DEMO_SET_POINTS = (0.33, 0.8)  # h_des (m), ẋ_des (m/s), the paper's mid set point
 DEMO_DURATION = 4.0            # s per terrain
+DEMO_CONTROLLERS = ("xmp2_robust", "xmp2", "xmp2_full")
+"""The default controller first, then the paper's x-MP-II as printed and with full energies."""
 
 
 def demo(plot_path: Path) -> list[ClosedLoopRun]:
     """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
-    start) to (0.33 m, 0.8 m/s), per Table 2 (energies (45), (46)) and with the full
-    energies (43), (44); prints a table and saves a figure of all runs."""
+    start) to (0.33 m, 0.8 m/s): the robust x-MP-II (the default controller) beside the
+    paper's, per Table 2 (energies (45), (46)) and with the full energies (43), (44); prints a
+    table and saves a figure of all runs."""
     from monopod import plotting  # matplotlib only for the demo: `monopod --help` imports studies
 
     h_des, xdot_des = DEMO_SET_POINTS
     runs = [closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,
                         h0=0.32, xdot0=1.0, duration=DEMO_DURATION)
-            for name in ("xmp2", "xmp2_full") for terrain in ("stiff", "moderate", "soft")]
+            for name in DEMO_CONTROLLERS for terrain in ("stiff", "moderate", "soft")]
     print(f"x-MP-II, Table 4 robot, h0 = 0.32 m, xdot0 = 1.0 m/s -> h_des = {h_des} m, "
           f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain "
-          "(xmp2: Table 2; xmp2_full: full energies (43), (44))")
-    print(f"{'controller':>10} {'terrain':>9} {'gaits':>5} {'apex err mm':>11} "
+          "(xmp2_robust: the default; xmp2: Table 2; xmp2_full: full energies (43), (44))")
+    print(f"{'controller':>11} {'terrain':>9} {'gaits':>5} {'apex err mm':>11} "
           f"{'speed err m/s':>13} {'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
     for run in runs:
         e = next(iter(segment_errors(run).values()))
@@ -286,7 +298,7 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
         speed = "-" if e["speed_error_mps"] is None else f"{e['speed_error_mps']:.4f}"
         settle = "-" if e["settle_gaits"] is None else str(e["settle_gaits"])
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
-        print(f"{run.controller_name:>10} {run.study.segments[0].key:>9} {e['gaits']:>5} "
+        print(f"{run.controller_name:>11} {run.study.segments[0].key:>9} {e['gaits']:>5} "
               f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {str(run.fell):>5}")
     plotting.plot_demo(runs, plot_path)
     print(f"figure: {plot_path}")

@@ -268,6 +268,20 @@ class XMP2RobustController(Controller):
         self._saturated_run = 0
         self._last_saturated = False
 
+    MEMORY = ("height_correction_m", "energy_correction_J", "placement_correction_m")
+    """Names of `memory()`: the state the controller carries from gait to gait besides its
+    program (the integral corrections)."""
+
+    def memory(self) -> np.ndarray:
+        """The gait-to-gait state besides the program, in the order of MEMORY (m, J, m)."""
+        return np.array([self._height_correction, self._energy_correction,
+                         self._placement_correction])
+
+    def set_memory(self, values) -> None:
+        """Set the state `memory()` returns (for a perturbation of the closed loop)."""
+        self._height_correction, self._energy_correction, self._placement_correction = (
+            float(v) for v in values)
+
     # --- measurements -------------------------------------------------------------------
     def predicted_apex(self, m: StanceMeasurement, program: TorqueProgram) -> tuple[float, float]:
         """Body apex height (m) and forward speed (m/s) of the flight that starts at this
@@ -459,9 +473,12 @@ class XMP2RobustController(Controller):
         e_E = m_total * (0.5 * (v_apex ** 2 - aimed.xdot_des ** 2) + self.robot.g * e_h)
         self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
                                         CORRECTION_LIMIT_M)
-        self._placement_correction = _clip(
-            self._placement_correction + PLACEMENT_INTEGRAL_S * (v_apex - aimed.xdot_des),
-            0.5 * self.robot.L)
+        if abs(aimed.xdot_des) < LOW_SPEED_MPS:   # foot placement in use: integrate
+            self._placement_correction = _clip(
+                self._placement_correction + PLACEMENT_INTEGRAL_S * (v_apex - aimed.xdot_des),
+                0.5 * self.robot.L)
+        else:
+            self._placement_correction = 0.0
         step = -self.energy_gain * e_E
         if not (self._last_saturated and step > 0.0):
             self._energy_correction = _clip(self._energy_correction + step, CORRECTION_LIMIT_J)

@@ -1,0 +1,245 @@
+"""Floquet multipliers of a controller's steady gait: the apex-to-apex return map of the
+closed loop, linearised by central finite differences on the hybrid simulator.
+
+The state on the Poincaré section (the body's apex, ẏ = 0) is the robot's apex height and
+forward speed (the whole robot shifted up, and in speed, so that the leg's state relative
+to the body stays that of the steady apex), the program the controller handed the
+simulator for the gait in progress (touchdown angle γ_td, stance torque τ_s and, if it
+compensates slip, the slip duration), and any further memory the controller carries from
+gait to gait (`memory()` / `set_memory()`, e.g. the integral corrections of xmp2_robust).
+The leg's own motion at the apex (the remainder of the flight PD's swing, the extension
+oscillation) is taken as slaved to that state: it is the steady apex's in every perturbed
+run. One column of the Jacobian is two one-gait simulations from the steady apex with one
+coordinate perturbed by ± its step; the multipliers are its eigenvalues (section and units
+do not change them). |μ| < 1 for all of them: the gait is orbitally stable.
+
+The controller only sees measurements taken at foot-off; a restart at the apex would show
+it the flight losses of half a flight only. The restarted controller is therefore handed
+the first measurement with the books of the steady gait from its liftoff to the apex added
+(those happened before the perturbation, so they are the steady gait's exactly).
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from monopod.controllers import make_controller
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.params import DetailedModelParams, Terrain, TABLE4_ROBOT
+from monopod.results import SimResult
+from monopod.sim import DMState, SimOptions, flight_state, simulate
+
+SETTLE_GAITS = 25
+"""Gaits simulated from the set point before the steady apex is taken."""
+STEPS = {"apex_height_m": 1e-4, "apex_speed_mps": 1e-3, "gamma_td_rad": 1e-4,
+         "stance_torque_Nm": 1e-3, "slip_duration_s": 1e-5}
+"""Finite-difference steps of the section coordinates (their units)."""
+MEMORY_STEP = 1e-4
+"""Finite-difference step of each controller-memory coordinate (its own unit)."""
+PREDICTION_WINDOW = 1.5
+"""A perturbed run lasts this many steady gait periods (it needs the next apex only)."""
+
+
+class NoSteadyGait(RuntimeError):
+    """The settling run fell or ended without a complete gait: no orbit to linearise.
+    `fell_at` (s) is the time of the fall (None if it did not fall)."""
+
+    def __init__(self, message: str, fell_at: float | None = None):
+        super().__init__(message)
+        self.fell_at = fell_at
+
+
+@dataclass(frozen=True)
+class StabilityResult:
+    """Floquet multipliers of one steady gait.
+
+    controller : str, registry name; terrain : str, terrain name; h_des (m), xdot_des (m/s):
+    set points; apex_height (m), apex_speed (m/s): the steady apex linearised about;
+    coordinates : names of the section coordinates (units in the names); jacobian : the
+    return map's Jacobian in those units; multipliers : its eigenvalues, largest |μ| first;
+    max_abs : the largest |μ| (< 1: stable).
+    """
+
+    controller: str
+    terrain: str
+    h_des: float
+    xdot_des: float
+    apex_height: float
+    apex_speed: float
+    coordinates: tuple[str, ...]
+    jacobian: np.ndarray
+    multipliers: np.ndarray
+
+    @property
+    def max_abs(self) -> float:
+        return float(np.max(np.abs(self.multipliers)))
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the numbers above, multipliers as [real, imaginary] pairs."""
+        return {"controller": self.controller, "terrain": self.terrain, "h_des_m": self.h_des,
+                "xdot_des_mps": self.xdot_des, "apex_height_m": self.apex_height,
+                "apex_speed_mps": self.apex_speed, "coordinates": list(self.coordinates),
+                "max_abs_multiplier": self.max_abs,
+                "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers]}
+
+
+class _Recording(Controller):
+    """Passes every call through to `inner`, hands the simulator `first` as the initial
+    program, adds `books` to the first measurement, and records after each call the time,
+    the program and a copy of the controller."""
+
+    def __init__(self, inner: Controller, first: TorqueProgram | None = None,
+                 books: dict[str, float] | None = None, snapshots: bool = False):
+        self.inner, self.first, self.books, self.snapshots = inner, first, books, snapshots
+        self.name = inner.name
+        self.calls: list[tuple[float, TorqueProgram | None, Controller | None]] = []
+
+    def initial_program(self, targets: Targets) -> TorqueProgram:
+        program = self.inner.initial_program(targets) if self.first is None else self.first
+        self.calls.append((0.0, program, copy.deepcopy(self.inner) if self.snapshots else None))
+        return program
+
+    def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        if self.books is not None:
+            m = replace(m, t_prev_lo=m.t_prev_lo - self.books["duration"],
+                        hip_damping_flight=m.hip_damping_flight + self.books["hip_damping"],
+                        leg_damping_flight=m.leg_damping_flight + self.books["leg_damping"],
+                        actuator_work_flight=m.actuator_work_flight + self.books["actuator"])
+            self.books = None
+        program = self.inner.on_foot_off(m, targets)
+        self.calls.append((m.t_lo, program, copy.deepcopy(self.inner) if self.snapshots else None))
+        return program
+
+    def state_before(self, t: float) -> tuple[TorqueProgram, Controller | None]:
+        """The program in force and the controller copy after the last accepted call
+        before time t (s)."""
+        for t_call, program, ctrl in reversed(self.calls):
+            if t_call < t and program is not None:
+                return program, ctrl
+        raise NoSteadyGait(f"no controller program before t = {t} s")
+
+
+def _memory(ctrl: Controller) -> np.ndarray:
+    return np.asarray(ctrl.memory(), dtype=float) if hasattr(ctrl, "memory") else np.zeros(0)
+
+
+def _section(program: TorqueProgram, ctrl: Controller, slip: bool) -> list[float]:
+    values = [program.gamma_td, program.stance_torque]
+    if slip:
+        values.append(program.slip_duration)
+    return values + list(_memory(ctrl))
+
+
+def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_des: float, *,
+                        robot: DetailedModelParams = TABLE4_ROBOT,
+                        settle_gaits: int = SETTLE_GAITS,
+                        options: SimOptions | None = None) -> StabilityResult:
+    """The Floquet multipliers of `controller`'s steady gait at the set points (module
+    docstring).
+
+    Parameters
+    ----------
+    controller : str
+        A registry name (monopod.controllers.CONTROLLERS) of a Detailed-Model controller.
+    terrain : Terrain
+        A compliant terrain (monopod.params), e.g. params.SOFT.
+    h_des : float
+        Apex-height set point (m), above the leg length.
+    xdot_des : float
+        Forward-speed set point (m/s).
+    robot : DetailedModelParams
+        The robot (default Table 4).
+    settle_gaits : int
+        Gaits simulated from the set point before the steady apex is taken (≥ 5).
+    options : SimOptions, optional
+        Simulator settings of every run (default settings when None).
+
+    Returns
+    -------
+    StabilityResult
+
+    Raises
+    ------
+    ValueError
+        Bad input (rigid terrain, h_des ≤ L, settle_gaits < 5, unknown controller).
+    NoSteadyGait
+        The settling run fell or has no complete gait with an apex.
+    monopod.results.SimulationError
+        The simulator stopped (carries the partial result).
+    """
+    if terrain.model == "rigid":
+        raise ValueError("terrain: the Floquet analysis runs on the Detailed Model; "
+                         "give a compliant terrain")
+    if not (isinstance(h_des, (int, float)) and math.isfinite(h_des) and h_des > robot.L):
+        raise ValueError(f"h_des = {h_des!r} m must exceed the leg length L = {robot.L} m")
+    if not (isinstance(xdot_des, (int, float)) and math.isfinite(xdot_des)):
+        raise ValueError(f"xdot_des = {xdot_des!r} m/s must be finite")
+    if not (isinstance(settle_gaits, int) and settle_gaits >= 5):
+        raise ValueError(f"settle_gaits = {settle_gaits!r} must be an int >= 5")
+    options = options or SimOptions()
+    targets = Targets(float(h_des), float(xdot_des))
+
+    # The steady gait: settle, then take the apex of the last complete gait.
+    recording = _Recording(make_controller(controller, robot, targets), snapshots=True)
+    settle = simulate(robot, terrain, recording, flight_state(robot, h_des, xdot_des), 60.0,
+                      targets, replace(options, max_gaits=settle_gaits))
+    _check_standing(settle, robot, "the settling run")
+    gait = next((g for g in reversed(settle.gaits) if math.isfinite(g.t_apex)), None)
+    previous = [g for g in settle.gaits if math.isfinite(g.t_apex) and g is not gait]
+    if gait is None or not previous:
+        raise NoSteadyGait(f"{controller}: no complete gait on {terrain.name}")
+    period = gait.t_apex - previous[-1].t_apex
+    program, ctrl = recording.state_before(gait.t_apex)
+    apex = next(e for e in settle.events if e.kind == "apex" and abs(e.t - gait.t_apex) < 1e-12)
+    i_lo, i_apex = (int(np.argmin(np.abs(settle.t - t))) for t in (gait.t_start, gait.t_apex))
+    books = {name: float(settle.book(name)[i_apex] - settle.book(name)[i_lo])
+             for name in ("actuator", "hip_damping", "leg_damping")}
+    books["duration"] = gait.t_apex - gait.t_start
+    slip = program.slip_duration > 0.0
+    coords = (["apex_height_m", "apex_speed_mps", "gamma_td_rad", "stance_torque_Nm"]
+              + (["slip_duration_s"] if slip else [])
+              + list(getattr(ctrl, "MEMORY", ())))
+    steps = np.array([STEPS.get(c, MEMORY_STEP) for c in coords])
+
+    def return_map(dx: np.ndarray) -> np.ndarray:
+        q, qdot = np.array(apex.q, dtype=float), np.array(apex.qdot, dtype=float)
+        q[3] += dx[0]        # the whole robot up by dx[0]: body apex height
+        qdot[2] += dx[1]     # the whole robot faster by dx[1]: body apex speed
+        section = np.array(_section(program, ctrl, slip)) + dx[2:]
+        first = replace(program, gamma_td=section[0], stance_torque=section[1],
+                        slip_duration=section[2] if slip else program.slip_duration)
+        inner = copy.deepcopy(ctrl)
+        if hasattr(inner, "set_memory"):
+            inner.set_memory(section[3 if slip else 2:])
+        run = _Recording(inner, first=first, books=dict(books), snapshots=True)
+        result = simulate(robot, terrain, run, DMState(tuple(q), tuple(qdot)),
+                          PREDICTION_WINDOW * period, targets, options)
+        _check_standing(result, robot, "a perturbed run")
+        liftoff = next((e.t for e in result.events if e.kind == "liftoff"), math.inf)
+        nxt = next((e for e in result.events if e.kind == "apex" and e.t > liftoff), None)
+        if nxt is None:
+            raise NoSteadyGait(f"{controller}: a perturbed run on {terrain.name} reached no "
+                               "apex after its liftoff")
+        prog, after = run.state_before(nxt.t)
+        return np.array([nxt.info["height"], nxt.info["speed"]] + _section(prog, after, slip))
+
+    columns = []
+    for k, h in enumerate(steps):
+        e = np.zeros(len(steps))
+        e[k] = h
+        columns.append((return_map(e) - return_map(-e)) / (2.0 * h))
+    jacobian = np.column_stack(columns)
+    mu = np.linalg.eigvals(jacobian)
+    mu = mu[np.argsort(-np.abs(mu))]
+    return StabilityResult(controller, terrain.name, float(h_des), float(xdot_des),
+                           float(gait.apex_height), float(gait.apex_speed), tuple(coords),
+                           jacobian, mu)
+
+
+def _check_standing(result: SimResult, robot: DetailedModelParams, what: str) -> None:
+    fell = [e.t for e in result.events if e.kind == "fall"]
+    if fell:
+        raise NoSteadyGait(f"{what} fell at t = {fell[0]:.3f} s", fell_at=fell[0])
