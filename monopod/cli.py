@@ -1,11 +1,12 @@
 """The `monopod` command line: simulate, reproduce, demo, optimize.
 
-    monopod simulate --controller xmp2 --terrain soft --h-des 0.33 --xdot-des 0.8 \\
+    monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
     monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
     monopod reproduce fig10 fig12
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod stability --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8
 
 The controller choices and their descriptions come from the registry
 `monopod.controllers.CONTROLLERS`. matplotlib is imported only by the handlers that draw,
@@ -14,16 +15,20 @@ so `--help` does not pay for it.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import textwrap
 from pathlib import Path
 
-from monopod import params, studies
+from monopod import params, stability, studies
 from monopod.controllers import CONTROLLERS
+from monopod.results import SimulationError
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce import runner
 
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
+DEFAULT_CONTROLLER = "xmp2_robust"
+"""`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
 
@@ -120,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "forward speed --xdot0 and prints the per-gait apex table."),
         formatter_class=_HelpFormatter,
         epilog="controllers:\n" + "\n".join(
-            f"  {name:<10} " + _wrap(text, 76).replace("\n", "\n" + " " * 13)
+            f"  {name:<11} " + _wrap(text, 75).replace("\n", "\n" + " " * 14)
             for name, text in ((n, entry.description) for n, entry in CONTROLLERS.items()))
         + "\n\nterrains:\n  soft, moderate, stiff: Table 3 (Hunt-Crossley/viscoplastic "
           "ground, no permanent\n  deformation); rigid: the Simple Model's revolute foot.\n"
@@ -129,8 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
         + "\n".join(f"  {key:<16} {text}" for key, text in GAIT_ROW_FIELDS.items())
         + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
           "Exit status 1 if the robot fell (body below 0.5 L or |γ| > 60°), 2 on bad input.")
-    sim.add_argument("--controller", choices=tuple(CONTROLLERS), default="xmp2",
-                     help="the controller (see 'controllers' below)")
+    sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
+                     help="the controller (see 'controllers' below; the default is the "
+                          "project's robust x-MP-II, xmp2 is the paper's Table 2 as printed)")
     sim.add_argument("--terrain", type=_terrain_arg, default="moderate",
                      help="soft | moderate | stiff (Table 3) | rigid (Simple Model) | custom "
                           "key=value pairs: kg, mu_s, mu_c, c_a, n, max_lambda (see "
@@ -172,7 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="output folder (default: the source tree's reproduction/, or "
                           "./reproduction for an installed wheel)")
 
-    demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table)",
+    demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table): "
+                                       "the default robust x-MP-II beside the paper's",
                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     demo.add_argument("--plot", type=Path, default=Path("runs/demo.png"),
                       help="where to save the figure")
@@ -191,6 +198,29 @@ def build_parser() -> argparse.ArgumentParser:
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (smoothed)")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+
+    stab = sub.add_parser(
+        "stability", help="Floquet multipliers of a controller's steady gait",
+        description=_wrap("Settle the controller at the set points, then linearise the "
+                          "apex-to-apex return map of the closed loop by central finite "
+                          "differences on the simulator (robot apex height and speed, the "
+                          "program in force, the controller's gait-to-gait memory) and print "
+                          "its eigenvalues, the Floquet multipliers: all |mu| < 1 is a stable "
+                          "gait. Detailed Model on compliant ground only."),
+        formatter_class=_HelpFormatter,
+        epilog="Exit status 0 when computed (stable or not; see the printed verdict), 1 if "
+               "the settling run fell, 2 on bad input, 3 if the simulator stopped.")
+    stab.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
+                      help="the controller (see 'monopod simulate --help')")
+    stab.add_argument("--terrain", type=_terrain_arg, default="moderate",
+                      help="Table-3 name or custom key=value terrain, as for simulate")
+    stab.add_argument("--h-des", type=_positive, default=0.33, help="apex-height set point (m)")
+    stab.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
+    stab.add_argument("--settle-gaits", type=int, default=stability.SETTLE_GAITS,
+                      help="gaits simulated before the steady apex is taken")
+    stab.add_argument("--json", type=Path, default=None,
+                      help="save the result (.json): set points, steady apex, coordinates, "
+                           "max_abs_multiplier, multipliers as [real, imaginary]")
     return parser
 
 
@@ -239,8 +269,32 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return int(ocp.cli_optimize(args) or 0)
 
 
+def cmd_stability(args: argparse.Namespace) -> int:
+    try:
+        result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
+                                               args.xdot_des, settle_gaits=args.settle_gaits)
+    except stability.NoSteadyGait as exc:
+        print(f"monopod stability: {exc}", file=sys.stderr)
+        return 1 if exc.fell_at is not None else 3
+    except SimulationError as exc:
+        print(f"monopod stability: simulator stopped: {exc}", file=sys.stderr)
+        return 3
+    print(f"{result.controller} on {result.terrain}, set points {result.h_des} m, "
+          f"{result.xdot_des} m/s; steady apex {result.apex_height:.4f} m, "
+          f"{result.apex_speed:.4f} m/s")
+    print("section coordinates: " + ", ".join(result.coordinates))
+    for mu in result.multipliers:
+        print(f"  mu = {mu.real:+.4f} {mu.imag:+.4f}i   |mu| = {abs(mu):.4f}")
+    print(f"largest |mu| = {result.max_abs:.4f}: "
+          + ("stable" if result.max_abs < 1.0 else "NOT stable"))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    return 0
+
+
 HANDLERS = {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "demo": cmd_demo,
-            "optimize": cmd_optimize}
+            "optimize": cmd_optimize, "stability": cmd_stability}
 
 
 def main(argv: list[str] | None = None) -> int:

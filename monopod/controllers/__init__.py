@@ -122,7 +122,8 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         "robust x-MP-II (the default): full energies (43), (44) aimed at the apex, the exact "
         "root of (41) with the stance torque's work, gait-to-gait correction, guards where "
         "(50)'s sweep vanishes or (41) has no root, targets shaped and flagged unreachable "
-        "when τ_max saturates; DM and SM"),
+        "when τ_max saturates; DM and SM",
+        options=("height_gain", "energy_gain") + XMP2RobustController.PARTS),
 })
 """Every controller by name, in the order the CLI lists them."""
 

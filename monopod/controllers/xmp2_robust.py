@@ -73,9 +73,9 @@ SHAPE_AFTER = 2
 RELAX_FRACTION = 0.85
 """The shaped targets move back towards the set point while |τ_s| < this fraction of τ_max."""
 RELAX_HEIGHT_M = 0.002
-"""Largest step of the shaped apex target back towards h_des per gait (m)."""
+"""Largest step of the shaped apex target per gait, away from h_des or back (m)."""
 RELAX_SPEED_MPS = 0.02
-"""Largest step of the shaped speed target back towards ẋ_des per gait (m/s)."""
+"""Largest step of the shaped speed target per gait, away from ẋ_des or back (m/s)."""
 LOW_SPEED_MPS = 0.4
 """Below this |ẋ_des| (m/s) the touchdown angle blends into foot placement for speed, (6)-(9)
 with an integral term: the energy ½ m ẋ² the balance (47) steers by has no slope at ẋ = 0,
@@ -241,16 +241,31 @@ class XMP2RobustController(Controller):
     robot : DetailedModelParams or SimpleModelParams
         The nominal robot (masses kg, leg m, spring N/m, τ_max Nm).
     height_gain, energy_gain : float
-        Integral gains of the gait-to-gait corrections (−, per gait, in [0, 1]).
+        Integral gains of the gait-to-gait corrections (−, per gait, in [0, 1]; 0 turns the
+        correction off).
+    aim_at_apex, exact_root, torque_work, angle_guard, shape_targets : bool
+        Each part of the module docstring (2, 3, the torque's work in 3, the angle band of 5,
+        6) on (default) or off: off leaves (47) aimed at liftoff, the angle at the closed
+        form (42), the prediction without the torque, the angle unbounded, the set point
+        unshaped. For measuring what each part does (reproduction/REPORT.md).
     """
 
     name = "xmp2_robust"
+    PARTS = ("aim_at_apex", "exact_root", "torque_work", "angle_guard", "shape_targets")
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
-                 height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN):
+                 height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN,
+                 aim_at_apex: bool = True, exact_root: bool = True, torque_work: bool = True,
+                 angle_guard: bool = True, shape_targets: bool = True):
         for label, value in (("height_gain", height_gain), ("energy_gain", energy_gain)):
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
                 raise ValueError(f"{label} = {value!r} must be in [0, 1]")
+        self.parts = {"aim_at_apex": aim_at_apex, "exact_root": exact_root,
+                      "torque_work": torque_work, "angle_guard": angle_guard,
+                      "shape_targets": shape_targets}
+        for label, value in self.parts.items():
+            if not isinstance(value, bool):
+                raise ValueError(f"{label} = {value!r} must be True or False")
         self.robot = RobotConstants.of(robot)
         dm = isinstance(robot, DetailedModelParams)
         self.leg_mass = robot.m_l if dm else 0.0          # the SM's leg is massless
@@ -281,6 +296,12 @@ class XMP2RobustController(Controller):
         """Set the state `memory()` returns (for a perturbation of the closed loop)."""
         self._height_correction, self._energy_correction, self._placement_correction = (
             float(v) for v in values)
+
+    @property
+    def steps(self) -> list[RobustStep]:
+        """`gait_log` under XMP2Controller's name, for the x-MP-II studies (t_lo, gamma_td,
+        tau_unsaturated as there)."""
+        return self.gait_log
 
     # --- measurements -------------------------------------------------------------------
     def predicted_apex(self, m: StanceMeasurement, program: TorqueProgram) -> tuple[float, float]:
@@ -416,7 +437,8 @@ class XMP2RobustController(Controller):
 
         def torque_for(gamma):
             E_des, E_lo = self.energies(m, aim, gamma)                       # (43), (44)
-            E_m_s = ((E_des - E_lo) + E_gdis + E_damp_s + 2.0 * flight_booked
+            flights = 2.0 if self.parts["aim_at_apex"] else 1.0
+            E_m_s = ((E_des - E_lo) + E_gdis + E_damp_s + flights * flight_booked
                      + self._energy_correction)                             # (47), apex-aimed
             return E_des, E_lo, E_m_s, E_m_s / sweep                        # (50)
 
@@ -425,11 +447,13 @@ class XMP2RobustController(Controller):
         start = closed if math.isfinite(closed) else previous.gamma_td
         tau = previous.stance_torque
         root = math.nan
+        with_torque = 1.0 if self.parts["torque_work"] else 0.0
         for _ in range(2):
-            root, _ = newton_touchdown_angle(
+            root, _ = (newton_touchdown_angle(
                 start, M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g, xdot_des=aim.xdot_des,
                 y_apex_est=y_apex, dt_stance=stance_time, h_des=h_aim, y_ft_lo=y_ft_lo,
-                tau_s=r.saturate(tau), slip_torque=slip_torque, slip_duration=slip)
+                tau_s=with_torque * r.saturate(tau), slip_torque=with_torque * slip_torque,
+                slip_duration=slip) if self.parts["exact_root"] else (closed, 0))
             gamma = root if math.isfinite(root) else start
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
         neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance_time)
@@ -440,18 +464,21 @@ class XMP2RobustController(Controller):
             root = gamma
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
         lo, hi = neutral - ANGLE_BAND_RAD, neutral + ANGLE_BAND_RAD
-        guarded = not math.isfinite(root) or not lo <= root <= hi
-        gamma = min(hi, max(lo, gamma))
+        guarded = not math.isfinite(root) or (self.parts["angle_guard"]
+                                               and not lo <= root <= hi)
+        if self.parts["angle_guard"]:
+            gamma = min(hi, max(lo, gamma))
         if guarded:
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
         tau_s = r.saturate(tau)
         saturated = abs(tau) > r.tau_max
         self._last_saturated = saturated
         self._saturated_run = self._saturated_run + 1 if saturated else 0
-        if saturated and self._saturated_run >= SHAPE_AFTER:
-            self._lower_targets(abs(E_m_s) - r.tau_max * abs(sweep), y_ft_lo)
-        elif not saturated and abs(tau) < RELAX_FRACTION * r.tau_max:
-            self._relax_targets()
+        if self.parts["shape_targets"]:
+            if saturated and self._saturated_run >= SHAPE_AFTER:
+                self._lower_targets(abs(E_m_s) - r.tau_max * abs(sweep), y_ft_lo)
+            elif not saturated and abs(tau) < RELAX_FRACTION * r.tau_max:
+                self._relax_targets()
 
         unreachable = self._aimed != self._set_point
         self.gait_log.append(RobustStep(
@@ -498,11 +525,12 @@ class XMP2RobustController(Controller):
         clearance floor, then from the speed target."""
         aim, m_total, g = self._aimed, self.robot.mass + self.leg_mass, self.robot.g
         floor = min(aim.h_des, self.robot.L + max(y_ft_lo, 0.0) + HEIGHT_CLEARANCE_M)
-        h = max(floor, aim.h_des - shortfall / (m_total * g))
+        h = max(floor, aim.h_des - min(shortfall / (m_total * g), RELAX_HEIGHT_M))
         rest = shortfall - m_total * g * (aim.h_des - h)
         v = aim.xdot_des
-        if rest > 0.0:
-            v = math.copysign(math.sqrt(max(v * v - 2.0 * rest / m_total, 0.0)), v)
+        if rest > 0.0 and h == floor:
+            v = math.copysign(max(math.sqrt(max(v * v - 2.0 * rest / m_total, 0.0)),
+                                  abs(v) - RELAX_SPEED_MPS), v)
         self._aimed = Targets(h, v)
 
     def _relax_targets(self) -> None:

@@ -1,9 +1,12 @@
 """Fig. 10: Raibert vs MP vs x-MP-II on the DM, stiff → moderate → soft with h_des 0.32 →
 0.33 → 0.34 m, ẋ_des = 0.8 m/s (schedule: reproduce/schedules.FIG10).
 
-Required summary keys: raibert, mp, xmp2 (x-MP-II per Table 2, energies (45), (46)). Extra:
-xmp2_full_energy (x-MP-II with the full energies (43), (44)) and raibert_sm_torque (Raibert
-with the SM's constant torque, RAIBERT_STANCE_TORQUE_SM, to show what the DM's losses do).
+Required summary keys: raibert, mp, xmp2 (x-MP-II per Table 2, energies (45), (46)),
+xmp2_robust (the project's robust x-MP-II, the default controller; shaped like xmp2). Extra:
+xmp2_full_energy (x-MP-II with the full energies (43), (44)), raibert_sm_torque (Raibert
+with the SM's constant torque, RAIBERT_STANCE_TORQUE_SM, to show what the DM's losses do) and
+xmp2_robust_ablation (the robust controller with its parts turned off one at a time, the
+measurements behind each part).
 """
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
-from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS
+from monopod.studies import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, TAIL_GAITS
 
 # summary key -> (controller name, controller options, plot label)
 RUNS = {
@@ -28,7 +31,23 @@ RUNS = {
     "xmp2_full_energy": ("xmp2_full", {}, "x-MP-II, full energies (43), (44)"),
     "raibert_sm_torque": ("raibert", {"stance_torque": RAIBERT_STANCE_TORQUE_SM},
                           f"Raibert, SM torque τ_s {RAIBERT_STANCE_TORQUE_SM} Nm"),
+    "xmp2_robust": ("xmp2_robust", {}, "robust x-MP-II (the default)"),
 }
+ROBUST_APEX_TOLERANCE_M = 0.002
+"""The robust controller's tighter acceptance on this run: apex error < 2 mm ..."""
+ROBUST_SPEED_TOLERANCE_MPS = 0.02
+"""... and speed error < 0.02 m/s (mean of the last TAIL_GAITS gaits), settled within
+SETTLE_GAITS gaits, never fallen."""
+NO_CORRECTION = {"height_gain": 0.0, "energy_gain": 0.0}
+ABLATIONS = {
+    "aim_at_liftoff": {"aim_at_apex": False},
+    "without_corrections": NO_CORRECTION,
+    "without_corrections_aim_at_liftoff": {**NO_CORRECTION, "aim_at_apex": False},
+    "without_corrections_closed_form_angle": {**NO_CORRECTION, "exact_root": False},
+    "without_corrections_no_torque_work": {**NO_CORRECTION, "torque_work": False},
+}
+"""xmp2_robust_ablation: what is left of the robust controller in each variant (options of
+XMP2RobustController; the gait-to-gait correction is off in all but the first)."""
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -56,9 +75,15 @@ def run(out_dir: Path) -> FigureResult:
         return "met" if all(e["accepted"] for e in errors[key].values()) else "NOT met"
 
     signed = {key: _signed_errors(r) for key, r in runs.items()}
-    audits = {key: _breakdown_means(runs[key]) for key in ("xmp2", "xmp2_full_energy")}
+    audits = {key: _breakdown_means(runs[key])
+              for key in ("xmp2", "xmp2_full_energy", "xmp2_robust")}
     summary["xmp2"]["apex_energy_breakdown_J"] = audits["xmp2"]
     summary["xmp2_full_energy"]["apex_energy_breakdown_J"] = audits["xmp2_full_energy"]
+    summary["xmp2_robust"]["apex_energy_breakdown_J"] = audits["xmp2_robust"]
+    ablation = {key: studies.segment_errors(study_run("xmp2_robust", FIG10, **opts))
+                for key, opts in ABLATIONS.items()}
+    summary["xmp2_robust_ablation"] = {
+        key: {seg: summary_entry(e) for seg, e in errs.items()} for key, errs in ablation.items()}
     summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
     rows = [
         ReportRow("x-MP-II follows the commands on all three terrains", line("xmp2"),
@@ -80,6 +105,17 @@ def run(out_dir: Path) -> FigureResult:
                      if runs["raibert_sm_torque"].fell else "it does not fall.")),
         ReportRow("MP misses the goals on moderate and soft ground, increasingly", line("mp"),
                   _mp_comment(errors["mp"], signed["mp"], summary["mp"]["diagnostics"])),
+        ReportRow("(the project's controller) robust x-MP-II follows the commands on all "
+                  "three terrains", line("xmp2_robust"),
+                  _robust_comment(errors["xmp2_robust"], runs["xmp2_robust"],
+                                  audits["xmp2_robust"])),
+        ReportRow("(robust x-MP-II, its parts one at a time) what each part does",
+                  "; ".join(f"{key}: " + ", ".join(
+                      f"{seg} {1e3 * e['apex_error_m']:.2f} mm/{e['speed_error_mps']:.3f} m/s"
+                      if e["apex_error_m"] is not None else f"{seg} fell"
+                      for seg, e in errs.items()) for key, errs in ablation.items()),
+                  _ablation_comment(errors["xmp2_robust"], errors["xmp2_full_energy"],
+                                    ablation)),
     ]
     return FigureResult("fig10", summary, rows, figures=["fig10.png"],
                         discussion="Schedule (open point 5): 5 s per terrain (≈ 20 gaits), "
@@ -272,3 +308,48 @@ def _mp_comment(errs: dict, signed: dict, diag: dict) -> str:
             "apex sinks ("
             + "/".join(f"{1e3 * signed[k]['apex_m']:+.1f}" for k in SEGMENTS)
             + " mm signed).")
+
+
+def robust_accepted(e: dict) -> bool:
+    """The robust controller's acceptance on one segment: apex < 2 mm, speed < 0.02 m/s,
+    settled within SETTLE_GAITS gaits, never fallen."""
+    return bool(e["accepted"] and e["apex_error_m"] < ROBUST_APEX_TOLERANCE_M
+                and e["speed_error_mps"] < ROBUST_SPEED_TOLERANCE_MPS)
+
+
+def _robust_comment(errs: dict, run, audit: dict) -> str:
+    ok = all(robust_accepted(e) for e in errs.values()) and not run.fell
+    tau = float(np.max(np.abs(run.result.tau)))
+    return (f"Acceptance (apex < {1e3 * ROBUST_APEX_TOLERANCE_M:.0f} mm, speed < "
+            f"{ROBUST_SPEED_TOLERANCE_MPS} m/s, settled within {SETTLE_GAITS} gaits, never "
+            f"fallen): {'met' if ok else 'NOT met'}; max |τ| = {tau:.3f} Nm. Its energy at "
+            f"liftoff stands {_per_segment(audit, '+.3f', 'lo_miss')} J above (43)'s E_des "
+            "(stiff/moderate/soft): the flight losses to the apex it books, hip damping "
+            f"{_per_segment(audit, '.3f', 'hip_damping')} J net of the PD's "
+            f"{_per_segment(audit, '.3f', 'actuator')} J; the apex estimate it corrects by is "
+            "the flight predicted from the measured liftoff (flight PD (5) on the generated "
+            "dm_terms).")
+
+
+def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
+    def worst(errs, key):
+        values = [e[key] for e in errs.values() if e[key] is not None]
+        return max(values) if len(values) == len(errs) else float("nan")
+
+    base = ablation["without_corrections"]
+    return ("Largest segment error (apex mm / speed m/s): all parts "
+            f"{1e3 * worst(robust, 'apex_error_m'):.2f}/{worst(robust, 'speed_error_mps'):.4f}; "
+            + "; ".join(f"{key} {1e3 * worst(errs, 'apex_error_m'):.2f}/"
+                        f"{worst(errs, 'speed_error_mps'):.4f}"
+                        for key, errs in ablation.items())
+            + f"; xmp2_full (the paper's algorithm with (43), (44)) "
+            f"{1e3 * worst(full, 'apex_error_m'):.2f}/{worst(full, 'speed_error_mps'):.4f}. "
+            "With the gait-to-gait correction on, the steady errors are the correction's: it "
+            "absorbs what any one model part misses. Without it, aiming (47) at the apex "
+            f"takes the speed error from {worst(ablation['without_corrections_aim_at_liftoff'], 'speed_error_mps'):.3f} "
+            f"to {worst(base, 'speed_error_mps'):.3f} m/s (the flight's hip damping net of the "
+            "PD's work); the exact root of (41) and the torque's work in the prediction do "
+            "not improve the uncorrected steady gait at these 6°–10° angles (the closed form "
+            "(42) is within 0.35° there, and its truncation error happens to offset part of "
+            "what the prediction (34) misses); they matter where (42) degrades, at the large "
+            "angles of low speed and greater height.")

@@ -33,6 +33,7 @@ FIGURES: dict[str, str] = {
     "fig12": "monopod.reproduce.fig12",
     "fig13": "monopod.reproduce.fig13",
     "ocp": "monopod.reproduce.ocp",
+    "stability": "monopod.reproduce.stability",
 }
 
 
