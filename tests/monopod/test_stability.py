@@ -1,0 +1,58 @@
+"""Floquet multipliers of the steady gait (monopod.stability): the robust controller's gait
+stable at its set point, the paper's linearised where it settles, determinism, bad input,
+and the command line's exit codes."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from monopod import cli, stability
+from monopod.params import MODERATE, RIGID, STIFF
+
+
+@pytest.fixture(scope="module")
+def robust_moderate():
+    return stability.floquet_multipliers("xmp2_robust", MODERATE, 0.33, 0.8, settle_gaits=15)
+
+
+def test_robust_gait_is_stable_and_at_its_set_point(robust_moderate):
+    r = robust_moderate
+    assert r.apex_height == pytest.approx(0.33, abs=1e-3)
+    assert r.apex_speed == pytest.approx(0.8, abs=1e-2)
+    assert r.max_abs < 1.0
+    assert r.jacobian.shape == (len(r.coordinates),) * 2
+    assert "height_correction_m" in r.coordinates and "gamma_td_rad" in r.coordinates
+
+
+def test_the_analysis_is_deterministic(robust_moderate):
+    """Finite differences on a deterministic simulator: the same Jacobian twice."""
+    again = stability.floquet_multipliers("xmp2_robust", MODERATE, 0.33, 0.8, settle_gaits=15)
+    assert np.isfinite(robust_moderate.jacobian).all()
+    assert np.allclose(again.jacobian, robust_moderate.jacobian, atol=1e-9)
+
+
+def test_paper_controller_on_stiff_ground():
+    r = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10)
+    assert r.max_abs < 1.0
+    assert r.apex_speed < 0.8 - 0.05   # Table 2's speed shortfall: linearised where it settles
+    assert json.loads(json.dumps(r.to_dict()))["max_abs_multiplier"] == pytest.approx(r.max_abs)
+
+
+def test_bad_input_names_the_parameter():
+    with pytest.raises(ValueError, match="terrain"):
+        stability.floquet_multipliers("xmp2", RIGID, 0.33, 0.8)
+    with pytest.raises(ValueError, match="h_des"):
+        stability.floquet_multipliers("xmp2", MODERATE, 0.2, 0.8)
+    with pytest.raises(ValueError, match="settle_gaits"):
+        stability.floquet_multipliers("xmp2", MODERATE, 0.33, 0.8, settle_gaits=2)
+
+
+def test_cli_exit_codes(tmp_path, capsys):
+    assert cli.main(["stability", "--h-des", "0.2"]) == 2
+    out = tmp_path / "mu.json"
+    assert cli.main(["stability", "--terrain", "stiff", "--settle-gaits", "10",
+                     "--json", str(out)]) == 0
+    assert "largest |mu|" in capsys.readouterr().out
+    assert json.loads(out.read_text())["controller"] == "xmp2_robust"
