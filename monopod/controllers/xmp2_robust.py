@@ -62,7 +62,7 @@ CORRECTION_LIMIT_J = 1.0
 SWEEP_FLOOR_RAD = 0.05
 """Smallest |γ_lo − γ_td| (rad) the energy balance divides by, (50)'s guard: below it a
 constant torque cannot put the energy into the stance (hopping in place)."""
-ANGLE_BAND_RAD = math.radians(8.0)
+ANGLE_BAND_RAD = math.radians(5.0)
 """The touchdown angle stays within this band about the neutral point of (6), (9) (rad)."""
 NEWTON_TOL_RAD = 1e-10
 NEWTON_MAX_ITER = 30
@@ -84,6 +84,10 @@ PLACEMENT_GAIN_S = RAIBERT_KX
 """Proportional foot-placement gain of (7) (s), Raibert's."""
 PLACEMENT_INTEGRAL_S = 0.5 * RAIBERT_KX
 """Integral foot-placement gain (s per gait): the offset the constant stance torque needs."""
+LOW_SPEED_TORQUE_FRACTION = 0.4
+"""At ẋ_des = 0 the stance torque is bounded by this fraction of τ_max (rising linearly to
+τ_max at LOW_SPEED_MPS): its forward push is what the foot placement must brake, and
+(50) over a vanishing sweep would otherwise ask for τ_max every gait."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
@@ -470,14 +474,15 @@ class XMP2RobustController(Controller):
             gamma = min(hi, max(lo, gamma))
         if guarded:
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
-        tau_s = r.saturate(tau)
-        saturated = abs(tau) > r.tau_max
+        limit = r.tau_max * max(blend, LOW_SPEED_TORQUE_FRACTION)
+        tau_s = max(-limit, min(limit, tau))
+        saturated = abs(tau) > limit
         self._last_saturated = saturated
         self._saturated_run = self._saturated_run + 1 if saturated else 0
         if self.parts["shape_targets"]:
             if saturated and self._saturated_run >= SHAPE_AFTER:
                 self._lower_targets(abs(E_m_s) - r.tau_max * abs(sweep), y_ft_lo)
-            elif not saturated and abs(tau) < RELAX_FRACTION * r.tau_max:
+            elif not saturated and abs(tau) < RELAX_FRACTION * limit:
                 self._relax_targets()
 
         unreachable = self._aimed != self._set_point

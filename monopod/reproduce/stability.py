@@ -1,20 +1,31 @@
-"""Stability of the x-MP-II gaits: the Floquet multipliers of the steady gait of xmp2,
-xmp2_full and xmp2_robust on the Table-3 terrains at the paper's mid set point
+"""Stability of the gait controllers, and their comparison.
+
+The Floquet multipliers of the steady gait of xmp2, xmp2_full and xmp2_robust (and, for the
+comparison, raibert and mp) on the Table-3 terrains at the paper's mid set point
 (monopod.stability; the largest |μ| per controller and terrain goes in summary.json).
+The report rows end with the point-by-point comparison of the five gait controllers:
+tracking (Fig. 10's run), falls (Figs. 10 and 12), stability margin, effort against the
+OCP optimum; it reads the fig10, fig12 and ocp entries of summary.json where they exist.
 
 Summary: per controller, per terrain, StabilityResult.to_dict() (max_abs_multiplier,
-multipliers, the steady apex, the section coordinates) or {"error": message}.
+multipliers, the steady apex, the section coordinates) or {"error": message}; under
+`effort` the robust controller's steady-stride effort ∫τ² dt (N²m²s) per terrain, with the
+OCP optimum's ratio where the ocp entry exists.
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-from monopod import stability
-from monopod.params import TABLE3_TERRAINS
+from monopod import ocp, stability
+from monopod.controllers.base import Targets
+from monopod.controllers.xmp2_robust import XMP2RobustController
+from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+from monopod.sim import SimOptions, flight_state, simulate
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.results import SimulationError
 
-CONTROLLERS = ("xmp2", "xmp2_full", "xmp2_robust")
+CONTROLLERS = ("raibert", "mp", "xmp2", "xmp2_full", "xmp2_robust")
 TERRAINS = ("stiff", "moderate", "soft")
 SET_POINTS = (0.33, 0.8)  # h_des (m), ẋ_des (m/s): the paper's mid set point (Fig. 10)
 
@@ -44,7 +55,21 @@ def run(out_dir: Path) -> FigureResult:
             return "not computed everywhere"
         return ("stable on every terrain" if max(values) < 1.0 else "NOT stable everywhere")
 
-    labels = {"xmp2": "x-MP-II per Table 2 ((45), (46))",
+    effort = {}
+    for terrain in TERRAINS:
+        stride = _robust_stride(TABLE3_TERRAINS[terrain], h_des, xdot_des)
+        effort[terrain] = {"effort_N2m2s": stride.effort, "apex_height_m": stride.apex_height,
+                           "apex_speed_mps": stride.apex_speed}
+    summary["effort"] = {"xmp2_robust": effort}
+    previous = _previous_summary(out_dir)
+    for terrain, e in effort.items():
+        optimum = (previous.get("ocp", {}).get(terrain, {}).get("effort", {})
+                   .get("optimal_cost"))
+        e["ocp_optimal_effort_N2m2s"] = optimum
+        e["ratio"] = e["effort_N2m2s"] / optimum if optimum else None
+
+    labels = {"raibert": "Raibert (6)-(9)", "mp": "MP (10)-(15)",
+              "xmp2": "x-MP-II per Table 2 ((45), (46))",
               "xmp2_full": "x-MP-II with the full energies (43), (44)",
               "xmp2_robust": "robust x-MP-II (the default controller)"}
     rows = [ReportRow(f"(no paper claim) {labels[name]}: stability of the steady gait at "
@@ -53,6 +78,7 @@ def run(out_dir: Path) -> FigureResult:
                       + ", ".join(next((e["coordinates"] for e in summary[name].values()
                                         if "coordinates" in e), [])))
             for name in CONTROLLERS]
+    rows += comparison_rows(previous, summary, labels)
     return FigureResult(
         "stability", summary, rows,
         discussion="Floquet multipliers of the apex-to-apex return map of the closed loop, "
@@ -63,3 +89,103 @@ def run(out_dir: Path) -> FigureResult:
                    "integral corrections); the leg's motion at the apex is taken as slaved "
                    "to them. Each controller is linearised about the steady gait it settles "
                    "to (x-MP-II as printed settles below the speed set point).")
+
+
+def _robust_stride(terrain, h_des: float, xdot_des: float):
+    """The robust controller's steady stride (as ocp.xmp2_stride cuts x-MP-II's: 4 s from the
+    set point, fine output grid, the last complete apex-to-apex stride)."""
+    robot = TABLE4_ROBOT
+    result = simulate(robot, terrain, XMP2RobustController(robot),
+                      flight_state(robot, h_des, xdot_des), 4.0, Targets(h_des, xdot_des),
+                      SimOptions(dt_flight=2e-4, n_grid=100))
+    return ocp.stride_from_simulation(result, "xmp2_robust")
+
+
+def _previous_summary(out_dir: Path) -> dict:
+    path = out_dir / "summary.json"
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+FIG10_KEYS = {"raibert": "raibert", "mp": "mp", "xmp2": "xmp2", "xmp2_full": "xmp2_full_energy",
+              "xmp2_robust": "xmp2_robust"}
+"""The controllers' entries in summary.json's fig10."""
+FIG12_KEYS = {"xmp2": None, "xmp2_full": "xmp2_full_energy", "xmp2_robust": "xmp2_robust"}
+"""... and in fig12 (None: the per-max-λ entries at the top level; Raibert and MP are not run
+there)."""
+PENDING_MAP = "(pending: the studies' controller map, another engineer's work)"
+PENDING_ENVELOPE = "(pending: the OCP feasibility envelope, another engineer's work)"
+
+
+def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportRow]:
+    """One row per gait controller: tracking on Fig. 10's run, falls on Figs. 10 and 12,
+    stability margin, effort against the OCP optimum, falls on the map (pending)."""
+    fig10, fig12, ocp_entry = (previous.get(k, {}) for k in ("fig10", "fig12", "ocp"))
+    rows = []
+    for name in CONTROLLERS:
+        parts = []
+        e10 = fig10.get(FIG10_KEYS[name])
+        if e10:
+            segs = {k: v for k, v in e10.items() if isinstance(v, dict) and "accepted" in v}
+            apex = [v["apex_error_m"] for v in segs.values() if v["apex_error_m"] is not None]
+            speed = [v["speed_error_mps"] for v in segs.values()
+                     if v["speed_error_mps"] is not None]
+            parts.append("tracking (Fig. 10, worst segment): "
+                         + (f"apex {1e3 * max(apex):.2f} mm, speed {max(speed):.3f} m/s, "
+                            if apex and speed else "")
+                         + f"acceptance met on {sum(v['accepted'] for v in segs.values())} of "
+                         f"{len(segs)} terrains; "
+                         + ("fell" if e10.get("fell_at_s") is not None else "never fell"))
+        else:
+            parts.append("tracking: run `make reproduce FIGS=fig10` first")
+        key = FIG12_KEYS.get(name, "absent")
+        if key == "absent":
+            parts.append("Fig. 12: not run (the paper runs x-MP-II only)")
+        elif fig12:
+            cases = fig12 if key is None else fig12.get(key, {})
+            cases = {k: v for k, v in cases.items() if k.startswith("max_lambda_")}
+            fell = [k.removeprefix("max_lambda_") for k, v in cases.items()
+                    if v.get("fell_at_s") is not None]
+            parts.append("Fig. 12: " + (f"falls at max λ = {', '.join(fell)}" if fell
+                                        else f"never falls (max λ = "
+                                             f"{', '.join(k.removeprefix('max_lambda_') for k in cases)})"))
+        margins = [1.0 - e["max_abs_multiplier"] for e in summary[name].values()
+                   if "max_abs_multiplier" in e]
+        parts.append("stability margin 1 − max |μ|: "
+                     + ("/".join(f"{m:.2f}" for m in margins) + " (stiff/moderate/soft)"
+                        if len(margins) == len(TERRAINS) else "not computed everywhere"))
+        parts.append("effort vs the OCP optimum (soft/moderate/stiff, ∫τ² dt ratio): "
+                     + _effort_ratios(name, ocp_entry, summary) + " " + PENDING_ENVELOPE)
+        parts.append("falls on the map: " + PENDING_MAP)
+        rows.append(ReportRow(f"(comparison) {labels[name]}", "; ".join(parts),
+                              _comparison_comment(name)))
+    return rows
+
+
+def _effort_ratios(name: str, ocp_entry: dict, summary: dict) -> str:
+    order = ("soft", "moderate", "stiff")
+    if name == "xmp2_robust":
+        values = [summary["effort"]["xmp2_robust"][t]["ratio"] for t in order]
+    elif name in ("xmp2", "xmp2_full") and ocp_entry:
+        field = "ratio" if name == "xmp2" else "ratio_full"
+        values = [ocp_entry.get(t, {}).get("effort", {}).get(field) for t in order]
+    else:
+        return "not computed"
+    return "/".join(f"{v:.2f}" if v is not None else "-" for v in values)
+
+
+def _comparison_comment(name: str) -> str:
+    return {
+        "raibert": "speed by foot placement, no apex feedback: its gait's height mode is "
+                   "barely damped (|μ| near 1); its constant τ_s is our choice.",
+        "mp": "the nominal rigid-ground model: the errors grow as the ground softens; its "
+              "largest multiplier is negative (the torque alternates from gait to gait).",
+        "xmp2": "the paper's algorithm as printed: holds the apex, settles ≈ 0.09 m/s slow "
+                "(the leg mass dropped by (45), (46)); the most damped gait, about a slower "
+                "steady state than asked.",
+        "xmp2_full": "the leg mass counted: ≈ 0.03–0.04 m/s slow (the flight after liftoff); "
+                     "falls on the deepest clay (max λ = 3).",
+        "xmp2_robust": "the project's default: on target to a fraction of a millimetre and "
+                       "of a cm/s, never falls on the schedules; its integral corrections "
+                       "cost stability margin (the largest |μ| ≈ 0.6 against ≈ 0.3), and its "
+                       "stride costs about as much as x-MP-II's at a faster speed.",
+    }[name]
