@@ -35,7 +35,8 @@ from monopod.sim import DMState, SimOptions, flight_state, simulate
 SETTLE_GAITS = 25
 """Gaits simulated from the set point before the steady apex is taken."""
 STEPS = {"apex_height_m": 1e-4, "apex_speed_mps": 1e-3, "gamma_td_rad": 1e-4,
-         "stance_torque_Nm": 1e-3, "slip_duration_s": 1e-5}
+         "stance_torque_Nm": 1e-3, "slip_duration_s": 1e-5, "leg_length_m": 1e-5,
+         "leg_rate_mps": 1e-3}
 """Finite-difference steps of the section coordinates (their units)."""
 MEMORY_STEP = 1e-4
 """Finite-difference step of each controller-memory coordinate (its own unit)."""
@@ -135,7 +136,7 @@ def _section(program: TorqueProgram, ctrl: Controller, slip: bool) -> list[float
 
 def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_des: float, *,
                         robot: DetailedModelParams = TABLE4_ROBOT,
-                        settle_gaits: int = SETTLE_GAITS,
+                        settle_gaits: int = SETTLE_GAITS, leg_state: bool = False,
                         options: SimOptions | None = None) -> StabilityResult:
     """The Floquet multipliers of `controller`'s steady gait at the set points (module
     docstring).
@@ -154,6 +155,10 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
         The robot (default Table 4).
     settle_gaits : int
         Gaits simulated from the set point before the steady apex is taken (≥ 5).
+    leg_state : bool
+        Also perturb the leg's extension and its rate at the apex, the body's position and
+        velocity held (two more coordinates, leg_length_m and leg_rate_mps): to check that
+        the leg's motion is slaved (its multipliers small, the others unchanged).
     options : SimOptions, optional
         Simulator settings of every run (default settings when None).
 
@@ -199,16 +204,26 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
              for name in ("actuator", "hip_damping", "leg_damping")}
     books["duration"] = gait.t_apex - gait.t_start
     slip = program.slip_duration > 0.0
-    coords = (["apex_height_m", "apex_speed_mps", "gamma_td_rad", "stance_torque_Nm"]
-              + (["slip_duration_s"] if slip else [])
+    coords = (["apex_height_m", "apex_speed_mps"] + (["leg_length_m", "leg_rate_mps"]
+                                                      if leg_state else [])
+              + ["gamma_td_rad", "stance_torque_Nm"] + (["slip_duration_s"] if slip else [])
               + list(getattr(ctrl, "MEMORY", ())))
+    robot_dims = 4 if leg_state else 2
     steps = np.array([STEPS.get(c, MEMORY_STEP) for c in coords])
 
     def return_map(dx: np.ndarray) -> np.ndarray:
         q, qdot = np.array(apex.q, dtype=float), np.array(apex.qdot, dtype=float)
         q[3] += dx[0]        # the whole robot up by dx[0]: body apex height
         qdot[2] += dx[1]     # the whole robot faster by dx[1]: body apex speed
-        section = np.array(_section(program, ctrl, slip)) + dx[2:]
+        if leg_state:        # the leg longer / extending, the body where it was, (24), (25)
+            c, s_ = np.cos(q[1]), np.sin(q[1])
+            q[0] += dx[2]
+            q[2] += dx[2] * s_
+            q[3] -= dx[2] * c
+            qdot[0] += dx[3]
+            qdot[2] += dx[3] * s_
+            qdot[3] -= dx[3] * c
+        section = np.array(_section(program, ctrl, slip)) + dx[robot_dims:]
         first = replace(program, gamma_td=section[0], stance_torque=section[1],
                         slip_duration=section[2] if slip else program.slip_duration)
         inner = copy.deepcopy(ctrl)
@@ -224,7 +239,9 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
             raise NoSteadyGait(f"{controller}: a perturbed run on {terrain.name} reached no "
                                "apex after its liftoff")
         prog, after = run.state_before(nxt.t)
-        return np.array([nxt.info["height"], nxt.info["speed"]] + _section(prog, after, slip))
+        leg = [float(nxt.q[0]), float(nxt.qdot[0])] if leg_state else []
+        return np.array([nxt.info["height"], nxt.info["speed"]] + leg
+                        + _section(prog, after, slip))
 
     columns = []
     for k, h in enumerate(steps):

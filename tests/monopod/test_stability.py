@@ -56,3 +56,15 @@ def test_cli_exit_codes(tmp_path, capsys):
                      "--json", str(out)]) == 0
     assert "largest |mu|" in capsys.readouterr().out
     assert json.loads(out.read_text())["controller"] == "xmp2_robust"
+
+
+def test_the_leg_motion_at_the_apex_is_slaved():
+    """Perturbing the leg's extension and rate at the apex too (body held) adds only small
+    multipliers and leaves the largest where it was: the leg's motion need not be a
+    coordinate of the section."""
+    plain = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10)
+    legs = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10,
+                                         leg_state=True)
+    assert len(legs.multipliers) == len(plain.multipliers) + 2
+    assert legs.max_abs == pytest.approx(plain.max_abs, abs=0.02)
+    assert sorted(np.abs(legs.multipliers))[1] < 0.1
