@@ -6,7 +6,7 @@ It keeps x-MP-II's structure and sensor-only contract: at every foot-off it sees
 measured stance of gait j−1 (StanceMeasurement) and the nominal robot, never the terrain,
 and returns a touchdown angle for the height, one constant stance torque from an energy
 balance, the slip compensation (c) and the false-liftoff rejection (51). What it adds
-(each part measured in reproduction/REPORT.md, section "robust x-MP-II"):
+(each part measured in reproduction/REPORT.md: the fig10, fig12 and stability sections):
 
 1. The full energies (43), (44) (generated xmp2_stance_torque_full), which count the leg.
 2. The energy is aimed at the apex, not at liftoff: (47) brings the energy at liftoff to
@@ -16,17 +16,20 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    (42), on the generated stance prediction (38) with (35), (36) exact; the prediction of
    the liftoff speed includes the vertical work of the stance torque (the −τ l⁻¹ s_γ term of
    (2), along the predicted stance), so that the angle does not fight the torque for height.
-4. A gait-to-gait integral correction of what the models miss: the apex of the flight
-   before each stance is measured at its touchdown (ballistic body from the touchdown state,
-   kinematics (24), (25)); its height error trims the height the angle aims at, its energy
-   error trims the energy target of (47).
+4. A gait-to-gait integral correction of what the models miss: at every liftoff the apex
+   of the flight that starts is predicted from the measured liftoff state (the flight PD (5)
+   on the generated dm_terms, the nominal robot: `flight_predictor`); its height error
+   trims the height the angle aims at, its energy error the energy target of (47).
 5. Guards: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low speed) the
    torque divides by a floor sweep; where Newton finds no root of (41) the closed form (or
    the former angle) is used; every angle is kept within a band about the neutral point of
-   (6), (9), so that a large angle asked for at low speed cannot brake the robot into a fall.
+   (6), (9), so that a large angle asked for at low speed cannot brake the robot into a
+   fall. Below LOW_SPEED_MPS the angle blends into foot placement for speed ((6)-(9) with an
+   integral term) and the stance torque is bounded: the energy balance cannot steer a
+   speed near zero.
 6. Target shaping: when (47) asks for more than τ_max gait after gait, the apex target is
-   lowered (then the speed target) to the nearest gait the actuator can hold; the gait is
-   flagged `unreachable` in `gait_log` until the set point is back within reach.
+   lowered (then the speed target) towards the nearest gait the actuator can hold; the gait
+   is flagged `unreachable` in `gait_log` until the set point is back within reach.
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
 with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
@@ -157,7 +160,8 @@ def touchdown_residual() -> ca.Function:
         y_i, ydot_i = predicted(t_i)
         phi = gamma - omega * t_i                                      # (10)
         tau_i = ca.if_else(t_i < p["slip_duration"], p["slip_torque"], p["tau_s"])
-        work += -tau_i * ca.sin(phi) * ca.cos(phi) / y_i * ydot_i * T / PREDICTION_NODES  # (2), (12)
+        force = -tau_i * ca.sin(phi) * ca.cos(phi) / y_i                 # (2), (12)
+        work += force * ydot_i * T / PREDICTION_NODES
     _, ydot_T = predicted(T)
     ydot_lo = ca.sign(ydot_T) * ca.sqrt(ca.fmax(ydot_T ** 2 + 2.0 * work / p["M_eq"], 0.0))
     y_lo_est = p["y_ft_lo"] + p["L"] * ca.cos(gamma - omega * T)            # (39)
@@ -352,8 +356,10 @@ class XMP2RobustController(Controller):
             y_ft_lo=y_ft_lo)
         return out["gamma_td"] if abs(out["r_over_R"]) <= 1.0 else math.nan
 
-    def energies(self, m: StanceMeasurement, targets: Targets, gamma_td: float) -> tuple[float, float]:
-        """E_des^j (43) at `targets` with the new γ_td (rad) and E_lo^{j−1} (44) (J), generated."""
+    def energies(self, m: StanceMeasurement, targets: Targets,
+                 gamma_td: float) -> tuple[float, float]:
+        """E_des^j (43) at `targets` with the new γ_td (rad) and E_lo^{j−1} (44) (J),
+        generated."""
         r = self.robot
         out = closed_forms.call(
             "xmp2_stance_torque_full", M=r.mass, m_l=self.leg_mass, I_l=r.I_l, k=r.k, L=r.L,
@@ -365,7 +371,8 @@ class XMP2RobustController(Controller):
         return out["E_des"], out["E_lo"]  # its tau_s output is not used
 
     def guarded_sweep(self, m: StanceMeasurement, xdot: float) -> float:
-        """The sweep γ_lo^{j−1} − γ_td^{j−1} of (50) (rad), at least SWEEP_FLOOR_RAD in size;
+        """The sweep γ_lo^{j−1} − γ_td^{j−1} of (50) (rad), at least SWEEP_FLOOR_RAD in
+        size;
         a vanishing sweep takes the sign of forward hopping at ẋ (γ decreases in stance)."""
         sweep = float(m.q_lo[1] - m.q_td[1])
         if abs(sweep) >= SWEEP_FLOOR_RAD:
@@ -481,7 +488,7 @@ class XMP2RobustController(Controller):
         self._saturated_run = self._saturated_run + 1 if saturated else 0
         if self.parts["shape_targets"]:
             if saturated and self._saturated_run >= SHAPE_AFTER:
-                self._lower_targets(abs(E_m_s) - r.tau_max * abs(sweep), y_ft_lo)
+                self._lower_targets(abs(E_m_s) - limit * abs(sweep), y_ft_lo)
             elif not saturated and abs(tau) < RELAX_FRACTION * limit:
                 self._relax_targets()
 
@@ -496,9 +503,10 @@ class XMP2RobustController(Controller):
 
     # --- corrections and shaping ----------------------------------------------------------
     def _correct(self, h_apex: float, v_apex: float) -> None:
-        """Integral corrections from the measured apex against the targets it was aimed at:
-        the height error trims the angle's aim, the apex-energy error the energy target; the
-        energy correction does not wind up while the torque is saturated."""
+        """Integral corrections from the predicted apex (m, m/s) against the targets it was
+        aimed at: the height error trims the angle's aim, the apex-energy error the energy
+        target (which does not wind up while the torque is saturated); at low speed the
+        speed error trims the foot placement."""
         aimed = self._aimed
         m_total = self.robot.mass + self.leg_mass
         e_h = h_apex - aimed.h_des

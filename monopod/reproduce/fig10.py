@@ -337,6 +337,7 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
         return max(values) if len(values) == len(errs) else float("nan")
 
     base = ablation["without_corrections"]
+    at_liftoff = ablation["without_corrections_aim_at_liftoff"]
     return ("Largest segment error (apex mm / speed m/s): all parts "
             f"{1e3 * worst(robust, 'apex_error_m'):.2f}/{worst(robust, 'speed_error_mps'):.4f}; "
             + "; ".join(f"{key} {1e3 * worst(errs, 'apex_error_m'):.2f}/"
@@ -346,7 +347,7 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
             f"{1e3 * worst(full, 'apex_error_m'):.2f}/{worst(full, 'speed_error_mps'):.4f}. "
             "With the gait-to-gait correction on, the steady errors are the correction's: it "
             "absorbs what any one model part misses. Without it, aiming (47) at the apex "
-            f"takes the speed error from {worst(ablation['without_corrections_aim_at_liftoff'], 'speed_error_mps'):.3f} "
+            f"takes the speed error from {worst(at_liftoff, 'speed_error_mps'):.3f} "
             f"to {worst(base, 'speed_error_mps'):.3f} m/s (the flight's hip damping net of the "
             "PD's work); the exact root of (41) and the torque's work in the prediction do "
             "not improve the uncorrected steady gait at these 6°–10° angles (the closed form "

@@ -158,9 +158,9 @@ def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportR
             cases = {k: v for k, v in cases.items() if k.startswith("max_lambda_")}
             fell = [k.removeprefix("max_lambda_") for k, v in cases.items()
                     if v.get("fell_at_s") is not None]
+            lambdas = ", ".join(k.removeprefix("max_lambda_") for k in cases)
             parts.append("Fig. 12: " + (f"falls at max λ = {', '.join(fell)}" if fell
-                                        else f"never falls (max λ = "
-                                             f"{', '.join(k.removeprefix('max_lambda_') for k in cases)})"))
+                                        else f"never falls (max λ = {lambdas})"))
         margins = [1.0 - e["max_abs_multiplier"] for e in summary[name].values()
                    if "max_abs_multiplier" in e]
         parts.append("stability margin 1 − max |μ|: "
