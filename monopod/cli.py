@@ -286,7 +286,11 @@ def cmd_stability(args: argparse.Namespace) -> int:
     for mu in result.multipliers:
         print(f"  mu = {mu.real:+.4f} {mu.imag:+.4f}i   |mu| = {abs(mu):.4f}")
     print(f"largest |mu| = {result.max_abs:.4f}: "
-          + ("stable" if result.max_abs < 1.0 else "NOT stable"))
+          + ("stable" if result.max_abs < 1.0 else "NOT stable")
+          + ("" if result.periodic else
+             f" (NOT a steady gait: one more gait moves the apex by "
+             f"{result.period_residual[0]:+.2e} m, {result.period_residual[1]:+.2e} m/s; "
+             "the map is linearised where the run stands)"))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result.to_dict(), indent=1) + "\n")

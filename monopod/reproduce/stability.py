@@ -46,15 +46,36 @@ def run(out_dir: Path) -> FigureResult:
     def cell(name: str) -> str:
         return "; ".join(
             f"{t}: max |μ| {e['max_abs_multiplier']:.3f} (apex {e['apex_height_m']:.4f} m, "
-            f"{e['apex_speed_mps']:.3f} m/s)" if "error" not in e else f"{t}: {e['error']}"
+            f"{e['apex_speed_mps']:.3f} m/s"
+            + ("" if e["periodic"] else
+               "; NOT steady: the next apex moves "
+               f"{1e3 * e['period_residual']['apex_height_m']:+.2f} mm, "
+               f"{e['period_residual']['apex_speed_mps']:+.3f} m/s") + ")"
+            if "error" not in e else f"{t}: {e['error']}"
             for t, e in summary[name].items())
 
     def verdict(name: str) -> str:
-        values = [e.get("max_abs_multiplier") for e in summary[name].values()]
-        if None in values:
+        entries = list(summary[name].values())
+        if any("error" in e for e in entries):
             return "not computed everywhere"
-        return ("stable on every terrain" if max(values) < 1.0 else "NOT stable everywhere")
+        unsteady = [t for t, e in summary[name].items() if not e["periodic"]]
+        return (("stable on every terrain" if all(e["max_abs_multiplier"] < 1.0 for e in entries)
+                 else "|μ| > 1 somewhere")
+                + (f"; no steady gait after {stability.SETTLE_GAITS} gaits on "
+                   f"{', '.join(unsteady)}: there the numbers describe the return map where "
+                   "the run stands (a gait that keeps changing), not a periodic orbit"
+                   if unsteady else "; every gait steady (the next apex within 0.1 mm, "
+                                    "1 mm/s)"))
 
+    summary["two_gait_check"] = {}
+    for name in CONTROLLERS:
+        try:
+            two = stability.floquet_multipliers(name, TABLE3_TERRAINS["soft"], h_des, xdot_des,
+                                                gaits=2)
+            summary["two_gait_check"][name] = {"terrain": "soft",
+                                               "max_abs_multiplier": two.max_abs}
+        except (stability.NoSteadyGait, SimulationError) as exc:
+            summary["two_gait_check"][name] = {"error": str(exc)}
     summary["leg_state_check"] = {}
     for name in ("xmp2", "xmp2_robust"):
         try:
@@ -94,13 +115,23 @@ def run(out_dir: Path) -> FigureResult:
         discussion="Floquet multipliers of the apex-to-apex return map of the closed loop, "
                    "linearised by central finite differences on the simulator "
                    "(monopod.stability, `monopod stability`): the robot's apex height and "
-                   "speed, the program in force (touchdown angle, stance torque, slip "
-                   "duration) and the controller's gait-to-gait memory (xmp2_robust's "
-                   "integral corrections); the leg's motion at the apex is taken as slaved "
-                   "to them (checked on soft ground for xmp2 and xmp2_robust, "
-                   "`leg_state_check`: with the leg's extension and its rate perturbed too, "
-                   "the two extra multipliers are small and the largest |μ| moves by "
-                   "< 0.01). Each controller is linearised about the steady gait it settles "
+                   "speed, the leg's angle and rate (the flight PD's state), the program in "
+                   "force (touchdown angle, stance torque, slip duration) and the "
+                   "controller's gait-to-gait memory (xmp2_robust's integral corrections); "
+                   "the leg's extension and its rate are taken as slaved to them (checked "
+                   "on soft ground for xmp2 and xmp2_robust, `leg_state_check`: with them "
+                   "perturbed too, the two extra multipliers are small and the largest |μ| "
+                   "stays where it was). Without the leg angle among the coordinates the "
+                   "analysis gave Raibert |μ| = 1.65 on soft ground, where its gaits "
+                   "perturbed in the simulator decay by ≈ 0.8 per gait: a program perturbed "
+                   "with the leg left where the old one put it is another state. The apex "
+                   "section catches the leg mid-swing, so the one-gait map is not exact: "
+                   "`two_gait_check` gives the largest |μ| per gait from the two-gait map "
+                   "on soft ground ("
+                   + ", ".join(f"{n} {_max_abs(summary['two_gait_check'][n]):.3f} vs "
+                               f"{_max_abs(summary[n]['soft']):.3f}" for n in CONTROLLERS)
+                   + "): the multipliers are good to about that difference. Each "
+                   "controller is linearised about the steady gait it settles "
                    "to (x-MP-II as printed settles below the speed set point).")
 
 
@@ -188,10 +219,12 @@ def _effort_ratios(name: str, ocp_entry: dict, summary: dict) -> str:
 
 def _comparison_comment(name: str) -> str:
     return {
-        "raibert": "speed by foot placement, no apex feedback: its gait's height mode is "
-                   "barely damped (|μ| near 1); its constant τ_s is our choice.",
-        "mp": "the nominal rigid-ground model: the errors grow as the ground softens; its "
-              "largest multiplier is negative (the torque alternates from gait to gait).",
+        "raibert": "speed by foot placement, no apex feedback: nothing but its constant τ_s "
+                   "(our choice) holds the height, so its height mode is barely damped, and "
+                   "on soft ground it has no steady gait (stability rows above).",
+        "mp": "the nominal rigid-ground model: the errors grow as the ground softens; on soft "
+              "ground its torque alternates from gait to gait (fig10) and it has no steady "
+              "gait (stability rows above).",
         "xmp2": "the paper's algorithm as printed: holds the apex, settles ≈ 0.09 m/s slow "
                 "(the leg mass dropped by (45), (46)); the most damped gait, about a slower "
                 "steady state than asked.",
@@ -202,3 +235,8 @@ def _comparison_comment(name: str) -> str:
                        "cost stability margin (the largest |μ| ≈ 0.6 against ≈ 0.3), and its "
                        "stride costs about as much as x-MP-II's at a faster speed.",
     }[name]
+
+
+def _max_abs(entry: dict) -> float:
+    """An entry's largest |μ|, NaN where it holds an error."""
+    return entry.get("max_abs_multiplier", float("nan"))

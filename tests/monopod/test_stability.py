@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from monopod import cli, stability
-from monopod.params import MODERATE, RIGID, STIFF
+from monopod.params import MODERATE, RIGID, SOFT, STIFF
 
 
 @pytest.fixture(scope="module")
@@ -68,3 +68,26 @@ def test_the_leg_motion_at_the_apex_is_slaved():
     assert len(legs.multipliers) == len(plain.multipliers) + 2
     assert legs.max_abs == pytest.approx(plain.max_abs, abs=0.02)
     assert sorted(np.abs(legs.multipliers))[1] < 0.1
+
+
+def test_perturbations_decay_in_the_simulator_as_the_linear_map_says():
+    """Independent of the one-gait differences the Jacobian is built from: a small apex
+    height perturbation followed through four gaits of the simulator decays like J^k δ, and
+    the largest |μ| from the two-gait map agrees with the one-gait map's. Both agree to
+    the accuracy the apex section allows (the leg is mid-swing at the apex: measured
+    ≈ 0.02 of the perturbation in height, ≈ 0.05 in the multiplier)."""
+    one = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15)
+    two = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15,
+                                        gaits=2)
+    assert two.max_abs == pytest.approx(one.max_abs, abs=0.05)
+    size = 2e-5
+    coords, deviations = stability.perturbation_response("xmp2_robust", SOFT, 0.33, 0.8,
+                                                         "apex_height_m", size, 4,
+                                                         settle_gaits=15)
+    assert coords == one.coordinates
+    delta = np.zeros(len(coords))
+    delta[0] = size
+    for k in range(4):
+        delta = one.jacobian @ delta
+        assert deviations[k, 0] == pytest.approx(delta[0], abs=0.03 * size)
+    assert abs(deviations[-1, 0]) < 0.1 * size     # decayed, as |μ| < 1 says
