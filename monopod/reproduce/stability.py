@@ -194,9 +194,11 @@ def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportR
                                         else f"never falls (max λ = {lambdas})"))
         margins = [1.0 - e["max_abs_multiplier"] for e in summary[name].values()
                    if "max_abs_multiplier" in e]
+        unsteady = [t for t, e in summary[name].items() if not e.get("periodic", True)]
         parts.append("stability margin 1 − max |μ|: "
                      + ("/".join(f"{m:.2f}" for m in margins) + " (stiff/moderate/soft)"
-                        if len(margins) == len(TERRAINS) else "not computed everywhere"))
+                        if len(margins) == len(TERRAINS) else "not computed everywhere")
+                     + (f", no steady gait on {', '.join(unsteady)}" if unsteady else ""))
         parts.append("effort vs the OCP optimum (soft/moderate/stiff, ∫τ² dt ratio): "
                      + _effort_ratios(name, ocp_entry, summary) + " " + PENDING_ENVELOPE)
         parts.append("falls on the map: " + PENDING_MAP)
@@ -220,11 +222,11 @@ def _effort_ratios(name: str, ocp_entry: dict, summary: dict) -> str:
 def _comparison_comment(name: str) -> str:
     return {
         "raibert": "speed by foot placement, no apex feedback: nothing but its constant τ_s "
-                   "(our choice) holds the height, so its height mode is barely damped, and "
-                   "on soft ground it has no steady gait (stability rows above).",
-        "mp": "the nominal rigid-ground model: the errors grow as the ground softens; on soft "
-              "ground its torque alternates from gait to gait (fig10) and it has no steady "
-              "gait (stability rows above).",
+                   "(our choice) holds the height, so its height mode is the least damped "
+                   "of the five.",
+        "mp": "the nominal rigid-ground model: the errors grow as the ground softens, and so "
+              "does its largest |μ|; on soft ground its torque alternates from gait to gait "
+              "(fig10).",
         "xmp2": "the paper's algorithm as printed: holds the apex, settles ≈ 0.09 m/s slow "
                 "(the leg mass dropped by (45), (46)); the most damped gait, about a slower "
                 "steady state than asked.",
@@ -232,8 +234,8 @@ def _comparison_comment(name: str) -> str:
                      "falls on the deepest clay (max λ = 3).",
         "xmp2_robust": "the project's default: on target to a fraction of a millimetre and "
                        "of a cm/s, never falls on the schedules; its integral corrections "
-                       "cost stability margin (the largest |μ| ≈ 0.6 against ≈ 0.3), and its "
-                       "stride costs about as much as x-MP-II's at a faster speed.",
+                       "cost stability margin (against x-MP-II's), and its stride costs about "
+                       "as much as x-MP-II's, at the full set-point speed.",
     }[name]
 
 
