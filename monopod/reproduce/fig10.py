@@ -352,5 +352,7 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
             "PD's work); the exact root of (41) and the torque's work in the prediction do "
             "not improve the uncorrected steady gait at these 6°–10° angles (the closed form "
             "(42) is within 0.35° there, and its truncation error happens to offset part of "
-            "what the prediction (34) misses); they matter where (42) degrades, at the large "
-            "angles of low speed and greater height.")
+            "what the prediction (34) misses). We have not found a set point where the exact "
+            "root measurably helps in closed loop: the band about the neutral point keeps the "
+            "angles where (42) is accurate. It stays as the consistent solution of (41) with "
+            "the torque's work, and as the answer where (42) has no root (|r/R| > 1).")
