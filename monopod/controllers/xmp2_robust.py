@@ -58,8 +58,10 @@ HEIGHT_GAIN = 0.5
 fraction of the measured apex error at every gait."""
 ENERGY_GAIN = 0.5
 """Integral gain of the apex-energy correction (−, per gait)."""
-CORRECTION_LIMIT_M = 0.02
-"""Bound on the height correction (m)."""
+CORRECTION_LIMIT_M = 0.005
+"""Bound on the height correction (m): the steady corrections are 1-2 mm; a correction
+wound up (to 20 mm) while the energy was short made the angle brake the robot into a fall
+once the energy came back (hopping at 0.15 m/s, 0.33 m on moderate ground)."""
 CORRECTION_LIMIT_J = 1.0
 """Bound on the energy correction (J)."""
 SWEEP_FLOOR_RAD = 0.05
