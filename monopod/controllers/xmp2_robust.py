@@ -374,13 +374,14 @@ class XMP2RobustController(Controller):
 
     def guarded_sweep(self, m: StanceMeasurement, xdot: float) -> float:
         """The sweep γ_lo^{j−1} − γ_td^{j−1} of (50) (rad), at least SWEEP_FLOOR_RAD in
-        size;
-        a vanishing sweep takes the sign of forward hopping at ẋ (γ decreases in stance)."""
+        size; a vanishing sweep takes the sign of forward hopping (γ decreases in stance),
+        backward only for ẋ < 0: in place the torque then always pushes forward, and the
+        sweep it makes has that sign (a sign taken from the measured sweep flipped the
+        torque from gait to gait)."""
         sweep = float(m.q_lo[1] - m.q_td[1])
         if abs(sweep) >= SWEEP_FLOOR_RAD:
             return sweep
-        direction = -1.0 if (xdot > 0.0 or (xdot == 0.0 and sweep <= 0.0)) else 1.0
-        return direction * SWEEP_FLOOR_RAD
+        return (1.0 if xdot < 0.0 else -1.0) * SWEEP_FLOOR_RAD
 
     def neutral_angle(self, xdot: float, stance_time: float) -> float:
         """The neutral touchdown angle (rad) of (6), (9): the foot placed half the stance's
