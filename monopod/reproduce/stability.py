@@ -5,19 +5,22 @@ comparison, raibert and mp) on the Table-3 terrains at the paper's mid set point
 (monopod.stability; the largest |μ| per controller and terrain goes in summary.json).
 The report rows end with the point-by-point comparison of the five gait controllers:
 tracking (Fig. 10's run), falls (Figs. 10 and 12), stability margin, effort against the
-OCP optimum; it reads the fig10, fig12 and ocp entries of summary.json where they exist.
+OCP optimum, hopping in place and at low speed; it reads the fig10, fig12 and ocp entries of
+summary.json where they exist.
 
 Summary: per controller, per terrain, StabilityResult.to_dict() (max_abs_multiplier,
 multipliers, the steady apex, the section coordinates) or {"error": message}; under
-`effort` the robust controller's steady-stride effort ∫τ² dt (N²m²s) per terrain, with the
-OCP optimum's ratio where the ocp entry exists.
+`low_speed` per controller and terrain the runs in place and at 0.3 m/s (fell, errors,
+flagged unreachable); under `effort` the robust controller's steady-stride effort ∫τ² dt
+(N²m²s) per terrain, with the OCP optimum's ratio where the ocp entry exists;
+`two_gait_check` and `leg_state_check` (see the discussion the report prints).
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from monopod import ocp, stability
+from monopod import ocp, stability, studies
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
@@ -28,6 +31,8 @@ from monopod.results import SimulationError
 CONTROLLERS = ("raibert", "mp", "xmp2", "xmp2_full", "xmp2_robust")
 TERRAINS = ("stiff", "moderate", "soft")
 SET_POINTS = (0.33, 0.8)  # h_des (m), ẋ_des (m/s): the paper's mid set point (Fig. 10)
+LOW_SPEEDS = (0.0, 0.3)   # ẋ_des (m/s) of the low-speed runs: in place, and slow
+LOW_SPEED_DURATION_S = 4.0
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -92,6 +97,10 @@ def run(out_dir: Path) -> FigureResult:
         effort[terrain] = {"effort_N2m2s": stride.effort, "apex_height_m": stride.apex_height,
                            "apex_speed_mps": stride.apex_speed}
     summary["effort"] = {"xmp2_robust": effort}
+    summary["low_speed"] = {name: {terrain: {f"{v:g}": _low_speed_run(name, terrain, v)
+                                             for v in LOW_SPEEDS}
+                                   for terrain in TERRAINS}
+                            for name in CONTROLLERS}
     previous = _previous_summary(out_dir)
     for terrain, e in effort.items():
         optimum = (previous.get("ocp", {}).get(terrain, {}).get("effort", {})
@@ -201,6 +210,11 @@ def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportR
                      + (f", no steady gait on {', '.join(unsteady)}" if unsteady else ""))
         parts.append("effort vs the OCP optimum (soft/moderate/stiff, ∫τ² dt ratio): "
                      + _effort_ratios(name, ocp_entry, summary) + " " + PENDING_ENVELOPE)
+        low = summary["low_speed"][name]
+        parts.append(f"in place and at 0.3 m/s ({h_des_low()} m, {LOW_SPEED_DURATION_S:g} s "
+                     "from the set point, stiff/moderate/soft): "
+                     + "; ".join(f"{v} m/s: " + "/".join(_low_cell(low[t][v]) for t in TERRAINS)
+                                 for v in (f"{x:g}" for x in LOW_SPEEDS)))
         parts.append("falls on the map: " + PENDING_MAP)
         rows.append(ReportRow(f"(comparison) {labels[name]}", "; ".join(parts),
                               _comparison_comment(name)))
@@ -242,3 +256,29 @@ def _comparison_comment(name: str) -> str:
 def _max_abs(entry: dict) -> float:
     """An entry's largest |μ|, NaN where it holds an error."""
     return entry.get("max_abs_multiplier", float("nan"))
+
+
+def h_des_low() -> float:
+    """The apex set point of the low-speed runs (m): the paper's mid height."""
+    return SET_POINTS[0]
+
+
+def _low_speed_run(name: str, terrain: str, xdot_des: float) -> dict:
+    """One low-speed run from the set point: fell, apex and speed errors (mean of the last
+    gaits, m and m/s), whether the controller flagged its last gaits unreachable."""
+    run = studies.closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des_low(),
+                              xdot_des=xdot_des, duration=LOW_SPEED_DURATION_S)
+    e = next(iter(studies.segment_errors(run).values()))
+    tail = run.gait_rows()[-studies.TAIL_GAITS:]
+    return {"fell": run.fell, "apex_error_m": e["apex_error_m"],
+            "speed_error_mps": e["speed_error_mps"], "accepted": e["accepted"],
+            "flagged_unreachable": any(bool(r["unreachable"]) for r in tail)}
+
+
+def _low_cell(e: dict) -> str:
+    if e["fell"]:
+        return "fell"
+    if e["apex_error_m"] is None:
+        return "too few gaits"
+    return (f"{1e3 * e['apex_error_m']:.0f} mm, {e['speed_error_mps']:.2f} m/s"
+            + (" (flagged)" if e["flagged_unreachable"] else ""))
