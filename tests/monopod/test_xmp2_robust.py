@@ -4,6 +4,7 @@ and short closed-loop runs (acceptance on a Table-3 terrain, hopping in place, t
 Model, the unreachable flag in the gait rows, |τ| ≤ τ_max)."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from monopod import studies
+from monopod import cli, studies
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Targets, TorqueProgram
 from monopod.controllers.xmp2_robust import XMP2RobustController, newton_touchdown_angle
@@ -146,3 +147,18 @@ def test_shapes_an_unreachable_set_point_flags_it_and_does_not_fall():
     assert any(flags)
     assert any(s.saturated for s in run.controller.gait_log)
     assert np.max(np.abs(run.result.tau)) <= ROBOT.tau_max + 1e-12
+
+
+def test_it_is_the_default_of_simulate_and_demo(tmp_path, capsys):
+    """`monopod simulate` without --controller runs xmp2_robust; its --json rows carry the
+    unreachable flag; `make demo` runs it first."""
+    args = cli.build_parser().parse_args(["simulate"])
+    assert args.controller == "xmp2_robust"
+    assert studies.DEMO_CONTROLLERS[0] == "xmp2_robust"
+    out = tmp_path / "gaits.json"
+    assert cli.main(["simulate", "--terrain", "stiff", "--duration", "0.8",
+                     "--json", str(out)]) == 0
+    assert "unreachable" in capsys.readouterr().out
+    rows = json.loads(out.read_text())
+    assert rows and all(set(studies.GAIT_ROW_FIELDS) == set(r) for r in rows)
+    assert all(r["unreachable"] in (True, False) for r in rows)
