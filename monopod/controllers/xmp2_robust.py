@@ -55,7 +55,7 @@ from monopod.params import DetailedModelParams, SimpleModelParams
 
 HEIGHT_GAIN = 0.5
 """Integral gain of the apex-height correction (−, per gait): the height aim moves by this
-fraction of the measured apex error at every gait."""
+fraction of the predicted apex's error at every gait."""
 ENERGY_GAIN = 0.5
 """Integral gain of the apex-energy correction (−, per gait)."""
 CORRECTION_LIMIT_M = 0.005
@@ -76,7 +76,8 @@ PREDICTION_NODES = 24
 SHAPE_AFTER = 2
 """Consecutive saturated programs before the targets are shaped."""
 RELAX_FRACTION = 0.85
-"""The shaped targets move back towards the set point while |τ_s| < this fraction of τ_max."""
+"""The shaped targets move back towards the set point while the unsaturated |τ_s| is below
+this fraction of the torque bound (τ_max, or the low-speed bound)."""
 RELAX_HEIGHT_M = 0.002
 """Largest step of the shaped apex target per gait, away from h_des or back (m)."""
 RELAX_SPEED_MPS = 0.02
@@ -124,8 +125,8 @@ class RobustStep:
     E_m_s: float             # stance work asked for, (47) aimed at the apex
     sweep: float             # the sweep (50) divides by (after the floor guard)
     tau_unsaturated: float
-    tau_s: float             # saturated at τ_max
-    saturated: bool
+    tau_s: float             # bounded: τ_max, or the low-speed bound
+    saturated: bool          # |tau_unsaturated| beyond that bound
     unreachable: bool        # the targets are shaped below the set point
     slip_duration: float     # Table 2 (c)
 
