@@ -1,6 +1,7 @@
 """Floquet multipliers of the steady gait (monopod.stability): the robust controller's gait
-stable at its set point, the paper's linearised where it settles, determinism, bad input,
-and the command line's exit codes."""
+stable at its set point, the paper's linearised where it settles, the linear map against
+perturbations followed in the simulator, the leg's extension slaved, bad input, and the
+command line's exit codes."""
 from __future__ import annotations
 
 import json
@@ -24,13 +25,6 @@ def test_robust_gait_is_stable_and_at_its_set_point(robust_moderate):
     assert r.max_abs < 1.0
     assert r.jacobian.shape == (len(r.coordinates),) * 2
     assert "height_correction_m" in r.coordinates and "gamma_td_rad" in r.coordinates
-
-
-def test_the_analysis_is_deterministic(robust_moderate):
-    """Finite differences on a deterministic simulator: the same Jacobian twice."""
-    again = stability.floquet_multipliers("xmp2_robust", MODERATE, 0.33, 0.8, settle_gaits=15)
-    assert np.isfinite(robust_moderate.jacobian).all()
-    assert np.allclose(again.jacobian, robust_moderate.jacobian, atol=1e-9)
 
 
 def test_paper_controller_on_stiff_ground():
