@@ -13,7 +13,8 @@ multipliers, the steady apex, the section coordinates) or {"error": message}; un
 `low_speed` per controller and terrain the runs in place and at 0.3 m/s (fell, errors,
 flagged unreachable); under `effort` the robust controller's steady-stride effort ∫τ² dt
 (N²m²s) per terrain, with the OCP optimum's ratio where the ocp entry exists;
-`two_gait_check` and `leg_state_check` (see the discussion the report prints).
+`two_gait_check`, `slip_kink_check` and `leg_state_check` (see the discussion the report
+prints).
 """
 from __future__ import annotations
 
@@ -81,6 +82,7 @@ def run(out_dir: Path) -> FigureResult:
                                                "max_abs_multiplier": two.max_abs}
         except (stability.NoSteadyGait, SimulationError) as exc:
             summary["two_gait_check"][name] = {"error": str(exc)}
+    summary["slip_kink_check"] = _slip_kink(h_des, xdot_des)
     summary["leg_state_check"] = {}
     for name in ("xmp2", "xmp2_robust"):
         try:
@@ -133,13 +135,24 @@ def run(out_dir: Path) -> FigureResult:
                    "stays where it was). Without the leg angle among the coordinates the "
                    "analysis gave Raibert |μ| = 1.65 on soft ground, where its gaits "
                    "perturbed in the simulator decay by ≈ 0.8 per gait: a program perturbed "
-                   "with the leg left where the old one put it is another state. The apex "
-                   "section catches the leg mid-swing, so the one-gait map is not exact: "
-                   "`two_gait_check` gives the largest |μ| per gait from the two-gait map "
+                   "with the leg left where the old one put it is another state. The one-gait "
+                   "and the two-gait maps do not agree exactly: `two_gait_check` gives the largest |μ| per gait from the two-gait map "
                    "on soft ground ("
                    + ", ".join(f"{n} {_max_abs(summary['two_gait_check'][n]):.3f} vs "
                                f"{_max_abs(summary[n]['soft']):.3f}" for n in CONTROLLERS)
-                   + "): the multipliers are good to about that difference. Each "
+                   + "): the multipliers are good to about that difference. One reason, "
+                   "measured (`slip_kink_check`, x-MP-II on soft ground): the steady gait sits "
+                   "on a kink of its return map. Table 2 (c) sets the slip compensation of gait "
+                   "j to the slip time measured in gait j−1, so at the steady gait the "
+                   "compensation ends just as the foot sticks; a longer compensation and a "
+                   "shorter one meet different dynamics, and the one-sided derivatives of the "
+                   "next slip time by this one are "
+                   f"{summary['slip_kink_check']['right']['slip_duration_s']:+.3f} (longer) and "
+                   f"{summary['slip_kink_check']['left']['slip_duration_s']:+.3f} (shorter), "
+                   "of the next apex speed "
+                   f"{summary['slip_kink_check']['right']['apex_speed_mps']:+.2f} and "
+                   f"{summary['slip_kink_check']['left']['apex_speed_mps']:+.2f} (m/s per s). "
+                   "Central differences average the two sides. Each "
                    "controller is linearised about the steady gait it settles "
                    "to (x-MP-II as printed settles below the speed set point).")
 
@@ -282,3 +295,21 @@ def _low_cell(e: dict) -> str:
         return "too few gaits"
     return (f"{1e3 * e['apex_error_m']:.0f} mm, {e['speed_error_mps']:.2f} m/s"
             + (" (flagged)" if e["flagged_unreachable"] else ""))
+
+
+SLIP_KINK_STEP_S = 1e-6
+"""One-sided step of the slip-duration perturbation of slip_kink_check (s)."""
+
+
+def _slip_kink(h_des: float, xdot_des: float) -> dict:
+    """One-sided derivatives of the one-gait map by the slip duration of the program, x-MP-II
+    per Table 2 on soft ground: 'right' (a longer compensation) and 'left' (a shorter one),
+    per section coordinate (its unit per s)."""
+    out = {}
+    for side, sign in (("right", 1.0), ("left", -1.0)):
+        coords, dev = stability.perturbation_response(
+            "xmp2", TABLE3_TERRAINS["soft"], h_des, xdot_des, "slip_duration_s",
+            sign * SLIP_KINK_STEP_S, 1)
+        out[side] = {c: float(d / (sign * SLIP_KINK_STEP_S)) for c, d in zip(coords, dev[0])}
+    out["step_s"] = SLIP_KINK_STEP_S
+    return out

@@ -68,8 +68,9 @@ def test_perturbations_decay_in_the_simulator_as_the_linear_map_says():
     """Independent of the one-gait differences the Jacobian is built from: a small apex
     height perturbation followed through four gaits of the simulator decays like J^k δ, and
     the largest |μ| from the two-gait map agrees with the one-gait map's. Both agree to
-    the accuracy the apex section allows (the leg is mid-swing at the apex: measured
-    ≈ 0.02 of the perturbation in height, ≈ 0.05 in the multiplier)."""
+    the accuracy a piecewise-smooth map allows (the slip compensation ends as the foot
+    sticks, a kink at the steady gait: measured ≈ 0.02 of the perturbation in height,
+    ≈ 0.05 in the multiplier)."""
     one = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15)
     two = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15,
                                         gaits=2)
