@@ -15,7 +15,10 @@ rate (the lightly damped ~330 rad/s oscillation) are taken as slaved to the rest
 `leg_state=True` adds them, to check that. One column of the Jacobian is two one-gait
 simulations from the steady apex with one coordinate perturbed by ± its step; the
 multipliers are its eigenvalues (section and units do not change them). |μ| < 1 for all
-of them: the gait is orbitally stable.
+of them: the gait is orbitally stable. Where the map is only piecewise smooth at the steady
+gait (x-MP-II's slip compensation, Table 2 (c), ends just as the foot sticks), the central
+differences average the two one-sided derivatives; the multipliers of the two-gait map
+(`gaits=2`) tell how much that matters.
 
 The controller only sees measurements taken at foot-off; a restart at the apex would show
 it the flight losses of half a flight only. The restarted controller is therefore handed
