@@ -1,0 +1,88 @@
+"""Floquet multipliers of the steady gait (monopod.stability): the robust controller's gait
+stable at its set point, the paper's linearised where it settles, the linear map against
+perturbations followed in the simulator, the leg's extension slaved, bad input, and the
+command line's exit codes."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from monopod import cli, stability
+from monopod.params import MODERATE, RIGID, SOFT, STIFF
+
+
+@pytest.fixture(scope="module")
+def robust_moderate():
+    return stability.floquet_multipliers("xmp2_robust", MODERATE, 0.33, 0.8, settle_gaits=15)
+
+
+def test_robust_gait_is_stable_and_at_its_set_point(robust_moderate):
+    r = robust_moderate
+    assert r.apex_height == pytest.approx(0.33, abs=1e-3)
+    assert r.apex_speed == pytest.approx(0.8, abs=1e-2)
+    assert r.max_abs < 1.0
+    assert r.jacobian.shape == (len(r.coordinates),) * 2
+    assert "height_correction_m" in r.coordinates and "gamma_td_rad" in r.coordinates
+
+
+def test_paper_controller_on_stiff_ground():
+    r = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10)
+    assert r.max_abs < 1.0
+    assert r.apex_speed < 0.8 - 0.05   # Table 2's speed shortfall: linearised where it settles
+    assert json.loads(json.dumps(r.to_dict()))["max_abs_multiplier"] == pytest.approx(r.max_abs)
+
+
+def test_bad_input_names_the_parameter():
+    with pytest.raises(ValueError, match="terrain"):
+        stability.floquet_multipliers("xmp2", RIGID, 0.33, 0.8)
+    with pytest.raises(ValueError, match="h_des"):
+        stability.floquet_multipliers("xmp2", MODERATE, 0.2, 0.8)
+    with pytest.raises(ValueError, match="settle_gaits"):
+        stability.floquet_multipliers("xmp2", MODERATE, 0.33, 0.8, settle_gaits=2)
+
+
+def test_cli_exit_codes(tmp_path, capsys):
+    assert cli.main(["stability", "--h-des", "0.2"]) == 2
+    out = tmp_path / "mu.json"
+    assert cli.main(["stability", "--terrain", "stiff", "--settle-gaits", "10",
+                     "--json", str(out)]) == 0
+    assert "largest |mu|" in capsys.readouterr().out
+    assert json.loads(out.read_text())["controller"] == "xmp2_robust"
+
+
+def test_the_leg_motion_at_the_apex_is_slaved():
+    """Perturbing the leg's extension and rate at the apex too (body held) adds only small
+    multipliers and leaves the largest where it was: the leg's motion need not be a
+    coordinate of the section."""
+    plain = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10)
+    legs = stability.floquet_multipliers("xmp2", STIFF, 0.33, 0.8, settle_gaits=10,
+                                         leg_state=True)
+    assert len(legs.multipliers) == len(plain.multipliers) + 2
+    assert legs.max_abs == pytest.approx(plain.max_abs, abs=0.02)
+    assert sorted(np.abs(legs.multipliers))[1] < 0.1
+
+
+def test_perturbations_decay_in_the_simulator_as_the_linear_map_says():
+    """Independent of the one-gait differences the Jacobian is built from: a small apex
+    height perturbation followed through four gaits of the simulator decays like J^k δ, and
+    the largest |μ| from the two-gait map agrees with the one-gait map's. Both agree to
+    the accuracy a piecewise-smooth map allows (the slip compensation ends as the foot
+    sticks, a kink at the steady gait: measured ≈ 0.02 of the perturbation in height,
+    ≈ 0.05 in the multiplier)."""
+    one = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15)
+    two = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15,
+                                        gaits=2)
+    assert two.max_abs == pytest.approx(one.max_abs, abs=0.05)
+    size = 2e-5
+    coords, deviations = stability.perturbation_response("xmp2_robust", SOFT, 0.33, 0.8,
+                                                         "apex_height_m", size, 4,
+                                                         settle_gaits=15)
+    assert coords == one.coordinates
+    delta = np.zeros(len(coords))
+    delta[0] = size
+    for k in range(4):
+        delta = one.jacobian @ delta
+        assert deviations[k, 0] == pytest.approx(delta[0], abs=0.03 * size)
+    assert abs(deviations[-1, 0]) < 0.1 * size     # decayed, as |μ| < 1 says
