@@ -17,18 +17,27 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import textwrap
 from pathlib import Path
 
 from monopod import ocp, params, stability, studies
 from monopod.controllers import CONTROLLERS
-from monopod.results import SimulationError
+from monopod.results import SimulationError, SimulationInterrupted
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce import runner
 
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
 DEFAULT_CONTROLLER = "xmp2_robust"
+DEMO_PLOT = Path("runs/demo.png")
+# the exit status of every command
+EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
+              "optimisation failed": 4, "interrupted": 130}
+EXIT_HELP = ("exit status: 0 success; 1 the robot fell; 2 bad input or an unusable output path "
+             "(checked before the run); 3 the simulator stopped (integrator failure, tensile "
+             "release or other unmodelled physics, chattering contact); 4 the optimisation "
+             "failed; 130 interrupted (Ctrl-C: the partial result is written where asked).")
 """`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
@@ -144,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
         + "\n\ngait summary (the printed table and --json), one row per gait with an apex:\n"
         + "\n".join(f"  {key:<16} {text}" for key, text in GAIT_ROW_FIELDS.items())
         + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
-          "Exit status 1 if the robot fell (body below 0.5 L or |γ| > 60°), 2 on bad input.")
+          "The robot fell when the body drops below 0.5 L or |γ| exceeds 60°.")
     sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
                      help="the controller (see 'controllers' below; the default is the "
                           "project's robust x-MP-II, xmp2 is the paper's Table 2 as printed)")
@@ -178,8 +187,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
                           "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
-                     help="save the per-gait summary (.json): a list of objects, one per "
-                          "gait with an apex, with keys " + ", ".join(GAIT_ROW_FIELDS)
+                     help="save the per-gait summary (.json): an object with 'status' (the "
+                          "run's: 'complete', 'fell at ...', 'error: ...', 'interrupted at "
+                          "...') and 'gaits', a list of objects, one per gait with an apex, "
+                          "with keys " + ", ".join(GAIT_ROW_FIELDS)
                           + " (see 'gait summary' below)")
 
     ani = sub.add_parser(
@@ -221,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table): "
                                        "the default robust x-MP-II beside the paper's",
                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    demo.add_argument("--plot", type=Path, default=Path("runs/demo.png"),
+    demo.add_argument("--plot", type=Path, default=DEMO_PLOT,
                       help="where to save the figure")
 
     opt = sub.add_parser(
@@ -275,6 +286,11 @@ def build_parser() -> argparse.ArgumentParser:
     stab.add_argument("--json", type=Path, default=None,
                       help="save the result (.json): set points, steady apex, coordinates, "
                            "max_abs_multiplier, multipliers as [real, imaginary]")
+    for command in sub.choices.values():
+        command.epilog = (command.epilog + "\n\n" if command.epilog else "") + _wrap(EXIT_HELP)
+        command.formatter_class = _HelpFormatter
+    parser.epilog = _wrap(EXIT_HELP)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     return parser
 
 
@@ -301,11 +317,64 @@ def _animation_path(path: Path) -> Path:
     return path
 
 
+def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Path | None:
+    """Check an output file before anything runs: the documented extension (never replaced
+    by another), not a directory, in an existing folder that can be written.
+
+    Parameters
+    ----------
+    path : Path or None
+        The file asked for (None: nothing to check).
+    suffixes : tuple of str
+        The extensions the option documents (e.g. ``(".npz",)``).
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path or None
+        `path`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the path and what is wrong (exit status 2).
+    """
+    if path is None:
+        return None
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a directory; give a file ending in "
+                         f"{' or '.join(suffixes)}")
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{option} {path}: must end in {' or '.join(suffixes)}")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option} {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"{option} {path}: cannot be written (permissions)")
+    return path
+
+
+def exit_status(result, fell: bool) -> int:
+    """The exit status of a finished, fallen, stopped or interrupted run (EXIT_CODES)."""
+    if result is not None and result.status.startswith("interrupted"):
+        return EXIT_CODES["interrupted"]
+    if fell:
+        return EXIT_CODES["fell"]
+    if result is None or result.status.startswith("error"):
+        return EXIT_CODES["simulator stopped"]
+    return EXIT_CODES["ok"]
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from monopod import plotting  # matplotlib: not needed for --help
 
+    output_path(args.out, (".npz",), "--out")
+    output_path(args.json, (".json",), "--json")
+    output_path(args.plot, (".png",), "--plot")
     if args.animate is not None:
         _animation_path(args.animate)
+        output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration, **controller_options(args))
@@ -323,7 +392,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
         print(f"animation: {info.path} ({info.frames} frames)")
-    return 0 if not run.fell else 1
+    status = exit_status(run.result, run.fell)
+    if status == EXIT_CODES["interrupted"]:
+        print(f"interrupted: {run.result.status}; the partial result is kept in what was "
+              "asked (--out, --json, --plot)", file=sys.stderr)
+    elif status == EXIT_CODES["simulator stopped"]:
+        print(f"simulator stopped: {run.error}", file=sys.stderr)
+    return status
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
@@ -349,11 +424,19 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    runner.run(args.figs, args.out or runner.REPRODUCTION_DIR)
+    out = args.out or runner.REPRODUCTION_DIR
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file; give a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise ValueError(f"--out {out}: the folder {out.parent} does not exist")
+    runner.run(args.figs, out)
     return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    if args.plot == DEMO_PLOT:
+        DEMO_PLOT.parent.mkdir(parents=True, exist_ok=True)   # the default's own folder
+    output_path(args.plot, (".png",), "--plot")
     studies.demo(args.plot)
     return 0
 
@@ -367,6 +450,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                              xmp2_stride)  # heavy: see the module docstring
     from monopod.ocp.problem import validate
     from monopod.params import TABLE4_ROBOT
+    output_path(args.out, (".npz",), "--out")
+    output_path(args.plot, (".png",), "--plot")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
     try:
@@ -415,6 +500,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
+    output_path(args.json, (".json",), "--json")
     try:
         result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
                                                args.xdot_des, settle_gaits=args.settle_gaits)
@@ -447,12 +533,25 @@ HANDLERS = {"simulate": cmd_simulate, "animate": cmd_animate, "reproduce": cmd_r
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (EXIT_CODES)."""
     args = build_parser().parse_args(argv)
     try:
         return HANDLERS[args.command](args)
     except ValueError as exc:
         print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_CODES["bad input"]
+    except OSError as exc:
+        print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
+        return EXIT_CODES["bad input"]
+    except SimulationInterrupted as exc:
+        print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
+    except SimulationError as exc:
+        print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
+        return EXIT_CODES["simulator stopped"]
+    except KeyboardInterrupt:
+        print(f"monopod {args.command}: interrupted", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
 
 
 if __name__ == "__main__":

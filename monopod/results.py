@@ -309,3 +309,8 @@ class SimulationError(RuntimeError):
         super().__init__(f"{message} (t = {t:.9f} s, mode {mode}, q = {np.round(q, 6)}, "
                          f"qdot = {np.round(qdot, 6)})")
         self.t, self.mode, self.q, self.qdot, self.result = t, mode, q, qdot, result
+
+
+class SimulationInterrupted(SimulationError):
+    """The run was interrupted (Ctrl-C) and stopped at the next step; `result` holds what was
+    simulated up to then, with status 'interrupted at t = … s'."""

@@ -413,11 +413,13 @@ def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
     ----------
     run : ClosedLoopRun
     path : Path
-        The .json file: a list of objects with the keys of GAIT_ROW_FIELDS.
+        The .json file: {"status": the run's status, "gaits": a list of objects with the
+        keys of GAIT_ROW_FIELDS}.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(run.gait_rows(), indent=1) + "\n")
+    document = {"status": run.result.status, "gaits": run.gait_rows()}
+    path.write_text(json.dumps(document, indent=1) + "\n")
 
 
 def save_npz(run: ClosedLoopRun, path: Path) -> None:

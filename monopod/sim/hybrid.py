@@ -20,11 +20,13 @@ marked "model" below; it has no loop of its own.
 """
 from __future__ import annotations
 
+import signal
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from monopod.results import Event, SimulationError
+from monopod.results import Event, SimulationError, SimulationInterrupted
 from monopod.sim import events as ev
 from monopod.sim.options import SimOptions
 
@@ -233,6 +235,30 @@ class HybridModel:
         raise NotImplementedError
 
 
+class InterruptFlag:
+    """While a run is on (in the main thread), the first Ctrl-C (SIGINT) only sets `pending`,
+    which the loop checks at every step, and puts back the previous handler, so a second
+    Ctrl-C interrupts at once. Raising inside CasADi's calls instead could come back as a
+    solver failure (a KeyboardInterrupt swallowed by IDAS's residual)."""
+
+    def __init__(self) -> None:
+        self.pending = False
+        self.previous = None
+
+    def __enter__(self) -> InterruptFlag:
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        self.pending = True
+        signal.signal(signal.SIGINT, self.previous)
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None and not self.pending:
+            signal.signal(signal.SIGINT, self.previous)
+
+
 def run(model: HybridModel):
     """Run a hybrid model to its end.
 
@@ -248,23 +274,38 @@ def run(model: HybridModel):
 
     Raises
     ------
+    results.SimulationInterrupted
+        Ctrl-C: the run stopped at the next step; carries the partial result.
     results.SimulationError
         The integrator failed, a contact chattered or the state left the model; carries
         the time, mode, state and the partial result.
     """
-    try:
-        model.start()
-        while model.t < model.duration - 1e-15 and not model.finished():
-            _advance(model)
-        model.add_event("end")
-        return model.result(model.status())
-    except SimulationError:
-        raise
-    except RuntimeError as exc:   # CasADi's solver errors, chattering, unmodelled physics
-        msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
-        q, qdot = model.event_state()
-        raise SimulationError(msg, model.t, model.mode_name(), q, qdot,
-                              model.result(f"error: {msg}")) from exc
+    with InterruptFlag() as interrupt:
+        try:
+            model.start()
+            while model.t < model.duration - 1e-15 and not model.finished():
+                if interrupt.pending:
+                    raise KeyboardInterrupt
+                _advance(model)
+            model.add_event("end")
+            return model.result(model.status())
+        except SimulationError:
+            raise
+        except KeyboardInterrupt:
+            _raise_stopped(model, SimulationInterrupted, "interrupted",
+                           f"interrupted at t = {model.t:.6f} s", None)
+        except RuntimeError as exc:   # CasADi's solver errors, chattering, unmodelled physics
+            if interrupt.pending:     # a Ctrl-C that CasADi turned into a solver failure
+                _raise_stopped(model, SimulationInterrupted, "interrupted",
+                               f"interrupted at t = {model.t:.6f} s", exc)
+            msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
+            _raise_stopped(model, SimulationError, msg, f"error: {msg}", exc)
+
+
+def _raise_stopped(model: HybridModel, error: type, message: str, status: str,
+                   cause: BaseException | None) -> None:
+    q, qdot = model.event_state()
+    raise error(message, model.t, model.mode_name(), q, qdot, model.result(status)) from cause
 
 
 def _advance(model: HybridModel) -> None:

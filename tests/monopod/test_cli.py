@@ -66,7 +66,7 @@ def test_bad_option_exits_with_usage(capsys):
 def _simulate(tmp_path, *options):
     js = tmp_path / "gaits.json"
     code = cli.main(["simulate", *options, "--duration", "0.75", "--json", str(js)])
-    return code, (json.loads(js.read_text()) if js.exists() else None)
+    return code, (json.loads(js.read_text())["gaits"] if js.exists() else None)
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)

@@ -136,7 +136,9 @@ def test_cli_simulate_writes_npz_and_gait_json(tmp_path, capsys):
     code = cli.main(["simulate", "--controller", "xmp2", "--terrain", "stiff", "--duration",
                      "0.8", "--out", str(out), "--json", str(js)])
     assert code == 0
-    gaits = json.loads(js.read_text())
+    document = json.loads(js.read_text())
+    assert document["status"] == "complete"
+    gaits = document["gaits"]
     assert gaits and {"apex_height_m", "apex_speed_mps"} <= set(gaits[0])
     assert out.exists() and "apex" in capsys.readouterr().out
 

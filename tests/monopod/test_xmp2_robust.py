@@ -159,6 +159,6 @@ def test_it_is_the_default_of_simulate_and_demo(tmp_path, capsys):
     assert cli.main(["simulate", "--terrain", "stiff", "--duration", "0.8",
                      "--json", str(out)]) == 0
     assert "unreachable" in capsys.readouterr().out
-    rows = json.loads(out.read_text())
+    rows = json.loads(out.read_text())["gaits"]
     assert rows and all(set(studies.GAIT_ROW_FIELDS) == set(r) for r in rows)
     assert all(r["unreachable"] in (True, False) for r in rows)
