@@ -25,6 +25,7 @@ from pathlib import Path
 from monopod import ocp, params, stability, studies
 from monopod.controllers import CONTROLLERS
 from monopod.results import SimulationError, SimulationInterrupted
+from monopod.sim import SimOptions
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce import runner
 
@@ -168,6 +169,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--xdot0", type=float, default=None,
                      help="initial forward speed (m/s); default: --xdot-des")
     sim.add_argument("--duration", type=_positive, default=5.0, help="simulated time (s)")
+    sim.add_argument("--record", choices=("all", "events"), default="all",
+                     help="what the time series (--out, --plot, --animate) keep: every grid "
+                          "sample and event point, or the event points only (the gait table "
+                          "and --json are complete either way)")
+    sim.add_argument("--record-every", type=int, default=None, metavar="N",
+                     help="keep every N-th grid sample; default: every sample while the run "
+                          "fits 500 MB, else the smallest N that fits (a --duration that "
+                          "cannot fit is refused)")
     sim.add_argument("--gamma-td", type=float, default=None, metavar="RAD",
                      help="pd only: the touchdown leg angle (rad, from the vertical, positive "
                           "with the foot ahead of the hip); default: the neutral point of (6), "
@@ -377,7 +386,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
-                              duration=args.duration, **controller_options(args))
+                              duration=args.duration,
+                              options=SimOptions(record=args.record,
+                                                 record_every=args.record_every),
+                              **controller_options(args))
     run.result.stats["study"] = plotting.study_record(run)
     studies.print_gait_table(run)
     if args.out:

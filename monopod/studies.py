@@ -279,6 +279,8 @@ def run_study(controller_name: str, study: Study, options=None,
     study : Study
     options : SimOptions, optional
         Simulator settings (defaults when None).
+    options : SimOptions, optional
+        Simulator settings (defaults when None).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -308,7 +310,7 @@ def run_study(controller_name: str, study: Study, options=None,
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
-                duration: float = 5.0, **controller_options) -> ClosedLoopRun:
+                duration: float = 5.0, options=None, **controller_options) -> ClosedLoopRun:
     """One terrain with fixed set points (the run behind `monopod simulate`).
 
     Parameters
@@ -336,7 +338,7 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     """
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
-    return run_study(controller_name, study, **controller_options)
+    return run_study(controller_name, study, options, **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:

@@ -123,7 +123,8 @@ class DetailedModel(HybridModel):
         check_program(self.program)
         self.pd_active = True               # flight PD (after an accepted foot-off / at start)
         self.ctrl_td: float | None = None   # first touchdown after the accepted foot-off
-        self.rec = Recorder(8, 4, self.S.structures["free"].n_signals, len(BOOKS))  # x, q̈
+        self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
+                                    8, 4, self.S.structures["free"].n_signals, len(BOOKS))
         self.region = self.memory.region(self.x[2])
         # the crater whose hole the foot is in while below y = 0 in flight (monopod.terrain)
         self.hole: TerrainPoint | None = None
@@ -465,5 +466,6 @@ class DetailedModel(HybridModel):
             stats={"wall_time_s": time.perf_counter() - self.started,
                    "integrator_calls": n_calls,
                    "integrator_steps": n_steps if self.opt.count_steps else None,
+                   "record_every": self.rec.every,
                    "terrain_points": [vars(pt) for pt in self.memory.points]})
 

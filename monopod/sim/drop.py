@@ -142,7 +142,8 @@ class Drop(HybridModel):
         self.point = self.memory.point_at(0.0)
         self.contact: ContactPhase | None = None
         self.liftoffs = 0
-        self.rec = Recorder(len(x0), self.n_bodies, self.S["free"].n_signals, 2)
+        self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
+                                    len(x0), self.n_bodies, self.S["free"].n_signals, 2)
 
     def dae(self) -> ev.ScaledDAE:
         return self.S["free" if self.contact is None else "contact"]

@@ -55,6 +55,8 @@ DEFAULT_CVODES_OPTIONS = {
     "disable_internal_warnings": True,
 }
 SOLVERS = ("idas", "cvodes")
+# first step (in scaled time, a fraction of the chunk) of the one retry of a failed IDAS call
+RETRY_STEP0 = 1e-3
 # output grids of a DAE whose chunks vary in length: n_grid times these many points, so that
 # a chunk of any length up to the largest keeps its spacing within a factor 2 of the one
 # asked for
@@ -180,6 +182,9 @@ class ScaledDAE:
         # a shot spans at most one grid interval: a larger first step is safe
         self._shot = ca.integrator(f"{name}_shot", solver, dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
+        # for a retry with a larger first step (see _call), built on first need
+        self._dae_dict, self._options = dae, opts
+        self._retry: dict[int, tuple[ca.Function, FastCall]] = {}
         # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż, with ż from the
         # differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (index 1)
         # outputs and rates stay functions of (x, z, p); the cvodes path evaluates z(x, p)
@@ -246,16 +251,33 @@ class ScaledDAE:
             z_fn = self._fast.get(("z_grid", X.shape[1]), self._fast["z"])
             return X, z_fn(X.T, np.tile(p, X.shape[1]))[0], Q
         f0 = self._fast["f"](x0, z0, p)[0].ravel()
+        args = (np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0)))
         try:
-            W, Z, Q = call(np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0)))
+            W, Z, Q = call(*args)
         except RuntimeError:
-            # repeat through the ordinary call, which raises CasADi's full IDAS message
-            integ(x0=np.zeros(self.nx), z0=z0, p=np.concatenate(([T], p, x0, f0)))
-            raise
+            # At atol <= ~1e-12, IDAS's corrector fails to converge on its first steps from
+            # some states whose leg angle and torque are exactly zero (a vertical hop), down
+            # to h = 1e-12; from a first step of RETRY_STEP0 of the chunk it converges. Retry
+            # once so; a second failure is reported with CasADi's full IDAS message.
+            retry_integ, retry_call = self._retry_integrator(tau)
+            try:
+                W, Z, Q = retry_call(*args)
+            except RuntimeError:
+                retry_integ(x0=args[0], z0=args[1], p=args[2])
+                raise
         self.n_calls += 1
         if self.count_steps:
             self.n_steps += int(call.buf.stats()["nsteps"])
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
+
+    def _retry_integrator(self, tau: np.ndarray) -> tuple[ca.Function, FastCall]:
+        """The IDAS integrator on the output grid tau with step0 = RETRY_STEP0."""
+        n = len(tau)
+        if n not in self._retry:
+            integ = ca.integrator(f"{self.name}_retry{n}", self.solver, self._dae_dict, 0.0,
+                                  tau, dict(self._options, step0=RETRY_STEP0))
+            self._retry[n] = (integ, FastCall(integ, 3))
+        return self._retry[n]
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
               dt: float | None = None):

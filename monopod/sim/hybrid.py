@@ -58,7 +58,18 @@ class Recorder:
     n_z: int
     n_y: int
     n_q: int
+    every: int = 1     # keep every n-th grid sample (0: none, the event points only)
     blocks: list = field(default_factory=list)
+    grid_samples: int = 0   # grid samples seen so far (kept or not)
+
+    @classmethod
+    def for_run(cls, options: SimOptions, duration: float, densest_dt: float, n_x: int,
+                n_z: int, n_y: int, n_q: int) -> Recorder:
+        """A recorder sized by options.record, record_every and record_budget_mb for a run
+        of `duration` (s) whose densest output grid is `densest_dt` (s)."""
+        bytes_per_sample = 8 * (n_x + n_z + n_y + n_q + 2)
+        every = options.sample_stride(duration, bytes_per_sample, densest_dt)
+        return cls(n_x, n_z, n_y, n_q, 0 if options.record == "events" else every)
 
     def add(self, t: float, x, z, y, Q, mode: int) -> None:
         """One sample at time t (s)."""
@@ -68,10 +79,22 @@ class Recorder:
                             np.asarray(Q, float)[None, :], np.array([mode])))
 
     def add_grid(self, t, X, Z, Y, Q, mode: int, upto: int) -> None:
-        """The first `upto` samples of a chunk (arrays by column)."""
-        if upto > 0:
-            self.blocks.append((t[:upto], X[:self.n_x, :upto].T, Z[:self.n_z, :upto].T,
-                                Y[:self.n_y, :upto].T, Q[:, :upto].T, np.full(upto, mode)))
+        """The first `upto` samples of a chunk (arrays by column), every `every`-th kept."""
+        if upto <= 0:
+            return
+        first = self.grid_samples
+        self.grid_samples += upto
+        if self.every == 0:
+            return
+        if self.every > 1:
+            keep = np.flatnonzero((first + np.arange(upto)) % self.every == 0)
+            if keep.size:
+                self.blocks.append((t[keep], X[:self.n_x, keep].T, Z[:self.n_z, keep].T,
+                                    Y[:self.n_y, keep].T, Q[:, keep].T,
+                                    np.full(keep.size, mode)))
+            return
+        self.blocks.append((t[:upto], X[:self.n_x, :upto].T, Z[:self.n_z, :upto].T,
+                            Y[:self.n_y, :upto].T, Q[:, :upto].T, np.full(upto, mode)))
 
     def arrays(self) -> tuple:
         """(t (N,), x (N, n_x), z (N, n_z), y (N, n_y), Q (N, n_q), mode (N,))."""

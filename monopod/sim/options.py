@@ -9,6 +9,8 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from monopod.controllers.base import Targets, TorqueProgram
 from monopod.params import DetailedModelParams, SimpleModelParams
 from monopod.sim.events import SOLVERS
@@ -18,38 +20,97 @@ FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
 
 # --- inputs -------------------------------------------------------------------------------
 
+RECORD_MODES = ("all", "events")
+
+
+def _number(owner: str, name: str, value, lo: float, hi: float, *, lo_open: bool = True,
+            allow_none: bool = False) -> float | None:
+    """A real number in (lo, hi] (or [lo, hi] when lo_open is False), as a float; numpy
+    scalars accepted, booleans refused."""
+    if value is None and allow_none:
+        return None
+    ok = (isinstance(value, (int, float, np.integer, np.floating))
+          and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
+          and (lo < value if lo_open else lo <= value) and value <= hi)
+    if not ok:
+        interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise ValueError(f"{owner}.{name} = {value!r} must be a number in {interval}"
+                         + (" or None" if allow_none else ""))
+    return float(value)
+
+
+def _integer(owner: str, name: str, value, lo: int, hi: int | None = None, *,
+             allow_none: bool = False) -> int | None:
+    """An integer in [lo, hi], as an int; numpy integers accepted, booleans refused."""
+    if value is None and allow_none:
+        return None
+    ok = (isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+          and lo <= value and (hi is None or value <= hi))
+    if not ok:
+        bound = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise ValueError(f"{owner}.{name} = {value!r} must be an integer {bound}"
+                         + (" or None" if allow_none else ""))
+    return int(value)
+
+
 @dataclass(frozen=True)
 class SimOptions:
-    """Numerical settings.
+    """Numerical settings of a simulation.
 
-    rtol, atol: integrator tolerances; event_tol (s): event location accuracy; dt_flight,
-    dt_contact (s): largest spacing of the output grid on which guards are checked (and
-    samples recorded) in flight and in contact; n_grid: grid points of the shortest
-    integrator chunk (the DM's longer chunks, up to events.GRID_MULTIPLES[-1] times as long,
-    take grids of proportionally more points, sized to the phase by the Detailed Model);
-    stick_speed (m/s): slip→stick threshold of |ẋ_ft| (Section 5: 1e-4);
-    contact_radius (m): a touchdown this close to a crater lands in it;
-    max_events_per_stance: chattering bound (SimulationError beyond it);
-    max_gaits: stop after this many liftoffs (None: run for the whole duration);
-    max_num_steps: integrator step limit per output interval (beyond: SimulationError);
-    fall_height_fraction: the DM run stops (status 'fell at …', event 'fall') when the body
-    drops below this fraction of L (None: never);
-    solver: 'idas' (default: the implicit DAE, BDF) or 'cvodes' (its explicit ODE form,
-    Adams);
-    contact_end_force (N, >= 0): 0 ends a DM contact where the paper's model does (the
-    force reaches 0: the foot leaves the crater surface); > 0 also ends it when F_g falls
-    to this force, the paper's Matlab criterion (5 N, docs/OPEN_POINTS.md, point 6), for the
-    robustness check (the foot then leaves from slightly below the crater surface);
-    functions: what the DM integrators evaluate: 'serialized' (default: the serialized
-    generated SX Functions inlined into SX expression graphs) or 'compiled' (MX graphs
-    calling the compiled generated C through casadi.external, monopod.functions.load;
-    where no compiler works, load falls back to the serialized Functions, called from MX);
-    both give the same events to 1e-9 s at rtol 1e-10 (tests), benchmarks/sim_vs_scipy
-    times both. Known limit: IDAS on the MX form stops with IDA_CONV_FAIL in the first
-    flight step at atol 1e-12 (rtol 1e-9 or 1e-10) where the SX form runs; it does so with
-    the serialized Functions called from MX too, so it is the MX graph, not the C code;
-    count_steps: report the DM's integrator steps in SimResult.stats (reading them costs
-    ~30 µs per integrator call, ~10 % of a hopping run; the benchmark times runs without).
+    Parameters
+    ----------
+    rtol, atol : float
+        Integrator tolerances (relative; absolute in the state's units), in (0, 1e-2].
+    event_tol : float
+        Event location accuracy (s).
+    dt_flight, dt_contact : float
+        Largest spacing (s) of the output grid on which guards are checked (and samples
+        recorded) in flight and in contact.
+    n_grid : int
+        Grid points of the shortest integrator chunk (the Detailed Model's longer chunks,
+        up to events.GRID_MULTIPLES[-1] times as long, take grids of proportionally more
+        points, sized to the phase).
+    stick_speed : float
+        Slip→stick threshold of |ẋ_ft| (m/s; Section 5: 1e-4).
+    contact_radius : float
+        A touchdown this close (m) to a crater lands in it.
+    max_events_per_stance : int
+        Chattering bound (SimulationError beyond it; 100 times as many in a whole run).
+    max_gaits : int or None
+        Stop after this many liftoffs (None: run for the whole duration).
+    max_num_steps : int
+        Integrator step limit per output interval (beyond: SimulationError).
+    fall_height_fraction : float or None
+        The Detailed Model's run stops (status 'fell at …', event 'fall') when the body
+        drops below this fraction of L, in (0, 1] (None: never).
+    solver : {'idas', 'cvodes'}
+        'idas' (default: the implicit DAE, BDF) or 'cvodes' (its explicit ODE form, Adams).
+    functions : {'serialized', 'compiled'}
+        What the Detailed Model's integrators evaluate: the serialized generated SX
+        Functions inlined into SX graphs (default), or MX graphs calling the compiled
+        generated C (casadi.external; where no compiler works, the serialized Functions
+        called from MX). Both give the same events to 1e-9 s at rtol 1e-10 (tests). Known
+        limit: IDAS on the MX form stops with IDA_CONV_FAIL in the first flight step at
+        atol 1e-12 (rtol 1e-9 or 1e-10) where the SX form runs.
+    contact_end_force : float
+        0 (N) ends a contact where the paper's model does (the force reaches 0: the foot
+        leaves the crater surface); > 0 also ends it when F_g falls to this force, the
+        paper's Matlab criterion (5 N, docs/OPEN_POINTS.md, point 6), for the robustness
+        check (the foot then leaves from slightly below the crater surface).
+    count_steps : bool
+        Report the integrator steps in SimResult.stats (reading them costs ~30 µs per
+        integrator call, ~10 % of a hopping run; the benchmark times runs without).
+    record : {'all', 'events'}
+        What the time series keep: every grid sample and event point ('all', the
+        default), or the event points only ('events': the events table and the gaits are
+        complete either way).
+    record_every : int or None
+        Keep every n-th grid sample (event points always); None (default): every sample
+        while the run's recording fits `record_budget_mb`, else the smallest n that fits.
+    record_budget_mb : float
+        Memory (MB) the recording of one run may take, estimated before the run from the
+        duration and the densest grid (`recording_estimate_mb`); a run that cannot fit,
+        even with record_every, is refused with a ValueError.
     """
 
     rtol: float = 1e-6
@@ -68,34 +129,71 @@ class SimOptions:
     functions: str = "serialized"
     contact_end_force: float = 0.0
     count_steps: bool = True
+    record: str = "all"
+    record_every: int | None = None
+    record_budget_mb: float = 500.0
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.contact_end_force, (int, float))
-                and math.isfinite(self.contact_end_force) and self.contact_end_force >= 0):
-            raise ValueError(f"SimOptions.contact_end_force = {self.contact_end_force!r} "
-                             "must be in [0, inf) N")
-        if self.functions not in FUNCTION_SOURCES:
-            raise ValueError(f"SimOptions.functions = {self.functions!r} must be one of "
-                             f"{FUNCTION_SOURCES}")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"SimOptions.solver = {self.solver!r} must be one of {SOLVERS}")
-        for name, lo, hi in (("rtol", 0.0, 1e-2), ("atol", 0.0, 1e-2),
-                             ("event_tol", 0.0, 1e-3), ("dt_flight", 0.0, 1.0),
-                             ("dt_contact", 0.0, 1.0), ("stick_speed", 0.0, 1.0),
-                             ("contact_radius", 0.0, 1.0)):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo < v <= hi):
-                raise ValueError(f"SimOptions.{name} = {v!r} must be in ({lo}, {hi}]")
-        if not (isinstance(self.n_grid, int) and 2 <= self.n_grid <= 10_000):
-            raise ValueError(f"SimOptions.n_grid = {self.n_grid!r} must be an int in [2, 10000]")
-        if not (isinstance(self.max_events_per_stance, int) and self.max_events_per_stance >= 1):
-            raise ValueError("SimOptions.max_events_per_stance = "
-                             f"{self.max_events_per_stance!r} must be an int >= 1")
-        if not (isinstance(self.max_num_steps, int) and self.max_num_steps >= 1):
-            raise ValueError(f"SimOptions.max_num_steps = {self.max_num_steps!r} must be >= 1")
-        if self.max_gaits is not None and not (isinstance(self.max_gaits, int)
-                                               and self.max_gaits >= 1):
-            raise ValueError(f"SimOptions.max_gaits = {self.max_gaits!r} must be None or >= 1")
+        owner = "SimOptions"
+        checked = {name: _number(owner, name, getattr(self, name), 0.0, hi)
+                   for name, hi in (("rtol", 1e-2), ("atol", 1e-2), ("event_tol", 1e-3),
+                                    ("dt_flight", 1.0), ("dt_contact", 1.0),
+                                    ("stick_speed", 1.0), ("contact_radius", 1.0),
+                                    ("record_budget_mb", 1e9))}
+        checked["contact_end_force"] = _number(owner, "contact_end_force",
+                                               self.contact_end_force, 0.0, 1e9, lo_open=False)
+        checked["fall_height_fraction"] = _number(owner, "fall_height_fraction",
+                                                  self.fall_height_fraction, 0.0, 1.0,
+                                                  allow_none=True)
+        checked["n_grid"] = _integer(owner, "n_grid", self.n_grid, 2, 10_000)
+        checked["max_events_per_stance"] = _integer(owner, "max_events_per_stance",
+                                                    self.max_events_per_stance, 1)
+        checked["max_num_steps"] = _integer(owner, "max_num_steps", self.max_num_steps, 1)
+        checked["max_gaits"] = _integer(owner, "max_gaits", self.max_gaits, 1, allow_none=True)
+        checked["record_every"] = _integer(owner, "record_every", self.record_every, 1,
+                                           allow_none=True)
+        for name, allowed in (("functions", FUNCTION_SOURCES), ("solver", SOLVERS),
+                              ("record", RECORD_MODES)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{owner}.{name} = {getattr(self, name)!r} must be one of "
+                                 f"{allowed}")
+        if not isinstance(self.count_steps, (bool, np.bool_)):
+            raise ValueError(f"{owner}.count_steps = {self.count_steps!r} must be True or False")
+        for name, value in checked.items():   # numpy scalars stored as Python numbers
+            object.__setattr__(self, name, value)
+
+    def recording_estimate_mb(self, duration: float, bytes_per_sample: int,
+                              densest_dt: float) -> float:
+        """Upper bound (MB) of the recording of a `duration` (s) run whose samples take
+        `bytes_per_sample` (B, twice counted: the blocks and the joined result) on a grid no
+        denser than `densest_dt` (s), at `record_every` 1, plus the events (~50 per second
+        of hopping, ~1 kB each)."""
+        samples = 0.0 if self.record == "events" else duration / densest_dt
+        return (2.0 * samples * bytes_per_sample + 50.0 * duration * 1e3) / 1e6
+
+    def sample_stride(self, duration: float, bytes_per_sample: int, densest_dt: float) -> int:
+        """The n of "every n-th grid sample" for this run, or ValueError naming the duration
+        when the recording cannot fit record_budget_mb."""
+        estimate = self.recording_estimate_mb(duration, bytes_per_sample, densest_dt)
+        events_only = self.recording_estimate_mb(duration, 0, densest_dt) if self.record == "all" \
+            else estimate
+        samples = estimate - events_only
+        budget = self.record_budget_mb
+        if events_only > budget:
+            raise ValueError(f"duration = {duration!r} s cannot fit: even its events alone "
+                             f"(~{events_only:.3g} MB) exceed SimOptions.record_budget_mb = "
+                             f"{budget:g} MB")
+        if self.record == "events" or samples <= 0.0:
+            return 1
+        if self.record_every is not None:
+            if events_only + samples / self.record_every > budget:
+                raise ValueError(
+                    f"duration = {duration!r} s at SimOptions.record_every = "
+                    f"{self.record_every} needs ~{events_only + samples / self.record_every:.3g}"
+                    f" MB > record_budget_mb = {budget:g} MB: raise record_every, choose "
+                    "record='events' or a larger budget")
+            return self.record_every
+        return max(1, math.ceil(samples / (budget - events_only)))
 
 
 @dataclass(frozen=True)

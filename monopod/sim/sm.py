@@ -129,7 +129,9 @@ class SimpleModel(HybridModel):
         self.program = controller.initial_program(self.targets(0.0))
         check_program(self.program)
         self.ctrl_td: float | None = None
-        self.rec = Recorder(4, 2, flight.n_signals, len(BOOKS))
+        self.rec = Recorder.for_run(options, duration,
+                                    min(options.dt_flight, 10 * options.dt_contact), 4, 2,
+                                    flight.n_signals, len(BOOKS))
         self.books: GaitBook | None = None
         self.started = time.perf_counter()
         foot_height = robot.L * math.cos(self.program.gamma_td)
@@ -273,4 +275,5 @@ class SimpleModel(HybridModel):
             body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
             F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Q,
             mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.events,
-            gaits=gaits, status=status, stats={"wall_time_s": time.perf_counter() - self.started})
+            gaits=gaits, status=status, stats={"wall_time_s": time.perf_counter() - self.started,
+                                         "record_every": self.rec.every})

@@ -9,7 +9,8 @@ from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
 from tests.monopod.dm_vertical_reference import vertical_hops
 
-OPTIONS = S.SimOptions(rtol=1e-10, atol=1e-10, event_tol=1e-10)
+# rtol 1e-10, atol 1e-12: tight tolerances work (IDAS retries a failed first step larger)
+OPTIONS = S.SimOptions(rtol=1e-10, atol=1e-12, event_tol=1e-10)
 BODY_HEIGHT_M = 0.40
 KINDS = ("touchdown", "max_compression", "foot_off", "apex")
 
