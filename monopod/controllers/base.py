@@ -18,6 +18,7 @@ touchdown `slip_torque` for `slip_duration` seconds (Table 2 (c)), then the cons
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -67,6 +68,23 @@ class Targets:
 
     h_des: float
     xdot_des: float
+
+    #: set points beyond these (m, m/s) are refused as not physical for a hopping robot
+    MAX_HEIGHT_M = 100.0
+    MAX_SPEED_MPS = 100.0
+
+    def __post_init__(self) -> None:
+        for name, value, bound in (("h_des", self.h_des, self.MAX_HEIGHT_M),
+                                   ("xdot_des", self.xdot_des, self.MAX_SPEED_MPS)):
+            if (not isinstance(value, (int, float, np.integer, np.floating))
+                    or isinstance(value, (bool, np.bool_))
+                    or not math.isfinite(value) or abs(value) > bound):
+                unit = "m" if name == "h_des" else "m/s"
+                raise ValueError(f"Targets.{name} = {value!r} must be a finite number of "
+                                 f"magnitude <= {bound:g} {unit}")
+            object.__setattr__(self, name, float(value))
+        if self.h_des <= 0.0:
+            raise ValueError(f"Targets.h_des = {self.h_des!r} m must be > 0")
 
 
 @dataclass(frozen=True)

@@ -263,8 +263,12 @@ def targets_schedule(targets) -> Callable[[float], Targets]:
     return at
 
 
-def check_program(p: TorqueProgram) -> None:
-    """Refuse a TorqueProgram with a non-finite field or a negative duration or gain."""
+def check_program(p: TorqueProgram, controller=None) -> None:
+    """Refuse a TorqueProgram with a non-finite field or a negative duration or gain, and
+    anything else a controller returned in its place (TypeError naming the controller)."""
+    if not isinstance(p, TorqueProgram):
+        raise TypeError(f"controller {type(controller).__name__} returned {p!r}, not a "
+                        "TorqueProgram (or None to reject a foot-off)")
     for name in ("gamma_td", "stance_torque", "slip_torque", "slip_duration", "kp", "kd"):
         v = getattr(p, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v)):

@@ -127,7 +127,7 @@ class SimpleModel(HybridModel):
         self.stance = False
         self.x_ft = 0.0
         self.program = controller.initial_program(self.targets(0.0))
-        check_program(self.program)
+        check_program(self.program, controller)
         self.ctrl_td: float | None = None
         self.rec = Recorder.for_run(options, duration,
                                     min(options.dt_flight, 10 * options.dt_contact), 4, 2,
@@ -253,7 +253,7 @@ class SimpleModel(HybridModel):
         self.stance = False
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
-            check_program(program)
+            check_program(program, self.controller)
             self.program, self.ctrl_td = program, None
             self.books.last_liftoff = now
         self.books.finish_gait(now, 0.0)
