@@ -35,7 +35,7 @@ import numpy as np
 
 from monopod.controllers.base import Controller
 from monopod.params import DetailedModelParams, Terrain
-from monopod.results import BOOKS, MODE_CODE, SimResult
+from monopod.results import BOOKS, MODE_CODE, Event, SimResult
 from monopod.sim import events as ev
 from monopod.sim.books import GaitBook, Mark
 from monopod.sim.contact import ContactPhase
@@ -70,6 +70,16 @@ class Segment:
     t_start: float = 0.0
     ordinal: int = 0
     contact: Contact | None = None
+
+
+@dataclass
+class PendingLiftoff:
+    """A foot-off with the CoM moving up, not yet known to end the stance: the index of its
+    foot_off event, its Mark and the gait's slip duration (s)."""
+
+    event_index: int
+    mark: Mark
+    slip_duration: float
 
 
 class DetailedModel(HybridModel):
@@ -139,6 +149,7 @@ class DetailedModel(HybridModel):
         fraction = options.fall_height_fraction
         self.y_fall = -FAR_M if fraction is None else fraction * robot.L
         self.fell = False
+        self.pending_liftoff: PendingLiftoff | None = None
 
     # -- terrain
     def new_memory(self, index: int) -> TerrainMemory:
@@ -285,8 +296,8 @@ class DetailedModel(HybridModel):
             self.books.y_body_min = min(self.books.y_body_min, float(np.min(Y[OUT["y_b"]])))
 
     def finished(self) -> bool:
-        return self.fell or (self.opt.max_gaits is not None
-                             and len(self.books.gaits) >= self.opt.max_gaits)
+        gaits = len(self.books.gaits) + (self.pending_liftoff is not None)
+        return self.fell or (self.opt.max_gaits is not None and gaits >= self.opt.max_gaits)
 
     def status(self) -> str:
         return f"fell at t = {self.t:.6f} s" if self.fell else "complete"
@@ -320,6 +331,7 @@ class DetailedModel(HybridModel):
         if guard == "g_td":
             self.touchdown()
         elif guard == "g_apex":
+            self.resolve_liftoff(confirmed=True)
             height, speed = float(y[OUT["y_b"]]), float(y[OUT["xd_b"]])
             self.add_event("apex", height=height, speed=speed)
             self.books.on_apex(self.t, height, speed)
@@ -360,6 +372,7 @@ class DetailedModel(HybridModel):
             self.fell = True
 
     def touchdown(self) -> None:
+        self.resolve_liftoff(confirmed=False)
         self.sync_terrain()
         point = self.hole if self.hole is not None else self.memory.point_at(float(self.x[2]))
         self.hole = None
@@ -442,15 +455,36 @@ class DetailedModel(HybridModel):
             self.ctrl_td = None
             self.books.last_liftoff = now
         if liftoff:
-            self.add_event("liftoff")
+            # the stance ends if the robot as a whole leaves the ground (Section 3): decided
+            # at the flight's apex; a touchdown before it makes this a rebound (a bounce of
+            # the foot off stiff ground while the leg spring is still compressed)
             first = self.first_stick_gait
-            self.books.finish_gait(now, (first if first is not None else self.t)
-                                   - self.books.gait.t_td)
+            self.pending_liftoff = PendingLiftoff(
+                len(self.events) - 1, now, (first if first is not None else self.t)
+                - self.books.gait.t_td)
         else:
             self.books.rebounds += 1
             self.add_event("rebound")
 
+    def resolve_liftoff(self, confirmed: bool) -> None:
+        """Settle a pending foot-off with the CoM moving up: the end of the stance (a
+        'liftoff' event at its time, the gait closed) once the flight reached its apex or
+        the run ended, else a rebound inside the stance."""
+        pending, self.pending_liftoff = self.pending_liftoff, None
+        if pending is None:
+            return
+        foot_off = self.events[pending.event_index]
+        kind = "liftoff" if confirmed else "rebound"
+        foot_off.info["liftoff"] = confirmed
+        self.events.insert(pending.event_index + 1,
+                           Event(foot_off.t, kind, foot_off.q.copy(), foot_off.qdot.copy(), {}))
+        if confirmed:
+            self.books.finish_gait(pending.mark, pending.slip_duration)
+        else:
+            self.books.rebounds += 1
+
     def result(self, status: str) -> SimResult:
+        self.resolve_liftoff(confirmed=True)     # the run ended in that flight
         t, X, Z, Y, Q, mode = self.rec.arrays()
         structures = self.S.structures
         n_calls = sum(d.n_calls - self.counters0[k][0] for k, d in structures.items())
