@@ -46,6 +46,7 @@ from monopod.sim.options import DMState, SimOptions, check_program, targets_sche
 from monopod.terrain import TerrainMemory, TerrainPoint, TerrainSchedule
 
 FAR_M = 1.0e9  # m, stands for "no crater edge on this side"
+SLIP_CHUNK_FLOOR_S = 1e-7  # s, the shortest chunk in slip (DetailedModel.slip_horizon)
 
 
 @dataclass
@@ -279,7 +280,21 @@ class DetailedModel(HybridModel):
             left = None if last is None else last - (self.t - seg.t_start)
             length = (dt * dae.n_grid if left is None or left <= 0.0
                       else 1.1 * left + 5.0 * dt)
+            if kind == "slip":
+                length = min(length, self.slip_horizon(seg.t_start, dt))
         return min(dt * dae.max_points, length), dt
+
+    def slip_horizon(self, slip_start: float, dt: float) -> float:
+        """Longest chunk (s) in slip. Where Coulomb friction under the robot's weight stops
+        the foot within one grid interval dt (s), |ẋ_ft| / (μ_c g) < dt (huge friction,
+        μ_c ≳ 1e3), twice that time plus twice the time slipped so far: integrating the
+        slip's exploding dynamics past its end to the end of a 10 ms chunk cost ~10⁵ steps.
+        Elsewhere (every ordinary ground, and a slip starting from rest) no bound."""
+        speed = abs(float(self.x[6]))
+        stop = speed / (max(self.terrain.mu_c, 1e-300) * self.robot.g)
+        if stop >= dt or speed <= 10.0 * self.opt.stick_speed:   # (a slip from rest: none)
+            return math.inf
+        return max(2.0 * stop + 2.0 * (self.t - slip_start), SLIP_CHUNK_FLOOR_S)
 
     def flight_horizon(self, y: np.ndarray) -> float:
         """Chunk length (s) in flight: just past the touchdown predicted by the ballistic

@@ -27,3 +27,19 @@ def test_micro_bounces_on_hard_ground_are_rebounds_not_gaits():
     assert len(settled) == len(foot_offs)
     assert [e.t for e in settled] == [e.t for e in foot_offs]
     assert sum(e.info["liftoff"] for e in foot_offs) == len(r.events_of("liftoff"))
+
+
+def test_huge_friction_costs_no_more_integrator_steps_than_ordinary_friction():
+    """A friction cone that is never left costs nothing extra: at μ = 1e6 the slip at
+    touchdown ends within microseconds, and the integrator is not driven past it through
+    the slip's exploding dynamics (it took ~10⁵ steps per stance)."""
+    from monopod.params import MODERATE
+
+    def steps(mu):
+        r = S.simulate(TABLE4_ROBOT, MODERATE.with_(mu_s=mu, mu_c=0.9 * mu),
+                       XMP2Controller(TABLE4_ROBOT), S.flight_state(TABLE4_ROBOT, 0.33, 0.8),
+                       1.0, Targets(0.33, 0.8))
+        assert r.status == "complete" and len(r.gaits) == 4
+        return r.stats["integrator_steps"]
+
+    assert steps(1e6) < 1.5 * steps(0.6)
