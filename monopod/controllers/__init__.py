@@ -21,6 +21,7 @@ from types import MappingProxyType
 from monopod.controllers.base import Controller, Targets
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, steady_gait_defaults
+from monopod.controllers.symmetry import MirroredBackward
 from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
                                          RAIBERT_STANCE_TORQUE_SM, RaibertController)
 from monopod.controllers.xmp2 import XMP2Controller
@@ -48,6 +49,9 @@ class RegisteredController:
     factory : callable, optional
         ``factory(robot, set_points, **options) -> Controller`` for a controller that is not
         built as ``cls(robot, **fixed, **options)``.
+    mirrored_backward : bool
+        The controller is written for forward hopping: wrap it in
+        `symmetry.MirroredBackward`, so that it hops backwards for ẋ_des < 0.
     """
 
     cls: type[Controller]
@@ -55,6 +59,7 @@ class RegisteredController:
     options: tuple[str, ...] = ()
     fixed: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
     factory: Callable[..., Controller] | None = None
+    mirrored_backward: bool = False
 
     def build(self, robot: Robot, set_points: Targets | None = None,
               **options) -> Controller:
@@ -75,8 +80,10 @@ class RegisteredController:
         Controller
         """
         if self.factory is not None:
-            return self.factory(robot, set_points, **options)
-        return self.cls(robot, **self.fixed, **options)
+            controller = self.factory(robot, set_points, **options)
+        else:
+            controller = self.cls(robot, **self.fixed, **options)
+        return MirroredBackward(controller) if self.mirrored_backward else controller
 
 
 def _build_pd(robot: Robot, set_points: Targets | None, **options) -> FixedPDController:
@@ -107,23 +114,24 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
     "mp": RegisteredController(
         MPController,
         "MultiPart (10)-(15): touchdown angle for the apex height and constant stance torque "
-        "for the speed from the nominal rigid-ground model"),
+        "for the speed from the nominal rigid-ground model", mirrored_backward=True),
     "xmp2": RegisteredController(
         XMP2Controller,
         "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle (42), "
         "energy-based stance torque (43)-(50) with the energies (45), (46), slip "
         "compensation, rebound rejection (51)",
-        fixed=MappingProxyType({"energy_model": "approximate"})),
+        fixed=MappingProxyType({"energy_model": "approximate"}), mirrored_backward=True),
     "xmp2_full": RegisteredController(
         XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass",
-        fixed=MappingProxyType({"energy_model": "full"})),
+        fixed=MappingProxyType({"energy_model": "full"}), mirrored_backward=True),
     "xmp2_robust": RegisteredController(
         XMP2RobustController,
         "robust x-MP-II (the default): full energies (43), (44) aimed at the apex, the exact "
         "root of (41) with the stance torque's work, gait-to-gait correction, guards where "
         "(50)'s sweep vanishes or (41) has no root, targets shaped and flagged unreachable "
         "when τ_max saturates; DM and SM",
-        options=("height_gain", "energy_gain") + XMP2RobustController.PARTS),
+        options=("height_gain", "energy_gain") + XMP2RobustController.PARTS,
+        mirrored_backward=True),
 })
 """Every controller by name, in the order the CLI lists them."""
 

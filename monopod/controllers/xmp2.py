@@ -26,11 +26,20 @@ import math
 from dataclasses import dataclass
 
 from monopod.controllers import closed_forms
+from monopod.controllers.raibert import RAIBERT_KX
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import (RobotConstants, apex_estimate, flight_actuator_work,
                                       gait_damping, ground_dissipation, is_rebound,
                                       stance_damping)
 from monopod.params import DetailedModelParams
+
+
+# below this leg sweep over a stance (rad, ~0.6°: the sweep of a stance at ~0.03 m/s) the
+# stance torque of (50) is not computed (see XMP2Controller.on_foot_off)
+MIN_STANCE_SWEEP_RAD = 0.01
+# below this speed set point (m/s) the touchdown angle is Raibert's foot placement (6)-(7)
+# with RAIBERT_KX, not (42)
+LOW_SPEED_GUARD_MPS = 0.1
 
 
 @dataclass(frozen=True)
@@ -238,15 +247,27 @@ class XMP2Controller(Controller):
                                          y_ft_lo=float(m.q_lo[3]))   # Eq. (42)
         if not math.isfinite(gamma):
             gamma = previous.gamma_td  # outside the domain of (42): keep the former angle
+        if abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
+            # (41), (42) steer the height through the forward speed's coupling, which
+            # vanishes at rest: there they ask for angles up to ~1 rad that throw the robot
+            # over. Guard: Raibert's foot placement, the neutral point (6) of the measured
+            # speed plus the correction (7), asin((ẋ_lo Δt_s / 2 + k_x (ẋ_lo − ẋ_des)) / L).
+            xdot_lo = float(m.body_vel_lo[0])
+            placement = (xdot_lo * stance_time / 2.0
+                         + RAIBERT_KX * (xdot_lo - targets.xdot_des))         # (6), (7)
+            gamma = math.asin(max(-1.0, min(1.0, placement / r.L)))
 
         # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49); τ_s (47), (50).
         E_damp = gait_damping(m)                                     # Eq. (49)
         E_m_f = flight_actuator_work(m)                              # Eq. (48)
         sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}
-        if sweep != 0.0:
+        if abs(sweep) >= MIN_STANCE_SWEEP_RAD:
             tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f, gamma)  # Eqs. (45)-(50)
         else:
-            tau = previous.stance_torque  # (50) undefined without a stance sweep
+            # (50) is undefined as the sweep vanishes (hopping in place): a constant torque
+            # over no sweep does no work, only pitches the leg, and (50)'s quotient (up to
+            # 1e19 Nm) flips sign with the sweep's noise. Guard: no stance torque there.
+            tau = 0.0
         tau_s = r.saturate(tau)
 
         # Step 4: Δt_slip^{j−1}; Table 2 (c): maximum negative torque for that long.
