@@ -50,7 +50,10 @@ class MirroredBackward(Controller):
         self.name = inner.name
 
     def __getattr__(self, attribute: str):
-        return getattr(self.__dict__["inner"], attribute)
+        inner = self.__dict__.get("inner")     # absent while copy/pickle rebuild the object
+        if inner is None:
+            raise AttributeError(attribute)
+        return getattr(inner, attribute)
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
         if targets.xdot_des >= 0.0:

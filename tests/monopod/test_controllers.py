@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from monopod.controllers.symmetry import MirroredBackward
+
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import StanceMeasurement, Targets
 from monopod.controllers.gait import (RobotConstants, apex_estimate, gait_damping,
@@ -92,6 +94,9 @@ def test_the_registry_builds_each_controller_with_its_options_and_refuses_others
     does not know is refused naming it."""
     for name, entry in CONTROLLERS.items():
         controller = make_controller(name, TABLE4_ROBOT, Targets(0.33, 0.8))
+        if entry.mirrored_backward:     # forward controllers hop backwards by symmetry
+            assert isinstance(controller, MirroredBackward)
+            controller = controller.inner
         assert isinstance(controller, entry.cls) and entry.description
     assert make_controller("xmp2", TABLE4_ROBOT).energy_model == "approximate"
     assert make_controller("xmp2_full", TABLE4_ROBOT).energy_model == "full"
