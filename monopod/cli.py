@@ -16,6 +16,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from monopod.params import parse_terrain  # light: dataclasses only
+
 CONTROLLERS = {
     "pd": "fixed flight PD (5) to a constant touchdown angle --gamma-td and a constant "
           "stance torque --stance-torque; no feedback from gait to gait, so its speed drifts",
@@ -38,9 +40,6 @@ def _raibert_numbers() -> dict[str, float]:
     from monopod.controllers import raibert
     return {"kx": raibert.RAIBERT_KX, "tau_dm": raibert.RAIBERT_STANCE_TORQUE_DM,
             "tau_sm": raibert.RAIBERT_STANCE_TORQUE_SM}
-NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
-CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
-               "n": "n", "max_lambda": "max_lambda"}
 
 
 def custom_terrain_help() -> str:
@@ -60,37 +59,6 @@ def custom_terrain_help() -> str:
             "max_lambda with every impact on the same spot and the ground keeps a crater; "
             "default 1 (no permanent deformation, plain Hunt-Crossley). The friction and "
             "damping defaults are those of Table 3's moderate ground.")
-
-
-def parse_terrain(text: str):
-    """A Table-3 name, 'rigid', or a custom 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'.
-
-    Custom keys, units and defaults: see custom_terrain_help().
-    """
-    from monopod import params
-
-    if text in params.TABLE3_TERRAINS:
-        return params.TABLE3_TERRAINS[text]
-    if text == "rigid":
-        return params.RIGID
-    if "=" not in text:
-        raise ValueError(f"terrain = {text!r} must be one of {NAMED_TERRAINS} or "
-                         "key=value pairs such as 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'")
-    values: dict[str, float] = {}
-    for item in text.split(","):
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in CUSTOM_KEYS:
-            raise ValueError(f"terrain item {item!r}: keys are {sorted(set(CUSTOM_KEYS))}")
-        try:
-            values[CUSTOM_KEYS[key]] = float(value)
-        except ValueError:
-            raise ValueError(f"terrain {key} = {value!r} is not a number") from None
-    if "k_g" not in values:
-        raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m^n>")
-    max_lambda = values.pop("max_lambda", 1.0)
-    base = params.MODERATE.with_(name="custom", source="command line", **values)
-    return params.permanent_deformation(base, max_lambda) if max_lambda != 1.0 else base
 
 
 def _terrain_arg(text: str):

@@ -194,3 +194,74 @@ FIG4_LAMBDAS = (1.0, 1.2, 1.5, 2.0, 3.0)
 # Figs. 5-6: two-body drop from 1 cm on k_g = 1e6 N/m, (20) with a = 0.5, β = 1.
 FIG6_GROUND = Terrain("fig6", k_g=1.0e6, mu_s=1.0, mu_c=1.0, a=constant(0.5),
                       beta=constant(1.0), source="Figs. 5-6")
+
+
+# --- terrains by name or by value (the CLI's --terrain, study files) ---------------------
+TERRAIN_PRESETS = ("soft", "moderate", "stiff", "rigid")
+"""Terrain names: Table 3's three grounds and the Simple Model's rigid ground."""
+CUSTOM_TERRAIN_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
+                       "n": "n", "max_lambda": "max_lambda"}
+"""Custom-terrain keys (kg is k_g's short name) -> Terrain fields (max_lambda: see
+make_terrain)."""
+
+
+def make_terrain(preset: str | None = None, **values: float) -> Terrain:
+    """A terrain from a preset name and/or values.
+
+    Parameters
+    ----------
+    preset : one of TERRAIN_PRESETS, or None for a custom terrain, which starts from Table 3's
+        moderate ground (its friction and damping) and needs kg.
+    values : CUSTOM_TERRAIN_KEYS: kg (N/m^n), mu_s, mu_c (-), c_a (s/m), n (-) override the
+        preset's; max_lambda (-, >= 1) adds permanent deformation as in Fig. 12
+        (permanent_deformation); 1 (the default) is none.
+
+    Returns
+    -------
+    Terrain (the preset object itself when no value is given); ValueError naming the key on
+    bad input.
+    """
+    unknown = sorted(set(values) - set(CUSTOM_TERRAIN_KEYS))
+    if unknown:
+        raise ValueError(f"terrain keys {unknown} are not known; keys are "
+                         f"{sorted(CUSTOM_TERRAIN_KEYS)}")
+    fields_ = {CUSTOM_TERRAIN_KEYS[k]: float(v) for k, v in values.items()}
+    max_lambda = fields_.pop("max_lambda", 1.0)
+    if preset is None:
+        if "k_g" not in fields_:
+            raise ValueError("a custom terrain needs kg (ground stiffness k_g in N/m^n)")
+        base = MODERATE.with_(name="custom", source="custom values", **fields_)
+    elif preset == "rigid":
+        if values:
+            raise ValueError(f"terrain = 'rigid' takes no values (got {sorted(values)})")
+        return RIGID
+    elif preset in TABLE3_TERRAINS:
+        base = TABLE3_TERRAINS[preset]
+        if fields_:
+            base = base.with_(source=f"{base.source}, changed: {sorted(fields_)}", **fields_)
+    else:
+        raise ValueError(f"terrain = {preset!r} must be one of {TERRAIN_PRESETS}")
+    return permanent_deformation(base, max_lambda) if max_lambda != 1.0 else base
+
+
+def parse_terrain(text: str) -> Terrain:
+    """A preset name (TERRAIN_PRESETS) or custom key=value pairs such as
+    'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2' (make_terrain's keys and defaults)."""
+    if text in TERRAIN_PRESETS:
+        return make_terrain(text)
+    if "=" not in text:
+        raise ValueError(f"terrain = {text!r} must be one of {TERRAIN_PRESETS} or "
+                         "key=value pairs such as 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'")
+    values: dict[str, float] = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in CUSTOM_TERRAIN_KEYS:
+            raise ValueError(f"terrain item {item!r}: keys are {sorted(CUSTOM_TERRAIN_KEYS)}")
+        try:
+            values[key] = float(value)
+        except ValueError:
+            raise ValueError(f"terrain {key} = {value!r} is not a number") from None
+    if not {"kg", "k_g"} & set(values):
+        raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m^n>")
+    return make_terrain(None, **values)
