@@ -26,6 +26,7 @@ from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TER
 from monopod.results import Event, GaitSummary, SimResult, SimulationError
 from monopod.sim import (DMState, DropResult, SimOptions, SMState, UpperBody,
                               flight_state, simulate, simulate_drop)
+from monopod.sweep import sweep
 from monopod.terrain import TerrainSchedule
 
 __version__ = "0.1.0"
@@ -43,5 +44,7 @@ __all__ = [
     "permanent_deformation",
     # optimal control
     "solve_stride", "StrideSolution",
+    # studies at scale
+    "sweep",
     "__version__",
 ]

@@ -1,4 +1,4 @@
-"""The `monopod` command line: simulate, reproduce, demo, optimize.
+"""The `monopod` command line: simulate, reproduce, demo, optimize, sweep.
 
     monopod simulate --controller xmp2 --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
@@ -6,6 +6,8 @@
     monopod reproduce fig10 fig12
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod sweep study.toml --out runs/study --workers 2
+    monopod sweep plot runs/study --x xdot_des --y kg --metric speed_error_mps
 
 Heavy modules (the simulator, matplotlib, the optimal-control engine) are imported inside
 the handlers, so `--help` is instant.
@@ -182,6 +184,56 @@ def build_parser() -> argparse.ArgumentParser:
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (smoothed)")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+
+    swp = sub.add_parser(
+        "sweep", help="run a study (a grid of points) on dask; 'sweep plot' maps its results",
+        description=_wrap(
+            "Run every point of a study file not yet finished in --out, as tasks on "
+            "dask.distributed (default: one worker process per core on this machine), and "
+            "store one row per point in OUT/results.parquet as results arrive. A rerun skips "
+            "the finished points; Ctrl-C keeps them. The study file (TOML) has [study] "
+            "(name, kind = 'simulate' or 'optimize', settings shared by every point such as "
+            "duration or objective), [fixed] (values shared by every point), [grid] (lists "
+            "whose Cartesian product gives the points) and/or [[points]] tables. Keys: "
+            "terrain (a preset: soft, moderate, stiff, rigid) or kg, mu_s, mu_c, c_a, n, "
+            "max_lambda; h_des, xdot_des, h0, xdot0; controller, duration (simulate); "
+            "objective (optimize).")
+        + "\n\nmaps: monopod sweep plot OUT --x xdot_des --y kg --metric speed_error_mps "
+          "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
+          "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
+          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
+          "finished points are kept).",
+        formatter_class=_HelpFormatter)
+    swp.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file")
+    swp.add_argument("--out", type=Path, required=True, metavar="DIR",
+                     help="output folder (results.parquet, parts/, runs/, the study file and "
+                          "sweep.json with the versions)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="worker processes of the local cluster; default: one per core")
+    swp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="an existing dask scheduler, e.g. tcp://host:8786 (default: the "
+                          "environment's DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    swp.add_argument("--keep-runs", action="store_true",
+                     help="also keep every point's full result as DIR/runs/<key>.npz")
+    return parser
+
+
+def build_sweep_plot_parser() -> argparse.ArgumentParser:
+    """`monopod sweep plot DIR ...`: a map of one metric over two inputs."""
+    parser = argparse.ArgumentParser(
+        prog="monopod sweep plot", formatter_class=_HelpFormatter,
+        description=_wrap("Draw a heatmap of --metric over --x and --y from DIR/results.parquet, "
+                          "one panel per value of --facet (columns) and --hue (rows); cells "
+                          "average the points that differ in other inputs; points that fell, "
+                          "stopped or raised have their own colours."))
+    parser.add_argument("dir", type=Path, metavar="DIR", help="a sweep's output folder")
+    parser.add_argument("--x", required=True, help="input column on the x axis, e.g. xdot_des")
+    parser.add_argument("--y", required=True, help="input column on the y axis, e.g. kg")
+    parser.add_argument("--metric", required=True, help="result column, e.g. speed_error_mps")
+    parser.add_argument("--facet", default=None, help="input column: one panel per value")
+    parser.add_argument("--hue", default=None, help="input column: one row of panels per value")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="the PNG; default DIR/map_<metric>_<x>_<y>.png")
     return parser
 
 
@@ -234,12 +286,39 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return int(ocp.cli_optimize(args) or 0)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from monopod.sweep import sweep  # dask, pandas: only when a sweep runs
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} must be >= 1")
+    try:
+        sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
+              keep_runs=args.keep_runs)
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+def cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from monopod.sweep import plots
+
+    path = plots.plot_results(args.dir, x=args.x, y=args.y, metric=args.metric,
+                              facet=args.facet, hue=args.hue, out=args.out)
+    print(f"map: {path}")
+    return 0
+
+
 HANDLERS = {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "demo": cmd_demo,
-            "optimize": cmd_optimize}
+            "optimize": cmd_optimize, "sweep": cmd_sweep, "sweep plot": cmd_sweep_plot}
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:2] == ["sweep", "plot"]:
+        args = build_sweep_plot_parser().parse_args(argv[2:])
+        args.command = "sweep plot"
+    else:
+        args = build_parser().parse_args(argv)
     try:
         return HANDLERS[args.command](args)
     except ValueError as exc:

@@ -1,0 +1,260 @@
+"""The sweep engine: a study's points as tasks on dask.distributed, each result stored as it
+arrives.
+
+The default cluster is a LocalCluster with one worker process per core (processes, one thread
+each: CasADi objects do not pickle and IPOPT is not thread-safe); `scheduler` (or the
+environment's DASK_SCHEDULER_ADDRESS) runs the same study on an existing cluster, whose
+workers need monopod installed. Tasks carry plain parameters only (point.run_batch); every
+worker loads the generated functions once per process (WarmUp). Short points go several to
+a task (points_per_task), so that the scheduler's ~1 ms per task stays well under 5 % of the
+work. Results arrive through `as_completed` and go to the store one batch at a time
+(store.ResultStore): Ctrl-C, a killed worker or a crash loses no finished point.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+from distributed import Client, KilledWorker, LocalCluster, as_completed
+from distributed.diagnostics.plugin import WorkerPlugin
+from tqdm import tqdm
+
+from monopod.sweep.point import STATUSES, run_batch, warm_up
+from monopod.sweep.spec import SweepStudy, load_study, study_from_dict
+from monopod.sweep.store import ResultStore
+
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+TARGET_TASK_S = 1.0
+"""Work per task (s) that batching aims at: ~1000 times the scheduler's per-task cost."""
+WALL_PER_SIMULATED_S = 0.06
+"""Wall time per simulated second of a closed-loop Detailed Model run (s/s; ~0.3-0.4 s for a
+6 s x-MP-II run on this kind of machine): the batch-size estimate."""
+TASKS_PER_WORKER = 4
+"""At least this many tasks per worker, so that the last ones balance the load."""
+
+
+class WarmUp(WorkerPlugin):
+    """Loads the generated functions and builds the simulator's integrators when a worker
+    process starts (point.warm_up), once per process."""
+
+    name = "monopod-warm-up"
+
+    def setup(self, worker) -> None:
+        warm_up()
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did.
+
+    study; out: the output folder; table: the study's rows (results.parquet, in the study's
+    order, points not finished missing); skipped: points already finished before this run;
+    ran: points finished by this run; tasks: tasks submitted; run_s: wall time from the
+    first submission to the last result (s); workers: worker processes used.
+    """
+
+    study: SweepStudy
+    out: Path
+    table: pd.DataFrame
+    skipped: int
+    ran: int
+    tasks: int = 0
+    run_s: float = 0.0
+    workers: int = 0
+    counts: dict = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.counts = {s: int((self.table["status"] == s).sum()) for s in STATUSES}
+
+
+def points_per_task(kind: str, durations: list[float], n_points: int, n_workers: int) -> int:
+    """Points per task: about TARGET_TASK_S of estimated work for closed-loop runs (one for
+    optimisations, ~1 s or more each), and at least TASKS_PER_WORKER tasks per worker."""
+    if kind == "optimize" or not durations:
+        return 1
+    estimate = WALL_PER_SIMULATED_S * sum(durations) / len(durations)
+    size = max(1, round(TARGET_TASK_S / estimate))
+    return max(1, min(size, math.ceil(n_points / (TASKS_PER_WORKER * max(n_workers, 1)))))
+
+
+def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
+              client: Client | None = None, workers: int | None = None,
+              scheduler: str | None = None, keep_runs: bool = False,
+              batch_size: int | None = None, progress: bool | None = None,
+              on_batch=None, log=print) -> SweepOutcome:
+    """Run every point of `study` not yet finished in `out`.
+
+    Parameters
+    ----------
+    study : a SweepStudy, a study file's path or a dict of its sections.
+    out : the output folder (store.ResultStore; StoreError if unusable).
+    client : an existing dask Client to use (not closed here); else `scheduler` (an address
+        such as tcp://host:8786, default the environment's DASK_SCHEDULER_ADDRESS) is
+        connected to, else a LocalCluster of `workers` processes (default: one per core) is
+        started and closed at the end.
+    keep_runs : also store each point's full result as out/runs/<key>.npz.
+    batch_size : points per task (default points_per_task).
+    progress : a tqdm bar (True), a line per ~5 % of the points (False); default: the bar
+        when stdout is a terminal.
+    on_batch : called with the stored (key, point, row, npz) list after every batch.
+    log : where the one-line messages go.
+
+    Returns
+    -------
+    SweepOutcome. Ctrl-C (KeyboardInterrupt) stops the sweep after storing what finished and
+    is raised again.
+    """
+    if isinstance(study, (str, Path)):
+        study = load_study(study)
+    elif isinstance(study, dict):
+        study = study_from_dict(study)
+    with ResultStore(out, study) as store:
+        finished = store.finished_keys()
+        todo = [(k, p) for k, p in zip(study.keys, study.points) if k not in finished]
+        skipped = len(study.points) - len(todo)
+        log(f"sweep {study.name!r}: {len(study.points)} points, {skipped} already finished "
+            f"in {store.out} (skipped), {len(todo)} to run")
+        tasks, run_s, n_workers = 0, 0.0, 0
+        try:
+            if todo:
+                with _connect(client, workers, scheduler) as active:
+                    n_workers = len(active.scheduler_info()["workers"]) or (workers or 1)
+                    size = batch_size or points_per_task(
+                        study.kind, [p.get("duration", 0.0) for _, p in todo], len(todo),
+                        n_workers)
+                    tasks, run_s = _run(active, study, store, todo, size, keep_runs,
+                                        progress, on_batch, log)
+        except KeyboardInterrupt:
+            store.compact()
+            log(f"sweep {study.name!r}: interrupted; every finished point is kept in "
+                f"{store.results_path}, a rerun goes on from there")
+            raise
+        store.compact()
+        table = _study_rows(store.read(), study)
+    outcome = SweepOutcome(study, Path(out), table, skipped, len(table) - skipped, tasks,
+                           run_s, n_workers)
+    log(f"sweep {study.name!r}: {len(table)} of {len(study.points)} points in "
+        f"{store.results_path} (" + ", ".join(f"{s} {n}" for s, n in outcome.counts.items())
+        + ")")
+    return outcome
+
+
+def _study_rows(table: pd.DataFrame, study: SweepStudy) -> pd.DataFrame:
+    order = {k: i for i, k in enumerate(study.keys)}
+    mine = table[table["key"].isin(order)]
+    return mine.iloc[mine["key"].map(order).argsort()].reset_index(drop=True)
+
+
+@contextmanager
+def _connect(client: Client | None, workers: int | None, scheduler: str | None):
+    """The client to use; one this function made is closed (with its cluster) at the end."""
+    if client is not None:
+        client.register_plugin(WarmUp())
+        yield client
+        return
+    address = scheduler or os.environ.get(SCHEDULER_ENV)
+    if address:
+        made = Client(address)
+        cluster = None
+    else:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
+                               threads_per_worker=1, dashboard_address=None,
+                               silence_logs=40)
+        made = Client(cluster)
+    try:
+        made.register_plugin(WarmUp())
+        yield made
+    finally:
+        made.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(client: Client, study: SweepStudy, store: ResultStore, todo: list, size: int,
+         keep_runs: bool, progress: bool | None, on_batch, log) -> tuple[int, float]:
+    """Submit the batches, store each as it arrives; (tasks submitted, wall time s)."""
+    points = dict(todo)
+
+    def submit(keys: list[str]):
+        return client.submit(run_batch, study.kind, [points[k] for k in keys], keys, keep_runs,
+                             pure=False)
+
+    batches = {}
+    started = time.perf_counter()
+    for i in range(0, len(todo), size):
+        keys = [k for k, _ in todo[i:i + size]]
+        batches[submit(keys)] = keys
+    tasks = len(batches)
+    meter = Progress(len(todo), study.name, bar=sys.stdout.isatty() if progress is None
+                     else progress, log=log)
+    queue = as_completed(list(batches))
+    try:
+        for future in queue:
+            keys = batches.pop(future)
+            try:
+                results = future.result()
+            except KilledWorker as exc:
+                if len(keys) > 1:  # find the point that kills its worker: one per task
+                    for key in keys:
+                        retry = submit([key])
+                        batches[retry] = [key]
+                        queue.add(retry)
+                    tasks += len(keys)
+                    continue
+                results = [(keys[0], {"status": "error", "wall_s": math.nan,
+                                      "error": f"the worker process died running this "
+                                               f"point ({type(exc).__name__}: {exc})"}, None)]
+            stored = [(key, points[key], row, blob) for key, row, blob in results]
+            store.append(stored)
+            meter.update([row["status"] for _, _, row, _ in stored])
+            if on_batch is not None:
+                on_batch(stored)
+    except BaseException:
+        for future in batches:
+            future.cancel()
+        raise
+    finally:
+        meter.close()
+    return tasks, time.perf_counter() - started
+
+
+class Progress:
+    """Points done and failed (fell, stopped, error), rate and ETA: a tqdm bar on a terminal,
+    else a plain line every ~5 % of the points."""
+
+    LINES = 20
+
+    def __init__(self, total: int, name: str, *, bar: bool, log=print):
+        self.total, self.name, self.log = total, name, log
+        self.counts = dict.fromkeys(STATUSES, 0)
+        self.done = 0
+        self.every = max(1, math.ceil(total / self.LINES))
+        self.started = time.perf_counter()
+        self.bar = tqdm(total=total, desc=name, unit="pt", dynamic_ncols=True) if bar else None
+
+    def update(self, statuses: list[str]) -> None:
+        before = self.done
+        for status in statuses:
+            self.counts[status] += 1
+        self.done += len(statuses)
+        failed = self.done - self.counts["ok"]
+        if self.bar is not None:
+            self.bar.set_postfix(failed=failed, refresh=False)
+            self.bar.update(len(statuses))
+        elif self.done // self.every > before // self.every or self.done == self.total:
+            elapsed = time.perf_counter() - self.started
+            rate = self.done / elapsed if elapsed > 0 else math.inf
+            eta = (self.total - self.done) / rate if rate > 0 else math.inf
+            self.log(f"{self.name}: {self.done}/{self.total} points ("
+                     + ", ".join(f"{s} {n}" for s, n in self.counts.items())
+                     + f"), {rate:.2f} points/s, ETA {eta:.0f} s")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -1,0 +1,127 @@
+"""Maps of a sweep: a metric over two inputs, as heatmaps in a grid of panels.
+
+Each panel is one value of `facet` (columns) and of `hue` (rows); a cell is the mean of the
+metric over the points with status ok at that (x, y) (averaging over every input that is
+neither an axis, the facet nor the hue). A cell where no point is ok takes the colour of
+its most frequent other status (fell, stopped, error); a cell where some but not all points
+failed says how many ("2/3 ✗").
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend choice)
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from monopod.sweep.store import RESULTS_FILE  # noqa: E402
+
+FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}
+"""Cell colours of the points that did not end ok."""
+
+
+def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str | None = None,
+                 hue: str | None = None, out: str | Path | None = None) -> Path:
+    """Read folder/results.parquet and draw plot_map into `out` (default
+    folder/map_<metric>_<x>_<y>.png); returns the PNG's path."""
+    folder = Path(folder)
+    path = folder / RESULTS_FILE
+    if not path.exists():
+        raise ValueError(f"DIR = {folder}: there is no {RESULTS_FILE} (run the sweep first)")
+    out = Path(out) if out is not None else folder / f"map_{metric}_{x}_{y}.png"
+    plot_map(pq.read_table(path).to_pandas(), x=x, y=y, metric=metric, facet=facet, hue=hue,
+             out=out)
+    return out
+
+
+def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Path,
+             facet: str | None = None, hue: str | None = None, title: str | None = None,
+             label: str | None = None) -> None:
+    """Heatmaps of `metric` over the columns x and y, one panel per (hue, facet) value.
+
+    Parameters
+    ----------
+    table : sweep rows (results.parquet).
+    x, y, facet, hue : column names (facet: panel columns, hue: panel rows).
+    metric : a numeric result column; its unit is in its name.
+    out : the PNG's path; title, label: the figure's title and the colour bar's label.
+    """
+    for option, column in (("x", x), ("y", y), ("metric", metric), ("facet", facet),
+                           ("hue", hue)):
+        if column is not None and column not in table.columns:
+            raise ValueError(f"--{option} = {column!r} is not a column; columns are "
+                             f"{', '.join(table.columns)}")
+    if not pd.api.types.is_numeric_dtype(table[metric]) or table[metric].dtype == bool:
+        raise ValueError(f"--metric = {metric!r} is not a numeric column")
+    if table.empty:
+        raise ValueError("the results hold no rows")
+    xs, ys = (sorted(table[c].dropna().unique()) for c in (x, y))
+    cols = sorted(table[facet].unique()) if facet else [None]
+    rows = sorted(table[hue].unique()) if hue else [None]
+    ok = table[table["status"] == "ok"][metric].astype(float)
+    finite = ok[np.isfinite(ok)]
+    vmin, vmax = (float(finite.min()), float(finite.max())) if len(finite) else (0.0, 1.0)
+    fig, axes = plt.subplots(len(rows), len(cols), squeeze=False, sharex=True, sharey=True,
+                             figsize=(2.0 + 3.2 * len(cols), 1.0 + 2.8 * len(rows)),
+                             constrained_layout=True)
+    image = None
+    for r, row_value in enumerate(rows):
+        for c, col_value in enumerate(cols):
+            ax = axes[r][c]
+            mask = np.ones(len(table), bool)
+            if facet:
+                mask &= (table[facet] == col_value).to_numpy()
+            if hue:
+                mask &= (table[hue] == row_value).to_numpy()
+            values, colours, notes = _cells(table[mask], x, y, metric, xs, ys)
+            image = ax.imshow(values, origin="lower", aspect="auto", cmap="viridis",
+                              vmin=vmin, vmax=vmax)
+            ax.imshow(colours, origin="lower", aspect="auto")
+            for (j, i), note in notes.items():
+                ax.text(i, j, note, ha="center", va="center", fontsize=6, color="white")
+            heading = [f"{name} = {v:g}" if isinstance(v, (int, float, np.floating)) else
+                       f"{name} = {v}" for name, v in ((hue, row_value), (facet, col_value))
+                       if name]
+            ax.set_title(", ".join(heading), fontsize=9)
+            ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs], fontsize=7, rotation=45)
+            ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=7)
+            if r == len(rows) - 1:
+                ax.set_xlabel(x)
+            if c == 0:
+                ax.set_ylabel(y)
+    fig.colorbar(image, ax=axes, label=label or f"{metric} (mean over ok points)", shrink=0.8)
+    fig.legend(handles=[Patch(color=col, label=f"no point ok: {status}")
+                        for status, col in FAILURE_COLOURS.items()],
+               loc="outside lower center", ncol=3, fontsize=8)
+    if title:
+        fig.suptitle(title)
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def _cells(panel: pd.DataFrame, x: str, y: str, metric: str, xs: list, ys: list):
+    """(values (ny, nx) with NaN where no point is ok, RGBA overlay of the failure colours,
+    {(j, i): 'k/n ✗'} where some of the cell's points failed)."""
+    values = np.full((len(ys), len(xs)), np.nan)
+    colours = np.zeros((len(ys), len(xs), 4))
+    notes = {}
+    for (xv, yv), cell in panel.groupby([x, y]):
+        i, j = xs.index(xv), ys.index(yv)
+        ok = cell["status"] == "ok"
+        metric_ok = cell.loc[ok, metric].astype(float)
+        metric_ok = metric_ok[np.isfinite(metric_ok)]
+        failed = int((~ok).sum())
+        if len(metric_ok):
+            values[j, i] = float(metric_ok.mean())
+        if not ok.any():
+            status = cell["status"].value_counts().idxmax()
+            colours[j, i] = matplotlib.colors.to_rgba(FAILURE_COLOURS[status])
+        elif failed:
+            notes[(j, i)] = f"{failed}/{len(cell)} ✗"
+    return values, colours, notes

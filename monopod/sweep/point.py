@@ -1,0 +1,147 @@
+"""One sweep point, run where the task lands (a worker process or this one).
+
+A point arrives as the plain dict of spec.SweepStudy.points and leaves as a row of plain
+values (store.RESULT_COLUMNS): nothing CasADi crosses a process boundary. The generated
+functions and the simulator's integrators are loaded and built once per process (the
+module-level caches of monopod.functions and monopod.sim); `warm_up` does it before the
+first task. Units: m, m/s, s, Nm, J.
+"""
+from __future__ import annotations
+
+import io
+import math
+import time
+
+import numpy as np
+
+from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
+from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
+from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
+
+STATUSES = ("ok", "fell", "stopped", "error")
+"""ok: ran to the end (simulate) or IPOPT solved (optimize); fell: the robot fell (body
+below 0.5 L or |γ| > 60°); stopped: the simulator or the solver stopped (its message in
+`error`, the partial result scored); error: the point raised (its message in `error`)."""
+
+WARM_UP_DURATION_S = 0.3
+
+
+def point_terrain(point: dict):
+    """The Terrain of a resolved point (as spec built it, through params.make_terrain)."""
+    if point["terrain"] in TERRAIN_PRESETS:
+        extra = {"max_lambda": point["max_lambda"]} if point["terrain"] != "rigid" else {}
+        return make_terrain(point["terrain"], **extra)
+    return make_terrain(None, **{k: point[k] for k in ("kg", "mu_s", "mu_c", "c_a", "n",
+                                                         "max_lambda")})
+
+
+def warm_up() -> None:
+    """Load the generated functions and build the Detailed Model's integrators in this
+    process (a short x-MP-II run on Table 3's moderate ground), so that the first point
+    does not pay for it."""
+    closed_loop("xmp2", make_terrain("moderate"), h_des=0.33, xdot_des=0.8,
+                duration=WARM_UP_DURATION_S)
+
+
+def run_batch(kind: str, points: list[dict], keys: list[str],
+              keep_runs: bool) -> list[tuple[str, dict, bytes | None]]:
+    """Run points one after the other: (key, row, the full result as .npz bytes when
+    keep_runs, else None) per point. A point that raises is an 'error' row; the batch goes
+    on."""
+    return [(key, *run_point(kind, point, keep_runs)) for key, point in zip(keys, points)]
+
+
+def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, bytes | None]:
+    """One point: its result row (store.RESULT_COLUMNS of the kind, without the inputs) and
+    the full result as .npz bytes when keep_run."""
+    started = time.perf_counter()
+    try:
+        row, blob = (simulate_point if kind == "simulate" else optimize_point)(point, keep_run)
+    except Exception as exc:  # any failure of one point is recorded, the sweep goes on
+        row, blob = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}, None
+    row["wall_s"] = time.perf_counter() - started
+    return row, blob
+
+
+def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
+    """A closed-loop run of the point, scored as the acceptance does (studies.segment_errors:
+    mean absolute apex and speed errors over the last TAIL_GAITS gaits, gaits to settle)."""
+    terrain = point_terrain(point)
+    run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
+                      xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
+                      duration=point["duration"])
+    scores = next(iter(segment_errors(run).values()))
+    status = "fell" if run.fell else ("stopped" if run.error else "ok")
+    row = {"status": status, "error": run.error, "gaits": scores["gaits"],
+           "apex_error_m": scores["apex_error_m"], "speed_error_mps": scores["speed_error_mps"],
+           "settle_gaits": scores["settle_gaits"], "accepted": scores["accepted"],
+           "fell_at_s": run.fell_at, **stride_metrics(run, robot_for(terrain))}
+    blob = None
+    if keep_run:
+        buffer = io.BytesIO()
+        run.result.save(buffer)
+        blob = buffer.getvalue()
+    return row, blob
+
+
+def stride_metrics(run, robot) -> dict[str, float]:
+    """Means over the last TAIL_GAITS complete gaits with an apex (before any fall):
+    energy_per_stride_J, the actuator's positive work ∫max(τ γ̇, 0) dt per gait;
+    cost_of_transport, that work over (total mass · g · the body's advance in the gait)
+    (NaN below 1 mm of advance); stance_time_s; slip_time_s, the time after touchdown before
+    the foot sticks. max_abs_torque_Nm: max |τ| over the whole run."""
+    res = run.result
+    tau = np.asarray(res.tau)
+    out = {"max_abs_torque_Nm": float(np.max(np.abs(tau))) if tau.size else math.nan,
+           "energy_per_stride_J": math.nan, "cost_of_transport": math.nan,
+           "stance_time_s": math.nan, "slip_time_s": math.nan}
+    apex_gaits = {r["gait"] for r in run.gait_rows()}
+    tail = [g for g in res.gaits if g.index in apex_gaits and math.isfinite(g.t_lo)
+            and (run.fell_at is None or g.t_lo <= run.fell_at)][-TAIL_GAITS:]
+    if not tail:
+        return out
+    mass = getattr(robot, "M", None)
+    mass = robot.M + robot.m_l if mass is not None else robot.m_b
+    power = np.maximum(tau * res.qdot[:, 1], 0.0)
+    works, cots = [], []
+    for g in tail:
+        inside = (res.t >= g.t_start) & (res.t <= g.t_lo)
+        work = float(np.trapezoid(power[inside], res.t[inside]))
+        advance = float(np.interp(g.t_lo, res.t, res.body_pos[:, 0])
+                        - np.interp(g.t_start, res.t, res.body_pos[:, 0]))
+        works.append(work)
+        cots.append(work / (mass * robot.g * advance) if abs(advance) > 1e-3 else math.nan)
+    out.update(energy_per_stride_J=float(np.mean(works)),
+               cost_of_transport=float(np.mean(cots)),
+               stance_time_s=float(np.mean([g.stance_time for g in tail])),
+               slip_time_s=float(np.mean([g.slip_duration for g in tail])))
+    return out
+
+
+def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
+    """The optimal periodic stride at the point (monopod.ocp.solve_stride, warm-started from
+    x-MP-II's steady stride) against x-MP-II's cost; ratio = xmp2_cost / optimal_cost. A
+    solver failure or a warm start that does not exist is 'stopped' with its message."""
+    terrain = point_terrain(point)
+    objective = point["objective"]
+    row = {"status": "ok", "error": None, "optimal_cost": math.nan, "xmp2_cost": math.nan,
+           "ratio": math.nan, "success": False, "solve_time_s": math.nan}
+    try:
+        reference = xmp2_stride(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"])
+        row["xmp2_cost"] = reference.effort if objective == "effort" else reference.positive_work
+        solution = solve_stride(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"],
+                                objective, reference.guess)
+    except OcpFailed as exc:
+        row.update(status="stopped", error=f"OcpFailed: {exc}", solve_time_s=exc.solve_time_s)
+        return row, None
+    except WarmStartError as exc:
+        row.update(status="stopped", error=f"WarmStartError: {exc}")
+        return row, None
+    row.update(optimal_cost=solution.cost, ratio=row["xmp2_cost"] / solution.cost,
+               success=True, solve_time_s=solution.solve_time_s)
+    blob = None
+    if keep_run:
+        buffer = io.BytesIO()
+        solution.save(buffer)
+        blob = buffer.getvalue()
+    return row, blob

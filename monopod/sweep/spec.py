@@ -1,0 +1,297 @@
+"""Study files: the points a sweep runs, checked before anything runs.
+
+A study file is TOML::
+
+    [study]
+    name = "soft ground"
+    kind = "simulate"            # or "optimize"
+    duration = 6.0               # a point key here applies to every point, as in [fixed]
+
+    [fixed]                      # values shared by every point
+    controller = "xmp2_full"
+
+    [grid]                       # lists: their Cartesian product gives the points
+    kg = [5e4, 1e5, 2e5]
+    xdot_des = [0.3, 0.6, 0.9]
+    h_des = [0.33]
+
+    [[points]]                   # points listed one by one (added after the grid's)
+    kg = 8e4
+    xdot_des = 0.3
+    h_des = 0.35
+
+Point keys are the command line's names (POINT_KEYS, units there): the terrain as a preset
+(`terrain`, optionally with `max_lambda`) or by its values `kg, mu_s, mu_c, c_a, n,
+max_lambda` (monopod.params.make_terrain: unset values are those of Table 3's moderate
+ground), the set points `h_des, xdot_des` and the start `h0, xdot0` (default: the set
+points), and per kind `controller, duration` (simulate) or `objective` (optimize, default
+effort). A key is set once per point: in [study], [fixed], [grid] or the point's table.
+Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
+is what a worker receives; its key is the hash of that dict.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from monopod.controllers.base import Targets
+from monopod.ocp import OBJECTIVES
+from monopod.params import TERRAIN_PRESETS, make_terrain
+from monopod.studies import CONTROLLER_NAMES, make_controller, robot_for
+
+KINDS = ("simulate", "optimize")
+
+TERRAIN_KEYS = ("kg", "mu_s", "mu_c", "c_a", "n", "max_lambda")
+POINT_KEYS = {
+    "terrain": f"terrain preset, one of {', '.join(TERRAIN_PRESETS)}",
+    "kg": "ground stiffness k_g of (18) (N/m^n)",
+    "mu_s": "static friction coefficient (-)",
+    "mu_c": "Coulomb friction coefficient (-, <= mu_s)",
+    "c_a": "damping factor of (17) (s/m)",
+    "n": "force exponent of (18) (-, >= 1)",
+    "max_lambda": "largest λ_r of (19)-(20), permanent deformation as in Fig. 12 (-, >= 1)",
+    "h_des": "apex-height set point (m)",
+    "xdot_des": "forward-speed set point (m/s)",
+    "h0": "initial apex height (m, default h_des)",
+    "xdot0": "initial forward speed (m/s, default xdot_des)",
+    "controller": f"controller, one of {', '.join(CONTROLLER_NAMES)}",
+    "duration": "simulated time (s)",
+    "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)}",
+}
+"""Every key a point may set, with its meaning and unit."""
+
+KIND_KEYS = {
+    "simulate": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0", "controller",
+                 "duration"),
+    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+}
+"""The point keys of each kind."""
+
+INPUT_COLUMNS = {
+    "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
+                 "duration"),
+    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+}
+"""The resolved inputs of a point of each kind, in column order (terrain: the preset's name
+or 'custom'; its values are filled in from the preset)."""
+TEXT_KEYS = ("terrain", "controller", "objective")
+MAX_DURATION_S = 600.0
+STUDY_KEYS = ("name", "kind", "description")
+SECTIONS = ("study", "fixed", "grid", "points")
+
+
+class StudyError(ValueError):
+    """A study that cannot run, with the section, key and point named."""
+
+
+@dataclass(frozen=True)
+class SweepStudy:
+    """A checked study.
+
+    name, kind ('simulate' or 'optimize'); points: one resolved dict per point (plain floats
+    and strings, INPUT_COLUMNS[kind]); keys: their point keys, in the same order; text and
+    suffix: the study as written ('.toml' from a file, '.json' from a dict), stored beside
+    the results.
+    """
+
+    name: str
+    kind: str
+    points: tuple[dict, ...]
+    keys: tuple[str, ...]
+    text: str
+    suffix: str
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The input columns of this kind."""
+        return INPUT_COLUMNS[self.kind]
+
+
+def point_key(kind: str, point: dict) -> str:
+    """The key of a resolved point: 16 hex digits of the sha256 of its full input."""
+    text = json.dumps({"kind": kind, **point}, sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def load_study(path: str | Path) -> SweepStudy:
+    """Read and check a TOML study file (see the module docstring); StudyError if bad."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise StudyError(f"study file {path}: cannot be read ({exc.strerror})") from None
+    return parse_study(text, source=str(path))
+
+
+def parse_study(text: str, source: str = "study") -> SweepStudy:
+    """Check a study given as TOML text; StudyError naming the key and point if bad."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{source}: not valid TOML: {exc}") from None
+    return _check_study(data, text, ".toml", source)
+
+
+def study_from_dict(data: dict, source: str = "study") -> SweepStudy:
+    """Check a study given as a dict with the file's sections (study, fixed, grid, points)."""
+    try:
+        text = json.dumps(data, indent=1, sort_keys=True)
+    except (TypeError, ValueError) as exc:
+        raise StudyError(f"{source}: the study must hold plain numbers and strings ({exc})") \
+            from None
+    return _check_study(json.loads(text), text, ".json", source)
+
+
+def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise StudyError(f"{source}: unknown section(s) {unknown}; sections are "
+                         f"{', '.join(SECTIONS)}")
+    head = _table(data.get("study"), "[study]", source)
+    name, kind = head.get("name"), head.get("kind")
+    if not isinstance(name, str) or not name.strip():
+        raise StudyError(f"{source}: [study] name must be a non-empty string")
+    if kind not in KINDS:
+        raise StudyError(f"{source}: [study] kind = {kind!r} must be one of {', '.join(KINDS)}")
+    where = f"{source} ({name})"
+    keys = KIND_KEYS[kind]
+
+    shared: dict[str, object] = {}
+    for section, table in (("[study]", {k: v for k, v in head.items() if k not in STUDY_KEYS}),
+                           ("[fixed]", _table(data.get("fixed"), "[fixed]", source))):
+        for key, value in table.items():
+            _known(key, keys, kind, f"{where}: {section}")
+            if key in shared:
+                raise StudyError(f"{where}: {section} {key} is set twice ([study] and [fixed])")
+            shared[key] = value
+
+    grid = _table(data.get("grid"), "[grid]", source)
+    for key, values in grid.items():
+        _known(key, keys, kind, f"{where}: [grid]")
+        if key in shared:
+            raise StudyError(f"{where}: [grid] {key} is also set in [study] or [fixed]")
+        if not isinstance(values, list):
+            raise StudyError(f"{where}: [grid] {key} = {values!r} must be a list (a single "
+                             "value shared by every point goes in [fixed])")
+        if not values:
+            raise StudyError(f"{where}: [grid] {key} is an empty list: the grid has no points")
+    listed = data.get("points", [])
+    if not isinstance(listed, list) or not all(isinstance(p, dict) for p in listed):
+        raise StudyError(f"{where}: points must be [[points]] tables")
+
+    raw = [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())] if grid else []
+    for i, table in enumerate(listed):
+        for key in table:
+            _known(key, keys, kind, f"{where}: [[points]] table {i + 1}")
+            if key in shared or key in grid:
+                raise StudyError(f"{where}: [[points]] table {i + 1} sets {key}, which is "
+                                 "already set in [study], [fixed] or [grid]")
+        raw.append(dict(table))
+    if not raw:
+        raise StudyError(f"{where}: the study has no points; give [grid] lists or "
+                         "[[points]] tables")
+
+    points, point_keys, seen = [], [], {}
+    for i, own in enumerate(raw):
+        label = f"{where}: point {i + 1} of {len(raw)} ({_describe(own)})"
+        point = _resolve(kind, {**shared, **own}, label)
+        key = point_key(kind, point)
+        if key in seen:
+            raise StudyError(f"{label} repeats point {seen[key] + 1}")
+        seen[key] = i
+        points.append(point)
+        point_keys.append(key)
+    return SweepStudy(name=name, kind=kind, points=tuple(points), keys=tuple(point_keys),
+                      text=text, suffix=suffix)
+
+
+def _table(value, section: str, source: str) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise StudyError(f"{source}: {section} must be a table")
+    return value
+
+
+def _known(key: str, keys: tuple[str, ...], kind: str, where: str) -> None:
+    if key not in keys:
+        other = [k for k, ks in KIND_KEYS.items() if key in ks]
+        hint = f" ({key} is for kind {other[0]})" if other else ""
+        raise StudyError(f"{where}: unknown key {key!r}{hint}; keys for kind {kind} are "
+                         f"{', '.join(keys)}")
+
+
+def _describe(values: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in values.items()) or "no own values"
+
+
+def _number(values: dict, key: str, label: str) -> float:
+    value = values[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise StudyError(f"{label}: {key} = {value!r} must be a finite number "
+                         f"({POINT_KEYS[key]})")
+    return float(value)
+
+
+def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
+    value = values[key]
+    if value not in choices:
+        raise StudyError(f"{label}: {key} = {value!r} must be one of {', '.join(choices)}")
+    return value
+
+
+def _resolve(kind: str, values: dict, label: str) -> dict:
+    """The plain, complete input of one point (INPUT_COLUMNS[kind]); StudyError if bad."""
+    for key in ("h_des", "xdot_des") + (("controller", "duration") if kind == "simulate" else ()):
+        if key not in values:
+            raise StudyError(f"{label}: {key} is not set ({POINT_KEYS[key]})")
+    terrain_values = {k: _number(values, k, label) for k in TERRAIN_KEYS if k in values}
+    preset = values.get("terrain")
+    if preset is not None:
+        _text(values, "terrain", label, TERRAIN_PRESETS)
+        clash = sorted(set(terrain_values) - {"max_lambda"})
+        if clash:
+            raise StudyError(f"{label}: terrain = {preset!r} is a preset; {clash} cannot change "
+                             "it (give the terrain by its values kg, mu_s, ... instead)")
+    elif "kg" not in terrain_values:
+        raise StudyError(f"{label}: neither terrain (a preset) nor kg is set")
+    try:
+        terrain = make_terrain(preset, **terrain_values)
+    except ValueError as exc:
+        raise StudyError(f"{label}: {exc}") from None
+    rigid = terrain.model == "rigid"
+    point = {"terrain": preset or "custom", "kg": math.nan if rigid else terrain.k_g,
+             "mu_s": terrain.mu_s, "mu_c": terrain.mu_c, "c_a": terrain.c_a, "n": terrain.n,
+             "max_lambda": terrain_values.get("max_lambda", 1.0)}
+    robot = robot_for(terrain)
+    for key in ("h_des", "xdot_des", "h0", "xdot0"):
+        if key in values:
+            point[key] = _number(values, key, label)
+    point.setdefault("h0", point["h_des"])
+    point.setdefault("xdot0", point["xdot_des"])
+    for key in ("h_des", "h0"):
+        if not point[key] > robot.L:
+            raise StudyError(f"{label}: {key} = {point[key]} m must exceed the leg length "
+                             f"L = {robot.L} m")
+    if kind == "optimize":
+        if rigid:
+            raise StudyError(f"{label}: terrain = 'rigid': the optimal stride is solved for "
+                             "the Detailed Model on compliant ground only")
+        point["objective"] = (_text(values, "objective", label, OBJECTIVES)
+                              if "objective" in values else "effort")
+        return {c: point[c] for c in INPUT_COLUMNS[kind]}
+    point["controller"] = _text(values, "controller", label, CONTROLLER_NAMES)
+    duration = _number(values, "duration", label)
+    if not 0.0 < duration <= MAX_DURATION_S:
+        raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")
+    point["duration"] = duration
+    try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
+        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]))
+    except ValueError as exc:
+        raise StudyError(f"{label}: controller = {point['controller']!r}: {exc}") from None
+    return {c: point[c] for c in INPUT_COLUMNS[kind]}

@@ -1,0 +1,215 @@
+"""The result store of a sweep: DIR/results.parquet, written so that nothing finished is lost.
+
+Layout of the output folder DIR:
+
+- results.parquet: one row per finished point (RESULT_COLUMNS), keyed by the point's key;
+- parts/: one small Parquet file per finished batch, written (atomically: a temporary file
+  renamed) as the batch arrives; `compact` merges them into results.parquet at the end of a
+  sweep and at the start of the next, so a sweep stopped by Ctrl-C, a killed worker or a
+  crash keeps every batch it had received, and no key appears twice;
+- runs/<key>.npz: a point's full result, when asked (`--keep-runs`);
+- study.toml (or study.json) and sweep.json: the study as given, the package and library
+  versions; sweep.lock: held while a sweep writes into DIR.
+"""
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import platform
+import time
+import uuid
+from importlib import metadata
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from monopod.sweep.spec import INPUT_COLUMNS, TEXT_KEYS, SweepStudy
+
+RESULTS_FILE = "results.parquet"
+PARTS_DIR = "parts"
+RUNS_DIR = "runs"
+META_FILE = "sweep.json"
+LOCK_FILE = "sweep.lock"
+
+OUTCOME_COLUMNS = {"status": pa.string(), "error": pa.string()}
+METRIC_COLUMNS = {
+    "simulate": {
+        "gaits": pa.int64(),               # gaits with an apex in flight (before any fall)
+        "apex_error_m": pa.float64(),      # mean |apex − h_des| over the last 5 gaits
+        "speed_error_mps": pa.float64(),   # mean |apex speed − ẋ_des| over the last 5 gaits
+        "settle_gaits": pa.int64(),        # gaits until every later one is within 5 mm, 0.05 m/s
+        "accepted": pa.bool_(),            # settled within 8 gaits, no fall (the acceptance)
+        "fell_at_s": pa.float64(),         # time of the fall (s), null if none
+        "max_abs_torque_Nm": pa.float64(),
+        "energy_per_stride_J": pa.float64(),  # positive actuator work per gait (last 5)
+        "cost_of_transport": pa.float64(),    # that work / (m g · advance per gait)
+        "stance_time_s": pa.float64(),
+        "slip_time_s": pa.float64(),
+    },
+    "optimize": {
+        "optimal_cost": pa.float64(),      # N²m²s (effort) or J (positive work)
+        "xmp2_cost": pa.float64(),         # x-MP-II's steady stride, same objective
+        "ratio": pa.float64(),             # xmp2_cost / optimal_cost
+        "success": pa.bool_(),
+        "solve_time_s": pa.float64(),
+    },
+}
+"""Per kind, the result columns after the inputs and the outcome, with their types (units in
+the names; the point-module docstrings define each)."""
+
+
+def schema(kind: str) -> pa.Schema:
+    """The Parquet schema of results of a kind: key, the inputs (spec.INPUT_COLUMNS), status,
+    error, the kind's metrics, wall_s (the point's wall time, s)."""
+    inputs = [(c, pa.string() if c in TEXT_KEYS else pa.float64()) for c in INPUT_COLUMNS[kind]]
+    return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
+                      *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64())])
+
+
+RESULT_COLUMNS = {kind: tuple(schema(kind).names) for kind in METRIC_COLUMNS}
+"""The column names of results.parquet per kind, in order."""
+
+
+class StoreError(ValueError):
+    """The output folder cannot be used (not a folder, not writable, in use, other kind)."""
+
+
+class ResultStore:
+    """The output folder of one study (see the module docstring).
+
+    Parameters
+    ----------
+    out : the folder; created if missing.
+    study : the study whose results it holds (its file and the versions are written now).
+
+    Raises StoreError when out is unusable. Use as a context manager, or call close(), to
+    release the folder's lock.
+    """
+
+    def __init__(self, out: str | Path, study: SweepStudy):
+        self.out = Path(out)
+        self.study = study
+        self.schema = schema(study.kind)
+        try:
+            (self.out / PARTS_DIR).mkdir(parents=True, exist_ok=True)
+            self._lock = open(self.out / LOCK_FILE, "w")
+        except OSError as exc:
+            raise StoreError(f"--out {self.out}: not a usable folder ({exc.strerror})") from None
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._lock.close()
+            raise StoreError(f"--out {self.out}: another sweep is writing into it") from None
+        try:
+            if (self.results_path.exists()
+                    and pq.read_schema(self.results_path).names != self.schema.names):
+                raise StoreError(f"--out {self.out}: it holds results of another kind of "
+                                 "study; use a new folder")
+            self.compact()
+            self._write_meta()
+        except OSError as exc:
+            self.close()
+            raise StoreError(f"--out {self.out}: cannot write ({exc.strerror})") from None
+        except StoreError:
+            self.close()
+            raise
+
+    def __enter__(self) -> "ResultStore":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the folder's lock."""
+        if not self._lock.closed:
+            self._lock.close()
+
+    @property
+    def results_path(self) -> Path:
+        return self.out / RESULTS_FILE
+
+    def _write_meta(self) -> None:
+        for stale in self.out.glob("study.*"):
+            if stale.suffix != self.study.suffix:
+                stale.unlink()
+        (self.out / f"study{self.study.suffix}").write_text(self.study.text)
+        versions = {name: _version(name) for name in
+                    ("monopod", "casadi", "numpy", "dask", "distributed", "pandas", "pyarrow")}
+        (self.out / META_FILE).write_text(json.dumps(
+            {"study": self.study.name, "kind": self.study.kind,
+             "points": len(self.study.points), "versions": versions,
+             "python": platform.python_version(),
+             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+            indent=1) + "\n")
+
+    # --- reading -------------------------------------------------------------------------
+    def read(self) -> pd.DataFrame:
+        """Every row stored in results.parquet (empty with the schema's columns if none)."""
+        if not self.results_path.exists():
+            return self.schema.empty_table().to_pandas()
+        return pq.read_table(self.results_path).to_pandas()
+
+    def finished_keys(self) -> set[str]:
+        """Keys of every point stored (results.parquet and the parts not yet merged)."""
+        keys = set(self.read()["key"])
+        for part in self._parts():
+            keys.update(pq.read_table(part, columns=["key"]).column("key").to_pylist())
+        return keys
+
+    # --- writing -------------------------------------------------------------------------
+    def append(self, results: list[tuple[str, dict, dict, bytes | None]]) -> None:
+        """Store finished points as one part file: (key, resolved point, result row, .npz
+        bytes or None) each; the runs' bytes go to runs/<key>.npz."""
+        if not results:
+            return
+        for key, _, _, blob in results:
+            if blob is not None:
+                runs = self.out / RUNS_DIR
+                runs.mkdir(exist_ok=True)
+                _write_atomic(runs / f"{key}.npz", blob)
+        table = pa.Table.from_pylist([{"key": key, **point, **row}
+                                      for key, point, row, _ in results], schema=self.schema)
+        name = uuid.uuid4().hex
+        temporary = self.out / PARTS_DIR / f".{name}.tmp"
+        pq.write_table(table, temporary)
+        os.replace(temporary, self.out / PARTS_DIR / f"{name}.parquet")
+
+    def compact(self) -> None:
+        """Merge the part files into results.parquet (first row of a key wins), then delete
+        them; a half-written temporary file from a crash is dropped."""
+        for stale in (self.out / PARTS_DIR).glob(".*.tmp"):
+            stale.unlink()
+        parts = self._parts()
+        if not parts:
+            return
+        tables = [pq.read_table(p) for p in parts]
+        if self.results_path.exists():
+            tables.insert(0, pq.read_table(self.results_path))
+        merged = pa.concat_tables([t.cast(self.schema) for t in tables]).to_pandas()
+        merged = merged.drop_duplicates(subset="key", keep="first")
+        temporary = self.out / f".{RESULTS_FILE}.tmp"
+        pq.write_table(pa.Table.from_pandas(merged, schema=self.schema, preserve_index=False),
+                       temporary)
+        os.replace(temporary, self.results_path)
+        for part in parts:
+            part.unlink()
+
+    def _parts(self) -> list[Path]:
+        return sorted((self.out / PARTS_DIR).glob("*.parquet"))
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_bytes(data)
+    os.replace(temporary, path)
+
+
+def _version(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
