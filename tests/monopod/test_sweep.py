@@ -1,0 +1,225 @@
+"""monopod sweep: study files, the dask engine on a 2-worker local cluster, the Parquet store,
+resume after an interruption, errors recorded, and a point equal to `monopod simulate`."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from distributed import Client, LocalCluster
+
+from monopod import cli
+from monopod.sweep import engine, parse_study, point, store, study_from_dict
+from monopod.sweep.spec import StudyError
+
+STUDY_TOML = """
+[study]
+name = "six points"
+kind = "simulate"
+duration = 2.0
+
+[fixed]
+controller = "xmp2_full"
+xdot_des = 0.3
+
+[grid]
+kg = [5e4, 2e5, 4e5]
+h_des = [0.33, 0.36]
+"""
+
+SIMULATE_COLUMNS = [
+    "key", "controller", "terrain", "kg", "mu_s", "mu_c", "c_a", "n", "max_lambda", "h_des",
+    "xdot_des", "h0", "xdot0", "duration", "status", "error", "gaits", "apex_error_m",
+    "speed_error_mps", "settle_gaits", "max_abs_torque_Nm", "energy_per_stride_J",
+    "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s"]
+"""The columns the results must have (the sweep's contract), written out independently."""
+
+
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                      dashboard_address=None, silence_logs=40) as cluster, \
+            Client(cluster) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def six(client, tmp_path_factory):
+    """The six-point study run once on the 2-worker cluster: (outcome, out folder, log)."""
+    out = tmp_path_factory.mktemp("six")
+    lines = []
+    outcome = engine.run_sweep(parse_study(STUDY_TOML), out, client=client, log=lines.append)
+    return outcome, out, lines
+
+
+def test_six_points_on_two_worker_processes(six):
+    outcome, out, lines = six
+    table = pq.read_table(out / store.RESULTS_FILE).to_pandas()
+    assert len(table) == 6 and table["key"].is_unique
+    assert outcome.workers == 2 and outcome.ran == 6 and outcome.skipped == 0
+    assert set(table["status"]) <= {"ok", "fell", "stopped"}
+    assert sorted(zip(table["kg"], table["h_des"])) == sorted(
+        (kg, h) for kg in (5e4, 2e5, 4e5) for h in (0.33, 0.36))
+    ok = table[table["status"] == "ok"]
+    assert len(ok) >= 1 and (ok["gaits"] >= 5).all() and ok["wall_s"].gt(0).all()
+    assert (ok["max_abs_torque_Nm"] <= 4.0 + 1e-9).all()   # Table 4's torque limit
+    assert not (out / store.PARTS_DIR).exists() or not list((out / store.PARTS_DIR).glob("*"))
+    assert (out / "study.toml").read_text() == STUDY_TOML
+    meta = json.loads((out / store.META_FILE).read_text())
+    assert meta["versions"]["monopod"] and meta["points"] == 6
+
+
+def test_a_rerun_skips_every_finished_point(six, client):
+    outcome, out, _ = six
+    lines = []
+    again = engine.run_sweep(parse_study(STUDY_TOML), out, client=client, log=lines.append)
+    assert again.skipped == 6 and again.ran == 0 and again.tasks == 0
+    assert "6 already finished" in lines[0]
+    pd.testing.assert_frame_equal(again.table, outcome.table)
+
+
+def test_the_parquet_schema(six):
+    _, out, _ = six
+    names = pq.read_schema(out / store.RESULTS_FILE).names
+    assert set(SIMULATE_COLUMNS) <= set(names)
+    assert pq.read_schema(out / store.RESULTS_FILE) == store.schema("simulate")
+    optimize = store.schema("optimize").names
+    assert {"optimal_cost", "xmp2_cost", "ratio", "success", "solve_time_s",
+            "objective"} <= set(optimize)
+    types = {f.name: str(f.type) for f in store.schema("simulate")}
+    assert types["status"] == "string" and types["kg"] == "double" and types["gaits"] == "int64"
+
+
+def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
+    outcome, _, _ = six
+    row = outcome.table.set_index(["kg", "h_des"]).loc[(2e5, 0.33)]
+    path = tmp_path / "gaits.json"
+    code = cli.main(["simulate", "--controller", "xmp2_full", "--terrain", "kg=200000",
+                     "--h-des", "0.33", "--xdot-des", "0.3", "--duration", "2",
+                     "--json", str(path)])
+    gaits = json.loads(path.read_text())
+    assert code == (1 if row["status"] == "fell" else 0)
+    assert row["gaits"] == len(gaits)
+    tail = gaits[-5:]   # the acceptance: mean absolute errors over the last 5 gaits
+    assert row["apex_error_m"] == pytest.approx(
+        np.mean([abs(g["apex_height_m"] - 0.33) for g in tail]), rel=1e-9, abs=1e-12)
+    assert row["speed_error_mps"] == pytest.approx(
+        np.mean([abs(g["apex_speed_mps"] - 0.3) for g in tail]), rel=1e-9, abs=1e-12)
+    assert row["stance_time_s"] == pytest.approx(
+        np.mean([g["stance_time_s"] for g in tail if math.isfinite(g["stance_time_s"])][-5:]),
+        rel=1e-9)
+
+
+def test_an_interrupted_sweep_resumes_with_nothing_lost_or_doubled(client, tmp_path):
+    study = parse_study(STUDY_TOML)
+    seen = []
+
+    def stop_after_two(stored):
+        seen.extend(stored)
+        if len(seen) >= 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        engine.run_sweep(study, tmp_path, client=client, batch_size=1, on_batch=stop_after_two,
+                         log=lambda _: None)
+    kept = pq.read_table(tmp_path / store.RESULTS_FILE).to_pandas()
+    assert sorted(kept["key"]) == sorted(key for key, *_ in seen)   # every stored batch kept
+    lines = []
+    resumed = engine.run_sweep(study, tmp_path, client=client, batch_size=1, log=lines.append)
+    assert resumed.skipped == len(kept) and resumed.ran == 6 - len(kept)
+    final = pq.read_table(tmp_path / store.RESULTS_FILE).to_pandas()
+    assert len(final) == 6 and final["key"].is_unique and set(final["key"]) == set(study.keys)
+    before = kept.set_index("key")
+    after = final.set_index("key").loc[before.index]
+    pd.testing.assert_frame_equal(after, before)   # the first run's rows, unchanged
+
+
+def test_part_files_left_by_a_crash_are_merged_once(tmp_path):
+    study = parse_study(STUDY_TOML)
+    rows = [(k, p, {"status": "error", "error": "x", "wall_s": 0.0}, None)
+            for k, p in zip(study.keys[:3], study.points[:3])]
+    with store.ResultStore(tmp_path, study) as s:
+        s.append(rows[:2])
+        s.compact()
+        s.append(rows[1:])            # a part whose first key is already merged
+    (tmp_path / store.PARTS_DIR / ".half-written.tmp").write_bytes(b"PAR1")
+    with store.ResultStore(tmp_path, study) as s:   # the next start compacts
+        table = s.read()
+    assert sorted(table["key"]) == sorted(study.keys[:3])
+    assert not list((tmp_path / store.PARTS_DIR).iterdir())
+
+
+def test_a_point_that_raises_is_recorded_as_error(tmp_path, monkeypatch):
+    """In-process workers (threads), so that the patched closed_loop is the one they run."""
+    real = point.closed_loop
+
+    def failing(controller, terrain, **kw):
+        if kw["h_des"] == 0.36:
+            raise RuntimeError("boom at h_des 0.36")
+        return real(controller, terrain, **kw)
+
+    monkeypatch.setattr(point, "closed_loop", failing)
+    study = study_from_dict({"study": {"name": "errors", "kind": "simulate", "duration": 0.5},
+                             "fixed": {"controller": "xmp2", "kg": 2e5, "xdot_des": 0.8},
+                             "grid": {"h_des": [0.33, 0.36]}})
+    with LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                      dashboard_address=None, silence_logs=40) as cluster, Client(cluster) as c:
+        outcome = engine.run_sweep(study, tmp_path, client=c, log=lambda _: None)
+    table = outcome.table.set_index("h_des")
+    assert table.loc[0.36, "status"] == "error"
+    assert table.loc[0.36, "error"] == "RuntimeError: boom at h_des 0.36"
+    assert table.loc[0.33, "status"] in ("ok", "fell", "stopped")
+    assert outcome.counts["error"] == 1
+
+
+BAD_STUDIES = [
+    ('[study]\nname="b"\nkind="simulate"\n[grid]\nkgg=[1e5]\n', "unknown key 'kgg'"),
+    ('[study]\nname="b"\nkind="simulate"\n[grid]\nkg=[]\n', "kg is an empty list"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
+     'h_des=0.33\n[grid]\nkg=[1e5, -3.0]\nxdot_des=[0.5]\n', r"point 2 of 2 \(kg=-3.0"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
+     'kg=1e5\n[grid]\nh_des=[0.33, 0.25]\nxdot_des=[0.5]\n', r"point 2 of 2.*h_des = 0.25"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
+     'terrain="rigid"\nh_des=0.33\nxdot_des=0.5\n[grid]\nh0=[0.33]\n', "Detailed Model"),
+    ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n', "duration is for kind simulate"),
+    ('[study]\nname="b"\nkind="sim"\n', "kind"),
+    ('[study]\nname="b"\nkind="simulate"\n', "no points"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD_STUDIES)
+def test_a_bad_study_is_refused_naming_the_key_and_point(text, message):
+    with pytest.raises(StudyError, match=message):
+        parse_study(text)
+
+
+def test_the_command_refuses_a_bad_study_before_anything_runs(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD_STUDIES[2][0])
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "kg" in capsys.readouterr().err and not (tmp_path / "out").exists()
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    good = tmp_path / "good.toml"
+    good.write_text(STUDY_TOML)
+    assert cli.main(["sweep", str(good), "--out", str(blocker)]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_batches_keep_short_points_together():
+    assert engine.points_per_task("simulate", [6.0] * 600, 600, 2) == 3  # ~1 s of 0.36 s runs
+    assert engine.points_per_task("simulate", [6.0] * 6, 6, 2) == 1      # every worker busy
+    assert engine.points_per_task("optimize", [], 40, 2) == 1
+
+
+def test_the_map_marks_failures(six, tmp_path):
+    from monopod.sweep import plots
+    _, out, _ = six
+    png = plots.plot_results(out, x="h_des", y="kg", metric="speed_error_mps",
+                             out=tmp_path / "map.png")
+    assert png.stat().st_size > 1000
+    with pytest.raises(ValueError, match="--metric"):
+        plots.plot_results(out, x="h_des", y="kg", metric="nonsense")
