@@ -33,6 +33,8 @@ FIGURES: dict[str, str] = {
     "fig12": "monopod.reproduce.fig12",
     "fig13": "monopod.reproduce.fig13",
     "ocp": "monopod.reproduce.ocp",
+    "map_xmp2": "monopod.reproduce.map_xmp2",
+    "map_xmp2_quick": "monopod.reproduce.map_xmp2_quick",
 }
 
 

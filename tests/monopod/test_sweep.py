@@ -166,7 +166,7 @@ def test_a_point_that_raises_is_recorded_as_error(tmp_path, monkeypatch):
                              "fixed": {"controller": "xmp2", "kg": 2e5, "xdot_des": 0.8},
                              "grid": {"h_des": [0.33, 0.36]}})
     with LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
-                      dashboard_address=None, silence_logs=40) as cluster, Client(cluster) as c:
+                      dashboard_address=":0", silence_logs=40) as cluster, Client(cluster) as c:
         outcome = engine.run_sweep(study, tmp_path, client=c, log=lambda _: None)
     table = outcome.table.set_index("h_des")
     assert table.loc[0.36, "status"] == "error"
@@ -184,7 +184,8 @@ BAD_STUDIES = [
      'kg=1e5\n[grid]\nh_des=[0.33, 0.25]\nxdot_des=[0.5]\n', r"point 2 of 2.*h_des = 0.25"),
     ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
      'terrain="rigid"\nh_des=0.33\nxdot_des=0.5\n[grid]\nh0=[0.33]\n', "Detailed Model"),
-    ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n', "duration is for kind simulate"),
+    ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n',
+     "duration is for kind simulate"),
     ('[study]\nname="b"\nkind="sim"\n', "kind"),
     ('[study]\nname="b"\nkind="simulate"\n', "no points"),
 ]

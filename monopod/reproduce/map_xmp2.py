@@ -1,0 +1,195 @@
+"""Where x-MP-II works: a sweep over terrains and set points (the paper shows its handful of
+operating points only).
+
+GAIT_CONTROLLERS over k_g ∈ [5e4, 5e5] N/m^1.5 (Table 3's grounds lie inside), max λ ∈ [1, 3]
+(Fig. 12's permanent deformation on Table 3's moderate friction and damping), h_des ∈
+[0.31, 0.36] m and ẋ_des ∈ [0, 1.2] m/s, 6 s from the apex at the set points, on the
+monopod.sweep engine (one worker process per core). `map_xmp2` runs GRID (315 points per
+controller), `map_xmp2_quick` QUICK_GRID (24 per controller). Then three runs in this
+process show why the falls happen, with x-MP-II's own numbers (XMP2Controller.steps).
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from monopod.params import TABLE4_ROBOT, make_terrain
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.studies import closed_loop
+from monopod.sweep import plots
+from monopod.sweep.engine import run_sweep
+from monopod.sweep.point import STATUSES
+
+GAIT_CONTROLLERS = ("xmp2", "xmp2_full")
+"""The x-MP-II gait controllers the map covers: a new variant joins this tuple and the
+sweep, the summary, the figure and the report rows follow."""
+DURATION_S = 6.0
+GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 5)], "max_lambda": [1.0, 2.0, 3.0],
+        "h_des": [0.31, 0.335, 0.36], "xdot_des": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2]}
+QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.31, 0.36],
+              "xdot_des": [0.0, 0.6, 1.2]}
+SOFT_KG = 1.6e5
+"""k_g (N/m^1.5) at and below which the report calls the ground soft."""
+CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0.8),
+         "sinking": (5e4, 1.0, 0.31, 0.8)}
+"""(k_g, max λ, h_des, ẋ_des) of the three falls examined in this process."""
+
+
+def study(name: str, grid: dict) -> dict:
+    """The sweep study (spec's dict form) of GAIT_CONTROLLERS over `grid`."""
+    return {"study": {"name": name, "kind": "simulate", "duration": DURATION_S},
+            "grid": {"controller": list(GAIT_CONTROLLERS), **grid}}
+
+
+def run(out_dir: Path) -> FigureResult:
+    """`make reproduce FIGS=map_xmp2`: GRID into out_dir (map_xmp2.png, map_xmp2.parquet)."""
+    return run_map(out_dir, "map_xmp2", GRID)
+
+
+def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
+    """Sweep GAIT_CONTROLLERS over `grid`; the figure <key>.png, the rows <key>.parquet, the
+    summary (per controller points, ok, fell, stopped, error, accepted) and report rows."""
+    with tempfile.TemporaryDirectory(prefix=f"{key}-") as folder:
+        outcome = run_sweep(study(key, grid), folder, progress=False,
+                            log=lambda line: print(line, flush=True))
+        shutil.copy(Path(folder) / "results.parquet", out_dir / f"{key}.parquet")
+    table = outcome.table
+    figure = f"{key}.png"
+    plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", facet="max_lambda",
+                   hue="controller", out=out_dir / figure,
+                   title=f"x-MP-II over terrains and set points ({DURATION_S:g} s per point; "
+                         "cells average over h_des)",
+                   label="speed error (m/s, mean over the last 5 gaits, ok points)")
+    summary = {name: _counts(table[table["controller"] == name]) for name in GAIT_CONTROLLERS}
+    summary["grid"] = {k: list(v) for k, v in grid.items()}
+    summary["duration_s"] = DURATION_S
+    summary["wall_s"] = round(outcome.run_s, 1)
+    summary["fell_fraction_by_xdot_des"] = _fractions(table, "xdot_des")
+    cases = {name: _case(*values) for name, values in CASES.items()}
+    summary["fall_cases"] = cases
+    return FigureResult(key, summary, _rows(table, summary, cases), figures=[figure])
+
+
+def _counts(part) -> dict:
+    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits)."""
+    counts = {"points": int(len(part))}
+    counts.update({s: int((part["status"] == s).sum()) for s in STATUSES})
+    counts["accepted"] = int(part["accepted"].fillna(False).astype(bool).sum())
+    return counts
+
+
+def _fractions(table, column: str) -> dict:
+    fell = (table["status"] == "fell").groupby(table[column]).mean()
+    return {f"{v:g}": round(float(f), 3) for v, f in fell.items()}
+
+
+def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
+    """x-MP-II (full energies) at one point: its first programs and where it fell."""
+    run = closed_loop("xmp2_full", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S)
+    steps = run.controller.steps[:8]
+    return {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des,
+            "fell_at_s": run.fell_at,
+            "gamma_td_deg": [round(math.degrees(s.gamma_td), 2) for s in steps],
+            # (50): τ = E_m,s / (γ_lo − γ_td) of the stance just measured
+            "stance_sweep_deg": [round(math.degrees(s.E_m_s / s.tau_unsaturated), 3)
+                                 if s.tau_unsaturated else None for s in steps],
+            "E_m_s_J": [round(s.E_m_s, 3) for s in steps],
+            "E_gdis_J": [round(s.E_gdis, 3) for s in steps],
+            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(s.E_m_s / s.tau_unsaturated), 3)
+                               if s.tau_unsaturated else None for s in steps],
+            "tau_unsaturated_Nm": [float(f"{s.tau_unsaturated:.4g}") for s in steps],
+            "y_apex_est_m": [round(s.y_apex_est, 4) for s in steps],
+            "apex_speed_mps": [round(g.apex_speed, 3) for g in run.result.gaits[1:9]
+                               if math.isfinite(g.apex_speed)]}
+
+
+def _rows(table, summary: dict, cases: dict) -> list[ReportRow]:
+    n = {name: summary[name] for name in GAIT_CONTROLLERS}
+    ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
+                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
+                     for name, c in n.items())
+    stiff = table[(table["kg"] > SOFT_KG) & (table["max_lambda"] == 1.0)]
+    moving = stiff[stiff["xdot_des"] >= 0.4]
+    standing = table[table["xdot_des"] == 0.0]
+    soft = table[(table["kg"] <= SOFT_KG) & (table["max_lambda"] >= 2.0)]
+    rows = [ReportRow(
+        "x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's grounds "
+        "and Fig. 12's set points only)",
+        ours + f" (k_g {GRID['kg'][0]:g}-{GRID['kg'][-1]:g}, max λ 1-3, h_des 0.31-0.36 m, "
+        f"ẋ_des 0-1.2 m/s, {DURATION_S:g} s each)",
+        f"fell at {_pct(stiff['status'] == 'fell')} of the points on stiffer ground "
+        f"(k_g > {SOFT_KG:g}) without permanent deformation, {_pct(moving['status'] == 'fell')} "
+        f"of those with ẋ_des ≥ 0.4 m/s; {_pct(soft['status'] == 'fell')} on soft ground "
+        f"(k_g ≤ {SOFT_KG:g}) with max λ ≥ 2; {_pct(standing['status'] == 'fell')} at "
+        "ẋ_des = 0. " + _same_falls(table))]
+    s = cases["standing"]
+    rows.append(ReportRow(
+        "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
+        "sweep",
+        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
+        f"{s['gamma_td_deg'][0]} deg, the measured sweep is "
+        f"{s['stance_sweep_deg'][0]:.2g} deg, "
+        f"so (50) asks τ = {s['tau_unsaturated_Nm'][0]:.3g} Nm for E_m,s = {s['E_m_s_J'][0]} J; "
+        f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
+        f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
+        f"{_time(s['fell_at_s'])})",
+        "x-MP-II cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, and any "
+        "energy to add then asks for an unbounded torque. Fell at ẋ_des = 0.2 m/s, by h_des: "
+        + _by(table[table["xdot_des"] == 0.2], "h_des")
+))
+    d = cases["deforming"]
+    rows.append(ReportRow(
+        "x-MP-II on permanently deforming ground (Fig. 12)",
+        f"k_g {d['kg']:g}, max λ {d['max_lambda']:g}, ẋ_des {d['xdot_des']} m/s: (50) asks "
+        f"{', '.join(f'{v:.3g}' for v in d['tau_unsaturated_Nm'][:6])} Nm gait after gait "
+        f"(E_m,s {', '.join(f'{v:.2f}' for v in d['E_m_s_J'][:6])} J), the torque stays at "
+        f"−τ_max and the apex speed decays {', '.join(f'{v:.2f}' for v in d['apex_speed_mps'][:6])}"
+        f" m/s until it falls at {_time(d['fell_at_s'])}; the ground's loss (32) per stance "
+        f"{', '.join(f'{v:.2f}' for v in d['E_gdis_J'][:6])} J, while τ_max over the sweep "
+        f"delivers at most {', '.join(f'{v:.2f}' for v in d['tau_max_work_J'][:6])} J",
+        "from the first stance (47) asks for more than τ_max (Table 4) can deliver over the "
+        "stance sweep; every saturated stance leaves the speed lower, the next sweep shorter "
+        "and the deliverable work smaller: a run-down to the fall, set by the torque limit, "
+        "not by a flaw in the balance"))
+    k = cases["sinking"]
+    rows.append(ReportRow(
+        "(42) needs y_apex,est > L (Appendix B)",
+        f"k_g {k['kg']:g}, h_des {k['h_des']} m, ẋ_des {k['xdot_des']} m/s: the apex estimates "
+        f"{', '.join(f'{v:.4f}' for v in k['y_apex_est_m'][:3])} m are below L = 0.3 m, so (42) "
+        f"has no root and the former γ_td = {k['gamma_td_deg'][0]} deg is kept; fell at "
+        f"{_time(k['fell_at_s'])}",
+        "on the softest ground the foot sinks and the first apex stays below the leg length: "
+        "at h_des = 0.31 m there is no margin for (42)"))
+    return rows
+
+
+def _by(part, column: str) -> str:
+    fell = (part["status"] == "fell").groupby(part[column])
+    return ", ".join(f"{v:g}: {_pct(f)}" for v, f in fell) if len(part) else "-"
+
+
+def _same_falls(table) -> str:
+    """How often the controllers' falls coincide (the energy models (43)-(46) vs (45)-(46))."""
+    inputs = ["kg", "max_lambda", "h_des", "xdot_des"]
+    fell = {name: set(map(tuple, table[(table["controller"] == name)
+                                       & (table["status"] == "fell")][inputs].to_numpy()))
+            for name in GAIT_CONTROLLERS}
+    both = set.intersection(*fell.values())
+    either = set.union(*fell.values())
+    return (f"{' and '.join(GAIT_CONTROLLERS)} fall together at {len(both)} of the "
+            f"{len(either)} points where either falls: the falls do not come from the energy "
+            "model of the stance torque")
+
+
+def _pct(mask) -> str:
+    mask = np.asarray(mask, bool)
+    return f"{100.0 * mask.mean():.0f} % ({int(mask.sum())}/{mask.size})" if mask.size else "-"
+
+
+def _time(t) -> str:
+    return "never" if t is None else f"{t:.2f} s"
