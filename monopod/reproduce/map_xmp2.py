@@ -148,8 +148,9 @@ def _rows(table, summary: dict, cases: dict) -> list[ReportRow]:
         f"k_g {d['kg']:g}, max λ {d['max_lambda']:g}, ẋ_des {d['xdot_des']} m/s: (50) asks "
         f"{', '.join(f'{v:.3g}' for v in d['tau_unsaturated_Nm'][:6])} Nm gait after gait "
         f"(E_m,s {', '.join(f'{v:.2f}' for v in d['E_m_s_J'][:6])} J), the torque stays at "
-        f"−τ_max and the apex speed decays {', '.join(f'{v:.2f}' for v in d['apex_speed_mps'][:6])}"
-        f" m/s until it falls at {_time(d['fell_at_s'])}; the ground's loss (32) per stance "
+        f"−τ_max and the apex speed decays "
+        f"{', '.join(f'{v:.2f}' for v in d['apex_speed_mps'][:6])} m/s until it falls at "
+        f"{_time(d['fell_at_s'])}; the ground's loss (32) per stance "
         f"{', '.join(f'{v:.2f}' for v in d['E_gdis_J'][:6])} J, while τ_max over the sweep "
         f"delivers at most {', '.join(f'{v:.2f}' for v in d['tau_max_work_J'][:6])} J",
         "from the first stance (47) asks for more than τ_max (Table 4) can deliver over the "

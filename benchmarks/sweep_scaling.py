@@ -1,0 +1,46 @@
+"""The sweep engine's scaling: one 40-point study on a local cluster of 1 and of 2 worker
+processes, side by side (each twice, alternating, the faster kept: the machine is shared).
+
+Prints `sweep scaling (2 workers vs 1): X.XX` (the 1-worker wall time over the 2-worker
+one, from the first submission to the last result, cluster start-up excluded) and the
+per-task overhead: the workers' time not spent inside points,
+(wall time × workers − Σ point wall times) / tasks, as a fraction of the mean point time.
+"""
+from __future__ import annotations
+
+import tempfile
+
+from monopod.sweep.engine import run_sweep
+
+STUDY = {"study": {"name": "bench", "kind": "simulate", "duration": 3.0},
+         "grid": {"controller": ["xmp2", "xmp2_full"], "kg": [2.8e5, 5e5],
+                  "h_des": [0.31, 0.335], "xdot_des": [0.4, 0.6, 0.8, 1.0, 1.2]}}
+"""40 points of 3 s on stiffer ground, where x-MP-II does not fall (full-length runs)."""
+REPEATS = 2
+
+
+def _timed(workers: int):
+    with tempfile.TemporaryDirectory(prefix="sweep-bench-") as out:
+        return run_sweep(STUDY, out, workers=workers, progress=False, log=lambda _: None)
+
+
+def main() -> None:
+    runs = {1: [], 2: []}
+    for _ in range(REPEATS):
+        for workers in (1, 2):
+            runs[workers].append(_timed(workers))
+    best = {w: min(outcomes, key=lambda o: o.run_s) for w, outcomes in runs.items()}
+    for workers, outcome in best.items():
+        point_s = outcome.table["wall_s"]
+        overhead = (outcome.run_s * workers - point_s.sum()) / outcome.tasks
+        size = len(outcome.table) / outcome.tasks
+        print(f"{workers} worker(s): {len(outcome.table)} points in {outcome.tasks} tasks "
+              f"({size:.1f} points per task), {outcome.run_s:.2f} s; mean point "
+              f"{point_s.mean():.3f} s; per-task overhead {1e3 * overhead:.1f} ms = "
+              f"{overhead / point_s.mean():.3f} of the mean point time "
+              f"({overhead / (size * point_s.mean()):.3f} of a task's work)")
+    print(f"sweep scaling (2 workers vs 1): {best[1].run_s / best[2].run_s:.2f}")
+
+
+if __name__ == "__main__":
+    main()
