@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -35,7 +37,7 @@ TARGET_TASK_S = 1.0
 WALL_PER_SIMULATED_S = 0.06
 """Wall time per simulated second of a closed-loop Detailed Model run (s/s; ~0.3-0.4 s for a
 6 s x-MP-II run on this kind of machine): the batch-size estimate."""
-TASKS_PER_WORKER = 4
+TASKS_PER_WORKER = 8
 """At least this many tasks per worker, so that the last ones balance the load."""
 
 
@@ -163,9 +165,10 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
         made = Client(address)
         cluster = None
     else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
-                               threads_per_worker=1, dashboard_address=None,
-                               silence_logs=40)
+        with _workers_ignore_ctrl_c():
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
+                                   threads_per_worker=1, dashboard_address=None,
+                                   silence_logs=40)
         made = Client(cluster)
     try:
         made.register_plugin(WarmUp())
@@ -174,6 +177,21 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
         made.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextmanager
+def _workers_ignore_ctrl_c():
+    """Start worker processes with SIGINT ignored (they inherit it): Ctrl-C at a terminal
+    reaches the whole process group, and only this process should handle it, by storing what
+    finished and closing the cluster."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _run(client: Client, study: SweepStudy, store: ResultStore, todo: list, size: int,

@@ -212,7 +212,7 @@ def test_the_command_refuses_a_bad_study_before_anything_runs(tmp_path, capsys):
 
 def test_batches_keep_short_points_together():
     assert engine.points_per_task("simulate", [6.0] * 600, 600, 2) == 3  # ~1 s of 0.36 s runs
-    assert engine.points_per_task("simulate", [6.0] * 6, 6, 2) == 1      # every worker busy
+    assert engine.points_per_task("simulate", [6.0] * 40, 40, 2) == 3    # 8 tasks per worker
     assert engine.points_per_task("optimize", [], 40, 2) == 1
 
 
@@ -224,3 +224,54 @@ def test_the_map_marks_failures(six, tmp_path):
     assert png.stat().st_size > 1000
     with pytest.raises(ValueError, match="--metric"):
         plots.plot_results(out, x="h_des", y="kg", metric="nonsense")
+
+
+def test_a_killed_worker_loses_no_point(client, tmp_path):
+    """A worker process killed mid-sweep: its task runs again elsewhere, every point is
+    stored once."""
+    import os
+    import signal
+
+    killed = []
+
+    def kill_one_worker(stored):
+        if not killed:
+            pid = next(iter(client.run(os.getpid).values()))
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    study = parse_study(STUDY_TOML.replace('name = "six points"', 'name = "killed"'))
+    outcome = engine.run_sweep(study, tmp_path, client=client, batch_size=1,
+                               on_batch=kill_one_worker, log=lambda _: None)
+    final = pq.read_table(tmp_path / store.RESULTS_FILE).to_pandas()
+    assert killed and len(final) == 6 and final["key"].is_unique
+    assert set(final["key"]) == set(study.keys) and outcome.counts["error"] == 0
+
+
+@pytest.mark.slow
+def test_ctrl_c_at_the_terminal_exits_130_and_keeps_the_finished_points(tmp_path):
+    """SIGINT to the command's whole process group, as a terminal sends it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "study.toml"
+    path.write_text(STUDY_TOML.replace("duration = 2.0", "duration = 6.0")
+                    .replace("h_des = [0.33, 0.36]", "h_des = [0.31, 0.32, 0.33]"))
+    log = tmp_path / "log.txt"
+    with log.open("w") as sink:
+        proc = subprocess.Popen([sys.executable, "-m", "monopod.cli", "sweep", str(path),
+                                 "--out", str(tmp_path / "out"), "--workers", "1"],
+                                stdout=sink, stderr=subprocess.STDOUT, start_new_session=True)
+        deadline = time.monotonic() + 120
+        while "points (" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGINT)
+        code = proc.wait(timeout=60)
+    text = log.read_text()
+    assert code == 130, text
+    assert "Traceback" not in text, text
+    kept = pq.read_table(tmp_path / "out" / store.RESULTS_FILE).to_pandas()
+    assert 1 <= len(kept) < 9 and kept["key"].is_unique
