@@ -275,3 +275,47 @@ def test_ctrl_c_at_the_terminal_exits_130_and_keeps_the_finished_points(tmp_path
     assert "Traceback" not in text, text
     kept = pq.read_table(tmp_path / "out" / store.RESULTS_FILE).to_pandas()
     assert 1 <= len(kept) < 9 and kept["key"].is_unique
+
+
+def test_the_map_reproduction_counts_every_point(tmp_path):
+    """map_xmp2's machinery on a 4-point grid per controller (the real grids run in
+    `make reproduce FIGS=map_xmp2` / `map_xmp2_quick`)."""
+    from monopod.reproduce import map_xmp2, runner
+
+    assert runner.FIGURES["map_xmp2"] == "monopod.reproduce.map_xmp2"
+    assert runner.FIGURES["map_xmp2_quick"] == "monopod.reproduce.map_xmp2_quick"
+    grid = {"kg": [5e5], "max_lambda": [1.0], "h_des": [0.335], "xdot_des": [0.0, 0.8]}
+    result = map_xmp2.run_map(tmp_path, "map_xmp2_quick", grid)
+    for name in map_xmp2.GAIT_CONTROLLERS:
+        counts = result.summary[name]
+        assert counts["points"] == 2
+        assert counts["ok"] + counts["fell"] + counts["stopped"] + counts["error"] == 2
+    assert (tmp_path / "map_xmp2_quick.png").exists()
+    assert len(result.rows) == 4
+    standing = result.summary["fall_cases"]["standing"]
+    assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
+
+
+def test_sweep_help_names_the_options(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["sweep", "--help"])
+    text = capsys.readouterr().out
+    assert all(opt in text for opt in ("--out", "--workers", "--scheduler", "--keep-runs"))
+    with pytest.raises(SystemExit):
+        cli.main(["sweep", "plot", "--help"])
+    text = capsys.readouterr().out
+    assert all(opt in text for opt in ("--x", "--y", "--metric", "--facet", "--hue"))
+
+
+def test_keep_runs_stores_each_full_result(client, tmp_path):
+    from monopod.results import SimResult
+
+    study = study_from_dict({"study": {"name": "runs", "kind": "simulate", "duration": 1.0},
+                             "fixed": {"controller": "xmp2", "terrain": "stiff", "h_des": 0.33},
+                             "grid": {"xdot_des": [0.6, 0.8]}})
+    outcome = engine.run_sweep(study, tmp_path, client=client, keep_runs=True,
+                               log=lambda _: None)
+    for _, row in outcome.table.iterrows():
+        result = SimResult.load(tmp_path / store.RUNS_DIR / f"{row['key']}.npz")
+        assert result.t[-1] == pytest.approx(1.0)
+        assert float(np.max(np.abs(result.tau))) == pytest.approx(row["max_abs_torque_Nm"])
