@@ -254,7 +254,7 @@ class Progress:
         self.done = 0
         self.every = max(1, math.ceil(total / self.LINES))
         self.started = time.perf_counter()
-        self.bar = tqdm(total=total, desc=name, unit="pt", dynamic_ncols=True) if bar else None
+        self.bar = tqdm(total=total, desc=name, unit="pt") if bar else None
 
     def update(self, statuses: list[str]) -> None:
         before = self.done
