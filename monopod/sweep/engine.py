@@ -32,6 +32,8 @@ from monopod.sweep.spec import SweepStudy, load_study, study_from_dict
 from monopod.sweep.store import ResultStore
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+CONNECT_TIMEOUT_S = 20.0
+"""How long to wait for an existing scheduler (s)."""
 TARGET_TASK_S = 1.0
 """Work per task (s) that batching aims at: ~1000 times the scheduler's per-task cost."""
 WALL_PER_SIMULATED_S = 0.06
@@ -58,7 +60,8 @@ class SweepOutcome:
     study; out: the output folder; table: the study's rows (results.parquet, in the study's
     order, points not finished missing); skipped: points already finished before this run;
     ran: points finished by this run; tasks: tasks submitted; run_s: wall time from the
-    first submission to the last result (s); workers: worker processes used.
+    first submission to the last result (s); workers: worker processes used; counts: the
+    table's points per status (point.STATUSES).
     """
 
     study: SweepStudy
@@ -133,11 +136,11 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
                     tasks, run_s = _run(active, study, store, todo, size, keep_runs,
                                         progress, on_batch, log)
         except KeyboardInterrupt:
-            store.compact()
             log(f"sweep {study.name!r}: interrupted; every finished point is kept in "
                 f"{store.results_path}, a rerun goes on from there")
             raise
-        store.compact()
+        finally:
+            store.compact()
         table = _study_rows(store.read(), study)
     outcome = SweepOutcome(study, Path(out), table, skipped, len(table) - skipped, tasks,
                            run_s, n_workers)
@@ -162,12 +165,15 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
         return
     address = scheduler or os.environ.get(SCHEDULER_ENV)
     if address:
-        made = Client(address)
+        try:
+            made = Client(address, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"scheduler = {address!r}: cannot connect ({exc})") from None
         cluster = None
     else:
-        with _workers_ignore_ctrl_c():
+        with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
-                                   threads_per_worker=1, dashboard_address=None,
+                                   threads_per_worker=1, dashboard_address=":0",
                                    silence_logs=40)
         made = Client(cluster)
     try:
@@ -225,7 +231,7 @@ def _run(client: Client, study: SweepStudy, store: ResultStore, todo: list, size
                         queue.add(retry)
                     tasks += len(keys)
                     continue
-                results = [(keys[0], {"status": "error", "wall_s": math.nan,
+                results = [(keys[0], {"status": "error", "wall_s": math.nan, "cpu_s": math.nan,
                                       "error": f"the worker process died running this "
                                                f"point ({type(exc).__name__}: {exc})"}, None)]
             stored = [(key, points[key], row, blob) for key, row, blob in results]

@@ -54,12 +54,13 @@ def run_batch(kind: str, points: list[dict], keys: list[str],
 def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, bytes | None]:
     """One point: its result row (store.RESULT_COLUMNS of the kind, without the inputs) and
     the full result as .npz bytes when keep_run."""
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     try:
         row, blob = (simulate_point if kind == "simulate" else optimize_point)(point, keep_run)
     except Exception as exc:  # any failure of one point is recorded, the sweep goes on
         row, blob = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}, None
     row["wall_s"] = time.perf_counter() - started
+    row["cpu_s"] = time.process_time() - cpu_started
     return row, blob
 
 

@@ -63,10 +63,12 @@ the names; the point-module docstrings define each)."""
 
 def schema(kind: str) -> pa.Schema:
     """The Parquet schema of results of a kind: key, the inputs (spec.INPUT_COLUMNS), status,
-    error, the kind's metrics, wall_s (the point's wall time, s)."""
+    error, the kind's metrics, wall_s and cpu_s (the point's wall and its process's CPU
+    time, s: a wall time well above the CPU time means the cores were shared)."""
     inputs = [(c, pa.string() if c in TEXT_KEYS else pa.float64()) for c in INPUT_COLUMNS[kind]]
     return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
-                      *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64())])
+                      *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64()),
+                      ("cpu_s", pa.float64())])
 
 
 RESULT_COLUMNS = {kind: tuple(schema(kind).names) for kind in METRIC_COLUMNS}

@@ -34,14 +34,14 @@ SIMULATE_COLUMNS = [
     "key", "controller", "terrain", "kg", "mu_s", "mu_c", "c_a", "n", "max_lambda", "h_des",
     "xdot_des", "h0", "xdot0", "duration", "status", "error", "gaits", "apex_error_m",
     "speed_error_mps", "settle_gaits", "max_abs_torque_Nm", "energy_per_stride_J",
-    "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s"]
+    "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s", "cpu_s"]
 """The columns the results must have (the sweep's contract), written out independently."""
 
 
 @pytest.fixture(scope="module")
 def client():
     with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=None, silence_logs=40) as cluster, \
+                      dashboard_address=":0", silence_logs=40) as cluster, \
             Client(cluster) as c:
         yield c
 
