@@ -160,7 +160,7 @@ def _study_rows(table: pd.DataFrame, study: SweepStudy) -> pd.DataFrame:
 def _connect(client: Client | None, workers: int | None, scheduler: str | None):
     """The client to use; one this function made is closed (with its cluster) at the end."""
     if client is not None:
-        client.register_plugin(WarmUp())
+        _warm_up_workers(client)
         yield client
         return
     address = scheduler or os.environ.get(SCHEDULER_ENV)
@@ -177,12 +177,22 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
                                    silence_logs=40)
         made = Client(cluster)
     try:
-        made.register_plugin(WarmUp())
+        _warm_up_workers(made)
         yield made
     finally:
         made.close()
         if cluster is not None:
             cluster.close()
+
+
+def _warm_up_workers(client: Client) -> None:
+    """Register WarmUp on every worker, present and future. It only saves the first point's
+    load time, so a worker that cannot be reached now (restarting, or busy finishing a task
+    cancelled by an interrupted sweep) is left to load the functions on its first task."""
+    try:
+        client.register_plugin(WarmUp())
+    except OSError:  # distributed's CommClosedError is an OSError
+        pass
 
 
 @contextmanager
