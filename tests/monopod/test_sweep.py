@@ -319,3 +319,16 @@ def test_keep_runs_stores_each_full_result(client, tmp_path):
         result = SimResult.load(tmp_path / store.RUNS_DIR / f"{row['key']}.npz")
         assert result.t[-1] == pytest.approx(1.0)
         assert float(np.max(np.abs(result.tau))) == pytest.approx(row["max_abs_torque_Nm"])
+
+
+@pytest.mark.slow
+def test_an_optimize_point_against_xmp2(client, tmp_path):
+    study = study_from_dict({"study": {"name": "stride", "kind": "optimize",
+                                       "objective": "effort"},
+                             "fixed": {"terrain": "soft", "h_des": 0.33},
+                             "grid": {"xdot_des": [0.8]}})
+    row = engine.run_sweep(study, tmp_path, client=client, log=lambda _: None).table.iloc[0]
+    assert row["status"] == "ok" and row["success"]
+    assert row["ratio"] == pytest.approx(row["xmp2_cost"] / row["optimal_cost"])
+    assert row["ratio"] > 1.0     # the optimum is cheaper than x-MP-II's own steady stride
+    assert 0 < row["solve_time_s"] < row["wall_s"]
