@@ -15,17 +15,19 @@ A study file is TOML::
     xdot_des = [0.3, 0.6, 0.9]
     h_des = [0.33]
 
-    [[points]]                   # points listed one by one (added after the grid's)
-    kg = 8e4
-    xdot_des = 0.3
-    h_des = 0.35
+    # instead of [grid], points listed one by one:
+    # [[points]]
+    # kg = 8e4
+    # xdot_des = 0.3
+    # h_des = 0.35
 
 Point keys are the command line's names (POINT_KEYS, units there): the terrain as a preset
 (`terrain`, optionally with `max_lambda`) or by its values `kg, mu_s, mu_c, c_a, n,
 max_lambda` (monopod.params.make_terrain: unset values are those of Table 3's moderate
 ground), the set points `h_des, xdot_des` and the start `h0, xdot0` (default: the set
 points), and per kind `controller, duration` (simulate) or `objective` (optimize, default
-effort). A key is set once per point: in [study], [fixed], [grid] or the point's table.
+effort). A key is set once per point: in [study], [fixed], and [grid] or the point's
+table.
 Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
 is what a worker receives; its key is the hash of that dict.
 """
@@ -106,11 +108,6 @@ class SweepStudy:
     text: str
     suffix: str
 
-    @property
-    def columns(self) -> tuple[str, ...]:
-        """The input columns of this kind."""
-        return INPUT_COLUMNS[self.kind]
-
 
 def point_key(kind: str, point: dict) -> str:
     """The key of a resolved point: 16 hex digits of the sha256 of its full input."""
@@ -183,14 +180,17 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
     listed = data.get("points", [])
     if not isinstance(listed, list) or not all(isinstance(p, dict) for p in listed):
         raise StudyError(f"{where}: points must be [[points]] tables")
+    if grid and listed:
+        raise StudyError(f"{where}: give [grid] lists or [[points]] tables, not both (a "
+                         "second study file can hold the other)")
 
     raw = [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())] if grid else []
     for i, table in enumerate(listed):
         for key in table:
             _known(key, keys, kind, f"{where}: [[points]] table {i + 1}")
-            if key in shared or key in grid:
+            if key in shared:
                 raise StudyError(f"{where}: [[points]] table {i + 1} sets {key}, which is "
-                                 "already set in [study], [fixed] or [grid]")
+                                 "already set in [study] or [fixed]")
         raw.append(dict(table))
     if not raw:
         raise StudyError(f"{where}: the study has no points; give [grid] lists or "

@@ -188,7 +188,24 @@ BAD_STUDIES = [
      "duration is for kind simulate"),
     ('[study]\nname="b"\nkind="sim"\n', "kind"),
     ('[study]\nname="b"\nkind="simulate"\n', "no points"),
+    ('[study]\nname="b"\nkind="simulate"\n[grid]\nkg=[1e5]\n[[points]]\nkg=2e5\n', "not both"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
+     'h_des=0.33\nxdot_des=0.5\n[[points]]\nkg=1e5\n[[points]]\nkg=1e5\n',
+     "point 2 of 2 .* repeats point 1"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
+     'h_des=0.33\nxdot_des=0.5\n[[points]]\nterrain="soft"\nmu_s=0.3\n', "is a preset"),
 ]
+
+
+def test_points_listed_one_by_one():
+    study = parse_study('[study]\nname="p"\nkind="simulate"\nduration=1.0\n[fixed]\n'
+                        'controller="xmp2"\n[[points]]\nterrain="soft"\nh_des=0.33\n'
+                        'xdot_des=0.5\n[[points]]\nkg=1e5\nh_des=0.35\nxdot_des=0.3\nh0=0.34\n')
+    soft, custom = study.points
+    assert (soft["terrain"], soft["kg"], soft["mu_s"], soft["h0"]) == ("soft", 8e4, 0.5, 0.33)
+    assert (custom["terrain"], custom["kg"], custom["h0"], custom["xdot0"]) == \
+        ("custom", 1e5, 0.34, 0.3)
+    assert len(set(study.keys)) == 2
 
 
 @pytest.mark.parametrize("text, message", BAD_STUDIES)
