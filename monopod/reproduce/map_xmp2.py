@@ -5,8 +5,9 @@ GAIT_CONTROLLERS over k_g ∈ [5e4, 5e5] N/m^1.5 (Table 3's grounds lie inside),
 (Fig. 12's permanent deformation on Table 3's moderate friction and damping), h_des ∈
 [0.31, 0.36] m and ẋ_des ∈ [0, 1.2] m/s, 6 s from the apex at the set points, on the
 monopod.sweep engine (one worker process per core). `map_xmp2` runs GRID (315 points per
-controller), `map_xmp2_quick` QUICK_GRID (24 per controller). Then three runs in this
-process show why the falls happen, with x-MP-II's own numbers (XMP2Controller.steps).
+controller), `map_xmp2_quick` QUICK_GRID (24 per controller). Then a few runs in this
+process (CASES) show why the falls happen, with x-MP-II's own numbers
+(XMP2Controller.steps).
 """
 from __future__ import annotations
 
@@ -34,9 +35,13 @@ QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.31, 0.36],
               "xdot_des": [0.0, 0.6, 1.2]}
 SOFT_KG = 1.6e5
 """k_g (N/m^1.5) at and below which the report calls the ground soft."""
+SLOW_KG, SLOW_XDOT, SLOW_HEIGHTS = 5e5, 0.2, (0.31, 0.335, 0.36)
 CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0.8),
-         "sinking": (5e4, 1.0, 0.31, 0.8)}
-"""(k_g, max λ, h_des, ẋ_des) of the three falls examined in this process."""
+         "sinking": (5e4, 1.0, 0.31, 0.8),
+         **{f"slow_{h:g}": (SLOW_KG, 1.0, h, SLOW_XDOT) for h in SLOW_HEIGHTS}}
+"""(k_g, max λ, h_des, ẋ_des) of the runs examined in this process: a fall at ẋ_des = 0, one
+on deforming soft ground, one on the softest ground at the lowest height, and ẋ_des = 0.2
+m/s on stiff ground at three heights."""
 
 
 def study(name: str, grid: dict) -> dict:
@@ -99,6 +104,7 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
             "stance_sweep_deg": [round(math.degrees(s.E_m_s / s.tau_unsaturated), 3)
                                  if s.tau_unsaturated else None for s in steps],
             "E_m_s_J": [round(s.E_m_s, 3) for s in steps],
+            "stance_time_s": [round(s.stance_time, 4) for s in steps],
             "E_gdis_J": [round(s.E_gdis, 3) for s in steps],
             "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(s.E_m_s / s.tau_unsaturated), 3)
                                if s.tau_unsaturated else None for s in steps],
@@ -139,9 +145,27 @@ def _rows(table, summary: dict, cases: dict) -> list[ReportRow]:
         f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
         f"{_time(s['fell_at_s'])})",
         "x-MP-II cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, and any "
-        "energy to add then asks for an unbounded torque. Fell at ẋ_des = 0.2 m/s, by h_des: "
-        + _by(table[table["xdot_des"] == 0.2], "h_des")
-))
+        "energy to add then asks for an unbounded torque"))
+    slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
+    rows.append(ReportRow(
+        "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
+        f"ẋ_des = {SLOW_XDOT} m/s on k_g {SLOW_KG:g}, first program, h_des "
+        + ", ".join(f"{c['h_des']:g}" for c in slow) + " m: (42) asks γ_td = "
+        + ", ".join(f"{c['gamma_td_deg'][0]:.1f}" for c in slow) + " deg; stance "
+        + ", ".join(f"{1e3 * c['stance_time_s'][0]:.1f}" for c in slow) + " ms, sweep "
+        + ", ".join(f"{abs(c['stance_sweep_deg'][0]):.1f}" for c in slow) + " deg; E_m,s = "
+        + ", ".join(f"{c['E_m_s_J'][0]:.2f}" for c in slow) + " J; (50) asks τ = "
+        + ", ".join(f"{c['tau_unsaturated_Nm'][0]:.3g}" for c in slow) + " Nm (τ_max "
+        + f"{TABLE4_ROBOT.tau_max:g} Nm); falls: "
+        + ", ".join(_time(c["fell_at_s"]) for c in slow)
+        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, fell by h_des: "
+        + _by(table[table["xdot_des"] == SLOW_XDOT], "h_des"),
+        "the greater the height, the more energy each stance must put back (E_m,s) and the "
+        "shorter the stance, so the sweep is smaller: at low speed (50) asks "
+        + ", ".join(f"{abs(c['tau_unsaturated_Nm'][0]) / TABLE4_ROBOT.tau_max:.1f}"
+                    for c in slow)
+        + " times τ_max; saturated gait after gait, the speed falls to 0 or reverses, (42) "
+        "asks ever larger angles and the robot falls"))
     d = cases["deforming"]
     rows.append(ReportRow(
         "x-MP-II on permanently deforming ground (Fig. 12)",
@@ -193,4 +217,4 @@ def _pct(mask) -> str:
 
 
 def _time(t) -> str:
-    return "never" if t is None else f"{t:.2f} s"
+    return "no fall" if t is None else f"{t:.2f} s"

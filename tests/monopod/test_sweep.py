@@ -308,7 +308,7 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
         assert counts["points"] == 2
         assert counts["ok"] + counts["fell"] + counts["stopped"] + counts["error"] == 2
     assert (tmp_path / "map_xmp2_quick.png").exists()
-    assert len(result.rows) == 4
+    assert len(result.rows) == 5
     standing = result.summary["fall_cases"]["standing"]
     assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
 
