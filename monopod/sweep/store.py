@@ -99,22 +99,24 @@ class ResultStore:
             (self.out / PARTS_DIR).mkdir(parents=True, exist_ok=True)
             self._lock = open(self.out / LOCK_FILE, "w")
         except OSError as exc:
-            raise StoreError(f"--out {self.out}: not a usable folder ({exc.strerror})") from None
+            raise StoreError(f"out folder {self.out}: not usable ({exc.strerror})") from None
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             self._lock.close()
-            raise StoreError(f"--out {self.out}: another sweep is writing into it") from None
+            raise StoreError(f"out folder {self.out}: another sweep is writing into it") \
+                from None
         try:
             if (self.results_path.exists()
                     and pq.read_schema(self.results_path).names != self.schema.names):
-                raise StoreError(f"--out {self.out}: it holds results of another kind of "
-                                 "study; use a new folder")
+                raise StoreError(f"out folder {self.out}: it holds results with other "
+                                 "columns (another kind of study, or another version of "
+                                 "monopod); use a new folder")
             self.compact()
             self._write_meta()
         except OSError as exc:
             self.close()
-            raise StoreError(f"--out {self.out}: cannot write ({exc.strerror})") from None
+            raise StoreError(f"out folder {self.out}: cannot write ({exc.strerror})") from None
         except StoreError:
             self.close()
             raise

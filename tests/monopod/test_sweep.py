@@ -224,7 +224,7 @@ def test_the_command_refuses_a_bad_study_before_anything_runs(tmp_path, capsys):
     good = tmp_path / "good.toml"
     good.write_text(STUDY_TOML)
     assert cli.main(["sweep", str(good), "--out", str(blocker)]) == 2
-    assert "--out" in capsys.readouterr().err
+    assert "out folder" in capsys.readouterr().err
 
 
 def test_batches_keep_short_points_together():
@@ -241,6 +241,13 @@ def test_the_map_marks_failures(six, tmp_path):
     assert png.stat().st_size > 1000
     with pytest.raises(ValueError, match="--metric"):
         plots.plot_results(out, x="h_des", y="kg", metric="nonsense")
+    png = tmp_path / "facets.png"
+    assert cli.main(["sweep", "plot", str(out), "--x", "kg", "--y", "xdot_des", "--metric",
+                     "apex_error_m", "--facet", "h_des", "--hue", "controller",
+                     "--out", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert cli.main(["sweep", "plot", str(out), "--x", "kg", "--y", "nope", "--metric",
+                     "apex_error_m"]) == 2
 
 
 def test_a_killed_worker_loses_no_point(client, tmp_path):
@@ -349,3 +356,11 @@ def test_an_optimize_point_against_xmp2(client, tmp_path):
     assert row["ratio"] == pytest.approx(row["xmp2_cost"] / row["optimal_cost"])
     assert row["ratio"] > 1.0     # the optimum is cheaper than x-MP-II's own steady stride
     assert 0 < row["solve_time_s"] < row["wall_s"]
+
+
+def test_one_sweep_at_a_time_per_folder(tmp_path):
+    study = parse_study(STUDY_TOML)
+    with store.ResultStore(tmp_path, study):
+        with pytest.raises(store.StoreError, match="another sweep"):
+            store.ResultStore(tmp_path, study)
+    store.ResultStore(tmp_path, study).close()   # free again
