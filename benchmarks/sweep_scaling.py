@@ -65,6 +65,10 @@ def main() -> None:
     mean_point = best[2].table["wall_s"].mean()
     print(f"scheduler round trip per task (no-op tasks, 2 workers): {1e3 * trip:.2f} ms = "
           f"{trip / mean_point:.4f} of the mean point time")
+    cpu = {w: o.table["cpu_s"].mean() for w, o in best.items()}
+    print(f"CPU time per point, 1 vs 2 workers: {cpu[1]:.3f} vs {cpu[2]:.3f} s (if each "
+          f"worker had a core to itself, 2 workers would go {2 * cpu[1] / cpu[2]:.2f}x as "
+          "fast, before the parent's share and the last tasks' imbalance)")
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     print(f"load average during the runs: {load} on {os.cpu_count()} cores (other processes "
           "compete with the workers: the ratio is only meaningful on an idle machine)")
