@@ -364,3 +364,15 @@ def test_one_sweep_at_a_time_per_folder(tmp_path):
         with pytest.raises(store.StoreError, match="another sweep"):
             store.ResultStore(tmp_path, study)
     store.ResultStore(tmp_path, study).close()   # free again
+
+
+def test_import_monopod_does_not_load_dask_or_pandas():
+    import subprocess
+    import sys
+
+    code = ("import sys, monopod; print(sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'dask', 'distributed', 'pandas', 'pyarrow', 'tqdm'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "[]"
+    assert callable(__import__("monopod").sweep)
