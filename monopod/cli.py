@@ -194,11 +194,11 @@ def build_parser() -> argparse.ArgumentParser:
             "the finished points; Ctrl-C keeps them. The study file (TOML) has [study] "
             "(name, kind = 'simulate' or 'optimize', settings shared by every point such as "
             "duration or objective), [fixed] (values shared by every point), [grid] (lists "
-            "whose Cartesian product gives the points) and/or [[points]] tables. Keys: "
+            "whose Cartesian product gives the points) or [[points]] tables. Keys: "
             "terrain (a preset: soft, moderate, stiff, rigid) or kg, mu_s, mu_c, c_a, n, "
             "max_lambda; h_des, xdot_des, h0, xdot0; controller, duration (simulate); "
             "objective (optimize).")
-        + "\n\nmaps: monopod sweep plot OUT --x xdot_des --y kg --metric speed_error_mps "
+        + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
           "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
           "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
           "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
