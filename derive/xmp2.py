@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from derive import paper_appendix_b
+from derive.lagrangian import Coordinates, kinetic_energy_point
 from derive.section import DERIVED, Check, FunctionSpec, Section, compare
 
 _pos = dict(positive=True)
@@ -352,7 +353,7 @@ def stance_torque() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
             "gamma_lo (rad) and gamma_td_prev = γ_td^{j−1} (rad). Energies of gait j−1 (J): "
             "E_gdis (32) ground dissipation in stance, E_damp (49) leg + hip damping over the "
             "whole gait, E_mf (48) the actuator work the caller integrates (the reading of "
-            "(48)'s limits is the caller's choice: EQUATIONS.md open point 2). "
+            "(48)'s limits is the caller's choice: open point 2 of docs/OPEN_POINTS.md). "
             "Domain: gamma_lo ≠ gamma_td_prev (the caller must reject a zero sweep).")
     formulas = [("E_{des} \\; (45)", E_des), ("E_{lo} \\; (46)", E_lo),
                 ("E_{m,s} \\; (47)", E_ms), ("\\tau_s \\; (50)", tau_s)]
@@ -366,7 +367,6 @@ def dm_mechanical_energy(q: sp.Matrix, qdot: sp.Matrix, M, m_l, I_l, L, k, g) ->
     kinematics: body (point mass M) at the hip, Eqs. (24)–(25); leg rod of mass m_l, inertia
     I_l, CoM half-way between foot and hip; leg spring k on L − l; gravity zero at y = 0 (as
     the generated dm_energy)."""
-    from derive.lagrangian import Coordinates, kinetic_energy_point
     coords = Coordinates.named(["l", "gamma", "x_ft", "y_ft"], real=True)
     l, gam_, x_ft, y_ft = coords.q
     body = sp.Matrix([x_ft - l * sp.sin(gam_), y_ft + l * sp.cos(gam_)])          # (24), (25)

@@ -1,7 +1,8 @@
-"""The `monopod` command line: simulate, reproduce, demo, optimize, sweep.
+"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sweep.
 
     monopod simulate --controller xmp2 --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
+    monopod animate run.npz --out run.gif --from 1 --to 2 --follow
     monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
     monopod reproduce fig10 fig12
     monopod demo
@@ -9,45 +10,26 @@
     monopod sweep study.toml --out runs/study --workers 2
     monopod sweep plot runs/study --x xdot_des --y kg --metric speed_error_mps
 
-Heavy modules (the simulator, matplotlib, the optimal-control engine) are imported inside
-the handlers, so `--help` is instant.
+The controller choices and their descriptions come from the registry
+`monopod.controllers.CONTROLLERS`. matplotlib is imported only by the handlers that draw,
+so `--help` does not pay for it.
 """
 from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 from pathlib import Path
 
-from monopod.params import parse_terrain  # light: dataclasses only
-
-CONTROLLERS = {
-    "pd": "fixed flight PD (5) to a constant touchdown angle --gamma-td and a constant "
-          "stance torque --stance-torque; no feedback from gait to gait, so its speed drifts",
-    "raibert": "Raibert (6)-(9): foot placement for speed (k_x = {kx} s) and a constant "
-               "stance torque (default {tau_dm} Nm on the DM, {tau_sm} Nm on the SM; "
-               "--stance-torque sets it); no apex-height feedback",
-    "mp": "MultiPart (10)-(15): touchdown angle for the apex height and constant stance "
-          "torque for the speed from the nominal rigid-ground model",
-    "xmp2": "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle "
-            "(42), energy-based stance torque (43)-(50) with the energies (45), (46), slip "
-            "compensation, rebound rejection (51)",
-    "xmp2_full": "x-MP-II with the full energies (43), (44) that count the leg mass",
-}
-"""--controller choices and their one-line descriptions (the --help text; {…} filled in by
-_raibert_numbers)."""
-
-
-def _raibert_numbers() -> dict[str, float]:
-    """Raibert's gain and default stance torques, for the help texts."""
-    from monopod.controllers import raibert
-    return {"kx": raibert.RAIBERT_KX, "tau_dm": raibert.RAIBERT_STANCE_TORQUE_DM,
-            "tau_sm": raibert.RAIBERT_STANCE_TORQUE_SM}
+from monopod import ocp, params, studies
+from monopod.controllers import CONTROLLERS
+from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
+from monopod.params import parse_terrain
+from monopod.reproduce import runner
 
 
 def custom_terrain_help() -> str:
     """The custom-terrain keys with units and defaults (from params.MODERATE)."""
-    from monopod import params
-
     m = params.MODERATE
     return ("A custom terrain is comma-separated key=value pairs, e.g. "
             "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'. Keys: "
@@ -88,17 +70,12 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescrip
 
 
 def _wrap(text: str, width: int = 88) -> str:
-    import textwrap
     return "\n".join(textwrap.wrap(text, width))
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from monopod.reproduce.runner import FIGURES  # a plain dict of module names: light
-
-    from monopod.studies import GAIT_ROW_FIELDS
-
-    numbers = _raibert_numbers()
-
+    """The parser of every command (the help texts are the user's documentation)."""
+    FIGURES, GAIT_ROW_FIELDS = runner.FIGURES, studies.GAIT_ROW_FIELDS
     parser = argparse.ArgumentParser(
         prog="monopod",
         description="Monopod hopping on compliant terrains (Vasilopoulos et al., RAS 2018): "
@@ -115,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_HelpFormatter,
         epilog="controllers:\n" + "\n".join(
             f"  {name:<10} " + _wrap(text, 76).replace("\n", "\n" + " " * 13)
-            for name, text in ((n, t.format(**numbers)) for n, t in CONTROLLERS.items()))
+            for name, text in ((n, entry.description) for n, entry in CONTROLLERS.items()))
         + "\n\nterrains:\n  soft, moderate, stiff: Table 3 (Hunt-Crossley/viscoplastic "
           "ground, no permanent\n  deformation); rigid: the Simple Model's revolute foot.\n"
         + _wrap(custom_terrain_help())
@@ -145,15 +122,45 @@ def build_parser() -> argparse.ArgumentParser:
                           "the body forward: positive work as γ decreases in stance); default: "
                           "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
                           "{tau_dm} Nm on the Detailed Model, {tau_sm} Nm on the Simple Model "
-                          "(controllers/raibert.py)".format(**numbers))
+                          "(controllers/raibert.py)".format(tau_dm=RAIBERT_STANCE_TORQUE_DM,
+                                                            tau_sm=RAIBERT_STANCE_TORQUE_SM))
     sim.add_argument("--out", type=Path, default=None,
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
     sim.add_argument("--plot", type=Path, default=None,
                      help="save a figure (.png): apex height and speed per gait, torque, leg angle")
+    sim.add_argument("--animate", type=Path, default=None, metavar="FILE",
+                     help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
+                          "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
                      help="save the per-gait summary (.json): a list of objects, one per "
                           "gait with an apex, with keys " + ", ".join(GAIT_ROW_FIELDS)
                           + " (see 'gait summary' below)")
+
+    ani = sub.add_parser(
+        "animate", help="animate a saved run (.npz) into a GIF, MP4 or HTML file",
+        description=_wrap("Animate a run saved by 'monopod simulate --out RUN.npz': the robot "
+                          "to scale, the ground with its craters (depth y_e as the terrain "
+                          "memory holds it), the ground force at the foot coloured by "
+                          "friction mode (flight, stick, slip), a close-up of the ground at "
+                          "the foot, time, gait and controller phase, and strip charts with "
+                          "a cursor. The extension of --out picks the format: .gif "
+                          "(pillow), .mp4 (ffmpeg from imageio-ffmpeg), .html (one file "
+                          "that plays offline).") + "\n\n" + _wrap(
+                    "Exit status 2 on a missing or unreadable RUN, an --out of another "
+                    "extension or one that cannot be written, or a window outside the run."),
+        formatter_class=_HelpFormatter)
+    ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
+    ani.add_argument("--out", type=Path, required=True, metavar="FILE",
+                     help="the animation: FILE.gif, FILE.mp4 or FILE.html")
+    ani.add_argument("--speed", type=_positive, default=0.1,
+                     help="slow motion: simulated seconds per second of video")
+    ani.add_argument("--fps", type=_positive, default=30.0, help="frames per second of video")
+    ani.add_argument("--from", dest="t_from", type=float, default=None, metavar="T",
+                     help="start of the window (s of simulated time); default: the start")
+    ani.add_argument("--to", dest="t_to", type=float, default=None, metavar="T",
+                     help="end of the window (s); default: the end of the run")
+    ani.add_argument("--follow", action="store_true", default=None,
+                     help="the camera follows the body (default: the whole window's ground)")
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's figures into reproduction/",
                          description="Run the named reproductions (all when none is named) "
@@ -171,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where to save the figure")
 
     opt = sub.add_parser(
-        "optimize", help="minimum-effort periodic stride by optimal control (issue 5)",
+        "optimize", help="minimum-effort periodic stride by optimal control",
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II.",
         formatter_class=_HelpFormatter)
@@ -238,51 +245,85 @@ def build_sweep_plot_parser() -> argparse.ArgumentParser:
 
 
 def controller_options(args: argparse.Namespace) -> dict[str, float]:
-    """--gamma-td (pd) and --stance-torque (pd, raibert) as controller options."""
+    """--gamma-td and --stance-torque as controller options, for the controllers whose
+    registry entry accepts them (pd: both; raibert: --stance-torque)."""
     options = {}
-    if args.gamma_td is not None:
-        if args.controller != "pd":
-            raise ValueError(f"--gamma-td is for --controller pd, not {args.controller}")
-        options["gamma_td"] = args.gamma_td
-    if args.stance_torque is not None:
-        if args.controller not in ("pd", "raibert"):
-            raise ValueError(f"--stance-torque is for --controller pd or raibert, not "
-                             f"{args.controller}")
-        options["stance_torque"] = args.stance_torque
+    for option, value in (("gamma_td", args.gamma_td), ("stance_torque", args.stance_torque)):
+        if value is None:
+            continue
+        if option not in CONTROLLERS[args.controller].options:
+            takers = " or ".join(n for n, e in CONTROLLERS.items() if option in e.options)
+            raise ValueError(f"--{option.replace('_', '-')} is for --controller {takers}, "
+                             f"not {args.controller}")
+        options[option] = value
     return options
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    from monopod import studies
+def _animation_path(path: Path) -> Path:
+    """path if its extension is an animation format, else ValueError (never replaced)."""
+    formats = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
+    if path.suffix.lower() not in formats:
+        raise ValueError(f"{path}: an animation must end in {', '.join(formats)}")
+    return path
 
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    if args.animate is not None:
+        _animation_path(args.animate)
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration, **controller_options(args))
+    run.result.stats["study"] = plotting.study_record(run)
     studies.print_gait_table(run)
     if args.out:
         studies.save_npz(run, args.out)
     if args.json:
         studies.save_gaits_json(run, args.json)
     if args.plot:
-        from monopod import plotting
-        plotting.plot_run(run, args.plot)
+        from monopod import plotting  # matplotlib: only when a figure is asked for
+        plotting.save_figure(run.result.plot(), args.plot)
+    if args.animate:
+        try:
+            info = run.result.animate(args.animate)
+        except OSError as exc:
+            raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
+        print(f"animation: {info.path} ({info.frames} frames)")
     return 0 if not run.fell else 1
 
 
+def cmd_animate(args: argparse.Namespace) -> int:
+    import time
+    import zipfile
+
+    from monopod.results import SimResult
+
+    _animation_path(args.out)
+    try:
+        result = SimResult.load(args.run)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"cannot read the run {args.run}: {exc}") from None
+    started = time.perf_counter()
+    try:
+        info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
+                              t_to=args.t_to, follow=bool(args.follow))
+    except OSError as exc:
+        raise ValueError(f"cannot write the animation {args.out}: {exc}") from None
+    print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
+          f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from monopod.reproduce import runner
     runner.run(args.figs, args.out or runner.REPRODUCTION_DIR)
     return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from monopod import studies
     studies.demo(args.plot)
     return 0
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from monopod import ocp  # provided by the optimal-control study (issue 5)
     return int(ocp.cli_optimize(args) or 0)
 
 
@@ -308,8 +349,9 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
     return 0
 
 
-HANDLERS = {"simulate": cmd_simulate, "reproduce": cmd_reproduce, "demo": cmd_demo,
-            "optimize": cmd_optimize, "sweep": cmd_sweep, "sweep plot": cmd_sweep_plot}
+HANDLERS = {"simulate": cmd_simulate, "animate": cmd_animate, "reproduce": cmd_reproduce,
+            "demo": cmd_demo, "optimize": cmd_optimize, "sweep": cmd_sweep,
+            "sweep plot": cmd_sweep_plot}
 
 
 def main(argv: list[str] | None = None) -> int:

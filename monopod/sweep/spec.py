@@ -41,10 +41,11 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Targets
 from monopod.ocp import OBJECTIVES
 from monopod.params import TERRAIN_PRESETS, make_terrain
-from monopod.studies import CONTROLLER_NAMES, make_controller, robot_for
+from monopod.studies import robot_for
 
 KINDS = ("simulate", "optimize")
 
@@ -61,7 +62,7 @@ POINT_KEYS = {
     "xdot_des": "forward-speed set point (m/s)",
     "h0": "initial apex height (m, default h_des)",
     "xdot0": "initial forward speed (m/s, default xdot_des)",
-    "controller": f"controller, one of {', '.join(CONTROLLER_NAMES)}",
+    "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers)",
     "duration": "simulated time (s)",
     "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)}",
 }
@@ -285,7 +286,7 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
         point["objective"] = (_text(values, "objective", label, OBJECTIVES)
                               if "objective" in values else "effort")
         return {c: point[c] for c in INPUT_COLUMNS[kind]}
-    point["controller"] = _text(values, "controller", label, CONTROLLER_NAMES)
+    point["controller"] = _text(values, "controller", label, tuple(CONTROLLERS))
     duration = _number(values, "duration", label)
     if not 0.0 < duration <= MAX_DURATION_S:
         raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")
