@@ -120,26 +120,32 @@ def stride_metrics(run, robot) -> dict[str, float]:
 
 
 def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
-    """The optimal periodic stride at the point (monopod.ocp.solve_stride, warm-started from
-    x-MP-II's steady stride) against x-MP-II's cost; ratio = xmp2_cost / optimal_cost. A
-    solver failure or a warm start that does not exist is 'stopped' with its message."""
+    """The optimal periodic stride at the point, as `monopod optimize` solves it
+    (monopod.ocp.solve_stride, guess 'auto'), against x-MP-II's steady stride in the same
+    objective: xmp2_cost and ratio = xmp2_cost / optimal_cost only where that stride is a
+    fair reference (SimulatedStride.verdict 'comparable'), else NaN with the reason in
+    `error`. IPOPT failing is 'stopped' with its message."""
     terrain = point_terrain(point)
-    objective = point["objective"]
+    h_des, xdot_des, objective = point["h_des"], point["xdot_des"], point["objective"]
     row = {"status": "ok", "error": None, "optimal_cost": math.nan, "xmp2_cost": math.nan,
            "ratio": math.nan, "success": False, "solve_time_s": math.nan}
     try:
-        reference = xmp2_stride(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"])
-        row["xmp2_cost"] = reference.effort if objective == "effort" else reference.positive_work
-        solution = solve_stride(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"],
-                                objective, reference.guess)
-    except OcpFailed as exc:
-        row.update(status="stopped", error=f"OcpFailed: {exc}", solve_time_s=exc.solve_time_s)
-        return row, None
+        reference = xmp2_stride(TABLE4_ROBOT, terrain, h_des, xdot_des)
     except WarmStartError as exc:
-        row.update(status="stopped", error=f"WarmStartError: {exc}")
+        reference, row["error"] = None, f"x-MP-II has no steady stride here ({exc})"
+    try:
+        solution = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective)
+    except OcpFailed as exc:
+        row.update(status="stopped", error=f"OcpFailed (IPOPT status {exc.status}): {exc}",
+                   solve_time_s=exc.solve_time_s)
         return row, None
-    row.update(optimal_cost=solution.cost, ratio=row["xmp2_cost"] / solution.cost,
-               success=True, solve_time_s=solution.solve_time_s)
+    row.update(optimal_cost=solution.cost, success=True, solve_time_s=solution.solve_time_s)
+    if reference is not None:
+        if reference.verdict(h_des, xdot_des) == "comparable":
+            row["xmp2_cost"] = getattr(reference, objective)
+            row["ratio"] = row["xmp2_cost"] / solution.cost
+        else:
+            row["error"] = reference.describe(h_des, xdot_des)
     blob = None
     if keep_run:
         buffer = io.BytesIO()

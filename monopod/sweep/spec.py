@@ -44,7 +44,8 @@ from pathlib import Path
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Targets
 from monopod.ocp import OBJECTIVES
-from monopod.params import TERRAIN_PRESETS, make_terrain
+from monopod.ocp.problem import validate as validate_stride_problem
+from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import robot_for
 
 KINDS = ("simulate", "optimize")
@@ -285,6 +286,11 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
                              "the Detailed Model on compliant ground only")
         point["objective"] = (_text(values, "objective", label, OBJECTIVES)
                               if "objective" in values else "effort")
+        try:  # the optimal-control problem's own checks
+            validate_stride_problem(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"],
+                                    point["objective"])
+        except ValueError as exc:
+            raise StudyError(f"{label}: {exc}") from None
         return {c: point[c] for c in INPUT_COLUMNS[kind]}
     point["controller"] = _text(values, "controller", label, tuple(CONTROLLERS))
     duration = _number(values, "duration", label)

@@ -51,7 +51,7 @@ METRIC_COLUMNS = {
     },
     "optimize": {
         "optimal_cost": pa.float64(),      # N²m²s (effort) or J (positive work)
-        "xmp2_cost": pa.float64(),         # x-MP-II's steady stride, same objective
+        "xmp2_cost": pa.float64(),         # x-MP-II's steady stride (NaN: no fair reference)
         "ratio": pa.float64(),             # xmp2_cost / optimal_cost
         "success": pa.bool_(),
         "solve_time_s": pa.float64(),
