@@ -45,7 +45,20 @@ m/s on stiff ground at three heights."""
 
 
 def study(name: str, grid: dict) -> dict:
-    """The sweep study (spec's dict form) of GAIT_CONTROLLERS over `grid`."""
+    """The sweep study of GAIT_CONTROLLERS over `grid`.
+
+    Parameters
+    ----------
+    name : str
+        The study's name.
+    grid : dict
+        kg (N/m^1.5), max_lambda (-), h_des (m), xdot_des (m/s) lists.
+
+    Returns
+    -------
+    dict
+        The study in monopod.sweep.study_from_dict's form, DURATION_S per point.
+    """
     return {"study": {"name": name, "kind": "simulate", "duration": DURATION_S},
             "grid": {"controller": list(GAIT_CONTROLLERS), **grid}}
 
@@ -56,8 +69,23 @@ def run(out_dir: Path) -> FigureResult:
 
 
 def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
-    """Sweep GAIT_CONTROLLERS over `grid`; the figure <key>.png, the rows <key>.parquet, the
-    summary (per controller points, ok, fell, stopped, error, accepted) and report rows."""
+    """Sweep GAIT_CONTROLLERS over `grid` and explain the falls.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Where <key>.png (the map) and <key>.parquet (its rows) go.
+    key : str
+        The summary.json key.
+    grid : dict
+        As `study`.
+
+    Returns
+    -------
+    FigureResult
+        Summary: per controller points, ok, fell, stopped, error, accepted; the grid, the
+        wall time (s), the fall fraction by ẋ_des and the CASES runs; the report rows.
+    """
     with tempfile.TemporaryDirectory(prefix=f"{key}-") as folder:
         outcome = run_sweep(study(key, grid), folder, progress=False,
                             log=lambda line: print(line, flush=True))

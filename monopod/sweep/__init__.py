@@ -19,11 +19,32 @@ from monopod.sweep.spec import StudyError, SweepStudy, load_study, parse_study, 
 def sweep(study: SweepStudy | str | Path | dict, out: str | Path, *, client=None,
           workers: int | None = None, scheduler: str | None = None, keep_runs: bool = False,
           progress: bool | None = None):
-    """Run a study's points not yet finished in `out` and return the SweepOutcome
-    (engine.run_sweep: client, workers, scheduler, keep_runs and progress there).
+    """Run a study's points not yet finished in `out`.
 
-    Raises StudyError (a ValueError) for a bad study, store.StoreError (a ValueError) for an
-    unusable `out`, KeyboardInterrupt after storing what finished when interrupted.
+    Parameters
+    ----------
+    study : SweepStudy, str, Path or dict
+        The study: checked, a TOML file's path, or a dict of its sections.
+    out : str or Path
+        The output folder (results.parquet; see monopod.sweep.store).
+    client : distributed.Client, optional
+        An existing client (not closed here); else `scheduler`, else a local cluster.
+    workers : int, optional
+        Worker processes of the local cluster (default: one per core).
+    scheduler : str, optional
+        An existing scheduler's address, e.g. tcp://host:8786 (default: the environment's
+        DASK_SCHEDULER_ADDRESS).
+    keep_runs : bool
+        Also keep each point's full result as out/runs/<key>.npz.
+    progress : bool, optional
+        A progress bar (True) or a line per ~5 % (False); default: the bar on a terminal.
+
+    Returns
+    -------
+    engine.SweepOutcome
+        Its `table` (pandas) holds the study's rows. Raises StudyError (a ValueError) for a
+        bad study, store.StoreError (a ValueError) for an unusable `out`, and
+        KeyboardInterrupt, after storing what finished, when interrupted.
     """
     # The engine imports dask.distributed, pandas and pyarrow (about a second): only when a
     # sweep runs, so that `import monopod` stays light.

@@ -79,8 +79,22 @@ class SweepOutcome:
 
 
 def points_per_task(kind: str, durations: list[float], n_points: int, n_workers: int) -> int:
-    """Points per task: about TARGET_TASK_S of estimated work for closed-loop runs (one for
-    optimisations, ~1 s or more each), and at least TASKS_PER_WORKER tasks per worker."""
+    """Points per task.
+
+    Parameters
+    ----------
+    kind : str
+        'simulate' or 'optimize'.
+    durations : list of float
+        Simulated time of each point to run (s).
+    n_points, n_workers : int
+
+    Returns
+    -------
+    int
+        About TARGET_TASK_S of estimated work for closed-loop runs (one for optimisations,
+        ~1 s or more each), and at least TASKS_PER_WORKER tasks per worker.
+    """
     if kind == "optimize" or not durations:
         return 1
     estimate = WALL_PER_SIMULATED_S * sum(durations) / len(durations)

@@ -27,8 +27,22 @@ FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}
 
 def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str | None = None,
                  hue: str | None = None, out: str | Path | None = None) -> Path:
-    """Read folder/results.parquet and draw plot_map into `out` (default
-    folder/map_<metric>_<x>_<y>.png); returns the PNG's path."""
+    """Draw a sweep's results as plot_map.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A sweep's output folder (its results.parquet).
+    x, y, metric, facet, hue : str
+        As plot_map.
+    out : str or Path, optional
+        The PNG (default folder/map_<metric>_<x>_<y>.png).
+
+    Returns
+    -------
+    Path
+        The PNG's path.
+    """
     folder = Path(folder)
     path = folder / RESULTS_FILE
     if not path.exists():

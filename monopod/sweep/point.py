@@ -27,7 +27,18 @@ WARM_UP_DURATION_S = 0.3
 
 
 def point_terrain(point: dict):
-    """The Terrain of a resolved point (as spec built it, through params.make_terrain)."""
+    """The Terrain of a resolved point, built as spec built it (params.make_terrain).
+
+    Parameters
+    ----------
+    point : dict
+        A resolved point (spec.SweepStudy.points): terrain (a preset or 'custom'), kg
+        (N/m^n), mu_s, mu_c (-), c_a (s/m), n (-), max_lambda (-).
+
+    Returns
+    -------
+    Terrain
+    """
     if point["terrain"] in TERRAIN_PRESETS:
         extra = {"max_lambda": point["max_lambda"]} if point["terrain"] != "rigid" else {}
         return make_terrain(point["terrain"], **extra)
@@ -45,15 +56,47 @@ def warm_up() -> None:
 
 def run_batch(kind: str, points: list[dict], keys: list[str],
               keep_runs: bool) -> list[tuple[str, dict, bytes | None]]:
-    """Run points one after the other: (key, row, the full result as .npz bytes when
-    keep_runs, else None) per point. A point that raises is an 'error' row; the batch goes
-    on."""
+    """Run points one after the other (the task a worker receives).
+
+    Parameters
+    ----------
+    kind : str
+        'simulate' or 'optimize'.
+    points : list of dict
+        Resolved points (plain floats and strings).
+    keys : list of str
+        Their point keys, in the same order.
+    keep_runs : bool
+        Also return each point's full result as .npz bytes.
+
+    Returns
+    -------
+    list of (key, row, bytes or None)
+        One per point; a point that raises is an 'error' row and the batch goes on.
+    """
     return [(key, *run_point(kind, point, keep_runs)) for key, point in zip(keys, points)]
 
 
 def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, bytes | None]:
-    """One point: its result row (store.RESULT_COLUMNS of the kind, without the inputs) and
-    the full result as .npz bytes when keep_run."""
+    """One point, with its wall and CPU time.
+
+    Parameters
+    ----------
+    kind : str
+        'simulate' (simulate_point) or 'optimize' (optimize_point).
+    point : dict
+        A resolved point.
+    keep_run : bool
+        Also return the full result as .npz bytes.
+
+    Returns
+    -------
+    row : dict
+        store.RESULT_COLUMNS of the kind without the key and inputs; wall_s, cpu_s (s).
+        Any exception becomes status 'error' with its message.
+    blob : bytes or None
+        The .npz of the SimResult or StrideSolution when keep_run and it exists.
+    """
     started, cpu_started = time.perf_counter(), time.process_time()
     try:
         row, blob = (simulate_point if kind == "simulate" else optimize_point)(point, keep_run)
@@ -65,8 +108,22 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
 
 
 def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
-    """A closed-loop run of the point, scored as the acceptance does (studies.segment_errors:
-    mean absolute apex and speed errors over the last TAIL_GAITS gaits, gaits to settle)."""
+    """A closed-loop run of the point (studies.closed_loop), scored as the acceptance does.
+
+    Parameters
+    ----------
+    point : dict
+        A resolved simulate point.
+    keep_run : bool
+        Also return the SimResult as .npz bytes.
+
+    Returns
+    -------
+    row, blob
+        status, error, gaits, apex_error_m, speed_error_mps (mean absolute errors over the
+        last TAIL_GAITS gaits, m and m/s), settle_gaits, accepted (studies.segment_errors),
+        fell_at_s and stride_metrics; the .npz bytes or None.
+    """
     terrain = point_terrain(point)
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
                       xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
@@ -86,11 +143,24 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
 
 
 def stride_metrics(run, robot) -> dict[str, float]:
-    """Means over the last TAIL_GAITS complete gaits with an apex (before any fall):
-    energy_per_stride_J, the actuator's positive work ∫max(τ γ̇, 0) dt per gait;
-    cost_of_transport, that work over (total mass · g · the body's advance in the gait)
-    (NaN below 1 mm of advance); stance_time_s; slip_time_s, the time after touchdown before
-    the foot sticks. max_abs_torque_Nm: max |τ| over the whole run."""
+    """Energy and timing of the run's last gaits.
+
+    Parameters
+    ----------
+    run : studies.ClosedLoopRun
+    robot : DetailedModelParams or SimpleModelParams
+        The robot simulated (its masses, g).
+
+    Returns
+    -------
+    dict
+        Means over the last TAIL_GAITS complete gaits with an apex (before any fall):
+        energy_per_stride_J, the actuator's positive work ∫max(τ γ̇, 0) dt per gait (J);
+        cost_of_transport, that work over (total mass · g · the body's advance in the gait)
+        (-, NaN below 1 mm of advance); stance_time_s; slip_time_s, the time after touchdown
+        before the foot sticks (s). max_abs_torque_Nm: max |τ| over the whole run (Nm).
+        NaN where the run has no such gait.
+    """
     res = run.result
     tau = np.asarray(res.tau)
     out = {"max_abs_torque_Nm": float(np.max(np.abs(tau))) if tau.size else math.nan,
@@ -120,11 +190,24 @@ def stride_metrics(run, robot) -> dict[str, float]:
 
 
 def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
-    """The optimal periodic stride at the point, as `monopod optimize` solves it
-    (monopod.ocp.solve_stride, guess 'auto'), against x-MP-II's steady stride in the same
-    objective: xmp2_cost and ratio = xmp2_cost / optimal_cost only where that stride is a
-    fair reference (SimulatedStride.verdict 'comparable'), else NaN with the reason in
-    `error`. IPOPT failing is 'stopped' with its message."""
+    """The optimal periodic stride at the point, as `monopod optimize` solves it.
+
+    Parameters
+    ----------
+    point : dict
+        A resolved optimize point (terrain, h_des in m, xdot_des in m/s, objective).
+    keep_run : bool
+        Also return the StrideSolution as .npz bytes.
+
+    Returns
+    -------
+    row, blob
+        optimal_cost (N²m²s or J), success, solve_time_s (s) from monopod.ocp.solve_stride
+        (guess 'auto'); xmp2_cost and ratio = xmp2_cost / optimal_cost only where
+        x-MP-II's steady stride is a fair reference (SimulatedStride.verdict
+        'comparable'), else NaN with the reason in `error`. IPOPT failing is 'stopped' with
+        its message.
+    """
     terrain = point_terrain(point)
     h_des, xdot_des, objective = point["h_des"], point["xdot_des"], point["objective"]
     row = {"status": "ok", "error": None, "optimal_cost": math.nan, "xmp2_cost": math.nan,

@@ -112,13 +112,37 @@ class SweepStudy:
 
 
 def point_key(kind: str, point: dict) -> str:
-    """The key of a resolved point: 16 hex digits of the sha256 of its full input."""
+    """The key of a resolved point.
+
+    Parameters
+    ----------
+    kind : str
+        The study's kind (part of the input).
+    point : dict
+        A resolved point.
+
+    Returns
+    -------
+    str
+        16 hex digits of the sha256 of its full input (kind and every input, sorted).
+    """
     text = json.dumps({"kind": kind, **point}, sort_keys=True, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def load_study(path: str | Path) -> SweepStudy:
-    """Read and check a TOML study file (see the module docstring); StudyError if bad."""
+    """Read and check a TOML study file (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    SweepStudy
+        StudyError (a ValueError) naming the section, key and point if the study is bad or
+        the file cannot be read.
+    """
     path = Path(path)
     try:
         text = path.read_text()
@@ -128,7 +152,20 @@ def load_study(path: str | Path) -> SweepStudy:
 
 
 def parse_study(text: str, source: str = "study") -> SweepStudy:
-    """Check a study given as TOML text; StudyError naming the key and point if bad."""
+    """Check a study given as TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The study file's contents.
+    source : str
+        How messages name the study (its path).
+
+    Returns
+    -------
+    SweepStudy
+        StudyError naming the section, key and point if bad.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -137,7 +174,21 @@ def parse_study(text: str, source: str = "study") -> SweepStudy:
 
 
 def study_from_dict(data: dict, source: str = "study") -> SweepStudy:
-    """Check a study given as a dict with the file's sections (study, fixed, grid, points)."""
+    """Check a study given as a dict with the file's sections.
+
+    Parameters
+    ----------
+    data : dict
+        {"study": {...}, "fixed": {...}, "grid": {...}} or with "points": [{...}, ...],
+        plain numbers and strings.
+    source : str
+        How messages name the study.
+
+    Returns
+    -------
+    SweepStudy
+        Its text is the dict as JSON (stored as study.json beside the results).
+    """
     try:
         text = json.dumps(data, indent=1, sort_keys=True)
     except (TypeError, ValueError) as exc:

@@ -62,9 +62,20 @@ the names; the point-module docstrings define each)."""
 
 
 def schema(kind: str) -> pa.Schema:
-    """The Parquet schema of results of a kind: key, the inputs (spec.INPUT_COLUMNS), status,
-    error, the kind's metrics, wall_s and cpu_s (the point's wall and its process's CPU
-    time, s: a wall time well above the CPU time means the cores were shared)."""
+    """The Parquet schema of the results of a kind of study.
+
+    Parameters
+    ----------
+    kind : str
+        'simulate' or 'optimize'.
+
+    Returns
+    -------
+    pyarrow.Schema
+        key, the inputs (spec.INPUT_COLUMNS), status, error, the kind's METRIC_COLUMNS,
+        wall_s and cpu_s (the point's wall time and its process's CPU time, s: a wall time
+        well above the CPU time means the cores were shared).
+    """
     inputs = [(c, pa.string() if c in TEXT_KEYS else pa.float64()) for c in INPUT_COLUMNS[kind]]
     return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
                       *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64()),
@@ -166,8 +177,15 @@ class ResultStore:
 
     # --- writing -------------------------------------------------------------------------
     def append(self, results: list[tuple[str, dict, dict, bytes | None]]) -> None:
-        """Store finished points as one part file: (key, resolved point, result row, .npz
-        bytes or None) each; the runs' bytes go to runs/<key>.npz."""
+        """Store finished points as one part file (written to a temporary name, then
+        renamed).
+
+        Parameters
+        ----------
+        results : list of (key, point, row, bytes or None)
+            The point key, the resolved point, its result row and its full result as .npz
+            bytes (written to runs/<key>.npz) or None.
+        """
         if not results:
             return
         for key, _, _, blob in results:
