@@ -25,9 +25,12 @@ from monopod.sweep import plots
 from monopod.sweep.engine import run_sweep
 from monopod.sweep.point import STATUSES
 
-GAIT_CONTROLLERS = ("xmp2", "xmp2_full")
-"""The x-MP-II gait controllers the map covers: a new variant joins this tuple and the
-sweep, the summary, the figure and the report rows follow."""
+PAPER_CONTROLLERS = ("xmp2", "xmp2_full")
+"""x-MP-II as the paper gives it, with the energies (45), (46) of Table 2 and with (43), (44)."""
+GAIT_CONTROLLERS = (*PAPER_CONTROLLERS, "xmp2_robust")
+"""The x-MP-II gait controllers the map covers (names in monopod.controllers.CONTROLLERS): a
+new variant joins this tuple and the sweep, the summary, the figure and the report rows
+follow."""
 DURATION_S = 6.0
 GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 5)], "max_lambda": [1.0, 2.0, 3.0],
         "h_des": [0.31, 0.335, 0.36], "xdot_des": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2]}
@@ -97,14 +100,14 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
                    title=f"x-MP-II over terrains and set points ({DURATION_S:g} s per point; "
                          "cells average over h_des)",
                    label="speed error (m/s, mean over the last 5 gaits, ok points)")
-    summary = {name: _counts(table[table["controller"] == name]) for name in GAIT_CONTROLLERS}
+    summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des")}
+               for name, mine in ((n, table[table["controller"] == n]) for n in GAIT_CONTROLLERS)}
     summary["grid"] = {k: list(v) for k, v in grid.items()}
     summary["duration_s"] = DURATION_S
     summary["wall_s"] = round(outcome.run_s, 1)
-    summary["fell_fraction_by_xdot_des"] = _fractions(table, "xdot_des")
     cases = {name: _case(*values) for name, values in CASES.items()}
     summary["fall_cases"] = cases
-    return FigureResult(key, summary, _rows(table, summary, cases), figures=[figure])
+    return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
 
 
 def _counts(part) -> dict:
@@ -142,25 +145,31 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
                                if math.isfinite(g.apex_speed)]}
 
 
-def _rows(table, summary: dict, cases: dict) -> list[ReportRow]:
-    n = {name: summary[name] for name in GAIT_CONTROLLERS}
+def _regions(part) -> str:
+    """Where one controller fell: stiffer ground without permanent deformation (all speeds,
+    ẋ_des ≥ 0.4 m/s), soft deforming ground, ẋ_des = 0."""
+    fell = part["status"] == "fell"
+    stiff = (part["kg"] > SOFT_KG) & (part["max_lambda"] == 1.0)
+    return (f"fell at {_pct(fell[stiff])} of the points on stiffer ground (k_g > {SOFT_KG:g}) "
+            f"without permanent deformation, {_pct(fell[stiff & (part['xdot_des'] >= 0.4)])} of "
+            f"those with ẋ_des ≥ 0.4 m/s; "
+            f"{_pct(fell[(part['kg'] <= SOFT_KG) & (part['max_lambda'] >= 2.0)])} on soft "
+            f"ground (k_g ≤ {SOFT_KG:g}) with max λ ≥ 2; "
+            f"{_pct(fell[part['xdot_des'] == 0.0])} at ẋ_des = 0")
+
+
+def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
+    span = ", ".join(f"{k} {min(v):g}-{max(v):g}" for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
                      f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
-                     for name, c in n.items())
-    stiff = table[(table["kg"] > SOFT_KG) & (table["max_lambda"] == 1.0)]
-    moving = stiff[stiff["xdot_des"] >= 0.4]
-    standing = table[table["xdot_des"] == 0.0]
-    soft = table[(table["kg"] <= SOFT_KG) & (table["max_lambda"] >= 2.0)]
+                     for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
+    paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
     rows = [ReportRow(
         "x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's grounds "
         "and Fig. 12's set points only)",
-        ours + f" (k_g {GRID['kg'][0]:g}-{GRID['kg'][-1]:g}, max λ 1-3, h_des 0.31-0.36 m, "
-        f"ẋ_des 0-1.2 m/s, {DURATION_S:g} s each)",
-        f"fell at {_pct(stiff['status'] == 'fell')} of the points on stiffer ground "
-        f"(k_g > {SOFT_KG:g}) without permanent deformation, {_pct(moving['status'] == 'fell')} "
-        f"of those with ẋ_des ≥ 0.4 m/s; {_pct(soft['status'] == 'fell')} on soft ground "
-        f"(k_g ≤ {SOFT_KG:g}) with max λ ≥ 2; {_pct(standing['status'] == 'fell')} at "
-        "ẋ_des = 0. " + _same_falls(table))]
+        ours + f" ({span}; {DURATION_S:g} s each)",
+        f"{' and '.join(PAPER_CONTROLLERS)} together: {_regions(paper)}. "
+        + _same_falls(table))]
     s = cases["standing"]
     rows.append(ReportRow(
         "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
@@ -218,6 +227,20 @@ def _rows(table, summary: dict, cases: dict) -> list[ReportRow]:
         f"{_time(k['fell_at_s'])}",
         "on the softest ground the foot sinks and the first apex stays below the leg length: "
         "at h_des = 0.31 m there is no margin for (42)"))
+    fell = _fell_points(table)
+    paper_fell = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
+    for name in GAIT_CONTROLLERS:
+        if name in PAPER_CONTROLLERS:
+            continue
+        mine = table[table["controller"] == name]
+        c = summary[name]
+        rows.append(ReportRow(
+            f"{name} on the same map (not in the paper)",
+            f"{c['points']} points: ok {c['ok']} (accepted {c['accepted']}), fell {c['fell']}, "
+            f"stopped {c['stopped']}, error {c['error']}; {_regions(mine)}",
+            f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls at "
+            f"{len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
+            "where neither of the paper's variants does"))
     return rows
 
 
@@ -227,16 +250,21 @@ def _by(part, column: str) -> str:
 
 
 def _same_falls(table) -> str:
-    """How often the controllers' falls coincide (the energy models (43)-(46) vs (45)-(46))."""
-    inputs = ["kg", "max_lambda", "h_des", "xdot_des"]
-    fell = {name: set(map(tuple, table[(table["controller"] == name)
-                                       & (table["status"] == "fell")][inputs].to_numpy()))
-            for name in GAIT_CONTROLLERS}
-    both = set.intersection(*fell.values())
-    either = set.union(*fell.values())
-    return (f"{' and '.join(GAIT_CONTROLLERS)} fall together at {len(both)} of the "
+    """How often the paper's two energy models fall at the same points."""
+    fell = _fell_points(table)
+    both = set.intersection(*(fell[n] for n in PAPER_CONTROLLERS))
+    either = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
+    return (f"{' and '.join(PAPER_CONTROLLERS)} fall together at {len(both)} of the "
             f"{len(either)} points where either falls: the falls do not come from the energy "
             "model of the stance torque")
+
+
+def _fell_points(table) -> dict[str, set]:
+    """Per controller, the (k_g, max λ, h_des, ẋ_des) where it fell."""
+    inputs = ["kg", "max_lambda", "h_des", "xdot_des"]
+    return {name: set(map(tuple, table[(table["controller"] == name)
+                                       & (table["status"] == "fell")][inputs].to_numpy()))
+            for name in GAIT_CONTROLLERS}
 
 
 def _pct(mask) -> str:

@@ -100,8 +100,10 @@ def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
     code = cli.main(["simulate", "--controller", "xmp2_full", "--terrain", "kg=200000",
                      "--h-des", "0.33", "--xdot-des", "0.3", "--duration", "2",
                      "--json", str(path)])
-    gaits = json.loads(path.read_text())
+    saved = json.loads(path.read_text())
+    gaits = saved["gaits"]
     assert code == (1 if row["status"] == "fell" else 0)
+    assert saved["status"] == "complete" and row["status"] == "ok"
     assert row["gaits"] == len(gaits)
     tail = gaits[-5:]   # the acceptance: mean absolute errors over the last 5 gaits
     assert row["apex_error_m"] == pytest.approx(
@@ -315,7 +317,7 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
         assert counts["points"] == 2
         assert counts["ok"] + counts["fell"] + counts["stopped"] + counts["error"] == 2
     assert (tmp_path / "map_xmp2_quick.png").exists()
-    assert len(result.rows) == 5
+    assert len(result.rows) == 5 + len(map_xmp2.GAIT_CONTROLLERS) - len(map_xmp2.PAPER_CONTROLLERS)
     standing = result.summary["fall_cases"]["standing"]
     assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
 
