@@ -5,7 +5,7 @@ GAIT_CONTROLLERS over k_g ∈ [5e4, 5e5] N/m^1.5 (Table 3's grounds lie inside),
 (Fig. 12's permanent deformation on Table 3's moderate friction and damping), h_des ∈
 [0.31, 0.36] m and ẋ_des ∈ [0, 1.2] m/s, 6 s from the apex at the set points, on the
 monopod.sweep engine (one worker process per core). `map_xmp2` runs GRID (315 points per
-controller), `map_xmp2_quick` QUICK_GRID (24 per controller). Then a few runs in this
+controller), `map_xmp2_quick` QUICK_GRID (12 per controller). Then a few runs in this
 process (CASES) show why the falls happen, with x-MP-II's own numbers
 (XMP2Controller.steps).
 """
@@ -34,7 +34,7 @@ follow."""
 DURATION_S = 6.0
 GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 5)], "max_lambda": [1.0, 2.0, 3.0],
         "h_des": [0.31, 0.335, 0.36], "xdot_des": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2]}
-QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.31, 0.36],
+QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.36],
               "xdot_des": [0.0, 0.6, 1.2]}
 SOFT_KG = 1.6e5
 """k_g (N/m^1.5) at and below which the report calls the ground soft."""
