@@ -26,6 +26,7 @@ from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TER
 from monopod.results import Event, GaitSummary, SimResult, SimulationError
 from monopod.sim import (DMState, DropResult, SimOptions, SMState, UpperBody,
                               flight_state, simulate, simulate_drop)
+from monopod.sweep import sweep
 from monopod.terrain import TerrainSchedule
 
 __version__ = "0.1.0"
@@ -57,5 +58,7 @@ __all__ = [
     "solve_stride", "StrideSolution", "xmp2_stride",
     # animations (GIF, MP4, HTML)
     "animate_run", "animate_stride",
+    # studies at scale
+    "sweep",
     "__version__",
 ]

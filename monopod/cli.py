@@ -1,4 +1,4 @@
-"""The `monopod` command line: simulate, animate, reproduce, demo, optimize.
+"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sweep.
 
     monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
@@ -7,6 +7,8 @@
     monopod reproduce fig10 fig12
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod sweep study.toml --out runs/study --workers 2
+    monopod sweep plot runs/study --x xdot_des --y kg --metric speed_error_mps
     monopod stability --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8
 
 The controller choices and their descriptions come from the registry
@@ -27,9 +29,9 @@ from monopod.controllers import CONTROLLERS
 from monopod.results import SimulationError, SimulationInterrupted
 from monopod.sim import SimOptions
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
+from monopod.params import parse_terrain
 from monopod.reproduce import runner
 
-NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
 DEFAULT_CONTROLLER = "xmp2_robust"
 DEMO_PLOT = Path("runs/demo.png")
 # the exit status of every command
@@ -40,8 +42,6 @@ EXIT_HELP = ("exit status: 0 success; 1 the robot fell; 2 bad input or an unusab
              "release or other unmodelled physics, chattering contact); 4 the optimisation "
              "failed; 130 interrupted (Ctrl-C: the partial result is written where asked).")
 """`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
-CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
-               "n": "n", "max_lambda": "max_lambda"}
 
 
 def custom_terrain_help() -> str:
@@ -59,35 +59,6 @@ def custom_terrain_help() -> str:
             "max_lambda with every impact on the same spot and the ground keeps a crater; "
             "default 1 (no permanent deformation, plain Hunt-Crossley). The friction and "
             "damping defaults are those of Table 3's moderate ground.")
-
-
-def parse_terrain(text: str):
-    """A Table-3 name, 'rigid', or a custom 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'.
-
-    Custom keys, units and defaults: see custom_terrain_help().
-    """
-    if text in params.TABLE3_TERRAINS:
-        return params.TABLE3_TERRAINS[text]
-    if text == "rigid":
-        return params.RIGID
-    if "=" not in text:
-        raise ValueError(f"terrain = {text!r} must be one of {NAMED_TERRAINS} or "
-                         "key=value pairs such as 'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'")
-    values: dict[str, float] = {}
-    for item in text.split(","):
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in CUSTOM_KEYS:
-            raise ValueError(f"terrain item {item!r}: keys are {sorted(set(CUSTOM_KEYS))}")
-        try:
-            values[CUSTOM_KEYS[key]] = float(value)
-        except ValueError:
-            raise ValueError(f"terrain {key} = {value!r} is not a number") from None
-    if "k_g" not in values:
-        raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m^n>")
-    max_lambda = values.pop("max_lambda", 1.0)
-    base = params.MODERATE.with_(name="custom", source="command line", **values)
-    return params.permanent_deformation(base, max_lambda) if max_lambda != 1.0 else base
 
 
 def _terrain_arg(text: str):
@@ -300,6 +271,56 @@ def build_parser() -> argparse.ArgumentParser:
         command.formatter_class = _HelpFormatter
     parser.epilog = _wrap(EXIT_HELP)
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
+
+    swp = sub.add_parser(
+        "sweep", help="run a study (a grid of points) on dask; 'sweep plot' maps its results",
+        description=_wrap(
+            "Run every point of a study file not yet finished in --out, as tasks on "
+            "dask.distributed (default: one worker process per core on this machine), and "
+            "store one row per point in OUT/results.parquet as results arrive. A rerun skips "
+            "the finished points; Ctrl-C keeps them. The study file (TOML) has [study] "
+            "(name, kind = 'simulate' or 'optimize', settings shared by every point such as "
+            "duration or objective), [fixed] (values shared by every point), [grid] (lists "
+            "whose Cartesian product gives the points) or [[points]] tables. Keys: "
+            "terrain (a preset: soft, moderate, stiff, rigid) or kg, mu_s, mu_c, c_a, n, "
+            "max_lambda; h_des, xdot_des, h0, xdot0; controller, duration (simulate); "
+            "objective (optimize).")
+        + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
+          "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
+          "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
+          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
+          "finished points are kept).",
+        formatter_class=_HelpFormatter)
+    swp.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file")
+    swp.add_argument("--out", type=Path, required=True, metavar="DIR",
+                     help="output folder (results.parquet, parts/, runs/, the study file and "
+                          "sweep.json with the versions)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="worker processes of the local cluster; default: one per core")
+    swp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="an existing dask scheduler, e.g. tcp://host:8786 (default: the "
+                          "environment's DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    swp.add_argument("--keep-runs", action="store_true",
+                     help="also keep every point's full result as DIR/runs/<key>.npz")
+    return parser
+
+
+def build_sweep_plot_parser() -> argparse.ArgumentParser:
+    """`monopod sweep plot DIR ...`: a map of one metric over two inputs."""
+    parser = argparse.ArgumentParser(
+        prog="monopod sweep plot", formatter_class=_HelpFormatter,
+        description=_wrap("Draw a heatmap of --metric over --x and --y from DIR/results.parquet, "
+                          "one panel per value of --facet (columns) and --hue (rows); cells "
+                          "average the points that differ in other inputs; points that fell, "
+                          "stopped or raised have their own colours."))
+    parser.add_argument("dir", type=Path, metavar="DIR", help="a sweep's output folder")
+    parser.add_argument("--x", required=True, help="input column on the x axis, e.g. xdot_des")
+    parser.add_argument("--y", required=True, help="input column on the y axis, e.g. kg")
+    parser.add_argument("--metric", required=True, help="result column, e.g. speed_error_mps")
+    parser.add_argument("--facet", default=None, help="input column: one panel per value")
+    parser.add_argument("--hue", default=None, help="input column: one row of panels per value")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="the PNG; default DIR/map_<metric>_<x>_<y>.png")
     return parser
 
 
@@ -540,13 +561,41 @@ def cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from monopod.sweep import sweep  # dask, pandas: only when a sweep runs
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} must be >= 1")
+    try:
+        sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
+              keep_runs=args.keep_runs)
+    except KeyboardInterrupt:   # the sweep kept every finished point and said so
+        return EXIT_CODES["interrupted"]
+    return EXIT_CODES["ok"]
+
+
+def cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from monopod.sweep import plots
+
+    path = plots.plot_results(args.dir, x=args.x, y=args.y, metric=args.metric,
+                              facet=args.facet, hue=args.hue, out=args.out)
+    print(f"map: {path}")
+    return 0
+
+
 HANDLERS = {"simulate": cmd_simulate, "animate": cmd_animate, "reproduce": cmd_reproduce,
-            "demo": cmd_demo, "optimize": cmd_optimize, "stability": cmd_stability}
+            "demo": cmd_demo, "optimize": cmd_optimize, "stability": cmd_stability,
+            "sweep": cmd_sweep, "sweep plot": cmd_sweep_plot}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns its exit status (EXIT_CODES)."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:2] == ["sweep", "plot"]:
+        args = build_sweep_plot_parser().parse_args(argv[2:])
+        args.command = "sweep plot"
+    else:
+        args = build_parser().parse_args(argv)
     try:
         return HANDLERS[args.command](args)
     except ValueError as exc:

@@ -1,0 +1,276 @@
+"""Where x-MP-II works: a sweep over terrains and set points (the paper shows its handful of
+operating points only).
+
+GAIT_CONTROLLERS over k_g ∈ [5e4, 5e5] N/m^1.5 (Table 3's grounds lie inside), max λ ∈ [1, 3]
+(Fig. 12's permanent deformation on Table 3's moderate friction and damping), h_des ∈
+[0.31, 0.36] m and ẋ_des ∈ [0, 1.2] m/s, 6 s from the apex at the set points, on the
+monopod.sweep engine (one worker process per core). `map_xmp2` runs GRID (315 points per
+controller), `map_xmp2_quick` QUICK_GRID (12 per controller). Then a few runs in this
+process (CASES) show why the falls happen, with x-MP-II's own numbers
+(XMP2Controller.steps).
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from monopod.params import TABLE4_ROBOT, make_terrain
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.studies import closed_loop
+from monopod.sweep import plots
+from monopod.sweep.engine import run_sweep
+from monopod.sweep.point import STATUSES
+
+PAPER_CONTROLLERS = ("xmp2", "xmp2_full")
+"""x-MP-II as the paper gives it, with the energies (45), (46) of Table 2 and with (43), (44)."""
+GAIT_CONTROLLERS = (*PAPER_CONTROLLERS, "xmp2_robust")
+"""The x-MP-II gait controllers the map covers (names in monopod.controllers.CONTROLLERS): a
+new variant joins this tuple and the sweep, the summary, the figure and the report rows
+follow."""
+DURATION_S = 6.0
+GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 5)], "max_lambda": [1.0, 2.0, 3.0],
+        "h_des": [0.31, 0.335, 0.36], "xdot_des": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2]}
+QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.36],
+              "xdot_des": [0.0, 0.6, 1.2]}
+SOFT_KG = 1.6e5
+"""k_g (N/m^1.5) at and below which the report calls the ground soft."""
+SLOW_KG, SLOW_XDOT, SLOW_HEIGHTS = 5e5, 0.2, (0.31, 0.335, 0.36)
+CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0.8),
+         "sinking": (5e4, 1.0, 0.31, 0.8),
+         **{f"slow_{h:g}": (SLOW_KG, 1.0, h, SLOW_XDOT) for h in SLOW_HEIGHTS}}
+"""(k_g, max λ, h_des, ẋ_des) of the runs examined in this process: a fall at ẋ_des = 0, one
+on deforming soft ground, one on the softest ground at the lowest height, and ẋ_des = 0.2
+m/s on stiff ground at three heights."""
+
+
+def study(name: str, grid: dict) -> dict:
+    """The sweep study of GAIT_CONTROLLERS over `grid`.
+
+    Parameters
+    ----------
+    name : str
+        The study's name.
+    grid : dict
+        kg (N/m^1.5), max_lambda (-), h_des (m), xdot_des (m/s) lists.
+
+    Returns
+    -------
+    dict
+        The study in monopod.sweep.study_from_dict's form, DURATION_S per point.
+    """
+    return {"study": {"name": name, "kind": "simulate", "duration": DURATION_S},
+            "grid": {"controller": list(GAIT_CONTROLLERS), **grid}}
+
+
+def run(out_dir: Path) -> FigureResult:
+    """`make reproduce FIGS=map_xmp2`: GRID into out_dir (map_xmp2.png, map_xmp2.parquet)."""
+    return run_map(out_dir, "map_xmp2", GRID)
+
+
+def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
+    """Sweep GAIT_CONTROLLERS over `grid` and explain the falls.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Where <key>.png (the map) and <key>.parquet (its rows) go.
+    key : str
+        The summary.json key.
+    grid : dict
+        As `study`.
+
+    Returns
+    -------
+    FigureResult
+        Summary: per controller points, ok, fell, stopped, error, accepted; the grid, the
+        wall time (s), the fall fraction by ẋ_des and the CASES runs; the report rows.
+    """
+    with tempfile.TemporaryDirectory(prefix=f"{key}-") as folder:
+        outcome = run_sweep(study(key, grid), folder, progress=False,
+                            log=lambda line: print(line, flush=True))
+        shutil.copy(Path(folder) / "results.parquet", out_dir / f"{key}.parquet")
+    table = outcome.table
+    figure = f"{key}.png"
+    plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", facet="max_lambda",
+                   hue="controller", out=out_dir / figure,
+                   title=f"x-MP-II over terrains and set points ({DURATION_S:g} s per point; "
+                         "cells average over h_des)",
+                   label="speed error (m/s, mean over the last 5 gaits, ok points)")
+    summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des")}
+               for name, mine in ((n, table[table["controller"] == n]) for n in GAIT_CONTROLLERS)}
+    summary["grid"] = {k: list(v) for k, v in grid.items()}
+    summary["duration_s"] = DURATION_S
+    summary["wall_s"] = round(outcome.run_s, 1)
+    cases = {name: _case(*values) for name, values in CASES.items()}
+    summary["fall_cases"] = cases
+    return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
+
+
+def _counts(part) -> dict:
+    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits)."""
+    counts = {"points": int(len(part))}
+    counts.update({s: int((part["status"] == s).sum()) for s in STATUSES})
+    counts["accepted"] = int(part["accepted"].fillna(False).astype(bool).sum())
+    return counts
+
+
+def _fractions(table, column: str) -> dict:
+    fell = (table["status"] == "fell").groupby(table[column]).mean()
+    return {f"{v:g}": round(float(f), 3) for v, f in fell.items()}
+
+
+def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
+    """x-MP-II (full energies) at one point: its first programs and where it fell."""
+    run = closed_loop("xmp2_full", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S)
+    steps = run.controller.steps[:8]
+    return {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des,
+            "fell_at_s": run.fell_at,
+            "gamma_td_deg": [round(math.degrees(s.gamma_td), 2) for s in steps],
+            # (50): τ = E_m,s / (γ_lo − γ_td) of the stance just measured
+            "stance_sweep_deg": [round(math.degrees(s.E_m_s / s.tau_unsaturated), 3)
+                                 if s.tau_unsaturated else None for s in steps],
+            "E_m_s_J": [round(s.E_m_s, 3) for s in steps],
+            "stance_time_s": [round(s.stance_time, 4) for s in steps],
+            "E_gdis_J": [round(s.E_gdis, 3) for s in steps],
+            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(s.E_m_s / s.tau_unsaturated), 3)
+                               if s.tau_unsaturated else None for s in steps],
+            "tau_unsaturated_Nm": [float(f"{s.tau_unsaturated:.4g}") for s in steps],
+            "y_apex_est_m": [round(s.y_apex_est, 4) for s in steps],
+            "apex_speed_mps": [round(g.apex_speed, 3) for g in run.result.gaits[1:9]
+                               if math.isfinite(g.apex_speed)]}
+
+
+def _regions(part) -> str:
+    """Where one controller fell: stiffer ground without permanent deformation (all speeds,
+    ẋ_des ≥ 0.4 m/s), soft deforming ground, ẋ_des = 0."""
+    fell = part["status"] == "fell"
+    stiff = (part["kg"] > SOFT_KG) & (part["max_lambda"] == 1.0)
+    return (f"fell at {_pct(fell[stiff])} of the points on stiffer ground (k_g > {SOFT_KG:g}) "
+            f"without permanent deformation, {_pct(fell[stiff & (part['xdot_des'] >= 0.4)])} of "
+            f"those with ẋ_des ≥ 0.4 m/s; "
+            f"{_pct(fell[(part['kg'] <= SOFT_KG) & (part['max_lambda'] >= 2.0)])} on soft "
+            f"ground (k_g ≤ {SOFT_KG:g}) with max λ ≥ 2; "
+            f"{_pct(fell[part['xdot_des'] == 0.0])} at ẋ_des = 0")
+
+
+def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
+    span = ", ".join(f"{k} {min(v):g}-{max(v):g}" for k, v in grid.items())
+    ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
+                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
+                     for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
+    paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
+    rows = [ReportRow(
+        "x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's grounds "
+        "and Fig. 12's set points only)",
+        ours + f" ({span}; {DURATION_S:g} s each)",
+        f"{' and '.join(PAPER_CONTROLLERS)} together: {_regions(paper)}. "
+        + _same_falls(table))]
+    s = cases["standing"]
+    rows.append(ReportRow(
+        "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
+        "sweep",
+        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
+        f"{s['gamma_td_deg'][0]} deg, the measured sweep is "
+        f"{s['stance_sweep_deg'][0]:.2g} deg, "
+        f"so (50) asks τ = {s['tau_unsaturated_Nm'][0]:.3g} Nm for E_m,s = {s['E_m_s_J'][0]} J; "
+        f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
+        f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
+        f"{_time(s['fell_at_s'])})",
+        "x-MP-II cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, and any "
+        "energy to add then asks for an unbounded torque"))
+    slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
+    rows.append(ReportRow(
+        "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
+        f"ẋ_des = {SLOW_XDOT} m/s on k_g {SLOW_KG:g}, first program, h_des "
+        + ", ".join(f"{c['h_des']:g}" for c in slow) + " m: (42) asks γ_td = "
+        + ", ".join(f"{c['gamma_td_deg'][0]:.1f}" for c in slow) + " deg; stance "
+        + ", ".join(f"{1e3 * c['stance_time_s'][0]:.1f}" for c in slow) + " ms, sweep "
+        + ", ".join(f"{abs(c['stance_sweep_deg'][0]):.1f}" for c in slow) + " deg; E_m,s = "
+        + ", ".join(f"{c['E_m_s_J'][0]:.2f}" for c in slow) + " J; (50) asks τ = "
+        + ", ".join(f"{c['tau_unsaturated_Nm'][0]:.3g}" for c in slow) + " Nm (τ_max "
+        + f"{TABLE4_ROBOT.tau_max:g} Nm); falls: "
+        + ", ".join(_time(c["fell_at_s"]) for c in slow)
+        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, fell by h_des: "
+        + _by(table[table["xdot_des"] == SLOW_XDOT], "h_des"),
+        "the greater the height, the more energy each stance must put back (E_m,s) and the "
+        "shorter the stance, so the sweep is smaller: at low speed (50) asks "
+        + ", ".join(f"{abs(c['tau_unsaturated_Nm'][0]) / TABLE4_ROBOT.tau_max:.1f}"
+                    for c in slow)
+        + " times τ_max; saturated gait after gait, the speed falls to 0 or reverses, (42) "
+        "asks ever larger angles and the robot falls"))
+    d = cases["deforming"]
+    rows.append(ReportRow(
+        "x-MP-II on permanently deforming ground (Fig. 12)",
+        f"k_g {d['kg']:g}, max λ {d['max_lambda']:g}, ẋ_des {d['xdot_des']} m/s: (50) asks "
+        f"{', '.join(f'{v:.3g}' for v in d['tau_unsaturated_Nm'][:6])} Nm gait after gait "
+        f"(E_m,s {', '.join(f'{v:.2f}' for v in d['E_m_s_J'][:6])} J), the torque stays at "
+        f"−τ_max and the apex speed decays "
+        f"{', '.join(f'{v:.2f}' for v in d['apex_speed_mps'][:6])} m/s until it falls at "
+        f"{_time(d['fell_at_s'])}; the ground's loss (32) per stance "
+        f"{', '.join(f'{v:.2f}' for v in d['E_gdis_J'][:6])} J, while τ_max over the sweep "
+        f"delivers at most {', '.join(f'{v:.2f}' for v in d['tau_max_work_J'][:6])} J",
+        "from the first stance (47) asks for more than τ_max (Table 4) can deliver over the "
+        "stance sweep; every saturated stance leaves the speed lower, the next sweep shorter "
+        "and the deliverable work smaller: a run-down to the fall, set by the torque limit, "
+        "not by a flaw in the balance"))
+    k = cases["sinking"]
+    rows.append(ReportRow(
+        "(42) needs y_apex,est > L (Appendix B)",
+        f"k_g {k['kg']:g}, h_des {k['h_des']} m, ẋ_des {k['xdot_des']} m/s: the apex estimates "
+        f"{', '.join(f'{v:.4f}' for v in k['y_apex_est_m'][:3])} m are below L = 0.3 m, so (42) "
+        f"has no root and the former γ_td = {k['gamma_td_deg'][0]} deg is kept; fell at "
+        f"{_time(k['fell_at_s'])}",
+        "on the softest ground the foot sinks and the first apex stays below the leg length: "
+        "at h_des = 0.31 m there is no margin for (42)"))
+    fell = _fell_points(table)
+    paper_fell = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
+    for name in GAIT_CONTROLLERS:
+        if name in PAPER_CONTROLLERS:
+            continue
+        mine = table[table["controller"] == name]
+        c = summary[name]
+        rows.append(ReportRow(
+            f"{name} on the same map (not in the paper)",
+            f"{c['points']} points: ok {c['ok']} (accepted {c['accepted']}), fell {c['fell']}, "
+            f"stopped {c['stopped']}, error {c['error']}; {_regions(mine)}",
+            f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls at "
+            f"{len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
+            "where neither of the paper's variants does"))
+    return rows
+
+
+def _by(part, column: str) -> str:
+    fell = (part["status"] == "fell").groupby(part[column])
+    return ", ".join(f"{v:g}: {_pct(f)}" for v, f in fell) if len(part) else "-"
+
+
+def _same_falls(table) -> str:
+    """How often the paper's two energy models fall at the same points."""
+    fell = _fell_points(table)
+    both = set.intersection(*(fell[n] for n in PAPER_CONTROLLERS))
+    either = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
+    return (f"{' and '.join(PAPER_CONTROLLERS)} fall together at {len(both)} of the "
+            f"{len(either)} points where either falls: the falls do not come from the energy "
+            "model of the stance torque")
+
+
+def _fell_points(table) -> dict[str, set]:
+    """Per controller, the (k_g, max λ, h_des, ẋ_des) where it fell."""
+    inputs = ["kg", "max_lambda", "h_des", "xdot_des"]
+    return {name: set(map(tuple, table[(table["controller"] == name)
+                                       & (table["status"] == "fell")][inputs].to_numpy()))
+            for name in GAIT_CONTROLLERS}
+
+
+def _pct(mask) -> str:
+    mask = np.asarray(mask, bool)
+    return f"{100.0 * mask.mean():.0f} % ({int(mask.sum())}/{mask.size})" if mask.size else "-"
+
+
+def _time(t) -> str:
+    return "no fall" if t is None else f"{t:.2f} s"
