@@ -120,10 +120,12 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle (42), "
         "energy-based stance torque (43)-(50) with the energies (45), (46), slip "
         "compensation, rebound rejection (51)",
-        fixed=MappingProxyType({"energy_model": "approximate"}), mirrored_backward=True),
+        fixed=MappingProxyType({"energy_model": "approximate"}),
+        options=("low_speed_guards",), mirrored_backward=True),
     "xmp2_full": RegisteredController(
         XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass",
-        fixed=MappingProxyType({"energy_model": "full"}), mirrored_backward=True),
+        fixed=MappingProxyType({"energy_model": "full"}), options=("low_speed_guards",),
+        mirrored_backward=True),
     "xmp2_robust": RegisteredController(
         XMP2RobustController,
         "robust x-MP-II (the default): full energies (43), (44) aimed at the apex, the exact "

@@ -89,7 +89,8 @@ class XMP2Controller(Controller):
 
     ENERGY_MODELS = ("approximate", "full")
 
-    def __init__(self, robot: DetailedModelParams, *, energy_model: str = "approximate"):
+    def __init__(self, robot: DetailedModelParams, *, energy_model: str = "approximate",
+                 low_speed_guards: bool = True):
         if not isinstance(robot, DetailedModelParams):
             raise ValueError(f"robot = {robot!r}: x-MP-II runs on the Detailed Model "
                              "(DetailedModelParams)")
@@ -97,6 +98,9 @@ class XMP2Controller(Controller):
             raise ValueError(f"energy_model = {energy_model!r} must be one of "
                              f"{', '.join(self.ENERGY_MODELS)}")
         self.energy_model = energy_model
+        # the guards where Table 2 is undefined (a vanishing sweep in (50), (42) at rest);
+        # False runs Table 2 as printed there too (to show why it fails)
+        self.low_speed_guards = bool(low_speed_guards)
         self.name = "xmp2" if energy_model == "approximate" else "xmp2_full"
         self.leg_mass = robot.m_l  # kg, used by the "full" energies (43), (44) only
         self.robot = RobotConstants.of(robot)
@@ -247,7 +251,7 @@ class XMP2Controller(Controller):
                                          y_ft_lo=float(m.q_lo[3]))   # Eq. (42)
         if not math.isfinite(gamma):
             gamma = previous.gamma_td  # outside the domain of (42): keep the former angle
-        if abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
+        if self.low_speed_guards and abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
             # (41), (42) steer the height through the forward speed's coupling, which
             # vanishes at rest: there they ask for angles up to ~1 rad that throw the robot
             # over. Guard: Raibert's foot placement, the neutral point (6) of the measured
@@ -261,7 +265,7 @@ class XMP2Controller(Controller):
         E_damp = gait_damping(m)                                     # Eq. (49)
         E_m_f = flight_actuator_work(m)                              # Eq. (48)
         sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}
-        if abs(sweep) >= MIN_STANCE_SWEEP_RAD:
+        if abs(sweep) >= MIN_STANCE_SWEEP_RAD or (sweep != 0.0 and not self.low_speed_guards):
             tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f, gamma)  # Eqs. (45)-(50)
         else:
             # (50) is undefined as the sweep vanishes (hopping in place): a constant torque

@@ -124,9 +124,11 @@ def _fractions(table, column: str) -> dict:
 
 
 def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
-    """x-MP-II (full energies) at one point: its first programs and where it fell."""
+    """x-MP-II (full energies) at one point: its first programs and where it fell. At
+    ẋ_des = 0 without its low-speed guards (Table 2 as printed), to show the cause."""
     run = closed_loop("xmp2_full", make_terrain(None, kg=kg, max_lambda=max_lambda),
-                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S)
+                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S,
+                      low_speed_guards=xdot_des != 0.0)
     steps = run.controller.steps[:8]
     return {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des,
             "fell_at_s": run.fell_at,
@@ -181,8 +183,12 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
         f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
         f"{_time(s['fell_at_s'])})",
-        "x-MP-II cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, and any "
-        "energy to add then asks for an unbounded torque"))
+        "Table 2 as printed cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, "
+        "and any energy to add then asks for an unbounded torque (this case runs without the "
+        "guards). xmp2 and xmp2_full therefore guard it (XMP2Controller.low_speed_guards): "
+        "no stance torque when the sweep is below 0.01 rad, and Raibert's foot placement "
+        "(6)-(7) instead of (42) below 0.1 m/s; with them they hop in place without falling "
+        "(the apex decays to ~0.30 m, since no torque puts energy in without a sweep)"))
     slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
     rows.append(ReportRow(
         "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
