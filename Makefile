@@ -5,19 +5,22 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 FIGS   ?=
 
-.PHONY: demo test derive verify reproduce bench clean
+.PHONY: demo test lint derive verify reproduce bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[derive,test,bench]"
+	$(PY) -m pip install --quiet -e ".[derive,test,bench,dev]"
 	touch $(STAMP)
 
 demo: $(STAMP)          ## the main job on built-in defaults
 	$(PY) -m monopod.cli demo
 
-test: $(STAMP)          ## the whole test suite
+test: $(STAMP) lint     ## the lint, then the whole test suite
 	$(PY) -m pytest
+
+lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
+	$(VENV)/bin/ruff check monopod derive tests benchmarks examples
 
 derive: $(STAMP)        ## regenerate generated/ from derive/ (SymPy)
 	$(PY) -m derive

@@ -72,9 +72,8 @@ def initial_state(terrain_name: str) -> np.ndarray:
 def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
     """How PROGRAMS and APEX_STATES were found (not run by the benchmark; ~2 s)."""
     from scipy.optimize import fsolve
+
     from monopod import sim as S
-    from monopod.sim.dm import DetailedModel
-    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
     opt = S.SimOptions(rtol=1e-10, atol=1e-12)
@@ -103,7 +102,7 @@ def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
 
 # --- the baseline model in numpy, lambdified from the derivation ---------------------------
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def numpy_model():
     """(terms, body_vy): numpy functions built by sympy.lambdify from derive.detailed_model
     (the same Lagrangian derivation that generated/ comes from, not a transcription of the
@@ -111,6 +110,7 @@ def numpy_model():
     body_vy(q, q̇, p) -> the body's vertical speed (dm_points, Eq. (25));
     p = [M, m_l, I_l, L, k, b_l, b_h, g]."""
     import sympy as sp
+
     from derive import detailed_model
     specs = {f.name: f for f in detailed_model.derive().functions}
     args = [list(sym) for _, sym in specs["dm_terms"].inputs]        # q, qdot, params
@@ -265,10 +265,9 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     """(result, wall time (s), one-off build time (s)) of our run; options: SimOptions
     fields (solver, ...)."""
     from monopod import sim as S
-    from monopod.sim.dm import DetailedModel
-    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
+    from monopod.sim.dm_dae import dm_structures
     opt = S.SimOptions(rtol=rtol, atol=atol, count_steps=False, **options)
     x0 = initial_state(terrain.name)
     ini = S.DMState(tuple(x0[:4]), tuple(x0[4:]))
@@ -305,10 +304,10 @@ def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> fl
     seconds of flight from the periodic orbit's apex, no restart, no event, no Python in
     between. Times a run's step count, it is the floor of that run's cost."""
     from monopod import sim as S
-    from monopod.sim.dm import DetailedModel
-    from monopod.sim.dm_dae import dm_structures
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
+    from monopod.sim.dm import DetailedModel
+    from monopod.sim.dm_dae import dm_structures
     opt = S.SimOptions(rtol=RTOL, atol=ATOL)
     x0 = initial_state(terrain.name)
     gamma_td, stance_torque = PROGRAMS[terrain.name]

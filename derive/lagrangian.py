@@ -25,7 +25,7 @@ class Coordinates:
     qddot: sp.Matrix
 
     @classmethod
-    def named(cls, names: list[str], **assumptions) -> "Coordinates":
+    def named(cls, names: list[str], **assumptions) -> Coordinates:
         """Coordinates named e.g. ['l', 'gamma'] → l, l_dot, l_ddot, gamma, gamma_dot, …"""
         q = sp.Matrix([sp.Symbol(n, **assumptions) for n in names])
         qdot = sp.Matrix([sp.Symbol(f"{n}_dot", real=True) for n in names])

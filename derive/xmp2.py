@@ -55,7 +55,7 @@ class Inputs:
     y_ft_lo: sp.Symbol | sp.Expr
 
     @classmethod
-    def xmp2(cls) -> "Inputs":
+    def xmp2(cls) -> Inputs:
         s = symbol_table(("M_eq", "k_eq", "b_eq", "L", "g", "xdot_des", "h_des", "dt_stance",
                           "y_apex_est", "y_ft_lo"), {"xdot_des", "y_ft_lo"})
         return cls(M=s["M_eq"], k=s["k_eq"], b=s["b_eq"], L=s["L"], g=s["g"],
@@ -141,7 +141,7 @@ class Prediction:
         self.defs[e5] = lin_td.subs(u, 0)                                        # (B.20)
         self.defs[e6] = lin_td.coeff(u)                                          # (B.21)
         # ε3, ε4 come from cos(γ − ωT) = cos γ cos ωT + sin γ sin ωT:
-        lo_lin_gamma = sp.expand(sp.expand_trig((e1 + e2 * sp.cos(gam - w * T))))
+        lo_lin_gamma = sp.expand(sp.expand_trig(e1 + e2 * sp.cos(gam - w * T)))
         assert sp.expand(lo_lin_gamma - (e1 + e3 * sp.cos(gam) + e4 * sp.sin(gam))
                          .subs({e3: e2 * sp.cos(w * T), e4: e2 * sp.sin(w * T)})) == 0
         self.ydot_td_lin = e5 + e6 * sp.cos(gam)

@@ -14,8 +14,17 @@ import os
 import sys
 from pathlib import Path
 
-from monopod import (TABLE4_ROBOT, MPController, RaibertController, SimulationError,
-                     Targets, Terrain, XMP2Controller, flight_state, simulate)
+from monopod import (
+    TABLE4_ROBOT,
+    MPController,
+    RaibertController,
+    SimulationError,
+    Targets,
+    Terrain,
+    XMP2Controller,
+    flight_state,
+    simulate,
+)
 
 SMALL = os.environ.get("MONOPOD_EXAMPLE_SMALL") == "1" or "--small" in sys.argv
 OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))

@@ -13,19 +13,36 @@ Everything a user needs comes from this one import::
 The runtime never imports SymPy: the models come from the generated CasADi functions
 (``make derive`` rewrites them from ``derive/``). All units are SI.
 """
-from monopod.controllers.base import (Controller, StanceMeasurement, Targets,
-                                      TorqueProgram)
+from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, OpenLoopController
 from monopod.controllers.raibert import RaibertController
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.ocp import StrideSolution, solve_stride, xmp2_stride
-from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE3_TERRAINS,
-                            TABLE4_ROBOT, DetailedModelParams, SimpleModelParams, Terrain,
-                            permanent_deformation)
+from monopod.params import (
+    FIG2_ROBOT,
+    MODERATE,
+    RIGID,
+    SOFT,
+    STIFF,
+    TABLE3_TERRAINS,
+    TABLE4_ROBOT,
+    DetailedModelParams,
+    SimpleModelParams,
+    Terrain,
+    permanent_deformation,
+)
 from monopod.results import Event, GaitSummary, SimResult, SimulationError
-from monopod.sim import (DMState, DropResult, SimOptions, SMState, UpperBody,
-                              flight_state, simulate, simulate_drop)
+from monopod.sim import (
+    DMState,
+    DropResult,
+    SimOptions,
+    SMState,
+    UpperBody,
+    flight_state,
+    simulate,
+    simulate_drop,
+)
 from monopod.sweep import sweep
 from monopod.terrain import TerrainSchedule
 

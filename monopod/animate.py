@@ -33,11 +33,11 @@ import imageio_ffmpeg
 import matplotlib
 import numpy as np
 from matplotlib import animation
-from matplotlib.transforms import offset_copy
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
+from matplotlib.transforms import offset_copy
 from PIL import Image
 
 from monopod.params import TABLE4_ROBOT, DetailedModelParams

@@ -24,13 +24,13 @@ import sys
 import textwrap
 from pathlib import Path
 
-from monopod import ocp, params, stability, studies
+from monopod import params, stability, studies
 from monopod.controllers import CONTROLLERS
-from monopod.results import SimulationError, SimulationInterrupted
-from monopod.sim import SimOptions
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.params import parse_terrain
 from monopod.reproduce import runner
+from monopod.results import SimulationError, SimulationInterrupted
+from monopod.sim import SimOptions
 
 DEFAULT_CONTROLLER = "xmp2_robust"
 DEMO_PLOT = Path("runs/demo.png")
@@ -156,9 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="pd and raibert: the constant stance torque (Nm, negative pushes "
                           "the body forward: positive work as γ decreases in stance); default: "
                           "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
-                          "{tau_dm} Nm on the Detailed Model, {tau_sm} Nm on the Simple Model "
-                          "(controllers/raibert.py)".format(tau_dm=RAIBERT_STANCE_TORQUE_DM,
-                                                            tau_sm=RAIBERT_STANCE_TORQUE_SM))
+                          f"{RAIBERT_STANCE_TORQUE_DM} Nm on the Detailed Model, {RAIBERT_STANCE_TORQUE_SM} Nm on the Simple Model "
+                          "(controllers/raibert.py)")
     sim.add_argument("--out", type=Path, default=None,
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
     sim.add_argument("--plot", type=Path, default=None,
@@ -340,7 +339,7 @@ def controller_options(args: argparse.Namespace) -> dict[str, float]:
 
 
 def _animation_path(path: Path) -> Path:
-    """path if its extension is an animation format, else ValueError (never replaced)."""
+    """Path if its extension is an animation format, else ValueError (never replaced)."""
     formats = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
     if path.suffix.lower() not in formats:
         raise ValueError(f"{path}: an animation must end in {', '.join(formats)}")
@@ -479,8 +478,13 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
     Returns 0, or 4 when the optimisation failed (IPOPT's status is printed).
     """
-    from monopod.ocp import (OcpFailed, WarmStartError, plot_comparison, solve_stride,
-                             xmp2_stride)  # heavy: see the module docstring
+    from monopod.ocp import (
+        OcpFailed,
+        WarmStartError,
+        plot_comparison,
+        solve_stride,
+        xmp2_stride,  # heavy: see the module docstring
+    )
     from monopod.ocp.problem import validate
     from monopod.params import TABLE4_ROBOT
     output_path(args.out, (".npz",), "--out")

@@ -7,8 +7,8 @@ Presets carry their source (Table 3, Table 4, Fig. 2, Fig. 4, Fig. 6).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field, replace
-from typing import Callable
 
 G = 9.81  # m/s², gravitational acceleration used throughout the paper
 
@@ -74,7 +74,7 @@ class DetailedModelParams:
         """Parameter vector in the order of the manifest's `param_names` for dm_terms."""
         return [self.M, self.m_l, self.I_l, self.L, self.k, self.b_l, self.b_h, self.g]
 
-    def with_(self, **changes) -> "DetailedModelParams":
+    def with_(self, **changes) -> DetailedModelParams:
         """A copy with the given fields changed (checked again)."""
         return replace(self, **changes)
 
@@ -233,7 +233,7 @@ class Terrain:
     def _eq20(self, i: int) -> float:
         return 1.0 + self.a(i) * (1.0 - math.exp(-i * self.beta(i)))  # Eq. (20)
 
-    def with_(self, **changes) -> "Terrain":
+    def with_(self, **changes) -> Terrain:
         """A copy with the given fields changed (checked again)."""
         return replace(self, **changes)
 

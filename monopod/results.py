@@ -248,7 +248,7 @@ class SimResult:
                             meta=np.array(json.dumps(meta, default=float)))
 
     @classmethod
-    def load(cls, path: str | Path) -> "SimResult":
+    def load(cls, path: str | Path) -> SimResult:
         """A result written by `save` (.npz)."""
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in cls.ARRAYS}

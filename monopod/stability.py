@@ -35,7 +35,7 @@ import numpy as np
 
 from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.params import DetailedModelParams, Terrain, TABLE4_ROBOT
+from monopod.params import TABLE4_ROBOT, DetailedModelParams, Terrain
 from monopod.results import SimResult
 from monopod.sim import DMState, SimOptions, flight_state, simulate
 

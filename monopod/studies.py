@@ -27,8 +27,14 @@ import numpy as np
 from monopod import functions, sim
 from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, Targets
-from monopod.params import (FIG2_ROBOT, TABLE3_TERRAINS, TABLE4_ROBOT, DetailedModelParams,
-                            SimpleModelParams, Terrain)
+from monopod.params import (
+    FIG2_ROBOT,
+    TABLE3_TERRAINS,
+    TABLE4_ROBOT,
+    DetailedModelParams,
+    SimpleModelParams,
+    Terrain,
+)
 from monopod.results import SimResult, SimulationError
 from monopod.terrain import TerrainSchedule
 

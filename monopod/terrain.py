@@ -29,8 +29,8 @@ terrain in force at a touchdown governs that whole contact; a new terrain starts
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 from monopod.params import Terrain
 
@@ -242,8 +242,8 @@ class TerrainSchedule:
                 raise ValueError(f"TerrainSchedule entry {terr!r} is not a params.Terrain")
 
     @staticmethod
-    def of(terrain: "Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]]"
-           ) -> "TerrainSchedule":
+    def of(terrain: Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]]
+           ) -> TerrainSchedule:
         """A schedule from a Terrain (in force from t = 0), a schedule (returned as is) or a
         list of (t_start (s), Terrain).
 

@@ -21,9 +21,13 @@ from types import MappingProxyType
 from monopod.controllers.base import Controller, Targets
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, steady_gait_defaults
+from monopod.controllers.raibert import (
+    RAIBERT_KX,
+    RAIBERT_STANCE_TORQUE_DM,
+    RAIBERT_STANCE_TORQUE_SM,
+    RaibertController,
+)
 from monopod.controllers.symmetry import MirroredBackward
-from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
-                                         RAIBERT_STANCE_TORQUE_SM, RaibertController)
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.params import DetailedModelParams, SimpleModelParams

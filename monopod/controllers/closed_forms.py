@@ -6,13 +6,14 @@ monopod.functions and evaluates them numerically. Nothing is re-typed here.
 """
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 
 from monopod import functions
 
-@lru_cache(maxsize=None)
+
+@cache
 def generated(name: str) -> ca.Function:
     """The generated CasADi Function `name` (loaded once)."""
     return functions.load(name)

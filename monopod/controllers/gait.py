@@ -48,7 +48,7 @@ class RobotConstants:
     g: float
 
     @classmethod
-    def of(cls, robot: DetailedModelParams | SimpleModelParams) -> "RobotConstants":
+    def of(cls, robot: DetailedModelParams | SimpleModelParams) -> RobotConstants:
         """The nominal data of a Detailed Model (Table 4) or Simple Model robot.
 
         Parameters

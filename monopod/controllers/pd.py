@@ -12,8 +12,14 @@ import math
 
 import numpy as np
 
-from monopod.controllers.base import (KD_FLIGHT, KP_FLIGHT, Controller, StanceMeasurement,
-                                      Targets, TorqueProgram)
+from monopod.controllers.base import (
+    KD_FLIGHT,
+    KP_FLIGHT,
+    Controller,
+    StanceMeasurement,
+    Targets,
+    TorqueProgram,
+)
 from monopod.controllers.gait import RobotConstants
 from monopod.controllers.raibert import default_stance_torque
 from monopod.params import DetailedModelParams, SimpleModelParams

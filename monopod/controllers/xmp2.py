@@ -26,13 +26,18 @@ import math
 from dataclasses import dataclass
 
 from monopod.controllers import closed_forms
-from monopod.controllers.raibert import RAIBERT_KX
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import (RobotConstants, apex_estimate, flight_actuator_work,
-                                      gait_damping, ground_dissipation, is_rebound,
-                                      stance_damping)
+from monopod.controllers.gait import (
+    RobotConstants,
+    apex_estimate,
+    flight_actuator_work,
+    gait_damping,
+    ground_dissipation,
+    is_rebound,
+    stance_damping,
+)
+from monopod.controllers.raibert import RAIBERT_KX
 from monopod.params import DetailedModelParams
-
 
 # below this leg sweep over a stance (rad, ~0.6°: the sweep of a stance at ~0.03 m/s) the
 # stance torque of (50) is not computed (see XMP2Controller.on_foot_off)

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -48,9 +48,15 @@ import numpy as np
 from monopod import functions
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.gait import (
+    RobotConstants,
+    apex_estimate,
+    ballistic_apex,
+    ground_dissipation,
+    is_rebound,
+    stance_damping,
+)
 from monopod.controllers.raibert import RAIBERT_KX
-from monopod.controllers.gait import (RobotConstants, apex_estimate, ballistic_apex,
-                                      ground_dissipation, is_rebound, stance_damping)
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 HEIGHT_GAIN = 0.5
@@ -131,7 +137,7 @@ class RobustStep:
     slip_duration: float     # Table 2 (c)
 
 
-@lru_cache(maxsize=None)
+@cache
 def touchdown_residual() -> ca.Function:
     """(41) as a residual of γ_td with its derivative, built once from the generated (38).
 
@@ -182,7 +188,7 @@ FLIGHT_STEPS = 600
 """Steps of the flight prediction (0.3 s: beyond any apex of these gaits)."""
 
 
-@lru_cache(maxsize=None)
+@cache
 def flight_predictor(robot: DetailedModelParams) -> ca.Function:
     """The DM's flight from a liftoff state under the flight PD (5), saturated at τ_max:
     (x0[8] = [q, q̇] at liftoff, program[3] = [γ_td (rad), k_p (Nm/rad), k_d (Nms/rad)]) ->

@@ -12,18 +12,34 @@ figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them toge
     stride = solve_stride(TABLE4_ROBOT, SOFT, h_des=0.33, xdot_des=0.8, objective="effort")
     print(stride.cost, stride.peak_torque, stride.resimulation_defect)
 """
-from monopod.ocp.guesses import (SimulatedStride, guess_from_solution, load_guess, slip_guess,
-                                 stride_from_simulation, xmp2_stride)
+from monopod.ocp.guesses import (
+                                 SimulatedStride,
+                                 guess_from_solution,
+                                 load_guess,
+                                 slip_guess,
+                                 stride_from_simulation,
+                                 xmp2_stride,
+)
 from monopod.ocp.layout import FLIGHT, LAYOUTS, SLIDING, STANCE, StateLayout
 from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison
-from monopod.ocp.problem import (OBJECTIVES, PHASES, SLIP_PHASES, SUCCESS_STATUSES,
-                                 OcpSettings, StrideProblem)
+from monopod.ocp.problem import (
+                                 OBJECTIVES,
+                                 PHASES,
+                                 SLIP_PHASES,
+                                 SUCCESS_STATUSES,
+                                 OcpSettings,
+                                 StrideProblem,
+)
 from monopod.ocp.resimulation import check_resimulation, resimulate
-from monopod.ocp.solution import (OcpFailed, ResimulationFailed, StrideGuess, StrideSolution,
-                                  WarmStartError)
+from monopod.ocp.solution import (
+                                 OcpFailed,
+                                 ResimulationFailed,
+                                 StrideGuess,
+                                 StrideSolution,
+                                 WarmStartError,
+)
 from monopod.ocp.solver import DirectCollocation
-from monopod.ocp.stride import (GUESSES, continuation_terrains, solve_by_continuation,
-                                solve_stride)
+from monopod.ocp.stride import GUESSES, continuation_terrains, solve_by_continuation, solve_stride
 from monopod.ocp.transcription import load_functions
 
 __all__ = [

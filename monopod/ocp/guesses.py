@@ -18,7 +18,6 @@ from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import SimOptions, flight_state, simulate
 
-
 SLIP_SAMPLES = 400
 """Samples of the spring-mass stance's integration grid."""
 

@@ -89,7 +89,7 @@ def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
     reference_label : str
         The reference's legend label.
     """
-    from monopod.plotting import new_figure, save_figure   # lazy: see the module docstring
+    from monopod.plotting import new_figure, save_figure  # lazy: see the module docstring
     fig, axes = new_figure(3, 1, figsize=(7, 7.5), sharex=True)
     draw_optimal(axes, solution, robot, label=f"optimal ({solution.objective})")
     if reference is not None:

@@ -146,7 +146,7 @@ class StrideSolution:
 
     @property
     def peak_torque(self) -> float:
-        """max |τ| over the stride (Nm)."""
+        """Max |τ| over the stride (Nm)."""
         return float(np.max(np.abs(self.torque)))
 
     @property

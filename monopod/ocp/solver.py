@@ -12,8 +12,14 @@ import numpy as np
 from monopod.ocp.layout import dm_state, phase_state
 from monopod.ocp.problem import COMPRESSION_PHASES, SUCCESS_STATUSES, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
-from monopod.ocp.transcription import (FT_SCALE, POWER_SCALE, Y_E_SCALE, StrideMesh,
-                                       collocation_nlp, load_functions)
+from monopod.ocp.transcription import (
+    FT_SCALE,
+    POWER_SCALE,
+    Y_E_SCALE,
+    StrideMesh,
+    collocation_nlp,
+    load_functions,
+)
 
 
 def _surface(phase: str, y_e: float) -> float:

@@ -40,8 +40,12 @@ import numpy as np
 
 from monopod.functions import load_serialized
 from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE
-from monopod.ocp.problem import (COMPRESSION_PHASES, PHASE_DURATION_BOUNDS, STANCE_PHASES,
-                                 StrideProblem)
+from monopod.ocp.problem import (
+    COMPRESSION_PHASES,
+    PHASE_DURATION_BOUNDS,
+    STANCE_PHASES,
+    StrideProblem,
+)
 
 FT_SCALE = 50.0
 """Nominal scale of the stance's horizontal ground force F_t (N)."""

@@ -25,9 +25,15 @@ from monopod.ocp.layout import FLIGHT
 from monopod.ocp.problem import PHASES, OcpSettings, validate
 from monopod.ocp.solution import OcpFailed, StrideSolution
 from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
-from monopod.ocp.transcription import (TERRAIN_PARAMETERS, CollocationScheme, StrideMesh,
-                                       apex_body_state, configure_ipopt, load_functions,
-                                       scale_rows)
+from monopod.ocp.transcription import (
+    TERRAIN_PARAMETERS,
+    CollocationScheme,
+    StrideMesh,
+    apex_body_state,
+    configure_ipopt,
+    load_functions,
+    scale_rows,
+)
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import DMState, SimulationError, simulate
 from monopod.terrain import TerrainSchedule
@@ -119,7 +125,7 @@ class TransitionSolution:
 
     @property
     def peak_torque(self) -> float:
-        """max |τ| over the transition (Nm)."""
+        """Max |τ| over the transition (Nm)."""
         return float(max(np.max(np.abs(s["torque"])) for s in self.strides))
 
     @property

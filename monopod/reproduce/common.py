@@ -2,8 +2,14 @@
 from __future__ import annotations
 
 from monopod import studies
-from monopod.studies import (APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, Study,
-                             first_settled, plural)
+from monopod.studies import (
+    APEX_TOLERANCE_M,
+    SETTLE_GAITS,
+    SPEED_TOLERANCE_MPS,
+    Study,
+    first_settled,
+    plural,
+)
 
 _STUDY_RUNS: dict = {}
 

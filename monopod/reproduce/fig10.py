@@ -15,8 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from monopod import plotting, studies
-from monopod.controllers.raibert import (RAIBERT_KX, RAIBERT_STANCE_TORQUE_DM,
-                                         RAIBERT_STANCE_TORQUE_SM)
+from monopod.controllers.raibert import (
+    RAIBERT_KX,
+    RAIBERT_STANCE_TORQUE_DM,
+    RAIBERT_STANCE_TORQUE_SM,
+)
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow

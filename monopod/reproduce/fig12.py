@@ -191,7 +191,7 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
         ("fell. " if fell else "never falls. ")
         + f"Acceptance ({ACCEPTANCE}) on the reachable segments: {len(met)} of "
         f"{len(reachable)} met"
-        + (f"; targets shaped (flagged unreachable, the torque saturated gait after gait) on "
+        + ("; targets shaped (flagged unreachable, the torque saturated gait after gait) on "
            + ", ".join(shaped) if shaped else "; no gait flagged unreachable")
         + ". reachable is our own check until the OCP feasibility envelope lands: true where "
         "the controller held the set point unshaped over the segment's last gaits (a periodic "

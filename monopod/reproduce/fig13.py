@@ -13,7 +13,6 @@ from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
 from monopod.studies import plural
 
-
 TRANSIENT_PROGRAMS = 3
 """'The first transient gaits' of a terrain: its first programs (ours)."""
 

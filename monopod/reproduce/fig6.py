@@ -18,8 +18,7 @@ from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import FIG6_GROUND, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.sim import (SimOptions, UpperBody, flight_state, simulate,
-                              simulate_drop)
+from monopod.sim import SimOptions, UpperBody, flight_state, simulate, simulate_drop
 
 UPPER_MASS, LOWER_MASS, LEG, K_LEG, HEIGHT = 4.0, 0.1, 0.30, 12_000.0, 0.01
 B_LEG = TABLE4_ROBOT.b_l

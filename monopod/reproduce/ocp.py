@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from monopod import ocp
-from monopod.plotting import new_figure, save_figure
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
 
 H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the closed-loop reproductions' set point

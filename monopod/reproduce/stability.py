@@ -25,9 +25,9 @@ from monopod import ocp, stability, studies
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
-from monopod.sim import SimOptions, flight_state, simulate
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.results import SimulationError
+from monopod.sim import SimOptions, flight_state, simulate
 
 CONTROLLERS = ("raibert", "mp", "xmp2", "xmp2_full", "xmp2_robust")
 TERRAINS = ("stiff", "moderate", "soft")

@@ -12,7 +12,7 @@ At every foot-off the controller's `on_foot_off` gets a `StanceMeasurement`
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 

@@ -39,8 +39,15 @@ from monopod.results import BOOKS, MODE_CODE, Event, SimResult
 from monopod.sim import events as ev
 from monopod.sim.books import GaitBook, Mark
 from monopod.sim.contact import ContactPhase
-from monopod.sim.dm_dae import (FLIGHT_GUARD_PARAMS, GUARD_ROWS, GUARDS, OUT,
-                                PASSIVE_GUARDS, dm_structures, generated)
+from monopod.sim.dm_dae import (
+    FLIGHT_GUARD_PARAMS,
+    GUARD_ROWS,
+    GUARDS,
+    OUT,
+    PASSIVE_GUARDS,
+    dm_structures,
+    generated,
+)
 from monopod.sim.hybrid import HybridModel, Recorder, UnmodelledPhysicsError
 from monopod.sim.options import DMState, SimOptions, check_program, targets_schedule
 from monopod.terrain import TerrainMemory, TerrainPoint, TerrainSchedule

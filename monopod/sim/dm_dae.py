@@ -21,6 +21,7 @@ from monopod.functions import compiled, load, load_serialized
 from monopod.sim import events as ev
 from monopod.sim.options import SimOptions
 
+
 def generated(name: str) -> ca.Function:
     """A generated Function, compiled (casadi.external) when a compiler works."""
     return load(name)

@@ -26,9 +26,9 @@ next mode starts with its own guards on their proper sides.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np

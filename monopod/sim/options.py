@@ -6,8 +6,8 @@ Detailed Model, the body state [x, y, ẋ, ẏ] (m, m/s) for the Simple Model.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -191,7 +191,7 @@ class SimpleModel(HybridModel):
 
     # -- geometry
     def q_qdot(self, y: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """q = [l, γ, x_ft, y_ft] and q̇ now (flight: leg at (L, γ_td), foot moving with
+        """Q = [l, γ, x_ft, y_ft] and q̇ now (flight: leg at (L, γ_td), foot moving with
         the body), from outputs y (default: evaluated now)."""
         if y is None:
             _, _, y = self.outputs_now()

@@ -132,7 +132,7 @@ class ResultStore:
             self.close()
             raise
 
-    def __enter__(self) -> "ResultStore":
+    def __enter__(self) -> ResultStore:
         return self
 
     def __exit__(self, *exc) -> None:

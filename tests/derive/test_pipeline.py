@@ -11,6 +11,7 @@ from derive import __main__ as derive_command
 from derive import emit, verify
 from derive.section import DIFFERS, MATCH, Check, FunctionSpec, Section
 
+
 def test_generated_is_current(all_sections):
     """The committed manifest matches the current derive/ sources and tool versions."""
     assert verify.staleness(all_sections) == []

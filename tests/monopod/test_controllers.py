@@ -7,13 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from monopod.controllers.symmetry import MirroredBackward
-
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import StanceMeasurement, Targets
-from monopod.controllers.gait import (RobotConstants, apex_estimate, gait_damping,
-                                      ground_dissipation, is_rebound)
+from monopod.controllers.gait import (
+    RobotConstants,
+    apex_estimate,
+    gait_damping,
+    ground_dissipation,
+    is_rebound,
+)
 from monopod.controllers.raibert import RaibertController
+from monopod.controllers.symmetry import MirroredBackward
 from monopod.params import FIG2_ROBOT, TABLE4_ROBOT
 from tests.monopod.sm_reference import sm_stance
 

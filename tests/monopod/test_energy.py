@@ -8,8 +8,15 @@ import pytest
 from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
-from monopod.params import (FIG2_ROBOT, MODERATE, RIGID, SOFT, STIFF, TABLE4_ROBOT,
-                            permanent_deformation)
+from monopod.params import (
+    FIG2_ROBOT,
+    MODERATE,
+    RIGID,
+    SOFT,
+    STIFF,
+    TABLE4_ROBOT,
+    permanent_deformation,
+)
 
 TERRAINS = {"soft": SOFT, "moderate": MODERATE, "stiff": STIFF,
             "soft_max_lambda_2": permanent_deformation(SOFT, 2.0),

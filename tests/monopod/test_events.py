@@ -5,11 +5,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from monopod.sim import events as ev
 from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
-from monopod.params import TABLE4_ROBOT, SOFT, Terrain
+from monopod.params import SOFT, TABLE4_ROBOT, Terrain
+from monopod.sim import events as ev
 
 
 def _oscillator(omega, solver="idas"):

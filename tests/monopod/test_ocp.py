@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from monopod import ocp
-from monopod.params import RIGID, SOFT, TABLE4_ROBOT
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
+from monopod.params import RIGID, SOFT, TABLE4_ROBOT
 from monopod.sim import DMState, SimOptions, simulate
 
 ROBOT = TABLE4_ROBOT

@@ -8,8 +8,16 @@ from monopod import functions
 from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
-from monopod.params import (FIG4_GROUND, FIG6_GROUND, MODERATE, RIGID, SOFT, STIFF,
-                            TABLE4_ROBOT, permanent_deformation)
+from monopod.params import (
+    FIG4_GROUND,
+    FIG6_GROUND,
+    MODERATE,
+    RIGID,
+    SOFT,
+    STIFF,
+    TABLE4_ROBOT,
+    permanent_deformation,
+)
 from monopod.terrain import TerrainMemory, TerrainSchedule
 
 _RD = functions.load("residual_depth")
