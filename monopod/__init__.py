@@ -13,11 +13,14 @@ Everything a user needs comes from this one import::
 The runtime never imports SymPy: the models come from the generated CasADi functions
 (``make derive`` rewrites them from ``derive/``). All units are SI.
 """
+from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, OpenLoopController
 from monopod.controllers.raibert import RaibertController
+from monopod.controllers.symmetry import MirroredBackward
 from monopod.controllers.xmp2 import XMP2Controller
+from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.ocp import StrideSolution, solve_stride, xmp2_stride
 from monopod.params import (
     FIG2_ROBOT,
@@ -32,7 +35,7 @@ from monopod.params import (
     Terrain,
     permanent_deformation,
 )
-from monopod.results import Event, GaitSummary, SimResult, SimulationError
+from monopod.results import Event, GaitSummary, SimResult, SimulationError, SimulationInterrupted
 from monopod.sim import (
     DMState,
     DropResult,
@@ -63,10 +66,12 @@ def __getattr__(name: str):
 __all__ = [
     # simulation
     "simulate", "simulate_drop", "flight_state", "SimOptions", "SimResult", "SimulationError",
-    "DMState", "SMState", "UpperBody", "DropResult", "Event", "GaitSummary",
+    "SimulationInterrupted", "DMState", "SMState", "UpperBody", "DropResult", "Event",
+    "GaitSummary",
     # controllers
     "Controller", "Targets", "TorqueProgram", "StanceMeasurement", "XMP2Controller",
-    "MPController", "RaibertController", "FixedPDController", "OpenLoopController",
+    "XMP2RobustController", "MPController", "RaibertController", "FixedPDController",
+    "OpenLoopController", "MirroredBackward", "CONTROLLERS", "make_controller",
     # robot and terrain
     "DetailedModelParams", "SimpleModelParams", "Terrain", "TerrainSchedule", "TABLE4_ROBOT",
     "FIG2_ROBOT", "SOFT", "MODERATE", "STIFF", "RIGID", "TABLE3_TERRAINS",
