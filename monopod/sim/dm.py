@@ -172,6 +172,8 @@ class DetailedModel(HybridModel):
 
     @property
     def terrain(self) -> Terrain:
+        """The terrain the foot is on now (the current schedule entry, or the one whose crater
+        the foot has not left yet)."""
         return self.memory.terrain
 
     # -- the protocol
@@ -180,23 +182,29 @@ class DetailedModel(HybridModel):
         return "free" if self.contact is None else self.contact.friction
 
     def dae(self) -> ev.ScaledDAE:
+        """The DAE of the current structure: 'free' in flight, 'slip' or 'stick' in contact."""
         return self.S.structures[self.structure()]
 
     def guard_rows(self) -> np.ndarray:
+        """Output indices of the DM's guards (GUARD_ROWS)."""
         return GUARD_ROWS
 
     def mode_name(self) -> str:
+        """'flight', or '<phase>_<friction>' in contact (e.g. 'compression_stick')."""
         if self.contact is None:
             return "flight"
         return f"{self.contact.phase}_{self.contact.friction}"
 
     def mode_code(self) -> int:
+        """Code of mode_name() in results.MODE_CODE."""
         return MODE_CODE[self.mode_name()]
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qdot): the generalized coordinates (m, rad) and their rates (m/s, rad/s)."""
         return self.x[:4].copy(), self.x[4:8].copy()
 
     def in_stance(self) -> bool:
+        """Whether the robot is in contact or in a stance not yet closed by a liftoff."""
         return (self.books is not None and self.books.in_stance) or self.contact is not None
 
     def torque_args(self, t: float) -> tuple[float, float, float, float]:
@@ -212,6 +220,7 @@ class DetailedModel(HybridModel):
         return p.stance_torque, 0.0, 0.0, 0.0
 
     def params(self, t: float) -> np.ndarray:
+        """The DAE parameters at t (s): robot, torque law, ground, contact memory, crater region."""
         r, terrain, c = self.robot, self.terrain, self.contact
         tau_c, kp, kd, gamma_td = self.torque_args(t)
         lam, y_e, s = (c.lam, c.y_e, c.s) if c is not None else (1.0, self.region[2], 1.0)
@@ -222,6 +231,8 @@ class DetailedModel(HybridModel):
                          self.y_fall, self.opt.contact_end_force])
 
     def active_guards(self) -> np.ndarray:
+        """The flight guards (touchdown, apex, crater edge or hole) or the contact guards
+        of the current phase and friction state, and the fall guard in every mode."""
         c = self.contact
         if c is None:
             on = {"g_td", "g_apex", "g_clear" if self.hole is not None else "g_edge"}
@@ -238,9 +249,12 @@ class DetailedModel(HybridModel):
         return np.array([name in on for name in GUARDS])
 
     def continues_after(self, changed: np.ndarray) -> bool:
+        """True in flight when only flight-guard parameters changed (a crater edge)."""
         return self.contact is None and set(changed) <= FLIGHT_GUARD_PARAMS
 
     def time_events(self) -> list[tuple[float, str]]:
+        """Terrain changes, the controller's torque knots and the switch from the slip torque
+        to the stance torque after the touchdown."""
         out = [(t, "terrain_change") for t in self.schedule.change_times() if t > self.t]
         step = self.controller.next_command_change(self.t)
         if step is not None:
@@ -252,6 +266,7 @@ class DetailedModel(HybridModel):
         return out
 
     def on_time_event(self, kind: str) -> None:
+        """Take up a terrain change (at once in flight outside a hole) or log a program switch."""
         if kind == "terrain_change":
             self.terrain_index = self.schedule.index_at(self.t)
             self.add_event("terrain_change",
@@ -318,10 +333,12 @@ class DetailedModel(HybridModel):
             self.books.y_body_min = min(self.books.y_body_min, float(np.min(Y[OUT["y_b"]])))
 
     def finished(self) -> bool:
+        """Whether the robot fell or SimOptions.max_gaits gaits are complete."""
         gaits = len(self.books.gaits) + (self.pending_liftoff is not None)
         return self.fell or (self.opt.max_gaits is not None and gaits >= self.opt.max_gaits)
 
     def status(self) -> str:
+        """'complete', or 'fell at t = ... s'."""
         return f"fell at t = {self.t:.6f} s" if self.fell else "complete"
 
     # -- marks
@@ -336,6 +353,8 @@ class DetailedModel(HybridModel):
                     self.energy(y)), y
 
     def start(self) -> None:
+        """Check the foot is not below the ground, open the gait books, record the initial
+        state and touch down at once when it starts on the surface moving down."""
         if self.x[3] + self.region[2] < 0.0:
             raise ValueError(f"initial y_ft = {self.x[3]} m is below the ground surface "
                              f"(valid range: y_ft >= 0 in flight)")
@@ -349,6 +368,9 @@ class DetailedModel(HybridModel):
 
     # -- resets
     def on_guard(self, guard: str, y: np.ndarray) -> None:
+        """Apply the reset of `guard`: touchdown, apex, crater edge or hole, maximal
+        compression (Eqs. (20), (22)), recompression (Table 1, step 6), stick/slip switches,
+        foot-off, or a fall; a tensile release raises UnmodelledPhysicsError."""
         c = self.contact
         if guard == "g_td":
             self.touchdown()
@@ -394,6 +416,11 @@ class DetailedModel(HybridModel):
             self.fell = True
 
     def touchdown(self) -> None:
+        """Touch down on the crater under the foot (or the one whose hole it is in).
+
+        The contact starts in slip if |ẋ_ft| >= SimOptions.stick_speed, else in stick (if the
+        friction cone holds). The first touchdown after an accepted foot-off is the
+        controller's touchdown: the flight PD stops and the stance torque program starts."""
         self.resolve_liftoff(confirmed=False)
         self.sync_terrain()
         point = self.hole if self.hole is not None else self.memory.point_at(float(self.x[2]))
@@ -506,6 +533,7 @@ class DetailedModel(HybridModel):
             self.books.rebounds += 1
 
     def result(self, status: str) -> SimResult:
+        """The SimResult: the recording, the events, the closed gaits and the run's statistics."""
         self.resolve_liftoff(confirmed=True)     # the run ended in that flight
         t, X, Z, Y, Q, mode = self.rec.arrays()
         structures = self.S.structures

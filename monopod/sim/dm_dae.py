@@ -74,7 +74,7 @@ class DMStructures:
         P = {n: p[k] for n, k in PARAM.items()}
         q, qd = x[:4], x[4:]
         par = p[:8]
-        l, gam = q[0], q[1]
+        gam = q[1]
         ld, gd, xd_ft, yd_ft = qd[0], qd[1], qd[2], qd[3]
         y_g, yd_g = -q[3], -qd[3]
         tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,

@@ -146,12 +146,16 @@ class Drop(HybridModel):
                                     len(x0), self.n_bodies, self.S["free"].n_signals, 2)
 
     def dae(self) -> ev.ScaledDAE:
+        """The contact DAE (ground force by Eq. (18)) or the free-flight DAE."""
         return self.S["free" if self.contact is None else "contact"]
 
     def guard_rows(self) -> np.ndarray:
+        """Output indices of the drop's guards (GUARD_ROWS)."""
         return GUARD_ROWS
 
     def params(self, t: float) -> np.ndarray:
+        """The DAE parameters: masses (kg), g (m/s²), ground, λ and y_e (m) of the current
+        contact (or of the crater before touchdown) and the upper body's spring-damper."""
         lam, y_e = 1.0, self.point.y_e
         if self.contact is not None:
             lam, y_e = self.contact.lam, self.contact.y_e
@@ -160,6 +164,8 @@ class Drop(HybridModel):
                          y_e, up.mass, up.k, up.b, up.L])
 
     def active_guards(self) -> np.ndarray:
+        """Touchdown and apex in flight; foot-off, tensile release and the phase's impact
+        instance (maximum compression or recompression) in contact."""
         if self.contact is not None:
             phase_guard = "g_maxc" if self.contact.phase == "compression" else "g_recomp"
             on = {"g_sep", "g_tens", phase_guard}
@@ -168,31 +174,41 @@ class Drop(HybridModel):
         return np.array([name in on for name in GUARDS])
 
     def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
+        """Fixed chunks of n_grid samples: dt_contact (s) in contact, dt_flight (s) in flight."""
         dt = self.opt.dt_contact if self.contact is not None else self.opt.dt_flight
         return dt * self.dae().n_grid, dt
 
     def mode_name(self) -> str:
+        """'flight' or 'contact'."""
         return "flight" if self.contact is None else "contact"
 
     def mode_code(self) -> int:
+        """0 in flight, 1 in contact."""
         return 0 if self.contact is None else 1
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(heights (m), velocities (m/s)) of the lower mass (and the upper body)."""
         nb = self.n_bodies
         return self.x[:nb].copy(), self.x[nb:].copy()
 
     def in_stance(self) -> bool:
+        """Whether the lower mass is in contact with the ground."""
         return self.contact is not None
 
     def finished(self) -> bool:
+        """Whether max_liftoffs liftoffs happened."""
         return self.max_liftoffs is not None and self.liftoffs >= self.max_liftoffs
 
     def start(self) -> None:
+        """Record the initial state and log the 'start' event."""
         _, z, y = self.outputs_now()
         self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
         self.add_event("start")
 
     def on_guard(self, guard: str, y: np.ndarray) -> None:
+        """The impact instances of Table 1: touchdown, maximum compression (λ_r by (20),
+        y_e by (22)), recompression, foot-off (a liftoff if the CoM moves up, else a rebound),
+        the apex; a tensile release raises UnmodelledPhysicsError."""
         nb = self.n_bodies
         if guard == "g_td":
             self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
@@ -220,6 +236,8 @@ class Drop(HybridModel):
                                          "the crater): not modelled")
 
     def result(self, status: str) -> DropResult:
+        """The DropResult: heights (m), velocities (m/s), ground force (N), the events and the
+        crater."""
         t, X, _, Y, _, _ = self.rec.arrays()
         nb = self.n_bodies
         nan = np.full(len(t), np.nan)

@@ -82,8 +82,8 @@ def clear_structure_cache() -> None:
 
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
-    ~70 µs DM conversion of a plain call (docs/CASADI_NOTES.md). Inputs beyond those passed stay zero;
-    outputs are the first `n_out` (dense) results, shaped as CasADi reports them."""
+    ~70 µs DM conversion of a plain call (docs/CASADI_NOTES.md). Inputs beyond those passed
+    stay zero; outputs are the first `n_out` (dense) results, shaped as CasADi reports them."""
 
     def __init__(self, fn: ca.Function, n_out: int):
         self.buf, self.trigger = fn.buffer()
@@ -100,6 +100,18 @@ class FastCall:
             self.buf.set_res(j, memoryview(o))
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        """Evaluate at the inputs `args` (numpy arrays, flattened in C order).
+
+        Parameters
+        ----------
+        *args : numpy.ndarray
+            The Function's first inputs; the others stay zero.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            Copies of the first `n_out` outputs.
+        """
         for buf, a in zip(self.inp, args):
             buf[:] = np.reshape(a, -1)     # C order: a (N, n) array is n × N column-major
         self.trigger()
@@ -228,6 +240,7 @@ class ScaledDAE:
         return np.array(self._alg(x, z, p)).ravel()
 
     def index(self, name: str) -> int:
+        """Output index of the output named `name`."""
         return self.output_names.index(name)
 
     def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -311,6 +324,7 @@ class ScaledDAE:
         return x, z, q, self.outputs(x, z, p)
 
     def outputs(self, x, z, p) -> np.ndarray:
+        """All outputs (signals, guards, rates) at one point (x, z, p)."""
         return self._fast["out"](x, z, p)[0].ravel()
 
 

@@ -141,12 +141,17 @@ class SimpleModel(HybridModel):
 
     # -- the protocol
     def dae(self) -> ev.ScaledDAE:
+        """The stance DAE (sm_stance, Eqs. (1)-(2)) or the flight DAE (sm_flight, (3)-(4))."""
         return self.S["stance" if self.stance else "flight"]
 
     def guard_rows(self) -> np.ndarray:
+        """Output indices of the SM's guards (g_td, g_apex, g_lo, g_low)."""
         return self.rows
 
     def params(self, t: float) -> np.ndarray:
+        """[robot parameters, τ (Nm), x_ft (m), γ_td (rad)] at t (s); τ is the slip torque
+        until slip_duration after the controller's touchdown, then the stance torque, and 0 in
+        flight."""
         p = self.program
         tau = 0.0
         if self.stance:
@@ -155,25 +160,32 @@ class SimpleModel(HybridModel):
         return np.array([*self.robot.vector(), tau, self.x_ft, p.gamma_td])
 
     def active_guards(self) -> np.ndarray:
+        """Touchdown and apex in flight; liftoff and the lowest body in stance."""
         return ACTIVE[self.stance]
 
     def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
+        """Fixed chunks of n_grid samples: dt_flight (s) in flight, 10 dt_contact (s) in stance."""
         dt = self.opt.dt_contact * 10 if self.stance else self.opt.dt_flight
         return dt * self.dae().n_grid, dt
 
     def mode_name(self) -> str:
+        """'sm_stance' or 'flight'."""
         return "sm_stance" if self.stance else "flight"
 
     def mode_code(self) -> int:
+        """Code of mode_name() in results.MODE_CODE."""
         return MODE_CODE[self.mode_name()]
 
     def in_stance(self) -> bool:
+        """Whether the foot is on the ground."""
         return self.stance
 
     def finished(self) -> bool:
+        """Whether SimOptions.max_gaits gaits are complete."""
         return self.opt.max_gaits is not None and len(self.books.gaits) >= self.opt.max_gaits
 
     def time_events(self) -> list[tuple[float, str]]:
+        """The switch from the slip torque to the stance torque, while in stance."""
         if self.stance and self.ctrl_td is not None and self.program.slip_duration > 0:
             t_switch = self.ctrl_td + self.program.slip_duration
             if t_switch > self.t:
@@ -181,6 +193,7 @@ class SimpleModel(HybridModel):
         return []
 
     def on_time_event(self, kind: str) -> None:
+        """Log the program switch (params() already reads the new torque)."""
         if kind == "program_switch":
             self.add_event("program_switch", torque=self.program.stance_torque)
 
@@ -204,14 +217,17 @@ class SimpleModel(HybridModel):
                 np.array([0.0, 0.0, x[2], x[3]]))
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qdot) from q_qdot(): leg length (m), leg angle (rad), foot position (m)."""
         return self.q_qdot()
 
     def mark(self, y: np.ndarray) -> Mark:
+        """A Mark (time, q, q̇, energy books, mechanical energy in J) from outputs y."""
         q, qdot = self.q_qdot(y)
         return Mark(self.t, q, qdot, self.Q.copy(),
                     float(y[self.out["KE"]] + y[self.out["PE"]]))
 
     def start(self) -> None:
+        """Open the gait books, log the 'start' event and record the initial state."""
         _, z, y = self.outputs_now()
         self.books = GaitBook(self.mark(y))
         self.add_event("start")
@@ -219,6 +235,8 @@ class SimpleModel(HybridModel):
 
     # -- resets
     def on_guard(self, guard: str, y: np.ndarray) -> None:
+        """Touch down (g_td), log the apex (g_apex) or the lowest body (g_low), or lift
+        off when the leg is back at its free length (g_lo)."""
         if guard == "g_td":
             self.touchdown()
         elif guard == "g_apex":
@@ -234,6 +252,8 @@ class SimpleModel(HybridModel):
             self.liftoff(y)
 
     def touchdown(self) -> None:
+        """Pin the foot at x_ft = x + L sin γ_td (m) and switch to stance; the first
+        touchdown after an accepted liftoff is the controller's touchdown."""
         self.x_ft = float(self.x[0] + self.robot.L * math.sin(self.program.gamma_td))
         self.stance = True
         if self.ctrl_td is None:
@@ -246,6 +266,7 @@ class SimpleModel(HybridModel):
         self.add_event("touchdown", x=self.x_ft)
 
     def liftoff(self, y: np.ndarray) -> None:
+        """Switch to flight at l = L, hand the controller its measurement and close the gait."""
         now = self.mark(y)
         self.add_event("foot_off", liftoff=True)
         self.add_event("liftoff")
@@ -259,6 +280,7 @@ class SimpleModel(HybridModel):
         self.books.finish_gait(now, 0.0)
 
     def result(self, status: str) -> SimResult:
+        """The SimResult: q and q̇ rebuilt for both phases, the events and the closed gaits."""
         O = self.out
         t, X, _, Y, Q, mode = self.rec.arrays()
         n = len(t)
