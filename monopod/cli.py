@@ -1,6 +1,6 @@
-"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sweep.
+r"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sweep.
 
-    monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \\
+    monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \
                      --duration 5 --out run.npz --plot run.png --json gaits.json
     monopod animate run.npz --out run.gif --from 1 --to 2 --follow
     monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
@@ -156,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="pd and raibert: the constant stance torque (Nm, negative pushes "
                           "the body forward: positive work as γ decreases in stance); default: "
                           "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
-                          f"{RAIBERT_STANCE_TORQUE_DM} Nm on the Detailed Model, {RAIBERT_STANCE_TORQUE_SM} Nm on the Simple Model "
+                          f"{RAIBERT_STANCE_TORQUE_DM} Nm on the Detailed Model, "
+                          f"{RAIBERT_STANCE_TORQUE_SM} Nm on the Simple Model "
                           "(controllers/raibert.py)")
     sim.add_argument("--out", type=Path, default=None,
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
@@ -396,6 +397,11 @@ def exit_status(result, fell: bool) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """`monopod simulate`: run one closed-loop simulation, print the gait table and write
+    what --out, --json, --plot and --animate ask.
+
+    Returns the exit status: 0, 1 when the robot fell, 3 when the simulator stopped, 130
+    when interrupted (the partial result is still written)."""
     from monopod import plotting  # matplotlib: not needed for --help
 
     output_path(args.out, (".npz",), "--out")
@@ -434,6 +440,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
+    """`monopod animate`: animate a saved run (.npz) into a GIF, MP4 or HTML file.
+
+    Returns 0; an unreadable run or an unwritable output is a ValueError (exit status 2)."""
     import time
     import zipfile
 
@@ -456,6 +465,11 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    """`monopod reproduce`: rerun the paper's figures and tables given (all by default)
+    into the reproduction folder (--out).
+
+    Returns 0; an --out that is a file or has no parent folder is a ValueError (exit
+    status 2)."""
     out = args.out or runner.REPRODUCTION_DIR
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file; give a folder")
@@ -466,6 +480,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """`monopod demo`: the x-MP-II variants on the three Table-3 terrains (studies.demo);
+    prints a table and saves the figure to --plot.
+
+    Returns 0."""
     if args.plot == DEMO_PLOT:
         DEMO_PLOT.parent.mkdir(parents=True, exist_ok=True)   # the default's own folder
     output_path(args.plot, (".png",), "--plot")
@@ -537,6 +555,11 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
+    """`monopod stability`: the Floquet multipliers of the steady gait at the set points,
+    printed and written to --json.
+
+    Returns 0, 1 when no steady gait was found because the robot fell, 3 when the
+    simulator stopped or no steady gait was reached."""
     output_path(args.json, (".json",), "--json")
     try:
         result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
@@ -566,6 +589,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """`monopod sweep`: run a study file's parameter sweep into --out (resumable).
+
+    Returns 0, or 130 when interrupted (the finished points are kept)."""
     from monopod.sweep import sweep  # dask, pandas: only when a sweep runs
 
     if args.workers is not None and args.workers < 1:
@@ -579,6 +605,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep_plot(args: argparse.Namespace) -> int:
+    """`monopod sweep plot`: draw a metric of a finished sweep as a map and print its path.
+
+    Returns 0."""
     from monopod.sweep import plots
 
     path = plots.plot_results(args.dir, x=args.x, y=args.y, metric=args.metric,

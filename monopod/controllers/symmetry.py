@@ -56,12 +56,15 @@ class MirroredBackward(Controller):
         return getattr(inner, attribute)
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
+        """The inner controller's first program, mirrored when ẋ_des < 0."""
         if targets.xdot_des >= 0.0:
             return self.inner.initial_program(targets)
         return mirror_program(self.inner.initial_program(Targets(targets.h_des,
                                                                  -targets.xdot_des)))
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """The inner controller's next program from the mirrored measurement and set
+        points when ẋ_des < 0, mirrored back (None: the program in force stays)."""
         if targets.xdot_des >= 0.0:
             return self.inner.on_foot_off(m, targets)
         program = self.inner.on_foot_off(mirror_measurement(m),

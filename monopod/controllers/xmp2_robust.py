@@ -419,6 +419,14 @@ class XMP2RobustController(Controller):
         return self._program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
+        """The next program: Table 2 with the robust corrections (see the class).
+
+        A rebound is rejected (None; a graze keeps the program). Otherwise: integral
+        corrections from the predicted apex; Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33)
+        and k', b' (27), (31); the touchdown angle γ_td (rad) by Newton on (41) from (42),
+        blended with the foot placement (6)-(7) at low speed and held in a band around the
+        neutral point; the stance torque τ_s (Nm) by (50) from the apex-aimed energy (47),
+        saturated at τ_max."""
         r = self.robot
         _check_targets(targets, r.L)
         # Table 2, step 1 and (d), (51): as x-MP-II (rebound rejected, graze keeps the program).

@@ -122,7 +122,6 @@ def slip_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
 
     t = np.concatenate([t1, t_fd + t_st[1:], t_fd + t_st[-1] + t3[1:]])
     x = np.concatenate([x1, x2[1:], x3[1:]])
-    y = np.concatenate([y1, y2[1:] - penetration[1:], y3[1:]])
     gamma = np.concatenate([gamma1, gamma2[1:], gamma3[1:]])
     leg = np.concatenate([np.full_like(t1, L), np.hypot(body[1:, 0], body[1:, 1] + penetration[1:]),
                           np.full(len(t3) - 1, L)])

@@ -50,6 +50,7 @@ class WarmUp(WorkerPlugin):
     name = "monopod-warm-up"
 
     def setup(self, worker) -> None:
+        """Warm the worker process up (point.warm_up) when it starts."""
         warm_up()
 
 
@@ -287,6 +288,7 @@ class Progress:
         self.bar = tqdm(total=total, desc=name, unit="pt") if bar else None
 
     def update(self, statuses: list[str]) -> None:
+        """Count finished points by status (point.STATUSES) and refresh the bar or log a line."""
         before = self.done
         for status in statuses:
             self.counts[status] += 1
@@ -304,5 +306,6 @@ class Progress:
                      + f"), {rate:.2f} points/s, ETA {eta:.0f} s")
 
     def close(self) -> None:
+        """Close the tqdm bar, if any."""
         if self.bar is not None:
             self.bar.close()

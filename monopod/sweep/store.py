@@ -145,6 +145,7 @@ class ResultStore:
 
     @property
     def results_path(self) -> Path:
+        """The study's result table, results.parquet in the output folder."""
         return self.out / RESULTS_FILE
 
     def _write_meta(self) -> None:
