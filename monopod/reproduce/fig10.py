@@ -54,6 +54,22 @@ XMP2RobustController; the gait-to-gait correction is off in all but the first)."
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 10 (see the module docstring).
+
+    The controllers on the Detailed Model over schedules.FIG10 and their segment
+    errors.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig10.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {key: study_run(name, FIG10, **opts) for key, (name, opts, _) in RUNS.items()}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
     fig, axes = plotting.new_figure(1, 2, figsize=(13, 5))

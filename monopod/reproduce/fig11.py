@@ -17,6 +17,21 @@ SLIP_MODES = (MODE_CODE["compression_slip"], MODE_CODE["restitution_slip"])
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 11 (see the module docstring).
+
+    The friction force and leg angle through one MP gait on moderate ground.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig11.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     r = studies.closed_loop("mp", MODERATE, h_des=0.33, xdot_des=0.8, duration=3.0)
     res = r.result
     gait = next(g for g in res.gaits if g.t_start >= 2.0 and np.isfinite(g.t_lo))

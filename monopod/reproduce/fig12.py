@@ -31,6 +31,21 @@ that deepen their craters on deforming stiff ground, and the set-point step at 4
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 12 (see the module docstring).
+
+    The x-MP-II variants on permanently deforming terrains, one run per max λ.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig12.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {(name, lam): studies.run_study(name, fig12_study(lam))
             for name in VARIANTS for lam in FIG12_MAX_LAMBDAS}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}

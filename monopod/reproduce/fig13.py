@@ -18,6 +18,21 @@ TRANSIENT_PROGRAMS = 3
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 13 (see the module docstring).
+
+    X-MP-II's hip torque over the Fig. 10 run and through one gait.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig13.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     r = study_run("xmp2", FIG10)
     res = r.result
     tau_max = TABLE4_ROBOT.tau_max

@@ -15,6 +15,21 @@ from monopod.studies import SPEED_TOLERANCE_MPS, TAIL_GAITS
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 2 (see the module docstring).
+
+    Raibert's controller and MP on the Simple Model over schedules.FIG2.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig2.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {name: studies.run_study(name, FIG2) for name in ("raibert", "mp")}
     errors = {name: studies.segment_errors(r)["rigid"] for name, r in runs.items()}
     fig, axes = plotting.new_figure(1, 2, figsize=(11, 4))

@@ -30,6 +30,22 @@ def _impact(lam: float, c_a: float) -> dict:
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 4 (see the module docstring).
+
+    The ball drops for each λ, damped and undamped, against the closed forms of
+    (22) and the restitution coefficient.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig4.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     n = FIG4_GROUND.n
     damped = {lam: _impact(lam, FIG4_GROUND.c_a) for lam in FIG4_LAMBDAS}
     undamped = {lam: _impact(lam, 0.0) for lam in FIG4_LAMBDAS}

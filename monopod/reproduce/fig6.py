@@ -71,6 +71,22 @@ def force_at_penetration(r, y_g: float) -> float:
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Figs. 5-6 (see the module docstring).
+
+    The two-body drop, its sensitivity to c_a and the leg damping, and the
+    Detailed Model dropped upright.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig6.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     base, nums = drop()
     sens_ca = {c: drop(c_a=c)[1] for c in (0.05, 0.1, 0.2, 0.4)}
     sens_b = {b: drop(b=b)[1] for b in (0.0, 3.0, 10.0, 30.0)}

@@ -33,6 +33,21 @@ def _case(height, ground) -> tuple:
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 7 (see the module docstring).
+
+    The two stance cases of the two-body system (recompressions, rebounds).
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig7.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {k: _case(*v) for k, v in CASES.items()}
     fig, axes = plotting.new_figure(2, 2, figsize=(11, 6), sharex="col")
     for col, (name, (r, s)) in enumerate(runs.items()):

@@ -152,6 +152,22 @@ def _figure(solutions: dict, refs: dict, out_dir: Path) -> None:
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce the OCP comparison (see the module docstring).
+
+    The optimal periodic stride against x-MP-II's steady stride per
+    terrain and objective, with the crude-guess and mesh-refinement checks.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (ocp_vs_xmp2.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     summary: dict = {"h_des_m": H_DES, "xdot_des_mps": XDOT_DES,
                      "elements": list(ocp.OcpSettings().elements),
                      "degree": ocp.OcpSettings().degree,

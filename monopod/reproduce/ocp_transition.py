@@ -124,6 +124,22 @@ def _figure(curves: dict, out_dir: Path) -> None:
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce the transition comparison (see the module docstring).
+
+    The minimum-effort multi-stride transitions against
+    x-MP-II's transient gaits, per case.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (ocp_transition.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     cases, curves = [], {}
     for name, before, after in CASES:
         entry, curves[name] = _case(name, before, after)

@@ -37,6 +37,22 @@ LOW_SPEED_DURATION_S = 4.0
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce the stability comparison (see the module docstring).
+
+    The Floquet multipliers of each controller's steady gait
+    on the Table-3 terrains, the low-speed runs and the controller comparison.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The reproduction folder (this study writes no figure).
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     h_des, xdot_des = SET_POINTS
     summary: dict[str, dict] = {}
     for name in CONTROLLERS:
