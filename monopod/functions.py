@@ -111,7 +111,8 @@ def param_input(name: str) -> str:
     entry = _entry(name)
     if "param_input" not in entry:
         with_vector = sorted(k for k, v in manifest()["functions"].items() if "param_input" in v)
-        raise ValueError(f"name = {name!r} takes no parameter vector; functions that do: {with_vector}")
+        raise ValueError(f"name = {name!r} takes no parameter vector; functions that do: "
+                         f"{with_vector}")
     return entry["param_input"]
 
 

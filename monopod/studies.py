@@ -512,7 +512,8 @@ def apex_energy_breakdown(run: ClosedLoopRun) -> list[dict]:
         ``t_apex`` (s), ``segment`` and the BREAKDOWN_TERMS (J).
     """
     if not hasattr(run.controller, "steps"):
-        raise ValueError(f"run.controller = {run.controller_name}: the breakdown needs x-MP-II steps")
+        raise ValueError(f"run.controller = {run.controller_name}: the breakdown needs "
+                         "x-MP-II steps")
     res, robot = run.result, robot_for(run.study.segments[0].terrain)
     energy = functions.load("dm_energy")
     names = functions.param_names("dm_energy")

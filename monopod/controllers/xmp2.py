@@ -266,7 +266,8 @@ class XMP2Controller(Controller):
                          + RAIBERT_KX * (xdot_lo - targets.xdot_des))         # (6), (7)
             gamma = math.asin(max(-1.0, min(1.0, placement / r.L)))
 
-        # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49); τ_s (47), (50).
+        # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49);
+        # τ_s (47), (50).
         E_damp = gait_damping(m)                                     # Eq. (49)
         E_m_f = flight_actuator_work(m)                              # Eq. (48)
         sweep = float(m.q_lo[1] - m.q_td[1])                         # γ_lo^{j−1} − γ_td^{j−1}

@@ -57,7 +57,8 @@ def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS)
 
 
 ACCEPTANCE = (f"within {SETTLE_GAITS} gaits after each change: apex error < "
-              f"{1e3 * APEX_TOLERANCE_M:.0f} mm and speed error < {SPEED_TOLERANCE_MPS} m/s, no fall")
+              f"{1e3 * APEX_TOLERANCE_M:.0f} mm and speed error < {SPEED_TOLERANCE_MPS} m/s, "
+              "no fall")
 
 
 def summary_entry(e: dict) -> dict:

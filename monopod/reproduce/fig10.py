@@ -229,7 +229,8 @@ def _full_energy_comment(signed: dict, audit: dict) -> str:
             + " m/s (measured: " + "/".join(f"{signed[k]['speed_mps']:+.3f}" if signed[k] else "-"
                                            for k in SEGMENTS)
             + " m/s; book-balance residual ≤ "
-            + f"{max(abs(audit[k]['residual']) for k in SEGMENTS if audit[k]):.1e} J). With the apex "
+            + f"{max(abs(audit[k]['residual']) for k in SEGMENTS if audit[k]):.1e} J). "
+            "With the apex "
             "held by the touchdown angle (42), the speed takes every loss after liftoff that "
             "(47), balanced at liftoff, does not book: the hip damping net of the flight PD's "
             "work, and whatever the apex's overshoot and the leg keep.")

@@ -153,7 +153,8 @@ def _failures(errs: dict) -> str:
         elif e["apex_error_m"] is None:
             out.append(f"{seg}: too few gaits")
         else:
-            what = [f"apex {1e3 * e['apex_error_m']:.1f} mm" if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
+            what = [f"apex {1e3 * e['apex_error_m']:.1f} mm"
+                    if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
                     f"speed {e['speed_error_mps']:.3f} m/s"
                     if e["speed_error_mps"] >= SPEED_TOLERANCE_MPS else ""]
             what = [w for w in what if w] or [f"settled only after {e['settle_gaits']} gaits"

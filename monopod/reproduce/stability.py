@@ -152,7 +152,8 @@ def run(out_dir: Path) -> FigureResult:
                    "analysis gave Raibert |μ| = 1.65 on soft ground, where its gaits "
                    "perturbed in the simulator decay by ≈ 0.8 per gait: a program perturbed "
                    "with the leg left where the old one put it is another state. The one-gait "
-                   "and the two-gait maps do not agree exactly: `two_gait_check` gives the largest |μ| per gait from the two-gait map "
+                   "and the two-gait maps do not agree exactly: `two_gait_check` gives the "
+                   "largest |μ| per gait from the two-gait map "
                    "on soft ground ("
                    + ", ".join(f"{n} {_max_abs(summary['two_gait_check'][n]):.3f} vs "
                                f"{_max_abs(summary[n]['soft']):.3f}" for n in CONTROLLERS)
