@@ -13,11 +13,12 @@ the steps printed come from the same run repeated untimed.
 
 The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
 numpy right-hand side (H, V lambdified by SymPy from derive.detailed_model, the
-derivation generated/ comes from, checked against the generated dm_terms below; q̈ by numpy.linalg.solve, F_t in stick from a 5×5 solve), no Jacobian
-supplied (Radau builds it by finite differences), terminal events located by solve_ivp's
-own root finder, one solve_ivp call (a restart) per phase. (lambdify's code takes ~6 µs per
-H, V evaluation where a hand-typed numpy version took ~3.6 µs: the baseline runs ~9 %
-slower than with the transcription of (A.1)-(A.2) it replaced.)
+derivation generated/ comes from, checked against the generated dm_terms below; q̈ by
+numpy.linalg.solve, F_t in stick from a 5×5 solve), no Jacobian supplied (Radau builds it
+by finite differences), terminal events located by solve_ivp's own root finder, one
+solve_ivp call (a restart) per phase. (lambdify's code takes ~6 µs per H, V evaluation where
+a hand-typed numpy version took ~3.6 µs: the baseline runs ~9 % slower than with the
+transcription of (A.1)-(A.2) it replaced.)
 
 The gait: a fixed controller is not stable (forward speed deviations grow ~1.4× per gait),
 so both runs start on a periodic orbit of the model, found by `periodic_orbit`: (γ_td, τ_s)
@@ -185,7 +186,8 @@ class Baseline:
             if sol.status == -1:
                 raise RuntimeError(sol.message)
             # apex does not change the mode: recorded, not terminal (and not at the start)
-            self.events["apex"] += [te for te in sol.t_events[-1] if te > t] if m == "flight" else []
+            self.events["apex"] += ([te for te in sol.t_events[-1] if te > t]
+                                    if m == "flight" else [])
             hit = [(te[0], k, ye[0]) for (k, _), te, ye in zip(evs, sol.t_events, sol.y_events)
                    if len(te) and k != "apex"]
             if not hit:

@@ -22,9 +22,11 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m derive",
         description="Derive the monopod models with SymPy and write generated/ (only if every "
-                    "check passes); `verify` re-derives in memory and prints the verification table.")
+                    "check passes); `verify` re-derives in memory and prints the verification "
+                    "table.")
     parser.add_argument("command", nargs="?", choices=["verify"],
-                        help="verify: exit 0 ok, 1 an item differs from the paper, 2 generated/ stale, 3 both")
+                        help="verify: exit 0 ok, 1 an item differs from the paper, "
+                             "2 generated/ stale, 3 both")
     args = parser.parse_args(argv)
 
     # Imported here, not at the top: SymPy (≈1 s) is loaded only after the process has

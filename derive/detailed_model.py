@@ -71,7 +71,8 @@ def derive() -> Section:
     for i in range(4):
         checks.append(compare(f"(A.2) V[{i + 1}]", V_p[i], V[i]))
     for i in range(4):
-        checks.append(compare(f"(A.3) T[{i + 1}]", T_p[i], T[i], "from the power τγ̇ + F_t ẋ_ft + F_g ẏ_ft"))
+        checks.append(compare(f"(A.3) T[{i + 1}]", T_p[i], T[i],
+                              "from the power τγ̇ + F_t ẋ_ft + F_g ẏ_ft"))
 
     total_mass = M + m_l
     com = (M * body + m_l * leg_com) / total_mass
@@ -83,19 +84,23 @@ def derive() -> Section:
     functions = [
         FunctionSpec("dm_terms", [("q", q), ("qdot", qdot), ("params", params)],
                      [("H", H), ("V", V)],
-                     "DM mass matrix H(q) and bias V(q, q̇) of H q̈ + V = T, Eqs. (26), (A.1)–(A.2)", pn),
+                     "DM mass matrix H(q) and bias V(q, q̇) of H q̈ + V = T, Eqs. (26), "
+                     "(A.1)–(A.2)", pn),
         FunctionSpec("dm_residual",
                      [("q", q), ("qdot", qdot), ("qddot", qddot), ("tau", tau), ("F_t", F_t),
                       ("F_g", F_g), ("params", params)],
                      [("res", H * qddot + V - T)],
-                     "DM implicit residual H q̈ + V − T, T = [0, τ, F_t, F_g], Eqs. (26), (A.3)", pn),
+                     "DM implicit residual H q̈ + V − T, T = [0, τ, F_t, F_g], Eqs. (26), "
+                     "(A.3)", pn),
         FunctionSpec("dm_energy", [("q", q), ("qdot", qdot), ("params", params)],
                      [("kinetic", kinetic), ("potential", sp.expand(gravity + spring))],
-                     "DM kinetic energy and potential energy (gravity, zero at y = 0, plus leg spring), J", pn),
+                     "DM kinetic energy and potential energy (gravity, zero at y = 0, plus leg "
+                     "spring), J", pn),
         FunctionSpec("dm_points", [("q", q), ("qdot", qdot), ("params", params)],
                      [("body_pos", body), ("body_vel", body_vel.applyfunc(sp.simplify)),
                       ("com_pos", com), ("com_vel", com_vel)],
-                     "DM body (hip) position/velocity, Eqs. (24)–(25), and system CoM position/velocity, m, m/s", pn),
+                     "DM body (hip) position/velocity, Eqs. (24)–(25), and system CoM "
+                     "position/velocity, m, m/s", pn),
     ]
     inside_integrators(functions)
     formulas = [

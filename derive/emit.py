@@ -37,7 +37,8 @@ GENERATED = REPO / "generated"
 C_SOURCE = "monopod_functions.c"
 MANIFEST = "manifest.json"
 DERIVATION = "DERIVATION.md"
-FORMAT_VERSION = 2  # 2: param_names is the plain list of the one parameter vector, param_input its name
+# 2: param_names is the plain list of the one parameter vector, param_input its name
+FORMAT_VERSION = 2
 
 
 # --------------------------------------------------------------------------- SymPy → CasADi
@@ -212,7 +213,8 @@ def sympy_outputs(spec: FunctionSpec, values: dict) -> list[np.ndarray]:
 
 def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed: int = 0,
                       rtol: float = 1e-10) -> None:
-    """Raise ArithmeticError unless the CasADi Function equals the SymPy outputs at seeded points."""
+    """Raise ArithmeticError unless the CasADi Function equals the SymPy outputs at seeded
+    points."""
     rng = np.random.default_rng(seed)
     for _ in range(points):
         values, arrays = sample_inputs(spec, rng)
@@ -222,7 +224,8 @@ def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed
         for (name, _), e, g in zip(spec.outputs, expected, got):
             defined = np.isfinite(e)  # where SymPy's value is undefined no value is right
             if not np.allclose(e[defined], g[defined], rtol=rtol, atol=rtol):
-                raise ArithmeticError(f"{spec.name}.{name}: CasADi {g.tolist()} != SymPy {e.tolist()}")
+                raise ArithmeticError(f"{spec.name}.{name}: CasADi {g.tolist()} != "
+                                      f"SymPy {e.tolist()}")
 
 
 # --------------------------------------------------------------------------- files

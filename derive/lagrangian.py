@@ -60,7 +60,8 @@ def euler_lagrange(kinetic: sp.Expr, potential: sp.Expr, dissipation: sp.Expr,
     lhs = []
     for qi, vi in zip(coords.q, coords.qdot):
         dl_dv = sp.diff(lagrangian, vi)
-        lhs.append(coords.time_derivative(dl_dv) - sp.diff(lagrangian, qi) + sp.diff(dissipation, vi))
+        lhs.append(coords.time_derivative(dl_dv) - sp.diff(lagrangian, qi)
+                   + sp.diff(dissipation, vi))
     lhs = sp.Matrix(lhs)
     H = lhs.jacobian(coords.qddot).applyfunc(sp.simplify)
     at_rest = {a: 0 for a in coords.qddot}

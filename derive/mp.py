@@ -96,7 +96,8 @@ def stance_torque(s: dict[str, sp.Symbol], pred: xmp2.Prediction) -> tuple[sp.Ex
 def derive() -> Section:
     s = symbols()
     pred = prediction(s)
-    sec = Section("MP: touchdown angle f (14) and stance torque g (15), derived from (10)–(13), (1)")
+    sec = Section("MP: touchdown angle f (14) and stance torque g (15), derived from "
+                  "(10)–(13), (1)")
     td_inputs = [(n, s[n]) for n in ("m_b", "k", "b", "L", "g", "xdot_des", "h_des",
                                       "dt_stance", "y_lo", "ydot_lo")]
     sec.functions.append(xmp2.touchdown_spec(

@@ -48,7 +48,9 @@ def derive() -> Section:
     flight_acc = H_f.LUsolve(-V_f).applyfunc(sp.simplify)
 
     # Compare with (1)–(4): the printed l, γ, l̇ expressed in the state.
-    l_s, gamma_s, l_dot_s = sp.Symbol("l", positive=True), sp.Symbol("gamma", real=True), sp.Symbol("l_dot", real=True)
+    l_s = sp.Symbol("l", positive=True)
+    gamma_s = sp.Symbol("gamma", real=True)
+    l_dot_s = sp.Symbol("l_dot", real=True)
     xdd_p, ydd_p = paper.sm_stance_accelerations(l=l_s, gamma=gamma_s, l_dot=l_dot_s, m_b=m_b, L=L,
                                                  k=k, b=b, g=g, tau=tau)
     in_state = {l_s: leg_length, gamma_s: leg_angle, l_dot_s: leg_rate}
@@ -73,29 +75,39 @@ def derive() -> Section:
                        .subs(l_dot_s, ((x - x_ft) * x_dot + y * y_dot) / l_s)
                        .subs(l_s, leg_length))
     if (stance_acc_emit - stance_acc).applyfunc(sp.simplify) != sp.zeros(2, 1):
-        raise ArithmeticError("SM: polar form of the stance accelerations differs from the Cartesian one")
+        raise ArithmeticError("SM: polar form of the stance accelerations differs from the "
+                              "Cartesian one")
 
     pn = {"params": PARAM_NAMES}
     functions = [
-        FunctionSpec("sm_stance", [("state", state), ("x_ft", x_ft), ("tau", tau), ("params", params)],
+        FunctionSpec("sm_stance",
+                     [("state", state), ("x_ft", x_ft), ("tau", tau), ("params", params)],
                      [("state_dot", sp.Matrix([x_dot, y_dot, *stance_acc_emit]))],
-                     "SM stance dynamics, foot pinned at (x_ft, 0), Eqs. (1)–(2); state = [x, y, ẋ, ẏ]", pn),
+                     "SM stance dynamics, foot pinned at (x_ft, 0), Eqs. (1)–(2); "
+                     "state = [x, y, ẋ, ẏ]", pn),
         FunctionSpec("sm_flight", [("state", state), ("params", params)],
                      [("state_dot", sp.Matrix([x_dot, y_dot, *flight_acc]))],
                      "SM ballistic flight, Eqs. (3)–(4)", pn),
         FunctionSpec("sm_energy", [("state", state), ("x_ft", x_ft), ("params", params)],
                      [("kinetic", kinetic),
                       ("potential", gravity + sp.Rational(1, 2) * k * (L - leg_length) ** 2)],
-                     "SM kinetic and potential energy (gravity, zero at y = 0, plus stance leg spring), J", pn),
+                     "SM kinetic and potential energy (gravity, zero at y = 0, plus stance leg "
+                     "spring), J", pn),
     ]
     inside_integrators(functions)
     formulas = [
-        ("Leg length and angle in stance", sp.Eq(sp.Matrix([l_s, gamma_s]), sp.Matrix([leg_length, leg_angle]), evaluate=False)),
-        ("Lagrangian, stance", sp.Eq(sp.Symbol("mathcal{L}"), kinetic - gravity - k * (L - l_s) ** 2 / 2, evaluate=False)),
+        ("Leg length and angle in stance",
+         sp.Eq(sp.Matrix([l_s, gamma_s]), sp.Matrix([leg_length, leg_angle]), evaluate=False)),
+        ("Lagrangian, stance",
+         sp.Eq(sp.Symbol("mathcal{L}"), kinetic - gravity - k * (L - l_s) ** 2 / 2,
+               evaluate=False)),
         ("Rayleigh dissipation, stance", sp.Eq(sp.Symbol("D"), b * l_dot_s**2 / 2, evaluate=False)),
-        ("Stance accelerations, Eqs. (1)–(2)", sp.Eq(sp.Matrix(coords.qddot), stance_acc, evaluate=False)),
-        ("The same in the leg's polar coordinates", sp.Eq(sp.Matrix(coords.qddot), stance_acc_polar, evaluate=False)),
-        ("Flight accelerations, Eqs. (3)–(4)", sp.Eq(sp.Matrix(coords.qddot), flight_acc, evaluate=False)),
+        ("Stance accelerations, Eqs. (1)–(2)",
+         sp.Eq(sp.Matrix(coords.qddot), stance_acc, evaluate=False)),
+        ("The same in the leg's polar coordinates",
+         sp.Eq(sp.Matrix(coords.qddot), stance_acc_polar, evaluate=False)),
+        ("Flight accelerations, Eqs. (3)–(4)",
+         sp.Eq(sp.Matrix(coords.qddot), flight_acc, evaluate=False)),
     ]
     notes = [
         "The hip torque enters through its power τ γ̇ with γ = atan2(x_ft − x, y); its generalised "

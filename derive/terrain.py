@@ -47,8 +47,9 @@ def derive() -> Section:
     in_contact = force.args[0][0]
 
     checks = [
-        compare("(22) y_e^i", paper.residual_depth(y_cmax=y_cmax, y_e_prev=y_e_prev, lambda_c=lambda_c,
-                                                 lambda_r=lambda_r, n=n), y_e_derived,
+        compare("(22) y_e^i",
+                paper.residual_depth(y_cmax=y_cmax, y_e_prev=y_e_prev, lambda_c=lambda_c,
+                                     lambda_r=lambda_r, n=n), y_e_derived,
                 "solved from (21): F_c = F_r at ẏ_g = 0, y_g = y_c,max"),
         compare("(18) F_c (y_g > y_e)", F_c_p, in_contact, "λ = λ_c, y_e = y_e^{i−1}"),
         compare("(18) F_r (y_g > y_e)", F_r_p, in_contact, "λ = λ_r, y_e = y_e^i"),
@@ -56,9 +57,11 @@ def derive() -> Section:
     terrain = sp.Matrix([k_g, b_g, n])
     functions = [
         FunctionSpec("viscoplastic_force",
-                     [("y_g", y_g), ("ydot_g", ydot_g), ("y_e", y_e), ("lam", lam), ("terrain", terrain)],
+                     [("y_g", y_g), ("ydot_g", ydot_g), ("y_e", y_e), ("lam", lam),
+                      ("terrain", terrain)],
                      [("F_g", force)],
-                     "Viscoplastic ground force (λ k_g + b_g ẏ_g) max(y_g − y_e, 0)^n, N, Eqs. (16), (18)",
+                     "Viscoplastic ground force (λ k_g + b_g ẏ_g) max(y_g − y_e, 0)^n, N, "
+                     "Eqs. (16), (18)",
                      {"terrain": TERRAIN_NAMES}),
         FunctionSpec("residual_depth",
                      [("y_cmax", y_cmax), ("y_e_prev", y_e_prev), ("lambda_c", lambda_c),
@@ -74,4 +77,5 @@ def derive() -> Section:
     ]
     notes = ["(22) follows from (21) because both sides of λ_c (y_c,max − y_e^{i−1})^n = "
              "λ_r (y_c,max − y_e^i)^n are positive, so the n-th root is unique."]
-    return Section("Terrain: viscoplastic impact model (Section 3)", formulas, checks, functions, notes)
+    return Section("Terrain: viscoplastic impact model (Section 3)", formulas, checks, functions,
+                   notes)

@@ -40,13 +40,15 @@ def table_rows(sections: list[Section]) -> list[tuple[str, str, str, str, str]]:
 def format_table(sections: list[Section]) -> str:
     rows = table_rows(sections)
     header = ("item", "printed", "derived", "status")
-    widths = [max(len(header[i]), *(len(r[i]) for r in rows)) if rows else len(header[i]) for i in range(4)]
+    widths = [max(len(header[i]), *(len(r[i]) for r in rows)) if rows else len(header[i])
+              for i in range(4)]
     line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
     out = [line, "-" * len(line)]
     for r in rows:
         out.append("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)))
     counts = {st: sum(r[3] == st for r in rows) for st in (MATCH, DIFFERS, DERIVED)}
-    out.append(f"{counts[MATCH]} match, {counts[DIFFERS]} differ, {counts[DERIVED]} derived (not legible in the paper)")
+    out.append(f"{counts[MATCH]} match, {counts[DIFFERS]} differ, {counts[DERIVED]} derived "
+               "(not legible in the paper)")
     for r in rows:
         if r[3] == DIFFERS:
             out.append(f"differs: {r[0]}: {r[4]}")

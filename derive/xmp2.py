@@ -103,7 +103,8 @@ class Prediction:
         assert sp.simplify(sol[Ap] - self.defs[A]) == 0 and sp.simplify(sol[Bp] - self.defs[B]) == 0
 
         # General solution (38) with symbolic c1, c2, then the touchdown conditions (35), (36).
-        self.y_general = (c1 * sp.exp(a1 * t) * sp.cos(a2 * t) + c2 * sp.exp(a1 * t) * sp.sin(a2 * t)
+        self.y_general = (c1 * sp.exp(a1 * t) * sp.cos(a2 * t)
+                          + c2 * sp.exp(a1 * t) * sp.sin(a2 * t)
                           + A * sp.cos(phi) + B * sp.sin(phi) - M * g / k)   # (38)
         yd_general = self.y_general.diff(t)
         y_td = L * sp.cos(gam)                                           # (35)
@@ -191,7 +192,8 @@ class Prediction:
     def y(self, exact_td: bool = True) -> sp.Expr:
         """(38) with c1, c2 from (35), (36) (exact or linearised ẏ_td), in base symbols."""
         ytd = self.ydot_td_exact if exact_td else self.ydot_td_lin
-        expr = self.y_general.xreplace({c2: self.c2_expr.xreplace({ydot_td: ytd}), c1: self.c1_expr})
+        expr = self.y_general.xreplace({c2: self.c2_expr.xreplace({ydot_td: ytd}),
+                                        c1: self.c1_expr})
         return self.expand_all(expr)
 
 
@@ -220,19 +222,22 @@ def appendix_b_checks(pred: Prediction) -> list[Check]:
         "(B.19) ε4": pred.base(e4), "(B.20) ε5": pred.base(e5), "(B.21) ε6": pred.base(e6),
     }
     checks = [compare(item, printed[item], expr) for item, expr in legible.items()]
-    lost_note = "lost in the extraction; numbering inferred from the order a1, a2, A, B, c1, c2, …, δ1, δ2"
+    lost_note = ("lost in the extraction; numbering inferred from the order a1, a2, A, B, c1, c2, "
+                 "…, δ1, δ2")
     checks += [
         compare("(B.4) B", None, pred.base(B), lost_note),
         compare("(B.5) c1", None, pred.c1_expr, "from y(0) = L cos γ_td (35); " + lost_note),
         compare("(B.6) c2", None, pred.c2_expr, "from ẏ(0) = ẏ_td,est (36); " + lost_note),
         compare("(B.7–B.11) P (cos γ_td coefficient)", None, D[P_], lost_note),
         compare("(B.7–B.11) Q (sin γ_td coefficient)", None, D[Q_], lost_note),
-        compare("(B.7–B.11) r", None, D[r_], "P cos γ + Q sin γ = r is (41) linearised; " + lost_note),
+        compare("(B.7–B.11) r", None, D[r_],
+                "P cos γ + Q sin γ = r is (41) linearised; " + lost_note),
         compare("(B.7–B.11) R", None, pred.R, lost_note),
         compare("(B.7–B.11) θ", None, pred.theta, "quadrant-correct atan2; " + lost_note),
         compare("(B.12) δ1", None, D[d1], lost_note),
         Check("(42) γ_td", None, pred.gamma_td, DERIVED,
-              "printed θ + acos(r/R) (θ, r, R lost) picks the non-physical root with θ = atan2(Q, P);"
+              "printed θ + acos(r/R) (θ, r, R lost) picks the non-physical root with "
+              "θ = atan2(Q, P);"
               " the physical root is θ − acos(r/R), see notes"),
     ]
     return checks
@@ -292,7 +297,8 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
     return {
         "bands": bands,
         "worst_case": f"ẋ_des = {v[worst]:.2f} m/s, b' = {b[worst]:.0f} Ns/m, Δt_s = "
-                      f"{T[worst]:.3f} s, y_apex,est = {y_apex[worst]:.3f} m, h_des = {h[worst]:.3f} m",
+                      f"{T[worst]:.3f} s, y_apex,est = {y_apex[worst]:.3f} m, "
+                      f"h_des = {h[worst]:.3f} m",
         "n": n, "found": int(found.sum()), "clipped": int((np.abs(ratio(*X)) > 1).sum()),
         "worst_deg": float(err.max()), "median_deg": float(np.median(err)),
         "root_min_deg": float(np.degrees(root[found]).min()),
@@ -466,7 +472,8 @@ def derive() -> Section:
         ("(41) linearised", sp.Eq(P_ * sp.cos(gam) + Q_ * sp.sin(gam), r_)),
         ("P", sp.Eq(P_, pred.defs[P_])), ("Q", sp.Eq(Q_, pred.defs[Q_])),
         ("r", sp.Eq(r_, pred.defs[r_])),
-        ("R, \\theta", sp.Tuple(sp.Eq(sp.Symbol("R"), pred.R), sp.Eq(sp.Symbol("theta"), pred.theta))),
+        ("R, \\theta", sp.Tuple(sp.Eq(sp.Symbol("R"), pred.R),
+                                sp.Eq(sp.Symbol("theta"), pred.theta))),
         ("(42) physical root", sp.Eq(gam, pred.theta - sp.acos(r_ / pred.R))),
     ]
     sec.checks += appendix_b_checks(pred)
@@ -500,8 +507,8 @@ def derive() -> Section:
         "touchdown angle. The physical root, small and positive for forward hopping, is "
         "θ − acos(r/R); it is the one generated. (θ, r, R are lost in the extraction, so the "
         "paper's '+' may belong to a different definition of θ.)",
-        f"Closed form (42) vs a numerical root of the unlinearised (41) (square roots of (36), (40) "
-        f"exact), {res['n']} seeded samples: Table 4 robot, M' = 4 kg, xdot_des 0.4–1.2 m/s, "
+        "Closed form (42) vs a numerical root of the unlinearised (41) (square roots of (36), "
+        f"(40) exact), {res['n']} seeded samples: Table 4 robot, M' = 4 kg, xdot_des 0.4–1.2 m/s, "
         "b' 5–40 Ns/m, k' = (π/Δt_s)² M' with Δt_s 0.04–0.09 s, y_apex_est 0.32–0.35 m, "
         "h_des = y_apex_est ± 2 cm (at least 0.31 m), y_ft_lo 0–5 mm of penetration. "
         f"Root found in {res['found']}/{res['n']}; exact roots span {res['root_min_deg']:.1f}°…"
