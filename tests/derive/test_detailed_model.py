@@ -15,7 +15,8 @@ def test_mass_matrix_symmetric_positive_definite_and_kinetic_metric():
     rng = np.random.default_rng(1)
     p = TABLE4.vector()
     for _ in range(20):
-        q = np.array([rng.uniform(0.15, 0.35), rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.1, 0.3)])
+        q = np.array([rng.uniform(0.15, 0.35), rng.uniform(-1, 1), rng.uniform(-1, 1),
+                      rng.uniform(-0.1, 0.3)])
         qd = rng.normal(size=4)
         H = terms(q, qd, p)[0].full()
         assert np.allclose(H, H.T, atol=0)
@@ -30,7 +31,8 @@ def _flight_integrator(params, duration):
     x = ca.MX.sym("x", 8)
     H, V = terms(x[:4], x[4:], ca.DM(params))
     ode = ca.vertcat(x[4:], ca.solve(H, -V))
-    return ca.integrator("flight", "cvodes", {"x": x, "ode": ode}, 0.0, np.linspace(0, duration, 31),
+    return ca.integrator("flight", "cvodes", {"x": x, "ode": ode}, 0.0,
+                         np.linspace(0, duration, 31),
                          {"abstol": 1e-13, "reltol": 1e-13, "max_num_steps": 200000})
 
 
@@ -57,10 +59,12 @@ def test_damping_dissipates_the_rayleigh_power():
     x = ca.MX.sym("x", 8)
     H, V = terms(x[:4], x[4:], params)
     kinetic, potential = energy(x[:4], x[4:], params)
-    power = ca.Function("power", [x], [ca.jtimes(kinetic + potential, x, ca.vertcat(x[4:], ca.solve(H, -V)))])
+    power = ca.Function("power", [x], [ca.jtimes(kinetic + potential, x,
+                                                 ca.vertcat(x[4:], ca.solve(H, -V)))])
     rng = np.random.default_rng(3)
     for _ in range(5):
-        x0 = np.concatenate([[rng.uniform(0.2, 0.3), rng.uniform(-0.5, 0.5), 0.0, 0.05], rng.normal(size=4)])
+        x0 = np.concatenate([[rng.uniform(0.2, 0.3), rng.uniform(-0.5, 0.5), 0.0, 0.05],
+                             rng.normal(size=4)])
         expected = -TABLE4.b_l * x0[4] ** 2 - TABLE4.b_h * x0[5] ** 2
         assert float(power(x0)) == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
@@ -70,7 +74,8 @@ def test_residual_is_H_qddot_plus_V_minus_T():
     rng = np.random.default_rng(2)
     q, qd, qdd = np.array([0.28, 0.1, 0.2, -0.003]), rng.normal(size=4), rng.normal(size=4)
     tau, F_t, F_g = 1.5, -3.0, 60.0
-    H, V = (m.full().ravel() if m.shape[1] == 1 else m.full() for m in terms(q, qd, TABLE4.vector()))
+    H, V = (m.full().ravel() if m.shape[1] == 1 else m.full()
+            for m in terms(q, qd, TABLE4.vector()))
     res = residual(q, qd, qdd, tau, F_t, F_g, TABLE4.vector()).full().ravel()
     assert np.allclose(res, H @ qdd + V - np.array([0, tau, F_t, F_g]), rtol=1e-12, atol=1e-12)
 
@@ -80,9 +85,11 @@ def test_points_follow_eqs_24_25_and_the_centre_of_mass():
     q, qd = np.array([0.28, 0.3, 0.1, -0.002]), np.array([0.5, -2.0, 0.4, 0.1])
     body, body_v, com, com_v = (o.full().ravel() for o in points(q, qd, TABLE4.vector()))
     l, g, x_ft, y_ft = q
-    assert np.allclose(body, [x_ft - l * np.sin(g), y_ft + l * np.cos(g)], atol=1e-15)  # Eqs. (24)–(25)
+    # Eqs. (24)–(25)
+    assert np.allclose(body, [x_ft - l * np.sin(g), y_ft + l * np.cos(g)], atol=1e-15)
     leg = np.array([x_ft - l / 2 * np.sin(g), y_ft + l / 2 * np.cos(g)])
-    assert np.allclose(com, (TABLE4.M * body + TABLE4.m_l * leg) / (TABLE4.M + TABLE4.m_l), atol=1e-15)
+    assert np.allclose(com, (TABLE4.M * body + TABLE4.m_l * leg) / (TABLE4.M + TABLE4.m_l),
+                       atol=1e-15)
     eps = 1e-7
     body2 = points(q + eps * qd, qd, TABLE4.vector())[0].full().ravel()
     assert np.allclose((body2 - body) / eps, body_v, atol=1e-5)

@@ -50,7 +50,8 @@ def test_sympy_serialized_and_compiled_agree(specs):
             for (name, value), x, y in zip(spec.outputs, a, b):
                 ref = _reference(value, values)
                 real = np.isfinite(ref)  # where the expression is undefined, no value is right
-                assert np.allclose(x[real], ref[real], rtol=1e-9, atol=1e-9), (spec.name, name, x, ref)
+                assert np.allclose(x[real], ref[real], rtol=1e-9, atol=1e-9), (
+                    spec.name, name, x, ref)
                 assert np.allclose(y, x, rtol=1e-13, atol=1e-13, equal_nan=True), (spec.name, name)
                 checked += int(np.isfinite(ref).sum())
     assert checked > 100
@@ -74,8 +75,10 @@ def test_compiled_jacobian_and_directional_derivatives_equal_serialized(name):
     rng = np.random.default_rng(8)
     args = [ca.MX.sym(compiled.name_in(i), compiled.sparsity_in(i)) for i in range(compiled.n_in())]
     x = ca.vertcat(*[ca.vec(a) for a in args])
-    jac_c = ca.Function("jc", args, [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in compiled.call(args)]), x)])
-    jac_s = ca.Function("js", args, [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in serialized.call(args)]), x)])
+    jac_c = ca.Function("jc", args,
+                        [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in compiled.call(args)]), x)])
+    jac_s = ca.Function("js", args,
+                        [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in serialized.call(args)]), x)])
     for _ in range(3):
         point = [rng.uniform(0.5, 1.5, size=(compiled.size1_in(i), compiled.size2_in(i)))
                  for i in range(compiled.n_in())]
@@ -101,9 +104,10 @@ def test_an_idas_dae_on_the_compiled_residual_runs():
     terms = functions.load("dm_terms")
     H, V = (m.full() for m in terms(x0[:4], x0[4:], p))
     z0 = np.linalg.solve(H, -V.ravel())
-    F = ca.integrator("F", "idas", dae, 0.0, 0.05, {"calc_ic": False, "suppress_algebraic": True, "step0": 1e-6,
-                                                    "init_xdot": list(np.concatenate([x0[4:], z0])),
-                                                    "abstol": 1e-10, "reltol": 1e-10})
+    F = ca.integrator("F", "idas", dae, 0.0, 0.05,
+                      {"calc_ic": False, "suppress_algebraic": True, "step0": 1e-6,
+                       "init_xdot": list(np.concatenate([x0[4:], z0])),
+                       "abstol": 1e-10, "reltol": 1e-10})
     out = F(x0=x0, z0=z0)
     assert np.isfinite(out["xf"].full()).all()
     # no external force: the system CoM is ballistic, whatever the leg spring does
@@ -132,10 +136,12 @@ def test_forward_sensitivity_through_an_integrator_uses_compiled_second_derivati
     results = []
     for load in (functions.load, functions.load_serialized):
         H, V = load("dm_terms")(x[:4], x[4:], p)
-        F = ca.integrator("F", "cvodes", {"x": x, "p": T, "ode": T * ca.vertcat(x[4:], ca.solve(H, -V))},
+        F = ca.integrator("F", "cvodes",
+                          {"x": x, "p": T, "ode": T * ca.vertcat(x[4:], ca.solve(H, -V))},
                           0.0, 1.0, {"abstol": 1e-12, "reltol": 1e-12})
         xf = F(x0=x0, p=T)["xf"]
-        results.append((ca.Function("xf", [T], [xf]), ca.Function("J", [T], [ca.jacobian(xf, T)])(0.05).full()))
+        results.append((ca.Function("xf", [T], [xf]),
+                        ca.Function("J", [T], [ca.jacobian(xf, T)])(0.05).full()))
     (xf, jac_compiled), (_, jac_serialized) = results
     assert np.allclose(jac_compiled, jac_serialized, rtol=1e-9, atol=1e-9)
     h = 1e-6

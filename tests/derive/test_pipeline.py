@@ -67,7 +67,8 @@ def test_failed_derivation_leaves_old_generated_intact(tmp_path):
     target.mkdir()
     (target / "marker").write_text("old")
     x, y = sp.symbols("x y")
-    broken = Section("broken", functions=[FunctionSpec("broken", [("x", x)], [("out", x * y)], "y is no input")])
+    broken = Section("broken", functions=[FunctionSpec("broken", [("x", x)], [("out", x * y)],
+                                                       "y is no input")])
     with pytest.raises(ValueError, match="symbol y is not among"):
         emit.write([broken], target)
     assert [p.name for p in target.iterdir()] == ["marker"]
@@ -87,7 +88,8 @@ def test_converter_handles_piecewise_max_atan2_and_powers():
     x, y, n = sp.Symbol("x", real=True), sp.Symbol("y", real=True), sp.Symbol("n", positive=True)
     exprs = [sp.Piecewise((x**2, x > 0), (-x, True)), sp.Max(x, y, 0), sp.atan2(y, x),
              sp.Abs(x) ** n, sp.sqrt(x**2 + 1) ** -1, sp.Rational(3, 2) * sp.pi]
-    spec = FunctionSpec("g", [("x", x), ("y", y), ("n", n)], [(f"o{i}", e) for i, e in enumerate(exprs)], "")
+    spec = FunctionSpec("g", [("x", x), ("y", y), ("n", n)],
+                        [(f"o{i}", e) for i, e in enumerate(exprs)], "")
     f = emit.to_casadi(spec)
     emit.check_numerically(spec, f, points=20)
     assert float(f(-0.5, 0.2, 1.5)[0]) == 0.5

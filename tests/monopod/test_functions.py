@@ -63,7 +63,8 @@ def _in_fresh_process(cache, generated) -> tuple[str, float, int]:
     code = ("import monopod.functions as f; e = float(f.load('spring')(3.0, [2.0])); "
             "print(f.backend(), e, f.library_path().stat().st_size)")
     env = dict(os.environ, MONOPOD_CACHE=str(cache), MONOPOD_GENERATED=str(generated))
-    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     backend, energy, size = run.stdout.split()
     return backend, float(energy), int(size)
@@ -112,7 +113,8 @@ def test_new_generated_gets_a_new_cache_folder(tiny, tiny_generated, tmp_path, m
     first = functions.library_path().parent
     other = tmp_path / "other"
     x = sp.Symbol("x", real=True)
-    emit.write([Section("t", functions=[FunctionSpec("spring", [("x", x), ("p", sp.Matrix([sp.Symbol("k")]))],
+    k = sp.Matrix([sp.Symbol("k")])
+    emit.write([Section("t", functions=[FunctionSpec("spring", [("x", x), ("p", k)],
                                                      [("energy", x**2)], "changed")])], other)
     monkeypatch.setenv("MONOPOD_GENERATED", str(other))
     assert functions.library_path().parent != first
@@ -129,12 +131,14 @@ def test_falls_back_to_serialized_with_a_warning_without_compiler(tmp_path, monk
     assert "\n" not in str(record[0].message)
     assert functions.backend() == "serialized"
     assert f.class_name() != "External"
-    assert np.allclose(f(Q, QD, P)[0].full(), functions.load_serialized("dm_terms")(Q, QD, P)[0].full())
+    serialized = functions.load_serialized("dm_terms")
+    assert np.allclose(f(Q, QD, P)[0].full(), serialized(Q, QD, P)[0].full())
 
 
 def test_compiled_dm_functions_and_jacobian_equal_serialized():
     f, s = functions.load("dm_residual"), functions.load_serialized("dm_residual")
-    assert f.name_in() == ["q", "qdot", "qddot", "tau", "F_t", "F_g", "params"] and f.name_out() == ["res"]
+    assert f.name_in() == ["q", "qdot", "qddot", "tau", "F_t", "F_g", "params"]
+    assert f.name_out() == ["res"]
     jc, js = f.jacobian(), s.jacobian()
     assert jc.class_name() == "External"  # jac_dm_residual from the library, not finite differences
     args = [Q, QD, [1, 2, 3, 4], 0.5, -2.0, 30.0, P, 0]

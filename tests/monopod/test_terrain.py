@@ -38,7 +38,8 @@ def test_fixed_lambda_residual_depth_closed_form():
 
 
 def test_instances_chain_lambda_and_depth():
-    """Recompression: λ_c^{i+1} = λ_r^i, y_e^{i} carried; λ_r^i = 1 + a(1 − e^{−iβ}) (a=0.5, β=1)."""
+    """Recompression: λ_c^{i+1} = λ_r^i, y_e^{i} carried; λ_r^i = 1 + a(1 − e^{−iβ})
+    (a=0.5, β=1)."""
     mem = _memory(FIG6_GROUND)
     pt = mem.point_at(0.0)
     i1 = mem.max_compression(pt, mem.start_instance(pt), 1e-4)
