@@ -54,6 +54,22 @@ XMP2RobustController; the gait-to-gait correction is off in all but the first)."
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 10 (see the module docstring).
+
+    The controllers on the Detailed Model over schedules.FIG10 and their segment
+    errors.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig10.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {key: study_run(name, FIG10, **opts) for key, (name, opts, _) in RUNS.items()}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
     fig, axes = plotting.new_figure(1, 2, figsize=(13, 5))
@@ -213,7 +229,8 @@ def _full_energy_comment(signed: dict, audit: dict) -> str:
             + " m/s (measured: " + "/".join(f"{signed[k]['speed_mps']:+.3f}" if signed[k] else "-"
                                            for k in SEGMENTS)
             + " m/s; book-balance residual ≤ "
-            + f"{max(abs(audit[k]['residual']) for k in SEGMENTS if audit[k]):.1e} J). With the apex "
+            + f"{max(abs(audit[k]['residual']) for k in SEGMENTS if audit[k]):.1e} J). "
+            "With the apex "
             "held by the touchdown angle (42), the speed takes every loss after liftoff that "
             "(47), balanced at liftoff, does not book: the hip damping net of the flight PD's "
             "work, and whatever the apex's overshoot and the leg keep.")

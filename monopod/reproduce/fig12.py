@@ -31,6 +31,21 @@ that deepen their craters on deforming stiff ground, and the set-point step at 4
 
 
 def run(out_dir: Path) -> FigureResult:
+    """Reproduce Fig. 12 (see the module docstring).
+
+    The x-MP-II variants on permanently deforming terrains, one run per max λ.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder the figure (fig12.png) is written to.
+
+    Returns
+    -------
+    FigureResult
+        The summary.json entry (keys in the module docstring), the report rows and the
+        discussion.
+    """
     runs = {(name, lam): studies.run_study(name, fig12_study(lam))
             for name in VARIANTS for lam in FIG12_MAX_LAMBDAS}
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
@@ -138,7 +153,8 @@ def _failures(errs: dict) -> str:
         elif e["apex_error_m"] is None:
             out.append(f"{seg}: too few gaits")
         else:
-            what = [f"apex {1e3 * e['apex_error_m']:.1f} mm" if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
+            what = [f"apex {1e3 * e['apex_error_m']:.1f} mm"
+                    if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
                     f"speed {e['speed_error_mps']:.3f} m/s"
                     if e["speed_error_mps"] >= SPEED_TOLERANCE_MPS else ""]
             what = [w for w in what if w] or [f"settled only after {e['settle_gaits']} gaits"
