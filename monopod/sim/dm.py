@@ -380,7 +380,9 @@ class DetailedModel(HybridModel):
             self.add_event("apex", height=height, speed=speed)
             self.books.on_apex(self.t, height, speed)
         elif guard == "g_edge":
-            nudge = 1e-12 * np.sign(self.x[6])
+            # the located state lies past the edge by at most |ẋ_ft| event_tol: look back
+            # (and ahead) by more than that
+            nudge = (2.0 * abs(float(self.x[6])) * self.opt.event_tol + 1e-12) * np.sign(self.x[6])
             left = self.memory.crater_at(float(self.x[2] - nudge))
             if self.x[3] < 0.0 and left is not None:
                 self.enter_hole(left)      # below y = 0: still in that crater's hole

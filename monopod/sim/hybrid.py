@@ -391,8 +391,13 @@ def _advance(model: HybridModel) -> None:
         y = found.y
         if changed.size:   # the same dynamics, other guard levels (a crater edge)
             p = p_new
-            Y = dae.outputs_grid(X, Z, p)
             y = dae.outputs(model.x, found.z, p)
+            due = [name for name in _due(model, dae, y, model.active_guards())
+                   if name not in model.crossing_only_guards]
+            if due:        # a new level already passed (the foot below the new surface)
+                _fire_due_guards(model)
+                return
+            Y = dae.outputs_grid(X, Z, p)
         anchor = ScanPoint(model.t, model.x, found.z, model.Q.copy(), y)
         start = k
 
