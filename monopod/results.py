@@ -16,9 +16,13 @@ hip_damping)  is `SimResult.balance_residual()`; E = kinetic + potential (dm_ene
 from __future__ import annotations
 
 import csv
+import errno
 import json
+import os
+import tempfile
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -239,25 +243,109 @@ class SimResult:
 
     # --- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Save to a .npz file (arrays, events, gaits, status, stats)."""
+        """Save to a .npz file: the arrays of ARRAYS, ``meta`` (model, status, stats, events,
+        gaits as one JSON string, so that reading never unpickles) and ``format_version``
+        (RESULT_FORMAT_VERSION).
+
+        The file is written under a temporary name beside `path` and renamed into place, so
+        a failed write leaves no partial file and an existing file intact. `path` is used as
+        given (no extension is added).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (conventionally ``.npz``).
+        """
+        path = Path(path)
         ev = [{"t": e.t, "kind": e.kind, "q": list(map(float, e.q)),
                "qdot": list(map(float, e.qdot)), "info": e.info} for e in self.events]
         meta = {"model": self.model, "status": self.status, "stats": self.stats,
                 "events": ev, "gaits": [asdict(g) for g in self.gaits]}
-        np.savez_compressed(path, **{k: getattr(self, k) for k in self.ARRAYS},
-                            meta=np.array(json.dumps(meta, default=float)))
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez_compressed(f, **{k: getattr(self, k) for k in self.ARRAYS},
+                                    meta=np.array(json.dumps(meta, default=float)),
+                                    format_version=np.array(RESULT_FORMAT_VERSION))
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
-        """A result written by `save` (.npz)."""
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in cls.ARRAYS}
-            meta = json.loads(str(data["meta"]))
-        events = [Event(e["t"], e["kind"], np.array(e["q"]), np.array(e["qdot"]), e["info"])
-                  for e in meta["events"]]
-        gaits = [GaitSummary(**g) for g in meta["gaits"]]
-        return cls(model=meta["model"], events=events, gaits=gaits, status=meta["status"],
-                   stats=meta["stats"], **arrays)
+        """A result written by `save` (.npz), checked before it is trusted.
+
+        Files written before format versions existed (no ``format_version``) have the
+        layout of version 1 and load as such; a version newer than RESULT_FORMAT_VERSION
+        is refused. Nothing is unpickled.
+
+        Parameters
+        ----------
+        path : str or Path
+            The .npz file.
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        FileNotFoundError
+            If `path` does not exist.
+        ValueError
+            Naming the file and what is wrong, for anything else that is not a readable
+            result: not a .npz archive (a .npy, random bytes, empty), truncated or corrupt,
+            another archive (missing or unexpected keys), a format version from the future,
+            arrays of the wrong type or of inconsistent lengths, malformed events or gaits.
+        """
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(errno.ENOENT, "no such result file", str(path))
+        contents = _read_npz(path)
+
+        def bad(what: str) -> ValueError:
+            return ValueError(f"{path}: not a readable monopod result (SimResult.save): {what}")
+
+        version = contents.pop("format_version", None)
+        if version is not None:
+            if version.shape != () or version.dtype.kind not in "iu":
+                raise bad(f"format_version is not an integer ({version.dtype}, "
+                          f"shape {version.shape})")
+            if int(version) > RESULT_FORMAT_VERSION or int(version) < 1:
+                raise bad(f"format version {int(version)}: this monopod reads versions 1 to "
+                          f"{RESULT_FORMAT_VERSION} (a newer monopod wrote it?)")
+        expected = set(cls.ARRAYS) | {"meta"}
+        missing, unexpected = sorted(expected - set(contents)), sorted(set(contents) - expected)
+        if missing or unexpected:
+            raise bad(f"keys {sorted(contents)}; missing {missing}, unexpected {unexpected}")
+        arrays = {name: _checked_array(contents[name], name, bad) for name in cls.ARRAYS}
+        if arrays["t"].ndim != 1:
+            raise bad(f"t has shape {arrays['t'].shape}, expected one dimension")
+        n = len(arrays["t"])
+        for name, value in arrays.items():
+            shape = (n, *_ARRAY_COLUMNS.get(name, ()))
+            if value.shape != shape:
+                raise bad(f"{name} has shape {value.shape}, expected {shape} "
+                          f"(t has {n} samples)")
+        if not np.all(np.diff(arrays["t"]) >= 0):
+            raise bad("the sample times t are not non-decreasing")
+        if n and not (0 <= arrays["mode"].min() and arrays["mode"].max() < len(MODES)):
+            raise bad(f"mode codes outside 0..{len(MODES) - 1}")
+        meta = contents["meta"]
+        if meta.shape != () or meta.dtype.kind != "U":
+            raise bad(f"meta is not one string ({meta.dtype}, shape {meta.shape})")
+        try:
+            meta = json.loads(str(meta))
+            events = [_event_from_json(e) for e in meta["events"]]
+            gaits = [_gait_from_json(g) for g in meta["gaits"]]
+            header = {"model": str(meta["model"]), "status": str(meta["status"]),
+                      "stats": dict(meta["stats"])}
+        except (ValueError, KeyError, TypeError) as err:   # json.JSONDecodeError is a ValueError
+            raise bad(f"meta: {type(err).__name__}: {err}") from None
+        if header["model"] not in ("DM", "SM"):
+            raise bad(f"model {header['model']!r} is neither 'DM' nor 'SM'")
+        return cls(events=events, gaits=gaits, **header, **arrays)
 
     def to_csv(self, path: str | Path) -> None:
         """Time series as CSV (one row per sample); events and gaits beside it as
@@ -286,6 +374,66 @@ class SimResult:
             w.writerow(names)
             for g in self.gaits:
                 w.writerow([getattr(g, n) for n in names])
+
+
+
+# SimResult.save's format: 1 = the arrays of SimResult.ARRAYS, meta (JSON) and
+# format_version. Raise it when the layout changes, and teach SimResult.load the old ones.
+RESULT_FORMAT_VERSION = 1
+
+# The trailing shape of every per-sample array of SimResult (the leading one is N = len(t)).
+_ARRAY_COLUMNS = {"q": (4,), "qdot": (4,), "qddot": (4,), "body_pos": (2,), "body_vel": (2,),
+                  "energy": (len(BOOKS),)}
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """Every member of the .npz archive at path, without unpickling; ValueError naming the
+    file for anything that is not a readable .npz archive."""
+    try:
+        data = np.load(path, allow_pickle=False)
+    except ValueError:               # numpy's word for "pickled data": any other content
+        raise ValueError(f"{path}: not a .npz archive (SimResult.save): neither zip nor .npy "
+                         "data") from None
+    except Exception as err:         # EOFError (empty), OSError (a folder, unreadable), ...
+        raise ValueError(f"{path}: cannot be read as a .npz archive (SimResult.save): "
+                         f"{type(err).__name__}: {err}") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise ValueError(f"{path}: a single .npy array, not a .npz archive (SimResult.save)")
+    try:
+        with data:
+            return {name: data[name] for name in data.files}
+    except Exception as err:   # a truncated or corrupt archive: BadZipFile, zlib.error,
+        # EOFError, a pickled member (ValueError), ...: whatever the zip and npy readers raise
+        raise ValueError(f"{path}: a truncated or corrupt .npz archive: "
+                         f"{type(err).__name__}: {err}") from None
+
+
+def _checked_array(value: np.ndarray, name: str, bad: Callable[[str], ValueError]) -> np.ndarray:
+    """value as SimResult holds it (mode: integers, the rest: float64), or bad(...)."""
+    kinds = "iu" if name == "mode" else "iuf"
+    if value.dtype.kind not in kinds:
+        raise bad(f"{name} has dtype {value.dtype}, expected "
+                  f"{'integers' if name == 'mode' else 'numbers'}")
+    return value if name == "mode" else value.astype(float, copy=False)
+
+
+def _event_from_json(e: dict) -> Event:
+    """An Event from its JSON form in SimResult.save's meta (KeyError/ValueError if not)."""
+    if e["kind"] not in EVENT_KINDS:
+        raise ValueError(f"event kind {e['kind']!r} is not one of EVENT_KINDS")
+    q, qdot = np.array(e["q"], dtype=float), np.array(e["qdot"], dtype=float)
+    if q.shape != (4,) or qdot.shape != (4,):
+        raise ValueError(f"event at t = {e['t']}: q and qdot need 4 elements")
+    if not isinstance(e["info"], dict):
+        raise ValueError(f"event at t = {e['t']}: info is not an object")
+    return Event(float(e["t"]), e["kind"], q, qdot, e["info"])
+
+
+def _gait_from_json(g: dict) -> GaitSummary:
+    """A GaitSummary from its JSON form (TypeError on unknown or missing fields)."""
+    if not isinstance(g, dict):
+        raise TypeError(f"a gait is {type(g).__name__}, not an object")
+    return GaitSummary(**g)
 
 
 class SimulationError(RuntimeError):

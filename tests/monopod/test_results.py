@@ -1,5 +1,6 @@
 """SimResult persistence (.npz round trip, CSV export) and the typed error."""
 import csv
+import json
 from dataclasses import asdict
 
 import numpy as np
@@ -9,7 +10,7 @@ from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT
-from monopod.results import BOOKS, SimResult
+from monopod.results import BOOKS, RESULT_FORMAT_VERSION, SimResult
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +53,136 @@ def test_shapes_and_books(run):
     assert np.all(np.diff(run.t) >= 0)
     assert run.balance_residual().shape == (n,)
     assert set(run.mode_names()) >= {"flight"}
+
+
+# --- loading what is not a result: one ValueError naming the file -----------------------
+def _rewrite(path, **changes):
+    """The archive at path with members replaced (None: removed), written back."""
+    with np.load(path, allow_pickle=False) as data:
+        members = {k: data[k] for k in data.files}
+    for key, value in changes.items():
+        if value is None:
+            members.pop(key)
+        else:
+            members[key] = value
+    with open(path, "wb") as f:
+        np.savez_compressed(f, **members)
+
+
+@pytest.fixture
+def saved(run, tmp_path):
+    path = tmp_path / "run.npz"
+    run.save(path)
+    return path
+
+
+def _refused(path, match):
+    with pytest.raises(ValueError, match=match) as info:
+        SimResult.load(path)
+    assert str(path) in str(info.value)
+    assert type(info.value) is ValueError
+
+
+def test_save_writes_the_format_version_and_exactly_the_given_path(run, tmp_path):
+    path = tmp_path / "run.result"            # no .npz appended
+    run.save(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["run.result"]
+    with np.load(path, allow_pickle=False) as data:
+        assert int(data["format_version"]) == RESULT_FORMAT_VERSION == 1
+    assert SimResult.load(path).model == "DM"
+
+
+def test_a_truncated_file_is_refused(saved):
+    data = saved.read_bytes()
+    for cut in (len(data) // 2, len(data) - 30, 100):
+        saved.write_bytes(data[:cut])
+        _refused(saved, "truncated or corrupt|cannot be read")
+
+
+def test_an_empty_file_is_refused(tmp_path):
+    path = tmp_path / "empty.npz"
+    path.write_bytes(b"")
+    _refused(path, "cannot be read as a .npz archive")
+
+
+def test_a_foreign_npz_is_refused_naming_the_keys(tmp_path):
+    path = tmp_path / "other.npz"
+    np.savez(path, x=np.arange(3), y=np.ones(2))
+    _refused(path, r"missing \[.*'meta'.*'t'.*\], unexpected \['x', 'y'\]")
+
+
+def test_a_npy_file_is_refused(tmp_path):
+    path = tmp_path / "array.npy"
+    np.save(path, np.zeros(5))
+    _refused(path, "a single .npy array, not a .npz archive")
+
+
+def test_random_bytes_are_refused(tmp_path):
+    path = tmp_path / "noise.npz"
+    path.write_bytes(np.random.default_rng(1).bytes(4096))
+    _refused(path, "not a .npz archive")
+
+
+def test_a_pickled_member_is_never_unpickled(saved):
+    _rewrite(saved, meta=np.array([{"model": "DM"}], dtype=object))
+    _refused(saved, "truncated or corrupt")
+
+
+def test_a_missing_file_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no_such.npz"):
+        SimResult.load(tmp_path / "no_such.npz")
+
+
+def test_a_folder_is_refused(tmp_path):
+    (tmp_path / "folder.npz").mkdir()
+    _refused(tmp_path / "folder.npz", "cannot be read as a .npz archive")
+
+
+@pytest.mark.parametrize("name, rows, cols", [("tau", -1, None), ("q", -1, 4), ("energy", 0, 3),
+                                              ("body_vel", 0, 3), ("mode", 1, None)])
+def test_arrays_of_inconsistent_lengths_are_refused(run, saved, name, rows, cols):
+    """Every per-sample array has N = len(t) rows; 2-D ones their column count."""
+    value = getattr(run, name)
+    n = len(run.t) + rows
+    value = np.resize(value, (n,) if cols is None else (n, cols))
+    _rewrite(saved, **{name: value})
+    _refused(saved, f"{name} has shape")
+
+
+def test_a_non_numeric_array_is_refused(saved):
+    _rewrite(saved, F_g=np.array(["a", "b"]))
+    _refused(saved, "F_g has dtype")
+
+
+def test_a_version_from_the_future_is_refused(saved):
+    _rewrite(saved, format_version=np.array(RESULT_FORMAT_VERSION + 1))
+    _refused(saved, f"format version {RESULT_FORMAT_VERSION + 1}: this monopod reads")
+
+
+def test_a_file_from_before_format_versions_loads(run, saved):
+    """No format_version: written before versions existed, with version 1's layout."""
+    _rewrite(saved, format_version=None)
+    back = SimResult.load(saved)
+    np.testing.assert_array_equal(back.q, run.q)
+    assert len(back.gaits) == len(run.gaits)
+
+
+@pytest.mark.parametrize("meta, match", [("{not json", "JSONDecodeError"),
+                                         ('{"model": "DM"}', "KeyError"),
+                                         ('{"model": "XX", "status": "complete", "stats": {}, '
+                                          '"events": [], "gaits": []}', "neither 'DM'")])
+def test_malformed_meta_is_refused(saved, meta, match):
+    _rewrite(saved, meta=np.array(meta))
+    _refused(saved, match)
+
+
+def test_malformed_events_and_gaits_are_refused(saved):
+    with np.load(saved, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+    for change, match in ((lambda m: m["events"][0].update(kind="explosion"), "explosion"),
+                          (lambda m: m["events"][0].update(q=[1, 2]), "4 elements"),
+                          (lambda m: m["gaits"][0].update(colour="red"), "colour")):
+        broken = json.loads(json.dumps(meta))
+        change(broken)
+        _rewrite(saved, meta=np.array(json.dumps(broken)))
+        _refused(saved, match)
