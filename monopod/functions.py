@@ -5,8 +5,17 @@ Jacobian and forward/reverse derivatives, the serialized `.casadi` Functions, an
 manifest.json. On first use the C source is compiled with the system C compiler ($CC, else
 `cc`) into a cache folder keyed by the manifest's sha256,
 ``$MONOPOD_CACHE/<hash>/`` (default ``~/.cache/monopod/<hash>/``), and loaded with
-``casadi.external``; a stale or corrupt library is rebuilt. Without a working compiler the
-serialized Functions are used instead, with a one-line warning.
+``casadi.external``.
+
+The cache heals itself: every library's stamp (``library.sha256`` beside it) records the
+sha256 of the library as built, and a library is loaded only if it is a regular file with
+that hash and, being ELF, whole (no segment or section table past its end: dlopen of a
+truncated library crashes the process with SIGBUS, whatever its stamp says); otherwise it is
+rebuilt, after removing a symlink or an empty folder in its place. Without a working
+compiler ($CC, else ``cc``; ``CC=""`` means none), which is tried once per process, the
+serialized Functions are used, with one one-line warning for every library; a cache that
+cannot hold a library (read-only, a folder with contents in its place) gives the same
+fallback with a warning naming the path.
 
 generated/ is the source tree's (an editable install, `make`), or monopod/generated inside
 an installed wheel (pyproject ships it as package data); $MONOPOD_GENERATED overrides both.
@@ -24,6 +33,7 @@ import hashlib
 import json
 import os
 import shlex
+import struct
 import subprocess
 import tempfile
 import threading
@@ -50,7 +60,8 @@ _state: dict[str, object] = {}
 
 
 class CompilerFallbackWarning(RuntimeWarning):
-    """No working C compiler: the slower serialized Functions are used."""
+    """No working C compiler, or a cache that cannot hold the compiled library: the slower
+    serialized Functions (SX virtual machine for the runtime functions) are used."""
 
 
 def _generated_dir() -> Path:
@@ -111,7 +122,8 @@ def param_input(name: str) -> str:
     entry = _entry(name)
     if "param_input" not in entry:
         with_vector = sorted(k for k, v in manifest()["functions"].items() if "param_input" in v)
-        raise ValueError(f"name = {name!r} takes no parameter vector; functions that do: {with_vector}")
+        raise ValueError(f"name = {name!r} takes no parameter vector; functions that do: "
+                         f"{with_vector}")
     return entry["param_input"]
 
 
@@ -146,38 +158,132 @@ def cache_dir() -> Path:
     return _cache_root() / manifest_hash()[:16]
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+class _CompilerFailed(Exception):
+    """The C compiler is missing, empty ($CC=""), failed or timed out (the reason)."""
+
+
+class _CacheUnusable(Exception):
+    """A path of the cache cannot be written or replaced (the path and the reason)."""
+
+
+def _compiler() -> list[str]:
+    """The compiler command: shlex-split $CC, else `cc`; _CompilerFailed if $CC is empty."""
+    text = os.environ.get("CC", "cc")
+    try:
+        command = shlex.split(text)
+    except ValueError as err:   # unbalanced quotes
+        raise _CompilerFailed(f"CC={text!r} cannot be parsed: {err}") from None
+    if not command:
+        raise _CompilerFailed("CC is set but empty: no C compiler")
+    return command
 
 
 def _compile(source: Path, folder: Path, library_name: str = LIBRARY,
              stamp_name: str = _STAMP) -> Path:
     """Compile `source` into folder/library_name atomically, with the library's sha256 in
-    folder/stamp_name; raise OSError/CalledProcessError on failure."""
-    folder.mkdir(parents=True, exist_ok=True)
-    compiler = shlex.split(os.environ.get("CC", "cc"))
-    fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
-    os.close(fd)
+    folder/stamp_name.
+
+    Raises _CompilerFailed when the compiler does, _CacheUnusable when the folder or the
+    library's path cannot be written (naming the path).
+    """
+    compiler = _compiler()
+    library = folder / library_name
+    _clear_the_way(library)
     try:
-        subprocess.run([*compiler, "-O2", "-fPIC", "-shared", str(source), "-o", tmp, "-lm"],
-                       check=True, capture_output=True, timeout=300)
-        library = folder / library_name
-        stamp_tmp = Path(tmp + ".stamp")
-        stamp_tmp.write_text(_sha256(Path(tmp)) + "\n")
-        os.replace(tmp, library)
-        os.replace(stamp_tmp, folder / stamp_name)
+        fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
+        os.close(fd)
+    except OSError as err:
+        raise _CacheUnusable(f"cannot write into {folder}: {err.strerror or err}") from None
+    try:
+        try:
+            subprocess.run([*compiler, "-O2", "-fPIC", "-shared", str(source), "-o", tmp, "-lm"],
+                           check=True, capture_output=True, timeout=300)
+        except (OSError, subprocess.SubprocessError) as err:
+            raise _CompilerFailed(_reason(err)) from None
+        try:
+            stamp_tmp = Path(tmp + ".stamp")
+            stamp_tmp.write_text(_sha256(Path(tmp).read_bytes()) + "\n")
+            os.replace(tmp, library)
+            os.replace(stamp_tmp, folder / stamp_name)
+        except OSError as err:
+            raise _CacheUnusable(f"cannot replace {library}: {err.strerror or err}") from None
         return library
     finally:
         for leftover in (tmp, tmp + ".stamp"):
-            if os.path.exists(leftover):
+            if os.path.lexists(leftover):
                 os.remove(leftover)
 
 
-def _library_ok(folder: Path, library_name: str = LIBRARY, stamp_name: str = _STAMP) -> bool:
+def _clear_the_way(library: Path) -> None:
+    """Create library's folder and remove what stands at library's path if it is not a
+    regular file (a symlink, an empty folder); _CacheUnusable naming the path otherwise."""
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise _CacheUnusable(f"cannot create the cache folder {library.parent}: "
+                             f"{err.strerror or err}") from None
+    if library.is_symlink() or (library.exists() and not library.is_file()):
+        try:
+            if library.is_symlink() or not library.is_dir():
+                library.unlink()
+            else:
+                library.rmdir()    # only an empty one: a folder with contents is not ours
+        except OSError as err:
+            raise _CacheUnusable(f"{library} is not a library file and cannot be removed "
+                                 f"({err.strerror or err}): remove it") from None
+
+
+def _library_problem(folder: Path, library_name: str = LIBRARY,
+                     stamp_name: str = _STAMP) -> str | None:
+    """Why folder/library_name must not be loaded as it is, or None if it may: it must be a
+    regular file whose sha256 is the one its stamp recorded at build time, and (an ELF
+    library) a whole one: a truncated library would crash the process in dlopen (SIGBUS)
+    even when a stamp matches it."""
     library, stamp = folder / library_name, folder / stamp_name
-    if not (library.exists() and stamp.exists()):
-        return False
-    return stamp.read_text().strip() == _sha256(library)
+    if library.is_symlink() or not library.is_file():
+        return "missing" if not os.path.lexists(library) else "not a regular file"
+    try:
+        recorded = stamp.read_bytes().decode("ascii").strip()
+        data = library.read_bytes()
+    except FileNotFoundError:
+        return "no stamp"
+    except (OSError, UnicodeDecodeError) as err:
+        return f"unreadable stamp or library ({err})"
+    if recorded != _sha256(data):
+        return "its sha256 differs from the stamp's"
+    return _elf_problem(data)
+
+
+_ELF_HEADER = {1: ("4xIII", "IIIIIIII"), 2: ("QQQ", "IIQQQQQQ")}  # e_entry.. / a phdr, by class
+
+
+def _elf_problem(data: bytes) -> str | None:
+    """Where an ELF file's segments or section table extend past its end (truncated), else
+    None; None for other formats (the platform's loader judges those)."""
+    if data[:4] != b"\x7fELF":
+        return None
+    try:
+        bits, order = data[4], {1: "<", 2: ">"}[data[5]]
+        addresses, phdr = _ELF_HEADER[bits]
+        head = struct.Struct(order + "16sHHI" + addresses + "IHHHHHH")
+        header = head.unpack_from(data)
+        e_phoff, e_shoff = header[5], header[6]
+        e_phentsize, e_phnum, e_shentsize, e_shnum = header[9:13]
+        if e_shoff + e_shnum * e_shentsize > len(data):
+            return f"truncated: its section table ends past its {len(data)} bytes"
+        segment = struct.Struct(order + phdr)
+        for k in range(e_phnum):
+            entry = segment.unpack_from(data, e_phoff + k * e_phentsize)
+            offset, filesz = (entry[1], entry[4]) if bits == 1 else (entry[2], entry[5])
+            if offset + filesz > len(data):
+                return f"truncated: segment {k} ends past its {len(data)} bytes"
+    except (KeyError, IndexError, struct.error):
+        return "not a valid ELF file"
+    return None
 
 
 def compiled(fns: list[ca.Function], name: str) -> list[ca.Function]:
@@ -240,33 +346,70 @@ def library_path() -> Path | None:
 
 def _built_library(folder: Path, lib_name: str, stamp_name: str, source: Callable[[], Path],
                    probe: str, what: str, fallback: str) -> Path | None:
-    """folder/lib_name, reused when its stamp matches, else compiled from source(); rebuilt
-    once if casadi cannot open it (probe: a function it exports). None when the compiler
-    fails (one warning per session: `what` could not be compiled, `fallback` is used)."""
+    """folder/lib_name, reused when it is whole and its stamp matches (_library_problem),
+    else compiled from source(); rebuilt once if casadi cannot open it (probe: a function it
+    exports). None, after a warning, when the compiler fails (tried once per process and
+    $CC: one warning for every library: `what` could not be compiled, `fallback` is used)
+    or the cache cannot hold the library (the warning names the path)."""
     library: Path | None = folder / lib_name
-    if not _library_ok(folder, lib_name, stamp_name):
-        library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback)
+    problem = _library_problem(folder, lib_name, stamp_name)
+    if problem is not None:
+        library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback,
+                                   problem)
     if library is None:
         return None
     try:
         ca.external(probe, str(library))
-    except RuntimeError:   # stamped but not loadable
-        library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback)
-        if library is not None:
-            ca.external(probe, str(library))
+        return library
+    except RuntimeError:   # stamped and whole but not loadable (another platform's build...)
+        pass
+    library = _compile_or_warn(source, folder, lib_name, stamp_name, what, fallback,
+                               "not loadable")
+    if library is None:
+        return None
+    try:
+        ca.external(probe, str(library))
+    except RuntimeError as err:
+        _warn_once(f"monopod: {library}, just built, cannot be loaded "
+                   f"({str(err).strip().splitlines()[-1]}); {fallback}")
+        return None
     return library
 
 
 def _compile_or_warn(source: Callable[[], Path], folder: Path, lib_name: str,
-                     stamp_name: str, what: str, fallback: str) -> Path | None:
-    try:
-        return _compile(source(), folder, lib_name, stamp_name)
-    except (OSError, subprocess.SubprocessError) as err:
-        if not _state.get("compiler_warned"):   # one warning per session, for every library
-            warnings.warn(f"monopod: cannot compile {what} (CC={os.environ.get('CC', 'cc')!r}: "
-                          f"{_reason(err)}); {fallback}", CompilerFallbackWarning, stacklevel=5)
-            _state["compiler_warned"] = True
-        return None
+                     stamp_name: str, what: str, fallback: str, problem: str) -> Path | None:
+    """_compile(source(), ...), or None after a warning (see _built_library) that says
+    what the problem with the library in the cache was (`problem`, from _library_problem)."""
+    compiler = os.environ.get("CC", "cc")
+    failed = _state.setdefault("failed_compilers", {})
+    if compiler in failed:   # this process has seen that compiler fail: not again
+        reason = failed[compiler]
+    else:
+        try:
+            return _compile(source(), folder, lib_name, stamp_name)
+        except _CompilerFailed as err:
+            reason = failed[compiler] = str(err)
+        except _CacheUnusable as err:
+            _warn_once(f"monopod: cannot rebuild {folder / lib_name} ({what}; {problem}): "
+                       f"{err}; {fallback}")
+            return None
+        except OSError as err:   # source() could not write the C file into the cache
+            _warn_once(f"monopod: cannot rebuild {folder / lib_name} ({what}; {problem}): "
+                       f"cannot write {err.filename or folder}: {err.strerror or err}; "
+                       f"{fallback}")
+            return None
+    _warn_once(f"monopod: cannot compile {what} (CC={compiler!r}: {reason}); {fallback}",
+               key="compiler")
+    return None
+
+
+def _warn_once(message: str, key: str | None = None) -> None:
+    """A one-line CompilerFallbackWarning, once per process for `key` (default: the message):
+    the compiler's failure is reported once for every library."""
+    warned = _state.setdefault("warned", set())
+    if (key or message) not in warned:
+        warned.add(key or message)
+        warnings.warn(message.replace("\n", " "), CompilerFallbackWarning, stacklevel=6)
 
 
 def _reason(err: Exception) -> str:

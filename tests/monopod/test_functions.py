@@ -63,7 +63,8 @@ def _in_fresh_process(cache, generated) -> tuple[str, float, int]:
     code = ("import monopod.functions as f; e = float(f.load('spring')(3.0, [2.0])); "
             "print(f.backend(), e, f.library_path().stat().st_size)")
     env = dict(os.environ, MONOPOD_CACHE=str(cache), MONOPOD_GENERATED=str(generated))
-    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     backend, energy, size = run.stdout.split()
     return backend, float(energy), int(size)
@@ -112,7 +113,8 @@ def test_new_generated_gets_a_new_cache_folder(tiny, tiny_generated, tmp_path, m
     first = functions.library_path().parent
     other = tmp_path / "other"
     x = sp.Symbol("x", real=True)
-    emit.write([Section("t", functions=[FunctionSpec("spring", [("x", x), ("p", sp.Matrix([sp.Symbol("k")]))],
+    k = sp.Matrix([sp.Symbol("k")])
+    emit.write([Section("t", functions=[FunctionSpec("spring", [("x", x), ("p", k)],
                                                      [("energy", x**2)], "changed")])], other)
     monkeypatch.setenv("MONOPOD_GENERATED", str(other))
     assert functions.library_path().parent != first
@@ -129,12 +131,14 @@ def test_falls_back_to_serialized_with_a_warning_without_compiler(tmp_path, monk
     assert "\n" not in str(record[0].message)
     assert functions.backend() == "serialized"
     assert f.class_name() != "External"
-    assert np.allclose(f(Q, QD, P)[0].full(), functions.load_serialized("dm_terms")(Q, QD, P)[0].full())
+    serialized = functions.load_serialized("dm_terms")
+    assert np.allclose(f(Q, QD, P)[0].full(), serialized(Q, QD, P)[0].full())
 
 
 def test_compiled_dm_functions_and_jacobian_equal_serialized():
     f, s = functions.load("dm_residual"), functions.load_serialized("dm_residual")
-    assert f.name_in() == ["q", "qdot", "qddot", "tau", "F_t", "F_g", "params"] and f.name_out() == ["res"]
+    assert f.name_in() == ["q", "qdot", "qddot", "tau", "F_t", "F_g", "params"]
+    assert f.name_out() == ["res"]
     jc, js = f.jacobian(), s.jacobian()
     assert jc.class_name() == "External"  # jac_dm_residual from the library, not finite differences
     args = [Q, QD, [1, 2, 3, 4], 0.5, -2.0, 30.0, P, 0]
@@ -253,3 +257,91 @@ def test_a_stamped_runtime_library_that_does_not_load_is_rebuilt(tmp_path, monke
     assert ext[0].class_name() == "External"
     assert np.allclose(ext[0]([0.3, -1.7]).full(), _probe_functions()[0]([0.3, -1.7]).full())
     assert library.read_bytes()[:4] == b"\x7fELF"
+
+
+# --- a corrupt cache heals itself -------------------------------------------------------
+def test_truncated_library_with_a_matching_stamp_is_rebuilt(tiny, tiny_generated):
+    """dlopen of a truncated ELF library crashes with SIGBUS: the library is checked to be
+    whole before it is loaded, whatever its stamp says (in a fresh process, which survives
+    only if the check works)."""
+    library = functions.library_path()
+    good_size = library.stat().st_size
+    truncated = library.read_bytes()[: good_size // 3]
+    _replace_library(library, truncated)
+    (library.parent / "library.sha256").write_text(hashlib.sha256(truncated).hexdigest() + "\n")
+    assert _in_fresh_process(tiny, tiny_generated) == ("compiled", 9.0, good_size)
+
+
+def test_a_garbage_stamp_is_rebuilt(tiny):
+    library = functions.library_path()
+    stamp = library.parent / "library.sha256"
+    stamp.write_bytes(bytes(range(256)) * 4)          # not UTF-8, not a hash
+    functions.reset()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", functions.CompilerFallbackWarning)
+        assert functions.library_path() == library
+    assert stamp.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest()
+    assert float(functions.load("spring")(3.0, [2.0])) == 9.0
+
+
+def test_an_empty_folder_in_place_of_the_library_is_replaced(tiny, tiny_generated):
+    library = functions.library_path()
+    good_size = library.stat().st_size
+    library.unlink()
+    library.mkdir()
+    assert _in_fresh_process(tiny, tiny_generated) == ("compiled", 9.0, good_size)
+    assert library.is_file()
+
+
+def test_a_folder_with_contents_in_place_of_the_library_is_named(tiny):
+    library = functions.library_path()
+    library.unlink()
+    library.mkdir()
+    (library / "someone's file").write_text("kept")
+    functions.reset()
+    with pytest.warns(functions.CompilerFallbackWarning) as record:
+        assert functions.backend() == "serialized"
+    (warning,) = record
+    assert str(library) in str(warning.message) and "remove it" in str(warning.message)
+    assert (library / "someone's file").read_text() == "kept"
+    assert float(functions.load("spring")(3.0, [2.0])) == 9.0
+
+
+def test_a_cache_that_cannot_be_written_is_named(tiny_generated, tmp_path, monkeypatch):
+    """Rebuilding is impossible (here: $MONOPOD_CACHE is a file): one warning naming the
+    path, the serialized Functions, no traceback."""
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("")
+    monkeypatch.setenv("MONOPOD_GENERATED", str(tiny_generated))
+    monkeypatch.setenv("MONOPOD_CACHE", str(blocker))
+    with pytest.warns(functions.CompilerFallbackWarning) as record:
+        assert float(functions.load("spring")(3.0, [2.0])) == 9.0
+        functions.compiled(_probe_functions(), "probe")
+    assert functions.backend() == "serialized"
+    assert len(record) == 2            # one per path that cannot be written
+    assert all(str(blocker) in str(w.message) for w in record)
+
+
+def test_a_failing_compiler_is_tried_once_per_process(tiny, tmp_path, monkeypatch):
+    log = tmp_path / "cc.log"
+    fake = tmp_path / "failing-cc"
+    fake.write_text(f"#!/bin/sh\necho called >> {log}\necho 'fake: broken' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    with pytest.warns(functions.CompilerFallbackWarning, match="fake: broken") as record:
+        assert functions.backend() == "serialized"
+        functions.compiled(_probe_functions(), "probe")
+        functions.compiled(_probe_functions()[:1], "probe_other")
+    assert log.read_text().splitlines() == ["called"]
+    assert len(record) == 1 and "\n" not in str(record[0].message)
+
+
+@pytest.mark.parametrize("cc", ["", "   "])
+def test_an_empty_cc_means_no_compiler(tiny, monkeypatch, cc):
+    monkeypatch.setenv("CC", cc)
+    with pytest.warns(functions.CompilerFallbackWarning, match="CC is set but empty") as record:
+        assert functions.backend() == "serialized"
+        got = functions.compiled(_probe_functions(), "probe")
+    assert len(record) == 1
+    assert "External" not in [f.class_name() for f in got]
+    assert float(functions.load("spring")(3.0, [2.0])) == 9.0
