@@ -1,12 +1,13 @@
 """The `monopod` command line: simulate, animate, reproduce, demo, optimize.
 
-    monopod simulate --controller xmp2 --terrain soft --h-des 0.33 --xdot-des 0.8 \\
+    monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \\
                      --duration 5 --out run.npz --plot run.png --json gaits.json
     monopod animate run.npz --out run.gif --from 1 --to 2 --follow
     monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
     monopod reproduce fig10 fig12
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod stability --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8
 
 The controller choices and their descriptions come from the registry
 `monopod.controllers.CONTROLLERS`. matplotlib is imported only by the handlers that draw,
@@ -15,16 +16,29 @@ so `--help` does not pay for it.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import textwrap
 from pathlib import Path
 
-from monopod import ocp, params, studies
+from monopod import ocp, params, stability, studies
 from monopod.controllers import CONTROLLERS
+from monopod.results import SimulationError, SimulationInterrupted
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.reproduce import runner
 
 NAMED_TERRAINS = ("soft", "moderate", "stiff", "rigid")
+DEFAULT_CONTROLLER = "xmp2_robust"
+DEMO_PLOT = Path("runs/demo.png")
+# the exit status of every command
+EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
+              "optimisation failed": 4, "interrupted": 130}
+EXIT_HELP = ("exit status: 0 success; 1 the robot fell; 2 bad input or an unusable output path "
+             "(checked before the run); 3 the simulator stopped (integrator failure, tensile "
+             "release or other unmodelled physics, chattering contact); 4 the optimisation "
+             "failed; 130 interrupted (Ctrl-C: the partial result is written where asked).")
+"""`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
 CUSTOM_KEYS = {"kg": "k_g", "k_g": "k_g", "mu_s": "mu_s", "mu_c": "mu_c", "c_a": "c_a",
                "n": "n", "max_lambda": "max_lambda"}
 
@@ -131,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "forward speed --xdot0 and prints the per-gait apex table."),
         formatter_class=_HelpFormatter,
         epilog="controllers:\n" + "\n".join(
-            f"  {name:<10} " + _wrap(text, 76).replace("\n", "\n" + " " * 13)
+            f"  {name:<11} " + _wrap(text, 75).replace("\n", "\n" + " " * 14)
             for name, text in ((n, entry.description) for n, entry in CONTROLLERS.items()))
         + "\n\nterrains:\n  soft, moderate, stiff: Table 3 (Hunt-Crossley/viscoplastic "
           "ground, no permanent\n  deformation); rigid: the Simple Model's revolute foot.\n"
@@ -139,9 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
         + "\n\ngait summary (the printed table and --json), one row per gait with an apex:\n"
         + "\n".join(f"  {key:<16} {text}" for key, text in GAIT_ROW_FIELDS.items())
         + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
-          "Exit status 1 if the robot fell (body below 0.5 L or |γ| > 60°), 2 on bad input.")
-    sim.add_argument("--controller", choices=tuple(CONTROLLERS), default="xmp2",
-                     help="the controller (see 'controllers' below)")
+          "The robot fell when the body drops below 0.5 L or |γ| exceeds 60°.")
+    sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
+                     help="the controller (see 'controllers' below; the default is the "
+                          "project's robust x-MP-II, xmp2 is the paper's Table 2 as printed)")
     sim.add_argument("--terrain", type=_terrain_arg, default="moderate",
                      help="soft | moderate | stiff (Table 3) | rigid (Simple Model) | custom "
                           "key=value pairs: kg, mu_s, mu_c, c_a, n, max_lambda (see "
@@ -172,8 +187,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
                           "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
-                     help="save the per-gait summary (.json): a list of objects, one per "
-                          "gait with an apex, with keys " + ", ".join(GAIT_ROW_FIELDS)
+                     help="save the per-gait summary (.json): an object with 'status' (the "
+                          "run's: 'complete', 'fell at ...', 'error: ...', 'interrupted at "
+                          "...') and 'gaits', a list of objects, one per gait with an apex, "
+                          "with keys " + ", ".join(GAIT_ROW_FIELDS)
                           + " (see 'gait summary' below)")
 
     ani = sub.add_parser(
@@ -212,9 +229,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="output folder (default: the source tree's reproduction/, or "
                           "./reproduction for an installed wheel)")
 
-    demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table)",
+    demo = sub.add_parser("demo", help="x-MP-II on the three Table-3 terrains (plot + table): "
+                                       "the default robust x-MP-II beside the paper's",
                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    demo.add_argument("--plot", type=Path, default=Path("runs/demo.png"),
+    demo.add_argument("--plot", type=Path, default=DEMO_PLOT,
                       help="where to save the figure")
 
     opt = sub.add_parser(
@@ -245,6 +263,34 @@ def build_parser() -> argparse.ArgumentParser:
                           "the stance, as x-MP-II's stances do; prints the slip interval")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+
+    stab = sub.add_parser(
+        "stability", help="Floquet multipliers of a controller's steady gait",
+        description=_wrap("Settle the controller at the set points, then linearise the "
+                          "apex-to-apex return map of the closed loop by central finite "
+                          "differences on the simulator (robot apex height and speed, the "
+                          "program in force, the controller's gait-to-gait memory) and print "
+                          "its eigenvalues, the Floquet multipliers: all |mu| < 1 is a stable "
+                          "gait. Detailed Model on compliant ground only."),
+        formatter_class=_HelpFormatter,
+        epilog="Exit status 0 when computed (stable or not; see the printed verdict), 1 if "
+               "the settling run fell, 2 on bad input, 3 if the simulator stopped.")
+    stab.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
+                      help="the controller (see 'monopod simulate --help')")
+    stab.add_argument("--terrain", type=_terrain_arg, default="moderate",
+                      help="Table-3 name or custom key=value terrain, as for simulate")
+    stab.add_argument("--h-des", type=_positive, default=0.33, help="apex-height set point (m)")
+    stab.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
+    stab.add_argument("--settle-gaits", type=int, default=stability.SETTLE_GAITS,
+                      help="gaits simulated before the steady apex is taken")
+    stab.add_argument("--json", type=Path, default=None,
+                      help="save the result (.json): set points, steady apex, coordinates, "
+                           "max_abs_multiplier, multipliers as [real, imaginary]")
+    for command in sub.choices.values():
+        command.epilog = (command.epilog + "\n\n" if command.epilog else "") + _wrap(EXIT_HELP)
+        command.formatter_class = _HelpFormatter
+    parser.epilog = _wrap(EXIT_HELP)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     return parser
 
 
@@ -271,11 +317,64 @@ def _animation_path(path: Path) -> Path:
     return path
 
 
+def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Path | None:
+    """Check an output file before anything runs: the documented extension (never replaced
+    by another), not a directory, in an existing folder that can be written.
+
+    Parameters
+    ----------
+    path : Path or None
+        The file asked for (None: nothing to check).
+    suffixes : tuple of str
+        The extensions the option documents (e.g. ``(".npz",)``).
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path or None
+        `path`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the path and what is wrong (exit status 2).
+    """
+    if path is None:
+        return None
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a directory; give a file ending in "
+                         f"{' or '.join(suffixes)}")
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{option} {path}: must end in {' or '.join(suffixes)}")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option} {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"{option} {path}: cannot be written (permissions)")
+    return path
+
+
+def exit_status(result, fell: bool) -> int:
+    """The exit status of a finished, fallen, stopped or interrupted run (EXIT_CODES)."""
+    if result is not None and result.status.startswith("interrupted"):
+        return EXIT_CODES["interrupted"]
+    if fell:
+        return EXIT_CODES["fell"]
+    if result is None or result.status.startswith("error"):
+        return EXIT_CODES["simulator stopped"]
+    return EXIT_CODES["ok"]
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from monopod import plotting  # matplotlib: not needed for --help
 
+    output_path(args.out, (".npz",), "--out")
+    output_path(args.json, (".json",), "--json")
+    output_path(args.plot, (".png",), "--plot")
     if args.animate is not None:
         _animation_path(args.animate)
+        output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration, **controller_options(args))
@@ -293,7 +392,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
         print(f"animation: {info.path} ({info.frames} frames)")
-    return 0 if not run.fell else 1
+    status = exit_status(run.result, run.fell)
+    if status == EXIT_CODES["interrupted"]:
+        print(f"interrupted: {run.result.status}; the partial result is kept in what was "
+              "asked (--out, --json, --plot)", file=sys.stderr)
+    elif status == EXIT_CODES["simulator stopped"]:
+        print(f"simulator stopped: {run.error}", file=sys.stderr)
+    return status
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
@@ -319,11 +424,19 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    runner.run(args.figs, args.out or runner.REPRODUCTION_DIR)
+    out = args.out or runner.REPRODUCTION_DIR
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file; give a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise ValueError(f"--out {out}: the folder {out.parent} does not exist")
+    runner.run(args.figs, out)
     return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    if args.plot == DEMO_PLOT:
+        DEMO_PLOT.parent.mkdir(parents=True, exist_ok=True)   # the default's own folder
+    output_path(args.plot, (".png",), "--plot")
     studies.demo(args.plot)
     return 0
 
@@ -337,6 +450,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                              xmp2_stride)  # heavy: see the module docstring
     from monopod.ocp.problem import validate
     from monopod.params import TABLE4_ROBOT
+    output_path(args.out, (".npz",), "--out")
+    output_path(args.plot, (".png",), "--plot")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
     try:
@@ -384,17 +499,59 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_stability(args: argparse.Namespace) -> int:
+    output_path(args.json, (".json",), "--json")
+    try:
+        result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
+                                               args.xdot_des, settle_gaits=args.settle_gaits)
+    except stability.NoSteadyGait as exc:
+        print(f"monopod stability: {exc}", file=sys.stderr)
+        return 1 if exc.fell_at is not None else 3
+    except SimulationError as exc:
+        print(f"monopod stability: simulator stopped: {exc}", file=sys.stderr)
+        return 3
+    print(f"{result.controller} on {result.terrain}, set points {result.h_des} m, "
+          f"{result.xdot_des} m/s; steady apex {result.apex_height:.4f} m, "
+          f"{result.apex_speed:.4f} m/s")
+    print("section coordinates: " + ", ".join(result.coordinates))
+    for mu in result.multipliers:
+        print(f"  mu = {mu.real:+.4f} {mu.imag:+.4f}i   |mu| = {abs(mu):.4f}")
+    print(f"largest |mu| = {result.max_abs:.4f}: "
+          + ("stable" if result.max_abs < 1.0 else "NOT stable")
+          + ("" if result.periodic else
+             f" (NOT a steady gait: one more gait moves the apex by "
+             f"{result.period_residual[0]:+.2e} m, {result.period_residual[1]:+.2e} m/s; "
+             "the map is linearised where the run stands)"))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    return 0
+
+
 HANDLERS = {"simulate": cmd_simulate, "animate": cmd_animate, "reproduce": cmd_reproduce,
-            "demo": cmd_demo, "optimize": cmd_optimize}
+            "demo": cmd_demo, "optimize": cmd_optimize, "stability": cmd_stability}
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (EXIT_CODES)."""
     args = build_parser().parse_args(argv)
     try:
         return HANDLERS[args.command](args)
     except ValueError as exc:
         print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_CODES["bad input"]
+    except OSError as exc:
+        print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
+        return EXIT_CODES["bad input"]
+    except SimulationInterrupted as exc:
+        print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
+    except SimulationError as exc:
+        print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
+        return EXIT_CODES["simulator stopped"]
+    except KeyboardInterrupt:
+        print(f"monopod {args.command}: interrupted", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
 
 
 if __name__ == "__main__":
