@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 FIGS   ?=
 
-.PHONY: demo test derive verify reproduce bench clean
+.PHONY: demo test fuzz derive verify reproduce bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,9 @@ demo: $(STAMP)          ## the main job on built-in defaults
 
 test: $(STAMP)          ## the whole test suite
 	$(PY) -m pytest
+
+fuzz: $(STAMP)          ## 10 000 random simulator runs (hypothesis), counts by outcome (not in test)
+	$(PY) tests/fuzz_report.py
 
 derive: $(STAMP)        ## regenerate generated/ from derive/ (SymPy)
 	$(PY) -m derive

@@ -1,0 +1,46 @@
+"""`make fuzz`: the simulator's property-based fuzzing (tests/monopod/test_fuzz.py) on
+10 000 fresh random examples (MONOPOD_FUZZ_EXAMPLES=N for another number), collecting what
+fails instead of stopping at the first failure, then the counts by outcome (ok, fell,
+stopped, bad input) and every example with a problem, as the `monopod simulate` command
+that reproduces it. Exit status 1 if any example had a problem.
+
+    python tests/fuzz_report.py
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+os.environ.setdefault("MONOPOD_FUZZ_PROFILE", "fuzz")   # read when test_fuzz is imported
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from tests.monopod import test_fuzz  # noqa: E402  (after the profile is chosen)
+
+
+def main() -> int:
+    """Run the fuzzing property over the profile's examples and print the report."""
+    test_fuzz.COLLECT = True
+    started = time.perf_counter()
+    test_fuzz.test_random_runs_end_as_documented_with_closed_books()
+    total = sum(test_fuzz.outcomes.values())
+    print(f"{total} examples in {time.perf_counter() - started:.0f} s "
+          f"(profile {test_fuzz.PROFILE}); outcomes:")
+    for outcome in (*test_fuzz.OUTCOMES, "undocumented error"):
+        print(f"  {outcome:<20} {test_fuzz.outcomes[outcome]:>6}")
+    kinds = Counter(problem.split(":")[0].split(" at ")[0].split(" by ")[0]
+                    for _, _, problems in test_fuzz.findings for problem in problems)
+    print(f"{len(test_fuzz.findings)} examples with problems" + (":" if kinds else ""))
+    for kind, count in kinds.most_common():
+        print(f"  {count:>6}  {kind}")
+    for case, outcome, problems in test_fuzz.findings:
+        print(f"\nmonopod {' '.join(case.cli_args())}\n  outcome {outcome}")
+        for problem in problems:
+            print(f"  {problem}")
+    return 1 if test_fuzz.findings else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

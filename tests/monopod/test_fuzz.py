@@ -1,0 +1,272 @@
+"""Property-based fuzzing of the closed-loop simulator (hypothesis).
+
+Random compliant terrains (k_g, mu_s >= mu_c, c_a, n, max_lambda, as `monopod simulate
+--terrain` takes them), set points (h_des, xdot_des), initial apexes (h0, xdot0) and every
+controller of `monopod.controllers.CONTROLLERS`, for 1-1.5 s of simulated time at the
+default SimOptions. The ranges reach past where the paper's controllers work (many runs
+fall) and past where the input is valid (apexes below the leg length: bad input).
+
+Properties of every example:
+
+- `monopod.sim.simulate` raises nothing but the documented errors: ValueError for bad input
+  (before the run advances: a ValueError from inside the loop is not bad input) and
+  `monopod.results.SimulationError` for a stopped run, which carries the partial result;
+- no NaN (or inf) in any array of the result, complete or partial, nor in any field of a
+  finished gait, except the apex (time, height, speed), NaN together when the gait's flight
+  has no apex;
+- the energy books close: per gait |balance_residual| <= BOOKS_TOLERANCE * stride_energy;
+- the terrain never creates energy: per gait, the ground's net work (normal + tangential)
+  is at most that same integration tolerance above zero (the normal force of (16)-(22) gives
+  back at most what it took: with y_e from (22) the restitution work is the compression
+  work times (y_max - y_e) / y_max; friction only dissipates);
+- a run the simulator ended as 'fell at ...' is a fall by `studies.fall_time`.
+
+The exit codes of `monopod simulate` (0 ok, 1 fell, 2 bad input, 3 simulator stopped) are
+checked against the outcome of the same inputs on a few examples (`test_exit_codes...`).
+
+Profiles: "ci" (default: 200 examples, derandomized, so every CI run draws the same ones),
+"fuzz" (10 000 fresh random examples, `make fuzz`, which runs tests/fuzz_report.py and
+prints the counts by outcome). MONOPOD_FUZZ_PROFILE selects one for pytest.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import traceback
+from collections import Counter
+from dataclasses import dataclass, fields
+
+import numpy as np
+import pytest
+from hypothesis import example, given, note, settings
+from hypothesis import strategies as st
+
+from monopod import cli, sim, studies
+from monopod.controllers import CONTROLLERS, make_controller
+from monopod.controllers.base import Targets
+from monopod.results import GaitSummary, SimResult, SimulationError
+
+settings.register_profile("ci", max_examples=200, deadline=None, derandomize=True,
+                          database=None, print_blob=True)
+settings.register_profile("fuzz", max_examples=int(os.environ.get("MONOPOD_FUZZ_EXAMPLES",
+                                                                  10_000)),
+                          deadline=None, database=None, print_blob=True)
+PROFILE = os.environ.get("MONOPOD_FUZZ_PROFILE", "ci")
+
+# IDAS keeps every step's local error within rtol (weighted RMS norm, relative to the state)
+# and the books are IDAS quadratures of the same steps, so the per-gait residual is the
+# global integration error of E(q, q̇) (no modelling floor: test_energy shows it falling with
+# rtol). The global error of a variable-step BDF run over a gait's few hundred steps is
+# commonly 1-100 times its local tolerance; 100 · rtol of the energy that flows in the gait
+# is that bound.
+RTOL = sim.SimOptions().rtol
+BOOKS_TOLERANCE = 100 * RTOL
+APEX_FIELDS = ("t_apex", "apex_height", "apex_speed")
+OUTCOMES = ("ok", "fell", "stopped", "bad input")
+outcomes: Counter = Counter()
+"""Outcomes of every example this process ran (tests/fuzz_report.py prints them)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One fuzzing input, in the units of `monopod simulate`'s options."""
+
+    controller: str
+    k_g: float          # N/m^n
+    mu_s: float         # -
+    mu_c: float         # -, <= mu_s
+    c_a: float          # s/m
+    n: float            # -
+    max_lambda: float   # -, 1: no permanent deformation
+    h_des: float        # m
+    xdot_des: float     # m/s
+    h0: float           # m
+    xdot0: float        # m/s
+    duration: float     # s
+
+    def terrain_text(self) -> str:
+        """The --terrain argument (repr: the floats round-trip exactly)."""
+        return (f"kg={self.k_g!r},mu_s={self.mu_s!r},mu_c={self.mu_c!r},c_a={self.c_a!r},"
+                f"n={self.n!r},max_lambda={self.max_lambda!r}")
+
+    def cli_args(self) -> list[str]:
+        """`monopod simulate` with these inputs (options as --opt=value: negative numbers)."""
+        return ["simulate", f"--controller={self.controller}",
+                f"--terrain={self.terrain_text()}", f"--h-des={self.h_des!r}",
+                f"--xdot-des={self.xdot_des!r}", f"--h0={self.h0!r}",
+                f"--xdot0={self.xdot0!r}", f"--duration={self.duration!r}"]
+
+
+def _float(lo: float, hi: float):
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def cases(draw) -> Case:
+    """Terrains around Table 3's (k_g 10^4.5-10^6.5 N/m^n, with or without damping and
+    permanent deformation), set points and initial apexes around the paper's (some below
+    the leg length L = 0.3 m or with the foot in the ground: bad input)."""
+    mu_s = draw(_float(0.1, 1.2))
+    max_lambda = draw(st.one_of(st.just(1.0), _float(1.0, 4.0)))
+    return Case(controller=draw(st.sampled_from(sorted(CONTROLLERS))),
+                k_g=10.0 ** draw(_float(4.5, 6.5)), mu_s=mu_s,
+                mu_c=mu_s * draw(_float(0.0, 1.0)), c_a=draw(_float(0.0, 0.6)),
+                n=draw(_float(1.0, 2.0)), max_lambda=max_lambda,
+                h_des=draw(_float(0.29, 0.42)), xdot_des=draw(_float(-0.3, 1.5)),
+                h0=draw(_float(0.3, 0.42)), xdot0=draw(_float(-0.3, 1.5)),
+                duration=draw(_float(1.0, 1.5)))
+
+
+@dataclass
+class Run:
+    """What one Case gave: the outcome (OUTCOMES), the result (None for bad input), the
+    error's message, the robot's leg length (m)."""
+
+    outcome: str
+    result: SimResult | None
+    message: str
+    L: float
+
+
+def _raised_while_advancing(exc: BaseException) -> bool:
+    """Whether exc came out of the hybrid loop's step (sim.hybrid._advance), i.e. after the
+    input was accepted and the run had started."""
+    return any(frame.name == "_advance" and frame.filename.endswith(os.path.join("sim",
+                                                                                 "hybrid.py"))
+               for frame in traceback.extract_tb(exc.__traceback__))
+
+
+def simulate_case(case: Case) -> Run:
+    """Run `case` as `monopod simulate` does (the same terrain parser, robot, controller
+    and initial apex) through `monopod.sim.simulate`, letting undocumented errors through.
+    """
+    L = float("nan")
+    try:
+        terrain = cli.parse_terrain(case.terrain_text())
+        robot = studies.robot_for(terrain)
+        L = robot.L
+        targets = Targets(case.h_des, case.xdot_des)
+        controller = make_controller(case.controller, robot, targets)
+        initial = sim.flight_state(robot, case.h0, case.xdot0)
+        result = sim.simulate(robot, terrain, controller, initial, case.duration, targets)
+    except ValueError as exc:
+        if _raised_while_advancing(exc):
+            raise AssertionError(f"a ValueError from inside the run: {exc}") from exc
+        return Run("bad input", None, str(exc), L)
+    except SimulationError as exc:
+        assert exc.result is not None, "a SimulationError without its partial result"
+        fell = studies.fall_time(exc.result, L) is not None   # a failure after a fall: the fall
+        return Run("fell" if fell else "stopped", exc.result, str(exc), L)
+    fell = studies.fall_time(result, L) is not None
+    if result.status.startswith("fell"):
+        assert fell, f"status {result.status!r} but studies.fall_time sees no fall"
+    return Run("fell" if fell else "ok", result, result.status, L)
+
+
+def problems_of(result: SimResult, event_tol: float = sim.SimOptions().event_tol) -> list[str]:
+    """What is wrong with a result (module docstring): NaN, books that do not close, ground
+    that creates energy, a touchdown below the surface it lands on; [] if nothing."""
+    found = [f"non-finite values in {name}" for name in SimResult.ARRAYS
+             if not np.all(np.isfinite(getattr(result, name)))]
+    for e in result.events_of("touchdown"):
+        # the terrain's rule: every touchdown starts at zero penetration of its surface
+        # (y = -y_e); an event located to event_tol (s) is that close in time to it
+        depth = -e.q[3] - e.info["y_e"]
+        if abs(depth) > 10 * event_tol * abs(e.qdot[3]) + 1e-12:
+            found.append(f"touchdown at t = {e.t:.6f} s, x_ft = {e.q[2]:.6f} m, "
+                         f"{depth:.3e} m below the surface y = -{e.info['y_e']:.3e} m "
+                         "it lands on")
+    for g in result.gaits:
+        undefined = [f.name for f in fields(GaitSummary) if f.name not in APEX_FIELDS
+                     and not math.isfinite(getattr(g, f.name))]
+        if undefined:
+            found.append(f"gait {g.index}: {undefined} undefined")
+        apex = [math.isfinite(getattr(g, name)) for name in APEX_FIELDS]
+        if any(apex) and not all(apex):
+            found.append(f"gait {g.index}: apex only partly defined")
+        tolerance = BOOKS_TOLERANCE * g.stride_energy
+        if not abs(g.balance_residual) <= tolerance:
+            found.append(f"gait {g.index}: books off by {g.balance_residual:.3e} J, "
+                         f"{abs(g.balance_residual) / g.stride_energy:.2e} of the stride "
+                         "energy")
+        ground = g.ground_work_normal + g.ground_work_tangential
+        if not ground <= tolerance:
+            found.append(f"gait {g.index}: the ground did {ground:.3e} J of net work "
+                         f"(created energy; the gait's stride energy {g.stride_energy:.3e} J)")
+    return found
+
+
+findings: list[tuple[Case, str, list[str]]] = []
+"""(case, outcome, problems) of every example with problems, when COLLECT is set."""
+COLLECT = False
+"""tests/fuzz_report.py sets it: problems are collected in `findings` instead of failing."""
+
+
+@settings(settings.get_profile(PROFILE))
+@given(cases())
+def test_random_runs_end_as_documented_with_closed_books(case):
+    note(f"case {case}\nmonopod {' '.join(case.cli_args())}")
+    try:
+        run = simulate_case(case)
+    except Exception as exc:    # an undocumented error: the property's first failure
+        if not COLLECT:
+            raise
+        outcomes["undocumented error"] += 1
+        findings.append((case, "undocumented error", [f"{type(exc).__name__}: {exc}"]))
+        return
+    outcomes[run.outcome] += 1
+    note(f"outcome {run.outcome}: {run.message}")
+    problems = [] if run.result is None else problems_of(run.result)
+    if COLLECT and problems:
+        findings.append((case, run.outcome, problems))
+        return
+    assert not problems, "\n".join(problems)
+
+
+EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "stopped": 3}
+"""The documented exit status of `monopod simulate` for each outcome."""
+
+
+def _exit_code(args: list[str]) -> int:
+    """cli.main(args), its printing swallowed; argparse's own exit status counts too."""
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            return cli.main(args)
+        except SystemExit as exc:
+            return int(exc.code)
+
+
+@settings(settings.get_profile(PROFILE), max_examples=8)
+@given(cases())
+@example(Case("mp", k_g=3.87e5, mu_s=0.9, mu_c=0.5, c_a=0.73, n=1.71, max_lambda=1.34,
+              h_des=0.42, xdot_des=1.82, h0=0.39, xdot0=-0.46, duration=1.0)
+         ).via("a tensile release: the simulator stops")
+@example(Case("xmp2", k_g=2.0e5, mu_s=0.6, mu_c=0.5, c_a=0.2, n=1.5, max_lambda=1.0,
+              h_des=0.33, xdot_des=0.8, h0=0.33, xdot0=0.8, duration=1.0)).via("Table 3 moderate")
+@example(Case("pd", k_g=8.1e5, mu_s=0.6, mu_c=0.5, c_a=0.02, n=1.8, max_lambda=2.8,
+              h_des=0.42, xdot_des=0.86, h0=0.40, xdot0=1.5, duration=1.0)).via("a fall")
+@example(Case("raibert", k_g=2.0e5, mu_s=0.6, mu_c=0.5, c_a=0.2, n=1.5, max_lambda=1.0,
+              h_des=0.33, xdot_des=0.8, h0=0.29, xdot0=0.8, duration=1.0)
+         ).via("the foot starts in the ground: bad input")
+def test_exit_codes_of_monopod_simulate_match_the_outcome(case):
+    run = simulate_case(case)
+    note(f"outcome {run.outcome}: {run.message}")
+    assert _exit_code(case.cli_args()) == EXIT_CODES[run.outcome]
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "simulator bug, monopod/sim/dm.py (the g_edge reset): a foot in flight that crosses a "
+    "crater's edge below y = 0 is put on the undeformed ground outside with no hole when the "
+    "located edge lies past the crater's radius by more than the 1e-12 m nudge (the event "
+    "is located to event_tol in time: ~1e-9 m at 1 m/s); g_td is then already negative and "
+    "never crosses zero, the foot flies 0.1 m deep into the ground and lands back in the "
+    "crater with a 14 kN force step: the ground creates 684 J"))
+def test_a_foot_crossing_a_crater_edge_below_the_surface_does_not_tunnel():
+    """Found by the fuzzing property (shrunk): strict, so that it fails once fixed and this
+    mark goes."""
+    case = Case("pd", k_g=100000.0, mu_s=1.0, mu_c=0.0, c_a=0.0, n=1.0, max_lambda=1.5,
+                h_des=0.375, xdot_des=0.0, h0=0.375, xdot0=1.0, duration=1.0)
+    run = simulate_case(case)
+    assert problems_of(run.result) == []
