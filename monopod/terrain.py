@@ -155,6 +155,10 @@ class TerrainMemory:
     def region(self, x: float) -> tuple[float, float, float]:
         """The stretch of ground around `x` (m) with one surface depth.
 
+        Where two craters' radii overlap, the nearer crater covers x (crater_at, point_at),
+        so a crater's stretch ends at the midpoint to an overlapping neighbour, not at its
+        radius: the surface a foot is over is always the crater a touchdown there lands in.
+
         Returns
         -------
         (float, float, float)
@@ -163,7 +167,12 @@ class TerrainMemory:
         """
         p = self.crater_at(x)
         if p is not None:
-            return p.x - self.radius, p.x + self.radius, p.y_e
+            x_a, x_b = p.x - self.radius, p.x + self.radius
+            for q in self.points:
+                if q is not p and abs(q.x - p.x) <= 2.0 * self.radius:   # radii overlap
+                    midpoint = 0.5 * (p.x + q.x)
+                    x_a, x_b = (max(x_a, midpoint), x_b) if q.x < p.x else (x_a, min(x_b, midpoint))
+            return x_a, x_b, p.y_e
         left = max((p.x + self.radius for p in self.points if p.x < x), default=-math.inf)
         right = min((p.x - self.radius for p in self.points if p.x > x), default=math.inf)
         return left, right, 0.0

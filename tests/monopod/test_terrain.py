@@ -62,6 +62,24 @@ def test_points_found_by_position():
     assert (a, b, ye) == (pytest.approx(0.105), pytest.approx(0.195), 0.0)
 
 
+def test_overlapping_craters_split_at_their_midpoint():
+    """Craters closer than two radii overlap; the nearer one covers x (crater_at), so the
+    stretch of one surface depth that region() gives ends at the midpoint, where point_at
+    switches craters: a foot over a crater's surface lands in that crater."""
+    mem = _memory(SOFT.with_(a=lambda i: 1.0), radius=0.005)
+    left = mem.point_at(0.100)
+    mem.max_compression(left, mem.start_instance(left), 0.02)
+    right = mem.point_at(0.1075)                     # 7.5 mm on: a crater of its own
+    assert right is not left
+    mem.max_compression(right, mem.start_instance(right), 0.01)
+    assert left.y_e > right.y_e > 0
+    assert mem.region(0.1030) == (pytest.approx(0.095), pytest.approx(0.10375), left.y_e)
+    assert mem.region(0.1045) == (pytest.approx(0.10375), pytest.approx(0.1125), right.y_e)
+    for x in (0.1036, 0.1037, 0.1038, 0.1039):
+        a, b, depth = mem.region(x)
+        assert a <= x <= b and mem.point_at(x).y_e == depth
+
+
 def test_bad_terrain_input():
     with pytest.raises(ValueError, match="rigid"):
         _memory(RIGID)
