@@ -2,7 +2,8 @@
 10 000 fresh random examples (MONOPOD_FUZZ_EXAMPLES=N for another number), collecting what
 fails instead of stopping at the first failure, then the counts by outcome (ok, fell,
 stopped, bad input) and every example with a problem, as the `monopod simulate` command
-that reproduces it. Exit status 1 if any example had a problem.
+that reproduces it (after Ctrl-C: of the examples run until then). Exit status 1 if any
+example had a problem, 130 if interrupted.
 
     python tests/fuzz_report.py
 """
@@ -20,14 +21,36 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from tests.monopod import test_fuzz  # noqa: E402  (after the profile is chosen)
 
 
-def main() -> int:
-    """Run the fuzzing property over the profile's examples and print the report."""
-    test_fuzz.COLLECT = True
+PROGRESS_EVERY = 500   # examples between two progress lines
+
+
+def _with_progress(simulate_case):
+    """simulate_case, printing a progress line every PROGRESS_EVERY examples."""
     started = time.perf_counter()
-    test_fuzz.test_random_runs_end_as_documented_with_closed_books()
+
+    def run(case):
+        done = sum(test_fuzz.outcomes.values())
+        if done and done % PROGRESS_EVERY == 0:
+            print(f"... {done} examples, {time.perf_counter() - started:.0f} s, "
+                  f"{len(test_fuzz.findings)} with problems", flush=True)
+        return simulate_case(case)
+    return run
+
+
+def main() -> int:
+    """Run the fuzzing property over the profile's examples and print the report (also
+    after Ctrl-C, for the examples run until then)."""
+    test_fuzz.COLLECT = True
+    test_fuzz.simulate_case = _with_progress(test_fuzz.simulate_case)
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        test_fuzz.test_random_runs_end_as_documented_with_closed_books()
+    except KeyboardInterrupt:
+        interrupted = True
     total = sum(test_fuzz.outcomes.values())
     print(f"{total} examples in {time.perf_counter() - started:.0f} s "
-          f"(profile {test_fuzz.PROFILE}); outcomes:")
+          f"(profile {test_fuzz.PROFILE}{', interrupted' if interrupted else ''}); outcomes:")
     for outcome in (*test_fuzz.OUTCOMES, "undocumented error"):
         print(f"  {outcome:<20} {test_fuzz.outcomes[outcome]:>6}")
     kinds = Counter(problem.split(":")[0].split(" at ")[0].split(" by ")[0]
@@ -39,7 +62,7 @@ def main() -> int:
         print(f"\nmonopod {' '.join(case.cli_args())}\n  outcome {outcome}")
         for problem in problems:
             print(f"  {problem}")
-    return 1 if test_fuzz.findings else 0
+    return 130 if interrupted else (1 if test_fuzz.findings else 0)
 
 
 if __name__ == "__main__":
