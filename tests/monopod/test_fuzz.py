@@ -307,12 +307,14 @@ def test_exit_codes_of_monopod_simulate_match_the_outcome(case):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "simulator bug, monopod/sim/dm.py (the g_edge reset): a foot in flight that crosses a "
-    "crater's edge below y = 0 is put on the undeformed ground outside with no hole when the "
-    "located edge lies past the crater's radius by more than the 1e-12 m nudge (the event "
-    "is located to event_tol in time: ~1e-9 m at 1 m/s); g_td is then already negative and "
-    "never crosses zero, the foot flies 0.1 m deep into the ground and lands back in the "
-    "crater with a 14 kN force step: the ground creates 684 J"))
+    "simulator bug, monopod/sim/dm.py on_guard('g_edge') and monopod/sim/hybrid.py "
+    "_advance: a foot in flight crossing a crater's edge below y = 0 is put on the "
+    "undeformed ground outside with no hole when the located edge lies past the crater's "
+    "radius by more than the 1e-12 m nudge (the event is located to event_tol in time, "
+    "~1e-9 m at 1 m/s), so crater_at(x - nudge) finds no crater; g_td is then already "
+    "negative, and after a passive guard's reset _advance does not fire guards already past "
+    "zero (only _fire_due_guards does, for the other guards), so the foot flies ~0.1 m deep "
+    "into the ground and lands with a 14 kN force step: the ground creates 684 J"))
 def test_a_foot_crossing_a_crater_edge_below_the_surface_does_not_tunnel():
     """Found by the fuzzing property (shrunk): strict, so that it fails once fixed and this
     mark goes."""
