@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 FIGS   ?=
 
-.PHONY: demo test lint derive verify reproduce bench clean
+.PHONY: demo test lint fuzz derive verify reproduce bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,9 @@ test: $(STAMP) lint     ## the lint, then the whole test suite
 
 lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
 	$(VENV)/bin/ruff check monopod derive tests benchmarks examples
+
+fuzz: $(STAMP)          ## 10 000 random simulator runs (hypothesis), counts by outcome (not in test)
+	$(PY) tests/fuzz_report.py
 
 derive: $(STAMP)        ## regenerate generated/ from derive/ (SymPy)
 	$(PY) -m derive
