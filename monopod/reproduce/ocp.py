@@ -3,12 +3,14 @@
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
 steady stride, re-simulated open-loop; x-MP-II's steady stride scored under the same
-objective (and, as xmp2_full_cost / ratio_full, x-MP-II with the full energies). A solve
-whose open-loop replay misses the stride by more than OcpSettings.max_resimulation_defect
-is a failure (ocp.ResimulationFailed), reported with its defect, never used as a result.
-Also: the crude initial guess on every terrain (effort: the spring-mass stride from the set
-point alone, monopod.ocp.slip_guess, with the continuation as fallback), and a mesh-refinement check of the
-re-simulation defect on soft ground.
+objective (and, as xmp2_full_cost / ratio_full, x-MP-II with the full energies); a ratio
+only where x-MP-II's stride is a fair reference (SimulatedStride.verdict). A solve whose
+open-loop replay misses the stride by more than OcpSettings.max_resimulation_defect is a
+failure (ocp.ResimulationFailed), reported with its defect, never used as a result.
+Also: the same with slip allowed (like for like with x-MP-II's slipping stances), the crude
+initial guess on every terrain (effort: the spring-mass stride from the set point alone,
+monopod.ocp.slip_guess, with the continuation as fallback), and a mesh-refinement check of
+the re-simulation defect on soft ground.
 """
 from __future__ import annotations
 

@@ -34,6 +34,7 @@ FIGURES: dict[str, str] = {
     "fig13": "monopod.reproduce.fig13",
     "ocp": "monopod.reproduce.ocp",
     "ocp_transition": "monopod.reproduce.ocp_transition",
+    "envelope": "monopod.reproduce.envelope",
 }
 
 
