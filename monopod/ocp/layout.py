@@ -4,8 +4,8 @@ A flight phase's state is the DM's own, z = (l, γ, x_ft, y_ft, l̇, γ̇, ẋ_f
 phase measures the foot height from the current equilibrium surface, y_rel = y_ft + surface
 (m; ≤ 0 in contact), ẏ_rel = ẏ_ft. When the foot sticks at the foothold (x_ft constant,
 ẋ_ft = 0) the state drops x_ft: z = (l, γ, y_rel, l̇, γ̇, ẏ_rel); while it slides it keeps
-it: z = (l, γ, x_ft, y_rel, l̇, γ̇, ẋ_ft, ẏ_rel). Each layout also carries the nominal scale of every state (SI units): the
-transcription's decision variables are z / scale.
+it: z = (l, γ, x_ft, y_rel, l̇, γ̇, ẋ_ft, ẏ_rel). Each layout also carries the nominal
+scale of every state (SI units): the transcription's decision variables are z / scale.
 """
 from __future__ import annotations
 

@@ -83,7 +83,8 @@ def _entry(solution: ocp.StrideSolution | None, failure: ocp.OcpFailed | None,
     return {"optimal_cost": solution.cost, "xmp2_cost": xmp2_cost,
             "ratio": xmp2_cost / solution.cost if comparable else None,
             "xmp2_full_cost": full_cost,
-            "ratio_full": full_cost / solution.cost if full_comparable else None, "peak_torque_Nm": solution.peak_torque,
+            "ratio_full": full_cost / solution.cost if full_comparable else None,
+            "peak_torque_Nm": solution.peak_torque,
             "stance_time_s": solution.stance_time, "solve_time_s": solution.solve_time_s,
             "resimulation_defect": solution.resimulation_defect, "success": True,
             "status": solution.status, "iterations": solution.iterations,
@@ -224,7 +225,8 @@ def _fmt(e: dict, unit: str) -> str:
                   else f", re-sim. defect {e['resimulation_defect']:.1e}")
         return f"FAILED ({e['status']}, {e['iterations']} it.{defect})"
     return (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
-            f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; peak τ {e['peak_torque_Nm']:.2f} Nm "
+            f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; "
+            f"peak τ {e['peak_torque_Nm']:.2f} Nm "
             f"(x-MP-II {e['xmp2_peak_torque_Nm']:.2f}); stance {1e3 * e['stance_time_s']:.1f} ms "
             f"(x-MP-II {1e3 * e['xmp2_stance_time_s']:.1f}); {e['iterations']} it., "
             f"{e['solve_time_s']:.2f} s; re-sim. defect {e['resimulation_defect']:.1e}")

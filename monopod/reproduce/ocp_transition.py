@@ -3,12 +3,13 @@
 
 Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground) and a
 terrain change (stiff → soft at 0.33 m, 0.8 m/s: from the steady stride on stiff ground, every
-touchdown after the change lands on fresh soft ground), each over TRANSITION_STRIDES strides. The OCP starts at the initial set point's optimal periodic
-stride and must end on the final one's. x-MP-II runs SETTLE_TIME_S at the initial set point
-(and terrain), then the change; its effort and peak torque are those of its first
-TRANSITION_STRIDES strides (apex to apex) after the change; its gaits to settle count the
-gaits after the change until every later apex stays within 5 mm and 0.05 m/s of its own
-final apex (its steady stride), and, as settle_gaits_to_target, of the set point.
+touchdown after the change lands on fresh soft ground), each over TRANSITION_STRIDES strides.
+The OCP starts at the initial set point's optimal periodic stride and must end on the final
+one's. x-MP-II runs SETTLE_TIME_S at the initial set point (and terrain), then the change;
+its effort and peak torque are those of its first TRANSITION_STRIDES strides (apex to apex)
+after the change; its gaits to settle count the gaits after the change until every later
+apex stays within 5 mm and 0.05 m/s of its own final apex (its steady stride), and, as
+settle_gaits_to_target, of the set point.
 """
 from __future__ import annotations
 
