@@ -1,17 +1,24 @@
-"""Optimal periodic stride of the Detailed Model: CasADi Opti + IPOPT.
+"""Optimal periodic stride of the Detailed Model, multi-stride transitions and the
+feasibility envelope: CasADi Opti + IPOPT.
 
 The problem's description (monopod.ocp.problem: phases, bounds, objectives, settings) is
-apart from its transcription (monopod.ocp.transcription: direct collocation); the named
-state layout of each phase is in monopod.ocp.layout; initial guesses in
+apart from its transcription (monopod.ocp.transcription: direct collocation, one parametric
+NLP per structure) and its solution (monopod.ocp.solver: guess onto the mesh, IPOPT,
+extraction); the named state layout of each phase is in monopod.ocp.layout; initial guesses
+(the spring-mass stride of the set point, simulated strides, saved strides) in
 monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
-figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together::
+figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together;
+monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope finds the
+speeds with a stride::
 
     from monopod.ocp import solve_stride
     from monopod.params import SOFT, TABLE4_ROBOT
 
-    stride = solve_stride(TABLE4_ROBOT, SOFT, h_des=0.33, xdot_des=0.8, objective="effort")
-    print(stride.cost, stride.peak_torque, stride.resimulation_defect)
+    stride = solve_stride(TABLE4_ROBOT, SOFT, h_des=0.33, xdot_des=0.8, objective="effort",
+                          guess="crude", allow_slip=True)
+    print(stride.cost, stride.peak_torque, stride.slip_interval, stride.resimulation_defect)
 """
+from monopod.ocp.envelope import EnvelopePoint, cost_of_transport, envelope, speed_range
 from monopod.ocp.guesses import (SimulatedStride, guess_from_solution, load_guess, slip_guess,
                                  stride_from_simulation, xmp2_stride)
 from monopod.ocp.layout import FLIGHT, LAYOUTS, SLIDING, STANCE, StateLayout
@@ -25,6 +32,7 @@ from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.stride import (GUESSES, continuation_terrains, solve_by_continuation,
                                 solve_stride)
 from monopod.ocp.transcription import load_functions
+from monopod.ocp.transition import TransitionSolution, check_transition, solve_transition
 
 __all__ = [
     "solve_stride", "StrideProblem", "OcpSettings", "DirectCollocation", "StrideSolution",
@@ -33,5 +41,7 @@ __all__ = [
     "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
     "check_resimulation", "plot_comparison", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
-    "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES",
+    "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition",
+    "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
+    "cost_of_transport",
 ]

@@ -13,7 +13,7 @@ import numpy as np
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.functions import load_serialized
-from monopod.ocp.problem import PHASES
+from monopod.ocp.problem import PHASES, stride_phases
 from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import SimOptions, flight_state, simulate
@@ -433,3 +433,48 @@ def load_guess(path) -> StrideGuess:
     return StrideGuess(np.asarray(data["durations"], dtype=float), t, np.asarray(data["q"]),
                        np.asarray(data["qdot"]), tau, _fill_gaps(data["F_t"]),
                        float(data["y_e"]), f"file:{path}", phases)
+
+
+def guess_from_replay(result, recompressions: int, source: str) -> StrideGuess:
+    """A stride guess with recompressions from a simulation of one stride (an open-loop
+    replay from the apex): its phases are cut at the simulator's own events.
+
+    Parameters
+    ----------
+    result : SimResult
+        The simulation, from an apex over one stride, with one touchdown and one foot-off.
+    recompressions : int
+        Recompressions to model (the result must have at least as many).
+    source : str
+        The guess's source name.
+
+    Returns
+    -------
+    StrideGuess
+        phases stride_phases(False, recompressions).
+
+    Raises
+    ------
+    ValueError
+        The result lacks the events.
+    """
+    def times(kind: str) -> list[float]:
+        return [e.t for e in result.events if e.kind == kind]
+
+    touchdown, lift, peaks, again = (times("touchdown"), times("foot_off"),
+                                     times("max_compression"), times("recompression"))
+    if not (touchdown and lift and len(again) >= recompressions
+            and len(peaks) >= recompressions + 1):
+        raise ValueError(f"the simulation lacks the events of a stance with "
+                         f"{recompressions} recompressions")
+    cuts = [touchdown[0]]
+    for k in range(recompressions):
+        cuts += [peaks[k], again[k]]
+    cuts += [peaks[recompressions], lift[0], float(result.t[-1])]
+    t, keep = np.unique(result.t, return_index=True)
+    durations = np.diff(np.concatenate([[t[0]], cuts]))
+    last_peak = next(e for e in result.events if e.kind == "max_compression"
+                     and e.t == peaks[recompressions])
+    return StrideGuess(durations, t - t[0], result.q[keep], result.qdot[keep], result.tau[keep],
+                       result.F_t[keep], float(last_peak.info["y_e"]), source,
+                       stride_phases(False, recompressions))

@@ -84,9 +84,15 @@ STANCE = StateLayout(("l", "gamma", "y_rel"), (0.1, 0.5, 0.01, 1.0, 5.0, 1.0))
 """Stance, foot stuck at the foothold: its height y_rel from the equilibrium surface."""
 SLIDING = StateLayout(("l", "gamma", "x_ft", "y_rel"), (0.1, 0.5, 0.5, 0.01, 1.0, 5.0, 1.0, 1.0))
 """Stance, foot sliding: x_ft kept, the height y_rel from the equilibrium surface."""
-LAYOUTS = {name: FLIGHT if name in FLIGHT_PHASES else SLIDING if name == "slip" else STANCE
-           for name in SLIP_PHASES}
-"""The layout of each phase."""
+
+
+def layout_of(phase: str) -> StateLayout:
+    """The layout of a phase: FLIGHT in flight, SLIDING in the slip, STANCE otherwise."""
+    return FLIGHT if phase in FLIGHT_PHASES else SLIDING if phase == "slip" else STANCE
+
+
+LAYOUTS = {name: layout_of(name) for name in SLIP_PHASES}
+"""The layout of each phase of SLIP_PHASES (layout_of for any phase)."""
 DM_COORDINATES = ("l", "gamma", "x_ft", "y_ft")
 
 
@@ -97,7 +103,7 @@ def dm_state(phase: str, z: np.ndarray, x_foot: float,
     Parameters
     ----------
     phase : str
-        One of SLIP_PHASES.
+        A phase name (problem.stride_phases).
     z : numpy.ndarray
         The phase's state (its layout, physical units).
     x_foot : float
@@ -110,7 +116,7 @@ def dm_state(phase: str, z: np.ndarray, x_foot: float,
     q, qdot : numpy.ndarray
         (l, γ, x_ft, y_ft) in m, rad, m, m and their rates.
     """
-    s = LAYOUTS[phase].named(z)
+    s = layout_of(phase).named(z)
     s.setdefault("x_ft", x_foot)
     s.setdefault("x_ft_dot", 0.0)
     if "y_rel" in s:
@@ -125,7 +131,7 @@ def phase_state(phase: str, q: np.ndarray, qdot: np.ndarray, surface: float) -> 
     Parameters
     ----------
     phase : str
-        One of SLIP_PHASES.
+        A phase name (problem.stride_phases).
     q, qdot : numpy.ndarray
         Samples (n × 4) of (l, γ, x_ft, y_ft) (m, rad, m, m) and their rates.
     surface : float
@@ -139,4 +145,4 @@ def phase_state(phase: str, q: np.ndarray, qdot: np.ndarray, surface: float) -> 
     columns = {k: q[:, i] for i, k in enumerate(DM_COORDINATES)}
     columns.update({f"{k}_dot": qdot[:, i] for i, k in enumerate(DM_COORDINATES)})
     columns["y_rel"], columns["y_rel_dot"] = columns["y_ft"] + surface, columns["y_ft_dot"]
-    return np.column_stack([columns[name] for name in LAYOUTS[phase].names])
+    return np.column_stack([columns[name] for name in layout_of(phase).names])

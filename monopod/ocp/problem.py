@@ -12,21 +12,25 @@ Torque τ (Nm) on γ, ground forces F_t (N, horizontal) and F_g (N, vertical, po
 The problem (what monopod.ocp.transcription turns into an NLP):
 
 - Dynamics: the implicit Detailed Model H q̈ + V − T = 0 (Eqs. (26), (A.1)–(A.3)).
-- Stance, both branches: the foot sticks (ẋ_ft = 0 from touchdown to liftoff, one foothold
-  x_ft); F_t is bounded by the static friction cone |F_t| ≤ μ_s F_g (Eq. (23), stick
-  branch). **Slip is not allowed**: the foot touches down with ẋ_ft = 0 (the flight torque
-  swings the leg back to match ground speed).
+- Stance: the foot sticks (ẋ_ft = 0 from touchdown to liftoff, one foothold x_ft); F_t is
+  bounded by the static friction cone |F_t| ≤ μ_s F_g (Eq. (23), stick branch), and the
+  foot touches down with ẋ_ft = 0 (the flight torque swings the leg back to match ground
+  speed). With allow_slip a slip phase comes first: Coulomb friction μ_c against one
+  sliding direction until the foot stops, then stick.
 - Ground force (Eq. (18)): compression with λ_c and y_e^{i−1}, restitution with λ_r and
   y_e^i. Each stride lands on a fresh terrain point, so i = 1: λ_c = 1, y_e^0 = 0
   (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). No rebound. On ground with permanent deformation
-  (λ_r > λ_c) one impact instance per stance is enforced (ẏ_g ≥ 0 in compression, ≤ 0 in
-  restitution; a recompression would need more phases). With λ_r = λ_c (the Table-3
+  (λ_r > λ_c) the branch is enforced (ẏ_g ≥ 0 on the compression branch, ≤ 0 on the
+  restitution branch) and each recompression is a phase pair of its own (stride_phases:
+  unloading_k on instance k's restitution branch, recompression_k on instance k+1's
+  compression branch, λ_c^{k+1} = λ_r^k on y_e^k). With λ_r = λ_c (the Table-3
   grounds, a = 0 in (20)) both branches of (18) are the same Hunt–Crossley law, so those
   sign constraints are dropped and recompressions are admitted: the leg-mass/ground
   oscillation makes them unavoidable on stiff ground (x-MP-II's stride has one there).
-- Phase boundaries: touchdown y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0; maximum compression ẏ_g = 0
-  (Eq. (21)) where y_e^1 = residual_depth(y_c,max, 0, λ_c, λ_r, n) (Eq. (22)); liftoff
-  y_g = y_e^1 (F_g = 0).
+- Phase boundaries: touchdown y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0 (without slip); maximum
+  compression ẏ_g = 0 (Eq. (21)) where y_e^i = residual_depth(y_c,max, y_e^{i−1}, λ_c^i,
+  λ_r^i, n) (Eq. (22)); the end of an unloading ẏ_g = 0; liftoff y_g = y_e of the last
+  instance (F_g = 0).
 - Apex (start of the stride): body ẏ = 0, body y = h_des, body ẋ = ẋ_des (Section 4:
   apex height and forward speed targets); x_ft(0) = 0. Periodicity: the end state equals
   the start state except x_ft, which shifts by the stride length.
@@ -50,16 +54,62 @@ PHASES = ("flight_down", "compression", "restitution", "flight_up")
 SLIP_PHASES = ("flight_down", "slip", "compression", "restitution", "flight_up")
 """The phases when slip is allowed: the foot slides after touchdown until it sticks."""
 FLIGHT_PHASES = ("flight_down", "flight_up")
-STANCE_PHASES = ("slip", "compression", "restitution")
-STICK_PHASES = ("compression", "restitution")
-COMPRESSION_PHASES = ("slip", "compression")
-"""Phases on the compression branch of (18) (λ_c, y_e^{i−1})."""
+MAX_RECOMPRESSIONS = 2
+"""Most recompressions a stance may model (each adds an unloading and a recompression)."""
+
+
+def stride_phases(allow_slip: bool = False, recompressions: int = 0) -> tuple[str, ...]:
+    """The phase sequence of a stride.
+
+    Parameters
+    ----------
+    allow_slip : bool
+        A slip phase after touchdown.
+    recompressions : int
+        Recompressions in the stance (0 to MAX_RECOMPRESSIONS): after each maximum
+        compression but the last, an unloading_k (restitution branch of impact instance k)
+        and a recompression_k (compression branch of instance k + 1), Eqs. (19)-(22).
+
+    Returns
+    -------
+    tuple of str
+    """
+    if not 0 <= int(recompressions) <= MAX_RECOMPRESSIONS:
+        raise ValueError(f"recompressions = {recompressions!r} must be in [0, "
+                         f"{MAX_RECOMPRESSIONS}]")
+    middle = tuple(name for k in range(1, int(recompressions) + 1)
+                   for name in (f"unloading_{k}", f"recompression_{k}"))
+    return (("flight_down",) + (("slip",) if allow_slip else ()) + ("compression",) + middle
+            + ("restitution", "flight_up"))
+
+
+def is_stance(phase: str) -> bool:
+    """True for every phase with the foot on the ground."""
+    return phase not in FLIGHT_PHASES
+
+
+def on_compression_branch(phase: str) -> bool:
+    """True for stance phases on the compression branch of (18) (λ_c^i, y_e^{i−1}): slip,
+    compression, recompression_k; False on the restitution branch (λ_r^i, y_e^i)."""
+    return phase in ("slip", "compression") or phase.startswith("recompression")
+
+
+def impact_instance(phases: tuple[str, ...], phase: str) -> int:
+    """The impact instance i (1, 2, ...) of a stance phase within `phases` (Eq. (19))."""
+    before = phases[:phases.index(phase) + 1]
+    return 1 + sum(name.startswith("recompression") for name in before)
+
+
+def duration_bounds(phase: str) -> tuple[float, float]:
+    """Lower and upper bound of a phase's free duration (s)."""
+    return PHASE_DURATION_BOUNDS[phase.split("_")[0] if phase[-1].isdigit() else phase]
 OBJECTIVES = ("effort", "positive_work")
 SUCCESS_STATUSES = ("Solve_Succeeded",)
 """IPOPT return statuses that count as a solution."""
 
 PHASE_DURATION_BOUNDS = {"flight_down": (0.01, 0.6), "slip": (1e-4, 0.05),
-                         "compression": (0.003, 0.2), "restitution": (0.003, 0.2),
+                         "compression": (0.001, 0.2), "unloading": (1e-4, 0.1),
+                         "recompression": (1e-3, 0.2), "restitution": (0.003, 0.2),
                          "flight_up": (0.01, 0.6)}
 """Lower and upper bound of each phase's free duration (s)."""
 
@@ -73,7 +123,9 @@ class OcpSettings:
     elements : tuple of 4 int
         Collocation elements per phase (flight_down, compression, restitution, flight_up).
     slip_elements : int
-        Collocation elements of the slip phase (when slip is allowed).
+        Collocation elements of the slip phase (when slip is allowed) and of each
+        unloading phase (when recompressions are modelled); a recompression has the
+        compression's.
     degree : int
         Legendre collocation degree (1 to 9).
     max_iter, tol, max_wall_time_s : int, float, float
@@ -193,28 +245,30 @@ class StrideProblem:
 
     def __init__(self, robot: DetailedModelParams, terrain: Terrain, h_des: float,
                  xdot_des: float, objective: str = "effort",
-                 settings: OcpSettings | None = None, allow_slip: bool = False):
+                 settings: OcpSettings | None = None, allow_slip: bool = False,
+                 recompressions: int = 0):
         validate(robot, terrain, h_des, xdot_des, objective)
         self.robot, self.terrain = robot, terrain
         self.h_des, self.xdot_des, self.objective = float(h_des), float(xdot_des), objective
         self.settings = settings or OcpSettings()
         self.allow_slip = bool(allow_slip)
+        self.phases = stride_phases(self.allow_slip, recompressions)
+        self.recompressions = int(recompressions)
 
     @property
-    def phases(self) -> tuple[str, ...]:
-        """The stride's phases in order (PHASES, or SLIP_PHASES with slip allowed)."""
-        return SLIP_PHASES if self.allow_slip else PHASES
-
-    def elements_of(self, phase: str) -> int:
-        """Collocation elements of a phase (OcpSettings.elements, slip_elements)."""
-        if phase == "slip":
-            return int(self.settings.slip_elements)
-        return int(self.settings.elements[PHASES.index(phase)])
+    def impacts(self) -> int:
+        """Impact instances in the stance (1 + recompressions)."""
+        return 1 + self.recompressions
 
     @property
     def lambda_r(self) -> float:
         """λ_r^1 of the restitution (Eq. (20), first impact)."""
         return float(self.terrain.lambda_r(1))
+
+    @property
+    def lambdas_r(self) -> list[float]:
+        """λ_r^i of every impact instance of the stance (Eq. (20))."""
+        return [float(self.terrain.lambda_r(i)) for i in range(1, self.impacts + 1)]
 
     @property
     def plastic(self) -> bool:
@@ -230,8 +284,4 @@ class StrideProblem:
         r = self.robot
         return (r.M + r.m_l) * r.g
 
-    def surface(self, phase: str, y_e):
-        """Depth (m) of the equilibrium surface a stance phase's foot height is measured
-        from: y_e^0 on the compression branch (slip, compression), y_e (the residual depth,
-        a number or an expression) in restitution."""
-        return self.y_e_previous if phase in COMPRESSION_PHASES else y_e
+

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod.ocp.problem import PHASES, STANCE_PHASES
+from monopod.ocp.problem import PHASES, is_stance
 
-SLIP_GUESS_FRACTION = 0.1
-"""Share of a guess's compression given to the slip phase when the guess has none."""
+GUESS_WEIGHTS = {"slip": 1.0, "compression": 4.0, "unloading": 0.5, "recompression": 4.0}
+"""Relative shares of the compression-side stance phases when a guess's durations are
+mapped onto phases it does not have."""
 
 
 @dataclass
@@ -48,21 +49,23 @@ class StrideGuess:
     phases: tuple[str, ...] = PHASES
 
     def durations_for(self, phases: tuple[str, ...]) -> np.ndarray:
-        """The durations (s) mapped onto another phase sequence: a slip phase is merged
-        into the compression, or split off its start (SLIP_GUESS_FRACTION of it).
+        """The durations (s) mapped onto another phase sequence (problem.stride_phases):
+        flights and restitution kept, the rest of the stance (slip, compression,
+        unloadings, recompressions) shared by GUESS_WEIGHTS.
 
         Parameters
         ----------
         phases : tuple of str
-            PHASES or SLIP_PHASES.
+            The target phases.
         """
-        durations = dict(zip(self.phases, np.asarray(self.durations, dtype=float)))
-        if "slip" in phases and "slip" not in durations:
-            durations["slip"] = SLIP_GUESS_FRACTION * durations["compression"]
-            durations["compression"] -= durations["slip"]
-        elif "slip" not in phases and "slip" in durations:
-            durations["compression"] += durations.pop("slip")
-        return np.array([durations[p] for p in phases])
+        mine = dict(zip(self.phases, np.asarray(self.durations, dtype=float)))
+        if tuple(phases) == tuple(self.phases):
+            return np.array([mine[p] for p in phases])
+        side = [p for p in phases if is_stance(p) and p != "restitution"]
+        total = sum(d for p, d in mine.items() if is_stance(p) and p != "restitution")
+        weights = {p: GUESS_WEIGHTS[p.split("_")[0]] for p in side}
+        shares = {p: total * w / sum(weights.values()) for p, w in weights.items()}
+        return np.array([shares[p] if p in shares else mine[p] for p in phases])
 
 
 @dataclass
@@ -134,7 +137,7 @@ class StrideSolution:
     @property
     def stance_time(self) -> float:
         """Δt_s, touchdown to liftoff (s): slip (if any), compression and restitution."""
-        return float(sum(d for p, d in zip(self.phases, self.durations) if p in STANCE_PHASES))
+        return float(sum(d for p, d in zip(self.phases, self.durations) if is_stance(p)))
 
     @property
     def slip_interval(self) -> tuple[float, float]:

@@ -10,15 +10,15 @@ import casadi as ca
 import numpy as np
 
 from monopod.ocp.layout import dm_state, phase_state
-from monopod.ocp.problem import COMPRESSION_PHASES, SUCCESS_STATUSES, StrideProblem
+from monopod.ocp.problem import SUCCESS_STATUSES, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
 from monopod.ocp.transcription import (FT_SCALE, POWER_SCALE, Y_E_SCALE, StrideMesh,
                                        collocation_nlp, load_functions)
 
 
-def _surface(phase: str, y_e: float) -> float:
-    """Depth (m) of the equilibrium surface of a stance phase (0 on the compression branch)."""
-    return 0.0 if phase in COMPRESSION_PHASES else y_e
+def _number(value, expression) -> float:
+    """An expression (or a plain number) at the iterate."""
+    return float(value(expression)) if isinstance(expression, ca.MX) else float(expression)
 
 
 def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float:
@@ -55,7 +55,7 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
                                 for i in range(arr.shape[1])])
 
     y_e = float(guess.y_e)
-    opti.set_initial(mesh.y_e_var, y_e / Y_E_SCALE)
+    opti.set_initial(mesh.y_e_var, np.full(mesh.impacts, y_e / Y_E_SCALE))
     knot_times = []
     for i, ph in enumerate(mesh.phases):
         n = ph.n_elements
@@ -64,8 +64,8 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
         t_pts = np.concatenate([edges[i] + h * (k + mesh.scheme.points) for k in range(n)])
         opti.set_initial(ph.duration, durations[i])
         for var, times in ((ph.nodes, t_nodes), (ph.points, t_pts)):
-            z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times),
-                            _surface(ph.name, y_e))
+            surface = 0.0 if isinstance(mesh.surface(ph.name), float) else y_e
+            z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times), surface)
             if ph.is_stance:
                 iy = ph.layout.index("y_rel")
                 z[:, iy] = np.minimum(z[:, iy], -2 * mesh.settings.min_penetration)
@@ -98,18 +98,20 @@ def extract_mesh(value, mesh: StrideMesh) -> dict:
     -------
     dict
         durations, t (s from the stride's start), phase, q, qdot, tau, F_t, F_g,
-        torque_t, torque, y_e, effort, positive_work, slack_cost (StrideSolution's units).
+        torque_t, torque, y_e (the last instance's), y_e_instances (every instance's, m),
+        effort, positive_work, slack_cost (StrideSolution's units).
     """
     d = mesh.settings.degree
     durations = np.array([float(value(ph.duration)) for ph in mesh.phases])
     edges = np.concatenate([[0.0], np.cumsum(durations)])
     y_e, x_foot = float(value(mesh.y_e)), float(value(mesh.x_foot))
+    y_e_all = [float(value(y)) for y in mesh.y_e_list]
     tau_knots = mesh.robot.tau_max * np.asarray(value(mesh.U)).ravel()
     ts, phs, qs, qds, taus, fts, fgs, knot_t = [], [], [], [], [], [], [], []
     for i, ph in enumerate(mesh.phases):
         n, nx = ph.n_elements, ph.layout.size
         h = durations[i] / n
-        surface = _surface(ph.name, y_e)
+        surface = _number(value, mesh.surface(ph.name))
         nodes = np.asarray(value(ph.nodes)).reshape(nx, n + 1) * ph.scale[:, None]
         pts = np.asarray(value(ph.points)).reshape(nx, n * d) * ph.scale[:, None]
         tau_pts = np.atleast_1d(np.asarray(value(ph.tau)).ravel())
@@ -137,7 +139,8 @@ def extract_mesh(value, mesh: StrideMesh) -> dict:
     return {"durations": durations, "t": np.array(ts), "phase": np.array(phs),
             "q": np.array(qs), "qdot": np.array(qds), "tau": np.array(taus),
             "F_t": np.array(fts), "F_g": np.array(fgs), "torque_t": np.concatenate(knot_t),
-            "torque": tau_knots, "y_e": y_e, "effort": float(value(mesh.effort_expr)),
+            "torque": tau_knots, "y_e": y_e, "y_e_instances": y_e_all,
+            "effort": float(value(mesh.effort_expr)),
             "positive_work": float(value(mesh.work_expr)),
             "slack_cost": float(value(mesh.slack_cost_expr))}
 
@@ -233,6 +236,7 @@ class DirectCollocation:
         values = {"h_des": p.h_des, "xdot_des": p.xdot_des, "k_g": t.k_g, "b_g": t.b_g,
                   "n": t.n, "mu_s": t.mu_s, "mu_c": t.mu_c, "lambda_r": p.lambda_r,
                   "slip_direction": slip_direction}
+        values["lambda_r"] = p.lambdas_r
         for name, parameter in self.nlp.param.items():
             self.opti.set_value(parameter, values[name])
         self.guess_source = guess.source
@@ -303,6 +307,7 @@ class DirectCollocation:
         p = self.problem
         arrays = extract_mesh(value, self.mesh)
         arrays.pop("slack_cost")
+        arrays.pop("y_e_instances")
         cost = arrays["effort"] if p.objective == "effort" else arrays["positive_work"]
         return StrideSolution(
             objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des, terrain=p.terrain.name,

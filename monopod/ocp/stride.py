@@ -12,6 +12,12 @@ Routes to an initial guess (solve_stride's `guess`):
   stride, then the continuation.
 - a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
+On ground with permanent deformation one impact instance per stance is the first model; when
+the open-loop replay of that optimum recompresses (and so misses the stride), the stance is
+solved again with the replay's number of recompressions modelled (StrideProblem's
+recompressions, up to MAX_RECOMPRESSIONS), from the replay itself cut at its events
+(guesses.guess_from_replay).
+
 A solve that fails raises OcpFailed (IPOPT's status attached); it never returns a stride.
 """
 from __future__ import annotations
@@ -23,10 +29,12 @@ from pathlib import Path
 
 import casadi as ca
 
-from monopod.ocp.guesses import guess_from_solution, load_guess, slip_guess, xmp2_stride
-from monopod.ocp.problem import OcpSettings, StrideProblem
-from monopod.ocp.resimulation import check_resimulation
-from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution, WarmStartError
+from monopod.ocp.guesses import (guess_from_replay, guess_from_solution, load_guess, slip_guess,
+                                 xmp2_stride)
+from monopod.ocp.problem import MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
+from monopod.ocp.resimulation import check_resimulation, resimulate
+from monopod.ocp.solution import (OcpFailed, ResimulationFailed, StrideGuess, StrideSolution,
+                                  WarmStartError)
 from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.transcription import load_functions
 from monopod.params import DetailedModelParams, Terrain
@@ -73,12 +81,26 @@ def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> 
 
 
 def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, resimulate_check,
-                functions, allow_slip=False) -> StrideSolution:
-    """One transcription, one IPOPT solve from `guess`, the re-simulation check."""
-    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip)
+                functions, allow_slip=False, recompressions=0) -> StrideSolution:
+    """One transcription, one IPOPT solve from `guess`, the re-simulation check. On ground
+    with permanent deformation, a replay that misses because the stance recompresses is
+    solved again with that many recompressions modelled, warm-started from this solution."""
+    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip,
+                            recompressions)
     solution = DirectCollocation(problem, functions).solve(guess)
     if resimulate_check:
-        check_resimulation(solution, robot, terrain, problem.settings.max_resimulation_defect)
+        try:
+            check_resimulation(solution, robot, terrain,
+                               problem.settings.max_resimulation_defect)
+        except ResimulationFailed as exc:
+            seen = exc.events.get("recompression", 0)
+            if not (problem.plastic and not allow_slip
+                    and recompressions < seen <= MAX_RECOMPRESSIONS):
+                raise
+            replay = resimulate(solution, robot, terrain)[1]["result"]
+            return _solve_once(robot, terrain, h_des, xdot_des, objective,
+                               guess_from_replay(replay, seen, f"{guess.source}+replay"),
+                               settings, resimulate_check, functions, allow_slip, seen)
     return solution
 
 

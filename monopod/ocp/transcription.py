@@ -39,9 +39,9 @@ import casadi as ca
 import numpy as np
 
 from monopod.functions import load_serialized
-from monopod.ocp.layout import FLIGHT, LAYOUTS, STANCE
-from monopod.ocp.problem import (COMPRESSION_PHASES, PHASE_DURATION_BOUNDS, STANCE_PHASES,
-                                 StrideProblem)
+from monopod.ocp.layout import FLIGHT, STANCE, layout_of
+from monopod.ocp.problem import (StrideProblem, duration_bounds, impact_instance, is_stance,
+                                 on_compression_branch)
 
 FT_SCALE = 50.0
 """Nominal scale of the stance's horizontal ground force F_t (N)."""
@@ -181,7 +181,7 @@ class PhaseMesh:
     @property
     def layout(self):
         """The phase's StateLayout."""
-        return LAYOUTS[self.name]
+        return layout_of(self.name)
 
     @property
     def scale(self) -> np.ndarray:
@@ -190,19 +190,19 @@ class PhaseMesh:
 
     @property
     def is_stance(self) -> bool:
-        """True for slip, compression and restitution."""
-        return self.name in STANCE_PHASES
+        """True for every phase with the foot on the ground."""
+        return is_stance(self.name)
 
     @property
     def sticks(self) -> bool:
-        """True when the foot sticks at the foothold (compression, restitution)."""
+        """True when the foot sticks at the foothold (every stance phase but the slip)."""
         return self.is_stance and self.name != "slip"
 
 
 PARAMETERS = ("h_des", "xdot_des", "k_g", "b_g", "n", "mu_s", "mu_c", "lambda_r",
               "slip_direction")
 """The Opti parameters of a CollocationNLP: targets (m, m/s), terrain (N/m^n, Ns/m^{n+1},
--, -, -, -) and the slip direction σ (±1)."""
+-, -, -, λ_r^i of every impact instance) and the slip direction σ (±1)."""
 TERRAIN_PARAMETERS = PARAMETERS[2:]
 """The parameters one stride's mesh reads (terrain and slip direction)."""
 NLP_CACHE_SIZE = 16
@@ -259,13 +259,29 @@ class StrideMesh:
 
     def elements_of(self, name: str) -> int:
         """Collocation elements of a phase."""
-        return (int(self.settings.slip_elements) if name == "slip"
-                else int(self.settings.elements[("flight_down", "compression", "restitution",
-                                                 "flight_up").index(name)]))
+        if name == "slip" or name.startswith("unloading"):
+            return int(self.settings.slip_elements)
+        base = "compression" if name.startswith("recompression") else name
+        return int(self.settings.elements[("flight_down", "compression", "restitution",
+                                           "flight_up").index(base)])
+
+    def instance(self, name: str) -> int:
+        """The impact instance i of a stance phase (Eq. (19))."""
+        return impact_instance(self.phase_names, name)
 
     def surface(self, name: str):
-        """The equilibrium surface's depth (m) a stance phase measures y_rel from."""
-        return 0.0 if name in COMPRESSION_PHASES else self.y_e
+        """The equilibrium surface's depth (m) a stance phase measures y_rel from: y_e^{i−1}
+        on the compression branch of instance i (0 for i = 1), y_e^i on its restitution."""
+        i = self.instance(name)
+        k = i - 1 if on_compression_branch(name) else i
+        return 0.0 if k == 0 else self.y_e_list[k - 1]
+
+    def lam(self, name: str):
+        """λ of (18) in a stance phase: λ_c^i = λ_r^{i−1} (1 for i = 1) on the compression
+        branch, λ_r^i on the restitution branch (Eqs. (19)-(20))."""
+        i = self.instance(name)
+        k = i - 1 if on_compression_branch(name) else i
+        return 1.0 if k == 0 else self.param["lambda_r"][k - 1]
 
     # --- variables ---------------------------------------------------------------------
 
@@ -275,8 +291,8 @@ class StrideMesh:
         opti, d = self.opti, self.settings.degree
         self.phases = []
         for name in self.phase_names:
-            n_elements, nx = self.elements_of(name), LAYOUTS[name].size
-            shortest, longest = PHASE_DURATION_BOUNDS[name]
+            n_elements, nx = self.elements_of(name), layout_of(name).size
+            shortest, longest = duration_bounds(name)
             duration = opti.variable()
             opti.subject_to(opti.bounded(shortest, duration, longest))
             self.phases.append(PhaseMesh(name, n_elements, duration,
@@ -286,8 +302,10 @@ class StrideMesh:
         self.U = opti.variable(1, sum(ph.n_elements for ph in self.phases))
         opti.subject_to(opti.bounded(-1.0, self.U, 1.0))
         self.x_foot = opti.variable()          # foothold (m)
-        self.y_e_var = opti.variable()         # residual depth y_e^1 (scaled)
-        self.y_e = Y_E_SCALE * self.y_e_var
+        self.impacts = 1 + sum(n.startswith("recompression") for n in self.phase_names)
+        self.y_e_var = opti.variable(self.impacts)   # residual depths y_e^i (scaled)
+        self.y_e_list = [Y_E_SCALE * self.y_e_var[i] for i in range(self.impacts)]
+        self.y_e = self.y_e_list[-1]           # the crater the foot leaves
         opti.subject_to(self.y_e_var >= 0)
         for ph in self.phases:
             if ph.sticks:
@@ -359,9 +377,8 @@ class StrideMesh:
             else:
                 opti.subject_to(ph.z[FLIGHT.index("y_ft"), :] + self.y_e >= 0)
         else:
-            lam = 1.0 if ph.name in COMPRESSION_PHASES else p["lambda_r"]  # Eqs. (19)-(20)
             ph.force_g = self.fn["viscoplastic_force"].map(n)(       # Eq. (18)
-                -q[3, :], -qdot[3, :], self.surface(ph.name), lam,
+                -q[3, :], -qdot[3, :], self.surface(ph.name), self.lam(ph.name),
                 ca.vertcat(p["k_g"], p["b_g"], p["n"]))
             iy = layout.index("y_rel")
             # strictly inside the contact: y_g − y_e ≥ min_penetration (a simple bound)
@@ -374,7 +391,7 @@ class StrideMesh:
                 ph.force_t = -p["slip_direction"] * p["mu_c"] * ph.force_g
                 opti.subject_to(p["slip_direction"] * qdot[2, :] >= 0)
             rate = ph.points[layout.index("y_rel_dot"), :]
-            if self.plastic and ph.name in COMPRESSION_PHASES:
+            if self.plastic and on_compression_branch(ph.name):
                 opti.subject_to(rate <= 0)  # ẏ_g ≥ 0
             elif self.plastic:
                 opti.subject_to(rate >= 0)  # ẏ_g ≤ 0
@@ -394,7 +411,8 @@ class StrideMesh:
     # --- boundary conditions and periodicity -------------------------------------------
 
     def _add_contact_events(self) -> None:
-        """Touchdown, the end of the slide, maximum compression (21)–(22), liftoff."""
+        """Touchdown, the end of the slide, maximum compressions (21)–(22), the ends of the
+        unloadings, liftoff."""
         opti, p = self.opti, self.param
         fd, fu = self.phases[0], self.phases[-1]
         first_stance = self.phases[1]
@@ -426,16 +444,27 @@ class StrideMesh:
             opti.subject_to(ca.vertcat(*(ss[k] for k in kept))
                             == ca.vertcat(*(se[k] for k in kept)))
 
-        # Maximum compression: ẏ_g = 0 (Eq. (21)); y_e^1 from Eq. (22) (generated).
-        ce, rs = STANCE.named(comp.end), STANCE.named(rest.start)
-        opti.subject_to(ce["y_rel_dot"] == 0)
-        y_cmax = -ce["y_rel"]
-        opti.subject_to(y_e == self.fn["residual_depth"](y_cmax, 0.0, 1.0, p["lambda_r"], p["n"]))
-        same = legs + ("y_rel_dot",)
-        opti.subject_to(ca.vertcat(*(rs[k] for k in same)) == ca.vertcat(*(ce[k] for k in same)))
-        opti.subject_to(rs["y_rel"] - y_e == ce["y_rel"])   # y_ft continuous
+        stuck = [ph for ph in self.phases if ph.sticks]
+        for before, after in zip(stuck[:-1], stuck[1:]):
+            end, start = STANCE.named(before.end), STANCE.named(after.start)
+            if on_compression_branch(before.name):
+                # Maximum compression of instance i: ẏ_g = 0 (Eq. (21)); y_e^i from
+                # Eq. (22) (generated), on top of y_e^{i−1} with λ_c^i, λ_r^i.
+                i, below = self.instance(before.name), self.surface(before.name)
+                opti.subject_to(end["y_rel_dot"] == 0)
+                y_cmax = below - end["y_rel"]
+                opti.subject_to(self.y_e_list[i - 1] == self.fn["residual_depth"](
+                    y_cmax, below, self.lam(before.name), p["lambda_r"][i - 1], p["n"]))
+            else:
+                # End of an unloading: ẏ_g = 0, the foot pushes down again (recompression).
+                opti.subject_to(end["y_rel_dot"] == 0)
+            same = legs + ("y_rel_dot",)
+            opti.subject_to(ca.vertcat(*(start[k] for k in same))
+                            == ca.vertcat(*(end[k] for k in same)))
+            opti.subject_to(start["y_rel"] - self.surface(after.name)   # y_ft continuous
+                            == end["y_rel"] - self.surface(before.name))
 
-        # Liftoff: y_g = y_e^1 (F_g = 0), ẏ_ft ≥ 0; foot still at the foothold.
+        # Liftoff: y_g = y_e of the last instance (F_g = 0), ẏ_ft ≥ 0; foot at the foothold.
         lo, us = STANCE.named(rest.end), FLIGHT.named(fu.start)
         opti.subject_to(lo["y_rel"] == 0)
         opti.subject_to(lo["y_rel_dot"] >= 0)
@@ -506,7 +535,9 @@ class CollocationNLP:
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
-        self.param = {name: opti.parameter() for name in PARAMETERS}
+        impacts = 1 + sum(n.startswith("recompression") for n in phases)
+        self.param = {name: opti.parameter(impacts if name == "lambda_r" else 1)
+                      for name in PARAMETERS}
         self.mesh = mesh = StrideMesh(opti, robot, settings, objective, phases, plastic,
                                       functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
                                       CollocationScheme.legendre(settings.degree))

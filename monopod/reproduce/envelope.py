@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod.ocp.envelope import ENVELOPE_RESOLUTION_MPS, EnvelopePoint, envelope
+from monopod import ocp
+from monopod.ocp.envelope import (ENVELOPE_RESOLUTION_MPS, ENVELOPE_SETTINGS, EnvelopePoint,
+                                  envelope)
 from monopod.ocp.plots import new_figure, save_figure
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -29,6 +31,34 @@ def grid() -> list[EnvelopePoint]:
     """The envelope's points: Table-3 k_g (with its friction) × MAX_LAMBDAS × H_DESES."""
     return [EnvelopePoint(t.k_g, lam, h, t.mu_s, t.mu_c)
             for t in TABLE3_TERRAINS.values() for lam in MAX_LAMBDAS for h in H_DESES]
+
+
+CRUDE_LIMIT_S = 30.0   # s per crude-guess solve
+
+
+def _crude_checks(points: list[dict]) -> list[dict]:
+    """At every point with strides: the crude route (the spring-mass stride of the set point
+    alone, no warm start) at the slowest, middle and fastest speed found."""
+    checks = []
+    for p in points:
+        if p["xdot_max_mps"] is None:
+            continue
+        point = EnvelopePoint(p["k_g"], p["max_lambda"], p["h_des"], p["mu_s"], p["mu_c"])
+        low, high = p["xdot_min_mps"], p["xdot_max_mps"]
+        for xdot in (low, 0.5 * (low + high), high):
+            started = time.perf_counter()
+            try:
+                s = ocp.solve_stride(TABLE4_ROBOT, point.terrain(), p["h_des"], xdot, "effort",
+                                     "crude", ENVELOPE_SETTINGS)
+                status, source = s.status, s.guess_source
+            except ocp.OcpFailed as exc:
+                status, source = exc.status, None
+            elapsed = time.perf_counter() - started
+            checks.append({"k_g": p["k_g"], "max_lambda": p["max_lambda"], "h_des": p["h_des"],
+                           "xdot_mps": xdot, "status": status, "route": source,
+                           "time_s": elapsed,
+                           "success": source is not None and elapsed < CRUDE_LIMIT_S})
+    return checks
 
 
 def _figure(points: list[dict], out_dir: Path) -> None:
@@ -60,6 +90,7 @@ def run(out_dir: Path) -> FigureResult:
     started = time.perf_counter()
     points = envelope(TABLE4_ROBOT, grid())
     elapsed = time.perf_counter() - started
+    checks = _crude_checks(points)
     _figure(points, out_dir)
     found = [p for p in points if p["xdot_max_mps"] is not None]
     rows = [ReportRow(
@@ -72,7 +103,16 @@ def run(out_dir: Path) -> FigureResult:
                     for p in points),
         f"bisection to {ENVELOPE_RESOLUTION_MPS} m/s between the last speed with a stride and "
         f"the first without; every stride re-simulates within the defect tolerance; "
-        f"{sum(p['solves'] for p in points)} solves in {elapsed:.0f} s")]
+        f"{sum(p['solves'] for p in points)} solves in {elapsed:.0f} s"),
+        ReportRow("(no paper claim) the crude guess across the envelope",
+                  f"{sum(c['success'] for c in checks)} of {len(checks)} strides found by the "
+                  f"warm-started envelope (slowest, middle, fastest speed of every point) "
+                  f"solve from the spring-mass stride alone in under {CRUDE_LIMIT_S:g} s",
+                  "the fastest and slowest strides sit on the envelope's boundary, where "
+                  "IPOPT needs a good start most; "
+                  + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:g}, max λ "
+                               f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']})"
+                               for c in checks if not c["success"]) or "no failure"))]
     lost: dict[str, int] = {}
     for p in points:
         for status, count in p["failure_statuses"].items():
@@ -80,12 +120,14 @@ def run(out_dir: Path) -> FigureResult:
     discussion = (
         "**Envelope.** The upper speed limit is set by the hip torque: with τ_max doubled "
         "the first speed without a stride has one (tests/monopod/test_ocp_envelope.py, "
-        "moderate ground at 0.33 m). Points "
-        "on deforming ground (max λ > 1) hold one impact instance per stance (no "
-        "recompression modelled), so a speed whose optimum would need a recompression has no "
-        "stride and counts as outside; failure statuses over the grid: "
+        "moderate ground at 0.33 m). On deforming ground (max λ > 1) a stance whose "
+        "optimum, replayed, recompresses is solved again with the recompressions modelled "
+        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept; "
+        "failure statuses over the grid: "
         + (", ".join(f"{k} ×{v}" for k, v in sorted(lost.items())) or "none") + ".")
-    summary = {"points": points, "time_s": elapsed, "resolution_mps": ENVELOPE_RESOLUTION_MPS,
+    summary = {"points": points, "time_s": elapsed, "crude_checks": checks,
+               "crude_success_fraction": (sum(c["success"] for c in checks) / len(checks)
+                                          if checks else None), "resolution_mps": ENVELOPE_RESOLUTION_MPS,
                "max_lambdas": list(MAX_LAMBDAS), "h_deses_m": list(H_DESES),
                "k_gs": sorted({p["k_g"] for p in points}),
                "speed_span_mps": float(np.mean([p["xdot_max_mps"] - p["xdot_min_mps"]

@@ -1,0 +1,41 @@
+"""Deforming ground: a stance that recompresses is modelled with more phases, not lost."""
+import numpy as np
+import pytest
+
+from monopod import ocp
+from monopod.cli import parse_terrain
+from monopod.ocp.problem import impact_instance, on_compression_branch, stride_phases
+from monopod.params import TABLE4_ROBOT
+
+ROBOT = TABLE4_ROBOT
+CLAY = parse_terrain("kg=200000,mu_s=0.6,mu_c=0.5,max_lambda=3")
+
+
+def test_phases_and_impact_instances():
+    phases = stride_phases(False, 1)
+    assert phases == ("flight_down", "compression", "unloading_1", "recompression_1",
+                      "restitution", "flight_up")
+    assert [impact_instance(phases, p) for p in phases[1:5]] == [1, 1, 2, 2]
+    assert [on_compression_branch(p) for p in phases[1:5]] == [True, False, True, False]
+    with pytest.raises(ValueError, match="recompressions"):
+        stride_phases(False, 5)
+    guess = ocp.slip_guess(ROBOT, CLAY, 0.34, 1.0)
+    mapped = guess.durations_for(phases)
+    assert mapped.sum() == pytest.approx(guess.durations.sum(), rel=1e-12)
+    assert mapped[-2] == guess.durations[2]           # the restitution is kept
+
+
+def test_recompressing_stance_is_modelled_and_resimulates():
+    """With one impact instance per stance the optimum's replay recompresses and misses the
+    stride (defect 0.17 on the default mesh); modelled with one recompression it does not."""
+    s = ocp.solve_stride(ROBOT, CLAY, 0.34, 1.0, "effort", "crude")
+    assert "recompression_1" in s.phases and s.guess_source.endswith("+replay")
+    assert s.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
+    events = s.resimulation_detail["events"]
+    assert events["recompression"] == 1 and events["max_compression"] == 2
+    # the replay's own craters deepen with the second compression (Eq. (22))
+    _, detail = ocp.resimulate(s, ROBOT, CLAY)
+    depths = [e.info["y_e"] for e in detail["result"].events if e.kind == "max_compression"]
+    assert depths[1] > depths[0] > 0
+    assert s.y_e == pytest.approx(depths[1], rel=0.05)
+    assert np.all(np.diff(s.t) >= 0)
