@@ -223,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--h-des", type=_positive, default=0.33, help="apex height (m)")
     opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
     opt.add_argument("--objective", choices=("effort", "positive_work"), default="effort",
-                     help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (smoothed)")
+                     help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
+                          "slack, exact)")
     opt.add_argument("--guess", type=_guess_arg, default="auto",
                      metavar="{auto,crude,xmp2,FILE.npz}",
                      help="initial guess: crude = the spring-mass stride from the set point "
@@ -328,6 +329,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                      f" (x-MP-II's stride: {1e3 * reference.slip_duration:.2f} ms)")
         print(f"  slip from {start:.4f} s to {end:.4f} s after the apex: "
               f"{1e3 * (end - start):.2f} ms after touchdown{xmp2_slip}")
+    recompressions = sum(p.startswith("recompression") for p in solution.phases)
+    if recompressions:
+        print(f"  the stance recompresses {recompressions} time(s) on this deforming ground: "
+              f"modelled as phases {', '.join(solution.phases[1:-1])}")
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
