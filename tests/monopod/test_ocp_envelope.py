@@ -6,7 +6,7 @@ from monopod.ocp.envelope import EnvelopePoint, cost_of_transport, speed_range
 from monopod.params import MODERATE, TABLE4_ROBOT
 
 ROBOT = TABLE4_ROBOT
-SETTINGS = ocp.OcpSettings(max_iter=100, max_wall_time_s=10.0)   # the envelope's mesh
+SETTINGS = ocp.OcpSettings(max_iter=60, max_wall_time_s=10.0)   # the envelope mesh; fail fast
 POINT = EnvelopePoint(MODERATE.k_g, 1.0, 0.33, MODERATE.mu_s, MODERATE.mu_c)
 
 
