@@ -61,6 +61,18 @@ def _crude_checks(points: list[dict]) -> list[dict]:
     return checks
 
 
+def _lost_sentence(points: list[dict]) -> str:
+    """Which points have no stride at all, in words."""
+    lost = [p for p in points if p["xdot_max_mps"] is None]
+    if not lost:
+        return "Every point has strides."
+    return ("No stride was found from any seed speed (the crude route, then the continuation, "
+            "within the envelope's solver limits) at " + "; ".join(
+                f"k_g {p['k_g']:g}, max λ {p['max_lambda']:g}, h {p['h_des']} m"
+                for p in lost) + ": those points are missing from the envelope, not shown as "
+            "unreachable.")
+
+
 def _figure(points: list[dict], out_dir: Path) -> None:
     fig, axes = new_figure(1, len(H_DESES), (12, 4.5), sharey=True, squeeze=False)
     k_gs = sorted({p["k_g"] for p in points})
@@ -122,8 +134,8 @@ def run(out_dir: Path) -> FigureResult:
         "the first speed without a stride has one (tests/monopod/test_ocp_envelope.py, "
         "moderate ground at 0.33 m). On deforming ground (max λ > 1) a stance whose "
         "optimum, replayed, recompresses is solved again with the recompressions modelled "
-        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept; "
-        "failure statuses over the grid: "
+        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept. "
+        + _lost_sentence(points) + " Failure statuses over the grid: "
         + (", ".join(f"{k} ×{v}" for k, v in sorted(lost.items())) or "none") + ".")
     summary = {"points": points, "time_s": elapsed, "crude_checks": checks,
                "crude_success_fraction": (sum(c["success"] for c in checks) / len(checks)
