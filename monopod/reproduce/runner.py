@@ -37,6 +37,7 @@ FIGURES: dict[str, str] = {
     "stability": "monopod.reproduce.stability",
     "map_xmp2": "monopod.reproduce.map_xmp2",
     "map_xmp2_quick": "monopod.reproduce.map_xmp2_quick",
+    "envelope": "monopod.reproduce.envelope",
 }
 
 
