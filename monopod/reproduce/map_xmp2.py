@@ -128,21 +128,34 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
     run = closed_loop("xmp2_full", make_terrain(None, kg=kg, max_lambda=max_lambda),
                       h_des=h_des, xdot_des=xdot_des, duration=DURATION_S)
     steps = run.controller.steps[:8]
+    sweeps = _stance_sweeps(run.result, [s.t_lo for s in steps])
+    apexes = [g for g in run.result.gaits[1:9] if math.isfinite(g.apex_speed)]
     return {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des,
             "fell_at_s": run.fell_at,
             "gamma_td_deg": [round(math.degrees(s.gamma_td), 2) for s in steps],
             # (50): τ = E_m,s / (γ_lo − γ_td) of the stance just measured
-            "stance_sweep_deg": [round(math.degrees(s.E_m_s / s.tau_unsaturated), 3)
-                                 if s.tau_unsaturated else None for s in steps],
+            "stance_sweep_deg": [round(math.degrees(w), 3) for w in sweeps],
             "E_m_s_J": [round(s.E_m_s, 3) for s in steps],
             "stance_time_s": [round(s.stance_time, 4) for s in steps],
             "E_gdis_J": [round(s.E_gdis, 3) for s in steps],
-            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(s.E_m_s / s.tau_unsaturated), 3)
-                               if s.tau_unsaturated else None for s in steps],
+            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(w), 3) for w in sweeps],
             "tau_unsaturated_Nm": [float(f"{s.tau_unsaturated:.4g}") for s in steps],
+            "tau_s_Nm": [round(s.tau_s, 3) for s in steps],
             "y_apex_est_m": [round(s.y_apex_est, 4) for s in steps],
-            "apex_speed_mps": [round(g.apex_speed, 3) for g in run.result.gaits[1:9]
-                               if math.isfinite(g.apex_speed)]}
+            "apex_height_m": [round(g.apex_height, 4) for g in apexes],
+            "apex_speed_mps": [round(g.apex_speed, 3) for g in apexes]}
+
+
+def _stance_sweeps(result, liftoffs: list[float]) -> list[float]:
+    """γ_lo − γ_td (rad) of the stance ending at each liftoff time (s), from the events."""
+    touchdowns = [(e.t, float(e.q[1])) for e in result.events_of("touchdown")]
+    ends = {round(e.t, 9): float(e.q[1]) for e in result.events_of("liftoff")}
+    sweeps = []
+    for t_lo in liftoffs:
+        gamma_lo = ends.get(round(t_lo, 9), math.nan)
+        before = [g for t, g in touchdowns if t < t_lo]
+        sweeps.append(gamma_lo - before[-1] if before else math.nan)
+    return sweeps
 
 
 def _regions(part) -> str:
@@ -159,7 +172,8 @@ def _regions(part) -> str:
 
 
 def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
-    span = ", ".join(f"{k} {min(v):g}-{max(v):g}" for k, v in grid.items())
+    span = ", ".join(f"{k} {min(v):g}" + (f"-{max(v):g}" if max(v) > min(v) else "")
+                     for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
                      f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
                      for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
@@ -174,15 +188,16 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
     rows.append(ReportRow(
         "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
         "sweep",
-        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
-        f"{s['gamma_td_deg'][0]} deg, the measured sweep is "
-        f"{s['stance_sweep_deg'][0]:.2g} deg, "
-        f"so (50) asks τ = {s['tau_unsaturated_Nm'][0]:.3g} Nm for E_m,s = {s['E_m_s_J'][0]} J; "
-        f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
-        f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
-        f"{_time(s['fell_at_s'])})",
-        "x-MP-II cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, and any "
-        "energy to add then asks for an unbounded torque"))
+        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): γ_td "
+        + ", ".join(f"{v:.2f}" for v in s["gamma_td_deg"][:4]) + " deg, stance sweeps "
+        + ", ".join(f"{v:.2g}" for v in s["stance_sweep_deg"][:4]) + " deg; (50) asks "
+        + ", ".join(f"{v:.3g}" for v in s["tau_unsaturated_Nm"][:4]) + " Nm, applied "
+        + ", ".join(f"{v:.3g}" for v in s["tau_s_Nm"][:4]) + " Nm; apex heights "
+        + ", ".join(f"{v:.4f}" for v in s["apex_height_m"][:8]) + " m; fell: "
+        + _time(s["fell_at_s"]),
+        "x-MP-II cannot keep a hop in place: the sweep that (50) divides by goes to 0 as "
+        "ẋ_des → 0, so no stance torque can put energy in; where the controller asks for no "
+        "torque there, the apex decays gait after gait"))
     slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
     rows.append(ReportRow(
         "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
