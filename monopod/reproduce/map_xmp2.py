@@ -210,8 +210,9 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         + ", ".join(f"{c['tau_unsaturated_Nm'][0]:.3g}" for c in slow) + " Nm (τ_max "
         + f"{TABLE4_ROBOT.tau_max:g} Nm); falls: "
         + ", ".join(_time(c["fell_at_s"]) for c in slow)
-        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, fell by h_des: "
-        + _by(table[table["xdot_des"] == SLOW_XDOT], "h_des"),
+        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, {' and '.join(PAPER_CONTROLLERS)} "
+        "fell by h_des: "
+        + _by(paper[paper["xdot_des"] == SLOW_XDOT], "h_des"),
         "the greater the height, the more energy each stance must put back (E_m,s) and the "
         "shorter the stance, so the sweep is smaller: at low speed (50) asks "
         + ", ".join(f"{abs(c['tau_unsaturated_Nm'][0]) / TABLE4_ROBOT.tau_max:.1f}"
