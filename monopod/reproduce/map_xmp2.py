@@ -124,9 +124,11 @@ def _fractions(table, column: str) -> dict:
 
 
 def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
-    """x-MP-II (full energies) at one point: its first programs and where it fell."""
+    """x-MP-II (full energies) at one point: its first programs and where it fell. At
+    ẋ_des = 0 without its low-speed guards (Table 2 as printed), to show the cause."""
     run = closed_loop("xmp2_full", make_terrain(None, kg=kg, max_lambda=max_lambda),
-                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S)
+                      h_des=h_des, xdot_des=xdot_des, duration=DURATION_S,
+                      low_speed_guards=xdot_des != 0.0)
     steps = run.controller.steps[:8]
     sweeps = _stance_sweeps(run.result, [s.t_lo for s in steps])
     apexes = [g for g in run.result.gaits[1:9] if math.isfinite(g.apex_speed)]
@@ -188,16 +190,19 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
     rows.append(ReportRow(
         "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
         "sweep",
-        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): γ_td "
-        + ", ".join(f"{v:.2f}" for v in s["gamma_td_deg"][:4]) + " deg, stance sweeps "
-        + ", ".join(f"{v:.2g}" for v in s["stance_sweep_deg"][:4]) + " deg; (50) asks "
-        + ", ".join(f"{v:.3g}" for v in s["tau_unsaturated_Nm"][:4]) + " Nm, applied "
-        + ", ".join(f"{v:.3g}" for v in s["tau_s_Nm"][:4]) + " Nm; apex heights "
-        + ", ".join(f"{v:.4f}" for v in s["apex_height_m"][:8]) + " m; fell: "
-        + _time(s["fell_at_s"]),
-        "x-MP-II cannot keep a hop in place: the sweep that (50) divides by goes to 0 as "
-        "ẋ_des → 0, so no stance torque can put energy in; where the controller asks for no "
-        "torque there, the apex decays gait after gait"))
+        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
+        f"{s['gamma_td_deg'][0]} deg, the measured sweep is "
+        f"{s['stance_sweep_deg'][0]:.2g} deg, "
+        f"so (50) asks τ = {s['tau_unsaturated_Nm'][0]:.3g} Nm for E_m,s = {s['E_m_s_J'][0]} J; "
+        f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
+        f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
+        f"{_time(s['fell_at_s'])})",
+        "Table 2 as printed cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, "
+        "and any energy to add then asks for an unbounded torque (this case runs without the "
+        "guards). xmp2 and xmp2_full therefore guard it (XMP2Controller.low_speed_guards): "
+        "no stance torque when the sweep is below 0.01 rad, and Raibert's foot placement "
+        "(6)-(7) instead of (42) below 0.1 m/s; with them they hop in place without falling "
+        "(the apex decays to ~0.30 m, since no torque puts energy in without a sweep)"))
     slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
     rows.append(ReportRow(
         "(42), (50) at low speed: x-MP-II tracks any ẋ_des",

@@ -132,7 +132,7 @@ class ResultStore:
             self.close()
             raise
 
-    def __enter__(self) -> "ResultStore":
+    def __enter__(self) -> ResultStore:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -145,6 +145,7 @@ class ResultStore:
 
     @property
     def results_path(self) -> Path:
+        """out/results.parquet."""
         return self.out / RESULTS_FILE
 
     def _write_meta(self) -> None:
