@@ -130,21 +130,34 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
                       h_des=h_des, xdot_des=xdot_des, duration=DURATION_S,
                       low_speed_guards=xdot_des != 0.0)
     steps = run.controller.steps[:8]
+    sweeps = _stance_sweeps(run.result, [s.t_lo for s in steps])
+    apexes = [g for g in run.result.gaits[1:9] if math.isfinite(g.apex_speed)]
     return {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des,
             "fell_at_s": run.fell_at,
             "gamma_td_deg": [round(math.degrees(s.gamma_td), 2) for s in steps],
             # (50): τ = E_m,s / (γ_lo − γ_td) of the stance just measured
-            "stance_sweep_deg": [round(math.degrees(s.E_m_s / s.tau_unsaturated), 3)
-                                 if s.tau_unsaturated else None for s in steps],
+            "stance_sweep_deg": [round(math.degrees(w), 3) for w in sweeps],
             "E_m_s_J": [round(s.E_m_s, 3) for s in steps],
             "stance_time_s": [round(s.stance_time, 4) for s in steps],
             "E_gdis_J": [round(s.E_gdis, 3) for s in steps],
-            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(s.E_m_s / s.tau_unsaturated), 3)
-                               if s.tau_unsaturated else None for s in steps],
+            "tau_max_work_J": [round(TABLE4_ROBOT.tau_max * abs(w), 3) for w in sweeps],
             "tau_unsaturated_Nm": [float(f"{s.tau_unsaturated:.4g}") for s in steps],
+            "tau_s_Nm": [round(s.tau_s, 3) for s in steps],
             "y_apex_est_m": [round(s.y_apex_est, 4) for s in steps],
-            "apex_speed_mps": [round(g.apex_speed, 3) for g in run.result.gaits[1:9]
-                               if math.isfinite(g.apex_speed)]}
+            "apex_height_m": [round(g.apex_height, 4) for g in apexes],
+            "apex_speed_mps": [round(g.apex_speed, 3) for g in apexes]}
+
+
+def _stance_sweeps(result, liftoffs: list[float]) -> list[float]:
+    """γ_lo − γ_td (rad) of the stance ending at each liftoff time (s), from the events."""
+    touchdowns = [(e.t, float(e.q[1])) for e in result.events_of("touchdown")]
+    ends = {round(e.t, 9): float(e.q[1]) for e in result.events_of("liftoff")}
+    sweeps = []
+    for t_lo in liftoffs:
+        gamma_lo = ends.get(round(t_lo, 9), math.nan)
+        before = [g for t, g in touchdowns if t < t_lo]
+        sweeps.append(gamma_lo - before[-1] if before else math.nan)
+    return sweeps
 
 
 def _regions(part) -> str:
@@ -161,7 +174,8 @@ def _regions(part) -> str:
 
 
 def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
-    span = ", ".join(f"{k} {min(v):g}-{max(v):g}" for k, v in grid.items())
+    span = ", ".join(f"{k} {min(v):g}" + (f"-{max(v):g}" if max(v) > min(v) else "")
+                     for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
                      f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
                      for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
@@ -201,8 +215,9 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         + ", ".join(f"{c['tau_unsaturated_Nm'][0]:.3g}" for c in slow) + " Nm (τ_max "
         + f"{TABLE4_ROBOT.tau_max:g} Nm); falls: "
         + ", ".join(_time(c["fell_at_s"]) for c in slow)
-        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, fell by h_des: "
-        + _by(table[table["xdot_des"] == SLOW_XDOT], "h_des"),
+        + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, {' and '.join(PAPER_CONTROLLERS)} "
+        "fell by h_des: "
+        + _by(paper[paper["xdot_des"] == SLOW_XDOT], "h_des"),
         "the greater the height, the more energy each stance must put back (E_m,s) and the "
         "shorter the stance, so the sweep is smaller: at low speed (50) asks "
         + ", ".join(f"{abs(c['tau_unsaturated_Nm'][0]) / TABLE4_ROBOT.tau_max:.1f}"
