@@ -242,7 +242,7 @@ class SimResult:
                            follow=follow)
 
     # --- persistence ------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
+    def save(self, path) -> None:
         """Save to a .npz file: the arrays of ARRAYS, ``meta`` (model, status, stats, events,
         gaits as one JSON string, so that reading never unpickles) and ``format_version``
         (RESULT_FORMAT_VERSION).
@@ -253,20 +253,25 @@ class SimResult:
 
         Parameters
         ----------
-        path : str or Path
-            The file to write (conventionally ``.npz``).
+        path : str, Path or binary file object
+            The file to write (conventionally ``.npz``), or an open binary file (e.g. a
+            BytesIO, which a sweep's worker sends back), written as it is.
         """
-        path = Path(path)
         ev = [{"t": e.t, "kind": e.kind, "q": list(map(float, e.q)),
                "qdot": list(map(float, e.qdot)), "info": e.info} for e in self.events]
         meta = {"model": self.model, "status": self.status, "stats": self.stats,
                 "events": ev, "gaits": [asdict(g) for g in self.gaits]}
+        contents = {**{k: getattr(self, k) for k in self.ARRAYS},
+                    "meta": np.array(json.dumps(meta, default=float)),
+                    "format_version": np.array(RESULT_FORMAT_VERSION)}
+        if hasattr(path, "write"):
+            np.savez_compressed(path, **contents)
+            return
+        path = Path(path)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
             with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, **{k: getattr(self, k) for k in self.ARRAYS},
-                                    meta=np.array(json.dumps(meta, default=float)),
-                                    format_version=np.array(RESULT_FORMAT_VERSION))
+                np.savez_compressed(f, **contents)
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):
