@@ -20,6 +20,7 @@ import math
 import time
 from dataclasses import asdict, dataclass
 
+from monopod.ocp.guesses import slip_guess
 from monopod.ocp.problem import OcpSettings
 from monopod.ocp.solution import OcpFailed, StrideSolution
 from monopod.ocp.stride import solve_stride
@@ -30,10 +31,11 @@ ENVELOPE_STEP_MPS = 0.3
 ENVELOPE_RESOLUTION_MPS = 0.05
 """Bisection stops when the bracket is this narrow (m/s)."""
 ENVELOPE_SEEDS_MPS = (0.8, 0.5, 1.1, 0.3)
-"""Speeds tried, in order, for the first stride of a point (m/s)."""
+"""Speeds tried, in order, for the first stride of a point (m/s): the spring-mass stride
+solved directly at each, then the crude route (with its continuation) at the first."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
-ENVELOPE_SETTINGS = OcpSettings(max_iter=100, max_wall_time_s=4.0)
+ENVELOPE_SETTINGS = OcpSettings(max_iter=100, max_wall_time_s=3.0)
 """Settings of the envelope's solves: the default mesh; limits that fail fast (a warm-started
 solve that succeeds needs 10 to 50 iterations, well under a second; near the boundary IPOPT
 otherwise spends up to a minute proving infeasibility)."""
@@ -135,10 +137,13 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
         return s
 
     seed = None
-    for xdot in seeds:
-        seed = attempt(xdot, "crude")
+    for xdot in seeds:   # the spring-mass stride solved directly, the cheapest start
+        seed = attempt(xdot, slip_guess(robot, terrain, point.h_des, xdot))
         if seed is not None:
             break
+    if seed is None:     # the crude route's continuation, at the first seed only
+        xdot = seeds[0]
+        seed = attempt(xdot, "crude")
     out = {**asdict(point), "xdot_max_mps": None, "xdot_min_mps": None,
            "xdot_max_infeasible_mps": None, "xdot_min_infeasible_mps": None}
     if seed is not None and "max" in sides:

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from monopod import ocp
-from monopod.ocp.envelope import (ENVELOPE_RESOLUTION_MPS, ENVELOPE_SETTINGS, EnvelopePoint,
-                                  envelope)
+from monopod.ocp.envelope import ENVELOPE_RESOLUTION_MPS, EnvelopePoint, envelope
+from monopod.ocp.problem import OcpSettings
 from monopod.ocp.plots import new_figure, save_figure
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -34,6 +34,9 @@ def grid() -> list[EnvelopePoint]:
 
 
 CRUDE_LIMIT_S = 30.0   # s per crude-guess solve
+CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0)
+"""The crude checks' solver limits: a route may take up to 10 s per solve (the slip solve,
+then up to three continuation steps), so a check stays near CRUDE_LIMIT_S."""
 
 
 def _crude_checks(points: list[dict]) -> list[dict]:
@@ -49,7 +52,7 @@ def _crude_checks(points: list[dict]) -> list[dict]:
             started = time.perf_counter()
             try:
                 s = ocp.solve_stride(TABLE4_ROBOT, point.terrain(), p["h_des"], xdot, "effort",
-                                     "crude", ENVELOPE_SETTINGS)
+                                     "crude", CRUDE_SETTINGS)
                 status, source = s.status, s.guess_source
             except ocp.OcpFailed as exc:
                 status, source = exc.status, None
