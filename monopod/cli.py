@@ -244,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "the stance, as x-MP-II's stances do; prints the slip interval")
     opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+    opt.add_argument("--animate", type=Path, default=None, metavar="FILE",
+                     help="animate the optimal stride beside x-MP-II's (when it has one) into "
+                          "FILE (.gif, .mp4 or .html) at 0.1x speed and 30 fps")
 
     stab = sub.add_parser(
         "stability", help="Floquet multipliers of a controller's steady gait",
@@ -508,6 +511,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     from monopod.params import TABLE4_ROBOT
     output_path(args.out, (".npz",), "--out")
     output_path(args.plot, (".png",), "--plot")
+    if args.animate is not None:
+        _animation_path(args.animate)
+        output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
     try:
@@ -555,6 +561,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(f"  wrote {args.out}")
     if args.plot:
         plot_comparison(solution, reference, robot, args.plot)
+    if args.animate:
+        from monopod.animate import animate_stride  # matplotlib's writers: only when asked
+        info = animate_stride(solution, reference, args.animate, robot=robot)
+        print(f"animation: {info.path} ({info.frames} frames)")
         print(f"  wrote {args.plot}")
     return 0
 

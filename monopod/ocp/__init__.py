@@ -28,7 +28,7 @@ from monopod.ocp.guesses import (
                                  xmp2_stride,
 )
 from monopod.ocp.layout import FLIGHT, LAYOUTS, SLIDING, STANCE, StateLayout
-from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison
+from monopod.ocp.plots import draw_optimal, draw_simulated, plot_comparison, stride_figure
 from monopod.ocp.problem import (
                                  OBJECTIVES,
                                  PHASES,
@@ -55,7 +55,7 @@ __all__ = [
     "StrideGuess", "SimulatedStride", "OcpFailed", "ResimulationFailed", "WarmStartError",
     "slip_guess", "xmp2_stride", "guess_from_solution", "load_guess", "GUESSES",
     "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
-    "check_resimulation", "plot_comparison", "draw_optimal", "draw_simulated",
+    "check_resimulation", "plot_comparison", "stride_figure", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
     "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition",
     "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from monopod.functions import load
-from monopod.ocp.guesses import SimulatedStride
-from monopod.ocp.solution import StrideSolution
-from monopod.params import DetailedModelParams
+from monopod.params import TABLE4_ROBOT, DetailedModelParams
+
+# (the solutions and strides drawn here are duck-typed: StrideSolution.plot draws through
+# this module, which therefore imports neither monopod.ocp.solution nor .guesses)
 
 
 def body_height(q: np.ndarray, qdot: np.ndarray, robot: DetailedModelParams) -> np.ndarray:
@@ -34,7 +35,7 @@ def body_height(q: np.ndarray, qdot: np.ndarray, robot: DetailedModelParams) -> 
     return np.asarray(points(q.T, qdot.T, robot.vector())[0])[1]
 
 
-def draw_optimal(axes, solution: StrideSolution, robot: DetailedModelParams, **style) -> None:
+def draw_optimal(axes, solution, robot: DetailedModelParams, **style) -> None:
     """An optimal stride on three axes against time from the apex (s).
 
     Parameters
@@ -54,7 +55,7 @@ def draw_optimal(axes, solution: StrideSolution, robot: DetailedModelParams, **s
     axes[2].plot(solution.t, body_height(solution.q, solution.qdot, robot), **style)
 
 
-def draw_simulated(axes, stride: SimulatedStride, **style) -> None:
+def draw_simulated(axes, stride, **style) -> None:
     """A simulated stride on the three axes of draw_optimal.
 
     Parameters
@@ -71,25 +72,27 @@ def draw_simulated(axes, stride: SimulatedStride, **style) -> None:
     axes[2].plot(stride.t, stride.body_pos[:, 1], **style)
 
 
-def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
-                    robot: DetailedModelParams, path: str | Path,
-                    reference_label: str = "x-MP-II") -> None:
+def stride_figure(solution, reference=None, robot: DetailedModelParams = TABLE4_ROBOT,
+                  reference_label: str = "x-MP-II"):
     """Torque, leg angle and body height over one stride, the optimum beside a reference.
 
     Parameters
     ----------
     solution : StrideSolution
         The optimal stride.
-    reference : SimulatedStride or None
-        A simulated stride to draw beside it, if any.
+    reference : SimulatedStride, optional
+        A simulated stride to draw beside it (e.g. `xmp2_stride`'s).
     robot : DetailedModelParams
-        The robot.
-    path : str or Path
-        The image file (.png).
+        The robot (Table 4 by default).
     reference_label : str
         The reference's legend label.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure `monopod optimize --plot` saves.
     """
-    from monopod.plotting import new_figure, save_figure  # lazy: see the module docstring
+    from monopod.plotting import new_figure  # lazy: see the module docstring
     fig, axes = new_figure(3, 1, figsize=(7, 7.5), sharex=True)
     draw_optimal(axes, solution, robot, label=f"optimal ({solution.objective})")
     if reference is not None:
@@ -107,4 +110,25 @@ def plot_comparison(solution: StrideSolution, reference: SimulatedStride | None,
     axes[0].set_title(f"{solution.terrain}: h_des = {solution.h_des} m, "
                       f"ẋ_des = {solution.xdot_des} m/s (grey: touchdown, max. "
                       "compression, liftoff of the optimum)", fontsize=9)
-    save_figure(fig, path)
+    return fig
+
+
+def plot_comparison(solution, reference, robot: DetailedModelParams, path: str | Path,
+                    reference_label: str = "x-MP-II") -> None:
+    """Save `stride_figure` to `path` (.png).
+
+    Parameters
+    ----------
+    solution : StrideSolution
+        The optimal stride.
+    reference : SimulatedStride or None
+        A simulated stride to draw beside it, if any.
+    robot : DetailedModelParams
+        The robot.
+    path : str or Path
+        The image file (.png).
+    reference_label : str
+        The reference's legend label.
+    """
+    from monopod.plotting import save_figure  # lazy: see the module docstring
+    save_figure(stride_figure(solution, reference, robot, reference_label), path)

@@ -168,6 +168,23 @@ class StrideSolution:
         k = np.clip(np.searchsorted(self.torque_t, t, side="right") - 1, 0, len(self.torque) - 1)
         return self.torque[k]
 
+    def plot(self, reference=None):
+        """The stride's figure: torque, leg angle and body height over the stride, beside
+        `reference` (a SimulatedStride, e.g. `xmp2_stride`'s) when given; the figure
+        `monopod optimize --plot` saves.
+
+        Parameters
+        ----------
+        reference : SimulatedStride, optional
+            A simulated stride to draw beside the optimum.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from monopod.ocp.plots import stride_figure  # matplotlib only when a figure is asked
+        return stride_figure(self, reference)
+
     def save(self, path: str | Path) -> None:
         """Write the stride to a .npz file (arrays plus scalar fields).
 
