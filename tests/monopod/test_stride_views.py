@@ -2,8 +2,8 @@
 from PIL import Image
 
 from monopod import cli
-from monopod.params import SOFT, TABLE4_ROBOT
 from monopod.ocp import solve_stride
+from monopod.params import SOFT, TABLE4_ROBOT
 
 
 def test_a_stride_plots_itself():
