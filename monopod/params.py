@@ -10,13 +10,16 @@ import math
 from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field, replace
 
+import numpy as np
+
 G = 9.81  # m/s², gravitational acceleration used throughout the paper
 
 
 def _check(name: str, value: float, lo: float = 0.0, *, strict: bool = True,
            hi: float = math.inf) -> None:
     """Raise ValueError unless lo < value (or <= if not strict) and value <= hi."""
-    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    ok = (isinstance(value, (int, float, np.integer, np.floating))
+          and not isinstance(value, (bool, np.bool_)) and math.isfinite(value))
     if ok:
         ok = (value > lo if strict else value >= lo) and value <= hi
     if not ok:
@@ -346,9 +349,14 @@ def parse_terrain(text: str) -> Terrain:
         if not sep or key not in CUSTOM_TERRAIN_KEYS:
             raise ValueError(f"terrain item {item!r}: keys are {sorted(CUSTOM_TERRAIN_KEYS)}")
         try:
-            values[key] = float(value)
+            number = float(value)
         except ValueError:
             raise ValueError(f"terrain {key} = {value!r} is not a number") from None
+        same = [k for k in values if CUSTOM_TERRAIN_KEYS[k] == CUSTOM_TERRAIN_KEYS[key]]
+        if same:
+            raise ValueError(f"terrain = {text!r}: {key} repeats {same[0]} (one value per "
+                             "parameter)")
+        values[key] = number
     if not {"kg", "k_g"} & set(values):
         raise ValueError(f"terrain = {text!r}: a custom terrain needs kg=<stiffness in N/m^n>")
     return make_terrain(None, **values)

@@ -16,6 +16,7 @@ from monopod.functions import load_serialized
 from monopod.ocp.problem import PHASES, stride_phases
 from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
+from monopod.results import SimulationError
 from monopod.sim import SimOptions, flight_state, simulate
 
 SLIP_SAMPLES = 400
@@ -345,12 +346,17 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     Raises
     ------
     WarmStartError
-        The simulation has no single-stance stride (x-MP-II fell or rebounded).
+        The simulation has no single-stance stride (x-MP-II fell or rebounded, or the
+        simulator stopped).
     """
     started = time.perf_counter()
-    result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
-                      flight_state(robot, h_des, xdot_des), duration_s,
-                      Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
+    try:
+        result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
+                          flight_state(robot, h_des, xdot_des), duration_s,
+                          Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
+    except SimulationError as exc:    # the stopped run has no stride to compare with
+        raise WarmStartError(f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, "
+                             f"xdot_des {xdot_des} m/s: the simulator stopped ({exc})") from None
     try:
         stride = stride_from_simulation(result, "xmp2")
     except ValueError as exc:

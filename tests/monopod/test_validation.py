@@ -48,3 +48,18 @@ def test_a_controller_that_returns_no_program_is_a_type_error_naming_it():
     with pytest.raises(TypeError, match="_Broken"):
         S.simulate(TABLE4_ROBOT, MODERATE, _Broken(), S.flight_state(TABLE4_ROBOT, 0.33, 0.8),
                    1.0, Targets(0.33, 0.8))
+
+
+@pytest.mark.parametrize("text", ["kg=2e5,kg=3e5,mu_s=0.6,mu_c=0.5",
+                                  "kg=2e5,k_g=3e5,mu_s=0.6,mu_c=0.5"])
+def test_a_terrain_parameter_given_twice_is_refused(text):
+    from monopod.params import parse_terrain
+    with pytest.raises(ValueError, match="repeats"):
+        parse_terrain(text)
+
+
+def test_terrain_numbers_take_numpy_scalars_and_refuse_booleans():
+    from monopod.params import Terrain
+    assert Terrain("x", k_g=np.float32(2e5), mu_s=0.5, mu_c=0.4).k_g == pytest.approx(2e5)
+    with pytest.raises(ValueError, match="k_g = True"):
+        Terrain("x", k_g=True, mu_s=0.5, mu_c=0.4)
