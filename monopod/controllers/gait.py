@@ -117,3 +117,35 @@ def flight_actuator_work(m: StanceMeasurement) -> float:
     closes the balance on simulated gaits and the whole-gait reading misses by the stance work).
     """
     return m.actuator_work_flight
+
+
+# below this speed set point (m/s) x-MP-II's (42) and MP's (14) steer the apex height
+# through a forward-speed coupling that vanishes: the paper's controllers then place the foot
+# as Raibert does (foot_placement_angle) and apply no stance torque
+LOW_SPEED_GUARD_MPS = 0.1
+
+
+def foot_placement_angle(xdot_lo: float, xdot_des: float, stance_time: float, L: float,
+                         k_x: float) -> float:
+    """Raibert's touchdown angle (rad): the neutral point (6) of the measured speed plus the
+    correction (7), asin((ẋ_lo Δt_s / 2 + k_x (ẋ_lo − ẋ_des)) / L).
+
+    Parameters
+    ----------
+    xdot_lo, xdot_des : float
+        The measured liftoff speed and the set point (m/s).
+    stance_time : float
+        The stance time Δt_s (s).
+    L : float
+        The leg's free length (m).
+    k_x : float
+        The speed gain of (7) (s).
+
+    Returns
+    -------
+    float
+        γ_td (rad), the argument of asin clipped to [−1, 1].
+    """
+    placement = xdot_lo * stance_time / 2.0 + k_x * (xdot_lo - xdot_des)    # (6), (7)
+    return math.asin(max(-1.0, min(1.0, placement / L)))
+

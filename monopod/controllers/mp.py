@@ -13,7 +13,13 @@ import math
 
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import RobotConstants, ballistic_apex
+from monopod.controllers.gait import (
+    LOW_SPEED_GUARD_MPS,
+    RobotConstants,
+    ballistic_apex,
+    foot_placement_angle,
+)
+from monopod.controllers.raibert import RAIBERT_KX
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 
@@ -67,6 +73,15 @@ class MPController(Controller):
                 raise ValueError(f"targets.h_des = {targets.h_des} m and the apex estimate "
                                  f"{apex:.4f} m must exceed the leg length L = {r.L} m")
             return self._program, {"kept": True}
+        if abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
+            # (14) steers the height through the forward speed, which vanishes at rest: there
+            # it asked for ~64° and (15) for −105 Nm. Guard: Raibert's foot placement (6)-(7),
+            # no stance torque (see gait.LOW_SPEED_GUARD_MPS)
+            gamma = foot_placement_angle(xdot_lo, targets.xdot_des, self.stance_time, r.L,
+                                         RAIBERT_KX)
+            return (TorqueProgram(gamma_td=gamma, stance_torque=0.0),
+                    {"gamma_td": gamma, "clipped": False, "tau_unsaturated": 0.0,
+                     "kept": False, "low_speed_guard": True})
         td = closed_forms.call("mp_touchdown_angle", h_des=targets.h_des, **common)  # (14)
         gamma = td["gamma_td"]
         tau = closed_forms.call("mp_stance_torque", gamma_td=gamma, xdot_lo=xdot_lo,

@@ -28,9 +28,11 @@ from dataclasses import dataclass
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import (
+    LOW_SPEED_GUARD_MPS,
     RobotConstants,
     apex_estimate,
     flight_actuator_work,
+    foot_placement_angle,
     gait_damping,
     ground_dissipation,
     is_rebound,
@@ -42,9 +44,6 @@ from monopod.params import DetailedModelParams
 # below this leg sweep over a stance (rad, ~0.6°: the sweep of a stance at ~0.03 m/s) the
 # stance torque of (50) is not computed (see XMP2Controller.on_foot_off)
 MIN_STANCE_SWEEP_RAD = 0.01
-# below this speed set point (m/s) the touchdown angle is Raibert's foot placement (6)-(7)
-# with RAIBERT_KX, not (42)
-LOW_SPEED_GUARD_MPS = 0.1
 
 
 @dataclass(frozen=True)
@@ -261,10 +260,8 @@ class XMP2Controller(Controller):
             # vanishes at rest: there they ask for angles up to ~1 rad that throw the robot
             # over. Guard: Raibert's foot placement, the neutral point (6) of the measured
             # speed plus the correction (7), asin((ẋ_lo Δt_s / 2 + k_x (ẋ_lo − ẋ_des)) / L).
-            xdot_lo = float(m.body_vel_lo[0])
-            placement = (xdot_lo * stance_time / 2.0
-                         + RAIBERT_KX * (xdot_lo - targets.xdot_des))         # (6), (7)
-            gamma = math.asin(max(-1.0, min(1.0, placement / r.L)))
+            gamma = foot_placement_angle(float(m.body_vel_lo[0]), targets.xdot_des,
+                                         stance_time, r.L, RAIBERT_KX)
 
         # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49);
         # τ_s (47), (50).

@@ -195,13 +195,14 @@ FIG10_KEYS = {"raibert": "raibert", "mp": "mp", "xmp2": "xmp2", "xmp2_full": "xm
 FIG12_KEYS = {"xmp2": None, "xmp2_full": "xmp2_full_energy", "xmp2_robust": "xmp2_robust"}
 """... and in fig12 (None: the per-max-λ entries at the top level; Raibert and MP are not run
 there)."""
-PENDING_MAP = "(pending: the studies' controller map, another engineer's work)"
-PENDING_ENVELOPE = "(pending: the OCP feasibility envelope, another engineer's work)"
+PENDING_MAP = ("see the map_xmp2 rows (the map runs xmp2, xmp2_full and xmp2_robust; it does "
+               "not yet tell set points outside the OCP envelope apart)")
+PENDING_ENVELOPE = "(the envelope of feasible speeds: see the envelope rows)"
 
 
 def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportRow]:
     """One row per gait controller: tracking on Fig. 10's run, falls on Figs. 10 and 12,
-    stability margin, effort against the OCP optimum, falls on the map (pending)."""
+    stability margin, effort against the OCP optimum, falls on the map (the map_xmp2 rows)."""
     fig10, fig12, ocp_entry = (previous.get(k, {}) for k in ("fig10", "fig12", "ocp"))
     rows = []
     for name in CONTROLLERS:

@@ -18,9 +18,9 @@ def _run(name, xdot, duration=3.0, h=0.33, options=None):
                       Targets(h, xdot), options)
 
 
-@pytest.mark.parametrize("name", ["xmp2", "xmp2_full"])
+@pytest.mark.parametrize("name", ["xmp2", "xmp2_full", "mp"])
 @pytest.mark.parametrize("xdot", [0.0, 0.05])
-def test_x_mp_ii_does_not_fall_hopping_in_place_or_at_low_speed(name, xdot):
+def test_the_paper_controllers_do_not_fall_hopping_in_place_or_at_low_speed(name, xdot):
     r = _run(name, xdot)
     assert not r.events_of("fall") and r.status == "complete"
     assert all(abs(g.apex_speed - xdot) < 0.5 for g in r.gaits[-3:])
