@@ -272,9 +272,10 @@ OUTCOME_EXAMPLES = {
                h_des=0.33, xdot_des=0.8, h0=0.33, xdot0=0.8, duration=1.0),   # Table 3 moderate
     "fell": Case("pd", k_g=8.1e5, mu_s=0.6, mu_c=0.5, c_a=0.02, n=1.8, max_lambda=2.8,
                  h_des=0.42, xdot_des=0.86, h0=0.40, xdot0=1.5, duration=1.0),
-    "stopped": Case("mp", k_g=31622.776601683792, mu_s=0.92, mu_c=0.25, c_a=0.466, n=1.27,
-                    max_lambda=1.0, h_des=0.3333, xdot_des=0.0, h0=0.396, xdot0=-0.108,
-                    duration=1.2),                                   # a tensile release
+    # a tensile release: heavy ground damping pulls the foot out faster than the force law
+    # can follow (c_a = 5 s/m)
+    "stopped": Case("xmp2", k_g=2.0e5, mu_s=0.6, mu_c=0.5, c_a=5.0, n=1.5, max_lambda=1.0,
+                    h_des=0.33, xdot_des=0.8, h0=0.33, xdot0=0.8, duration=1.0),
     "bad input": Case("raibert", k_g=2.0e5, mu_s=0.6, mu_c=0.5, c_a=0.2, n=1.5,
                       max_lambda=1.0, h_des=0.33, xdot_des=0.8, h0=0.29, xdot0=0.8,
                       duration=1.0),                   # h0 < L: the foot starts in the ground
