@@ -34,6 +34,7 @@ from monopod.sim import SimOptions
 
 DEFAULT_CONTROLLER = "xmp2_robust"
 DEMO_PLOT = Path("runs/demo.png")
+ANIMATION_FORMATS = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
 # the exit status of every command
 EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
               "optimisation failed": 4, "interrupted": 130}
@@ -343,14 +344,6 @@ def controller_options(args: argparse.Namespace) -> dict[str, float]:
     return options
 
 
-def _animation_path(path: Path) -> Path:
-    """Path if its extension is an animation format, else ValueError (never replaced)."""
-    formats = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
-    if path.suffix.lower() not in formats:
-        raise ValueError(f"{path}: an animation must end in {', '.join(formats)}")
-    return path
-
-
 def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Path | None:
     """Check an output file before anything runs: the documented extension (never replaced
     by another), not a directory, in an existing folder that can be written.
@@ -412,8 +405,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     output_path(args.json, (".json",), "--json")
     output_path(args.plot, (".png",), "--plot")
     if args.animate is not None:
-        _animation_path(args.animate)
-        output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
+        output_path(args.animate, ANIMATION_FORMATS, "--animate")
     run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
                               xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
                               duration=args.duration,
@@ -452,7 +444,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
     from monopod.results import SimResult
 
-    _animation_path(args.out)
+    output_path(args.out, ANIMATION_FORMATS, "--out")
     try:
         result = SimResult.load(args.run)
     except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
@@ -512,8 +504,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     output_path(args.out, (".npz",), "--out")
     output_path(args.plot, (".png",), "--plot")
     if args.animate is not None:
-        _animation_path(args.animate)
-        output_path(args.animate, (".gif", ".mp4", ".html"), "--animate")
+        output_path(args.animate, ANIMATION_FORMATS, "--animate")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
     try:

@@ -392,9 +392,7 @@ def _advance(model: HybridModel) -> None:
         if changed.size:   # the same dynamics, other guard levels (a crater edge)
             p = p_new
             y = dae.outputs(model.x, found.z, p)
-            due = [name for name in _due(model, dae, y, model.active_guards())
-                   if name not in model.crossing_only_guards]
-            if due:        # a new level already passed (the foot below the new surface)
+            if _due(model, dae, y, model.active_guards()):   # a new level already passed
                 _fire_due_guards(model)
                 return
             Y = dae.outputs_grid(X, Z, p)
@@ -404,12 +402,15 @@ def _advance(model: HybridModel) -> None:
 
 def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,
          active: np.ndarray) -> list[str]:
-    """Active guards at or past zero in outputs y and still falling. A guard that starts a
-    mode at zero by construction (the SM's leg length at touchdown) sits there within
-    rounding, moving up: it is leaving its event, not reaching it."""
+    """Active guards at or past zero in outputs y and still falling, except the model's
+    crossing-only guards. A guard that starts a mode at zero by construction (the SM's leg
+    length at touchdown) sits there within rounding, moving up: it is leaving its event,
+    not reaching it."""
     names = dae.output_names
     due = []
     for row in model.guard_rows()[active]:
+        if names[row] in model.crossing_only_guards:
+            continue
         value = y[row]
         rate_row = dae.rates.get(int(row))
         falling = value < 0.0 if rate_row is None else y[rate_row] < 0.0
@@ -427,9 +428,7 @@ def _most_urgent(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray, active: n
                  located: str) -> str:
     """The located guard, or a guard of higher priority that fell through zero at the
     same instant (within the event tolerance: it is at or past zero there too)."""
-    due = [name for name in _due(model, dae, y, active)
-           if name not in model.crossing_only_guards]
-    return _rank(model, due + [located])
+    return _rank(model, _due(model, dae, y, active) + [located])
 
 
 def _fire_due_guards(model: HybridModel) -> None:
@@ -441,8 +440,7 @@ def _fire_due_guards(model: HybridModel) -> None:
             return
         dae = model.dae()
         _, _, y = model.outputs_now()
-        due = [name for name in _due(model, dae, y, model.active_guards())
-               if name not in model.crossing_only_guards]
+        due = _due(model, dae, y, model.active_guards())
         if not due:
             return
         model.on_guard(_rank(model, due), y)
