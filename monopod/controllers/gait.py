@@ -80,6 +80,29 @@ def is_rebound(m: StanceMeasurement, robot: RobotConstants) -> bool:
     return m.stance_time <= 0.5 * robot.natural_period
 
 
+def short_contact(m: StanceMeasurement, robot: RobotConstants) -> str | None:
+    """Table 2 step 1 and (d), (51): what a contact of Δt_s ≤ 0.5 T_n was.
+
+    Parameters
+    ----------
+    m : StanceMeasurement
+        The contact that just ended.
+    robot : RobotConstants
+        The nominal robot (its natural period T_n).
+
+    Returns
+    -------
+    str or None
+        None for a stance; 'graze' with the body rising (the foot only touched the ground
+        in flight, e.g. a crater's rim: the former program should stay, so that the flight
+        PD (5) keeps servoing the leg); 'rebound' with the body coming down (the foot-off
+        is rejected: the stance goes on).
+    """
+    if not is_rebound(m, robot):
+        return None
+    return "graze" if float(m.body_vel_lo[1]) > 0.0 else "rebound"
+
+
 def ballistic_apex(y_lo: float, ydot_lo: float, g: float) -> float:
     """y_apex,est = y_lo + ẏ_lo² / (2g), Eq. (37) (m), from the body's liftoff height (m) and
     vertical speed (m/s)."""

@@ -35,7 +35,7 @@ from monopod.controllers.gait import (
     foot_placement_angle,
     gait_damping,
     ground_dissipation,
-    is_rebound,
+    short_contact,
     stance_damping,
 )
 from monopod.controllers.raibert import RAIBERT_KX
@@ -235,10 +235,11 @@ class XMP2Controller(Controller):
         # only grazed the ground in flight (e.g. a foot swinging back low out of its crater
         # touches the crater's rim): hand back the former program, so that the flight PD
         # (5) keeps servoing the leg, rather than holding the stance torque through a flight.
-        if is_rebound(m, r):
-            if float(m.body_vel_lo[1]) > 0.0 and self._program is not None:
-                self.grazes += 1
-                return self._program
+        contact = short_contact(m, r)
+        if contact == "graze" and self._program is not None:
+            self.grazes += 1
+            return self._program
+        if contact is not None:
             self.rejected += 1
             return None
         previous = self._program if self._program is not None else self.initial_program(targets)

@@ -53,7 +53,7 @@ from monopod.controllers.gait import (
     apex_estimate,
     ballistic_apex,
     ground_dissipation,
-    is_rebound,
+    short_contact,
     stance_damping,
 )
 from monopod.controllers.raibert import RAIBERT_KX
@@ -430,10 +430,11 @@ class XMP2RobustController(Controller):
         r = self.robot
         _check_targets(targets, r.L)
         # Table 2, step 1 and (d), (51): as x-MP-II (rebound rejected, graze keeps the program).
-        if is_rebound(m, r):
-            if float(m.body_vel_lo[1]) > 0.0 and self._program is not None:
-                self.grazes += 1
-                return self._program
+        contact = short_contact(m, r)
+        if contact == "graze" and self._program is not None:
+            self.grazes += 1
+            return self._program
+        if contact is not None:
             self.rejected += 1
             return None
         if self._program is None:
