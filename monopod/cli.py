@@ -326,6 +326,10 @@ def build_sweep_plot_parser() -> argparse.ArgumentParser:
     parser.add_argument("--hue", default=None, help="input column: one row of panels per value")
     parser.add_argument("--out", type=Path, default=None,
                         help="the PNG; default DIR/map_<metric>_<x>_<y>.png")
+    parser.add_argument("--envelope", type=Path, default=None, metavar="FILE",
+                        help="an OCP feasibility envelope table (envelope.parquet, as 'make "
+                             "reproduce FIGS=envelope' writes into reproduction/): hatch the "
+                             "cells whose set points lie outside it")
     return parser
 
 
@@ -617,7 +621,8 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
     from monopod.sweep import plots
 
     path = plots.plot_results(args.dir, x=args.x, y=args.y, metric=args.metric,
-                              facet=args.facet, hue=args.hue, out=args.out)
+                              facet=args.facet, hue=args.hue, out=args.out,
+                              envelope=args.envelope)
     print(f"map: {path}")
     return 0
 

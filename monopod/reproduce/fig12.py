@@ -5,7 +5,9 @@
 Summary: per case `max_lambda_<λ>` the segment errors of x-MP-II per Table 2 (energies (45),
 (46)); under `xmp2_full_energy` the same for the full energies (43), (44); under
 `xmp2_robust` the same for the robust x-MP-II (the default controller), each segment with a
-`reachable` flag and the count of gaits it flagged `unreachable`; under
+`reachable` flag (the OCP feasibility envelope's verdict at the segment's terrain and set
+point), IPOPT's status, whether the controller held the set point, and the count of gaits
+it flagged `unreachable`; under
 `xmp2_robust_ablation` the robust controller at max λ = 3 without target shaping and
 without the angle band."""
 from __future__ import annotations
@@ -14,6 +16,8 @@ from pathlib import Path
 
 from monopod import plotting, studies
 from monopod.animate import animate_run
+from monopod.ocp.envelope import stride_exists
+from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
@@ -170,12 +174,12 @@ def _saturated(run) -> int:
 
 
 def _reachability(run) -> dict[str, dict]:
-    """Per segment: `reachable` and `unreachable_gaits` (gaits whose program the controller
-    flagged unreachable). reachable is our own check until the OCP feasibility envelope
-    decides: true where a periodic stride within τ_max is shown to exist, i.e. the
-    controller held the set point itself, unshaped and without falling, over the segment's
-    last TAIL_GAITS gaits; null where that check is inconclusive (the envelope decides: a
-    stride of another torque profile may exist)."""
+    """Per segment: `reachable` (the OCP feasibility envelope's verdict: a periodic stride
+    with |τ| ≤ τ_max exists at the segment's terrain and set point, monopod.ocp.
+    stride_exists), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
+    set point itself, unshaped and without falling, over the segment's last TAIL_GAITS
+    gaits: a gait of its own exists) and `unreachable_gaits` (gaits whose program the
+    controller flagged unreachable)."""
     rows, out = run.gait_rows(), {}
     for t0, seg in zip(run.study.start_times(), run.study.segments):
         mine = [r for r in rows if r["segment"] == seg.key]
@@ -186,7 +190,9 @@ def _reachability(run) -> dict[str, dict]:
                 and all(abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
                         and abs(r["apex_speed_mps"] - seg.xdot_des) < SPEED_TOLERANCE_MPS
                         for r in tail))
-        out[seg.key] = {"reachable": True if held else None,
+        stride = stride_exists(TABLE4_ROBOT, seg.terrain, seg.h_des, seg.xdot_des)
+        out[seg.key] = {"reachable": stride.exists, "ocp_status": stride.status,
+                        "held_by_controller": held,
                         "unreachable_gaits": sum(bool(r["unreachable"]) for r in mine)}
     return out
 
@@ -198,18 +204,22 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
     shaped = [f"{seg} ({entry[seg]['unreachable_gaits']} gaits)" for seg in segments
               if entry[seg]["unreachable_gaits"]]
     fell = any(e["fell"] for e in errs.values())
+    disagree = [seg for seg in segments
+                if entry[seg]["held_by_controller"] and not entry[seg]["reachable"]]
     return ReportRow(
         f"max λ = {lam:g}: (the project's controller) robust x-MP-II never falls and meets "
         "the acceptance where the set point is reachable",
         "; ".join(f"{seg}: {fmt_errors(e)}" + ("" if entry[seg]["reachable"] else
-                                               " [reachable: null]")
+                                               f" [outside the envelope: "
+                                               f"{entry[seg]['ocp_status']}]")
                   for seg, e in errs.items()),
         ("fell. " if fell else "never falls. ")
         + f"Acceptance ({ACCEPTANCE}) on the reachable segments: {len(met)} of "
         f"{len(reachable)} met"
         + ("; targets shaped (flagged unreachable, the torque saturated gait after gait) on "
            + ", ".join(shaped) if shaped else "; no gait flagged unreachable")
-        + ". reachable is our own check until the OCP feasibility envelope lands: true where "
-        "the controller held the set point unshaped over the segment's last gaits (a periodic "
-        "stride within τ_max exists: that one), null where the check is inconclusive (the "
-        "envelope decides).")
+        + ". reachable: the OCP feasibility envelope's verdict at the segment's terrain and "
+        "set point (a periodic stride with |τ| ≤ τ_max found, monopod.ocp.stride_exists)"
+        + ("; the controller held the set point where the OCP found no stride on "
+           + ", ".join(disagree) + " (a failed solve is a lower bound of what exists)"
+           if disagree else "") + ".")

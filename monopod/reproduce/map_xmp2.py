@@ -12,13 +12,14 @@ process (CASES) show why the falls happen, with x-MP-II's own numbers
 from __future__ import annotations
 
 import math
-import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from monopod.ocp.envelope import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
+from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.studies import closed_loop
 from monopod.sweep import plots
@@ -32,10 +33,16 @@ GAIT_CONTROLLERS = (*PAPER_CONTROLLERS, "xmp2_robust")
 new variant joins this tuple and the sweep, the summary, the figure and the report rows
 follow."""
 DURATION_S = 6.0
-GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 5)], "max_lambda": [1.0, 2.0, 3.0],
-        "h_des": [0.31, 0.335, 0.36], "xdot_des": [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2]}
+GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 3)], "max_lambda": [1.0, 2.0, 3.0],
+        "h_des": [0.31, 0.335, 0.36], "xdot_des": [round(0.1 * i, 1) for i in range(13)]}
+"""The map's grid: its k_g, max λ and h_des are the nodes of the OCP feasibility envelope
+(reproduce/envelope.py runs the same terrains), so that every point is judged reachable or
+not by the envelope itself."""
 QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.36],
               "xdot_des": [0.0, 0.6, 1.2]}
+ACCEPTED_INSIDE_FRACTION = 0.95
+"""The share of the points inside the OCP envelope where the project's controller must meet
+the acceptance."""
 SOFT_KG = 1.6e5
 """k_g (N/m^1.5) at and below which the report calls the ground soft."""
 SLOW_KG, SLOW_XDOT, SLOW_HEIGHTS = 5e5, 0.2, (0.31, 0.335, 0.36)
@@ -92,15 +99,17 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     with tempfile.TemporaryDirectory(prefix=f"{key}-") as folder:
         outcome = run_sweep(study(key, grid), folder, progress=False,
                             log=lambda line: print(line, flush=True))
-        shutil.copy(Path(folder) / "results.parquet", out_dir / f"{key}.parquet")
-    table = outcome.table
+    table = outcome.table.copy()
+    table["reachable"] = reachability(table, out_dir)
+    table.to_parquet(out_dir / f"{key}.parquet", index=False)
     figure = f"{key}.png"
     plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", facet="max_lambda",
                    hue="controller", out=out_dir / figure,
                    title=f"x-MP-II over terrains and set points ({DURATION_S:g} s per point; "
                          "cells average over h_des)",
                    label="speed error (m/s, mean over the last 5 gaits, ok points)")
-    summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des")}
+    summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des"),
+                      "envelope": _envelope_counts(mine)}
                for name, mine in ((n, table[table["controller"] == n]) for n in GAIT_CONTROLLERS)}
     summary["grid"] = {k: list(v) for k, v in grid.items()}
     summary["duration_s"] = DURATION_S
@@ -108,6 +117,45 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     cases = {name: _case(*values) for name, values in CASES.items()}
     summary["fall_cases"] = cases
     return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
+
+
+def reachability(table, out_dir: Path) -> list:
+    """Per row, whether the OCP feasibility envelope holds its set point.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Sweep rows (kg, max_lambda, h_des, xdot_des, mu_s, mu_c, c_a, n).
+    out_dir : Path
+        The folder with the envelope's table (`make reproduce FIGS=envelope` writes it).
+
+    Returns
+    -------
+    list of bool or None
+        True inside the envelope, False outside, None where the envelope has no node for
+        the row's terrain and height or no envelope table exists (then it is said once).
+    """
+    path = out_dir / ENVELOPE_TABLE
+    if not path.is_file():
+        print(f"no {path}: the map's points are not judged by the envelope "
+              "(run make reproduce FIGS=envelope first)", flush=True)
+        return [None] * len(table)
+    return plots.envelope_verdicts(table, Envelope.load(path))
+
+
+def _envelope_counts(part) -> dict:
+    """The points inside the OCP feasibility envelope (`reachable` true), outside it (false)
+    and not judged (no envelope node for them): points, fell, accepted, accepted_fraction."""
+    out = {}
+    for name, mask in (("inside", part["reachable"].eq(True)),
+                       ("outside", part["reachable"].eq(False)),
+                       ("unjudged", part["reachable"].isna())):
+        mine = part[mask]
+        accepted = int(mine["accepted"].fillna(False).astype(bool).sum())
+        out[name] = {"points": int(len(mine)), "fell": int((mine["status"] == "fell").sum()),
+                     "accepted": accepted,
+                     "accepted_fraction": round(accepted / len(mine), 4) if len(mine) else None}
+    return out
 
 
 def _counts(part) -> dict:
@@ -262,7 +310,32 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
             f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls at "
             f"{len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
+        rows.append(_envelope_row(name, c["envelope"]))
     return rows
+
+
+def _envelope_row(name: str, counts: dict) -> ReportRow:
+    """The acceptance judged by the OCP feasibility envelope: no fall at any point inside
+    it and the acceptance met at ACCEPTED_INSIDE_FRACTION of them; no fall outside it."""
+    inside, outside, unjudged = counts["inside"], counts["outside"], counts["unjudged"]
+    met = (inside["points"] > 0 and inside["fell"] == 0 and outside["fell"] == 0
+           and unjudged["fell"] == 0
+           and inside["accepted_fraction"] >= ACCEPTED_INSIDE_FRACTION)
+    share = ("-" if inside["accepted_fraction"] is None
+             else f"{100.0 * inside['accepted_fraction']:.1f} %")
+    return ReportRow(
+        f"({name}) never falls, and meets the acceptance where the OCP envelope finds a "
+        "periodic stride within τ_max",
+        f"inside the envelope {inside['points']} points: fell {inside['fell']}, accepted "
+        f"{inside['accepted']} ({share}); outside it {outside['points']} points: fell "
+        f"{outside['fell']}, accepted {outside['accepted']}"
+        + (f"; not judged (no envelope node) {unjudged['points']}, fell {unjudged['fell']}"
+           if unjudged["points"] else ""),
+        ("met" if met else "NOT met")
+        + f" (no fall anywhere, ≥ {100 * ACCEPTED_INSIDE_FRACTION:g} % accepted inside the "
+        "envelope; reproduce/envelope.py computes the envelope on the map's own k_g, max λ and "
+        "h_des, and a point is inside when its ẋ_des lies between the slowest and the fastest "
+        "speed with a stride)")
 
 
 def _by(part, column: str) -> str:

@@ -35,10 +35,11 @@ FIGURES: dict[str, str] = {
     "ocp": "monopod.reproduce.ocp",
     "ocp_transition": "monopod.reproduce.ocp_transition",
     "stability": "monopod.reproduce.stability",
+    "envelope": "monopod.reproduce.envelope",
     "map_xmp2": "monopod.reproduce.map_xmp2",
     "map_xmp2_quick": "monopod.reproduce.map_xmp2_quick",
-    "envelope": "monopod.reproduce.envelope",
 }
+"""In running order: the maps judge their points by the envelope that runs before them."""
 
 
 @dataclass
@@ -62,11 +63,13 @@ class FigureResult:
 
 
 def run(keys: list[str] | None = None, out_dir: Path = REPRODUCTION_DIR) -> list[FigureResult]:
-    """Run the named reproductions (all when keys is empty) and update out_dir."""
+    """Run the named reproductions (all when keys is empty), in FIGURES' order, and update
+    out_dir."""
     keys = list(keys or FIGURES)
     unknown = [k for k in keys if k not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; valid: {sorted(FIGURES)}")
+    keys.sort(key=list(FIGURES).index)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "rows").mkdir(exist_ok=True)
     summary_path = out_dir / "summary.json"

@@ -4,7 +4,9 @@ Each panel is one value of `facet` (columns) and of `hue` (rows); a cell is the 
 metric over the points with status ok at that (x, y) (averaging over every input that is
 neither an axis, the facet nor the hue). A cell where no point is ok takes the colour of
 its most frequent other status (fell, stopped, error); a cell where some but not all points
-failed says how many ("2/3 ✗").
+failed says how many ("2/3 ✗"). Where the rows carry a boolean `reachable` column (the OCP
+feasibility envelope's verdict, monopod.ocp.envelope), a cell whose points all lie outside
+the envelope is hatched: a controller that fails there is not at fault.
 """
 from __future__ import annotations
 
@@ -17,16 +19,20 @@ import matplotlib.pyplot as plt  # noqa: E402  (after the backend choice)
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pyarrow.parquet as pq  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
+from monopod.ocp.envelope import Envelope  # noqa: E402
 from monopod.sweep.store import RESULTS_FILE  # noqa: E402
 
 FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}
 """Cell colours of the points that did not end ok."""
+UNREACHABLE_HATCH = "////"
+"""Hatching of the cells outside the OCP feasibility envelope (column `reachable` False)."""
 
 
 def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str | None = None,
-                 hue: str | None = None, out: str | Path | None = None) -> Path:
+                 hue: str | None = None, out: str | Path | None = None,
+                 envelope: str | Path | None = None) -> Path:
     """Draw a sweep's results as plot_map.
 
     Parameters
@@ -37,6 +43,9 @@ def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str 
         As plot_map.
     out : str or Path, optional
         The PNG (default folder/map_<metric>_<x>_<y>.png).
+    envelope : str or Path, optional
+        An OCP feasibility envelope table (envelope.parquet, as `make reproduce
+        FIGS=envelope` writes it): the cells whose set points lie outside it are hatched.
 
     Returns
     -------
@@ -48,9 +57,35 @@ def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str 
     if not path.exists():
         raise ValueError(f"DIR = {folder}: there is no {RESULTS_FILE} (run the sweep first)")
     out = Path(out) if out is not None else folder / f"map_{metric}_{x}_{y}.png"
-    plot_map(pq.read_table(path).to_pandas(), x=x, y=y, metric=metric, facet=facet, hue=hue,
-             out=out)
+    table = pq.read_table(path).to_pandas()
+    if envelope is not None:
+        table["reachable"] = envelope_verdicts(table, Envelope.load(envelope))
+    plot_map(table, x=x, y=y, metric=metric, facet=facet, hue=hue, out=out)
     return out
+
+
+def envelope_verdicts(table: pd.DataFrame, envelope: Envelope) -> list:
+    """Per sweep row, Envelope.contains of its terrain and set point.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Sweep rows of kind simulate (kg, max_lambda, h_des, xdot_des, mu_s, mu_c, c_a, n).
+    envelope : Envelope
+        The OCP feasibility envelope.
+
+    Returns
+    -------
+    list of bool or None
+        True inside, False outside, None where the envelope has no node for the row.
+    """
+    needed = ["kg", "max_lambda", "h_des", "xdot_des", "mu_s", "mu_c", "c_a", "n"]
+    missing = [c for c in needed if c not in table.columns]
+    if missing:
+        raise ValueError(f"the results lack the columns {missing} that the envelope needs")
+    return [envelope.contains(r.kg, r.max_lambda, r.h_des, r.xdot_des, mu_s=r.mu_s,
+                              mu_c=r.mu_c, c_a=r.c_a, n=r.n)
+            for r in table[needed].itertuples(index=False)]
 
 
 def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Path,
@@ -96,6 +131,9 @@ def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Pat
             image = ax.imshow(values, origin="lower", aspect="auto", cmap="viridis",
                               vmin=vmin, vmax=vmax)
             ax.imshow(colours, origin="lower", aspect="auto")
+            for j, i in _unreachable_cells(table[mask], x, y, xs, ys):
+                ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1.0, 1.0, fill=False, lw=0.0,
+                                       hatch=UNREACHABLE_HATCH, edgecolor="white"))
             for (j, i), note in notes.items():
                 ax.text(i, j, note, ha="center", va="center", fontsize=6, color="white")
             heading = [f"{name} = {v:g}" if isinstance(v, (int, float, np.floating)) else
@@ -109,9 +147,12 @@ def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Pat
             if c == 0:
                 ax.set_ylabel(y)
     fig.colorbar(image, ax=axes, label=label or f"{metric} (mean over ok points)", shrink=0.8)
-    fig.legend(handles=[Patch(color=col, label=f"no point ok: {status}")
-                        for status, col in FAILURE_COLOURS.items()],
-               loc="outside lower center", ncol=3, fontsize=8)
+    handles = [Patch(color=col, label=f"no point ok: {status}")
+               for status, col in FAILURE_COLOURS.items()]
+    if "reachable" in table.columns:
+        handles.append(Patch(facecolor="#777777", edgecolor="white", hatch=UNREACHABLE_HATCH,
+                             label="outside the OCP feasibility envelope"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
     if title:
         fig.suptitle(title)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -139,3 +180,15 @@ def _cells(panel: pd.DataFrame, x: str, y: str, metric: str, xs: list, ys: list)
         elif failed:
             notes[(j, i)] = f"{failed}/{len(cell)} ✗"
     return values, colours, notes
+
+
+def _unreachable_cells(panel: pd.DataFrame, x: str, y: str, xs: list, ys: list) -> list:
+    """(j, i) of the cells whose points all have `reachable` False (none without the column;
+    a missing verdict, None or NaN, is not False)."""
+    if "reachable" not in panel.columns:
+        return []
+    cells = []
+    for (xv, yv), cell in panel.groupby([x, y]):
+        if cell["reachable"].eq(False).all():
+            cells.append((ys.index(yv), xs.index(xv)))
+    return cells
