@@ -1,0 +1,86 @@
+"""The controller maps judged by the OCP feasibility envelope: membership of sweep rows,
+the hatched cells outside it, the inside/outside counts and the acceptance verdict."""
+import pandas as pd
+import pytest
+
+from monopod.ocp.envelope import Envelope
+from monopod.reproduce import map_xmp2, runner
+from monopod.sweep import plots
+
+TERRAIN = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
+NODES = [  # two nodes of a grid: one with strides between 0.2 and 0.9 m/s, one with none
+    {"k_g": 5e4, "max_lambda": 1.0, "h_des": 0.31, **TERRAIN,
+     "xdot_min_mps": 0.2, "xdot_max_mps": 0.9},
+    {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, **TERRAIN,
+     "xdot_min_mps": None, "xdot_max_mps": None},
+]
+
+
+def _rows(points):
+    """Sweep-like rows (kg, max_lambda, h_des, xdot_des, terrain, status, accepted)."""
+    return pd.DataFrame([{"kg": kg, "max_lambda": lam, "h_des": h, "xdot_des": v, **TERRAIN,
+                          "status": status, "accepted": accepted, "controller": "c"}
+                         for kg, lam, h, v, status, accepted in points])
+
+
+def test_rows_are_inside_outside_or_not_judged():
+    table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True),     # inside the node's speed range
+                   (5e4, 1.0, 0.31, 0.2, "ok", True),     # its slowest stride: inside
+                   (5e4, 1.0, 0.31, 1.0, "ok", False),    # faster than any stride found
+                   (5e4, 1.0, 0.31, 0.0, "fell", False),  # slower
+                   (5e5, 3.0, 0.31, 0.5, "ok", False),    # a node without strides
+                   (5e4, 2.0, 0.31, 0.5, "ok", True)])    # not a node of the grid
+    verdicts = plots.envelope_verdicts(table, Envelope(NODES))
+    assert verdicts == [True, True, False, False, False, None]
+
+
+def test_rows_without_the_terrain_columns_are_refused():
+    table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True)]).drop(columns=["c_a"])
+    with pytest.raises(ValueError, match="c_a"):
+        plots.envelope_verdicts(table, Envelope(NODES))
+
+
+def test_only_cells_wholly_outside_are_hatched():
+    table = pd.DataFrame({"xdot_des": [0.0, 0.0, 0.5, 0.5, 1.0],
+                          "kg": [5e4, 5e4, 5e4, 5e4, 5e4],
+                          "reachable": [False, False, False, True, None]})
+    xs, ys = [0.0, 0.5, 1.0], [5e4]
+    assert plots._unreachable_cells(table, "xdot_des", "kg", xs, ys) == [(0, 0)]
+    assert plots._unreachable_cells(table.drop(columns="reachable"), "xdot_des", "kg",
+                                    xs, ys) == []
+
+
+def test_a_map_with_verdicts_is_drawn(tmp_path):
+    table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True), (5e4, 1.0, 0.31, 0.0, "fell", False)])
+    table["speed_error_mps"] = [0.01, float("nan")]
+    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+    out = tmp_path / "map.png"
+    plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", out=out)
+    assert out.stat().st_size > 0
+
+
+def test_the_acceptance_counts_falls_everywhere_and_the_share_inside():
+    table = _rows([(5e4, 1.0, 0.31, v, "ok", v != 0.9) for v in (0.2, 0.4, 0.6, 0.8, 0.9)]
+                  + [(5e4, 1.0, 0.31, 0.0, "ok", False)])
+    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+    counts = map_xmp2._envelope_counts(table)
+    assert counts["inside"] == {"points": 5, "fell": 0, "accepted": 4,
+                                "accepted_fraction": 0.8}
+    assert counts["outside"]["points"] == 1 and counts["unjudged"]["points"] == 0
+    assert map_xmp2._envelope_row("c", counts).comment.startswith("NOT met")   # 80 % < 95 %
+    table.loc[table["xdot_des"] == 0.9, "accepted"] = True
+    assert map_xmp2._envelope_row("c", map_xmp2._envelope_counts(table)).comment.startswith("met")
+    table.loc[table["xdot_des"] == 0.0, "status"] = "fell"      # a fall outside still counts
+    assert map_xmp2._envelope_row("c", map_xmp2._envelope_counts(table)).comment.startswith(
+        "NOT met")
+
+
+def test_the_maps_run_after_the_envelope_they_read():
+    order = list(runner.FIGURES)
+    assert order.index("envelope") < order.index("map_xmp2") < order.index("map_xmp2_quick")
+
+
+def test_without_an_envelope_table_no_row_is_judged(tmp_path, capsys):
+    table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True)])
+    assert map_xmp2.reachability(table, tmp_path) == [None]
+    assert "FIGS=envelope" in capsys.readouterr().out
