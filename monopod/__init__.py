@@ -21,7 +21,7 @@ from monopod.controllers.raibert import RaibertController
 from monopod.controllers.symmetry import MirroredBackward
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.controllers.xmp2_robust import XMP2RobustController
-from monopod.ocp import StrideSolution, solve_stride, xmp2_stride
+from monopod.ocp import Envelope, StrideSolution, solve_stride, stride_exists, xmp2_stride
 from monopod.params import (
     FIG2_ROBOT,
     MODERATE,
@@ -77,7 +77,7 @@ __all__ = [
     "FIG2_ROBOT", "SOFT", "MODERATE", "STIFF", "RIGID", "TABLE3_TERRAINS",
     "permanent_deformation",
     # optimal control
-    "solve_stride", "StrideSolution", "xmp2_stride",
+    "solve_stride", "StrideSolution", "xmp2_stride", "Envelope", "stride_exists",
     # animations (GIF, MP4, HTML)
     "animate_run", "animate_stride",
     # studies at scale

@@ -543,6 +543,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     if recompressions:
         print(f"  the stance recompresses {recompressions} time(s) on this deforming ground: "
               f"modelled as phases {', '.join(solution.phases[1:-1])}")
+    if solution.in_place:
+        print(f"  the foot lands in its own crater (hop in place, crater memory): residual "
+              f"depth {1e3 * solution.y_e:.2f} mm")
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")

@@ -9,7 +9,7 @@ extraction); the named state layout of each phase is in monopod.ocp.layout; init
 monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
 figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together;
 monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope finds the
-speeds with a stride::
+speeds with a stride (Envelope.load(...).contains(...) on its grid, stride_exists anywhere)::
 
     from monopod.ocp import solve_stride
     from monopod.params import SOFT, TABLE4_ROBOT
@@ -18,7 +18,16 @@ speeds with a stride::
                           guess="crude", allow_slip=True)
     print(stride.cost, stride.peak_torque, stride.slip_interval, stride.resimulation_defect)
 """
-from monopod.ocp.envelope import EnvelopePoint, cost_of_transport, envelope, speed_range
+from monopod.ocp.envelope import (
+                                 Envelope,
+                                 EnvelopePoint,
+                                 StrideExistence,
+                                 cost_of_transport,
+                                 crude_checks,
+                                 envelope,
+                                 speed_range,
+                                 stride_exists,
+)
 from monopod.ocp.guesses import (
                                  SimulatedStride,
                                  guess_from_solution,
@@ -59,5 +68,5 @@ __all__ = [
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
     "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition",
     "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
-    "cost_of_transport",
+    "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
 ]

@@ -1,30 +1,35 @@
 """The feasibility envelope: per terrain and apex height, the speeds at which a periodic
-stride with |τ| ≤ τ_max exists.
+stride with |τ| ≤ τ_max exists; the table of those speeds and the queries on it.
 
-A point is plain parameters (EnvelopePoint: k_g, max λ, friction, h_des), and speed_range
-maps it to a plain dict, one point at a time with nothing shared but the NLP cache, so a
-sweep engine can run the points in any order or in parallel. At each point the speed is
-continued from a seed up (and down) in steps of ENVELOPE_STEP_MPS, every solve warm-started
-from the last stride found, until no stride is found; the boundary is then bisected to
-ENVELOPE_RESOLUTION_MPS between the last speed with a stride and the first without one
-found (a warm-started solve that fails within ENVELOPE_SETTINGS' limits: outside means "no
-stride found", a lower bound of the true envelope). A speed
-counts as feasible only when solve_stride returns a stride: IPOPT succeeded and the stride
-re-simulates within OcpSettings.max_resimulation_defect. The cost of transport of each
-minimum-effort stride found is its positive hip work over weight × stride length, and the
-point reports the smallest along the way.
+A point is plain parameters (EnvelopePoint: k_g, max λ, friction, damping, exponent, h_des),
+and speed_range maps it to a plain dict, one point at a time with nothing shared but the NLP
+cache, so the sweep engine (monopod.sweep, kind 'envelope') runs the points in worker
+processes. At each point the speed is continued from a seed up (and down) in steps of
+ENVELOPE_STEP_MPS, every solve warm-started from the last stride found, until no stride is
+found; the boundary is then bisected to ENVELOPE_RESOLUTION_MPS between the last speed with a
+stride and the first without one found (a warm-started solve that fails within
+ENVELOPE_SETTINGS' limits: outside means "no stride found", a lower bound of the true
+envelope). A speed counts as feasible only when solve_stride returns a stride: IPOPT
+succeeded and the stride re-simulates within OcpSettings.max_resimulation_defect. The cost of
+transport of each minimum-effort stride found is its positive hip work over weight × stride
+length, and the point reports the smallest along the way (none at ẋ = 0: no advance).
+
+Queries: Envelope (a table of points, Envelope.load of the reproduction's envelope.parquet)
+answers `contains` for a node of its grid; stride_exists solves one set point on any terrain.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 from monopod.ocp.guesses import slip_guess
 from monopod.ocp.problem import OcpSettings
+from monopod.ocp.resimulation import resimulate
 from monopod.ocp.solution import OcpFailed, StrideSolution
 from monopod.ocp.stride import solve_stride
-from monopod.params import MODERATE, DetailedModelParams, Terrain, permanent_deformation
+from monopod.params import MODERATE, DetailedModelParams, Terrain, constant, make_terrain
 
 ENVELOPE_STEP_MPS = 0.3
 """Continuation step in forward speed (m/s)."""
@@ -35,10 +40,25 @@ ENVELOPE_SEEDS_MPS = (0.8, 0.5, 1.1, 0.3)
 solved directly at each, then the crude route (with its continuation) at the first."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
-ENVELOPE_SETTINGS = OcpSettings(max_iter=100, max_wall_time_s=3.0)
-"""Settings of the envelope's solves: the default mesh; limits that fail fast (a warm-started
-solve that succeeds needs 10 to 50 iterations, well under a second; near the boundary IPOPT
-otherwise spends up to a minute proving infeasibility)."""
+SEED_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0)
+"""Settings of the crude route at the first seed when no spring-mass stride solved directly
+(on stiff deforming ground the first stride with its recompressions modelled needs ~230
+iterations, ~15 s on this machine; warm-started ones after it about 30)."""
+ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0)
+"""Settings of the envelope's solves: the default mesh; an iteration limit that fails fast
+(a warm-started solve that succeeds needs 10 to 50 iterations, well under a second; near the
+boundary IPOPT otherwise spends up to a minute proving infeasibility). The limit is in
+iterations, not seconds, so that what the envelope finds does not depend on how busy the
+cores are; the wall time is a backstop only."""
+CRUDE_LIMIT_S = 30.0
+"""A crude-route check counts as solved when it returns a stride within this (s)."""
+CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0)
+"""The crude checks' solver limits: up to 10 s per solve (the slip solve, then up to three
+continuation steps); on deforming ground the replay route's solve with its recompressions
+modelled gets at least stride.REPLAY_SETTINGS."""
+CRUDE_BUDGET_S = 20.0
+"""A crude check starts no further route after this (s), so that it ends near
+CRUDE_LIMIT_S."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +75,10 @@ class EnvelopePoint:
         Apex height (m).
     mu_s, mu_c : float
         Static and Coulomb friction (-).
+    c_a : float
+        Damping factor of (17) (s/m).
+    n : float
+        Force exponent of (18) (-).
     """
 
     k_g: float
@@ -62,13 +86,15 @@ class EnvelopePoint:
     h_des: float
     mu_s: float = MODERATE.mu_s
     mu_c: float = MODERATE.mu_c
+    c_a: float = MODERATE.c_a
+    n: float = MODERATE.n
 
     def terrain(self) -> Terrain:
-        """The point's terrain: MODERATE's damping and exponent, the point's k_g and
-        friction, permanent deformation as Fig. 12 (a(i) = max λ − 1, β = 1) when max λ > 1."""
-        base = MODERATE.with_(name=f"k_g {self.k_g:g}", source="envelope", k_g=self.k_g,
-                              mu_s=self.mu_s, mu_c=self.mu_c)
-        return permanent_deformation(base, self.max_lambda) if self.max_lambda > 1 else base
+        """The point's terrain exactly as the sweeps build a custom one
+        (params.make_terrain: permanent deformation as Fig. 12, a(i) = max λ − 1, β = 1,
+        when max λ > 1)."""
+        return make_terrain(None, kg=self.k_g, mu_s=self.mu_s, mu_c=self.mu_c, c_a=self.c_a,
+                            n=self.n, max_lambda=self.max_lambda)
 
 
 def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> float:
@@ -123,10 +149,10 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
     tally = {"solves": 0, "failures": 0, "statuses": {}}
     best = {"cot": math.inf, "speed": None}
 
-    def attempt(xdot: float, guess) -> StrideSolution | None:
+    def attempt(xdot: float, guess, limits: OcpSettings = settings) -> StrideSolution | None:
         tally["solves"] += 1
         try:
-            s = solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, settings)
+            s = solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits)
         except OcpFailed as exc:
             tally["failures"] += 1
             tally["statuses"][exc.status] = tally["statuses"].get(exc.status, 0) + 1
@@ -139,11 +165,11 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
     seed = None
     for xdot in seeds:   # the spring-mass stride solved directly, the cheapest start
         seed = attempt(xdot, slip_guess(robot, terrain, point.h_des, xdot))
-        if seed is not None:
+        if seed is not None or recompresses(robot, terrain, point.h_des, xdot):
             break
-    if seed is None:     # the crude route's continuation, at the first seed only
+    if seed is None:     # the whole crude route, at the first seed only
         xdot = seeds[0]
-        seed = attempt(xdot, "crude")
+        seed = attempt(xdot, "crude", SEED_SETTINGS)
     out = {**asdict(point), "xdot_max_mps": None, "xdot_min_mps": None,
            "xdot_max_infeasible_mps": None, "xdot_min_infeasible_mps": None}
     if seed is not None and "max" in sides:
@@ -157,6 +183,23 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
                failures=tally["failures"], failure_statuses=tally["statuses"],
                time_s=time.perf_counter() - started)
     return out
+
+
+def recompresses(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                 xdot_des: float) -> bool:
+    """True on deforming ground where the stride of the same ground without permanent
+    deformation, replayed on it, recompresses (so a stance of one impact instance has no
+    solution; stride.solve_by_replay)."""
+    if not float(terrain.lambda_r(1)) > 1.0:
+        return False
+    elastic = replace(terrain, model="hunt_crossley", a=constant(0.0))
+    try:
+        base = solve_stride(robot, elastic, h_des, xdot_des, "effort",
+                            slip_guess(robot, elastic, h_des, xdot_des), ENVELOPE_SETTINGS,
+                            resimulate_check=False)
+    except OcpFailed:
+        return False
+    return resimulate(base, robot, terrain)[1]["events"]["recompression"] > 0
 
 
 def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: float,
@@ -182,9 +225,53 @@ def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: fl
     return good, bad
 
 
+def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
+                 settings: OcpSettings = CRUDE_SETTINGS,
+                 limit_s: float = CRUDE_LIMIT_S) -> list[dict]:
+    """The crude route (the spring-mass stride of the set point alone, no warm start) at the
+    slowest, middle and fastest speed with a stride of a point.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    point : EnvelopePoint
+        Terrain and apex height.
+    found : dict
+        speed_range's result at the point.
+    settings : OcpSettings
+        Settings of every solve of the route.
+    limit_s : float
+        A check counts as solved when it returns a stride within this (s).
+
+    Returns
+    -------
+    list of dict
+        Per speed checked: xdot_mps, status (IPOPT's), route (the route that succeeded,
+        None on failure), time_s (s), success. Empty without a stride at the point.
+    """
+    if found["xdot_max_mps"] is None:
+        return []
+    low, high = found["xdot_min_mps"], found["xdot_max_mps"]
+    checks = []
+    for xdot in sorted({low, 0.5 * (low + high), high}):
+        started = time.perf_counter()
+        try:
+            s = solve_stride(robot, point.terrain(), point.h_des, xdot, "effort", "crude",
+                             settings, budget_s=CRUDE_BUDGET_S)
+            status, source = s.status, s.guess_source
+        except OcpFailed as exc:
+            status, source = exc.status, None
+        elapsed = time.perf_counter() - started
+        checks.append({"xdot_mps": xdot, "status": status, "route": source, "time_s": elapsed,
+                       "success": source is not None and elapsed < limit_s})
+    return checks
+
+
 def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
              settings: OcpSettings = ENVELOPE_SETTINGS, progress=None) -> list[dict]:
-    """speed_range at every point, in order.
+    """speed_range at every point, in order, in this process (the sweep engine's kind
+    'envelope' runs the same points in worker processes).
 
     Parameters
     ----------
@@ -208,3 +295,172 @@ def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
         if progress is not None:
             progress(results[-1])
     return results
+
+
+NODE_FIELDS = ("k_g", "max_lambda", "h_des", "mu_s", "mu_c", "c_a", "n")
+"""The parameters that name a node of the envelope's grid."""
+NODE_REL_TOL = 1e-6
+"""Two values name the same node when they agree to this relative tolerance."""
+SPEED_TOL_MPS = 1e-9
+"""A set point this close (m/s) to an end of a node's speed range is inside it."""
+
+
+class Envelope:
+    """A table of envelope points and the membership query on its grid.
+
+    Parameters
+    ----------
+    points : list of dict
+        Per node: NODE_FIELDS, xdot_min_mps and xdot_max_mps (m/s; None or NaN when no
+        stride was found there); further keys are kept.
+    """
+
+    def __init__(self, points: list[dict]):
+        self.points = [dict(p) for p in points]
+        for i, p in enumerate(self.points):
+            missing = [k for k in (*NODE_FIELDS, "xdot_min_mps", "xdot_max_mps") if k not in p]
+            if missing:
+                raise ValueError(f"envelope point {i + 1} lacks {missing}")
+
+    @classmethod
+    def load(cls, path: str | Path) -> Envelope:
+        """The envelope table written by `make reproduce FIGS=envelope`.
+
+        Parameters
+        ----------
+        path : str or Path
+            envelope.parquet (reproduction/, beside summary.json).
+
+        Returns
+        -------
+        Envelope
+
+        Raises
+        ------
+        ValueError
+            The file does not exist or is not an envelope table.
+        """
+        import pandas as pd  # pandas and pyarrow only when a table is read
+
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"envelope = {str(path)!r} must be an existing envelope.parquet "
+                             "(make reproduce FIGS=envelope writes reproduction/envelope.parquet)")
+        try:
+            table = pd.read_parquet(path)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"envelope = {str(path)!r} is not a readable Parquet file: "
+                             f"{exc}") from None
+        table = table.rename(columns={"kg": "k_g"})
+        return cls(table.to_dict("records"))
+
+    def node(self, k_g: float, max_lambda: float, h_des: float, mu_s: float, mu_c: float,
+             c_a: float, n: float) -> dict | None:
+        """The point of the grid node with these parameters (SI as EnvelopePoint), or None
+        when they are not a node."""
+        wanted = dict(zip(NODE_FIELDS, (k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)))
+        for p in self.points:
+            if all(math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
+                   for k, v in wanted.items()):
+                return p
+        return None
+
+    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float,
+                 mu_s: float = MODERATE.mu_s, mu_c: float = MODERATE.mu_c,
+                 c_a: float = MODERATE.c_a, n: float = MODERATE.n) -> bool | None:
+        """Whether a set point lies inside the envelope at a node of its grid.
+
+        Parameters
+        ----------
+        k_g : float
+            Ground stiffness (N/m^n).
+        max_lambda : float
+            Largest λ_r (-).
+        h_des : float
+            Apex height (m).
+        xdot_des : float
+            Forward speed (m/s).
+        mu_s, mu_c, c_a, n : float
+            Friction (-), damping factor (s/m) and exponent (-) of the terrain (default
+            Table 3's moderate ground, as the sweeps' custom terrains).
+
+        Returns
+        -------
+        bool or None
+            True when xdot_min_mps <= xdot_des <= xdot_max_mps of the node (a stride was
+            found at both ends, and at every continuation step between them); False
+            outside, or when the node has no stride found; None when (k_g, max λ, h_des,
+            friction, damping, exponent) is not a node of the grid.
+        """
+        p = self.node(k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)
+        if p is None:
+            return None
+        low, high = p["xdot_min_mps"], p["xdot_max_mps"]
+        if low is None or high is None or not (math.isfinite(low) and math.isfinite(high)):
+            return False
+        return low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
+
+
+@dataclass(frozen=True)
+class StrideExistence:
+    """Whether a periodic stride with |τ| ≤ τ_max exists at a set point.
+
+    Attributes
+    ----------
+    exists : bool
+        solve_stride (route 'auto') returned a stride that re-simulates.
+    status : str
+        IPOPT's return status of the route that succeeded, or of the last route tried.
+    solve_time_s : float
+        IPOPT's wall time (s).
+    solution : StrideSolution or None
+        The stride, when it exists.
+    """
+
+    exists: bool
+    status: str
+    solve_time_s: float
+    solution: StrideSolution | None = None
+
+    def __bool__(self) -> bool:
+        return self.exists
+
+
+def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                  xdot_des: float, settings: OcpSettings | None = None,
+                  allow_slip: bool = False) -> StrideExistence:
+    """Solve the periodic minimum-effort stride at one set point (route 'auto').
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot (its τ_max bounds the torque).
+    terrain : Terrain
+        Any compliant terrain.
+    h_des : float
+        Apex height (m).
+    xdot_des : float
+        Forward speed (m/s).
+    settings : OcpSettings, optional
+        Mesh and solver settings.
+    allow_slip : bool
+        Let the foot slide after touchdown.
+
+    Returns
+    -------
+    StrideExistence
+        Truthy when a stride exists; IPOPT's status either way. A failed solve is "no
+        stride found" within the solver's limits, a lower bound of what exists.
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of range (the message names it).
+    """
+    try:
+        solution = solve_stride(robot, terrain, h_des, xdot_des, "effort", "auto", settings,
+                                allow_slip=allow_slip)
+    except OcpFailed as exc:
+        return StrideExistence(False, exc.status, exc.solve_time_s)
+    return StrideExistence(True, solution.status, solution.solve_time_s, solution)
+

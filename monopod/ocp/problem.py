@@ -18,15 +18,25 @@ The problem (what monopod.ocp.transcription turns into an NLP):
   speed). With allow_slip a slip phase comes first: Coulomb friction μ_c against one
   sliding direction until the foot stops, then stick.
 - Ground force (Eq. (18)): compression with λ_c and y_e^{i−1}, restitution with λ_r and
-  y_e^i. Each stride lands on a fresh terrain point, so i = 1: λ_c = 1, y_e^0 = 0
-  (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). No rebound. On ground with permanent deformation
-  (λ_r > λ_c) the branch is enforced (ẏ_g ≥ 0 on the compression branch, ≤ 0 on the
-  restitution branch) and each recompression is a phase pair of its own (stride_phases:
-  unloading_k on instance k's restitution branch, recompression_k on instance k+1's
-  compression branch, λ_c^{k+1} = λ_r^k on y_e^k). With λ_r = λ_c (the Table-3
-  grounds, a = 0 in (20)) both branches of (18) are the same Hunt–Crossley law, so those
-  sign constraints are dropped and recompressions are admitted: the leg-mass/ground
-  oscillation makes them unavoidable on stiff ground (x-MP-II's stride has one there).
+  y_e^i. A stride that moves forward lands on a fresh terrain point, so i = 1: λ_c = 1,
+  y_e^0 = 0 (Eq. (19)), λ_r = λ_r^1 (Eq. (20)). No rebound. On ground with permanent
+  deformation (λ_r > λ_c) the branch is enforced (ẏ_g ≥ 0 on the compression branch, ≤ 0
+  on the restitution branch) and each recompression is a phase pair of its own
+  (stride_phases: unloading_k on instance k's restitution branch, recompression_k on
+  instance k+1's compression branch, λ_c^{k+1} = λ_r^k on y_e^k). With λ_r = λ_c (the
+  Table-3 grounds, a = 0 in (20)) both branches of (18) are the same Hunt–Crossley law,
+  so those sign constraints are dropped and recompressions are admitted: the leg-mass/
+  ground oscillation makes them unavoidable on stiff ground (x-MP-II's stride has one
+  there).
+- Crater memory: on deforming ground a stride that advances less than CONTACT_RADIUS_M
+  hops in place and lands in its own crater (the simulator's rule,
+  SimOptions.contact_radius); StrideProblem's in_place models it (|x_ft advance| ≤
+  CONTACT_RADIUS_M). Its periodic form is the limit of the impact sequence (i → ∞,
+  IN_PLACE_INSTANCE): λ_c = λ_r = λ_r^∞, so both branches of (18) are one law around the
+  crater surface y_e, and y_e is the crater that this stride's peak depth y_c digs when
+  repeated from fresh ground: (21) at every instance gives
+  λ_r^i (y_c − y_e^i)^n = λ_r^{i−1} (y_c − y_e^{i−1})^n = … = y_c^n, so
+  λ_r^∞ (y_c − y_e)^n = y_c^n, i.e. (22) from fresh ground with λ_r^∞.
 - Phase boundaries: touchdown y_ft = 0, ẏ_ft ≤ 0, ẋ_ft = 0 (without slip); maximum
   compression ẏ_g = 0 (Eq. (21)) where y_e^i = residual_depth(y_c,max, y_e^{i−1}, λ_c^i,
   λ_r^i, n) (Eq. (22)); the end of an unloading ẏ_g = 0; liftoff y_g = y_e of the last
@@ -48,12 +58,18 @@ import math
 from dataclasses import dataclass
 
 from monopod.params import DetailedModelParams, Terrain
+from monopod.sim import SimOptions
 
 PHASES = ("flight_down", "compression", "restitution", "flight_up")
 """The stride's phases, in order, apex to apex (the foot sticks through the stance)."""
 SLIP_PHASES = ("flight_down", "slip", "compression", "restitution", "flight_up")
 """The phases when slip is allowed: the foot slides after touchdown until it sticks."""
 FLIGHT_PHASES = ("flight_down", "flight_up")
+CONTACT_RADIUS_M = SimOptions().contact_radius
+"""A touchdown this close (m) to a crater lands in it (the simulator's rule)."""
+IN_PLACE_INSTANCE = 50
+"""The impact instance that stands for the limit i → ∞ of a hop in place: λ_r^i of (20)
+(Fig. 12's β = 1) is then within e^{-50} of its limit."""
 MAX_RECOMPRESSIONS = 2
 """Most recompressions a stance may model (each adds an unloading and a recompression)."""
 
@@ -231,6 +247,11 @@ class StrideProblem:
         Let the foot slide after touchdown (Coulomb μ_c, one sliding direction, a free
         duration) until it sticks for the rest of the stance (|F_t| ≤ μ_s F_g); phases
         SLIP_PHASES instead of PHASES.
+    recompressions : int
+        Recompressions modelled in the stance (stride_phases).
+    in_place : bool
+        On deforming ground: a hop in place in its own crater at the limit of the impact
+        sequence (the module docstring), the foothold's advance within CONTACT_RADIUS_M.
 
     Raises
     ------
@@ -246,12 +267,15 @@ class StrideProblem:
     def __init__(self, robot: DetailedModelParams, terrain: Terrain, h_des: float,
                  xdot_des: float, objective: str = "effort",
                  settings: OcpSettings | None = None, allow_slip: bool = False,
-                 recompressions: int = 0):
+                 recompressions: int = 0, in_place: bool = False):
         validate(robot, terrain, h_des, xdot_des, objective)
+        self.in_place = bool(in_place) and float(terrain.lambda_r(1)) > self.lambda_c
         self.robot, self.terrain = robot, terrain
         self.h_des, self.xdot_des, self.objective = float(h_des), float(xdot_des), objective
         self.settings = settings or OcpSettings()
         self.allow_slip = bool(allow_slip)
+        if self.in_place:   # one force law in the crater: recompressions need no phases
+            recompressions = 0
         self.phases = stride_phases(self.allow_slip, recompressions)
         self.recompressions = int(recompressions)
 
@@ -267,7 +291,10 @@ class StrideProblem:
 
     @property
     def lambdas_r(self) -> list[float]:
-        """λ_r^i of every impact instance of the stance (Eq. (20))."""
+        """λ_r^i of every impact instance of the stance (Eq. (20)); in place, λ_r^∞
+        (IN_PLACE_INSTANCE)."""
+        if self.in_place:
+            return [float(self.terrain.lambda_r(IN_PLACE_INSTANCE))]
         return [float(self.terrain.lambda_r(i)) for i in range(1, self.impacts + 1)]
 
     @property
@@ -275,8 +302,9 @@ class StrideProblem:
         """True when the ground deforms permanently (λ_r > λ_c): the branch of (18) then
         matters and a single impact instance per stance is enforced. With λ_r = λ_c both
         branches are one force law (Hunt–Crossley, y_e = 0): the sign of ẏ_g needs no
-        constraint and recompressions inside the stance are admitted."""
-        return self.lambda_r > self.lambda_c
+        constraint and recompressions inside the stance are admitted. So too in place
+        (in_place: λ_c = λ_r = λ_r^∞ around the crater's surface)."""
+        return self.lambda_r > self.lambda_c and not self.in_place
 
     @property
     def weight(self) -> float:

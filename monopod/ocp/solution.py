@@ -100,6 +100,9 @@ class StrideSolution:
         build time (s), the initial guess's source.
     resimulation_defect, resimulation_detail :
         End-of-stride defect max |Δ(q, q̇)| (SI) of the open-loop replay, and its details.
+    in_place : bool
+        A hop in place landing in its own crater (StrideProblem.in_place): y_e is the
+        crater's depth, the surface of both branches of (18).
     """
 
     objective: str
@@ -128,6 +131,7 @@ class StrideSolution:
     resimulation_defect: float = math.nan
     resimulation_detail: dict = field(default_factory=dict)
     phases: tuple[str, ...] = PHASES
+    in_place: bool = False
 
     @property
     def period(self) -> float:
@@ -200,7 +204,7 @@ class StrideSolution:
                  cost=self.cost, effort=self.effort, positive_work=self.positive_work,
                  status=self.status, iterations=self.iterations,
                  solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect,
-                 phases=np.array(self.phases))
+                 phases=np.array(self.phases), in_place=self.in_place)
 
 
 class WarmStartError(RuntimeError):

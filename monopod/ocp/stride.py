@@ -7,9 +7,14 @@ Routes to an initial guess (solve_stride's `guess`):
   solved directly; if IPOPT fails, by continuation: the same problem first on easier
   ground (stiffer, with more friction, no permanent deformation) and then, warm-started
   from each solution, in CONTINUATION_STEPS steps to the target terrain.
+  On deforming ground (without slip) the replay route comes first (solve_by_replay: the
+  stride of the same ground without permanent deformation, replayed on the target; when
+  that replay recompresses, the stride with its recompressions modelled, else on to the
+  SLIP stride). Below SPEED_START_MPS the continuation in speed comes after the SLIP stride
+  (solve_by_speed).
 - 'xmp2': x-MP-II's simulated steady stride (guesses.xmp2_stride).
-- 'auto': the cheapest route that succeeds: the SLIP stride solved directly, then x-MP-II's
-  stride, then the continuation.
+- 'auto': the cheapest route that succeeds: (on deforming ground the replay route,) the
+  SLIP stride solved directly, then x-MP-II's stride, then the continuation.
 - a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
 On ground with permanent deformation one impact instance per stance is the first model; when
@@ -28,6 +33,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from monopod.ocp.guesses import (
     guess_from_replay,
@@ -36,7 +42,7 @@ from monopod.ocp.guesses import (
     slip_guess,
     xmp2_stride,
 )
-from monopod.ocp.problem import MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
+from monopod.ocp.problem import CONTACT_RADIUS_M, MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (
     OcpFailed,
@@ -47,7 +53,7 @@ from monopod.ocp.solution import (
 )
 from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.transcription import load_functions
-from monopod.params import DetailedModelParams, Terrain
+from monopod.params import DetailedModelParams, Terrain, constant
 
 GUESSES = ("auto", "crude", "xmp2")
 """The named guess routes (besides a .npz path, a StrideGuess or a StrideSolution)."""
@@ -58,6 +64,18 @@ EASY_K_G = 400_000.0
 (Table 3's stiff ground)."""
 EASY_MU_S = 1.0
 """Static friction where the continuation starts when the target has less (-)."""
+AUTO_ROUTE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=6.0)
+"""IPOPT's limits per solve of the 'auto' route when the caller gives no settings. Over the
+feasibility envelope's crude checks every spring-mass stride that converged did so within
+3.1 s (with the cores shared); a solve still running after 6 s had not converged."""
+AUTO_BUDGET_S = 12.0
+"""The 'auto' route starts no further route once this much time (s) has passed, so that a
+set point without a stride fails in about AUTO_BUDGET_S plus one solve's limit, not in the
+minutes IPOPT takes to give up on each route with the default limits."""
+REPLAY_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=25.0)
+"""IPOPT's least limits of the replay route's solve with recompressions modelled (its start,
+the replay, is far from feasible: about 230 iterations, 15-25 s on stiff deforming ground
+with the cores shared)."""
 
 
 def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> list[Terrain]:
@@ -91,27 +109,86 @@ def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> 
 
 
 def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, resimulate_check,
-                functions, allow_slip=False, recompressions=0) -> StrideSolution:
+                functions, allow_slip=False, recompressions=0, in_place=False) -> StrideSolution:
     """One transcription, one IPOPT solve from `guess`, the re-simulation check. On ground
     with permanent deformation, a replay that misses because the stance recompresses is
-    solved again with that many recompressions modelled, warm-started from this solution."""
+    solved again with that many recompressions modelled (at most MAX_RECOMPRESSIONS),
+    warm-started from the replay; a stride that advances less than the contact radius lands
+    in its own crater and is solved again in place (crater memory)."""
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip,
-                            recompressions)
+                            recompressions, in_place)
     solution = DirectCollocation(problem, functions).solve(guess)
+    if problem.plastic and abs(solution.stride_length) <= CONTACT_RADIUS_M:
+        return _solve_once(robot, terrain, h_des, xdot_des, objective,
+                           guess_from_solution(solution, f"{guess.source}+crater"), settings,
+                           resimulate_check, functions, allow_slip, in_place=True)
     if resimulate_check:
         try:
             check_resimulation(solution, robot, terrain,
                                problem.settings.max_resimulation_defect)
         except ResimulationFailed as exc:
-            seen = exc.events.get("recompression", 0)
-            if not (problem.plastic and not allow_slip
-                    and recompressions < seen <= MAX_RECOMPRESSIONS):
+            seen = min(exc.events.get("recompression", 0), MAX_RECOMPRESSIONS)
+            if not (problem.plastic and not allow_slip and recompressions < seen):
                 raise
             replay = resimulate(solution, robot, terrain)[1]["result"]
             return _solve_once(robot, terrain, h_des, xdot_des, objective,
                                guess_from_replay(replay, seen, f"{guess.source}+replay"),
                                settings, resimulate_check, functions, allow_slip, seen)
     return solution
+
+
+def recompressions_of(guess: StrideGuess) -> int:
+    """Recompressions the phases of a guess model (0 for PHASES or SLIP_PHASES)."""
+    return sum(name.startswith("recompression") for name in guess.phases)
+
+
+def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                    xdot_des: float, objective: str = "effort",
+                    settings: OcpSettings | None = None, resimulate_check: bool = True,
+                    functions: dict[str, ca.Function] | None = None) -> StrideSolution:
+    """On deforming ground, the stride with its recompressions modelled, from the stride of
+    the same ground without permanent deformation.
+
+    On stiff ground the leg mass rings on the ground: ẏ_g changes sign several times per
+    stance, so a stance with one impact instance (monotone branches of (18)) has no
+    solution there. The stride of the same k_g without permanent deformation (where those
+    sign changes are free) is solved by the crude route, replayed open loop on the target
+    terrain, cut at the replay's events with its recompressions (at most
+    MAX_RECOMPRESSIONS), and solved with that many modelled.
+
+    Parameters
+    ----------
+    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions :
+        As for solve_stride.
+
+    Returns
+    -------
+    StrideSolution
+        guess_source 'slip+elastic+replay'.
+
+    Raises
+    ------
+    OcpFailed
+        A solve failed, or the replay of the elastic stride does not recompress.
+    """
+    functions = functions or load_functions()
+    elastic = replace(terrain, name=f"{terrain.name} (no permanent deformation)",
+                      model="hunt_crossley", a=constant(0.0))
+    base = solve_stride(robot, elastic, h_des, xdot_des, objective, "crude",
+                        settings or AUTO_ROUTE_SETTINGS, False, functions)
+    replay = resimulate(base, robot, terrain)[1]["result"]
+    seen = min(sum(e.kind == "recompression" for e in replay.events), MAX_RECOMPRESSIONS)
+    if seen == 0:
+        raise OcpFailed("the elastic stride's replay on the deforming ground does not "
+                        "recompress: nothing to model", "Replay_Without_Recompression",
+                        base.iterations, base.solve_time_s)
+    guess = guess_from_replay(replay, seen, "slip+elastic+replay")
+    limits = settings or REPLAY_SETTINGS
+    limits = replace(limits, max_iter=max(limits.max_iter, REPLAY_SETTINGS.max_iter),
+                     max_wall_time_s=max(limits.max_wall_time_s,
+                                         REPLAY_SETTINGS.max_wall_time_s))
+    return _solve_once(robot, terrain, h_des, xdot_des, objective, guess, limits,
+                       resimulate_check, functions, recompressions=seen)
 
 
 def solve_by_continuation(robot: DetailedModelParams, terrain: Terrain, h_des: float,
@@ -162,6 +239,52 @@ def solve_by_continuation(robot: DetailedModelParams, terrain: Terrain, h_des: f
     return solution
 
 
+SPEED_START_MPS = 0.3
+"""Below this forward speed (m/s) the crude route also continues in speed from here: the
+spring-mass stride of a slow set point is nearly vertical, where the hip torque does almost
+no work (τ γ̇ with γ̇ ≈ 0), and IPOPT finds no direction that pumps energy."""
+SPEED_STEPS = 3
+"""Solves from SPEED_START_MPS to the target speed, the target included."""
+
+
+def solve_by_speed(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                   xdot_des: float, objective: str = "effort",
+                   settings: OcpSettings | None = None, resimulate_check: bool = True,
+                   functions: dict[str, ca.Function] | None = None,
+                   allow_slip: bool = False) -> StrideSolution:
+    """A slow stride by continuation in speed: the spring-mass stride solved at
+    SPEED_START_MPS, then SPEED_STEPS solves down to xdot_des, each warm-started from the
+    last.
+
+    Parameters
+    ----------
+    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions,
+    allow_slip :
+        As for solve_stride (xdot_des < SPEED_START_MPS).
+
+    Returns
+    -------
+    StrideSolution
+        guess_source 'slip+speed'; only the last step is re-simulated.
+
+    Raises
+    ------
+    OcpFailed
+        A step failed.
+    """
+    functions = functions or load_functions()
+    guess = slip_guess(robot, terrain, h_des, SPEED_START_MPS)
+    speeds = np.linspace(SPEED_START_MPS, xdot_des, SPEED_STEPS + 1)
+    for i, speed in enumerate(speeds):
+        last = i == len(speeds) - 1
+        solution = _solve_once(robot, terrain, h_des, float(speed), objective, guess,
+                               settings, resimulate_check and last, functions, allow_slip,
+                               0 if allow_slip else recompressions_of(guess))
+        guess = guess_from_solution(solution, "slip+speed")
+    solution.guess_source = "slip+speed"
+    return solution
+
+
 def _xmp2_guess(robot, terrain, h_des, xdot_des) -> StrideGuess:
     return xmp2_stride(robot, terrain, h_des, xdot_des).guess
 
@@ -171,7 +294,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  guess: str | Path | StrideGuess | StrideSolution = "auto",
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
-                 allow_slip: bool = False) -> StrideSolution:
+                 allow_slip: bool = False, budget_s: float | None = None) -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -190,7 +313,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         'auto', 'crude', 'xmp2' (see the module docstring), a .npz file saved by
         StrideSolution.save, a StrideGuess, or a StrideSolution to warm-start from.
     settings : OcpSettings, optional
-        Mesh and solver settings.
+        Mesh and solver settings. Without them the 'auto' route solves with
+        AUTO_ROUTE_SETTINGS and starts no route after AUTO_BUDGET_S (a set point without a
+        stride fails in seconds), its replay route with REPLAY_SETTINGS.
     resimulate_check : bool
         Replay the optimal torque in the simulator and reject a stride it does not
         reproduce within settings.max_resimulation_defect.
@@ -199,6 +324,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     allow_slip : bool
         Let the foot slide after touchdown (StrideProblem's allow_slip); the slip interval
         is StrideSolution.slip_interval.
+    budget_s : float, optional
+        With 'auto' or 'crude': start no further route once this much time (s) has passed
+        (default: AUTO_BUDGET_S for 'auto' without settings, else none).
 
     Returns
     -------
@@ -221,10 +349,15 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     StrideProblem(robot, terrain, h_des, xdot_des, objective, settings)   # validates
     functions = functions or load_functions()
     args = (robot, terrain, h_des, xdot_des, objective)
+    if guess == "auto" and settings is None:   # fail fast where no route converges
+        settings = AUTO_ROUTE_SETTINGS
+        budget_s = AUTO_BUDGET_S if budget_s is None else budget_s
+    budget = math.inf if budget_s is None else float(budget_s)
 
     def direct(make_guess) -> StrideSolution:
-        return _solve_once(*args, make_guess(), settings, resimulate_check, functions,
-                           allow_slip)
+        start = make_guess()
+        return _solve_once(*args, start, settings, resimulate_check, functions, allow_slip,
+                           0 if allow_slip else recompressions_of(start))
 
     def continuation() -> StrideSolution:
         return solve_by_continuation(*args, None, settings, resimulate_check, functions,
@@ -247,15 +380,25 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
               [("slip", lambda: direct(slip)),
                ("xmp2", lambda: direct(lambda: _xmp2_guess(*args[:4]))),
                ("continuation", continuation)])
-    return _first_success(routes)
+    if xdot_des < SPEED_START_MPS:
+        routes.insert(1, ("speed", lambda: solve_by_speed(*args, settings, resimulate_check,
+                                                          functions, allow_slip)))
+    if float(terrain.lambda_r(1)) > 1.0 and not allow_slip:   # deforming ground
+        routes.insert(0, ("replay", lambda: solve_by_replay(*args, settings,
+                                                            resimulate_check, functions)))
+    return _first_success(routes, budget)
 
 
-def _first_success(routes) -> StrideSolution:
-    """The first route's solution that succeeds; else OcpFailed with every route's outcome
-    and the total IPOPT time."""
+def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:
+    """The first route's solution that succeeds, no route started after budget_s (s); else
+    OcpFailed with every route's outcome and the total IPOPT time."""
     outcomes, spent, last = [], 0.0, None
     started = time.perf_counter()
     for name, route in routes:
+        if time.perf_counter() - started > budget_s:
+            outcomes.append(f"{name}: not tried (the {budget_s:g} s budget of route 'auto' "
+                            "was spent)")
+            continue
         try:
             return route()
         except OcpFailed as exc:

@@ -41,6 +41,7 @@ import numpy as np
 from monopod.functions import load_serialized
 from monopod.ocp.layout import FLIGHT, STANCE, layout_of
 from monopod.ocp.problem import (
+    CONTACT_RADIUS_M,
     StrideProblem,
     duration_bounds,
     impact_instance,
@@ -238,6 +239,13 @@ class StrideMesh:
         Expressions of TERRAIN_PARAMETERS (the stride's terrain and slip direction).
     scheme : CollocationScheme
         The collocation coefficients.
+    landing : None, 'own' or (casadi.MX, casadi.MX)
+        The ground the stride lands on (crater memory, Eq. (19)): None, fresh ground
+        (y_e^0 = 0, λ_c = 1); 'own', its own crater, a periodic hop in place at the limit of
+        the impact sequence (λ_c = λ_r = λ_r^∞, the crater depth y_e that repeating this
+        stride's peak depth y_c digs from fresh ground: λ_r^∞ (y_c − y_e)^n = y_c^n, Eqs.
+        (21)-(22) telescoped); or (y_e^{prev}, λ_c): the crater an earlier stride left
+        (its residual depth, m, and its λ_r).
 
     Attributes
     ----------
@@ -248,10 +256,11 @@ class StrideMesh:
     """
 
     def __init__(self, opti, robot, settings, objective: str, phases: tuple[str, ...],
-                 plastic: bool, functions: dict[str, ca.Function], param: dict, scheme):
+                 plastic: bool, functions: dict[str, ca.Function], param: dict, scheme,
+                 landing=None):
         self.opti, self.robot, self.settings, self.objective = opti, robot, settings, objective
         self.phase_names, self.plastic, self.fn = phases, plastic, functions
-        self.param, self.scheme = param, scheme
+        self.param, self.scheme, self.landing = param, scheme, landing
         self._add_variables()
         self._add_dynamics()
         self._add_contact_events()
@@ -274,19 +283,36 @@ class StrideMesh:
         """The impact instance i of a stance phase (Eq. (19))."""
         return impact_instance(self.phase_names, name)
 
+    @property
+    def landing_depth(self):
+        """Depth (m) of the surface the foot lands on: 0 on fresh ground, else the crater's
+        residual depth."""
+        if self.landing is None:
+            return 0.0
+        return self.y_e_list[0] if self.landing == "own" else self.landing[0]
+
+    @property
+    def landing_lambda(self):
+        """λ_c of the touchdown's impact instance (Eq. (19)): 1 on fresh ground, else the
+        crater's λ_r."""
+        if self.landing is None:
+            return 1.0
+        return self.param["lambda_r"][0] if self.landing == "own" else self.landing[1]
+
     def surface(self, name: str):
         """The equilibrium surface's depth (m) a stance phase measures y_rel from: y_e^{i−1}
-        on the compression branch of instance i (0 for i = 1), y_e^i on its restitution."""
+        on the compression branch of instance i (landing_depth for i = 1), y_e^i on its
+        restitution."""
         i = self.instance(name)
         k = i - 1 if on_compression_branch(name) else i
-        return 0.0 if k == 0 else self.y_e_list[k - 1]
+        return self.landing_depth if k == 0 else self.y_e_list[k - 1]
 
     def lam(self, name: str):
-        """λ of (18) in a stance phase: λ_c^i = λ_r^{i−1} (1 for i = 1) on the compression
-        branch, λ_r^i on the restitution branch (Eqs. (19)-(20))."""
+        """λ of (18) in a stance phase: λ_c^i = λ_r^{i−1} (landing_lambda for i = 1) on the
+        compression branch, λ_r^i on the restitution branch (Eqs. (19)-(20))."""
         i = self.instance(name)
         k = i - 1 if on_compression_branch(name) else i
-        return 1.0 if k == 0 else self.param["lambda_r"][k - 1]
+        return self.landing_lambda if k == 0 else self.param["lambda_r"][k - 1]
 
     # --- variables ---------------------------------------------------------------------
 
@@ -377,8 +403,8 @@ class StrideMesh:
             ph.force_t = ca.MX.zeros(1, n)
             ph.force_g = ca.MX.zeros(1, n)
             # foot above the ground (fresh ground ahead; the own crater after liftoff)
-            if ph.name == "flight_down":
-                opti.subject_to(ph.points[FLIGHT.index("y_ft"), :] >= 0)
+            if ph.name == "flight_down":   # above the surface it lands on
+                opti.subject_to(ph.points[FLIGHT.index("y_ft"), :] + self.landing_depth >= 0)
             else:
                 opti.subject_to(ph.z[FLIGHT.index("y_ft"), :] + self.y_e >= 0)
         else:
@@ -425,9 +451,10 @@ class StrideMesh:
         y_e = self.y_e
         legs = ("l", "gamma", "l_dot", "gamma_dot")
 
-        # Touchdown: y_ft = 0, ẏ_ft ≤ 0; without slip ẋ_ft = 0 and the foothold is x_ft.
+        # Touchdown: y_ft = −y_e^0 (0 on fresh ground), ẏ_ft ≤ 0; without slip ẋ_ft = 0 and
+        # the foothold is x_ft.
         td, cs = FLIGHT.named(fd.end), first_stance.layout.named(first_stance.start)
-        opti.subject_to(td["y_ft"] == 0)
+        opti.subject_to(td["y_ft"] + self.landing_depth == 0)
         opti.subject_to(td["y_ft_dot"] <= 0)
         if first_stance.sticks:
             opti.subject_to(td["x_ft_dot"] == 0)
@@ -438,7 +465,7 @@ class StrideMesh:
             same = legs + ("x_ft", "x_ft_dot")
         opti.subject_to(ca.vertcat(*(cs[k] for k in same), cs["y_rel_dot"])
                         == ca.vertcat(*(td[k] for k in same), td["y_ft_dot"]))
-        opti.subject_to(cs["y_rel"] == 0.0)   # y_rel = y_ft + y_e^0 with y_ft = 0
+        opti.subject_to(cs["y_rel"] == 0.0)   # y_rel = y_ft + y_e^0 = 0 at touchdown
 
         if not first_stance.sticks:
             # End of the slide: ẋ_ft = 0, the foot sticks where it stopped.
@@ -458,8 +485,12 @@ class StrideMesh:
                 i, below = self.instance(before.name), self.surface(before.name)
                 opti.subject_to(end["y_rel_dot"] == 0)
                 y_cmax = below - end["y_rel"]
-                opti.subject_to(self.y_e_list[i - 1] == self.fn["residual_depth"](
-                    y_cmax, below, self.lam(before.name), p["lambda_r"][i - 1], p["n"]))
+                if self.landing == "own":   # the limit crater of this peak, from fresh ground
+                    opti.subject_to(self.y_e_list[0] == self.fn["residual_depth"](
+                        y_cmax, 0.0, 1.0, p["lambda_r"][0], p["n"]))
+                else:
+                    opti.subject_to(self.y_e_list[i - 1] == self.fn["residual_depth"](
+                        y_cmax, below, self.lam(before.name), p["lambda_r"][i - 1], p["n"]))
             else:
                 # End of an unloading: ẏ_g = 0, the foot pushes down again (recompression).
                 opti.subject_to(end["y_rel_dot"] == 0)
@@ -526,6 +557,9 @@ class CollocationNLP:
     ----------
     robot, settings, objective, phases, plastic, functions :
         As for StrideMesh.
+    in_place : bool
+        A hop in place in its own crater (StrideMesh landing 'own'; the foothold advances
+        at most CONTACT_RADIUS_M).
 
     Attributes
     ----------
@@ -536,7 +570,7 @@ class CollocationNLP:
     """
 
     def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
-                 plastic: bool, functions: dict[str, ca.Function]):
+                 plastic: bool, functions: dict[str, ca.Function], in_place: bool = False):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
@@ -545,15 +579,20 @@ class CollocationNLP:
                       for name in PARAMETERS}
         self.mesh = mesh = StrideMesh(opti, robot, settings, objective, phases, plastic,
                                       functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
-                                      CollocationScheme.legendre(settings.degree))
+                                      CollocationScheme.legendre(settings.degree),
+                                      "own" if in_place else None)
         # Apex at the start: body ẏ = 0, body y = h_des, body ẋ = ẋ_des; x_ft(0) = 0.
         body_pos, body_vel = apex_body_state(functions, robot, mesh.start)
         opti.subject_to(body_vel[1] == 0)
         opti.subject_to(body_pos[1] == self.param["h_des"])
         opti.subject_to(body_vel[0] == self.param["xdot_des"])
         opti.subject_to(FLIGHT.named(mesh.start)["x_ft"] == 0)
-        # Periodicity: every state but x_ft returns to its apex value (scaled).
+        # Periodicity: every state but x_ft returns to its apex value (scaled); in place,
+        # the foot lands within the contact radius of where it left, in its own crater.
         keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
+        if in_place:
+            advance = FLIGHT.named(mesh.end)["x_ft"] - FLIGHT.named(mesh.start)["x_ft"]
+            opti.subject_to(opti.bounded(-CONTACT_RADIUS_M, advance, CONTACT_RADIUS_M))
         opti.subject_to(scale_rows(1 / FLIGHT.scale[keep],
                                     mesh.end[keep] - mesh.start[keep]) == 0)
         opti.minimize(mesh.objective_expr(settings.work_regularization))
@@ -580,11 +619,11 @@ def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -
     CollocationNLP
     """
     key = (problem.robot, problem.settings, problem.objective, problem.phases, problem.plastic,
-           tuple(id(functions[name]) for name in FUNCTION_NAMES))
+           problem.in_place, tuple(id(functions[name]) for name in FUNCTION_NAMES))
     nlp = _NLP_CACHE.pop(key, None)
     if nlp is None:
         nlp = CollocationNLP(problem.robot, problem.settings, problem.objective, problem.phases,
-                             problem.plastic, functions)
+                             problem.plastic, functions, problem.in_place)
         if len(_NLP_CACHE) >= NLP_CACHE_SIZE:
             _NLP_CACHE.pop(next(iter(_NLP_CACHE)))   # the least recently used
     _NLP_CACHE[key] = nlp

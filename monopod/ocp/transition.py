@@ -1,13 +1,15 @@
 """Multi-stride transitions: the minimum-effort N strides from one steady stride to another.
 
 The strides are StrideMesh copies in one NLP, each on its own terrain (fresh ground at every
-touchdown: the strides move forward), joined apex to apex: stride k's final state is stride
-k+1's initial state, and each joint is an apex (body ẏ = 0). The first stride starts at the
-initial steady stride's apex state; the last ends at the final steady stride's apex state
-(every state but x_ft). The cost is the effort ∫τ² dt over all strides (N² m² s). The
-optimal torque, replayed open loop in the simulator across the strides (and the terrain
-change, at the apex before the first stride on the new ground), must land on the final
-state within OcpSettings.max_resimulation_defect.
+touchdown when the strides move forward; with in_place, every stride after the first lands
+in the crater the one before left: crater memory, λ_c^{k+1} = λ_r^k on y_e^k, Eq. (19), the
+footholds within the contact radius of the first), joined apex to apex: stride k's final
+state is stride k+1's initial state, and each joint is an apex (body ẏ = 0). The first
+stride starts at the initial steady stride's apex state; the last ends at the final steady
+stride's apex state (every state but x_ft). The cost is the effort ∫τ² dt over all strides
+(N² m² s). The optimal torque, replayed open loop in the simulator across the strides (and
+the terrain change, at the apex before the first stride on the new ground), must land on the
+final state within OcpSettings.max_resimulation_defect.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
 from monopod.ocp.guesses import guess_from_solution
 from monopod.ocp.layout import FLIGHT
-from monopod.ocp.problem import PHASES, OcpSettings, validate
+from monopod.ocp.problem import CONTACT_RADIUS_M, PHASES, OcpSettings, validate
 from monopod.ocp.solution import OcpFailed, StrideSolution
 from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
 from monopod.ocp.transcription import (
@@ -40,6 +42,9 @@ from monopod.terrain import TerrainSchedule
 
 DEFAULT_STRIDES = 4
 """Strides of a transition unless the caller says otherwise."""
+IN_CRATER_M = 0.8 * CONTACT_RADIUS_M
+"""A hop in place keeps every foothold this close (m) to the first: inside the simulator's
+contact radius with a margin, so every touchdown lands in the first stride's crater."""
 
 
 class TransitionNLP:
@@ -55,17 +60,28 @@ class TransitionNLP:
         Per stride: the terrain deforms permanently (one impact instance per stance).
     functions : dict
         The generated Functions (transcription.load_functions()).
+    in_place : bool
+        Every stride after the first lands in the previous stride's crater (its y_e and
+        λ_r), every foothold within IN_CRATER_M of the first.
     """
 
-    def __init__(self, robot, settings: OcpSettings, plastic: tuple[bool, ...], functions):
+    def __init__(self, robot, settings: OcpSettings, plastic: tuple[bool, ...], functions,
+                 in_place: bool = False):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
         scheme = CollocationScheme.legendre(settings.degree)
         self.param = [{k: opti.parameter() for k in TERRAIN_PARAMETERS} for _ in plastic]
         self.x_start, self.x_end = opti.parameter(FLIGHT.size), opti.parameter(FLIGHT.size)
-        self.meshes = [StrideMesh(opti, robot, settings, "effort", PHASES, deforms, functions,
-                                  param, scheme) for deforms, param in zip(plastic, self.param)]
+        self.meshes = []
+        for deforms, param in zip(plastic, self.param):
+            before = self.meshes[-1] if in_place and self.meshes else None
+            landing = None if before is None else (before.y_e, before.param["lambda_r"])
+            self.meshes.append(StrideMesh(opti, robot, settings, "effort", PHASES, deforms,
+                                          functions, param, scheme, landing))
+            if before is not None:   # the foot lands where the first stride's did
+                opti.subject_to(opti.bounded(-IN_CRATER_M, self.meshes[-1].x_foot
+                                             - self.meshes[0].x_foot, IN_CRATER_M))
         scale = 1 / FLIGHT.scale
         opti.subject_to(scale_rows(scale, self.meshes[0].start - self.x_start) == 0)
         for before, after in zip(self.meshes[:-1], self.meshes[1:]):
@@ -102,6 +118,11 @@ class TransitionSolution:
         End-state defect max |Δ(q, q̇)| (SI) of the open-loop replay (nan until checked).
     resimulation_events : dict
         The replay's event counts.
+    crater_depths : list of float
+        Each stride's residual depth y_e (m) at its liftoff.
+    resimulation_touchdown_depths : list of float
+        The depth (m) of the surface each touchdown of the replay lands on (the simulator's
+        terrain memory: 0 on fresh ground, else the crater's y_e).
     """
 
     terrains: list[str]
@@ -112,6 +133,8 @@ class TransitionSolution:
     solve_time_s: float
     resimulation_defect: float = math.nan
     resimulation_events: dict = field(default_factory=dict)
+    crater_depths: list = field(default_factory=list)
+    resimulation_touchdown_depths: list = field(default_factory=list)
 
     @property
     def durations(self) -> np.ndarray:
@@ -150,7 +173,8 @@ def _shifted(guess, dx: float, source: str):
 def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: StrideSolution,
                      terrains: list[Terrain], settings: OcpSettings | None = None,
                      resimulate_check: bool = True,
-                     functions: dict[str, ca.Function] | None = None) -> TransitionSolution:
+                     functions: dict[str, ca.Function] | None = None,
+                     in_place: bool = False) -> TransitionSolution:
     """The minimum-effort strides from `start`'s steady stride to `end`'s.
 
     Parameters
@@ -169,6 +193,9 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
         more than settings.max_resimulation_defect.
     functions : dict, optional
         The generated Functions.
+    in_place : bool
+        Hop in place on one deforming terrain: stride k + 1 lands in stride k's crater
+        (impact instance k + 1 of (19)-(22) at the same terrain point).
 
     Returns
     -------
@@ -191,21 +218,26 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
             raise ValueError(f"{name} must be a StrideSolution without slip")
     settings = settings or OcpSettings()
     functions = functions or load_functions()
+    if in_place and not (len(set(terrains)) == 1 and terrains[0].lambda_r(1) > 1.0):
+        raise ValueError("in_place needs one deforming terrain (max lambda > 1) for every "
+                         "stride")
     plastic = tuple(t.lambda_r(1) > 1.0 for t in terrains)
-    key = (robot, settings, plastic, tuple(id(functions[k]) for k in sorted(functions)))
+    key = (robot, settings, plastic, in_place,
+           tuple(id(functions[k]) for k in sorted(functions)))
     nlp = _TRANSITION_CACHE.get(key)
     if nlp is None:
         nlp = _TRANSITION_CACHE.setdefault(key, TransitionNLP(robot, settings, plastic,
-                                                              functions))
+                                                              functions, in_place))
     opti = nlp.opti
     half, offset = len(terrains) / 2, 0.0
     for k, (mesh, terrain, param) in enumerate(zip(nlp.meshes, terrains, nlp.param)):
         reference = start if k < half else end
         guess = _shifted(guess_from_solution(reference), offset, "transition")
         direction = set_mesh_guess(opti, mesh, guess)
-        offset += reference.stride_length
+        offset += 0.0 if in_place else reference.stride_length
+        instance = k + 1 if in_place else 1     # impact instance at the stride's foothold
         values = {"k_g": terrain.k_g, "b_g": terrain.b_g, "n": terrain.n, "mu_s": terrain.mu_s,
-                  "mu_c": terrain.mu_c, "lambda_r": float(terrain.lambda_r(1)),
+                  "mu_c": terrain.mu_c, "lambda_r": float(terrain.lambda_r(instance)),
                   "slip_direction": direction}
         for name, parameter in param.items():
             opti.set_value(parameter, values[name])
@@ -213,9 +245,10 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
     opti.set_value(nlp.x_end, np.concatenate([end.q[0], end.qdot[0]]))
 
     def extract(value, status, iterations, elapsed) -> TransitionSolution:
-        return TransitionSolution([t.name for t in terrains],
-                                  [extract_mesh(value, mesh) for mesh in nlp.meshes],
-                                  float(value(nlp.effort_expr)), status, iterations, elapsed)
+        strides = [extract_mesh(value, mesh) for mesh in nlp.meshes]
+        return TransitionSolution([t.name for t in terrains], strides,
+                                  float(value(nlp.effort_expr)), status, iterations, elapsed,
+                                  crater_depths=[s["y_e"] for s in strides])
 
     solution = run_ipopt(opti, f"{len(terrains)}-stride transition from ({start.h_des} m, "
                                f"{start.xdot_des} m/s) to ({end.h_des} m, {end.xdot_des} m/s)",
@@ -269,6 +302,8 @@ def check_transition(solution: TransitionSolution, robot: DetailedModelParams,
     solution.resimulation_defect = float(np.max(np.abs(defect)))
     solution.resimulation_events = {k: kinds.count(k) for k in ("touchdown", "foot_off",
                                                                  "recompression")}
+    solution.resimulation_touchdown_depths = [float(e.info["y_e"]) for e in result.events
+                                              if e.kind == "touchdown"]
     if result.status != "complete" or not solution.resimulation_defect <= tolerance:
         raise OcpFailed(f"the transition's re-simulation ({result.status}) misses the final "
                         f"state by {solution.resimulation_defect:.2e} (tolerance "

@@ -3,65 +3,61 @@ stiffness × permanent deformation × apex height, the fastest and slowest forwa
 which a stride with |τ| ≤ τ_max exists and re-simulates, and the smallest cost of transport
 met on the way.
 
-Grid: k_g of Table 3's three grounds (each with its friction), max λ in MAX_LAMBDAS (Fig. 12's
-permanent deformation, 1 = none), h_des in H_DESES: 18 points, run one after the other by
-monopod.ocp.envelope.envelope (plain-parameter points, so a sweep engine can take them over).
+Grid: the terrains and heights of the studies' map (monopod.reproduce.map_xmp2: its custom
+terrains, Table 3's moderate friction μ_s 0.6, μ_c 0.5, damping c_a 0.2 s/m and exponent
+n 1.5), K_GS × MAX_LAMBDAS × H_DESES: 27 points, run on the sweep engine (kind 'envelope',
+one worker process per core), each point's speeds searched in [0, 3] m/s and then checked
+from the crude guess. The table goes to envelope.parquet beside summary.json, where
+monopod.ocp.Envelope.load reads it for the map's reachability.
 """
 from __future__ import annotations
 
-import time
+import json
+import math
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from monopod import ocp
-from monopod.ocp.envelope import ENVELOPE_RESOLUTION_MPS, EnvelopePoint, envelope
-from monopod.ocp.plots import new_figure, save_figure
-from monopod.ocp.problem import OcpSettings
-from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
+from monopod.ocp.envelope import CRUDE_LIMIT_S, ENVELOPE_RESOLUTION_MPS, MAX_SPEED_MPS
+from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.sweep.engine import run_sweep
 
-MAX_LAMBDAS = (1.0, 1.5, 2.0)
-H_DESES = (0.32, 0.34)     # m
+K_GS = tuple(float(v) for v in np.geomspace(5e4, 5e5, 3))   # N/m^1.5
+MAX_LAMBDAS = (1.0, 2.0, 3.0)
+H_DESES = (0.31, 0.335, 0.36)     # m
 FIGURE = "envelope.png"
+TABLE = "envelope.parquet"
 SET_POINT_MPS = 0.8        # the closed-loop reproductions' speed
+MAP_MAX_SPEED_MPS = 1.2    # the map's fastest set point
 
 
-def grid() -> list[EnvelopePoint]:
-    """The envelope's points: Table-3 k_g (with its friction) × MAX_LAMBDAS × H_DESES."""
-    return [EnvelopePoint(t.k_g, lam, h, t.mu_s, t.mu_c)
-            for t in TABLE3_TERRAINS.values() for lam in MAX_LAMBDAS for h in H_DESES]
+def study() -> dict:
+    """The envelope's sweep study (monopod.sweep.study_from_dict's form): custom terrains of
+    K_GS × MAX_LAMBDAS (the rest Table 3's moderate ground, as the map's) × H_DESES."""
+    return {"study": {"name": "envelope", "kind": "envelope"},
+            "grid": {"kg": list(K_GS), "max_lambda": list(MAX_LAMBDAS),
+                     "h_des": list(H_DESES)}}
 
 
-CRUDE_LIMIT_S = 30.0   # s per crude-guess solve
-CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0)
-"""The crude checks' solver limits: a route may take up to 10 s per solve (the slip solve,
-then up to three continuation steps), so a check stays near CRUDE_LIMIT_S."""
-
-
-def _crude_checks(points: list[dict]) -> list[dict]:
-    """At every point with strides: the crude route (the spring-mass stride of the set point
-    alone, no warm start) at the slowest, middle and fastest speed found."""
-    checks = []
-    for p in points:
-        if p["xdot_max_mps"] is None:
-            continue
-        point = EnvelopePoint(p["k_g"], p["max_lambda"], p["h_des"], p["mu_s"], p["mu_c"])
-        low, high = p["xdot_min_mps"], p["xdot_max_mps"]
-        for xdot in (low, 0.5 * (low + high), high):
-            started = time.perf_counter()
-            try:
-                s = ocp.solve_stride(TABLE4_ROBOT, point.terrain(), p["h_des"], xdot, "effort",
-                                     "crude", CRUDE_SETTINGS)
-                status, source = s.status, s.guess_source
-            except ocp.OcpFailed as exc:
-                status, source = exc.status, None
-            elapsed = time.perf_counter() - started
-            checks.append({"k_g": p["k_g"], "max_lambda": p["max_lambda"], "h_des": p["h_des"],
-                           "xdot_mps": xdot, "status": status, "route": source,
-                           "time_s": elapsed,
-                           "success": source is not None and elapsed < CRUDE_LIMIT_S})
-    return checks
+def _points(table) -> list[dict]:
+    """The sweep's rows as summary points (None where no stride was found)."""
+    points = []
+    for row in table.to_dict("records"):
+        p = {"k_g": row["kg"], **{k: row[k] for k in ("max_lambda", "h_des", "mu_s", "mu_c",
+                                                        "c_a", "n", "status", "error")}}
+        for k in ("xdot_max_mps", "xdot_min_mps", "xdot_max_infeasible_mps",
+                  "xdot_min_infeasible_mps", "cost_of_transport_min",
+                  "cost_of_transport_speed_mps", "search_s"):
+            value = row[k]
+            p[k] = None if value is None or not math.isfinite(value) else float(value)
+        p["solves"], p["failures"] = int(row["solves"] or 0), int(row["failures"] or 0)
+        p["failure_statuses"] = json.loads(row["failure_statuses"] or "{}")
+        p["crude_checks"] = json.loads(row["crude_checks"] or "[]")
+        points.append(p)
+    return points
 
 
 def _lost_sentence(points: list[dict]) -> str:
@@ -71,30 +67,32 @@ def _lost_sentence(points: list[dict]) -> str:
         return "Every point has strides."
     return ("No stride was found from any seed speed (the crude route, then the continuation, "
             "within the envelope's solver limits) at " + "; ".join(
-                f"k_g {p['k_g']:g}, max λ {p['max_lambda']:g}, h {p['h_des']} m"
+                f"k_g {p['k_g']:.3g}, max λ {p['max_lambda']:g}, h {p['h_des']} m"
                 for p in lost) + ": those points are missing from the envelope, not shown as "
             "unreachable.")
 
 
 def _figure(points: list[dict], out_dir: Path) -> None:
-    fig, axes = new_figure(1, len(H_DESES), (12, 4.5), sharey=True, squeeze=False)
-    k_gs = sorted({p["k_g"] for p in points})
+    fig, axes = new_figure(1, len(H_DESES), figsize=(13, 4.5), sharey=True, squeeze=False)
     width = 0.8 / len(MAX_LAMBDAS)
     for c, h in enumerate(H_DESES):
         ax = axes[0, c]
         for j, lam in enumerate(MAX_LAMBDAS):
-            for i, k_g in enumerate(k_gs):
-                p = next(p for p in points if p["k_g"] == k_g and p["max_lambda"] == lam
-                         and p["h_des"] == h)
-                if p["xdot_max_mps"] is None:
-                    continue
+            for i, k_g in enumerate(K_GS):
+                p = next(p for p in points if math.isclose(p["k_g"], k_g)
+                         and p["max_lambda"] == lam and p["h_des"] == h)
                 x = i - 0.4 + (j + 0.5) * width
-                ax.bar(x, p["xdot_max_mps"] - p["xdot_min_mps"], width * 0.9,
+                if p["xdot_max_mps"] is None:
+                    ax.plot(x, 0.05, "x", color=f"C{j}")
+                    continue
+                ax.bar(x, max(p["xdot_max_mps"] - p["xdot_min_mps"], 0.02), width * 0.9,
                        bottom=p["xdot_min_mps"], color=f"C{j}",
                        label=f"max λ = {lam:g}" if i == 0 else None)
         ax.axhline(SET_POINT_MPS, color="0.4", lw=0.8, ls="--")
-        ax.set_xticks(range(len(k_gs)), [f"k_g = {k:g}" for k in k_gs])
-        ax.set_title(f"h_des = {h} m", fontsize=9)
+        ax.axhspan(0, MAP_MAX_SPEED_MPS, color="0.9", zorder=-1)
+        ax.set_xticks(range(len(K_GS)), [f"k_g = {k:.3g}" for k in K_GS])
+        ax.set_title(f"h_des = {h} m (x: no stride found; grey: the map's speeds)",
+                     fontsize=9)
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].set_ylabel("forward speed with a periodic stride, |τ| ≤ τ_max (m/s)")
     axes[0, 0].legend(fontsize=8)
@@ -102,63 +100,77 @@ def _figure(points: list[dict], out_dir: Path) -> None:
 
 
 def run(out_dir: Path) -> FigureResult:
-    """`make reproduce FIGS=envelope`: the feasibility envelope over the grid.
+    """`make reproduce FIGS=envelope`: the feasibility envelope over the grid, on the sweep
+    engine; envelope.parquet (the sweep's rows) and envelope.png into out_dir.
 
     Parameters
     ----------
     out_dir : Path
-        Where the figure goes.
+        Where the figure and the table go.
 
     Returns
     -------
     FigureResult
         The summary (`points`: k_g, max_lambda, h_des, xdot_max_mps, xdot_min_mps,
-        cost_of_transport_min per point), the report rows and the figure.
+        cost_of_transport_min and the search's details per point; the crude checks), the
+        report rows and the figure.
     """
-    started = time.perf_counter()
-    points = envelope(TABLE4_ROBOT, grid())
-    elapsed = time.perf_counter() - started
-    checks = _crude_checks(points)
+    with tempfile.TemporaryDirectory(prefix="envelope-") as folder:
+        outcome = run_sweep(study(), folder, progress=False,
+                            log=lambda line: print(line, flush=True))
+        shutil.copy(Path(folder) / "results.parquet", out_dir / TABLE)
+    elapsed = outcome.run_s
+    points = _points(outcome.table)
+    checks = [{"k_g": p["k_g"], "max_lambda": p["max_lambda"], "h_des": p["h_des"], **c}
+              for p in points for c in p["crude_checks"]]
     _figure(points, out_dir)
     found = [p for p in points if p["xdot_max_mps"] is not None]
+    solved = sum(c["success"] for c in checks)
     rows = [ReportRow(
         "(no paper claim) feasibility envelope: speeds with a periodic stride, |τ| ≤ τ_max",
         f"{len(found)} of {len(points)} points have strides; "
-        + "; ".join(f"k_g {p['k_g']:g}, max λ {p['max_lambda']:g}, h {p['h_des']} m: "
-                    + (f"{p['xdot_min_mps']:.2f}–{p['xdot_max_mps']:.2f} m/s, COT min "
-                       f"{p['cost_of_transport_min']:.3f}" if p["xdot_max_mps"] is not None
-                       else "none found")
+        + "; ".join(f"k_g {p['k_g']:.3g}, max λ {p['max_lambda']:g}, h {p['h_des']} m: "
+                    + (f"{p['xdot_min_mps']:.2f}–{p['xdot_max_mps']:.2f} m/s"
+                       + (f", COT min {p['cost_of_transport_min']:.3f}"
+                          if p["cost_of_transport_min"] is not None else "")
+                       if p["xdot_max_mps"] is not None else "none found")
                     for p in points),
-        f"bisection to {ENVELOPE_RESOLUTION_MPS} m/s between the last speed with a stride and "
-        f"the first without; every stride re-simulates within the defect tolerance; "
-        f"{sum(p['solves'] for p in points)} solves in {elapsed:.0f} s"),
+        f"speeds searched in [0, {MAX_SPEED_MPS:g}] m/s, bisection to "
+        f"{ENVELOPE_RESOLUTION_MPS} m/s between the last speed with a stride and the first "
+        f"without; every stride re-simulates within the defect tolerance; "
+        f"{sum(p['solves'] for p in points)} solves, the sweep (with the crude checks) "
+        f"{elapsed:.0f} s on {outcome.workers} worker processes"),
         ReportRow("(no paper claim) the crude guess across the envelope",
-                  f"{sum(c['success'] for c in checks)} of {len(checks)} strides found by the "
-                  f"warm-started envelope (slowest, middle, fastest speed of every point) "
-                  f"solve from the spring-mass stride alone in under {CRUDE_LIMIT_S:g} s",
+                  f"{solved} of {len(checks)} strides found by the warm-started envelope "
+                  f"(slowest, middle, fastest speed of every point) solve from the "
+                  f"spring-mass stride alone in under {CRUDE_LIMIT_S:g} s",
                   "the fastest and slowest strides sit on the envelope's boundary, where "
                   "IPOPT needs a good start most; "
-                  + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:g}, max λ "
-                               f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']})"
+                  + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:.3g}, max λ "
+                               f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']}, "
+                               f"{c['time_s']:.0f} s)"
                                for c in checks if not c["success"]) or "no failure"))]
     lost: dict[str, int] = {}
     for p in points:
         for status, count in p["failure_statuses"].items():
             lost[status] = lost.get(status, 0) + count
     discussion = (
-        "**Envelope.** The upper speed limit is set by the hip torque: with τ_max doubled "
-        "the first speed without a stride has one (tests/monopod/test_ocp_envelope.py, "
-        "moderate ground at 0.33 m). On deforming ground (max λ > 1) a stance whose "
+        "**Envelope.** The grid is the studies' map's (k_g × max λ × h_des with Table 3's "
+        "moderate friction and damping), so the map marks a set point unreachable where "
+        "monopod.ocp.Envelope.contains says so. The upper speed limit is set by the hip "
+        "torque: with τ_max doubled the first speed without a stride has one "
+        "(tests/monopod/test_ocp_envelope.py). On deforming ground (max λ > 1) a stance whose "
         "optimum, replayed, recompresses is solved again with the recompressions modelled "
-        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept. "
-        + _lost_sentence(points) + " Failure statuses over the grid: "
+        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept; "
+        "at ẋ = 0 the stride hops in place and lands in its own crater (crater memory). "
+        + _lost_sentence(points) + " Failure statuses over the grid (solves beyond the "
+        "boundary, expected): "
         + (", ".join(f"{k} ×{v}" for k, v in sorted(lost.items())) or "none") + ".")
     summary = {"points": points, "time_s": elapsed, "crude_checks": checks,
-               "crude_success_fraction": (sum(c["success"] for c in checks) / len(checks)
-                                          if checks else None),
-               "resolution_mps": ENVELOPE_RESOLUTION_MPS,
+               "crude_success_fraction": solved / len(checks) if checks else None,
+               "resolution_mps": ENVELOPE_RESOLUTION_MPS, "max_speed_searched_mps": MAX_SPEED_MPS,
                "max_lambdas": list(MAX_LAMBDAS), "h_deses_m": list(H_DESES),
-               "k_gs": sorted({p["k_g"] for p in points}),
+               "k_gs": list(K_GS), "table": TABLE, "workers": outcome.workers,
                "speed_span_mps": float(np.mean([p["xdot_max_mps"] - p["xdot_min_mps"]
                                                 for p in found])) if found else None}
     return FigureResult("envelope", summary, rows, discussion, [FIGURE])

@@ -1,9 +1,12 @@
 """Multi-stride transitions: the minimum-effort strides from one steady stride to another
 (monopod.ocp.transition) beside x-MP-II's transient gaits after the same change.
 
-Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground) and a
+Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground), a
 terrain change (stiff → soft at 0.33 m, 0.8 m/s: from the steady stride on stiff ground, every
-touchdown after the change lands on fresh soft ground), each over TRANSITION_STRIDES strides.
+touchdown after the change lands on fresh soft ground), and a hop in place on deforming
+ground (IN_PLACE_TERRAIN: from the apex at rest of the stride at ẋ = 0 on the same ground
+without permanent deformation, TRANSITION_STRIDES hops each landing in the crater the one
+before left, crater memory, back to that apex), each over TRANSITION_STRIDES strides.
 The OCP starts at the initial set point's optimal periodic stride and must end on the final
 one's. x-MP-II runs SETTLE_TIME_S at the initial set point (and terrain), then the change;
 its effort and peak torque are those of its first TRANSITION_STRIDES strides (apex to apex)
@@ -13,26 +16,32 @@ settle_gaits_to_target, of the set point.
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from monopod import ocp, studies
-from monopod.ocp.plots import body_height, new_figure, save_figure
+from monopod.ocp.plots import body_height
 from monopod.ocp.transition import solve_transition
-from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT
-from monopod.reproduce.common import first_settled
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, constant, make_terrain
+from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.reproduce.schedules import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, Segment, Study
+from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, Segment, Study, first_settled
 
 TRANSITION_STRIDES = 4
 SETTLE_TIME_S = 3.0     # s at the initial set point before the change
 AFTER_TIME_S = 4.0      # s after the change
 FIGURE = "ocp_transition.png"
+IN_PLACE_TERRAIN = make_terrain(None, kg=float(np.geomspace(5e4, 5e5, 3)[1]), max_lambda=2.0)
+"""The hop in place's ground: a node of the envelope's and the map's grid (N/m^1.5, max λ 2)."""
+IN_PLACE_H_M = 0.335
 CASES = (
-    # name, (h, xdot, terrain) before, (h, xdot, terrain) after
-    ("setpoint_0.6_to_0.8_mps_moderate", (0.33, 0.6, MODERATE), (0.33, 0.8, MODERATE)),
-    ("terrain_stiff_to_soft", (0.33, 0.8, STIFF), (0.33, 0.8, SOFT)),
+    # name, (h, xdot, terrain) before, (h, xdot, terrain) after, in place
+    ("setpoint_0.6_to_0.8_mps_moderate", (0.33, 0.6, MODERATE), (0.33, 0.8, MODERATE), False),
+    ("terrain_stiff_to_soft", (0.33, 0.8, STIFF), (0.33, 0.8, SOFT), False),
+    ("hop_in_place_deforming", (IN_PLACE_H_M, 0.0, IN_PLACE_TERRAIN),
+     (IN_PLACE_H_M, 0.0, IN_PLACE_TERRAIN), True),
 )
 
 
@@ -67,11 +76,16 @@ def _xmp2_transient(before, after) -> dict:
     return out
 
 
-def _case(name: str, before, after) -> tuple[dict, dict]:
+def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
     """One case's summary entry and its curves for the figure."""
     (h0, v0, t0), (h1, v1, t1) = before, after
-    start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, "effort", "crude")
-    end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, "effort", "crude")
+    if in_place:   # the apex at rest of the same ground's stride without deformation
+        elastic = replace(t1, name=f"{t1.name} without permanent deformation",
+                          model="hunt_crossley", a=constant(0.0))
+        start = end = ocp.solve_stride(TABLE4_ROBOT, elastic, h1, v1, "effort", "crude")
+    else:
+        start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, "effort", "crude")
+        end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, "effort", "crude")
     terrains = [t1] * TRANSITION_STRIDES   # the first touchdown after the change is on t1
     xmp2 = _xmp2_transient(before, after)
     entry = {"name": name, "strides": TRANSITION_STRIDES, "terrains": [t.name for t in terrains],
@@ -82,9 +96,10 @@ def _case(name: str, before, after) -> tuple[dict, dict]:
              "xmp2_peak_torque_Nm": xmp2["peak_torque_Nm"], "xmp2_fell": xmp2["fell"],
              "xmp2_final_apex_height_m": xmp2["final_apex_height_m"],
              "xmp2_final_apex_speed_mps": xmp2["final_apex_speed_mps"],
-             "steady_effort_before": start.effort, "steady_effort_after": end.effort}
+             "steady_effort_before": start.effort, "steady_effort_after": end.effort,
+             "in_place": in_place}
     try:
-        tr = solve_transition(TABLE4_ROBOT, start, end, terrains)
+        tr = solve_transition(TABLE4_ROBOT, start, end, terrains, in_place=in_place)
     except ocp.OcpFailed as exc:
         entry.update(success=False, status=exc.status, optimal_effort=None,
                      peak_torque_Nm=None, solve_time_s=exc.solve_time_s)
@@ -93,12 +108,14 @@ def _case(name: str, before, after) -> tuple[dict, dict]:
                  stride_efforts=tr.stride_efforts, peak_torque_Nm=tr.peak_torque,
                  solve_time_s=tr.solve_time_s, iterations=tr.iterations,
                  resimulation_defect=tr.resimulation_defect,
-                 resimulation_events=tr.resimulation_events)
+                 resimulation_events=tr.resimulation_events,
+                 crater_depths_m=tr.crater_depths,
+                 resimulation_touchdown_depths_m=tr.resimulation_touchdown_depths)
     return entry, {"xmp2": xmp2, "ocp": tr}
 
 
 def _figure(curves: dict, out_dir: Path) -> None:
-    fig, axes = new_figure(2, len(CASES), (12, 6.5), sharex="col", squeeze=False)
+    fig, axes = new_figure(2, len(CASES), figsize=(12, 6.5), sharex="col", squeeze=False)
     for c, (name, *_) in enumerate(CASES):
         xmp2, tr = curves[name]["xmp2"], curves[name].get("ocp")
         if xmp2["t"] is not None:
@@ -142,8 +159,8 @@ def run(out_dir: Path) -> FigureResult:
         discussion.
     """
     cases, curves = [], {}
-    for name, before, after in CASES:
-        entry, curves[name] = _case(name, before, after)
+    for name, before, after, in_place in CASES:
+        entry, curves[name] = _case(name, before, after, in_place)
         cases.append(entry)
     _figure(curves, out_dir)
     rows = [ReportRow(f"(no paper claim) transition {c['name']}: {c['strides']} strides, "
@@ -158,8 +175,11 @@ def run(out_dir: Path) -> FigureResult:
         "whole transient's; x-MP-II's is that of its first strides after the change, started "
         "from its own steady stride, which misses the speed set point (the leg-mass effect "
         "of the closed-loop reproductions), so it never settles to the set point itself; its "
-        "gaits to settle count to its own steady stride. Not modelled: a stride landing in an "
-        "earlier stride's crater (hopping in place on deforming ground).")
+        "gaits to settle count to its own steady stride. The hop in place keeps the crater "
+        "memory: each touchdown after the first lands in the crater the stride before left "
+        "(λ_c of the new impact instance = the last λ_r, on its residual depth, Eq. (19)), "
+        "and the replay in the simulator, whose terrain memory does the same, is compared "
+        "touchdown by touchdown (crater depths).")
     return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
                         rows, discussion, [FIGURE])
 
@@ -179,9 +199,16 @@ def _fmt(c: dict) -> str:
 
 
 def _comment(c: dict) -> str:
-    return (f"steady optimal strides: {c['steady_effort_before']:.3f} N²m²s before, "
-            f"{c['steady_effort_after']:.3f} after; x-MP-II's final apex "
-            + ("n/a" if c["xmp2_final_apex_speed_mps"] is None else
-               f"{c['xmp2_final_apex_height_m']:.4f} m at {c['xmp2_final_apex_speed_mps']:.3f} "
-               "m/s")
-            + f" (to the set point: settle gaits {c['xmp2_settle_gaits_to_target']})")
+    parts = []
+    if c["in_place"] and c["success"]:
+        parts.append("crater depths after each stride (OCP) "
+                     + ", ".join(f"{1e3 * d:.2f}" for d in c["crater_depths_m"])
+                     + " mm, the replay's touchdowns land on "
+                     + ", ".join(f"{1e3 * d:.2f}" for d in c["resimulation_touchdown_depths_m"])
+                     + " mm")
+    final = ("n/a" if c["xmp2_final_apex_speed_mps"] is None else
+             f"{c['xmp2_final_apex_height_m']:.4f} m at {c['xmp2_final_apex_speed_mps']:.3f} m/s")
+    parts.append(f"steady optimal strides: {c['steady_effort_before']:.3f} N²m²s before, "
+                 f"{c['steady_effort_after']:.3f} after; x-MP-II's final apex {final} (to the "
+                 f"set point: settle gaits {c['xmp2_settle_gaits_to_target']})")
+    return "; ".join(parts)

@@ -85,7 +85,7 @@ def points_per_task(kind: str, durations: list[float], n_points: int, n_workers:
     Parameters
     ----------
     kind : str
-        'simulate' or 'optimize'.
+        'simulate', 'optimize' or 'envelope'.
     durations : list of float
         Simulated time of each point to run (s).
     n_points, n_workers : int
@@ -93,10 +93,10 @@ def points_per_task(kind: str, durations: list[float], n_points: int, n_workers:
     Returns
     -------
     int
-        About TARGET_TASK_S of estimated work for closed-loop runs (one for optimisations,
-        ~1 s or more each), and at least TASKS_PER_WORKER tasks per worker.
+        About TARGET_TASK_S of estimated work for closed-loop runs (one for optimisations
+        and envelope points, ~1 s or more each), and at least TASKS_PER_WORKER tasks per worker.
     """
-    if kind == "optimize" or not durations:
+    if kind != "simulate" or not durations:
         return 1
     estimate = WALL_PER_SIMULATED_S * sum(durations) / len(durations)
     size = max(1, round(TARGET_TASK_S / estimate))

@@ -9,17 +9,20 @@ first task. Units: m, m/s, s, Nm, J.
 from __future__ import annotations
 
 import io
+import json
 import math
 import time
 
 import numpy as np
 
 from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
+from monopod.ocp.envelope import EnvelopePoint, crude_checks, speed_range
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
 
 STATUSES = ("ok", "fell", "stopped", "error")
-"""ok: ran to the end (simulate) or IPOPT solved (optimize); fell: the robot fell (body
+"""ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
+(envelope, with or without strides found); fell: the robot fell (body
 below 0.5 L or |γ| > 60°); stopped: the simulator or the solver stopped (its message in
 `error`, the partial result scored); error: the point raised (its message in `error`)."""
 
@@ -61,7 +64,7 @@ def run_batch(kind: str, points: list[dict], keys: list[str],
     Parameters
     ----------
     kind : str
-        'simulate' or 'optimize'.
+        'simulate', 'optimize' or 'envelope'.
     points : list of dict
         Resolved points (plain floats and strings).
     keys : list of str
@@ -83,7 +86,8 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
     Parameters
     ----------
     kind : str
-        'simulate' (simulate_point) or 'optimize' (optimize_point).
+        'simulate' (simulate_point), 'optimize' (optimize_point) or 'envelope'
+        (envelope_point).
     point : dict
         A resolved point.
     keep_run : bool
@@ -99,7 +103,7 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
     """
     started, cpu_started = time.perf_counter(), time.process_time()
     try:
-        row, blob = (simulate_point if kind == "simulate" else optimize_point)(point, keep_run)
+        row, blob = POINT_RUNNERS[kind](point, keep_run)
     except Exception as exc:  # any failure of one point is recorded, the sweep goes on
         row, blob = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}, None
     row["wall_s"] = time.perf_counter() - started
@@ -235,3 +239,41 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
         solution.save(buffer)
         blob = buffer.getvalue()
     return row, blob
+
+
+def envelope_point(point: dict, keep_run: bool) -> tuple[dict, None]:
+    """The feasibility envelope at a terrain and apex height: the speed search
+    (monopod.ocp.envelope.speed_range), then the crude route at the slowest, middle and
+    fastest speed found (crude_checks).
+
+    Parameters
+    ----------
+    point : dict
+        A resolved envelope point (its terrain's kg, mu_s, mu_c, c_a, n, max_lambda, a
+        preset's filled in; h_des in m).
+    keep_run : bool
+        Unused: an envelope point keeps no run.
+
+    Returns
+    -------
+    row, None
+        store.METRIC_COLUMNS['envelope'] (speeds in m/s; null where no stride was found).
+    """
+    where = EnvelopePoint(point["kg"], point["max_lambda"], point["h_des"], point["mu_s"],
+                          point["mu_c"], point["c_a"], point["n"])
+    found = speed_range(TABLE4_ROBOT, where)
+    checks = crude_checks(TABLE4_ROBOT, where, found)
+    row = {"status": "ok", "error": None,
+           **{k: found[k] for k in ("xdot_min_mps", "xdot_max_mps", "xdot_min_infeasible_mps",
+                                    "xdot_max_infeasible_mps", "cost_of_transport_min",
+                                    "cost_of_transport_speed_mps", "solves", "failures")},
+           "failure_statuses": json.dumps(found["failure_statuses"], sort_keys=True),
+           "search_s": found["time_s"], "crude_checked": len(checks),
+           "crude_solved": sum(c["success"] for c in checks),
+           "crude_checks": json.dumps(checks)}
+    return row, None
+
+
+POINT_RUNNERS = {"simulate": simulate_point, "optimize": optimize_point,
+                 "envelope": envelope_point}
+"""The function that runs one point of each kind."""

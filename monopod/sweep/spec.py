@@ -4,7 +4,7 @@ A study file is TOML::
 
     [study]
     name = "soft ground"
-    kind = "simulate"            # or "optimize"
+    kind = "simulate"            # or "optimize", or "envelope"
     duration = 6.0               # a point key here applies to every point, as in [fixed]
 
     [fixed]                      # values shared by every point
@@ -26,7 +26,8 @@ Point keys are the command line's names (POINT_KEYS, units there): the terrain a
 max_lambda` (monopod.params.make_terrain: unset values are those of Table 3's moderate
 ground), the set points `h_des, xdot_des` and the start `h0, xdot0` (default: the set
 points), and per kind `controller, duration` (simulate) or `objective` (optimize, default
-effort). A key is set once per point: in [study], [fixed], and [grid] or the point's
+effort); an envelope point is a terrain and `h_des` only (monopod.ocp.envelope searches its
+forward speeds). A key is set once per point: in [study], [fixed], and [grid] or the point's
 table.
 Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
 is what a worker receives; its key is the hash of that dict.
@@ -48,7 +49,7 @@ from monopod.ocp.problem import validate as validate_stride_problem
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import robot_for
 
-KINDS = ("simulate", "optimize")
+KINDS = ("simulate", "optimize", "envelope")
 
 TERRAIN_KEYS = ("kg", "mu_s", "mu_c", "c_a", "n", "max_lambda")
 POINT_KEYS = {
@@ -73,13 +74,15 @@ KIND_KEYS = {
     "simulate": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0", "controller",
                  "duration"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+    "envelope": ("terrain", *TERRAIN_KEYS, "h_des"),
 }
-"""The point keys of each kind."""
+"""The point keys of each kind (an envelope point searches the forward speeds itself)."""
 
 INPUT_COLUMNS = {
     "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
                  "duration"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+    "envelope": ("terrain", *TERRAIN_KEYS, "h_des"),
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
@@ -300,7 +303,9 @@ def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
 
 def _resolve(kind: str, values: dict, label: str) -> dict:
     """The plain, complete input of one point (INPUT_COLUMNS[kind]); StudyError if bad."""
-    for key in ("h_des", "xdot_des") + (("controller", "duration") if kind == "simulate" else ()):
+    needed = {"simulate": ("h_des", "xdot_des", "controller", "duration"),
+              "optimize": ("h_des", "xdot_des"), "envelope": ("h_des",)}[kind]
+    for key in needed:
         if key not in values:
             raise StudyError(f"{label}: {key} is not set ({POINT_KEYS[key]})")
     terrain_values = {k: _number(values, k, label) for k in TERRAIN_KEYS if k in values}
@@ -326,11 +331,20 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
         if key in values:
             point[key] = _number(values, key, label)
     point.setdefault("h0", point["h_des"])
-    point.setdefault("xdot0", point["xdot_des"])
+    point.setdefault("xdot0", point.get("xdot_des"))
     for key in ("h_des", "h0"):
         if not point[key] > robot.L:
             raise StudyError(f"{label}: {key} = {point[key]} m must exceed the leg length "
                              f"L = {robot.L} m")
+    if kind == "envelope":
+        if rigid:
+            raise StudyError(f"{label}: terrain = 'rigid': the envelope is of the Detailed "
+                             "Model on compliant ground only")
+        try:  # the optimal-control problem's own checks, at rest
+            validate_stride_problem(TABLE4_ROBOT, terrain, point["h_des"], 0.0, "effort")
+        except ValueError as exc:
+            raise StudyError(f"{label}: {exc}") from None
+        return {c: point[c] for c in INPUT_COLUMNS[kind]}
     if kind == "optimize":
         if rigid:
             raise StudyError(f"{label}: terrain = 'rigid': the optimal stride is solved for "

@@ -56,6 +56,21 @@ METRIC_COLUMNS = {
         "success": pa.bool_(),
         "solve_time_s": pa.float64(),
     },
+    "envelope": {                          # monopod.ocp.envelope.speed_range
+        "xdot_min_mps": pa.float64(),      # slowest speed with a stride (null: none found)
+        "xdot_max_mps": pa.float64(),      # fastest speed with a stride
+        "xdot_min_infeasible_mps": pa.float64(),   # nearest slower speed without one
+        "xdot_max_infeasible_mps": pa.float64(),   # nearest faster speed without one
+        "cost_of_transport_min": pa.float64(),     # smallest along the way (-)
+        "cost_of_transport_speed_mps": pa.float64(),
+        "solves": pa.int64(),
+        "failures": pa.int64(),
+        "failure_statuses": pa.string(),   # JSON: IPOPT status -> count
+        "search_s": pa.float64(),          # the speed search's wall time
+        "crude_checked": pa.int64(),       # speeds checked from the crude guess
+        "crude_solved": pa.int64(),        # of those, solved within the check's limit
+        "crude_checks": pa.string(),       # JSON: per speed, status, route, time_s, success
+    },
 }
 """Per kind, the result columns after the inputs and the outcome, with their types (units in
 the names; the point-module docstrings define each)."""

@@ -1,4 +1,5 @@
 """The feasibility envelope: a point's fastest stride, bracketed by a speed without one."""
+import numpy as np
 import pytest
 
 from monopod import ocp
@@ -48,3 +49,74 @@ def test_envelope_point_terrain():
     assert POINT.terrain().lambda_r(1) == 1.0
     clay = EnvelopePoint(MODERATE.k_g, 2.0, 0.33).terrain()
     assert clay.lambda_r(1) > 1.0 and clay.k_g == MODERATE.k_g
+
+
+def _table():
+    node = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
+    return [{"k_g": 158113.88830084377, "max_lambda": 2.0, "h_des": 0.335,
+             "xdot_min_mps": 0.3, "xdot_max_mps": 1.9, **node},
+            {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, "xdot_min_mps": None,
+             "xdot_max_mps": None, **node}]
+
+
+def test_contains_on_the_grid_only():
+    env = ocp.Envelope(_table())
+    k_g = float(np.geomspace(5e4, 5e5, 3)[1])    # the map's grid value, as it computes it
+    assert env.contains(k_g, 2.0, 0.335, 0.8) is True
+    assert env.contains(k_g, 2.0, 0.335, 0.3) is True       # both ends are inside
+    assert env.contains(k_g, 2.0, 0.335, 1.9) is True
+    assert env.contains(k_g, 2.0, 0.335, 0.2) is False
+    assert env.contains(k_g, 2.0, 0.335, 2.0) is False
+    assert env.contains(5e5, 3.0, 0.31, 0.8) is False       # a node without any stride
+    assert env.contains(k_g, 2.0, 0.34, 0.8) is None        # not a node: h_des
+    assert env.contains(2e5, 2.0, 0.335, 0.8) is None       # not a node: k_g
+    assert env.contains(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None   # other friction
+
+
+def test_envelope_table_round_trip_and_bad_file(tmp_path):
+    pd = pytest.importorskip("pandas")
+    rows = [{("kg" if k == "k_g" else k): v for k, v in r.items()} for r in _table()]
+    path = tmp_path / "envelope.parquet"
+    pd.DataFrame(rows).to_parquet(path)
+    env = ocp.Envelope.load(path)
+    assert env.contains(rows[0]["kg"], 2.0, 0.335, 1.0) is True
+    assert env.contains(5e5, 3.0, 0.31, 0.0) is False
+    with pytest.raises(ValueError, match="envelope"):
+        ocp.Envelope.load(tmp_path / "missing.parquet")
+    with pytest.raises(ValueError, match="lacks"):
+        ocp.Envelope([{"k_g": 1.0}])
+
+
+def test_envelope_point_terrain_is_the_sweeps():
+    from monopod.sweep.point import point_terrain
+    where = EnvelopePoint(158113.88, 3.0, 0.335)
+    swept = point_terrain({"terrain": "custom", "kg": 158113.88, "mu_s": 0.6, "mu_c": 0.5,
+                           "c_a": 0.2, "n": 1.5, "max_lambda": 3.0})
+    mine = where.terrain()
+    assert mine == swept
+    assert [mine.lambda_r(i) for i in (1, 2, 5)] == [swept.lambda_r(i) for i in (1, 2, 5)]
+
+
+def test_stride_exists_and_a_set_point_without_one():
+    yes = ocp.stride_exists(ROBOT, MODERATE, 0.33, 0.8)
+    assert yes and yes.status == "Solve_Succeeded" and yes.solution.peak_torque <= ROBOT.tau_max
+    # 0.7 m is inside h_des' range, but no stride has |τ| ≤ 4 Nm there: the auto route ends
+    # on its budget with IPOPT's status, never a stride
+    no = ocp.stride_exists(ROBOT, MODERATE, 0.7, 0.8)
+    assert not no and no.solution is None and no.status != "Solve_Succeeded"
+
+
+def test_stiff_deforming_ground_needs_its_recompressions():
+    """On k_g 5e5 with max λ 2 the leg mass rings on the ground: the stance with one impact
+    instance (monotone branches of (18)) has no solution, the stride with the replay's
+    recompressions modelled has one, and the simulator reproduces it."""
+    terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
+    single = ocp.OcpSettings(max_iter=300, max_wall_time_s=20.0)
+    with pytest.raises(ocp.OcpFailed):
+        ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort",
+                         ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), single)
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude")
+    assert any(p.startswith("recompression") for p in stride.phases)
+    assert stride.guess_source.endswith("replay")
+    assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
+    assert stride.resimulation_detail["events"]["touchdown"] == 1

@@ -54,3 +54,45 @@ def test_terrain_change_lands_on_fresh_soft_ground(steady):
 def test_no_terrain_is_bad_input(steady):
     with pytest.raises(ValueError, match="terrains"):
         solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [], SETTINGS)
+
+
+def test_hop_in_place_keeps_its_crater_memory():
+    """Two hops in place on deforming ground: the second lands in the first's crater
+    (λ_c^2 = λ_r^1 on y_e^1). The simulator, whose terrain memory does the same, replays the
+    torque: each touchdown lands on the depth the OCP left (crater depth continuity) and the
+    final state matches."""
+    from dataclasses import replace
+
+    from monopod.params import constant, make_terrain
+    ground = make_terrain(None, kg=float(np.geomspace(5e4, 5e5, 3)[1]), max_lambda=2.0)
+    elastic = replace(ground, model="hunt_crossley", a=constant(0.0))
+    rest = ocp.solve_stride(ROBOT, elastic, 0.335, 0.0, "effort", "crude")
+    tr = solve_transition(ROBOT, rest, rest, [ground, ground], in_place=True)
+    first, second = tr.crater_depths
+    assert 0 < first < second                      # the second impact deepens the crater
+    feet = [s["q"][np.argmax(s["phase"] == 1), 2] for s in tr.strides]   # footholds
+    assert abs(feet[1] - feet[0]) <= 0.8 * 5e-3 + 1e-9
+    assert tr.resimulation_touchdown_depths[0] == 0.0     # fresh ground first
+    assert tr.resimulation_touchdown_depths[1] == pytest.approx(first, rel=0.05, abs=2e-5)
+    assert tr.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
+    assert tr.resimulation_events["touchdown"] == 2
+
+
+def test_the_crater_at_the_limit_is_fresh_ground_of_its_force_law():
+    """A hop in place at the limit of the impact sequence (λ_c = λ_r = λ_r^∞ on y_e) is
+    replayed on Hunt–Crossley ground of stiffness λ_r^∞ k_g and the same damping b_g, its
+    surface y_e deeper: (18) gives the same force at every penetration and rate."""
+    from monopod.functions import load_serialized
+    from monopod.ocp.problem import IN_PLACE_INSTANCE
+    from monopod.ocp.resimulation import replay_ground
+    from monopod.params import make_terrain
+    ground = make_terrain(None, kg=2e5, max_lambda=3.0)
+    stride = type("Stride", (), {"in_place": True, "y_e": 0.004})()
+    crater, depth = replay_ground(stride, ground)
+    assert depth == 0.004 and crater.model == "hunt_crossley" and crater.lambda_r(7) == 1.0
+    lam = ground.lambda_r(IN_PLACE_INSTANCE)
+    force = load_serialized("viscoplastic_force")
+    for y_g, rate in ((0.0045, 0.3), (0.006, -0.2), (0.0041, 0.0)):
+        deep = float(force(y_g, rate, depth, lam, [ground.k_g, ground.b_g, ground.n]))
+        fresh = float(force(y_g - depth, rate, 0.0, 1.0, [crater.k_g, crater.b_g, crater.n]))
+        assert fresh == pytest.approx(deep, rel=1e-12)

@@ -12,7 +12,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 from monopod import cli
-from monopod.sweep import engine, parse_study, point, store, study_from_dict
+from monopod.sweep import engine, parse_study, point, spec, store, study_from_dict
 from monopod.sweep.spec import StudyError
 
 STUDY_TOML = """
@@ -189,6 +189,9 @@ BAD_STUDIES = [
     ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n',
      "duration is for kind simulate"),
     ('[study]\nname="b"\nkind="sim"\n', "kind"),
+    ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\nh_des=[0.33]\nxdot_des=[0.5]\n',
+     "unknown key 'xdot_des'"),
+    ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\n', "h_des is not set"),
     ('[study]\nname="b"\nkind="simulate"\n', "no points"),
     ('[study]\nname="b"\nkind="simulate"\n[grid]\nkg=[1e5]\n[[points]]\nkg=2e5\n', "not both"),
     ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
@@ -378,3 +381,37 @@ def test_import_monopod_does_not_load_dask_or_pandas():
                          timeout=120, check=True)
     assert out.stdout.strip() == "[]"
     assert callable(__import__("monopod").sweep)
+
+
+def test_an_envelope_study_resolves_the_maps_terrains():
+    from monopod.reproduce import envelope as reproduction
+    study = study_from_dict(reproduction.study())
+    assert study.kind == "envelope" and len(study.points) == 27
+    first = study.points[0]
+    assert set(first) == set(spec.INPUT_COLUMNS["envelope"])
+    assert (first["mu_s"], first["mu_c"], first["c_a"], first["n"]) == (0.6, 0.5, 0.2, 1.5)
+    assert sorted({p["kg"] for p in study.points}) == pytest.approx([5e4, 158113.883, 5e5])
+
+
+def test_an_envelope_row_fits_the_store(tmp_path, monkeypatch):
+    """The row of an envelope point (its search and crude checks replaced by fixed results
+    here: the physics is in test_ocp_envelope.py) is stored with the kind's schema."""
+    found = {"xdot_min_mps": 0.1, "xdot_max_mps": 1.5, "xdot_min_infeasible_mps": 0.05,
+             "xdot_max_infeasible_mps": 1.55, "cost_of_transport_min": 0.2,
+             "cost_of_transport_speed_mps": 0.8, "solves": 9, "failures": 2,
+             "failure_statuses": {"Infeasible_Problem_Detected": 2}, "time_s": 3.0}
+    checks = [{"xdot_mps": 0.1, "status": "Solve_Succeeded", "route": "slip", "time_s": 1.0,
+               "success": True}]
+    monkeypatch.setattr(point, "speed_range", lambda robot, where: found)
+    monkeypatch.setattr(point, "crude_checks", lambda robot, where, result: checks)
+    study = study_from_dict({"study": {"name": "e", "kind": "envelope"},
+                             "points": [{"kg": 1e5, "max_lambda": 2.0, "h_des": 0.33}]})
+    row, blob = point.run_point("envelope", study.points[0])
+    assert row["status"] == "ok" and blob is None
+    assert (row["crude_checked"], row["crude_solved"]) == (1, 1)
+    assert json.loads(row["failure_statuses"]) == found["failure_statuses"]
+    with store.ResultStore(tmp_path, study) as results:
+        results.append([(study.keys[0], study.points[0], row, None)])
+        results.compact()
+        table = results.read()
+    assert table.iloc[0]["xdot_max_mps"] == 1.5 and table.iloc[0]["kg"] == 1e5
