@@ -314,13 +314,22 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
     assert runner.FIGURES["map_xmp2"] == "monopod.reproduce.map_xmp2"
     assert runner.FIGURES["map_xmp2_quick"] == "monopod.reproduce.map_xmp2_quick"
     grid = {"kg": [5e5], "max_lambda": [1.0], "h_des": [0.335], "xdot_des": [0.0, 0.8]}
+    # an envelope node at the grid's terrain and height, with strides from 0.2 to 1.0 m/s
+    pd.DataFrame([{"k_g": 5e5, "max_lambda": 1.0, "h_des": 0.335, "mu_s": 0.6, "mu_c": 0.5,
+                   "c_a": 0.2, "n": 1.5, "xdot_min_mps": 0.2, "xdot_max_mps": 1.0}]).to_parquet(
+        tmp_path / map_xmp2.ENVELOPE_TABLE)
     result = map_xmp2.run_map(tmp_path, "map_xmp2_quick", grid)
     for name in map_xmp2.GAIT_CONTROLLERS:
         counts = result.summary[name]
         assert counts["points"] == 2
         assert counts["ok"] + counts["fell"] + counts["stopped"] + counts["error"] == 2
+        assert counts["envelope"]["inside"]["points"] == 1      # 0.8 m/s
+        assert counts["envelope"]["outside"]["points"] == 1     # in place
+    rows = pq.read_table(tmp_path / "map_xmp2_quick.parquet").to_pandas()
+    assert rows.set_index("xdot_des")["reachable"].to_dict() == {0.0: False, 0.8: True}
     assert (tmp_path / "map_xmp2_quick.png").exists()
-    assert len(result.rows) == 5 + len(map_xmp2.GAIT_CONTROLLERS) - len(map_xmp2.PAPER_CONTROLLERS)
+    robust = len(map_xmp2.GAIT_CONTROLLERS) - len(map_xmp2.PAPER_CONTROLLERS)
+    assert len(result.rows) == 5 + 2 * robust   # the map row and the envelope row of each
     standing = result.summary["fall_cases"]["standing"]
     assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
 
