@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from monopod.controllers.base import Controller, Targets
+from monopod.controllers.gait import RobotConstants
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, steady_gait_defaults
 from monopod.controllers.raibert import (
@@ -91,15 +92,16 @@ class RegisteredController:
 
 
 def _build_pd(robot: Robot, set_points: Targets | None, **options) -> FixedPDController:
-    """The fixed PD controller; unset gamma_td, stance_torque default to
-    steady_gait_defaults(robot, set_points)."""
+    """The fixed PD controller, its torques bounded by the robot's τ_max; unset gamma_td,
+    stance_torque default to steady_gait_defaults(robot, set_points)."""
     missing = [k for k in ("gamma_td", "stance_torque") if options.get(k) is None]
     if missing:
         if set_points is None:
             raise ValueError(f"pd controller: set_points are needed for the defaults of {missing}")
         defaults = steady_gait_defaults(robot, set_points)
         options = {**options, **{k: defaults[k] for k in missing}}
-    return FixedPDController(gamma_td=options["gamma_td"], stance_torque=options["stance_torque"])
+    return FixedPDController(gamma_td=options["gamma_td"], stance_torque=options["stance_torque"],
+                             tau_max=RobotConstants.of(robot).tau_max)
 
 
 CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({

@@ -14,7 +14,10 @@ The simulator calls a controller
 
 The program is applied by the simulator: in flight the PD law (5) towards `gamma_td`; after
 touchdown `slip_torque` for `slip_duration` seconds (Table 2 (c)), then the constant
-`stance_torque`. Every torque is saturated at the robot's τ_max by the simulator.
+`stance_torque`. One rule bounds the stance torques of every controller (`check_torque`):
+a stance or slip torque beyond the robot's τ_max is refused, by the controllers that are
+given one (pd, raibert) and by the simulator for every program. The PD law (5) and an
+open-loop τ(t) are saturated at τ_max by the simulator.
 """
 from __future__ import annotations
 
@@ -26,6 +29,38 @@ import numpy as np
 
 KP_FLIGHT = 150.0  # Nm/rad, Eq. (5)
 KD_FLIGHT = 2.4    # Nms/rad, Eq. (5)
+
+
+def check_torque(value, tau_max: float, parameter: str, controller: str) -> float:
+    """The stance-torque rule of every controller: a torque (Nm) a controller is set up
+    with or programs for the stance is a finite number with |τ| <= τ_max, the robot's hip
+    torque limit (Nm; inf for the Simple Model, which has none).
+
+    Parameters
+    ----------
+    value : float
+        The torque (Nm); numpy scalars accepted, booleans refused.
+    tau_max : float
+        The robot's limit (Nm).
+    parameter, controller : str
+        Names for the message (e.g. "stance_torque", "pd").
+
+    Returns
+    -------
+    float
+        The torque, as a float.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter, the controller and the interval.
+    """
+    if (not isinstance(value, (int, float, np.integer, np.floating))
+            or isinstance(value, (bool, np.bool_)) or not math.isfinite(value)
+            or abs(value) > tau_max):
+        raise ValueError(f"controller {controller}: {parameter} = {value!r} Nm must lie in "
+                         f"[-{tau_max:g}, {tau_max:g}] Nm (the robot's tau_max)")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -52,6 +87,11 @@ class TorqueProgram:
     slip_duration: float = 0.0
     kp: float = KP_FLIGHT
     kd: float = KD_FLIGHT
+
+    def check_torques(self, tau_max: float, controller: str) -> None:
+        """Refuse a stance or slip torque beyond τ_max (Nm) by `check_torque`."""
+        for parameter in ("stance_torque", "slip_torque"):
+            check_torque(getattr(self, parameter), tau_max, parameter, controller)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from monopod.controllers.base import (
     StanceMeasurement,
     Targets,
     TorqueProgram,
+    check_torque,
 )
 from monopod.controllers.gait import RobotConstants
 from monopod.controllers.raibert import default_stance_torque
@@ -73,6 +74,10 @@ class FixedPDController(Controller):
         (s).
     kp, kd : float
         Gains of (5) (Nm/rad, Nms/rad).
+    tau_max : float
+        The robot's hip torque limit (Nm) that the stance and slip torques must respect
+        (`base.check_torque`; the registry passes the robot's; inf: checked by the
+        simulator against its robot).
 
     Attributes
     ----------
@@ -84,11 +89,11 @@ class FixedPDController(Controller):
 
     def __init__(self, gamma_td: float = 0.0, stance_torque: float = 0.0,
                  slip_torque: float = 0.0, slip_duration: float = 0.0,
-                 kp: float = KP_FLIGHT, kd: float = KD_FLIGHT):
-        for label, v in (("gamma_td", gamma_td), ("stance_torque", stance_torque),
-                         ("slip_torque", slip_torque)):
-            if not math.isfinite(v):
-                raise ValueError(f"{label} = {v!r} must be finite")
+                 kp: float = KP_FLIGHT, kd: float = KD_FLIGHT, tau_max: float = math.inf):
+        stance_torque = check_torque(stance_torque, tau_max, "stance_torque", self.name)
+        slip_torque = check_torque(slip_torque, tau_max, "slip_torque", self.name)
+        if not math.isfinite(gamma_td):
+            raise ValueError(f"gamma_td = {gamma_td!r} must be finite")
         if not abs(gamma_td) < math.pi / 2:
             raise ValueError(f"gamma_td = {gamma_td!r} must be in (-pi/2, pi/2) rad")
         for label, v in (("slip_duration", slip_duration), ("kp", kp), ("kd", kd)):
@@ -122,8 +127,9 @@ class OpenLoopController(Controller):
         Torques (Nm), one per knot: τ = values[k] on [t_knots[k], t_knots[k+1]),
         values[-1] after the last knot and values[0] before the first.
 
-    No flight PD. The simulator applies the profile in every
-    mode (saturated at τ_max like every torque) and makes each knot a time event, so no
+    No flight PD. The simulator applies the profile in every mode, saturated at τ_max
+    rather than refused (an optimal control solution lies on its bound ±τ_max up to
+    IPOPT's bound relaxation, ~1e-8 relative), and makes each knot a time event, so no
     integrator call straddles a torque step. Foot-offs are all accepted (the simulator still
     tells liftoffs from rebounds by the CoM velocity).
     """

@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import math
 
-from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.base import (
+    Controller,
+    StanceMeasurement,
+    Targets,
+    TorqueProgram,
+    check_torque,
+)
 from monopod.controllers.gait import RobotConstants
 from monopod.params import DetailedModelParams, SimpleModelParams
 
@@ -73,11 +79,9 @@ class RaibertController(Controller):
         if not (math.isfinite(k_x) and k_x >= 0.0):
             raise ValueError(f"k_x = {k_x!r} must be a finite number in [0, inf) s")
         self.robot = RobotConstants.of(robot)
-        if not (math.isfinite(stance_torque) and abs(stance_torque) <= self.robot.tau_max):
-            raise ValueError(f"stance_torque = {stance_torque!r} must lie in "
-                             f"[-{self.robot.tau_max}, {self.robot.tau_max}] Nm")
         self.k_x = k_x
-        self.stance_torque = stance_torque
+        self.stance_torque = check_torque(stance_torque, self.robot.tau_max, "stance_torque",
+                                          self.name)
         self.log: list[dict] = []
 
     def touchdown_angle(self, xdot_lo: float, stance_time: float, xdot_des: float) -> float:

@@ -138,7 +138,7 @@ class DetailedModel(HybridModel):
         self.memory = self.new_memory(0)
         self.contact: Contact | None = None
         self.program = controller.initial_program(self.targets(0.0))
-        check_program(self.program, controller)
+        check_program(self.program, controller, self.robot.tau_max)
         self.pd_active = True               # flight PD (after an accepted foot-off / at start)
         self.ctrl_td: float | None = None   # first touchdown after the accepted foot-off
         self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
@@ -500,7 +500,7 @@ class DetailedModel(HybridModel):
             np.array([y_now[OUT["xd_b"]], y_now[OUT["yd_b"]]]), first_stick - self.ctrl_td)
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
-            check_program(program, self.controller)
+            check_program(program, self.controller, self.robot.tau_max)
             self.program = program
             self.pd_active = True
             self.ctrl_td = None

@@ -55,8 +55,17 @@ DEFAULT_CVODES_OPTIONS = {
     "disable_internal_warnings": True,
 }
 SOLVERS = ("idas", "cvodes")
-# first step (in scaled time, a fraction of the chunk) of the one retry of a failed IDAS call
-RETRY_STEP0 = 1e-3
+# Absolute tolerance floor of IDAS's algebraic variables (their units: m/s², rad/s² for q̈,
+# N for a contact force). suppress_algebraic leaves them out of the error test, but not out
+# of the corrector's convergence test, which weighs every component by 1/(rtol |y_i| +
+# atol). An acceleration that is 0 (l̈, γ̈, ẍ_ft of a vertical drop) is weighed by 1/atol,
+# while the residual H q̈ + V − T (terms up to k L = 3600 N) determines q̈ only to its
+# rounding: Newton's corrections of q̈ stagnate at 2e-12 to 1.4e-11 m/s² (measured on
+# drops and hops, docs/CASADI_NOTES.md). At atol 1e-12 the corrector then sees no
+# contraction, and every step fails down to h = 1e-12 s (IDA_CONV_FAIL at t = 0). Its
+# first iteration is accepted when 20 ‖δ‖ <= 0.33 in the weighted norm, i.e. for an
+# absolute tolerance >= ~60 times the stagnation: 1e-9, the default atol.
+ALGEBRAIC_ATOL_FLOOR = 1e-9
 # output grids of a DAE whose chunks vary in length: n_grid times these many points, so that
 # a chunk of any length up to the largest keeps its spacing within a factor 2 of the one
 # asked for
@@ -165,7 +174,9 @@ class ScaledDAE:
                                                  [x0s + tau * T * f0s + w])
             dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s),
                    "alg": alg_w, "quad": T * quad_w}
-            opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol)
+            # abstol stays for the quadratures; abstolv sets the states', x then z
+            opts = dict(DEFAULT_IDAS_OPTIONS, reltol=rtol, abstol=atol,
+                        abstolv=[atol] * nx + [max(atol, ALGEBRAIC_ATOL_FLOOR)] * z.numel())
             z_of = None
         else:
             # the explicit ODE: alg is affine in z, so z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
@@ -194,9 +205,6 @@ class ScaledDAE:
         # a shot spans at most one grid interval: a larger first step is safe
         self._shot = ca.integrator(f"{name}_shot", solver, dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
-        # for a retry with a larger first step (see _call), built on first need
-        self._dae_dict, self._options = dae, opts
-        self._retry: dict[int, tuple[ca.Function, FastCall]] = {}
         # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż, with ż from the
         # differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (index 1)
         # outputs and rates stay functions of (x, z, p); the cvodes path evaluates z(x, p)
@@ -268,29 +276,12 @@ class ScaledDAE:
         try:
             W, Z, Q = call(*args)
         except RuntimeError:
-            # At atol <= ~1e-12, IDAS's corrector fails to converge on its first steps from
-            # some states whose leg angle and torque are exactly zero (a vertical hop), down
-            # to h = 1e-12; from a first step of RETRY_STEP0 of the chunk it converges. Retry
-            # once so; a second failure is reported with CasADi's full IDAS message.
-            retry_integ, retry_call = self._retry_integrator(tau)
-            try:
-                W, Z, Q = retry_call(*args)
-            except RuntimeError:
-                retry_integ(x0=args[0], z0=args[1], p=args[2])
-                raise
+            integ(x0=args[0], z0=args[1], p=args[2])     # raises CasADi's full IDAS message
+            raise
         self.n_calls += 1
         if self.count_steps:
             self.n_steps += int(call.buf.stats()["nsteps"])
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
-
-    def _retry_integrator(self, tau: np.ndarray) -> tuple[ca.Function, FastCall]:
-        """The IDAS integrator on the output grid tau with step0 = RETRY_STEP0."""
-        n = len(tau)
-        if n not in self._retry:
-            integ = ca.integrator(f"{self.name}_retry{n}", self.solver, self._dae_dict, 0.0,
-                                  tau, dict(self._options, step0=RETRY_STEP0))
-            self._retry[n] = (integ, FastCall(integ, 3))
-        return self._retry[n]
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
               dt: float | None = None):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from monopod.controllers.base import Targets, TorqueProgram
+from monopod.controllers.base import Controller, Targets, TorqueProgram
 from monopod.params import DetailedModelParams, SimpleModelParams
 from monopod.sim.events import SOLVERS
 
@@ -60,7 +60,9 @@ class SimOptions:
     Parameters
     ----------
     rtol, atol : float
-        Integrator tolerances (relative; absolute in the state's units), in (0, 1e-2].
+        Integrator tolerances (relative; absolute in the state's units), in (0, 1e-2]; atol
+        1e-12 at rtol 1e-8 to 1e-10 works (tests). IDAS's algebraic variables (q̈, a stick
+        force) take max(atol, events.ALGEBRAIC_ATOL_FLOOR) (docs/CASADI_NOTES.md).
     event_tol : float
         Event location accuracy (s).
     dt_flight, dt_contact : float
@@ -89,9 +91,7 @@ class SimOptions:
         What the Detailed Model's integrators evaluate: the serialized generated SX
         Functions inlined into SX graphs (default), or MX graphs calling the compiled
         generated C (casadi.external; where no compiler works, the serialized Functions
-        called from MX). Both give the same events to 1e-9 s at rtol 1e-10 (tests). Known
-        limit: IDAS on the MX form stops with IDA_CONV_FAIL in the first flight step at
-        atol 1e-12 (rtol 1e-9 or 1e-10) where the SX form runs.
+        called from MX). Both give the same events to 1e-9 s at rtol 1e-10 (tests).
     contact_end_force : float
         0 (N) ends a contact where the paper's model does (the force reaches 0: the foot
         leaves the crater surface); > 0 also ends it when F_g falls to this force, the
@@ -263,16 +263,31 @@ def targets_schedule(targets) -> Callable[[float], Targets]:
     return at
 
 
-def check_program(p: TorqueProgram, controller=None) -> None:
-    """Refuse a TorqueProgram with a non-finite field or a negative duration or gain, and
-    anything else a controller returned in its place (TypeError naming the controller)."""
+def controller_label(controller) -> str:
+    """The controller's name and class, e.g. "pd (FixedPDController)" (the class of the
+    controller a symmetry wrapper holds), or the class alone when it has no name."""
+    cls = type(getattr(controller, "inner", controller)).__name__
+    name = getattr(controller, "name", None)
+    if not isinstance(name, str) or name in (Controller.name, cls):
+        return cls
+    return f"{name} ({cls})"
+
+
+def check_program(p: TorqueProgram, controller, tau_max: float) -> None:
+    """Refuse what `controller` returned unless it is a TorqueProgram (TypeError), and a
+    program with a non-finite field, a negative duration or gain, or a stance or slip
+    torque beyond the robot's limit `tau_max` (Nm; the rule of every controller,
+    controllers.base.check_torque): ValueError naming the field and the controller."""
+    label = controller_label(controller)
     if not isinstance(p, TorqueProgram):
-        raise TypeError(f"controller {type(controller).__name__} returned {p!r}, not a "
-                        "TorqueProgram (or None to reject a foot-off)")
-    for name in ("gamma_td", "stance_torque", "slip_torque", "slip_duration", "kp", "kd"):
+        raise TypeError(f"controller {label} returned {p!r}, not a TorqueProgram (or None "
+                        "to reject a foot-off)")
+    for name in ("gamma_td", "slip_duration", "kp", "kd"):
         v = getattr(p, name)
-        if not (isinstance(v, (int, float)) and math.isfinite(v)):
-            raise ValueError(f"TorqueProgram.{name} = {v!r} must be a finite number")
-    if p.slip_duration < 0 or p.kp < 0 or p.kd < 0:
-        raise ValueError(f"TorqueProgram slip_duration, kp, kd = {p.slip_duration}, {p.kp}, "
-                         f"{p.kd} must be >= 0")
+        if (not isinstance(v, (int, float, np.integer, np.floating))
+                or isinstance(v, (bool, np.bool_)) or not math.isfinite(v)):
+            raise ValueError(f"controller {label}: TorqueProgram.{name} = {v!r} must be a "
+                             "finite number")
+        if name != "gamma_td" and v < 0:
+            raise ValueError(f"controller {label}: TorqueProgram.{name} = {v!r} must be >= 0")
+    p.check_torques(tau_max, label)

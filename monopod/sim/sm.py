@@ -127,7 +127,7 @@ class SimpleModel(HybridModel):
         self.stance = False
         self.x_ft = 0.0
         self.program = controller.initial_program(self.targets(0.0))
-        check_program(self.program, controller)
+        check_program(self.program, controller, math.inf)   # the SM has no torque limit
         self.ctrl_td: float | None = None
         self.rec = Recorder.for_run(options, duration,
                                     min(options.dt_flight, 10 * options.dt_contact), 4, 2,
@@ -274,7 +274,7 @@ class SimpleModel(HybridModel):
         self.stance = False
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
-            check_program(program, self.controller)
+            check_program(program, self.controller, math.inf)
             self.program, self.ctrl_td = program, None
             self.books.last_liftoff = now
         self.books.finish_gait(now, 0.0)
