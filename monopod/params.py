@@ -15,17 +15,30 @@ import numpy as np
 G = 9.81  # m/s², gravitational acceleration used throughout the paper
 
 
+def is_real_number(value) -> bool:
+    """Whether `value` is a finite real number: an int or float, or a numpy integer or
+    floating scalar; never a boolean (True is not 1 m)."""
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)) and math.isfinite(value))
+
+
 def _check(name: str, value: float, lo: float = 0.0, *, strict: bool = True,
-           hi: float = math.inf) -> None:
-    """Raise ValueError unless lo < value (or <= if not strict) and value <= hi."""
-    ok = (isinstance(value, (int, float, np.integer, np.floating))
-          and not isinstance(value, (bool, np.bool_)) and math.isfinite(value))
+           hi: float = math.inf) -> float:
+    """The value as a float; ValueError unless lo < value (or <= if not strict) <= hi."""
+    ok = is_real_number(value)
     if ok:
         ok = (value > lo if strict else value >= lo) and value <= hi
     if not ok:
         left = "(" if strict else "["
         right = "]" if math.isfinite(hi) else ")"
         raise ValueError(f"{name} = {value!r} is outside its valid range {left}{lo}, {hi}{right}")
+    return float(value)
+
+
+def _checked(instance, name: str, **bounds) -> None:
+    """Check the field `name` of a frozen dataclass and store it as a float (a numpy
+    float32 would otherwise carry single precision into the model)."""
+    object.__setattr__(instance, name, _check(name, getattr(instance, name), **bounds))
 
 
 @dataclass(frozen=True)
@@ -69,9 +82,9 @@ class DetailedModelParams:
 
     def __post_init__(self) -> None:
         for name in ("M", "m_l", "I_l", "L", "k", "tau_max", "g"):
-            _check(name, getattr(self, name))
+            _checked(self, name)
         for name in ("b_l", "b_h"):
-            _check(name, getattr(self, name), strict=False)
+            _checked(self, name, strict=False)
 
     def vector(self) -> list[float]:
         """Parameter vector in the order of the manifest's `param_names` for dm_terms."""
@@ -111,8 +124,8 @@ class SimpleModelParams:
 
     def __post_init__(self) -> None:
         for name in ("m_b", "L", "k", "g"):
-            _check(name, getattr(self, name))
-        _check("b", self.b, strict=False)
+            _checked(self, name)
+        _checked(self, "b", strict=False)
 
     def vector(self) -> list[float]:
         """Parameter vector in the order of the manifest's `param_names` for the SM."""
@@ -184,15 +197,15 @@ class Terrain:
         if self.model != "rigid":
             if self.k_g is None:
                 raise ValueError(f"k_g is required for a {self.model} terrain (N/m^n, > 0)")
-            _check("k_g", self.k_g)
-            _check("c_a", self.c_a, strict=False)
-            _check("n", self.n, lo=1.0, strict=False)
-        _check("mu_s", self.mu_s, strict=False)
-        _check("mu_c", self.mu_c, strict=False)
+            _checked(self, "k_g")
+            _checked(self, "c_a", strict=False)
+            _checked(self, "n", lo=1.0, strict=False)
+        _checked(self, "mu_s", strict=False)
+        _checked(self, "mu_c", strict=False)
         if self.mu_c > self.mu_s:
             raise ValueError(f"mu_c = {self.mu_c} must not exceed mu_s = {self.mu_s}")
         if self.fixed_lambda is not None:
-            _check("fixed_lambda", self.fixed_lambda, lo=1.0, strict=False)
+            _checked(self, "fixed_lambda", lo=1.0, strict=False)
         for i in (1, 2, 3):  # early errors; lambda_r checks every instance it is asked for
             self.lambda_r(i)
 

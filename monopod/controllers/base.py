@@ -21,11 +21,12 @@ open-loop τ(t) are saturated at τ_max by the simulator.
 """
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+
+from monopod.params import is_real_number
 
 KP_FLIGHT = 150.0  # Nm/rad, Eq. (5)
 KD_FLIGHT = 2.4    # Nms/rad, Eq. (5)
@@ -55,9 +56,10 @@ def check_torque(value, tau_max: float, parameter: str, controller: str) -> floa
     ValueError
         Naming the parameter, the controller and the interval.
     """
-    if (not isinstance(value, (int, float, np.integer, np.floating))
-            or isinstance(value, (bool, np.bool_)) or not math.isfinite(value)
-            or abs(value) > tau_max):
+    if not is_real_number(value):
+        raise ValueError(f"controller {controller}: {parameter} = {value!r} must be a finite "
+                         "number (Nm)")
+    if abs(value) > tau_max:
         raise ValueError(f"controller {controller}: {parameter} = {value!r} Nm must lie in "
                          f"[-{tau_max:g}, {tau_max:g}] Nm (the robot's tau_max)")
     return float(value)
@@ -116,9 +118,7 @@ class Targets:
     def __post_init__(self) -> None:
         for name, value, bound in (("h_des", self.h_des, self.MAX_HEIGHT_M),
                                    ("xdot_des", self.xdot_des, self.MAX_SPEED_MPS)):
-            if (not isinstance(value, (int, float, np.integer, np.floating))
-                    or isinstance(value, (bool, np.bool_))
-                    or not math.isfinite(value) or abs(value) > bound):
+            if not is_real_number(value) or abs(value) > bound:
                 unit = "m" if name == "h_des" else "m/s"
                 raise ValueError(f"Targets.{name} = {value!r} must be a finite number of "
                                  f"magnitude <= {bound:g} {unit}")

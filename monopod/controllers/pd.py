@@ -23,7 +23,7 @@ from monopod.controllers.base import (
 )
 from monopod.controllers.gait import RobotConstants
 from monopod.controllers.raibert import default_stance_torque
-from monopod.params import DetailedModelParams, SimpleModelParams
+from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 
 
 def steady_gait_defaults(robot: DetailedModelParams | SimpleModelParams,
@@ -92,16 +92,16 @@ class FixedPDController(Controller):
                  kp: float = KP_FLIGHT, kd: float = KD_FLIGHT, tau_max: float = math.inf):
         stance_torque = check_torque(stance_torque, tau_max, "stance_torque", self.name)
         slip_torque = check_torque(slip_torque, tau_max, "slip_torque", self.name)
-        if not math.isfinite(gamma_td):
-            raise ValueError(f"gamma_td = {gamma_td!r} must be finite")
-        if not abs(gamma_td) < math.pi / 2:
-            raise ValueError(f"gamma_td = {gamma_td!r} must be in (-pi/2, pi/2) rad")
+        if not (is_real_number(gamma_td) and abs(gamma_td) < math.pi / 2):
+            raise ValueError(f"controller pd: gamma_td = {gamma_td!r} must be a number in "
+                             "(-pi/2, pi/2) rad")
         for label, v in (("slip_duration", slip_duration), ("kp", kp), ("kd", kd)):
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{label} = {v!r} must be in [0, inf)")
-        self.program = TorqueProgram(gamma_td=gamma_td, stance_torque=stance_torque,
-                                     slip_torque=slip_torque, slip_duration=slip_duration,
-                                     kp=kp, kd=kd)
+            if not (is_real_number(v) and v >= 0):
+                raise ValueError(f"controller pd: {label} = {v!r} must be a number in [0, inf)")
+        self.program = TorqueProgram(gamma_td=float(gamma_td), stance_torque=stance_torque,
+                                     slip_torque=slip_torque,
+                                     slip_duration=float(slip_duration), kp=float(kp),
+                                     kd=float(kd))
         self.calls: list[StanceMeasurement] = []
 
     def initial_program(self, targets: Targets) -> TorqueProgram:

@@ -17,7 +17,7 @@ from monopod.controllers.base import (
     check_torque,
 )
 from monopod.controllers.gait import RobotConstants
-from monopod.params import DetailedModelParams, SimpleModelParams
+from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 
 # Open point 5: the paper gives neither value. Our choices and the criterion behind them
 # (chosen on the Simple Model of Fig. 2 and by the robot's own losses, never by looking at
@@ -76,10 +76,11 @@ class RaibertController(Controller):
                  k_x: float = RAIBERT_KX, stance_torque: float | None = None):
         if stance_torque is None:
             stance_torque = default_stance_torque(robot)
-        if not (math.isfinite(k_x) and k_x >= 0.0):
-            raise ValueError(f"k_x = {k_x!r} must be a finite number in [0, inf) s")
+        if not (is_real_number(k_x) and k_x >= 0.0):
+            raise ValueError(f"controller raibert: k_x = {k_x!r} must be a finite number in "
+                             "[0, inf) s")
         self.robot = RobotConstants.of(robot)
-        self.k_x = k_x
+        self.k_x = float(k_x)
         self.stance_torque = check_torque(stance_torque, self.robot.tau_max, "stance_torque",
                                           self.name)
         self.log: list[dict] = []

@@ -11,13 +11,10 @@ At every foot-off the controller's `on_foot_off` gets a `StanceMeasurement`
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 
-import numpy as np
-
 from monopod.controllers.base import Controller, Targets
-from monopod.params import DetailedModelParams, SimpleModelParams, Terrain
+from monopod.params import DetailedModelParams, SimpleModelParams, Terrain, is_real_number
 from monopod.results import SimResult, SimulationError
 from monopod.sim import hybrid
 from monopod.sim.dm import DetailedModel
@@ -71,8 +68,8 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
         Bad input, naming the parameter.
     """
     opt = options or SimOptions()
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration = {duration!r} must be in (0, inf) s")
+    if not (is_real_number(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r} must be a number in (0, inf) s")
     if not isinstance(controller, Controller):
         raise ValueError(f"controller = {controller!r} must be a controllers.base.Controller")
     if isinstance(robot, SimpleModelParams):
@@ -84,10 +81,7 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
         raise ValueError(f"robot = {robot!r} must be DetailedModelParams or SimpleModelParams")
     if not isinstance(initial, DMState):
         raise ValueError(f"initial = {initial!r} must be a DMState for the Detailed Model")
-    values = np.array([*initial.q, *initial.qdot], float)
-    if values.shape != (8,) or not np.all(np.isfinite(values)):
-        raise ValueError(f"initial state {values} must be 8 finite numbers (q, qdot)")
-    if not 0.0 < initial.q[0]:
+    if not 0.0 < initial.q[0]:     # DMState holds 8 finite numbers
         raise ValueError(f"initial l = {initial.q[0]} m must be in (0, inf)")
     return hybrid.run(DetailedModel(robot, terrain, controller, initial, float(duration),
                                     targets, opt))
@@ -129,9 +123,11 @@ def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
     """
     opt = options or SimOptions(dt_contact=2e-5)
     for name, v in (("mass", mass), ("duration", duration), ("g", g)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} = {v!r} must be in (0, inf)")
-    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+        if not (is_real_number(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} must be a number in (0, inf)")
+    if not is_real_number(velocity):
+        raise ValueError(f"velocity = {velocity!r} must be a finite number (m/s)")
+    if not (is_real_number(height) and height >= 0.0):
         raise ValueError(f"height = {height!r} must be in [0, inf) m (above the ground)")
     if terrain.model == "rigid":
         raise ValueError("terrain.model = 'rigid' cannot be used for a compliant drop")

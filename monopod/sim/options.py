@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from monopod.controllers.base import Controller, Targets, TorqueProgram
-from monopod.params import DetailedModelParams, SimpleModelParams
+from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 from monopod.sim.events import SOLVERS
 
 FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
@@ -29,9 +29,8 @@ def _number(owner: str, name: str, value, lo: float, hi: float, *, lo_open: bool
     scalars accepted, booleans refused."""
     if value is None and allow_none:
         return None
-    ok = (isinstance(value, (int, float, np.integer, np.floating))
-          and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
-          and (lo < value if lo_open else lo <= value) and value <= hi)
+    ok = (is_real_number(value) and (lo < value if lo_open else lo <= value)
+          and value <= hi)
     if not ok:
         interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
         raise ValueError(f"{owner}.{name} = {value!r} must be a number in {interval}"
@@ -159,6 +158,7 @@ class SimOptions:
                                  f"{allowed}")
         if not isinstance(self.count_steps, (bool, np.bool_)):
             raise ValueError(f"{owner}.count_steps = {self.count_steps!r} must be True or False")
+        checked["count_steps"] = bool(self.count_steps)
         for name, value in checked.items():   # numpy scalars stored as Python numbers
             object.__setattr__(self, name, value)
 
@@ -203,6 +203,11 @@ class DMState:
     q: tuple[float, float, float, float]
     qdot: tuple[float, float, float, float]
 
+    def __post_init__(self) -> None:
+        for name in ("q", "qdot"):
+            object.__setattr__(self, name, _state_tuple(f"DMState.{name}", getattr(self, name),
+                                                        4))
+
 
 @dataclass(frozen=True)
 class SMState:
@@ -210,6 +215,18 @@ class SMState:
     its PD target γ_td of the controller's initial program."""
 
     state: tuple[float, float, float, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "state", _state_tuple("SMState.state", self.state, 4))
+
+
+def _state_tuple(name: str, values, size: int) -> tuple[float, ...]:
+    """`values` as a tuple of `size` floats, or ValueError naming `name`: each a finite
+    number (numpy scalars accepted, booleans refused)."""
+    items = list(values) if isinstance(values, (tuple, list, np.ndarray)) else None
+    if items is None or len(items) != size or not all(map(is_real_number, items)):
+        raise ValueError(f"{name} = {values!r} must be {size} finite numbers")
+    return tuple(float(v) for v in items)
 
 
 def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: float,
@@ -220,7 +237,7 @@ def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: fl
     Simple Model gamma is not used (its massless leg sits at the program's γ_td)."""
     for name, v in (("body_height", body_height), ("forward_speed", forward_speed),
                     ("gamma", gamma), ("vertical_speed", vertical_speed)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+        if not is_real_number(v):
             raise ValueError(f"{name} = {v!r} must be a finite number")
     if not abs(gamma) < math.pi / 2:
         raise ValueError(f"gamma = {gamma!r} must be in (-pi/2, pi/2) rad")
