@@ -8,6 +8,7 @@ from monopod import sim as S
 from monopod.controllers import make_controller
 from monopod.controllers.base import Targets
 from monopod.params import MODERATE, TABLE4_ROBOT
+from monopod.results import MODE_CODE
 
 R = TABLE4_ROBOT
 
@@ -39,3 +40,16 @@ def test_a_negative_speed_hops_backwards_as_the_mirror_of_forward(name):
     for f, b in zip(forward.gaits[1:], backward.gaits[1:]):   # gait 0 has no apex
         assert b.apex_speed == pytest.approx(-f.apex_speed, abs=1e-6)
         assert b.apex_height == pytest.approx(f.apex_height, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["xmp2", "mp"])
+def test_hopping_in_place_the_guarded_controllers_only_lose_energy(name):
+    """The low-speed guard applies no stance torque and the leg stays vertical, so nothing
+    feeds the losses back: the apex falls gait after gait until the foot no longer leaves
+    the ground (README, the controllers: moderate ground, 18 gaits, hopping ends at 3.6 s)."""
+    r = _run(name, 0.0, duration=5.0)
+    apexes = [g.apex_height for g in r.gaits[1:]]
+    assert len(apexes) > 10 and np.all(np.diff(apexes) < 0.0)
+    assert R.L < apexes[-1] < R.L + 0.002
+    assert r.event_times("liftoff")[-1] < 4.0
+    assert np.all(r.tau[r.mode != MODE_CODE["flight"]] == 0.0)     # no torque in contact
