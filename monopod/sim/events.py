@@ -26,7 +26,9 @@ next mode starts with its own guards on their proper sides.
 """
 from __future__ import annotations
 
+import io
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -258,7 +260,24 @@ class ScaledDAE:
 
     def _call(self, integ: ca.Function, call: FastCall, tau: np.ndarray, x0, z0, p,
               T: float):
-        x0 = np.asarray(x0, float).ravel()
+        # CasADi writes SUNDIALS' error messages to sys.stderr: keep them, so that a failure
+        # carries them in its message and nothing is printed besides it (docs/CASADI_NOTES.md)
+        printed, sys.stderr = sys.stderr, io.StringIO()
+        try:
+            return self._integrate(integ, call, tau, np.asarray(x0, float).ravel(), z0, p, T)
+        except RuntimeError as exc:
+            lines = [line for line in dict.fromkeys(sys.stderr.getvalue().splitlines()) if line]
+            if not lines:
+                raise
+            raise RuntimeError(f"{exc} ({self.solver.upper()}: {' '.join(lines)})") from exc
+        finally:
+            kept, sys.stderr = sys.stderr.getvalue(), printed
+            if kept and sys.exc_info()[0] is None:
+                printed.write(kept)        # a success prints what it printed
+
+    def _integrate(self, integ: ca.Function, call: FastCall, tau: np.ndarray,
+                   x0: np.ndarray, z0, p, T: float):
+        """(X, Z, Q) on the grid tau of the integrator `integ` (called through `call`)."""
         if self.solver == "cvodes":
             pT = np.concatenate(([T], p))
             try:

@@ -16,6 +16,7 @@ from monopod.controllers import make_controller
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
+from monopod.results import SimulationError
 from tests.monopod.dm_vertical_reference import vertical_hops
 from tests.monopod.test_fuzz import Case, problems_of
 
@@ -112,3 +113,12 @@ def test_fuzzing_cases_that_failed_at_t0_run_at_tight_tolerances(case):
     assert result.t[-1] > 0.5
     assert problems_of(result, robot, options.event_tol) == []
     assert stderr.getvalue() == ""
+
+
+def test_an_integrator_failure_carries_sundials_message_and_prints_nothing(capfd):
+    """CasADi writes SUNDIALS' reason to stderr; the simulator puts it into the error."""
+    with pytest.raises(SimulationError, match="IDA_TOO_MUCH_WORK.*mxstep steps taken"):
+        sim.simulate(TABLE4_ROBOT, SOFT, FixedPDController(gamma_td=0.1),
+                     sim.flight_state(TABLE4_ROBOT, 0.4, 0.5), 0.3, Targets(0.33, 0.5),
+                     sim.SimOptions(max_num_steps=3))
+    assert capfd.readouterr().err == ""
