@@ -155,8 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "with the foot ahead of the hip); default: the neutral point of (6), "
                           "asin(xdot_des · π√(m/k) / (2 L)), with the nominal stance time")
     sim.add_argument("--stance-torque", type=float, default=None, metavar="NM",
-                     help="pd and raibert: the constant stance torque (Nm, negative pushes "
-                          "the body forward: positive work as γ decreases in stance); default: "
+                     help="pd and raibert: the constant stance torque (Nm, within the "
+                          "robot's ±tau_max, 4 Nm on Table 4's, none on the Simple Model; "
+                          "negative pushes the body forward: positive work as γ decreases in "
+                          "stance); default: "
                           "the energy-neutral torque of Raibert's gait at (0.33 m, 0.8 m/s), "
                           f"{RAIBERT_STANCE_TORQUE_DM} Nm on the Detailed Model, "
                           f"{RAIBERT_STANCE_TORQUE_SM} Nm on the Simple Model "
