@@ -29,6 +29,7 @@ from __future__ import annotations
 import io
 import math
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -260,20 +261,25 @@ class ScaledDAE:
 
     def _call(self, integ: ca.Function, call: FastCall, tau: np.ndarray, x0, z0, p,
               T: float):
+        x0 = np.asarray(x0, float).ravel()
+        if threading.current_thread() is not threading.main_thread():
+            # sys.stderr is shared by the threads: only the main thread may swap it
+            return self._integrate(integ, call, tau, x0, z0, p, T)
         # CasADi writes SUNDIALS' error messages to sys.stderr: keep them, so that a failure
         # carries them in its message and nothing is printed besides it (docs/CASADI_NOTES.md)
-        printed, sys.stderr = sys.stderr, io.StringIO()
+        kept = io.StringIO()
+        printed, sys.stderr = sys.stderr, kept
         try:
-            return self._integrate(integ, call, tau, np.asarray(x0, float).ravel(), z0, p, T)
+            return self._integrate(integ, call, tau, x0, z0, p, T)
         except RuntimeError as exc:
-            lines = [line for line in dict.fromkeys(sys.stderr.getvalue().splitlines()) if line]
+            lines = [line for line in dict.fromkeys(kept.getvalue().splitlines()) if line]
             if not lines:
                 raise
             raise RuntimeError(f"{exc} ({self.solver.upper()}: {' '.join(lines)})") from exc
         finally:
-            kept, sys.stderr = sys.stderr.getvalue(), printed
-            if kept and sys.exc_info()[0] is None:
-                printed.write(kept)        # a success prints what it printed
+            sys.stderr = printed
+            if sys.exc_info()[0] is None and kept.tell():
+                printed.write(kept.getvalue())     # a success prints what it printed
 
     def _integrate(self, integ: ca.Function, call: FastCall, tau: np.ndarray,
                    x0: np.ndarray, z0, p, T: float):
