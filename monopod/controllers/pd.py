@@ -19,10 +19,11 @@ from monopod.controllers.base import (
     StanceMeasurement,
     Targets,
     TorqueProgram,
+    check_torque,
 )
 from monopod.controllers.gait import RobotConstants
 from monopod.controllers.raibert import default_stance_torque
-from monopod.params import DetailedModelParams, SimpleModelParams
+from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 
 
 def steady_gait_defaults(robot: DetailedModelParams | SimpleModelParams,
@@ -73,6 +74,10 @@ class FixedPDController(Controller):
         (s).
     kp, kd : float
         Gains of (5) (Nm/rad, Nms/rad).
+    tau_max : float
+        The robot's hip torque limit (Nm) that the stance and slip torques must respect
+        (`base.check_torque`; the registry passes the robot's; inf: checked by the
+        simulator against its robot).
 
     Attributes
     ----------
@@ -84,19 +89,19 @@ class FixedPDController(Controller):
 
     def __init__(self, gamma_td: float = 0.0, stance_torque: float = 0.0,
                  slip_torque: float = 0.0, slip_duration: float = 0.0,
-                 kp: float = KP_FLIGHT, kd: float = KD_FLIGHT):
-        for label, v in (("gamma_td", gamma_td), ("stance_torque", stance_torque),
-                         ("slip_torque", slip_torque)):
-            if not math.isfinite(v):
-                raise ValueError(f"{label} = {v!r} must be finite")
-        if not abs(gamma_td) < math.pi / 2:
-            raise ValueError(f"gamma_td = {gamma_td!r} must be in (-pi/2, pi/2) rad")
+                 kp: float = KP_FLIGHT, kd: float = KD_FLIGHT, tau_max: float = math.inf):
+        stance_torque = check_torque(stance_torque, tau_max, "stance_torque", self.name)
+        slip_torque = check_torque(slip_torque, tau_max, "slip_torque", self.name)
+        if not (is_real_number(gamma_td) and abs(gamma_td) < math.pi / 2):
+            raise ValueError(f"controller pd: gamma_td = {gamma_td!r} must be a number in "
+                             "(-pi/2, pi/2) rad")
         for label, v in (("slip_duration", slip_duration), ("kp", kp), ("kd", kd)):
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{label} = {v!r} must be in [0, inf)")
-        self.program = TorqueProgram(gamma_td=gamma_td, stance_torque=stance_torque,
-                                     slip_torque=slip_torque, slip_duration=slip_duration,
-                                     kp=kp, kd=kd)
+            if not (is_real_number(v) and v >= 0):
+                raise ValueError(f"controller pd: {label} = {v!r} must be a number in [0, inf)")
+        self.program = TorqueProgram(gamma_td=float(gamma_td), stance_torque=stance_torque,
+                                     slip_torque=slip_torque,
+                                     slip_duration=float(slip_duration), kp=float(kp),
+                                     kd=float(kd))
         self.calls: list[StanceMeasurement] = []
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
@@ -122,8 +127,9 @@ class OpenLoopController(Controller):
         Torques (Nm), one per knot: τ = values[k] on [t_knots[k], t_knots[k+1]),
         values[-1] after the last knot and values[0] before the first.
 
-    No flight PD. The simulator applies the profile in every
-    mode (saturated at τ_max like every torque) and makes each knot a time event, so no
+    No flight PD. The simulator applies the profile in every mode, saturated at τ_max
+    rather than refused (an optimal control solution lies on its bound ±τ_max up to
+    IPOPT's bound relaxation, ~1e-8 relative), and makes each knot a time event, so no
     integrator call straddles a torque step. Foot-offs are all accepted (the simulator still
     tells liftoffs from rebounds by the CoM velocity).
     """

@@ -9,9 +9,15 @@ from __future__ import annotations
 
 import math
 
-from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
+from monopod.controllers.base import (
+    Controller,
+    StanceMeasurement,
+    Targets,
+    TorqueProgram,
+    check_torque,
+)
 from monopod.controllers.gait import RobotConstants
-from monopod.params import DetailedModelParams, SimpleModelParams
+from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 
 # Open point 5: the paper gives neither value. Our choices and the criterion behind them
 # (chosen on the Simple Model of Fig. 2 and by the robot's own losses, never by looking at
@@ -70,14 +76,13 @@ class RaibertController(Controller):
                  k_x: float = RAIBERT_KX, stance_torque: float | None = None):
         if stance_torque is None:
             stance_torque = default_stance_torque(robot)
-        if not (math.isfinite(k_x) and k_x >= 0.0):
-            raise ValueError(f"k_x = {k_x!r} must be a finite number in [0, inf) s")
+        if not (is_real_number(k_x) and k_x >= 0.0):
+            raise ValueError(f"controller raibert: k_x = {k_x!r} must be a finite number in "
+                             "[0, inf) s")
         self.robot = RobotConstants.of(robot)
-        if not (math.isfinite(stance_torque) and abs(stance_torque) <= self.robot.tau_max):
-            raise ValueError(f"stance_torque = {stance_torque!r} must lie in "
-                             f"[-{self.robot.tau_max}, {self.robot.tau_max}] Nm")
-        self.k_x = k_x
-        self.stance_torque = stance_torque
+        self.k_x = float(k_x)
+        self.stance_torque = check_torque(stance_torque, self.robot.tau_max, "stance_torque",
+                                          self.name)
         self.log: list[dict] = []
 
     def touchdown_angle(self, xdot_lo: float, stance_time: float, xdot_des: float) -> float:
