@@ -13,13 +13,8 @@ import math
 
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import (
-    LOW_SPEED_GUARD_MPS,
-    RobotConstants,
-    ballistic_apex,
-    foot_placement_angle,
-)
-from monopod.controllers.raibert import RAIBERT_KX
+from monopod.controllers.gait import RobotConstants, ballistic_apex
+from monopod.controllers.low_speed import LowSpeedGuard, flight_speed, is_low_speed
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 
@@ -42,13 +37,17 @@ class MPController(Controller):
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams):
         self.robot = RobotConstants.of(robot)
+        # kg; the leg's mass enters only the low-speed guard's flight speed (0 on the SM)
+        self.leg_mass = robot.m_l if isinstance(robot, DetailedModelParams) else 0.0
         self.stance_time = 0.5 * self.robot.natural_period  # π √(m_b/k), s
         self.log: list[dict] = []
+        self._low_speed = LowSpeedGuard(self.robot)
         self._program: TorqueProgram | None = None
 
     def program(self, targets: Targets, xdot_lo: float, y_lo: float,
                 ydot_lo: float) -> tuple[TorqueProgram, dict]:
-        """γ_td (14) and τ_s (15) from the body's liftoff state.
+        """γ_td (14) and τ_s (15) from the body's liftoff state; below the guard speed the
+        low-speed guard's program (low_speed module).
 
         Parameters
         ----------
@@ -67,21 +66,21 @@ class MPController(Controller):
         r = self.robot
         common = dict(m_b=r.mass, k=r.k, b=r.b, L=r.L, g=r.g, xdot_des=targets.xdot_des,
                       dt_stance=self.stance_time, y_lo=y_lo, ydot_lo=ydot_lo)
+        if is_low_speed(targets.xdot_des):
+            # (14), (15) steer the height through the forward speed, which vanishes at rest
+            # (there (14) asked for ~64° and (15) for −105 Nm): the low-speed guard
+            prog = self._low_speed.program(targets.h_des, targets.xdot_des, y_lo, ydot_lo,
+                                           xdot_lo)
+            return prog, {"gamma_td": prog.gamma_td, "clipped": False,
+                          "tau_unsaturated": prog.stance_torque, "kept": False,
+                          "low_speed_guard": True}
+        self._low_speed.stop()
         apex = ballistic_apex(y_lo, ydot_lo, r.g)                     # (37), the domain of (14)
         if not (apex > r.L and targets.h_des > r.L):
             if self._program is None:
                 raise ValueError(f"targets.h_des = {targets.h_des} m and the apex estimate "
                                  f"{apex:.4f} m must exceed the leg length L = {r.L} m")
             return self._program, {"kept": True}
-        if abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
-            # (14) steers the height through the forward speed, which vanishes at rest: there
-            # it asked for ~64° and (15) for −105 Nm. Guard: Raibert's foot placement (6)-(7),
-            # no stance torque (see gait.LOW_SPEED_GUARD_MPS)
-            gamma = foot_placement_angle(xdot_lo, targets.xdot_des, self.stance_time, r.L,
-                                         RAIBERT_KX)
-            return (TorqueProgram(gamma_td=gamma, stance_torque=0.0),
-                    {"gamma_td": gamma, "clipped": False, "tau_unsaturated": 0.0,
-                     "kept": False, "low_speed_guard": True})
         td = closed_forms.call("mp_touchdown_angle", h_des=targets.h_des, **common)  # (14)
         gamma = td["gamma_td"]
         tau = closed_forms.call("mp_stance_torque", gamma_td=gamma, xdot_lo=xdot_lo,
@@ -92,10 +91,14 @@ class MPController(Controller):
 
     def initial_program(self, targets: Targets) -> TorqueProgram:
         """Before the first gait: as if the last liftoff had left the body at the targets
-        (apex h_des, speed ẋ_des): y_lo = L, ẏ_lo = √(2 g (h_des − L))."""
+        (apex h_des, speed ẋ_des): y_lo = L, ẏ_lo = √(2 g (h_des − L)); below the guard
+        speed the neutral point (6) of ẋ_des with no stance torque (low_speed module)."""
         r = self.robot
         if not targets.h_des > r.L:
             raise ValueError(f"targets.h_des = {targets.h_des} m must exceed L = {r.L} m")
+        if is_low_speed(targets.xdot_des):
+            self._program = self._low_speed.start(targets.xdot_des)
+            return self._program
         ydot = math.sqrt(2.0 * r.g * (targets.h_des - r.L))
         self._program, _ = self.program(targets, targets.xdot_des, r.L, ydot)
         return self._program
@@ -103,7 +106,11 @@ class MPController(Controller):
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram:
         """(14), (15) from the measured liftoff; MP rejects no foot-off (see
         Controller.on_foot_off)."""
-        prog, info = self.program(targets, float(m.body_vel_lo[0]), float(m.body_pos_lo[1]),
+        xdot_lo = float(m.body_vel_lo[0])
+        if is_low_speed(targets.xdot_des):
+            # the guard's speed: the robot's centre of mass, which the leg's swing leaves alone
+            xdot_lo = flight_speed(m, self.robot.mass, self.leg_mass)
+        prog, info = self.program(targets, xdot_lo, float(m.body_pos_lo[1]),
                                   float(m.body_vel_lo[1]))
         self.log.append({"t_lo": m.t_lo, **info})
         self._program = prog

@@ -28,17 +28,15 @@ from dataclasses import dataclass
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import (
-    LOW_SPEED_GUARD_MPS,
     RobotConstants,
     apex_estimate,
     flight_actuator_work,
-    foot_placement_angle,
     gait_damping,
     ground_dissipation,
     short_contact,
     stance_damping,
 )
-from monopod.controllers.raibert import RAIBERT_KX
+from monopod.controllers.low_speed import LowSpeedGuard, flight_speed, is_low_speed
 from monopod.params import DetailedModelParams
 
 # below this leg sweep over a stance (rad, ~0.6°: the sweep of a stance at ~0.03 m/s) the
@@ -111,6 +109,7 @@ class XMP2Controller(Controller):
         self.steps: list[XMP2Step] = []
         self.rejected = 0   # rebounds inside a stance (foot-off rejected)
         self.grazes = 0     # short contacts in flight, body rising (former program kept)
+        self._low_speed = LowSpeedGuard(self.robot)
         self._program: TorqueProgram | None = None
 
     # --- the two closed forms (generated) -------------------------------------------
@@ -216,8 +215,15 @@ class XMP2Controller(Controller):
     # --- the controller ----------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
         """(42) with the nominal k, b, stance time 0.5 T_n, apex at h_des on undeformed
-        ground, and τ_s = 0 (module docstring; see Controller.initial_program)."""
+        ground, and τ_s = 0 (module docstring; see Controller.initial_program). Below the
+        guard speed (low_speed module): the neutral point (6) of ẋ_des, τ_s = 0."""
         r = self.robot
+        if self.low_speed_guards and is_low_speed(targets.xdot_des):
+            if not targets.h_des > r.L:
+                raise ValueError(f"targets.h_des = {targets.h_des} m must exceed the leg "
+                                 f"length L = {r.L} m")
+            self._program = self._low_speed.start(targets.xdot_des)
+            return self._program
         gamma = self.touchdown_angle(r.k, r.b, targets, 0.5 * r.natural_period,
                                      y_apex_est=targets.h_des, y_ft_lo=0.0)
         if not math.isfinite(gamma):
@@ -248,6 +254,9 @@ class XMP2Controller(Controller):
         stance_time = m.stance_time
         dl_max = r.L - m.y_body_min                               # Eq. (29)
         E_gdis = ground_dissipation(m)                            # Eq. (32)
+        if self.low_speed_guards and is_low_speed(targets.xdot_des):
+            return self._guarded(m, targets, dl_max, E_gdis)
+        self._low_speed.stop()
         k_eq, b_eq = self.equivalent_params(stance_time, dl_max, E_gdis + stance_damping(m))
 
         # Step 3: γ_td^j (42) from the apex estimate (37) and the liftoff foot height (39).
@@ -256,14 +265,6 @@ class XMP2Controller(Controller):
                                          y_ft_lo=float(m.q_lo[3]))   # Eq. (42)
         if not math.isfinite(gamma):
             gamma = previous.gamma_td  # outside the domain of (42): keep the former angle
-        if self.low_speed_guards and abs(targets.xdot_des) < LOW_SPEED_GUARD_MPS:
-            # (41), (42) steer the height through the forward speed's coupling, which
-            # vanishes at rest: there they ask for angles up to ~1 rad that throw the robot
-            # over. Guard: Raibert's foot placement, the neutral point (6) of the measured
-            # speed plus the correction (7), asin((ẋ_lo Δt_s / 2 + k_x (ẋ_lo − ẋ_des)) / L).
-            gamma = foot_placement_angle(float(m.body_vel_lo[0]), targets.xdot_des,
-                                         stance_time, r.L, RAIBERT_KX)
-
         # Steps 3-4: E_des, E_lo (45), (46) [or (43), (44)], E_m,f (48), E_damp (49);
         # τ_s (47), (50).
         E_damp = gait_damping(m)                                     # Eq. (49)
@@ -272,9 +273,9 @@ class XMP2Controller(Controller):
         if abs(sweep) >= MIN_STANCE_SWEEP_RAD or (sweep != 0.0 and not self.low_speed_guards):
             tau = self.stance_torque(m, targets, E_gdis, E_damp, E_m_f, gamma)  # Eqs. (45)-(50)
         else:
-            # (50) is undefined as the sweep vanishes (hopping in place): a constant torque
-            # over no sweep does no work, only pitches the leg, and (50)'s quotient (up to
-            # 1e19 Nm) flips sign with the sweep's noise. Guard: no stance torque there.
+            # (50) is undefined as the sweep vanishes: a constant torque over no sweep does
+            # no work, only pitches the leg, and (50)'s quotient (up to 1e19 Nm) flips sign
+            # with the sweep's noise. Guard: no stance torque for this gait.
             tau = 0.0
         tau_s = r.saturate(tau)
 
@@ -284,6 +285,27 @@ class XMP2Controller(Controller):
                                    clipped, E_gdis, E_damp, E_m_f, tau * sweep, tau, tau_s,
                                    slip))
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
+                                      slip_torque=-r.tau_max if slip > 0.0 else 0.0,
+                                      slip_duration=slip)
+        return self._program
+
+    def _guarded(self, m: StanceMeasurement, targets: Targets, dl_max: float,
+                 E_gdis: float) -> TorqueProgram:
+        """Below the guard speed: the low-speed guard's angle and stance torque
+        (low_speed module) with Table 2's slip compensation (c)."""
+        r = self.robot
+        k_eq, b_eq = self.equivalent_params(m.stance_time, dl_max, E_gdis + stance_damping(m))
+        guard = self._low_speed.program(
+            targets.h_des, targets.xdot_des, float(m.body_pos_lo[1]), float(m.body_vel_lo[1]),
+            flight_speed(m, r.mass, self.leg_mass))
+        sweep = float(m.q_lo[1] - m.q_td[1])
+        slip = m.slip_duration
+        tau = guard.stance_torque
+        self.steps.append(XMP2Step(m.t_lo, m.stance_time, dl_max, k_eq, b_eq,
+                                   apex_estimate(m, r.g), guard.gamma_td, False, E_gdis,
+                                   gait_damping(m), flight_actuator_work(m), tau * sweep, tau,
+                                   tau, slip))
+        self._program = TorqueProgram(gamma_td=guard.gamma_td, stance_torque=tau,
                                       slip_torque=-r.tau_max if slip > 0.0 else 0.0,
                                       slip_duration=slip)
         return self._program
