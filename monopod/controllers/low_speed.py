@@ -52,6 +52,15 @@ ENERGY_GAIN = 0.5
 REFERENCE_SWEEP_RAD = 0.05
 """Leg sweep (rad) over which the work asked for is taken to be done (the stance sweep of
 τ_max from a nearly vertical leg is 0.02-0.06 rad); it scales the integral law only."""
+TORQUE_STEP_FRACTION = 0.25
+"""Largest change of the guard's stance torque per gait, as a fraction of its bound (−): a
+start far below h_des asked for τ_max at once, and the push threw the robot over."""
+SPEED_ERROR_LIMIT_MPS = 0.3
+"""The speed error the foot placement acts on is clipped to this size (m/s): entering the
+guard from 0.8 m/s, (7) placed the foot 0.39 rad ahead and the robot pitched over (at
+0.1 m/s the placement could no longer brake the torque's push from a low start)."""
+PLACEMENT_GAIN_S = RAIBERT_KX
+"""Proportional foot-placement gain of (7) (s)."""
 PLACEMENT_INTEGRAL_S = 0.5 * RAIBERT_KX
 """Integral foot-placement gain (s per gait): the offset that brakes the stance torque."""
 
@@ -155,14 +164,18 @@ class LowSpeedGuard:
         if not self._active:
             self.torque, self.placement_offset, self._active = 0.0, 0.0, True
         y_apex = ballistic_apex(y_lo, ydot_lo, r.g)                          # (37)
-        energy_error = r.mass * r.g * (y_apex - h_des)                       # J
+        speed = self.speed_target(xdot_des)
+        energy_error = r.mass * (r.g * (y_apex - h_des)                      # J
+                                 + 0.5 * (xdot_flight ** 2 - speed ** 2))
         bound = self.torque_bound()
-        self.torque = max(-bound, min(0.0, self.torque
-                                      + ENERGY_GAIN * energy_error / REFERENCE_SWEEP_RAD))
-        speed_error = xdot_flight - self.speed_target(xdot_des)
+        step = TORQUE_STEP_FRACTION * bound
+        change = max(-step, min(step, ENERGY_GAIN * energy_error / REFERENCE_SWEEP_RAD))
+        self.torque = max(-bound, min(0.0, self.torque + change))
+        speed_error = max(-SPEED_ERROR_LIMIT_MPS, min(SPEED_ERROR_LIMIT_MPS,
+                                                      xdot_flight - speed))
         self.placement_offset = max(-0.5 * r.L, min(0.5 * r.L, self.placement_offset
                                                     + PLACEMENT_INTEGRAL_S * speed_error))
-        offset = (xdot_flight * self.stance_time / 2.0 + RAIBERT_KX * speed_error  # (6)-(8)
+        offset = (xdot_flight * self.stance_time / 2.0 + PLACEMENT_GAIN_S * speed_error  # (6)-(8)
                   + self.placement_offset)
         return TorqueProgram(gamma_td=self._angle(offset), stance_torque=self.torque)
 
