@@ -9,7 +9,8 @@ from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
 from tests.monopod.dm_vertical_reference import vertical_hops
 
-# rtol 1e-10, atol 1e-12: tight tolerances work (IDAS retries a failed first step larger)
+# rtol 1e-10, atol 1e-12: tight tolerances work (IDAS weighs the algebraic unknowns q̈, F_t
+# with an absolute tolerance of at least 1e-9, sim.events.ALGEBRAIC_ATOL_FLOOR)
 OPTIONS = S.SimOptions(rtol=1e-10, atol=1e-12, event_tol=1e-10)
 BODY_HEIGHT_M = 0.40
 KINDS = ("touchdown", "max_compression", "foot_off", "apex")
