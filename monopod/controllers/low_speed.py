@@ -44,9 +44,11 @@ from monopod.controllers.raibert import RAIBERT_KX
 
 CREEP_SPEED_MPS = 0.075
 """Smallest forward speed (m/s) the guard hops at, the sweep's travel (module docstring).
-Measured over 10 s from a 0.33 m apex (Table 4 robot, Table-3 grounds, τ ≤ τ_max): at
-0.05 m/s the apex held 0.3026 / 0.3086 / 0.3110 m on soft / moderate / stiff ground, at
-0.075 m/s 0.3066 / 0.3142 / 0.3174 m, at 0.1 m/s 0.3105 / 0.3192 / 0.3237 m."""
+Criterion: the smallest of {0.05, 0.075, 0.1} m/s at which the hop stays 5 mm clear of the
+ground (apex > L + 5 mm) on all three Table-3 grounds. Measured over 10 s from a 0.33 m
+apex (Table 4 robot, h_des 0.33 m, τ ≤ τ_max), apex on soft / moderate / stiff ground: at
+0.05 m/s 0.3026 / 0.3086 / 0.3110 m (on soft ground the speed ran down to 0.00-0.015 m/s),
+at 0.075 m/s 0.3066 / 0.3142 / 0.3174 m, at 0.1 m/s 0.3105 / 0.3192 / 0.3237 m."""
 ENERGY_GAIN = 0.5
 """Integral gain of the apex-energy law (−, per gait)."""
 REFERENCE_SWEEP_RAD = 0.05
