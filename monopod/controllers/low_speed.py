@@ -8,14 +8,16 @@ paper's angle nor its torque is defined there.
 
 Why the guard keeps hopping: without a stance torque nothing replaces the losses, the hop
 dies out within 2-5 s and the robot is left standing on its leg with no torque, an inverted
-pendulum (γ grows ×250 per second, √(g/l) ≈ 5.5 s⁻¹) that turns round-off (1e-15 rad) into
-a fall within 10 s; with a forward speed left (0.05 m/s) it tips forward within ~1 s. The
-controller is called at foot-offs only, so a standing robot cannot be balanced.
+pendulum about the foot (tilt growing at 5.54 s⁻¹, the closed form
+I λ² + b_h λ = g (M l + m_l l / 2) gives 5.55 s⁻¹) that turns round-off (1e-15 rad) into a
+fall within ~8 s on soft ground; with a forward speed left (0.05 m/s) it tips forward
+within ~1 s. The controller is called at foot-offs only, so a standing robot cannot be
+balanced.
 
 Why not in place: a constant stance torque does the work τ_s (γ_lo − γ_td), and the sweep
-needs the body to travel over the foot (≈ ẋ Δt_s / L). The losses of a ~0.31 m hop
-(0.1-0.3 J per gait) then need |ẋ| of a few cm/s at τ_max: the guard hops at no less than
-CREEP_SPEED_MPS, in the direction of ẋ_des (forward at ẋ_des = 0).
+needs the body to travel over the foot (≈ ẋ Δt_s / L). At τ_max the losses of a ~0.31 m
+hop need |ẋ| of a few cm/s: the guard hops at no less than CREEP_SPEED_MPS, in the
+direction of ẋ_des (forward at ẋ_des = 0).
 
 The guard, in physical terms (sensor data only, no terrain parameter):
 - Foot placement for speed: Raibert's neutral point (6) plus the correction (7), plus an
@@ -26,9 +28,12 @@ The guard, in physical terms (sensor data only, no terrain parameter):
   oscillate gait to gait into a fall. The integral offset brakes the stance torque's push.
 - The stance torque replaces the losses: a constant τ_s ≤ 0 (γ decreasing, the leg
   pushes the body forward: positive work), set gait by gait by an integral law on the apex
-  height estimated from the measured liftoff (37): the work asked for moves by ENERGY_GAIN
-  times M g (y_apex,est − h_des), over the reference sweep REFERENCE_SWEEP_RAD; bounded by
-  `torque_bound`.
+  energy estimated from the measured liftoff (37): the work asked for moves by ENERGY_GAIN
+  times M (g (y_apex,est − h_des) + (ẋ² − v²) / 2), v the guard's speed, spread over the
+  reference sweep REFERENCE_SWEEP_RAD, by at most TORQUE_STEP_FRACTION of the bound per
+  gait; bounded by `torque_bound` (τ_max). Counting the kinetic energy keeps the torque
+  from pushing a robot that is already too fast. The sign is fixed by the direction of
+  travel: for ẋ_des < 0 the model's mirror image is used (see `program`).
 
 Above the guard speed nothing of this runs: the controllers are the paper's.
 
@@ -106,9 +111,10 @@ class LowSpeedGuard:
     Attributes
     ----------
     torque : float
-        The stance torque of the last program (Nm, ≤ 0).
+        The stance torque of the last program along the direction of travel (Nm, ≤ 0:
+        pushing the body along it).
     placement_offset : float
-        The integral foot offset (m).
+        The integral foot offset along the direction of travel (m).
     """
 
     def __init__(self, robot: RobotConstants):
@@ -133,6 +139,12 @@ class LowSpeedGuard:
         """The guard's speed (m/s): ẋ_des, at least CREEP_SPEED_MPS in size, in the
         direction of ẋ_des (forward at 0)."""
         return math.copysign(max(abs(xdot_des), CREEP_SPEED_MPS), xdot_des)
+
+    @classmethod
+    def direction(cls, xdot_des: float) -> float:
+        """+1 for travel forward (ẋ_des ≥ 0), −1 backward: the sign that mirrors the
+        forward program (angles, torques) for ẋ_des < 0."""
+        return math.copysign(1.0, cls.speed_target(xdot_des))
 
     def start(self, xdot_des: float) -> TorqueProgram:
         """The first guarded program (before any measured gait): the neutral point (6) of
@@ -160,26 +172,28 @@ class LowSpeedGuard:
         -------
         TorqueProgram
             γ_td (rad) from (6)-(9) with the integral offset; τ_s (Nm) in
-            [−torque_bound, 0].
+            [−torque_bound, 0] (in [0, torque_bound] for ẋ_des < 0).
         """
         r = self.robot
         if not self._active:
             self.torque, self.placement_offset, self._active = 0.0, 0.0, True
+        # in the frame of the direction of travel (the model's mirror image for ẋ_des < 0):
+        # speeds, the foot offset and the torque's push are counted along it
+        direction = self.direction(xdot_des)
+        speed, xdot = abs(self.speed_target(xdot_des)), direction * xdot_flight
         y_apex = ballistic_apex(y_lo, ydot_lo, r.g)                          # (37)
-        speed = self.speed_target(xdot_des)
-        energy_error = r.mass * (r.g * (y_apex - h_des)                      # J
-                                 + 0.5 * (xdot_flight ** 2 - speed ** 2))
+        energy_error = r.mass * (r.g * (y_apex - h_des) + 0.5 * (xdot ** 2 - speed ** 2))  # J
         bound = self.torque_bound()
         step = TORQUE_STEP_FRACTION * bound
         change = max(-step, min(step, ENERGY_GAIN * energy_error / REFERENCE_SWEEP_RAD))
         self.torque = max(-bound, min(0.0, self.torque + change))
-        speed_error = max(-SPEED_ERROR_LIMIT_MPS, min(SPEED_ERROR_LIMIT_MPS,
-                                                      xdot_flight - speed))
+        speed_error = max(-SPEED_ERROR_LIMIT_MPS, min(SPEED_ERROR_LIMIT_MPS, xdot - speed))
         self.placement_offset = max(-0.5 * r.L, min(0.5 * r.L, self.placement_offset
                                                     + PLACEMENT_INTEGRAL_S * speed_error))
-        offset = (xdot_flight * self.stance_time / 2.0 + PLACEMENT_GAIN_S * speed_error  # (6)-(8)
+        offset = (xdot * self.stance_time / 2.0 + PLACEMENT_GAIN_S * speed_error  # (6)-(8)
                   + self.placement_offset)
-        return TorqueProgram(gamma_td=self._angle(offset), stance_torque=self.torque)
+        return TorqueProgram(gamma_td=direction * self._angle(offset),
+                             stance_torque=direction * self.torque)
 
     def stop(self) -> None:
         """Leave the guard's range (its integral state starts afresh when it is re-entered)."""

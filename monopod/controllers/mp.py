@@ -5,7 +5,9 @@ apex target and a constant stance torque τ_s = g(liftoff state, ẋ_des, h_des,
 for the speed target, both derived in derive/mp.py and generated. MP knows only the nominal
 Simple Model: m_b (the DM's body mass M), k, b (the DM's b_l), and its stance-time estimate
 is the nominal half period π √(m_b/k) of (27), not a measurement; it assumes rigid ground
-and no rebounds (no rejection), as in the paper. Torques saturate at τ_max.
+and no rebounds (no rejection), as in the paper. Torques saturate at τ_max. Below 0.1 m/s
+(|ẋ_des| < gait.LOW_SPEED_GUARD_MPS), where (14), (15) are undefined, the program comes
+from the low-speed guard (low_speed module).
 """
 from __future__ import annotations
 

@@ -19,6 +19,9 @@ Energy model of the stance torque (`energy_model`):
   (45), (46) do not see, and the approximate variant settles below ẋ_des. Both variants
   balance the energy at liftoff, not at the apex; studies.apex_energy_breakdown measures
   what happens in between (numbers: reproduction/REPORT.md, fig10).
+
+Below 0.1 m/s (|ẋ_des| < gait.LOW_SPEED_GUARD_MPS), where (42) and (50) are undefined, the
+program comes from the low-speed guard (low_speed module) unless `low_speed_guards=False`.
 """
 from __future__ import annotations
 
@@ -100,8 +103,8 @@ class XMP2Controller(Controller):
             raise ValueError(f"energy_model = {energy_model!r} must be one of "
                              f"{', '.join(self.ENERGY_MODELS)}")
         self.energy_model = energy_model
-        # the guards where Table 2 is undefined (a vanishing sweep in (50), (42) at rest);
-        # False runs Table 2 as printed there too (to show why it fails)
+        # the guards where Table 2 is undefined (a vanishing sweep in (50), (42) at rest:
+        # low_speed module); False runs Table 2 as printed there too (to show why it fails)
         self.low_speed_guards = bool(low_speed_guards)
         self.name = "xmp2" if energy_model == "approximate" else "xmp2_full"
         self.leg_mass = robot.m_l  # kg, used by the "full" energies (43), (44) only
@@ -292,7 +295,8 @@ class XMP2Controller(Controller):
     def _guarded(self, m: StanceMeasurement, targets: Targets, dl_max: float,
                  E_gdis: float) -> TorqueProgram:
         """Below the guard speed: the low-speed guard's angle and stance torque
-        (low_speed module) with Table 2's slip compensation (c)."""
+        (low_speed module) with Table 2's slip compensation (c): the maximum torque against
+        the direction of travel (negative forward, its mirror image backward)."""
         r = self.robot
         k_eq, b_eq = self.equivalent_params(m.stance_time, dl_max, E_gdis + stance_damping(m))
         guard = self._low_speed.program(
@@ -305,7 +309,8 @@ class XMP2Controller(Controller):
                                    apex_estimate(m, r.g), guard.gamma_td, False, E_gdis,
                                    gait_damping(m), flight_actuator_work(m), tau * sweep, tau,
                                    tau, slip))
+        slip_torque = -self._low_speed.direction(targets.xdot_des) * r.tau_max
         self._program = TorqueProgram(gamma_td=guard.gamma_td, stance_torque=tau,
-                                      slip_torque=-r.tau_max if slip > 0.0 else 0.0,
+                                      slip_torque=slip_torque if slip > 0.0 else 0.0,
                                       slip_duration=slip)
         return self._program

@@ -10,7 +10,9 @@ from monopod import sim as S
 from monopod.controllers import make_controller
 from monopod.controllers.base import Targets
 from monopod.controllers.low_speed import CREEP_SPEED_MPS, LowSpeedGuard
+from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController
+from monopod.controllers.xmp2 import XMP2Controller
 from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT
 
 R = TABLE4_ROBOT
@@ -104,3 +106,21 @@ def test_without_stance_torque_the_hop_dies_and_the_robot_tips_as_an_inverted_pe
     weight = R.g * (R.M * l + R.m_l * l / 2.0)
     expected = (-R.b_h + math.sqrt(R.b_h ** 2 + 4.0 * inertia * weight)) / (2.0 * inertia)
     assert growth == pytest.approx(expected, rel=0.03)
+
+
+@pytest.mark.parametrize("controller_class", [XMP2Controller, MPController])
+def test_the_guard_itself_mirrors_a_negative_speed(controller_class):
+    """Built directly (the registry mirrors ẋ_des < 0 before the controller sees it), the
+    guard hops backwards as the mirror image of forwards: placement, stance torque and
+    x-MP-II's slip compensation all change sign."""
+    runs = {}
+    for xdot in (0.05, -0.05):
+        controller = controller_class(R)
+        runs[xdot] = S.simulate(R, SOFT, controller, S.flight_state(R, 0.33, xdot), 5.0,
+                                Targets(0.33, xdot))
+        assert runs[xdot].status == "complete"
+    forward, backward = runs[0.05], runs[-0.05]
+    assert len(forward.gaits) == len(backward.gaits)
+    for f, b in zip(forward.gaits[1:], backward.gaits[1:]):
+        assert b.apex_speed == pytest.approx(-f.apex_speed, abs=1e-4)
+        assert b.apex_height == pytest.approx(f.apex_height, abs=1e-4)
