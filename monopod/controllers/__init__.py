@@ -120,16 +120,19 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
     "mp": RegisteredController(
         MPController,
         "MultiPart (10)-(15): touchdown angle for the apex height and constant stance torque "
-        "for the speed from the nominal rigid-ground model", mirrored_backward=True),
+        "for the speed from the nominal rigid-ground model; below 0.1 m/s the low-speed guard "
+        "(controllers/low_speed.py)", mirrored_backward=True),
     "xmp2": RegisteredController(
         XMP2Controller,
         "x-MP-II per Table 2: equivalent k', b' measured each stance, touchdown angle (42), "
         "energy-based stance torque (43)-(50) with the energies (45), (46), slip "
-        "compensation, rebound rejection (51)",
+        "compensation, rebound rejection (51); below 0.1 m/s the low-speed guard "
+        "(controllers/low_speed.py)",
         fixed=MappingProxyType({"energy_model": "approximate"}),
         options=("low_speed_guards",), mirrored_backward=True),
     "xmp2_full": RegisteredController(
-        XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass",
+        XMP2Controller, "x-MP-II with the full energies (43), (44) that count the leg mass; "
+        "below 0.1 m/s the low-speed guard",
         fixed=MappingProxyType({"energy_model": "full"}), options=("low_speed_guards",),
         mirrored_backward=True),
     "xmp2_robust": RegisteredController(

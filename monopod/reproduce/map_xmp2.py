@@ -247,10 +247,11 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         f"{_time(s['fell_at_s'])})",
         "Table 2 as printed cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, "
         "and any energy to add then asks for an unbounded torque (this case runs without the "
-        "guards). xmp2 and xmp2_full therefore guard it (XMP2Controller.low_speed_guards): "
-        "no stance torque when the sweep is below 0.01 rad, and Raibert's foot placement "
-        "(6)-(7) instead of (42) below 0.1 m/s; with them they hop in place without falling "
-        "(the apex decays to ~0.30 m, since no torque puts energy in without a sweep)"))
+        "guards). xmp2 and xmp2_full therefore guard it below 0.1 m/s "
+        "(XMP2Controller.low_speed_guards, controllers/low_speed.py): Raibert's foot "
+        "placement (6)-(9) and a constant stance torque within τ_max set gait by gait from "
+        "the apex energy; a constant torque works only over a sweep, so they hop at about "
+        "0.075 m/s instead of in place, and do not fall"))
     slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
     rows.append(ReportRow(
         "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
