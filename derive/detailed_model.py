@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive import paper
+from derive import flight, paper
 from derive.lagrangian import Coordinates, euler_lagrange, generalized_forces, kinetic_energy_point
 from derive.section import FunctionSpec, Section, compare, inside_integrators
 
@@ -103,6 +103,8 @@ def derive() -> Section:
                      "position/velocity, m, m/s", pn),
     ]
     inside_integrators(functions)
+    pd = flight.pd_torque_spec()
+    functions += [pd, flight.prediction_spec(functions[0], pd, functions[3], PARAM_NAMES)]
     formulas = [
         ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body, evaluate=False)),
         ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com, evaluate=False)),

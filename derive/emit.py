@@ -146,7 +146,16 @@ def _entries(value: sp.Basic) -> list[sp.Basic]:
 
 
 def to_casadi(spec: FunctionSpec) -> ca.Function:
-    """The CasADi SX Function of a FunctionSpec, with named inputs and outputs, dense outputs."""
+    """The CasADi SX Function of a FunctionSpec, with named inputs and outputs, dense outputs
+    (a composed spec's own Function, its names checked)."""
+    if spec.compose is not None:
+        fn = spec.compose()
+        names = ([fn.name_in(i) for i in range(fn.n_in())],
+                 [fn.name_out(i) for i in range(fn.n_out())])
+        if fn.name() != spec.name or names != ([n for n, _ in spec.inputs],
+                                                [n for n, _ in spec.outputs]):
+            raise ValueError(f"{spec.name}: the composed Function {fn} does not match the spec")
+        return fn
     symbols: dict[sp.Symbol, ca.SX] = {}
     sx_inputs = []
     for name, value in spec.inputs:
@@ -214,7 +223,10 @@ def sympy_outputs(spec: FunctionSpec, values: dict) -> list[np.ndarray]:
 def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed: int = 0,
                       rtol: float = 1e-10) -> None:
     """Raise ArithmeticError unless the CasADi Function equals the SymPy outputs at seeded
-    points."""
+    points (a composed spec: unless its reference check passes)."""
+    if spec.compose is not None:
+        spec.reference(fn)
+        return
     rng = np.random.default_rng(seed)
     for _ in range(points):
         values, arrays = sample_inputs(spec, rng)
@@ -334,11 +346,14 @@ def _param_vector(spec: FunctionSpec) -> dict:
 
 
 def _derivatives(fn: ca.Function, order: int) -> list[ca.Function]:
-    """fn with the derivatives casadi.external looks up by name: jac_, fwd1_, adj1_; for
+    """fn with the derivatives casadi.external looks up by name (none for order 0): jac_,
+    fwd1_, adj1_; for
     order 2 also the second-order ones that forward sensitivities through an integrator
     need (the integrator differentiates the forward-mode function again: fwd1_fwd1_, …)."""
-    if order not in (1, 2):
-        raise ValueError(f"derivative_order = {order} of {fn.name()} must be 1 or 2")
+    if order not in (0, 1, 2):
+        raise ValueError(f"derivative_order = {order} of {fn.name()} must be 0, 1 or 2")
+    if order == 0:
+        return [fn]
     first = [fn.jacobian(), fn.forward(1), fn.reverse(1)]
     second = [d for f in first[1:] for d in (f.jacobian(), f.forward(1))] + [first[0].jacobian()]
     return [fn, *first, *(second if order == 2 else [])]

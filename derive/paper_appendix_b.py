@@ -46,3 +46,10 @@ def appendix_b(*, M, k, b, L, g, xdot_des, dt_s, h_des, y_ft_lo, y_apex, a1, a2,
 def touchdown_angle_printed(theta, r, R):
     """(42) read literally: γ_td = θ + acos(r / R)."""
     return theta + sp.acos(r / R)
+
+
+def liftoff_estimates(*, L, g, xdot_des, dt_s, h_des, y_ft_lo, gamma_td):
+    """(39), (40) as printed: y_lo,est^j = y_ft,lo^{j−1} + L cos(γ_td^j − ẋ_des Δt_s^{j−1} / L)
+    and ẏ_lo,des^j = √(2 g (h_des − y_lo,est^j)), keyed by label."""
+    y_lo = y_ft_lo + L * sp.cos(gamma_td - xdot_des * dt_s / L)
+    return {"(39) y_lo,est": y_lo, "(40) ẏ_lo,des": sp.sqrt(2 * g * (h_des - y_lo))}

@@ -5,8 +5,10 @@ derive/emit.py turns the sections into generated/ and the verification table.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import casadi as ca
 import sympy as sp
 
 MATCH, DIFFERS, DERIVED = "match", "differs", "derived"
@@ -35,8 +37,12 @@ class FunctionSpec:
 
     inputs/outputs: (name, sympy Symbol or Matrix) in order; param_names: for inputs that
     are parameter vectors, the element names in order (written to the manifest);
-    derivative_order: derivatives emitted in C — 1: jac_, fwd1_, adj1_; 2: also their
-    derivatives, which forward sensitivities through an integrator (IDAS, CVODES) need.
+    derivative_order: derivatives emitted in C — 0: none; 1: jac_, fwd1_, adj1_; 2: also
+    their derivatives, which forward sensitivities through an integrator (IDAS, CVODES) need.
+    compose, reference: for a numerical scheme over derived functions (e.g. an integrator
+    over the derived model), which has no SymPy form: `compose()` builds the CasADi Function
+    (inputs/outputs then name it, their values are None) and `reference(fn)` checks it
+    against an independent computation (raises ArithmeticError).
     """
 
     name: str
@@ -45,6 +51,8 @@ class FunctionSpec:
     doc: str
     param_names: dict[str, list[str]] = field(default_factory=dict)
     derivative_order: int = 1
+    compose: Callable[[], ca.Function] | None = None
+    reference: Callable[[ca.Function], None] | None = None
 
 
 def inside_integrators(specs: list[FunctionSpec]) -> None:

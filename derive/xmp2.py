@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from derive import paper_appendix_b
+from derive import paper, paper_appendix_b
 from derive.lagrangian import Coordinates, kinetic_energy_point
 from derive.section import DERIVED, Check, FunctionSpec, Section, compare
 
@@ -427,6 +427,104 @@ def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
     return spec, formulas
 
 
+# --- the exact (41) with the stance torque's work, for the robust controller -----------------
+
+PREDICTION_NODES = 24
+"""Midpoint-rule nodes of the stance torque's vertical work along the predicted stance."""
+
+
+def torque_vertical_force() -> tuple[sp.Expr, sp.Symbol, sp.Symbol, sp.Symbol]:
+    """The vertical force (N) of a hip torque τ on the body of the Simple Model in stance,
+    from its generalized force: γ = atan((x_ft − x) / y) (foot pinned at (x_ft, 0), body at
+    (x, y)), Q_y = τ ∂γ/∂y = −τ sin γ / l, written with l = y / cos γ (12) in the body height
+    y and the leg angle φ: −τ sin φ cos φ / y. Returns (force, τ, y, φ)."""
+    x, x_ft, tau_ = sp.symbols("x x_ft tau", real=True)
+    y_ = sp.Symbol("y", positive=True)
+    Q_y = tau_ * sp.diff(sp.atan((x_ft - x) / y_), y_)
+    phi = sp.Symbol("phi", real=True)
+    # on the stance, x_ft − x = y tan φ (the leg at angle φ from the vertical)
+    force = sp.simplify(Q_y.subs(x_ft - x, y_ * sp.tan(phi)).subs(x_ft, x + y_ * sp.tan(phi)))
+    force = sp.simplify(sp.trigsimp(force))
+    expected = -tau_ * sp.sin(phi) * sp.cos(phi) / y_
+    if sp.simplify(force - expected) != 0:
+        raise ArithmeticError(f"torque's vertical force {force} is not −τ sin φ cos φ / y")
+    return expected, tau_, y_, phi
+
+
+def touchdown_residual(pred: Prediction, inputs: list[tuple[str, sp.Basic]]
+                       ) -> tuple[FunctionSpec, list[Check], list[tuple[str, sp.Basic]]]:
+    """(41) unlinearised, with the stance torque's work, as a residual of γ_td.
+
+    ẏ_lo = ẏ(Δt_s) of (38) with (35), (36) exact, corrected by the vertical work of the
+    stance torque along the predicted stance: W = ∫ F_τ ẏ dt with F_τ = −τ sin φ cos φ / y
+    (torque_vertical_force), φ = γ_td − ω t (10), τ = slip_torque for the first
+    slip_duration, then tau_s (Table 2 (c)); midpoint rule on PREDICTION_NODES nodes. Then
+    ẏ_lo = sign(ẏ(Δt_s)) √(ẏ(Δt_s)² + 2 W / M'), and the residual is ẏ_lo − ẏ_lo,des of
+    (40) with y_lo,est of (39). Its derivative in γ_td, which Newton's method needs, is the
+    generated C's jac_xmp2_touchdown_residual."""
+    i = pred.inp
+    T, omega = i.dt_stance, pred.defs[w]
+    tau_s, slip_torque = sp.symbols("tau_s slip_torque", real=True)
+    slip_duration = sp.Symbol("slip_duration", nonnegative=True)
+    force, tau_sym, y_sym, phi_sym = torque_vertical_force()
+    y_t = pred.y(exact_td=True)
+    yd_t = y_t.diff(t)
+    work = sp.S.Zero
+    for node in range(PREDICTION_NODES):
+        t_i = T * sp.Rational(2 * node + 1, 2 * PREDICTION_NODES)
+        tau_i = sp.Piecewise((slip_torque, t_i < slip_duration), (tau_s, True))
+        f_i = force.xreplace({tau_sym: tau_i, y_sym: y_t.xreplace({t: t_i}),
+                              phi_sym: gam - omega * t_i})
+        work += f_i * yd_t.xreplace({t: t_i}) * T / PREDICTION_NODES
+    yd_T = yd_t.xreplace({t: T})
+    ydot_lo = sp.sign(yd_T) * sp.sqrt(sp.Max(yd_T ** 2 + 2 * work / i.M, 0))
+    y_lo_est = i.y_ft_lo + i.L * sp.cos(gam - omega * T)                          # (39)
+    ydot_lo_des = sp.sqrt(2 * i.g * (i.h_des - y_lo_est))                         # (40)
+    residual = ydot_lo - ydot_lo_des                                              # (41)
+    printed = paper_appendix_b.liftoff_estimates(
+        L=i.L, g=i.g, xdot_des=i.xdot_des, dt_s=T, h_des=i.h_des, y_ft_lo=i.y_ft_lo,
+        gamma_td=gam)
+    derived_39 = pred.expand_all(i.y_ft_lo + i.L * sp.cos(gam - w * T))
+    checks = [compare("(39) y_lo,est", printed["(39) y_lo,est"], derived_39),
+              compare("(40) ẏ_lo,des", printed["(40) ẏ_lo,des"], ydot_lo_des),
+              compare("(2) vertical force of τ", sm_torque_term_printed(), force.xreplace(
+                  {phi_sym: sp.atan(sp.Symbol("x_rel", real=True) / y_sym)}),
+                  "−τ sin γ / l of (2) with l = y / cos γ (12), tan γ = (x_ft − x) / y")]
+    names = [n for n, _ in inputs]
+    spec = FunctionSpec(
+        "xmp2_touchdown_residual",
+        inputs=[("gamma_td", gam)] + [(n, s_) for n, s_ in inputs]
+        + [("tau_s", tau_s), ("slip_torque", slip_torque), ("slip_duration", slip_duration)],
+        outputs=[("residual", underdamped_only(residual, i))],
+        doc="Eq. (41) unlinearised with the stance torque's work: residual (m/s) = predicted "
+            "liftoff vertical speed − ẏ_lo,des (40) at y_lo,est (39); its Jacobian (jac_) "
+            "is Newton's derivative in gamma_td (m/s/rad). The prediction is ẏ(Δt_s) of "
+            "(38) with (35), (36) exact, plus the vertical work of the stance torque "
+            f"(−τ sin φ cos φ / y of (2), (12) against ẏ(t) of (38), midpoint rule on "
+            f"{PREDICTION_NODES} nodes). "
+            f"Inputs gamma_td (rad), {', '.join(names)} as in xmp2_touchdown_angle; tau_s "
+            "the stance torque (Nm), slip_torque (Nm) applied for the first slip_duration (s) "
+            "of the stance (Table 2 (c)). NaN unless b_eq² < 4 M_eq k_eq (underdamped) and "
+            "where (40)'s square root has no real value.")
+    formulas = [("\\text{vertical force of } \\tau \\; (2), (12)", force),
+                ("(39)", sp.Eq(sp.Symbol("y_lo_est"), y_lo_est)),
+                ("(40)", sp.Eq(sp.Symbol("ydot_lo_des"), ydot_lo_des))]
+    return spec, checks, formulas
+
+
+def sm_torque_term_printed() -> sp.Expr:
+    """The τ term of (2) as printed, m_b ÿ ∋ −τ sin γ / l, with the body at (x, y) above the
+    foot: sin γ = x_rel / l, l = √(x_rel² + y²), x_rel = x_ft − x."""
+    tau_, x_rel = sp.Symbol("tau", real=True), sp.Symbol("x_rel", real=True)
+    y_ = sp.Symbol("y", positive=True)
+    l_ = sp.sqrt(x_rel ** 2 + y_ ** 2)
+    gamma_ = sp.atan(x_rel / y_)
+    m_b = sp.Symbol("m_b", positive=True)
+    _, yddot = paper.sm_stance_accelerations(l=l_, gamma=gamma_, l_dot=0, m_b=m_b, L=l_,
+                                             k=0, b=0, g=0, tau=tau_)
+    return sp.simplify(m_b * yddot)
+
+
 def touchdown_spec(pred: Prediction, name: str, inputs: list[tuple[str, sp.Basic]],
                    doc: str = "") -> FunctionSpec:
     """A FunctionSpec of the closed form (42) (plus the unclipped r/R as a flag)."""
@@ -498,6 +596,11 @@ def derive() -> Section:
         doc="Eq. (38) with (35), (36) exact: predicted body height y (m) and vertical speed ydot "
             "(m/s) at time t (s) after touchdown, for touchdown angle gamma_td (rad); other inputs "
             "as in xmp2_touchdown_angle. NaN unless b_eq² < 4 M_eq k_eq (underdamped)."))
+
+    residual_spec, residual_checks, residual_formulas = touchdown_residual(pred, inputs)
+    sec.functions.append(residual_spec)
+    sec.checks += residual_checks
+    sec.formulas += residual_formulas
 
     res = sweep(pred)
     sec.notes += [

@@ -13,12 +13,12 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    E_des, and the flight after it loses the hip damping net of the flight PD's work before
    the apex. The flight losses measured in the previous gait are booked once more.
 3. The touchdown angle is the exact root of (41) by Newton, started from the closed form
-   (42), on the generated stance prediction (38) with (35), (36) exact; the prediction of
+   (42), on the generated xmp2_touchdown_residual: (38) with (35), (36) exact; the prediction of
    the liftoff speed includes the vertical work of the stance torque (the −τ l⁻¹ s_γ term of
    (2), along the predicted stance), so that the angle does not fight the torque for height.
 4. A gait-to-gait integral correction of what the models miss: at every liftoff the apex
    of the flight that starts is predicted from the measured liftoff state (the flight PD (5)
-   on the generated dm_terms, the nominal robot: `flight_predictor`); its height error
+   on the derived model, the nominal robot: `predicted_flight`); its height error
    trims the height the angle aims at, its energy error the energy target of (47).
 5. Guards: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low speed) the
    torque divides by a floor sweep; where Newton finds no root of (41) the closed form (or
@@ -77,8 +77,6 @@ ANGLE_BAND_RAD = math.radians(5.0)
 """The touchdown angle stays within this band about the neutral point of (6), (9) (rad)."""
 NEWTON_TOL_RAD = 1e-10
 NEWTON_MAX_ITER = 30
-PREDICTION_NODES = 24
-"""Midpoint-rule nodes of the stance torque's vertical work along the predicted stance."""
 SHAPE_AFTER = 2
 """Consecutive saturated programs before the targets are shaped."""
 RELAX_FRACTION = 0.85
@@ -100,6 +98,13 @@ LOW_SPEED_TORQUE_FRACTION = 0.4
 """At ẋ_des = 0 the stance torque is bounded by this fraction of τ_max (rising linearly to
 τ_max at LOW_SPEED_MPS): its forward push is what the foot placement must brake, and
 (50) over a vanishing sweep would otherwise ask for τ_max every gait."""
+INITIAL_STANCE_TIME_S = 0.11
+"""Stance time (s) the first touchdown angle assumes on the Detailed Model: the median stance
+on the softest ground of the map (k_g 5e4 N/m^1.5; 0.07-0.09 s on k_g 5e5). (42) with the
+nominal Δt_s = 0.5 T_n = 0.057 s asked 4.5 deg at 0.8 m/s; on k_g 5e4 the first stance then
+lasted 0.13 s, swept the leg to -14 deg, lost the apex below L and the robot fell before
+its first gait at every ẋ_des >= 0.6 m/s, h_des 0.31 m. Too large an angle on stiff ground
+only brakes the first stance."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
@@ -139,83 +144,32 @@ class RobustStep:
 
 @cache
 def touchdown_residual() -> ca.Function:
-    """(41) as a residual of γ_td with its derivative, built once from the generated (38).
+    """(41) as a residual of γ_td with its derivative: the generated xmp2_touchdown_residual
+    (derive/xmp2.py: ẏ(Δt_s) of (38) with (35), (36) exact and the vertical work of the
+    stance torque, against (40) at (39)) and its generated Jacobian in γ_td.
 
-    Inputs: gamma_td (rad) and M_eq, k_eq, b_eq, L, g, xdot_des, y_apex_est, dt_stance,
-    h_des, y_ft_lo, tau_s, slip_torque, slip_duration (as in xmp2_touchdown_angle; torques
-    Nm, slip_duration s). Outputs: residual (m/s) = predicted liftoff vertical speed −
-    desired (40), and d_residual (m/s/rad). The predicted liftoff speed is ẏ(Δt_s) of (38)
-    with the exact touchdown conditions (35), (36), corrected by the vertical work of the
-    stance torque: the −τ l⁻¹ s_γ force of (2) integrated against ẏ(t) of (38) along the
-    predicted stance, with γ(t) of (10) and l = y / cos γ (12); τ is slip_torque for the first
-    slip_duration, then tau_s (Table 2 (c)).
+    Inputs: gamma_td (rad) and M_eq, k_eq, b_eq, L, g, xdot_des, h_des, dt_stance,
+    y_apex_est, y_ft_lo, tau_s, slip_torque, slip_duration (as in the manifest). Outputs:
+    residual (m/s) and d_residual (m/s/rad).
     """
-    prediction = closed_forms.generated("xmp2_stance_prediction")
-    names = ("M_eq", "k_eq", "b_eq", "L", "g", "xdot_des", "y_apex_est", "dt_stance", "h_des",
-             "y_ft_lo", "tau_s", "slip_torque", "slip_duration")
-    p = {n: ca.MX.sym(n) for n in names}
-    gamma = ca.MX.sym("gamma_td")
-
-    def predicted(t):
-        out = prediction.call({"M_eq": p["M_eq"], "k_eq": p["k_eq"], "b_eq": p["b_eq"],
-                               "L": p["L"], "g": p["g"], "xdot_des": p["xdot_des"],
-                               "y_apex_est": p["y_apex_est"], "gamma_td": gamma, "t": t})
-        return out["y"], out["ydot"]
-
-    T, omega = p["dt_stance"], p["xdot_des"] / p["L"]
-    work = 0
-    for i in range(PREDICTION_NODES):
-        t_i = T * (i + 0.5) / PREDICTION_NODES
-        y_i, ydot_i = predicted(t_i)
-        phi = gamma - omega * t_i                                      # (10)
-        tau_i = ca.if_else(t_i < p["slip_duration"], p["slip_torque"], p["tau_s"])
-        force = -tau_i * ca.sin(phi) * ca.cos(phi) / y_i                 # (2), (12)
-        work += force * ydot_i * T / PREDICTION_NODES
-    _, ydot_T = predicted(T)
-    ydot_lo = ca.sign(ydot_T) * ca.sqrt(ca.fmax(ydot_T ** 2 + 2.0 * work / p["M_eq"], 0.0))
-    y_lo_est = p["y_ft_lo"] + p["L"] * ca.cos(gamma - omega * T)            # (39)
-    ydot_lo_des = ca.sqrt(2.0 * p["g"] * (p["h_des"] - y_lo_est))           # (40)
-    residual = ydot_lo - ydot_lo_des                                        # (41)
-    return ca.Function("xmp2_robust_touchdown_residual", [gamma] + [p[n] for n in names],
-                       [residual, ca.jacobian(residual, gamma)],
-                       ["gamma_td", *names], ["residual", "d_residual"])
+    f = closed_forms.generated("xmp2_touchdown_residual")
+    names = [f.name_in(i) for i in range(f.n_in())]
+    args = [ca.MX.sym(n) for n in names]
+    residual = f(*args)
+    return ca.Function("touchdown_residual", args,
+                       [residual, ca.jacobian(residual, args[0])], names,
+                       ["residual", "d_residual"])
 
 
-FLIGHT_STEP_S = 5e-4
-"""Step of the flight prediction (s, fixed-step RK4; the leg's ~330 rad/s extension mode
-needs ω h ≪ 1)."""
-FLIGHT_STEPS = 600
-"""Steps of the flight prediction (0.3 s: beyond any apex of these gaits)."""
-
-
-@cache
-def flight_predictor(robot: DetailedModelParams) -> ca.Function:
-    """The DM's flight from a liftoff state under the flight PD (5), saturated at τ_max:
-    (x0[8] = [q, q̇] at liftoff, program[3] = [γ_td (rad), k_p (Nm/rad), k_d (Nms/rad)]) ->
-    (states [8 x FLIGHT_STEPS], body_y (m), body_ydot, body_xdot (m/s) [1 x FLIGHT_STEPS]),
-    on the generated dm_terms (26) and dm_points (24), (25) with F_g = F_t = 0, fixed-step RK4
-    of FLIGHT_STEP_S. The nominal robot is the controller's model of itself."""
-    terms, points = functions.load_serialized("dm_terms"), functions.load_serialized("dm_points")
-    params = robot.vector()
-    x, prog = ca.SX.sym("x", 8), ca.SX.sym("program", 3)
-
-    def rate(state):
-        q, qdot = state[:4], state[4:]
-        H, V = terms(q, qdot, params)
-        tau = prog[1] * (prog[0] - q[1]) - prog[2] * qdot[1]                  # (5)
-        tau = ca.fmin(ca.fmax(tau, -robot.tau_max), robot.tau_max)
-        return ca.vertcat(qdot, ca.solve(H, ca.vertcat(0, tau, 0, 0) - V))  # (26)
-
-    h = FLIGHT_STEP_S
-    k1 = rate(x)
-    k2 = rate(x + h / 2 * k1)
-    k3 = rate(x + h / 2 * k2)
-    k4 = rate(x + h * k3)
-    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    body_pos, body_vel = points(x_next[:4], x_next[4:], params)[:2]
-    step = ca.Function("flight_step", [x, prog],
-                       [x_next, body_pos[1], body_vel[1], body_vel[0]])
-    return step.mapaccum("flight", FLIGHT_STEPS)
+def predicted_flight(robot: DetailedModelParams, x0: np.ndarray,
+                     program: TorqueProgram) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body's height (m), vertical and forward speed (m/s) along the flight from the
+    liftoff state x0 = [q, q̇] under `program`'s flight PD (5) saturated at τ_max, on the
+    nominal robot (the controller's model of itself): the generated dm_flight_prediction
+    (derive/flight.py, the derived model (26) in flight)."""
+    _, y, ydot, xdot = functions.load("dm_flight_prediction")(
+        x0, [program.gamma_td, program.kp, program.kd], robot.vector(), robot.tau_max)
+    return tuple(np.asarray(v).ravel() for v in (y, ydot, xdot))
 
 
 def newton_touchdown_angle(start: float, **inputs: float) -> tuple[float, int]:
@@ -324,14 +278,13 @@ class XMP2RobustController(Controller):
     def predicted_apex(self, m: StanceMeasurement, program: TorqueProgram) -> tuple[float, float]:
         """Body apex height (m) and forward speed (m/s) of the flight that starts at this
         foot-off under `program`'s flight PD: predicted from the measured liftoff state by
-        flight_predictor (DM) or ballistically, (37) (SM, whose massless leg does not act in
+        predicted_flight (DM) or ballistically, (37) (SM, whose massless leg does not act in
         flight). NaN if the body does not reach an apex within the prediction."""
         if self._robot_params is None:
             return ballistic_apex(m.body_pos_lo[1], m.body_vel_lo[1], self.robot.g), \
                 float(m.body_vel_lo[0])
-        x0 = np.concatenate([m.q_lo, m.qdot_lo])
-        _, y, ydot, xdot = (np.asarray(v).ravel() for v in flight_predictor(self._robot_params)(
-            x0, [program.gamma_td, program.kp, program.kd]))
+        y, ydot, xdot = predicted_flight(self._robot_params,
+                                         np.concatenate([m.q_lo, m.qdot_lo]), program)
         y0, ydot0 = float(m.body_pos_lo[1]), float(m.body_vel_lo[1])
         y, ydot = np.concatenate([[y0], y]), np.concatenate([[ydot0], ydot])
         xdot = np.concatenate([[float(m.body_vel_lo[0])], xdot])
@@ -405,13 +358,19 @@ class XMP2RobustController(Controller):
 
     # --- the controller ---------------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
-        """(42) with the nominal k, b, Δt_s = 0.5 T_n, apex at h_des, undeformed ground;
-        τ_s = 0 (the passive gait of (50))."""
+        """The first program, before any stance is measured; τ_s = 0 (the passive gait of
+        (50)). On the Simple Model (rigid ground): (42) with the nominal k, b, Δt_s = 0.5 T_n,
+        apex at h_des. On the Detailed Model (compliant ground of unknown stiffness): the
+        neutral point (6), (9) of ẋ_des for a stance of INITIAL_STANCE_TIME_S."""
         r = self.robot
         _check_targets(targets, r.L)
-        stance_time = 0.5 * r.natural_period
-        gamma = self.closed_form_angle(r.k, r.b, targets.xdot_des, targets.h_des, stance_time,
-                                       targets.h_des, 0.0)
+        gamma = math.nan
+        if self._robot_params is None:
+            stance_time = 0.5 * r.natural_period
+            gamma = self.closed_form_angle(r.k, r.b, targets.xdot_des, targets.h_des,
+                                           stance_time, targets.h_des, 0.0)
+        else:
+            stance_time = INITIAL_STANCE_TIME_S
         if not math.isfinite(gamma):
             gamma = self.neutral_angle(targets.xdot_des, stance_time)
         self._aimed = self._set_point = targets

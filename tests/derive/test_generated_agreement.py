@@ -41,6 +41,8 @@ def test_sympy_serialized_and_compiled_agree(specs):
     rng = np.random.default_rng(7)
     checked = 0
     for spec in specs:
+        if spec.compose is not None:  # a numerical scheme: tests/derive/test_robust_generated.py
+            continue
         serialized, compiled = functions.load_serialized(spec.name), functions.load(spec.name)
         for _ in range(3):
             values, arrays = emit.sample_inputs(spec, rng)
