@@ -25,11 +25,17 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    the former angle) is used; every angle is kept within a band about the neutral point of
    (6), (9), so that a large angle asked for at low speed cannot brake the robot into a
    fall. Below LOW_SPEED_MPS the angle blends into foot placement for speed ((6)-(9) with an
-   integral term) and the stance torque is bounded: the energy balance cannot steer a
-   speed near zero.
+   integral term): the energy balance cannot steer a speed near zero. The stance torque
+   keeps the full τ_max there: at low speed the stance sweep is short and the work τ_max
+   can give over it is what keeps the apex above the leg length (bounding it to 0.4 τ_max
+   at ẋ_des = 0, as this controller first did, made 13 more of the 351 points of the
+   controller map fall, all at ẋ_des <= 0.2 m/s on soft or deforming ground).
 6. Target shaping: when (47) asks for more than τ_max gait after gait, the apex target is
    lowered (then the speed target) towards the nearest gait the actuator can hold; the gait
    is flagged `unreachable` in `gait_log` until the set point is back within reach.
+7. The first program, before any stance is measured, places the foot at the neutral point
+   for a stance on soft ground (INITIAL_STANCE_TIME_S), not at (42) for the nominal stance
+   of rigid ground: too small a first angle on soft ground loses the apex below L at once.
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
 with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
@@ -81,7 +87,7 @@ SHAPE_AFTER = 2
 """Consecutive saturated programs before the targets are shaped."""
 RELAX_FRACTION = 0.85
 """The shaped targets move back towards the set point while the unsaturated |τ_s| is below
-this fraction of the torque bound (τ_max, or the low-speed bound)."""
+this fraction of τ_max."""
 RELAX_HEIGHT_M = 0.002
 """Largest step of the shaped apex target per gait, away from h_des or back (m)."""
 RELAX_SPEED_MPS = 0.02
@@ -94,10 +100,6 @@ PLACEMENT_GAIN_S = RAIBERT_KX
 """Proportional foot-placement gain of (7) (s), Raibert's."""
 PLACEMENT_INTEGRAL_S = 0.5 * RAIBERT_KX
 """Integral foot-placement gain (s per gait): the offset the constant stance torque needs."""
-LOW_SPEED_TORQUE_FRACTION = 0.4
-"""At ẋ_des = 0 the stance torque is bounded by this fraction of τ_max (rising linearly to
-τ_max at LOW_SPEED_MPS): its forward push is what the foot placement must brake, and
-(50) over a vanishing sweep would otherwise ask for τ_max every gait."""
 INITIAL_STANCE_TIME_S = 0.11
 """Stance time (s) the first touchdown angle assumes on the Detailed Model: the median stance
 on the softest ground of the map (k_g 5e4 N/m^1.5; 0.07-0.09 s on k_g 5e5). (42) with the
@@ -136,8 +138,8 @@ class RobustStep:
     E_m_s: float             # stance work asked for, (47) aimed at the apex
     sweep: float             # the sweep (50) divides by (after the floor guard)
     tau_unsaturated: float
-    tau_s: float             # bounded: τ_max, or the low-speed bound
-    saturated: bool          # |tau_unsaturated| beyond that bound
+    tau_s: float             # saturated at τ_max
+    saturated: bool          # |tau_unsaturated| beyond τ_max
     unreachable: bool        # the targets are shaped below the set point
     slip_duration: float     # Table 2 (c)
 
@@ -214,26 +216,29 @@ class XMP2RobustController(Controller):
     height_gain, energy_gain : float
         Integral gains of the gait-to-gait corrections (−, per gait, in [0, 1]; 0 turns the
         correction off).
-    aim_at_apex, exact_root, torque_work, angle_guard, shape_targets : bool
+    aim_at_apex, exact_root, torque_work, angle_guard, shape_targets, neutral_first_angle : bool
         Each part of the module docstring (2, 3, the torque's work in 3, the angle band of 5,
-        6) on (default) or off: off leaves (47) aimed at liftoff, the angle at the closed
+        6, 7) on (default) or off: off leaves (47) aimed at liftoff, the angle at the closed
         form (42), the prediction without the torque, the angle unbounded, the set point
-        unshaped. For measuring what each part does (reproduction/REPORT.md).
+        unshaped, the first angle at (42) for the nominal stance. For measuring what each
+        part does (reproduction/REPORT.md).
     """
 
     name = "xmp2_robust"
-    PARTS = ("aim_at_apex", "exact_root", "torque_work", "angle_guard", "shape_targets")
+    PARTS = ("aim_at_apex", "exact_root", "torque_work", "angle_guard", "shape_targets",
+             "neutral_first_angle")
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
                  height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN,
                  aim_at_apex: bool = True, exact_root: bool = True, torque_work: bool = True,
-                 angle_guard: bool = True, shape_targets: bool = True):
+                 angle_guard: bool = True, shape_targets: bool = True,
+                 neutral_first_angle: bool = True):
         for label, value in (("height_gain", height_gain), ("energy_gain", energy_gain)):
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
                 raise ValueError(f"{label} = {value!r} must be in [0, 1]")
         self.parts = {"aim_at_apex": aim_at_apex, "exact_root": exact_root,
                       "torque_work": torque_work, "angle_guard": angle_guard,
-                      "shape_targets": shape_targets}
+                      "shape_targets": shape_targets, "neutral_first_angle": neutral_first_angle}
         for label, value in self.parts.items():
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {value!r} must be True or False")
@@ -365,7 +370,7 @@ class XMP2RobustController(Controller):
         r = self.robot
         _check_targets(targets, r.L)
         gamma = math.nan
-        if self._robot_params is None:
+        if self._robot_params is None or not self.parts["neutral_first_angle"]:
             stance_time = 0.5 * r.natural_period
             gamma = self.closed_form_angle(r.k, r.b, targets.xdot_des, targets.h_des,
                                            stance_time, targets.h_des, 0.0)
@@ -459,7 +464,7 @@ class XMP2RobustController(Controller):
             gamma = min(hi, max(lo, gamma))
         if guarded:
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
-        limit = r.tau_max * max(blend, LOW_SPEED_TORQUE_FRACTION)
+        limit = r.tau_max
         tau_s = max(-limit, min(limit, tau))
         saturated = abs(tau) > limit
         self._last_saturated = saturated

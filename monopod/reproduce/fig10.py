@@ -6,7 +6,8 @@ xmp2_robust (the project's robust x-MP-II, the default controller; shaped like x
 xmp2_full_energy (x-MP-II with the full energies (43), (44)), raibert_sm_torque (Raibert
 with the SM's constant torque, RAIBERT_STANCE_TORQUE_SM, to show what the DM's losses do) and
 xmp2_robust_ablation (the robust controller with its parts turned off one at a time, the
-measurements behind each part).
+measurements behind each part) and xmp2_robust_first_angle (its first program on the softest
+ground of the controller map, FIRST_ANGLE_CASE, with and without the neutral first angle).
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from monopod.controllers.raibert import (
     RAIBERT_STANCE_TORQUE_DM,
     RAIBERT_STANCE_TORQUE_SM,
 )
-from monopod.params import TABLE4_ROBOT
+from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
@@ -51,6 +52,10 @@ ABLATIONS = {
 }
 """xmp2_robust_ablation: what is left of the robust controller in each variant (options of
 XMP2RobustController; the gait-to-gait correction is off in all but the first)."""
+FIRST_ANGLE_CASE = {"kg": 5e4, "h_des": 0.31, "xdot_des": 0.8, "duration": 6.0}
+"""k_g (N/m^1.5; Table 3's moderate friction and damping), h_des (m), ẋ_des (m/s), run (s)
+from the apex at the set point: where the robust controller with the first angle of (42)
+fell before its first gait (the controller map's softest ground, lowest height)."""
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -104,6 +109,7 @@ def run(out_dir: Path) -> FigureResult:
     summary["xmp2_robust_ablation"] = {
         key: {seg: summary_entry(e) for seg, e in errs.items()} for key, errs in ablation.items()}
     summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
+    summary["xmp2_robust_first_angle"] = first = _first_angle_runs()
     rows = [
         ReportRow("x-MP-II follows the commands on all three terrains", line("xmp2"),
                   f"Table 2 as printed. Acceptance ({ACCEPTANCE}): {verdict('xmp2')}. "
@@ -135,6 +141,8 @@ def run(out_dir: Path) -> FigureResult:
                       for seg, e in errs.items()) for key, errs in ablation.items()),
                   _ablation_comment(errors["xmp2_robust"], errors["xmp2_full_energy"],
                                     ablation)),
+        ReportRow("(robust x-MP-II) its first program, before any stance is measured",
+                  _first_angle_line(first), _first_angle_comment(first)),
     ]
     return FigureResult("fig10", summary, rows, figures=["fig10.png"],
                         discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): 5 s per "
@@ -377,3 +385,53 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
             "root measurably helps in closed loop: the band about the neutral point keeps the "
             "angles where (42) is accurate. It stays as the consistent solution of (41) with "
             "the torque's work, and as the answer where (42) has no root (|r/R| > 1).")
+
+
+def _first_angle_runs() -> dict:
+    """FIRST_ANGLE_CASE with the neutral first angle (the default) and with (42) for the
+    nominal stance: first angle (deg), first stance time (s), apex after it (m), fall time
+    (s or None), acceptance."""
+    c = FIRST_ANGLE_CASE
+    out = {"kg": c["kg"], "h_des": c["h_des"], "xdot_des": c["xdot_des"],
+           "duration_s": c["duration"]}
+    for key, on in (("neutral", True), ("closed_form", False)):
+        run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=c["kg"]),
+                                  h_des=c["h_des"], xdot_des=c["xdot_des"],
+                                  duration=c["duration"], neutral_first_angle=on)
+        (e,) = studies.segment_errors(run).values()
+        first = run.controller.gait_log[0] if run.controller.gait_log else None
+        out[key] = {
+            "first_gamma_td_deg": float(np.degrees(run.result.events_of("touchdown")[0].q[1])),
+            "first_stance_time_s": float(first.stance_time) if first else None,
+            "first_apex_m": next((float(g.apex_height) for g in run.result.gaits[1:]
+                                  if np.isfinite(g.apex_height)), None),
+            "fell_at_s": run.fell_at, "accepted": bool(e["accepted"])}
+    return out
+
+
+def _first_angle_line(first: dict) -> str:
+    def one(label, r):
+        apex = "—" if r["first_apex_m"] is None else f"{r['first_apex_m']:.4f} m"
+        stance = "—" if r["first_stance_time_s"] is None else f"{r['first_stance_time_s']:.3f} s"
+        fate = "no fall" if r["fell_at_s"] is None else f"fell at {r['fell_at_s']:.2f} s"
+        return (f"{label}: first γ_td {r['first_gamma_td_deg']:.1f}°, first stance {stance}, "
+                f"apex after it {apex}, {fate}, acceptance {'met' if r['accepted'] else 'not met'}")
+    return (f"k_g {first['kg']:g}, h_des {first['h_des']} m, ẋ_des {first['xdot_des']} m/s, "
+            f"{first['duration_s']:g} s: " + "; ".join(
+                (one("neutral point for a 0.11 s stance (default)", first["neutral"]),
+                 one("(42) for the nominal 0.5 T_n", first["closed_form"]))))
+
+
+def _first_angle_comment(first: dict) -> str:
+    return ("(42) with the nominal stance 0.5 T_n = 0.057 s (rigid ground) gives too small a "
+            "first angle for the long stance of soft ground: the leg sweeps far behind the hip, "
+            "the stance loses the apex below the leg length and the next flight is too low to "
+            "swing the leg forward. The neutral point (6), (9) for the soft ground's median "
+            "stance (xmp2_robust.INITIAL_STANCE_TIME_S) costs only a braked first stance on "
+            "stiff ground. On the 351-point map (k_g 5e4-5e5, max λ 1-3, h_des 0.31-0.36 m, "
+            "ẋ_des 0-1.2 m/s, 6 s per point, `monopod sweep`) this took the falls from 57 to "
+            "27 and the accepted points from 145 to 156; keeping the full τ_max at low speed "
+            "(it was bounded to 0.4 τ_max at ẋ_des = 0) then took them to 14 and 164. The 14 "
+            "left are all on k_g 5e4 at h_des 0.31 m (λ 1: ẋ_des 0-0.1; λ 2: 0-0.3 and "
+            "0.5; λ 3: 0-0.5 and 0.8 m/s): the first stances sink the foot ≈ 2 cm and the "
+            "apex falls below L before the torque can pay the ground's loss.")

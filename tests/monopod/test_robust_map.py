@@ -25,20 +25,35 @@ def test_soft_ground_at_the_lowest_height_settles(kg, max_lambda, h_des, xdot_de
     assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
 
 
-def test_hops_in_place_on_stiff_ground_without_falling():
-    """ẋ_des = 0 on Table 3's stiff ground, 0.31 m: no fall, the speed stays below 0.05 m/s
-    (measured 0.043 m/s: a slow drift) and the apex above L."""
-    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
+def test_in_place_on_stiff_ground_it_holds_the_apex_by_moving_slowly():
+    """ẋ_des = 0 on Table 3's stiff ground, 0.33 m: no fall; the apex held within 5 mm
+    (measured 0.3283-0.3294 m), at a slow forward speed below 0.25 m/s (measured 0.10-0.19
+    m/s): the stance torque can put energy in only over a sweep, which needs speed (the OCP
+    envelope has no stride below 0.2 m/s at 0.34 m on k_g 8e4)."""
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
     rows = run.gait_rows()[-10:]
     assert not run.fell and len(rows) == 10
-    assert abs(np.mean([r["apex_speed_mps"] for r in rows])) < 0.05
-    assert min(r["apex_height_m"] for r in rows) > TABLE4_ROBOT.L
+    assert max(abs(r["apex_height_m"] - 0.33) for r in rows) < 0.005
+    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.25
 
 
-@pytest.mark.xfail(strict=True, reason="in place the apex decays to ~0.305 m and the robot "
-                   "drifts at 0.04 m/s (stiff) to 0.19 m/s (k_g 5e4): not yet met")
-def test_hops_in_place_holding_the_apex_with_no_drift():
-    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
+@pytest.mark.xfail(strict=True, reason="in place it moves at 0.10-0.19 m/s to hold the apex: "
+                   "hopping in place without drift is not met")
+def test_hops_in_place_with_no_drift():
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
     rows = run.gait_rows()[-10:]
-    assert abs(np.mean([r["apex_speed_mps"] for r in rows])) < 0.02
-    assert max(abs(r["apex_height_m"] - 0.31) for r in rows) < 0.005
+    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.05
+
+
+@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
+    (1.58e5, 2.0, 0.335, 0.2),  # fell at 2.28 s with the stance torque bounded at low speed
+    (1.58e5, 3.0, 0.31, 0.1),   # fell at 0.75 s
+    (5e4, 2.0, 0.335, 0.0),     # fell at 1.64 s
+])
+def test_low_speed_on_deforming_ground_never_falls(kg, max_lambda, h_des, xdot_des):
+    """Set points the actuator cannot hold (the ground takes more per stance than τ_max
+    gives over the short sweep of low speed): no fall, |τ| ≤ τ_max."""
+    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
+    assert not run.fell and run.error is None and len(run.gait_rows()) >= 20
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
