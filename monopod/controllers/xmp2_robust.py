@@ -25,11 +25,9 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    the former angle) is used; every angle is kept within a band about the neutral point of
    (6), (9), so that a large angle asked for at low speed cannot brake the robot into a
    fall. Below LOW_SPEED_MPS the angle blends into foot placement for speed ((6)-(9) with an
-   integral term): the energy balance cannot steer a speed near zero. The stance torque
-   keeps the full τ_max there: at low speed the stance sweep is short and the work τ_max
-   can give over it is what keeps the apex above the leg length (bounding it to 0.4 τ_max
-   at ẋ_des = 0, as this controller first did, made 13 more of the 351 points of the
-   controller map fall, all at ẋ_des <= 0.2 m/s on soft or deforming ground).
+   integral term): the energy balance cannot steer a speed near zero; the stance torque is
+   bounded there (LOW_SPEED_TORQUE_FRACTION), but not so far that the short low-speed sweep
+   cannot pay the ground's loss.
 6. Target shaping: when (47) asks for more than τ_max gait after gait, the apex target is
    lowered (then the speed target) towards the nearest gait the actuator can hold; the gait
    is flagged `unreachable` in `gait_log` until the set point is back within reach.
@@ -83,11 +81,17 @@ ANGLE_BAND_RAD = math.radians(5.0)
 """The touchdown angle stays within this band about the neutral point of (6), (9) (rad)."""
 NEWTON_TOL_RAD = 1e-10
 NEWTON_MAX_ITER = 30
+LOW_SPEED_TORQUE_FRACTION = 0.7
+"""At ẋ_des = 0 the stance torque is bounded by this fraction of τ_max, rising linearly to
+τ_max at LOW_SPEED_MPS: (50) over the floor sweep asks for τ_max at every low-speed gait, and
+its forward push, over the sweep it makes itself, puts more work in than asked. Measured on
+the 351-point map's fall points (31, k_g 5e4-1.6e5 at ẋ_des <= 0.5 m/s): falls 27 at 0.4,
+15 at 0.55, 9 at 0.7 and 0.8, 14 at 1.0; no fall at 40 other points at 0.7."""
 SHAPE_AFTER = 2
 """Consecutive saturated programs before the targets are shaped."""
 RELAX_FRACTION = 0.85
 """The shaped targets move back towards the set point while the unsaturated |τ_s| is below
-this fraction of τ_max."""
+this fraction of the torque bound (τ_max, or the low-speed bound)."""
 RELAX_HEIGHT_M = 0.002
 """Largest step of the shaped apex target per gait, away from h_des or back (m)."""
 RELAX_SPEED_MPS = 0.02
@@ -138,8 +142,8 @@ class RobustStep:
     E_m_s: float             # stance work asked for, (47) aimed at the apex
     sweep: float             # the sweep (50) divides by (after the floor guard)
     tau_unsaturated: float
-    tau_s: float             # saturated at τ_max
-    saturated: bool          # |tau_unsaturated| beyond τ_max
+    tau_s: float             # bounded: τ_max, or the low-speed bound
+    saturated: bool          # |tau_unsaturated| beyond that bound
     unreachable: bool        # the targets are shaped below the set point
     slip_duration: float     # Table 2 (c)
 
@@ -464,7 +468,7 @@ class XMP2RobustController(Controller):
             gamma = min(hi, max(lo, gamma))
         if guarded:
             E_des, E_lo, E_m_s, tau = torque_for(gamma)
-        limit = r.tau_max
+        limit = r.tau_max * max(blend, LOW_SPEED_TORQUE_FRACTION)
         tau_s = max(-limit, min(limit, tau))
         saturated = abs(tau) > limit
         self._last_saturated = saturated

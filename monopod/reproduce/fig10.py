@@ -430,8 +430,10 @@ def _first_angle_comment(first: dict) -> str:
             "stance (xmp2_robust.INITIAL_STANCE_TIME_S) costs only a braked first stance on "
             "stiff ground. On the 351-point map (k_g 5e4-5e5, max λ 1-3, h_des 0.31-0.36 m, "
             "ẋ_des 0-1.2 m/s, 6 s per point, `monopod sweep`) this took the falls from 57 to "
-            "27 and the accepted points from 145 to 156; keeping the full τ_max at low speed "
-            "(it was bounded to 0.4 τ_max at ẋ_des = 0) then took them to 14 and 164. The 14 "
-            "left are all on k_g 5e4 at h_des 0.31 m (λ 1: ẋ_des 0-0.1; λ 2: 0-0.3 and "
-            "0.5; λ 3: 0-0.5 and 0.8 m/s): the first stances sink the foot ≈ 2 cm and the "
-            "apex falls below L before the torque can pay the ground's loss.")
+            "27 and the accepted points from 145 to 156; bounding the stance torque at ẋ_des = 0 "
+            "to 0.7 τ_max instead of 0.4 τ_max (xmp2_robust.LOW_SPEED_TORQUE_FRACTION) then to "
+            "9 and 159. The 9 left are all on k_g 5e4 (h_des 0.31 m: λ 1 at 0 m/s, λ 2 at 0.1 "
+            "and 0.5, λ 3 at 0, 0.3-0.5 and 0.8 m/s; h_des 0.36 m: λ 3 at 0.1 m/s): there the "
+            "ground takes more per stance than τ_max gives over the stance sweep, the apex "
+            "falls below L and the leg can no longer swing forward (at 0.31 m the first stance "
+            "sinks the foot ≈ 2 cm).")

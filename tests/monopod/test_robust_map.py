@@ -25,22 +25,31 @@ def test_soft_ground_at_the_lowest_height_settles(kg, max_lambda, h_des, xdot_de
     assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
 
 
-def test_in_place_on_stiff_ground_it_holds_the_apex_by_moving_slowly():
-    """ẋ_des = 0 on Table 3's stiff ground, 0.33 m: no fall; the apex held within 5 mm
-    (measured 0.3283-0.3294 m), at a slow forward speed below 0.25 m/s (measured 0.10-0.19
-    m/s): the stance torque can put energy in only over a sweep, which needs speed (the OCP
-    envelope has no stride below 0.2 m/s at 0.34 m on k_g 8e4)."""
-    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
+def test_in_place_on_stiff_ground_holds_the_apex_at_0_31_m():
+    """ẋ_des = 0 on Table 3's stiff ground, 0.31 m: no fall; the apex held within 3 mm
+    (measured 0.3086-0.3104 m), the speed below 0.2 m/s (measured 0.006-0.137 m/s, a slow
+    oscillation about a mean of 0.07 m/s): the stance torque can put energy in only over a
+    sweep, which needs speed (the OCP envelope: no stride at ẋ = 0 at 0.32 m on k_g 8e4)."""
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
     rows = run.gait_rows()[-10:]
     assert not run.fell and len(rows) == 10
-    assert max(abs(r["apex_height_m"] - 0.33) for r in rows) < 0.005
-    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.25
+    assert max(abs(r["apex_height_m"] - 0.31) for r in rows) < 0.003
+    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.2
 
 
-@pytest.mark.xfail(strict=True, reason="in place it moves at 0.10-0.19 m/s to hold the apex: "
+def test_in_place_higher_the_apex_is_shaped_and_flagged():
+    """At 0.33 m in place the actuator cannot hold the apex: the target is lowered (measured
+    steady apex 0.314 m), the gaits flagged unreachable, no fall."""
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
+    rows = run.gait_rows()
+    assert not run.fell and rows[-1]["unreachable"] is True
+    assert TABLE4_ROBOT.L + 0.01 < rows[-1]["apex_height_m"] < 0.33
+
+
+@pytest.mark.xfail(strict=True, reason="in place it moves at up to 0.14 m/s to put energy in: "
                    "hopping in place without drift is not met")
 def test_hops_in_place_with_no_drift():
-    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
     rows = run.gait_rows()[-10:]
     assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.05
 

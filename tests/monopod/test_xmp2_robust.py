@@ -115,7 +115,7 @@ def test_meets_the_tight_acceptance_on_soft_ground_after_a_step_up():
 
 def test_hops_in_place_without_falling():
     """ẋ_des = 0: (50)'s sweep vanishes; the guarded controller keeps hopping, slowly (it
-    holds the apex by moving at 0.13-0.20 m/s, measured: tests/monopod/test_robust_map.py),
+    puts energy in over a sweep, which needs speed: tests/monopod/test_robust_map.py),
     and never divides by a vanishing sweep."""
     run = studies.closed_loop("xmp2_robust", MODERATE, h_des=0.33, xdot_des=0.0, duration=3.0)
     assert not run.fell and run.error is None
