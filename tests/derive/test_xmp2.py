@@ -242,6 +242,11 @@ def test_generated_functions_match_sympy(loader, xmp2_section):
                   M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"], g=p["g"], xdot_des=p["v"],
                   y_apex_est=p["ya"], gamma_td=0.2 * rng.random(),
                   t=p["T"] * rng.random()),
+              "xmp2_touchdown_residual": lambda p: dict(
+                  gamma_td=0.2 * rng.random(), M_eq=p["M"], k_eq=p["k"], b_eq=p["b"], L=p["L"],
+                  g=p["g"], xdot_des=p["v"], h_des=p["h"], dt_stance=p["T"],
+                  y_apex_est=p["ya"], y_ft_lo=p["yft"], tau_s=rng.uniform(-4.0, 4.0),
+                  slip_torque=-4.0, slip_duration=0.02 * rng.random()),
               "xmp2_stance_torque": lambda p: dict(
                   M=p["M"], I_l=0.00325, k=12000.0, L=p["L"], g=p["g"], xdot_des=p["v"],
                   h_des=p["h"], xdot_lo=rng.uniform(0.3, 1.3), ydot_lo=rng.uniform(0.3, 1.0),
