@@ -1,0 +1,68 @@
+"""The robust x-MP-II on hard points of the controller map (k_g, max λ, h_des, ẋ_des; Table
+3's moderate friction and damping, 6 s from the apex at the set point): where it fell in its
+first stance on the softest ground it now settles, |τ| ≤ τ_max; hopping in place."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from monopod import studies
+from monopod.params import STIFF, TABLE4_ROBOT, make_terrain
+
+
+@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
+    (5e4, 1.0, 0.31, 0.8),     # fell at 0.38 s, before its first gait
+    (5e4, 1.0, 0.31, 1.2),     # fell at 0.31 s
+    (1.58e5, 3.0, 0.31, 1.0),  # fell at 0.43 s, on deforming ground
+])
+def test_soft_ground_at_the_lowest_height_settles(kg, max_lambda, h_des, xdot_des):
+    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
+    (e,) = studies.segment_errors(run).values()
+    assert not run.fell and run.error is None
+    assert e["accepted"] and e["settle_gaits"] <= 8
+    assert e["apex_error_m"] < 0.005 and e["speed_error_mps"] < 0.05
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+
+
+def test_in_place_on_stiff_ground_holds_the_apex_at_0_31_m():
+    """ẋ_des = 0 on Table 3's stiff ground, 0.31 m: no fall; the apex held within 3 mm
+    (measured 0.3086-0.3104 m), the speed below 0.2 m/s (measured 0.006-0.137 m/s, a slow
+    oscillation about a mean of 0.07 m/s): the stance torque can put energy in only over a
+    sweep, which needs speed (the OCP envelope: no stride at ẋ = 0 at 0.32 m on k_g 8e4)."""
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
+    rows = run.gait_rows()[-10:]
+    assert not run.fell and len(rows) == 10
+    assert max(abs(r["apex_height_m"] - 0.31) for r in rows) < 0.003
+    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.2
+
+
+def test_in_place_higher_the_apex_is_shaped_and_flagged():
+    """At 0.33 m in place the actuator cannot hold the apex: the target is lowered (measured
+    steady apex 0.314 m), the gaits flagged unreachable, no fall."""
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.33, xdot_des=0.0, duration=6.0)
+    rows = run.gait_rows()
+    assert not run.fell and rows[-1]["unreachable"] is True
+    assert TABLE4_ROBOT.L + 0.01 < rows[-1]["apex_height_m"] < 0.33
+
+
+@pytest.mark.xfail(strict=True, reason="in place it moves at up to 0.14 m/s to put energy in: "
+                   "hopping in place without drift is not met")
+def test_hops_in_place_with_no_drift():
+    run = studies.closed_loop("xmp2_robust", STIFF, h_des=0.31, xdot_des=0.0, duration=6.0)
+    rows = run.gait_rows()[-10:]
+    assert max(abs(r["apex_speed_mps"]) for r in rows) < 0.05
+
+
+@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
+    (1.58e5, 2.0, 0.335, 0.2),  # fell at 2.28 s with the stance torque bounded at low speed
+    (1.58e5, 3.0, 0.31, 0.1),   # fell at 0.75 s
+    (5e4, 2.0, 0.335, 0.0),     # fell at 1.64 s
+])
+def test_low_speed_on_deforming_ground_never_falls(kg, max_lambda, h_des, xdot_des):
+    """Set points the actuator cannot hold (the ground takes more per stance than τ_max
+    gives over the short sweep of low speed): no fall, |τ| ≤ τ_max."""
+    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
+    assert not run.fell and run.error is None and len(run.gait_rows()) >= 20
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
