@@ -67,14 +67,19 @@ def test_the_leg_motion_at_the_apex_is_slaved():
 def test_perturbations_decay_in_the_simulator_as_the_linear_map_says():
     """Independent of the one-gait differences the Jacobian is built from: a small apex
     height perturbation followed through four gaits of the simulator decays like J^k δ, and
-    the largest |μ| from the two-gait map agrees with the one-gait map's. Both agree to
-    the accuracy a piecewise-smooth map allows (the slip compensation ends as the foot
-    sticks, a kink at the steady gait: measured ≈ 0.02 of the perturbation in height,
-    ≈ 0.05 in the multiplier)."""
+    the two-gait map has the one-gait map's leading complex pair squared. The map is
+    piecewise smooth (the slip compensation ends as the foot sticks, a kink at the steady
+    gait: measured ≈ 0.02 of the perturbation in height): the one-gait map's real
+    alternating mode (μ ≈ −0.41, each gait on the other side of the kink) is not the square
+    root of the two-gait map's real one (0.40, i.e. 0.63 per gait), so that mode is only
+    required to contract."""
     one = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15)
     two = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15,
                                         gaits=2)
-    assert two.max_abs == pytest.approx(one.max_abs, abs=0.05)
+    pair_one = max(abs(m) for m in one.multipliers if abs(m.imag) > 1e-6)
+    pair_two = max(abs(m) for m in two.multipliers if abs(m.imag) > 1e-6)
+    assert pair_two == pytest.approx(pair_one ** 2, abs=0.02)
+    assert two.max_abs < 1.0
     size = 2e-5
     coords, deviations = stability.perturbation_response("xmp2_robust", SOFT, 0.33, 0.8,
                                                          "apex_height_m", size, 4,
