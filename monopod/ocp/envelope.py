@@ -40,11 +40,20 @@ ENVELOPE_SEEDS_MPS = (0.8, 0.5, 1.1, 0.3)
 solved directly at each, then the crude route (with its continuation) at the first."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
-SEED_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0)
+ENVELOPE_MESH = {"elements": (12, 12, 12, 12)}
+"""Collocation elements of the envelope's solves (flight down, compression, restitution,
+flight up): the default stance mesh, coarser flights than the default (20, 12, 12, 20), so
+each iteration costs about a quarter less; every stride found is still re-simulated
+against OcpSettings.max_resimulation_defect. (A coarser stance, (12, 8, 8, 12), lost the
+fast strides on stiff ground to re-simulation defects above the tolerance.)"""
+SEED_SLIP_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0, **ENVELOPE_MESH)
+"""Settings of the seeds' spring-mass strides solved directly (a cold start: 60 iterations,
+enough for a warm start, lost the soft deforming points at 0.335 m)."""
+SEED_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0, **ENVELOPE_MESH)
 """Settings of the crude route at the first seed when no spring-mass stride solved directly
 (on stiff deforming ground the first stride with its recompressions modelled needs ~230
 iterations, ~15 s on this machine; warm-started ones after it about 30)."""
-ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0)
+ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0, **ENVELOPE_MESH)
 """Settings of the envelope's solves: the default mesh; an iteration limit that fails fast
 (a warm-started solve that succeeds needs 10 to 50 iterations, well under a second; near the
 boundary IPOPT otherwise spends up to a minute proving infeasibility). The limit is in
@@ -52,7 +61,7 @@ iterations, not seconds, so that what the envelope finds does not depend on how 
 cores are; the wall time is a backstop only."""
 CRUDE_LIMIT_S = 30.0
 """A crude-route check counts as solved when it returns a stride within this (s)."""
-CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0)
+CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0, **ENVELOPE_MESH)
 """The crude checks' solver limits: up to 10 s per solve (the slip solve, then up to three
 continuation steps); on deforming ground the replay route's solve with its recompressions
 modelled gets at least stride.REPLAY_SETTINGS."""
@@ -164,7 +173,7 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
 
     seed = None
     for xdot in seeds:   # the spring-mass stride solved directly, the cheapest start
-        seed = attempt(xdot, slip_guess(robot, terrain, point.h_des, xdot))
+        seed = attempt(xdot, slip_guess(robot, terrain, point.h_des, xdot), SEED_SLIP_SETTINGS)
         if seed is not None or recompresses(robot, terrain, point.h_des, xdot):
             break
     if seed is None:     # the whole crude route, at the first seed only

@@ -62,7 +62,8 @@ class TransitionNLP:
         The generated Functions (transcription.load_functions()).
     in_place : bool
         Every stride after the first lands in the previous stride's crater (its y_e and
-        λ_r), every foothold within IN_CRATER_M of the first.
+        λ_r), every foothold within IN_CRATER_M of the first; the last apex has the final
+        apex's body height and forward speed (the leg's state free).
     """
 
     def __init__(self, robot, settings: OcpSettings, plastic: tuple[bool, ...], functions,
@@ -88,9 +89,15 @@ class TransitionNLP:
             opti.subject_to(scale_rows(scale, after.start - before.end) == 0)
         for mesh in self.meshes:   # every joint, and the end, is an apex
             opti.subject_to(apex_body_state(functions, robot, mesh.end)[1][1] == 0)
-        keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
-        opti.subject_to(scale_rows(scale[keep], self.meshes[-1].end[keep]
-                                    - self.x_end[keep]) == 0)
+        if in_place:   # ends at the final apex's height and speed, the leg free
+            body_pos, body_vel = apex_body_state(functions, robot, self.meshes[-1].end)
+            end_pos, end_vel = apex_body_state(functions, robot, self.x_end)
+            opti.subject_to(ca.vertcat(body_pos[1] - end_pos[1], body_vel[0] - end_vel[0])
+                            == 0)
+        else:
+            keep = FLIGHT.indices(*(k for k in FLIGHT.names if k != "x_ft"))
+            opti.subject_to(scale_rows(scale[keep], self.meshes[-1].end[keep]
+                                        - self.x_end[keep]) == 0)
         self.effort_expr = sum(mesh.effort_expr for mesh in self.meshes)
         opti.minimize(self.effort_expr)
         configure_ipopt(opti, settings, functions)

@@ -1,12 +1,11 @@
 """Multi-stride transitions: the minimum-effort strides from one steady stride to another
 (monopod.ocp.transition) beside x-MP-II's transient gaits after the same change.
 
-Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground), a
+Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground) and a
 terrain change (stiff → soft at 0.33 m, 0.8 m/s: from the steady stride on stiff ground, every
-touchdown after the change lands on fresh soft ground), and a hop in place on deforming
-ground (IN_PLACE_TERRAIN: from the apex at rest of the stride at ẋ = 0 on the same ground
-without permanent deformation, TRANSITION_STRIDES hops each landing in the crater the one
-before left, crater memory, back to that apex), each over TRANSITION_STRIDES strides.
+touchdown after the change lands on fresh soft ground), each over TRANSITION_STRIDES strides.
+(solve_transition's in_place, hops that land in the crater the stride before left, has no
+case here: from the apex at rest no such transition was found, see the discussion.)
 The OCP starts at the initial set point's optimal periodic stride and must end on the final
 one's. x-MP-II runs SETTLE_TIME_S at the initial set point (and terrain), then the change;
 its effort and peak torque are those of its first TRANSITION_STRIDES strides (apex to apex)
@@ -24,7 +23,7 @@ import numpy as np
 from monopod import ocp, studies
 from monopod.ocp.plots import body_height
 from monopod.ocp.transition import solve_transition
-from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, constant, make_terrain
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, constant
 from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, Segment, Study, first_settled
@@ -33,15 +32,10 @@ TRANSITION_STRIDES = 4
 SETTLE_TIME_S = 3.0     # s at the initial set point before the change
 AFTER_TIME_S = 4.0      # s after the change
 FIGURE = "ocp_transition.png"
-IN_PLACE_TERRAIN = make_terrain(None, kg=float(np.geomspace(5e4, 5e5, 3)[1]), max_lambda=2.0)
-"""The hop in place's ground: a node of the envelope's and the map's grid (N/m^1.5, max λ 2)."""
-IN_PLACE_H_M = 0.335
 CASES = (
     # name, (h, xdot, terrain) before, (h, xdot, terrain) after, in place
     ("setpoint_0.6_to_0.8_mps_moderate", (0.33, 0.6, MODERATE), (0.33, 0.8, MODERATE), False),
     ("terrain_stiff_to_soft", (0.33, 0.8, STIFF), (0.33, 0.8, SOFT), False),
-    ("hop_in_place_deforming", (IN_PLACE_H_M, 0.0, IN_PLACE_TERRAIN),
-     (IN_PLACE_H_M, 0.0, IN_PLACE_TERRAIN), True),
 )
 
 
@@ -175,11 +169,15 @@ def run(out_dir: Path) -> FigureResult:
         "whole transient's; x-MP-II's is that of its first strides after the change, started "
         "from its own steady stride, which misses the speed set point (the leg-mass effect "
         "of the closed-loop reproductions), so it never settles to the set point itself; its "
-        "gaits to settle count to its own steady stride. The hop in place keeps the crater "
-        "memory: each touchdown after the first lands in the crater the stride before left "
-        "(λ_c of the new impact instance = the last λ_r, on its residual depth, Eq. (19)), "
-        "and the replay in the simulator, whose terrain memory does the same, is compared "
-        "touchdown by touchdown (crater depths).")
+        "gaits to settle count to its own steady stride. Crater memory is modelled "
+        "(solve_transition(..., in_place=True): each touchdown after the first lands in the "
+        "crater the stride before left, λ_c of the new impact instance = the last λ_r on its "
+        "residual depth, Eq. (19), footholds within 4 mm of the first), but no hop-in-place "
+        "transition was found: 2 hops on k_g 1.58e5, max λ 2 at 0.335 m from the apex at rest "
+        "of the ẋ = 0 stride on stiff ground ended Infeasible_Problem_Detected (also with the "
+        "end's leg state left free), and with τ_max doubled at IPOPT's limits; the optimal "
+        "stride at ẋ_des = 0 itself advances 3-4 cm per stride (its apex speed is zero, not "
+        "its mean speed), so it lands on fresh ground, not in its crater.")
     return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
                         rows, discussion, [FIGURE])
 

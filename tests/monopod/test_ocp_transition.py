@@ -56,26 +56,10 @@ def test_no_terrain_is_bad_input(steady):
         solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [], SETTINGS)
 
 
-def test_hop_in_place_keeps_its_crater_memory():
-    """Two hops in place on deforming ground: the second lands in the first's crater
-    (λ_c^2 = λ_r^1 on y_e^1). The simulator, whose terrain memory does the same, replays the
-    torque: each touchdown lands on the depth the OCP left (crater depth continuity) and the
-    final state matches."""
-    from dataclasses import replace
-
-    from monopod.params import constant, make_terrain
-    ground = make_terrain(None, kg=float(np.geomspace(5e4, 5e5, 3)[1]), max_lambda=2.0)
-    elastic = replace(ground, model="hunt_crossley", a=constant(0.0))
-    rest = ocp.solve_stride(ROBOT, elastic, 0.335, 0.0, "effort", "crude")
-    tr = solve_transition(ROBOT, rest, rest, [ground, ground], in_place=True)
-    first, second = tr.crater_depths
-    assert 0 < first < second                      # the second impact deepens the crater
-    feet = [s["q"][np.argmax(s["phase"] == 1), 2] for s in tr.strides]   # footholds
-    assert abs(feet[1] - feet[0]) <= 0.8 * 5e-3 + 1e-9
-    assert tr.resimulation_touchdown_depths[0] == 0.0     # fresh ground first
-    assert tr.resimulation_touchdown_depths[1] == pytest.approx(first, rel=0.05, abs=2e-5)
-    assert tr.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
-    assert tr.resimulation_events["touchdown"] == 2
+def test_a_hop_in_place_needs_one_deforming_terrain(steady):
+    with pytest.raises(ValueError, match="in_place"):
+        solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [SOFT, SOFT],
+                         SETTINGS, in_place=True)
 
 
 def test_the_crater_at_the_limit_is_fresh_ground_of_its_force_law():
