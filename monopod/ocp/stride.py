@@ -72,10 +72,10 @@ AUTO_BUDGET_S = 12.0
 """The 'auto' route starts no further route once this much time (s) has passed, so that a
 set point without a stride fails in about AUTO_BUDGET_S plus one solve's limit, not in the
 minutes IPOPT takes to give up on each route with the default limits."""
-REPLAY_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=25.0)
+REPLAY_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0)
 """IPOPT's least limits of the replay route's solve with recompressions modelled (its start,
-the replay, is far from feasible: about 230 iterations, 15-25 s on stiff deforming ground
-with the cores shared)."""
+the replay, is far from feasible: about 230 iterations, 15 s on stiff deforming ground, far
+longer with the cores shared, so the limit is in iterations)."""
 
 
 def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> list[Terrain]:

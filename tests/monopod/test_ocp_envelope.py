@@ -111,11 +111,12 @@ def test_stiff_deforming_ground_needs_its_recompressions():
     instance (monotone branches of (18)) has no solution, the stride with the replay's
     recompressions modelled has one, and the simulator reproduces it."""
     terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
-    single = ocp.OcpSettings(max_iter=300, max_wall_time_s=20.0)
+    single = ocp.OcpSettings(max_iter=300, max_wall_time_s=600.0)
     with pytest.raises(ocp.OcpFailed):
         ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort",
                          ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), single)
-    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude")
+    limits = ocp.OcpSettings(max_iter=400, max_wall_time_s=600.0)   # iterations bound it
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude", limits)
     assert any(p.startswith("recompression") for p in stride.phases)
     assert stride.guess_source.endswith("replay")
     assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
