@@ -398,15 +398,16 @@ class Envelope:
         bool or None
             True when xdot_min_mps <= xdot_des <= xdot_max_mps of the node (a stride was
             found at both ends, and at every continuation step between them); False
-            outside, or when the node has no stride found; None when (k_g, max λ, h_des,
-            friction, damping, exponent) is not a node of the grid.
+            outside; None when (k_g, max λ, h_des, friction, damping, exponent) is not a
+            node of the grid, or when the search found no stride at the node at all
+            (unknown: not found is not proven absent).
         """
         p = self.node(k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)
         if p is None:
             return None
         low, high = p["xdot_min_mps"], p["xdot_max_mps"]
         if low is None or high is None or not (math.isfinite(low) and math.isfinite(high)):
-            return False
+            return None
         return low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
 
 

@@ -72,6 +72,39 @@ def _lost_sentence(points: list[dict]) -> str:
             "unreachable.")
 
 
+def _discussion(points: list[dict], elapsed: float, workers: int) -> str:
+    """The report's paragraph on the envelope: how it is found, what it lost and why."""
+    lost: dict[str, int] = {}
+    for p in points:
+        for status, count in p["failure_statuses"].items():
+            lost[status] = lost.get(status, 0) + count
+    deforming = [p["xdot_min_mps"] for p in points
+                 if p["max_lambda"] > 1 and p["xdot_min_mps"] is not None]
+    return (
+        "**Envelope.** The grid is the studies' map's (k_g × max λ × h_des with Table 3's "
+        "moderate friction and damping), so the map marks a set point unreachable where "
+        "monopod.ocp.Envelope.contains says so (None off the grid and at a node where no "
+        "stride was found: not found is not proven absent). The upper speed limit "
+        "is set by the hip torque: with τ_max doubled the first speed without a stride has "
+        "one (tests/monopod/test_ocp_envelope.py). On deforming ground (max λ > 1) a stance "
+        "whose optimum, replayed, recompresses is solved again with the recompressions "
+        "modelled (more phases, each a new impact instance of (19)-(22)); on stiff deforming "
+        "ground the single-impact stance has no solution at all (the leg mass rings on the "
+        "ground), so the first stride there comes from the same ground without permanent "
+        "deformation, replayed on it and cut at its recompressions (the replay route). "
+        "Crater memory: a stride advancing less than the 5 mm contact radius would be solved "
+        "in its own crater; on this grid it did not come into play (ẋ = 0 strides exist on "
+        "non-deforming ground only, and they advance 1-4 cm per stride: zero apex speed, not "
+        "zero mean speed; the slowest stride found on deforming ground is "
+        + (f"{min(deforming):.2f} m/s" if deforming else "none") + "). "
+        + _lost_sentence(points) + f" The sweep took {elapsed:.0f} s on {workers} worker "
+        f"processes ({'within' if elapsed < 600 else 'over'} the 10-minute target; the cores "
+        "may be shared with other jobs). Failure statuses over the grid: "
+        + (", ".join(f"{k} ×{v}" for k, v in sorted(lost.items())) or "none")
+        + " (a failure past the boundary is expected; Maximum_WallTime_Exceeded is a solve "
+        "cut short by its wall-time backstop, not a proof that no stride exists).")
+
+
 def _figure(points: list[dict], out_dir: Path) -> None:
     fig, axes = new_figure(1, len(H_DESES), figsize=(13, 4.5), sharey=True, squeeze=False)
     width = 0.8 / len(MAX_LAMBDAS)
@@ -150,22 +183,7 @@ def run(out_dir: Path) -> FigureResult:
                                f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']}, "
                                f"{c['time_s']:.0f} s)"
                                for c in checks if not c["success"]) or "no failure"))]
-    lost: dict[str, int] = {}
-    for p in points:
-        for status, count in p["failure_statuses"].items():
-            lost[status] = lost.get(status, 0) + count
-    discussion = (
-        "**Envelope.** The grid is the studies' map's (k_g × max λ × h_des with Table 3's "
-        "moderate friction and damping), so the map marks a set point unreachable where "
-        "monopod.ocp.Envelope.contains says so. The upper speed limit is set by the hip "
-        "torque: with τ_max doubled the first speed without a stride has one "
-        "(tests/monopod/test_ocp_envelope.py). On deforming ground (max λ > 1) a stance whose "
-        "optimum, replayed, recompresses is solved again with the recompressions modelled "
-        "(more phases, each a new impact instance of (19)-(22)), so those speeds are kept; "
-        "at ẋ = 0 the stride hops in place and lands in its own crater (crater memory). "
-        + _lost_sentence(points) + " Failure statuses over the grid (solves beyond the "
-        "boundary, expected): "
-        + (", ".join(f"{k} ×{v}" for k, v in sorted(lost.items())) or "none") + ".")
+    discussion = _discussion(points, elapsed, outcome.workers)
     summary = {"points": points, "time_s": elapsed, "crude_checks": checks,
                "crude_success_fraction": solved / len(checks) if checks else None,
                "resolution_mps": ENVELOPE_RESOLUTION_MPS, "max_speed_searched_mps": MAX_SPEED_MPS,

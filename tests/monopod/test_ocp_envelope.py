@@ -67,7 +67,7 @@ def test_contains_on_the_grid_only():
     assert env.contains(k_g, 2.0, 0.335, 1.9) is True
     assert env.contains(k_g, 2.0, 0.335, 0.2) is False
     assert env.contains(k_g, 2.0, 0.335, 2.0) is False
-    assert env.contains(5e5, 3.0, 0.31, 0.8) is False       # a node without any stride
+    assert env.contains(5e5, 3.0, 0.31, 0.8) is None        # no stride found: unknown
     assert env.contains(k_g, 2.0, 0.34, 0.8) is None        # not a node: h_des
     assert env.contains(2e5, 2.0, 0.335, 0.8) is None       # not a node: k_g
     assert env.contains(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None   # other friction
@@ -80,7 +80,7 @@ def test_envelope_table_round_trip_and_bad_file(tmp_path):
     pd.DataFrame(rows).to_parquet(path)
     env = ocp.Envelope.load(path)
     assert env.contains(rows[0]["kg"], 2.0, 0.335, 1.0) is True
-    assert env.contains(5e5, 3.0, 0.31, 0.0) is False
+    assert env.contains(5e5, 3.0, 0.31, 0.0) is None
     with pytest.raises(ValueError, match="envelope"):
         ocp.Envelope.load(tmp_path / "missing.parquet")
     with pytest.raises(ValueError, match="lacks"):
