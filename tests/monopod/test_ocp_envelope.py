@@ -67,7 +67,7 @@ def test_contains_on_the_grid_only():
     assert env.contains(k_g, 2.0, 0.335, 1.9) is True
     assert env.contains(k_g, 2.0, 0.335, 0.2) is False
     assert env.contains(k_g, 2.0, 0.335, 2.0) is False
-    assert env.contains(5e5, 3.0, 0.31, 0.8) is False       # a node without any stride
+    assert env.contains(5e5, 3.0, 0.31, 0.8) is None        # no stride found: unknown
     assert env.contains(k_g, 2.0, 0.34, 0.8) is None        # not a node: h_des
     assert env.contains(2e5, 2.0, 0.335, 0.8) is None       # not a node: k_g
     assert env.contains(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None   # other friction
@@ -80,7 +80,7 @@ def test_envelope_table_round_trip_and_bad_file(tmp_path):
     pd.DataFrame(rows).to_parquet(path)
     env = ocp.Envelope.load(path)
     assert env.contains(rows[0]["kg"], 2.0, 0.335, 1.0) is True
-    assert env.contains(5e5, 3.0, 0.31, 0.0) is False
+    assert env.contains(5e5, 3.0, 0.31, 0.0) is None
     with pytest.raises(ValueError, match="envelope"):
         ocp.Envelope.load(tmp_path / "missing.parquet")
     with pytest.raises(ValueError, match="lacks"):
@@ -111,11 +111,12 @@ def test_stiff_deforming_ground_needs_its_recompressions():
     instance (monotone branches of (18)) has no solution, the stride with the replay's
     recompressions modelled has one, and the simulator reproduces it."""
     terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
-    single = ocp.OcpSettings(max_iter=300, max_wall_time_s=20.0)
+    single = ocp.OcpSettings(max_iter=300, max_wall_time_s=600.0)
     with pytest.raises(ocp.OcpFailed):
         ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort",
                          ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), single)
-    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude")
+    limits = ocp.OcpSettings(max_iter=400, max_wall_time_s=600.0)   # iterations bound it
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude", limits)
     assert any(p.startswith("recompression") for p in stride.phases)
     assert stride.guess_source.endswith("replay")
     assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
