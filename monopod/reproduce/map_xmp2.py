@@ -132,8 +132,9 @@ def reachability(table, out_dir: Path) -> list:
     Returns
     -------
     list of bool or None
-        True inside the envelope, False outside, None where the envelope has no node for
-        the row's terrain and height or no envelope table exists (then it is said once).
+        True inside the envelope, False outside, None where it cannot say (no node for
+        the row's terrain and height, no stride found at the node, or no envelope table:
+        then it is said once).
     """
     path = out_dir / ENVELOPE_TABLE
     if not path.is_file():
@@ -145,7 +146,8 @@ def reachability(table, out_dir: Path) -> list:
 
 def _envelope_counts(part) -> dict:
     """The points inside the OCP feasibility envelope (`reachable` true), outside it (false)
-    and not judged (no envelope node for them): points, fell, accepted, accepted_fraction."""
+    and not judged (None: no node, or no stride found at the node): points, fell,
+    accepted, accepted_fraction."""
     out = {}
     for name, mask in (("inside", part["reachable"].eq(True)),
                        ("outside", part["reachable"].eq(False)),
@@ -330,8 +332,9 @@ def _envelope_row(name: str, counts: dict) -> ReportRow:
         f"inside the envelope {inside['points']} points: fell {inside['fell']}, accepted "
         f"{inside['accepted']} ({share}); outside it {outside['points']} points: fell "
         f"{outside['fell']}, accepted {outside['accepted']}"
-        + (f"; not judged (no envelope node) {unjudged['points']}, fell {unjudged['fell']}"
-           if unjudged["points"] else ""),
+        + (f"; not judged (no stride found at their terrain and height) "
+           f"{unjudged['points']} points, fell {unjudged['fell']}, accepted "
+           f"{unjudged['accepted']}" if unjudged["points"] else ""),
         ("met" if met else "NOT met")
         + f" (no fall anywhere, ≥ {100 * ACCEPTED_INSIDE_FRACTION:g} % accepted inside the "
         "envelope; reproduce/envelope.py computes the envelope on the map's own k_g, max λ and "

@@ -77,7 +77,7 @@ def envelope_verdicts(table: pd.DataFrame, envelope: Envelope) -> list:
     Returns
     -------
     list of bool or None
-        True inside, False outside, None where the envelope has no node for the row.
+        True inside, False outside, None where the envelope cannot say (Envelope.contains).
     """
     needed = ["kg", "max_lambda", "h_des", "xdot_des", "mu_s", "mu_c", "c_a", "n"]
     missing = [c for c in needed if c not in table.columns]

@@ -28,10 +28,10 @@ def test_rows_are_inside_outside_or_not_judged():
                    (5e4, 1.0, 0.31, 0.2, "ok", True),     # its slowest stride: inside
                    (5e4, 1.0, 0.31, 1.0, "ok", False),    # faster than any stride found
                    (5e4, 1.0, 0.31, 0.0, "fell", False),  # slower
-                   (5e5, 3.0, 0.31, 0.5, "ok", False),    # a node without strides
+                   (5e5, 3.0, 0.31, 0.5, "ok", False),    # a node without strides: unknown
                    (5e4, 2.0, 0.31, 0.5, "ok", True)])    # not a node of the grid
     verdicts = plots.envelope_verdicts(table, Envelope(NODES))
-    assert verdicts == [True, True, False, False, False, None]
+    assert verdicts == [True, True, False, False, None, None]
 
 
 def test_rows_without_the_terrain_columns_are_refused():
