@@ -33,7 +33,9 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    is flagged `unreachable` in `gait_log` until the set point is back within reach.
 7. The first program, before any stance is measured, places the foot at the neutral point
    for a stance on soft ground (INITIAL_STANCE_TIME_S), not at (42) for the nominal stance
-   of rigid ground: too small a first angle on soft ground loses the apex below L at once.
+   of rigid ground: too small a first angle on soft ground loses the apex below L at once;
+   its stance torque pays part of the ground's loss (FIRST_TORQUE_FRACTION), which a passive
+   first stance leaves the actuator to repay over many gaits.
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
 with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
@@ -111,6 +113,20 @@ nominal Δt_s = 0.5 T_n = 0.057 s asked 4.5 deg at 0.8 m/s; on k_g 5e4 the first
 lasted 0.13 s, swept the leg to -14 deg, lost the apex below L and the robot fell before
 its first gait at every ẋ_des >= 0.6 m/s, h_des 0.31 m. Too large an angle on stiff ground
 only brakes the first stance."""
+FIRST_TORQUE_FRACTION = 0.5
+"""The first stance torque (before any stance is measured) on the Detailed Model, as a
+fraction of τ_max, pushing forward, at |ẋ_des| >= LOW_SPEED_MPS: a passive first stance
+loses a gait's worth of the ground's loss (1.1 m/s to 0.78 m/s on k_g 1.6e5, max λ 2,
+0.335 m), which the actuator, 0.5-1 Nm above the steady torque, repays over 6-9 gaits.
+Measured on the 146 map points inside the OCP envelope: accepted 96 -> 102 (settled in
+2-7 gaits instead of 9-18), no new fall; 1.0 gave the same count. Below LOW_SPEED_MPS
+(foot placement steers the speed) the first stance stays passive: a push scaled with the
+speed made the robot fall at k_g 5e4, max λ 3, 0.335 m, 0.3 m/s (first apex speed 0.39
+instead of 0.25 m/s)."""
+FIRST_TORQUE_CLEARANCE_M = 0.02
+"""The first stance torque only where h_des exceeds L by this much (m): the forward push
+lowers the first apex (0.301 -> 0.298 m on k_g 5e4 at h_des 0.31 m), and with 1 cm of
+clearance the robot fell in its second stance at 9 of the 146 inside points."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
@@ -367,10 +383,12 @@ class XMP2RobustController(Controller):
 
     # --- the controller ---------------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
-        """The first program, before any stance is measured; τ_s = 0 (the passive gait of
-        (50)). On the Simple Model (rigid ground): (42) with the nominal k, b, Δt_s = 0.5 T_n,
-        apex at h_des. On the Detailed Model (compliant ground of unknown stiffness): the
-        neutral point (6), (9) of ẋ_des for a stance of INITIAL_STANCE_TIME_S."""
+        """The first program, before any stance is measured. On the Simple Model (rigid
+        ground): (42) with the nominal k, b, Δt_s = 0.5 T_n, apex at h_des, and τ_s = 0 (the
+        passive gait of (50)). On the Detailed Model (compliant ground of unknown stiffness):
+        the neutral point (6), (9) of ẋ_des for a stance of INITIAL_STANCE_TIME_S, and a
+        forward stance torque of FIRST_TORQUE_FRACTION τ_max (Nm; none below LOW_SPEED_MPS
+        or within FIRST_TORQUE_CLEARANCE_M of L) for the ground's loss."""
         r = self.robot
         _check_targets(targets, r.L)
         gamma = math.nan
@@ -383,7 +401,11 @@ class XMP2RobustController(Controller):
         if not math.isfinite(gamma):
             gamma = self.neutral_angle(targets.xdot_des, stance_time)
         self._aimed = self._set_point = targets
-        self._program = TorqueProgram(gamma_td=gamma, stance_torque=0.0)
+        tau0 = 0.0
+        if (self._robot_params is not None and abs(targets.xdot_des) >= LOW_SPEED_MPS
+                and targets.h_des - r.L >= FIRST_TORQUE_CLEARANCE_M):
+            tau0 = -math.copysign(FIRST_TORQUE_FRACTION * r.tau_max, targets.xdot_des)
+        self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau0)
         return self._program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:

@@ -66,3 +66,19 @@ def test_low_speed_on_deforming_ground_never_falls(kg, max_lambda, h_des, xdot_d
                               h_des=h_des, xdot_des=xdot_des, duration=6.0)
     assert not run.fell and run.error is None and len(run.gait_rows()) >= 20
     assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+
+
+@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
+    (1.58e5, 2.0, 0.335, 1.1),  # settled in 9 gaits with a passive first stance
+    (1.58e5, 2.0, 0.335, 0.6),  # in 18
+    (5e4, 1.0, 0.335, 1.2),     # in 9
+])
+def test_the_first_stance_torque_settles_within_8_gaits(kg, max_lambda, h_des, xdot_des):
+    """Inside the OCP envelope, where a passive first stance lost a gait's worth of the
+    ground's loss that the actuator repaid over 9-18 gaits."""
+    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
+    (e,) = studies.segment_errors(run).values()
+    assert not run.fell and run.error is None
+    assert e["accepted"] and e["settle_gaits"] <= 8
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
