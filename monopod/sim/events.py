@@ -270,7 +270,7 @@ class ScaledDAE:
         kept = io.StringIO()
         printed, sys.stderr = sys.stderr, kept
         try:
-            return self._integrate(integ, call, tau, x0, z0, p, T)
+            result = self._integrate(integ, call, tau, x0, z0, p, T)
         except RuntimeError as exc:
             lines = [line for line in dict.fromkeys(kept.getvalue().splitlines()) if line]
             if not lines:
@@ -278,8 +278,9 @@ class ScaledDAE:
             raise RuntimeError(f"{exc} ({self.solver.upper()}: {' '.join(lines)})") from exc
         finally:
             sys.stderr = printed
-            if sys.exc_info()[0] is None and kept.tell():
-                printed.write(kept.getvalue())     # a success prints what it printed
+        if kept.tell():
+            printed.write(kept.getvalue())     # a success prints what it printed
+        return result
 
     def _integrate(self, integ: ca.Function, call: FastCall, tau: np.ndarray,
                    x0: np.ndarray, z0, p, T: float):
