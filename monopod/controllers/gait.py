@@ -143,32 +143,6 @@ def flight_actuator_work(m: StanceMeasurement) -> float:
 
 
 # below this speed set point (m/s) x-MP-II's (42) and MP's (14) steer the apex height
-# through a forward-speed coupling that vanishes: the paper's controllers then place the foot
-# as Raibert does (foot_placement_angle) and apply no stance torque
+# through a forward-speed coupling that vanishes: the paper's controllers then take their
+# program from the low-speed guard (controllers/low_speed.py)
 LOW_SPEED_GUARD_MPS = 0.1
-
-
-def foot_placement_angle(xdot_lo: float, xdot_des: float, stance_time: float, L: float,
-                         k_x: float) -> float:
-    """Raibert's touchdown angle (rad): the neutral point (6) of the measured speed plus the
-    correction (7), asin((ẋ_lo Δt_s / 2 + k_x (ẋ_lo − ẋ_des)) / L).
-
-    Parameters
-    ----------
-    xdot_lo, xdot_des : float
-        The measured liftoff speed and the set point (m/s).
-    stance_time : float
-        The stance time Δt_s (s).
-    L : float
-        The leg's free length (m).
-    k_x : float
-        The speed gain of (7) (s).
-
-    Returns
-    -------
-    float
-        γ_td (rad), the argument of asin clipped to [−1, 1].
-    """
-    placement = xdot_lo * stance_time / 2.0 + k_x * (xdot_lo - xdot_des)    # (6), (7)
-    return math.asin(max(-1.0, min(1.0, placement / L)))
-
