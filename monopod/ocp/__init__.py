@@ -31,6 +31,7 @@ from monopod.ocp.envelope import (
 from monopod.ocp.guesses import (
                                  SimulatedStride,
                                  guess_from_solution,
+                                 held_gait_guess,
                                  load_guess,
                                  slip_guess,
                                  stride_from_simulation,
@@ -62,7 +63,7 @@ from monopod.ocp.transition import TransitionSolution, check_transition, solve_t
 __all__ = [
     "solve_stride", "StrideProblem", "OcpSettings", "DirectCollocation", "StrideSolution",
     "StrideGuess", "SimulatedStride", "OcpFailed", "ResimulationFailed", "WarmStartError",
-    "slip_guess", "xmp2_stride", "guess_from_solution", "load_guess", "GUESSES",
+    "slip_guess", "xmp2_stride", "held_gait_guess", "guess_from_solution", "load_guess", "GUESSES",
     "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
     "check_resimulation", "plot_comparison", "stride_figure", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",

@@ -21,23 +21,26 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from monopod.ocp.guesses import slip_guess
+from monopod.ocp.guesses import held_gait_guess, slip_guess
 from monopod.ocp.problem import OcpSettings
-from monopod.ocp.resimulation import resimulate
-from monopod.ocp.solution import OcpFailed, StrideSolution
-from monopod.ocp.stride import solve_stride
-from monopod.params import MODERATE, DetailedModelParams, Terrain, constant, make_terrain
+from monopod.ocp.solution import OcpFailed, StrideSolution, WarmStartError
+from monopod.ocp.stride import solve_by_replay, solve_stride
+from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
 
 ENVELOPE_STEP_MPS = 0.3
 """Continuation step in forward speed (m/s)."""
 ENVELOPE_RESOLUTION_MPS = 0.05
 """Bisection stops when the bracket is this narrow (m/s)."""
-ENVELOPE_SEEDS_MPS = (0.8, 0.5, 1.1, 0.3)
-"""Speeds tried, in order, for the first stride of a point (m/s): the spring-mass stride
-solved directly at each, then the crude route (with its continuation) at the first."""
+ENVELOPE_SEEDS_MPS = (1.1, 0.8, 1.4)
+"""Speeds tried, in order, for the first stride of a point (m/s). At each: on deforming
+ground the replay route, then the stride of xmp2_robust's held gait
+(guesses.held_gait_guess), then the spring-mass stride solved directly; elsewhere the
+spring-mass stride, then the held gait. Then the crude route (with its continuation) at
+the first speed. 1.1 m/s lies inside the speed range of every point of
+the grid with strides, so a point with strides usually costs one seed solve."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
 ENVELOPE_MESH = {"elements": (12, 12, 12, 12)}
@@ -49,10 +52,10 @@ fast strides on stiff ground to re-simulation defects above the tolerance.)"""
 SEED_SLIP_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0, **ENVELOPE_MESH)
 """Settings of the seeds' spring-mass strides solved directly (a cold start: 60 iterations,
 enough for a warm start, lost the soft deforming points at 0.335 m)."""
-SEED_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0, **ENVELOPE_MESH)
-"""Settings of the crude route at the first seed when no spring-mass stride solved directly
-(on stiff deforming ground the first stride with its recompressions modelled needs ~230
-iterations, ~15 s on this machine; warm-started ones after it about 30)."""
+SEED_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0, **ENVELOPE_MESH)
+"""Settings of the crude route at the first seed when no seed solved (its continuation from
+stiffer ground; the first stride with its recompressions modelled, from the replay cut at
+as many recompressions as it shows, needs about 65 iterations on stiff deforming ground)."""
 ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0, **ENVELOPE_MESH)
 """Settings of the envelope's solves: the default mesh; an iteration limit that fails fast
 (a warm-started solve that succeeds needs 10 to 50 iterations, well under a second; near the
@@ -158,10 +161,12 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
     tally = {"solves": 0, "failures": 0, "statuses": {}}
     best = {"cot": math.inf, "speed": None}
 
-    def attempt(xdot: float, guess, limits: OcpSettings = settings) -> StrideSolution | None:
+    def attempt(xdot: float, guess, limits: OcpSettings = settings,
+                route=None) -> StrideSolution | None:
         tally["solves"] += 1
         try:
-            s = solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits)
+            s = (route() if route is not None else
+                 solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits))
         except OcpFailed as exc:
             tally["failures"] += 1
             tally["statuses"][exc.status] = tally["statuses"].get(exc.status, 0) + 1
@@ -171,10 +176,31 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
             best.update(cot=cot, speed=xdot)
         return s
 
+    def held_gait(xdot: float) -> StrideSolution:
+        try:
+            guess = held_gait_guess(robot, terrain, point.h_des, xdot)
+        except WarmStartError as exc:
+            raise OcpFailed(str(exc), "No_Held_Gait", 0, 0.0) from None
+        return solve_stride(robot, terrain, point.h_des, xdot, "effort", guess,
+                            SEED_SLIP_SETTINGS)
+
+    def replay(xdot: float) -> StrideSolution:
+        return solve_by_replay(robot, terrain, point.h_des, xdot, "effort", SEED_SLIP_SETTINGS)
+
+    def spring_mass(xdot: float) -> StrideSolution:
+        return solve_stride(robot, terrain, point.h_des, xdot, "effort",
+                            slip_guess(robot, terrain, point.h_des, xdot), SEED_SLIP_SETTINGS)
+
+    # on deforming ground the stance may recompress: the replay route models it first
+    starts = ((replay, held_gait, spring_mass) if float(terrain.lambda_r(1)) > 1.0 else
+              (spring_mass, held_gait))
     seed = None
-    for xdot in seeds:   # the spring-mass stride solved directly, the cheapest start
-        seed = attempt(xdot, slip_guess(robot, terrain, point.h_des, xdot), SEED_SLIP_SETTINGS)
-        if seed is not None or recompresses(robot, terrain, point.h_des, xdot):
+    for xdot in seeds:
+        for start in starts:
+            seed = attempt(xdot, None, route=lambda s=start, v=xdot: s(v))
+            if seed is not None:
+                break
+        if seed is not None:
             break
     if seed is None:     # the whole crude route, at the first seed only
         xdot = seeds[0]
@@ -192,23 +218,6 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
                failures=tally["failures"], failure_statuses=tally["statuses"],
                time_s=time.perf_counter() - started)
     return out
-
-
-def recompresses(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                 xdot_des: float) -> bool:
-    """True on deforming ground where the stride of the same ground without permanent
-    deformation, replayed on it, recompresses (so a stance of one impact instance has no
-    solution; stride.solve_by_replay)."""
-    if not float(terrain.lambda_r(1)) > 1.0:
-        return False
-    elastic = replace(terrain, model="hunt_crossley", a=constant(0.0))
-    try:
-        base = solve_stride(robot, elastic, h_des, xdot_des, "effort",
-                            slip_guess(robot, elastic, h_des, xdot_des), ENVELOPE_SETTINGS,
-                            resimulate_check=False)
-    except OcpFailed:
-        return False
-    return resimulate(base, robot, terrain)[1]["events"]["recompression"] > 0
 
 
 def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: float,

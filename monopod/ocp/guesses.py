@@ -10,10 +10,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from monopod.controllers import make_controller
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.functions import load_serialized
-from monopod.ocp.problem import PHASES, stride_phases
+from monopod.ocp.problem import MAX_RECOMPRESSIONS, PHASES, stride_phases
 from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
 from monopod.results import SimulationError
@@ -365,6 +366,88 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     stride.duration_s = float(duration_s)
     stride.simulation_time_s = time.perf_counter() - started
     return stride
+
+
+HELD_GAIT_S = 4.0
+"""Simulated time of a controller's gait before its last stride is cut (s)."""
+
+
+def held_gait_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                    xdot_des: float, controller: str = "xmp2_robust",
+                    duration_s: float = HELD_GAIT_S) -> StrideGuess:
+    """The last stride of a controller's closed-loop gait at a set point, cut at the
+    simulator's own events with as many recompressions as its stance shows.
+
+    Where the controller holds the set point, this is a periodic stride with |τ| ≤ τ_max
+    in all but name: the OCP's start on stiff deforming ground, where the leg mass rings on
+    the ground and a stance of one impact instance has no solution.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    terrain : Terrain
+        The terrain.
+    h_des, xdot_des : float
+        Apex height (m) and forward speed (m/s): the controller's targets and its first apex.
+    controller : str
+        A name of monopod.controllers.CONTROLLERS.
+    duration_s : float
+        Simulated time (s).
+
+    Returns
+    -------
+    StrideGuess
+        phases stride_phases(False, recompressions); source the controller's name.
+
+    Raises
+    ------
+    WarmStartError
+        The simulator stopped, the last apex misses the set point by more than NEAR_APEX_M
+        or NEAR_SPEED_MPS (the controller does not hold it), the last stride has not one
+        stance, or its stance recompresses more than MAX_RECOMPRESSIONS times.
+    """
+    targets = Targets(h_des, xdot_des)
+    where = f"{controller} on {terrain.name} at h_des {h_des} m, xdot_des {xdot_des} m/s"
+    try:
+        result = simulate(robot, terrain, make_controller(controller, robot, targets),
+                          flight_state(robot, h_des, xdot_des), duration_s, targets,
+                          SimOptions(dt_flight=2e-4, n_grid=100))
+    except SimulationError as exc:
+        raise WarmStartError(f"no held gait of {where}: the simulator stopped ({exc})") from None
+    apexes = result.events_of("apex")
+    if len(apexes) < 2:
+        raise WarmStartError(f"no held gait of {where}: fewer than two apexes")
+    last = apexes[-1].info
+    if (abs(last["height"] - h_des) > NEAR_APEX_M
+            or abs(last["speed"] - xdot_des) > NEAR_SPEED_MPS):
+        raise WarmStartError(f"no held gait of {where}: its last apex is {last['height']:.4f} m "
+                             f"at {last['speed']:.3f} m/s")
+    start, end = apexes[-2].t, apexes[-1].t
+    events = [e for e in result.events if start < e.t < end]
+    kinds = [e.kind for e in events]
+    recompressions = kinds.count("recompression")
+    if kinds.count("touchdown") != 1 or kinds.count("foot_off") != 1:
+        raise WarmStartError(f"no held gait of {where}: its last stride has not one stance")
+    if recompressions > MAX_RECOMPRESSIONS:
+        raise WarmStartError(f"no held gait of {where}: its stance recompresses "
+                             f"{recompressions} times (at most {MAX_RECOMPRESSIONS} modelled)")
+    inside = (result.t >= start) & (result.t <= end)
+    stride = _ResultSlice(result.t[inside], result.q[inside], result.qdot[inside],
+                          result.tau[inside], result.F_t[inside], events)
+    return guess_from_replay(stride, recompressions, controller)
+
+
+@dataclass
+class _ResultSlice:
+    """The samples and events of a SimResult between two times (guess_from_replay's input)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    F_t: np.ndarray
+    events: list
 
 
 def _fill_gaps(values: np.ndarray) -> np.ndarray:

@@ -70,8 +70,10 @@ CONTACT_RADIUS_M = SimOptions().contact_radius
 IN_PLACE_INSTANCE = 50
 """The impact instance that stands for the limit i → ∞ of a hop in place: λ_r^i of (20)
 (Fig. 12's β = 1) is then within e^{-50} of its limit."""
-MAX_RECOMPRESSIONS = 2
-"""Most recompressions a stance may model (each adds an unloading and a recompression)."""
+MAX_RECOMPRESSIONS = 6
+"""Most recompressions a stance may model (each adds an unloading and a recompression). On
+stiff deforming ground (k_g 5e5, max λ 2-3) the leg mass rings 4 to 5 times per stance; a
+stance modelled with fewer recompressions than its replay shows has no solution."""
 
 
 def stride_phases(allow_slip: bool = False, recompressions: int = 0) -> tuple[str, ...]:

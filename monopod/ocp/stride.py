@@ -73,9 +73,11 @@ AUTO_BUDGET_S = 12.0
 set point without a stride fails in about AUTO_BUDGET_S plus one solve's limit, not in the
 minutes IPOPT takes to give up on each route with the default limits."""
 REPLAY_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0)
-"""IPOPT's least limits of the replay route's solve with recompressions modelled (its start,
-the replay, is far from feasible: about 230 iterations, 15 s on stiff deforming ground, far
-longer with the cores shared, so the limit is in iterations)."""
+"""IPOPT's least limits of the replay route's solve with recompressions modelled. Its start,
+the replay, is far from feasible; with every recompression of the replay modelled it
+converges in about 65 iterations on stiff deforming ground (k_g 5e5, max λ 2-3), while a
+stance modelled with fewer recompressions than the replay shows does not converge at all.
+The limit is in iterations; the wall time is a backstop."""
 
 
 def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> list[Terrain]:

@@ -108,16 +108,35 @@ def test_stride_exists_and_a_set_point_without_one():
 
 def test_stiff_deforming_ground_needs_its_recompressions():
     """On k_g 5e5 with max λ 2 the leg mass rings on the ground: the stance with one impact
-    instance (monotone branches of (18)) has no solution, the stride with the replay's
-    recompressions modelled has one, and the simulator reproduces it."""
+    instance (monotone branches of (18)) has no solution, the stride with every
+    recompression of its replay modelled has one, and the simulator reproduces it with as
+    many recompressions as the stance models."""
     terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
     single = ocp.OcpSettings(max_iter=300, max_wall_time_s=600.0)
     with pytest.raises(ocp.OcpFailed):
         ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort",
                          ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), single)
-    limits = ocp.OcpSettings(max_iter=400, max_wall_time_s=600.0)   # iterations bound it
+    limits = ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0)   # iterations bound it
     stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude", limits)
-    assert any(p.startswith("recompression") for p in stride.phases)
+    modelled = sum(p.startswith("recompression") for p in stride.phases)
+    assert modelled > 2                              # the ringing is more than one rebound
     assert stride.guess_source.endswith("replay")
     assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
-    assert stride.resimulation_detail["events"]["touchdown"] == 1
+    events = stride.resimulation_detail["events"]
+    assert events["touchdown"] == 1 and events["recompression"] == modelled
+
+
+def test_a_held_gait_seeds_the_stride_where_the_controller_holds_it():
+    """xmp2_robust's gait on stiff deforming ground, cut at its own events, is a start
+    from which the OCP finds the periodic stride (with the gait's recompressions)."""
+    terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
+    guess = ocp.held_gait_guess(ROBOT, terrain, 0.335, 0.8)
+    assert guess.source == "xmp2_robust"
+    assert sum(p.startswith("recompression") for p in guess.phases) >= 1
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", guess,
+                              ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0))
+    assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
+    assert stride.peak_torque <= ROBOT.tau_max * (1 + 1e-6)
+    # a set point the controller does not hold gives no guess, never a wrong one
+    with pytest.raises(ocp.WarmStartError, match="no held gait"):
+        ocp.held_gait_guess(ROBOT, terrain, 0.7, 0.8)

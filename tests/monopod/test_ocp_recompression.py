@@ -4,7 +4,12 @@ import pytest
 
 from monopod import ocp
 from monopod.cli import parse_terrain
-from monopod.ocp.problem import impact_instance, on_compression_branch, stride_phases
+from monopod.ocp.problem import (
+    MAX_RECOMPRESSIONS,
+    impact_instance,
+    on_compression_branch,
+    stride_phases,
+)
 from monopod.params import TABLE4_ROBOT
 
 ROBOT = TABLE4_ROBOT
@@ -18,7 +23,7 @@ def test_phases_and_impact_instances():
     assert [impact_instance(phases, p) for p in phases[1:5]] == [1, 1, 2, 2]
     assert [on_compression_branch(p) for p in phases[1:5]] == [True, False, True, False]
     with pytest.raises(ValueError, match="recompressions"):
-        stride_phases(False, 5)
+        stride_phases(False, MAX_RECOMPRESSIONS + 1)
     guess = ocp.slip_guess(ROBOT, CLAY, 0.34, 1.0)
     mapped = guess.durations_for(phases)
     assert mapped.sum() == pytest.approx(guess.durations.sum(), rel=1e-12)
