@@ -65,8 +65,9 @@ def _lost_sentence(points: list[dict]) -> str:
     lost = [p for p in points if p["xdot_max_mps"] is None]
     if not lost:
         return "Every point has strides."
-    return ("No stride was found from any seed speed (the crude route, then the continuation, "
-            "within the envelope's solver limits) at " + "; ".join(
+    return ("No stride was found from any seed (at each seed speed the replay route, the "
+            "held gait, the spring-mass stride; then the crude route's continuation; within "
+            "the envelope's solver limits) at " + "; ".join(
                 f"k_g {p['k_g']:.3g}, max λ {p['max_lambda']:g}, h {p['h_des']} m"
                 for p in lost) + ": those points are missing from the envelope, not shown as "
             "unreachable.")
@@ -91,12 +92,14 @@ def _discussion(points: list[dict], elapsed: float, workers: int) -> str:
         "modelled (more phases, each a new impact instance of (19)-(22)); on stiff deforming "
         "ground the single-impact stance has no solution at all (the leg mass rings on the "
         "ground), so the first stride there comes from the same ground without permanent "
-        "deformation, replayed on it and cut at its recompressions (the replay route). "
+        "deformation, replayed on it and cut at all its recompressions (the replay route: "
+        "4-5 per stance at k_g 5e5; modelled with fewer, the stance has no solution), or from "
+        "xmp2_robust's own held gait cut at its events. "
         "Crater memory: a stride advancing less than the 5 mm contact radius would be solved "
-        "in its own crater; on this grid it did not come into play (ẋ = 0 strides exist on "
-        "non-deforming ground only, and they advance 1-4 cm per stride: zero apex speed, not "
-        "zero mean speed; the slowest stride found on deforming ground is "
-        + (f"{min(deforming):.2f} m/s" if deforming else "none") + "). "
+        "in its own crater; on this grid it did not come into play: a stride at zero apex "
+        "speed still advances 1-4 cm (zero apex speed, not zero mean speed); the slowest "
+        "stride found on deforming ground is "
+        + (f"{min(deforming):.2f} m/s" if deforming else "none") + ". "
         + _lost_sentence(points) + f" The sweep took {elapsed:.0f} s on {workers} worker "
         f"processes ({'within' if elapsed < 600 else 'over'} the 10-minute target; the cores "
         "may be shared with other jobs). Failure statuses over the grid: "
