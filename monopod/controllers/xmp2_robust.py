@@ -16,6 +16,12 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    (42), on the generated xmp2_touchdown_residual: (38) with (35), (36) exact; the prediction of
    the liftoff speed includes the vertical work of the stance torque (the −τ l⁻¹ s_γ term of
    (2), along the predicted stance), so that the angle does not fight the torque for height.
+   The stance's sweep rate ω = ẋ/L of (10) is taken at the stance's mean forward speed, halfway
+   between the predicted apex speed of the flight now starting (the speed the stance starts
+   with) and the speed target (47) drives it to by liftoff; (41) as printed takes ẋ_des. After
+   a start that loses speed (0.95 -> 0.78 m/s in the first gait at k_g 5e4, 0.36 m, 1.0 m/s)
+   the angle for ẋ_des was too steep for the speed the robot had: it braked every stance, the
+   apex overshot and the speed ran down to 0.44 m/s with the torque saturated.
 4. A gait-to-gait integral correction of what the models miss: at every liftoff the apex
    of the flight that starts is predicted from the measured liftoff state (the flight PD (5)
    on the derived model, the nominal robot: `predicted_flight`); its height error
@@ -145,6 +151,7 @@ class RobustStep:
     b_eq: float              # b', (31)
     h_aim: float             # apex target the angle aims at: shaped h + height correction
     xdot_target: float       # shaped speed target
+    xdot_stance: float       # forward speed of ω = ẋ/L (10) in (41): the stance's mean
     h_target: float          # shaped apex target
     gamma_closed_form: float  # (42), NaN outside its domain
     gamma_root: float        # exact root of (41) with the torque's work, NaN if none
@@ -242,22 +249,26 @@ class XMP2RobustController(Controller):
         form (42), the prediction without the torque, the angle unbounded, the set point
         unshaped, the first angle at (42) for the nominal stance. For measuring what each
         part does (reproduction/REPORT.md).
+    stance_speed : bool
+        The stance's mean speed in (41) (module docstring, 3) on (default) or off: off takes
+        ω of (10) at the speed target, as printed.
     """
 
     name = "xmp2_robust"
-    PARTS = ("aim_at_apex", "exact_root", "torque_work", "angle_guard", "shape_targets",
-             "neutral_first_angle")
+    PARTS = ("aim_at_apex", "exact_root", "torque_work", "stance_speed", "angle_guard",
+             "shape_targets", "neutral_first_angle")
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
                  height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN,
                  aim_at_apex: bool = True, exact_root: bool = True, torque_work: bool = True,
-                 angle_guard: bool = True, shape_targets: bool = True,
+                 stance_speed: bool = True, angle_guard: bool = True, shape_targets: bool = True,
                  neutral_first_angle: bool = True):
         for label, value in (("height_gain", height_gain), ("energy_gain", energy_gain)):
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
                 raise ValueError(f"{label} = {value!r} must be in [0, 1]")
         self.parts = {"aim_at_apex": aim_at_apex, "exact_root": exact_root,
-                      "torque_work": torque_work, "angle_guard": angle_guard,
+                      "torque_work": torque_work, "stance_speed": stance_speed,
+                      "angle_guard": angle_guard,
                       "shape_targets": shape_targets, "neutral_first_angle": neutral_first_angle}
         for label, value in self.parts.items():
             if not isinstance(value, bool):
@@ -452,7 +463,13 @@ class XMP2RobustController(Controller):
         y_apex = apex_estimate(m, r.g)                                      # (37)
         h_aim = aim.h_des + self._height_correction
         y_ft_lo = float(m.q_lo[3])
-        closed = self.closed_form_angle(k_eq, b_eq, aim.xdot_des, h_aim, stance_time, y_apex,
+        # (10)'s sweep rate ω = ẋ/L in (38)-(41) at the stance's mean forward speed: it starts
+        # at the apex speed of the flight now starting and the torque (47) drives it towards
+        # the target by liftoff.
+        xdot_stance = aim.xdot_des
+        if self.parts["stance_speed"] and math.isfinite(v_apex):
+            xdot_stance = 0.5 * (v_apex + aim.xdot_des)
+        closed = self.closed_form_angle(k_eq, b_eq, xdot_stance, h_aim, stance_time, y_apex,
                                         y_ft_lo)                            # (42)
 
         def torque_for(gamma):
@@ -470,7 +487,7 @@ class XMP2RobustController(Controller):
         with_torque = 1.0 if self.parts["torque_work"] else 0.0
         for _ in range(2):
             root, _ = (newton_touchdown_angle(
-                start, M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g, xdot_des=aim.xdot_des,
+                start, M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g, xdot_des=xdot_stance,
                 y_apex_est=y_apex, dt_stance=stance_time, h_des=h_aim, y_ft_lo=y_ft_lo,
                 tau_s=with_torque * r.saturate(tau), slip_torque=with_torque * slip_torque,
                 slip_duration=slip) if self.parts["exact_root"] else (closed, 0))
@@ -503,8 +520,8 @@ class XMP2RobustController(Controller):
 
         unreachable = self._aimed != self._set_point
         self.gait_log.append(RobustStep(
-            m.t_lo, stance_time, k_eq, b_eq, h_aim, aim.xdot_des, aim.h_des, closed, root, gamma,
-            guarded, E_des, E_lo, flight_booked, self._energy_correction,
+            m.t_lo, stance_time, k_eq, b_eq, h_aim, aim.xdot_des, xdot_stance, aim.h_des, closed,
+            root, gamma, guarded, E_des, E_lo, flight_booked, self._energy_correction,
             self._height_correction, E_m_s, sweep, tau, tau_s, saturated, unreachable, slip))
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
                                       slip_torque=slip_torque, slip_duration=slip)

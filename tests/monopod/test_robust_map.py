@@ -82,3 +82,38 @@ def test_the_first_stance_torque_settles_within_8_gaits(kg, max_lambda, h_des, x
     assert not run.fell and run.error is None
     assert e["accepted"] and e["settle_gaits"] <= 8
     assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+
+
+def test_a_lossy_start_does_not_run_the_speed_down():
+    """k_g 5e4, max λ 1, 0.36 m, 1.0 m/s: the first stances lose speed (0.95 m/s at the first
+    apex, 0.78 at the second) and the torque saturates. With (41)'s sweep rate at ẋ_des the
+    angle was too steep for the speed the robot had: every stance braked and the speed ran
+    down to about 0.44 m/s. At the stance's mean speed the speed comes back; the apex stays
+    shaped below h_des (a constant stance torque within τ_max cannot hold 0.36 m here)."""
+    terrain = make_terrain(None, kg=5e4, max_lambda=1.0)
+    runs = {on: studies.closed_loop("xmp2_robust", terrain, h_des=0.36, xdot_des=1.0,
+                                    duration=6.0, stance_speed=on) for on in (False, True)}
+    for run in runs.values():
+        assert not run.fell and run.error is None
+        assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+    before = runs[False].gait_rows()[-5:]
+    assert np.mean([r["apex_speed_mps"] for r in before]) < 0.5
+    after = runs[True].gait_rows()[-5:]
+    assert max(abs(r["apex_speed_mps"] - 1.0) for r in after) < 0.05
+    assert all(r["unreachable"] and r["apex_height_m"] < 0.36 for r in after)
+
+
+@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
+    (5e4, 2.0, 0.31, 1.1),   # settled in 9 gaits with (41)'s sweep rate at ẋ_des
+    (5e4, 2.0, 0.31, 1.2),   # in 10
+    (5e5, 2.0, 0.31, 1.1),   # in 25
+])
+def test_the_stance_speed_settles_within_8_gaits(kg, max_lambda, h_des, xdot_des):
+    """Inside the OCP envelope, where the angle for ẋ_des during the first gaits' speed loss
+    delayed the settling past 8 gaits."""
+    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
+                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
+    (e,) = studies.segment_errors(run).values()
+    assert not run.fell and run.error is None
+    assert e["accepted"] and e["settle_gaits"] <= 8
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
