@@ -80,14 +80,11 @@ def test_the_two_gait_map_has_the_one_gait_pair_squared():
     assert two.max_abs < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the one-gait Jacobian predicts the simulator's deviation two gaits after a 2e-5 m "
-    "apex perturbation to 3.5 % of it (3.3 % for −2e-5 m: odd in δ, so a linear "
-    "discrepancy, not the kink), since the robust controller's first-stance torque; it "
-    "held to 3 % before: not yet explained"))
 def test_perturbations_decay_in_the_simulator_as_the_linear_map_says():
     """Independent of the one-gait differences the Jacobian is built from: a small apex
-    height perturbation followed through four gaits of the simulator decays like J^k δ."""
+    height perturbation followed through four gaits of the simulator decays like J^k δ
+    (measured misfit at most 1.1 % of a 2e-5 m perturbation, 2.5 % of −2e-5 m; 3.5 % before
+    the stance speed of (41) was the stance's mean)."""
     one = stability.floquet_multipliers("xmp2_robust", SOFT, 0.33, 0.8, settle_gaits=15)
     size = 2e-5
     coords, deviations = stability.perturbation_response("xmp2_robust", SOFT, 0.33, 0.8,
