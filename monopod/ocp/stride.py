@@ -111,12 +111,14 @@ def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> 
 
 
 def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, resimulate_check,
-                functions, allow_slip=False, recompressions=0, in_place=False) -> StrideSolution:
+                functions, allow_slip=False, recompressions=0, in_place=False,
+                tried=()) -> StrideSolution:
     """One transcription, one IPOPT solve from `guess`, the re-simulation check. On ground
-    with permanent deformation, a replay that misses because the stance recompresses is
-    solved again with that many recompressions modelled (at most MAX_RECOMPRESSIONS),
-    warm-started from the replay; a stride that advances less than the contact radius lands
-    in its own crater and is solved again in place (crater memory)."""
+    with permanent deformation, a replay that misses because the stance recompresses more
+    (or fewer) times than modelled is solved again with the replay's count modelled (at most
+    MAX_RECOMPRESSIONS, each count once: `tried`), warm-started from the replay; a stride
+    that advances less than the contact radius lands in its own crater and is solved again
+    in place (crater memory)."""
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip,
                             recompressions, in_place)
     solution = DirectCollocation(problem, functions).solve(guess)
@@ -130,12 +132,14 @@ def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, res
                                problem.settings.max_resimulation_defect)
         except ResimulationFailed as exc:
             seen = min(exc.events.get("recompression", 0), MAX_RECOMPRESSIONS)
-            if not (problem.plastic and not allow_slip and recompressions < seen):
+            tried = (*tried, recompressions)
+            if not (problem.plastic and not allow_slip and seen not in tried):
                 raise
             replay = resimulate(solution, robot, terrain)[1]["result"]
             return _solve_once(robot, terrain, h_des, xdot_des, objective,
                                guess_from_replay(replay, seen, f"{guess.source}+replay"),
-                               settings, resimulate_check, functions, allow_slip, seen)
+                               settings, resimulate_check, functions, allow_slip, seen,
+                               tried=tried)
     return solution
 
 
