@@ -9,9 +9,9 @@ Routes to an initial guess (solve_stride's `guess`):
   from each solution, in CONTINUATION_STEPS steps to the target terrain.
   On deforming ground (without slip) the replay route comes first (solve_by_replay: the
   stride of the same ground without permanent deformation, replayed on the target; when
-  that replay recompresses, the stride with its recompressions modelled, else on to the
-  SLIP stride). Below SPEED_START_MPS the continuation in speed comes after the SLIP stride
-  (solve_by_speed).
+  that replay recompresses, the stride with its recompressions modelled, else the target
+  solved from the elastic stride itself; then on to the SLIP stride). Below SPEED_START_MPS
+  the continuation in speed comes after the SLIP stride (solve_by_speed).
 - 'xmp2': x-MP-II's simulated steady stride (guesses.xmp2_stride).
 - 'auto': the cheapest route that succeeds: (on deforming ground the replay route,) the
   SLIP stride solved directly, then x-MP-II's stride, then the continuation.
@@ -152,8 +152,9 @@ def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                     xdot_des: float, objective: str = "effort",
                     settings: OcpSettings | None = None, resimulate_check: bool = True,
                     functions: dict[str, ca.Function] | None = None) -> StrideSolution:
-    """On deforming ground, the stride with its recompressions modelled, from the stride of
-    the same ground without permanent deformation.
+    """On deforming ground, the stride from the stride of the same ground without permanent
+    deformation: with its recompressions modelled when its replay recompresses, else solved
+    from it directly.
 
     On stiff ground the leg mass rings on the ground: ẏ_g changes sign several times per
     stance, so a stance with one impact instance (monotone branches of (18)) has no
@@ -170,12 +171,12 @@ def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     Returns
     -------
     StrideSolution
-        guess_source 'slip+elastic+replay'.
+        guess_source 'slip+elastic+replay' (recompressions modelled) or 'slip+elastic'.
 
     Raises
     ------
     OcpFailed
-        A solve failed, or the replay of the elastic stride does not recompress.
+        A solve failed.
     """
     functions = functions or load_functions()
     elastic = replace(terrain, name=f"{terrain.name} (no permanent deformation)",
@@ -184,10 +185,10 @@ def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                         settings or AUTO_ROUTE_SETTINGS, False, functions)
     replay = resimulate(base, robot, terrain)[1]["result"]
     seen = min(sum(e.kind == "recompression" for e in replay.events), MAX_RECOMPRESSIONS)
-    if seen == 0:
-        raise OcpFailed("the elastic stride's replay on the deforming ground does not "
-                        "recompress: nothing to model", "Replay_Without_Recompression",
-                        base.iterations, base.solve_time_s)
+    if seen == 0:   # one impact instance: the elastic stride itself is the start
+        return _solve_once(robot, terrain, h_des, xdot_des, objective,
+                           guess_from_solution(base, "slip+elastic"),
+                           settings or AUTO_ROUTE_SETTINGS, resimulate_check, functions)
     guess = guess_from_replay(replay, seen, "slip+elastic+replay")
     limits = settings or REPLAY_SETTINGS
     limits = replace(limits, max_iter=max(limits.max_iter, REPLAY_SETTINGS.max_iter),

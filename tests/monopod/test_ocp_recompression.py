@@ -4,12 +4,14 @@ import pytest
 
 from monopod import ocp
 from monopod.cli import parse_terrain
+from monopod.ocp.envelope import EnvelopePoint
 from monopod.ocp.problem import (
     MAX_RECOMPRESSIONS,
     impact_instance,
     on_compression_branch,
     stride_phases,
 )
+from monopod.ocp.stride import solve_by_replay
 from monopod.params import TABLE4_ROBOT
 
 ROBOT = TABLE4_ROBOT
@@ -44,3 +46,17 @@ def test_recompressing_stance_is_modelled_and_resimulates():
     assert depths[1] > depths[0] > 0
     assert s.y_e == pytest.approx(depths[1], rel=0.05)
     assert np.all(np.diff(s.t) >= 0)
+
+
+def test_a_stance_without_recompressions_starts_from_the_elastic_stride():
+    """On soft deforming ground the elastic stride's replay does not recompress: the replay
+    route solves the deforming stance from the elastic stride itself, one impact instance,
+    and the stride digs a crater the simulator reproduces."""
+    terrain = EnvelopePoint(5e4, 2.0, 0.335).terrain()
+    s = solve_by_replay(ROBOT, terrain, 0.335, 1.3, "effort",
+                        ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0))
+    assert s.guess_source == "slip+elastic"
+    assert not any(p.startswith("recompression") for p in s.phases)
+    assert s.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
+    assert s.resimulation_detail["events"]["recompression"] == 0
+    assert s.y_e > 0                                   # a permanent crater, Eq. (22)
