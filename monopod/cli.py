@@ -240,8 +240,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "alone (then, if IPOPT fails, a continuation from stiffer ground "
                           "with more friction and no permanent deformation); xmp2 = x-MP-II's "
                           "simulated steady stride; FILE.npz = a stride saved with --out; "
-                          "auto = the cheapest that succeeds (crude direct, xmp2, then the "
-                          "continuation). A failed solve prints IPOPT's status, exit status 4")
+                          "auto = the cheapest that succeeds (on deforming ground the stride "
+                          "of the same ground without permanent deformation, replayed with "
+                          "its recompressions; crude direct, xmp2, xmp2_robust's held gait, "
+                          "then the continuation). A failed solve prints IPOPT's status, exit "
+                          "status 4")
     opt.add_argument("--allow-slip", action="store_true",
                      help="let the foot slide after touchdown (Coulomb friction mu_c, one "
                           "sliding direction, free duration) until it sticks for the rest of "

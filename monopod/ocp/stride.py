@@ -14,7 +14,8 @@ Routes to an initial guess (solve_stride's `guess`):
   the continuation in speed comes after the SLIP stride (solve_by_speed).
 - 'xmp2': x-MP-II's simulated steady stride (guesses.xmp2_stride).
 - 'auto': the cheapest route that succeeds: (on deforming ground the replay route,) the
-  SLIP stride solved directly, then x-MP-II's stride, then the continuation.
+  SLIP stride solved directly, then x-MP-II's stride, then xmp2_robust's held gait
+  (guesses.held_gait_guess, with its recompressions), then the continuation.
 - a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
 On ground with permanent deformation one impact instance per stance is the first model; when
@@ -38,6 +39,7 @@ import numpy as np
 from monopod.ocp.guesses import (
     guess_from_replay,
     guess_from_solution,
+    held_gait_guess,
     load_guess,
     slip_guess,
     xmp2_stride,
@@ -386,6 +388,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
               if guess == "crude" else
               [("slip", lambda: direct(slip)),
                ("xmp2", lambda: direct(lambda: _xmp2_guess(*args[:4]))),
+               ("held gait", lambda: direct(lambda: held_gait_guess(*args[:4]))),
                ("continuation", continuation)])
     if xdot_des < SPEED_START_MPS:
         routes.insert(1, ("speed", lambda: solve_by_speed(*args, settings, resimulate_check,
