@@ -402,11 +402,11 @@ class StrideMesh:
         if not ph.is_stance:
             ph.force_t = ca.MX.zeros(1, n)
             ph.force_g = ca.MX.zeros(1, n)
-            # foot above the ground (fresh ground ahead; the own crater after liftoff)
-            if ph.name == "flight_down":   # above the surface it lands on
-                opti.subject_to(ph.points[FLIGHT.index("y_ft"), :] + self.landing_depth >= 0)
-            else:
-                opti.subject_to(ph.z[FLIGHT.index("y_ft"), :] + self.y_e >= 0)
+            # foot above the surface it lands on (flight_down) or leaves (flight_up), in
+            # units of the y_ft scale: y_ft + depth >= 0
+            iy = FLIGHT.index("y_ft")
+            depth = self.landing_depth if ph.name == "flight_down" else self.y_e
+            opti.subject_to(ph.points[iy, :] + depth / ph.scale[iy] >= 0)
         else:
             ph.force_g = self.fn["viscoplastic_force"].map(n)(       # Eq. (18)
                 -q[3, :], -qdot[3, :], self.surface(ph.name), self.lam(ph.name),
