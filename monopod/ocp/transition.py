@@ -23,9 +23,9 @@ import numpy as np
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
 from monopod.ocp.guesses import guess_from_solution
-from monopod.ocp.layout import FLIGHT
+from monopod.ocp.layout import FLIGHT, phase_state
 from monopod.ocp.problem import CONTACT_RADIUS_M, PHASES, OcpSettings, validate
-from monopod.ocp.solution import OcpFailed, StrideSolution
+from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
 from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
 from monopod.ocp.transcription import (
     TERRAIN_PARAMETERS,
@@ -37,7 +37,7 @@ from monopod.ocp.transcription import (
     scale_rows,
 )
 from monopod.params import DetailedModelParams, Terrain
-from monopod.sim import DMState, SimulationError, simulate
+from monopod.sim import DMState, SimulationError, flight_state, simulate
 from monopod.terrain import TerrainSchedule
 
 DEFAULT_STRIDES = 4
@@ -45,6 +45,12 @@ DEFAULT_STRIDES = 4
 IN_CRATER_M = 0.8 * CONTACT_RADIUS_M
 """A hop in place keeps every foothold this close (m) to the first: inside the simulator's
 contact radius with a margin, so every touchdown lands in the first stride's crater."""
+GUESS_TORQUE_NM = 0.2
+"""Constant hip torque (Nm) of the simulated hops that seed a hop in place. The passive
+vertical hop (τ = 0) is the mirror-symmetric point of the NLP (γ = 0, x_ft = 0, F_t = 0):
+from it IPOPT needed 84-103 iterations and 110-280 s with Hessian regularisation up to
+1e12 on 2 strides of soft ground (max λ 2, 0.33 m); from the hops under 0.2 Nm, 28 and 2 s
+to the same optimum (mirrored)."""
 
 
 class TransitionNLP:
@@ -70,7 +76,7 @@ class TransitionNLP:
                  in_place: bool = False):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
-        self.robot, self.settings = robot, settings
+        self.robot, self.settings, self.in_place = robot, settings, in_place
         scheme = CollocationScheme.legendre(settings.degree)
         self.param = [{k: opti.parameter() for k in TERRAIN_PARAMETERS} for _ in plastic]
         self.x_start, self.x_end = opti.parameter(FLIGHT.size), opti.parameter(FLIGHT.size)
@@ -229,27 +235,184 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
         raise ValueError("in_place needs one deforming terrain (max lambda > 1) for every "
                          "stride")
     plastic = tuple(t.lambda_r(1) > 1.0 for t in terrains)
+    nlp = _transition_nlp(robot, settings, plastic, functions, in_place)
+    x_start = np.concatenate([start.q[0], start.qdot[0]])
+    if in_place:
+        guesses = in_place_guesses(robot, terrains[0], x_start, len(terrains))
+    else:
+        guesses, offset = [], 0.0
+        for k in range(len(terrains)):
+            reference = start if k < len(terrains) / 2 else end
+            guesses.append(_shifted(guess_from_solution(reference), offset, "transition"))
+            offset += reference.stride_length
+    _set_problem(nlp, guesses, terrains, x_start, np.concatenate([end.q[0], end.qdot[0]]))
+    describe = (f"{len(terrains)}-stride transition from ({start.h_des} m, {start.xdot_des} "
+                f"m/s) to ({end.h_des} m, {end.xdot_des} m/s)")
+    return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
+
+
+def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: float,
+                       h_end: float, strides: int = DEFAULT_STRIDES,
+                       settings: OcpSettings | None = None, resimulate_check: bool = True,
+                       functions: dict[str, ca.Function] | None = None) -> TransitionSolution:
+    """The minimum-effort hop in place on deforming ground from an apex at rest.
+
+    The first stride starts at the apex at rest at body height h_start (leg at free length
+    L, vertical, no motion: sim.flight_state) and lands on fresh ground; every later stride
+    lands in the crater the stride before left (TransitionNLP's in_place). The last apex is
+    at body height h_end with zero forward speed.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    terrain : Terrain
+        A deforming terrain (max λ > 1), the same for every stride.
+    h_start, h_end : float
+        Body height (m) of the first and of the last apex.
+    strides : int
+        Number of strides N (>= 1).
+    settings, resimulate_check, functions :
+        As for solve_transition.
+
+    Returns
+    -------
+    TransitionSolution
+
+    Raises
+    ------
+    OcpFailed
+        As solve_transition.
+    ValueError
+        A parameter out of range (the message names it).
+    """
+    for name, h in (("h_start", h_start), ("h_end", h_end)):
+        validate(robot, terrain, h, 0.0, "effort")
+    if not (isinstance(strides, int) and strides >= 1):
+        raise ValueError(f"strides = {strides!r} must be an integer >= 1")
+    if not terrain.lambda_r(1) > 1.0:
+        raise ValueError(f"terrain = {terrain.name!r} must deform (max lambda > 1) for a hop "
+                         "in place in its crater")
+    settings = settings or OcpSettings()
+    functions = functions or load_functions()
+    nlp = _transition_nlp(robot, settings, (True,) * strides, functions, True)
+    rest = flight_state(robot, h_start, 0.0)
+    x_start = np.concatenate([rest.q, rest.qdot])
+    at_end = flight_state(robot, h_end, 0.0)
+    terrains = [terrain] * strides
+    _set_problem(nlp, in_place_guesses(robot, terrain, x_start, strides), terrains, x_start,
+                 np.concatenate([at_end.q, at_end.qdot]))
+    describe = f"{strides}-stride hop in place from rest at {h_start} m to {h_end} m"
+    return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
+
+
+def _transition_nlp(robot, settings, plastic, functions, in_place) -> TransitionNLP:
+    """The (cached) TransitionNLP of one structure."""
     key = (robot, settings, plastic, in_place,
            tuple(id(functions[k]) for k in sorted(functions)))
     nlp = _TRANSITION_CACHE.get(key)
     if nlp is None:
         nlp = _TRANSITION_CACHE.setdefault(key, TransitionNLP(robot, settings, plastic,
                                                               functions, in_place))
+    return nlp
+
+
+def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.ndarray,
+                     strides: int) -> list[StrideGuess]:
+    """Stride guesses of a hop in place: the simulator's hops from `x_start` under the
+    constant torque GUESS_TORQUE_NM, with its crater memory, cut at its apexes and events.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    terrain : Terrain
+        The deforming terrain.
+    x_start : numpy.ndarray
+        The first apex state (q, q̇) (SI).
+    strides : int
+        Number of strides.
+
+    Returns
+    -------
+    list of StrideGuess
+        One per stride, times from its apex; y_e the stride's residual depth.
+
+    Raises
+    ------
+    OcpFailed
+        The simulated hops end before `strides` apexes (status 'Guess_Failed').
+    """
+    knots = np.array([0.0])
+    result = simulate(robot, terrain, OpenLoopController(knots, np.array([GUESS_TORQUE_NM])),
+                      DMState(tuple(x_start[:4]), tuple(x_start[4:])), 0.4 * (strides + 1),
+                      Targets(robot.L, 0.0))
+    apexes = [0.0] + [e.t for e in result.events if e.kind == "apex"]
+    if len(apexes) <= strides:
+        raise OcpFailed(f"the simulated hops seeding the hop in place ({result.status}) have "
+                        f"{len(apexes) - 1} apexes, fewer than strides = {strides}",
+                        "Guess_Failed", 0, 0.0, None)
+    guesses = []
+    for a, b in zip(apexes[:strides], apexes[1:strides + 1]):
+        inside = [e for e in result.events if a < e.t < b]
+        first = {kind: next(e for e in inside if e.kind == kind)
+                 for kind in ("touchdown", "max_compression")}
+        lift = [e.t for e in inside if e.kind == "foot_off"][-1]
+        window = (result.t >= a) & (result.t <= b)
+        t, keep = np.unique(result.t[window], return_index=True)
+        durations = np.diff([a, first["touchdown"].t, first["max_compression"].t, lift, b])
+        guesses.append(StrideGuess(durations, t - a, result.q[window][keep],
+                                   result.qdot[window][keep], result.tau[window][keep],
+                                   result.F_t[window][keep],
+                                   float(first["max_compression"].info["y_e"]),
+                                   "hop in place", PHASES))
+    return guesses
+
+
+def _set_landing_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess,
+                       depth: float) -> None:
+    """The compression's guess measured from the crater the stride lands in (depth, m):
+    set_mesh_guess measures every stance phase from the stride's own y_e."""
+    durations = guess.durations_for(mesh.phase_names)
+    edges = np.concatenate([[0.0], np.cumsum(durations)])
+    t_guess = (guess.t - guess.t[0]) * edges[-1] / (guess.t[-1] - guess.t[0])
+    i = mesh.phase_names.index("compression")
+    ph, h = mesh.phases[i], durations[i] / mesh.phases[i].n_elements
+    t_nodes = edges[i] + h * np.arange(ph.n_elements + 1)
+    t_points = np.concatenate([edges[i] + h * (k + mesh.scheme.points)
+                               for k in range(ph.n_elements)])
+    for var, times in ((ph.nodes, t_nodes), (ph.points, t_points)):
+        q = np.column_stack([np.interp(times, t_guess, guess.q[:, j]) for j in range(4)])
+        qdot = np.column_stack([np.interp(times, t_guess, guess.qdot[:, j]) for j in range(4)])
+        z = phase_state(ph.name, q, qdot, depth)
+        iy = ph.layout.index("y_rel")
+        z[:, iy] = np.minimum(z[:, iy], -2 * mesh.settings.min_penetration)
+        opti.set_initial(var, (z / ph.scale).T)
+
+
+def _set_problem(nlp: TransitionNLP, guesses: list[StrideGuess], terrains: list[Terrain],
+                 x_start: np.ndarray, x_end: np.ndarray) -> None:
+    """The guesses, each stride's terrain parameters (impact instance k + 1 at the k-th
+    stride of a hop in place, Eq. (20)) and the boundary states."""
     opti = nlp.opti
-    half, offset = len(terrains) / 2, 0.0
-    for k, (mesh, terrain, param) in enumerate(zip(nlp.meshes, terrains, nlp.param)):
-        reference = start if k < half else end
-        guess = _shifted(guess_from_solution(reference), offset, "transition")
+    for k, (mesh, terrain, param, guess) in enumerate(zip(nlp.meshes, terrains, nlp.param,
+                                                          guesses)):
         direction = set_mesh_guess(opti, mesh, guess)
-        offset += 0.0 if in_place else reference.stride_length
-        instance = k + 1 if in_place else 1     # impact instance at the stride's foothold
+        if mesh.landing is not None:
+            _set_landing_guess(opti, mesh, guess, guesses[k - 1].y_e)
+        instance = k + 1 if nlp.in_place else 1
         values = {"k_g": terrain.k_g, "b_g": terrain.b_g, "n": terrain.n, "mu_s": terrain.mu_s,
                   "mu_c": terrain.mu_c, "lambda_r": float(terrain.lambda_r(instance)),
                   "slip_direction": direction}
         for name, parameter in param.items():
             opti.set_value(parameter, values[name])
-    opti.set_value(nlp.x_start, np.concatenate([start.q[0], start.qdot[0]]))
-    opti.set_value(nlp.x_end, np.concatenate([end.q[0], end.qdot[0]]))
+    opti.set_value(nlp.x_start, x_start)
+    opti.set_value(nlp.x_end, x_end)
+
+
+def _solve(nlp: TransitionNLP, terrains: list[Terrain], robot: DetailedModelParams,
+           settings: OcpSettings, resimulate_check: bool, describe: str) -> TransitionSolution:
+    """IPOPT on the set-up NLP, then (optionally) the open-loop replay."""
 
     def extract(value, status, iterations, elapsed) -> TransitionSolution:
         strides = [extract_mesh(value, mesh) for mesh in nlp.meshes]
@@ -257,9 +420,7 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
                                   float(value(nlp.effort_expr)), status, iterations, elapsed,
                                   crater_depths=[s["y_e"] for s in strides])
 
-    solution = run_ipopt(opti, f"{len(terrains)}-stride transition from ({start.h_des} m, "
-                               f"{start.xdot_des} m/s) to ({end.h_des} m, {end.xdot_des} m/s)",
-                         extract)
+    solution = run_ipopt(nlp.opti, describe, extract)
     if resimulate_check:
         check_transition(solution, robot, terrains, settings.max_resimulation_defect)
     return solution
