@@ -319,8 +319,10 @@ def _transition_nlp(robot, settings, plastic, functions, in_place) -> Transition
 
 def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.ndarray,
                      strides: int) -> list[StrideGuess]:
-    """Stride guesses of a hop in place: the simulator's hops from `x_start` under the
-    constant torque GUESS_TORQUE_NM, with its crater memory, cut at its apexes and events.
+    """Stride guesses of a hop in place: the simulator's first two hops from `x_start`
+    under the constant torque GUESS_TORQUE_NM, with its crater memory (the first on fresh
+    ground, the second in its crater), cut at their apexes and events; every later stride
+    repeats the second (open loop the hopping tips over within a few strides).
 
     Parameters
     ----------
@@ -341,19 +343,20 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
     Raises
     ------
     OcpFailed
-        The simulated hops end before `strides` apexes (status 'Guess_Failed').
+        The simulated hops end before their apexes (status 'Guess_Failed').
     """
+    hops = min(strides, 2)
     knots = np.array([0.0])
     result = simulate(robot, terrain, OpenLoopController(knots, np.array([GUESS_TORQUE_NM])),
-                      DMState(tuple(x_start[:4]), tuple(x_start[4:])), 0.4 * (strides + 1),
+                      DMState(tuple(x_start[:4]), tuple(x_start[4:])), 0.4 * (hops + 1),
                       Targets(robot.L, 0.0))
     apexes = [0.0] + [e.t for e in result.events if e.kind == "apex"]
-    if len(apexes) <= strides:
+    if len(apexes) <= hops:
         raise OcpFailed(f"the simulated hops seeding the hop in place ({result.status}) have "
-                        f"{len(apexes) - 1} apexes, fewer than strides = {strides}",
-                        "Guess_Failed", 0, 0.0, None)
+                        f"{len(apexes) - 1} apexes, fewer than {hops}", "Guess_Failed", 0,
+                        0.0, None)
     guesses = []
-    for a, b in zip(apexes[:strides], apexes[1:strides + 1]):
+    for a, b in zip(apexes[:hops], apexes[1:hops + 1]):
         inside = [e for e in result.events if a < e.t < b]
         first = {kind: next(e for e in inside if e.kind == kind)
                  for kind in ("touchdown", "max_compression")}
@@ -366,7 +369,7 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
                                    result.F_t[window][keep],
                                    float(first["max_compression"].info["y_e"]),
                                    "hop in place", PHASES))
-    return guesses
+    return guesses + [guesses[-1]] * (strides - hops)
 
 
 def _set_landing_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess,
