@@ -80,3 +80,37 @@ def test_the_crater_at_the_limit_is_fresh_ground_of_its_force_law():
         deep = float(force(y_g, rate, depth, lam, [ground.k_g, ground.b_g, ground.n]))
         fresh = float(force(y_g - depth, rate, 0.0, 1.0, [crater.k_g, crater.b_g, crater.n]))
         assert fresh == pytest.approx(deep, rel=1e-12)
+
+
+def test_two_hops_in_place_land_in_the_first_crater():
+    """From the apex at rest at 0.33 m on fresh soft ground with a crater memory (max λ 2),
+    two hops to an apex at 0.31 m at rest: the second lands in the first's crater, which
+    it deepens (Eq. (22) with λ_c = λ_r^1 > 1 on y_e^1), and the simulator, replaying the
+    torque open loop with its own crater memory, lands there too and ends on the final
+    state."""
+    from monopod.ocp.transition import IN_CRATER_M, solve_hop_in_place
+    from monopod.ocp.transcription import apex_body_state, load_functions
+    from monopod.params import make_terrain
+    from monopod.sim import flight_state
+    ground = make_terrain("soft", max_lambda=2.0)
+    tr = solve_hop_in_place(ROBOT, ground, 0.33, 0.31, 2, SETTINGS)
+    assert tr.status == "Solve_Succeeded" and len(tr.strides) == 2
+    rest = flight_state(ROBOT, 0.33, 0.0)
+    first, last = tr.strides
+    assert np.allclose(first["q"][0], rest.q, atol=1e-8)
+    assert np.allclose(first["qdot"][0], rest.qdot, atol=1e-8)
+    fn = load_functions()
+    end = np.concatenate([last["q"][-1], last["qdot"][-1]])
+    body_pos, body_vel = (np.asarray(v).ravel() for v in apex_body_state(fn, ROBOT, end))
+    assert body_pos[1] == pytest.approx(0.31, abs=1e-7)
+    assert np.allclose(body_vel, 0.0, atol=1e-7)   # an apex at rest
+    # the second foothold is in the first crater, which only deepens
+    in_stance = [s["q"][s["phase"] == 1, 2] for s in tr.strides]
+    assert abs(in_stance[1][0] - in_stance[0][0]) <= IN_CRATER_M + 1e-6   # IPOPT's tolerance
+    assert 0 < tr.crater_depths[0] < tr.crater_depths[1]
+    # the replay: its first touchdown on fresh ground, its second in the crater
+    assert tr.resimulation_events["touchdown"] == 2
+    assert tr.resimulation_touchdown_depths[0] == 0.0
+    assert tr.resimulation_touchdown_depths[1] == pytest.approx(tr.crater_depths[0], rel=1e-3)
+    assert tr.resimulation_defect < SETTINGS.max_resimulation_defect
+    assert tr.peak_torque <= ROBOT.tau_max + 1e-6
