@@ -1,13 +1,16 @@
 """Multi-stride transitions: the minimum-effort strides from one steady stride to another
 (monopod.ocp.transition) beside x-MP-II's transient gaits after the same change.
 
-Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground) and a
+Cases: a set-point change (0.33 m, 0.6 m/s → 0.33 m, 0.8 m/s on moderate ground), a
 terrain change (stiff → soft at 0.33 m, 0.8 m/s: from the steady stride on stiff ground, every
-touchdown after the change lands on fresh soft ground), each over TRANSITION_STRIDES strides.
-(solve_transition's in_place, hops that land in the crater the stride before left, has no
-case here: from the apex at rest no such transition was found, see the discussion.)
+touchdown after the change lands on fresh soft ground), and a hop in place on soft ground with
+crater memory (max λ 2, Fig. 12's a = max λ − 1, β = 1): from the apex at rest at 0.33 m on
+fresh ground to an apex at rest at 0.31 m, every stride after the first landing in the crater
+the one before left (solve_hop_in_place), each over TRANSITION_STRIDES strides.
 The OCP starts at the initial set point's optimal periodic stride and must end on the final
-one's. x-MP-II runs SETTLE_TIME_S at the initial set point (and terrain), then the change;
+one's (the hop in place: at the apexes at rest; no periodic stride at ẋ = 0 was found).
+x-MP-II runs SETTLE_TIME_S at the initial set point (and terrain), then the change (the hop in
+place: from the same apex at rest, at the final set point from t = 0);
 its effort and peak torque are those of its first TRANSITION_STRIDES strides (apex to apex)
 after the change; its gaits to settle count the gaits after the change until every later
 apex stays within 5 mm and 0.05 m/s of its own final apex (its steady stride), and, as
@@ -15,15 +18,14 @@ settle_gaits_to_target, of the set point.
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from monopod import ocp, studies
 from monopod.ocp.plots import body_height
-from monopod.ocp.transition import solve_transition
-from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, constant
+from monopod.ocp.transition import solve_hop_in_place, solve_transition
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, make_terrain
 from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, Segment, Study, first_settled
@@ -32,27 +34,39 @@ TRANSITION_STRIDES = 4
 SETTLE_TIME_S = 3.0     # s at the initial set point before the change
 AFTER_TIME_S = 4.0      # s after the change
 FIGURE = "ocp_transition.png"
+SOFT_CRATERS = make_terrain("soft", max_lambda=2.0)
 CASES = (
     # name, (h, xdot, terrain) before, (h, xdot, terrain) after, in place
     ("setpoint_0.6_to_0.8_mps_moderate", (0.33, 0.6, MODERATE), (0.33, 0.8, MODERATE), False),
     ("terrain_stiff_to_soft", (0.33, 0.8, STIFF), (0.33, 0.8, SOFT), False),
+    ("hop_in_place_soft_max_lambda_2", (0.33, 0.0, SOFT_CRATERS), (0.31, 0.0, SOFT_CRATERS),
+     True),
 )
 
 
-def _xmp2_transient(before, after) -> dict:
+def _xmp2_transient(before, after, in_place: bool) -> dict:
     """x-MP-II across the change: effort and peak torque of its first strides after it,
-    gaits to settle (to its own steady stride and to the set point), the samples."""
+    gaits to settle (to its own steady stride and to the set point), the samples; in place,
+    from the apex at rest at the final set point, and the reason when there is no transient
+    to compare."""
     (h0, v0, t0), (h1, v1, t1) = before, after
-    study = Study(h0=h0, xdot0=v0, segments=(Segment("before", t0, SETTLE_TIME_S, h0, v0),
-                                             Segment("after", t1, AFTER_TIME_S, h1, v1)))
-    run = studies.run_study("xmp2", study)
+    settle = 0.0 if in_place else SETTLE_TIME_S
+    segments = (() if in_place else (Segment("before", t0, SETTLE_TIME_S, h0, v0),)) + (
+        Segment("after", t1, AFTER_TIME_S, h1, v1),)
+    run = studies.run_study("xmp2", Study(h0=h0, xdot0=v0, segments=segments))
     result = run.result
-    apexes = [e for e in result.events_of("apex") if e.t > SETTLE_TIME_S]
+    apexes = [e for e in result.events_of("apex") if e.t > settle]
     rows = [r for r in run.gait_rows() if r["segment"] == "after"]
+    depths = [e.info["y_e"] for e in result.events if e.kind == "touchdown" and e.t > settle]
     out = {"fell": run.fell, "settle_gaits": None, "settle_gaits_to_target": None,
            "effort": None, "peak_torque_Nm": None, "final_apex_height_m": None,
-           "final_apex_speed_mps": None, "t": None, "tau": None, "body_y": None}
+           "final_apex_speed_mps": None, "t": None, "tau": None, "body_y": None,
+           "reason": None}
     if run.fell or len(apexes) <= TRANSITION_STRIDES or not rows:
+        end = f"falls at {result.t[-1]:.2f} s" if run.fell else "stops hopping"
+        out["reason"] = (f"x-MP-II {end} after {len(apexes)} apexes; "
+                         f"{sum(d > 0 for d in depths)} of its {len(depths)} touchdowns "
+                         "land in a crater")
         return out
     final = rows[-1]
     out["settle_gaits"] = first_settled(
@@ -60,7 +74,8 @@ def _xmp2_transient(before, after) -> dict:
          and abs(r["apex_speed_mps"] - final["apex_speed_mps"]) < SPEED_TOLERANCE_MPS
          for r in rows])
     out["settle_gaits_to_target"] = studies.segment_errors(run)["after"]["settle_gaits"]
-    a, b = apexes[0].t, apexes[TRANSITION_STRIDES].t
+    a, b = (0.0, apexes[TRANSITION_STRIDES - 1].t) if in_place else (
+        apexes[0].t, apexes[TRANSITION_STRIDES].t)
     window = (result.t >= a) & (result.t <= b)
     t, tau = result.t[window], result.tau[window]
     out.update(effort=float(np.trapezoid(tau ** 2, t)), peak_torque_Nm=float(np.max(np.abs(tau))),
@@ -73,15 +88,11 @@ def _xmp2_transient(before, after) -> dict:
 def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
     """One case's summary entry and its curves for the figure."""
     (h0, v0, t0), (h1, v1, t1) = before, after
-    if in_place:   # the apex at rest of the same ground's stride without deformation
-        elastic = replace(t1, name=f"{t1.name} without permanent deformation",
-                          model="hunt_crossley", a=constant(0.0))
-        start = end = ocp.solve_stride(TABLE4_ROBOT, elastic, h1, v1, "effort", "crude")
-    else:
+    if not in_place:
         start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, "effort", "crude")
         end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, "effort", "crude")
     terrains = [t1] * TRANSITION_STRIDES   # the first touchdown after the change is on t1
-    xmp2 = _xmp2_transient(before, after)
+    xmp2 = _xmp2_transient(before, after, in_place)
     entry = {"name": name, "strides": TRANSITION_STRIDES, "terrains": [t.name for t in terrains],
              "from": {"h_des_m": h0, "xdot_des_mps": v0, "terrain": t0.name},
              "to": {"h_des_m": h1, "xdot_des_mps": v1, "terrain": t1.name},
@@ -90,10 +101,15 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
              "xmp2_peak_torque_Nm": xmp2["peak_torque_Nm"], "xmp2_fell": xmp2["fell"],
              "xmp2_final_apex_height_m": xmp2["final_apex_height_m"],
              "xmp2_final_apex_speed_mps": xmp2["final_apex_speed_mps"],
-             "steady_effort_before": start.effort, "steady_effort_after": end.effort,
+             "xmp2_reason": xmp2["reason"],
+             "steady_effort_before": None if in_place else start.effort,
+             "steady_effort_after": None if in_place else end.effort,
              "in_place": in_place}
     try:
-        tr = solve_transition(TABLE4_ROBOT, start, end, terrains, in_place=in_place)
+        if in_place:
+            tr = solve_hop_in_place(TABLE4_ROBOT, t1, h0, h1, TRANSITION_STRIDES)
+        else:
+            tr = solve_transition(TABLE4_ROBOT, start, end, terrains)
     except ocp.OcpFailed as exc:
         entry.update(success=False, status=exc.status, optimal_effort=None,
                      peak_torque_Nm=None, solve_time_s=exc.solve_time_s)
@@ -169,21 +185,28 @@ def run(out_dir: Path) -> FigureResult:
         "whole transient's; x-MP-II's is that of its first strides after the change, started "
         "from its own steady stride, which misses the speed set point (the leg-mass effect "
         "of the closed-loop reproductions), so it never settles to the set point itself; its "
-        "gaits to settle count to its own steady stride. Crater memory is modelled "
-        "(solve_transition(..., in_place=True): each touchdown after the first lands in the "
-        "crater the stride before left, λ_c of the new impact instance = the last λ_r on its "
-        "residual depth, Eq. (19), footholds within 4 mm of the first), but no hop-in-place "
-        "transition was found: 2 hops on k_g 1.58e5, max λ 2 at 0.335 m from the apex at rest "
-        "of the ẋ = 0 stride on stiff ground ended Infeasible_Problem_Detected (also with the "
-        "end's leg state left free), and with τ_max doubled at IPOPT's limits; the optimal "
-        "stride at ẋ_des = 0 itself advances 3-4 cm per stride (its apex speed is zero, not "
-        "its mean speed), so it lands on fresh ground, not in its crater.")
+        "gaits to settle count to its own steady stride. Crater memory: the hop in place "
+        "(solve_hop_in_place) starts at the apex at rest (leg vertical at its free length) at "
+        "0.33 m on fresh soft ground with max λ 2; each later touchdown lands in the crater "
+        "the stride before left (λ_c of the new impact instance = the last λ_r on its "
+        "residual depth, Eq. (19), footholds within 4 mm of the first), and the replay lands "
+        "in the simulator's crater at every touchdown after the first. Its end apex is "
+        "0.31 m, not the start's 0.33 m: with the footholds held in the crater, IPOPT found "
+        "the NLP locally infeasible (Infeasible_Problem_Detected, mesh (12, 8, 8, 12)) for an "
+        "end apex of 0.3175 m and "
+        "above in 2 strides (0.315 m solved) and of 0.315 m and above in 4 (0.31 m solved), "
+        "also at 0.32 m with τ_max doubled, while with the footholds free it reached 0.33 m "
+        "by landing 30 cm away: standing on one spot, the hip torque puts in too little "
+        "energy to replace what the crater and the leg dissipate (the passive vertical hop "
+        "loses 12 mm of apex on fresh ground and 2-4 mm per hop in the crater). x-MP-II "
+        "from the same apex at rest, at ẋ_des = 0, does not hop in place (its touchdowns "
+        "mostly land on fresh ground) and falls, so that case has no x-MP-II transient.")
     return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
                         rows, discussion, [FIGURE])
 
 
 def _fmt(c: dict) -> str:
-    xmp2 = ("x-MP-II fell" if c["xmp2_fell"] else
+    xmp2 = (c["xmp2_reason"] if c["xmp2_reason"] else "x-MP-II fell" if c["xmp2_fell"] else
             "x-MP-II has too few strides after the change" if c["xmp2_effort"] is None else
             f"x-MP-II {c['xmp2_effort']:.3f} N²m²s over its first {c['strides']} strides, "
             f"peak τ {c['xmp2_peak_torque_Nm']:.2f} Nm, settles to its steady stride in "
@@ -206,7 +229,10 @@ def _comment(c: dict) -> str:
                      + " mm")
     final = ("n/a" if c["xmp2_final_apex_speed_mps"] is None else
              f"{c['xmp2_final_apex_height_m']:.4f} m at {c['xmp2_final_apex_speed_mps']:.3f} m/s")
-    parts.append(f"steady optimal strides: {c['steady_effort_before']:.3f} N²m²s before, "
-                 f"{c['steady_effort_after']:.3f} after; x-MP-II's final apex {final} (to the "
-                 f"set point: settle gaits {c['xmp2_settle_gaits_to_target']})")
+    steady = ("from and to apexes at rest (solve_stride finds no periodic stride at "
+              "ẋ_des = 0)" if c["steady_effort_before"] is None else
+              f"steady optimal strides: {c['steady_effort_before']:.3f} N²m²s before, "
+              f"{c['steady_effort_after']:.3f} after")
+    parts.append(f"{steady}; x-MP-II's final apex {final} (to the set point: settle gaits "
+                 f"{c['xmp2_settle_gaits_to_target']})")
     return "; ".join(parts)
