@@ -9,7 +9,9 @@ stride starts at the initial steady stride's apex state; the last ends at the fi
 stride's apex state (every state but x_ft). The cost is the effort ∫τ² dt over all strides
 (N² m² s). The optimal torque, replayed open loop in the simulator across the strides (and
 the terrain change, at the apex before the first stride on the new ground), must land on the
-final state within OcpSettings.max_resimulation_defect.
+final state within OcpSettings.max_resimulation_defect. solve_hop_in_place starts a hop in
+place at the apex at rest instead (no periodic stride at ẋ_des = 0 was found to start from);
+its guesses are the simulator's own hops with crater memory (in_place_guesses).
 """
 from __future__ import annotations
 
@@ -208,7 +210,8 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
         The generated Functions.
     in_place : bool
         Hop in place on one deforming terrain: stride k + 1 lands in stride k's crater
-        (impact instance k + 1 of (19)-(22) at the same terrain point).
+        (impact instance k + 1 of (19)-(22) at the same terrain point); the guesses are the
+        simulator's hops from start's apex state (in_place_guesses).
 
     Returns
     -------

@@ -3,8 +3,10 @@ import numpy as np
 import pytest
 
 from monopod import ocp
-from monopod.ocp.transition import solve_transition
-from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT
+from monopod.ocp.transcription import apex_body_state, load_functions
+from monopod.ocp.transition import IN_CRATER_M, solve_hop_in_place, solve_transition
+from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, make_terrain
+from monopod.sim import flight_state
 
 ROBOT = TABLE4_ROBOT
 SETTINGS = ocp.OcpSettings(elements=(12, 8, 8, 12))
@@ -88,10 +90,6 @@ def test_two_hops_in_place_land_in_the_first_crater():
     it deepens (Eq. (22) with λ_c = λ_r^1 > 1 on y_e^1), and the simulator, replaying the
     torque open loop with its own crater memory, lands there too and ends on the final
     state."""
-    from monopod.ocp.transition import IN_CRATER_M, solve_hop_in_place
-    from monopod.ocp.transcription import apex_body_state, load_functions
-    from monopod.params import make_terrain
-    from monopod.sim import flight_state
     ground = make_terrain("soft", max_lambda=2.0)
     tr = solve_hop_in_place(ROBOT, ground, 0.33, 0.31, 2, SETTINGS)
     assert tr.status == "Solve_Succeeded" and len(tr.strides) == 2
