@@ -361,6 +361,11 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
     guesses = []
     for a, b in zip(apexes[:hops], apexes[1:hops + 1]):
         inside = [e for e in result.events if a < e.t < b]
+        kinds = {e.kind for e in inside}
+        if not {"touchdown", "max_compression", "foot_off"} <= kinds:
+            raise OcpFailed(f"the simulated hop seeding the hop in place between the apexes "
+                            f"at {a:.3f} s and {b:.3f} s has no stance", "Guess_Failed", 0,
+                            0.0, None)
         first = {kind: next(e for e in inside if e.kind == kind)
                  for kind in ("touchdown", "max_compression")}
         lift = [e.t for e in inside if e.kind == "foot_off"][-1]
