@@ -50,9 +50,10 @@ contact radius with a margin, so every touchdown lands in the first stride's cra
 GUESS_TORQUE_NM = 0.2
 """Constant hip torque (Nm) of the simulated hops that seed a hop in place. The passive
 vertical hop (τ = 0) is the mirror-symmetric point of the NLP (γ = 0, x_ft = 0, F_t = 0):
-from it IPOPT needed 84-103 iterations and 110-280 s with Hessian regularisation up to
-1e12 on 2 strides of soft ground (max λ 2, 0.33 m); from the hops under 0.2 Nm, 28 and 2 s
-to the same optimum (mirrored)."""
+from it IPOPT needed 84-103 iterations and 110-280 s (wall time on a shared, loaded
+machine) with Hessian regularisation up to 1e12 on 2 strides of soft ground (max λ 2, from
+0.33 m to 0.31 m); from the hops under 0.2 Nm, 28 iterations and 2 s to the mirror image of
+the same optimum."""
 
 
 class TransitionNLP:
