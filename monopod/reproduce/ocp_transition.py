@@ -195,10 +195,13 @@ def run(out_dir: Path) -> FigureResult:
         "the NLP locally infeasible (Infeasible_Problem_Detected, mesh (12, 8, 8, 12)) for an "
         "end apex of 0.3175 m and "
         "above in 2 strides (0.315 m solved) and of 0.315 m and above in 4 (0.31 m solved), "
-        "also at 0.32 m with τ_max doubled, while with the footholds free it reached 0.33 m "
-        "by landing 30 cm away: standing on one spot, the hip torque puts in too little "
-        "energy to replace what the crater and the leg dissipate (the passive vertical hop "
-        "loses 12 mm of apex on fresh ground and 2-4 mm per hop in the crater). x-MP-II "
+        "also at 0.32 m with τ_max doubled, and for holding 0.31 m or 0.305 m over 2 hops "
+        "from rest there, while with the footholds free it reached 0.33 m by landing 31 cm "
+        "away: held on one spot, the hip torque (the only actuator; the leg spring is "
+        "passive) lifts the end apex at most 1.4-3.9 mm above the passive vertical hops "
+        "(0.3176, 0.3136, 0.3113, 0.3095 m after 1-4 hops from 0.33 m: 12 mm lost on fresh "
+        "ground, 2-4 mm per hop in the crater), so the case ends at 0.31 m, near the passive "
+        "decay. x-MP-II "
         "from the same apex at rest, at ẋ_des = 0, does not hop in place (its touchdowns "
         "mostly land on fresh ground) and falls, so that case has no x-MP-II transient.")
     return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
