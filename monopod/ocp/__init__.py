@@ -58,7 +58,12 @@ from monopod.ocp.solution import (
 from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.stride import GUESSES, continuation_terrains, solve_by_continuation, solve_stride
 from monopod.ocp.transcription import load_functions
-from monopod.ocp.transition import TransitionSolution, check_transition, solve_transition
+from monopod.ocp.transition import (
+                                 TransitionSolution,
+                                 check_transition,
+                                 solve_hop_in_place,
+                                 solve_transition,
+)
 
 __all__ = [
     "solve_stride", "StrideProblem", "OcpSettings", "DirectCollocation", "StrideSolution",
@@ -67,7 +72,7 @@ __all__ = [
     "solve_by_continuation", "continuation_terrains", "stride_from_simulation", "resimulate",
     "check_resimulation", "plot_comparison", "stride_figure", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
-    "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition",
+    "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition", "solve_hop_in_place",
     "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
     "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
 ]
