@@ -291,7 +291,10 @@ def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: fl
         A parameter out of range (the message names it).
     """
     for name, h in (("h_start", h_start), ("h_end", h_end)):
-        validate(robot, terrain, h, 0.0, "effort")
+        try:
+            validate(robot, terrain, h, 0.0, "effort")
+        except ValueError as exc:   # the message names the parameter the caller gave
+            raise ValueError(str(exc).replace("h_des", name, 1)) from None
     if not (isinstance(strides, int) and strides >= 1):
         raise ValueError(f"strides = {strides!r} must be an integer >= 1")
     if not terrain.lambda_r(1) > 1.0:

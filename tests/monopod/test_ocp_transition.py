@@ -64,6 +64,17 @@ def test_a_hop_in_place_needs_one_deforming_terrain(steady):
                          SETTINGS, in_place=True)
 
 
+def test_a_hop_in_place_names_its_bad_parameter():
+    from monopod.params import make_terrain
+    clay = make_terrain(None, kg=5e4, max_lambda=2.0)
+    with pytest.raises(ValueError, match="h_end"):
+        solve_hop_in_place(ROBOT, clay, 0.33, 0.9, 2, SETTINGS)
+    with pytest.raises(ValueError, match="deform"):
+        solve_hop_in_place(ROBOT, SOFT, 0.33, 0.31, 2, SETTINGS)
+    with pytest.raises(ValueError, match="strides"):
+        solve_hop_in_place(ROBOT, clay, 0.33, 0.31, 0, SETTINGS)
+
+
 def test_the_crater_at_the_limit_is_fresh_ground_of_its_force_law():
     """A hop in place at the limit of the impact sequence (λ_c = λ_r = λ_r^∞ on y_e) is
     replayed on Hunt–Crossley ground of stiffness λ_r^∞ k_g and the same damping b_g, its
