@@ -293,7 +293,12 @@ def test_ctrl_c_at_the_terminal_exits_130_and_keeps_the_finished_points(tmp_path
     with log.open("w") as sink:
         proc = subprocess.Popen([sys.executable, "-m", "monopod.cli", "sweep", str(path),
                                  "--out", str(tmp_path / "out"), "--workers", "1"],
-                                stdout=sink, stderr=subprocess.STDOUT, start_new_session=True)
+                                stdout=sink, stderr=subprocess.STDOUT, start_new_session=True,
+                                # as a terminal's foreground command: Ctrl-C's default
+                                # action, even when this suite runs where SIGINT is
+                                # inherited ignored (a background job under nohup)
+                                preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                 signal.SIG_DFL))
         deadline = time.monotonic() + 120
         while "points (" not in log.read_text() and time.monotonic() < deadline:
             time.sleep(0.2)
