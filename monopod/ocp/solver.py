@@ -27,7 +27,8 @@ def _number(value, expression) -> float:
     return float(value(expression)) if isinstance(expression, ca.MX) else float(expression)
 
 
-def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float:
+def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess,
+                   landing_depth: float | None = None) -> float:
     """Interpolate a guess onto one stride's mesh (states, torque knots, forces, durations).
 
     Parameters
@@ -39,6 +40,10 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
     guess : StrideGuess
         Its samples are stretched to span its durations' sum (s); its phases need not be
         the mesh's (StrideGuess.durations_for); its x_ft is used as it is.
+    landing_depth : float, optional
+        Guessed depth (m) of the crater a stride landing in an earlier one's crater lands in
+        (its compression is measured from it); default the guess's own y_e. Fresh ground
+        is at depth 0 either way.
 
     Returns
     -------
@@ -62,6 +67,8 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
 
     y_e = float(guess.y_e)
     opti.set_initial(mesh.y_e_var, np.full(mesh.impacts, y_e / Y_E_SCALE))
+    landing = (0.0 if mesh.landing is None else
+               y_e if landing_depth is None else float(landing_depth))
     knot_times = []
     for i, ph in enumerate(mesh.phases):
         n = ph.n_elements
@@ -70,7 +77,7 @@ def set_mesh_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess) -> float
         t_pts = np.concatenate([edges[i] + h * (k + mesh.scheme.points) for k in range(n)])
         opti.set_initial(ph.duration, durations[i])
         for var, times in ((ph.nodes, t_nodes), (ph.points, t_pts)):
-            surface = 0.0 if isinstance(mesh.surface(ph.name), float) else y_e
+            surface = landing if mesh.crater_index(ph.name) == 0 else y_e
             z = phase_state(ph.name, sample(guess.q, times), sample(guess.qdot, times), surface)
             if ph.is_stance:
                 iy = ph.layout.index("y_rel")

@@ -299,19 +299,24 @@ class StrideMesh:
             return 1.0
         return self.param["lambda_r"][0] if self.landing == "own" else self.landing[1]
 
+    def crater_index(self, name: str) -> int:
+        """Which crater a stance phase measures from: 0 for the surface the foot lands on
+        (the compression branch of instance 1), else k for the crater of impact instance k
+        (i − 1 on the compression branch of instance i, i on its restitution)."""
+        i = self.instance(name)
+        return i - 1 if on_compression_branch(name) else i
+
     def surface(self, name: str):
         """The equilibrium surface's depth (m) a stance phase measures y_rel from: y_e^{i−1}
         on the compression branch of instance i (landing_depth for i = 1), y_e^i on its
         restitution."""
-        i = self.instance(name)
-        k = i - 1 if on_compression_branch(name) else i
+        k = self.crater_index(name)
         return self.landing_depth if k == 0 else self.y_e_list[k - 1]
 
     def lam(self, name: str):
         """λ of (18) in a stance phase: λ_c^i = λ_r^{i−1} (landing_lambda for i = 1) on the
         compression branch, λ_r^i on the restitution branch (Eqs. (19)-(20))."""
-        i = self.instance(name)
-        k = i - 1 if on_compression_branch(name) else i
+        k = self.crater_index(name)
         return self.landing_lambda if k == 0 else self.param["lambda_r"][k - 1]
 
     # --- variables ---------------------------------------------------------------------

@@ -25,7 +25,7 @@ import numpy as np
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
 from monopod.ocp.guesses import guess_from_solution
-from monopod.ocp.layout import FLIGHT, phase_state
+from monopod.ocp.layout import FLIGHT
 from monopod.ocp.problem import CONTACT_RADIUS_M, PHASES, OcpSettings, validate
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
 from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
@@ -384,27 +384,6 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
     return guesses + [guesses[-1]] * (strides - hops)
 
 
-def _set_landing_guess(opti: ca.Opti, mesh: StrideMesh, guess: StrideGuess,
-                       depth: float) -> None:
-    """The compression's guess measured from the crater the stride lands in (depth, m):
-    set_mesh_guess measures every stance phase from the stride's own y_e."""
-    durations = guess.durations_for(mesh.phase_names)
-    edges = np.concatenate([[0.0], np.cumsum(durations)])
-    t_guess = (guess.t - guess.t[0]) * edges[-1] / (guess.t[-1] - guess.t[0])
-    i = mesh.phase_names.index("compression")
-    ph, h = mesh.phases[i], durations[i] / mesh.phases[i].n_elements
-    t_nodes = edges[i] + h * np.arange(ph.n_elements + 1)
-    t_points = np.concatenate([edges[i] + h * (k + mesh.scheme.points)
-                               for k in range(ph.n_elements)])
-    for var, times in ((ph.nodes, t_nodes), (ph.points, t_points)):
-        q = np.column_stack([np.interp(times, t_guess, guess.q[:, j]) for j in range(4)])
-        qdot = np.column_stack([np.interp(times, t_guess, guess.qdot[:, j]) for j in range(4)])
-        z = phase_state(ph.name, q, qdot, depth)
-        iy = ph.layout.index("y_rel")
-        z[:, iy] = np.minimum(z[:, iy], -2 * mesh.settings.min_penetration)
-        opti.set_initial(var, (z / ph.scale).T)
-
-
 def _set_problem(nlp: TransitionNLP, guesses: list[StrideGuess], terrains: list[Terrain],
                  x_start: np.ndarray, x_end: np.ndarray) -> None:
     """The guesses, each stride's terrain parameters (impact instance k + 1 at the k-th
@@ -412,9 +391,9 @@ def _set_problem(nlp: TransitionNLP, guesses: list[StrideGuess], terrains: list[
     opti = nlp.opti
     for k, (mesh, terrain, param, guess) in enumerate(zip(nlp.meshes, terrains, nlp.param,
                                                           guesses)):
-        direction = set_mesh_guess(opti, mesh, guess)
-        if mesh.landing is not None:
-            _set_landing_guess(opti, mesh, guess, guesses[k - 1].y_e)
+        # a stride landing in the crater before it: its compression from that crater
+        direction = set_mesh_guess(opti, mesh, guess,
+                                   guesses[k - 1].y_e if mesh.landing is not None else None)
         instance = k + 1 if nlp.in_place else 1
         values = {"k_g": terrain.k_g, "b_g": terrain.b_g, "n": terrain.n, "mu_s": terrain.mu_s,
                   "mu_c": terrain.mu_c, "lambda_r": float(terrain.lambda_r(instance)),
