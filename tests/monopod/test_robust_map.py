@@ -69,13 +69,19 @@ def test_low_speed_on_deforming_ground_never_falls(kg, max_lambda, h_des, xdot_d
 
 
 @pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
-    (1.58e5, 2.0, 0.335, 1.1),  # settled in 9 gaits with a passive first stance
-    (1.58e5, 2.0, 0.335, 0.6),  # in 18
-    (5e4, 1.0, 0.335, 1.2),     # in 9
+    # with a passive first stance, settled in 9, 18 and 9 gaits
+    (1.58e5, 2.0, 0.335, 1.1),
+    (1.58e5, 2.0, 0.335, 0.6),
+    (5e4, 1.0, 0.335, 1.2),
+    # with (41)'s sweep rate at ẋ_des, in 9, 10 and 25
+    (5e4, 2.0, 0.31, 1.1),
+    (5e4, 2.0, 0.31, 1.2),
+    (5e5, 2.0, 0.31, 1.1),
 ])
-def test_the_first_stance_torque_settles_within_8_gaits(kg, max_lambda, h_des, xdot_des):
+def test_settles_within_8_gaits_inside_the_envelope(kg, max_lambda, h_des, xdot_des):
     """Inside the OCP envelope, where a passive first stance lost a gait's worth of the
-    ground's loss that the actuator repaid over 9-18 gaits."""
+    ground's loss that the actuator repaid over 9-18 gaits, or the angle for ẋ_des during
+    the first gaits' speed loss delayed the settling past 8 gaits."""
     run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
                               h_des=h_des, xdot_des=xdot_des, duration=6.0)
     (e,) = studies.segment_errors(run).values()
@@ -101,19 +107,3 @@ def test_a_lossy_start_does_not_run_the_speed_down():
     after = runs[True].gait_rows()[-5:]
     assert max(abs(r["apex_speed_mps"] - 1.0) for r in after) < 0.05
     assert all(r["unreachable"] and r["apex_height_m"] < 0.36 for r in after)
-
-
-@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
-    (5e4, 2.0, 0.31, 1.1),   # settled in 9 gaits with (41)'s sweep rate at ẋ_des
-    (5e4, 2.0, 0.31, 1.2),   # in 10
-    (5e5, 2.0, 0.31, 1.1),   # in 25
-])
-def test_the_stance_speed_settles_within_8_gaits(kg, max_lambda, h_des, xdot_des):
-    """Inside the OCP envelope, where the angle for ẋ_des during the first gaits' speed loss
-    delayed the settling past 8 gaits."""
-    run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
-                              h_des=h_des, xdot_des=xdot_des, duration=6.0)
-    (e,) = studies.segment_errors(run).values()
-    assert not run.fell and run.error is None
-    assert e["accepted"] and e["settle_gaits"] <= 8
-    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
