@@ -351,21 +351,29 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         simulator stopped).
     """
     started = time.perf_counter()
-    try:
-        result = simulate(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
-                          flight_state(robot, h_des, xdot_des), duration_s,
-                          Targets(h_des, xdot_des), SimOptions(dt_flight=2e-4, n_grid=100))
-    except SimulationError as exc:    # the stopped run has no stride to compare with
-        raise WarmStartError(f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, "
-                             f"xdot_des {xdot_des} m/s: the simulator stopped ({exc})") from None
+    missing = f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, xdot_des {xdot_des} m/s"
+    result = _run_at_set_point(robot, terrain, XMP2Controller(robot, energy_model=energy_model),
+                               h_des, xdot_des, duration_s, missing)
     try:
         stride = stride_from_simulation(result, "xmp2")
     except ValueError as exc:
-        raise WarmStartError(f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, "
-                             f"xdot_des {xdot_des} m/s: {exc}") from None
+        raise WarmStartError(f"{missing}: {exc}") from None
     stride.duration_s = float(duration_s)
     stride.simulation_time_s = time.perf_counter() - started
     return stride
+
+
+def _run_at_set_point(robot: DetailedModelParams, terrain: Terrain, controller,
+                      h_des: float, xdot_des: float, duration_s: float, missing: str):
+    """A closed-loop run from an apex at the targets (h_des in m, xdot_des in m/s) on a fine
+    output grid (0.2 ms in flight, for the cost quadrature and the guesses' samples); a
+    simulator stop is a WarmStartError that starts with `missing`."""
+    try:
+        return simulate(robot, terrain, controller, flight_state(robot, h_des, xdot_des),
+                        duration_s, Targets(h_des, xdot_des),
+                        SimOptions(dt_flight=2e-4, n_grid=100))
+    except SimulationError as exc:    # the stopped run has no stride
+        raise WarmStartError(f"{missing}: the simulator stopped ({exc})") from None
 
 
 HELD_GAIT_S = 4.0
@@ -407,14 +415,10 @@ def held_gait_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         or NEAR_SPEED_MPS (the controller does not hold it), the last stride has not one
         stance, or its stance recompresses more than MAX_RECOMPRESSIONS times.
     """
-    targets = Targets(h_des, xdot_des)
     where = f"{controller} on {terrain.name} at h_des {h_des} m, xdot_des {xdot_des} m/s"
-    try:
-        result = simulate(robot, terrain, make_controller(controller, robot, targets),
-                          flight_state(robot, h_des, xdot_des), duration_s, targets,
-                          SimOptions(dt_flight=2e-4, n_grid=100))
-    except SimulationError as exc:
-        raise WarmStartError(f"no held gait of {where}: the simulator stopped ({exc})") from None
+    result = _run_at_set_point(robot, terrain,
+                               make_controller(controller, robot, Targets(h_des, xdot_des)),
+                               h_des, xdot_des, duration_s, f"no held gait of {where}")
     apexes = result.events_of("apex")
     if len(apexes) < 2:
         raise WarmStartError(f"no held gait of {where}: fewer than two apexes")
