@@ -165,7 +165,7 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
                 route=None) -> StrideSolution | None:
         tally["solves"] += 1
         try:
-            s = (route() if route is not None else
+            s = (route(xdot) if route is not None else
                  solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits))
         except OcpFailed as exc:
             tally["failures"] += 1
@@ -197,7 +197,7 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
     seed = None
     for xdot in seeds:
         for start in starts:
-            seed = attempt(xdot, None, route=lambda s=start, v=xdot: s(v))
+            seed = attempt(xdot, None, route=start)
             if seed is not None:
                 break
         if seed is not None:
