@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod.ocp import OcpFailed, solve_stride
 from monopod.ocp.envelope import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.studies import closed_loop
+from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS, closed_loop
 from monopod.sweep import plots
 from monopod.sweep.engine import run_sweep
 from monopod.sweep.point import STATUSES
@@ -52,6 +53,11 @@ CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0
 """(k_g, max λ, h_des, ẋ_des) of the runs examined in this process: a fall at ẋ_des = 0, one
 on deforming soft ground, one on the softest ground at the lowest height, and ẋ_des = 0.2
 m/s on stiff ground at three heights."""
+LOW_SPEED_STRIDES = ((1.58e5, 1.0, 0.31, 0.0), (1.58e5, 2.0, 0.31, 0.1), (5e5, 1.0, 0.335, 0.1))
+"""(k_g, max λ, h_des, ẋ_des) of three low-speed points inside the OCP envelope where
+xmp2_robust misses the acceptance: the effort-optimal stride there beside the controller's
+held gait, measured by the body's apex speed (what the envelope and the acceptance judge)
+and by the mean forward speed (stride length over period)."""
 
 
 def study(name: str, grid: dict) -> dict:
@@ -116,6 +122,10 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     summary["wall_s"] = round(outcome.run_s, 1)
     cases = {name: _case(*values) for name, values in CASES.items()}
     summary["fall_cases"] = cases
+    robust = table[table["controller"] == "xmp2_robust"]
+    summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
+    if key == "map_xmp2":
+        summary["low_speed_strides"] = [_low_speed_stride(*values) for values in LOW_SPEED_STRIDES]
     return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
 
 
@@ -196,6 +206,54 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
             "y_apex_est_m": [round(s.y_apex_est, 4) for s in steps],
             "apex_height_m": [round(g.apex_height, 4) for g in apexes],
             "apex_speed_mps": [round(g.apex_speed, 3) for g in apexes]}
+
+
+def _misses(part) -> dict:
+    """The points inside the envelope where the acceptance is not met, by cause: fell; the
+    tail's mean apex error (m) beyond APEX_TOLERANCE_M, its mean speed error beyond
+    SPEED_TOLERANCE_MPS at ẋ_des up to 0.3 m/s and above it, or both; or neither (the mean
+    errors are within tolerance but some later gait is not, or the gait settled only after
+    SETTLE_GAITS gaits)."""
+    mine = part[part["reachable"].eq(True) & ~part["accepted"].fillna(False).astype(bool)]
+    ok = mine[mine["status"] == "ok"]
+    height = ok["apex_error_m"] >= APEX_TOLERANCE_M
+    speed = ok["speed_error_mps"] >= SPEED_TOLERANCE_MPS
+    slow = ok["xdot_des"] <= 0.3
+    return {"points": int(len(mine)), "fell": int((mine["status"] == "fell").sum()),
+            "speed_low_xdot": int((speed & ~height & slow).sum()),
+            "speed_high_xdot": int((speed & ~height & ~slow).sum()),
+            "height": int((height & ~speed).sum()), "height_and_speed": int((height & speed).sum()),
+            "late_or_not_every_gait": int((~height & ~speed).sum()),
+            "other": int(len(mine) - len(ok) - (mine["status"] == "fell").sum())}
+
+
+def _low_speed_stride(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
+    """The effort-optimal stride at one point against xmp2_robust's held gait there: body apex
+    speed and mean forward speed (m/s: stride length over period), leg rate at the apex
+    (rad/s, positive swinging the foot forward)."""
+    terrain = make_terrain(None, kg=kg, max_lambda=max_lambda)
+    out = {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des}
+    try:
+        s = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, "effort")
+        out["ocp"] = {"apex_speed_mps": xdot_des,
+                      "mean_speed_mps": round(s.stride_length / s.period, 3),
+                      "leg_rate_at_apex_radps": round(float(s.qdot[0, 1]), 2),
+                      "stride_length_m": round(s.stride_length, 4)}
+    except OcpFailed as exc:
+        out["ocp"] = {"error": str(exc)[:200]}
+    run = closed_loop("xmp2_robust", terrain, h_des=h_des, xdot_des=xdot_des,
+                      duration=DURATION_S)
+    r = run.result
+    apexes = [g for g in r.gaits if math.isfinite(g.apex_height)][-(TAIL_GAITS + 1):]
+    t = np.array([g.t_apex for g in apexes])
+    x = np.interp(t, r.t, r.body_pos[:, 0])
+    out["xmp2_robust"] = {
+        "fell": run.fell,
+        "apex_speed_mps": round(float(np.mean([g.apex_speed for g in apexes[1:]])), 3),
+        "mean_speed_mps": round(float((x[-1] - x[0]) / (t[-1] - t[0])), 3),
+        "leg_rate_at_apex_radps": round(float(np.mean(np.interp(t[1:], r.t, r.qdot[:, 1]))), 2),
+        "apex_height_m": round(float(np.mean([g.apex_height for g in apexes[1:]])), 4)}
+    return out
 
 
 def _stance_sweeps(result, liftoffs: list[float]) -> list[float]:
@@ -314,7 +372,44 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
             f"{len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
         rows.append(_envelope_row(name, c["envelope"]))
+    if "low_speed_strides" in summary:
+        rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
+                                summary["low_speed_strides"]))
     return rows
+
+
+def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
+    """Why xmp2_robust misses inside the envelope: the causes, and at low speed what the
+    envelope's strides are."""
+    def point(c):
+        o, m = c["ocp"], c["xmp2_robust"]
+        where = (f"k_g {c['kg']:g}, max λ {c['max_lambda']:g}, {c['h_des']} m, ẋ_des "
+                 f"{c['xdot_des']} m/s")
+        if "error" in o:
+            return f"{where}: no optimum ({o['error']})"
+        return (f"{where}: the optimum's mean speed {o['mean_speed_mps']} m/s with the leg "
+                f"swinging at {o['leg_rate_at_apex_radps']:+} rad/s through the apex; "
+                f"xmp2_robust's apex speed {m['apex_speed_mps']}, mean speed "
+                f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
+                f"{m['apex_height_m']} m")
+    return ReportRow(
+        "(xmp2_robust) where it misses inside the envelope, and what the envelope's strides "
+        "are at low speed",
+        f"{misses['points']} misses: fell {misses['fell']}; speed error ≥ "
+        f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
+        f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
+        f"{misses['height']}; both {misses['height_and_speed']}; mean errors within "
+        f"tolerance but settled late or not at every gait {misses['late_or_not_every_gait']}."
+        " " + "; ".join(point(c) for c in strides),
+        "the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 kg) "
+        "swinging forward through the apex slows the body against the whole robot, so the "
+        "optimal strides at a low apex speed travel faster on average than their apex "
+        "speed; the controller's leg is nearly at rest at the apex, so its apex speed is its "
+        "mean speed. At low ẋ_des the envelope's 'reachable' is a faster gait with a swinging "
+        "leg, whose larger sweep lets τ_max pay the ground's loss, not the gait the controller "
+        "holds. The acceptance and the envelope would have to judge the same speed (the mean "
+        "speed, or the apex speed with the leg at rest) for the share inside the envelope to "
+        "measure the controller")
 
 
 def _envelope_row(name: str, counts: dict) -> ReportRow:

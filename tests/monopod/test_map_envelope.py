@@ -84,3 +84,24 @@ def test_without_an_envelope_table_no_row_is_judged(tmp_path, capsys):
     table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True)])
     assert map_xmp2.reachability(table, tmp_path) == [None]
     assert "FIGS=envelope" in capsys.readouterr().out
+
+
+def test_the_misses_inside_the_envelope_are_counted_by_cause():
+    # inside the node's range (0.2-0.9 m/s) except the last row; errors as the map's tail means
+    points = [  # (ẋ_des, status, accepted, apex error m, speed error m/s)
+        (0.2, "ok", True, 0.001, 0.01),      # accepted: not a miss
+        (0.2, "fell", False, None, None),    # fell
+        (0.3, "ok", False, 0.001, 0.08),     # speed, at low ẋ_des (≤ 0.3 m/s)
+        (0.5, "ok", False, 0.002, 0.06),     # speed, above it
+        (0.6, "ok", False, 0.012, 0.01),     # height
+        (0.7, "ok", False, 0.009, 0.07),     # both
+        (0.8, "ok", False, 0.004, 0.04),     # mean errors within tolerance: late
+        (1.0, "ok", False, 0.02, 0.2),       # outside the envelope: not counted
+    ]
+    table = _rows([(5e4, 1.0, 0.31, v, status, acc) for v, status, acc, _, _ in points])
+    table["apex_error_m"] = [p[3] for p in points]
+    table["speed_error_mps"] = [p[4] for p in points]
+    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+    assert map_xmp2._misses(table) == {
+        "points": 6, "fell": 1, "speed_low_xdot": 1, "speed_high_xdot": 1, "height": 1,
+        "height_and_speed": 1, "late_or_not_every_gait": 1, "other": 0}
