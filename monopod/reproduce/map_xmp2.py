@@ -213,9 +213,12 @@ def _misses(part) -> dict:
     tail's mean apex error (m) beyond APEX_TOLERANCE_M, its mean speed error beyond
     SPEED_TOLERANCE_MPS at ẋ_des up to 0.3 m/s and above it, or both; or neither (the mean
     errors are within tolerance but some later gait is not, or the gait settled only after
-    SETTLE_GAITS gaits)."""
+    SETTLE_GAITS gaits). Across the causes, flagged_unreachable: the points where the
+    controller flagged a gait of the tail `unreachable` (its stance torque at τ_max gait
+    after gait, the targets shaped below the set point)."""
     mine = part[part["reachable"].eq(True) & ~part["accepted"].fillna(False).astype(bool)]
     ok = mine[mine["status"] == "ok"]
+    flagged = ok["unreachable_gaits"].fillna(0) > 0
     height = ok["apex_error_m"] >= APEX_TOLERANCE_M
     speed = ok["speed_error_mps"] >= SPEED_TOLERANCE_MPS
     slow = ok["xdot_des"] <= 0.3
@@ -224,6 +227,8 @@ def _misses(part) -> dict:
             "speed_high_xdot": int((speed & ~height & ~slow).sum()),
             "height": int((height & ~speed).sum()), "height_and_speed": int((height & speed).sum()),
             "late_or_not_every_gait": int((~height & ~speed).sum()),
+            "flagged_unreachable": int(flagged.sum()),
+            "flagged_unreachable_height": int((flagged & height).sum()),
             "other": int(len(mine) - len(ok) - (mine["status"] == "fell").sum())}
 
 
@@ -399,8 +404,11 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
         f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
         f"{misses['height']}; both {misses['height_and_speed']}; mean errors within "
-        f"tolerance but settled late or not at every gait {misses['late_or_not_every_gait']}."
-        " " + "; ".join(point(c) for c in strides),
+        f"tolerance but settled late or not at every gait {misses['late_or_not_every_gait']}. "
+        f"Flagged unreachable by the controller in its last {TAIL_GAITS} gaits (stance "
+        f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
+        f", {misses['flagged_unreachable_height']} of them apex misses. "
+        + "; ".join(point(c) for c in strides),
         "the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 kg) "
         "swinging forward through the apex slows the body against the whole robot, so the "
         "optimal strides at a low apex speed travel faster on average than their apex "

@@ -126,7 +126,8 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     row, blob
         status, error, gaits, apex_error_m, speed_error_mps (mean absolute errors over the
         last TAIL_GAITS gaits, m and m/s), settle_gaits, accepted (studies.segment_errors),
-        fell_at_s and stride_metrics; the .npz bytes or None.
+        fell_at_s, unreachable_gaits (unreachable_tail) and stride_metrics; the .npz bytes
+        or None.
     """
     terrain = point_terrain(point)
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
@@ -137,13 +138,33 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     row = {"status": status, "error": run.error, "gaits": scores["gaits"],
            "apex_error_m": scores["apex_error_m"], "speed_error_mps": scores["speed_error_mps"],
            "settle_gaits": scores["settle_gaits"], "accepted": scores["accepted"],
-           "fell_at_s": run.fell_at, **stride_metrics(run, robot_for(terrain))}
+           "fell_at_s": run.fell_at, "unreachable_gaits": unreachable_tail(run),
+           **stride_metrics(run, robot_for(terrain))}
     blob = None
     if keep_run:
         buffer = io.BytesIO()
         run.result.save(buffer)
         blob = buffer.getvalue()
     return row, blob
+
+
+def unreachable_tail(run) -> int | None:
+    """How many of the run's last TAIL_GAITS gaits the controller flagged `unreachable` (it
+    aimed below the set point because its stance torque was at τ_max gait after gait); None
+    for a controller without the flag.
+
+    Parameters
+    ----------
+    run : studies.ClosedLoopRun
+
+    Returns
+    -------
+    int or None
+    """
+    flags = [r["unreachable"] for r in run.gait_rows()[-TAIL_GAITS:]]
+    if not flags or all(f is None for f in flags):
+        return None
+    return sum(bool(f) for f in flags)
 
 
 def stride_metrics(run, robot) -> dict[str, float]:

@@ -43,6 +43,7 @@ METRIC_COLUMNS = {
         "settle_gaits": pa.int64(),        # gaits until every later one is within 5 mm, 0.05 m/s
         "accepted": pa.bool_(),            # settled within 8 gaits, no fall (the acceptance)
         "fell_at_s": pa.float64(),         # time of the fall (s), null if none
+        "unreachable_gaits": pa.int64(),   # of the last 5, flagged unreachable by the controller
         "max_abs_torque_Nm": pa.float64(),
         "energy_per_stride_J": pa.float64(),  # positive actuator work per gait (last 5)
         "cost_of_transport": pa.float64(),    # that work / (m g · advance per gait)

@@ -88,20 +88,22 @@ def test_without_an_envelope_table_no_row_is_judged(tmp_path, capsys):
 
 def test_the_misses_inside_the_envelope_are_counted_by_cause():
     # inside the node's range (0.2-0.9 m/s) except the last row; errors as the map's tail means
-    points = [  # (ẋ_des, status, accepted, apex error m, speed error m/s)
-        (0.2, "ok", True, 0.001, 0.01),      # accepted: not a miss
-        (0.2, "fell", False, None, None),    # fell
-        (0.3, "ok", False, 0.001, 0.08),     # speed, at low ẋ_des (≤ 0.3 m/s)
-        (0.5, "ok", False, 0.002, 0.06),     # speed, above it
-        (0.6, "ok", False, 0.012, 0.01),     # height
-        (0.7, "ok", False, 0.009, 0.07),     # both
-        (0.8, "ok", False, 0.004, 0.04),     # mean errors within tolerance: late
-        (1.0, "ok", False, 0.02, 0.2),       # outside the envelope: not counted
+    points = [  # (ẋ_des, status, accepted, apex error m, speed error m/s, unreachable gaits)
+        (0.2, "ok", True, 0.001, 0.01, 0),      # accepted: not a miss
+        (0.2, "fell", False, None, None, 2),    # fell (its flags are not counted)
+        (0.3, "ok", False, 0.001, 0.08, 0),     # speed, at low ẋ_des (≤ 0.3 m/s)
+        (0.5, "ok", False, 0.002, 0.06, 5),     # speed, above it; flagged
+        (0.6, "ok", False, 0.012, 0.01, 5),     # height; flagged
+        (0.7, "ok", False, 0.009, 0.07, None),  # both; a controller without the flag
+        (0.8, "ok", False, 0.004, 0.04, 1),     # mean errors within tolerance: late; flagged
+        (1.0, "ok", False, 0.02, 0.2, 5),       # outside the envelope: not counted
     ]
-    table = _rows([(5e4, 1.0, 0.31, v, status, acc) for v, status, acc, _, _ in points])
+    table = _rows([(5e4, 1.0, 0.31, v, status, acc) for v, status, acc, *_ in points])
     table["apex_error_m"] = [p[3] for p in points]
     table["speed_error_mps"] = [p[4] for p in points]
+    table["unreachable_gaits"] = pd.array([p[5] for p in points], dtype="Int64")
     table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
     assert map_xmp2._misses(table) == {
         "points": 6, "fell": 1, "speed_low_xdot": 1, "speed_high_xdot": 1, "height": 1,
-        "height_and_speed": 1, "late_or_not_every_gait": 1, "other": 0}
+        "height_and_speed": 1, "late_or_not_every_gait": 1, "flagged_unreachable": 3,
+        "flagged_unreachable_height": 1, "other": 0}

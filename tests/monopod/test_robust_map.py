@@ -8,6 +8,7 @@ import pytest
 
 from monopod import studies
 from monopod.params import STIFF, TABLE4_ROBOT, make_terrain
+from monopod.sweep.point import unreachable_tail
 
 
 @pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", [
@@ -23,6 +24,7 @@ def test_soft_ground_at_the_lowest_height_settles(kg, max_lambda, h_des, xdot_de
     assert e["accepted"] and e["settle_gaits"] <= 8
     assert e["apex_error_m"] < 0.005 and e["speed_error_mps"] < 0.05
     assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+    assert unreachable_tail(run) == 0
 
 
 def test_in_place_on_stiff_ground_holds_the_apex_at_0_31_m():
@@ -44,6 +46,7 @@ def test_in_place_higher_the_apex_is_shaped_and_flagged():
     rows = run.gait_rows()
     assert not run.fell and rows[-1]["unreachable"] is True
     assert TABLE4_ROBOT.L + 0.01 < rows[-1]["apex_height_m"] < 0.33
+    assert unreachable_tail(run) == studies.TAIL_GAITS   # the sweep's unreachable_gaits
 
 
 @pytest.mark.xfail(strict=True, reason="in place it moves at up to 0.14 m/s to put energy in: "

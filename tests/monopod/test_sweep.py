@@ -33,7 +33,8 @@ h_des = [0.33, 0.36]
 SIMULATE_COLUMNS = [
     "key", "controller", "terrain", "kg", "mu_s", "mu_c", "c_a", "n", "max_lambda", "h_des",
     "xdot_des", "h0", "xdot0", "duration", "status", "error", "gaits", "apex_error_m",
-    "speed_error_mps", "settle_gaits", "max_abs_torque_Nm", "energy_per_stride_J",
+    "speed_error_mps", "settle_gaits", "accepted", "fell_at_s", "unreachable_gaits",
+    "max_abs_torque_Nm", "energy_per_stride_J",
     "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s", "cpu_s"]
 """The columns the results must have (the sweep's contract), written out independently."""
 
@@ -91,6 +92,8 @@ def test_the_parquet_schema(six):
             "objective"} <= set(optimize)
     types = {f.name: str(f.type) for f in store.schema("simulate")}
     assert types["status"] == "string" and types["kg"] == "double" and types["gaits"] == "int64"
+    table = pq.read_table(out / store.RESULTS_FILE).to_pandas()
+    assert table["unreachable_gaits"].isna().all()   # xmp2_full does not shape its targets
 
 
 def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
