@@ -58,6 +58,10 @@ LOW_SPEED_STRIDES = ((1.58e5, 1.0, 0.31, 0.0), (1.58e5, 2.0, 0.31, 0.1), (5e5, 1
 xmp2_robust misses the acceptance: the effort-optimal stride there beside the controller's
 held gait, measured by the body's apex speed (what the envelope and the acceptance judge)
 and by the mean forward speed (stride length over period)."""
+HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
+"""(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
+speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
+effort-optimal stride there beside the controller's held gait, at the touchdown."""
 
 
 def study(name: str, grid: dict) -> dict:
@@ -125,7 +129,8 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     robust = table[table["controller"] == "xmp2_robust"]
     summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
     if key == "map_xmp2":
-        summary["low_speed_strides"] = [_low_speed_stride(*values) for values in LOW_SPEED_STRIDES]
+        summary["low_speed_strides"] = [_stride_beside_gait(*v) for v in LOW_SPEED_STRIDES]
+        summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
     return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
 
 
@@ -232,18 +237,25 @@ def _misses(part) -> dict:
             "other": int(len(mine) - len(ok) - (mine["status"] == "fell").sum())}
 
 
-def _low_speed_stride(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
+def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
     """The effort-optimal stride at one point against xmp2_robust's held gait there: body apex
     speed and mean forward speed (m/s: stride length over period), leg rate at the apex
-    (rad/s, positive swinging the foot forward)."""
+    (rad/s, positive swinging the foot forward), and at the touchdown, right before it: the
+    foot's forward speed (m/s) and the leg rate (rad/s); the largest stance |τ| (Nm). The
+    controller's numbers are means over its last TAIL_GAITS gaits."""
     terrain = make_terrain(None, kg=kg, max_lambda=max_lambda)
     out = {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des}
     try:
         s = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, "effort")
+        before = int(np.flatnonzero(s.phase == s.phases.index("flight_down"))[-1])
+        stance = np.isin(s.phase, [s.phases.index(p) for p in ("compression", "restitution")])
         out["ocp"] = {"apex_speed_mps": xdot_des,
                       "mean_speed_mps": round(s.stride_length / s.period, 3),
                       "leg_rate_at_apex_radps": round(float(s.qdot[0, 1]), 2),
-                      "stride_length_m": round(s.stride_length, 4)}
+                      "stride_length_m": round(s.stride_length, 4),
+                      "foot_speed_at_touchdown_mps": round(float(s.qdot[before, 2]), 3),
+                      "leg_rate_at_touchdown_radps": round(float(s.qdot[before, 1]), 2),
+                      "max_stance_torque_Nm": round(float(np.max(np.abs(s.tau[stance]))), 2)}
     except OcpFailed as exc:
         out["ocp"] = {"error": str(exc)[:200]}
     run = closed_loop("xmp2_robust", terrain, h_des=h_des, xdot_des=xdot_des,
@@ -252,12 +264,21 @@ def _low_speed_stride(kg: float, max_lambda: float, h_des: float, xdot_des: floa
     apexes = [g for g in r.gaits if math.isfinite(g.apex_height)][-(TAIL_GAITS + 1):]
     t = np.array([g.t_apex for g in apexes])
     x = np.interp(t, r.t, r.body_pos[:, 0])
+    touchdowns = [e for e in r.events_of("touchdown") if e.t > t[0]]
+    log = run.controller.gait_log[-TAIL_GAITS:]
     out["xmp2_robust"] = {
         "fell": run.fell,
         "apex_speed_mps": round(float(np.mean([g.apex_speed for g in apexes[1:]])), 3),
         "mean_speed_mps": round(float((x[-1] - x[0]) / (t[-1] - t[0])), 3),
         "leg_rate_at_apex_radps": round(float(np.mean(np.interp(t[1:], r.t, r.qdot[:, 1]))), 2),
-        "apex_height_m": round(float(np.mean([g.apex_height for g in apexes[1:]])), 4)}
+        "apex_height_m": round(float(np.mean([g.apex_height for g in apexes[1:]])), 4),
+        "foot_speed_at_touchdown_mps": round(float(np.mean([e.qdot[2] for e in touchdowns])), 3),
+        "leg_rate_at_touchdown_radps": round(float(np.mean([e.qdot[1] for e in touchdowns])), 2)
+        + 0.0,   # no "-0.0"
+        "max_stance_torque_Nm": round(max(abs(k.tau_s) for k in log), 2),
+        "unsaturated_stance_torque_Nm": round(float(np.mean([abs(k.tau_unsaturated)
+                                                             for k in log])), 2),
+        "unreachable": bool(log[-1].unreachable)}
     return out
 
 
@@ -380,6 +401,7 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
     if "low_speed_strides" in summary:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
                                 summary["low_speed_strides"]))
+        rows.append(_height_miss_row(summary["height_miss_strides"]))
     return rows
 
 
@@ -418,6 +440,37 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         "holds. The acceptance and the envelope would have to judge the same speed (the mean "
         "speed, or the apex speed with the leg at rest) for the share inside the envelope to "
         "measure the controller")
+
+
+def _height_miss_row(strides: list[dict]) -> ReportRow:
+    """Where xmp2_robust's apex falls short inside the envelope: the optimum's touchdown
+    against the controller's."""
+    def point(c):
+        o, m = c["ocp"], c["xmp2_robust"]
+        where = (f"k_g {c['kg']:g}, max λ {c['max_lambda']:g}, {c['h_des']} m, ẋ_des "
+                 f"{c['xdot_des']} m/s")
+        if "error" in o:
+            return f"{where}: no optimum ({o['error']})"
+        return (f"{where}: the optimum touches down with the foot at "
+                f"{o['foot_speed_at_touchdown_mps']} m/s forward, the leg retracting at "
+                f"{o['leg_rate_at_touchdown_radps']:+} rad/s, its stance |τ| at most "
+                f"{o['max_stance_torque_Nm']} Nm; xmp2_robust's foot at "
+                f"{m['foot_speed_at_touchdown_mps']} m/s, leg "
+                f"{m['leg_rate_at_touchdown_radps']:+} rad/s, its stance torque "
+                f"{m['max_stance_torque_Nm']} Nm (unsaturated {m['unsaturated_stance_torque_Nm']}"
+                f" Nm), apex {m['apex_height_m']} m, flagged unreachable {m['unreachable']}")
+    return ReportRow(
+        "(xmp2_robust) where it holds the speed but the apex falls short inside the envelope: "
+        "the envelope's touchdown",
+        "; ".join(point(c) for c in strides),
+        "a constant |τ| = τ_max is the most work the hip can do over a given stance sweep, and "
+        "the controller's leg is at rest against the body when it lands, so the foot strikes "
+        "the ground at the body's forward speed, and the ground and the friction take the "
+        "foot's energy. The optimal strides swing the leg back just before the touchdown (swing-"
+        "leg retraction): the foot lands nearly at rest, and the same apex needs less torque. "
+        "A controller of x-MP-II's structure (a fixed touchdown angle held by the flight PD, "
+        "one constant stance torque) cannot do that: these set points need a leg-swing "
+        "program, with the stance prediction (41) re-derived for a leg moving at touchdown")
 
 
 def _envelope_row(name: str, counts: dict) -> ReportRow:
