@@ -405,16 +405,24 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
     return rows
 
 
+def _stride_points(strides: list[dict], describe) -> str:
+    """The _stride_beside_gait entries as text: where each is, then describe(optimum's
+    numbers, controller's numbers), or the optimum's failure."""
+    parts = []
+    for c in strides:
+        where = (f"k_g {c['kg']:g}, max λ {c['max_lambda']:g}, {c['h_des']} m, ẋ_des "
+                 f"{c['xdot_des']} m/s")
+        o, m = c["ocp"], c["xmp2_robust"]
+        parts.append(f"{where}: no optimum ({o['error']})" if "error" in o
+                     else f"{where}: {describe(o, m)}")
+    return "; ".join(parts)
+
+
 def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
     """Why xmp2_robust misses inside the envelope: the causes, and at low speed what the
     envelope's strides are."""
-    def point(c):
-        o, m = c["ocp"], c["xmp2_robust"]
-        where = (f"k_g {c['kg']:g}, max λ {c['max_lambda']:g}, {c['h_des']} m, ẋ_des "
-                 f"{c['xdot_des']} m/s")
-        if "error" in o:
-            return f"{where}: no optimum ({o['error']})"
-        return (f"{where}: the optimum's mean speed {o['mean_speed_mps']} m/s with the leg "
+    def describe(o, m):
+        return (f"the optimum's mean speed {o['mean_speed_mps']} m/s with the leg "
                 f"swinging at {o['leg_rate_at_apex_radps']:+} rad/s through the apex; "
                 f"xmp2_robust's apex speed {m['apex_speed_mps']}, mean speed "
                 f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
@@ -430,7 +438,7 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"Flagged unreachable by the controller in its last {TAIL_GAITS} gaits (stance "
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
-        + "; ".join(point(c) for c in strides),
+        + _stride_points(strides, describe),
         "the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 kg) "
         "swinging forward through the apex slows the body against the whole robot, so the "
         "optimal strides at a low apex speed travel faster on average than their apex "
@@ -445,13 +453,8 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
 def _height_miss_row(strides: list[dict]) -> ReportRow:
     """Where xmp2_robust's apex falls short inside the envelope: the optimum's touchdown
     against the controller's."""
-    def point(c):
-        o, m = c["ocp"], c["xmp2_robust"]
-        where = (f"k_g {c['kg']:g}, max λ {c['max_lambda']:g}, {c['h_des']} m, ẋ_des "
-                 f"{c['xdot_des']} m/s")
-        if "error" in o:
-            return f"{where}: no optimum ({o['error']})"
-        return (f"{where}: the optimum touches down with the foot at "
+    def describe(o, m):
+        return (f"the optimum touches down with the foot at "
                 f"{o['foot_speed_at_touchdown_mps']} m/s forward, the leg retracting at "
                 f"{o['leg_rate_at_touchdown_radps']:+} rad/s, its stance |τ| at most "
                 f"{o['max_stance_torque_Nm']} Nm; xmp2_robust's foot at "
@@ -462,7 +465,7 @@ def _height_miss_row(strides: list[dict]) -> ReportRow:
     return ReportRow(
         "(xmp2_robust) where it holds the speed but the apex falls short inside the envelope: "
         "the envelope's touchdown",
-        "; ".join(point(c) for c in strides),
+        _stride_points(strides, describe),
         "a constant |τ| = τ_max is the most work the hip can do over a given stance sweep, and "
         "the controller's leg is at rest against the body when it lands, so the foot strikes "
         "the ground at the body's forward speed, and the ground and the friction take the "
