@@ -241,8 +241,11 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     """The effort-optimal stride at one point against xmp2_robust's held gait there: body apex
     speed and mean forward speed (m/s: stride length over period), leg rate at the apex
     (rad/s, positive swinging the foot forward), and at the touchdown, right before it: the
-    foot's forward speed (m/s) and the leg rate (rad/s); the largest stance |τ| (Nm). The
-    controller's numbers are means over its last TAIL_GAITS gaits."""
+    foot's forward speed (m/s) and the leg rate (rad/s). The optimum's largest |τ| in stance
+    (Nm); the controller's constant stance torque τ_s of (50), the largest of its last
+    TAIL_GAITS programs, and the mean unsaturated |τ_s| of those programs (Nm; the slip
+    compensation's torque after touchdown is not τ_s). The controller's other numbers are
+    means over its last TAIL_GAITS gaits."""
     terrain = make_terrain(None, kg=kg, max_lambda=max_lambda)
     out = {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des}
     try:
@@ -275,7 +278,7 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
         "foot_speed_at_touchdown_mps": round(float(np.mean([e.qdot[2] for e in touchdowns])), 3),
         "leg_rate_at_touchdown_radps": round(float(np.mean([e.qdot[1] for e in touchdowns])), 2)
         + 0.0,   # no "-0.0"
-        "max_stance_torque_Nm": round(max(abs(k.tau_s) for k in log), 2),
+        "stance_torque_Nm": round(max(abs(k.tau_s) for k in log), 2),
         "unsaturated_stance_torque_Nm": round(float(np.mean([abs(k.tau_unsaturated)
                                                              for k in log])), 2),
         "unreachable": bool(log[-1].unreachable)}
@@ -459,8 +462,8 @@ def _height_miss_row(strides: list[dict]) -> ReportRow:
                 f"{o['leg_rate_at_touchdown_radps']:+} rad/s, its stance |τ| at most "
                 f"{o['max_stance_torque_Nm']} Nm; xmp2_robust's foot at "
                 f"{m['foot_speed_at_touchdown_mps']} m/s, leg "
-                f"{m['leg_rate_at_touchdown_radps']:+} rad/s, its stance torque "
-                f"{m['max_stance_torque_Nm']} Nm (unsaturated {m['unsaturated_stance_torque_Nm']}"
+                f"{m['leg_rate_at_touchdown_radps']:+} rad/s, its constant stance torque τ_s "
+                f"{m['stance_torque_Nm']} Nm (unsaturated {m['unsaturated_stance_torque_Nm']}"
                 f" Nm), apex {m['apex_height_m']} m, flagged unreachable {m['unreachable']}")
     return ReportRow(
         "(xmp2_robust) where it holds the speed but the apex falls short inside the envelope: "
