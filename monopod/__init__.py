@@ -48,8 +48,7 @@ from monopod.sim import (
 )
 from monopod.sweep import sweep
 from monopod.terrain import TerrainSchedule
-
-__version__ = "0.1.0"
+from monopod.version import __version__
 
 _LAZY = {"animate_run": "monopod.animate", "animate_stride": "monopod.animate"}
 """Names loaded on first use: monopod.animate imports matplotlib, pillow and imageio-ffmpeg,

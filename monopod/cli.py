@@ -28,14 +28,15 @@ from pathlib import Path
 from monopod import params, stability, studies
 from monopod.controllers import CONTROLLERS
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
+from monopod.formats import ANIMATION_FORMATS
 from monopod.params import parse_terrain
 from monopod.reproduce import runner
 from monopod.results import SimulationError, SimulationInterrupted
 from monopod.sim import SimOptions
+from monopod.version import __version__
 
 DEFAULT_CONTROLLER = "xmp2_robust"
 DEMO_PLOT = Path("runs/demo.png")
-ANIMATION_FORMATS = (".gif", ".mp4", ".html")   # monopod.animate.FORMATS, without importing it
 # the exit status of every command
 EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
               "optimisation failed": 4, "interrupted": 130}
@@ -109,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Monopod hopping on compliant terrains (Vasilopoulos et al., RAS 2018): "
                     "hybrid simulation, the paper's controllers, reproductions and "
                     "optimal control.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sim = sub.add_parser(

@@ -34,6 +34,10 @@ from dataclasses import dataclass, field
 
 from monopod.params import Terrain
 
+CONTACT_RADIUS_M = 5e-3
+"""A touchdown this close (m) to a crater lands in it (the default of
+SimOptions.contact_radius, and the crater half-width the animations draw)."""
+
 
 @dataclass
 class TerrainPoint:

@@ -62,14 +62,15 @@ from monopod.animate.scene import (
     Scene,
     StatusText,
 )
-from monopod.animate.writers import FORMATS, check_path, render
+from monopod.animate.writers import check_path, render
+from monopod.formats import ANIMATION_FORMATS
 from monopod.params import TABLE4_ROBOT, DetailedModelParams
-from monopod.sim import SimOptions
+from monopod.terrain import CONTACT_RADIUS_M
 
 __all__ = [
     # animations
     "animate_run", "animate_stride", "run_scene", "stride_scene", "Scene", "AnimationInfo",
-    "FORMATS",
+    "ANIMATION_FORMATS",
     # what a frame shows
     "frame_times", "friction_mode", "Crater", "crater_history", "PHASE_LABELS",
     "controller_phases", "Track",
@@ -113,7 +114,7 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
     if not (t0 <= t_from < t_to <= t1 + 1e-12):
         raise ValueError(f"the window [t_from, t_to] = [{t_from}, {t_to}] s must lie in the "
                          f"run's [{t0}, {t1:.6g}] s with t_from < t_to")
-    radius = SimOptions().contact_radius if crater_radius is None else float(crater_radius)
+    radius = CONTACT_RADIUS_M if crater_radius is None else float(crater_radius)
     if not (math.isfinite(radius) and radius > 0):
         raise ValueError(f"crater_radius = {crater_radius!r} must be in (0, inf) m")
     times = frame_times(t_from, t_to, speed, fps)
@@ -213,7 +214,7 @@ def animate_run(result, path: str | Path, *, speed: float = DEFAULT_SPEED,
         charts: {"title": str, "segments": [{"t_start_s", "duration_s", "h_des_m",
         "xdot_des_mps", "terrain"}]}.
     path : str or Path
-        Output file; the extension picks the format (FORMATS). Any other is refused.
+        Output file; the extension picks the format (ANIMATION_FORMATS). Any other is refused.
     speed : float
         Slow-motion factor: simulated seconds per video second (0.1 by default).
     fps : float
@@ -223,8 +224,8 @@ def animate_run(result, path: str | Path, *, speed: float = DEFAULT_SPEED,
     follow : bool
         The camera follows the body (else it shows the whole window's ground, to scale).
     crater_radius : float or None
-        Half the width (m) drawn for a crater; default SimOptions().contact_radius (a
-        SimResult does not record the options it ran with).
+        Half the width (m) drawn for a crater; default terrain.CONTACT_RADIUS_M, that of
+        SimOptions.contact_radius (a SimResult does not record the options it ran with).
     dpi : float
         Pixels per inch of the 8 × 8 in figure.
 
@@ -250,7 +251,7 @@ def stride_scene(solution, reference, *, robot: DetailedModelParams = TABLE4_ROB
     ref_durations = reference.guess.durations
     period = max(float(np.sum(solution.durations)), float(np.sum(ref_durations)))
     times = frame_times(0.0, period, speed, fps)
-    radius = SimOptions().contact_radius
+    radius = CONTACT_RADIUS_M
     forces = np.column_stack([solution.F_t, solution.F_g])
     tracks = [stride_track(solution.t, solution.q, solution.durations, solution.y_e, times,
                             forces, radius),

@@ -28,9 +28,7 @@ from monopod.animate.scene import (
     SKY_COLOUR,
     Scene,
 )
-
-FORMATS = (".gif", ".mp4", ".html")
-"""Output formats, by file extension."""
+from monopod.formats import ANIMATION_FORMATS
 
 
 def _canvas_image(fig: Figure) -> Image.Image:
@@ -98,7 +96,7 @@ class _BlittedHTMLWriter(_PalettedFrames, animation.HTMLWriter):
 
 def check_path(path: str | Path) -> Path:
     """The output path of an animation, refused (ValueError) unless its extension is one of
-    FORMATS (any case).
+    ANIMATION_FORMATS (any case).
 
     Parameters
     ----------
@@ -110,8 +108,8 @@ def check_path(path: str | Path) -> Path:
     Path
     """
     path = Path(path)
-    if path.suffix.lower() not in FORMATS:
-        raise ValueError(f"path = {str(path)!r}: the extension must be one of {FORMATS} "
+    if path.suffix.lower() not in ANIMATION_FORMATS:
+        raise ValueError(f"path = {str(path)!r}: the extension must be one of {ANIMATION_FORMATS} "
                          "(GIF, MP4 or HTML)")
     return path
 

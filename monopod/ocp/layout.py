@@ -73,10 +73,6 @@ class StateLayout:
         """The elements of a state vector (CasADi or numpy) by name."""
         return {name: vector[i] for i, name in enumerate(self.names)}
 
-    def select(self, matrix, *names: str):
-        """The rows of `matrix` (states × samples) for the named states, in that order."""
-        return matrix[self.indices(*names), :]
-
 
 FLIGHT = StateLayout(("l", "gamma", "x_ft", "y_ft"), (0.1, 0.5, 0.5, 0.05, 1.0, 5.0, 1.0, 1.0))
 """Flight: the DM's (q, q̇)."""

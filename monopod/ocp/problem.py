@@ -58,15 +58,12 @@ import math
 from dataclasses import dataclass
 
 from monopod.params import DetailedModelParams, Terrain
-from monopod.sim import SimOptions
 
 PHASES = ("flight_down", "compression", "restitution", "flight_up")
 """The stride's phases, in order, apex to apex (the foot sticks through the stance)."""
 SLIP_PHASES = ("flight_down", "slip", "compression", "restitution", "flight_up")
 """The phases when slip is allowed: the foot slides after touchdown until it sticks."""
 FLIGHT_PHASES = ("flight_down", "flight_up")
-CONTACT_RADIUS_M = SimOptions().contact_radius
-"""A touchdown this close (m) to a crater lands in it (the simulator's rule)."""
 IN_PLACE_INSTANCE = 50
 """The impact instance that stands for the limit i → ∞ of a hop in place: λ_r^i of (20)
 (Fig. 12's β = 1) is then within e^{-50} of its limit."""

@@ -44,7 +44,7 @@ from monopod.ocp.guesses import (
     slip_guess,
     xmp2_stride,
 )
-from monopod.ocp.problem import CONTACT_RADIUS_M, MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
+from monopod.ocp.problem import MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (
     OcpFailed,
@@ -56,6 +56,7 @@ from monopod.ocp.solution import (
 from monopod.ocp.solver import DirectCollocation
 from monopod.ocp.transcription import load_functions
 from monopod.params import DetailedModelParams, Terrain, constant
+from monopod.terrain import CONTACT_RADIUS_M
 
 GUESSES = ("auto", "crude", "xmp2")
 """The named guess routes (besides a .npz path, a StrideGuess or a StrideSolution)."""

@@ -41,13 +41,13 @@ import numpy as np
 from monopod.functions import load_serialized
 from monopod.ocp.layout import FLIGHT, STANCE, layout_of
 from monopod.ocp.problem import (
-    CONTACT_RADIUS_M,
     StrideProblem,
     duration_bounds,
     impact_instance,
     is_stance,
     on_compression_branch,
 )
+from monopod.terrain import CONTACT_RADIUS_M
 
 FT_SCALE = 50.0
 """Nominal scale of the stance's horizontal ground force F_t (N)."""

@@ -26,7 +26,7 @@ from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
 from monopod.ocp.guesses import guess_from_solution
 from monopod.ocp.layout import FLIGHT
-from monopod.ocp.problem import CONTACT_RADIUS_M, PHASES, OcpSettings, validate
+from monopod.ocp.problem import PHASES, OcpSettings, validate
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
 from monopod.ocp.solver import extract_mesh, run_ipopt, set_mesh_guess
 from monopod.ocp.transcription import (
@@ -40,7 +40,7 @@ from monopod.ocp.transcription import (
 )
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import DMState, SimulationError, flight_state, simulate
-from monopod.terrain import TerrainSchedule
+from monopod.terrain import CONTACT_RADIUS_M, TerrainSchedule
 
 DEFAULT_STRIDES = 4
 """Strides of a transition unless the caller says otherwise."""

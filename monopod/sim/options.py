@@ -14,6 +14,7 @@ import numpy as np
 from monopod.controllers.base import Controller, Targets, TorqueProgram
 from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 from monopod.sim.events import SOLVERS
+from monopod.terrain import CONTACT_RADIUS_M
 
 FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
 
@@ -119,7 +120,7 @@ class SimOptions:
     dt_contact: float = 1e-4
     n_grid: int = 100
     stick_speed: float = 1e-4
-    contact_radius: float = 5e-3
+    contact_radius: float = CONTACT_RADIUS_M
     max_events_per_stance: int = 1000
     max_gaits: int | None = None
     max_num_steps: int = 200_000

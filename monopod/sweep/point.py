@@ -1,7 +1,7 @@
 """One sweep point, run where the task lands (a worker process or this one).
 
 A point arrives as the plain dict of spec.SweepStudy.points and leaves as a row of plain
-values (store.RESULT_COLUMNS): nothing CasADi crosses a process boundary. The generated
+values (the columns of store.schema): nothing CasADi crosses a process boundary. The generated
 functions and the simulator's integrators are loaded and built once per process (the
 module-level caches of monopod.functions and monopod.sim); `warm_up` does it before the
 first task. Units: m, m/s, s, Nm, J.
@@ -96,7 +96,7 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
     Returns
     -------
     row : dict
-        store.RESULT_COLUMNS of the kind without the key and inputs; wall_s, cpu_s (s).
+        The columns of store.schema(kind) without the key and inputs; wall_s, cpu_s (s).
         Any exception becomes status 'error' with its message.
     blob : bytes or None
         The .npz of the SimResult or StrideSolution when keep_run and it exists.

@@ -2,7 +2,7 @@
 
 Layout of the output folder DIR:
 
-- results.parquet: one row per finished point (RESULT_COLUMNS), keyed by the point's key;
+- results.parquet: one row per finished point (the columns of schema(kind)), keyed by its key;
 - parts/: one small Parquet file per finished batch, written (atomically: a temporary file
   renamed) as the batch arrives; `compact` merges them into results.parquet at the end of a
   sweep and at the start of the next, so a sweep stopped by Ctrl-C, a killed worker or a
@@ -96,10 +96,6 @@ def schema(kind: str) -> pa.Schema:
     return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
                       *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64()),
                       ("cpu_s", pa.float64())])
-
-
-RESULT_COLUMNS = {kind: tuple(schema(kind).names) for kind in METRIC_COLUMNS}
-"""The column names of results.parquet per kind, in order."""
 
 
 class StoreError(ValueError):
