@@ -136,7 +136,7 @@ def flight_actuator_work(m: StanceMeasurement) -> float:
     Open point 2: the printed limits t_lo^{j−2} … t_lo^{j−1} span the whole gait, the text
     says "during the flight phase". We read it as the flight phase only: the stance work of
     gait j−1 is already paid for in E_lo^{j−1}, and subtracting it again would break the
-    energy balance (47) (tests/monopod/test_controllers_closed_loop.py shows the flight reading
+    energy balance (47) (tests/controllers/test_closed_loop.py shows the flight reading
     closes the balance on simulated gaits and the whole-gait reading misses by the stance work).
     """
     return m.actuator_work_flight

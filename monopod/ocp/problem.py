@@ -159,7 +159,7 @@ class OcpSettings:
         1.6e-4 to 4.5e-4 on the Table-3 grounds, (40, 24, 24, 40): 1.2e-5;
         reproduction/REPORT.md), so a transcription error of that size passes and a model
         mismatch between OCP and simulator (a 10 % stiffer leg spring leaves far more,
-        tests/monopod/test_ocp.py) does not.
+        tests/ocp/test_stride.py) does not.
     """
 
     elements: tuple[int, int, int, int] = (20, 12, 12, 20)

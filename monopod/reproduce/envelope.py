@@ -87,7 +87,7 @@ def _discussion(points: list[dict], elapsed: float, workers: int) -> str:
         "monopod.ocp.Envelope.contains says so (None off the grid and at a node where no "
         "stride was found: not found is not proven absent). The upper speed limit "
         "is set by the hip torque: with τ_max doubled the first speed without a stride has "
-        "one (tests/monopod/test_ocp_envelope.py). On deforming ground (max λ > 1) a stance "
+        "one (tests/ocp/test_envelope.py). On deforming ground (max λ > 1) a stance "
         "whose optimum, replayed, recompresses is solved again with the recompressions "
         "modelled (more phases, each a new impact instance of (19)-(22)); on stiff deforming "
         "ground the single-impact stance has no solution at all (the leg mass rings on the "

@@ -7,7 +7,7 @@ from monopod import sim as S
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
-from tests.monopod.dm_vertical_reference import vertical_hops
+from tests.helpers.dm_vertical_reference import vertical_hops
 
 # rtol 1e-10, atol 1e-12: tight tolerances work (IDAS weighs the algebraic unknowns q̈, F_t
 # with an absolute tolerance of at least 1e-9, sim.events.ALGEBRAIC_ATOL_FLOOR)

@@ -57,7 +57,7 @@ def test_an_installed_wheel_simulates_outside_the_source_tree(wheel, tmp_path):
     # The session's compile cache is kept: the compiled library is keyed by the manifest's
     # hash, the same in the wheel (its generated files are the tree's, byte for byte,
     # checked below), so compiling it again (~7 s) would test only the compiler; compiling
-    # into an empty cache is tests/monopod/test_functions.py's.
+    # into an empty cache is tests/test_functions.py's.
     env = {k: v for k, v in os.environ.items() if k != "MONOPOD_GENERATED"}
     env.update(PYTHONPATH=str(site))
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, check=True,

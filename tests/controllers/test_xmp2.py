@@ -14,8 +14,8 @@ from monopod.controllers import closed_forms
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.params import FIG2_ROBOT, TABLE4_ROBOT
-from tests.monopod.sm_reference import sm_stance
-from tests.monopod.test_controllers import measurement
+from tests.helpers.measurements import measurement
+from tests.helpers.sm_reference import sm_stance
 
 
 @pytest.mark.parametrize("b", [3.0, 30.0])

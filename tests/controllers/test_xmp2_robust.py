@@ -18,7 +18,7 @@ from monopod.controllers.base import Targets, TorqueProgram
 from monopod.controllers.xmp2_robust import XMP2RobustController, newton_touchdown_angle
 from monopod.params import MODERATE, RIGID, SOFT, TABLE4_ROBOT, permanent_deformation
 from monopod.studies import Segment, Study
-from tests.monopod.test_controllers import measurement
+from tests.helpers.measurements import measurement
 
 ROBOT = TABLE4_ROBOT
 

@@ -1,12 +1,11 @@
-"""Bad input from a user's seat: every case of the validation list refused with the
-parameter named (as the value given), numpy scalars accepted as the numbers they are."""
+"""Bad input: a clear error naming the parameter (as the value given), before anything runs;
+numpy scalars accepted as the numbers they are."""
 import math
 from dataclasses import fields
 
 import numpy as np
 import pytest
 
-from monopod import cli
 from monopod import sim as S
 from monopod.controllers import make_controller
 from monopod.controllers.base import Controller, Targets, TorqueProgram
@@ -17,30 +16,60 @@ from monopod.params import MODERATE, SOFT, TABLE4_ROBOT, Terrain
 SET_POINTS = Targets(0.33, 0.8)
 
 
-def _cli_error(args, capsys) -> str:
-    """The message of `monopod simulate ARGS`, which must exit 2 (bad input; argparse's own
-    errors exit through SystemExit)."""
-    try:
-        code = cli.main(["simulate", *args])
-    except SystemExit as exc:
-        code = exc.code
-    assert code == 2
-    return capsys.readouterr().err
+@pytest.mark.parametrize("h_des, xdot_des, named", [
+    (math.nan, 0.8, "h_des = nan"), (0.33, 1e300, "xdot_des = 1e+300"),
+    (True, 0.8, "h_des = True"), (0.33, math.inf, "xdot_des = inf"), (-0.1, 0.8, "h_des")])
+def test_targets_are_named_as_themselves(h_des, xdot_des, named):
+    with pytest.raises(ValueError, match=named.replace("+", r"\+")):
+        Targets(h_des, xdot_des)
 
 
-@pytest.mark.parametrize("terrain, named", [("kg=2e5,kg=3e5,mu_s=0.6,mu_c=0.5", "kg repeats kg"),
-                                            ("kg=2e5,k_g=3e5,mu_s=0.6,mu_c=0.5", "k_g repeats kg"),
-                                            ("kg=2e5,mu_s=0.6,mu_c=0.5,mu_s=0.7", "mu_s repeats")])
-def test_the_cli_refuses_a_terrain_parameter_given_twice(terrain, named, capsys):
-    assert named in _cli_error([f"--terrain={terrain}"], capsys)
+def test_numpy_scalars_are_accepted_and_stored_as_floats():
+    tg = Targets(np.float32(0.33), np.int64(1))
+    assert type(tg.h_des) is float and tg.xdot_des == 1.0
+    opt = S.SimOptions(rtol=np.float32(1e-6), n_grid=np.int64(50), max_gaits=np.int32(3))
+    assert type(opt.rtol) is float and type(opt.n_grid) is int and opt.max_gaits == 3
 
 
-@pytest.mark.parametrize("option, value, named", [
-    ("--h-des", "nan", "nan must be a finite number"), ("--h-des", "1e300", "h_des = 1e+300"),
-    ("--xdot-des", "-1e300", "xdot_des = -1e+300"), ("--xdot-des", "nan", "xdot_des = nan")])
-def test_the_cli_names_nan_and_huge_targets_as_themselves(option, value, named, capsys):
-    err = _cli_error([f"{option}={value}"], capsys)
-    assert named in err and "leg length" not in err
+@pytest.mark.parametrize("field, value", [
+    ("fall_height_fraction", -1.0), ("fall_height_fraction", math.nan),
+    ("fall_height_fraction", 2.0), ("n_grid", True), ("rtol", True), ("atol", "1e-9"),
+    ("count_steps", 1), ("record", "sometimes"), ("record_every", 0),
+    ("contact_end_force", math.inf), ("max_gaits", 2.5), ("record_budget_mb", 0.0)])
+def test_every_sim_option_is_validated(field, value):
+    with pytest.raises(ValueError, match=f"SimOptions.{field}"):
+        S.SimOptions(**{field: value})
+
+
+class _Broken(Controller):
+    name = "broken"
+
+    def initial_program(self, targets):
+        return TorqueProgram(gamma_td=0.05)
+
+    def on_foot_off(self, m, targets):
+        return 0.5          # not a program
+
+
+def test_a_controller_that_returns_no_program_is_a_type_error_naming_it():
+    with pytest.raises(TypeError, match="_Broken"):
+        S.simulate(TABLE4_ROBOT, MODERATE, _Broken(), S.flight_state(TABLE4_ROBOT, 0.33, 0.8),
+                   1.0, Targets(0.33, 0.8))
+
+
+@pytest.mark.parametrize("text", ["kg=2e5,kg=3e5,mu_s=0.6,mu_c=0.5",
+                                  "kg=2e5,k_g=3e5,mu_s=0.6,mu_c=0.5"])
+def test_a_terrain_parameter_given_twice_is_refused(text):
+    from monopod.params import parse_terrain
+    with pytest.raises(ValueError, match="repeats"):
+        parse_terrain(text)
+
+
+def test_terrain_numbers_take_numpy_scalars_and_refuse_booleans():
+    from monopod.params import Terrain
+    assert Terrain("x", k_g=np.float32(2e5), mu_s=0.5, mu_c=0.4).k_g == pytest.approx(2e5)
+    with pytest.raises(ValueError, match="k_g = True"):
+        Terrain("x", k_g=True, mu_s=0.5, mu_c=0.4)
 
 
 @pytest.mark.parametrize("field", [f.name for f in fields(S.SimOptions)])

@@ -17,8 +17,8 @@ from monopod.controllers.base import Targets
 from monopod.controllers.pd import FixedPDController
 from monopod.params import SOFT, TABLE4_ROBOT, permanent_deformation
 from monopod.results import SimulationError
-from tests.monopod.dm_vertical_reference import vertical_hops
-from tests.monopod.test_fuzz import Case, problems_of
+from tests.helpers.dm_vertical_reference import vertical_hops
+from tests.helpers.fuzzing import Case, problems_of
 
 KINDS = ("touchdown", "max_compression", "foot_off", "apex")
 BODY_HEIGHT_M = 0.40
@@ -84,7 +84,7 @@ def test_forward_hops_at_atol_1e_12_agree_with_cvodes():
     assert max(abs(a - b) for (_, a), (_, b) in zip(fine, coarse)) < 1e-6
 
 
-# Fuzzing inputs (tests/monopod/test_fuzz.py) that stopped with IDA_CONV_FAIL at t = 0 at
+# Fuzzing inputs (tests/sim/test_fuzz.py) that stopped with IDA_CONV_FAIL at t = 0 at
 # rtol 1e-9, atol 1e-12 even after the former retry with a larger first step (18 of the
 # CI profile's 200 examples did): one starting in flight, one starting in stick.
 TIGHT_CASES = [
