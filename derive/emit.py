@@ -21,7 +21,7 @@ import os
 import shutil
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -206,31 +206,47 @@ def sample_inputs(spec: FunctionSpec, rng: np.random.Generator) -> tuple[dict, l
     return values, arrays
 
 
-def sympy_outputs(spec: FunctionSpec, values: dict) -> list[np.ndarray]:
-    """Evaluate the SymPy outputs at `values` with numpy (NaN where undefined)."""
-    symbols = list(values)
-    outs = []
-    for _, value in spec.outputs:
-        matrix = value if isinstance(value, sp.MatrixBase) else sp.Matrix([[value]])
-        fn = sp.lambdify(symbols, matrix, modules="numpy")
-        with np.errstate(all="ignore"):
-            out = np.array(fn(*[values[s] for s in symbols]), dtype=complex).reshape(matrix.shape)
-        undefined = np.abs(out.imag) > 1e-12 * (1.0 + np.abs(out.real))
-        outs.append(np.where(undefined, np.nan, out.real))
-    return outs
+def _output_evaluators(spec: FunctionSpec, symbols: list[sp.Symbol]) -> list:
+    """Per output, a numpy function of `symbols` (lambdified once: printing the large
+    expressions is the costly step, evaluating them is not) and the output's shape."""
+    matrices = [value if isinstance(value, sp.MatrixBase) else sp.Matrix([[value]])
+                for _, value in spec.outputs]
+    return [(sp.lambdify(symbols, matrix, modules="numpy"), matrix.shape) for matrix in matrices]
+
+
+def sympy_reference(spec: FunctionSpec, points: int = 5,
+                    seed: int = 0) -> list[tuple[list[np.ndarray], list[np.ndarray]]]:
+    """The SymPy outputs at `points` seeded random inputs (sample_inputs): per point the
+    CasADi input arrays and the outputs evaluated with numpy (NaN where undefined)."""
+    rng = np.random.default_rng(seed)
+    samples = [sample_inputs(spec, rng) for _ in range(points)]
+    if not samples:
+        return []
+    symbols = list(samples[0][0])
+    evaluators = _output_evaluators(spec, symbols)
+    reference = []
+    for values, arrays in samples:
+        outs = []
+        for fn, shape in evaluators:
+            with np.errstate(all="ignore"):
+                out = np.array(fn(*[values[s] for s in symbols]), dtype=complex).reshape(shape)
+            undefined = np.abs(out.imag) > 1e-12 * (1.0 + np.abs(out.real))
+            outs.append(np.where(undefined, np.nan, out.real))
+        reference.append((arrays, outs))
+    return reference
 
 
 def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed: int = 0,
-                      rtol: float = 1e-10) -> None:
+                      rtol: float = 1e-10, reference: list | None = None) -> None:
     """Raise ArithmeticError unless the CasADi Function equals the SymPy outputs at seeded
-    points (a composed spec: unless its reference check passes)."""
+    points (a composed spec: unless its reference check passes). `reference`: the
+    sympy_reference(spec, points, seed) if already computed."""
     if spec.compose is not None:
         spec.reference(fn)
         return
-    rng = np.random.default_rng(seed)
-    for _ in range(points):
-        values, arrays = sample_inputs(spec, rng)
-        expected = sympy_outputs(spec, values)
+    if reference is None:
+        reference = sympy_reference(spec, points, seed)
+    for arrays, expected in reference:
         with np.errstate(all="ignore"):
             got = [np.array(o.full()) for o in fn.call(arrays)]
         for (name, _), e, g in zip(spec.outputs, expected, got):
@@ -283,10 +299,12 @@ def derive_sections() -> list[Section]:
 
 @dataclass
 class Built:
-    """A section's functions converted to CasADi."""
+    """A section's functions converted to CasADi; `references`: the sympy_reference of each
+    function checked against its SymPy expressions, by name (reused to check the saved file)."""
 
     section: Section
     functions: list[tuple[FunctionSpec, ca.Function]]
+    references: dict[str, list] = field(default_factory=dict)
 
 
 def build(sections: list[Section], check: bool = True) -> list[Built]:
@@ -294,16 +312,18 @@ def build(sections: list[Section], check: bool = True) -> list[Built]:
     seen: set[str] = set()
     built = []
     for section in sections:
-        fns = []
+        b = Built(section, [])
         for spec in section.functions:
             if spec.name in seen:
                 raise ValueError(f"function {spec.name} is defined twice")
             seen.add(spec.name)
             fn = to_casadi(spec)
             if check:
-                check_numerically(spec, fn)
-            fns.append((spec, fn))
-        built.append(Built(section, fns))
+                if spec.compose is None:
+                    b.references[spec.name] = sympy_reference(spec)
+                check_numerically(spec, fn, reference=b.references.get(spec.name))
+            b.functions.append((spec, fn))
+        built.append(b)
     return built
 
 
@@ -387,7 +407,7 @@ def write(sections: list[Section], target: Path = GENERATED) -> dict:
             for spec, fn in b.functions:
                 fn.save(str(tmp / f"{spec.name}.casadi"))
                 again = ca.Function.load(str(tmp / f"{spec.name}.casadi"))
-                check_numerically(spec, again)
+                check_numerically(spec, again, reference=b.references.get(spec.name))
         c_source(built, tmp)
         manifest = manifest_dict(built)
         (tmp / DERIVATION).write_text(derivation_markdown(sections))

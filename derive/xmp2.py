@@ -477,7 +477,9 @@ def touchdown_residual(pred: Prediction, inputs: list[tuple[str, sp.Basic]]
                               phi_sym: gam - omega * t_i})
         work += f_i * yd_t.xreplace({t: t_i}) * T / PREDICTION_NODES
     yd_T = yd_t.xreplace({t: T})
-    ydot_lo = sp.sign(yd_T) * sp.sqrt(sp.Max(yd_T ** 2 + 2 * work / i.M, 0))
+    # Built unevaluated: evaluating Max asks SymPy's assumptions about the sign of the huge
+    # argument (≈2.7 s) and keeps both arguments anyway.
+    ydot_lo = sp.sign(yd_T) * sp.sqrt(sp.Max(yd_T ** 2 + 2 * work / i.M, 0, evaluate=False))
     y_lo_est = i.y_ft_lo + i.L * sp.cos(gam - omega * T)                          # (39)
     ydot_lo_des = sp.sqrt(2 * i.g * (i.h_des - y_lo_est))                         # (40)
     residual = ydot_lo - ydot_lo_des                                              # (41)
