@@ -220,9 +220,7 @@ def sympy_reference(spec: FunctionSpec, points: int = 5,
     CasADi input arrays and the outputs evaluated with numpy (NaN where undefined)."""
     rng = np.random.default_rng(seed)
     samples = [sample_inputs(spec, rng) for _ in range(points)]
-    if not samples:
-        return []
-    symbols = list(samples[0][0])
+    symbols = [s for _, value in spec.inputs for s in _entries(value)]  # sample_inputs' order
     evaluators = _output_evaluators(spec, symbols)
     reference = []
     for values, arrays in samples:
