@@ -64,6 +64,7 @@ def test_the_leg_motion_at_the_apex_is_slaved():
     assert sorted(np.abs(legs.multipliers))[1] < 0.1
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "since the stance-speed part of xmp2_robust's touchdown angle the two-gait map's leading "
     "pair is 0.2824 against the one-gait pair squared 0.2585 (0.024 apart; it was 0.2931 "

@@ -72,6 +72,7 @@ def test_bad_input_is_2_for_every_command(tmp_path, capsys):
     assert cli.main(["reproduce", "no_such_figure"]) == 2
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_run_keeps_it_and_exits_130(tmp_path):
     """SIGINT during a long run: exit 130, no traceback, the partial result written to
     --out and --json and marked interrupted."""

@@ -53,6 +53,7 @@ def test_differs_sets_the_differs_bit(all_sections, tmp_path):
     assert any("differs: (Z.1)" in line for line in lines)
 
 
+@pytest.mark.slow
 def test_write_is_deterministic_and_equals_committed(all_sections, tmp_path):
     """Writing generated/ again (another process, another hash seed) gives identical bytes."""
     emit.write(all_sections, tmp_path / "generated")
@@ -95,6 +96,7 @@ def test_converter_handles_piecewise_max_atan2_and_powers():
     assert float(f(-0.5, 0.2, 1.5)[0]) == 0.5
 
 
+@pytest.mark.slow
 def test_verify_command_exits_zero_on_current_tree(all_sections, monkeypatch, capsys):
     """`python -m derive verify` through its main(), on the session's derivation instead of
     a second one (derive_sections is the only step replaced: the conversion checks, the

@@ -97,6 +97,7 @@ def test_envelope_point_terrain_is_the_sweeps():
     assert [mine.lambda_r(i) for i in (1, 2, 5)] == [swept.lambda_r(i) for i in (1, 2, 5)]
 
 
+@pytest.mark.slow
 def test_stride_exists_and_a_set_point_without_one():
     yes = ocp.stride_exists(ROBOT, MODERATE, 0.33, 0.8)
     assert yes and yes.status == "Solve_Succeeded" and yes.solution.peak_torque <= ROBOT.tau_max
@@ -106,6 +107,7 @@ def test_stride_exists_and_a_set_point_without_one():
     assert not no and no.solution is None and no.status != "Solve_Succeeded"
 
 
+@pytest.mark.slow
 def test_stiff_deforming_ground_needs_its_recompressions():
     """On k_g 5e5 with max λ 2 the leg mass rings on the ground: the stance with one impact
     instance (monotone branches of (18)) has no solution, the stride with every
@@ -126,6 +128,7 @@ def test_stiff_deforming_ground_needs_its_recompressions():
     assert events["touchdown"] == 1 and events["recompression"] == modelled
 
 
+@pytest.mark.slow
 def test_a_held_gait_seeds_the_stride_where_the_controller_holds_it():
     """xmp2_robust's gait on stiff deforming ground, cut at its own events, is a start
     from which the OCP finds the periodic stride (with the gait's recompressions)."""

@@ -48,6 +48,7 @@ def test_recompressing_stance_is_modelled_and_resimulates():
     assert np.all(np.diff(s.t) >= 0)
 
 
+@pytest.mark.slow
 def test_a_stance_without_recompressions_starts_from_the_elastic_stride():
     """On soft deforming ground the elastic stride's replay does not recompress: the replay
     route solves the deforming stance from the elastic stride itself, one impact instance,

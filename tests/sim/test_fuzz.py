@@ -33,6 +33,7 @@ prints the counts by outcome). MONOPOD_FUZZ_PROFILE selects one for pytest.
 """
 from __future__ import annotations
 
+import pytest
 import contextlib
 import io
 
@@ -50,6 +51,7 @@ from tests.helpers.fuzzing import (
 )
 
 
+@pytest.mark.slow
 @settings(settings.get_profile(PROFILE))
 @given(cases())
 def test_random_runs_end_as_documented_with_closed_books(case):

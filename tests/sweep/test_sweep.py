@@ -56,6 +56,7 @@ def six(client, tmp_path_factory):
     return outcome, out, lines
 
 
+@pytest.mark.slow
 def test_six_points_on_two_worker_processes(six):
     outcome, out, lines = six
     table = pq.read_table(out / store.RESULTS_FILE).to_pandas()
@@ -73,6 +74,7 @@ def test_six_points_on_two_worker_processes(six):
     assert meta["versions"]["monopod"] and meta["points"] == 6
 
 
+@pytest.mark.slow
 def test_a_rerun_skips_every_finished_point(six, client):
     outcome, out, _ = six
     lines = []
@@ -82,6 +84,7 @@ def test_a_rerun_skips_every_finished_point(six, client):
     pd.testing.assert_frame_equal(again.table, outcome.table)
 
 
+@pytest.mark.slow
 def test_the_parquet_schema(six):
     _, out, _ = six
     names = pq.read_schema(out / store.RESULTS_FILE).names
@@ -96,6 +99,7 @@ def test_the_parquet_schema(six):
     assert table["unreachable_gaits"].isna().all()   # xmp2_full does not shape its targets
 
 
+@pytest.mark.slow
 def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
     outcome, _, _ = six
     row = outcome.table.set_index(["kg", "h_des"]).loc[(2e5, 0.33)]
@@ -118,6 +122,7 @@ def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
         rel=1e-9)
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_resumes_with_nothing_lost_or_doubled(client, tmp_path):
     study = parse_study(STUDY_TOML)
     seen = []
@@ -241,6 +246,7 @@ def test_batches_keep_short_points_together():
     assert engine.points_per_task("optimize", [], 40, 2) == 1
 
 
+@pytest.mark.slow
 def test_the_map_marks_failures(six, tmp_path):
     from monopod.sweep import plots
     _, out, _ = six
@@ -258,6 +264,7 @@ def test_the_map_marks_failures(six, tmp_path):
                      "apex_error_m"]) == 2
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_no_point(client, tmp_path):
     """A worker process killed mid-sweep: its task runs again elsewhere, every point is
     stored once."""
@@ -314,6 +321,7 @@ def test_ctrl_c_at_the_terminal_exits_130_and_keeps_the_finished_points(tmp_path
     assert 1 <= len(kept) < 9 and kept["key"].is_unique
 
 
+@pytest.mark.slow
 def test_the_map_reproduction_counts_every_point(tmp_path):
     """map_xmp2's machinery on a 4-point grid per controller (the real grids run in
     `make reproduce FIGS=map_xmp2` / `map_xmp2_quick`)."""
@@ -353,6 +361,7 @@ def test_sweep_help_names_the_options(capsys):
     assert all(opt in text for opt in ("--x", "--y", "--metric", "--facet", "--hue"))
 
 
+@pytest.mark.slow
 def test_keep_runs_stores_each_full_result(client, tmp_path):
     from monopod.results import SimResult
 
