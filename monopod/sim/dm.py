@@ -40,11 +40,10 @@ from monopod.sim import events as ev
 from monopod.sim.books import GaitBook, Mark
 from monopod.sim.contact import ContactPhase
 from monopod.sim.dm_dae import (
+    DM_GUARDS,
     FLIGHT_GUARD_PARAMS,
-    GUARD_ROWS,
     GUARDS,
     OUT,
-    PASSIVE_GUARDS,
     dm_structures,
     generated,
 )
@@ -111,13 +110,9 @@ class DetailedModel(HybridModel):
         Numerical settings.
     """
 
-    passive_guards = PASSIVE_GUARDS
-    # the slip→stick guard is armed only once |ẋ_ft| exceeded v_stick (see Contact)
-    crossing_only_guards = PASSIVE_GUARDS | {"g_stick"}
     # the foot leaving the ground settles a tie with anything else at that instant (at zero
-    # force the friction cone's guards μ_s F_g ∓ F_t reach zero too)
-    guard_priority = ("g_sep", "g_fend", "g_tens", "g_td", "g_maxc", "g_recomp", "g_stick",
-                      "g_rev", "g_cone_p", "g_cone_m", "g_fall")
+    # force the friction cone's guards μ_s F_g ∓ F_t reach zero too): dm_dae.DM_GUARDS
+    guards = DM_GUARDS
 
     def __init__(self, robot: DetailedModelParams, terrain, controller: Controller,
                  initial: DMState, duration: float, targets, options: SimOptions):
@@ -184,10 +179,6 @@ class DetailedModel(HybridModel):
     def dae(self) -> ev.ScaledDAE:
         """The DAE of the current structure: 'free' in flight, 'slip' or 'stick' in contact."""
         return self.S.structures[self.structure()]
-
-    def guard_rows(self) -> np.ndarray:
-        """Output indices of the DM's guards (GUARD_ROWS)."""
-        return GUARD_ROWS
 
     def mode_name(self) -> str:
         """'flight', or '<phase>_<friction>' in contact (e.g. 'compression_stick')."""
@@ -367,58 +358,74 @@ class DetailedModel(HybridModel):
             self.touchdown()   # starting on the surface and moving down
 
     # -- resets
-    def on_guard(self, guard: str, y: np.ndarray) -> None:
-        """Apply the reset of `guard`: touchdown, apex, crater edge or hole, maximal
-        compression (Eqs. (20), (22)), recompression (Table 1, step 6), stick/slip switches,
-        foot-off, or a fall; a tensile release raises UnmodelledPhysicsError."""
-        c = self.contact
-        if guard == "g_td":
-            self.touchdown()
-        elif guard == "g_apex":
-            self.resolve_liftoff(confirmed=True)
-            height, speed = float(y[OUT["y_b"]]), float(y[OUT["xd_b"]])
-            self.add_event("apex", height=height, speed=speed)
-            self.books.on_apex(self.t, height, speed)
-        elif guard == "g_edge":
-            # the located state lies past the edge by at most |ẋ_ft| event_tol: look back
-            # (and ahead) by more than that
-            nudge = (2.0 * abs(float(self.x[6])) * self.opt.event_tol + 1e-12) * np.sign(self.x[6])
-            left = self.memory.crater_at(float(self.x[2] - nudge))
-            if self.x[3] < 0.0 and left is not None:
-                self.enter_hole(left)      # below y = 0: still in that crater's hole
-            else:
-                self.region = self.memory.region(float(self.x[2] + nudge))
-            self.add_event("crater_edge", y_e=self.region[2], in_hole=self.hole is not None)
-        elif guard == "g_clear":
-            self.hole = None
-            self.region = self.memory.region(float(self.x[2]))
-            self.add_event("hole_cleared", y_e=self.region[2])
-        elif guard == "g_maxc":
-            info = c.max_compression(self.memory, float(-self.x[3]))   # Eqs. (20), (22)
-            self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard == "g_recomp":
-            info = c.recompression(self.memory)                          # Table 1, step 6
-            self.books.recompressions += 1
-            self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard in ("g_stick", "g_rev"):
-            self.stick(y)
-        elif guard in ("g_cone_p", "g_cone_m"):
-            c.friction, c.s = "slip", (1.0 if guard == "g_cone_m" else -1.0)
-            self.add_event("stick_to_slip", F_t=float(y[OUT["F_t"]]), F_g=float(y[OUT["F_g"]]))
-        elif guard in ("g_sep", "g_fend"):
-            self.foot_off(y)
-        elif guard == "g_tens":
-            raise UnmodelledPhysicsError(
-                "tensile release: λ k_g + b_g ẏ_g reached 0 with the foot below the crater "
-                "surface (ẏ_g < −λ k_g / b_g); not modelled")
-        elif guard == "g_low":
-            self.add_event("lowest_body", y_body=float(y[OUT["y_b"]]))
-        elif guard == "g_fall":
-            self.add_event("fall", y_body=float(y[OUT["y_b"]]))
-            self.fell = True
+    def reach_apex(self, y: np.ndarray) -> None:
+        """g_apex: confirm a pending liftoff, log the body's apex (height m, speed m/s)."""
+        self.resolve_liftoff(confirmed=True)
+        height, speed = float(y[OUT["y_b"]]), float(y[OUT["xd_b"]])
+        self.add_event("apex", height=height, speed=speed)
+        self.books.on_apex(self.t, height, speed)
 
-    def touchdown(self) -> None:
-        """Touch down on the crater under the foot (or the one whose hole it is in).
+    def cross_crater_edge(self, y: np.ndarray) -> None:
+        """g_edge: the foot passed a crater's edge in flight; the region beyond it (or the
+        hole of the crater left, below y = 0) is the one it can land on (y unused)."""
+        # the located state lies past the edge by at most |ẋ_ft| event_tol: look back
+        # (and ahead) by more than that
+        nudge = (2.0 * abs(float(self.x[6])) * self.opt.event_tol + 1e-12) * np.sign(self.x[6])
+        left = self.memory.crater_at(float(self.x[2] - nudge))
+        if self.x[3] < 0.0 and left is not None:
+            self.enter_hole(left)      # below y = 0: still in that crater's hole
+        else:
+            self.region = self.memory.region(float(self.x[2] + nudge))
+        self.add_event("crater_edge", y_e=self.region[2], in_hole=self.hole is not None)
+
+    def clear_hole(self, y: np.ndarray) -> None:
+        """g_clear: the foot rose above y = 0 out of a crater's hole (y unused)."""
+        self.hole = None
+        self.region = self.memory.region(float(self.x[2]))
+        self.add_event("hole_cleared", y_e=self.region[2])
+
+    def max_compression(self, y: np.ndarray) -> None:
+        """g_maxc: λ_r^i by Eq. (20), y_e^i by Eq. (22); the contact turns to restitution."""
+        info = self.contact.max_compression(self.memory, float(-self.x[3]))   # (20), (22)
+        self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def recompression(self, y: np.ndarray) -> None:
+        """g_recomp: instance i+1 with λ_c = λ_r^i (Table 1, step 6), in compression."""
+        info = self.contact.recompression(self.memory)
+        self.books.recompressions += 1
+        self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def slip_forward(self, y: np.ndarray) -> None:
+        """g_cone_m: F_t reached −μ_s F_g; stick → slip in +x (s = +1)."""
+        self.start_slip(1.0, y)
+
+    def slip_backward(self, y: np.ndarray) -> None:
+        """g_cone_p: F_t reached μ_s F_g; stick → slip in −x (s = −1)."""
+        self.start_slip(-1.0, y)
+
+    def start_slip(self, direction: float, y: np.ndarray) -> None:
+        """Stick → slip with slip direction s = `direction` (±1)."""
+        self.contact.friction, self.contact.s = "slip", direction
+        self.add_event("stick_to_slip", F_t=float(y[OUT["F_t"]]), F_g=float(y[OUT["F_g"]]))
+
+    def tensile_release(self, y: np.ndarray) -> None:
+        """g_tens: the ground would pull the foot; raises UnmodelledPhysicsError."""
+        raise UnmodelledPhysicsError(
+            "tensile release: λ k_g + b_g ẏ_g reached 0 with the foot below the crater "
+            "surface (ẏ_g < −λ k_g / b_g); not modelled")
+
+    def lowest_body(self, y: np.ndarray) -> None:
+        """g_low: log the body's lowest point (m)."""
+        self.add_event("lowest_body", y_body=float(y[OUT["y_b"]]))
+
+    def fall(self, y: np.ndarray) -> None:
+        """g_fall: the body dropped below y_fall (m); the run stops."""
+        self.add_event("fall", y_body=float(y[OUT["y_b"]]))
+        self.fell = True
+
+    def touchdown(self, y: np.ndarray | None = None) -> None:
+        """g_td: touch down on the crater under the foot (or the one whose hole it is in;
+        y unused).
 
         The contact starts in slip if |ẋ_ft| >= SimOptions.stick_speed, else in stick (if the
         friction cone holds). The first touchdown after an accepted foot-off is the
@@ -462,8 +469,9 @@ class DetailedModel(HybridModel):
             if self.first_stick_gait is None:
                 self.first_stick_gait = self.t
 
-    def stick(self, y: np.ndarray) -> None:
-        """Slip → stick: a plastic tangential impulse zeroes ẋ_ft (work → ground_tangential)."""
+    def slip_to_stick(self, y: np.ndarray) -> None:
+        """g_stick, g_rev: slip → stick: a plastic tangential impulse zeroes ẋ_ft (its work
+        goes to the ground_tangential book)."""
         p = self.params(self.t)
         response = np.linalg.solve(self.S.mass_matrix(self.x, p)[0], np.eye(4)[2])  # H⁻¹ e_3
         impulse = -self.x[6] / response[2]

@@ -15,10 +15,10 @@ SimOptions.functions 'serialized' (default) inlines the serialized generated SX 
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from monopod.functions import compiled, load, load_serialized
 from monopod.sim import events as ev
+from monopod.sim.hybrid import Guard, guard_names
 from monopod.sim.options import SimOptions
 
 
@@ -41,17 +41,51 @@ PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
             "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
 PARAM = {n: k for k, n in enumerate(PARAM_NAMES)}
 
+# The DM's guards, in output order (after SIGNALS). Every one is written so that its event
+# is a fall through 0; `reset` names the DetailedModel method applied at the event.
+DM_GUARDS = (
+    Guard("g_td", "y_ft + y_e falls through 0: the foot reaches the crater surface under it",
+          "touchdown", "flight → contact (slip or stick): a touchdown", priority=3),
+    Guard("g_apex", "the body's vertical speed ẏ_b falls through 0", "reach_apex",
+          "the apex logged; a pending liftoff confirmed", passive=True, crossing_only=True),
+    Guard("g_edge", "x_ft leaves the crater region [x_a, x_b] (flight)", "cross_crater_edge",
+          "the crater region, or the hole, under the foot", passive=True, crossing_only=True),
+    Guard("g_clear", "−y_ft falls through 0: the foot rises above y = 0 out of a hole",
+          "clear_hole", "the crater region under the foot", passive=True, crossing_only=True),
+    Guard("g_sep", "y_g − y_e falls through 0: the foot leaves the crater surface (F_g = 0)",
+          "foot_off", "contact → flight: a liftoff or a rebound", priority=0),
+    Guard("g_fend", "F_g falls to SimOptions.contact_end_force", "foot_off",
+          "contact → flight: a liftoff or a rebound", priority=1),
+    Guard("g_tens", "λ k_g + b_g ẏ_g falls through 0 with the foot below the surface",
+          "tensile_release", "UnmodelledPhysicsError (the ground would pull)", priority=2),
+    Guard("g_maxc", "ẏ_g falls through 0: maximum compression", "max_compression",
+          "λ_r by (20), y_e by (22): compression → restitution", priority=4),
+    Guard("g_recomp", "−ẏ_g falls through 0 with the force on: recompression",
+          "recompression", "instance i+1 (Table 1, step 6): restitution → compression",
+          priority=5),
+    # armed only once |ẋ_ft| exceeded v_stick (see dm.Contact)
+    Guard("g_stick", "s ẋ_ft − v_stick falls through 0: the slip slows to v_stick",
+          "slip_to_stick", "slip → stick by a plastic tangential impulse",
+          crossing_only=True, priority=6),
+    Guard("g_rev", "s ẋ_ft + v_stick falls through 0: the slip reverses", "slip_to_stick",
+          "slip → stick by a plastic tangential impulse", priority=7),
+    Guard("g_cone_p", "μ_s F_g − F_t falls through 0", "slip_backward",
+          "stick → slip with s = −1", priority=8),
+    Guard("g_cone_m", "μ_s F_g + F_t falls through 0", "slip_forward",
+          "stick → slip with s = +1", priority=9),
+    Guard("g_low", "−ẏ_b falls through 0: the body's lowest point", "lowest_body",
+          "the lowest body height logged", passive=True, crossing_only=True),
+    Guard("g_fall", "y_b − y_fall falls through 0: the body fell", "fall",
+          "the run stops ('fell')", priority=10),
+)
+GUARDS = guard_names(DM_GUARDS)
+
 # Outputs of every DM structure (same layout for all three), guards last.
 SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
-               "PE")
-GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_fend", "g_tens", "g_maxc", "g_recomp",
-              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
+           "PE")
 OUTPUTS = SIGNALS + GUARDS
 OUT = {n: k for k, n in enumerate(OUTPUTS)}
-GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
-# Events that change neither the structure nor the dynamics (the integrator goes on), and
-# the parameters a flight may change at such an event (the guard levels of a crater edge).
-PASSIVE_GUARDS = frozenset(("g_apex", "g_low", "g_edge", "g_clear"))
+# the parameters a flight may change at a passive event (the guard levels of a crater edge)
 FLIGHT_GUARD_PARAMS = {PARAM["y_e"], PARAM["x_a"], PARAM["x_b"]}
 
 
@@ -111,10 +145,11 @@ class DMStructures:
             quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
                               P["b_h"] * gd ** 2)
             s, v = P["s"], P["v_stick"]
-            outs = {
+            signals = {
                 "tau": tau, "F_g": F_g, "F_t": F_t, "x_b": body_pos[0], "y_b": body_pos[1],
                 "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
-                "y_com": com_pos[1], "KE": KE, "PE": PE,
+                "y_com": com_pos[1], "KE": KE, "PE": PE}
+            guards = {
                 "g_td": q[3] + P["y_e"],                       # foot above crater surface
                 "g_apex": body_vel[1],
                 "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
@@ -131,6 +166,7 @@ class DMStructures:
                 "g_low": -body_vel[1],
                 "g_fall": body_pos[1] - P["y_fall"],
             }
+            outs = {**signals, **{name: guards[name] for name in GUARDS}}
             rates = {name: outs[name] for name in GUARDS}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,

@@ -20,15 +20,35 @@ from monopod.params import Terrain
 from monopod.results import Event
 from monopod.sim import events as ev
 from monopod.sim.contact import ContactPhase
-from monopod.sim.hybrid import HybridModel, Recorder, UnmodelledPhysicsError
+from monopod.sim.hybrid import (
+    Guard,
+    HybridModel,
+    Recorder,
+    UnmodelledPhysicsError,
+    guard_names,
+)
 from monopod.sim.options import SimOptions
 from monopod.terrain import TerrainMemory, TerrainPoint
 
 PARAM_NAMES = ("m", "g", "k_g", "b_g", "n", "lam", "y_e", "m_u", "k", "b", "L")
-OUTPUTS = ("F_g", "ydot_com", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
-GUARDS = OUTPUTS[2:]
+# the drop's guards, in output order after F_g and ydot_com; `reset` names the Drop method
+DROP_GUARDS = (
+    Guard("g_td", "y + y_e falls through 0: the lower mass reaches the crater surface",
+          "touchdown", "flight → contact", priority=2),
+    Guard("g_apex", "the CoM's vertical speed falls through 0", "reach_apex",
+          "the apex logged", crossing_only=True),
+    Guard("g_sep", "−y − y_e falls through 0: the mass leaves the crater surface", "foot_off",
+          "contact → flight: a liftoff or a rebound", priority=0),
+    Guard("g_tens", "λ k_g − b_g ẏ falls through 0 inside the crater", "tensile_release",
+          "UnmodelledPhysicsError (the ground would pull)", priority=1),
+    Guard("g_maxc", "−ẏ falls through 0: maximum compression", "max_compression",
+          "λ_r by (20), y_e by (22): compression → restitution", priority=3),
+    Guard("g_recomp", "ẏ falls through 0 with the force on: recompression", "recompression",
+          "instance i+1 (Table 1, step 6): restitution → compression", priority=4),
+)
+GUARDS = guard_names(DROP_GUARDS)
+OUTPUTS = ("F_g", "ydot_com") + GUARDS
 OUT = {n: k for k, n in enumerate(OUTPUTS)}
-GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
 
 
 @dataclass(frozen=True)
@@ -111,7 +131,7 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
         guards = {"g_td": y + P["y_e"], "g_apex": yd_com, "g_sep": -y - P["y_e"],
                   "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
                   "g_recomp": yd}
-        outs = {"F_g": F, "ydot_com": yd_com, **guards}
+        outs = {"F_g": F, "ydot_com": yd_com, **{name: guards[name] for name in GUARDS}}
         out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
                                  quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
                                  extra_options={"max_num_steps": opt.max_num_steps},
@@ -122,8 +142,7 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
 class Drop(HybridModel):
     """One drop (see `simulate_drop` for the parameters)."""
 
-    crossing_only_guards = frozenset({"g_apex"})
-    guard_priority = ("g_sep", "g_tens", "g_td", "g_maxc", "g_recomp")
+    guards = DROP_GUARDS
 
     def __init__(self, mass: float, height: float, terrain: Terrain, duration: float,
                  options: SimOptions, velocity: float, max_liftoffs: int | None, g: float,
@@ -148,10 +167,6 @@ class Drop(HybridModel):
     def dae(self) -> ev.ScaledDAE:
         """The contact DAE (ground force by Eq. (18)) or the free-flight DAE."""
         return self.S["free" if self.contact is None else "contact"]
-
-    def guard_rows(self) -> np.ndarray:
-        """Output indices of the drop's guards (GUARD_ROWS)."""
-        return GUARD_ROWS
 
     def params(self, t: float) -> np.ndarray:
         """The DAE parameters: masses (kg), g (m/s²), ground, λ and y_e (m) of the current
@@ -205,35 +220,43 @@ class Drop(HybridModel):
         self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
         self.add_event("start")
 
-    def on_guard(self, guard: str, y: np.ndarray) -> None:
-        """The impact instances of Table 1: touchdown, maximum compression (λ_r by (20),
-        y_e by (22)), recompression, foot-off (a liftoff if the CoM moves up, else a rebound),
-        the apex; a tensile release raises UnmodelledPhysicsError."""
+    def touchdown(self, y: np.ndarray) -> None:
+        """g_td: a contact starts on the crater's next impact instance (Table 1)."""
         nb = self.n_bodies
-        if guard == "g_td":
-            self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
-            self.begin_stance()
-            self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
-                           v=float(self.x[nb]))
-        elif guard == "g_apex":
-            self.add_event("apex", height=float(self.x[0]))
-        elif guard == "g_maxc":
-            info = self.contact.max_compression(self.memory, float(-self.x[0]))  # (20), (22)
-            self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard == "g_recomp":
-            info = self.contact.recompression(self.memory)           # Table 1, step 6
-            self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard == "g_sep":
-            inst = self.contact.inst
-            self.contact = None
-            com_up = float(y[OUT["ydot_com"]]) > 0.0
-            self.liftoffs += com_up
-            self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[nb]),
-                           liftoff=com_up)
-            self.add_event("liftoff" if com_up else "rebound")
-        elif guard == "g_tens":
-            raise UnmodelledPhysicsError("tensile release (λ k_g + b_g ẏ_g reached 0 inside "
-                                         "the crater): not modelled")
+        self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
+        self.begin_stance()
+        self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
+                       v=float(self.x[nb]))
+
+    def reach_apex(self, y: np.ndarray) -> None:
+        """g_apex: log the CoM's apex (the lower mass's height, m)."""
+        self.add_event("apex", height=float(self.x[0]))
+
+    def max_compression(self, y: np.ndarray) -> None:
+        """g_maxc: λ_r by (20), y_e by (22); the contact turns to restitution."""
+        info = self.contact.max_compression(self.memory, float(-self.x[0]))  # (20), (22)
+        self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def recompression(self, y: np.ndarray) -> None:
+        """g_recomp: instance i+1 (Table 1, step 6), in compression."""
+        info = self.contact.recompression(self.memory)
+        self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def foot_off(self, y: np.ndarray) -> None:
+        """g_sep: the contact ends: a liftoff if the CoM moves up, else a rebound."""
+        nb = self.n_bodies
+        inst = self.contact.inst
+        self.contact = None
+        com_up = float(y[OUT["ydot_com"]]) > 0.0
+        self.liftoffs += com_up
+        self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[nb]),
+                       liftoff=com_up)
+        self.add_event("liftoff" if com_up else "rebound")
+
+    def tensile_release(self, y: np.ndarray) -> None:
+        """g_tens: the ground would pull the mass; raises UnmodelledPhysicsError."""
+        raise UnmodelledPhysicsError("tensile release (λ k_g + b_g ẏ_g reached 0 inside "
+                                     "the crater): not modelled")
 
     def result(self, status: str) -> DropResult:
         """The DropResult: heights (m), velocities (m/s), ground force (N), the events and the

@@ -15,13 +15,17 @@ It records every grid sample and event point (`Recorder`), keeps the events tabl
 the chatter limit, and turns a solver failure or an unmodelled situation into a
 `results.SimulationError` that carries the partial result.
 
-`HybridModel` is the mode protocol: a model subclasses it and implements the methods
-marked "model" below; it has no loop of its own.
+`HybridModel` is the mode protocol (an abstract base): a model subclasses it, declares
+its guards once as `Guard` records (which the loop reads: passive, crossing-only, priority;
+and the reset method the model applies) and implements the abstract methods; it has no
+loop of its own.
 """
 from __future__ import annotations
 
+import math
 import signal
 import threading
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +36,8 @@ from monopod.sim.options import SimOptions
 
 # a time event this close (s) to the current time fires before any integration
 TIME_EVENT_TOLERANCE_S = 1e-12
+# resets in a row at one instant beyond which the contact is taken to chatter
+MAX_RESETS_AT_ONE_INSTANT = 20
 
 
 class ChatteringError(RuntimeError):
@@ -116,11 +122,55 @@ class ScanPoint:
     y: np.ndarray
 
 
-class HybridModel:
+@dataclass(frozen=True)
+class Guard:
+    """One guard of a model, declared once: the loop reads how to treat its event, the
+    model's `on_guard` which reset to apply.
+
+    Parameters
+    ----------
+    name : str
+        The DAE output holding the guard; its event is that output falling through 0.
+    fires_when : str
+        What the fall through 0 means physically.
+    reset : str
+        Name of the model's method applied at the event, called as ``reset(y)`` with the
+        outputs y (signals, guards and rates) at the located point.
+    settles : str
+        What the reset decides (the mode switch, or the event logged).
+    passive : bool
+        The event changes neither the structure nor the dynamics: the scan goes on along
+        the same chunk.
+    crossing_only : bool
+        The event is a crossing, never a state (extrema, and thresholds armed only once
+        crossed upwards): not fired for being at or below zero at a reset state.
+    priority : int or None
+        Rank among guards that fall through zero at the same instant, lowest first (the
+        physics first, e.g. the foot leaving the ground before a friction-cone exit at zero
+        force); None: after every ranked guard, in output order.
+    """
+
+    name: str
+    fires_when: str
+    reset: str
+    settles: str
+    passive: bool = False
+    crossing_only: bool = False
+    priority: int | None = None
+
+
+def guard_names(guards: tuple[Guard, ...]) -> tuple[str, ...]:
+    """The names of `guards`, in their order (the models' output order)."""
+    return tuple(g.name for g in guards)
+
+
+class HybridModel(ABC):
     """The mode protocol, and the state and services the loop shares with a model.
 
     The loop reads and writes `t` (s), `x` (differential state) and `Q` (cumulative
-    quadratures: the energy books, J); the model changes them only in its resets.
+    quadratures: the energy books, J); the model changes them only in its resets. A model
+    declares its guards (`guards`, output order) and implements the abstract methods; the
+    others are hooks with defaults that models without that feature keep.
 
     Parameters
     ----------
@@ -134,17 +184,8 @@ class HybridModel:
         Number of quadratures of the model's DAEs.
     """
 
-    #: guard names after whose events the dynamics are unchanged: the scan goes on
-    passive_guards: frozenset[str] = frozenset()
-    #: guards whose event is a crossing, never a state (extrema, and thresholds armed only
-    #: once crossed upwards): not fired for being below zero at a reset state
-    crossing_only_guards: frozenset[str] = frozenset()
-    #: guard names in the order that settles simultaneous events (the physics first, e.g.
-    #: the foot leaving the ground before a friction-cone exit at zero force); guards not
-    #: listed come after, in their output order
-    guard_priority: tuple[str, ...] = ()
-    #: resets in a row at one instant beyond which the contact is taken to chatter
-    MAX_RESETS_AT_ONE_INSTANT = 20
+    #: the model's guards, in the order of their outputs (the same in every structure)
+    guards: tuple[Guard, ...] = ()
 
     def __init__(self, options: SimOptions, duration: float, x0: np.ndarray, n_books: int):
         self.opt = options
@@ -185,37 +226,54 @@ class HybridModel:
         z = self.consistent_z(self.x, p)
         return p, z, self.dae().outputs(self.x, z, p)
 
-    # -- the protocol (model)
+    def on_guard(self, guard: Guard, y: np.ndarray) -> None:
+        """Apply the reset the guard names, after it fell through 0 (outputs y there)."""
+        getattr(self, guard.reset)(y)
+
+    # -- the protocol: every model implements these
+    @abstractmethod
     def dae(self) -> ev.ScaledDAE:
         """The DAE of the current structure."""
-        raise NotImplementedError
 
-    def guard_rows(self) -> np.ndarray:
-        """Output indices of the guards (the same in every structure of the model)."""
-        raise NotImplementedError
-
+    @abstractmethod
     def params(self, t: float) -> np.ndarray:
         """The DAE parameter vector at time t (s)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def active_guards(self) -> np.ndarray:
-        """Boolean mask over guard_rows(): the guards the current mode watches."""
-        raise NotImplementedError
+        """Boolean mask over `guards`: the guards the current mode watches."""
 
+    @abstractmethod
     def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
         """(longest next chunk (s), output-grid spacing (s)); called once per chunk."""
-        raise NotImplementedError
 
+    @abstractmethod
+    def mode_code(self) -> int:
+        """Code of the current mode for the recorder (results.MODE_CODE for the hoppers)."""
+
+    @abstractmethod
+    def mode_name(self) -> str:
+        """Name of the current mode, for error messages."""
+
+    @abstractmethod
+    def event_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qdot) logged with an event."""
+
+    @abstractmethod
+    def start(self) -> None:
+        """Check the initial state, record it and log the 'start' event."""
+
+    @abstractmethod
+    def result(self, status: str):
+        """The result object from what was recorded so far."""
+
+    # -- hooks: defaults for a model without that feature
     def time_events(self) -> list[tuple[float, str]]:
         """Scheduled events after t as (time (s), kind); the loop adds the run's end."""
         return []
 
     def on_time_event(self, kind: str) -> None:
         """Fire the scheduled event `kind` at the current time."""
-
-    def on_guard(self, guard: str, y: np.ndarray) -> None:
-        """Reset and switch after the guard `guard` fell through 0 (outputs y there)."""
-        raise NotImplementedError
 
     def continues_after(self, changed: np.ndarray) -> bool:
         """After a passive event that changed the parameters at indices `changed`: whether
@@ -225,25 +283,9 @@ class HybridModel:
     def track(self, X: np.ndarray, Y: np.ndarray) -> None:
         """Running quantities between events from samples X, Y (by column)."""
 
-    def mode_code(self) -> int:
-        """Code of the current mode (results.MODE_CODE) for the recorder."""
-        raise NotImplementedError
-
-    def mode_name(self) -> str:
-        """Name of the current mode, for error messages."""
-        raise NotImplementedError
-
-    def event_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """(q, qdot) logged with an event."""
-        raise NotImplementedError
-
     def in_stance(self) -> bool:
         """Whether an event now counts against the stance's chatter limit."""
         return False
-
-    def start(self) -> None:
-        """Check the initial state, record it and log the 'start' event."""
-        raise NotImplementedError
 
     def finished(self) -> bool:
         """Whether the run stops before `duration` (the loop also stops at the end)."""
@@ -252,10 +294,6 @@ class HybridModel:
     def status(self) -> str:
         """The result's status at a regular end."""
         return "complete"
-
-    def result(self, status: str):
-        """The result object from what was recorded so far."""
-        raise NotImplementedError
 
 
 class InterruptFlag:
@@ -352,7 +390,7 @@ def _advance(model: HybridModel) -> None:
     n_samples = X.shape[1]
     t_grid, Q_grid = t0 + t_rel, model.Q[:, None] + Q_chunk
     mode = model.mode_code()
-    rows = model.guard_rows()
+    rows = _guard_rows(model, dae)
     anchor = ScanPoint(model.t, model.x, z0, model.Q.copy(), y0)
     start = 0
     while True:
@@ -379,9 +417,10 @@ def _advance(model: HybridModel) -> None:
         model.Q = Q_a + found.q
         model.track(found.x[:, None], found.y[:, None])
         model.rec.add(model.t, model.x, found.z, found.y, model.Q, mode)
-        guard = _most_urgent(model, dae, found.y, active, dae.output_names[found.guard])
+        located = model.guards[int(np.flatnonzero(rows == found.guard)[0])]
+        guard = _most_urgent(model, dae, found.y, active, located)
         model.on_guard(guard, found.y)
-        if guard not in model.passive_guards or model.dae() is not dae or model.finished():
+        if not guard.passive or model.dae() is not dae or model.finished():
             _fire_due_guards(model)
             return
         p_new = model.params(model.t)
@@ -400,42 +439,46 @@ def _advance(model: HybridModel) -> None:
         start = k
 
 
+def _guard_rows(model: HybridModel, dae: ev.ScaledDAE) -> np.ndarray:
+    """Output indices in `dae` of the model's guards, in their order."""
+    return np.array([dae.index(guard.name) for guard in model.guards])
+
+
 def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,
-         active: np.ndarray) -> list[str]:
-    """Active guards at or past zero in outputs y and still falling, except the model's
-    crossing-only guards. A guard that starts a mode at zero by construction (the SM's leg
+         active: np.ndarray) -> list[Guard]:
+    """Active guards at or past zero in outputs y and still falling, except the
+    crossing-only ones. A guard that starts a mode at zero by construction (the SM's leg
     length at touchdown) sits there within rounding, moving up: it is leaving its event,
     not reaching it."""
-    names = dae.output_names
     due = []
-    for row in model.guard_rows()[active]:
-        if names[row] in model.crossing_only_guards:
+    for guard, row, on in zip(model.guards, _guard_rows(model, dae), active):
+        if not on or guard.crossing_only:
             continue
         value = y[row]
         rate_row = dae.rates.get(int(row))
         falling = value < 0.0 if rate_row is None else y[rate_row] < 0.0
         if value <= 0.0 and falling:
-            due.append(names[row])
+            due.append(guard)
     return due
 
 
-def _rank(model: HybridModel, names: list[str]) -> str:
-    order = {name: k for k, name in enumerate(model.guard_priority)}
-    return min(names, key=lambda name: order.get(name, len(order)))
+def _rank(guards: list[Guard]) -> Guard:
+    """The guard of the lowest priority rank; unranked ones after, the first of equals."""
+    return min(guards, key=lambda g: math.inf if g.priority is None else g.priority)
 
 
 def _most_urgent(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray, active: np.ndarray,
-                 located: str) -> str:
+                 located: Guard) -> Guard:
     """The located guard, or a guard of higher priority that fell through zero at the
     same instant (within the event tolerance: it is at or past zero there too)."""
-    return _rank(model, _due(model, dae, y, active) + [located])
+    return _rank(_due(model, dae, y, active) + [located])
 
 
 def _fire_due_guards(model: HybridModel) -> None:
     """After a reset, re-evaluate every guard of the new mode at the reset state, and fire
     at once, most urgent first, those already at or past zero (which no later sign change
     would reveal)."""
-    for _ in range(model.MAX_RESETS_AT_ONE_INSTANT):
+    for _ in range(MAX_RESETS_AT_ONE_INSTANT):
         if model.finished():
             return
         dae = model.dae()
@@ -443,6 +486,6 @@ def _fire_due_guards(model: HybridModel) -> None:
         due = _due(model, dae, y, model.active_guards())
         if not due:
             return
-        model.on_guard(_rank(model, due), y)
-    raise ChatteringError(f"more than {model.MAX_RESETS_AT_ONE_INSTANT} resets at "
+        model.on_guard(_rank(due), y)
+    raise ChatteringError(f"more than {MAX_RESETS_AT_ONE_INSTANT} resets at "
                           f"t = {model.t} s without time advancing")

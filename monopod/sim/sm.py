@@ -23,12 +23,23 @@ from monopod.params import SimpleModelParams
 from monopod.results import BOOKS, MODE_CODE, SimResult
 from monopod.sim import events as ev
 from monopod.sim.books import GaitBook, Mark
-from monopod.sim.hybrid import HybridModel, Recorder
+from monopod.sim.hybrid import Guard, HybridModel, Recorder, guard_names
 from monopod.sim.options import SimOptions, SMState, check_program, targets_schedule
 from monopod.terrain import TerrainSchedule
 
 PARAM_NAMES = ("m_b", "L", "k", "b", "g", "tau_c", "x_ft", "gamma_td")
-GUARDS = ("g_td", "g_apex", "g_lo", "g_low")
+# the SM's guards, in output order; `reset` names the SimpleModel method applied
+SM_GUARDS = (
+    Guard("g_td", "y − L cos γ_td falls through 0: the foot reaches the ground", "touchdown",
+          "flight → stance on a revolute foot", priority=1),
+    Guard("g_apex", "ẏ falls through 0: the body's apex", "reach_apex", "the apex logged",
+          crossing_only=True),
+    Guard("g_lo", "L − l falls through 0: the leg back at its free length", "liftoff",
+          "stance → flight; the gait closed", priority=0),
+    Guard("g_low", "−ẏ falls through 0: the body's lowest point", "lowest_body",
+          "the lowest body height logged", crossing_only=True),
+)
+GUARDS = guard_names(SM_GUARDS)
 # the guards each phase watches: touchdown and apex in flight, liftoff and the lowest body
 # in stance
 ACTIVE = {False: np.array([name in ("g_td", "g_apex") for name in GUARDS]),
@@ -72,7 +83,7 @@ def _build(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
                   "g_lo": P["L"] - l, "g_low": -x[3]}
         outs = {"tau": tau, "F_g": P["m_b"] * (z[1] + P["g"]), "F_t": P["m_b"] * z[0],
                 "l": l, "gamma": gam, "ldot": ld, "gammadot": gd, "KE": KE, "PE": PE,
-                "x_ft": P["x_ft"] * ca.MX(1), **guards}
+                "x_ft": P["x_ft"] * ca.MX(1), **{name: guards[name] for name in GUARDS}}
         out[kind] = ev.ScaledDAE(f"sm_{kind}", x, z, p, ode, alg, quad, outs, opt.n_grid,
                                  opt.rtol, opt.atol, rates=guards,
                                  extra_options={"max_num_steps": opt.max_num_steps},
@@ -102,8 +113,7 @@ class SimpleModel(HybridModel):
         Numerical settings.
     """
 
-    crossing_only_guards = frozenset({"g_apex", "g_low"})
-    guard_priority = ("g_lo", "g_td")
+    guards = SM_GUARDS
 
     def __init__(self, robot: SimpleModelParams, terrain, controller: Controller,
                  initial: SMState, duration: float, targets, options: SimOptions):
@@ -123,7 +133,6 @@ class SimpleModel(HybridModel):
         self.S = sm_structures(options)
         flight = self.S["flight"]
         self.out = {name: k for k, name in enumerate(flight.output_names)}
-        self.rows = np.array([self.out[name] for name in GUARDS])
         self.stance = False
         self.x_ft = 0.0
         self.program = controller.initial_program(self.targets(0.0))
@@ -143,10 +152,6 @@ class SimpleModel(HybridModel):
     def dae(self) -> ev.ScaledDAE:
         """The stance DAE (sm_stance, Eqs. (1)-(2)) or the flight DAE (sm_flight, (3)-(4))."""
         return self.S["stance" if self.stance else "flight"]
-
-    def guard_rows(self) -> np.ndarray:
-        """Output indices of the SM's guards (g_td, g_apex, g_lo, g_low)."""
-        return self.rows
 
     def params(self, t: float) -> np.ndarray:
         """[robot parameters, τ (Nm), x_ft (m), γ_td (rad)] at t (s); τ is the slip torque
@@ -234,25 +239,21 @@ class SimpleModel(HybridModel):
         self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
 
     # -- resets
-    def on_guard(self, guard: str, y: np.ndarray) -> None:
-        """Touch down (g_td), log the apex (g_apex) or the lowest body (g_low), or lift
-        off when the leg is back at its free length (g_lo)."""
-        if guard == "g_td":
-            self.touchdown()
-        elif guard == "g_apex":
-            height, speed = float(self.x[1]), float(self.x[2])
-            self.add_event("apex", height=height, speed=speed)
-            if math.isnan(self.books.gait.t_apex):
-                gait = self.books.gait
-                gait.t_apex, gait.apex_height, gait.apex_speed = self.t, height, speed
-        elif guard == "g_low":
-            self.books.y_body_min = min(self.books.y_body_min, float(self.x[1]))
-            self.add_event("lowest_body", y_body=float(self.x[1]))
-        elif guard == "g_lo":
-            self.liftoff(y)
+    def reach_apex(self, y: np.ndarray) -> None:
+        """g_apex: log the apex (height m, speed m/s), the gait's own if its first (y unused)."""
+        height, speed = float(self.x[1]), float(self.x[2])
+        self.add_event("apex", height=height, speed=speed)
+        if math.isnan(self.books.gait.t_apex):
+            gait = self.books.gait
+            gait.t_apex, gait.apex_height, gait.apex_speed = self.t, height, speed
 
-    def touchdown(self) -> None:
-        """Pin the foot at x_ft = x + L sin γ_td (m) and switch to stance; the first
+    def lowest_body(self, y: np.ndarray) -> None:
+        """g_low: the body's lowest point (m) in stance (y unused)."""
+        self.books.y_body_min = min(self.books.y_body_min, float(self.x[1]))
+        self.add_event("lowest_body", y_body=float(self.x[1]))
+
+    def touchdown(self, y: np.ndarray) -> None:
+        """g_td: pin the foot at x_ft = x + L sin γ_td (m) and switch to stance; the first
         touchdown after an accepted liftoff is the controller's touchdown."""
         self.x_ft = float(self.x[0] + self.robot.L * math.sin(self.program.gamma_td))
         self.stance = True
@@ -266,7 +267,8 @@ class SimpleModel(HybridModel):
         self.add_event("touchdown", x=self.x_ft)
 
     def liftoff(self, y: np.ndarray) -> None:
-        """Switch to flight at l = L, hand the controller its measurement and close the gait."""
+        """g_lo: switch to flight at l = L, hand the controller its measurement, close the
+        gait."""
         now = self.mark(y)
         self.add_event("foot_off", liftoff=True)
         self.add_event("liftoff")
