@@ -318,6 +318,7 @@ def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> fl
                         flight, Targets(0.33, 0.8), opt)
     p = run.params(0.0)
     free = dm_structures(opt).structures["free"]
+    free.count_steps = True    # a timed run before may have switched the counting off
     z0 = free.consistent_z(x0, p)
     free.chunk(x0, z0, p, flight)
     steps0 = free.n_steps

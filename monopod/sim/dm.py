@@ -28,7 +28,6 @@ replay) sets the torque in every mode instead, and each of its steps is a time e
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +46,7 @@ from monopod.sim.dm_dae import (
     dm_structures,
     generated,
 )
-from monopod.sim.hybrid import HybridModel, Recorder, UnmodelledPhysicsError
+from monopod.sim.hybrid import HybridModel, RunLayout, UnmodelledPhysicsError
 from monopod.sim.options import DMState, SimOptions, check_program, targets_schedule
 from monopod.terrain import TerrainMemory, TerrainPoint, TerrainSchedule
 
@@ -116,7 +115,7 @@ class DetailedModel(HybridModel):
 
     def __init__(self, robot: DetailedModelParams, terrain, controller: Controller,
                  initial: DMState, duration: float, targets, options: SimOptions):
-        super().__init__(options, duration, [*initial.q, *initial.qdot], len(BOOKS))
+        x0 = np.array([*initial.q, *initial.qdot], float)
         self.robot, self.controller = robot, controller
         self.schedule = TerrainSchedule.of(terrain)
         for _, entry in self.schedule.entries:
@@ -125,9 +124,9 @@ class DetailedModel(HybridModel):
                                  "Detailed Model needs 'hunt_crossley' or 'viscoplastic'")
         self.targets = targets_schedule(targets)
         self.S = dm_structures(options)
-        self.counters0 = {k: (d.n_calls, d.n_steps) for k, d in self.S.structures.items()}
-        for dae in self.S.structures.values():
-            dae.count_steps = options.count_steps
+        super().__init__(options, duration,
+                         RunLayout(x0, len(BOOKS), 4, self.S.structures["free"].n_signals,
+                                   min(options.dt_flight, options.dt_contact)))
         self.residual_depth = ev.FastCall(generated("residual_depth"), 1)   # Eq. (22)
         self.terrain_index = 0
         self.memory = self.new_memory(0)
@@ -136,9 +135,10 @@ class DetailedModel(HybridModel):
         check_program(self.program, controller, self.robot.tau_max)
         self.pd_active = True               # flight PD (after an accepted foot-off / at start)
         self.ctrl_td: float | None = None   # first touchdown after the accepted foot-off
-        self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
-                                    8, 4, self.S.structures["free"].n_signals, len(BOOKS))
-        self.region = self.memory.region(self.x[2])
+        self.region = self.memory.region(x0[2])
+        if x0[3] + self.region[2] < 0.0:
+            raise ValueError(f"initial y_ft = {x0[3]} m is below the ground surface "
+                             f"(valid range: y_ft >= 0 in flight)")
         # the crater whose hole the foot is in while below y = 0 in flight (monopod.terrain)
         self.hole: TerrainPoint | None = None
         self.books: GaitBook | None = None
@@ -148,7 +148,6 @@ class DetailedModel(HybridModel):
         # segments by (key, ordinal)
         self.segment = Segment()
         self.segment_durations: dict[tuple, float] = {}
-        self.started = time.perf_counter()
         fraction = options.fall_height_fraction
         self.y_fall = -FAR_M if fraction is None else fraction * robot.L
         self.fell = False
@@ -343,17 +342,11 @@ class DetailedModel(HybridModel):
         return Mark(self.t, self.x[:4].copy(), self.x[4:8].copy(), self.Q.copy(),
                     self.energy(y)), y
 
-    def start(self) -> None:
-        """Check the foot is not below the ground, open the gait books, record the initial
-        state and touch down at once when it starts on the surface moving down."""
-        if self.x[3] + self.region[2] < 0.0:
-            raise ValueError(f"initial y_ft = {self.x[3]} m is below the ground surface "
-                             f"(valid range: y_ft >= 0 in flight)")
-        p, z, y = self.outputs_now()
+    def on_start(self, y: np.ndarray) -> None:
+        """Open the gait books at the initial state (outputs y) and touch down at once when
+        it starts on the surface moving down."""
         self.books = GaitBook(Mark(0.0, self.x[:4].copy(), self.x[4:8].copy(), self.Q.copy(),
                                    self.energy(y)))
-        self.add_event("start")
-        self.rec.add(self.t, self.x, z, y, self.Q, MODE_CODE["flight"])
         if self.x[3] + self.region[2] == 0.0 and self.x[7] <= 0.0:
             self.touchdown()   # starting on the surface and moving down
 
@@ -449,7 +442,7 @@ class DetailedModel(HybridModel):
             self.pd_active = False
         if not self.books.in_stance:
             self.books.begin_stance(self.t, self.Q)
-            self.begin_stance()
+            self.run.begin_stance()
             self.first_stick_gait = None
         self.add_event("touchdown", i=inst.i, x=float(self.x[2]), y_e=inst.y_e_prev,
                        v_ft=float(self.x[6]))
@@ -519,7 +512,7 @@ class DetailedModel(HybridModel):
             # the foot off stiff ground while the leg spring is still compressed)
             first = self.first_stick_gait
             self.pending_liftoff = PendingLiftoff(
-                len(self.events) - 1, now, (first if first is not None else self.t)
+                len(self.run.events) - 1, now, (first if first is not None else self.t)
                 - self.books.gait.t_td)
         else:
             self.books.rebounds += 1
@@ -532,11 +525,12 @@ class DetailedModel(HybridModel):
         pending, self.pending_liftoff = self.pending_liftoff, None
         if pending is None:
             return
-        foot_off = self.events[pending.event_index]
+        events = self.run.events
+        foot_off = events[pending.event_index]
         kind = "liftoff" if confirmed else "rebound"
         foot_off.info["liftoff"] = confirmed
-        self.events.insert(pending.event_index + 1,
-                           Event(foot_off.t, kind, foot_off.q.copy(), foot_off.qdot.copy(), {}))
+        events.insert(pending.event_index + 1,
+                      Event(foot_off.t, kind, foot_off.q.copy(), foot_off.qdot.copy(), {}))
         if confirmed:
             self.books.finish_gait(pending.mark, pending.slip_duration)
         else:
@@ -545,21 +539,15 @@ class DetailedModel(HybridModel):
     def result(self, status: str) -> SimResult:
         """The SimResult: the recording, the events, the closed gaits and the run's statistics."""
         self.resolve_liftoff(confirmed=True)     # the run ended in that flight
-        t, X, Z, Y, Q, mode = self.rec.arrays()
-        structures = self.S.structures
-        n_calls = sum(d.n_calls - self.counters0[k][0] for k, d in structures.items())
-        n_steps = sum(d.n_steps - self.counters0[k][1] for k, d in structures.items())
+        t, X, Z, Y, Q, mode = self.run.recorder.arrays()
         gaits = self.books.gaits if self.books is not None else []
         return SimResult(
             model="DM", t=t, q=X[:, :4], qdot=X[:, 4:], qddot=Z,
             body_pos=Y[:, [OUT["x_b"], OUT["y_b"]]], body_vel=Y[:, [OUT["xd_b"], OUT["yd_b"]]],
             tau=Y[:, OUT["tau"]], F_g=Y[:, OUT["F_g"]], F_t=Y[:, OUT["F_t"]],
             mode=mode.astype(int), energy=Q,
-            mechanical_energy=Y[:, OUT["KE"]] + Y[:, OUT["PE"]], events=self.events,
+            mechanical_energy=Y[:, OUT["KE"]] + Y[:, OUT["PE"]], events=self.run.events,
             gaits=gaits, status=status,
-            stats={"wall_time_s": time.perf_counter() - self.started,
-                   "integrator_calls": n_calls,
-                   "integrator_steps": n_steps if self.opt.count_steps else None,
-                   "record_every": self.rec.every,
+            stats={**self.run.stats(),
                    "terrain_points": [vars(pt) for pt in self.memory.points]})
 

@@ -23,7 +23,7 @@ from monopod.sim.contact import ContactPhase
 from monopod.sim.hybrid import (
     Guard,
     HybridModel,
-    Recorder,
+    RunLayout,
     UnmodelledPhysicsError,
     guard_names,
 )
@@ -151,18 +151,18 @@ class Drop(HybridModel):
         self.upper = upper or UpperBody(1.0, 1.0, 0.0, 1.0)    # unused for a single mass
         x0 = (np.array([height, height + self.upper.L, velocity, velocity])
               if upper is not None else np.array([float(height), float(velocity)]))
-        super().__init__(options, duration, x0, 2)
+        self.S = drop_structures(options, upper is not None)
+        super().__init__(options, duration,
+                         RunLayout(x0, 2, self.n_bodies, self.S["free"].n_signals,
+                                   min(options.dt_flight, options.dt_contact)))
         self.mass, self.terrain, self.gravity = mass, terrain, g
         self.max_liftoffs = max_liftoffs
-        self.S = drop_structures(options, upper is not None)
         residual_depth = functions.load("residual_depth")
         self.memory = TerrainMemory(terrain, options.contact_radius,
                                     lambda *a: float(residual_depth(*a)))
         self.point = self.memory.point_at(0.0)
         self.contact: ContactPhase | None = None
         self.liftoffs = 0
-        self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
-                                    len(x0), self.n_bodies, self.S["free"].n_signals, 2)
 
     def dae(self) -> ev.ScaledDAE:
         """The contact DAE (ground force by Eq. (18)) or the free-flight DAE."""
@@ -214,17 +214,11 @@ class Drop(HybridModel):
         """Whether max_liftoffs liftoffs happened."""
         return self.max_liftoffs is not None and self.liftoffs >= self.max_liftoffs
 
-    def start(self) -> None:
-        """Record the initial state and log the 'start' event."""
-        _, z, y = self.outputs_now()
-        self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
-        self.add_event("start")
-
     def touchdown(self, y: np.ndarray) -> None:
         """g_td: a contact starts on the crater's next impact instance (Table 1)."""
         nb = self.n_bodies
         self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
-        self.begin_stance()
+        self.run.begin_stance()
         self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
                        v=float(self.x[nb]))
 
@@ -261,10 +255,10 @@ class Drop(HybridModel):
     def result(self, status: str) -> DropResult:
         """The DropResult: heights (m), velocities (m/s), ground force (N), the events and the
         crater."""
-        t, X, _, Y, _, _ = self.rec.arrays()
+        t, X, _, Y, _, _ = self.run.recorder.arrays()
         nb = self.n_bodies
         nan = np.full(len(t), np.nan)
         two = nb == 2
         return DropResult(t, X[:, 0], X[:, nb], Y[:, OUT["F_g"]],
                           X[:, 1] if two else nan, X[:, 3] if two else nan,
-                          Y[:, OUT["ydot_com"]], self.events, self.point)
+                          Y[:, OUT["ydot_com"]], self.run.events, self.point)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import signal
 import threading
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -164,49 +165,69 @@ def guard_names(guards: tuple[Guard, ...]) -> tuple[str, ...]:
     return tuple(g.name for g in guards)
 
 
-class HybridModel(ABC):
-    """The mode protocol, and the state and services the loop shares with a model.
+@dataclass(frozen=True)
+class RunLayout:
+    """What the loop allocates for a model's run.
 
-    The loop reads and writes `t` (s), `x` (differential state) and `Q` (cumulative
-    quadratures: the energy books, J); the model changes them only in its resets. A model
-    declares its guards (`guards`, output order) and implements the abstract methods; the
-    others are hooks with defaults that models without that feature keep.
+    Parameters
+    ----------
+    x0 : numpy.ndarray
+        Initial differential state.
+    n_books : int
+        Number of quadratures of the model's DAEs (the energy books).
+    n_z, n_y : int
+        Algebraic variables and signals (outputs before the guard rates) each sample keeps.
+    densest_dt : float
+        The densest output-grid spacing of the run (s), which sizes the recording.
+    """
+
+    x0: np.ndarray
+    n_books: int
+    n_z: int
+    n_y: int
+    densest_dt: float
+
+
+class HybridRun:
+    """The state of one run, owned by the loop: time, state, energy books, the recording,
+    the events table with its chatter limit, the integrator counters and the wall clock.
+    A model reads it (`HybridModel.run`) and changes `x` and `Q` only in its resets.
 
     Parameters
     ----------
     options : SimOptions
-        Numerical settings (tolerances, grid spacing, event accuracy, chatter limit).
+        Numerical settings (recording, chatter limit, step counting).
     duration : float
         Simulated time (s).
-    x0 : numpy.ndarray
-        Initial differential state.
-    n_books : int
-        Number of quadratures of the model's DAEs.
+    layout : RunLayout
+        The model's initial state and sample sizes.
     """
 
-    #: the model's guards, in the order of their outputs (the same in every structure)
-    guards: tuple[Guard, ...] = ()
-
-    def __init__(self, options: SimOptions, duration: float, x0: np.ndarray, n_books: int):
+    def __init__(self, options: SimOptions, duration: float, layout: RunLayout):
         self.opt = options
         self.duration = duration
-        self.t = 0.0
-        self.x = np.array(x0, float)
-        self.Q = np.zeros(n_books)
+        self.t = 0.0                          # s
+        self.x = np.array(layout.x0, float)   # differential state
+        self.Q = np.zeros(layout.n_books)     # cumulative quadratures (J)
+        self.recorder = Recorder.for_run(options, duration, layout.densest_dt, self.x.size,
+                                         layout.n_z, layout.n_y, layout.n_books)
         self.events: list[Event] = []
         self.stance_events = 0
-        self.rec: Recorder | None = None
+        self.started = time.perf_counter()
+        # per DAE driven (by id): the DAE and its (calls, steps) counters when first driven
+        self._counters: dict[int, tuple[ev.ScaledDAE, int, int]] = {}
+        self._rows: dict[int, np.ndarray] = {}
 
-    # -- services
-    def add_event(self, kind: str, **info) -> None:
-        """Log an event at the current time and state; enforce the chatter limit."""
-        q, qdot = self.event_state()
+    def log(self, kind: str, q: np.ndarray, qdot: np.ndarray, in_stance: bool,
+            info: dict) -> None:
+        """Log an event of `kind` at the current time with state (q, qdot) and `info`;
+        enforce the chatter limit (`in_stance`: the event counts against the stance's)."""
         self.events.append(Event(self.t, kind, q, qdot, info))
         limit = self.opt.max_events_per_stance
         if len(self.events) > 100 * limit:
             raise ChatteringError(f"more than {100 * limit} events in the run (100 × "
                                   "SimOptions.max_events_per_stance)")
-        if self.in_stance():
+        if in_stance:
             self.stance_events += 1
             if self.stance_events > limit:
                 raise ChatteringError(f"chattering contact: more than {limit} events in one "
@@ -215,6 +236,82 @@ class HybridModel(ABC):
     def begin_stance(self) -> None:
         """Start counting the events of a new stance against the chatter limit."""
         self.stance_events = 0
+
+    def drive(self, dae: ev.ScaledDAE) -> None:
+        """Note that the loop integrates `dae` (its counters from now on count for the run)."""
+        if id(dae) not in self._counters:
+            dae.count_steps = self.opt.count_steps
+            self._counters[id(dae)] = (dae, dae.n_calls, dae.n_steps)
+
+    def guard_rows(self, dae: ev.ScaledDAE, guards: tuple[Guard, ...]) -> np.ndarray:
+        """Output indices in `dae` of `guards`, in their order."""
+        rows = self._rows.get(id(dae))
+        if rows is None:
+            rows = self._rows[id(dae)] = np.array([dae.index(g.name) for g in guards])
+        return rows
+
+    def stats(self) -> dict:
+        """wall_time_s (s since the run began), integrator_calls, integrator_steps (None
+        unless SimOptions.count_steps) and record_every."""
+        calls = sum(dae.n_calls - calls0 for dae, calls0, _ in self._counters.values())
+        steps = sum(dae.n_steps - steps0 for dae, _, steps0 in self._counters.values())
+        return {"wall_time_s": time.perf_counter() - self.started,
+                "integrator_calls": calls,
+                "integrator_steps": steps if self.opt.count_steps else None,
+                "record_every": self.recorder.every}
+
+
+class HybridModel(ABC):
+    """The mode protocol: a model's physics (its DAEs, guards and resets), without the
+    loop's state.
+
+    The loop creates a `HybridRun` (time `t` in s, differential state `x`, cumulative
+    quadratures `Q`: the energy books, J; the recorder, the events, the statistics) and
+    hands it to the model (`run`); the model reads `t`, `x`, `Q` from it and changes `x`
+    and `Q` only in its resets. A model declares its guards (`guards`, output order) and
+    implements the abstract methods; the others are hooks with defaults that models
+    without that feature keep.
+
+    Parameters
+    ----------
+    options : SimOptions
+        Numerical settings (tolerances, grid spacing, event accuracy, chatter limit).
+    duration : float
+        Simulated time (s).
+    layout : RunLayout
+        The initial state and what each sample keeps.
+    """
+
+    #: the model's guards, in the order of their outputs (the same in every structure)
+    guards: tuple[Guard, ...] = ()
+
+    def __init__(self, options: SimOptions, duration: float, layout: RunLayout):
+        self.opt = options
+        self.duration = duration
+        self.layout = layout
+        self.run: HybridRun | None = None   # set by hybrid.run
+
+    # -- the run's state
+    @property
+    def t(self) -> float:
+        """The current time (s)."""
+        return self.run.t
+
+    @property
+    def x(self) -> np.ndarray:
+        """The current differential state."""
+        return self.run.x
+
+    @property
+    def Q(self) -> np.ndarray:
+        """The cumulative quadratures (energy books, J)."""
+        return self.run.Q
+
+    # -- services
+    def add_event(self, kind: str, **info) -> None:
+        """Log an event at the current time and state; enforce the chatter limit."""
+        q, qdot = self.event_state()
+        self.run.log(kind, q, qdot, self.in_stance(), info)
 
     def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Algebraic variables consistent with x in the current structure."""
@@ -260,14 +357,14 @@ class HybridModel(ABC):
         """(q, qdot) logged with an event."""
 
     @abstractmethod
-    def start(self) -> None:
-        """Check the initial state, record it and log the 'start' event."""
-
-    @abstractmethod
     def result(self, status: str):
         """The result object from what was recorded so far."""
 
     # -- hooks: defaults for a model without that feature
+    def on_start(self, y: np.ndarray) -> None:
+        """After the loop logged the 'start' event and recorded the initial state (outputs
+        y): e.g. open the books, or apply a reset the initial state already calls for."""
+
     def time_events(self) -> list[tuple[float, str]]:
         """Scheduled events after t as (time (s), kind); the loop adds the run's end."""
         return []
@@ -326,7 +423,8 @@ def run(model: HybridModel):
     Parameters
     ----------
     model : HybridModel
-        The model, with its initial state and options.
+        The model, with its options, duration and layout (the initial state); the loop
+        creates its `HybridRun`.
 
     Returns
     -------
@@ -341,10 +439,12 @@ def run(model: HybridModel):
         The integrator failed, a contact chattered or the state left the model; carries
         the time, mode, state and the partial result.
     """
+    state = HybridRun(model.opt, model.duration, model.layout)
+    model.run = state
     with InterruptFlag() as interrupt:
         try:
-            model.start()
-            while model.t < model.duration - 1e-15 and not model.finished():
+            _start(model)
+            while state.t < state.duration - 1e-15 and not model.finished():
                 if interrupt.pending:
                     raise KeyboardInterrupt
                 _advance(model)
@@ -354,13 +454,22 @@ def run(model: HybridModel):
             raise
         except KeyboardInterrupt:
             _raise_stopped(model, SimulationInterrupted, "interrupted",
-                           f"interrupted at t = {model.t:.6f} s", None)
+                           f"interrupted at t = {state.t:.6f} s", None)
         except RuntimeError as exc:   # CasADi's solver errors, chattering, unmodelled physics
             if interrupt.pending:     # a Ctrl-C that CasADi turned into a solver failure
                 _raise_stopped(model, SimulationInterrupted, "interrupted",
-                               f"interrupted at t = {model.t:.6f} s", exc)
+                               f"interrupted at t = {state.t:.6f} s", exc)
             msg = str(exc).splitlines()[-1] if str(exc) else type(exc).__name__
             _raise_stopped(model, SimulationError, msg, f"error: {msg}", exc)
+
+
+def _start(model: HybridModel) -> None:
+    """Log the 'start' event, record the initial state and hand it to the model."""
+    state = model.run
+    _, z, y = model.outputs_now()
+    model.add_event("start")
+    state.recorder.add(state.t, state.x, z, y, state.Q, model.mode_code())
+    model.on_start(y)
 
 
 def _raise_stopped(model: HybridModel, error: type, message: str, status: str,
@@ -372,76 +481,78 @@ def _raise_stopped(model: HybridModel, error: type, message: str, status: str,
 def _advance(model: HybridModel) -> None:
     """One integrator chunk on the output grid, then every event in it in time order.
     Passive events do not restart the integrator: the scan goes on along the same chunk."""
+    state = model.run
     dae = model.dae()
-    p = model.params(model.t)
-    z0 = model.consistent_z(model.x, p)
-    y0 = dae.outputs(model.x, z0, p)
-    t_event, kind = min(model.time_events() + [(model.duration, "end")])
-    if t_event - model.t <= TIME_EVENT_TOLERANCE_S:
-        model.t = t_event
+    p = model.params(state.t)
+    z0 = model.consistent_z(state.x, p)
+    y0 = dae.outputs(state.x, z0, p)
+    t_event, kind = min(model.time_events() + [(state.duration, "end")])
+    if t_event - state.t <= TIME_EVENT_TOLERANCE_S:
+        state.t = t_event
         if kind != "end":
             model.on_time_event(kind)
         return
     longest, dt = model.chunk_plan(y0)
-    T = min(longest, t_event - model.t)
-    at_event = T == t_event - model.t
-    t0 = model.t
-    t_rel, X, Z, Q_chunk, Y = dae.chunk(model.x, z0, p, T, dt)
+    T = min(longest, t_event - state.t)
+    at_event = T == t_event - state.t
+    t0 = state.t
+    state.drive(dae)
+    t_rel, X, Z, Q_chunk, Y = dae.chunk(state.x, z0, p, T, dt)
     n_samples = X.shape[1]
-    t_grid, Q_grid = t0 + t_rel, model.Q[:, None] + Q_chunk
+    t_grid, Q_grid = t0 + t_rel, state.Q[:, None] + Q_chunk
     mode = model.mode_code()
     rows = _guard_rows(model, dae)
-    anchor = ScanPoint(model.t, model.x, z0, model.Q.copy(), y0)
+    anchor = ScanPoint(state.t, state.x, z0, state.Q.copy(), y0)
     start = 0
     while True:
         active = model.active_guards()
         k = ev.first_crossing(Y[rows, start:], anchor.y[rows], active)
         k = None if k is None else k + start
         upto = n_samples if k is None else k
-        model.rec.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
-                           Q_grid[:, start:], mode, upto - start)
+        state.recorder.add_grid(t_grid[start:], X[:, start:], Z[:, start:], Y[:, start:],
+                                Q_grid[:, start:], mode, upto - start)
         model.track(X[:, start:upto], Y[:, start:upto])
         if k is None:
-            model.x, model.Q = X[:, -1].copy(), Q_grid[:, -1].copy()
-            model.t = t_event if at_event else t0 + T
+            state.x, state.Q = X[:, -1].copy(), Q_grid[:, -1].copy()
+            state.t = t_event if at_event else t0 + T
             if at_event and kind != "end":
                 model.on_time_event(kind)
             return
         # an event inside (t_{k-1}, t_k]: shoot from the point before it
         t_a, found = ev.locate_in_chunk(
             dae, p, t_grid[start:], X[:, start:], Z[:, start:], k - start,
-            (anchor.t, anchor.x, anchor.z, anchor.y), rows, active, model.opt.event_tol)
+            (anchor.t, anchor.x, anchor.z, anchor.y), rows, active, state.opt.event_tol)
         Q_a = anchor.Q if k == start else Q_grid[:, k - 1]
-        model.t = t_a + found.t
-        model.x = found.x.copy()
-        model.Q = Q_a + found.q
+        state.t = t_a + found.t
+        state.x = found.x.copy()
+        state.Q = Q_a + found.q
         model.track(found.x[:, None], found.y[:, None])
-        model.rec.add(model.t, model.x, found.z, found.y, model.Q, mode)
+        state.recorder.add(state.t, state.x, found.z, found.y, state.Q, mode)
         located = model.guards[int(np.flatnonzero(rows == found.guard)[0])]
         guard = _most_urgent(model, dae, found.y, active, located)
         model.on_guard(guard, found.y)
         if not guard.passive or model.dae() is not dae or model.finished():
             _fire_due_guards(model)
             return
-        p_new = model.params(model.t)
+        p_new = model.params(state.t)
         changed = np.flatnonzero(p_new != p)
         if changed.size and not model.continues_after(changed):
             return
         y = found.y
         if changed.size:   # the same dynamics, other guard levels (a crater edge)
             p = p_new
-            y = dae.outputs(model.x, found.z, p)
+            y = dae.outputs(state.x, found.z, p)
             if _due(model, dae, y, model.active_guards()):   # a new level already passed
                 _fire_due_guards(model)
                 return
             Y = dae.outputs_grid(X, Z, p)
-        anchor = ScanPoint(model.t, model.x, found.z, model.Q.copy(), y)
+        anchor = ScanPoint(state.t, state.x, found.z, state.Q.copy(), y)
         start = k
 
 
 def _guard_rows(model: HybridModel, dae: ev.ScaledDAE) -> np.ndarray:
     """Output indices in `dae` of the model's guards, in their order."""
-    return np.array([dae.index(guard.name) for guard in model.guards])
+    return model.run.guard_rows(dae, model.guards)
 
 
 def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,

@@ -12,7 +12,6 @@ flight (massless leg).
 from __future__ import annotations
 
 import math
-import time
 
 import casadi as ca
 import numpy as np
@@ -23,7 +22,7 @@ from monopod.params import SimpleModelParams
 from monopod.results import BOOKS, MODE_CODE, SimResult
 from monopod.sim import events as ev
 from monopod.sim.books import GaitBook, Mark
-from monopod.sim.hybrid import Guard, HybridModel, Recorder, guard_names
+from monopod.sim.hybrid import Guard, HybridModel, RunLayout, guard_names
 from monopod.sim.options import SimOptions, SMState, check_program, targets_schedule
 from monopod.terrain import TerrainSchedule
 
@@ -40,6 +39,8 @@ SM_GUARDS = (
           "the lowest body height logged", crossing_only=True),
 )
 GUARDS = guard_names(SM_GUARDS)
+# the run statistics an SM result reports (of HybridRun.stats)
+STATS = ("wall_time_s", "record_every")
 # the guards each phase watches: touchdown and apex in flight, liftoff and the lowest body
 # in stance
 ACTIVE = {False: np.array([name in ("g_td", "g_apex") for name in GUARDS]),
@@ -127,25 +128,23 @@ class SimpleModel(HybridModel):
             raise ValueError(f"controller = {type(controller).__name__} commands the torque "
                              "directly, which is for the Detailed Model (the Simple Model's "
                              "massless leg has no torque input in flight)")
-        super().__init__(options, duration, x0, len(BOOKS))
         self.robot, self.controller = robot, controller
         self.targets = targets_schedule(targets)
         self.S = sm_structures(options)
         flight = self.S["flight"]
+        super().__init__(options, duration,
+                         RunLayout(x0, len(BOOKS), 2, flight.n_signals,
+                                   min(options.dt_flight, 10 * options.dt_contact)))
         self.out = {name: k for k, name in enumerate(flight.output_names)}
         self.stance = False
         self.x_ft = 0.0
         self.program = controller.initial_program(self.targets(0.0))
         check_program(self.program, controller, math.inf)   # the SM has no torque limit
         self.ctrl_td: float | None = None
-        self.rec = Recorder.for_run(options, duration,
-                                    min(options.dt_flight, 10 * options.dt_contact), 4, 2,
-                                    flight.n_signals, len(BOOKS))
         self.books: GaitBook | None = None
-        self.started = time.perf_counter()
         foot_height = robot.L * math.cos(self.program.gamma_td)
-        if self.x[1] < foot_height:
-            raise ValueError(f"initial y = {self.x[1]} m puts the foot below the ground "
+        if x0[1] < foot_height:
+            raise ValueError(f"initial y = {x0[1]} m puts the foot below the ground "
                              f"(valid: y >= L cos(gamma_td) = {foot_height:.4f} m)")
 
     # -- the protocol
@@ -231,12 +230,9 @@ class SimpleModel(HybridModel):
         return Mark(self.t, q, qdot, self.Q.copy(),
                     float(y[self.out["KE"]] + y[self.out["PE"]]))
 
-    def start(self) -> None:
-        """Open the gait books, log the 'start' event and record the initial state."""
-        _, z, y = self.outputs_now()
+    def on_start(self, y: np.ndarray) -> None:
+        """Open the gait books at the initial state (outputs y)."""
         self.books = GaitBook(self.mark(y))
-        self.add_event("start")
-        self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
 
     # -- resets
     def reach_apex(self, y: np.ndarray) -> None:
@@ -263,7 +259,7 @@ class SimpleModel(HybridModel):
             self.books.touchdown = self.mark(y)
             self.books.y_body_min = float(self.x[1])
         self.books.begin_stance(self.t, self.Q)
-        self.begin_stance()
+        self.run.begin_stance()
         self.add_event("touchdown", x=self.x_ft)
 
     def liftoff(self, y: np.ndarray) -> None:
@@ -284,7 +280,7 @@ class SimpleModel(HybridModel):
     def result(self, status: str) -> SimResult:
         """The SimResult: q and q̇ rebuilt for both phases, the events and the closed gaits."""
         O = self.out
-        t, X, _, Y, Q, mode = self.rec.arrays()
+        t, X, _, Y, Q, mode = self.run.recorder.arrays()
         n = len(t)
         stance = mode == MODE_CODE["sm_stance"]
         l, gam = Y[:, O["l"]], Y[:, O["gamma"]]
@@ -294,10 +290,10 @@ class SimpleModel(HybridModel):
                                 np.where(stance, Y[:, O["gammadot"]], 0.0),
                                 np.where(stance, 0.0, X[:, 2]), np.where(stance, 0.0, X[:, 3])])
         gaits = self.books.gaits if self.books is not None else []
+        stats = self.run.stats()
         return SimResult(
             model="SM", t=t, q=q, qdot=qdot, qddot=np.zeros((n, 4)),
             body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
             F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Q,
-            mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.events,
-            gaits=gaits, status=status, stats={"wall_time_s": time.perf_counter() - self.started,
-                                         "record_every": self.rec.every})
+            mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.run.events,
+            gaits=gaits, status=status, stats={key: stats[key] for key in STATS})
