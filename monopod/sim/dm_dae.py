@@ -14,6 +14,8 @@ SimOptions.functions 'serialized' (default) inlines the serialized generated SX 
 """
 from __future__ import annotations
 
+from enum import IntEnum
+
 import casadi as ca
 
 from monopod.functions import compiled, load, load_serialized
@@ -32,6 +34,32 @@ def generated_sx(name: str) -> ca.Function:
     into the integrators' expression graphs, which the SX virtual machine evaluates several
     times faster than MX graphs calling external code."""
     return load_serialized(name)
+
+
+class Coordinate(IntEnum):
+    """Positions in q = [l, γ, x_ft, y_ft] (m, rad, m, m), and in q̇ and q̈."""
+
+    L = 0
+    GAMMA = 1
+    X_FT = 2
+    Y_FT = 3
+
+
+class StateIndex(IntEnum):
+    """Positions in the differential state x = [q, q̇] (m, rad, m, m; m/s, rad/s, m/s, m/s)."""
+
+    L = 0
+    GAMMA = 1
+    X_FT = 2
+    Y_FT = 3
+    L_DOT = 4
+    GAMMA_DOT = 5
+    X_FT_DOT = 6
+    Y_FT_DOT = 7
+
+
+POSITIONS = slice(0, len(Coordinate))                   # q in x
+RATES = slice(len(Coordinate), len(StateIndex))         # q̇ in x
 
 
 # Parameter vector of the DM integrators (after the duration T prepended by events.py).
@@ -63,7 +91,7 @@ DM_GUARDS = (
     Guard("g_recomp", "−ẏ_g falls through 0 with the force on: recompression",
           "recompression", "instance i+1 (Table 1, step 6): restitution → compression",
           priority=5),
-    # armed only once |ẋ_ft| exceeded v_stick (see dm.Contact)
+    # armed only once |ẋ_ft| exceeded v_stick (see dm_contact.Contact)
     Guard("g_stick", "s ẋ_ft − v_stick falls through 0: the slip slows to v_stick",
           "slip_to_stick", "slip → stick by a plastic tangential impulse",
           crossing_only=True, priority=6),
@@ -103,14 +131,15 @@ class DMStructures:
         compile_outputs = compiled if Sym is ca.SX else None
         res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
         energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
-        x = Sym.sym("x", 8)
+        x = Sym.sym("x", len(StateIndex))
         p = Sym.sym("p", len(PARAM_NAMES))
         P = {n: p[k] for n, k in PARAM.items()}
-        q, qd = x[:4], x[4:]
+        q, qd = x[POSITIONS], x[RATES]
         par = p[:8]
-        gam = q[1]
-        ld, gd, xd_ft, yd_ft = qd[0], qd[1], qd[2], qd[3]
-        y_g, yd_g = -q[3], -qd[3]
+        gam = q[Coordinate.GAMMA]
+        ld, gd = qd[Coordinate.L], qd[Coordinate.GAMMA]
+        xd_ft, yd_ft = qd[Coordinate.X_FT], qd[Coordinate.Y_FT]
+        y_g, yd_g = -q[Coordinate.Y_FT], -qd[Coordinate.Y_FT]
         tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
                               -P["tau_max"]), P["tau_max"])
         terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
@@ -120,7 +149,7 @@ class DMStructures:
         H, V = gen("dm_terms")(q, qd, par)                           # (A.1)-(A.2)
         self.structures: dict[str, ev.ScaledDAE] = {}
         for kind in ("free", "slip", "stick"):
-            qdd = Sym.sym("qddot", 4)
+            qdd = Sym.sym("qddot", len(Coordinate))
             # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
             if kind == "free":
                 z, F_g, F_t = qdd, Sym(0), Sym(0)
@@ -134,13 +163,15 @@ class DMStructures:
             else:
                 F_t = Sym.sym("F_t")
                 z, F_g = ca.vertcat(qdd, F_t), F_contact
-                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
+                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par),
+                                 qdd[Coordinate.X_FT])                   # (23) stick
                 # ẍ_ft = 0: rows l, γ, y_ft of H q̈ = T − V for the other three, F_t from
                 # row x_ft
-                r = [0, 1, 3]
+                r = [Coordinate.L, Coordinate.GAMMA, Coordinate.Y_FT]
                 q_r = spd_solve(H[r, r], ca.vertcat(0, tau, F_g) - V[r])
                 z_explicit = ca.vertcat(q_r[0], q_r[1], 0, q_r[2],
-                                        ca.mtimes(H[2, r], q_r) + V[2])
+                                        ca.mtimes(H[Coordinate.X_FT, r], q_r)
+                                        + V[Coordinate.X_FT])
             ode = ca.vertcat(qd, qdd)
             quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
                               P["b_h"] * gd ** 2)
@@ -150,10 +181,10 @@ class DMStructures:
                 "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
                 "y_com": com_pos[1], "KE": KE, "PE": PE}
             guards = {
-                "g_td": q[3] + P["y_e"],                       # foot above crater surface
+                "g_td": q[Coordinate.Y_FT] + P["y_e"],          # foot above crater surface
                 "g_apex": body_vel[1],
-                "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
-                "g_clear": -q[3],                               # foot rises above y = 0
+                "g_edge": ca.fmin(q[Coordinate.X_FT] - P["x_a"], P["x_b"] - q[Coordinate.X_FT]),
+                "g_clear": -q[Coordinate.Y_FT],                 # foot rises above y = 0
                 "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
                 "g_fend": F_g - P["F_end"],                     # optional end force
                 "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,

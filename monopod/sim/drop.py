@@ -52,6 +52,39 @@ OUT = {n: k for k, n in enumerate(OUTPUTS)}
 
 
 @dataclass(frozen=True)
+class DropIndex:
+    """Positions in the drop's state x = [y, (y_u,) ẏ, (ẏ_u)] for `n_bodies` (1 or 2)
+    bodies: heights (m) first, then the velocities (m/s) in the same order."""
+
+    n_bodies: int
+
+    #: the lower (contact) mass's height
+    y = 0
+    #: the upper body's height (two bodies only)
+    y_upper = 1
+
+    @property
+    def ydot(self) -> int:
+        """The lower mass's velocity."""
+        return self.n_bodies
+
+    @property
+    def ydot_upper(self) -> int:
+        """The upper body's velocity (two bodies only)."""
+        return self.n_bodies + 1
+
+    @property
+    def heights(self) -> slice:
+        """The heights in x."""
+        return slice(0, self.n_bodies)
+
+    @property
+    def velocities(self) -> slice:
+        """The velocities in x."""
+        return slice(self.n_bodies, 2 * self.n_bodies)
+
+
+@dataclass(frozen=True)
 class UpperBody:
     """The upper body of the two-body system of Fig. 5: mass (kg) on a spring k (N/m) with
     damping b (Ns/m) of free length L (m) above the lower (contact) mass."""
@@ -109,16 +142,17 @@ def drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
 def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
     force_fn = functions.load("viscoplastic_force")
     nb = 2 if two_body else 1
+    ix = DropIndex(nb)
     x, z, p = ca.MX.sym("x", 2 * nb), ca.MX.sym("z", nb), ca.MX.sym("p", len(PARAM_NAMES))
     P = {n: p[k] for k, n in enumerate(PARAM_NAMES)}
-    y, yd = x[0], x[nb]
+    y, yd = x[ix.y], x[ix.ydot]
     F_contact = force_fn(-y, -yd, P["y_e"], P["lam"],
                          ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
     out = {}
     for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
         # Newton's law for each point mass; the spring-damper pushes the bodies apart
         if two_body:
-            y_u, yd_u = x[1], x[3]
+            y_u, yd_u = x[ix.y_upper], x[ix.ydot_upper]
             F_s = P["k"] * (P["L"] - (y_u - y)) - P["b"] * (yd_u - yd)
             alg = ca.vertcat(P["m"] * z[0] + P["m"] * P["g"] + F_s - F,
                              P["m_u"] * z[1] + P["m_u"] * P["g"] - F_s)
@@ -132,8 +166,8 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
                   "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
                   "g_recomp": yd}
         outs = {"F_g": F, "ydot_com": yd_com, **{name: guards[name] for name in GUARDS}}
-        out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
-                                 quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
+        out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[ix.velocities], z),
+                                 alg, quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
                                  extra_options={"max_num_steps": opt.max_num_steps},
                                  solver=opt.solver)
     return out
@@ -148,6 +182,7 @@ class Drop(HybridModel):
                  options: SimOptions, velocity: float, max_liftoffs: int | None, g: float,
                  upper: UpperBody | None):
         self.n_bodies = 2 if upper is not None else 1
+        self.index = DropIndex(self.n_bodies)
         self.upper = upper or UpperBody(1.0, 1.0, 0.0, 1.0)    # unused for a single mass
         x0 = (np.array([height, height + self.upper.L, velocity, velocity])
               if upper is not None else np.array([float(height), float(velocity)]))
@@ -203,8 +238,7 @@ class Drop(HybridModel):
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(heights (m), velocities (m/s)) of the lower mass (and the upper body)."""
-        nb = self.n_bodies
-        return self.x[:nb].copy(), self.x[nb:].copy()
+        return self.x[self.index.heights].copy(), self.x[self.index.velocities].copy()
 
     def in_stance(self) -> bool:
         """Whether the lower mass is in contact with the ground."""
@@ -216,19 +250,18 @@ class Drop(HybridModel):
 
     def touchdown(self, y: np.ndarray) -> None:
         """g_td: a contact starts on the crater's next impact instance (Table 1)."""
-        nb = self.n_bodies
         self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
         self.run.begin_stance()
         self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
-                       v=float(self.x[nb]))
+                       v=float(self.x[self.index.ydot]))
 
     def reach_apex(self, y: np.ndarray) -> None:
         """g_apex: log the CoM's apex (the lower mass's height, m)."""
-        self.add_event("apex", height=float(self.x[0]))
+        self.add_event("apex", height=float(self.x[self.index.y]))
 
     def max_compression(self, y: np.ndarray) -> None:
         """g_maxc: λ_r by (20), y_e by (22); the contact turns to restitution."""
-        info = self.contact.max_compression(self.memory, float(-self.x[0]))  # (20), (22)
+        info = self.contact.max_compression(self.memory, float(-self.x[self.index.y]))  # (20), (22)
         self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
 
     def recompression(self, y: np.ndarray) -> None:
@@ -238,12 +271,11 @@ class Drop(HybridModel):
 
     def foot_off(self, y: np.ndarray) -> None:
         """g_sep: the contact ends: a liftoff if the CoM moves up, else a rebound."""
-        nb = self.n_bodies
         inst = self.contact.inst
         self.contact = None
         com_up = float(y[OUT["ydot_com"]]) > 0.0
         self.liftoffs += com_up
-        self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[nb]),
+        self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[self.index.ydot]),
                        liftoff=com_up)
         self.add_event("liftoff" if com_up else "rebound")
 
@@ -256,9 +288,9 @@ class Drop(HybridModel):
         """The DropResult: heights (m), velocities (m/s), ground force (N), the events and the
         crater."""
         t, X, _, Y, _, _ = self.run.recorder.arrays()
-        nb = self.n_bodies
+        ix = self.index
         nan = np.full(len(t), np.nan)
-        two = nb == 2
-        return DropResult(t, X[:, 0], X[:, nb], Y[:, OUT["F_g"]],
-                          X[:, 1] if two else nan, X[:, 3] if two else nan,
+        two = self.n_bodies == 2
+        return DropResult(t, X[:, ix.y], X[:, ix.ydot], Y[:, OUT["F_g"]],
+                          X[:, ix.y_upper] if two else nan, X[:, ix.ydot_upper] if two else nan,
                           Y[:, OUT["ydot_com"]], self.run.events, self.point)

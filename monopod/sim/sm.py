@@ -12,6 +12,7 @@ flight (massless leg).
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import casadi as ca
 import numpy as np
@@ -25,6 +26,19 @@ from monopod.sim.books import GaitBook, Mark
 from monopod.sim.hybrid import Guard, HybridModel, RunLayout, guard_names
 from monopod.sim.options import SimOptions, SMState, check_program, targets_schedule
 from monopod.terrain import TerrainSchedule
+
+
+class BodyIndex(IntEnum):
+    """Positions in the SM's state x = [x, y, ẋ, ẏ] (m, m, m/s, m/s) of the body."""
+
+    X = 0
+    Y = 1
+    X_DOT = 2
+    Y_DOT = 3
+
+
+POSITION = slice(BodyIndex.X, BodyIndex.X_DOT)      # (x, y) in the state
+VELOCITY = slice(BodyIndex.X_DOT, len(BodyIndex))   # (ẋ, ẏ) in the state
 
 PARAM_NAMES = ("m_b", "L", "k", "b", "g", "tau_c", "x_ft", "gamma_td")
 # the SM's guards, in output order; `reset` names the SimpleModel method applied
@@ -57,10 +71,12 @@ def sm_structures(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
 def _build(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
     stance_fn, flight_fn = functions.load("sm_stance"), functions.load("sm_flight")
     energy_fn = functions.load("sm_energy")
-    x, z, p = ca.MX.sym("x", 4), ca.MX.sym("z", 2), ca.MX.sym("p", len(PARAM_NAMES))
+    x, z = ca.MX.sym("x", len(BodyIndex)), ca.MX.sym("z", 2)
+    p = ca.MX.sym("p", len(PARAM_NAMES))
     P = {n: p[k] for k, n in enumerate(PARAM_NAMES)}
     par = p[:5]
-    bx, by = x[0], x[1]
+    bx, by = x[BodyIndex.X], x[BodyIndex.Y]
+    vy = x[BodyIndex.Y_DOT]
     out = {}
     for kind in ("flight", "stance"):
         if kind == "stance":
@@ -76,12 +92,12 @@ def _build(opt: SimOptions) -> dict[str, ev.ScaledDAE]:
             l, gam = P["L"] * ca.MX(1), P["gamma_td"] * ca.MX(1)
             KE = energy_fn(x, bx, par)[0]
             PE = P["m_b"] * P["g"] * by     # massless leg at rest length: gravity only
-        ode = ca.vertcat(x[2], x[3], z)
+        ode = ca.vertcat(x[BodyIndex.X_DOT], vy, z)
         alg = z - f[2:4]
         ld, gd = ca.jtimes(l, x, ode), ca.jtimes(gam, x, ode)
         quad = ca.vertcat(tau * gd, 0, 0, P["b"] * ld ** 2, 0)
-        guards = {"g_td": by - P["L"] * ca.cos(P["gamma_td"]), "g_apex": x[3],
-                  "g_lo": P["L"] - l, "g_low": -x[3]}
+        guards = {"g_td": by - P["L"] * ca.cos(P["gamma_td"]), "g_apex": vy,
+                  "g_lo": P["L"] - l, "g_low": -vy}
         outs = {"tau": tau, "F_g": P["m_b"] * (z[1] + P["g"]), "F_t": P["m_b"] * z[0],
                 "l": l, "gamma": gam, "ldot": ld, "gammadot": gd, "KE": KE, "PE": PE,
                 "x_ft": P["x_ft"] * ca.MX(1), **{name: guards[name] for name in GUARDS}}
@@ -119,7 +135,7 @@ class SimpleModel(HybridModel):
     def __init__(self, robot: SimpleModelParams, terrain, controller: Controller,
                  initial: SMState, duration: float, targets, options: SimOptions):
         x0 = np.array(initial.state, float)
-        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+        if x0.shape != (len(BodyIndex),) or not np.all(np.isfinite(x0)):
             raise ValueError(f"initial state {x0} must be 4 finite numbers [x, y, ẋ, ẏ]")
         for _, entry in TerrainSchedule.of(terrain).entries:
             if entry.model != "rigid":
@@ -143,8 +159,8 @@ class SimpleModel(HybridModel):
         self.ctrl_td: float | None = None
         self.books: GaitBook | None = None
         foot_height = robot.L * math.cos(self.program.gamma_td)
-        if x0[1] < foot_height:
-            raise ValueError(f"initial y = {x0[1]} m puts the foot below the ground "
+        if x0[BodyIndex.Y] < foot_height:
+            raise ValueError(f"initial y = {x0[BodyIndex.Y]} m puts the foot below the ground "
                              f"(valid: y >= L cos(gamma_td) = {foot_height:.4f} m)")
 
     # -- the protocol
@@ -204,7 +220,7 @@ class SimpleModel(HybridModel):
     def track(self, X: np.ndarray, Y: np.ndarray) -> None:
         """The lowest body height (m) in stance, Eq. (29)."""
         if self.stance and X.shape[1]:
-            self.books.y_body_min = min(self.books.y_body_min, float(np.min(X[1])))
+            self.books.y_body_min = min(self.books.y_body_min, float(np.min(X[BodyIndex.Y])))
 
     # -- geometry
     def q_qdot(self, y: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -217,8 +233,9 @@ class SimpleModel(HybridModel):
         if self.stance:
             return (np.array([l, gam, self.x_ft, 0.0]),
                     np.array([y[O["ldot"]], y[O["gammadot"]], 0.0, 0.0], float))
-        return (np.array([l, gam, x[0] + l * math.sin(gam), x[1] - l * math.cos(gam)]),
-                np.array([0.0, 0.0, x[2], x[3]]))
+        B = BodyIndex
+        return (np.array([l, gam, x[B.X] + l * math.sin(gam), x[B.Y] - l * math.cos(gam)]),
+                np.array([0.0, 0.0, x[B.X_DOT], x[B.Y_DOT]]))
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, qdot) from q_qdot(): leg length (m), leg angle (rad), foot position (m)."""
@@ -237,7 +254,7 @@ class SimpleModel(HybridModel):
     # -- resets
     def reach_apex(self, y: np.ndarray) -> None:
         """g_apex: log the apex (height m, speed m/s), the gait's own if its first (y unused)."""
-        height, speed = float(self.x[1]), float(self.x[2])
+        height, speed = float(self.x[BodyIndex.Y]), float(self.x[BodyIndex.X_DOT])
         self.add_event("apex", height=height, speed=speed)
         if math.isnan(self.books.gait.t_apex):
             gait = self.books.gait
@@ -245,19 +262,20 @@ class SimpleModel(HybridModel):
 
     def lowest_body(self, y: np.ndarray) -> None:
         """g_low: the body's lowest point (m) in stance (y unused)."""
-        self.books.y_body_min = min(self.books.y_body_min, float(self.x[1]))
-        self.add_event("lowest_body", y_body=float(self.x[1]))
+        height = float(self.x[BodyIndex.Y])
+        self.books.y_body_min = min(self.books.y_body_min, height)
+        self.add_event("lowest_body", y_body=height)
 
     def touchdown(self, y: np.ndarray) -> None:
         """g_td: pin the foot at x_ft = x + L sin γ_td (m) and switch to stance; the first
         touchdown after an accepted liftoff is the controller's touchdown."""
-        self.x_ft = float(self.x[0] + self.robot.L * math.sin(self.program.gamma_td))
+        self.x_ft = float(self.x[BodyIndex.X] + self.robot.L * math.sin(self.program.gamma_td))
         self.stance = True
         if self.ctrl_td is None:
             self.ctrl_td = self.t
             _, _, y = self.outputs_now()
             self.books.touchdown = self.mark(y)
-            self.books.y_body_min = float(self.x[1])
+            self.books.y_body_min = float(self.x[BodyIndex.Y])
         self.books.begin_stance(self.t, self.Q)
         self.run.begin_stance()
         self.add_event("touchdown", x=self.x_ft)
@@ -268,7 +286,8 @@ class SimpleModel(HybridModel):
         now = self.mark(y)
         self.add_event("foot_off", liftoff=True)
         self.add_event("liftoff")
-        measurement = self.books.measurement(now, self.x[:2].copy(), self.x[2:].copy(), 0.0)
+        measurement = self.books.measurement(now, self.x[POSITION].copy(),
+                                             self.x[VELOCITY].copy(), 0.0)
         self.stance = False
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
@@ -279,21 +298,23 @@ class SimpleModel(HybridModel):
 
     def result(self, status: str) -> SimResult:
         """The SimResult: q and q̇ rebuilt for both phases, the events and the closed gaits."""
-        O = self.out
+        O, B = self.out, BodyIndex
         t, X, _, Y, Q, mode = self.run.recorder.arrays()
         n = len(t)
         stance = mode == MODE_CODE["sm_stance"]
         l, gam = Y[:, O["l"]], Y[:, O["gamma"]]
-        q = np.column_stack([l, gam, np.where(stance, Y[:, O["x_ft"]], X[:, 0] + l * np.sin(gam)),
-                             np.where(stance, 0.0, X[:, 1] - l * np.cos(gam))])
+        foot_x = np.where(stance, Y[:, O["x_ft"]], X[:, B.X] + l * np.sin(gam))
+        foot_y = np.where(stance, 0.0, X[:, B.Y] - l * np.cos(gam))
+        q = np.column_stack([l, gam, foot_x, foot_y])
         qdot = np.column_stack([np.where(stance, Y[:, O["ldot"]], 0.0),
                                 np.where(stance, Y[:, O["gammadot"]], 0.0),
-                                np.where(stance, 0.0, X[:, 2]), np.where(stance, 0.0, X[:, 3])])
+                                np.where(stance, 0.0, X[:, B.X_DOT]),
+                                np.where(stance, 0.0, X[:, B.Y_DOT])])
         gaits = self.books.gaits if self.books is not None else []
         stats = self.run.stats()
         return SimResult(
             model="SM", t=t, q=q, qdot=qdot, qddot=np.zeros((n, 4)),
-            body_pos=X[:, :2], body_vel=X[:, 2:4], tau=Y[:, O["tau"]], F_g=Y[:, O["F_g"]],
-            F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Q,
+            body_pos=X[:, POSITION], body_vel=X[:, VELOCITY], tau=Y[:, O["tau"]],
+            F_g=Y[:, O["F_g"]], F_t=Y[:, O["F_t"]], mode=mode.astype(int), energy=Q,
             mechanical_energy=Y[:, O["KE"]] + Y[:, O["PE"]], events=self.run.events,
             gaits=gaits, status=status, stats={key: stats[key] for key in STATS})
