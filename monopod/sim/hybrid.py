@@ -11,8 +11,9 @@ include guard functions, each written so that its event is a fall through 0. The
 5. goes on along the same chunk after a *passive* event (one that changes neither the
    structure nor the dynamics: an apex, a crater edge in flight), else starts a new chunk.
 
-It records every grid sample and event point (`Recorder`), keeps the events table with
-the chatter limit, and turns a solver failure or an unmodelled situation into a
+It owns the run's state (`HybridRun`: time, state, energy books, the recording of every
+grid sample and event point, the events table with the chatter limit, the integrator
+counters, the wall clock), and turns a solver failure or an unmodelled situation into a
 `results.SimulationError` that carries the partial result.
 
 `HybridModel` is the mode protocol (an abstract base): a model subclasses it, declares
