@@ -14,11 +14,13 @@ SimOptions.functions 'serialized' (default) inlines the serialized generated SX 
 """
 from __future__ import annotations
 
+from enum import IntEnum
+
 import casadi as ca
-import numpy as np
 
 from monopod.functions import compiled, load, load_serialized
 from monopod.sim import events as ev
+from monopod.sim.hybrid import Guard, guard_names
 from monopod.sim.options import SimOptions
 
 
@@ -34,6 +36,32 @@ def generated_sx(name: str) -> ca.Function:
     return load_serialized(name)
 
 
+class Coordinate(IntEnum):
+    """Positions in q = [l, γ, x_ft, y_ft] (m, rad, m, m), and in q̇ and q̈."""
+
+    L = 0
+    GAMMA = 1
+    X_FT = 2
+    Y_FT = 3
+
+
+class StateIndex(IntEnum):
+    """Positions in the differential state x = [q, q̇] (m, rad, m, m; m/s, rad/s, m/s, m/s)."""
+
+    L = 0
+    GAMMA = 1
+    X_FT = 2
+    Y_FT = 3
+    L_DOT = 4
+    GAMMA_DOT = 5
+    X_FT_DOT = 6
+    Y_FT_DOT = 7
+
+
+POSITIONS = slice(0, len(Coordinate))                   # q in x
+RATES = slice(len(Coordinate), len(StateIndex))         # q̇ in x
+
+
 # Parameter vector of the DM integrators (after the duration T prepended by events.py).
 PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
             "tau_c", "kp", "kd", "gamma_td", "tau_max",
@@ -41,17 +69,51 @@ PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
             "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
 PARAM = {n: k for k, n in enumerate(PARAM_NAMES)}
 
+# The DM's guards, in output order (after SIGNALS). Every one is written so that its event
+# is a fall through 0; `reset` names the DetailedModel method applied at the event.
+DM_GUARDS = (
+    Guard("g_td", "y_ft + y_e falls through 0: the foot reaches the crater surface under it",
+          "touchdown", "flight → contact (slip or stick): a touchdown", priority=3),
+    Guard("g_apex", "the body's vertical speed ẏ_b falls through 0", "reach_apex",
+          "the apex logged; a pending liftoff confirmed", passive=True, crossing_only=True),
+    Guard("g_edge", "x_ft leaves the crater region [x_a, x_b] (flight)", "cross_crater_edge",
+          "the crater region, or the hole, under the foot", passive=True, crossing_only=True),
+    Guard("g_clear", "−y_ft falls through 0: the foot rises above y = 0 out of a hole",
+          "clear_hole", "the crater region under the foot", passive=True, crossing_only=True),
+    Guard("g_sep", "y_g − y_e falls through 0: the foot leaves the crater surface (F_g = 0)",
+          "foot_off", "contact → flight: a liftoff or a rebound", priority=0),
+    Guard("g_fend", "F_g falls to SimOptions.contact_end_force", "foot_off",
+          "contact → flight: a liftoff or a rebound", priority=1),
+    Guard("g_tens", "λ k_g + b_g ẏ_g falls through 0 with the foot below the surface",
+          "tensile_release", "UnmodelledPhysicsError (the ground would pull)", priority=2),
+    Guard("g_maxc", "ẏ_g falls through 0: maximum compression", "max_compression",
+          "λ_r by (20), y_e by (22): compression → restitution", priority=4),
+    Guard("g_recomp", "−ẏ_g falls through 0 with the force on: recompression",
+          "recompression", "instance i+1 (Table 1, step 6): restitution → compression",
+          priority=5),
+    # armed only once |ẋ_ft| exceeded v_stick (see dm_contact.Contact)
+    Guard("g_stick", "s ẋ_ft − v_stick falls through 0: the slip slows to v_stick",
+          "slip_to_stick", "slip → stick by a plastic tangential impulse",
+          crossing_only=True, priority=6),
+    Guard("g_rev", "s ẋ_ft + v_stick falls through 0: the slip reverses", "slip_to_stick",
+          "slip → stick by a plastic tangential impulse", priority=7),
+    Guard("g_cone_p", "μ_s F_g − F_t falls through 0", "slip_backward",
+          "stick → slip with s = −1", priority=8),
+    Guard("g_cone_m", "μ_s F_g + F_t falls through 0", "slip_forward",
+          "stick → slip with s = +1", priority=9),
+    Guard("g_low", "−ẏ_b falls through 0: the body's lowest point", "lowest_body",
+          "the lowest body height logged", passive=True, crossing_only=True),
+    Guard("g_fall", "y_b − y_fall falls through 0: the body fell", "fall",
+          "the run stops ('fell')", priority=10),
+)
+GUARDS = guard_names(DM_GUARDS)
+
 # Outputs of every DM structure (same layout for all three), guards last.
 SIGNALS = ("tau", "F_g", "F_t", "x_b", "y_b", "xd_b", "yd_b", "yd_com", "y_com", "KE",
-               "PE")
-GUARDS = ("g_td", "g_apex", "g_edge", "g_clear", "g_sep", "g_fend", "g_tens", "g_maxc", "g_recomp",
-              "g_stick", "g_rev", "g_cone_p", "g_cone_m", "g_low", "g_fall")
+           "PE")
 OUTPUTS = SIGNALS + GUARDS
 OUT = {n: k for k, n in enumerate(OUTPUTS)}
-GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
-# Events that change neither the structure nor the dynamics (the integrator goes on), and
-# the parameters a flight may change at such an event (the guard levels of a crater edge).
-PASSIVE_GUARDS = frozenset(("g_apex", "g_low", "g_edge", "g_clear"))
+# the parameters a flight may change at a passive event (the guard levels of a crater edge)
 FLIGHT_GUARD_PARAMS = {PARAM["y_e"], PARAM["x_a"], PARAM["x_b"]}
 
 
@@ -69,14 +131,15 @@ class DMStructures:
         compile_outputs = compiled if Sym is ca.SX else None
         res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
         energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
-        x = Sym.sym("x", 8)
+        x = Sym.sym("x", len(StateIndex))
         p = Sym.sym("p", len(PARAM_NAMES))
         P = {n: p[k] for n, k in PARAM.items()}
-        q, qd = x[:4], x[4:]
+        q, qd = x[POSITIONS], x[RATES]
         par = p[:8]
-        gam = q[1]
-        ld, gd, xd_ft, yd_ft = qd[0], qd[1], qd[2], qd[3]
-        y_g, yd_g = -q[3], -qd[3]
+        gam = q[Coordinate.GAMMA]
+        ld, gd = qd[Coordinate.L], qd[Coordinate.GAMMA]
+        xd_ft, yd_ft = qd[Coordinate.X_FT], qd[Coordinate.Y_FT]
+        y_g, yd_g = -q[Coordinate.Y_FT], -qd[Coordinate.Y_FT]
         tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
                               -P["tau_max"]), P["tau_max"])
         terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
@@ -86,7 +149,7 @@ class DMStructures:
         H, V = gen("dm_terms")(q, qd, par)                           # (A.1)-(A.2)
         self.structures: dict[str, ev.ScaledDAE] = {}
         for kind in ("free", "slip", "stick"):
-            qdd = Sym.sym("qddot", 4)
+            qdd = Sym.sym("qddot", len(Coordinate))
             # z_explicit: the same z solved for, H q̈ = T − V, for the 'cvodes' ODE form
             if kind == "free":
                 z, F_g, F_t = qdd, Sym(0), Sym(0)
@@ -100,25 +163,28 @@ class DMStructures:
             else:
                 F_t = Sym.sym("F_t")
                 z, F_g = ca.vertcat(qdd, F_t), F_contact
-                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par), qdd[2])  # (23) stick
+                alg = ca.vertcat(res_fn(q, qd, qdd, tau, F_t, F_g, par),
+                                 qdd[Coordinate.X_FT])                   # (23) stick
                 # ẍ_ft = 0: rows l, γ, y_ft of H q̈ = T − V for the other three, F_t from
                 # row x_ft
-                r = [0, 1, 3]
+                r = [Coordinate.L, Coordinate.GAMMA, Coordinate.Y_FT]
                 q_r = spd_solve(H[r, r], ca.vertcat(0, tau, F_g) - V[r])
                 z_explicit = ca.vertcat(q_r[0], q_r[1], 0, q_r[2],
-                                        ca.mtimes(H[2, r], q_r) + V[2])
+                                        ca.mtimes(H[Coordinate.X_FT, r], q_r)
+                                        + V[Coordinate.X_FT])
             ode = ca.vertcat(qd, qdd)
             quad = ca.vertcat(tau * gd, F_g * yd_ft, F_t * xd_ft, P["b_l"] * ld ** 2,
                               P["b_h"] * gd ** 2)
             s, v = P["s"], P["v_stick"]
-            outs = {
+            signals = {
                 "tau": tau, "F_g": F_g, "F_t": F_t, "x_b": body_pos[0], "y_b": body_pos[1],
                 "xd_b": body_vel[0], "yd_b": body_vel[1], "yd_com": com_vel[1],
-                "y_com": com_pos[1], "KE": KE, "PE": PE,
-                "g_td": q[3] + P["y_e"],                       # foot above crater surface
+                "y_com": com_pos[1], "KE": KE, "PE": PE}
+            guards = {
+                "g_td": q[Coordinate.Y_FT] + P["y_e"],          # foot above crater surface
                 "g_apex": body_vel[1],
-                "g_edge": ca.fmin(q[2] - P["x_a"], P["x_b"] - q[2]),
-                "g_clear": -q[3],                               # foot rises above y = 0
+                "g_edge": ca.fmin(q[Coordinate.X_FT] - P["x_a"], P["x_b"] - q[Coordinate.X_FT]),
+                "g_clear": -q[Coordinate.Y_FT],                 # foot rises above y = 0
                 "g_sep": y_g - P["y_e"],                        # penetration beyond y_e
                 "g_fend": F_g - P["F_end"],                     # optional end force
                 "g_tens": P["lam"] * P["k_g"] + P["b_g"] * yd_g,
@@ -131,6 +197,7 @@ class DMStructures:
                 "g_low": -body_vel[1],
                 "g_fall": body_pos[1] - P["y_fall"],
             }
+            outs = {**signals, **{name: guards[name] for name in GUARDS}}
             rates = {name: outs[name] for name in GUARDS}
             self.structures[kind] = ev.ScaledDAE(f"dm_{kind}", x, z, p, ode, alg, quad,
                                                  outs, n_grid, rtol, atol, rates=rates,

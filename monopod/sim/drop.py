@@ -20,15 +20,68 @@ from monopod.params import Terrain
 from monopod.results import Event
 from monopod.sim import events as ev
 from monopod.sim.contact import ContactPhase
-from monopod.sim.hybrid import HybridModel, Recorder, UnmodelledPhysicsError
+from monopod.sim.hybrid import (
+    Guard,
+    HybridModel,
+    RunLayout,
+    UnmodelledPhysicsError,
+    guard_names,
+)
 from monopod.sim.options import SimOptions
 from monopod.terrain import TerrainMemory, TerrainPoint
 
 PARAM_NAMES = ("m", "g", "k_g", "b_g", "n", "lam", "y_e", "m_u", "k", "b", "L")
-OUTPUTS = ("F_g", "ydot_com", "g_td", "g_apex", "g_sep", "g_tens", "g_maxc", "g_recomp")
-GUARDS = OUTPUTS[2:]
+# the drop's guards, in output order after F_g and ydot_com; `reset` names the Drop method
+DROP_GUARDS = (
+    Guard("g_td", "y + y_e falls through 0: the lower mass reaches the crater surface",
+          "touchdown", "flight → contact", priority=2),
+    Guard("g_apex", "the CoM's vertical speed falls through 0", "reach_apex",
+          "the apex logged", crossing_only=True),
+    Guard("g_sep", "−y − y_e falls through 0: the mass leaves the crater surface", "foot_off",
+          "contact → flight: a liftoff or a rebound", priority=0),
+    Guard("g_tens", "λ k_g − b_g ẏ falls through 0 inside the crater", "tensile_release",
+          "UnmodelledPhysicsError (the ground would pull)", priority=1),
+    Guard("g_maxc", "−ẏ falls through 0: maximum compression", "max_compression",
+          "λ_r by (20), y_e by (22): compression → restitution", priority=3),
+    Guard("g_recomp", "ẏ falls through 0 with the force on: recompression", "recompression",
+          "instance i+1 (Table 1, step 6): restitution → compression", priority=4),
+)
+GUARDS = guard_names(DROP_GUARDS)
+OUTPUTS = ("F_g", "ydot_com") + GUARDS
 OUT = {n: k for k, n in enumerate(OUTPUTS)}
-GUARD_ROWS = np.array([OUT[name] for name in GUARDS])
+
+
+@dataclass(frozen=True)
+class DropIndex:
+    """Positions in the drop's state x = [y, (y_u,) ẏ, (ẏ_u)] for `n_bodies` (1 or 2)
+    bodies: heights (m) first, then the velocities (m/s) in the same order."""
+
+    n_bodies: int
+
+    #: the lower (contact) mass's height
+    y = 0
+    #: the upper body's height (two bodies only)
+    y_upper = 1
+
+    @property
+    def ydot(self) -> int:
+        """The lower mass's velocity."""
+        return self.n_bodies
+
+    @property
+    def ydot_upper(self) -> int:
+        """The upper body's velocity (two bodies only)."""
+        return self.n_bodies + 1
+
+    @property
+    def heights(self) -> slice:
+        """The heights in x."""
+        return slice(0, self.n_bodies)
+
+    @property
+    def velocities(self) -> slice:
+        """The velocities in x."""
+        return slice(self.n_bodies, 2 * self.n_bodies)
 
 
 @dataclass(frozen=True)
@@ -89,16 +142,17 @@ def drop_structures(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
 def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
     force_fn = functions.load("viscoplastic_force")
     nb = 2 if two_body else 1
+    ix = DropIndex(nb)
     x, z, p = ca.MX.sym("x", 2 * nb), ca.MX.sym("z", nb), ca.MX.sym("p", len(PARAM_NAMES))
     P = {n: p[k] for k, n in enumerate(PARAM_NAMES)}
-    y, yd = x[0], x[nb]
+    y, yd = x[ix.y], x[ix.ydot]
     F_contact = force_fn(-y, -yd, P["y_e"], P["lam"],
                          ca.vertcat(P["k_g"], P["b_g"], P["n"]))          # Eq. (18)
     out = {}
     for kind, F in (("free", ca.MX(0)), ("contact", F_contact)):
         # Newton's law for each point mass; the spring-damper pushes the bodies apart
         if two_body:
-            y_u, yd_u = x[1], x[3]
+            y_u, yd_u = x[ix.y_upper], x[ix.ydot_upper]
             F_s = P["k"] * (P["L"] - (y_u - y)) - P["b"] * (yd_u - yd)
             alg = ca.vertcat(P["m"] * z[0] + P["m"] * P["g"] + F_s - F,
                              P["m_u"] * z[1] + P["m_u"] * P["g"] - F_s)
@@ -111,9 +165,9 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
         guards = {"g_td": y + P["y_e"], "g_apex": yd_com, "g_sep": -y - P["y_e"],
                   "g_tens": P["lam"] * P["k_g"] - P["b_g"] * yd, "g_maxc": -yd,
                   "g_recomp": yd}
-        outs = {"F_g": F, "ydot_com": yd_com, **guards}
-        out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[nb:], z), alg,
-                                 quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
+        outs = {"F_g": F, "ydot_com": yd_com, **{name: guards[name] for name in GUARDS}}
+        out[kind] = ev.ScaledDAE(f"drop{nb}_{kind}", x, z, p, ca.vertcat(x[ix.velocities], z),
+                                 alg, quad, outs, opt.n_grid, opt.rtol, opt.atol, rates=guards,
                                  extra_options={"max_num_steps": opt.max_num_steps},
                                  solver=opt.solver)
     return out
@@ -122,36 +176,32 @@ def _build(opt: SimOptions, two_body: bool) -> dict[str, ev.ScaledDAE]:
 class Drop(HybridModel):
     """One drop (see `simulate_drop` for the parameters)."""
 
-    crossing_only_guards = frozenset({"g_apex"})
-    guard_priority = ("g_sep", "g_tens", "g_td", "g_maxc", "g_recomp")
+    guards = DROP_GUARDS
 
     def __init__(self, mass: float, height: float, terrain: Terrain, duration: float,
                  options: SimOptions, velocity: float, max_liftoffs: int | None, g: float,
                  upper: UpperBody | None):
         self.n_bodies = 2 if upper is not None else 1
+        self.index = DropIndex(self.n_bodies)
         self.upper = upper or UpperBody(1.0, 1.0, 0.0, 1.0)    # unused for a single mass
         x0 = (np.array([height, height + self.upper.L, velocity, velocity])
               if upper is not None else np.array([float(height), float(velocity)]))
-        super().__init__(options, duration, x0, 2)
+        self.S = drop_structures(options, upper is not None)
+        super().__init__(options, duration,
+                         RunLayout(x0, 2, self.n_bodies, self.S["free"].n_signals,
+                                   min(options.dt_flight, options.dt_contact)))
         self.mass, self.terrain, self.gravity = mass, terrain, g
         self.max_liftoffs = max_liftoffs
-        self.S = drop_structures(options, upper is not None)
         residual_depth = functions.load("residual_depth")
         self.memory = TerrainMemory(terrain, options.contact_radius,
                                     lambda *a: float(residual_depth(*a)))
         self.point = self.memory.point_at(0.0)
         self.contact: ContactPhase | None = None
         self.liftoffs = 0
-        self.rec = Recorder.for_run(options, duration, min(options.dt_flight, options.dt_contact),
-                                    len(x0), self.n_bodies, self.S["free"].n_signals, 2)
 
     def dae(self) -> ev.ScaledDAE:
         """The contact DAE (ground force by Eq. (18)) or the free-flight DAE."""
         return self.S["free" if self.contact is None else "contact"]
-
-    def guard_rows(self) -> np.ndarray:
-        """Output indices of the drop's guards (GUARD_ROWS)."""
-        return GUARD_ROWS
 
     def params(self, t: float) -> np.ndarray:
         """The DAE parameters: masses (kg), g (m/s²), ground, λ and y_e (m) of the current
@@ -188,8 +238,7 @@ class Drop(HybridModel):
 
     def event_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(heights (m), velocities (m/s)) of the lower mass (and the upper body)."""
-        nb = self.n_bodies
-        return self.x[:nb].copy(), self.x[nb:].copy()
+        return self.x[self.index.heights].copy(), self.x[self.index.velocities].copy()
 
     def in_stance(self) -> bool:
         """Whether the lower mass is in contact with the ground."""
@@ -199,49 +248,49 @@ class Drop(HybridModel):
         """Whether max_liftoffs liftoffs happened."""
         return self.max_liftoffs is not None and self.liftoffs >= self.max_liftoffs
 
-    def start(self) -> None:
-        """Record the initial state and log the 'start' event."""
-        _, z, y = self.outputs_now()
-        self.rec.add(0.0, self.x, z, y, self.Q, self.mode_code())
-        self.add_event("start")
+    def touchdown(self, y: np.ndarray) -> None:
+        """g_td: a contact starts on the crater's next impact instance (Table 1)."""
+        self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
+        self.run.begin_stance()
+        self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
+                       v=float(self.x[self.index.ydot]))
 
-    def on_guard(self, guard: str, y: np.ndarray) -> None:
-        """The impact instances of Table 1: touchdown, maximum compression (λ_r by (20),
-        y_e by (22)), recompression, foot-off (a liftoff if the CoM moves up, else a rebound),
-        the apex; a tensile release raises UnmodelledPhysicsError."""
-        nb = self.n_bodies
-        if guard == "g_td":
-            self.contact = ContactPhase(self.point, self.memory.start_instance(self.point))
-            self.begin_stance()
-            self.add_event("touchdown", i=self.contact.inst.i, y_e=self.contact.inst.y_e_prev,
-                           v=float(self.x[nb]))
-        elif guard == "g_apex":
-            self.add_event("apex", height=float(self.x[0]))
-        elif guard == "g_maxc":
-            info = self.contact.max_compression(self.memory, float(-self.x[0]))  # (20), (22)
-            self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard == "g_recomp":
-            info = self.contact.recompression(self.memory)           # Table 1, step 6
-            self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
-        elif guard == "g_sep":
-            inst = self.contact.inst
-            self.contact = None
-            com_up = float(y[OUT["ydot_com"]]) > 0.0
-            self.liftoffs += com_up
-            self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[nb]),
-                           liftoff=com_up)
-            self.add_event("liftoff" if com_up else "rebound")
-        elif guard == "g_tens":
-            raise UnmodelledPhysicsError("tensile release (λ k_g + b_g ẏ_g reached 0 inside "
-                                         "the crater): not modelled")
+    def reach_apex(self, y: np.ndarray) -> None:
+        """g_apex: log the CoM's apex (the lower mass's height, m)."""
+        self.add_event("apex", height=float(self.x[self.index.y]))
+
+    def max_compression(self, y: np.ndarray) -> None:
+        """g_maxc: λ_r by (20), y_e by (22); the contact turns to restitution."""
+        info = self.contact.max_compression(self.memory, float(-self.x[self.index.y]))  # (20), (22)
+        self.add_event("max_compression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def recompression(self, y: np.ndarray) -> None:
+        """g_recomp: instance i+1 (Table 1, step 6), in compression."""
+        info = self.contact.recompression(self.memory)
+        self.add_event("recompression", **info, F_g=float(y[OUT["F_g"]]))
+
+    def foot_off(self, y: np.ndarray) -> None:
+        """g_sep: the contact ends: a liftoff if the CoM moves up, else a rebound."""
+        inst = self.contact.inst
+        self.contact = None
+        com_up = float(y[OUT["ydot_com"]]) > 0.0
+        self.liftoffs += com_up
+        self.add_event("foot_off", i=inst.i, y_e=self.point.y_e, v=float(self.x[self.index.ydot]),
+                       liftoff=com_up)
+        self.add_event("liftoff" if com_up else "rebound")
+
+    def tensile_release(self, y: np.ndarray) -> None:
+        """g_tens: the ground would pull the mass; raises UnmodelledPhysicsError."""
+        raise UnmodelledPhysicsError("tensile release (λ k_g + b_g ẏ_g reached 0 inside "
+                                     "the crater): not modelled")
 
     def result(self, status: str) -> DropResult:
         """The DropResult: heights (m), velocities (m/s), ground force (N), the events and the
         crater."""
-        t, X, _, Y, _, _ = self.rec.arrays()
-        nb = self.n_bodies
+        t, X, _, Y, _, _ = self.run.recorder.arrays()
+        ix = self.index
         nan = np.full(len(t), np.nan)
-        two = nb == 2
-        return DropResult(t, X[:, 0], X[:, nb], Y[:, OUT["F_g"]],
-                          X[:, 1] if two else nan, X[:, 3] if two else nan,
-                          Y[:, OUT["ydot_com"]], self.events, self.point)
+        two = self.n_bodies == 2
+        return DropResult(t, X[:, ix.y], X[:, ix.ydot], Y[:, OUT["F_g"]],
+                          X[:, ix.y_upper] if two else nan, X[:, ix.ydot_upper] if two else nan,
+                          Y[:, OUT["ydot_com"]], self.run.events, self.point)
