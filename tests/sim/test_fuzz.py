@@ -33,10 +33,10 @@ prints the counts by outcome). MONOPOD_FUZZ_PROFILE selects one for pytest.
 """
 from __future__ import annotations
 
-import pytest
 import contextlib
 import io
 
+import pytest
 from hypothesis import example, given, note, settings
 
 from monopod import cli
