@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 FIGS   ?=
 
-.PHONY: demo test lint fuzz derive verify reproduce bench clean
+.PHONY: demo test test-all lint fuzz derive verify reproduce bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,7 +16,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)          ## the main job on built-in defaults
 	$(PY) -m monopod.cli demo
 
-test: $(STAMP) lint     ## the lint, then the whole test suite
+test: $(STAMP) lint     ## the lint, then the fast tier (every test not marked slow) on 2 workers
+	$(PY) -m pytest -m "not slow" -n 2 --dist loadfile
+
+test-all: $(STAMP) lint ## the lint, then every test (what CI runs)
 	$(PY) -m pytest
 
 lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
