@@ -124,15 +124,16 @@ FIRST_TORQUE_FRACTION = 0.5
 fraction of τ_max, pushing forward, at |ẋ_des| >= LOW_SPEED_MPS: a passive first stance
 loses a gait's worth of the ground's loss (1.1 m/s to 0.78 m/s on k_g 1.6e5, max λ 2,
 0.335 m), which the actuator, 0.5-1 Nm above the steady torque, repays over 6-9 gaits.
-Measured on the 146 map points inside the OCP envelope: accepted 96 -> 102 (settled in
-2-7 gaits instead of 9-18), no new fall; 1.0 gave the same count. Below LOW_SPEED_MPS
+On the map's points inside the OCP envelope (summary.json `map_xmp2.xmp2_robust.envelope`)
+it settles sooner and is accepted at more points, with no new fall; 1.0 gives the same
+count. Below LOW_SPEED_MPS
 (foot placement steers the speed) the first stance stays passive: a push scaled with the
 speed made the robot fall at k_g 5e4, max λ 3, 0.335 m, 0.3 m/s (first apex speed 0.39
 instead of 0.25 m/s)."""
 FIRST_TORQUE_CLEARANCE_M = 0.02
 """The first stance torque only where h_des exceeds L by this much (m): the forward push
 lowers the first apex (0.301 -> 0.298 m on k_g 5e4 at h_des 0.31 m), and with 1 cm of
-clearance the robot fell in its second stance at 9 of the 146 inside points."""
+clearance the robot fell in its second stance on the softest ground of the map."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
