@@ -1,0 +1,42 @@
+"""The numbers published in reproduction/summary.json are what the code gives today: each
+reproduction, run again into a scratch folder, gives its committed summary to 1e-9 relative
+(wall-clock times aside). A change that moves a number must regenerate its key
+(`make reproduce FIGS=<key>`) and say why in the commit. The envelope and the controller
+maps take minutes on the sweep engine and are left to `make reproduce`."""
+import importlib
+import json
+from pathlib import Path
+
+import pytest
+
+from monopod.reproduce import runner
+from tests.helpers.summaries import differences
+
+ROOT = Path(__file__).resolve().parents[2]
+FAST_KEYS = ("fig2", "fig4", "fig6", "fig7", "fig11", "fig13")          # about 1 s each
+SLOW_KEYS = ("fig10", "fig12", "ocp", "ocp_transition", "stability")   # 8-40 s each
+NOT_RERUN = ("envelope", "map_xmp2", "map_xmp2_quick")
+
+
+def test_every_key_is_rerun_or_named_as_not():
+    assert sorted((*FAST_KEYS, *SLOW_KEYS, *NOT_RERUN)) == sorted(runner.FIGURES)
+
+
+@pytest.mark.parametrize("key", [*FAST_KEYS,
+                                 *(pytest.param(k, marks=pytest.mark.slow) for k in SLOW_KEYS)])
+def test_a_reproduction_gives_its_committed_numbers(key, tmp_path):
+    committed = json.loads((ROOT / "reproduction" / "summary.json").read_text())[key]
+    result = importlib.import_module(runner.FIGURES[key]).run(tmp_path)
+    fresh = json.loads(json.dumps(result.summary))   # as the runner writes it
+    found = differences(committed, fresh)
+    assert not found, f"{key} differs from reproduction/summary.json:\n" + "\n".join(found)
+
+
+def test_the_comparison_sees_a_changed_number_and_skips_timings():
+    committed = {"a": [1.0, {"b": 2.0, "wall_s": 3.0}], "c": "x"}
+    assert differences(committed, {"a": [1.0, {"b": 2.0, "wall_s": 9.0}], "c": "x"}) == []
+    assert differences(committed, {"a": [1.0, {"b": 2.0 + 1e-12, "wall_s": 3.0}], "c": "x"}) == []
+    assert differences(committed, {"a": [1.0, {"b": 2.001, "wall_s": 3.0}], "c": "x"}) == [
+        ".a[1].b: committed 2.0, fresh 2.001"]
+    assert differences(committed, {"a": [1.0], "c": "y"}) == [
+        ".a: 2 items committed, 1 fresh", ".c: committed 'x', fresh 'y'"]
