@@ -31,7 +31,7 @@ def _timed_solve(terrain, objective: str, make_guess, xdot_des: float = XDOT_DES
     """Bind the problem, make the guess, solve: times (s), iterations, status, whether the
     solve constructed the solver, and the solution (None on failure)."""
     nlp = ocp.DirectCollocation(ocp.StrideProblem(TABLE4_ROBOT, terrain, H_DES, xdot_des,
-                                                  objective))
+                                                  objective=objective))
     first = nlp.nlp.solves == 0
     started = time.perf_counter()
     guess = make_guess()

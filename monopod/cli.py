@@ -526,8 +526,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         return 4
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
-        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, args.objective,
-                                guess, allow_slip=args.allow_slip)
+        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, objective=args.objective,
+                                guess=guess, allow_slip=args.allow_slip)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         return 4

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from monopod.ocp.guesses import held_gait_guess, slip_guess
-from monopod.ocp.problem import OcpSettings
+from monopod.ocp.problem import OcpSettings, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideSolution, WarmStartError
 from monopod.ocp.stride import solve_by_replay, solve_stride
 from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
@@ -166,7 +166,8 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
         tally["solves"] += 1
         try:
             s = (route(xdot) if route is not None else
-                 solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits))
+                 solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
+                              settings=limits))
         except OcpFailed as exc:
             tally["failures"] += 1
             tally["statuses"][exc.status] = tally["statuses"].get(exc.status, 0) + 1
@@ -181,15 +182,17 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
             guess = held_gait_guess(robot, terrain, point.h_des, xdot)
         except WarmStartError as exc:
             raise OcpFailed(str(exc), "No_Held_Gait", 0, 0.0) from None
-        return solve_stride(robot, terrain, point.h_des, xdot, "effort", guess,
-                            SEED_SLIP_SETTINGS)
+        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
+                            settings=SEED_SLIP_SETTINGS)
 
     def replay(xdot: float) -> StrideSolution:
-        return solve_by_replay(robot, terrain, point.h_des, xdot, "effort", SEED_SLIP_SETTINGS)
+        return solve_by_replay(StrideProblem(robot, terrain, point.h_des, xdot,
+                                             settings=SEED_SLIP_SETTINGS))
 
     def spring_mass(xdot: float) -> StrideSolution:
-        return solve_stride(robot, terrain, point.h_des, xdot, "effort",
-                            slip_guess(robot, terrain, point.h_des, xdot), SEED_SLIP_SETTINGS)
+        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort",
+                            guess=slip_guess(robot, terrain, point.h_des, xdot),
+                            settings=SEED_SLIP_SETTINGS)
 
     # on deforming ground the stance may recompress: the replay route models it first
     starts = ((replay, held_gait, spring_mass) if float(terrain.lambda_r(1)) > 1.0 else
@@ -275,8 +278,8 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
     for xdot in sorted({low, 0.5 * (low + high), high}):
         started = time.perf_counter()
         try:
-            s = solve_stride(robot, point.terrain(), point.h_des, xdot, "effort", "crude",
-                             settings, budget_s=CRUDE_BUDGET_S)
+            s = solve_stride(robot, point.terrain(), point.h_des, xdot, objective="effort",
+                             guess="crude", settings=settings, budget_s=CRUDE_BUDGET_S)
             status, source = s.status, s.guess_source
         except OcpFailed as exc:
             status, source = exc.status, None
@@ -477,8 +480,8 @@ def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         A parameter is out of range (the message names it).
     """
     try:
-        solution = solve_stride(robot, terrain, h_des, xdot_des, "effort", "auto", settings,
-                                allow_slip=allow_slip)
+        solution = solve_stride(robot, terrain, h_des, xdot_des, objective="effort", guess="auto",
+                                settings=settings, allow_slip=allow_slip)
     except OcpFailed as exc:
         return StrideExistence(False, exc.status, exc.solve_time_s)
     return StrideExistence(True, solution.status, solution.solve_time_s, solution)

@@ -55,7 +55,7 @@ Objectives:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass, field
 
 from monopod.params import DetailedModelParams, Terrain
 from monopod.sim import SimOptions
@@ -228,8 +228,12 @@ def validate(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_de
         raise ValueError(f"objective = {objective!r} must be one of {OBJECTIVES}")
 
 
+@dataclass(frozen=True)
 class StrideProblem:
     """One periodic-stride OCP: robot, terrain, targets, objective and mesh settings.
+
+    Frozen: a variant is `dataclasses.replace(problem, terrain=..., xdot_des=...)`, which
+    validates it again.
 
     Parameters
     ----------
@@ -250,10 +254,16 @@ class StrideProblem:
         duration) until it sticks for the rest of the stance (|F_t| ≤ μ_s F_g); phases
         SLIP_PHASES instead of PHASES.
     recompressions : int
-        Recompressions modelled in the stance (stride_phases).
+        Recompressions modelled in the stance (stride_phases); 0 in place.
     in_place : bool
         On deforming ground: a hop in place in its own crater at the limit of the impact
         sequence (the module docstring), the foothold's advance within CONTACT_RADIUS_M.
+        False on ground without permanent deformation.
+
+    Attributes
+    ----------
+    phases : tuple of str
+        The stride's phase sequence (stride_phases).
 
     Raises
     ------
@@ -261,25 +271,35 @@ class StrideProblem:
         A parameter is out of range (the message names it).
     """
 
+    robot: DetailedModelParams
+    terrain: Terrain
+    h_des: float
+    xdot_des: float
+    _: KW_ONLY
+    objective: str = "effort"
+    settings: OcpSettings | None = None
+    allow_slip: bool = False
+    recompressions: int = 0
+    in_place: bool = False
+    phases: tuple[str, ...] = field(init=False)
+
     lambda_c = 1.0
     """λ_c of the stance's compression (Eq. (19), first impact on a fresh point)."""
     y_e_previous = 0.0
     """Residual depth y_e^0 before the stance (m): fresh ground."""
 
-    def __init__(self, robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                 xdot_des: float, objective: str = "effort",
-                 settings: OcpSettings | None = None, allow_slip: bool = False,
-                 recompressions: int = 0, in_place: bool = False):
-        validate(robot, terrain, h_des, xdot_des, objective)
-        self.in_place = bool(in_place) and float(terrain.lambda_r(1)) > self.lambda_c
-        self.robot, self.terrain = robot, terrain
-        self.h_des, self.xdot_des, self.objective = float(h_des), float(xdot_des), objective
-        self.settings = settings or OcpSettings()
-        self.allow_slip = bool(allow_slip)
-        if self.in_place:   # one force law in the crater: recompressions need no phases
-            recompressions = 0
-        self.phases = stride_phases(self.allow_slip, recompressions)
-        self.recompressions = int(recompressions)
+    def __post_init__(self) -> None:
+        validate(self.robot, self.terrain, self.h_des, self.xdot_des, self.objective)
+        in_place = bool(self.in_place) and float(self.terrain.lambda_r(1)) > self.lambda_c
+        # one force law in the crater: recompressions need no phases
+        recompressions = 0 if in_place else self.recompressions
+        normalised = {"h_des": float(self.h_des), "xdot_des": float(self.xdot_des),
+                      "settings": self.settings or OcpSettings(),
+                      "allow_slip": bool(self.allow_slip), "in_place": in_place,
+                      "phases": stride_phases(bool(self.allow_slip), recompressions),
+                      "recompressions": int(recompressions)}
+        for name, value in normalised.items():
+            object.__setattr__(self, name, value)
 
     @property
     def impacts(self) -> int:

@@ -112,35 +112,32 @@ def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> 
     return out + [terrain]
 
 
-def _solve_once(robot, terrain, h_des, xdot_des, objective, guess, settings, resimulate_check,
-                functions, allow_slip=False, recompressions=0, in_place=False,
-                tried=()) -> StrideSolution:
+def _solve_once(problem: StrideProblem, guess: StrideGuess, *, resimulate_check: bool,
+                functions: dict[str, ca.Function], tried: tuple[int, ...] = ()) -> StrideSolution:
     """One transcription, one IPOPT solve from `guess`, the re-simulation check. On ground
     with permanent deformation, a replay that misses because the stance recompresses more
     (or fewer) times than modelled is solved again with the replay's count modelled (at most
     MAX_RECOMPRESSIONS, each count once: `tried`), warm-started from the replay; a stride
     that advances less than the contact radius lands in its own crater and is solved again
     in place (crater memory)."""
-    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective, settings, allow_slip,
-                            recompressions, in_place)
-    solution = DirectCollocation(problem, functions).solve(guess)
+    solution = DirectCollocation(problem, functions=functions).solve(guess)
     if problem.plastic and abs(solution.stride_length) <= CONTACT_RADIUS_M:
-        return _solve_once(robot, terrain, h_des, xdot_des, objective,
-                           guess_from_solution(solution, f"{guess.source}+crater"), settings,
-                           resimulate_check, functions, allow_slip, in_place=True)
+        return _solve_once(replace(problem, in_place=True),
+                           guess_from_solution(solution, f"{guess.source}+crater"),
+                           resimulate_check=resimulate_check, functions=functions)
     if resimulate_check:
         try:
-            check_resimulation(solution, robot, terrain,
-                               problem.settings.max_resimulation_defect)
+            check_resimulation(solution, problem.robot, problem.terrain,
+                               tolerance=problem.settings.max_resimulation_defect)
         except ResimulationFailed as exc:
             seen = min(exc.events.get("recompression", 0), MAX_RECOMPRESSIONS)
-            tried = (*tried, recompressions)
-            if not (problem.plastic and not allow_slip and seen not in tried):
+            tried = (*tried, problem.recompressions)
+            if not (problem.plastic and not problem.allow_slip and seen not in tried):
                 raise
-            replay = resimulate(solution, robot, terrain)[1]["result"]
-            return _solve_once(robot, terrain, h_des, xdot_des, objective,
+            replay = resimulate(solution, problem.robot, problem.terrain)[1]["result"]
+            return _solve_once(replace(problem, recompressions=seen),
                                guess_from_replay(replay, seen, f"{guess.source}+replay"),
-                               settings, resimulate_check, functions, allow_slip, seen,
+                               resimulate_check=resimulate_check, functions=functions,
                                tried=tried)
     return solution
 
@@ -150,9 +147,7 @@ def recompressions_of(guess: StrideGuess) -> int:
     return sum(name.startswith("recompression") for name in guess.phases)
 
 
-def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                    xdot_des: float, objective: str = "effort",
-                    settings: OcpSettings | None = None, resimulate_check: bool = True,
+def solve_by_replay(problem: StrideProblem, *, resimulate_check: bool = True,
                     functions: dict[str, ca.Function] | None = None) -> StrideSolution:
     """On deforming ground, the stride from the stride of the same ground without permanent
     deformation: with its recompressions modelled when its replay recompresses, else solved
@@ -167,7 +162,12 @@ def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
 
     Parameters
     ----------
-    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions :
+    problem : StrideProblem
+        The stride on the deforming ground, without slip; its recompressions are the
+        replay's. The elastic stride and the stride without recompressions are solved with
+        its settings, the stride with recompressions with their iteration and time limits
+        raised to REPLAY_SETTINGS's at least.
+    resimulate_check, functions :
         As for solve_stride.
 
     Returns
@@ -179,43 +179,48 @@ def solve_by_replay(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     ------
     OcpFailed
         A solve failed.
+    ValueError
+        problem.allow_slip is set.
     """
+    if problem.allow_slip:
+        raise ValueError("allow_slip = True: the replay route models a stance without slip")
     functions = functions or load_functions()
+    terrain = problem.terrain
     elastic = replace(terrain, name=f"{terrain.name} (no permanent deformation)",
                       model="hunt_crossley", a=constant(0.0))
-    base = solve_stride(robot, elastic, h_des, xdot_des, objective, "crude",
-                        settings or AUTO_ROUTE_SETTINGS, False, functions)
-    replay = resimulate(base, robot, terrain)[1]["result"]
+    base = _solve_by_routes(replace(problem, terrain=elastic, recompressions=0,
+                                    in_place=False), "crude",
+                            resimulate_check=False, functions=functions)
+    replay = resimulate(base, problem.robot, terrain)[1]["result"]
     seen = min(sum(e.kind == "recompression" for e in replay.events), MAX_RECOMPRESSIONS)
     if seen == 0:   # one impact instance: the elastic stride itself is the start
-        return _solve_once(robot, terrain, h_des, xdot_des, objective,
+        return _solve_once(replace(problem, recompressions=0),
                            guess_from_solution(base, "slip+elastic"),
-                           settings or AUTO_ROUTE_SETTINGS, resimulate_check, functions)
+                           resimulate_check=resimulate_check, functions=functions)
     guess = guess_from_replay(replay, seen, "slip+elastic+replay")
-    limits = settings or REPLAY_SETTINGS
+    limits = problem.settings
     limits = replace(limits, max_iter=max(limits.max_iter, REPLAY_SETTINGS.max_iter),
                      max_wall_time_s=max(limits.max_wall_time_s,
                                          REPLAY_SETTINGS.max_wall_time_s))
-    return _solve_once(robot, terrain, h_des, xdot_des, objective, guess, limits,
-                       resimulate_check, functions, recompressions=seen)
+    return _solve_once(replace(problem, settings=limits, recompressions=seen), guess,
+                       resimulate_check=resimulate_check, functions=functions)
 
 
-def solve_by_continuation(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                          xdot_des: float, objective: str = "effort",
-                          guess: StrideGuess | None = None,
-                          settings: OcpSettings | None = None, resimulate_check: bool = True,
+def solve_by_continuation(problem: StrideProblem, *, guess: StrideGuess | None = None,
+                          resimulate_check: bool = True,
                           functions: dict[str, ca.Function] | None = None,
-                          steps: int = CONTINUATION_STEPS,
-                          allow_slip: bool = False) -> StrideSolution:
-    """Solve on continuation_terrains(terrain), each solve warm-started from the last.
+                          steps: int = CONTINUATION_STEPS) -> StrideSolution:
+    """Solve `problem` on continuation_terrains(problem.terrain), each solve warm-started
+    from the last.
 
     Parameters
     ----------
-    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions,
-    allow_slip :
-        As for solve_stride (h_des in m, xdot_des in m/s).
+    problem : StrideProblem
+        The stride on the target terrain.
     guess : StrideGuess, optional
         The first step's guess (default the SLIP stride on the easiest terrain).
+    resimulate_check, functions :
+        As for solve_stride.
     steps : int
         Number of terrains, the target included.
 
@@ -231,14 +236,15 @@ def solve_by_continuation(robot: DetailedModelParams, terrain: Terrain, h_des: f
         A step failed (its message names the step).
     """
     functions = functions or load_functions()
-    terrains = continuation_terrains(terrain, steps)
-    guess = guess or slip_guess(robot, terrains[0], h_des, xdot_des)
+    terrains = continuation_terrains(problem.terrain, steps=steps)
+    guess = guess or slip_guess(problem.robot, terrains[0], problem.h_des, problem.xdot_des)
     source, spent = guess.source, 0.0
     for i, step in enumerate(terrains):
         last = i == len(terrains) - 1
         try:
-            solution = _solve_once(robot, step, h_des, xdot_des, objective, guess, settings,
-                                   resimulate_check and last, functions, allow_slip)
+            solution = _solve_once(replace(problem, terrain=step), guess,
+                                   resimulate_check=resimulate_check and last,
+                                   functions=functions)
         except OcpFailed as exc:
             exc.args = (f"continuation step {i + 1}/{len(terrains)} ({step.name}): {exc}",)
             raise
@@ -256,20 +262,19 @@ SPEED_STEPS = 3
 """Solves from SPEED_START_MPS to the target speed, the target included."""
 
 
-def solve_by_speed(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                   xdot_des: float, objective: str = "effort",
-                   settings: OcpSettings | None = None, resimulate_check: bool = True,
-                   functions: dict[str, ca.Function] | None = None,
-                   allow_slip: bool = False) -> StrideSolution:
+def solve_by_speed(problem: StrideProblem, *, resimulate_check: bool = True,
+                   functions: dict[str, ca.Function] | None = None) -> StrideSolution:
     """A slow stride by continuation in speed: the spring-mass stride solved at
-    SPEED_START_MPS, then SPEED_STEPS solves down to xdot_des, each warm-started from the
-    last.
+    SPEED_START_MPS, then SPEED_STEPS solves down to problem.xdot_des, each warm-started
+    from the last.
 
     Parameters
     ----------
-    robot, terrain, h_des, xdot_des, objective, settings, resimulate_check, functions,
-    allow_slip :
-        As for solve_stride (xdot_des < SPEED_START_MPS).
+    problem : StrideProblem
+        The stride at the target speed (xdot_des < SPEED_START_MPS); its recompressions are
+        the guess's.
+    resimulate_check, functions :
+        As for solve_stride.
 
     Returns
     -------
@@ -282,24 +287,25 @@ def solve_by_speed(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         A step failed.
     """
     functions = functions or load_functions()
-    guess = slip_guess(robot, terrain, h_des, SPEED_START_MPS)
-    speeds = np.linspace(SPEED_START_MPS, xdot_des, SPEED_STEPS + 1)
+    guess = slip_guess(problem.robot, problem.terrain, problem.h_des, SPEED_START_MPS)
+    speeds = np.linspace(SPEED_START_MPS, problem.xdot_des, SPEED_STEPS + 1)
     for i, speed in enumerate(speeds):
         last = i == len(speeds) - 1
-        solution = _solve_once(robot, terrain, h_des, float(speed), objective, guess,
-                               settings, resimulate_check and last, functions, allow_slip,
-                               0 if allow_slip else recompressions_of(guess))
+        step = replace(problem, xdot_des=float(speed),
+                       recompressions=0 if problem.allow_slip else recompressions_of(guess))
+        solution = _solve_once(step, guess, resimulate_check=resimulate_check and last,
+                               functions=functions)
         guess = guess_from_solution(solution, "slip+speed")
     solution.guess_source = "slip+speed"
     return solution
 
 
-def _xmp2_guess(robot, terrain, h_des, xdot_des) -> StrideGuess:
-    return xmp2_stride(robot, terrain, h_des, xdot_des).guess
+def _xmp2_guess(problem: StrideProblem) -> StrideGuess:
+    return xmp2_stride(problem.robot, problem.terrain, problem.h_des, problem.xdot_des).guess
 
 
 def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des: float,
-                 objective: str = "effort",
+                 *, objective: str = "effort",
                  guess: str | Path | StrideGuess | StrideSolution = "auto",
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
@@ -324,7 +330,8 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     settings : OcpSettings, optional
         Mesh and solver settings. Without them the 'auto' route solves with
         AUTO_ROUTE_SETTINGS and starts no route after AUTO_BUDGET_S (a set point without a
-        stride fails in seconds), its replay route with REPLAY_SETTINGS.
+        stride fails in seconds), its replay route with REPLAY_SETTINGS; the 'crude' route
+        solves with OcpSettings(), its replay route as the 'auto' route's.
     resimulate_check : bool
         Replay the optimal torque in the simulator and reject a stride it does not
         reproduce within settings.max_resimulation_defect.
@@ -355,22 +362,41 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     ValueError
         A parameter is out of range (the message names it).
     """
-    StrideProblem(robot, terrain, h_des, xdot_des, objective, settings)   # validates
-    functions = functions or load_functions()
-    args = (robot, terrain, h_des, xdot_des, objective)
+    replay_settings = settings or AUTO_ROUTE_SETTINGS
     if guess == "auto" and settings is None:   # fail fast where no route converges
         settings = AUTO_ROUTE_SETTINGS
         budget_s = AUTO_BUDGET_S if budget_s is None else budget_s
-    budget = math.inf if budget_s is None else float(budget_s)
+    problem = StrideProblem(robot, terrain, h_des, xdot_des, objective=objective,
+                            settings=settings, allow_slip=allow_slip)   # validates
+    return _solve_by_routes(problem, guess, resimulate_check=resimulate_check,
+                            functions=functions or load_functions(),
+                            budget_s=math.inf if budget_s is None else float(budget_s),
+                            replay_settings=replay_settings)
+
+
+def _solve_by_routes(problem: StrideProblem, guess, *, resimulate_check: bool,
+                     functions: dict[str, ca.Function], budget_s: float = math.inf,
+                     replay_settings: OcpSettings | None = None) -> StrideSolution:
+    """solve_stride's routes to `problem` (no recompressions modelled, not in place) from
+    `guess` (as for solve_stride), none started after budget_s (s); the replay route with
+    replay_settings (default problem.settings)."""
 
     def direct(make_guess) -> StrideSolution:
         start = make_guess()
-        return _solve_once(*args, start, settings, resimulate_check, functions, allow_slip,
-                           0 if allow_slip else recompressions_of(start))
+        recompressions = 0 if problem.allow_slip else recompressions_of(start)
+        return _solve_once(replace(problem, recompressions=recompressions), start,
+                           resimulate_check=resimulate_check, functions=functions)
 
     def continuation() -> StrideSolution:
-        return solve_by_continuation(*args, None, settings, resimulate_check, functions,
-                                     allow_slip=allow_slip)
+        return solve_by_continuation(problem, resimulate_check=resimulate_check,
+                                     functions=functions)
+
+    def speed() -> StrideSolution:
+        return solve_by_speed(problem, resimulate_check=resimulate_check, functions=functions)
+
+    def replay() -> StrideSolution:
+        return solve_by_replay(replace(problem, settings=replay_settings or problem.settings),
+                               resimulate_check=resimulate_check, functions=functions)
 
     if isinstance(guess, StrideSolution):
         guess = guess_from_solution(guess)
@@ -382,21 +408,20 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         raise ValueError(f"guess = {guess!r} must be one of {GUESSES}, a .npz file, a "
                          "StrideGuess or a StrideSolution")
     if guess == "xmp2":
-        return direct(lambda: _xmp2_guess(*args[:4]))
-    slip = (lambda: slip_guess(*args[:4]))
+        return direct(lambda: _xmp2_guess(problem))
+    set_point = (problem.robot, problem.terrain, problem.h_des, problem.xdot_des)
+    slip = (lambda: slip_guess(*set_point))
     routes = ([("slip", lambda: direct(slip)), ("continuation", continuation)]
               if guess == "crude" else
               [("slip", lambda: direct(slip)),
-               ("xmp2", lambda: direct(lambda: _xmp2_guess(*args[:4]))),
-               ("held gait", lambda: direct(lambda: held_gait_guess(*args[:4]))),
+               ("xmp2", lambda: direct(lambda: _xmp2_guess(problem))),
+               ("held gait", lambda: direct(lambda: held_gait_guess(*set_point))),
                ("continuation", continuation)])
-    if xdot_des < SPEED_START_MPS:
-        routes.insert(1, ("speed", lambda: solve_by_speed(*args, settings, resimulate_check,
-                                                          functions, allow_slip)))
-    if float(terrain.lambda_r(1)) > 1.0 and not allow_slip:   # deforming ground
-        routes.insert(0, ("replay", lambda: solve_by_replay(*args, settings,
-                                                            resimulate_check, functions)))
-    return _first_success(routes, budget)
+    if problem.xdot_des < SPEED_START_MPS:
+        routes.insert(1, ("speed", speed))
+    if float(problem.terrain.lambda_r(1)) > 1.0 and not problem.allow_slip:   # deforming
+        routes.insert(0, ("replay", replay))
+    return _first_success(routes, budget_s)
 
 
 def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:

@@ -249,7 +249,7 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     terrain = make_terrain(None, kg=kg, max_lambda=max_lambda)
     out = {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des}
     try:
-        s = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, "effort")
+        s = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective="effort")
         before = int(np.flatnonzero(s.phase == s.phases.index("flight_down"))[-1])
         stance = np.isin(s.phase, [s.phases.index(p) for p in ("compression", "restitution")])
         out["ocp"] = {"apex_speed_mps": xdot_des,

@@ -124,8 +124,9 @@ def _ratio(cost: float, entry: dict, comparable: bool) -> float | None:
 
 def _solve(terrain, objective, guess, settings=None, allow_slip=False):
     try:
-        return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective, guess,
-                                settings, allow_slip=allow_slip), None
+        return ocp.solve_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, objective=objective,
+                                guess=guess,
+                                settings=settings, allow_slip=allow_slip), None
     except ocp.OcpFailed as exc:
         return None, exc
 

@@ -89,8 +89,8 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
     """One case's summary entry and its curves for the figure."""
     (h0, v0, t0), (h1, v1, t1) = before, after
     if not in_place:
-        start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, "effort", "crude")
-        end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, "effort", "crude")
+        start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, objective="effort", guess="crude")
+        end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, objective="effort", guess="crude")
     terrains = [t1] * TRANSITION_STRIDES   # the first touchdown after the change is on t1
     xmp2 = _xmp2_transient(before, after, in_place)
     entry = {"name": name, "strides": TRANSITION_STRIDES, "terrains": [t.name for t in terrains],

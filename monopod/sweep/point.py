@@ -242,7 +242,7 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     except WarmStartError as exc:
         reference, row["error"] = None, f"x-MP-II has no steady stride here ({exc})"
     try:
-        solution = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective)
+        solution = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective=objective)
     except OcpFailed as exc:
         row.update(status="stopped", error=f"OcpFailed (IPOPT status {exc.status}): {exc}",
                    solve_time_s=exc.solve_time_s)

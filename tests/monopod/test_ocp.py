@@ -38,8 +38,9 @@ def _flight_defects(n_elements: int, ocp_robot=ROBOT) -> tuple[float, float]:
     guess = ocp.StrideGuess(np.array([FLIGHT_T, 0.02, 0.02, 0.1]), t,
                             np.vstack([sim.q, sim.q[-1]]), np.vstack([sim.qdot, sim.qdot[-1]]),
                             np.append(sim.tau, 0.0), np.append(sim.F_t, 0.0), 0.0, "simulated")
-    nlp = ocp.DirectCollocation(ocp.StrideProblem(ocp_robot, SOFT, 0.33, 0.8, "effort",
-                                                  ocp.OcpSettings(elements=(n_elements, 2, 2, 2))))
+    nlp = ocp.DirectCollocation(ocp.StrideProblem(ocp_robot, SOFT, 0.33, 0.8, objective="effort",
+                                                  settings=ocp.OcpSettings(elements=(n_elements, 2,
+                                                                                     2, 2))))
     dynamics, kinematics = nlp.defects_at_guess(guess)["flight_down"]
     return float(np.max(np.abs(dynamics))), float(np.max(np.abs(kinematics)))
 
@@ -58,7 +59,7 @@ def test_transcription_defects_vanish_on_a_simulated_trajectory():
 @pytest.fixture(scope="module")
 def soft_effort(soft_reference):
     """The minimum-effort stride on soft ground from the x-MP-II warm start."""
-    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", soft_reference.guess)
+    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess=soft_reference.guess)
 
 
 def test_solve_on_soft_ground_and_resimulate(soft_reference, soft_effort):
@@ -101,8 +102,9 @@ def test_defect_above_tolerance_is_reported_as_failed(soft_reference):
     """IPOPT succeeds on the coarse mesh, whose replay misses by ~5e-3: with the tolerance
     at 1e-3 the solve raises (an OcpFailed), and returns nothing."""
     with pytest.raises(ocp.ResimulationFailed) as info:
-        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", soft_reference.guess,
-                         ocp.OcpSettings(elements=(10, 6, 6, 10), max_resimulation_defect=1e-3))
+        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess=soft_reference.guess,
+                         settings=ocp.OcpSettings(elements=(10, 6, 6, 10),
+                                                  max_resimulation_defect=1e-3))
     err = info.value
     assert isinstance(err, ocp.OcpFailed) and err.status not in ocp.SUCCESS_STATUSES
     assert err.partial.status in ocp.SUCCESS_STATUSES            # IPOPT itself succeeded
@@ -111,8 +113,9 @@ def test_defect_above_tolerance_is_reported_as_failed(soft_reference):
 
 
 def test_positive_work_slack_is_tight(soft_reference):
-    nlp = ocp.DirectCollocation(ocp.StrideProblem(ROBOT, SOFT, 0.33, 0.8, "positive_work",
-                                                  ocp.OcpSettings(elements=(10, 6, 6, 10))))
+    nlp = ocp.DirectCollocation(ocp.StrideProblem(ROBOT, SOFT, 0.33, 0.8, objective="positive_work",
+                                                  settings=ocp.OcpSettings(elements=(10, 6, 6,
+                                                                                     10))))
     s = nlp.solve(soft_reference.guess)
     slack_integral = float(nlp.opti.value(nlp.slack_cost_expr))
     # the epigraph slack equals max(τγ̇, 0) at the optimum (no complementarity needed)
@@ -122,8 +125,8 @@ def test_positive_work_slack_is_tight(soft_reference):
 def test_tiny_torque_limit_is_reported_as_failed(soft_reference):
     weak = ROBOT.with_(tau_max=0.05)
     with pytest.raises(ocp.OcpFailed) as info:
-        ocp.solve_stride(weak, SOFT, 0.33, 0.8, "effort", soft_reference.guess,
-                         ocp.OcpSettings(elements=(10, 6, 6, 10), max_iter=300))
+        ocp.solve_stride(weak, SOFT, 0.33, 0.8, objective="effort", guess=soft_reference.guess,
+                         settings=ocp.OcpSettings(elements=(10, 6, 6, 10), max_iter=300))
     err = info.value
     assert err.status not in ocp.SUCCESS_STATUSES
     assert err.iterations > 0 and err.solve_time_s > 0

@@ -22,12 +22,13 @@ def test_fastest_stride_is_bracketed_by_a_speed_without_one(moderate_range):
     top, beyond = r["xdot_max_mps"], r["xdot_max_infeasible_mps"]
     assert beyond is not None and 0 < beyond - top <= 0.25
     # both ends checked afresh: a stride exists at the top speed (from the crude guess) ...
-    fastest = ocp.solve_stride(ROBOT, POINT.terrain(), 0.33, top, "effort", "crude", SETTINGS)
+    fastest = ocp.solve_stride(ROBOT, POINT.terrain(), 0.33, top, objective="effort", guess="crude",
+                               settings=SETTINGS)
     assert fastest.peak_torque > 0.9 * ROBOT.tau_max               # near the torque limit
     # ... and the torque limit is what bounds it: with twice τ_max the speed beyond has one
     stronger = ROBOT.with_(tau_max=2 * ROBOT.tau_max)
-    beyond_stride = ocp.solve_stride(stronger, POINT.terrain(), 0.33, beyond, "effort",
-                                     fastest, SETTINGS)
+    beyond_stride = ocp.solve_stride(stronger, POINT.terrain(), 0.33, beyond, objective="effort",
+                                     guess=fastest, settings=SETTINGS)
     assert beyond_stride.peak_torque > ROBOT.tau_max
 
 
@@ -39,7 +40,8 @@ def test_searched_side_and_cost_of_transport(moderate_range):
 
 
 def test_cost_of_transport_by_hand():
-    s = ocp.solve_stride(ROBOT, MODERATE, 0.33, 0.8, "effort", "crude", SETTINGS)
+    s = ocp.solve_stride(ROBOT, MODERATE, 0.33, 0.8, objective="effort", guess="crude",
+                         settings=SETTINGS)
     weight = (ROBOT.M + ROBOT.m_l) * ROBOT.g
     assert cost_of_transport(s, ROBOT) == pytest.approx(
         s.positive_work / (weight * (s.q[-1, 2] - s.q[0, 2])), rel=1e-12)
@@ -114,10 +116,11 @@ def test_stiff_deforming_ground_needs_its_recompressions():
     terrain = EnvelopePoint(5e5, 2.0, 0.335).terrain()
     single = ocp.OcpSettings(max_iter=300, max_wall_time_s=600.0)
     with pytest.raises(ocp.OcpFailed):
-        ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort",
-                         ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), single)
+        ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, objective="effort",
+                         guess=ocp.slip_guess(ROBOT, terrain, 0.335, 0.8), settings=single)
     limits = ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0)   # iterations bound it
-    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", "crude", limits)
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, objective="effort", guess="crude",
+                              settings=limits)
     modelled = sum(p.startswith("recompression") for p in stride.phases)
     assert modelled > 2                              # the ringing is more than one rebound
     assert stride.guess_source.endswith("replay")
@@ -133,8 +136,8 @@ def test_a_held_gait_seeds_the_stride_where_the_controller_holds_it():
     guess = ocp.held_gait_guess(ROBOT, terrain, 0.335, 0.8)
     assert guess.source == "xmp2_robust"
     assert sum(p.startswith("recompression") for p in guess.phases) >= 1
-    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, "effort", guess,
-                              ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0))
+    stride = ocp.solve_stride(ROBOT, terrain, 0.335, 0.8, objective="effort", guess=guess,
+                              settings=ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0))
     assert stride.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
     assert stride.peak_torque <= ROBOT.tau_max * (1 + 1e-6)
     # a set point the controller does not hold gives no guess, never a wrong one

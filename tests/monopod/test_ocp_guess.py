@@ -34,7 +34,7 @@ def test_slip_guess_is_a_symmetric_spring_mass_stride():
 @pytest.fixture(scope="module")
 def crude_soft():
     """The crude-guess route on soft ground at (0.33 m, 0.8 m/s)."""
-    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "crude")
+    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude")
 
 
 def test_crude_guess_solves_on_soft_ground(crude_soft):
@@ -42,17 +42,17 @@ def test_crude_guess_solves_on_soft_ground(crude_soft):
     assert s.status == "Solve_Succeeded" and s.guess_source == "slip"
     assert s.resimulation_defect < 1e-3
     # the same optimum as from x-MP-II's stride (reproduction/summary.json: 0.6954 N²m²s)
-    warm = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "xmp2")
+    warm = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="xmp2")
     assert s.cost == pytest.approx(warm.cost, rel=1e-6)
 
 
 def test_warm_start_from_a_solution_and_from_a_file(crude_soft, tmp_path):
     path = tmp_path / "stride.npz"
     crude_soft.save(path)
-    again = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", path)
+    again = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess=path)
     assert again.guess_source == f"file:{path}"
     assert again.cost == pytest.approx(crude_soft.cost, rel=1e-6)
-    nearby = ocp.solve_stride(ROBOT, MODERATE, 0.33, 0.8, "effort", crude_soft)
+    nearby = ocp.solve_stride(ROBOT, MODERATE, 0.33, 0.8, objective="effort", guess=crude_soft)
     assert nearby.guess_source == "solution" and nearby.status == "Solve_Succeeded"
 
 
@@ -61,8 +61,9 @@ def test_continuation_reaches_the_direct_optimum():
     the same optimum as the direct solve (on a small mesh)."""
     terrains = ocp.continuation_terrains(SOFT, 2)
     assert terrains[0].k_g == 400_000.0 and terrains[0].mu_s == 1.0 and terrains[-1] is SOFT
-    direct = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "crude", SMALL)
-    stepped = ocp.solve_by_continuation(ROBOT, SOFT, 0.33, 0.8, "effort", settings=SMALL,
+    direct = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude",
+                              settings=SMALL)
+    stepped = ocp.solve_by_continuation(ocp.StrideProblem(ROBOT, SOFT, 0.33, 0.8, settings=SMALL),
                                         steps=2)
     assert stepped.guess_source == "slip+continuation"
     assert stepped.cost == pytest.approx(direct.cost, rel=1e-6)
@@ -70,8 +71,8 @@ def test_continuation_reaches_the_direct_optimum():
 
 def test_a_failed_solve_raises_with_ipopt_status_and_every_route():
     with pytest.raises(ocp.OcpFailed) as info:
-        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "crude",
-                         ocp.OcpSettings(elements=(10, 6, 6, 10), max_iter=3))
+        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude",
+                         settings=ocp.OcpSettings(elements=(10, 6, 6, 10), max_iter=3))
     err = info.value
     assert err.status == "Maximum_Iterations_Exceeded"
     assert "slip: Maximum_Iterations_Exceeded" in str(err)
@@ -81,7 +82,8 @@ def test_a_failed_solve_raises_with_ipopt_status_and_every_route():
 @pytest.mark.parametrize("guess", ["warm", "missing.npz", 3])
 def test_bad_guess_names_the_parameter(guess):
     with pytest.raises(ValueError, match="guess"):
-        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", guess, resimulate_check=False)
+        ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess=guess,
+                         resimulate_check=False)
 
 
 @pytest.fixture(scope="module")

@@ -35,7 +35,7 @@ def test_phases_and_impact_instances():
 def test_recompressing_stance_is_modelled_and_resimulates():
     """With one impact instance per stance the optimum's replay recompresses and misses the
     stride (defect 0.17 on the default mesh); modelled with one recompression it does not."""
-    s = ocp.solve_stride(ROBOT, CLAY, 0.34, 1.0, "effort", "crude")
+    s = ocp.solve_stride(ROBOT, CLAY, 0.34, 1.0, objective="effort", guess="crude")
     assert "recompression_1" in s.phases and s.guess_source.endswith("+replay")
     assert s.resimulation_defect < ocp.OcpSettings().max_resimulation_defect
     events = s.resimulation_detail["events"]
@@ -53,8 +53,8 @@ def test_a_stance_without_recompressions_starts_from_the_elastic_stride():
     route solves the deforming stance from the elastic stride itself, one impact instance,
     and the stride digs a crater the simulator reproduces."""
     terrain = EnvelopePoint(5e4, 2.0, 0.335).terrain()
-    s = solve_by_replay(ROBOT, terrain, 0.335, 1.3, "effort",
-                        ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0))
+    s = solve_by_replay(ocp.StrideProblem(
+        ROBOT, terrain, 0.335, 1.3, settings=ocp.OcpSettings(max_iter=150, max_wall_time_s=600.0)))
     assert s.guess_source == "slip+elastic"
     assert not any(p.startswith("recompression") for p in s.phases)
     assert s.resimulation_defect < ocp.OcpSettings().max_resimulation_defect

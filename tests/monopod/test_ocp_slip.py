@@ -11,7 +11,8 @@ SETTINGS = ocp.OcpSettings(elements=(10, 6, 6, 10), slip_elements=4)
 
 @pytest.fixture(scope="module")
 def slipping():
-    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "crude", SETTINGS,
+    return ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude",
+                            settings=SETTINGS,
                             allow_slip=True)
 
 
@@ -42,5 +43,6 @@ def test_slip_phase_obeys_coulomb_friction(slipping):
 
 
 def test_slip_lowers_the_optimal_effort(slipping):
-    stuck = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, "effort", "crude", SETTINGS)
+    stuck = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude",
+                             settings=SETTINGS)
     assert slipping.cost < stuck.cost

@@ -15,7 +15,8 @@ SETTINGS = ocp.OcpSettings(elements=(12, 8, 8, 12))
 @pytest.fixture(scope="module")
 def steady():
     def at(terrain, xdot):
-        return ocp.solve_stride(ROBOT, terrain, 0.33, xdot, "effort", "crude", SETTINGS)
+        return ocp.solve_stride(ROBOT, terrain, 0.33, xdot, objective="effort", guess="crude",
+                                settings=SETTINGS)
     return {"moderate_0.7": at(MODERATE, 0.7), "moderate_0.8": at(MODERATE, 0.8),
             "stiff_0.8": at(STIFF, 0.8), "soft_0.8": at(SOFT, 0.8)}
 

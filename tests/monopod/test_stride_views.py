@@ -7,7 +7,7 @@ from monopod.params import SOFT, TABLE4_ROBOT
 
 
 def test_a_stride_plots_itself():
-    stride = solve_stride(TABLE4_ROBOT, SOFT, 0.33, 0.8, "effort", "crude")
+    stride = solve_stride(TABLE4_ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude")
     fig = stride.plot()
     assert len(fig.axes) == 3
     assert fig.axes[0].get_lines()            # the torque is drawn
