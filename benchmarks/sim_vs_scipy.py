@@ -82,7 +82,7 @@ def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
     def next_apex(program, x0, duration):
         ctrl = FixedPDController(gamma_td=program[0], stance_torque=program[1])
         r = S.simulate(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])),
-                       duration, Targets(0.33, 0.8), opt)
+                       duration, Targets(0.33, 0.8), options=opt)
         t_lo = r.event_times("liftoff")[0]
         return [e for e in r.events_of("apex") if e.t > t_lo][0]
 
@@ -277,14 +277,14 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     ctrl = FixedPDController(gamma_td=gamma_td, stance_torque=stance_torque)
     started = time.perf_counter()
     dm_structures(opt)              # integrators are built once per session, then reused;
-    S.simulate(robot, terrain, ctrl, ini, 0.05, Targets(0.33, 0.8), opt)   # first-call setup
+    S.simulate(robot, terrain, ctrl, ini, 0.05, Targets(0.33, 0.8), options=opt)  # first-call setup
     build = time.perf_counter() - started
     started = time.perf_counter()
-    r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
+    r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), options=opt)
     wall = time.perf_counter() - started
     # the step count, from the same run repeated untimed (counting costs ~10 % of the run)
     counted = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8),
-                         replace(opt, count_steps=True))
+                         options=replace(opt, count_steps=True))
     r.stats["integrator_steps"] = counted.stats["integrator_steps"]
     return r, wall, build
 

@@ -203,7 +203,7 @@ class _SteadyGait:
         run = _Recording(inner, first=first, books=dict(self.books), snapshots=True)
         result = simulate(self.robot, self.terrain, run, DMState(tuple(q), tuple(qdot)),
                           (gaits + PREDICTION_WINDOW - 1.0) * self.period, self.targets,
-                          self.options)
+                          options=self.options)
         _check_standing(result, self.robot, "a perturbed run")
         liftoffs = [e.t for e in result.events if e.kind == "liftoff"][:gaits]
         states = []
@@ -239,7 +239,7 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
     targets = Targets(float(h_des), float(xdot_des))
     recording = _Recording(make_controller(controller, robot, targets), snapshots=True)
     settle = simulate(robot, terrain, recording, flight_state(robot, h_des, xdot_des), 60.0,
-                      targets, replace(options, max_gaits=settle_gaits))
+                      targets, options=replace(options, max_gaits=settle_gaits))
     _check_standing(settle, robot, "the settling run")
     gait = next((g for g in reversed(settle.gaits) if math.isfinite(g.t_apex)), None)
     previous = [g for g in settle.gaits if math.isfinite(g.t_apex) and g is not gait]

@@ -270,7 +270,7 @@ def fall_time(result: SimResult, L: float) -> float | None:
     return float(result.t[idx[0]]) if idx.size else None
 
 
-def run_study(controller_name: str, study: Study, options=None,
+def run_study(controller_name: str, study: Study, *, options=None,
               **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller.
 
@@ -307,7 +307,7 @@ def run_study(controller_name: str, study: Study, options=None,
     error = None
     try:
         result = sim.simulate(robot, schedule, controller, initial, study.duration,
-                              targets_schedule(study), options)
+                              targets_schedule(study), options=options)
     except SimulationError as exc:
         result, error = exc.result, str(exc)
     return ClosedLoopRun(controller_name, controller, study, result,
@@ -344,7 +344,7 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     """
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
-    return run_study(controller_name, study, options, **controller_options)
+    return run_study(controller_name, study, options=options, **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
@@ -388,7 +388,7 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
 
 
 # --- output helpers (CLI) ----------------------------------------------------------------
-def print_gait_table(run: ClosedLoopRun, every: int = 1) -> None:
+def print_gait_table(run: ClosedLoopRun, *, every: int = 1) -> None:
     """Print the apex table of a run, gaits numbered as in its SimResult.
 
     Parameters

@@ -116,7 +116,7 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
     radius = SimOptions().contact_radius if crater_radius is None else float(crater_radius)
     if not (math.isfinite(radius) and radius > 0):
         raise ValueError(f"crater_radius = {crater_radius!r} must be in (0, inf) m")
-    times = frame_times(t_from, t_to, speed, fps)
+    times = frame_times(t_from, t_to, speed=speed, fps=fps)
     idx = np.clip(np.searchsorted(result.t, times, side="right") - 1, 0, len(result.t) - 1)
     body = interpolate(times, result.t, result.body_pos)
     q = interpolate(times, result.t, result.q)
@@ -249,7 +249,7 @@ def stride_scene(solution, reference, *, robot: DetailedModelParams = TABLE4_ROB
     """The figure and moving parts of animate_stride (see there)."""
     ref_durations = reference.guess.durations
     period = max(float(np.sum(solution.durations)), float(np.sum(ref_durations)))
-    times = frame_times(0.0, period, speed, fps)
+    times = frame_times(0.0, period, speed=speed, fps=fps)
     radius = SimOptions().contact_radius
     forces = np.column_stack([solution.F_t, solution.F_g])
     tracks = [stride_track(solution.t, solution.q, solution.durations, solution.y_e, times,

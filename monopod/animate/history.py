@@ -25,7 +25,7 @@ def friction_mode(name: str) -> str:
     return "slip" if name.endswith("_slip") else "stick"
 
 
-def frame_times(t_from: float, t_to: float, speed: float = DEFAULT_SPEED,
+def frame_times(t_from: float, t_to: float, *, speed: float = DEFAULT_SPEED,
                 fps: float = DEFAULT_FPS) -> np.ndarray:
     """Simulated times (s) of the frames of the window [t_from, t_to).
 

@@ -87,7 +87,7 @@ class FixedPDController(Controller):
 
     name = "pd"
 
-    def __init__(self, gamma_td: float = 0.0, stance_torque: float = 0.0,
+    def __init__(self, gamma_td: float = 0.0, *, stance_torque: float = 0.0,
                  slip_torque: float = 0.0, slip_duration: float = 0.0,
                  kp: float = KP_FLIGHT, kd: float = KD_FLIGHT, tau_max: float = math.inf):
         stance_torque = check_torque(stance_torque, tau_max, "stance_torque", self.name)

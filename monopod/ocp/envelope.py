@@ -124,7 +124,7 @@ def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> f
     return solution.positive_work / (weight * distance) if distance > 0 else math.inf
 
 
-def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
+def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
                 settings: OcpSettings = ENVELOPE_SETTINGS, step: float = ENVELOPE_STEP_MPS,
                 resolution: float = ENVELOPE_RESOLUTION_MPS,
                 seeds: tuple[float, ...] = ENVELOPE_SEEDS_MPS,
@@ -246,7 +246,7 @@ def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: fl
     return good, bad
 
 
-def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
+def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, *,
                  settings: OcpSettings = CRUDE_SETTINGS,
                  limit_s: float = CRUDE_LIMIT_S) -> list[dict]:
     """The crude route (the spring-mass stride of the set point alone, no warm start) at the
@@ -289,7 +289,7 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
     return checks
 
 
-def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
+def envelope(robot: DetailedModelParams, points: list[EnvelopePoint], *,
              settings: OcpSettings = ENVELOPE_SETTINGS, progress=None) -> list[dict]:
     """speed_range at every point, in order, in this process (the sweep engine's kind
     'envelope' runs the same points in worker processes).
@@ -312,7 +312,7 @@ def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
     """
     results = []
     for point in points:
-        results.append(speed_range(robot, point, settings))
+        results.append(speed_range(robot, point, settings=settings))
         if progress is not None:
             progress(results[-1])
     return results
@@ -386,7 +386,7 @@ class Envelope:
                 return p
         return None
 
-    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float,
+    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float, *,
                  mu_s: float = MODERATE.mu_s, mu_c: float = MODERATE.mu_c,
                  c_a: float = MODERATE.c_a, n: float = MODERATE.n) -> bool | None:
         """Whether a set point lies inside the envelope at a node of its grid.
@@ -449,7 +449,7 @@ class StrideExistence:
 
 
 def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                  xdot_des: float, settings: OcpSettings | None = None,
+                  xdot_des: float, *, settings: OcpSettings | None = None,
                   allow_slip: bool = False) -> StrideExistence:
     """Solve the periodic minimum-effort stride at one set point (route 'auto').
 

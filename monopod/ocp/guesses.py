@@ -255,7 +255,7 @@ class SimulatedStride:
                 "comparable": f"x-MP-II's steady stride: {apex}"}[self.verdict(h_des, xdot_des)]
 
 
-def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStride:
+def stride_from_simulation(result, source: str, *, which: int = -1) -> SimulatedStride:
     """Cut an apex → apex stride with a single stance out of a simulation.
 
     With recompressions (several maximum compressions) the last one bounds the guess's
@@ -321,7 +321,7 @@ def stride_from_simulation(result, source: str, which: int = -1) -> SimulatedStr
 
 
 def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                xdot_des: float, duration_s: float = 4.0,
+                xdot_des: float, *, duration_s: float = 4.0,
                 energy_model: str = "approximate") -> SimulatedStride:
     """x-MP-II's steady stride: simulated from an apex at the targets, the last stride cut.
 
@@ -371,7 +371,7 @@ def _run_at_set_point(robot: DetailedModelParams, terrain: Terrain, controller,
     try:
         return simulate(robot, terrain, controller, flight_state(robot, h_des, xdot_des),
                         duration_s, Targets(h_des, xdot_des),
-                        SimOptions(dt_flight=2e-4, n_grid=100))
+                        options=SimOptions(dt_flight=2e-4, n_grid=100))
     except SimulationError as exc:    # the stopped run has no stride
         raise WarmStartError(f"{missing}: the simulator stopped ({exc})") from None
 
@@ -381,7 +381,7 @@ HELD_GAIT_S = 4.0
 
 
 def held_gait_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                    xdot_des: float, controller: str = "xmp2_robust",
+                    xdot_des: float, *, controller: str = "xmp2_robust",
                     duration_s: float = HELD_GAIT_S) -> StrideGuess:
     """The last stride of a controller's closed-loop gait at a set point, cut at the
     simulator's own events with as many recompressions as its stance shows.
@@ -465,7 +465,7 @@ def _fill_gaps(values: np.ndarray) -> np.ndarray:
     return values
 
 
-def guess_from_solution(solution, source: str | None = None) -> StrideGuess:
+def guess_from_solution(solution, *, source: str | None = None) -> StrideGuess:
     """An optimal stride (StrideSolution) as the initial guess of another solve.
 
     Parameters

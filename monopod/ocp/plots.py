@@ -72,7 +72,7 @@ def draw_simulated(axes, stride, **style) -> None:
     axes[2].plot(stride.t, stride.body_pos[:, 1], **style)
 
 
-def stride_figure(solution, reference=None, robot: DetailedModelParams = TABLE4_ROBOT,
+def stride_figure(solution, reference=None, *, robot: DetailedModelParams = TABLE4_ROBOT,
                   reference_label: str = "x-MP-II"):
     """Torque, leg angle and body height over one stride, the optimum beside a reference.
 
@@ -113,7 +113,7 @@ def stride_figure(solution, reference=None, robot: DetailedModelParams = TABLE4_
     return fig
 
 
-def plot_comparison(solution, reference, robot: DetailedModelParams, path: str | Path,
+def plot_comparison(solution, reference, robot: DetailedModelParams, path: str | Path, *,
                     reference_label: str = "x-MP-II") -> None:
     """Save `stride_figure` to `path` (.png).
 
@@ -131,4 +131,5 @@ def plot_comparison(solution, reference, robot: DetailedModelParams, path: str |
         The reference's legend label.
     """
     from monopod.plotting import save_figure  # lazy: see the module docstring
-    save_figure(stride_figure(solution, reference, robot, reference_label), path)
+    save_figure(stride_figure(solution, reference, robot=robot, reference_label=reference_label),
+                path)

@@ -91,7 +91,7 @@ def resimulate(solution: StrideSolution, robot: DetailedModelParams,
 
 
 def check_resimulation(solution: StrideSolution, robot: DetailedModelParams,
-                       terrain: Terrain, tolerance: float) -> None:
+                       terrain: Terrain, *, tolerance: float) -> None:
     """Re-simulate `solution` and store its defect and details on it.
 
     Parameters

@@ -220,7 +220,8 @@ class DirectCollocation:
         The generated Functions of FUNCTION_NAMES (default load_functions()).
     """
 
-    def __init__(self, problem: StrideProblem, functions: dict[str, ca.Function] | None = None):
+    def __init__(self, problem: StrideProblem, *,
+                 functions: dict[str, ca.Function] | None = None):
         started = time.perf_counter()
         self.problem = problem
         self.settings = problem.settings

@@ -82,7 +82,7 @@ stance modelled with fewer recompressions than the replay shows does not converg
 The limit is in iterations; the wall time is a backstop."""
 
 
-def continuation_terrains(terrain: Terrain, steps: int = CONTINUATION_STEPS) -> list[Terrain]:
+def continuation_terrains(terrain: Terrain, *, steps: int = CONTINUATION_STEPS) -> list[Terrain]:
     """Terrains from easy to `terrain`: k_g geometrically from max(k_g, EASY_K_G), μ_s
     linearly from max(μ_s, EASY_MU_S), λ_r^1 linearly from 1 (no permanent deformation).
 
@@ -123,7 +123,7 @@ def _solve_once(problem: StrideProblem, guess: StrideGuess, *, resimulate_check:
     solution = DirectCollocation(problem, functions=functions).solve(guess)
     if problem.plastic and abs(solution.stride_length) <= CONTACT_RADIUS_M:
         return _solve_once(replace(problem, in_place=True),
-                           guess_from_solution(solution, f"{guess.source}+crater"),
+                           guess_from_solution(solution, source=f"{guess.source}+crater"),
                            resimulate_check=resimulate_check, functions=functions)
     if resimulate_check:
         try:
@@ -195,7 +195,7 @@ def solve_by_replay(problem: StrideProblem, *, resimulate_check: bool = True,
     seen = min(sum(e.kind == "recompression" for e in replay.events), MAX_RECOMPRESSIONS)
     if seen == 0:   # one impact instance: the elastic stride itself is the start
         return _solve_once(replace(problem, recompressions=0),
-                           guess_from_solution(base, "slip+elastic"),
+                           guess_from_solution(base, source="slip+elastic"),
                            resimulate_check=resimulate_check, functions=functions)
     guess = guess_from_replay(replay, seen, "slip+elastic+replay")
     limits = problem.settings
@@ -249,7 +249,7 @@ def solve_by_continuation(problem: StrideProblem, *, guess: StrideGuess | None =
             exc.args = (f"continuation step {i + 1}/{len(terrains)} ({step.name}): {exc}",)
             raise
         spent += solution.solve_time_s
-        guess = guess_from_solution(solution, f"{source}+continuation")
+        guess = guess_from_solution(solution, source=f"{source}+continuation")
     solution.guess_source, solution.solve_time_s = f"{source}+continuation", spent
     return solution
 
@@ -295,7 +295,7 @@ def solve_by_speed(problem: StrideProblem, *, resimulate_check: bool = True,
                        recompressions=0 if problem.allow_slip else recompressions_of(guess))
         solution = _solve_once(step, guess, resimulate_check=resimulate_check and last,
                                functions=functions)
-        guess = guess_from_solution(solution, "slip+speed")
+        guess = guess_from_solution(solution, source="slip+speed")
     solution.guess_source = "slip+speed"
     return solution
 

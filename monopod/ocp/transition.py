@@ -187,7 +187,7 @@ def _shifted(guess, dx: float, source: str):
 
 
 def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: StrideSolution,
-                     terrains: list[Terrain], settings: OcpSettings | None = None,
+                     terrains: list[Terrain], *, settings: OcpSettings | None = None,
                      resimulate_check: bool = True,
                      functions: dict[str, ca.Function] | None = None,
                      in_place: bool = False) -> TransitionSolution:
@@ -256,7 +256,7 @@ def solve_transition(robot: DetailedModelParams, start: StrideSolution, end: Str
 
 
 def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: float,
-                       h_end: float, strides: int = DEFAULT_STRIDES,
+                       h_end: float, *, strides: int = DEFAULT_STRIDES,
                        settings: OcpSettings | None = None, resimulate_check: bool = True,
                        functions: dict[str, ca.Function] | None = None) -> TransitionSolution:
     """The minimum-effort hop in place on deforming ground from an apex at rest.
@@ -416,12 +416,12 @@ def _solve(nlp: TransitionNLP, terrains: list[Terrain], robot: DetailedModelPara
 
     solution = run_ipopt(nlp.opti, describe, extract)
     if resimulate_check:
-        check_transition(solution, robot, terrains, settings.max_resimulation_defect)
+        check_transition(solution, robot, terrains, tolerance=settings.max_resimulation_defect)
     return solution
 
 
 def check_transition(solution: TransitionSolution, robot: DetailedModelParams,
-                     terrains: list[Terrain], tolerance: float) -> None:
+                     terrains: list[Terrain], *, tolerance: float) -> None:
     """Replay the transition's torque open loop and store the end-state defect on it.
 
     Parameters

@@ -21,7 +21,8 @@ OPTIONS = SimOptions(rtol=1e-9, atol=1e-10, dt_contact=1e-5)
 
 
 def _impact(lam: float, c_a: float) -> dict:
-    r = simulate_drop(MASS, HEIGHT, FIG4_GROUND.with_(fixed_lambda=lam, c_a=c_a), 2.0, OPTIONS)
+    r = simulate_drop(MASS, HEIGHT, FIG4_GROUND.with_(fixed_lambda=lam, c_a=c_a), 2.0,
+                      options=OPTIONS)
     td, mc, fo = (r.events_of(k)[0] for k in ("touchdown", "max_compression", "foot_off"))
     contact = (r.t >= td.t) & (r.t <= fo.t)
     return {"y_cmax": mc.info["y_cmax"], "y_e": mc.info["y_e"],

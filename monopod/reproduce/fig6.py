@@ -28,7 +28,7 @@ PAPER_RECOMPRESSIONS, PAPER_RESIDUAL_M = 5, 0.45e-3
 
 def drop(c_a: float = FIG6_GROUND.c_a, b: float = B_LEG):
     """The Fig. 5 drop; returns (result, recompressions and rebounds before liftoff)."""
-    r = simulate_drop(LOWER_MASS, HEIGHT, FIG6_GROUND.with_(c_a=c_a), 1.0, OPTIONS,
+    r = simulate_drop(LOWER_MASS, HEIGHT, FIG6_GROUND.with_(c_a=c_a), 1.0, options=OPTIONS,
                       upper=UpperBody(UPPER_MASS, K_LEG, b, LEG))
     t_end = r.event_times("liftoff")[0]
     first_zero = r.event_times("foot_off")[0]
@@ -45,7 +45,7 @@ def dm_drop() -> dict:
                                L=LEG, k=K_LEG)
     r = simulate(robot, FIG6_GROUND, FixedPDController(0.0, kp=0.0, kd=0.0),
                  flight_state(robot, LEG + HEIGHT, 0.0), 0.6, Targets(LEG, 0.0),
-                 SimOptions(rtol=1e-8, atol=1e-10, dt_contact=1e-5, max_gaits=1))
+                 options=SimOptions(rtol=1e-8, atol=1e-10, dt_contact=1e-5, max_gaits=1))
     first_zero = r.event_times("foot_off")[0] if r.events_of("foot_off") else np.inf
     mc = r.events_of("max_compression")
     return {"recompressions": int(sum(1 for e in r.events if e.kind == "recompression"

@@ -20,7 +20,7 @@ CASES = {"recompressions": (0.01, FIG6_GROUND),
 
 
 def _case(height, ground) -> tuple:
-    r = simulate_drop(LOWER_MASS, height, ground, 1.0, OPTIONS,
+    r = simulate_drop(LOWER_MASS, height, ground, 1.0, options=OPTIONS,
                       upper=UpperBody(UPPER_MASS, K_LEG, B_LEG, LEG))
     td, lo = r.event_times("touchdown")[0], r.event_times("liftoff")[0]
     rebounds = r.event_times("rebound")

@@ -107,7 +107,7 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
              "in_place": in_place}
     try:
         if in_place:
-            tr = solve_hop_in_place(TABLE4_ROBOT, t1, h0, h1, TRANSITION_STRIDES)
+            tr = solve_hop_in_place(TABLE4_ROBOT, t1, h0, h1, strides=TRANSITION_STRIDES)
         else:
             tr = solve_transition(TABLE4_ROBOT, start, end, terrains)
     except ocp.OcpFailed as exc:

@@ -180,7 +180,7 @@ def _robust_stride(terrain, h_des: float, xdot_des: float):
     robot = TABLE4_ROBOT
     result = simulate(robot, terrain, XMP2RobustController(robot),
                       flight_state(robot, h_des, xdot_des), 4.0, Targets(h_des, xdot_des),
-                      SimOptions(dt_flight=2e-4, n_grid=100))
+                      options=SimOptions(dt_flight=2e-4, n_grid=100))
     return ocp.stride_from_simulation(result, "xmp2_robust")
 
 

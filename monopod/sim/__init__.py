@@ -32,7 +32,7 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
              terrain: Terrain | TerrainSchedule | Sequence[tuple[float, Terrain]],
              controller: Controller, initial: DMState | SMState, duration: float,
              targets: Targets | Sequence[tuple[float, Targets]] | Callable[[float], Targets],
-             options: SimOptions | None = None) -> SimResult:
+             *, options: SimOptions | None = None) -> SimResult:
     """Simulate `duration` seconds of closed-loop hopping.
 
     Parameters
@@ -87,7 +87,7 @@ def simulate(robot: DetailedModelParams | SimpleModelParams,
                                     targets, opt))
 
 
-def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float,
+def simulate_drop(mass: float, height: float, terrain: Terrain, duration: float, *,
                   options: SimOptions | None = None, velocity: float = 0.0,
                   max_liftoffs: int | None = 1, g: float = 9.81,
                   upper: UpperBody | None = None) -> DropResult:

@@ -230,7 +230,7 @@ def _state_tuple(name: str, values, size: int) -> tuple[float, ...]:
 
 
 def flight_state(robot: DetailedModelParams | SimpleModelParams, body_height: float,
-                 forward_speed: float, gamma: float = 0.0,
+                 forward_speed: float, *, gamma: float = 0.0,
                  vertical_speed: float = 0.0) -> DMState | SMState:
     """A flight state: body at (0, body_height) moving at (forward_speed, vertical_speed)
     (m, m/s), leg at free length L and angle gamma (rad), no relative motion. For the

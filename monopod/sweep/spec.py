@@ -154,7 +154,7 @@ def load_study(path: str | Path) -> SweepStudy:
     return parse_study(text, source=str(path))
 
 
-def parse_study(text: str, source: str = "study") -> SweepStudy:
+def parse_study(text: str, *, source: str = "study") -> SweepStudy:
     """Check a study given as TOML text.
 
     Parameters
@@ -176,7 +176,7 @@ def parse_study(text: str, source: str = "study") -> SweepStudy:
     return _check_study(data, text, ".toml", source)
 
 
-def study_from_dict(data: dict, source: str = "study") -> SweepStudy:
+def study_from_dict(data: dict, *, source: str = "study") -> SweepStudy:
     """Check a study given as a dict with the file's sections.
 
     Parameters

@@ -48,8 +48,8 @@ def test_frame_times_count_and_spacing():
     assert len(times) == 1500
     assert np.allclose(np.diff(times), 0.1 / 30)
     # 0.125 s at 0.1x, 30 fps: 37.5 frames of video time -> the 37 that start inside it
-    assert len(animate.frame_times(1.0, 1.125, 0.1, 30)) == 37
-    assert len(animate.frame_times(2.0, 2.0001, 0.1, 30)) == 1
+    assert len(animate.frame_times(1.0, 1.125, speed=0.1, fps=30)) == 37
+    assert len(animate.frame_times(2.0, 2.0001, speed=0.1, fps=30)) == 1
     for bad in ({"speed": 0.0}, {"fps": -1.0}, {"speed": math.nan}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             animate.frame_times(0.0, 1.0, **{"speed": 0.1, "fps": 30, **bad})

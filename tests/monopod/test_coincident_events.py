@@ -19,7 +19,7 @@ KINDS = ("touchdown", "max_compression", "foot_off", "apex")
 def _monopod_events(terrain):
     result = S.simulate(TABLE4_ROBOT, terrain, FixedPDController(gamma_td=0.0, stance_torque=0.0),
                         S.flight_state(TABLE4_ROBOT, BODY_HEIGHT_M, 0.0), 0.62,
-                        Targets(0.33, 0.0), OPTIONS)
+                        Targets(0.33, 0.0), options=OPTIONS)
     return [e for e in result.events if e.kind in KINDS], result
 
 

@@ -28,7 +28,7 @@ def _two_gaits(terrain, rtol=1e-8, atol=1e-10):
     ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8, slip_torque=-4.0,
                              slip_duration=0.01)
     return S.simulate(TABLE4_ROBOT, terrain, ctrl, ini, 1.0, Targets(0.33, 0.8),
-                      S.SimOptions(rtol=rtol, atol=atol, max_gaits=2))
+                      options=S.SimOptions(rtol=rtol, atol=atol, max_gaits=2))
 
 
 @pytest.mark.parametrize("name", sorted(TERRAINS))
@@ -66,7 +66,7 @@ def test_books_close_on_rigid_ground_sm():
     ini = S.flight_state(FIG2_ROBOT, 0.32, 1.0)
     ctrl = FixedPDController(gamma_td=0.08, stance_torque=-1.0)
     r = S.simulate(FIG2_ROBOT, RIGID, ctrl, ini, 1.0, Targets(0.33, 0.8),
-                   S.SimOptions(rtol=1e-8, atol=1e-10, max_gaits=3))
+                   options=S.SimOptions(rtol=1e-8, atol=1e-10, max_gaits=3))
     assert len(r.gaits) == 3
     for g in r.gaits:
         assert abs(g.balance_residual) <= 1e-6 * g.stride_energy

@@ -55,7 +55,7 @@ def test_dm_ballistic_touchdown_and_apex_times():
     ini = S.flight_state(TABLE4_ROBOT, h0, 0.3, vertical_speed=v0)
     ctrl = FixedPDController(gamma_td=0.0, kp=0.0, kd=0.0)
     r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 0.5, Targets(0.35, 0.3),
-                   S.SimOptions(max_gaits=1, rtol=1e-10, atol=1e-10))
+                   options=S.SimOptions(max_gaits=1, rtol=1e-10, atol=1e-10))
     g = TABLE4_ROBOT.g
     y0 = h0 - TABLE4_ROBOT.L
     assert r.event_times("apex")[0] == pytest.approx(v0 / g, abs=1e-8)
@@ -68,7 +68,7 @@ def test_linear_spring_contact_closed_form():
     compression and contact end against u(t) = A (1 − cos ωt) + B sin ωt."""
     m, k, h, g = 1.0, 1.0e4, 0.1, 9.81
     ground = Terrain("linear", k_g=k, c_a=0.0, n=1.0, mu_s=1.0, mu_c=1.0)
-    r = S.simulate_drop(m, h, ground, 1.0, S.SimOptions(rtol=1e-10, atol=1e-10,
+    r = S.simulate_drop(m, h, ground, 1.0, options=S.SimOptions(rtol=1e-10, atol=1e-10,
                                                         dt_contact=2e-5), g=g)
     v0, w = math.sqrt(2 * g * h), math.sqrt(k / m)
     A, B = m * g / k, v0 / w

@@ -32,7 +32,8 @@ def _vertical_run(terrain, rtol: float, atol: float = 1e-12):
     """A vertical drop from rest (γ ≡ 0, τ ≡ 0) through two contacts and a hop."""
     return sim.simulate(TABLE4_ROBOT, terrain, FixedPDController(gamma_td=0.0, stance_torque=0.0),
                         sim.flight_state(TABLE4_ROBOT, BODY_HEIGHT_M, 0.0), 0.62,
-                        Targets(0.33, 0.0), sim.SimOptions(rtol=rtol, atol=atol, event_tol=1e-10))
+                        Targets(0.33, 0.0), options=sim.SimOptions(rtol=rtol, atol=atol,
+                                                                   event_tol=1e-10))
 
 
 def _errors(result, reference) -> tuple[float, float]:
@@ -73,7 +74,7 @@ def test_forward_hops_at_atol_1e_12_agree_with_cvodes():
         result = sim.simulate(TABLE4_ROBOT, terrain, make_controller("xmp2", TABLE4_ROBOT),
                               sim.flight_state(TABLE4_ROBOT, 0.33, 0.8), 0.8,
                               Targets(0.33, 0.8),
-                              sim.SimOptions(rtol=rtol, atol=1e-12, solver=solver))
+                              options=sim.SimOptions(rtol=rtol, atol=1e-12, solver=solver))
         assert result.status == "complete"
         return [(e.kind, e.t) for e in result.events]
 
@@ -108,7 +109,7 @@ def test_fuzzing_cases_that_failed_at_t0_run_at_tight_tolerances(case):
     with contextlib.redirect_stderr(stderr):
         result = sim.simulate(robot, terrain, make_controller(case.controller, robot, targets),
                               sim.flight_state(robot, case.h0, case.xdot0), case.duration,
-                              targets, options)
+                              targets, options=options)
     assert result.status == "complete" or result.status.startswith("fell")
     assert result.t[-1] > 0.5
     assert problems_of(result, robot, options.event_tol) == []
@@ -120,5 +121,5 @@ def test_an_integrator_failure_carries_sundials_message_and_prints_nothing(capfd
     with pytest.raises(SimulationError, match="IDA_TOO_MUCH_WORK.*mxstep steps taken"):
         sim.simulate(TABLE4_ROBOT, SOFT, FixedPDController(gamma_td=0.1),
                      sim.flight_state(TABLE4_ROBOT, 0.4, 0.5), 0.3, Targets(0.33, 0.5),
-                     sim.SimOptions(max_num_steps=3))
+                     options=sim.SimOptions(max_num_steps=3))
     assert capfd.readouterr().err == ""

@@ -29,7 +29,7 @@ GUARD_RUN_S = 10.0
 def _run(name, xdot, duration=3.0, h=0.33, options=None, terrain=MODERATE, h0=None):
     controller = make_controller(name, R, Targets(h, xdot))
     start = S.flight_state(R, h if h0 is None else h0, xdot)
-    return S.simulate(R, terrain, controller, start, duration, Targets(h, xdot), options)
+    return S.simulate(R, terrain, controller, start, duration, Targets(h, xdot), options=options)
 
 
 @pytest.mark.parametrize("terrain", list(TERRAINS))

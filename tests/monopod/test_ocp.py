@@ -31,7 +31,7 @@ def _flight_defects(n_elements: int, ocp_robot=ROBOT) -> tuple[float, float]:
     knots = np.arange(n_elements) * FLIGHT_T / n_elements
     torque = 2.0 * np.sin(0.7 * np.arange(n_elements))
     sim = simulate(ROBOT, SOFT, OpenLoopController(knots, torque), initial, FLIGHT_T,
-                   Targets(0.33, 0.8), SimOptions(dt_flight=1e-5))
+                   Targets(0.33, 0.8), options=SimOptions(dt_flight=1e-5))
     assert [e.kind for e in sim.events].count("touchdown") == 0
     # the other phases are irrelevant here: hold the last state for them
     t = np.append(sim.t, FLIGHT_T + 0.14)
@@ -89,10 +89,11 @@ def test_model_mismatch_fails_the_resimulation_check(soft_effort):
     """The default tolerance (1e-2) passes the transcription's error (1.6e-4 on this mesh)
     but not a simulator whose leg spring is 10 % stiffer than the OCP's (defect ~4e-2)."""
     tol = ocp.OcpSettings().max_resimulation_defect
-    ocp.check_resimulation(soft_effort, ROBOT, SOFT, tol)          # the same model: passes
+    ocp.check_resimulation(soft_effort, ROBOT, SOFT, tolerance=tol)   # the same model: passes
     assert soft_effort.resimulation_defect < tol / 10
     with pytest.raises(ocp.ResimulationFailed) as info:
-        ocp.check_resimulation(copy.copy(soft_effort), ROBOT.with_(k=1.1 * ROBOT.k), SOFT, tol)
+        ocp.check_resimulation(copy.copy(soft_effort), ROBOT.with_(k=1.1 * ROBOT.k), SOFT,
+                               tolerance=tol)
     err = info.value
     assert err.defect > 2 * tol and err.tolerance == tol
     assert err.events["touchdown"] == 1

@@ -13,7 +13,7 @@ POINT = EnvelopePoint(MODERATE.k_g, 1.0, 0.33, MODERATE.mu_s, MODERATE.mu_c)
 
 @pytest.fixture(scope="module")
 def moderate_range():
-    return speed_range(ROBOT, POINT, SETTINGS, step=0.25, resolution=0.25, seeds=(2.2,),
+    return speed_range(ROBOT, POINT, settings=SETTINGS, step=0.25, resolution=0.25, seeds=(2.2,),
                        sides=("max",))
 
 

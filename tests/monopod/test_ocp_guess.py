@@ -59,7 +59,7 @@ def test_warm_start_from_a_solution_and_from_a_file(crude_soft, tmp_path):
 def test_continuation_reaches_the_direct_optimum():
     """From the SLIP stride on stiff, frictional ground down to soft ground in two steps:
     the same optimum as the direct solve (on a small mesh)."""
-    terrains = ocp.continuation_terrains(SOFT, 2)
+    terrains = ocp.continuation_terrains(SOFT, steps=2)
     assert terrains[0].k_g == 400_000.0 and terrains[0].mu_s == 1.0 and terrains[-1] is SOFT
     direct = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="crude",
                               settings=SMALL)

@@ -23,7 +23,7 @@ def steady():
 
 def test_two_stride_set_point_change(steady):
     a, b = steady["moderate_0.7"], steady["moderate_0.8"]
-    tr = solve_transition(ROBOT, a, b, [MODERATE, MODERATE], SETTINGS)
+    tr = solve_transition(ROBOT, a, b, [MODERATE, MODERATE], settings=SETTINGS)
     assert tr.status == "Solve_Succeeded" and len(tr.strides) == 2
     # starts on the first steady stride, ends on the second, joined apex to apex
     first, last = tr.strides[0], tr.strides[-1]
@@ -42,38 +42,38 @@ def test_transition_between_identical_strides_beats_the_periodic_stride_twice(st
     no more; it costs less, because the middle apex is free (only ẏ = 0 there), not held at
     (h_des, ẋ_des)."""
     b = steady["moderate_0.8"]
-    tr = solve_transition(ROBOT, b, b, [MODERATE, MODERATE], SETTINGS)
+    tr = solve_transition(ROBOT, b, b, [MODERATE, MODERATE], settings=SETTINGS)
     assert tr.effort <= 2 * b.effort * (1 + 1e-9)
     assert tr.effort > 0.9 * 2 * b.effort
 
 
 def test_terrain_change_lands_on_fresh_soft_ground(steady):
     tr = solve_transition(ROBOT, steady["stiff_0.8"], steady["soft_0.8"], [SOFT, SOFT],
-                          SETTINGS)
+                          settings=SETTINGS)
     assert tr.terrains == ["soft", "soft"]
     assert tr.resimulation_defect < SETTINGS.max_resimulation_defect
 
 
 def test_no_terrain_is_bad_input(steady):
     with pytest.raises(ValueError, match="terrains"):
-        solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [], SETTINGS)
+        solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [], settings=SETTINGS)
 
 
 def test_a_hop_in_place_needs_one_deforming_terrain(steady):
     with pytest.raises(ValueError, match="in_place"):
         solve_transition(ROBOT, steady["soft_0.8"], steady["soft_0.8"], [SOFT, SOFT],
-                         SETTINGS, in_place=True)
+                         settings=SETTINGS, in_place=True)
 
 
 def test_a_hop_in_place_names_its_bad_parameter():
     from monopod.params import make_terrain
     clay = make_terrain(None, kg=5e4, max_lambda=2.0)
     with pytest.raises(ValueError, match="h_end"):
-        solve_hop_in_place(ROBOT, clay, 0.33, 0.9, 2, SETTINGS)
+        solve_hop_in_place(ROBOT, clay, 0.33, 0.9, strides=2, settings=SETTINGS)
     with pytest.raises(ValueError, match="deform"):
-        solve_hop_in_place(ROBOT, SOFT, 0.33, 0.31, 2, SETTINGS)
+        solve_hop_in_place(ROBOT, SOFT, 0.33, 0.31, strides=2, settings=SETTINGS)
     with pytest.raises(ValueError, match="strides"):
-        solve_hop_in_place(ROBOT, clay, 0.33, 0.31, 0, SETTINGS)
+        solve_hop_in_place(ROBOT, clay, 0.33, 0.31, strides=0, settings=SETTINGS)
 
 
 def test_the_crater_at_the_limit_is_fresh_ground_of_its_force_law():
@@ -103,7 +103,7 @@ def test_two_hops_in_place_land_in_the_first_crater():
     torque open loop with its own crater memory, lands there too and ends on the final
     state."""
     ground = make_terrain("soft", max_lambda=2.0)
-    tr = solve_hop_in_place(ROBOT, ground, 0.33, 0.31, 2, SETTINGS)
+    tr = solve_hop_in_place(ROBOT, ground, 0.33, 0.31, strides=2, settings=SETTINGS)
     assert tr.status == "Solve_Succeeded" and len(tr.strides) == 2
     rest = flight_state(ROBOT, 0.33, 0.0)
     first, last = tr.strides

@@ -13,7 +13,7 @@ ROBOT = TABLE4_ROBOT
 
 def _run(duration=1.5, **options):
     return S.simulate(ROBOT, MODERATE, XMP2Controller(ROBOT), S.flight_state(ROBOT, 0.33, 0.8),
-                      duration, Targets(0.33, 0.8), S.SimOptions(**options))
+                      duration, Targets(0.33, 0.8), options=S.SimOptions(**options))
 
 
 def _array_mb(result):

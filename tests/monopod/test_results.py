@@ -17,7 +17,7 @@ from monopod.results import BOOKS, RESULT_FORMAT_VERSION, SimResult
 def run():
     ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
     return S.simulate(TABLE4_ROBOT, SOFT, FixedPDController(0.06, stance_torque=-0.8), ini,
-                      0.6, Targets(0.33, 0.8), S.SimOptions(max_gaits=2))
+                      0.6, Targets(0.33, 0.8), options=S.SimOptions(max_gaits=2))
 
 
 def test_npz_round_trip(run, tmp_path):

@@ -19,7 +19,7 @@ def _hop(terrain=STIFF, duration=0.8, **opt):
     ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
     ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8)
     return S.simulate(TABLE4_ROBOT, terrain, ctrl, ini, duration, TARGETS,
-                      S.SimOptions(**opt)), ctrl
+                      options=S.SimOptions(**opt)), ctrl
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +83,7 @@ def test_slip_torque_then_stance_torque():
     ini = S.flight_state(TABLE4_ROBOT, 0.34, 0.6)
     ctrl = FixedPDController(gamma_td=0.06, stance_torque=-0.8, slip_torque=-3.0,
                              slip_duration=0.02)
-    r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 0.4, TARGETS, S.SimOptions(max_gaits=1))
+    r = S.simulate(TABLE4_ROBOT, SOFT, ctrl, ini, 0.4, TARGETS, options=S.SimOptions(max_gaits=1))
     t_td = r.event_times("touchdown")[0]
     sw = r.event_times("program_switch")[0]
     assert sw == pytest.approx(t_td + 0.02, abs=1e-12)
@@ -100,7 +100,7 @@ def test_recompressions_rebounds_and_crater_memory():
     robot = TABLE4_ROBOT.with_(m_l=0.1, I_l=0.1 * 0.3 ** 2 / 12)
     ini = S.flight_state(robot, robot.L + 0.01, 0.0)
     r = S.simulate(robot, FIG6_GROUND, FixedPDController(0.0, kp=0.0, kd=0.0), ini, 0.4,
-                   Targets(0.3, 0.0), S.SimOptions(dt_contact=1e-5, max_gaits=1))
+                   Targets(0.3, 0.0), options=S.SimOptions(dt_contact=1e-5, max_gaits=1))
     mc = r.events_of("max_compression")
     assert len(r.events_of("recompression")) >= 2
     assert [e.info["i"] for e in mc] == list(range(1, len(mc) + 1))
@@ -174,7 +174,7 @@ def test_two_body_rebounds_land_back_in_the_crater():
     lands back in its crater (instance i continues, y_e kept), and the stance ends only
     when the CoM moves up."""
     r = S.simulate_drop(0.1, 0.02, FIG6_GROUND.with_(k_g=1.0e7), 1.0,
-                        S.SimOptions(dt_contact=5e-6),
+                        options=S.SimOptions(dt_contact=5e-6),
                         upper=S.UpperBody(4.0, 12_000.0, 3.0, 0.3))
     offs = r.events_of("foot_off")
     assert [e.info["liftoff"] for e in offs][-1] is True
@@ -273,7 +273,7 @@ def test_robust_to_the_5N_contact_end_threshold(terrain):
                                  XMP2Controller(TABLE4_ROBOT),
                                  S.flight_state(TABLE4_ROBOT, 0.33, 0.8), 2.0,
                                  Targets(0.33, 0.8),
-                                 S.SimOptions(contact_end_force=force, rtol=1e-7))
+                                 options=S.SimOptions(contact_end_force=force, rtol=1e-7))
     ref, cut = runs[0.0], runs[5.0]
     assert cut.status == ref.status == "complete"
     assert len(cut.gaits) == len(ref.gaits) >= 7

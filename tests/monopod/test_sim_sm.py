@@ -15,7 +15,7 @@ def test_sm_touchdown_stance_and_liftoff():
     h0, xd0 = 0.32, 1.0
     ctrl = FixedPDController(gamma_td=gamma, stance_torque=-1.0)
     r = S.simulate(FIG2_ROBOT, RIGID, ctrl, S.flight_state(FIG2_ROBOT, h0, xd0), 0.5,
-                   Targets(0.33, 0.8), S.SimOptions(max_gaits=1, rtol=1e-10, atol=1e-10))
+                   Targets(0.33, 0.8), options=S.SimOptions(max_gaits=1, rtol=1e-10, atol=1e-10))
     L, g = FIG2_ROBOT.L, FIG2_ROBOT.g
     td = r.events_of("touchdown")[0]
     # ballistic flight until the body is at L cos γ_td, Eqs. (3)-(4)
