@@ -81,7 +81,7 @@ class Event:
     info: dict = field(default_factory=dict)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class GaitSummary:
     """One gait, from one liftoff (t_start; 0 for the first) to the next (t_lo).
 
@@ -147,7 +147,7 @@ class GaitSummary:
                 + abs(self.leg_damping) + abs(self.hip_damping))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SimResult:
     """Everything one run produced. Arrays are sampled on the output grid plus every event.
 

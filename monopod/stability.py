@@ -62,7 +62,7 @@ class NoSteadyGait(RuntimeError):
         self.fell_at = fell_at
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StabilityResult:
     """Floquet multipliers of one steady gait.
 
@@ -326,9 +326,10 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
     jacobian = np.column_stack(columns)
     mu = np.linalg.eigvals(jacobian)
     mu = mu[np.argsort(-np.abs(mu))]
-    return StabilityResult(controller, terrain.name, float(h_des), float(xdot_des),
-                           steady.apex_height, steady.apex_speed, steady.coordinates,
-                           jacobian, mu, residual, gaits)
+    return StabilityResult(controller=controller, terrain=terrain.name, h_des=float(h_des),
+                           xdot_des=float(xdot_des), apex_height=steady.apex_height,
+                           apex_speed=steady.apex_speed, coordinates=steady.coordinates,
+                           jacobian=jacobian, multipliers=mu, period_residual=residual, gaits=gaits)
 
 
 def perturbation_response(controller: str, terrain: Terrain, h_des: float, xdot_des: float,

@@ -187,7 +187,7 @@ GAIT_ROW_FIELDS = {
 """The keys of ClosedLoopRun.gait_rows() (and of `monopod simulate --json`)."""
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class ClosedLoopRun:
     """One closed-loop run of a study.
 
@@ -310,8 +310,8 @@ def run_study(controller_name: str, study: Study, *, options=None,
                               targets_schedule(study), options=options)
     except SimulationError as exc:
         result, error = exc.result, str(exc)
-    return ClosedLoopRun(controller_name, controller, study, result,
-                         fall_time(result, robot.L), error)
+    return ClosedLoopRun(controller_name=controller_name, controller=controller, study=study,
+                         result=result, fell_at=fall_time(result, robot.L), error=error)
 
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,

@@ -81,7 +81,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class AnimationInfo:
     """What an animation wrote: path, frames, fps, the simulated window t_from, t_to (s)."""
 
@@ -131,7 +131,8 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
         rows = [(c.x, radius, c.depth_at(t), c.impacts_at(t)) for c in history if c.held_at(t)]
         return np.array(rows, float).reshape(-1, 4)
 
-    track = Track(times, body, q[:, 2:4], friction, force, craters_at)
+    track = Track(t=times, body=body, foot=q[:, 2:4], friction=friction, force=force,
+                  craters=craters_at)
     L = float(np.max(result.q[:, 0]))
     # the samples of the window, with one on either side (a short window may fall between two)
     inside = slice(max(int(np.searchsorted(result.t, t_from)) - 1, 0),
@@ -237,8 +238,8 @@ def animate_run(result, path: str | Path, *, speed: float = DEFAULT_SPEED,
                       crater_radius=crater_radius, dpi=dpi)
     render(scene, path, fps)
     times = scene.parts[-1].times
-    return AnimationInfo(path, scene.n_frames, fps, float(times[0]),
-                         float(times[-1] + speed / fps))
+    return AnimationInfo(path=path, frames=scene.n_frames, fps=fps, t_from=float(times[0]),
+                         t_to=float(times[-1] + speed / fps))
 
 
 # --- an optimal stride beside a simulated one -------------------------------------------------
@@ -328,4 +329,5 @@ def animate_stride(solution, reference, path: str | Path, *,
     scene = stride_scene(solution, reference, robot=robot, speed=speed, fps=fps, dpi=dpi,
                          reference_label=reference_label)
     render(scene, path, fps)
-    return AnimationInfo(path, scene.n_frames, fps, 0.0, scene.n_frames * speed / fps)
+    return AnimationInfo(path=path, frames=scene.n_frames, fps=fps, t_from=0.0,
+                         t_to=scene.n_frames * speed / fps)

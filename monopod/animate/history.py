@@ -56,7 +56,7 @@ def frame_times(t_from: float, t_to: float, *, speed: float = DEFAULT_SPEED,
 
 # --- the terrain memory, replayed from the events -------------------------------------------
 
-@dataclass
+@dataclass(kw_only=True)
 class Crater:
     """One terrain point of the memory over time (monopod.terrain.TerrainPoint): x (m) of
     its first impact, created at t_start (s), forgotten at t_end (s; inf if the memory in
@@ -193,7 +193,7 @@ def controller_phases(result) -> tuple[np.ndarray, list[str]]:
 
 # --- what the views draw, per frame -----------------------------------------------------------
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class Track:
     """What the robot views draw, per frame: t (s), body (n, 2) and foot (n, 2) positions
     (m), friction mode names, ground force (n, 2) = (F_t, F_g) (N, NaN
@@ -278,4 +278,5 @@ def stride_track(t: np.ndarray, q: np.ndarray, durations: np.ndarray, y_e: float
             return np.zeros((0, 4))
         return np.array([[x_hold, radius, max(y_e, 0.0), 1.0]])
 
-    return Track(times, body, qq[:, 2:4], friction, f, craters_at)
+    return Track(t=times, body=body, foot=qq[:, 2:4], friction=friction, force=f,
+                 craters=craters_at)

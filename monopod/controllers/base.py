@@ -65,7 +65,7 @@ def check_torque(value, tau_max: float, parameter: str, controller: str) -> floa
     return float(value)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TorqueProgram:
     """The controller's command until its next call.
 
@@ -127,7 +127,7 @@ class Targets:
             raise ValueError(f"Targets.h_des = {self.h_des!r} m must be > 0")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StanceMeasurement:
     """Sensor data of the stance that just ended at foot-off (gait j−1 for the controller).
 

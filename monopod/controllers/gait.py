@@ -17,7 +17,7 @@ from monopod.controllers.base import StanceMeasurement
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobotConstants:
     """Nominal robot data available to a controller.
 
@@ -60,9 +60,11 @@ class RobotConstants:
         RobotConstants
         """
         if isinstance(robot, DetailedModelParams):
-            return cls(robot.M, robot.L, robot.k, robot.b_l, robot.I_l, robot.tau_max, robot.g)
+            return cls(mass=robot.M, L=robot.L, k=robot.k, b=robot.b_l, I_l=robot.I_l,
+                       tau_max=robot.tau_max, g=robot.g)
         if isinstance(robot, SimpleModelParams):
-            return cls(robot.m_b, robot.L, robot.k, robot.b, 0.0, math.inf, robot.g)
+            return cls(mass=robot.m_b, L=robot.L, k=robot.k, b=robot.b, I_l=0.0,
+                       tau_max=math.inf, g=robot.g)
         raise ValueError(f"robot = {robot!r} must be DetailedModelParams or SimpleModelParams")
 
     @property

@@ -47,7 +47,7 @@ from monopod.params import DetailedModelParams
 MIN_STANCE_SWEEP_RAD = 0.01
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class XMP2Step:
     """What x-MP-II computed at one accepted foot-off (for plots, the reproductions and
     tests); units and equations beside each field."""
@@ -284,9 +284,10 @@ class XMP2Controller(Controller):
 
         # Step 4: Δt_slip^{j−1}; Table 2 (c): maximum negative torque for that long.
         slip = m.slip_duration
-        self.steps.append(XMP2Step(m.t_lo, stance_time, dl_max, k_eq, b_eq, y_apex, gamma,
-                                   clipped, E_gdis, E_damp, E_m_f, tau * sweep, tau, tau_s,
-                                   slip))
+        self.steps.append(XMP2Step(t_lo=m.t_lo, stance_time=stance_time, dl_max=dl_max, k_eq=k_eq,
+                                   b_eq=b_eq, y_apex_est=y_apex, gamma_td=gamma, clipped=clipped,
+                                   E_gdis=E_gdis, E_damp=E_damp, E_m_f=E_m_f, E_m_s=tau * sweep,
+                                   tau_unsaturated=tau, tau_s=tau_s, slip_duration=slip))
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
                                       slip_torque=-r.tau_max if slip > 0.0 else 0.0,
                                       slip_duration=slip)
@@ -305,10 +306,12 @@ class XMP2Controller(Controller):
         sweep = float(m.q_lo[1] - m.q_td[1])
         slip = m.slip_duration
         tau = guard.stance_torque
-        self.steps.append(XMP2Step(m.t_lo, m.stance_time, dl_max, k_eq, b_eq,
-                                   apex_estimate(m, r.g), guard.gamma_td, False, E_gdis,
-                                   gait_damping(m), flight_actuator_work(m), tau * sweep, tau,
-                                   tau, slip))
+        self.steps.append(XMP2Step(t_lo=m.t_lo, stance_time=m.stance_time, dl_max=dl_max, k_eq=k_eq,
+                                   b_eq=b_eq, y_apex_est=apex_estimate(m, r.g),
+                                   gamma_td=guard.gamma_td, clipped=False, E_gdis=E_gdis,
+                                   E_damp=gait_damping(m), E_m_f=flight_actuator_work(m),
+                                   E_m_s=tau * sweep, tau_unsaturated=tau, tau_s=tau,
+                                   slip_duration=slip))
         slip_torque = -self._low_speed.direction(targets.xdot_des) * r.tau_max
         self._program = TorqueProgram(gamma_td=guard.gamma_td, stance_torque=tau,
                                       slip_torque=slip_torque if slip > 0.0 else 0.0,

@@ -137,7 +137,7 @@ HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobustStep:
     """What the robust controller computed at one accepted foot-off (the program of the gait
     that starts there): its public per-gait log, `XMP2RobustController.gait_log`.
@@ -520,9 +520,13 @@ class XMP2RobustController(Controller):
 
         unreachable = self._aimed != self._set_point
         self.gait_log.append(RobustStep(
-            m.t_lo, stance_time, k_eq, b_eq, h_aim, aim.xdot_des, xdot_stance, aim.h_des, closed,
-            root, gamma, guarded, E_des, E_lo, flight_booked, self._energy_correction,
-            self._height_correction, E_m_s, sweep, tau, tau_s, saturated, unreachable, slip))
+            t_lo=m.t_lo, stance_time=stance_time, k_eq=k_eq, b_eq=b_eq, h_aim=h_aim,
+            xdot_target=aim.xdot_des, xdot_stance=xdot_stance, h_target=aim.h_des,
+            gamma_closed_form=closed, gamma_root=root, gamma_td=gamma, angle_guarded=guarded,
+            E_des=E_des, E_lo=E_lo, flight_booked=flight_booked,
+            energy_correction=self._energy_correction, height_correction=self._height_correction,
+            E_m_s=E_m_s, sweep=sweep, tau_unsaturated=tau, tau_s=tau_s, saturated=saturated,
+            unreachable=unreachable, slip_duration=slip))
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
                                       slip_torque=slip_torque, slip_duration=slip)
         return self._program

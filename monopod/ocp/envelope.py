@@ -423,7 +423,7 @@ class Envelope:
         return low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StrideExistence:
     """Whether a periodic stride with |τ| ≤ τ_max exists at a set point.
 
@@ -483,6 +483,7 @@ def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         solution = solve_stride(robot, terrain, h_des, xdot_des, objective="effort", guess="auto",
                                 settings=settings, allow_slip=allow_slip)
     except OcpFailed as exc:
-        return StrideExistence(False, exc.status, exc.solve_time_s)
-    return StrideExistence(True, solution.status, solution.solve_time_s, solution)
+        return StrideExistence(exists=False, status=exc.status, solve_time_s=exc.solve_time_s)
+    return StrideExistence(exists=True, status=solution.status, solve_time_s=solution.solve_time_s,
+                           solution=solution)
 

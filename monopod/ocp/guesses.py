@@ -139,7 +139,8 @@ def slip_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     F_t[len(t1):len(t1) + len(t_st) - 1] = force[1:] * np.sin(-gamma2[1:])
     residual = load_serialized("residual_depth")
     y_e = float(residual(float(np.max(penetration)), 0.0, 1.0, terrain.lambda_r(1), terrain.n))
-    return StrideGuess(durations, t, q, qdot, np.zeros_like(t), F_t, y_e, "slip")
+    return StrideGuess(durations=durations, t=t, q=q, qdot=qdot, tau=np.zeros_like(t), F_t=F_t,
+                       y_e=y_e, source="slip")
 
 
 STEADY_APEX_M = 0.005
@@ -157,7 +158,7 @@ REFERENCE_LAST_APEX_PERIODS = 2.0
 """Hopping counts as stopped when the last apex is older than this many stride periods."""
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SimulatedStride:
     """One apex → apex stride cut from a simulation (times relative to its first apex).
 
@@ -307,7 +308,8 @@ def stride_from_simulation(result, source: str, *, which: int = -1) -> Simulated
     sticks = times("slip_to_stick")
     durations = np.array([t_td, t_mc - t_td, t_lo - t_mc, (b - a) - t_lo])
     y_e = float(max(-q[np.searchsorted(t, t_lo) - 1, 3], 0.0))
-    guess = StrideGuess(durations, t, q, qdot, tau, F_t, y_e, source)
+    guess = StrideGuess(durations=durations, t=t, q=q, qdot=qdot, tau=tau, F_t=F_t, y_e=y_e,
+                        source=source)
     return SimulatedStride(
         guess=guess, effort=float(np.trapezoid(tau ** 2, t)),
         positive_work=float(np.trapezoid(np.maximum(tau * qdot[:, 1], 0.0), t)),
@@ -479,10 +481,12 @@ def guess_from_solution(solution, *, source: str | None = None) -> StrideGuess:
     -------
     StrideGuess
     """
-    return StrideGuess(np.asarray(solution.durations, dtype=float), np.asarray(solution.t),
-                       np.asarray(solution.q), np.asarray(solution.qdot),
-                       np.asarray(solution.torque_at(solution.t)), _fill_gaps(solution.F_t),
-                       float(solution.y_e), source or "solution", tuple(solution.phases))
+    return StrideGuess(durations=np.asarray(solution.durations, dtype=float),
+                       t=np.asarray(solution.t), q=np.asarray(solution.q),
+                       qdot=np.asarray(solution.qdot),
+                       tau=np.asarray(solution.torque_at(solution.t)), F_t=_fill_gaps(solution.F_t),
+                       y_e=float(solution.y_e), source=source or "solution",
+                       phases=tuple(solution.phases))
 
 
 GUESS_FILE_KEYS = ("durations", "t", "q", "qdot", "F_t", "y_e")
@@ -521,9 +525,10 @@ def load_guess(path) -> StrideGuess:
     knots, torque = np.asarray(data["torque_t"]), np.asarray(data["torque"])
     tau = torque[np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(torque) - 1)]
     phases = tuple(str(p) for p in data["phases"]) if "phases" in data else PHASES
-    return StrideGuess(np.asarray(data["durations"], dtype=float), t, np.asarray(data["q"]),
-                       np.asarray(data["qdot"]), tau, _fill_gaps(data["F_t"]),
-                       float(data["y_e"]), f"file:{path}", phases)
+    return StrideGuess(durations=np.asarray(data["durations"], dtype=float), t=t,
+                       q=np.asarray(data["q"]), qdot=np.asarray(data["qdot"]), tau=tau,
+                       F_t=_fill_gaps(data["F_t"]), y_e=float(data["y_e"]), source=f"file:{path}",
+                       phases=phases)
 
 
 def guess_from_replay(result, recompressions: int, source: str) -> StrideGuess:
@@ -566,6 +571,6 @@ def guess_from_replay(result, recompressions: int, source: str) -> StrideGuess:
     durations = np.diff(np.concatenate([[t[0]], cuts]))
     last_peak = next(e for e in result.events if e.kind == "max_compression"
                      and e.t == peaks[recompressions])
-    return StrideGuess(durations, t - t[0], result.q[keep], result.qdot[keep], result.tau[keep],
-                       result.F_t[keep], float(last_peak.info["y_e"]), source,
-                       stride_phases(False, recompressions))
+    return StrideGuess(durations=durations, t=t - t[0], q=result.q[keep], qdot=result.qdot[keep],
+                       tau=result.tau[keep], F_t=result.F_t[keep], y_e=float(last_peak.info["y_e"]),
+                       source=source, phases=stride_phases(False, recompressions))

@@ -132,7 +132,7 @@ PHASE_DURATION_BOUNDS = {"flight_down": (0.01, 0.6), "slip": (1e-4, 0.05),
 """Lower and upper bound of each phase's free duration (s)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class OcpSettings:
     """Mesh and solver settings.
 

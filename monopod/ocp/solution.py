@@ -14,7 +14,7 @@ GUESS_WEIGHTS = {"slip": 1.0, "compression": 4.0, "unloading": 0.5, "recompressi
 mapped onto phases it does not have."""
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class StrideGuess:
     """An initial guess of the stride.
 
@@ -68,7 +68,7 @@ class StrideGuess:
         return np.array([shares[p] if p in shares else mine[p] for p in phases])
 
 
-@dataclass
+@dataclass(kw_only=True)
 class StrideSolution:
     """An optimal stride.
 

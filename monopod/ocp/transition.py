@@ -116,7 +116,7 @@ class TransitionNLP:
 _TRANSITION_CACHE: dict[tuple, TransitionNLP] = {}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class TransitionSolution:
     """An optimal N-stride transition.
 
@@ -376,11 +376,11 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
         window = (result.t >= a) & (result.t <= b)
         t, keep = np.unique(result.t[window], return_index=True)
         durations = np.diff([a, first["touchdown"].t, first["max_compression"].t, lift, b])
-        guesses.append(StrideGuess(durations, t - a, result.q[window][keep],
-                                   result.qdot[window][keep], result.tau[window][keep],
-                                   result.F_t[window][keep],
-                                   float(first["max_compression"].info["y_e"]),
-                                   "hop in place", PHASES))
+        guesses.append(StrideGuess(durations=durations, t=t - a, q=result.q[window][keep],
+                                   qdot=result.qdot[window][keep], tau=result.tau[window][keep],
+                                   F_t=result.F_t[window][keep],
+                                   y_e=float(first["max_compression"].info["y_e"]),
+                                   source="hop in place", phases=PHASES))
     return guesses + [guesses[-1]] * (strides - hops)
 
 
@@ -410,8 +410,9 @@ def _solve(nlp: TransitionNLP, terrains: list[Terrain], robot: DetailedModelPara
 
     def extract(value, status, iterations, elapsed) -> TransitionSolution:
         strides = [extract_mesh(value, mesh) for mesh in nlp.meshes]
-        return TransitionSolution([t.name for t in terrains], strides,
-                                  float(value(nlp.effort_expr)), status, iterations, elapsed,
+        return TransitionSolution(terrains=[t.name for t in terrains], strides=strides,
+                                  effort=float(value(nlp.effort_expr)), status=status,
+                                  iterations=iterations, solve_time_s=elapsed,
                                   crater_depths=[s["y_e"] for s in strides])
 
     solution = run_ipopt(nlp.opti, describe, extract)

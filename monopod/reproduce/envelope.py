@@ -163,24 +163,24 @@ def run(out_dir: Path) -> FigureResult:
     found = [p for p in points if p["xdot_max_mps"] is not None]
     solved = sum(c["success"] for c in checks)
     rows = [ReportRow(
-        "(no paper claim) feasibility envelope: speeds with a periodic stride, |τ| ≤ τ_max",
-        f"{len(found)} of {len(points)} points have strides; "
+        claim="(no paper claim) feasibility envelope: speeds with a periodic stride, |τ| ≤ τ_max",
+        ours=f"{len(found)} of {len(points)} points have strides; "
         + "; ".join(f"k_g {p['k_g']:.3g}, max λ {p['max_lambda']:g}, h {p['h_des']} m: "
                     + (f"{p['xdot_min_mps']:.2f}–{p['xdot_max_mps']:.2f} m/s"
                        + (f", COT min {p['cost_of_transport_min']:.3f}"
                           if p["cost_of_transport_min"] is not None else "")
                        if p["xdot_max_mps"] is not None else "none found")
                     for p in points),
-        f"speeds searched in [0, {MAX_SPEED_MPS:g}] m/s, bisection to "
+        comment=f"speeds searched in [0, {MAX_SPEED_MPS:g}] m/s, bisection to "
         f"{ENVELOPE_RESOLUTION_MPS} m/s between the last speed with a stride and the first "
         f"without; every stride re-simulates within the defect tolerance; "
         f"{sum(p['solves'] for p in points)} solves, the sweep (with the crude checks) "
         f"{elapsed:.0f} s on {outcome.workers} worker processes"),
-        ReportRow("(no paper claim) the crude guess across the envelope",
-                  f"{solved} of {len(checks)} strides found by the warm-started envelope "
+        ReportRow(claim="(no paper claim) the crude guess across the envelope",
+                  ours=f"{solved} of {len(checks)} strides found by the warm-started envelope "
                   f"(slowest, middle, fastest speed of every point) solve from the "
                   f"spring-mass stride alone in under {CRUDE_LIMIT_S:g} s",
-                  "the fastest and slowest strides sit on the envelope's boundary, where "
+                  comment="the fastest and slowest strides sit on the envelope's boundary, where "
                   "IPOPT needs a good start most; "
                   + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:.3g}, max λ "
                                f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']}, "
@@ -194,4 +194,5 @@ def run(out_dir: Path) -> FigureResult:
                "k_gs": list(K_GS), "table": TABLE, "workers": outcome.workers,
                "speed_span_mps": float(np.mean([p["xdot_max_mps"] - p["xdot_min_mps"]
                                                 for p in found])) if found else None}
-    return FigureResult("envelope", summary, rows, discussion, [FIGURE])
+    return FigureResult(key="envelope", summary=summary, rows=rows, discussion=discussion,
+                        figures=[FIGURE])

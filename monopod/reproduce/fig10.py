@@ -111,40 +111,43 @@ def run(out_dir: Path) -> FigureResult:
     summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
     summary["xmp2_robust_first_angle"] = first = _first_angle_runs()
     rows = [
-        ReportRow("x-MP-II follows the commands on all three terrains", line("xmp2"),
-                  f"Table 2 as printed. Acceptance ({ACCEPTANCE}): {verdict('xmp2')}. "
+        ReportRow(claim="x-MP-II follows the commands on all three terrains", ours=line("xmp2"),
+                  comment=f"Table 2 as printed. Acceptance ({ACCEPTANCE}): {verdict('xmp2')}. "
                   + _xmp2_comment(errors["xmp2"], signed["xmp2"], audits["xmp2"])),
-        ReportRow("(same claim, x-MP-II with the full energies (43), (44))",
-                  line("xmp2_full_energy"),
-                  f"Acceptance: {verdict('xmp2_full_energy')}. "
+        ReportRow(claim="(same claim, x-MP-II with the full energies (43), (44))",
+                  ours=line("xmp2_full_energy"),
+                  comment=f"Acceptance: {verdict('xmp2_full_energy')}. "
                   + _full_energy_comment(signed["xmp2_full_energy"], audits["xmp2_full_energy"])),
-        ReportRow("Raibert fails to reach the speed on stiff ground and loses stability on "
-                  "moderate ground", line("raibert"),
-                  _raibert_comment(errors["raibert"], runs["raibert"],
+        ReportRow(claim="Raibert fails to reach the speed on stiff ground and loses stability on "
+                  "moderate ground", ours=line("raibert"),
+                  comment=_raibert_comment(errors["raibert"], runs["raibert"],
                                    runs["raibert_sm_torque"])),
-        ReportRow("(same claim, Raibert with the SM's torque)", line("raibert_sm_torque"),
-                  f"τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm compensates the SM's losses only; "
-                  + (f"the DM (hip damping, leg mass, ground losses) runs out of energy and falls "
-                     f"at t = {runs['raibert_sm_torque'].fell_at:.2f} s, on "
-                     f"{_segment_at(runs['raibert_sm_torque'].fell_at)} ground."
-                     if runs["raibert_sm_torque"].fell else "it does not fall.")),
-        ReportRow("MP misses the goals on moderate and soft ground, increasingly", line("mp"),
-                  _mp_comment(errors["mp"], signed["mp"], summary["mp"]["diagnostics"])),
-        ReportRow("(the project's controller) robust x-MP-II follows the commands on all "
-                  "three terrains", line("xmp2_robust"),
-                  _robust_comment(errors["xmp2_robust"], runs["xmp2_robust"],
+        ReportRow(
+            claim="(same claim, Raibert with the SM's torque)",
+            ours=line("raibert_sm_torque"),
+            comment=f"τ_s = {RAIBERT_STANCE_TORQUE_SM} Nm compensates the SM's losses only; "
+                    + (f"the DM (hip damping, leg mass, ground losses) runs out of energy and "
+                       f"falls at t = {runs['raibert_sm_torque'].fell_at:.2f} s, on "
+                       f"{_segment_at(runs['raibert_sm_torque'].fell_at)} ground."
+                       if runs["raibert_sm_torque"].fell else "it does not fall.")),
+        ReportRow(claim="MP misses the goals on moderate and soft ground, increasingly",
+                  ours=line("mp"),
+                  comment=_mp_comment(errors["mp"], signed["mp"], summary["mp"]["diagnostics"])),
+        ReportRow(claim="(the project's controller) robust x-MP-II follows the commands on all "
+                  "three terrains", ours=line("xmp2_robust"),
+                  comment=_robust_comment(errors["xmp2_robust"], runs["xmp2_robust"],
                                   audits["xmp2_robust"])),
-        ReportRow("(robust x-MP-II, its parts one at a time) what each part does",
-                  "; ".join(f"{key}: " + ", ".join(
+        ReportRow(claim="(robust x-MP-II, its parts one at a time) what each part does",
+                  ours="; ".join(f"{key}: " + ", ".join(
                       f"{seg} {1e3 * e['apex_error_m']:.2f} mm/{e['speed_error_mps']:.3f} m/s"
                       if e["apex_error_m"] is not None else f"{seg} fell"
                       for seg, e in errs.items()) for key, errs in ablation.items()),
-                  _ablation_comment(errors["xmp2_robust"], errors["xmp2_full_energy"],
+                  comment=_ablation_comment(errors["xmp2_robust"], errors["xmp2_full_energy"],
                                     ablation)),
-        ReportRow("(robust x-MP-II) its first program, before any stance is measured",
-                  _first_angle_line(first), _first_angle_comment(first)),
+        ReportRow(claim="(robust x-MP-II) its first program, before any stance is measured",
+                  ours=_first_angle_line(first), comment=_first_angle_comment(first)),
     ]
-    return FigureResult("fig10", summary, rows, figures=["fig10.png"],
+    return FigureResult(key="fig10", summary=summary, rows=rows, figures=["fig10.png"],
                         discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): 5 s per "
                                    "terrain (≈ 20 gaits), h_des steps at the terrain changes.")
 

@@ -81,19 +81,20 @@ def run(out_dir: Path) -> FigureResult:
                "stance_gamma_nonincreasing_fraction": monotonic,
                "max_abs_friction_N": float(np.max(np.abs(Ft[stance]))) if stance.any() else None}
     rows = [
-        ReportRow("short slips just after touchdown and just before liftoff",
-                  f"slip after touchdown: {early}, before liftoff: {late}, mid-stance: {middle}; "
-                  f"{1e3 * slip_time:.1f} ms of {1e3 * gait.stance_time:.1f} ms stance",
-                  "matches" if (early and late and not middle) else
-                  "differs: " + ", ".join(w for w, bad in (
-                      ("no slip just after touchdown", not early),
-                      ("no slip just before liftoff", not late),
-                      ("the foot also slips mid-stance", middle)) if bad)
-                  + " (slip = the simulator's slip modes; early/late = first/last third of the "
-                    "stance)"),
-        ReportRow("leg angle nearly monotonic in stance",
-                  f"{100 * monotonic:.0f}% of stance samples with γ̇ ≤ 0",
-                  "matches" if monotonic >= NEARLY_MONOTONIC else
+        ReportRow(
+            claim="short slips just after touchdown and just before liftoff",
+            ours=f"slip after touchdown: {early}, before liftoff: {late}, mid-stance: {middle}; "
+                 f"{1e3 * slip_time:.1f} ms of {1e3 * gait.stance_time:.1f} ms stance",
+            comment="matches" if (early and late and not middle) else
+                    "differs: " + ", ".join(w for w, bad in (
+                        ("no slip just after touchdown", not early),
+                        ("no slip just before liftoff", not late),
+                        ("the foot also slips mid-stance", middle)) if bad)
+                    + " (slip = the simulator's slip modes; early/late = first/last third of the "
+                      "stance)"),
+        ReportRow(claim="leg angle nearly monotonic in stance",
+                  ours=f"{100 * monotonic:.0f}% of stance samples with γ̇ ≤ 0",
+                  comment="matches" if monotonic >= NEARLY_MONOTONIC else
                   f"differs: fewer than {100 * NEARLY_MONOTONIC:.0f}% of the samples decrease"),
     ]
-    return FigureResult("fig11", summary, rows, figures=["fig11.png"])
+    return FigureResult(key="fig11", summary=summary, rows=rows, figures=["fig11.png"])

@@ -104,11 +104,11 @@ def run(out_dir: Path) -> FigureResult:
             r = runs[(name, lam)]
             err = r.error
             rows.append(ReportRow(
-                f"max λ = {lam:g}: x-MP-II follows the set points and adapts to terrain changes"
-                + ("" if name == "xmp2" else " (full energies (43), (44))"),
-                "; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items())
+                claim=f"max λ = {lam:g}: x-MP-II follows the set points and adapts to terrain "
+                "changes" + ("" if name == "xmp2" else " (full energies (43), (44))"),
+                ours="; ".join(f"{seg}: {fmt_errors(e)}" for seg, e in errs.items())
                 + (f"; simulator stopped: {err}" if err else ""),
-                f"acceptance ({ACCEPTANCE}): "
+                comment=f"acceptance ({ACCEPTANCE}): "
                 + ("met" if ok else "NOT met, so ours differs: " + _failures(errs)
                    + (" — the speed shortfall of the Table-2 energies (45), (46) that drop the "
                       "leg mass (fig10's x-MP-II rows give the energy audit)"
@@ -121,16 +121,16 @@ def run(out_dir: Path) -> FigureResult:
         rows.append(_robust_row(lam, summary["xmp2_robust"][f"max_lambda_{lam:g}"],
                                 errors[("xmp2_robust", lam)]))
     rows.append(ReportRow(
-        f"(robust x-MP-II at max λ = {ABLATION_LAMBDA:g}, one part off) what target shaping and "
-        "the angle band do",
-        "; ".join(f"{key}: " + "; ".join(f"{seg}: {fmt_errors(e)}"
+        claim=f"(robust x-MP-II at max λ = {ABLATION_LAMBDA:g}, one part off) what target shaping "
+        "and the angle band do",
+        ours="; ".join(f"{key}: " + "; ".join(f"{seg}: {fmt_errors(e)}"
                                          for seg, e in studies.segment_errors(r).items())
                   for key, r in ablation.items()),
-        "without shaping, the set point the actuator cannot hold drains the speed gait after "
-        "gait (the torque saturates, (47)'s energy never arrives); without the band about "
+        comment="without shaping, the set point the actuator cannot hold drains the speed gait "
+        "after gait (the torque saturates, (47)'s energy never arrives); without the band about "
         "the neutral point the angle (41) asks for at the low speeds that follow is not "
         "bounded (compare the robust row above)."))
-    return FigureResult("fig12", summary, rows, figures=["fig12.png", "fig12.gif"],
+    return FigureResult(key="fig12", summary=summary, rows=rows, figures=["fig12.png", "fig12.gif"],
                         discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): "
                                    "schedules.fig12_study; segments alternate set-point and "
                                    "terrain changes, 4 s each. Where "
@@ -207,13 +207,13 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
     disagree = [seg for seg in segments
                 if entry[seg]["held_by_controller"] and not entry[seg]["reachable"]]
     return ReportRow(
-        f"max λ = {lam:g}: (the project's controller) robust x-MP-II never falls and meets "
+        claim=f"max λ = {lam:g}: (the project's controller) robust x-MP-II never falls and meets "
         "the acceptance where the set point is reachable",
-        "; ".join(f"{seg}: {fmt_errors(e)}" + ("" if entry[seg]["reachable"] else
+        ours="; ".join(f"{seg}: {fmt_errors(e)}" + ("" if entry[seg]["reachable"] else
                                                f" [outside the envelope: "
                                                f"{entry[seg]['ocp_status']}]")
                   for seg, e in errs.items()),
-        ("fell. " if fell else "never falls. ")
+        comment=("fell. " if fell else "never falls. ")
         + f"Acceptance ({ACCEPTANCE}) on the reachable segments: {len(met)} of "
         f"{len(reachable)} met"
         + ("; targets shaped (flagged unreachable, the torque saturated gait after gait) on "

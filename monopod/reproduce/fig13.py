@@ -97,32 +97,35 @@ def run(out_dir: Path) -> FigureResult:
     saturated_where = {k: v["saturated_program_positions"] for k, v in per_segment.items()
                        if v["saturated_programs"]}
     rows = [
-        ReportRow("the torque never violates −τ_max ≤ τ ≤ τ_max", f"max abs(τ) = {max_abs:.3f} Nm "
-                  f"(τ_max = {tau_max} Nm)",
-                  "matches (the simulator saturates every torque at τ_max)"
-                  if max_abs <= tau_max + 1e-9 else "differs: the limit is exceeded"),
-        ReportRow("the stance torque grows as the ground softens",
-                  "mean abs(τ_s) over each segment's second half: "
+        ReportRow(
+            claim="the torque never violates −τ_max ≤ τ ≤ τ_max",
+            ours=f"max abs(τ) = {max_abs:.3f} Nm "
+                 f"(τ_max = {tau_max} Nm)",
+            comment="matches (the simulator saturates every torque at τ_max)"
+                    if max_abs <= tau_max + 1e-9 else "differs: the limit is exceeded"),
+        ReportRow(claim="the stance torque grows as the ground softens",
+                  ours="mean abs(τ_s) over each segment's second half: "
                   + ", ".join(f"{k} {v['mean_abs_stance_torque_Nm']:.3f} Nm"
                               if v["mean_abs_stance_torque_Nm"] is not None else f"{k} -"
                               for k, v in per_segment.items()),
-                  "matches (grows)" if grows else "differs: does not grow monotonically"),
-        ReportRow("higher torque, possibly saturated, in the first transient gaits of a terrain",
-                  ", ".join(f"{k}: {plural(v['saturated_programs'], 'saturated program')}"
-                            for k, v in per_segment.items())
-                  + f"; mean abs(τ_s) of the first {TRANSIENT_PROGRAMS} programs vs the "
-                    "second half: " + ", ".join(
-                        f"{k} {v['first_programs_mean_abs_torque_Nm']:.3f} vs "
-                        f"{v['mean_abs_stance_torque_Nm']:.3f} Nm"
-                        for k, v in per_segment.items()
-                        if v["first_programs_mean_abs_torque_Nm"] is not None
-                        and v["mean_abs_stance_torque_Nm"] is not None),
-                  ("matches" if len(higher_first) == len(per_segment) else
-                   f"partly: higher in the first programs on {', '.join(higher_first) or 'no'} "
-                   "ground")
-                  + ("; saturated programs at positions " + "; ".join(
-                      f"{k}: {', '.join(map(str, p))}" for k, p in saturated_where.items())
-                     + " of the segment's programs" if saturated_where else
-                     "; none saturated")),
+                  comment="matches (grows)" if grows else "differs: does not grow monotonically"),
+        ReportRow(
+            claim="higher torque, possibly saturated, in the first transient gaits of a terrain",
+            ours=", ".join(f"{k}: {plural(v['saturated_programs'], 'saturated program')}"
+                           for k, v in per_segment.items())
+                 + f"; mean abs(τ_s) of the first {TRANSIENT_PROGRAMS} programs vs the "
+                   "second half: " + ", ".join(
+                       f"{k} {v['first_programs_mean_abs_torque_Nm']:.3f} vs "
+                       f"{v['mean_abs_stance_torque_Nm']:.3f} Nm"
+                       for k, v in per_segment.items()
+                       if v["first_programs_mean_abs_torque_Nm"] is not None
+                       and v["mean_abs_stance_torque_Nm"] is not None),
+            comment=("matches" if len(higher_first) == len(per_segment) else
+                     f"partly: higher in the first programs on {', '.join(higher_first) or 'no'} "
+                     "ground")
+                    + ("; saturated programs at positions " + "; ".join(
+                        f"{k}: {', '.join(map(str, p))}" for k, p in saturated_where.items())
+                       + " of the segment's programs" if saturated_where else
+                       "; none saturated")),
     ]
-    return FigureResult("fig13", summary, rows, figures=["fig13.png"])
+    return FigureResult(key="fig13", summary=summary, rows=rows, figures=["fig13.png"])

@@ -45,20 +45,20 @@ def run(out_dir: Path) -> FigureResult:
                       "steady_speed_error_mps": speed[name]["steady"]}
                for name, e in errors.items()}
     rows = [
-        ReportRow("Raibert converges faster to the desired speed",
-                  f"Raibert: {fmt_errors(errors['raibert'])}; MP: {fmt_errors(errors['mp'])}. "
+        ReportRow(claim="Raibert converges faster to the desired speed",
+                  ours=f"Raibert: {fmt_errors(errors['raibert'])}; MP: {fmt_errors(errors['mp'])}. "
                   f"Speed alone within {SPEED_TOLERANCE_MPS} m/s: Raibert after "
                   f"{_n(speed['raibert']['settle'])}, MP after {_n(speed['mp']['settle'])}; "
                   f"steady speed error (mean of the last {TAIL_GAITS} gaits): Raibert "
                   f"{speed['raibert']['steady']:+.3f} m/s, MP {speed['mp']['steady']:+.3f} m/s",
-                  speed_comment(speed, seg)),
-        ReportRow("MP regulates both speed and apex height; Raibert controls speed only",
-                  f"apex error over the last {TAIL_GAITS} gaits: Raibert "
+                  comment=speed_comment(speed, seg)),
+        ReportRow(claim="MP regulates both speed and apex height; Raibert controls speed only",
+                  ours=f"apex error over the last {TAIL_GAITS} gaits: Raibert "
                   f"{_mm(errors['raibert'])}, MP {_mm(errors['mp'])}",
-                  "Raibert's apex is on target only because its constant τ_s was chosen "
+                  comment="Raibert's apex is on target only because its constant τ_s was chosen "
                   "energy-neutral at these set points; it has no apex feedback."),
     ]
-    return FigureResult("fig2", summary, rows, figures=["fig2.png"])
+    return FigureResult(key="fig2", summary=summary, rows=rows, figures=["fig2.png"])
 
 
 def _speed_history(run) -> dict:

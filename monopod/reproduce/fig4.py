@@ -79,19 +79,19 @@ def run(out_dir: Path) -> FigureResult:
                "restitution_undamped": e0, "restitution_undamped_analytic": e0_analytic,
                "max_penetration_hc_no_gravity_m": y_c_hc, "impact_loss_J": loss}
     rows = [
-        ReportRow("The compression phase is the same for every λ",
-                  f"y_cmax = {1e3 * y_c[0]:.4f} mm for every λ (spread {spread:.1e} m)",
-                  f"matches; closed-form Hunt–Crossley compression without gravity gives "
+        ReportRow(claim="The compression phase is the same for every λ",
+                  ours=f"y_cmax = {1e3 * y_c[0]:.4f} mm for every λ (spread {spread:.1e} m)",
+                  comment=f"matches; closed-form Hunt–Crossley compression without gravity gives "
                   f"{1e3 * y_c_hc:.4f} mm (gravity adds the difference)"),
-        ReportRow("Permanent deformation increases with λ",
-                  "y_e = " + ", ".join(f"{1e3 * v:.3f}" for v in y_e) + " mm for λ = "
+        ReportRow(claim="Permanent deformation increases with λ",
+                  ours="y_e = " + ", ".join(f"{1e3 * v:.3f}" for v in y_e) + " mm for λ = "
                   + ", ".join(f"{l:g}" for l in lams),
-                  "equals y_cmax (1 − λ^(−1/n)) of (22) to "
+                  comment="equals y_cmax (1 − λ^(−1/n)) of (22) to "
                   f"{max(abs(a - b) for a, b in zip(y_e, y_e_analytic)):.1e} m"),
-        ReportRow("The area inside the curve (interaction loss) grows with λ",
-                  "loss = " + ", ".join(f"{v:.3f}" for v in loss) + " J; e = "
+        ReportRow(claim="The area inside the curve (interaction loss) grows with λ",
+                  ours="loss = " + ", ".join(f"{v:.3f}" for v in loss) + " J; e = "
                   + ", ".join(f"{v:.3f}" for v in e),
-                  ("grows monotonically" if monotone else
+                  comment=("grows monotonically" if monotone else
                    "not monotone at small λ with c_a = 0.2: the restitution damping "
                    "b_g ẏ (y_g − y_e)^n acts on a smaller (y_g − y_e) when λ grows, which "
                    "offsets the plastic loss near λ = 1")
@@ -101,4 +101,5 @@ def run(out_dir: Path) -> FigureResult:
     ]
     discussion = ("The paper does not state c_a for Fig. 4; we use c_a = 0.2 (Section 3's "
                   "value). Force vs penetration is plotted per λ.")
-    return FigureResult("fig4", summary, rows, discussion, figures=["fig4.png"])
+    return FigureResult(key="fig4", summary=summary, rows=rows, discussion=discussion,
+                        figures=["fig4.png"])

@@ -123,25 +123,27 @@ def run(out_dir: Path) -> FigureResult:
     fmt = lambda d: ", ".join(f"{k}: {v['recompressions']} / {1e3 * v['residual_depth_m']:.3f} mm"
                               for k, v in d.items())
     rows = [
-        ReportRow("5 recompressions before the force is zeroed",
-                  f"{nums['recompressions']} (c_a = 0.2, b_l = 3 Ns/m)",
-                  f"c_a sensitivity (recompressions / y_e): {fmt(sens_ca)}; b_l: {fmt(sens_b)}"),
-        ReportRow("Remaining compression about 0.45 mm",
-                  f"residual depth y_e = {1e3 * nums['residual_depth_m']:.3f} mm, largest "
-                  f"penetration {1e3 * nums['max_penetration_m']:.3f} mm",
-                  f"lower than the paper's, and insensitive to the unstated damping: y_e spans "
-                  f"{1e3 * lo:.3f}–{1e3 * hi:.3f} mm over c_a ∈ [0.05, 0.4] and b_l ∈ [0, 30] Ns/m "
-                  "(the recompression count is what the damping changes). Reading 'remaining "
-                  "compression' as the final y_e; one instance with λ_r = 1.5 at our largest "
-                  f"penetration would leave {1e3 * one_shot:.3f} mm, so the paper's value lies "
-                  "between the two readings. The Detailed Model dropped upright gives "
-                  f"{dm['recompressions']} recompressions and y_e = "
-                  f"{1e3 * dm['residual_depth_m']:.3f} mm (its lower body is a rod, not a "
-                  "point mass). Likely cause: the paper's Matlab run declared contact over "
-                  "below 5 N (Section 5); the penetration when our restitution force falls to "
-                  f"5 N is {1e3 * at_5N:.3f} mm, and the paper's 0.45 mm is where it falls to "
-                  f"{force_for_paper:.1f} N, so 'remaining compression' read at a few-newton "
-                  "contact-end threshold reproduces the paper's value, while our event-driven "
-                  "contact ends at zero force, on y_e"),
+        ReportRow(
+            claim="5 recompressions before the force is zeroed",
+            ours=f"{nums['recompressions']} (c_a = 0.2, b_l = 3 Ns/m)",
+            comment=f"c_a sensitivity (recompressions / y_e): {fmt(sens_ca)}; b_l: {fmt(sens_b)}"),
+        ReportRow(
+            claim="Remaining compression about 0.45 mm",
+            ours=f"residual depth y_e = {1e3 * nums['residual_depth_m']:.3f} mm, largest "
+                 f"penetration {1e3 * nums['max_penetration_m']:.3f} mm",
+            comment=f"lower than the paper's, and insensitive to the unstated damping: y_e spans "
+                    f"{1e3 * lo:.3f}–{1e3 * hi:.3f} mm over c_a ∈ [0.05, 0.4] and b_l ∈ [0, 30] "
+                    "Ns/m (the recompression count is what the damping changes). Reading "
+                    "'remaining compression' as the final y_e; one instance with λ_r = 1.5 at our "
+                    f"largest penetration would leave {1e3 * one_shot:.3f} mm, so the paper's "
+                    "value lies between the two readings. The Detailed Model dropped upright gives "
+                    f"{dm['recompressions']} recompressions and y_e = "
+                    f"{1e3 * dm['residual_depth_m']:.3f} mm (its lower body is a rod, not a "
+                    "point mass). Likely cause: the paper's Matlab run declared contact over "
+                    "below 5 N (Section 5); the penetration when our restitution force falls to "
+                    f"5 N is {1e3 * at_5N:.3f} mm, and the paper's 0.45 mm is where it falls to "
+                    f"{force_for_paper:.1f} N, so 'remaining compression' read at a few-newton "
+                    "contact-end threshold reproduces the paper's value, while our event-driven "
+                    "contact ends at zero force, on y_e"),
     ]
-    return FigureResult("fig6", summary, rows, figures=["fig6.png"])
+    return FigureResult(key="fig6", summary=summary, rows=rows, figures=["fig6.png"])

@@ -67,15 +67,16 @@ def run(out_dir: Path) -> FigureResult:
     a, b = runs["recompressions"][1], runs["rebounds"][1]
     summary = {"recompression_case": a, "rebound_case": b}
     rows = [
-        ReportRow("A stance with successive recompressions without liftoff",
-                  f"{a['recompressions']} recompressions, {a['rebounds']} rebounds, one "
-                  f"contact of {1e3 * a['stance_time_s']:.1f} ms", "matches qualitatively"),
-        ReportRow("A rebound: the lower body lifts off, the system CoM lifts off much later",
-                  f"first rebound {1e3 * (b['first_rebound_s'] - b['touchdown_s']):.1f} ms "
-                  f"after touchdown, {b['rebounds']} rebounds, CoM liftoff at "
-                  f"{1e3 * b['stance_time_s']:.1f} ms; the foot lands back in its crater "
-                  f"(one terrain point, {b['recompressions']} recompressions)",
-                  "case parameters are ours (k_g = 1e7 N/m, 2 cm drop): the paper's are not "
-                  "given"),
+        ReportRow(claim="A stance with successive recompressions without liftoff",
+                  ours=f"{a['recompressions']} recompressions, {a['rebounds']} rebounds, one "
+                  f"contact of {1e3 * a['stance_time_s']:.1f} ms", comment="matches qualitatively"),
+        ReportRow(
+            claim="A rebound: the lower body lifts off, the system CoM lifts off much later",
+            ours=f"first rebound {1e3 * (b['first_rebound_s'] - b['touchdown_s']):.1f} ms "
+                 f"after touchdown, {b['rebounds']} rebounds, CoM liftoff at "
+                 f"{1e3 * b['stance_time_s']:.1f} ms; the foot lands back in its crater "
+                 f"(one terrain point, {b['recompressions']} recompressions)",
+            comment="case parameters are ours (k_g = 1e7 N/m, 2 cm drop): the paper's are not "
+                    "given"),
     ]
-    return FigureResult("fig7", summary, rows, figures=["fig7.png"])
+    return FigureResult(key="fig7", summary=summary, rows=rows, figures=["fig7.png"])

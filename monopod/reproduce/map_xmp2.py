@@ -131,7 +131,8 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     if key == "map_xmp2":
         summary["low_speed_strides"] = [_stride_beside_gait(*v) for v in LOW_SPEED_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
-    return FigureResult(key, summary, _rows(table, grid, summary, cases), figures=[figure])
+    return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases),
+                        figures=[figure])
 
 
 def reachability(table, out_dir: Path) -> list:
@@ -318,23 +319,23 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
                      for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
     paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
     rows = [ReportRow(
-        "x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's grounds "
-        "and Fig. 12's set points only)",
-        ours + f" ({span}; {DURATION_S:g} s each)",
-        f"{' and '.join(PAPER_CONTROLLERS)} together: {_regions(paper)}. "
+        claim="x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's "
+        "grounds and Fig. 12's set points only)",
+        ours=ours + f" ({span}; {DURATION_S:g} s each)",
+        comment=f"{' and '.join(PAPER_CONTROLLERS)} together: {_regions(paper)}. "
         + _same_falls(table))]
     s = cases["standing"]
     rows.append(ReportRow(
-        "(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
+        claim="(50): τ_s = E_m,s / (γ_lo − γ_td), the torque that delivers E_m,s over the stance "
         "sweep",
-        f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
+        ours=f"ẋ_des = 0 (k_g {s['kg']:g}, h_des {s['h_des']} m): (42) gives γ_td = "
         f"{s['gamma_td_deg'][0]} deg, the measured sweep is "
         f"{s['stance_sweep_deg'][0]:.2g} deg, "
         f"so (50) asks τ = {s['tau_unsaturated_Nm'][0]:.3g} Nm for E_m,s = {s['E_m_s_J'][0]} J; "
         f"saturated at −τ_max the stance pushes the body forward, the next (42) asks "
         f"γ_td = {s['gamma_td_deg'][1]} deg and the leg passes 60° (fell at "
         f"{_time(s['fell_at_s'])})",
-        "Table 2 as printed cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, "
+        comment="Table 2 as printed cannot hop in place: the sweep in (50) goes to 0 as ẋ_des → 0, "
         "and any energy to add then asks for an unbounded torque (this case runs without the "
         "guards). xmp2 and xmp2_full therefore guard it below 0.1 m/s "
         "(XMP2Controller.low_speed_guards, controllers/low_speed.py): Raibert's foot "
@@ -343,8 +344,8 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         "0.075 m/s instead of in place, and do not fall"))
     slow = [cases[f"slow_{h:g}"] for h in SLOW_HEIGHTS]
     rows.append(ReportRow(
-        "(42), (50) at low speed: x-MP-II tracks any ẋ_des",
-        f"ẋ_des = {SLOW_XDOT} m/s on k_g {SLOW_KG:g}, first program, h_des "
+        claim="(42), (50) at low speed: x-MP-II tracks any ẋ_des",
+        ours=f"ẋ_des = {SLOW_XDOT} m/s on k_g {SLOW_KG:g}, first program, h_des "
         + ", ".join(f"{c['h_des']:g}" for c in slow) + " m: (42) asks γ_td = "
         + ", ".join(f"{c['gamma_td_deg'][0]:.1f}" for c in slow) + " deg; stance "
         + ", ".join(f"{1e3 * c['stance_time_s'][0]:.1f}" for c in slow) + " ms, sweep "
@@ -356,7 +357,7 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         + f". Over the whole map at ẋ_des = {SLOW_XDOT} m/s, {' and '.join(PAPER_CONTROLLERS)} "
         "fell by h_des: "
         + _by(paper[paper["xdot_des"] == SLOW_XDOT], "h_des"),
-        "the greater the height, the more energy each stance must put back (E_m,s) and the "
+        comment="the greater the height, the more energy each stance must put back (E_m,s) and the "
         "shorter the stance, so the sweep is smaller: at low speed (50) asks "
         + ", ".join(f"{abs(c['tau_unsaturated_Nm'][0]) / TABLE4_ROBOT.tau_max:.1f}"
                     for c in slow)
@@ -364,8 +365,8 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         "asks ever larger angles and the robot falls"))
     d = cases["deforming"]
     rows.append(ReportRow(
-        "x-MP-II on permanently deforming ground (Fig. 12)",
-        f"k_g {d['kg']:g}, max λ {d['max_lambda']:g}, ẋ_des {d['xdot_des']} m/s: (50) asks "
+        claim="x-MP-II on permanently deforming ground (Fig. 12)",
+        ours=f"k_g {d['kg']:g}, max λ {d['max_lambda']:g}, ẋ_des {d['xdot_des']} m/s: (50) asks "
         f"{', '.join(f'{v:.3g}' for v in d['tau_unsaturated_Nm'][:6])} Nm gait after gait "
         f"(E_m,s {', '.join(f'{v:.2f}' for v in d['E_m_s_J'][:6])} J), the torque stays at "
         f"−τ_max and the apex speed decays "
@@ -373,19 +374,19 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         f"{_time(d['fell_at_s'])}; the ground's loss (32) per stance "
         f"{', '.join(f'{v:.2f}' for v in d['E_gdis_J'][:6])} J, while τ_max over the sweep "
         f"delivers at most {', '.join(f'{v:.2f}' for v in d['tau_max_work_J'][:6])} J",
-        "from the first stance (47) asks for more than τ_max (Table 4) can deliver over the "
-        "stance sweep; every saturated stance leaves the speed lower, the next sweep shorter "
+        comment="from the first stance (47) asks for more than τ_max (Table 4) can deliver over "
+        "the stance sweep; every saturated stance leaves the speed lower, the next sweep shorter "
         "and the deliverable work smaller: a run-down to the fall, set by the torque limit, "
         "not by a flaw in the balance"))
     k = cases["sinking"]
     rows.append(ReportRow(
-        "(42) needs y_apex,est > L (Appendix B)",
-        f"k_g {k['kg']:g}, h_des {k['h_des']} m, ẋ_des {k['xdot_des']} m/s: the apex estimates "
-        f"{', '.join(f'{v:.4f}' for v in k['y_apex_est_m'][:3])} m are below L = 0.3 m, so (42) "
-        f"has no root and the former γ_td = {k['gamma_td_deg'][0]} deg is kept; fell at "
+        claim="(42) needs y_apex,est > L (Appendix B)",
+        ours=f"k_g {k['kg']:g}, h_des {k['h_des']} m, ẋ_des {k['xdot_des']} m/s: the apex "
+        f"estimates {', '.join(f'{v:.4f}' for v in k['y_apex_est_m'][:3])} m are below L = 0.3 m, "
+        f"so (42) has no root and the former γ_td = {k['gamma_td_deg'][0]} deg is kept; fell at "
         f"{_time(k['fell_at_s'])}",
-        "on the softest ground the foot sinks and the first apex stays below the leg length: "
-        "at h_des = 0.31 m there is no margin for (42)"))
+        comment="on the softest ground the foot sinks and the first apex stays below the leg "
+        "length: at h_des = 0.31 m there is no margin for (42)"))
     fell = _fell_points(table)
     paper_fell = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
     for name in GAIT_CONTROLLERS:
@@ -394,11 +395,11 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         mine = table[table["controller"] == name]
         c = summary[name]
         rows.append(ReportRow(
-            f"{name} on the same map (not in the paper)",
-            f"{c['points']} points: ok {c['ok']} (accepted {c['accepted']}), fell {c['fell']}, "
-            f"stopped {c['stopped']}, error {c['error']}; {_regions(mine)}",
-            f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls at "
-            f"{len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
+            claim=f"{name} on the same map (not in the paper)",
+            ours=f"{c['points']} points: ok {c['ok']} (accepted {c['accepted']}), fell "
+            f"{c['fell']}, stopped {c['stopped']}, error {c['error']}; {_regions(mine)}",
+            comment=f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls "
+            f"at {len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
         rows.append(_envelope_row(name, c["envelope"]))
     if "low_speed_strides" in summary:
@@ -431,9 +432,9 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
                 f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
                 f"{m['apex_height_m']} m")
     return ReportRow(
-        "(xmp2_robust) where it misses inside the envelope, and what the envelope's strides "
+        claim="(xmp2_robust) where it misses inside the envelope, and what the envelope's strides "
         "are at low speed",
-        f"{misses['points']} misses: fell {misses['fell']}; speed error ≥ "
+        ours=f"{misses['points']} misses: fell {misses['fell']}; speed error ≥ "
         f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
         f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
         f"{misses['height']}; both {misses['height_and_speed']}; mean errors within "
@@ -442,8 +443,8 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
         + _stride_points(strides, describe),
-        "the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 kg) "
-        "swinging forward through the apex slows the body against the whole robot, so the "
+        comment="the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 "
+        "kg) swinging forward through the apex slows the body against the whole robot, so the "
         "optimal strides at a low apex speed travel faster on average than their apex "
         "speed; the controller's leg is nearly at rest at the apex, so its apex speed is its "
         "mean speed. At low ẋ_des the envelope's 'reachable' is a faster gait with a swinging "
@@ -466,11 +467,11 @@ def _height_miss_row(strides: list[dict]) -> ReportRow:
                 f"{m['stance_torque_Nm']} Nm (unsaturated {m['unsaturated_stance_torque_Nm']}"
                 f" Nm), apex {m['apex_height_m']} m, flagged unreachable {m['unreachable']}")
     return ReportRow(
-        "(xmp2_robust) where it holds the speed but the apex falls short inside the envelope: "
-        "the envelope's touchdown",
-        _stride_points(strides, describe),
-        "a constant |τ| = τ_max is the most work the hip can do over a given stance sweep, and "
-        "the controller's leg is at rest against the body when it lands, so the foot strikes "
+        claim="(xmp2_robust) where it holds the speed but the apex falls short inside the "
+        "envelope: the envelope's touchdown",
+        ours=_stride_points(strides, describe),
+        comment="a constant |τ| = τ_max is the most work the hip can do over a given stance sweep, "
+        "and the controller's leg is at rest against the body when it lands, so the foot strikes "
         "the ground at the body's forward speed, and the ground and the friction take the "
         "foot's energy. The optimal strides swing the leg back just before the touchdown (swing-"
         "leg retraction): the foot lands nearly at rest, and the same apex needs less torque. "
@@ -489,15 +490,15 @@ def _envelope_row(name: str, counts: dict) -> ReportRow:
     share = ("-" if inside["accepted_fraction"] is None
              else f"{100.0 * inside['accepted_fraction']:.1f} %")
     return ReportRow(
-        f"({name}) never falls, and meets the acceptance where the OCP envelope finds a "
+        claim=f"({name}) never falls, and meets the acceptance where the OCP envelope finds a "
         "periodic stride within τ_max",
-        f"inside the envelope {inside['points']} points: fell {inside['fell']}, accepted "
+        ours=f"inside the envelope {inside['points']} points: fell {inside['fell']}, accepted "
         f"{inside['accepted']} ({share}); outside it {outside['points']} points: fell "
         f"{outside['fell']}, accepted {outside['accepted']}"
         + (f"; not judged (no stride found at their terrain and height) "
            f"{unjudged['points']} points, fell {unjudged['fell']}, accepted "
            f"{unjudged['accepted']}" if unjudged["points"] else ""),
-        ("met" if met else "NOT met")
+        comment=("met" if met else "NOT met")
         + f" (no fall anywhere, ≥ {100 * ACCEPTED_INSIDE_FRACTION:g} % accepted inside the "
         "envelope; reproduce/envelope.py computes the envelope on the map's own k_g, max λ and "
         "h_des, and a point is inside when its ẋ_des lies between the slowest and the fastest "

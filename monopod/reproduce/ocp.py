@@ -234,7 +234,8 @@ def run(out_dir: Path) -> FigureResult:
     summary["mesh_refinement_soft_effort"] = mesh
     _figure(solutions, refs, out_dir)
     rows += _rows(summary)
-    return FigureResult("ocp", summary, rows, _discussion(summary), [FIGURE])
+    return FigureResult(key="ocp", summary=summary, rows=rows, discussion=_discussion(summary),
+                        figures=[FIGURE])
 
 
 def _fmt(e: dict, unit: str) -> str:
@@ -270,45 +271,51 @@ def _rows(summary: dict) -> list[ReportRow]:
                             f"{xb[key + '_stance']:.3f}, optimal {b[key + '_flight']:.3f}/"
                             f"{b[key + '_stance']:.3f}")
             rows.append(ReportRow(
-                f"(no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
-                _fmt(e, unit), comment))
+                claim=f"(no paper claim) {name}, {objective}: how far is x-MP-II from optimal?",
+                ours=_fmt(e, unit), comment=comment))
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(
-            f"{name}: x-MP-II with the full energies (43)-(44) instead of (45)-(46)",
-            f"apex {f['apex_height_m']:.4f} m at {f['apex_speed_mps']:.3f} m/s; effort "
-            f"{f['effort']:.3f} N²m²s (ratio {_fmt_ratio(f['ratio_effort'])}), positive work "
-            f"{f['positive_work']:.3f} J (ratio {_fmt_ratio(f['ratio_positive_work'])})",
-            "closer to the speed target (still short of it) at a slightly higher cost ratio: "
-            "most of the gap to the optimum is the torque's shape, not the speed shortfall"))
+            claim=f"{name}: x-MP-II with the full energies (43)-(44) instead of (45)-(46)",
+            ours=f"apex {f['apex_height_m']:.4f} m at {f['apex_speed_mps']:.3f} m/s; effort "
+                 f"{f['effort']:.3f} N²m²s (ratio {_fmt_ratio(f['ratio_effort'])}), positive "
+                 f"work {f['positive_work']:.3f} J (ratio "
+                 f"{_fmt_ratio(f['ratio_positive_work'])})",
+            comment="closer to the speed target (still short of it) at a slightly higher cost "
+                    "ratio: most of the gap to the optimum is the torque's shape, not the speed "
+                    "shortfall"))
         for objective, unit in (("effort", "N²m²s"), ("positive_work", "J")):
             e = s["slip_allowed"][objective]
             rows.append(ReportRow(
-                f"(no paper claim) {name}, {objective}, slip allowed as in x-MP-II's stances",
-                (f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II {e['xmp2_cost']:.3f} {unit}, "
-                 f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; slip "
-                 f"{1e3 * e['slip_duration_s']:.2f} ms after touchdown (x-MP-II "
-                 f"{1e3 * e['xmp2_slip_duration_s']:.2f} ms); re-sim. defect "
-                 f"{e['resimulation_defect']:.1e}" if e["success"] else
-                 f"FAILED ({e['status']}, {e['iterations']} it.)"),
-                "like for like with x-MP-II, whose foot slides after touchdown: a slip phase "
-                "with Coulomb friction μ_c against one sliding direction and a free duration, "
-                "then stick (|F_t| ≤ μ_s F_g); the replay's own slip-to-stick guard fires at "
-                "the optimum's end of slide"))
+                claim=f"(no paper claim) {name}, {objective}, slip allowed as in x-MP-II's stances",
+                ours=(f"optimal {e['optimal_cost']:.3f} {unit}, x-MP-II "
+                      f"{e['xmp2_cost']:.3f} {unit}, "
+                      f"ratio {_fmt_ratio(e['ratio'], 'x-MP-II not comparable')}; slip "
+                      f"{1e3 * e['slip_duration_s']:.2f} ms after touchdown (x-MP-II "
+                      f"{1e3 * e['xmp2_slip_duration_s']:.2f} ms); re-sim. defect "
+                      f"{e['resimulation_defect']:.1e}" if e["success"] else
+                      f"FAILED ({e['status']}, {e['iterations']} it.)"),
+                comment="like for like with x-MP-II, whose foot slides after touchdown: a slip "
+                        "phase with Coulomb friction μ_c against one sliding direction and a free "
+                        "duration, then stick (|F_t| ≤ μ_s F_g); the replay's own slip-to-stick "
+                        "guard fires at the optimum's end of slide"))
         c = s["crude_guess_effort"]
         rows.append(ReportRow(
-            f"{name}: OCP from a crude guess (the spring-mass stride from the set point alone)",
-            (f"converged ({c['guess_source']}): cost {c['cost']:.3f}, {c['iterations']} it., "
-             f"{c['solve_time_s']:.1f} s" if c["success"] else
-             f"failed: {c['status']} after {c['iterations']} it., {c['solve_time_s']:.1f} s"),
-            "the same optimum as from x-MP-II's stride: the OCP needs no controller to start; "
-            "a failed solve is reported, never returned"))
+            claim=f"{name}: OCP from a crude guess (the spring-mass stride from the set point "
+                  "alone)",
+            ours=(f"converged ({c['guess_source']}): cost {c['cost']:.3f}, "
+                  f"{c['iterations']} it., {c['solve_time_s']:.1f} s" if c["success"] else
+                  f"failed: {c['status']} after {c['iterations']} it., "
+                  f"{c['solve_time_s']:.1f} s"),
+            comment="the same optimum as from x-MP-II's stride: the OCP needs no controller to "
+                    "start; a failed solve is reported, never returned"))
     mesh = summary["mesh_refinement_soft_effort"]
     rows.append(ReportRow(
-        "re-simulation check (soft, effort): end-of-stride state defect vs mesh",
-        "; ".join(f"{m['elements']}: defect {m['resimulation_defect']:.1e}, cost {m['cost']:.4f}"
-                  if m["success"] else f"{m['elements']}: failed" for m in mesh),
-        "the defect falls with the mesh, so it is the transcription's discretisation error, "
-        "not a model mismatch between OCP and simulator"))
+        claim="re-simulation check (soft, effort): end-of-stride state defect vs mesh",
+        ours="; ".join(f"{m['elements']}: defect {m['resimulation_defect']:.1e}, "
+                       f"cost {m['cost']:.4f}"
+                       if m["success"] else f"{m['elements']}: failed" for m in mesh),
+        comment="the defect falls with the mesh, so it is the transcription's discretisation "
+                "error, not a model mismatch between OCP and simulator"))
     return rows
 
 

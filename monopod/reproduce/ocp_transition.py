@@ -173,9 +173,9 @@ def run(out_dir: Path) -> FigureResult:
         entry, curves[name] = _case(name, before, after, in_place)
         cases.append(entry)
     _figure(curves, out_dir)
-    rows = [ReportRow(f"(no paper claim) transition {c['name']}: {c['strides']} strides, "
+    rows = [ReportRow(claim=f"(no paper claim) transition {c['name']}: {c['strides']} strides, "
                       f"minimum effort vs x-MP-II",
-                      _fmt(c), _comment(c)) for c in cases]
+                      ours=_fmt(c), comment=_comment(c)) for c in cases]
     discussion = (
         "**Transitions.** The optimal transition is a single NLP of "
         f"{TRANSITION_STRIDES} strides joined apex to apex, from the optimal periodic stride "
@@ -204,8 +204,9 @@ def run(out_dir: Path) -> FigureResult:
         "decay. x-MP-II "
         "from the same apex at rest, at ẋ_des = 0, does not hop in place (its touchdowns "
         "mostly land on fresh ground) and falls, so that case has no x-MP-II transient.")
-    return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
-                        rows, discussion, [FIGURE])
+    return FigureResult(key="ocp_transition",
+                        summary={"cases": cases, "strides": TRANSITION_STRIDES}, rows=rows,
+                        discussion=discussion, figures=[FIGURE])
 
 
 def _fmt(c: dict) -> str:

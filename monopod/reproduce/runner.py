@@ -42,7 +42,7 @@ FIGURES: dict[str, str] = {
 """In running order: the maps judge their points by the envelope that runs before them."""
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class ReportRow:
     """One paper claim beside our result, with a word on any difference."""
 
@@ -51,7 +51,7 @@ class ReportRow:
     comment: str
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class FigureResult:
     """What a reproduction returns: summary.json numbers, report rows, a discussion."""
 

@@ -130,15 +130,15 @@ def run(out_dir: Path) -> FigureResult:
               "xmp2": "x-MP-II per Table 2 ((45), (46))",
               "xmp2_full": "x-MP-II with the full energies (43), (44)",
               "xmp2_robust": "robust x-MP-II (the default controller)"}
-    rows = [ReportRow(f"(no paper claim) {labels[name]}: stability of the steady gait at "
-                      f"{h_des} m, {xdot_des} m/s", cell(name),
-                      f"{verdict(name)}; the margin is 1 − max |μ|. Section coordinates: "
+    rows = [ReportRow(claim=f"(no paper claim) {labels[name]}: stability of the steady gait at "
+                      f"{h_des} m, {xdot_des} m/s", ours=cell(name),
+                      comment=f"{verdict(name)}; the margin is 1 − max |μ|. Section coordinates: "
                       + ", ".join(next((e["coordinates"] for e in summary[name].values()
                                         if "coordinates" in e), [])))
             for name in CONTROLLERS]
     rows += comparison_rows(previous, summary, labels)
     return FigureResult(
-        "stability", summary, rows,
+        key="stability", summary=summary, rows=rows,
         discussion="Floquet multipliers of the apex-to-apex return map of the closed loop, "
                    "linearised by central finite differences on the simulator "
                    "(monopod.stability, `monopod stability`): the robot's apex height and "
@@ -247,8 +247,8 @@ def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportR
                      + "; ".join(f"{v} m/s: " + "/".join(_low_cell(low[t][v]) for t in TERRAINS)
                                  for v in (f"{x:g}" for x in LOW_SPEEDS)))
         parts.append("falls on the map: " + PENDING_MAP)
-        rows.append(ReportRow(f"(comparison) {labels[name]}", "; ".join(parts),
-                              _comparison_comment(name)))
+        rows.append(ReportRow(claim=f"(comparison) {labels[name]}", ours="; ".join(parts),
+                              comment=_comparison_comment(name)))
     return rows
 
 

@@ -52,7 +52,7 @@ def _integer(owner: str, name: str, value, lo: int, hi: int | None = None, *,
     return int(value)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SimOptions:
     """Numerical settings of a simulation.
 

@@ -54,7 +54,7 @@ class WarmUp(WorkerPlugin):
         warm_up()
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SweepOutcome:
     """What a sweep did.
 
@@ -157,8 +157,8 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         finally:
             store.compact()
         table = _study_rows(store.read(), study)
-    outcome = SweepOutcome(study, Path(out), table, skipped, len(table) - skipped, tasks,
-                           run_s, n_workers)
+    outcome = SweepOutcome(study=study, out=Path(out), table=table, skipped=skipped,
+                           ran=len(table) - skipped, tasks=tasks, run_s=run_s, workers=n_workers)
     log(f"sweep {study.name!r}: {len(table)} of {len(study.points)} points in "
         f"{store.results_path} (" + ", ".join(f"{s} {n}" for s, n in outcome.counts.items())
         + ")")

@@ -96,7 +96,7 @@ class StudyError(ValueError):
     """A study that cannot run, with the section, key and point named."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SweepStudy:
     """A checked study.
 

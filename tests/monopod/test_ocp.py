@@ -35,9 +35,10 @@ def _flight_defects(n_elements: int, ocp_robot=ROBOT) -> tuple[float, float]:
     assert [e.kind for e in sim.events].count("touchdown") == 0
     # the other phases are irrelevant here: hold the last state for them
     t = np.append(sim.t, FLIGHT_T + 0.14)
-    guess = ocp.StrideGuess(np.array([FLIGHT_T, 0.02, 0.02, 0.1]), t,
-                            np.vstack([sim.q, sim.q[-1]]), np.vstack([sim.qdot, sim.qdot[-1]]),
-                            np.append(sim.tau, 0.0), np.append(sim.F_t, 0.0), 0.0, "simulated")
+    guess = ocp.StrideGuess(durations=np.array([FLIGHT_T, 0.02, 0.02, 0.1]), t=t,
+                            q=np.vstack([sim.q, sim.q[-1]]),
+                            qdot=np.vstack([sim.qdot, sim.qdot[-1]]), tau=np.append(sim.tau, 0.0),
+                            F_t=np.append(sim.F_t, 0.0), y_e=0.0, source="simulated")
     nlp = ocp.DirectCollocation(ocp.StrideProblem(ocp_robot, SOFT, 0.33, 0.8, objective="effort",
                                                   settings=ocp.OcpSettings(elements=(n_elements, 2,
                                                                                      2, 2))))
