@@ -62,7 +62,7 @@ class NoSteadyGait(RuntimeError):
         self.fell_at = fell_at
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StabilityResult:
     """Floquet multipliers of one steady gait.
 
@@ -203,7 +203,7 @@ class _SteadyGait:
         run = _Recording(inner, first=first, books=dict(self.books), snapshots=True)
         result = simulate(self.robot, self.terrain, run, DMState(tuple(q), tuple(qdot)),
                           (gaits + PREDICTION_WINDOW - 1.0) * self.period, self.targets,
-                          self.options)
+                          options=self.options)
         _check_standing(result, self.robot, "a perturbed run")
         liftoffs = [e.t for e in result.events if e.kind == "liftoff"][:gaits]
         states = []
@@ -239,7 +239,7 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
     targets = Targets(float(h_des), float(xdot_des))
     recording = _Recording(make_controller(controller, robot, targets), snapshots=True)
     settle = simulate(robot, terrain, recording, flight_state(robot, h_des, xdot_des), 60.0,
-                      targets, replace(options, max_gaits=settle_gaits))
+                      targets, options=replace(options, max_gaits=settle_gaits))
     _check_standing(settle, robot, "the settling run")
     gait = next((g for g in reversed(settle.gaits) if math.isfinite(g.t_apex)), None)
     previous = [g for g in settle.gaits if math.isfinite(g.t_apex) and g is not gait]
@@ -326,9 +326,10 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
     jacobian = np.column_stack(columns)
     mu = np.linalg.eigvals(jacobian)
     mu = mu[np.argsort(-np.abs(mu))]
-    return StabilityResult(controller, terrain.name, float(h_des), float(xdot_des),
-                           steady.apex_height, steady.apex_speed, steady.coordinates,
-                           jacobian, mu, residual, gaits)
+    return StabilityResult(controller=controller, terrain=terrain.name, h_des=float(h_des),
+                           xdot_des=float(xdot_des), apex_height=steady.apex_height,
+                           apex_speed=steady.apex_speed, coordinates=steady.coordinates,
+                           jacobian=jacobian, multipliers=mu, period_residual=residual, gaits=gaits)
 
 
 def perturbation_response(controller: str, terrain: Terrain, h_des: float, xdot_des: float,

@@ -82,7 +82,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class AnimationInfo:
     """What an animation wrote: path, frames, fps, the simulated window t_from, t_to (s)."""
 
@@ -117,7 +117,7 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
     radius = CONTACT_RADIUS_M if crater_radius is None else float(crater_radius)
     if not (math.isfinite(radius) and radius > 0):
         raise ValueError(f"crater_radius = {crater_radius!r} must be in (0, inf) m")
-    times = frame_times(t_from, t_to, speed, fps)
+    times = frame_times(t_from, t_to, speed=speed, fps=fps)
     idx = np.clip(np.searchsorted(result.t, times, side="right") - 1, 0, len(result.t) - 1)
     body = interpolate(times, result.t, result.body_pos)
     q = interpolate(times, result.t, result.q)
@@ -132,7 +132,8 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
         rows = [(c.x, radius, c.depth_at(t), c.impacts_at(t)) for c in history if c.held_at(t)]
         return np.array(rows, float).reshape(-1, 4)
 
-    track = Track(times, body, q[:, 2:4], friction, force, craters_at)
+    track = Track(t=times, body=body, foot=q[:, 2:4], friction=friction, force=force,
+                  craters=craters_at)
     L = float(np.max(result.q[:, 0]))
     # the samples of the window, with one on either side (a short window may fall between two)
     inside = slice(max(int(np.searchsorted(result.t, t_from)) - 1, 0),
@@ -238,8 +239,8 @@ def animate_run(result, path: str | Path, *, speed: float = DEFAULT_SPEED,
                       crater_radius=crater_radius, dpi=dpi)
     render(scene, path, fps)
     times = scene.parts[-1].times
-    return AnimationInfo(path, scene.n_frames, fps, float(times[0]),
-                         float(times[-1] + speed / fps))
+    return AnimationInfo(path=path, frames=scene.n_frames, fps=fps, t_from=float(times[0]),
+                         t_to=float(times[-1] + speed / fps))
 
 
 # --- an optimal stride beside a simulated one -------------------------------------------------
@@ -250,7 +251,7 @@ def stride_scene(solution, reference, *, robot: DetailedModelParams = TABLE4_ROB
     """The figure and moving parts of animate_stride (see there)."""
     ref_durations = reference.guess.durations
     period = max(float(np.sum(solution.durations)), float(np.sum(ref_durations)))
-    times = frame_times(0.0, period, speed, fps)
+    times = frame_times(0.0, period, speed=speed, fps=fps)
     radius = CONTACT_RADIUS_M
     forces = np.column_stack([solution.F_t, solution.F_g])
     tracks = [stride_track(solution.t, solution.q, solution.durations, solution.y_e, times,
@@ -329,4 +330,5 @@ def animate_stride(solution, reference, path: str | Path, *,
     scene = stride_scene(solution, reference, robot=robot, speed=speed, fps=fps, dpi=dpi,
                          reference_label=reference_label)
     render(scene, path, fps)
-    return AnimationInfo(path, scene.n_frames, fps, 0.0, scene.n_frames * speed / fps)
+    return AnimationInfo(path=path, frames=scene.n_frames, fps=fps, t_from=0.0,
+                         t_to=scene.n_frames * speed / fps)

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from monopod.ocp.guesses import held_gait_guess, slip_guess
-from monopod.ocp.problem import OcpSettings
+from monopod.ocp.problem import OcpSettings, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideSolution, WarmStartError
 from monopod.ocp.stride import solve_by_replay, solve_stride
 from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
@@ -124,7 +124,7 @@ def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> f
     return solution.positive_work / (weight * distance) if distance > 0 else math.inf
 
 
-def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
+def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
                 settings: OcpSettings = ENVELOPE_SETTINGS, step: float = ENVELOPE_STEP_MPS,
                 resolution: float = ENVELOPE_RESOLUTION_MPS,
                 seeds: tuple[float, ...] = ENVELOPE_SEEDS_MPS,
@@ -166,7 +166,8 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
         tally["solves"] += 1
         try:
             s = (route(xdot) if route is not None else
-                 solve_stride(robot, terrain, point.h_des, xdot, "effort", guess, limits))
+                 solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
+                              settings=limits))
         except OcpFailed as exc:
             tally["failures"] += 1
             tally["statuses"][exc.status] = tally["statuses"].get(exc.status, 0) + 1
@@ -181,15 +182,17 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint,
             guess = held_gait_guess(robot, terrain, point.h_des, xdot)
         except WarmStartError as exc:
             raise OcpFailed(str(exc), "No_Held_Gait", 0, 0.0) from None
-        return solve_stride(robot, terrain, point.h_des, xdot, "effort", guess,
-                            SEED_SLIP_SETTINGS)
+        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
+                            settings=SEED_SLIP_SETTINGS)
 
     def replay(xdot: float) -> StrideSolution:
-        return solve_by_replay(robot, terrain, point.h_des, xdot, "effort", SEED_SLIP_SETTINGS)
+        return solve_by_replay(StrideProblem(robot, terrain, point.h_des, xdot,
+                                             settings=SEED_SLIP_SETTINGS))
 
     def spring_mass(xdot: float) -> StrideSolution:
-        return solve_stride(robot, terrain, point.h_des, xdot, "effort",
-                            slip_guess(robot, terrain, point.h_des, xdot), SEED_SLIP_SETTINGS)
+        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort",
+                            guess=slip_guess(robot, terrain, point.h_des, xdot),
+                            settings=SEED_SLIP_SETTINGS)
 
     # on deforming ground the stance may recompress: the replay route models it first
     starts = ((replay, held_gait, spring_mass) if float(terrain.lambda_r(1)) > 1.0 else
@@ -243,7 +246,7 @@ def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: fl
     return good, bad
 
 
-def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
+def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, *,
                  settings: OcpSettings = CRUDE_SETTINGS,
                  limit_s: float = CRUDE_LIMIT_S) -> list[dict]:
     """The crude route (the spring-mass stride of the set point alone, no warm start) at the
@@ -275,8 +278,8 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
     for xdot in sorted({low, 0.5 * (low + high), high}):
         started = time.perf_counter()
         try:
-            s = solve_stride(robot, point.terrain(), point.h_des, xdot, "effort", "crude",
-                             settings, budget_s=CRUDE_BUDGET_S)
+            s = solve_stride(robot, point.terrain(), point.h_des, xdot, objective="effort",
+                             guess="crude", settings=settings, budget_s=CRUDE_BUDGET_S)
             status, source = s.status, s.guess_source
         except OcpFailed as exc:
             status, source = exc.status, None
@@ -286,7 +289,7 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict,
     return checks
 
 
-def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
+def envelope(robot: DetailedModelParams, points: list[EnvelopePoint], *,
              settings: OcpSettings = ENVELOPE_SETTINGS, progress=None) -> list[dict]:
     """speed_range at every point, in order, in this process (the sweep engine's kind
     'envelope' runs the same points in worker processes).
@@ -309,7 +312,7 @@ def envelope(robot: DetailedModelParams, points: list[EnvelopePoint],
     """
     results = []
     for point in points:
-        results.append(speed_range(robot, point, settings))
+        results.append(speed_range(robot, point, settings=settings))
         if progress is not None:
             progress(results[-1])
     return results
@@ -383,7 +386,7 @@ class Envelope:
                 return p
         return None
 
-    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float,
+    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float, *,
                  mu_s: float = MODERATE.mu_s, mu_c: float = MODERATE.mu_c,
                  c_a: float = MODERATE.c_a, n: float = MODERATE.n) -> bool | None:
         """Whether a set point lies inside the envelope at a node of its grid.
@@ -420,7 +423,7 @@ class Envelope:
         return low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StrideExistence:
     """Whether a periodic stride with |τ| ≤ τ_max exists at a set point.
 
@@ -446,7 +449,7 @@ class StrideExistence:
 
 
 def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
-                  xdot_des: float, settings: OcpSettings | None = None,
+                  xdot_des: float, *, settings: OcpSettings | None = None,
                   allow_slip: bool = False) -> StrideExistence:
     """Solve the periodic minimum-effort stride at one set point (route 'auto').
 
@@ -477,9 +480,10 @@ def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         A parameter is out of range (the message names it).
     """
     try:
-        solution = solve_stride(robot, terrain, h_des, xdot_des, "effort", "auto", settings,
-                                allow_slip=allow_slip)
+        solution = solve_stride(robot, terrain, h_des, xdot_des, objective="effort", guess="auto",
+                                settings=settings, allow_slip=allow_slip)
     except OcpFailed as exc:
-        return StrideExistence(False, exc.status, exc.solve_time_s)
-    return StrideExistence(True, solution.status, solution.solve_time_s, solution)
+        return StrideExistence(exists=False, status=exc.status, solve_time_s=exc.solve_time_s)
+    return StrideExistence(exists=True, status=solution.status, solve_time_s=solution.solve_time_s,
+                           solution=solution)
 

@@ -89,8 +89,8 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
     """One case's summary entry and its curves for the figure."""
     (h0, v0, t0), (h1, v1, t1) = before, after
     if not in_place:
-        start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, "effort", "crude")
-        end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, "effort", "crude")
+        start = ocp.solve_stride(TABLE4_ROBOT, t0, h0, v0, objective="effort", guess="crude")
+        end = ocp.solve_stride(TABLE4_ROBOT, t1, h1, v1, objective="effort", guess="crude")
     terrains = [t1] * TRANSITION_STRIDES   # the first touchdown after the change is on t1
     xmp2 = _xmp2_transient(before, after, in_place)
     entry = {"name": name, "strides": TRANSITION_STRIDES, "terrains": [t.name for t in terrains],
@@ -107,7 +107,7 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
              "in_place": in_place}
     try:
         if in_place:
-            tr = solve_hop_in_place(TABLE4_ROBOT, t1, h0, h1, TRANSITION_STRIDES)
+            tr = solve_hop_in_place(TABLE4_ROBOT, t1, h0, h1, strides=TRANSITION_STRIDES)
         else:
             tr = solve_transition(TABLE4_ROBOT, start, end, terrains)
     except ocp.OcpFailed as exc:
@@ -173,9 +173,9 @@ def run(out_dir: Path) -> FigureResult:
         entry, curves[name] = _case(name, before, after, in_place)
         cases.append(entry)
     _figure(curves, out_dir)
-    rows = [ReportRow(f"(no paper claim) transition {c['name']}: {c['strides']} strides, "
+    rows = [ReportRow(claim=f"(no paper claim) transition {c['name']}: {c['strides']} strides, "
                       f"minimum effort vs x-MP-II",
-                      _fmt(c), _comment(c)) for c in cases]
+                      ours=_fmt(c), comment=_comment(c)) for c in cases]
     discussion = (
         "**Transitions.** The optimal transition is a single NLP of "
         f"{TRANSITION_STRIDES} strides joined apex to apex, from the optimal periodic stride "
@@ -204,8 +204,9 @@ def run(out_dir: Path) -> FigureResult:
         "decay. x-MP-II "
         "from the same apex at rest, at ẋ_des = 0, does not hop in place (its touchdowns "
         "mostly land on fresh ground) and falls, so that case has no x-MP-II transient.")
-    return FigureResult("ocp_transition", {"cases": cases, "strides": TRANSITION_STRIDES},
-                        rows, discussion, [FIGURE])
+    return FigureResult(key="ocp_transition",
+                        summary={"cases": cases, "strides": TRANSITION_STRIDES}, rows=rows,
+                        discussion=discussion, figures=[FIGURE])
 
 
 def _fmt(c: dict) -> str:
