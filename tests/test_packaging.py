@@ -52,7 +52,7 @@ def test_an_installed_wheel_simulates_outside_the_source_tree(wheel, tmp_path):
         "import monopod, monopod.functions as f\n"
         "from monopod import sim as S\n"
         "from monopod.params import FIG4_GROUND\n"
-        "r = S.simulate_drop(1.0, 0.5, FIG4_GROUND, 0.5, S.SimOptions())\n"
+        "r = S.simulate_drop(1.0, 0.5, FIG4_GROUND, 0.5, options=S.SimOptions())\n"
         "print(monopod.__file__); print(f.GENERATED); print(len(r.event_times('touchdown')))\n")
     # The session's compile cache is kept: the compiled library is keyed by the manifest's
     # hash, the same in the wheel (its generated files are the tree's, byte for byte,
