@@ -1,0 +1,86 @@
+r"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sweep.
+
+    monopod simulate --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8 \
+                     --duration 5 --out run.npz --plot run.png --json gaits.json
+    monopod animate run.npz --out run.gif --from 1 --to 2 --follow
+    monopod simulate --terrain kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2
+    monopod reproduce fig10 fig12
+    monopod demo
+    monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod sweep study.toml --out runs/study --workers 2
+    monopod sweep plot runs/study --x xdot_des --y kg --metric speed_error_mps
+    monopod stability --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8
+
+The controller choices and their descriptions come from the registry
+`monopod.controllers.CONTROLLERS`. matplotlib is imported only by the handlers that draw,
+so `--help` does not pay for it.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
+from monopod.cli.common import EXIT_CODES, EXIT_HELP, HelpFormatter, wrap
+from monopod.params import parse_terrain
+from monopod.results import SimulationError, SimulationInterrupted
+from monopod.version import __version__
+
+__all__ = ["EXIT_CODES", "build_parser", "main", "parse_terrain"]
+
+COMMANDS = {"simulate": simulate, "animate": animate, "reproduce": reproduce, "demo": demo,
+            "optimize": optimize, "stability": stability}
+"""The commands in the order `monopod --help` lists them (sweep after them: its exit
+statuses are its own)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (the help texts are the user's documentation)."""
+    parser = argparse.ArgumentParser(
+        prog="monopod",
+        description="Monopod hopping on compliant terrains (Vasilopoulos et al., RAS 2018): "
+                    "hybrid simulation, the paper's controllers, reproductions and "
+                    "optimal control.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMANDS.values():
+        module.add_parser(sub)
+    for command in sub.choices.values():
+        command.epilog = (command.epilog + "\n\n" if command.epilog else "") + wrap(EXIT_HELP)
+        command.formatter_class = HelpFormatter
+    parser.epilog = wrap(EXIT_HELP)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    sweep.add_parser(sub)
+    return parser
+
+
+HANDLERS = {**{name: module.run for name, module in COMMANDS.items()},
+            "sweep": sweep.run, "sweep plot": sweep.run_plot}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (EXIT_CODES)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:2] == ["sweep", "plot"]:
+        args = sweep.build_plot_parser().parse_args(argv[2:])
+        args.command = "sweep plot"
+    else:
+        args = build_parser().parse_args(argv)
+    try:
+        return HANDLERS[args.command](args)
+    except ValueError as exc:
+        print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_CODES["bad input"]
+    except OSError as exc:
+        print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
+        return EXIT_CODES["bad input"]
+    except SimulationInterrupted as exc:
+        print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
+    except SimulationError as exc:
+        print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
+        return EXIT_CODES["simulator stopped"]
+    except KeyboardInterrupt:
+        print(f"monopod {args.command}: interrupted", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
+

@@ -1,0 +1,6 @@
+"""`python -m monopod.cli`: the `monopod` command."""
+import sys
+
+from monopod.cli import main
+
+sys.exit(main())

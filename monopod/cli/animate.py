@@ -1,0 +1,68 @@
+"""`monopod animate`: its options and what it runs."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from monopod.cli.common import (
+    HelpFormatter,
+    output_path,
+    positive_number,
+    wrap,
+)
+from monopod.formats import ANIMATION_FORMATS
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """The `animate` command and its options."""
+    ani = sub.add_parser(
+        "animate", help="animate a saved run (.npz) into a GIF, MP4 or HTML file",
+        description=wrap("Animate a run saved by 'monopod simulate --out RUN.npz': the robot "
+                          "to scale, the ground with its craters (depth y_e as the terrain "
+                          "memory holds it), the ground force at the foot coloured by "
+                          "friction mode (flight, stick, slip), a close-up of the ground at "
+                          "the foot, time, gait and controller phase, and strip charts with "
+                          "a cursor. The extension of --out picks the format: .gif "
+                          "(pillow), .mp4 (ffmpeg from imageio-ffmpeg), .html (one file "
+                          "that plays offline).") + "\n\n" + wrap(
+                    "Exit status 2 on a missing or unreadable RUN, an --out of another "
+                    "extension or one that cannot be written, or a window outside the run."),
+        formatter_class=HelpFormatter)
+    ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
+    ani.add_argument("--out", type=Path, required=True, metavar="FILE",
+                     help="the animation: FILE.gif, FILE.mp4 or FILE.html")
+    ani.add_argument("--speed", type=positive_number, default=0.1,
+                     help="slow motion: simulated seconds per second of video")
+    ani.add_argument("--fps", type=positive_number, default=30.0, help="frames per second of video")
+    ani.add_argument("--from", dest="t_from", type=float, default=None, metavar="T",
+                     help="start of the window (s of simulated time); default: the start")
+    ani.add_argument("--to", dest="t_to", type=float, default=None, metavar="T",
+                     help="end of the window (s); default: the end of the run")
+    ani.add_argument("--follow", action="store_true", default=None,
+                     help="the camera follows the body (default: the whole window's ground)")
+    return ani
+
+
+def run(args: argparse.Namespace) -> int:
+    """`monopod animate`: animate a saved run (.npz) into a GIF, MP4 or HTML file.
+
+    Returns 0; an unreadable run or an unwritable output is a ValueError (exit status 2)."""
+    import time
+    import zipfile
+
+    from monopod.results import SimResult
+
+    output_path(args.out, ANIMATION_FORMATS, "--out")
+    try:
+        result = SimResult.load(args.run)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"cannot read the run {args.run}: {exc}") from None
+    started = time.perf_counter()
+    try:
+        info = result.animate(args.out, speed=args.speed, fps=args.fps, t_from=args.t_from,
+                              t_to=args.t_to, follow=bool(args.follow))
+    except OSError as exc:
+        raise ValueError(f"cannot write the animation {args.out}: {exc}") from None
+    print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
+          f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
+    return 0

@@ -1,0 +1,145 @@
+"""What every command of the command line shares: the default controller, the exit codes
+and their help text, argument types, the help formatter, output-path checks."""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import textwrap
+from pathlib import Path
+
+from monopod import params
+from monopod.controllers import CONTROLLERS
+from monopod.params import parse_terrain
+
+DEFAULT_CONTROLLER = "xmp2_robust"
+"""`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
+# the exit status of every command
+EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
+              "optimisation failed": 4, "interrupted": 130}
+EXIT_HELP = ("exit status: 0 success; 1 the robot fell; 2 bad input or an unusable output path "
+             "(checked before the run); 3 the simulator stopped (integrator failure, tensile "
+             "release or other unmodelled physics, chattering contact); 4 the optimisation "
+             "failed; 130 interrupted (Ctrl-C: the partial result is written where asked).")
+
+
+def custom_terrain_help() -> str:
+    """The custom-terrain keys with units and defaults (from params.MODERATE)."""
+    m = params.MODERATE
+    return ("A custom terrain is comma-separated key=value pairs, e.g. "
+            "'kg=150000,mu_s=0.6,mu_c=0.5,max_lambda=2'. Keys: "
+            "kg (or k_g): ground stiffness k_g of (18) in N/m^n, required; "
+            f"mu_s: static friction coefficient (-), default {m.mu_s:g}; "
+            f"mu_c: Coulomb friction coefficient (-, <= mu_s), default {m.mu_c:g}; "
+            f"c_a: damping factor of (17) in s/m (b_g = 1.5 c_a k_g), default {m.c_a:g}; "
+            f"n: force exponent of (18) (-, >= 1), default {m.n:g}; "
+            "max_lambda: largest ratio λ_r of (19)-(20) (-, >= 1): permanent deformation as in "
+            "Fig. 12, a(i) = max_lambda − 1 and β(i) = 1 in (20), so λ_r rises towards "
+            "max_lambda with every impact on the same spot and the ground keeps a crater; "
+            "default 1 (no permanent deformation, plain Hunt-Crossley). The friction and "
+            "damping defaults are those of Table 3's moderate ground.")
+
+
+def terrain_arg(text: str):
+    """--terrain: a Table-3 name or custom key=value pairs (params.parse_terrain)."""
+    try:
+        return parse_terrain(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def guess_arg(text: str) -> str:
+    """--guess: auto, crude, xmp2 or an existing .npz file."""
+    if text in ("auto", "crude", "xmp2"):
+        return text
+    if not (text.endswith(".npz") and Path(text).is_file()):
+        raise argparse.ArgumentTypeError(f"{text!r} is neither auto, crude, xmp2 nor an "
+                                         "existing .npz file (saved with --out)")
+    return text
+
+
+def positive_number(text: str) -> float:
+    """A finite number > 0 (heights, durations, speeds of animation)."""
+    value = float(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number > 0")
+    return value
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Option defaults shown (unless None: the help says what happens then), description
+    and epilog kept as written."""
+
+    def _get_help_string(self, action):
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def wrap(text: str, width: int = 88) -> str:
+    """`text` wrapped to `width` columns (help texts)."""
+    return "\n".join(textwrap.wrap(text, width))
+
+
+def controller_options(args: argparse.Namespace) -> dict[str, float]:
+    """--gamma-td and --stance-torque as controller options, for the controllers whose
+    registry entry accepts them (pd: both; raibert: --stance-torque)."""
+    options = {}
+    for option, value in (("gamma_td", args.gamma_td), ("stance_torque", args.stance_torque)):
+        if value is None:
+            continue
+        if option not in CONTROLLERS[args.controller].options:
+            takers = " or ".join(n for n, e in CONTROLLERS.items() if option in e.options)
+            raise ValueError(f"--{option.replace('_', '-')} is for --controller {takers}, "
+                             f"not {args.controller}")
+        options[option] = value
+    return options
+
+
+def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Path | None:
+    """Check an output file before anything runs: the documented extension (never replaced
+    by another), not a directory, in an existing folder that can be written.
+
+    Parameters
+    ----------
+    path : Path or None
+        The file asked for (None: nothing to check).
+    suffixes : tuple of str
+        The extensions the option documents (e.g. ``(".npz",)``).
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path or None
+        `path`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the path and what is wrong (exit status 2).
+    """
+    if path is None:
+        return None
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a directory; give a file ending in "
+                         f"{' or '.join(suffixes)}")
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{option} {path}: must end in {' or '.join(suffixes)}")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option} {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"{option} {path}: cannot be written (permissions)")
+    return path
+
+
+def exit_status(result, fell: bool) -> int:
+    """The exit status of a finished, fallen, stopped or interrupted run (EXIT_CODES)."""
+    if result is not None and result.status.startswith("interrupted"):
+        return EXIT_CODES["interrupted"]
+    if fell:
+        return EXIT_CODES["fell"]
+    if result is None or result.status.startswith("error"):
+        return EXIT_CODES["simulator stopped"]
+    return EXIT_CODES["ok"]

@@ -1,0 +1,130 @@
+"""`monopod optimize`: its options and what it runs."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from monopod.cli.common import (
+    HelpFormatter,
+    guess_arg,
+    output_path,
+    positive_number,
+    terrain_arg,
+)
+from monopod.formats import ANIMATION_FORMATS
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """The `optimize` command and its options."""
+    opt = sub.add_parser(
+        "optimize", help="minimum-effort periodic stride by optimal control",
+        description="Solve the periodic-stride optimal control problem of the Detailed Model "
+                    "with CasADi Opti + IPOPT and compare it with x-MP-II's steady stride "
+                    "(no ratio where x-MP-II fell, did not settle, or settles away from the "
+                    "set point). Exit status 4 if the optimisation failed, 2 on bad input.",
+        formatter_class=HelpFormatter)
+    opt.add_argument("--terrain", type=terrain_arg, default="soft",
+                     help="Table-3 name or custom key=value terrain, as for simulate "
+                          "(see 'monopod simulate --help')")
+    opt.add_argument("--h-des", type=positive_number, default=0.33, help="apex height (m)")
+    opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
+    opt.add_argument("--objective", choices=("effort", "positive_work"), default="effort",
+                     help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
+                          "slack, exact)")
+    opt.add_argument("--guess", type=guess_arg, default="auto",
+                     metavar="{auto,crude,xmp2,FILE.npz}",
+                     help="initial guess: crude = the spring-mass stride from the set point "
+                          "alone (then, if IPOPT fails, a continuation from stiffer ground "
+                          "with more friction and no permanent deformation); xmp2 = x-MP-II's "
+                          "simulated steady stride; FILE.npz = a stride saved with --out; "
+                          "auto = the cheapest that succeeds (on deforming ground the stride "
+                          "of the same ground without permanent deformation, replayed with "
+                          "its recompressions; crude direct, xmp2, xmp2_robust's held gait, "
+                          "then the continuation). A failed solve prints IPOPT's status, exit "
+                          "status 4")
+    opt.add_argument("--allow-slip", action="store_true",
+                     help="let the foot slide after touchdown (Coulomb friction mu_c, one "
+                          "sliding direction, free duration) until it sticks for the rest of "
+                          "the stance, as x-MP-II's stances do; prints the slip interval")
+    opt.add_argument("--out", type=Path, default=None, help="save the stride (.npz)")
+    opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
+    opt.add_argument("--animate", type=Path, default=None, metavar="FILE",
+                     help="animate the optimal stride beside x-MP-II's (when it has one) into "
+                          "FILE (.gif, .mp4 or .html) at 0.1x speed and 30 fps")
+    return opt
+
+
+def run(args: argparse.Namespace) -> int:
+    """`monopod optimize`: solve the stride OCP, compare it with x-MP-II, print the result.
+
+    Returns 0, or 4 when the optimisation failed (IPOPT's status is printed).
+    """
+    from monopod.ocp import (
+        OcpFailed,
+        WarmStartError,
+        plot_comparison,
+        solve_stride,
+        xmp2_stride,  # heavy: see the module docstring
+    )
+    from monopod.ocp.problem import validate
+    from monopod.params import TABLE4_ROBOT
+    output_path(args.out, (".npz",), "--out")
+    output_path(args.plot, (".png",), "--plot")
+    if args.animate is not None:
+        output_path(args.animate, ANIMATION_FORMATS, "--animate")
+    robot, terrain = TABLE4_ROBOT, args.terrain
+    validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
+    try:
+        reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
+    except WarmStartError as exc:
+        reference, no_reference = None, f"x-MP-II has no steady stride here ({exc})"
+    if args.guess == "xmp2" and reference is None:
+        print(f"optimize: FAILED: guess xmp2: {no_reference}")
+        return 4
+    guess = reference.guess if args.guess == "xmp2" else args.guess
+    try:
+        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, objective=args.objective,
+                                guess=guess, allow_slip=args.allow_slip)
+    except OcpFailed as exc:
+        print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
+        return 4
+    unit = "N^2 m^2 s" if args.objective == "effort" else "J"
+    print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
+          f"objective {args.objective}, guess {solution.guess_source}")
+    comparison = no_reference if reference is None else reference.describe(args.h_des,
+                                                                          args.xdot_des)
+    if reference is not None and reference.verdict(args.h_des, args.xdot_des) == "comparable":
+        xmp2_cost = getattr(reference, args.objective)
+        comparison = (f"x-MP-II {xmp2_cost:.4g} {unit} (ratio {xmp2_cost / solution.cost:.3g}; "
+                      f"{comparison})")
+    print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
+    print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
+          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
+    if args.allow_slip:
+        start, end = solution.slip_interval
+        xmp2_slip = ("" if reference is None else
+                     f" (x-MP-II's stride: {1e3 * reference.slip_duration:.2f} ms)")
+        print(f"  slip from {start:.4f} s to {end:.4f} s after the apex: "
+              f"{1e3 * (end - start):.2f} ms after touchdown{xmp2_slip}")
+    recompressions = sum(p.startswith("recompression") for p in solution.phases)
+    if recompressions:
+        print(f"  the stance recompresses {recompressions} time(s) on this deforming ground: "
+              f"modelled as phases {', '.join(solution.phases[1:-1])}")
+    if solution.in_place:
+        print(f"  the foot lands in its own crater (hop in place, crater memory): residual "
+              f"depth {1e3 * solution.y_e:.2f} mm")
+    print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
+          f"{solution.solve_time_s:.2f} s; re-simulation defect "
+          f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        solution.save(args.out)
+        print(f"  wrote {args.out}")
+    if args.plot:
+        plot_comparison(solution, reference, robot, args.plot)
+    if args.animate:
+        from monopod.animate import animate_stride  # matplotlib's writers: only when asked
+        info = animate_stride(solution, reference, args.animate, robot=robot)
+        print(f"animation: {info.path} ({info.frames} frames)")
+        print(f"  wrote {args.plot}")
+    return 0

@@ -1,0 +1,98 @@
+"""`monopod sweep` and `monopod sweep plot`: their options and what they run."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from monopod.cli.common import (
+    EXIT_CODES,
+    HelpFormatter,
+    wrap,
+)
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """The `sweep` command and its options."""
+    swp = sub.add_parser(
+        "sweep", help="run a study (a grid of points) on dask; 'sweep plot' maps its results",
+        description=wrap(
+            "Run every point of a study file not yet finished in --out, as tasks on "
+            "dask.distributed (default: one worker process per core on this machine), and "
+            "store one row per point in OUT/results.parquet as results arrive. A rerun skips "
+            "the finished points; Ctrl-C keeps them. The study file (TOML) has [study] "
+            "(name, kind = 'simulate' or 'optimize', settings shared by every point such as "
+            "duration or objective), [fixed] (values shared by every point), [grid] (lists "
+            "whose Cartesian product gives the points) or [[points]] tables. Keys: "
+            "terrain (a preset: soft, moderate, stiff, rigid) or kg, mu_s, mu_c, c_a, n, "
+            "max_lambda; h_des, xdot_des, h0, xdot0; controller, duration (simulate); "
+            "objective (optimize).")
+        + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
+          "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
+          "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
+          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
+          "finished points are kept).",
+        formatter_class=HelpFormatter)
+    swp.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file")
+    swp.add_argument("--out", type=Path, required=True, metavar="DIR",
+                     help="output folder (results.parquet, parts/, runs/, the study file and "
+                          "sweep.json with the versions)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="worker processes of the local cluster; default: one per core")
+    swp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="an existing dask scheduler, e.g. tcp://host:8786 (default: the "
+                          "environment's DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    swp.add_argument("--keep-runs", action="store_true",
+                     help="also keep every point's full result as DIR/runs/<key>.npz")
+    return swp
+
+
+def run(args: argparse.Namespace) -> int:
+    """`monopod sweep`: run a study file's parameter sweep into --out (resumable).
+
+    Returns 0, or 130 when interrupted (the finished points are kept)."""
+    from monopod.sweep import sweep  # dask, pandas: only when a sweep runs
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} must be >= 1")
+    try:
+        sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
+              keep_runs=args.keep_runs)
+    except KeyboardInterrupt:   # the sweep kept every finished point and said so
+        return EXIT_CODES["interrupted"]
+    return EXIT_CODES["ok"]
+
+
+def build_plot_parser() -> argparse.ArgumentParser:
+    """`monopod sweep plot DIR ...`: a map of one metric over two inputs."""
+    parser = argparse.ArgumentParser(
+        prog="monopod sweep plot", formatter_class=HelpFormatter,
+        description=wrap("Draw a heatmap of --metric over --x and --y from DIR/results.parquet, "
+                          "one panel per value of --facet (columns) and --hue (rows); cells "
+                          "average the points that differ in other inputs; points that fell, "
+                          "stopped or raised have their own colours."))
+    parser.add_argument("dir", type=Path, metavar="DIR", help="a sweep's output folder")
+    parser.add_argument("--x", required=True, help="input column on the x axis, e.g. xdot_des")
+    parser.add_argument("--y", required=True, help="input column on the y axis, e.g. kg")
+    parser.add_argument("--metric", required=True, help="result column, e.g. speed_error_mps")
+    parser.add_argument("--facet", default=None, help="input column: one panel per value")
+    parser.add_argument("--hue", default=None, help="input column: one row of panels per value")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="the PNG; default DIR/map_<metric>_<x>_<y>.png")
+    parser.add_argument("--envelope", type=Path, default=None, metavar="FILE",
+                        help="an OCP feasibility envelope table (envelope.parquet, as 'make "
+                             "reproduce FIGS=envelope' writes into reproduction/): hatch the "
+                             "cells whose set points lie outside it")
+    return parser
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """`monopod sweep plot`: draw a metric of a finished sweep as a map and print its path.
+
+    Returns 0."""
+    from monopod.sweep import plots
+
+    path = plots.plot_results(args.dir, x=args.x, y=args.y, metric=args.metric,
+                              facet=args.facet, hue=args.hue, out=args.out,
+                              envelope=args.envelope)
+    print(f"map: {path}")
+    return 0
