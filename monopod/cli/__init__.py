@@ -21,12 +21,12 @@ import argparse
 import sys
 
 from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
-from monopod.cli.common import EXIT_CODES, EXIT_HELP, HelpFormatter, wrap
+from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, wrap
 from monopod.params import parse_terrain
 from monopod.results import SimulationError, SimulationInterrupted
 from monopod.version import __version__
 
-__all__ = ["EXIT_CODES", "build_parser", "main", "parse_terrain"]
+__all__ = ["ExitCode", "build_parser", "main", "parse_terrain"]
 
 COMMANDS = {"simulate": simulate, "animate": animate, "reproduce": reproduce, "demo": demo,
             "optimize": optimize, "stability": stability}
@@ -59,7 +59,7 @@ HANDLERS = {**{name: module.run for name, module in COMMANDS.items()},
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; returns its exit status (EXIT_CODES)."""
+    """Run one command; returns its exit status (ExitCode)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:2] == ["sweep", "plot"]:
         args = sweep.build_plot_parser().parse_args(argv[2:])
@@ -70,17 +70,17 @@ def main(argv: list[str] | None = None) -> int:
         return HANDLERS[args.command](args)
     except ValueError as exc:
         print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_CODES["bad input"]
+        return ExitCode.BAD_INPUT
     except OSError as exc:
         print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
-        return EXIT_CODES["bad input"]
+        return ExitCode.BAD_INPUT
     except SimulationInterrupted as exc:
         print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
-        return EXIT_CODES["interrupted"]
+        return ExitCode.INTERRUPTED
     except SimulationError as exc:
         print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
-        return EXIT_CODES["simulator stopped"]
+        return ExitCode.SIMULATOR_STOPPED
     except KeyboardInterrupt:
         print(f"monopod {args.command}: interrupted", file=sys.stderr)
-        return EXIT_CODES["interrupted"]
+        return ExitCode.INTERRUPTED
 

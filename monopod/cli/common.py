@@ -3,6 +3,7 @@ and their help text, argument types, the help formatter, output-path checks."""
 from __future__ import annotations
 
 import argparse
+import enum
 import math
 import os
 import textwrap
@@ -14,13 +15,30 @@ from monopod.params import parse_terrain
 
 DEFAULT_CONTROLLER = "xmp2_robust"
 """`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
-# the exit status of every command
-EXIT_CODES = {"ok": 0, "fell": 1, "bad input": 2, "simulator stopped": 3,
-              "optimisation failed": 4, "interrupted": 130}
-EXIT_HELP = ("exit status: 0 success; 1 the robot fell; 2 bad input or an unusable output path "
-             "(checked before the run); 3 the simulator stopped (integrator failure, tensile "
-             "release or other unmodelled physics, chattering contact); 4 the optimisation "
-             "failed; 130 interrupted (Ctrl-C: the partial result is written where asked).")
+class ExitCode(enum.IntEnum):
+    """The exit status of every command; `EXIT_MEANINGS` says what each means (the README's
+    and every --help's exit-status text are made from it)."""
+
+    OK = 0
+    FELL = 1
+    BAD_INPUT = 2
+    SIMULATOR_STOPPED = 3
+    OPTIMISATION_FAILED = 4
+    INTERRUPTED = 130
+
+
+EXIT_MEANINGS = {
+    ExitCode.OK: "success",
+    ExitCode.FELL: "the robot fell",
+    ExitCode.BAD_INPUT: "bad input or an unusable output path (checked before the run)",
+    ExitCode.SIMULATOR_STOPPED: "the simulator stopped (integrator failure, tensile release or "
+                                "other unmodelled physics, chattering contact)",
+    ExitCode.OPTIMISATION_FAILED: "the optimisation failed",
+    ExitCode.INTERRUPTED: "interrupted (Ctrl-C: the partial result is written where asked)",
+}
+EXIT_HELP = "exit status: " + "; ".join(f"{int(code)} {text}"
+                                        for code, text in EXIT_MEANINGS.items()) + "."
+"""The exit-status paragraph of every command's --help."""
 
 
 def custom_terrain_help() -> str:
@@ -135,11 +153,11 @@ def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Pa
 
 
 def exit_status(result, fell: bool) -> int:
-    """The exit status of a finished, fallen, stopped or interrupted run (EXIT_CODES)."""
+    """The exit status of a finished, fallen, stopped or interrupted run (ExitCode)."""
     if result is not None and result.status.startswith("interrupted"):
-        return EXIT_CODES["interrupted"]
+        return ExitCode.INTERRUPTED
     if fell:
-        return EXIT_CODES["fell"]
+        return ExitCode.FELL
     if result is None or result.status.startswith("error"):
-        return EXIT_CODES["simulator stopped"]
-    return EXIT_CODES["ok"]
+        return ExitCode.SIMULATOR_STOPPED
+    return ExitCode.OK

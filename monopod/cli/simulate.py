@@ -8,7 +8,7 @@ from pathlib import Path
 from monopod import studies
 from monopod.cli.common import (
     DEFAULT_CONTROLLER,
-    EXIT_CODES,
+    ExitCode,
     HelpFormatter,
     controller_options,
     custom_terrain_help,
@@ -129,9 +129,9 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
         print(f"animation: {info.path} ({info.frames} frames)")
     status = exit_status(run.result, run.fell)
-    if status == EXIT_CODES["interrupted"]:
+    if status == ExitCode.INTERRUPTED:
         print(f"interrupted: {run.result.status}; the partial result is kept in what was "
               "asked (--out, --json, --plot)", file=sys.stderr)
-    elif status == EXIT_CODES["simulator stopped"]:
+    elif status == ExitCode.SIMULATOR_STOPPED:
         print(f"simulator stopped: {run.error}", file=sys.stderr)
     return status

@@ -5,7 +5,7 @@ import argparse
 from pathlib import Path
 
 from monopod.cli.common import (
-    EXIT_CODES,
+    ExitCode,
     HelpFormatter,
     wrap,
 )
@@ -58,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
         sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
               keep_runs=args.keep_runs)
     except KeyboardInterrupt:   # the sweep kept every finished point and said so
-        return EXIT_CODES["interrupted"]
-    return EXIT_CODES["ok"]
+        return ExitCode.INTERRUPTED
+    return ExitCode.OK
 
 
 def build_plot_parser() -> argparse.ArgumentParser:
