@@ -79,7 +79,7 @@ def main() -> None:
           f"{'iter':>5} {'first':>5} {'time/target':>11}  status")
     for r in run():
         print(f"{r['terrain']:9} {r['start']:6} {r['objective']:14} {r['guess_s']:8.2f} "
-              f"{r['solve_s']:8.2f} {r['iterations']:5d} {str(r['first']):>5} "
+              f"{r['solve_s']:8.2f} {r['iterations']:5d} {r['first']!s:>5} "
               f"{r['ratio_to_target']:11.2f}  {r['status']}")
 
 

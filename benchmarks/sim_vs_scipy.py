@@ -84,7 +84,7 @@ def periodic_orbit(robot, terrain) -> tuple[tuple[float, float], np.ndarray]:
         r = S.simulate(robot, terrain, ctrl, S.DMState(tuple(x0[:4]), tuple(x0[4:])),
                        duration, Targets(0.33, 0.8), options=opt)
         t_lo = r.event_times("liftoff")[0]
-        return [e for e in r.events_of("apex") if e.t > t_lo][0]
+        return next(e for e in r.events_of("apex") if e.t > t_lo)
 
     x_start = np.r_[np.array(S.flight_state(robot, H0, XDOT0).q),
                     S.flight_state(robot, H0, XDOT0).qdot]
@@ -188,7 +188,8 @@ class Baseline:
             # apex does not change the mode: recorded, not terminal (and not at the start)
             self.events["apex"] += ([te for te in sol.t_events[-1] if te > t]
                                     if m == "flight" else [])
-            hit = [(te[0], k, ye[0]) for (k, _), te, ye in zip(evs, sol.t_events, sol.y_events)
+            hit = [(te[0], k, ye[0])
+                   for (k, _), te, ye in zip(evs, sol.t_events, sol.y_events, strict=True)
                    if len(te) and k != "apex"]
             if not hit:
                 break
@@ -243,7 +244,7 @@ class Baseline:
                     return self.mu_s * Fg - sign * Ft
                 return f
             out += [("cone_p", ev(cone(1.0))), ("cone_m", ev(cone(-1.0)))]
-        return out + [("apex", ev(lambda t, y: 1.0, terminal=False))]
+        return [*out, ("apex", ev(lambda t, y: 1.0, terminal=False))]
 
 
 # --- the benchmark ------------------------------------------------------------------------

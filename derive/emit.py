@@ -247,7 +247,7 @@ def check_numerically(spec: FunctionSpec, fn: ca.Function, points: int = 5, seed
     for arrays, expected in reference:
         with np.errstate(all="ignore"):
             got = [np.array(o.full()) for o in fn.call(arrays)]
-        for (name, _), e, g in zip(spec.outputs, expected, got):
+        for (name, _), e, g in zip(spec.outputs, expected, got, strict=True):
             defined = np.isfinite(e)  # where SymPy's value is undefined no value is right
             if not np.allclose(e[defined], g[defined], rtol=rtol, atol=rtol):
                 raise ArithmeticError(f"{spec.name}.{name}: CasADi {g.tolist()} != "

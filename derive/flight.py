@@ -134,7 +134,7 @@ def _reference_check(fn: ca.Function, terms: FunctionSpec, pd: FunctionSpec) -> 
                     "body_xdot": xdot_ft - ldot * np.sin(gamma) - l * gammadot * np.cos(gamma)}
         got = dict(zip(("body_y", "body_ydot", "body_xdot"),
                        (np.array(v).ravel()[:ref.shape[1]] for v in fn(x0, program, params,
-                                                                       4.0)[1:])))
+                                                                       4.0)[1:]), strict=True))
         err = np.abs(states - ref).max(axis=1)
         if not (err[:4] <= STATE_TOL[0]).all() or not (err[4:] <= STATE_TOL[1]).all():
             raise ArithmeticError(f"dm_flight_prediction: states differ from the reference by "

@@ -34,8 +34,10 @@ class Coordinates:
 
     def time_derivative(self, expr: sp.Expr) -> sp.Expr:
         """Total time derivative of an expression in q, q̇ (chain rule)."""
-        return sum((sp.diff(expr, qi) * vi for qi, vi in zip(self.q, self.qdot)), sp.S.Zero) + sum(
-            (sp.diff(expr, vi) * ai for vi, ai in zip(self.qdot, self.qddot)), sp.S.Zero
+        return sum((sp.diff(expr, qi) * vi
+                    for qi, vi in zip(self.q, self.qdot, strict=True)), sp.S.Zero) + sum(
+            (sp.diff(expr, vi) * ai for vi, ai in zip(self.qdot, self.qddot, strict=True)),
+            sp.S.Zero
         )
 
     def velocity(self, position: sp.Matrix) -> sp.Matrix:
@@ -58,7 +60,7 @@ def euler_lagrange(kinetic: sp.Expr, potential: sp.Expr, dissipation: sp.Expr,
     """Return (H, V) with d/dt(∂L/∂q̇) − ∂L/∂q + ∂D/∂q̇ = H q̈ + V, simplified entry by entry."""
     lagrangian = kinetic - potential
     lhs = []
-    for qi, vi in zip(coords.q, coords.qdot):
+    for qi, vi in zip(coords.q, coords.qdot, strict=True):
         dl_dv = sp.diff(lagrangian, vi)
         lhs.append(coords.time_derivative(dl_dv) - sp.diff(lagrangian, qi)
                    + sp.diff(dissipation, vi))

@@ -33,7 +33,7 @@ def symbols() -> dict[str, sp.Symbol]:
     """MP's symbols by name: the nominal robot (m_b, k, b, L, g), the set points, the
     nominal stance time and the liftoff state."""
     real = ("xdot_des", "ydot_lo", "xdot_lo", "gamma_td")
-    return xmp2.symbol_table(("m_b", "k", "b", "L", "g", "h_des", "dt_stance", "y_lo") + real,
+    return xmp2.symbol_table(("m_b", "k", "b", "L", "g", "h_des", "dt_stance", "y_lo", *real),
                              set(real))
 
 
@@ -123,19 +123,20 @@ def derive() -> Section:
             "the last liftoff's body height and vertical speed (touchdown speed (36), (37)); "
             "m_b (kg), k (N/m), b (Ns/m), L (m), g (m/s²) the nominal SM. h_des does not enter. "
             "NaN unless b² < 4 m_b k (underdamped) and y_lo + ydot_lo²/(2g) > L cos γ_td."))
-    sec.formulas += touchdown_formulas(s) + [
+    sec.formulas += [
+        *touchdown_formulas(s),
         ("(1) linearised", sp.Eq(sp.Symbol("m_b") * sp.Symbol("\\ddot{x}"),
                                  -s["m_b"] * (sp.Symbol("\\ddot{y}") + s["g"])
                                  * (s["gamma_td"] - s["xdot_des"] * xmp2.t / s["L"])
                                  - sp.Symbol("tau_s") / s["L"])),
-        ("(15) g", sp.Eq(sp.Symbol("tau_s"), list(parts.values())[0])),
+        ("(15) g", sp.Eq(sp.Symbol("tau_s"), next(iter(parts.values())))),
     ]
     sec.checks += [
         Check("(14) f (not printed)", None, xmp2.Prediction.touchdown_angle(theta_MP, r_MP / R_MP),
               DERIVED, "x-MP-II (42) with P, Q, r (B.7)–(B.11) evaluated at M' = m_b, k' = k, "
               "b' = b, y_ft,lo = 0, y_apex,est = y_lo + ẏ_lo²/(2g) (37): P_MP, Q_MP, r_MP, "
               "R_MP = √(P_MP² + Q_MP²), θ_MP = atan2(Q_MP, P_MP) (MP section of DERIVATION.md)"),
-        Check("(15) g (not printed)", None, list(parts.values())[0], DERIVED,
+        Check("(15) g (not printed)", None, next(iter(parts.values())), DERIVED,
               "y_0 = L cos γ_td (35); ẏ_0, y_T, ẏ_T from (38) with the exact (36)"),
     ]
     sec.notes.append(

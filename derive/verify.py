@@ -42,10 +42,10 @@ def format_table(sections: list[Section]) -> str:
     header = ("item", "printed", "derived", "status")
     widths = [max(len(header[i]), *(len(r[i]) for r in rows)) if rows else len(header[i])
               for i in range(4)]
-    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))
     out = [line, "-" * len(line)]
     for r in rows:
-        out.append("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)))
+        out.append("  ".join(v.ljust(w) for v, w in zip(r[:4], widths, strict=True)))
     counts = {st: sum(r[3] == st for r in rows) for st in (MATCH, DIFFERS, DERIVED)}
     out.append(f"{counts[MATCH]} match, {counts[DIFFERS]} differ, {counts[DERIVED]} derived "
                "(not legible in the paper)")

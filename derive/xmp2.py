@@ -254,7 +254,7 @@ def sweep(pred: Prediction, n: int = 2000, seed: int = 20180102) -> dict[str, fl
     printed = sp.lambdify(args, pred.expand_all(pred.gamma_td_printed), "numpy")
     ratio = sp.lambdify(args, pred.expand_all(pred.ratio), "numpy")
     yd_T = pred.y(exact_td=True).diff(t).subs(t, i.dt_stance)
-    F = sp.lambdify(args + (gam,), pred.expand_all(yd_T - pred.ydot_lo_des_exact), "numpy")
+    F = sp.lambdify((*args, gam), pred.expand_all(yd_T - pred.ydot_lo_des_exact), "numpy")
 
     rng = np.random.default_rng(seed)
     M = np.full(n, 4.0)                               # Table 4: M' = M = 4 kg
@@ -380,7 +380,7 @@ def dm_mechanical_energy(q: sp.Matrix, qdot: sp.Matrix, M, m_l, I_l, L, k, g) ->
     energy = (kinetic_energy_point(M, coords.velocity(body))
               + kinetic_energy_point(m_l, coords.velocity(leg)) + I_l * coords.qdot[1] ** 2 / 2
               + M * g * body[1] + m_l * g * leg[1] + k * (L - l) ** 2 / 2)
-    state = dict(zip(list(coords.q) + list(coords.qdot), list(q) + list(qdot)))
+    state = dict(zip(list(coords.q) + list(coords.qdot), list(q) + list(qdot), strict=True))
     return energy.xreplace(state)
 
 
@@ -408,7 +408,7 @@ def stance_torque_full() -> tuple[FunctionSpec, list[tuple[str, sp.Basic]]]:
     E_lo, E_des = sp.simplify(sp.expand(E_lo)), sp.simplify(sp.expand(E_des))
     if E_lo.has(x_ft) or E_des.has(x_ft):
         raise ArithmeticError("x-MP-II full energy depends on the foot's x position")
-    E_ms, tau_s = _energy_balance_torque(E_des, E_lo, s)                         # (47), (50)
+    _E_ms, tau_s = _energy_balance_torque(E_des, E_lo, s)                         # (47), (50)
     spec = FunctionSpec(
         "xmp2_stance_torque_full",
         inputs=[(n, s[n]) for n in names],

@@ -64,12 +64,12 @@ def save_figure(fig: Figure, path: Path | str) -> Path:
 def _set_point_steps(ax, run, key: str) -> None:
     """The set point of each segment as a dashed step line (key: h_des or xdot_des)."""
     starts = run.study.start_times()
-    for t0, seg in zip(starts, run.study.segments):
+    for t0, seg in zip(starts, run.study.segments, strict=True):
         ax.hlines(getattr(seg, key), t0, t0 + seg.duration, colors="k", linestyles="--", lw=1)
 
 
 def _segment_bounds(ax, run) -> None:
-    for t0, seg in zip(run.study.start_times()[1:], run.study.segments[1:]):
+    for t0 in run.study.start_times()[1:]:
         ax.axvline(t0, color="0.6", lw=0.8)
 
 
@@ -111,7 +111,7 @@ def study_record(run) -> dict:
     segments = [{"key": seg.key, "t_start_s": float(t0), "duration_s": float(seg.duration),
                  "h_des_m": float(seg.h_des), "xdot_des_mps": float(seg.xdot_des),
                  "terrain": seg.terrain.name}
-                for t0, seg in zip(run.study.start_times(), run.study.segments)]
+                for t0, seg in zip(run.study.start_times(), run.study.segments, strict=True)]
     terrains = ", ".join(dict.fromkeys(s["terrain"] for s in segments))
     return {"title": f"{run.controller_name} on {terrains}", "controller": run.controller_name,
             "segments": segments}

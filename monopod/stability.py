@@ -214,8 +214,8 @@ class _SteadyGait:
             prog, after = run.state_before(nxt.t)
             leg = [float(nxt.q[1]), float(nxt.qdot[1])] + (
                 [float(nxt.q[0]), float(nxt.qdot[0])] if self.leg_state else [])
-            states.append([nxt.info["height"], nxt.info["speed"]] + leg
-                          + _section(prog, after, self.slip))
+            states.append([nxt.info["height"], nxt.info["speed"], *leg,
+                           *_section(prog, after, self.slip)])
         if len(states) < gaits:
             raise NoSteadyGait(f"{self.controller}: a perturbed run on {self.terrain.name} "
                                f"reached {len(states)} of {gaits} apexes after liftoffs")

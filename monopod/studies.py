@@ -302,7 +302,7 @@ def run_study(controller_name: str, study: Study, *, options=None,
     controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
                                  **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
-                                     zip(study.start_times(), study.segments)))
+                                     zip(study.start_times(), study.segments, strict=True)))
     initial = sim.flight_state(robot, study.h0, study.xdot0)
     error = None
     try:
@@ -366,7 +366,7 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
     """
     rows = run.gait_rows()
     out = {}
-    for t0, seg in zip(run.study.start_times(), run.study.segments):
+    for t0, seg in zip(run.study.start_times(), run.study.segments, strict=True):
         mine = [r for r in rows if r["segment"] == seg.key]
         fell = run.fell_at is not None and run.fell_at < t0 + seg.duration
         entry = {"gaits": len(mine), "fell": bool(fell)}
@@ -474,7 +474,7 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
         settle = "-" if e["settle_gaits"] is None else str(e["settle_gaits"])
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
         print(f"{run.controller_name:>11} {run.study.segments[0].key:>9} {e['gaits']:>5} "
-              f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {str(run.fell):>5}")
+              f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {run.fell!s:>5}")
     plotting.plot_demo(runs, plot_path)
     print(f"figure: {plot_path}")
     return runs

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from monopod.params import Terrain
 
@@ -248,7 +249,7 @@ class TerrainSchedule:
         if not self.entries:
             raise ValueError("TerrainSchedule.entries must hold at least one (t, Terrain)")
         times = [t for t, _ in self.entries]
-        if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+        if times[0] != 0.0 or any(b <= a for a, b in pairwise(times)):
             raise ValueError(f"TerrainSchedule times {times} must start at 0 and increase")
         for _, terr in self.entries:
             if not isinstance(terr, Terrain):

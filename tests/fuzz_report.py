@@ -19,9 +19,9 @@ from pathlib import Path
 os.environ.setdefault("MONOPOD_FUZZ_PROFILE", "fuzz")   # read when fuzzing is imported
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import given, settings
 
-from tests.helpers import fuzzing  # noqa: E402  (after the profile is chosen)
+from tests.helpers import fuzzing
 
 PROGRESS_EVERY = 500   # examples between two progress lines
 

@@ -142,11 +142,11 @@ def test_compiled_dm_functions_and_jacobian_equal_serialized():
     jc, js = f.jacobian(), s.jacobian()
     assert jc.class_name() == "External"  # jac_dm_residual from the library, not finite differences
     args = [Q, QD, [1, 2, 3, 4], 0.5, -2.0, 30.0, P, 0]
-    for a, b in zip(jc.call(args), js.call(args)):
+    for a, b in zip(jc.call(args), js.call(args), strict=True):
         assert np.allclose(a.full(), b.full(), rtol=1e-13, atol=1e-13)
     terms = functions.load("dm_terms")
     assert terms.name_in() == ["q", "qdot", "params"] and terms.name_out() == ["H", "V"]
-    for a, b in zip(terms(Q, QD, P), functions.load_serialized("dm_terms")(Q, QD, P)):
+    for a, b in zip(terms(Q, QD, P), functions.load_serialized("dm_terms")(Q, QD, P), strict=True):
         assert np.allclose(a.full(), b.full(), rtol=1e-14, atol=0)
 
 

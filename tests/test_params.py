@@ -45,6 +45,6 @@ def test_permanent_deformation_preset_of_fig12():
 def test_dm_parameter_vector_order_matches_the_manifest():
     """vector() feeds the generated functions: its order must be the manifest's."""
     names = functions.param_names("dm_terms")
-    assert dict(zip(names, TABLE4_ROBOT.vector())) == {
+    assert dict(zip(names, TABLE4_ROBOT.vector(), strict=True)) == {
         name: getattr(TABLE4_ROBOT, name) for name in names}
     assert len(names) == len(TABLE4_ROBOT.vector()) == 8

@@ -129,7 +129,7 @@ def test_a_pickled_member_is_never_unpickled(saved):
 
 
 def test_a_missing_file_is_file_not_found(tmp_path):
-    with pytest.raises(FileNotFoundError, match="no_such.npz"):
+    with pytest.raises(FileNotFoundError, match=r"no_such\.npz"):
         SimResult.load(tmp_path / "no_such.npz")
 
 

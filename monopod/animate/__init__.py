@@ -187,7 +187,7 @@ def run_scene(result, *, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS,
                    color="tab:blue", label="apex")
     _set_point_steps(strips[0], segments, "h_des_m", t_from, t_to)
     _set_point_steps(strips[1], segments, "xdot_des_mps", t_from, t_to)
-    for ax, label in zip(strips, ("body y (m)", "body ẋ (m/s)", "τ (Nm)")):
+    for ax, label in zip(strips, ("body y (m)", "body ẋ (m/s)", "τ (Nm)"), strict=True):
         ax.set_ylabel(label, fontsize=8)
         ax.set_xlim(t_from, times[-1] if len(times) > 1 else t_to)
         ax.grid(alpha=0.3)
@@ -267,7 +267,7 @@ def stride_scene(solution, reference, *, robot: DetailedModelParams = TABLE4_ROB
     parts = []
     names = [f"optimal ({solution.objective})", reference_label]
     durations = [solution.durations, ref_durations]
-    for j, (track, name, durs) in enumerate(zip(tracks, names, durations)):
+    for j, (track, name, durs) in enumerate(zip(tracks, names, durations, strict=True)):
         main, zoom = fig.add_subplot(grid[0, 2 * j]), fig.add_subplot(grid[0, 2 * j + 1])
         xs = np.concatenate([track.body[:, 0], track.foot[:, 0]])
         y_top = float(np.max(track.body[:, 1])) + 0.08

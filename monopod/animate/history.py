@@ -50,7 +50,7 @@ def frame_times(t_from: float, t_to: float, *, speed: float = DEFAULT_SPEED,
             raise ValueError(f"{name} = {value!r} must be in (0, inf)")
     if not (math.isfinite(t_from) and math.isfinite(t_to) and t_to > t_from):
         raise ValueError(f"the time window [{t_from!r}, {t_to!r}] s must have t_to > t_from")
-    n = max(1, int(math.floor((t_to - t_from) / speed * fps + 1e-9)))
+    n = max(1, math.floor((t_to - t_from) / speed * fps + 1e-9))
     return t_from + np.arange(n) * (speed / fps)
 
 

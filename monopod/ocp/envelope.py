@@ -379,7 +379,7 @@ class Envelope:
              c_a: float, n: float) -> dict | None:
         """The point of the grid node with these parameters (SI as EnvelopePoint), or None
         when they are not a node."""
-        wanted = dict(zip(NODE_FIELDS, (k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)))
+        wanted = dict(zip(NODE_FIELDS, (k_g, max_lambda, h_des, mu_s, mu_c, c_a, n), strict=True))
         for p in self.points:
             if all(math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
                    for k, v in wanted.items()):

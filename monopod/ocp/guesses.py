@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 
 import casadi as ca
@@ -282,7 +283,7 @@ def stride_from_simulation(result, source: str, *, which: int = -1) -> Simulated
     """
     apexes = result.events_of("apex")
     strides = []
-    for start, end in zip(apexes[:-1], apexes[1:]):
+    for start, end in pairwise(apexes):
         inner = [e for e in result.events if start.t < e.t < end.t]
         kinds = [e.kind for e in inner]
         if (kinds.count("touchdown") == 1 and kinds.count("max_compression") >= 1
@@ -518,7 +519,7 @@ def load_guess(path) -> StrideGuess:
         data = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
         raise ValueError(f"guess = {str(path)!r} is not a readable .npz file: {exc}") from None
-    missing = [k for k in GUESS_FILE_KEYS + ("torque_t", "torque") if k not in data]
+    missing = [k for k in (*GUESS_FILE_KEYS, "torque_t", "torque") if k not in data]
     if missing:
         raise ValueError(f"guess = {str(path)!r} lacks the arrays {missing} of a saved stride")
     t = np.asarray(data["t"], dtype=float)

@@ -84,7 +84,7 @@ def resimulate(solution: StrideSolution, robot: DetailedModelParams,
     x_ocp = np.concatenate([solution.q[-1], solution.qdot[-1]])
     defect = x_sim - x_ocp
     kinds = [e.kind for e in result.events]
-    detail = {"defect": dict(zip(STATE_NAMES, map(float, defect))),
+    detail = {"defect": dict(zip(STATE_NAMES, map(float, defect), strict=True)),
               "events": {k: kinds.count(k) for k in EVENT_KINDS},
               "result": result}
     return float(np.max(np.abs(defect))), detail

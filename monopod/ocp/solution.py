@@ -58,7 +58,7 @@ class StrideGuess:
         phases : tuple of str
             The target phases.
         """
-        mine = dict(zip(self.phases, np.asarray(self.durations, dtype=float)))
+        mine = dict(zip(self.phases, np.asarray(self.durations, dtype=float), strict=True))
         if tuple(phases) == tuple(self.phases):
             return np.array([mine[p] for p in phases])
         side = [p for p in phases if is_stance(p) and p != "restitution"]
@@ -141,14 +141,15 @@ class StrideSolution:
     @property
     def stance_time(self) -> float:
         """Δt_s, touchdown to liftoff (s): slip (if any), compression and restitution."""
-        return float(sum(d for p, d in zip(self.phases, self.durations) if is_stance(p)))
+        return float(sum(d for p, d in zip(self.phases, self.durations, strict=True)
+                         if is_stance(p)))
 
     @property
     def slip_interval(self) -> tuple[float, float]:
         """Start and end (s from the apex) of the foot's slide after touchdown; (t_td, t_td)
         when slip is not allowed."""
         t_td = float(self.durations[0])
-        slide = dict(zip(self.phases, self.durations)).get("slip", 0.0)
+        slide = dict(zip(self.phases, self.durations, strict=True)).get("slip", 0.0)
         return t_td, t_td + float(slide)
 
     @property

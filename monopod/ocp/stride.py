@@ -110,7 +110,7 @@ def continuation_terrains(terrain: Terrain, *, steps: int = CONTINUATION_STEPS) 
                            k_g=k_start * (terrain.k_g / k_start) ** s, mu_s=mu_s,
                            mu_c=min(terrain.mu_c, mu_s),
                            fixed_lambda=1.0 + s * (lambda_end - 1.0)))
-    return out + [terrain]
+    return [*out, terrain]
 
 
 def _solve_once(problem: StrideProblem, guess: StrideGuess, *, resimulate_check: bool,

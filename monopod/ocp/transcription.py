@@ -34,6 +34,7 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass
+from itertools import pairwise
 
 import casadi as ca
 import numpy as np
@@ -467,7 +468,7 @@ class StrideMesh:
             same = legs
         else:
             opti.subject_to(p["slip_direction"] * td["x_ft_dot"] >= 0)
-            same = legs + ("x_ft", "x_ft_dot")
+            same = (*legs, "x_ft", "x_ft_dot")
         opti.subject_to(ca.vertcat(*(cs[k] for k in same), cs["y_rel_dot"])
                         == ca.vertcat(*(td[k] for k in same), td["y_ft_dot"]))
         opti.subject_to(cs["y_rel"] == 0.0)   # y_rel = y_ft + y_e^0 = 0 at touchdown
@@ -477,12 +478,12 @@ class StrideMesh:
             se, ss = first_stance.layout.named(first_stance.end), STANCE.named(comp.start)
             opti.subject_to(se["x_ft_dot"] == 0)
             opti.subject_to(self.x_foot == se["x_ft"])
-            kept = legs + ("y_rel", "y_rel_dot")
+            kept = (*legs, "y_rel", "y_rel_dot")
             opti.subject_to(ca.vertcat(*(ss[k] for k in kept))
                             == ca.vertcat(*(se[k] for k in kept)))
 
         stuck = [ph for ph in self.phases if ph.sticks]
-        for before, after in zip(stuck[:-1], stuck[1:]):
+        for before, after in pairwise(stuck):
             end, start = STANCE.named(before.end), STANCE.named(after.start)
             if on_compression_branch(before.name):
                 # Maximum compression of instance i: ẏ_g = 0 (Eq. (21)); y_e^i from
@@ -499,7 +500,7 @@ class StrideMesh:
             else:
                 # End of an unloading: ẏ_g = 0, the foot pushes down again (recompression).
                 opti.subject_to(end["y_rel_dot"] == 0)
-            same = legs + ("y_rel_dot",)
+            same = (*legs, "y_rel_dot")
             opti.subject_to(ca.vertcat(*(start[k] for k in same))
                             == ca.vertcat(*(end[k] for k in same)))
             opti.subject_to(start["y_rel"] - self.surface(after.name)   # y_ft continuous

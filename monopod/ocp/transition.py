@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from itertools import pairwise
 
 import casadi as ca
 import numpy as np
@@ -84,7 +85,7 @@ class TransitionNLP:
         self.param = [{k: opti.parameter() for k in TERRAIN_PARAMETERS} for _ in plastic]
         self.x_start, self.x_end = opti.parameter(FLIGHT.size), opti.parameter(FLIGHT.size)
         self.meshes = []
-        for deforms, param in zip(plastic, self.param):
+        for deforms, param in zip(plastic, self.param, strict=True):
             before = self.meshes[-1] if in_place and self.meshes else None
             landing = None if before is None else (before.y_e, before.param["lambda_r"])
             self.meshes.append(StrideMesh(opti, robot, settings, "effort", PHASES, deforms,
@@ -94,7 +95,7 @@ class TransitionNLP:
                                              - self.meshes[0].x_foot, IN_CRATER_M))
         scale = 1 / FLIGHT.scale
         opti.subject_to(scale_rows(scale, self.meshes[0].start - self.x_start) == 0)
-        for before, after in zip(self.meshes[:-1], self.meshes[1:]):
+        for before, after in pairwise(self.meshes):
             opti.subject_to(scale_rows(scale, after.start - before.end) == 0)
         for mesh in self.meshes:   # every joint, and the end, is an apex
             opti.subject_to(apex_body_state(functions, robot, mesh.end)[1][1] == 0)
@@ -170,7 +171,8 @@ class TransitionSolution:
     @property
     def torque_profile(self) -> tuple[np.ndarray, np.ndarray]:
         """The piecewise-constant torque: element start times (s) and values (Nm)."""
-        return (np.concatenate([t0 + s["torque_t"] for t0, s in zip(self.starts, self.strides)]),
+        return (np.concatenate([t0 + s["torque_t"]
+                                for t0, s in zip(self.starts, self.strides, strict=True)]),
                 np.concatenate([s["torque"] for s in self.strides]))
 
     @property
@@ -363,7 +365,7 @@ def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.n
                         f"{len(apexes) - 1} apexes, fewer than {hops}", "Guess_Failed", 0,
                         0.0, None)
     guesses = []
-    for a, b in zip(apexes[:hops], apexes[1:hops + 1]):
+    for a, b in pairwise(apexes[:hops + 1]):
         inside = [e for e in result.events if a < e.t < b]
         kinds = {e.kind for e in inside}
         if not {"touchdown", "max_compression", "foot_off"} <= kinds:
@@ -390,7 +392,7 @@ def _set_problem(nlp: TransitionNLP, guesses: list[StrideGuess], terrains: list[
     stride of a hop in place, Eq. (20)) and the boundary states."""
     opti = nlp.opti
     for k, (mesh, terrain, param, guess) in enumerate(zip(nlp.meshes, terrains, nlp.param,
-                                                          guesses)):
+                                                          guesses, strict=True)):
         # a stride landing in the crater before it: its compression from that crater
         direction = set_mesh_guess(opti, mesh, guess,
                                    guesses[k - 1].y_e if mesh.landing is not None else None)
@@ -443,7 +445,7 @@ def check_transition(solution: TransitionSolution, robot: DetailedModelParams,
         missed the final state by more than `tolerance`.
     """
     entries, last = [], None
-    for t0, terrain in zip(solution.starts, terrains):
+    for t0, terrain in zip(solution.starts, terrains, strict=True):
         if terrain != last:
             entries.append((float(t0), terrain))
             last = terrain

@@ -1,6 +1,8 @@
 """Helpers shared by the closed-loop reproductions (Figs. 2, 10-13)."""
 from __future__ import annotations
 
+from itertools import pairwise
+
 from monopod import studies
 from monopod.studies import (
     APEX_TOLERANCE_M,
@@ -41,7 +43,7 @@ def gaits(n: int) -> str:
 
 def trend(values: list[float]) -> str:
     """'grows' / 'falls' (strictly, in order) or 'is not monotonic'."""
-    pairs = list(zip(values, values[1:]))
+    pairs = list(pairwise(values))
     if all(b > a for a, b in pairs):
         return "grows"
     if all(b < a for a, b in pairs):

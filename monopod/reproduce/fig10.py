@@ -79,7 +79,8 @@ def run(out_dir: Path) -> FigureResult:
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
     fig, axes = plotting.new_figure(1, 2, figsize=(13, 5))
     plotting.apex_panels(list(runs.values()), axes, labels=[RUNS[k][2] for k in runs])
-    for ax, (t0, seg) in ((ax, s) for ax in axes for s in zip(FIG10.start_times(), FIG10.segments)):
+    segments = list(zip(FIG10.start_times(), FIG10.segments, strict=True))
+    for ax, (t0, seg) in ((ax, s) for ax in axes for s in segments):
         ax.text(t0 + 0.1, 1.0, seg.key, transform=ax.get_xaxis_transform(), va="top", fontsize=8)
     axes[0].set_ylim(0.28, 0.36)
     axes[1].set_ylim(0.3, 1.2)
@@ -283,7 +284,7 @@ def _mp_diagnostics(run) -> dict[str, dict]:
     """Per segment, over its last TAIL_GAITS complete gaits: measured stance time (s) against
     MP's nominal π √(m/k), ground dissipation (32) per stance (J), stance torques (Nm)."""
     ctrl, out = run.controller, {}
-    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments, strict=True):
         gaits = [g for g in run.result.gaits
                  if t0 <= g.t_start < t0 + seg.duration and np.isfinite(g.t_lo)][-TAIL_GAITS:]
         taus = [e["tau_unsaturated"] for e in ctrl.log

@@ -55,12 +55,12 @@ def run(out_dir: Path) -> FigureResult:
     errors = {key: studies.segment_errors(r) for key, r in runs.items()}
     fig, axes = plotting.new_figure(len(VARIANTS), 2, figsize=(13, 4.25 * len(VARIANTS)),
                                     sharex=True)
-    for row, name in zip(axes, VARIANTS):
+    for row, name in zip(axes, VARIANTS, strict=True):
         mine = [runs[(name, lam)] for lam in FIG12_MAX_LAMBDAS]
         plotting.apex_panels(mine, row, labels=[f"max λ = {lam:g}" for lam in FIG12_MAX_LAMBDAS])
         for ax in row:
             ax.set_title(f"x-MP-II, {VARIANTS[name]}", fontsize=10)
-            for t0, seg in zip(mine[0].study.start_times(), mine[0].study.segments):
+            for t0, seg in zip(mine[0].study.start_times(), mine[0].study.segments, strict=True):
                 ax.text(t0 + 0.1, 0.99, f"{seg.terrain.name.split(',')[0]}\n{seg.h_des} m\n"
                         f"{seg.xdot_des} m/s", fontsize=7, va="top",
                         transform=ax.get_xaxis_transform())
@@ -181,7 +181,7 @@ def _reachability(run) -> dict[str, dict]:
     gaits: a gait of its own exists) and `unreachable_gaits` (gaits whose program the
     controller flagged unreachable)."""
     rows, out = run.gait_rows(), {}
-    for t0, seg in zip(run.study.start_times(), run.study.segments):
+    for t0, seg in zip(run.study.start_times(), run.study.segments, strict=True):
         mine = [r for r in rows if r["segment"] == seg.key]
         tail = mine[-TAIL_GAITS:]
         fell = run.fell_at is not None and run.fell_at < t0 + seg.duration

@@ -2,6 +2,7 @@
 slip compensation at −τ_max, then the constant stance torque)."""
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +41,7 @@ def run(out_dir: Path) -> FigureResult:
     # Mean |stance torque| per terrain segment, from the controller's accepted programs.
     steps = r.controller.steps
     per_segment = {}
-    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments, strict=True):
         taus = [abs(s.tau_s) for s in steps if t0 <= s.t_lo < t0 + seg.duration]
         late = taus[len(taus) // 2:]
         early = taus[:TRANSIENT_PROGRAMS]
@@ -56,7 +57,7 @@ def run(out_dir: Path) -> FigureResult:
 
     fig, axes = plotting.new_figure(1, 2, figsize=(13, 4.5))
     axes[0].plot(res.t, res.tau, lw=0.5)
-    for t0, seg in zip(FIG10.start_times(), FIG10.segments):
+    for t0, seg in zip(FIG10.start_times(), FIG10.segments, strict=True):
         if t0 > 0:
             axes[0].axvline(t0, color="0.4", lw=1)
         axes[0].text(t0 + 0.1, 0.99, f"{seg.key}, h_des {seg.h_des} m", fontsize=8, va="top",
@@ -88,7 +89,7 @@ def run(out_dir: Path) -> FigureResult:
     plotting.save_figure(fig, out_dir / "fig13.png")
 
     means = [per_segment[k]["mean_abs_stance_torque_Nm"] for k in ("stiff", "moderate", "soft")]
-    grows = all(a is not None and b is not None and b > a for a, b in zip(means, means[1:]))
+    grows = all(a is not None and b is not None and b > a for a, b in pairwise(means))
     summary = {"max_abs_torque_Nm": max_abs, "tau_max_Nm": tau_max, "segments": per_segment}
     higher_first = [k for k, v in per_segment.items()
                     if v["first_programs_mean_abs_torque_Nm"] is not None

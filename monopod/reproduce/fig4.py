@@ -9,6 +9,7 @@ gravity the restitution coefficient is e = λ^(−1/(2n)) (the restitution branc
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from pathlib import Path
 
 from monopod import plotting
@@ -73,7 +74,7 @@ def run(out_dir: Path) -> FigureResult:
               / FIG4_GROUND.k_g) ** (1 / (n + 1))
     loss = [0.5 * MASS * v0 ** 2 * (1 - ei ** 2) for ei in e]
     spread = max(y_c) - min(y_c)
-    monotone = all(b > a for a, b in zip(loss, loss[1:]))
+    monotone = all(b > a for a, b in pairwise(loss))
     summary = {"lambda": lams, "max_penetration_m": y_c, "residual_depth_m": y_e,
                "restitution_coefficient": e, "residual_depth_analytic_m": y_e_analytic,
                "restitution_undamped": e0, "restitution_undamped_analytic": e0_analytic,
@@ -87,7 +88,7 @@ def run(out_dir: Path) -> FigureResult:
                   ours="y_e = " + ", ".join(f"{1e3 * v:.3f}" for v in y_e) + " mm for λ = "
                   + ", ".join(f"{l:g}" for l in lams),
                   comment="equals y_cmax (1 − λ^(−1/n)) of (22) to "
-                  f"{max(abs(a - b) for a, b in zip(y_e, y_e_analytic)):.1e} m"),
+                  f"{max(abs(a - b) for a, b in zip(y_e, y_e_analytic, strict=True)):.1e} m"),
         ReportRow(claim="The area inside the curve (interaction loss) grows with λ",
                   ours="loss = " + ", ".join(f"{v:.3f}" for v in loss) + " J; e = "
                   + ", ".join(f"{v:.3f}" for v in e),
@@ -96,7 +97,8 @@ def run(out_dir: Path) -> FigureResult:
                    "b_g ẏ (y_g − y_e)^n acts on a smaller (y_g − y_e) when λ grows, which "
                    "offsets the plastic loss near λ = 1")
                   + "; without damping e = " + ", ".join(f"{v:.4f}" for v in e0)
-                  + f", λ^(−1/2n) to {max(abs(a - b) for a, b in zip(e0, e0_analytic)):.1e}"
+                  + ", λ^(−1/2n) to "
+                  + f"{max(abs(a - b) for a, b in zip(e0, e0_analytic, strict=True)):.1e}"
                   " and the loss grows strictly"),
     ]
     discussion = ("The paper does not state c_a for Fig. 4; we use c_a = 0.2 (Section 3's "

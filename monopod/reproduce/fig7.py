@@ -27,7 +27,7 @@ def _case(height, ground) -> tuple:
     return r, {"height_m": height, "k_g": ground.k_g, "touchdown_s": float(td),
                "liftoff_s": float(lo), "stance_time_s": float(lo - td),
                "recompressions": len(r.events_of("recompression")),
-               "rebounds": int(len(rebounds)),
+               "rebounds": len(rebounds),
                "first_rebound_s": float(rebounds[0]) if len(rebounds) else None,
                "residual_depth_m": r.point.y_e}
 

@@ -170,7 +170,7 @@ def _envelope_counts(part) -> dict:
                        ("unjudged", part["reachable"].isna())):
         mine = part[mask]
         accepted = int(mine["accepted"].fillna(False).astype(bool).sum())
-        out[name] = {"points": int(len(mine)), "fell": int((mine["status"] == "fell").sum()),
+        out[name] = {"points": len(mine), "fell": int((mine["status"] == "fell").sum()),
                      "accepted": accepted,
                      "accepted_fraction": round(accepted / len(mine), 4) if len(mine) else None}
     return out
@@ -178,7 +178,7 @@ def _envelope_counts(part) -> dict:
 
 def _counts(part) -> dict:
     """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits)."""
-    counts = {"points": int(len(part))}
+    counts = {"points": len(part)}
     counts.update({s: int((part["status"] == s).sum()) for s in STATUSES})
     counts["accepted"] = int(part["accepted"].fillna(False).astype(bool).sum())
     return counts
@@ -228,7 +228,7 @@ def _misses(part) -> dict:
     height = ok["apex_error_m"] >= APEX_TOLERANCE_M
     speed = ok["speed_error_mps"] >= SPEED_TOLERANCE_MPS
     slow = ok["xdot_des"] <= 0.3
-    return {"points": int(len(mine)), "fell": int((mine["status"] == "fell").sum()),
+    return {"points": len(mine), "fell": int((mine["status"] == "fell").sum()),
             "speed_low_xdot": int((speed & ~height & slow).sum()),
             "speed_high_xdot": int((speed & ~height & ~slow).sum()),
             "height": int((height & ~speed).sum()), "height_and_speed": int((height & speed).sum()),

@@ -136,7 +136,7 @@ def _figure(curves: dict, out_dir: Path) -> None:
             total = float(np.sum(tr.durations))
             axes[0, c].step(np.append(knots, total), np.append(torque, torque[-1]),
                             where="post", color="C0", label="optimal transition")
-            for t0, stride in zip(tr.starts, tr.strides):
+            for t0, stride in zip(tr.starts, tr.strides, strict=True):
                 axes[1, c].plot(t0 + stride["t"],
                                 body_height(stride["q"], stride["qdot"], TABLE4_ROBOT),
                                 color="C0", label="optimal transition" if t0 == 0 else None)

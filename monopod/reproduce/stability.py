@@ -328,6 +328,7 @@ def _slip_kink(h_des: float, xdot_des: float) -> dict:
         coords, dev = stability.perturbation_response(
             "xmp2", TABLE3_TERRAINS["soft"], h_des, xdot_des, "slip_duration_s",
             sign * SLIP_KINK_STEP_S, 1)
-        out[side] = {c: float(d / (sign * SLIP_KINK_STEP_S)) for c, d in zip(coords, dev[0])}
+        out[side] = {c: float(d / (sign * SLIP_KINK_STEP_S))
+                     for c, d in zip(coords, dev[0], strict=True)}
     out["step_s"] = SLIP_KINK_STEP_S
     return out

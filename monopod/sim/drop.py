@@ -47,7 +47,7 @@ DROP_GUARDS = (
           "instance i+1 (Table 1, step 6): restitution → compression", priority=4),
 )
 GUARDS = guard_names(DROP_GUARDS)
-OUTPUTS = ("F_g", "ydot_com") + GUARDS
+OUTPUTS = ("F_g", "ydot_com", *GUARDS)
 OUT = {n: k for k, n in enumerate(OUTPUTS)}
 
 

@@ -124,7 +124,7 @@ class FastCall:
         list of numpy.ndarray
             Copies of the first `n_out` outputs.
         """
-        for buf, a in zip(self.inp, args):
+        for buf, a in zip(self.inp, args, strict=False):
             buf[:] = np.reshape(a, -1)     # C order: a (N, n) array is n × N column-major
         self.trigger()
         if self.buf.ret() != 0:
@@ -239,7 +239,7 @@ class ScaledDAE:
             fns["z"] = z_fn
             fns.update({("z_grid", n): z_fn.map(n) for n in self._grids})
         if compile_outputs is not None:
-            fns = dict(zip(fns, compile_outputs(list(fns.values()), name)))
+            fns = dict(zip(fns, compile_outputs(list(fns.values()), name), strict=True))
         self._fast = {key: FastCall(fn, 1) for key, fn in fns.items()}
         self._fast["shot"] = FastCall(self._shot, 3)
         self.n_calls = 0

@@ -362,7 +362,7 @@ class HybridModel(ABC):
         """The result object from what was recorded so far."""
 
     # -- hooks: defaults for a model without that feature
-    def on_start(self, y: np.ndarray) -> None:
+    def on_start(self, y: np.ndarray) -> None:  # noqa: B027 (optional hook)
         """After the loop logged the 'start' event and recorded the initial state (outputs
         y): e.g. open the books, or apply a reset the initial state already calls for."""
 
@@ -370,7 +370,7 @@ class HybridModel(ABC):
         """Scheduled events after t as (time (s), kind); the loop adds the run's end."""
         return []
 
-    def on_time_event(self, kind: str) -> None:
+    def on_time_event(self, kind: str) -> None:  # noqa: B027 (optional hook)
         """Fire the scheduled event `kind` at the current time."""
 
     def continues_after(self, changed: np.ndarray) -> bool:
@@ -378,7 +378,7 @@ class HybridModel(ABC):
         the same chunk, re-evaluated with the new parameters, stays valid."""
         return False
 
-    def track(self, X: np.ndarray, Y: np.ndarray) -> None:
+    def track(self, X: np.ndarray, Y: np.ndarray) -> None:  # noqa: B027 (optional hook)
         """Running quantities between events from samples X, Y (by column)."""
 
     def in_stance(self) -> bool:
@@ -487,7 +487,7 @@ def _advance(model: HybridModel) -> None:
     p = model.params(state.t)
     z0 = model.consistent_z(state.x, p)
     y0 = dae.outputs(state.x, z0, p)
-    t_event, kind = min(model.time_events() + [(state.duration, "end")])
+    t_event, kind = min([*model.time_events(), (state.duration, "end")])
     if t_event - state.t <= TIME_EVENT_TOLERANCE_S:
         state.t = t_event
         if kind != "end":
@@ -563,7 +563,7 @@ def _due(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray,
     length at touchdown) sits there within rounding, moving up: it is leaving its event,
     not reaching it."""
     due = []
-    for guard, row, on in zip(model.guards, _guard_rows(model, dae), active):
+    for guard, row, on in zip(model.guards, _guard_rows(model, dae), active, strict=True):
         if not on or guard.crossing_only:
             continue
         value = y[row]
@@ -583,7 +583,7 @@ def _most_urgent(model: HybridModel, dae: ev.ScaledDAE, y: np.ndarray, active: n
                  located: Guard) -> Guard:
     """The located guard, or a guard of higher priority that fell through zero at the
     same instant (within the event tolerance: it is at or past zero there too)."""
-    return _rank(_due(model, dae, y, active) + [located])
+    return _rank([*_due(model, dae, y, active), located])
 
 
 def _fire_due_guards(model: HybridModel) -> None:

@@ -136,7 +136,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         study = study_from_dict(study)
     with ResultStore(out, study) as store:
         finished = store.finished_keys()
-        todo = [(k, p) for k, p in zip(study.keys, study.points) if k not in finished]
+        todo = [(k, p) for k, p in zip(study.keys, study.points, strict=True) if k not in finished]
         skipped = len(study.points) - len(todo)
         log(f"sweep {study.name!r}: {len(study.points)} points, {skipped} already finished "
             f"in {store.out} (skipped), {len(todo)} to run")

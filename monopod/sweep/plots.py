@@ -15,14 +15,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after the backend choice)
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
-from matplotlib.patches import Patch, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+from matplotlib.patches import Patch, Rectangle
 
-from monopod.ocp.envelope import Envelope  # noqa: E402
-from monopod.sweep.store import RESULTS_FILE  # noqa: E402
+from monopod.ocp.envelope import Envelope
+from monopod.sweep.store import RESULTS_FILE
 
 FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}
 """Cell colours of the points that did not end ok."""

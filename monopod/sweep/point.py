@@ -77,7 +77,8 @@ def run_batch(kind: str, points: list[dict], keys: list[str],
     list of (key, row, bytes or None)
         One per point; a point that raises is an 'error' row and the batch goes on.
     """
-    return [(key, *run_point(kind, point, keep_runs)) for key, point in zip(keys, points)]
+    return [(key, *run_point(kind, point, keep_runs))
+            for key, point in zip(keys, points, strict=True)]
 
 
 def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, bytes | None]:

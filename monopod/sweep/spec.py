@@ -240,7 +240,8 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
         raise StudyError(f"{where}: give [grid] lists or [[points]] tables, not both (a "
                          "second study file can hold the other)")
 
-    raw = [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())] if grid else []
+    raw = ([dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
+           if grid else [])
     for i, table in enumerate(listed):
         for key in table:
             _known(key, keys, kind, f"{where}: [[points]] table {i + 1}")

@@ -35,7 +35,7 @@ def rgb_at(scene, ax, x, y) -> np.ndarray:
     px, py = ax.transData.transform((x, y))
     w, h = scene.canvas.get_width_height()
     buf = np.asarray(scene.canvas.buffer_rgba()).reshape(h, w, 4)
-    return buf[int(round(h - py)), int(round(px)), :3].astype(float)
+    return buf[round(h - py), round(px), :3].astype(float)
 
 
 def colour(name) -> np.ndarray:
@@ -73,7 +73,7 @@ def test_replayed_craters_match_the_simulators_memory(run):
     held = [c for c in history if math.isinf(c.t_end)]
     memory = run.stats["terrain_points"]
     assert len(memory) == len(held) >= 2
-    for crater, point in zip(held, memory):
+    for crater, point in zip(held, memory, strict=True):
         assert crater.x == pytest.approx(point["x"], abs=1e-12)
         assert crater.depths[-1] == pytest.approx(point["y_e"], abs=1e-15)
         assert crater.impacts[-1] == point["i"]
@@ -128,7 +128,7 @@ def test_a_crater_is_drawn_where_the_terrain_memory_has_one(run):
     between the surface and its floor at depth y_e (from the foot-off event), ground below
     its floor and beside it."""
     touchdown = run.events_of("touchdown")[0]
-    foot_off = [e for e in run.events_of("foot_off") if e.info["liftoff"]][0]
+    foot_off = next(e for e in run.events_of("foot_off") if e.info["liftoff"])
     x_crater, y_e = touchdown.info["x"], foot_off.info["y_e"]
     assert y_e > 5e-4
     t = foot_off.t + 0.004

@@ -19,7 +19,7 @@ from monopod.reproduce.runner import FIGURES
 @pytest.mark.parametrize("command", [[], ["simulate"], ["reproduce"], ["demo"], ["optimize"]])
 def test_help_documents_every_command(command, capsys):
     with pytest.raises(SystemExit) as exc:
-        cli.main(command + ["--help"])
+        cli.main([*command, "--help"])
     assert exc.value.code == 0
     text = capsys.readouterr().out
     assert "usage: monopod" in text

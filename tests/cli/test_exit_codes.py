@@ -83,7 +83,7 @@ def test_ctrl_c_stops_the_run_keeps_it_and_exits_130(tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     time.sleep(6.0)     # well past the imports and the integrators' construction
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
+    _stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr
     status = json.loads(js.read_text())["status"]

@@ -182,7 +182,7 @@ def test_report_words_are_decided_by_the_numbers():
     assert common.trend([3.0, 2.0, 1.0]) == "falls"
     assert common.trend([1.0, 3.0, 2.0]) == "is not monotonic"
     seg = type("Seg", (), {"h_des": 0.33, "xdot_des": 0.8})
-    hist = lambda settle: {"settle": settle, "steady": 0.01, "overshoot": -0.05}  # noqa: E731
+    hist = lambda settle: {"settle": settle, "steady": 0.01, "overshoot": -0.05}
     assert "opposite" in fig2.speed_comment({"raibert": hist(6), "mp": hist(1)}, seg)
     assert fig2.speed_comment({"raibert": hist(1), "mp": hist(6)}, seg).startswith("Agrees")
 

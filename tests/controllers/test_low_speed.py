@@ -82,7 +82,7 @@ def test_a_negative_speed_hops_backwards_as_the_mirror_of_forward(name):
     forward, backward = _run(name, 0.8, 1.5, options=tight), _run(name, -0.8, 1.5, options=tight)
     assert not backward.events_of("fall")
     assert len(forward.gaits) == len(backward.gaits)
-    for f, b in zip(forward.gaits[1:], backward.gaits[1:]):   # gait 0 has no apex
+    for f, b in zip(forward.gaits[1:], backward.gaits[1:], strict=True):   # gait 0 has no apex
         assert b.apex_speed == pytest.approx(-f.apex_speed, abs=1e-6)
         assert b.apex_height == pytest.approx(f.apex_height, abs=1e-6)
 
@@ -121,6 +121,6 @@ def test_the_guard_itself_mirrors_a_negative_speed(controller_class):
         assert runs[xdot].status == "complete"
     forward, backward = runs[0.05], runs[-0.05]
     assert len(forward.gaits) == len(backward.gaits)
-    for f, b in zip(forward.gaits[1:], backward.gaits[1:]):
+    for f, b in zip(forward.gaits[1:], backward.gaits[1:], strict=True):
         assert b.apex_speed == pytest.approx(-f.apex_speed, abs=1e-4)
         assert b.apex_height == pytest.approx(f.apex_height, abs=1e-4)

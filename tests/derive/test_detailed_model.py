@@ -83,7 +83,7 @@ def test_residual_is_H_qddot_plus_V_minus_T():
 def test_points_follow_eqs_24_25_and_the_centre_of_mass():
     points = functions.load("dm_points")
     q, qd = np.array([0.28, 0.3, 0.1, -0.002]), np.array([0.5, -2.0, 0.4, 0.1])
-    body, body_v, com, com_v = (o.full().ravel() for o in points(q, qd, TABLE4.vector()))
+    body, body_v, com, _com_v = (o.full().ravel() for o in points(q, qd, TABLE4.vector()))
     l, g, x_ft, y_ft = q
     # Eqs. (24)–(25)
     assert np.allclose(body, [x_ft - l * np.sin(g), y_ft + l * np.cos(g)], atol=1e-15)

@@ -49,7 +49,7 @@ def test_sympy_serialized_and_compiled_agree(specs):
             with np.errstate(all="ignore"):
                 a = [o.full() for o in serialized.call(arrays)]
                 b = [o.full() for o in compiled.call(arrays)]
-            for (name, value), x, y in zip(spec.outputs, a, b):
+            for (name, value), x, y in zip(spec.outputs, a, b, strict=True):
                 ref = _reference(value, values)
                 real = np.isfinite(ref)  # where the expression is undefined, no value is right
                 assert np.allclose(x[real], ref[real], rtol=1e-9, atol=1e-9), (

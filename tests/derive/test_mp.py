@@ -158,8 +158,8 @@ def test_14_as_stated_in_derivation_md_is_the_generated_mp_touchdown_angle(mp_se
     x_pred = xmp2.Prediction(xmp2.Inputs.xmp2())
     formulas = dict(mp.touchdown_formulas(s))
     # Each Subs acts on P, Q or r of the x-MP-II section, expanded into its base symbols.
-    expanded = {eq.lhs: x_pred.expand_all(eq.rhs.expr).xreplace(dict(zip(eq.rhs.variables,
-                                                                         eq.rhs.point)))
+    expanded = {eq.lhs: x_pred.expand_all(eq.rhs.expr).xreplace(
+                    dict(zip(eq.rhs.variables, eq.rhs.point, strict=True)))
                 for key, eq in formulas.items() if key in ("P_MP", "Q_MP", "r_MP")}
     assert set(expanded) == {mp.P_MP, mp.Q_MP, mp.r_MP}
     check = next(c for c in mp_section.checks if c.item.startswith("(14)"))

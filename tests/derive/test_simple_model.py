@@ -27,7 +27,7 @@ def test_stance_power_balance():
     power = ca.Function("power", [s, x_ft, tau], [ca.jtimes(k + u, s, f)])
     rng = np.random.default_rng(4)
     for _ in range(10):
-        state, foot, l, gamma = _stance_point(rng)
+        state, foot, l, _gamma = _stance_point(rng)
         torque = rng.uniform(-4, 4)
         dx, dy = state[0] - foot, state[1]
         l_dot = (dx * state[2] + dy * state[3]) / l
@@ -47,7 +47,7 @@ def test_no_torque_force_is_along_the_leg():
     stance = functions.load("sm_stance")
     rng = np.random.default_rng(5)
     for _ in range(10):
-        state, foot, l, gamma = _stance_point(rng)
+        state, foot, l, _gamma = _stance_point(rng)
         acc = stance(state, foot, 0.0, FIG2.vector()).full().ravel()[2:] + [0.0, FIG2.g]
         leg = np.array([state[0] - foot, state[1]]) / l
         assert abs(acc[0] * leg[1] - acc[1] * leg[0]) < 1e-9 * (1 + np.abs(acc).max())

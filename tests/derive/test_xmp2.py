@@ -101,6 +101,31 @@ def _taylor(f0, f1, u):
     return f0 + f1 * (u - 1.0)
 
 
+def _residuals_41(p):
+    """(41) as a function of γ_td: exact, with (36) and (40), and with their first-order
+    expansions in the cosines about 1 (the linearisation (42) solves)."""
+    L, g, w, T = p["L"], p["g"], p["v"] / p["L"], p["T"]
+    ac, as_, av, a0 = _ydot_T_affine(p)
+    c_td, c_lo = 2 * g * (p["ya"] - L), 2 * g * (p["h"] - p["yft"] - L)
+
+    def td(gm):
+        return -math.sqrt(2 * g * (p["ya"] - L * math.cos(gm)))
+
+    def lo(gm):
+        return math.sqrt(2 * g * (p["h"] - p["yft"] - L * math.cos(gm - w * T)))
+
+    def td_lin(gm):
+        return _taylor(-math.sqrt(c_td), g * L / math.sqrt(c_td), math.cos(gm))
+
+    def lo_lin(gm):
+        return _taylor(math.sqrt(c_lo), -g * L / math.sqrt(c_lo), math.cos(gm - w * T))
+
+    def y_T(gm, yd0):
+        return ac * math.cos(gm) + as_ * math.sin(gm) + av * yd0 + a0
+
+    return (lambda gm: y_T(gm, td(gm)) - lo(gm)), (lambda gm: y_T(gm, td_lin(gm)) - lo_lin(gm))
+
+
 def test_closed_form_vs_numerical_root_of_41(closed_form):
     """(42) is the exact root of the Taylor-linearised (41), and differs from the root of the
     unlinearised (41) by no more than the Taylor remainder allows (mean-value bound)."""
@@ -110,16 +135,9 @@ def test_closed_form_vs_numerical_root_of_41(closed_form):
     for _ in range(30):
         p = _sample(rng)
         L, g, w, T = p["L"], p["g"], p["v"] / p["L"], p["T"]
-        ac, as_, av, a0 = _ydot_T_affine(p)
+        av = _ydot_T_affine(p)[2]
         c_td, c_lo = 2 * g * (p["ya"] - L), 2 * g * (p["h"] - p["yft"] - L)
-        # exact (36), (40) and their first-order expansions in the cosines about 1
-        td = lambda gm: -math.sqrt(2 * g * (p["ya"] - L * math.cos(gm)))
-        lo = lambda gm: math.sqrt(2 * g * (p["h"] - p["yft"] - L * math.cos(gm - w * T)))
-        td_lin = lambda gm: _taylor(-math.sqrt(c_td), g * L / math.sqrt(c_td), math.cos(gm))
-        lo_lin = lambda gm: _taylor(math.sqrt(c_lo), -g * L / math.sqrt(c_lo), math.cos(gm - w * T))
-        yT = lambda gm, yd0: ac * math.cos(gm) + as_ * math.sin(gm) + av * yd0 + a0
-        F = lambda gm: yT(gm, td(gm)) - lo(gm)
-        F_lin = lambda gm: yT(gm, td_lin(gm)) - lo_lin(gm)
+        F, F_lin = _residuals_41(p)
 
         gc = _call(gamma_cf_f, p)
         assert abs(_call(ratio_f, p)) <= 1.0
@@ -269,6 +287,6 @@ def test_generated_functions_match_sympy(loader, xmp2_section):
         for _ in range(5):
             x = points[spec.name](_sample(rng))
             out = f.call({n: x[n] for n, _ in spec.inputs})
-            for (name, _), r in zip(spec.outputs, ref):
+            for (name, _), r in zip(spec.outputs, ref, strict=True):
                 expected = r(*[x[n] for n, _ in spec.inputs])
                 assert float(out[name]) == pytest.approx(expected, rel=1e-10, abs=1e-12), spec.name

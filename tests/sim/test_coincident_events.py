@@ -34,7 +34,7 @@ def test_a_vertical_hop_leaves_the_ground_and_lands_again(max_lambda):
     assert [e.kind for e in ours] == [kind for _, kind, _ in reference]
     # two contacts, each ending in a foot-off with the CoM rising, an apex between them
     assert [kind for _, kind, _ in reference].count("touchdown") == 2
-    for event, (t_ref, kind, value) in zip(ours, reference):
+    for event, (t_ref, kind, value) in zip(ours, reference, strict=True):
         assert abs(event.t - t_ref) < 1e-8, (kind, event.t, t_ref)
         if kind == "foot_off":
             assert event.info["liftoff"] and value > 0.0

@@ -1,6 +1,7 @@
 """The Detailed Model hybrid simulation: modes, friction, terrain memory, controller calls,
 bad input and faults."""
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -105,7 +106,7 @@ def test_recompressions_rebounds_and_crater_memory():
     assert len(r.events_of("recompression")) >= 2
     assert [e.info["i"] for e in mc] == list(range(1, len(mc) + 1))
     y_e = [e.info["y_e"] for e in mc]
-    assert all(b > a for a, b in zip(y_e, y_e[1:]))
+    assert all(b > a for a, b in pairwise(y_e))
     lam_r = [e.info["lambda_r"] for e in mc]
     assert lam_r == pytest.approx([1 + 0.5 * (1 - math.exp(-i)) for i in range(1, len(mc) + 1)])
     assert len(r.stats["terrain_points"]) == 1
@@ -209,7 +210,7 @@ def test_explicit_ode_form_solves_the_dae():
     zeroes the DAE residual H q̈ + V − T (and ẍ_ft in stick) at random states."""
     structures = dm_structures(S.SimOptions(solver="cvodes")).structures
     rng = np.random.default_rng(3)
-    values = dict(zip(PARAM_NAMES[:8], TABLE4_ROBOT.vector()))
+    values = dict(zip(PARAM_NAMES[:8], TABLE4_ROBOT.vector(), strict=True))
     values.update(tau_c=0.5, kp=150.0, kd=2.4, gamma_td=0.1, tau_max=4.0, k_g=STIFF.k_g,
                   b_g=STIFF.b_g, n=STIFF.n, lam=1.3, y_e=1e-4, s=1.0, mu_c=0.6, mu_s=0.7,
                   v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0, F_end=0.0)
@@ -233,17 +234,17 @@ def test_open_loop_torque_profile_is_applied_piecewise():
     ini = S.flight_state(TABLE4_ROBOT, 0.40, 0.2)
     r = S.simulate(TABLE4_ROBOT, SOFT, OpenLoopController(knots, values), ini, 0.06, TARGETS)
     assert r.event_times("touchdown").size == 0
-    ends = knots[1:] + [0.06]
-    for t0, t1, v in zip(knots, ends, values):
+    ends = [*knots[1:], 0.06]
+    for t0, t1, v in zip(knots, ends, values, strict=True):
         inside = (r.t > t0 + 1e-9) & (r.t < t1 - 1e-9)
         assert inside.sum() > 5
         assert np.all(r.tau[inside] == min(v, TABLE4_ROBOT.tau_max))
     for t in knots[1:]:
         assert np.min(np.abs(r.t - t)) < 1e-12
     # the actuator book: with τ constant on each piece, ∫ τ γ̇ dt = Σ τ_k (γ(t_k+1) − γ(t_k))
-    gamma_at = [r.q[np.argmin(np.abs(r.t - t)), 1] for t in knots + [0.06]]
+    gamma_at = [r.q[np.argmin(np.abs(r.t - t)), 1] for t in [*knots, 0.06]]
     W = sum(min(v, TABLE4_ROBOT.tau_max) * (g1 - g0)
-            for v, g0, g1 in zip(values, gamma_at[:-1], gamma_at[1:]))
+            for v, g0, g1 in zip(values, gamma_at[:-1], gamma_at[1:], strict=True))
     assert r.energy[-1, 0] == pytest.approx(W, rel=1e-6, abs=1e-9)
 
 
@@ -281,10 +282,10 @@ def test_robust_to_the_5N_contact_end_threshold(terrain):
     for e in cut.events_of("foot_off"):
         k = np.flatnonzero(cut.t == e.t)[0]
         assert cut.F_g[k] == pytest.approx(5.0, abs=1e-3)
-    for a, b in zip(ref.gaits, cut.gaits):
+    for a, b in zip(ref.gaits, cut.gaits, strict=True):
         assert 0.0 < a.stance_time - b.stance_time < 5e-3
         assert abs(b.balance_residual) < 1e-5 * b.stride_energy
-    for a, b in zip(ref.gaits[1:], cut.gaits[1:]):      # gait 0 starts at its apex
+    for a, b in zip(ref.gaits[1:], cut.gaits[1:], strict=True):      # gait 0 starts at its apex
         assert b.apex_height == pytest.approx(a.apex_height, abs=1e-3)
         assert b.apex_speed == pytest.approx(a.apex_speed, abs=3e-2)   # x-MP-II's own
     speeds = [[g.apex_speed for g in r.gaits[-4:]] for r in (ref, cut)]  # ±0.02 m/s swing
@@ -318,7 +319,7 @@ def test_compiled_and_serialized_functions_give_the_same_events(solver, terrain)
     a, b = ([(e.kind, e.t) for e in r.events] for r in runs)
     assert [k for k, _ in a] == [k for k, _ in b]
     assert sum(k == "touchdown" for k, _ in a) >= 2
-    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b)) < 1e-9
+    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b, strict=True)) < 1e-9
     with pytest.raises(ValueError, match="functions"):
         S.SimOptions(functions="jit")
 
@@ -337,5 +338,5 @@ def test_events_do_not_depend_on_how_the_run_is_chunked(terrain):
     a, b = ([(e.kind, e.t) for e in r.events] for r in runs)
     assert [k for k, _ in a] == [k for k, _ in b]
     assert sum(k == "touchdown" for k, _ in a) >= 3
-    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b)) < 1e-8
+    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b, strict=True)) < 1e-8
     assert runs[1].stats["integrator_calls"] > 2 * runs[0].stats["integrator_calls"]

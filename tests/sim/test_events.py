@@ -27,7 +27,7 @@ def test_locate_matches_harmonic_root(use_rate, solver):
     omega = 7.0
     dae = _oscillator(omega, solver)
     x0, z0, p = np.array([1.0, 0.0]), np.array([-omega ** 2]), np.array([omega])
-    t, X, Z, Q, Y = dae.chunk(x0, z0, p, 0.5)
+    t, X, Z, _Q, Y = dae.chunk(x0, z0, p, 0.5)
     g = Y[[0]]
     k = ev.first_crossing(g, np.array([1.0]), np.array([True]))
     assert k is not None and t[k] >= math.pi / (2 * omega) > (t[k - 1] if k else 0.0)

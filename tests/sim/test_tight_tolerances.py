@@ -41,8 +41,8 @@ def _errors(result, reference) -> tuple[float, float]:
     compressions, after checking that the events come in the reference's order."""
     ours = [e for e in result.events if e.kind in KINDS][:len(reference)]
     assert [e.kind for e in ours] == [kind for _, kind, _ in reference]
-    dt = max(abs(e.t - t) for e, (t, _, _) in zip(ours, reference))
-    dy = max(abs(e.info["y_e"] - value) for e, (_, kind, value) in zip(ours, reference)
+    dt = max(abs(e.t - t) for e, (t, _, _) in zip(ours, reference, strict=True))
+    dy = max(abs(e.info["y_e"] - value) for e, (_, kind, value) in zip(ours, reference, strict=True)
              if kind == "max_compression")
     return dt, dy
 
@@ -81,8 +81,8 @@ def test_forward_hops_at_atol_1e_12_agree_with_cvodes():
     fine, other_solver, coarse = run(1e-10, "idas"), run(1e-10, "cvodes"), run(1e-8, "idas")
     assert [k for k, _ in fine] == [k for k, _ in other_solver] == [k for k, _ in coarse]
     assert "slip_to_stick" in dict(fine) and len(fine) > 15
-    assert max(abs(a - b) for (_, a), (_, b) in zip(fine, other_solver)) < 1e-8
-    assert max(abs(a - b) for (_, a), (_, b) in zip(fine, coarse)) < 1e-6
+    assert max(abs(a - b) for (_, a), (_, b) in zip(fine, other_solver, strict=True)) < 1e-8
+    assert max(abs(a - b) for (_, a), (_, b) in zip(fine, coarse, strict=True)) < 1e-6
 
 
 # Fuzzing inputs (tests/sim/test_fuzz.py) that stopped with IDA_CONV_FAIL at t = 0 at
@@ -118,7 +118,7 @@ def test_fuzzing_cases_that_failed_at_t0_run_at_tight_tolerances(case):
 
 def test_an_integrator_failure_carries_sundials_message_and_prints_nothing(capfd):
     """CasADi writes SUNDIALS' reason to stderr; the simulator puts it into the error."""
-    with pytest.raises(SimulationError, match="IDA_TOO_MUCH_WORK.*mxstep steps taken"):
+    with pytest.raises(SimulationError, match=r"IDA_TOO_MUCH_WORK.*mxstep steps taken"):
         sim.simulate(TABLE4_ROBOT, SOFT, FixedPDController(gamma_td=0.1),
                      sim.flight_state(TABLE4_ROBOT, 0.4, 0.5), 0.3, Targets(0.33, 0.5),
                      options=sim.SimOptions(max_num_steps=3))

@@ -58,12 +58,12 @@ def six(client, tmp_path_factory):
 
 @pytest.mark.slow
 def test_six_points_on_two_worker_processes(six):
-    outcome, out, lines = six
+    outcome, out, _lines = six
     table = pq.read_table(out / store.RESULTS_FILE).to_pandas()
     assert len(table) == 6 and table["key"].is_unique
     assert outcome.workers == 2 and outcome.ran == 6 and outcome.skipped == 0
     assert set(table["status"]) <= {"ok", "fell", "stopped"}
-    assert sorted(zip(table["kg"], table["h_des"])) == sorted(
+    assert sorted(zip(table["kg"], table["h_des"], strict=True)) == sorted(
         (kg, h) for kg in (5e4, 2e5, 4e5) for h in (0.33, 0.36))
     ok = table[table["status"] == "ok"]
     assert len(ok) >= 1 and (ok["gaits"] >= 5).all() and ok["wall_s"].gt(0).all()
@@ -150,7 +150,7 @@ def test_an_interrupted_sweep_resumes_with_nothing_lost_or_doubled(client, tmp_p
 def test_part_files_left_by_a_crash_are_merged_once(tmp_path):
     study = parse_study(STUDY_TOML)
     rows = [(k, p, {"status": "error", "error": "x", "wall_s": 0.0}, None)
-            for k, p in zip(study.keys[:3], study.points[:3])]
+            for k, p in zip(study.keys[:3], study.points[:3], strict=True)]
     with store.ResultStore(tmp_path, study) as s:
         s.append(rows[:2])
         s.compact()
