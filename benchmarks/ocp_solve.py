@@ -11,13 +11,19 @@ Per Table-3 terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s), effort objective un
 
 Times are IPOPT's wall time. The NLP of one structure (mesh, objective, phases) is built
 once per process and re-solved for any data (monopod.ocp.transcription.NLP_CACHE): the
-first solve of a structure also pays CasADi's solver construction (column 'first'). Run
-with `python -m benchmarks.ocp_solve` or via `make bench`.
+first solve of a structure also pays CasADi's solver construction. Every case is therefore
+solved once untimed (the warm-up round; the constructing solves are printed on their own
+line), then `repeats` timed rounds of all cases, one after the other, so that a change of
+the machine's load spreads over every case; a row gives the median time of its rounds and
+the min–max of its time over the target. Run with `python -m benchmarks.ocp_solve
+[--repeats N]` or via `make bench`.
 """
 from __future__ import annotations
 
+import statistics
 import time
 
+from benchmarks._pairs import REPEATS, standalone
 from monopod import ocp
 from monopod.ocp.transcription import solver_description
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
@@ -45,43 +51,82 @@ def _timed_solve(terrain, objective: str, make_guess, xdot_des: float = XDOT_DES
             "first": first, "solution": s}
 
 
-def run() -> list[dict]:
-    """One row per (terrain, start, objective): guess_s, solve_s, total_s (guess + solve for
-    crude), iterations, status, first, ratio_to_target."""
-    rows = []
-    for name, terrain in TABLE3_TERRAINS.items():
-        xmp2 = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES).guess
-        crude = _timed_solve(terrain, "effort",
-                             lambda: ocp.slip_guess(TABLE4_ROBOT, terrain, H_DES, XDOT_DES))
-        neighbour = _timed_solve(terrain, "effort", lambda: xmp2, NEIGHBOUR_XDOT)["solution"]
-        cases = [("crude", "effort", crude),
-                 ("xmp2", "effort", _timed_solve(terrain, "effort", lambda: xmp2)),
-                 ("xmp2", "positive_work", _timed_solve(terrain, "positive_work", lambda: xmp2))]
-        if neighbour is not None:
-            cases.append(("warm", "effort", _timed_solve(
-                terrain, "effort", lambda: ocp.guess_from_solution(neighbour))))
-        for start, objective, row in cases:
-            total = row["solve_s"] + (row["guess_s"] if start == "crude" else 0.0)
-            rows.append({"terrain": name, "start": start, "objective": objective,
-                         **{k: v for k, v in row.items() if k != "solution"},
-                         "total_s": total, "ratio_to_target": total / TARGETS_S[start]})
-    return rows
+def _cases(name: str, terrain, constructed: list) -> list[tuple[str, str, float, object]]:
+    """(start, objective, ẋ_des (m/s), make_guess) of a terrain's rows; the x-MP-II stride
+    is simulated and the neighbouring optimum solved here, once (untimed; appended to
+    `constructed` if that solve constructed the solver)."""
+    xmp2 = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES).guess
+    cases = [("crude", "effort", XDOT_DES,
+              lambda: ocp.slip_guess(TABLE4_ROBOT, terrain, H_DES, XDOT_DES)),
+             ("xmp2", "effort", XDOT_DES, lambda: xmp2),
+             ("xmp2", "positive_work", XDOT_DES, lambda: xmp2)]
+    neighbour = _timed_solve(terrain, "effort", lambda: xmp2, NEIGHBOUR_XDOT)
+    if neighbour["first"]:
+        constructed.append((name, "effort", f"at {NEIGHBOUR_XDOT} m/s", neighbour["solve_s"]))
+    if neighbour["solution"] is not None:
+        guess = ocp.guess_from_solution(neighbour["solution"])
+        cases.append(("warm", "effort", XDOT_DES, lambda: guess))
+    return cases
 
 
-def main() -> None:
+def run(repeats: int = REPEATS) -> tuple[list[dict], list[tuple[str, str, str, float]]]:
+    """(rows, constructed). One row per (terrain, start, objective): guess_s, solve_s,
+    total_s (guess + solve for crude; medians over the timed rounds), totals (every
+    round's), iterations ('a–b' if the rounds differ), status (of every round, '/'-joined if
+    they differ), ratio_to_target (median), ratio_range (min, max). constructed: (terrain,
+    objective, which solve, solve time (s)) of the untimed solves that constructed a
+    solver."""
+    constructed = []
+    cases = {name: _cases(name, terrain, constructed)
+             for name, terrain in TABLE3_TERRAINS.items()}
+    timed = {(name, start, objective): [] for name, rows in cases.items()
+             for start, objective, _, _ in rows}
+    for round_ in range(1 + repeats):       # round 0: the untimed warm-up
+        for name, rows in cases.items():
+            terrain = TABLE3_TERRAINS[name]
+            for start, objective, xdot_des, make_guess in rows:
+                row = _timed_solve(terrain, objective, make_guess, xdot_des)
+                if row["first"]:
+                    constructed.append((name, objective, f"from the {start} guess",
+                                        row["solve_s"]))
+                if round_:
+                    timed[name, start, objective].append(row)
+    out = []
+    for (name, start, objective), rounds in timed.items():
+        totals = [r["solve_s"] + (r["guess_s"] if start == "crude" else 0.0) for r in rounds]
+        fewest, most = min(r["iterations"] for r in rounds), max(r["iterations"] for r in rounds)
+        out.append({"terrain": name, "start": start, "objective": objective,
+                    "guess_s": statistics.median(r["guess_s"] for r in rounds),
+                    "solve_s": statistics.median(r["solve_s"] for r in rounds),
+                    "total_s": statistics.median(totals), "totals": totals,
+                    "iterations": f"{fewest}" if fewest == most else f"{fewest}–{most}",
+                    "status": "/".join(dict.fromkeys(r["status"] for r in rounds)),
+                    "ratio_to_target": statistics.median(totals) / TARGETS_S[start],
+                    "ratio_range": (min(totals) / TARGETS_S[start],
+                                    max(totals) / TARGETS_S[start])})
+    return out, constructed
+
+
+def main(repeats: int = REPEATS) -> None:
     """Print the table of run() and the solver options."""
     print(f"OCP solve at ({H_DES} m, {XDOT_DES} m/s): crude = from the spring-mass stride "
           f"(target < {TARGETS_S['crude']:g} s, guess included), xmp2 = from x-MP-II's stride, "
           f"warm = from the optimum at ({H_DES} m, {NEIGHBOUR_XDOT} m/s) (target "
-          f"< {TARGETS_S['warm']:g} s); first = the solve also constructed the solver")
+          f"< {TARGETS_S['warm']:g} s); times: the median of {repeats} timed rounds after an "
+          "untimed one, time/target with its min–max")
     print(f"solver: {solver_description()}")
+    rows, constructed = run(repeats)
+    print("solver construction (the first solve of a structure, untimed): " + "; ".join(
+        f"{objective} on {name} {what}: {solve_s:.2f} s"
+        for name, objective, what, solve_s in constructed))
     print(f"{'terrain':9} {'start':6} {'objective':14} {'guess s':>8} {'solve s':>8} "
-          f"{'iter':>5} {'first':>5} {'time/target':>11}  status")
-    for r in run():
+          f"{'iter':>5} {'time/target':>11} {'min–max':>11}  status")
+    for r in rows:
+        lo, hi = r["ratio_range"]
         print(f"{r['terrain']:9} {r['start']:6} {r['objective']:14} {r['guess_s']:8.2f} "
-              f"{r['solve_s']:8.2f} {r['iterations']:5d} {str(r['first']):>5} "
-              f"{r['ratio_to_target']:11.2f}  {r['status']}")
+              f"{r['solve_s']:8.2f} {r['iterations']:>5} {r['ratio_to_target']:11.2f} "
+              f"{f'{lo:.2f}–{hi:.2f}':>11}  {r['status']}")
 
 
 if __name__ == "__main__":
-    main()
+    standalone(main, "Solve times of the periodic-stride OCP.")

@@ -9,7 +9,14 @@ Ours: monopod.sim with its defaults (SimOptions(rtol, atol): IDAS on the implici
 DAE, own event location to 1e-9 s) and with solver="cvodes" (CVODES Adams on the explicit
 ODE form), side by side against the same baseline; its integrators are built once per
 session, outside the timing; the timed run does not read step counts (count_steps=False),
-the steps printed come from the same run repeated untimed.
+the steps printed come from the same run made untimed before (the warm-up call).
+
+Timing: every side makes one untimed warm-up call (the baseline WARM_UP_S of simulated
+time), then `repeats` rounds, each per terrain the baseline then each of ours (a sample of
+ours is the mean of RUNS_PER_SAMPLE runs back to back). A round gives one pair ratio per
+variant, soft + stiff baseline time over soft + stiff time of ours; the speed-up printed is
+the median of the rounds' ratios with their min–max, the wall times in the table the
+median of the samples.
 
 The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
 numpy right-hand side (H, V lambdified by SymPy from derive.detailed_model, the
@@ -40,12 +47,16 @@ Run: `python -m benchmarks.sim_vs_scipy`.
 from __future__ import annotations
 
 import functools
+import gc
 import math
+import statistics
 import time
 from dataclasses import replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from benchmarks._pairs import REPEATS, describe, standalone
 
 DURATION = 3.0
 # (γ_td (rad), τ_s (Nm)) and the apex state [l, γ, y_ft, l̇, γ̇, ẋ_ft, ẏ_ft] (x_ft = 0) of a
@@ -62,6 +73,10 @@ H0, XDOT0 = 0.35, 0.5
 RTOL, ATOL = 1e-6, 1e-9
 V_STICK = 1e-4
 KINDS = ("touchdown", "foot_off", "apex", "slip_to_stick", "stick_to_slip")
+WARM_UP_S = 0.5
+"""Simulated time (s) of the baseline's untimed warm-up run (more than a gait)."""
+RUNS_PER_SAMPLE = 3
+"""Our runs per timed sample, back to back (ours takes ~0.1 s, the baseline ~3 s)."""
 
 
 def initial_state(terrain_name: str) -> np.ndarray:
@@ -170,17 +185,17 @@ class Baseline:
         sol = np.linalg.solve(A, np.r_[np.array([0, tau, 0, Fg]) - V, 0.0])
         return sol[:4], Fg, sol[4]
 
-    def run(self, x0):
+    def run(self, x0, duration=DURATION):
         t, x = 0.0, np.array(x0, float)
         mode, pd, s = "flight", True, 1.0
-        while t < DURATION - 1e-12:
+        while t < duration - 1e-12:
             m, p_, s_ = mode, pd, s
 
             def rhs(_t, y):
                 return np.r_[y[4:], self.accel(y, m, p_, s_)[0]]
 
             evs = self.guards(m, s_, p_)
-            sol = solve_ivp(rhs, (t, DURATION), x, method="Radau", rtol=self.rtol, atol=self.atol,
+            sol = solve_ivp(rhs, (t, duration), x, method="Radau", rtol=self.rtol, atol=self.atol,
                             events=[e for _, e in evs])
             self.steps += len(sol.t) - 1
             if sol.status == -1:
@@ -264,8 +279,11 @@ def _check_terms(robot) -> float:
 
 
 def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
-    """(result, wall time (s), one-off build time (s)) of our run; options: SimOptions
-    fields (solver, ...)."""
+    """Our run, built and warmed up: (timed, counted, build). timed() runs it
+    (count_steps=False) RUNS_PER_SAMPLE times back to back and returns (result, mean wall
+    time per run (s)); counted: the same run with step counts, made once untimed (counting
+    costs ~10 % of the run), which is also the warm-up call; build: the one-off build time
+    (s). options: SimOptions fields (solver, ...)."""
     from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
@@ -279,14 +297,26 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     dm_structures(opt)              # integrators are built once per session, then reused;
     S.simulate(robot, terrain, ctrl, ini, 0.05, Targets(0.33, 0.8), opt)   # first-call setup
     build = time.perf_counter() - started
-    started = time.perf_counter()
-    r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
-    wall = time.perf_counter() - started
-    # the step count, from the same run repeated untimed (counting costs ~10 % of the run)
     counted = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8),
                          replace(opt, count_steps=True))
-    r.stats["integrator_steps"] = counted.stats["integrator_steps"]
-    return r, wall, build
+
+    def timed():
+        gc.collect()                # the same garbage collections in every sample
+        started = time.perf_counter()
+        for _ in range(RUNS_PER_SAMPLE):
+            r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
+        return r, (time.perf_counter() - started) / RUNS_PER_SAMPLE
+    return timed, counted, build
+
+
+def timed_baseline(robot, terrain):
+    """(Baseline, its events, wall time (s)) of one baseline run from the periodic orbit's
+    apex (a fresh Baseline: it counts steps and events over its runs)."""
+    base = Baseline(robot, terrain)
+    gc.collect()
+    started = time.perf_counter()
+    events = base.run(initial_state(terrain.name))
+    return base, events, time.perf_counter() - started
 
 
 def _worst(r, other: dict, until: float = math.inf) -> float:
@@ -336,58 +366,79 @@ DEFAULT = "IDAS"
 RATIOS_SHOWN = ("IDAS compiled", "CVODES compiled", "CVODES", DEFAULT)   # default last
 
 
-def main() -> None:
+def main(repeats: int = REPEATS) -> None:
     from monopod.params import SOFT, STIFF, TABLE4_ROBOT
     robot = TABLE4_ROBOT
+    terrains = (SOFT, STIFF)
     print(f"numpy H, V (lambdified from derive.detailed_model) vs generated dm_terms: "
           f"max difference {_check_terms(robot):.1e}")
-    total_base = 0.0
-    total = {v: 0.0 for v in VARIANTS}
+    # untimed, before any timing: the accuracy references and every side's warm-up call
+    refs, tights, prepared = {}, {}, {}
     floor = 0.0        # the default runs' steps times IDAS's cost per step
-    worst_all = {v: 0.0 for v in VARIANTS}
-    head = (f"{'terrain':7s} {'method':20s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
-            f"{'worst |dt| vs scipy (s)':>24s} {'event error vs reference (s)':>29s}")
-    print(f"3 s of DM hopping, rtol {RTOL:g}, atol {ATOL:g}; reference: ours (IDAS) at rtol "
-          "1e-10")
-    print(head)
-    for terrain in (SOFT, STIFF):
-        base = Baseline(robot, terrain)
-        started = time.perf_counter()
-        ev_base = base.run(initial_state(terrain.name))
-        wall_base = time.perf_counter() - started
-        total_base += wall_base
-        ref = ours(robot, terrain, rtol=1e-10, atol=1e-12)[0]      # accuracy reference
-        ev_ref = {k: list(ref.event_times(k)) for k in KINDS}
-        ev_tight = Baseline(robot, terrain, rtol=1e-10, atol=1e-12).run(
+    for terrain in terrains:
+        Baseline(robot, terrain).run(initial_state(terrain.name), WARM_UP_S)
+        refs[terrain.name] = ours(robot, terrain, rtol=1e-10, atol=1e-12)[1]
+        tights[terrain.name] = Baseline(robot, terrain, rtol=1e-10, atol=1e-12).run(
             initial_state(terrain.name))
-        print(f"{terrain.name:7s} {'scipy Radau':20s} {wall_base:9.3f} {base.steps:7d} "
+        prepared[terrain.name] = {name: ours(robot, terrain, **options)
+                                  for name, options in VARIANTS.items()}
+        step_cost = idas_step_cost(robot, terrain)
+        floor += prepared[terrain.name][DEFAULT][1].stats["integrator_steps"] * step_cost
+    # interleaved pairs: in every round, per terrain, the baseline then each of ours
+    base_walls = {t.name: [] for t in terrains}
+    walls = {t.name: {name: [] for name in VARIANTS} for t in terrains}
+    baselines, results = {}, {t.name: {} for t in terrains}
+    for _ in range(repeats):
+        for terrain in terrains:
+            base, events, wall = timed_baseline(robot, terrain)
+            baselines[terrain.name] = base, events
+            base_walls[terrain.name].append(wall)
+            for name in VARIANTS:
+                results[terrain.name][name], wall = prepared[terrain.name][name][0]()
+                walls[terrain.name][name].append(wall)
+
+    worst_all = {v: 0.0 for v in VARIANTS}
+    print(f"3 s of DM hopping, rtol {RTOL:g}, atol {ATOL:g}; reference: ours (IDAS) at rtol "
+          f"1e-10; wall: the median of {repeats} timed runs (ours: each the mean of "
+          f"{RUNS_PER_SAMPLE} back to back), interleaved with the baseline's")
+    print(f"{'terrain':7s} {'method':20s} {'wall (s)':>9s} {'steps':>7s} {'calls':>6s} "
+          f"{'worst |dt| vs scipy (s)':>24s} {'event error vs reference (s)':>29s}")
+    for terrain in terrains:
+        base, ev_base = baselines[terrain.name]
+        ref, ev_ref = refs[terrain.name], {k: list(refs[terrain.name].event_times(k))
+                                           for k in KINDS}
+        print(f"{terrain.name:7s} {'scipy Radau':20s} "
+              f"{statistics.median(base_walls[terrain.name]):9.3f} {base.steps:7d} "
               f"{'':>6s} {'':>24s} {_worst(ref, ev_base):29.2e}")
-        for name, options in VARIANTS.items():
-            r, wall, build = ours(robot, terrain, **options)
-            if name == DEFAULT:
-                step_cost = idas_step_cost(robot, terrain)
-                floor += r.stats["integrator_steps"] * step_cost
+        for name in VARIANTS:
+            r = results[terrain.name][name]
+            _, counted, build = prepared[terrain.name][name]
             worst = _worst(r, ev_base)
             worst_all[name] = max(worst_all[name], worst)
-            total[name] += wall
-            print(f"{terrain.name:7s} {'ours ' + name:20s} {wall:9.3f} "
-                  f"{r.stats['integrator_steps']:7d} {r.stats['integrator_calls']:6d} "
+            print(f"{terrain.name:7s} {'ours ' + name:20s} "
+                  f"{statistics.median(walls[terrain.name][name]):9.3f} "
+                  f"{counted.stats['integrator_steps']:7d} "
+                  f"{counted.stats['integrator_calls']:6d} "
                   f"{worst:24.2e} {_worst(r, ev_ref):29.2e}   (build {build:.2f} s once; "
                   f"first second vs scipy {_worst(r, ev_base, 1.0):.1e} s)")
         counts = [f"{k} {len(r.event_times(k))}/{len(ev_base[k])}" for k in KINDS]
         print(f"        events ours/scipy: {', '.join(counts)}; reference vs scipy Radau at "
-              f"rtol 1e-10: {_worst(ref, ev_tight):.2e} s")
+              f"rtol 1e-10: {_worst(ref, tights[terrain.name]):.2e} s")
     for name in VARIANTS:
         print(f"worst event-time disagreement, ours {name} vs scipy: {worst_all[name]:.2e} s "
               "(target 1e-5 s)")
+    base_totals = [sum(pair) for pair in zip(*base_walls.values())]
+    base_total = statistics.median(base_totals)
     print(f"floor of the default (IDAS) runs: their steps x {step_cost * 1e6:.2f} us per "
           f"IDAS step (one {0.2:g} s flight call, no restart) = {floor:.3f} s, a speed-up of "
-          f"at most {total_base / floor:.1f}x with no restart, event location or Python")
+          f"at most {base_total / floor:.1f}x with no restart, event location or Python "
+          f"(scipy Radau: the median of {repeats} soft + stiff totals, {base_total:.3f} s)")
     for name in RATIOS_SHOWN:
+        totals = [sum(pair) for pair in zip(*(walls[t.name][name] for t in terrains))]
         label = "the default solver" if name == DEFAULT else "option"
         print(f"speed-up (scipy Radau / ours, soft + stiff), {name} ({label}): "
-              f"{total_base / total[name]:.1f}x")
+              + describe([b / o for b, o in zip(base_totals, totals)], ".1f", "x"))
 
 
 if __name__ == "__main__":
-    main()
+    standalone(main, "3 s of DM hopping, our simulator vs scipy Radau.")
