@@ -111,21 +111,29 @@ def main(repeats: int = REPEATS) -> None:
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     print(f"load average during the runs: {load} on {os.cpu_count()} cores (other processes "
           "compete with the workers: the ratio is only meaningful on an idle machine)")
-    ratios = [one.run_s / two.run_s for one, two in zip(runs[1], runs[WORKERS])]
+    pairs = list(zip(runs[1], runs[WORKERS]))
+    ratios = [one.run_s / two.run_s for one, two in pairs]
+    print(f"pairs (1 worker / {WORKERS} workers): " + "; ".join(
+        f"{one.run_s:.2f}/{two.run_s:.2f} s = {one.run_s / two.run_s:.2f}, mean point "
+        f"{one.table['wall_s'].mean():.3f}/{two.table['wall_s'].mean():.3f} s wall, "
+        f"{one.table['cpu_s'].mean():.3f}/{two.table['cpu_s'].mean():.3f} s CPU"
+        for one, two in pairs))
     # The ratio cannot exceed the worker count: both sides run the same points, so with the
     # same work per point (wall time w_i) one worker takes T1 = Σ w_i plus its idle time
     # between tasks (a scheduler round trip, ~ms, per task), running them one after
     # another, and WORKERS workers, each running at most one point at a time, take
     # T2 >= Σ w_i / WORKERS; hence T1 / T2 <= WORKERS, up to those round trips. A pair above
-    # it means that its points cost less on the 2-worker side (cold workers or caches, or
-    # other processes' load on the 1-worker side): the pair did not measure scaling. The CPU
-    # times per point above show whether the work per point changed.
+    # it means that its points took longer on the 1-worker side (other processes' load
+    # while it ran, or cold workers or caches): the pair did not measure scaling. The pairs
+    # line shows each side's mean point wall and CPU time, whether the work per point or
+    # only the cores' availability changed.
     above = [r for r in ratios if r > WORKERS]
     if above:
         print(f"MEASUREMENT PROBLEM: {len(above)} of {len(ratios)} pair ratios exceed "
               f"{WORKERS}, the most {WORKERS} workers can give "
-              f"({', '.join(f'{r:.2f}' for r in above)}): the two sides did not do the same "
-              "work per point (see the CPU time per point)")
+              f"({', '.join(f'{r:.2f}' for r in above)}): its points took longer on the "
+              "1-worker side (see the pairs' mean point times), not the same work under the "
+              "same conditions")
     print(f"sweep scaling ({WORKERS} workers vs 1): {describe(ratios)}")
 
 
