@@ -15,8 +15,9 @@ Timing: every side makes one untimed warm-up call (the baseline WARM_UP_S of sim
 time), then `repeats` rounds, each per terrain the baseline then each of ours (a sample of
 ours is the mean of RUNS_PER_SAMPLE runs back to back). A round gives one pair ratio per
 variant, soft + stiff baseline time over soft + stiff time of ours; the speed-up printed is
-the median of the rounds' ratios with their min–max, the wall times in the table the
-median of the samples.
+the median of the rounds' ratios with their min–max, then the same median in CPU time
+(process_time: the two differ when other processes had the core), the wall times in the
+table the median of the samples.
 
 The baseline is what one writes first: `scipy.integrate.solve_ivp(method="Radau")` on a
 numpy right-hand side (H, V lambdified by SymPy from derive.detailed_model, the
@@ -281,9 +282,9 @@ def _check_terms(robot) -> float:
 def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
     """Our run, built and warmed up: (timed, counted, build). timed() runs it
     (count_steps=False) RUNS_PER_SAMPLE times back to back and returns (result, mean wall
-    time per run (s)); counted: the same run with step counts, made once untimed (counting
-    costs ~10 % of the run), which is also the warm-up call; build: the one-off build time
-    (s). options: SimOptions fields (solver, ...)."""
+    time, mean CPU time per run (s)); counted: the same run with step counts, made once
+    untimed (counting costs ~10 % of the run), which is also the warm-up call; build: the
+    one-off build time (s). options: SimOptions fields (solver, ...)."""
     from monopod import sim as S
     from monopod.controllers.base import Targets
     from monopod.controllers.pd import FixedPDController
@@ -302,21 +303,22 @@ def ours(robot, terrain, rtol=RTOL, atol=ATOL, **options):
 
     def timed():
         gc.collect()                # the same garbage collections in every sample
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         for _ in range(RUNS_PER_SAMPLE):
             r = S.simulate(robot, terrain, ctrl, ini, DURATION, Targets(0.33, 0.8), opt)
-        return r, (time.perf_counter() - started) / RUNS_PER_SAMPLE
+        return (r, (time.perf_counter() - started) / RUNS_PER_SAMPLE,
+                (time.process_time() - cpu_started) / RUNS_PER_SAMPLE)
     return timed, counted, build
 
 
 def timed_baseline(robot, terrain):
-    """(Baseline, its events, wall time (s)) of one baseline run from the periodic orbit's
-    apex (a fresh Baseline: it counts steps and events over its runs)."""
+    """(Baseline, its events, wall time, CPU time (s)) of one baseline run from the periodic
+    orbit's apex (a fresh Baseline: it counts steps and events over its runs)."""
     base = Baseline(robot, terrain)
     gc.collect()
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     events = base.run(initial_state(terrain.name))
-    return base, events, time.perf_counter() - started
+    return base, events, time.perf_counter() - started, time.process_time() - cpu_started
 
 
 def _worst(r, other: dict, until: float = math.inf) -> float:
@@ -386,16 +388,20 @@ def main(repeats: int = REPEATS) -> None:
         floor += prepared[terrain.name][DEFAULT][1].stats["integrator_steps"] * step_cost
     # interleaved pairs: in every round, per terrain, the baseline then each of ours
     base_walls = {t.name: [] for t in terrains}
+    base_cpus = {t.name: [] for t in terrains}
     walls = {t.name: {name: [] for name in VARIANTS} for t in terrains}
+    cpus = {t.name: {name: [] for name in VARIANTS} for t in terrains}
     baselines, results = {}, {t.name: {} for t in terrains}
     for _ in range(repeats):
         for terrain in terrains:
-            base, events, wall = timed_baseline(robot, terrain)
+            base, events, wall, cpu = timed_baseline(robot, terrain)
             baselines[terrain.name] = base, events
             base_walls[terrain.name].append(wall)
+            base_cpus[terrain.name].append(cpu)
             for name in VARIANTS:
-                results[terrain.name][name], wall = prepared[terrain.name][name][0]()
+                results[terrain.name][name], wall, cpu = prepared[terrain.name][name][0]()
                 walls[terrain.name][name].append(wall)
+                cpus[terrain.name][name].append(cpu)
 
     worst_all = {v: 0.0 for v in VARIANTS}
     print(f"3 s of DM hopping, rtol {RTOL:g}, atol {ATOL:g}; reference: ours (IDAS) at rtol "
@@ -433,11 +439,15 @@ def main(repeats: int = REPEATS) -> None:
           f"IDAS step (one {0.2:g} s flight call, no restart) = {floor:.3f} s, a speed-up of "
           f"at most {base_total / floor:.1f}x with no restart, event location or Python "
           f"(scipy Radau: the median of {repeats} soft + stiff totals, {base_total:.3f} s)")
+    base_cpu_totals = [sum(pair) for pair in zip(*base_cpus.values())]
     for name in RATIOS_SHOWN:
         totals = [sum(pair) for pair in zip(*(walls[t.name][name] for t in terrains))]
+        cpu_totals = [sum(pair) for pair in zip(*(cpus[t.name][name] for t in terrains))]
+        cpu_ratio = statistics.median(b / o for b, o in zip(base_cpu_totals, cpu_totals))
         label = "the default solver" if name == DEFAULT else "option"
         print(f"speed-up (scipy Radau / ours, soft + stiff), {name} ({label}): "
-              + describe([b / o for b, o in zip(base_totals, totals)], ".1f", "x"))
+              + describe([b / o for b, o in zip(base_totals, totals)], ".1f", "x")
+              + f"; in CPU time {cpu_ratio:.1f}x")
 
 
 if __name__ == "__main__":
