@@ -34,8 +34,8 @@ verify: $(STAMP)        ## re-derive in memory, print the verification table
 reproduce: $(STAMP)     ## figures, summary.json, REPORT.md in reproduction/ (FIGS="fig4 fig6" for a subset)
 	$(PY) -m monopod.reproduce $(FIGS)
 
-bench: $(STAMP)         ## speed ratios against baselines (not a test)
-	$(PY) -m benchmarks
+bench: $(STAMP)         ## speed ratios against baselines, not a test (BENCH="sim --repeats 5": a subset, more pairs)
+	$(PY) -m benchmarks $(BENCH)
 
 clean:
 	rm -rf $(VENV) .pytest_cache
