@@ -33,6 +33,8 @@ STUDY = {"study": {"name": "bench", "kind": "simulate", "duration": 3.0},
                   "h_des": [0.31, 0.335], "xdot_des": [0.4, 0.6, 0.8, 1.0, 1.2]}}
 """40 points of 3 s on stiffer ground, where x-MP-II does not fall (full-length runs)."""
 WORKERS = 2
+SHARED_CORE = 0.8
+"""Below this CPU time over wall time of the points, the cores were shared (a note says so)."""
 
 
 def _noop() -> None:
@@ -127,6 +129,13 @@ def main(repeats: int = REPEATS) -> None:
     # while it ran, or cold workers or caches): the pair did not measure scaling. The pairs
     # line shows each side's mean point wall and CPU time, whether the work per point or
     # only the cores' availability changed.
+    core_share = {n: statistics.median(o.table["cpu_s"].sum() / o.table["wall_s"].sum()
+                                       for o in outcomes) for n, outcomes in runs.items()}
+    if min(core_share.values()) < SHARED_CORE:
+        print("the points ran at " + " and ".join(
+            f"{share:.0%} of a core with {n} worker(s)" for n, share in core_share.items())
+            + " (CPU over wall time): other processes had the cores, so the ratio measures "
+            "the machine's load more than the engine")
     above = [r for r in ratios if r > WORKERS]
     if above:
         print(f"MEASUREMENT PROBLEM: {len(above)} of {len(ratios)} pair ratios exceed "
