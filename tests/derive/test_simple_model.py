@@ -48,6 +48,7 @@ def test_no_torque_force_is_along_the_leg():
     rng = np.random.default_rng(5)
     for _ in range(10):
         state, foot, l, _gamma = _stance_point(rng)
-        acc = stance(state, foot, 0.0, FIG2.vector()).full().ravel()[2:] + [0.0, FIG2.g]
+        # the body's acceleration plus gravity: the force of the leg alone, per unit mass
+        acc = stance(state, foot, 0.0, FIG2.vector()).full().ravel()[2:] + np.array([0.0, FIG2.g])
         leg = np.array([state[0] - foot, state[1]]) / l
         assert abs(acc[0] * leg[1] - acc[1] * leg[0]) < 1e-9 * (1 + np.abs(acc).max())
