@@ -23,9 +23,15 @@ an installed wheel (pyproject ships it as package data); $MONOPOD_GENERATED over
 The simulator's own guard and signal functions, built at run time, are compiled the same
 way by ``compiled(fns, name)``, into ``$MONOPOD_CACHE/runtime/<sha256 of their C>/``.
 
+Threads: the libraries are compiled and checked once per process (under ``_lock``, which
+guards this module's own state and the cache folder, not CasADi); the Functions loaded from
+them are kept per thread (``PerThread``), so that threads of one process never share a
+CasADi Function object, nor the work memory of one (docs/ARCHITECTURE.md, "Threads and
+processes").
+
 Public API: ``load(name)``, ``load_serialized(name)``, ``compiled(fns, name)``,
 ``manifest()``, ``param_input(name)``, ``param_names(name)``, ``backend()``,
-``library_path()``, ``GENERATED``. Never imports SymPy.
+``library_path()``, ``PerThread``, ``GENERATED``. Never imports SymPy.
 """
 from __future__ import annotations
 
@@ -38,8 +44,9 @@ import subprocess
 import tempfile
 import threading
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 
@@ -54,9 +61,47 @@ def _installed_or_source_tree() -> Path:
 GENERATED = _installed_or_source_tree()
 LIBRARY = "libmonopod_functions.so"
 _STAMP = "library.sha256"
-_lock = threading.RLock()
-_cache: dict[tuple[str, str], ca.Function] = {}
+_lock = threading.RLock()   # this module's process-wide state (_state) and the cache folder
 _state: dict[str, object] = {}
+
+
+class PerThread:
+    """Values built once per thread and key: every thread builds and keeps its own.
+
+    CasADi Functions called through a buffer (`Function.buffer()`, one work memory each),
+    the integrators with their counters and the Opti NLPs with their initial values and
+    parameters are mutable while they run, so threads of one process must not share them
+    (docs/ARCHITECTURE.md, "Threads and processes"). A thread's values live in a
+    `threading.local`, so looking one up takes no lock; `clear` forgets the values of every
+    thread (each thread drops its own at its next look-up).
+    """
+
+    def __init__(self) -> None:
+        self._local = threading.local()
+        self._generation = 0
+        self._clearing = threading.Lock()   # makes `clear` one atomic increment
+
+    def mine(self) -> dict:
+        """The values of the calling thread by key (a plain dict only it uses)."""
+        local = self._local
+        if getattr(local, "generation", None) != self._generation:
+            local.values, local.generation = {}, self._generation
+        return local.values
+
+    def get(self, key: Hashable, build: Callable[[], Any]) -> Any:
+        """The calling thread's value under `key`, built by `build()` at its first use."""
+        values = self.mine()
+        if key not in values:
+            values[key] = build()
+        return values[key]
+
+    def clear(self) -> None:
+        """Forget every thread's values."""
+        with self._clearing:
+            self._generation += 1
+
+
+_cache = PerThread()   # the loaded Functions of this thread, by backend and name
 
 
 class CompilerFallbackWarning(RuntimeWarning):
@@ -425,17 +470,14 @@ def backend() -> str:
 
 
 def load_serialized(name: str) -> ca.Function:
-    """The serialized (.casadi) Function `name`."""
+    """The serialized (.casadi) Function `name`, loaded once per thread."""
     entry = _entry(name)
-    with _lock:
-        key = ("serialized", manifest_hash() + name)
-        if key not in _cache:
-            _cache[key] = ca.Function.load(str(_generated_dir() / entry["files"]["casadi"]))
-        return _cache[key]
+    return _cache.get(("serialized", manifest_hash() + name), lambda: ca.Function.load(
+        str(_generated_dir() / entry["files"]["casadi"])))
 
 
 def load(name: str) -> ca.Function:
-    """A generated Function, loaded once.
+    """A generated Function, loaded once per thread (PerThread).
 
     Parameters
     ----------
@@ -452,15 +494,13 @@ def load(name: str) -> ca.Function:
     library = library_path()
     if library is None:
         return load_serialized(name)
-    with _lock:
-        key = ("compiled", manifest_hash() + name)
-        if key not in _cache:
-            _cache[key] = ca.external(name, str(library))
-        return _cache[key]
+    return _cache.get(("compiled", manifest_hash() + name),
+                      lambda: ca.external(name, str(library)))
 
 
 def reset() -> None:
-    """Forget loaded Functions and the chosen library (after generated/ or $CC changed)."""
+    """Forget loaded Functions (in every thread) and the chosen library (after generated/ or
+    $CC changed)."""
     with _lock:
         _cache.clear()
         _state.clear()

@@ -6,17 +6,16 @@ monopod.functions and evaluates them numerically. Nothing is re-typed here.
 """
 from __future__ import annotations
 
-from functools import cache
-
 import casadi as ca
 
 from monopod import functions
 
+_GENERATED = functions.PerThread()
 
-@cache
+
 def generated(name: str) -> ca.Function:
-    """The generated CasADi Function `name` (loaded once)."""
-    return functions.load(name)
+    """The generated CasADi Function `name` (loaded once per thread: functions.PerThread)."""
+    return _GENERATED.get(name, lambda: functions.load(name))
 
 
 def input_names(name: str) -> list[str]:

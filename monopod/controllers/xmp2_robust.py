@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -172,16 +171,23 @@ class RobustStep:
     slip_duration: float     # Table 2 (c)
 
 
-@cache
+_TOUCHDOWN_RESIDUAL = functions.PerThread()
+
+
 def touchdown_residual() -> ca.Function:
     """(41) as a residual of γ_td with its derivative: the generated xmp2_touchdown_residual
     (derive/xmp2.py: ẏ(Δt_s) of (38) with (35), (36) exact and the vertical work of the
-    stance torque, against (40) at (39)) and its generated Jacobian in γ_td.
+    stance torque, against (40) at (39)) and its generated Jacobian in γ_td; built once per
+    thread (functions.PerThread).
 
     Inputs: gamma_td (rad) and M_eq, k_eq, b_eq, L, g, xdot_des, h_des, dt_stance,
     y_apex_est, y_ft_lo, tau_s, slip_torque, slip_duration (as in the manifest). Outputs:
     residual (m/s) and d_residual (m/s/rad).
     """
+    return _TOUCHDOWN_RESIDUAL.get("touchdown_residual", _touchdown_residual)
+
+
+def _touchdown_residual() -> ca.Function:
     f = closed_forms.generated("xmp2_touchdown_residual")
     names = [f.name_in(i) for i in range(f.n_in())]
     args = [ca.MX.sym(n) for n in names]

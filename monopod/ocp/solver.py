@@ -4,6 +4,7 @@ pieces (set_mesh_guess, extract_mesh, run_ipopt) serve the multi-stride NLP as w
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import casadi as ca
@@ -158,8 +159,17 @@ def extract_mesh(value, mesh: StrideMesh) -> dict:
             "slack_cost": float(value(mesh.slack_cost_expr))}
 
 
+IPOPT_LOCK = threading.Lock()
+"""Held around every IPOPT solve of the process: one solve at a time. IPOPT runs with MUMPS
+(transcription.IPOPT_OPTIONS), which is not thread-safe (coin-or/Ipopt#733, #298; the
+sequential MUMPS keeps process-wide state), so two threads solving at once could crash or
+corrupt each other's factorisation. Everything else of a solve (building the NLP, the
+guess, the re-simulation) runs in parallel; docs/ARCHITECTURE.md, "Threads and processes"."""
+
+
 def run_ipopt(opti: ca.Opti, describe: str, extract):
-    """Solve, and turn a failure into OcpFailed.
+    """Solve (under IPOPT_LOCK: one IPOPT solve at a time in the process), and turn a
+    failure into OcpFailed.
 
     Parameters
     ----------
@@ -180,9 +190,10 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
         IPOPT did not report success (status, iterations, the last iterate extracted).
     """
     opti.set_initial(opti.lam_g, 0.0)
-    started = time.perf_counter()
     try:
-        sol = opti.solve()
+        with IPOPT_LOCK:   # MUMPS is not thread-safe
+            started = time.perf_counter()   # the solve's time, without the wait for the lock
+            sol = opti.solve()
         values, stats = sol.value, sol.stats()
     except RuntimeError as err:
         elapsed = time.perf_counter() - started

@@ -16,8 +16,10 @@
   is never evaluated outside contact.
 - Problem data (targets, terrain k_g, b_g, n, μ_s, μ_c, λ_r, σ) are Opti parameters: the
   NLP of one structure (robot, mesh, objective, phases, plastic or not) is built once per
-  process (NLP_CACHE) and re-solved for any data, so CasADi's solver construction (about
-  1 s: the SX expansion and the Lagrangian's Hessian) is paid once, not per solve.
+  thread (_NLP_CACHE, at most NLP_CACHE_SIZE of them) and re-solved for any data, so
+  CasADi's solver construction (about 1 s: the SX expansion and the Lagrangian's Hessian)
+  is paid once, not per solve. Per thread, because an Opti holds its initial values and
+  parameters: two threads solving one structure at once would overwrite each other's.
 - Torque: one value per collocation element (|τ| ≤ τ_max as simple bounds). The simulator
   reproduces such a profile exactly (its torque is constant between events), so the
   re-simulation tests the transcription, not an interpolation.
@@ -31,14 +33,13 @@
 """
 from __future__ import annotations
 
-import functools
 import time
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from monopod.functions import load_serialized
+from monopod.functions import PerThread, load_serialized
 from monopod.ocp.layout import FLIGHT, STANCE, layout_of
 from monopod.ocp.problem import (
     StrideProblem,
@@ -75,9 +76,12 @@ def solver_description() -> str:
             "(no jit, no generated C)")
 
 
-@functools.cache
+_FUNCTIONS = PerThread()
+
+
 def load_functions() -> dict[str, ca.Function]:
-    """The generated CasADi Functions of FUNCTION_NAMES in their serialized (SX) form.
+    """The generated CasADi Functions of FUNCTION_NAMES in their serialized (SX) form, the
+    same dict at every call in one thread.
 
     IPOPT needs exact second derivatives, which the compiled externals do not provide, and
     SX Functions let the whole NLP be expanded to SX (fast evaluation).
@@ -87,7 +91,8 @@ def load_functions() -> dict[str, ca.Function]:
     dict
         Function name → casadi.Function.
     """
-    return {name: load_serialized(name) for name in FUNCTION_NAMES}
+    return _FUNCTIONS.get("functions", lambda: {name: load_serialized(name)
+                                                for name in FUNCTION_NAMES})
 
 
 @dataclass(frozen=True)
@@ -212,7 +217,7 @@ PARAMETERS = ("h_des", "xdot_des", "k_g", "b_g", "n", "mu_s", "mu_c", "lambda_r"
 TERRAIN_PARAMETERS = PARAMETERS[2:]
 """The parameters one stride's mesh reads (terrain and slip direction)."""
 NLP_CACHE_SIZE = 16
-"""Structures whose NLP (and IPOPT solver) is kept for re-use."""
+"""Structures whose NLP (and IPOPT solver) each thread keeps for re-use."""
 
 
 class StrideMesh:
@@ -606,11 +611,11 @@ class CollocationNLP:
         self.solves = 0   # IPOPT runs so far; the first one also constructs the solver
 
 
-_NLP_CACHE: dict[tuple, CollocationNLP] = {}
+_NLP_CACHE = PerThread()   # each thread's NLPs, least recently used first
 
 
 def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -> CollocationNLP:
-    """The (cached) parametric NLP of a problem's structure.
+    """The parametric NLP of a problem's structure, cached per thread (module docstring).
 
     Parameters
     ----------
@@ -625,11 +630,12 @@ def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -
     """
     key = (problem.robot, problem.settings, problem.objective, problem.phases, problem.plastic,
            problem.in_place, tuple(id(functions[name]) for name in FUNCTION_NAMES))
-    nlp = _NLP_CACHE.pop(key, None)
+    cache = _NLP_CACHE.mine()
+    nlp = cache.pop(key, None)
     if nlp is None:
         nlp = CollocationNLP(problem.robot, problem.settings, problem.objective, problem.phases,
                              problem.plastic, functions, problem.in_place)
-        if len(_NLP_CACHE) >= NLP_CACHE_SIZE:
-            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))   # the least recently used
-    _NLP_CACHE[key] = nlp
+        if len(cache) >= NLP_CACHE_SIZE:
+            cache.pop(next(iter(cache)))   # the least recently used
+    cache[key] = nlp
     return nlp

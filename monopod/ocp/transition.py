@@ -24,6 +24,7 @@ import numpy as np
 
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import OpenLoopController
+from monopod.functions import PerThread
 from monopod.ocp.guesses import guess_from_solution
 from monopod.ocp.layout import FLIGHT
 from monopod.ocp.problem import PHASES, OcpSettings, validate
@@ -113,7 +114,7 @@ class TransitionNLP:
         self.build_time_s = time.perf_counter() - started
 
 
-_TRANSITION_CACHE: dict[tuple, TransitionNLP] = {}
+_TRANSITION_CACHE = PerThread()   # each thread's NLPs (an Opti holds its values)
 
 
 @dataclass
@@ -314,14 +315,11 @@ def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: fl
 
 
 def _transition_nlp(robot, settings, plastic, functions, in_place) -> TransitionNLP:
-    """The (cached) TransitionNLP of one structure."""
+    """The TransitionNLP of one structure, cached per thread."""
     key = (robot, settings, plastic, in_place,
            tuple(id(functions[k]) for k in sorted(functions)))
-    nlp = _TRANSITION_CACHE.get(key)
-    if nlp is None:
-        nlp = _TRANSITION_CACHE.setdefault(key, TransitionNLP(robot, settings, plastic,
-                                                              functions, in_place))
-    return nlp
+    return _TRANSITION_CACHE.get(key, lambda: TransitionNLP(robot, settings, plastic,
+                                                            functions, in_place))
 
 
 def in_place_guesses(robot: DetailedModelParams, terrain: Terrain, x_start: np.ndarray,

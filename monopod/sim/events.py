@@ -36,6 +36,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from monopod.functions import PerThread
+
 DEFAULT_IDAS_OPTIONS = {
     "suppress_algebraic": True,   # q̈ algebraic: ~15× fewer steps (docs/CASADI_NOTES.md)
     "calc_ic": False,             # consistent z0 is supplied by the caller
@@ -76,26 +78,32 @@ GRID_MULTIPLES = (1, 2, 4, 8)
 
 
 # DAE structures (integrators and their functions) by the options that shape them: built
-# once per process, since building costs ~0.1-1 s and calling ~40-270 µs
-_STRUCTURES: dict[tuple, object] = {}
+# once per thread, since building costs ~0.07-1 s and calling ~40-270 µs. Per thread, not per
+# process: a structure's FastCalls hold one work memory each (an integrator's SUNDIALS
+# memory among them) and its counters n_calls, n_steps count one run at a time, so two
+# threads running at once must not share one (docs/ARCHITECTURE.md, "Threads and processes")
+_STRUCTURES = PerThread()
 
 
 def cached_structures(key: tuple, build: Callable[[], object]) -> object:
-    """The structures stored under `key`, built by `build()` on first use."""
-    if key not in _STRUCTURES:
-        _STRUCTURES[key] = build()
-    return _STRUCTURES[key]
+    """The calling thread's structures under `key`, built by `build()` at its first use."""
+    return _STRUCTURES.get(key, build)
 
 
 def clear_structure_cache() -> None:
-    """Forget every built structure (e.g. after the compiler or the cache folder changed)."""
+    """Forget every built structure, in every thread (e.g. after the compiler or the cache
+    folder changed)."""
     _STRUCTURES.clear()
 
 
 class FastCall:
     """Call a CasADi Function through Function.buffer(): numpy in, numpy out, without the
     ~70 µs DM conversion of a plain call (docs/CASADI_NOTES.md). Inputs beyond those passed
-    stay zero; outputs are the first `n_out` (dense) results, shaped as CasADi reports them."""
+    stay zero; outputs are the first `n_out` (dense) results, shaped as CasADi reports them.
+
+    The buffer holds one work memory of the Function (checked out when it is made) and the
+    input and output arrays are bound to it: a FastCall serves one thread at a time, which
+    the per-thread caches (cached_structures) ensure."""
 
     def __init__(self, fn: ca.Function, n_out: int):
         self.buf, self.trigger = fn.buffer()
@@ -266,9 +274,11 @@ class ScaledDAE:
             # sys.stderr is shared by the threads: only the main thread may swap it
             return self._integrate(integ, call, tau, x0, z0, p, T)
         # CasADi writes SUNDIALS' error messages to sys.stderr: keep them, so that a failure
-        # carries them in its message and nothing is printed besides it (docs/CASADI_NOTES.md)
+        # carries them in its message and nothing is printed besides it (docs/CASADI_NOTES.md);
+        # what other threads write meanwhile goes on to the stream
         kept = io.StringIO()
-        printed, sys.stderr = sys.stderr, kept
+        printed = sys.stderr
+        sys.stderr = _MainThreadKept(kept, printed)
         try:
             result = self._integrate(integ, call, tau, x0, z0, p, T)
         except RuntimeError as exc:
@@ -345,6 +355,49 @@ class ScaledDAE:
         return self._fast["out"](x, z, p)[0].ravel()
 
 
+class _MainThreadKept(io.TextIOBase):
+    """sys.stderr during an integrator call of the main thread: the main thread's writes go
+    to `kept`, every other thread's to the stream it replaced (`printed`)."""
+
+    def __init__(self, kept: io.StringIO, printed):
+        self.kept, self.printed = kept, printed
+
+    def write(self, text: str) -> int:
+        """Keep `text` (the main thread) or pass it on (another thread)."""
+        if threading.current_thread() is threading.main_thread():
+            return self.kept.write(text)
+        return self.printed.write(text)
+
+    def flush(self) -> None:
+        """Flush the stream passed on to."""
+        self.printed.flush()
+
+
+class EventLocationError(RuntimeError):
+    """Event location failed on a bracket: none of its guards falls from > 0 to <= 0 at the
+    single-point outputs (the grid's outputs, another Function, can round a guard at zero
+    the other way), or the root did not converge in the shots allowed. A RuntimeError: the
+    hybrid loop turns it into a SimulationError carrying the partial result.
+
+    Parameters
+    ----------
+    message : str
+    t : float or None
+        Start of the bracket (s; None when the caller of `locate` gave no origin).
+    x : numpy.ndarray or None
+        The differential state there.
+    guards : list of str
+        The guards being located (output names, or output indices as strings).
+    """
+
+    def __init__(self, message: str, t: float | None, x: np.ndarray | None,
+                 guards: list[str]):
+        where = "" if t is None else f" from t = {t:.9f} s"
+        super().__init__(f"event location{where} ({', '.join(guards) or 'no guard'}): "
+                         f"{message}")
+        self.t, self.x, self.guards = t, x, guards
+
+
 @dataclass
 class Located:
     """An event found at time t (s, relative to the shot origin) with the state after it."""
@@ -410,13 +463,26 @@ def locate_in_chunk(dae: ScaledDAE, p: np.ndarray, t: np.ndarray, X: np.ndarray,
     y_b = dae.outputs(X[:, k], Z[:, k], p)
     guards = [int(guard_idx[j]) for j in np.flatnonzero(active & (y_a[guard_idx] > 0)
                                                         & (y_b[guard_idx] <= 0))]
+    if not guards:
+        # the grid saw a guard fall at sample k, the single-point outputs at its ends do not:
+        # name the active guard nearest zero there
+        near = min((int(guard_idx[j]) for j in np.flatnonzero(active)),
+                   key=lambda g: min(abs(y_a[g]), abs(y_b[g])))
+        raise EventLocationError(
+            f"no active guard falls from > 0 to <= 0 over ({t_a:.9f}, {t[k]:.9f}] s at the "
+            f"interval's ends, though one did on the output grid ({dae.output_names[near]}: "
+            f"{y_a[near]:.3e} to {y_b[near]:.3e})", t_a, np.array(x_a),
+            [dae.output_names[near]])
     return t_a, locate(lambda s: dae.shot(x_a, z_a, p, s), guards, t[k] - t_a, y_a, y_b, tol,
-                       rates=dae.rates)
+                       rates=dae.rates, origin=(t_a, x_a),
+                       names=[dae.output_names[g] for g in guards])
 
 
 def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
            g_a: np.ndarray, g_b: np.ndarray, tol: float,
-           rates: dict[int, int] | None = None, max_shots: int = 60) -> Located:
+           rates: dict[int, int] | None = None, max_shots: int = 60,
+           origin: tuple[float, np.ndarray] | None = None,
+           names: list[str] | None = None) -> Located:
     """Earliest root among `guards` in (0, t_b], each falling from g_a > 0 to g_b <= 0.
 
     shoot(t) -> (x, z, q, y): the state at t after the bracket start (y: all outputs; the
@@ -427,7 +493,15 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
     the first shot, aimed just past the interpolated root). A guard found to have
     fallen before the current candidate replaces it. The state returned lies on the far
     side of the root (guard <= 0), within tol (s) of it.
+
+    origin, the bracket's start (t in s, x), and names, the guards' names, only go into an
+    EventLocationError: raised when `guards` is empty or a root does not converge within
+    max_shots.
     """
+    labels = names if names is not None else [str(k) for k in guards]
+    t_origin, x_origin = origin if origin is not None else (None, None)
+    if not guards:
+        raise EventLocationError("no guard to locate", t_origin, x_origin, labels)
     rates = rates or {}
     best: Located | None = None
     hi_t, hi_state = t_b, None
@@ -469,8 +543,9 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
             else:
                 t = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if b - a > tol:
-            raise RuntimeError(f"event location did not converge to {tol} s in {max_shots} "
-                               f"shots (bracket width {b - a:.3e} s)")
+            raise EventLocationError(f"did not converge to {tol} s in {max_shots} shots "
+                                     f"(bracket width {b - a:.3e} s)", t_origin, x_origin,
+                                     labels)
         if state_b is None:
             state_b = shoot(b)
             shots += 1
@@ -482,6 +557,5 @@ def locate(shoot: Callable[[float], tuple], guards: list[int], t_b: float,
             g_b = g_b.copy()
             for j in remaining:
                 g_b[j] = best.y[j]
-    assert best is not None
     best.shots = shots
     return best

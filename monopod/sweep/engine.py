@@ -2,10 +2,13 @@
 arrives.
 
 The default cluster is a LocalCluster with one worker process per core (processes, one thread
-each: CasADi objects do not pickle and IPOPT is not thread-safe); `scheduler` (or the
-environment's DASK_SCHEDULER_ADDRESS) runs the same study on an existing cluster, whose
-workers need monopod installed. Tasks carry plain parameters only (point.run_batch); every
-worker loads the generated functions once per process (WarmUp). Short points go several to
+each: CasADi objects do not pickle, and IPOPT runs one solve at a time per process);
+`scheduler` (or the environment's DASK_SCHEDULER_ADDRESS) runs the same study on an existing
+cluster, whose workers need monopod installed and may run several threads each (the
+simulator keeps its integrators per thread, IPOPT solves take turns under a process-wide
+lock: docs/ARCHITECTURE.md, "Threads and processes"). Tasks carry plain parameters only
+(point.run_batch); every worker process warms up once, before its first point and never
+beside one (WarmUp, point.warm_up). Short points go several to
 a task (points_per_task), so that the scheduler's ~1 ms per task stays well under 5 % of the
 work. Results arrive through `as_completed` and go to the store one batch at a time
 (store.ResultStore): Ctrl-C, a killed worker or a crash loses no finished point.
@@ -44,8 +47,9 @@ TASKS_PER_WORKER = 8
 
 
 class WarmUp(WorkerPlugin):
-    """Loads the generated functions and builds the simulator's integrators when a worker
-    process starts (point.warm_up), once per process."""
+    """Compiles and loads the generated functions when a worker process starts
+    (point.warm_up: once per process, never beside a task; a task that arrives first warms
+    up itself and this then does nothing)."""
 
     name = "monopod-warm-up"
 

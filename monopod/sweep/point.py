@@ -1,16 +1,19 @@
 """One sweep point, run where the task lands (a worker process or this one).
 
 A point arrives as the plain dict of spec.SweepStudy.points and leaves as a row of plain
-values (the columns of store.schema): nothing CasADi crosses a process boundary. The generated
-functions and the simulator's integrators are loaded and built once per process (the
-module-level caches of monopod.functions and monopod.sim); `warm_up` does it before the
-first task. Units: m, m/s, s, Nm, J.
+values (the columns of store.schema): nothing CasADi crosses a process boundary. The
+generated libraries are compiled and loaded once per process, the Functions and the
+simulator's integrators built once per thread (monopod.functions.PerThread), so a worker
+may run tasks in several threads. `warm_up` runs once per process before any point: the
+first caller (the worker plugin, or else the first task) runs it, a task arriving meanwhile
+waits for it, and it never runs beside a point. Units: m, m/s, s, Nm, J.
 """
 from __future__ import annotations
 
 import io
 import json
 import math
+import threading
 import time
 
 import numpy as np
@@ -49,12 +52,32 @@ def point_terrain(point: dict):
                                                          "max_lambda")})
 
 
+_WARM_UP_LOCK = threading.Lock()
+_warm_up_done = threading.Event()
+
+
 def warm_up() -> None:
-    """Load the generated functions and build the Detailed Model's integrators in this
-    process (a short x-MP-II run on Table 3's moderate ground), so that the first point
-    does not pay for it."""
-    closed_loop("xmp2", make_terrain("moderate"), h_des=0.33, xdot_des=0.8,
-                duration=WARM_UP_DURATION_S)
+    """Compile and load the generated functions and the simulator's runtime functions in this
+    process (a short x-MP-II run on Table 3's moderate ground, which also builds the
+    Detailed Model's integrators for the calling thread), so that the first point does not
+    pay for it.
+
+    Once per process, and never beside a point: the first call runs it holding a
+    process-wide lock, a call meanwhile (a task of another thread) waits for it, and later
+    calls return at once. run_batch calls it before its first point, so a worker plugin
+    that comes after the first task (a reused client registers it again) does nothing. A
+    warm-up that raises is not tried again: the points then meet the failure and record it.
+    """
+    if _warm_up_done.is_set():
+        return
+    with _WARM_UP_LOCK:
+        if _warm_up_done.is_set():
+            return
+        try:
+            closed_loop("xmp2", make_terrain("moderate"), h_des=0.33, xdot_des=0.8,
+                        duration=WARM_UP_DURATION_S)
+        finally:
+            _warm_up_done.set()
 
 
 def run_batch(kind: str, points: list[dict], keys: list[str],
@@ -77,6 +100,10 @@ def run_batch(kind: str, points: list[dict], keys: list[str],
     list of (key, row, bytes or None)
         One per point; a point that raises is an 'error' row and the batch goes on.
     """
+    try:
+        warm_up()   # once per process; waits while another thread warms up
+    except Exception:  # the points meet the same failure and record it in their rows
+        pass
     return [(key, *run_point(kind, point, keep_runs)) for key, point in zip(keys, points)]
 
 
