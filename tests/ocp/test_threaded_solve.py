@@ -48,8 +48,14 @@ def test_two_solves_in_two_threads_equal_the_serial_solves(guess, monkeypatch):
         return ocp.DirectCollocation(problem).solve(guess)
 
     serial = [solve(s) for s in SET_POINTS]
+    together = threading.Barrier(2)   # both threads start at once
+
+    def solve_in_step(set_point):
+        together.wait()
+        return solve(set_point)
+
     with ThreadPoolExecutor(2) as pool:
-        threaded = list(pool.map(solve, SET_POINTS))
+        threaded = list(pool.map(solve_in_step, SET_POINTS))
     assert len(solvers) == 4 and len(set(solvers[2:])) == 2   # every solve under the lock
     for one, other in zip(serial, threaded):
         assert one.status == other.status == "Solve_Succeeded"

@@ -38,8 +38,14 @@ def event_table(result) -> tuple[list, np.ndarray]:
 
 def test_four_runs_in_four_threads_equal_the_serial_runs_bit_for_bit():
     serial = [closed_loop(run) for run in RUNS]
-    with ThreadPoolExecutor(4) as pool:
-        threaded = list(pool.map(closed_loop, RUNS))
+    together = threading.Barrier(len(RUNS))   # every thread starts at once
+
+    def closed_loop_in_step(run):
+        together.wait()
+        return closed_loop(run)
+
+    with ThreadPoolExecutor(len(RUNS)) as pool:
+        threaded = list(pool.map(closed_loop_in_step, RUNS))
     for run, one, other in zip(RUNS, serial, threaded):
         assert one.error is None and other.error is None, run
         assert one.result.status == other.result.status == "complete"
