@@ -1,4 +1,4 @@
-"""The Detailed Model's DAE structures (Eq. (26)), built once per numerical setting.
+"""The Detailed Model's DAE structures (Eq. (26)), built once per numerical setting and thread.
 
 q = [l, γ, x_ft, y_ft]; x = [q, q̇] (differential), z = q̈ (algebraic) and, in stick, F_t:
 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g) = H q̈ + V − T. In contact F_g =
@@ -229,7 +229,8 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
 
 
 def dm_structures(opt: SimOptions) -> DMStructures:
-    """The DM's structures for these options, built on first use and kept for the session."""
+    """The DM's structures for these options, built at the calling thread's first use and
+    kept for it (events.cached_structures)."""
     key = ("dm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver,
            opt.functions)
     return ev.cached_structures(key, lambda: DMStructures(*key[1:]))

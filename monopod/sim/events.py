@@ -18,7 +18,8 @@ locates events itself:
 IDAS gets no consistent initial ẋ from CasADi per call (init_xdot is a construction
 option), so each IDAS call integrates deviation variables whose initial derivative is
 exactly 0 (see ScaledDAE); CVODES needs none. All calls go through Function.buffer()
-(FastCall). The guard rates are evaluated only at the two grid points that bracket an event
+(FastCall), whose work memory serves one thread: the structures are kept per thread
+(cached_structures). The guard rates are evaluated only at the two grid points that bracket an event
 (`outputs`), not on the whole grid.
 
 The located state is taken on the far side of the root (the guard already <= 0), so the
