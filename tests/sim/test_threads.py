@@ -3,6 +3,7 @@ the runs done one after the other (each thread builds its own integrators and th
 memory: monopod.functions.PerThread), and a failed event location is a typed error."""
 from __future__ import annotations
 
+import io
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -104,3 +105,16 @@ def test_a_failed_event_location_stops_the_run_with_its_partial_result(monkeypat
     assert error.mode == "flight" and error.t < 1.0
     assert error.result is not None and len(error.result.t) > 1
     assert error.result.status.startswith("error: event location")
+
+
+def test_the_main_threads_stderr_capture_passes_other_threads_writes_on():
+    """While the main thread keeps SUNDIALS' messages of its integrator call, a message
+    another thread writes meanwhile reaches the stream, not the main thread's error."""
+    kept, printed = io.StringIO(), io.StringIO()
+    capture = ev._MainThreadKept(kept, printed)
+    capture.write("main thread's message\n")
+    other = threading.Thread(target=capture.write, args=("other thread's message\n",))
+    other.start()
+    other.join()
+    assert kept.getvalue() == "main thread's message\n"
+    assert printed.getvalue() == "other thread's message\n"
