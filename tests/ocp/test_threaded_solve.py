@@ -44,7 +44,8 @@ def test_two_solves_in_two_threads_equal_the_serial_solves(guess, monkeypatch):
 
     def solve(set_point):
         h_des, xdot_des = set_point
-        problem = ocp.StrideProblem(TABLE4_ROBOT, SOFT, h_des, xdot_des, "effort", COARSE)
+        problem = ocp.StrideProblem(TABLE4_ROBOT, SOFT, h_des, xdot_des, objective="effort",
+                                      settings=COARSE)
         return ocp.DirectCollocation(problem).solve(guess)
 
     serial = [solve(s) for s in SET_POINTS]

@@ -5,6 +5,7 @@ reproduction, run again into a scratch folder, gives its committed summary to 1e
 maps take minutes on the sweep engine and are left to `make reproduce`."""
 import importlib
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -25,7 +26,10 @@ def test_every_key_is_rerun_or_named_as_not():
 @pytest.mark.parametrize("key", [*FAST_KEYS,
                                  *(pytest.param(k, marks=pytest.mark.slow) for k in SLOW_KEYS)])
 def test_a_reproduction_gives_its_committed_numbers(key, tmp_path):
-    committed = json.loads((ROOT / "reproduction" / "summary.json").read_text())[key]
+    published = ROOT / "reproduction" / "summary.json"
+    committed = json.loads(published.read_text())[key]
+    # a key may read another's entry (stability reads ocp's optimum), as in reproduction/
+    shutil.copy(published, tmp_path / "summary.json")
     result = importlib.import_module(runner.FIGURES[key]).run(tmp_path)
     fresh = json.loads(json.dumps(result.summary))   # as the runner writes it
     found = differences(committed, fresh)
