@@ -268,11 +268,15 @@ class SimResult:
             np.savez_compressed(path, **contents)
             return
         path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        except OSError as exc:   # name the file asked for, not the temporary one
+            raise OSError(exc.errno, f"{path}: cannot be written ({exc.strerror})",
+                          str(path)) from None
         try:
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, **contents)
-            os.replace(tmp, path)
+            replace_file(tmp, path)
         finally:
             if os.path.exists(tmp):
                 os.remove(tmp)
@@ -380,6 +384,27 @@ class SimResult:
             for g in self.gaits:
                 w.writerow([getattr(g, n) for n in names])
 
+
+
+def file_mode() -> int:
+    """The mode of a new file under this process's umask (0o666 & ~umask), as `open` gives."""
+    try:   # Linux >= 4.7: read without changing it (os.umask would, for every thread)
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def replace_file(temporary: str | Path, path: str | Path) -> None:
+    """Move a finished temporary file onto `path` atomically, with the mode a new file gets
+    under the user's umask (a tempfile.mkstemp file is 0600 whatever the umask)."""
+    os.chmod(temporary, file_mode())
+    os.replace(temporary, path)
 
 
 # SimResult.save's format: 1 = the arrays of SimResult.ARRAYS, meta (JSON) and

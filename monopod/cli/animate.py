@@ -30,7 +30,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         formatter_class=HelpFormatter)
     ani.add_argument("run", type=Path, metavar="RUN.npz", help="a saved SimResult")
     ani.add_argument("--out", type=Path, required=True, metavar="FILE",
-                     help="the animation: FILE.gif, FILE.mp4 or FILE.html")
+                     help="the animation: " + ", ".join(f"FILE{s}" for s in ANIMATION_FORMATS))
     ani.add_argument("--speed", type=positive_number, default=0.1,
                      help="slow motion: simulated seconds per second of video")
     ani.add_argument("--fps", type=positive_number, default=30.0, help="frames per second of video")

@@ -1,5 +1,6 @@
-"""What every command of the command line shares: the default controller, the exit codes
-and their help text, argument types, the help formatter, output-path checks."""
+"""What every command of the command line shares: the exit codes and their help text,
+argument types, the help formatter, output-path checks. The default controller is
+monopod.controllers.DEFAULT_CONTROLLER (the sweep's studies use it too)."""
 from __future__ import annotations
 
 import argparse
@@ -11,10 +12,10 @@ from pathlib import Path
 
 from monopod import params
 from monopod.controllers import CONTROLLERS
+from monopod.ocp.stride import GUESSES
 from monopod.params import parse_terrain
 
-DEFAULT_CONTROLLER = "xmp2_robust"
-"""`monopod simulate`'s and `monopod stability`'s controller unless --controller says otherwise."""
+
 class ExitCode(enum.IntEnum):
     """The exit status of every command; `EXIT_MEANINGS` says what each means (the README's
     and every --help's exit-status text are made from it)."""
@@ -67,11 +68,11 @@ def terrain_arg(text: str):
 
 
 def guess_arg(text: str) -> str:
-    """--guess: auto, crude, xmp2 or an existing .npz file."""
-    if text in ("auto", "crude", "xmp2"):
+    """--guess: a name of monopod.ocp.GUESSES or an existing .npz file."""
+    if text in GUESSES:
         return text
     if not (text.endswith(".npz") and Path(text).is_file()):
-        raise argparse.ArgumentTypeError(f"{text!r} is neither auto, crude, xmp2 nor an "
+        raise argparse.ArgumentTypeError(f"{text!r} is neither {', '.join(GUESSES)} nor an "
                                          "existing .npz file (saved with --out)")
     return text
 

@@ -12,6 +12,8 @@ from monopod.cli.common import (
     terrain_arg,
 )
 from monopod.formats import ANIMATION_FORMATS
+from monopod.ocp.problem import OBJECTIVES
+from monopod.ocp.stride import GUESSES
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -28,11 +30,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "(see 'monopod simulate --help')")
     opt.add_argument("--h-des", type=positive_number, default=0.33, help="apex height (m)")
     opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
-    opt.add_argument("--objective", choices=("effort", "positive_work"), default="effort",
+    opt.add_argument("--objective", choices=OBJECTIVES, default="effort",
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
                           "slack, exact)")
     opt.add_argument("--guess", type=guess_arg, default="auto",
-                     metavar="{auto,crude,xmp2,FILE.npz}",
+                     metavar="{" + ",".join((*GUESSES, "FILE.npz")) + "}",
                      help="initial guess: crude = the spring-mass stride from the set point "
                           "alone (then, if IPOPT fails, a continuation from stiffer ground "
                           "with more friction and no permanent deformation); xmp2 = x-MP-II's "
@@ -50,7 +52,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     opt.add_argument("--plot", type=Path, default=None, help="save a figure (.png)")
     opt.add_argument("--animate", type=Path, default=None, metavar="FILE",
                      help="animate the optimal stride beside x-MP-II's (when it has one) into "
-                          "FILE (.gif, .mp4 or .html) at 0.1x speed and 30 fps")
+                          f"FILE ({', '.join(ANIMATION_FORMATS)}) at 0.1x speed and 30 fps")
     return opt
 
 

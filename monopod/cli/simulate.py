@@ -7,7 +7,6 @@ from pathlib import Path
 
 from monopod import studies
 from monopod.cli.common import (
-    DEFAULT_CONTROLLER,
     ExitCode,
     HelpFormatter,
     controller_options,
@@ -18,9 +17,10 @@ from monopod.cli.common import (
     terrain_arg,
     wrap,
 )
-from monopod.controllers import CONTROLLERS
+from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.formats import ANIMATION_FORMATS
+from monopod.params import TERRAIN_PRESETS
 from monopod.sim import SimOptions
 
 
@@ -44,11 +44,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
           "The robot fell when the body drops below 0.5 L or |γ| exceeds 60°.")
     sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
-                     help="the controller (see 'controllers' below; the default is the "
-                          "project's robust x-MP-II, xmp2 is the paper's Table 2 as printed)")
+                     help="the controller (see 'controllers' below; the default, "
+                          "monopod.controllers.DEFAULT_CONTROLLER, is the one of every "
+                          "command and study; xmp2 is the paper's Table 2 as printed)")
     sim.add_argument("--terrain", type=terrain_arg, default="moderate",
-                     help="soft | moderate | stiff (Table 3) | rigid (Simple Model) | custom "
-                          "key=value pairs: kg, mu_s, mu_c, c_a, n, max_lambda (see "
+                     help=f"{' | '.join(TERRAIN_PRESETS)} (Table 3; rigid: the Simple Model) "
+                          "| custom key=value pairs: kg, mu_s, mu_c, c_a, n, max_lambda (see "
                           "'terrains' below)")
     sim.add_argument("--h-des", type=positive_number, default=0.33,
                      help="apex-height set point (m)")
@@ -84,7 +85,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     sim.add_argument("--plot", type=Path, default=None,
                      help="save a figure (.png): apex height and speed per gait, torque, leg angle")
     sim.add_argument("--animate", type=Path, default=None, metavar="FILE",
-                     help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
+                     help=f"animate the whole run into FILE ({', '.join(ANIMATION_FORMATS)}) "
+                          "at 0.1x speed "
                           "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
                      help="save the per-gait summary (.json): an object with 'status' (the "

@@ -8,14 +8,14 @@ from pathlib import Path
 
 from monopod import stability
 from monopod.cli.common import (
-    DEFAULT_CONTROLLER,
     HelpFormatter,
     output_path,
     positive_number,
     terrain_arg,
     wrap,
 )
-from monopod.controllers import CONTROLLERS
+from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER
+from monopod.params import TERRAIN_PRESETS
 from monopod.results import SimulationError
 
 
@@ -33,9 +33,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
         epilog="Exit status 0 when computed (stable or not; see the printed verdict), 1 if "
                "the settling run fell, 2 on bad input, 3 if the simulator stopped.")
     stab.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
-                      help="the controller (see 'monopod simulate --help')")
+                      help="the controller (see 'monopod simulate --help'; the default is "
+                           "every command's, monopod.controllers.DEFAULT_CONTROLLER)")
     stab.add_argument("--terrain", type=terrain_arg, default="moderate",
-                      help="Table-3 name or custom key=value terrain, as for simulate")
+                      help=f"{' | '.join(p for p in TERRAIN_PRESETS if p != 'rigid')} "
+                           "(Table 3) or custom key=value pairs, as for simulate")
     stab.add_argument("--h-des", type=positive_number, default=0.33,
                       help="apex-height set point (m)")
     stab.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")

@@ -9,6 +9,7 @@ from monopod.cli.common import (
     HelpFormatter,
     wrap,
 )
+from monopod.sweep.spec import KIND_KEYS, KINDS, POINT_KEYS
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -18,14 +19,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description=wrap(
             "Run every point of a study file not yet finished in --out, as tasks on "
             "dask.distributed (default: one worker process per core on this machine), and "
-            "store one row per point in OUT/results.parquet as results arrive. A rerun skips "
-            "the finished points; Ctrl-C keeps them. The study file (TOML) has [study] "
-            "(name, kind = 'simulate' or 'optimize', settings shared by every point such as "
-            "duration or objective), [fixed] (values shared by every point), [grid] (lists "
-            "whose Cartesian product gives the points) or [[points]] tables. Keys: "
-            "terrain (a preset: soft, moderate, stiff, rigid) or kg, mu_s, mu_c, c_a, n, "
-            "max_lambda; h_des, xdot_des, h0, xdot0; controller, duration (simulate); "
-            "objective (optimize).")
+            "store one row per point in OUT/results.parquet as results arrive. A rerun of "
+            "the same study skips the finished points; Ctrl-C keeps them. The folder records "
+            "the study's hash (of its points and settings): another study is refused unless "
+            "--overwrite. The study file (TOML) has [study] (name, kind = one of "
+            f"{', '.join(KINDS)}, settings shared by every point such as duration or "
+            "objective), [fixed] (values shared by every point), [grid] (lists whose "
+            "Cartesian product gives the points) or [[points]] tables.")
+        + "\n\nkeys per kind:\n" + "\n".join(
+            f"  {kind:<9} " + wrap(", ".join(keys), 76).replace("\n", "\n" + " " * 12)
+            for kind, keys in KIND_KEYS.items())
+        + "\n\nkeys:\n" + "\n".join(
+            f"  {key:<11} " + wrap(text, 75).replace("\n", "\n" + " " * 14)
+            for key, text in POINT_KEYS.items())
         + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
           "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
           "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
@@ -43,6 +49,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "environment's DASK_SCHEDULER_ADDRESS, else a local cluster)")
     swp.add_argument("--keep-runs", action="store_true",
                      help="also keep every point's full result as DIR/runs/<key>.npz")
+    swp.add_argument("--overwrite", action="store_true",
+                     help="DIR holds another study's results: delete them (results.parquet, "
+                          "parts/, runs/, the study file, sweep.json) and run this study")
     return swp
 
 
@@ -56,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers = {args.workers} must be >= 1")
     try:
         sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
-              keep_runs=args.keep_runs)
+              keep_runs=args.keep_runs, overwrite=args.overwrite)
     except KeyboardInterrupt:   # the sweep kept every finished point and said so
         return ExitCode.INTERRUPTED
     return ExitCode.OK

@@ -3,7 +3,8 @@
 `CONTROLLERS` maps each controller name (the CLI's ``--controller`` choices, the names the
 studies and reproductions use) to a `RegisteredController`: the class, a one-line
 description, the constructor options a user may set, and how to build it for a robot and
-its first set points. `make_controller(name, robot, set_points, **options)` builds one.
+its first set points. `make_controller(name, robot, set_points, **options)` builds one;
+`DEFAULT_CONTROLLER` names the one every command and study runs unless told otherwise.
 
 A new controller is one entry::
 
@@ -145,6 +146,10 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         mirrored_backward=True),
 })
 """Every controller by name, in the order the CLI lists them."""
+
+DEFAULT_CONTROLLER = "xmp2_robust"
+"""The controller of every command and study that runs one unless told otherwise
+(`monopod simulate`, `monopod stability`, a simulate study's points without `controller`)."""
 
 
 def make_controller(name: str, robot: Robot, set_points: Targets | None = None,

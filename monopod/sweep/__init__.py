@@ -18,7 +18,7 @@ from monopod.sweep.spec import StudyError, SweepStudy, load_study, parse_study, 
 
 def sweep(study: SweepStudy | str | Path | dict, out: str | Path, *, client=None,
           workers: int | None = None, scheduler: str | None = None, keep_runs: bool = False,
-          progress: bool | None = None):
+          progress: bool | None = None, overwrite: bool = False):
     """Run a study's points not yet finished in `out`.
 
     Parameters
@@ -38,19 +38,23 @@ def sweep(study: SweepStudy | str | Path | dict, out: str | Path, *, client=None
         Also keep each point's full result as out/runs/<key>.npz.
     progress : bool, optional
         A progress bar (True) or a line per ~5 % (False); default: the bar on a terminal.
+    overwrite : bool
+        `out` holds the results of another study (its recorded hash differs): delete them
+        and run this one. Without it such a folder is refused; the same study resumes.
 
     Returns
     -------
     engine.SweepOutcome
         Its `table` (pandas) holds the study's rows. Raises StudyError (a ValueError) for a
-        bad study, store.StoreError (a ValueError) for an unusable `out`, and
+        bad study, store.StoreError (a ValueError) for an unusable `out` (a file, in use by
+        another sweep, another study's), and
         KeyboardInterrupt, after storing what finished, when interrupted.
     """
     # The engine imports dask.distributed, pandas and pyarrow (about a second): only when a
     # sweep runs, so that `import monopod` stays light.
     from monopod.sweep.engine import run_sweep
     return run_sweep(study, out, client=client, workers=workers, scheduler=scheduler,
-                     keep_runs=keep_runs, progress=progress)
+                     keep_runs=keep_runs, progress=progress, overwrite=overwrite)
 
 
 __all__ = ["sweep", "SweepStudy", "StudyError", "load_study", "parse_study", "study_from_dict"]

@@ -107,13 +107,14 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
               client: Client | None = None, workers: int | None = None,
               scheduler: str | None = None, keep_runs: bool = False,
               batch_size: int | None = None, progress: bool | None = None,
-              on_batch=None, log=print) -> SweepOutcome:
+              overwrite: bool = False, on_batch=None, log=print) -> SweepOutcome:
     """Run every point of `study` not yet finished in `out`.
 
     Parameters
     ----------
     study : a SweepStudy, a study file's path or a dict of its sections.
-    out : the output folder (store.ResultStore; StoreError if unusable).
+    out : the output folder (store.ResultStore; StoreError if unusable, in use, or holding
+        another study's results).
     client : an existing dask Client to use (not closed here); else `scheduler` (an address
         such as tcp://host:8786, default the environment's DASK_SCHEDULER_ADDRESS) is
         connected to, else a LocalCluster of `workers` processes (default: one per core) is
@@ -122,6 +123,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
     batch_size : points per task (default points_per_task).
     progress : a tqdm bar (True), a line per ~5 % of the points (False); default: the bar
         when stdout is a terminal.
+    overwrite : `out` holds another study's results: delete them and run this study.
     on_batch : called with the stored (key, point, row, npz) list after every batch.
     log : where the one-line messages go.
 
@@ -134,7 +136,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         study = load_study(study)
     elif isinstance(study, dict):
         study = study_from_dict(study)
-    with ResultStore(out, study) as store:
+    with ResultStore(out, study, overwrite=overwrite, log=log) as store:
         finished = store.finished_keys()
         todo = [(k, p) for k, p in zip(study.keys, study.points) if k not in finished]
         skipped = len(study.points) - len(todo)

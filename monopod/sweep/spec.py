@@ -25,10 +25,11 @@ Point keys are the command line's names (POINT_KEYS, units there): the terrain a
 (`terrain`, optionally with `max_lambda`) or by its values `kg, mu_s, mu_c, c_a, n,
 max_lambda` (monopod.params.make_terrain: unset values are those of Table 3's moderate
 ground), the set points `h_des, xdot_des` and the start `h0, xdot0` (default: the set
-points), and per kind `controller, duration` (simulate) or `objective` (optimize, default
-effort); an envelope point is a terrain and `h_des` only (monopod.ocp.envelope searches its
-forward speeds). A key is set once per point: in [study], [fixed], and [grid] or the point's
-table.
+points), and per kind `controller, duration` (simulate; the controller's default is
+monopod.controllers.DEFAULT_CONTROLLER, as on the command line) or `objective` (optimize,
+default effort); an envelope point is a terrain and `h_des` only (monopod.ocp.envelope
+searches its forward speeds). A key is set once per point: in [study], [fixed], and [grid]
+or the point's table.
 Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
 is what a worker receives; its key is the hash of that dict.
 """
@@ -42,7 +43,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from monopod.controllers import CONTROLLERS, make_controller
+from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER, make_controller
 from monopod.controllers.base import Targets
 from monopod.ocp import OBJECTIVES
 from monopod.ocp.problem import validate as validate_stride_problem
@@ -64,9 +65,11 @@ POINT_KEYS = {
     "xdot_des": "forward-speed set point (m/s)",
     "h0": "initial apex height (m, default h_des)",
     "xdot0": "initial forward speed (m/s, default xdot_des)",
-    "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers)",
+    "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers; "
+                  f"default {DEFAULT_CONTROLLER}, as for monopod simulate)",
     "duration": "simulated time (s)",
-    "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)}",
+    "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)} (default "
+                 "effort)",
 }
 """Every key a point may set, with its meaning and unit."""
 
@@ -112,6 +115,15 @@ class SweepStudy:
     keys: tuple[str, ...]
     text: str
     suffix: str
+
+    @property
+    def fingerprint(self) -> str:
+        """The study's hash: 16 hex digits of the sha256 of its kind and its points' keys,
+        sorted (each key hashes a point's full input, settings such as duration included).
+        The same points give the same hash whatever the file's layout, order, comments or
+        name; the output folder records it (monopod.sweep.store)."""
+        text = json.dumps({"kind": self.kind, "points": sorted(self.keys)})
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def point_key(kind: str, point: dict) -> str:
@@ -303,7 +315,7 @@ def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
 
 def _resolve(kind: str, values: dict, label: str) -> dict:
     """The plain, complete input of one point (INPUT_COLUMNS[kind]); StudyError if bad."""
-    needed = {"simulate": ("h_des", "xdot_des", "controller", "duration"),
+    needed = {"simulate": ("h_des", "xdot_des", "duration"),
               "optimize": ("h_des", "xdot_des"), "envelope": ("h_des",)}[kind]
     for key in needed:
         if key not in values:
@@ -357,7 +369,8 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
         except ValueError as exc:
             raise StudyError(f"{label}: {exc}") from None
         return {c: point[c] for c in INPUT_COLUMNS[kind]}
-    point["controller"] = _text(values, "controller", label, tuple(CONTROLLERS))
+    point["controller"] = (_text(values, "controller", label, tuple(CONTROLLERS))
+                           if "controller" in values else DEFAULT_CONTROLLER)
     duration = _number(values, "duration", label)
     if not 0.0 < duration <= MAX_DURATION_S:
         raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")

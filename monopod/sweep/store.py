@@ -8,15 +8,26 @@ Layout of the output folder DIR:
   sweep and at the start of the next, so a sweep stopped by Ctrl-C, a killed worker or a
   crash keeps every batch it had received, and no key appears twice;
 - runs/<key>.npz: a point's full result, when asked (`--keep-runs`);
-- study.toml (or study.json) and sweep.json: the study as given, the package and library
-  versions; sweep.lock: held while a sweep writes into DIR.
+- study.toml (or study.json) and sweep.json: the study as given, its hash
+  (`SweepStudy.fingerprint`), the package and library versions;
+- sweep.lock: while a sweep writes into DIR, its process id and host (JSON), locked
+  (flock) and removed when the sweep ends, however it ends; a lock whose process is gone
+  (a killed sweep) is taken over with a warning.
+
+The folder is its study's: a study whose hash differs from the one recorded is refused
+(StoreError naming both) unless `overwrite`, which deletes the old results first; the same
+study resumes. Every file gets the mode of the user's umask.
 """
 from __future__ import annotations
 
+import atexit
 import fcntl
 import json
 import os
 import platform
+import shutil
+import socket
+import sys
 import time
 import uuid
 from importlib import metadata
@@ -26,6 +37,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from monopod.results import replace_file
 from monopod.sweep.spec import INPUT_COLUMNS, TEXT_KEYS, SweepStudy
 
 RESULTS_FILE = "results.parquet"
@@ -102,6 +114,118 @@ class StoreError(ValueError):
     """The output folder cannot be used (not a folder, not writable, in use, other kind)."""
 
 
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+class FolderLock:
+    """DIR/sweep.lock: one sweep at a time writes into a folder.
+
+    The file holds the owner's process id and host (JSON) and is flock-ed while held, so a
+    lock left by a process that is gone (killed, or the machine restarted) is known stale:
+    it is taken over, with a warning through `log`. A live lock is refused naming its pid
+    and host. `release` (also run at exit, should the owner forget) removes the file.
+
+    Parameters
+    ----------
+    path : Path
+        The lock file.
+    log : callable
+        Where the warning about a stale lock goes.
+
+    Raises StoreError when the folder is in use (or the lock cannot be made).
+    """
+
+    def __init__(self, path: Path, log=_stderr):
+        self.path = path
+        self._file = None
+        while self._file is None:
+            try:
+                handle = open(path, "a+")
+            except OSError as exc:
+                raise StoreError(f"out folder {path.parent}: not usable ({exc.strerror})") \
+                    from None
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                owner = _read_owner(handle)
+                handle.close()
+                raise StoreError(f"out folder {path.parent}: another sweep is writing into "
+                                 f"it ({_describe_owner(owner)}; lock file {path})") from None
+            if not _same_file(handle, path):   # unlinked by its owner meanwhile: again
+                handle.close()
+                continue
+            owner = _read_owner(handle)
+            if owner.get("host") not in (None, socket.gethostname()):
+                handle.close()
+                raise StoreError(f"out folder {path.parent}: locked by a sweep on another "
+                                 f"machine ({_describe_owner(owner)}); if no sweep runs "
+                                 f"there, delete {path}")
+            if owner:
+                log(f"warning: {path} was left by a sweep that is gone "
+                    f"({_describe_owner(owner)}): taken over")
+            handle.seek(0)
+            handle.truncate()
+            json.dump({"pid": os.getpid(), "host": socket.gethostname(),
+                       "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+                      handle)
+            handle.write("\n")
+            handle.flush()
+            self._file = handle
+        atexit.register(self.release)
+
+    def release(self) -> None:
+        """Remove the lock file and unlock it (again: nothing)."""
+        if self._file is None:
+            return
+        atexit.unregister(self.release)
+        try:
+            if _same_file(self._file, self.path):
+                self.path.unlink()
+        except OSError:
+            pass
+        self._file.close()
+        self._file = None
+
+
+def _same_file(handle, path: Path) -> bool:
+    try:
+        return os.path.samestat(os.fstat(handle.fileno()), os.stat(path))
+    except OSError:
+        return False
+
+
+def _read_owner(handle) -> dict:
+    """The owner recorded in a lock file ({} if none: empty, or written by an older
+    monopod)."""
+    handle.seek(0)
+    try:
+        owner = json.loads(handle.read() or "{}")
+    except ValueError:
+        return {}
+    return owner if isinstance(owner, dict) else {}
+
+
+def _describe_owner(owner: dict) -> str:
+    if not owner:
+        return "owner not recorded"
+    alive = ""
+    if owner.get("host") == socket.gethostname() and isinstance(owner.get("pid"), int):
+        alive = ", running" if _alive(owner["pid"]) else ", no longer running"
+    return (f"pid {owner.get('pid')} on {owner.get('host')}{alive}, since "
+            f"{owner.get('started_utc', '?')}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:   # someone else's process
+        return True
+    return True
+
+
 class ResultStore:
     """The output folder of one study (see the module docstring).
 
@@ -109,27 +233,31 @@ class ResultStore:
     ----------
     out : the folder; created if missing.
     study : the study whose results it holds (its file and the versions are written now).
+    overwrite : the folder holds another study's results: delete them (results.parquet,
+        parts/, runs/, the study file, sweep.json) instead of refusing.
+    log : where a warning goes (a stale lock taken over).
 
-    Raises StoreError when out is unusable. Use as a context manager, or call close(), to
-    release the folder's lock.
+    Raises StoreError when out is unusable, in use, or another study's. Use as a context
+    manager, or call close(), to release the folder's lock.
     """
 
-    def __init__(self, out: str | Path, study: SweepStudy):
+    def __init__(self, out: str | Path, study: SweepStudy, *, overwrite: bool = False,
+                 log=_stderr):
         self.out = Path(out)
         self.study = study
         self.schema = schema(study.kind)
+        if self.out.exists() and not self.out.is_dir():
+            raise StoreError(f"out folder {self.out}: is a file, not a folder; give a new "
+                             "folder or one this study wrote")
         try:
-            (self.out / PARTS_DIR).mkdir(parents=True, exist_ok=True)
-            self._lock = open(self.out / LOCK_FILE, "w")
+            self.out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise StoreError(f"out folder {self.out}: not usable ({exc.strerror})") from None
-        try:
-            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._lock.close()
-            raise StoreError(f"out folder {self.out}: another sweep is writing into it") \
+            raise StoreError(f"out folder {self.out}: cannot be made ({exc.strerror})") \
                 from None
+        self._lock = FolderLock(self.out / LOCK_FILE, log=log)
         try:
+            self._claim(overwrite)
+            (self.out / PARTS_DIR).mkdir(exist_ok=True)
             if (self.results_path.exists()
                     and pq.read_schema(self.results_path).names != self.schema.names):
                 raise StoreError(f"out folder {self.out}: it holds results with other "
@@ -140,7 +268,7 @@ class ResultStore:
         except OSError as exc:
             self.close()
             raise StoreError(f"out folder {self.out}: cannot write ({exc.strerror})") from None
-        except StoreError:
+        except BaseException:   # StoreError, Ctrl-C: the lock goes with it
             self.close()
             raise
 
@@ -151,9 +279,41 @@ class ResultStore:
         self.close()
 
     def close(self) -> None:
-        """Release the folder's lock."""
-        if not self._lock.closed:
-            self._lock.close()
+        """Release the folder's lock (its file is removed)."""
+        self._lock.release()
+
+    def _claim(self, overwrite: bool) -> None:
+        """Refuse (StoreError) a folder that holds another study's results, or clear it."""
+        recorded = _read_json(self.out / META_FILE)
+        mine = self.study.fingerprint
+        theirs = recorded.get("study_hash")
+        if theirs is None and not self._holds_results():
+            return
+        if theirs is None:   # written before folders recorded their study: by its points
+            stored = self.finished_keys() if self._schema_matches() else {None}
+            if stored <= set(self.study.keys):
+                return
+        elif theirs == mine:
+            return
+        if overwrite:
+            for name in (RESULTS_FILE, META_FILE, "study.toml", "study.json"):
+                (self.out / name).unlink(missing_ok=True)
+            for folder in (PARTS_DIR, RUNS_DIR):
+                shutil.rmtree(self.out / folder, ignore_errors=True)
+            return
+        raise StoreError(
+            f"out folder {self.out}: it holds the results of study "
+            f"{recorded.get('study', '?')!r} (hash {theirs or 'not recorded'}, "
+            f"{recorded.get('points', '?')} points); this is study {self.study.name!r} "
+            f"(hash {mine}, {len(self.study.points)} points), another study. Give another "
+            "folder, or --overwrite (overwrite=True) to delete those results and run this one")
+
+    def _holds_results(self) -> bool:
+        return self.results_path.exists() or any((self.out / PARTS_DIR).glob("*.parquet"))
+
+    def _schema_matches(self) -> bool:
+        return (not self.results_path.exists()
+                or pq.read_schema(self.results_path).names == self.schema.names)
 
     @property
     def results_path(self) -> Path:
@@ -168,8 +328,8 @@ class ResultStore:
         versions = {name: _version(name) for name in
                     ("monopod", "casadi", "numpy", "dask", "distributed", "pandas", "pyarrow")}
         (self.out / META_FILE).write_text(json.dumps(
-            {"study": self.study.name, "kind": self.study.kind,
-             "points": len(self.study.points), "versions": versions,
+            {"study": self.study.name, "study_hash": self.study.fingerprint,
+             "kind": self.study.kind, "points": len(self.study.points), "versions": versions,
              "python": platform.python_version(),
              "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
             indent=1) + "\n")
@@ -211,7 +371,7 @@ class ResultStore:
         name = uuid.uuid4().hex
         temporary = self.out / PARTS_DIR / f".{name}.tmp"
         pq.write_table(table, temporary)
-        os.replace(temporary, self.out / PARTS_DIR / f"{name}.parquet")
+        replace_file(temporary, self.out / PARTS_DIR / f"{name}.parquet")
 
     def compact(self) -> None:
         """Merge the part files into results.parquet (first row of a key wins), then delete
@@ -229,7 +389,7 @@ class ResultStore:
         temporary = self.out / f".{RESULTS_FILE}.tmp"
         pq.write_table(pa.Table.from_pandas(merged, schema=self.schema, preserve_index=False),
                        temporary)
-        os.replace(temporary, self.results_path)
+        replace_file(temporary, self.results_path)
         for part in parts:
             part.unlink()
 
@@ -240,7 +400,15 @@ class ResultStore:
 def _write_atomic(path: Path, data: bytes) -> None:
     temporary = path.with_name(f".{path.name}.tmp")
     temporary.write_bytes(data)
-    os.replace(temporary, path)
+    replace_file(temporary, path)
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
 
 
 def _version(name: str) -> str | None:
