@@ -21,7 +21,8 @@ OUT.mkdir(parents=True, exist_ok=True)
 # %% [markdown]
 # ## x-MP-II's stride and the optimum
 # `xmp2_stride` simulates x-MP-II at the set points and cuts its last complete stride;
-# its states warm-start the optimisation.
+# its states warm-start the optimisation. The stride is returned even where x-MP-II fell
+# or missed the set point: its `verdict` says whether the costs can be compared.
 
 # %%
 robot, h_des, xdot_des = TABLE4_ROBOT, 0.33, 0.8     # m, m/s
@@ -29,8 +30,12 @@ reference = xmp2_stride(robot, SOFT, h_des, xdot_des)
 solution = solve_stride(robot, SOFT, h_des, xdot_des, objective="effort",
                         guess=reference.guess)
 print(f"IPOPT {solution.status} in {solution.solve_time_s:.2f} s")
-print(f"effort ∫τ² dt: optimal {solution.effort:.4g} N²m²s, x-MP-II {reference.effort:.4g} "
-      f"N²m²s (ratio {reference.effort / solution.effort:.2f})")
+if reference.verdict(h_des, xdot_des) == "comparable":
+    print(f"effort ∫τ² dt: optimal {solution.effort:.4g} N²m²s, x-MP-II "
+          f"{reference.effort:.4g} N²m²s (ratio {reference.effort / solution.effort:.2f})")
+else:
+    print(f"effort ∫τ² dt: optimal {solution.effort:.4g} N²m²s; "
+          f"{reference.describe(h_des, xdot_des)}")
 print(f"stance {solution.stance_time:.4f} s (x-MP-II {reference.stance_time:.4f} s), "
       f"peak torque {solution.peak_torque:.2f} Nm (x-MP-II {reference.peak_torque:.2f} Nm)")
 

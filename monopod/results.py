@@ -50,6 +50,14 @@ MODES = ("flight", "compression_slip", "compression_stick", "restitution_slip",
          "restitution_stick", "sm_stance")
 MODE_CODE = {name: k for k, name in enumerate(MODES)}
 
+CSV_COLUMNS = ("t_s", "l_m", "gamma_rad", "x_ft_m", "y_ft_m", "ldot_mps", "gammadot_radps",
+               "xdot_ft_mps", "ydot_ft_mps", "x_body_m", "y_body_m", "xdot_body_mps",
+               "ydot_body_mps", "tau_Nm", "F_g_N", "F_t_N", "mode",
+               *(f"{b}_J" for b in BOOKS), "mechanical_energy_J")
+"""The columns of SimResult.to_csv's time series (units in the names)."""
+EVENT_CSV_COLUMNS = ("t_s", "kind", "l_m", "gamma_rad", "x_ft_m", "y_ft_m", "info")
+"""The columns of SimResult.to_csv's <stem>_events.csv."""
+
 # Kinds in the events table.
 EVENT_KINDS = ("start", "touchdown", "max_compression", "recompression", "foot_off",
                "liftoff", "rebound", "slip_to_stick", "stick_to_slip", "apex",
@@ -356,33 +364,56 @@ class SimResult:
             raise bad(f"model {header['model']!r} is neither 'DM' nor 'SM'")
         return cls(events=events, gaits=gaits, **header, **arrays)
 
-    def to_csv(self, path: str | Path) -> None:
-        """Time series as CSV (one row per sample); events and gaits beside it as
-        <stem>_events.csv and <stem>_gaits.csv."""
+    def to_csv(self, path: str | Path) -> tuple[Path, Path, Path]:
+        """Write the run as three CSV files (a header row, then one row per item).
+
+        - `path`: the time series, one row per recorded sample, columns CSV_COLUMNS:
+          t_s; the state l_m, gamma_rad, x_ft_m, y_ft_m and its rates ldot_mps,
+          gammadot_radps, xdot_ft_mps, ydot_ft_mps; the body's x_body_m, y_body_m,
+          xdot_body_mps, ydot_body_mps; tau_Nm (hip torque), F_g_N and F_t_N (ground
+          normal and tangential force), mode (a name of MODES); the energy books
+          actuator_J, ground_normal_J, ground_tangential_J, leg_damping_J, hip_damping_J
+          (cumulative from t = 0) and mechanical_energy_J.
+        - `<stem>_events.csv` beside it: one row per event, columns EVENT_CSV_COLUMNS:
+          t_s, kind (EVENT_KINDS), the state l_m, gamma_rad, x_ft_m, y_ft_m before the
+          event and info (its numbers as JSON).
+        - `<stem>_gaits.csv` beside it: one row per gait, the fields of GaitSummary (index,
+          t_start, t_td, t_lo, stance_time, t_apex, apex_height, apex_speed, ...; SI units
+          as documented there, NaN where a gait has none).
+
+        Parameters
+        ----------
+        path : str or Path
+            The time-series file (conventionally ``.csv``).
+
+        Returns
+        -------
+        tuple of Path
+            The three files: time series, events, gaits.
+        """
         path = Path(path)
-        header = (["t_s", "l_m", "gamma_rad", "x_ft_m", "y_ft_m", "ldot_mps", "gammadot_radps",
-                   "xdot_ft_mps", "ydot_ft_mps", "x_body_m", "y_body_m", "xdot_body_mps",
-                   "ydot_body_mps", "tau_Nm", "F_g_N", "F_t_N", "mode"]
-                  + [f"{b}_J" for b in BOOKS] + ["mechanical_energy_J"])
+        files = (path, path.with_name(path.stem + "_events.csv"),
+                 path.with_name(path.stem + "_gaits.csv"))
         with path.open("w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(header)
+            w.writerow(CSV_COLUMNS)
             for k in range(len(self.t)):
                 w.writerow([self.t[k], *self.q[k], *self.qdot[k], *self.body_pos[k],
                             *self.body_vel[k], self.tau[k], self.F_g[k], self.F_t[k],
                             MODES[int(self.mode[k])], *self.energy[k],
                             self.mechanical_energy[k]])
-        with path.with_name(path.stem + "_events.csv").open("w", newline="") as f:
+        with files[1].open("w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["t_s", "kind", "l_m", "gamma_rad", "x_ft_m", "y_ft_m", "info"])
+            w.writerow(EVENT_CSV_COLUMNS)
             for e in self.events:
                 w.writerow([e.t, e.kind, *e.q, json.dumps(e.info, default=float)])
-        with path.with_name(path.stem + "_gaits.csv").open("w", newline="") as f:
+        with files[2].open("w", newline="") as f:
             names = [fl.name for fl in fields(GaitSummary)]
             w = csv.writer(f)
             w.writerow(names)
             for g in self.gaits:
                 w.writerow([getattr(g, n) for n in names])
+        return files
 
 
 

@@ -17,8 +17,10 @@ simulations from the steady apex with one coordinate perturbed by ± its step; t
 multipliers are its eigenvalues (section and units do not change them). |μ| < 1 for all
 of them: the gait is orbitally stable. Where the map is only piecewise smooth at the steady
 gait (x-MP-II's slip compensation, Table 2 (c), ends just as the foot sticks), the central
-differences average the two one-sided derivatives; the multipliers of the two-gait map
-(`gaits=2`) tell how much that matters.
+differences average the two one-sided derivatives. The map over k gaits (`gaits=k`) gives
+a per-gait |μ| that would equal the one-gait map's if the section held the whole state and
+the map were smooth; it does not (see floquet_multipliers: on soft ground the largest per
+gait rises from 0.53 to 0.66 for xmp2_robust from k = 1 to 2), so k = 2 or 3 is the check.
 
 The controller only sees measurements taken at foot-off; a restart at the apex would show
 it the flight losses of half a flight only. The restarted controller is therefore handed
@@ -289,10 +291,16 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
         velocity held (two more coordinates, leg_length_m and leg_rate_mps): to check that
         the extension's oscillation is slaved (its multipliers small, the others unchanged).
     gaits : int
-        Linearise the map over this many gaits (≥ 1): its eigenvalues are the multipliers
-        to the power `gaits`, so max_abs (per gait) from gaits = 1, 2, 3 agreeing tells how
-        well the section captures the state; StabilityResult.multipliers are then the
-        k-gait map's eigenvalues.
+        Linearise the map over this many gaits k (≥ 1); StabilityResult.multipliers are
+        then the k-gait map's eigenvalues and max_abs their largest modulus to the power
+        1/k (per gait). Were the section the whole state and the map smooth at the orbit,
+        the k-gait map would be the one-gait map applied k times and max_abs would not
+        depend on k. It does: on soft ground at (0.33 m, 0.8 m/s), k = 1, 2, 3 give
+        0.53, 0.66, 0.64 for xmp2_robust and 0.37, 0.51, 0.54 for xmp2, so the one-gait
+        multipliers understate how slowly a perturbation decays over several gaits (what
+        the section leaves out, such as the leg's extension taken as slaved, and the
+        slip compensation's kink, act across gaits). Compare k = 1 with k = 2 or 3
+        before trusting a margin.
     options : SimOptions, optional
         Simulator settings of every run (default settings when None).
 

@@ -11,6 +11,7 @@ from monopod.cli.common import (
     wrap,
 )
 from monopod.formats import ANIMATION_FORMATS
+from monopod.params import TERRAIN_PRESETS
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -56,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = SimResult.load(args.run)
     except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        stride = _stride_file(args.run)
+        if stride is not None:
+            raise ValueError(stride) from None
         raise ValueError(f"cannot read the run {args.run}: {exc}") from None
     started = time.perf_counter()
     try:
@@ -66,3 +70,29 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
           f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
     return 0
+
+
+STRIDE_MEMBERS = {"objective", "durations", "torque_t", "h_des", "xdot_des"}
+"""Members of a stride file (monopod.ocp StrideSolution.save) that a saved run lacks."""
+
+
+def _stride_file(path: Path) -> str | None:
+    """What to say when `path` is an optimal stride saved by `monopod optimize --out`
+    rather than a run (None when it is not one)."""
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not STRIDE_MEMBERS <= set(data.files):
+                return None
+            terrain, objective = str(data["terrain"]), str(data["objective"])
+            h_des, xdot_des = float(data["h_des"]), float(data["xdot_des"])
+    except Exception:   # unreadable: SimResult.load's message stands
+        return None
+    if terrain not in TERRAIN_PRESETS:   # a custom terrain: its values are not in the file
+        terrain = "KEY=VALUE,... (the stride's terrain)"
+    return (f"{path} is an optimal stride (saved by 'monopod optimize --out'), not a "
+            "simulated run: animate it beside x-MP-II's with 'monopod optimize --terrain "
+            f"{terrain} --h-des {h_des:g} --xdot-des {xdot_des:g} --objective {objective} "
+            f"--guess {path} --animate FILE.gif' (solves again from it), or animate a run "
+            "saved by 'monopod simulate --out RUN.npz'")

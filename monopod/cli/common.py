@@ -7,6 +7,7 @@ import argparse
 import enum
 import math
 import os
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -146,11 +147,62 @@ def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Pa
     if path.suffix.lower() not in suffixes:
         raise ValueError(f"{option} {path}: must end in {' or '.join(suffixes)}")
     folder = path.parent
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option} {path}: {folder} is a file, not a folder")
     if not folder.is_dir():
         raise ValueError(f"{option} {path}: the folder {folder} does not exist")
-    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+    if path.exists() and not os.access(path, os.W_OK):
         raise ValueError(f"{option} {path}: cannot be written (permissions)")
+    _check_writable(folder, f"{option} {path}")
     return path
+
+
+def output_folder(path: Path, option: str) -> Path:
+    """Check an output folder before anything runs: a folder (not a file), or a new one in
+    an existing folder, that can be written.
+
+    Parameters
+    ----------
+    path : Path
+        The folder asked for.
+    option : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    Path
+        `path`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the path and what is wrong (exit status 2).
+    """
+    if path.exists():
+        if not path.is_dir():
+            raise ValueError(f"{option} {path}: is a file, not a folder; give a folder")
+        _check_writable(path, f"{option} {path}")
+        return path
+    parent = path.parent
+    if not parent.is_dir():
+        raise ValueError(f"{option} {path}: "
+                         + (f"{parent} is a file, not a folder" if parent.exists()
+                            else f"the folder {parent} does not exist"))
+    _check_writable(parent, f"{option} {path}")
+    return path
+
+
+def _check_writable(folder: Path, what: str) -> None:
+    """ValueError naming `what` and `folder` unless a file can be made in `folder` (tried:
+    permissions alone do not tell, e.g. under /proc, or for root)."""
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"{what}: the folder {folder} cannot be written (permissions)")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{what}: the folder {folder} cannot be written "
+                         f"({exc.strerror or exc})") from None
 
 
 def exit_status(result, fell: bool) -> int:
@@ -162,3 +214,18 @@ def exit_status(result, fell: bool) -> int:
     if result is None or result.status.startswith("error"):
         return ExitCode.SIMULATOR_STOPPED
     return ExitCode.OK
+
+
+def exit_code_table() -> str:
+    """The README's "Exit codes" table, made from ExitCode and EXIT_MEANINGS (a test keeps
+    README.md equal to it).
+
+    Returns
+    -------
+    str
+        A Markdown table, one row per ExitCode: the status, its name, what it means.
+    """
+    rows = ["| status | `ExitCode` | meaning |", "|---|---|---|"]
+    rows += [f"| {int(code)} | `{code.name}` | {EXIT_MEANINGS[code]} |" for code in ExitCode]
+    return "\n".join(rows) + "\n"
+

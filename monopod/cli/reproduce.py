@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from monopod.cli.common import output_folder
 from monopod.reproduce import runner
 
 
@@ -25,12 +26,8 @@ def run(args: argparse.Namespace) -> int:
     """`monopod reproduce`: rerun the paper's figures and tables given (all by default)
     into the reproduction folder (--out).
 
-    Returns 0; an --out that is a file or has no parent folder is a ValueError (exit
-    status 2)."""
-    out = args.out or runner.REPRODUCTION_DIR
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: is a file; give a folder")
-    if not out.exists() and not out.parent.is_dir():
-        raise ValueError(f"--out {out}: the folder {out.parent} does not exist")
+    Returns 0; an --out that is a file, has no parent folder or cannot be written is a
+    ValueError (exit status 2)."""
+    out = output_folder(args.out or runner.REPRODUCTION_DIR, "--out")
     runner.run(args.figs, out)
     return 0

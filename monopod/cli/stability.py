@@ -43,6 +43,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     stab.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
     stab.add_argument("--settle-gaits", type=int, default=stability.SETTLE_GAITS,
                       help="gaits simulated before the steady apex is taken")
+    stab.add_argument("--gaits", type=int, default=1, metavar="N",
+                      help="linearise the return map over N gaits (the multipliers printed "
+                           "are that map's eigenvalues; the largest |mu| is per gait, its "
+                           "N-th root). The per-gait value depends on N where the section "
+                           "misses some state or the map has a kink (it rises from 0.53 to "
+                           "0.66 for xmp2_robust on soft ground from N = 1 to 2): compare")
     stab.add_argument("--json", type=Path, default=None,
                       help="save the result (.json): set points, steady apex, coordinates, "
                            "max_abs_multiplier, multipliers as [real, imaginary]")
@@ -58,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
     output_path(args.json, (".json",), "--json")
     try:
         result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
-                                               args.xdot_des, settle_gaits=args.settle_gaits)
+                                               args.xdot_des, settle_gaits=args.settle_gaits,
+                                               gaits=args.gaits)
     except stability.NoSteadyGait as exc:
         print(f"monopod stability: {exc}", file=sys.stderr)
         return 1 if exc.fell_at is not None else 3
@@ -69,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
           f"{result.xdot_des} m/s; steady apex {result.apex_height:.4f} m, "
           f"{result.apex_speed:.4f} m/s")
     print("section coordinates: " + ", ".join(result.coordinates))
+    if result.gaits > 1:
+        print(f"eigenvalues of the {result.gaits}-gait map (largest |mu| per gait: the "
+              f"{result.gaits}-th root of the largest):")
     for mu in result.multipliers:
         print(f"  mu = {mu.real:+.4f} {mu.imag:+.4f}i   |mu| = {abs(mu):.4f}")
     print(f"largest |mu| = {result.max_abs:.4f}: "

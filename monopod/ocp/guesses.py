@@ -325,9 +325,14 @@ def stride_from_simulation(result, source: str, *, which: int = -1) -> Simulated
 def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                 xdot_des: float, *, duration_s: float = 4.0,
                 energy_model: str = "approximate") -> SimulatedStride:
-    """x-MP-II's steady stride: simulated from an apex at the targets, the last stride cut.
+    """x-MP-II's last stride: simulated from an apex at the targets, the last complete
+    single-stance stride cut.
 
-    The output grid is fine (0.2 ms in flight) for the cost quadrature.
+    The output grid is fine (0.2 ms in flight) for the cost quadrature. The stride is
+    returned whether or not x-MP-II held the set point: it may have fallen after it
+    (`status` 'fell at t = ...'), not settled, or settled elsewhere. Before comparing a cost
+    with it, check ``stride.verdict(h_des, xdot_des) == "comparable"`` (`describe` says
+    why not); as a warm start any stride serves.
 
     Parameters
     ----------
@@ -345,12 +350,14 @@ def xmp2_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     Returns
     -------
     SimulatedStride
+        Its `status` is the simulation's ('complete', or 'fell at t = ...' when x-MP-II
+        fell after this stride), `verdict` whether it is a fair reference.
 
     Raises
     ------
     WarmStartError
-        The simulation has no single-stance stride (x-MP-II fell or rebounded, or the
-        simulator stopped).
+        The simulation has no complete single-stance stride at all (x-MP-II fell or
+        rebounded before one, or the simulator stopped).
     """
     started = time.perf_counter()
     missing = f"no x-MP-II stride on {terrain.name} at h_des {h_des} m, xdot_des {xdot_des} m/s"

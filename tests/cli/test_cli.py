@@ -47,21 +47,6 @@ def test_terrain_names_and_custom_terrains():
     assert plain.lambda_r(3) == 1.0 and plain.model == "viscoplastic"
 
 
-@pytest.mark.parametrize("text, word", [("mud", "terrain"), ("kg=abc", "kg"),
-                                        ("mu_s=0.5", "kg"), ("kg=1e5,foo=1", "foo"),
-                                        ("kg=-5", "k_g"), ("kg=1e5,mu_s=0.3,mu_c=0.5", "mu_c")])
-def test_bad_terrains_name_the_parameter(text, word):
-    with pytest.raises(ValueError, match=word):
-        cli.parse_terrain(text)
-
-
-def test_bad_option_exits_with_usage(capsys):
-    with pytest.raises(SystemExit) as exc:
-        cli.main(["simulate", "--controller", "lqr"])
-    assert exc.value.code == 2
-    assert "invalid choice" in capsys.readouterr().err
-
-
 # --- short closed-loop runs through the command line ------------------------------------
 def _simulate(tmp_path, *options):
     js = tmp_path / "gaits.json"

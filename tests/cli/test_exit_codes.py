@@ -1,5 +1,6 @@
 """Exit codes of every command (0 ok, 1 fell, 2 bad input or unusable output path, 3 simulator
-stopped, 4 optimisation failed, 130 interrupted) and output paths checked before the run."""
+stopped, 4 optimisation failed, 130 interrupted). Each command's bad input, output paths
+included, is in its own module, test_<command>.py."""
 import json
 import os
 import signal
@@ -33,43 +34,6 @@ def test_a_stopped_simulator_is_3_and_keeps_the_partial_result(tmp_path, capsys)
     assert "simulator stopped" in capsys.readouterr().err
     assert json.loads(js.read_text())["status"].startswith("error: tensile release")
     assert SimResult.load(out).status.startswith("error")
-
-
-@pytest.mark.parametrize("option, name", [
-    ("--out", "run.csv"), ("--out", "run"), ("--json", "gaits.txt"), ("--plot", "fig"),
-    ("--plot", "fig.jpg"), ("--animate", "run.avi")])
-def test_a_wrong_extension_is_refused_before_the_run(option, name, tmp_path, capsys):
-    path = tmp_path / name
-    assert cli.main(["simulate", option, str(path), *SHORT]) == 2
-    err = capsys.readouterr().err
-    assert option in err or name in err
-    assert "must end in" in err
-    assert not list(tmp_path.iterdir())          # nothing written, not even renamed
-
-
-def test_a_directory_or_a_missing_folder_is_refused(tmp_path, capsys):
-    folder = tmp_path / "runs.npz"
-    folder.mkdir()
-    assert cli.main(["simulate", "--out", str(folder), *SHORT]) == 2
-    assert "is a directory" in capsys.readouterr().err
-    assert cli.main(["simulate", "--out", str(tmp_path / "nowhere" / "run.npz"), *SHORT]) == 2
-    assert "does not exist" in capsys.readouterr().err
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")
-def test_an_unwritable_folder_is_refused(tmp_path, capsys):
-    folder = tmp_path / "ro"
-    folder.mkdir(mode=0o500)
-    assert cli.main(["simulate", "--json", str(folder / "g.json"), *SHORT]) == 2
-
-
-def test_bad_input_is_2_for_every_command(tmp_path, capsys):
-    assert cli.main(["animate", str(tmp_path / "missing.npz"), "--out",
-                     str(tmp_path / "a.gif")]) == 2
-    assert cli.main(["optimize", "--out", str(tmp_path / "stride.csv")]) == 2
-    assert cli.main(["demo", "--plot", str(tmp_path / "demo.txt")]) == 2
-    assert cli.main(["stability", "--json", str(tmp_path / "mu.txt")]) == 2
-    assert cli.main(["reproduce", "no_such_figure"]) == 2
 
 
 @pytest.mark.slow
