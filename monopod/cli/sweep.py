@@ -35,8 +35,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
           "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
           "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
-          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
-          "finished points are kept).",
+          "its status), 2 for a bad study, an\nunusable --out or one that holds another "
+          "study's results, 130 when interrupted (the\nfinished points are kept).",
         formatter_class=HelpFormatter)
     swp.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file")
     swp.add_argument("--out", type=Path, required=True, metavar="DIR",

@@ -136,7 +136,7 @@ class FolderLock:
     Raises StoreError when the folder is in use (or the lock cannot be made).
     """
 
-    def __init__(self, path: Path, log=_stderr):
+    def __init__(self, path: Path, *, log=_stderr):
         self.path = path
         self._file = None
         while self._file is None:
