@@ -279,8 +279,7 @@ class SimResult:
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         except OSError as exc:   # name the file asked for, not the temporary one
-            raise OSError(exc.errno, f"{path}: cannot be written ({exc.strerror})",
-                          str(path)) from None
+            raise OSError(exc.errno, f"{path}: cannot be written ({exc.strerror})") from None
         try:
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, **contents)
