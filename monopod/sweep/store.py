@@ -172,11 +172,12 @@ class FolderLock:
             handle.write("\n")
             handle.flush()
             self._file = handle
+        self._pid = os.getpid()
         atexit.register(self.release)
 
     def release(self) -> None:
-        """Remove the lock file and unlock it (again: nothing)."""
-        if self._file is None:
+        """Remove the lock file and unlock it (again, or in a forked child: nothing)."""
+        if self._file is None or os.getpid() != self._pid:
             return
         atexit.unregister(self.release)
         try:
