@@ -28,7 +28,7 @@ def test_the_table_has_one_row_per_exit_code():
     rows = exit_code_table().splitlines()[2:]
     assert [int(row.split("|")[1]) for row in rows] == [int(code) for code in ExitCode]
     assert set(EXIT_MEANINGS) == set(ExitCode)
-    assert all(EXIT_MEANINGS[code] in row for code, row in zip(ExitCode, rows))
+    assert all(EXIT_MEANINGS[code] in row for code, row in zip(ExitCode, rows, strict=True))
 
 
 def test_the_command_table_lists_every_command():

@@ -60,7 +60,7 @@ def _finish(folder: Path, study) -> None:
     """Store a made-up row for every point of `study` (the store does not look inside)."""
     with store.ResultStore(folder, study, log=lambda _: None) as results:
         results.append([(k, p, {"status": "error", "error": "made up", "wall_s": 0.0}, None)
-                        for k, p in zip(study.keys, study.points)])
+                        for k, p in zip(study.keys, study.points, strict=True)])
         results.compact()
 
 
@@ -163,7 +163,7 @@ def test_a_folder_from_before_hashes_resumes_its_own_points_only(tmp_path):
     with store.ResultStore(tmp_path, superset) as results:   # its points include the stored
         assert results.finished_keys() == set(four.keys)
     _forget_hash(tmp_path)
-    with pytest.raises(StoreError, match="hash not recorded.*another study"):
+    with pytest.raises(StoreError, match=r"hash not recorded.*another study"):
         store.ResultStore(tmp_path, parse_study(OTHER))
 
 
