@@ -13,6 +13,7 @@ Everything a user needs comes from this one import::
 The runtime never imports SymPy: the models come from the generated CasADi functions
 (``make derive`` rewrites them from ``derive/``). All units are SI.
 """
+from monopod.comparison import Comparison, compare
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.mp import MPController
@@ -79,7 +80,7 @@ __all__ = [
     "solve_stride", "StrideSolution", "xmp2_stride", "Envelope", "stride_exists",
     # animations (GIF, MP4, HTML)
     "animate_run", "animate_stride",
-    # studies at scale
-    "sweep",
+    # studies: the optimum beside the controllers, at scale
+    "compare", "Comparison", "sweep",
     "__version__",
 ]

@@ -7,6 +7,7 @@ r"""The `monopod` command line: simulate, animate, reproduce, demo, optimize, sw
     monopod reproduce fig10 fig12
     monopod demo
     monopod optimize --terrain soft --objective effort --out stride.npz --plot stride.png
+    monopod compare --terrain soft --h-des 0.33 --xdot-des 0.8 --json compare.json
     monopod sweep study.toml --out runs/study --workers 2
     monopod sweep plot runs/study --x xdot_des --y kg --metric speed_error_mps
     monopod stability --controller xmp2_robust --terrain soft --h-des 0.33 --xdot-des 0.8
@@ -20,7 +21,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
+from monopod.cli import (
+    animate,
+    compare,
+    demo,
+    optimize,
+    reproduce,
+    simulate,
+    stability,
+    sweep,
+)
 from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, wrap
 from monopod.params import parse_terrain
 from monopod.results import SimulationError, SimulationInterrupted
@@ -29,7 +39,7 @@ from monopod.version import __version__
 __all__ = ["ExitCode", "build_parser", "main", "parse_terrain"]
 
 COMMANDS = {"simulate": simulate, "animate": animate, "reproduce": reproduce, "demo": demo,
-            "optimize": optimize, "stability": stability}
+            "optimize": optimize, "compare": compare, "stability": stability}
 """The commands in the order `monopod --help` lists them (sweep after them: its exit
 statuses are its own)."""
 

@@ -5,6 +5,7 @@ import argparse
 from pathlib import Path
 
 from monopod.cli.common import (
+    ExitCode,
     HelpFormatter,
     guess_arg,
     output_path,
@@ -12,6 +13,89 @@ from monopod.cli.common import (
     terrain_arg,
 )
 from monopod.formats import ANIMATION_FORMATS
+from monopod.ocp.stride import (
+    AUTO_BUDGET_ITERATIONS,
+    AUTO_ROUTES,
+    AUTO_SOLVE_ITERATIONS,
+    CRUDE_ROUTES,
+    ROUTES,
+)
+
+ENVELOPE_TABLE = Path("reproduction") / "envelope.parquet"
+"""The envelope table a failure report reads the nearest strides from, when it exists
+(relative to the working directory: the source tree's reproduction)."""
+
+
+def positive_integer(text: str) -> int:
+    """An integer >= 1 (iteration budgets)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text} must be >= 1")
+    return value
+
+
+def routes_help() -> str:
+    """The routes of 'auto' and 'crude' in their order, from the registry stride.ROUTES."""
+    return (f"auto tries {', '.join(AUTO_ROUTES)}; crude tries {', '.join(CRUDE_ROUTES)} ("
+            + "; ".join(f"{name}: {text}" for name, text in ROUTES.items()) + ")")
+
+
+def add_budget_argument(parser: argparse.ArgumentParser) -> None:
+    """--max-iterations: the route budget of solve_stride, in IPOPT iterations."""
+    parser.add_argument(
+        "--max-iterations", type=positive_integer, default=None, metavar="N",
+        help=f"the budget of routes auto and crude in IPOPT iterations: no route is started "
+             f"once the routes tried have spent N (default with auto: "
+             f"{AUTO_BUDGET_ITERATIONS}, each solve of auto stopping after "
+             f"{AUTO_SOLVE_ITERATIONS}; crude: no budget, up to 1000 per solve). Counted in "
+             "iterations, not seconds: the same command gives the same answer on a loaded "
+             "machine")
+
+
+def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
+                   guess: str = "auto", log=print) -> None:
+    """What failed and what to do next: the cause with its evidence, the nearest set points
+    on the ground where a stride exists (the envelope table ENVELOPE_TABLE when it covers the
+    ground, else a short scan) and the option that raises the budget.
+
+    Parameters
+    ----------
+    exc : OcpFailed
+        The failure.
+    robot, terrain, h_des, xdot_des :
+        The failed set point (apex height in m, speed in m/s).
+    guess : str
+        The route asked for.
+    log : callable
+        Prints one line.
+    """
+    import sys
+
+    from monopod.ocp.envelope import SCAN_ITERATIONS, Envelope, nearest_strides
+    log(f"  cause: {exc.cause}: {exc.explanation()}")
+    table = Envelope.load(ENVELOPE_TABLE) if ENVELOPE_TABLE.is_file() else None
+    print(f"  looking for the nearest set points with a stride ("
+          f"{'the envelope table, else ' if table else ''}a short scan, "
+          f"{SCAN_ITERATIONS} iterations each)...", file=sys.stderr, flush=True)
+    nearby = nearest_strides(robot, terrain, h_des, xdot_des, envelope=table)
+    if nearby:
+        log("  a stride exists nearby at: " + "; ".join(
+            f"h_des {s.h_des:g} m, xdot_des {s.xdot_des:g} m/s ({s.source})" for s in nearby))
+    else:
+        log("  no stride found nearby either (a short scan; not found is not proven absent)")
+    advice = {"budget": f"raise the budget: --max-iterations N (now "
+                        f"{AUTO_BUDGET_ITERATIONS if guess == 'auto' else 'none'}), or "
+                        "--guess crude (up to 1000 iterations per solve)",
+              "iteration_limit": "give each solve more iterations: --guess crude (up to 1000 "
+                                 "per solve), with --max-iterations N for the routes together",
+              "infeasible": "try another start (--guess crude, --guess xmp2, a saved stride "
+                            "FILE.npz) or a set point above; local infeasibility from a start "
+                            "is evidence, not proof, that no stride exists",
+              "other": "try another start: --guess crude, --guess xmp2 or FILE.npz"}
+    log(f"  next: {advice[exc.cause]}")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -40,8 +124,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "auto = the cheapest that succeeds (on deforming ground the stride "
                           "of the same ground without permanent deformation, replayed with "
                           "its recompressions; crude direct, xmp2, xmp2_robust's held gait, "
-                          "then the continuation). A failed solve prints IPOPT's status, exit "
-                          "status 4")
+                          f"then the continuation). {routes_help()}. A failed solve prints the "
+                          "cause, the nearest set points with a stride and the option that "
+                          "raises the budget; exit status 4")
+    add_budget_argument(opt)
     opt.add_argument("--allow-slip", action="store_true",
                      help="let the foot slide after touchdown (Coulomb friction mu_c, one "
                           "sliding direction, free duration) until it sticks for the rest of "
@@ -84,10 +170,13 @@ def run(args: argparse.Namespace) -> int:
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
         solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, objective=args.objective,
-                                guess=guess, allow_slip=args.allow_slip)
+                                guess=guess, allow_slip=args.allow_slip,
+                                max_iterations=args.max_iterations)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
-        return 4
+        failure_report(exc, robot, terrain, args.h_des, args.xdot_des,
+                       guess=args.guess if args.guess in ("auto", "crude") else "auto")
+        return ExitCode.OPTIMISATION_FAILED
     unit = "N^2 m^2 s" if args.objective == "effort" else "J"
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
           f"objective {args.objective}, guess {solution.guess_source}")

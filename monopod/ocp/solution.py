@@ -212,6 +212,54 @@ class WarmStartError(RuntimeError):
     its strides contain rebounds); the message carries the simulation's status."""
 
 
+NOT_TRIED = "not_tried"
+"""A route's outcome when the budget was spent before it."""
+NO_GUESS = "no_guess"
+"""A route's outcome when its initial guess could not be made (WarmStartError)."""
+INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
+"""IPOPT's statuses of a local infeasibility: evidence (from that start) that no stride
+satisfies the constraints near it."""
+ITERATION_STATUSES = ("Maximum_Iterations_Exceeded",)
+"""IPOPT's status when the solve's iteration limit (OcpSettings.max_iter) ran out."""
+FAILURE_CAUSES = {
+    "infeasible": "IPOPT found the problem locally infeasible",
+    "budget": "the route budget ran out before every route was tried",
+    "iteration_limit": "a solve ran out of iterations",
+    "other": "IPOPT stopped without a stride",
+}
+"""OcpFailed.cause's values and what each means, in the order they are judged."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class RouteAttempt:
+    """What one route of solve_stride did.
+
+    Parameters
+    ----------
+    route : str
+        Its name (stride.ROUTES).
+    outcome : str
+        IPOPT's status of its last solve, NOT_TRIED or NO_GUESS.
+    iterations : int
+        IPOPT iterations of all its solves.
+    detail : str
+        The failure's message, or why it was not tried.
+    """
+
+    route: str
+    outcome: str
+    iterations: int
+    detail: str = ""
+
+    def summary(self) -> str:
+        """'route: outcome' (with why it was not tried or had no guess)."""
+        if self.outcome == NOT_TRIED:
+            return f"{self.route}: not tried ({self.detail})"
+        if self.outcome == NO_GUESS:
+            return f"{self.route}: {self.detail}"
+        return f"{self.route}: {self.outcome}"
+
+
 class OcpFailed(RuntimeError):
     """IPOPT did not return a solution.
 
@@ -227,15 +275,56 @@ class OcpFailed(RuntimeError):
         IPOPT's wall time (s).
     partial : StrideSolution, optional
         The last iterate (without a re-simulation), for inspection.
+    attempts : tuple of RouteAttempt
+        Every route tried or skipped, in order (solve_stride's 'auto' and 'crude'); empty
+        for a single solve.
     """
 
     def __init__(self, message: str, status: str, iterations: int, solve_time_s: float,
-                 partial: StrideSolution | None = None):
+                 partial: StrideSolution | None = None, *,
+                 attempts: tuple[RouteAttempt, ...] = ()):
         super().__init__(message)
         self.status = status
         self.iterations = iterations
         self.solve_time_s = solve_time_s
         self.partial = partial
+        self.attempts = tuple(attempts)
+
+    @property
+    def cause(self) -> str:
+        """Why no stride was found, a key of FAILURE_CAUSES: 'infeasible' when a route
+        ended in local infeasibility, else 'budget' when a route was left untried, else
+        'iteration_limit' when a solve ran out of iterations, else 'other'."""
+        outcomes = [a.outcome for a in self.attempts] or [self.status]
+        if any(o in INFEASIBLE_STATUSES for o in outcomes):
+            return "infeasible"
+        if NOT_TRIED in outcomes:
+            return "budget"
+        if any(o in ITERATION_STATUSES for o in outcomes):
+            return "iteration_limit"
+        return "other"
+
+    def explanation(self) -> str:
+        """The cause in words with its evidence: which routes (starts) ended infeasible,
+        which ran out of iterations, which were not tried."""
+        attempts = self.attempts or (RouteAttempt(route="solve", outcome=self.status,
+                                                  iterations=self.iterations),)
+
+        def routes(test) -> str:
+            return ", ".join(f"{a.route} ({a.iterations} iterations)" for a in attempts
+                             if test(a.outcome))
+
+        parts = [FAILURE_CAUSES[self.cause]]
+        infeasible = routes(lambda o: o in INFEASIBLE_STATUSES)
+        if infeasible:
+            parts.append(f"locally infeasible from the start of {infeasible}")
+        limited = routes(lambda o: o in ITERATION_STATUSES)
+        if limited:
+            parts.append(f"iteration limit reached by {limited}")
+        skipped = [a.route for a in attempts if a.outcome == NOT_TRIED]
+        if skipped:
+            parts.append(f"not tried: {', '.join(skipped)} ({attempts[-1].detail})")
+        return "; ".join(parts)
 
 
 class ResimulationFailed(OcpFailed):

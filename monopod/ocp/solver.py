@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import casadi as ca
 import numpy as np
@@ -158,6 +160,34 @@ def extract_mesh(value, mesh: StrideMesh) -> dict:
             "slack_cost": float(value(mesh.slack_cost_expr))}
 
 
+class IterationLedger:
+    """The IPOPT iterations run_ipopt has counted while the ledger was open."""
+
+    def __init__(self) -> None:
+        self.total = 0
+
+
+_LEDGERS: ContextVar[tuple[IterationLedger, ...]] = ContextVar("ipopt_ledgers", default=())
+"""The ledgers open in this thread (or task), outermost first."""
+
+
+@contextmanager
+def count_iterations():
+    """Count the IPOPT iterations of every solve in the block (nested blocks count in every
+    ledger open around them); yields the IterationLedger."""
+    ledger = IterationLedger()
+    token = _LEDGERS.set((*_LEDGERS.get(), ledger))
+    try:
+        yield ledger
+    finally:
+        _LEDGERS.reset(token)
+
+
+def _count(iterations: int) -> None:
+    for ledger in _LEDGERS.get():
+        ledger.total += iterations
+
+
 def run_ipopt(opti: ca.Opti, describe: str, extract):
     """Solve, and turn a failure into OcpFailed.
 
@@ -192,6 +222,7 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
             stats = {}
         status = str(stats.get("return_status", "error"))
         iterations = int(stats.get("iter_count", 0))
+        _count(iterations)
         try:
             partial = extract(opti.debug.value, status, iterations, elapsed)
         except RuntimeError:
@@ -202,6 +233,7 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
     elapsed = time.perf_counter() - started
     status = str(stats["return_status"])
     iterations = int(stats["iter_count"])
+    _count(iterations)
     result = extract(values, status, iterations, elapsed)
     if status not in SUCCESS_STATUSES:
         raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations, {describe}",

@@ -15,7 +15,10 @@ Routes to an initial guess (solve_stride's `guess`):
 - 'xmp2': x-MP-II's simulated steady stride (guesses.xmp2_stride).
 - 'auto': the cheapest route that succeeds: (on deforming ground the replay route,) the
   SLIP stride solved directly, then x-MP-II's stride, then xmp2_robust's held gait
-  (guesses.held_gait_guess, with its recompressions), then the continuation.
+  (guesses.held_gait_guess, with its recompressions), then the continuation; no route is
+  started once the routes before have spent AUTO_BUDGET_ITERATIONS IPOPT iterations.
+
+The routes' names (ROUTES) are those the failure messages give.
 - a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
 On ground with permanent deformation one impact instance per stance is the first model; when
@@ -30,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import casadi as ca
@@ -47,19 +50,42 @@ from monopod.ocp.guesses import (
 from monopod.ocp.problem import MAX_RECOMPRESSIONS, OcpSettings, StrideProblem
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (
+    NO_GUESS,
+    NOT_TRIED,
     OcpFailed,
     ResimulationFailed,
+    RouteAttempt,
     StrideGuess,
     StrideSolution,
     WarmStartError,
 )
-from monopod.ocp.solver import DirectCollocation
+from monopod.ocp.solver import DirectCollocation, count_iterations
 from monopod.ocp.transcription import load_functions
 from monopod.params import DetailedModelParams, Terrain, constant
 from monopod.terrain import CONTACT_RADIUS_M
 
+SPEED_START_MPS = 0.3
+"""Below this forward speed (m/s) the crude route also continues in speed from here: the
+spring-mass stride of a slow set point is nearly vertical, where the hip torque does almost
+no work (τ γ̇ with γ̇ ≈ 0), and IPOPT finds no direction that pumps energy."""
 GUESSES = ("auto", "crude", "xmp2")
 """The named guess routes (besides a .npz path, a StrideGuess or a StrideSolution)."""
+ROUTES = {
+    "replay": "on deforming ground, the stride of the same ground without permanent "
+              "deformation, replayed with its recompressions",
+    "slip": "the spring-mass (SLIP) stride of the set point, solved directly",
+    "speed": f"below {SPEED_START_MPS:g} m/s, a continuation in speed from {SPEED_START_MPS:g} m/s",
+    "xmp2": "x-MP-II's simulated steady stride",
+    "held_gait": "xmp2_robust's held gait, with its recompressions",
+    "continuation": "a continuation from stiffer ground with more friction and no permanent "
+                    "deformation",
+}
+"""The routes to an initial guess that 'auto' and 'crude' try, in the order they try them
+(the failure messages and `monopod optimize --help` name them from here)."""
+AUTO_ROUTES = ("replay", "slip", "speed", "xmp2", "held_gait", "continuation")
+CRUDE_ROUTES = ("replay", "slip", "speed", "continuation")
+"""The routes of 'auto' and 'crude' (replay only on deforming ground without slip, speed
+only below SPEED_START_MPS)."""
 CONTINUATION_STEPS = 3
 """Solves from the easy terrain to the target, the target included."""
 EASY_K_G = 400_000.0
@@ -67,14 +93,18 @@ EASY_K_G = 400_000.0
 (Table 3's stiff ground)."""
 EASY_MU_S = 1.0
 """Static friction where the continuation starts when the target has less (-)."""
-AUTO_ROUTE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=6.0)
-"""IPOPT's limits per solve of the 'auto' route when the caller gives no settings. Over the
-feasibility envelope's crude checks every spring-mass stride that converged did so within
-3.1 s (with the cores shared); a solve still running after 6 s had not converged."""
-AUTO_BUDGET_S = 12.0
-"""The 'auto' route starts no further route once this much time (s) has passed, so that a
-set point without a stride fails in about AUTO_BUDGET_S plus one solve's limit, not in the
-minutes IPOPT takes to give up on each route with the default limits."""
+AUTO_SOLVE_ITERATIONS = 300
+"""IPOPT's iteration limit per solve of the 'auto' route when the caller gives no settings.
+On the reproductions' set points (Fig. 12's segments, the map's strides) every solve of the
+route that converged did so within 120 iterations."""
+AUTO_ROUTE_SETTINGS = OcpSettings(max_iter=AUTO_SOLVE_ITERATIONS)
+"""IPOPT's limits per solve of the 'auto' route when the caller gives no settings: the
+iteration limit; the wall-time limit is OcpSettings' backstop."""
+AUTO_BUDGET_ITERATIONS = 2 * AUTO_SOLVE_ITERATIONS
+"""The 'auto' route starts no further route once the routes before have spent this many
+IPOPT iterations (two failed solves), so that a set point without a stride fails within
+about AUTO_BUDGET_ITERATIONS plus one solve's limit, not after every route; counted in
+iterations, not seconds, so the same call gives the same answer on a loaded machine."""
 REPLAY_SETTINGS = OcpSettings(max_iter=400, max_wall_time_s=120.0)
 """IPOPT's least limits of the replay route's solve with recompressions modelled. Its start,
 the replay, is far from feasible; with every recompression of the replay modelled it
@@ -255,10 +285,6 @@ def solve_by_continuation(problem: StrideProblem, *, guess: StrideGuess | None =
     return solution
 
 
-SPEED_START_MPS = 0.3
-"""Below this forward speed (m/s) the crude route also continues in speed from here: the
-spring-mass stride of a slow set point is nearly vertical, where the hip torque does almost
-no work (τ γ̇ with γ̇ ≈ 0), and IPOPT finds no direction that pumps energy."""
 SPEED_STEPS = 3
 """Solves from SPEED_START_MPS to the target speed, the target included."""
 
@@ -310,7 +336,8 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  guess: str | Path | StrideGuess | StrideSolution = "auto",
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
-                 allow_slip: bool = False, budget_s: float | None = None) -> StrideSolution:
+                 allow_slip: bool = False, budget_s: float | None = None,
+                 max_iterations: int | None = None) -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -330,9 +357,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         StrideSolution.save, a StrideGuess, or a StrideSolution to warm-start from.
     settings : OcpSettings, optional
         Mesh and solver settings. Without them the 'auto' route solves with
-        AUTO_ROUTE_SETTINGS and starts no route after AUTO_BUDGET_S (a set point without a
-        stride fails in seconds), its replay route with REPLAY_SETTINGS; the 'crude' route
-        solves with OcpSettings(), its replay route as the 'auto' route's.
+        AUTO_ROUTE_SETTINGS and starts no route after AUTO_BUDGET_ITERATIONS (a set point
+        without a stride fails in seconds), its replay route with REPLAY_SETTINGS; the
+        'crude' route solves with OcpSettings(), its replay route as the 'auto' route's.
     resimulate_check : bool
         Replay the optimal torque in the simulator and reject a stride it does not
         reproduce within settings.max_resimulation_defect.
@@ -342,8 +369,12 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         Let the foot slide after touchdown (StrideProblem's allow_slip); the slip interval
         is StrideSolution.slip_interval.
     budget_s : float, optional
-        With 'auto' or 'crude': start no further route once this much time (s) has passed
-        (default: AUTO_BUDGET_S for 'auto' without settings, else none).
+        With 'auto' or 'crude': start no further route once this much wall time (s) has
+        passed (default none).
+    max_iterations : int, optional
+        With 'auto' or 'crude': start no further route once the routes tried have spent
+        this many IPOPT iterations (default: AUTO_BUDGET_ITERATIONS for 'auto' without
+        settings, else none).
 
     Returns
     -------
@@ -354,8 +385,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     Raises
     ------
     OcpFailed
-        IPOPT did not succeed (its status attached; with 'auto', the last route's, and the
-        message lists every route tried).
+        IPOPT did not succeed (its status attached; with 'auto' or 'crude', the last
+        route's, the message lists every route tried, `attempts` their outcomes and
+        `cause` the reason: solution.FAILURE_CAUSES).
     ResimulationFailed
         An OcpFailed: the replay misses the stride by more than the tolerance.
     WarmStartError
@@ -366,21 +398,43 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     replay_settings = settings or AUTO_ROUTE_SETTINGS
     if guess == "auto" and settings is None:   # fail fast where no route converges
         settings = AUTO_ROUTE_SETTINGS
-        budget_s = AUTO_BUDGET_S if budget_s is None else budget_s
+        max_iterations = AUTO_BUDGET_ITERATIONS if max_iterations is None else max_iterations
+    if max_iterations is not None and not (isinstance(max_iterations, int)
+                                           and max_iterations >= 1):
+        raise ValueError(f"max_iterations = {max_iterations!r} must be an integer >= 1")
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective=objective,
                             settings=settings, allow_slip=allow_slip)   # validates
+    budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
+                         iterations=math.inf if max_iterations is None else max_iterations)
     return _solve_by_routes(problem, guess, resimulate_check=resimulate_check,
-                            functions=functions or load_functions(),
-                            budget_s=math.inf if budget_s is None else float(budget_s),
+                            functions=functions or load_functions(), budget=budget,
                             replay_settings=replay_settings)
 
 
+@dataclass(frozen=True, kw_only=True)
+class RouteBudget:
+    """When solve_stride's routes stop: no route is started once `seconds` of wall time
+    have passed or the routes tried have spent `iterations` IPOPT iterations (inf: no
+    limit)."""
+
+    seconds: float = math.inf
+    iterations: float = math.inf
+
+    def spent(self, elapsed_s: float, iterations: int) -> str | None:
+        """What ran out after elapsed_s (s) and `iterations`, as a phrase, or None."""
+        if iterations >= self.iterations:
+            return f"the budget of {self.iterations:g} IPOPT iterations was spent"
+        if elapsed_s > self.seconds:
+            return f"the {self.seconds:g} s budget was spent"
+        return None
+
+
 def _solve_by_routes(problem: StrideProblem, guess, *, resimulate_check: bool,
-                     functions: dict[str, ca.Function], budget_s: float = math.inf,
+                     functions: dict[str, ca.Function], budget: RouteBudget = RouteBudget(),
                      replay_settings: OcpSettings | None = None) -> StrideSolution:
     """solve_stride's routes to `problem` (no recompressions modelled, not in place) from
-    `guess` (as for solve_stride), none started after budget_s (s); the replay route with
-    replay_settings (default problem.settings)."""
+    `guess` (as for solve_stride), none started once the budget is spent; the replay route
+    with replay_settings (default problem.settings)."""
 
     def direct(make_guess) -> StrideSolution:
         start = make_guess()
@@ -412,40 +466,46 @@ def _solve_by_routes(problem: StrideProblem, guess, *, resimulate_check: bool,
         return direct(lambda: _xmp2_guess(problem))
     set_point = (problem.robot, problem.terrain, problem.h_des, problem.xdot_des)
     slip = (lambda: slip_guess(*set_point))
-    routes = ([("slip", lambda: direct(slip)), ("continuation", continuation)]
-              if guess == "crude" else
-              [("slip", lambda: direct(slip)),
-               ("xmp2", lambda: direct(lambda: _xmp2_guess(problem))),
-               ("held gait", lambda: direct(lambda: held_gait_guess(*set_point))),
-               ("continuation", continuation)])
-    if problem.xdot_des < SPEED_START_MPS:
-        routes.insert(1, ("speed", speed))
-    if float(problem.terrain.lambda_r(1)) > 1.0 and not problem.allow_slip:   # deforming
-        routes.insert(0, ("replay", replay))
-    return _first_success(routes, budget_s)
+    makers = {"replay": replay, "slip": lambda: direct(slip), "speed": speed,
+              "xmp2": lambda: direct(lambda: _xmp2_guess(problem)),
+              "held_gait": lambda: direct(lambda: held_gait_guess(*set_point)),
+              "continuation": continuation}
+    deforming = float(problem.terrain.lambda_r(1)) > 1.0 and not problem.allow_slip
+    applies = {"replay": deforming, "speed": problem.xdot_des < SPEED_START_MPS}
+    names = AUTO_ROUTES if guess == "auto" else CRUDE_ROUTES
+    return _first_success([(name, makers[name]) for name in names if applies.get(name, True)],
+                          budget)
 
 
-def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:
-    """The first route's solution that succeeds, no route started after budget_s (s); else
-    OcpFailed with every route's outcome and the total IPOPT time."""
-    outcomes, spent, last = [], 0.0, None
+def _first_success(routes, budget: RouteBudget = RouteBudget()) -> StrideSolution:
+    """The first route's solution that succeeds, no route started once the budget is spent;
+    else OcpFailed with every route's outcome (its `attempts`) and the total IPOPT time."""
+    attempts, spent, last = [], 0.0, None
     started = time.perf_counter()
-    for name, route in routes:
-        if time.perf_counter() - started > budget_s:
-            outcomes.append(f"{name}: not tried (the {budget_s:g} s budget of route 'auto' "
-                            "was spent)")
-            continue
-        try:
-            return route()
-        except OcpFailed as exc:
-            outcomes.append(f"{name}: {exc.status}")
-            spent += exc.solve_time_s
-            last = exc
-        except WarmStartError as exc:
-            outcomes.append(f"{name}: {exc}")
+    with count_iterations() as ledger:
+        for name, route in routes:
+            ran_out = budget.spent(time.perf_counter() - started, ledger.total)
+            if ran_out is not None:
+                attempts.append(RouteAttempt(route=name, outcome=NOT_TRIED, iterations=0,
+                                             detail=ran_out))
+                continue
+            before = ledger.total
+            try:
+                return route()
+            except OcpFailed as exc:
+                attempts.append(RouteAttempt(route=name, outcome=exc.status,
+                                             iterations=ledger.total - before,
+                                             detail=str(exc)))
+                spent += exc.solve_time_s
+                last = exc
+            except WarmStartError as exc:
+                attempts.append(RouteAttempt(route=name, outcome=NO_GUESS, iterations=0,
+                                             detail=str(exc)))
     elapsed = time.perf_counter() - started
-    status = last.status if last is not None else "no_guess"
+    status = last.status if last is not None else NO_GUESS
     iterations = last.iterations if last is not None else 0
-    raise OcpFailed(f"every route failed in {elapsed:.1f} s ({'; '.join(outcomes)})", status,
+    outcomes = "; ".join(a.summary() for a in attempts)
+    raise OcpFailed(f"every route failed in {elapsed:.1f} s ({outcomes})", status,
                     iterations, spent if math.isfinite(spent) else elapsed,
-                    last.partial if last is not None else None) from last
+                    last.partial if last is not None else None,
+                    attempts=tuple(attempts)) from last

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod.ocp import OcpFailed, solve_stride
+from monopod.comparison import compare
 from monopod.ocp.envelope import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
@@ -239,7 +239,8 @@ def _misses(part) -> dict:
 
 
 def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
-    """The effort-optimal stride at one point against xmp2_robust's held gait there: body apex
+    """The effort-optimal stride at one point against xmp2_robust's held gait there
+    (monopod.comparison.compare, whose table gives both efforts): body apex
     speed and mean forward speed (m/s: stride length over period), leg rate at the apex
     (rad/s, positive swinging the foot forward), and at the touchdown, right before it: the
     foot's forward speed (m/s) and the leg rate (rad/s). The optimum's largest |τ| in stance
@@ -249,8 +250,12 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     means over its last TAIL_GAITS gaits."""
     terrain = make_terrain(None, kg=kg, max_lambda=max_lambda)
     out = {"kg": kg, "max_lambda": max_lambda, "h_des": h_des, "xdot_des": xdot_des}
-    try:
-        s = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective="effort")
+    beside = compare(TABLE4_ROBOT, terrain, h_des, xdot_des, controllers=("xmp2_robust",),
+                     duration=DURATION_S)
+    s = beside.solution
+    if s is None:
+        out["ocp"] = {"error": str(beside.failure)[:200]}
+    else:
         before = int(np.flatnonzero(s.phase == s.phases.index("flight_down"))[-1])
         stance = np.isin(s.phase, [s.phases.index(p) for p in ("compression", "restitution")])
         out["ocp"] = {"apex_speed_mps": xdot_des,
@@ -260,10 +265,7 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
                       "foot_speed_at_touchdown_mps": round(float(s.qdot[before, 2]), 3),
                       "leg_rate_at_touchdown_radps": round(float(s.qdot[before, 1]), 2),
                       "max_stance_torque_Nm": round(float(np.max(np.abs(s.tau[stance]))), 2)}
-    except OcpFailed as exc:
-        out["ocp"] = {"error": str(exc)[:200]}
-    run = closed_loop("xmp2_robust", terrain, h_des=h_des, xdot_des=xdot_des,
-                      duration=DURATION_S)
+    run = beside.runs["xmp2_robust"]
     r = run.result
     apexes = [g for g in r.gaits if math.isfinite(g.apex_height)][-(TAIL_GAITS + 1):]
     t = np.array([g.t_apex for g in apexes])
