@@ -530,8 +530,10 @@ class NearbyStride:
 
 
 def set_point_distance(a: tuple[float, float], b: tuple[float, float]) -> float:
-    """The distance (-) between two (h_des in m, ẋ_des in m/s) set points (DISTANCE_SCALES)."""
-    return math.hypot((a[0] - b[0]) / DISTANCE_SCALES[0], (a[1] - b[1]) / DISTANCE_SCALES[1])
+    """The distance (-) between two (h_des in m, ẋ_des in m/s) set points (DISTANCE_SCALES),
+    to 9 digits (so that equal offsets below and above tie, and sort in their given order)."""
+    return round(math.hypot((a[0] - b[0]) / DISTANCE_SCALES[0],
+                            (a[1] - b[1]) / DISTANCE_SCALES[1]), 9)
 
 
 def terrain_node(terrain: Terrain) -> dict[str, float] | None:
