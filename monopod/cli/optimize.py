@@ -13,6 +13,7 @@ from monopod.cli.common import (
     terrain_arg,
 )
 from monopod.formats import ANIMATION_FORMATS
+from monopod.ocp.problem import OcpSettings
 from monopod.ocp.stride import (
     AUTO_BUDGET_ITERATIONS,
     AUTO_ROUTES,
@@ -50,7 +51,8 @@ def add_budget_argument(parser: argparse.ArgumentParser) -> None:
         help=f"the budget of routes auto and crude in IPOPT iterations: no route is started "
              f"once the routes tried have spent N (default with auto: "
              f"{AUTO_BUDGET_ITERATIONS}, each solve of auto stopping after "
-             f"{AUTO_SOLVE_ITERATIONS}; crude: no budget, up to 1000 per solve). Counted in "
+             f"{AUTO_SOLVE_ITERATIONS}; crude: no budget, up to {OcpSettings().max_iter} per "
+             "solve). Counted in "
              "iterations, not seconds: the same command gives the same answer on a loaded "
              "machine")
 
@@ -74,12 +76,18 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
     """
     import sys
 
-    from monopod.ocp.envelope import SCAN_ITERATIONS, Envelope, nearest_strides
+    from monopod.ocp.envelope import (
+        SCAN_BUDGET_ITERATIONS,
+        SCAN_ITERATIONS,
+        Envelope,
+        nearest_strides,
+    )
     log(f"  cause: {exc.cause}: {exc.explanation()}")
     table = Envelope.load(ENVELOPE_TABLE) if ENVELOPE_TABLE.is_file() else None
     print(f"  looking for the nearest set points with a stride ("
-          f"{'the envelope table, else ' if table else ''}a short scan, "
-          f"{SCAN_ITERATIONS} iterations each)...", file=sys.stderr, flush=True)
+          f"{'the envelope table, else ' if table else ''}a short scan: {SCAN_ITERATIONS} "
+          f"IPOPT iterations per set point, {SCAN_BUDGET_ITERATIONS} in all)...",
+          file=sys.stderr, flush=True)
     nearby = nearest_strides(robot, terrain, h_des, xdot_des, envelope=table)
     if nearby:
         log("  a stride exists nearby at: " + "; ".join(
@@ -88,9 +96,10 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
         log("  no stride found nearby either (a short scan; not found is not proven absent)")
     advice = {"budget": f"raise the budget: --max-iterations N (now "
                         f"{AUTO_BUDGET_ITERATIONS if guess == 'auto' else 'none'}), or "
-                        "--guess crude (up to 1000 iterations per solve)",
-              "iteration_limit": "give each solve more iterations: --guess crude (up to 1000 "
-                                 "per solve), with --max-iterations N for the routes together",
+                        f"--guess crude (up to {OcpSettings().max_iter} iterations per solve)",
+              "iteration_limit": f"give each solve more iterations: --guess crude (up to "
+                                 f"{OcpSettings().max_iter} per solve), with --max-iterations "
+                                 "N for the routes together",
               "infeasible": "try another start (--guess crude, --guess xmp2, a saved stride "
                             "FILE.npz) or a set point above; local infeasibility from a start "
                             "is evidence, not proof, that no stride exists",
@@ -121,10 +130,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "alone (then, if IPOPT fails, a continuation from stiffer ground "
                           "with more friction and no permanent deformation); xmp2 = x-MP-II's "
                           "simulated steady stride; FILE.npz = a stride saved with --out; "
-                          "auto = the cheapest that succeeds (on deforming ground the stride "
-                          "of the same ground without permanent deformation, replayed with "
-                          "its recompressions; crude direct, xmp2, xmp2_robust's held gait, "
-                          f"then the continuation). {routes_help()}. A failed solve prints the "
+                          "auto = the cheapest route that succeeds. "
+                          f"{routes_help()}. A failed solve prints the "
                           "cause, the nearest set points with a stride and the option that "
                           "raises the budget; exit status 4")
     add_budget_argument(opt)

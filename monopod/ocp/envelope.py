@@ -29,6 +29,7 @@ from pathlib import Path
 from monopod.ocp.guesses import held_gait_guess, slip_guess
 from monopod.ocp.problem import IN_PLACE_INSTANCE, OcpSettings, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideSolution, WarmStartError
+from monopod.ocp.solver import count_iterations
 from monopod.ocp.stride import solve_by_replay, solve_stride
 from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
 
@@ -504,6 +505,9 @@ SCAN_ITERATIONS = 100
 within a minute or two."""
 SCAN_SETTINGS = OcpSettings(max_iter=SCAN_ITERATIONS)
 """The scan's solver limits per solve."""
+SCAN_BUDGET_ITERATIONS = 8 * SCAN_ITERATIONS
+"""The whole scan starts no further set point once it has spent this many IPOPT iterations
+(on ground where no candidate has a stride, about a minute)."""
 DISTANCE_SCALES = (0.01, 0.1)
 """A set point's distance from another: |Δh_des| in units of 0.01 m and |Δẋ_des| in units
 of 0.1 m/s, combined as a Euclidean norm (1 cm of height weighs as 0.1 m/s of speed)."""
@@ -585,10 +589,12 @@ def scan_candidates(robot: DetailedModelParams, h_des: float,
 def nearest_strides(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                     xdot_des: float, *, envelope: Envelope | None = None,
                     count: int = NEAREST_COUNT, max_iterations: int = SCAN_ITERATIONS,
+                    budget_iterations: int = SCAN_BUDGET_ITERATIONS,
                     progress=None) -> list[NearbyStride]:
     """The nearest set points on `terrain` where a stride exists: from the envelope table
     when the terrain is on its grid, else by a short scan (scan_candidates, each solved by
-    route 'auto' within max_iterations IPOPT iterations and SCAN_SETTINGS), nearest first.
+    route 'auto' within max_iterations IPOPT iterations and SCAN_SETTINGS, until `count`
+    are found or budget_iterations are spent), nearest first.
 
     Parameters
     ----------
@@ -604,6 +610,8 @@ def nearest_strides(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         Most set points returned; the scan stops when it has found this many.
     max_iterations : int
         The scan's budget per set point (IPOPT iterations).
+    budget_iterations : int
+        The scan's budget in all: no set point is started once it is spent.
     progress : callable, optional
         Called with each scanned (h_des, xdot_des) before it is solved.
 
@@ -617,15 +625,16 @@ def nearest_strides(robot: DetailedModelParams, terrain: Terrain, h_des: float,
         if found:
             return found[:count]
     found = []
-    for h, v in scan_candidates(robot, h_des, xdot_des):
-        if progress is not None:
-            progress((h, v))
-        try:
-            s = solve_stride(robot, terrain, h, v, objective="effort", guess="auto",
-                             settings=SCAN_SETTINGS, max_iterations=max_iterations)
-        except OcpFailed:
-            continue
-        found.append(NearbyStride(h_des=h, xdot_des=v, source="scan", effort=s.cost))
-        if len(found) >= count:
-            break
+    with count_iterations() as ledger:
+        for h, v in scan_candidates(robot, h_des, xdot_des):
+            if len(found) >= count or ledger.total >= budget_iterations:
+                break
+            if progress is not None:
+                progress((h, v))
+            try:
+                s = solve_stride(robot, terrain, h, v, objective="effort", guess="auto",
+                                 settings=SCAN_SETTINGS, max_iterations=max_iterations)
+            except OcpFailed:
+                continue
+            found.append(NearbyStride(h_des=h, xdot_des=v, source="scan", effort=s.cost))
     return found

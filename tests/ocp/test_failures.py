@@ -115,3 +115,9 @@ def test_off_the_envelopes_grid_a_short_scan_solves_the_nearest_set_points():
                             envelope=Envelope([_node(5e4, 0.33, 0.2, 0.9)]))
     assert [(s.h_des, s.xdot_des, s.source) for s in found] == [(0.33, 0.7, "scan")]
     assert found[0].effort > 0
+
+
+def test_the_scan_stops_when_its_budget_is_spent():
+    # one iteration in all: the first candidate is solved, no later one is started
+    found = nearest_strides(TABLE4_ROBOT, SOFT, 0.33, 0.8, count=3, budget_iterations=1)
+    assert [(s.h_des, s.xdot_des) for s in found] == [(0.33, 0.7)]
