@@ -17,9 +17,9 @@ Routes to an initial guess (solve_stride's `guess`):
   SLIP stride solved directly, then x-MP-II's stride, then xmp2_robust's held gait
   (guesses.held_gait_guess, with its recompressions), then the continuation; no route is
   started once the routes before have spent AUTO_BUDGET_ITERATIONS IPOPT iterations.
+- a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
 The routes' names (ROUTES) are those the failure messages give.
-- a .npz file saved by StrideSolution.save, a StrideGuess, or a StrideSolution.
 
 On ground with permanent deformation one impact instance per stance is the first model; when
 the open-loop replay of that optimum recompresses (and so misses the stride), the stance is
@@ -358,8 +358,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     settings : OcpSettings, optional
         Mesh and solver settings. Without them the 'auto' route solves with
         AUTO_ROUTE_SETTINGS and starts no route after AUTO_BUDGET_ITERATIONS (a set point
-        without a stride fails in seconds), its replay route with REPLAY_SETTINGS; the
-        'crude' route solves with OcpSettings(), its replay route as the 'auto' route's.
+        without a stride fails within a few hundred iterations), its replay route with
+        REPLAY_SETTINGS; the 'crude' route solves with OcpSettings(), its replay route as
+        the 'auto' route's.
     resimulate_check : bool
         Replay the optimal torque in the simulator and reject a stride it does not
         reproduce within settings.max_resimulation_defect.
@@ -370,7 +371,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         is StrideSolution.slip_interval.
     budget_s : float, optional
         With 'auto' or 'crude': start no further route once this much wall time (s) has
-        passed (default none).
+        passed (default none; the envelope's crude checks time themselves so).
     max_iterations : int, optional
         With 'auto' or 'crude': start no further route once the routes tried have spent
         this many IPOPT iterations (default: AUTO_BUDGET_ITERATIONS for 'auto' without
