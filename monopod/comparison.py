@@ -39,6 +39,11 @@ COMPARE_DURATION_S = 6.0
 """Simulated time of each controller's run from an apex at the set point (s)."""
 OPTIMUM = "optimal"
 """The optimum's name in the table."""
+JSON_KEYS = {"name": "name", "effort": "effort_N2m2s", "ratio": "ratio",
+             "peak_torque": "peak_torque_Nm", "apex_height": "apex_height_m",
+             "apex_speed": "apex_speed_mps", "held": "held", "fell": "fell",
+             "fell_at": "fell_at_s", "accepted": "accepted", "note": "note"}
+"""ComparisonRow's fields and their keys (with units) in Comparison.to_dict."""
 
 
 def dm_controllers(robot: DetailedModelParams, h_des: float, xdot_des: float) -> tuple[str, ...]:
@@ -134,12 +139,13 @@ class Comparison:
         return next(r for r in self.rows if r.name == name)
 
     def to_dict(self) -> dict:
-        """The comparison as plain JSON values (SI units, as ComparisonRow)."""
+        """The comparison as plain JSON values: each row's fields under JSON_KEYS (SI)."""
         return {"terrain": self.terrain.name, "h_des_m": self.h_des,
                 "xdot_des_mps": self.xdot_des, "ocp_failed": self.failure is not None,
                 "ocp_status": (self.failure.status if self.failure is not None
                                else self.solution.status),
-                "rows": [asdict(r) for r in self.rows]}
+                "rows": [{key: asdict(r)[name] for name, key in JSON_KEYS.items()}
+                         for r in self.rows]}
 
     def table(self) -> str:
         """The rows as an aligned text table (one header line, one line per row)."""

@@ -68,6 +68,9 @@ def test_the_table_and_the_json_carry_every_row(soft):
     assert [line.split()[0] for line in lines[2:]] == [OPTIMUM, "xmp2_robust", "pd"]
     data = json.loads(json.dumps(soft.to_dict()))
     assert [r["name"] for r in data["rows"]] == [OPTIMUM, "xmp2_robust", "pd"]
+    assert set(data["rows"][0]) == {"name", "effort_N2m2s", "ratio", "peak_torque_Nm",
+                                    "apex_height_m", "apex_speed_mps", "held", "fell",
+                                    "fell_at_s", "accepted", "note"}
     assert data["ocp_failed"] is False and data["ocp_status"] == "Solve_Succeeded"
     assert data["rows"][1]["ratio"] == soft.row("xmp2_robust").ratio
 

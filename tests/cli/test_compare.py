@@ -22,8 +22,8 @@ def test_the_optimum_beside_a_controller_in_the_table_and_the_json(tmp_path, cap
     optimal, robust = data["rows"]
     assert (optimal["name"], robust["name"]) == ("optimal", "xmp2_robust")
     assert data["ocp_failed"] is False
-    assert robust["held"] and robust["ratio"] == pytest.approx(robust["effort"]
-                                                               / optimal["effort"])
+    assert robust["held"] and robust["ratio"] == pytest.approx(robust["effort_N2m2s"]
+                                                               / optimal["effort_N2m2s"])
     assert f"{robust['ratio']:.3g}" in printed
 
 
@@ -53,7 +53,7 @@ def test_a_failed_optimisation_is_4_and_the_controllers_are_still_printed(monkey
     assert "xmp2_robust" in printed and "no stride found (Infeasible_Problem_Detected)" in printed
     assert "cause: infeasible" in printed and "next:" in printed
     data = json.loads(out.read_text())
-    assert data["ocp_failed"] is True and data["rows"][1]["effort"] is not None
+    assert data["ocp_failed"] is True and data["rows"][1]["effort_N2m2s"] is not None
 
 
 def test_an_interrupt_is_130(monkeypatch):
@@ -80,4 +80,4 @@ def test_the_reported_terrain_gives_the_controllers_row_and_says_why_no_optimum(
     assert "cause: budget" in printed and "--max-iterations" in printed
     robust = json.loads(out.read_text())["rows"][1]
     assert robust["name"] == "xmp2_robust" and not robust["fell"]
-    assert robust["effort"] > 0 and robust["ratio"] is None and not robust["held"]
+    assert robust["effort_N2m2s"] > 0 and robust["ratio"] is None and not robust["held"]
