@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 import threading
 import time
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import casadi as ca
 import numpy as np
@@ -167,6 +169,34 @@ corrupt each other's factorisation. Everything else of a solve (building the NLP
 guess, the re-simulation) runs in parallel; docs/ARCHITECTURE.md, "Threads and processes"."""
 
 
+class IterationLedger:
+    """The IPOPT iterations run_ipopt has counted while the ledger was open."""
+
+    def __init__(self) -> None:
+        self.total = 0
+
+
+_LEDGERS: ContextVar[tuple[IterationLedger, ...]] = ContextVar("ipopt_ledgers", default=())
+"""The ledgers open in this thread (or task), outermost first."""
+
+
+@contextmanager
+def count_iterations():
+    """Count the IPOPT iterations of every solve in the block (nested blocks count in every
+    ledger open around them); yields the IterationLedger."""
+    ledger = IterationLedger()
+    token = _LEDGERS.set((*_LEDGERS.get(), ledger))
+    try:
+        yield ledger
+    finally:
+        _LEDGERS.reset(token)
+
+
+def _count(iterations: int) -> None:
+    for ledger in _LEDGERS.get():
+        ledger.total += iterations
+
+
 def run_ipopt(opti: ca.Opti, describe: str, extract):
     """Solve (under IPOPT_LOCK: one IPOPT solve at a time in the process), and turn a
     failure into OcpFailed.
@@ -203,6 +233,7 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
             stats = {}
         status = str(stats.get("return_status", "error"))
         iterations = int(stats.get("iter_count", 0))
+        _count(iterations)
         try:
             partial = extract(opti.debug.value, status, iterations, elapsed)
         except RuntimeError:
@@ -213,6 +244,7 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
     elapsed = time.perf_counter() - started
     status = str(stats["return_status"])
     iterations = int(stats["iter_count"])
+    _count(iterations)
     result = extract(values, status, iterations, elapsed)
     if status not in SUCCESS_STATUSES:
         raise OcpFailed(f"IPOPT returned {status} after {iterations} iterations, {describe}",
