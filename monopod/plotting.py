@@ -106,15 +106,16 @@ def apex_panels(runs, axes, labels=None) -> None:
 
 def study_record(run) -> dict:
     """What a closed-loop run was asked to do, for its SimResult's stats["study"] (saved
-    with it; run_figure and the animations read it): {"title", "controller", "segments":
-    [{"key", "t_start_s", "duration_s", "h_des_m", "xdot_des_mps", "terrain"}]}."""
+    with it; run_figure and the animations read it): {"title", "controller", "fell_at_s"
+    (the run's fall time, `studies.fall_time`, or None), "segments": [{"key", "t_start_s",
+    "duration_s", "h_des_m", "xdot_des_mps", "terrain"}]}."""
     segments = [{"key": seg.key, "t_start_s": float(t0), "duration_s": float(seg.duration),
                  "h_des_m": float(seg.h_des), "xdot_des_mps": float(seg.xdot_des),
                  "terrain": seg.terrain.name}
                 for t0, seg in zip(run.study.start_times(), run.study.segments)]
     terrains = ", ".join(dict.fromkeys(s["terrain"] for s in segments))
     return {"title": f"{run.controller_name} on {terrains}", "controller": run.controller_name,
-            "segments": segments}
+            "fell_at_s": run.fell_at, "segments": segments}
 
 
 def run_figure(result) -> Figure:
@@ -125,10 +126,12 @@ def run_figure(result) -> Figure:
     fig = Figure(figsize=(11, 6.5), layout="tight")
     axes = fig.subplots(2, 2)
     gaits = [g for g in result.gaits if np.isfinite(g.apex_height)]
-    falls = result.event_times("fall")
+    # the study's fall time when the run came from a study, else the simulator's fall event
+    falls = ([study["fell_at_s"]] if study.get("fell_at_s") is not None else
+             [] if "fell_at_s" in study else list(result.event_times("fall")))
     label = study.get("controller", result.model)
-    if len(falls):
-        label += f" (fell at {falls[0]:.1f} s)"
+    if falls:
+        label += f" (fell at {falls[0]:.3f} s)"
     axes[0, 0].plot([g.t_apex for g in gaits], [g.apex_height for g in gaits], ".-", ms=4,
                     label=label)
     axes[0, 1].plot([g.t_apex for g in gaits], [g.apex_speed for g in gaits], ".-", ms=4,

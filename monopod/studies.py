@@ -182,7 +182,8 @@ GAIT_ROW_FIELDS = {
     "unreachable": ("the controller's flag on the program of this gait: true when the set "
                     "point was beyond τ_max gait after gait and the controller aims at the "
                     "nearest gait it can hold (xmp2_robust's gait_log); null for controllers "
-                    "that do not flag"),
+                    "that do not flag; never true in a run that held its set point "
+                    "(`reported_rows`)"),
 }
 """The keys of ClosedLoopRun.gait_rows() (and of `monopod simulate --json`)."""
 
@@ -217,6 +218,21 @@ class ClosedLoopRun:
     def fell(self) -> bool:
         """Whether the robot fell during the run."""
         return self.fell_at is not None
+
+    @property
+    def interrupted(self) -> bool:
+        """Whether the run was interrupted (Ctrl-C or SIGTERM) before its end."""
+        return self.result.status.startswith("interrupted")
+
+    @property
+    def status(self) -> str:
+        """The run's status: the simulator's ('complete', 'error: ...', 'interrupted at t =
+        ... s'), except that a fall is reported at `fell_at`, the one fall time of the
+        study (`fall_time`): 'fell at t = ... s'. The simulator itself stops a fallen run a
+        little later, where the body passes below SimOptions.fall_height_fraction · L."""
+        if self.fell and not self.interrupted:
+            return f"fell at t = {self.fell_at:.6f} s"
+        return self.result.status
 
     def gait_rows(self) -> list[dict]:
         """One row per gait with an apex in its flight, up to a fall.
@@ -387,6 +403,130 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
     return out
 
 
+VERDICT_OUTCOMES = {
+    "held": "every gait from some gait on is within the acceptance's tolerances of the set "
+            "point, and the robot did not fall",
+    "unreachable": "not held, and the controller flagged its last gaits unreachable (the set "
+                   "point beyond τ_max): the gait it holds instead is given",
+    "not held": "not held, and the controller did not flag the set point unreachable",
+    "fell": "the robot fell (`fall_time`)",
+    "stopped": "the simulator stopped before the end (its error), without a fall",
+    "interrupted": "Ctrl-C or SIGTERM stopped the run: no verdict",
+}
+"""What `Verdict.outcome` can be."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Verdict:
+    """A closed-loop run in one line: held, unreachable, not held, fell at t, stopped or
+    interrupted, and whether the acceptance (module docstring) is met.
+
+    Parameters
+    ----------
+    outcome : str
+        A key of VERDICT_OUTCOMES.
+    accepted : bool
+        Every segment met the acceptance (`segment_errors`).
+    fell_at_s : float or None
+        The fall time (s, `fall_time`), None without a fall.
+    apex_height_m, apex_speed_mps : float or None
+        The gait held at the end: the mean apex height (m) and speed (m/s) over the last
+        TAIL_GAITS gaits of the last segment (None with fewer gaits).
+    settle_gaits : int or None
+        Gaits of the last segment until every later gait is within the tolerances.
+    line : str
+        The one line `monopod simulate` prints last.
+    """
+
+    outcome: str
+    accepted: bool
+    fell_at_s: float | None
+    apex_height_m: float | None
+    apex_speed_mps: float | None
+    settle_gaits: int | None
+    line: str
+
+    def to_dict(self) -> dict:
+        """The verdict as JSON-ready values (`monopod simulate --json`'s "verdict")."""
+        return {"outcome": self.outcome, "accepted": self.accepted,
+                "fell_at_s": self.fell_at_s, "apex_height_m": self.apex_height_m,
+                "apex_speed_mps": self.apex_speed_mps, "settle_gaits": self.settle_gaits,
+                "line": self.line}
+
+
+def verdict(run: ClosedLoopRun) -> Verdict:
+    """The run's verdict (VERDICT_OUTCOMES) against the acceptance of the module docstring.
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+
+    Returns
+    -------
+    Verdict
+    """
+    errors = segment_errors(run)
+    accepted = all(e["accepted"] for e in errors.values())
+    last = run.study.segments[-1]
+    rows = [r for r in run.gait_rows() if r["segment"] == last.key]
+    tail = rows[-TAIL_GAITS:] if len(rows) >= TAIL_GAITS else []
+    apex = float(np.mean([r["apex_height_m"] for r in tail])) if tail else None
+    speed = float(np.mean([r["apex_speed_mps"] for r in tail])) if tail else None
+    settle = errors[last.key]["settle_gaits"]
+    held = bool(rows) and settle is not None and not run.fell
+    set_point = f"h_des {last.h_des:g} m, xdot_des {last.xdot_des:g} m/s"
+    acceptance = (f"acceptance {'met' if accepted else 'NOT met'} (within "
+                  f"{1e3 * APEX_TOLERANCE_M:g} mm and {SPEED_TOLERANCE_MPS:g} m/s of the set "
+                  f"point within {SETTLE_GAITS} gaits, no fall)")
+    held_gait = ("" if apex is None else
+                 f"apex {apex:.4f} m, {speed:.4f} m/s (mean of the last {TAIL_GAITS} gaits)")
+    if run.interrupted:
+        outcome, text = "interrupted", f"{run.status}: no verdict"
+    elif run.fell:
+        outcome, text = "fell", f"fell at t = {run.fell_at:.3f} s; {acceptance}"
+    elif run.error is not None:
+        outcome, text = "stopped", f"simulator stopped ({run.result.status}); {acceptance}"
+    elif held:
+        outcome = "held"
+        text = (f"held {set_point}: settled after {plural(settle, 'gait')}"
+                + (f", {held_gait}" if held_gait else "") + f"; {acceptance}")
+    elif any(r["unreachable"] for r in rows[-TAIL_GAITS:]):
+        outcome = "unreachable"
+        text = (f"unreachable {set_point}: the gait held instead is "
+                + (held_gait or "not settled") + f"; {acceptance}")
+    else:
+        outcome = "not held"
+        text = (f"not held {set_point}"
+                + (f": {held_gait}" if held_gait else f": {plural(len(rows), 'gait')}, "
+                   f"fewer than the {TAIL_GAITS} the errors need") + f"; {acceptance}")
+    return Verdict(outcome=outcome, accepted=accepted, fell_at_s=run.fell_at,
+                   apex_height_m=apex, apex_speed_mps=speed, settle_gaits=settle,
+                   line=f"verdict: {text}")
+
+
+def reported_rows(run: ClosedLoopRun, outcome: str) -> list[dict]:
+    """`run.gait_rows()` as `monopod simulate` reports them: 'unreachable' is the
+    controller's flag only where the run did not hold its set point (a held run never says
+    unreachable, whatever the controller aimed at on the way).
+
+    Parameters
+    ----------
+    run : ClosedLoopRun
+    outcome : str
+        The run's verdict outcome (VERDICT_OUTCOMES).
+
+    Returns
+    -------
+    list of dict
+    """
+    rows = run.gait_rows()
+    if outcome == "held":
+        for row in rows:
+            if row["unreachable"] is not None:
+                row["unreachable"] = False
+    return rows
+
+
 # --- output helpers (CLI) ----------------------------------------------------------------
 def print_gait_table(run: ClosedLoopRun, *, every: int = 1) -> None:
     """Print the apex table of a run, gaits numbered as in its SimResult.
@@ -397,7 +537,7 @@ def print_gait_table(run: ClosedLoopRun, *, every: int = 1) -> None:
     every : int
         Print every `every`-th row.
     """
-    rows = run.gait_rows()
+    rows = reported_rows(run, verdict(run).outcome)
     gaits = run.result.gaits
     span = f"gaits 0-{gaits[-1].index}" if gaits else "no gait"
     print(f"{run.controller_name}: {plural(len(gaits), 'gait')} simulated ({span}; "
@@ -415,19 +555,28 @@ def print_gait_table(run: ClosedLoopRun, *, every: int = 1) -> None:
 
 
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
-    """Write the per-gait summary of a run as JSON, creating the folder.
+    """Write the per-gait summary of a run as JSON (written to a temporary name, then
+    renamed), creating the folder.
 
     Parameters
     ----------
     run : ClosedLoopRun
     path : Path
-        The .json file: {"status": the run's status, "gaits": a list of objects with the
-        keys of GAIT_ROW_FIELDS}.
+        The .json file: {"complete": false when the run was interrupted, "stage": where an
+        interrupted run stopped ({"t_s", "duration_s"}) or null, "status": `run.status`,
+        "verdict": `verdict(run).to_dict()`, "gaits": a list of objects with the keys of
+        GAIT_ROW_FIELDS (`reported_rows`)}.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    document = {"status": run.result.status, "gaits": run.gait_rows()}
-    path.write_text(json.dumps(document, indent=1) + "\n")
+    judged = verdict(run)
+    stage = ({"t_s": float(run.result.t[-1]) if len(run.result.t) else 0.0,
+              "duration_s": run.study.duration} if run.interrupted else None)
+    document = {"complete": not run.interrupted, "stage": stage, "status": run.status,
+                "verdict": judged.to_dict(), "gaits": reported_rows(run, judged.outcome)}
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(json.dumps(document, indent=1) + "\n")
+    temporary.replace(path)
 
 
 def save_npz(run: ClosedLoopRun, path: Path) -> None:
@@ -455,13 +604,20 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
     """`make demo`: x-MP-II on each Table-3 terrain from h0 = 0.32 m, ẋ0 = 1.0 m/s (Fig. 10's
     start) to (0.33 m, 0.8 m/s): the robust x-MP-II (the default controller) beside the
     paper's, per Table 2 (energies (45), (46)) and with the full energies (43), (44); prints a
-    table and saves a figure of all runs."""
+    table and saves a figure of all runs. An interrupted run (Ctrl-C) stops the demo with
+    KeyboardInterrupt before anything is printed."""
     from monopod import plotting  # matplotlib only for the demo: `monopod --help` imports studies
 
     h_des, xdot_des = DEMO_SET_POINTS
-    runs = [closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,
-                        h0=0.32, xdot0=1.0, duration=DEMO_DURATION)
-            for name in DEMO_CONTROLLERS for terrain in ("stiff", "moderate", "soft")]
+    runs = []
+    for name in DEMO_CONTROLLERS:
+        for terrain in ("stiff", "moderate", "soft"):
+            run = closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des, xdot_des=xdot_des,
+                              h0=0.32, xdot0=1.0, duration=DEMO_DURATION)
+            if run.interrupted:   # a cut run is no result: stop, print nothing
+                raise KeyboardInterrupt
+            runs.append(run)
+    plotting.plot_demo(runs, plot_path)
     print(f"x-MP-II, Table 4 robot, h0 = 0.32 m, xdot0 = 1.0 m/s -> h_des = {h_des} m, "
           f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain "
           "(xmp2_robust: the default; xmp2: Table 2; xmp2_full: full energies (43), (44))")
@@ -475,7 +631,6 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
         print(f"{run.controller_name:>11} {run.study.segments[0].key:>9} {e['gaits']:>5} "
               f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {str(run.fell):>5}")
-    plotting.plot_demo(runs, plot_path)
     print(f"figure: {plot_path}")
     return runs
 

@@ -21,7 +21,8 @@ import argparse
 import sys
 
 from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
-from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, wrap
+from monopod import stopping
+from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, stopped_status, wrap
 from monopod.params import parse_terrain
 from monopod.results import SimulationError, SimulationInterrupted
 from monopod.version import __version__
@@ -59,28 +60,40 @@ HANDLERS = {**{name: module.run for name, module in COMMANDS.items()},
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; returns its exit status (ExitCode)."""
+    """Run one command; returns its exit status (ExitCode). SIGINT and SIGTERM stop it in
+    order (`monopod.stopping`): the status is then INTERRUPTED (130) or TERMINATED (143)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:2] == ["sweep", "plot"]:
-        args = sweep.build_plot_parser().parse_args(argv[2:])
-        args.command = "sweep plot"
-    else:
-        args = build_parser().parse_args(argv)
+    command = " ".join(argv[:2] if argv[:2] == ["sweep", "plot"] else argv[:1])
+    with stopping.session():
+        try:
+            if argv[:2] == ["sweep", "plot"]:
+                args = sweep.build_plot_parser().parse_args(argv[2:])
+                args.command = "sweep plot"
+            else:
+                args = build_parser().parse_args(argv)
+            return _run(args)
+        except KeyboardInterrupt:
+            print(f"monopod {command}: interrupted", file=sys.stderr)
+            return stopped_status()
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The command's status, its errors turned into their exit statuses."""
     try:
         return HANDLERS[args.command](args)
-    except ValueError as exc:
-        print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
-        return ExitCode.BAD_INPUT
-    except OSError as exc:
-        print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
-        return ExitCode.BAD_INPUT
     except SimulationInterrupted as exc:
         print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
-        return ExitCode.INTERRUPTED
-    except SimulationError as exc:
-        print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
-        return ExitCode.SIMULATOR_STOPPED
-    except KeyboardInterrupt:
-        print(f"monopod {args.command}: interrupted", file=sys.stderr)
-        return ExitCode.INTERRUPTED
-
+        return stopped_status()
+    except Exception as exc:
+        if stopping.stopping():   # a stop signal that a library turned into its own error
+            raise KeyboardInterrupt from exc
+        if isinstance(exc, ValueError):
+            print(f"monopod {args.command}: error: {exc}", file=sys.stderr)
+            return ExitCode.BAD_INPUT
+        if isinstance(exc, OSError):
+            print(f"monopod {args.command}: error: cannot write: {exc}", file=sys.stderr)
+            return ExitCode.BAD_INPUT
+        if isinstance(exc, SimulationError):
+            print(f"monopod {args.command}: simulator stopped: {exc}", file=sys.stderr)
+            return ExitCode.SIMULATOR_STOPPED
+        raise

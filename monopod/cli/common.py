@@ -6,10 +6,11 @@ import argparse
 import enum
 import math
 import os
+import signal
 import textwrap
 from pathlib import Path
 
-from monopod import params
+from monopod import params, stopping
 from monopod.controllers import CONTROLLERS
 from monopod.params import parse_terrain
 
@@ -25,6 +26,7 @@ class ExitCode(enum.IntEnum):
     SIMULATOR_STOPPED = 3
     OPTIMISATION_FAILED = 4
     INTERRUPTED = 130
+    TERMINATED = 143
 
 
 EXIT_MEANINGS = {
@@ -34,7 +36,9 @@ EXIT_MEANINGS = {
     ExitCode.SIMULATOR_STOPPED: "the simulator stopped (integrator failure, tensile release or "
                                 "other unmodelled physics, chattering contact)",
     ExitCode.OPTIMISATION_FAILED: "the optimisation failed",
-    ExitCode.INTERRUPTED: "interrupted (Ctrl-C: the partial result is written where asked)",
+    ExitCode.INTERRUPTED: "interrupted (Ctrl-C, SIGINT): stopped at once, no further work; "
+                          "what was written says \"complete\": false and where it stopped",
+    ExitCode.TERMINATED: "terminated (SIGTERM): stopped as for Ctrl-C",
 }
 EXIT_HELP = "exit status: " + "; ".join(f"{int(code)} {text}"
                                         for code, text in EXIT_MEANINGS.items()) + "."
@@ -152,10 +156,17 @@ def output_path(path: Path | None, suffixes: tuple[str, ...], option: str) -> Pa
     return path
 
 
+def stopped_status() -> ExitCode:
+    """The exit status of a command stopped by a signal: TERMINATED for SIGTERM, else
+    INTERRUPTED."""
+    signum = stopping.received()
+    return ExitCode.TERMINATED if signum == signal.SIGTERM else ExitCode.INTERRUPTED
+
+
 def exit_status(result, fell: bool) -> int:
     """The exit status of a finished, fallen, stopped or interrupted run (ExitCode)."""
     if result is not None and result.status.startswith("interrupted"):
-        return ExitCode.INTERRUPTED
+        return stopped_status()
     if fell:
         return ExitCode.FELL
     if result is None or result.status.startswith("error"):

@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
-from monopod import studies
+from tqdm import tqdm
+
+from monopod import stopping, studies
 from monopod.cli.common import (
     DEFAULT_CONTROLLER,
     ExitCode,
@@ -22,6 +25,7 @@ from monopod.controllers import CONTROLLERS
 from monopod.controllers.raibert import RAIBERT_STANCE_TORQUE_DM, RAIBERT_STANCE_TORQUE_SM
 from monopod.formats import ANIMATION_FORMATS
 from monopod.sim import SimOptions
+from monopod.sim.hybrid import reporting_progress
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -42,7 +46,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
         + "\n\ngait summary (the printed table and --json), one row per gait with an apex:\n"
         + "\n".join(f"  {key:<16} {text}" for key, text in studies.GAIT_ROW_FIELDS.items())
         + "\nGait 0 starts at the initial apex and has no apex of its own in flight.\n"
-          "The robot fell when the body drops below 0.5 L or |γ| exceeds 60°.")
+          "The robot fell when the body drops below 0.5 L or |γ| exceeds 60° (the first "
+          "recorded\nsample: the one fall time of the table, --json and --plot).\n\n"
+          "verdict (the last line, and --json's 'verdict'):\n"
+        + "\n".join(f"  {key:<12} " + wrap(text, 74).replace("\n", "\n" + " " * 15)
+                    for key, text in studies.VERDICT_OUTCOMES.items())
+        + "\nand whether the acceptance is met: within "
+          f"{1e3 * studies.APEX_TOLERANCE_M:g} mm and {studies.SPEED_TOLERANCE_MPS:g} m/s of the "
+          f"set point within {studies.SETTLE_GAITS} gaits, no fall.")
     sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
                      help="the controller (see 'controllers' below; the default is the "
                           "project's robust x-MP-II, xmp2 is the paper's Table 2 as printed)")
@@ -87,11 +98,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
                      help="animate the whole run into FILE (.gif, .mp4 or .html) at 0.1x speed "
                           "and 30 fps (see 'monopod animate --help' for windows and options)")
     sim.add_argument("--json", type=Path, default=None,
-                     help="save the per-gait summary (.json): an object with 'status' (the "
-                          "run's: 'complete', 'fell at ...', 'error: ...', 'interrupted at "
-                          "...') and 'gaits', a list of objects, one per gait with an apex, "
-                          "with keys " + ", ".join(studies.GAIT_ROW_FIELDS)
-                          + " (see 'gait summary' below)")
+                     help="save the per-gait summary (.json), written last: an object with "
+                          "'complete' (false when interrupted), 'stage' (where an interrupted "
+                          "run stopped: t_s, duration_s; else null), 'status' (the run's: "
+                          "'complete', 'fell at ...', 'error: ...', 'interrupted at ...'), "
+                          "'verdict' (outcome, accepted, fell_at_s, apex_height_m, "
+                          "apex_speed_mps, settle_gaits, line) and 'gaits', a list of "
+                          "objects, one per gait with an apex, with keys "
+                          + ", ".join(studies.GAIT_ROW_FIELDS) + " (see 'gait summary' below)")
     return sim
 
 
@@ -100,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
     what --out, --json, --plot and --animate ask.
 
     Returns the exit status: 0, 1 when the robot fell, 3 when the simulator stopped, 130
-    when interrupted (the partial result is still written)."""
+    when interrupted, 143 when terminated (the partial result is still written, --json
+    with "complete": false)."""
     from monopod import plotting  # matplotlib: not needed for --help
 
     output_path(args.out, (".npz",), "--out")
@@ -108,18 +123,17 @@ def run(args: argparse.Namespace) -> int:
     output_path(args.plot, (".png",), "--plot")
     if args.animate is not None:
         output_path(args.animate, ANIMATION_FORMATS, "--animate")
-    run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
-                              xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
-                              duration=args.duration,
-                              options=SimOptions(record=args.record,
-                                                 record_every=args.record_every),
-                              **controller_options(args))
+    with _progress_bar(args.duration):
+        run = studies.closed_loop(args.controller, args.terrain, h_des=args.h_des,
+                                  xdot_des=args.xdot_des, h0=args.h0, xdot0=args.xdot0,
+                                  duration=args.duration,
+                                  options=SimOptions(record=args.record,
+                                                     record_every=args.record_every),
+                                  **controller_options(args))
     run.result.stats["study"] = plotting.study_record(run)
     studies.print_gait_table(run)
     if args.out:
         studies.save_npz(run, args.out)
-    if args.json:
-        studies.save_gaits_json(run, args.json)
     if args.plot:
         plotting.save_figure(run.result.plot(), args.plot)
     if args.animate:
@@ -128,10 +142,30 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise ValueError(f"cannot write the animation {args.animate}: {exc}") from None
         print(f"animation: {info.path} ({info.frames} frames)")
+    stopping.finish()   # the --json, written last, says whether the run is complete
+    if args.json:
+        studies.save_gaits_json(run, args.json)
     status = exit_status(run.result, run.fell)
-    if status == ExitCode.INTERRUPTED:
+    if status in (ExitCode.INTERRUPTED, ExitCode.TERMINATED):
         print(f"interrupted: {run.result.status}; the partial result is kept in what was "
               "asked (--out, --json, --plot)", file=sys.stderr)
     elif status == ExitCode.SIMULATOR_STOPPED:
         print(f"simulator stopped: {run.error}", file=sys.stderr)
+    print(studies.verdict(run).line)
     return status
+
+
+@contextmanager
+def _progress_bar(duration: float):
+    """A tqdm bar of simulated time on stderr while the run is on (a terminal only; shown
+    after a second, so short runs print none)."""
+    if not sys.stderr.isatty():
+        yield
+        return
+    with tqdm(total=duration, unit="s", unit_scale=False, delay=1.0, file=sys.stderr,
+              desc="simulated", bar_format="{desc} {n:.2f}/{total:g} s |{bar}| "
+                                           "{rate_fmt} ETA {remaining}") as bar:
+        def advance(t: float, _duration: float) -> None:
+            bar.update(t - bar.n)
+        with reporting_progress(advance):
+            yield

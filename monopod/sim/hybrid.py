@@ -23,15 +23,19 @@ loop of its own.
 """
 from __future__ import annotations
 
+import contextvars
 import math
 import signal
 import threading
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from monopod import stopping
 from monopod.results import Event, SimulationError, SimulationInterrupted
 from monopod.sim import events as ev
 from monopod.sim.options import SimOptions
@@ -395,27 +399,52 @@ class HybridModel(ABC):
 
 
 class InterruptFlag:
-    """While a run is on (in the main thread), the first Ctrl-C (SIGINT) only sets `pending`,
-    which the loop checks at every step, and puts back the previous handler, so a second
-    Ctrl-C interrupts at once. Raising inside CasADi's calls instead could come back as a
-    solver failure (a KeyboardInterrupt swallowed by IDAS's residual)."""
+    """While a run is on (in the main thread), the first Ctrl-C (SIGINT; in a command's
+    session, `monopod.stopping`, also SIGTERM) only sets `pending`, which the loop checks at
+    every step, and puts back the previous handlers, so a second signal interrupts at once.
+    Raising inside CasADi's calls instead could come back as a solver failure (a
+    KeyboardInterrupt swallowed by IDAS's residual)."""
 
     def __init__(self) -> None:
         self.pending = False
-        self.previous = None
+        self.previous = {}
 
     def __enter__(self) -> InterruptFlag:
         if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._handle)
+            signals = stopping.STOP_SIGNALS if stopping.in_session() else (signal.SIGINT,)
+            for signum in signals:
+                if signal.getsignal(signum) is not signal.SIG_IGN:
+                    self.previous[signum] = signal.signal(signum, self._handle)
         return self
 
     def _handle(self, signum, frame) -> None:
         self.pending = True
-        signal.signal(signal.SIGINT, self.previous)
+        stopping.note(signum)
+        self._restore()
+
+    def _restore(self) -> None:
+        for signum, handler in self.previous.items():
+            signal.signal(signum, handler)
+        self.previous = {}
 
     def __exit__(self, *exc) -> None:
-        if self.previous is not None and not self.pending:
-            signal.signal(signal.SIGINT, self.previous)
+        self._restore()
+
+
+PROGRESS: contextvars.ContextVar[Callable[[float, float], None] | None] = \
+    contextvars.ContextVar("monopod_sim_progress", default=None)
+"""The progress callback of the runs in this thread (`reporting_progress`), or None."""
+
+
+@contextmanager
+def reporting_progress(callback: Callable[[float, float], None]):
+    """Call `callback(t, duration)` (s of simulated time) after every integrator chunk of
+    every run started in this thread (a progress bar; other threads are not reported)."""
+    token = PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        PROGRESS.reset(token)
 
 
 def run(model: HybridModel):
@@ -435,13 +464,18 @@ def run(model: HybridModel):
     Raises
     ------
     results.SimulationInterrupted
-        Ctrl-C: the run stopped at the next step; carries the partial result.
+        Ctrl-C (or, in a command, SIGTERM): the run stopped at the next step; carries the
+        partial result.
+    KeyboardInterrupt
+        In a command that already received a stop signal (`monopod.stopping`): no run starts.
     results.SimulationError
         The integrator failed, a contact chattered or the state left the model; carries
         the time, mode, state and the partial result.
     """
     state = HybridRun(model.opt, model.duration, model.layout)
     model.run = state
+    stopping.check()   # a command already stopped starts no more work
+    progress = PROGRESS.get()
     with InterruptFlag() as interrupt:
         try:
             _start(model)
@@ -449,6 +483,8 @@ def run(model: HybridModel):
                 if interrupt.pending:
                     raise KeyboardInterrupt
                 _advance(model)
+                if progress is not None:
+                    progress(state.t, state.duration)
             model.add_event("end")
             return model.result(model.status())
         except SimulationError:
