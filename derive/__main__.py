@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 
@@ -44,6 +45,27 @@ def main(argv: list[str]) -> int:
     return 0
 
 
+def _stop(signum, frame) -> None:
+    """SIGTERM stops as Ctrl-C does: KeyboardInterrupt, the signal remembered."""
+    _stop.signum = signum
+    raise KeyboardInterrupt
+
+
+_stop.signum = signal.SIGINT
+
+
+def run_stoppable(argv: list[str]) -> int:
+    """`main(argv)`, stopped in order by SIGINT (exit status 130) or SIGTERM (143):
+    generated/ is replaced whole or not at all (emit.write), so a stop leaves it as it was."""
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
+        signal.signal(signal.SIGTERM, _stop)
+    try:
+        return main(argv)
+    except KeyboardInterrupt:
+        print("python -m derive: interrupted; generated/ is unchanged", file=sys.stderr)
+        return 128 + int(_stop.signum)
+
+
 if __name__ == "__main__":
     _ensure_fixed_hash_seed()
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(run_stoppable(sys.argv[1:]))

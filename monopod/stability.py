@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -265,8 +266,8 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
 def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_des: float, *,
                         robot: DetailedModelParams = TABLE4_ROBOT,
                         settle_gaits: int = SETTLE_GAITS, leg_state: bool = False,
-                        gaits: int = 1,
-                        options: SimOptions | None = None) -> StabilityResult:
+                        gaits: int = 1, options: SimOptions | None = None,
+                        progress: Callable[[int, int], None] | None = None) -> StabilityResult:
     """The Floquet multipliers of `controller`'s steady gait at the set points (module
     docstring).
 
@@ -295,6 +296,9 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
         k-gait map's eigenvalues.
     options : SimOptions, optional
         Simulator settings of every run (default settings when None).
+    progress : callable, optional
+        Called as progress(runs done, runs in all) after the settling run and after every
+        perturbed run (a progress bar).
 
     Returns
     -------
@@ -314,13 +318,19 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
     steady = _settle(controller, terrain, h_des, xdot_des, robot, settle_gaits, leg_state,
                      options)
     steps = steady.steps
+    total = 2 + 2 * len(steps)
+    report = progress or (lambda done, total: None)
+    report(1, total)
     columns = []
     for k, h in enumerate(steps):
         e = np.zeros(len(steps))
         e[k] = h
-        columns.append((steady.advance(e, gaits)[-1] - steady.advance(-e, gaits)[-1])
-                       / (2.0 * h))
+        ahead = steady.advance(e, gaits)[-1]
+        report(2 + 2 * k, total)
+        columns.append((ahead - steady.advance(-e, gaits)[-1]) / (2.0 * h))
+        report(3 + 2 * k, total)
     unperturbed = steady.advance(np.zeros(len(steps)))[0]
+    report(total, total)
     residual = (float(unperturbed[0] - steady.apex_height),
                 float(unperturbed[1] - steady.apex_speed))
     jacobian = np.column_stack(columns)

@@ -20,8 +20,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
 from monopod import stopping
+from monopod.cli import animate, demo, optimize, reproduce, simulate, stability, sweep
 from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, stopped_status, wrap
 from monopod.params import parse_terrain
 from monopod.results import SimulationError, SimulationInterrupted

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from monopod.cli.common import (
@@ -63,6 +64,10 @@ def run(args: argparse.Namespace) -> int:
                               t_to=args.t_to, follow=bool(args.follow))
     except OSError as exc:
         raise ValueError(f"cannot write the animation {args.out}: {exc}") from None
+    except KeyboardInterrupt:
+        print(f"monopod animate: interrupted; {args.out} holds only the frames drawn so far",
+              file=sys.stderr)
+        raise
     print(f"wrote {info.path}: {info.frames} frames, t = {info.t_from:.3f}-{info.t_to:.3f} s "
           f"at {args.speed:g}x and {args.fps:g} fps, in {time.perf_counter() - started:.1f} s")
     return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from monopod import stopping
 from monopod.cli.common import (
     HelpFormatter,
     guess_arg,
@@ -21,7 +22,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II's steady stride "
                     "(no ratio where x-MP-II fell, did not settle, or settles away from the "
-                    "set point). Exit status 4 if the optimisation failed, 2 on bad input.",
+                    "set point). Exit status 4 if the optimisation failed, 2 on bad input, "
+                    "130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM): no "
+                    "further route is tried and no stride file is written.",
         formatter_class=HelpFormatter)
     opt.add_argument("--terrain", type=terrain_arg, default="soft",
                      help="Table-3 name or custom key=value terrain, as for simulate "
@@ -116,10 +119,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        solution.save(args.out)
-        print(f"  wrote {args.out}")
     if args.plot:
         plot_comparison(solution, reference, robot, args.plot)
     if args.animate:
@@ -127,4 +126,9 @@ def run(args: argparse.Namespace) -> int:
         info = animate_stride(solution, reference, args.animate, robot=robot)
         print(f"animation: {info.path} ({info.frames} frames)")
         print(f"  wrote {args.plot}")
+    stopping.finish()   # the stride file, written last, is only ever a finished solve's
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        solution.save(args.out)
+        print(f"  wrote {args.out}")
     return 0

@@ -6,7 +6,9 @@ import json
 import sys
 from pathlib import Path
 
-from monopod import stability
+from tqdm import tqdm
+
+from monopod import stability, stopping
 from monopod.cli.common import (
     DEFAULT_CONTROLLER,
     HelpFormatter,
@@ -16,7 +18,7 @@ from monopod.cli.common import (
     wrap,
 )
 from monopod.controllers import CONTROLLERS
-from monopod.results import SimulationError
+from monopod.results import SimulationError, SimulationInterrupted
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -31,7 +33,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "gait. Detailed Model on compliant ground only."),
         formatter_class=HelpFormatter,
         epilog="Exit status 0 when computed (stable or not; see the printed verdict), 1 if "
-               "the settling run fell, 2 on bad input, 3 if the simulator stopped.")
+               "the settling run fell, 2 on bad input, 3 if the simulator stopped, 130 when "
+               "interrupted (Ctrl-C), 143 when terminated (SIGTERM); --json is written only "
+               "for a finished computation.")
     stab.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
                       help="the controller (see 'monopod simulate --help')")
     stab.add_argument("--terrain", type=terrain_arg, default="moderate",
@@ -42,7 +46,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     stab.add_argument("--settle-gaits", type=int, default=stability.SETTLE_GAITS,
                       help="gaits simulated before the steady apex is taken")
     stab.add_argument("--json", type=Path, default=None,
-                      help="save the result (.json): set points, steady apex, coordinates, "
+                      help="save the result (.json, only when computed: \"complete\": true): "
+                           "set points, steady apex, coordinates, "
                            "max_abs_multiplier, multipliers as [real, imaginary]")
     return stab
 
@@ -55,8 +60,16 @@ def run(args: argparse.Namespace) -> int:
     simulator stopped or no steady gait was reached."""
     output_path(args.json, (".json",), "--json")
     try:
-        result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
-                                               args.xdot_des, settle_gaits=args.settle_gaits)
+        with tqdm(unit="run", file=sys.stderr, disable=not sys.stderr.isatty(),
+                  desc="settling and perturbed runs") as bar:
+            def progress(done: int, total: int) -> None:
+                bar.total = total
+                bar.update(done - bar.n)
+            result = stability.floquet_multipliers(args.controller, args.terrain, args.h_des,
+                                                   args.xdot_des, settle_gaits=args.settle_gaits,
+                                                   progress=progress)
+    except SimulationInterrupted:   # the command's exit status says which signal
+        raise
     except stability.NoSteadyGait as exc:
         print(f"monopod stability: {exc}", file=sys.stderr)
         return 1 if exc.fell_at is not None else 3
@@ -75,7 +88,11 @@ def run(args: argparse.Namespace) -> int:
              f" (NOT a steady gait: one more gait moves the apex by "
              f"{result.period_residual[0]:+.2e} m, {result.period_residual[1]:+.2e} m/s; "
              "the map is linearised where the run stands)"))
+    stopping.finish()
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+        temporary = args.json.with_name(f".{args.json.name}.tmp")
+        temporary.write_text(json.dumps({"complete": True, **result.to_dict()}, indent=1)
+                             + "\n")
+        temporary.replace(args.json)
     return 0

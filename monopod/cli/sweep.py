@@ -7,6 +7,7 @@ from pathlib import Path
 from monopod.cli.common import (
     ExitCode,
     HelpFormatter,
+    stopped_status,
     wrap,
 )
 
@@ -29,8 +30,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         + "\n\nmaps: monopod sweep plot DIR --x xdot_des --y kg --metric speed_error_mps "
           "[--facet max_lambda]\n      [--hue controller] [--out map.png] "
           "(monopod sweep plot --help)\n\nExit status 0 when every point is stored (whatever "
-          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted (the "
-          "finished points are kept).",
+          "its status), 2 for a bad study or an\nunusable --out, 130 when interrupted, 143 when "
+          "terminated (the finished points are\nkept; sweep.json says points_done and "
+          "complete).",
         formatter_class=HelpFormatter)
     swp.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file")
     swp.add_argument("--out", type=Path, required=True, metavar="DIR",
@@ -49,7 +51,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """`monopod sweep`: run a study file's parameter sweep into --out (resumable).
 
-    Returns 0, or 130 when interrupted (the finished points are kept)."""
+    Returns 0, or 130 when interrupted, 143 when terminated (the finished points are kept)."""
     from monopod.sweep import sweep  # dask, pandas: only when a sweep runs
 
     if args.workers is not None and args.workers < 1:
@@ -58,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
               keep_runs=args.keep_runs)
     except KeyboardInterrupt:   # the sweep kept every finished point and said so
-        return ExitCode.INTERRUPTED
+        return stopped_status()
     return ExitCode.OK
 
 

@@ -9,6 +9,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from monopod import stopping
 from monopod.ocp.layout import dm_state, phase_state
 from monopod.ocp.problem import SUCCESS_STATUSES, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideGuess, StrideSolution
@@ -179,12 +180,15 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
     OcpFailed
         IPOPT did not report success (status, iterations, the last iterate extracted).
     """
+    stopping.check()   # a command already stopped starts no solve
     opti.set_initial(opti.lam_g, 0.0)
     started = time.perf_counter()
     try:
         sol = opti.solve()
         values, stats = sol.value, sol.stats()
     except RuntimeError as err:
+        if stopping.stopping():   # IPOPT stopped by the signal: no failure, an interruption
+            raise KeyboardInterrupt from err
         elapsed = time.perf_counter() - started
         try:
             stats = opti.stats()
@@ -200,6 +204,7 @@ def run_ipopt(opti: ca.Opti, describe: str, extract):
                         f"{elapsed:.2f} s, {describe}", status, iterations, elapsed,
                         partial) from err
     elapsed = time.perf_counter() - started
+    stopping.check()
     status = str(stats["return_status"])
     iterations = int(stats["iter_count"])
     result = extract(values, status, iterations, elapsed)

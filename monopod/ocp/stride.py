@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from monopod import stopping
 from monopod.ocp.guesses import (
     guess_from_replay,
     guess_from_solution,
@@ -431,6 +432,7 @@ def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:
     outcomes, spent, last = [], 0.0, None
     started = time.perf_counter()
     for name, route in routes:
+        stopping.check()   # a stopped command tries no further route
         if time.perf_counter() - started > budget_s:
             outcomes.append(f"{name}: not tried (the {budget_s:g} s budget of route 'auto' "
                             "was spent)")

@@ -9,9 +9,14 @@ from __future__ import annotations
 
 import importlib
 import json
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+
+from tqdm import tqdm
+
+from monopod import stopping
 
 
 def _default_out_dir() -> Path:
@@ -64,7 +69,13 @@ class FigureResult:
 
 def run(keys: list[str] | None = None, out_dir: Path = REPRODUCTION_DIR) -> list[FigureResult]:
     """Run the named reproductions (all when keys is empty), in FIGURES' order, and update
-    out_dir."""
+    out_dir.
+
+    summary.json says whether the last run finished: "complete" true, or false with
+    "stage" {"interrupted_in": the key being run, "done": the keys it finished}; the
+    interrupted key keeps its previous entry. Ctrl-C or SIGTERM (KeyboardInterrupt, also
+    when a simulation inside a key was interrupted) is raised again after that is written.
+    """
     keys = list(keys or FIGURES)
     unknown = [k for k in keys if k not in FIGURES]
     if unknown:
@@ -75,18 +86,48 @@ def run(keys: list[str] | None = None, out_dir: Path = REPRODUCTION_DIR) -> list
     summary_path = out_dir / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     results = []
-    for key in keys:
-        started = time.perf_counter()
-        result = importlib.import_module(FIGURES[key]).run(out_dir)
-        print(f"{key}: done in {time.perf_counter() - started:.1f} s", flush=True)
-        summary[key] = result.summary
-        (out_dir / "rows" / f"{key}.json").write_text(json.dumps(
-            {"rows": [asdict(r) for r in result.rows], "discussion": result.discussion,
-             "figures": result.figures}, indent=2) + "\n")
-        results.append(result)
-        summary_path.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    bar = tqdm(keys, unit="key", file=sys.stderr, disable=not sys.stderr.isatty(),
+               bar_format="{desc} {n}/{total} keys |{bar}| {elapsed} elapsed, ETA {remaining}")
+    key = keys[0]
+    try:
+        for key in bar:
+            bar.set_description(key)
+            _write_summary(summary_path, summary, complete=False,
+                           stage={"interrupted_in": key, "done": [r.key for r in results]})
+            started = time.perf_counter()
+            result = importlib.import_module(FIGURES[key]).run(out_dir)
+            stopping.check()   # a simulation of the key was interrupted: the key is not done
+            print(f"{key}: done in {time.perf_counter() - started:.1f} s", flush=True)
+            summary[key] = result.summary
+            (out_dir / "rows" / f"{key}.json").write_text(json.dumps(
+                {"rows": [asdict(r) for r in result.rows], "discussion": result.discussion,
+                 "figures": result.figures}, indent=2) + "\n")
+            results.append(result)
+        stopping.finish()
+    except KeyboardInterrupt:
+        _write_summary(summary_path, summary, complete=False,
+                       stage={"interrupted_in": key, "done": [r.key for r in results]})
+        print(f"reproduce: interrupted in {key}; summary.json keeps the keys done "
+              f"({', '.join(r.key for r in results) or 'none'}) and says \"complete\": "
+              "false", file=sys.stderr, flush=True)
+        raise
+    finally:
+        bar.close()
+    _write_summary(summary_path, summary, complete=True, stage=None)
     write_report(out_dir)
     return results
+
+
+def _write_summary(path: Path, summary: dict, *, complete: bool, stage: dict | None) -> None:
+    """summary.json: the keys' entries, "complete" and (when not complete) "stage";
+    written to a temporary name, then renamed."""
+    document = {k: v for k, v in summary.items() if k not in ("complete", "stage")}
+    document["complete"] = complete
+    if stage is not None:
+        document["stage"] = stage
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(json.dumps(document, indent=2, sort_keys=True) + "\n")
+    temporary.replace(path)
 
 
 def _cell(text: str) -> str:

@@ -27,6 +27,7 @@ from distributed import Client, KilledWorker, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 from tqdm import tqdm
 
+from monopod import stopping
 from monopod.sweep.point import STATUSES, run_batch, warm_up
 from monopod.sweep.spec import SweepStudy, load_study, study_from_dict
 from monopod.sweep.store import ResultStore
@@ -127,8 +128,9 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
 
     Returns
     -------
-    SweepOutcome. Ctrl-C (KeyboardInterrupt) stops the sweep after storing what finished and
-    is raised again.
+    SweepOutcome. Ctrl-C (KeyboardInterrupt; SIGTERM in a command) stops the sweep after
+    storing what finished and is raised again. sweep.json says how many of the study's
+    points are stored ("points_done") and whether all are ("complete").
     """
     if isinstance(study, (str, Path)):
         study = load_study(study)
@@ -138,6 +140,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         finished = store.finished_keys()
         todo = [(k, p) for k, p in zip(study.keys, study.points) if k not in finished]
         skipped = len(study.points) - len(todo)
+        store.mark(done=skipped, complete=False)
         log(f"sweep {study.name!r}: {len(study.points)} points, {skipped} already finished "
             f"in {store.out} (skipped), {len(todo)} to run")
         tasks, run_s, n_workers = 0, 0.0, 0
@@ -150,13 +153,19 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
                         n_workers)
                     tasks, run_s = _run(active, study, store, todo, size, keep_runs,
                                         progress, on_batch, log)
+            stopping.check()   # a signal while the cluster closed: the sweep is stopped
+            stopping.finish()
         except KeyboardInterrupt:
-            log(f"sweep {study.name!r}: interrupted; every finished point is kept in "
-                f"{store.results_path}, a rerun goes on from there")
+            store.compact()
+            done = len(_study_rows(store.read(), study))
+            store.mark(done=done, complete=done == len(study.points))
+            log(f"sweep {study.name!r}: interrupted with {done} of {len(study.points)} "
+                f"points stored in {store.results_path}; a rerun goes on from there")
             raise
         finally:
             store.compact()
         table = _study_rows(store.read(), study)
+        store.mark(done=len(table), complete=len(table) == len(study.points))
     outcome = SweepOutcome(study=study, out=Path(out), table=table, skipped=skipped,
                            ran=len(table) - skipped, tasks=tasks, run_s=run_s, workers=n_workers)
     log(f"sweep {study.name!r}: {len(table)} of {len(study.points)} points in "

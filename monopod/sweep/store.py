@@ -174,6 +174,15 @@ class ResultStore:
              "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
             indent=1) + "\n")
 
+    def mark(self, *, done: int, complete: bool) -> None:
+        """Say in sweep.json how many of the study's points are stored ("points_done") and
+        whether the sweep finished ("complete": every point stored); written to a
+        temporary name, then renamed."""
+        path = self.out / META_FILE
+        meta = json.loads(path.read_text())
+        meta.update(points_done=int(done), complete=bool(complete))
+        _write_atomic(path, (json.dumps(meta, indent=1) + "\n").encode())
+
     # --- reading -------------------------------------------------------------------------
     def read(self) -> pd.DataFrame:
         """Every row stored in results.parquet (empty with the schema's columns if none)."""
