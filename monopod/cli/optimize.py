@@ -2,7 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from contextlib import contextmanager
 from pathlib import Path
+
+from tqdm import tqdm
 
 from monopod import stopping
 from monopod.cli.common import (
@@ -86,8 +90,10 @@ def run(args: argparse.Namespace) -> int:
         return 4
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
-        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, objective=args.objective,
-                                guess=guess, allow_slip=args.allow_slip)
+        with _route_bar():
+            solution = solve_stride(robot, terrain, args.h_des, args.xdot_des,
+                                    objective=args.objective, guess=guess,
+                                    allow_slip=args.allow_slip)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         return 4
@@ -132,3 +138,21 @@ def run(args: argparse.Namespace) -> int:
         solution.save(args.out)
         print(f"  wrote {args.out}")
     return 0
+
+
+@contextmanager
+def _route_bar():
+    """A tqdm bar on stderr (a terminal only; shown after a second): the routes started,
+    the current one's name, the time spent."""
+    from monopod.ocp.stride import reporting_routes
+
+    if not sys.stderr.isatty():
+        yield
+        return
+    with tqdm(unit="route", delay=1.0, file=sys.stderr,
+              bar_format="{desc}: {n} route(s) started, {elapsed}") as bar:
+        def started(name: str) -> None:
+            bar.set_description(f"route {name}", refresh=False)
+            bar.update(1)
+        with reporting_routes(started):
+            yield

@@ -28,8 +28,11 @@ A solve that fails raises OcpFailed (IPOPT's status attached); it never returns 
 """
 from __future__ import annotations
 
+import contextvars
 import math
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -426,6 +429,22 @@ def _solve_by_routes(problem: StrideProblem, guess, *, resimulate_check: bool,
     return _first_success(routes, budget_s)
 
 
+ROUTE_PROGRESS: contextvars.ContextVar[Callable[[str], None] | None] = \
+    contextvars.ContextVar("monopod_route_progress", default=None)
+"""Called with a route's name as it starts, in this thread (`reporting_routes`), or None."""
+
+
+@contextmanager
+def reporting_routes(callback: Callable[[str], None]):
+    """Call `callback(route name)` as every route of solve_stride starts in this thread (a
+    progress bar)."""
+    token = ROUTE_PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        ROUTE_PROGRESS.reset(token)
+
+
 def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:
     """The first route's solution that succeeds, no route started after budget_s (s); else
     OcpFailed with every route's outcome and the total IPOPT time."""
@@ -437,6 +456,8 @@ def _first_success(routes, budget_s: float = math.inf) -> StrideSolution:
             outcomes.append(f"{name}: not tried (the {budget_s:g} s budget of route 'auto' "
                             "was spent)")
             continue
+        if ROUTE_PROGRESS.get() is not None:
+            ROUTE_PROGRESS.get()(name)
         try:
             return route()
         except OcpFailed as exc:
