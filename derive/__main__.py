@@ -60,10 +60,13 @@ def run_stoppable(argv: list[str]) -> int:
     if signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
         signal.signal(signal.SIGTERM, _stop)
     try:
-        return main(argv)
+        status = main(argv)
     except KeyboardInterrupt:
+        status = 128 + int(_stop.signum)
         print("python -m derive: interrupted; generated/ is unchanged", file=sys.stderr)
-        return 128 + int(_stop.signum)
+    for signum in (signal.SIGINT, signal.SIGTERM):   # the status is decided: exit with it
+        signal.signal(signum, signal.SIG_IGN)
+    return status
 
 
 if __name__ == "__main__":

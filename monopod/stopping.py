@@ -76,10 +76,12 @@ def _handle(signum, frame) -> None:
 
 
 @contextmanager
-def session():
+def session(*, restore: bool = True):
     """Run a command: SIGINT and SIGTERM (unless ignored, as for a command started in the
     background) note the signal and raise KeyboardInterrupt; the previous handlers are put
-    back at the end. In the main thread only (elsewhere: no handlers)."""
+    back at the end, unless `restore` is False (the process exits after the command: a
+    signal then, its status already decided, is ignored). In the main thread only
+    (elsewhere: no handlers)."""
     global _received, _in_session, _finished
     _received, _in_session, _finished = None, True, False
     previous = {}
@@ -90,6 +92,9 @@ def session():
     try:
         yield
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        _in_session = False
+        if restore:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+            _in_session = False
+        else:
+            _finished = True

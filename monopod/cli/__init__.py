@@ -61,10 +61,13 @@ HANDLERS = {**{name: module.run for name, module in COMMANDS.items()},
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns its exit status (ExitCode). SIGINT and SIGTERM stop it in
-    order (`monopod.stopping`): the status is then INTERRUPTED (130) or TERMINATED (143)."""
+    order (`monopod.stopping`): the status is then INTERRUPTED (130) or TERMINATED (143).
+    Called without `argv` (as the program), a signal after the command ended is ignored
+    until the process exits; with `argv`, the previous handlers are put back."""
+    as_program = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     command = " ".join(argv[:2] if argv[:2] == ["sweep", "plot"] else argv[:1])
-    with stopping.session():
+    with stopping.session(restore=not as_program):
         try:
             if argv[:2] == ["sweep", "plot"]:
                 args = sweep.build_plot_parser().parse_args(argv[2:])

@@ -195,10 +195,16 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
             raise ValueError(f"scheduler = {address!r}: cannot connect ({exc})") from None
         cluster = None
     else:
-        with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
-                                   threads_per_worker=1, dashboard_address=":0",
-                                   silence_logs=40)
+        cluster = None
+        try:
+            with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                       processes=True, threads_per_worker=1,
+                                       dashboard_address=":0", silence_logs=40)
+        except KeyboardInterrupt:   # a stop that came while the workers started
+            if cluster is not None:
+                cluster.close()
+            raise
         made = Client(cluster)
     try:
         _warm_up_workers(made)
@@ -223,15 +229,22 @@ def _warm_up_workers(client: Client) -> None:
 def _workers_ignore_ctrl_c():
     """Start worker processes with SIGINT ignored (they inherit it): Ctrl-C at a terminal
     reaches the whole process group, and only this process should handle it, by storing what
-    finished and closing the cluster."""
+    finished and closing the cluster. A Ctrl-C in the second or two while the workers start
+    is therefore not seen (nothing is stored yet; the sweep goes on and says so as it
+    finishes); a SIGTERM then is held back and raised again once they run."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    held = []
+    previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous_term = signal.signal(signal.SIGTERM, lambda signum, frame: held.append(signum))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGINT, previous_int)
+        signal.signal(signal.SIGTERM, previous_term)
+        if held:
+            signal.raise_signal(held[0])
 
 
 def _run(client: Client, study: SweepStudy, store: ResultStore, todo: list, size: int,
