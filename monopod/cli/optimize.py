@@ -2,8 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from contextlib import contextmanager
 from pathlib import Path
 
+from tqdm import tqdm
+
+from monopod import stopping
 from monopod.cli.common import (
     ExitCode,
     HelpFormatter,
@@ -115,7 +120,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description="Solve the periodic-stride optimal control problem of the Detailed Model "
                     "with CasADi Opti + IPOPT and compare it with x-MP-II's steady stride "
                     "(no ratio where x-MP-II fell, did not settle, or settles away from the "
-                    "set point). Exit status 4 if the optimisation failed, 2 on bad input.",
+                    "set point). Exit status 4 if the optimisation failed, 2 on bad input, "
+                    "130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM): no "
+                    "further route is tried and no stride file is written.",
         formatter_class=HelpFormatter)
     opt.add_argument("--terrain", type=terrain_arg, default="soft",
                      help="Table-3 name or custom key=value terrain, as for simulate "
@@ -177,9 +184,11 @@ def run(args: argparse.Namespace) -> int:
         return 4
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
-        solution = solve_stride(robot, terrain, args.h_des, args.xdot_des, objective=args.objective,
-                                guess=guess, allow_slip=args.allow_slip,
-                                max_iterations=args.max_iterations)
+        with _route_bar():
+            solution = solve_stride(robot, terrain, args.h_des, args.xdot_des,
+                                    objective=args.objective, guess=guess,
+                                    allow_slip=args.allow_slip,
+                                    max_iterations=args.max_iterations)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         failure_report(exc, robot, terrain, args.h_des, args.xdot_des,
@@ -213,10 +222,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"  IPOPT {solution.status}, {solution.iterations} iterations, "
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        solution.save(args.out)
-        print(f"  wrote {args.out}")
     if args.plot:
         plot_comparison(solution, reference, robot, args.plot)
     if args.animate:
@@ -224,4 +229,27 @@ def run(args: argparse.Namespace) -> int:
         info = animate_stride(solution, reference, args.animate, robot=robot)
         print(f"animation: {info.path} ({info.frames} frames)")
         print(f"  wrote {args.plot}")
+    stopping.finish()   # the stride file, written last, is only ever a finished solve's
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        solution.save(args.out)
+        print(f"  wrote {args.out}")
     return 0
+
+
+@contextmanager
+def _route_bar():
+    """A tqdm bar on stderr (a terminal only; shown after a second): the routes started,
+    the current one's name, the time spent."""
+    from monopod.ocp.stride import reporting_routes
+
+    if not sys.stderr.isatty():
+        yield
+        return
+    with tqdm(unit="route", delay=1.0, file=sys.stderr,
+              bar_format="{desc}: {n} route(s) started, {elapsed}") as bar:
+        def started(name: str) -> None:
+            bar.set_description(f"route {name}", refresh=False)
+            bar.update(1)
+        with reporting_routes(started):
+            yield

@@ -31,14 +31,18 @@ A solve that fails raises OcpFailed (IPOPT's status attached); it never returns 
 """
 from __future__ import annotations
 
+import contextvars
 import math
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from monopod import stopping
 from monopod.ocp.guesses import (
     guess_from_replay,
     guess_from_solution,
@@ -478,6 +482,22 @@ def _solve_by_routes(problem: StrideProblem, guess, *, resimulate_check: bool,
                           budget)
 
 
+ROUTE_PROGRESS: contextvars.ContextVar[Callable[[str], None] | None] = \
+    contextvars.ContextVar("monopod_route_progress", default=None)
+"""Called with a route's name as it starts, in this thread (`reporting_routes`), or None."""
+
+
+@contextmanager
+def reporting_routes(callback: Callable[[str], None]):
+    """Call `callback(route name)` as every route of solve_stride starts in this thread (a
+    progress bar)."""
+    token = ROUTE_PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        ROUTE_PROGRESS.reset(token)
+
+
 def _first_success(routes, budget: RouteBudget = RouteBudget()) -> StrideSolution:
     """The first route's solution that succeeds, no route started once the budget is spent;
     else OcpFailed with every route's outcome (its `attempts`) and the total IPOPT time."""
@@ -485,12 +505,15 @@ def _first_success(routes, budget: RouteBudget = RouteBudget()) -> StrideSolutio
     started = time.perf_counter()
     with count_iterations() as ledger:
         for name, route in routes:
+            stopping.check()   # a stopped command tries no further route
             ran_out = budget.spent(time.perf_counter() - started, ledger.total)
             if ran_out is not None:
                 attempts.append(RouteAttempt(route=name, outcome=NOT_TRIED, iterations=0,
                                              detail=ran_out))
                 continue
             before = ledger.total
+            if ROUTE_PROGRESS.get() is not None:
+                ROUTE_PROGRESS.get()(name)
             try:
                 return route()
             except OcpFailed as exc:

@@ -30,6 +30,7 @@ from distributed import Client, KilledWorker, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 from tqdm import tqdm
 
+from monopod import stopping
 from monopod.sweep.point import STATUSES, run_batch, warm_up
 from monopod.sweep.spec import SweepStudy, load_study, study_from_dict
 from monopod.sweep.store import ResultStore
@@ -133,8 +134,9 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
 
     Returns
     -------
-    SweepOutcome. Ctrl-C (KeyboardInterrupt) stops the sweep after storing what finished and
-    is raised again.
+    SweepOutcome. Ctrl-C (KeyboardInterrupt; SIGTERM in a command) stops the sweep after
+    storing what finished and is raised again. sweep.json says how many of the study's
+    points are stored ("points_done") and whether all are ("complete").
     """
     if isinstance(study, (str, Path)):
         study = load_study(study)
@@ -144,6 +146,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         finished = store.finished_keys()
         todo = [(k, p) for k, p in zip(study.keys, study.points, strict=True) if k not in finished]
         skipped = len(study.points) - len(todo)
+        store.mark(done=skipped, complete=False)
         log(f"sweep {study.name!r}: {len(study.points)} points, {skipped} already finished "
             f"in {store.out} (skipped), {len(todo)} to run")
         tasks, run_s, n_workers = 0, 0.0, 0
@@ -156,13 +159,19 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
                         n_workers)
                     tasks, run_s = _run(active, study, store, todo, size, keep_runs,
                                         progress, on_batch, log)
+            stopping.check()   # a signal while the cluster closed: the sweep is stopped
+            stopping.finish()
         except KeyboardInterrupt:
-            log(f"sweep {study.name!r}: interrupted; every finished point is kept in "
-                f"{store.results_path}, a rerun goes on from there")
+            store.compact()
+            done = len(_study_rows(store.read(), study))
+            store.mark(done=done, complete=done == len(study.points))
+            log(f"sweep {study.name!r}: interrupted with {done} of {len(study.points)} "
+                f"points stored in {store.results_path}; a rerun goes on from there")
             raise
         finally:
             store.compact()
         table = _study_rows(store.read(), study)
+        store.mark(done=len(table), complete=len(table) == len(study.points))
     outcome = SweepOutcome(study=study, out=Path(out), table=table, skipped=skipped,
                            ran=len(table) - skipped, tasks=tasks, run_s=run_s, workers=n_workers)
     log(f"sweep {study.name!r}: {len(table)} of {len(study.points)} points in "
@@ -192,10 +201,16 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
             raise ValueError(f"scheduler = {address!r}: cannot connect ({exc})") from None
         cluster = None
     else:
-        with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, processes=True,
-                                   threads_per_worker=1, dashboard_address=":0",
-                                   silence_logs=40)
+        cluster = None
+        try:
+            with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                       processes=True, threads_per_worker=1,
+                                       dashboard_address=":0", silence_logs=40)
+        except KeyboardInterrupt:   # a stop that came while the workers started
+            if cluster is not None:
+                cluster.close()
+            raise
         made = Client(cluster)
     try:
         _warm_up_workers(made)
@@ -220,15 +235,22 @@ def _warm_up_workers(client: Client) -> None:
 def _workers_ignore_ctrl_c():
     """Start worker processes with SIGINT ignored (they inherit it): Ctrl-C at a terminal
     reaches the whole process group, and only this process should handle it, by storing what
-    finished and closing the cluster."""
+    finished and closing the cluster. A Ctrl-C in the second or two while the workers start
+    is therefore not seen (nothing is stored yet; the sweep goes on and says so as it
+    finishes); a SIGTERM then is held back and raised again once they run."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    held = []
+    previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous_term = signal.signal(signal.SIGTERM, lambda signum, frame: held.append(signum))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGINT, previous_int)
+        signal.signal(signal.SIGTERM, previous_term)
+        if held:
+            signal.raise_signal(held[0])
 
 
 def _run(client: Client, study: SweepStudy, store: ResultStore, todo: list, size: int,
