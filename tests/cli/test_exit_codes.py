@@ -42,9 +42,12 @@ def test_ctrl_c_stops_the_run_keeps_it_and_exits_130(tmp_path):
     --out and --json and marked interrupted."""
     out, js = tmp_path / "run.npz", tmp_path / "gaits.json"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    # SIGINT's default action, as a terminal's foreground command has it (a suite run in the
+    # background, e.g. under nohup, passes SIGINT on ignored, and an ignored Ctrl-C stays so)
     proc = subprocess.Popen([sys.executable, "-m", "monopod.cli", "simulate", "--duration",
                              "300", "--out", str(out), "--json", str(js)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6.0)     # well past the imports and the integrators' construction
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=120)

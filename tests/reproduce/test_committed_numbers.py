@@ -23,6 +23,12 @@ def test_every_key_is_rerun_or_named_as_not():
     assert sorted((*FAST_KEYS, *SLOW_KEYS, *NOT_RERUN)) == sorted(runner.FIGURES)
 
 
+@pytest.mark.parametrize("key", sorted(runner.FIGURES))
+def test_every_reproduction_module_loads_and_runs_into_a_folder(key):
+    module = importlib.import_module(runner.FIGURES[key])
+    assert callable(module.run) and module.run.__code__.co_varnames[0] == "out_dir"
+
+
 @pytest.mark.parametrize("key", [*FAST_KEYS,
                                  *(pytest.param(k, marks=pytest.mark.slow) for k in SLOW_KEYS)])
 def test_a_reproduction_gives_its_committed_numbers(key, tmp_path):
