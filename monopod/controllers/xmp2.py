@@ -17,7 +17,7 @@ Energy model of the stance torque (`energy_model`):
   On the Table 4 robot the leg leaves the ground slower and lower than the body and in
   flight is carried up to the body's speed and height: the body pays the leg energy that
   (45), (46) do not see, and the approximate variant settles below ẋ_des. Both variants
-  balance the energy at liftoff, not at the apex; studies.apex_energy_breakdown measures
+  balance the energy at liftoff, not at the apex; energy_audit.apex_energy_breakdown measures
   what happens in between (numbers: reproduction/REPORT.md, fig10).
 
 Below 0.1 m/s (|ẋ_des| < gait.LOW_SPEED_GUARD_MPS), where (42) and (50) are undefined, the

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod import plotting, studies
+from monopod import energy_audit, plotting, studies
 from monopod.controllers.raibert import (
     RAIBERT_KX,
     RAIBERT_STANCE_TORQUE_DM,
@@ -180,15 +180,15 @@ def _signed_errors(run) -> dict[str, dict]:
 
 
 def _breakdown_means(run) -> dict[str, dict]:
-    """studies.apex_energy_breakdown averaged over each segment's last TAIL_GAITS gaits (J),
+    """energy_audit.apex_energy_breakdown averaged over each segment's last TAIL_GAITS gaits (J),
     plus the speed shortfall the body_speed term implies (m/s)."""
-    rows, out = studies.apex_energy_breakdown(run), {}
+    rows, out = energy_audit.apex_energy_breakdown(run), {}
     for key in SEGMENTS:
         tail = _tail(rows, key)
         if len(tail) < TAIL_GAITS:
             out[key] = None
             continue
-        mean = {k: float(np.mean([r[k] for r in tail])) for k in studies.BREAKDOWN_TERMS}
+        mean = {k: float(np.mean([r[k] for r in tail])) for k in energy_audit.BREAKDOWN_TERMS}
         seg = FIG10.segments[SEGMENTS.index(key)]
         M = TABLE4_ROBOT.M
         mean["implied_speed_error_mps"] = float(

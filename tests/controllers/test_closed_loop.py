@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from monopod import cli, sim, studies
+from monopod import cli, energy_audit, sim, studies
 from monopod.controllers.base import Targets
 from monopod.controllers.gait import flight_actuator_work, gait_damping, ground_dissipation
 from monopod.controllers.xmp2 import XMP2Controller
@@ -158,11 +158,11 @@ def test_raibert_on_the_sm_fig2_case_settles_its_speed_with_the_chosen_gain():
 
 
 def test_apex_energy_breakdown_closes_and_its_split_is_the_apex_state(table3_full_runs):
-    """studies.apex_energy_breakdown: the books from liftoff to apex close against the
+    """energy_audit.apex_energy_breakdown: the books from liftoff to apex close against the
     generated dm_energy to integration accuracy, the losses are losses, and the body's terms
     are the apex's own: ½ M (ẋ_apex² − ẋ_des²) and M g (y_apex − h_des)."""
     run = table3_full_runs["moderate"]
-    rows = studies.apex_energy_breakdown(run)
+    rows = energy_audit.apex_energy_breakdown(run)
     assert len(rows) >= 10
     apex = {g.index: g for g in run.result.gaits}
     M, g = TABLE4_ROBOT.M, TABLE4_ROBOT.g
@@ -173,7 +173,7 @@ def test_apex_energy_breakdown_closes_and_its_split_is_the_apex_state(table3_ful
         assert r["body_speed"] == pytest.approx(0.5 * M * (a.apex_speed ** 2 - 0.8 ** 2), abs=1e-6)
         assert r["body_height"] == pytest.approx(M * g * (a.apex_height - 0.33), abs=1e-6)
     with pytest.raises(ValueError, match="x-MP-II"):
-        studies.apex_energy_breakdown(_run_on("stiff", "raibert"))
+        energy_audit.apex_energy_breakdown(_run_on("stiff", "raibert"))
 
 
 def test_report_words_are_decided_by_the_numbers():
