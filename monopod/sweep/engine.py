@@ -15,6 +15,7 @@ work. Results arrive through `as_completed` and go to the store one batch at a t
 """
 from __future__ import annotations
 
+import logging
 import math
 import os
 import signal
@@ -203,10 +204,14 @@ def _connect(client: Client | None, workers: int | None, scheduler: str | None):
     else:
         cluster = None
         try:
-            with _workers_ignore_ctrl_c():  # dashboard_address ":0": any free port, no clash
+            # dashboard_address ":0": any free port, no clash. The workers' own logs are
+            # silenced but for CRITICAL: what they log as errors is the shutdown of a stopped
+            # sweep (heartbeats to a scheduler that is closing); a point that fails is an
+            # 'error' row with its message, and a lost worker's points run again elsewhere
+            with _workers_ignore_ctrl_c():
                 cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                        processes=True, threads_per_worker=1,
-                                       dashboard_address=":0", silence_logs=40)
+                                       dashboard_address=":0", silence_logs=logging.CRITICAL)
         except KeyboardInterrupt:   # a stop that came while the workers started
             if cluster is not None:
                 cluster.close()
