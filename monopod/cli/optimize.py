@@ -18,7 +18,7 @@ from monopod.cli.common import (
     terrain_arg,
 )
 from monopod.formats import ANIMATION_FORMATS
-from monopod.ocp.problem import OBJECTIVES, OcpSettings
+from monopod.ocp.problem import OBJECTIVES, SPEEDS, OcpSettings
 from monopod.ocp.stride import (
     AUTO_BUDGET_ITERATIONS,
     AUTO_ROUTES,
@@ -132,6 +132,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     opt.add_argument("--objective", choices=OBJECTIVES, default="effort",
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
                           "slack, exact)")
+    opt.add_argument("--speed", choices=SPEEDS, default="apex",
+                     help="what --xdot-des holds the stride to: apex, the body's forward speed "
+                          "at the apex (the paper's); mean, the stride's mean forward speed "
+                          "(apex-to-apex distance over the period; the apex speed is then "
+                          "free)")
     opt.add_argument("--guess", type=guess_arg, default="auto",
                      metavar="{" + ",".join((*GUESSES, "FILE.npz")) + "}",
                      help="initial guess: crude = the spring-mass stride from the set point "
@@ -187,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
         with _route_bar():
             solution = solve_stride(robot, terrain, args.h_des, args.xdot_des,
                                     objective=args.objective, guess=guess,
-                                    allow_slip=args.allow_slip,
+                                    allow_slip=args.allow_slip, speed=args.speed,
                                     max_iterations=args.max_iterations)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
@@ -205,7 +210,8 @@ def run(args: argparse.Namespace) -> int:
                       f"{comparison})")
     print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
     print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
-          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m")
+          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m "
+          f"(mean speed {solution.mean_speed:.4f} m/s)")
     if args.allow_slip:
         start, end = solution.slip_interval
         xmp2_slip = ("" if reference is None else

@@ -241,9 +241,13 @@ class StrideProblem:
     h_des : float
         Apex height target (m).
     xdot_des : float
-        Forward speed target at the apex (m/s).
+        Forward speed target (m/s), as `speed` says.
     objective : str
         'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
+    speed : str
+        'apex': xdot_des is the body's forward speed at the apex (the paper's ẋ_des);
+        'mean': the stride's mean forward speed, its apex-to-apex distance over its period
+        (the apex speed is then free). SPEEDS.
     settings : OcpSettings, optional
         Mesh and solver settings (default OcpSettings()).
     allow_slip : bool
@@ -274,6 +278,7 @@ class StrideProblem:
     xdot_des: float
     _: KW_ONLY
     objective: str = "effort"
+    speed: str = "apex"
     settings: OcpSettings | None = None
     allow_slip: bool = False
     recompressions: int = 0
@@ -287,6 +292,8 @@ class StrideProblem:
 
     def __post_init__(self) -> None:
         validate(self.robot, self.terrain, self.h_des, self.xdot_des, self.objective)
+        if self.speed not in SPEEDS:
+            raise ValueError(f"speed = {self.speed!r} must be one of {SPEEDS}")
         in_place = bool(self.in_place) and float(self.terrain.lambda_r(1)) > self.lambda_c
         # one force law in the crater: recompressions need no phases
         recompressions = 0 if in_place else self.recompressions
@@ -332,3 +339,6 @@ class StrideProblem:
         return (r.M + r.m_l) * r.g
 
 
+SPEEDS = ("apex", "mean")
+"""What xdot_des holds a stride to: the body's forward speed at the apex (the paper's ẋ_des),
+or the stride's mean forward speed (apex-to-apex distance over the period)."""

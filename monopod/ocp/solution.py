@@ -162,6 +162,12 @@ class StrideSolution:
         """Forward displacement of the foothold per stride (m)."""
         return float(self.q[-1, 2] - self.q[0, 2])
 
+    @property
+    def mean_speed(self) -> float:
+        """The stride's mean forward speed (m/s): its apex-to-apex distance (the foothold's,
+        the stride being periodic) over its period."""
+        return self.stride_length / self.period
+
     def torque_at(self, t: float | np.ndarray) -> float | np.ndarray:
         """The optimal open-loop torque τ(t) (Nm), piecewise constant.
 

@@ -341,7 +341,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
                  allow_slip: bool = False, budget_s: float | None = None,
-                 max_iterations: int | None = None) -> StrideSolution:
+                 max_iterations: int | None = None, speed: str = "apex") -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -380,6 +380,10 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         With 'auto' or 'crude': start no further route once the routes tried have spent
         this many IPOPT iterations (default: AUTO_BUDGET_ITERATIONS for 'auto' without
         settings, else none).
+    speed : str
+        What xdot_des holds the stride to (problem.SPEEDS): 'apex', the body's forward
+        speed at the apex (the default), or 'mean', the stride's mean forward speed
+        (StrideSolution.mean_speed).
 
     Returns
     -------
@@ -408,7 +412,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                                            and max_iterations >= 1):
         raise ValueError(f"max_iterations = {max_iterations!r} must be an integer >= 1")
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective=objective,
-                            settings=settings, allow_slip=allow_slip)   # validates
+                            speed=speed, settings=settings, allow_slip=allow_slip)  # validates
     budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
                          iterations=math.inf if max_iterations is None else max_iterations)
     return _solve_by_routes(problem, guess, resimulate_check=resimulate_check,

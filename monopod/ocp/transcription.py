@@ -581,7 +581,8 @@ class CollocationNLP:
     """
 
     def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
-                 plastic: bool, functions: dict[str, ca.Function], in_place: bool = False):
+                 plastic: bool, functions: dict[str, ca.Function], in_place: bool = False,
+                 speed: str = "apex"):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
@@ -592,11 +593,18 @@ class CollocationNLP:
                                       functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
                                       CollocationScheme.legendre(settings.degree),
                                       "own" if in_place else None)
-        # Apex at the start: body ẏ = 0, body y = h_des, body ẋ = ẋ_des; x_ft(0) = 0.
+        # Apex at the start: body ẏ = 0, body y = h_des; x_ft(0) = 0. The speed: body ẋ =
+        # ẋ_des at the apex, or (speed 'mean') the stride's advance ẋ_des times its period
+        # (every state but x_ft is periodic, so the body advances as the foothold does)
         body_pos, body_vel = apex_body_state(functions, robot, mesh.start)
         opti.subject_to(body_vel[1] == 0)
         opti.subject_to(body_pos[1] == self.param["h_des"])
-        opti.subject_to(body_vel[0] == self.param["xdot_des"])
+        if speed == "mean":
+            period = sum(ph.duration for ph in mesh.phases)
+            advance = FLIGHT.named(mesh.end)["x_ft"] - FLIGHT.named(mesh.start)["x_ft"]
+            opti.subject_to(advance == self.param["xdot_des"] * period)
+        else:
+            opti.subject_to(body_vel[0] == self.param["xdot_des"])
         opti.subject_to(FLIGHT.named(mesh.start)["x_ft"] == 0)
         # Periodicity: every state but x_ft returns to its apex value (scaled); in place,
         # the foot lands within the contact radius of where it left, in its own crater.
@@ -630,12 +638,12 @@ def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -
     CollocationNLP
     """
     key = (problem.robot, problem.settings, problem.objective, problem.phases, problem.plastic,
-           problem.in_place, tuple(id(functions[name]) for name in FUNCTION_NAMES))
+           problem.in_place, problem.speed, tuple(id(functions[name]) for name in FUNCTION_NAMES))
     cache = _NLP_CACHE.mine()
     nlp = cache.pop(key, None)
     if nlp is None:
         nlp = CollocationNLP(problem.robot, problem.settings, problem.objective, problem.phases,
-                             problem.plastic, functions, problem.in_place)
+                             problem.plastic, functions, problem.in_place, problem.speed)
         if len(cache) >= NLP_CACHE_SIZE:
             cache.pop(next(iter(cache)))   # the least recently used
     cache[key] = nlp
