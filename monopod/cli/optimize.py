@@ -14,6 +14,7 @@ from monopod.cli.common import (
     HelpFormatter,
     guess_arg,
     output_path,
+    positive_integer,
     positive_number,
     terrain_arg,
 )
@@ -31,17 +32,6 @@ from monopod.ocp.stride import (
 ENVELOPE_TABLE = Path("reproduction") / "envelope.parquet"
 """The envelope table a failure report reads the nearest strides from, when it exists
 (relative to the working directory: the source tree's reproduction)."""
-
-
-def positive_integer(text: str) -> int:
-    """An integer >= 1 (iteration budgets)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be >= 1")
-    return value
 
 
 def routes_help() -> str:
