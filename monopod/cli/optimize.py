@@ -6,8 +6,6 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from tqdm import tqdm
-
 from monopod import stopping
 from monopod.cli.common import (
     ExitCode,
@@ -242,6 +240,7 @@ def _route_bar():
     if not sys.stderr.isatty():
         yield
         return
+    from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
     with tqdm(unit="route", delay=1.0, file=sys.stderr,
               bar_format="{desc}: {n} route(s) started, {elapsed}") as bar:
         def started(name: str) -> None:

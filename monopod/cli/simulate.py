@@ -6,8 +6,6 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from tqdm import tqdm
-
 from monopod import stopping, studies
 from monopod.cli.common import (
     ExitCode,
@@ -164,6 +162,7 @@ def _progress_bar(duration: float):
     if not sys.stderr.isatty():
         yield
         return
+    from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
     with tqdm(total=duration, unit="s", unit_scale=False, delay=1.0, file=sys.stderr,
               desc="simulated", bar_format="{desc} {n:.2f}/{total:g} s |{bar}| "
                                            "{rate_fmt} ETA {remaining}") as bar:

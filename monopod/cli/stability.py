@@ -6,8 +6,6 @@ import json
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from monopod import stability, stopping
 from monopod.cli.common import (
     HelpFormatter,
@@ -68,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     simulator stopped or no steady gait was reached."""
     output_path(args.json, (".json",), "--json")
     try:
+        from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
         with tqdm(unit="run", file=sys.stderr, disable=not sys.stderr.isatty(),
                   desc="settling and perturbed runs") as bar:
             def progress(done: int, total: int) -> None:

@@ -14,8 +14,6 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from tqdm import tqdm
-
 from monopod import stopping
 
 
@@ -86,6 +84,7 @@ def run(keys: list[str] | None = None, out_dir: Path = REPRODUCTION_DIR) -> list
     summary_path = out_dir / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     results = []
+    from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
     bar = tqdm(keys, unit="key", file=sys.stderr, disable=not sys.stderr.isatty(),
                bar_format="{desc} {n}/{total} keys |{bar}| {elapsed} elapsed, ETA {remaining}")
     key = keys[0]
