@@ -9,7 +9,8 @@ extraction); the named state layout of each phase is in monopod.ocp.layout; init
 monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
 figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together;
 monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope finds the
-speeds with a stride (Envelope.load(...).contains(...) on its grid, stride_exists anywhere)::
+mean speeds with a stride (Envelope.load(...).verdict(...) on its grid: 'stride',
+'none_found' or 'infeasible'; stride_exists anywhere)::
 
     from monopod.ocp import solve_stride
     from monopod.params import SOFT, TABLE4_ROBOT
@@ -21,6 +22,7 @@ speeds with a stride (Envelope.load(...).contains(...) on its grid, stride_exist
 from monopod.ocp.envelope import (
                                  Envelope,
                                  EnvelopePoint,
+                                 HeldGait,
                                  StrideExistence,
                                  cost_of_transport,
                                  crude_checks,
@@ -75,4 +77,5 @@ __all__ = [
     "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition", "solve_hop_in_place",
     "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
     "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
+    "HeldGait",
 ]

@@ -1,31 +1,55 @@
-"""The feasibility envelope: per terrain and apex height, the speeds at which a periodic
-stride with |τ| ≤ τ_max exists; the table of those speeds and the queries on it.
+"""The feasibility envelope: per terrain and apex height, the mean forward speeds at which a
+periodic stride with |τ| ≤ τ_max exists, with the evidence for each verdict; the table of
+those speeds and the queries on it.
 
-A point is plain parameters (EnvelopePoint: k_g, max λ, friction, damping, exponent, h_des),
-and speed_range maps it to a plain dict, one point at a time with nothing shared but the NLP
-cache, so the sweep engine (monopod.sweep, kind 'envelope') runs the points in worker
-processes. At each point the speed is continued from a seed up (and down) in steps of
-ENVELOPE_STEP_MPS, every solve warm-started from the last stride found, until no stride is
-found; the boundary is then bisected to ENVELOPE_RESOLUTION_MPS between the last speed with a
-stride and the first without one found (a warm-started solve that fails within
-ENVELOPE_SETTINGS' limits: outside means "no stride found", a lower bound of the true
-envelope). A speed counts as feasible only when solve_stride returns a stride: IPOPT
-succeeded and the stride re-simulates within OcpSettings.max_resimulation_defect. The cost of
-transport of each minimum-effort stride found is its positive hip work over weight × stride
-length, and the point reports the smallest along the way (none at ẋ = 0: no advance).
+A node is plain parameters (EnvelopePoint: k_g, max λ, friction, damping, exponent, h_des),
+and speed_range maps it to a plain dict, one node at a time with nothing shared but the NLP
+cache, so the sweep engine (monopod.sweep, kind 'envelope') runs the nodes in worker
+processes. Speeds are the stride's mean forward speed (apex-to-apex distance over the
+period, StrideProblem's speed 'mean').
 
-Queries: Envelope (a table of points, Envelope.load of the reproduction's envelope.parquet)
-answers `contains` for a node of its grid; stride_exists solves one set point on any terrain;
-nearest_strides names the nearest set points with a stride (from the table, or a short scan)
-for a failure report.
+The search at a node (speed_range):
+
+- Strides may slip, as the controllers' do: every speed is tried in two transcriptions, the
+  foot sticking from touchdown (TRANSCRIPTIONS 'no_slip', which also models the
+  recompressions of stiff deforming ground) and the foot sliding after touchdown until it
+  sticks ('slip', single impact). A no-slip stride is a stride whose slide lasts zero, so
+  the envelope with slip is the union of both; the no-slip envelope (slip=False) is the
+  first alone.
+- Starts: the seeds (ENVELOPE_SEEDS_MPS, each tried by the routes of SEED_ROUTES until one
+  solves), then every held gait given (`witnesses`: a gait a controller holds there is a
+  stride that exists; its last stride, cut at the simulator's events, is the start). A start
+  whose speed already has a stride of its transcription is not tried.
+- From each start that solves, the speed is continued up and down the grid of multiples of
+  ENVELOPE_STEP_MPS (the map's speeds), every solve warm-started from the last stride of
+  the chain, until a speed without a stride found or one the search already solved in that
+  transcription (the chains join); after a failure the boundary is bisected once, to
+  ENVELOPE_RESOLUTION_MPS.
+- The ranges reported are the union of what every chain found (`intervals_mps`: runs of
+  solved speeds at most one step apart).
+
+Verdicts at a speed (VERDICTS): 'stride' (a stride solved there, or between two solved
+speeds of one run, and re-simulated within OcpSettings.max_resimulation_defect; its effort
+stored), 'infeasible' (IPOPT reported local infeasibility there from more than one start),
+else 'none_found' (the search above found none within ENVELOPE_SETTINGS' iteration limits;
+the statuses stored): not found is not proven absent. The cost of transport of each
+minimum-effort stride found is its positive hip work over weight × stride length, and the
+node reports the smallest (none at zero advance).
+
+Queries: Envelope (a table of nodes, Envelope.load of the reproduction's envelope.parquet)
+answers `verdict` for a set point at a node of its grid; stride_exists solves one set point
+on any terrain; nearest_strides names the nearest set points with a stride (from the table,
+or a short scan) for a failure report.
 """
 from __future__ import annotations
 
+import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from monopod.controllers import CONTROLLERS
 from monopod.ocp.guesses import held_gait_guess, slip_guess
 from monopod.ocp.problem import IN_PLACE_INSTANCE, OcpSettings, StrideProblem
 from monopod.ocp.solution import OcpFailed, StrideSolution, WarmStartError
@@ -33,52 +57,47 @@ from monopod.ocp.solver import count_iterations
 from monopod.ocp.stride import solve_by_replay, solve_stride
 from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
 
-ENVELOPE_STEP_MPS = 0.3
-"""Continuation step in forward speed (m/s)."""
+ENVELOPE_STEP_MPS = 0.1
+"""The speed grid's spacing (m/s): the search solves at multiples of it, the speeds of the
+studies' map, so that every map speed inside a range has its own stride."""
 ENVELOPE_RESOLUTION_MPS = 0.05
-"""Bisection stops when the bracket is this narrow (m/s)."""
+"""Half a step: after a failure the boundary is bisected once (m/s)."""
 ENVELOPE_SEEDS_MPS = (1.1, 0.8, 1.4)
-"""Speeds tried, in order, for the first stride of a point (m/s). At each: on deforming
-ground the replay route, then the stride of xmp2_robust's held gait
-(guesses.held_gait_guess), then the spring-mass stride solved directly; elsewhere the
-spring-mass stride, then the held gait. Then the crude route (with its continuation) at
-the first speed. 1.1 m/s lies inside the speed range of every point of
-the grid with strides, so a point with strides usually costs one seed solve."""
+"""The seeds' speeds (m/s), tried in this order; a seed whose speed already has a stride is
+skipped, so a node with strides usually costs one seed per transcription."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
-ENVELOPE_MESH = {"elements": (12, 12, 12, 12)}
-"""Collocation elements of the envelope's solves (flight down, compression, restitution,
-flight up): the default stance mesh, coarser flights than the default (20, 12, 12, 20), so
-each iteration costs about a quarter less; every stride found is still re-simulated
-against OcpSettings.max_resimulation_defect. (A coarser stance, (12, 8, 8, 12), lost the
-fast strides on stiff ground to re-simulation defects above the tolerance.)"""
-SEED_SLIP_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0, **ENVELOPE_MESH)
-"""Settings of the seeds' spring-mass strides solved directly (a cold start: 60 iterations,
-enough for a warm start, lost the soft deforming points at 0.335 m)."""
-SEED_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0, **ENVELOPE_MESH)
-"""Settings of the crude route at the first seed when no seed solved (its continuation from
-stiffer ground; the first stride with its recompressions modelled, from the replay cut at
-as many recompressions as it shows, needs about 65 iterations on stiff deforming ground)."""
-ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0, **ENVELOPE_MESH)
-"""Settings of the envelope's solves: the default mesh; an iteration limit that fails fast
-(a warm-started solve that succeeds needs 10 to 50 iterations, well under a second; near the
-boundary IPOPT otherwise spends up to a minute proving infeasibility). The limit is in
-iterations, not seconds, so that what the envelope finds does not depend on how busy the
-cores are; the wall time is a backstop only."""
-CRUDE_LIMIT_S = 30.0
-"""A crude-route check counts as solved when it returns a stride within this (s)."""
-CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0, **ENVELOPE_MESH)
-"""The crude checks' solver limits: up to 10 s per solve (the slip solve, then up to three
-continuation steps); on deforming ground the replay route's solve with its recompressions
-modelled gets at least stride.REPLAY_SETTINGS."""
-CRUDE_BUDGET_S = 20.0
-"""A crude check starts no further route after this (s), so that it ends near
-CRUDE_LIMIT_S."""
+TRANSCRIPTIONS = ("no_slip", "slip")
+"""The stance transcriptions tried at every speed: the foot sticking from touchdown
+(StrideProblem allow_slip False; recompressions modelled as the start shows them), and
+sliding after touchdown until it sticks (allow_slip True, one impact instance)."""
+SEED_ROUTES = {"no_slip": ("replay", "held_gait", "spring_mass"), "slip": ("spring_mass",)}
+"""The routes tried, in order, for a seed of each transcription: the replay route (on
+deforming ground only: the elastic stride replayed and cut at its recompressions), the
+stride of xmp2_robust's held gait (guesses.held_gait_guess), the spring-mass stride."""
+VERDICTS = ("stride", "none_found", "infeasible")
+"""What the envelope can say of a set point at a node (module docstring)."""
+INFEASIBLE_STATUS = "Infeasible_Problem_Detected"
+"""IPOPT's status of local infeasibility."""
+SEED_SETTINGS = OcpSettings(max_iter=150, max_wall_time_s=60.0)
+"""Settings of the starts (cold, or from a held gait): the default mesh (a coarser flight
+mesh loses strides on stiff ground to re-simulation defects above the tolerance)."""
+ENVELOPE_SETTINGS = OcpSettings(max_iter=60, max_wall_time_s=30.0)
+"""Settings of the chains' warm-started solves: the default mesh; an iteration limit that
+fails fast (a warm-started solve that succeeds needs 10 to 50 iterations; near the boundary
+IPOPT otherwise spends up to a minute proving infeasibility). The limit is in iterations,
+so that what the envelope finds does not depend on how busy the cores are; the wall time
+is a backstop only."""
+CRUDE_SETTINGS = OcpSettings(max_iter=300, max_wall_time_s=10.0)
+"""The crude checks' solver limits per solve."""
+CRUDE_ITERATIONS = 600
+"""A crude check starts no further route once its routes have spent this many IPOPT
+iterations."""
 
 
 @dataclass(frozen=True)
 class EnvelopePoint:
-    """One envelope point in plain parameters.
+    """One envelope node in plain parameters.
 
     Parameters
     ----------
@@ -105,11 +124,62 @@ class EnvelopePoint:
     n: float = MODERATE.n
 
     def terrain(self) -> Terrain:
-        """The point's terrain exactly as the sweeps build a custom one
+        """The node's terrain exactly as the sweeps build a custom one
         (params.make_terrain: permanent deformation as Fig. 12, a(i) = max λ − 1, β = 1,
         when max λ > 1)."""
         return make_terrain(None, kg=self.k_g, mu_s=self.mu_s, mu_c=self.mu_c, c_a=self.c_a,
                             n=self.n, max_lambda=self.max_lambda)
+
+
+@dataclass(frozen=True)
+class HeldGait:
+    """A gait a controller holds at a node (it met the acceptance with |τ| ≤ τ_max): a
+    witness that a stride exists near its set point, and a start of the search.
+
+    Parameters
+    ----------
+    controller : str
+        A name of monopod.controllers.CONTROLLERS.
+    xdot_des : float
+        The set point's forward speed (m/s; the acceptance judges the mean speed).
+    """
+
+    controller: str
+    xdot_des: float
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller = {self.controller!r} must be one of "
+                             f"{', '.join(CONTROLLERS)}")
+        if not (isinstance(self.xdot_des, (int, float)) and 0.0 <= self.xdot_des <= MAX_SPEED_MPS):
+            raise ValueError(f"xdot_des = {self.xdot_des!r} m/s must be in [0, "
+                             f"{MAX_SPEED_MPS:g}]")
+
+
+def format_held_gaits(gaits) -> str:
+    """Held gaits as the sweep's text input: 'controller:speed' joined by commas, sorted
+    (the same gaits give the same text)."""
+    return ",".join(sorted(f"{g.controller}:{g.xdot_des:g}" for g in gaits))
+
+
+def parse_held_gaits(text: str) -> tuple[HeldGait, ...]:
+    """The held gaits of format_held_gaits' text ('' for none).
+
+    Raises
+    ------
+    ValueError
+        An entry is not 'controller:speed' with a known controller and a speed in m/s.
+    """
+    gaits = []
+    for entry in filter(None, (e.strip() for e in str(text).split(","))):
+        name, _, speed = entry.partition(":")
+        try:
+            value = float(speed)
+        except ValueError:
+            raise ValueError(f"held_gaits entry {entry!r} must be 'controller:speed' (m/s)") \
+                from None
+        gaits.append(HeldGait(name, value))
+    return tuple(gaits)
 
 
 def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> float:
@@ -127,12 +197,138 @@ def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> f
     return solution.positive_work / (weight * distance) if distance > 0 else math.inf
 
 
+def apex_speed(solution: StrideSolution) -> float:
+    """The body's forward speed at the stride's apex (m/s): ẋ = ẋ_ft − l̇ sin γ − l γ̇ cos γ
+    at t = 0."""
+    (l, gamma), (l_dot, gamma_dot, x_ft_dot) = solution.q[0, :2], solution.qdot[0, :3]
+    return float(x_ft_dot - l_dot * math.sin(gamma) - l * gamma_dot * math.cos(gamma))
+
+
+def _grid_speed(xdot: float) -> float:
+    """A speed rounded to 1e-6 m/s: the key of the search's records."""
+    return round(float(xdot), 6)
+
+
+@dataclass
+class _SpeedRecord:
+    """What the search met at one speed: the best stride of each transcription and every
+    failed attempt's (start, status)."""
+
+    strides: dict[str, dict] = field(default_factory=dict)
+    failures: list[tuple[str, str]] = field(default_factory=list)
+
+    def verdict(self, transcriptions: tuple[str, ...]) -> str:
+        if any(k in self.strides for k in transcriptions):
+            return "stride"
+        starts = {start for start, status in self.failures if status == INFEASIBLE_STATUS
+                  and start.split("/")[0] in transcriptions}
+        return "infeasible" if len(starts) > 1 else "none_found"
+
+
+class _NodeSearch:
+    """The search at one node (speed_range): the records per speed and the solves."""
+
+    def __init__(self, robot: DetailedModelParams, point: EnvelopePoint,
+                 settings: OcpSettings, step: float, resolution: float, max_speed: float):
+        self.robot, self.point, self.terrain = robot, point, point.terrain()
+        self.settings, self.step, self.resolution = settings, step, resolution
+        self.max_speed = max_speed
+        self.records: dict[float, _SpeedRecord] = {}
+        self.solves = 0
+
+    def record(self, xdot: float) -> _SpeedRecord:
+        return self.records.setdefault(_grid_speed(xdot), _SpeedRecord())
+
+    def solved(self, xdot: float, transcription: str) -> bool:
+        rec = self.records.get(_grid_speed(xdot))
+        return rec is not None and transcription in rec.strides
+
+    def attempt(self, xdot: float, transcription: str, start: str, solve) -> StrideSolution | None:
+        """One solve at xdot (m/s); its stride or failure recorded under `start`."""
+        self.solves += 1
+        rec = self.record(xdot)
+        try:
+            s = solve()
+        except (OcpFailed, WarmStartError, ValueError) as exc:
+            status = getattr(exc, "status", None) or (
+                "No_Held_Gait" if isinstance(exc, WarmStartError) else "Bad_Start")
+            rec.failures.append((f"{transcription}/{start}", status))
+            return None
+        entry = {"effort": float(s.effort), "apex_speed_mps": apex_speed(s),
+                 "cost_of_transport": cost_of_transport(s, self.robot),
+                 "slip_s": float(s.slip_interval[1] - s.slip_interval[0]),
+                 "start": start}
+        best = rec.strides.get(transcription)
+        if best is None or entry["effort"] < best["effort"]:
+            rec.strides[transcription] = entry
+        return s
+
+    def solve(self, xdot: float, transcription: str, guess,
+              settings: OcpSettings | None = None) -> StrideSolution:
+        return solve_stride(self.robot, self.terrain, self.point.h_des, xdot, objective="effort",
+                            speed="mean", guess=guess, settings=settings or self.settings,
+                            allow_slip=transcription == "slip")
+
+    def route(self, name: str, transcription: str, xdot: float, controller: str = "xmp2_robust"):
+        """The solve of a start route at xdot (a callable for attempt)."""
+        h = self.point.h_des
+        if name == "replay":
+            return lambda: solve_by_replay(StrideProblem(
+                self.robot, self.terrain, h, xdot, speed="mean", settings=SEED_SETTINGS))
+        if name == "held_gait":
+            return lambda: self.solve(xdot, transcription, held_gait_guess(
+                self.robot, self.terrain, h, xdot, controller=controller), SEED_SETTINGS)
+        return lambda: self.solve(xdot, transcription,
+                                  slip_guess(self.robot, self.terrain, h, xdot), SEED_SETTINGS)
+
+    def chain(self, xdot: float, stride: StrideSolution, transcription: str, origin: str) -> None:
+        """Continue from (xdot, stride) up and down the grid until a failure (then bisect
+        once) or a speed already solved in this transcription."""
+        for direction in (+1, -1):
+            good, last = xdot, stride
+            while True:
+                trial = _grid_speed(round(good / self.step) * self.step + direction * self.step)
+                if trial < 0.0 or trial > self.max_speed or self.solved(trial, transcription):
+                    break
+                found = self.attempt(trial, transcription, f"chain from {origin}",
+                                     lambda t=trial, g=last: self.solve(t, transcription, g))
+                if found is None:
+                    self._bisect(good, trial, last, transcription, origin)
+                    break
+                good, last = trial, found
+
+    def _bisect(self, good: float, bad: float, last: StrideSolution, transcription: str,
+                origin: str) -> None:
+        while abs(bad - good) > self.resolution + 1e-9:
+            middle = _grid_speed(0.5 * (good + bad))
+            if self.solved(middle, transcription):
+                return
+            found = self.attempt(middle, transcription, f"chain from {origin}",
+                                 lambda m=middle, g=last: self.solve(m, transcription, g))
+            if found is None:
+                bad = middle
+            else:
+                good, last = middle, found
+
+
+def intervals(speeds: list[float], step: float) -> list[list[float]]:
+    """Runs of speeds (m/s) at most `step` apart, as [low, high] pairs, in order."""
+    runs: list[list[float]] = []
+    for v in sorted(speeds):
+        if runs and v - runs[-1][1] <= step + 1e-9:
+            runs[-1][1] = v
+        else:
+            runs.append([v, v])
+    return runs
+
+
 def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
+                allow_slip: bool = True, held_gaits: tuple[HeldGait, ...] = (),
+                seeds: tuple[float, ...] = ENVELOPE_SEEDS_MPS,
                 settings: OcpSettings = ENVELOPE_SETTINGS, step: float = ENVELOPE_STEP_MPS,
                 resolution: float = ENVELOPE_RESOLUTION_MPS,
-                seeds: tuple[float, ...] = ENVELOPE_SEEDS_MPS,
-                sides: tuple[str, ...] = ("max", "min")) -> dict:
-    """The fastest and slowest speeds of a periodic stride at one point.
+                max_speed: float = MAX_SPEED_MPS) -> dict:
+    """The mean forward speeds with a periodic stride at one node, and the evidence.
 
     Parameters
     ----------
@@ -140,120 +336,112 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
         The robot.
     point : EnvelopePoint
         Terrain and apex height.
-    settings : OcpSettings
-        Settings of every solve.
-    step, resolution : float
-        Continuation step and bisection resolution (m/s).
+    allow_slip : bool
+        The envelope with slip (both TRANSCRIPTIONS); False: the no-slip envelope alone.
+    held_gaits : tuple of HeldGait
+        Gaits controllers hold at the node: starts of the search besides the seeds.
     seeds : tuple of float
-        Speeds tried for the first stride (m/s).
-    sides : tuple of str
-        Which ends to search: 'max' (the fastest stride), 'min' (the slowest).
+        The seeds' speeds (m/s), in order.
+    settings : OcpSettings
+        Settings of the chains' solves.
+    step, resolution : float
+        Grid spacing and bisection resolution (m/s).
+    max_speed : float
+        The search's upper end (m/s, at most MAX_SPEED_MPS).
 
     Returns
     -------
     dict
-        The point's fields, xdot_max_mps and xdot_min_mps (None without any stride),
-        xdot_max_infeasible_mps / xdot_min_infeasible_mps (the nearest speeds tried
-        without a stride found beyond them, None when the search hit 3 m/s or 0 m/s; an
-        end not in `sides` stays None),
-        cost_of_transport_min (-), cost_of_transport_speed_mps, solves, failures, the
-        failures' statuses by count, time_s.
+        The node's fields; intervals_mps (the union over the transcriptions searched:
+        [low, high] runs of solved speeds) and intervals_no_slip_mps; xdot_min_mps and
+        xdot_max_mps, the slowest and fastest speed with a stride (None without any);
+        first_none_below_mps / first_none_above_mps, the nearest speeds tried below and
+        above them without a stride found (None when the search reached 0 m/s or
+        max_speed);
+        speeds, per speed tried: xdot_mps, verdict (VERDICTS, over the transcriptions
+        searched) and verdict_no_slip, effort (∫τ² dt of the best stride found, N² m² s),
+        its transcription, apex_speed_mps, cost_of_transport and slip_s (its slide, s),
+        statuses (IPOPT's of the failed attempts, by count); cost_of_transport_min (-) and
+        its speed; held_gaits_tried (held gaits whose speed had no stride when reached)
+        and held_gaits_solved; solves, failures, failure_statuses (by count), time_s.
     """
-    terrain = point.terrain()
     started = time.perf_counter()
-    tally = {"solves": 0, "failures": 0, "statuses": {}}
-    best = {"cot": math.inf, "speed": None}
-
-    def attempt(xdot: float, guess, limits: OcpSettings = settings,
-                route=None) -> StrideSolution | None:
-        tally["solves"] += 1
-        try:
-            s = (route(xdot) if route is not None else
-                 solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
-                              settings=limits))
-        except OcpFailed as exc:
-            tally["failures"] += 1
-            tally["statuses"][exc.status] = tally["statuses"].get(exc.status, 0) + 1
-            return None
-        cot = cost_of_transport(s, robot)
-        if cot < best["cot"]:
-            best.update(cot=cot, speed=xdot)
-        return s
-
-    def held_gait(xdot: float) -> StrideSolution:
-        try:
-            guess = held_gait_guess(robot, terrain, point.h_des, xdot)
-        except WarmStartError as exc:
-            raise OcpFailed(str(exc), "No_Held_Gait", 0, 0.0) from None
-        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort", guess=guess,
-                            settings=SEED_SLIP_SETTINGS)
-
-    def replay(xdot: float) -> StrideSolution:
-        return solve_by_replay(StrideProblem(robot, terrain, point.h_des, xdot,
-                                             settings=SEED_SLIP_SETTINGS))
-
-    def spring_mass(xdot: float) -> StrideSolution:
-        return solve_stride(robot, terrain, point.h_des, xdot, objective="effort",
-                            guess=slip_guess(robot, terrain, point.h_des, xdot),
-                            settings=SEED_SLIP_SETTINGS)
-
-    # on deforming ground the stance may recompress: the replay route models it first
-    starts = ((replay, held_gait, spring_mass) if float(terrain.lambda_r(1)) > 1.0 else
-              (spring_mass, held_gait))
-    seed = None
-    for xdot in seeds:
-        for start in starts:
-            seed = attempt(xdot, None, route=start)
-            if seed is not None:
-                break
-        if seed is not None:
-            break
-    if seed is None:     # the whole crude route, at the first seed only
-        xdot = seeds[0]
-        seed = attempt(xdot, "crude", SEED_SETTINGS)
-    out = {**asdict(point), "xdot_max_mps": None, "xdot_min_mps": None,
-           "xdot_max_infeasible_mps": None, "xdot_min_infeasible_mps": None}
-    if seed is not None and "max" in sides:
-        out["xdot_max_mps"], out["xdot_max_infeasible_mps"] = _boundary(
-            attempt, seed, xdot, +step, MAX_SPEED_MPS, resolution)
-    if seed is not None and "min" in sides:
-        out["xdot_min_mps"], out["xdot_min_infeasible_mps"] = _boundary(
-            attempt, seed, xdot, -step, 0.0, resolution)
-    out.update(cost_of_transport_min=best["cot"] if best["speed"] is not None else None,
-               cost_of_transport_speed_mps=best["speed"], solves=tally["solves"],
-               failures=tally["failures"], failure_statuses=tally["statuses"],
-               time_s=time.perf_counter() - started)
-    return out
+    if not 0.0 < max_speed <= MAX_SPEED_MPS:
+        raise ValueError(f"max_speed = {max_speed!r} m/s must be in (0, {MAX_SPEED_MPS:g}]")
+    search = _NodeSearch(robot, point, settings, step, resolution, max_speed)
+    kinds = TRANSCRIPTIONS if allow_slip else TRANSCRIPTIONS[:1]
+    deforming = float(point.terrain().lambda_r(1)) > 1.0
+    for xdot in (_grid_speed(v) for v in seeds if v <= max_speed):
+        for kind in kinds:
+            if search.solved(xdot, kind):
+                continue
+            for name in SEED_ROUTES[kind]:
+                if name == "replay" and not deforming:
+                    continue
+                found = search.attempt(xdot, kind, f"seed {xdot:g} {name}",
+                                       search.route(name, kind, xdot))
+                if found is not None:
+                    search.chain(xdot, found, kind, f"seed {xdot:g}")
+                    break
+    tried = solved = 0
+    for gait in held_gaits:
+        xdot = _grid_speed(gait.xdot_des)
+        if xdot > max_speed or any(search.solved(xdot, kind) for kind in kinds):
+            continue
+        tried += 1
+        starts = [(kind, search.attempt(xdot, kind, f"held {gait.controller}",
+                                        search.route("held_gait", kind, xdot, gait.controller)))
+                  for kind in kinds]
+        solved += any(found is not None for _, found in starts)
+        for kind, found in starts:
+            if found is not None:
+                search.chain(xdot, found, kind, f"held {gait.controller} {xdot:g}")
+    return _node_result(point, search, kinds, tried, solved, time.perf_counter() - started)
 
 
-def _boundary(attempt, seed: StrideSolution, xdot: float, step: float, limit: float,
-              resolution: float) -> tuple[float, float | None]:
-    """Continue from (xdot, seed) in `step` towards `limit`, then bisect: the last speed with
-    a stride and the first without (None when `limit` itself has one)."""
-    good, last = xdot, seed
-    bad = None
-    while bad is None and good != limit:
-        trial = min(good + step, limit) if step > 0 else max(good + step, limit)
-        found = attempt(trial, last)
-        if found is None:
-            bad = trial
-        else:
-            good, last = trial, found
-    while bad is not None and abs(bad - good) > resolution:
-        middle = 0.5 * (good + bad)
-        found = attempt(middle, last)
-        if found is None:
-            bad = middle
-        else:
-            good, last = middle, found
-    return good, bad
+def _node_result(point: EnvelopePoint, search: _NodeSearch, kinds: tuple[str, ...],
+                 tried: int, solved: int, elapsed: float) -> dict:
+    """speed_range's dict from the search's records."""
+    rows, statuses = [], {}
+    for xdot in sorted(search.records):
+        rec = search.records[xdot]
+        row = {"xdot_mps": xdot, "verdict": rec.verdict(kinds),
+               "verdict_no_slip": rec.verdict(TRANSCRIPTIONS[:1]), "statuses": {}}
+        for _, status in rec.failures:
+            row["statuses"][status] = row["statuses"].get(status, 0) + 1
+            statuses[status] = statuses.get(status, 0) + 1
+        best = min(((k, rec.strides[k]) for k in kinds if k in rec.strides),
+                   key=lambda item: item[1]["effort"], default=None)
+        if best is not None:
+            row.update(transcription=best[0], **{k: best[1][k] for k in (
+                "effort", "apex_speed_mps", "cost_of_transport", "slip_s")})
+        rows.append(row)
+    found = [r["xdot_mps"] for r in rows if r["verdict"] == "stride"]
+    no_slip = [r["xdot_mps"] for r in rows if r["verdict_no_slip"] == "stride"]
+    low, high = (min(found), max(found)) if found else (None, None)
+    below = [r["xdot_mps"] for r in rows if low is not None and r["xdot_mps"] < low]
+    above = [r["xdot_mps"] for r in rows if high is not None and r["xdot_mps"] > high]
+    moving = [r for r in rows if "cost_of_transport" in r and math.isfinite(r["cost_of_transport"])]
+    best_cot = min(moving, key=lambda r: r["cost_of_transport"], default=None)
+    return {**asdict(point), "allow_slip": len(kinds) > 1,
+            "intervals_mps": intervals(found, search.step),
+            "intervals_no_slip_mps": intervals(no_slip, search.step),
+            "xdot_min_mps": low, "xdot_max_mps": high,
+            "first_none_below_mps": max(below) if below else None,
+            "first_none_above_mps": min(above) if above else None,
+            "speeds": rows,
+            "cost_of_transport_min": best_cot["cost_of_transport"] if best_cot else None,
+            "cost_of_transport_speed_mps": best_cot["xdot_mps"] if best_cot else None,
+            "held_gaits_tried": tried, "held_gaits_solved": solved,
+            "solves": search.solves, "failures": sum(statuses.values()),
+            "failure_statuses": statuses, "time_s": elapsed}
 
 
 def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, *,
                  settings: OcpSettings = CRUDE_SETTINGS,
-                 limit_s: float = CRUDE_LIMIT_S) -> list[dict]:
-    """The crude route (the spring-mass stride of the set point alone, no warm start) at the
-    slowest, middle and fastest speed with a stride of a point.
+                 max_iterations: int = CRUDE_ITERATIONS) -> list[dict]:
+    """The crude route (the spring-mass stride of the set point alone, no warm start, no
+    slip) at the slowest, middle and fastest speed with a no-slip stride of a node.
 
     Parameters
     ----------
@@ -262,40 +450,43 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
     point : EnvelopePoint
         Terrain and apex height.
     found : dict
-        speed_range's result at the point.
+        speed_range's result at the node.
     settings : OcpSettings
         Settings of every solve of the route.
-    limit_s : float
-        A check counts as solved when it returns a stride within this (s).
+    max_iterations : int
+        The route starts no further step once its solves have spent this many IPOPT
+        iterations (solve_stride's max_iterations): counted in iterations, not seconds.
 
     Returns
     -------
     list of dict
         Per speed checked: xdot_mps, status (IPOPT's), route (the route that succeeded,
-        None on failure), time_s (s), success. Empty without a stride at the point.
+        None on failure), time_s (s), success. Empty without a no-slip stride at the node.
     """
-    if found["xdot_max_mps"] is None:
+    solved = [r["xdot_mps"] for r in found["speeds"] if r["verdict_no_slip"] == "stride"]
+    if not solved:
         return []
-    low, high = found["xdot_min_mps"], found["xdot_max_mps"]
+    middle = min(solved, key=lambda v: abs(v - 0.5 * (min(solved) + max(solved))))
     checks = []
-    for xdot in sorted({low, 0.5 * (low + high), high}):
+    for xdot in sorted({min(solved), middle, max(solved)}):
         started = time.perf_counter()
         try:
             s = solve_stride(robot, point.terrain(), point.h_des, xdot, objective="effort",
-                             guess="crude", settings=settings, budget_s=CRUDE_BUDGET_S)
+                             speed="mean", guess="crude", settings=settings,
+                             max_iterations=max_iterations)
             status, source = s.status, s.guess_source
         except OcpFailed as exc:
             status, source = exc.status, None
-        elapsed = time.perf_counter() - started
-        checks.append({"xdot_mps": xdot, "status": status, "route": source, "time_s": elapsed,
-                       "success": source is not None and elapsed < limit_s})
+        checks.append({"xdot_mps": xdot, "status": status, "route": source,
+                       "time_s": time.perf_counter() - started, "success": source is not None})
     return checks
 
 
 def envelope(robot: DetailedModelParams, points: list[EnvelopePoint], *,
+             allow_slip: bool = True, held_gaits: dict | None = None,
              settings: OcpSettings = ENVELOPE_SETTINGS, progress=None) -> list[dict]:
-    """speed_range at every point, in order, in this process (the sweep engine's kind
-    'envelope' runs the same points in worker processes).
+    """speed_range at every node, in order, in this process (the sweep engine's kind
+    'envelope' runs the same nodes in worker processes).
 
     Parameters
     ----------
@@ -303,19 +494,25 @@ def envelope(robot: DetailedModelParams, points: list[EnvelopePoint], *,
         The robot.
     points : list of EnvelopePoint
         The grid.
+    allow_slip : bool
+        As for speed_range.
+    held_gaits : dict, optional
+        Per EnvelopePoint, its HeldGait tuple.
     settings : OcpSettings
-        Settings of every solve.
+        Settings of the chains' solves.
     progress : callable, optional
-        Called with each point's result as it finishes.
+        Called with each node's result as it finishes.
 
     Returns
     -------
     list of dict
-        speed_range's result per point.
+        speed_range's result per node.
     """
     results = []
     for point in points:
-        results.append(speed_range(robot, point, settings=settings))
+        results.append(speed_range(robot, point, allow_slip=allow_slip,
+                                   held_gaits=(held_gaits or {}).get(point, ()),
+                                   settings=settings))
         if progress is not None:
             progress(results[-1])
     return results
@@ -327,24 +524,33 @@ NODE_REL_TOL = 1e-6
 """Two values name the same node when they agree to this relative tolerance."""
 SPEED_TOL_MPS = 1e-9
 """A set point this close (m/s) to an end of a node's speed range is inside it."""
+LIST_FIELDS = ("intervals_mps", "intervals_no_slip_mps", "speeds")
+"""A node's fields that are lists (JSON text in the Parquet table)."""
 
 
 class Envelope:
-    """A table of envelope points and the membership query on its grid.
+    """A table of envelope nodes and the verdict on a set point at a node of its grid.
 
     Parameters
     ----------
     points : list of dict
-        Per node: NODE_FIELDS, xdot_min_mps and xdot_max_mps (m/s; None or NaN when no
-        stride was found there); further keys are kept.
+        Per node: NODE_FIELDS, intervals_mps and intervals_no_slip_mps ([low, high] runs
+        of mean speeds with a stride, m/s), speeds (speed_range's per-speed records); each
+        list may be given as its JSON text (as the Parquet table stores it). Further keys
+        are kept.
     """
 
     def __init__(self, points: list[dict]):
-        self.points = [dict(p) for p in points]
-        for i, p in enumerate(self.points):
-            missing = [k for k in (*NODE_FIELDS, "xdot_min_mps", "xdot_max_mps") if k not in p]
+        self.points = []
+        for i, p in enumerate(points):
+            missing = [k for k in (*NODE_FIELDS, *LIST_FIELDS) if k not in p]
             if missing:
                 raise ValueError(f"envelope point {i + 1} lacks {missing}")
+            p = dict(p)
+            for key in LIST_FIELDS:
+                if isinstance(p[key], str):
+                    p[key] = json.loads(p[key])
+            self.points.append(p)
 
     @classmethod
     def load(cls, path: str | Path) -> Envelope:
@@ -389,10 +595,11 @@ class Envelope:
                 return p
         return None
 
-    def contains(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float, *,
-                 mu_s: float = MODERATE.mu_s, mu_c: float = MODERATE.mu_c,
-                 c_a: float = MODERATE.c_a, n: float = MODERATE.n) -> bool | None:
-        """Whether a set point lies inside the envelope at a node of its grid.
+    def verdict(self, k_g: float, max_lambda: float, h_des: float, xdot_des: float, *,
+                mu_s: float = MODERATE.mu_s, mu_c: float = MODERATE.mu_c,
+                c_a: float = MODERATE.c_a, n: float = MODERATE.n,
+                allow_slip: bool = True) -> str | None:
+        """What the envelope says of a set point at a node of its grid (VERDICTS).
 
         Parameters
         ----------
@@ -403,27 +610,33 @@ class Envelope:
         h_des : float
             Apex height (m).
         xdot_des : float
-            Forward speed (m/s).
+            Mean forward speed over the stride (m/s).
         mu_s, mu_c, c_a, n : float
             Friction (-), damping factor (s/m) and exponent (-) of the terrain (default
             Table 3's moderate ground, as the sweeps' custom terrains).
+        allow_slip : bool
+            The envelope with slip (the default); False: the no-slip envelope.
 
         Returns
         -------
-        bool or None
-            True when xdot_min_mps <= xdot_des <= xdot_max_mps of the node (a stride was
-            found at both ends, and at every continuation step between them); False
-            outside; None when (k_g, max λ, h_des, friction, damping, exponent) is not a
-            node of the grid, or when the search found no stride at the node at all
-            (unknown: not found is not proven absent).
+        str or None
+            'stride' when xdot_des lies in one of the node's intervals (a stride solved
+            there, or between two solved speeds of one run); else 'infeasible' when IPOPT
+            reported local infeasibility at that speed from more than one start; else
+            'none_found'. None when (k_g, max λ, h_des, friction, damping, exponent) is not
+            a node of the grid.
         """
         p = self.node(k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)
         if p is None:
             return None
-        low, high = p["xdot_min_mps"], p["xdot_max_mps"]
-        if low is None or high is None or not (math.isfinite(low) and math.isfinite(high)):
-            return None
-        return low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
+        runs = p["intervals_mps" if allow_slip else "intervals_no_slip_mps"]
+        if any(low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
+               for low, high in runs):
+            return "stride"
+        key = "verdict" if allow_slip else "verdict_no_slip"
+        record = next((r for r in p["speeds"]
+                       if abs(r["xdot_mps"] - float(xdot_des)) <= SPEED_TOL_MPS), None)
+        return "infeasible" if record is not None and record[key] == "infeasible" else "none_found"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -562,12 +775,11 @@ def envelope_neighbours(envelope: Envelope, terrain: Terrain, h_des: float,
     for p in envelope.points:
         same = all(math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
                    for k, v in node.items())
-        low, high = p["xdot_min_mps"], p["xdot_max_mps"]
-        if not same or low is None or high is None or not (math.isfinite(low)
-                                                           and math.isfinite(high)):
+        if not same or not p["intervals_mps"]:
             continue
-        found.append(NearbyStride(h_des=float(p["h_des"]),
-                                  xdot_des=float(min(max(xdot_des, low), high)),
+        nearest = min((min(max(xdot_des, low), high) for low, high in p["intervals_mps"]),
+                      key=lambda v: abs(v - xdot_des))
+        found.append(NearbyStride(h_des=float(p["h_des"]), xdot_des=float(nearest),
                                   source="envelope"))
     return sorted(found, key=lambda s: set_point_distance((s.h_des, s.xdot_des),
                                                           (h_des, xdot_des)))

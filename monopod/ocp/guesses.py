@@ -421,8 +421,9 @@ def held_gait_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     Raises
     ------
     WarmStartError
-        The simulator stopped, the last apex misses the set point by more than NEAR_APEX_M
-        or NEAR_SPEED_MPS (the controller does not hold it), the last stride has not one
+        The simulator stopped, the last apex misses h_des by more than NEAR_APEX_M or the
+        last stride's mean forward speed misses xdot_des by more than NEAR_SPEED_MPS (the
+        controller does not hold it), the last stride has not one
         stance, or its stance recompresses more than MAX_RECOMPRESSIONS times.
     """
     where = f"{controller} on {terrain.name} at h_des {h_des} m, xdot_des {xdot_des} m/s"
@@ -433,11 +434,13 @@ def held_gait_guess(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     if len(apexes) < 2:
         raise WarmStartError(f"no held gait of {where}: fewer than two apexes")
     last = apexes[-1].info
-    if (abs(last["height"] - h_des) > NEAR_APEX_M
-            or abs(last["speed"] - xdot_des) > NEAR_SPEED_MPS):
-        raise WarmStartError(f"no held gait of {where}: its last apex is {last['height']:.4f} m "
-                             f"at {last['speed']:.3f} m/s")
     start, end = apexes[-2].t, apexes[-1].t
+    advance = np.interp([start, end], result.t, result.body_pos[:, 0])
+    mean_speed = float(advance[1] - advance[0]) / (end - start)
+    if (abs(last["height"] - h_des) > NEAR_APEX_M
+            or abs(mean_speed - xdot_des) > NEAR_SPEED_MPS):
+        raise WarmStartError(f"no held gait of {where}: its last apex is {last['height']:.4f} m "
+                             f"and its last stride's mean speed {mean_speed:.3f} m/s")
     events = [e for e in result.events if start < e.t < end]
     kinds = [e.kind for e in events]
     recompressions = kinds.count("recompression")

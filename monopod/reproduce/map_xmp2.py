@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from monopod.comparison import compare
-from monopod.ocp.envelope import Envelope
+from monopod.ocp.envelope import VERDICTS, Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -37,13 +37,10 @@ DURATION_S = 6.0
 GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 3)], "max_lambda": [1.0, 2.0, 3.0],
         "h_des": [0.31, 0.335, 0.36], "xdot_des": [round(0.1 * i, 1) for i in range(13)]}
 """The map's grid: its k_g, max λ and h_des are the nodes of the OCP feasibility envelope
-(reproduce/envelope.py runs the same terrains), so that every point is judged reachable or
-not by the envelope itself."""
+(reproduce/envelope.py runs the same terrains and speeds), so that every point has the
+envelope's own verdict."""
 QUICK_GRID = {"kg": [5e4, 5e5], "max_lambda": [1.0, 3.0], "h_des": [0.36],
               "xdot_des": [0.0, 0.6, 1.2]}
-ACCEPTED_INSIDE_FRACTION = 0.95
-"""The share of the points inside the OCP envelope where the project's controller must meet
-the acceptance."""
 SOFT_KG = 1.6e5
 """k_g (N/m^1.5) at and below which the report calls the ground soft."""
 SLOW_KG, SLOW_XDOT, SLOW_HEIGHTS = 5e5, 0.2, (0.31, 0.335, 0.36)
@@ -110,7 +107,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
         outcome = run_sweep(study(key, grid), folder, progress=False,
                             log=lambda line: print(line, flush=True))
     table = outcome.table.copy()
-    table["reachable"] = reachability(table, out_dir)
+    table["envelope_verdict"] = envelope_verdicts(table, out_dir)
     table.to_parquet(out_dir / f"{key}.parquet", index=False)
     figure = f"{key}.png"
     plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", facet="max_lambda",
@@ -135,8 +132,8 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
                         figures=[figure])
 
 
-def reachability(table, out_dir: Path) -> list:
-    """Per row, whether the OCP feasibility envelope holds its set point.
+def envelope_verdicts(table, out_dir: Path) -> list:
+    """Per row, what the OCP feasibility envelope says of its set point.
 
     Parameters
     ----------
@@ -147,10 +144,10 @@ def reachability(table, out_dir: Path) -> list:
 
     Returns
     -------
-    list of bool or None
-        True inside the envelope, False outside, None where it cannot say (no node for
-        the row's terrain and height, no stride found at the node, or no envelope table:
-        then it is said once).
+    list of str or None
+        'stride', 'none_found' or 'infeasible' (Envelope.verdict, ẋ_des as the mean
+        speed); None off the envelope's grid, or for every row without an envelope table
+        (then it is said once).
     """
     path = out_dir / ENVELOPE_TABLE
     if not path.is_file():
@@ -161,13 +158,12 @@ def reachability(table, out_dir: Path) -> list:
 
 
 def _envelope_counts(part) -> dict:
-    """The points inside the OCP feasibility envelope (`reachable` true), outside it (false)
-    and not judged (None: no node, or no stride found at the node): points, fell,
+    """Per envelope verdict (VERDICTS, and 'unjudged' off its grid): points, fell,
     accepted, accepted_fraction."""
     out = {}
-    for name, mask in (("inside", part["reachable"].eq(True)),
-                       ("outside", part["reachable"].eq(False)),
-                       ("unjudged", part["reachable"].isna())):
+    verdict = part["envelope_verdict"]
+    masks = [(v, verdict.eq(v)) for v in VERDICTS] + [("unjudged", verdict.isna())]
+    for name, mask in masks:
         mine = part[mask]
         accepted = int(mine["accepted"].fillna(False).astype(bool).sum())
         out[name] = {"points": len(mine), "fell": int((mine["status"] == "fell").sum()),
@@ -222,7 +218,8 @@ def _misses(part) -> dict:
     SETTLE_GAITS gaits). Across the causes, flagged_unreachable: the points where the
     controller flagged a gait of the tail `unreachable` (its stance torque at τ_max gait
     after gait, the targets shaped below the set point)."""
-    mine = part[part["reachable"].eq(True) & ~part["accepted"].fillna(False).astype(bool)]
+    mine = part[part["envelope_verdict"].eq("stride")
+                & ~part["accepted"].fillna(False).astype(bool)]
     ok = mine[mine["status"] == "ok"]
     flagged = ok["unreachable_gaits"].fillna(0) > 0
     height = ok["apex_error_m"] >= APEX_TOLERANCE_M
@@ -403,7 +400,7 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
             comment=f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls "
             f"at {len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
-        rows.append(_envelope_row(name, c["envelope"]))
+    rows += [_envelope_row(name, summary[name]["envelope"]) for name in GAIT_CONTROLLERS]
     if "low_speed_strides" in summary:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
                                 summary["low_speed_strides"]))
@@ -445,15 +442,9 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
         + _stride_points(strides, describe),
-        comment="the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 "
-        "kg) swinging forward through the apex slows the body against the whole robot, so the "
-        "optimal strides at a low apex speed travel faster on average than their apex "
-        "speed; the controller's leg is nearly at rest at the apex, so its apex speed is its "
-        "mean speed. At low ẋ_des the envelope's 'reachable' is a faster gait with a swinging "
-        "leg, whose larger sweep lets τ_max pay the ground's loss, not the gait the controller "
-        "holds. The acceptance and the envelope would have to judge the same speed (the mean "
-        "speed, or the apex speed with the leg at rest) for the share inside the envelope to "
-        "measure the controller")
+        comment="the envelope and the acceptance both judge the stride's mean forward speed; "
+        "the optimum's leg may still swing through the apex (its apex body speed then differs "
+        "from its mean speed), while the controller's leg is nearly at rest there")
 
 
 def _height_miss_row(strides: list[dict]) -> ReportRow:
@@ -483,28 +474,22 @@ def _height_miss_row(strides: list[dict]) -> ReportRow:
 
 
 def _envelope_row(name: str, counts: dict) -> ReportRow:
-    """The acceptance judged by the OCP feasibility envelope: no fall at any point inside
-    it and the acceptance met at ACCEPTED_INSIDE_FRACTION of them; no fall outside it."""
-    inside, outside, unjudged = counts["inside"], counts["outside"], counts["unjudged"]
-    met = (inside["points"] > 0 and inside["fell"] == 0 and outside["fell"] == 0
-           and unjudged["fell"] == 0
-           and inside["accepted_fraction"] >= ACCEPTED_INSIDE_FRACTION)
-    share = ("-" if inside["accepted_fraction"] is None
-             else f"{100.0 * inside['accepted_fraction']:.1f} %")
+    """Where one controller is accepted, misses or falls, by the envelope's verdict at the
+    point (VERDICTS; unjudged: off the envelope's grid)."""
+    def part(verdict: str) -> str:
+        c = counts[verdict]
+        share = ("" if c["accepted_fraction"] is None
+                 else f" ({100.0 * c['accepted_fraction']:.1f} %)")
+        return (f"{verdict} {c['points']} points: accepted {c['accepted']}{share}, missed "
+                f"{c['points'] - c['accepted'] - c['fell']}, fell {c['fell']}")
+    present = [v for v in (*VERDICTS, "unjudged") if counts[v]["points"]]
     return ReportRow(
-        claim=f"({name}) never falls, and meets the acceptance where the OCP envelope finds a "
-        "periodic stride within τ_max",
-        ours=f"inside the envelope {inside['points']} points: fell {inside['fell']}, accepted "
-        f"{inside['accepted']} ({share}); outside it {outside['points']} points: fell "
-        f"{outside['fell']}, accepted {outside['accepted']}"
-        + (f"; not judged (no stride found at their terrain and height) "
-           f"{unjudged['points']} points, fell {unjudged['fell']}, accepted "
-           f"{unjudged['accepted']}" if unjudged["points"] else ""),
-        comment=("met" if met else "NOT met")
-        + f" (no fall anywhere, ≥ {100 * ACCEPTED_INSIDE_FRACTION:g} % accepted inside the "
-        "envelope; reproduce/envelope.py computes the envelope on the map's own k_g, max λ and "
-        "h_des, and a point is inside when its ẋ_des lies between the slowest and the fastest "
-        "speed with a stride)")
+        claim=f"({name}) judged by the OCP feasibility envelope (slip allowed, mean speed)",
+        ours="; ".join(part(v) for v in present) or "no point judged",
+        comment="stride: the envelope solved a periodic stride with |τ| ≤ τ_max at the point "
+        "(reproduce/envelope.py, on the map's own k_g, max λ, h_des and speeds); none_found: "
+        "its search found none (not proven absent); infeasible: IPOPT reported local "
+        "infeasibility there from more than one start")
 
 
 def _by(part, column: str) -> str:

@@ -4,9 +4,10 @@ Each panel is one value of `facet` (columns) and of `hue` (rows); a cell is the 
 metric over the points with status ok at that (x, y) (averaging over every input that is
 neither an axis, the facet nor the hue). A cell where no point is ok takes the colour of
 its most frequent other status (fell, stopped, error); a cell where some but not all points
-failed says how many ("2/3 ✗"). Where the rows carry a boolean `reachable` column (the OCP
-feasibility envelope's verdict, monopod.ocp.envelope), a cell whose points all lie outside
-the envelope is hatched: a controller that fails there is not at fault.
+failed says how many ("2/3 ✗"). Where the rows carry an `envelope_verdict` column (the OCP
+feasibility envelope's verdict, monopod.ocp.envelope.VERDICTS), a cell where the envelope
+found no stride for any of its points is hatched: '////' none found, 'xxxx' IPOPT reported
+local infeasibility from more than one start at every point.
 """
 from __future__ import annotations
 
@@ -26,8 +27,10 @@ from monopod.sweep.store import RESULTS_FILE
 
 FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}
 """Cell colours of the points that did not end ok."""
-UNREACHABLE_HATCH = "////"
-"""Hatching of the cells outside the OCP feasibility envelope (column `reachable` False)."""
+VERDICT_HATCHES = {"none_found": ("////", "no stride found by the OCP envelope"),
+                   "infeasible": ("xxxx", "locally infeasible (IPOPT, two starts or more)")}
+"""Hatching and legend of the cells where the envelope has no stride, by verdict (a cell
+with both takes 'none_found')."""
 
 
 def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str | None = None,
@@ -45,7 +48,7 @@ def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str 
         The PNG (default folder/map_<metric>_<x>_<y>.png).
     envelope : str or Path, optional
         An OCP feasibility envelope table (envelope.parquet, as `make reproduce
-        FIGS=envelope` writes it): the cells whose set points lie outside it are hatched.
+        FIGS=envelope` writes it): the cells where it found no stride are hatched.
 
     Returns
     -------
@@ -59,13 +62,14 @@ def plot_results(folder: str | Path, *, x: str, y: str, metric: str, facet: str 
     out = Path(out) if out is not None else folder / f"map_{metric}_{x}_{y}.png"
     table = pq.read_table(path).to_pandas()
     if envelope is not None:
-        table["reachable"] = envelope_verdicts(table, Envelope.load(envelope))
+        table["envelope_verdict"] = envelope_verdicts(table, Envelope.load(envelope))
     plot_map(table, x=x, y=y, metric=metric, facet=facet, hue=hue, out=out)
     return out
 
 
 def envelope_verdicts(table: pd.DataFrame, envelope: Envelope) -> list:
-    """Per sweep row, Envelope.contains of its terrain and set point.
+    """Per sweep row, Envelope.verdict of its terrain and set point (xdot_des judged as the
+    stride's mean forward speed).
 
     Parameters
     ----------
@@ -76,15 +80,15 @@ def envelope_verdicts(table: pd.DataFrame, envelope: Envelope) -> list:
 
     Returns
     -------
-    list of bool or None
-        True inside, False outside, None where the envelope cannot say (Envelope.contains).
+    list of str or None
+        'stride', 'none_found' or 'infeasible'; None off the envelope's grid.
     """
     needed = ["kg", "max_lambda", "h_des", "xdot_des", "mu_s", "mu_c", "c_a", "n"]
     missing = [c for c in needed if c not in table.columns]
     if missing:
         raise ValueError(f"the results lack the columns {missing} that the envelope needs")
-    return [envelope.contains(r.kg, r.max_lambda, r.h_des, r.xdot_des, mu_s=r.mu_s,
-                              mu_c=r.mu_c, c_a=r.c_a, n=r.n)
+    return [envelope.verdict(r.kg, r.max_lambda, r.h_des, r.xdot_des, mu_s=r.mu_s,
+                             mu_c=r.mu_c, c_a=r.c_a, n=r.n)
             for r in table[needed].itertuples(index=False)]
 
 
@@ -131,9 +135,9 @@ def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Pat
             image = ax.imshow(values, origin="lower", aspect="auto", cmap="viridis",
                               vmin=vmin, vmax=vmax)
             ax.imshow(colours, origin="lower", aspect="auto")
-            for j, i in _unreachable_cells(table[mask], x, y, xs, ys):
+            for (j, i), verdict in _strideless_cells(table[mask], x, y, xs, ys).items():
                 ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1.0, 1.0, fill=False, lw=0.0,
-                                       hatch=UNREACHABLE_HATCH, edgecolor="white"))
+                                       hatch=VERDICT_HATCHES[verdict][0], edgecolor="white"))
             for (j, i), note in notes.items():
                 ax.text(i, j, note, ha="center", va="center", fontsize=6, color="white")
             heading = [f"{name} = {v:g}" if isinstance(v, (int, float, np.floating)) else
@@ -149,9 +153,9 @@ def plot_map(table: pd.DataFrame, *, x: str, y: str, metric: str, out: str | Pat
     fig.colorbar(image, ax=axes, label=label or f"{metric} (mean over ok points)", shrink=0.8)
     handles = [Patch(color=col, label=f"no point ok: {status}")
                for status, col in FAILURE_COLOURS.items()]
-    if "reachable" in table.columns:
-        handles.append(Patch(facecolor="#777777", edgecolor="white", hatch=UNREACHABLE_HATCH,
-                             label="outside the OCP feasibility envelope"))
+    if "envelope_verdict" in table.columns:
+        handles += [Patch(facecolor="#777777", edgecolor="white", hatch=hatch, label=text)
+                    for hatch, text in VERDICT_HATCHES.values()]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
     if title:
         fig.suptitle(title)
@@ -182,13 +186,16 @@ def _cells(panel: pd.DataFrame, x: str, y: str, metric: str, xs: list, ys: list)
     return values, colours, notes
 
 
-def _unreachable_cells(panel: pd.DataFrame, x: str, y: str, xs: list, ys: list) -> list:
-    """(j, i) of the cells whose points all have `reachable` False (none without the column;
-    a missing verdict, None or NaN, is not False)."""
-    if "reachable" not in panel.columns:
-        return []
-    cells = []
+def _strideless_cells(panel: pd.DataFrame, x: str, y: str, xs: list, ys: list) -> dict:
+    """{(j, i): verdict} of the cells where the envelope has no stride for any point:
+    'infeasible' when every point is, else 'none_found' (none without the column; a
+    missing verdict, off the grid, is not hatched)."""
+    if "envelope_verdict" not in panel.columns:
+        return {}
+    cells = {}
     for (xv, yv), cell in panel.groupby([x, y]):
-        if cell["reachable"].eq(False).all():
-            cells.append((ys.index(yv), xs.index(xv)))
+        verdicts = cell["envelope_verdict"]
+        if verdicts.isin(("none_found", "infeasible")).all():
+            cells[(ys.index(yv), xs.index(xv))] = ("infeasible" if verdicts.eq("infeasible").all()
+                                                   else "none_found")
     return cells

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
-from monopod.ocp.envelope import EnvelopePoint, crude_checks, speed_range
+from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, speed_range
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
 
@@ -292,30 +292,37 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
 
 def envelope_point(point: dict, keep_run: bool) -> tuple[dict, None]:
     """The feasibility envelope at a terrain and apex height: the speed search
-    (monopod.ocp.envelope.speed_range), then the crude route at the slowest, middle and
-    fastest speed found (crude_checks).
+    (monopod.ocp.envelope.speed_range, from its seeds and the point's held gaits), then the
+    crude route at the slowest, middle and fastest speed with a no-slip stride
+    (crude_checks).
 
     Parameters
     ----------
     point : dict
         A resolved envelope point (its terrain's kg, mu_s, mu_c, c_a, n, max_lambda, a
-        preset's filled in; h_des in m).
+        preset's filled in; h_des in m; allow_slip; held_gaits as
+        envelope.format_held_gaits writes them).
     keep_run : bool
         Unused: an envelope point keeps no run.
 
     Returns
     -------
     row, None
-        store.METRIC_COLUMNS['envelope'] (speeds in m/s; null where no stride was found).
+        store.METRIC_COLUMNS['envelope'] (mean speeds in m/s; null where no stride was
+        found; the lists as JSON text).
     """
     where = EnvelopePoint(point["kg"], point["max_lambda"], point["h_des"], point["mu_s"],
                           point["mu_c"], point["c_a"], point["n"])
-    found = speed_range(TABLE4_ROBOT, where)
+    found = speed_range(TABLE4_ROBOT, where, allow_slip=point["allow_slip"],
+                        held_gaits=parse_held_gaits(point["held_gaits"]))
     checks = crude_checks(TABLE4_ROBOT, where, found)
     row = {"status": "ok", "error": None,
-           **{k: found[k] for k in ("xdot_min_mps", "xdot_max_mps", "xdot_min_infeasible_mps",
-                                    "xdot_max_infeasible_mps", "cost_of_transport_min",
-                                    "cost_of_transport_speed_mps", "solves", "failures")},
+           **{k: found[k] for k in ("xdot_min_mps", "xdot_max_mps", "first_none_below_mps",
+                                    "first_none_above_mps", "cost_of_transport_min",
+                                    "cost_of_transport_speed_mps", "held_gaits_tried",
+                                    "held_gaits_solved", "solves", "failures")},
+           **{k: json.dumps(found[k]) for k in ("intervals_mps", "intervals_no_slip_mps",
+                                                 "speeds")},
            "failure_statuses": json.dumps(found["failure_statuses"], sort_keys=True),
            "search_s": found["time_s"], "crude_checked": len(checks),
            "crude_solved": sum(c["success"] for c in checks),

@@ -27,8 +27,9 @@ max_lambda` (monopod.params.make_terrain: unset values are those of Table 3's mo
 ground), the set points `h_des, xdot_des` and the start `h0, xdot0` (default: the set
 points), and per kind `controller, duration` (simulate; the controller's default is
 monopod.controllers.DEFAULT_CONTROLLER, as on the command line) or `objective` (optimize,
-default effort); an envelope point is a terrain and `h_des` only (monopod.ocp.envelope
-searches its forward speeds). A key is set once per point: in [study], [fixed], and [grid]
+default effort); an envelope point is a terrain and `h_des`, with `allow_slip` (default
+true) and the `held_gaits` that start its search besides its seeds (monopod.ocp.envelope
+searches its mean forward speeds). A key is set once per point: in [study], [fixed], and [grid]
 or the point's table.
 Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
 is what a worker receives; its key is the hash of that dict.
@@ -46,6 +47,7 @@ from pathlib import Path
 from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER, make_controller
 from monopod.controllers.base import Targets
 from monopod.ocp import OBJECTIVES
+from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import robot_for
@@ -70,6 +72,10 @@ POINT_KEYS = {
     "duration": "simulated time (s)",
     "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)} (default "
                  "effort)",
+    "allow_slip": "envelope: strides may slip after touchdown (true, the default) or stick "
+                  "from touchdown (false: the no-slip envelope)",
+    "held_gaits": "envelope: gaits controllers hold at the node, 'controller:speed' (m/s) "
+                  "joined by commas (default none): starts of the search",
 }
 """Every key a point may set, with its meaning and unit."""
 
@@ -77,7 +83,7 @@ KIND_KEYS = {
     "simulate": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0", "controller",
                  "duration"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
-    "envelope": ("terrain", *TERRAIN_KEYS, "h_des"),
+    "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
 
@@ -85,11 +91,13 @@ INPUT_COLUMNS = {
     "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
                  "duration"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
-    "envelope": ("terrain", *TERRAIN_KEYS, "h_des"),
+    "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
-TEXT_KEYS = ("terrain", "controller", "objective")
+TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits")
+FLAG_KEYS = ("allow_slip",)
+"""Point keys that are true or false."""
 MAX_DURATION_S = 600.0
 STUDY_KEYS = ("name", "kind", "description")
 SECTIONS = ("study", "fixed", "grid", "points")
@@ -357,6 +365,15 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
             validate_stride_problem(TABLE4_ROBOT, terrain, point["h_des"], 0.0, "effort")
         except ValueError as exc:
             raise StudyError(f"{label}: {exc}") from None
+        point["allow_slip"] = values.get("allow_slip", True)
+        if not isinstance(point["allow_slip"], bool):
+            raise StudyError(f"{label}: allow_slip = {point['allow_slip']!r} must be true or "
+                             "false")
+        text = values.get("held_gaits", "")
+        try:
+            point["held_gaits"] = format_held_gaits(parse_held_gaits(text))
+        except (ValueError, TypeError) as exc:
+            raise StudyError(f"{label}: held_gaits = {text!r}: {exc}") from None
         return {c: point[c] for c in INPUT_COLUMNS[kind]}
     if kind == "optimize":
         if rigid:

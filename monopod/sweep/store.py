@@ -38,7 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from monopod.results import replace_file
-from monopod.sweep.spec import INPUT_COLUMNS, TEXT_KEYS, SweepStudy
+from monopod.sweep.spec import FLAG_KEYS, INPUT_COLUMNS, TEXT_KEYS, SweepStudy
 
 RESULTS_FILE = "results.parquet"
 PARTS_DIR = "parts"
@@ -70,18 +70,23 @@ METRIC_COLUMNS = {
         "solve_time_s": pa.float64(),
     },
     "envelope": {                          # monopod.ocp.envelope.speed_range
-        "xdot_min_mps": pa.float64(),      # slowest speed with a stride (null: none found)
-        "xdot_max_mps": pa.float64(),      # fastest speed with a stride
-        "xdot_min_infeasible_mps": pa.float64(),   # nearest slower speed without one
-        "xdot_max_infeasible_mps": pa.float64(),   # nearest faster speed without one
+        "xdot_min_mps": pa.float64(),      # slowest mean speed with a stride (null: none)
+        "xdot_max_mps": pa.float64(),      # fastest mean speed with a stride
+        "first_none_below_mps": pa.float64(),   # nearest slower speed tried, none found
+        "first_none_above_mps": pa.float64(),   # nearest faster speed tried, none found
+        "intervals_mps": pa.string(),      # JSON: [low, high] runs of speeds with a stride
+        "intervals_no_slip_mps": pa.string(),   # JSON: the same, no-slip strides only
+        "speeds": pa.string(),             # JSON: per speed tried, verdict and evidence
         "cost_of_transport_min": pa.float64(),     # smallest along the way (-)
         "cost_of_transport_speed_mps": pa.float64(),
+        "held_gaits_tried": pa.int64(),    # held gaits at speeds without a stride yet
+        "held_gaits_solved": pa.int64(),   # of those, a stride solved from the gait
         "solves": pa.int64(),
         "failures": pa.int64(),
         "failure_statuses": pa.string(),   # JSON: IPOPT status -> count
         "search_s": pa.float64(),          # the speed search's wall time
         "crude_checked": pa.int64(),       # speeds checked from the crude guess
-        "crude_solved": pa.int64(),        # of those, solved within the check's limit
+        "crude_solved": pa.int64(),        # of those, solved within the iteration budget
         "crude_checks": pa.string(),       # JSON: per speed, status, route, time_s, success
     },
 }
@@ -104,7 +109,8 @@ def schema(kind: str) -> pa.Schema:
         wall_s and cpu_s (the point's wall time and its process's CPU time, s: a wall time
         well above the CPU time means the cores were shared).
     """
-    inputs = [(c, pa.string() if c in TEXT_KEYS else pa.float64()) for c in INPUT_COLUMNS[kind]]
+    inputs = [(c, pa.string() if c in TEXT_KEYS else pa.bool_() if c in FLAG_KEYS
+               else pa.float64()) for c in INPUT_COLUMNS[kind]]
     return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
                       *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64()),
                       ("cpu_s", pa.float64())])

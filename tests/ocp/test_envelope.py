@@ -1,42 +1,26 @@
-"""The feasibility envelope: a point's fastest stride, bracketed by a speed without one."""
-import numpy as np
+"""The feasibility envelope: the search's verdicts and their evidence, its starts (seeds
+and held gaits), its independence of the order of its seeds, the table's queries."""
+import json
+
 import pytest
 
 from monopod import ocp
-from monopod.ocp.envelope import EnvelopePoint, cost_of_transport, speed_range
+from monopod.ocp.envelope import (
+    EnvelopePoint,
+    HeldGait,
+    _SpeedRecord,
+    cost_of_transport,
+    format_held_gaits,
+    intervals,
+    parse_held_gaits,
+    speed_range,
+)
 from monopod.params import MODERATE, TABLE4_ROBOT
 
 ROBOT = TABLE4_ROBOT
-SETTINGS = ocp.OcpSettings(max_iter=60, max_wall_time_s=10.0)   # the envelope mesh; fail fast
-POINT = EnvelopePoint(MODERATE.k_g, 1.0, 0.33, MODERATE.mu_s, MODERATE.mu_c)
-
-
-@pytest.fixture(scope="module")
-def moderate_range():
-    return speed_range(ROBOT, POINT, settings=SETTINGS, step=0.25, resolution=0.25, seeds=(2.2,),
-                       sides=("max",))
-
-
-def test_fastest_stride_is_bracketed_by_a_speed_without_one(moderate_range):
-    r = moderate_range
-    top, beyond = r["xdot_max_mps"], r["xdot_max_infeasible_mps"]
-    assert beyond is not None and 0 < beyond - top <= 0.25
-    # both ends checked afresh: a stride exists at the top speed (from the crude guess) ...
-    fastest = ocp.solve_stride(ROBOT, POINT.terrain(), 0.33, top, objective="effort", guess="crude",
-                               settings=SETTINGS)
-    assert fastest.peak_torque > 0.9 * ROBOT.tau_max               # near the torque limit
-    # ... and the torque limit is what bounds it: with twice τ_max the speed beyond has one
-    stronger = ROBOT.with_(tau_max=2 * ROBOT.tau_max)
-    beyond_stride = ocp.solve_stride(stronger, POINT.terrain(), 0.33, beyond, objective="effort",
-                                     guess=fastest, settings=SETTINGS)
-    assert beyond_stride.peak_torque > ROBOT.tau_max
-
-
-def test_searched_side_and_cost_of_transport(moderate_range):
-    r = moderate_range
-    assert r["xdot_min_mps"] is None and r["xdot_min_infeasible_mps"] is None  # not searched
-    assert 0 < r["cost_of_transport_min"] < 1
-    assert 2.2 <= r["cost_of_transport_speed_mps"] <= r["xdot_max_mps"]
+SETTINGS = ocp.OcpSettings(max_iter=60, max_wall_time_s=10.0)   # fail fast
+STIFF_NODE = EnvelopePoint(5e5, 1.0, 0.36)
+"""A node of the map's grid where xmp2_robust holds 0.6 m/s."""
 
 
 def test_cost_of_transport_by_hand():
@@ -48,31 +32,69 @@ def test_cost_of_transport_by_hand():
 
 
 def test_envelope_point_terrain():
-    assert POINT.terrain().lambda_r(1) == 1.0
+    assert EnvelopePoint(MODERATE.k_g, 1.0, 0.33).terrain().lambda_r(1) == 1.0
     clay = EnvelopePoint(MODERATE.k_g, 2.0, 0.33).terrain()
     assert clay.lambda_r(1) > 1.0 and clay.k_g == MODERATE.k_g
+
+
+def test_runs_of_solved_speeds_are_the_intervals():
+    assert intervals([0.3, 0.1, 0.2, 0.5, 0.55, 1.0], 0.1) == [[0.1, 0.3], [0.5, 0.55],
+                                                                [1.0, 1.0]]
+    assert intervals([], 0.1) == []
+
+
+def test_infeasible_takes_two_starts():
+    record = _SpeedRecord()
+    record.failures.append(("no_slip/chain from seed 1.1", "Infeasible_Problem_Detected"))
+    assert record.verdict(("no_slip", "slip")) == "none_found"      # one start only
+    record.failures.append(("no_slip/chain from seed 1.1", "Infeasible_Problem_Detected"))
+    assert record.verdict(("no_slip", "slip")) == "none_found"      # the same start again
+    record.failures.append(("slip/held xmp2", "Maximum_Iterations_Exceeded"))
+    assert record.verdict(("no_slip", "slip")) == "none_found"      # not a proof
+    record.failures.append(("slip/seed 1.1 spring_mass", "Infeasible_Problem_Detected"))
+    assert record.verdict(("no_slip", "slip")) == "infeasible"
+    assert record.verdict(("no_slip",)) == "none_found"             # the no-slip envelope
+    record.strides["slip"] = {"effort": 1.0}
+    assert record.verdict(("no_slip", "slip")) == "stride"          # a stride wins
+
+
+def test_held_gaits_as_text_and_back():
+    gaits = (HeldGait("xmp2_robust", 0.6), HeldGait("xmp2", 0.3))
+    text = format_held_gaits(gaits)
+    assert text == "xmp2:0.3,xmp2_robust:0.6"
+    assert set(parse_held_gaits(text)) == set(gaits) and parse_held_gaits("") == ()
+    with pytest.raises(ValueError, match="controller = 'nobody'"):
+        parse_held_gaits("nobody:0.5")
+    with pytest.raises(ValueError, match="'controller:speed'"):
+        parse_held_gaits("xmp2_robust")
+    with pytest.raises(ValueError, match=r"xdot_des = 4\.0"):
+        parse_held_gaits("xmp2:4")
 
 
 def _table():
     node = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
     return [{"k_g": 158113.88830084377, "max_lambda": 2.0, "h_des": 0.335,
-             "xdot_min_mps": 0.3, "xdot_max_mps": 1.9, **node},
-            {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, "xdot_min_mps": None,
-             "xdot_max_mps": None, **node}]
+             "intervals_mps": "[[0.3, 1.0], [1.2, 1.9]]", "intervals_no_slip_mps": "[[0.5, 1.0]]",
+             "speeds": json.dumps([{"xdot_mps": 1.1, "verdict": "infeasible",
+                                    "verdict_no_slip": "infeasible"}]), **node},
+            {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, "intervals_mps": "[]",
+             "intervals_no_slip_mps": "[]", "speeds": "[]", **node}]
 
 
-def test_contains_on_the_grid_only():
+def test_verdicts_on_the_grid_only():
     env = ocp.Envelope(_table())
-    k_g = float(np.geomspace(5e4, 5e5, 3)[1])    # the map's grid value, as it computes it
-    assert env.contains(k_g, 2.0, 0.335, 0.8) is True
-    assert env.contains(k_g, 2.0, 0.335, 0.3) is True       # both ends are inside
-    assert env.contains(k_g, 2.0, 0.335, 1.9) is True
-    assert env.contains(k_g, 2.0, 0.335, 0.2) is False
-    assert env.contains(k_g, 2.0, 0.335, 2.0) is False
-    assert env.contains(5e5, 3.0, 0.31, 0.8) is None        # no stride found: unknown
-    assert env.contains(k_g, 2.0, 0.34, 0.8) is None        # not a node: h_des
-    assert env.contains(2e5, 2.0, 0.335, 0.8) is None       # not a node: k_g
-    assert env.contains(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None   # other friction
+    k_g = 158113.88300841895       # the map's grid value, as it computes it
+    assert env.verdict(k_g, 2.0, 0.335, 0.8) == "stride"
+    assert env.verdict(k_g, 2.0, 0.335, 0.3) == "stride"     # both ends are inside
+    assert env.verdict(k_g, 2.0, 0.335, 1.9) == "stride"
+    assert env.verdict(k_g, 2.0, 0.335, 1.1) == "infeasible"
+    assert env.verdict(k_g, 2.0, 0.335, 0.2) == "none_found"
+    assert env.verdict(k_g, 2.0, 0.335, 0.4, allow_slip=False) == "none_found"
+    assert env.verdict(k_g, 2.0, 0.335, 0.6, allow_slip=False) == "stride"
+    assert env.verdict(5e5, 3.0, 0.31, 0.8) == "none_found"  # no stride found: not proven
+    assert env.verdict(k_g, 2.0, 0.34, 0.8) is None           # not a node: h_des
+    assert env.verdict(2e5, 2.0, 0.335, 0.8) is None          # not a node: k_g
+    assert env.verdict(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None    # other friction
 
 
 def test_envelope_table_round_trip_and_bad_file(tmp_path):
@@ -81,12 +103,47 @@ def test_envelope_table_round_trip_and_bad_file(tmp_path):
     path = tmp_path / "envelope.parquet"
     pd.DataFrame(rows).to_parquet(path)
     env = ocp.Envelope.load(path)
-    assert env.contains(rows[0]["kg"], 2.0, 0.335, 1.0) is True
-    assert env.contains(5e5, 3.0, 0.31, 0.0) is None
+    assert env.verdict(rows[0]["kg"], 2.0, 0.335, 1.0) == "stride"
+    assert env.verdict(5e5, 3.0, 0.31, 0.0) == "none_found"
     with pytest.raises(ValueError, match="envelope"):
         ocp.Envelope.load(tmp_path / "missing.parquet")
     with pytest.raises(ValueError, match="lacks"):
         ocp.Envelope([{"k_g": 1.0}])
+
+
+def test_a_bad_search_end_is_refused():
+    with pytest.raises(ValueError, match="max_speed = 4"):
+        speed_range(ROBOT, STIFF_NODE, max_speed=4)
+
+
+@pytest.mark.slow
+def test_the_search_does_not_depend_on_the_order_of_its_seeds():
+    """Two orders of the seeds, and another seed speed, give the same speeds with a stride
+    at one node (within the grid's resolution), every stride re-simulated."""
+    runs = [speed_range(ROBOT, STIFF_NODE, seeds=seeds, max_speed=1.3)
+            for seeds in ((1.1, 0.5), (0.5, 1.1), (0.8,))]
+    ends = [(r["xdot_min_mps"], r["xdot_max_mps"]) for r in runs]
+    assert all(r["intervals_mps"] and len(r["intervals_mps"]) == 1 for r in runs)
+    for low, high in ends[1:]:
+        assert low == pytest.approx(ends[0][0], abs=ocp.envelope.ENVELOPE_RESOLUTION_MPS)
+        assert high == pytest.approx(ends[0][1], abs=ocp.envelope.ENVELOPE_RESOLUTION_MPS)
+    for r in runs:   # the map's speeds in range are solved there, effort stored
+        solved = {row["xdot_mps"]: row for row in r["speeds"] if row["verdict"] == "stride"}
+        assert all(v in solved and solved[v]["effort"] > 0
+                   for v in (0.6, 0.7, 0.8, 0.9, 1.0))
+
+
+@pytest.mark.slow
+def test_a_held_gait_starts_the_search_where_no_seed_is():
+    """Without seeds, xmp2_robust's held gait at 0.6 m/s is the only start: the search
+    solves there and continues from it."""
+    r = speed_range(ROBOT, STIFF_NODE, seeds=(), held_gaits=(HeldGait("xmp2_robust", 0.6),),
+                    max_speed=0.8)
+    assert r["held_gaits_tried"] == 1 and r["held_gaits_solved"] == 1
+    assert any(low <= 0.6 <= high for low, high in r["intervals_mps"])
+    assert r["xdot_max_mps"] == pytest.approx(0.8)
+    nothing = speed_range(ROBOT, STIFF_NODE, seeds=(), max_speed=0.8)
+    assert nothing["intervals_mps"] == [] and nothing["solves"] == 0
 
 
 def test_envelope_point_terrain_is_the_sweeps():

@@ -1,5 +1,5 @@
-"""The controller maps judged by the OCP feasibility envelope: membership of sweep rows,
-the hatched cells outside it, the inside/outside counts and the acceptance verdict."""
+"""The controller maps judged by the OCP feasibility envelope: the verdict of sweep rows,
+the hatched cells without a stride, the counts by verdict and their report row."""
 import pandas as pd
 import pytest
 
@@ -8,11 +8,14 @@ from monopod.reproduce import map_xmp2, runner
 from monopod.sweep import plots
 
 TERRAIN = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
-NODES = [  # two nodes of a grid: one with strides between 0.2 and 0.9 m/s, one with none
+NODES = [  # two nodes of a grid: one with strides between 0.2 and 0.9 m/s (no slip: from
+    # 0.4), IPOPT infeasible from two starts at 1.0 m/s; one with none found
     {"k_g": 5e4, "max_lambda": 1.0, "h_des": 0.31, **TERRAIN,
-     "xdot_min_mps": 0.2, "xdot_max_mps": 0.9},
+     "intervals_mps": [[0.2, 0.9]], "intervals_no_slip_mps": [[0.4, 0.9]],
+     "speeds": [{"xdot_mps": 1.0, "verdict": "infeasible", "verdict_no_slip": "infeasible"},
+                {"xdot_mps": 0.1, "verdict": "none_found", "verdict_no_slip": "none_found"}]},
     {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, **TERRAIN,
-     "xdot_min_mps": None, "xdot_max_mps": None},
+     "intervals_mps": [], "intervals_no_slip_mps": [], "speeds": []},
 ]
 
 
@@ -23,15 +26,22 @@ def _rows(points):
                          for kg, lam, h, v, status, accepted in points])
 
 
-def test_rows_are_inside_outside_or_not_judged():
+def test_rows_get_the_envelopes_verdict():
     table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True),     # inside the node's speed range
-                   (5e4, 1.0, 0.31, 0.2, "ok", True),     # its slowest stride: inside
-                   (5e4, 1.0, 0.31, 1.0, "ok", False),    # faster than any stride found
-                   (5e4, 1.0, 0.31, 0.0, "fell", False),  # slower
-                   (5e5, 3.0, 0.31, 0.5, "ok", False),    # a node without strides: unknown
+                   (5e4, 1.0, 0.31, 0.2, "ok", True),     # its slowest stride
+                   (5e4, 1.0, 0.31, 1.0, "ok", False),    # infeasible from two starts
+                   (5e4, 1.0, 0.31, 0.0, "fell", False),  # slower: never solved there
+                   (5e5, 3.0, 0.31, 0.5, "ok", False),    # a node without strides
                    (5e4, 2.0, 0.31, 0.5, "ok", True)])    # not a node of the grid
     verdicts = plots.envelope_verdicts(table, Envelope(NODES))
-    assert verdicts == [True, True, False, False, None, None]
+    assert verdicts == ["stride", "stride", "infeasible", "none_found", "none_found", None]
+
+
+def test_the_no_slip_envelope_is_its_own_verdict():
+    env = Envelope(NODES)
+    assert env.verdict(5e4, 1.0, 0.31, 0.3) == "stride"
+    assert env.verdict(5e4, 1.0, 0.31, 0.3, allow_slip=False) == "none_found"
+    assert env.verdict(5e4, 1.0, 0.31, 1.0, allow_slip=False) == "infeasible"
 
 
 def test_rows_without_the_terrain_columns_are_refused():
@@ -40,39 +50,41 @@ def test_rows_without_the_terrain_columns_are_refused():
         plots.envelope_verdicts(table, Envelope(NODES))
 
 
-def test_only_cells_wholly_outside_are_hatched():
-    table = pd.DataFrame({"xdot_des": [0.0, 0.0, 0.5, 0.5, 1.0],
-                          "kg": [5e4, 5e4, 5e4, 5e4, 5e4],
-                          "reachable": [False, False, False, True, None]})
-    xs, ys = [0.0, 0.5, 1.0], [5e4]
-    assert plots._unreachable_cells(table, "xdot_des", "kg", xs, ys) == [(0, 0)]
-    assert plots._unreachable_cells(table.drop(columns="reachable"), "xdot_des", "kg",
-                                    xs, ys) == []
+def test_only_cells_wholly_without_a_stride_are_hatched():
+    table = pd.DataFrame({"xdot_des": [0.0, 0.0, 0.5, 0.5, 1.0, 1.5, 1.5],
+                          "kg": [5e4] * 7,
+                          "envelope_verdict": ["none_found", "infeasible", "none_found",
+                                               "stride", None, "infeasible", "infeasible"]})
+    xs, ys = [0.0, 0.5, 1.0, 1.5], [5e4]
+    assert plots._strideless_cells(table, "xdot_des", "kg", xs, ys) == {
+        (0, 0): "none_found", (0, 3): "infeasible"}
+    assert plots._strideless_cells(table.drop(columns="envelope_verdict"), "xdot_des", "kg",
+                                   xs, ys) == {}
 
 
 def test_a_map_with_verdicts_is_drawn(tmp_path):
     table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True), (5e4, 1.0, 0.31, 0.0, "fell", False)])
     table["speed_error_mps"] = [0.01, float("nan")]
-    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+    table["envelope_verdict"] = plots.envelope_verdicts(table, Envelope(NODES))
     out = tmp_path / "map.png"
     plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", out=out)
     assert out.stat().st_size > 0
 
 
-def test_the_acceptance_counts_falls_everywhere_and_the_share_inside():
+def test_the_controllers_are_counted_by_verdict():
     table = _rows([(5e4, 1.0, 0.31, v, "ok", v != 0.9) for v in (0.2, 0.4, 0.6, 0.8, 0.9)]
-                  + [(5e4, 1.0, 0.31, 0.0, "ok", False)])
-    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+                  + [(5e4, 1.0, 0.31, 0.0, "ok", False), (5e4, 1.0, 0.31, 1.0, "fell", False),
+                     (5e4, 2.0, 0.31, 0.5, "ok", True)])
+    table["envelope_verdict"] = plots.envelope_verdicts(table, Envelope(NODES))
     counts = map_xmp2._envelope_counts(table)
-    assert counts["inside"] == {"points": 5, "fell": 0, "accepted": 4,
-                                "accepted_fraction": 0.8}
-    assert counts["outside"]["points"] == 1 and counts["unjudged"]["points"] == 0
-    assert map_xmp2._envelope_row("c", counts).comment.startswith("NOT met")   # 80 % < 95 %
-    table.loc[table["xdot_des"] == 0.9, "accepted"] = True
-    assert map_xmp2._envelope_row("c", map_xmp2._envelope_counts(table)).comment.startswith("met")
-    table.loc[table["xdot_des"] == 0.0, "status"] = "fell"      # a fall outside still counts
-    assert map_xmp2._envelope_row("c", map_xmp2._envelope_counts(table)).comment.startswith(
-        "NOT met")
+    assert counts["stride"] == {"points": 5, "fell": 0, "accepted": 4, "accepted_fraction": 0.8}
+    assert counts["none_found"] == {"points": 1, "fell": 0, "accepted": 0,
+                                    "accepted_fraction": 0.0}
+    assert counts["infeasible"]["points"] == 1 and counts["infeasible"]["fell"] == 1
+    assert counts["unjudged"]["points"] == 1
+    row = map_xmp2._envelope_row("c", counts)
+    assert "stride 5 points: accepted 4 (80.0 %), missed 1, fell 0" in row.ours
+    assert "infeasible 1 points: accepted 0 (0.0 %), missed 0, fell 1" in row.ours
 
 
 def test_the_maps_run_after_the_envelope_they_read():
@@ -82,7 +94,7 @@ def test_the_maps_run_after_the_envelope_they_read():
 
 def test_without_an_envelope_table_no_row_is_judged(tmp_path, capsys):
     table = _rows([(5e4, 1.0, 0.31, 0.5, "ok", True)])
-    assert map_xmp2.reachability(table, tmp_path) == [None]
+    assert map_xmp2.envelope_verdicts(table, tmp_path) == [None]
     assert "FIGS=envelope" in capsys.readouterr().out
 
 
@@ -102,7 +114,7 @@ def test_the_misses_inside_the_envelope_are_counted_by_cause():
     table["apex_error_m"] = [p[3] for p in points]
     table["speed_error_mps"] = [p[4] for p in points]
     table["unreachable_gaits"] = pd.array([p[5] for p in points], dtype="Int64")
-    table["reachable"] = plots.envelope_verdicts(table, Envelope(NODES))
+    table["envelope_verdict"] = plots.envelope_verdicts(table, Envelope(NODES))
     assert map_xmp2._misses(table) == {
         "points": 6, "fell": 1, "speed_low_xdot": 1, "speed_high_xdot": 1, "height": 1,
         "height_and_speed": 1, "late_or_not_every_gait": 1, "flagged_unreachable": 3,

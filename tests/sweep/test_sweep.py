@@ -12,6 +12,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 from monopod import cli
+from monopod.ocp.envelope import HeldGait
 from monopod.sweep import engine, parse_study, point, spec, store, study_from_dict
 from monopod.sweep.spec import StudyError
 
@@ -200,6 +201,12 @@ BAD_STUDIES = [
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\nh_des=[0.33]\nxdot_des=[0.5]\n',
      "unknown key 'xdot_des'"),
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\n', "h_des is not set"),
+    ('[study]\nname="e"\nkind="envelope"\n[fixed]\nkg=1e5\nh_des=0.33\nallow_slip=1\n'
+     '[grid]\nmax_lambda=[1.0]\n', "allow_slip = 1 must be true or false"),
+    ('[study]\nname="e"\nkind="envelope"\n[fixed]\nkg=1e5\nh_des=0.33\n'
+     'held_gaits="xmp2:fast"\n[grid]\nmax_lambda=[1.0]\n', "held_gaits = 'xmp2:fast'"),
+    ('[study]\nname="e"\nkind="envelope"\n[fixed]\nkg=1e5\nh_des=0.33\n'
+     'held_gaits="nobody:0.5"\n[grid]\nmax_lambda=[1.0]\n', "controller = 'nobody'"),
     ('[study]\nname="b"\nkind="simulate"\n', "no points"),
     ('[study]\nname="b"\nkind="simulate"\n[grid]\nkg=[1e5]\n[[points]]\nkg=2e5\n', "not both"),
     ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\ncontroller="xmp2"\n'
@@ -332,20 +339,23 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
     grid = {"kg": [5e5], "max_lambda": [1.0], "h_des": [0.335], "xdot_des": [0.0, 0.8]}
     # an envelope node at the grid's terrain and height, with strides from 0.2 to 1.0 m/s
     pd.DataFrame([{"k_g": 5e5, "max_lambda": 1.0, "h_des": 0.335, "mu_s": 0.6, "mu_c": 0.5,
-                   "c_a": 0.2, "n": 1.5, "xdot_min_mps": 0.2, "xdot_max_mps": 1.0}]).to_parquet(
+                   "c_a": 0.2, "n": 1.5, "intervals_mps": "[[0.2, 1.0]]",
+                   "intervals_no_slip_mps": "[[0.2, 1.0]]", "speeds": "[]"}]).to_parquet(
         tmp_path / map_xmp2.ENVELOPE_TABLE)
     result = map_xmp2.run_map(tmp_path, "map_xmp2_quick", grid)
     for name in map_xmp2.GAIT_CONTROLLERS:
         counts = result.summary[name]
         assert counts["points"] == 2
         assert counts["ok"] + counts["fell"] + counts["stopped"] + counts["error"] == 2
-        assert counts["envelope"]["inside"]["points"] == 1      # 0.8 m/s
-        assert counts["envelope"]["outside"]["points"] == 1     # in place
+        assert counts["envelope"]["stride"]["points"] == 1        # 0.8 m/s
+        assert counts["envelope"]["none_found"]["points"] == 1    # in place
     rows = pq.read_table(tmp_path / "map_xmp2_quick.parquet").to_pandas()
-    assert rows.set_index("xdot_des")["reachable"].to_dict() == {0.0: False, 0.8: True}
+    assert rows.set_index("xdot_des")["envelope_verdict"].to_dict() == {0.0: "none_found",
+                                                                        0.8: "stride"}
     assert (tmp_path / "map_xmp2_quick.png").exists()
     robust = len(map_xmp2.GAIT_CONTROLLERS) - len(map_xmp2.PAPER_CONTROLLERS)
-    assert len(result.rows) == 5 + 2 * robust   # the map row and the envelope row of each
+    # the map row of each controller of ours, the envelope row of each controller
+    assert len(result.rows) == 5 + robust + len(map_xmp2.GAIT_CONTROLLERS)
     standing = result.summary["fall_cases"]["standing"]
     assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
 
@@ -411,29 +421,46 @@ def test_import_monopod_does_not_load_dask_or_pandas():
 
 def test_an_envelope_study_resolves_the_maps_terrains():
     from monopod.reproduce import envelope as reproduction
-    study = study_from_dict(reproduction.study())
+    held = {(5e4, 1.0, 0.31, 0.6, 0.5, 0.2, 1.5): (reproduction.HeldGait("xmp2", 0.6),
+                                                  reproduction.HeldGait("xmp2_robust", 0.3))}
+    study = study_from_dict(reproduction.study(held))
     assert study.kind == "envelope" and len(study.points) == 27
     first = study.points[0]
     assert set(first) == set(spec.INPUT_COLUMNS["envelope"])
     assert (first["mu_s"], first["mu_c"], first["c_a"], first["n"]) == (0.6, 0.5, 0.2, 1.5)
+    assert (first["kg"], first["max_lambda"], first["h_des"]) == (5e4, 1.0, 0.31)
+    assert first["held_gaits"] == "xmp2:0.6,xmp2_robust:0.3" and first["allow_slip"] is True
+    assert all(p["held_gaits"] == "" for p in study.points[1:])
     assert sorted({p["kg"] for p in study.points}) == pytest.approx([5e4, 158113.883, 5e5])
 
 
 def test_an_envelope_row_fits_the_store(tmp_path, monkeypatch):
     """The row of an envelope point (its search and crude checks replaced by fixed results
     here: the physics is in test_ocp_envelope.py) is stored with the kind's schema."""
-    found = {"xdot_min_mps": 0.1, "xdot_max_mps": 1.5, "xdot_min_infeasible_mps": 0.05,
-             "xdot_max_infeasible_mps": 1.55, "cost_of_transport_min": 0.2,
-             "cost_of_transport_speed_mps": 0.8, "solves": 9, "failures": 2,
+    found = {"xdot_min_mps": 0.1, "xdot_max_mps": 1.5, "first_none_below_mps": 0.05,
+             "first_none_above_mps": 1.55, "intervals_mps": [[0.1, 1.5]],
+             "intervals_no_slip_mps": [[0.3, 1.5]],
+             "speeds": [{"xdot_mps": 0.1, "verdict": "stride", "verdict_no_slip": "none_found",
+                         "statuses": {}, "effort": 1.0}],
+             "cost_of_transport_min": 0.2, "cost_of_transport_speed_mps": 0.8,
+             "held_gaits_tried": 1, "held_gaits_solved": 1, "solves": 9, "failures": 2,
              "failure_statuses": {"Infeasible_Problem_Detected": 2}, "time_s": 3.0}
+    seen = {}
     checks = [{"xdot_mps": 0.1, "status": "Solve_Succeeded", "route": "slip", "time_s": 1.0,
                "success": True}]
-    monkeypatch.setattr(point, "speed_range", lambda robot, where: found)
+    def speed_range(robot, where, *, allow_slip, held_gaits):
+        seen.update(allow_slip=allow_slip, held_gaits=held_gaits)
+        return found
+
+    monkeypatch.setattr(point, "speed_range", speed_range)
     monkeypatch.setattr(point, "crude_checks", lambda robot, where, result: checks)
     study = study_from_dict({"study": {"name": "e", "kind": "envelope"},
-                             "points": [{"kg": 1e5, "max_lambda": 2.0, "h_des": 0.33}]})
+                             "points": [{"kg": 1e5, "max_lambda": 2.0, "h_des": 0.33,
+                                         "held_gaits": "xmp2_robust:0.5"}]})
     row, blob = point.run_point("envelope", study.points[0])
-    assert row["status"] == "ok" and blob is None
+    assert row["status"] == "ok" and blob is None, row.get("error")
+    assert seen == {"allow_slip": True, "held_gaits": (HeldGait("xmp2_robust", 0.5),)}
+    assert json.loads(row["intervals_mps"]) == [[0.1, 1.5]]
     assert (row["crude_checked"], row["crude_solved"]) == (1, 1)
     assert json.loads(row["failure_statuses"]) == found["failure_statuses"]
     with store.ResultStore(tmp_path, study) as results:
@@ -441,3 +468,4 @@ def test_an_envelope_row_fits_the_store(tmp_path, monkeypatch):
         results.compact()
         table = results.read()
     assert table.iloc[0]["xdot_max_mps"] == 1.5 and table.iloc[0]["kg"] == 1e5
+    assert table.iloc[0]["held_gaits"] == "xmp2_robust:0.5" and table.iloc[0]["allow_slip"]
