@@ -10,26 +10,28 @@ period, StrideProblem's speed 'mean').
 
 The search at a node (speed_range):
 
-- Strides may slip, as the controllers' do: every speed is tried in two transcriptions, the
-  foot sticking from touchdown (TRANSCRIPTIONS 'no_slip', which also models the
-  recompressions of stiff deforming ground) and the foot sliding after touchdown until it
-  sticks ('slip', single impact). A no-slip stride is a stride whose slide lasts zero, so
-  the envelope with slip is the union of both; the no-slip envelope (slip=False) is the
-  first alone.
+- Strides may slip, as the controllers' do. The search runs first in the transcription
+  where the foot sticks from touchdown (TRANSCRIPTIONS 'no_slip', which also models the
+  recompressions of stiff deforming ground): that is the no-slip envelope. With allow_slip
+  (the default) it is then extended in the transcription where the foot slides after
+  touchdown until it sticks ('slip', single impact): from the ends of the no-slip runs,
+  warm-started from their strides, then from its own starts at the speeds still without a
+  stride. A no-slip stride is a stride whose slide lasts zero, so the envelope with slip
+  holds the no-slip one.
 - Starts: the seeds (ENVELOPE_SEEDS_MPS, each tried by the routes of SEED_ROUTES until one
-  solves), then every held gait given (`witnesses`: a gait a controller holds there is a
+  solves), then every held gait given (`held_gaits`: a gait a controller holds there is a
   stride that exists; its last stride, cut at the simulator's events, is the start). A start
-  whose speed already has a stride of its transcription is not tried.
-- From each start that solves, the speed is continued up and down the grid of multiples of
-  ENVELOPE_STEP_MPS (the map's speeds), every solve warm-started from the last stride of
-  the chain, until a speed without a stride found or one the search already solved in that
-  transcription (the chains join); after a failure the boundary is bisected once, to
-  ENVELOPE_RESOLUTION_MPS.
+  whose speed already has a stride is not tried.
+- From each start that solves, the speed is continued up and down the grid
+  ENVELOPE_SPEEDS_MPS (the map's speeds, then coarser to 3 m/s), every solve warm-started
+  from the last stride of the chain, until a speed without a stride found (the bracket is
+  then bisected to ENVELOPE_RESOLUTION_MPS) or one the search has already solved (the
+  chains join).
 - The ranges reported are the union of what every chain found (`intervals_mps`: runs of
-  solved speeds at most one step apart).
+  speeds tried in a row that all have a stride).
 
-Verdicts at a speed (VERDICTS): 'stride' (a stride solved there, or between two solved
-speeds of one run, and re-simulated within OcpSettings.max_resimulation_defect; its effort
+Verdicts at a speed (VERDICTS): 'stride' (a stride solved there, or between two speeds
+solved in a row, and re-simulated within OcpSettings.max_resimulation_defect; its effort
 stored), 'infeasible' (IPOPT reported local infeasibility there from more than one start),
 else 'none_found' (the search above found none within ENVELOPE_SETTINGS' iteration limits;
 the statuses stored): not found is not proven absent. The cost of transport of each
@@ -57,22 +59,31 @@ from monopod.ocp.solver import count_iterations
 from monopod.ocp.stride import solve_by_replay, solve_stride
 from monopod.params import MODERATE, DetailedModelParams, Terrain, make_terrain
 
-ENVELOPE_STEP_MPS = 0.1
-"""The speed grid's spacing (m/s): the search solves at multiples of it, the speeds of the
-studies' map, so that every map speed inside a range has its own stride."""
-ENVELOPE_RESOLUTION_MPS = 0.05
-"""Half a step: after a failure the boundary is bisected once (m/s)."""
-ENVELOPE_SEEDS_MPS = (1.1, 0.8, 1.4)
-"""The seeds' speeds (m/s), tried in this order; a seed whose speed already has a stride is
-skipped, so a node with strides usually costs one seed per transcription."""
+MAP_STEP_MPS = 0.1
+"""The grid's spacing up to FINE_UP_TO_MPS (m/s): the speeds of the studies' map, so that
+every map speed with a stride has its own stride."""
+FINE_UP_TO_MPS = 1.5
+"""Up to this speed (m/s) the grid is MAP_STEP_MPS, above it COARSE_STEP_MPS."""
+COARSE_STEP_MPS = 0.25
+"""The grid's spacing above FINE_UP_TO_MPS, up to MAX_SPEED_MPS (m/s)."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
+ENVELOPE_SPEEDS_MPS = tuple(sorted(
+    {round(MAP_STEP_MPS * i, 6) for i in range(round(FINE_UP_TO_MPS / MAP_STEP_MPS) + 1)}
+    | {round(FINE_UP_TO_MPS + COARSE_STEP_MPS * i, 6)
+       for i in range(round((MAX_SPEED_MPS - FINE_UP_TO_MPS) / COARSE_STEP_MPS) + 1)}))
+"""The grid of mean speeds the search solves on (m/s)."""
+ENVELOPE_RESOLUTION_MPS = 0.05
+"""After a failure the boundary is bisected until the bracket is this narrow (m/s)."""
+ENVELOPE_SEEDS_MPS = (1.1, 0.8, 1.4)
+"""The seeds' speeds (m/s), tried in this order; a seed whose speed already has a stride is
+skipped, so a node with strides usually costs one seed."""
 TRANSCRIPTIONS = ("no_slip", "slip")
-"""The stance transcriptions tried at every speed: the foot sticking from touchdown
+"""The stance transcriptions, in the order searched: the foot sticking from touchdown
 (StrideProblem allow_slip False; recompressions modelled as the start shows them), and
 sliding after touchdown until it sticks (allow_slip True, one impact instance)."""
 SEED_ROUTES = {"no_slip": ("replay", "held_gait", "spring_mass"), "slip": ("spring_mass",)}
-"""The routes tried, in order, for a seed of each transcription: the replay route (on
+"""The routes tried, in order, for a seed in each transcription: the replay route (on
 deforming ground only: the elastic stride replayed and cut at its recompressions), the
 stride of xmp2_robust's held gait (guesses.held_gait_guess), the spring-mass stride."""
 VERDICTS = ("stride", "none_found", "infeasible")
@@ -212,55 +223,62 @@ def _grid_speed(xdot: float) -> float:
 @dataclass
 class _SpeedRecord:
     """What the search met at one speed: the best stride of each transcription and every
-    failed attempt's (start, status)."""
+    failed attempt's (transcription, start, status)."""
 
     strides: dict[str, dict] = field(default_factory=dict)
-    failures: list[tuple[str, str]] = field(default_factory=list)
+    failures: list[tuple[str, str, str]] = field(default_factory=list)
 
     def verdict(self, transcriptions: tuple[str, ...]) -> str:
+        """VERDICTS over the strides and failures of these transcriptions."""
         if any(k in self.strides for k in transcriptions):
             return "stride"
-        starts = {start for start, status in self.failures if status == INFEASIBLE_STATUS
-                  and start.split("/")[0] in transcriptions}
+        starts = {start for kind, start, status in self.failures
+                  if status == INFEASIBLE_STATUS and kind in transcriptions}
         return "infeasible" if len(starts) > 1 else "none_found"
+
+    def best(self, transcriptions: tuple[str, ...]) -> dict | None:
+        """The least-effort stride of these transcriptions, with its transcription."""
+        found = [{**self.strides[k], "transcription": k} for k in transcriptions
+                 if k in self.strides]
+        return min(found, key=lambda e: e["effort"], default=None)
 
 
 class _NodeSearch:
-    """The search at one node (speed_range): the records per speed and the solves."""
+    """The search at one node (speed_range): the records per speed, the strides found (the
+    chains' warm starts) and the solves. `admitted` are the transcriptions whose strides
+    count as solved for the phase running (no slip: its own; slip: both)."""
 
-    def __init__(self, robot: DetailedModelParams, point: EnvelopePoint,
-                 settings: OcpSettings, step: float, resolution: float, max_speed: float):
+    def __init__(self, robot: DetailedModelParams, point: EnvelopePoint, *,
+                 settings: OcpSettings, speeds: tuple[float, ...], resolution: float):
         self.robot, self.point, self.terrain = robot, point, point.terrain()
-        self.settings, self.step, self.resolution = settings, step, resolution
-        self.max_speed = max_speed
+        self.settings, self.speeds, self.resolution = settings, speeds, resolution
         self.records: dict[float, _SpeedRecord] = {}
+        self.found: dict[float, StrideSolution] = {}
+        self.admitted: tuple[str, ...] = TRANSCRIPTIONS[:1]
         self.solves = 0
 
-    def record(self, xdot: float) -> _SpeedRecord:
-        return self.records.setdefault(_grid_speed(xdot), _SpeedRecord())
-
-    def solved(self, xdot: float, transcription: str) -> bool:
+    def solved(self, xdot: float) -> bool:
         rec = self.records.get(_grid_speed(xdot))
-        return rec is not None and transcription in rec.strides
+        return rec is not None and any(k in rec.strides for k in self.admitted)
 
     def attempt(self, xdot: float, transcription: str, start: str, solve) -> StrideSolution | None:
         """One solve at xdot (m/s); its stride or failure recorded under `start`."""
         self.solves += 1
-        rec = self.record(xdot)
+        key = _grid_speed(xdot)
+        rec = self.records.setdefault(key, _SpeedRecord())
         try:
             s = solve()
-        except (OcpFailed, WarmStartError, ValueError) as exc:
-            status = getattr(exc, "status", None) or (
-                "No_Held_Gait" if isinstance(exc, WarmStartError) else "Bad_Start")
-            rec.failures.append((f"{transcription}/{start}", status))
+        except (OcpFailed, WarmStartError) as exc:
+            status = getattr(exc, "status", None) or "No_Held_Gait"
+            rec.failures.append((transcription, start, status))
             return None
         entry = {"effort": float(s.effort), "apex_speed_mps": apex_speed(s),
                  "cost_of_transport": cost_of_transport(s, self.robot),
-                 "slip_s": float(s.slip_interval[1] - s.slip_interval[0]),
-                 "start": start}
-        best = rec.strides.get(transcription)
-        if best is None or entry["effort"] < best["effort"]:
+                 "slip_s": float(s.slip_interval[1] - s.slip_interval[0]), "start": start}
+        known = rec.strides.get(transcription)
+        if known is None or entry["effort"] < known["effort"]:
             rec.strides[transcription] = entry
+        self.found.setdefault(key, s)
         return s
 
     def solve(self, xdot: float, transcription: str, guess,
@@ -281,54 +299,117 @@ class _NodeSearch:
         return lambda: self.solve(xdot, transcription,
                                   slip_guess(self.robot, self.terrain, h, xdot), SEED_SETTINGS)
 
-    def chain(self, xdot: float, stride: StrideSolution, transcription: str, origin: str) -> None:
-        """Continue from (xdot, stride) up and down the grid until a failure (then bisect
-        once) or a speed already solved in this transcription."""
-        for direction in (+1, -1):
+    def neighbour(self, xdot: float, direction: int) -> float | None:
+        """The next grid speed above (direction +1) or below (-1) xdot, None past the end."""
+        side = [v for v in self.speeds if (v > xdot + 1e-9 if direction > 0 else v < xdot - 1e-9)]
+        return (min(side) if direction > 0 else max(side)) if side else None
+
+    def chain(self, xdot: float, stride: StrideSolution, kind: str, origin: str,
+              directions: tuple[int, ...] = (+1, -1)) -> None:
+        """Continue in transcription `kind` from (xdot, stride) along the grid, every solve
+        warm-started from the chain's last stride, until a speed where none is found (the
+        bracket is then bisected) or one already solved."""
+        start = f"chain from {origin}"
+        for direction in directions:
             good, last = xdot, stride
-            while True:
-                trial = _grid_speed(round(good / self.step) * self.step + direction * self.step)
-                if trial < 0.0 or trial > self.max_speed or self.solved(trial, transcription):
-                    break
-                found = self.attempt(trial, transcription, f"chain from {origin}",
-                                     lambda t=trial, g=last: self.solve(t, transcription, g))
+            while (trial := self.neighbour(good, direction)) is not None \
+                    and not self.solved(trial):
+                found = self.attempt(trial, kind, start,
+                                     lambda t=trial, g=last: self.solve(t, kind, g))
                 if found is None:
-                    self._bisect(good, trial, last, transcription, origin)
+                    self._bisect(good, trial, last, kind, start)
                     break
                 good, last = trial, found
 
-    def _bisect(self, good: float, bad: float, last: StrideSolution, transcription: str,
-                origin: str) -> None:
+    def _bisect(self, good: float, bad: float, last: StrideSolution, kind: str,
+                start: str) -> None:
         while abs(bad - good) > self.resolution + 1e-9:
             middle = _grid_speed(0.5 * (good + bad))
-            if self.solved(middle, transcription):
+            if self.solved(middle):
                 return
-            found = self.attempt(middle, transcription, f"chain from {origin}",
-                                 lambda m=middle, g=last: self.solve(m, transcription, g))
+            found = self.attempt(middle, kind, start,
+                                 lambda m=middle, g=last: self.solve(m, kind, g))
             if found is None:
                 bad = middle
             else:
                 good, last = middle, found
 
+    def run_starts(self, kind: str, seeds: tuple[float, ...], held_gaits, deforming: bool):
+        """The seeds (SEED_ROUTES[kind]), then the held gaits, in transcription `kind`, each
+        whose speed is not solved yet, and a chain from each that solves. Returns the held
+        gaits tried and solved."""
+        for xdot in seeds:
+            for name in SEED_ROUTES[kind]:
+                if self.solved(xdot) or (name == "replay" and not deforming):
+                    continue
+                found = self.attempt(xdot, kind, f"seed {xdot:g} {name}",
+                                     self.route(name, kind, xdot))
+                if found is not None:
+                    self.chain(xdot, found, kind, f"seed {xdot:g}")
+        tried = solved = 0
+        for gait in held_gaits:
+            xdot = _grid_speed(gait.xdot_des)
+            if self.solved(xdot):
+                continue
+            tried += 1
+            found = self.attempt(xdot, kind, f"held {gait.controller}",
+                                 self.route("held_gait", kind, xdot, gait.controller))
+            if found is not None:
+                solved += 1
+                self.chain(xdot, found, kind, f"held {gait.controller} {xdot:g}")
+        return tried, solved
 
-def intervals(speeds: list[float], step: float) -> list[list[float]]:
-    """Runs of speeds (m/s) at most `step` apart, as [low, high] pairs, in order."""
+    def extend(self, kind: str) -> None:
+        """From each end of the runs solved so far, the next speed tried in `kind`,
+        warm-started from the end's stride, and a chain outward from each that solves."""
+        rows = [{"xdot_mps": v, "verdict": "stride" if self.solved(v) else "none_found"}
+                for v in sorted(self.records)]
+        for low, high in intervals(rows):
+            for end, direction in ((high, +1), (low, -1)):
+                trial = self.neighbour(end, direction)
+                if trial is None or self.solved(trial):
+                    continue
+                origin = f"end {end:g}"
+                found = self.attempt(trial, kind, f"chain from {origin}",
+                                     lambda t=trial, g=self.found[end]: self.solve(t, kind, g))
+                if found is None:
+                    self._bisect(end, trial, self.found[end], kind, f"chain from {origin}")
+                else:
+                    self.chain(trial, found, kind, origin, directions=(direction,))
+
+
+def intervals(rows: list[dict]) -> list[list[float]]:
+    """Maximal runs of speeds tried in a row (sorted by speed) that all have a stride, as
+    [low, high] pairs (m/s), in order.
+
+    Parameters
+    ----------
+    rows : list of dict
+        speed_range's per-speed records (xdot_mps, verdict).
+    """
     runs: list[list[float]] = []
-    for v in sorted(speeds):
-        if runs and v - runs[-1][1] <= step + 1e-9:
-            runs[-1][1] = v
-        else:
-            runs.append([v, v])
+    previous = None
+    for row in sorted(rows, key=lambda r: r["xdot_mps"]):
+        if row["verdict"] == "stride":
+            if previous == "stride":
+                runs[-1][1] = row["xdot_mps"]
+            else:
+                runs.append([row["xdot_mps"], row["xdot_mps"]])
+        previous = row["verdict"]
     return runs
 
 
 def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
                 allow_slip: bool = True, held_gaits: tuple[HeldGait, ...] = (),
                 seeds: tuple[float, ...] = ENVELOPE_SEEDS_MPS,
-                settings: OcpSettings = ENVELOPE_SETTINGS, step: float = ENVELOPE_STEP_MPS,
+                settings: OcpSettings = ENVELOPE_SETTINGS,
                 resolution: float = ENVELOPE_RESOLUTION_MPS,
                 max_speed: float = MAX_SPEED_MPS) -> dict:
     """The mean forward speeds with a periodic stride at one node, and the evidence.
+
+    The no-slip search runs first (seeds, held gaits, chains); with allow_slip the slip
+    search then extends it: from the ends of the no-slip runs, then its own seeds and the
+    held gaits at speeds still without a stride (module docstring).
 
     Parameters
     ----------
@@ -337,65 +418,52 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
     point : EnvelopePoint
         Terrain and apex height.
     allow_slip : bool
-        The envelope with slip (both TRANSCRIPTIONS); False: the no-slip envelope alone.
+        Strides may slip (the default); False: the no-slip envelope alone.
     held_gaits : tuple of HeldGait
         Gaits controllers hold at the node: starts of the search besides the seeds.
     seeds : tuple of float
-        The seeds' speeds (m/s), in order.
+        The seeds' speeds (m/s, on ENVELOPE_SPEEDS_MPS), in order.
     settings : OcpSettings
         Settings of the chains' solves.
-    step, resolution : float
-        Grid spacing and bisection resolution (m/s).
+    resolution : float
+        Bisection resolution (m/s).
     max_speed : float
         The search's upper end (m/s, at most MAX_SPEED_MPS).
 
     Returns
     -------
     dict
-        The node's fields; intervals_mps (the union over the transcriptions searched:
-        [low, high] runs of solved speeds) and intervals_no_slip_mps; xdot_min_mps and
-        xdot_max_mps, the slowest and fastest speed with a stride (None without any);
-        first_none_below_mps / first_none_above_mps, the nearest speeds tried below and
-        above them without a stride found (None when the search reached 0 m/s or
-        max_speed);
-        speeds, per speed tried: xdot_mps, verdict (VERDICTS, over the transcriptions
-        searched) and verdict_no_slip, effort (∫τ² dt of the best stride found, N² m² s),
-        its transcription, apex_speed_mps, cost_of_transport and slip_s (its slide, s),
-        statuses (IPOPT's of the failed attempts, by count); cost_of_transport_min (-) and
-        its speed; held_gaits_tried (held gaits whose speed had no stride when reached)
-        and held_gaits_solved; solves, failures, failure_statuses (by count), time_s.
+        The node's fields and allow_slip; intervals_mps ([low, high] runs of speeds tried
+        in a row with a stride, slip allowed when allow_slip) and intervals_no_slip_mps
+        (no-slip strides only); xdot_min_mps and xdot_max_mps, the slowest and fastest
+        speed with a stride (None without any); first_none_below_mps /
+        first_none_above_mps, the nearest speeds tried below and above them without a
+        stride found (None when the search reached 0 m/s or max_speed); speeds, per speed
+        tried: xdot_mps, verdict and verdict_no_slip (VERDICTS), statuses (IPOPT's of the
+        failed attempts, by count) and, with a stride, its effort (∫τ² dt of the best
+        found, N² m² s), transcription, apex_speed_mps, cost_of_transport and slip_s (its
+        slide, s); cost_of_transport_min (-) and its speed; held_gaits_tried (held gaits
+        whose speed had no stride when reached, per transcription searched) and
+        held_gaits_solved; solves, failures, failure_statuses (by count), time_s.
     """
-    started = time.perf_counter()
     if not 0.0 < max_speed <= MAX_SPEED_MPS:
         raise ValueError(f"max_speed = {max_speed!r} m/s must be in (0, {MAX_SPEED_MPS:g}]")
-    search = _NodeSearch(robot, point, settings, step, resolution, max_speed)
-    kinds = TRANSCRIPTIONS if allow_slip else TRANSCRIPTIONS[:1]
+    off_grid = [v for v in seeds if _grid_speed(v) not in ENVELOPE_SPEEDS_MPS]
+    if off_grid:
+        raise ValueError(f"seeds = {seeds!r}: {off_grid} m/s are not on ENVELOPE_SPEEDS_MPS")
+    started = time.perf_counter()
+    search = _NodeSearch(robot, point, settings=settings, resolution=resolution,
+                         speeds=tuple(v for v in ENVELOPE_SPEEDS_MPS if v <= max_speed + 1e-9))
     deforming = float(point.terrain().lambda_r(1)) > 1.0
-    for xdot in (_grid_speed(v) for v in seeds if v <= max_speed):
-        for kind in kinds:
-            if search.solved(xdot, kind):
-                continue
-            for name in SEED_ROUTES[kind]:
-                if name == "replay" and not deforming:
-                    continue
-                found = search.attempt(xdot, kind, f"seed {xdot:g} {name}",
-                                       search.route(name, kind, xdot))
-                if found is not None:
-                    search.chain(xdot, found, kind, f"seed {xdot:g}")
-                    break
-    tried = solved = 0
-    for gait in held_gaits:
-        xdot = _grid_speed(gait.xdot_des)
-        if xdot > max_speed or any(search.solved(xdot, kind) for kind in kinds):
-            continue
-        tried += 1
-        starts = [(kind, search.attempt(xdot, kind, f"held {gait.controller}",
-                                        search.route("held_gait", kind, xdot, gait.controller)))
-                  for kind in kinds]
-        solved += any(found is not None for _, found in starts)
-        for kind, found in starts:
-            if found is not None:
-                search.chain(xdot, found, kind, f"held {gait.controller} {xdot:g}")
+    seeds = tuple(_grid_speed(v) for v in seeds if v <= max_speed)
+    gaits = tuple(g for g in held_gaits if g.xdot_des <= max_speed)
+    tried, solved = search.run_starts("no_slip", seeds, gaits, deforming)
+    kinds = TRANSCRIPTIONS if allow_slip else TRANSCRIPTIONS[:1]
+    if allow_slip:
+        search.admitted = kinds
+        search.extend("slip")
+        more_tried, more_solved = search.run_starts("slip", seeds, gaits, deforming)
+        tried, solved = tried + more_tried, solved + more_solved
     return _node_result(point, search, kinds, tried, solved, time.perf_counter() - started)
 
 
@@ -403,29 +471,28 @@ def _node_result(point: EnvelopePoint, search: _NodeSearch, kinds: tuple[str, ..
                  tried: int, solved: int, elapsed: float) -> dict:
     """speed_range's dict from the search's records."""
     rows, statuses = [], {}
+    plain = TRANSCRIPTIONS[:1]
     for xdot in sorted(search.records):
         rec = search.records[xdot]
         row = {"xdot_mps": xdot, "verdict": rec.verdict(kinds),
-               "verdict_no_slip": rec.verdict(TRANSCRIPTIONS[:1]), "statuses": {}}
-        for _, status in rec.failures:
+               "verdict_no_slip": rec.verdict(plain), "statuses": {}}
+        for _, _, status in rec.failures:
             row["statuses"][status] = row["statuses"].get(status, 0) + 1
             statuses[status] = statuses.get(status, 0) + 1
-        best = min(((k, rec.strides[k]) for k in kinds if k in rec.strides),
-                   key=lambda item: item[1]["effort"], default=None)
+        best = rec.best(kinds)
         if best is not None:
-            row.update(transcription=best[0], **{k: best[1][k] for k in (
-                "effort", "apex_speed_mps", "cost_of_transport", "slip_s")})
+            row.update({k: best[k] for k in ("effort", "transcription", "apex_speed_mps",
+                                              "cost_of_transport", "slip_s")})
         rows.append(row)
     found = [r["xdot_mps"] for r in rows if r["verdict"] == "stride"]
-    no_slip = [r["xdot_mps"] for r in rows if r["verdict_no_slip"] == "stride"]
     low, high = (min(found), max(found)) if found else (None, None)
     below = [r["xdot_mps"] for r in rows if low is not None and r["xdot_mps"] < low]
     above = [r["xdot_mps"] for r in rows if high is not None and r["xdot_mps"] > high]
     moving = [r for r in rows if "cost_of_transport" in r and math.isfinite(r["cost_of_transport"])]
     best_cot = min(moving, key=lambda r: r["cost_of_transport"], default=None)
-    return {**asdict(point), "allow_slip": len(kinds) > 1,
-            "intervals_mps": intervals(found, search.step),
-            "intervals_no_slip_mps": intervals(no_slip, search.step),
+    return {**asdict(point), "allow_slip": len(kinds) > 1, "intervals_mps": intervals(rows),
+            "intervals_no_slip_mps": intervals(
+                [{"xdot_mps": r["xdot_mps"], "verdict": r["verdict_no_slip"]} for r in rows]),
             "xdot_min_mps": low, "xdot_max_mps": high,
             "first_none_below_mps": max(below) if below else None,
             "first_none_above_mps": min(above) if above else None,
@@ -534,10 +601,11 @@ class Envelope:
     Parameters
     ----------
     points : list of dict
-        Per node: NODE_FIELDS, intervals_mps and intervals_no_slip_mps ([low, high] runs
-        of mean speeds with a stride, m/s), speeds (speed_range's per-speed records); each
-        list may be given as its JSON text (as the Parquet table stores it). Further keys
-        are kept.
+        Per node (speed_range's results): NODE_FIELDS, allow_slip (default True; False for
+        a no-slip search), intervals_mps and intervals_no_slip_mps ([low, high] runs of mean
+        speeds with a stride, m/s), speeds (the per-speed records, with verdict and
+        verdict_no_slip); each list may be given as its JSON text (as the Parquet table
+        stores it). Further keys are kept.
     """
 
     def __init__(self, points: list[dict]):
@@ -546,7 +614,8 @@ class Envelope:
             missing = [k for k in (*NODE_FIELDS, *LIST_FIELDS) if k not in p]
             if missing:
                 raise ValueError(f"envelope point {i + 1} lacks {missing}")
-            p = dict(p)
+            p = {"allow_slip": True, **p}
+            p["allow_slip"] = bool(p["allow_slip"])
             for key in LIST_FIELDS:
                 if isinstance(p[key], str):
                     p[key] = json.loads(p[key])
@@ -585,13 +654,15 @@ class Envelope:
         return cls(table.to_dict("records"))
 
     def node(self, k_g: float, max_lambda: float, h_des: float, mu_s: float, mu_c: float,
-             c_a: float, n: float) -> dict | None:
-        """The point of the grid node with these parameters (SI as EnvelopePoint), or None
-        when they are not a node."""
+             c_a: float, n: float, *, allow_slip: bool = True) -> dict | None:
+        """The search of the grid node with these parameters (SI as EnvelopePoint), or None
+        when the table has none: with allow_slip a search with slip; without it any search
+        (each holds the no-slip search)."""
         wanted = dict(zip(NODE_FIELDS, (k_g, max_lambda, h_des, mu_s, mu_c, c_a, n), strict=True))
-        for p in self.points:
-            if all(math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
-                   for k, v in wanted.items()):
+        for p in sorted(self.points, key=lambda q: not q["allow_slip"]):
+            if (p["allow_slip"] or not allow_slip) and all(
+                    math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
+                    for k, v in wanted.items()):
                 return p
         return None
 
@@ -621,22 +692,23 @@ class Envelope:
         -------
         str or None
             'stride' when xdot_des lies in one of the node's intervals (a stride solved
-            there, or between two solved speeds of one run); else 'infeasible' when IPOPT
+            there, or between two speeds solved in a row); else 'infeasible' when IPOPT
             reported local infeasibility at that speed from more than one start; else
             'none_found'. None when (k_g, max λ, h_des, friction, damping, exponent) is not
-            a node of the grid.
+            a node of the grid (for that allow_slip).
         """
-        p = self.node(k_g, max_lambda, h_des, mu_s, mu_c, c_a, n)
+        p = self.node(k_g, max_lambda, h_des, mu_s, mu_c, c_a, n, allow_slip=allow_slip)
         if p is None:
             return None
-        runs = p["intervals_mps" if allow_slip else "intervals_no_slip_mps"]
+        runs, key = (("intervals_mps", "verdict") if allow_slip else
+                     ("intervals_no_slip_mps", "verdict_no_slip"))
         if any(low - SPEED_TOL_MPS <= float(xdot_des) <= high + SPEED_TOL_MPS
-               for low, high in runs):
+               for low, high in p[runs]):
             return "stride"
-        key = "verdict" if allow_slip else "verdict_no_slip"
         record = next((r for r in p["speeds"]
                        if abs(r["xdot_mps"] - float(xdot_des)) <= SPEED_TOL_MPS), None)
-        return "infeasible" if record is not None and record[key] == "infeasible" else "none_found"
+        return "infeasible" if record is not None and record[key] == "infeasible" \
+            else "none_found"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -775,7 +847,7 @@ def envelope_neighbours(envelope: Envelope, terrain: Terrain, h_des: float,
     for p in envelope.points:
         same = all(math.isclose(float(p[k]), float(v), rel_tol=NODE_REL_TOL, abs_tol=1e-12)
                    for k, v in node.items())
-        if not same or not p["intervals_mps"]:
+        if not same or not p["allow_slip"] or not p["intervals_mps"]:
             continue
         nearest = min((min(max(xdot_des, low), high) for low, high in p["intervals_mps"]),
                       key=lambda v: abs(v - xdot_des))

@@ -17,15 +17,17 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from monopod.ocp.envelope import (
+    COARSE_STEP_MPS,
     ENVELOPE_RESOLUTION_MPS,
-    ENVELOPE_STEP_MPS,
+    ENVELOPE_SPEEDS_MPS,
+    FINE_UP_TO_MPS,
+    MAP_STEP_MPS,
     MAX_SPEED_MPS,
     VERDICTS,
     Envelope,
@@ -83,18 +85,20 @@ def _node_of(node: tuple, held: dict) -> tuple[HeldGait, ...]:
     return ()
 
 
-def study(held: dict | None = None) -> dict:
+def study(held: dict | None = None, *, allow_slip: bool = True) -> dict:
     """The envelope's sweep study (monopod.sweep.study_from_dict's form): a point per node of
-    K_GS × MAX_LAMBDAS (the rest Table 3's moderate ground, as the map's) × H_DESES, strides
-    allowed to slip, with the node's held gaits (`held`, as held_gaits returns)."""
+    K_GS × MAX_LAMBDAS (the rest Table 3's moderate ground, as the map's) × H_DESES, with
+    the node's held gaits (`held`, as held_gaits returns), strides allowed to slip or not."""
     points = []
     for h in H_DESES:
         for lam in MAX_LAMBDAS:
             for k_g in K_GS:
                 node = (k_g, lam, h, MODERATE.mu_s, MODERATE.mu_c, MODERATE.c_a, MODERATE.n)
-                points.append({"kg": k_g, "max_lambda": lam, "h_des": h, "allow_slip": True,
+                points.append({"kg": k_g, "max_lambda": lam, "h_des": h,
+                               "allow_slip": allow_slip,
                                "held_gaits": format_held_gaits(_node_of(node, held or {}))})
-    return {"study": {"name": "envelope", "kind": "envelope"}, "points": points}
+    name = "envelope" if allow_slip else "envelope_no_slip"
+    return {"study": {"name": name, "kind": "envelope"}, "points": points}
 
 
 def _points(table) -> list[dict]:
@@ -103,7 +107,7 @@ def _points(table) -> list[dict]:
     for row in table.to_dict("records"):
         p = {"k_g": row["kg"], **{k: row[k] for k in ("max_lambda", "h_des", "mu_s", "mu_c",
                                                         "c_a", "n", "status", "error",
-                                                        "held_gaits")}}
+                                                        "held_gaits", "allow_slip")}}
         for k in ("xdot_max_mps", "xdot_min_mps", "first_none_below_mps",
                   "first_none_above_mps", "cost_of_transport_min",
                   "cost_of_transport_speed_mps", "search_s", "wall_s"):
@@ -111,6 +115,7 @@ def _points(table) -> list[dict]:
             p[k] = None if value is None or not math.isfinite(value) else float(value)
         for k in ("solves", "failures", "held_gaits_tried", "held_gaits_solved"):
             p[k] = int(row[k] or 0)
+        p["allow_slip"] = bool(p["allow_slip"])
         for k in ("intervals_mps", "intervals_no_slip_mps", "speeds", "crude_checks"):
             p[k] = json.loads(row[k] or "[]")
         p["failure_statuses"] = json.loads(row["failure_statuses"] or "{}")
@@ -120,8 +125,8 @@ def _points(table) -> list[dict]:
 
 
 def _map_verdicts(p: dict) -> dict:
-    """The verdicts at the map's speeds at one node, with slip and without (counts)."""
-    env = Envelope([{**p, "k_g": p["k_g"]}])
+    """The verdicts of one node at the map's speeds, with slip and without (counts)."""
+    env = Envelope([p])
     out = {}
     for name, slip in (("slip", True), ("no_slip", False)):
         verdicts = [env.verdict(p["k_g"], p["max_lambda"], p["h_des"], v, mu_s=p["mu_s"],
@@ -178,16 +183,17 @@ def _discussion(points: list[dict], summary: dict) -> str:
     for p in points:
         for status, count in p["failure_statuses"].items():
             lost[status] = lost.get(status, 0) + count
-    counts, plain = summary["map_verdicts"], summary["map_verdicts_no_slip"]
+    counts, plain = summary["map_verdicts"], summary["no_slip"]["map_verdicts"]
     return (
         "**Envelope.** Speeds are the stride's mean forward speed (apex-to-apex distance over "
         "the period), the speed the map's acceptance judges. The grid is the map's (k_g × max "
         "λ × h_des with Table 3's moderate friction and damping); at each node the search "
-        f"solves on the grid of multiples of {ENVELOPE_STEP_MPS:g} m/s (the map's speeds) in "
-        "two transcriptions, the foot sticking from touchdown (with the recompressions of "
-        "stiff deforming ground modelled) and the foot sliding after touchdown until it "
-        "sticks; a no-slip stride is a stride whose slide lasts zero, so the envelope with "
-        "slip is their union. The search starts from its seeds and from every gait a "
+        f"solves on a grid of speeds ({MAP_STEP_MPS:g} m/s, the map's, up to "
+        f"{FINE_UP_TO_MPS:g} m/s, then {COARSE_STEP_MPS:g} m/s) in two transcriptions, the "
+        "foot sticking from touchdown (with the recompressions of stiff deforming ground "
+        "modelled: the no-slip envelope), then extended where the foot slides after "
+        "touchdown until it sticks (a no-slip stride is a stride whose slide lasts zero). "
+        "The search starts from its seeds and from every gait a "
         "controller holds on the map (a held gait is a stride that exists), continues from "
         "each start up and down the grid until a speed without a stride found, and reports "
         "the union of what every start found. At the map's "
@@ -236,7 +242,7 @@ def _figure(points: list[dict], out_dir: Path) -> None:
 
 def _read_map(out_dir: Path):
     """The map's table beside the envelope's, or None (said once)."""
-    import pandas as pd
+    import pandas as pd  # only where a table is read
 
     path = out_dir / MAP_TABLE
     if not path.is_file():
@@ -260,16 +266,16 @@ def run(out_dir: Path) -> FigureResult:
     -------
     FigureResult
         The summary (`points`: per node the intervals with slip and without, the per-speed
-        verdicts and evidence, the search's details; `map_verdicts` and
-        `map_verdicts_no_slip` at the map's set points; `held_gaits` and `held_outside`;
-        the crude checks), the report rows and the figure.
+        verdicts and evidence, the search's details; `map_verdicts`, the verdicts' counts at
+        the map's set points; `no_slip`, the same without slip; `held_gaits` and
+        `held_outside`; the crude checks), the report rows and the figure.
     """
     map_table = _read_map(out_dir)
     held = held_gaits(map_table) if map_table is not None else {}
     with tempfile.TemporaryDirectory(prefix="envelope-") as folder:
         outcome = run_sweep(study(held), folder, progress=False,
                             log=lambda line: print(line, flush=True))
-        shutil.copy(Path(folder) / "results.parquet", out_dir / TABLE)
+    outcome.table.to_parquet(out_dir / TABLE, index=False)
     points = _points(outcome.table)
     envelope = Envelope.load(out_dir / TABLE)
     outside = held_outside(map_table, envelope) if map_table is not None else None
@@ -278,17 +284,22 @@ def run(out_dir: Path) -> FigureResult:
     _figure(points, out_dir)
     found = [p for p in points if p["intervals_mps"]]
     solved = sum(c["success"] for c in checks)
-    totals = {name: {v: sum(p["map_verdicts"][name][v] for p in points) for v in VERDICTS}
-              for name in ("slip", "no_slip")}
+
+    def totals(name):
+        return {v: sum(p["map_verdicts"][name][v] for p in points) for v in VERDICTS}
+
     summary = {"points": points, "time_s": outcome.run_s, "workers": outcome.workers,
-               "map_verdicts": totals["slip"], "map_verdicts_no_slip": totals["no_slip"],
+               "map_verdicts": totals("slip"),
+               "no_slip": {"map_verdicts": totals("no_slip"),
+                           "nodes_with_strides": sum(bool(p["intervals_no_slip_mps"])
+                                                     for p in points)},
                "held_gaits": sum(len(g) for g in held.values()) if map_table is not None
                else None,
                "held_outside": len(outside) if outside is not None else None,
                "held_outside_points": outside,
                "crude_checks": checks,
                "crude_success_fraction": solved / len(checks) if checks else None,
-               "step_mps": ENVELOPE_STEP_MPS, "resolution_mps": ENVELOPE_RESOLUTION_MPS,
+               "speeds_mps": list(ENVELOPE_SPEEDS_MPS), "resolution_mps": ENVELOPE_RESOLUTION_MPS,
                "max_speed_searched_mps": MAX_SPEED_MPS, "max_lambdas": list(MAX_LAMBDAS),
                "h_deses_m": list(H_DESES), "k_gs": list(K_GS), "table": TABLE,
                "speed_span_mps": float(np.mean([p["xdot_max_mps"] - p["xdot_min_mps"]
@@ -306,11 +317,11 @@ def run(out_dir: Path) -> FigureResult:
                           if p["cost_of_transport_min"] is not None else "")
                        if p["intervals_mps"] else "none found")
                     for p in points),
-        comment=f"mean speeds searched in [0, {MAX_SPEED_MPS:g}] m/s on a "
-        f"{ENVELOPE_STEP_MPS:g} m/s grid, each boundary bisected to "
-        f"{ENVELOPE_RESOLUTION_MPS} m/s; every stride re-simulates within the defect "
-        f"tolerance; {sum(p['solves'] for p in points)} solves, the sweep (with the crude "
-        f"checks) {outcome.run_s:.0f} s on {outcome.workers} worker processes"),
+        comment=f"mean speeds searched in [0, {MAX_SPEED_MPS:g}] m/s on ENVELOPE_SPEEDS_MPS, "
+        f"each boundary bisected to {ENVELOPE_RESOLUTION_MPS} m/s; every stride re-simulates "
+        f"within the defect tolerance; {sum(p['solves'] for p in points)} solves, the sweep "
+        f"(with the crude checks) {outcome.run_s:.0f} s on {outcome.workers} worker "
+        "processes"),
         ReportRow(
         claim="(no paper claim) every gait a controller holds on the map is inside the envelope",
         ours=("not counted: no map table" if outside is None else

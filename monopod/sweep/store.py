@@ -85,7 +85,7 @@ METRIC_COLUMNS = {
         "failures": pa.int64(),
         "failure_statuses": pa.string(),   # JSON: IPOPT status -> count
         "search_s": pa.float64(),          # the speed search's wall time
-        "crude_checked": pa.int64(),       # speeds checked from the crude guess
+        "crude_checked": pa.int64(),       # no-slip speeds checked from the crude guess
         "crude_solved": pa.int64(),        # of those, solved within the iteration budget
         "crude_checks": pa.string(),       # JSON: per speed, status, route, time_s, success
     },

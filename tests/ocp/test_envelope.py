@@ -6,6 +6,7 @@ import pytest
 
 from monopod import ocp
 from monopod.ocp.envelope import (
+    ENVELOPE_SPEEDS_MPS,
     EnvelopePoint,
     HeldGait,
     _SpeedRecord,
@@ -38,24 +39,36 @@ def test_envelope_point_terrain():
 
 
 def test_runs_of_solved_speeds_are_the_intervals():
-    assert intervals([0.3, 0.1, 0.2, 0.5, 0.55, 1.0], 0.1) == [[0.1, 0.3], [0.5, 0.55],
-                                                                [1.0, 1.0]]
-    assert intervals([], 0.1) == []
+    verdicts = {0.3: "stride", 0.1: "stride", 0.2: "stride", 0.4: "none_found",
+                0.5: "stride", 0.55: "stride", 0.6: "infeasible", 1.0: "stride"}
+    rows = [{"xdot_mps": v, "verdict": k} for v, k in verdicts.items()]
+    assert intervals(rows) == [[0.1, 0.3], [0.5, 0.55], [1.0, 1.0]]
+    assert intervals([]) == []
+
+
+def test_the_grid_holds_the_maps_speeds():
+    assert all(round(0.1 * i, 6) in ENVELOPE_SPEEDS_MPS for i in range(16))
+    assert ENVELOPE_SPEEDS_MPS[0] == 0.0 and ENVELOPE_SPEEDS_MPS[-1] == 3.0
+    assert list(ENVELOPE_SPEEDS_MPS) == sorted(set(ENVELOPE_SPEEDS_MPS))
 
 
 def test_infeasible_takes_two_starts():
     record = _SpeedRecord()
-    record.failures.append(("no_slip/chain from seed 1.1", "Infeasible_Problem_Detected"))
-    assert record.verdict(("no_slip", "slip")) == "none_found"      # one start only
-    record.failures.append(("no_slip/chain from seed 1.1", "Infeasible_Problem_Detected"))
-    assert record.verdict(("no_slip", "slip")) == "none_found"      # the same start again
-    record.failures.append(("slip/held xmp2", "Maximum_Iterations_Exceeded"))
-    assert record.verdict(("no_slip", "slip")) == "none_found"      # not a proof
-    record.failures.append(("slip/seed 1.1 spring_mass", "Infeasible_Problem_Detected"))
-    assert record.verdict(("no_slip", "slip")) == "infeasible"
-    assert record.verdict(("no_slip",)) == "none_found"             # the no-slip envelope
+    infeasible, both = "Infeasible_Problem_Detected", ("no_slip", "slip")
+    record.failures.append(("no_slip", "chain from seed 1.1", infeasible))
+    assert record.verdict(both) == "none_found"                 # one start only
+    record.failures.append(("slip", "chain from seed 1.1", infeasible))
+    assert record.verdict(both) == "none_found"                 # the same start, slipping
+    record.failures.append(("slip", "held xmp2", "Maximum_Iterations_Exceeded"))
+    assert record.verdict(both) == "none_found"                 # not a proof
+    record.failures.append(("no_slip", "seed 1.1 spring_mass", infeasible))
+    assert record.verdict(both) == "infeasible"
+    assert record.verdict(("slip",)) == "none_found"            # slip: one start only
     record.strides["slip"] = {"effort": 1.0}
-    assert record.verdict(("no_slip", "slip")) == "stride"          # a stride wins
+    assert record.verdict(both) == "stride"                     # a stride wins
+    assert record.verdict(("no_slip",)) == "infeasible"         # not without slip
+    record.strides["no_slip"] = {"effort": 2.0}
+    assert record.best(both) == {"effort": 1.0, "transcription": "slip"}
 
 
 def test_held_gaits_as_text_and_back():
@@ -73,12 +86,13 @@ def test_held_gaits_as_text_and_back():
 
 def _table():
     node = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
-    return [{"k_g": 158113.88830084377, "max_lambda": 2.0, "h_des": 0.335,
-             "intervals_mps": "[[0.3, 1.0], [1.2, 1.9]]", "intervals_no_slip_mps": "[[0.5, 1.0]]",
+    return [{"k_g": 158113.88830084377, "max_lambda": 2.0, "h_des": 0.335, **node,
+             "allow_slip": True, "intervals_mps": "[[0.3, 1.0], [1.2, 1.9]]",
+             "intervals_no_slip_mps": "[[0.5, 1.0]]",
              "speeds": json.dumps([{"xdot_mps": 1.1, "verdict": "infeasible",
-                                    "verdict_no_slip": "infeasible"}]), **node},
-            {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, "intervals_mps": "[]",
-             "intervals_no_slip_mps": "[]", "speeds": "[]", **node}]
+                                    "verdict_no_slip": "infeasible"}])},
+            {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, "allow_slip": False,
+             "intervals_mps": "[]", "intervals_no_slip_mps": "[]", "speeds": "[]", **node}]
 
 
 def test_verdicts_on_the_grid_only():
@@ -91,7 +105,8 @@ def test_verdicts_on_the_grid_only():
     assert env.verdict(k_g, 2.0, 0.335, 0.2) == "none_found"
     assert env.verdict(k_g, 2.0, 0.335, 0.4, allow_slip=False) == "none_found"
     assert env.verdict(k_g, 2.0, 0.335, 0.6, allow_slip=False) == "stride"
-    assert env.verdict(5e5, 3.0, 0.31, 0.8) == "none_found"  # no stride found: not proven
+    assert env.verdict(5e5, 3.0, 0.31, 0.8, allow_slip=False) == "none_found"  # not proven
+    assert env.verdict(5e5, 3.0, 0.31, 0.8) is None   # searched without slip only
     assert env.verdict(k_g, 2.0, 0.34, 0.8) is None           # not a node: h_des
     assert env.verdict(2e5, 2.0, 0.335, 0.8) is None          # not a node: k_g
     assert env.verdict(k_g, 2.0, 0.335, 0.8, mu_s=0.7) is None    # other friction
@@ -104,7 +119,7 @@ def test_envelope_table_round_trip_and_bad_file(tmp_path):
     pd.DataFrame(rows).to_parquet(path)
     env = ocp.Envelope.load(path)
     assert env.verdict(rows[0]["kg"], 2.0, 0.335, 1.0) == "stride"
-    assert env.verdict(5e5, 3.0, 0.31, 0.0) == "none_found"
+    assert env.verdict(5e5, 3.0, 0.31, 0.0, allow_slip=False) == "none_found"
     with pytest.raises(ValueError, match="envelope"):
         ocp.Envelope.load(tmp_path / "missing.parquet")
     with pytest.raises(ValueError, match="lacks"):
@@ -114,6 +129,8 @@ def test_envelope_table_round_trip_and_bad_file(tmp_path):
 def test_a_bad_search_end_is_refused():
     with pytest.raises(ValueError, match="max_speed = 4"):
         speed_range(ROBOT, STIFF_NODE, max_speed=4)
+    with pytest.raises(ValueError, match="not on ENVELOPE_SPEEDS_MPS"):
+        speed_range(ROBOT, STIFF_NODE, seeds=(1.55,))
 
 
 @pytest.mark.slow

@@ -10,11 +10,11 @@ from monopod.sweep import plots
 TERRAIN = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
 NODES = [  # two nodes of a grid: one with strides between 0.2 and 0.9 m/s (no slip: from
     # 0.4), IPOPT infeasible from two starts at 1.0 m/s; one with none found
-    {"k_g": 5e4, "max_lambda": 1.0, "h_des": 0.31, **TERRAIN,
+    {"k_g": 5e4, "max_lambda": 1.0, "h_des": 0.31, **TERRAIN, "allow_slip": True,
      "intervals_mps": [[0.2, 0.9]], "intervals_no_slip_mps": [[0.4, 0.9]],
      "speeds": [{"xdot_mps": 1.0, "verdict": "infeasible", "verdict_no_slip": "infeasible"},
                 {"xdot_mps": 0.1, "verdict": "none_found", "verdict_no_slip": "none_found"}]},
-    {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, **TERRAIN,
+    {"k_g": 5e5, "max_lambda": 3.0, "h_des": 0.31, **TERRAIN, "allow_slip": True,
      "intervals_mps": [], "intervals_no_slip_mps": [], "speeds": []},
 ]
 

@@ -339,7 +339,7 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
     grid = {"kg": [5e5], "max_lambda": [1.0], "h_des": [0.335], "xdot_des": [0.0, 0.8]}
     # an envelope node at the grid's terrain and height, with strides from 0.2 to 1.0 m/s
     pd.DataFrame([{"k_g": 5e5, "max_lambda": 1.0, "h_des": 0.335, "mu_s": 0.6, "mu_c": 0.5,
-                   "c_a": 0.2, "n": 1.5, "intervals_mps": "[[0.2, 1.0]]",
+                   "c_a": 0.2, "n": 1.5, "allow_slip": True, "intervals_mps": "[[0.2, 1.0]]",
                    "intervals_no_slip_mps": "[[0.2, 1.0]]", "speeds": "[]"}]).to_parquet(
         tmp_path / map_xmp2.ENVELOPE_TABLE)
     result = map_xmp2.run_map(tmp_path, "map_xmp2_quick", grid)
