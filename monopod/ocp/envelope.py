@@ -300,8 +300,10 @@ class _NodeSearch:
                                   slip_guess(self.robot, self.terrain, h, xdot), SEED_SETTINGS)
 
     def neighbour(self, xdot: float, direction: int) -> float | None:
-        """The next grid speed above (direction +1) or below (-1) xdot, None past the end."""
-        side = [v for v in self.speeds if (v > xdot + 1e-9 if direction > 0 else v < xdot - 1e-9)]
+        """The next speed above (direction +1) or below (-1) xdot among the grid and the
+        speeds tried (a bisection's), None past the end."""
+        speeds = {*self.speeds, *(v for v in self.records if v <= self.speeds[-1] + 1e-9)}
+        side = [v for v in speeds if (v > xdot + 1e-9 if direction > 0 else v < xdot - 1e-9)]
         return (min(side) if direction > 0 else max(side)) if side else None
 
     def chain(self, xdot: float, stride: StrideSolution, kind: str, origin: str,
