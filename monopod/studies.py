@@ -4,15 +4,20 @@ A `Study` is an initial apex state and a tuple of `Segment`s (a stretch of time 
 terrain with one pair of set points). `run_study(controller, study)` simulates it (the
 Detailed Model of Table 4 on compliant ground, the Simple Model of Fig. 2 on rigid ground)
 and returns a `ClosedLoopRun` with the per-gait apex table; `segment_errors` scores it
-against the acceptance below (mean absolute apex and speed errors over the last gaits of
-each segment, gaits to settle, falls). `closed_loop` is the single-terrain run behind
+against the acceptance below (mean absolute apex-height and mean-speed errors over the last
+gaits of each segment, gaits to settle, falls). `closed_loop` is the single-terrain run behind
 `monopod simulate`; `demo` is `make demo`. The paper's schedules (Figs. 2, 10, 12) are in
 `monopod.reproduce.schedules`. Units: m, m/s, s, rad, Nm.
 
 The paper states no acceptance criterion; ours (the README's "What we found" uses it) is:
 within SETTLE_GAITS gaits after each change of terrain or set point, every later apex of the
-segment is within APEX_TOLERANCE_M of h_des and SPEED_TOLERANCE_MPS of ẋ_des, and the robot
-does not fall (body below FALL_HEIGHT_FRACTION · L or |γ| beyond FALL_ANGLE_RAD).
+segment is within APEX_TOLERANCE_M of h_des, the mean forward speed of the stride ending at
+it (apex-to-apex distance over its period, `mean_speed_mps`) within SPEED_TOLERANCE_MPS of
+ẋ_des, and the robot does not fall (body below FALL_HEIGHT_FRACTION · L or |γ| beyond
+FALL_ANGLE_RAD). The speed judged is the mean one, not the body's speed at the apex
+(`apex_speed_mps`, reported beside it): the leg swings through the apex, so the body's
+apex speed is not the speed the gait travels at. The controllers still aim at the apex
+speed, the paper's ẋ_des; only the judgement is by the mean speed.
 """
 from __future__ import annotations
 
@@ -119,7 +124,8 @@ TAIL_GAITS = 5
 APEX_TOLERANCE_M = 0.005
 """Acceptance bound on |apex height − h_des| (m)."""
 SPEED_TOLERANCE_MPS = 0.05
-"""Acceptance bound on |apex forward speed − ẋ_des| (m/s)."""
+"""Acceptance bound on |mean forward speed − ẋ_des| (m/s), the mean speed of the stride
+ending at each apex (`mean_speed_mps`)."""
 FALL_HEIGHT_FRACTION = 0.5
 """Fell: the body below 0.5 L ..."""
 FALL_ANGLE_RAD = math.radians(60.0)
@@ -140,6 +146,28 @@ def first_settled(ok: list[bool]) -> int | None:
         k, or None if never (also for an empty list).
     """
     return next((k for k in range(len(ok)) if all(ok[k:])), None)
+
+
+def speed_within(row: dict, xdot_des: float, tolerance: float = SPEED_TOLERANCE_MPS) -> bool:
+    """Whether a gait row's mean forward speed is within `tolerance` of `xdot_des`.
+
+    Parameters
+    ----------
+    row : dict
+        A gait row (GAIT_ROW_FIELDS).
+    xdot_des : float
+        The forward-speed set point (m/s).
+    tolerance : float
+        The bound on |mean_speed_mps − xdot_des| (m/s).
+
+    Returns
+    -------
+    bool
+        True also for the run's first row, which has no stride before it whose mean speed
+        could be judged (`mean_speed_mps` None): it is judged by its apex height alone.
+    """
+    speed = row["mean_speed_mps"]
+    return speed is None or abs(speed - xdot_des) < tolerance
 
 
 def plural(n: int, word: str) -> str:
@@ -171,7 +199,10 @@ GAIT_ROW_FIELDS = {
              "the stance up to liftoff j (gait 0 starts at t = 0)"),
     "t_apex_s": "time of the apex in the gait's flight (s)",
     "apex_height_m": "body height at that apex (m)",
-    "apex_speed_mps": "body forward speed at that apex (m/s)",
+    "apex_speed_mps": "body forward speed at that apex (m/s): what the controllers aim at",
+    "mean_speed_mps": ("mean forward speed of the stride ending at that apex: the body's "
+                       "apex-to-apex distance over the time since the previous apex (m/s), "
+                       "the speed the acceptance judges; null for the first apex"),
     "h_des_m": "apex-height set point in force (m)",
     "xdot_des_mps": "forward-speed set point in force (m/s)",
     "segment": "segment key of the study",
@@ -245,14 +276,21 @@ class ClosedLoopRun:
         rows = []
         flags = {round(step.t_lo, 9): bool(step.unreachable)
                  for step in getattr(self.controller, "gait_log", ())}
-        for g in self.result.gaits:
+        r = self.result
+        previous = None   # (t, x) of the body at the previous apex
+        for g in r.gaits:
             if not math.isfinite(g.apex_height):
                 continue
             if self.fell_at is not None and g.t_apex > self.fell_at:
                 break
             seg = self.study.segment_at(g.t_apex)
+            x = float(np.interp(g.t_apex, r.t, r.body_pos[:, 0]))  # apexes are samples
+            mean_speed = (None if previous is None
+                          else (x - previous[1]) / (g.t_apex - previous[0]))
+            previous = (g.t_apex, x)
             rows.append({"gait": g.index, "t_apex_s": g.t_apex, "apex_height_m": g.apex_height,
-                         "apex_speed_mps": g.apex_speed, "h_des_m": seg.h_des,
+                         "apex_speed_mps": g.apex_speed, "mean_speed_mps": mean_speed,
+                         "h_des_m": seg.h_des,
                          "xdot_des_mps": seg.xdot_des, "segment": seg.key,
                          "terrain": seg.terrain.name, "stance_time_s": g.stance_time,
                          "rebounds": g.rebounds, "slip_duration_s": g.slip_duration,
@@ -373,10 +411,13 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
     Returns
     -------
     dict
-        Per segment key a dict: ``apex_error_m`` (m) and ``speed_error_mps`` (m/s), the mean
-        absolute errors over the segment's last TAIL_GAITS gaits (None with fewer gaits);
-        ``settle_gaits``, the gaits after the change until every later gait of the segment is
-        within APEX_TOLERANCE_M and SPEED_TOLERANCE_MPS (None if never, or after a fall);
+        Per segment key a dict: ``apex_error_m`` (m), ``speed_error_mps`` (m/s, the mean
+        forward speed's: what is judged) and ``apex_speed_error_mps`` (m/s, the apex
+        speed's, reported beside it), the mean absolute errors over the segment's last
+        TAIL_GAITS gaits (the speed error over those with a stride before them: not the
+        run's first; None with fewer gaits); ``settle_gaits``, the gaits after the change
+        until every later gait of the segment is within APEX_TOLERANCE_M and its mean speed
+        within SPEED_TOLERANCE_MPS (`speed_within`; None if never, or after a fall);
         ``gaits``, the segment's gait rows; ``fell``, during or before the segment;
         ``accepted``, settled within SETTLE_GAITS gaits and no fall.
     """
@@ -390,12 +431,16 @@ def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:
             tail = mine[-TAIL_GAITS:]
             entry["apex_error_m"] = float(np.mean([abs(r["apex_height_m"] - seg.h_des)
                                                    for r in tail]))
-            entry["speed_error_mps"] = float(np.mean([abs(r["apex_speed_mps"] - seg.xdot_des)
-                                                      for r in tail]))
+            entry["speed_error_mps"] = float(np.mean(
+                [abs(r["mean_speed_mps"] - seg.xdot_des) for r in tail
+                 if r["mean_speed_mps"] is not None]))
+            entry["apex_speed_error_mps"] = float(np.mean(
+                [abs(r["apex_speed_mps"] - seg.xdot_des) for r in tail]))
         else:
             entry["apex_error_m"] = entry["speed_error_mps"] = None
+            entry["apex_speed_error_mps"] = None
         ok = [abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
-              and abs(r["apex_speed_mps"] - seg.xdot_des) < SPEED_TOLERANCE_MPS for r in mine]
+              and speed_within(r, seg.xdot_des) for r in mine]
         settle = first_settled(ok)
         entry["settle_gaits"] = settle if (mine and not fell) else None
         entry["accepted"] = bool(settle is not None and settle <= SETTLE_GAITS and not fell)
@@ -429,9 +474,11 @@ class Verdict:
         Every segment met the acceptance (`segment_errors`).
     fell_at_s : float or None
         The fall time (s, `fall_time`), None without a fall.
-    apex_height_m, apex_speed_mps : float or None
-        The gait held at the end: the mean apex height (m) and speed (m/s) over the last
-        TAIL_GAITS gaits of the last segment (None with fewer gaits).
+    apex_height_m, mean_speed_mps, apex_speed_mps : float or None
+        The gait held at the end, averaged over the last TAIL_GAITS gaits of the last
+        segment (None with fewer gaits): the apex height (m), the mean forward speed of the
+        strides (m/s, the speed the acceptance judges) and the body's forward speed at the
+        apex (m/s, the one the controllers aim at).
     settle_gaits : int or None
         Gaits of the last segment until every later gait is within the tolerances.
     line : str
@@ -442,6 +489,7 @@ class Verdict:
     accepted: bool
     fell_at_s: float | None
     apex_height_m: float | None
+    mean_speed_mps: float | None
     apex_speed_mps: float | None
     settle_gaits: int | None
     line: str
@@ -450,7 +498,8 @@ class Verdict:
         """The verdict as JSON-ready values (`monopod simulate --json`'s "verdict")."""
         return {"outcome": self.outcome, "accepted": self.accepted,
                 "fell_at_s": self.fell_at_s, "apex_height_m": self.apex_height_m,
-                "apex_speed_mps": self.apex_speed_mps, "settle_gaits": self.settle_gaits,
+                "mean_speed_mps": self.mean_speed_mps, "apex_speed_mps": self.apex_speed_mps,
+                "settle_gaits": self.settle_gaits,
                 "line": self.line}
 
 
@@ -471,15 +520,19 @@ def verdict(run: ClosedLoopRun) -> Verdict:
     rows = [r for r in run.gait_rows() if r["segment"] == last.key]
     tail = rows[-TAIL_GAITS:] if len(rows) >= TAIL_GAITS else []
     apex = float(np.mean([r["apex_height_m"] for r in tail])) if tail else None
-    speed = float(np.mean([r["apex_speed_mps"] for r in tail])) if tail else None
+    mean_speed = (float(np.mean([r["mean_speed_mps"] for r in tail
+                                 if r["mean_speed_mps"] is not None])) if tail else None)
+    apex_speed = float(np.mean([r["apex_speed_mps"] for r in tail])) if tail else None
     settle = errors[last.key]["settle_gaits"]
     held = bool(rows) and settle is not None and not run.fell
     set_point = f"h_des {last.h_des:g} m, xdot_des {last.xdot_des:g} m/s"
-    acceptance = (f"acceptance {'met' if accepted else 'NOT met'} (within "
-                  f"{1e3 * APEX_TOLERANCE_M:g} mm and {SPEED_TOLERANCE_MPS:g} m/s of the set "
-                  f"point within {SETTLE_GAITS} gaits, no fall)")
+    acceptance = (f"acceptance {'met' if accepted else 'NOT met'} (apex within "
+                  f"{1e3 * APEX_TOLERANCE_M:g} mm and mean speed within "
+                  f"{SPEED_TOLERANCE_MPS:g} m/s of the set point within {SETTLE_GAITS} gaits, "
+                  "no fall)")
     held_gait = ("" if apex is None else
-                 f"apex {apex:.4f} m, {speed:.4f} m/s (mean of the last {TAIL_GAITS} gaits)")
+                 f"apex {apex:.4f} m, mean speed {mean_speed:.4f} m/s (apex speed "
+                 f"{apex_speed:.4f} m/s; means of the last {TAIL_GAITS} gaits)")
     if run.interrupted:
         outcome, text = "interrupted", f"{run.status}: no verdict"
     elif run.fell:
@@ -500,7 +553,8 @@ def verdict(run: ClosedLoopRun) -> Verdict:
                 + (f": {held_gait}" if held_gait else f": {plural(len(rows), 'gait')}, "
                    f"fewer than the {TAIL_GAITS} the errors need") + f"; {acceptance}")
     return Verdict(outcome=outcome, accepted=accepted, fell_at_s=run.fell_at,
-                   apex_height_m=apex, apex_speed_mps=speed, settle_gaits=settle,
+                   apex_height_m=apex, mean_speed_mps=mean_speed, apex_speed_mps=apex_speed,
+                   settle_gaits=settle,
                    line=f"verdict: {text}")
 
 
@@ -544,14 +598,17 @@ def print_gait_table(run: ClosedLoopRun, *, every: int = 1) -> None:
           "gait j: the flight after liftoff j-1, its apex, the stance to liftoff j), "
           f"{len(rows)} with an apex in flight listed"
           + (f" up to the fall at t = {run.fell_at:.3f} s (FELL)" if run.fell else "")
-          + (f"; simulator stopped: {run.error}" if run.error else ""))
-    print(f"{'gait':>4} {'t_apex s':>9} {'apex m':>8} {'h_des':>6} {'speed m/s':>9} "
-          f"{'xdot_des':>8} {'terrain':>10} {'unreachable':>11}")
+          + (f"; simulator stopped: {run.error}" if run.error else "")
+          + "; mean m/s: the mean forward speed of the stride ending at the apex (judged), "
+          "apex m/s: the body's forward speed at the apex")
+    print(f"{'gait':>4} {'t_apex s':>9} {'apex m':>8} {'h_des':>6} {'mean m/s':>9} "
+          f"{'apex m/s':>9} {'xdot_des':>8} {'terrain':>10} {'unreachable':>11}")
     for r in rows[::every]:
         flag = {None: "-", True: "yes", False: "no"}[r["unreachable"]]
+        mean = "-" if r["mean_speed_mps"] is None else f"{r['mean_speed_mps']:.4f}"
         print(f"{r['gait']:>4} {r['t_apex_s']:9.3f} {r['apex_height_m']:8.4f} {r['h_des_m']:6.3f} "
-              f"{r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} {r['terrain']:>10} "
-              f"{flag:>11}")
+              f"{mean:>9} {r['apex_speed_mps']:9.4f} {r['xdot_des_mps']:8.3f} "
+              f"{r['terrain']:>10} {flag:>11}")
 
 
 def save_gaits_json(run: ClosedLoopRun, path: Path) -> None:
@@ -621,8 +678,9 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
     print(f"x-MP-II, Table 4 robot, h0 = 0.32 m, xdot0 = 1.0 m/s -> h_des = {h_des} m, "
           f"xdot_des = {xdot_des} m/s, {DEMO_DURATION:g} s per terrain "
           "(xmp2_robust: the default; xmp2: Table 2; xmp2_full: full energies (43), (44))")
+    print("(mean-speed err: the mean forward speed over the stride, judged by the acceptance)")
     print(f"{'controller':>11} {'terrain':>9} {'gaits':>5} {'apex err mm':>11} "
-          f"{'speed err m/s':>13} {'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
+          f"{'mean-speed err m/s':>18} {'settle':>6} {'max|tau| Nm':>11} {'fell':>5}")
     for run in runs:
         e = next(iter(segment_errors(run).values()))
         apex = "-" if e["apex_error_m"] is None else f"{1e3 * e['apex_error_m']:.2f}"
@@ -630,6 +688,6 @@ def demo(plot_path: Path) -> list[ClosedLoopRun]:
         settle = "-" if e["settle_gaits"] is None else str(e["settle_gaits"])
         tau = float(np.max(np.abs(run.result.tau))) if len(run.result.tau) else float("nan")
         print(f"{run.controller_name:>11} {run.study.segments[0].key:>9} {e['gaits']:>5} "
-              f"{apex:>11} {speed:>13} {settle:>6} {tau:11.2f} {run.fell!s:>5}")
+              f"{apex:>11} {speed:>18} {settle:>6} {tau:11.2f} {run.fell!s:>5}")
     print(f"figure: {plot_path}")
     return runs

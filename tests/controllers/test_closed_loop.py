@@ -113,21 +113,22 @@ def test_xmp2_keeps_hopping_and_holds_apex_height_on_each_table3_terrain(terrain
     "REPORT.md fig10."))
 @pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
 def test_xmp2_meets_the_speed_acceptance_on_each_table3_terrain(terrain, table3_runs):
-    """The acceptance of monopod.studies: within 8 gaits the speed error is below 0.05 m/s."""
+    """The acceptance of monopod.studies: within 8 gaits the mean-speed error is below
+    0.05 m/s."""
     for r in _settled_rows(table3_runs[terrain]):
-        assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
+        assert abs(r["mean_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("terrain", ["stiff", "moderate", "soft"])
 def test_xmp2_with_full_energies_43_44_meets_the_acceptance_on_each_table3_terrain(
         terrain, table3_full_runs):
-    """energy_model="full": the leg's energy counted, speed and apex within the acceptance
-    bounds of monopod.studies within 8 gaits after the start, no fall."""
+    """energy_model="full": the leg's energy counted, mean speed and apex within the
+    acceptance bounds of monopod.studies within 8 gaits after the start, no fall."""
     run = table3_full_runs[terrain]
     assert run.controller.energy_model == "full"
     for r in _settled_rows(run):
-        assert abs(r["apex_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
+        assert abs(r["mean_speed_mps"] - 0.8) < SPEED_TOLERANCE_MPS
         assert abs(r["apex_height_m"] - 0.33) < APEX_TOLERANCE_M
 
 
