@@ -152,8 +152,10 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     Returns
     -------
     row, blob
-        status, error, gaits, apex_error_m, speed_error_mps (mean absolute errors over the
-        last TAIL_GAITS gaits, m and m/s), settle_gaits, accepted (studies.segment_errors),
+        status, error, gaits, apex_error_m, speed_error_mps, apex_speed_error_mps (mean
+        absolute errors over the last TAIL_GAITS gaits of the apex height, m, of the
+        strides' mean forward speed, m/s, the one `accepted` judges, and of the apex speed,
+        m/s), settle_gaits, accepted (studies.segment_errors),
         fell_at_s, unreachable_gaits (unreachable_tail) and stride_metrics; the .npz bytes
         or None.
     """
@@ -165,6 +167,7 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     status = "fell" if run.fell else ("stopped" if run.error else "ok")
     row = {"status": status, "error": run.error, "gaits": scores["gaits"],
            "apex_error_m": scores["apex_error_m"], "speed_error_mps": scores["speed_error_mps"],
+           "apex_speed_error_mps": scores["apex_speed_error_mps"],
            "settle_gaits": scores["settle_gaits"], "accepted": scores["accepted"],
            "fell_at_s": run.fell_at, "unreachable_gaits": unreachable_tail(run),
            **stride_metrics(run, robot_for(terrain))}
@@ -256,10 +259,11 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     -------
     row, blob
         optimal_cost (N²m²s or J), success, solve_time_s (s) from monopod.ocp.solve_stride
-        (guess 'auto'); xmp2_cost and ratio = xmp2_cost / optimal_cost only where
+        (guess 'auto', held to the mean forward speed xdot_des); xmp2_cost and ratio =
+        xmp2_cost / optimal_cost only where
         x-MP-II's steady stride is a fair reference (SimulatedStride.verdict
-        'comparable'), else NaN with the reason in `error`. IPOPT failing is 'stopped' with
-        its message.
+        'comparable', by its mean speed), else NaN with the reason in `error`. IPOPT
+        failing is 'stopped' with its message.
     """
     terrain = point_terrain(point)
     h_des, xdot_des, objective = point["h_des"], point["xdot_des"], point["objective"]

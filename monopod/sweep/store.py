@@ -51,7 +51,8 @@ METRIC_COLUMNS = {
     "simulate": {
         "gaits": pa.int64(),               # gaits with an apex in flight (before any fall)
         "apex_error_m": pa.float64(),      # mean |apex − h_des| over the last 5 gaits
-        "speed_error_mps": pa.float64(),   # mean |apex speed − ẋ_des| over the last 5 gaits
+        "speed_error_mps": pa.float64(),   # mean |mean speed − ẋ_des| over the last 5 gaits
+        "apex_speed_error_mps": pa.float64(),  # mean |apex speed − ẋ_des|, the same gaits
         "settle_gaits": pa.int64(),        # gaits until every later one is within 5 mm, 0.05 m/s
         "accepted": pa.bool_(),            # settled within 8 gaits, no fall (the acceptance)
         "fell_at_s": pa.float64(),         # time of the fall (s), null if none
@@ -259,8 +260,9 @@ class ResultStore:
         try:
             self._claim(overwrite)
             (self.out / PARTS_DIR).mkdir(exist_ok=True)
-            if (self.results_path.exists()
-                    and pq.read_schema(self.results_path).names != self.schema.names):
+            stored = [self.results_path] if self.results_path.exists() else []
+            if any(pq.read_schema(f).names != self.schema.names
+                   for f in stored + self._parts()):
                 raise StoreError(f"out folder {self.out}: it holds results with other "
                                  "columns (another kind of study, or another version of "
                                  "monopod); use a new folder")

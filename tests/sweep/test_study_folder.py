@@ -299,3 +299,22 @@ def test_a_result_that_cannot_be_written_names_the_file_not_a_temporary_one():
         _short_run().save("/proc/monopod-run.npz")
     assert "/proc/monopod-run.npz: cannot be written" in str(failed.value)
     assert ".tmp" not in str(failed.value)
+
+
+@pytest.mark.parametrize("where", ["results", "part"])
+def test_results_stored_before_a_column_was_added_are_refused_by_name(tmp_path, where):
+    """A folder of the same study written by a version without the apex-speed column (its
+    speed_error_mps judged the apex speed) is refused with the cause named, whether its rows
+    sit in results.parquet or in a part file left by an interrupted sweep."""
+    import pyarrow.parquet as pq
+    study = parse_study(FOUR)
+    _finish(tmp_path, study)
+    old = pq.read_table(tmp_path / store.RESULTS_FILE).drop_columns(["apex_speed_error_mps"])
+    if where == "part":
+        (tmp_path / store.RESULTS_FILE).unlink()
+        pq.write_table(old, tmp_path / store.PARTS_DIR / "old.parquet")
+    else:
+        pq.write_table(old, tmp_path / store.RESULTS_FILE)
+    with pytest.raises(StoreError, match=r"other columns .*another version of monopod"):
+        store.ResultStore(tmp_path, study)
+    assert not (tmp_path / store.LOCK_FILE).exists()

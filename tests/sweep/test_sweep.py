@@ -12,6 +12,8 @@ import pytest
 from distributed import Client, LocalCluster
 
 from monopod import cli
+from monopod.params import MODERATE
+from monopod.studies import closed_loop
 from monopod.sweep import engine, parse_study, point, spec, store, study_from_dict
 from monopod.sweep.spec import StudyError
 
@@ -33,7 +35,8 @@ h_des = [0.33, 0.36]
 SIMULATE_COLUMNS = [
     "key", "controller", "terrain", "kg", "mu_s", "mu_c", "c_a", "n", "max_lambda", "h_des",
     "xdot_des", "h0", "xdot0", "duration", "status", "error", "gaits", "apex_error_m",
-    "speed_error_mps", "settle_gaits", "accepted", "fell_at_s", "unreachable_gaits",
+    "speed_error_mps", "apex_speed_error_mps", "settle_gaits", "accepted", "fell_at_s",
+    "unreachable_gaits",
     "max_abs_torque_Nm", "energy_per_stride_J",
     "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s", "cpu_s"]
 """The columns the results must have (the sweep's contract), written out independently."""
@@ -115,7 +118,9 @@ def test_one_row_equals_the_same_monopod_simulate_run(six, tmp_path):
     tail = gaits[-5:]   # the acceptance: mean absolute errors over the last 5 gaits
     assert row["apex_error_m"] == pytest.approx(
         np.mean([abs(g["apex_height_m"] - 0.33) for g in tail]), rel=1e-9, abs=1e-12)
-    assert row["speed_error_mps"] == pytest.approx(
+    assert row["speed_error_mps"] == pytest.approx(   # the mean speed's: what is judged
+        np.mean([abs(g["mean_speed_mps"] - 0.3) for g in tail]), rel=1e-9, abs=1e-12)
+    assert row["apex_speed_error_mps"] == pytest.approx(
         np.mean([abs(g["apex_speed_mps"] - 0.3) for g in tail]), rel=1e-9, abs=1e-12)
     assert row["stance_time_s"] == pytest.approx(
         np.mean([g["stance_time_s"] for g in tail if math.isfinite(g["stance_time_s"])][-5:]),
@@ -441,3 +446,26 @@ def test_an_envelope_row_fits_the_store(tmp_path, monkeypatch):
         results.compact()
         table = results.read()
     assert table.iloc[0]["xdot_max_mps"] == 1.5 and table.iloc[0]["kg"] == 1e5
+
+
+def test_a_simulate_row_carries_the_mean_and_the_apex_speed_errors():
+    """speed_error_mps is the strides' mean forward speed's error (what `accepted` judges),
+    apex_speed_error_mps the apex speed's, both over the last 5 gaits, recomputed here from
+    the run's samples at its apexes; on x-MP-II's gait (Table 2, moderate ground) they
+    differ: the leg swings through the apex, so the body's apex speed is not its mean."""
+    study = study_from_dict({"study": {"name": "one", "kind": "simulate", "duration": 2.0},
+                             "points": [{"terrain": "moderate", "controller": "xmp2",
+                                         "h_des": 0.33, "xdot_des": 0.8}]})
+    row, _ = point.run_point("simulate", study.points[0])
+    run = closed_loop("xmp2", MODERATE, h_des=0.33, xdot_des=0.8, duration=2.0)
+    r = run.result
+    apexes = [g for g in r.gaits if math.isfinite(g.apex_height)][-6:]
+    x = [float(r.body_pos[np.flatnonzero(r.t == g.t_apex)[0], 0]) for g in apexes]
+    means = [(b - a) / (g1.t_apex - g0.t_apex)
+             for a, b, g0, g1 in zip(x, x[1:], apexes, apexes[1:], strict=False)]
+    assert row["status"] == "ok" and row["gaits"] >= 6
+    assert row["speed_error_mps"] == pytest.approx(
+        np.mean([abs(v - 0.8) for v in means]), rel=1e-9)
+    assert row["apex_speed_error_mps"] == pytest.approx(
+        np.mean([abs(g.apex_speed - 0.8) for g in apexes[1:]]), rel=1e-9)
+    assert abs(row["speed_error_mps"] - row["apex_speed_error_mps"]) > 1e-3
