@@ -116,15 +116,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
                      help="Table-3 name or custom key=value terrain, as for simulate "
                           "(see 'monopod simulate --help')")
     opt.add_argument("--h-des", type=positive_number, default=0.33, help="apex height (m)")
-    opt.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
+    opt.add_argument("--xdot-des", type=float, default=0.8,
+                     help="forward speed (m/s), the one --speed names")
     opt.add_argument("--objective", choices=OBJECTIVES, default="effort",
                      help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
                           "slack, exact)")
-    opt.add_argument("--speed", choices=SPEEDS, default="apex",
-                     help="what --xdot-des holds the stride to: apex, the body's forward speed "
-                          "at the apex (the paper's); mean, the stride's mean forward speed "
-                          "(apex-to-apex distance over the period; the apex speed is then "
-                          "free)")
+    opt.add_argument("--speed", choices=SPEEDS, default="mean",
+                     help="what --xdot-des holds the stride to: mean, the stride's mean "
+                          "forward speed (apex-to-apex distance over the period; the apex "
+                          "speed is then free), the speed the closed-loop acceptance judges; "
+                          "apex, the body's forward speed at the apex (the paper's ẋ_des). "
+                          "x-MP-II's stride is compared by the same speed")
     opt.add_argument("--guess", type=guess_arg, default="auto",
                      metavar="{" + ",".join((*GUESSES, "FILE.npz")) + "}",
                      help="initial guess: crude = the spring-mass stride from the set point "
@@ -188,18 +190,19 @@ def run(args: argparse.Namespace) -> int:
                        guess=args.guess if args.guess in ("auto", "crude") else "auto")
         return ExitCode.OPTIMISATION_FAILED
     unit = "N^2 m^2 s" if args.objective == "effort" else "J"
-    print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s, "
-          f"objective {args.objective}, guess {solution.guess_source}")
-    comparison = no_reference if reference is None else reference.describe(args.h_des,
-                                                                          args.xdot_des)
-    if reference is not None and reference.verdict(args.h_des, args.xdot_des) == "comparable":
+    print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s "
+          f"({args.speed} speed), objective {args.objective}, guess {solution.guess_source}")
+    comparison = (no_reference if reference is None else
+                  reference.describe(args.h_des, args.xdot_des, args.speed))
+    if (reference is not None
+            and reference.verdict(args.h_des, args.xdot_des, args.speed) == "comparable"):
         xmp2_cost = getattr(reference, args.objective)
         comparison = (f"x-MP-II {xmp2_cost:.4g} {unit} (ratio {xmp2_cost / solution.cost:.3g}; "
                       f"{comparison})")
     print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
     print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
-          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m "
-          f"(mean speed {solution.mean_speed:.4f} m/s)")
+          f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m; "
+          f"mean speed {solution.mean_speed:.4f} m/s, apex speed {solution.apex_speed:.4f} m/s")
     if args.allow_slip:
         start, end = solution.slip_interval
         xmp2_slip = ("" if reference is None else

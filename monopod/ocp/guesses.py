@@ -15,7 +15,7 @@ from monopod.controllers import make_controller
 from monopod.controllers.base import Targets
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.functions import load_serialized
-from monopod.ocp.problem import MAX_RECOMPRESSIONS, PHASES, stride_phases
+from monopod.ocp.problem import MAX_RECOMPRESSIONS, PHASES, SPEEDS, stride_phases
 from monopod.ocp.solution import StrideGuess, WarmStartError
 from monopod.params import DetailedModelParams, Terrain
 from monopod.results import SimulationError
@@ -154,7 +154,8 @@ SETTLED_STRIDES = 3
 NEAR_APEX_M = 2 * STEADY_APEX_M
 """A reference stride's apex within this of h_des (m) is near enough to compare costs."""
 NEAR_SPEED_MPS = 2 * STEADY_SPEED_MPS
-"""A reference stride's speed within this of ẋ_des (m/s) is near enough to compare costs."""
+"""A reference stride's speed (its mean speed, or its apex speed against an apex-speed
+optimum) within this of ẋ_des (m/s) is near enough to compare costs."""
 REFERENCE_LAST_APEX_PERIODS = 2.0
 """Hopping counts as stopped when the last apex is older than this many stride periods."""
 
@@ -215,13 +216,30 @@ class SimulatedStride:
         """The stride's duration, apex to apex (s)."""
         return float(self.t[-1] - self.t[0])
 
-    def verdict(self, h_des: float, xdot_des: float) -> str:
+    @property
+    def mean_speed(self) -> float:
+        """The stride's mean forward speed (m/s): the body's apex-to-apex distance over the
+        period."""
+        return float(self.body_pos[-1, 0] - self.body_pos[0, 0]) / self.period
+
+    def held_speed(self, speed: str = "mean") -> float:
+        """The stride's speed as an optimum held to `speed` (problem.SPEEDS) is: its mean
+        speed ('mean') or its apex speed ('apex') (m/s)."""
+        if speed not in SPEEDS:
+            raise ValueError(f"speed = {speed!r} must be one of {SPEEDS}")
+        return self.mean_speed if speed == "mean" else self.apex_speed
+
+    def verdict(self, h_des: float, xdot_des: float, speed: str = "mean") -> str:
         """Whether this stride is a fair reference for an optimum at (h_des, ẋ_des).
 
         Parameters
         ----------
         h_des, xdot_des : float
             The optimum's apex height (m) and forward speed (m/s).
+        speed : str
+            What the optimum's xdot_des is (problem.SPEEDS): 'mean' (the default, as
+            solve_stride's), the stride's mean forward speed, or 'apex', the body's
+            forward speed at the apex; this stride is judged by the same speed.
 
         Returns
         -------
@@ -229,9 +247,10 @@ class SimulatedStride:
             'fell': the hopping stopped before the end of the simulation (no apex in its
             last REFERENCE_LAST_APEX_PERIODS periods, or the simulator stopped);
             'not_settled': the last SETTLED_STRIDES apexes differ from this stride's by
-            more than STEADY_APEX_M or STEADY_SPEED_MPS; 'beyond': settled, but its apex
-            misses (h_des, ẋ_des) by more than NEAR_APEX_M or NEAR_SPEED_MPS (the set
-            point is beyond the controller); 'comparable' otherwise.
+            more than STEADY_APEX_M or STEADY_SPEED_MPS (apex height and apex speed);
+            'beyond': settled, but its apex height misses h_des by more than NEAR_APEX_M or
+            its speed (`held_speed`) misses ẋ_des by more than NEAR_SPEED_MPS (the set point
+            is beyond the controller); 'comparable' otherwise.
         """
         last_apex = self.apexes[-1, 0] if len(self.apexes) else -math.inf
         if (self.status != "complete"
@@ -243,18 +262,22 @@ class SimulatedStride:
                 or np.any(np.abs(recent[:, 2] - self.apex_speed) > STEADY_SPEED_MPS)):
             return "not_settled"
         if (abs(self.apex_height - h_des) > NEAR_APEX_M
-                or abs(self.apex_speed - xdot_des) > NEAR_SPEED_MPS):
+                or abs(self.held_speed(speed) - xdot_des) > NEAR_SPEED_MPS):
             return "beyond"
         return "comparable"
 
-    def describe(self, h_des: float, xdot_des: float) -> str:
-        """One sentence on the verdict (see verdict), with the stride's apex."""
-        apex = f"apex {self.apex_height:.4f} m at {self.apex_speed:.3f} m/s"
+    def describe(self, h_des: float, xdot_des: float, speed: str = "mean") -> str:
+        """One sentence on the verdict (see verdict, `speed` as there), with the stride's
+        apex height, mean speed and apex speed."""
+        apex = (f"apex {self.apex_height:.4f} m, mean speed {self.mean_speed:.3f} m/s, apex "
+                f"speed {self.apex_speed:.3f} m/s")
+        which = "mean speed" if speed == "mean" else "apex speed"
         return {"fell": "x-MP-II fell (its hopping stopped): no comparison",
                 "not_settled": f"x-MP-II did not settle (last stride {apex}): no comparison",
-                "beyond": (f"the set point ({h_des} m, {xdot_des} m/s) is beyond x-MP-II: its "
-                           f"steady stride reaches {apex}; no comparison"),
-                "comparable": f"x-MP-II's steady stride: {apex}"}[self.verdict(h_des, xdot_des)]
+                "beyond": (f"the set point ({h_des} m, {which} {xdot_des} m/s) is beyond "
+                           f"x-MP-II: its steady stride reaches {apex}; no comparison"),
+                "comparable": f"x-MP-II's steady stride: {apex}"}[
+                    self.verdict(h_des, xdot_des, speed)]
 
 
 def stride_from_simulation(result, source: str, *, which: int = -1) -> SimulatedStride:

@@ -245,9 +245,10 @@ class StrideProblem:
     objective : str
         'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
     speed : str
-        'apex': xdot_des is the body's forward speed at the apex (the paper's ẋ_des);
-        'mean': the stride's mean forward speed, its apex-to-apex distance over its period
-        (the apex speed is then free). SPEEDS.
+        'mean' (the default): xdot_des is the stride's mean forward speed, its apex-to-apex
+        distance over its period, the speed the closed-loop acceptance judges (the apex
+        speed is then free); 'apex': the body's forward speed at the apex (the paper's
+        ẋ_des, what the controllers aim at). SPEEDS.
     settings : OcpSettings, optional
         Mesh and solver settings (default OcpSettings()).
     allow_slip : bool
@@ -278,7 +279,7 @@ class StrideProblem:
     xdot_des: float
     _: KW_ONLY
     objective: str = "effort"
-    speed: str = "apex"
+    speed: str = "mean"
     settings: OcpSettings | None = None
     allow_slip: bool = False
     recompressions: int = 0

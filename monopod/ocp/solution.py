@@ -80,6 +80,9 @@ class StrideSolution:
         The phases (PHASES, or SLIP_PHASES with slip allowed).
     h_des, xdot_des : float
         The targets (m, m/s).
+    speed : str
+        What xdot_des held the stride to (problem.SPEEDS): 'mean', its mean forward speed
+        (`mean_speed`), or 'apex', the body's forward speed at the apex (`apex_speed`).
     durations : numpy.ndarray
         Phase durations (s) in the order of `phases`.
     t, phase, q, qdot, tau, F_t, F_g : numpy.ndarray
@@ -132,6 +135,7 @@ class StrideSolution:
     resimulation_detail: dict = field(default_factory=dict)
     phases: tuple[str, ...] = PHASES
     in_place: bool = False
+    speed: str = "mean"
 
     @property
     def period(self) -> float:
@@ -167,6 +171,13 @@ class StrideSolution:
         """The stride's mean forward speed (m/s): its apex-to-apex distance (the foothold's,
         the stride being periodic) over its period."""
         return self.stride_length / self.period
+
+    @property
+    def apex_speed(self) -> float:
+        """The body's forward speed at the stride's apex, its first sample (m/s):
+        ẋ_ft − l̇ sin γ − l γ̇ cos γ, the rate of the body's x = x_ft − l sin γ (Eq. (24))."""
+        (l, gamma, _, _), (l_dot, gamma_dot, x_ft_dot, _) = self.q[0], self.qdot[0]
+        return float(x_ft_dot - l_dot * math.sin(gamma) - l * gamma_dot * math.cos(gamma))
 
     def torque_at(self, t: float | np.ndarray) -> float | np.ndarray:
         """The optimal open-loop torque τ(t) (Nm), piecewise constant.
@@ -211,7 +222,7 @@ class StrideSolution:
                  cost=self.cost, effort=self.effort, positive_work=self.positive_work,
                  status=self.status, iterations=self.iterations,
                  solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect,
-                 phases=np.array(self.phases), in_place=self.in_place)
+                 phases=np.array(self.phases), in_place=self.in_place, speed=self.speed)
 
 
 class WarmStartError(RuntimeError):

@@ -375,4 +375,5 @@ class DirectCollocation:
             objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des, terrain=p.terrain.name,
             **arrays, cost=cost, status=status, iterations=iterations, solve_time_s=elapsed,
             build_time_s=self.build_time_s + self.nlp.build_time_s,
-            guess_source=self.guess_source, phases=p.phases, in_place=p.in_place)
+            guess_source=self.guess_source, phases=p.phases, in_place=p.in_place,
+            speed=p.speed)

@@ -341,7 +341,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
                  allow_slip: bool = False, budget_s: float | None = None,
-                 max_iterations: int | None = None, speed: str = "apex") -> StrideSolution:
+                 max_iterations: int | None = None, speed: str = "mean") -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -353,7 +353,7 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     h_des : float
         Apex height target (m).
     xdot_des : float
-        Forward speed target at the apex (m/s).
+        Forward speed target (m/s), as `speed` says.
     objective : str
         'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
     guess : str, Path, StrideGuess or StrideSolution
@@ -381,9 +381,10 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         this many IPOPT iterations (default: AUTO_BUDGET_ITERATIONS for 'auto' without
         settings, else none).
     speed : str
-        What xdot_des holds the stride to (problem.SPEEDS): 'apex', the body's forward
-        speed at the apex (the default), or 'mean', the stride's mean forward speed
-        (StrideSolution.mean_speed).
+        What xdot_des holds the stride to (problem.SPEEDS): 'mean' (the default), the
+        stride's mean forward speed (StrideSolution.mean_speed, the speed the closed-loop
+        acceptance judges), or 'apex', the body's forward speed at the apex
+        (StrideSolution.apex_speed, the paper's ẋ_des).
 
     Returns
     -------

@@ -571,6 +571,9 @@ class CollocationNLP:
     in_place : bool
         A hop in place in its own crater (StrideMesh landing 'own'; the foothold advances
         at most CONTACT_RADIUS_M).
+    speed : str
+        What xdot_des holds the stride to (problem.SPEEDS): 'mean', the stride's advance
+        over its period, or 'apex', the body's forward speed at the apex.
 
     Attributes
     ----------
@@ -582,7 +585,7 @@ class CollocationNLP:
 
     def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
                  plastic: bool, functions: dict[str, ca.Function], in_place: bool = False,
-                 speed: str = "apex"):
+                 speed: str = "mean"):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
@@ -593,9 +596,9 @@ class CollocationNLP:
                                       functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
                                       CollocationScheme.legendre(settings.degree),
                                       "own" if in_place else None)
-        # Apex at the start: body ẏ = 0, body y = h_des; x_ft(0) = 0. The speed: body ẋ =
-        # ẋ_des at the apex, or (speed 'mean') the stride's advance ẋ_des times its period
-        # (every state but x_ft is periodic, so the body advances as the foothold does)
+        # Apex at the start: body ẏ = 0, body y = h_des; x_ft(0) = 0. The speed: (speed
+        # 'mean') the stride's advance ẋ_des times its period (every state but x_ft is
+        # periodic, so the body advances as the foothold does), or body ẋ = ẋ_des at the apex
         body_pos, body_vel = apex_body_state(functions, robot, mesh.start)
         opti.subject_to(body_vel[1] == 0)
         opti.subject_to(body_pos[1] == self.param["h_des"])

@@ -41,7 +41,7 @@ def test_crude_guess_solves_on_soft_ground(crude_soft):
     s = crude_soft
     assert s.status == "Solve_Succeeded" and s.guess_source == "slip"
     assert s.resimulation_defect < 1e-3
-    # the same optimum as from x-MP-II's stride (reproduction/summary.json: 0.6954 N²m²s)
+    # the same optimum as from x-MP-II's stride (0.6630 N²m²s held to the mean speed)
     warm = ocp.solve_stride(ROBOT, SOFT, 0.33, 0.8, objective="effort", guess="xmp2")
     assert s.cost == pytest.approx(warm.cost, rel=1e-6)
 
@@ -95,7 +95,24 @@ def test_xmp2_verdicts(soft_reference):
     ref = soft_reference
     assert ref.verdict(0.33, 0.8) == "comparable"
     # the same steady stride judged against a set point it does not reach
-    assert ref.verdict(0.33, ref.apex_speed + 2 * NEAR_SPEED_MPS) == "beyond"
+    assert ref.verdict(0.33, ref.mean_speed + 2 * NEAR_SPEED_MPS) == "beyond"
+    assert ref.verdict(0.33, ref.apex_speed + 2 * NEAR_SPEED_MPS, "apex") == "beyond"
+
+
+def test_the_reference_is_judged_by_the_speed_the_optimum_holds(soft_reference):
+    """By default by its mean speed (the body's apex-to-apex distance over the period, as
+    the default optimum is held); with speed 'apex' by its apex speed: a set point just
+    within NEAR_SPEED_MPS of the one and beyond it of the other tells them apart."""
+    ref = soft_reference
+    r = ref.body_pos
+    assert ref.mean_speed == pytest.approx((r[-1, 0] - r[0, 0]) / (ref.t[-1] - ref.t[0]),
+                                           rel=1e-12)
+    gap = ref.apex_speed - ref.mean_speed
+    assert abs(gap) > 1e-3          # the leg swings through the apex
+    xdot = 0.5 * (ref.apex_speed + ref.mean_speed) - math.copysign(NEAR_SPEED_MPS, gap)
+    assert ref.verdict(0.33, xdot) == "comparable"
+    assert ref.verdict(0.33, xdot, "apex") == "beyond"
+    assert "mean speed" in ref.describe(0.33, xdot) and "apex speed" in ref.describe(0.33, xdot)
     drifting = ref.apexes.copy()
     drifting[-2, 1] += 3 * STEADY_APEX_M
     assert dataclasses.replace(ref, apexes=drifting).verdict(0.33, 0.8) == "not_settled"
