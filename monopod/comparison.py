@@ -1,20 +1,23 @@
 """The effort-optimal stride beside closed-loop controllers at one set point and ground.
 
 `compare(robot, terrain, h_des, xdot_des)` solves the periodic minimum-effort stride
-(monopod.ocp.solve_stride, route 'auto') and runs every named controller (default: every
+(monopod.ocp.solve_stride, route 'auto', held to the mean forward speed ẋ_des) and runs every
+named controller (default: every
 controller of the registry monopod.controllers.CONTROLLERS that runs on the Detailed Model)
 from an apex at the set point for `duration` seconds (monopod.studies.closed_loop), and puts
 them in one table: effort per stride ∫τ² dt (N² m² s, the measure the OCP minimises), peak
-torque, the apex height and speed held, fell or not, the acceptance of monopod.studies, and
-the ratio to the optimum where it is comparable.
+torque, the apex height, the mean forward speed (apex-to-apex distance over the period) and
+the apex speed held, fell or not, the acceptance of monopod.studies, and the ratio to the
+optimum where it is comparable.
 
 A controller's numbers are those of its steady gait: means over its last TAIL_GAITS
-apex-to-apex strides (effort, apex height and speed), the largest |τ| over them. It holds
-the set point when it does not fall and the mean apex and speed errors of those strides are
-within APEX_TOLERANCE_M and SPEED_TOLERANCE_MPS; only then is its effort compared with the
-optimum's (ratio = effort / optimal effort). The optimum holds the set point by
-construction (its apex constraints); the acceptance (settled within SETTLE_GAITS gaits) is a
-closed-loop criterion and is not given for it.
+apex-to-apex strides (effort, apex height, mean and apex speeds), the largest |τ| over them.
+It holds the set point when it does not fall and the mean apex-height and mean-speed errors
+of those strides are within APEX_TOLERANCE_M and SPEED_TOLERANCE_MPS (the speed the
+optimum is held to); only then is its effort compared with the optimum's (ratio = effort /
+optimal effort). The optimum holds the set point by construction (its apex and mean-speed
+constraints); the acceptance (settled within SETTLE_GAITS gaits) is a closed-loop criterion
+and is not given for it.
 """
 from __future__ import annotations
 
@@ -42,7 +45,8 @@ OPTIMUM = "optimal"
 """The optimum's name in the table."""
 JSON_KEYS = {"name": "name", "effort": "effort_N2m2s", "ratio": "ratio",
              "peak_torque": "peak_torque_Nm", "apex_height": "apex_height_m",
-             "apex_speed": "apex_speed_mps", "held": "held", "fell": "fell",
+             "mean_speed": "mean_speed_mps", "apex_speed": "apex_speed_mps", "held": "held",
+             "fell": "fell",
              "fell_at": "fell_at_s", "accepted": "accepted", "note": "note"}
 """ComparisonRow's fields and their keys (with units) in Comparison.to_dict."""
 
@@ -74,15 +78,16 @@ class ComparisonRow:
         strides; None without a stride (the OCP failed, or fewer strides before a fall).
     peak_torque : float or None
         Largest |τ| over the stride(s) (Nm).
-    apex_height, apex_speed : float or None
-        The apex height (m) and forward speed (m/s) held: the optimum's set point, a
-        controller's means over its last TAIL_GAITS gaits.
+    apex_height, mean_speed, apex_speed : float or None
+        The apex height (m), the mean forward speed over the stride (m/s, the speed held to
+        ẋ_des) and the body's forward speed at the apex (m/s): the optimum's, a controller's
+        means over its last TAIL_GAITS gaits.
     fell : bool
         The robot fell (monopod.studies.fall_time); False for the optimum.
     fell_at : float or None
         When it fell (s).
     held : bool
-        The set point is held: no fall, the mean apex and speed errors within
+        The set point is held: no fall, the mean apex-height and mean-speed errors within
         APEX_TOLERANCE_M and SPEED_TOLERANCE_MPS (for the optimum: a stride was found).
     accepted : bool or None
         The acceptance of monopod.studies.segment_errors (settled within SETTLE_GAITS gaits,
@@ -98,6 +103,7 @@ class ComparisonRow:
     effort: float | None
     peak_torque: float | None
     apex_height: float | None
+    mean_speed: float | None
     apex_speed: float | None
     fell: bool
     fell_at: float | None
@@ -156,15 +162,16 @@ class Comparison:
         def flag(value) -> str:
             return "-" if value is None else ("yes" if value else "no")
 
-        lines = [f"{'':12} {'effort':>9} {'ratio':>6} {'peak τ':>7} {'apex':>7} {'speed':>7} "
-                 f"{'held':>5} {'fell':>6} {'accepted':>8}  note",
-                 f"{'':12} {'N²m²s':>9} {'':>6} {'Nm':>7} {'m':>7} {'m/s':>7} {'':>5} "
-                 f"{'at s':>6} {'':>8}"]
+        lines = [f"{'':12} {'effort':>9} {'ratio':>6} {'peak τ':>7} {'apex':>7} {'mean':>7} "
+                 f"{'apex':>7} {'held':>5} {'fell':>6} {'accepted':>8}  note",
+                 f"{'':12} {'N²m²s':>9} {'':>6} {'Nm':>7} {'m':>7} {'m/s':>7} {'m/s':>7} "
+                 f"{'':>5} {'at s':>6} {'':>8}"]
         for r in self.rows:
             fell = "no" if not r.fell else f"{r.fell_at:.2f}"
             lines.append(f"{r.name:12} {number(r.effort, 9, '.4g')} {number(r.ratio, 6, '.3g')} "
                          f"{number(r.peak_torque, 7, '.3f')} {number(r.apex_height, 7, '.4f')} "
-                         f"{number(r.apex_speed, 7, '.3f')} {flag(r.held):>5} {fell:>6} "
+                         f"{number(r.mean_speed, 7, '.3f')} {number(r.apex_speed, 7, '.3f')} "
+                         f"{flag(r.held):>5} {fell:>6} "
                          f"{flag(r.accepted):>8}  {r.note}")
         return "\n".join(lines)
 
@@ -215,22 +222,26 @@ def controller_row(run: ClosedLoopRun, optimal_effort: float | None) -> Comparis
         name=run.controller_name, effort=effort,
         peak_torque=max(p for _, p in strides) if steady else None,
         apex_height=float(np.mean([g["apex_height_m"] for g in tail])) if steady else None,
+        mean_speed=(float(np.mean([g["mean_speed_mps"] for g in tail
+                                   if g["mean_speed_mps"] is not None])) if steady else None),
         apex_speed=float(np.mean([g["apex_speed_mps"] for g in tail])) if steady else None,
         fell=run.fell, fell_at=run.fell_at, held=held, accepted=bool(errors["accepted"]),
         ratio=(effort / optimal_effort if held and optimal_effort else None),
         note="; ".join(notes))
 
 
-def optimum_row(h_des: float, xdot_des: float, solution: StrideSolution | None,
+def optimum_row(h_des: float, solution: StrideSolution | None,
                 failure: OcpFailed | None) -> ComparisonRow:
-    """The optimum's row: its effort and peak torque at the set point, or its failure."""
+    """The optimum's row: its effort, peak torque and speeds at the apex height h_des (m), or
+    its failure."""
     if solution is None:
         return ComparisonRow(name=OPTIMUM, effort=None, peak_torque=None, apex_height=None,
-                             apex_speed=None, fell=False, fell_at=None, held=False,
-                             accepted=None, ratio=None,
+                             mean_speed=None, apex_speed=None, fell=False, fell_at=None,
+                             held=False, accepted=None, ratio=None,
                              note=f"no stride found ({failure.status})")
     return ComparisonRow(name=OPTIMUM, effort=solution.effort, peak_torque=solution.peak_torque,
-                         apex_height=h_des, apex_speed=xdot_des, fell=False, fell_at=None,
+                         apex_height=h_des, mean_speed=solution.mean_speed,
+                         apex_speed=solution.apex_speed, fell=False, fell_at=None,
                          held=True, accepted=None, ratio=1.0,
                          note=f"route {solution.guess_source}")
 
@@ -281,7 +292,7 @@ def compare(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des
     except OcpFailed as exc:
         failure = exc
     optimal = solution.effort if solution is not None else None
-    rows, runs = [optimum_row(h_des, xdot_des, solution, failure)], {}
+    rows, runs = [optimum_row(h_des, solution, failure)], {}
     for name in names:
         run = closed_loop(name, terrain, h_des=h_des, xdot_des=xdot_des, duration=duration,
                           options=options)

@@ -29,7 +29,10 @@ def test_the_optimum_is_the_committed_effort_optimal_stride(soft):
     assert optimal.effort == pytest.approx(committed["ocp"]["soft"]["effort"]["optimal_cost"],
                                            rel=1e-4)
     assert optimal.peak_torque <= TABLE4_ROBOT.tau_max + 1e-9
-    assert (optimal.apex_height, optimal.apex_speed, optimal.ratio) == (0.33, 0.8, 1.0)
+    assert (optimal.apex_height, optimal.ratio) == (0.33, 1.0)
+    # held to the mean forward speed; its apex speed is the stride's own
+    assert optimal.mean_speed == pytest.approx(0.8, abs=1e-6)
+    assert optimal.apex_speed == soft.solution.apex_speed
     assert optimal.held and not optimal.fell and optimal.accepted is None
     assert soft.failure is None and soft.solution.cost == optimal.effort
 
@@ -49,7 +52,7 @@ def test_a_controllers_effort_is_the_mean_over_its_last_strides(soft):
     assert row.effort == pytest.approx(float(np.mean(steps)), rel=1e-12)
     assert row.held and row.accepted and not row.fell
     assert abs(row.apex_height - 0.33) < APEX_TOLERANCE_M
-    assert abs(row.apex_speed - 0.8) < SPEED_TOLERANCE_MPS
+    assert abs(row.mean_speed - 0.8) < SPEED_TOLERANCE_MPS   # the speed judged
     assert row.ratio == pytest.approx(row.effort / soft.row(OPTIMUM).effort, rel=1e-12)
     assert row.ratio > 1.0      # no controller beats the optimum
     assert 0 < row.peak_torque <= TABLE4_ROBOT.tau_max + 1e-9
@@ -69,7 +72,8 @@ def test_the_table_and_the_json_carry_every_row(soft):
     data = json.loads(json.dumps(soft.to_dict()))
     assert [r["name"] for r in data["rows"]] == [OPTIMUM, "xmp2_robust", "pd"]
     assert set(data["rows"][0]) == {"name", "effort_N2m2s", "ratio", "peak_torque_Nm",
-                                    "apex_height_m", "apex_speed_mps", "held", "fell",
+                                    "apex_height_m", "mean_speed_mps", "apex_speed_mps",
+                                    "held", "fell",
                                     "fell_at_s", "accepted", "note"}
     assert data["ocp_failed"] is False and data["ocp_status"] == "Solve_Succeeded"
     assert data["rows"][1]["ratio"] == soft.row("xmp2_robust").ratio

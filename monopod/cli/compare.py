@@ -35,13 +35,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "compare", help="the effort-optimal stride beside every controller at one set point",
         description=wrap(
             "At one set point and ground, solve the minimum-effort periodic stride (as "
-            "'monopod optimize', route auto) and run each controller from an apex at the set "
+            "'monopod optimize', route auto, held to the mean forward speed --xdot-des) and "
+            "run each controller from an apex at the set "
             f"point for --duration s; print one table (and --json): effort per stride ∫τ² dt "
             f"(N²m²s, the measure the optimum minimises; a controller's mean over its last "
             f"{TAIL_GAITS} strides), the ratio to the optimum (only where the controller "
             f"holds the set point: no fall, mean apex error < {1e3 * APEX_TOLERANCE_M:g} mm "
-            f"and speed error < {SPEED_TOLERANCE_MPS:g} m/s over those gaits), the peak "
-            f"torque, the apex height and speed held, the fall, and the acceptance (settled "
+            f"and mean-speed error < {SPEED_TOLERANCE_MPS:g} m/s over those gaits), the peak "
+            f"torque, the apex height, the mean speed (apex-to-apex distance over the period) "
+            f"and the apex speed held, the fall, and the acceptance (settled "
             f"within {SETTLE_GAITS} gaits). Exit status 4 when the optimisation failed (the "
             "controllers' rows are still printed), 2 on bad input, 130 interrupted."),
         formatter_class=HelpFormatter,
@@ -50,7 +52,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                      help="Table-3 name or custom key=value terrain, as for simulate "
                           "(see 'monopod simulate --help')")
     cmp.add_argument("--h-des", type=positive_number, default=0.33, help="apex height (m)")
-    cmp.add_argument("--xdot-des", type=float, default=0.8, help="forward speed (m/s)")
+    cmp.add_argument("--xdot-des", type=float, default=0.8,
+                     help="mean forward speed over the stride (m/s), as judged; the "
+                          "controllers aim at it as their apex speed")
     cmp.add_argument("--controllers", type=controllers_arg, default=None, metavar="A,B,...",
                      help="the controllers to compare, comma-separated (default: every "
                           "controller that runs on the Detailed Model: "
@@ -77,7 +81,9 @@ def run(args: argparse.Namespace) -> int:
     result = compare(robot, terrain, args.h_des, args.xdot_des, controllers=args.controllers,
                      duration=args.duration, max_iterations=args.max_iterations)
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s; "
-          f"effort per stride ∫τ² dt, ratio to the {OPTIMUM} stride where the set point is held")
+          f"effort per stride ∫τ² dt, ratio to the {OPTIMUM} stride where the set point is "
+          "held; mean: the mean forward speed over the stride (judged), apex: the speed at "
+          "the apex")
     print(result.table())
     if args.json:
         args.json.write_text(json.dumps(result.to_dict(), indent=1) + "\n")
