@@ -11,6 +11,7 @@ from monopod.studies import (
     Study,
     first_settled,
     plural,
+    speed_within,
 )
 
 _STUDY_RUNS: dict = {}
@@ -25,15 +26,16 @@ def study_run(controller_name: str, study: Study, **controller_options):
 
 
 def fmt_errors(e: dict) -> str:
-    """'apex 1.2 mm, speed 0.012 m/s, settled in 4 gaits' (or 'fell')."""
+    """'apex 1.2 mm, mean speed 0.012 m/s, settled in 4 gaits' (or 'fell'): the acceptance's
+    errors (studies.segment_errors; the speed error is the mean forward speed's)."""
     if e["fell"]:
         return "fell"
     if e["apex_error_m"] is None:
         return f"only {e['gaits']} gaits"
     settle = ("never settled" if e["settle_gaits"] is None
               else f"settled in {gaits(e['settle_gaits'])}")
-    return (f"apex {1e3 * e['apex_error_m']:.1f} mm, speed {e['speed_error_mps']:.3f} m/s, "
-            f"{settle}")
+    return (f"apex {1e3 * e['apex_error_m']:.1f} mm, mean speed {e['speed_error_mps']:.3f} "
+            f"m/s, {settle}")
 
 
 def gaits(n: int) -> str:
@@ -51,19 +53,26 @@ def trend(values: list[float]) -> str:
     return "is not monotonic"
 
 
-def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS) -> int | None:
-    """Gaits (apex rows) before every later apex speed is within tolerance of its set point
-    (m/s); None if never."""
-    return first_settled([abs(r["apex_speed_mps"] - r["xdot_des_mps"]) < tolerance
-                          for r in rows])
+def speed_settle_gaits(rows: list[dict], tolerance: float = SPEED_TOLERANCE_MPS, *,
+                       speed: str = "mean") -> int | None:
+    """Gaits (apex rows) before every later speed is within tolerance of its set point (m/s):
+    the stride's mean forward speed (speed 'mean', the acceptance's: studies.speed_within)
+    or the body's speed at the apex ('apex', the speed the paper's figures plot); None if
+    never."""
+    if speed == "apex":
+        return first_settled([abs(r["apex_speed_mps"] - r["xdot_des_mps"]) < tolerance
+                              for r in rows])
+    return first_settled([speed_within(r, r["xdot_des_mps"], tolerance) for r in rows])
 
 
 ACCEPTANCE = (f"within {SETTLE_GAITS} gaits after each change: apex error < "
-              f"{1e3 * APEX_TOLERANCE_M:.0f} mm and speed error < {SPEED_TOLERANCE_MPS} m/s, "
-              "no fall")
+              f"{1e3 * APEX_TOLERANCE_M:.0f} mm and mean-speed error < {SPEED_TOLERANCE_MPS} "
+              "m/s, no fall")
 
 
 def summary_entry(e: dict) -> dict:
-    """The summary.json keys of one segment (studies.segment_errors) plus gaits-to-settle."""
+    """The summary.json keys of one segment (studies.segment_errors) plus gaits-to-settle:
+    speed_error_mps is the mean forward speed's, apex_speed_error_mps the apex speed's."""
     return {"apex_error_m": e["apex_error_m"], "speed_error_mps": e["speed_error_mps"],
+            "apex_speed_error_mps": e["apex_speed_error_mps"],
             "fell": e["fell"], "settle_gaits": e["settle_gaits"], "accepted": e["accepted"]}

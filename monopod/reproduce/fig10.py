@@ -40,8 +40,8 @@ RUNS = {
 ROBUST_APEX_TOLERANCE_M = 0.002
 """The robust controller's tighter acceptance on this run: apex error < 2 mm ..."""
 ROBUST_SPEED_TOLERANCE_MPS = 0.02
-"""... and speed error < 0.02 m/s (mean of the last TAIL_GAITS gaits), settled within
-SETTLE_GAITS gaits, never fallen."""
+"""... and mean-speed error < 0.02 m/s (the mean forward speed's, mean of the last
+TAIL_GAITS gaits), settled within SETTLE_GAITS gaits, never fallen."""
 NO_CORRECTION = {"height_gain": 0.0, "energy_gain": 0.0}
 ABLATIONS = {
     "aim_at_liftoff": {"aim_at_apex": False},
@@ -168,7 +168,8 @@ def _tail(rows: list[dict], key: str) -> list[dict]:
 
 
 def _signed_errors(run) -> dict[str, dict]:
-    """Per segment: mean signed apex (m) and speed (m/s) errors over its last TAIL_GAITS gaits."""
+    """Per segment: mean signed apex-height (m) and apex-speed (m/s; the speed Fig. 10 plots)
+    errors over its last TAIL_GAITS gaits."""
     rows, out = run.gait_rows(), {}
     for key in SEGMENTS:
         tail = _tail(rows, key)
@@ -208,7 +209,8 @@ def _xmp2_comment(errs: dict, signed: dict, audit: dict) -> str:
     speeds = [signed[k]["speed_mps"] for k in SEGMENTS if signed[k]]
     return ((f"The apex holds (within {1e3 * APEX_TOLERANCE_M:.0f} mm); " if apex_ok else
              "The apex misses on some ground; ")
-            + f"the speed settles {min(speeds):+.3f} to {max(speeds):+.3f} m/s off ẋ_des. Why: "
+            + f"the apex speed (the speed Fig. 10 plots) settles {min(speeds):+.3f} to "
+            f"{max(speeds):+.3f} m/s off ẋ_des. Why: "
             "(45), (46) drop the leg mass m_l. Measured against (43)'s E_des (which counts "
             "the leg), the DM's energy at each liftoff is "
             f"{_per_segment(audit, '+.3f', 'lo_miss')} J off (stiff/moderate/soft, mean of "
@@ -222,7 +224,8 @@ def _xmp2_comment(errs: dict, signed: dict, audit: dict) -> str:
 
 def _full_energy_comment(signed: dict, audit: dict) -> str:
     speeds = [signed[k]["speed_mps"] for k in SEGMENTS if signed[k]]
-    return (f"The speed still settles {min(speeds):+.3f} to {max(speeds):+.3f} m/s off ẋ_des. "
+    return (f"The apex speed still settles {min(speeds):+.3f} to {max(speeds):+.3f} m/s off "
+            "ẋ_des. "
             "(47) as printed aims the energy at E_des at liftoff, and there it lands: "
             f"{_per_segment(audit, '+.3f', 'lo_miss')} J off (43)'s E_des (stiff/moderate/soft, "
             f"mean of the last {TAIL_GAITS} gaits). From liftoff to apex the energy books "
@@ -235,7 +238,7 @@ def _full_energy_comment(signed: dict, audit: dict) -> str:
             f"speed) holds {_per_segment(audit, '+.3f', 'leg_state')} J more than in (43)'s "
             "state; what is left, "
             f"{_per_segment(audit, '+.3f', 'body_speed')} J of the body's kinetic energy, is "
-            "the speed shortfall: "
+            "the apex-speed shortfall: "
             + "/".join(f"{audit[k]['implied_speed_error_mps']:+.3f}" if audit[k] else "-"
                        for k in SEGMENTS)
             + " m/s (measured: " + "/".join(f"{signed[k]['speed_mps']:+.3f}" if signed[k] else "-"
@@ -254,7 +257,7 @@ def _raibert_comment(errs: dict, run, sm_run) -> str:
                      and stiff["speed_error_mps"] < SPEED_TOLERANCE_MPS)
     parts = []
     if stiff_reached:
-        parts.append(f"Differs on stiff ground: ours reaches the speed (mean error "
+        parts.append(f"Differs on stiff ground: ours reaches the speed (mean-speed error "
                      f"{stiff['speed_error_mps']:.3f} m/s < {SPEED_TOLERANCE_MPS} m/s), though "
                      f"its apex misses by {1e3 * stiff['apex_error_m']:.1f} mm (no height "
                      "control).")
@@ -315,7 +318,8 @@ def _mp_comment(errs: dict, signed: dict, diag: dict) -> str:
     else:
         head = (f"Partly differs: the apex error {apex_trend} from stiff to soft ("
                 + " → ".join(f"{1e3 * a:.1f}" for a in apex) + " mm"
-                + (", as claimed" if agree_apex else "") + f"), but the speed error {speed_trend} ("
+                + (", as claimed" if agree_apex else "")
+                + f"), but the mean-speed error {speed_trend} ("
                 + " → ".join(f"{v:.3f}" for v in speed) + " m/s"
                 + (", as claimed)." if agree_speed else ", not as claimed)."))
     ratio = "/".join(f"{diag[k]['stance_time_s'] / diag[k]['nominal_stance_time_s']:.2f}"
@@ -331,7 +335,8 @@ def _mp_comment(errs: dict, signed: dict, diag: dict) -> str:
             "gain of MP's one-gait speed law (gain 1 in its own model), it grows as the ground "
             "softens, and a larger gain leaves a smaller steady error for the losses the "
             "model does not know (leg mass, hip damping): "
-            + "/".join(f"{signed[k]['speed_mps']:+.3f}" for k in SEGMENTS) + " m/s signed"
+            + "/".join(f"{signed[k]['speed_mps']:+.3f}" for k in SEGMENTS)
+            + " m/s signed, at the apex"
             + (f"; on {', '.join(alternates)} ground the gain overshoots and τ_s alternates "
                "from gait to gait." if alternates else ".")
             + " The apex has no such help: (14) predicts the stance with the nominal leg on "
@@ -344,7 +349,7 @@ def _mp_comment(errs: dict, signed: dict, diag: dict) -> str:
 
 
 def robust_accepted(e: dict) -> bool:
-    """The robust controller's acceptance on one segment: apex < 2 mm, speed < 0.02 m/s,
+    """The robust controller's acceptance on one segment: apex < 2 mm, mean speed < 0.02 m/s,
     settled within SETTLE_GAITS gaits, never fallen."""
     return bool(e["accepted"] and e["apex_error_m"] < ROBUST_APEX_TOLERANCE_M
                 and e["speed_error_mps"] < ROBUST_SPEED_TOLERANCE_MPS)
@@ -353,7 +358,7 @@ def robust_accepted(e: dict) -> bool:
 def _robust_comment(errs: dict, run, audit: dict) -> str:
     ok = all(robust_accepted(e) for e in errs.values()) and not run.fell
     tau = float(np.max(np.abs(run.result.tau)))
-    return (f"Acceptance (apex < {1e3 * ROBUST_APEX_TOLERANCE_M:.0f} mm, speed < "
+    return (f"Acceptance (apex < {1e3 * ROBUST_APEX_TOLERANCE_M:.0f} mm, mean speed < "
             f"{ROBUST_SPEED_TOLERANCE_MPS} m/s, settled within {SETTLE_GAITS} gaits, never "
             f"fallen): {'met' if ok else 'NOT met'}; max |τ| = {tau:.3f} Nm. Its energy at "
             f"liftoff stands {_per_segment(audit, '+.3f', 'lo_miss')} J above (43)'s E_des "
@@ -371,7 +376,7 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
 
     base = ablation["without_corrections"]
     at_liftoff = ablation["without_corrections_aim_at_liftoff"]
-    return ("Largest segment error (apex mm / speed m/s): all parts "
+    return ("Largest segment error (apex mm / mean speed m/s): all parts "
             f"{1e3 * worst(robust, 'apex_error_m'):.2f}/{worst(robust, 'speed_error_mps'):.4f}; "
             + "; ".join(f"{key} {1e3 * worst(errs, 'apex_error_m'):.2f}/"
                         f"{worst(errs, 'speed_error_mps'):.4f}"
@@ -380,7 +385,7 @@ def _ablation_comment(robust: dict, full: dict, ablation: dict) -> str:
             f"{1e3 * worst(full, 'apex_error_m'):.2f}/{worst(full, 'speed_error_mps'):.4f}. "
             "With the gait-to-gait correction on, the steady errors are the correction's: it "
             "absorbs what any one model part misses. Without it, aiming (47) at the apex "
-            f"takes the speed error from {worst(at_liftoff, 'speed_error_mps'):.3f} "
+            f"takes the mean-speed error from {worst(at_liftoff, 'speed_error_mps'):.3f} "
             f"to {worst(base, 'speed_error_mps'):.3f} m/s (the flight's hip damping net of the "
             "PD's work); the exact root of (41) and the torque's work in the prediction do "
             "not improve the uncorrected steady gait at these 6°–10° angles (the closed form "

@@ -21,7 +21,7 @@ from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
-from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS
+from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS, speed_within
 
 VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)",
             "xmp2_robust": "robust (the default controller)"}
@@ -147,7 +147,7 @@ def run(out_dir: Path) -> FigureResult:
 
 
 def _failures(errs: dict) -> str:
-    """Which segments fail the acceptance, and on what: 'seg: fell', 'seg: speed 0.09 m/s'."""
+    """Which segments fail the acceptance, and on what: 'seg: fell', 'seg: mean speed 0.09 m/s'."""
     out = []
     for seg, e in errs.items():
         if e["accepted"]:
@@ -159,7 +159,7 @@ def _failures(errs: dict) -> str:
         else:
             what = [f"apex {1e3 * e['apex_error_m']:.1f} mm"
                     if e["apex_error_m"] >= APEX_TOLERANCE_M else "",
-                    f"speed {e['speed_error_mps']:.3f} m/s"
+                    f"mean speed {e['speed_error_mps']:.3f} m/s"
                     if e["speed_error_mps"] >= SPEED_TOLERANCE_MPS else ""]
             what = [w for w in what if w] or [f"settled only after {e['settle_gaits']} gaits"
                                               if e["settle_gaits"] is not None else "never settled"]
@@ -178,8 +178,8 @@ def _reachability(run) -> dict[str, dict]:
     with |τ| ≤ τ_max exists at the segment's terrain and set point, monopod.ocp.
     stride_exists), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
     set point itself, unshaped and without falling, over the segment's last TAIL_GAITS
-    gaits: a gait of its own exists) and `unreachable_gaits` (gaits whose program the
-    controller flagged unreachable)."""
+    gaits, apex height and mean speed: a gait of its own exists) and `unreachable_gaits`
+    (gaits whose program the controller flagged unreachable)."""
     rows, out = run.gait_rows(), {}
     for t0, seg in zip(run.study.start_times(), run.study.segments, strict=True):
         mine = [r for r in rows if r["segment"] == seg.key]
@@ -188,8 +188,7 @@ def _reachability(run) -> dict[str, dict]:
         held = (len(tail) == TAIL_GAITS and not fell
                 and not any(r["unreachable"] for r in tail)
                 and all(abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
-                        and abs(r["apex_speed_mps"] - seg.xdot_des) < SPEED_TOLERANCE_MPS
-                        for r in tail))
+                        and speed_within(r, seg.xdot_des) for r in tail))
         stride = stride_exists(TABLE4_ROBOT, seg.terrain, seg.h_des, seg.xdot_des)
         out[seg.key] = {"reachable": stride.exists, "ocp_status": stride.status,
                         "held_by_controller": held,

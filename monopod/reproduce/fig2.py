@@ -42,14 +42,18 @@ def run(out_dir: Path) -> FigureResult:
     seg = FIG2.segments[0]
     speed = {name: _speed_history(r) for name, r in runs.items()}
     summary = {name: {**summary_entry(e), "speed_settle_gaits": speed[name]["settle"],
+                      "mean_speed_settle_gaits": speed[name]["settle_mean"],
                       "steady_speed_error_mps": speed[name]["steady"]}
                for name, e in errors.items()}
     rows = [
         ReportRow(claim="Raibert converges faster to the desired speed",
                   ours=f"Raibert: {fmt_errors(errors['raibert'])}; MP: {fmt_errors(errors['mp'])}. "
-                  f"Speed alone within {SPEED_TOLERANCE_MPS} m/s: Raibert after "
-                  f"{_n(speed['raibert']['settle'])}, MP after {_n(speed['mp']['settle'])}; "
-                  f"steady speed error (mean of the last {TAIL_GAITS} gaits): Raibert "
+                  f"Apex speed (the speed Fig. 2 plots) alone within {SPEED_TOLERANCE_MPS} "
+                  f"m/s: Raibert after {_n(speed['raibert']['settle'])}, MP after "
+                  f"{_n(speed['mp']['settle'])} (mean speed: Raibert after "
+                  f"{_n(speed['raibert']['settle_mean'])}, MP after "
+                  f"{_n(speed['mp']['settle_mean'])}); steady apex-speed error (mean of the "
+                  f"last {TAIL_GAITS} gaits): Raibert "
                   f"{speed['raibert']['steady']:+.3f} m/s, MP {speed['mp']['steady']:+.3f} m/s",
                   comment=speed_comment(speed, seg)),
         ReportRow(claim="MP regulates both speed and apex height; Raibert controls speed only",
@@ -62,13 +66,15 @@ def run(out_dir: Path) -> FigureResult:
 
 
 def _speed_history(run) -> dict:
-    """Signed apex-speed errors per gait (m/s), gaits to settle the speed alone, the steady
-    error (mean of the last TAIL_GAITS) and the largest overshoot past the set point."""
+    """Signed apex-speed errors per gait (m/s; the speed Fig. 2 plots), gaits to settle the
+    apex speed alone and the mean speed alone (the acceptance's), the steady apex-speed
+    error (mean of the last TAIL_GAITS) and its largest overshoot past the set point."""
     rows = run.gait_rows()
     e = np.array([r["apex_speed_mps"] - r["xdot_des_mps"] for r in rows])
     first_sign = np.sign(e[0]) if e.size else 0.0
     past = e[np.sign(e) == -first_sign]
-    return {"errors": e, "settle": speed_settle_gaits(rows),
+    return {"errors": e, "settle": speed_settle_gaits(rows, speed="apex"),
+            "settle_mean": speed_settle_gaits(rows),
             "steady": float(np.mean(e[-TAIL_GAITS:])) if e.size >= TAIL_GAITS else float("nan"),
             "overshoot": float(past[np.argmax(np.abs(past))]) if past.size else 0.0}
 
@@ -79,19 +85,19 @@ def speed_comment(speed: dict, seg) -> str:
     segment `seg` (its set points)."""
     r, m = speed["raibert"], speed["mp"]
     if r["settle"] is None or m["settle"] is None:
-        verdict = "Not comparable: one of the two never settles its speed."
+        verdict = "Not comparable: one of the two never settles its apex speed."
     elif r["settle"] < m["settle"]:
-        verdict = "Agrees: Raibert settles its speed in fewer gaits."
+        verdict = "Agrees: Raibert settles its apex speed in fewer gaits."
     elif r["settle"] > m["settle"]:
-        verdict = (f"Ours is the opposite: MP settles its speed in {_n(m['settle'])}, Raibert in "
-                   f"{_n(r['settle'])}, and Raibert keeps a steady error "
+        verdict = (f"Ours is the opposite: MP settles its apex speed in {_n(m['settle'])}, "
+                   f"Raibert in {_n(r['settle'])}, and Raibert keeps a steady error "
                    f"{abs(r['steady']) / max(abs(m['steady']), 1e-12):.0f}× MP's.")
     else:
         verdict = "No difference in gaits to settle at this tolerance."
     return (f"{verdict} Why: MP's (15) is solved for the stance torque that takes the speed "
             "from the measured liftoff value to ẋ_des within one stance of the model, so one "
             "gait suffices up to the linearisation's error; Raibert's foot placement (7) "
-            f"corrects k_x (ẋ − ẋ_des) per gait, proportionally: ours overshoots to "
+            f"corrects k_x (ẋ − ẋ_des) per gait, proportionally: its apex speed overshoots to "
             f"{r['overshoot']:+.3f} m/s and settles at {r['steady']:+.3f} m/s, where the "
             "constant torque's forward push balances the correction. Raibert's rate depends "
             "on k_x, which the paper does not give. "

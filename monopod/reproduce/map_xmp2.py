@@ -56,8 +56,8 @@ m/s on stiff ground at three heights."""
 LOW_SPEED_STRIDES = ((1.58e5, 1.0, 0.31, 0.0), (1.58e5, 2.0, 0.31, 0.1), (5e5, 1.0, 0.335, 0.1))
 """(k_g, max λ, h_des, ẋ_des) of three low-speed points inside the OCP envelope where
 xmp2_robust misses the acceptance: the effort-optimal stride there beside the controller's
-held gait, measured by the body's apex speed (what the envelope and the acceptance judge)
-and by the mean forward speed (stride length over period)."""
+held gait, measured by the mean forward speed (stride length over period: what the envelope
+and the acceptance judge) and by the body's apex speed (what the controller aims at)."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -217,7 +217,8 @@ def _case(kg: float, max_lambda: float, h_des: float, xdot_des: float) -> dict:
 def _misses(part) -> dict:
     """The points inside the envelope where the acceptance is not met, by cause: fell; the
     tail's mean apex error (m) beyond APEX_TOLERANCE_M, its mean speed error beyond
-    SPEED_TOLERANCE_MPS at ẋ_des up to 0.3 m/s and above it, or both; or neither (the mean
+    SPEED_TOLERANCE_MPS (the mean forward speed's) at ẋ_des up to 0.3 m/s and above it, or
+    both; or neither (the mean
     errors are within tolerance but some later gait is not, or the gait settled only after
     SETTLE_GAITS gaits). Across the causes, flagged_unreachable: the points where the
     controller flagged a gait of the tail `unreachable` (its stance torque at τ_max gait
@@ -258,8 +259,8 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     else:
         before = int(np.flatnonzero(s.phase == s.phases.index("flight_down"))[-1])
         stance = np.isin(s.phase, [s.phases.index(p) for p in ("compression", "restitution")])
-        out["ocp"] = {"apex_speed_mps": xdot_des,
-                      "mean_speed_mps": round(s.stride_length / s.period, 3),
+        out["ocp"] = {"apex_speed_mps": round(s.apex_speed, 3),
+                      "mean_speed_mps": round(s.mean_speed, 3),
                       "leg_rate_at_apex_radps": round(float(s.qdot[0, 1]), 2),
                       "stride_length_m": round(s.stride_length, 4),
                       "foot_speed_at_touchdown_mps": round(float(s.qdot[before, 2]), 3),
@@ -428,7 +429,8 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
     """Why xmp2_robust misses inside the envelope: the causes, and at low speed what the
     envelope's strides are."""
     def describe(o, m):
-        return (f"the optimum's mean speed {o['mean_speed_mps']} m/s with the leg "
+        return (f"the optimum's mean speed {o['mean_speed_mps']} m/s, apex speed "
+                f"{o['apex_speed_mps']} m/s, with the leg "
                 f"swinging at {o['leg_rate_at_apex_radps']:+} rad/s through the apex; "
                 f"xmp2_robust's apex speed {m['apex_speed_mps']}, mean speed "
                 f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
@@ -436,7 +438,7 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
     return ReportRow(
         claim="(xmp2_robust) where it misses inside the envelope, and what the envelope's strides "
         "are at low speed",
-        ours=f"{misses['points']} misses: fell {misses['fell']}; speed error ≥ "
+        ours=f"{misses['points']} misses: fell {misses['fell']}; mean-speed error ≥ "
         f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
         f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
         f"{misses['height']}; both {misses['height_and_speed']}; mean errors within "
@@ -445,15 +447,12 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
         + _stride_points(strides, describe),
-        comment="the envelope and the acceptance judge the body's speed at the apex. The leg (0.5 "
-        "kg) swinging forward through the apex slows the body against the whole robot, so the "
-        "optimal strides at a low apex speed travel faster on average than their apex "
-        "speed; the controller's leg is nearly at rest at the apex, so its apex speed is its "
-        "mean speed. At low ẋ_des the envelope's 'reachable' is a faster gait with a swinging "
-        "leg, whose larger sweep lets τ_max pay the ground's loss, not the gait the controller "
-        "holds. The acceptance and the envelope would have to judge the same speed (the mean "
-        "speed, or the apex speed with the leg at rest) for the share inside the envelope to "
-        "measure the controller")
+        comment="the envelope (its strides held to their mean speed) and the acceptance judge "
+        "the same speed, the mean forward speed over the stride; the controller aims at the "
+        "body's speed at the apex. The leg (0.5 kg) swinging forward through the apex slows "
+        "the body against the whole robot, so an optimal stride's apex speed is below its "
+        "mean speed; the controller's leg is nearly at rest at the apex, so its apex speed is "
+        "close to its mean speed")
 
 
 def _height_miss_row(strides: list[dict]) -> ReportRow:

@@ -2,9 +2,10 @@
 
 For each terrain at (h_des, ẋ_des) = (0.33 m, 0.8 m/s) and each objective (effort ∫τ² dt,
 positive work ∫max(τγ̇, 0) dt): the OCP of monopod.ocp solved from x-MP-II's simulated
-steady stride, re-simulated open-loop; x-MP-II's steady stride scored under the same
-objective (and, as xmp2_full_cost / ratio_full, x-MP-II with the full energies); a ratio
-only where x-MP-II's stride is a fair reference (SimulatedStride.verdict). A solve whose
+steady stride, held to the mean forward speed ẋ_des (solve_stride's default), re-simulated
+open-loop; x-MP-II's steady stride scored under the same objective (and, as xmp2_full_cost /
+ratio_full, x-MP-II with the full energies); a ratio only where x-MP-II's stride is a fair
+reference (SimulatedStride.verdict, by its mean speed). A solve whose
 open-loop replay misses the stride by more than OcpSettings.max_resimulation_defect is a
 failure (ocp.ResimulationFailed), reported with its defect, never used as a result.
 Also: the same with slip allowed (like for like with x-MP-II's slipping stances), the crude
@@ -186,6 +187,7 @@ def run(out_dir: Path) -> FigureResult:
         refs[name] = ref
         solutions[name] = {}
         summary[name] = {"xmp2_apex_height_m": ref.apex_height,
+                         "xmp2_mean_speed_mps": ref.mean_speed,
                          "xmp2_apex_speed_mps": ref.apex_speed,
                          "xmp2_verdict": ref.verdict(H_DES, XDOT_DES),
                          "xmp2_slip_duration_s": ref.slip_duration,
@@ -198,7 +200,8 @@ def run(out_dir: Path) -> FigureResult:
             summary[name][objective] = _entry(solution, failure, ref, full, objective)
         full_ok = full.verdict(H_DES, XDOT_DES) == "comparable"
         summary[name]["xmp2_full_energy"] = {
-            "apex_height_m": full.apex_height, "apex_speed_mps": full.apex_speed,
+            "apex_height_m": full.apex_height, "mean_speed_mps": full.mean_speed,
+            "apex_speed_mps": full.apex_speed,
             "effort": full.effort, "positive_work": full.positive_work,
             "verdict": full.verdict(H_DES, XDOT_DES),
             "ratio_effort": _ratio(full.effort, summary[name]["effort"], full_ok),
@@ -259,11 +262,12 @@ def _rows(summary: dict) -> list[ReportRow]:
     rows = []
     for name in TERRAINS:
         s = summary[name]
-        speed = s["xmp2_apex_speed_mps"]
         for objective, unit in (("effort", "N²m²s"), ("positive_work", "J")):
             e = s[objective]
             comment = (f"x-MP-II's steady stride reaches apex {s['xmp2_apex_height_m']:.4f} m at "
-                       f"{speed:.3f} m/s (target {XDOT_DES}), so its cost is for an easier stride")
+                       f"a mean speed of {s['xmp2_mean_speed_mps']:.3f} m/s (apex speed "
+                       f"{s['xmp2_apex_speed_mps']:.3f} m/s; the optimum's mean speed "
+                       f"{XDOT_DES}), so its cost is for an easier stride")
             if e["success"]:
                 b, xb = e["breakdown"], e["xmp2_breakdown"]
                 key = "effort" if objective == "effort" else "work"
@@ -276,7 +280,8 @@ def _rows(summary: dict) -> list[ReportRow]:
         f = s["xmp2_full_energy"]
         rows.append(ReportRow(
             claim=f"{name}: x-MP-II with the full energies (43)-(44) instead of (45)-(46)",
-            ours=f"apex {f['apex_height_m']:.4f} m at {f['apex_speed_mps']:.3f} m/s; effort "
+            ours=f"apex {f['apex_height_m']:.4f} m at a mean speed of "
+                 f"{f['mean_speed_mps']:.3f} m/s (apex speed {f['apex_speed_mps']:.3f}); effort "
                  f"{f['effort']:.3f} N²m²s (ratio {_fmt_ratio(f['ratio_effort'])}), positive "
                  f"work {f['positive_work']:.3f} J (ratio "
                  f"{_fmt_ratio(f['ratio_positive_work'])})",
@@ -330,7 +335,8 @@ def _discussion(summary: dict) -> str:
                            f"{xb[key + '_stance'] / b[key + '_stance']:.1f}×")
         return ", ".join(out)
 
-    speeds = ", ".join(f"{summary[n]['xmp2_apex_speed_mps']:.3f}" for n in TERRAINS)
+    speeds = ", ".join(f"{summary[n]['xmp2_mean_speed_mps']:.3f}" for n in TERRAINS)
+    apex_speeds = ", ".join(f"{summary[n]['xmp2_apex_speed_mps']:.3f}" for n in TERRAINS)
     return (
         "**Where x-MP-II loses, and why.** x-MP-II's torque is three blocks (Fig. 13's inset): "
         "the flight PD (5) with k_p = 150 Nm/rad, which saturates at τ_max right after liftoff "
@@ -349,9 +355,10 @@ def _discussion(summary: dict) -> str:
         "within about 10 % of the optimum: the stance work is fixed by the energy to be "
         "restored, and the optimum's bang–bang stance torque (zero, then τ_max bursts) barely "
         "improves on a constant one. "
-        "The comparison flatters x-MP-II: its steady strides miss the speed target (apex speed "
-        f"{speeds} m/s on soft, moderate, stiff instead of {XDOT_DES} m/s, the leg-mass effect "
-        "reported for the closed-loop reproductions), an easier stride than the optimum's. "
+        "The comparison flatters x-MP-II: its steady strides miss the speed target (mean "
+        f"speed {speeds} m/s on soft, moderate, stiff, apex speed {apex_speeds} m/s, instead "
+        f"of the optimum's mean speed {XDOT_DES} m/s, the leg-mass effect reported for the "
+        "closed-loop reproductions), an easier stride than the optimum's. "
         "Modelling choices of the OCP: in the main comparison slip is not allowed (foot stuck "
         "from touchdown to liftoff, |F_t| ≤ μ_s F_g); rebounds are excluded; the stride "
         "starts and ends at the body's apex (ẏ = 0). The simulator, replaying the optimal "

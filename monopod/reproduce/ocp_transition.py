@@ -28,7 +28,7 @@ from monopod.ocp.transition import solve_hop_in_place, solve_transition
 from monopod.params import MODERATE, SOFT, STIFF, TABLE4_ROBOT, make_terrain
 from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
-from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, Segment, Study, first_settled
+from monopod.studies import APEX_TOLERANCE_M, Segment, Study, first_settled, speed_within
 
 TRANSITION_STRIDES = 4
 SETTLE_TIME_S = 3.0     # s at the initial set point before the change
@@ -46,7 +46,8 @@ CASES = (
 
 def _xmp2_transient(before, after, in_place: bool) -> dict:
     """x-MP-II across the change: effort and peak torque of its first strides after it,
-    gaits to settle (to its own steady stride and to the set point), the samples; in place,
+    gaits to settle (to its own steady stride and to the set point, by apex height and mean
+    speed), the samples; in place,
     from the apex at rest at the final set point, and the reason when there is no transient
     to compare."""
     (h0, v0, t0), (h1, v1, t1) = before, after
@@ -60,7 +61,8 @@ def _xmp2_transient(before, after, in_place: bool) -> dict:
     depths = [e.info["y_e"] for e in result.events if e.kind == "touchdown" and e.t > settle]
     out = {"fell": run.fell, "settle_gaits": None, "settle_gaits_to_target": None,
            "effort": None, "peak_torque_Nm": None, "final_apex_height_m": None,
-           "final_apex_speed_mps": None, "t": None, "tau": None, "body_y": None,
+           "final_mean_speed_mps": None, "final_apex_speed_mps": None, "t": None, "tau": None,
+           "body_y": None,
            "reason": None}
     if run.fell or len(apexes) <= TRANSITION_STRIDES or not rows:
         end = f"falls at {result.t[-1]:.2f} s" if run.fell else "stops hopping"
@@ -71,8 +73,7 @@ def _xmp2_transient(before, after, in_place: bool) -> dict:
     final = rows[-1]
     out["settle_gaits"] = first_settled(
         [abs(r["apex_height_m"] - final["apex_height_m"]) < APEX_TOLERANCE_M
-         and abs(r["apex_speed_mps"] - final["apex_speed_mps"]) < SPEED_TOLERANCE_MPS
-         for r in rows])
+         and speed_within(r, final["mean_speed_mps"]) for r in rows])
     out["settle_gaits_to_target"] = studies.segment_errors(run)["after"]["settle_gaits"]
     a, b = (0.0, apexes[TRANSITION_STRIDES - 1].t) if in_place else (
         apexes[0].t, apexes[TRANSITION_STRIDES].t)
@@ -80,6 +81,7 @@ def _xmp2_transient(before, after, in_place: bool) -> dict:
     t, tau = result.t[window], result.tau[window]
     out.update(effort=float(np.trapezoid(tau ** 2, t)), peak_torque_Nm=float(np.max(np.abs(tau))),
                final_apex_height_m=final["apex_height_m"],
+               final_mean_speed_mps=final["mean_speed_mps"],
                final_apex_speed_mps=final["apex_speed_mps"], t=t - a, tau=tau,
                body_y=result.body_pos[window, 1])
     return out
@@ -100,6 +102,7 @@ def _case(name: str, before, after, in_place: bool) -> tuple[dict, dict]:
              "xmp2_settle_gaits_to_target": xmp2["settle_gaits_to_target"],
              "xmp2_peak_torque_Nm": xmp2["peak_torque_Nm"], "xmp2_fell": xmp2["fell"],
              "xmp2_final_apex_height_m": xmp2["final_apex_height_m"],
+             "xmp2_final_mean_speed_mps": xmp2["final_mean_speed_mps"],
              "xmp2_final_apex_speed_mps": xmp2["final_apex_speed_mps"],
              "xmp2_reason": xmp2["reason"],
              "steady_effort_before": None if in_place else start.effort,
@@ -232,7 +235,10 @@ def _comment(c: dict) -> str:
                      + ", ".join(f"{1e3 * d:.2f}" for d in c["resimulation_touchdown_depths_m"])
                      + " mm")
     final = ("n/a" if c["xmp2_final_apex_speed_mps"] is None else
-             f"{c['xmp2_final_apex_height_m']:.4f} m at {c['xmp2_final_apex_speed_mps']:.3f} m/s")
+             f"{c['xmp2_final_apex_height_m']:.4f} m at apex speed "
+             f"{c['xmp2_final_apex_speed_mps']:.3f} m/s"
+             + ("" if c["xmp2_final_mean_speed_mps"] is None else
+                f", mean speed {c['xmp2_final_mean_speed_mps']:.3f} m/s"))
     steady = ("from and to apexes at rest (solve_stride finds no periodic stride at "
               "ẋ_des = 0)" if c["steady_effort_before"] is None else
               f"steady optimal strides: {c['steady_effort_before']:.3f} N²m²s before, "

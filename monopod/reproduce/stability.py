@@ -68,7 +68,7 @@ def run(out_dir: Path) -> FigureResult:
     def cell(name: str) -> str:
         return "; ".join(
             f"{t}: max |μ| {e['max_abs_multiplier']:.3f} (apex {e['apex_height_m']:.4f} m, "
-            f"{e['apex_speed_mps']:.3f} m/s"
+            f"apex speed {e['apex_speed_mps']:.3f} m/s"
             + ("" if e["periodic"] else
                "; NOT steady: the next apex moves "
                f"{1e3 * e['period_residual']['apex_height_m']:+.2f} mm, "
@@ -113,6 +113,7 @@ def run(out_dir: Path) -> FigureResult:
     for terrain in TERRAINS:
         stride = _robust_stride(TABLE3_TERRAINS[terrain], h_des, xdot_des)
         effort[terrain] = {"effort_N2m2s": stride.effort, "apex_height_m": stride.apex_height,
+                           "mean_speed_mps": stride.mean_speed,
                            "apex_speed_mps": stride.apex_speed}
     summary["effort"] = {"xmp2_robust": effort}
     summary["low_speed"] = {name: {terrain: {f"{v:g}": _low_speed_run(name, terrain, v)
@@ -214,7 +215,7 @@ def comparison_rows(previous: dict, summary: dict, labels: dict) -> list[ReportR
             speed = [v["speed_error_mps"] for v in segs.values()
                      if v["speed_error_mps"] is not None]
             parts.append("tracking (Fig. 10, worst segment): "
-                         + (f"apex {1e3 * max(apex):.2f} mm, speed {max(speed):.3f} m/s, "
+                         + (f"apex {1e3 * max(apex):.2f} mm, mean speed {max(speed):.3f} m/s, "
                             if apex and speed else "")
                          + f"acceptance met on {sum(v['accepted'] for v in segs.values())} of "
                          f"{len(segs)} terrains; "
@@ -295,8 +296,8 @@ def h_des_low() -> float:
 
 
 def _low_speed_run(name: str, terrain: str, xdot_des: float) -> dict:
-    """One low-speed run from the set point: fell, apex and speed errors (mean of the last
-    gaits, m and m/s), whether the controller flagged its last gaits unreachable."""
+    """One low-speed run from the set point: fell, apex and mean-speed errors (mean of the
+    last gaits, m and m/s), whether the controller flagged its last gaits unreachable."""
     run = studies.closed_loop(name, TABLE3_TERRAINS[terrain], h_des=h_des_low(),
                               xdot_des=xdot_des, duration=LOW_SPEED_DURATION_S)
     e = next(iter(studies.segment_errors(run).values()))
