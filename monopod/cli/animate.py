@@ -92,12 +92,13 @@ def _stride_file(path: Path) -> str | None:
                 return None
             terrain, objective = str(data["terrain"]), str(data["objective"])
             h_des, xdot_des = float(data["h_des"]), float(data["xdot_des"])
+            speed = f" --speed {data['speed']}" if "speed" in data.files else ""
     except Exception:   # unreadable: SimResult.load's message stands
         return None
     if terrain not in TERRAIN_PRESETS:   # a custom terrain: its values are not in the file
         terrain = "KEY=VALUE,... (the stride's terrain)"
     return (f"{path} is an optimal stride (saved by 'monopod optimize --out'), not a "
             "simulated run: animate it beside x-MP-II's with 'monopod optimize --terrain "
-            f"{terrain} --h-des {h_des:g} --xdot-des {xdot_des:g} --objective {objective} "
+            f"{terrain} --h-des {h_des:g} --xdot-des {xdot_des:g}{speed} --objective {objective} "
             f"--guess {path} --animate FILE.gif' (solves again from it), or animate a run "
             "saved by 'monopod simulate --out RUN.npz'")

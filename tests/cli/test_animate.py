@@ -16,7 +16,7 @@ def _stride_file(path):
                   F_t=np.zeros(5), F_g=np.zeros(5), torque_t=np.zeros(3), torque=np.zeros(3),
                   y_e=0.0, cost=1.0, effort=1.0, positive_work=0.5, status="Solve_Succeeded",
                   iterations=10, solve_time_s=1.0, resimulation_defect=1e-6,
-                  phases=["flight", "stance", "flight"], in_place=False)
+                  phases=["flight", "stance", "flight"], in_place=False, speed="apex")
     StrideSolution.save(SimpleNamespace(**fields), path)
 
 
@@ -31,8 +31,8 @@ def test_a_stride_file_says_what_it_is_and_what_to_run(tmp_path, capsys):
     _stride_file(stride)
     err = refused(["animate", str(stride), "--out", str(tmp_path / "a.gif")], capsys)
     assert f"{stride} is an optimal stride (saved by 'monopod optimize --out')" in err
-    assert (f"monopod optimize --terrain soft --h-des 0.33 --xdot-des 0.8 --objective effort "
-            f"--guess {stride} --animate FILE.gif") in err
+    assert (f"monopod optimize --terrain soft --h-des 0.33 --xdot-des 0.8 --speed apex "
+            f"--objective effort --guess {stride} --animate FILE.gif") in err
 
 
 def test_an_unusable_out_is_named(tmp_path, capsys):
