@@ -49,9 +49,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
           "verdict (the last line, and --json's 'verdict'):\n"
         + "\n".join(f"  {key:<12} " + wrap(text, 74).replace("\n", "\n" + " " * 15)
                     for key, text in studies.VERDICT_OUTCOMES.items())
-        + "\nand whether the acceptance is met: within "
-          f"{1e3 * studies.APEX_TOLERANCE_M:g} mm and {studies.SPEED_TOLERANCE_MPS:g} m/s of the "
-          f"set point within {studies.SETTLE_GAITS} gaits, no fall.")
+        + "\nand whether the acceptance is met: apex within "
+          f"{1e3 * studies.APEX_TOLERANCE_M:g} mm and mean speed within "
+          f"{studies.SPEED_TOLERANCE_MPS:g} m/s of the set point within "
+          f"{studies.SETTLE_GAITS} gaits, no fall.")
     sim.add_argument("--controller", choices=tuple(CONTROLLERS), default=DEFAULT_CONTROLLER,
                      help="the controller (see 'controllers' below; the default, "
                           "monopod.controllers.DEFAULT_CONTROLLER, is the one of every "
@@ -62,7 +63,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "'terrains' below)")
     sim.add_argument("--h-des", type=positive_number, default=0.33,
                      help="apex-height set point (m)")
-    sim.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
+    sim.add_argument("--xdot-des", type=float, default=0.8,
+                     help="forward-speed set point (m/s): the controllers aim at it as the "
+                          "apex speed (the paper's ẋ_des); the acceptance judges the mean "
+                          "speed over each stride")
     sim.add_argument("--h0", type=positive_number, default=None,
                      help="initial apex height (m); default: --h-des")
     sim.add_argument("--xdot0", type=float, default=None,
@@ -92,7 +96,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, default=None,
                      help="save the full result (.npz; monopod.results.SimResult.load reads it)")
     sim.add_argument("--plot", type=Path, default=None,
-                     help="save a figure (.png): apex height and speed per gait, torque, leg angle")
+                     help="save a figure (.png): apex height and apex speed per gait, torque, "
+                          "leg angle")
     sim.add_argument("--animate", type=Path, default=None, metavar="FILE",
                      help=f"animate the whole run into FILE ({', '.join(ANIMATION_FORMATS)}) "
                           "at 0.1x speed "
@@ -103,7 +108,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           "run stopped: t_s, duration_s; else null), 'status' (the run's: "
                           "'complete', 'fell at ...', 'error: ...', 'interrupted at ...'), "
                           "'verdict' (outcome, accepted, fell_at_s, apex_height_m, "
-                          "apex_speed_mps, settle_gaits, line) and 'gaits', a list of "
+                          "mean_speed_mps, apex_speed_mps, settle_gaits, line) and 'gaits', a "
+                          "list of "
                           "objects, one per gait with an apex, with keys "
                           + ", ".join(studies.GAIT_ROW_FIELDS) + " (see 'gait summary' below)")
     return sim

@@ -42,7 +42,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                            "(Table 3) or custom key=value pairs, as for simulate")
     stab.add_argument("--h-des", type=positive_number, default=0.33,
                       help="apex-height set point (m)")
-    stab.add_argument("--xdot-des", type=float, default=0.8, help="forward-speed set point (m/s)")
+    stab.add_argument("--xdot-des", type=float, default=0.8,
+                      help="forward-speed set point (m/s), the controller's apex-speed target")
     stab.add_argument("--settle-gaits", type=int, default=stability.SETTLE_GAITS,
                       help="gaits simulated before the steady apex is taken")
     stab.add_argument("--gaits", type=int, default=1, metavar="N",

@@ -62,7 +62,8 @@ POINT_KEYS = {
     "n": "force exponent of (18) (-, >= 1)",
     "max_lambda": "largest λ_r of (19)-(20), permanent deformation as in Fig. 12 (-, >= 1)",
     "h_des": "apex-height set point (m)",
-    "xdot_des": "forward-speed set point (m/s)",
+    "xdot_des": ("forward-speed set point (m/s): the controllers aim at it as the apex speed, "
+                 "`accepted` and the optimum take it as the mean speed over the stride"),
     "h0": "initial apex height (m, default h_des)",
     "xdot0": "initial forward speed (m/s, default xdot_des)",
     "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers; "
