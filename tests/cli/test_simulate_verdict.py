@@ -31,8 +31,8 @@ def test_a_held_set_point_says_held_and_acceptance_met(tmp_path, capsys):
     assert lines[-1].startswith("verdict: held h_des 0.33 m, xdot_des 0.8 m/s")
     assert "acceptance met" in lines[-1] and verdict["fell_at_s"] is None
     rows = document["gaits"][-studies.TAIL_GAITS:]
-    assert verdict["apex_height_m"] == pytest.approx(
-        sum(r["apex_height_m"] for r in rows) / len(rows), rel=1e-12)
+    for key in ("apex_height_m", "mean_speed_mps", "apex_speed_mps"):
+        assert verdict[key] == pytest.approx(sum(r[key] for r in rows) / len(rows), rel=1e-12)
     assert all(r["unreachable"] is False for r in document["gaits"])
 
 
@@ -44,6 +44,7 @@ def test_a_set_point_beyond_the_actuator_says_unreachable_and_the_gait_held(tmp_
     assert lines[-1] == verdict["line"]
     assert lines[-1].startswith("verdict: unreachable h_des 0.4 m, xdot_des 1.4 m/s: the gait "
                                 f"held instead is apex {verdict['apex_height_m']:.4f} m, "
+                                f"mean speed {verdict['mean_speed_mps']:.4f} m/s (apex speed "
                                 f"{verdict['apex_speed_mps']:.4f} m/s")
     assert "acceptance NOT met" in lines[-1]
     assert any(r["unreachable"] for r in document["gaits"][-studies.TAIL_GAITS:])
