@@ -21,8 +21,10 @@ OUT.mkdir(parents=True, exist_ok=True)
 # %% [markdown]
 # ## x-MP-II's stride and the optimum
 # `xmp2_stride` simulates x-MP-II at the set points and cuts its last complete stride;
-# its states warm-start the optimisation. The stride is returned even where x-MP-II fell
-# or missed the set point: its `verdict` says whether the costs can be compared.
+# its states warm-start the optimisation. The optimum is held to the mean forward speed
+# ẋ_des (apex-to-apex distance over the period). The stride is returned even where x-MP-II
+# fell or missed the set point: its `verdict`, by the same speed, says whether the costs can
+# be compared.
 
 # %%
 robot, h_des, xdot_des = TABLE4_ROBOT, 0.33, 0.8     # m, m/s
