@@ -208,13 +208,6 @@ def cost_of_transport(solution: StrideSolution, robot: DetailedModelParams) -> f
     return solution.positive_work / (weight * distance) if distance > 0 else math.inf
 
 
-def apex_speed(solution: StrideSolution) -> float:
-    """The body's forward speed at the stride's apex (m/s): ẋ = ẋ_ft − l̇ sin γ − l γ̇ cos γ
-    at t = 0."""
-    (l, gamma), (l_dot, gamma_dot, x_ft_dot) = solution.q[0, :2], solution.qdot[0, :3]
-    return float(x_ft_dot - l_dot * math.sin(gamma) - l * gamma_dot * math.cos(gamma))
-
-
 def _grid_speed(xdot: float) -> float:
     """A speed rounded to 1e-6 m/s: the key of the search's records."""
     return round(float(xdot), 6)
@@ -272,7 +265,7 @@ class _NodeSearch:
             status = getattr(exc, "status", None) or "No_Held_Gait"
             rec.failures.append((transcription, start, status))
             return None
-        entry = {"effort": float(s.effort), "apex_speed_mps": apex_speed(s),
+        entry = {"effort": float(s.effort), "apex_speed_mps": s.apex_speed,
                  "cost_of_transport": cost_of_transport(s, self.robot),
                  "slip_s": float(s.slip_interval[1] - s.slip_interval[0]), "start": start}
         known = rec.strides.get(transcription)

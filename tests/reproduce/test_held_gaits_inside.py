@@ -46,7 +46,7 @@ def test_every_held_gait_has_a_stride(tables):
 
 def test_the_maps_verdicts_are_the_envelopes(tables):
     envelope, mapped = tables
-    for r in mapped.drop_duplicates(list(NODE) + ["xdot_des"]).itertuples(index=False):
+    for r in mapped.drop_duplicates([*NODE, "xdot_des"]).itertuples(index=False):
         inside = any(low - 1e-9 <= r.xdot_des <= high + 1e-9
                      for low, high in _runs(envelope, r))
         assert (r.envelope_verdict == "stride") == inside, r
