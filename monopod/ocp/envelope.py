@@ -25,8 +25,8 @@ The search at a node (speed_range):
 - From each start that solves, the speed is continued up and down the grid
   ENVELOPE_SPEEDS_MPS (the map's speeds, then coarser to 3 m/s), every solve warm-started
   from the last stride of the chain, until a speed without a stride found (the bracket is
-  then bisected to ENVELOPE_RESOLUTION_MPS) or one the search has already solved (the
-  chains join).
+  then bisected, to ENVELOPE_RESOLUTION_MPS within the map's speeds) or one the search has
+  already solved (the chains join).
 - The ranges reported are the union of what every chain found (`intervals_mps`: runs of
   speeds tried in a row that all have a stride).
 
@@ -74,7 +74,8 @@ ENVELOPE_SPEEDS_MPS = tuple(sorted(
        for i in range(round((MAX_SPEED_MPS - FINE_UP_TO_MPS) / COARSE_STEP_MPS) + 1)}))
 """The grid of mean speeds the search solves on (m/s)."""
 ENVELOPE_RESOLUTION_MPS = 0.05
-"""After a failure the boundary is bisected until the bracket is this narrow (m/s)."""
+"""After a failure below FINE_UP_TO_MPS the boundary is bisected until the bracket is this
+narrow (m/s); above it, once (to half COARSE_STEP_MPS)."""
 ENVELOPE_SEEDS_MPS = (1.1, 0.8, 1.4)
 """The seeds' speeds (m/s), tried in this order; a seed whose speed already has a stride is
 skipped, so a node with strides usually costs one seed."""
@@ -318,7 +319,10 @@ class _NodeSearch:
 
     def _bisect(self, good: float, bad: float, last: StrideSolution, kind: str,
                 start: str) -> None:
-        while abs(bad - good) > self.resolution + 1e-9:
+        """Bisect [good, bad] to the resolution (above FINE_UP_TO_MPS, once)."""
+        resolution = self.resolution if min(good, bad) < FINE_UP_TO_MPS else \
+            0.5 * COARSE_STEP_MPS
+        while abs(bad - good) > resolution + 1e-9:
             middle = _grid_speed(0.5 * (good + bad))
             if self.solved(middle):
                 return
@@ -503,7 +507,8 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
                  settings: OcpSettings = CRUDE_SETTINGS,
                  max_iterations: int = CRUDE_ITERATIONS) -> list[dict]:
     """The crude route (the spring-mass stride of the set point alone, no warm start, no
-    slip) at the slowest, middle and fastest speed with a no-slip stride of a node.
+    slip) at the slowest, middle and fastest speed with a no-slip stride of a node, up to
+    FINE_UP_TO_MPS (the map's speeds).
 
     Parameters
     ----------
@@ -525,7 +530,8 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
         Per speed checked: xdot_mps, status (IPOPT's), route (the route that succeeded,
         None on failure), time_s (s), success. Empty without a no-slip stride at the node.
     """
-    solved = [r["xdot_mps"] for r in found["speeds"] if r["verdict_no_slip"] == "stride"]
+    solved = [r["xdot_mps"] for r in found["speeds"] if r["verdict_no_slip"] == "stride"
+              and r["xdot_mps"] <= FINE_UP_TO_MPS]
     if not solved:
         return []
     middle = min(solved, key=lambda v: abs(v - 0.5 * (min(solved) + max(solved))))

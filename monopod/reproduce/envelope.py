@@ -336,8 +336,9 @@ def run(out_dir: Path) -> FigureResult:
         f"{sum(p['held_gaits_solved'] for p in points)} solved"),
         ReportRow(claim="(no paper claim) the crude guess across the envelope",
                   ours=f"{solved} of {len(checks)} no-slip strides found by the envelope "
-                  "(slowest, middle, fastest speed of every node) solve from the spring-mass "
-                  "stride alone within the crude route's iteration budget",
+                  "(slowest, middle, fastest speed of every node up to "
+                  f"{FINE_UP_TO_MPS:g} m/s) solve from the spring-mass stride alone within the "
+                  "crude route's iteration budget",
                   comment="the fastest and slowest strides sit on the envelope's boundary, where "
                   "IPOPT needs a good start most; "
                   + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:.3g}, max λ "
