@@ -739,8 +739,10 @@ class StrideExistence:
 
 def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                   xdot_des: float, *, settings: OcpSettings | None = None,
-                  allow_slip: bool = False) -> StrideExistence:
-    """Solve the periodic minimum-effort stride at one set point (route 'auto').
+                  allow_slip: bool = True) -> StrideExistence:
+    """Solve the periodic minimum-effort stride at one set point (route 'auto'), as the
+    envelope does: without slip first, then, with allow_slip, with the foot sliding after
+    touchdown.
 
     Parameters
     ----------
@@ -751,31 +753,36 @@ def stride_exists(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     h_des : float
         Apex height (m).
     xdot_des : float
-        Forward speed (m/s).
+        Mean forward speed over the stride (m/s).
     settings : OcpSettings, optional
         Mesh and solver settings.
     allow_slip : bool
-        Let the foot slide after touchdown.
+        Strides may slip (TRANSCRIPTIONS, in order); False: no-slip strides only.
 
     Returns
     -------
     StrideExistence
-        Truthy when a stride exists; IPOPT's status either way. A failed solve is "no
-        stride found" within the solver's limits, a lower bound of what exists.
+        Truthy when a stride exists; IPOPT's status either way (the last solve's), the
+        solve time summed over the transcriptions tried. A failed solve is "no stride
+        found" within the solver's limits, not a proof that none exists.
 
     Raises
     ------
     ValueError
         A parameter is out of range (the message names it).
     """
-    try:
-        solution = solve_stride(robot, terrain, h_des, xdot_des, objective="effort", guess="auto",
-                                settings=settings, allow_slip=allow_slip)
-    except OcpFailed as exc:
-        return StrideExistence(exists=False, status=exc.status, solve_time_s=exc.solve_time_s)
-    return StrideExistence(exists=True, status=solution.status, solve_time_s=solution.solve_time_s,
-                           solution=solution)
-
+    spent, status = 0.0, None
+    for kind in TRANSCRIPTIONS if allow_slip else TRANSCRIPTIONS[:1]:
+        try:
+            solution = solve_stride(robot, terrain, h_des, xdot_des, objective="effort",
+                                    speed="mean", guess="auto", settings=settings,
+                                    allow_slip=kind == "slip")
+        except OcpFailed as exc:
+            spent, status = spent + exc.solve_time_s, exc.status
+            continue
+        return StrideExistence(exists=True, status=solution.status,
+                               solve_time_s=spent + solution.solve_time_s, solution=solution)
+    return StrideExistence(exists=False, status=status, solve_time_s=spent)
 
 
 NEAREST_COUNT = 3

@@ -5,9 +5,9 @@
 Summary: per case `max_lambda_<λ>` the segment errors of x-MP-II per Table 2 (energies (45),
 (46)); under `xmp2_full_energy` the same for the full energies (43), (44); under
 `xmp2_robust` the same for the robust x-MP-II (the default controller), each segment with a
-`reachable` flag (the OCP feasibility envelope's verdict at the segment's terrain and set
-point), IPOPT's status, whether the controller held the set point, and the count of gaits
-it flagged `unreachable`; under
+`stride_found` flag (a periodic stride with |τ| ≤ τ_max solved at the segment's terrain and
+set point, slip allowed, as the envelope does), IPOPT's status, whether the controller held
+the set point, and the count of gaits it flagged `unreachable`; under
 `xmp2_robust_ablation` the robust controller at max λ = 3 without target shaping and
 without the angle band."""
 from __future__ import annotations
@@ -87,7 +87,7 @@ def run(out_dir: Path) -> FigureResult:
     summary["xmp2_robust"] = {}
     for lam in FIG12_MAX_LAMBDAS:
         entry = case("xmp2_robust", lam)
-        for seg, flags in _reachability(runs[("xmp2_robust", lam)]).items():
+        for seg, flags in _strides_found(runs[("xmp2_robust", lam)]).items():
             entry[seg].update(flags)
         summary["xmp2_robust"][f"max_lambda_{lam:g}"] = entry
     ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA), **opts)
@@ -173,10 +173,10 @@ def _saturated(run) -> int:
     return sum(abs(s.tau_unsaturated) > tau_max for s in run.controller.steps)
 
 
-def _reachability(run) -> dict[str, dict]:
-    """Per segment: `reachable` (the OCP feasibility envelope's verdict: a periodic stride
-    with |τ| ≤ τ_max exists at the segment's terrain and set point, monopod.ocp.
-    stride_exists), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
+def _strides_found(run) -> dict[str, dict]:
+    """Per segment: `stride_found` (a periodic stride with |τ| ≤ τ_max solved at the
+    segment's terrain and set point, monopod.ocp.stride_exists: without slip, then with
+    it), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
     set point itself, unshaped and without falling, over the segment's last TAIL_GAITS
     gaits, apex height and mean speed: a gait of its own exists) and `unreachable_gaits`
     (gaits whose program the controller flagged unreachable)."""
@@ -190,7 +190,7 @@ def _reachability(run) -> dict[str, dict]:
                 and all(abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
                         and speed_within(r, seg.xdot_des) for r in tail))
         stride = stride_exists(TABLE4_ROBOT, seg.terrain, seg.h_des, seg.xdot_des)
-        out[seg.key] = {"reachable": stride.exists, "ocp_status": stride.status,
+        out[seg.key] = {"stride_found": stride.exists, "ocp_status": stride.status,
                         "held_by_controller": held,
                         "unreachable_gaits": sum(bool(r["unreachable"]) for r in mine)}
     return out
@@ -198,27 +198,27 @@ def _reachability(run) -> dict[str, dict]:
 
 def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
     segments = [seg for seg in errs]
-    reachable = [seg for seg in segments if entry[seg]["reachable"]]
-    met = [seg for seg in reachable if errs[seg]["accepted"]]
+    found = [seg for seg in segments if entry[seg]["stride_found"]]
+    met = [seg for seg in found if errs[seg]["accepted"]]
     shaped = [f"{seg} ({entry[seg]['unreachable_gaits']} gaits)" for seg in segments
               if entry[seg]["unreachable_gaits"]]
     fell = any(e["fell"] for e in errs.values())
     disagree = [seg for seg in segments
-                if entry[seg]["held_by_controller"] and not entry[seg]["reachable"]]
+                if entry[seg]["held_by_controller"] and not entry[seg]["stride_found"]]
     return ReportRow(
         claim=f"max λ = {lam:g}: (the project's controller) robust x-MP-II never falls and meets "
-        "the acceptance where the set point is reachable",
-        ours="; ".join(f"{seg}: {fmt_errors(e)}" + ("" if entry[seg]["reachable"] else
-                                               f" [outside the envelope: "
+        "the acceptance where a stride exists at the set point",
+        ours="; ".join(f"{seg}: {fmt_errors(e)}" + ("" if entry[seg]["stride_found"] else
+                                               f" [no stride found: "
                                                f"{entry[seg]['ocp_status']}]")
                   for seg, e in errs.items()),
         comment=("fell. " if fell else "never falls. ")
-        + f"Acceptance ({ACCEPTANCE}) on the reachable segments: {len(met)} of "
-        f"{len(reachable)} met"
+        + f"Acceptance ({ACCEPTANCE}) on the segments with a stride: {len(met)} of "
+        f"{len(found)} met"
         + ("; targets shaped (flagged unreachable, the torque saturated gait after gait) on "
            + ", ".join(shaped) if shaped else "; no gait flagged unreachable")
-        + ". reachable: the OCP feasibility envelope's verdict at the segment's terrain and "
-        "set point (a periodic stride with |τ| ≤ τ_max found, monopod.ocp.stride_exists)"
+        + ". A stride: a periodic stride with |τ| ≤ τ_max solved at the segment's terrain "
+        "and set point (monopod.ocp.stride_exists, slip allowed, as the envelope)"
         + ("; the controller held the set point where the OCP found no stride on "
            + ", ".join(disagree) + " (a failed solve is a lower bound of what exists)"
            if disagree else "") + ".")
