@@ -8,7 +8,7 @@ import pytest
 
 from monopod import cli, comparison, ocp
 
-ENVELOPE = importlib.import_module("monopod.ocp.envelope")   # the module, not ocp.envelope()
+NEAREST = importlib.import_module("monopod.ocp.nearest")
 
 
 def test_the_optimum_beside_a_controller_in_the_table_and_the_json(tmp_path, capsys):
@@ -45,7 +45,7 @@ def test_a_failed_optimisation_is_4_and_the_controllers_are_still_printed(monkey
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(comparison, "solve_stride", failing)
-    monkeypatch.setattr(ENVELOPE, "nearest_strides", lambda *args, **kwargs: [])
+    monkeypatch.setattr(NEAREST, "nearest_strides", lambda *args, **kwargs: [])
     out = tmp_path / "compare.json"
     assert cli.main(["compare", "--controllers", "xmp2_robust", "--duration", "2",
                      "--json", str(out)]) == 4

@@ -62,7 +62,7 @@ def test_the_envelope_table_answers_for_its_own_grounds(failing, tmp_path, capsy
 
 
 def test_max_iterations_reaches_the_solver(failing, monkeypatch):
-    monkeypatch.setattr(importlib.import_module("monopod.ocp.envelope"), "nearest_strides",
+    monkeypatch.setattr(importlib.import_module("monopod.ocp.nearest"), "nearest_strides",
                         lambda *args, **kwargs: [])
     assert cli.main(["optimize", "--max-iterations", "1500"]) == 4
     assert failing["max_iterations"] == 1500
