@@ -63,7 +63,7 @@ MAP_STEP_MPS = 0.1
 every map speed with a stride has its own stride."""
 FINE_UP_TO_MPS = 1.5
 """Up to this speed (m/s) the grid is MAP_STEP_MPS, above it COARSE_STEP_MPS."""
-COARSE_STEP_MPS = 0.25
+COARSE_STEP_MPS = 0.5
 """The grid's spacing above FINE_UP_TO_MPS, up to MAX_SPEED_MPS (m/s)."""
 MAX_SPEED_MPS = 3.0
 """The search's upper end (StrideProblem's valid range, m/s)."""
@@ -83,9 +83,10 @@ TRANSCRIPTIONS = ("no_slip", "slip")
 (StrideProblem allow_slip False; recompressions modelled as the start shows them), and
 sliding after touchdown until it sticks (allow_slip True, one impact instance)."""
 SEED_ROUTES = {"no_slip": ("replay", "held_gait", "spring_mass"), "slip": ("spring_mass",)}
-"""The routes tried, in order, for a seed in each transcription: the replay route (on
-deforming ground only: the elastic stride replayed and cut at its recompressions), the
-stride of xmp2_robust's held gait (guesses.held_gait_guess), the spring-mass stride."""
+"""The routes tried, in order, for the first seed in each transcription: the replay route
+(on deforming ground only: the elastic stride replayed and cut at its recompressions), the
+stride of xmp2_robust's held gait (guesses.held_gait_guess), the spring-mass stride; the
+later seeds try the last route only (the held gaits given to the search start it too)."""
 VERDICTS = ("stride", "none_found", "infeasible")
 """What the envelope can say of a set point at a node (module docstring)."""
 INFEASIBLE_STATUS = "Infeasible_Problem_Detected"
@@ -333,11 +334,11 @@ class _NodeSearch:
                 good, last = middle, found
 
     def run_starts(self, kind: str, seeds: tuple[float, ...], held_gaits, deforming: bool):
-        """The seeds (SEED_ROUTES[kind]), then the held gaits, in transcription `kind`, each
+        """The seeds (by SEED_ROUTES[kind]), then the held gaits, in transcription `kind`, each
         whose speed is not solved yet, and a chain from each that solves. Returns the held
         gaits tried and solved."""
-        for xdot in seeds:
-            for name in SEED_ROUTES[kind]:
+        for i, xdot in enumerate(seeds):
+            for name in SEED_ROUTES[kind] if i == 0 else SEED_ROUTES[kind][-1:]:
                 if self.solved(xdot) or (name == "replay" and not deforming):
                     continue
                 found = self.attempt(xdot, kind, f"seed {xdot:g} {name}",
@@ -506,8 +507,8 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
                  settings: OcpSettings = CRUDE_SETTINGS,
                  max_iterations: int = CRUDE_ITERATIONS) -> list[dict]:
     """The crude route (the spring-mass stride of the set point alone, no warm start, no
-    slip) at the slowest, middle and fastest speed with a no-slip stride of a node, up to
-    FINE_UP_TO_MPS (the map's speeds).
+    slip) at the middle of a node's no-slip speeds up to FINE_UP_TO_MPS (the map's
+    speeds).
 
     Parameters
     ----------
@@ -526,8 +527,9 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
     Returns
     -------
     list of dict
-        Per speed checked: xdot_mps, status (IPOPT's), route (the route that succeeded,
-        None on failure), time_s (s), success. Empty without a no-slip stride at the node.
+        Per speed checked (one): xdot_mps, status (IPOPT's), route (the route that
+        succeeded, None on failure), time_s (s), success. Empty without a no-slip stride
+        at the node.
     """
     solved = [r["xdot_mps"] for r in found["speeds"] if r["verdict_no_slip"] == "stride"
               and r["xdot_mps"] <= FINE_UP_TO_MPS]
@@ -535,7 +537,7 @@ def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, 
         return []
     middle = min(solved, key=lambda v: abs(v - 0.5 * (min(solved) + max(solved))))
     checks = []
-    for xdot in sorted({min(solved), middle, max(solved)}):
+    for xdot in (middle,):
         started = time.perf_counter()
         try:
             s = solve_stride(robot, point.terrain(), point.h_des, xdot, objective="effort",

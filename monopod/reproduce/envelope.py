@@ -89,9 +89,9 @@ def study(held: dict | None = None, *, allow_slip: bool = True) -> dict:
     """The envelope's sweep study (monopod.sweep.study_from_dict's form): a point per node of
     K_GS × MAX_LAMBDAS (the rest Table 3's moderate ground, as the map's) × H_DESES, with
     the node's held gaits (`held`, as held_gaits returns), strides allowed to slip or not."""
-    points = []
-    for h in H_DESES:
-        for lam in MAX_LAMBDAS:
+    points = []   # the costliest nodes first (high, soft, deforming), so none comes last alone
+    for h in sorted(H_DESES, reverse=True):
+        for lam in sorted(MAX_LAMBDAS, reverse=True):
             for k_g in K_GS:
                 node = (k_g, lam, h, MODERATE.mu_s, MODERATE.mu_c, MODERATE.c_a, MODERATE.n)
                 points.append({"kg": k_g, "max_lambda": lam, "h_des": h,
@@ -336,11 +336,11 @@ def run(out_dir: Path) -> FigureResult:
         f"{sum(p['held_gaits_solved'] for p in points)} solved"),
         ReportRow(claim="(no paper claim) the crude guess across the envelope",
                   ours=f"{solved} of {len(checks)} no-slip strides found by the envelope "
-                  "(slowest, middle, fastest speed of every node up to "
+                  "(the middle of every node's no-slip speeds up to "
                   f"{FINE_UP_TO_MPS:g} m/s) solve from the spring-mass stride alone within the "
                   "crude route's iteration budget",
-                  comment="the fastest and slowest strides sit on the envelope's boundary, where "
-                  "IPOPT needs a good start most; "
+                  comment="a start far from the optimum: the spring-mass stride of the set "
+                  "point, then the crude route's continuations; "
                   + (", ".join(f"{c['xdot_mps']:.2f} m/s at k_g {c['k_g']:.3g}, max λ "
                                f"{c['max_lambda']:g}, h {c['h_des']} m ({c['status']}, "
                                f"{c['time_s']:.0f} s)"

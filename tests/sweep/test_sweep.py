@@ -430,12 +430,13 @@ def test_an_envelope_study_resolves_the_maps_terrains():
                                                   reproduction.HeldGait("xmp2_robust", 0.3))}
     study = study_from_dict(reproduction.study(held))
     assert study.kind == "envelope" and len(study.points) == 27
-    first = study.points[0]
-    assert set(first) == set(spec.INPUT_COLUMNS["envelope"])
+    assert all(set(p) == set(spec.INPUT_COLUMNS["envelope"]) for p in study.points)
+    first = study.points[0]      # the costliest first: soft, deforming, high
+    assert (first["kg"], first["max_lambda"], first["h_des"]) == (5e4, 3.0, 0.36)
     assert (first["mu_s"], first["mu_c"], first["c_a"], first["n"]) == (0.6, 0.5, 0.2, 1.5)
-    assert (first["kg"], first["max_lambda"], first["h_des"]) == (5e4, 1.0, 0.31)
-    assert first["held_gaits"] == "xmp2:0.6,xmp2_robust:0.3" and first["allow_slip"] is True
-    assert all(p["held_gaits"] == "" for p in study.points[1:])
+    (held,) = [p for p in study.points if p["held_gaits"]]
+    assert (held["kg"], held["max_lambda"], held["h_des"]) == (5e4, 1.0, 0.31)
+    assert held["held_gaits"] == "xmp2:0.6,xmp2_robust:0.3" and held["allow_slip"] is True
     assert sorted({p["kg"] for p in study.points}) == pytest.approx([5e4, 158113.883, 5e5])
 
 
