@@ -6,6 +6,7 @@ import pytest
 
 from monopod import ocp
 from monopod.ocp.envelope import (
+    ENVELOPE_RESOLUTION_MPS,
     ENVELOPE_SPEEDS_MPS,
     EnvelopePoint,
     HeldGait,
@@ -142,8 +143,8 @@ def test_the_search_does_not_depend_on_the_order_of_its_seeds():
     ends = [(r["xdot_min_mps"], r["xdot_max_mps"]) for r in runs]
     assert all(r["intervals_mps"] and len(r["intervals_mps"]) == 1 for r in runs)
     for low, high in ends[1:]:
-        assert low == pytest.approx(ends[0][0], abs=ocp.envelope.ENVELOPE_RESOLUTION_MPS)
-        assert high == pytest.approx(ends[0][1], abs=ocp.envelope.ENVELOPE_RESOLUTION_MPS)
+        assert low == pytest.approx(ends[0][0], abs=ENVELOPE_RESOLUTION_MPS)
+        assert high == pytest.approx(ends[0][1], abs=ENVELOPE_RESOLUTION_MPS)
     for r in runs:   # the map's speeds in range are solved there, effort stored
         solved = {row["xdot_mps"]: row for row in r["speeds"] if row["verdict"] == "stride"}
         assert all(v in solved and solved[v]["effort"] > 0
