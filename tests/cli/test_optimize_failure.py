@@ -53,7 +53,8 @@ def test_the_envelope_table_answers_for_its_own_grounds(failing, tmp_path, capsy
 
     (tmp_path / "reproduction").mkdir()
     pd.DataFrame([{"kg": 5e4, "max_lambda": 1.0, "h_des": 0.36, "mu_s": 0.6, "mu_c": 0.5,
-                   "c_a": 0.2, "n": 1.5, "xdot_min_mps": 0.3, "xdot_max_mps": 0.6}]).to_parquet(
+                   "c_a": 0.2, "n": 1.5, "allow_slip": True, "intervals_mps": "[[0.3, 0.6]]",
+                   "intervals_no_slip_mps": "[[0.3, 0.6]]", "speeds": "[]"}]).to_parquet(
         tmp_path / "reproduction" / "envelope.parquet")
     assert cli.main(["optimize", "--terrain", "kg=50000", "--h-des", "0.36",
                      "--xdot-des", "1.2"]) == 4

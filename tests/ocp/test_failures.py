@@ -92,9 +92,10 @@ def test_a_budget_below_one_iteration_is_refused(bad):
 
 
 def _node(k_g, h_des, low, high):
+    runs = [] if low is None else [[low, high]]
     return {"k_g": k_g, "max_lambda": 1.0, "h_des": h_des, "mu_s": MODERATE.mu_s,
             "mu_c": MODERATE.mu_c, "c_a": MODERATE.c_a, "n": MODERATE.n,
-            "xdot_min_mps": low, "xdot_max_mps": high}
+            "intervals_mps": runs, "intervals_no_slip_mps": runs, "speeds": []}
 
 
 def test_the_envelope_names_the_nearest_speeds_with_a_stride_on_the_same_ground():
