@@ -19,6 +19,8 @@ so `--help` does not pay for it.
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 import sys
 
 from monopod import stopping
@@ -84,10 +86,26 @@ def main(argv: list[str] | None = None) -> int:
                 args.command = "sweep plot"
             else:
                 args = build_parser().parse_args(argv)
-            return _run(args)
+            status = _run(args)
         except KeyboardInterrupt:
             print(f"monopod {command}: interrupted", file=sys.stderr)
-            return stopped_status()
+            status = stopped_status()
+    if as_program and status in (ExitCode.INTERRUPTED, ExitCode.TERMINATED):
+        leave(status)
+    return status
+
+
+def leave(status: int) -> None:
+    """End the process at once with `status` after a stop signal, its outputs already
+    written (every writer here closes its files before the command returns): the logs and
+    the standard streams are flushed, the interpreter's finalization is skipped. CasADi
+    objects of an interrupted simulation may still write through CasADi's Python logger
+    while the interpreter finalizes, without the GIL, which aborts the process (SIGABRT,
+    exit -6: seen once in the suite's test that stops many commands at once)."""
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    os._exit(int(status))
 
 
 def _run(args: argparse.Namespace) -> int:
