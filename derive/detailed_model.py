@@ -103,8 +103,10 @@ def derive() -> Section:
                      "position/velocity, m, m/s", pn),
     ]
     inside_integrators(functions)
-    pd = flight.pd_torque_spec()
-    functions += [pd, flight.prediction_spec(functions[0], pd, functions[3], PARAM_NAMES)]
+    pd, tracking = flight.pd_torque_spec(), flight.tracking_torque_spec()
+    functions += [pd, flight.prediction_spec(functions[0], pd, functions[3], PARAM_NAMES),
+                  tracking]
+    checks += flight.checks(pd, tracking)
     formulas = [
         ("Body position, Eqs. (24)–(25)", sp.Eq(sp.Symbol("p_body"), body, evaluate=False)),
         ("Leg CoM (mid-leg)", sp.Eq(sp.Symbol("p_leg"), leg_com, evaluate=False)),

@@ -1,12 +1,16 @@
-"""The Detailed Model's flight under the flight PD (5): what the robust x-MP-II predicts from a
-measured liftoff (the apex it will reach).
+"""The Detailed Model's hip torque laws: the flight PD (5), the program's tracking law that
+generalises it, and the flight under (5) that the robust x-MP-II predicts from a measured
+liftoff (the apex it will reach).
 
 Notation as in detailed_model: q = [l, γ, x_ft, y_ft] (m, rad, m, m), state x = [q, q̇];
 `program` = [γ_td (rad), k_p (Nm/rad), k_d (Nms/rad)], the flight PD's target and gains;
 `params` = [M, m_l, I_l, L, k, b_l, b_h, g]; tau_max the hip torque limit (Nm). In flight the
 ground forces are zero, so H q̈ + V = [0, τ, 0, 0] of (26), (A.1)-(A.3).
 
-`flight_pd_torque` is Eq. (5) saturated at τ_max (SymPy). `dm_flight_prediction` integrates
+`flight_pd_torque` is Eq. (5) saturated at τ_max (SymPy). `tracking_torque` is the law of a
+program that varies in time, τ = τ_ff + k_p (γ_ref − γ) + k_d (γ̇_ref − γ̇) saturated at
+τ_max, the torque inside the simulator's DAE in every phase: with τ_ff = 0, γ_ref = γ_td,
+γ̇_ref = 0 it is (5), which `checks` verifies symbolically. `dm_flight_prediction` integrates
 the derived model in flight: a fixed-step RK4 scheme (FLIGHT_STEP_S, FLIGHT_STEPS steps)
 over dm_terms and flight_pd_torque, composed in CasADi (a numerical scheme has no SymPy
 form), and checked against a numpy RK4 of the SymPy H, V on an eight times finer step.
@@ -17,7 +21,8 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from derive.section import FunctionSpec
+from derive import paper
+from derive.section import Check, FunctionSpec, compare
 
 FLIGHT_STEP_S = 5e-4
 """Step of the flight prediction (s, fixed-step RK4; the leg's ~330 rad/s extension mode
@@ -33,21 +38,65 @@ STATE_TOL = (1e-7, 5e-5)
 """The same for q (m, rad) and q̇ (m/s, rad/s) (measured: 3.4e-8 and 1.3e-5, in l̇)."""
 
 
+def _saturated(tau: sp.Expr, tau_max: sp.Symbol) -> sp.Expr:
+    """τ clipped to [−τ_max, τ_max]."""
+    return sp.Max(-tau_max, sp.Min(tau_max, tau, evaluate=False), evaluate=False)
+
+
 def pd_torque_spec() -> FunctionSpec:
     """Eq. (5), τ = k_p (γ_td − γ) − k_d γ̇, saturated at ±τ_max."""
     gamma, gammadot = sp.symbols("gamma gamma_dot", real=True)
     gamma_td, kp, kd = sp.symbols("gamma_td k_p k_d", real=True)
     tau_max = sp.Symbol("tau_max", positive=True)
     tau = kp * (gamma_td - gamma) - kd * gammadot                                    # (5)
-    saturated = sp.Max(-tau_max, sp.Min(tau_max, tau, evaluate=False), evaluate=False)
     return FunctionSpec(
         "flight_pd_torque",
         [("gamma", gamma), ("gamma_dot", gammadot),
          ("program", sp.Matrix([gamma_td, kp, kd])), ("tau_max", tau_max)],
-        [("tau", saturated)],
+        [("tau", _saturated(tau, tau_max))],
         "Eq. (5): the flight PD's hip torque (Nm) k_p (γ_td − γ) − k_d γ̇ saturated at "
         "±tau_max; gamma (rad), gamma_dot (rad/s), program = [γ_td (rad), k_p (Nm/rad), "
         "k_d (Nms/rad)], tau_max (Nm).")
+
+
+def tracking_torque_spec() -> FunctionSpec:
+    """The program's law, τ = τ_ff + k_p (γ_ref − γ) + k_d (γ̇_ref − γ̇), saturated at ±τ_max:
+    (5) generalised to a feed-forward torque and a leg-angle reference that vary in time."""
+    gamma, gammadot = sp.symbols("gamma gamma_dot", real=True)
+    tau_ff, gamma_ref, gamma_ref_dot = sp.symbols("tau_ff gamma_ref gamma_ref_dot", real=True)
+    kp, kd = sp.symbols("k_p k_d", real=True)
+    tau_max = sp.Symbol("tau_max", positive=True)
+    tau = tau_ff + kp * (gamma_ref - gamma) + kd * (gamma_ref_dot - gammadot)
+    spec = FunctionSpec(
+        "tracking_torque",
+        [("gamma", gamma), ("gamma_dot", gammadot),
+         ("reference", sp.Matrix([tau_ff, gamma_ref, gamma_ref_dot])),
+         ("gains", sp.Matrix([kp, kd])), ("tau_max", tau_max)],
+        [("tau", _saturated(tau, tau_max))],
+        "The hip torque (Nm) of a program: tau_ff + k_p (γ_ref − γ) + k_d (γ̇_ref − γ̇) "
+        "saturated at ±tau_max; (5) for tau_ff = 0, γ_ref = γ_td, γ̇_ref = 0. gamma (rad), "
+        "gamma_dot (rad/s), reference = [tau_ff (Nm), γ_ref (rad), γ̇_ref (rad/s)], gains = "
+        "[k_p (Nm/rad), k_d (Nms/rad)], tau_max (Nm).")
+    spec.derivative_order = 2    # inside the simulator's integrators (section.inside_integrators)
+    return spec
+
+
+def checks(pd: FunctionSpec, tracking: FunctionSpec) -> list[Check]:
+    """(5) as printed against `flight_pd_torque`, and against `tracking_torque` at τ_ff = 0,
+    γ_ref = γ_td, γ̇_ref = 0; both unsaturated (τ_max → ∞), since both clip alike."""
+    gamma, gammadot, (gamma_td, kp, kd), tau_max = (value for _, value in pd.inputs)
+    printed = paper.flight_pd(gamma=gamma, gamma_dot=gammadot, gamma_td=gamma_td, kp=kp, kd=kd)
+    g, gd, (tau_ff, gamma_ref, gamma_ref_dot), (kp_t, kd_t), tau_max_t = (
+        value for _, value in tracking.inputs)
+    reduced = tracking.outputs[0][1].subs({tau_ff: 0, gamma_ref: gamma_td, gamma_ref_dot: 0,
+                                           g: gamma, gd: gammadot, kp_t: kp, kd_t: kd,
+                                           tau_max_t: sp.oo})
+    return [
+        compare("(5) flight PD", printed, pd.outputs[0][1].subs(tau_max, sp.oo)),
+        compare("(5) from the tracking law", printed, reduced,
+                "τ_ff = 0, γ_ref = γ_td, γ̇_ref = 0 in τ_ff + k_p (γ_ref − γ) + "
+                "k_d (γ̇_ref − γ̇)"),
+    ]
 
 
 def prediction_spec(terms: FunctionSpec, pd: FunctionSpec, points: FunctionSpec,

@@ -31,6 +31,11 @@ def appendix_a(*, l, gamma, l_dot, gamma_dot, M, m_l, I_l, L, k, b_l, b_h, g, ta
     return H, V, T
 
 
+def flight_pd(*, gamma, gamma_dot, gamma_td, kp, kd):
+    """(5): the flight PD's hip torque τ = k_p (γ_td − γ) − k_d γ̇."""
+    return kp * (gamma_td - gamma) - kd * gamma_dot
+
+
 def sm_stance_accelerations(*, l, gamma, l_dot, m_b, L, k, b, g, tau):
     """(1)–(2) solved for (ẍ, ÿ): the SM stance with the foot as a revolute joint."""
     s, c = sp.sin(gamma), sp.cos(gamma)

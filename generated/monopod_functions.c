@@ -57,7 +57,16 @@ extern "C" {
 #define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f120 CASADI_PREFIX(f120)
 #define casadi_f121 CASADI_PREFIX(f121)
+#define casadi_f122 CASADI_PREFIX(f122)
+#define casadi_f123 CASADI_PREFIX(f123)
+#define casadi_f124 CASADI_PREFIX(f124)
+#define casadi_f125 CASADI_PREFIX(f125)
+#define casadi_f126 CASADI_PREFIX(f126)
+#define casadi_f127 CASADI_PREFIX(f127)
+#define casadi_f128 CASADI_PREFIX(f128)
+#define casadi_f129 CASADI_PREFIX(f129)
 #define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f130 CASADI_PREFIX(f130)
 #define casadi_f14 CASADI_PREFIX(f14)
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
@@ -235,6 +244,12 @@ extern "C" {
 #define casadi_s169 CASADI_PREFIX(s169)
 #define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s170 CASADI_PREFIX(s170)
+#define casadi_s171 CASADI_PREFIX(s171)
+#define casadi_s172 CASADI_PREFIX(s172)
+#define casadi_s173 CASADI_PREFIX(s173)
+#define casadi_s174 CASADI_PREFIX(s174)
+#define casadi_s175 CASADI_PREFIX(s175)
+#define casadi_s176 CASADI_PREFIX(s176)
 #define casadi_s18 CASADI_PREFIX(s18)
 #define casadi_s19 CASADI_PREFIX(s19)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -711,149 +726,155 @@ static const casadi_int casadi_s110[600] =
   {0};
 static const casadi_int casadi_s111[3] = {8, 600, 1};
 static const casadi_int casadi_s112[3] = {1, 600, 1};
-static const casadi_int casadi_s113[3] = {5, 1, 1};
-static const casadi_int casadi_s114[17] = 
+static const casadi_int casadi_s113[3] = {1, 2, 1};
+static const casadi_int casadi_s114[4] = {3, 1, 0, 0};
+static const casadi_int casadi_s115[3] = {3, 3, 1};
+static const casadi_int casadi_s116[3] = {3, 2, 1};
+static const casadi_int casadi_s117[3] = {2, 3, 1};
+static const casadi_int casadi_s118[3] = {2, 2, 1};
+static const casadi_int casadi_s119[6] = {1, 3, 0, 0, 0, 0};
+static const casadi_int casadi_s120[5] = {1, 2, 0, 0, 0};
+static const casadi_int casadi_s121[3] = {5, 1, 1};
+static const casadi_int casadi_s122[17] = 
   {4, 4, 0, 2, 4, 7, 10, 2,
   3, 2, 3, 0, 2, 3, 1, 2,
   3};
-static const casadi_int casadi_s115[6] = {4, 1, 0, 2, 2, 3};
-static const casadi_int casadi_s116[17] = 
+static const casadi_int casadi_s123[6] = {4, 1, 0, 2, 2, 3};
+static const casadi_int casadi_s124[17] = 
   {4, 5, 0, 2, 4, 6, 8, 9,
   2, 3, 2, 3, 2, 3, 2, 3,
   3};
-static const casadi_int casadi_s117[15] = 
+static const casadi_int casadi_s125[15] = 
   {4, 4, 0, 2, 4, 6, 8, 2,
   3, 2, 3, 2, 3, 2, 3};
-static const casadi_int casadi_s118[16] = 
+static const casadi_int casadi_s126[16] = 
   {4, 5, 0, 2, 4, 6, 8, 8,
   2, 3, 2, 3, 2, 3, 2, 3};
-static const casadi_int casadi_s119[4] = {5, 1, 0, 0};
-static const casadi_int casadi_s120[19] = 
+static const casadi_int casadi_s127[4] = {5, 1, 0, 0};
+static const casadi_int casadi_s128[19] = 
   {4, 4, 0, 4, 8, 10, 12, 0,
   1, 2, 3, 0, 1, 2, 3, 0,
   1, 0, 1};
-static const casadi_int casadi_s121[20] = 
+static const casadi_int casadi_s129[20] = 
   {4, 5, 0, 4, 6, 8, 12, 12,
   0, 1, 2, 3, 0, 1, 0, 1,
   0, 1, 2, 3};
-static const casadi_int casadi_s122[17] = 
+static const casadi_int casadi_s130[17] = 
   {4, 4, 0, 1, 2, 6, 10, 2,
   3, 0, 1, 2, 3, 0, 1, 2,
   3};
-static const casadi_int casadi_s123[12] = 
+static const casadi_int casadi_s131[12] = 
   {1, 5, 0, 1, 2, 3, 4, 4,
   0, 0, 0, 0};
-static const casadi_int casadi_s124[9] = 
+static const casadi_int casadi_s132[9] = 
   {1, 4, 0, 0, 0, 1, 2, 0,
   0};
-static const casadi_int casadi_s125[9] = 
+static const casadi_int casadi_s133[9] = 
   {1, 5, 0, 1, 1, 1, 1, 1,
   0};
-static const casadi_int casadi_s126[19] = 
+static const casadi_int casadi_s134[19] = 
   {5, 4, 0, 4, 8, 10, 12, 0,
   1, 2, 3, 0, 1, 2, 3, 0,
   3, 0, 3};
-static const casadi_int casadi_s127[8] = {5, 1, 0, 4, 0, 1, 2, 3};
-static const casadi_int casadi_s128[5] = {5, 1, 0, 1, 0};
-static const casadi_int casadi_s129[17] = 
+static const casadi_int casadi_s135[8] = {5, 1, 0, 4, 0, 1, 2, 3};
+static const casadi_int casadi_s136[5] = {5, 1, 0, 1, 0};
+static const casadi_int casadi_s137[17] = 
   {5, 5, 0, 4, 6, 8, 9, 9,
   0, 1, 2, 3, 0, 2, 0, 1,
   0};
-static const casadi_int casadi_s130[7] = {5, 4, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s131[16] = 
+static const casadi_int casadi_s138[7] = {5, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s139[16] = 
   {5, 4, 0, 0, 0, 4, 9, 0,
   1, 2, 3, 0, 1, 2, 3, 4};
-static const casadi_int casadi_s132[8] = {4, 5, 0, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s133[31] = 
+static const casadi_int casadi_s140[8] = {4, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s141[31] = 
   {16, 4, 0, 8, 16, 20, 24, 2,
   3, 6, 7, 10, 11, 14, 15, 2,
   3, 6, 7, 10, 11, 14, 15, 2,
   3, 6, 7, 2, 3, 6, 7};
-static const casadi_int casadi_s134[12] = 
+static const casadi_int casadi_s142[12] = 
   {16, 1, 0, 8, 2, 3, 6, 7,
   10, 11, 14, 15};
-static const casadi_int casadi_s135[8] = {16, 1, 0, 4, 2, 3, 6, 7};
-static const casadi_int casadi_s136[32] = 
+static const casadi_int casadi_s143[8] = {16, 1, 0, 4, 2, 3, 6, 7};
+static const casadi_int casadi_s144[32] = 
   {16, 5, 0, 8, 12, 16, 24, 24,
   2, 3, 6, 7, 10, 11, 14, 15,
   2, 3, 6, 7, 2, 3, 6, 7,
   2, 3, 6, 7, 10, 11, 14, 15};
-static const casadi_int casadi_s137[11] = 
+static const casadi_int casadi_s145[11] = 
   {4, 4, 0, 2, 4, 4, 4, 2,
   3, 2, 3};
-static const casadi_int casadi_s138[10] = 
+static const casadi_int casadi_s146[10] = 
   {4, 5, 0, 2, 2, 2, 2, 2,
   2, 3};
-static const casadi_int casadi_s139[31] = 
+static const casadi_int casadi_s147[31] = 
   {20, 4, 0, 8, 16, 20, 24, 2,
   3, 6, 7, 10, 11, 14, 15, 2,
   3, 6, 7, 10, 11, 14, 15, 2,
   3, 14, 15, 2, 3, 14, 15};
-static const casadi_int casadi_s140[12] = 
+static const casadi_int casadi_s148[12] = 
   {20, 1, 0, 8, 2, 3, 6, 7,
   10, 11, 14, 15};
-static const casadi_int casadi_s141[6] = {20, 1, 0, 2, 2, 3};
-static const casadi_int casadi_s142[26] = 
+static const casadi_int casadi_s149[6] = {20, 1, 0, 2, 2, 3};
+static const casadi_int casadi_s150[26] = 
   {20, 5, 0, 8, 12, 16, 18, 18,
   2, 3, 6, 7, 10, 11, 14, 15,
   2, 3, 10, 11, 2, 3, 6, 7,
   2, 3};
-static const casadi_int casadi_s143[7] = {20, 4, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s144[9] = 
+static const casadi_int casadi_s151[7] = {20, 4, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s152[9] = 
   {4, 4, 0, 0, 0, 1, 2, 0,
   1};
-static const casadi_int casadi_s145[9] = 
+static const casadi_int casadi_s153[9] = 
   {4, 5, 0, 0, 0, 0, 0, 1,
   3};
-static const casadi_int casadi_s146[9] = 
+static const casadi_int casadi_s154[9] = 
   {4, 4, 0, 1, 2, 2, 2, 2,
   3};
-static const casadi_int casadi_s147[8] = {5, 5, 0, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s148[8] = {5, 4, 0, 0, 0, 0, 1, 4};
-static const casadi_int casadi_s149[8] = {16, 5, 0, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s150[8] = {20, 5, 0, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s151[12] = 
+static const casadi_int casadi_s155[8] = {5, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s156[8] = {5, 4, 0, 0, 0, 0, 1, 4};
+static const casadi_int casadi_s157[8] = {16, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s158[8] = {20, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s159[12] = 
   {1, 5, 0, 1, 2, 3, 3, 4,
   0, 0, 0, 0};
-static const casadi_int casadi_s152[13] = 
+static const casadi_int casadi_s160[13] = 
   {4, 4, 0, 2, 4, 5, 6, 0,
   1, 0, 1, 2, 3};
-static const casadi_int casadi_s153[16] = 
+static const casadi_int casadi_s161[16] = 
   {4, 5, 0, 3, 5, 7, 7, 8,
   1, 2, 3, 0, 1, 0, 1, 1};
-static const casadi_int casadi_s154[10] = 
+static const casadi_int casadi_s162[10] = 
   {1, 5, 0, 0, 1, 2, 2, 2,
   0, 0};
-static const casadi_int casadi_s155[15] = 
+static const casadi_int casadi_s163[15] = 
   {5, 4, 0, 2, 6, 7, 8, 1,
   2, 0, 1, 2, 4, 0, 0};
-static const casadi_int casadi_s156[6] = {5, 1, 0, 2, 1, 2};
-static const casadi_int casadi_s157[13] = 
+static const casadi_int casadi_s164[6] = {5, 1, 0, 2, 1, 2};
+static const casadi_int casadi_s165[13] = 
   {5, 5, 0, 1, 3, 4, 4, 5,
   4, 1, 2, 1, 0};
-static const casadi_int casadi_s158[8] = {5, 1, 0, 4, 0, 1, 2, 4};
-static const casadi_int casadi_s159[8] = {1, 5, 0, 0, 0, 0, 0, 0};
-static const casadi_int casadi_s160[9] = 
+static const casadi_int casadi_s166[8] = {5, 1, 0, 4, 0, 1, 2, 4};
+static const casadi_int casadi_s167[8] = {1, 5, 0, 0, 0, 0, 0, 0};
+static const casadi_int casadi_s168[9] = 
   {4, 4, 0, 0, 0, 1, 2, 2,
   3};
-static const casadi_int casadi_s161[9] = 
+static const casadi_int casadi_s169[9] = 
   {5, 4, 0, 0, 0, 1, 2, 0,
   0};
-static const casadi_int casadi_s162[14] = 
+static const casadi_int casadi_s170[14] = 
   {4, 5, 0, 1, 3, 5, 5, 6,
   1, 0, 1, 0, 1, 1};
-static const casadi_int casadi_s163[13] = 
+static const casadi_int casadi_s171[13] = 
   {5, 4, 0, 2, 6, 6, 6, 1,
   2, 0, 1, 2, 4};
-static const casadi_int casadi_s164[4] = {3, 1, 0, 0};
-static const casadi_int casadi_s165[8] = {1, 3, 0, 0, 1, 2, 0, 0};
-static const casadi_int casadi_s166[8] = {1, 3, 0, 1, 1, 2, 0, 0};
-static const casadi_int casadi_s167[6] = {3, 1, 0, 2, 1, 2};
-static const casadi_int casadi_s168[6] = {3, 1, 0, 2, 0, 2};
-static const casadi_int casadi_s169[11] = 
+static const casadi_int casadi_s172[8] = {1, 3, 0, 0, 1, 2, 0, 0};
+static const casadi_int casadi_s173[8] = {1, 3, 0, 1, 1, 2, 0, 0};
+static const casadi_int casadi_s174[6] = {3, 1, 0, 2, 1, 2};
+static const casadi_int casadi_s175[6] = {3, 1, 0, 2, 0, 2};
+static const casadi_int casadi_s176[11] = 
   {3, 3, 0, 1, 2, 5, 2, 2,
   0, 1, 2};
-static const casadi_int casadi_s170[6] = {1, 3, 0, 0, 0, 0};
 
 static const casadi_real casadi_zeros[800] = 
   {0.};
@@ -28521,8 +28542,1643 @@ CASADI_SYMBOL_EXPORT int dm_flight_prediction_work_bytes(casadi_int *sz_arg, cas
   return 0;
 }
 
-/* sm_stance:(state[4],x_ft,tau,params[5])->(state_dot[4]) */
+/* tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max)->(tau) */
 static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  a0=arg[4]? arg[4][0] : 0;
+  a1=(-a0);
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[3]? arg[3][1] : 0;
+  a4=arg[2]? arg[2][2] : 0;
+  a5=arg[1]? arg[1][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[3]? arg[3][0] : 0;
+  a4=arg[2]? arg[2][1] : 0;
+  a5=arg[0]? arg[0][0] : 0;
+  a4=(a4-a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a0=casadi_fmin(a0,a2);
+  a1=casadi_fmax(a1,a0);
+  if (res[0]!=0) res[0][0]=a1;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f45(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int tracking_torque_n_in(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_int tracking_torque_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz])->(jac_tau_gamma,jac_tau_gamma_dot,jac_tau_reference[1x3],jac_tau_gains[1x2],jac_tau_tau_max) */
+static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[3]? arg[3][1] : 0;
+  a03=arg[2]? arg[2][2] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a04=arg[2]? arg[2][1] : 0;
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04-a05);
+  a05=(a00*a04);
+  a01=(a01+a05);
+  a05=arg[4]? arg[4][0] : 0;
+  a06=(a01<=a05);
+  a07=(a05<=a01);
+  a08=(a07+a06);
+  a06=(a06/a08);
+  a09=(-a05);
+  a05=casadi_fmin(a05,a01);
+  a01=(a09<=a05);
+  a05=(a05<=a09);
+  a09=(a05+a01);
+  a01=(a01/a09);
+  a06=(a06*a01);
+  a00=(a00*a06);
+  a10=(-a00);
+  if (res[0]!=0) res[0][0]=a10;
+  a02=(a02*a06);
+  a10=(-a02);
+  if (res[1]!=0) res[1][0]=a10;
+  if (res[2]!=0) res[2][0]=a06;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a02;
+  a04=(a04*a06);
+  if (res[3]!=0) res[3][0]=a04;
+  a03=(a03*a06);
+  if (res[3]!=0) res[3][1]=a03;
+  a07=(a07/a08);
+  a07=(a07*a01);
+  a05=(a05/a09);
+  a07=(a07-a05);
+  if (res[4]!=0) res[4][0]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f46(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_tracking_torque_n_in(void) { return 6;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_tracking_torque_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_tau_gamma";
+    case 1: return "jac_tau_gamma_dot";
+    case 2: return "jac_tau_reference";
+    case 3: return "jac_tau_gains";
+    case 4: return "jac_tau_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s109;
+    case 3: return casadi_s113;
+    case 4: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],fwd_gamma,fwd_gamma_dot,fwd_reference[3],fwd_gains[2],fwd_tau_max)->(fwd_tau) */
+static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=arg[4]? arg[4][0] : 0;
+  a01=(-a00);
+  a02=arg[2]? arg[2][0] : 0;
+  a03=arg[3]? arg[3][1] : 0;
+  a04=arg[2]? arg[2][2] : 0;
+  a05=arg[1]? arg[1][0] : 0;
+  a04=(a04-a05);
+  a05=(a03*a04);
+  a02=(a02+a05);
+  a05=arg[3]? arg[3][0] : 0;
+  a06=arg[2]? arg[2][1] : 0;
+  a07=arg[0]? arg[0][0] : 0;
+  a06=(a06-a07);
+  a07=(a05*a06);
+  a02=(a02+a07);
+  a07=casadi_fmin(a00,a02);
+  a08=(a01<=a07);
+  a07=(a07<=a01);
+  a01=(a07+a08);
+  a08=(a08/a01);
+  a09=(a00<=a02);
+  a02=(a02<=a00);
+  a00=(a09+a02);
+  a09=(a09/a00);
+  a10=arg[10]? arg[10][0] : 0;
+  a09=(a09*a10);
+  a02=(a02/a00);
+  a00=arg[8]? arg[8][0] : 0;
+  a11=arg[9]? arg[9][1] : 0;
+  a04=(a04*a11);
+  a11=arg[8]? arg[8][2] : 0;
+  a12=arg[7]? arg[7][0] : 0;
+  a11=(a11-a12);
+  a03=(a03*a11);
+  a04=(a04+a03);
+  a00=(a00+a04);
+  a04=arg[9]? arg[9][0] : 0;
+  a06=(a06*a04);
+  a04=arg[8]? arg[8][1] : 0;
+  a03=arg[6]? arg[6][0] : 0;
+  a04=(a04-a03);
+  a05=(a05*a04);
+  a06=(a06+a05);
+  a00=(a00+a06);
+  a02=(a02*a00);
+  a09=(a09+a02);
+  a08=(a08*a09);
+  a07=(a07/a01);
+  a07=(a07*a10);
+  a08=(a08-a07);
+  if (res[0]!=0) res[0][0]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f47(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_tracking_torque_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_tracking_torque_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "fwd_gamma";
+    case 7: return "fwd_gamma_dot";
+    case 8: return "fwd_reference";
+    case 9: return "fwd_gains";
+    case 10: return "fwd_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
+    case 9: return casadi_s86;
+    case 10: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* adj1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],adj_tau)->(adj_gamma,adj_gamma_dot,adj_reference[3],adj_gains[2],adj_tau_max) */
+static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[3]? arg[3][1] : 0;
+  a03=arg[2]? arg[2][2] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a04=arg[2]? arg[2][1] : 0;
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04-a05);
+  a05=(a00*a04);
+  a01=(a01+a05);
+  a05=arg[4]? arg[4][0] : 0;
+  a06=(a01<=a05);
+  a07=(a05<=a01);
+  a08=(a07+a06);
+  a06=(a06/a08);
+  a09=(-a05);
+  a05=casadi_fmin(a05,a01);
+  a01=(a09<=a05);
+  a05=(a05<=a09);
+  a09=(a05+a01);
+  a01=(a01/a09);
+  a10=arg[6]? arg[6][0] : 0;
+  a01=(a01*a10);
+  a06=(a06*a01);
+  a00=(a00*a06);
+  a11=(-a00);
+  if (res[0]!=0) res[0][0]=a11;
+  a02=(a02*a06);
+  a11=(-a02);
+  if (res[1]!=0) res[1][0]=a11;
+  if (res[2]!=0) res[2][0]=a06;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a02;
+  a04=(a04*a06);
+  if (res[3]!=0) res[3][0]=a04;
+  a03=(a03*a06);
+  if (res[3]!=0) res[3][1]=a03;
+  a07=(a07/a08);
+  a07=(a07*a01);
+  a05=(a05/a09);
+  a05=(a05*a10);
+  a07=(a07-a05);
+  if (res[4]!=0) res[4][0]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f48(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int adj1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void adj1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void adj1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_tracking_torque_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int adj1_tracking_torque_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real adj1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "adj_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* adj1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "adj_gamma";
+    case 1: return "adj_gamma_dot";
+    case 2: return "adj_reference";
+    case 3: return "adj_gains";
+    case 4: return "adj_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* adj1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int adj1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int adj1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_fwd1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],fwd_gamma,fwd_gamma_dot,fwd_reference[3],fwd_gains[2],fwd_tau_max,out_fwd_tau[1x1,0nz])->(jac_fwd_tau_gamma,jac_fwd_tau_gamma_dot,jac_fwd_tau_reference[1x3],jac_fwd_tau_gains[1x2],jac_fwd_tau_tau_max,jac_fwd_tau_out_tau[1x1,0nz],jac_fwd_tau_fwd_gamma,jac_fwd_tau_fwd_gamma_dot,jac_fwd_tau_fwd_reference[1x3],jac_fwd_tau_fwd_gains[1x2],jac_fwd_tau_fwd_tau_max) */
+static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=arg[9]? arg[9][0] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[3]? arg[3][1] : 0;
+  a03=arg[2]? arg[2][2] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a04=arg[3]? arg[3][0] : 0;
+  a05=arg[2]? arg[2][1] : 0;
+  a06=arg[0]? arg[0][0] : 0;
+  a05=(a05-a06);
+  a06=(a04*a05);
+  a01=(a01+a06);
+  a06=arg[4]? arg[4][0] : 0;
+  a07=(a01<=a06);
+  a08=(a06<=a01);
+  a09=(a08+a07);
+  a07=(a07/a09);
+  a10=(-a06);
+  a06=casadi_fmin(a06,a01);
+  a01=(a10<=a06);
+  a06=(a06<=a10);
+  a10=(a06+a01);
+  a01=(a01/a10);
+  a07=(a07*a01);
+  a00=(a00*a07);
+  a11=(-a00);
+  if (res[0]!=0) res[0][0]=a11;
+  a11=arg[9]? arg[9][1] : 0;
+  a11=(a11*a07);
+  a12=(-a11);
+  if (res[1]!=0) res[1][0]=a12;
+  a12=0.;
+  if (res[2]!=0) res[2][0]=a12;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a11;
+  a11=arg[8]? arg[8][1] : 0;
+  a00=arg[6]? arg[6][0] : 0;
+  a11=(a11-a00);
+  a11=(a11*a07);
+  if (res[3]!=0) res[3][0]=a11;
+  a11=arg[8]? arg[8][2] : 0;
+  a00=arg[7]? arg[7][0] : 0;
+  a11=(a11-a00);
+  a11=(a11*a07);
+  if (res[3]!=0) res[3][1]=a11;
+  if (res[4]!=0) res[4][0]=a12;
+  a04=(a04*a07);
+  a12=(-a04);
+  if (res[6]!=0) res[6][0]=a12;
+  a02=(a02*a07);
+  a12=(-a02);
+  if (res[7]!=0) res[7][0]=a12;
+  if (res[8]!=0) res[8][0]=a07;
+  if (res[8]!=0) res[8][1]=a04;
+  if (res[8]!=0) res[8][2]=a02;
+  a05=(a05*a07);
+  if (res[9]!=0) res[9][0]=a05;
+  a03=(a03*a07);
+  if (res[9]!=0) res[9][1]=a03;
+  a08=(a08/a09);
+  a08=(a08*a01);
+  a06=(a06/a10);
+  a08=(a08-a06);
+  if (res[10]!=0) res[10][0]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f49(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_fwd1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_tracking_torque_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_fwd1_tracking_torque_n_out(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_fwd1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "fwd_gamma";
+    case 7: return "fwd_gamma_dot";
+    case 8: return "fwd_reference";
+    case 9: return "fwd_gains";
+    case 10: return "fwd_tau_max";
+    case 11: return "out_fwd_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_fwd1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_fwd_tau_gamma";
+    case 1: return "jac_fwd_tau_gamma_dot";
+    case 2: return "jac_fwd_tau_reference";
+    case 3: return "jac_fwd_tau_gains";
+    case 4: return "jac_fwd_tau_tau_max";
+    case 5: return "jac_fwd_tau_out_tau";
+    case 6: return "jac_fwd_tau_fwd_gamma";
+    case 7: return "jac_fwd_tau_fwd_gamma_dot";
+    case 8: return "jac_fwd_tau_fwd_reference";
+    case 9: return "jac_fwd_tau_fwd_gains";
+    case 10: return "jac_fwd_tau_fwd_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
+    case 9: return casadi_s86;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s109;
+    case 3: return casadi_s113;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s109;
+    case 9: return casadi_s113;
+    case 10: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 11;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_fwd1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_fwd1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],fwd_gamma,fwd_gamma_dot,fwd_reference[3],fwd_gains[2],fwd_tau_max,out_fwd_tau[1x1,0nz],fwd2_gamma,fwd2_gamma_dot,fwd2_reference[3],fwd2_gains[2],fwd2_tau_max,fwd2_out_tau[1x1,0nz],fwd2_fwd_gamma,fwd2_fwd_gamma_dot,fwd2_fwd_reference[3],fwd2_fwd_gains[2],fwd2_fwd_tau_max)->(fwd2_fwd_tau) */
+static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=arg[4]? arg[4][0] : 0;
+  a01=(-a00);
+  a02=arg[2]? arg[2][0] : 0;
+  a03=arg[3]? arg[3][1] : 0;
+  a04=arg[2]? arg[2][2] : 0;
+  a05=arg[1]? arg[1][0] : 0;
+  a04=(a04-a05);
+  a05=(a03*a04);
+  a02=(a02+a05);
+  a05=arg[3]? arg[3][0] : 0;
+  a06=arg[2]? arg[2][1] : 0;
+  a07=arg[0]? arg[0][0] : 0;
+  a06=(a06-a07);
+  a07=(a05*a06);
+  a02=(a02+a07);
+  a07=casadi_fmin(a00,a02);
+  a08=(a01<=a07);
+  a07=(a07<=a01);
+  a01=(a07+a08);
+  a08=(a08/a01);
+  a09=(a00<=a02);
+  a02=(a02<=a00);
+  a00=(a09+a02);
+  a09=(a09/a00);
+  a10=arg[22]? arg[22][0] : 0;
+  a09=(a09*a10);
+  a02=(a02/a00);
+  a00=arg[20]? arg[20][0] : 0;
+  a11=arg[9]? arg[9][1] : 0;
+  a12=arg[14]? arg[14][2] : 0;
+  a13=arg[13]? arg[13][0] : 0;
+  a12=(a12-a13);
+  a11=(a11*a12);
+  a12=arg[21]? arg[21][1] : 0;
+  a04=(a04*a12);
+  a11=(a11+a04);
+  a04=arg[8]? arg[8][2] : 0;
+  a12=arg[7]? arg[7][0] : 0;
+  a04=(a04-a12);
+  a12=arg[15]? arg[15][1] : 0;
+  a04=(a04*a12);
+  a12=arg[20]? arg[20][2] : 0;
+  a13=arg[19]? arg[19][0] : 0;
+  a12=(a12-a13);
+  a03=(a03*a12);
+  a04=(a04+a03);
+  a11=(a11+a04);
+  a00=(a00+a11);
+  a11=arg[9]? arg[9][0] : 0;
+  a04=arg[14]? arg[14][1] : 0;
+  a03=arg[12]? arg[12][0] : 0;
+  a04=(a04-a03);
+  a11=(a11*a04);
+  a04=arg[21]? arg[21][0] : 0;
+  a06=(a06*a04);
+  a11=(a11+a06);
+  a06=arg[8]? arg[8][1] : 0;
+  a04=arg[6]? arg[6][0] : 0;
+  a06=(a06-a04);
+  a04=arg[15]? arg[15][0] : 0;
+  a06=(a06*a04);
+  a04=arg[20]? arg[20][1] : 0;
+  a03=arg[18]? arg[18][0] : 0;
+  a04=(a04-a03);
+  a05=(a05*a04);
+  a06=(a06+a05);
+  a11=(a11+a06);
+  a00=(a00+a11);
+  a02=(a02*a00);
+  a09=(a09+a02);
+  a08=(a08*a09);
+  a07=(a07/a01);
+  a07=(a07*a10);
+  a08=(a08-a07);
+  if (res[0]!=0) res[0][0]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f50(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_fwd1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_tracking_torque_n_in(void) { return 23;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_fwd1_tracking_torque_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_fwd1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "fwd_gamma";
+    case 7: return "fwd_gamma_dot";
+    case 8: return "fwd_reference";
+    case 9: return "fwd_gains";
+    case 10: return "fwd_tau_max";
+    case 11: return "out_fwd_tau";
+    case 12: return "fwd2_gamma";
+    case 13: return "fwd2_gamma_dot";
+    case 14: return "fwd2_reference";
+    case 15: return "fwd2_gains";
+    case 16: return "fwd2_tau_max";
+    case 17: return "fwd2_out_tau";
+    case 18: return "fwd2_fwd_gamma";
+    case 19: return "fwd2_fwd_gamma_dot";
+    case 20: return "fwd2_fwd_reference";
+    case 21: return "fwd2_fwd_gains";
+    case 22: return "fwd2_fwd_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd2_fwd_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s108;
+    case 9: return casadi_s86;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s108;
+    case 15: return casadi_s86;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    case 19: return casadi_s49;
+    case 20: return casadi_s108;
+    case 21: return casadi_s86;
+    case 22: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_fwd1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 23*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_adj1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],adj_tau,out_adj_gamma[1x1,0nz],out_adj_gamma_dot[1x1,0nz],out_adj_reference[3x1,0nz],out_adj_gains[2x1,0nz],out_adj_tau_max[1x1,0nz])->(jac_adj_gamma_gamma,jac_adj_gamma_gamma_dot,jac_adj_gamma_reference[1x3],jac_adj_gamma_gains[1x2],jac_adj_gamma_tau_max,jac_adj_gamma_out_tau[1x1,0nz],jac_adj_gamma_adj_tau,jac_adj_gamma_dot_gamma,jac_adj_gamma_dot_gamma_dot,jac_adj_gamma_dot_reference[1x3],jac_adj_gamma_dot_gains[1x2],jac_adj_gamma_dot_tau_max,jac_adj_gamma_dot_out_tau[1x1,0nz],jac_adj_gamma_dot_adj_tau,jac_adj_reference_gamma[3],jac_adj_reference_gamma_dot[3],jac_adj_reference_reference[3x3],jac_adj_reference_gains[3x2],jac_adj_reference_tau_max[3],jac_adj_reference_out_tau[3x1,0nz],jac_adj_reference_adj_tau[3],jac_adj_gains_gamma[2],jac_adj_gains_gamma_dot[2],jac_adj_gains_reference[2x3],jac_adj_gains_gains[2x2],jac_adj_gains_tau_max[2],jac_adj_gains_out_tau[2x1,0nz],jac_adj_gains_adj_tau[2],jac_adj_tau_max_gamma,jac_adj_tau_max_gamma_dot,jac_adj_tau_max_reference[1x3],jac_adj_tau_max_gains[1x2],jac_adj_tau_max_tau_max,jac_adj_tau_max_out_tau[1x1,0nz],jac_adj_tau_max_adj_tau) */
+static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[1]!=0) res[1][0]=a00;
+  if (res[2]!=0) res[2][0]=a00;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a00;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=arg[3]? arg[3][1] : 0;
+  a03=arg[2]? arg[2][2] : 0;
+  a04=arg[1]? arg[1][0] : 0;
+  a03=(a03-a04);
+  a04=(a02*a03);
+  a01=(a01+a04);
+  a04=arg[3]? arg[3][0] : 0;
+  a05=arg[2]? arg[2][1] : 0;
+  a06=arg[0]? arg[0][0] : 0;
+  a05=(a05-a06);
+  a06=(a04*a05);
+  a01=(a01+a06);
+  a06=arg[4]? arg[4][0] : 0;
+  a07=(a01<=a06);
+  a08=(a06<=a01);
+  a09=(a08+a07);
+  a07=(a07/a09);
+  a10=(-a06);
+  a06=casadi_fmin(a06,a01);
+  a01=(a10<=a06);
+  a06=(a06<=a10);
+  a10=(a06+a01);
+  a01=(a01/a10);
+  a11=arg[6]? arg[6][0] : 0;
+  a11=(a01*a11);
+  a11=(a07*a11);
+  a12=(-a11);
+  if (res[3]!=0) res[3][0]=a12;
+  if (res[3]!=0) res[3][1]=a00;
+  if (res[4]!=0) res[4][0]=a00;
+  a07=(a07*a01);
+  a04=(a04*a07);
+  a12=(-a04);
+  if (res[6]!=0) res[6][0]=a12;
+  if (res[7]!=0) res[7][0]=a00;
+  if (res[8]!=0) res[8][0]=a00;
+  if (res[9]!=0) res[9][0]=a00;
+  if (res[9]!=0) res[9][1]=a00;
+  if (res[9]!=0) res[9][2]=a00;
+  if (res[10]!=0) res[10][0]=a00;
+  a12=(-a11);
+  if (res[10]!=0) res[10][1]=a12;
+  if (res[11]!=0) res[11][0]=a00;
+  a02=(a02*a07);
+  a12=(-a02);
+  if (res[13]!=0) res[13][0]=a12;
+  if (res[14]!=0) res[14][0]=a00;
+  if (res[14]!=0) res[14][1]=a00;
+  if (res[14]!=0) res[14][2]=a00;
+  if (res[15]!=0) res[15][0]=a00;
+  if (res[15]!=0) res[15][1]=a00;
+  if (res[15]!=0) res[15][2]=a00;
+  if (res[16]!=0) res[16][0]=a00;
+  if (res[16]!=0) res[16][1]=a00;
+  if (res[16]!=0) res[16][2]=a00;
+  if (res[16]!=0) res[16][3]=a00;
+  if (res[16]!=0) res[16][4]=a00;
+  if (res[16]!=0) res[16][5]=a00;
+  if (res[16]!=0) res[16][6]=a00;
+  if (res[16]!=0) res[16][7]=a00;
+  if (res[16]!=0) res[16][8]=a00;
+  if (res[17]!=0) res[17][0]=a00;
+  if (res[17]!=0) res[17][1]=a11;
+  if (res[17]!=0) res[17][2]=a00;
+  if (res[17]!=0) res[17][3]=a00;
+  if (res[17]!=0) res[17][4]=a00;
+  if (res[17]!=0) res[17][5]=a11;
+  if (res[18]!=0) res[18][0]=a00;
+  if (res[18]!=0) res[18][1]=a00;
+  if (res[18]!=0) res[18][2]=a00;
+  if (res[20]!=0) res[20][0]=a07;
+  if (res[20]!=0) res[20][1]=a04;
+  if (res[20]!=0) res[20][2]=a02;
+  a02=(-a11);
+  if (res[21]!=0) res[21][0]=a02;
+  if (res[21]!=0) res[21][1]=a00;
+  if (res[22]!=0) res[22][0]=a00;
+  a02=(-a11);
+  if (res[22]!=0) res[22][1]=a02;
+  if (res[23]!=0) res[23][0]=a00;
+  if (res[23]!=0) res[23][1]=a00;
+  if (res[23]!=0) res[23][2]=a11;
+  if (res[23]!=0) res[23][3]=a00;
+  if (res[23]!=0) res[23][4]=a00;
+  if (res[23]!=0) res[23][5]=a11;
+  if (res[24]!=0) res[24][0]=a00;
+  if (res[24]!=0) res[24][1]=a00;
+  if (res[24]!=0) res[24][2]=a00;
+  if (res[24]!=0) res[24][3]=a00;
+  if (res[25]!=0) res[25][0]=a00;
+  if (res[25]!=0) res[25][1]=a00;
+  a05=(a05*a07);
+  if (res[27]!=0) res[27][0]=a05;
+  a03=(a03*a07);
+  if (res[27]!=0) res[27][1]=a03;
+  if (res[28]!=0) res[28][0]=a00;
+  if (res[29]!=0) res[29][0]=a00;
+  if (res[30]!=0) res[30][0]=a00;
+  if (res[30]!=0) res[30][1]=a00;
+  if (res[30]!=0) res[30][2]=a00;
+  if (res[31]!=0) res[31][0]=a00;
+  if (res[31]!=0) res[31][1]=a00;
+  if (res[32]!=0) res[32][0]=a00;
+  a08=(a08/a09);
+  a08=(a08*a01);
+  a06=(a06/a10);
+  a08=(a08-a06);
+  if (res[34]!=0) res[34][0]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f51(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_adj1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_tracking_torque_n_in(void) { return 12;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_adj1_tracking_torque_n_out(void) { return 35;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_adj1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "adj_tau";
+    case 7: return "out_adj_gamma";
+    case 8: return "out_adj_gamma_dot";
+    case 9: return "out_adj_reference";
+    case 10: return "out_adj_gains";
+    case 11: return "out_adj_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_adj1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_adj_gamma_gamma";
+    case 1: return "jac_adj_gamma_gamma_dot";
+    case 2: return "jac_adj_gamma_reference";
+    case 3: return "jac_adj_gamma_gains";
+    case 4: return "jac_adj_gamma_tau_max";
+    case 5: return "jac_adj_gamma_out_tau";
+    case 6: return "jac_adj_gamma_adj_tau";
+    case 7: return "jac_adj_gamma_dot_gamma";
+    case 8: return "jac_adj_gamma_dot_gamma_dot";
+    case 9: return "jac_adj_gamma_dot_reference";
+    case 10: return "jac_adj_gamma_dot_gains";
+    case 11: return "jac_adj_gamma_dot_tau_max";
+    case 12: return "jac_adj_gamma_dot_out_tau";
+    case 13: return "jac_adj_gamma_dot_adj_tau";
+    case 14: return "jac_adj_reference_gamma";
+    case 15: return "jac_adj_reference_gamma_dot";
+    case 16: return "jac_adj_reference_reference";
+    case 17: return "jac_adj_reference_gains";
+    case 18: return "jac_adj_reference_tau_max";
+    case 19: return "jac_adj_reference_out_tau";
+    case 20: return "jac_adj_reference_adj_tau";
+    case 21: return "jac_adj_gains_gamma";
+    case 22: return "jac_adj_gains_gamma_dot";
+    case 23: return "jac_adj_gains_reference";
+    case 24: return "jac_adj_gains_gains";
+    case 25: return "jac_adj_gains_tau_max";
+    case 26: return "jac_adj_gains_out_tau";
+    case 27: return "jac_adj_gains_adj_tau";
+    case 28: return "jac_adj_tau_max_gamma";
+    case 29: return "jac_adj_tau_max_gamma_dot";
+    case 30: return "jac_adj_tau_max_reference";
+    case 31: return "jac_adj_tau_max_gains";
+    case 32: return "jac_adj_tau_max_tau_max";
+    case 33: return "jac_adj_tau_max_out_tau";
+    case 34: return "jac_adj_tau_max_adj_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    case 10: return casadi_s87;
+    case 11: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s109;
+    case 3: return casadi_s113;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s49;
+    case 9: return casadi_s109;
+    case 10: return casadi_s113;
+    case 11: return casadi_s49;
+    case 12: return casadi_s55;
+    case 13: return casadi_s49;
+    case 14: return casadi_s108;
+    case 15: return casadi_s108;
+    case 16: return casadi_s115;
+    case 17: return casadi_s116;
+    case 18: return casadi_s108;
+    case 19: return casadi_s114;
+    case 20: return casadi_s108;
+    case 21: return casadi_s86;
+    case 22: return casadi_s86;
+    case 23: return casadi_s117;
+    case 24: return casadi_s118;
+    case 25: return casadi_s86;
+    case 26: return casadi_s87;
+    case 27: return casadi_s86;
+    case 28: return casadi_s49;
+    case 29: return casadi_s49;
+    case 30: return casadi_s109;
+    case 31: return casadi_s113;
+    case 32: return casadi_s49;
+    case 33: return casadi_s55;
+    case 34: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
+  if (sz_res) *sz_res = 35;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_adj1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 35*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* fwd1_adj1_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],adj_tau,out_adj_gamma[1x1,0nz],out_adj_gamma_dot[1x1,0nz],out_adj_reference[3x1,0nz],out_adj_gains[2x1,0nz],out_adj_tau_max[1x1,0nz],fwd_gamma,fwd_gamma_dot,fwd_reference[3],fwd_gains[2],fwd_tau_max,fwd_out_tau[1x1,0nz],fwd_adj_tau)->(fwd_adj_gamma,fwd_adj_gamma_dot,fwd_adj_reference[3],fwd_adj_gains[2],fwd_adj_tau_max) */
+static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[3]? arg[3][1] : 0;
+  a02=arg[2]? arg[2][2] : 0;
+  a03=arg[1]? arg[1][0] : 0;
+  a02=(a02-a03);
+  a03=(a01*a02);
+  a00=(a00+a03);
+  a03=arg[3]? arg[3][0] : 0;
+  a04=arg[2]? arg[2][1] : 0;
+  a05=arg[0]? arg[0][0] : 0;
+  a04=(a04-a05);
+  a05=(a03*a04);
+  a00=(a00+a05);
+  a05=arg[4]? arg[4][0] : 0;
+  a06=(a00<=a05);
+  a07=(a05<=a00);
+  a08=(a07+a06);
+  a06=(a06/a08);
+  a09=(-a05);
+  a05=casadi_fmin(a05,a00);
+  a00=(a09<=a05);
+  a05=(a05<=a09);
+  a09=(a05+a00);
+  a00=(a00/a09);
+  a10=arg[6]? arg[6][0] : 0;
+  a10=(a00*a10);
+  a10=(a06*a10);
+  a11=arg[15]? arg[15][0] : 0;
+  a11=(a10*a11);
+  a12=arg[18]? arg[18][0] : 0;
+  a00=(a00*a12);
+  a06=(a06*a00);
+  a03=(a03*a06);
+  a11=(a11+a03);
+  a03=(-a11);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=arg[15]? arg[15][1] : 0;
+  a03=(a10*a03);
+  a01=(a01*a06);
+  a03=(a03+a01);
+  a01=(-a03);
+  if (res[1]!=0) res[1][0]=a01;
+  if (res[2]!=0) res[2][0]=a06;
+  if (res[2]!=0) res[2][1]=a11;
+  if (res[2]!=0) res[2][2]=a03;
+  a03=arg[14]? arg[14][1] : 0;
+  a11=arg[12]? arg[12][0] : 0;
+  a03=(a03-a11);
+  a03=(a10*a03);
+  a04=(a04*a06);
+  a03=(a03+a04);
+  if (res[3]!=0) res[3][0]=a03;
+  a03=arg[14]? arg[14][2] : 0;
+  a04=arg[13]? arg[13][0] : 0;
+  a03=(a03-a04);
+  a10=(a10*a03);
+  a02=(a02*a06);
+  a10=(a10+a02);
+  if (res[3]!=0) res[3][1]=a10;
+  a07=(a07/a08);
+  a07=(a07*a00);
+  a05=(a05/a09);
+  a05=(a05*a12);
+  a07=(a07-a05);
+  if (res[4]!=0) res[4][0]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f52(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void fwd1_adj1_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_tracking_torque_n_in(void) { return 19;}
+
+CASADI_SYMBOL_EXPORT casadi_int fwd1_adj1_tracking_torque_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real fwd1_adj1_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "adj_tau";
+    case 7: return "out_adj_gamma";
+    case 8: return "out_adj_gamma_dot";
+    case 9: return "out_adj_reference";
+    case 10: return "out_adj_gains";
+    case 11: return "out_adj_tau_max";
+    case 12: return "fwd_gamma";
+    case 13: return "fwd_gamma_dot";
+    case 14: return "fwd_reference";
+    case 15: return "fwd_gains";
+    case 16: return "fwd_tau_max";
+    case 17: return "fwd_out_tau";
+    case 18: return "fwd_adj_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* fwd1_adj1_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fwd_adj_gamma";
+    case 1: return "fwd_adj_gamma_dot";
+    case 2: return "fwd_adj_reference";
+    case 3: return "fwd_adj_gains";
+    case 4: return "fwd_adj_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s55;
+    case 8: return casadi_s55;
+    case 9: return casadi_s114;
+    case 10: return casadi_s87;
+    case 11: return casadi_s55;
+    case 12: return casadi_s49;
+    case 13: return casadi_s49;
+    case 14: return casadi_s108;
+    case 15: return casadi_s86;
+    case 16: return casadi_s49;
+    case 17: return casadi_s55;
+    case 18: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int fwd1_adj1_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 19*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* jac_jac_tracking_torque:(gamma,gamma_dot,reference[3],gains[2],tau_max,out_tau[1x1,0nz],out_jac_tau_gamma[1x1,0nz],out_jac_tau_gamma_dot[1x1,0nz],out_jac_tau_reference[1x3,0nz],out_jac_tau_gains[1x2,0nz],out_jac_tau_tau_max[1x1,0nz])->(jac_jac_tau_gamma_gamma,jac_jac_tau_gamma_gamma_dot,jac_jac_tau_gamma_reference[1x3],jac_jac_tau_gamma_gains[1x2],jac_jac_tau_gamma_tau_max,jac_jac_tau_gamma_out_tau[1x1,0nz],jac_jac_tau_gamma_dot_gamma,jac_jac_tau_gamma_dot_gamma_dot,jac_jac_tau_gamma_dot_reference[1x3],jac_jac_tau_gamma_dot_gains[1x2],jac_jac_tau_gamma_dot_tau_max,jac_jac_tau_gamma_dot_out_tau[1x1,0nz],jac_jac_tau_reference_gamma[3],jac_jac_tau_reference_gamma_dot[3],jac_jac_tau_reference_reference[3x3],jac_jac_tau_reference_gains[3x2],jac_jac_tau_reference_tau_max[3],jac_jac_tau_reference_out_tau[3x1,0nz],jac_jac_tau_gains_gamma[2],jac_jac_tau_gains_gamma_dot[2],jac_jac_tau_gains_reference[2x3],jac_jac_tau_gains_gains[2x2],jac_jac_tau_gains_tau_max[2],jac_jac_tau_gains_out_tau[2x1,0nz],jac_jac_tau_tau_max_gamma,jac_jac_tau_tau_max_gamma_dot,jac_jac_tau_tau_max_reference[1x3],jac_jac_tau_tau_max_gains[1x2],jac_jac_tau_tau_max_tau_max,jac_jac_tau_tau_max_out_tau[1x1,0nz]) */
+static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[2]!=0) res[2][0]=a0;
+  if (res[2]!=0) res[2][1]=a0;
+  if (res[2]!=0) res[2][2]=a0;
+  a1=arg[2]? arg[2][0] : 0;
+  a2=arg[3]? arg[3][1] : 0;
+  a3=arg[2]? arg[2][2] : 0;
+  a4=arg[1]? arg[1][0] : 0;
+  a3=(a3-a4);
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[3]? arg[3][0] : 0;
+  a3=arg[2]? arg[2][1] : 0;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3-a4);
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[4]? arg[4][0] : 0;
+  a3=(a1<=a2);
+  a4=(a2<=a1);
+  a4=(a4+a3);
+  a3=(a3/a4);
+  a4=(-a2);
+  a2=casadi_fmin(a2,a1);
+  a1=(a4<=a2);
+  a2=(a2<=a4);
+  a2=(a2+a1);
+  a1=(a1/a2);
+  a3=(a3*a1);
+  a1=(-a3);
+  if (res[3]!=0) res[3][0]=a1;
+  if (res[3]!=0) res[3][1]=a0;
+  if (res[4]!=0) res[4][0]=a0;
+  if (res[6]!=0) res[6][0]=a0;
+  if (res[7]!=0) res[7][0]=a0;
+  if (res[8]!=0) res[8][0]=a0;
+  if (res[8]!=0) res[8][1]=a0;
+  if (res[8]!=0) res[8][2]=a0;
+  if (res[9]!=0) res[9][0]=a0;
+  a1=(-a3);
+  if (res[9]!=0) res[9][1]=a1;
+  if (res[10]!=0) res[10][0]=a0;
+  if (res[12]!=0) res[12][0]=a0;
+  if (res[12]!=0) res[12][1]=a0;
+  if (res[12]!=0) res[12][2]=a0;
+  if (res[13]!=0) res[13][0]=a0;
+  if (res[13]!=0) res[13][1]=a0;
+  if (res[13]!=0) res[13][2]=a0;
+  if (res[14]!=0) res[14][0]=a0;
+  if (res[14]!=0) res[14][1]=a0;
+  if (res[14]!=0) res[14][2]=a0;
+  if (res[14]!=0) res[14][3]=a0;
+  if (res[14]!=0) res[14][4]=a0;
+  if (res[14]!=0) res[14][5]=a0;
+  if (res[14]!=0) res[14][6]=a0;
+  if (res[14]!=0) res[14][7]=a0;
+  if (res[14]!=0) res[14][8]=a0;
+  if (res[15]!=0) res[15][0]=a0;
+  if (res[15]!=0) res[15][1]=a3;
+  if (res[15]!=0) res[15][2]=a0;
+  if (res[15]!=0) res[15][3]=a0;
+  if (res[15]!=0) res[15][4]=a0;
+  if (res[15]!=0) res[15][5]=a3;
+  if (res[16]!=0) res[16][0]=a0;
+  if (res[16]!=0) res[16][1]=a0;
+  if (res[16]!=0) res[16][2]=a0;
+  a1=(-a3);
+  if (res[18]!=0) res[18][0]=a1;
+  if (res[18]!=0) res[18][1]=a0;
+  if (res[19]!=0) res[19][0]=a0;
+  a1=(-a3);
+  if (res[19]!=0) res[19][1]=a1;
+  if (res[20]!=0) res[20][0]=a0;
+  if (res[20]!=0) res[20][1]=a0;
+  if (res[20]!=0) res[20][2]=a3;
+  if (res[20]!=0) res[20][3]=a0;
+  if (res[20]!=0) res[20][4]=a0;
+  if (res[20]!=0) res[20][5]=a3;
+  if (res[21]!=0) res[21][0]=a0;
+  if (res[21]!=0) res[21][1]=a0;
+  if (res[21]!=0) res[21][2]=a0;
+  if (res[21]!=0) res[21][3]=a0;
+  if (res[22]!=0) res[22][0]=a0;
+  if (res[22]!=0) res[22][1]=a0;
+  if (res[24]!=0) res[24][0]=a0;
+  if (res[25]!=0) res[25][0]=a0;
+  if (res[26]!=0) res[26][0]=a0;
+  if (res[26]!=0) res[26][1]=a0;
+  if (res[26]!=0) res[26][2]=a0;
+  if (res[27]!=0) res[27][0]=a0;
+  if (res[27]!=0) res[27][1]=a0;
+  if (res[28]!=0) res[28][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_tracking_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f53(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_tracking_torque_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_tracking_torque_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_tracking_torque_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void jac_jac_tracking_torque_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_tracking_torque_n_in(void) { return 11;}
+
+CASADI_SYMBOL_EXPORT casadi_int jac_jac_tracking_torque_n_out(void) { return 30;}
+
+CASADI_SYMBOL_EXPORT casadi_real jac_jac_tracking_torque_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_tracking_torque_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "gamma";
+    case 1: return "gamma_dot";
+    case 2: return "reference";
+    case 3: return "gains";
+    case 4: return "tau_max";
+    case 5: return "out_tau";
+    case 6: return "out_jac_tau_gamma";
+    case 7: return "out_jac_tau_gamma_dot";
+    case 8: return "out_jac_tau_reference";
+    case 9: return "out_jac_tau_gains";
+    case 10: return "out_jac_tau_tau_max";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* jac_jac_tracking_torque_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "jac_jac_tau_gamma_gamma";
+    case 1: return "jac_jac_tau_gamma_gamma_dot";
+    case 2: return "jac_jac_tau_gamma_reference";
+    case 3: return "jac_jac_tau_gamma_gains";
+    case 4: return "jac_jac_tau_gamma_tau_max";
+    case 5: return "jac_jac_tau_gamma_out_tau";
+    case 6: return "jac_jac_tau_gamma_dot_gamma";
+    case 7: return "jac_jac_tau_gamma_dot_gamma_dot";
+    case 8: return "jac_jac_tau_gamma_dot_reference";
+    case 9: return "jac_jac_tau_gamma_dot_gains";
+    case 10: return "jac_jac_tau_gamma_dot_tau_max";
+    case 11: return "jac_jac_tau_gamma_dot_out_tau";
+    case 12: return "jac_jac_tau_reference_gamma";
+    case 13: return "jac_jac_tau_reference_gamma_dot";
+    case 14: return "jac_jac_tau_reference_reference";
+    case 15: return "jac_jac_tau_reference_gains";
+    case 16: return "jac_jac_tau_reference_tau_max";
+    case 17: return "jac_jac_tau_reference_out_tau";
+    case 18: return "jac_jac_tau_gains_gamma";
+    case 19: return "jac_jac_tau_gains_gamma_dot";
+    case 20: return "jac_jac_tau_gains_reference";
+    case 21: return "jac_jac_tau_gains_gains";
+    case 22: return "jac_jac_tau_gains_tau_max";
+    case 23: return "jac_jac_tau_gains_out_tau";
+    case 24: return "jac_jac_tau_tau_max_gamma";
+    case 25: return "jac_jac_tau_tau_max_gamma_dot";
+    case 26: return "jac_jac_tau_tau_max_reference";
+    case 27: return "jac_jac_tau_tau_max_gains";
+    case 28: return "jac_jac_tau_tau_max_tau_max";
+    case 29: return "jac_jac_tau_tau_max_out_tau";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_tracking_torque_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s108;
+    case 3: return casadi_s86;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s55;
+    case 7: return casadi_s55;
+    case 8: return casadi_s119;
+    case 9: return casadi_s120;
+    case 10: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_tracking_torque_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s49;
+    case 1: return casadi_s49;
+    case 2: return casadi_s109;
+    case 3: return casadi_s113;
+    case 4: return casadi_s49;
+    case 5: return casadi_s55;
+    case 6: return casadi_s49;
+    case 7: return casadi_s49;
+    case 8: return casadi_s109;
+    case 9: return casadi_s113;
+    case 10: return casadi_s49;
+    case 11: return casadi_s55;
+    case 12: return casadi_s108;
+    case 13: return casadi_s108;
+    case 14: return casadi_s115;
+    case 15: return casadi_s116;
+    case 16: return casadi_s108;
+    case 17: return casadi_s114;
+    case 18: return casadi_s86;
+    case 19: return casadi_s86;
+    case 20: return casadi_s117;
+    case 21: return casadi_s118;
+    case 22: return casadi_s86;
+    case 23: return casadi_s87;
+    case 24: return casadi_s49;
+    case 25: return casadi_s49;
+    case 26: return casadi_s109;
+    case 27: return casadi_s113;
+    case 28: return casadi_s49;
+    case 29: return casadi_s55;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_tracking_torque_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 30;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int jac_jac_tracking_torque_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 30*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* sm_stance:(state[4],x_ft,tau,params[5])->(state_dot[4]) */
+static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=arg[0]? arg[0][2] : 0;
   if (res[0]!=0) res[0][0]=a00;
@@ -28585,7 +30241,7 @@ static int casadi_f45(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f45(arg, res, iw, w, mem);
+  return casadi_f54(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_stance_checkout(void) {
@@ -28633,7 +30289,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* sm_stance_sparsity_in(casadi_int i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     default: return 0;
   }
 }
@@ -28662,7 +30318,7 @@ CASADI_SYMBOL_EXPORT int sm_stance_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz])->(jac_state_dot_state[4x4,10nz],jac_state_dot_x_ft[4x1,2nz],jac_state_dot_tau[4x1,2nz],jac_state_dot_params[4x5,9nz]) */
-static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
@@ -28837,7 +30493,7 @@ static int casadi_f46(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f46(arg, res, iw, w, mem);
+  return casadi_f55(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_stance_checkout(void) {
@@ -28889,7 +30545,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_in(casadi_int i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     default: return 0;
   }
@@ -28897,10 +30553,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s114;
-    case 1: return casadi_s115;
-    case 2: return casadi_s115;
-    case 3: return casadi_s116;
+    case 0: return casadi_s122;
+    case 1: return casadi_s123;
+    case 2: return casadi_s123;
+    case 3: return casadi_s124;
     default: return 0;
   }
 }
@@ -28922,7 +30578,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_stance_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5])->(fwd_state_dot[4]) */
-static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24;
@@ -29100,7 +30756,7 @@ static int casadi_f47(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f47(arg, res, iw, w, mem);
+  return casadi_f56(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_stance_checkout(void) {
@@ -29153,12 +30809,12 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_stance_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
     case 7: return casadi_s49;
-    case 8: return casadi_s113;
+    case 8: return casadi_s121;
     default: return 0;
   }
 }
@@ -29187,7 +30843,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4])->(adj_state[4],adj_x_ft,adj_tau,adj_params[5]) */
-static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
@@ -29360,7 +31016,7 @@ static int casadi_f48(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f48(arg, res, iw, w, mem);
+  return casadi_f57(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_stance_checkout(void) {
@@ -29413,7 +31069,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_stance_sparsity_in(casadi_int i) 
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     default: return 0;
@@ -29425,7 +31081,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_stance_sparsity_out(casadi_int i)
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     default: return 0;
   }
 }
@@ -29447,7 +31103,7 @@ CASADI_SYMBOL_EXPORT int adj1_sm_stance_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* jac_fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],out_fwd_state_dot[4x1,0nz])->(jac_fwd_state_dot_state[4x4,8nz],jac_fwd_state_dot_x_ft[4x1,2nz],jac_fwd_state_dot_tau[4x1,2nz],jac_fwd_state_dot_params[4x5,8nz],jac_fwd_state_dot_out_state_dot[4x4,0nz],jac_fwd_state_dot_fwd_state[4x4,10nz],jac_fwd_state_dot_fwd_x_ft[4x1,2nz],jac_fwd_state_dot_fwd_tau[4x1,2nz],jac_fwd_state_dot_fwd_params[4x5,9nz]) */
-static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -30009,7 +31665,7 @@ static int casadi_f49(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f49(arg, res, iw, w, mem);
+  return casadi_f58(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance_checkout(void) {
@@ -30071,12 +31727,12 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_stance_sparsity_in(casadi_int
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
     case 7: return casadi_s49;
-    case 8: return casadi_s113;
+    case 8: return casadi_s121;
     case 9: return casadi_s4;
     default: return 0;
   }
@@ -30084,15 +31740,15 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_stance_sparsity_in(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s117;
-    case 1: return casadi_s115;
-    case 2: return casadi_s115;
-    case 3: return casadi_s118;
+    case 0: return casadi_s125;
+    case 1: return casadi_s123;
+    case 2: return casadi_s123;
+    case 3: return casadi_s126;
     case 4: return casadi_s3;
-    case 5: return casadi_s114;
-    case 6: return casadi_s115;
-    case 7: return casadi_s115;
-    case 8: return casadi_s116;
+    case 5: return casadi_s122;
+    case 6: return casadi_s123;
+    case 7: return casadi_s123;
+    case 8: return casadi_s124;
     default: return 0;
   }
 }
@@ -30114,7 +31770,7 @@ CASADI_SYMBOL_EXPORT int jac_fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_fwd1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],out_fwd_state_dot[4x1,0nz],fwd2_state[4],fwd2_x_ft,fwd2_tau,fwd2_params[5],fwd2_out_state_dot[4x1,0nz],fwd2_fwd_state[4],fwd2_fwd_x_ft,fwd2_fwd_tau,fwd2_fwd_params[5])->(fwd2_fwd_state_dot[4]) */
-static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -30669,7 +32325,7 @@ static int casadi_f50(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f50(arg, res, iw, w, mem);
+  return casadi_f59(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance_checkout(void) {
@@ -30732,22 +32388,22 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_stance_sparsity_in(casadi_in
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
     case 7: return casadi_s49;
-    case 8: return casadi_s113;
+    case 8: return casadi_s121;
     case 9: return casadi_s4;
     case 10: return casadi_s0;
     case 11: return casadi_s49;
     case 12: return casadi_s49;
-    case 13: return casadi_s113;
+    case 13: return casadi_s121;
     case 14: return casadi_s4;
     case 15: return casadi_s0;
     case 16: return casadi_s49;
     case 17: return casadi_s49;
-    case 18: return casadi_s113;
+    case 18: return casadi_s121;
     default: return 0;
   }
 }
@@ -30776,7 +32432,7 @@ CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_stance_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_tau[1x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,12nz],jac_adj_state_x_ft[4],jac_adj_state_tau[4x1,2nz],jac_adj_state_params[4x5,12nz],jac_adj_state_out_state_dot[4x4,0nz],jac_adj_state_adj_state_dot[4x4,10nz],jac_adj_x_ft_state[1x4],jac_adj_x_ft_x_ft,jac_adj_x_ft_tau,jac_adj_x_ft_params[1x5,4nz],jac_adj_x_ft_out_state_dot[1x4,0nz],jac_adj_x_ft_adj_state_dot[1x4,2nz],jac_adj_tau_state[1x4,2nz],jac_adj_tau_x_ft,jac_adj_tau_tau[1x1,0nz],jac_adj_tau_params[1x5,1nz],jac_adj_tau_out_state_dot[1x4,0nz],jac_adj_tau_adj_state_dot[1x4,2nz],jac_adj_params_state[5x4,12nz],jac_adj_params_x_ft[5x1,4nz],jac_adj_params_tau[5x1,1nz],jac_adj_params_params[5x5,9nz],jac_adj_params_out_state_dot[5x4,0nz],jac_adj_params_adj_state_dot[5x4,9nz]) */
-static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -31773,7 +33429,7 @@ static int casadi_f51(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f51(arg, res, iw, w, mem);
+  return casadi_f60(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance_checkout(void) {
@@ -31850,43 +33506,43 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_stance_sparsity_in(casadi_int
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     case 6: return casadi_s4;
     case 7: return casadi_s55;
     case 8: return casadi_s55;
-    case 9: return casadi_s119;
+    case 9: return casadi_s127;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s120;
+    case 0: return casadi_s128;
     case 1: return casadi_s0;
     case 2: return casadi_s77;
-    case 3: return casadi_s121;
+    case 3: return casadi_s129;
     case 4: return casadi_s3;
-    case 5: return casadi_s122;
+    case 5: return casadi_s130;
     case 6: return casadi_s72;
     case 7: return casadi_s49;
     case 8: return casadi_s49;
-    case 9: return casadi_s123;
+    case 9: return casadi_s131;
     case 10: return casadi_s59;
-    case 11: return casadi_s124;
+    case 11: return casadi_s132;
     case 12: return casadi_s71;
     case 13: return casadi_s49;
     case 14: return casadi_s55;
-    case 15: return casadi_s125;
+    case 15: return casadi_s133;
     case 16: return casadi_s59;
-    case 17: return casadi_s124;
-    case 18: return casadi_s126;
-    case 19: return casadi_s127;
-    case 20: return casadi_s128;
-    case 21: return casadi_s129;
-    case 22: return casadi_s130;
-    case 23: return casadi_s131;
+    case 17: return casadi_s132;
+    case 18: return casadi_s134;
+    case 19: return casadi_s135;
+    case 20: return casadi_s136;
+    case 21: return casadi_s137;
+    case 22: return casadi_s138;
+    case 23: return casadi_s139;
     default: return 0;
   }
 }
@@ -31908,7 +33564,7 @@ CASADI_SYMBOL_EXPORT int jac_adj1_sm_stance_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_adj1_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_tau[1x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_x_ft,fwd_tau,fwd_params[5],fwd_out_state_dot[4x1,0nz],fwd_adj_state_dot[4])->(fwd_adj_state[4],fwd_adj_x_ft,fwd_adj_tau,fwd_adj_params[5]) */
-static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -32417,7 +34073,7 @@ static int casadi_f52(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f52(arg, res, iw, w, mem);
+  return casadi_f61(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance_checkout(void) {
@@ -32480,17 +34136,17 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_stance_sparsity_in(casadi_in
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s0;
     case 6: return casadi_s4;
     case 7: return casadi_s55;
     case 8: return casadi_s55;
-    case 9: return casadi_s119;
+    case 9: return casadi_s127;
     case 10: return casadi_s0;
     case 11: return casadi_s49;
     case 12: return casadi_s49;
-    case 13: return casadi_s113;
+    case 13: return casadi_s121;
     case 14: return casadi_s4;
     case 15: return casadi_s0;
     default: return 0;
@@ -32502,7 +34158,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_stance_sparsity_out(casadi_i
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     default: return 0;
   }
 }
@@ -32524,7 +34180,7 @@ CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_stance_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_jac_sm_stance:(state[4],x_ft,tau,params[5],out_state_dot[4x1,0nz],out_jac_state_dot_state[4x4,0nz],out_jac_state_dot_x_ft[4x1,0nz],out_jac_state_dot_tau[4x1,0nz],out_jac_state_dot_params[4x5,0nz])->(jac_jac_state_dot_state_state[16x4,24nz],jac_jac_state_dot_state_x_ft[16x1,8nz],jac_jac_state_dot_state_tau[16x1,4nz],jac_jac_state_dot_state_params[16x5,24nz],jac_jac_state_dot_state_out_state_dot[16x4,0nz],jac_jac_state_dot_x_ft_state[4x4,8nz],jac_jac_state_dot_x_ft_x_ft[4x1,2nz],jac_jac_state_dot_x_ft_tau[4x1,2nz],jac_jac_state_dot_x_ft_params[4x5,8nz],jac_jac_state_dot_x_ft_out_state_dot[4x4,0nz],jac_jac_state_dot_tau_state[4x4,4nz],jac_jac_state_dot_tau_x_ft[4x1,2nz],jac_jac_state_dot_tau_tau[4x1,0nz],jac_jac_state_dot_tau_params[4x5,2nz],jac_jac_state_dot_tau_out_state_dot[4x4,0nz],jac_jac_state_dot_params_state[20x4,24nz],jac_jac_state_dot_params_x_ft[20x1,8nz],jac_jac_state_dot_params_tau[20x1,2nz],jac_jac_state_dot_params_params[20x5,18nz],jac_jac_state_dot_params_out_state_dot[20x4,0nz]) */
-static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -33488,7 +35144,7 @@ static int casadi_f53(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_stance(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f53(arg, res, iw, w, mem);
+  return casadi_f62(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_stance_checkout(void) {
@@ -33560,38 +35216,38 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_stance_sparsity_in(casadi_int 
     case 0: return casadi_s0;
     case 1: return casadi_s49;
     case 2: return casadi_s49;
-    case 3: return casadi_s113;
+    case 3: return casadi_s121;
     case 4: return casadi_s4;
     case 5: return casadi_s3;
     case 6: return casadi_s4;
     case 7: return casadi_s4;
-    case 8: return casadi_s132;
+    case 8: return casadi_s140;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_stance_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s133;
-    case 1: return casadi_s134;
-    case 2: return casadi_s135;
-    case 3: return casadi_s136;
+    case 0: return casadi_s141;
+    case 1: return casadi_s142;
+    case 2: return casadi_s143;
+    case 3: return casadi_s144;
     case 4: return casadi_s6;
-    case 5: return casadi_s117;
-    case 6: return casadi_s115;
-    case 7: return casadi_s115;
-    case 8: return casadi_s118;
+    case 5: return casadi_s125;
+    case 6: return casadi_s123;
+    case 7: return casadi_s123;
+    case 8: return casadi_s126;
     case 9: return casadi_s3;
-    case 10: return casadi_s137;
-    case 11: return casadi_s115;
+    case 10: return casadi_s145;
+    case 11: return casadi_s123;
     case 12: return casadi_s4;
-    case 13: return casadi_s138;
+    case 13: return casadi_s146;
     case 14: return casadi_s3;
-    case 15: return casadi_s139;
-    case 16: return casadi_s140;
-    case 17: return casadi_s141;
-    case 18: return casadi_s142;
-    case 19: return casadi_s143;
+    case 15: return casadi_s147;
+    case 16: return casadi_s148;
+    case 17: return casadi_s149;
+    case 18: return casadi_s150;
+    case 19: return casadi_s151;
     default: return 0;
   }
 }
@@ -33613,7 +35269,7 @@ CASADI_SYMBOL_EXPORT int jac_jac_sm_stance_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* sm_flight:(state[4],params[5])->(state_dot[4]) */
-static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=arg[0]? arg[0][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -33628,7 +35284,7 @@ static int casadi_f54(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f54(arg, res, iw, w, mem);
+  return casadi_f63(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_flight_checkout(void) {
@@ -33672,7 +35328,7 @@ CASADI_SYMBOL_EXPORT const char* sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     default: return 0;
   }
 }
@@ -33701,7 +35357,7 @@ CASADI_SYMBOL_EXPORT int sm_flight_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz])->(jac_state_dot_state[4x4,2nz],jac_state_dot_params[4x5,1nz]) */
-static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f64(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=1.;
   if (res[0]!=0) res[0][0]=a0;
@@ -33712,7 +35368,7 @@ static int casadi_f55(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f55(arg, res, iw, w, mem);
+  return casadi_f64(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_flight_checkout(void) {
@@ -33758,7 +35414,7 @@ CASADI_SYMBOL_EXPORT const char* jac_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     default: return 0;
   }
@@ -33766,8 +35422,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s144;
-    case 1: return casadi_s145;
+    case 0: return casadi_s152;
+    case 1: return casadi_s153;
     default: return 0;
   }
 }
@@ -33789,7 +35445,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_flight_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5])->(fwd_state_dot[4]) */
-static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f65(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=arg[3]? arg[3][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -33804,7 +35460,7 @@ static int casadi_f56(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f56(arg, res, iw, w, mem);
+  return casadi_f65(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_flight_checkout(void) {
@@ -33851,10 +35507,10 @@ CASADI_SYMBOL_EXPORT const char* fwd1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
-    case 4: return casadi_s113;
+    case 4: return casadi_s121;
     default: return 0;
   }
 }
@@ -33883,7 +35539,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4])->(adj_state[4],adj_params[5]) */
-static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f66(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -33903,7 +35559,7 @@ static int casadi_f57(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f57(arg, res, iw, w, mem);
+  return casadi_f66(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_flight_checkout(void) {
@@ -33950,7 +35606,7 @@ CASADI_SYMBOL_EXPORT const char* adj1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
     default: return 0;
@@ -33960,7 +35616,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     default: return 0;
   }
 }
@@ -33982,7 +35638,7 @@ CASADI_SYMBOL_EXPORT int adj1_sm_flight_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* jac_fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5],out_fwd_state_dot[4x1,0nz])->(jac_fwd_state_dot_state[4x4,0nz],jac_fwd_state_dot_params[4x5,0nz],jac_fwd_state_dot_out_state_dot[4x4,0nz],jac_fwd_state_dot_fwd_state[4x4,2nz],jac_fwd_state_dot_fwd_params[4x5,1nz]) */
-static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f67(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=1.;
   if (res[3]!=0) res[3][0]=a0;
@@ -33993,7 +35649,7 @@ static int casadi_f58(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f58(arg, res, iw, w, mem);
+  return casadi_f67(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight_checkout(void) {
@@ -34045,10 +35701,10 @@ CASADI_SYMBOL_EXPORT const char* jac_fwd1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
-    case 4: return casadi_s113;
+    case 4: return casadi_s121;
     case 5: return casadi_s4;
     default: return 0;
   }
@@ -34057,10 +35713,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_flight_sparsity_in(casadi_int
 CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
-    case 1: return casadi_s132;
+    case 1: return casadi_s140;
     case 2: return casadi_s3;
-    case 3: return casadi_s144;
-    case 4: return casadi_s145;
+    case 3: return casadi_s152;
+    case 4: return casadi_s153;
     default: return 0;
   }
 }
@@ -34082,7 +35738,7 @@ CASADI_SYMBOL_EXPORT int jac_fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_fwd1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],fwd_state[4],fwd_params[5],out_fwd_state_dot[4x1,0nz],fwd2_state[4],fwd2_params[5],fwd2_out_state_dot[4x1,0nz],fwd2_fwd_state[4],fwd2_fwd_params[5])->(fwd2_fwd_state_dot[4]) */
-static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f68(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=arg[9]? arg[9][2] : 0;
   if (res[0]!=0) res[0][0]=a0;
@@ -34097,7 +35753,7 @@ static int casadi_f59(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f59(arg, res, iw, w, mem);
+  return casadi_f68(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight_checkout(void) {
@@ -34150,16 +35806,16 @@ CASADI_SYMBOL_EXPORT const char* fwd1_fwd1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
-    case 4: return casadi_s113;
+    case 4: return casadi_s121;
     case 5: return casadi_s4;
     case 6: return casadi_s0;
-    case 7: return casadi_s113;
+    case 7: return casadi_s121;
     case 8: return casadi_s4;
     case 9: return casadi_s0;
-    case 10: return casadi_s113;
+    case 10: return casadi_s121;
     default: return 0;
   }
 }
@@ -34188,7 +35844,7 @@ CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_flight_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,0nz],jac_adj_state_params[4x5,0nz],jac_adj_state_out_state_dot[4x4,0nz],jac_adj_state_adj_state_dot[4x4,2nz],jac_adj_params_state[5x4,0nz],jac_adj_params_params[5x5,0nz],jac_adj_params_out_state_dot[5x4,0nz],jac_adj_params_adj_state_dot[5x4,1nz]) */
-static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f69(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0;
   a0=1.;
   if (res[3]!=0) res[3][0]=a0;
@@ -34199,7 +35855,7 @@ static int casadi_f60(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f60(arg, res, iw, w, mem);
+  return casadi_f69(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight_checkout(void) {
@@ -34254,11 +35910,11 @@ CASADI_SYMBOL_EXPORT const char* jac_adj1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
     case 4: return casadi_s4;
-    case 5: return casadi_s119;
+    case 5: return casadi_s127;
     default: return 0;
   }
 }
@@ -34266,13 +35922,13 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_flight_sparsity_in(casadi_int
 CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
-    case 1: return casadi_s132;
+    case 1: return casadi_s140;
     case 2: return casadi_s3;
-    case 3: return casadi_s146;
-    case 4: return casadi_s130;
-    case 5: return casadi_s147;
-    case 6: return casadi_s130;
-    case 7: return casadi_s148;
+    case 3: return casadi_s154;
+    case 4: return casadi_s138;
+    case 5: return casadi_s155;
+    case 6: return casadi_s138;
+    case 7: return casadi_s156;
     default: return 0;
   }
 }
@@ -34294,7 +35950,7 @@ CASADI_SYMBOL_EXPORT int jac_adj1_sm_flight_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_adj1_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],adj_state_dot[4],out_adj_state[4x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_params[5],fwd_out_state_dot[4x1,0nz],fwd_adj_state_dot[4])->(fwd_adj_state[4],fwd_adj_params[5]) */
-static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f70(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -34314,7 +35970,7 @@ static int casadi_f61(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f61(arg, res, iw, w, mem);
+  return casadi_f70(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight_checkout(void) {
@@ -34367,13 +36023,13 @@ CASADI_SYMBOL_EXPORT const char* fwd1_adj1_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s0;
     case 4: return casadi_s4;
-    case 5: return casadi_s119;
+    case 5: return casadi_s127;
     case 6: return casadi_s0;
-    case 7: return casadi_s113;
+    case 7: return casadi_s121;
     case 8: return casadi_s4;
     case 9: return casadi_s0;
     default: return 0;
@@ -34383,7 +36039,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_flight_sparsity_in(casadi_in
 CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     default: return 0;
   }
 }
@@ -34405,12 +36061,12 @@ CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_flight_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_jac_sm_flight:(state[4],params[5],out_state_dot[4x1,0nz],out_jac_state_dot_state[4x4,0nz],out_jac_state_dot_params[4x5,0nz])->(jac_jac_state_dot_state_state[16x4,0nz],jac_jac_state_dot_state_params[16x5,0nz],jac_jac_state_dot_state_out_state_dot[16x4,0nz],jac_jac_state_dot_params_state[20x4,0nz],jac_jac_state_dot_params_params[20x5,0nz],jac_jac_state_dot_params_out_state_dot[20x4,0nz]) */
-static int casadi_f62(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f71(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_flight(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f62(arg, res, iw, w, mem);
+  return casadi_f71(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_flight_checkout(void) {
@@ -34462,10 +36118,10 @@ CASADI_SYMBOL_EXPORT const char* jac_jac_sm_flight_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_flight_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s113;
+    case 1: return casadi_s121;
     case 2: return casadi_s4;
     case 3: return casadi_s3;
-    case 4: return casadi_s132;
+    case 4: return casadi_s140;
     default: return 0;
   }
 }
@@ -34473,11 +36129,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_flight_sparsity_in(casadi_int 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_flight_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s6;
-    case 1: return casadi_s149;
+    case 1: return casadi_s157;
     case 2: return casadi_s6;
-    case 3: return casadi_s143;
-    case 4: return casadi_s150;
-    case 5: return casadi_s143;
+    case 3: return casadi_s151;
+    case 4: return casadi_s158;
+    case 5: return casadi_s151;
     default: return 0;
   }
 }
@@ -34499,7 +36155,7 @@ CASADI_SYMBOL_EXPORT int jac_jac_sm_flight_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* sm_energy:(state[4],x_ft,params[5])->(kinetic,potential) */
-static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f72(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=5.0000000000000000e-01;
   a1=arg[2]? arg[2][0] : 0;
@@ -34534,7 +36190,7 @@ static int casadi_f63(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f63(arg, res, iw, w, mem);
+  return casadi_f72(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int sm_energy_checkout(void) {
@@ -34581,7 +36237,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     default: return 0;
   }
 }
@@ -34611,7 +36267,7 @@ CASADI_SYMBOL_EXPORT int sm_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz
 }
 
 /* jac_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz])->(jac_kinetic_state[1x4,2nz],jac_kinetic_x_ft[1x1,0nz],jac_kinetic_params[1x5,1nz],jac_potential_state[1x4,2nz],jac_potential_x_ft,jac_potential_params[1x5,4nz]) */
-static int casadi_f64(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f73(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[0]? arg[0][2] : 0;
   a1=(2.*a0);
@@ -34668,7 +36324,7 @@ static int casadi_f64(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f64(arg, res, iw, w, mem);
+  return casadi_f73(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_sm_energy_checkout(void) {
@@ -34721,7 +36377,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_energy_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     default: return 0;
@@ -34730,12 +36386,12 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_energy_sparsity_in(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s124;
+    case 0: return casadi_s132;
     case 1: return casadi_s55;
-    case 2: return casadi_s125;
+    case 2: return casadi_s133;
     case 3: return casadi_s71;
     case 4: return casadi_s49;
-    case 5: return casadi_s151;
+    case 5: return casadi_s159;
     default: return 0;
   }
 }
@@ -34757,7 +36413,7 @@ CASADI_SYMBOL_EXPORT int jac_sm_energy_work_bytes(casadi_int *sz_arg, casadi_int
 }
 
 /* fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5])->(fwd_kinetic,fwd_potential) */
-static int casadi_f65(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f74(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][2] : 0;
@@ -34829,7 +36485,7 @@ static int casadi_f65(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f65(arg, res, iw, w, mem);
+  return casadi_f74(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_sm_energy_checkout(void) {
@@ -34881,12 +36537,12 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_sm_energy_sparsity_in(casadi_int i) 
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
-    case 7: return casadi_s113;
+    case 7: return casadi_s121;
     default: return 0;
   }
 }
@@ -34916,7 +36572,7 @@ CASADI_SYMBOL_EXPORT int fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential)->(adj_state[4],adj_x_ft,adj_params[5]) */
-static int casadi_f66(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f75(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -34984,7 +36640,7 @@ static int casadi_f66(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f66(arg, res, iw, w, mem);
+  return casadi_f75(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_sm_energy_checkout(void) {
@@ -35036,7 +36692,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_energy_sparsity_in(casadi_int i) 
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s49;
@@ -35049,7 +36705,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* adj1_sm_energy_sparsity_out(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     default: return 0;
   }
 }
@@ -35071,7 +36727,7 @@ CASADI_SYMBOL_EXPORT int adj1_sm_energy_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* jac_fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz])->(jac_fwd_kinetic_state[1x4,2nz],jac_fwd_kinetic_x_ft[1x1,0nz],jac_fwd_kinetic_params[1x5,1nz],jac_fwd_kinetic_out_kinetic[1x1,0nz],jac_fwd_kinetic_out_potential[1x1,0nz],jac_fwd_kinetic_fwd_state[1x4,2nz],jac_fwd_kinetic_fwd_x_ft[1x1,0nz],jac_fwd_kinetic_fwd_params[1x5,1nz],jac_fwd_potential_state[1x4,2nz],jac_fwd_potential_x_ft,jac_fwd_potential_params[1x5,4nz],jac_fwd_potential_out_kinetic[1x1,0nz],jac_fwd_potential_out_potential[1x1,0nz],jac_fwd_potential_fwd_state[1x4,2nz],jac_fwd_potential_fwd_x_ft,jac_fwd_potential_fwd_params[1x5,4nz]) */
-static int casadi_f67(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f76(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18;
   a00=arg[5]? arg[5][2] : 0;
@@ -35206,7 +36862,7 @@ static int casadi_f67(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f67(arg, res, iw, w, mem);
+  return casadi_f76(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy_checkout(void) {
@@ -35274,12 +36930,12 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_energy_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
-    case 7: return casadi_s113;
+    case 7: return casadi_s121;
     case 8: return casadi_s55;
     case 9: return casadi_s55;
     default: return 0;
@@ -35288,22 +36944,22 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_energy_sparsity_in(casadi_int
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_fwd1_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s124;
+    case 0: return casadi_s132;
     case 1: return casadi_s55;
-    case 2: return casadi_s125;
+    case 2: return casadi_s133;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
-    case 5: return casadi_s124;
+    case 5: return casadi_s132;
     case 6: return casadi_s55;
-    case 7: return casadi_s125;
+    case 7: return casadi_s133;
     case 8: return casadi_s71;
     case 9: return casadi_s49;
-    case 10: return casadi_s151;
+    case 10: return casadi_s159;
     case 11: return casadi_s55;
     case 12: return casadi_s55;
     case 13: return casadi_s71;
     case 14: return casadi_s49;
-    case 15: return casadi_s151;
+    case 15: return casadi_s159;
     default: return 0;
   }
 }
@@ -35325,7 +36981,7 @@ CASADI_SYMBOL_EXPORT int jac_fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_fwd1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],out_fwd_kinetic[1x1,0nz],out_fwd_potential[1x1,0nz],fwd2_state[4],fwd2_x_ft,fwd2_params[5],fwd2_out_kinetic[1x1,0nz],fwd2_out_potential[1x1,0nz],fwd2_fwd_state[4],fwd2_fwd_x_ft,fwd2_fwd_params[5])->(fwd2_fwd_kinetic,fwd2_fwd_potential) */
-static int casadi_f68(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f77(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=5.0000000000000000e-01;
@@ -35486,7 +37142,7 @@ static int casadi_f68(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f68(arg, res, iw, w, mem);
+  return casadi_f77(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy_checkout(void) {
@@ -35548,22 +37204,22 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_fwd1_sm_energy_sparsity_in(casadi_in
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s0;
     case 6: return casadi_s49;
-    case 7: return casadi_s113;
+    case 7: return casadi_s121;
     case 8: return casadi_s55;
     case 9: return casadi_s55;
     case 10: return casadi_s0;
     case 11: return casadi_s49;
-    case 12: return casadi_s113;
+    case 12: return casadi_s121;
     case 13: return casadi_s55;
     case 14: return casadi_s55;
     case 15: return casadi_s0;
     case 16: return casadi_s49;
-    case 17: return casadi_s113;
+    case 17: return casadi_s121;
     default: return 0;
   }
 }
@@ -35593,7 +37249,7 @@ CASADI_SYMBOL_EXPORT int fwd1_fwd1_sm_energy_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_params[5x1,0nz])->(jac_adj_state_state[4x4,6nz],jac_adj_state_x_ft[4x1,2nz],jac_adj_state_params[4x5,8nz],jac_adj_state_out_kinetic[4x1,0nz],jac_adj_state_out_potential[4x1,0nz],jac_adj_state_adj_kinetic[4x1,2nz],jac_adj_state_adj_potential[4x1,2nz],jac_adj_x_ft_state[1x4,2nz],jac_adj_x_ft_x_ft,jac_adj_x_ft_params[1x5,2nz],jac_adj_x_ft_out_kinetic[1x1,0nz],jac_adj_x_ft_out_potential[1x1,0nz],jac_adj_x_ft_adj_kinetic[1x1,0nz],jac_adj_x_ft_adj_potential,jac_adj_params_state[5x4,8nz],jac_adj_params_x_ft[5x1,2nz],jac_adj_params_params[5x5,5nz],jac_adj_params_out_kinetic[5x1,0nz],jac_adj_params_out_potential[5x1,0nz],jac_adj_params_adj_kinetic[5x1,1nz],jac_adj_params_adj_potential[5x1,4nz]) */
-static int casadi_f69(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f78(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
@@ -35781,7 +37437,7 @@ static int casadi_f69(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f69(arg, res, iw, w, mem);
+  return casadi_f78(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy_checkout(void) {
@@ -35854,41 +37510,41 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_energy_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s49;
     case 6: return casadi_s49;
     case 7: return casadi_s4;
     case 8: return casadi_s55;
-    case 9: return casadi_s119;
+    case 9: return casadi_s127;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s152;
+    case 0: return casadi_s160;
     case 1: return casadi_s77;
-    case 2: return casadi_s153;
+    case 2: return casadi_s161;
     case 3: return casadi_s4;
     case 4: return casadi_s4;
-    case 5: return casadi_s115;
+    case 5: return casadi_s123;
     case 6: return casadi_s77;
     case 7: return casadi_s71;
     case 8: return casadi_s49;
-    case 9: return casadi_s154;
+    case 9: return casadi_s162;
     case 10: return casadi_s55;
     case 11: return casadi_s55;
     case 12: return casadi_s55;
     case 13: return casadi_s49;
-    case 14: return casadi_s155;
-    case 15: return casadi_s156;
-    case 16: return casadi_s157;
-    case 17: return casadi_s119;
-    case 18: return casadi_s119;
-    case 19: return casadi_s128;
-    case 20: return casadi_s158;
+    case 14: return casadi_s163;
+    case 15: return casadi_s164;
+    case 16: return casadi_s165;
+    case 17: return casadi_s127;
+    case 18: return casadi_s127;
+    case 19: return casadi_s136;
+    case 20: return casadi_s166;
     default: return 0;
   }
 }
@@ -35910,7 +37566,7 @@ CASADI_SYMBOL_EXPORT int jac_adj1_sm_energy_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_adj1_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],adj_kinetic,adj_potential,out_adj_state[4x1,0nz],out_adj_x_ft[1x1,0nz],out_adj_params[5x1,0nz],fwd_state[4],fwd_x_ft,fwd_params[5],fwd_out_kinetic[1x1,0nz],fwd_out_potential[1x1,0nz],fwd_adj_kinetic,fwd_adj_potential)->(fwd_adj_state[4],fwd_adj_x_ft,fwd_adj_params[5]) */
-static int casadi_f70(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f79(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=arg[2]? arg[2][1] : 0;
@@ -36050,7 +37706,7 @@ static int casadi_f70(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f70(arg, res, iw, w, mem);
+  return casadi_f79(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy_checkout(void) {
@@ -36112,17 +37768,17 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_energy_sparsity_in(casadi_in
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s49;
     case 6: return casadi_s49;
     case 7: return casadi_s4;
     case 8: return casadi_s55;
-    case 9: return casadi_s119;
+    case 9: return casadi_s127;
     case 10: return casadi_s0;
     case 11: return casadi_s49;
-    case 12: return casadi_s113;
+    case 12: return casadi_s121;
     case 13: return casadi_s55;
     case 14: return casadi_s55;
     case 15: return casadi_s49;
@@ -36135,7 +37791,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_sm_energy_sparsity_out(casadi_i
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     default: return 0;
   }
 }
@@ -36157,7 +37813,7 @@ CASADI_SYMBOL_EXPORT int fwd1_adj1_sm_energy_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_jac_sm_energy:(state[4],x_ft,params[5],out_kinetic[1x1,0nz],out_potential[1x1,0nz],out_jac_kinetic_state[1x4,0nz],out_jac_kinetic_x_ft[1x1,0nz],out_jac_kinetic_params[1x5,0nz],out_jac_potential_state[1x4,0nz],out_jac_potential_x_ft[1x1,0nz],out_jac_potential_params[1x5,0nz])->(jac_jac_kinetic_state_state[4x4,2nz],jac_jac_kinetic_state_x_ft[4x1,0nz],jac_jac_kinetic_state_params[4x5,2nz],jac_jac_kinetic_state_out_kinetic[4x1,0nz],jac_jac_kinetic_state_out_potential[4x1,0nz],jac_jac_kinetic_x_ft_state[1x4,0nz],jac_jac_kinetic_x_ft_x_ft[1x1,0nz],jac_jac_kinetic_x_ft_params[1x5,0nz],jac_jac_kinetic_x_ft_out_kinetic[1x1,0nz],jac_jac_kinetic_x_ft_out_potential[1x1,0nz],jac_jac_kinetic_params_state[5x4,2nz],jac_jac_kinetic_params_x_ft[5x1,0nz],jac_jac_kinetic_params_params[5x5,0nz],jac_jac_kinetic_params_out_kinetic[5x1,0nz],jac_jac_kinetic_params_out_potential[5x1,0nz],jac_jac_potential_state_state[4x4,4nz],jac_jac_potential_state_x_ft[4x1,2nz],jac_jac_potential_state_params[4x5,6nz],jac_jac_potential_state_out_kinetic[4x1,0nz],jac_jac_potential_state_out_potential[4x1,0nz],jac_jac_potential_x_ft_state[1x4,2nz],jac_jac_potential_x_ft_x_ft,jac_jac_potential_x_ft_params[1x5,2nz],jac_jac_potential_x_ft_out_kinetic[1x1,0nz],jac_jac_potential_x_ft_out_potential[1x1,0nz],jac_jac_potential_params_state[5x4,6nz],jac_jac_potential_params_x_ft[5x1,2nz],jac_jac_potential_params_params[5x5,5nz],jac_jac_potential_params_out_kinetic[5x1,0nz],jac_jac_potential_params_out_potential[5x1,0nz]) */
-static int casadi_f71(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f80(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
   a00=arg[2]? arg[2][0] : 0;
@@ -36286,7 +37942,7 @@ static int casadi_f71(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f71(arg, res, iw, w, mem);
+  return casadi_f80(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_sm_energy_checkout(void) {
@@ -36369,51 +38025,51 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_energy_sparsity_in(casadi_int 
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s49;
-    case 2: return casadi_s113;
+    case 2: return casadi_s121;
     case 3: return casadi_s55;
     case 4: return casadi_s55;
     case 5: return casadi_s59;
     case 6: return casadi_s55;
-    case 7: return casadi_s159;
+    case 7: return casadi_s167;
     case 8: return casadi_s59;
     case 9: return casadi_s55;
-    case 10: return casadi_s159;
+    case 10: return casadi_s167;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_sm_energy_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s160;
+    case 0: return casadi_s168;
     case 1: return casadi_s4;
-    case 2: return casadi_s138;
+    case 2: return casadi_s146;
     case 3: return casadi_s4;
     case 4: return casadi_s4;
     case 5: return casadi_s59;
     case 6: return casadi_s55;
-    case 7: return casadi_s159;
+    case 7: return casadi_s167;
     case 8: return casadi_s55;
     case 9: return casadi_s55;
-    case 10: return casadi_s161;
-    case 11: return casadi_s119;
-    case 12: return casadi_s147;
-    case 13: return casadi_s119;
-    case 14: return casadi_s119;
+    case 10: return casadi_s169;
+    case 11: return casadi_s127;
+    case 12: return casadi_s155;
+    case 13: return casadi_s127;
+    case 14: return casadi_s127;
     case 15: return casadi_s14;
     case 16: return casadi_s77;
-    case 17: return casadi_s162;
+    case 17: return casadi_s170;
     case 18: return casadi_s4;
     case 19: return casadi_s4;
     case 20: return casadi_s71;
     case 21: return casadi_s49;
-    case 22: return casadi_s154;
+    case 22: return casadi_s162;
     case 23: return casadi_s55;
     case 24: return casadi_s55;
-    case 25: return casadi_s163;
-    case 26: return casadi_s156;
-    case 27: return casadi_s157;
-    case 28: return casadi_s119;
-    case 29: return casadi_s119;
+    case 25: return casadi_s171;
+    case 26: return casadi_s164;
+    case 27: return casadi_s165;
+    case 28: return casadi_s127;
+    case 29: return casadi_s127;
     default: return 0;
   }
 }
@@ -36435,7 +38091,7 @@ CASADI_SYMBOL_EXPORT int jac_jac_sm_energy_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3])->(F_g) */
-static int casadi_f72(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f81(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
@@ -36459,7 +38115,7 @@ static int casadi_f72(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f72(arg, res, iw, w, mem);
+  return casadi_f81(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int viscoplastic_force_checkout(void) {
@@ -36538,7 +38194,7 @@ CASADI_SYMBOL_EXPORT int viscoplastic_force_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz])->(jac_F_g_y_g,jac_F_g_ydot_g,jac_F_g_y_e,jac_F_g_lam,jac_F_g_terrain[1x3]) */
-static int casadi_f73(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f82(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
@@ -36586,7 +38242,7 @@ static int casadi_f73(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f73(arg, res, iw, w, mem);
+  return casadi_f82(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_viscoplastic_force_checkout(void) {
@@ -36675,7 +38331,7 @@ CASADI_SYMBOL_EXPORT int jac_viscoplastic_force_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3])->(fwd_F_g) */
-static int casadi_f74(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f83(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][0] : 0;
@@ -36725,7 +38381,7 @@ static int casadi_f74(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f74(arg, res, iw, w, mem);
+  return casadi_f83(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force_checkout(void) {
@@ -36816,7 +38472,7 @@ CASADI_SYMBOL_EXPORT int fwd1_viscoplastic_force_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g)->(adj_y_g,adj_ydot_g,adj_y_e,adj_lam,adj_terrain[3]) */
-static int casadi_f75(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f84(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][0] : 0;
@@ -36867,7 +38523,7 @@ static int casadi_f75(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f75(arg, res, iw, w, mem);
+  return casadi_f84(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force_checkout(void) {
@@ -36958,7 +38614,7 @@ CASADI_SYMBOL_EXPORT int adj1_viscoplastic_force_work_bytes(casadi_int *sz_arg, 
 }
 
 /* jac_fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],out_fwd_F_g[1x1,0nz])->(jac_fwd_F_g_y_g,jac_fwd_F_g_ydot_g,jac_fwd_F_g_y_e,jac_fwd_F_g_lam,jac_fwd_F_g_terrain[1x3],jac_fwd_F_g_out_F_g[1x1,0nz],jac_fwd_F_g_fwd_y_g,jac_fwd_F_g_fwd_ydot_g,jac_fwd_F_g_fwd_y_e,jac_fwd_F_g_fwd_lam,jac_fwd_F_g_fwd_terrain[1x3]) */
-static int casadi_f76(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f85(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=arg[2]? arg[2][0] : 0;
@@ -37078,7 +38734,7 @@ static int casadi_f76(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f76(arg, res, iw, w, mem);
+  return casadi_f85(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force_checkout(void) {
@@ -37191,7 +38847,7 @@ CASADI_SYMBOL_EXPORT int jac_fwd1_viscoplastic_force_work_bytes(casadi_int *sz_a
 }
 
 /* fwd1_fwd1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],out_fwd_F_g[1x1,0nz],fwd2_y_g,fwd2_ydot_g,fwd2_y_e,fwd2_lam,fwd2_terrain[3],fwd2_out_F_g[1x1,0nz],fwd2_fwd_y_g,fwd2_fwd_ydot_g,fwd2_fwd_y_e,fwd2_fwd_lam,fwd2_fwd_terrain[3])->(fwd2_fwd_F_g) */
-static int casadi_f77(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f86(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -37315,7 +38971,7 @@ static int casadi_f77(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f77(arg, res, iw, w, mem);
+  return casadi_f86(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force_checkout(void) {
@@ -37430,7 +39086,7 @@ CASADI_SYMBOL_EXPORT int fwd1_fwd1_viscoplastic_force_work_bytes(casadi_int *sz_
 }
 
 /* jac_adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g,out_adj_y_g[1x1,0nz],out_adj_ydot_g[1x1,0nz],out_adj_y_e[1x1,0nz],out_adj_lam[1x1,0nz],out_adj_terrain[3x1,0nz])->(jac_adj_y_g_y_g,jac_adj_y_g_ydot_g,jac_adj_y_g_y_e,jac_adj_y_g_lam,jac_adj_y_g_terrain[1x3],jac_adj_y_g_out_F_g[1x1,0nz],jac_adj_y_g_adj_F_g,jac_adj_ydot_g_y_g,jac_adj_ydot_g_ydot_g[1x1,0nz],jac_adj_ydot_g_y_e,jac_adj_ydot_g_lam[1x1,0nz],jac_adj_ydot_g_terrain[1x3,2nz],jac_adj_ydot_g_out_F_g[1x1,0nz],jac_adj_ydot_g_adj_F_g,jac_adj_y_e_y_g,jac_adj_y_e_ydot_g,jac_adj_y_e_y_e,jac_adj_y_e_lam,jac_adj_y_e_terrain[1x3],jac_adj_y_e_out_F_g[1x1,0nz],jac_adj_y_e_adj_F_g,jac_adj_lam_y_g,jac_adj_lam_ydot_g[1x1,0nz],jac_adj_lam_y_e,jac_adj_lam_lam[1x1,0nz],jac_adj_lam_terrain[1x3,2nz],jac_adj_lam_out_F_g[1x1,0nz],jac_adj_lam_adj_F_g,jac_adj_terrain_y_g[3],jac_adj_terrain_ydot_g[3x1,2nz],jac_adj_terrain_y_e[3],jac_adj_terrain_lam[3x1,2nz],jac_adj_terrain_terrain[3x3,5nz],jac_adj_terrain_out_F_g[3x1,0nz],jac_adj_terrain_adj_F_g[3]) */
-static int casadi_f78(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f87(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -37623,7 +39279,7 @@ static int casadi_f78(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f78(arg, res, iw, w, mem);
+  return casadi_f87(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force_checkout(void) {
@@ -37721,7 +39377,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_viscoplastic_force_sparsity_in(c
     case 8: return casadi_s55;
     case 9: return casadi_s55;
     case 10: return casadi_s55;
-    case 11: return casadi_s164;
+    case 11: return casadi_s114;
     default: return 0;
   }
 }
@@ -37739,7 +39395,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_viscoplastic_force_sparsity_out(
     case 8: return casadi_s55;
     case 9: return casadi_s49;
     case 10: return casadi_s55;
-    case 11: return casadi_s165;
+    case 11: return casadi_s172;
     case 12: return casadi_s55;
     case 13: return casadi_s49;
     case 14: return casadi_s49;
@@ -37753,15 +39409,15 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_adj1_viscoplastic_force_sparsity_out(
     case 22: return casadi_s55;
     case 23: return casadi_s49;
     case 24: return casadi_s55;
-    case 25: return casadi_s166;
+    case 25: return casadi_s173;
     case 26: return casadi_s55;
     case 27: return casadi_s49;
     case 28: return casadi_s108;
-    case 29: return casadi_s167;
+    case 29: return casadi_s174;
     case 30: return casadi_s108;
-    case 31: return casadi_s168;
-    case 32: return casadi_s169;
-    case 33: return casadi_s164;
+    case 31: return casadi_s175;
+    case 32: return casadi_s176;
+    case 33: return casadi_s114;
     case 34: return casadi_s108;
     default: return 0;
   }
@@ -37784,7 +39440,7 @@ CASADI_SYMBOL_EXPORT int jac_adj1_viscoplastic_force_work_bytes(casadi_int *sz_a
 }
 
 /* fwd1_adj1_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],adj_F_g,out_adj_y_g[1x1,0nz],out_adj_ydot_g[1x1,0nz],out_adj_y_e[1x1,0nz],out_adj_lam[1x1,0nz],out_adj_terrain[3x1,0nz],fwd_y_g,fwd_ydot_g,fwd_y_e,fwd_lam,fwd_terrain[3],fwd_out_F_g[1x1,0nz],fwd_adj_F_g)->(fwd_adj_y_g,fwd_adj_ydot_g,fwd_adj_y_e,fwd_adj_lam,fwd_adj_terrain[3]) */
-static int casadi_f79(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f88(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21;
   a00=arg[2]? arg[2][0] : 0;
@@ -37893,7 +39549,7 @@ static int casadi_f79(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f79(arg, res, iw, w, mem);
+  return casadi_f88(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force_checkout(void) {
@@ -37968,7 +39624,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* fwd1_adj1_viscoplastic_force_sparsity_in(
     case 8: return casadi_s55;
     case 9: return casadi_s55;
     case 10: return casadi_s55;
-    case 11: return casadi_s164;
+    case 11: return casadi_s114;
     case 12: return casadi_s49;
     case 13: return casadi_s49;
     case 14: return casadi_s49;
@@ -38008,7 +39664,7 @@ CASADI_SYMBOL_EXPORT int fwd1_adj1_viscoplastic_force_work_bytes(casadi_int *sz_
 }
 
 /* jac_jac_viscoplastic_force:(y_g,ydot_g,y_e,lam,terrain[3],out_F_g[1x1,0nz],out_jac_F_g_y_g[1x1,0nz],out_jac_F_g_ydot_g[1x1,0nz],out_jac_F_g_y_e[1x1,0nz],out_jac_F_g_lam[1x1,0nz],out_jac_F_g_terrain[1x3,0nz])->(jac_jac_F_g_y_g_y_g,jac_jac_F_g_y_g_ydot_g,jac_jac_F_g_y_g_y_e,jac_jac_F_g_y_g_lam,jac_jac_F_g_y_g_terrain[1x3],jac_jac_F_g_y_g_out_F_g[1x1,0nz],jac_jac_F_g_ydot_g_y_g,jac_jac_F_g_ydot_g_ydot_g[1x1,0nz],jac_jac_F_g_ydot_g_y_e,jac_jac_F_g_ydot_g_lam[1x1,0nz],jac_jac_F_g_ydot_g_terrain[1x3,2nz],jac_jac_F_g_ydot_g_out_F_g[1x1,0nz],jac_jac_F_g_y_e_y_g,jac_jac_F_g_y_e_ydot_g,jac_jac_F_g_y_e_y_e,jac_jac_F_g_y_e_lam,jac_jac_F_g_y_e_terrain[1x3],jac_jac_F_g_y_e_out_F_g[1x1,0nz],jac_jac_F_g_lam_y_g,jac_jac_F_g_lam_ydot_g[1x1,0nz],jac_jac_F_g_lam_y_e,jac_jac_F_g_lam_lam[1x1,0nz],jac_jac_F_g_lam_terrain[1x3,2nz],jac_jac_F_g_lam_out_F_g[1x1,0nz],jac_jac_F_g_terrain_y_g[3],jac_jac_F_g_terrain_ydot_g[3x1,2nz],jac_jac_F_g_terrain_y_e[3],jac_jac_F_g_terrain_lam[3x1,2nz],jac_jac_F_g_terrain_terrain[3x3,5nz],jac_jac_F_g_terrain_out_F_g[3x1,0nz]) */
-static int casadi_f80(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f89(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17;
   a00=arg[2]? arg[2][0] : 0;
@@ -38169,7 +39825,7 @@ static int casadi_f80(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f80(arg, res, iw, w, mem);
+  return casadi_f89(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force_checkout(void) {
@@ -38260,7 +39916,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_viscoplastic_force_sparsity_in(ca
     case 7: return casadi_s55;
     case 8: return casadi_s55;
     case 9: return casadi_s55;
-    case 10: return casadi_s170;
+    case 10: return casadi_s119;
     default: return 0;
   }
 }
@@ -38277,7 +39933,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_viscoplastic_force_sparsity_out(c
     case 7: return casadi_s55;
     case 8: return casadi_s49;
     case 9: return casadi_s55;
-    case 10: return casadi_s165;
+    case 10: return casadi_s172;
     case 11: return casadi_s55;
     case 12: return casadi_s49;
     case 13: return casadi_s49;
@@ -38289,14 +39945,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* jac_jac_viscoplastic_force_sparsity_out(c
     case 19: return casadi_s55;
     case 20: return casadi_s49;
     case 21: return casadi_s55;
-    case 22: return casadi_s166;
+    case 22: return casadi_s173;
     case 23: return casadi_s55;
     case 24: return casadi_s108;
-    case 25: return casadi_s167;
+    case 25: return casadi_s174;
     case 26: return casadi_s108;
-    case 27: return casadi_s168;
-    case 28: return casadi_s169;
-    case 29: return casadi_s164;
+    case 27: return casadi_s175;
+    case 28: return casadi_s176;
+    case 29: return casadi_s114;
     default: return 0;
   }
 }
@@ -38318,7 +39974,7 @@ CASADI_SYMBOL_EXPORT int jac_jac_viscoplastic_force_work_bytes(casadi_int *sz_ar
 }
 
 /* residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n)->(y_e) */
-static int casadi_f81(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f90(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   a0=arg[0]? arg[0][0] : 0;
   a1=1.;
@@ -38341,7 +39997,7 @@ static int casadi_f81(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f81(arg, res, iw, w, mem);
+  return casadi_f90(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int residual_depth_checkout(void) {
@@ -38420,7 +40076,7 @@ CASADI_SYMBOL_EXPORT int residual_depth_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* jac_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz])->(jac_y_e_y_cmax,jac_y_e_y_e_prev,jac_y_e_lambda_c,jac_y_e_lambda_r,jac_y_e_n) */
-static int casadi_f82(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f91(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.;
   a01=arg[2]? arg[2][0] : 0;
@@ -38470,7 +40126,7 @@ static int casadi_f82(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f82(arg, res, iw, w, mem);
+  return casadi_f91(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_residual_depth_checkout(void) {
@@ -38559,7 +40215,7 @@ CASADI_SYMBOL_EXPORT int jac_residual_depth_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n)->(fwd_y_e) */
-static int casadi_f83(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f92(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   a00=1.;
   a01=arg[2]? arg[2][0] : 0;
@@ -38616,7 +40272,7 @@ static int casadi_f83(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f83(arg, res, iw, w, mem);
+  return casadi_f92(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_residual_depth_checkout(void) {
@@ -38707,7 +40363,7 @@ CASADI_SYMBOL_EXPORT int fwd1_residual_depth_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e)->(adj_y_cmax,adj_y_e_prev,adj_lambda_c,adj_lambda_r,adj_n) */
-static int casadi_f84(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f93(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=1.;
@@ -38763,7 +40419,7 @@ static int casadi_f84(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f84(arg, res, iw, w, mem);
+  return casadi_f93(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_residual_depth_checkout(void) {
@@ -38854,7 +40510,7 @@ CASADI_SYMBOL_EXPORT int adj1_residual_depth_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* jac_fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,out_fwd_y_e[1x1,0nz])->(jac_fwd_y_e_y_cmax,jac_fwd_y_e_y_e_prev,jac_fwd_y_e_lambda_c,jac_fwd_y_e_lambda_r,jac_fwd_y_e_n,jac_fwd_y_e_out_y_e[1x1,0nz],jac_fwd_y_e_fwd_y_cmax,jac_fwd_y_e_fwd_y_e_prev,jac_fwd_y_e_fwd_lambda_c,jac_fwd_y_e_fwd_lambda_r,jac_fwd_y_e_fwd_n) */
-static int casadi_f85(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f94(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32;
@@ -39008,7 +40664,7 @@ static int casadi_f85(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f85(arg, res, iw, w, mem);
+  return casadi_f94(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth_checkout(void) {
@@ -39121,7 +40777,7 @@ CASADI_SYMBOL_EXPORT int jac_fwd1_residual_depth_work_bytes(casadi_int *sz_arg, 
 }
 
 /* fwd1_fwd1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,out_fwd_y_e[1x1,0nz],fwd2_y_cmax,fwd2_y_e_prev,fwd2_lambda_c,fwd2_lambda_r,fwd2_n,fwd2_out_y_e[1x1,0nz],fwd2_fwd_y_cmax,fwd2_fwd_y_e_prev,fwd2_fwd_lambda_c,fwd2_fwd_lambda_r,fwd2_fwd_n)->(fwd2_fwd_y_e) */
-static int casadi_f86(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f95(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
@@ -39291,7 +40947,7 @@ static int casadi_f86(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f86(arg, res, iw, w, mem);
+  return casadi_f95(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth_checkout(void) {
@@ -39406,7 +41062,7 @@ CASADI_SYMBOL_EXPORT int fwd1_fwd1_residual_depth_work_bytes(casadi_int *sz_arg,
 }
 
 /* jac_adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e,out_adj_y_cmax[1x1,0nz],out_adj_y_e_prev[1x1,0nz],out_adj_lambda_c[1x1,0nz],out_adj_lambda_r[1x1,0nz],out_adj_n[1x1,0nz])->(jac_adj_y_cmax_y_cmax[1x1,0nz],jac_adj_y_cmax_y_e_prev[1x1,0nz],jac_adj_y_cmax_lambda_c,jac_adj_y_cmax_lambda_r,jac_adj_y_cmax_n,jac_adj_y_cmax_out_y_e[1x1,0nz],jac_adj_y_cmax_adj_y_e,jac_adj_y_e_prev_y_cmax[1x1,0nz],jac_adj_y_e_prev_y_e_prev[1x1,0nz],jac_adj_y_e_prev_lambda_c,jac_adj_y_e_prev_lambda_r,jac_adj_y_e_prev_n,jac_adj_y_e_prev_out_y_e[1x1,0nz],jac_adj_y_e_prev_adj_y_e,jac_adj_lambda_c_y_cmax,jac_adj_lambda_c_y_e_prev,jac_adj_lambda_c_lambda_c,jac_adj_lambda_c_lambda_r,jac_adj_lambda_c_n,jac_adj_lambda_c_out_y_e[1x1,0nz],jac_adj_lambda_c_adj_y_e,jac_adj_lambda_r_y_cmax,jac_adj_lambda_r_y_e_prev,jac_adj_lambda_r_lambda_c,jac_adj_lambda_r_lambda_r,jac_adj_lambda_r_n,jac_adj_lambda_r_out_y_e[1x1,0nz],jac_adj_lambda_r_adj_y_e,jac_adj_n_y_cmax,jac_adj_n_y_e_prev,jac_adj_n_lambda_c,jac_adj_n_lambda_r,jac_adj_n_n,jac_adj_n_out_y_e[1x1,0nz],jac_adj_n_adj_y_e) */
-static int casadi_f87(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f96(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30;
@@ -39621,7 +41277,7 @@ static int casadi_f87(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f87(arg, res, iw, w, mem);
+  return casadi_f96(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth_checkout(void) {
@@ -39782,7 +41438,7 @@ CASADI_SYMBOL_EXPORT int jac_adj1_residual_depth_work_bytes(casadi_int *sz_arg, 
 }
 
 /* fwd1_adj1_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],adj_y_e,out_adj_y_cmax[1x1,0nz],out_adj_y_e_prev[1x1,0nz],out_adj_lambda_c[1x1,0nz],out_adj_lambda_r[1x1,0nz],out_adj_n[1x1,0nz],fwd_y_cmax,fwd_y_e_prev,fwd_lambda_c,fwd_lambda_r,fwd_n,fwd_out_y_e[1x1,0nz],fwd_adj_y_e)->(fwd_adj_y_cmax,fwd_adj_y_e_prev,fwd_adj_lambda_c,fwd_adj_lambda_r,fwd_adj_n) */
-static int casadi_f88(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f97(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -39944,7 +41600,7 @@ static int casadi_f88(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f88(arg, res, iw, w, mem);
+  return casadi_f97(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth_checkout(void) {
@@ -40059,7 +41715,7 @@ CASADI_SYMBOL_EXPORT int fwd1_adj1_residual_depth_work_bytes(casadi_int *sz_arg,
 }
 
 /* jac_jac_residual_depth:(y_cmax,y_e_prev,lambda_c,lambda_r,n,out_y_e[1x1,0nz],out_jac_y_e_y_cmax[1x1,0nz],out_jac_y_e_y_e_prev[1x1,0nz],out_jac_y_e_lambda_c[1x1,0nz],out_jac_y_e_lambda_r[1x1,0nz],out_jac_y_e_n[1x1,0nz])->(jac_jac_y_e_y_cmax_y_cmax[1x1,0nz],jac_jac_y_e_y_cmax_y_e_prev[1x1,0nz],jac_jac_y_e_y_cmax_lambda_c,jac_jac_y_e_y_cmax_lambda_r,jac_jac_y_e_y_cmax_n,jac_jac_y_e_y_cmax_out_y_e[1x1,0nz],jac_jac_y_e_y_e_prev_y_cmax[1x1,0nz],jac_jac_y_e_y_e_prev_y_e_prev[1x1,0nz],jac_jac_y_e_y_e_prev_lambda_c,jac_jac_y_e_y_e_prev_lambda_r,jac_jac_y_e_y_e_prev_n,jac_jac_y_e_y_e_prev_out_y_e[1x1,0nz],jac_jac_y_e_lambda_c_y_cmax,jac_jac_y_e_lambda_c_y_e_prev,jac_jac_y_e_lambda_c_lambda_c,jac_jac_y_e_lambda_c_lambda_r,jac_jac_y_e_lambda_c_n,jac_jac_y_e_lambda_c_out_y_e[1x1,0nz],jac_jac_y_e_lambda_r_y_cmax,jac_jac_y_e_lambda_r_y_e_prev,jac_jac_y_e_lambda_r_lambda_c,jac_jac_y_e_lambda_r_lambda_r,jac_jac_y_e_lambda_r_n,jac_jac_y_e_lambda_r_out_y_e[1x1,0nz],jac_jac_y_e_n_y_cmax,jac_jac_y_e_n_y_e_prev,jac_jac_y_e_n_lambda_c,jac_jac_y_e_n_lambda_r,jac_jac_y_e_n_n,jac_jac_y_e_n_out_y_e[1x1,0nz]) */
-static int casadi_f89(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f98(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[3]? arg[3][0] : 0;
@@ -40238,7 +41894,7 @@ static int casadi_f89(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_residual_depth(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f89(arg, res, iw, w, mem);
+  return casadi_f98(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_jac_residual_depth_checkout(void) {
@@ -40387,7 +42043,7 @@ CASADI_SYMBOL_EXPORT int jac_jac_residual_depth_work_bytes(casadi_int *sz_arg, c
 }
 
 /* xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo)->(gamma_td,r_over_R) */
-static int casadi_f90(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f99(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26;
@@ -40587,7 +42243,7 @@ static int casadi_f90(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f90(arg, res, iw, w, mem);
+  return casadi_f99(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_checkout(void) {
@@ -40678,7 +42334,7 @@ CASADI_SYMBOL_EXPORT int xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* jac_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_M_eq,jac_gamma_td_k_eq,jac_gamma_td_b_eq,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_apex_est,jac_gamma_td_y_ft_lo,jac_r_over_R_M_eq,jac_r_over_R_k_eq,jac_r_over_R_b_eq,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_apex_est,jac_r_over_R_y_ft_lo) */
-static int casadi_f91(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f100(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -41703,7 +43359,7 @@ static int casadi_f91(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f91(arg, res, iw, w, mem);
+  return casadi_f100(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_checkout(void) {
@@ -41834,7 +43490,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg,
 }
 
 /* fwd1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_apex_est,fwd_y_ft_lo)->(fwd_gamma_td,fwd_r_over_R) */
-static int casadi_f92(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f101(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -42496,7 +44152,7 @@ static int casadi_f92(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f92(arg, res, iw, w, mem);
+  return casadi_f101(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_checkout(void) {
@@ -42611,7 +44267,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg
 }
 
 /* adj1_xmp2_touchdown_angle:(M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_apex_est,adj_y_ft_lo) */
-static int casadi_f93(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f102(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -43269,7 +44925,7 @@ static int casadi_f93(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f93(arg, res, iw, w, mem);
+  return casadi_f102(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_checkout(void) {
@@ -43384,7 +45040,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_angle_work_bytes(casadi_int *sz_arg
 }
 
 /* xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss)->(k_eq,b_eq) */
-static int casadi_f94(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f103(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   a0=9.8696044010893580e+00;
   a1=arg[0]? arg[0][0] : 0;
@@ -43406,7 +45062,7 @@ static int casadi_f94(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f94(arg, res, iw, w, mem);
+  return casadi_f103(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_checkout(void) {
@@ -43485,7 +45141,7 @@ CASADI_SYMBOL_EXPORT int xmp2_equivalent_params_work_bytes(casadi_int *sz_arg, c
 }
 
 /* jac_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz])->(jac_k_eq_M_eq,jac_k_eq_dt_stance,jac_k_eq_dl_max[1x1,0nz],jac_k_eq_E_loss[1x1,0nz],jac_b_eq_M_eq[1x1,0nz],jac_b_eq_dt_stance,jac_b_eq_dl_max,jac_b_eq_E_loss) */
-static int casadi_f95(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f104(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=9.8696044010893580e+00;
   a1=arg[1]? arg[1][0] : 0;
@@ -43524,7 +45180,7 @@ static int casadi_f95(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f95(arg, res, iw, w, mem);
+  return casadi_f104(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_checkout(void) {
@@ -43619,7 +45275,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_equivalent_params_work_bytes(casadi_int *sz_ar
 }
 
 /* fwd1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],fwd_M_eq,fwd_dt_stance,fwd_dl_max,fwd_E_loss)->(fwd_k_eq,fwd_b_eq) */
-static int casadi_f96(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f105(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=9.8696044010893580e+00;
   a1=arg[6]? arg[6][0] : 0;
@@ -43663,7 +45319,7 @@ static int casadi_f96(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f96(arg, res, iw, w, mem);
+  return casadi_f105(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_checkout(void) {
@@ -43754,7 +45410,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_equivalent_params_work_bytes(casadi_int *sz_a
 }
 
 /* adj1_xmp2_equivalent_params:(M_eq,dt_stance,dl_max,E_loss,out_k_eq[1x1,0nz],out_b_eq[1x1,0nz],adj_k_eq,adj_b_eq)->(adj_M_eq,adj_dt_stance,adj_dl_max,adj_E_loss) */
-static int casadi_f97(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f106(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=9.8696044010893580e+00;
@@ -43798,7 +45454,7 @@ static int casadi_f97(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f97(arg, res, iw, w, mem);
+  return casadi_f106(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_checkout(void) {
@@ -43889,7 +45545,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_equivalent_params_work_bytes(casadi_int *sz_a
 }
 
 /* xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s) */
-static int casadi_f98(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f107(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   a0=arg[15]? arg[15][0] : 0;
   a1=arg[14]? arg[14][0] : 0;
@@ -43944,7 +45600,7 @@ static int casadi_f98(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f98(arg, res, iw, w, mem);
+  return casadi_f107(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_checkout(void) {
@@ -44047,7 +45703,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_torque_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz])->(jac_tau_s_M,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_xdot_lo,jac_tau_s_ydot_lo,jac_tau_s_y_lo,jac_tau_s_gammadot_lo,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf) */
-static int casadi_f99(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f108(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
   a00=arg[6]? arg[6][0] : 0;
@@ -44159,7 +45815,7 @@ static int casadi_f99(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f99(arg, res, iw, w, mem);
+  return casadi_f108(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_checkout(void) {
@@ -44296,7 +45952,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],fwd_M,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_xdot_lo,fwd_ydot_lo,fwd_y_lo,fwd_gammadot_lo,fwd_l_lo,fwd_gamma_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s) */
-static int casadi_f100(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f109(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15;
   a00=arg[33]? arg[33][0] : 0;
@@ -44422,7 +46078,7 @@ static int casadi_f100(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f100(arg, res, iw, w, mem);
+  return casadi_f109(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_checkout(void) {
@@ -44561,7 +46217,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_xmp2_stance_torque:(M,I_l,k,L,g,xdot_des,h_des,xdot_lo,ydot_lo,y_lo,gammadot_lo,l_lo,gamma_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],adj_tau_s)->(adj_M,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_xdot_lo,adj_ydot_lo,adj_y_lo,adj_gammadot_lo,adj_l_lo,adj_gamma_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
-static int casadi_f101(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f110(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[6]? arg[6][0] : 0;
@@ -44675,7 +46331,7 @@ static int casadi_f101(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f101(arg, res, iw, w, mem);
+  return casadi_f110(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_checkout(void) {
@@ -44814,7 +46470,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_work_bytes(casadi_int *sz_arg, 
 }
 
 /* xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf)->(tau_s,E_des,E_lo) */
-static int casadi_f102(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f111(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29;
@@ -45069,7 +46725,7 @@ static int casadi_f102(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f102(arg, res, iw, w, mem);
+  return casadi_f111(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_checkout(void) {
@@ -45182,7 +46838,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_torque_full_work_bytes(casadi_int *sz_arg, 
 }
 
 /* jac_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz])->(jac_tau_s_M,jac_tau_s_m_l,jac_tau_s_I_l,jac_tau_s_k,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_h_des,jac_tau_s_gamma_td,jac_tau_s_l_lo,jac_tau_s_gamma_lo,jac_tau_s_y_ft_lo,jac_tau_s_ldot_lo,jac_tau_s_gammadot_lo,jac_tau_s_xdot_ft_lo,jac_tau_s_ydot_ft_lo,jac_tau_s_gamma_td_prev,jac_tau_s_E_gdis,jac_tau_s_E_damp,jac_tau_s_E_mf,jac_E_des_M,jac_E_des_m_l,jac_E_des_I_l[1x1,0nz],jac_E_des_k[1x1,0nz],jac_E_des_L,jac_E_des_g,jac_E_des_xdot_des,jac_E_des_h_des,jac_E_des_gamma_td,jac_E_des_l_lo[1x1,0nz],jac_E_des_gamma_lo[1x1,0nz],jac_E_des_y_ft_lo[1x1,0nz],jac_E_des_ldot_lo[1x1,0nz],jac_E_des_gammadot_lo[1x1,0nz],jac_E_des_xdot_ft_lo[1x1,0nz],jac_E_des_ydot_ft_lo[1x1,0nz],jac_E_des_gamma_td_prev[1x1,0nz],jac_E_des_E_gdis[1x1,0nz],jac_E_des_E_damp[1x1,0nz],jac_E_des_E_mf[1x1,0nz],jac_E_lo_M,jac_E_lo_m_l,jac_E_lo_I_l,jac_E_lo_k,jac_E_lo_L,jac_E_lo_g,jac_E_lo_xdot_des[1x1,0nz],jac_E_lo_h_des[1x1,0nz],jac_E_lo_gamma_td[1x1,0nz],jac_E_lo_l_lo,jac_E_lo_gamma_lo,jac_E_lo_y_ft_lo,jac_E_lo_ldot_lo,jac_E_lo_gammadot_lo,jac_E_lo_xdot_ft_lo,jac_E_lo_ydot_ft_lo,jac_E_lo_gamma_td_prev[1x1,0nz],jac_E_lo_E_gdis[1x1,0nz],jac_E_lo_E_damp[1x1,0nz],jac_E_lo_E_mf[1x1,0nz]) */
-static int casadi_f103(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f112(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -45838,7 +47494,7 @@ static int casadi_f103(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f103(arg, res, iw, w, mem);
+  return casadi_f112(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_checkout(void) {
@@ -46071,7 +47727,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_torque_full_work_bytes(casadi_int *sz_a
 }
 
 /* fwd1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],fwd_M,fwd_m_l,fwd_I_l,fwd_k,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_gamma_td,fwd_l_lo,fwd_gamma_lo,fwd_y_ft_lo,fwd_ldot_lo,fwd_gammadot_lo,fwd_xdot_ft_lo,fwd_ydot_ft_lo,fwd_gamma_td_prev,fwd_E_gdis,fwd_E_damp,fwd_E_mf)->(fwd_tau_s,fwd_E_des,fwd_E_lo) */
-static int casadi_f104(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f113(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -46762,7 +48418,7 @@ static int casadi_f104(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f104(arg, res, iw, w, mem);
+  return casadi_f113(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_checkout(void) {
@@ -46921,7 +48577,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_
 }
 
 /* adj1_xmp2_stance_torque_full:(M,m_l,I_l,k,L,g,xdot_des,h_des,gamma_td,l_lo,gamma_lo,y_ft_lo,ldot_lo,gammadot_lo,xdot_ft_lo,ydot_ft_lo,gamma_td_prev,E_gdis,E_damp,E_mf,out_tau_s[1x1,0nz],out_E_des[1x1,0nz],out_E_lo[1x1,0nz],adj_tau_s,adj_E_des,adj_E_lo)->(adj_M,adj_m_l,adj_I_l,adj_k,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_gamma_td,adj_l_lo,adj_gamma_lo,adj_y_ft_lo,adj_ldot_lo,adj_gammadot_lo,adj_xdot_ft_lo,adj_ydot_ft_lo,adj_gamma_td_prev,adj_E_gdis,adj_E_damp,adj_E_mf) */
-static int casadi_f105(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f114(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -47600,7 +49256,7 @@ static int casadi_f105(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f105(arg, res, iw, w, mem);
+  return casadi_f114(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_checkout(void) {
@@ -47759,7 +49415,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_torque_full_work_bytes(casadi_int *sz_
 }
 
 /* xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t)->(y,ydot) */
-static int casadi_f106(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f115(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25;
@@ -47934,7 +49590,7 @@ static int casadi_f106(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f106(arg, res, iw, w, mem);
+  return casadi_f115(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_checkout(void) {
@@ -48023,7 +49679,7 @@ CASADI_SYMBOL_EXPORT int xmp2_stance_prediction_work_bytes(casadi_int *sz_arg, c
 }
 
 /* jac_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz])->(jac_y_M_eq,jac_y_k_eq,jac_y_b_eq,jac_y_L,jac_y_g,jac_y_xdot_des,jac_y_y_apex_est,jac_y_gamma_td,jac_y_t,jac_ydot_M_eq,jac_ydot_k_eq,jac_ydot_b_eq,jac_ydot_L,jac_ydot_g,jac_ydot_xdot_des,jac_ydot_y_apex_est,jac_ydot_gamma_td,jac_ydot_t) */
-static int casadi_f107(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f116(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -48736,7 +50392,7 @@ static int casadi_f107(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f107(arg, res, iw, w, mem);
+  return casadi_f116(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_checkout(void) {
@@ -48861,7 +50517,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_stance_prediction_work_bytes(casadi_int *sz_ar
 }
 
 /* fwd1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_y_apex_est,fwd_gamma_td,fwd_t)->(fwd_y,fwd_ydot) */
-static int casadi_f108(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f117(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -49390,7 +51046,7 @@ static int casadi_f108(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f108(arg, res, iw, w, mem);
+  return casadi_f117(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_checkout(void) {
@@ -49501,7 +51157,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* adj1_xmp2_stance_prediction:(M_eq,k_eq,b_eq,L,g,xdot_des,y_apex_est,gamma_td,t,out_y[1x1,0nz],out_ydot[1x1,0nz],adj_y,adj_ydot)->(adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_y_apex_est,adj_gamma_td,adj_t) */
-static int casadi_f109(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f118(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -50035,7 +51691,7 @@ static int casadi_f109(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f109(arg, res, iw, w, mem);
+  return casadi_f118(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_checkout(void) {
@@ -50146,7 +51802,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_stance_prediction_work_bytes(casadi_int *sz_a
 }
 
 /* xmp2_touchdown_residual:(gamma_td,M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,tau_s,slip_torque,slip_duration)->(residual) */
-static int casadi_f110(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f119(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34;
@@ -52288,7 +53944,7 @@ static int casadi_f110(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f110(arg, res, iw, w, mem);
+  return casadi_f119(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int xmp2_touchdown_residual_checkout(void) {
@@ -52385,7 +54041,7 @@ CASADI_SYMBOL_EXPORT int xmp2_touchdown_residual_work_bytes(casadi_int *sz_arg, 
 }
 
 /* jac_xmp2_touchdown_residual:(gamma_td,M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,tau_s,slip_torque,slip_duration,out_residual[1x1,0nz])->(jac_residual_gamma_td,jac_residual_M_eq,jac_residual_k_eq,jac_residual_b_eq,jac_residual_L,jac_residual_g,jac_residual_xdot_des,jac_residual_h_des,jac_residual_dt_stance,jac_residual_y_apex_est,jac_residual_y_ft_lo,jac_residual_tau_s,jac_residual_slip_torque,jac_residual_slip_duration) */
-static int casadi_f111(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f120(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0000, a0001, a0002, a0003, a0004, a0005, a0006, a0007, a0008, a0009, a0010, a0011;
   casadi_real a0012, a0013, a0014, a0015, a0016, a0017, a0018, a0019, a0020, a0021, a0022, a0023;
   casadi_real a0024, a0025, a0026, a0027, a0028, a0029, a0030, a0031, a0032, a0033, a0034, a0035;
@@ -59552,7 +61208,7 @@ static int casadi_f111(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f111(arg, res, iw, w, mem);
+  return casadi_f120(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_residual_checkout(void) {
@@ -59677,7 +61333,7 @@ CASADI_SYMBOL_EXPORT int jac_xmp2_touchdown_residual_work_bytes(casadi_int *sz_a
 }
 
 /* fwd1_xmp2_touchdown_residual:(gamma_td,M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,tau_s,slip_torque,slip_duration,out_residual[1x1,0nz],fwd_gamma_td,fwd_M_eq,fwd_k_eq,fwd_b_eq,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_apex_est,fwd_y_ft_lo,fwd_tau_s,fwd_slip_torque,fwd_slip_duration)->(fwd_residual) */
-static int casadi_f112(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f121(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0000, a0001, a0002, a0003, a0004, a0005, a0006, a0007, a0008, a0009, a0010, a0011;
   casadi_real a0012, a0013, a0014, a0015, a0016, a0017, a0018, a0019, a0020, a0021, a0022, a0023;
   casadi_real a0024, a0025, a0026, a0027, a0028, a0029, a0030, a0031, a0032, a0033, a0034, a0035;
@@ -66794,7 +68450,7 @@ static int casadi_f112(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f112(arg, res, iw, w, mem);
+  return casadi_f121(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_residual_checkout(void) {
@@ -66921,7 +68577,7 @@ CASADI_SYMBOL_EXPORT int fwd1_xmp2_touchdown_residual_work_bytes(casadi_int *sz_
 }
 
 /* adj1_xmp2_touchdown_residual:(gamma_td,M_eq,k_eq,b_eq,L,g,xdot_des,h_des,dt_stance,y_apex_est,y_ft_lo,tau_s,slip_torque,slip_duration,out_residual[1x1,0nz],adj_residual)->(adj_gamma_td,adj_M_eq,adj_k_eq,adj_b_eq,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_apex_est,adj_y_ft_lo,adj_tau_s,adj_slip_torque,adj_slip_duration[1x1,0nz]) */
-static int casadi_f113(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f122(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0000, a0001, a0002, a0003, a0004, a0005, a0006, a0007, a0008, a0009, a0010, a0011;
   casadi_real a0012, a0013, a0014, a0015, a0016, a0017, a0018, a0019, a0020, a0021, a0022, a0023;
   casadi_real a0024, a0025, a0026, a0027, a0028, a0029, a0030, a0031, a0032, a0033, a0034, a0035;
@@ -74091,7 +75747,7 @@ static int casadi_f113(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f113(arg, res, iw, w, mem);
+  return casadi_f122(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_residual_checkout(void) {
@@ -74218,7 +75874,7 @@ CASADI_SYMBOL_EXPORT int adj1_xmp2_touchdown_residual_work_bytes(casadi_int *sz_
 }
 
 /* mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo)->(gamma_td,r_over_R) */
-static int casadi_f114(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f123(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -74421,7 +76077,7 @@ static int casadi_f114(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f114(arg, res, iw, w, mem);
+  return casadi_f123(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_touchdown_angle_checkout(void) {
@@ -74512,7 +76168,7 @@ CASADI_SYMBOL_EXPORT int mp_touchdown_angle_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* jac_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz])->(jac_gamma_td_m_b,jac_gamma_td_k,jac_gamma_td_b,jac_gamma_td_L,jac_gamma_td_g,jac_gamma_td_xdot_des,jac_gamma_td_h_des,jac_gamma_td_dt_stance,jac_gamma_td_y_lo,jac_gamma_td_ydot_lo,jac_r_over_R_m_b,jac_r_over_R_k,jac_r_over_R_b,jac_r_over_R_L,jac_r_over_R_g,jac_r_over_R_xdot_des,jac_r_over_R_h_des,jac_r_over_R_dt_stance,jac_r_over_R_y_lo,jac_r_over_R_ydot_lo) */
-static int casadi_f115(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f124(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -75550,7 +77206,7 @@ static int casadi_f115(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f115(arg, res, iw, w, mem);
+  return casadi_f124(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_checkout(void) {
@@ -75681,7 +77337,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, c
 }
 
 /* fwd1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_h_des,fwd_dt_stance,fwd_y_lo,fwd_ydot_lo)->(fwd_gamma_td,fwd_r_over_R) */
-static int casadi_f116(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f125(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -76353,7 +78009,7 @@ static int casadi_f116(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f116(arg, res, iw, w, mem);
+  return casadi_f125(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_checkout(void) {
@@ -76468,7 +78124,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* adj1_mp_touchdown_angle:(m_b,k,b,L,g,xdot_des,h_des,dt_stance,y_lo,ydot_lo,out_gamma_td[1x1,0nz],out_r_over_R[1x1,0nz],adj_gamma_td,adj_r_over_R)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_h_des,adj_dt_stance,adj_y_lo,adj_ydot_lo) */
-static int casadi_f117(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f126(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -77134,7 +78790,7 @@ static int casadi_f117(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f117(arg, res, iw, w, mem);
+  return casadi_f126(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_checkout(void) {
@@ -77249,7 +78905,7 @@ CASADI_SYMBOL_EXPORT int adj1_mp_touchdown_angle_work_bytes(casadi_int *sz_arg, 
 }
 
 /* mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo)->(tau_s) */
-static int casadi_f118(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f127(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29;
@@ -77481,7 +79137,7 @@ static int casadi_f118(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f118(arg, res, iw, w, mem);
+  return casadi_f127(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int mp_stance_torque_checkout(void) {
@@ -77572,7 +79228,7 @@ CASADI_SYMBOL_EXPORT int mp_stance_torque_work_bytes(casadi_int *sz_arg, casadi_
 }
 
 /* jac_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz])->(jac_tau_s_m_b,jac_tau_s_k,jac_tau_s_b,jac_tau_s_L,jac_tau_s_g,jac_tau_s_xdot_des,jac_tau_s_dt_stance,jac_tau_s_gamma_td,jac_tau_s_xdot_lo,jac_tau_s_y_lo,jac_tau_s_ydot_lo) */
-static int casadi_f119(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f128(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -78309,7 +79965,7 @@ static int casadi_f119(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f119(arg, res, iw, w, mem);
+  return casadi_f128(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_checkout(void) {
@@ -78422,7 +80078,7 @@ CASADI_SYMBOL_EXPORT int jac_mp_stance_torque_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* fwd1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],fwd_m_b,fwd_k,fwd_b,fwd_L,fwd_g,fwd_xdot_des,fwd_dt_stance,fwd_gamma_td,fwd_xdot_lo,fwd_y_lo,fwd_ydot_lo)->(fwd_tau_s) */
-static int casadi_f120(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f129(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -79164,7 +80820,7 @@ static int casadi_f120(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f120(arg, res, iw, w, mem);
+  return casadi_f129(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_checkout(void) {
@@ -79279,7 +80935,7 @@ CASADI_SYMBOL_EXPORT int fwd1_mp_stance_torque_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* adj1_mp_stance_torque:(m_b,k,b,L,g,xdot_des,dt_stance,gamma_td,xdot_lo,y_lo,ydot_lo,out_tau_s[1x1,0nz],adj_tau_s)->(adj_m_b,adj_k,adj_b,adj_L,adj_g,adj_xdot_des,adj_dt_stance,adj_gamma_td,adj_xdot_lo,adj_y_lo,adj_ydot_lo) */
-static int casadi_f121(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f130(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -80020,7 +81676,7 @@ static int casadi_f121(const casadi_real** arg, casadi_real** res, casadi_int* i
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f121(arg, res, iw, w, mem);
+  return casadi_f130(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int adj1_mp_stance_torque_checkout(void) {

@@ -93,3 +93,22 @@ def test_points_follow_eqs_24_25_and_the_centre_of_mass():
     eps = 1e-7
     body2 = points(q + eps * qd, qd, TABLE4.vector())[0].full().ravel()
     assert np.allclose((body2 - body) / eps, body_v, atol=1e-5)
+
+
+def test_tracking_torque_is_the_flight_pd_at_the_neutral_reference(dm_section):
+    """The program's law τ_ff + k_p (γ_ref − γ) + k_d (γ̇_ref − γ̇), saturated at τ_max, is
+    (5) at τ_ff = 0, γ_ref = γ_td, γ̇_ref = 0: symbolically (the verification table) and in
+    the generated code, bit for bit, on and beyond the saturation."""
+    rows = {c.item: c.status for c in dm_section.checks}
+    assert rows["(5) flight PD"] == rows["(5) from the tracking law"] == "match"
+    tracking, pd = functions.load("tracking_torque"), functions.load("flight_pd_torque")
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        gamma, gamma_dot, gamma_td = rng.normal(0, 0.3), rng.normal(0, 5), rng.normal(0, 0.3)
+        kp, kd, tau_max = rng.uniform(0, 300), rng.uniform(0, 5), rng.uniform(0.5, 6)
+        neutral = float(tracking(gamma, gamma_dot, [0.0, gamma_td, 0.0], [kp, kd], tau_max))
+        assert neutral == float(pd(gamma, gamma_dot, [gamma_td, kp, kd], tau_max))
+        tau_ff, rate = rng.normal(0, 3), rng.normal(0, 5)
+        law = tau_ff + kp * (gamma_td - gamma) + kd * (rate - gamma_dot)
+        got = float(tracking(gamma, gamma_dot, [tau_ff, gamma_td, rate], [kp, kd], tau_max))
+        assert got == pytest.approx(min(max(law, -tau_max), tau_max), rel=1e-14, abs=1e-13)
