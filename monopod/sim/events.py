@@ -146,6 +146,9 @@ class ScaledDAE:
     in scaled time, with an output function for guards and recorded signals.
 
     x, z, p: CasADi SX or MX symbols (p excludes the duration T, prepended internally);
+    time: optional scalar symbol of the time (s) on which the expressions may depend
+    explicitly (a torque program); each call then passes the time of its start (`t0`, `t`:
+    the integrators see t0 + τ T), and without it the DAE is autonomous;
     outputs: dict name -> MX expression in x, z, p (scalars), evaluated on every grid point;
     rates: dict guard name -> guard expression whose time derivative becomes the output
     'rate_<name>' (appended after the outputs; evaluated by `outputs` only, not on the grid).
@@ -166,14 +169,20 @@ class ScaledDAE:
                  extra_options: dict | None = None, shot_step0: float = 1e-2,
                  solver: str = "idas", z_explicit: ca.MX | None = None,
                  compile_outputs: Callable[[list, str], list] | None = None,
-                 grid_multiples: tuple[int, ...] = (1,)):
+                 grid_multiples: tuple[int, ...] = (1,), time: ca.MX | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
         nx = x.numel()
         sym = type(x).sym            # SX or MX, as the caller built the expressions
         T, tau = sym("T"), sym("tau")
-        f_fn = ca.Function(f"{name}_f", [x, z, p], [ca.densify(ode)])
-        self._alg = ca.Function(f"{name}_alg", [x, z, p], [alg])
+        # the functions evaluated outside the integrators take the time last, if any
+        self.timed = time is not None
+        at = [time] if self.timed else []
+        f_fn = ca.Function(f"{name}_f", [x, z, p, *at], [ca.densify(ode)])
+        self._alg = ca.Function(f"{name}_alg", [x, z, p, *at], [alg])
+        # inside the integrators the time is t0 + τ T, t0 (s) a parameter of each call
+        t0s = sym("t0")
+        clock = ([time], [t0s + tau * T], [t0s]) if self.timed else ([], [], [])
         # for alg affine in z the consistent z(x, p) = −(∂alg/∂z)⁻¹ alg(x, 0, p)
         J, r0 = ca.substitute([ca.jacobian(alg, z), alg], [z], [ca.DM.zeros(z.numel())])
         if solver == "idas":
@@ -181,9 +190,9 @@ class ScaledDAE:
             # what IDAS assumes when calc_ic is off (init_xdot cannot change per call):
             #   x(τ) = x0 + τ T f0 + w(τ),  dw/dτ = T (f(x, z) − f0),  w(0) = 0,  f0 = f(x0, z0)
             x0s, f0s, w = sym("x0", nx), sym("f0", nx), sym("w", nx)
-            pT = ca.vertcat(T, p, x0s, f0s)
-            ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x],
-                                                 [x0s + tau * T * f0s + w])
+            pT = ca.vertcat(T, p, x0s, f0s, *clock[2])
+            ode_w, alg_w, quad_w = ca.substitute([ode, alg, quad], [x, *clock[0]],
+                                                 [x0s + tau * T * f0s + w, *clock[1]])
             dae = {"t": tau, "x": w, "z": z, "p": pT, "ode": T * (ode_w - f0s),
                    "alg": alg_w, "quad": T * quad_w}
             # abstol stays for the quadratures; abstolv sets the states', x then z
@@ -200,8 +209,10 @@ class ScaledDAE:
                 if not ca.is_linear(alg, z):
                     raise ValueError(f"{name}: solver 'cvodes' needs alg affine in z")
                 z_of = ca.solve(J, -r0)
-            ode_z, quad = ca.substitute([ode, quad], [z], [z_of])
-            dae = {"t": tau, "x": x, "p": ca.vertcat(T, p), "ode": T * ode_z, "quad": T * quad}
+            ode_z, quad_z = ca.substitute([ode, quad], [z], [z_of])
+            ode_z, quad_z = ca.substitute([ode_z, quad_z], clock[0], clock[1])
+            dae = {"t": tau, "x": x, "p": ca.vertcat(T, p, *clock[2]), "ode": T * ode_z,
+                   "quad": T * quad_z}
             opts = dict(DEFAULT_CVODES_OPTIONS, reltol=rtol, abstol=atol)
         opts.update(extra_options or {})
         self.name, self.solver = name, solver
@@ -217,8 +228,8 @@ class ScaledDAE:
         # a shot spans at most one grid interval: a larger first step is safe
         self._shot = ca.integrator(f"{name}_shot", solver, dae, 0.0, [1.0],
                                    dict(opts, step0=shot_step0))
-        # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż, with ż from the
-        # differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (index 1)
+        # time derivatives of the guards: dg/dt = ∂g/∂x ẋ + ∂g/∂z ż (+ ∂g/∂t), with ż from
+        # the differentiated constraint, ∂alg/∂z ż = −∂alg/∂x ẋ (− ∂alg/∂t) (index 1)
         # outputs and rates stay functions of (x, z, p); the cvodes path evaluates z(x, p)
         rates = rates or {}
         outputs = dict(outputs)
@@ -227,24 +238,29 @@ class ScaledDAE:
         zdot = None
         for gname, g in rates.items():
             rate = ca.jtimes(g, x, ode)
+            if self.timed and ca.depends_on(g, time):
+                rate = rate + ca.jacobian(g, time)
             if ca.depends_on(g, z):
                 if zdot is None:
-                    zdot = -ca.solve(ca.jacobian(alg, z), ca.jtimes(alg, x, ode))
+                    alg_dot = ca.jtimes(alg, x, ode)
+                    if self.timed and ca.depends_on(alg, time):
+                        alg_dot = alg_dot + ca.jacobian(alg, time)
+                    zdot = -ca.solve(ca.jacobian(alg, z), alg_dot)
                 rate = rate + ca.jtimes(g, z, zdot)
             outputs[f"rate_{gname}"] = rate
         self.output_names = list(outputs)
         self.rates = {self.output_names.index(g): self.output_names.index(f"rate_{g}")
                       for g in rates}
         out = ca.densify(ca.vertcat(*outputs.values()))
-        signals_fn = ca.Function(f"{name}_signals", [x, z, p], [signals])
+        signals_fn = ca.Function(f"{name}_signals", [x, z, p, *at], [signals])
         # the functions evaluated outside the integrators, by key: ("out_grid", N) and
         # ("z_grid", N) evaluate on the N points of a chunk
-        fns = {"f": f_fn, "out": ca.Function(f"{name}_out", [x, z, p], [out]),
-               "z_consistent": ca.Function(f"{name}_z0", [x, p],
+        fns = {"f": f_fn, "out": ca.Function(f"{name}_out", [x, z, p, *at], [out]),
+               "z_consistent": ca.Function(f"{name}_z0", [x, p, *at],
                                            [ca.densify(-ca.solve(J, r0))])}
         fns.update({("out_grid", n): signals_fn.map(n) for n in self._grids})
         if z_of is not None:
-            z_fn = ca.Function(f"{name}_z", [x, p], [ca.densify(z_of)])
+            z_fn = ca.Function(f"{name}_z", [x, p, *at], [ca.densify(z_of)])
             fns["z"] = z_fn
             fns.update({("z_grid", n): z_fn.map(n) for n in self._grids})
         if compile_outputs is not None:
@@ -255,25 +271,29 @@ class ScaledDAE:
         self.n_steps = 0
         self.count_steps = True   # reading the step count costs ~30 µs per call
 
-    def algebraic_residual(self, x, z, p) -> np.ndarray:
-        """g(x, z, p), which z solves (for checks)."""
-        return np.array(self._alg(x, z, p)).ravel()
+    def algebraic_residual(self, x, z, p, t: float = 0.0) -> np.ndarray:
+        """g(x, z, p) at the time t (s), which z solves (for checks)."""
+        return np.array(self._alg(x, z, p, *self._time(t))).ravel()
+
+    def _time(self, t) -> list:
+        """The time argument of the functions outside the integrators: [t], or none."""
+        return [t] if self.timed else []
 
     def index(self, name: str) -> int:
         """Output index of the output named `name`."""
         return self.output_names.index(name)
 
-    def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """The algebraic variables consistent with x (exact when alg is affine in z, as the
-        callers' DAEs are: accelerations and contact forces)."""
-        return self._fast["z_consistent"](x, p)[0].ravel()
+    def consistent_z(self, x: np.ndarray, p: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """The algebraic variables consistent with x at the time t (s) (exact when alg is
+        affine in z, as the callers' DAEs are: accelerations and contact forces)."""
+        return self._fast["z_consistent"](x, p, *self._time(t))[0].ravel()
 
     def _call(self, integ: ca.Function, call: FastCall, tau: np.ndarray, x0, z0, p,
-              T: float):
+              T: float, t0: float):
         x0 = np.asarray(x0, float).ravel()
         if threading.current_thread() is not threading.main_thread():
             # sys.stderr is shared by the threads: only the main thread may swap it
-            return self._integrate(integ, call, tau, x0, z0, p, T)
+            return self._integrate(integ, call, tau, x0, z0, p, T, t0)
         # CasADi writes SUNDIALS' error messages to sys.stderr: keep them, so that a failure
         # carries them in its message and nothing is printed besides it (docs/CASADI_NOTES.md);
         # what other threads write meanwhile goes on to the stream
@@ -281,7 +301,7 @@ class ScaledDAE:
         printed = sys.stderr
         sys.stderr = _MainThreadKept(kept, printed)
         try:
-            result = self._integrate(integ, call, tau, x0, z0, p, T)
+            result = self._integrate(integ, call, tau, x0, z0, p, T, t0)
         except RuntimeError as exc:
             lines = [line for line in dict.fromkeys(kept.getvalue().splitlines()) if line]
             if not lines:
@@ -294,10 +314,12 @@ class ScaledDAE:
         return result
 
     def _integrate(self, integ: ca.Function, call: FastCall, tau: np.ndarray,
-                   x0: np.ndarray, z0, p, T: float):
-        """(X, Z, Q) on the grid tau of the integrator `integ` (called through `call`)."""
+                   x0: np.ndarray, z0, p, T: float, t0: float):
+        """(X, Z, Q) on the grid tau of the integrator `integ` (called through `call`) from
+        the time t0 (s)."""
+        clock = [t0] if self.timed else []
         if self.solver == "cvodes":
-            pT = np.concatenate(([T], p))
+            pT = np.concatenate(([T], p, clock))
             try:
                 X, _, Q = call(x0, np.zeros(0), pT)
             except RuntimeError:
@@ -307,9 +329,9 @@ class ScaledDAE:
             if self.count_steps:
                 self.n_steps += int(call.buf.stats()["nsteps"])
             z_fn = self._fast.get(("z_grid", X.shape[1]), self._fast["z"])
-            return X, z_fn(X.T, np.tile(p, X.shape[1]))[0], Q
-        f0 = self._fast["f"](x0, z0, p)[0].ravel()
-        args = (np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0)))
+            return X, z_fn(X.T, np.tile(p, X.shape[1]), *self._time(t0 + tau * T))[0], Q
+        f0 = self._fast["f"](x0, z0, p, *self._time(t0))[0].ravel()
+        args = (np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0, clock)))
         try:
             W, Z, Q = call(*args)
         except RuntimeError:
@@ -321,39 +343,43 @@ class ScaledDAE:
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
-              dt: float | None = None):
-        """Integrate over T seconds on the smallest grid whose spacing is at most dt (s;
-        None: the n_grid grid; T may not exceed max_points dt): (t_rel (N,), X (nx, N),
-        Z (nz, N), Q (nq, N), Y (n_signals, N)) with quadratures Q counted from the chunk
-        start and the outputs without the guard rates on the grid (`outputs` gives all of
-        them at one point)."""
+              dt: float | None = None, t0: float = 0.0):
+        """Integrate over T seconds from the time t0 (s) on the smallest grid whose spacing
+        is at most dt (s; None: the n_grid grid; T may not exceed max_points dt):
+        (t_rel (N,), X (nx, N), Z (nz, N), Q (nq, N), Y (n_signals, N)) with times t_rel
+        and quadratures Q counted from the chunk start and the outputs without the guard
+        rates on the grid (`outputs` gives all of them at one point)."""
         n = self.n_grid if dt is None else next(
             (n for n in self._grids if T <= n * dt * (1 + 1e-12)), None)
         if n is None:
             raise ValueError(f"chunk of T = {T} s exceeds max_points x dt = "
                              f"{self.max_points * dt} s")
         integ, tau, call = self._grids[n]
-        X, Z, Q = self._call(integ, call, tau, x0, z0, p, T)
-        return tau * T, X, Z, Q, self.outputs_grid(X, Z, p)
+        X, Z, Q = self._call(integ, call, tau, x0, z0, p, T, t0)
+        t_rel = tau * T
+        return t_rel, X, Z, Q, self.outputs_grid(X, Z, p, t0 + t_rel)
 
-    def outputs_grid(self, X: np.ndarray, Z: np.ndarray, p: np.ndarray) -> np.ndarray:
+    def outputs_grid(self, X: np.ndarray, Z: np.ndarray, p: np.ndarray,
+                     t: np.ndarray | None = None) -> np.ndarray:
         """The first n_signals outputs (no rates) (n_signals, N) on the N samples
-        X (nx, N), Z (nz, N) of a chunk."""
+        X (nx, N), Z (nz, N) of a chunk, at the times t (N,) (s; a timed DAE needs them)."""
         n = X.shape[1]
-        return self._fast[("out_grid", n)](X.T, Z.T, np.tile(p, n))[0]
+        return self._fast[("out_grid", n)](X.T, Z.T, np.tile(p, n),
+                                           *self._time(np.zeros(n) if t is None else t))[0]
 
-    def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float):
-        """Integrate over T seconds: (x, z, q, y) at the end."""
+    def shot(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
+             t0: float = 0.0):
+        """Integrate over T seconds from the time t0 (s): (x, z, q, y) at the end."""
         if T <= 0.0:
             return (np.array(x0, float).ravel(), np.array(z0, float).ravel(),
-                    np.zeros(self.nq), self.outputs(x0, z0, p))
-        X, Z, Q = self._call(self._shot, self._fast["shot"], np.ones(1), x0, z0, p, T)
+                    np.zeros(self.nq), self.outputs(x0, z0, p, t0))
+        X, Z, Q = self._call(self._shot, self._fast["shot"], np.ones(1), x0, z0, p, T, t0)
         x, z, q = X[:, -1], Z[:, -1], Q[:, -1]
-        return x, z, q, self.outputs(x, z, p)
+        return x, z, q, self.outputs(x, z, p, t0 + T)
 
-    def outputs(self, x, z, p) -> np.ndarray:
-        """All outputs (signals, guards, rates) at one point (x, z, p)."""
-        return self._fast["out"](x, z, p)[0].ravel()
+    def outputs(self, x, z, p, t: float = 0.0) -> np.ndarray:
+        """All outputs (signals, guards, rates) at one point (x, z, p) at the time t (s)."""
+        return self._fast["out"](x, z, p, *self._time(t))[0].ravel()
 
 
 class _MainThreadKept(io.TextIOBase):
@@ -452,16 +478,17 @@ def _first_estimate(k: int, h: float, g_a: np.ndarray, g_b: np.ndarray,
 def locate_in_chunk(dae: ScaledDAE, p: np.ndarray, t: np.ndarray, X: np.ndarray,
                     Z: np.ndarray, k: int, before: tuple, guard_idx: np.ndarray,
                     active: np.ndarray, tol: float) -> tuple[float, Located]:
-    """Locate the event that first_crossing found at sample k of a chunk (times t, states
-    X, Z on the output grid): shoot from the sample before it, or from `before` =
+    """Locate the event that first_crossing found at sample k of a chunk (times t (s, the
+    DAE's time), states X, Z on the output grid): shoot from the sample before it, or from
+    `before` =
     (t, x, z, y), the point preceding sample 0, when k == 0. Returns (t_a, Located) with
     Located's time and quadratures relative to the shot's start t_a."""
     if k == 0:
         t_a, x_a, z_a, y_a = before
     else:
         t_a, x_a, z_a = t[k - 1], X[:, k - 1], Z[:, k - 1]
-        y_a = dae.outputs(x_a, z_a, p)          # with the guard rates
-    y_b = dae.outputs(X[:, k], Z[:, k], p)
+        y_a = dae.outputs(x_a, z_a, p, t_a)          # with the guard rates
+    y_b = dae.outputs(X[:, k], Z[:, k], p, t[k])
     guards = [int(guard_idx[j]) for j in np.flatnonzero(active & (y_a[guard_idx] > 0)
                                                         & (y_b[guard_idx] <= 0))]
     if not guards:
@@ -474,7 +501,8 @@ def locate_in_chunk(dae: ScaledDAE, p: np.ndarray, t: np.ndarray, X: np.ndarray,
             f"interval's ends, though one did on the output grid ({dae.output_names[near]}: "
             f"{y_a[near]:.3e} to {y_b[near]:.3e})", t_a, np.array(x_a),
             [dae.output_names[near]])
-    return t_a, locate(lambda s: dae.shot(x_a, z_a, p, s), guards, t[k] - t_a, y_a, y_b, tol,
+    return t_a, locate(lambda s: dae.shot(x_a, z_a, p, s, t_a), guards, t[k] - t_a, y_a, y_b,
+                       tol,
                        rates=dae.rates, origin=(t_a, x_a),
                        names=[dae.output_names[g] for g in guards])
 

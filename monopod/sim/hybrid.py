@@ -318,15 +318,15 @@ class HybridModel(ABC):
         q, qdot = self.event_state()
         self.run.log(kind, q, qdot, self.in_stance(), info)
 
-    def consistent_z(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Algebraic variables consistent with x in the current structure."""
-        return self.dae().consistent_z(x, p)
+    def consistent_z(self, x: np.ndarray, p: np.ndarray, t: float) -> np.ndarray:
+        """Algebraic variables consistent with x at the time t (s) in the current structure."""
+        return self.dae().consistent_z(x, p, t)
 
     def outputs_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, z, y) at the current time and state."""
         p = self.params(self.t)
-        z = self.consistent_z(self.x, p)
-        return p, z, self.dae().outputs(self.x, z, p)
+        z = self.consistent_z(self.x, p, self.t)
+        return p, z, self.dae().outputs(self.x, z, p, self.t)
 
     def on_guard(self, guard: Guard, y: np.ndarray) -> None:
         """Apply the reset the guard names, after it fell through 0 (outputs y there)."""
@@ -521,8 +521,8 @@ def _advance(model: HybridModel) -> None:
     state = model.run
     dae = model.dae()
     p = model.params(state.t)
-    z0 = model.consistent_z(state.x, p)
-    y0 = dae.outputs(state.x, z0, p)
+    z0 = model.consistent_z(state.x, p, state.t)
+    y0 = dae.outputs(state.x, z0, p, state.t)
     t_event, kind = min([*model.time_events(), (state.duration, "end")])
     if t_event - state.t <= TIME_EVENT_TOLERANCE_S:
         state.t = t_event
@@ -534,7 +534,7 @@ def _advance(model: HybridModel) -> None:
     at_event = T == t_event - state.t
     t0 = state.t
     state.drive(dae)
-    t_rel, X, Z, Q_chunk, Y = dae.chunk(state.x, z0, p, T, dt)
+    t_rel, X, Z, Q_chunk, Y = dae.chunk(state.x, z0, p, T, dt, t0)
     n_samples = X.shape[1]
     t_grid, Q_grid = t0 + t_rel, state.Q[:, None] + Q_chunk
     mode = model.mode_code()
@@ -578,11 +578,11 @@ def _advance(model: HybridModel) -> None:
         y = found.y
         if changed.size:   # the same dynamics, other guard levels (a crater edge)
             p = p_new
-            y = dae.outputs(state.x, found.z, p)
+            y = dae.outputs(state.x, found.z, p, state.t)
             if _due(model, dae, y, model.active_guards()):   # a new level already passed
                 _fire_due_guards(model)
                 return
-            Y = dae.outputs_grid(X, Z, p)
+            Y = dae.outputs_grid(X, Z, p, t_grid)
         anchor = ScanPoint(state.t, state.x, found.z, state.Q.copy(), y)
         start = k
 
