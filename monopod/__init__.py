@@ -18,6 +18,7 @@ from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.mp import MPController
 from monopod.controllers.pd import FixedPDController, OpenLoopController
+from monopod.controllers.profiles import PiecewisePolynomial
 from monopod.controllers.raibert import RaibertController
 from monopod.controllers.symmetry import MirroredBackward
 from monopod.controllers.xmp2 import XMP2Controller
@@ -69,7 +70,8 @@ __all__ = [
     "SimulationInterrupted", "DMState", "SMState", "UpperBody", "DropResult", "Event",
     "GaitSummary",
     # controllers
-    "Controller", "Targets", "TorqueProgram", "StanceMeasurement", "XMP2Controller",
+    "Controller", "Targets", "TorqueProgram", "PiecewisePolynomial", "StanceMeasurement",
+    "XMP2Controller",
     "XMP2RobustController", "MPController", "RaibertController", "FixedPDController",
     "OpenLoopController", "MirroredBackward", "CONTROLLERS", "make_controller",
     # robot and terrain

@@ -61,8 +61,8 @@ EVENT_CSV_COLUMNS = ("t_s", "kind", "l_m", "gamma_rad", "x_ft_m", "y_ft_m", "inf
 # Kinds in the events table.
 EVENT_KINDS = ("start", "touchdown", "max_compression", "recompression", "foot_off",
                "liftoff", "rebound", "slip_to_stick", "stick_to_slip", "apex",
-               "lowest_body", "program_switch", "terrain_change", "crater_edge", "hole_cleared",
-               "fall", "end")
+               "lowest_body", "program_switch", "program_knot", "terrain_change",
+               "crater_edge", "hole_cleared", "fall", "end")
 
 
 @dataclass

@@ -18,6 +18,14 @@ touchdown `slip_torque` for `slip_duration` seconds (Table 2 (c)), then the cons
 a stance or slip torque beyond the robot's τ_max is refused, by the controllers that are
 given one (pd, raibert) and by the simulator for every program. The PD law (5) and an
 open-loop τ(t) are saturated at τ_max by the simulator.
+
+A program may also vary in time (Detailed Model only): in flight
+τ = τ_ff,flight(s) + k_p (γ_ref(s) − γ) + k_d (γ̇_ref(s) − γ̇), s the time since the
+foot-off that started the program, with γ_ref = γ_td and τ_ff,flight = 0 where not given
+(then it is (5)); in stance the slip or stance torque plus τ_ff(t − t_td) and, with stance
+gains, a PD on a stance leg-angle reference. Each is a `PiecewisePolynomial`; the simulator
+evaluates its pieces inside the DAE (the generated `tracking_torque`), saturated at τ_max,
+and makes every breakpoint a time event ('program_knot').
 """
 from __future__ import annotations
 
@@ -26,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from monopod.controllers.profiles import PiecewisePolynomial
 from monopod.params import is_real_number
 
 KP_FLIGHT = 150.0  # Nm/rad, Eq. (5)
@@ -69,10 +78,16 @@ def check_torque(value, tau_max: float, parameter: str, controller: str) -> floa
 class TorqueProgram:
     """The controller's command until its next call.
 
+    The first six fields make the paper's program (module docstring); the others, all
+    optional, make it vary in time (Detailed Model only). A program without them, or with
+    their neutral values (no feed-forward torques, γ_ref the constant γ_td, no stance
+    gains), is applied exactly as the paper's.
+
     Parameters
     ----------
     gamma_td : float
-        Touchdown leg angle, the flight PD's target (rad, from the vertical).
+        Touchdown leg angle, the flight PD's target (rad, from the vertical); with
+        `gamma_ref` given, the angle the reference means to land at (not applied).
     stance_torque : float
         Constant stance torque τ_s (Nm).
     slip_torque : float
@@ -81,6 +96,20 @@ class TorqueProgram:
         Duration of the slip compensation (s), Table 2 (c).
     kp, kd : float
         Gains of the flight PD (5) (Nm/rad, Nms/rad).
+    gamma_ref : PiecewisePolynomial, optional
+        The flight's leg-angle reference γ_ref(s) (rad) of the time s (s) since the foot-off
+        that started the program (t = 0 for the initial program); its rate γ̇_ref is its
+        derivative. None: the constant γ_td.
+    flight_torque_ff : PiecewisePolynomial, optional
+        Feed-forward torque τ_ff,flight(s) (Nm) of the flight, added to the PD; None: 0.
+    stance_torque_ff : PiecewisePolynomial, optional
+        Feed-forward torque τ_ff(t − t_td) (Nm) of the time since the controller's touchdown,
+        added to the slip and stance torques in the whole stance; None: 0.
+    stance_gamma_ref : PiecewisePolynomial, optional
+        A leg-angle reference (rad) of the time since touchdown for the stance PD; needed
+        when a stance gain is > 0.
+    stance_kp, stance_kd : float
+        Gains of that stance PD (Nm/rad, Nms/rad; 0: none).
     """
 
     gamma_td: float
@@ -89,11 +118,27 @@ class TorqueProgram:
     slip_duration: float = 0.0
     kp: float = KP_FLIGHT
     kd: float = KD_FLIGHT
+    gamma_ref: PiecewisePolynomial | None = None
+    flight_torque_ff: PiecewisePolynomial | None = None
+    stance_torque_ff: PiecewisePolynomial | None = None
+    stance_gamma_ref: PiecewisePolynomial | None = None
+    stance_kp: float = 0.0
+    stance_kd: float = 0.0
+
+    #: the optional fields that hold a PiecewisePolynomial
+    PROFILES = ("gamma_ref", "flight_torque_ff", "stance_torque_ff", "stance_gamma_ref")
 
     def check_torques(self, tau_max: float, controller: str) -> None:
-        """Refuse a stance or slip torque beyond τ_max (Nm) by `check_torque`."""
+        """Refuse a stance or slip torque beyond τ_max (Nm) by `check_torque` (the
+        feed-forward profiles are saturated by the simulator, not refused)."""
         for parameter in ("stance_torque", "slip_torque"):
             check_torque(getattr(self, parameter), tau_max, parameter, controller)
+
+    @property
+    def varies_in_time(self) -> bool:
+        """Whether any profile is given or a stance gain is set."""
+        return (any(getattr(self, name) is not None for name in self.PROFILES)
+                or self.stance_kp != 0.0 or self.stance_kd != 0.0)
 
 
 @dataclass(frozen=True)

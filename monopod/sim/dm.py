@@ -21,10 +21,11 @@ moving up is a liftoff (the stance ends, Section 3); with the CoM moving down it
 rebound inside the stance, and the foot lands back in its own crater (terrain memory).
 Torque (dm_torque): the PD law (5) towards γ_td after an accepted foot-off; after
 touchdown the program's slip_torque for slip_duration, then stance_torque; saturated at
-robot.tau_max. A foot-off the controller rejects keeps the stance program (constant
-torque) in the short flight that follows. A controller whose `commanded_torque(t)` is not
-None (an open-loop replay) sets the torque in every mode instead, and each of its steps is
-a time event.
+robot.tau_max. A program that varies in time follows its leg-angle reference and adds its
+feed-forward torques, piece by piece, each breakpoint a time event ('program_knot'). A
+foot-off the controller rejects keeps the stance program in the short flight that
+follows. A controller whose `commanded_torque(t)` is not None (an open-loop replay) sets
+the torque in every mode instead, and each of its steps is a time event.
 
 The model coordinates collaborators by concern: the ground under the foot and the contact
 (dm_contact.TerrainContact), the torque schedule (dm_torque.TorqueSchedule) and the chunk
@@ -143,10 +144,9 @@ class DetailedModel(HybridModel):
         """The DAE parameters at t (s): robot, torque law, ground, contact memory, crater region."""
         r, ground = self.robot, self.ground
         terrain = ground.terrain
-        tau_c, kp, kd, gamma_td = self.torque.torque_args(t)
         lam, y_e, s = ground.contact_coefficients()
         x_a, x_b = ground.region_bounds()
-        return np.array([*r.vector(), tau_c, kp, kd, gamma_td, r.tau_max,
+        return np.array([*r.vector(), *self.torque.torque_args(t), r.tau_max,
                          terrain.k_g, terrain.b_g, terrain.n, lam, y_e,
                          s, terrain.mu_c, terrain.mu_s, self.opt.stick_speed,
                          x_a, x_b, self.y_fall, self.opt.contact_end_force])
@@ -162,19 +162,24 @@ class DetailedModel(HybridModel):
         return self.ground.contact is None and set(changed) <= FLIGHT_GUARD_PARAMS
 
     def time_events(self) -> list[tuple[float, str]]:
-        """Terrain changes, the controller's torque knots and the switch from the slip torque
-        to the stance torque after the touchdown."""
+        """Terrain changes, the controller's torque knots, the switch from the slip torque
+        to the stance torque after the touchdown and the breakpoints of the program's
+        profiles."""
         changes = [(t, "terrain_change") for t in self.ground.change_times(self.t)]
         return changes + self.torque.time_events(self.t)
 
     def on_time_event(self, kind: str) -> None:
-        """Take up a terrain change (at once in flight outside a hole) or log a program switch."""
+        """Take up a terrain change (at once in flight outside a hole), or log a program
+        switch or the profiles whose next piece starts (params() reads the new pieces)."""
         if kind == "terrain_change":
             name = self.ground.schedule_change(self.t)
             self.add_event("terrain_change", terrain=name)
             self.ground.take_up_change(self.x)
         elif kind == "program_switch":
             self.add_event("program_switch", torque=self.torque.program.stance_torque)
+        elif kind == "program_knot":
+            for profile, piece in self.torque.knots_at(self.t):
+                self.add_event("program_knot", profile=profile, piece=piece)
 
     def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:
         """Chunks sized to the phase (ChunkPlanner.plan)."""
@@ -302,7 +307,7 @@ class DetailedModel(HybridModel):
             first_stick - self.torque.t_touchdown)
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
-            self.torque.accept(program)
+            self.torque.accept(program, self.t)
             self.books.last_liftoff = now
         if liftoff:
             # the stance ends if the robot as a whole leaves the ground (Section 3): decided

@@ -4,7 +4,9 @@ q = [l, γ, x_ft, y_ft]; x = [q, q̇] (differential), z = q̈ (algebraic) and, i
 0 = dm_residual(q, q̇, q̈, τ, F_t, F_g) = H q̈ + V − T. In contact F_g =
 viscoplastic_force(y_g, ẏ_g, y_e, λ) with y_g = −y_ft (Eqs. (16), (18)); in slip
 F_t = −μ_c F_g sgn(ẋ_ft) (23) with the sign fixed by the mode; in stick the constraint
-ẍ_ft = 0 (23). Quadratures carry the energy books (results.BOOKS).
+ẍ_ft = 0 (23). Quadratures carry the energy books (results.BOOKS). The hip torque τ is the
+generated `tracking_torque` of the program's pieces (dm_torque), which depend on the time t
+(s): the DAE is timed (events.ScaledDAE's `time`).
 
 SimOptions.solver 'idas' integrates this DAE as it stands (BDF); 'cvodes' the same system
 as the explicit ODE q̈ = H⁻¹(T − V) (in stick: F_t from ẍ_ft = 0), eliminated by Cholesky
@@ -18,6 +20,7 @@ from enum import IntEnum
 
 import casadi as ca
 
+from monopod.controllers.profiles import horner
 from monopod.functions import compiled, load, load_serialized
 from monopod.sim import events as ev
 from monopod.sim.hybrid import Guard, guard_names
@@ -62,11 +65,16 @@ POSITIONS = slice(0, len(Coordinate))                   # q in x
 RATES = slice(len(Coordinate), len(StateIndex))         # q̇ in x
 
 
+# The torque law's parameters (dm_torque.TorqueSchedule.torque_args): the constant torque
+# τ_c (Nm), the gains k_p (Nm/rad), k_d (Nms/rad); the feed-forward piece's start t_ff (s)
+# and coefficients ff_k (Nm/s^k); the leg-angle reference piece's start t_ref (s) and
+# coefficients ref_k (rad/s^k)
+TORQUE_PARAMS = ("tau_c", "kp", "kd", "t_ff", "ff_0", "ff_1", "ff_2", "ff_3",
+                 "t_ref", "ref_0", "ref_1", "ref_2", "ref_3")
 # Parameter vector of the DM integrators (after the duration T prepended by events.py).
-PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
-            "tau_c", "kp", "kd", "gamma_td", "tau_max",
-            "k_g", "b_g", "n", "lam", "y_e",
-            "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
+PARAM_NAMES = ("M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g", *TORQUE_PARAMS, "tau_max",
+               "k_g", "b_g", "n", "lam", "y_e",
+               "s", "mu_c", "mu_s", "v_stick", "x_a", "x_b", "y_fall", "F_end")
 PARAM = {n: k for k, n in enumerate(PARAM_NAMES)}
 
 # The DM's guards, in output order (after SIGNALS). Every one is written so that its event
@@ -133,6 +141,7 @@ class DMStructures:
         energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
         x = Sym.sym("x", len(StateIndex))
         p = Sym.sym("p", len(PARAM_NAMES))
+        t = Sym.sym("t")
         P = {n: p[k] for n, k in PARAM.items()}
         q, qd = x[POSITIONS], x[RATES]
         par = p[:8]
@@ -140,8 +149,7 @@ class DMStructures:
         ld, gd = qd[Coordinate.L], qd[Coordinate.GAMMA]
         xd_ft, yd_ft = qd[Coordinate.X_FT], qd[Coordinate.Y_FT]
         y_g, yd_g = -q[Coordinate.Y_FT], -qd[Coordinate.Y_FT]
-        tau = ca.fmin(ca.fmax(P["tau_c"] + P["kp"] * (P["gamma_td"] - gam) - P["kd"] * gd,
-                              -P["tau_max"]), P["tau_max"])
+        tau = program_torque(gen("tracking_torque"), P, t, gam, gd)
         terr = ca.vertcat(P["k_g"], P["b_g"], P["n"])
         F_contact = vp_fn(y_g, yd_g, P["y_e"], P["lam"], terr)       # Eq. (18)
         body_pos, body_vel, com_pos, com_vel = points_fn(q, qd, par)
@@ -204,10 +212,22 @@ class DMStructures:
                                                  extra_options={"max_num_steps": max_num_steps},
                                                  solver=solver, z_explicit=z_explicit,
                                                  compile_outputs=compile_outputs,
-                                                 grid_multiples=ev.GRID_MULTIPLES)
+                                                 grid_multiples=ev.GRID_MULTIPLES, time=t)
         # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
         self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
         self.kinetic_energy = ev.FastCall(ca.Function("dm_KE", [x, p], [KE]), 1)
+
+
+def program_torque(law: ca.Function, P: dict, t, gamma, gamma_dot):
+    """τ (Nm) at the time t (s) by the generated law (tracking_torque):
+    τ_ff = τ_c + the feed-forward piece, γ_ref the reference piece and γ̇_ref its
+    derivative, each of the time since its start; P names the parameter symbols."""
+    s_ff, s_ref = t - P["t_ff"], t - P["t_ref"]
+    ff = horner([P[f"ff_{k}"] for k in range(4)], s_ff)
+    c = [P[f"ref_{k}"] for k in range(4)]
+    ref, ref_dot = horner(c, s_ref), c[1] + s_ref * (2 * c[2] + s_ref * (3 * c[3]))
+    return law(gamma, gamma_dot, ca.vertcat(P["tau_c"] + ff, ref, ref_dot),
+               ca.vertcat(P["kp"], P["kd"]), P["tau_max"])
 
 
 def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from monopod.controllers.base import Controller, Targets, TorqueProgram
+from monopod.controllers.profiles import PiecewisePolynomial
 from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 from monopod.sim.events import SOLVERS
 from monopod.terrain import CONTACT_RADIUS_M
@@ -291,16 +292,19 @@ def controller_label(controller) -> str:
     return f"{name} ({cls})"
 
 
-def check_program(p: TorqueProgram, controller, tau_max: float) -> None:
+def check_program(p: TorqueProgram, controller, tau_max: float, *,
+                  constant_only: bool = False) -> None:
     """Refuse what `controller` returned unless it is a TorqueProgram (TypeError), and a
-    program with a non-finite field, a negative duration or gain, or a stance or slip
-    torque beyond the robot's limit `tau_max` (Nm; the rule of every controller,
+    program with a non-finite field, a negative duration or gain, a profile that is not a
+    PiecewisePolynomial, stance gains without a stance reference, a program that varies in
+    time where `constant_only` (the Simple Model), or a stance or slip torque beyond the
+    robot's limit `tau_max` (Nm; the rule of every controller,
     controllers.base.check_torque): ValueError naming the field and the controller."""
     label = controller_label(controller)
     if not isinstance(p, TorqueProgram):
         raise TypeError(f"controller {label} returned {p!r}, not a TorqueProgram (or None "
                         "to reject a foot-off)")
-    for name in ("gamma_td", "slip_duration", "kp", "kd"):
+    for name in ("gamma_td", "slip_duration", "kp", "kd", "stance_kp", "stance_kd"):
         v = getattr(p, name)
         if (not isinstance(v, (int, float, np.integer, np.floating))
                 or isinstance(v, (bool, np.bool_)) or not math.isfinite(v)):
@@ -308,4 +312,18 @@ def check_program(p: TorqueProgram, controller, tau_max: float) -> None:
                              "finite number")
         if name != "gamma_td" and v < 0:
             raise ValueError(f"controller {label}: TorqueProgram.{name} = {v!r} must be >= 0")
+    for name in TorqueProgram.PROFILES:
+        v = getattr(p, name)
+        if v is not None and not isinstance(v, PiecewisePolynomial):
+            raise ValueError(f"controller {label}: TorqueProgram.{name} = {v!r} must be a "
+                             "PiecewisePolynomial or None")
+    if constant_only and p.varies_in_time:
+        varying = [name for name in (*TorqueProgram.PROFILES, "stance_kp", "stance_kd")
+                   if getattr(p, name) not in (None, 0.0)]
+        raise ValueError(f"controller {label}: TorqueProgram.{varying[0]} makes the program "
+                         "vary in time, which only the Detailed Model applies (the Simple "
+                         "Model's programs are constant)")
+    if (p.stance_kp or p.stance_kd) and p.stance_gamma_ref is None:
+        raise ValueError(f"controller {label}: TorqueProgram.stance_kp, stance_kd > 0 need "
+                         "a stance_gamma_ref (rad)")
     p.check_torques(tau_max, label)

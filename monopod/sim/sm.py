@@ -155,7 +155,8 @@ class SimpleModel(HybridModel):
         self.stance = False
         self.x_ft = 0.0
         self.program = controller.initial_program(self.targets(0.0))
-        check_program(self.program, controller, math.inf)   # the SM has no torque limit
+        # the SM has no torque limit, and no leg dynamics to follow a reference
+        check_program(self.program, controller, math.inf, constant_only=True)
         self.ctrl_td: float | None = None
         self.books: GaitBook | None = None
         foot_height = robot.L * math.cos(self.program.gamma_td)
@@ -291,7 +292,7 @@ class SimpleModel(HybridModel):
         self.stance = False
         program = self.controller.on_foot_off(measurement, self.targets(self.t))
         if program is not None:
-            check_program(program, self.controller, math.inf)
+            check_program(program, self.controller, math.inf, constant_only=True)
             self.program, self.ctrl_td = program, None
             self.books.last_liftoff = now
         self.books.finish_gait(now, 0.0)

@@ -210,17 +210,20 @@ def test_explicit_ode_form_solves_the_dae():
     zeroes the DAE residual H q̈ + V − T (and ẍ_ft in stick) at random states."""
     structures = dm_structures(S.SimOptions(solver="cvodes")).structures
     rng = np.random.default_rng(3)
-    values = dict(zip(PARAM_NAMES[:8], TABLE4_ROBOT.vector(), strict=True))
-    values.update(tau_c=0.5, kp=150.0, kd=2.4, gamma_td=0.1, tau_max=4.0, k_g=STIFF.k_g,
+    values = dict.fromkeys(PARAM_NAMES, 0.0)
+    values.update(zip(PARAM_NAMES[:8], TABLE4_ROBOT.vector(), strict=True))
+    # a torque program's pieces (a cubic feed-forward, a ramp of the reference) at t = 0.05 s
+    values.update(tau_c=0.5, kp=150.0, kd=2.4, t_ff=0.02, ff_0=0.3, ff_1=-4.0, ff_3=50.0,
+                  t_ref=0.01, ref_0=0.1, ref_1=-0.8, tau_max=4.0, k_g=STIFF.k_g,
                   b_g=STIFF.b_g, n=STIFF.n, lam=1.3, y_e=1e-4, s=1.0, mu_c=0.6, mu_s=0.7,
-                  v_stick=1e-4, x_a=-1.0, x_b=1.0, y_fall=0.0, F_end=0.0)
-    p = np.array([values[n] for n in PARAM_NAMES])
+                  v_stick=1e-4, x_a=-1.0, x_b=1.0)
+    p, t = np.array([values[n] for n in PARAM_NAMES]), 0.05
     for kind, dae in structures.items():
         for _ in range(5):
             x = np.r_[rng.uniform(0.25, 0.3), rng.uniform(-0.3, 0.3), rng.normal(),
                       -rng.uniform(0.0, 2e-3), rng.normal(size=4)]
-            z = dae._fast["z"](x, p)[0].ravel()
-            res = dae.algebraic_residual(x, z, p)
+            z = dae._fast["z"](x, p, t)[0].ravel()
+            res = dae.algebraic_residual(x, z, p, t)
             assert np.abs(res).max() < 1e-9 * (1 + np.abs(z).max())
             if kind == "stick":
                 assert z[2] == 0.0
