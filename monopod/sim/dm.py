@@ -175,10 +175,11 @@ class DetailedModel(HybridModel):
             name = self.ground.schedule_change(self.t)
             self.add_event("terrain_change", terrain=name)
             self.ground.take_up_change(self.x)
-        elif kind == "program_switch":
-            self.add_event("program_switch", torque=self.torque.program.stance_torque)
-        elif kind == "program_knot":
-            for profile, piece in self.torque.knots_at(self.t):
+        elif kind in ("program_switch", "program_knot"):
+            # both, when a breakpoint falls on the switch (the next time events come after)
+            if self.torque.switches_at(self.t):
+                self.add_event("program_switch", torque=self.torque.program.stance_torque)
+            for profile, piece in self.torque.knots_due(self.t):
                 self.add_event("program_knot", profile=profile, piece=piece)
 
     def chunk_plan(self, y0: np.ndarray) -> tuple[float, float]:

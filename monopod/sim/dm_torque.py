@@ -97,13 +97,20 @@ class TorqueSchedule:
         self.pd_active = True   # flight PD (after an accepted foot-off / at start)
         # the controller's touchdown (s): the first after its accepted foot-off, None before
         self.t_touchdown: float | None = None
-        self.timelines = self._flight_timelines(0.0)
+        self._start_flight(0.0)
 
-    def _flight_timelines(self, origin: float) -> tuple[Timeline, Timeline]:
-        """(feed-forward, reference) of the flight program started at origin (s)."""
+    def _start_flight(self, origin: float) -> None:
+        """The flight program's (feed-forward, reference) from origin (s)."""
         p = self.program
-        return (Timeline("flight_torque_ff", p.flight_torque_ff, origin, 0.0),
-                Timeline("gamma_ref", p.gamma_ref, origin, p.gamma_td))
+        self._follow(origin, Timeline("flight_torque_ff", p.flight_torque_ff, origin, 0.0),
+                     Timeline("gamma_ref", p.gamma_ref, origin, p.gamma_td))
+
+    def _follow(self, t: float, *timelines: Timeline) -> None:
+        """Follow `timelines` from t (s): their breakpoints up to t are past (the pieces in
+        force at t start there), the later ones wait to be logged."""
+        self.timelines = timelines
+        self.pending = sorted((s, line.name, i) for line in timelines
+                              for s, i in line.knots() if s > t)
 
     def torque_args(self, t: float) -> tuple[float, ...]:
         """The torque law's parameters at t (s), in the order of dm_dae.TORQUE_PARAMS:
@@ -130,27 +137,39 @@ class TorqueSchedule:
         step = self.controller.next_command_change(t)
         if step is not None:
             out.append((step, "torque_knot"))
-        if not self.pd_active and self.t_touchdown is not None and self.program.slip_duration > 0:
-            t_switch = self.t_touchdown + self.program.slip_duration
-            if t_switch > t:
-                out.append((t_switch, "program_switch"))
-        knots = [s for line in self.timelines for s, _ in line.knots() if s > t]
-        if knots:
-            out.append((min(knots), "program_knot"))
+        t_switch = self._switch_time()
+        if t_switch is not None and t_switch > t:
+            out.append((t_switch, "program_switch"))
+        if self.pending:
+            # now, for a breakpoint that a chunk reached without its event (a chunk's end
+            # that rounds onto it): logged at once
+            out.append((max(self.pending[0][0], t), "program_knot"))
         return out
 
-    def knots_at(self, t: float) -> list[tuple[str, int]]:
-        """(profile, index of the piece it starts) of every profile whose piece changes at
-        t (s)."""
-        return [(line.name, i) for line in self.timelines for s, i in line.knots() if s == t]
+    def _switch_time(self) -> float | None:
+        """The end of the slip compensation (s) after the controller's touchdown, or None."""
+        if not self.pd_active and self.t_touchdown is not None and self.program.slip_duration > 0:
+            return self.t_touchdown + self.program.slip_duration
+        return None
+
+    def switches_at(self, t: float) -> bool:
+        """Whether the slip torque gives way to the stance torque at t (s)."""
+        return self._switch_time() == t
+
+    def knots_due(self, t: float) -> list[tuple[str, int]]:
+        """(profile, index of the piece it starts) of every breakpoint not yet logged up to
+        t (s), now taken as logged."""
+        due = [(name, i) for s, name, i in self.pending if s <= t]
+        self.pending = [knot for knot in self.pending if knot[0] > t]
+        return due
 
     def start_stance_program(self, t: float) -> None:
         """The controller's touchdown at t (s): the flight PD stops, the stance program starts."""
         self.t_touchdown = t
         self.pd_active = False
         p = self.program
-        self.timelines = (Timeline("stance_torque_ff", p.stance_torque_ff, t, 0.0),
-                          Timeline("stance_gamma_ref", p.stance_gamma_ref, t, 0.0))
+        self._follow(t, Timeline("stance_torque_ff", p.stance_torque_ff, t, 0.0),
+                     Timeline("stance_gamma_ref", p.stance_gamma_ref, t, 0.0))
 
     def accept(self, program: TorqueProgram, t: float) -> None:
         """A program the controller returned at an accepted foot-off at t (s): its flight
@@ -159,4 +178,4 @@ class TorqueSchedule:
         self.program = program
         self.pd_active = True
         self.t_touchdown = None
-        self.timelines = self._flight_timelines(t)
+        self._start_flight(t)

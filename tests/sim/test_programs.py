@@ -151,6 +151,18 @@ def test_the_stance_torque_is_the_profile_since_touchdown_and_its_breakpoints_ar
         assert np.abs(r.t - e.t).min() < 1e-12
 
 
+def test_a_breakpoint_on_the_slip_switch_logs_both():
+    """A stance breakpoint at slip_duration: one time event, both entries in the table. The
+    next, 0.04 s after the switch, is where a chunk of whole contact chunks (10 ms) ends by
+    rounding rather than at its event: it is logged too."""
+    ff = PP.linear([0.0, PAPER["slip_duration"], 0.05], [0.0, 1.0, 0.0])
+    r = _run(TorqueProgram(**PAPER, stance_torque_ff=ff), terrain=SOFT, max_gaits=1)
+    t_switch = r.event_times("program_switch")
+    t_knot = [e.t for e in r.events_of("program_knot")]
+    assert len(t_switch) == 1 and t_knot[0] == t_switch[0]
+    assert t_knot[1] == pytest.approx(r.event_times("touchdown")[0] + 0.05, abs=1e-9)
+
+
 def test_a_stance_pd_follows_its_reference():
     """stance_kp, stance_kd towards stance_gamma_ref (of the time since touchdown): the
     applied torque is the law at the recorded states."""
