@@ -14,14 +14,20 @@ from monopod.params import TABLE4_ROBOT
 
 
 def _reference(value, values):
-    """High-precision evaluation of a SymPy output by substitution (NaN if not real)."""
+    """High-precision evaluation of a SymPy output by substitution (NaN if not real, or if
+    a root inside takes a negative number: a real function is undefined there, even where
+    complex arithmetic happens to end on a real number)."""
     matrix = value if isinstance(value, sp.MatrixBase) else sp.Matrix([[value]])
     subs = {s: sp.Float(v, 30) for s, v in values.items()}
     out = np.empty(matrix.shape)
     for i in range(matrix.shape[0]):
         for j in range(matrix.shape[1]):
+            entry = matrix[i, j]
+            roots = [p.base for p in entry.atoms(sp.Pow) if not p.exp.is_integer]
             try:
-                z = complex(sp.N(matrix[i, j].xreplace(subs), 20))
+                if any(complex(sp.N(b.xreplace(subs), 20)).real < 0 for b in roots):
+                    raise ValueError("a root of a negative number")
+                z = complex(sp.N(entry.xreplace(subs), 20))
             except (TypeError, ValueError):  # not real somewhere inside (e.g. Max of complex)
                 z = complex(np.nan)
             out[i, j] = z.real if abs(z.imag) <= 1e-15 * (1 + abs(z.real)) else np.nan
