@@ -105,7 +105,9 @@ def test_verify_command_exits_zero_on_current_tree(all_sections, monkeypatch, ca
     assert derive_command.main(["verify"]) == 0
     out = capsys.readouterr().out
     assert "(A.1) H[1,1]" in out and "generated/ is current." in out
-    assert "46 match, 0 differ" in out and out.rstrip().endswith("exit code 0 (0 ok, 1 an item "
-                                                                "differs from the paper, 2 "
-                                                                "generated/ stale, 3 both)")
+    legible = [r for r in verify.table_rows(all_sections) if r[3] in (MATCH, DIFFERS)]
+    assert len(legible) >= 48      # Appendices A and B, and (5) with its generalisation
+    assert f"{len(legible)} match, 0 differ" in out
+    assert out.rstrip().endswith("exit code 0 (0 ok, 1 an item differs from the paper, 2 "
+                                 "generated/ stale, 3 both)")
 
