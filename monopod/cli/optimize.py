@@ -70,7 +70,7 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
     """
     import sys
 
-    from monopod.ocp.envelope import Envelope
+    from monopod.ocp.feasibility import Envelope
     from monopod.ocp.nearest import SCAN_BUDGET_ITERATIONS, SCAN_ITERATIONS, nearest_strides
     log(f"  cause: {exc.cause}: {exc.explanation()}")
     table = Envelope.load(ENVELOPE_TABLE) if ENVELOPE_TABLE.is_file() else None

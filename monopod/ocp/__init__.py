@@ -8,9 +8,10 @@ extraction); the named state layout of each phase is in monopod.ocp.layout; init
 (the spring-mass stride of the set point, simulated strides, saved strides) in
 monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
 figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together;
-monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope finds the
-mean speeds with a stride (Envelope.load(...).verdict(...) on its grid: 'stride',
-'none_found' or 'infeasible'; stride_exists anywhere)::
+monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope searches the
+mean speeds with a stride, monopod.ocp.feasibility answers for a set point
+(Envelope.load(...).verdict(...) on the envelope's grid: 'stride', 'none_found' or
+'infeasible'; stride_exists anywhere)::
 
     from monopod.ocp import solve_stride
     from monopod.params import SOFT, TABLE4_ROBOT
@@ -20,16 +21,14 @@ mean speeds with a stride (Envelope.load(...).verdict(...) on its grid: 'stride'
     print(stride.cost, stride.peak_torque, stride.slip_interval, stride.resimulation_defect)
 """
 from monopod.ocp.envelope import (
-                                 Envelope,
                                  EnvelopePoint,
                                  HeldGait,
-                                 StrideExistence,
                                  cost_of_transport,
                                  crude_checks,
                                  envelope,
                                  speed_range,
-                                 stride_exists,
 )
+from monopod.ocp.feasibility import Envelope, StrideExistence, stride_exists
 from monopod.ocp.guesses import (
                                  SimulatedStride,
                                  guess_from_solution,

@@ -1,5 +1,5 @@
 """The nearest set points with a periodic stride on the same ground, for a failure report:
-from the envelope table when the ground is on its grid (monopod.ocp.envelope.Envelope), else
+from the envelope table when the ground is on its grid (monopod.ocp.feasibility.Envelope), else
 by a short scan of set points around the failed one, solved within an iteration budget.
 Speeds are the stride's mean forward speed (m/s), heights apex heights (m).
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from monopod.ocp.envelope import NODE_REL_TOL, Envelope
+from monopod.ocp.feasibility import NODE_REL_TOL, Envelope
 from monopod.ocp.problem import IN_PLACE_INSTANCE, OcpSettings
 from monopod.ocp.solution import OcpFailed
 from monopod.ocp.solver import count_iterations

@@ -30,10 +30,10 @@ from monopod.ocp.envelope import (
     MAP_STEP_MPS,
     MAX_SPEED_MPS,
     VERDICTS,
-    Envelope,
     HeldGait,
     format_held_gaits,
 )
+from monopod.ocp.feasibility import Envelope
 from monopod.params import MODERATE, TABLE4_ROBOT
 from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow

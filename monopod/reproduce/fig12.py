@@ -16,7 +16,7 @@ from pathlib import Path
 
 from monopod import plotting, studies
 from monopod.animate import animate_run
-from monopod.ocp.envelope import stride_exists
+from monopod.ocp.feasibility import stride_exists
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.runner import FigureResult, ReportRow

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from monopod.comparison import compare
-from monopod.ocp.envelope import VERDICTS, Envelope
+from monopod.ocp.envelope import VERDICTS
+from monopod.ocp.feasibility import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
 from monopod.reproduce.runner import FigureResult, ReportRow

@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 from matplotlib.patches import Patch, Rectangle
 
-from monopod.ocp.envelope import Envelope
+from monopod.ocp.feasibility import Envelope
 from monopod.sweep.store import RESULTS_FILE
 
 FAILURE_COLOURS = {"fell": "#d62728", "stopped": "#ff7f0e", "error": "#111111"}

@@ -7,7 +7,7 @@ import pytest
 
 from monopod import ocp
 from monopod.ocp import stride
-from monopod.ocp.envelope import Envelope
+from monopod.ocp.feasibility import Envelope
 from monopod.ocp.nearest import nearest_strides, scan_candidates
 from monopod.ocp.solution import FAILURE_CAUSES, NOT_TRIED
 from monopod.params import MODERATE, SOFT, TABLE4_ROBOT, make_terrain

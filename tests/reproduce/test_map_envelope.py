@@ -3,7 +3,7 @@ the hatched cells without a stride, the counts by verdict and their report row."
 import pandas as pd
 import pytest
 
-from monopod.ocp.envelope import Envelope
+from monopod.ocp.feasibility import Envelope
 from monopod.reproduce import map_xmp2, runner
 from monopod.sweep import plots
 
