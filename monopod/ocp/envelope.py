@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from dataclasses import asdict, dataclass, field
 
 from monopod.controllers import CONTROLLERS
@@ -374,24 +375,26 @@ class _NodeSearch:
                     self.chain(trial, found, kind, origin, directions=(direction,))
 
 
-def intervals(rows: list[dict]) -> list[list[float]]:
+def intervals(rows: list[dict], key: str = "verdict") -> list[list[float]]:
     """Maximal runs of speeds tried in a row (sorted by speed) that all have a stride, as
     [low, high] pairs (m/s), in order.
 
     Parameters
     ----------
     rows : list of dict
-        speed_range's per-speed records (xdot_mps, verdict).
+        speed_range's per-speed records (xdot_mps and the verdict under `key`).
+    key : str
+        Which verdict: 'verdict' (slip allowed as searched) or 'verdict_no_slip'.
     """
     runs: list[list[float]] = []
     previous = None
     for row in sorted(rows, key=lambda r: r["xdot_mps"]):
-        if row["verdict"] == "stride":
+        if row[key] == "stride":
             if previous == "stride":
                 runs[-1][1] = row["xdot_mps"]
             else:
                 runs.append([row["xdot_mps"], row["xdot_mps"]])
-        previous = row["verdict"]
+        previous = row[key]
     return runs
 
 
@@ -466,15 +469,14 @@ def speed_range(robot: DetailedModelParams, point: EnvelopePoint, *,
 def _node_result(point: EnvelopePoint, search: _NodeSearch, kinds: tuple[str, ...],
                  tried: int, solved: int, elapsed: float) -> dict:
     """speed_range's dict from the search's records."""
-    rows, statuses = [], {}
+    rows, statuses = [], Counter()
     plain = TRANSCRIPTIONS[:1]
     for xdot in sorted(search.records):
         rec = search.records[xdot]
+        failed = Counter(status for _, _, status in rec.failures)
+        statuses.update(failed)
         row = {"xdot_mps": xdot, "verdict": rec.verdict(kinds),
-               "verdict_no_slip": rec.verdict(plain), "statuses": {}}
-        for _, _, status in rec.failures:
-            row["statuses"][status] = row["statuses"].get(status, 0) + 1
-            statuses[status] = statuses.get(status, 0) + 1
+               "verdict_no_slip": rec.verdict(plain), "statuses": dict(failed)}
         best = rec.best(kinds)
         if best is not None:
             row.update({k: best[k] for k in ("effort", "transcription", "apex_speed_mps",
@@ -487,8 +489,7 @@ def _node_result(point: EnvelopePoint, search: _NodeSearch, kinds: tuple[str, ..
     moving = [r for r in rows if "cost_of_transport" in r and math.isfinite(r["cost_of_transport"])]
     best_cot = min(moving, key=lambda r: r["cost_of_transport"], default=None)
     return {**asdict(point), "allow_slip": len(kinds) > 1, "intervals_mps": intervals(rows),
-            "intervals_no_slip_mps": intervals(
-                [{"xdot_mps": r["xdot_mps"], "verdict": r["verdict_no_slip"]} for r in rows]),
+            "intervals_no_slip_mps": intervals(rows, key="verdict_no_slip"),
             "xdot_min_mps": low, "xdot_max_mps": high,
             "first_none_below_mps": max(below) if below else None,
             "first_none_above_mps": min(above) if above else None,
@@ -497,7 +498,7 @@ def _node_result(point: EnvelopePoint, search: _NodeSearch, kinds: tuple[str, ..
             "cost_of_transport_speed_mps": best_cot["xdot_mps"] if best_cot else None,
             "held_gaits_tried": tried, "held_gaits_solved": solved,
             "solves": search.solves, "failures": sum(statuses.values()),
-            "failure_statuses": statuses, "time_s": elapsed}
+            "failure_statuses": dict(statuses), "time_s": elapsed}
 
 
 def crude_checks(robot: DetailedModelParams, point: EnvelopePoint, found: dict, *,
