@@ -339,8 +339,6 @@ def run_study(controller_name: str, study: Study, *, options=None,
     study : Study
     options : SimOptions, optional
         Simulator settings (defaults when None).
-    options : SimOptions, optional
-        Simulator settings (defaults when None).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 

@@ -217,11 +217,11 @@ def run(args: argparse.Namespace) -> int:
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
     if args.plot:
         plot_comparison(solution, reference, robot, args.plot)
+        print(f"  wrote {args.plot}")
     if args.animate:
         from monopod.animate import animate_stride  # matplotlib's writers: only when asked
         info = animate_stride(solution, reference, args.animate, robot=robot)
         print(f"animation: {info.path} ({info.frames} frames)")
-        print(f"  wrote {args.plot}")
     stopping.finish()   # the stride file, written last, is only ever a finished solve's
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

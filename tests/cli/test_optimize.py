@@ -1,5 +1,7 @@
 """Hostile input to `monopod optimize`: each case exits 2 before any solve and says what is
 wrong (a failed solve's exit 4 is in tests/ocp/test_guesses.py)."""
+from pathlib import Path
+
 import pytest
 
 from tests.helpers.hostile import refused
@@ -27,3 +29,17 @@ def test_an_unwritable_folder_is_named(capsys):
 def test_bad_set_points_are_named(capsys):
     assert "nan must be a finite number" in refused(["optimize", "--h-des", "nan"], capsys)
     assert "leg length" in refused(["optimize", "--h-des", "0.2"], capsys)
+
+
+@pytest.mark.slow
+def test_an_animation_alone_is_named_and_no_plot_is_claimed(tmp_path, capsys):
+    from monopod import cli
+
+    animation = tmp_path / "stride.gif"
+    assert cli.main(["optimize", "--terrain", "stiff", "--animate", str(animation)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert animation.is_file()
+    assert [line for line in lines if str(animation) in line][0].startswith(
+        f"animation: {animation} (")
+    written = [line.split("wrote ", 1)[1] for line in lines if "wrote " in line]
+    assert all(Path(name).is_file() for name in written), written
