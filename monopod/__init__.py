@@ -41,6 +41,7 @@ from monopod.results import Event, GaitSummary, SimResult, SimulationError, Simu
 from monopod.sim import (
     DMState,
     DropResult,
+    SensorNoise,
     SimOptions,
     SMState,
     UpperBody,
@@ -68,7 +69,7 @@ __all__ = [
     # simulation
     "simulate", "simulate_drop", "flight_state", "SimOptions", "SimResult", "SimulationError",
     "SimulationInterrupted", "DMState", "SMState", "UpperBody", "DropResult", "Event",
-    "GaitSummary",
+    "GaitSummary", "SensorNoise",
     # controllers
     "Controller", "Targets", "TorqueProgram", "PiecewisePolynomial", "StanceMeasurement",
     "XMP2Controller",

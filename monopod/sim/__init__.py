@@ -7,7 +7,8 @@ location and the integrators are in `events`, the gait books in `books`, the inp
 `options`. docs/ARCHITECTURE.md draws the layout and the contracts.
 
 At every foot-off the controller's `on_foot_off` gets a `StanceMeasurement`
-(monopod.controllers.base), filled exactly as documented there.
+(monopod.controllers.base), filled exactly as documented there, then given the errors of
+`SimOptions.sensor_noise` when set (`sensors`: what the controller is told, not the physics).
 """
 from __future__ import annotations
 
@@ -21,11 +22,13 @@ from monopod.sim.dm import DetailedModel
 from monopod.sim.drop import Drop, DropResult, UpperBody
 from monopod.sim.events import clear_structure_cache
 from monopod.sim.options import DMState, SimOptions, SMState, flight_state
+from monopod.sim.sensors import SensorNoise
 from monopod.sim.sm import SimpleModel
 from monopod.terrain import TerrainSchedule
 
 __all__ = ["simulate", "simulate_drop", "flight_state", "SimOptions", "DMState", "SMState",
-           "UpperBody", "DropResult", "SimResult", "SimulationError", "clear_structure_cache"]
+           "UpperBody", "DropResult", "SimResult", "SimulationError", "clear_structure_cache",
+           "SensorNoise"]
 
 
 def simulate(robot: DetailedModelParams | SimpleModelParams,

@@ -14,6 +14,7 @@ import numpy as np
 
 from monopod.controllers.base import StanceMeasurement
 from monopod.results import BOOKS, GaitSummary, net_work
+from monopod.sim.sensors import SensorModel
 
 BOOK = {name: k for k, name in enumerate(BOOKS)}
 
@@ -41,9 +42,12 @@ class GaitBook:
     ----------
     start : Mark
         The run's initial state (the first gait starts there, as after a liftoff).
+    sensor : sensors.SensorModel, optional
+        The noise on what the controller is told (`measurement`); None: the truth.
     """
 
-    def __init__(self, start: Mark):
+    def __init__(self, start: Mark, sensor: SensorModel | None = None):
+        self.sensor = sensor
         self.gaits: list[GaitSummary] = []
         self.gait = GaitSummary(index=0, t_start=start.t, energy_start=start.energy)
         self.gait_start_Q = start.Q.copy()
@@ -69,7 +73,8 @@ class GaitBook:
 
     def measurement(self, now: Mark, body_pos: np.ndarray, body_vel: np.ndarray,
                     slip_duration: float) -> StanceMeasurement:
-        """What the controller sees at the foot-off `now` (Table 2: sensor data only).
+        """What the controller sees at the foot-off `now` (Table 2: sensor data only),
+        through the sensor model when the run has one.
 
         Parameters
         ----------
@@ -82,7 +87,7 @@ class GaitBook:
         """
         td, lo = self.touchdown, self.last_liftoff
         stance, flight = now.Q - td.Q, td.Q - lo.Q
-        return StanceMeasurement(
+        measured = StanceMeasurement(
             t_prev_lo=lo.t, t_td=td.t, t_lo=now.t,
             q_td=td.q.copy(), qdot_td=td.qdot.copy(), q_lo=now.q.copy(),
             qdot_lo=now.qdot.copy(), body_pos_lo=body_pos, body_vel_lo=body_vel,
@@ -96,6 +101,7 @@ class GaitBook:
             actuator_work_flight=_book(flight, "actuator"),
             actuator_work_stance=_book(stance, "actuator"),
             slip_duration=slip_duration)
+        return measured if self.sensor is None else self.sensor.measure(measured)
 
     def finish_gait(self, now: Mark, slip_duration: float) -> None:
         """Close the current gait at the liftoff `now`; slip_duration (s) after the gait's

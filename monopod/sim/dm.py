@@ -111,6 +111,7 @@ class DetailedModel(HybridModel):
                              "surface (valid range: y_ft >= 0 in flight)")
         self.chunks = ChunkPlanner(self.S, options, robot.g)
         self.books: GaitBook | None = None
+        self.sensor = options.sensor_noise.model() if options.sensor_noise else None
         self.first_stick: float | None = None       # since the controller's touchdown
         self.first_stick_gait: float | None = None  # since the gait's touchdown
         fraction = options.fall_height_fraction
@@ -217,7 +218,7 @@ class DetailedModel(HybridModel):
         """Open the gait books at the initial state (outputs y) and touch down at once when
         it starts on the surface moving down."""
         self.books = GaitBook(Mark(0.0, self.x[POSITIONS].copy(), self.x[RATES].copy(),
-                                   self.Q.copy(), self.energy(y)))
+                                   self.Q.copy(), self.energy(y)), self.sensor)
         if self.ground.on_surface_moving_down(self.x):
             self.touchdown()
 

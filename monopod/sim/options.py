@@ -15,6 +15,7 @@ from monopod.controllers.base import Controller, Targets, TorqueProgram
 from monopod.controllers.profiles import PiecewisePolynomial
 from monopod.params import DetailedModelParams, SimpleModelParams, is_real_number
 from monopod.sim.events import SOLVERS
+from monopod.sim.sensors import SensorNoise
 from monopod.terrain import CONTACT_RADIUS_M
 
 FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
@@ -112,6 +113,10 @@ class SimOptions:
         Memory (MB) the recording of one run may take, estimated before the run from the
         duration and the densest grid (`recording_estimate_mb`); a run that cannot fit,
         even with record_every, is refused with a ValueError.
+    sensor_noise : SensorNoise or None
+        Gaussian errors on what the controller is told at each foot-off (monopod.sim.sensors:
+        σ per quantity, seeded); the physics and the recorded result stay true. None (the
+        default) or every σ 0: the controller is told the truth, bit for bit.
     """
 
     rtol: float = 1e-6
@@ -133,6 +138,7 @@ class SimOptions:
     record: str = "all"
     record_every: int | None = None
     record_budget_mb: float = 500.0
+    sensor_noise: SensorNoise | None = None
 
     def __post_init__(self) -> None:
         owner = "SimOptions"
@@ -161,6 +167,9 @@ class SimOptions:
         if not isinstance(self.count_steps, (bool, np.bool_)):
             raise ValueError(f"{owner}.count_steps = {self.count_steps!r} must be True or False")
         checked["count_steps"] = bool(self.count_steps)
+        if self.sensor_noise is not None and not isinstance(self.sensor_noise, SensorNoise):
+            raise ValueError(f"{owner}.sensor_noise = {self.sensor_noise!r} must be a "
+                             "monopod.sim.sensors.SensorNoise or None")
         for name, value in checked.items():   # numpy scalars stored as Python numbers
             object.__setattr__(self, name, value)
 

@@ -159,6 +159,7 @@ class SimpleModel(HybridModel):
         check_program(self.program, controller, math.inf, constant_only=True)
         self.ctrl_td: float | None = None
         self.books: GaitBook | None = None
+        self.sensor = options.sensor_noise.model() if options.sensor_noise else None
         foot_height = robot.L * math.cos(self.program.gamma_td)
         if x0[BodyIndex.Y] < foot_height:
             raise ValueError(f"initial y = {x0[BodyIndex.Y]} m puts the foot below the ground "
@@ -250,7 +251,7 @@ class SimpleModel(HybridModel):
 
     def on_start(self, y: np.ndarray) -> None:
         """Open the gait books at the initial state (outputs y)."""
-        self.books = GaitBook(self.mark(y))
+        self.books = GaitBook(self.mark(y), self.sensor)
 
     # -- resets
     def reach_apex(self, y: np.ndarray) -> None:
