@@ -324,7 +324,7 @@ def fall_time(result: SimResult, L: float) -> float | None:
     return float(result.t[idx[0]]) if idx.size else None
 
 
-def run_study(controller_name: str, study: Study, *, options=None,
+def run_study(controller_name: str, study: Study, *, options=None, robot=None,
               **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller.
 
@@ -339,8 +339,9 @@ def run_study(controller_name: str, study: Study, *, options=None,
     study : Study
     options : SimOptions, optional
         Simulator settings (defaults when None).
-    options : SimOptions, optional
-        Simulator settings (defaults when None).
+    robot : DetailedModelParams or SimpleModelParams, optional
+        The robot simulated (default: `robot_for` the terrain); the controller is designed
+        for `robot_for` the terrain, the nominal robot, either way.
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -351,10 +352,11 @@ def run_study(controller_name: str, study: Study, *, options=None,
     terrains = {s.terrain.model == "rigid" for s in study.segments}
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
-    robot = robot_for(study.segments[0].terrain)
+    nominal = robot_for(study.segments[0].terrain)
+    robot = nominal if robot is None else robot
     first = study.segments[0]
-    controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
-                                 **controller_options)
+    controller = make_controller(controller_name, nominal,
+                                 Targets(first.h_des, first.xdot_des), **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments, strict=True)))
     initial = sim.flight_state(robot, study.h0, study.xdot0)
@@ -370,7 +372,8 @@ def run_study(controller_name: str, study: Study, *, options=None,
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
-                duration: float = 5.0, options=None, **controller_options) -> ClosedLoopRun:
+                duration: float = 5.0, options=None, robot=None,
+                **controller_options) -> ClosedLoopRun:
     """One terrain with fixed set points (the run behind `monopod simulate`).
 
     Parameters
@@ -388,6 +391,10 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
         Initial forward speed (m/s); default xdot_des.
     duration : float
         Simulated time (s).
+    options : SimOptions, optional
+        Simulator settings (defaults when None).
+    robot : DetailedModelParams or SimpleModelParams, optional
+        The robot simulated (run_study).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -398,7 +405,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     """
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
-    return run_study(controller_name, study, options=options, **controller_options)
+    return run_study(controller_name, study, options=options, robot=robot,
+                     **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:

@@ -21,7 +21,9 @@ import numpy as np
 from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
 from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, speed_range
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
+from monopod.sim import SimOptions
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
+from monopod.sweep.spec import EXTRA_DEFAULTS, ROBOT_KEYS, sensor_noise, told_options
 
 STATUSES = ("ok", "fell", "stopped", "error")
 """ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
@@ -50,6 +52,26 @@ def point_terrain(point: dict):
         return make_terrain(point["terrain"], **extra)
     return make_terrain(None, **{k: point[k] for k in ("kg", "mu_s", "mu_c", "c_a", "n",
                                                          "max_lambda")})
+
+
+def point_robot(point: dict, terrain):
+    """The robot a resolved simulate point runs: `robot_for` its terrain with the point's
+    robot_* values (spec.ROBOT_KEYS; kg, m, Nm, ...).
+
+    Parameters
+    ----------
+    point : dict
+    terrain : Terrain
+        The point's terrain (point_terrain).
+
+    Returns
+    -------
+    DetailedModelParams or SimpleModelParams
+    """
+    nominal = robot_for(terrain)
+    changes = {name: point[key] for key, (name, _) in ROBOT_KEYS.items()
+               if key in point and point[key] != EXTRA_DEFAULTS[key]}
+    return nominal.with_(**changes, source="Table 4, changed") if changes else nominal
 
 
 _WARM_UP_LOCK = threading.Lock()
@@ -140,7 +162,9 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
 
 
 def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
-    """A closed-loop run of the point (studies.closed_loop), scored as the acceptance does.
+    """A closed-loop run of the point (studies.closed_loop), scored as the acceptance does:
+    the point's robot (its robot_* values), the controller told the point's told_terrain
+    when it takes one (spec.told_options), its sensor model (spec.sensor_noise).
 
     Parameters
     ----------
@@ -160,9 +184,14 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
         or None.
     """
     terrain = point_terrain(point)
+    robot = point_robot(point, terrain)
+    noise = sensor_noise(point)
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
                       xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
-                      duration=point["duration"])
+                      duration=point["duration"], robot=robot,
+                      options=SimOptions(sensor_noise=noise) if noise is not None else None,
+                      **told_options(point["controller"], point.get("told_terrain", ""),
+                                     terrain))
     scores = next(iter(segment_errors(run).values()))
     status = "fell" if run.fell else ("stopped" if run.error else "ok")
     row = {"status": status, "error": run.error, "gaits": scores["gaits"],
@@ -170,7 +199,7 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
            "apex_speed_error_mps": scores["apex_speed_error_mps"],
            "settle_gaits": scores["settle_gaits"], "accepted": scores["accepted"],
            "fell_at_s": run.fell_at, "unreachable_gaits": unreachable_tail(run),
-           **stride_metrics(run, robot_for(terrain))}
+           **stride_metrics(run, robot)}
     blob = None
     if keep_run:
         buffer = io.BytesIO()

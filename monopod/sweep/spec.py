@@ -31,8 +31,33 @@ default effort); an envelope point is a terrain and `h_des`, with `allow_slip` (
 true) and the `held_gaits` that start its search besides its seeds (monopod.ocp.envelope
 searches its mean forward speeds). A key is set once per point: in [study], [fixed], and [grid]
 or the point's table.
+A simulate point may also set (EXTRA_KEYS) the simulated robot (`robot_M`, `robot_k`, ...:
+Table 4's fields; the controller is still designed for Table 4's robot), the terrain the
+controller is told (`told_terrain`, a preset, for a controller that takes one) and the sensor
+model (`sensor_length_m`, `sensor_speed_mps`, `sensor_angle_deg`, ..., `sensor_seed`:
+monopod.sim.sensors). Only the extra keys a study uses become its columns.
+
+A random study adds draws to every point (`[random]`, see `random_spec`)::
+
+    [random]
+    samples = 200                # draws per point of [grid] / [[points]] (or of [fixed])
+    seed = 2018
+    kg = {dist = "loguniform", factor = [0.5, 2.0]}   # x0.5 to x2 of the nominal value
+    mu_s = {dist = "uniform", factor = [0.7, 1.1]}    # -30 % to +10 %
+    mu_c = {scale_with = "mu_s"}                      # the same factor as mu_s
+    max_lambda = {dist = "uniform", low = 1.0, high = 3.0}
+    h0 = {dist = "normal", sd = 0.005}                # mean: the nominal; or mean = ...
+
+The nominal value is the point's own ([fixed], [grid], a preset's, Table 4's, or the
+default); sample i of every point draws from numpy Generators seeded by
+SeedSequence(seed, spawn_key=(i, crc32(key))), so the draws do not depend on the order of
+the keys, the points, the workers or on resuming, and every point of a grid sees the same
+variates for sample i (common random numbers). A random point's columns are its drawn
+values and `sample` (its index); with a sensor model its `sensor_seed` is drawn the same way
+unless set.
 Every point is resolved into a plain dict of floats and strings (`SweepStudy.points`), which
-is what a worker receives; its key is the hash of that dict.
+is what a worker receives; its key is the hash of that dict (extra keys at their defaults
+left out, so that a point hashes alike in every study).
 """
 from __future__ import annotations
 
@@ -41,15 +66,19 @@ import itertools
 import json
 import math
 import tomllib
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER, make_controller
 from monopod.controllers.base import Targets
 from monopod.ocp import OBJECTIVES
 from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
-from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
+from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
+from monopod.sim.sensors import SensorNoise
 from monopod.studies import robot_for
 
 KINDS = ("simulate", "optimize", "envelope")
@@ -78,6 +107,32 @@ POINT_KEYS = {
     "held_gaits": "envelope: gaits controllers hold at the node, 'controller:speed' (m/s) "
                   "joined by commas (default none): starts of the search",
 }
+ROBOT_KEYS = {"robot_M": ("M", "body mass (kg)"), "robot_m_l": ("m_l", "leg mass (kg)"),
+              "robot_I_l": ("I_l", "leg inertia about its CoM (kg m^2)"),
+              "robot_L": ("L", "leg free length (m)"), "robot_k": ("k", "leg spring (N/m)"),
+              "robot_b_l": ("b_l", "leg damping (Ns/m)"),
+              "robot_b_h": ("b_h", "hip damping (Nms/rad)"),
+              "robot_tau_max": ("tau_max", "hip torque limit (Nm)")}
+"""Point key -> (DetailedModelParams field, meaning): the simulated robot's Table-4 values."""
+SENSOR_KEYS = {"sensor_length_m": "length_m", "sensor_speed_mps": "speed_mps",
+               "sensor_angle_deg": "angle_deg", "sensor_angular_rate_degps":
+               "angular_rate_degps", "sensor_energy_j": "energy_j"}
+"""Point key -> monopod.sim.sensors.SensorNoise.from_degrees keyword (the σ's)."""
+POINT_KEYS.update({
+    **{key: f"simulated robot: {text} (default Table 4's; the controller is designed for "
+            "Table 4's robot)" for key, (_, text) in ROBOT_KEYS.items()},
+    "told_terrain": f"the terrain preset ({', '.join(TERRAIN_PRESETS)}) the controller is "
+                    "told, for a controller that takes one (constructor option `terrain`; "
+                    "the others measure the ground); default: the terrain simulated",
+    "sensor_length_m": "sensor noise σ on lengths and positions the controller is told (m; "
+                       "monopod.sim.sensors; default 0)",
+    "sensor_speed_mps": "sensor noise σ on linear rates (m/s; default 0)",
+    "sensor_angle_deg": "sensor noise σ on the leg angle (deg; default 0)",
+    "sensor_angular_rate_degps": "sensor noise σ on the leg's rate (deg/s; default 0)",
+    "sensor_energy_j": "sensor noise σ on each measured work integral (J; default 0)",
+    "sensor_seed": "seed of the sensor noise (integer >= 0; default 0, in a random study "
+                   "drawn per sample)",
+})
 """Every key a point may set, with its meaning and unit."""
 
 KIND_KEYS = {
@@ -87,6 +142,18 @@ KIND_KEYS = {
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
+EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed")}
+"""The keys a point of a kind may also set; each is a column of the studies that use it."""
+EXTRA_DEFAULTS = {**{key: getattr(TABLE4_ROBOT, name) for key, (name, _) in ROBOT_KEYS.items()},
+                  "told_terrain": "", **dict.fromkeys(SENSOR_KEYS, 0.0), "sensor_seed": 0}
+"""The value of an extra key a point does not set ('' for told_terrain: the terrain
+simulated); a point key leaves out the extra keys at these values."""
+INTEGER_KEYS = ("sensor_seed", "sample")
+DISTRIBUTIONS = ("uniform", "loguniform", "normal")
+RANDOM_KEYS = ("samples", "seed")
+MAX_SAMPLES = 1_000_000
+MAX_SEED = 2**63 - 1
+MAX_TRUNCATION_TRIES = 1000
 
 INPUT_COLUMNS = {
     "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
@@ -96,12 +163,12 @@ INPUT_COLUMNS = {
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
-TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits")
+TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits", "told_terrain")
 FLAG_KEYS = ("allow_slip",)
 """Point keys that are true or false."""
 MAX_DURATION_S = 600.0
 STUDY_KEYS = ("name", "kind", "description")
-SECTIONS = ("study", "fixed", "grid", "points")
+SECTIONS = ("study", "fixed", "grid", "points", "random")
 
 
 class StudyError(ValueError):
@@ -112,10 +179,11 @@ class StudyError(ValueError):
 class SweepStudy:
     """A checked study.
 
-    name, kind ('simulate' or 'optimize'); points: one resolved dict per point (plain floats
-    and strings, INPUT_COLUMNS[kind]); keys: their point keys, in the same order; text and
+    name, kind ('simulate' or 'optimize'); points: one resolved dict per point (plain floats,
+    integers and strings, `columns`); keys: their point keys, in the same order; text and
     suffix: the study as written ('.toml' from a file, '.json' from a dict), stored beside
-    the results.
+    the results; columns: the points' inputs in column order (INPUT_COLUMNS[kind], then the
+    extra keys the study uses, then `sample` for a random study).
     """
 
     name: str
@@ -124,6 +192,7 @@ class SweepStudy:
     keys: tuple[str, ...]
     text: str
     suffix: str
+    columns: tuple[str, ...] = ()
 
     @property
     def fingerprint(self) -> str:
@@ -148,9 +217,12 @@ def point_key(kind: str, point: dict) -> str:
     Returns
     -------
     str
-        16 hex digits of the sha256 of its full input (kind and every input, sorted).
+        16 hex digits of the sha256 of its full input (kind and every input, sorted; extra
+        keys at their EXTRA_DEFAULTS left out).
     """
-    text = json.dumps({"kind": kind, **point}, sort_keys=True, allow_nan=True)
+    own = {k: v for k, v in point.items()
+           if not (k in EXTRA_DEFAULTS and v == EXTRA_DEFAULTS[k])}
+    text = json.dumps({"kind": kind, **own}, sort_keys=True, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -233,7 +305,7 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
     if kind not in KINDS:
         raise StudyError(f"{source}: [study] kind = {kind!r} must be one of {', '.join(KINDS)}")
     where = f"{source} ({name})"
-    keys = KIND_KEYS[kind]
+    keys = (*KIND_KEYS[kind], *EXTRA_KEYS.get(kind, ()))
 
     shared: dict[str, object] = {}
     for section, table in (("[study]", {k: v for k, v in head.items() if k not in STUDY_KEYS}),
@@ -260,6 +332,8 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
     if grid and listed:
         raise StudyError(f"{where}: give [grid] lists or [[points]] tables, not both (a "
                          "second study file can hold the other)")
+    random = (random_spec(_table(data.get("random"), "[random]", source), kind,
+                          f"{where}: [random]") if "random" in data else None)
 
     raw = ([dict(zip(grid, combo, strict=True)) for combo in itertools.product(*grid.values())]
            if grid else [])
@@ -270,22 +344,33 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
                 raise StudyError(f"{where}: [[points]] table {i + 1} sets {key}, which is "
                                  "already set in [study] or [fixed]")
         raw.append(dict(table))
+    if random is not None:
+        clash = sorted({k for own in raw for k in own} & set(random.draws))
+        if clash:
+            raise StudyError(f"{where}: [random] {clash[0]} is drawn, so [grid] or [[points]] "
+                             "cannot set it (its nominal value goes in [fixed])")
+        raw = [{**own, **drawn} for own in (raw or [{}])
+               for drawn in random.samples_for({**shared, **own}, f"{where}: [random]")]
     if not raw:
         raise StudyError(f"{where}: the study has no points; give [grid] lists or "
-                         "[[points]] tables")
+                         "[[points]] tables (or a [random] table)")
 
-    points, point_keys, seen = [], [], {}
+    points, point_keys, seen, checked = [], [], {}, {}
     for i, own in enumerate(raw):
         label = f"{where}: point {i + 1} of {len(raw)} ({_describe(own)})"
-        point = _resolve(kind, {**shared, **own}, label)
+        point = _resolve(kind, {**shared, **own}, label, checked)
         key = point_key(kind, point)
         if key in seen:
             raise StudyError(f"{label} repeats point {seen[key] + 1}")
         seen[key] = i
         points.append(point)
         point_keys.append(key)
+    used = {k for p in points for k in p}
+    columns = (*INPUT_COLUMNS[kind], *(k for k in EXTRA_KEYS.get(kind, ()) if k in used),
+               *(("sample",) if random is not None else ()))
+    points = [{c: p.get(c, EXTRA_DEFAULTS.get(c)) for c in columns} for p in points]
     return SweepStudy(name=name, kind=kind, points=tuple(points), keys=tuple(point_keys),
-                      text=text, suffix=suffix)
+                      text=text, suffix=suffix, columns=columns)
 
 
 def _table(value, section: str, source: str) -> dict:
@@ -323,8 +408,10 @@ def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
     return value
 
 
-def _resolve(kind: str, values: dict, label: str) -> dict:
-    """The plain, complete input of one point (INPUT_COLUMNS[kind]); StudyError if bad."""
+def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
+    """The plain, complete input of one point (INPUT_COLUMNS[kind], the extra keys it sets
+    and a random point's `sample`); StudyError if bad. `checked` remembers the controllers
+    already built (their checks pass or fail alike for the same arguments)."""
     needed = {"simulate": ("h_des", "xdot_des", "duration"),
               "optimize": ("h_des", "xdot_des"), "envelope": ("h_des",)}[kind]
     for key in needed:
@@ -349,6 +436,10 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
              "mu_s": terrain.mu_s, "mu_c": terrain.mu_c, "c_a": terrain.c_a, "n": terrain.n,
              "max_lambda": terrain_values.get("max_lambda", 1.0)}
     robot = robot_for(terrain)
+    if kind == "simulate":
+        simulated = _simulated_robot(values, robot, label)
+        point.update({k: getattr(simulated, ROBOT_KEYS[k][0]) for k in ROBOT_KEYS if k in values})
+        robot = simulated
     for key in ("h_des", "xdot_des", "h0", "xdot0"):
         if key in values:
             point[key] = _number(values, key, label)
@@ -394,8 +485,340 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
     if not 0.0 < duration <= MAX_DURATION_S:
         raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")
     point["duration"] = duration
-    try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
-        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]))
-    except ValueError as exc:
-        raise StudyError(f"{label}: controller = {point['controller']!r}: {exc}") from None
-    return {c: point[c] for c in INPUT_COLUMNS[kind]}
+    extra = _sensor_values(values, label)
+    if "told_terrain" in values:
+        extra["told_terrain"] = _text(values, "told_terrain", label,
+                                      tuple(p for p in TERRAIN_PRESETS if p != "rigid"))
+        if rigid:
+            raise StudyError(f"{label}: told_terrain = {extra['told_terrain']!r}: the "
+                             "controllers of the Simple Model on rigid ground are told no "
+                             "terrain")
+    told = told_options(point["controller"], extra.get("told_terrain", ""), terrain)
+    nominal = robot_for(terrain)
+    check = (point["controller"], point["h_des"], point["xdot_des"], nominal.source,
+             extra.get("told_terrain", point["terrain"]))
+    if check not in checked:
+        try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
+            make_controller(point["controller"], nominal,
+                            Targets(point["h_des"], point["xdot_des"]), **told)
+            checked[check] = None
+        except ValueError as exc:
+            checked[check] = f"{label}: controller = {point['controller']!r}: {exc}"
+    if checked[check] is not None:
+        raise StudyError(checked[check])
+    return {**{c: point[c] for c in INPUT_COLUMNS[kind]},
+            **{k: point[k] for k in ROBOT_KEYS if k in point}, **extra,
+            **({"sample": values["sample"]} if "sample" in values else {})}
+
+
+def told_options(controller: str, told_terrain: str, terrain) -> dict:
+    """The constructor options that tell a controller the terrain, for the controllers that
+    take one (an option named `terrain` in monopod.controllers.CONTROLLERS); {} for the
+    others, which measure the ground.
+
+    Parameters
+    ----------
+    controller : str
+        The controller's name.
+    told_terrain : str
+        A preset's name, or '' for the terrain simulated.
+    terrain : Terrain
+        The terrain simulated.
+
+    Returns
+    -------
+    dict
+        {"terrain": Terrain} or {}.
+    """
+    if "terrain" not in CONTROLLERS[controller].options:
+        return {}
+    return {"terrain": make_terrain(told_terrain) if told_terrain else terrain}
+
+
+def _simulated_robot(values: dict, nominal, label: str):
+    """The robot a simulate point runs: `nominal` with the point's robot_* values."""
+    changes = {ROBOT_KEYS[k][0]: _number(values, k, label) for k in ROBOT_KEYS if k in values}
+    if not changes:
+        return nominal
+    if nominal is not TABLE4_ROBOT:
+        raise StudyError(f"{label}: {sorted(changes)[0]}: the robot_* keys change the "
+                         "Detailed Model's robot (Table 4); the terrain is rigid")
+    for key in ROBOT_KEYS:
+        if key in values:
+            try:
+                nominal.with_(**{ROBOT_KEYS[key][0]: changes[ROBOT_KEYS[key][0]]})
+            except ValueError as exc:
+                raise StudyError(f"{label}: {key} = {values[key]!r}: {exc}") from None
+    return nominal.with_(**changes, source="Table 4, changed")
+
+
+def _sensor_values(values: dict, label: str) -> dict:
+    """The sensor keys a point sets, checked (σ >= 0, seed an integer in [0, 2^63 - 1])."""
+    out = {}
+    for key in SENSOR_KEYS:
+        if key in values:
+            out[key] = _number(values, key, label)
+            if out[key] < 0.0:
+                raise StudyError(f"{label}: {key} = {out[key]} must be >= 0 "
+                                 f"({POINT_KEYS[key]})")
+    if "sensor_seed" in values:
+        seed = values["sensor_seed"]
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+            raise StudyError(f"{label}: sensor_seed = {seed!r} must be an integer in "
+                             f"[0, {MAX_SEED}]")
+        out["sensor_seed"] = int(seed)
+    return out
+
+
+def sensor_noise(point: dict):
+    """The SensorNoise of a resolved point (monopod.sim.sensors), or None without one.
+
+    Parameters
+    ----------
+    point : dict
+        A resolved simulate point; its sensor_* σ's (m, m/s, deg, deg/s, J) and sensor_seed.
+
+    Returns
+    -------
+    SensorNoise or None
+        None when no σ is set above 0.
+    """
+    sigmas = {SENSOR_KEYS[k]: point.get(k, 0.0) for k in SENSOR_KEYS}
+    if not any(sigmas.values()):
+        return None
+    return SensorNoise.from_degrees(**sigmas, seed=int(point.get("sensor_seed", 0)))
+
+
+
+@dataclass(frozen=True)
+class RandomDraws:
+    """A checked [random] table: `samples` draws per point, seeded by `seed`; `draws` maps
+    each drawn key to its distribution (the table as written, checked), in the file's order.
+    """
+
+    samples: int
+    seed: int
+    draws: dict
+
+    def generator(self, sample: int, key: str) -> np.random.Generator:
+        """The Generator of `key` in sample `sample`: SeedSequence(seed, spawn_key=(sample,
+        crc32(key))), the same whatever else is drawn, in whatever order."""
+        sequence = np.random.SeedSequence(self.seed, spawn_key=(sample, zlib.crc32(key.encode())))
+        return np.random.default_rng(sequence)
+
+    def samples_for(self, values: dict, where: str) -> list[dict]:
+        """The drawn values of every sample of a point whose own values are `values`.
+
+        Parameters
+        ----------
+        values : dict
+            The point's keys before the draws (its nominal values).
+        where : str
+            How messages name the table.
+
+        Returns
+        -------
+        list of dict
+            Per sample: the drawn keys, `sample`, and for a point with a sensor model and no
+            sensor_seed of its own a drawn `sensor_seed`; a drawn terrain value on a preset
+            turns the point into the preset's values with the draws (`terrain` None).
+        """
+        nominal = {key: _nominal(values, key, f"{where} {key}") for key in self.draws}
+        preset = values.get("terrain")
+        expand = (preset in TABLE3_TERRAINS
+                  and any(k in TERRAIN_KEYS and k != "max_lambda" for k in self.draws))
+        seeded = "sensor_seed" not in values and any(
+            k in SENSOR_KEYS for k in (*values, *self.draws))
+        out = []
+        for sample in range(self.samples):
+            drawn = {"sample": sample}
+            if expand:
+                base = TABLE3_TERRAINS[preset]
+                drawn.update(terrain=None, kg=base.k_g, mu_s=base.mu_s, mu_c=base.mu_c,
+                             c_a=base.c_a, n=base.n)
+            for key, law in self.draws.items():
+                if "scale_with" not in law:
+                    drawn[key] = self._draw(sample, key, law, nominal[key],
+                                            f"{where} {key} (sample {sample})")
+            for key, law in self.draws.items():
+                if "scale_with" in law:
+                    other = law["scale_with"]
+                    if nominal[other] == 0.0:
+                        raise StudyError(f"{where} {key}: scale_with = {other!r}, whose "
+                                         "nominal value is 0 (no factor)")
+                    drawn[key] = nominal[key] * drawn[other] / nominal[other]
+            if seeded:
+                state = np.random.SeedSequence(
+                    self.seed, spawn_key=(sample, zlib.crc32(b"sensor_seed"))).generate_state(
+                        1, np.uint64)
+                drawn["sensor_seed"] = int(state[0] >> np.uint64(1))
+            out.append(drawn)
+        return out
+
+    def _draw(self, sample: int, key: str, law: dict, nominal: float, where: str) -> float:
+        rng = self.generator(sample, key)
+        dist = law["dist"]
+        if dist in ("uniform", "loguniform"):
+            low, high = ((nominal * law["factor"][0], nominal * law["factor"][1])
+                         if "factor" in law else (law["low"], law["high"]))
+            if not low < high:
+                raise StudyError(f"{where}: low {low:g} must be below high {high:g} (the "
+                                 f"nominal value is {nominal:g})")
+            if dist == "uniform":
+                return float(low + (high - low) * rng.random())
+            if not low > 0.0:
+                raise StudyError(f"{where}: a loguniform law needs low > 0 (low = {low:g}; "
+                                 f"the nominal value is {nominal:g})")
+            return float(math.exp(math.log(low) + (math.log(high) - math.log(low))
+                                  * rng.random()))
+        mean = law.get("mean", nominal)
+        sd = law["sd"] if "sd" in law else law["sd_factor"] * abs(nominal)
+        if not sd > 0.0:
+            raise StudyError(f"{where}: sd = {sd:g} must be > 0 (the nominal value is "
+                             f"{nominal:g})")
+        low, high = law.get("low", -math.inf), law.get("high", math.inf)
+        for _ in range(MAX_TRUNCATION_TRIES):   # truncated: drawn again until inside
+            value = float(mean + sd * rng.standard_normal())
+            if low <= value <= high:
+                return value
+        raise StudyError(f"{where}: {MAX_TRUNCATION_TRIES} normal draws (mean {mean:g}, sd "
+                         f"{sd:g}) all fell outside [{low:g}, {high:g}]")
+
+
+DRAW_FIELDS = {"uniform": ("low", "high", "factor"), "loguniform": ("low", "high", "factor"),
+               "normal": ("mean", "sd", "sd_factor", "low", "high")}
+"""The fields each law takes besides `dist`."""
+
+
+def random_spec(table: dict, kind: str, where: str) -> RandomDraws:
+    """Check a [random] table.
+
+    Parameters
+    ----------
+    table : dict
+        samples (integer >= 1), seed (integer >= 0) and per drawn key one law:
+        {dist = "uniform" | "loguniform", low, high} (absolute bounds) or {dist, factor =
+        [a, b]} (a to b times the point's nominal value); {dist = "normal", sd} or sd_factor
+        (σ as a fraction of |nominal|), mean (default: the nominal), optional low, high (a
+        truncated normal: drawn again until inside); {scale_with = "other key"}: the
+        nominal value times the factor drawn for the other key (e.g. mu_c with mu_s).
+    kind : str
+        The study's kind: the numeric keys of its points may be drawn.
+    where : str
+        How messages name the table.
+
+    Returns
+    -------
+    RandomDraws
+        StudyError naming the key otherwise.
+    """
+    for key in RANDOM_KEYS:
+        value = table.get(key)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise StudyError(f"{where} {key} = {value!r} must be an integer ("
+                             + ("the draws per point" if key == "samples" else "the seed of "
+                                "every draw") + ")")
+    samples, seed = table["samples"], table["seed"]
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise StudyError(f"{where} samples = {samples} must be in [1, {MAX_SAMPLES}]")
+    if not 0 <= seed <= MAX_SEED:
+        raise StudyError(f"{where} seed = {seed} must be in [0, {MAX_SEED}]")
+    numeric = [k for k in (*KIND_KEYS[kind], *EXTRA_KEYS.get(kind, ()))
+               if k not in TEXT_KEYS and k not in FLAG_KEYS and k != "sensor_seed"]
+    draws = {k: v for k, v in table.items() if k not in RANDOM_KEYS}
+    if not draws:
+        raise StudyError(f"{where}: no key is drawn; give e.g. kg = {{dist = \"loguniform\", "
+                         "factor = [0.5, 2.0]}")
+    for key, law in draws.items():
+        label = f"{where} {key}"
+        if key not in numeric:
+            raise StudyError(f"{label}: not a key that can be drawn; for kind {kind} they are "
+                             f"{', '.join(numeric)}")
+        if not isinstance(law, dict):
+            raise StudyError(f"{label} = {law!r} must be a table such as {{dist = "
+                             "\"uniform\", low = ..., high = ...}")
+        if "scale_with" in law:
+            other = law["scale_with"]
+            if set(law) != {"scale_with"}:
+                raise StudyError(f"{label}: scale_with takes no other field (got "
+                                 f"{sorted(set(law) - {'scale_with'})})")
+            if other not in draws or "scale_with" in draws[other] or other == key:
+                raise StudyError(f"{label}: scale_with = {other!r} must name another key "
+                                 "drawn from a law in this table")
+            continue
+        dist = law.get("dist")
+        if dist not in DISTRIBUTIONS:
+            raise StudyError(f"{label}: dist = {dist!r} must be one of "
+                             f"{', '.join(DISTRIBUTIONS)} (or give scale_with)")
+        unknown = sorted(set(law) - {"dist", *DRAW_FIELDS[dist]})
+        if unknown:
+            raise StudyError(f"{label}: {dist} takes {', '.join(DRAW_FIELDS[dist])}, not "
+                             f"{unknown}")
+        for field_ in set(law) - {"dist", "factor"}:
+            value = law[field_]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
+                raise StudyError(f"{label}: {field_} = {value!r} must be a finite number")
+        if dist == "normal":
+            if ("sd" in law) == ("sd_factor" in law):
+                raise StudyError(f"{label}: a normal law takes sd or sd_factor (one of them)")
+            if law.get("sd", law.get("sd_factor")) <= 0:
+                raise StudyError(f"{label}: {'sd' if 'sd' in law else 'sd_factor'} must be > 0")
+            if "low" in law and "high" in law and not law["low"] < law["high"]:
+                raise StudyError(f"{label}: low = {law['low']} must be below high = "
+                                 f"{law['high']}")
+            continue
+        if "factor" in law:
+            factor = law["factor"]
+            if not (isinstance(factor, list) and len(factor) == 2 and all(
+                    isinstance(f, (int, float)) and not isinstance(f, bool)
+                    and math.isfinite(f) for f in factor)):
+                raise StudyError(f"{label}: factor = {factor!r} must be [low, high], two "
+                                 "finite numbers (times the nominal value)")
+            if "low" in law or "high" in law:
+                raise StudyError(f"{label}: give factor or low and high, not both")
+            if not factor[0] < factor[1]:
+                raise StudyError(f"{label}: factor = {factor}: the first must be below the "
+                                 "second")
+            if dist == "loguniform" and not factor[0] > 0:
+                raise StudyError(f"{label}: factor = {factor}: a loguniform law needs "
+                                 "factors > 0")
+        else:
+            if "low" not in law or "high" not in law:
+                raise StudyError(f"{label}: a {dist} law takes low and high, or factor = "
+                                 "[a, b] (times the nominal value)")
+            if not law["low"] < law["high"]:
+                raise StudyError(f"{label}: low = {law['low']} must be below high = "
+                                 f"{law['high']}")
+            if dist == "loguniform" and not law["low"] > 0:
+                raise StudyError(f"{label}: low = {law['low']}: a loguniform law needs "
+                                 "low > 0")
+    return RandomDraws(samples=samples, seed=seed,
+                       draws={k: {f: (list(v) if f == "factor" else v) for f, v in law.items()}
+                              for k, law in draws.items()})
+
+
+def _nominal(values: dict, key: str, where: str) -> float:
+    """The value `key` has at a point before any draw: its own, its preset's, Table 4's,
+    the set point's (h0, xdot0) or the default (max_lambda 1, sensor σ's 0)."""
+    if key in values:
+        value = values[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise StudyError(f"{where}: the nominal value {value!r} must be a finite number")
+        return float(value)
+    preset = values.get("terrain")
+    if key in TERRAIN_KEYS:
+        if key == "max_lambda":
+            return 1.0
+        if preset in TABLE3_TERRAINS:
+            return float(getattr(TABLE3_TERRAINS[preset], "k_g" if key == "kg" else key))
+        if key == "kg":
+            raise StudyError(f"{where}: kg is drawn, but the point has no nominal kg (set kg "
+                             "or a terrain preset in [fixed])")
+        return float(getattr(make_terrain(None, kg=1.0), key))   # the custom terrain's
+    if key in ("h0", "xdot0"):
+        return _nominal(values, {"h0": "h_des", "xdot0": "xdot_des"}[key], where)
+    if key in EXTRA_DEFAULTS:
+        return float(EXTRA_DEFAULTS[key])
+    raise StudyError(f"{where}: drawn, but the point has no nominal value (set it in [fixed])")

@@ -38,7 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from monopod.results import replace_file
-from monopod.sweep.spec import FLAG_KEYS, INPUT_COLUMNS, TEXT_KEYS, SweepStudy
+from monopod.sweep.spec import FLAG_KEYS, INPUT_COLUMNS, INTEGER_KEYS, TEXT_KEYS, SweepStudy
 
 RESULTS_FILE = "results.parquet"
 PARTS_DIR = "parts"
@@ -95,23 +95,27 @@ METRIC_COLUMNS = {
 the names; the point-module docstrings define each)."""
 
 
-def schema(kind: str) -> pa.Schema:
+def schema(kind: str, columns: tuple[str, ...] = ()) -> pa.Schema:
     """The Parquet schema of the results of a kind of study.
 
     Parameters
     ----------
     kind : str
-        'simulate' or 'optimize'.
+        'simulate', 'optimize' or 'envelope'.
+    columns : tuple of str
+        The study's input columns (SweepStudy.columns); default INPUT_COLUMNS[kind].
 
     Returns
     -------
     pyarrow.Schema
-        key, the inputs (spec.INPUT_COLUMNS), status, error, the kind's METRIC_COLUMNS,
+        key, the inputs (spec.INPUT_COLUMNS and the extra keys the study uses: text, flags,
+        integers or floats), status, error, the kind's METRIC_COLUMNS,
         wall_s and cpu_s (the point's wall time and its process's CPU time, s: a wall time
         well above the CPU time means the cores were shared).
     """
     inputs = [(c, pa.string() if c in TEXT_KEYS else pa.bool_() if c in FLAG_KEYS
-               else pa.float64()) for c in INPUT_COLUMNS[kind]]
+               else pa.int64() if c in INTEGER_KEYS else pa.float64())
+              for c in columns or INPUT_COLUMNS[kind]]
     return pa.schema([("key", pa.string()), *inputs, *OUTCOME_COLUMNS.items(),
                       *METRIC_COLUMNS[kind].items(), ("wall_s", pa.float64()),
                       ("cpu_s", pa.float64())])
@@ -253,7 +257,7 @@ class ResultStore:
                  log=_stderr):
         self.out = Path(out)
         self.study = study
-        self.schema = schema(study.kind)
+        self.schema = schema(study.kind, study.columns)
         if self.out.exists() and not self.out.is_dir():
             raise StoreError(f"out folder {self.out}: is a file, not a folder; give a new "
                              "folder or one this study wrote")
