@@ -24,14 +24,21 @@ import numpy as np
 
 from monopod import plotting
 from monopod.controllers import CONTROLLERS as REGISTRY
-from monopod.params import TABLE3_TERRAINS
+from monopod.params import TABLE3_TERRAINS, make_terrain
 from monopod.reproduce.common import ACCEPTANCE
 from monopod.reproduce.map_xmp2 import DURATION_S
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
-from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS
+from monopod.studies import (
+    APEX_TOLERANCE_M,
+    SPEED_TOLERANCE_MPS,
+    TAIL_GAITS,
+    closed_loop,
+    segment_errors,
+)
 from monopod.sweep.engine import run_sweep
-from monopod.sweep.point import STATUSES
+from monopod.sweep.point import STATUSES, unreachable_tail
+from monopod.sweep.spec import told_options
 
 CONTROLLERS = ("xmp2", "xmp2_robust", "tracking")
 """The controllers compared (names in monopod.controllers.CONTROLLERS); `run` refuses to
@@ -112,7 +119,7 @@ def run(out_dir: Path, controllers: tuple[str, ...] = CONTROLLERS, samples: int 
     -------
     FigureResult
         Summary: per controller draws, the counts per status, fall_rate, accepted,
-        acceptance_rate and the error quantiles; the draws, the sensor noise, the set
+        acceptance_rate and the error quantiles, and its nominal_run; the draws, the sensor noise, the set
         point, the wall time (s).
     """
     check_registered(controllers)
@@ -121,8 +128,8 @@ def run(out_dir: Path, controllers: tuple[str, ...] = CONTROLLERS, samples: int 
                             log=lambda line: print(line, flush=True))
     table = outcome.table
     table.to_parquet(out_dir / TABLE, index=False)
-    summary = {name: controller_summary(table[table["controller"] == name])
-               for name in controllers}
+    summary = {name: {**controller_summary(table[table["controller"] == name]),
+                      "nominal_run": nominal_run(name, duration)} for name in controllers}
     summary.update(
         controllers=list(controllers), samples=samples, seed=SEED, duration_s=duration,
         set_point={**SET_POINT, "terrain": NOMINAL_TERRAIN}, ground_draws=GROUND_DRAWS,
@@ -271,9 +278,44 @@ def _rows(summary: dict, controllers: tuple[str, ...]) -> list[ReportRow]:
                      "last gaits; accepted/draws by max λ: " + ", ".join(
                          f"{k}: {v['accepted']}/{v['draws']}"
                          for k, v in s["by_max_lambda"].items())
-                     + "; " + (f"falls at k_g ×{', ×'.join(f'{v:g}' for v in s['kg_factor_fell'])}"
-                               " of the nominal" if s["kg_factor_fell"] else "no fall"))))
+                     + "; " + (f"falls at k_g ×{min(s['kg_factor_fell']):g} to "
+                               f"×{max(s['kg_factor_fell']):g} of the nominal"
+                               if s["kg_factor_fell"] else "no fall")
+                     + "; " + _nominal_text(s["nominal_run"]))))
     return rows
+
+
+def _nominal_text(n: dict) -> str:
+    errors = (f"apex error {1e3 * n['apex_error_m']:.2g} mm, mean-speed error "
+              f"{n['speed_error_mps']:.2g} m/s" if n["apex_error_m"] is not None else "")
+    return (f"on the nominal ground without noise: {'fell' if n['fell'] else 'no fall'}, "
+            f"{'accepted' if n['accepted'] else 'not accepted'}"
+            + (f" ({errors})" if errors else ""))
+
+
+def nominal_run(controller: str, duration: float) -> dict:
+    """The controller on the nominal ground it is told, without sensor noise (the
+    reference of its draws).
+
+    Parameters
+    ----------
+    controller : str
+    duration : float
+        Simulated time (s).
+
+    Returns
+    -------
+    dict
+        fell, accepted, apex_error_m (m), speed_error_mps (m/s), settle_gaits,
+        unreachable_gaits (point.unreachable_tail).
+    """
+    terrain = make_terrain(NOMINAL_TERRAIN)
+    run = closed_loop(controller, terrain, duration=duration, **SET_POINT,
+                      **told_options(controller, NOMINAL_TERRAIN, terrain))
+    scores = next(iter(segment_errors(run).values()))
+    return {"fell": run.fell, "accepted": scores["accepted"],
+            **{k: scores[k] for k in ("apex_error_m", "speed_error_mps", "settle_gaits")},
+            "unreachable_gaits": unreachable_tail(run)}
 
 
 def _discussion(summary: dict, controllers: tuple[str, ...]) -> str:

@@ -344,6 +344,7 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
                 raise StudyError(f"{where}: [[points]] table {i + 1} sets {key}, which is "
                                  "already set in [study] or [fixed]")
         raw.append(dict(table))
+    listed_keys = {k for table in listed for k in table}
     if random is not None:
         clash = sorted({k for own in raw for k in own} & set(random.draws))
         if clash:
@@ -354,10 +355,17 @@ def _check_study(data: dict, text: str, suffix: str, source: str) -> SweepStudy:
     if not raw:
         raise StudyError(f"{where}: the study has no points; give [grid] lists or "
                          "[[points]] tables (or a [random] table)")
+    # a random point is named by its sample, its own keys and its draws (not the preset's
+    # values its draws filled in)
+    shown = [own if random is None else
+             {"sample": own["sample"], **{k: v for k, v in own.items()
+                                          if k in random.draws or k in grid
+                                          or k in listed_keys}}
+             for own in raw]
 
     points, point_keys, seen, checked = [], [], {}, {}
     for i, own in enumerate(raw):
-        label = f"{where}: point {i + 1} of {len(raw)} ({_describe(own)})"
+        label = f"{where}: point {i + 1} of {len(raw)} ({_describe(shown[i])})"
         point = _resolve(kind, {**shared, **own}, label, checked)
         key = point_key(kind, point)
         if key in seen:
