@@ -10,7 +10,7 @@ from monopod.cli.common import (
     stopped_status,
     wrap,
 )
-from monopod.sweep.spec import KIND_KEYS, KINDS, POINT_KEYS
+from monopod.sweep.spec import EXTRA_KEYS, KIND_KEYS, KINDS, POINT_KEYS
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -26,10 +26,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "--overwrite. The study file (TOML) has [study] (name, kind = one of "
             f"{', '.join(KINDS)}, settings shared by every point such as duration or "
             "objective), [fixed] (values shared by every point), [grid] (lists whose "
-            "Cartesian product gives the points) or [[points]] tables.")
+            "Cartesian product gives the points) or [[points]] tables, and optionally "
+            "[random]: samples, seed and per drawn key a law, e.g. kg = {dist = "
+            "\"loguniform\", factor = [0.5, 2.0]} (uniform, loguniform: low, high or "
+            "factor of the nominal; normal: sd or sd_factor, mean, low, high; scale_with = "
+            "\"other key\"), drawn per sample and key from the seed (README, \"Random "
+            "studies\"). Simulate points may also set robot_*, told_terrain and sensor_* "
+            "(the sensor model).")
         + "\n\nkeys per kind:\n" + "\n".join(
             f"  {kind:<9} " + wrap(", ".join(keys), 76).replace("\n", "\n" + " " * 12)
             for kind, keys in KIND_KEYS.items())
+        + "\n\nalso, for simulate:\n  " + wrap(", ".join(EXTRA_KEYS["simulate"]), 86)
+        .replace("\n", "\n  ")
         + "\n\nkeys:\n" + "\n".join(
             f"  {key:<11} " + wrap(text, 75).replace("\n", "\n" + " " * 14)
             for key, text in POINT_KEYS.items())

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -119,8 +120,8 @@ def run(out_dir: Path, controllers: tuple[str, ...] = CONTROLLERS, samples: int 
     -------
     FigureResult
         Summary: per controller draws, the counts per status, fall_rate, accepted,
-        acceptance_rate and the error quantiles, and its nominal_run; the draws, the sensor noise, the set
-        point, the wall time (s).
+        acceptance_rate, the error quantiles and its nominal_run; the draws, the sensor
+        noise, the set point, the wall time (s).
     """
     check_registered(controllers)
     with tempfile.TemporaryDirectory(prefix="robustness-") as folder:
@@ -189,7 +190,7 @@ def controller_summary(rows) -> dict:
 def _bins(rows, values, edges: tuple[float, ...], accepted) -> dict:
     """Per bin [edges[i], edges[i + 1]) (the last one closed): draws, fell, accepted."""
     out = {}
-    for i, (low, high) in enumerate(zip(edges[:-1], edges[1:])):
+    for i, (low, high) in enumerate(pairwise(edges)):
         inside = (values >= low) & ((values < high) if i < len(edges) - 2 else (values <= high))
         out[f"{low:g}-{high:g}"] = {"draws": int(inside.sum()),
                                     "fell": int((inside & (rows["status"] == "fell")).sum()),
@@ -204,12 +205,11 @@ def plot(table, controllers: tuple[str, ...], path: Path) -> None:
     fig, axes = plotting.new_figure(2, 2, figsize=(11, 8))
     (rates, outcome), (apex, speed) = axes
     x = np.arange(len(controllers))
-    for offset, (label, column) in zip((-0.2, 0.2), (("fell", "fell"),
-                                                       ("accepted", "accepted"))):
+    for offset, label in ((-0.2, "fell"), (0.2, "accepted")):
         values = []
         for name in controllers:
             mine = table[table["controller"] == name]
-            hits = ((mine["status"] == "fell") if column == "fell"
+            hits = ((mine["status"] == "fell") if label == "fell"
                     else mine["accepted"].fillna(False).astype(bool))
             values.append(100.0 * hits.mean() if len(mine) else 0.0)
         bars = rates.bar(x + offset, values, width=0.4, label=label)
@@ -234,7 +234,7 @@ def plot(table, controllers: tuple[str, ...], path: Path) -> None:
         ax.set_xscale("log")
         ax.set_ylabel("fraction of the draws that did not fall")
         ax.legend(fontsize=8)
-    markers = dict(zip(controllers, "o^sdv"))
+    markers = dict(zip(controllers, "o^sdv" * len(controllers), strict=False))
     nominal_kg = TABLE3_TERRAINS[NOMINAL_TERRAIN].k_g
     for name in controllers:
         mine = table[table["controller"] == name]

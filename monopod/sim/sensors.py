@@ -131,7 +131,7 @@ class SensorModel:
 
     @staticmethod
     def _add(value: np.ndarray, error: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-        """value + error where σ > 0; the value itself (bit for bit) where σ = 0."""
+        """The value plus the error where σ > 0; the value itself (bit for bit) where σ = 0."""
         return np.where(sigma > 0.0, value + error, value)
 
     def measure(self, m: StanceMeasurement) -> StanceMeasurement:

@@ -83,7 +83,7 @@ def test_noise_reaches_the_controller_and_a_seed_repeats_it():
     run_a = _run(a, NOISE)
     _same(_run(b, NOISE), run_a)
     _run(c, dataclasses.replace(NOISE, seed=8))
-    assert any(not np.array_equal(x.q_lo, y.q_lo) for x, y in zip(a.seen, c.seen))
+    assert any(not np.array_equal(x.q_lo, y.q_lo) for x, y in zip(a.seen, c.seen, strict=False))
     assert not np.array_equal(run_a.q, _run(_robust(), None).q)   # the controller reacted
 
 
@@ -149,7 +149,7 @@ def test_errors_are_sigma_times_one_seeded_stream(sigmas, seed, scale):
     """Per quantity the error is σ z with z from the seed's stream (the same z whatever the
     σ's); a σ of 0 leaves its quantities bit for bit."""
     noise = SensorNoise(**dict(zip(SensorNoise.SIGMAS, sigmas, strict=True)), seed=seed)
-    scaled = SensorNoise(**{k: scale * v for k, v in zip(SensorNoise.SIGMAS, sigmas)},
+    scaled = SensorNoise(**{k: scale * v for k, v in zip(SensorNoise.SIGMAS, sigmas, strict=True)},
                          seed=seed)
     truth = _measurement()
     a, b = SensorModel(noise).measure(truth), SensorModel(scaled).measure(truth)
@@ -177,7 +177,7 @@ def test_bad_sensor_noise_is_refused_naming_the_field(field, value):
 
 
 def test_sim_options_take_a_sensor_noise_only():
-    with pytest.raises(ValueError, match="SimOptions.sensor_noise"):
+    with pytest.raises(ValueError, match=r"SimOptions\.sensor_noise"):
         S.SimOptions(sensor_noise={"length_m": 1e-3})
     assert SensorNoise.from_degrees(angle_deg=180.0).angle_rad == pytest.approx(math.pi)
     assert SensorNoise().model() is None and NOISE.model() is not None
