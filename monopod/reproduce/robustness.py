@@ -200,10 +200,13 @@ def _bins(rows, values, edges: tuple[float, ...], accepted) -> dict:
 
 def plot(table, controllers: tuple[str, ...], path: Path) -> None:
     """Fall and acceptance rates per controller, the distributions (empirical CDFs) of the
-    apex and mean-speed errors of the draws that did not fall, and each draw's outcome over
-    the drawn k_g and max λ."""
-    fig, axes = plotting.new_figure(2, 2, figsize=(11, 8))
-    (rates, outcome), (apex, speed) = axes
+    apex and mean-speed errors of the draws that did not fall, and per controller each
+    draw's outcome over the drawn k_g and max λ."""
+    ncols = max(3, len(controllers))
+    fig, axes = plotting.new_figure(2, ncols, figsize=(4.2 * ncols, 8.5), squeeze=False)
+    rates, apex, speed = axes[0][:3]
+    for ax in axes[0][3:]:
+        ax.set_visible(False)
     x = np.arange(len(controllers))
     for offset, label in ((-0.2, "fell"), (0.2, "accepted")):
         values = []
@@ -234,25 +237,27 @@ def plot(table, controllers: tuple[str, ...], path: Path) -> None:
         ax.set_xscale("log")
         ax.set_ylabel("fraction of the draws that did not fall")
         ax.legend(fontsize=8)
-    markers = dict(zip(controllers, "o^sdv" * len(controllers), strict=False))
     nominal_kg = TABLE3_TERRAINS[NOMINAL_TERRAIN].k_g
-    for name in controllers:
+    for ax, name in zip(axes[1], controllers, strict=False):
         mine = table[table["controller"] == name]
         accepted = mine["accepted"].fillna(False).astype(bool)
         fell = mine["status"] == "fell"
         for mask, colour, what in ((fell, "tab:red", "fell"), (accepted, "tab:green", "accepted"),
                                    (~fell & ~accepted, "tab:orange", "not accepted")):
-            outcome.scatter(mine.loc[mask, "kg"] / nominal_kg, mine.loc[mask, "max_lambda"],
-                            s=14, marker=markers[name], facecolors="none", edgecolors=colour,
-                            label=f"{name}: {what}")
-    outcome.set_xscale("log")
-    outcome.set_xlabel(f"k_g drawn / the {NOMINAL_TERRAIN} ground's")
-    outcome.set_ylabel("max λ drawn")
-    outcome.set_title("each draw's outcome")
-    outcome.legend(fontsize=6, ncol=len(controllers))
+            ax.scatter(mine.loc[mask, "kg"] / nominal_kg, mine.loc[mask, "max_lambda"], s=12,
+                       color=colour, label=f"{what} ({int(mask.sum())})")
+        ax.set_xscale("log")
+        ax.set_xlabel(f"k_g drawn / the {NOMINAL_TERRAIN} ground's")
+        ax.set_ylabel("max λ drawn")
+        ax.set_title(f"{name}: each draw's outcome")
+        ax.legend(fontsize=7, loc="upper right")
+    for ax in axes[1][len(controllers):]:
+        ax.set_visible(False)
     fig.suptitle(f"Robustness at Fig. 10's soft set point (h_des {SET_POINT['h_des']} m, "
-                 f"ẋ_des {SET_POINT['xdot_des']} m/s): {len(table)} draws; k_g ×0.5-×2, "
-                 "μ_s −30 %…+10 %, max λ 1-3; sensor σ 1 mm, 0.01 m/s, 0.2°")
+                 f"ẋ_des {SET_POINT['xdot_des']} m/s), {len(table) // len(controllers)} draws "
+                 "per controller\nground k_g ×0.5-×2, μ_s −30 %…+10 %, max λ 1-3 (the "
+                 "controllers told the soft ground); sensor σ 1 mm, 0.01 m/s, 0.2°",
+                 fontsize=10)
     plotting.save_figure(fig, path)
 
 
