@@ -51,13 +51,20 @@ Objectives:
 - `positive_work`: ∫ max(τ γ̇, 0) dt (J), plus a small regulariser w ∫τ² dt
   (w = OcpSettings.work_regularization) against the singular arcs of a cost linear in τ;
   the reported cost is the unregularised integral.
+- `effort_per_m`: ∫ τ² dt over the stride's advance d (N² m s per m of travel: N² m s).
+- `cost_of_transport`: ∫ max(τ γ̇, 0) dt / ((M + m_l) g d), the positive hip work per metre
+  over the weight (-), regularised as positive_work.
+The per-metre objectives need a forward stride (xdot_des > 0). They matter when the robot is
+a design variable too (monopod.ocp.design): a design that changes the period changes the
+effort per stride and per metre differently.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, dataclass, field
 
-from monopod.params import DetailedModelParams, Terrain
+from monopod.ocp.design import normalise_design
+from monopod.params import DetailedModelParams, Terrain, is_real_number
 
 PHASES = ("flight_down", "compression", "restitution", "flight_up")
 """The stride's phases, in order, apex to apex (the foot sticks through the stance)."""
@@ -118,7 +125,13 @@ def impact_instance(phases: tuple[str, ...], phase: str) -> int:
 def duration_bounds(phase: str) -> tuple[float, float]:
     """Lower and upper bound of a phase's free duration (s)."""
     return PHASE_DURATION_BOUNDS[phase.split("_")[0] if phase[-1].isdigit() else phase]
-OBJECTIVES = ("effort", "positive_work")
+OBJECTIVES = ("effort", "positive_work", "effort_per_m", "cost_of_transport")
+"""The objectives (the module docstring): ∫τ²dt (N² m² s), ∫max(τγ̇, 0)dt (J), ∫τ²dt per metre
+of travel (N² m s), positive work per metre over the weight (-)."""
+WORK_OBJECTIVES = ("positive_work", "cost_of_transport")
+"""The objectives of positive work (an epigraph slack in the transcription)."""
+PER_METRE_OBJECTIVES = ("effort_per_m", "cost_of_transport")
+"""The objectives divided by the stride's advance (they need xdot_des > 0)."""
 SUCCESS_STATUSES = ("Solve_Succeeded",)
 """IPOPT return statuses that count as a solution."""
 
@@ -223,6 +236,9 @@ def validate(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_de
         raise ValueError(f"xdot_des = {xdot_des!r} m/s is outside its valid range [0, 3]")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective = {objective!r} must be one of {OBJECTIVES}")
+    if objective in PER_METRE_OBJECTIVES and not xdot_des > 0:
+        raise ValueError(f"objective = {objective!r} is per metre of travel: xdot_des = "
+                         f"{xdot_des!r} m/s must be > 0")
 
 
 @dataclass(frozen=True)
@@ -243,7 +259,9 @@ class StrideProblem:
     xdot_des : float
         Forward speed target (m/s), as `speed` says.
     objective : str
-        'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
+        One of OBJECTIVES (the module docstring): 'effort' (∫τ² dt, N² m² s),
+        'positive_work' (∫max(τγ̇, 0) dt, J), 'effort_per_m' (N² m s), 'cost_of_transport'
+        (-).
     speed : str
         'mean' (the default): xdot_des is the stride's mean forward speed, its apex-to-apex
         distance over its period, the speed the closed-loop acceptance judges (the apex
@@ -261,6 +279,14 @@ class StrideProblem:
         On deforming ground: a hop in place in its own crater at the limit of the impact
         sequence (the module docstring), the foothold's advance within CONTACT_RADIUS_M.
         False on ground without permanent deformation.
+    design : dict or tuple, optional
+        Robot parameters optimised with the stride (monopod.ocp.design): name → (lo, hi)
+        in SI units; stored as design.normalise_design's (name, lo, hi) triples. Default
+        none: the robot is fixed.
+    design_regularization : float
+        Weight of the pull of the design towards `robot` (design.RobotDesign.regularisation;
+        the objective's units per squared fraction of the bound range); 0, the default, is
+        none.
 
     Attributes
     ----------
@@ -284,6 +310,8 @@ class StrideProblem:
     allow_slip: bool = False
     recompressions: int = 0
     in_place: bool = False
+    design: tuple[tuple[str, float, float], ...] = ()
+    design_regularization: float = 0.0
     phases: tuple[str, ...] = field(init=False)
 
     lambda_c = 1.0
@@ -295,14 +323,28 @@ class StrideProblem:
         validate(self.robot, self.terrain, self.h_des, self.xdot_des, self.objective)
         if self.speed not in SPEEDS:
             raise ValueError(f"speed = {self.speed!r} must be one of {SPEEDS}")
+        design = (normalise_design(dict((n, (lo, hi)) for n, lo, hi in self.design))
+                  if isinstance(self.design, tuple) else normalise_design(self.design))
+        lengths = [hi for name, _, hi in design if name == "L"]
+        if lengths and not self.h_des > lengths[0]:
+            raise ValueError(f"h_des = {self.h_des!r} m must exceed the design's largest leg "
+                             f"length L = {lengths[0]:g} m")
+        if not (is_real_number(self.design_regularization)
+                and self.design_regularization >= 0):
+            raise ValueError(f"design_regularization = {self.design_regularization!r} must "
+                             "be >= 0")
         in_place = bool(self.in_place) and float(self.terrain.lambda_r(1)) > self.lambda_c
+        if in_place and self.objective in PER_METRE_OBJECTIVES:
+            raise ValueError(f"objective = {self.objective!r} is per metre of travel: a hop "
+                             "in place (in_place) has none")
         # one force law in the crater: recompressions need no phases
         recompressions = 0 if in_place else self.recompressions
         normalised = {"h_des": float(self.h_des), "xdot_des": float(self.xdot_des),
                       "settings": self.settings or OcpSettings(),
                       "allow_slip": bool(self.allow_slip), "in_place": in_place,
                       "phases": stride_phases(bool(self.allow_slip), recompressions),
-                      "recompressions": int(recompressions)}
+                      "recompressions": int(recompressions), "design": design,
+                      "design_regularization": float(self.design_regularization)}
         for name, value in normalised.items():
             object.__setattr__(self, name, value)
 

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod.ocp.design import on_bounds
 from monopod.ocp.problem import PHASES, is_stance
+from monopod.params import DetailedModelParams
 
 GUESS_WEIGHTS = {"slip": 1.0, "compression": 4.0, "unloading": 0.5, "recompression": 4.0}
 """Relative shares of the compression-side stance phases when a guess's durations are
@@ -106,6 +108,12 @@ class StrideSolution:
     in_place : bool
         A hop in place landing in its own crater (StrideProblem.in_place): y_e is the
         crater's depth, the surface of both branches of (18).
+    robot : DetailedModelParams or None
+        The robot of the stride: the problem's, or with a design (StrideProblem.design)
+        the optimised one; its replay in the simulator uses it. None for a stride loaded
+        from a file without one.
+    design : tuple of (str, float, float)
+        The parameters optimised with the stride and their bounds (SI); () for none.
     """
 
     objective: str
@@ -136,6 +144,31 @@ class StrideSolution:
     phases: tuple[str, ...] = PHASES
     in_place: bool = False
     speed: str = "mean"
+    robot: DetailedModelParams | None = None
+    design: tuple[tuple[str, float, float], ...] = ()
+
+    @property
+    def effort_per_m(self) -> float:
+        """∫τ² dt per metre of the stride's advance (N² m s); inf for no advance."""
+        distance = self.stride_length
+        return self.effort / distance if distance > 0 else math.inf
+
+    @property
+    def cost_of_transport(self) -> float:
+        """Positive hip work per metre over the robot's weight (-); inf for no advance."""
+        distance, r = self.stride_length, self.robot
+        if r is None:
+            raise ValueError("cost_of_transport needs the stride's robot (robot is None)")
+        return self.positive_work / ((r.M + r.m_l) * r.g * distance) if distance > 0 else math.inf
+
+    def objective_value(self) -> float:
+        """The objective's unregularised value (cost's units, problem.OBJECTIVES)."""
+        return float(getattr(self, self.objective))
+
+    def on_bounds(self) -> dict[str, str]:
+        """Which designed parameters of `robot` sit on a bound: name → 'lower' or 'upper'
+        (design.on_bounds)."""
+        return on_bounds(self.robot, self.design) if self.design else {}
 
     @property
     def period(self) -> float:
@@ -222,7 +255,21 @@ class StrideSolution:
                  cost=self.cost, effort=self.effort, positive_work=self.positive_work,
                  status=self.status, iterations=self.iterations,
                  solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect,
-                 phases=np.array(self.phases), in_place=self.in_place, speed=self.speed)
+                 phases=np.array(self.phases), in_place=self.in_place, speed=self.speed,
+                 **self._robot_fields())
+
+    def _robot_fields(self) -> dict:
+        """The robot's parameters and the design's names and bounds for save (none when
+        the robot is unknown)."""
+        if self.robot is None:
+            return {}
+        r = self.robot
+        return {"robot_parameters": np.array([*r.vector(), r.tau_max]),
+                "robot_parameter_names": np.array(["M", "m_l", "I_l", "L", "k", "b_l", "b_h",
+                                                   "g", "tau_max"]),
+                "design_names": np.array([name for name, _, _ in self.design], dtype=str),
+                "design_bounds": np.array([[lo, hi] for _, lo, hi in self.design],
+                                          dtype=float).reshape(-1, 2)}
 
 
 class WarmStartError(RuntimeError):

@@ -301,6 +301,8 @@ class DirectCollocation:
         values["lambda_r"] = p.lambdas_r
         for name, parameter in self.nlp.param.items():
             self.opti.set_value(parameter, values[name])
+        if self.nlp.design is not None:
+            self.nlp.design.set_initial(self.opti)
         self.guess_source = guess.source
 
     def solve(self, guess: StrideGuess) -> StrideSolution:
@@ -370,10 +372,12 @@ class DirectCollocation:
         arrays = extract_mesh(value, self.mesh)
         arrays.pop("slack_cost")
         arrays.pop("y_e_instances")
-        cost = arrays["effort"] if p.objective == "effort" else arrays["positive_work"]
-        return StrideSolution(
+        robot = p.robot if self.nlp.design is None else self.nlp.design.robot_at(value)
+        solution = StrideSolution(
             objective=p.objective, h_des=p.h_des, xdot_des=p.xdot_des, terrain=p.terrain.name,
-            **arrays, cost=cost, status=status, iterations=iterations, solve_time_s=elapsed,
+            **arrays, cost=math.nan, status=status, iterations=iterations, solve_time_s=elapsed,
             build_time_s=self.build_time_s + self.nlp.build_time_s,
             guess_source=self.guess_source, phases=p.phases, in_place=p.in_place,
-            speed=p.speed)
+            speed=p.speed, robot=robot, design=p.design)
+        solution.cost = solution.objective_value()
+        return solution

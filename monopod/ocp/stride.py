@@ -162,14 +162,14 @@ def _solve_once(problem: StrideProblem, guess: StrideGuess, *, resimulate_check:
                            resimulate_check=resimulate_check, functions=functions)
     if resimulate_check:
         try:
-            check_resimulation(solution, problem.robot, problem.terrain,
+            check_resimulation(solution, solution.robot, problem.terrain,
                                tolerance=problem.settings.max_resimulation_defect)
         except ResimulationFailed as exc:
             seen = min(exc.events.get("recompression", 0), MAX_RECOMPRESSIONS)
             tried = (*tried, problem.recompressions)
             if not (problem.plastic and not problem.allow_slip and seen not in tried):
                 raise
-            replay = resimulate(solution, problem.robot, problem.terrain)[1]["result"]
+            replay = resimulate(solution, solution.robot, problem.terrain)[1]["result"]
             return _solve_once(replace(problem, recompressions=seen),
                                guess_from_replay(replay, seen, f"{guess.source}+replay"),
                                resimulate_check=resimulate_check, functions=functions,
@@ -226,7 +226,7 @@ def solve_by_replay(problem: StrideProblem, *, resimulate_check: bool = True,
     base = _solve_by_routes(replace(problem, terrain=elastic, recompressions=0,
                                     in_place=False), "crude",
                             resimulate_check=False, functions=functions)
-    replay = resimulate(base, problem.robot, terrain)[1]["result"]
+    replay = resimulate(base, base.robot, terrain)[1]["result"]
     seen = min(sum(e.kind == "recompression" for e in replay.events), MAX_RECOMPRESSIONS)
     if seen == 0:   # one impact instance: the elastic stride itself is the start
         return _solve_once(replace(problem, recompressions=0),
@@ -341,7 +341,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  settings: OcpSettings | None = None, resimulate_check: bool = True,
                  functions: dict[str, ca.Function] | None = None,
                  allow_slip: bool = False, budget_s: float | None = None,
-                 max_iterations: int | None = None, speed: str = "mean") -> StrideSolution:
+                 max_iterations: int | None = None, speed: str = "mean",
+                 design: dict[str, tuple[float, float]] | None = None,
+                 design_regularization: float = 0.0) -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -355,7 +357,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     xdot_des : float
         Forward speed target (m/s), as `speed` says.
     objective : str
-        'effort' (∫τ² dt, N² m² s) or 'positive_work' (∫max(τγ̇, 0) dt, J).
+        One of problem.OBJECTIVES: 'effort' (∫τ² dt per stride, N² m² s), 'positive_work'
+        (∫max(τγ̇, 0) dt, J), 'effort_per_m' (∫τ² dt per metre of travel, N² m s) or
+        'cost_of_transport' (positive work per metre over the weight, -).
     guess : str, Path, StrideGuess or StrideSolution
         'auto', 'crude', 'xmp2' (see the module docstring), a .npz file saved by
         StrideSolution.save, a StrideGuess, or a StrideSolution to warm-start from.
@@ -385,12 +389,21 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         stride's mean forward speed (StrideSolution.mean_speed, the speed the closed-loop
         acceptance judges), or 'apex', the body's forward speed at the apex
         (StrideSolution.apex_speed, the paper's ẋ_des).
+    design : dict, optional
+        Robot parameters optimised with the stride, name → (lo, hi) in SI units, e.g.
+        {"k": (2000, 20000), "b_l": (0, 40)} (monopod.ocp.design.DESIGN_PARAMETERS; I_l
+        follows m_l and L when they are designed and it is not). Default none. Every route
+        starts the design at `robot` (clipped into the bounds).
+    design_regularization : float
+        Weight of a pull of the design towards `robot` (monopod.ocp.design); 0, the
+        default, is none.
 
     Returns
     -------
     StrideSolution
         The optimum, with resimulation_defect (SI) when checked; guess_source names the
-        route that succeeded.
+        route that succeeded; `robot` is the stride's robot (the optimised one with a
+        design), the one its re-simulation ran.
 
     Raises
     ------
@@ -413,7 +426,9 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                                            and max_iterations >= 1):
         raise ValueError(f"max_iterations = {max_iterations!r} must be an integer >= 1")
     problem = StrideProblem(robot, terrain, h_des, xdot_des, objective=objective,
-                            speed=speed, settings=settings, allow_slip=allow_slip)  # validates
+                            speed=speed, settings=settings, allow_slip=allow_slip,
+                            design=design or (),
+                            design_regularization=design_regularization)  # validates
     budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
                          iterations=math.inf if max_iterations is None else max_iterations)
     return _solve_by_routes(problem, guess, resimulate_check=resimulate_check,

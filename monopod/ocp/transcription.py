@@ -41,8 +41,11 @@ import casadi as ca
 import numpy as np
 
 from monopod.functions import PerThread, load_serialized
+from monopod.ocp.design import RobotDesign
 from monopod.ocp.layout import FLIGHT, STANCE, layout_of
 from monopod.ocp.problem import (
+    PER_METRE_OBJECTIVES,
+    WORK_OBJECTIVES,
     StrideProblem,
     duration_bounds,
     impact_instance,
@@ -230,11 +233,12 @@ class StrideMesh:
     opti : casadi.Opti
         The NLP it belongs to.
     robot : DetailedModelParams
-        The robot (its parameters are constants of the NLP).
+        The robot (its parameters are constants of the NLP unless robot_vector is given;
+        τ_max and the residuals' weight scale are always its own).
     settings : OcpSettings
         Mesh settings.
     objective : str
-        'effort' or 'positive_work' (the latter adds the epigraph slacks).
+        One of problem.OBJECTIVES (those of positive work add the epigraph slacks).
     phases : tuple of str
         The phase sequence (PHASES or SLIP_PHASES).
     plastic : bool
@@ -252,6 +256,9 @@ class StrideMesh:
         stride's peak depth y_c digs from fresh ground: λ_r^∞ (y_c − y_e)^n = y_c^n, Eqs.
         (21)-(22) telescoped); or (y_e^{prev}, λ_c): the crater an earlier stride left
         (its residual depth, m, and its λ_r).
+    robot_vector : casadi.MX, optional
+        The generated functions' robot parameters (design.RobotDesign.vector, some of them
+        decision variables); default the robot's own, as constants.
 
     Attributes
     ----------
@@ -263,8 +270,9 @@ class StrideMesh:
 
     def __init__(self, opti, robot, settings, objective: str, phases: tuple[str, ...],
                  plastic: bool, functions: dict[str, ca.Function], param: dict, scheme,
-                 landing=None):
+                 landing=None, robot_vector: ca.MX | None = None):
         self.opti, self.robot, self.settings, self.objective = opti, robot, settings, objective
+        self.robot_vector = ca.DM(robot.vector()) if robot_vector is None else robot_vector
         self.phase_names, self.plastic, self.fn = phases, plastic, functions
         self.param, self.scheme, self.landing = param, scheme, landing
         self._add_variables()
@@ -352,7 +360,7 @@ class StrideMesh:
         for ph in self.phases:
             if ph.sticks:
                 ph.force_t_var = opti.variable(1, ph.n_elements * d)
-        if self.objective == "positive_work":
+        if self.objective in WORK_OBJECTIVES:
             for ph in self.phases:
                 ph.slack = opti.variable(1, ph.n_elements * d)
 
@@ -440,7 +448,7 @@ class StrideMesh:
         kin = ph.zdot_h[layout.positions, :] - h * scale_rows(1 / ph.scale[layout.positions],
                                                                ph.z[layout.rates, :])
         res = self.fn["dm_residual"].map(n)(q, qdot, qddot, ph.tau, ph.force_t, ph.force_g,
-                                            ca.DM(r.vector()))  # Eq. (26)
+                                            self.robot_vector)  # Eq. (26)
         # scaled collocation defects: dynamics (per weight / τ_max), kinematics (per scale)
         weight = (r.M + r.m_l) * r.g
         res_scale = np.array([weight, r.tau_max, weight, weight])
@@ -538,17 +546,19 @@ class StrideMesh:
         self.effort_expr, self.work_expr, self.slack_cost_expr = effort, work, slack_cost
 
     def objective_expr(self, work_regularization: float) -> ca.MX:
-        """The stride's cost to minimise: effort, or the slack's integral plus
-        work_regularization (J per N² m² s) times the effort."""
-        if self.objective == "effort":
+        """The stride's cost to minimise before any division by its advance: effort, or
+        (objectives of positive work) the slack's integral plus work_regularization (J per
+        N² m² s) times the effort."""
+        if self.objective not in WORK_OBJECTIVES:
             return self.effort_expr
         return self.slack_cost_expr + work_regularization * self.effort_expr
 
 
-def apex_body_state(fn: dict, robot, state: ca.MX):
-    """Body position and velocity (m, m/s) of a FLIGHT state, from dm_points (Eq. (25))."""
-    return fn["dm_points"](state[FLIGHT.positions], state[FLIGHT.rates],
-                           ca.DM(robot.vector()))[0:2]
+def apex_body_state(fn: dict, robot, state: ca.MX, robot_vector: ca.MX | None = None):
+    """Body position and velocity (m, m/s) of a FLIGHT state, from dm_points (Eq. (25));
+    robot_vector as for StrideMesh."""
+    vector = ca.DM(robot.vector()) if robot_vector is None else robot_vector
+    return fn["dm_points"](state[FLIGHT.positions], state[FLIGHT.rates], vector)[0:2]
 
 
 def configure_ipopt(opti, settings, functions: dict) -> None:
@@ -574,6 +584,10 @@ class CollocationNLP:
     speed : str
         What xdot_des holds the stride to (problem.SPEEDS): 'mean', the stride's advance
         over its period, or 'apex', the body's forward speed at the apex.
+    design : tuple of (str, float, float)
+        Robot parameters that are decision variables (design.normalise_design); () none.
+    design_regularization : float
+        Weight of the design's pull towards `robot` (design.RobotDesign.regularisation).
 
     Attributes
     ----------
@@ -581,25 +595,29 @@ class CollocationNLP:
         The NLP; its parameters are `param` (PARAMETERS).
     mesh : StrideMesh
         The stride.
+    design : design.RobotDesign or None
+        The design variables (None without a design).
     """
 
     def __init__(self, robot, settings, objective: str, phases: tuple[str, ...],
                  plastic: bool, functions: dict[str, ca.Function], in_place: bool = False,
-                 speed: str = "mean"):
+                 speed: str = "mean", design: tuple = (), design_regularization: float = 0.0):
         started = time.perf_counter()
         self.opti = opti = ca.Opti()
         self.robot, self.settings = robot, settings
+        self.design = RobotDesign(opti, robot, design) if design else None
+        vector = self.design.vector if self.design else None
         impacts = 1 + sum(n.startswith("recompression") for n in phases)
         self.param = {name: opti.parameter(impacts if name == "lambda_r" else 1)
                       for name in PARAMETERS}
         self.mesh = mesh = StrideMesh(opti, robot, settings, objective, phases, plastic,
                                       functions, {k: self.param[k] for k in TERRAIN_PARAMETERS},
                                       CollocationScheme.legendre(settings.degree),
-                                      "own" if in_place else None)
+                                      "own" if in_place else None, vector)
         # Apex at the start: body ẏ = 0, body y = h_des; x_ft(0) = 0. The speed: (speed
         # 'mean') the stride's advance ẋ_des times its period (every state but x_ft is
         # periodic, so the body advances as the foothold does), or body ẋ = ẋ_des at the apex
-        body_pos, body_vel = apex_body_state(functions, robot, mesh.start)
+        body_pos, body_vel = apex_body_state(functions, robot, mesh.start, vector)
         opti.subject_to(body_vel[1] == 0)
         opti.subject_to(body_pos[1] == self.param["h_des"])
         if speed == "mean":
@@ -617,10 +635,27 @@ class CollocationNLP:
             opti.subject_to(opti.bounded(-CONTACT_RADIUS_M, advance, CONTACT_RADIUS_M))
         opti.subject_to(scale_rows(1 / FLIGHT.scale[keep],
                                     mesh.end[keep] - mesh.start[keep]) == 0)
-        opti.minimize(mesh.objective_expr(settings.work_regularization))
+        opti.minimize(self._objective(objective, design_regularization))
         configure_ipopt(opti, settings, functions)
         self.build_time_s = time.perf_counter() - started
         self.solves = 0   # IPOPT runs so far; the first one also constructs the solver
+
+
+    def _objective(self, objective: str, design_regularization: float):
+        """The cost minimised: the mesh's (problem's module docstring), per metre of the
+        stride's advance for PER_METRE_OBJECTIVES (and over the weight for the cost of
+        transport), plus the design's regularisation."""
+        mesh = self.mesh
+        cost = mesh.objective_expr(self.settings.work_regularization)
+        if objective in PER_METRE_OBJECTIVES:
+            advance = FLIGHT.named(mesh.end)["x_ft"] - FLIGHT.named(mesh.start)["x_ft"]
+            cost = cost / advance
+        if objective == "cost_of_transport":
+            r = self.robot
+            cost = cost / (self.design.weight if self.design else (r.M + r.m_l) * r.g)
+        if self.design:
+            cost = cost + self.design.regularisation(design_regularization)
+        return cost
 
 
 _NLP_CACHE = PerThread()   # each thread's NLPs, least recently used first
@@ -641,12 +676,14 @@ def collocation_nlp(problem: StrideProblem, functions: dict[str, ca.Function]) -
     CollocationNLP
     """
     key = (problem.robot, problem.settings, problem.objective, problem.phases, problem.plastic,
-           problem.in_place, problem.speed, tuple(id(functions[name]) for name in FUNCTION_NAMES))
+           problem.in_place, problem.speed, tuple(id(functions[name]) for name in FUNCTION_NAMES),
+           problem.design, problem.design_regularization)
     cache = _NLP_CACHE.mine()
     nlp = cache.pop(key, None)
     if nlp is None:
         nlp = CollocationNLP(problem.robot, problem.settings, problem.objective, problem.phases,
-                             problem.plastic, functions, problem.in_place, problem.speed)
+                             problem.plastic, functions, problem.in_place, problem.speed,
+                             problem.design, problem.design_regularization)
         if len(cache) >= NLP_CACHE_SIZE:
             cache.pop(next(iter(cache)))   # the least recently used
     cache[key] = nlp
