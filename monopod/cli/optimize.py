@@ -17,7 +17,8 @@ from monopod.cli.common import (
     terrain_arg,
 )
 from monopod.formats import ANIMATION_FORMATS
-from monopod.ocp.problem import OBJECTIVES, SPEEDS, OcpSettings
+from monopod.ocp.design import DESIGN_PARAMETERS, normalise_design, parse_design
+from monopod.ocp.problem import OBJECTIVE_UNITS, OBJECTIVES, SPEEDS, OcpSettings
 from monopod.ocp.stride import (
     AUTO_BUDGET_ITERATIONS,
     AUTO_ROUTES,
@@ -97,6 +98,16 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
     log(f"  next: {advice[exc.cause]}")
 
 
+def design_arg(text: str) -> tuple[str, tuple[float, float]]:
+    """One --design item NAME=LO:HI, checked (argparse: exit 2 on bad input)."""
+    try:
+        name, bounds = parse_design(text)
+        normalise_design({name: bounds})
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return name, bounds
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     """The `optimize` command and its options."""
     opt = sub.add_parser(
@@ -115,8 +126,20 @@ def add_parser(sub) -> argparse.ArgumentParser:
     opt.add_argument("--xdot-des", type=float, default=0.8,
                      help="forward speed (m/s), the one --speed names")
     opt.add_argument("--objective", choices=OBJECTIVES, default="effort",
-                     help="effort: ∫τ² dt; positive_work: ∫max(τγ̇, 0) dt (by an epigraph "
-                          "slack, exact)")
+                     help="effort: ∫τ² dt per stride (N² m² s); positive_work: ∫max(τγ̇, 0) "
+                          "dt (J, by an epigraph slack, exact); effort_per_m: ∫τ² dt per "
+                          "metre of travel (N² m s); cost_of_transport: positive work per "
+                          "metre over the weight (-)")
+    opt.add_argument("--design", type=design_arg, action="append", default=[],
+                     metavar="NAME=LO:HI",
+                     help="optimise a robot parameter with the stride within [LO, HI] (SI), "
+                          "e.g. --design k=2000:20000 --design b_l=0:40; repeatable. NAME: "
+                          + ", ".join(f"{k} ({v})" for k, v in DESIGN_PARAMETERS.items())
+                          + ". I_l follows m_l and L (a rod of the same shape) when they are "
+                          "designed and it is not; tau_max stays Table 4's bound")
+    opt.add_argument("--design-regularization", type=float, default=0.0, metavar="W",
+                     help="pull the design towards Table 4's robot: W × Σ((p − p⁰)/(HI − "
+                          "LO))² added to the objective (its units; default 0, none)")
     opt.add_argument("--speed", choices=SPEEDS, default="mean",
                      help="what --xdot-des holds the stride to: mean, the stride's mean "
                           "forward speed (apex-to-apex distance over the period; the apex "
@@ -166,6 +189,10 @@ def run(args: argparse.Namespace) -> int:
         output_path(args.animate, ANIMATION_FORMATS, "--animate")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, args.objective)
+    names = [name for name, _ in args.design]
+    if len(set(names)) != len(names):
+        raise ValueError(f"--design names a parameter more than once ({names})")
+    design = dict(args.design) or None
     try:
         reference = xmp2_stride(robot, terrain, args.h_des, args.xdot_des)
     except WarmStartError as exc:
@@ -179,23 +206,35 @@ def run(args: argparse.Namespace) -> int:
             solution = solve_stride(robot, terrain, args.h_des, args.xdot_des,
                                     objective=args.objective, guess=guess,
                                     allow_slip=args.allow_slip, speed=args.speed,
-                                    max_iterations=args.max_iterations)
+                                    max_iterations=args.max_iterations, design=design,
+                                    design_regularization=args.design_regularization)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         failure_report(exc, robot, terrain, args.h_des, args.xdot_des,
                        guess=args.guess if args.guess in ("auto", "crude") else "auto")
         return ExitCode.OPTIMISATION_FAILED
-    unit = "N^2 m^2 s" if args.objective == "effort" else "J"
+    unit = OBJECTIVE_UNITS[args.objective]
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s "
           f"({args.speed} speed), objective {args.objective}, guess {solution.guess_source}")
     comparison = (no_reference if reference is None else
                   reference.describe(args.h_des, args.xdot_des, args.speed))
-    if (reference is not None
+    if design:
+        comparison = "x-MP-II's stride (Table 4's robot) is not compared with a co-design"
+    elif reference is not None and not hasattr(reference, args.objective):
+        comparison = "x-MP-II's stride is compared by effort and positive work only"
+    elif (reference is not None
             and reference.verdict(args.h_des, args.xdot_des, args.speed) == "comparable"):
         xmp2_cost = getattr(reference, args.objective)
         comparison = (f"x-MP-II {xmp2_cost:.4g} {unit} (ratio {xmp2_cost / solution.cost:.3g}; "
                       f"{comparison})")
     print(f"  optimal cost {solution.cost:.4g} {unit}; {comparison}")
+    if design:
+        ends = solution.on_bounds()
+        print("  co-designed robot: " + ", ".join(
+            f"{name} {getattr(solution.robot, name):.6g} in [{lo:g}, {hi:g}]"
+            + (f" (on its {ends[name]} bound)" if name in ends else "")
+            for name, lo, hi in solution.design)
+            + f" (Table 4: {', '.join(f'{n} {getattr(robot, n):g}' for n in names)})")
     print(f"  peak torque {solution.peak_torque:.3f} Nm, stance {solution.stance_time:.4f} s, "
           f"period {solution.period:.4f} s, stride {solution.stride_length:.4f} m; "
           f"mean speed {solution.mean_speed:.4f} m/s, apex speed {solution.apex_speed:.4f} m/s")
@@ -216,10 +255,10 @@ def run(args: argparse.Namespace) -> int:
           f"{solution.solve_time_s:.2f} s; re-simulation defect "
           f"{solution.resimulation_defect:.2e} (max |Δ(q, q̇)|, SI)")
     if args.plot:
-        plot_comparison(solution, reference, robot, args.plot)
+        plot_comparison(solution, reference, solution.robot, args.plot)
     if args.animate:
         from monopod.animate import animate_stride  # matplotlib's writers: only when asked
-        info = animate_stride(solution, reference, args.animate, robot=robot)
+        info = animate_stride(solution, reference, args.animate, robot=solution.robot)
         print(f"animation: {info.path} ({info.frames} frames)")
         print(f"  wrote {args.plot}")
     stopping.finish()   # the stride file, written last, is only ever a finished solve's

@@ -128,6 +128,9 @@ def duration_bounds(phase: str) -> tuple[float, float]:
 OBJECTIVES = ("effort", "positive_work", "effort_per_m", "cost_of_transport")
 """The objectives (the module docstring): ∫τ²dt (N² m² s), ∫max(τγ̇, 0)dt (J), ∫τ²dt per metre
 of travel (N² m s), positive work per metre over the weight (-)."""
+OBJECTIVE_UNITS = {"effort": "N^2 m^2 s", "positive_work": "J", "effort_per_m": "N^2 m s",
+                   "cost_of_transport": "-"}
+"""Each objective's unit."""
 WORK_OBJECTIVES = ("positive_work", "cost_of_transport")
 """The objectives of positive work (an epigraph slack in the transcription)."""
 PER_METRE_OBJECTIVES = ("effort_per_m", "cost_of_transport")
