@@ -22,6 +22,7 @@ from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
 from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, speed_range
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
+from monopod.sweep.spec import optimize_robot
 
 STATUSES = ("ok", "fell", "stopped", "error")
 """ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
@@ -251,7 +252,8 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     Parameters
     ----------
     point : dict
-        A resolved optimize point (terrain, h_des in m, xdot_des in m/s, objective).
+        A resolved optimize point (terrain, h_des in m, xdot_des in m/s, objective, the
+        robot's k in N/m and b_l in Ns/m: spec.optimize_robot).
     keep_run : bool
         Also return the StrideSolution as .npz bytes.
 
@@ -267,21 +269,24 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     """
     terrain = point_terrain(point)
     h_des, xdot_des, objective = point["h_des"], point["xdot_des"], point["objective"]
+    robot = optimize_robot(point)
     row = {"status": "ok", "error": None, "optimal_cost": math.nan, "xmp2_cost": math.nan,
            "ratio": math.nan, "success": False, "solve_time_s": math.nan}
     try:
-        reference = xmp2_stride(TABLE4_ROBOT, terrain, h_des, xdot_des)
+        reference = xmp2_stride(robot, terrain, h_des, xdot_des)
     except WarmStartError as exc:
         reference, row["error"] = None, f"x-MP-II has no steady stride here ({exc})"
     try:
-        solution = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective=objective)
+        solution = solve_stride(robot, terrain, h_des, xdot_des, objective=objective)
     except OcpFailed as exc:
         row.update(status="stopped", error=f"OcpFailed (IPOPT status {exc.status}): {exc}",
                    solve_time_s=exc.solve_time_s)
         return row, None
     row.update(optimal_cost=solution.cost, success=True, solve_time_s=solution.solve_time_s)
     if reference is not None:
-        if reference.verdict(h_des, xdot_des) == "comparable":
+        if not hasattr(reference, objective):
+            row["error"] = f"x-MP-II's stride has no {objective} to compare"
+        elif reference.verdict(h_des, xdot_des) == "comparable":
             row["xmp2_cost"] = getattr(reference, objective)
             row["ratio"] = row["xmp2_cost"] / solution.cost
         else:

@@ -55,6 +55,8 @@ from monopod.studies import robot_for
 KINDS = ("simulate", "optimize", "envelope")
 
 TERRAIN_KEYS = ("kg", "mu_s", "mu_c", "c_a", "n", "max_lambda")
+ROBOT_KEYS = ("k", "b_l")
+"""Robot parameters an optimize point may change from Table 4's (optimize_robot)."""
 POINT_KEYS = {
     "terrain": f"terrain preset, one of {', '.join(TERRAIN_PRESETS)}",
     "kg": "ground stiffness k_g of (18) (N/m^n)",
@@ -71,6 +73,8 @@ POINT_KEYS = {
     "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers; "
                   f"default {DEFAULT_CONTROLLER}, as for monopod simulate)",
     "duration": "simulated time (s)",
+    "k": "optimize: leg spring k of the robot (N/m, default Table 4's)",
+    "b_l": "optimize: leg damping b_l of the robot (Ns/m, default Table 4's)",
     "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)} (default "
                  "effort)",
     "allow_slip": "envelope: strides may slip after touchdown (true, the default) or stick "
@@ -83,7 +87,7 @@ POINT_KEYS = {
 KIND_KEYS = {
     "simulate": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0", "controller",
                  "duration"),
-    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective", *ROBOT_KEYS),
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
@@ -91,7 +95,7 @@ KIND_KEYS = {
 INPUT_COLUMNS = {
     "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
                  "duration"),
-    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
+    "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective", *ROBOT_KEYS),
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
@@ -323,6 +327,12 @@ def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
     return value
 
 
+def optimize_robot(point: dict):
+    """The robot of a resolved optimize point: Table 4's with its ROBOT_KEYS (ValueError
+    naming a parameter out of range)."""
+    return TABLE4_ROBOT.with_(**{key: point[key] for key in ROBOT_KEYS})
+
+
 def _resolve(kind: str, values: dict, label: str) -> dict:
     """The plain, complete input of one point (INPUT_COLUMNS[kind]); StudyError if bad."""
     needed = {"simulate": ("h_des", "xdot_des", "duration"),
@@ -382,9 +392,12 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
                              "the Detailed Model on compliant ground only")
         point["objective"] = (_text(values, "objective", label, OBJECTIVES)
                               if "objective" in values else "effort")
+        for key in ROBOT_KEYS:
+            point[key] = (_number(values, key, label) if key in values
+                          else getattr(TABLE4_ROBOT, key))
         try:  # the optimal-control problem's own checks
-            validate_stride_problem(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"],
-                                    point["objective"])
+            validate_stride_problem(optimize_robot(point), terrain, point["h_des"],
+                                    point["xdot_des"], point["objective"])
         except ValueError as exc:
             raise StudyError(f"{label}: {exc}") from None
         return {c: point[c] for c in INPUT_COLUMNS[kind]}
