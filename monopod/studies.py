@@ -325,10 +325,12 @@ def fall_time(result: SimResult, L: float) -> float | None:
 
 
 def run_study(controller_name: str, study: Study, *, options=None,
+              robot: DetailedModelParams | None = None,
               **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller.
 
-    The robot is `robot_for` the study's terrain (all segments rigid, or all compliant). A
+    The robot is `robot`, by default `robot_for` the study's terrain (all segments rigid, or
+    all compliant). A
     simulator failure is kept as the partial result with its message; a failure after a
     fall counts as the fall.
 
@@ -339,8 +341,8 @@ def run_study(controller_name: str, study: Study, *, options=None,
     study : Study
     options : SimOptions, optional
         Simulator settings (defaults when None).
-    options : SimOptions, optional
-        Simulator settings (defaults when None).
+    robot : DetailedModelParams, optional
+        Another Detailed Model on compliant ground (e.g. a co-designed StrideSolution.robot).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -351,7 +353,10 @@ def run_study(controller_name: str, study: Study, *, options=None,
     terrains = {s.terrain.model == "rigid" for s in study.segments}
     if len(terrains) != 1:
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
-    robot = robot_for(study.segments[0].terrain)
+    if robot is None:
+        robot = robot_for(study.segments[0].terrain)
+    elif not (isinstance(robot, DetailedModelParams) and next(iter(terrains)) is False):
+        raise ValueError(f"robot = {robot!r} must be a DetailedModelParams on compliant ground")
     first = study.segments[0]
     controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
                                  **controller_options)
@@ -370,7 +375,8 @@ def run_study(controller_name: str, study: Study, *, options=None,
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
-                duration: float = 5.0, options=None, **controller_options) -> ClosedLoopRun:
+                duration: float = 5.0, options=None, robot: DetailedModelParams | None = None,
+                **controller_options) -> ClosedLoopRun:
     """One terrain with fixed set points (the run behind `monopod simulate`).
 
     Parameters
@@ -388,6 +394,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
         Initial forward speed (m/s); default xdot_des.
     duration : float
         Simulated time (s).
+    robot : DetailedModelParams, optional
+        As for run_study (default robot_for(terrain)).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -398,7 +406,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     """
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
-    return run_study(controller_name, study, options=options, **controller_options)
+    return run_study(controller_name, study, options=options, robot=robot,
+                     **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:

@@ -1,0 +1,385 @@
+"""`make reproduce FIGS=codesign`: which leg for which ground (no paper figure).
+
+At Fig. 10's set point of each Table-3 terrain (h_des 0.32 / 0.33 / 0.34 m on stiff /
+moderate / soft ground, mean speed SPEED_MPS), without and with permanent deformation (max λ
+in MAX_LAMBDAS, Fig. 12's (20)):
+
+- the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
+  (monopod.ocp.solve_stride's `design`), and with k and the leg damping b_l free
+  (B_L_BOUNDS); the effort beside the nominal robot's (Table 4);
+- checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', SWEEP_KS, on
+  the sweep engine) must bracket the co-designed k, and the co-designed effort must be at
+  most the sweep's minimum (within BRACKET_TOLERANCE);
+- the closed loop with the co-designed robot: each controller of CLOSED_LOOP_CONTROLLERS at
+  the same set point with the nominal and the co-designed (k, b_l) robot: does it hold the
+  set point (the acceptance of monopod.studies), at what effort per stride;
+- the physics: the series stiffness of leg and ground at the co-designed stride's peak
+  ground force, and the energy the ground and the leg damper take per stance.
+
+Writes codesign.png and codesign.parquet (the sweep's rows).
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from monopod.ocp import OcpFailed, solve_stride
+from monopod.ocp.problem import is_stance
+from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, permanent_deformation
+from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.reproduce.schedules import FIG10
+from monopod.studies import TAIL_GAITS, closed_loop, segment_errors
+from monopod.sweep.engine import run_sweep
+
+SET_POINTS = tuple((seg.terrain.name, seg.h_des) for seg in FIG10.segments)
+"""(Table-3 terrain, h_des in m) of Fig. 10's segments."""
+SPEED_MPS = FIG10.segments[0].xdot_des
+"""Fig. 10's forward-speed set point (m/s), held as the stride's mean speed."""
+MAX_LAMBDAS = (1.0, 2.0)
+K_BOUNDS = (3000.0, 48000.0)
+"""Bounds of the leg spring k (N/m): a quarter to four times Table 4's 12 kN/m."""
+B_L_BOUNDS = (0.0, 40.0)
+"""Bounds of the leg damping b_l (Ns/m)."""
+SWEEP_KS = tuple(sorted({*np.geomspace(*K_BOUNDS, 12).round(1), TABLE4_ROBOT.k}))
+"""The fixed-k sweep's leg springs (N/m): 12 values geometric over K_BOUNDS, and Table 4's."""
+BRACKET_TOLERANCE = 0.01
+"""The co-designed effort may exceed the fixed-k sweep's minimum by this fraction."""
+CLOSED_LOOP_CONTROLLERS = ("xmp2_robust",)
+"""The controllers run with the nominal and the co-designed robot (any name of
+monopod.controllers.CONTROLLERS added here is run and reported the same way)."""
+CLOSED_LOOP_DURATION_S = 5.0
+FIGURE = "codesign.png"
+TABLE = "codesign.parquet"
+
+
+def cases() -> list[tuple[str, float, float]]:
+    """(terrain name, max λ, h_des) of every case, in report order."""
+    return [(name, lam, h) for name, h in SET_POINTS for lam in MAX_LAMBDAS]
+
+
+def case_terrain(name: str, max_lambda: float):
+    """The terrain of a case: Table 3's, with Fig. 12's permanent deformation for max λ > 1."""
+    base = TABLE3_TERRAINS[name]
+    return permanent_deformation(base, max_lambda) if max_lambda > 1 else base
+
+
+def case_key(name: str, max_lambda: float) -> str:
+    return f"{name}, max lambda {max_lambda:g}"
+
+
+def study() -> dict:
+    """The fixed-k sweep (monopod.sweep.study_from_dict's form): every case × SWEEP_KS."""
+    points = [{"terrain": name, "max_lambda": lam, "h_des": h, "xdot_des": SPEED_MPS,
+               "k": float(k), "objective": "effort"}
+              for name, lam, h in cases() for k in SWEEP_KS]
+    return {"study": {"name": "codesign: fixed-k optimal strides", "kind": "optimize"},
+            "points": points}
+
+
+def bracket(ks: np.ndarray, efforts: np.ndarray, k_star: float, effort_star: float) -> dict:
+    """The fixed-k curve's check of a co-designed k.
+
+    Parameters
+    ----------
+    ks, efforts : numpy.ndarray
+        The sweep's leg springs (N/m) and optimal efforts (N² m² s; NaN where none found).
+    k_star, effort_star : float
+        The co-designed k (N/m) and its effort.
+
+    Returns
+    -------
+    dict
+        k_min (the sweep's best k), effort_min, bracket (the neighbours of k_min, N/m; the
+        bound itself where k_min is at an end), brackets (k_star inside it), effort_ok
+        (effort_star ≤ effort_min (1 + BRACKET_TOLERANCE)), effort_margin (effort_star /
+        effort_min − 1).
+    """
+    ok = np.isfinite(efforts)
+    if not ok.any():
+        return {"k_min": None, "effort_min": None, "bracket": None, "brackets": None,
+                "effort_ok": None, "effort_margin": None}
+    i = int(np.nanargmin(efforts))
+    lo, hi = ks[max(i - 1, 0)], ks[min(i + 1, len(ks) - 1)]
+    best = float(efforts[i])
+    return {"k_min": float(ks[i]), "effort_min": best, "bracket": [float(lo), float(hi)],
+            "brackets": bool(lo <= k_star <= hi),
+            "effort_ok": bool(effort_star <= best * (1 + BRACKET_TOLERANCE)),
+            "effort_margin": float(effort_star / best - 1)}
+
+
+def stance_energy(stride) -> dict:
+    """What a stride's stance costs the robot and where it goes.
+
+    Returns
+    -------
+    dict
+        ground_loss_J: −∫ F_g ẏ_ft dt over the stance, the energy the ground takes (its
+        damping and, on deforming ground, the crater); leg_damping_loss_J: ∫ b_l l̇² dt;
+        peak_force_N, peak ground force; ground_stiffness_Npm, the ground's tangent
+        stiffness n k_g y^{n−1} at that force, (18) with ẏ = 0; series_stiffness_Npm, leg
+        and ground in series, 1 / (1/k + 1/k_ground), all at the collocation points.
+    """
+    stance = np.array([is_stance(stride.phases[int(p)]) for p in stride.phase])
+    inside = stance & np.isfinite(stride.F_g)
+    t, f_g = stride.t[inside], stride.F_g[inside]
+    ground = float(-np.trapezoid(f_g * stride.qdot[inside, 3], t))
+    damping = float(np.trapezoid(stride.robot.b_l * stride.qdot[stance, 0] ** 2, stride.t[stance]))
+    return {"ground_loss_J": ground, "leg_damping_loss_J": damping,
+            "peak_force_N": float(np.max(f_g))}
+
+
+def with_series_stiffness(energy: dict, robot, terrain) -> dict:
+    """energy plus ground_stiffness_Npm and series_stiffness_Npm (stance_energy)."""
+    n, force = terrain.n, energy["peak_force_N"]
+    # (18) at rest, F = λ k_g y^n: dF/dy = n (λ k_g)^{1/n} F^{(n−1)/n}, λ = 1 on fresh ground
+    ground = n * terrain.k_g ** (1 / n) * force ** ((n - 1) / n)
+    return {**energy, "ground_stiffness_Npm": float(ground),
+            "series_stiffness_Npm": float(1 / (1 / robot.k + 1 / ground))}
+
+
+def closed_loop_effort(run) -> dict:
+    """A closed-loop run at the set point: accepted (monopod.studies' acceptance), fell,
+    and ∫τ² dt per stride (N² m² s) over its last TAIL_GAITS apex-to-apex strides (by the
+    trapezoid rule on the simulator's samples), None without them."""
+    errors = segment_errors(run)[run.study.segments[0].key]
+    apexes = [r["t_apex_s"] for r in run.gait_rows()][-(TAIL_GAITS + 1):]
+    effort = None
+    if len(apexes) == TAIL_GAITS + 1:
+        t, tau = np.asarray(run.result.t), np.asarray(run.result.tau)
+        inside = (t >= apexes[0]) & (t <= apexes[-1])
+        effort = float(np.trapezoid(tau[inside] ** 2, t[inside]) / TAIL_GAITS)
+    return {"accepted": bool(errors["accepted"]), "fell": bool(run.fell),
+            "effort": effort, "apex_error_m": errors["apex_error_m"],
+            "speed_error_mps": errors["speed_error_mps"]}
+
+
+def _solve(robot, terrain, h_des: float, design: dict | None):
+    """solve_stride at the case's set point, or (None, the failure's message)."""
+    try:
+        return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design), None
+    except OcpFailed as exc:
+        return None, f"{exc.status}: {str(exc)[:300]}"
+
+
+def _case(name: str, lam: float, h_des: float, rows) -> dict:
+    """Everything of one case but the figure: co-designs, sweep check, closed loops."""
+    terrain = case_terrain(name, lam)
+    rows = rows.sort_values("k")
+    ks, efforts = rows["k"].to_numpy(float), rows["optimal_cost"].to_numpy(float)
+    nominal_row = rows[np.isclose(rows["k"], TABLE4_ROBOT.k)]
+    nominal_effort = (float(nominal_row["optimal_cost"].iloc[0])
+                      if len(nominal_row) and bool(nominal_row["success"].iloc[0]) else None)
+    out = {"terrain": name, "max_lambda": lam, "h_des": h_des, "xdot_des": SPEED_MPS,
+           "nominal_effort": nominal_effort,
+           "sweep": {"k": ks.tolist(), "effort": [None if not math.isfinite(e) else e
+                                                  for e in efforts]}}
+    strides = {}
+    for label, design in (("k", {"k": K_BOUNDS}), ("k_b_l", {"k": K_BOUNDS, "b_l": B_L_BOUNDS})):
+        stride, error = _solve(TABLE4_ROBOT, terrain, h_des, design)
+        strides[label] = stride
+        out[label] = (None if stride is None else
+                      {"k": stride.robot.k, "b_l": stride.robot.b_l, "effort": stride.effort,
+                       "on_bounds": stride.on_bounds(),
+                       "effort_vs_nominal": (stride.effort / nominal_effort
+                                             if nominal_effort else None),
+                       "resimulation_defect": stride.resimulation_defect,
+                       "period_s": stride.period, "stance_time_s": stride.stance_time,
+                       "guess_source": stride.guess_source,
+                       "energy": with_series_stiffness(stance_energy(stride), stride.robot,
+                                                       terrain)})
+        out[f"{label}_error"] = error
+    out["check"] = (bracket(ks, efforts, out["k"]["k"], out["k"]["effort"])
+                    if out["k"] else None)
+    nominal, _ = (_solve(TABLE4_ROBOT, terrain, h_des, None) if nominal_effort is not None
+                  else (None, None))
+    out["nominal_energy"] = (with_series_stiffness(stance_energy(nominal), TABLE4_ROBOT, terrain)
+                             if nominal is not None else None)
+    out["closed_loop"] = {}
+    robots = {"nominal": TABLE4_ROBOT}
+    if strides["k_b_l"] is not None:
+        robots["codesigned"] = strides["k_b_l"].robot
+    for controller in CLOSED_LOOP_CONTROLLERS:
+        out["closed_loop"][controller] = {
+            which: closed_loop_effort(closed_loop(controller, terrain, h_des=h_des,
+                                                  xdot_des=SPEED_MPS, robot=robot,
+                                                  duration=CLOSED_LOOP_DURATION_S))
+            for which, robot in robots.items()}
+    return out
+
+
+def _figure(points: list[dict], out_dir: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(SET_POINTS), figsize=(4.2 * len(SET_POINTS), 3.8),
+                             sharey=False)
+    colours = {1.0: "C0", 2.0: "C3"}
+    for ax, (name, h_des) in zip(axes, SET_POINTS, strict=True):
+        for p in (p for p in points if p["terrain"] == name):
+            c, lam = colours.get(p["max_lambda"], "k"), p["max_lambda"]
+            ks = np.array(p["sweep"]["k"])
+            e = np.array([np.nan if v is None else v for v in p["sweep"]["effort"]])
+            ax.plot(ks, e, "o-", color=c, ms=3, label=f"fixed k, max λ {lam:g}")
+            failed = ~np.isfinite(e)
+            if failed.any() and np.isfinite(e).any():
+                ax.plot(ks[failed], np.full(failed.sum(), np.nanmin(e)), "x", color=c,
+                        label=f"no stride found, max λ {lam:g}")
+            if p["k"]:
+                ax.plot(p["k"]["k"], p["k"]["effort"], "*", color=c, ms=13, mec="k",
+                        label=f"co-designed k, max λ {lam:g}")
+            if p["k_b_l"]:
+                ax.plot(p["k_b_l"]["k"], p["k_b_l"]["effort"], "D", color=c, ms=6, mec="k",
+                        label=f"co-designed k, b_l (b_l {p['k_b_l']['b_l']:.2g}), max λ {lam:g}")
+        ax.axvline(TABLE4_ROBOT.k, color="0.6", ls=":", lw=1)
+        ax.set_xscale("log")
+        ax.set_xlabel("leg spring k (N/m)")
+        ax.set_title(f"{name} (h_des {h_des} m, {SPEED_MPS} m/s)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("optimal effort ∫τ² dt per stride (N² m² s)")
+    axes[-1].legend(fontsize=6.5, loc="best")
+    fig.suptitle("Co-design: minimum-effort stride vs the leg spring (dotted: Table 4's k)")
+    fig.tight_layout()
+    fig.savefig(out_dir / FIGURE, dpi=110)
+    plt.close(fig)
+
+
+def _fmt(value, spec: str = ".4g") -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def _case_sentence(p: dict) -> str:
+    head = f"{p['terrain']}, max λ {p['max_lambda']:g}: "
+    if not p["k"]:
+        return head + f"no co-designed stride ({p['k_error']})"
+    k, c = p["k"], p["check"]
+    ends = ", on its bound" if k["on_bounds"] else ""
+    both = p["k_b_l"]
+    text = (head + f"k* {k['k']:.0f} N/m{ends}, effort {k['effort']:.4g} (nominal "
+            f"{_fmt(p['nominal_effort'])}); sweep min {_fmt(c['effort_min'])} at k "
+            f"{_fmt(c['k_min'], '.0f')}, bracket {c['bracket']}: "
+            f"{'brackets' if c['brackets'] else 'DOES NOT bracket'}, effort "
+            f"{'≤' if c['effort_ok'] else '>'} min (1 + {BRACKET_TOLERANCE:g})")
+    if both:
+        text += (f"; with b_l free: k {both['k']:.0f} N/m, b_l {both['b_l']:.3g} Ns/m"
+                 + (f" (on bound: {', '.join(f'{n} {w}' for n, w in both['on_bounds'].items())})"
+                    if both["on_bounds"] else "") + f", effort {both['effort']:.4g}")
+    return text
+
+
+def _closed_loop_sentence(points: list[dict]) -> str:
+    parts = []
+    for p in points:
+        for controller, runs in p["closed_loop"].items():
+            bits = []
+            for which, r in runs.items():
+                verdict = "fell" if r["fell"] else "holds" if r["accepted"] else "does not settle"
+                bits.append(f"{which} {verdict}, effort {_fmt(r['effort'])}")
+            parts.append(f"{p['terrain']} max λ {p['max_lambda']:g}, {controller}: "
+                         + "; ".join(bits))
+    return ". ".join(parts)
+
+
+def _discussion(points: list[dict], summary: dict) -> str:
+    """What the numbers show, from the numbers."""
+    elastic = [p for p in points if p["max_lambda"] == 1.0 and p["k"]]
+    order = sorted(elastic, key=lambda p: TABLE3_TERRAINS[p["terrain"]].k_g)
+    trend = ", ".join(f"{p['terrain']} (k_g {TABLE3_TERRAINS[p['terrain']].k_g:.0f}) k* "
+                      f"{p['k']['k']:.0f} N/m, series stiffness "
+                      f"{p['k']['energy']['series_stiffness_Npm']:.0f} N/m, ground tangent "
+                      f"stiffness {p['k']['energy']['ground_stiffness_Npm']:.0f} N/m, ground "
+                      f"loss {p['k']['energy']['ground_loss_J']:.3f} J per stance"
+                      for p in order)
+    ks = [p["k"]["k"] for p in order]
+    if len(ks) >= 2:
+        direction = ("softer ground wants a stiffer leg" if ks[0] > ks[-1] else
+                     "softer ground wants a softer leg" if ks[0] < ks[-1] else
+                     "the ground does not move the optimum")
+    else:
+        direction = "too few cases solved to compare grounds"
+    deforming = [p for p in points if p["max_lambda"] > 1 and p["k"]]
+    deform_text = "; ".join(
+        f"{p['terrain']}: k* {p['k']['k']:.0f} N/m (elastic ground "
+        + _fmt(next((q["k"]["k"] for q in elastic if q["terrain"] == p["terrain"]), None), ".0f")
+        + f"), ground loss {p['k']['energy']['ground_loss_J']:.3f} J per stance"
+        for p in deforming)
+    nominal_losses = "; ".join(
+        f"{p['terrain']} max λ {p['max_lambda']:g}: nominal ground loss "
+        f"{p['nominal_energy']['ground_loss_J']:.3f} J, leg damper "
+        f"{p['nominal_energy']['leg_damping_loss_J']:.3f} J per stance"
+        for p in points if p["nominal_energy"])
+    damping = [p["k_b_l"]["b_l"] for p in points if p["k_b_l"]]
+    return (
+        "Co-design of the leg with the stride (monopod.ocp.solve_stride's design: the leg "
+        f"spring k in [{K_BOUNDS[0]:g}, {K_BOUNDS[1]:g}] N/m, then also the leg damping b_l in "
+        f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m) at Fig. 10's set point of each Table-3 "
+        f"ground ({SPEED_MPS} m/s mean speed), minimum effort ∫τ² dt per stride. Per case: "
+        + "; ".join(_case_sentence(p) for p in points) + ". "
+        f"On elastic ground, from stiff to soft: {trend}: {direction}. The leg and the ground "
+        "are two springs in series under the same force; the stride's timing (the stance "
+        "time of the body's bounce) is set by their series stiffness, and the hip torque is "
+        "cheapest when the bounce returns the energy the stance takes without the actuator "
+        "pumping it back. Energy the stance takes: the ground's damping (Hunt–Crossley b_g y^n "
+        "ẏ, (17)-(18)) and the leg damper b_l l̇²; a stiffer leg on soft ground makes the "
+        "ground take more of the deflection (and dissipate more), a softer leg keeps the "
+        "deflection in the leg spring, which returns it. "
+        + (f"Nominal robot: {nominal_losses}. " if nominal_losses else "")
+        + (f"On deforming ground (max λ 2): {deform_text}; there the crater's work is lost "
+           "for good at every impact (the restitution branch of (18) is steeper, λ_r > λ_c), "
+           "so the optimum shifts the deflection into the leg. " if deform_text else "")
+        + (f"With b_l free the optimum damping is {', '.join(f'{b:.3g}' for b in damping)} "
+           "Ns/m: the leg damper only takes energy the hip must put back, so it goes to its "
+           "lower bound wherever the stride needs no damping to stay periodic. "
+           if damping else "")
+        + "Closed loop at the same set point, nominal robot beside the co-designed (k, b_l) "
+        f"robot: {_closed_loop_sentence(points)}. "
+        f"The sweep and the co-designs took {summary['time_s']:.0f} s "
+        f"({summary['sweep_time_s']:.0f} s sweep on {summary['workers']} workers).")
+
+
+def run(out_dir: Path) -> FigureResult:
+    """`make reproduce FIGS=codesign`: the fixed-k sweep on the sweep engine, the co-designs
+    and their closed loops; codesign.png and codesign.parquet into out_dir.
+
+    Returns
+    -------
+    FigureResult
+        summary: per case (key 'terrain, max lambda λ') the co-designs ('k', 'k_b_l'), the
+        nominal effort, the sweep's curve and its check ('check'), the energies and the
+        closed loops; 'all_bracketed' and 'all_effort_ok' over the cases with a check.
+    """
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="codesign-") as folder:
+        outcome = run_sweep(study(), folder, progress=False,
+                            log=lambda line: print(line, flush=True))
+    table = outcome.table
+    table.to_parquet(out_dir / TABLE, index=False)
+    points = []
+    for name, lam, h_des in cases():
+        rows = table[(table["terrain"] == name) & np.isclose(table["max_lambda"], lam)]
+        points.append(_case(name, lam, h_des, rows))
+        print(f"codesign: {_case_sentence(points[-1])}", flush=True)
+    _figure(points, out_dir)
+    checks = [p["check"] for p in points if p["check"] and p["check"]["brackets"] is not None]
+    summary = {"cases": {case_key(p["terrain"], p["max_lambda"]): p for p in points},
+               "k_bounds_Npm": list(K_BOUNDS), "b_l_bounds_Nspm": list(B_L_BOUNDS),
+               "sweep_ks_Npm": list(SWEEP_KS), "bracket_tolerance": BRACKET_TOLERANCE,
+               "closed_loop_controllers": list(CLOSED_LOOP_CONTROLLERS),
+               "all_bracketed": all(c["brackets"] for c in checks) if checks else None,
+               "all_effort_ok": all(c["effort_ok"] for c in checks) if checks else None,
+               "checked_cases": len(checks), "table": TABLE,
+               "sweep_time_s": outcome.run_s, "workers": outcome.workers,
+               "time_s": time.perf_counter() - started}
+    rows = [ReportRow(
+        claim="(no paper claim) co-designed leg spring: a fixed-k sweep brackets it, its "
+              f"effort ≤ the sweep's minimum (1 + {BRACKET_TOLERANCE:g})",
+        ours="; ".join(_case_sentence(p) for p in points),
+        comment=f"{len(checks)} of {len(points)} cases checked; all bracketed: "
+                f"{summary['all_bracketed']}, all within tolerance: {summary['all_effort_ok']}; "
+                f"{len(SWEEP_KS)} fixed k per case")]
+    return FigureResult(key="codesign", summary=summary, rows=rows,
+                        discussion=_discussion(points, summary), figures=[FIGURE])
