@@ -137,6 +137,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                           + ", ".join(f"{k} ({v})" for k, v in DESIGN_PARAMETERS.items())
                           + ". I_l follows m_l and L (a rod of the same shape) when they are "
                           "designed and it is not; tau_max stays Table 4's bound")
+    opt.add_argument("--design-starts", type=positive_integer, default=1, metavar="N",
+                     help="with --design: solve from N starts of the design spread over its "
+                          "bounds and keep the best (default 1: Table 4's values); the cost "
+                          "can have more than one local minimum in the design")
     opt.add_argument("--design-regularization", type=float, default=0.0, metavar="W",
                      help="pull the design towards Table 4's robot: W × Σ((p − p⁰)/(HI − "
                           "LO))² added to the objective (its units; default 0, none)")
@@ -207,7 +211,8 @@ def run(args: argparse.Namespace) -> int:
                                     objective=args.objective, guess=guess,
                                     allow_slip=args.allow_slip, speed=args.speed,
                                     max_iterations=args.max_iterations, design=design,
-                                    design_regularization=args.design_regularization)
+                                    design_regularization=args.design_regularization,
+                                    design_starts=args.design_starts)
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         failure_report(exc, robot, terrain, args.h_des, args.xdot_des,

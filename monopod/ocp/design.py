@@ -145,14 +145,16 @@ class RobotDesign:
         self.vector = ca.vertcat(*(entries[name] for name in PARAMETER_ORDER))
         self.weight = (entries["M"] + entries["m_l"]) * entries["g"]
 
-    def start_values(self) -> dict[str, float]:
-        """Scaled initial values: the nominal robot's, clipped into the bounds."""
-        return {name: float(np.clip(getattr(self.robot, name), lo, hi)) / hi
+    def start_values(self, start: Mapping | None = None) -> dict[str, float]:
+        """Scaled initial values: `start`'s (name → SI value) where given, else the nominal
+        robot's, clipped into the bounds."""
+        start = start or {}
+        return {name: float(np.clip(start.get(name, getattr(self.robot, name)), lo, hi)) / hi
                 for name, lo, hi in self.design}
 
-    def set_initial(self, opti: ca.Opti) -> None:
-        """Start every design variable at start_values()."""
-        for name, value in self.start_values().items():
+    def set_initial(self, opti: ca.Opti, start: Mapping | None = None) -> None:
+        """Start every design variable at start_values(start)."""
+        for name, value in self.start_values(start).items():
             opti.set_initial(self.variables[name], value)
 
     def regularisation(self, weight: float) -> ca.MX | float:
@@ -171,6 +173,33 @@ class RobotDesign:
             m_l, length = values.get("m_l", self.robot.m_l), values.get("L", self.robot.L)
             values["I_l"] = self.robot.I_l * (m_l / self.robot.m_l) * (length / self.robot.L) ** 2
         return self.robot.with_(source=f"co-designed from {self.robot.source}", **values)
+
+
+def regularisation_value(robot: DetailedModelParams, nominal: DetailedModelParams,
+                         design: tuple[tuple[str, float, float], ...], weight: float) -> float:
+    """RobotDesign.regularisation's value for a designed robot (the objective's units)."""
+    return weight * sum(((getattr(robot, name) - getattr(nominal, name)) / (hi - lo)) ** 2
+                        for name, lo, hi in design)
+
+
+def design_starts(design: tuple[tuple[str, float, float], ...], count: int) -> list[dict]:
+    """`count` starts of a design, spread over its bounds: the i-th start puts every
+    parameter at the fraction i / (count − 1) of its range, geometrically where the lower
+    bound is > 0, linearly from 0 otherwise.
+
+    Returns
+    -------
+    list of dict
+        Name → SI value per start ([{}] for count 1: the robot's own values).
+    """
+    if count == 1:
+        return [{}]
+    starts = []
+    for i in range(count):
+        s = i / (count - 1)
+        starts.append({name: (lo * (hi / lo) ** s if lo > 0 else lo + s * (hi - lo))
+                       for name, lo, hi in design})
+    return starts
 
 
 def on_bounds(robot: DetailedModelParams, design: tuple[tuple[str, float, float], ...],

@@ -290,6 +290,9 @@ class StrideProblem:
         Weight of the pull of the design towards `robot` (design.RobotDesign.regularisation;
         the objective's units per squared fraction of the bound range); 0, the default, is
         none.
+    design_start : dict, optional
+        Where the design variables start, name → SI value (default: `robot`'s values,
+        clipped into the bounds); not part of the NLP's structure.
 
     Attributes
     ----------
@@ -315,6 +318,7 @@ class StrideProblem:
     in_place: bool = False
     design: tuple[tuple[str, float, float], ...] = ()
     design_regularization: float = 0.0
+    design_start: dict = field(default_factory=dict, compare=False)
     phases: tuple[str, ...] = field(init=False)
 
     lambda_c = 1.0

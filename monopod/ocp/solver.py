@@ -302,7 +302,7 @@ class DirectCollocation:
         for name, parameter in self.nlp.param.items():
             self.opti.set_value(parameter, values[name])
         if self.nlp.design is not None:
-            self.nlp.design.set_initial(self.opti)
+            self.nlp.design.set_initial(self.opti, self.problem.design_start)
         self.guess_source = guess.source
 
     def solve(self, guess: StrideGuess) -> StrideSolution:

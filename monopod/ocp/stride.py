@@ -43,6 +43,8 @@ import casadi as ca
 import numpy as np
 
 from monopod import stopping
+from monopod.ocp.design import design_starts as design_starts_of
+from monopod.ocp.design import regularisation_value
 from monopod.ocp.guesses import (
     guess_from_replay,
     guess_from_solution,
@@ -343,7 +345,8 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                  allow_slip: bool = False, budget_s: float | None = None,
                  max_iterations: int | None = None, speed: str = "mean",
                  design: dict[str, tuple[float, float]] | None = None,
-                 design_regularization: float = 0.0) -> StrideSolution:
+                 design_regularization: float = 0.0,
+                 design_starts: int = 1) -> StrideSolution:
     """Solve the periodic-stride OCP and re-simulate the result open loop.
 
     Parameters
@@ -397,6 +400,11 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     design_regularization : float
         Weight of a pull of the design towards `robot` (monopod.ocp.design); 0, the
         default, is none.
+    design_starts : int
+        With a design: solve from this many starts of the design variables spread over
+        their bounds (design.design_starts; 1, the default: the robot's own values) and
+        return the lowest cost. IPOPT finds a local optimum: on stiff ground the effort has
+        more than one local minimum in k.
 
     Returns
     -------
@@ -429,11 +437,29 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
                             speed=speed, settings=settings, allow_slip=allow_slip,
                             design=design or (),
                             design_regularization=design_regularization)  # validates
-    budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
-                         iterations=math.inf if max_iterations is None else max_iterations)
-    return _solve_by_routes(problem, guess, resimulate_check=resimulate_check,
-                            functions=functions or load_functions(), budget=budget,
-                            replay_settings=replay_settings)
+    if not (isinstance(design_starts, int) and design_starts >= 1):
+        raise ValueError(f"design_starts = {design_starts!r} must be an integer >= 1")
+    functions = functions or load_functions()
+
+    def from_start(start: dict) -> StrideSolution:
+        budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
+                             iterations=math.inf if max_iterations is None else max_iterations)
+        return _solve_by_routes(replace(problem, design_start=start), guess,
+                                resimulate_check=resimulate_check, functions=functions,
+                                budget=budget, replay_settings=replay_settings)
+
+    if not problem.design or design_starts == 1:
+        return from_start({})
+    found, failure = [], None
+    for start in design_starts_of(problem.design, design_starts):
+        try:
+            found.append(from_start(start))
+        except OcpFailed as exc:
+            failure = exc
+    if not found:
+        raise failure
+    return min(found, key=lambda s: s.cost + regularisation_value(
+        s.robot, robot, problem.design, problem.design_regularization))
 
 
 @dataclass(frozen=True, kw_only=True)

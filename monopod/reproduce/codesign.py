@@ -5,8 +5,8 @@ moderate / soft ground, mean speed SPEED_MPS), without and with permanent deform
 in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
-  (monopod.ocp.solve_stride's `design`), and with k and the leg damping b_l free
-  (B_L_BOUNDS); the effort beside the nominal robot's (Table 4);
+  (monopod.ocp.solve_stride's `design`, from CODESIGN_STARTS starts), and with k and the
+  leg damping b_l free (B_L_BOUNDS); the effort beside the nominal robot's (Table 4);
 - checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', SWEEP_KS, on
   the sweep engine) must bracket the co-designed k, and the co-designed effort must be at
   most the sweep's minimum (within BRACKET_TOLERANCE);
@@ -46,6 +46,9 @@ B_L_BOUNDS = (0.0, 40.0)
 """Bounds of the leg damping b_l (Ns/m)."""
 SWEEP_KS = tuple(sorted({*np.geomspace(*K_BOUNDS, 12).round(1), TABLE4_ROBOT.k}))
 """The fixed-k sweep's leg springs (N/m): 12 values geometric over K_BOUNDS, and Table 4's."""
+CODESIGN_STARTS = 3
+"""Starts of each co-design spread over the bounds (solve_stride's design_starts): the
+effort has more than one local minimum in k."""
 BRACKET_TOLERANCE = 0.01
 """The co-designed effort may exceed the fixed-k sweep's minimum by this fraction."""
 CLOSED_LOOP_CONTROLLERS = ("xmp2_robust",)
@@ -158,9 +161,11 @@ def closed_loop_effort(run) -> dict:
 
 
 def _solve(robot, terrain, h_des: float, design: dict | None):
-    """solve_stride at the case's set point, or (None, the failure's message)."""
+    """solve_stride at the case's set point (a design from CODESIGN_STARTS starts), or
+    (None, the failure's message)."""
     try:
-        return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design), None
+        return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design,
+                            design_starts=CODESIGN_STARTS if design else 1), None
     except OcpFailed as exc:
         return None, f"{exc.status}: {str(exc)[:300]}"
 
