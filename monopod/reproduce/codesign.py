@@ -167,7 +167,7 @@ def _solve(robot, terrain, h_des: float, design: dict | None):
         return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design,
                             design_starts=CODESIGN_STARTS if design else 1), None
     except OcpFailed as exc:
-        return None, f"{exc.status}: {str(exc)[:300]}"
+        return None, f"no stride found: {exc.cause} ({exc.explanation()})"
 
 
 def _case(name: str, lam: float, h_des: float, rows) -> dict:

@@ -1,8 +1,8 @@
 """The numbers published in reproduction/summary.json are what the code gives today: each
 reproduction, run again into a scratch folder, gives its committed summary to 1e-9 relative
 (wall-clock times aside). A change that moves a number must regenerate its key
-(`make reproduce FIGS=<key>`) and say why in the commit. The envelope and the controller
-maps take minutes on the sweep engine and are left to `make reproduce`."""
+(`make reproduce FIGS=<key>`) and say why in the commit. The envelope, the controller
+maps and the co-design take minutes on the sweep engine and are left to `make reproduce`."""
 import importlib
 import json
 import shutil
@@ -16,7 +16,7 @@ from tests.helpers.summaries import differences
 ROOT = Path(__file__).resolve().parents[2]
 FAST_KEYS = ("fig2", "fig4", "fig6", "fig7", "fig11", "fig13")          # about 1 s each
 SLOW_KEYS = ("fig10", "fig12", "ocp", "ocp_transition", "stability")   # 8-40 s each
-NOT_RERUN = ("envelope", "map_xmp2", "map_xmp2_quick")
+NOT_RERUN = ("envelope", "map_xmp2", "map_xmp2_quick", "codesign")
 
 
 def test_every_key_is_rerun_or_named_as_not():
