@@ -203,6 +203,10 @@ BAD_STUDIES = [
     ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n',
      "duration is for kind simulate"),
     ('[study]\nname="b"\nkind="sim"\n', "kind"),
+    ('[study]\nname="b"\nkind="optimize"\n[fixed]\nterrain="soft"\nh_des=0.33\n'
+     'xdot_des=0.8\n[grid]\nk=[1.2e4, -5.0]\n', r"point 2 of 2.*k = -5"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\nterrain="soft"\n'
+     'h_des=0.33\nxdot_des=0.8\n[grid]\nb_l=[3.0]\n', "b_l is for kind optimize"),
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\nh_des=[0.33]\nxdot_des=[0.5]\n',
      "unknown key 'xdot_des'"),
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\n', "h_des is not set"),
@@ -389,6 +393,14 @@ def test_keep_runs_stores_each_full_result(client, tmp_path):
         result = SimResult.load(tmp_path / store.RUNS_DIR / f"{row['key']}.npz")
         assert result.t[-1] == pytest.approx(1.0)
         assert float(np.max(np.abs(result.tau))) == pytest.approx(row["max_abs_torque_Nm"])
+
+
+def test_an_optimize_point_carries_the_robots_leg():
+    study = study_from_dict({"study": {"name": "legs", "kind": "optimize"},
+                             "fixed": {"terrain": "stiff", "h_des": 0.32, "xdot_des": 0.8},
+                             "grid": {"k": [6000.0, 12000.0]}})
+    assert [(p["k"], p["b_l"]) for p in study.points] == [(6000.0, 3.0), (12000.0, 3.0)]
+    assert spec.optimize_robot(study.points[0]).k == 6000.0
 
 
 @pytest.mark.slow
