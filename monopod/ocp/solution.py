@@ -256,20 +256,21 @@ class StrideSolution:
                  status=self.status, iterations=self.iterations,
                  solve_time_s=self.solve_time_s, resimulation_defect=self.resimulation_defect,
                  phases=np.array(self.phases), in_place=self.in_place, speed=self.speed,
-                 **self._robot_fields())
+                 **robot_fields(getattr(self, "robot", None), getattr(self, "design", ())))
 
-    def _robot_fields(self) -> dict:
-        """The robot's parameters and the design's names and bounds for save (none when
-        the robot is unknown)."""
-        if self.robot is None:
-            return {}
-        r = self.robot
-        return {"robot_parameters": np.array([*r.vector(), r.tau_max]),
-                "robot_parameter_names": np.array(["M", "m_l", "I_l", "L", "k", "b_l", "b_h",
-                                                   "g", "tau_max"]),
-                "design_names": np.array([name for name, _, _ in self.design], dtype=str),
-                "design_bounds": np.array([[lo, hi] for _, lo, hi in self.design],
-                                          dtype=float).reshape(-1, 2)}
+
+def robot_fields(robot: DetailedModelParams | None, design: tuple) -> dict:
+    """A stride's robot parameters and its design's names and bounds as StrideSolution.save
+    writes them (none when the robot is unknown)."""
+    if robot is None:
+        return {}
+    r = robot
+    return {"robot_parameters": np.array([*r.vector(), r.tau_max]),
+            "robot_parameter_names": np.array(["M", "m_l", "I_l", "L", "k", "b_l", "b_h", "g",
+                                               "tau_max"]),
+            "design_names": np.array([name for name, _, _ in design], dtype=str),
+            "design_bounds": np.array([[lo, hi] for _, lo, hi in design],
+                                      dtype=float).reshape(-1, 2)}
 
 
 class WarmStartError(RuntimeError):
