@@ -158,7 +158,7 @@ class RobotDesign:
             opti.set_initial(self.variables[name], value)
 
     def regularisation(self, weight: float) -> ca.MX | float:
-        """weight Σ ((p − p⁰) / (hi − lo))² over the design (the module docstring)."""
+        """The regularisation weight Σ ((p − p⁰) / (hi − lo))² (the module docstring)."""
         if weight == 0:
             return 0.0
         return weight * sum(((self.physical[name] - getattr(self.robot, name)) / (hi - lo)) ** 2

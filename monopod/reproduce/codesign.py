@@ -6,8 +6,9 @@ in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
   (monopod.ocp.solve_stride's `design`, from CODESIGN_STARTS starts), and with k and the
-  leg damping b_l free (B_L_BOUNDS); the effort beside the nominal robot's (Table 4);
-- checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', SWEEP_KS, on
+  leg damping b_l free (B_L_BOUNDS; from those starts and from the spring's optimum); the
+  effort beside the nominal robot's (Table 4);
+- checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', sweep_ks, on
   the sweep engine) must bracket the co-designed k, and the co-designed effort must be at
   most the sweep's minimum (within BRACKET_TOLERANCE);
 - the closed loop with the co-designed robot: each controller of CLOSED_LOOP_CONTROLLERS at
@@ -40,12 +41,23 @@ SET_POINTS = tuple((seg.terrain.name, seg.h_des) for seg in FIG10.segments)
 SPEED_MPS = FIG10.segments[0].xdot_des
 """Fig. 10's forward-speed set point (m/s), held as the stride's mean speed."""
 MAX_LAMBDAS = (1.0, 2.0)
-K_BOUNDS = (3000.0, 48000.0)
-"""Bounds of the leg spring k (N/m): a quarter to four times Table 4's 12 kN/m."""
+K_BOUNDS = {"stiff": (4000.0, 48000.0), "moderate": (2500.0, 25000.0),
+            "soft": (1500.0, 12000.0)}
+"""Bounds of the leg spring k (N/m) per ground, a decade or more around Table 4's 12 kN/m,
+narrowed where the ground's optimum is not: above them on the softer grounds the fixed-k
+solves (and the co-designs' starts) fail after their whole route budget (minutes each on
+a shared machine) with deforming ground."""
 B_L_BOUNDS = (0.0, 40.0)
 """Bounds of the leg damping b_l (Ns/m)."""
-SWEEP_KS = tuple(sorted({*np.geomspace(*K_BOUNDS, 12).round(1), TABLE4_ROBOT.k}))
-"""The fixed-k sweep's leg springs (N/m): 12 values geometric over K_BOUNDS, and Table 4's."""
+SWEEP_POINTS = 12
+"""Fixed k per ground, geometric over its K_BOUNDS (Table 4's k besides when inside)."""
+
+
+def sweep_ks(terrain: str) -> tuple[float, ...]:
+    """The fixed-k sweep's leg springs (N/m) on a Table-3 ground: SWEEP_POINTS geometric over
+    its K_BOUNDS, and Table 4's k."""
+    lo, hi = K_BOUNDS[terrain]
+    return tuple(sorted({*np.geomspace(lo, hi, SWEEP_POINTS).round(1), TABLE4_ROBOT.k}))
 CODESIGN_STARTS = 3
 """Starts of each co-design spread over the bounds (solve_stride's design_starts): the
 effort has more than one local minimum in k."""
@@ -71,14 +83,16 @@ def case_terrain(name: str, max_lambda: float):
 
 
 def case_key(name: str, max_lambda: float) -> str:
+    """A case's key in the summary: 'terrain, max lambda λ'."""
     return f"{name}, max lambda {max_lambda:g}"
 
 
 def study() -> dict:
-    """The fixed-k sweep (monopod.sweep.study_from_dict's form): every case × SWEEP_KS."""
+    """The fixed-k sweep (monopod.sweep.study_from_dict's form): every case × its ground's
+    sweep_ks."""
     points = [{"terrain": name, "max_lambda": lam, "h_des": h, "xdot_des": SPEED_MPS,
                "k": float(k), "objective": "effort"}
-              for name, lam, h in cases() for k in SWEEP_KS]
+              for name, lam, h in cases() for k in sweep_ks(name)]
     return {"study": {"name": "codesign: fixed-k optimal strides", "kind": "optimize"},
             "points": points}
 
@@ -136,7 +150,7 @@ def stance_energy(stride) -> dict:
 
 
 def with_series_stiffness(energy: dict, robot, terrain) -> dict:
-    """energy plus ground_stiffness_Npm and series_stiffness_Npm (stance_energy)."""
+    """The energy dict with ground_stiffness_Npm and series_stiffness_Npm (stance_energy)."""
     n, force = terrain.n, energy["peak_force_N"]
     # (18) at rest, F = λ k_g y^n: dF/dy = n (λ k_g)^{1/n} F^{(n−1)/n}, λ = 1 on fresh ground
     ground = n * terrain.k_g ** (1 / n) * force ** ((n - 1) / n)
@@ -160,12 +174,12 @@ def closed_loop_effort(run) -> dict:
             "speed_error_mps": errors["speed_error_mps"]}
 
 
-def _solve(robot, terrain, h_des: float, design: dict | None):
-    """solve_stride at the case's set point (a design from CODESIGN_STARTS starts), or
-    (None, the failure's message)."""
+def _solve(robot, terrain, h_des: float, design: dict | None, starts: int = CODESIGN_STARTS):
+    """solve_stride at the case's set point (a design from `starts` starts), or (None, the
+    failure's message)."""
     try:
         return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design,
-                            design_starts=CODESIGN_STARTS if design else 1), None
+                            design_starts=starts if design else 1), None
     except OcpFailed as exc:
         return None, f"no stride found: {exc.cause} ({exc.explanation()})"
 
@@ -182,9 +196,16 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
            "nominal_effort": nominal_effort,
            "sweep": {"k": ks.tolist(), "effort": [None if not math.isfinite(e) else e
                                                   for e in efforts]}}
-    strides = {}
-    for label, design in (("k", {"k": K_BOUNDS}), ("k_b_l", {"k": K_BOUNDS, "b_l": B_L_BOUNDS})):
+    strides, k_bounds = {}, K_BOUNDS[name]
+    designs = {"k": {"k": k_bounds}, "k_b_l": {"k": k_bounds, "b_l": B_L_BOUNDS}}
+    for label, design in designs.items():
         stride, error = _solve(TABLE4_ROBOT, terrain, h_des, design)
+        if label == "k_b_l" and strides["k"] is not None:
+            # also from the spring's own optimum: the diagonal starts may miss its basin
+            other, _ = _solve(TABLE4_ROBOT.with_(k=strides["k"].robot.k), terrain, h_des,
+                              design, starts=1)
+            if other is not None and (stride is None or other.effort < stride.effort):
+                stride, error = other, None
         strides[label] = stride
         out[label] = (None if stride is None else
                       {"k": stride.robot.k, "b_l": stride.robot.b_l, "effort": stride.effort,
@@ -193,7 +214,7 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
                                              if nominal_effort else None),
                        "resimulation_defect": stride.resimulation_defect,
                        "period_s": stride.period, "stance_time_s": stride.stance_time,
-                       "guess_source": stride.guess_source,
+                       "phases": list(stride.phases), "guess_source": stride.guess_source,
                        "energy": with_series_stiffness(stance_energy(stride), stride.robot,
                                                        terrain)})
         out[f"{label}_error"] = error
@@ -222,7 +243,8 @@ def _figure(points: list[dict], out_dir: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(SET_POINTS), figsize=(4.2 * len(SET_POINTS), 3.8),
-                             sharey=False)
+                             squeeze=False)
+    axes = axes[0]
     colours = {1.0: "C0", 2.0: "C3"}
     for ax, (name, h_des) in zip(axes, SET_POINTS, strict=True):
         for p in (p for p in points if p["terrain"] == name):
@@ -289,61 +311,119 @@ def _closed_loop_sentence(points: list[dict]) -> str:
     return ". ".join(parts)
 
 
+def _elastic_k(elastic: list[dict], terrain: str) -> float:
+    """The co-designed k (N/m) of a ground without deformation; NaN when not solved."""
+    return next((p["k"]["k"] for p in elastic if p["terrain"] == terrain), math.nan)
+
+
+def _spread(values: list[float]) -> float:
+    """The ratio max / min of positive values (1: all equal)."""
+    return max(values) / min(values)
+
+
+def _energy_sentence(p: dict) -> str:
+    """Nominal → co-designed (k) series stiffness and stance losses of one case."""
+    nominal, mine = p["nominal_energy"], p["k"]["energy"]
+    if nominal is None:
+        return (f"{p['terrain']} max λ {p['max_lambda']:g}: co-designed series stiffness "
+                f"{mine['series_stiffness_Npm']:.0f} N/m, ground loss "
+                f"{mine['ground_loss_J']:.3f} J, leg damper {mine['leg_damping_loss_J']:.3f} J "
+                "per stance (no nominal stride)")
+    return (f"{p['terrain']} max λ {p['max_lambda']:g}: series stiffness "
+            f"{nominal['series_stiffness_Npm']:.0f} → {mine['series_stiffness_Npm']:.0f} N/m, "
+            f"ground loss {nominal['ground_loss_J']:.3f} → {mine['ground_loss_J']:.3f} J, leg "
+            f"damper {nominal['leg_damping_loss_J']:.3f} → {mine['leg_damping_loss_J']:.3f} J "
+            "per stance")
+
+
+def _loss_trend(energy: list[dict]) -> str:
+    """Where the co-designed leg cut or raised the ground's loss per stance."""
+    with_nominal = [p for p in energy if p["nominal_energy"]]
+    cut = [p for p in with_nominal
+           if p["k"]["energy"]["ground_loss_J"] < p["nominal_energy"]["ground_loss_J"]]
+    softer = [p for p in cut if p["k"]["k"] < TABLE4_ROBOT.k]
+    if not with_nominal:
+        return ""
+    names = ", ".join(f"{p['terrain']} max λ {p['max_lambda']:g}" for p in cut)
+    return (f"The co-designed leg lowers the ground's loss in {len(cut)} of {len(with_nominal)} "
+            "cases" + (f" ({names})" if cut else "")
+            + (f", with a softer leg than Table 4's in {len(softer)} of them: in series, the "
+               "softer spring takes more of the deflection and returns it, the ground takes "
+               "less of it at a lower force and dissipates less. " if cut else ". "))
+
+
 def _discussion(points: list[dict], summary: dict) -> str:
     """What the numbers show, from the numbers."""
-    elastic = [p for p in points if p["max_lambda"] == 1.0 and p["k"]]
-    order = sorted(elastic, key=lambda p: TABLE3_TERRAINS[p["terrain"]].k_g)
-    trend = ", ".join(f"{p['terrain']} (k_g {TABLE3_TERRAINS[p['terrain']].k_g:.0f}) k* "
-                      f"{p['k']['k']:.0f} N/m, series stiffness "
-                      f"{p['k']['energy']['series_stiffness_Npm']:.0f} N/m, ground tangent "
-                      f"stiffness {p['k']['energy']['ground_stiffness_Npm']:.0f} N/m, ground "
-                      f"loss {p['k']['energy']['ground_loss_J']:.3f} J per stance"
-                      for p in order)
-    ks = [p["k"]["k"] for p in order]
-    if len(ks) >= 2:
-        direction = ("softer ground wants a stiffer leg" if ks[0] > ks[-1] else
-                     "softer ground wants a softer leg" if ks[0] < ks[-1] else
+    solved = [p for p in points if p["k"]]
+    elastic = sorted((p for p in solved if p["max_lambda"] == 1.0),
+                     key=lambda p: -TABLE3_TERRAINS[p["terrain"]].k_g)   # stiff first
+    text = [
+        "Co-design of the leg with the stride (monopod.ocp.solve_stride's design) at Fig. 10's "
+        f"set point of each Table-3 ground ({SPEED_MPS} m/s mean speed, no slip), minimum "
+        "effort ∫τ² dt per stride (N² m² s): the leg spring k alone in "
+        + ", ".join(f"[{lo:g}, {hi:g}] N/m on {name}" for name, (lo, hi) in K_BOUNDS.items())
+        + f" ground ({CODESIGN_STARTS} starts), then k with the leg damping b_l in "
+        f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m; checked against {SWEEP_POINTS} fixed-k "
+        "optimal strides per case (and Table 4's k) on the sweep engine. Per case: "
+        + "; ".join(_case_sentence(p) for p in points) + "."]
+    if len(elastic) >= 2:
+        ks = [p["k"]["k"] for p in elastic]
+        series = [p["k"]["energy"]["series_stiffness_Npm"] for p in elastic]
+        direction = ("softer ground wants a softer leg" if ks[-1] < ks[0] else
+                     "softer ground wants a stiffer leg" if ks[-1] > ks[0] else
                      "the ground does not move the optimum")
-    else:
-        direction = "too few cases solved to compare grounds"
-    deforming = [p for p in points if p["max_lambda"] > 1 and p["k"]]
-    deform_text = "; ".join(
-        f"{p['terrain']}: k* {p['k']['k']:.0f} N/m (elastic ground "
-        + _fmt(next((q["k"]["k"] for q in elastic if q["terrain"] == p["terrain"]), None), ".0f")
-        + f"), ground loss {p['k']['energy']['ground_loss_J']:.3f} J per stance"
-        for p in deforming)
-    nominal_losses = "; ".join(
-        f"{p['terrain']} max λ {p['max_lambda']:g}: nominal ground loss "
-        f"{p['nominal_energy']['ground_loss_J']:.3f} J, leg damper "
-        f"{p['nominal_energy']['leg_damping_loss_J']:.3f} J per stance"
-        for p in points if p["nominal_energy"])
-    damping = [p["k_b_l"]["b_l"] for p in points if p["k_b_l"]]
-    return (
-        "Co-design of the leg with the stride (monopod.ocp.solve_stride's design: the leg "
-        f"spring k in [{K_BOUNDS[0]:g}, {K_BOUNDS[1]:g}] N/m, then also the leg damping b_l in "
-        f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m) at Fig. 10's set point of each Table-3 "
-        f"ground ({SPEED_MPS} m/s mean speed), minimum effort ∫τ² dt per stride. Per case: "
-        + "; ".join(_case_sentence(p) for p in points) + ". "
-        f"On elastic ground, from stiff to soft: {trend}: {direction}. The leg and the ground "
-        "are two springs in series under the same force; the stride's timing (the stance "
-        "time of the body's bounce) is set by their series stiffness, and the hip torque is "
-        "cheapest when the bounce returns the energy the stance takes without the actuator "
-        "pumping it back. Energy the stance takes: the ground's damping (Hunt–Crossley b_g y^n "
-        "ẏ, (17)-(18)) and the leg damper b_l l̇²; a stiffer leg on soft ground makes the "
-        "ground take more of the deflection (and dissipate more), a softer leg keeps the "
-        "deflection in the leg spring, which returns it. "
-        + (f"Nominal robot: {nominal_losses}. " if nominal_losses else "")
-        + (f"On deforming ground (max λ 2): {deform_text}; there the crater's work is lost "
-           "for good at every impact (the restitution branch of (18) is steeper, λ_r > λ_c), "
-           "so the optimum shifts the deflection into the leg. " if deform_text else "")
-        + (f"With b_l free the optimum damping is {', '.join(f'{b:.3g}' for b in damping)} "
-           "Ns/m: the leg damper only takes energy the hip must put back, so it goes to its "
-           "lower bound wherever the stride needs no damping to stay periodic. "
-           if damping else "")
-        + "Closed loop at the same set point, nominal robot beside the co-designed (k, b_l) "
-        f"robot: {_closed_loop_sentence(points)}. "
-        f"The sweep and the co-designs took {summary['time_s']:.0f} s "
-        f"({summary['sweep_time_s']:.0f} s sweep on {summary['workers']} workers).")
+        text.append(
+            "Without permanent deformation, from stiff to soft ground ("
+            + ", ".join(f"{p['terrain']}: k_g {TABLE3_TERRAINS[p['terrain']].k_g:.0f} N/m^1.5, "
+                        f"k* {p['k']['k']:.0f} N/m, ground tangent stiffness at the peak "
+                        f"force {p['k']['energy']['ground_stiffness_Npm']:.0f} N/m, series "
+                        f"stiffness {p['k']['energy']['series_stiffness_Npm']:.0f} N/m"
+                        for p in elastic)
+            + f"): {direction}. Leg and ground are two springs in series under one force, "
+            "1/k_s = 1/k + 1/k_ground; k* spans a factor "
+            f"{_spread(ks):.2f} over the grounds and the series stiffness k_s a factor "
+            f"{_spread(series):.2f}, so the optimum "
+            + ("does not keep the bounce's stiffness k_s (and with it the stance time) fixed "
+               "by stiffening the leg on soft ground: it softens the leg with the ground."
+               if _spread(series) > _spread(ks) or ks[-1] < ks[0] else
+               "keeps the bounce's series stiffness closer to fixed than the leg's."))
+    energy = [p for p in solved if p["k"]["energy"]]
+    if energy:
+        text.append("Where the stance's energy goes, Table 4's leg → the co-designed leg (the "
+                    "ground loss is −∫F_g ẏ_ft dt, the ground's damping (17)-(18) and on "
+                    "deforming ground the crater's work; the leg damper ∫b_l l̇² dt): "
+                    + "; ".join(_energy_sentence(p) for p in energy) + ". "
+                    + _loss_trend(energy) +
+                    "Every joule the stance loses the hip must put back within |τ| ≤ τ_max, "
+                    "and τ² grows faster than the work it does: the co-design trades the leg "
+                    "spring's stiffness against these losses and against the leg's swing.")
+    deforming = [p for p in solved if p["max_lambda"] > 1]
+    if deforming:
+        text.append(
+            "With permanent deformation (max λ 2): "
+            + "; ".join(f"{p['terrain']}: k* {p['k']['k']:.0f} N/m (without deformation "
+                        f"{_elastic_k(elastic, p['terrain']):.0f}), "
+                        f"{sum(ph.startswith('recompression') for ph in p['k']['phases'])} "
+                        "recompression(s) in its stance"
+                        for p in deforming)
+            + ". The restitution branch of (18) is steeper (λ_r > λ_c), so the crater's share "
+            "of the deflection is lost at every impact; and the fixed-k curves jump where the "
+            "stance's number of recompressions changes (each count is its own stride family, "
+            "the transcription models one at a time): the co-design moves within the family "
+            "its start lands in, which is why it is checked against the sweep.")
+    damping = [p["k_b_l"] for p in solved if p["k_b_l"]]
+    if damping:
+        lower = sum(d["b_l"] <= B_L_BOUNDS[0] + 1e-9 for d in damping)
+        text.append(f"With b_l free, it ends on its lower bound {B_L_BOUNDS[0]:g} Ns/m in "
+                    f"{lower} of {len(damping)} cases (b_l: "
+                    + ", ".join(f"{d['b_l']:.3g}" for d in damping) + " Ns/m): the leg "
+                    "damper only takes energy that the hip must put back.")
+    text.append("Closed loop at the same set point, Table 4's robot beside the co-designed "
+                f"(k, b_l) robot, effort ∫τ² dt per stride over the last {TAIL_GAITS} strides "
+                f"of {CLOSED_LOOP_DURATION_S:g} s: {_closed_loop_sentence(points)}.")
+    text.append(f"The whole key took {summary['time_s']:.0f} s, its sweep "
+                f"{summary['sweep_time_s']:.0f} s on {summary['workers']} workers.")
+    return " ".join(text)
 
 
 def run(out_dir: Path) -> FigureResult:
@@ -371,8 +451,10 @@ def run(out_dir: Path) -> FigureResult:
     _figure(points, out_dir)
     checks = [p["check"] for p in points if p["check"] and p["check"]["brackets"] is not None]
     summary = {"cases": {case_key(p["terrain"], p["max_lambda"]): p for p in points},
-               "k_bounds_Npm": list(K_BOUNDS), "b_l_bounds_Nspm": list(B_L_BOUNDS),
-               "sweep_ks_Npm": list(SWEEP_KS), "bracket_tolerance": BRACKET_TOLERANCE,
+               "k_bounds_Npm": {name: list(b) for name, b in K_BOUNDS.items()},
+               "b_l_bounds_Nspm": list(B_L_BOUNDS),
+               "sweep_ks_Npm": {name: list(sweep_ks(name)) for name in K_BOUNDS},
+               "bracket_tolerance": BRACKET_TOLERANCE,
                "closed_loop_controllers": list(CLOSED_LOOP_CONTROLLERS),
                "all_bracketed": all(c["brackets"] for c in checks) if checks else None,
                "all_effort_ok": all(c["effort_ok"] for c in checks) if checks else None,
@@ -385,6 +467,6 @@ def run(out_dir: Path) -> FigureResult:
         ours="; ".join(_case_sentence(p) for p in points),
         comment=f"{len(checks)} of {len(points)} cases checked; all bracketed: "
                 f"{summary['all_bracketed']}, all within tolerance: {summary['all_effort_ok']}; "
-                f"{len(SWEEP_KS)} fixed k per case")]
+                f"{SWEEP_POINTS} fixed k per case and Table 4's")]
     return FigureResult(key="codesign", summary=summary, rows=rows,
                         discussion=_discussion(points, summary), figures=[FIGURE])

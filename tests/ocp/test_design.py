@@ -50,7 +50,8 @@ def test_without_a_design_the_nlp_has_no_design_variables():
     designed = StrideProblem(TABLE4_ROBOT, STIFF, H_DES, SPEED, design={"k": (1e3, 4e4)})
     functions = load_functions()
     assert collocation_nlp(plain, functions).design is None
-    assert collocation_nlp(designed, functions).opti.nx == collocation_nlp(plain, functions).opti.nx + 1
+    extra = collocation_nlp(designed, functions).opti.nx - collocation_nlp(plain, functions).opti.nx
+    assert extra == 1
 
 
 @pytest.fixture(scope="module")
