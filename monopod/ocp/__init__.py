@@ -7,7 +7,8 @@ NLP per structure) and its solution (monopod.ocp.solver: guess onto the mesh, IP
 extraction); the named state layout of each phase is in monopod.ocp.layout; initial guesses
 (the spring-mass stride of the set point, simulated strides, saved strides) in
 monopod.ocp.guesses; the open-loop replay in the simulator in monopod.ocp.resimulation;
-figures in monopod.ocp.plots; `solve_stride` (monopod.ocp.stride) ties them together;
+figures in monopod.ocp.plots; robot parameters as design variables (co-design) in
+monopod.ocp.design; `solve_stride` (monopod.ocp.stride) ties them together;
 monopod.ocp.transition joins strides into transitions; monopod.ocp.envelope searches the
 mean speeds with a stride, monopod.ocp.feasibility answers for a set point
 (Envelope.load(...).verdict(...) on the envelope's grid: 'stride', 'none_found' or

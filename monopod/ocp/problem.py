@@ -45,6 +45,8 @@ The problem (what monopod.ocp.transcription turns into an NLP):
   apex height and forward speed targets); x_ft(0) = 0. Periodicity: the end state equals
   the start state except x_ft, which shifts by the stride length.
 - Torque: piecewise constant in time, |τ| ≤ τ_max.
+- Design (optional, StrideProblem.design): robot parameters of Table 4 as bounded decision
+  variables beside the stride (monopod.ocp.design); τ_max stays a constant bound.
 
 Objectives:
 - `effort`: ∫ τ² dt (N² m² s).
