@@ -401,10 +401,13 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
         Weight of a pull of the design towards `robot` (monopod.ocp.design); 0, the
         default, is none.
     design_starts : int
-        With a design: solve from this many starts of the design variables spread over
-        their bounds (design.design_starts; 1, the default: the robot's own values) and
-        return the lowest cost. IPOPT finds a local optimum: on stiff ground the effort has
-        more than one local minimum in k.
+        With a design: solve from this many starts spread over the bounds
+        (design.design_starts; 1, the default: the robot's own values) and return the
+        lowest cost. A start is the robot at the start's values, whose guesses (the
+        spring-mass stride, x-MP-II's) start the routes; with design_regularization only
+        the design variables start there. IPOPT finds a local optimum: on stiff ground the
+        effort has more than one local minimum in k, and on deforming ground each number of
+        recompressions in the stance is a stride family of its own.
 
     Returns
     -------
@@ -444,7 +447,11 @@ def solve_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdo
     def from_start(start: dict) -> StrideSolution:
         budget = RouteBudget(seconds=math.inf if budget_s is None else float(budget_s),
                              iterations=math.inf if max_iterations is None else max_iterations)
-        return _solve_by_routes(replace(problem, design_start=start), guess,
+        # unregularised, a start is the robot at the start's values (its guesses too)
+        begin = replace(problem, design_start=start,
+                        **({"robot": robot.with_(**start)}
+                           if start and problem.design_regularization == 0 else {}))
+        return _solve_by_routes(begin, guess,
                                 resimulate_check=resimulate_check, functions=functions,
                                 budget=budget, replay_settings=replay_settings)
 

@@ -5,9 +5,9 @@ moderate / soft ground, mean speed SPEED_MPS), without and with permanent deform
 in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
-  (monopod.ocp.solve_stride's `design`, from CODESIGN_STARTS starts), and with k and the
-  leg damping b_l free (B_L_BOUNDS; from those starts and from the spring's optimum); the
-  effort beside the nominal robot's (Table 4);
+  (monopod.ocp.solve_stride's `design`, from CODESIGN_STARTS starts and from Table 4's
+  optimal stride), and with k and the leg damping b_l free (B_L_BOUNDS; from those starts
+  and from the spring's co-designed stride); the effort beside the nominal robot's;
 - checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', sweep_ks, on
   the sweep engine) must bracket the co-designed k, and the co-designed effort must be at
   most the sweep's minimum (within BRACKET_TOLERANCE);
@@ -58,7 +58,7 @@ def sweep_ks(terrain: str) -> tuple[float, ...]:
     its K_BOUNDS, and Table 4's k."""
     lo, hi = K_BOUNDS[terrain]
     return tuple(sorted({*np.geomspace(lo, hi, SWEEP_POINTS).round(1), TABLE4_ROBOT.k}))
-CODESIGN_STARTS = 3
+CODESIGN_STARTS = 4
 """Starts of each co-design spread over the bounds (solve_stride's design_starts): the
 effort has more than one local minimum in k."""
 BRACKET_TOLERANCE = 0.01
@@ -174,11 +174,12 @@ def closed_loop_effort(run) -> dict:
             "speed_error_mps": errors["speed_error_mps"]}
 
 
-def _solve(robot, terrain, h_des: float, design: dict | None, starts: int = CODESIGN_STARTS):
-    """solve_stride at the case's set point (a design from `starts` starts), or (None, the
-    failure's message)."""
+def _solve(robot, terrain, h_des: float, design: dict | None, starts: int = CODESIGN_STARTS,
+           guess="auto"):
+    """solve_stride at the case's set point (a design from `starts` starts, from `guess`),
+    or (None, the failure's message)."""
     try:
-        return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design,
+        return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design, guess=guess,
                             design_starts=starts if design else 1), None
     except OcpFailed as exc:
         return None, f"no stride found: {exc.cause} ({exc.explanation()})"
@@ -196,14 +197,20 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
            "nominal_effort": nominal_effort,
            "sweep": {"k": ks.tolist(), "effort": [None if not math.isfinite(e) else e
                                                   for e in efforts]}}
+    nominal, _ = (_solve(TABLE4_ROBOT, terrain, h_des, None) if nominal_effort is not None
+                  else (None, None))
     strides, k_bounds = {}, K_BOUNDS[name]
     designs = {"k": {"k": k_bounds}, "k_b_l": {"k": k_bounds, "b_l": B_L_BOUNDS}}
     for label, design in designs.items():
         stride, error = _solve(TABLE4_ROBOT, terrain, h_des, design)
+        # more starts, each a stride family of its own (its recompressions): Table 4's
+        # optimal stride, and for (k, b_l) the spring's co-design itself (b_l = Table 4's
+        # there), from which the larger design can only improve
+        warm = [(TABLE4_ROBOT, nominal)] if nominal is not None else []
         if label == "k_b_l" and strides["k"] is not None:
-            # also from the spring's own optimum: the diagonal starts may miss its basin
-            other, _ = _solve(TABLE4_ROBOT.with_(k=strides["k"].robot.k), terrain, h_des,
-                              design, starts=1)
+            warm.append((strides["k"].robot, strides["k"]))
+        for robot, start in warm:
+            other, _ = _solve(robot, terrain, h_des, design, starts=1, guess=start)
             if other is not None and (stride is None or other.effort < stride.effort):
                 stride, error = other, None
         strides[label] = stride
@@ -220,8 +227,6 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
         out[f"{label}_error"] = error
     out["check"] = (bracket(ks, efforts, out["k"]["k"], out["k"]["effort"])
                     if out["k"] else None)
-    nominal, _ = (_solve(TABLE4_ROBOT, terrain, h_des, None) if nominal_effort is not None
-                  else (None, None))
     out["nominal_energy"] = (with_series_stiffness(stance_energy(nominal), TABLE4_ROBOT, terrain)
                              if nominal is not None else None)
     out["closed_loop"] = {}
