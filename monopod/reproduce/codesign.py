@@ -341,6 +341,36 @@ def _energy_sentence(p: dict) -> str:
             "per stance")
 
 
+def _recompressions(design: dict) -> int:
+    """Recompressions in a co-designed stride's stance (its phases)."""
+    return sum(ph.startswith("recompression") for ph in design["phases"])
+
+
+def _check_sentence(points: list[dict]) -> str:
+    """Which cases the fixed-k sweep does not confirm, and why it can happen."""
+    failed = [p for p in points if p["check"] and not (p["check"]["brackets"]
+                                                        and p["check"]["effort_ok"])]
+    if not failed:
+        return " The sweep confirms every co-designed spring."
+    return (" The sweep does not confirm " + "; ".join(
+        f"{p['terrain']} max λ {p['max_lambda']:g} (co-designed k {p['k']['k']:.0f} N/m, "
+        f"effort {p['k']['effort']:.4g}; the sweep's best {p['check']['effort_min']:.4g} at "
+        f"k {p['check']['k_min']:.0f} N/m, {_recompressions(p['k'])} "
+        "recompression(s) in the co-designed stance)" for p in failed)
+        + ": IPOPT's optimum is local, and the co-design ends where the stride family of "
+        "its start ends (below).")
+
+
+def _table4_sentence(solved: list[dict]) -> str:
+    """Where Table 4's leg spring is already the optimum (within 5 %)."""
+    close = [p for p in solved if abs(p["k"]["k"] / TABLE4_ROBOT.k - 1) < 0.05]
+    if not close:
+        return ""
+    return (" Table 4's spring k = 12 kN/m is within 5 % of the optimum on "
+            + ", ".join(f"{p['terrain']} max λ {p['max_lambda']:g}" for p in close)
+            + " ground: the paper's leg is tuned to that ground at this set point.")
+
+
 def _loss_trend(energy: list[dict]) -> str:
     """Where the co-designed leg cut or raised the ground's loss per stance."""
     with_nominal = [p for p in energy if p["nominal_energy"]]
@@ -350,7 +380,15 @@ def _loss_trend(energy: list[dict]) -> str:
     if not with_nominal:
         return ""
     names = ", ".join(f"{p['terrain']} max λ {p['max_lambda']:g}" for p in cut)
-    return (f"The co-designed leg lowers the ground's loss in {len(cut)} of {len(with_nominal)} "
+    stiffer = [p for p in with_nominal if p["k"]["k"] > TABLE4_ROBOT.k * 1.05]
+    damper = "; ".join(
+        f"{p['terrain']} max λ {p['max_lambda']:g}: {p['nominal_energy']['leg_damping_loss_J']:.3f}"
+        f" → {p['k']['energy']['leg_damping_loss_J']:.3f} J" for p in stiffer)
+    stiff_text = (f"Where the optimum is a stiffer leg than Table 4's, the leg compresses less "
+                  f"and its damper takes less ({damper}), at the price of more ground loss "
+                  "where the ground takes more of the deflection. " if stiffer else "")
+    return stiff_text + (
+            f"The co-designed leg lowers the ground's loss in {len(cut)} of {len(with_nominal)} "
             "cases" + (f" ({names})" if cut else "")
             + (f", with a softer leg than Table 4's in {len(softer)} of them: in series, the "
                "softer spring takes more of the deflection and returns it, the ground takes "
@@ -369,8 +407,8 @@ def _discussion(points: list[dict], summary: dict) -> str:
         + ", ".join(f"[{lo:g}, {hi:g}] N/m on {name}" for name, (lo, hi) in K_BOUNDS.items())
         + f" ground ({CODESIGN_STARTS} starts), then k with the leg damping b_l in "
         f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m; checked against {SWEEP_POINTS} fixed-k "
-        "optimal strides per case (and Table 4's k) on the sweep engine. Per case: "
-        + "; ".join(_case_sentence(p) for p in points) + "."]
+        "optimal strides per case (and Table 4's k) on the sweep engine (the table above, "
+        "per case)." + _check_sentence(points) + _table4_sentence(solved)]
     if len(elastic) >= 2:
         ks = [p["k"]["k"] for p in elastic]
         series = [p["k"]["energy"]["series_stiffness_Npm"] for p in elastic]
@@ -408,14 +446,16 @@ def _discussion(points: list[dict], summary: dict) -> str:
             "With permanent deformation (max λ 2): "
             + "; ".join(f"{p['terrain']}: k* {p['k']['k']:.0f} N/m (without deformation "
                         f"{_elastic_k(elastic, p['terrain']):.0f}), "
-                        f"{sum(ph.startswith('recompression') for ph in p['k']['phases'])} "
-                        "recompression(s) in its stance"
+                        f"{_recompressions(p['k'])} recompression(s) in its stance"
                         for p in deforming)
             + ". The restitution branch of (18) is steeper (λ_r > λ_c), so the crater's share "
-            "of the deflection is lost at every impact; and the fixed-k curves jump where the "
-            "stance's number of recompressions changes (each count is its own stride family, "
-            "the transcription models one at a time): the co-design moves within the family "
-            "its start lands in, which is why it is checked against the sweep.")
+            "of the deflection is lost at every impact. The fixed-k curves jump up where the "
+            "fixed-k stride's stance changes its number of recompressions (one below the jump, "
+            "none above it, on each deforming ground: the route that finds the stride replays "
+            "the stride of the same ground without deformation and models the recompressions "
+            "the replay shows). Each count is a stride family of its own, the transcription "
+            "models one at a time, and the co-design moves within the family its start lands "
+            "in: which is why it is checked against the sweep.")
     damping = [p["k_b_l"] for p in solved if p["k_b_l"]]
     if damping:
         lower = sum(d["b_l"] <= B_L_BOUNDS[0] + 1e-9 for d in damping)
@@ -428,7 +468,7 @@ def _discussion(points: list[dict], summary: dict) -> str:
                 f"of {CLOSED_LOOP_DURATION_S:g} s: {_closed_loop_sentence(points)}.")
     text.append(f"The whole key took {summary['time_s']:.0f} s, its sweep "
                 f"{summary['sweep_time_s']:.0f} s on {summary['workers']} workers.")
-    return " ".join(text)
+    return "\n\n".join(text)
 
 
 def run(out_dir: Path) -> FigureResult:
