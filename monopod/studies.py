@@ -324,12 +324,14 @@ def fall_time(result: SimResult, L: float) -> float | None:
     return float(result.t[idx[0]]) if idx.size else None
 
 
-def run_study(controller_name: str, study: Study, *, options=None, robot=None,
+def run_study(controller_name: str, study: Study, *, options=None,
+              robot: DetailedModelParams | SimpleModelParams | None = None,
+              controller_robot: DetailedModelParams | SimpleModelParams | None = None,
               **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller.
 
-    The robot is `robot_for` the study's terrain (all segments rigid, or all compliant). A
-    simulator failure is kept as the partial result with its message; a failure after a
+    The robot is `robot`, by default `robot_for` the study's terrain (all segments rigid, or
+    all compliant). A simulator failure is kept as the partial result with its message; a failure after a
     fall counts as the fall.
 
     Parameters
@@ -340,8 +342,12 @@ def run_study(controller_name: str, study: Study, *, options=None, robot=None,
     options : SimOptions, optional
         Simulator settings (defaults when None).
     robot : DetailedModelParams or SimpleModelParams, optional
-        The robot simulated (default: `robot_for` the terrain); the controller is designed
-        for `robot_for` the terrain, the nominal robot, either way.
+        The robot simulated (default: `robot_for` the terrain), of the terrain's model (a
+        Detailed Model on compliant ground, the Simple Model on rigid ground); e.g. a
+        co-designed `StrideSolution.robot`.
+    controller_robot : DetailedModelParams or SimpleModelParams, optional
+        The robot the controller is designed for (default: `robot`): the nominal robot
+        where the simulated one is a perturbed draw of it.
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -354,8 +360,14 @@ def run_study(controller_name: str, study: Study, *, options=None, robot=None,
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
     nominal = robot_for(study.segments[0].terrain)
     robot = nominal if robot is None else robot
+    controller_robot = robot if controller_robot is None else controller_robot
+    for name, value in (("robot", robot), ("controller_robot", controller_robot)):
+        if type(value) is not type(nominal):
+            raise ValueError(f"{name} = {value!r} must be a {type(nominal).__name__} on this "
+                             f"study's {'rigid' if next(iter(terrains)) else 'compliant'} "
+                             f"ground")
     first = study.segments[0]
-    controller = make_controller(controller_name, nominal,
+    controller = make_controller(controller_name, controller_robot,
                                  Targets(first.h_des, first.xdot_des), **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments, strict=True)))
@@ -372,7 +384,9 @@ def run_study(controller_name: str, study: Study, *, options=None, robot=None,
 
 def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_des: float,
                 h0: float | None = None, xdot0: float | None = None,
-                duration: float = 5.0, options=None, robot=None,
+                duration: float = 5.0, options=None,
+                robot: DetailedModelParams | SimpleModelParams | None = None,
+                controller_robot: DetailedModelParams | SimpleModelParams | None = None,
                 **controller_options) -> ClosedLoopRun:
     """One terrain with fixed set points (the run behind `monopod simulate`).
 
@@ -393,8 +407,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
         Simulated time (s).
     options : SimOptions, optional
         Simulator settings (defaults when None).
-    robot : DetailedModelParams or SimpleModelParams, optional
-        The robot simulated (run_study).
+    robot, controller_robot : DetailedModelParams or SimpleModelParams, optional
+        The robot simulated and the robot the controller is designed for (run_study).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -406,7 +420,7 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
     return run_study(controller_name, study, options=options, robot=robot,
-                     **controller_options)
+                     controller_robot=controller_robot, **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:

@@ -42,6 +42,7 @@ FIGURES: dict[str, str] = {
     "map_xmp2": "monopod.reproduce.map_xmp2",
     "map_xmp2_quick": "monopod.reproduce.map_xmp2_quick",
     "robustness": "monopod.reproduce.robustness",
+    "codesign": "monopod.reproduce.codesign",
 }
 """In running order: the maps judge their points by the envelope that runs before them."""
 

@@ -23,7 +23,12 @@ from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, 
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.sim import SimOptions
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
-from monopod.sweep.spec import EXTRA_DEFAULTS, ROBOT_KEYS, sensor_noise, told_options
+from monopod.sweep.spec import (
+    EXTRA_DEFAULTS,
+    ROBOT_KEYS,
+    sensor_noise,
+    told_options,
+)
 
 STATUSES = ("ok", "fell", "stopped", "error")
 """ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
@@ -55,8 +60,8 @@ def point_terrain(point: dict):
 
 
 def point_robot(point: dict, terrain):
-    """The robot a resolved simulate point runs: `robot_for` its terrain with the point's
-    robot_* values (spec.ROBOT_KEYS; kg, m, Nm, ...).
+    """The robot of a resolved simulate or optimize point: `robot_for` its terrain with the
+    point's robot_* values (spec.ROBOT_KEYS; kg, m, Nm, ...).
 
     Parameters
     ----------
@@ -189,6 +194,7 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
                       xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
                       duration=point["duration"], robot=robot,
+                      controller_robot=robot_for(terrain),
                       options=SimOptions(sensor_noise=noise) if noise is not None else None,
                       **told_options(point["controller"], point.get("told_terrain", ""),
                                      terrain))
@@ -280,7 +286,8 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     Parameters
     ----------
     point : dict
-        A resolved optimize point (terrain, h_des in m, xdot_des in m/s, objective).
+        A resolved optimize point (terrain, h_des in m, xdot_des in m/s, objective, the
+        robot_* values of the robot whose stride is solved: point_robot).
     keep_run : bool
         Also return the StrideSolution as .npz bytes.
 
@@ -296,21 +303,24 @@ def optimize_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     """
     terrain = point_terrain(point)
     h_des, xdot_des, objective = point["h_des"], point["xdot_des"], point["objective"]
+    robot = point_robot(point, terrain)
     row = {"status": "ok", "error": None, "optimal_cost": math.nan, "xmp2_cost": math.nan,
            "ratio": math.nan, "success": False, "solve_time_s": math.nan}
     try:
-        reference = xmp2_stride(TABLE4_ROBOT, terrain, h_des, xdot_des)
+        reference = xmp2_stride(robot, terrain, h_des, xdot_des)
     except WarmStartError as exc:
         reference, row["error"] = None, f"x-MP-II has no steady stride here ({exc})"
     try:
-        solution = solve_stride(TABLE4_ROBOT, terrain, h_des, xdot_des, objective=objective)
+        solution = solve_stride(robot, terrain, h_des, xdot_des, objective=objective)
     except OcpFailed as exc:
         row.update(status="stopped", error=f"OcpFailed (IPOPT status {exc.status}): {exc}",
                    solve_time_s=exc.solve_time_s)
         return row, None
     row.update(optimal_cost=solution.cost, success=True, solve_time_s=solution.solve_time_s)
     if reference is not None:
-        if reference.verdict(h_des, xdot_des) == "comparable":
+        if not hasattr(reference, objective):
+            row["error"] = f"x-MP-II's stride has no {objective} to compare"
+        elif reference.verdict(h_des, xdot_des) == "comparable":
             row["xmp2_cost"] = getattr(reference, objective)
             row["ratio"] = row["xmp2_cost"] / solution.cost
         else:

@@ -31,11 +31,13 @@ default effort); an envelope point is a terrain and `h_des`, with `allow_slip` (
 true) and the `held_gaits` that start its search besides its seeds (monopod.ocp.envelope
 searches its mean forward speeds). A key is set once per point: in [study], [fixed], and [grid]
 or the point's table.
-A simulate point may also set (EXTRA_KEYS) the simulated robot (`robot_M`, `robot_k`, ...:
-Table 4's fields; the controller is still designed for Table 4's robot), the terrain the
-controller is told (`told_terrain`, a preset, for a controller that takes one) and the sensor
-model (`sensor_length_m`, `sensor_speed_mps`, `sensor_angle_deg`, ..., `sensor_seed`:
-monopod.sim.sensors). Only the extra keys a study uses become its columns.
+A simulate or optimize point may also set (EXTRA_KEYS) the robot (`robot_M`, `robot_k`, ...:
+Table 4's fields; in a simulate point the robot simulated, whose controller is still designed
+for Table 4's robot; in an optimize point the robot whose stride is solved). A simulate point
+may also set the terrain the controller is told (`told_terrain`, a preset, for a controller
+that takes one) and the sensor model (`sensor_length_m`, `sensor_speed_mps`,
+`sensor_angle_deg`, ..., `sensor_seed`: monopod.sim.sensors). Only the extra keys a study
+uses become its columns.
 
 A random study adds draws to every point (`[random]`, see `random_spec`)::
 
@@ -113,14 +115,16 @@ ROBOT_KEYS = {"robot_M": ("M", "body mass (kg)"), "robot_m_l": ("m_l", "leg mass
               "robot_b_l": ("b_l", "leg damping (Ns/m)"),
               "robot_b_h": ("b_h", "hip damping (Nms/rad)"),
               "robot_tau_max": ("tau_max", "hip torque limit (Nm)")}
-"""Point key -> (DetailedModelParams field, meaning): the simulated robot's Table-4 values."""
+"""Point key -> (DetailedModelParams field, meaning): the robot's Table-4 values a simulate
+point (the robot simulated) or an optimize point (the robot whose stride is solved) changes."""
 SENSOR_KEYS = {"sensor_length_m": "length_m", "sensor_speed_mps": "speed_mps",
                "sensor_angle_deg": "angle_deg", "sensor_angular_rate_degps":
                "angular_rate_degps", "sensor_energy_j": "energy_j"}
 """Point key -> monopod.sim.sensors.SensorNoise.from_degrees keyword (the σ's)."""
 POINT_KEYS.update({
-    **{key: f"simulated robot: {text} (default Table 4's; the controller is designed for "
-            "Table 4's robot)" for key, (_, text) in ROBOT_KEYS.items()},
+    **{key: f"the robot's {text} (default Table 4's; simulate: the robot simulated, its "
+            "controller designed for Table 4's; optimize: the robot whose stride is solved)"
+       for key, (_, text) in ROBOT_KEYS.items()},
     "told_terrain": f"the terrain preset ({', '.join(TERRAIN_PRESETS)}) the controller is "
                     "told, for a controller that takes one (constructor option `terrain`; "
                     "the others measure the ground); default: the terrain simulated",
@@ -142,7 +146,8 @@ KIND_KEYS = {
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
-EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed")}
+EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed"),
+              "optimize": tuple(ROBOT_KEYS)}
 """The keys a point of a kind may also set; each is a column of the studies that use it."""
 EXTRA_DEFAULTS = {**{key: getattr(TABLE4_ROBOT, name) for key, (name, _) in ROBOT_KEYS.items()},
                   "told_terrain": "", **dict.fromkeys(SENSOR_KEYS, 0.0), "sensor_seed": 0}
@@ -444,7 +449,7 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
              "mu_s": terrain.mu_s, "mu_c": terrain.mu_c, "c_a": terrain.c_a, "n": terrain.n,
              "max_lambda": terrain_values.get("max_lambda", 1.0)}
     robot = robot_for(terrain)
-    if kind == "simulate":
+    if kind in ("simulate", "optimize"):
         simulated = _simulated_robot(values, robot, label)
         point.update({k: getattr(simulated, ROBOT_KEYS[k][0]) for k in ROBOT_KEYS if k in values})
         robot = simulated
@@ -482,11 +487,13 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
         point["objective"] = (_text(values, "objective", label, OBJECTIVES)
                               if "objective" in values else "effort")
         try:  # the optimal-control problem's own checks
-            validate_stride_problem(TABLE4_ROBOT, terrain, point["h_des"], point["xdot_des"],
+            validate_stride_problem(robot, terrain, point["h_des"], point["xdot_des"],
                                     point["objective"])
         except ValueError as exc:
             raise StudyError(f"{label}: {exc}") from None
-        return {c: point[c] for c in INPUT_COLUMNS[kind]}
+        return {**{c: point[c] for c in INPUT_COLUMNS[kind]},
+                **{k: point[k] for k in ROBOT_KEYS if k in point},
+                **({"sample": values["sample"]} if "sample" in values else {})}
     point["controller"] = (_text(values, "controller", label, tuple(CONTROLLERS))
                            if "controller" in values else DEFAULT_CONTROLLER)
     duration = _number(values, "duration", label)

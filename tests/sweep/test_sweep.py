@@ -13,7 +13,7 @@ from distributed import Client, LocalCluster
 
 from monopod import cli
 from monopod.ocp.envelope import HeldGait
-from monopod.params import MODERATE
+from monopod.params import MODERATE, TABLE4_ROBOT
 from monopod.studies import closed_loop
 from monopod.sweep import engine, parse_study, point, spec, store, study_from_dict
 from monopod.sweep.spec import StudyError
@@ -203,6 +203,11 @@ BAD_STUDIES = [
     ('[study]\nname="b"\nkind="optimize"\n[fixed]\nduration=1.0\n',
      "duration is for kind simulate"),
     ('[study]\nname="b"\nkind="sim"\n', "kind"),
+    ('[study]\nname="b"\nkind="optimize"\n[fixed]\nterrain="soft"\nh_des=0.33\n'
+     'xdot_des=0.8\n[grid]\nrobot_k=[1.2e4, -5.0]\n', r"point 2 of 2.*robot_k = -5"),
+    ('[study]\nname="b"\nkind="simulate"\nduration=1.0\n[fixed]\nterrain="soft"\n'
+     'h_des=0.33\nxdot_des=0.8\n[grid]\nobjective=["effort"]\n',
+     "objective is for kind optimize"),
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\nh_des=[0.33]\nxdot_des=[0.5]\n',
      "unknown key 'xdot_des'"),
     ('[study]\nname="e"\nkind="envelope"\n[grid]\nkg=[1e5]\n', "h_des is not set"),
@@ -389,6 +394,17 @@ def test_keep_runs_stores_each_full_result(client, tmp_path):
         result = SimResult.load(tmp_path / store.RUNS_DIR / f"{row['key']}.npz")
         assert result.t[-1] == pytest.approx(1.0)
         assert float(np.max(np.abs(result.tau))) == pytest.approx(row["max_abs_torque_Nm"])
+
+
+def test_an_optimize_point_carries_the_robots_leg():
+    study = study_from_dict({"study": {"name": "legs", "kind": "optimize"},
+                             "fixed": {"terrain": "stiff", "h_des": 0.32, "xdot_des": 0.8},
+                             "grid": {"robot_k": [6000.0, 12000.0]}})
+    assert [p["robot_k"] for p in study.points] == [6000.0, 12000.0]
+    assert "robot_b_l" not in study.columns
+    terrain = point.point_terrain(study.points[0])
+    assert point.point_robot(study.points[0], terrain).k == 6000.0
+    assert point.point_robot(study.points[0], terrain).b_l == TABLE4_ROBOT.b_l
 
 
 @pytest.mark.slow
