@@ -331,8 +331,8 @@ def run_study(controller_name: str, study: Study, *, options=None,
     """Simulate `study` under the named controller.
 
     The robot is `robot`, by default `robot_for` the study's terrain (all segments rigid, or
-    all compliant). A simulator failure is kept as the partial result with its message; a failure after a
-    fall counts as the fall.
+    all compliant). A simulator failure is kept as the partial result with its message; a
+    failure after a fall counts as the fall.
 
     Parameters
     ----------

@@ -39,7 +39,7 @@ def test_an_animation_alone_is_named_and_no_plot_is_claimed(tmp_path, capsys):
     assert cli.main(["optimize", "--terrain", "stiff", "--animate", str(animation)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert animation.is_file()
-    assert [line for line in lines if str(animation) in line][0].startswith(
+    assert next(line for line in lines if str(animation) in line).startswith(
         f"animation: {animation} (")
     written = [line.split("wrote ", 1)[1] for line in lines if "wrote " in line]
     assert all(Path(name).is_file() for name in written), written
