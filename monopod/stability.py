@@ -200,6 +200,9 @@ class _SteadyGait:
         section = np.array(_section(self.program, self.ctrl, self.slip)) + dx[2 + n_leg:]
         first = replace(self.program, gamma_td=section[0], stance_torque=section[1],
                         slip_duration=section[2] if self.slip else self.program.slip_duration)
+        if first.gamma_ref is not None:   # a reference lands at γ_td: shift it with γ_td
+            first = replace(first, gamma_ref=first.gamma_ref.shifted(
+                section[0] - self.program.gamma_td))
         inner = copy.deepcopy(self.ctrl)
         if hasattr(inner, "set_memory"):
             inner.set_memory(section[3 if self.slip else 2:])
@@ -240,7 +243,8 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
         raise ValueError(f"settle_gaits = {settle_gaits!r} must be an int >= 5")
     options = options or SimOptions()
     targets = Targets(float(h_des), float(xdot_des))
-    recording = _Recording(make_controller(controller, robot, targets), snapshots=True)
+    recording = _Recording(make_controller(controller, robot, targets, terrain=terrain),
+                           snapshots=True)
     settle = simulate(robot, terrain, recording, flight_state(robot, h_des, xdot_des), 60.0,
                       targets, options=replace(options, max_gaits=settle_gaits))
     _check_standing(settle, robot, "the settling run")

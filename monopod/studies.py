@@ -353,10 +353,10 @@ def run_study(controller_name: str, study: Study, *, options=None,
         raise ValueError("study.segments must be all rigid (SM) or all compliant (DM)")
     robot = robot_for(study.segments[0].terrain)
     first = study.segments[0]
-    controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
-                                 **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments, strict=True)))
+    controller = make_controller(controller_name, robot, Targets(first.h_des, first.xdot_des),
+                                 terrain=schedule, **controller_options)
     initial = sim.flight_state(robot, study.h0, study.xdot0)
     error = None
     try:

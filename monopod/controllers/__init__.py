@@ -11,7 +11,11 @@ A new controller is one entry::
     "xmp2_robust": RegisteredController(XMP2RobustController, "x-MP-II with ..."),
 
 (with its import above). This package never imports the simulator: the simulator imports
-the controllers.
+the controllers. An entry built in a higher layer (`tracking`, whose reference is an
+optimal stride) names no factory here: the layer that can build it registers its builder
+with `register_builder` on import (monopod.ocp.reference, imported by monopod.ocp and so
+by `import monopod`). An entry with `told_terrain` is also handed the terrain the caller
+runs it on (make_controller's `terrain`): it knows the terrain model; the others are not.
 """
 from __future__ import annotations
 
@@ -30,6 +34,7 @@ from monopod.controllers.raibert import (
     RaibertController,
 )
 from monopod.controllers.symmetry import MirroredBackward
+from monopod.controllers.tracking import TrackingController
 from monopod.controllers.xmp2 import XMP2Controller
 from monopod.controllers.xmp2_robust import XMP2RobustController
 from monopod.params import DetailedModelParams, SimpleModelParams
@@ -58,6 +63,12 @@ class RegisteredController:
     mirrored_backward : bool
         The controller is written for forward hopping: wrap it in
         `symmetry.MirroredBackward`, so that it hops backwards for ẋ_des < 0.
+    told_terrain : bool
+        The controller knows the terrain model: `make_controller`'s `terrain` (a Terrain or
+        a TerrainSchedule) is passed to its builder as the keyword `terrain`.
+    registered : bool
+        Built by the builder a higher layer registers under its name (`register_builder`),
+        not by `factory` or `cls`.
     """
 
     cls: type[Controller]
@@ -66,6 +77,8 @@ class RegisteredController:
     fixed: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
     factory: Callable[..., Controller] | None = None
     mirrored_backward: bool = False
+    told_terrain: bool = False
+    registered: bool = False
 
     def build(self, robot: Robot, set_points: Targets | None = None,
               **options) -> Controller:
@@ -85,7 +98,13 @@ class RegisteredController:
         -------
         Controller
         """
-        if self.factory is not None:
+        if self.registered:
+            name = next(n for n, e in CONTROLLERS.items() if e is self)
+            if name not in _BUILDERS:
+                raise RuntimeError(f"controller {name}: no builder registered (import monopod, "
+                                   "whose optimal-control layer registers it)")
+            controller = _BUILDERS[name](robot, set_points, **options)
+        elif self.factory is not None:
             controller = self.factory(robot, set_points, **options)
         else:
             controller = self.cls(robot, **self.fixed, **options)
@@ -144,6 +163,14 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         "when τ_max saturates; DM and SM",
         options=("height_gain", "energy_gain", *XMP2RobustController.PARTS),
         mirrored_backward=True),
+    "tracking": RegisteredController(
+        TrackingController,
+        "stride tracking: told the terrain, it holds the effort-optimal stride of the set "
+        "point (monopod.ocp.solve_stride, cached): its leg trajectory and stance torque "
+        "profile as feed-forward, PD on the reference in flight, a discrete LQR from apex "
+        "to apex on the touchdown angle and the stance torque's level; re-plans when the "
+        "terrain or the set point changes; DM, ẋ_des >= 0",
+        told_terrain=True, registered=True),
 })
 """Every controller by name, in the order the CLI lists them."""
 
@@ -152,8 +179,27 @@ DEFAULT_CONTROLLER = "xmp2_robust"
 (`monopod simulate`, `monopod stability`, a simulate study's points without `controller`)."""
 
 
-def make_controller(name: str, robot: Robot, set_points: Targets | None = None,
-                    **options) -> Controller:
+_BUILDERS: dict[str, Callable[..., Controller]] = {}
+
+
+def register_builder(name: str, builder: Callable[..., Controller]) -> None:
+    """Register how the entry `name` (one with `registered`) is built:
+    ``builder(robot, set_points, **options) -> Controller``, options including `terrain`
+    for an entry `told_terrain`. Called by the higher layer that can build it, on import.
+
+    Raises
+    ------
+    ValueError
+        `name` is not an entry with `registered`.
+    """
+    if name not in CONTROLLERS or not CONTROLLERS[name].registered:
+        raise ValueError(f"name = {name!r} must be a registered entry of CONTROLLERS "
+                         f"({', '.join(n for n, e in CONTROLLERS.items() if e.registered)})")
+    _BUILDERS[name] = builder
+
+
+def make_controller(name: str, robot: Robot, set_points: Targets | None = None, *,
+                    terrain=None, **options) -> Controller:
     """The registered controller `name` for `robot`.
 
     Parameters
@@ -165,6 +211,9 @@ def make_controller(name: str, robot: Robot, set_points: Targets | None = None,
     set_points : Targets, optional
         The first set points (m, m/s); the pd controller's unset options default to the
         steady gait at them (`monopod.controllers.pd.steady_gait_defaults`).
+    terrain : Terrain or TerrainSchedule, optional
+        The ground the controller will run on: handed to entries that know the terrain
+        model (`told_terrain`: tracking, which needs it), ignored by the others.
     **options
         Constructor options the entry accepts: raibert's k_x (s) and stance_torque (Nm),
         pd's gamma_td (rad) and stance_torque (Nm).
@@ -181,4 +230,6 @@ def make_controller(name: str, robot: Robot, set_points: Targets | None = None,
         raise ValueError(f"controller options {unknown} are not accepted by {name}; "
                          + (f"it takes {', '.join(entry.options)}" if entry.options
                             else "it takes none"))
+    if entry.told_terrain:
+        options = {**options, "terrain": terrain}
     return entry.build(robot, set_points, **options)

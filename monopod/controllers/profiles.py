@@ -112,6 +112,12 @@ class PiecewisePolynomial:
         return cls(breakpoints=tuple(t), coefficients=tuple(zip(v[:-1], r[:-1], c2, c3,
                                                                   strict=True)))
 
+    def shifted(self, offset: float) -> PiecewisePolynomial:
+        """f + offset (offset in the profile's unit)."""
+        return PiecewisePolynomial(breakpoints=self.breakpoints,
+                                   coefficients=tuple((c[0] + offset, *c[1:])
+                                                      for c in self.coefficients))
+
     # -- evaluation
     def __call__(self, s):
         """f(s) (s in seconds; a float or an array of them)."""

@@ -48,6 +48,8 @@ from monopod.ocp.problem import (
                                  OcpSettings,
                                  StrideProblem,
 )
+from monopod.ocp.reference import NoReference, planned_stride
+from monopod.ocp.reference import plan as plan_tracking
 from monopod.ocp.resimulation import check_resimulation, resimulate
 from monopod.ocp.solution import (
                                  OcpFailed,
@@ -76,5 +78,5 @@ __all__ = [
     "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition", "solve_hop_in_place",
     "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
     "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
-    "HeldGait",
+    "HeldGait", "NoReference", "plan_tracking", "planned_stride",
 ]

@@ -395,7 +395,8 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
         raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")
     point["duration"] = duration
     try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
-        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]))
+        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]),
+                        terrain=terrain)
     except ValueError as exc:
         raise StudyError(f"{label}: controller = {point['controller']!r}: {exc}") from None
     return {c: point[c] for c in INPUT_COLUMNS[kind]}
