@@ -200,9 +200,7 @@ class _SteadyGait:
         section = np.array(_section(self.program, self.ctrl, self.slip)) + dx[2 + n_leg:]
         first = replace(self.program, gamma_td=section[0], stance_torque=section[1],
                         slip_duration=section[2] if self.slip else self.program.slip_duration)
-        if first.gamma_ref is not None:   # a reference lands at γ_td: shift it with γ_td
-            first = replace(first, gamma_ref=first.gamma_ref.shifted(
-                section[0] - self.program.gamma_td))
+        first = _restarted(first, self.books["duration"], section[0] - self.program.gamma_td)
         inner = copy.deepcopy(self.ctrl)
         if hasattr(inner, "set_memory"):
             inner.set_memory(section[3 if self.slip else 2:])
@@ -389,6 +387,17 @@ def perturbation_response(controller: str, terrain: Terrain, h_des: float, xdot_
     dx = np.zeros(len(steady.coordinates))
     dx[steady.coordinates.index(coordinate)] = size
     return steady.coordinates, steady.advance(dx, gaits) - steady.advance(0 * dx, gaits)
+
+
+def _restarted(program: TorqueProgram, elapsed: float, d_gamma: float) -> TorqueProgram:
+    """A program that varies in time, restarted `elapsed` (s) after the foot-off that
+    started it (its flight profiles' origin moved that much), with its leg-angle reference
+    moved by d_gamma (rad) as γ_td is: the reference lands at γ_td."""
+    changes = {name: getattr(program, name).advanced(elapsed)
+               for name in ("gamma_ref", "flight_torque_ff") if getattr(program, name) is not None}
+    if "gamma_ref" in changes:
+        changes["gamma_ref"] = changes["gamma_ref"].shifted(d_gamma)
+    return replace(program, **changes) if changes else program
 
 
 def _check_standing(result: SimResult, robot: DetailedModelParams, what: str) -> None:

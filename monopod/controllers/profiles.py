@@ -118,6 +118,12 @@ class PiecewisePolynomial:
                                    coefficients=tuple((c[0] + offset, *c[1:])
                                                       for c in self.coefficients))
 
+    def advanced(self, dt: float) -> PiecewisePolynomial:
+        """g(s) = f(s + dt): the profile with its origin moved dt (s) later, as a program
+        restarted dt after its start sees it."""
+        return PiecewisePolynomial(breakpoints=tuple(b - dt for b in self.breakpoints),
+                                   coefficients=self.coefficients)
+
     # -- evaluation
     def __call__(self, s):
         """f(s) (s in seconds; a float or an array of them)."""

@@ -29,9 +29,12 @@ Per gait (foot-off j to foot-off j+1), s the time since the program's foot-off:
   memory (`memory()`), a coordinate of the Floquet analysis (monopod.stability).
 - |τ| ≤ τ_max always: the level δτ_s is clipped to LEVEL_LIMIT_FRACTION τ_max and the
   simulator saturates every commanded torque (feed-forward plus feedback) at τ_max.
-- A new set point, or a new terrain of the schedule at the time of the coming apex, makes
-  the controller re-plan at that foot-off: the program of the gait reaching that apex
-  follows the new stride (its integral restarts at zero).
+- A new terrain of the schedule at the time of the coming apex makes the controller
+  re-plan at that foot-off: the program of the gait reaching that apex follows the new
+  terrain's stride (its integral restarts at zero). A new set point is walked to by
+  strides at most STEP_HEIGHT_M, STEP_SPEED_MPS apart, one per gait.
+- Where no stride is found (the planner raises ValueError), the stride in force is kept,
+  and the gait is flagged `unreachable` in `gait_log`.
 
 Detailed Model only; set points with ẋ_des ≥ 0 (the strides are solved forward).
 """
@@ -52,6 +55,12 @@ LEVEL_LIMIT_FRACTION = 0.5
 """The stance torque's level δτ_s is clipped to this fraction of τ_max (Nm)."""
 ANGLE_LIMIT_RAD = math.radians(5.0)
 """The touchdown-angle shift δγ_td is clipped to this (rad)."""
+STEP_HEIGHT_M = 0.005
+STEP_SPEED_MPS = 0.1
+"""A change of set point is walked through at most this much per gait (m, m/s), each step
+a stride of its own: the stride of a far set point, started from the old gait, lies
+outside the LQR's linear reach (Fig. 12's step from (0.34 m, 1.0 m/s) to (0.32 m,
+0.7 m/s) in one gait fell)."""
 TAIL_S = 0.1
 """After the stride's nominal touchdown the flight reference goes on at the touchdown rate
 for this long (s), then holds, without feed-forward torque: a late touchdown meets the leg
@@ -178,6 +187,18 @@ class TrackingReference:
         return float(self.gamma[self._index(self.t_td)])
 
 
+@dataclass(frozen=True, kw_only=True)
+class TrackingStep:
+    """One accepted foot-off of the tracking controller (`TrackingController.gait_log`):
+    t_lo (s); h_aim (m), xdot_aim (m/s), the set point of the stride in force; unreachable,
+    no stride was found for the next step towards the set point."""
+
+    t_lo: float
+    h_aim: float
+    xdot_aim: float
+    unreachable: bool
+
+
 Planner = Callable[[Terrain, Targets], TrackingReference]
 """planner(terrain, targets) -> the TrackingReference of that set point on that ground."""
 
@@ -204,6 +225,9 @@ class TrackingController(Controller):
     steps : list of dict
         Per accepted foot-off: t_lo (s), error_m, error_mps (the predicted apex's deviation),
         shift_rad (δγ_td), level_Nm (δτ_s), replanned (bool).
+    gait_log : list of TrackingStep
+        Per accepted foot-off, the set point aimed at and whether it was unreachable (no
+        stride found: the stride in force kept).
     rejected, grazes : int
         Rebounds rejected, short contacts in flight (former program kept).
     """
@@ -232,7 +256,9 @@ class TrackingController(Controller):
         self._key: tuple | None = None
         self._integral = np.zeros(2)
         self._program: TorqueProgram | None = None
+        self._aim: Targets | None = None
         self.steps: list[dict] = []
+        self.gait_log: list[TrackingStep] = []
         self.rejected = 0
         self.grazes = 0
 
@@ -280,6 +306,7 @@ class TrackingController(Controller):
         yet: the reference is planned here (solved, or read from the cache)."""
         self._key = None
         self._plan(self.terrain_at(0.0), targets)
+        self._aim = targets
         return self._program_for(0.0, 0.0, from_apex=True)
 
     def program_from_apex(self, reference: TrackingReference, shift: float,
@@ -301,7 +328,16 @@ class TrackingController(Controller):
             return None
         g = self.robot.g
         t_apex = m.t_lo + max(float(m.body_vel_lo[1]), 0.0) / g
-        replanned = self._plan(self.terrain_at(t_apex), targets)
+        aim = self._aim if self._aim is not None else targets
+        step = Targets(aim.h_des + float(np.clip(targets.h_des - aim.h_des, -STEP_HEIGHT_M,
+                                                 STEP_HEIGHT_M)),
+                       aim.xdot_des + float(np.clip(targets.xdot_des - aim.xdot_des,
+                                                    -STEP_SPEED_MPS, STEP_SPEED_MPS)))
+        try:
+            replanned = self._plan(self.terrain_at(t_apex), step)
+            self._aim, unreachable = step, False
+        except ValueError:
+            replanned, unreachable = False, True
         ref = self.reference
         error = np.array([apex_estimate(m, g), float(m.body_vel_lo[0])]) - ref.apex_at_liftoff
         shift, level = -ref.gain @ np.concatenate([error, self._integral])
@@ -312,4 +348,6 @@ class TrackingController(Controller):
         self.steps.append({"t_lo": m.t_lo, "error_m": float(error[0]),
                               "error_mps": float(error[1]), "shift_rad": shift,
                               "level_Nm": level, "replanned": replanned})
+        self.gait_log.append(TrackingStep(t_lo=m.t_lo, unreachable=unreachable,
+                                          h_aim=self._aim.h_des, xdot_aim=self._aim.xdot_des))
         return self._program_for(shift, level, from_apex=False)
