@@ -15,10 +15,13 @@ that know the terrain take (RegisteredController.told_terrain).
 The cache (under $MONOPOD_CACHE, beside the compiled generated functions, so a new model
 starts a new cache): per node (robot, terrain, h_des) a folder, named by a hash of them;
 in it per speed and solver settings the stride (StrideSolution.save), or a note that none
-was found, and per gain design the gains. A stride is solved as monopod.ocp.stride_exists
-solves it (the 'auto' routes, the foot sticking first, then sliding: the envelope's order);
-where that finds none, from the stride of the same node at the nearest speed already in the
-cache (many map points share a node). So no set point is solved twice, in any process.
+was found, and per gain design the gains. A stride is warm-started from the stride of the
+same node at the nearest speed already in the cache, within NEAR_SPEED_MPS (many map
+points share a node; its transcription, sticking or sliding, is kept), else solved as
+monopod.ocp.stride_exists solves it (the 'auto' routes, the foot sticking first, then
+sliding: the envelope's order), else warm-started from a cached speed within
+NEIGHBOUR_SPEED_MPS. So no set point is solved twice, in any process; which local optimum
+is found may depend on what the cache already holds.
 
 The linearisation: one-gait simulations from the stride's apex, the whole robot moved up
 and faster (the section of monopod.stability: apex height and forward speed), each input
@@ -61,9 +64,11 @@ LQR_STATE_SCALES = (0.002, 0.02, 0.004, 0.04)
 running sums (m, m/s): the acceptance's tolerances."""
 LQR_INPUT_SCALES = (math.radians(1.0), 0.5)
 """LQR input weights R = diag(1/s²): δγ_td (rad), δτ_s (Nm)."""
+NEAR_SPEED_MPS = 0.1
+"""A cached stride of the same node this close in speed (m/s) warm-starts the solve (the
+map's speeds are 0.1 m/s apart)."""
 NEIGHBOUR_SPEED_MPS = 0.3
-"""A cached stride of the same node this close in speed (m/s) may warm-start a set point
-that the 'auto' routes do not solve."""
+"""... and one this close, a set point that neither that nor the 'auto' routes solve."""
 RICCATI_TOL, RICCATI_ITER = 1e-12, 10_000
 
 
@@ -158,22 +163,35 @@ def planned_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
 
 
 def _solve(robot, terrain, h_des, xdot_des, folder: Path):
+    """The nearest cached speed of the node within NEAR_SPEED_MPS as the warm start (in its
+    transcription), else stride_exists, else the cached speeds within NEIGHBOUR_SPEED_MPS."""
+    neighbours = sorted((abs(float(p.name[1:].split("-")[0]) - xdot_des), p)
+                        for p in folder.glob("v*.npz") if ".gain-" not in p.name)
+    near = [p for d, p in neighbours if d <= NEAR_SPEED_MPS][:1]
+    far = [p for d, p in neighbours if NEAR_SPEED_MPS < d <= NEIGHBOUR_SPEED_MPS]
+    for p in near:
+        solution = _warm_started(robot, terrain, h_des, xdot_des, p)
+        if solution is not None:
+            return solution
     found = stride_exists(robot, terrain, h_des, xdot_des)
     if found:
         return found.solution
-    neighbours = sorted(
-        (abs(float(p.name[1:].split("-")[0]) - xdot_des), p) for p in folder.glob("v*.npz"))
-    for distance, p in neighbours:
-        if distance > NEIGHBOUR_SPEED_MPS:
-            break
-        with np.load(p, allow_pickle=False) as data:
-            slip = "slip" in [str(x) for x in data["phases"]]
-        try:
-            return solve_stride(robot, terrain, h_des, xdot_des, objective="effort",
-                                guess=p, settings=AUTO_ROUTE_SETTINGS, allow_slip=slip)
-        except OcpFailed:
-            continue
+    for p in far:
+        solution = _warm_started(robot, terrain, h_des, xdot_des, p)
+        if solution is not None:
+            return solution
     return None
+
+
+def _warm_started(robot, terrain, h_des, xdot_des, path: Path):
+    """solve_stride from the saved stride `path`, in its transcription; None if it fails."""
+    with np.load(path, allow_pickle=False) as data:
+        slip = "slip" in [str(x) for x in data["phases"]]
+    try:
+        return solve_stride(robot, terrain, h_des, xdot_des, objective="effort", guess=path,
+                            settings=AUTO_ROUTE_SETTINGS, allow_slip=slip)
+    except OcpFailed:
+        return None
 
 
 def reference_arrays(stride: dict, terrain: Terrain, gain: np.ndarray,

@@ -34,6 +34,10 @@ GAIT_CONTROLLERS = (*PAPER_CONTROLLERS, "xmp2_robust")
 """The x-MP-II gait controllers the map covers (names in monopod.controllers.CONTROLLERS): a
 new variant joins this tuple and the sweep, the summary, the figure and the report rows
 follow."""
+TRACKING = "tracking"
+"""The stride-tracking controller (told the terrain: it knows the ground model); map_xmp2 runs
+it at the points where the envelope has a stride only (it holds a stride, so it has nothing
+to track where none was found)."""
 DURATION_S = 6.0
 GRID = {"kg": [float(v) for v in np.geomspace(5e4, 5e5, 3)], "max_lambda": [1.0, 2.0, 3.0],
         "h_des": [0.31, 0.335, 0.36], "xdot_des": [round(0.1 * i, 1) for i in range(13)]}
@@ -111,6 +115,9 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
                             log=lambda line: print(line, flush=True))
     table = outcome.table.copy()
     table["envelope_verdict"] = envelope_verdicts(table, out_dir)
+    controllers = GAIT_CONTROLLERS
+    if key == "map_xmp2":
+        table, controllers = _with_tracking(table), (*GAIT_CONTROLLERS, TRACKING)
     table.to_parquet(out_dir / f"{key}.parquet", index=False)
     figure = f"{key}.png"
     plots.plot_map(table, x="xdot_des", y="kg", metric="speed_error_mps", facet="max_lambda",
@@ -120,7 +127,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
                    label="speed error (m/s, mean over the last 5 gaits, ok points)")
     summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des"),
                       "envelope": _envelope_counts(mine)}
-               for name, mine in ((n, table[table["controller"] == n]) for n in GAIT_CONTROLLERS)}
+               for name, mine in ((n, table[table["controller"] == n]) for n in controllers)}
     summary["grid"] = {k: list(v) for k, v in grid.items()}
     summary["duration_s"] = DURATION_S
     summary["wall_s"] = round(outcome.run_s, 1)
@@ -131,8 +138,26 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     if key == "map_xmp2":
         summary["speed_miss_strides"] = [_stride_beside_gait(*v) for v in SPEED_MISS_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
-    return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases),
-                        figures=[figure])
+    return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases,
+                                                             controllers), figures=[figure])
+
+
+def _with_tracking(table):
+    """`table` with the rows of TRACKING at its points where the envelope has a stride (one
+    sweep of listed points; verdict 'stride' by construction)."""
+    import pandas as pd  # the sweep's tables are pandas already
+
+    inside = table[table["envelope_verdict"].eq("stride")
+                   & table["controller"].eq(GAIT_CONTROLLERS[0])]
+    points = [{"kg": float(r.kg), "max_lambda": float(r.max_lambda), "h_des": float(r.h_des),
+               "xdot_des": float(r.xdot_des)} for r in inside.itertuples()]
+    spec = {"study": {"name": f"map_xmp2 {TRACKING}", "kind": "simulate",
+                      "duration": DURATION_S, "controller": TRACKING}, "points": points}
+    with tempfile.TemporaryDirectory(prefix=f"map_xmp2-{TRACKING}-") as folder:
+        tracking = run_sweep(spec, folder, progress=False,
+                             log=lambda line: print(line, flush=True)).table.copy()
+    tracking["envelope_verdict"] = "stride"
+    return pd.concat([table, tracking], ignore_index=True)
 
 
 def envelope_verdicts(table, out_dir: Path) -> list:
@@ -314,12 +339,13 @@ def _regions(part) -> str:
             f"{_pct(fell[part['xdot_des'] == 0.0])} at ẋ_des = 0")
 
 
-def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
+def _rows(table, grid: dict, summary: dict, cases: dict,
+          controllers: tuple[str, ...] = GAIT_CONTROLLERS) -> list[ReportRow]:
     span = ", ".join(f"{k} {min(v):g}" + (f"-{max(v):g}" if max(v) > min(v) else "")
                      for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
                      f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
-                     for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
+                     for name, c in ((n, summary[n]) for n in controllers))
     paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
     rows = [ReportRow(
         claim="x-MP-II adapts to unknown compliant terrains (Sections 4-5; shown at Table 3's "
@@ -392,7 +418,7 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         "length: at h_des = 0.31 m there is no margin for (42)"))
     fell = _fell_points(table)
     paper_fell = set.union(*(fell[n] for n in PAPER_CONTROLLERS))
-    for name in GAIT_CONTROLLERS:
+    for name in controllers:
         if name in PAPER_CONTROLLERS:
             continue
         mine = table[table["controller"] == name]
@@ -404,7 +430,7 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
             comment=f"of the {len(paper_fell)} points where x-MP-II as printed falls, {name} falls "
             f"at {len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
-    rows += [_envelope_row(name, summary[name]["envelope"]) for name in GAIT_CONTROLLERS]
+    rows += [_envelope_row(name, summary[name]["envelope"]) for name in controllers]
     if "speed_miss_strides" in summary:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
                                 summary["speed_miss_strides"]))
@@ -518,7 +544,7 @@ def _fell_points(table) -> dict[str, set]:
     inputs = ["kg", "max_lambda", "h_des", "xdot_des"]
     return {name: set(map(tuple, table[(table["controller"] == name)
                                        & (table["status"] == "fell")][inputs].to_numpy()))
-            for name in GAIT_CONTROLLERS}
+            for name in table["controller"].unique()}
 
 
 def _pct(mask) -> str:

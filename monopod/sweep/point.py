@@ -212,6 +212,7 @@ def stride_metrics(run, robot) -> dict[str, float]:
     dict
         Means over the last TAIL_GAITS complete gaits with an apex (before any fall):
         energy_per_stride_J, the actuator's positive work ∫max(τ γ̇, 0) dt per gait (J);
+        effort_per_stride_N2m2s, its effort ∫τ² dt per gait (N² m² s);
         cost_of_transport, that work over (total mass · g · the body's advance in the gait)
         (-, NaN below 1 mm of advance); stance_time_s; slip_time_s, the time after touchdown
         before the foot sticks (s). max_abs_torque_Nm: max |τ| over the whole run (Nm).
@@ -220,7 +221,8 @@ def stride_metrics(run, robot) -> dict[str, float]:
     res = run.result
     tau = np.asarray(res.tau)
     out = {"max_abs_torque_Nm": float(np.max(np.abs(tau))) if tau.size else math.nan,
-           "energy_per_stride_J": math.nan, "cost_of_transport": math.nan,
+           "energy_per_stride_J": math.nan, "effort_per_stride_N2m2s": math.nan,
+           "cost_of_transport": math.nan,
            "stance_time_s": math.nan, "slip_time_s": math.nan}
     apex_gaits = {r["gait"] for r in run.gait_rows()}
     tail = [g for g in res.gaits if g.index in apex_gaits and math.isfinite(g.t_lo)
@@ -230,15 +232,17 @@ def stride_metrics(run, robot) -> dict[str, float]:
     mass = getattr(robot, "M", None)
     mass = robot.M + robot.m_l if mass is not None else robot.m_b
     power = np.maximum(tau * res.qdot[:, 1], 0.0)
-    works, cots = [], []
+    works, efforts, cots = [], [], []
     for g in tail:
         inside = (res.t >= g.t_start) & (res.t <= g.t_lo)
         work = float(np.trapezoid(power[inside], res.t[inside]))
+        efforts.append(float(np.trapezoid(tau[inside] ** 2, res.t[inside])))
         advance = float(np.interp(g.t_lo, res.t, res.body_pos[:, 0])
                         - np.interp(g.t_start, res.t, res.body_pos[:, 0]))
         works.append(work)
         cots.append(work / (mass * robot.g * advance) if abs(advance) > 1e-3 else math.nan)
     out.update(energy_per_stride_J=float(np.mean(works)),
+               effort_per_stride_N2m2s=float(np.mean(efforts)),
                cost_of_transport=float(np.mean(cots)),
                stance_time_s=float(np.mean([g.stance_time for g in tail])),
                slip_time_s=float(np.mean([g.slip_duration for g in tail])))

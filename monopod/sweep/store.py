@@ -59,6 +59,7 @@ METRIC_COLUMNS = {
         "unreachable_gaits": pa.int64(),   # of the last 5, flagged unreachable by the controller
         "max_abs_torque_Nm": pa.float64(),
         "energy_per_stride_J": pa.float64(),  # positive actuator work per gait (last 5)
+        "effort_per_stride_N2m2s": pa.float64(),  # ∫τ² dt per gait (last 5)
         "cost_of_transport": pa.float64(),    # that work / (m g · advance per gait)
         "stance_time_s": pa.float64(),
         "slip_time_s": pa.float64(),

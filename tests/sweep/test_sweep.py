@@ -38,7 +38,7 @@ SIMULATE_COLUMNS = [
     "xdot_des", "h0", "xdot0", "duration", "status", "error", "gaits", "apex_error_m",
     "speed_error_mps", "apex_speed_error_mps", "settle_gaits", "accepted", "fell_at_s",
     "unreachable_gaits",
-    "max_abs_torque_Nm", "energy_per_stride_J",
+    "max_abs_torque_Nm", "energy_per_stride_J", "effort_per_stride_N2m2s",
     "cost_of_transport", "stance_time_s", "slip_time_s", "wall_s", "cpu_s"]
 """The columns the results must have (the sweep's contract), written out independently."""
 
