@@ -12,6 +12,15 @@ Also: the same with slip allowed (like for like with x-MP-II's slipping stances)
 initial guess on every terrain (effort: the spring-mass stride from the set point alone,
 monopod.ocp.slip_guess, with the continuation as fallback), and a mesh-refinement check of
 the re-simulation defect on soft ground.
+
+In closed loop (`closed_loop`): per terrain the effort per stride ∫τ² dt of the optimum that
+`tracking` holds (its reference, monopod.ocp.reference: the least-effort stride at the mean
+speed, the foot sticking or sliding as the envelope searches) beside the effort per stride
+measured over the last TAIL_GAITS gaits of a CLOSED_LOOP_DURATION_S run of each of
+CLOSED_LOOP; and over the controller map (map_xmp2.parquet beside summary.json), per
+controller the median of its effort per stride over the envelope's optimal effort at the
+points where both hold: the envelope solved a stride at that very speed and the controller
+met the acceptance there.
 """
 from __future__ import annotations
 
@@ -19,15 +28,24 @@ from pathlib import Path
 
 import numpy as np
 
-from monopod import ocp
+from monopod import ocp, studies
+from monopod.controllers.base import Targets
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT
 from monopod.plotting import new_figure, save_figure
 from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.sweep.point import stride_metrics
 
 H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the closed-loop reproductions' set point
 TERRAINS = ("soft", "moderate", "stiff")
 MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
 FIGURE = "ocp_vs_xmp2.png"
+CLOSED_LOOP = ("tracking", "xmp2_robust", "xmp2")
+"""The controllers whose effort per stride in closed loop is set beside the optimum's."""
+CLOSED_LOOP_DURATION_S = 6.0
+"""Each closed-loop run (s, from the apex at the set point); its last TAIL_GAITS gaits count."""
+TRACKING_EFFORT_MARGIN = 0.10
+"""tracking's effort per stride in closed loop must lie within this fraction of the optimum's."""
+MAP_TABLE, ENVELOPE_TABLE = "map_xmp2.parquet", "envelope.parquet"
 
 
 def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple[float, float]:
@@ -235,10 +253,91 @@ def run(out_dir: Path) -> FigureResult:
                                              else s.resimulation_defect),
                      "solve_time_s": (s or failure).solve_time_s})
     summary["mesh_refinement_soft_effort"] = mesh
+    summary["closed_loop"] = {name: _closed_loop(name) for name in TERRAINS}
+    summary["closed_loop"]["map"] = _map_ratios(out_dir)
     _figure(solutions, refs, out_dir)
     rows += _rows(summary)
+    rows += _closed_loop_rows(summary["closed_loop"])
     return FigureResult(key="ocp", summary=summary, rows=rows, discussion=_discussion(summary),
                         figures=[FIGURE])
+
+
+def _closed_loop(terrain_name: str) -> dict:
+    """The optimum tracking holds at (H_DES, XDOT_DES) on a Table-3 terrain and the effort per
+    stride of each of CLOSED_LOOP in closed loop there (module docstring)."""
+    terrain = TABLE3_TERRAINS[terrain_name]
+    optimum = ocp.plan_tracking(TABLE4_ROBOT, terrain, Targets(H_DES, XDOT_DES)).effort
+    out = {"optimal_effort_N2m2s": optimum}
+    for name in CLOSED_LOOP:
+        run = studies.closed_loop(name, terrain, h_des=H_DES, xdot_des=XDOT_DES,
+                                  duration=CLOSED_LOOP_DURATION_S)
+        scores = next(iter(studies.segment_errors(run).values()))
+        effort = stride_metrics(run, TABLE4_ROBOT)["effort_per_stride_N2m2s"]
+        out[name] = {"effort_per_stride_N2m2s": effort, "ratio": effort / optimum,
+                     "accepted": bool(scores["accepted"]), "fell": run.fell,
+                     "apex_error_m": scores["apex_error_m"],
+                     "speed_error_mps": scores["speed_error_mps"]}
+    ratio = out["tracking"]["ratio"]
+    out["tracking"]["within_margin"] = bool(abs(ratio - 1.0) <= TRACKING_EFFORT_MARGIN)
+    return out
+
+
+def _map_ratios(out_dir: Path) -> dict:
+    """Per controller of the map, the median ratio of its effort per stride to the
+    envelope's optimal effort, over the points where both hold (module docstring); a note
+    instead when the tables are not there."""
+    import pandas as pd  # pandas and pyarrow only when the tables are read
+
+    tables = [out_dir / MAP_TABLE, out_dir / ENVELOPE_TABLE]
+    missing = [t.name for t in tables if not t.is_file()]
+    if missing:
+        return {"note": f"no {', '.join(missing)} beside summary.json: run make reproduce "
+                        "FIGS='envelope map_xmp2' first"}
+    table = pd.read_parquet(tables[0])
+    if "effort_per_stride_N2m2s" not in table:
+        return {"note": f"{MAP_TABLE} has no effort_per_stride_N2m2s: regenerate map_xmp2"}
+    optimum = {}
+    for node in ocp.Envelope.load(tables[1]).points:
+        for record in node["speeds"]:
+            if "effort" in record:
+                optimum[(round(float(node["k_g"]), 3), float(node["max_lambda"]),
+                         float(node["h_des"]), round(float(record["xdot_mps"]), 6))] = \
+                    float(record["effort"])
+    out = {}
+    for name, mine in table.groupby("controller"):
+        ratios = [r.effort_per_stride_N2m2s / optimum[key] for r in mine.itertuples()
+                  if bool(r.accepted) and (key := (round(float(r.kg), 3), float(r.max_lambda),
+                                                   float(r.h_des), round(float(r.xdot_des), 6)))
+                  in optimum]
+        out[name] = {"points": len(ratios),
+                     "median_ratio": float(np.median(ratios)) if ratios else None}
+    return out
+
+
+def _closed_loop_rows(closed: dict) -> list[ReportRow]:
+    rows = []
+    for name in TERRAINS:
+        c = closed[name]
+        parts = [f"{n} {c[n]['effort_per_stride_N2m2s']:.3f} ({c[n]['ratio']:.2f}×"
+                 + (", fell" if c[n]["fell"] else "" if c[n]["accepted"] else ", not accepted")
+                 + ")" for n in CLOSED_LOOP]
+        rows.append(ReportRow(
+            claim=f"(no paper claim) {name}: effort per stride in closed loop against the "
+                  f"optimum (∫τ² dt, N²m²s, {H_DES} m, {XDOT_DES} m/s)",
+            ours=f"optimum {c['optimal_effort_N2m2s']:.3f}; " + "; ".join(parts),
+            comment=f"tracking holds the optimum by feedback "
+                    f"({'within' if c['tracking']['within_margin'] else 'NOT within'} "
+                    f"{100 * TRACKING_EFFORT_MARGIN:.0f} % of its effort); the x-MP-II "
+                    "variants pay for their flight PD and constant stance torque"))
+    m = closed["map"]
+    rows.append(ReportRow(
+        claim="(no paper claim) over the controller map: effort per stride over the optimum's",
+        ours=m["note"] if "note" in m else "; ".join(
+            f"{n}: median {v['median_ratio']:.2f}× over {v['points']} points"
+            if v["median_ratio"] is not None else f"{n}: no point" for n, v in m.items()),
+        comment="where both hold: the envelope solved a stride at the point's very speed and "
+                "the controller met the acceptance there (map_xmp2.parquet, envelope.parquet)"))
+    return rows
 
 
 def _fmt(e: dict, unit: str) -> str:
