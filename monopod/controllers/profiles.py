@@ -113,7 +113,7 @@ class PiecewisePolynomial:
                                                                   strict=True)))
 
     def shifted(self, offset: float) -> PiecewisePolynomial:
-        """f + offset (offset in the profile's unit)."""
+        """The profile plus `offset` (in the profile's unit)."""
         return PiecewisePolynomial(breakpoints=self.breakpoints,
                                    coefficients=tuple((c[0] + offset, *c[1:])
                                                       for c in self.coefficients))

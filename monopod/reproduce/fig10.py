@@ -2,7 +2,9 @@
 0.33 → 0.34 m, ẋ_des = 0.8 m/s (schedule: reproduce/schedules.FIG10).
 
 Required summary keys: raibert, mp, xmp2 (x-MP-II per Table 2, energies (45), (46)),
-xmp2_robust (the project's robust x-MP-II, the default controller; shaped like xmp2). Extra:
+xmp2_robust (the project's robust x-MP-II, the default controller; shaped like xmp2), tracking
+(the stride-tracking controller, told the terrain; its `tight` entry: ROBUST_APEX_TOLERANCE_M,
+ROBUST_SPEED_TOLERANCE_MPS after settling, never fallen). Extra:
 xmp2_full_energy (x-MP-II with the full energies (43), (44)), raibert_sm_torque (Raibert
 with the SM's constant torque, RAIBERT_STANCE_TORQUE_SM, to show what the DM's losses do) and
 xmp2_robust_ablation (the robust controller with its parts turned off one at a time, the
@@ -36,6 +38,7 @@ RUNS = {
     "raibert_sm_torque": ("raibert", {"stance_torque": RAIBERT_STANCE_TORQUE_SM},
                           f"Raibert, SM torque τ_s {RAIBERT_STANCE_TORQUE_SM} Nm"),
     "xmp2_robust": ("xmp2_robust", {}, "robust x-MP-II (the default)"),
+    "tracking": ("tracking", {}, "stride tracking (told the terrain)"),
 }
 ROBUST_APEX_TOLERANCE_M = 0.002
 """The robust controller's tighter acceptance on this run: apex error < 2 mm ..."""
@@ -110,6 +113,7 @@ def run(out_dir: Path) -> FigureResult:
     summary["xmp2_robust_ablation"] = {
         key: {seg: summary_entry(e) for seg, e in errs.items()} for key, errs in ablation.items()}
     summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
+    summary["tracking"]["tight"] = tight(errors["tracking"], runs["tracking"].fell_at)
     summary["xmp2_robust_first_angle"] = first = _first_angle_runs()
     rows = [
         ReportRow(claim="x-MP-II follows the commands on all three terrains", ours=line("xmp2"),
@@ -138,6 +142,12 @@ def run(out_dir: Path) -> FigureResult:
                   "three terrains", ours=line("xmp2_robust"),
                   comment=_robust_comment(errors["xmp2_robust"], runs["xmp2_robust"],
                                   audits["xmp2_robust"])),
+        ReportRow(claim="(stride tracking, told the terrain) holds the optimal stride of each "
+                  "segment", ours=line("tracking"),
+                  comment=f"apex error < {1e3 * ROBUST_APEX_TOLERANCE_M:g} mm and mean-speed "
+                  f"error < {ROBUST_SPEED_TOLERANCE_MPS:g} m/s after settling, never fallen: "
+                  + ("met" if summary["tracking"]["tight"] else "NOT met")
+                  + "; it re-plans at the first apex on each new terrain"),
         ReportRow(claim="(robust x-MP-II, its parts one at a time) what each part does",
                   ours="; ".join(f"{key}: " + ", ".join(
                       f"{seg} {1e3 * e['apex_error_m']:.2f} mm/{e['speed_error_mps']:.3f} m/s"
@@ -151,6 +161,15 @@ def run(out_dir: Path) -> FigureResult:
     return FigureResult(key="fig10", summary=summary, rows=rows, figures=["fig10.png"],
                         discussion="Schedule (open point 5 of docs/OPEN_POINTS.md): 5 s per "
                                    "terrain (≈ 20 gaits), h_des steps at the terrain changes.")
+
+
+def tight(errors: dict[str, dict], fell_at: float | None) -> bool:
+    """Every segment within ROBUST_APEX_TOLERANCE_M and ROBUST_SPEED_TOLERANCE_MPS (mean over
+    its last TAIL_GAITS gaits), settled, and no fall (studies.segment_errors' entries)."""
+    return fell_at is None and all(
+        e["settle_gaits"] is not None and e["apex_error_m"] is not None
+        and e["apex_error_m"] < ROBUST_APEX_TOLERANCE_M
+        and e["speed_error_mps"] < ROBUST_SPEED_TOLERANCE_MPS for e in errors.values())
 
 
 SEGMENTS = tuple(seg.key for seg in FIG10.segments)

@@ -9,7 +9,10 @@ Summary: per case `max_lambda_<λ>` the segment errors of x-MP-II per Table 2 (e
 set point, slip allowed, as the envelope does), IPOPT's status, whether the controller held
 the set point, and the count of gaits it flagged `unreachable`; under
 `xmp2_robust_ablation` the robust controller at max λ = 3 without target shaping and
-without the angle band."""
+without the angle band; under `tracking` per case the stride-tracking controller's segment
+errors (told the terrain), each segment with the gaits it kept the former stride for want of
+one (`unreachable_gaits`), and `tight`: ROBUST_APEX_TOLERANCE_M, ROBUST_SPEED_TOLERANCE_MPS
+after settling on every segment, never fallen."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -19,6 +22,7 @@ from monopod.animate import animate_run
 from monopod.ocp.feasibility import stride_exists
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
+from monopod.reproduce.fig10 import ROBUST_APEX_TOLERANCE_M, ROBUST_SPEED_TOLERANCE_MPS, tight
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG12_MAX_LAMBDAS, fig12_study
 from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS, speed_within
@@ -90,6 +94,16 @@ def run(out_dir: Path) -> FigureResult:
         for seg, flags in _strides_found(runs[("xmp2_robust", lam)]).items():
             entry[seg].update(flags)
         summary["xmp2_robust"][f"max_lambda_{lam:g}"] = entry
+    summary["tracking"] = {}
+    for lam in FIG12_MAX_LAMBDAS:
+        r = studies.run_study("tracking", fig12_study(lam))
+        errs = studies.segment_errors(r)
+        rows_of = r.gait_rows()
+        entry = {seg: {**summary_entry(e), "gaits": e["gaits"], "unreachable_gaits": sum(
+            bool(g["unreachable"]) for g in rows_of if g["segment"] == seg)}
+            for seg, e in errs.items()}
+        entry.update(simulator_error=r.error, fell_at_s=r.fell_at, tight=tight(errs, r.fell_at))
+        summary["tracking"][f"max_lambda_{lam:g}"] = entry
     ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA), **opts)
                 for key, opts in ABLATIONS.items()}
     summary["xmp2_robust_ablation"] = {
@@ -120,6 +134,9 @@ def run(out_dir: Path) -> FigureResult:
     for lam in FIG12_MAX_LAMBDAS:
         rows.append(_robust_row(lam, summary["xmp2_robust"][f"max_lambda_{lam:g}"],
                                 errors[("xmp2_robust", lam)]))
+    for lam in FIG12_MAX_LAMBDAS:
+        rows.append(_tracking_row(lam, summary["tracking"][f"max_lambda_{lam:g}"],
+                                  summary["xmp2_robust"][f"max_lambda_{lam:g}"]))
     rows.append(ReportRow(
         claim=f"(robust x-MP-II at max λ = {ABLATION_LAMBDA:g}, one part off) what target shaping "
         "and the angle band do",
@@ -222,3 +239,23 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
         + ("; the controller held the set point where the OCP found no stride on "
            + ", ".join(disagree) + " (a failed solve is a lower bound of what exists)"
            if disagree else "") + ".")
+
+
+def _tracking_row(lam: float, entry: dict, robust: dict) -> ReportRow:
+    """The stride-tracking controller at one max λ; `robust` (xmp2_robust's entry) says
+    where a stride was found."""
+    segments = [k for k, v in entry.items() if isinstance(v, dict)]
+    kept = [f"{seg} ({entry[seg]['unreachable_gaits']} gaits)" for seg in segments
+            if entry[seg]["unreachable_gaits"]]
+    return ReportRow(
+        claim=f"max λ = {lam:g}: (stride tracking, told the terrain) holds the optimal stride "
+        "of every segment",
+        ours="; ".join(f"{seg}: {fmt_errors(entry[seg])}"
+                       + ("" if robust[seg]["stride_found"] else " [no stride found]")
+                       for seg in segments),
+        comment=("fell. " if entry["fell_at_s"] is not None else "never falls. ")
+        + f"Apex error < {1e3 * ROBUST_APEX_TOLERANCE_M:g} mm and mean-speed error < "
+        f"{ROBUST_SPEED_TOLERANCE_MPS:g} m/s after settling on every segment: "
+        + ("met" if entry["tight"] else "NOT met")
+        + ("; no stride found for the next step towards the set point, the former stride "
+           "kept, on " + ", ".join(kept) if kept else "") + ".")

@@ -30,6 +30,11 @@ from monopod.results import SimulationError
 from monopod.sim import SimOptions, flight_state, simulate
 
 CONTROLLERS = ("raibert", "mp", "xmp2", "xmp2_full", "xmp2_robust")
+TRACKING = "tracking"
+"""The stride-tracking controller (told the terrain): its multipliers, one-gait and two-gait
+map, under its own key (it has no low-speed runs: it holds strides, none in place)."""
+TRACKING_MARGIN = 0.8
+"""The largest |μ| tracking's steady gait is to stay below on the Table-3 terrains."""
 TERRAINS = ("stiff", "moderate", "soft")
 SET_POINTS = (0.33, 0.8)  # h_des (m), ẋ_des (m/s): the paper's mid set point (Fig. 10)
 LOW_SPEEDS = (0.0, 0.3)   # ẋ_des (m/s) of the low-speed runs: in place, and slow
@@ -98,6 +103,19 @@ def run(out_dir: Path) -> FigureResult:
                                                "max_abs_multiplier": two.max_abs}
         except (stability.NoSteadyGait, SimulationError) as exc:
             summary["two_gait_check"][name] = {"error": str(exc)}
+    summary[TRACKING] = {}
+    for terrain in TERRAINS:
+        try:
+            summary[TRACKING][terrain] = stability.floquet_multipliers(
+                TRACKING, TABLE3_TERRAINS[terrain], h_des, xdot_des).to_dict()
+        except (stability.NoSteadyGait, SimulationError) as exc:
+            summary[TRACKING][terrain] = {"error": str(exc)}
+        try:
+            summary[TRACKING][terrain]["two_gait_max_abs_multiplier"] = \
+                stability.floquet_multipliers(TRACKING, TABLE3_TERRAINS[terrain], h_des,
+                                              xdot_des, gaits=2).max_abs
+        except (stability.NoSteadyGait, SimulationError) as exc:
+            summary[TRACKING][terrain]["two_gait_error"] = str(exc)
     summary["slip_kink_check"] = _slip_kink(h_des, xdot_des)
     summary["leg_state_check"] = {}
     for name in ("xmp2", "xmp2_robust"):
@@ -137,6 +155,7 @@ def run(out_dir: Path) -> FigureResult:
                       + ", ".join(next((e["coordinates"] for e in summary[name].values()
                                         if "coordinates" in e), [])))
             for name in CONTROLLERS]
+    rows.append(_tracking_row(summary[TRACKING], h_des, xdot_des))
     rows += comparison_rows(previous, summary, labels)
     return FigureResult(
         key="stability", summary=summary, rows=rows,
@@ -188,6 +207,28 @@ def _robust_stride(terrain, h_des: float, xdot_des: float):
 def _previous_summary(out_dir: Path) -> dict:
     path = out_dir / "summary.json"
     return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _tracking_row(entries: dict, h_des: float, xdot_des: float) -> ReportRow:
+    """The stride-tracking controller's multipliers on the Table-3 terrains."""
+    def cell(terrain: str, e: dict) -> str:
+        if "error" in e:
+            return f"{terrain}: {e['error']}"
+        two = e.get("two_gait_max_abs_multiplier")
+        return (f"{terrain}: max |μ| {e['max_abs_multiplier']:.3f}"
+                + (f" (two-gait map {two:.3f})" if two is not None else "")
+                + ("" if e["periodic"] else ", NOT steady"))
+    values = [v for e in entries.values() if "error" not in e
+              for v in (e["max_abs_multiplier"], e.get("two_gait_max_abs_multiplier", 0.0))]
+    met = len(values) == 2 * len(TERRAINS) and max(values) < TRACKING_MARGIN
+    return ReportRow(
+        claim=f"(no paper claim) stride tracking (told the terrain): its steady gait at "
+              f"{h_des} m, {xdot_des} m/s has max |μ| < {TRACKING_MARGIN:g}",
+        ours="; ".join(cell(t, e) for t, e in entries.items()),
+        comment=("met" if met else "NOT met") + " on the one-gait and the two-gait map; its "
+                "section adds the LQR's running sums of the apex errors (the controller's "
+                "memory) to the coordinates, and a restart at the apex moves its flight "
+                "reference by the time since the foot-off that started it")
 
 
 FIG10_KEYS = {"raibert": "raibert", "mp": "mp", "xmp2": "xmp2", "xmp2_full": "xmp2_full_energy",
