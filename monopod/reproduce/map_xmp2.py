@@ -128,6 +128,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     summary = {name: {**_counts(mine), "fell_fraction_by_xdot_des": _fractions(mine, "xdot_des"),
                       "envelope": _envelope_counts(mine)}
                for name, mine in ((n, table[table["controller"] == n]) for n in controllers)}
+    summary["effort_to_optimum"] = _effort_to_optimum(table, out_dir)
     summary["grid"] = {k: list(v) for k, v in grid.items()}
     summary["duration_s"] = DURATION_S
     summary["wall_s"] = round(outcome.run_s, 1)
@@ -140,6 +141,34 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
     return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases,
                                                              controllers), figures=[figure])
+
+
+def _effort_to_optimum(table, out_dir: Path) -> dict:
+    """Per controller, the median of its effort per stride ∫τ² dt (the mean of the last
+    TAIL_GAITS gaits) over the envelope's least effort at the point, where both hold: the
+    envelope solved a stride at that very speed and the controller met the acceptance; with
+    the number of such points. Empty without the envelope's table."""
+    path = out_dir / ENVELOPE_TABLE
+    if not path.is_file():
+        return {}
+    optimum = {}
+    for node in Envelope.load(path).points:
+        for record in node["speeds"]:
+            if "effort" in record:
+                optimum[(round(float(node["k_g"]), 3), float(node["max_lambda"]),
+                         float(node["h_des"]), round(float(record["xdot_mps"]), 6))] = \
+                    float(record["effort"])
+    out = {}
+    for name, mine in table.groupby("controller"):
+        ratios = []
+        for r in mine[mine["accepted"].fillna(False).astype(bool)].itertuples():
+            key = (round(float(r.kg), 3), float(r.max_lambda), float(r.h_des),
+                   round(float(r.xdot_des), 6))
+            if key in optimum:
+                ratios.append(r.effort_per_stride_N2m2s / optimum[key])
+        out[name] = {"points": len(ratios),
+                     "median_ratio": float(np.median(ratios)) if ratios else None}
+    return out
 
 
 def _with_tracking(table):

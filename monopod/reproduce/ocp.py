@@ -17,13 +17,13 @@ In closed loop (`closed_loop`): per terrain the effort per stride ∫τ² dt of 
 `tracking` holds (its reference, monopod.ocp.reference: the least-effort stride at the mean
 speed, the foot sticking or sliding as the envelope searches) beside the effort per stride
 measured over the last TAIL_GAITS gaits of a CLOSED_LOOP_DURATION_S run of each of
-CLOSED_LOOP; and over the controller map (map_xmp2.parquet beside summary.json), per
-controller the median of its effort per stride over the envelope's optimal effort at the
-points where both hold: the envelope solved a stride at that very speed and the controller
-met the acceptance there.
+CLOSED_LOOP; and over the controller map, per controller the median of its effort per stride
+over the envelope's optimal effort at the points where both hold (map_xmp2's
+`effort_to_optimum`, read from summary.json).
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +45,6 @@ CLOSED_LOOP_DURATION_S = 6.0
 """Each closed-loop run (s, from the apex at the set point); its last TAIL_GAITS gaits count."""
 TRACKING_EFFORT_MARGIN = 0.10
 """tracking's effort per stride in closed loop must lie within this fraction of the optimum's."""
-MAP_TABLE, ENVELOPE_TABLE = "map_xmp2.parquet", "envelope.parquet"
 
 
 def _split(t: np.ndarray, values: np.ndarray, t_td: float, t_lo: float) -> tuple[float, float]:
@@ -283,35 +282,14 @@ def _closed_loop(terrain_name: str) -> dict:
 
 
 def _map_ratios(out_dir: Path) -> dict:
-    """Per controller of the map, the median ratio of its effort per stride to the
-    envelope's optimal effort, over the points where both hold (module docstring); a note
-    instead when the tables are not there."""
-    import pandas as pd  # pandas and pyarrow only when the tables are read
-
-    tables = [out_dir / MAP_TABLE, out_dir / ENVELOPE_TABLE]
-    missing = [t.name for t in tables if not t.is_file()]
-    if missing:
-        return {"note": f"no {', '.join(missing)} beside summary.json: run make reproduce "
+    """map_xmp2's `effort_to_optimum` from summary.json in out_dir (the map's own table
+    gives it), or a note when the map has not been run."""
+    path = out_dir / "summary.json"
+    entry = json.loads(path.read_text()).get("map_xmp2", {}) if path.is_file() else {}
+    if "effort_to_optimum" not in entry:
+        return {"note": "no map_xmp2.effort_to_optimum in summary.json: run make reproduce "
                         "FIGS='envelope map_xmp2' first"}
-    table = pd.read_parquet(tables[0])
-    if "effort_per_stride_N2m2s" not in table:
-        return {"note": f"{MAP_TABLE} has no effort_per_stride_N2m2s: regenerate map_xmp2"}
-    optimum = {}
-    for node in ocp.Envelope.load(tables[1]).points:
-        for record in node["speeds"]:
-            if "effort" in record:
-                optimum[(round(float(node["k_g"]), 3), float(node["max_lambda"]),
-                         float(node["h_des"]), round(float(record["xdot_mps"]), 6))] = \
-                    float(record["effort"])
-    out = {}
-    for name, mine in table.groupby("controller"):
-        ratios = [r.effort_per_stride_N2m2s / optimum[key] for r in mine.itertuples()
-                  if bool(r.accepted) and (key := (round(float(r.kg), 3), float(r.max_lambda),
-                                                   float(r.h_des), round(float(r.xdot_des), 6)))
-                  in optimum]
-        out[name] = {"points": len(ratios),
-                     "median_ratio": float(np.median(ratios)) if ratios else None}
-    return out
+    return entry["effort_to_optimum"]
 
 
 def _closed_loop_rows(closed: dict) -> list[ReportRow]:
