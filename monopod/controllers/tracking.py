@@ -329,10 +329,10 @@ class TrackingController(Controller):
         g = self.robot.g
         t_apex = m.t_lo + max(float(m.body_vel_lo[1]), 0.0) / g
         aim = self._aim if self._aim is not None else targets
-        step = Targets(aim.h_des + float(np.clip(targets.h_des - aim.h_des, -STEP_HEIGHT_M,
-                                                 STEP_HEIGHT_M)),
-                       aim.xdot_des + float(np.clip(targets.xdot_des - aim.xdot_des,
-                                                    -STEP_SPEED_MPS, STEP_SPEED_MPS)))
+        step = Targets(round(aim.h_des + float(np.clip(targets.h_des - aim.h_des,
+                                                       -STEP_HEIGHT_M, STEP_HEIGHT_M)), 9),
+                       round(aim.xdot_des + float(np.clip(targets.xdot_des - aim.xdot_des,
+                                                          -STEP_SPEED_MPS, STEP_SPEED_MPS)), 9))
         try:
             replanned = self._plan(self.terrain_at(t_apex), step)
             self._aim, unreachable = step, False
