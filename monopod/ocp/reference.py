@@ -69,7 +69,7 @@ NEAR_SPEED_MPS = 0.1
 map's speeds are 0.1 m/s apart)."""
 NEIGHBOUR_SPEED_MPS = 0.3
 """... and one this close, a set point that neither that nor the 'auto' routes solve."""
-RICCATI_TOL, RICCATI_ITER = 1e-12, 10_000
+RICCATI_TOL, RICCATI_ITER, RICCATI_BOUND = 1e-12, 10_000, 1e30
 
 
 class NoReference(ValueError):
@@ -305,10 +305,16 @@ def lqr_gain(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     for _ in range(RICCATI_ITER):
         k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
         p_next = q + a.T @ p @ (a - b @ k)
+        if not np.all(np.isfinite(p_next)) or np.max(np.abs(p_next)) > RICCATI_BOUND:
+            break
         if np.max(np.abs(p_next - p)) <= RICCATI_TOL * np.max(np.abs(p_next)):
-            return np.linalg.solve(r + b.T @ p_next @ b, b.T @ p_next @ a)
+            gain = np.linalg.solve(r + b.T @ p_next @ b, b.T @ p_next @ a)
+            if np.max(np.abs(np.linalg.eigvals(a - b @ gain))) < 1.0:
+                return gain
+            break
         p = p_next
-    raise NoReference("tracking: the LQR's Riccati iteration did not converge")
+    raise NoReference("tracking: the LQR's Riccati iteration did not converge to a "
+                      "stabilising gain (the map is not stabilisable by its inputs)")
 
 
 def _gain_name() -> str:

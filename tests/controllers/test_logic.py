@@ -17,7 +17,7 @@ from monopod.controllers.gait import (
 )
 from monopod.controllers.raibert import RaibertController
 from monopod.controllers.symmetry import MirroredBackward
-from monopod.params import FIG2_ROBOT, TABLE4_ROBOT
+from monopod.params import FIG2_ROBOT, SOFT, TABLE4_ROBOT
 from tests.helpers.measurements import measurement
 from tests.helpers.sm_reference import sm_stance
 
@@ -82,7 +82,7 @@ def test_the_registry_builds_each_controller_with_its_options_and_refuses_others
     the steady gait at the set points, given options win; a name or an option the registry
     does not know is refused naming it."""
     for name, entry in CONTROLLERS.items():
-        controller = make_controller(name, TABLE4_ROBOT, Targets(0.33, 0.8))
+        controller = make_controller(name, TABLE4_ROBOT, Targets(0.33, 0.8), terrain=SOFT)
         if entry.mirrored_backward:     # forward controllers hop backwards by symmetry
             assert isinstance(controller, MirroredBackward)
             controller = controller.inner

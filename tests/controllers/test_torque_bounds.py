@@ -79,9 +79,10 @@ def test_a_program_beyond_tau_max_returned_at_a_foot_off_is_refused_naming_the_c
 def test_no_controller_makes_the_simulator_apply_more_than_tau_max(name):
     """Every registered controller on a hard set point (0.42 m, 1.5 m/s: the paper's
     controllers ask for more than τ_max) runs through the simulator's check of every
-    program and applies at most τ_max, reaching it where they saturate."""
-    targets = Targets(0.42, 1.5)
-    controller = make_controller(name, TABLE4_ROBOT, targets)
+    program and applies at most τ_max, reaching it where they saturate. tracking, which
+    holds a stride only where one exists, at the Fig. 10 set point on that ground."""
+    targets = Targets(0.42, 1.5) if name != "tracking" else Targets(0.33, 0.8)
+    controller = make_controller(name, TABLE4_ROBOT, targets, terrain=SOFT)
     result = S.simulate(TABLE4_ROBOT, SOFT, controller, S.flight_state(TABLE4_ROBOT, 0.36, 1.2),
                         1.0, targets)
     assert np.abs(result.tau).max() <= TAU_MAX
