@@ -17,8 +17,12 @@ Per gait (foot-off j to foot-off j+1), s the time since the program's foot-off:
   stance the stride's torque profile τ_ff(t − t_td) (piecewise constant, as optimised),
   indexed by the time since the touchdown;
 - within the gait: the flight PD (5) on the reference, τ = τ_ff + k_p (γ_ref − γ) +
-  k_d (γ̇_ref − γ̇) (the simulator's tracking law); no stance PD (the stance is the
-  stride's torque plus the level below);
+  k_d (γ̇_ref − γ̇) (the simulator's tracking law); the reference's rise (liftoff to
+  apex) is stretched to the rise predicted at liftoff (ballistic, ẏ_lo/g), so that the
+  reference passes its apex when the body does (without it the map's fast edge fell or
+  hopped in period 2; stretching the fall too left a Floquet multiplier of 0.81 on soft
+  ground against 0.64); no stance PD (the stance is the stride's torque plus the level
+  below);
 - gait to gait: at foot-off the apex of the flight that starts is predicted ballistically
   from the measured liftoff state (height, forward speed); its deviation e from the
   stride's own prediction, and the running sum ι of past deviations, set the two inputs
@@ -61,6 +65,8 @@ STEP_SPEED_MPS = 0.1
 a stride of its own: the stride of a far set point, started from the old gait, lies
 outside the LQR's linear reach (Fig. 12's step from (0.34 m, 1.0 m/s) to (0.32 m,
 0.7 m/s) in one gait fell)."""
+FLIGHT_STRETCH = 0.3
+"""The flight reference's rise is stretched or shrunk by at most this fraction (-)."""
 TAIL_S = 0.1
 """After the stride's nominal touchdown the flight reference goes on at the touchdown rate
 for this long (s), then holds, without feed-forward torque: a late touchdown meets the leg
@@ -94,6 +100,8 @@ class TrackingReference:
         K (2 × 4): [δγ_td (rad), δτ_s (Nm)] = −K [e_h (m), e_v (m/s), ι_h, ι_v].
     effort : float
         The stride's ∫τ² dt (N² m² s).
+    liftoff_rise_mps : float
+        The body's vertical speed at the stride's liftoff as the controller measures it (m/s).
     """
 
     h_des: float
@@ -108,6 +116,7 @@ class TrackingReference:
     apex_at_liftoff: np.ndarray
     gain: np.ndarray
     effort: float
+    liftoff_rise_mps: float
 
     def __post_init__(self) -> None:
         k = np.asarray(self.knots, dtype=float)
@@ -122,6 +131,8 @@ class TrackingReference:
                              f"< period = {k[-1]} s is needed")
         if np.asarray(self.gain).shape != (2, 4):
             raise ValueError("TrackingReference.gain must be 2 × 4")
+        if not self.liftoff_rise_mps > 0.0:
+            raise ValueError("TrackingReference.liftoff_rise_mps must be > 0 (m/s)")
 
     @property
     def period(self) -> float:
@@ -131,18 +142,21 @@ class TrackingReference:
     def _index(self, t: float) -> int:
         return int(np.argmin(np.abs(self.knots - t)))
 
-    def flight_reference(self, shift: float, *, from_apex: bool) -> tuple[PiecewisePolynomial,
-                                                                          PiecewisePolynomial]:
+    def flight_reference(self, shift: float, *, from_apex: bool,
+                         rise: float = 1.0) -> tuple[PiecewisePolynomial, PiecewisePolynomial]:
         """γ_ref(s) (rad) and τ_ff,flight(s) (Nm) of a flight, s from its start.
 
         Parameters
         ----------
         shift : float
             δγ_td (rad): added to the reference, ramped in (smoothstep) from liftoff to the
-            nominal apex; in full from the apex on.
+            apex; in full from the apex on.
         from_apex : bool
             The flight starts at the apex (the first program of a run started there), not
             at liftoff.
+        rise : float
+            The stride's rise (liftoff to apex) is stretched by this factor (-):
+            `rise_factor`, so that the reference passes its apex when the body does.
 
         Returns
         -------
@@ -150,19 +164,22 @@ class TrackingReference:
         """
         i_td, i_lo = self._index(self.t_td), self._index(self.t_lo)
         k, g, gd, tau = self.knots, self.gamma, self.gamma_dot, self.torque
+        t_up = k[-1] - k[i_lo]
         if from_apex:
             s = k[:i_td + 1]
             values, rates, torques = g[:i_td + 1], gd[:i_td + 1], tau[:i_td]
             ramp, ramp_rate = np.ones_like(s), np.zeros_like(s)
         else:
             up = slice(i_lo, len(k) - 1)   # liftoff to the apex, the apex then from 0
-            s = np.concatenate([k[up] - k[i_lo], k[:i_td + 1] + (k[-1] - k[i_lo])])
+            s = np.concatenate([rise * (k[up] - k[i_lo]), rise * t_up + k[:i_td + 1]])
             values = np.concatenate([g[up], g[:i_td + 1]])
-            rates = np.concatenate([gd[up], gd[:i_td + 1]])
+            scale = np.concatenate([np.full(len(k) - 1 - i_lo, rise), np.ones(i_td + 1)])
+            scale[len(k) - 1 - i_lo] = 0.5 * (rise + 1.0)        # the apex: both sides
+            rates = np.concatenate([gd[up], gd[:i_td + 1]]) / scale
             torques = np.concatenate([tau[up], tau[:i_td]])
-            x = np.clip(s / (k[-1] - k[i_lo]), 0.0, 1.0)
+            x = np.clip(s / (rise * t_up), 0.0, 1.0)
             ramp = x * x * (3.0 - 2.0 * x)
-            ramp_rate = np.where(x < 1.0, 6.0 * x * (1.0 - x) / (k[-1] - k[i_lo]), 0.0)
+            ramp_rate = np.where(x < 1.0, 6.0 * x * (1.0 - x) / (rise * t_up), 0.0)
         # the tail: on at the touchdown rate, no feed-forward torque
         s = np.append(s, s[-1] + TAIL_S)
         values = np.append(values, values[-1] + TAIL_S * rates[-1])
@@ -174,6 +191,12 @@ class TrackingReference:
         feed_forward = PiecewisePolynomial(breakpoints=tuple(s),
                                            coefficients=tuple((v,) for v in torques))
         return gamma_ref, feed_forward
+
+    def rise_factor(self, rise_speed: float) -> float:
+        """The stretch of `flight_reference`'s rise for a liftoff rising at rise_speed (m/s):
+        its ballistic rise time ẏ/g over the stride's, within 1 ± FLIGHT_STRETCH."""
+        rise = max(rise_speed, 0.0) / self.liftoff_rise_mps
+        return float(np.clip(rise, 1.0 - FLIGHT_STRETCH, 1.0 + FLIGHT_STRETCH))
 
     def stance_torque_profile(self) -> PiecewisePolynomial:
         """τ_ff(t − t_td) (Nm): the stride's torque from touchdown to liftoff, piecewise
@@ -291,9 +314,10 @@ class TrackingController(Controller):
         self._integral = np.zeros(2)
         return True
 
-    def _program_for(self, shift: float, level: float, *, from_apex: bool) -> TorqueProgram:
+    def _program_for(self, shift: float, level: float, *, from_apex: bool,
+                     rise: float = 1.0) -> TorqueProgram:
         ref = self.reference
-        gamma_ref, flight_ff = ref.flight_reference(shift, from_apex=from_apex)
+        gamma_ref, flight_ff = ref.flight_reference(shift, from_apex=from_apex, rise=rise)
         self._program = TorqueProgram(gamma_td=ref.touchdown_angle() + shift,
                                       stance_torque=level, gamma_ref=gamma_ref,
                                       flight_torque_ff=flight_ff,
@@ -348,6 +372,7 @@ class TrackingController(Controller):
         self.steps.append({"t_lo": m.t_lo, "error_m": float(error[0]),
                               "error_mps": float(error[1]), "shift_rad": shift,
                               "level_Nm": level, "replanned": replanned})
+        rise = ref.rise_factor(float(m.body_vel_lo[1]))
         self.gait_log.append(TrackingStep(t_lo=m.t_lo, unreachable=unreachable,
                                           h_aim=self._aim.h_des, xdot_aim=self._aim.xdot_des))
-        return self._program_for(shift, level, from_apex=False)
+        return self._program_for(shift, level, from_apex=False, rise=rise)

@@ -195,8 +195,9 @@ def _warm_started(robot, terrain, h_des, xdot_des, path: Path):
 
 
 def reference_arrays(stride: dict, terrain: Terrain, gain: np.ndarray,
-                     apex_at_liftoff: np.ndarray) -> TrackingReference:
-    """A TrackingReference from a cached stride's arrays (planned_stride) and its gains."""
+                     apex_at_liftoff: np.ndarray, liftoff_rise: float) -> TrackingReference:
+    """A TrackingReference from a cached stride's arrays (planned_stride), its gains and
+    the nominal gait's measured liftoff: its predicted apex [m, m/s] and rise (m/s)."""
     phases = [str(p) for p in stride["phases"]]
     durations = np.asarray(stride["durations"], dtype=float)
     if bool(stride["in_place"]):
@@ -210,6 +211,7 @@ def reference_arrays(stride: dict, terrain: Terrain, gain: np.ndarray,
     t_td = float(durations[:stance[0]].sum())
     t_lo = float(durations[:stance[-1] + 1].sum())
     return TrackingReference(h_des=float(stride["h_des"]), xdot_des=float(stride["xdot_des"]),
+                             liftoff_rise_mps=float(liftoff_rise),
                              terrain=terrain.name, knots=knots, gamma=gamma,
                              gamma_dot=gamma_dot, torque=np.asarray(stride["torque"], float),
                              t_td=t_td, t_lo=t_lo, apex_at_liftoff=np.asarray(apex_at_liftoff),
@@ -240,7 +242,7 @@ class _OneGait(Controller):
             return None
         if contact is None and self.predicted is None:
             self.predicted = np.array([apex_estimate(m, self.constants.g),
-                                       float(m.body_vel_lo[0])])
+                                       float(m.body_vel_lo[0]), float(m.body_vel_lo[1])])
         return self._program
 
 
@@ -271,10 +273,12 @@ def linearised_map(robot: DetailedModelParams, terrain: Terrain, stride: dict
         d(predicted apex at the next liftoff) / d(apex height (m), speed (m/s)).
     B : ndarray (2, 2)
         d(the same) / d(δγ_td (rad), δτ_s (Nm)).
-    apex_at_liftoff : ndarray (2,)
-        The unperturbed gait's prediction [m, m/s].
+    nominal : ndarray (3,)
+        The unperturbed gait's prediction [m, m/s] and its rise at liftoff (m/s).
     """
-    open_loop = reference_arrays(stride, terrain, np.zeros((2, 4)), np.zeros(2))
+    # without feedback; a gait from the apex has no rise to stretch
+    open_loop = reference_arrays(stride, terrain, np.zeros((2, 4)), np.zeros(2),
+                                 liftoff_rise=1.0)
     steps = np.array([FD_STEPS[k] for k in ("height_m", "speed_mps", "shift_rad", "level_Nm")])
     nominal = _next_apex(robot, terrain, stride, open_loop, 0.0, 0.0, 0.0, 0.0)
     columns = []
@@ -283,7 +287,7 @@ def linearised_map(robot: DetailedModelParams, terrain: Terrain, stride: dict
         e[k] = h
         ahead = _next_apex(robot, terrain, stride, open_loop, *e)
         behind = _next_apex(robot, terrain, stride, open_loop, *(-e))
-        columns.append((ahead - behind) / (2.0 * h))
+        columns.append((ahead[:2] - behind[:2]) / (2.0 * h))
     jacobian = np.column_stack(columns)
     return jacobian[:, :2], jacobian[:, 2:], nominal
 
@@ -319,7 +323,7 @@ def lqr_gain(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def _gain_name() -> str:
     return "gain-" + _digest({"steps": FD_STEPS, "states": LQR_STATE_SCALES,
-                              "inputs": LQR_INPUT_SCALES, "version": 1})
+                              "inputs": LQR_INPUT_SCALES, "version": 3})
 
 
 def plan(robot: DetailedModelParams, terrain: Terrain, targets: Targets, *,
@@ -342,7 +346,7 @@ def plan(robot: DetailedModelParams, terrain: Terrain, targets: Targets, *,
         gain = lqr_gain(A, B)
         _write_atomically(gains, lambda tmp: np.savez(open(tmp, "wb"), A=A, B=B, gain=gain,
                                                       apex_at_liftoff=apex))
-    return reference_arrays(stride, terrain, gain, apex)
+    return reference_arrays(stride, terrain, gain, apex[:2], apex[2])
 
 
 def build(robot: DetailedModelParams, set_points: Targets | None = None, *, terrain=None,

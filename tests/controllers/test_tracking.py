@@ -34,7 +34,7 @@ def reference(h_des=0.33, xdot_des=0.8, gain=None) -> TrackingReference:
         torque=np.array([0.1, 0.2, 1.0, 1.5, -0.3, -0.2, 0.05]), t_td=0.1, t_lo=0.2,
         apex_at_liftoff=np.array([0.33, 0.8]),
         gain=np.array([[1.0, 0.1, 0.2, 0.01], [-50.0, -5.0, -10.0, -1.0]]) if gain is None
-        else gain, effort=1.0)
+        else gain, effort=1.0, liftoff_rise_mps=0.6)
 
 
 class Planner:
@@ -66,6 +66,17 @@ def test_the_flight_reference_follows_the_stride_from_liftoff_and_lands_shifted(
     assert gamma_ref(0.3) == pytest.approx(0.12)
 
 
+def test_the_rise_is_stretched_to_the_predicted_one():
+    ref = reference()
+    assert ref.rise_factor(0.72) == pytest.approx(1.2)
+    assert ref.rise_factor(10.0) == pytest.approx(1.3) and ref.rise_factor(-1.0) == 0.7
+    gamma_ref, ff = ref.flight_reference(0.0, from_apex=False, rise=1.2)
+    assert gamma_ref(0.18) == pytest.approx(0.0)           # the apex, 1.2 × 0.15 s
+    assert gamma_ref(0.18 + 0.1) == pytest.approx(0.1)     # the touchdown, fall unchanged
+    assert gamma_ref.rate(0.06) == pytest.approx(1.0 / 1.2)
+    assert ff(0.07) == pytest.approx(-0.2)
+
+
 def test_the_first_program_starts_at_the_apex_and_the_stance_profile_is_the_strides():
     ref = reference()
     gamma_ref, ff = ref.flight_reference(0.0, from_apex=True)
@@ -79,12 +90,13 @@ def test_the_first_program_starts_at_the_apex_and_the_stance_profile_is_the_stri
 
 @pytest.mark.parametrize("change", [{"knots": np.array([0.0, 0.2, 0.1, 0.35])},
                                     {"gamma": np.zeros(3)}, {"t_td": 0.3},
-                                    {"gain": np.zeros((2, 2))}])
+                                    {"gain": np.zeros((2, 2))}, {"liftoff_rise_mps": 0.0}])
 def test_a_reference_out_of_shape_is_refused(change):
     ref = reference()
     fields = {k: getattr(ref, k) for k in ("h_des", "xdot_des", "terrain", "knots", "gamma",
                                            "gamma_dot", "torque", "t_td", "t_lo",
-                                           "apex_at_liftoff", "gain", "effort")}
+                                           "apex_at_liftoff", "gain", "effort",
+                                           "liftoff_rise_mps")}
     with pytest.raises(ValueError, match="TrackingReference"):
         TrackingReference(**{**fields, **change})
 
