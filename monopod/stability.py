@@ -22,6 +22,11 @@ a per-gait |μ| that would equal the one-gait map's if the section held the whol
 the map were smooth; it does not (see floquet_multipliers: on soft ground the largest per
 gait rises from 0.53 to 0.66 for xmp2_robust from k = 1 to 2), so k = 2 or 3 is the check.
 
+A program that varies in time (its flight profiles indexed by the time since the foot-off
+that started it, e.g. tracking's) is restarted at the apex with those profiles moved by the
+time from that foot-off to the apex, and its leg-angle reference moved with the γ_td
+coordinate (the reference lands at γ_td).
+
 The controller only sees measurements taken at foot-off; a restart at the apex would show
 it the flight losses of half a flight only. The restarted controller is therefore handed
 the first measurement with the books of the steady gait from its liftoff to the apex added
