@@ -51,14 +51,15 @@ JSON_KEYS = {"name": "name", "effort": "effort_N2m2s", "ratio": "ratio",
 """ComparisonRow's fields and their keys (with units) in Comparison.to_dict."""
 
 
-def dm_controllers(robot: DetailedModelParams, h_des: float, xdot_des: float) -> tuple[str, ...]:
+def dm_controllers(robot: DetailedModelParams, h_des: float, xdot_des: float,
+                   terrain: Terrain | None = None) -> tuple[str, ...]:
     """The registry's controllers, in its order, that can be built for `robot`, a Detailed
-    Model, at the set point h_des (m), xdot_des (m/s) (one that refuses the robot raises a
-    ValueError)."""
+    Model, at the set point h_des (m), xdot_des (m/s) on `terrain` (one that refuses the
+    robot raises a ValueError; one told the terrain, tracking, needs it)."""
     names = []
     for name in CONTROLLERS:
         try:
-            make_controller(name, robot, Targets(h_des, xdot_des))
+            make_controller(name, robot, Targets(h_des, xdot_des), terrain=terrain)
         except ValueError:
             continue
         names.append(name)
@@ -280,7 +281,8 @@ def compare(robot: DetailedModelParams, terrain: Terrain, h_des: float, xdot_des
     KeyboardInterrupt
         A run was interrupted (Ctrl-C).
     """
-    names = dm_controllers(robot, h_des, xdot_des) if controllers is None else tuple(controllers)
+    names = (dm_controllers(robot, h_des, xdot_des, terrain) if controllers is None
+             else tuple(controllers))
     unknown = [n for n in names if n not in CONTROLLERS]
     if unknown or not names:
         raise ValueError(f"controllers = {list(names)!r}: each must be one of "

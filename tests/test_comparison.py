@@ -80,7 +80,10 @@ def test_the_table_and_the_json_carry_every_row(soft):
 
 
 def test_by_default_every_controller_that_runs_on_the_detailed_model():
-    assert dm_controllers(TABLE4_ROBOT, 0.33, 0.8) == tuple(CONTROLLERS)
+    assert dm_controllers(TABLE4_ROBOT, 0.33, 0.8, SOFT) == tuple(CONTROLLERS)
+    # without the terrain, tracking (which must be told it) cannot be built
+    assert dm_controllers(TABLE4_ROBOT, 0.33, 0.8) == tuple(n for n in CONTROLLERS
+                                                             if n != "tracking")
 
 
 def test_an_unknown_controller_is_refused_before_any_solve(monkeypatch):

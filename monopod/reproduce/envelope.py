@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from monopod.controllers import CONTROLLERS
 from monopod.ocp.envelope import (
     COARSE_STEP_MPS,
     ENVELOPE_RESOLUTION_MPS,
@@ -54,7 +55,9 @@ NODE_COLUMNS = ("kg", "max_lambda", "h_des", "mu_s", "mu_c", "c_a", "n")
 
 
 def held_gaits(map_table) -> dict[tuple, tuple[HeldGait, ...]]:
-    """The map's held gaits by node: its points accepted (status ok) with |τ| ≤ τ_max.
+    """The map's held gaits by node: its points accepted (status ok) with |τ| ≤ τ_max, of
+    the controllers not told the terrain (tracking holds the envelope's own strides: no
+    evidence for it, and no held gait to start from without its terrain).
 
     Parameters
     ----------
@@ -67,7 +70,9 @@ def held_gaits(map_table) -> dict[tuple, tuple[HeldGait, ...]]:
     dict
         (kg, max_lambda, h_des, mu_s, mu_c, c_a, n) → HeldGait per accepted point.
     """
+    told = [n for n, e in CONTROLLERS.items() if e.told_terrain]
     held = map_table[map_table["accepted"].fillna(False).astype(bool)
+                     & ~map_table["controller"].isin(told)
                      & (map_table["status"] == "ok")
                      & (map_table["max_abs_torque_Nm"] <= TABLE4_ROBOT.tau_max * (1 + 1e-9))]
     out: dict[tuple, list] = {}

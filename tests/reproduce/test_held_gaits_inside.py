@@ -40,8 +40,11 @@ def test_every_held_gait_has_a_stride(tables):
                if not any(low - 1e-9 <= r.xdot_des <= high + 1e-9
                           for low, high in _runs(envelope, r))]
     assert outside == []
+    # the envelope starts from the held gaits of the controllers not told the terrain
+    # (tracking holds the envelope's own strides)
     summary = json.loads((REPRODUCTION / "summary.json").read_text())["envelope"]
-    assert summary["held_outside"] == 0 and summary["held_gaits"] == len(held)
+    assert summary["held_outside"] == 0
+    assert summary["held_gaits"] == int((held["controller"] != "tracking").sum())
 
 
 def test_the_maps_verdicts_are_the_envelopes(tables):
