@@ -22,6 +22,11 @@ a per-gait |μ| that would equal the one-gait map's if the section held the whol
 the map were smooth; it does not (see floquet_multipliers: on soft ground the largest per
 gait rises from 0.53 to 0.66 for xmp2_robust from k = 1 to 2), so k = 2 or 3 is the check.
 
+A program that varies in time (its flight profiles indexed by the time since the foot-off
+that started it, e.g. tracking's) is restarted at the apex with those profiles moved by the
+time from that foot-off to the apex, and its leg-angle reference moved with the γ_td
+coordinate (the reference lands at γ_td).
+
 The controller only sees measurements taken at foot-off; a restart at the apex would show
 it the flight losses of half a flight only. The restarted controller is therefore handed
 the first measurement with the books of the steady gait from its liftoff to the apex added
@@ -200,6 +205,7 @@ class _SteadyGait:
         section = np.array(_section(self.program, self.ctrl, self.slip)) + dx[2 + n_leg:]
         first = replace(self.program, gamma_td=section[0], stance_torque=section[1],
                         slip_duration=section[2] if self.slip else self.program.slip_duration)
+        first = _restarted(first, self.books["duration"], section[0] - self.program.gamma_td)
         inner = copy.deepcopy(self.ctrl)
         if hasattr(inner, "set_memory"):
             inner.set_memory(section[3 if self.slip else 2:])
@@ -240,7 +246,8 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
         raise ValueError(f"settle_gaits = {settle_gaits!r} must be an int >= 5")
     options = options or SimOptions()
     targets = Targets(float(h_des), float(xdot_des))
-    recording = _Recording(make_controller(controller, robot, targets), snapshots=True)
+    recording = _Recording(make_controller(controller, robot, targets, terrain=terrain),
+                           snapshots=True)
     settle = simulate(robot, terrain, recording, flight_state(robot, h_des, xdot_des), 60.0,
                       targets, options=replace(options, max_gaits=settle_gaits))
     _check_standing(settle, robot, "the settling run")
@@ -385,6 +392,17 @@ def perturbation_response(controller: str, terrain: Terrain, h_des: float, xdot_
     dx = np.zeros(len(steady.coordinates))
     dx[steady.coordinates.index(coordinate)] = size
     return steady.coordinates, steady.advance(dx, gaits) - steady.advance(0 * dx, gaits)
+
+
+def _restarted(program: TorqueProgram, elapsed: float, d_gamma: float) -> TorqueProgram:
+    """A program that varies in time, restarted `elapsed` (s) after the foot-off that
+    started it (its flight profiles' origin moved that much), with its leg-angle reference
+    moved by d_gamma (rad) as γ_td is: the reference lands at γ_td."""
+    changes = {name: getattr(program, name).advanced(elapsed)
+               for name in ("gamma_ref", "flight_torque_ff") if getattr(program, name) is not None}
+    if "gamma_ref" in changes:
+        changes["gamma_ref"] = changes["gamma_ref"].shifted(d_gamma)
+    return replace(program, **changes) if changes else program
 
 
 def _check_standing(result: SimResult, robot: DetailedModelParams, what: str) -> None:

@@ -349,7 +349,9 @@ def run_study(controller_name: str, study: Study, *, options=None,
         The robot the controller is designed for (default: `robot`): the nominal robot
         where the simulated one is a perturbed draw of it.
     **controller_options
-        Constructor options of the controller (`monopod.controllers.make_controller`).
+        Constructor options of the controller (`monopod.controllers.make_controller`);
+        `terrain` is what a controller that knows the terrain model (tracking) is told,
+        by default the study's own terrains (a TerrainSchedule).
 
     Returns
     -------
@@ -367,10 +369,12 @@ def run_study(controller_name: str, study: Study, *, options=None,
                              f"study's {'rigid' if next(iter(terrains)) else 'compliant'} "
                              f"ground")
     first = study.segments[0]
-    controller = make_controller(controller_name, controller_robot,
-                                 Targets(first.h_des, first.xdot_des), **controller_options)
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments, strict=True)))
+    told = controller_options.pop("terrain", schedule)
+    controller = make_controller(controller_name, controller_robot,
+                                 Targets(first.h_des, first.xdot_des), terrain=told,
+                                 **controller_options)
     initial = sim.flight_state(robot, study.h0, study.xdot0)
     error = None
     try:

@@ -112,6 +112,18 @@ class PiecewisePolynomial:
         return cls(breakpoints=tuple(t), coefficients=tuple(zip(v[:-1], r[:-1], c2, c3,
                                                                   strict=True)))
 
+    def shifted(self, offset: float) -> PiecewisePolynomial:
+        """The profile plus `offset` (in the profile's unit)."""
+        return PiecewisePolynomial(breakpoints=self.breakpoints,
+                                   coefficients=tuple((c[0] + offset, *c[1:])
+                                                      for c in self.coefficients))
+
+    def advanced(self, dt: float) -> PiecewisePolynomial:
+        """g(s) = f(s + dt): the profile with its origin moved dt (s) later, as a program
+        restarted dt after its start sees it."""
+        return PiecewisePolynomial(breakpoints=tuple(b - dt for b in self.breakpoints),
+                                   coefficients=self.coefficients)
+
     # -- evaluation
     def __call__(self, s):
         """f(s) (s in seconds; a float or an array of them)."""

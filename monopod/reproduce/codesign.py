@@ -63,7 +63,7 @@ CODESIGN_STARTS = 4
 effort has more than one local minimum in k."""
 BRACKET_TOLERANCE = 0.01
 """The co-designed effort may exceed the fixed-k sweep's minimum by this fraction."""
-CLOSED_LOOP_CONTROLLERS = ("xmp2_robust",)
+CLOSED_LOOP_CONTROLLERS = ("xmp2_robust", "tracking")
 """The controllers run with the nominal and the co-designed robot (any name of
 monopod.controllers.CONTROLLERS added here is run and reported the same way)."""
 CLOSED_LOOP_DURATION_S = 5.0

@@ -126,8 +126,8 @@ POINT_KEYS.update({
             "controller designed for Table 4's; optimize: the robot whose stride is solved)"
        for key, (_, text) in ROBOT_KEYS.items()},
     "told_terrain": f"the terrain preset ({', '.join(TERRAIN_PRESETS)}) the controller is "
-                    "told, for a controller that takes one (constructor option `terrain`; "
-                    "the others measure the ground); default: the terrain simulated",
+                    "told, for a controller that knows the terrain model (tracking; the "
+                    "others measure the ground); default: the terrain simulated",
     "sensor_length_m": "sensor noise σ on lengths and positions the controller is told (m; "
                        "monopod.sim.sensors; default 0)",
     "sensor_speed_mps": "sensor noise σ on linear rates (m/s; default 0)",
@@ -527,9 +527,9 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
 
 
 def told_options(controller: str, told_terrain: str, terrain) -> dict:
-    """The constructor options that tell a controller the terrain, for the controllers that
-    take one (an option named `terrain` in monopod.controllers.CONTROLLERS); {} for the
-    others, which measure the ground.
+    """The option that tells a controller the terrain, for the controllers that know the
+    terrain model (`told_terrain` in monopod.controllers.CONTROLLERS); {} for the others,
+    which measure the ground.
 
     Parameters
     ----------
@@ -545,7 +545,7 @@ def told_options(controller: str, told_terrain: str, terrain) -> dict:
     dict
         {"terrain": Terrain} or {}.
     """
-    if "terrain" not in CONTROLLERS[controller].options:
+    if not CONTROLLERS[controller].told_terrain:
         return {}
     return {"terrain": make_terrain(told_terrain) if told_terrain else terrain}
 
