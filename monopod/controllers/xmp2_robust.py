@@ -103,6 +103,12 @@ RELAX_HEIGHT_M = 0.002
 """Largest step of the shaped apex target per gait, away from h_des or back (m)."""
 RELAX_SPEED_MPS = 0.02
 """Largest step of the shaped speed target per gait, away from ẋ_des or back (m/s)."""
+SPEED_OFFSET_GAIN = 0.7
+"""Low-pass gain, per gait, of the apex speed aimed at above the set point (-): the stride's
+mean speed, which the acceptance judges, differs from its apex speed by the leg's swing
+through the apex (0.1 m/s and more 1 cm above the leg length)."""
+SPEED_OFFSET_LIMIT_MPS = 0.3
+"""Bound of that correction (m/s)."""
 LOW_SPEED_MPS = 0.4
 """Below this |ẋ_des| (m/s) the touchdown angle blends into foot placement for speed, (6)-(9)
 with an integral term: the energy ½ m ẋ² the balance (47) steers by has no slope at ẋ = 0,
@@ -294,22 +300,27 @@ class XMP2RobustController(Controller):
         self._height_correction = 0.0            # m
         self._energy_correction = 0.0            # J
         self._placement_correction = 0.0         # m, foot placement at low speed
+        self._speed_offset = 0.0                 # m/s, apex speed aimed above the set point
+        self._offset_aimed = 0.0                 # m/s, the offset of the current gait's aim
+        self._last_foot_off: tuple[float, float, float] | None = None  # t_lo, x_ft, apex v
         self._saturated_run = 0
         self._last_saturated = False
 
-    MEMORY = ("height_correction_m", "energy_correction_J", "placement_correction_m")
+    MEMORY = ("height_correction_m", "energy_correction_J", "placement_correction_m",
+              "speed_offset_mps")
     """Names of `memory()`: the state the controller carries from gait to gait besides its
     program (the integral corrections)."""
 
     def memory(self) -> np.ndarray:
-        """The gait-to-gait state besides the program, in the order of MEMORY (m, J, m)."""
+        """The gait-to-gait state besides the program, in the order of MEMORY (m, J, m,
+        m/s)."""
         return np.array([self._height_correction, self._energy_correction,
-                         self._placement_correction])
+                         self._placement_correction, self._speed_offset])
 
     def set_memory(self, values) -> None:
         """Set the state `memory()` returns (for a perturbation of the closed loop)."""
-        self._height_correction, self._energy_correction, self._placement_correction = (
-            float(v) for v in values)
+        (self._height_correction, self._energy_correction, self._placement_correction,
+         self._speed_offset) = (float(v) for v in values)
 
     @property
     def steps(self) -> list[RobustStep]:
@@ -454,7 +465,12 @@ class XMP2RobustController(Controller):
         h_apex, v_apex = self.predicted_apex(m, previous)
         if math.isfinite(h_apex):
             self._correct(h_apex, v_apex)
+        self._correct_speed_offset(m, v_apex)
         aim = self._shaped(targets, float(m.q_lo[3]))
+        # the apex speed aimed at: the (shaped) target plus the offset that brings the stride's
+        # mean speed, which the acceptance judges, to it
+        self._offset_aimed = self._speed_offset
+        aim = replace(aim, xdot_des=aim.xdot_des + self._offset_aimed)
 
         # Step 2: Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33); k', b' (27), (31).
         stance_time = m.stance_time
@@ -547,7 +563,8 @@ class XMP2RobustController(Controller):
         aimed = self._aimed
         m_total = self.robot.mass + self.leg_mass
         e_h = h_apex - aimed.h_des
-        e_E = m_total * (0.5 * (v_apex ** 2 - aimed.xdot_des ** 2) + self.robot.g * e_h)
+        v_aimed = aimed.xdot_des + self._offset_aimed
+        e_E = m_total * (0.5 * (v_apex ** 2 - v_aimed ** 2) + self.robot.g * e_h)
         self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
                                         CORRECTION_LIMIT_M)
         if abs(aimed.xdot_des) < LOW_SPEED_MPS:   # foot placement in use: integrate
@@ -559,6 +576,27 @@ class XMP2RobustController(Controller):
         step = -self.energy_gain * e_E
         if not (self._last_saturated and step > 0.0):
             self._energy_correction = _clip(self._energy_correction + step, CORRECTION_LIMIT_J)
+
+    def _correct_speed_offset(self, m: StanceMeasurement, v_apex: float) -> None:
+        """The apex speed aimed at above the set point: the gait's mean forward speed,
+        measured by the footholds (the foot's position at the last two foot-offs over the
+        time between them), differs from the apex speed of its flight by the leg's swing
+        through the apex; that difference, as the last gait shows it (low-pass filtered by
+        SPEED_OFFSET_GAIN, within ±SPEED_OFFSET_LIMIT_MPS), is taken off the apex speed
+        aimed at, shaped or not. Updated above LOW_SPEED_MPS only (below it foot placement
+        steers the speed) and after an unsaturated stance (a saturated one accelerates the
+        body, and its mean speed differs from its apex speed for that reason too). v_apex is the apex speed (m/s) predicted for the flight starting
+        now."""
+        x_ft, previous = float(m.q_lo[2]), self._last_foot_off
+        self._last_foot_off = (m.t_lo, x_ft, v_apex)
+        sp = self._set_point
+        if (previous is None or sp is None or not math.isfinite(previous[2])
+                or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS
+                or m.t_lo <= previous[0]):
+            return
+        mean_speed = (x_ft - previous[1]) / (m.t_lo - previous[0])
+        wanted = _clip(previous[2] - mean_speed, SPEED_OFFSET_LIMIT_MPS)
+        self._speed_offset += SPEED_OFFSET_GAIN * (wanted - self._speed_offset)
 
     def _shaped(self, targets: Targets, y_ft_lo: float) -> Targets:
         """The targets of this gait: the set point, or its shaped version while it is out of

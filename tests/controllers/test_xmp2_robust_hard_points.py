@@ -10,13 +10,7 @@ import pytest
 
 from monopod import studies
 from monopod.params import STIFF, TABLE4_ROBOT, make_terrain
-from monopod.studies import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, first_settled
 from monopod.sweep.point import unreachable_tail
-
-MEAN_SPEED_MISS = pytest.mark.xfail(strict=True, reason=(
-    "the acceptance judges the stride's mean speed: at h_des 0.31 m the leg swings through "
-    "the apex at about 9 rad/s and the stride travels 0.11-0.15 m/s faster than the apex "
-    "speed the controller aims at and holds (to 2 mm/s; the apex-target tests here)"))
 
 
 @cache
@@ -24,14 +18,6 @@ def _run(kg: float, max_lambda: float, h_des: float, xdot_des: float):
     """xmp2_robust for 6 s from the apex at the set point (each point run once)."""
     return studies.closed_loop("xmp2_robust", make_terrain(None, kg=kg, max_lambda=max_lambda),
                                h_des=h_des, xdot_des=xdot_des, duration=6.0)
-
-
-def _settled_on_its_target(run, h_des: float, xdot_des: float) -> int | None:
-    """Gaits until every later apex is within the acceptance's tolerances of the apex height
-    and of the apex speed the controller aims at."""
-    return first_settled([abs(r["apex_height_m"] - h_des) < APEX_TOLERANCE_M
-                          and abs(r["apex_speed_mps"] - xdot_des) < SPEED_TOLERANCE_MPS
-                          for r in run.gait_rows()])
 
 
 LOWEST = [
@@ -42,25 +28,18 @@ LOWEST = [
 
 
 @pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", LOWEST)
-def test_soft_ground_at_the_lowest_height_settles_on_its_apex_target(kg, max_lambda, h_des,
-                                                                      xdot_des):
+def test_soft_ground_at_the_lowest_height_meets_the_acceptance(kg, max_lambda, h_des,
+                                                               xdot_des):
+    """1 cm above the leg length the leg swings through the apex and the stride's mean speed
+    is not its apex speed: the controller aims at the apex speed that gives the mean speed."""
     run = _run(kg, max_lambda, h_des, xdot_des)
     (e,) = studies.segment_errors(run).values()
     assert not run.fell and run.error is None
-    settled = _settled_on_its_target(run, h_des, xdot_des)
-    assert settled is not None and settled <= SETTLE_GAITS
-    assert e["apex_error_m"] < 0.005 and e["apex_speed_error_mps"] < 0.05
-    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
-    assert unreachable_tail(run) == 0
-
-
-@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des",
-                         [pytest.param(*p, marks=MEAN_SPEED_MISS) for p in LOWEST])
-def test_soft_ground_at_the_lowest_height_meets_the_acceptance(kg, max_lambda, h_des,
-                                                               xdot_des):
-    (e,) = studies.segment_errors(_run(kg, max_lambda, h_des, xdot_des)).values()
     assert e["accepted"] and e["settle_gaits"] <= 8
     assert e["apex_error_m"] < 0.005 and e["speed_error_mps"] < 0.05
+    assert e["apex_speed_error_mps"] > 0.05      # the apex speed is not the mean speed
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
+    assert unreachable_tail(run) == 0
 
 
 def test_in_place_on_stiff_ground_holds_the_apex_at_0_31_m():
@@ -120,27 +99,16 @@ INSIDE = [
 
 
 @pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des", INSIDE)
-def test_settles_on_its_apex_target_within_8_gaits_inside_the_envelope(kg, max_lambda, h_des,
-                                                                       xdot_des):
+def test_settles_within_8_gaits_inside_the_envelope(kg, max_lambda, h_des, xdot_des):
     """Inside the OCP envelope, where a passive first stance lost a gait's worth of the
     ground's loss that the actuator repaid over 9-18 gaits, or the angle for ẋ_des during
-    the first gaits' speed loss delayed the settling past 8 gaits."""
-    run = _run(kg, max_lambda, h_des, xdot_des)
-    assert not run.fell and run.error is None
-    settled = _settled_on_its_target(run, h_des, xdot_des)
-    assert settled is not None and settled <= SETTLE_GAITS
-    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
-
-
-@pytest.mark.parametrize("kg, max_lambda, h_des, xdot_des",
-                         [pytest.param(*p, marks=MEAN_SPEED_MISS) if p[2] == 0.31 else p
-                          for p in INSIDE])
-def test_settles_within_8_gaits_inside_the_envelope(kg, max_lambda, h_des, xdot_des):
-    """The same points judged by the acceptance (its mean speed)."""
+    the first gaits' speed loss delayed the settling past 8 gaits: judged by the acceptance
+    (the mean speed)."""
     run = _run(kg, max_lambda, h_des, xdot_des)
     (e,) = studies.segment_errors(run).values()
     assert not run.fell and run.error is None
     assert e["accepted"] and e["settle_gaits"] <= 8
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
 
 
 def test_a_lossy_start_does_not_run_the_speed_down():
