@@ -42,6 +42,11 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    of rigid ground: too small a first angle on soft ground loses the apex below L at once;
    its stance torque pays part of the ground's loss (FIRST_TORQUE_FRACTION), which a passive
    first stance leaves the actuator to repay over many gaits.
+8. The speed it holds is the stride's mean forward speed (what the acceptance judges): the
+   apex speed it aims at is the target less the difference between the last gait's mean
+   speed, measured by its footholds, and the apex speed it predicted for that gait's
+   flight. 1 cm above the leg length the leg still swings through the apex and that
+   difference is 0.05-0.14 m/s (`_correct_speed_offset`).
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
 with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
@@ -585,8 +590,8 @@ class XMP2RobustController(Controller):
         SPEED_OFFSET_GAIN, within ±SPEED_OFFSET_LIMIT_MPS), is taken off the apex speed
         aimed at, shaped or not. Updated above LOW_SPEED_MPS only (below it foot placement
         steers the speed) and after an unsaturated stance (a saturated one accelerates the
-        body, and its mean speed differs from its apex speed for that reason too). v_apex is the apex speed (m/s) predicted for the flight starting
-        now."""
+        body, and its mean speed differs from its apex speed for that reason too). v_apex is
+        the apex speed (m/s) predicted for the flight starting now."""
         x_ft, previous = float(m.q_lo[2]), self._last_foot_off
         self._last_foot_off = (m.t_lo, x_ft, v_apex)
         sp = self._set_point
