@@ -593,13 +593,13 @@ class XMP2RobustController(Controller):
         body, and its mean speed differs from its apex speed for that reason too). v_apex is
         the apex speed (m/s) predicted for the flight starting now."""
         x_ft, previous = float(m.q_lo[2]), self._last_foot_off
-        self._last_foot_off = (m.t_lo, x_ft, v_apex)
+        self._last_foot_off = (float(m.t_lo), x_ft, float(v_apex))
         sp = self._set_point
         if (previous is None or sp is None or not math.isfinite(previous[2])
                 or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS
                 or m.t_lo <= previous[0]):
             return
-        mean_speed = (x_ft - previous[1]) / (m.t_lo - previous[0])
+        mean_speed = (x_ft - previous[1]) / (float(m.t_lo) - previous[0])
         wanted = _clip(previous[2] - mean_speed, SPEED_OFFSET_LIMIT_MPS)
         self._speed_offset += SPEED_OFFSET_GAIN * (wanted - self._speed_offset)
 

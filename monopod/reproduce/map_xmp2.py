@@ -50,13 +50,12 @@ CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0
 """(k_g, max λ, h_des, ẋ_des) of the runs examined in this process: a fall at ẋ_des = 0, one
 on deforming soft ground, one on the softest ground at the lowest height, and ẋ_des = 0.2
 m/s on stiff ground at three heights."""
-SPEED_MISS_STRIDES = ((5e4, 1.0, 0.31, 0.8), (5e5, 1.0, 0.31, 0.8))
-"""(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds
-the apex height and the apex speed but misses the mean speed (the misses by mean speed are
-all at 0.31 m): the effort-optimal stride there beside the controller's held gait, measured
-by the mean forward speed (stride length over period: what the envelope and the acceptance
-judge) and by the body's apex speed (what the controller aims at), with the leg's rate at
-the apex."""
+LEG_SWING_STRIDES = ((5e4, 1.0, 0.31, 0.8), (5e5, 1.0, 0.31, 0.8))
+"""(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope 1 cm above the leg
+length, where the leg still swings through the apex: the effort-optimal stride there beside
+the controller's held gait, measured by the mean forward speed (stride length over period:
+what the envelope and the acceptance judge) and by the body's apex speed, with the leg's
+rate at the apex."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -128,7 +127,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     robust = table[table["controller"] == "xmp2_robust"]
     summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
     if key == "map_xmp2":
-        summary["speed_miss_strides"] = [_stride_beside_gait(*v) for v in SPEED_MISS_STRIDES]
+        summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
     return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases),
                         figures=[figure])
@@ -404,9 +403,9 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
             f"at {len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
     rows += [_envelope_row(name, summary[name]["envelope"]) for name in GAIT_CONTROLLERS]
-    if "speed_miss_strides" in summary:
+    if "leg_swing_strides" in summary:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
-                                summary["speed_miss_strides"]))
+                                summary["leg_swing_strides"]))
         rows.append(_height_miss_row(summary["height_miss_strides"]))
     return rows
 
@@ -425,8 +424,8 @@ def _stride_points(strides: list[dict], describe) -> str:
 
 
 def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
-    """Why xmp2_robust misses inside the envelope: the causes, and where it misses by mean
-    speed what its gait and the envelope's strides are."""
+    """Why xmp2_robust misses inside the envelope: the causes; and where the leg swings
+    through the apex, its gait and the envelope's stride by both speeds."""
     def describe(o, m):
         return (f"the optimum's mean speed {o['mean_speed_mps']} m/s, apex speed "
                 f"{o['apex_speed_mps']} m/s, with the leg "
@@ -435,8 +434,8 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
                 f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
                 f"{m['apex_height_m']} m")
     return ReportRow(
-        claim="(xmp2_robust) where it misses inside the envelope, and where it misses the mean "
-        "speed what its gait and the envelope's stride are",
+        claim="(xmp2_robust) where it misses inside the envelope; and where the leg swings "
+        "through the apex, its gait and the envelope's stride",
         ours=f"{misses['points']} misses: fell {misses['fell']}; mean-speed error ≥ "
         f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
         f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
@@ -446,10 +445,10 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
         + _stride_points(strides, describe),
-        comment="the envelope and the acceptance judge the stride's mean forward speed, the "
-        "controller aims at the body's speed at the apex: where its leg still swings through "
-        "the apex (a short flight, 1 cm above the leg length) the body's apex speed is not its "
-        "mean speed, and a gait that holds its apex speed misses the mean speed")
+        comment="the envelope and the acceptance judge the stride's mean forward speed: where "
+        "the leg still swings through the apex (a short flight, 1 cm above the leg length) "
+        "the body's apex speed is not the mean speed, and the controller aims at the apex "
+        "speed that gives the mean speed (measured by its footholds)")
 
 
 def _height_miss_row(strides: list[dict]) -> ReportRow:
