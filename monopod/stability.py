@@ -135,6 +135,7 @@ class _Recording(Controller):
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
         if self.books is not None:
             m = replace(m, t_prev_lo=m.t_prev_lo - self.books["duration"],
+                        stride=float(m.q_lo[2]) - self.books["x_ft_lo"],
                         hip_damping_flight=m.hip_damping_flight + self.books["hip_damping"],
                         leg_damping_flight=m.leg_damping_flight + self.books["leg_damping"],
                         actuator_work_flight=m.actuator_work_flight + self.books["actuator"])
@@ -254,6 +255,7 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
     books = {name: float(settle.book(name)[i_apex] - settle.book(name)[i_lo])
              for name in ("actuator", "hip_damping", "leg_damping")}
     books["duration"] = gait.t_apex - gait.t_start
+    books["x_ft_lo"] = float(settle.q[i_lo, 2])   # the foothold the stride starts from
     slip = program.slip_duration > 0.0
     coords = (["apex_height_m", "apex_speed_mps", "leg_angle_rad", "leg_angle_rate_radps"]
               + (["leg_length_m", "leg_rate_mps"] if leg_state else [])

@@ -200,6 +200,14 @@ class StanceMeasurement:
     actuator_work_flight: float  # ∫ τ γ̇ dt over that flight, (48)
     actuator_work_stance: float  # ∫ τ γ̇ dt over the stance
     slip_duration: float         # time after touchdown before the foot first sticks (Table 2 (c))
+    stride: float = float("nan")  # x_ft at this foot-off − x_ft at t_prev_lo (m); NaN: unknown
+
+    @property
+    def mean_speed(self) -> float:
+        """The gait's mean forward speed, stride / (t_lo − t_prev_lo) (m/s), measured by its
+        footholds (what the acceptance judges); NaN where the stride is unknown."""
+        duration = self.t_lo - self.t_prev_lo
+        return self.stride / duration if duration > 0.0 else float("nan")
 
     @property
     def stance_time(self) -> float:

@@ -26,7 +26,7 @@ def mirror_measurement(m: StanceMeasurement) -> StanceMeasurement:
     return replace(m, q_td=m.q_td * _Q_SIGNS, qdot_td=m.qdot_td * _Q_SIGNS,
                    q_lo=m.q_lo * _Q_SIGNS, qdot_lo=m.qdot_lo * _Q_SIGNS,
                    body_pos_lo=m.body_pos_lo * _BODY_SIGNS,
-                   body_vel_lo=m.body_vel_lo * _BODY_SIGNS)
+                   body_vel_lo=m.body_vel_lo * _BODY_SIGNS, stride=-m.stride)
 
 
 def mirror_program(p: TorqueProgram) -> TorqueProgram:

@@ -306,26 +306,26 @@ class XMP2RobustController(Controller):
         self._energy_correction = 0.0            # J
         self._placement_correction = 0.0         # m, foot placement at low speed
         self._speed_offset = 0.0                 # m/s, apex speed aimed above the set point
-        self._offset_aimed = 0.0                 # m/s, the offset of the current gait's aim
-        self._last_foot_off: tuple[float, float, float] | None = None  # t_lo, x_ft, apex v
+        self._apex_speed_predicted = math.nan    # m/s, of the flight in progress
         self._saturated_run = 0
         self._last_saturated = False
 
     MEMORY = ("height_correction_m", "energy_correction_J", "placement_correction_m",
-              "speed_offset_mps")
+              "speed_offset_mps", "apex_speed_predicted_mps")
     """Names of `memory()`: the state the controller carries from gait to gait besides its
     program (the integral corrections)."""
 
     def memory(self) -> np.ndarray:
         """The gait-to-gait state besides the program, in the order of MEMORY (m, J, m,
-        m/s)."""
+        m/s, m/s)."""
         return np.array([self._height_correction, self._energy_correction,
-                         self._placement_correction, self._speed_offset])
+                         self._placement_correction, self._speed_offset,
+                         self._apex_speed_predicted])
 
     def set_memory(self, values) -> None:
         """Set the state `memory()` returns (for a perturbation of the closed loop)."""
         (self._height_correction, self._energy_correction, self._placement_correction,
-         self._speed_offset) = (float(v) for v in values)
+         self._speed_offset, self._apex_speed_predicted) = (float(v) for v in values)
 
     @property
     def steps(self) -> list[RobustStep]:
@@ -474,8 +474,7 @@ class XMP2RobustController(Controller):
         aim = self._shaped(targets, float(m.q_lo[3]))
         # the apex speed aimed at: the (shaped) target plus the offset that brings the stride's
         # mean speed, which the acceptance judges, to it
-        self._offset_aimed = self._speed_offset
-        aim = replace(aim, xdot_des=aim.xdot_des + self._offset_aimed)
+        aim = replace(aim, xdot_des=aim.xdot_des + self._speed_offset)
 
         # Step 2: Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33); k', b' (27), (31).
         stance_time = m.stance_time
@@ -568,7 +567,7 @@ class XMP2RobustController(Controller):
         aimed = self._aimed
         m_total = self.robot.mass + self.leg_mass
         e_h = h_apex - aimed.h_des
-        v_aimed = aimed.xdot_des + self._offset_aimed
+        v_aimed = aimed.xdot_des + self._speed_offset   # not yet updated: this gait's aim
         e_E = m_total * (0.5 * (v_apex ** 2 - v_aimed ** 2) + self.robot.g * e_h)
         self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
                                         CORRECTION_LIMIT_M)
@@ -584,23 +583,20 @@ class XMP2RobustController(Controller):
 
     def _correct_speed_offset(self, m: StanceMeasurement, v_apex: float) -> None:
         """The apex speed aimed at above the set point: the gait's mean forward speed,
-        measured by the footholds (the foot's position at the last two foot-offs over the
-        time between them), differs from the apex speed of its flight by the leg's swing
-        through the apex; that difference, as the last gait shows it (low-pass filtered by
-        SPEED_OFFSET_GAIN, within ±SPEED_OFFSET_LIMIT_MPS), is taken off the apex speed
-        aimed at, shaped or not. Updated above LOW_SPEED_MPS only (below it foot placement
-        steers the speed) and after an unsaturated stance (a saturated one accelerates the
-        body, and its mean speed differs from its apex speed for that reason too). v_apex is
-        the apex speed (m/s) predicted for the flight starting now."""
-        x_ft, previous = float(m.q_lo[2]), self._last_foot_off
-        self._last_foot_off = (float(m.t_lo), x_ft, float(v_apex))
-        sp = self._set_point
-        if (previous is None or sp is None or not math.isfinite(previous[2])
-                or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS
-                or m.t_lo <= previous[0]):
+        measured by its footholds (StanceMeasurement.mean_speed), differs from the apex
+        speed predicted for its flight by the leg's swing through the apex; that
+        difference, as the last gait shows it (low-pass filtered by SPEED_OFFSET_GAIN,
+        within ±SPEED_OFFSET_LIMIT_MPS), is taken off the apex speed aimed at, shaped or
+        not. Updated above LOW_SPEED_MPS only (below it foot placement steers the speed)
+        and after an unsaturated stance (a saturated one accelerates the body, and its mean
+        speed differs from its apex speed for that reason too). v_apex is the apex speed
+        (m/s) predicted for the flight starting now, kept for the next gait (memory)."""
+        predicted, self._apex_speed_predicted = self._apex_speed_predicted, float(v_apex)
+        sp, mean_speed = self._set_point, m.mean_speed
+        if (sp is None or not (math.isfinite(predicted) and math.isfinite(mean_speed))
+                or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS):
             return
-        mean_speed = (x_ft - previous[1]) / (float(m.t_lo) - previous[0])
-        wanted = _clip(previous[2] - mean_speed, SPEED_OFFSET_LIMIT_MPS)
+        wanted = _clip(predicted - mean_speed, SPEED_OFFSET_LIMIT_MPS)
         self._speed_offset += SPEED_OFFSET_GAIN * (wanted - self._speed_offset)
 
     def _shaped(self, targets: Targets, y_ft_lo: float) -> Targets:

@@ -95,7 +95,7 @@ class GaitBook:
             hip_damping_flight=_book(flight, "hip_damping"),
             actuator_work_flight=_book(flight, "actuator"),
             actuator_work_stance=_book(stance, "actuator"),
-            slip_duration=slip_duration)
+            slip_duration=slip_duration, stride=float(now.q[2] - lo.q[2]))
 
     def finish_gait(self, now: Mark, slip_duration: float) -> None:
         """Close the current gait at the liftoff `now`; slip_duration (s) after the gait's
