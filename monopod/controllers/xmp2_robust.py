@@ -56,7 +56,7 @@ Notation as in base.py: q = [l, γ, x_ft, y_ft] (m, rad, m, m); energies J; torq
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import casadi as ca
 import numpy as np
@@ -146,6 +146,73 @@ lowers the first apex (0.301 -> 0.298 m on k_g 5e4 at h_des 0.31 m), and with 1 
 clearance the robot fell in its second stance on the softest ground of the map."""
 HEIGHT_CLEARANCE_M = 0.01
 """The shaped apex target stays this far above the leg length plus the last foot height (m)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustOptions:
+    """Which parts of the robust controller are on (the module docstring's numbers); each
+    off falls back to what Table 2 does there. For measuring what each part buys
+    (reproduction/REPORT.md, map_xmp2_ablation).
+
+    full_energies (1): off, the energies leave the leg's mass out ((45), (46)).
+    apex_aim (2): off, (47) aims at the liftoff (the flight losses booked once).
+    exact_root (3): off, the angle is the closed form (42), without the torque's work.
+    stance_speed (3): off, ω of (10) at the speed target, as printed.
+    integral_correction (4): off, no gait-to-gait correction of height aim and energy.
+    guards (5): off, the angle is not held in the band about the neutral point.
+    low_speed (5): off, no foot placement and no torque bound below LOW_SPEED_MPS.
+    target_shaping (6): off, the set point is aimed at however saturated the torque.
+    first_program (7): off, the first program is (42) for the nominal stance, passive.
+    mean_speed_aim (8): off, the apex speed aimed at is the speed target.
+    """
+
+    full_energies: bool = True
+    apex_aim: bool = True
+    exact_root: bool = True
+    stance_speed: bool = True
+    integral_correction: bool = True
+    guards: bool = True
+    low_speed: bool = True
+    target_shaping: bool = True
+    first_program: bool = True
+    mean_speed_aim: bool = True
+
+    def __post_init__(self) -> None:
+        for part in self.parts():
+            if not isinstance(getattr(self, part), bool):
+                raise ValueError(f"RobustOptions.{part} = {getattr(self, part)!r} must be "
+                                 "True or False")
+
+    @classmethod
+    def parts(cls) -> tuple[str, ...]:
+        """The parts' names, in the module docstring's order."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def without(cls, *parts: str) -> RobustOptions:
+        """All parts on but `parts`; ValueError naming an unknown part."""
+        unknown = sorted(set(parts) - set(cls.parts()))
+        if unknown:
+            raise ValueError(f"parts = {unknown} are not parts of xmp2_robust; its parts are "
+                             f"{', '.join(cls.parts())}")
+        return cls(**{part: False for part in parts})
+
+
+@dataclass(frozen=True)
+class _Stance:
+    """What the measured stance of gait j−1 gives the program (Table 2 step 2): Δt_s (28)
+    (s), k', b' (27), (31) (N/m, Ns/m), E_gdis + E_damp,s (32), (33) (J), the flight losses
+    booked again (hip and leg damping less the flight PD's work, J), (37) (m), y_ft,lo (m)
+    and the slip torque of (c) (Nm)."""
+
+    time: float
+    k_eq: float
+    b_eq: float
+    loss: float
+    flight_booked: float
+    y_apex: float
+    y_ft_lo: float
+    slip_torque: float
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -258,44 +325,21 @@ class XMP2RobustController(Controller):
     ----------
     robot : DetailedModelParams or SimpleModelParams
         The nominal robot (masses kg, leg m, spring N/m, τ_max Nm).
-    height_gain, energy_gain : float
-        Integral gains of the gait-to-gait corrections (−, per gait, in [0, 1]; 0 turns the
-        correction off).
-    aim_at_apex, exact_root, torque_work, angle_guard, shape_targets, neutral_first_angle : bool
-        Each part of the module docstring (2, 3, the torque's work in 3, the angle band of 5,
-        6, 7) on (default) or off: off leaves (47) aimed at liftoff, the angle at the closed
-        form (42), the prediction without the torque, the angle unbounded, the set point
-        unshaped, the first angle at (42) for the nominal stance. For measuring what each
-        part does (reproduction/REPORT.md).
-    stance_speed : bool
-        The stance's mean speed in (41) (module docstring, 3) on (default) or off: off takes
-        ω of (10) at the speed target, as printed.
+    options : RobustOptions
+        Which of the module docstring's parts are on (default: all).
     """
 
     name = "xmp2_robust"
-    PARTS = ("aim_at_apex", "exact_root", "torque_work", "stance_speed", "angle_guard",
-             "shape_targets", "neutral_first_angle")
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
-                 height_gain: float = HEIGHT_GAIN, energy_gain: float = ENERGY_GAIN,
-                 aim_at_apex: bool = True, exact_root: bool = True, torque_work: bool = True,
-                 stance_speed: bool = True, angle_guard: bool = True, shape_targets: bool = True,
-                 neutral_first_angle: bool = True):
-        for label, value in (("height_gain", height_gain), ("energy_gain", energy_gain)):
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"{label} = {value!r} must be in [0, 1]")
-        self.parts = {"aim_at_apex": aim_at_apex, "exact_root": exact_root,
-                      "torque_work": torque_work, "stance_speed": stance_speed,
-                      "angle_guard": angle_guard,
-                      "shape_targets": shape_targets, "neutral_first_angle": neutral_first_angle}
-        for label, value in self.parts.items():
-            if not isinstance(value, bool):
-                raise ValueError(f"{label} = {value!r} must be True or False")
+                 options: RobustOptions = RobustOptions()):
+        if not isinstance(options, RobustOptions):
+            raise ValueError(f"options = {options!r} must be a RobustOptions")
+        self.options = options
         self.robot = RobotConstants.of(robot)
         dm = isinstance(robot, DetailedModelParams)
         self.leg_mass = robot.m_l if dm else 0.0          # the SM's leg is massless
         self._robot_params = robot if dm else None
-        self.height_gain, self.energy_gain = float(height_gain), float(energy_gain)
         self.gait_log: list[RobustStep] = []
         self.rejected = 0
         self.grazes = 0
@@ -313,7 +357,7 @@ class XMP2RobustController(Controller):
     MEMORY = ("height_correction_m", "energy_correction_J", "placement_correction_m",
               "speed_offset_mps", "apex_speed_predicted_mps")
     """Names of `memory()`: the state the controller carries from gait to gait besides its
-    program (the integral corrections)."""
+    program (the integral corrections, the mean-speed aim and what it is updated from)."""
 
     def memory(self) -> np.ndarray:
         """The gait-to-gait state besides the program, in the order of MEMORY (m, J, m,
@@ -380,10 +424,12 @@ class XMP2RobustController(Controller):
     def energies(self, m: StanceMeasurement, targets: Targets,
                  gamma_td: float) -> tuple[float, float]:
         """E_des^j (43) at `targets` with the new γ_td (rad) and E_lo^{j−1} (44) (J),
-        generated."""
+        generated; with `full_energies` off the leg's mass is left out (m_l = 0: (45),
+        (46))."""
         r = self.robot
+        leg_mass = self.leg_mass if self.options.full_energies else 0.0
         out = closed_forms.call(
-            "xmp2_stance_torque_full", M=r.mass, m_l=self.leg_mass, I_l=r.I_l, k=r.k, L=r.L,
+            "xmp2_stance_torque_full", M=r.mass, m_l=leg_mass, I_l=r.I_l, k=r.k, L=r.L,
             g=r.g, xdot_des=targets.xdot_des, h_des=targets.h_des, gamma_td=gamma_td,
             l_lo=float(m.q_lo[0]), gamma_lo=float(m.q_lo[1]), y_ft_lo=float(m.q_lo[3]),
             ldot_lo=float(m.qdot_lo[0]), gammadot_lo=float(m.qdot_lo[1]),
@@ -418,145 +464,202 @@ class XMP2RobustController(Controller):
     # --- the controller ---------------------------------------------------------------------
     def initial_program(self, targets: Targets) -> TorqueProgram:
         """The first program, before any stance is measured. On the Simple Model (rigid
-        ground): (42) with the nominal k, b, Δt_s = 0.5 T_n, apex at h_des, and τ_s = 0 (the
-        passive gait of (50)). On the Detailed Model (compliant ground of unknown stiffness):
-        the neutral point (6), (9) of ẋ_des for a stance of INITIAL_STANCE_TIME_S, and a
-        forward stance torque of FIRST_TORQUE_FRACTION τ_max (Nm; none below LOW_SPEED_MPS
-        or within FIRST_TORQUE_CLEARANCE_M of L) for the ground's loss."""
+        ground), or with `first_program` off: (42) with the nominal k, b, Δt_s = 0.5 T_n,
+        apex at h_des, and τ_s = 0 (the passive gait of (50)). On the Detailed Model
+        (compliant ground of unknown stiffness): the neutral point (6), (9) of ẋ_des for a
+        stance of INITIAL_STANCE_TIME_S, and a forward stance torque of
+        FIRST_TORQUE_FRACTION τ_max (Nm; none below LOW_SPEED_MPS or within
+        FIRST_TORQUE_CLEARANCE_M of L) for the ground's loss."""
         r = self.robot
         _check_targets(targets, r.L)
-        gamma = math.nan
-        if self._robot_params is None or not self.parts["neutral_first_angle"]:
+        self._aimed = self._set_point = targets
+        first = self._robot_params is not None and self.options.first_program
+        gamma, tau0 = math.nan, 0.0
+        if first:
+            stance_time = INITIAL_STANCE_TIME_S
+            if (abs(targets.xdot_des) >= LOW_SPEED_MPS
+                    and targets.h_des - r.L >= FIRST_TORQUE_CLEARANCE_M):
+                tau0 = -math.copysign(FIRST_TORQUE_FRACTION * r.tau_max, targets.xdot_des)
+        else:
             stance_time = 0.5 * r.natural_period
             gamma = self.closed_form_angle(r.k, r.b, targets.xdot_des, targets.h_des,
                                            stance_time, targets.h_des, 0.0)
-        else:
-            stance_time = INITIAL_STANCE_TIME_S
         if not math.isfinite(gamma):
             gamma = self.neutral_angle(targets.xdot_des, stance_time)
-        self._aimed = self._set_point = targets
-        tau0 = 0.0
-        if (self._robot_params is not None and abs(targets.xdot_des) >= LOW_SPEED_MPS
-                and targets.h_des - r.L >= FIRST_TORQUE_CLEARANCE_M):
-            tau0 = -math.copysign(FIRST_TORQUE_FRACTION * r.tau_max, targets.xdot_des)
         self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau0)
         return self._program
 
     def on_foot_off(self, m: StanceMeasurement, targets: Targets) -> TorqueProgram | None:
-        """The next program: Table 2 with the robust corrections (see the class).
+        """The next program (module docstring): its parts in order, each a method below.
 
-        A rebound is rejected (None; a graze keeps the program). Otherwise: integral
-        corrections from the predicted apex; Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33)
-        and k', b' (27), (31); the touchdown angle γ_td (rad) by Newton on (41) from (42),
-        blended with the foot placement (6)-(7) at low speed and held in a band around the
-        neutral point; the stance torque τ_s (Nm) by (50) from the apex-aimed energy (47),
-        saturated at τ_max."""
+        A rebound is rejected (None; a graze keeps the program), Table 2 step 1 and (51).
+        Otherwise the apex of the flight starting now is predicted, the integral
+        corrections and the mean-speed aim are updated from it, the targets of this gait
+        are shaped, and the measured stance gives k', b' (27)-(33); then the touchdown angle
+        γ_td (rad) and the stance torque τ_s (Nm) of the apex-aimed energy (47), (50), the
+        low-speed placement, the angle band, the torque bound, and the shaping of the next
+        targets."""
         r = self.robot
         _check_targets(targets, r.L)
-        # Table 2, step 1 and (d), (51): as x-MP-II (rebound rejected, graze keeps the program).
         contact = short_contact(m, r)
-        if contact == "graze" and self._program is not None:
-            self.grazes += 1
-            return self._program
-        if contact is not None:
-            self.rejected += 1
-            return None
-        if self._program is None:
-            self.initial_program(targets)
-        previous = self._program
-
-        # Gait-to-gait correction: the apex of the flight starting now, predicted from the
-        # measured liftoff, against the targets the stance that just ended aimed at.
+        if contact is not None and (contact == "rebound" or self._program is not None):
+            return self._short_contact(contact)
+        previous = self._program if self._program is not None else self.initial_program(targets)
         h_apex, v_apex = self.predicted_apex(m, previous)
         if math.isfinite(h_apex):
             self._correct(h_apex, v_apex)
         self._correct_speed_offset(m, v_apex)
-        aim = self._shaped(targets, float(m.q_lo[3]))
-        # the apex speed aimed at: the (shaped) target plus the offset that brings the stride's
-        # mean speed, which the acceptance judges, to it
-        aim = replace(aim, xdot_des=aim.xdot_des + self._speed_offset)
+        aim = self._aim(targets, float(m.q_lo[3]))
+        stance = self._stance(m)
+        step = self._angle_and_torque(m, aim, stance, v_apex, previous)
+        step = self._low_speed_placement(m, aim, stance, v_apex, step)
+        step = self._angle_band(m, aim, stance, step)
+        step = self._bound_torque(step)
+        step = self._shape_targets(step, float(m.q_lo[3]))
+        self.gait_log.append(step)
+        self._program = TorqueProgram(gamma_td=step.gamma_td, stance_torque=step.tau_s,
+                                      slip_torque=stance.slip_torque,
+                                      slip_duration=step.slip_duration)
+        return self._program
 
-        # Step 2: Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33); k', b' (27), (31).
-        stance_time = m.stance_time
+    # --- the steps of on_foot_off -----------------------------------------------------------
+    def _short_contact(self, contact: str) -> TorqueProgram | None:
+        """Table 2 step 1 and (d), (51), as x-MP-II: a rebound is rejected (None), a graze
+        keeps the program in force."""
+        if contact == "graze":
+            self.grazes += 1
+            return self._program
+        self.rejected += 1
+        return None
+
+    def _aim(self, targets: Targets, y_ft_lo: float) -> Targets:
+        """The targets the program aims at: the (shaped) targets with the mean-speed aim's
+        offset added to the speed."""
+        aim = self._shaped(targets, y_ft_lo)
+        return replace(aim, xdot_des=aim.xdot_des + self._speed_offset)
+
+    def _stance(self, m: StanceMeasurement) -> _Stance:
+        """Table 2 step 2: Δt_s (28), Δl_max (29), E_gdis (32), E_damp,s (33); k', b' (27),
+        (31); the flight losses booked again; the slip compensation (c)."""
+        r = self.robot
         E_gdis, E_damp_s = ground_dissipation(m), stance_damping(m)
-        k_eq, b_eq = self.equivalent_params(stance_time, r.L - m.y_body_min, E_gdis + E_damp_s)
-
-        # The energy of (47), aimed at the apex: the flight of gait j (losses of j−1's flight)
-        # and the flight after the coming liftoff up to its apex (booked once more).
-        flight_booked = m.hip_damping_flight + m.leg_damping_flight - m.actuator_work_flight
-        sweep = self.guarded_sweep(m, aim.xdot_des)
+        k_eq, b_eq = self.equivalent_params(m.stance_time, r.L - m.y_body_min,
+                                            E_gdis + E_damp_s)
         slip = m.slip_duration
-        slip_torque = -r.tau_max if slip > 0.0 and math.isfinite(r.tau_max) else 0.0
-        y_apex = apex_estimate(m, r.g)                                      # (37)
+        return _Stance(
+            time=m.stance_time, k_eq=k_eq, b_eq=b_eq, loss=E_gdis + E_damp_s,
+            flight_booked=m.hip_damping_flight + m.leg_damping_flight - m.actuator_work_flight,
+            y_apex=apex_estimate(m, r.g), y_ft_lo=float(m.q_lo[3]),
+            slip_torque=-r.tau_max if slip > 0.0 and math.isfinite(r.tau_max) else 0.0)
+
+    def _torque_for(self, m: StanceMeasurement, aim: Targets, stance: _Stance, sweep: float,
+                    gamma: float) -> tuple[float, float, float, float]:
+        """(E_des, E_lo, E_m,s (J), τ (Nm)) at the angle γ_td (rad): (43), (44), the energy
+        of (47) aimed at the apex (the flight losses of gait j−1 booked for the flight after
+        the coming liftoff too; once with `apex_aim` off) and (50) over `sweep` (rad)."""
+        E_des, E_lo = self.energies(m, aim, gamma)                           # (43), (44)
+        flights = 2.0 if self.options.apex_aim else 1.0
+        E_m_s = ((E_des - E_lo) + stance.loss + flights * stance.flight_booked
+                 + self._energy_correction)                                  # (47)
+        return E_des, E_lo, E_m_s, E_m_s / sweep                             # (50)
+
+    def _angle_and_torque(self, m: StanceMeasurement, aim: Targets, stance: _Stance,
+                          v_apex: float, previous: TorqueProgram) -> RobustStep:
+        """The touchdown angle and the unbounded stance torque: (42), then with `exact_root`
+        Newton on (41) with the stance torque's work (generated xmp2_touchdown_residual),
+        and the torque (47), (50) at that angle; two rounds, as they depend on each other
+        through (43). ω = ẋ/L of (10) in (38)-(41) at the stance's mean forward speed
+        (`stance_speed`): halfway between the apex speed of the flight now starting and the
+        speed target the torque drives it to by liftoff."""
+        r = self.robot
         h_aim = aim.h_des + self._height_correction
-        y_ft_lo = float(m.q_lo[3])
-        # (10)'s sweep rate ω = ẋ/L in (38)-(41) at the stance's mean forward speed: it starts
-        # at the apex speed of the flight now starting and the torque (47) drives it towards
-        # the target by liftoff.
+        sweep = self.guarded_sweep(m, aim.xdot_des)
         xdot_stance = aim.xdot_des
-        if self.parts["stance_speed"] and math.isfinite(v_apex):
+        if self.options.stance_speed and math.isfinite(v_apex):
             xdot_stance = 0.5 * (v_apex + aim.xdot_des)
-        closed = self.closed_form_angle(k_eq, b_eq, xdot_stance, h_aim, stance_time, y_apex,
-                                        y_ft_lo)                            # (42)
-
-        def torque_for(gamma):
-            E_des, E_lo = self.energies(m, aim, gamma)                       # (43), (44)
-            flights = 2.0 if self.parts["aim_at_apex"] else 1.0
-            E_m_s = ((E_des - E_lo) + E_gdis + E_damp_s + flights * flight_booked
-                     + self._energy_correction)                             # (47), apex-aimed
-            return E_des, E_lo, E_m_s, E_m_s / sweep                        # (50)
-
-        # Touchdown angle: Newton on (41) with the torque's work, from (42); torque and angle
-        # depend on each other weakly ((43) through γ_td): two rounds.
+        closed = self.closed_form_angle(stance.k_eq, stance.b_eq, xdot_stance, h_aim,
+                                        stance.time, stance.y_apex, stance.y_ft_lo)  # (42)
         start = closed if math.isfinite(closed) else previous.gamma_td
-        tau = previous.stance_torque
-        root = math.nan
-        with_torque = 1.0 if self.parts["torque_work"] else 0.0
+        tau, root = previous.stance_torque, closed
         for _ in range(2):
-            root, _ = (newton_touchdown_angle(
-                start, M_eq=r.mass, k_eq=k_eq, b_eq=b_eq, L=r.L, g=r.g, xdot_des=xdot_stance,
-                y_apex_est=y_apex, dt_stance=stance_time, h_des=h_aim, y_ft_lo=y_ft_lo,
-                tau_s=with_torque * r.saturate(tau), slip_torque=with_torque * slip_torque,
-                slip_duration=slip) if self.parts["exact_root"] else (closed, 0))
+            if self.options.exact_root:
+                root, _ = newton_touchdown_angle(
+                    start, M_eq=r.mass, k_eq=stance.k_eq, b_eq=stance.b_eq, L=r.L, g=r.g,
+                    xdot_des=xdot_stance, y_apex_est=stance.y_apex, dt_stance=stance.time,
+                    h_des=h_aim, y_ft_lo=stance.y_ft_lo, tau_s=r.saturate(tau),
+                    slip_torque=stance.slip_torque, slip_duration=m.slip_duration)
             gamma = root if math.isfinite(root) else start
-            E_des, E_lo, E_m_s, tau = torque_for(gamma)
-        neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance_time)
-        blend = min(1.0, abs(aim.xdot_des) / LOW_SPEED_MPS)
-        if blend < 1.0 and math.isfinite(v_apex):
-            gamma = blend * gamma + (1.0 - blend) * self.placement_angle(
-                float(m.body_vel_lo[0]), v_apex, aim.xdot_des, stance_time)
-            root = gamma
-            E_des, E_lo, E_m_s, tau = torque_for(gamma)
+            E_des, E_lo, E_m_s, tau = self._torque_for(m, aim, stance, sweep, gamma)
+        return RobustStep(
+            t_lo=m.t_lo, stance_time=stance.time, k_eq=stance.k_eq, b_eq=stance.b_eq,
+            h_aim=h_aim, xdot_target=aim.xdot_des, xdot_stance=xdot_stance,
+            h_target=aim.h_des, gamma_closed_form=closed, gamma_root=root, gamma_td=gamma,
+            angle_guarded=not math.isfinite(root), E_des=E_des, E_lo=E_lo,
+            flight_booked=stance.flight_booked, energy_correction=self._energy_correction,
+            height_correction=self._height_correction, E_m_s=E_m_s, sweep=sweep,
+            tau_unsaturated=tau, tau_s=tau, saturated=False, unreachable=False,
+            slip_duration=m.slip_duration)
+
+    def _low_speed_placement(self, m: StanceMeasurement, aim: Targets, stance: _Stance,
+                             v_apex: float, step: RobustStep) -> RobustStep:
+        """With `low_speed`, below LOW_SPEED_MPS the angle blends linearly in |ẋ| into foot
+        placement for speed ((6)-(9) with an integral term), the torque recomputed at it."""
+        blend = self._blend(aim.xdot_des)
+        if blend >= 1.0 or not math.isfinite(v_apex):
+            return step
+        gamma = blend * step.gamma_td + (1.0 - blend) * self.placement_angle(
+            float(m.body_vel_lo[0]), v_apex, aim.xdot_des, stance.time)
+        return self._at_angle(m, aim, stance, step, gamma, root=gamma)
+
+    def _angle_band(self, m: StanceMeasurement, aim: Targets, stance: _Stance,
+                    step: RobustStep) -> RobustStep:
+        """With `guards`, the angle is held within ANGLE_BAND_RAD of the neutral point (6),
+        (9) at the liftoff speed, the torque recomputed at the bounded angle."""
+        if not self.options.guards:
+            return step
+        neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance.time)
         lo, hi = neutral - ANGLE_BAND_RAD, neutral + ANGLE_BAND_RAD
-        guarded = not math.isfinite(root) or (self.parts["angle_guard"]
-                                               and not lo <= root <= hi)
-        if self.parts["angle_guard"]:
-            gamma = min(hi, max(lo, gamma))
-        if guarded:
-            E_des, E_lo, E_m_s, tau = torque_for(gamma)
-        limit = r.tau_max * max(blend, LOW_SPEED_TORQUE_FRACTION)
-        tau_s = max(-limit, min(limit, tau))
+        if step.angle_guarded or not lo <= step.gamma_root <= hi:
+            return self._at_angle(m, aim, stance, step, min(hi, max(lo, step.gamma_td)),
+                                  angle_guarded=True)
+        return step
+
+    def _at_angle(self, m: StanceMeasurement, aim: Targets, stance: _Stance, step: RobustStep,
+                  gamma: float, **changes) -> RobustStep:
+        E_des, E_lo, E_m_s, tau = self._torque_for(m, aim, stance, step.sweep, gamma)
+        return replace(step, gamma_td=gamma, E_des=E_des, E_lo=E_lo, E_m_s=E_m_s,
+                       tau_unsaturated=tau, **changes)
+
+    def _blend(self, xdot: float) -> float:
+        """1 above LOW_SPEED_MPS (or with `low_speed` off), |ẋ| / LOW_SPEED_MPS below."""
+        return 1.0 if not self.options.low_speed else min(1.0, abs(xdot) / LOW_SPEED_MPS)
+
+    def _torque_limit(self, xdot: float) -> float:
+        """τ_max, bounded below LOW_SPEED_MPS to LOW_SPEED_TORQUE_FRACTION τ_max at ẋ = 0
+        (`low_speed`) (Nm)."""
+        return self.robot.tau_max * max(self._blend(xdot), LOW_SPEED_TORQUE_FRACTION)
+
+    def _bound_torque(self, step: RobustStep) -> RobustStep:
+        """The stance torque within the bound of _torque_limit; saturated if beyond it."""
+        limit = self._torque_limit(step.xdot_target)
+        tau = step.tau_unsaturated
         saturated = abs(tau) > limit
         self._last_saturated = saturated
         self._saturated_run = self._saturated_run + 1 if saturated else 0
-        if self.parts["shape_targets"]:
-            if saturated and self._saturated_run >= SHAPE_AFTER:
-                self._lower_targets(abs(E_m_s) - limit * abs(sweep), y_ft_lo)
-            elif not saturated and abs(tau) < RELAX_FRACTION * limit:
-                self._relax_targets()
+        return replace(step, tau_s=max(-limit, min(limit, tau)), saturated=saturated)
 
-        unreachable = self._aimed != self._set_point
-        self.gait_log.append(RobustStep(
-            t_lo=m.t_lo, stance_time=stance_time, k_eq=k_eq, b_eq=b_eq, h_aim=h_aim,
-            xdot_target=aim.xdot_des, xdot_stance=xdot_stance, h_target=aim.h_des,
-            gamma_closed_form=closed, gamma_root=root, gamma_td=gamma, angle_guarded=guarded,
-            E_des=E_des, E_lo=E_lo, flight_booked=flight_booked,
-            energy_correction=self._energy_correction, height_correction=self._height_correction,
-            E_m_s=E_m_s, sweep=sweep, tau_unsaturated=tau, tau_s=tau_s, saturated=saturated,
-            unreachable=unreachable, slip_duration=slip))
-        self._program = TorqueProgram(gamma_td=gamma, stance_torque=tau_s,
-                                      slip_torque=slip_torque, slip_duration=slip)
-        return self._program
+    def _shape_targets(self, step: RobustStep, y_ft_lo: float) -> RobustStep:
+        """With `target_shaping`: after SHAPE_AFTER saturated programs in a row the targets
+        of the next gait are lowered by the energy the bound cannot give; while the
+        unsaturated torque is below RELAX_FRACTION of the bound they move back. The gait is
+        flagged `unreachable` while its targets are below the set point."""
+        if self.options.target_shaping:
+            limit = self._torque_limit(step.xdot_target)
+            if step.saturated and self._saturated_run >= SHAPE_AFTER:
+                self._lower_targets(abs(step.E_m_s) - limit * abs(step.sweep), y_ft_lo)
+            elif not step.saturated and abs(step.tau_unsaturated) < RELAX_FRACTION * limit:
+                self._relax_targets()
+        return replace(step, unreachable=self._aimed != self._set_point)
 
     # --- corrections and shaping ----------------------------------------------------------
     def _correct(self, h_apex: float, v_apex: float) -> None:
@@ -569,15 +672,16 @@ class XMP2RobustController(Controller):
         e_h = h_apex - aimed.h_des
         v_aimed = aimed.xdot_des + self._speed_offset   # not yet updated: this gait's aim
         e_E = m_total * (0.5 * (v_apex ** 2 - v_aimed ** 2) + self.robot.g * e_h)
-        self._height_correction = _clip(self._height_correction - self.height_gain * e_h,
+        on = 1.0 if self.options.integral_correction else 0.0
+        self._height_correction = _clip(self._height_correction - on * HEIGHT_GAIN * e_h,
                                         CORRECTION_LIMIT_M)
-        if abs(aimed.xdot_des) < LOW_SPEED_MPS:   # foot placement in use: integrate
+        if self._blend(aimed.xdot_des) < 1.0:   # foot placement in use: integrate
             self._placement_correction = _clip(
                 self._placement_correction + PLACEMENT_INTEGRAL_S * (v_apex - aimed.xdot_des),
                 0.5 * self.robot.L)
         else:
             self._placement_correction = 0.0
-        step = -self.energy_gain * e_E
+        step = -on * ENERGY_GAIN * e_E
         if not (self._last_saturated and step > 0.0):
             self._energy_correction = _clip(self._energy_correction + step, CORRECTION_LIMIT_J)
 
@@ -593,7 +697,8 @@ class XMP2RobustController(Controller):
         (m/s) predicted for the flight starting now, kept for the next gait (memory)."""
         predicted, self._apex_speed_predicted = self._apex_speed_predicted, float(v_apex)
         sp, mean_speed = self._set_point, m.mean_speed
-        if (sp is None or not (math.isfinite(predicted) and math.isfinite(mean_speed))
+        if (not self.options.mean_speed_aim or sp is None
+                or not (math.isfinite(predicted) and math.isfinite(mean_speed))
                 or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS):
             return
         wanted = _clip(predicted - mean_speed, SPEED_OFFSET_LIMIT_MPS)

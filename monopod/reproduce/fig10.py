@@ -21,6 +21,7 @@ from monopod.controllers.raibert import (
     RAIBERT_STANCE_TORQUE_DM,
     RAIBERT_STANCE_TORQUE_SM,
 )
+from monopod.controllers.xmp2_robust import RobustOptions
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -42,16 +43,14 @@ ROBUST_APEX_TOLERANCE_M = 0.002
 ROBUST_SPEED_TOLERANCE_MPS = 0.02
 """... and mean-speed error < 0.02 m/s (the mean forward speed's, mean of the last
 TAIL_GAITS gaits), settled within SETTLE_GAITS gaits, never fallen."""
-NO_CORRECTION = {"height_gain": 0.0, "energy_gain": 0.0}
 ABLATIONS = {
-    "aim_at_liftoff": {"aim_at_apex": False},
-    "without_corrections": NO_CORRECTION,
-    "without_corrections_aim_at_liftoff": {**NO_CORRECTION, "aim_at_apex": False},
-    "without_corrections_closed_form_angle": {**NO_CORRECTION, "exact_root": False},
-    "without_corrections_no_torque_work": {**NO_CORRECTION, "torque_work": False},
+    "aim_at_liftoff": ("apex_aim",),
+    "without_corrections": ("integral_correction",),
+    "without_corrections_aim_at_liftoff": ("integral_correction", "apex_aim"),
+    "without_corrections_closed_form_angle": ("integral_correction", "exact_root"),
 }
-"""xmp2_robust_ablation: what is left of the robust controller in each variant (options of
-XMP2RobustController; the gait-to-gait correction is off in all but the first)."""
+"""xmp2_robust_ablation: what is left of the robust controller in each variant (the parts of
+RobustOptions turned off; the gait-to-gait correction is off in all but the first)."""
 FIRST_ANGLE_CASE = {"kg": 5e4, "h_des": 0.31, "xdot_des": 0.8, "duration": 6.0}
 """k_g (N/m^1.5; Table 3's moderate friction and damping), h_des (m), ẋ_des (m/s), run (s)
 from the apex at the set point: where the robust controller with the first angle of (42)
@@ -105,8 +104,9 @@ def run(out_dir: Path) -> FigureResult:
     summary["xmp2"]["apex_energy_breakdown_J"] = audits["xmp2"]
     summary["xmp2_full_energy"]["apex_energy_breakdown_J"] = audits["xmp2_full_energy"]
     summary["xmp2_robust"]["apex_energy_breakdown_J"] = audits["xmp2_robust"]
-    ablation = {key: studies.segment_errors(study_run("xmp2_robust", FIG10, **opts))
-                for key, opts in ABLATIONS.items()}
+    ablation = {key: studies.segment_errors(study_run("xmp2_robust", FIG10,
+                                                      options=RobustOptions.without(*off)))
+                for key, off in ABLATIONS.items()}
     summary["xmp2_robust_ablation"] = {
         key: {seg: summary_entry(e) for seg, e in errs.items()} for key, errs in ablation.items()}
     summary["mp"]["diagnostics"] = _mp_diagnostics(runs["mp"])
@@ -406,7 +406,8 @@ def _first_angle_runs() -> dict:
     for key, on in (("neutral", True), ("closed_form", False)):
         run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=c["kg"]),
                                   h_des=c["h_des"], xdot_des=c["xdot_des"],
-                                  duration=c["duration"], neutral_first_angle=on)
+                                  duration=c["duration"],
+                                  options=RobustOptions(first_program=on))
         (e,) = studies.segment_errors(run).values()
         first = run.controller.gait_log[0] if run.controller.gait_log else None
         out[key] = {

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from monopod import plotting, studies
 from monopod.animate import animate_run
+from monopod.controllers.xmp2_robust import RobustOptions
 from monopod.ocp.feasibility import stride_exists
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
@@ -26,8 +27,7 @@ from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS, s
 VARIANTS = {"xmp2": "Table 2 ((45), (46))", "xmp2_full": "full energies (43), (44)",
             "xmp2_robust": "robust (the default controller)"}
 ABLATION_LAMBDA = 3.0
-ABLATIONS = {"no_target_shaping": {"shape_targets": False},
-             "no_angle_band": {"angle_guard": False}}
+ABLATIONS = {"no_target_shaping": ("target_shaping",), "no_angle_band": ("guards",)}
 GIF_CASE = ("xmp2", 3.0)
 GIF_WINDOW_S = (3.0, 6.0)
 """fig12.gif: x-MP-II (Table 2) at max λ = 3 from 3 s to 6 s: stances with recompressions
@@ -90,8 +90,9 @@ def run(out_dir: Path) -> FigureResult:
         for seg, flags in _strides_found(runs[("xmp2_robust", lam)]).items():
             entry[seg].update(flags)
         summary["xmp2_robust"][f"max_lambda_{lam:g}"] = entry
-    ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA), **opts)
-                for key, opts in ABLATIONS.items()}
+    ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA),
+                                       options=RobustOptions.without(*off))
+                for key, off in ABLATIONS.items()}
     summary["xmp2_robust_ablation"] = {
         key: {**{seg: summary_entry(e) for seg, e in studies.segment_errors(r).items()},
               "fell_at_s": r.fell_at, "simulator_error": r.error}

@@ -15,7 +15,11 @@ from scipy.optimize import brentq
 from monopod import cli, studies
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Targets, TorqueProgram
-from monopod.controllers.xmp2_robust import XMP2RobustController, newton_touchdown_angle
+from monopod.controllers.xmp2_robust import (
+    RobustOptions,
+    XMP2RobustController,
+    newton_touchdown_angle,
+)
 from monopod.params import MODERATE, RIGID, SOFT, TABLE4_ROBOT, permanent_deformation
 from monopod.studies import Segment, Study
 from tests.helpers.measurements import measurement
@@ -66,10 +70,15 @@ def test_newton_reports_no_root_instead_of_a_number():
 
 def test_registry_entry_and_bad_options():
     assert CONTROLLERS["xmp2_robust"].cls is XMP2RobustController
-    ctrl = make_controller("xmp2_robust", ROBOT, Targets(0.33, 0.8), exact_root=False)
-    assert ctrl.parts["exact_root"] is False
-    with pytest.raises(ValueError, match="height_gain"):
-        XMP2RobustController(ROBOT, height_gain=1.5)
+    ctrl = make_controller("xmp2_robust", ROBOT, Targets(0.33, 0.8),
+                           options=RobustOptions.without("exact_root"))
+    assert ctrl.options.exact_root is False and ctrl.options.guards is True
+    with pytest.raises(ValueError, match="retraction"):
+        RobustOptions.without("retraction")
+    with pytest.raises(ValueError, match="guards"):
+        RobustOptions(guards=1)
+    with pytest.raises(ValueError, match="options"):
+        XMP2RobustController(ROBOT, options={"guards": False})
     with pytest.raises(ValueError, match="h_des"):
         XMP2RobustController(ROBOT).initial_program(Targets(0.2, 0.8))
 

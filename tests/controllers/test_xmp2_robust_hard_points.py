@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from monopod import studies
+from monopod.controllers.xmp2_robust import RobustOptions
 from monopod.params import STIFF, TABLE4_ROBOT, make_terrain
 from monopod.sweep.point import unreachable_tail
 
@@ -119,7 +120,8 @@ def test_a_lossy_start_does_not_run_the_speed_down():
     shaped below h_des (a constant stance torque within τ_max cannot hold 0.36 m here)."""
     terrain = make_terrain(None, kg=5e4, max_lambda=1.0)
     runs = {on: studies.closed_loop("xmp2_robust", terrain, h_des=0.36, xdot_des=1.0,
-                                    duration=6.0, stance_speed=on) for on in (False, True)}
+                                    duration=6.0, options=RobustOptions(stance_speed=on))
+            for on in (False, True)}
     for run in runs.values():
         assert not run.fell and run.error is None
         assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
