@@ -142,7 +142,7 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         "root of (41) with the stance torque's work, gait-to-gait correction, guards where "
         "(50)'s sweep vanishes or (41) has no root, targets shaped and flagged unreachable "
         "when τ_max saturates; DM and SM",
-        options=("options",),
+        options=("parts",),
         mirrored_backward=True),
 })
 """Every controller by name, in the order the CLI lists them."""

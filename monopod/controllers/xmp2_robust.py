@@ -149,7 +149,7 @@ HEIGHT_CLEARANCE_M = 0.01
 
 
 @dataclass(frozen=True, kw_only=True)
-class RobustOptions:
+class RobustParts:
     """Which parts of the robust controller are on (the module docstring's numbers); each
     off falls back to what Table 2 does there. For measuring what each part buys
     (reproduction/REPORT.md, map_xmp2_ablation).
@@ -180,7 +180,7 @@ class RobustOptions:
     def __post_init__(self) -> None:
         for part in self.parts():
             if not isinstance(getattr(self, part), bool):
-                raise ValueError(f"RobustOptions.{part} = {getattr(self, part)!r} must be "
+                raise ValueError(f"RobustParts.{part} = {getattr(self, part)!r} must be "
                                  "True or False")
 
     @classmethod
@@ -189,7 +189,7 @@ class RobustOptions:
         return tuple(f.name for f in fields(cls))
 
     @classmethod
-    def without(cls, *parts: str) -> RobustOptions:
+    def without(cls, *parts: str) -> RobustParts:
         """All parts on but `parts`; ValueError naming an unknown part."""
         unknown = sorted(set(parts) - set(cls.parts()))
         if unknown:
@@ -325,17 +325,17 @@ class XMP2RobustController(Controller):
     ----------
     robot : DetailedModelParams or SimpleModelParams
         The nominal robot (masses kg, leg m, spring N/m, τ_max Nm).
-    options : RobustOptions
+    parts : RobustParts
         Which of the module docstring's parts are on (default: all).
     """
 
     name = "xmp2_robust"
 
     def __init__(self, robot: DetailedModelParams | SimpleModelParams, *,
-                 options: RobustOptions = RobustOptions()):
-        if not isinstance(options, RobustOptions):
-            raise ValueError(f"options = {options!r} must be a RobustOptions")
-        self.options = options
+                 parts: RobustParts = RobustParts()):
+        if not isinstance(parts, RobustParts):
+            raise ValueError(f"parts = {parts!r} must be a RobustParts")
+        self.parts = parts
         self.robot = RobotConstants.of(robot)
         dm = isinstance(robot, DetailedModelParams)
         self.leg_mass = robot.m_l if dm else 0.0          # the SM's leg is massless
@@ -427,7 +427,7 @@ class XMP2RobustController(Controller):
         generated; with `full_energies` off the leg's mass is left out (m_l = 0: (45),
         (46))."""
         r = self.robot
-        leg_mass = self.leg_mass if self.options.full_energies else 0.0
+        leg_mass = self.leg_mass if self.parts.full_energies else 0.0
         out = closed_forms.call(
             "xmp2_stance_torque_full", M=r.mass, m_l=leg_mass, I_l=r.I_l, k=r.k, L=r.L,
             g=r.g, xdot_des=targets.xdot_des, h_des=targets.h_des, gamma_td=gamma_td,
@@ -473,7 +473,7 @@ class XMP2RobustController(Controller):
         r = self.robot
         _check_targets(targets, r.L)
         self._aimed = self._set_point = targets
-        first = self._robot_params is not None and self.options.first_program
+        first = self._robot_params is not None and self.parts.first_program
         gamma, tau0 = math.nan, 0.0
         if first:
             stance_time = INITIAL_STANCE_TIME_S
@@ -558,7 +558,7 @@ class XMP2RobustController(Controller):
         of (47) aimed at the apex (the flight losses of gait j−1 booked for the flight after
         the coming liftoff too; once with `apex_aim` off) and (50) over `sweep` (rad)."""
         E_des, E_lo = self.energies(m, aim, gamma)                           # (43), (44)
-        flights = 2.0 if self.options.apex_aim else 1.0
+        flights = 2.0 if self.parts.apex_aim else 1.0
         E_m_s = ((E_des - E_lo) + stance.loss + flights * stance.flight_booked
                  + self._energy_correction)                                  # (47)
         return E_des, E_lo, E_m_s, E_m_s / sweep                             # (50)
@@ -575,14 +575,14 @@ class XMP2RobustController(Controller):
         h_aim = aim.h_des + self._height_correction
         sweep = self.guarded_sweep(m, aim.xdot_des)
         xdot_stance = aim.xdot_des
-        if self.options.stance_speed and math.isfinite(v_apex):
+        if self.parts.stance_speed and math.isfinite(v_apex):
             xdot_stance = 0.5 * (v_apex + aim.xdot_des)
         closed = self.closed_form_angle(stance.k_eq, stance.b_eq, xdot_stance, h_aim,
                                         stance.time, stance.y_apex, stance.y_ft_lo)  # (42)
         start = closed if math.isfinite(closed) else previous.gamma_td
         tau, root = previous.stance_torque, closed
         for _ in range(2):
-            if self.options.exact_root:
+            if self.parts.exact_root:
                 root, _ = newton_touchdown_angle(
                     start, M_eq=r.mass, k_eq=stance.k_eq, b_eq=stance.b_eq, L=r.L, g=r.g,
                     xdot_des=xdot_stance, y_apex_est=stance.y_apex, dt_stance=stance.time,
@@ -609,13 +609,13 @@ class XMP2RobustController(Controller):
             return step
         gamma = blend * step.gamma_td + (1.0 - blend) * self.placement_angle(
             float(m.body_vel_lo[0]), v_apex, aim.xdot_des, stance.time)
-        return self._at_angle(m, aim, stance, step, gamma, root=gamma)
+        return self._at_angle(m, aim, stance, step, gamma, gamma_root=gamma)
 
     def _angle_band(self, m: StanceMeasurement, aim: Targets, stance: _Stance,
                     step: RobustStep) -> RobustStep:
         """With `guards`, the angle is held within ANGLE_BAND_RAD of the neutral point (6),
         (9) at the liftoff speed, the torque recomputed at the bounded angle."""
-        if not self.options.guards:
+        if not self.parts.guards:
             return step
         neutral = self.neutral_angle(float(m.body_vel_lo[0]), stance.time)
         lo, hi = neutral - ANGLE_BAND_RAD, neutral + ANGLE_BAND_RAD
@@ -632,7 +632,7 @@ class XMP2RobustController(Controller):
 
     def _blend(self, xdot: float) -> float:
         """1 above LOW_SPEED_MPS (or with `low_speed` off), |ẋ| / LOW_SPEED_MPS below."""
-        return 1.0 if not self.options.low_speed else min(1.0, abs(xdot) / LOW_SPEED_MPS)
+        return 1.0 if not self.parts.low_speed else min(1.0, abs(xdot) / LOW_SPEED_MPS)
 
     def _torque_limit(self, xdot: float) -> float:
         """τ_max, bounded below LOW_SPEED_MPS to LOW_SPEED_TORQUE_FRACTION τ_max at ẋ = 0
@@ -653,7 +653,7 @@ class XMP2RobustController(Controller):
         of the next gait are lowered by the energy the bound cannot give; while the
         unsaturated torque is below RELAX_FRACTION of the bound they move back. The gait is
         flagged `unreachable` while its targets are below the set point."""
-        if self.options.target_shaping:
+        if self.parts.target_shaping:
             limit = self._torque_limit(step.xdot_target)
             if step.saturated and self._saturated_run >= SHAPE_AFTER:
                 self._lower_targets(abs(step.E_m_s) - limit * abs(step.sweep), y_ft_lo)
@@ -672,7 +672,7 @@ class XMP2RobustController(Controller):
         e_h = h_apex - aimed.h_des
         v_aimed = aimed.xdot_des + self._speed_offset   # not yet updated: this gait's aim
         e_E = m_total * (0.5 * (v_apex ** 2 - v_aimed ** 2) + self.robot.g * e_h)
-        on = 1.0 if self.options.integral_correction else 0.0
+        on = 1.0 if self.parts.integral_correction else 0.0
         self._height_correction = _clip(self._height_correction - on * HEIGHT_GAIN * e_h,
                                         CORRECTION_LIMIT_M)
         if self._blend(aimed.xdot_des) < 1.0:   # foot placement in use: integrate
@@ -697,7 +697,7 @@ class XMP2RobustController(Controller):
         (m/s) predicted for the flight starting now, kept for the next gait (memory)."""
         predicted, self._apex_speed_predicted = self._apex_speed_predicted, float(v_apex)
         sp, mean_speed = self._set_point, m.mean_speed
-        if (not self.options.mean_speed_aim or sp is None
+        if (not self.parts.mean_speed_aim or sp is None
                 or not (math.isfinite(predicted) and math.isfinite(mean_speed))
                 or self._last_saturated or abs(sp.xdot_des) < LOW_SPEED_MPS):
             return

@@ -21,7 +21,7 @@ from monopod.controllers.raibert import (
     RAIBERT_STANCE_TORQUE_DM,
     RAIBERT_STANCE_TORQUE_SM,
 )
-from monopod.controllers.xmp2_robust import RobustOptions
+from monopod.controllers.xmp2_robust import RobustParts
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, study_run, summary_entry, trend
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -50,7 +50,7 @@ ABLATIONS = {
     "without_corrections_closed_form_angle": ("integral_correction", "exact_root"),
 }
 """xmp2_robust_ablation: what is left of the robust controller in each variant (the parts of
-RobustOptions turned off; the gait-to-gait correction is off in all but the first)."""
+RobustParts turned off; the gait-to-gait correction is off in all but the first)."""
 FIRST_ANGLE_CASE = {"kg": 5e4, "h_des": 0.31, "xdot_des": 0.8, "duration": 6.0}
 """k_g (N/m^1.5; Table 3's moderate friction and damping), h_des (m), ẋ_des (m/s), run (s)
 from the apex at the set point: where the robust controller with the first angle of (42)
@@ -105,7 +105,7 @@ def run(out_dir: Path) -> FigureResult:
     summary["xmp2_full_energy"]["apex_energy_breakdown_J"] = audits["xmp2_full_energy"]
     summary["xmp2_robust"]["apex_energy_breakdown_J"] = audits["xmp2_robust"]
     ablation = {key: studies.segment_errors(study_run("xmp2_robust", FIG10,
-                                                      options=RobustOptions.without(*off)))
+                                                      parts=RobustParts.without(*off)))
                 for key, off in ABLATIONS.items()}
     summary["xmp2_robust_ablation"] = {
         key: {seg: summary_entry(e) for seg, e in errs.items()} for key, errs in ablation.items()}
@@ -407,7 +407,7 @@ def _first_angle_runs() -> dict:
         run = studies.closed_loop("xmp2_robust", make_terrain(None, kg=c["kg"]),
                                   h_des=c["h_des"], xdot_des=c["xdot_des"],
                                   duration=c["duration"],
-                                  options=RobustOptions(first_program=on))
+                                  parts=RobustParts(first_program=on))
         (e,) = studies.segment_errors(run).values()
         first = run.controller.gait_log[0] if run.controller.gait_log else None
         out[key] = {

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from monopod import plotting, studies
 from monopod.animate import animate_run
-from monopod.controllers.xmp2_robust import RobustOptions
+from monopod.controllers.xmp2_robust import RobustParts
 from monopod.ocp.feasibility import stride_exists
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
@@ -91,7 +91,7 @@ def run(out_dir: Path) -> FigureResult:
             entry[seg].update(flags)
         summary["xmp2_robust"][f"max_lambda_{lam:g}"] = entry
     ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA),
-                                       options=RobustOptions.without(*off))
+                                       parts=RobustParts.without(*off))
                 for key, off in ABLATIONS.items()}
     summary["xmp2_robust_ablation"] = {
         key: {**{seg: summary_entry(e) for seg, e in studies.segment_errors(r).items()},

@@ -175,10 +175,15 @@ def _envelope_counts(part) -> dict:
 
 
 def _counts(part) -> dict:
-    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits)."""
+    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits);
+    unreachable_gaits, the tails' gaits flagged `unreachable` (summed over the points), and
+    unreachable_points, the points with any (0 for a controller without the flag)."""
     counts = {"points": len(part)}
     counts.update({s: int((part["status"] == s).sum()) for s in STATUSES})
     counts["accepted"] = int(part["accepted"].fillna(False).astype(bool).sum())
+    flagged = part["unreachable_gaits"].fillna(0)
+    counts["unreachable_gaits"] = int(flagged.sum())
+    counts["unreachable_points"] = int((flagged > 0).sum())
     return counts
 
 

@@ -41,6 +41,7 @@ FIGURES: dict[str, str] = {
     "envelope": "monopod.reproduce.envelope",
     "map_xmp2": "monopod.reproduce.map_xmp2",
     "map_xmp2_quick": "monopod.reproduce.map_xmp2_quick",
+    "map_xmp2_ablation": "monopod.reproduce.map_xmp2_ablation",
 }
 """In running order: the maps judge their points by the envelope that runs before them."""
 

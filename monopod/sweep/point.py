@@ -22,6 +22,7 @@ from monopod.ocp import OcpFailed, WarmStartError, solve_stride, xmp2_stride
 from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, speed_range
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
+from monopod.sweep.spec import controller_options
 
 STATUSES = ("ok", "fell", "stopped", "error")
 """ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
@@ -162,7 +163,7 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     terrain = point_terrain(point)
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
                       xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
-                      duration=point["duration"])
+                      duration=point["duration"], **controller_options(point))
     scores = next(iter(segment_errors(run).values()))
     status = "fell" if run.fell else ("stopped" if run.error else "ok")
     row = {"status": status, "error": run.error, "gaits": scores["gaits"],

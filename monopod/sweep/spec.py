@@ -46,6 +46,7 @@ from pathlib import Path
 
 from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER, make_controller
 from monopod.controllers.base import Targets
+from monopod.controllers.xmp2_robust import RobustParts
 from monopod.ocp import OBJECTIVES
 from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
@@ -71,6 +72,8 @@ POINT_KEYS = {
     "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers; "
                   f"default {DEFAULT_CONTROLLER}, as for monopod simulate)",
     "duration": "simulated time (s)",
+    "parts_off": ("xmp2_robust: its parts turned off (RobustParts of "
+                  "monopod.controllers.xmp2_robust), joined by commas (default none)"),
     "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)} (default "
                  "effort)",
     "allow_slip": "envelope: strides may slip after touchdown (true, the default) or stick "
@@ -82,7 +85,7 @@ POINT_KEYS = {
 
 KIND_KEYS = {
     "simulate": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0", "controller",
-                 "duration"),
+                 "duration", "parts_off"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
@@ -90,13 +93,13 @@ KIND_KEYS = {
 
 INPUT_COLUMNS = {
     "simulate": ("controller", "terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "h0", "xdot0",
-                 "duration"),
+                 "duration", "parts_off"),
     "optimize": ("terrain", *TERRAIN_KEYS, "h_des", "xdot_des", "objective"),
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
-TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits")
+TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits", "parts_off")
 FLAG_KEYS = ("allow_slip",)
 """Point keys that are true or false."""
 MAX_DURATION_S = 600.0
@@ -316,6 +319,17 @@ def _number(values: dict, key: str, label: str) -> float:
     return float(value)
 
 
+def controller_options(point: dict) -> dict:
+    """The controller options of a resolved simulate point: xmp2_robust's `parts` with its
+    `parts_off` turned off (ValueError for another controller, or an unknown part)."""
+    off = point.get("parts_off", "")
+    if not off:
+        return {}
+    if point["controller"] != "xmp2_robust":
+        raise ValueError(f"parts_off = {off!r} is for xmp2_robust only")
+    return {"parts": RobustParts.without(*off.split(","))}
+
+
 def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
     value = values[key]
     if value not in choices:
@@ -394,8 +408,11 @@ def _resolve(kind: str, values: dict, label: str) -> dict:
     if not 0.0 < duration <= MAX_DURATION_S:
         raise StudyError(f"{label}: duration = {duration} s must be in (0, {MAX_DURATION_S:g}]")
     point["duration"] = duration
+    point["parts_off"] = ",".join(sorted(filter(None, (
+        part.strip() for part in str(values.get("parts_off", "")).split(",")))))
     try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
-        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]))
+        make_controller(point["controller"], robot, Targets(point["h_des"], point["xdot_des"]),
+                        **controller_options(point))
     except ValueError as exc:
         raise StudyError(f"{label}: controller = {point['controller']!r}: {exc}") from None
     return {c: point[c] for c in INPUT_COLUMNS[kind]}

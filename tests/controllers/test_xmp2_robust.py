@@ -16,7 +16,7 @@ from monopod import cli, studies
 from monopod.controllers import CONTROLLERS, make_controller
 from monopod.controllers.base import Targets, TorqueProgram
 from monopod.controllers.xmp2_robust import (
-    RobustOptions,
+    RobustParts,
     XMP2RobustController,
     newton_touchdown_angle,
 )
@@ -71,14 +71,14 @@ def test_newton_reports_no_root_instead_of_a_number():
 def test_registry_entry_and_bad_options():
     assert CONTROLLERS["xmp2_robust"].cls is XMP2RobustController
     ctrl = make_controller("xmp2_robust", ROBOT, Targets(0.33, 0.8),
-                           options=RobustOptions.without("exact_root"))
-    assert ctrl.options.exact_root is False and ctrl.options.guards is True
+                           parts=RobustParts.without("exact_root"))
+    assert ctrl.parts.exact_root is False and ctrl.parts.guards is True
     with pytest.raises(ValueError, match="retraction"):
-        RobustOptions.without("retraction")
+        RobustParts.without("retraction")
     with pytest.raises(ValueError, match="guards"):
-        RobustOptions(guards=1)
-    with pytest.raises(ValueError, match="options"):
-        XMP2RobustController(ROBOT, options={"guards": False})
+        RobustParts(guards=1)
+    with pytest.raises(ValueError, match="parts"):
+        XMP2RobustController(ROBOT, parts={"guards": False})
     with pytest.raises(ValueError, match="h_des"):
         XMP2RobustController(ROBOT).initial_program(Targets(0.2, 0.8))
 

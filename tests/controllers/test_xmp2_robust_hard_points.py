@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from monopod import studies
-from monopod.controllers.xmp2_robust import RobustOptions
+from monopod.controllers.xmp2_robust import RobustParts
 from monopod.params import STIFF, TABLE4_ROBOT, make_terrain
 from monopod.sweep.point import unreachable_tail
 
@@ -120,7 +120,7 @@ def test_a_lossy_start_does_not_run_the_speed_down():
     shaped below h_des (a constant stance torque within τ_max cannot hold 0.36 m here)."""
     terrain = make_terrain(None, kg=5e4, max_lambda=1.0)
     runs = {on: studies.closed_loop("xmp2_robust", terrain, h_des=0.36, xdot_des=1.0,
-                                    duration=6.0, options=RobustOptions(stance_speed=on))
+                                    duration=6.0, parts=RobustParts(stance_speed=on))
             for on in (False, True)}
     for run in runs.values():
         assert not run.fell and run.error is None
