@@ -6,47 +6,56 @@ It keeps x-MP-II's structure and sensor-only contract: at every foot-off it sees
 measured stance of gait j−1 (StanceMeasurement) and the nominal robot, never the terrain,
 and returns a touchdown angle for the height, one constant stance torque from an energy
 balance, the slip compensation (c) and the false-liftoff rejection (51). What it adds
-(each part measured in reproduction/REPORT.md: the fig10, fig12 and stability sections):
+(each part measured in reproduction/REPORT.md: map_xmp2_ablation, fig10, fig12, stability):
 
-1. The full energies (43), (44) (generated xmp2_stance_torque_full), which count the leg.
-2. The energy is aimed at the apex, not at liftoff: (47) brings the energy at liftoff to
-   E_des, and the flight after it loses the hip damping net of the flight PD's work before
-   the apex. The flight losses measured in the previous gait are booked once more.
-3. The touchdown angle is the exact root of (41) by Newton, started from the closed form
-   (42), on the generated xmp2_touchdown_residual: (38) with (35), (36) exact; the prediction of
-   the liftoff speed includes the vertical work of the stance torque (the −τ l⁻¹ s_γ term of
-   (2), along the predicted stance), so that the angle does not fight the torque for height.
-   The stance's sweep rate ω = ẋ/L of (10) is taken at the stance's mean forward speed, halfway
-   between the predicted apex speed of the flight now starting (the speed the stance starts
-   with) and the speed target (47) drives it to by liftoff; (41) as printed takes ẋ_des. After
-   a start that loses speed (0.95 -> 0.78 m/s in the first gait at k_g 5e4, 0.36 m, 1.0 m/s)
-   the angle for ẋ_des was too steep for the speed the robot had: it braked every stance, the
-   apex overshot and the speed ran down to 0.44 m/s with the torque saturated.
-4. A gait-to-gait integral correction of what the models miss: at every liftoff the apex
-   of the flight that starts is predicted from the measured liftoff state (the flight PD (5)
-   on the derived model, the nominal robot: `predicted_flight`); its height error
-   trims the height the angle aims at, its energy error the energy target of (47).
-5. Guards: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low speed) the
-   torque divides by a floor sweep; where Newton finds no root of (41) the closed form (or
-   the former angle) is used; every angle is kept within a band about the neutral point of
-   (6), (9), so that a large angle asked for at low speed cannot brake the robot into a
-   fall. Below LOW_SPEED_MPS the angle blends into foot placement for speed ((6)-(9) with an
-   integral term): the energy balance cannot steer a speed near zero; the stance torque is
-   bounded there (LOW_SPEED_TORQUE_FRACTION), but not so far that the short low-speed sweep
-   cannot pay the ground's loss.
-6. Target shaping: when (47) asks for more than τ_max gait after gait, the apex target is
+1. `full_energies`: the full energies (43), (44) (generated xmp2_stance_torque_full), which
+   count the leg.
+2. `apex_aim`: the energy is aimed at the apex, not at liftoff: (47) brings the energy at
+   liftoff to E_des, and the flight after it loses the hip damping net of the flight PD's
+   work before the apex. The flight losses measured in the previous gait are booked once
+   more.
+3. `exact_root`: the touchdown angle is the exact root of (41) by Newton, started from the
+   closed form (42), on the generated xmp2_touchdown_residual: (38) with (35), (36) exact;
+   the prediction of the liftoff speed includes the vertical work of the stance torque (the
+   −τ l⁻¹ s_γ term of (2), along the predicted stance), so that the angle does not fight the
+   torque for height. `stance_speed`: the stance's sweep rate ω = ẋ/L of (10) is taken at
+   its mean forward speed, halfway between the predicted apex speed of the flight now
+   starting (the speed the stance starts with) and the speed target (47) drives it to by
+   liftoff; (41) as printed takes ẋ_des. After a start that loses speed (0.95 -> 0.78 m/s in
+   the first gait at k_g 5e4, 0.36 m, 1.0 m/s) the angle for ẋ_des was too steep for the
+   speed the robot had: it braked every stance, the apex overshot and the speed ran down to
+   0.44 m/s with the torque saturated.
+4. `integral_correction`: a gait-to-gait integral correction of what the models miss: at
+   every liftoff the apex of the flight that starts is predicted from the measured liftoff
+   state (the flight PD (5) on the derived model, the nominal robot: `predicted_flight`);
+   its height error trims the height the angle aims at, its energy error the energy target
+   of (47).
+5. `guards`, `low_speed`: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low
+   speed) the torque divides by a floor sweep; where Newton finds no root of (41) the closed
+   form (or the former angle) is used; every angle is kept within a band about the neutral
+   point of (6), (9), so that a large angle asked for at low speed cannot brake the robot
+   into a fall. Below LOW_SPEED_MPS the angle blends into foot placement for speed ((6)-(9)
+   with an integral term): the energy balance cannot steer a speed near zero; the stance
+   torque is bounded there (LOW_SPEED_TORQUE_FRACTION), but not so far that the short
+   low-speed sweep cannot pay the ground's loss.
+6. `target_shaping`: when (47) asks for more than τ_max gait after gait, the apex target is
    lowered (then the speed target) towards the nearest gait the actuator can hold; the gait
    is flagged `unreachable` in `gait_log` until the set point is back within reach.
-7. The first program, before any stance is measured, places the foot at the neutral point
-   for a stance on soft ground (INITIAL_STANCE_TIME_S), not at (42) for the nominal stance
-   of rigid ground: too small a first angle on soft ground loses the apex below L at once;
-   its stance torque pays part of the ground's loss (FIRST_TORQUE_FRACTION), which a passive
-   first stance leaves the actuator to repay over many gaits.
-8. The speed it holds is the stride's mean forward speed (what the acceptance judges): the
-   apex speed it aims at is the target less the difference between the last gait's mean
-   speed, measured by its footholds, and the apex speed it predicted for that gait's
-   flight. 1 cm above the leg length the leg still swings through the apex and that
-   difference is 0.05-0.14 m/s (`_correct_speed_offset`).
+7. `first_program`: the first program, before any stance is measured, places the foot at the
+   neutral point for a stance on soft ground (INITIAL_STANCE_TIME_S), not at (42) for the
+   nominal stance of rigid ground: too small a first angle on soft ground loses the apex
+   below L at once; its stance torque pays part of the ground's loss
+   (FIRST_TORQUE_FRACTION), which a passive first stance leaves the actuator to repay over
+   many gaits.
+8. `mean_speed_aim`: the speed it holds is the stride's mean forward speed (what the
+   acceptance judges): the apex speed it aims at is the target less the difference between
+   the last gait's mean speed, measured by its footholds, and the apex speed it predicted
+   for that gait's flight. 1 cm above the leg length the leg still swings through the apex
+   and that difference is 0.05-0.14 m/s (`_correct_speed_offset`).
+
+Each part is a step of `on_foot_off` and a field of RobustParts, which turns it off (for
+the ablation, map_xmp2_ablation in reproduction/REPORT.md); the sweep floor of 5 and the
+fall-back where (41) has no root are not parts: without them there is no number.
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
 with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.

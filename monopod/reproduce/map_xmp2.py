@@ -57,6 +57,10 @@ length, where the leg still swings through the apex: the effort-optimal stride t
 the controller's held gait, measured by the mean forward speed (stride length over period:
 what the envelope and the acceptance judge) and by the body's apex speed, with the leg's
 rate at the apex."""
+REST_STARTS = {"terrain": ["stiff", "moderate", "soft"], "max_lambda": [1.0, 2.0, 3.0],
+               "h_des": GRID["h_des"], "xdot_des": [0.0]}
+"""xmp2_robust from an apex at rest at ẋ_des = 0 on Table 3's three grounds with max λ 1-3 at
+the map's heights (`rest_starts` of map_xmp2): the default controller must not fall."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -130,8 +134,25 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     if key == "map_xmp2":
         summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
+        summary["rest_starts"] = _rest_starts()
     return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases),
                         figures=[figure])
+
+
+def _rest_starts() -> dict:
+    """REST_STARTS on the sweep engine: points, fell, accepted, and the fallen points'
+    (terrain, max λ, h_des)."""
+    study = {"study": {"name": "rest_starts", "kind": "simulate", "duration": DURATION_S},
+             "grid": {"controller": ["xmp2_robust"], **REST_STARTS}}
+    with tempfile.TemporaryDirectory(prefix="rest_starts-") as folder:
+        table = run_sweep(study, folder, progress=False,
+                          log=lambda line: print(line, flush=True)).table
+    fell = table[table["status"] == "fell"]
+    return {"points": len(table), "fell": len(fell),
+            "accepted": int(table["accepted"].fillna(False).astype(bool).sum()),
+            "fell_points": [[t, float(lam), float(h)] for t, lam, h
+                            in zip(fell["terrain"], fell["max_lambda"], fell["h_des"],
+                                   strict=True)]}
 
 
 def envelope_verdicts(table, out_dir: Path) -> list:
@@ -322,7 +343,8 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
     span = ", ".join(f"{k} {min(v):g}" + (f"-{max(v):g}" if max(v) > min(v) else "")
                      for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
-                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
+                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}, "
+                     f"unreachable gaits {c['unreachable_gaits']}"
                      for name, c in ((n, summary[n]) for n in GAIT_CONTROLLERS))
     paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
     rows = [ReportRow(
@@ -413,6 +435,16 @@ def _rows(table, grid: dict, summary: dict, cases: dict) -> list[ReportRow]:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
                                 summary["leg_swing_strides"]))
         rows.append(_height_miss_row(summary["height_miss_strides"]))
+    if "rest_starts" in summary:
+        r = summary["rest_starts"]
+        rows.append(ReportRow(
+            claim="(xmp2_robust, not in the paper) from an apex at rest at ẋ_des = 0 on Table "
+            "3's grounds with max λ 1-3 it never falls",
+            ours=f"{r['points']} starts (h_des {', '.join(f'{h:g}' for h in REST_STARTS['h_des'])}"
+            f" m): fell {r['fell']}"
+            + (": " + ", ".join(f"{t} max λ {lam:g} {h:g} m" for t, lam, h in r["fell_points"])
+               if r["fell"] else ""),
+            comment="met" if not r["fell"] else "NOT met"))
     return rows
 
 

@@ -130,3 +130,16 @@ def test_a_lossy_start_does_not_run_the_speed_down():
     after = runs[True].gait_rows()[-5:]
     assert max(abs(r["apex_speed_mps"] - 1.0) for r in after) < 0.05
     assert all(r["unreachable"] and r["apex_height_m"] < 0.36 for r in after)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ground", ["stiff", "moderate", "soft"])
+@pytest.mark.parametrize("max_lambda", [1.0, 2.0, 3.0])
+def test_from_an_apex_at_rest_in_place_it_never_falls(ground, max_lambda):
+    """ẋ_des = 0 from an apex at rest on Table 3's grounds with max λ 1-3 at 0.36 m, the
+    map's highest set point (the map's `rest_starts` covers its three heights): no fall,
+    |τ| ≤ τ_max, and it keeps hopping."""
+    terrain = make_terrain(ground, max_lambda=max_lambda)
+    run = studies.closed_loop("xmp2_robust", terrain, h_des=0.36, xdot_des=0.0, duration=6.0)
+    assert not run.fell and run.error is None and len(run.gait_rows()) >= 20
+    assert np.max(np.abs(run.result.tau)) <= TABLE4_ROBOT.tau_max + 1e-12
