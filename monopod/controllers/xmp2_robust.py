@@ -46,7 +46,8 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    nominal stance of rigid ground: too small a first angle on soft ground loses the apex
    below L at once; its stance torque pays part of the ground's loss
    (FIRST_TORQUE_FRACTION), which a passive first stance leaves the actuator to repay over
-   many gaits.
+   many gaits. Within FIRST_TORQUE_CLEARANCE_M of L the first stance is passive and its
+   angle steeper (PASSIVE_FIRST_STANCE_TIME_S): it trades forward speed for height.
 8. `mean_speed_aim`: the speed it holds is the stride's mean forward speed (what the
    acceptance judges): the apex speed it aims at is the target less the difference between
    the last gait's mean speed, measured by its footholds, and the apex speed it predicted
@@ -138,6 +139,14 @@ nominal Δt_s = 0.5 T_n = 0.057 s asked 4.5 deg at 0.8 m/s; on k_g 5e4 the first
 lasted 0.13 s, swept the leg to -14 deg, lost the apex below L and the robot fell before
 its first gait at every ẋ_des >= 0.6 m/s, h_des 0.31 m. Too large an angle on stiff ground
 only brakes the first stance."""
+PASSIVE_FIRST_STANCE_TIME_S = 0.14
+"""Stance time (s) the first touchdown angle assumes where the first stance is passive (h_des
+within FIRST_TORQUE_CLEARANCE_M of L): a steeper first angle, which brakes the first stance
+and turns forward speed into height. On the softest ground of the map at 0.31 m the apex
+fell to 0.301 m after the first stance with INITIAL_STANCE_TIME_S and the robot fell within
+three gaits at k_g 5e4, 0.5 m/s (max λ 2) and 0.8 m/s (max λ 3), points where the OCP
+envelope has a stride; it now holds them. On stiff ground (k_g 5e5, 0.31 m, 0.7-1.0 m/s at
+max λ 2-3) the braked first stance makes the gait settle after more than 8 gaits."""
 FIRST_TORQUE_FRACTION = 0.5
 """The first stance torque (before any stance is measured) on the Detailed Model, as a
 fraction of τ_max, pushing forward, at |ẋ_des| >= LOW_SPEED_MPS: a passive first stance
@@ -477,17 +486,19 @@ class XMP2RobustController(Controller):
         apex at h_des, and τ_s = 0 (the passive gait of (50)). On the Detailed Model
         (compliant ground of unknown stiffness): the neutral point (6), (9) of ẋ_des for a
         stance of INITIAL_STANCE_TIME_S, and a forward stance torque of
-        FIRST_TORQUE_FRACTION τ_max (Nm; none below LOW_SPEED_MPS or within
-        FIRST_TORQUE_CLEARANCE_M of L) for the ground's loss."""
+        FIRST_TORQUE_FRACTION τ_max (Nm; none below LOW_SPEED_MPS) for the ground's loss;
+        within FIRST_TORQUE_CLEARANCE_M of L a passive stance, at the neutral point for
+        PASSIVE_FIRST_STANCE_TIME_S."""
         r = self.robot
         _check_targets(targets, r.L)
         self._aimed = self._set_point = targets
         first = self._robot_params is not None and self.parts.first_program
         gamma, tau0 = math.nan, 0.0
-        if first:
+        if first and targets.h_des - r.L < FIRST_TORQUE_CLEARANCE_M:
+            stance_time = PASSIVE_FIRST_STANCE_TIME_S
+        elif first:
             stance_time = INITIAL_STANCE_TIME_S
-            if (abs(targets.xdot_des) >= LOW_SPEED_MPS
-                    and targets.h_des - r.L >= FIRST_TORQUE_CLEARANCE_M):
+            if abs(targets.xdot_des) >= LOW_SPEED_MPS:
                 tau0 = -math.copysign(FIRST_TORQUE_FRACTION * r.tau_max, targets.xdot_des)
         else:
             stance_time = 0.5 * r.natural_period
