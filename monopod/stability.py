@@ -20,7 +20,7 @@ gait (x-MP-II's slip compensation, Table 2 (c), ends just as the foot sticks), t
 differences average the two one-sided derivatives. The map over k gaits (`gaits=k`) gives
 a per-gait |μ| that would equal the one-gait map's if the section held the whole state and
 the map were smooth; it does not (see floquet_multipliers: on soft ground the largest per
-gait rises from 0.53 to 0.66 for xmp2_robust from k = 1 to 2), so k = 2 or 3 is the check.
+gait rises from 0.37 to 0.51 for xmp2 from k = 1 to 2), so k = 2 or 3 is the check.
 
 The controller only sees measurements taken at foot-off; a restart at the apex would show
 it the flight losses of half a flight only. The restarted controller is therefore handed
@@ -255,7 +255,9 @@ def _settle(controller: str, terrain: Terrain, h_des: float, xdot_des: float,
     books = {name: float(settle.book(name)[i_apex] - settle.book(name)[i_lo])
              for name in ("actuator", "hip_damping", "leg_damping")}
     books["duration"] = gait.t_apex - gait.t_start
-    books["x_ft_lo"] = float(settle.q[i_lo, 2])   # the foothold the stride starts from
+    lo = min((e for e in settle.events if e.kind == "foot_off"),
+             key=lambda e: abs(e.t - gait.t_start))
+    books["x_ft_lo"] = float(lo.q[2])   # the foothold the gait's stride starts from
     slip = program.slip_duration > 0.0
     coords = (["apex_height_m", "apex_speed_mps", "leg_angle_rad", "leg_angle_rate_radps"]
               + (["leg_length_m", "leg_rate_mps"] if leg_state else [])
@@ -299,11 +301,11 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
         1/k (per gait). Were the section the whole state and the map smooth at the orbit,
         the k-gait map would be the one-gait map applied k times and max_abs would not
         depend on k. It does: on soft ground at (0.33 m, 0.8 m/s), k = 1, 2, 3 give
-        0.53, 0.66, 0.64 for xmp2_robust and 0.37, 0.51, 0.54 for xmp2, so the one-gait
-        multipliers understate how slowly a perturbation decays over several gaits (what
-        the section leaves out, such as the leg's extension taken as slaved, and the
-        slip compensation's kink, act across gaits). Compare k = 1 with k = 2 or 3
-        before trusting a margin.
+        0.80, 0.81, 0.77 for xmp2_robust and 0.37, 0.51, 0.54 for xmp2, so the one-gait
+        multipliers do not tell how fast a perturbation decays over several gaits (xmp2's
+        understate how slowly: what the section leaves out, such as the leg's extension
+        taken as slaved, and the slip compensation's kink, act across gaits). Compare
+        k = 1 with k = 2 or 3 before trusting a margin.
     options : SimOptions, optional
         Simulator settings of every run (default settings when None).
     progress : callable, optional

@@ -16,7 +16,7 @@ from tests.helpers.summaries import differences
 ROOT = Path(__file__).resolve().parents[2]
 FAST_KEYS = ("fig2", "fig4", "fig6", "fig7", "fig11", "fig13")          # about 1 s each
 SLOW_KEYS = ("fig10", "fig12", "ocp", "ocp_transition", "stability")   # 8-40 s each
-NOT_RERUN = ("envelope", "map_xmp2", "map_xmp2_quick")
+NOT_RERUN = ("envelope", "map_xmp2", "map_xmp2_quick", "map_xmp2_ablation")
 
 
 def test_every_key_is_rerun_or_named_as_not():
