@@ -206,8 +206,8 @@ class StanceMeasurement:
     def mean_speed(self) -> float:
         """The gait's mean forward speed, stride / (t_lo − t_prev_lo) (m/s), measured by its
         footholds (what the acceptance judges); NaN where the stride is unknown."""
-        duration = self.t_lo - self.t_prev_lo
-        return self.stride / duration if duration > 0.0 else float("nan")
+        duration = float(self.t_lo - self.t_prev_lo)
+        return float(self.stride) / duration if duration > 0.0 else float("nan")
 
     @property
     def stance_time(self) -> float:

@@ -522,7 +522,7 @@ class XMP2RobustController(Controller):
         r = self.robot
         _check_targets(targets, r.L)
         contact = short_contact(m, r)
-        if contact is not None and (contact == "rebound" or self._program is not None):
+        if contact is not None:
             return self._short_contact(contact)
         previous = self._program if self._program is not None else self.initial_program(targets)
         h_apex, v_apex = self.predicted_apex(m, previous)
@@ -545,8 +545,8 @@ class XMP2RobustController(Controller):
     # --- the steps of on_foot_off -----------------------------------------------------------
     def _short_contact(self, contact: str) -> TorqueProgram | None:
         """Table 2 step 1 and (d), (51), as x-MP-II: a rebound is rejected (None), a graze
-        keeps the program in force."""
-        if contact == "graze":
+        keeps the program in force (rejected too before there is one)."""
+        if contact == "graze" and self._program is not None:
             self.grazes += 1
             return self._program
         self.rejected += 1
