@@ -55,13 +55,16 @@ CASES = {"standing": (5e5, 1.0, 0.335, 0.0), "deforming": (1.58e5, 3.0, 0.335, 0
 """(k_g, max λ, h_des, ẋ_des) of the runs examined in this process: a fall at ẋ_des = 0, one
 on deforming soft ground, one on the softest ground at the lowest height, and ẋ_des = 0.2
 m/s on stiff ground at three heights."""
-SPEED_MISS_STRIDES = ((5e4, 1.0, 0.31, 0.8), (5e5, 1.0, 0.31, 0.8))
-"""(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds
-the apex height and the apex speed but misses the mean speed (the misses by mean speed are
-all at 0.31 m): the effort-optimal stride there beside the controller's held gait, measured
-by the mean forward speed (stride length over period: what the envelope and the acceptance
-judge) and by the body's apex speed (what the controller aims at), with the leg's rate at
-the apex."""
+LEG_SWING_STRIDES = ((5e4, 1.0, 0.31, 0.8), (5e5, 1.0, 0.31, 0.8))
+"""(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope 1 cm above the leg
+length, where the leg still swings through the apex: the effort-optimal stride there beside
+the controller's held gait, measured by the mean forward speed (stride length over period:
+what the envelope and the acceptance judge) and by the body's apex speed, with the leg's
+rate at the apex."""
+REST_STARTS = {"terrain": ["stiff", "moderate", "soft"], "max_lambda": [1.0, 2.0, 3.0],
+               "h_des": GRID["h_des"], "xdot_des": [0.0]}
+"""xmp2_robust from an apex at rest at ẋ_des = 0 on Table 3's three grounds with max λ 1-3 at
+the map's heights (`rest_starts` of map_xmp2): the default controller must not fall."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -137,8 +140,9 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     robust = table[table["controller"] == "xmp2_robust"]
     summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
     if key == "map_xmp2":
-        summary["speed_miss_strides"] = [_stride_beside_gait(*v) for v in SPEED_MISS_STRIDES]
+        summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
+        summary["rest_starts"] = _rest_starts()
     return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases,
                                                              controllers), figures=[figure])
 
@@ -189,6 +193,22 @@ def _with_tracking(table):
     return pd.concat([table, tracking], ignore_index=True)
 
 
+def _rest_starts() -> dict:
+    """REST_STARTS on the sweep engine: points, fell, accepted, and the fallen points'
+    (terrain, max λ, h_des)."""
+    study = {"study": {"name": "rest_starts", "kind": "simulate", "duration": DURATION_S},
+             "grid": {"controller": ["xmp2_robust"], **REST_STARTS}}
+    with tempfile.TemporaryDirectory(prefix="rest_starts-") as folder:
+        table = run_sweep(study, folder, progress=False,
+                          log=lambda line: print(line, flush=True)).table
+    fell = table[table["status"] == "fell"]
+    return {"points": len(table), "fell": len(fell),
+            "accepted": int(table["accepted"].fillna(False).astype(bool).sum()),
+            "fell_points": [[t, float(lam), float(h)] for t, lam, h
+                            in zip(fell["terrain"], fell["max_lambda"], fell["h_des"],
+                                   strict=True)]}
+
+
 def envelope_verdicts(table, out_dir: Path) -> list:
     """Per row, what the OCP feasibility envelope says of its set point.
 
@@ -230,10 +250,15 @@ def _envelope_counts(part) -> dict:
 
 
 def _counts(part) -> dict:
-    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits)."""
+    """points, ok, fell, stopped, error, accepted (the acceptance: settled within 8 gaits);
+    unreachable_gaits, the tails' gaits flagged `unreachable` (summed over the points), and
+    unreachable_points, the points with any (0 for a controller without the flag)."""
     counts = {"points": len(part)}
     counts.update({s: int((part["status"] == s).sum()) for s in STATUSES})
     counts["accepted"] = int(part["accepted"].fillna(False).astype(bool).sum())
+    flagged = part["unreachable_gaits"].fillna(0)
+    counts["unreachable_gaits"] = int(flagged.sum())
+    counts["unreachable_points"] = int((flagged > 0).sum())
     return counts
 
 
@@ -373,7 +398,8 @@ def _rows(table, grid: dict, summary: dict, cases: dict,
     span = ", ".join(f"{k} {min(v):g}" + (f"-{max(v):g}" if max(v) > min(v) else "")
                      for k, v in grid.items())
     ours = "; ".join(f"{name}: {c['points']} points, ok {c['ok']} (accepted {c['accepted']}), "
-                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}"
+                     f"fell {c['fell']}, stopped {c['stopped']}, error {c['error']}, "
+                     f"unreachable gaits {c['unreachable_gaits']}"
                      for name, c in ((n, summary[n]) for n in controllers))
     paper = table[table["controller"].isin(PAPER_CONTROLLERS)]
     rows = [ReportRow(
@@ -460,10 +486,20 @@ def _rows(table, grid: dict, summary: dict, cases: dict,
             f"at {len(fell[name] & paper_fell)}; it falls at {len(fell[name] - paper_fell)} "
             "where neither of the paper's variants does"))
     rows += [_envelope_row(name, summary[name]["envelope"]) for name in controllers]
-    if "speed_miss_strides" in summary:
+    if "leg_swing_strides" in summary:
         rows.append(_misses_row(summary["xmp2_robust"]["envelope"]["misses_inside"],
-                                summary["speed_miss_strides"]))
+                                summary["leg_swing_strides"]))
         rows.append(_height_miss_row(summary["height_miss_strides"]))
+    if "rest_starts" in summary:
+        r = summary["rest_starts"]
+        rows.append(ReportRow(
+            claim="(xmp2_robust, not in the paper) from an apex at rest at ẋ_des = 0 on Table "
+            "3's grounds with max λ 1-3 it never falls",
+            ours=f"{r['points']} starts (h_des {', '.join(f'{h:g}' for h in REST_STARTS['h_des'])}"
+            f" m): fell {r['fell']}"
+            + (": " + ", ".join(f"{t} max λ {lam:g} {h:g} m" for t, lam, h in r["fell_points"])
+               if r["fell"] else ""),
+            comment="met" if not r["fell"] else "NOT met"))
     return rows
 
 
@@ -481,8 +517,8 @@ def _stride_points(strides: list[dict], describe) -> str:
 
 
 def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
-    """Why xmp2_robust misses inside the envelope: the causes, and where it misses by mean
-    speed what its gait and the envelope's strides are."""
+    """Why xmp2_robust misses inside the envelope: the causes; and where the leg swings
+    through the apex, its gait and the envelope's stride by both speeds."""
     def describe(o, m):
         return (f"the optimum's mean speed {o['mean_speed_mps']} m/s, apex speed "
                 f"{o['apex_speed_mps']} m/s, with the leg "
@@ -491,8 +527,8 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
                 f"{m['mean_speed_mps']} m/s, leg {m['leg_rate_at_apex_radps']:+} rad/s, apex "
                 f"{m['apex_height_m']} m")
     return ReportRow(
-        claim="(xmp2_robust) where it misses inside the envelope, and where it misses the mean "
-        "speed what its gait and the envelope's stride are",
+        claim="(xmp2_robust) where it misses inside the envelope; and where the leg swings "
+        "through the apex, its gait and the envelope's stride",
         ours=f"{misses['points']} misses: fell {misses['fell']}; mean-speed error ≥ "
         f"{SPEED_TOLERANCE_MPS} m/s at ẋ_des ≤ 0.3 m/s {misses['speed_low_xdot']}, above it "
         f"{misses['speed_high_xdot']}; apex error ≥ {1e3 * APEX_TOLERANCE_M:g} mm "
@@ -502,10 +538,10 @@ def _misses_row(misses: dict, strides: list[dict]) -> ReportRow:
         f"torque at τ_max, targets shaped below the set point): {misses['flagged_unreachable']}"
         f", {misses['flagged_unreachable_height']} of them apex misses. "
         + _stride_points(strides, describe),
-        comment="the envelope and the acceptance judge the stride's mean forward speed, the "
-        "controller aims at the body's speed at the apex: where its leg still swings through "
-        "the apex (a short flight, 1 cm above the leg length) the body's apex speed is not its "
-        "mean speed, and a gait that holds its apex speed misses the mean speed")
+        comment="the envelope and the acceptance judge the stride's mean forward speed: where "
+        "the leg still swings through the apex (a short flight, 1 cm above the leg length) "
+        "the body's apex speed is not the mean speed, and the controller aims at the apex "
+        "speed that gives the mean speed (measured by its footholds)")
 
 
 def _height_miss_row(strides: list[dict]) -> ReportRow:

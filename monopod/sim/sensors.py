@@ -10,7 +10,9 @@ ones. σ per kind of quantity, in SI units except where the name says otherwise:
 SensorNoise field      quantities of the StanceMeasurement
 =====================  ================================================================
 length_m (m)           l, x_ft, y_ft at touchdown and at foot-off (q_td[0, 2, 3],
-                       q_lo[0, 2, 3]); the body position body_pos_lo; y_body_min
+                       q_lo[0, 2, 3]); the body position body_pos_lo; y_body_min; the
+                       stride, as the difference of the footholds told at this foot-off
+                       and the one before
 speed_mps (m/s)        l̇, ẋ_ft, ẏ_ft at touchdown and at foot-off; body_vel_lo
 angle_rad (rad)        γ at touchdown and at foot-off (q_td[1], q_lo[1])
 angular_rate_radps     γ̇ at touchdown and at foot-off (qdot_td[1], qdot_lo[1])
@@ -123,6 +125,7 @@ class SensorModel:
         self._qdot_sigma = np.array([n.speed_mps, n.angular_rate_radps, n.speed_mps,
                                      n.speed_mps])
         self._touchdown: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._foothold_error = 0.0   # the x_ft error told at the previous foot-off (m)
 
     def _errors(self, sigma: np.ndarray) -> np.ndarray:
         """Errors of σ `sigma` (one standard normal drawn per entry, whatever its σ, so the
@@ -149,8 +152,11 @@ class SensorModel:
         energy_error = self._errors(energy)
         works = self._add(np.array([getattr(m, f) for f in ENERGY_FIELDS]), energy_error,
                           energy)
+        stride_error = q_lo_error[2] - self._foothold_error   # two footholds told, differenced
+        self._foothold_error = q_lo_error[2]
         return dataclasses.replace(
             m,
+            stride=m.stride + stride_error if n.length_m > 0.0 else m.stride,
             q_td=self._add(m.q_td, q_td_error, self._q_sigma),
             qdot_td=self._add(m.qdot_td, qdot_td_error, self._qdot_sigma),
             q_lo=self._add(m.q_lo, q_lo_error, self._q_sigma),

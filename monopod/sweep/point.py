@@ -26,6 +26,7 @@ from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
 from monopod.sweep.spec import (
     EXTRA_DEFAULTS,
     ROBOT_KEYS,
+    controller_options,
     sensor_noise,
     told_options,
 )
@@ -197,7 +198,8 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
                       controller_robot=robot_for(terrain),
                       options=SimOptions(sensor_noise=noise) if noise is not None else None,
                       **told_options(point["controller"], point.get("told_terrain", ""),
-                                     terrain))
+                                     terrain),
+                      **controller_options(point))
     scores = next(iter(segment_errors(run).values()))
     status = "fell" if run.fell else ("stopped" if run.error else "ok")
     row = {"status": status, "error": run.error, "gaits": scores["gaits"],

@@ -76,6 +76,7 @@ import numpy as np
 
 from monopod.controllers import CONTROLLERS, DEFAULT_CONTROLLER, make_controller
 from monopod.controllers.base import Targets
+from monopod.controllers.xmp2_robust import RobustParts
 from monopod.ocp import OBJECTIVES
 from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
@@ -102,6 +103,8 @@ POINT_KEYS = {
     "controller": f"controller, one of {', '.join(CONTROLLERS)} (monopod.controllers; "
                   f"default {DEFAULT_CONTROLLER}, as for monopod simulate)",
     "duration": "simulated time (s)",
+    "parts_off": ("xmp2_robust: its parts turned off (RobustParts of "
+                  "monopod.controllers.xmp2_robust), joined by commas (default none)"),
     "objective": f"optimal-control objective, one of {', '.join(OBJECTIVES)} (default "
                  "effort)",
     "allow_slip": "envelope: strides may slip after touchdown (true, the default) or stick "
@@ -146,11 +149,13 @@ KIND_KEYS = {
     "envelope": ("terrain", *TERRAIN_KEYS, "h_des", "allow_slip", "held_gaits"),
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
-EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed"),
+EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed",
+                           "parts_off"),
               "optimize": tuple(ROBOT_KEYS)}
 """The keys a point of a kind may also set; each is a column of the studies that use it."""
 EXTRA_DEFAULTS = {**{key: getattr(TABLE4_ROBOT, name) for key, (name, _) in ROBOT_KEYS.items()},
-                  "told_terrain": "", **dict.fromkeys(SENSOR_KEYS, 0.0), "sensor_seed": 0}
+                  "told_terrain": "", **dict.fromkeys(SENSOR_KEYS, 0.0), "sensor_seed": 0,
+                  "parts_off": ""}
 """The value of an extra key a point does not set ('' for told_terrain: the terrain
 simulated); a point key leaves out the extra keys at these values."""
 INTEGER_KEYS = ("sensor_seed", "sample")
@@ -168,7 +173,8 @@ INPUT_COLUMNS = {
 }
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
-TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits", "told_terrain")
+TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits", "told_terrain",
+             "parts_off")
 FLAG_KEYS = ("allow_slip",)
 """Point keys that are true or false."""
 MAX_DURATION_S = 600.0
@@ -414,6 +420,17 @@ def _number(values: dict, key: str, label: str) -> float:
     return float(value)
 
 
+def controller_options(point: dict) -> dict:
+    """The controller options of a resolved simulate point: xmp2_robust's `parts` with its
+    `parts_off` turned off (ValueError for another controller, or an unknown part)."""
+    off = point.get("parts_off", "")
+    if not off:
+        return {}
+    if point["controller"] != "xmp2_robust":
+        raise ValueError(f"parts_off = {off!r} is for xmp2_robust only")
+    return {"parts": RobustParts.without(*off.split(","))}
+
+
 def _text(values: dict, key: str, label: str, choices: tuple[str, ...]) -> str:
     value = values[key]
     if value not in choices:
@@ -508,14 +525,18 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
             raise StudyError(f"{label}: told_terrain = {extra['told_terrain']!r}: the "
                              "controllers of the Simple Model on rigid ground are told no "
                              "terrain")
+    if "parts_off" in values:
+        extra["parts_off"] = ",".join(sorted(filter(None, (
+            part.strip() for part in str(values["parts_off"]).split(",")))))
     told = told_options(point["controller"], extra.get("told_terrain", ""), terrain)
     nominal = robot_for(terrain)
     check = (point["controller"], point["h_des"], point["xdot_des"], nominal.source,
-             extra.get("told_terrain", point["terrain"]))
+             extra.get("told_terrain", point["terrain"]), extra.get("parts_off", ""))
     if check not in checked:
         try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
             make_controller(point["controller"], nominal,
-                            Targets(point["h_des"], point["xdot_des"]), **told)
+                            Targets(point["h_des"], point["xdot_des"]), **told,
+                            **controller_options({**point, **extra}))
             checked[check] = None
         except ValueError as exc:
             checked[check] = f"{label}: controller = {point['controller']!r}: {exc}"
