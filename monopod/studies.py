@@ -327,6 +327,7 @@ def fall_time(result: SimResult, L: float) -> float | None:
 def run_study(controller_name: str, study: Study, *, options=None,
               robot: DetailedModelParams | SimpleModelParams | None = None,
               controller_robot: DetailedModelParams | SimpleModelParams | None = None,
+              told_terrain: Terrain | TerrainSchedule | None = None,
               **controller_options) -> ClosedLoopRun:
     """Simulate `study` under the named controller.
 
@@ -348,10 +349,11 @@ def run_study(controller_name: str, study: Study, *, options=None,
     controller_robot : DetailedModelParams or SimpleModelParams, optional
         The robot the controller is designed for (default: `robot`): the nominal robot
         where the simulated one is a perturbed draw of it.
+    told_terrain : Terrain or TerrainSchedule, optional
+        What a controller that knows the terrain model (tracking) is told (default: the
+        study's own terrains); the others measure the ground and ignore it.
     **controller_options
-        Constructor options of the controller (`monopod.controllers.make_controller`);
-        `terrain` is what a controller that knows the terrain model (tracking) is told,
-        by default the study's own terrains (a TerrainSchedule).
+        Constructor options of the controller (`monopod.controllers.make_controller`).
 
     Returns
     -------
@@ -371,9 +373,9 @@ def run_study(controller_name: str, study: Study, *, options=None,
     first = study.segments[0]
     schedule = TerrainSchedule(tuple((t0, s.terrain) for t0, s in
                                      zip(study.start_times(), study.segments, strict=True)))
-    told = controller_options.pop("terrain", schedule)
     controller = make_controller(controller_name, controller_robot,
-                                 Targets(first.h_des, first.xdot_des), terrain=told,
+                                 Targets(first.h_des, first.xdot_des),
+                                 terrain=schedule if told_terrain is None else told_terrain,
                                  **controller_options)
     initial = sim.flight_state(robot, study.h0, study.xdot0)
     error = None
@@ -391,7 +393,7 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
                 duration: float = 5.0, options=None,
                 robot: DetailedModelParams | SimpleModelParams | None = None,
                 controller_robot: DetailedModelParams | SimpleModelParams | None = None,
-                **controller_options) -> ClosedLoopRun:
+                told_terrain: Terrain | None = None, **controller_options) -> ClosedLoopRun:
     """One terrain with fixed set points (the run behind `monopod simulate`).
 
     Parameters
@@ -413,6 +415,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
         Simulator settings (defaults when None).
     robot, controller_robot : DetailedModelParams or SimpleModelParams, optional
         The robot simulated and the robot the controller is designed for (run_study).
+    told_terrain : Terrain, optional
+        What a controller that knows the terrain model is told (default: `terrain`).
     **controller_options
         Constructor options of the controller (`monopod.controllers.make_controller`).
 
@@ -424,7 +428,8 @@ def closed_loop(controller_name: str, terrain: Terrain, *, h_des: float, xdot_de
     study = Study(h0=h_des if h0 is None else h0, xdot0=xdot_des if xdot0 is None else xdot0,
                   segments=(Segment(terrain.name, terrain, duration, h_des, xdot_des),))
     return run_study(controller_name, study, options=options, robot=robot,
-                     controller_robot=controller_robot, **controller_options)
+                     controller_robot=controller_robot, told_terrain=told_terrain,
+                     **controller_options)
 
 
 def segment_errors(run: ClosedLoopRun) -> dict[str, dict]:

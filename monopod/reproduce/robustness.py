@@ -316,7 +316,8 @@ def nominal_run(controller: str, duration: float) -> dict:
     """
     terrain = make_terrain(NOMINAL_TERRAIN)
     run = closed_loop(controller, terrain, duration=duration, **SET_POINT,
-                      **told_options(controller, NOMINAL_TERRAIN, terrain))
+                      told_terrain=told_options(controller, NOMINAL_TERRAIN,
+                                                terrain).get("terrain"))
     scores = next(iter(segment_errors(run).values()))
     return {"fell": run.fell, "accepted": scores["accepted"],
             **{k: scores[k] for k in ("apex_error_m", "speed_error_mps", "settle_gaits")},

@@ -197,8 +197,9 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
                       duration=point["duration"], robot=robot,
                       controller_robot=robot_for(terrain),
                       options=SimOptions(sensor_noise=noise) if noise is not None else None,
-                      **told_options(point["controller"], point.get("told_terrain", ""),
-                                     terrain),
+                      told_terrain=told_options(point["controller"],
+                                                point.get("told_terrain", ""),
+                                                terrain).get("terrain"),
                       **controller_options(point))
     scores = next(iter(segment_errors(run).values()))
     status = "fell" if run.fell else ("stopped" if run.error else "ok")

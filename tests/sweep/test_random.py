@@ -260,3 +260,13 @@ def test_the_command_refuses_a_bad_random_table_with_exit_2(tmp_path, capsys):
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "[random] kg: factor = [2.0, 0.5]" in err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_point_of_a_controller_told_the_terrain_runs_on_the_ground_drawn():
+    study = study_from_dict({"study": {"name": "told", "kind": "simulate", "duration": 1.5},
+                             "points": [{"controller": "tracking", "kg": 1.2e5,
+                                         "told_terrain": "soft", "h_des": 0.34,
+                                         "xdot_des": 0.8}]})
+    row, _ = point.simulate_point(study.points[0], keep_run=False)
+    assert row["error"] is None and row["status"] == "ok"
