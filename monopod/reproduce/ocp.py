@@ -37,6 +37,9 @@ from monopod.sweep.point import stride_metrics
 
 H_DES, XDOT_DES = 0.33, 0.8   # m, m/s: the closed-loop reproductions' set point
 TERRAINS = ("soft", "moderate", "stiff")
+COMPARED_OBJECTIVES = ("effort", "positive_work")
+"""The objectives solved and compared with x-MP-II's stride (the per-metre ones of
+monopod.ocp.OBJECTIVES are the co-design's: make reproduce FIGS=codesign)."""
 MESHES = ((10, 6, 6, 10), (20, 12, 12, 20), (40, 24, 24, 40))
 FIGURE = "ocp_vs_xmp2.png"
 CLOSED_LOOP = ("tracking", "xmp2_robust", "xmp2")
@@ -76,7 +79,7 @@ def _ocp_breakdown(s: ocp.StrideSolution) -> dict:
 
 
 def _cost(stride: ocp.SimulatedStride, objective: str) -> float:
-    return getattr(stride, objective)   # OBJECTIVES name the attributes
+    return getattr(stride, objective)   # COMPARED_OBJECTIVES name the attributes
 
 
 def _failure_defect(failure: ocp.OcpFailed) -> float | None:
@@ -210,7 +213,7 @@ def run(out_dir: Path) -> FigureResult:
                          "xmp2_slip_duration_s": ref.slip_duration,
                          "xmp2_recompressions": ref.recompressions}
         full = ocp.xmp2_stride(TABLE4_ROBOT, terrain, H_DES, XDOT_DES, energy_model="full")
-        for objective in ocp.OBJECTIVES:
+        for objective in COMPARED_OBJECTIVES:
             solution, failure = _solve(terrain, objective, ref.guess)
             solutions[name][objective] = solution
             failures[(name, objective)] = failure
@@ -225,7 +228,7 @@ def run(out_dir: Path) -> FigureResult:
             "ratio_positive_work": _ratio(full.positive_work, summary[name]["positive_work"],
                                           full_ok)}
         summary[name]["slip_allowed"] = {}
-        for objective in ocp.OBJECTIVES:
+        for objective in COMPARED_OBJECTIVES:
             solution, failure = _solve(terrain, objective, ref.guess, allow_slip=True)
             summary[name]["slip_allowed"][objective] = _slip_entry(solution, failure, ref,
                                                                    objective)
