@@ -30,6 +30,7 @@ import numpy as np
 
 from monopod.ocp import OcpFailed, solve_stride
 from monopod.ocp.problem import is_stance
+from monopod.ocp.reference import NoReference
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, permanent_deformation
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
@@ -174,6 +175,18 @@ def closed_loop_effort(run) -> dict:
             "speed_error_mps": errors["speed_error_mps"]}
 
 
+def _closed_loop(controller: str, terrain, h_des: float, robot) -> dict:
+    """closed_loop_effort of the controller with `robot` at the case's set point; for a
+    controller that holds an optimal stride (tracking) where none is found for this robot,
+    that instead (no_reference: the planner's message)."""
+    try:
+        run = closed_loop(controller, terrain, h_des=h_des, xdot_des=SPEED_MPS, robot=robot,
+                          duration=CLOSED_LOOP_DURATION_S)
+    except NoReference as exc:
+        return {"accepted": False, "fell": False, "effort": None, "no_reference": str(exc)}
+    return closed_loop_effort(run)
+
+
 def _solve(robot, terrain, h_des: float, design: dict | None, starts: int = CODESIGN_STARTS,
            guess="auto"):
     """solve_stride at the case's set point (a design from `starts` starts, from `guess`),
@@ -235,9 +248,7 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
         robots["codesigned"] = strides["k_b_l"].robot
     for controller in CLOSED_LOOP_CONTROLLERS:
         out["closed_loop"][controller] = {
-            which: closed_loop_effort(closed_loop(controller, terrain, h_des=h_des,
-                                                  xdot_des=SPEED_MPS, robot=robot,
-                                                  duration=CLOSED_LOOP_DURATION_S))
+            which: _closed_loop(controller, terrain, h_des, robot)
             for which, robot in robots.items()}
     return out
 
@@ -309,7 +320,8 @@ def _closed_loop_sentence(points: list[dict]) -> str:
         for controller, runs in p["closed_loop"].items():
             bits = []
             for which, r in runs.items():
-                verdict = "fell" if r["fell"] else "holds" if r["accepted"] else "does not settle"
+                verdict = ("has no stride to hold" if "no_reference" in r else "fell"
+                           if r["fell"] else "holds" if r["accepted"] else "does not settle")
                 bits.append(f"{which} {verdict}, effort {_fmt(r['effort'])}")
             parts.append(f"{p['terrain']} max λ {p['max_lambda']:g}, {controller}: "
                          + "; ".join(bits))
