@@ -19,8 +19,8 @@ demo: $(STAMP)          ## the main job on built-in defaults
 test: $(STAMP) lint     ## the lint, then the fast tier (every test not marked slow) on 2 workers
 	$(PY) -m pytest -m "not slow" -n 2 --dist loadfile
 
-test-all: $(STAMP) lint ## the lint, then every test (what CI runs)
-	$(PY) -m pytest
+test-all: $(STAMP) lint ## the lint, then every test (what CI runs) on 2 workers
+	$(PY) -m pytest -n 2 --dist loadfile
 
 lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
 	$(VENV)/bin/ruff check monopod derive tests benchmarks examples
