@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from monopod.controllers.base import StanceMeasurement
+from monopod.controllers.base import StanceMeasurement, TorqueProgram
 from monopod.params import DetailedModelParams, SimpleModelParams
 
 
@@ -103,6 +103,26 @@ def short_contact(m: StanceMeasurement, robot: RobotConstants) -> str | None:
     if not is_rebound(m, robot):
         return None
     return "graze" if float(m.body_vel_lo[1]) > 0.0 else "rebound"
+
+
+class KeepsProgramOverShortContacts:
+    """What a controller that keeps its program in force answers to a short contact
+    (`short_contact`, Table 2 step 1 and (d), (51)): a graze hands back the program in force
+    (`_program`, None before the first), so that the flight PD (5) keeps servoing the leg; a
+    rebound, or a graze before any program, is rejected (None: the stance goes on).
+    `grazes` and `rejected` count them; the controller sets both to 0 and `_program`."""
+
+    grazes: int
+    rejected: int
+    _program: TorqueProgram | None
+
+    def _answer_short_contact(self, contact: str) -> TorqueProgram | None:
+        """The answer to a short contact of kind `contact` ('graze' or 'rebound')."""
+        if contact == "graze" and self._program is not None:
+            self.grazes += 1
+            return self._program
+        self.rejected += 1
+        return None
 
 
 def ballistic_apex(y_lo: float, ydot_lo: float, g: float) -> float:

@@ -51,7 +51,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
-from monopod.controllers.gait import RobotConstants, apex_estimate, short_contact
+from monopod.controllers.gait import (
+    KeepsProgramOverShortContacts,
+    RobotConstants,
+    apex_estimate,
+    short_contact,
+)
 from monopod.controllers.profiles import PiecewisePolynomial
 from monopod.params import DetailedModelParams, Terrain
 
@@ -226,7 +231,7 @@ Planner = Callable[[Terrain, Targets], TrackingReference]
 """planner(terrain, targets) -> the TrackingReference of that set point on that ground."""
 
 
-class TrackingController(Controller):
+class TrackingController(KeepsProgramOverShortContacts, Controller):
     """Holds the effort-optimal stride of its set point (module docstring).
 
     Parameters
@@ -344,12 +349,8 @@ class TrackingController(Controller):
         """The next gait's program: re-planned if the set point or the terrain at the
         coming apex changed, inputs from the LQR on the predicted apex (module docstring)."""
         contact = short_contact(m, self.robot)
-        if contact == "graze" and self._program is not None:
-            self.grazes += 1
-            return self._program
         if contact is not None:
-            self.rejected += 1
-            return None
+            return self._answer_short_contact(contact)
         g = self.robot.g
         t_apex = m.t_lo + max(float(m.body_vel_lo[1]), 0.0) / g
         aim = self._aim if self._aim is not None else targets

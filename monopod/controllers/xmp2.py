@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import (
+    KeepsProgramOverShortContacts,
     RobotConstants,
     apex_estimate,
     flight_actuator_work,
@@ -69,7 +70,7 @@ class XMP2Step:
     slip_duration: float  # Δt_slip^{j−1} (s), Table 2 (c)
 
 
-class XMP2Controller(Controller):
+class XMP2Controller(KeepsProgramOverShortContacts, Controller):
     """x-MP-II, Table 2.
 
     Parameters
@@ -245,12 +246,8 @@ class XMP2Controller(Controller):
         # touches the crater's rim): hand back the former program, so that the flight PD
         # (5) keeps servoing the leg, rather than holding the stance torque through a flight.
         contact = short_contact(m, r)
-        if contact == "graze" and self._program is not None:
-            self.grazes += 1
-            return self._program
         if contact is not None:
-            self.rejected += 1
-            return None
+            return self._answer_short_contact(contact)
         previous = self._program if self._program is not None else self.initial_program(targets)
 
         # Step 2: Δl_max (29), E_gdis (32), E_damp,s (33), k' and b' (27), (31).

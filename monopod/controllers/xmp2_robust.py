@@ -75,6 +75,7 @@ from monopod import functions
 from monopod.controllers import closed_forms
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import (
+    KeepsProgramOverShortContacts,
     RobotConstants,
     apex_estimate,
     ballistic_apex,
@@ -335,7 +336,7 @@ def newton_touchdown_angle(start: float, **inputs: float) -> tuple[float, int]:
     return math.nan, NEWTON_MAX_ITER
 
 
-class XMP2RobustController(Controller):
+class XMP2RobustController(KeepsProgramOverShortContacts, Controller):
     """Robust x-MP-II (module docstring). `gait_log` records every accepted foot-off
     (RobustStep), `rejected` counts rebounds, `grazes` short contacts in flight.
 
@@ -523,7 +524,7 @@ class XMP2RobustController(Controller):
         _check_targets(targets, r.L)
         contact = short_contact(m, r)
         if contact is not None:
-            return self._short_contact(contact)
+            return self._answer_short_contact(contact)
         previous = self._program if self._program is not None else self.initial_program(targets)
         h_apex, v_apex = self.predicted_apex(m, previous)
         if math.isfinite(h_apex):
@@ -543,15 +544,6 @@ class XMP2RobustController(Controller):
         return self._program
 
     # --- the steps of on_foot_off -----------------------------------------------------------
-    def _short_contact(self, contact: str) -> TorqueProgram | None:
-        """Table 2 step 1 and (d), (51), as x-MP-II: a rebound is rejected (None), a graze
-        keeps the program in force (rejected too before there is one)."""
-        if contact == "graze" and self._program is not None:
-            self.grazes += 1
-            return self._program
-        self.rejected += 1
-        return None
-
     def _aim(self, targets: Targets, y_ft_lo: float) -> Targets:
         """The targets the program aims at: the (shaped) targets with the mean-speed aim's
         offset added to the speed."""
