@@ -5,12 +5,12 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 FIGS   ?=
 
-.PHONY: demo test test-all lint fuzz derive verify reproduce bench clean
+.PHONY: demo test test-all docs lint fuzz derive verify reproduce bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[derive,test,bench,dev]"
+	$(PY) -m pip install --quiet -e ".[derive,test,bench,dev,docs]"
 	touch $(STAMP)
 
 demo: $(STAMP)          ## the main job on built-in defaults
@@ -19,8 +19,12 @@ demo: $(STAMP)          ## the main job on built-in defaults
 test: $(STAMP) lint     ## the lint, then the fast tier (every test not marked slow) on 2 workers
 	$(PY) -m pytest -m "not slow" -n 2 --dist loadfile
 
-test-all: $(STAMP) lint ## the lint, then every test (what CI runs) on 2 workers
+test-all: $(STAMP) lint ## the lint, every test (what CI runs) on 2 workers, then the site
 	$(PY) -m pytest -n 2 --dist loadfile
+	$(MAKE) docs
+
+docs: $(STAMP)          ## the documentation site into docs/_build/html (Sphinx; warnings are errors; offline)
+	$(VENV)/bin/sphinx-build -b html -E -W --keep-going -q docs docs/_build/html
 
 lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
 	$(VENV)/bin/ruff check monopod derive tests benchmarks examples
@@ -41,4 +45,4 @@ bench: $(STAMP)         ## speed ratios against baselines, not a test (BENCH="si
 	$(PY) -m benchmarks $(BENCH)
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache docs/_build docs/gallery

@@ -1,13 +1,15 @@
-# %% [markdown]
-# # A terrain of your own, with permanent deformation
-#
-# A clay-like ground: Hunt–Crossley stiffness and damping (Eqs. (16)–(18)) and a
-# restitution ratio that rises with every impact on the same spot (Eq. (20),
-# λ_r^i = 1 + a (1 − exp(−i β))), so each landing leaves a crater of depth y_e (Eq. (22))
-# that deepens when the foot lands in it again. Four controllers hop on it; we compare
-# how well they hold the set points and how deep the craters get, and animate one run.
-#
-# Run small: `MONOPOD_EXAMPLE_SMALL=1 python custom_terrain.py` (or `--small`).
+"""
+A terrain of your own, with permanent deformation
+=================================================
+
+A clay-like ground: Hunt–Crossley stiffness and damping (Eqs. (16)–(18)) and a
+restitution ratio that rises with every impact on the same spot (Eq. (20),
+λ_r^i = 1 + a (1 − exp(−i β))), so each landing leaves a crater of depth y_e (Eq. (22))
+that deepens when the foot lands in it again. Four controllers hop on it; we compare
+how well they hold the set points and how deep the craters get, and animate one run.
+
+Run small: `MONOPOD_EXAMPLE_SMALL=1 python custom_terrain.py` (or `--small`).
+"""
 
 # %%
 import os
@@ -31,8 +33,9 @@ OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))
 OUT.mkdir(parents=True, exist_ok=True)
 DURATION = 0.8 if SMALL else 4.0   # s
 
-# %% [markdown]
-# ## The terrain
+# %%
+# The terrain
+# -----------
 # k_g in N/m^n (n = 1.5), friction coefficients μ_s ≥ μ_c, damping factor c_a in s/m;
 # a(i) and β(i) are functions of the impact instance i ≥ 1.
 
@@ -41,8 +44,9 @@ clay = Terrain("clay", k_g=150_000.0, mu_s=0.6, mu_c=0.5, c_a=0.2, n=1.5,
                a=lambda i: 1.5, beta=lambda i: 0.8)
 print([round(clay.lambda_r(i), 3) for i in range(1, 6)], "λ_r of the first five impacts")
 
-# %% [markdown]
-# ## Four controllers on it
+# %%
+# Four controllers on it
+# ----------------------
 
 # %%
 robot = TABLE4_ROBOT
@@ -70,8 +74,9 @@ for name, result in results.items():
     print(f"{name:<24} {len(result.gaits):>5} {1e3 * apex:>11.2f} {speed:>13.3f} "
           f"{1e3 * deepest:>17.2f}")
 
-# %% [markdown]
-# ## Apex heights side by side, and one run animated
+# %%
+# Apex heights side by side, and one run animated
+# -----------------------------------------------
 
 # %%
 import matplotlib.pyplot as plt

@@ -1,13 +1,15 @@
-# %% [markdown]
-# # A first simulation
-#
-# x-MP-II (the paper's Table 2 controller) hops the Table 4 robot on Table 3's soft ground,
-# starting at an apex of 0.32 m at 1.0 m/s and asked for 0.33 m at 0.8 m/s. We print the
-# apex of every gait, draw the run's figure and animate it.
-#
-# Run small (short run, few frames): `MONOPOD_EXAMPLE_SMALL=1 python first_simulation.py`
-# or `python first_simulation.py --small`. Files go to `$MONOPOD_EXAMPLE_OUT`
-# (default `example_output/`).
+"""
+A first simulation
+==================
+
+x-MP-II (the paper's Table 2 controller) hops the Table 4 robot on Table 3's soft ground,
+starting at an apex of 0.32 m at 1.0 m/s and asked for 0.33 m at 0.8 m/s. We print the
+apex of every gait, draw the run's figure and animate it.
+
+Run small (short run, few frames): `MONOPOD_EXAMPLE_SMALL=1 python first_simulation.py`
+or `python first_simulation.py --small`. Files go to `$MONOPOD_EXAMPLE_OUT`
+(default `example_output/`).
+"""
 
 # %%
 import os
@@ -21,8 +23,9 @@ OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))
 OUT.mkdir(parents=True, exist_ok=True)
 DURATION = 0.8 if SMALL else 3.0      # s of simulated time
 
-# %% [markdown]
-# ## Simulate
+# %%
+# Simulate
+# --------
 # `flight_state` puts the robot at an apex (body height in m, forward speed in m/s);
 # `Targets` are the set points (apex height h_des in m, speed xdot_des in m/s).
 
@@ -35,8 +38,9 @@ for gait in result.gaits[1:]:      # gait 0 starts at the initial apex: no apex 
     print(f"gait {gait.index}: apex {gait.apex_height:.4f} m at {gait.apex_speed:.3f} m/s, "
           f"stance {gait.stance_time:.4f} s")
 
-# %% [markdown]
-# ## The run's figure
+# %%
+# The run's figure
+# ----------------
 # `result.plot()` returns a matplotlib Figure: apex height and speed per gait, hip torque
 # and leg angle over time.
 
@@ -44,8 +48,9 @@ for gait in result.gaits[1:]:      # gait 0 starts at the initial apex: no apex 
 fig = result.plot()
 fig.savefig(OUT / "first_run.png", dpi=100)
 
-# %% [markdown]
-# ## Animate
+# %%
+# Animate
+# -------
 # At 0.1x speed (a stance lasts ~0.1 s) with the camera following the body. The extension
 # picks the format: .gif, .mp4 or .html (one file that plays offline).
 

@@ -1,11 +1,13 @@
-# %% [markdown]
-# # An optimal stride against x-MP-II
-#
-# The minimum-effort periodic stride (∫τ² dt over one apex-to-apex stride) of the Detailed
-# Model on Table 3's soft ground, solved by direct collocation with CasADi and IPOPT from
-# x-MP-II's own steady stride, and the two strides animated side by side.
-#
-# Run small: `MONOPOD_EXAMPLE_SMALL=1 python optimal_stride.py` (or `--small`).
+"""
+An optimal stride against x-MP-II
+=================================
+
+The minimum-effort periodic stride (∫τ² dt over one apex-to-apex stride) of the Detailed
+Model on Table 3's soft ground, solved by direct collocation with CasADi and IPOPT from
+x-MP-II's own steady stride, and the two strides animated side by side.
+
+Run small: `MONOPOD_EXAMPLE_SMALL=1 python optimal_stride.py` (or `--small`).
+"""
 
 # %%
 import os
@@ -18,8 +20,9 @@ SMALL = os.environ.get("MONOPOD_EXAMPLE_SMALL") == "1" or "--small" in sys.argv
 OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))
 OUT.mkdir(parents=True, exist_ok=True)
 
-# %% [markdown]
-# ## x-MP-II's stride and the optimum
+# %%
+# x-MP-II's stride and the optimum
+# --------------------------------
 # `xmp2_stride` simulates x-MP-II at the set points and cuts its last complete stride;
 # its states warm-start the optimisation. The optimum is held to the mean forward speed
 # ẋ_des (apex-to-apex distance over the period). The stride is returned even where x-MP-II
@@ -41,8 +44,9 @@ else:
 print(f"stance {solution.stance_time:.4f} s (x-MP-II {reference.stance_time:.4f} s), "
       f"peak torque {solution.peak_torque:.2f} Nm (x-MP-II {reference.peak_torque:.2f} Nm)")
 
-# %% [markdown]
-# ## Side by side
+# %%
+# Side by side
+# ------------
 # Each panel pair shows one stride to scale and the ground at its foot; the torque and the
 # body height below share a cursor. The shorter stride holds its final apex.
 
