@@ -1,5 +1,6 @@
 """The examples/ scripts run, small (MONOPOD_EXAMPLE_SMALL=1), and write what they say;
-they import monopod only through the facade."""
+they import monopod only through the facade; each opens with the docstring the gallery
+(`make docs`) titles it by, then percent cells."""
 import ast
 import os
 import subprocess
@@ -12,7 +13,9 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 WRITES = {"first_simulation.py": ("first_run.png", "first_run.gif"),
           "custom_terrain.py": ("custom_terrain.png", "custom_terrain.gif"),
-          "optimal_stride.py": ("stride.gif",)}
+          "optimal_stride.py": ("stride.gif",),
+          "sweep_map.py": ("sweep_map.png",),
+          "animation_still.py": ("still.gif", "still.png")}
 
 
 def test_every_example_is_listed():
@@ -34,7 +37,11 @@ def test_example_runs_small(script, tmp_path):
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_is_in_percent_cells_and_uses_the_facade(script):
     text = script.read_text()
-    assert text.startswith("# %%") and text.count("\n# %%") >= 3
+    docstring = ast.get_docstring(ast.parse(text), clean=False)
+    assert text.startswith('"""') and docstring, f"{script.name}: no docstring first"
+    title, underline = docstring.strip().splitlines()[:2]
+    assert underline == "=" * len(title), f"{script.name}: the title's underline"
+    assert text.count("\n# %%") >= 3
     for node in ast.walk(ast.parse(text)):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("monopod"):
             assert node.module == "monopod", f"{script.name}: from {node.module} import ..."

@@ -3,7 +3,7 @@
 ``{summary}`fig10.terrains.soft.apex_error_m:.1e``` (MyST) or
 ``:summary:`fig10.terrains.soft.apex_error_m:.1e``` (reST) renders the value at that
 dotted path with the format after the colon (Python's format mini-language; none: as
-stored). A path that summary.json does not have is a build error, so a page cannot quote
+stored); ``path*1000:.2f`` scales it first (metres to millimetres, a fraction to %). A path that summary.json does not have is a build error, so a page cannot quote
 a number that the reproduction no longer writes.
 """
 from __future__ import annotations
@@ -29,7 +29,10 @@ def summary_value(path: str, summary: dict | None = None):
 def render(spec: str, summary: dict | None = None) -> str:
     """The text a role `spec` ("path" or "path:format") renders."""
     path, _, fmt = spec.partition(":")
+    path, _, factor = path.partition("*")
     value = summary_value(path.strip(), summary)
+    if factor:
+        value = value * float(factor)
     return format(value, fmt) if fmt else str(value)
 
 
