@@ -24,8 +24,8 @@ import pandas as pd
 SMALL = os.environ.get("MONOPOD_EXAMPLE_SMALL") == "1" or "--small" in sys.argv
 OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))
 OUT.mkdir(parents=True, exist_ok=True)
-ROOT = Path(__file__).resolve().parents[1] if "__file__" in globals() else Path.cwd()
-TABLE = ROOT / "reproduction" / "map_xmp2.parquet"
+HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()  # examples/
+TABLE = HERE.parent / "reproduction" / "map_xmp2.parquet"
 
 # %%
 # The table
