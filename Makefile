@@ -27,7 +27,7 @@ docs: $(STAMP)          ## the documentation site into docs/_build/html (Sphinx;
 	$(VENV)/bin/sphinx-build -b html -E -W --keep-going -q docs docs/_build/html
 
 lint: $(STAMP)          ## ruff (pyflakes, isort, pyupgrade, line length, numpy docstrings)
-	$(VENV)/bin/ruff check monopod derive tests benchmarks examples
+	$(VENV)/bin/ruff check monopod derive tests benchmarks examples docs
 
 fuzz: $(STAMP)          ## 10 000 random simulator runs (hypothesis), counts by outcome (not in test)
 	$(PY) tests/fuzz_report.py

@@ -18,7 +18,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ["MONOPOD_EXAMPLE_SMALL"] = "1"
 os.environ.setdefault("MONOPOD_EXAMPLE_OUT", tempfile.mkdtemp(prefix="monopod-gallery-"))
 
-from monopod.version import __version__  # noqa: E402
+from monopod.version import __version__
 
 project = "monopod"
 author = "the monopod developers"
@@ -86,7 +86,7 @@ html_copy_source = False
 html_show_sourcelink = False
 
 
-from docstring_tidy import tidy_docstring  # noqa: E402
+from docstring_tidy import tidy_docstring
 
 
 def _tidy(app, what, name, obj, options, lines):

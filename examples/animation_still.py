@@ -17,8 +17,15 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from PIL import Image
 
-from monopod import (SOFT, TABLE4_ROBOT, Targets, XMP2RobustController, flight_state,
-                     permanent_deformation, simulate)
+from monopod import (
+    SOFT,
+    TABLE4_ROBOT,
+    Targets,
+    XMP2RobustController,
+    flight_state,
+    permanent_deformation,
+    simulate,
+)
 
 SMALL = os.environ.get("MONOPOD_EXAMPLE_SMALL") == "1" or "--small" in sys.argv
 OUT = Path(os.environ.get("MONOPOD_EXAMPLE_OUT", "example_output"))

@@ -1,11 +1,13 @@
-"""The README's command-line documentation follows the code: its "Exit codes" table is
-exactly the one made from the ExitCode enum, and its command table lists every command."""
+"""The README's command-line documentation follows the code: its "Exit codes" table (and
+the simulation guide's) is exactly the one made from the ExitCode enum, and its command
+table lists every command."""
 from pathlib import Path
 
 from monopod import cli
 from monopod.cli.common import EXIT_MEANINGS, ExitCode, exit_code_table
 
 README = Path(__file__).resolve().parents[2] / "README.md"
+SIMULATION_GUIDE = Path(__file__).resolve().parents[2] / "docs" / "guide" / "simulation.md"
 REGENERATE = ("python -c 'from monopod.cli.common import exit_code_table; "
               "print(exit_code_table())'")
 
@@ -22,6 +24,8 @@ def _section_table(text: str, heading: str) -> str:
 def test_the_exit_code_table_is_the_enum_s():
     table = _section_table(README.read_text(), "### Exit codes")
     assert table == exit_code_table(), f"README.md's exit codes are stale: {REGENERATE}"
+    guide = _section_table(SIMULATION_GUIDE.read_text(), "### Exit codes")
+    assert guide == exit_code_table(), f"the simulation guide's exit codes are stale: {REGENERATE}"
 
 
 def test_the_table_has_one_row_per_exit_code():
