@@ -18,6 +18,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ["MONOPOD_EXAMPLE_SMALL"] = "1"
 os.environ.setdefault("MONOPOD_EXAMPLE_OUT", tempfile.mkdtemp(prefix="monopod-gallery-"))
 
+from docstring_tidy import tidy_docstring
+
 from monopod.version import __version__
 
 project = "monopod"
@@ -70,6 +72,7 @@ sphinx_gallery_conf = {
     "matplotlib_animations": False,
     "within_subsection_order": "FileNameSortKey",
     "show_memory": False,
+    "image_scrapers": ("gallery_files.written_files_scraper",),
 }
 
 html_theme = "pydata_sphinx_theme"
@@ -85,8 +88,6 @@ html_static_path = []
 html_copy_source = False
 html_show_sourcelink = False
 
-
-from docstring_tidy import tidy_docstring
 
 
 def _tidy(app, what, name, obj, options, lines):

@@ -47,22 +47,26 @@ print(f"{len(result.gaits)} gaits, status {result.status}")
 # %%
 # The animation
 # -------------
-# At 0.1× speed by default; fewer frames per second here to keep the file small.
+# At 0.1× speed (the default); 20 frames per second here to keep the file small.
 
 # %%
 window = (0.2, 0.45) if SMALL else (1.0, 1.6)      # s
-info = result.animate(OUT / "still.gif", t_from=window[0], t_to=window[1],
-                      fps=5 if SMALL else 15, follow=True)
+fps, speed = (20, 0.1)                             # frames per s, simulated s per real s
+info = result.animate(OUT / "still.gif", t_from=window[0], t_to=window[1], fps=fps,
+                      speed=speed, follow=True)
 print(f"wrote {info.path}: {info.frames} frames")
 
 # %%
 # One frame
 # ---------
-# The GIF's frames are images; the one in the middle of the window, during a stance:
+# The GIF's frames are images, `speed / fps` s of simulated time apart; the one halfway
+# through the first stance in the window:
 
 # %%
+stance = next(g for g in result.gaits if g.t_td >= window[0])
+t_frame = stance.t_td + stance.stance_time / 2                 # s
 with Image.open(info.path) as gif:
-    gif.seek(gif.n_frames // 2)
+    gif.seek(min(round((t_frame - window[0]) * fps / speed), gif.n_frames - 1))
     frame = gif.convert("RGB")
 fig, ax = plt.subplots(figsize=(8, 5))
 ax.imshow(frame)

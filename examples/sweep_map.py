@@ -43,7 +43,8 @@ print(table.groupby("controller")[["accepted"]].sum().join(
 # -------
 # One panel per controller at h_des = 0.335 m on ground that does not deform (max λ = 1):
 # green where the acceptance was met, yellow where the robot hopped on but missed it, red
-# where it fell.
+# where it fell; white where the controller was not run (`tracking`, forward set points
+# inside the envelope only).
 
 # %%
 h_des, max_lambda = 0.335, 1.0
