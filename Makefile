@@ -45,4 +45,4 @@ bench: $(STAMP)         ## speed ratios against baselines, not a test (BENCH="si
 	$(PY) -m benchmarks $(BENCH)
 
 clean:
-	rm -rf $(VENV) .pytest_cache docs/_build docs/gallery
+	rm -rf $(VENV) .pytest_cache docs/_build docs/gallery docs/sg_execution_times.rst
