@@ -214,11 +214,22 @@ def test_a_stopped_command_exits_130_or_143_and_leaves_nothing_claiming_complete
         assert all(code != 0 for _, _, code, _, _ in runs), runs
 
 
+QUICK_MOMENTS_S = (2.0, 5.0, 10.0)
+"""When the fast tier's signal is sent (s after the start): the next moment is tried only
+when the signal came while Python was still importing (a loaded machine), which ends the
+process by the signal's default action before the command could answer it."""
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_stopped_simulation_exits_with_its_signal_and_marks_its_json(tmp_path, signum):
-    runs = stop_at("simulate", tmp_path, [(2.0, signum)])
-    check_runs("simulate", runs)
-    _, _, code, text, out = runs[0]
+    for attempt, moment in enumerate(QUICK_MOMENTS_S):
+        folder = tmp_path / f"attempt-{attempt}"
+        folder.mkdir()
+        runs = stop_at("simulate", folder, [(moment, signum)])
+        check_runs("simulate", runs)
+        _, _, code, text, out = runs[0]
+        if code != -signum:
+            break
     assert code == STOPPED[signum], text
     assert _read_json(out / "run.json")["complete"] is False, text
 
