@@ -334,6 +334,29 @@ def _worst(r, other: dict, until: float = math.inf) -> float:
     return worst
 
 
+def overhead(stats: dict) -> float:
+    """The fraction of a run's wall time spent outside the integrator calls (chunks and
+    shots): restarts, event location besides its shots, Python, recording."""
+    split = stats["time_split_s"]
+    return 1.0 - (split["integrator"] + split["shots_integrator"]) / stats["wall_time_s"]
+
+
+def time_split(stats: dict, steps: int) -> str:
+    """Where one run's wall time went (SimResult.stats' time_split_s, split_counts), with
+    the integrator steps of the same run counted (`steps`)."""
+    split, n = stats["time_split_s"], stats["split_counts"]
+    location_rest = split["event_location"] - split["shots_integrator"]
+    return (f"split of {stats['wall_time_s']:.3f} s: integrator steps {split['integrator']:.3f}"
+            f" s ({n['chunks']} chunks, {steps} steps with the shots'), restarts and "
+            f"re-initialisation {split['restarts']:.3f} s ({n['chunks']} chunk starts, "
+            f"{n['resets']} resets), event location {split['event_location']:.3f} s "
+            f"({n['events_located']} events, {n['shots']} shots: {split['shots_integrator']:.3f}"
+            f" s integrating, {location_rest:.3f} s around them), Python in the loop "
+            f"{split['python']:.3f} s, recording {split['recording']:.3f} s "
+            f"({n['recorded_blocks']} blocks); outside the integrator calls "
+            f"{100 * overhead(stats):.0f} %")
+
+
 def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> float:
     """Wall time (s) per step of the default IDAS integrator in one long call: `flight`
     seconds of flight from the periodic orbit's apex, no restart, no event, no Python in
@@ -363,11 +386,9 @@ def idas_step_cost(robot, terrain, flight: float = 0.2, repeats: int = 50) -> fl
 
 
 # SimOptions per variant; IDAS on the serialized SX Functions is the default
-VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"},
-            "IDAS compiled": {"solver": "idas", "functions": "compiled"},
-            "CVODES compiled": {"solver": "cvodes", "functions": "compiled"}}
+VARIANTS = {"IDAS": {"solver": "idas"}, "CVODES": {"solver": "cvodes"}}
 DEFAULT = "IDAS"
-RATIOS_SHOWN = ("IDAS compiled", "CVODES compiled", "CVODES", DEFAULT)   # default last
+RATIOS_SHOWN = ("CVODES", DEFAULT)   # default last
 
 
 def main(repeats: int = REPEATS) -> None:
@@ -429,12 +450,17 @@ def main(repeats: int = REPEATS) -> None:
                   f"{counted.stats['integrator_calls']:6d} "
                   f"{worst:24.2e} {_worst(r, ev_ref):29.2e}   (build {build:.2f} s once; "
                   f"first second vs scipy {_worst(r, ev_base, 1.0):.1e} s)")
+            print("          " + time_split(r.stats, counted.stats["integrator_steps"]))
         counts = [f"{k} {len(r.event_times(k))}/{len(ev_base[k])}" for k in KINDS]
         print(f"        events ours/scipy: {', '.join(counts)}; reference vs scipy Radau at "
               f"rtol 1e-10: {_worst(ref, tights[terrain.name]):.2e} s")
     for name in VARIANTS:
+        stats = [results[t.name][name].stats for t in terrains]
+        walls_run = sum(st["wall_time_s"] for st in stats)
+        outside = sum(overhead(st) * st["wall_time_s"] for st in stats) / walls_run
         print(f"worst event-time disagreement, ours {name} vs scipy: {worst_all[name]:.2e} s "
-              "(target 1e-5 s)")
+              f"(target 1e-5 s); outside the integrator calls {100 * outside:.0f} % of the "
+              "soft + stiff runs' wall time")
     base_totals = [sum(pair) for pair in zip(*base_walls.values(), strict=True)]
     base_total = statistics.median(base_totals)
     print(f"floor of the default (IDAS) runs: their steps x {step_cost * 1e6:.2f} us per "

@@ -10,9 +10,11 @@ generated `tracking_torque` of the program's pieces (dm_torque), which depend on
 
 SimOptions.solver 'idas' integrates this DAE as it stands (BDF); 'cvodes' the same system
 as the explicit ODE q̈ = H⁻¹(T − V) (in stick: F_t from ẍ_ft = 0), eliminated by Cholesky
-solves inside the expression graph, with Adams–Moulton and functional iteration.
-SimOptions.functions 'serialized' (default) inlines the serialized generated SX Functions;
-'compiled' builds MX graphs calling the compiled generated library (casadi.external).
+solves inside the expression graph, with Adams–Moulton and functional iteration. Both
+integrate SX graphs inlining the serialized generated Functions (the SX virtual machine
+evaluates them faster than MX graphs calling the compiled library: 1.3-2× the run time,
+measured by benchmarks/sim_vs_scipy before that variant was removed); the guards and
+signals evaluated outside the integrators are compiled C (functions.compiled).
 """
 from __future__ import annotations
 
@@ -127,16 +129,11 @@ FLIGHT_GUARD_PARAMS = {PARAM["y_e"], PARAM["x_a"], PARAM["x_b"]}
 
 class DMStructures:
     """The three DAE structures of the DM — free (flight), slip, stick — each a ScaledDAE
-    (with its consistent z(x, p)). Built once per (rtol, atol, n_grid, max steps)."""
+    (with its consistent z(x, p)). Built once per (rtol, atol, n_grid, max steps, solver)."""
 
     def __init__(self, rtol: float, atol: float, n_grid: int, max_num_steps: int,
-                 solver: str, functions: str = "serialized"):
-        # 'serialized': SX graphs inlining the serialized Functions; 'compiled': MX graphs
-        # calling the compiled externals (functions.load)
-        Sym, gen = (ca.SX, generated_sx) if functions == "serialized" else (ca.MX, generated)
-        # the guards and signals outside the integrators: compiled C on SX graphs (MX graphs
-        # call the generated library, which their C code would need to link)
-        compile_outputs = compiled if Sym is ca.SX else None
+                 solver: str):
+        Sym, gen = ca.SX, generated_sx
         res_fn, vp_fn = gen("dm_residual"), gen("viscoplastic_force")
         energy_fn, points_fn = gen("dm_energy"), gen("dm_points")
         x = Sym.sym("x", len(StateIndex))
@@ -211,7 +208,7 @@ class DMStructures:
                                                  outs, n_grid, rtol, atol, rates=rates,
                                                  extra_options={"max_num_steps": max_num_steps},
                                                  solver=solver, z_explicit=z_explicit,
-                                                 compile_outputs=compile_outputs,
+                                                 compile_outputs=compiled,
                                                  grid_multiples=ev.GRID_MULTIPLES, time=t)
         # for the slip → stick impulse: H(q) (A.1) and the kinetic energy, at one point
         self.mass_matrix = ev.FastCall(ca.Function("dm_H", [x, p], [ca.densify(H)]), 1)
@@ -251,6 +248,5 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
 def dm_structures(opt: SimOptions) -> DMStructures:
     """The DM's structures for these options, built at the calling thread's first use and
     kept for it (events.cached_structures)."""
-    key = ("dm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver,
-           opt.functions)
+    key = ("dm", opt.rtol, opt.atol, opt.n_grid, opt.max_num_steps, opt.solver)
     return ev.cached_structures(key, lambda: DMStructures(*key[1:]))

@@ -31,6 +31,7 @@ import io
 import math
 import sys
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -267,9 +268,17 @@ class ScaledDAE:
             fns = dict(zip(fns, compile_outputs(list(fns.values()), name), strict=True))
         self._fast = {key: FastCall(fn, 1) for key, fn in fns.items()}
         self._fast["shot"] = FastCall(self._shot, 3)
-        self.n_calls = 0
+        self.n_calls = 0          # integrator calls (grid chunks and shots)
         self.n_steps = 0
+        self.n_shots = 0          # of n_calls, the event-location shots
+        self.grid_s = 0.0         # wall time (s) inside the chunks' integrator calls
+        self.shot_s = 0.0         # wall time (s) inside the shots' integrator calls
         self.count_steps = True   # reading the step count costs ~30 µs per call
+
+    def counters(self) -> tuple[int, int, int, float, float]:
+        """(n_calls, n_steps, n_shots, grid_s, shot_s) so far: the loop subtracts the values
+        when it first drove this DAE to get its run's share."""
+        return self.n_calls, self.n_steps, self.n_shots, self.grid_s, self.shot_s
 
     def algebraic_residual(self, x, z, p, t: float = 0.0) -> np.ndarray:
         """g(x, z, p) at the time t (s), which z solves (for checks)."""
@@ -320,27 +329,38 @@ class ScaledDAE:
         clock = [t0] if self.timed else []
         if self.solver == "cvodes":
             pT = np.concatenate(([T], p, clock))
+            started = time.perf_counter()
             try:
                 X, _, Q = call(x0, np.zeros(0), pT)
             except RuntimeError:
                 integ(x0=x0, p=pT)     # raises CasADi's full CVODES message
                 raise
-            self.n_calls += 1
+            self._count(integ, time.perf_counter() - started)
             if self.count_steps:
                 self.n_steps += int(call.buf.stats()["nsteps"])
             z_fn = self._fast.get(("z_grid", X.shape[1]), self._fast["z"])
             return X, z_fn(X.T, np.tile(p, X.shape[1]), *self._time(t0 + tau * T))[0], Q
         f0 = self._fast["f"](x0, z0, p, *self._time(t0))[0].ravel()
         args = (np.zeros(self.nx), z0, np.concatenate(([T], p, x0, f0, clock)))
+        started = time.perf_counter()
         try:
             W, Z, Q = call(*args)
         except RuntimeError:
             integ(x0=args[0], z0=args[1], p=args[2])     # raises CasADi's full IDAS message
             raise
-        self.n_calls += 1
+        self._count(integ, time.perf_counter() - started)
         if self.count_steps:
             self.n_steps += int(call.buf.stats()["nsteps"])
         return W + x0[:, None] + np.outer(f0, tau * T), Z, Q
+
+    def _count(self, integ: ca.Function, seconds: float) -> None:
+        """Count one call of the integrator `integ` that took `seconds` (s)."""
+        self.n_calls += 1
+        if integ is self._shot:
+            self.n_shots += 1
+            self.shot_s += seconds
+        else:
+            self.grid_s += seconds
 
     def chunk(self, x0: np.ndarray, z0: np.ndarray, p: np.ndarray, T: float,
               dt: float | None = None, t0: float = 0.0):

@@ -73,6 +73,7 @@ class Recorder:
     every: int = 1     # keep every n-th grid sample (0: none, the event points only)
     blocks: list = field(default_factory=list)
     grid_samples: int = 0   # grid samples seen so far (kept or not)
+    seconds: float = 0.0    # wall time (s) spent recording (adding samples, joining them)
 
     @classmethod
     def for_run(cls, options: SimOptions, duration: float, densest_dt: float, n_x: int,
@@ -85,15 +86,22 @@ class Recorder:
 
     def add(self, t: float, x, z, y, Q, mode: int) -> None:
         """One sample at time t (s)."""
+        started = time.perf_counter()
         self.blocks.append((np.array([t]), np.asarray(x, float)[None, :self.n_x],
                             np.asarray(z, float)[None, :self.n_z],
                             np.asarray(y, float)[None, :self.n_y],
                             np.asarray(Q, float)[None, :], np.array([mode])))
+        self.seconds += time.perf_counter() - started
 
     def add_grid(self, t, X, Z, Y, Q, mode: int, upto: int) -> None:
         """The first `upto` samples of a chunk (arrays by column), every `every`-th kept."""
         if upto <= 0:
             return
+        started = time.perf_counter()
+        self._add_grid(t, X, Z, Y, Q, mode, upto)
+        self.seconds += time.perf_counter() - started
+
+    def _add_grid(self, t, X, Z, Y, Q, mode: int, upto: int) -> None:
         first = self.grid_samples
         self.grid_samples += upto
         if self.every == 0:
@@ -110,6 +118,12 @@ class Recorder:
 
     def arrays(self) -> tuple:
         """(t (N,), x (N, n_x), z (N, n_z), y (N, n_y), Q (N, n_q), mode (N,))."""
+        started = time.perf_counter()
+        joined = self._join()
+        self.seconds += time.perf_counter() - started
+        return joined
+
+    def _join(self) -> tuple:
         if not self.blocks:
             return (np.zeros(0), np.zeros((0, self.n_x)), np.zeros((0, self.n_z)),
                     np.zeros((0, self.n_y)), np.zeros((0, self.n_q)), np.zeros(0, int))
@@ -219,8 +233,17 @@ class HybridRun:
         self.events: list[Event] = []
         self.stance_events = 0
         self.started = time.perf_counter()
-        # per DAE driven (by id): the DAE and its (calls, steps) counters when first driven
-        self._counters: dict[int, tuple[ev.ScaledDAE, int, int]] = {}
+        # wall time (s) of the loop's parts besides the integrator calls the DAEs time, and
+        # their counts: re-initialisation at every chunk start and the resets at events
+        # (restarts), event location (its shots included), and the resets applied
+        self.restart_s = 0.0
+        self.location_s = 0.0
+        self.chunks = 0
+        self.resets = 0
+        self.located = 0
+        # per DAE driven (by id): the DAE and its counters (ScaledDAE.counters) when first
+        # driven
+        self._counters: dict[int, tuple[ev.ScaledDAE, tuple]] = {}
         self._rows: dict[int, np.ndarray] = {}
 
     def log(self, kind: str, q: np.ndarray, qdot: np.ndarray, in_stance: bool,
@@ -246,7 +269,7 @@ class HybridRun:
         """Note that the loop integrates `dae` (its counters from now on count for the run)."""
         if id(dae) not in self._counters:
             dae.count_steps = self.opt.count_steps
-            self._counters[id(dae)] = (dae, dae.n_calls, dae.n_steps)
+            self._counters[id(dae)] = (dae, dae.counters())
 
     def guard_rows(self, dae: ev.ScaledDAE, guards: tuple[Guard, ...]) -> np.ndarray:
         """Output indices in `dae` of `guards`, in their order."""
@@ -257,13 +280,46 @@ class HybridRun:
 
     def stats(self) -> dict:
         """wall_time_s (s since the run began), integrator_calls, integrator_steps (None
-        unless SimOptions.count_steps) and record_every."""
-        calls = sum(dae.n_calls - calls0 for dae, calls0, _ in self._counters.values())
-        steps = sum(dae.n_steps - steps0 for dae, _, steps0 in self._counters.values())
-        return {"wall_time_s": time.perf_counter() - self.started,
+        unless SimOptions.count_steps), record_every, and where the wall time went:
+        time_split_s (s) and its counts, split_counts (`time_split`)."""
+        wall = time.perf_counter() - self.started
+        # the run's share of every DAE's counters: now minus when first driven
+        calls, steps, shots, grid_s, shot_s = (
+            sum(values) for values in zip(*(
+                [now - then for now, then in zip(dae.counters(), start, strict=True)]
+                for dae, start in self._counters.values()), strict=True)) \
+            if self._counters else (0, 0, 0, 0.0, 0.0)
+        split, counts = self.time_split(wall, grid_s, shot_s, shots)
+        return {"wall_time_s": wall,
                 "integrator_calls": calls,
                 "integrator_steps": steps if self.opt.count_steps else None,
-                "record_every": self.recorder.every}
+                "record_every": self.recorder.every,
+                "time_split_s": split, "split_counts": counts}
+
+    def time_split(self, wall: float, grid_s: float, shot_s: float,
+                   shots: int) -> tuple[dict, dict]:
+        """Where the run's `wall` seconds went, and how often each part ran.
+
+        Returns
+        -------
+        (dict, dict)
+            Seconds by part: 'integrator' (the chunks' integrator calls), 'restarts'
+            (re-initialisation at every chunk start: consistent z, outputs; the resets at
+            events), 'event_location' (locating the events, its shots included),
+            'shots_integrator' (of that, the shots' integrator calls), 'recording'
+            (adding and joining the samples), 'python' (the rest of the loop: guard scans,
+            outputs on the grid, call set-up); and the counts 'chunks', 'resets',
+            'events_located', 'shots', 'recorded_blocks'.
+        """
+        recording = self.recorder.seconds
+        split = {"integrator": grid_s, "restarts": self.restart_s,
+                 "event_location": self.location_s, "shots_integrator": shot_s,
+                 "recording": recording,
+                 "python": wall - grid_s - self.restart_s - self.location_s - recording}
+        counts = {"chunks": self.chunks, "resets": self.resets,
+                  "events_located": self.located, "shots": shots,
+                  "recorded_blocks": len(self.recorder.blocks)}
+        return split, counts
 
 
 class HybridModel(ABC):
@@ -519,6 +575,7 @@ def _advance(model: HybridModel) -> None:
     """One integrator chunk on the output grid, then every event in it in time order.
     Passive events do not restart the integrator: the scan goes on along the same chunk."""
     state = model.run
+    started = time.perf_counter()
     dae = model.dae()
     p = model.params(state.t)
     z0 = model.consistent_z(state.x, p, state.t)
@@ -528,12 +585,15 @@ def _advance(model: HybridModel) -> None:
         state.t = t_event
         if kind != "end":
             model.on_time_event(kind)
+        state.restart_s += time.perf_counter() - started
         return
     longest, dt = model.chunk_plan(y0)
     T = min(longest, t_event - state.t)
     at_event = T == t_event - state.t
     t0 = state.t
     state.drive(dae)
+    state.chunks += 1
+    state.restart_s += time.perf_counter() - started
     t_rel, X, Z, Q_chunk, Y = dae.chunk(state.x, z0, p, T, dt, t0)
     n_samples = X.shape[1]
     t_grid, Q_grid = t0 + t_rel, state.Q[:, None] + Q_chunk
@@ -556,23 +616,30 @@ def _advance(model: HybridModel) -> None:
                 model.on_time_event(kind)
             return
         # an event inside (t_{k-1}, t_k]: shoot from the point before it
+        started = time.perf_counter()
         t_a, found = ev.locate_in_chunk(
             dae, p, t_grid[start:], X[:, start:], Z[:, start:], k - start,
             (anchor.t, anchor.x, anchor.z, anchor.y), rows, active, state.opt.event_tol)
+        state.location_s += time.perf_counter() - started
+        state.located += 1
         Q_a = anchor.Q if k == start else Q_grid[:, k - 1]
         state.t = t_a + found.t
         state.x = found.x.copy()
         state.Q = Q_a + found.q
         model.track(found.x[:, None], found.y[:, None])
         state.recorder.add(state.t, state.x, found.z, found.y, state.Q, mode)
+        started = time.perf_counter()
         located = model.guards[int(np.flatnonzero(rows == found.guard)[0])]
         guard = _most_urgent(model, dae, found.y, active, located)
         model.on_guard(guard, found.y)
+        state.resets += 1
         if not guard.passive or model.dae() is not dae or model.finished():
             _fire_due_guards(model)
+            state.restart_s += time.perf_counter() - started
             return
         p_new = model.params(state.t)
         changed = np.flatnonzero(p_new != p)
+        state.restart_s += time.perf_counter() - started
         if changed.size and not model.continues_after(changed):
             return
         y = found.y
@@ -635,5 +702,6 @@ def _fire_due_guards(model: HybridModel) -> None:
         if not due:
             return
         model.on_guard(_rank(due), y)
+        model.run.resets += 1
     raise ChatteringError(f"more than {MAX_RESETS_AT_ONE_INSTANT} resets at "
                           f"t = {model.t} s without time advancing")

@@ -18,9 +18,6 @@ from monopod.sim.events import SOLVERS
 from monopod.sim.sensors import SensorNoise
 from monopod.terrain import CONTACT_RADIUS_M
 
-FUNCTION_SOURCES = ("serialized", "compiled")   # SimOptions.functions
-
-
 # --- inputs -------------------------------------------------------------------------------
 
 RECORD_MODES = ("all", "events")
@@ -89,11 +86,6 @@ class SimOptions:
         drops below this fraction of L, in (0, 1] (None: never).
     solver : {'idas', 'cvodes'}
         'idas' (default: the implicit DAE, BDF) or 'cvodes' (its explicit ODE form, Adams).
-    functions : {'serialized', 'compiled'}
-        What the Detailed Model's integrators evaluate: the serialized generated SX
-        Functions inlined into SX graphs (default), or MX graphs calling the compiled
-        generated C (casadi.external; where no compiler works, the serialized Functions
-        called from MX). Both give the same events to 1e-9 s at rtol 1e-10 (tests).
     contact_end_force : float
         0 (N) ends a contact where the paper's model does (the force reaches 0: the foot
         leaves the crater surface); > 0 also ends it when F_g falls to this force, the
@@ -132,7 +124,6 @@ class SimOptions:
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
     solver: str = "idas"
-    functions: str = "serialized"
     contact_end_force: float = 0.0
     count_steps: bool = True
     record: str = "all"
@@ -159,8 +150,7 @@ class SimOptions:
         checked["max_gaits"] = _integer(owner, "max_gaits", self.max_gaits, 1, allow_none=True)
         checked["record_every"] = _integer(owner, "record_every", self.record_every, 1,
                                            allow_none=True)
-        for name, allowed in (("functions", FUNCTION_SOURCES), ("solver", SOLVERS),
-                              ("record", RECORD_MODES)):
+        for name, allowed in (("solver", SOLVERS), ("record", RECORD_MODES)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{owner}.{name} = {getattr(self, name)!r} must be one of "
                                  f"{allowed}")

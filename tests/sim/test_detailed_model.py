@@ -309,24 +309,6 @@ def test_idas_and_cvodes_agree():
         assert np.max(np.abs(a - b)) < 1e-7
 
 
-@pytest.mark.parametrize("solver", ["idas", "cvodes"])
-@pytest.mark.parametrize("terrain", [SOFT, STIFF], ids=["soft", "stiff"])
-def test_compiled_and_serialized_functions_give_the_same_events(solver, terrain):
-    """SimOptions.functions: the integrators on MX graphs calling the compiled generated C
-    and on SX graphs inlining the serialized Functions are the same model. At rtol 1e-10
-    (integration error well below 1e-9 s) the event sequences are identical and the event
-    times agree to 1e-9 s. (At rtol 1e-6 the two differ at the level of the integration
-    error, ~1e-6 s: their roundoff differs, and so do the step sequences.)"""
-    runs = [_hop(terrain, rtol=1e-10, atol=1e-11, solver=solver, functions=f)[0]
-            for f in ("serialized", "compiled")]
-    a, b = ([(e.kind, e.t) for e in r.events] for r in runs)
-    assert [k for k, _ in a] == [k for k, _ in b]
-    assert sum(k == "touchdown" for k, _ in a) >= 2
-    assert max(abs(ta - tb) for (_, ta), (_, tb) in zip(a, b, strict=True)) < 1e-9
-    with pytest.raises(ValueError, match="functions"):
-        S.SimOptions(functions="jit")
-
-
 @pytest.mark.parametrize("terrain", [SOFT, STIFF], ids=["soft", "stiff"])
 def test_events_do_not_depend_on_how_the_run_is_chunked(terrain):
     """The chunks are a numerical device (DetailedModel.chunk_plan sizes them to the phases of
