@@ -34,7 +34,15 @@ from monopod.cli import (
     stability,
     sweep,
 )
-from monopod.cli.common import EXIT_HELP, ExitCode, HelpFormatter, stopped_status, wrap
+from monopod.cli.common import (
+    EXIT_HELP,
+    ExitCode,
+    HelpFormatter,
+    integrator_default,
+    integrator_option,
+    stopped_status,
+    wrap,
+)
 from monopod.params import parse_terrain
 from monopod.results import SimulationError, SimulationInterrupted
 from monopod.version import __version__
@@ -64,7 +72,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.epilog = wrap(EXIT_HELP)
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     sweep.add_parser(sub)
+    for name in SIMULATING:
+        integrator_option(sub.choices[name])
     return parser
+
+
+SIMULATING = ("simulate", "reproduce", "demo", "optimize", "compare", "stability", "sweep")
+"""The commands that run the simulator: each takes --integrator."""
 
 
 HANDLERS = {**{name: module.run for name, module in COMMANDS.items()},
@@ -111,7 +125,8 @@ def leave(status: int) -> None:
 def _run(args: argparse.Namespace) -> int:
     """The command's status, its errors turned into their exit statuses."""
     try:
-        return HANDLERS[args.command](args)
+        with integrator_default(getattr(args, "integrator", None)):
+            return HANDLERS[args.command](args)
     except SimulationInterrupted as exc:
         print(f"monopod {args.command}: interrupted at t = {exc.t:.6f} s", file=sys.stderr)
         return stopped_status()

@@ -10,6 +10,7 @@ import os
 import signal
 import tempfile
 import textwrap
+from contextlib import contextmanager
 from pathlib import Path
 
 from monopod import params, stopping
@@ -250,4 +251,32 @@ def exit_code_table() -> str:
     rows = ["| status | `ExitCode` | meaning |", "|---|---|---|"]
     rows += [f"| {int(code)} | `{code.name}` | {EXIT_MEANINGS[code]} |" for code in ExitCode]
     return "\n".join(rows) + "\n"
+
+
+def integrator_option(parser: argparse.ArgumentParser) -> None:
+    """Add `--integrator {idas,cvodes}` (SimOptions.solver of every run the command makes)."""
+    from monopod.sim.events import SOLVERS
+    parser.add_argument("--integrator", choices=SOLVERS, default=None,
+                        help="the simulator's integrator for every run: idas (the default: "
+                             "BDF on the implicit DAE) or cvodes (Adams on its explicit ODE "
+                             "form; faster on hopping runs, README \"Simulator and speed\")")
+
+
+@contextmanager
+def integrator_default(integrator: str | None):
+    """While the command runs, SimOptions' default solver is `integrator` (None: unchanged),
+    through $MONOPOD_INTEGRATOR, which the sweep workers it starts inherit; restored after."""
+    from monopod.sim.options import INTEGRATOR_ENV
+    if integrator is None:
+        yield
+        return
+    previous = os.environ.get(INTEGRATOR_ENV)
+    os.environ[INTEGRATOR_ENV] = integrator
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop(INTEGRATOR_ENV, None)
+        else:
+            os.environ[INTEGRATOR_ENV] = previous
 

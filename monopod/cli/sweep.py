@@ -73,12 +73,34 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} must be >= 1")
+    study = args.study if args.integrator is None else with_integrator(args.study,
+                                                                        args.integrator)
     try:
-        sweep(args.study, out=args.out, workers=args.workers, scheduler=args.scheduler,
+        sweep(study, out=args.out, workers=args.workers, scheduler=args.scheduler,
               keep_runs=args.keep_runs, overwrite=args.overwrite)
     except KeyboardInterrupt:   # the sweep kept every finished point and said so
         return stopped_status()
     return ExitCode.OK
+
+
+def with_integrator(path: Path, integrator: str):
+    """The study file at `path` with `integrator` for every point of a simulate study (in
+    [fixed]: the points' keys then tell their results from another integrator's; a
+    study of another kind is returned as its path, the command's default reaching its
+    runs). ValueError when the study sets `integrator` itself."""
+    import tomllib
+
+    from monopod.sweep.spec import load_study
+    study = load_study(path)     # the file's own errors first
+    if study.kind != "simulate":
+        return path
+    data = tomllib.loads(Path(path).read_text())
+    tables = [data.get("study", {}), data.get("fixed", {}), data.get("grid", {}),
+              *data.get("points", [])]
+    if any("integrator" in table for table in tables):
+        raise ValueError(f"--integrator {integrator}: the study {path} sets integrator itself")
+    data.setdefault("fixed", {})["integrator"] = integrator
+    return data
 
 
 def build_plot_parser() -> argparse.ArgumentParser:

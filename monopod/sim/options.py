@@ -6,8 +6,9 @@ Detailed Model, the body state [x, y, ẋ, ẏ] (m, m/s) for the Simple Model.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,6 +18,16 @@ from monopod.params import DetailedModelParams, SimpleModelParams, is_real_numbe
 from monopod.sim.events import SOLVERS
 from monopod.sim.sensors import SensorNoise
 from monopod.terrain import CONTACT_RADIUS_M
+
+INTEGRATOR_ENV = "MONOPOD_INTEGRATOR"
+"""Environment variable naming the default of SimOptions.solver (unset: 'idas'); the
+commands' --integrator sets it, for their own process and the sweep workers they start."""
+
+
+def default_solver() -> str:
+    """The default SimOptions.solver: $MONOPOD_INTEGRATOR, or 'idas' when unset or empty."""
+    return os.environ.get(INTEGRATOR_ENV) or SOLVERS[0]
+
 
 # --- inputs -------------------------------------------------------------------------------
 
@@ -85,7 +96,9 @@ class SimOptions:
         The Detailed Model's run stops (status 'fell at …', event 'fall') when the body
         drops below this fraction of L, in (0, 1] (None: never).
     solver : {'idas', 'cvodes'}
-        'idas' (default: the implicit DAE, BDF) or 'cvodes' (its explicit ODE form, Adams).
+        'idas' (the implicit DAE, BDF) or 'cvodes' (its explicit ODE form, Adams); the
+        default is $MONOPOD_INTEGRATOR (INTEGRATOR_ENV, which the commands' --integrator
+        sets), else 'idas'.
     contact_end_force : float
         0 (N) ends a contact where the paper's model does (the force reaches 0: the foot
         leaves the crater surface); > 0 also ends it when F_g falls to this force, the
@@ -123,7 +136,7 @@ class SimOptions:
     max_gaits: int | None = None
     max_num_steps: int = 200_000
     fall_height_fraction: float | None = 0.5
-    solver: str = "idas"
+    solver: str = field(default_factory=default_solver)
     contact_end_force: float = 0.0
     count_steps: bool = True
     record: str = "all"

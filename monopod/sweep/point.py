@@ -170,7 +170,8 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
 def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     """A closed-loop run of the point (studies.closed_loop), scored as the acceptance does:
     the point's robot (its robot_* values), the controller told the point's told_terrain
-    when it takes one (spec.told_options), its sensor model (spec.sensor_noise).
+    when it takes one (spec.told_options), its sensor model (spec.sensor_noise) and its
+    integrator (SimOptions.solver; without one, SimOptions' default).
 
     Parameters
     ----------
@@ -192,11 +193,13 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     terrain = point_terrain(point)
     robot = point_robot(point, terrain)
     noise = sensor_noise(point)
+    # the study's integrator, else SimOptions' default (the command's --integrator)
+    integrator = {"solver": point["integrator"]} if "integrator" in point else {}
     run = closed_loop(point["controller"], terrain, h_des=point["h_des"],
                       xdot_des=point["xdot_des"], h0=point["h0"], xdot0=point["xdot0"],
                       duration=point["duration"], robot=robot,
                       controller_robot=robot_for(terrain),
-                      options=SimOptions(sensor_noise=noise) if noise is not None else None,
+                      options=SimOptions(sensor_noise=noise, **integrator),
                       told_terrain=told_options(point["controller"],
                                                 point.get("told_terrain", ""),
                                                 terrain).get("terrain"),

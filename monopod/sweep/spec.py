@@ -36,7 +36,8 @@ Table 4's fields; in a simulate point the robot simulated, whose controller is s
 for Table 4's robot; in an optimize point the robot whose stride is solved). A simulate point
 may also set the terrain the controller is told (`told_terrain`, a preset, for a controller
 that takes one) and the sensor model (`sensor_length_m`, `sensor_speed_mps`,
-`sensor_angle_deg`, ..., `sensor_seed`: monopod.sim.sensors). Only the extra keys a study
+`sensor_angle_deg`, ..., `sensor_seed`: monopod.sim.sensors) and the integrator
+(`integrator`: idas, the default, or cvodes; SimOptions.solver). Only the extra keys a study
 uses become its columns.
 
 A random study adds draws to every point (`[random]`, see `random_spec`)::
@@ -81,6 +82,7 @@ from monopod.ocp import OBJECTIVES
 from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
+from monopod.sim.events import SOLVERS
 from monopod.sim.sensors import SensorNoise
 from monopod.studies import robot_for
 
@@ -139,6 +141,8 @@ POINT_KEYS.update({
     "sensor_energy_j": "sensor noise σ on each measured work integral (J; default 0)",
     "sensor_seed": "seed of the sensor noise (integer >= 0; default 0, in a random study "
                    "drawn per sample)",
+    "integrator": f"the simulator's integrator, one of {', '.join(SOLVERS)} (SimOptions.solver; "
+                  f"default {SOLVERS[0]})",
 })
 """Every key a point may set, with its meaning and unit."""
 
@@ -150,12 +154,12 @@ KIND_KEYS = {
 }
 """The point keys of each kind (an envelope point searches the forward speeds itself)."""
 EXTRA_KEYS = {"simulate": (*ROBOT_KEYS, "told_terrain", *SENSOR_KEYS, "sensor_seed",
-                           "parts_off"),
+                           "parts_off", "integrator"),
               "optimize": tuple(ROBOT_KEYS)}
 """The keys a point of a kind may also set; each is a column of the studies that use it."""
 EXTRA_DEFAULTS = {**{key: getattr(TABLE4_ROBOT, name) for key, (name, _) in ROBOT_KEYS.items()},
                   "told_terrain": "", **dict.fromkeys(SENSOR_KEYS, 0.0), "sensor_seed": 0,
-                  "parts_off": ""}
+                  "parts_off": "", "integrator": SOLVERS[0]}
 """The value of an extra key a point does not set ('' for told_terrain: the terrain
 simulated); a point key leaves out the extra keys at these values."""
 INTEGER_KEYS = ("sensor_seed", "sample")
@@ -174,7 +178,7 @@ INPUT_COLUMNS = {
 """The resolved inputs of a point of each kind, in column order (terrain: the preset's name
 or 'custom'; its values are filled in from the preset)."""
 TEXT_KEYS = ("terrain", "controller", "objective", "held_gaits", "told_terrain",
-             "parts_off")
+             "parts_off", "integrator")
 FLAG_KEYS = ("allow_slip",)
 """Point keys that are true or false."""
 MAX_DURATION_S = 600.0
@@ -525,6 +529,8 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
             raise StudyError(f"{label}: told_terrain = {extra['told_terrain']!r}: the "
                              "controllers of the Simple Model on rigid ground are told no "
                              "terrain")
+    if "integrator" in values:
+        extra["integrator"] = _text(values, "integrator", label, SOLVERS)
     if "parts_off" in values:
         extra["parts_off"] = ",".join(sorted(filter(None, (
             part.strip() for part in str(values["parts_off"]).split(",")))))
