@@ -22,7 +22,7 @@ from monopod.ocp.envelope import VERDICTS
 from monopod.ocp.feasibility import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
-from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.reproduce.runner import FigureResult, ReportRow, wall_times
 from monopod.studies import APEX_TOLERANCE_M, SPEED_TOLERANCE_MPS, TAIL_GAITS, closed_loop
 from monopod.sweep import plots
 from monopod.sweep.engine import run_sweep
@@ -143,8 +143,18 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
         summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
         summary["rest_starts"] = _rest_starts()
-    return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases,
-                                                             controllers), figures=[figure])
+    rows = _rows(table, grid, summary, cases, controllers)
+    if key == "map_xmp2":
+        rows.append(ReportRow(
+            claim="(not in the paper) what a map costs: one closed-loop run per point",
+            ours=f"{len(table) - len(table[table['controller'] == TRACKING])} runs of "
+                 f"{DURATION_S:g} s in {summary['wall_s']:g} s of wall time (summary wall_s; "
+                 "the tracking rows' sweep apart)",
+            comment="The simulator's default integrator (IDAS) and its settings are those "
+                    "the single-run speed work kept; `--integrator cvodes` (README, "
+                    "\"Simulator and speed\") runs the same points faster."
+                    + wall_times(key, out_dir)))
+    return FigureResult(key=key, summary=summary, rows=rows, figures=[figure])
 
 
 def _effort_to_optimum(table, out_dir: Path) -> dict:

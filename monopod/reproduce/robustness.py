@@ -28,7 +28,7 @@ from monopod.controllers import CONTROLLERS as REGISTRY
 from monopod.params import TABLE3_TERRAINS, make_terrain
 from monopod.reproduce.common import ACCEPTANCE
 from monopod.reproduce.map_xmp2 import DURATION_S
-from monopod.reproduce.runner import FigureResult, ReportRow
+from monopod.reproduce.runner import FigureResult, ReportRow, wall_times
 from monopod.reproduce.schedules import FIG10
 from monopod.studies import (
     APEX_TOLERANCE_M,
@@ -138,7 +138,7 @@ def run(out_dir: Path, controllers: tuple[str, ...] = CONTROLLERS, samples: int 
         workers=outcome.workers)
     plot(table, controllers, out_dir / FIGURE)
     return FigureResult(key="robustness", summary=summary, rows=_rows(summary, controllers),
-                        figures=[FIGURE], discussion=_discussion(summary, controllers))
+                        figures=[FIGURE], discussion=_discussion(summary, controllers, out_dir))
 
 
 def _quantiles(values) -> dict:
@@ -324,7 +324,7 @@ def nominal_run(controller: str, duration: float) -> dict:
             "unreachable_gaits": unreachable_tail(run)}
 
 
-def _discussion(summary: dict, controllers: tuple[str, ...]) -> str:
+def _discussion(summary: dict, controllers: tuple[str, ...], out_dir: Path) -> str:
     return (f"{summary['samples']} draws per controller (seed {summary['seed']}, the same "
             f"grounds and sensor seeds for each), {summary['duration_s']:g} s each from the "
             f"apex at h_des {SET_POINT['h_des']} m, ẋ_des {SET_POINT['xdot_des']} m/s, "
@@ -334,4 +334,5 @@ def _discussion(summary: dict, controllers: tuple[str, ...]) -> str:
             "told at each foot-off (monopod.sim.sensors): σ 1 mm on lengths and positions, "
             "0.01 m/s on linear rates, 0.2° on the leg angle; the leg's rate, the work "
             f"integrals and the clock exact. Acceptance: {ACCEPTANCE}. Wall time "
-            f"{summary['wall_s']:g} s on {summary['workers']} worker processes.")
+            f"{summary['wall_s']:g} s on {summary['workers']} worker processes."
+            + wall_times("robustness", out_dir))

@@ -57,6 +57,30 @@ class ReportRow:
     comment: str
 
 
+WALL_TIMES = "wall_times.json"
+"""The record, in the reproduction folder, of the map_xmp2 and robustness sweeps' wall
+times measured one after the other on given commits and integrators (before and after a
+speed change): {"date", "load", "workers", "runs": [{"label", "commit", "integrator",
+"<key>": {"wall_s"}}]}. Kept by hand, not regenerated: a reproduction reads it."""
+
+
+def wall_times(key: str, out_dir: Path) -> str:
+    """A sentence on the wall times of `key`'s sweep in out_dir/WALL_TIMES ('' without a
+    record or without `key` in it)."""
+    path = Path(out_dir) / WALL_TIMES
+    if not path.is_file():
+        return ""
+    record = json.loads(path.read_text())
+    runs = [run for run in record["runs"] if key in run]
+    if not runs:
+        return ""
+    return (f" Wall time of the same sweep measured one after the other on {record['date']} "
+            f"({record['workers']} worker processes, load average {record['load']}; "
+            f"{WALL_TIMES}): "
+            + "; ".join(f"{run['label']} (commit {run['commit']}, {run['integrator']}) "
+                        f"{run[key]['wall_s']:g} s" for run in runs) + ".")
+
+
 @dataclass(frozen=True, kw_only=True)
 class FigureResult:
     """What a reproduction returns: summary.json numbers, report rows, a discussion."""
