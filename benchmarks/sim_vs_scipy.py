@@ -37,10 +37,11 @@ by the orbit's multiplier, but not by drifting into another gait.
 
 Prints a table per terrain: wall times, steps, the worst event-time disagreement (ours vs
 scipy), each method's event-time error against a reference (ours at rtol 1e-10, itself
-checked against scipy Radau at rtol 1e-10); then the speed-up ratios (baseline time /
-ours): the two solvers also on the compiled generated C (SimOptions(functions="compiled"):
-MX graphs calling casadi.external instead of SX graphs inlining the serialized Functions),
-CVODES on the line before last, the default solver IDAS on the last line. Before them, the
+checked against scipy Radau at rtol 1e-10), and under each of our runs where its wall
+time went (SimResult.stats' time_split_s and split_counts: integrator steps, restarts and
+resets, event location and its shots, Python in the loop, recording) with the share
+outside the integrator calls; then the speed-up ratios (baseline time / ours): CVODES on
+the line before last, the default solver IDAS on the last line. Before them, the
 floor of the default runs: their IDAS steps times the cost of one step in an uninterrupted
 call (idas_step_cost), the time they would take with no restart, event location or Python.
 Run: `python -m benchmarks.sim_vs_scipy`.
