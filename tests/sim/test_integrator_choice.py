@@ -38,7 +38,7 @@ def test_the_default_solver_follows_the_environment(monkeypatch):
     assert S.SimOptions().solver == "cvodes"
     assert S.SimOptions(solver="idas").solver == "idas"
     monkeypatch.setenv(INTEGRATOR_ENV, "euler")
-    with pytest.raises(ValueError, match="SimOptions.solver"):
+    with pytest.raises(ValueError, match=r"SimOptions\.solver"):
         S.SimOptions()
 
 
