@@ -150,9 +150,11 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
             ours=f"{len(table) - len(table[table['controller'] == TRACKING])} runs of "
                  f"{DURATION_S:g} s in {summary['wall_s']:g} s of wall time (summary wall_s; "
                  "the tracking rows' sweep apart)",
-            comment="The simulator's default integrator (IDAS) and its settings are those "
-                    "the single-run speed work kept; `--integrator cvodes` (README, "
-                    "\"Simulator and speed\") runs the same points faster."
+            comment="The default integrator (IDAS) and its settings are unchanged by the "
+                    "single-run speed work, its runs bit for bit those before it; "
+                    "`--integrator cvodes` takes about two thirds of IDAS's steps (README, "
+                    "\"Simulator and speed\"), and a point on the edge of falling may end "
+                    "otherwise with it."
                     + wall_times(key, out_dir)))
     return FigureResult(key=key, summary=summary, rows=rows, figures=[figure])
 
