@@ -143,8 +143,18 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
         summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
         summary["rest_starts"] = _rest_starts()
-    return FigureResult(key=key, summary=summary, rows=_rows(table, grid, summary, cases,
-                                                             controllers), figures=[figure])
+    rows = _rows(table, grid, summary, cases, controllers)
+    if key == "map_xmp2":
+        rows.append(ReportRow(
+            claim="(not in the paper) what a map costs: one closed-loop run per point",
+            ours=f"{len(table) - len(table[table['controller'] == TRACKING])} runs of "
+                 f"{DURATION_S:g} s in {summary['wall_s']:g} s of wall time (summary wall_s; "
+                 "the tracking rows' sweep apart)",
+            comment="On the default integrator (IDAS). `--integrator cvodes` takes about "
+                    "two thirds of IDAS's steps (the simulation guide, \"Choosing the "
+                    "integrator\"); a point on the edge of falling may end otherwise with "
+                    "it."))
+    return FigureResult(key=key, summary=summary, rows=rows, figures=[figure])
 
 
 def _effort_to_optimum(table, out_dir: Path) -> dict:
