@@ -15,13 +15,20 @@ that know the terrain take (RegisteredController.told_terrain).
 The cache (under $MONOPOD_CACHE, beside the compiled generated functions, so a new model
 starts a new cache): per node (robot, terrain, h_des) a folder, named by a hash of them;
 in it per speed and solver settings the stride (StrideSolution.save), or a note that none
-was found, and per gain design the gains. A stride is warm-started from the stride of the
-same node at the nearest speed already in the cache, within NEAR_SPEED_MPS (many map
-points share a node; its transcription, sticking or sliding, is kept), else solved as
-monopod.ocp.stride_exists solves it (the 'auto' routes, the foot sticking first, then
-sliding: the envelope's order), else warm-started from a cached speed within
-NEIGHBOUR_SPEED_MPS. So no set point is solved twice, in any process; which local optimum
-is found may depend on what the cache already holds.
+was found, and per gain design the gains. The cache only memoizes: the stride of a set
+point is a function of (robot, terrain, h_des, speed, settings) alone, whatever the cache
+holds (planned_stride):
+
+- first as monopod.ocp.stride_exists solves it (the 'auto' routes, the foot sticking first,
+  then sliding: the envelope's order);
+- where that finds none, by a chain in speed: warm-started (in its transcription, sticking
+  or sliding) from the planned stride of the same node at chain_speed(xdot_des), the next
+  speed CHAIN_STEP_MPS towards CHAIN_ANCHOR_MPS, itself planned the same way (so the chain
+  is the same fixed sequence of speeds whatever was solved before, and ends at the anchor,
+  which is only solved directly).
+
+So no set point is solved twice, in any process, and the same set point gets the same
+stride from an empty cache as from a full one.
 
 The linearisation: one-gait simulations from the stride's apex, the whole robot moved up
 and faster (the section of monopod.stability: apex height and forward speed), each input
@@ -47,6 +54,7 @@ from monopod.controllers import register_builder
 from monopod.controllers.base import Controller, StanceMeasurement, Targets, TorqueProgram
 from monopod.controllers.gait import RobotConstants, apex_estimate, short_contact
 from monopod.controllers.tracking import TrackingController, TrackingReference
+from monopod.ocp.envelope import ENVELOPE_SEEDS_MPS, MAP_STEP_MPS
 from monopod.ocp.feasibility import stride_exists
 from monopod.ocp.problem import is_stance
 from monopod.ocp.solution import OcpFailed
@@ -64,11 +72,11 @@ LQR_STATE_SCALES = (0.002, 0.02, 0.004, 0.04)
 running sums (m, m/s): the acceptance's tolerances."""
 LQR_INPUT_SCALES = (math.radians(1.0), 0.5)
 """LQR input weights R = diag(1/s²): δγ_td (rad), δτ_s (Nm)."""
-NEAR_SPEED_MPS = 0.1
-"""A cached stride of the same node this close in speed (m/s) warm-starts the solve (the
-map's speeds are 0.1 m/s apart)."""
-NEIGHBOUR_SPEED_MPS = 0.3
-"""... and one this close, a set point that neither that nor the 'auto' routes solve."""
+CHAIN_ANCHOR_MPS = ENVELOPE_SEEDS_MPS[0]
+"""Where the chain in speed ends (m/s): the envelope's first seed, inside the envelope of
+most nodes."""
+CHAIN_STEP_MPS = MAP_STEP_MPS
+"""The chain's step (m/s): the map's speed spacing, so the chain's speeds are map speeds."""
 RICCATI_TOL, RICCATI_ITER, RICCATI_BOUND = 1e-12, 10_000, 1e30
 
 
@@ -119,8 +127,10 @@ def _write_atomically(path: Path, write) -> None:
 
 def planned_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
                    xdot_des: float, *, cache: Path | None = None) -> dict:
-    """The effort-optimal stride at the set point, from the cache or solved (module
-    docstring) and then cached.
+    """The effort-optimal stride at the set point, from the cache or solved and then cached:
+    as stride_exists solves it, else warm-started from the planned stride at
+    chain_speed(xdot_des) (module docstring). The same for the same inputs, whatever the
+    cache holds.
 
     Parameters
     ----------
@@ -148,7 +158,7 @@ def planned_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     if not path.is_file():
         if failed.is_file():
             raise NoReference(json.loads(failed.read_text())["message"])
-        solution = _solve(robot, terrain, h_des, xdot_des, folder)
+        solution = _solve(robot, terrain, h_des, xdot_des, cache)
         if solution is None:
             message = (f"tracking: no stride found at h_des {h_des} m, xdot_des {xdot_des} "
                        f"m/s on {terrain.name} (k_g {terrain.k_g:g})")
@@ -162,25 +172,34 @@ def planned_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     return stride
 
 
-def _solve(robot, terrain, h_des, xdot_des, folder: Path):
-    """The nearest cached speed of the node within NEAR_SPEED_MPS as the warm start (in its
-    transcription), else stride_exists, else the cached speeds within NEIGHBOUR_SPEED_MPS."""
-    neighbours = sorted((abs(float(p.name[1:].split("-")[0]) - xdot_des), p)
-                        for p in folder.glob("v*.npz") if ".gain-" not in p.name)
-    near = [p for d, p in neighbours if d <= NEAR_SPEED_MPS][:1]
-    far = [p for d, p in neighbours if NEAR_SPEED_MPS < d <= NEIGHBOUR_SPEED_MPS]
-    for p in near:
-        solution = _warm_started(robot, terrain, h_des, xdot_des, p)
-        if solution is not None:
-            return solution
+def chain_speed(xdot_des: float) -> float | None:
+    """The chain's next speed from xdot_des (m/s) towards CHAIN_ANCHOR_MPS: the anchor when
+    within CHAIN_STEP_MPS of it, else the nearest multiple of CHAIN_STEP_MPS strictly
+    nearer the anchor; None at the anchor (the chain ends there)."""
+    gap = CHAIN_ANCHOR_MPS - float(xdot_des)
+    if abs(gap) <= 1e-9:
+        return None
+    if abs(gap) <= CHAIN_STEP_MPS + 1e-9:
+        return CHAIN_ANCHOR_MPS
+    steps = float(xdot_des) / CHAIN_STEP_MPS
+    grid = math.floor(steps + 1e-6) + 1 if gap > 0 else math.ceil(steps - 1e-6) - 1
+    return round(grid * CHAIN_STEP_MPS, 6)
+
+
+def _solve(robot, terrain, h_des, xdot_des, cache: Path | None):
+    """stride_exists, else the chain: warm-started from planned_stride at chain_speed
+    (None when neither finds a stride)."""
     found = stride_exists(robot, terrain, h_des, xdot_des)
     if found:
         return found.solution
-    for p in far:
-        solution = _warm_started(robot, terrain, h_des, xdot_des, p)
-        if solution is not None:
-            return solution
-    return None
+    toward = chain_speed(xdot_des)
+    if toward is None:
+        return None
+    try:
+        prior = planned_stride(robot, terrain, h_des, toward, cache=cache)
+    except NoReference:
+        return None
+    return _warm_started(robot, terrain, h_des, xdot_des, prior["file"])
 
 
 def _warm_started(robot, terrain, h_des, xdot_des, path: Path):
