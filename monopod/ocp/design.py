@@ -214,3 +214,46 @@ def on_bounds(robot: DetailedModelParams, design: tuple[tuple[str, float, float]
         elif math.isclose(value, hi, abs_tol=tolerance * span):
             out[name] = "upper"
     return out
+
+
+def stride_family(phases, in_place: bool = False) -> str:
+    """The stride family of a stride, as the transcription tells strides apart: a hop in
+    place in its own crater ('in place'), the foot sliding after touchdown ('slip'), or
+    the foot sticking with its number of recompressions in the stance ('no slip, n
+    recompressions'). IPOPT moves within one family; a co-design is started once per
+    family (best_per_family).
+
+    Parameters
+    ----------
+    phases : sequence of str
+        The stride's phases (StrideSolution.phases, or as a saved stride stores them).
+    in_place : bool
+        The stride hops in place (StrideSolution.in_place).
+    """
+    names = [str(p) for p in phases]
+    if in_place:
+        return "in place"
+    if "slip" in names:
+        return "slip"
+    count = sum(name.startswith("recompression") for name in names)
+    return f"no slip, {count} recompression{'' if count == 1 else 's'}"
+
+
+def best_per_family(strides) -> dict:
+    """The least-cost stride of each family.
+
+    Parameters
+    ----------
+    strides : iterable of (family, cost, item)
+        Each stride's stride_family, its cost and anything that stands for it.
+
+    Returns
+    -------
+    dict
+        family → the item of least cost, families in order of that cost.
+    """
+    best: dict = {}
+    for family, cost, item in strides:
+        if family not in best or cost < best[family][0]:
+            best[family] = (cost, item)
+    return {family: item for family, (_, item) in sorted(best.items(), key=lambda e: e[1][0])}

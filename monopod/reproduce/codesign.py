@@ -5,9 +5,11 @@ moderate / soft ground, mean speed SPEED_MPS), without and with permanent deform
 in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
-  (monopod.ocp.solve_stride's `design`, from CODESIGN_STARTS starts and from Table 4's
-  optimal stride), and with k and the leg damping b_l free (B_L_BOUNDS; from those starts
-  and from the spring's co-designed stride); the effort beside the nominal robot's;
+  (monopod.ocp.solve_stride's `design`), started once per stride family the fixed-k sweep
+  below reveals (monopod.ocp.design.stride_family: the stance's recompressions, or the foot
+  sliding), from that family's least-effort fixed-k stride, the best kept; and with k and
+  the leg damping b_l free (B_L_BOUNDS), from each family's co-designed spring; the effort
+  beside the nominal robot's;
 - checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', sweep_ks, on
   the sweep engine) must bracket the co-designed k, and the co-designed effort must be at
   most the sweep's minimum (within BRACKET_TOLERANCE);
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from monopod.ocp import OcpFailed, solve_stride
+from monopod.ocp.design import best_per_family, stride_family
 from monopod.ocp.problem import is_stance
 from monopod.ocp.reference import NoReference
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, permanent_deformation
@@ -36,6 +39,7 @@ from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
 from monopod.studies import TAIL_GAITS, closed_loop, segment_errors
 from monopod.sweep.engine import run_sweep
+from monopod.sweep.store import RUNS_DIR
 
 SET_POINTS = tuple((seg.terrain.name, seg.h_des) for seg in FIG10.segments)
 """(Table-3 terrain, h_des in m) of Fig. 10's segments."""
@@ -60,8 +64,8 @@ def sweep_ks(terrain: str) -> tuple[float, ...]:
     lo, hi = K_BOUNDS[terrain]
     return tuple(sorted({*np.geomspace(lo, hi, SWEEP_POINTS).round(1), TABLE4_ROBOT.k}))
 CODESIGN_STARTS = 4
-"""Starts of each co-design spread over the bounds (solve_stride's design_starts): the
-effort has more than one local minimum in k."""
+"""Starts spread over the bounds (solve_stride's design_starts) of a co-design whose fixed-k
+sweep found no stride to start from."""
 BRACKET_TOLERANCE = 0.01
 """The co-designed effort may exceed the fixed-k sweep's minimum by this fraction."""
 CLOSED_LOOP_CONTROLLERS = ("xmp2_robust", "tracking")
@@ -188,18 +192,47 @@ def _closed_loop(controller: str, terrain, h_des: float, robot) -> dict:
 
 
 def _solve(robot, terrain, h_des: float, design: dict | None, starts: int = CODESIGN_STARTS,
-           guess="auto"):
+           guess="auto", allow_slip: bool = False):
     """solve_stride at the case's set point (a design from `starts` starts, from `guess`),
     or (None, the failure's message)."""
     try:
         return solve_stride(robot, terrain, h_des, SPEED_MPS, design=design, guess=guess,
-                            design_starts=starts if design else 1), None
+                            design_starts=starts if design else 1,
+                            allow_slip=allow_slip), None
     except OcpFailed as exc:
         return None, f"no stride found: {exc.cause} ({exc.explanation()})"
 
 
-def _case(name: str, lam: float, h_des: float, rows) -> dict:
-    """Everything of one case but the figure: co-designs, sweep check, closed loops."""
+def family_starts(rows, runs: Path) -> dict[str, dict]:
+    """Per stride family among a case's fixed-k strides (the sweep's rows and its kept
+    runs), the least-effort one: k (N/m), effort, file (its .npz), slip (the foot
+    slides)."""
+    strides = []
+    for r in rows[rows["success"].astype(bool)].itertuples():
+        file = runs / f"{r.key}.npz"
+        with np.load(file, allow_pickle=False) as data:
+            family = stride_family(data["phases"], bool(data["in_place"]))
+        strides.append((family, float(r.optimal_cost),
+                        {"k": float(r.robot_k), "effort": float(r.optimal_cost),
+                         "file": file, "slip": family == "slip"}))
+    return best_per_family(strides)
+
+
+def _design_record(stride, nominal_effort, terrain) -> dict:
+    return {"k": stride.robot.k, "b_l": stride.robot.b_l, "effort": stride.effort,
+            "on_bounds": stride.on_bounds(),
+            "effort_vs_nominal": stride.effort / nominal_effort if nominal_effort else None,
+            "resimulation_defect": stride.resimulation_defect,
+            "period_s": stride.period, "stance_time_s": stride.stance_time,
+            "phases": list(stride.phases), "family": stride_family(stride.phases,
+                                                                   stride.in_place),
+            "guess_source": stride.guess_source,
+            "energy": with_series_stiffness(stance_energy(stride), stride.robot, terrain)}
+
+
+def _case(name: str, lam: float, h_des: float, rows, runs: Path) -> dict:
+    """Everything of one case but the figure: co-designs (once per stride family of the
+    sweep), sweep check, closed loops."""
     terrain = case_terrain(name, lam)
     rows = rows.sort_values("robot_k")
     ks, efforts = rows["robot_k"].to_numpy(float), rows["optimal_cost"].to_numpy(float)
@@ -212,32 +245,35 @@ def _case(name: str, lam: float, h_des: float, rows) -> dict:
                                                   for e in efforts]}}
     nominal, _ = (_solve(TABLE4_ROBOT, terrain, h_des, None) if nominal_effort is not None
                   else (None, None))
-    strides, k_bounds = {}, K_BOUNDS[name]
-    designs = {"k": {"k": k_bounds}, "k_b_l": {"k": k_bounds, "b_l": B_L_BOUNDS}}
-    for label, design in designs.items():
-        stride, error = _solve(TABLE4_ROBOT, terrain, h_des, design)
-        # more starts, each a stride family of its own (its recompressions): Table 4's
-        # optimal stride, and for (k, b_l) the spring's co-design itself (b_l = Table 4's
-        # there), from which the larger design can only improve
-        warm = [(TABLE4_ROBOT, nominal)] if nominal is not None else []
-        if label == "k_b_l" and strides["k"] is not None:
-            warm.append((strides["k"].robot, strides["k"]))
-        for robot, start in warm:
-            other, _ = _solve(robot, terrain, h_des, design, starts=1, guess=start)
-            if other is not None and (stride is None or other.effort < stride.effort):
-                stride, error = other, None
-        strides[label] = stride
-        out[label] = (None if stride is None else
-                      {"k": stride.robot.k, "b_l": stride.robot.b_l, "effort": stride.effort,
-                       "on_bounds": stride.on_bounds(),
-                       "effort_vs_nominal": (stride.effort / nominal_effort
-                                             if nominal_effort else None),
-                       "resimulation_defect": stride.resimulation_defect,
-                       "period_s": stride.period, "stance_time_s": stride.stance_time,
-                       "phases": list(stride.phases), "guess_source": stride.guess_source,
-                       "energy": with_series_stiffness(stance_energy(stride), stride.robot,
-                                                       terrain)})
-        out[f"{label}_error"] = error
+    k_bounds = K_BOUNDS[name]
+    spring, both = {"k": k_bounds}, {"k": k_bounds, "b_l": B_L_BOUNDS}
+    starts = {family: (TABLE4_ROBOT.with_(k=start["k"]), start["file"], start["slip"], 1,
+                       start["effort"]) for family, start in family_starts(rows, runs).items()}
+    if not starts:   # no fixed-k stride to start from: starts spread over the bounds
+        starts = {"spread starts": (TABLE4_ROBOT, "auto", False, CODESIGN_STARTS, None)}
+    families, errors = {}, {}
+    for family, (robot, guess, slip, count, start_effort) in starts.items():
+        k_stride, errors["k"] = _solve(robot, terrain, h_des, spring, starts=count,
+                                       guess=guess, allow_slip=slip)
+        # b_l free from the family's co-designed spring (b_l = Table 4's there), from which
+        # the larger design can only improve; else from the family's own start
+        warm = (k_stride.robot, k_stride) if k_stride is not None else (robot, guess)
+        both_stride, errors["k_b_l"] = _solve(warm[0], terrain, h_des, both, starts=count,
+                                              guess=warm[1], allow_slip=slip)
+        families[family] = {"k": k_stride, "k_b_l": both_stride, "record": {
+            "start_k": robot.k, "start_effort": start_effort,
+            "k": None if k_stride is None else k_stride.robot.k,
+            "effort": None if k_stride is None else k_stride.effort,
+            "k_b_l_effort": None if both_stride is None else both_stride.effort,
+            "error": errors["k"] or errors["k_b_l"]}}
+    out["families"] = {f: v["record"] for f, v in families.items()}
+    strides = {}
+    for label in ("k", "k_b_l"):
+        found = [v[label] for v in families.values() if v[label] is not None]
+        strides[label] = min(found, key=lambda s: s.effort) if found else None
+        out[label] = (None if strides[label] is None
+                      else _design_record(strides[label], nominal_effort, terrain))
+        out[f"{label}_error"] = None if strides[label] is not None else errors.get(label)
     out["check"] = (bracket(ks, efforts, out["k"]["k"], out["k"]["effort"])
                     if out["k"] else None)
     out["nominal_energy"] = (with_series_stiffness(stance_energy(nominal), TABLE4_ROBOT, terrain)
@@ -468,13 +504,24 @@ def _discussion(points: list[dict], summary: dict) -> str:
             "the replay shows). Each count is a stride family of its own, the transcription "
             "models one at a time, and the co-design moves within the family its start lands "
             "in: which is why it is checked against the sweep.")
-    damping = [p["k_b_l"] for p in solved if p["k_b_l"]]
+    damping = [p for p in solved if p["k_b_l"]]
     if damping:
-        lower = sum(d["b_l"] <= B_L_BOUNDS[0] + 1e-9 for d in damping)
-        text.append(f"With b_l free, it ends on its lower bound {B_L_BOUNDS[0]:g} Ns/m in "
-                    f"{lower} of {len(damping)} cases (b_l: "
-                    + ", ".join(f"{d['b_l']:.3g}" for d in damping) + " Ns/m): the leg "
-                    "damper only takes energy that the hip must put back.")
+        lower = sum(p["k_b_l"]["b_l"] <= B_L_BOUNDS[0] + 1e-9 for p in damping)
+        losses = [p["k"]["energy"]["leg_damping_loss_J"] for p in damping]
+        text.append(
+            f"With b_l free, it ends on its lower bound {B_L_BOUNDS[0]:g} Ns/m in {lower} of "
+            f"{len(damping)} cases (b_l: " + ", ".join(f"{p['k_b_l']['b_l']:.3g}"
+                                                       for p in damping) + " Ns/m). "
+            "Physically: the leg damper's force b_l l̇ always opposes the leg's rate, so its "
+            "power b_l l̇² is never negative: it only dissipates, it stores nothing and "
+            "returns nothing, unlike the spring. With Table 4's b_l it takes "
+            f"{min(losses):.3f}-{max(losses):.3f} J per stance at the co-designed spring, "
+            "energy the hip must put back within |τ| ≤ τ_max, and ∫τ² dt grows with every "
+            "joule put back. The periodic stride is held by the OCP's constraints, not by "
+            "damping, so nothing in the objective pays for b_l > 0 and the optimum takes "
+            "the least the bounds allow. (A real leg has friction that cannot be designed "
+            "away, and damping may help a controller reject disturbances: that is the "
+            "closed loop's question, not the stride's.)")
     text.append("Closed loop at the same set point, Table 4's robot beside the co-designed "
                 f"(k, b_l) robot, effort ∫τ² dt per stride over the last {TAIL_GAITS} strides "
                 f"of {CLOSED_LOOP_DURATION_S:g} s: {_closed_loop_sentence(points)}.")
@@ -496,15 +543,15 @@ def run(out_dir: Path) -> FigureResult:
     """
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="codesign-") as folder:
-        outcome = run_sweep(study(), folder, progress=False,
+        outcome = run_sweep(study(), folder, progress=False, keep_runs=True,
                             log=lambda line: print(line, flush=True))
-    table = outcome.table
-    table.to_parquet(out_dir / TABLE, index=False)
-    points = []
-    for name, lam, h_des in cases():
-        rows = table[(table["terrain"] == name) & np.isclose(table["max_lambda"], lam)]
-        points.append(_case(name, lam, h_des, rows))
-        print(f"codesign: {_case_sentence(points[-1])}", flush=True)
+        table = outcome.table
+        table.to_parquet(out_dir / TABLE, index=False)
+        points = []
+        for name, lam, h_des in cases():
+            rows = table[(table["terrain"] == name) & np.isclose(table["max_lambda"], lam)]
+            points.append(_case(name, lam, h_des, rows, Path(folder) / RUNS_DIR))
+            print(f"codesign: {_case_sentence(points[-1])}", flush=True)
     _figure(points, out_dir)
     checks = [p["check"] for p in points if p["check"] and p["check"]["brackets"] is not None]
     summary = {"cases": {case_key(p["terrain"], p["max_lambda"]): p for p in points},

@@ -11,16 +11,26 @@ the set point, and the count of gaits it flagged `unreachable`; under
 `xmp2_robust_ablation` the robust controller at max λ = 3 without target shaping and
 without the angle band; under `tracking` per case the stride-tracking controller's segment
 errors (told the terrain), each segment with the gaits it kept the former stride for want of
-one (`unreachable_gaits`), and `tight`: ROBUST_APEX_TOLERANCE_M, ROBUST_SPEED_TOLERANCE_MPS
-after settling on every segment, never fallen."""
+one (`unreachable_gaits`) and `stride_planned` (its planner, monopod.ocp.planned_stride,
+found a stride at the segment's terrain and set point), and `tight`: never fallen, and
+ROBUST_APEX_TOLERANCE_M, ROBUST_SPEED_TOLERANCE_MPS after settling on every segment whose
+set point has a stride (as for xmp2_robust, a set point without one is not judged);
+`excused` names the others, and `no_stride_evidence` per excused segment what the search
+found (no_stride_evidence)."""
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from monopod import plotting, studies
 from monopod.animate import animate_run
 from monopod.controllers.xmp2_robust import RobustParts
+from monopod.ocp import NoReference, OcpFailed, planned_stride, solve_stride
+from monopod.ocp.envelope import ENVELOPE_RESOLUTION_MPS
 from monopod.ocp.feasibility import stride_exists
+from monopod.ocp.reference import chain_speed
+from monopod.ocp.stride import AUTO_ROUTE_SETTINGS
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
 from monopod.reproduce.fig10 import ROBUST_APEX_TOLERANCE_M, ROBUST_SPEED_TOLERANCE_MPS, tight
@@ -99,10 +109,16 @@ def run(out_dir: Path) -> FigureResult:
         r = studies.run_study("tracking", fig12_study(lam))
         errs = studies.segment_errors(r)
         rows_of = r.gait_rows()
+        planned = {seg.key: _has_stride(seg) for seg in r.study.segments}
         entry = {seg: {**summary_entry(e), "gaits": e["gaits"], "unreachable_gaits": sum(
-            bool(g["unreachable"]) for g in rows_of if g["segment"] == seg)}
-            for seg, e in errs.items()}
-        entry.update(simulator_error=r.error, fell_at_s=r.fell_at, tight=tight(errs, r.fell_at))
+            bool(g["unreachable"]) for g in rows_of if g["segment"] == seg),
+            "stride_planned": planned[seg]} for seg, e in errs.items()}
+        judged = {seg: e for seg, e in errs.items() if planned[seg]}
+        excused = [seg.key for seg in r.study.segments if not planned[seg.key]]
+        entry.update(simulator_error=r.error, fell_at_s=r.fell_at,
+                     tight=tight(judged, r.fell_at), excused=excused,
+                     no_stride_evidence={seg.key: no_stride_evidence(seg)
+                                         for seg in r.study.segments if seg.key in excused})
         summary["tracking"][f"max_lambda_{lam:g}"] = entry
     ablation = {key: studies.run_study("xmp2_robust", fig12_study(ABLATION_LAMBDA),
                                        parts=RobustParts.without(*off))
@@ -214,6 +230,65 @@ def _strides_found(run) -> dict[str, dict]:
     return out
 
 
+def _has_stride(segment) -> bool:
+    """Whether tracking's planner finds a stride at the segment's terrain and set point."""
+    try:
+        planned_stride(TABLE4_ROBOT, segment.terrain, segment.h_des, segment.xdot_des)
+    except NoReference:
+        return False
+    return True
+
+
+def no_stride_evidence(segment) -> dict:
+    """What the search finds near a set point without a stride, along the planner's chain
+    in speed: the chain's next speed (`chain_speed_mps`, with a stride) and the stride there,
+    then the bracket between it and the set point bisected to ENVELOPE_RESOLUTION_MPS, each
+    solve warm-started from the last stride found (as the envelope bisects). Per speed tried:
+    xdot_mps, found, status (IPOPT's), and with a stride its effort (N² m² s), peak |τ| (Nm)
+    and the fraction of the stride's time at |τ| ≥ 0.999 τ_max."""
+    robot, terrain, h = TABLE4_ROBOT, segment.terrain, segment.h_des
+    toward = chain_speed(segment.xdot_des)
+    out = {"tau_max_Nm": robot.tau_max, "chain_speed_mps": toward, "speeds": []}
+    if toward is None:
+        return out
+    try:
+        start = planned_stride(robot, terrain, h, toward)["file"]
+    except NoReference:
+        out["speeds"].append({"xdot_mps": toward, "found": False, "status": "no stride planned"})
+        return out
+    with np.load(start, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in ("torque_t", "torque", "durations", "effort", "status",
+                                       "phases")}
+    out["speeds"].append(_tried(toward, arrays["torque_t"], arrays["torque"],
+                                float(arrays["durations"].sum()), float(arrays["effort"]),
+                                str(arrays["status"])))
+    slip = "slip" in arrays["phases"].tolist()
+    good, bad, last = toward, float(segment.xdot_des), start
+    while abs(good - bad) > ENVELOPE_RESOLUTION_MPS + 1e-9:
+        middle = round(0.5 * (good + bad), 6)
+        try:
+            found = solve_stride(robot, terrain, h, middle, guess=last,
+                                 settings=AUTO_ROUTE_SETTINGS, allow_slip=slip)
+        except OcpFailed as exc:
+            out["speeds"].append({"xdot_mps": middle, "found": False, "status": exc.status})
+            bad = middle
+            continue
+        out["speeds"].append(_tried(middle, found.torque_t, found.torque, found.period,
+                                    found.effort, found.status))
+        good, last = middle, found
+    return out
+
+
+def _tried(xdot: float, knots, torque, period: float, effort: float, status: str) -> dict:
+    """no_stride_evidence's record of a speed with a stride: its piecewise-constant torque
+    (element start times `knots` (s), values (Nm)) over the period (s)."""
+    widths = np.diff(np.append(np.asarray(knots, dtype=float), period))
+    at_bound = np.abs(np.asarray(torque, dtype=float)) >= 0.999 * TABLE4_ROBOT.tau_max
+    return {"xdot_mps": xdot, "found": True, "status": status, "effort": effort,
+            "peak_torque_Nm": float(np.max(np.abs(torque))),
+            "time_at_tau_max": float(widths[at_bound].sum() / period)}
+
+
 def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
     segments = [seg for seg in errs]
     found = [seg for seg in segments if entry[seg]["stride_found"]]
@@ -242,21 +317,40 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
            if disagree else "") + ".")
 
 
+def _evidence_text(segment: str, evidence: dict) -> str:
+    """An excused segment's no_stride_evidence in words."""
+    tried = "; ".join(
+        f"{r['xdot_mps']:g} m/s: " + (f"stride, effort {r['effort']:.3f} N² m² s, peak |τ| "
+                                      f"{r['peak_torque_Nm']:.3f} Nm, at τ_max "
+                                      f"{100 * r['time_at_tau_max']:.0f} % of the stride"
+                                      if r["found"] else f"none ({r['status']})")
+        for r in evidence["speeds"])
+    return (f"{segment}: no stride found at its set point (stride_exists, then warm-started "
+            f"along the planner's chain from {evidence['chain_speed_mps']} m/s); towards it "
+            f"(τ_max {evidence['tau_max_Nm']:g} Nm): {tried}")
+
+
 def _tracking_row(lam: float, entry: dict, robust: dict) -> ReportRow:
     """The stride-tracking controller at one max λ; `robust` (xmp2_robust's entry) says
-    where a stride was found."""
-    segments = [k for k, v in entry.items() if isinstance(v, dict)]
+    where stride_exists found a stride; the set points without a stride planned are not
+    judged (`excused`, with the search's evidence)."""
+    segments = [k for k, v in entry.items() if isinstance(v, dict) and "stride_planned" in v]
     kept = [f"{seg} ({entry[seg]['unreachable_gaits']} gaits)" for seg in segments
             if entry[seg]["unreachable_gaits"]]
+    excused = entry["excused"]
     return ReportRow(
         claim=f"max λ = {lam:g}: (stride tracking, told the terrain) holds the optimal stride "
-        "of every segment",
+        "of every segment whose set point has a stride",
         ours="; ".join(f"{seg}: {fmt_errors(entry[seg])}"
-                       + ("" if robust[seg]["stride_found"] else " [no stride found]")
+                       + ("" if robust[seg]["stride_found"] else " [no stride found directly]")
+                       + ("" if entry[seg]["stride_planned"] else " [no stride planned]")
                        for seg in segments),
         comment=("fell. " if entry["fell_at_s"] is not None else "never falls. ")
         + f"Apex error < {1e3 * ROBUST_APEX_TOLERANCE_M:g} mm and mean-speed error < "
-        f"{ROBUST_SPEED_TOLERANCE_MPS:g} m/s after settling on every segment: "
+        f"{ROBUST_SPEED_TOLERANCE_MPS:g} m/s after settling on every segment with a stride: "
         + ("met" if entry["tight"] else "NOT met")
+        + (f" ({len(excused)} of {len(segments)} segments excused, no stride at their set "
+           "point: " + "; ".join(_evidence_text(seg, entry["no_stride_evidence"][seg])
+                                 for seg in excused) + ")" if excused else "")
         + ("; no stride found for the next step towards the set point, the former stride "
            "kept, on " + ", ".join(kept) if kept else "") + ".")

@@ -124,3 +124,20 @@ def test_per_metre_objectives_are_what_they_say():
     # per-stride optimum
     effort = ocp.solve_stride(TABLE4_ROBOT, STIFF, H_DES, SPEED, objective="effort")
     assert per_m.effort_per_m <= effort.effort_per_m * (1 + 1e-6)
+
+
+def test_strides_fall_into_the_families_the_transcription_tells_apart():
+    from monopod.ocp.design import best_per_family, stride_family
+    from monopod.ocp.problem import PHASES, SLIP_PHASES
+
+    three = ("flight_down", "compression", *(f"{kind}_{i}" for i in (1, 2, 3)
+                                             for kind in ("unloading", "recompression")),
+             "restitution", "flight_up")
+    assert stride_family(PHASES) == "no slip, 0 recompressions"
+    assert stride_family(three) == "no slip, 3 recompressions"
+    assert stride_family(SLIP_PHASES) == "slip"
+    assert stride_family(PHASES, in_place=True) == "in place"
+    # the cheapest of each family, families by that cost
+    best = best_per_family([("a", 2.0, "a2"), ("b", 1.5, "b1"), ("a", 1.0, "a1"),
+                            ("b", 3.0, "b3")])
+    assert best == {"a": "a1", "b": "b1"} and list(best) == ["a", "b"]
