@@ -409,6 +409,15 @@ def _check_sentence(points: list[dict]) -> str:
         "its start ends (below).")
 
 
+def _families_sentence(points: list[dict]) -> str:
+    """Per case, its families' co-designed efforts."""
+    return "; ".join(
+        f"{p['terrain']} max λ {p['max_lambda']:g}: " + ", ".join(
+            f"{family} from k {r['start_k']:.0f} → {_fmt(r['effort'])}"
+            for family, r in p["families"].items())
+        for p in points)
+
+
 def _table4_sentence(solved: list[dict]) -> str:
     """Where Table 4's leg spring is already the optimum (within 5 %)."""
     close = [p for p in solved if abs(p["k"]["k"] / TABLE4_ROBOT.k - 1) < 0.05]
@@ -453,7 +462,9 @@ def _discussion(points: list[dict], summary: dict) -> str:
         f"set point of each Table-3 ground ({SPEED_MPS} m/s mean speed, no slip), minimum "
         "effort ∫τ² dt per stride (N² m² s): the leg spring k alone in "
         + ", ".join(f"[{lo:g}, {hi:g}] N/m on {name}" for name, (lo, hi) in K_BOUNDS.items())
-        + f" ground ({CODESIGN_STARTS} starts), then k with the leg damping b_l in "
+        + " ground, started once per stride family the fixed-k sweep reveals (the number "
+        "of recompressions in the stance: " + _families_sentence(points) + ") from that "
+        "family's least-effort fixed-k stride, the best kept; then k with the leg damping b_l in "
         f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m; checked against {SWEEP_POINTS} fixed-k "
         "optimal strides per case (and Table 4's k) on the sweep engine (the table above, "
         "per case)." + _check_sentence(points) + _table4_sentence(solved)]
