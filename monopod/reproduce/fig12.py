@@ -113,10 +113,9 @@ def run(out_dir: Path) -> FigureResult:
         entry = {seg: {**summary_entry(e), "gaits": e["gaits"], "unreachable_gaits": sum(
             bool(g["unreachable"]) for g in rows_of if g["segment"] == seg),
             "stride_planned": planned[seg]} for seg, e in errs.items()}
-        judged = {seg: e for seg, e in errs.items() if planned[seg]}
-        excused = [seg.key for seg in r.study.segments if not planned[seg.key]]
-        entry.update(simulator_error=r.error, fell_at_s=r.fell_at,
-                     tight=tight(judged, r.fell_at), excused=excused,
+        verdict, excused = judged_tight(errs, planned, r.fell_at)
+        entry.update(simulator_error=r.error, fell_at_s=r.fell_at, tight=verdict,
+                     excused=excused,
                      no_stride_evidence={seg.key: no_stride_evidence(seg)
                                          for seg in r.study.segments if seg.key in excused})
         summary["tracking"][f"max_lambda_{lam:g}"] = entry
@@ -230,6 +229,14 @@ def _strides_found(run) -> dict[str, dict]:
     return out
 
 
+def judged_tight(errors: dict[str, dict], planned: dict[str, bool],
+                 fell_at: float | None) -> tuple[bool, list[str]]:
+    """fig10.tight over the segments whose set point has a stride (`planned`, per segment
+    key), a fall anywhere failing it; and the segments excused (no stride)."""
+    judged = {seg: e for seg, e in errors.items() if planned[seg]}
+    return tight(judged, fell_at), [seg for seg in errors if not planned[seg]]
+
+
 def _has_stride(segment) -> bool:
     """Whether tracking's planner finds a stride at the segment's terrain and set point."""
     try:
@@ -317,17 +324,21 @@ def _robust_row(lam: float, entry: dict, errs: dict) -> ReportRow:
            if disagree else "") + ".")
 
 
-def _evidence_text(segment: str, evidence: dict) -> str:
-    """An excused segment's no_stride_evidence in words."""
+def _evidence_text(segment: str, evidence: dict, status: str) -> str:
+    """An excused segment's no_stride_evidence in words; `status`, IPOPT's at the set point
+    (stride_exists)."""
     tried = "; ".join(
         f"{r['xdot_mps']:g} m/s: " + (f"stride, effort {r['effort']:.3f} N² m² s, peak |τ| "
                                       f"{r['peak_torque_Nm']:.3f} Nm, at τ_max "
                                       f"{100 * r['time_at_tau_max']:.0f} % of the stride"
                                       if r["found"] else f"none ({r['status']})")
         for r in evidence["speeds"])
-    return (f"{segment}: no stride found at its set point (stride_exists, then warm-started "
-            f"along the planner's chain from {evidence['chain_speed_mps']} m/s); towards it "
-            f"(τ_max {evidence['tau_max_Nm']:g} Nm): {tried}")
+    bound = [r["time_at_tau_max"] for r in evidence["speeds"] if r["found"]]
+    return (f"{segment}: no stride found at its set point (stride_exists: {status}; then "
+            f"warm-started along the planner's chain from {evidence['chain_speed_mps']} m/s); "
+            f"towards it (τ_max {evidence['tau_max_Nm']:g} Nm): {tried}"
+            + ("; the torque bound is active ever longer towards the set point"
+               if len(bound) > 1 and all(np.diff(bound) > 0) else ""))
 
 
 def _tracking_row(lam: float, entry: dict, robust: dict) -> ReportRow:
@@ -350,7 +361,8 @@ def _tracking_row(lam: float, entry: dict, robust: dict) -> ReportRow:
         f"{ROBUST_SPEED_TOLERANCE_MPS:g} m/s after settling on every segment with a stride: "
         + ("met" if entry["tight"] else "NOT met")
         + (f" ({len(excused)} of {len(segments)} segments excused, no stride at their set "
-           "point: " + "; ".join(_evidence_text(seg, entry["no_stride_evidence"][seg])
+           "point: " + "; ".join(_evidence_text(seg, entry["no_stride_evidence"][seg],
+                                                 robust[seg]["ocp_status"])
                                  for seg in excused) + ")" if excused else "")
         + ("; no stride found for the next step towards the set point, the former stride "
            "kept, on " + ", ".join(kept) if kept else "") + ".")

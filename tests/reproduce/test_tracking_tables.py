@@ -94,10 +94,14 @@ def test_tracking_holds_fig10_tightly_and_never_falls():
 def test_tracking_never_falls_on_fig12_and_holds_every_segment_with_a_stride(case):
     entry = SUMMARY["fig12"]["tracking"][case]
     found = SUMMARY["fig12"]["xmp2_robust"][case]
-    segments = {k: v for k, v in entry.items() if isinstance(v, dict)}
+    segments = {k: v for k, v in entry.items() if isinstance(v, dict) and "stride_planned" in v}
     assert entry["fell_at_s"] is None and len(segments) == 5
     missed = [k for k, v in segments.items() if not tight(v)]
     assert all(not found[k]["stride_found"] for k in missed), missed
+    # a missed segment is excused, with the search's evidence, only for want of a stride
+    assert set(missed) <= set(entry["excused"]) == set(entry["no_stride_evidence"])
+    assert all(not segments[k]["stride_planned"] for k in entry["excused"])
+    assert entry["tight"] == (not set(missed) - set(entry["excused"]))
 
 
 @pytest.mark.parametrize("terrain", TABLE3)
