@@ -5,9 +5,10 @@ moderate / soft ground, mean speed SPEED_MPS), without and with permanent deform
 in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
-  (monopod.ocp.solve_stride's `design`), started once per stride family the fixed-k sweep
-  below reveals (monopod.ocp.design.stride_family: the stance's recompressions, or the foot
-  sliding), from that family's least-effort fixed-k stride, the best kept; and with k and
+  (monopod.ocp.solve_stride's `design`), started by the route 'auto' from Table 4's robot
+  and once per stride family the fixed-k sweep below reveals
+  (monopod.ocp.design.stride_family: the stance's recompressions, or the foot sliding),
+  from that family's least-effort fixed-k stride, the best kept; and with k and
   the leg damping b_l free (B_L_BOUNDS), from each family's co-designed spring; the effort
   beside the nominal robot's;
 - checked, not trusted: a sweep of fixed-k optimal strides (kind 'optimize', sweep_ks, on
@@ -66,6 +67,10 @@ def sweep_ks(terrain: str) -> tuple[float, ...]:
 CODESIGN_STARTS = 4
 """Starts spread over the bounds (solve_stride's design_starts) of a co-design whose fixed-k
 sweep found no stride to start from."""
+NOMINAL_START = "route 'auto' from Table 4's robot"
+"""The start of every co-design besides the sweep's families: solve_stride's own route
+from the nominal robot, as the nominal stride is solved (IPOPT from a fixed-k stride,
+interpolated onto the design's NLP, can end in a worse local optimum than that route)."""
 BRACKET_TOLERANCE = 0.01
 """The co-designed effort may exceed the fixed-k sweep's minimum by this fraction."""
 CLOSED_LOOP_CONTROLLERS = ("xmp2_robust", "tracking")
@@ -247,10 +252,13 @@ def _case(name: str, lam: float, h_des: float, rows, runs: Path) -> dict:
                   else (None, None))
     k_bounds = K_BOUNDS[name]
     spring, both = {"k": k_bounds}, {"k": k_bounds, "b_l": B_L_BOUNDS}
-    starts = {family: (TABLE4_ROBOT.with_(k=start["k"]), start["file"], start["slip"], 1,
-                       start["effort"]) for family, start in family_starts(rows, runs).items()}
-    if not starts:   # no fixed-k stride to start from: starts spread over the bounds
-        starts = {"spread starts": (TABLE4_ROBOT, "auto", False, CODESIGN_STARTS, None)}
+    families_found = family_starts(rows, runs)
+    # the nominal solve's own route from Table 4's robot (spread over the bounds when the
+    # sweep found no stride), then each family of the sweep from its cheapest stride
+    starts = {NOMINAL_START: (TABLE4_ROBOT, "auto", False,
+                              1 if families_found else CODESIGN_STARTS, nominal_effort),
+              **{family: (TABLE4_ROBOT.with_(k=start["k"]), start["file"], start["slip"], 1,
+                          start["effort"]) for family, start in families_found.items()}}
     families, errors = {}, {}
     for family, (robot, guess, slip, count, start_effort) in starts.items():
         k_stride, errors["k"] = _solve(robot, terrain, h_des, spring, starts=count,
@@ -413,7 +421,8 @@ def _families_sentence(points: list[dict]) -> str:
     """Per case, its families' co-designed efforts."""
     return "; ".join(
         f"{p['terrain']} max λ {p['max_lambda']:g}: " + ", ".join(
-            f"{family} from k {r['start_k']:.0f} → {_fmt(r['effort'])}"
+            f"{family} from k {r['start_k']:.0f} → k {_fmt(r['k'], '.0f')}, effort "
+            f"{_fmt(r['effort'])}"
             for family, r in p["families"].items())
         for p in points)
 
@@ -462,9 +471,10 @@ def _discussion(points: list[dict], summary: dict) -> str:
         f"set point of each Table-3 ground ({SPEED_MPS} m/s mean speed, no slip), minimum "
         "effort ∫τ² dt per stride (N² m² s): the leg spring k alone in "
         + ", ".join(f"[{lo:g}, {hi:g}] N/m on {name}" for name, (lo, hi) in K_BOUNDS.items())
-        + " ground, started once per stride family the fixed-k sweep reveals (the number "
-        "of recompressions in the stance: " + _families_sentence(points) + ") from that "
-        "family's least-effort fixed-k stride, the best kept; then k with the leg damping b_l in "
+        + " ground, started by the route 'auto' from Table 4's robot and once per stride "
+        "family the fixed-k sweep reveals (the number of recompressions in the stance) from "
+        "that family's least-effort fixed-k stride, the best kept (" + _families_sentence(points)
+        + "); then k with the leg damping b_l in "
         f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m; checked against {SWEEP_POINTS} fixed-k "
         "optimal strides per case (and Table 4's k) on the sweep engine (the table above, "
         "per case)." + _check_sentence(points) + _table4_sentence(solved)]
