@@ -6,6 +6,7 @@ in MAX_LAMBDAS, Fig. 12's (20)):
 
 - the co-designed leg: the minimum-effort stride with the leg spring k free in K_BOUNDS
   (monopod.ocp.solve_stride's `design`), started by the route 'auto' from Table 4's robot
+  (CODESIGN_STARTS starts spread over the bounds where the sweep finds one family or none)
   and once per stride family the fixed-k sweep below reveals
   (monopod.ocp.design.stride_family: the stance's recompressions, or the foot sliding),
   from that family's least-effort fixed-k stride, the best kept; and with k and
@@ -65,8 +66,9 @@ def sweep_ks(terrain: str) -> tuple[float, ...]:
     lo, hi = K_BOUNDS[terrain]
     return tuple(sorted({*np.geomspace(lo, hi, SWEEP_POINTS).round(1), TABLE4_ROBOT.k}))
 CODESIGN_STARTS = 4
-"""Starts spread over the bounds (solve_stride's design_starts) of a co-design whose fixed-k
-sweep found no stride to start from."""
+"""Starts spread over the bounds (solve_stride's design_starts) of the co-design from Table
+4's robot when the fixed-k sweep found one stride family or none: a family's strides can
+still have several local optima in k (moderate ground at max λ 1 has two)."""
 NOMINAL_START = "route 'auto' from Table 4's robot"
 """The start of every co-design besides the sweep's families: solve_stride's own route
 from the nominal robot, as the nominal stride is solved (IPOPT from a fixed-k stride,
@@ -253,10 +255,12 @@ def _case(name: str, lam: float, h_des: float, rows, runs: Path) -> dict:
     k_bounds = K_BOUNDS[name]
     spring, both = {"k": k_bounds}, {"k": k_bounds, "b_l": B_L_BOUNDS}
     families_found = family_starts(rows, runs)
-    # the nominal solve's own route from Table 4's robot (spread over the bounds when the
-    # sweep found no stride), then each family of the sweep from its cheapest stride
+    # the nominal solve's own route from Table 4's robot (spread over the bounds unless the
+    # sweep found several families: within one family the optima in k are not told apart),
+    # then each family of the sweep from its cheapest stride
     starts = {NOMINAL_START: (TABLE4_ROBOT, "auto", False,
-                              1 if families_found else CODESIGN_STARTS, nominal_effort),
+                              1 if len(families_found) > 1 else CODESIGN_STARTS,
+                              nominal_effort),
               **{family: (TABLE4_ROBOT.with_(k=start["k"]), start["file"], start["slip"], 1,
                           start["effort"]) for family, start in families_found.items()}}
     families, errors = {}, {}
@@ -471,8 +475,10 @@ def _discussion(points: list[dict], summary: dict) -> str:
         f"set point of each Table-3 ground ({SPEED_MPS} m/s mean speed, no slip), minimum "
         "effort ∫τ² dt per stride (N² m² s): the leg spring k alone in "
         + ", ".join(f"[{lo:g}, {hi:g}] N/m on {name}" for name, (lo, hi) in K_BOUNDS.items())
-        + " ground, started by the route 'auto' from Table 4's robot and once per stride "
-        "family the fixed-k sweep reveals (the number of recompressions in the stance) from "
+        + " ground, started by the route 'auto' from Table 4's robot (from "
+        f"{CODESIGN_STARTS} starts spread over the bounds where the sweep finds one stride "
+        "family or none) and once per stride family the fixed-k sweep reveals (the number "
+        "of recompressions in the stance) from "
         "that family's least-effort fixed-k stride, the best kept (" + _families_sentence(points)
         + "); then k with the leg damping b_l in "
         f"[{B_L_BOUNDS[0]:g}, {B_L_BOUNDS[1]:g}] Ns/m; checked against {SWEEP_POINTS} fixed-k "
