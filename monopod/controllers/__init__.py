@@ -157,7 +157,7 @@ CONTROLLERS: Mapping[str, RegisteredController] = MappingProxyType({
         mirrored_backward=True),
     "xmp2_robust": RegisteredController(
         XMP2RobustController,
-        "robust x-MP-II (the default): full energies (43), (44) aimed at the apex, the exact "
+        "robust x-MP-II (the default): Table 2's energies (45), (46) aimed at the apex, the exact "
         "root of (41) with the stance torque's work, gait-to-gait correction, guards where "
         "(50)'s sweep vanishes or (41) has no root, targets shaped and flagged unreachable "
         "when τ_max saturates; DM and SM",

@@ -1,6 +1,6 @@
 """Robust x-MP-II: the paper's controller (Section 4, Table 2) with what it needs to keep
-its promise on the Detailed Model: full energies, an energy aimed at the apex, the exact
-touchdown root, a gait-to-gait correction, physical guards and target shaping.
+its promise on the Detailed Model: an energy aimed at the apex, the exact touchdown root,
+a gait-to-gait correction, physical guards and target shaping.
 
 It keeps x-MP-II's structure and sensor-only contract: at every foot-off it sees the
 measured stance of gait j−1 (StanceMeasurement) and the nominal robot, never the terrain,
@@ -8,13 +8,15 @@ and returns a touchdown angle for the height, one constant stance torque from an
 balance, the slip compensation (c) and the false-liftoff rejection (51). What it adds
 (each part measured in reproduction/REPORT.md: map_xmp2_ablation, fig10, fig12, stability):
 
-1. `full_energies`: the full energies (43), (44) (generated xmp2_stance_torque_full), which
-   count the leg.
-2. `apex_aim`: the energy is aimed at the apex, not at liftoff: (47) brings the energy at
+The energies E_des, E_lo are Table 2's (45), (46) (generated xmp2_stance_torque_full with
+m_l = 0): the full energies (43), (44), which count the leg, bought no accepted point and
+no fewer falls on the map (map_xmp2_ablation) and were dropped.
+
+1. `apex_aim`: the energy is aimed at the apex, not at liftoff: (47) brings the energy at
    liftoff to E_des, and the flight after it loses the hip damping net of the flight PD's
    work before the apex. The flight losses measured in the previous gait are booked once
    more.
-3. `exact_root`: the touchdown angle is the exact root of (41) by Newton, started from the
+2. `exact_root`: the touchdown angle is the exact root of (41) by Newton, started from the
    closed form (42), on the generated xmp2_touchdown_residual: (38) with (35), (36) exact;
    the prediction of the liftoff speed includes the vertical work of the stance torque (the
    −τ l⁻¹ s_γ term of (2), along the predicted stance), so that the angle does not fight the
@@ -25,12 +27,12 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    the first gait at k_g 5e4, 0.36 m, 1.0 m/s) the angle for ẋ_des was too steep for the
    speed the robot had: it braked every stance, the apex overshot and the speed ran down to
    0.44 m/s with the torque saturated.
-4. `integral_correction`: a gait-to-gait integral correction of what the models miss: at
+3. `integral_correction`: a gait-to-gait integral correction of what the models miss: at
    every liftoff the apex of the flight that starts is predicted from the measured liftoff
    state (the flight PD (5) on the derived model, the nominal robot: `predicted_flight`);
    its height error trims the height the angle aims at, its energy error the energy target
    of (47).
-5. `guards`, `low_speed`: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low
+4. `guards`, `low_speed`: where (50)'s leg sweep γ_lo − γ_td vanishes (hopping in place, low
    speed) the torque divides by a floor sweep; where Newton finds no root of (41) the closed
    form (or the former angle) is used; every angle is kept within a band about the neutral
    point of (6), (9), so that a large angle asked for at low speed cannot brake the robot
@@ -38,17 +40,17 @@ balance, the slip compensation (c) and the false-liftoff rejection (51). What it
    with an integral term): the energy balance cannot steer a speed near zero; the stance
    torque is bounded there (LOW_SPEED_TORQUE_FRACTION), but not so far that the short
    low-speed sweep cannot pay the ground's loss.
-6. `target_shaping`: when (47) asks for more than τ_max gait after gait, the apex target is
+5. `target_shaping`: when (47) asks for more than τ_max gait after gait, the apex target is
    lowered (then the speed target) towards the nearest gait the actuator can hold; the gait
    is flagged `unreachable` in `gait_log` until the set point is back within reach.
-7. `first_program`: the first program, before any stance is measured, places the foot at the
+6. `first_program`: the first program, before any stance is measured, places the foot at the
    neutral point for a stance on soft ground (INITIAL_STANCE_TIME_S), not at (42) for the
    nominal stance of rigid ground: too small a first angle on soft ground loses the apex
    below L at once; its stance torque pays part of the ground's loss
    (FIRST_TORQUE_FRACTION), which a passive first stance leaves the actuator to repay over
    many gaits. Within FIRST_TORQUE_CLEARANCE_M of L the first stance is passive and its
    angle steeper (PASSIVE_FIRST_STANCE_TIME_S): it trades forward speed for height.
-8. `mean_speed_aim`: the speed it holds is the stride's mean forward speed (what the
+7. `mean_speed_aim`: the speed it holds is the stride's mean forward speed (what the
    acceptance judges): the apex speed it aims at is the target less the difference between
    the last gait's mean speed, measured by its footholds, and the apex speed it predicted
    for that gait's flight. 1 cm above the leg length the leg still swings through the apex
@@ -59,7 +61,7 @@ the ablation, map_xmp2_ablation in reproduction/REPORT.md); the sweep floor of 5
 fall-back where (41) has no root are not parts: without them there is no number.
 
 On the Simple Model (rigid ground, massless leg, no torque limit) the same algorithm runs
-with m_l = I_l = 0 (the full energies reduce to (45), (46)) and no flight losses.
+with m_l = I_l = 0 and no flight losses.
 
 Notation as in base.py: q = [l, γ, x_ft, y_ft] (m, rad, m, m); energies J; torques Nm.
 """
@@ -173,19 +175,17 @@ class RobustParts:
     off falls back to what Table 2 does there. For measuring what each part buys
     (reproduction/REPORT.md, map_xmp2_ablation).
 
-    full_energies (1): off, the energies leave the leg's mass out ((45), (46)).
-    apex_aim (2): off, (47) aims at the liftoff (the flight losses booked once).
-    exact_root (3): off, the angle is the closed form (42), without the torque's work.
-    stance_speed (3): off, ω of (10) at the speed target, as printed.
-    integral_correction (4): off, no gait-to-gait correction of height aim and energy.
-    guards (5): off, the angle is not held in the band about the neutral point.
-    low_speed (5): off, no foot placement and no torque bound below LOW_SPEED_MPS.
-    target_shaping (6): off, the set point is aimed at however saturated the torque.
-    first_program (7): off, the first program is (42) for the nominal stance, passive.
-    mean_speed_aim (8): off, the apex speed aimed at is the speed target.
+    apex_aim (1): off, (47) aims at the liftoff (the flight losses booked once).
+    exact_root (2): off, the angle is the closed form (42), without the torque's work.
+    stance_speed (2): off, ω of (10) at the speed target, as printed.
+    integral_correction (3): off, no gait-to-gait correction of height aim and energy.
+    guards (4): off, the angle is not held in the band about the neutral point.
+    low_speed (4): off, no foot placement and no torque bound below LOW_SPEED_MPS.
+    target_shaping (5): off, the set point is aimed at however saturated the torque.
+    first_program (6): off, the first program is (42) for the nominal stance, passive.
+    mean_speed_aim (7): off, the apex speed aimed at is the speed target.
     """
 
-    full_energies: bool = True
     apex_aim: bool = True
     exact_root: bool = True
     stance_speed: bool = True
@@ -254,8 +254,8 @@ class RobustStep:
     gamma_root: float        # exact root of (41) with the torque's work, NaN if none
     gamma_td: float          # the angle commanded (after the guards)
     angle_guarded: bool      # no root, or the root was outside the band about the neutral point
-    E_des: float             # (43) at the shaped targets
-    E_lo: float              # (44)
+    E_des: float             # (45) at the shaped targets
+    E_lo: float              # (46)
     flight_booked: float     # hip + leg damping − PD work over the last flight, booked again
     energy_correction: float  # integral correction of the energy target
     height_correction: float  # integral correction of the height aim
@@ -442,13 +442,11 @@ class XMP2RobustController(KeepsProgramOverShortContacts, Controller):
 
     def energies(self, m: StanceMeasurement, targets: Targets,
                  gamma_td: float) -> tuple[float, float]:
-        """E_des^j (43) at `targets` with the new γ_td (rad) and E_lo^{j−1} (44) (J),
-        generated; with `full_energies` off the leg's mass is left out (m_l = 0: (45),
-        (46))."""
+        """E_des^j (45) at `targets` with the new γ_td (rad) and E_lo^{j−1} (46) (J): the
+        generated (43), (44) with the leg's mass left out (m_l = 0), as Table 2."""
         r = self.robot
-        leg_mass = self.leg_mass if self.parts.full_energies else 0.0
         out = closed_forms.call(
-            "xmp2_stance_torque_full", M=r.mass, m_l=leg_mass, I_l=r.I_l, k=r.k, L=r.L,
+            "xmp2_stance_torque_full", M=r.mass, m_l=0.0, I_l=r.I_l, k=r.k, L=r.L,
             g=r.g, xdot_des=targets.xdot_des, h_des=targets.h_des, gamma_td=gamma_td,
             l_lo=float(m.q_lo[0]), gamma_lo=float(m.q_lo[1]), y_ft_lo=float(m.q_lo[3]),
             ldot_lo=float(m.qdot_lo[0]), gammadot_lo=float(m.qdot_lo[1]),
@@ -566,10 +564,10 @@ class XMP2RobustController(KeepsProgramOverShortContacts, Controller):
 
     def _torque_for(self, m: StanceMeasurement, aim: Targets, stance: _Stance, sweep: float,
                     gamma: float) -> tuple[float, float, float, float]:
-        """(E_des, E_lo, E_m,s (J), τ (Nm)) at the angle γ_td (rad): (43), (44), the energy
+        """(E_des, E_lo, E_m,s (J), τ (Nm)) at the angle γ_td (rad): (45), (46), the energy
         of (47) aimed at the apex (the flight losses of gait j−1 booked for the flight after
         the coming liftoff too; once with `apex_aim` off) and (50) over `sweep` (rad)."""
-        E_des, E_lo = self.energies(m, aim, gamma)                           # (43), (44)
+        E_des, E_lo = self.energies(m, aim, gamma)                           # (45), (46)
         flights = 2.0 if self.parts.apex_aim else 1.0
         E_m_s = ((E_des - E_lo) + stance.loss + flights * stance.flight_booked
                  + self._energy_correction)                                  # (47)
@@ -580,7 +578,7 @@ class XMP2RobustController(KeepsProgramOverShortContacts, Controller):
         """The touchdown angle and the unbounded stance torque: (42), then with `exact_root`
         Newton on (41) with the stance torque's work (generated xmp2_touchdown_residual),
         and the torque (47), (50) at that angle; two rounds, as they depend on each other
-        through (43). ω = ẋ/L of (10) in (38)-(41) at the stance's mean forward speed
+        through (45). ω = ẋ/L of (10) in (38)-(41) at the stance's mean forward speed
         (`stance_speed`): halfway between the apex speed of the flight now starting and the
         speed target the torque drives it to by liftoff."""
         r = self.robot

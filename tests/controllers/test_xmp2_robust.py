@@ -75,6 +75,8 @@ def test_registry_entry_and_bad_options():
     assert ctrl.parts.exact_root is False and ctrl.parts.guards is True
     with pytest.raises(ValueError, match="retraction"):
         RobustParts.without("retraction")
+    with pytest.raises(ValueError, match="full_energies"):   # dropped: it bought nothing
+        RobustParts.without("full_energies")
     with pytest.raises(ValueError, match="guards"):
         RobustParts(guards=1)
     with pytest.raises(ValueError, match="parts"):
