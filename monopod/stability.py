@@ -308,7 +308,7 @@ def floquet_multipliers(controller: str, terrain: Terrain, h_des: float, xdot_de
         1/k (per gait). Were the section the whole state and the map smooth at the orbit,
         the k-gait map would be the one-gait map applied k times and max_abs would not
         depend on k. It does: on soft ground at (0.33 m, 0.8 m/s), k = 1, 2, 3 give
-        0.80, 0.81, 0.77 for xmp2_robust and 0.37, 0.51, 0.54 for xmp2, so the one-gait
+        0.81, 0.80, 0.82 for xmp2_robust and 0.37, 0.51, 0.54 for xmp2, so the one-gait
         multipliers do not tell how fast a perturbation decays over several gaits (xmp2's
         understate how slowly: what the section leaves out, such as the leg's extension
         taken as slaved, and the slip compensation's kink, act across gaits). Compare

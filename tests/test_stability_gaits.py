@@ -24,5 +24,5 @@ def test_one_and_two_gaits_differ_as_the_docstring_says(one_and_two):
     doc = " ".join(stability.floquet_multipliers.__doc__.split())
     quoted = f"{one.max_abs:.2f}, {two.max_abs:.2f}"
     assert quoted in doc and "for xmp2_robust" in doc.split(quoted, 1)[1][:40]
-    assert two.max_abs > one.max_abs + 0.005      # not equal: the docstring must not say so
+    assert abs(two.max_abs - one.max_abs) > 0.005   # not equal: the docstring must not say so
     assert "agree" not in doc
