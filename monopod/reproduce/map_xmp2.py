@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from monopod.comparison import compare
+from monopod.controllers.xmp2_robust import HEIGHT_CLEARANCE_M
 from monopod.ocp.envelope import VERDICTS
 from monopod.ocp.feasibility import Envelope
 from monopod.params import TABLE4_ROBOT, make_terrain
@@ -65,6 +66,10 @@ REST_STARTS = {"terrain": ["stiff", "moderate", "soft"], "max_lambda": [1.0, 2.0
                "h_des": GRID["h_des"], "xdot_des": [0.0]}
 """xmp2_robust from an apex at rest at ẋ_des = 0 on Table 3's three grounds with max λ 1-3 at
 the map's heights (`rest_starts` of map_xmp2): the default controller must not fall."""
+MISSED_ANGLE_DEG = 2.0
+"""A touchdown this far (deg) from the angle commanded did not reach it (`falls`)."""
+FALL_PROGRAMS = 4
+"""Programs of xmp2_robust recorded before each of its falls on the map (`falls`)."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -139,6 +144,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     summary["fall_cases"] = cases
     robust = table[table["controller"] == "xmp2_robust"]
     summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
+    summary["xmp2_robust"]["falls"] = _robust_falls(robust)
     if key == "map_xmp2":
         summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
@@ -368,6 +374,45 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     return out
 
 
+def _robust_falls(part) -> list[dict]:
+    """xmp2_robust's fall points run again one by one, with the programs it gave before
+    the fall (FALL_PROGRAMS at most, _fall_program): the envelope's verdict, the fall's
+    time (s) and the programs."""
+    out = []
+    for r in part[part["status"] == "fell"].itertuples():
+        run = closed_loop("xmp2_robust", make_terrain(None, kg=r.kg, max_lambda=r.max_lambda),
+                          h_des=r.h_des, xdot_des=r.xdot_des, duration=DURATION_S)
+        touchdowns = [(e.t, math.degrees(float(e.q[1])))
+                      for e in run.result.events_of("touchdown")]
+        apexes = [(g.t_apex, g.apex_height, g.apex_speed) for g in run.result.gaits
+                  if math.isfinite(g.apex_height)]
+        out.append({
+            "kg": float(r.kg), "max_lambda": float(r.max_lambda), "h_des": float(r.h_des),
+            "xdot_des": float(r.xdot_des), "envelope_verdict": r.envelope_verdict,
+            "fell_at_s": None if run.fell_at is None else round(run.fell_at, 3),
+            "programs": [_fall_program(k, touchdowns, apexes)
+                         for k in run.controller.gait_log[:FALL_PROGRAMS]]})
+    return out
+
+
+def _fall_program(step, touchdowns: list[tuple], apexes: list[tuple]) -> dict:
+    """One program (RobustStep) before a fall: the apex of the flight it is given for (m,
+    m/s; none if the body did not rise), the touchdown angle commanded and the one the leg
+    reached when the foot touched down (deg; touchdowns as (t, deg)), the stance work
+    asked by (47) and the work the bounded stance torque gives over (50)'s sweep (J), the
+    stance torque (Nm), whether it was saturated and the gait flagged unreachable."""
+    after = [(t, g) for t, g in touchdowns if t > step.t_lo]
+    until = after[0][0] if after else math.inf
+    flight = [[round(h, 4), round(v, 3)] for t, h, v in apexes if step.t_lo < t < until]
+    return {"apex_m_mps": flight[0] if flight else [],
+            "gamma_td_deg": round(math.degrees(step.gamma_td), 2),
+            "gamma_at_touchdown_deg": round(after[0][1], 2) if after else None,
+            "E_m_s_J": round(step.E_m_s, 3),
+            "torque_work_J": round(abs(step.tau_s * step.sweep), 3),
+            "tau_s_Nm": round(step.tau_s, 2), "saturated": bool(step.saturated),
+            "unreachable": bool(step.unreachable)}
+
+
 def _stance_sweeps(result, liftoffs: list[float]) -> list[float]:
     """γ_lo − γ_td (rad) of the stance ending at each liftoff time (s), from the events."""
     touchdowns = [(e.t, float(e.q[1])) for e in result.events_of("touchdown")]
@@ -500,7 +545,51 @@ def _rows(table, grid: dict, summary: dict, cases: dict,
             + (": " + ", ".join(f"{t} max λ {lam:g} {h:g} m" for t, lam, h in r["fell_points"])
                if r["fell"] else ""),
             comment="met" if not r["fell"] else "NOT met"))
+    if "falls" in summary.get("xmp2_robust", {}):
+        rows.append(_falls_row(summary["xmp2_robust"]["falls"]))
     return rows
+
+
+def _falls_row(falls: list[dict]) -> ReportRow:
+    """Where xmp2_robust falls on the map, and what its programs before the fall show."""
+    def where(f: dict) -> str:
+        return (f"k_g {f['kg']:g}, max λ {f['max_lambda']:g}, {f['h_des']:g} m, "
+                f"{f['xdot_des']:g} m/s ({f['envelope_verdict']})")
+
+    def programs(f: dict) -> str:
+        return "; ".join(
+            ("apex " + (f"{p['apex_m_mps'][0]:.4f} m at {p['apex_m_mps'][1]:.2f} m/s"
+                        if p["apex_m_mps"] else "none")
+             + f", γ_td {p['gamma_td_deg']:+.1f} deg (reached "
+             f"{p['gamma_at_touchdown_deg']:+.1f}), asked {p['E_m_s_J']:.2f} J, given "
+             f"{p['torque_work_J']:.2f} J" + (" (saturated)" if p["saturated"] else ""))
+            for p in f["programs"] if p["gamma_at_touchdown_deg"] is not None)
+
+    short = [f for f in falls if any(p["saturated"] for p in f["programs"])]
+    missed = [f for f in falls if any(
+        p["gamma_at_touchdown_deg"] is not None
+        and abs(p["gamma_at_touchdown_deg"] - p["gamma_td_deg"]) > MISSED_ANGLE_DEG
+        for p in f["programs"])]
+    lowest = [min((p["apex_m_mps"][0] for p in f["programs"] if p["apex_m_mps"]),
+                  default=math.nan) for f in falls] or [math.nan]
+    return ReportRow(
+        claim="(xmp2_robust, not in the paper) on the map it never falls",
+        ours=(f"fell at {len(falls)} points" + (": " if falls else "")
+              + " | ".join(f"{where(f)}, fell at {_time(f['fell_at_s'])}: {programs(f)}"
+                           for f in falls)),
+        comment=("met" if not falls else
+                 f"NOT met. At {len(short)} of the {len(falls)} points the stance torque was "
+                 "at its bound before the fall (the ground took more per stance than the bound "
+                 "gives over the sweep), at "
+                 f"{sum(1 for f in falls if f['envelope_verdict'] != 'stride')} the envelope "
+                 "has no stride; the apex of the flights before the fall was "
+                 f"{np.nanmin(lowest):.4f}-{np.nanmax(lowest):.4f} m at its lowest (L = "
+                 f"{TABLE4_ROBOT.L:g} m); at {len(missed)} the leg touched down more than "
+                 f"{MISSED_ANGLE_DEG:g} deg from the angle commanded: the flight from so low "
+                 "an apex is too short for the flight PD to swing the leg there, and the "
+                 "saturated torque pushes the body forward over a leg behind the hip. Target "
+                 "shaping cannot lower the apex target below the clearance floor (L plus "
+                 f"{100 * HEIGHT_CLEARANCE_M:g} cm), where these starts already are"))
 
 
 def _stride_points(strides: list[dict], describe) -> str:

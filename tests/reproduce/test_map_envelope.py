@@ -119,3 +119,25 @@ def test_the_misses_inside_the_envelope_are_counted_by_cause():
         "points": 6, "fell": 1, "speed_low_xdot": 1, "speed_high_xdot": 1, "height": 1,
         "height_and_speed": 1, "late_or_not_every_gait": 1, "flagged_unreachable": 3,
         "flagged_unreachable_height": 1, "other": 0}
+
+
+def _fall(verdict: str, saturated: bool, reached: float) -> dict:
+    program = {"apex_m_mps": [0.2995, 0.23], "gamma_td_deg": 8.8,
+               "gamma_at_touchdown_deg": reached, "E_m_s_J": 1.46, "torque_work_J": 0.51,
+               "tau_s_Nm": -4.0, "saturated": saturated, "unreachable": False}
+    return {"kg": 5e4, "max_lambda": 3.0, "h_des": 0.31, "xdot_des": 0.4,
+            "envelope_verdict": verdict, "fell_at_s": 0.707, "programs": [program]}
+
+
+def test_the_falls_row_counts_its_causes():
+    row = map_xmp2._falls_row([_fall("none_found", True, -3.7), _fall("stride", False, 8.5)])
+    assert row.ours.startswith("fell at 2 points")
+    assert "NOT met. At 1 of the 2 points the stance torque was at its bound" in row.comment
+    assert "at 1 the envelope has no stride" in row.comment
+    assert "at 1 the leg touched down more than 2 deg" in row.comment
+    assert "reached -3.7" in row.ours and "(saturated)" in row.ours
+
+
+def test_without_a_fall_the_falls_row_is_met():
+    row = map_xmp2._falls_row([])
+    assert (row.ours, row.comment) == ("fell at 0 points", "met")
