@@ -8,9 +8,9 @@ sweep, the sweep's `parts_off` key). Per variant: points, accepted, fell, the ga
 `stride` (its table beside summary.json; run `envelope` first).
 
 It runs the whole grid, not only the stride points (a shorter run): some parts buy their
-falls off the stride points (`low_speed` and `guards`
-at ẋ_des near 0 and on the softest ground, where the envelope has none), and at the stride
-points alone such a part would read as buying nothing.
+falls off the stride points (`low_speed` and `guards` at ẋ_des near 0 and on the softest
+ground, where the envelope has none), and at the stride points alone such a part would
+read as buying nothing.
 """
 from __future__ import annotations
 
