@@ -21,7 +21,8 @@ in MAX_LAMBDAS, Fig. 12's (20)):
 - the physics: the series stiffness of leg and ground at the co-designed stride's peak
   ground force, and the energy the ground and the leg damper take per stance.
 
-Writes codesign.png and codesign.parquet (the sweep's rows).
+Writes codesign.png and codesign.parquet (the sweep's rows). The sweep, then the cases (one
+task each), run on the same dask workers (monopod.sweep.engine.connect).
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from dask.distributed import as_completed
 
 from monopod.ocp import OcpFailed, solve_stride
 from monopod.ocp.design import best_per_family, stride_family
@@ -40,7 +42,7 @@ from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, permanent_deformation
 from monopod.reproduce.runner import FigureResult, ReportRow
 from monopod.reproduce.schedules import FIG10
 from monopod.studies import TAIL_GAITS, closed_loop, segment_errors
-from monopod.sweep.engine import run_sweep
+from monopod.sweep.engine import connect, run_sweep
 from monopod.sweep.store import RUNS_DIR
 
 SET_POINTS = tuple((seg.terrain.name, seg.h_des) for seg in FIG10.segments)
@@ -569,16 +571,20 @@ def run(out_dir: Path) -> FigureResult:
         closed loops; 'all_bracketed' and 'all_effort_ok' over the cases with a check.
     """
     started = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="codesign-") as folder:
-        outcome = run_sweep(study(), folder, progress=False, keep_runs=True,
+    with tempfile.TemporaryDirectory(prefix="codesign-") as folder, connect() as client:
+        outcome = run_sweep(study(), folder, client=client, progress=False, keep_runs=True,
                             log=lambda line: print(line, flush=True))
         table = outcome.table
         table.to_parquet(out_dir / TABLE, index=False)
-        points = []
-        for name, lam, h_des in cases():
-            rows = table[(table["terrain"] == name) & np.isclose(table["max_lambda"], lam)]
-            points.append(_case(name, lam, h_des, rows, Path(folder) / RUNS_DIR))
-            print(f"codesign: {_case_sentence(points[-1])}", flush=True)
+        # the cases (co-designs, checks, closed loops) on the sweep's workers, one task each
+        futures = [client.submit(_case, name, lam, h_des,
+                                 table[(table["terrain"] == name)
+                                       & np.isclose(table["max_lambda"], lam)],
+                                 Path(folder) / RUNS_DIR, pure=False)
+                   for name, lam, h_des in cases()]
+        for future in as_completed(futures):
+            print(f"codesign: {_case_sentence(future.result())}", flush=True)
+        points = [future.result() for future in futures]
     _figure(points, out_dir)
     checks = [p["check"] for p in points if p["check"] and p["check"]["brackets"] is not None]
     summary = {"cases": {case_key(p["terrain"], p["max_lambda"]): p for p in points},

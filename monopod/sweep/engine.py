@@ -153,7 +153,7 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         tasks, run_s, n_workers = 0, 0.0, 0
         try:
             if todo:
-                with _connect(client, workers, scheduler) as active:
+                with connect(client, workers, scheduler) as active:
                     n_workers = len(active.scheduler_info()["workers"]) or (workers or 1)
                     size = batch_size or points_per_task(
                         study.kind, [p.get("duration", 0.0) for _, p in todo], len(todo),
@@ -188,8 +188,13 @@ def _study_rows(table: pd.DataFrame, study: SweepStudy) -> pd.DataFrame:
 
 
 @contextmanager
-def _connect(client: Client | None, workers: int | None, scheduler: str | None):
-    """The client to use; one this function made is closed (with its cluster) at the end."""
+def connect(client: Client | None = None, workers: int | None = None,
+            scheduler: str | None = None):
+    """The dask client to use, as run_sweep chooses it (`client`, else `scheduler` or the
+    environment's DASK_SCHEDULER_ADDRESS, else a LocalCluster of `workers` single-threaded
+    processes), its workers warmed up; one this function made is closed (with its
+    cluster) at the end. A context manager, for work that runs beside a sweep on the same
+    workers."""
     if client is not None:
         _warm_up_workers(client)
         yield client
