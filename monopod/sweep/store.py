@@ -341,12 +341,14 @@ class ResultStore:
         (self.out / f"study{self.study.suffix}").write_text(self.study.text)
         versions = {name: _version(name) for name in
                     ("monopod", "casadi", "numpy", "dask", "distributed", "pandas", "pyarrow")}
-        (self.out / META_FILE).write_text(json.dumps(
+        done = len(self.finished_keys() & set(self.study.keys))
+        _write_atomic(self.out / META_FILE, (json.dumps(
             {"study": self.study.name, "study_hash": self.study.fingerprint,
              "kind": self.study.kind, "points": len(self.study.points), "versions": versions,
              "python": platform.python_version(),
-             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
-            indent=1) + "\n")
+             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+             "points_done": done, "complete": done == len(self.study.points)},
+            indent=1) + "\n").encode())
 
     def mark(self, *, done: int, complete: bool) -> None:
         """Say in sweep.json how many of the study's points are stored ("points_done") and

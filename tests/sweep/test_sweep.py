@@ -364,8 +364,11 @@ def test_the_map_reproduction_counts_every_point(tmp_path):
                                                                         0.8: "stride"}
     assert (tmp_path / "map_xmp2_quick.png").exists()
     robust = len(map_xmp2.GAIT_CONTROLLERS) - len(map_xmp2.PAPER_CONTROLLERS)
-    # the map row of each controller of ours, the envelope row of each controller
-    assert len(result.rows) == 5 + robust + len(map_xmp2.GAIT_CONTROLLERS)
+    # the map row of each controller of ours, the envelope row of each controller, and
+    # where xmp2_robust fell
+    assert len(result.rows) == 5 + robust + len(map_xmp2.GAIT_CONTROLLERS) + 1
+    assert result.rows[-1].claim.endswith("on the map it never falls")
+    assert (result.rows[-1].comment == "met") == (not result.summary["xmp2_robust"]["falls"])
     standing = result.summary["fall_cases"]["standing"]
     assert abs(standing["stance_sweep_deg"][0]) < 0.1   # (50)'s sweep vanishes at ẋ_des = 0
 
