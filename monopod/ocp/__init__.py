@@ -66,6 +66,7 @@ from monopod.ocp.transition import (
                                  TransitionSolution,
                                  check_transition,
                                  solve_hop_in_place,
+                                 solve_start,
                                  solve_transition,
 )
 
@@ -77,7 +78,7 @@ __all__ = [
     "check_resimulation", "plot_comparison", "stride_figure", "draw_optimal", "draw_simulated",
     "load_functions", "StateLayout", "FLIGHT", "STANCE", "SLIDING", "LAYOUTS", "PHASES",
     "SLIP_PHASES", "OBJECTIVES", "SUCCESS_STATUSES", "solve_transition", "solve_hop_in_place",
-    "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range", "envelope",
-    "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
+    "solve_start", "TransitionSolution", "check_transition", "EnvelopePoint", "speed_range",
+    "envelope", "cost_of_transport", "Envelope", "StrideExistence", "stride_exists", "crude_checks",
     "HeldGait", "NoReference", "plan_tracking", "planned_stride",
 ]

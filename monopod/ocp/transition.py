@@ -316,6 +316,72 @@ def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: fl
     return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
 
 
+
+def solve_start(robot: DetailedModelParams, terrain: Terrain, h_start: float,
+                xdot_start: float, end: StrideSolution, *, strides: int = DEFAULT_STRIDES,
+                settings: OcpSettings | None = None, resimulate_check: bool = True,
+                functions: dict[str, ca.Function] | None = None) -> TransitionSolution:
+    """The minimum-effort strides from the apex a closed-loop run starts at to a steady
+    stride.
+
+    The first stride starts at sim.flight_state(robot, h_start, xdot_start): body at height
+    h_start moving forward at xdot_start, leg at free length L and vertical, no relative
+    motion (where `monopod.studies.closed_loop` starts a run); every stride lands on fresh
+    ground; the last ends at `end`'s apex state (x_ft aside). Whether such strides exist
+    says whether a fall from that start is the controller's or the robot's.
+
+    Parameters
+    ----------
+    robot : DetailedModelParams
+        The robot.
+    terrain : Terrain
+        The ground of every stride.
+    h_start, xdot_start : float
+        Body height (m) and forward speed (m/s) of the first apex.
+    end : StrideSolution
+        The periodic stride (solve_stride, without slip) to end in, on `terrain`.
+    strides : int
+        Number of strides N (>= 1).
+    settings, resimulate_check, functions :
+        As for solve_transition.
+
+    Returns
+    -------
+    TransitionSolution
+
+    Raises
+    ------
+    OcpFailed
+        As solve_transition.
+    ValueError
+        A parameter out of range (the message names it).
+    """
+    if not isinstance(end, StrideSolution) or tuple(end.phases) != PHASES:
+        raise ValueError("end must be a StrideSolution without slip")
+    validate(robot, terrain, end.h_des, end.xdot_des, "effort")
+    try:
+        validate(robot, terrain, h_start, xdot_start, "effort")
+    except ValueError as exc:   # the message names the parameters the caller gave
+        raise ValueError(str(exc).replace("xdot_des", "xdot_start").replace(
+            "h_des", "h_start")) from None
+    if not (isinstance(strides, int) and strides >= 1):
+        raise ValueError(f"strides = {strides!r} must be an integer >= 1")
+    settings = settings or OcpSettings()
+    functions = functions or load_functions()
+    terrains = [terrain] * strides
+    nlp = _transition_nlp(robot, settings, (terrain.lambda_r(1) > 1.0,) * strides, functions,
+                          False)
+    first = flight_state(robot, h_start, xdot_start)
+    guesses, offset = [], 0.0
+    for _ in range(strides):
+        guesses.append(_shifted(guess_from_solution(end), offset, "start"))
+        offset += end.stride_length
+    _set_problem(nlp, guesses, terrains, np.concatenate([first.q, first.qdot]),
+                 np.concatenate([end.q[0], end.qdot[0]]))
+    describe = (f"{strides}-stride start from the apex ({h_start} m, {xdot_start} m/s) to "
+                f"({end.h_des} m, {end.xdot_des} m/s)")
+    return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
+
 def _transition_nlp(robot, settings, plastic, functions, in_place) -> TransitionNLP:
     """The TransitionNLP of one structure, cached per thread."""
     key = (robot, settings, plastic, in_place,

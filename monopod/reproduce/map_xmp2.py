@@ -20,7 +20,9 @@ import numpy as np
 from monopod.comparison import compare
 from monopod.controllers.xmp2_robust import HEIGHT_CLEARANCE_M
 from monopod.ocp.envelope import VERDICTS
-from monopod.ocp.feasibility import Envelope
+from monopod.ocp.feasibility import Envelope, stride_exists
+from monopod.ocp.solution import OcpFailed
+from monopod.ocp.transition import solve_start
 from monopod.params import TABLE4_ROBOT, make_terrain
 from monopod.reproduce.envelope import TABLE as ENVELOPE_TABLE
 from monopod.reproduce.runner import FigureResult, ReportRow
@@ -70,6 +72,9 @@ MISSED_ANGLE_DEG = 2.0
 """A touchdown this far (deg) from the angle commanded did not reach it (`falls`)."""
 FALL_PROGRAMS = 4
 """Programs of xmp2_robust recorded before each of its falls on the map (`falls`)."""
+START_STRIDES = (4, 5, 6)
+"""Numbers of strides tried, in turn, for the optimal start from a fall point's first apex
+to the nearest stride the envelope holds on its ground (`falls`, solve_start)."""
 HEIGHT_MISS_STRIDES = ((1.58e5, 3.0, 0.335, 1.0), (5e4, 1.0, 0.36, 1.0))
 """(k_g, max λ, h_des, ẋ_des) of two points inside the OCP envelope where xmp2_robust holds the
 speed but its apex falls short (its stance torque at τ_max, the apex target shaped down): the
@@ -144,7 +149,7 @@ def run_map(out_dir: Path, key: str, grid: dict) -> FigureResult:
     summary["fall_cases"] = cases
     robust = table[table["controller"] == "xmp2_robust"]
     summary["xmp2_robust"]["envelope"]["misses_inside"] = _misses(robust)
-    summary["xmp2_robust"]["falls"] = _robust_falls(robust)
+    summary["xmp2_robust"]["falls"] = _robust_falls(robust, out_dir)
     if key == "map_xmp2":
         summary["leg_swing_strides"] = [_stride_beside_gait(*v) for v in LEG_SWING_STRIDES]
         summary["height_miss_strides"] = [_stride_beside_gait(*v) for v in HEIGHT_MISS_STRIDES]
@@ -384,10 +389,13 @@ def _stride_beside_gait(kg: float, max_lambda: float, h_des: float, xdot_des: fl
     return out
 
 
-def _robust_falls(part) -> list[dict]:
+def _robust_falls(part, out_dir: Path) -> list[dict]:
     """xmp2_robust's fall points run again one by one, with the programs it gave before
     the fall (FALL_PROGRAMS at most, _fall_program): the envelope's verdict, the fall's
-    time (s) and the programs."""
+    time (s), the programs, and whether the optimal control problem finds strides from the
+    run's first apex to a stride the envelope holds there (`start`, _start_evidence)."""
+    path = out_dir / ENVELOPE_TABLE
+    envelope = Envelope.load(path) if path.is_file() else None
     out = []
     for r in part[part["status"] == "fell"].itertuples():
         run = closed_loop("xmp2_robust", make_terrain(None, kg=r.kg, max_lambda=r.max_lambda),
@@ -401,8 +409,56 @@ def _robust_falls(part) -> list[dict]:
             "xdot_des": float(r.xdot_des), "envelope_verdict": r.envelope_verdict,
             "fell_at_s": None if run.fell_at is None else round(run.fell_at, 3),
             "programs": [_fall_program(k, touchdowns, apexes)
-                         for k in run.controller.gait_log[:FALL_PROGRAMS]]})
+                         for k in run.controller.gait_log[:FALL_PROGRAMS]],
+            "start": _start_evidence(envelope, r)})
     return out
+
+
+def _nearest_held(envelope: Envelope, r) -> tuple[float, float] | None:
+    """(h_des m, mean speed m/s) of the nearest stride the envelope holds on the ground of
+    map row r: at the highest node height at or below r.h_des with a stride, the speed of
+    its intervals nearest r.xdot_des; None without one."""
+    for h in sorted((h for h in GRID["h_des"] if h <= r.h_des + 1e-9), reverse=True):
+        node = envelope.node(r.kg, r.max_lambda, h, r.mu_s, r.mu_c, r.c_a, r.n)
+        runs = node["intervals_mps"] if node is not None else []
+        if runs:
+            speeds = [min(max(r.xdot_des, low), high) for low, high in runs]
+            return h, float(min(speeds, key=lambda v: abs(v - r.xdot_des)))
+    return None
+
+
+def _start_evidence(envelope: Envelope | None, r) -> dict:
+    """Whether strides exist from the apex the map's run at row r starts at (h_des, ẋ_des,
+    leg vertical: sim.flight_state) to the nearest stride the envelope holds on its ground
+    (_nearest_held), each on fresh ground, within τ_max: solve_start with START_STRIDES
+    strides in turn, the first that solves and re-simulates. `found`, the stride it ends in
+    (m, m/s), the number of strides, IPOPT's last status, the effort (N² m² s), the lowest
+    apex (m) and the leg's rate at each touchdown (deg/s; negative: the leg swings back,
+    retraction); `found` None without an envelope stride to end in."""
+    held = _nearest_held(envelope, r) if envelope is not None else None
+    if held is None:
+        return {"found": None}
+    robot, terrain = TABLE4_ROBOT, make_terrain(None, kg=r.kg, max_lambda=r.max_lambda)
+    end = stride_exists(robot, terrain, *held)
+    evidence = {"end_h_m": held[0], "end_xdot_mps": held[1], "found": False, "strides": None,
+                "status": end.status}
+    if not end:
+        return evidence
+    for strides in START_STRIDES:
+        try:
+            start = solve_start(robot, terrain, float(r.h_des), float(r.xdot_des),
+                                end.solution, strides=strides)
+        except OcpFailed as exc:
+            evidence["status"] = exc.status
+            continue
+        apexes = [float(s["q"][-1][3] + s["q"][-1][0] * math.cos(s["q"][-1][1]))
+                  for s in start.strides]
+        rates = [round(math.degrees(float(s["qdot"][int(np.argmax(s["phase"] != 0))][1])), 1)
+                 for s in start.strides]
+        return {**evidence, "found": True, "strides": strides, "status": start.status,
+                "effort_N2m2s": round(start.effort, 3), "lowest_apex_m": round(min(apexes), 4),
+                "touchdown_leg_rate_deg_s": rates}
+    return evidence
 
 
 def _fall_program(step, touchdowns: list[tuple], apexes: list[tuple]) -> dict:
@@ -599,7 +655,41 @@ def _falls_row(falls: list[dict]) -> ReportRow:
                  "an apex is too short for the flight PD to swing the leg there, and the "
                  "saturated torque pushes the body forward over a leg behind the hip. Target "
                  "shaping cannot lower the apex target below the clearance floor (L plus "
-                 f"{100 * HEIGHT_CLEARANCE_M:g} cm), where these starts already are"))
+                 f"{100 * HEIGHT_CLEARANCE_M:g} cm), where these starts already are. "
+                 + _starts_text(falls)))
+
+
+def _starts_text(falls: list[dict]) -> str:
+    """What the optimal starts (`start` of each fall, _start_evidence) say of the falls."""
+    found = [f for f in falls if f.get("start", {}).get("found")]
+    tried = [f for f in falls if f.get("start", {}).get("found") is not None]
+    if not tried:
+        return "No start was solved (no envelope stride on these grounds to end in)."
+    text = (f"From the run's first apex, the optimal control problem finds strides within "
+            f"τ_max to the nearest stride the envelope holds on that ground at {len(found)} "
+            f"of the {len(tried)} points tried (`start`)")
+    if found:
+        rates = [v for f in found for v in f["start"]["touchdown_leg_rate_deg_s"]]
+        text += (": " + "; ".join(
+            f"{_where_short(f)} to {f['start']['end_h_m']:g} m at "
+            f"{f['start']['end_xdot_mps']:g} m/s in {f['start']['strides']} strides, apex "
+            f"down to {f['start']['lowest_apex_m']:.4f} m" for f in found)
+            + f". Their leg lands with a rate of {max(rates) + 0.0:.0f} to {min(rates):.0f} "
+            "deg/s "
+            "(negative: swinging back, retraction), where the flight PD (5) of xmp2_robust's "
+            "program holds one angle. At these points neither τ_max nor the ground forces "
+            "the fall (the optimum knows the ground; xmp2_robust meets it at the first "
+            "touchdown): it is the controller's")
+    missing = [f for f in tried if not f["start"]["found"]]
+    if missing:
+        text += (". Not found at " + "; ".join(
+            f"{_where_short(f)} ({f['start']['status']})" for f in missing))
+    return text + "."
+
+
+def _where_short(f: dict) -> str:
+    """A fall point in a few words: max λ, h_des (m), ẋ_des (m/s)."""
+    return f"max λ {f['max_lambda']:g}, {f['h_des']:g} m, {f['xdot_des']:g} m/s"
 
 
 def _stride_points(strides: list[dict], describe) -> str:

@@ -124,3 +124,30 @@ def test_two_hops_in_place_land_in_the_first_crater():
     assert tr.resimulation_touchdown_depths[1] == pytest.approx(tr.crater_depths[0], rel=1e-3)
     assert tr.resimulation_defect < SETTINGS.max_resimulation_defect
     assert tr.peak_torque <= ROBOT.tau_max + 1e-6
+
+
+@pytest.mark.slow
+def test_a_start_from_the_apex_a_run_starts_at(steady):
+    """solve_start: from sim.flight_state (leg vertical, at rest relative to the body) to a
+    steady stride, the simulator's open-loop replay landing on it."""
+    end = steady["moderate_0.8"]
+    start = ocp.solve_start(ROBOT, MODERATE, 0.33, 0.6, end, strides=3, settings=SETTINGS)
+    first = flight_state(ROBOT, 0.33, 0.6)
+    assert np.allclose(start.strides[0]["q"][0], first.q, atol=1e-8)
+    assert np.allclose(start.strides[0]["qdot"][0], first.qdot, atol=1e-8)
+    assert np.allclose(start.strides[-1]["qdot"][-1], end.qdot[0], atol=1e-7)
+    assert start.resimulation_defect < SETTINGS.max_resimulation_defect
+    assert start.resimulation_events["touchdown"] == 3
+    assert start.peak_torque <= ROBOT.tau_max + 1e-6
+
+
+def test_a_start_names_its_bad_parameter(steady):
+    end = steady["moderate_0.8"]
+    with pytest.raises(ValueError, match="h_start"):
+        ocp.solve_start(ROBOT, MODERATE, 0.29, 0.6, end, settings=SETTINGS)
+    with pytest.raises(ValueError, match="xdot_start"):
+        ocp.solve_start(ROBOT, MODERATE, 0.33, -0.5, end, settings=SETTINGS)
+    with pytest.raises(ValueError, match="strides"):
+        ocp.solve_start(ROBOT, MODERATE, 0.33, 0.6, end, strides=0, settings=SETTINGS)
+    with pytest.raises(ValueError, match="end"):
+        ocp.solve_start(ROBOT, MODERATE, 0.33, 0.6, "stride", settings=SETTINGS)
