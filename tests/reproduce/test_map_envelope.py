@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from monopod.ocp.feasibility import Envelope
-from monopod.reproduce import map_xmp2, runner
+from monopod.reproduce import map_falls, map_xmp2, runner
 from monopod.sweep import plots
 
 TERRAIN = {"mu_s": 0.6, "mu_c": 0.5, "c_a": 0.2, "n": 1.5}
@@ -130,7 +130,7 @@ def _fall(verdict: str, saturated: bool, reached: float) -> dict:
 
 
 def test_the_falls_row_counts_its_causes():
-    row = map_xmp2._falls_row([_fall("none_found", True, -3.7), _fall("stride", False, 8.5)])
+    row = map_falls.falls_row([_fall("none_found", True, -3.7), _fall("stride", False, 8.5)])
     assert row.ours.startswith("fell at 2 points")
     assert "NOT met. At 1 of the 2 points the stance torque was at its bound" in row.comment
     assert "at 1 the envelope has no stride" in row.comment
@@ -139,5 +139,30 @@ def test_the_falls_row_counts_its_causes():
 
 
 def test_without_a_fall_the_falls_row_is_met():
-    row = map_xmp2._falls_row([])
+    row = map_falls.falls_row([])
     assert (row.ours, row.comment) == ("fell at 0 points", "met")
+
+
+def test_the_nearest_held_stride_is_at_or_below_the_height_and_nearest_in_speed():
+    higher = {**NODES[0], "h_des": 0.36, "intervals_mps": [], "intervals_no_slip_mps": []}
+    envelope = Envelope([NODES[0], higher])
+    row = _rows([(5e4, 1.0, 0.36, 0.0, "fell", False)]).iloc[0]
+    assert map_falls._nearest_held(envelope, row) == (0.31, 0.2)     # the slowest stride
+    row = _rows([(5e4, 1.0, 0.36, 1.1, "fell", False)]).iloc[0]
+    assert map_falls._nearest_held(envelope, row) == (0.31, 0.9)     # the fastest
+    row = _rows([(5e5, 3.0, 0.31, 0.5, "fell", False)]).iloc[0]
+    assert map_falls._nearest_held(Envelope(NODES), row) is None     # no stride there
+
+
+def test_the_falls_row_says_where_a_start_exists():
+    found = {**_fall("none_found", True, -3.7), "start": {
+        "found": True, "end_h_m": 0.31, "end_xdot_mps": 0.7, "strides": 4,
+        "lowest_apex_m": 0.3004, "touchdown_leg_rate_deg_s": [-81.8, -124.1]}}
+    missing = {**_fall("none_found", True, -3.7), "xdot_des": 0.0, "start": {
+        "found": False, "end_h_m": 0.31, "end_xdot_mps": 0.7, "strides": None,
+        "status": "Maximum_Iterations_Exceeded"}}
+    comment = map_falls.falls_row([found, missing]).comment
+    assert "at 1 of the 2 points tried" in comment
+    assert "max λ 3, 0.31 m, 0.4 m/s to 0.31 m at 0.7 m/s in 4 strides" in comment
+    assert "-82 to -124 deg/s" in comment
+    assert "Not found at max λ 3, 0.31 m, 0 m/s (Maximum_Iterations_Exceeded)" in comment
