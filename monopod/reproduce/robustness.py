@@ -39,7 +39,6 @@ from monopod.studies import (
 )
 from monopod.sweep.engine import run_sweep
 from monopod.sweep.point import STATUSES, unreachable_tail
-from monopod.sweep.spec import told_options
 
 CONTROLLERS = ("xmp2", "xmp2_robust", "tracking")
 """The controllers compared (names in monopod.controllers.CONTROLLERS); `run` refuses to
@@ -316,8 +315,7 @@ def nominal_run(controller: str, duration: float) -> dict:
     """
     terrain = make_terrain(NOMINAL_TERRAIN)
     run = closed_loop(controller, terrain, duration=duration, **SET_POINT,
-                      told_terrain=told_options(controller, NOMINAL_TERRAIN,
-                                                terrain).get("terrain"))
+                      told_terrain=terrain)
     scores = next(iter(segment_errors(run).values()))
     return {"fell": run.fell, "accepted": scores["accepted"],
             **{k: scores[k] for k in ("apex_error_m", "speed_error_mps", "settle_gaits")},

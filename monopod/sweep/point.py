@@ -28,7 +28,7 @@ from monopod.sweep.spec import (
     ROBOT_KEYS,
     controller_options,
     sensor_noise,
-    told_options,
+    told_terrain,
 )
 
 STATUSES = ("ok", "fell", "stopped", "error")
@@ -170,7 +170,7 @@ def run_point(kind: str, point: dict, keep_run: bool = False) -> tuple[dict, byt
 def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
     """A closed-loop run of the point (studies.closed_loop), scored as the acceptance does:
     the point's robot (its robot_* values), the controller told the point's told_terrain
-    when it takes one (spec.told_options), its sensor model (spec.sensor_noise) and its
+    when it takes one (spec.told_terrain), its sensor model (spec.sensor_noise) and its
     integrator (SimOptions.solver; without one, SimOptions' default).
 
     Parameters
@@ -200,9 +200,7 @@ def simulate_point(point: dict, keep_run: bool) -> tuple[dict, bytes | None]:
                       duration=point["duration"], robot=robot,
                       controller_robot=robot_for(terrain),
                       options=SimOptions(sensor_noise=noise, **integrator),
-                      told_terrain=told_options(point["controller"],
-                                                point.get("told_terrain", ""),
-                                                terrain).get("terrain"),
+                      told_terrain=told_terrain(point.get("told_terrain", ""), terrain),
                       **controller_options(point))
     scores = next(iter(segment_errors(run).values()))
     status = "fell" if run.fell else ("stopped" if run.error else "ok")

@@ -534,14 +534,14 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
     if "parts_off" in values:
         extra["parts_off"] = ",".join(sorted(filter(None, (
             part.strip() for part in str(values["parts_off"]).split(",")))))
-    told = told_options(point["controller"], extra.get("told_terrain", ""), terrain)
     nominal = robot_for(terrain)
     check = (point["controller"], point["h_des"], point["xdot_des"], nominal.source,
              extra.get("told_terrain", point["terrain"]), extra.get("parts_off", ""))
     if check not in checked:
         try:  # the controller's own checks (e.g. x-MP-II needs the Detailed Model)
             make_controller(point["controller"], nominal,
-                            Targets(point["h_des"], point["xdot_des"]), **told,
+                            Targets(point["h_des"], point["xdot_des"]),
+                            terrain=told_terrain(extra.get("told_terrain", ""), terrain),
                             **controller_options({**point, **extra}))
             checked[check] = None
         except ValueError as exc:
@@ -553,28 +553,23 @@ def _resolve(kind: str, values: dict, label: str, checked: dict) -> dict:
             **({"sample": values["sample"]} if "sample" in values else {})}
 
 
-def told_options(controller: str, told_terrain: str, terrain) -> dict:
-    """The option that tells a controller the terrain, for the controllers that know the
-    terrain model (`told_terrain` in monopod.controllers.CONTROLLERS); {} for the others,
-    which measure the ground.
+def told_terrain(told: str, terrain):
+    """The terrain a controller that knows the terrain model is told (`told_terrain` in
+    monopod.controllers.CONTROLLERS; make_controller hands it to those only): the preset
+    `told` names, or the terrain simulated.
 
     Parameters
     ----------
-    controller : str
-        The controller's name.
-    told_terrain : str
+    told : str
         A preset's name, or '' for the terrain simulated.
     terrain : Terrain
         The terrain simulated.
 
     Returns
     -------
-    dict
-        {"terrain": Terrain} or {}.
+    Terrain
     """
-    if not CONTROLLERS[controller].told_terrain:
-        return {}
-    return {"terrain": make_terrain(told_terrain) if told_terrain else terrain}
+    return make_terrain(told) if told else terrain
 
 
 def _simulated_robot(values: dict, nominal, label: str):

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from monopod import cli
-from monopod.params import SOFT, TABLE4_ROBOT
+from monopod.params import MODERATE, SOFT, TABLE4_ROBOT
 from monopod.sweep import engine, point, spec, study_from_dict
 from monopod.sweep.spec import StudyError
 
@@ -142,7 +142,8 @@ def test_the_extra_keys_reach_the_run():
     noise = spec.sensor_noise(p)
     assert noise.angle_rad == pytest.approx(math.radians(0.2)) and noise.seed == 5
     assert noise.length_m == 0.0
-    assert spec.told_options("xmp2", p["told_terrain"], point.point_terrain(p)) == {}
+    assert spec.told_terrain(p["told_terrain"], point.point_terrain(p)) == MODERATE
+    assert spec.told_terrain("", point.point_terrain(p)) == point.point_terrain(p)
 
 
 def _fake_simulate(p: dict, keep_run: bool):
