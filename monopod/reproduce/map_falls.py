@@ -95,7 +95,7 @@ def _start_evidence(envelope: Envelope | None, r) -> dict:
         apexes = [float(s["q"][-1][3] + s["q"][-1][0] * math.cos(s["q"][-1][1]))
                   for s in start.strides]
         rates = [round(math.degrees(float(s["qdot"][int(np.argmax(s["phase"] != 0))][1])), 1)
-                 for s in start.strides]
+                 + 0.0 for s in start.strides]   # + 0.0: no "-0.0" for a leg at rest
         return {**evidence, "found": True, "strides": strides, "status": start.status,
                 "effort_N2m2s": round(start.effort, 3), "lowest_apex_m": round(min(apexes), 4),
                 "touchdown_leg_rate_deg_s": rates}
@@ -178,7 +178,7 @@ def _starts_text(falls: list[dict]) -> str:
             f"{_where_short(f)} to {f['start']['end_h_m']:g} m at "
             f"{f['start']['end_xdot_mps']:g} m/s in {f['start']['strides']} strides, apex "
             f"down to {f['start']['lowest_apex_m']:.4f} m" for f in found)
-            + f". Their leg lands with a rate of {max(rates) + 0.0:.0f} to {min(rates):.0f} "
+            + f". Their leg lands with a rate of {max(rates):.0f} to {min(rates):.0f} "
             "deg/s "
             "(negative: swinging back, retraction), where the flight PD (5) of xmp2_robust's "
             "program holds one angle. At these points neither τ_max nor the ground forces "
