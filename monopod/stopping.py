@@ -96,5 +96,7 @@ def session(*, restore: bool = True):
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
             _in_session = False
-        else:
+        else:   # ignored at the C level: Python's exit would put SIG_DFL back otherwise
             _finished = True
+            for signum in previous:
+                signal.signal(signum, signal.SIG_IGN)

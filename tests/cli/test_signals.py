@@ -240,3 +240,22 @@ def test_the_stopped_status_is_128_plus_the_signal():
 
     assert stopping.exit_status(signal.SIGINT) == ExitCode.INTERRUPTED == 130
     assert stopping.exit_status(signal.SIGTERM) == ExitCode.TERMINATED == 143
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_after_the_command_ended_is_ignored_to_the_exit(signum):
+    """After a program's session (restore=False) its status is decided: a signal then is
+    ignored, and what the command wrote stands. Ignored at the C level (SIG_IGN): Python's
+    exit puts SIG_DFL back in place of a Python handler, and a Ctrl-C in that window killed
+    a `monopod reproduce` that had written its complete summary (exit -2)."""
+    script = ("import os, signal\n"
+              "from monopod import stopping\n"
+              "with stopping.session(restore=False):\n"
+              "    pass\n"
+              f"print(signal.getsignal({int(signum)}) is signal.SIG_IGN)\n"
+              f"os.kill(os.getpid(), {int(signum)})\n"
+              "print('alive')\n")
+    proc = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True,
+                          text=True, timeout=WAIT_S,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert (proc.returncode, proc.stdout) == (0, "True\nalive\n"), proc.stderr
