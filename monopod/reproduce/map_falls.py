@@ -73,16 +73,17 @@ def _start_evidence(envelope: Envelope | None, r) -> dict:
     leg vertical: sim.flight_state) to the nearest stride the envelope holds on its ground
     (_nearest_held), each on fresh ground, within τ_max: solve_start with START_STRIDES
     strides in turn, the first that solves and re-simulates. `found`, the stride it ends in
-    (m, m/s), the number of strides, IPOPT's last status, the effort (N² m² s), the lowest
-    apex (m) and the leg's rate at each touchdown (deg/s; negative: the leg swings back,
-    retraction); `found` None without an envelope stride to end in."""
+    (m, m/s), the number of strides, IPOPT's status of each number tried (`statuses`), the
+    effort (N² m² s), the lowest apex (m) and the leg's rate at each touchdown (deg/s;
+    negative: the leg swings back, retraction); `found` None without an envelope stride to
+    end in."""
     held = _nearest_held(envelope, r) if envelope is not None else None
     if held is None:
         return {"found": None}
     robot, terrain = TABLE4_ROBOT, make_terrain(None, kg=r.kg, max_lambda=r.max_lambda)
     end = stride_exists(robot, terrain, *held)
     evidence = {"end_h_m": held[0], "end_xdot_mps": held[1], "found": False, "strides": None,
-                "status": end.status}
+                "end_status": end.status, "statuses": {}}
     if not end:
         return evidence
     for strides in START_STRIDES:
@@ -90,13 +91,14 @@ def _start_evidence(envelope: Envelope | None, r) -> dict:
             start = solve_start(robot, terrain, float(r.h_des), float(r.xdot_des),
                                 end.solution, strides=strides)
         except OcpFailed as exc:
-            evidence["status"] = exc.status
+            evidence["statuses"][str(strides)] = exc.status
             continue
+        evidence["statuses"][str(strides)] = start.status
         apexes = [float(s["q"][-1][3] + s["q"][-1][0] * math.cos(s["q"][-1][1]))
                   for s in start.strides]
         rates = [round(math.degrees(float(s["qdot"][int(np.argmax(s["phase"] != 0))][1])), 1)
                  + 0.0 for s in start.strides]   # + 0.0: no "-0.0" for a leg at rest
-        return {**evidence, "found": True, "strides": strides, "status": start.status,
+        return {**evidence, "found": True, "strides": strides,
                 "effort_N2m2s": round(start.effort, 3), "lowest_apex_m": round(min(apexes), 4),
                 "touchdown_leg_rate_deg_s": rates}
     return evidence
@@ -187,7 +189,9 @@ def _starts_text(falls: list[dict]) -> str:
     missing = [f for f in tried if not f["start"]["found"]]
     if missing:
         text += (". Not found at " + "; ".join(
-            f"{_where_short(f)} ({f['start']['status']})" for f in missing))
+            f"{_where_short(f)} (" + (", ".join(
+                f"{n} strides: {status}" for n, status in f["start"]["statuses"].items())
+                or f"no end stride: {f['start']['end_status']}") + ")" for f in missing))
     return text + "."
 
 

@@ -160,9 +160,11 @@ def test_the_falls_row_says_where_a_start_exists():
         "lowest_apex_m": 0.3004, "touchdown_leg_rate_deg_s": [-81.8, -124.1]}}
     missing = {**_fall("none_found", True, -3.7), "xdot_des": 0.0, "start": {
         "found": False, "end_h_m": 0.31, "end_xdot_mps": 0.7, "strides": None,
-        "status": "Maximum_Iterations_Exceeded"}}
+        "end_status": "Solve_Succeeded",
+        "statuses": {"4": "Infeasible_Problem_Detected", "5": "Maximum_Iterations_Exceeded"}}}
     comment = map_falls.falls_row([found, missing]).comment
     assert "at 1 of the 2 points tried" in comment
     assert "max λ 3, 0.31 m, 0.4 m/s to 0.31 m at 0.7 m/s in 4 strides" in comment
     assert "-82 to -124 deg/s" in comment
-    assert "Not found at max λ 3, 0.31 m, 0 m/s (Maximum_Iterations_Exceeded)" in comment
+    assert ("Not found at max λ 3, 0.31 m, 0 m/s (4 strides: Infeasible_Problem_Detected, "
+            "5 strides: Maximum_Iterations_Exceeded)") in comment
