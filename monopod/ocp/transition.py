@@ -316,7 +316,6 @@ def solve_hop_in_place(robot: DetailedModelParams, terrain: Terrain, h_start: fl
     return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
 
 
-
 def solve_start(robot: DetailedModelParams, terrain: Terrain, h_start: float,
                 xdot_start: float, end: StrideSolution, *, strides: int = DEFAULT_STRIDES,
                 settings: OcpSettings | None = None, resimulate_check: bool = True,
@@ -372,15 +371,16 @@ def solve_start(robot: DetailedModelParams, terrain: Terrain, h_start: float,
     nlp = _transition_nlp(robot, settings, (terrain.lambda_r(1) > 1.0,) * strides, functions,
                           False)
     first = flight_state(robot, h_start, xdot_start)
-    guesses, offset = [], 0.0
+    steady, guesses, offset = guess_from_solution(end), [], 0.0
     for _ in range(strides):
-        guesses.append(_shifted(guess_from_solution(end), offset, "start"))
+        guesses.append(_shifted(steady, offset, "start"))
         offset += end.stride_length
     _set_problem(nlp, guesses, terrains, np.concatenate([first.q, first.qdot]),
                  np.concatenate([end.q[0], end.qdot[0]]))
     describe = (f"{strides}-stride start from the apex ({h_start} m, {xdot_start} m/s) to "
                 f"({end.h_des} m, {end.xdot_des} m/s)")
     return _solve(nlp, terrains, robot, settings, resimulate_check, describe)
+
 
 def _transition_nlp(robot, settings, plastic, functions, in_place) -> TransitionNLP:
     """The TransitionNLP of one structure, cached per thread."""
