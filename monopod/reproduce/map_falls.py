@@ -125,8 +125,7 @@ def _fall_program(step, touchdowns: list[tuple], apexes: list[tuple]) -> dict:
 def falls_row(falls: list[dict]) -> ReportRow:
     """Where xmp2_robust falls on the map, and what its programs before the fall show."""
     def where(f: dict) -> str:
-        return (f"k_g {f['kg']:g}, max λ {f['max_lambda']:g}, {f['h_des']:g} m, "
-                f"{f['xdot_des']:g} m/s ({f['envelope_verdict']})")
+        return f"k_g {f['kg']:g}, {_where_short(f)} ({f['envelope_verdict']})"
 
     def programs(f: dict) -> str:
         return "; ".join(

@@ -147,7 +147,6 @@ def run_sweep(study: SweepStudy | str | Path | dict, out: str | Path, *,
         finished = store.finished_keys()
         todo = [(k, p) for k, p in zip(study.keys, study.points, strict=True) if k not in finished]
         skipped = len(study.points) - len(todo)
-        store.mark(done=skipped, complete=False)
         log(f"sweep {study.name!r}: {len(study.points)} points, {skipped} already finished "
             f"in {store.out} (skipped), {len(todo)} to run")
         tasks, run_s, n_workers = 0, 0.0, 0
