@@ -10,12 +10,18 @@ starts more work: a simulation about to start raises KeyboardInterrupt at once, 
 solve does not start and one that returned does not count (`check`). After `finish()` (the
 work is done, the last outputs are being written) a signal no longer stops the command.
 
+Python drops an exception raised where it cannot propagate (a weakref callback, a
+finalizer: "Exception ignored in ..."); a KeyboardInterrupt of a noted signal lost there is
+not reported (`sys.unraisablehook`), and `check` raises it again at the next place where
+work would start, or the command line ends the command as stopped (`stopping`).
+
 Outside a session (monopod used from Python) SIGTERM keeps its default action and each
 simulation handles Ctrl-C on its own, as before.
 """
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -75,26 +81,40 @@ def _handle(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _quiet_lost_stop(report):
+    """An unraisable hook that drops the report of a KeyboardInterrupt once a stop signal
+    is noted (the stop is not lost: `stopping()` still says so) and passes on the rest."""
+    def hook(unraisable) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _received is not None:
+            return
+        report(unraisable)
+    return hook
+
+
 @contextmanager
 def session(*, restore: bool = True):
     """Run a command: SIGINT and SIGTERM (unless ignored, as for a command started in the
     background) note the signal and raise KeyboardInterrupt; the previous handlers are put
     back at the end, unless `restore` is False (the process exits after the command: a
     signal then, its status already decided, is ignored). In the main thread only
-    (elsewhere: no handlers)."""
+    (elsewhere: no handlers); the unraisable hook there stays quiet on a lost stop
+    (module docstring)."""
     global _received, _in_session, _finished
     _received, _in_session, _finished = None, True, False
     previous = {}
+    unraisable = sys.unraisablehook
     if threading.current_thread() is threading.main_thread():
         for signum in STOP_SIGNALS:
             if signal.getsignal(signum) is not signal.SIG_IGN:
                 previous[signum] = signal.signal(signum, _handle)
+        sys.unraisablehook = _quiet_lost_stop(unraisable)
     try:
         yield
     finally:
         if restore:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
+            sys.unraisablehook = unraisable
             _in_session = False
         else:   # ignored at the C level: Python's exit would put SIG_DFL back otherwise
             _finished = True

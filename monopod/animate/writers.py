@@ -19,6 +19,7 @@ from matplotlib import animation
 from matplotlib.figure import Figure
 from PIL import Image
 
+from monopod import stopping
 from monopod.animate.scene import (
     BODY_COLOUR,
     CURSOR_COLOUR,
@@ -146,6 +147,7 @@ def render(scene: Scene, path: Path, fps: float) -> None:
         static = canvas.copy_from_bbox(fig.bbox)
         background, shown = static, None
         for k in range(scene.n_frames):
+            stopping.check()   # a stop signal that an ignored exception did not carry out
             scene.update(k)
             texts = [a.get_text() for a in scene.slow_artists]
             if texts != shown:

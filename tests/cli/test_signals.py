@@ -259,3 +259,43 @@ def test_a_signal_after_the_command_ended_is_ignored_to_the_exit(signum):
                           text=True, timeout=WAIT_S,
                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert (proc.returncode, proc.stdout) == (0, "True\nalive\n"), proc.stderr
+
+
+def test_a_stop_lost_in_an_ignored_exception_is_quiet_and_still_stops():
+    """A SIGINT whose KeyboardInterrupt Python drops (raised in a weakref callback, as in
+    importlib's module locks: "Exception ignored in ...") is noted, reported by no
+    traceback, and `check` raises it at the next place where work would start."""
+    script = ("import os, signal, weakref\n"
+              "from monopod import stopping\n"
+              "class Lock: pass\n"
+              "def callback(ref):\n"
+              "    os.kill(os.getpid(), signal.SIGINT)\n"
+              "    sum(range(100000))   # the handler runs here, inside the callback\n"
+              "with stopping.session():\n"
+              "    lock = Lock()\n"
+              "    ref = weakref.ref(lock, callback)\n"
+              "    del lock\n"
+              "    print('noted', stopping.received() == signal.SIGINT)\n"
+              "    try:\n"
+              "        stopping.check()\n"
+              "    except KeyboardInterrupt:\n"
+              "        print('stopped')\n")
+    proc = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True,
+                          text=True, timeout=WAIT_S,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert (proc.returncode, proc.stdout, proc.stderr) == (0, "noted True\nstopped\n", "")
+
+
+def test_a_command_whose_stop_was_lost_exits_as_stopped(monkeypatch, capsys):
+    """A command that returns although a stop signal was noted during it (its
+    KeyboardInterrupt dropped by Python) exits as stopped, not 0."""
+    from monopod import cli, stopping
+    from monopod.cli.common import ExitCode
+
+    def lost_stop(args):
+        stopping.note(signal.SIGINT)
+        return 0
+
+    monkeypatch.setitem(cli.HANDLERS, "demo", lost_stop)
+    assert cli.main(["demo"]) == ExitCode.INTERRUPTED
+    assert "monopod demo: interrupted" in capsys.readouterr().err
