@@ -91,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     if result.failure is not None:
         print(f"compare: the optimisation FAILED (IPOPT status {result.failure.status}): "
               f"{result.failure}")
-        failure_report(result.failure, robot, terrain, args.h_des, args.xdot_des)
+        failure_report(result.failure, robot, terrain, args.h_des, args.xdot_des,
+                       max_iterations=args.max_iterations)
         return ExitCode.OPTIMISATION_FAILED
     return ExitCode.OK

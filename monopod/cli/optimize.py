@@ -53,7 +53,8 @@ def add_budget_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
-                   guess: str = "auto", log=print) -> None:
+                   guess: str = "auto", max_iterations: int | None = None,
+                   log=print) -> None:
     """What failed and what to do next: the cause with its evidence, the nearest set points
     on the ground where a stride exists (the envelope table ENVELOPE_TABLE when it covers the
     ground, else a short scan) and the option that raises the budget.
@@ -66,6 +67,8 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
         The failed set point (apex height in m, speed in m/s).
     guess : str
         The route asked for.
+    max_iterations : int, optional
+        The route budget given (--max-iterations; None: the route's default).
     log : callable
         Prints one line.
     """
@@ -85,8 +88,9 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
             f"h_des {s.h_des:g} m, xdot_des {s.xdot_des:g} m/s ({s.source})" for s in nearby))
     else:
         log("  no stride found nearby either (a short scan; not found is not proven absent)")
-    advice = {"budget": f"raise the budget: --max-iterations N (now "
-                        f"{AUTO_BUDGET_ITERATIONS if guess == 'auto' else 'none'}), or "
+    budget = max_iterations if max_iterations is not None else (
+        AUTO_BUDGET_ITERATIONS if guess == "auto" else "none")
+    advice = {"budget": f"raise the budget: --max-iterations N (now {budget}), or "
                         f"--guess crude (up to {OcpSettings().max_iter} iterations per solve)",
               "iteration_limit": f"give each solve more iterations: --guess crude (up to "
                                  f"{OcpSettings().max_iter} per solve), with --max-iterations "
@@ -216,7 +220,8 @@ def run(args: argparse.Namespace) -> int:
     except OcpFailed as exc:
         print(f"optimize: FAILED (IPOPT status {exc.status}): {exc}")
         failure_report(exc, robot, terrain, args.h_des, args.xdot_des,
-                       guess=args.guess if args.guess in ("auto", "crude") else "auto")
+                       guess=args.guess if args.guess in ("auto", "crude") else "auto",
+                       max_iterations=args.max_iterations)
         return ExitCode.OPTIMISATION_FAILED
     unit = OBJECTIVE_UNITS[args.objective]
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s "

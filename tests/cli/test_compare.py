@@ -68,16 +68,16 @@ def test_an_interrupt_is_130(monkeypatch):
 def test_the_reported_terrain_gives_the_controllers_row_and_says_why_no_optimum(tmp_path,
                                                                                  capsys):
     """The report's ground (k_g 1e5, μ 0.5/0.4, max λ 2.5) at 0.34 m and 0.6 m/s: route auto
-    finds no stride within its budget of 600 iterations (the replay and the spring-mass
-    stride each stop at 300), so the exit status is 4; xmp2_robust's row is there, with its
-    effort, and without a ratio, since its apex stays below the set point."""
+    finds no stride within a budget of 100 iterations (the first route, the replay, spends
+    it), so the exit status is 4 and the advice names that budget; xmp2_robust's row is
+    there, with its effort, and without a ratio, since its apex stays below the set point."""
     out = tmp_path / "compare.json"
     code = cli.main(["compare", "--terrain", "kg=100000,mu_s=0.5,mu_c=0.4,max_lambda=2.5",
                      "--h-des", "0.34", "--xdot-des", "0.6", "--controllers", "xmp2_robust",
-                     "--json", str(out)])
+                     "--max-iterations", "100", "--json", str(out)])
     assert code == 4
     printed = capsys.readouterr().out
-    assert "cause: budget" in printed and "--max-iterations" in printed
+    assert "cause: budget" in printed and "--max-iterations N (now 100)" in printed
     robust = json.loads(out.read_text())["rows"][1]
     assert robust["name"] == "xmp2_robust" and not robust["fell"]
     assert robust["effort_N2m2s"] > 0 and robust["ratio"] is None and not robust["held"]

@@ -90,3 +90,17 @@ def test_help_lists_every_route_and_the_budgets_of_the_code(capsys):
     assert f"default with auto: {stride.AUTO_BUDGET_ITERATIONS}" in text
     assert f"stopping after {stride.AUTO_SOLVE_ITERATIONS}" in text
     assert "not seconds" in text
+
+
+@pytest.mark.parametrize("argv", [["optimize", "--terrain", "soft"],
+                                  ["compare", "--duration", "1"]])
+def test_the_advice_quotes_the_budget_given(failing, monkeypatch, capsys, argv):
+    """With --max-iterations N the advice to raise the budget names N, not the default."""
+    from monopod import comparison
+    from monopod.ocp import nearest
+
+    monkeypatch.setattr(comparison, "solve_stride", ocp.solve_stride)   # the spent budget
+    monkeypatch.setattr(nearest, "nearest_strides", lambda *args, **kwargs: [])
+    assert cli.main([*argv, "--h-des", "0.33", "--xdot-des", "0.8",
+                     "--max-iterations", "150"]) == 4
+    assert "next: raise the budget: --max-iterations N (now 150)" in capsys.readouterr().out
