@@ -43,6 +43,8 @@ ENERGY_FIELDS = ("ground_work_normal", "ground_work_tangential", "leg_damping_st
                  "actuator_work_flight", "actuator_work_stance")
 """The StanceMeasurement's work integrals (J), each given its own error of σ energy_j."""
 MAX_SEED = 2**63 - 1
+"""The largest seed (an int64, as numpy's generators take it): of the sensor model and of a
+study's [random] draws."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -83,7 +83,7 @@ from monopod.ocp.envelope import format_held_gaits, parse_held_gaits
 from monopod.ocp.problem import validate as validate_stride_problem
 from monopod.params import TABLE3_TERRAINS, TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.sim.events import SOLVERS
-from monopod.sim.sensors import SensorNoise
+from monopod.sim.sensors import MAX_SEED, SensorNoise
 from monopod.studies import robot_for
 
 KINDS = ("simulate", "optimize", "envelope")
@@ -166,7 +166,6 @@ INTEGER_KEYS = ("sensor_seed", "sample")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal")
 RANDOM_KEYS = ("samples", "seed")
 MAX_SAMPLES = 1_000_000
-MAX_SEED = 2**63 - 1
 MAX_TRUNCATION_TRIES = 1000
 
 INPUT_COLUMNS = {
