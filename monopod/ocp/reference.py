@@ -15,9 +15,9 @@ that know the terrain take (RegisteredController.told_terrain).
 The cache (under $MONOPOD_CACHE, beside the compiled generated functions, so a new model
 starts a new cache): per node (robot, terrain, h_des) a folder, named by a hash of them;
 in it per speed and solver settings the stride (StrideSolution.save), or a note that none
-was found, and per gain design the gains. The cache only memoizes: the stride of a set
-point is a function of (robot, terrain, h_des, speed, settings) alone, whatever the cache
-holds (planned_stride):
+was found, stride_exists' verdict (stride_verdict), and per gain design the gains. The
+cache only memoizes: the stride of a set point is a function of (robot, terrain, h_des,
+speed, settings) alone, whatever the cache holds (planned_stride):
 
 - first as monopod.ocp.stride_exists solves it (the 'auto' routes, the foot sticking first,
   then sliding: the envelope's order);
@@ -152,24 +152,65 @@ def planned_stride(robot: DetailedModelParams, terrain: Terrain, h_des: float,
     NoReference
         No stride found (the failure is cached too).
     """
-    folder = node_folder(robot, terrain, h_des, cache)
-    path = folder / f"{_speed_name(xdot_des)}.npz"
+    path = _stride_path(robot, terrain, h_des, xdot_des, cache)
     failed = path.with_suffix(".failed.json")
     if not path.is_file():
         if failed.is_file():
             raise NoReference(json.loads(failed.read_text())["message"])
-        solution = _solve(robot, terrain, h_des, xdot_des, cache)
-        if solution is None:
-            message = (f"tracking: no stride found at h_des {h_des} m, xdot_des {xdot_des} "
-                       f"m/s on {terrain.name} (k_g {terrain.k_g:g})")
-            _write_atomically(failed, lambda tmp: Path(tmp).write_text(
-                json.dumps({"message": message})))
-            raise NoReference(message)
-        _write_atomically(path, lambda tmp: solution.save(open(tmp, "wb")))
+        exists, _ = stride_verdict(robot, terrain, h_des, xdot_des, cache=cache)
+        if not exists:   # stride_verdict saved the stride it found
+            solution = _chained(robot, terrain, h_des, xdot_des, cache)
+            if solution is None:
+                message = (f"tracking: no stride found at h_des {h_des} m, xdot_des "
+                           f"{xdot_des} m/s on {terrain.name} (k_g {terrain.k_g:g})")
+                _write_atomically(failed, lambda tmp: Path(tmp).write_text(
+                    json.dumps({"message": message})))
+                raise NoReference(message)
+            _write_atomically(path, lambda tmp: solution.save(open(tmp, "wb")))
     with np.load(path, allow_pickle=False) as data:
         stride = {k: data[k] for k in data.files}
     stride["file"] = path
     return stride
+
+
+def stride_verdict(robot: DetailedModelParams, terrain: Terrain, h_des: float,
+                   xdot_des: float, *, cache: Path | None = None) -> tuple[bool, str]:
+    """monopod.ocp.stride_exists' answer at the set point, from the cache or solved and then
+    cached: whether a stride exists and IPOPT's status. The stride it finds is the set
+    point's planned stride (planned_stride reads it from the cache), so a caller that asks
+    both solves the set point once.
+
+    Parameters
+    ----------
+    robot, terrain : DetailedModelParams, Terrain
+        The robot and the compliant ground.
+    h_des, xdot_des : float
+        Apex height (m), mean forward speed (m/s).
+    cache : Path, optional
+        The cache's root (default functions.cache_dir() / CACHE_FOLDER).
+
+    Returns
+    -------
+    exists : bool
+    status : str
+        As StrideExistence's.
+    """
+    path = _stride_path(robot, terrain, h_des, xdot_des, cache)
+    verdict = path.with_suffix(".exists.json")
+    if verdict.is_file():
+        record = json.loads(verdict.read_text())
+        return record["exists"], record["status"]
+    found = stride_exists(robot, terrain, h_des, xdot_des)
+    if found and not path.is_file():
+        _write_atomically(path, lambda tmp: found.solution.save(open(tmp, "wb")))
+    _write_atomically(verdict, lambda tmp: Path(tmp).write_text(json.dumps(
+        {"exists": bool(found.exists), "status": found.status})))
+    return bool(found.exists), found.status
+
+
+def _stride_path(robot, terrain, h_des: float, xdot_des: float, cache: Path | None) -> Path:
+    """The cached planned stride of a set point (.npz; its notes share the name)."""
+    return node_folder(robot, terrain, h_des, cache) / f"{_speed_name(xdot_des)}.npz"
 
 
 def chain_speed(xdot_des: float) -> float | None:
@@ -186,12 +227,9 @@ def chain_speed(xdot_des: float) -> float | None:
     return round(grid * CHAIN_STEP_MPS, 6)
 
 
-def _solve(robot, terrain, h_des, xdot_des, cache: Path | None):
-    """stride_exists, else the chain: warm-started from planned_stride at chain_speed
-    (None when neither finds a stride)."""
-    found = stride_exists(robot, terrain, h_des, xdot_des)
-    if found:
-        return found.solution
+def _chained(robot, terrain, h_des, xdot_des, cache: Path | None):
+    """Where stride_exists finds none, the chain: warm-started from planned_stride at
+    chain_speed (None when it finds no stride either)."""
     toward = chain_speed(xdot_des)
     if toward is None:
         return None

@@ -28,8 +28,7 @@ from monopod.animate import animate_run
 from monopod.controllers.xmp2_robust import RobustParts
 from monopod.ocp import NoReference, OcpFailed, planned_stride, solve_stride
 from monopod.ocp.envelope import ENVELOPE_RESOLUTION_MPS
-from monopod.ocp.feasibility import stride_exists
-from monopod.ocp.reference import chain_speed
+from monopod.ocp.reference import chain_speed, stride_verdict
 from monopod.ocp.stride import AUTO_ROUTE_SETTINGS
 from monopod.params import TABLE4_ROBOT
 from monopod.reproduce.common import ACCEPTANCE, fmt_errors, summary_entry
@@ -209,7 +208,8 @@ def _saturated(run) -> int:
 def _strides_found(run) -> dict[str, dict]:
     """Per segment: `stride_found` (a periodic stride with |τ| ≤ τ_max solved at the
     segment's terrain and set point, monopod.ocp.stride_exists: without slip, then with
-    it), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
+    it; asked through the tracking cache, ocp.reference.stride_verdict, whose stride tracking
+    then plans with), `ocp_status` (IPOPT's), `held_by_controller` (the controller held the
     set point itself, unshaped and without falling, over the segment's last TAIL_GAITS
     gaits, apex height and mean speed: a gait of its own exists) and `unreachable_gaits`
     (gaits whose program the controller flagged unreachable)."""
@@ -222,8 +222,8 @@ def _strides_found(run) -> dict[str, dict]:
                 and not any(r["unreachable"] for r in tail)
                 and all(abs(r["apex_height_m"] - seg.h_des) < APEX_TOLERANCE_M
                         and speed_within(r, seg.xdot_des) for r in tail))
-        stride = stride_exists(TABLE4_ROBOT, seg.terrain, seg.h_des, seg.xdot_des)
-        out[seg.key] = {"stride_found": stride.exists, "ocp_status": stride.status,
+        exists, status = stride_verdict(TABLE4_ROBOT, seg.terrain, seg.h_des, seg.xdot_des)
+        out[seg.key] = {"stride_found": exists, "ocp_status": status,
                         "held_by_controller": held,
                         "unreachable_gaits": sum(bool(r["unreachable"]) for r in mine)}
     return out

@@ -54,7 +54,7 @@ def test_the_cache_is_keyed_by_the_ground_not_its_name(tmp_path):
 
 
 class NotFound:
-    exists, solution = False, None
+    exists, solution, status = False, None, "Infeasible_Problem_Detected"
 
     def __bool__(self):
         return False
@@ -68,6 +68,31 @@ def test_without_a_stride_the_failure_is_cached(tmp_path, monkeypatch):
             reference.planned_stride(TABLE4_ROBOT, SOFT, 0.33, 0.8, cache=tmp_path)
     # 0.8 m/s, then the chain's speeds 0.9, 1.0 and the anchor 1.1 m/s, each once
     assert [a[3] for a in calls] == [0.8, 0.9, 1.0, 1.1]
+
+
+def test_the_verdict_is_cached_with_the_stride_the_planner_then_reads(tmp_path, monkeypatch):
+    """stride_verdict and planned_stride at one set point solve it once between them, and
+    the planned stride is the one planned from an empty cache."""
+    calls, real = [], reference.stride_exists
+    monkeypatch.setattr(reference, "stride_exists",
+                        lambda *a, **k: calls.append(a[3]) or real(*a, **k))
+    verdict = reference.stride_verdict(TABLE4_ROBOT, SOFT, 0.34, 0.8, cache=tmp_path / "a")
+    assert verdict == (True, "Solve_Succeeded")
+    planned = reference.planned_stride(TABLE4_ROBOT, SOFT, 0.34, 0.8, cache=tmp_path / "a")
+    assert reference.stride_verdict(TABLE4_ROBOT, SOFT, 0.34, 0.8, cache=tmp_path / "a") == verdict
+    assert calls == [0.8]
+    alone = reference.planned_stride(TABLE4_ROBOT, SOFT, 0.34, 0.8, cache=tmp_path / "b")
+    for key in ("t", "q", "torque", "effort"):
+        np.testing.assert_array_equal(planned[key], alone[key], err_msg=key)
+
+
+def test_a_verdict_without_a_stride_is_cached_too(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(reference, "stride_exists", lambda *a, **k: calls.append(a) or NotFound())
+    for _ in range(2):
+        assert reference.stride_verdict(TABLE4_ROBOT, SOFT, 0.33, 0.8, cache=tmp_path) == (
+            False, "Infeasible_Problem_Detected")
+    assert len(calls) == 1
 
 
 @pytest.mark.parametrize("xdot, expected", [
@@ -95,7 +120,7 @@ def fake_solver(monkeypatch, direct_speeds):
     calls = []
 
     class Found:
-        exists = True
+        exists, status = True, "Solve_Succeeded"
 
         def __init__(self, xdot):
             self.solution = Stride(xdot, "direct")
