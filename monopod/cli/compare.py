@@ -13,7 +13,7 @@ from monopod.cli.common import (
     terrain_arg,
     wrap,
 )
-from monopod.cli.optimize import add_budget_argument, failure_report
+from monopod.cli.optimize import add_budget_argument, failure_report, route_bar
 from monopod.comparison import COMPARE_DURATION_S, OPTIMUM
 from monopod.controllers import CONTROLLERS
 from monopod.studies import APEX_TOLERANCE_M, SETTLE_GAITS, SPEED_TOLERANCE_MPS, TAIL_GAITS
@@ -78,8 +78,10 @@ def run(args: argparse.Namespace) -> int:
     output_path(args.json, (".json",), "--json")
     robot, terrain = TABLE4_ROBOT, args.terrain
     validate(robot, terrain, args.h_des, args.xdot_des, "effort")
-    result = compare(robot, terrain, args.h_des, args.xdot_des, controllers=args.controllers,
-                     duration=args.duration, max_iterations=args.max_iterations)
+    with route_bar():
+        result = compare(robot, terrain, args.h_des, args.xdot_des,
+                         controllers=args.controllers, duration=args.duration,
+                         max_iterations=args.max_iterations)
     print(f"terrain {terrain.name}, h_des {args.h_des} m, xdot_des {args.xdot_des} m/s; "
           f"effort per stride ∫τ² dt, ratio to the {OPTIMUM} stride where the set point is "
           "held; mean: the mean forward speed over the stride (judged), apex: the speed at "

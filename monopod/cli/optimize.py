@@ -82,7 +82,9 @@ def failure_report(exc, robot, terrain, h_des: float, xdot_des: float, *,
           f"{'the envelope table, else ' if table else ''}a short scan: {SCAN_ITERATIONS} "
           f"IPOPT iterations per set point, {SCAN_BUDGET_ITERATIONS} in all)...",
           file=sys.stderr, flush=True)
-    nearby = nearest_strides(robot, terrain, h_des, xdot_des, envelope=table)
+    with scan_bar() as progress:
+        nearby = nearest_strides(robot, terrain, h_des, xdot_des, envelope=table,
+                                 progress=progress)
     if nearby:
         log("  a stride exists nearby at: " + "; ".join(
             f"h_des {s.h_des:g} m, xdot_des {s.xdot_des:g} m/s ({s.source})" for s in nearby))
@@ -210,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
         return 4
     guess = reference.guess if args.guess == "xmp2" else args.guess
     try:
-        with _route_bar():
+        with route_bar():
             solution = solve_stride(robot, terrain, args.h_des, args.xdot_des,
                                     objective=args.objective, guess=guess,
                                     allow_slip=args.allow_slip, speed=args.speed,
@@ -280,9 +282,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 @contextmanager
-def _route_bar():
+def route_bar():
     """A tqdm bar on stderr (a terminal only; shown after a second): the routes started,
-    the current one's name, the time spent."""
+    the current one's name, the time spent (optimize, compare)."""
     from monopod.ocp.stride import reporting_routes
 
     if not sys.stderr.isatty():
@@ -290,9 +292,26 @@ def _route_bar():
         return
     from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
     with tqdm(unit="route", delay=1.0, file=sys.stderr,
-              bar_format="{desc}: {n} route(s) started, {elapsed}") as bar:
+              bar_format="{desc}{n} route(s) started, {elapsed}") as bar:
         def started(name: str) -> None:
             bar.set_description(f"route {name}", refresh=False)
             bar.update(1)
         with reporting_routes(started):
             yield
+
+
+@contextmanager
+def scan_bar():
+    """A tqdm bar on stderr (a terminal only; shown after a second) over the scan for the
+    nearest strides: yields nearest_strides' `progress` callback (None off a terminal)."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+    with tqdm(unit="set point", delay=1.0, file=sys.stderr,
+              bar_format="{desc}{n} set point(s) started, {elapsed}") as bar:
+        def scanning(set_point: tuple[float, float]) -> None:
+            bar.set_description(f"scan h_des {set_point[0]:g} m, xdot_des {set_point[1]:g} "
+                                "m/s", refresh=False)
+            bar.update(1)
+        yield scanning

@@ -104,3 +104,34 @@ def test_the_advice_quotes_the_budget_given(failing, monkeypatch, capsys, argv):
     assert cli.main([*argv, "--h-des", "0.33", "--xdot-des", "0.8",
                      "--max-iterations", "150"]) == 4
     assert "next: raise the budget: --max-iterations N (now 150)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_the_scan_for_nearby_strides_has_a_bar_on_a_terminal(monkeypatch, terminal):
+    """On a terminal the scan gets a bar's callback (it may take a minute), else none."""
+    import io
+    import sys
+
+    from monopod.cli.optimize import failure_report
+    from monopod.ocp import nearest
+    from monopod.params import SOFT, TABLE4_ROBOT
+
+    given = []
+
+    def scan(*args, progress=None, **kwargs):
+        given.append(progress)
+        for set_point in ((0.33, 0.7), (0.33, 0.9)):
+            if progress is not None:
+                progress(set_point)
+        return []
+
+    class Stream(io.StringIO):
+        def isatty(self):
+            return terminal
+
+    monkeypatch.setattr(nearest, "nearest_strides", scan)
+    monkeypatch.setattr(sys, "stderr", Stream())
+    failed = ocp.OcpFailed("every route failed", "Maximum_Iterations_Exceeded", 300, 9.0,
+                           attempts=SPENT)
+    failure_report(failed, TABLE4_ROBOT, SOFT, 0.33, 0.8, log=lambda line: None)
+    assert len(given) == 1 and callable(given[0]) is terminal
