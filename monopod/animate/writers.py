@@ -10,6 +10,7 @@ the blitted canvas as it is.
 from __future__ import annotations
 
 import base64
+import sys
 from io import BytesIO
 from pathlib import Path
 
@@ -116,8 +117,9 @@ def check_path(path: str | Path) -> Path:
 
 
 def render(scene: Scene, path: Path, fps: float) -> None:
-    """Write the scene's frames to path (.gif, .mp4 or .html), blitted; an interrupted
-    render still finishes the file with the frames so far.
+    """Write the scene's frames to path (.gif, .mp4 or .html), blitted, with a bar of the
+    frames drawn on a terminal's stderr; an interrupted render still finishes the file with
+    the frames so far.
 
     Parameters
     ----------
@@ -146,7 +148,10 @@ def render(scene: Scene, path: Path, fps: float) -> None:
         canvas.draw()   # after the writer's setup, which may round the figure to even pixels
         static = canvas.copy_from_bbox(fig.bbox)
         background, shown = static, None
-        for k in range(scene.n_frames):
+        from tqdm import tqdm  # only when a render runs: importing monopod skips it
+        frames = tqdm(range(scene.n_frames), unit="frame", delay=1.0, file=sys.stderr,
+                      disable=not sys.stderr.isatty(), desc=f"{path.name}")
+        for k in frames:
             stopping.check()   # a stop signal that an ignored exception did not carry out
             scene.update(k)
             texts = [a.get_text() for a in scene.slow_artists]
