@@ -291,8 +291,17 @@ SECTION_MODULES = ("detailed_model", "simple_model", "terrain", "xmp2", "mp")
 
 
 def derive_sections() -> list[Section]:
-    """Run every derivation module's derive(), in a fixed order."""
-    return [importlib.import_module(f"derive.{name}").derive() for name in SECTION_MODULES]
+    """Run every derivation module's derive(), in a fixed order, with a bar of the sections
+    on a terminal's stderr (about 15 s in all)."""
+    from tqdm import tqdm
+
+    sections = []
+    bar = tqdm(SECTION_MODULES, unit="section", delay=1.0, file=sys.stderr,
+               disable=not sys.stderr.isatty())
+    for name in bar:
+        bar.set_description(f"derive {name}", refresh=False)
+        sections.append(importlib.import_module(f"derive.{name}").derive())
+    return sections
 
 
 @dataclass
