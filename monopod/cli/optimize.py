@@ -283,35 +283,37 @@ def run(args: argparse.Namespace) -> int:
 
 @contextmanager
 def route_bar():
-    """A tqdm bar on stderr (a terminal only; shown after a second): the routes started,
-    the current one's name, the time spent (optimize, compare)."""
+    """A tqdm bar on stderr (a terminal only): the routes started, the current one's name,
+    the time spent (optimize, compare). Drawn when a route starts (a bar that waited for
+    its second update would stay hidden through a single long route)."""
     from monopod.ocp.stride import reporting_routes
 
     if not sys.stderr.isatty():
         yield
         return
     from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
-    with tqdm(unit="route", delay=1.0, file=sys.stderr,
+    with tqdm(unit="route", file=sys.stderr,
               bar_format="{desc}{n} route(s) started, {elapsed}") as bar:
         def started(name: str) -> None:
-            bar.set_description(f"route {name}", refresh=False)
             bar.update(1)
+            bar.set_description(f"route {name}")   # redrawn now, with the count
         with reporting_routes(started):
             yield
 
 
 @contextmanager
 def scan_bar():
-    """A tqdm bar on stderr (a terminal only; shown after a second) over the scan for the
-    nearest strides: yields nearest_strides' `progress` callback (None off a terminal)."""
+    """A tqdm bar on stderr (a terminal only) over the scan for the nearest strides, drawn
+    as each set point starts: yields nearest_strides' `progress` callback (None off a
+    terminal)."""
     if not sys.stderr.isatty():
         yield None
         return
     from tqdm import tqdm
-    with tqdm(unit="set point", delay=1.0, file=sys.stderr,
+    with tqdm(unit="set point", file=sys.stderr,
               bar_format="{desc}{n} set point(s) started, {elapsed}") as bar:
         def scanning(set_point: tuple[float, float]) -> None:
-            bar.set_description(f"scan h_des {set_point[0]:g} m, xdot_des {set_point[1]:g} "
-                                "m/s", refresh=False)
             bar.update(1)
+            bar.set_description(f"scan h_des {set_point[0]:g} m, xdot_des {set_point[1]:g} "
+                                "m/s")
         yield scanning
