@@ -9,3 +9,14 @@ import pytest
 
 # assertions inside the shared helpers report their values as the tests' own do
 pytest.register_assert_rewrite("tests.helpers")
+
+LONGEST_FIRST = ("tests/reproduce/test_committed_fig12.py",)
+"""The suite's longest file (minutes, `pytest --durations`), collected first: the workers of
+`make test-all` (-n 2 --dist loadfile) take whole files in collection order, so it runs on
+one worker while the other takes the rest, instead of starting half-way and running on alone
+at the end."""
+
+
+def pytest_collection_modifyitems(session, config, items):
+    first = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: first.get(item.nodeid.split("::")[0], len(first)))
