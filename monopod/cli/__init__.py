@@ -101,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 args = build_parser().parse_args(argv)
             status = _run(args)
-            stopping.check()   # a stop the handler's KeyboardInterrupt did not carry out
+            if status not in (ExitCode.INTERRUPTED, ExitCode.TERMINATED):
+                stopping.check()   # a stop the handler's KeyboardInterrupt did not carry out
         except KeyboardInterrupt:
             print(f"monopod {command}: interrupted", file=sys.stderr)
             status = stopped_status()

@@ -299,3 +299,17 @@ def test_a_command_whose_stop_was_lost_exits_as_stopped(monkeypatch, capsys):
     monkeypatch.setitem(cli.HANDLERS, "demo", lost_stop)
     assert cli.main(["demo"]) == ExitCode.INTERRUPTED
     assert "monopod demo: interrupted" in capsys.readouterr().err
+
+
+def test_a_command_that_reported_its_stop_is_not_reported_twice(monkeypatch, capsys):
+    from monopod import cli, stopping
+    from monopod.cli.common import ExitCode
+
+    def reported_stop(args):
+        stopping.note(signal.SIGINT)
+        print("monopod demo: interrupted at t = 1.000000 s", file=sys.stderr)
+        return ExitCode.INTERRUPTED
+
+    monkeypatch.setitem(cli.HANDLERS, "demo", reported_stop)
+    assert cli.main(["demo"]) == ExitCode.INTERRUPTED
+    assert capsys.readouterr().err.count("interrupted") == 1
