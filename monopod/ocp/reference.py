@@ -182,12 +182,8 @@ def stride_verdict(robot: DetailedModelParams, terrain: Terrain, h_des: float,
 
     Parameters
     ----------
-    robot, terrain : DetailedModelParams, Terrain
-        The robot and the compliant ground.
-    h_des, xdot_des : float
-        Apex height (m), mean forward speed (m/s).
-    cache : Path, optional
-        The cache's root (default functions.cache_dir() / CACHE_FOLDER).
+    robot, terrain, h_des, xdot_des, cache :
+        As planned_stride (apex height m, mean forward speed m/s).
 
     Returns
     -------
