@@ -10,7 +10,7 @@ from monopod.cli.common import (
     stopped_status,
     wrap,
 )
-from monopod.sweep.spec import EXTRA_KEYS, KIND_KEYS, KINDS, POINT_KEYS
+from monopod.sweep.keys import EXTRA_KEYS, KIND_KEYS, KINDS, POINT_KEYS
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

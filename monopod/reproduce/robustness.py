@@ -57,7 +57,7 @@ GROUND_DRAWS = {
     "mu_c": {"scale_with": "mu_s"},
     "max_lambda": {"dist": "uniform", "low": 1.0, "high": 3.0},
 }
-"""The [random] laws of the ground (monopod.sweep.spec.random_spec), about the soft ground."""
+"""The [random] laws of the ground (monopod.sweep.draws.random_spec), about the soft ground."""
 SENSOR_NOISE = {"sensor_length_m": 1e-3, "sensor_speed_mps": 0.01, "sensor_angle_deg": 0.2}
 """σ of the sensor noise (sweep point keys): lengths and positions 1 mm, linear rates
 0.01 m/s, the leg angle 0.2°; the leg's rate, the work integrals and the clock are exact."""

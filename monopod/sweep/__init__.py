@@ -4,8 +4,9 @@
     outcome = sweep("study.toml", out="runs/soft")      # or a dict, or spec.SweepStudy
     outcome.table                                       # one row per point (pandas)
 
-spec: study files and their checks; point: one point, run in a worker; engine: the dask
-engine; store: the Parquet store and resume; plots: maps of a metric over two inputs.
+spec: study files and their checks (keys: what a point may set; draws: the [random] table);
+point: one point, run in a worker; engine: the dask engine; store: the Parquet store and
+resume; plots: maps of a metric over two inputs.
 A script that starts the default local cluster needs the `if __name__ == "__main__":` guard
 (its worker processes are spawned and import the main module).
 """
@@ -13,7 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from monopod.sweep.spec import StudyError, SweepStudy, load_study, parse_study, study_from_dict
+from monopod.sweep.keys import StudyError
+from monopod.sweep.spec import SweepStudy, load_study, parse_study, study_from_dict
 
 
 def sweep(study: SweepStudy | str | Path | dict, out: str | Path, *, client=None,

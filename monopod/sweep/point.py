@@ -23,13 +23,8 @@ from monopod.ocp.envelope import EnvelopePoint, crude_checks, parse_held_gaits, 
 from monopod.params import TABLE4_ROBOT, TERRAIN_PRESETS, make_terrain
 from monopod.sim import SimOptions
 from monopod.studies import TAIL_GAITS, closed_loop, robot_for, segment_errors
-from monopod.sweep.spec import (
-    EXTRA_DEFAULTS,
-    ROBOT_KEYS,
-    controller_options,
-    sensor_noise,
-    told_terrain,
-)
+from monopod.sweep.keys import EXTRA_DEFAULTS, ROBOT_KEYS
+from monopod.sweep.spec import controller_options, sensor_noise, told_terrain
 
 STATUSES = ("ok", "fell", "stopped", "error")
 """ok: ran to the end (simulate), IPOPT solved (optimize) or the speed search ended
@@ -62,7 +57,7 @@ def point_terrain(point: dict):
 
 def point_robot(point: dict, terrain):
     """The robot of a resolved simulate or optimize point: `robot_for` its terrain with the
-    point's robot_* values (spec.ROBOT_KEYS; kg, m, Nm, ...).
+    point's robot_* values (keys.ROBOT_KEYS; kg, m, Nm, ...).
 
     Parameters
     ----------

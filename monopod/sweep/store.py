@@ -38,7 +38,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from monopod.results import replace_file
-from monopod.sweep.spec import FLAG_KEYS, INPUT_COLUMNS, INTEGER_KEYS, TEXT_KEYS, SweepStudy
+from monopod.sweep.keys import FLAG_KEYS, INPUT_COLUMNS, INTEGER_KEYS, TEXT_KEYS
+from monopod.sweep.spec import SweepStudy
 
 RESULTS_FILE = "results.parquet"
 PARTS_DIR = "parts"
@@ -109,7 +110,7 @@ def schema(kind: str, columns: tuple[str, ...] = ()) -> pa.Schema:
     Returns
     -------
     pyarrow.Schema
-        key, the inputs (spec.INPUT_COLUMNS and the extra keys the study uses: text, flags,
+        key, the inputs (keys.INPUT_COLUMNS and the extra keys the study uses: text, flags,
         integers or floats), status, error, the kind's METRIC_COLUMNS,
         wall_s and cpu_s (the point's wall time and its process's CPU time, s: a wall time
         well above the CPU time means the cores were shared).

@@ -10,7 +10,7 @@ from monopod.formats import ANIMATION_FORMATS
 from monopod.ocp import GUESSES, OBJECTIVES
 from monopod.params import TERRAIN_PRESETS
 from monopod.reproduce.runner import FIGURES
-from monopod.sweep import parse_study, spec
+from monopod.sweep import keys, parse_study
 
 COMPLIANT = tuple(p for p in TERRAIN_PRESETS if p != "rigid")
 
@@ -20,7 +20,7 @@ CHOICES = {
     "optimize": (*OBJECTIVES, *GUESSES, *ANIMATION_FORMATS),
     "animate": ANIMATION_FORMATS,
     "reproduce": FIGURES,
-    "sweep": (*spec.KINDS, *CONTROLLERS, *OBJECTIVES, *TERRAIN_PRESETS, *spec.POINT_KEYS),
+    "sweep": (*keys.KINDS, *CONTROLLERS, *OBJECTIVES, *TERRAIN_PRESETS, *keys.POINT_KEYS),
 }
 """The choices of each verb, from the registries: controllers, terrain presets, animation
 formats, OCP objectives and guesses (routes), figures, study kinds and keys."""
@@ -42,10 +42,10 @@ def test_help_lists_every_choice_the_verb_takes(verb, capsys):
 
 def test_sweep_help_lists_each_kind_with_its_keys(capsys):
     lines = _help("sweep", capsys).splitlines()
-    for kind, keys in spec.KIND_KEYS.items():
+    for kind, kind_keys in keys.KIND_KEYS.items():
         start = next(i for i, line in enumerate(lines) if line.startswith(f"  {kind} "))
         block = " ".join(lines[start:start + 3])
-        assert all(key in block for key in keys), kind
+        assert all(key in block for key in kind_keys), kind
 
 
 @pytest.mark.parametrize("verb", ["simulate", "stability"])
@@ -62,7 +62,7 @@ def test_a_simulate_study_without_controller_runs_the_default():
                         f'kg=1e5\nh_des=0.33\ncontroller="{DEFAULT_CONTROLLER}"\n'
                         '[grid]\nxdot_des=[0.3, 0.6]\n')
     assert named.keys == study.keys      # the same points, the same results on resume
-    assert DEFAULT_CONTROLLER in spec.POINT_KEYS["controller"]
+    assert DEFAULT_CONTROLLER in keys.POINT_KEYS["controller"]
 
 
 def test_the_guess_type_takes_the_same_names_as_the_solver():

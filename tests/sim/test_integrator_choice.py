@@ -16,7 +16,8 @@ from monopod.controllers.pd import FixedPDController
 from monopod.params import STIFF, TABLE4_ROBOT
 from monopod.sim.options import INTEGRATOR_ENV
 from monopod.sweep import parse_study, point
-from monopod.sweep.spec import StudyError, point_key
+from monopod.sweep.keys import StudyError
+from monopod.sweep.spec import point_key
 
 STUDY = """
 [study]

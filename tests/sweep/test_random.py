@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 
 from monopod import cli
 from monopod.params import MODERATE, SOFT, TABLE4_ROBOT
-from monopod.sweep import engine, point, spec, study_from_dict
-from monopod.sweep.spec import StudyError
+from monopod.sweep import engine, keys, point, spec, study_from_dict
+from monopod.sweep.keys import StudyError
 
 BASE = {"study": {"name": "r", "kind": "simulate", "duration": 1.0},
         "fixed": {"controller": "xmp2", "terrain": "soft", "h_des": 0.34, "xdot_des": 0.8}}
@@ -120,7 +120,7 @@ def test_a_study_without_extra_keys_keeps_its_columns_and_point_keys():
     study = study_from_dict({**BASE, "grid": {"xdot_des": [0.3, 0.8]},
                              "fixed": {k: v for k, v in BASE["fixed"].items()
                                        if k != "xdot_des"}})
-    assert study.columns == spec.INPUT_COLUMNS["simulate"]
+    assert study.columns == keys.INPUT_COLUMNS["simulate"]
     for p, key in zip(study.points, study.keys, strict=True):
         text = json.dumps({"kind": "simulate", **p}, sort_keys=True, allow_nan=True)
         assert key == hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -15,8 +15,8 @@ from monopod import cli
 from monopod.ocp.envelope import HeldGait
 from monopod.params import MODERATE, TABLE4_ROBOT
 from monopod.studies import closed_loop
-from monopod.sweep import engine, parse_study, point, spec, store, study_from_dict
-from monopod.sweep.spec import StudyError
+from monopod.sweep import engine, keys, parse_study, point, store, study_from_dict
+from monopod.sweep.keys import StudyError
 
 STUDY_TOML = """
 [study]
@@ -449,7 +449,7 @@ def test_an_envelope_study_resolves_the_maps_terrains():
                                                   reproduction.HeldGait("xmp2_robust", 0.3))}
     study = study_from_dict(reproduction.study(held))
     assert study.kind == "envelope" and len(study.points) == 27
-    assert all(set(p) == set(spec.INPUT_COLUMNS["envelope"]) for p in study.points)
+    assert all(set(p) == set(keys.INPUT_COLUMNS["envelope"]) for p in study.points)
     first = study.points[0]      # the costliest first: soft, deforming, high
     assert (first["kg"], first["max_lambda"], first["h_des"]) == (5e4, 3.0, 0.36)
     assert (first["mu_s"], first["mu_c"], first["c_a"], first["n"]) == (0.6, 0.5, 0.2, 1.5)
