@@ -6,7 +6,7 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from monopod import stopping, studies
+from monopod import run_report, stopping, studies
 from monopod.cli.common import (
     ExitCode,
     HelpFormatter,
@@ -48,7 +48,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
           "recorded\nsample: the one fall time of the table, --json and --plot).\n\n"
           "verdict (the last line, and --json's 'verdict'):\n"
         + "\n".join(f"  {key:<12} " + wrap(text, 74).replace("\n", "\n" + " " * 15)
-                    for key, text in studies.VERDICT_OUTCOMES.items())
+                    for key, text in run_report.VERDICT_OUTCOMES.items())
         + "\nand whether the acceptance is met: apex within "
           f"{1e3 * studies.APEX_TOLERANCE_M:g} mm and mean speed within "
           f"{studies.SPEED_TOLERANCE_MPS:g} m/s of the set point within "
@@ -137,9 +137,9 @@ def run(args: argparse.Namespace) -> int:
                                                      record_every=args.record_every),
                                   **controller_options(args))
     run.result.stats["study"] = plotting.study_record(run)
-    studies.print_gait_table(run)
+    run_report.print_gait_table(run)
     if args.out:
-        studies.save_npz(run, args.out)
+        run_report.save_npz(run, args.out)
     if args.plot:
         plotting.save_figure(run.result.plot(), args.plot)
     if args.animate:
@@ -150,14 +150,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"animation: {info.path} ({info.frames} frames)")
     stopping.finish()   # the --json, written last, says whether the run is complete
     if args.json:
-        studies.save_gaits_json(run, args.json)
+        run_report.save_gaits_json(run, args.json)
     status = exit_status(run.result, run.fell)
     if status in (ExitCode.INTERRUPTED, ExitCode.TERMINATED):
         print(f"interrupted: {run.result.status}; the partial result is kept in what was "
               "asked (--out, --json, --plot)", file=sys.stderr)
     elif status == ExitCode.SIMULATOR_STOPPED:
         print(f"simulator stopped: {run.error}", file=sys.stderr)
-    print(studies.verdict(run).line)
+    print(run_report.verdict(run).line)
     return status
 
 

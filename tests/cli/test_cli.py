@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from monopod import cli, params, studies
+from monopod import cli, params, run_report, studies
 from monopod.controllers import CONTROLLERS
 from monopod.controllers.base import Targets
 from monopod.controllers.pd import steady_gait_defaults
@@ -103,7 +103,7 @@ def test_pd_defaults_are_the_neutral_point_and_the_energy_neutral_torque():
 
 def test_gait_table_numbers_gaits_as_the_result_does(capsys):
     run = studies.closed_loop("raibert", params.STIFF, h_des=0.33, xdot_des=0.8, duration=0.75)
-    studies.print_gait_table(run)
+    run_report.print_gait_table(run)
     lines = capsys.readouterr().out.splitlines()
     n = len(run.result.gaits)
     assert f"{n} gaits simulated (gaits 0-{n - 1};" in lines[0]

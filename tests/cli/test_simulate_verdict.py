@@ -9,7 +9,7 @@ import re
 
 import pytest
 
-from monopod import studies
+from monopod import run_report, studies
 from monopod.cli import main
 from monopod.results import SimResult
 
@@ -78,9 +78,9 @@ def test_a_run_that_holds_its_set_point_is_never_reported_unreachable():
     log = run.controller.gait_log
     log[:] = [dataclasses.replace(step, unreachable=True) for step in log]
     assert any(r["unreachable"] for r in run.gait_rows())
-    verdict = studies.verdict(run)
+    verdict = run_report.verdict(run)
     assert verdict.outcome == "held" and verdict.accepted
-    assert not any(r["unreachable"] for r in studies.reported_rows(run, verdict.outcome))
+    assert not any(r["unreachable"] for r in run_report.reported_rows(run, verdict.outcome))
     assert "unreachable" not in verdict.line
 
 
@@ -88,5 +88,5 @@ def test_every_outcome_is_documented_in_the_help(capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--help"])
     text = capsys.readouterr().out
-    for outcome in studies.VERDICT_OUTCOMES:
+    for outcome in run_report.VERDICT_OUTCOMES:
         assert re.search(rf"^\s+{outcome}\s", text, re.MULTILINE), outcome
