@@ -214,7 +214,7 @@ GAIT_ROW_FIELDS = {
                     "point was beyond τ_max gait after gait and the controller aims at the "
                     "nearest gait it can hold (xmp2_robust's gait_log); null for controllers "
                     "that do not flag; never true in a run that held its set point "
-                    "(`reported_rows`)"),
+                    "(run_report.reported_rows)"),
 }
 """The keys of ClosedLoopRun.gait_rows() (and of `monopod simulate --json`)."""
 

@@ -11,6 +11,7 @@ import pytest
 
 from monopod import studies
 from monopod.params import MODERATE
+from monopod.run_report import verdict
 from monopod.studies import (
     APEX_TOLERANCE_M,
     SPEED_TOLERANCE_MPS,
@@ -18,7 +19,6 @@ from monopod.studies import (
     Study,
     segment_errors,
     speed_within,
-    verdict,
 )
 
 H_DES, XDOT_DES = 0.33, 0.8
