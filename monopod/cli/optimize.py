@@ -282,38 +282,42 @@ def run(args: argparse.Namespace) -> int:
 
 
 @contextmanager
-def route_bar():
-    """A tqdm bar on stderr (a terminal only): the routes started, the current one's name,
-    the time spent (optimize, compare). Drawn when a route starts (a bar that waited for
-    its second update would stay hidden through a single long route)."""
-    from monopod.ocp.stride import reporting_routes
-
+def _started_bar(noun: str):
+    """A tqdm bar on stderr (a terminal only) counting the `noun`s started and the time
+    spent: yields `start(description)`, which counts one more and redraws the bar at once
+    with its description (a bar that waited for its second update would stay hidden
+    through a single long first step); None off a terminal."""
     if not sys.stderr.isatty():
-        yield
+        yield None
         return
     from tqdm import tqdm  # only when a bar is drawn: `monopod --help` skips it
-    with tqdm(unit="route", file=sys.stderr,
-              bar_format="{desc}{n} route(s) started, {elapsed}") as bar:
-        def started(name: str) -> None:
+    with tqdm(unit=noun, file=sys.stderr,
+              bar_format="{desc}{n} " + noun + "(s) started, {elapsed}") as bar:
+        def start(description: str) -> None:
             bar.update(1)
-            bar.set_description(f"route {name}")   # redrawn now, with the count
-        with reporting_routes(started):
+            bar.set_description(description)   # redrawn now, with the count
+        yield start
+
+
+@contextmanager
+def route_bar():
+    """The routes of solve_stride started, the current one's name (optimize, compare):
+    _started_bar."""
+    from monopod.ocp.stride import reporting_routes
+
+    with _started_bar("route") as start:
+        if start is None:
+            yield
+            return
+        with reporting_routes(lambda name: start(f"route {name}")):
             yield
 
 
 @contextmanager
 def scan_bar():
-    """A tqdm bar on stderr (a terminal only) over the scan for the nearest strides, drawn
-    as each set point starts: yields nearest_strides' `progress` callback (None off a
-    terminal)."""
-    if not sys.stderr.isatty():
-        yield None
-        return
-    from tqdm import tqdm
-    with tqdm(unit="set point", file=sys.stderr,
-              bar_format="{desc}{n} set point(s) started, {elapsed}") as bar:
-        def scanning(set_point: tuple[float, float]) -> None:
-            bar.update(1)
-            bar.set_description(f"scan h_des {set_point[0]:g} m, xdot_des {set_point[1]:g} "
-                                "m/s")
-        yield scanning
+    """The set points of the scan for the nearest strides started (_started_bar): yields
+    nearest_strides' `progress` callback (None off a terminal)."""
+    with _started_bar("set point") as start:
+        yield None if start is None else (
+            lambda set_point: start(f"scan h_des {set_point[0]:g} m, xdot_des "
+                                    f"{set_point[1]:g} m/s"))
